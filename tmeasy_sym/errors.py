@@ -1,0 +1,41 @@
+"""Exceptions of tmeasy-sym.
+
+Every error raised for bad input names the field, the value and the rule it
+breaks, so that the message alone tells the user what to change.
+"""
+
+
+class TMeasyError(Exception):
+    """Base class of all errors raised by tmeasy-sym."""
+
+
+class ParameterError(TMeasyError, ValueError):
+    """A parameter value breaks a rule of the model.
+
+    Parameters
+    ----------
+    field : str
+        Name of the offending field (dotted path for nested parameters).
+    value : object
+        The value that was given.
+    rule : str
+        The rule the value breaks, in words.
+    """
+
+    def __init__(self, field: str, value: object, rule: str) -> None:
+        self.field = field
+        self.value = value
+        self.rule = rule
+        super().__init__(f"{field} = {value!r}: {rule}")
+
+
+class ParameterFileError(TMeasyError, ValueError):
+    """A parameter file cannot be read: unknown or missing keys, wrong types."""
+
+
+class SimulationError(TMeasyError, RuntimeError):
+    """The integrator failed; the message names the phase and the solver's words."""
+
+
+class SolverError(TMeasyError, RuntimeError):
+    """An optimization solver did not converge; the message holds its status."""
