@@ -92,3 +92,17 @@ def direction_weights(x, y, eps: float, wx0: float = 0.5):
     g = eps**2 * (1.0 - t) ** 3
     den = r2 + g
     return (x * x + g * wx0) / den, (y * y + g * (1.0 - wx0)) / den
+
+
+def smooth_positive(x, eps: float):
+    """Regularized ``max(x, 0)``: exactly 0 for x <= 0, exactly x for x >= eps.
+
+    In between, ``eps*(6u^3 - 8u^4 + 3u^5)`` with ``u = x/eps``, which is C2 at
+    both joints, increasing and never negative: a force restricted to
+    pressure (Fz >= 0) keeps finite derivatives everywhere.
+    """
+    if eps == 0:
+        return ca.fmax(x, 0.0)
+    u = ca.fmin(ca.fmax(x / eps, 0.0), 1.0)
+    blend = eps * u**3 * (6.0 - u * (8.0 - 3.0 * u))
+    return ca.if_else(x >= eps, x, blend)

@@ -1,0 +1,67 @@
+"""First-order tire deflection dynamics (spec section 5, paper eqs. 7-21).
+
+The contact patch is deflected by xe, ye relative to the rim; its dynamics
+
+    (vTx*dx + f) * dxe/dt = -f*(vx - rD*Omega) - vTx*cx*xe      (eq. 20)
+    (vTy*dy + f) * dye/dt = -f*vy - vTy*cy*ye                   (eq. 21)
+
+with the modified transport velocities vTx = rD*|Omega|*hx + vN,
+vTy = rD*|Omega|*hy + vN (eq. 19) stay finite at stand-still, where the
+deflections decay with Tx = dx/cx + dF0/(vN*cx) (eq. 25).
+"""
+
+from __future__ import annotations
+
+from .combined import TireValues, generalized_characteristic, load_ratio, normalizing_factors_of
+from .smooth import smooth_abs
+
+
+def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD) -> dict:
+    """Deflection rates, dynamic forces and slips of the tire.
+
+    Parameters
+    ----------
+    tv : TireValues
+        Tire values (numbers or CasADi expressions).
+    vx, vy : contact point velocity, longitudinal and lateral [m/s]
+    Omega : wheel angular velocity [rad/s]
+    Fz : wheel load [N]
+    xe, ye : tire deflections [m]
+    rD : dynamic rolling radius [m]
+
+    Returns
+    -------
+    dict with ``dxe``, ``dye`` [m/s], ``Fx``, ``Fy`` [N] (eqs. 15, 16),
+    ``sxN``, ``syN``, ``s`` [-] and ``f`` [N], the global derivative used.
+    """
+    tire = tv.structure
+    q = load_ratio(tv, Fz)
+    hx, hy = normalizing_factors_of(tv, q)
+    transport = smooth_abs(rD * Omega, tire.eps_v)
+    vTx = transport * hx + tv["vN"]
+    vTy = transport * hy + tv["vN"]
+    slip_velocity = vx - rD * Omega
+    sxN = -slip_velocity / vTx
+    syN = -vy / vTy
+    s, f = generalized_characteristic(tv, sxN, syN, q)
+    cx, cy, dx, dy = tv["cx"], tv["cy"], tv["dx"], tv["dy"]
+    dxe = (-f * slip_velocity - vTx * cx * xe) / (vTx * dx + f)
+    dye = (-f * vy - vTy * cy * ye) / (vTy * dy + f)
+    return {
+        "dxe": dxe,
+        "dye": dye,
+        "Fx": cx * xe + dx * dxe,
+        "Fy": cy * ye + dy * dye,
+        "sxN": sxN,
+        "syN": syN,
+        "s": s,
+        "f": f,
+    }
+
+
+def standstill_time_constants(tv: TireValues, dF0):
+    """Tx, Ty at stand-still (eq. 25) [s] for the initial slope dF0 [N]."""
+    return (
+        tv["dx"] / tv["cx"] + dF0 / (tv["vN"] * tv["cx"]),
+        tv["dy"] / tv["cy"] + dF0 / (tv["vN"] * tv["cy"]),
+    )

@@ -1,0 +1,202 @@
+"""IDAS integration of the quarter car over a phased scenario.
+
+One integrator is built per tire structure and output-grid length and reused:
+every number (tire, car, slope, torques, phase duration) enters as a
+parameter.  Each phase is integrated on the normalized time tau in [0, 1]
+with dt = T*dtau, so the phase duration T is a parameter too.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from .combined import TireValues, model_parameter_names
+from .errors import SimulationError
+from .functions import car_vector, quarter_car_function, tire_vector
+from .parameters import QuarterCarParameters, TireParameters
+from .results import SimulationResult
+from .scenario import IntegratorOptions, Scenario
+from .vehicle import STATES, CarValues, car_parameter_names, quarter_car_rhs
+
+#: Layout of the integrator parameter vector ahead of the tire and car values.
+PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
+
+
+def structure_key(tire: TireParameters) -> tuple:
+    """What fixes the symbolic structure of the tire model (not its values)."""
+    return (
+        tire.load_dependent,
+        tire.has_axis("y"),
+        tire.shape,
+        tire.repair,
+        tire.eps_v,
+        tire.eps_s,
+        model_parameter_names(tire),
+    )
+
+
+def phase_dae(tire: TireParameters) -> dict:
+    """The quarter car as an IDAS problem on normalized phase time.
+
+    Returns the DAE dict (``x``, ``p``, ``ode``) with
+    ``p = (TD0, TD1, TBmax0, TBmax1, T, alpha, p_tire, p_car)``.
+    """
+    state = ca.MX.sym("state", 4)
+    tau = ca.MX.sym("tau")
+    phase = ca.MX.sym("phase", len(PHASE_PARAMETERS))
+    p_tire = ca.MX.sym("p_tire", len(model_parameter_names(tire)))
+    p_car = ca.MX.sym("p_car", len(car_parameter_names()))
+    TD = phase[0] + (phase[1] - phase[0]) * tau
+    TBmax = phase[2] + (phase[3] - phase[2]) * tau
+    rhs = quarter_car_function(tire, "SX")
+    ode = rhs(state, TD, TBmax, phase[5], p_tire, p_car)[0]
+    return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": phase[4] * ode}
+
+
+@lru_cache(maxsize=64)
+def _integrator(tire: TireParameters, key: tuple, n: int, options: IntegratorOptions):
+    grid = np.linspace(0.0, 1.0, n + 1)[1:]
+    opts = {
+        "reltol": options.reltol,
+        "abstol": options.abstol,
+        "max_num_steps": options.max_num_steps,
+    }
+    return ca.integrator(f"phase_{n}", "idas", phase_dae(tire), 0.0, grid, opts)
+
+
+def phase_integrator(tire: TireParameters, n: int, options: IntegratorOptions) -> ca.Function:
+    """IDAS integrator of one phase with ``n`` output intervals (cached)."""
+    key = structure_key(tire)
+    return _integrator(_representative(key, tire), key, n, options)
+
+
+_REPRESENTATIVES: dict[tuple, TireParameters] = {}
+
+
+def _representative(key: tuple, tire: TireParameters) -> TireParameters:
+    # The cache is keyed by structure; the first tire of a structure builds it.
+    return _REPRESENTATIVES.setdefault(key, tire)
+
+
+def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
+    """(TD0, TD1, TBmax0, TBmax1, T, alpha) of phase ``index``."""
+    phase = scenario.phases[index]
+    return np.array([*phase.torques, phase.duration, scenario.alpha])
+
+
+def intervals(scenario: Scenario) -> list[int]:
+    """Number of output intervals of each phase."""
+    return [max(1, round(p.duration / scenario.output_step)) for p in scenario.phases]
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    tire: TireParameters,
+    car: QuarterCarParameters,
+    options: IntegratorOptions | None = None,
+    throw: bool = True,
+) -> SimulationResult:
+    """Integrate the quarter car over ``scenario`` with IDAS.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    tire, car : parameters
+    options : IntegratorOptions, optional
+    throw : bool
+        Raise :class:`SimulationError` on failure (default); with ``False``
+        a result with ``success=False`` and the solver's message is returned.
+
+    Returns
+    -------
+    SimulationResult with the output grid, states and named outputs.
+    """
+    options = options or IntegratorOptions()
+    p_model = np.concatenate([tire_vector(tire), car_vector(car)])
+    x = np.array(scenario.initial_state(), dtype=float)
+    times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
+    t0, success, message = 0.0, True, "integration finished"
+    start = time.perf_counter()
+    for k, n in enumerate(intervals(scenario)):
+        phase = scenario.phases[k]
+        pp = phase_parameters(scenario, k)
+        integrator = phase_integrator(tire, n, options)
+        try:
+            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+        except RuntimeError as err:
+            success, message = (
+                False,
+                f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}",
+            )
+            break
+        stats.append({"phase": phase.label, **_step_stats(integrator)})
+        tau = np.linspace(0.0, 1.0, n + 1)
+        times.append(t0 + phase.duration * tau[1:])
+        states.append(xf)
+        inputs.append(np.vstack([pp[0] + (pp[1] - pp[0]) * tau, pp[2] + (pp[3] - pp[2]) * tau]))
+        x, t0 = xf[:, -1], t0 + phase.duration
+    wall = time.perf_counter() - start
+    if not success and throw:
+        raise SimulationError(message)
+    return _assemble(tire, car, scenario, times, states, inputs, stats, wall, success, message)
+
+
+def _step_stats(integrator: ca.Function) -> dict:
+    s = integrator.stats()
+    return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
+
+
+def _assemble(tire, car, scenario, times, states, inputs, stats, wall, success, message):
+    t = np.concatenate(times)
+    X = np.hstack(states)
+    # Inputs at each grid point: the phase's start value at t = 0, else the value the
+    # phase that ends at that point had there (the next phase starts from it).
+    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
+    outputs = evaluate_outputs(tire, car, scenario.alpha, X, U)
+    return SimulationResult(
+        t=t,
+        states={name: X[i] for i, name in enumerate(STATES)},
+        outputs=outputs,
+        stats={"phases": stats, "wall_time_s": wall},
+        success=success,
+        message=message,
+        scenario=scenario,
+    )
+
+
+def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
+    """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
+    n = X.shape[1]
+    F = quarter_car_function(tire).map(n)
+    ode, Fx, TB, sxN, Fz, rOmega = (
+        np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
+    )
+    return {
+        "x [m]": X[0],
+        "v [m/s]": X[1],
+        "Omega [rad/s]": X[2],
+        "xe [m]": X[3],
+        "r*Omega [m/s]": rOmega.ravel(),
+        "Fx [N]": Fx.ravel(),
+        "TB [N m]": TB.ravel(),
+        "TD [N m]": U[0],
+        "TBmax [N m]": U[1],
+        "sxN [-]": sxN.ravel(),
+        "Fz [N]": Fz.ravel(),
+        "dxe/dt [m/s]": ode[3],
+    }
+
+
+def rhs_numeric(tire: TireParameters, car: QuarterCarParameters):
+    """Plain-float right-hand side ``f(state, TD, TBmax, alpha)`` (for checks)."""
+    tv, cv = TireValues.numeric(tire), CarValues.numeric(car)
+
+    def f(state, TD, TBmax, alpha):
+        return np.array(quarter_car_rhs(tv, cv, state, TD, TBmax, alpha)["ode"]).ravel()
+
+    return f
