@@ -88,6 +88,8 @@ _SCALARS = (
     (("Design", "Width [m]"), "width"),
 )
 
+_MISSING = object()
+
 #: A JSON path: object keys (str) and list indices (int).
 JsonPath = tuple[str | int, ...]
 
@@ -132,8 +134,8 @@ class _Document:
         self.file = file
         self.used: set[JsonPath] = set()
 
-    def error(self, path: JsonPath, expected: str, got: Any = None) -> ParameterFileError:
-        found = "" if got is None else f", got {got!r}"
+    def error(self, path: JsonPath, expected: str, got: Any = _MISSING) -> ParameterFileError:
+        found = "" if got is _MISSING else f", got {got!r}"
         where = json_path(path) or "top level"
         return ParameterFileError(f"{self.file}: {where}: expected {expected}{found}")
 
