@@ -208,48 +208,77 @@ class TireParameters:
                 twin[0], getattr(self, twin[0]), "load dependence must be given for both axes"
             )
 
-    def characteristic_at(self, axis: str, Fz: float) -> tuple[float, float, float, float, float]:
-        """Numeric (dF0, FM, sM, FS, sS) of one axis at load ``Fz`` [N] (section 3)."""
+    def characteristic_at(
+        self, axis: str, Fz: float, *, repaired: bool = True
+    ) -> tuple[float, float, float, float, float]:
+        """Numeric (dF0, FM, sM, FS, sS) of one axis at load ``Fz`` [N] (section 3).
+
+        With ``repair="chrono"`` and ``repaired=True`` dF0 is raised to
+        2*FM/sM where it is smaller, as the symbolic model does.
+        """
         values = [getattr(self, n) for n in self.characteristic_names(axis)]
+        if self.load_dependent:
+            twins = [getattr(self, n) for n in self.characteristic_names(axis, "_2")]
+            q = Fz / self.FzN
+            values = [
+                slip_like(y1, y2, q) if i in (2, 4) else force_like(y1, y2, q)
+                for i, (y1, y2) in enumerate(zip(values, twins, strict=True))
+            ]
+        dF0, FM, sM, FS, sS = (float(v) for v in values)
+        if repaired and self.repair == "chrono":
+            dF0 = max(dF0, 2.0 * FM / sM)
+        return dF0, FM, sM, FS, sS
+
+    def _validation_loads(self, axis: str) -> list[float]:
+        """Loads [N] at which the rules are checked.
+
+        Per unit load, every value and FS - FM, sS - sM are linear in q, so the
+        ends of the range decide them; dF0*sM - 2*FM is quadratic in q, so its
+        vertex is checked too.  A grid and FzN, 2*FzN are added for safety.
+        """
         if not self.load_dependent:
-            return tuple(values)  # type: ignore[return-value]
-        twins = [getattr(self, n) for n in self.characteristic_names(axis, "_2")]
-        q = Fz / self.FzN
-        out = []
-        for i, (y1, y2) in enumerate(zip(values, twins, strict=True)):
-            out.append(slip_like(y1, y2, q) if i in (2, 4) else force_like(y1, y2, q))
-        return tuple(float(v) for v in out)  # type: ignore[return-value]
+            return [self.FzN]
+        lo, hi = self.load_range
+        loads = [*np.linspace(lo, hi, 41), self.FzN, 2 * self.FzN]
+        q = np.array([lo, 0.5 * (lo + hi), hi]) / self.FzN
+        g = []
+        for Fz in q * self.FzN:
+            dF0, FM, sM, _, _ = self.characteristic_at(axis, Fz, repaired=False)
+            g.append((dF0 * sM - 2.0 * FM) / (Fz / self.FzN))
+        a, b, _ = np.polyfit(q, g, 2)
+        if a > 0 and q[0] < -b / (2 * a) < q[-1]:
+            loads.append(float(-b / (2 * a)) * self.FzN)
+        return [float(Fz) for Fz in loads if lo <= Fz <= hi]
+
+    def _twin(self, name: str) -> str:
+        """`` with NAME_2 = value`` for a load-dependent tire, else ``""``."""
+        if not self.load_dependent:
+            return ""
+        return f" with {name}_2 = {getattr(self, name + '_2')!r}"
 
     def _check_characteristic(self, axis: str) -> None:
         names = self.characteristic_names(axis)
-        loads = [self.FzN]
-        if self.load_dependent:
-            lo, hi = self.load_range
-            loads = [*list(np.linspace(lo, hi, 41)), self.FzN, 2 * self.FzN]
-        for Fz in loads:
-            dF0, FM, sM, FS, sS = self.characteristic_at(axis, Fz)
-            at = "" if not self.load_dependent else f" (at Fz = {Fz:.6g} N)"
-            for n, v in zip(names, (dF0, FM, sM, FS, sS), strict=True):
+        for Fz in self._validation_loads(axis):
+            dF0, FM, sM, FS, sS = self.characteristic_at(axis, Fz, repaired=False)
+            at = f" (at Fz = {Fz:.6g} N)" if self.load_dependent else ""
+
+            def refuse(i: int, rule: str, hint: str = "", at=at) -> None:
+                name = names[i]
+                text = rule + at + self._twin(name) + hint
+                raise ParameterError(name, getattr(self, name), text)
+
+            for i, v in enumerate((dF0, FM, sM, FS, sS)):
                 if not v > 0:
-                    raise ParameterError(n, getattr(self, n), f"gives {v:.6g} <= 0{at}")
+                    refuse(i, f"gives {v:.6g} <= 0")
             if not sM < sS:
-                raise ParameterError(
-                    names[2],
-                    getattr(self, names[2]),
-                    f"gives sM = {sM:.6g}, must be < {names[4]} = {sS:.6g}{at}",
-                )
+                refuse(2, f"gives sM = {sM:.6g}, must be < {names[4]} = {sS:.6g}")
             if not FS <= FM:
-                raise ParameterError(
-                    names[3],
-                    getattr(self, names[3]),
-                    f"gives FS = {FS:.6g}, must be <= {names[1]} = {FM:.6g}{at}",
-                )
+                refuse(3, f"gives FS = {FS:.6g}, must be <= {names[1]} = {FM:.6g}")
             if self.repair == "none" and dF0 < 2 * FM / sM:
-                raise ParameterError(
-                    names[0],
-                    getattr(self, names[0]),
+                refuse(
+                    0,
                     f"gives dF0 = {dF0:.6g} N, must be >= 2*{names[1]}/{names[2]}"
-                    f" = {2 * FM / sM:.6g} N{at}"
+                    f" = {2 * FM / sM:.6g} N",
                     " (or ask for Chrono's repair with repair='chrono')",
                 )
 

@@ -200,3 +200,24 @@ def test_option_and_vertical_rules() -> None:
         replace(paper_tire(), rD_weight=1.5)
     with pytest.raises(ParameterError, match=message("dz", -1.0, "must be >= 0")):
         replace(paper_tire(), dz=-1.0)
+
+
+def test_slope_rule_is_checked_at_the_vertex_between_grid_loads() -> None:
+    # dF0*sM - 2*FM is quadratic in q per unit load; this set dips below zero only
+    # near q = 1.1 (by 0.5 N), between the points of a coarse grid.
+    tire = paper_tire()
+    dip = {
+        "dFx0": 80000.0,
+        "FxM": 3995.025,
+        "sxM": 0.1,
+        "FxS": 0.9 * 3995.025,
+        "sxS": 0.4,
+        "dFx0_2": 200000.0,
+        "FxM_2": 14190.05,
+        "sxM_2": 0.15,
+        "FxS_2": 0.9 * 14190.05,
+        "sxS_2": 0.5,
+    }
+    rule = r"gives dF0 = 90200 N, must be >= 2\*FxM/sxM = 90200\.5 N \(at Fz = 4169\.3\d N\)"
+    with pytest.raises(ParameterError, match=message("dFx0", 80000.0, rule)):
+        replace(tire, **dip, Fz_min=0.9 * tire.FzN, Fz_max=1.3 * tire.FzN)
