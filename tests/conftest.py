@@ -1,0 +1,100 @@
+"""Shared fixtures and numerical helpers of the test suite."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.parameters import TireParameters
+
+
+def hmmwv_like_tire(**changes) -> TireParameters:
+    """A load-dependent, anisotropic tire with the values of Chrono's HMMWV
+    TMeasy file (BSD-3), written out so that unit tests need no data files."""
+    values = dict(
+        name="hmmwv-like",
+        FzN=8562.8266,
+        dFx0=151447.29,
+        FxM=7575.3614,
+        sxM=0.12,
+        FxS=4657.9208,
+        sxS=0.9,
+        dFx0_2=236412.79,
+        FxM_2=12808.276,
+        sxM_2=0.15,
+        FxS_2=8625.3352,
+        sxS_2=0.95,
+        dFy0=50931.693,
+        FyM=6615.0404,
+        syM=0.38786,
+        FyS=6091.5092,
+        syS=0.82534,
+        dFy0_2=94293.847,
+        FyM_2=12509.947,
+        syM_2=0.38786,
+        FyS_2=11443.875,
+        syS_2=0.91309,
+        cx=185004.42,
+        cy=164448.37,
+        dx=3700.0,
+        dy=3488.0,
+        vN=0.05,
+        r0=0.4699,
+        width=0.3175,
+        cz1=411121.0,
+        cz2=411121.0,
+        dz=3900.0,
+    )
+    values.update(changes)
+    return TireParameters(**values)
+
+
+@pytest.fixture
+def tire() -> TireParameters:
+    return paper_tire()
+
+
+@pytest.fixture
+def car():
+    return paper_quarter_car()
+
+
+@pytest.fixture
+def hmmwv() -> TireParameters:
+    return hmmwv_like_tire()
+
+
+@pytest.fixture(params=["cubic", "parabolic"])
+def shape(request) -> str:
+    return request.param
+
+
+def central_difference_jacobian(f, x: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Central finite differences of a vector function f at x with steps h,
+    Richardson-extrapolated from h and h/2 (truncation error O(h^4))."""
+    x = np.asarray(x, dtype=float)
+    columns = []
+    for i in range(x.size):
+        e = np.zeros_like(x)
+        e[i] = h[i]
+        d1 = (np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h[i])
+        d2 = (np.asarray(f(x + e / 2)) - np.asarray(f(x - e / 2))) / h[i]
+        columns.append((4 * d2 - d1) / 3)
+    return np.column_stack(columns)
+
+
+def jacobian_function(F: ca.Function, inputs: list[str], wrt: list[str]) -> ca.Function:
+    """Function of the named inputs returning the Jacobian of all outputs
+    (stacked) with respect to the inputs ``wrt`` (stacked)."""
+    args = {n: ca.MX.sym(n, F.size1_in(n), F.size2_in(n)) for n in inputs}
+    out = F(**args)
+    y = ca.vertcat(*[ca.vec(out[n]) for n in F.name_out()])
+    z = ca.vertcat(*[args[n] for n in wrt])
+    return ca.Function("J", [args[n] for n in inputs], [y, ca.jacobian(y, z)], inputs, ["y", "J"])
+
+
+__all__ = ["central_difference_jacobian", "hmmwv_like_tire", "jacobian_function", "replace"]
