@@ -171,8 +171,9 @@ def _assemble(tire, car, scenario, times, states, inputs, stats, wall, success, 
 
 def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
-    n = X.shape[1]
-    F = quarter_car_function(tire).map(n)
+    F = _mapped_outputs(
+        _representative(structure_key(tire), tire), structure_key(tire), X.shape[1]
+    )
     ode, Fx, TB, sxN, Fz, rOmega = (
         np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
     )
@@ -190,6 +191,11 @@ def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str
         "Fz [N]": Fz.ravel(),
         "dxe/dt [m/s]": ode[3],
     }
+
+
+@lru_cache(maxsize=32)
+def _mapped_outputs(tire: TireParameters, key: tuple, n: int) -> ca.Function:
+    return quarter_car_function(tire).map(n)
 
 
 def rhs_numeric(tire: TireParameters, car: QuarterCarParameters):
