@@ -7,11 +7,13 @@ import dataclasses
 
 import numpy as np
 
+from .characteristic import force
 from .functions import steady_force_function, tire_vector
 from .hill import hill_scenario, hill_summary, hold_linearization
 from .overrides import apply_overrides, parse_sets
 from .parameter_sets import paper_quarter_car
 from .parameters import TireParameters
+from .plotting import unit_circle
 from .simulation import simulate
 from .tires import load_tire
 
@@ -85,26 +87,25 @@ def run_forces(args) -> dict:
 
 
 def characteristic_curves(tire: TireParameters, *, loads=None, n: int = 401) -> dict:
-    """Pure characteristics at several loads and the combined-slip force map."""
-    F = steady_force_function(tire)
-    p = tire_vector(tire)
+    """Pure characteristics Fx(sx), Fy(sy) at several loads [N] (spec sections 2, 3)
+    and the combined-slip force map over the normalized slips (section 4)."""
     loads = loads or (
         [0.5 * tire.FzN, tire.FzN, 2 * tire.FzN] if tire.load_dependent else [tire.FzN]
     )
     slip = np.linspace(-1.0, 1.0, n)
+    axes = ("x", "y") if tire.has_axis("y") else ("x", "x")
     pure = {}
     for Fz in loads:
-        Fm = F.map(n)
-        Fx = np.array(Fm(slip, 0.0, Fz, p)[0]).ravel()
-        Fy = np.array(Fm(0.0, slip, Fz, p)[1]).ravel()
-        pure[Fz] = (Fx, Fy)
-    from .plotting import unit_circle
-
+        pure[Fz] = tuple(
+            np.array(force(slip, *tire.characteristic_at(axis, Fz), shape=tire.shape)).ravel()
+            for axis in axes
+        )
+    F = steady_force_function(tire)
     c, s = unit_circle()
     Fm = F.map(c.size)
     force_map = {}
     for level in (0.02, 0.05, 0.1, 0.2, 0.4, 1.0):
-        Fx, Fy = Fm(level * c, level * s, tire.FzN, p)
+        Fx, Fy = Fm(level * c, level * s, tire.FzN, tire_vector(tire))
         force_map[level] = (np.array(Fx).ravel(), np.array(Fy).ravel())
     return {"slip": slip, "pure": pure, "map": force_map, "map_load": tire.FzN}
 

@@ -87,7 +87,7 @@ def plot_curves(curves: dict, path) -> None:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     for level, (Fx, Fy) in curves["map"].items():
-        ax_c.plot(Fx, Fy, label=f"s = {level:g}")
+        ax_c.plot(Fx, Fy, label=f"|(sxN, syN)| = {level:g}")
     ax_c.set_aspect("equal")
     ax_c.set_title(f"Combined forces at Fz = {curves['map_load']:.0f} N (friction ellipse)")
     ax_c.set_xlabel("Fx [N]")
