@@ -96,7 +96,7 @@ def grid_events(result: SimulationResult) -> tuple[dict[str, float], int]:
     return guesses, n
 
 
-def _residuals(S: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
+def newton_steps(S: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
     """Newton steps g/g' of the events (0 for the fixed samples)."""
     end = labels.index("hold_end")
     step = np.zeros(len(labels))
@@ -108,15 +108,51 @@ def _residuals(S: np.ndarray, labels: tuple[str, ...]) -> np.ndarray:
     return step
 
 
-def locate_events(
-    tire, scenario: Scenario, result: SimulationResult, p_model, options, *, tol=1e-8
-) -> HillEvents:
-    """Refine the grid events by Newton's method on the chained integrators.
+#: Newton converges when every step is below TIME_TOL [s]; it may stop earlier at
+#: the integration's noise (steps no longer halving) when they are below NOISE_TOL.
+TIME_TOL, NOISE_TOL = 1e-8, 1e-6
 
-    Converged when every Newton step is below ``tol`` [s].  The attainable
-    accuracy is set by the integration: cutting the chain at another time
-    changes IDAS's steps, and a late crossing of the decayed oscillation
-    (|dFx/dt| of a few N/s) moves by about 1e-8 s at reltol = 1e-10.
+
+def refine_events(chain, P: np.ndarray, times: np.ndarray, labels, phases, scenario):
+    """Newton's method on the events of every column at once.
+
+    Parameters
+    ----------
+    chain : casadi.Function
+        :func:`~studies.chain.chain_function` (mapped over the columns when
+        there are several).
+    P : ndarray (n_model, N)
+    times : ndarray (k, N)
+        Starting times of the samples ``labels`` per column [s].
+
+    Returns
+    -------
+    times : ndarray (k, N) [s] and the number of iterations.
+
+    The attainable accuracy is set by the integration: cutting the chain at
+    another time changes IDAS's steps, so a late crossing of the decayed
+    oscillation (|dFx/dt| of a few N/s) moves by 1e-8 s to 1e-7 s.
+    """
+    k, previous = len(labels), np.inf
+    for iteration in range(1, 9):
+        S = np.array(chain(P, times))
+        step = np.column_stack(
+            [newton_steps(S[:, j * k : (j + 1) * k], labels) for j in range(times.shape[1])]
+        )
+        times = times - step
+        for column in times.T:
+            if np.any(np.diff(column) <= 0) or sample_phases(scenario, column) != phases:
+                order = dict(zip(labels, column.tolist(), strict=True))
+                raise SimulationError(f"the hill events left their order: {order}")
+        largest = float(np.max(np.abs(step)))
+        if largest <= TIME_TOL or (largest <= NOISE_TOL and largest > 0.5 * previous):
+            return times, iteration
+        previous = largest
+    raise SimulationError(f"locating the hill events did not converge: last steps {step.ravel()}")
+
+
+def locate_events(tire, scenario: Scenario, result: SimulationResult, p_model, options):
+    """The exact events of one run, from the grid guesses of ``result``.
 
     Raises
     ------
@@ -129,13 +165,6 @@ def locate_events(
     times = np.array([guesses[k] for k in labels])
     phases = sample_phases(scenario, times)
     chain = chain_function(tire, scenario, phases, options)
-    for iteration in range(1, 9):
-        step = _residuals(np.array(chain(p_model, times)), labels)
-        times = times - step
-        if np.any(np.diff(times) <= 0) or sample_phases(scenario, times) != phases:
-            raise SimulationError(
-                f"the hill events left their order: {dict(zip(labels, times, strict=True))}"
-            )
-        if np.max(np.abs(step)) <= tol:
-            return HillEvents(labels=labels, times=times, crossings=n, newton_iterations=iteration)
-    raise SimulationError(f"locating the hill events did not converge: last steps {step}")
+    P = np.asarray(p_model, dtype=float)[:, None]
+    times, iterations = refine_events(chain, P, times[:, None], labels, phases, scenario)
+    return HillEvents(labels=labels, times=times[:, 0], crossings=n, newton_iterations=iterations)
