@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from .codegen_c import bench_source, driver_source
-from .errors import ParameterError, SimulationError
+from .errors import ParameterError, SimulationError, TMeasyError
 from .fixed_step import (
     StepOptions,
     fixed_step_result,
@@ -47,6 +47,11 @@ from .scenario import Scenario
 FUNCTIONS = ("tmeasy_tire", "tmeasy_quarter_car", "tmeasy_rhs_jac", "tmeasy_step")
 SOURCES = {"library": "tmeasy.c", "header": "tmeasy.h", "driver": "main.c", "bench": "bench.c"}
 PROGRAMS = {"library": "libtmeasy.so", "driver": "tmeasy_hill", "bench": "tmeasy_bench"}
+OBJECT = "tmeasy.o"
+
+
+class BuildError(TMeasyError, RuntimeError):
+    """The C compiler failed; the message holds the role and its messages."""
 
 
 def _renamed(F: ca.Function, name: str) -> ca.Function:
@@ -131,12 +136,16 @@ def find_compiler() -> str | None:
 
 
 def build_commands(compiler: str = "cc", flags: tuple[str, ...] = ("-O2",)) -> dict:
-    """Compiler command lines by role, to run in the generated directory."""
-    lib, main, bench = (SOURCES[k] for k in ("library", "driver", "bench"))
+    """Compiler command lines by role, to run in the generated directory.
+
+    The model is compiled once (position independent) and linked into the
+    shared library, the driver and the benchmark.
+    """
     return {
-        "library": [compiler, *flags, "-shared", "-fPIC", "-o", PROGRAMS["library"], lib, "-lm"],
-        "driver": [compiler, *flags, "-o", PROGRAMS["driver"], main, lib, "-lm"],
-        "bench": [compiler, *flags, "-o", PROGRAMS["bench"], bench, lib, "-lm"],
+        "object": [compiler, *flags, "-fPIC", "-c", "-o", OBJECT, SOURCES["library"]],
+        "library": [compiler, *flags, "-shared", "-o", PROGRAMS["library"], OBJECT, "-lm"],
+        "driver": [compiler, *flags, "-o", PROGRAMS["driver"], SOURCES["driver"], OBJECT, "-lm"],
+        "bench": [compiler, *flags, "-o", PROGRAMS["bench"], SOURCES["bench"], OBJECT, "-lm"],
     }
 
 
@@ -146,8 +155,8 @@ def build(
     """Compile the shared library, the driver and the benchmark of ``code``.
 
     Returns role -> path of what was built.  Raises :class:`ParameterError`
-    when no compiler is found and :class:`SimulationError` with the
-    compiler's messages when a command fails.
+    when no compiler is found and :class:`BuildError` with the compiler's
+    messages when a command fails.
     """
     compiler = compiler or find_compiler()
     if compiler is None:
@@ -155,7 +164,7 @@ def build(
     for role, command in build_commands(compiler, flags).items():
         done = subprocess.run(command, cwd=code.directory, capture_output=True, text=True)
         if done.returncode != 0:
-            raise SimulationError(f"compiling the {role} failed: {done.stderr.strip()}")
+            raise BuildError(f"building the {role} failed: {done.stderr.strip()}")
     return {role: code.directory / name for role, name in PROGRAMS.items()}
 
 

@@ -265,8 +265,7 @@ int main(int argc, char **argv) {
 
 
 def _c_number(value: float) -> str:
-    if not math.isfinite(value):
-        raise ValueError(f"not a finite number: {value!r}")
+    """A C literal of ``value`` that reads back as the same double."""
     return repr(float(value))
 
 
