@@ -1,0 +1,192 @@
+"""The ``tmeasy`` commands of the studies: ``sensitivity``, ``sweep``, ``study``.
+
+Registered through the entry-point group ``tmeasy.commands`` (see
+:mod:`tmeasy_sym.cli`).  ``--set NAME=VALUE`` sets tire and car values, the
+hill options of ``tmeasy hill`` (``alpha_deg``, ``TD``, ``TBmax``, ...) and
+the braking options ``v0`` [m/s], ``slope_deg`` [deg], ``braking_TBmax``
+[N m] and ``rate`` [N m/s] (default: from 20 m/s on a flat road).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from tmeasy_sym.commands import HILL_OPTIONS, setup
+from tmeasy_sym.errors import ParameterError, TMeasyError
+from tmeasy_sym.hill import hill_scenario
+
+#: Braking options of --set and the BrakingProblem fields they set.
+BRAKING_OPTIONS = {"v0": "v0", "slope_deg": "slope_deg", "braking_TBmax": "TBmax", "rate": "rate"}
+#: Hill outputs the sensitivity command reports, in this order.
+HILL_REPORT = (
+    "creep_velocity_mm_s",
+    "hold_force_N_at_90s",
+    "stop_position_m",
+    "oscillation_frequency_hz",
+    "stop_time_s",
+    "creep_distance_mm",
+    "linearized_frequency_hz",
+    "decay_rate_1_s",
+    "damping_ratio",
+)
+
+
+def _names(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise ParameterError("--wrt", text, "must name at least one parameter")
+    return names
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError("--values", text, "must be comma-separated numbers") from None
+    if not values or not all(math.isfinite(v) for v in values):
+        raise ParameterError("--values", text, "must be finite numbers, at least one")
+    return values
+
+
+def study_setup(args):
+    """(tire, car, hill scenario, braking options) from ``--tire`` and ``--set``."""
+    tire, car, options = setup(args, (*HILL_OPTIONS, *BRAKING_OPTIONS))
+    hill = {k: v for k, v in options.items() if k in HILL_OPTIONS}
+    braking = {BRAKING_OPTIONS[k]: v for k, v in options.items() if k in BRAKING_OPTIONS}
+    return tire, car, hill_scenario(**hill), braking
+
+
+def register_sensitivity(sub, common: argparse.ArgumentParser) -> None:
+    """Add ``tmeasy sensitivity``."""
+    p = sub.add_parser(
+        "sensitivity",
+        parents=[common],
+        help="derivatives of the hill outputs and the optimal stopping distance",
+    )
+    p.add_argument("--wrt", default="vN,cx", metavar="NAMES", help="parameters (default vN,cx)")
+    p.add_argument("--no-braking", action="store_true", help="skip the braking OCP")
+    p.set_defaults(func=run_sensitivity)
+
+
+def register_sweep(sub, common: argparse.ArgumentParser) -> None:
+    """Add ``tmeasy sweep``."""
+    p = sub.add_parser("sweep", parents=[common], help="sweep one tire or car value")
+    p.add_argument("--param", required=True, metavar="NAME")
+    p.add_argument("--values", required=True, metavar="V1,V2,...")
+    p.add_argument("--csv", metavar="FILE")
+    p.add_argument("--plot", metavar="FILE.png")
+    p.add_argument("--no-braking", action="store_true", help="skip the braking OCP")
+    p.set_defaults(func=run_sweep)
+
+
+def register_study(sub, common: argparse.ArgumentParser) -> None:
+    """Add ``tmeasy study``."""
+    p = sub.add_parser("study", parents=[common], help="the vN and cx study: figures and report")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--quick", action="store_true", help="fewer sweep points")
+    p.set_defaults(func=run_study)
+
+
+def run_sensitivity(args) -> dict:
+    """Hill and braking outputs with d/dp; ``{"hill": {...}, "braking": {...}}``."""
+    tire, car, scenario, braking_options = study_setup(args)
+    names = _names(args.wrt)
+    from .hill_sensitivity import hill_sensitivities
+
+    hill = hill_sensitivities(tire=tire, car=car, scenario=scenario, parameters=names)
+    summary = {"hill": {k: hill.outputs[k].as_dict() for k in HILL_REPORT}, "braking": {}}
+    if not args.no_braking:
+        summary["braking"] = _braking(tire, car, names, braking_options)
+    if not args.json:
+        _print_sensitivities(summary, names)
+    return summary
+
+
+def _braking(tire, car, names, options) -> dict:
+    try:
+        from .braking import braking_problem, braking_sensitivities
+
+        result = braking_sensitivities(
+            tire=tire, car=car, problem=braking_problem(**options), parameters=names
+        )
+    except (ImportError, TMeasyError) as err:  # the OCP is optional for the hill part
+        print(f"tmeasy sensitivity: braking skipped: {err}", file=sys.stderr)
+        return {"error": str(err)}
+    return {k: v.as_dict() for k, v in result.outputs.items()}
+
+
+def _print_sensitivities(summary: dict, names) -> None:
+    head = "".join(f"{'d/d' + n:>14s}" for n in names)
+    for part, outputs in summary.items():
+        if not outputs:
+            continue
+        print(f"{part}:")
+        if "error" in outputs:
+            print(f"  (not computed: {outputs['error']})")
+            continue
+        print(f"  {'output':28s} {'value':>14s}{head}")
+        for key, out in outputs.items():
+            row = "".join(f"{out[f'd_d{n}']:14.6g}" for n in names)
+            print(f"  {key:28s} {out['value']:14.6g}{row}")
+
+
+def run_sweep(args) -> dict:
+    """Sweep ``--param`` over ``--values``; returns the sweep's columns."""
+    tire, car, scenario, braking_options = study_setup(args)
+    values = _floats(args.values)
+    from .sweep import sweep
+
+    braking = None
+    if not args.no_braking:
+        from .report import braking_hook
+
+        braking, reason = braking_hook(braking_options)
+        if braking is None:
+            print(f"tmeasy sweep: braking skipped: {reason}", file=sys.stderr)
+    result = sweep(
+        args.param,
+        values,
+        tire=tire,
+        car=car,
+        scenario=scenario,
+        braking=braking,
+        progress=not args.json,
+    )
+    if args.csv:
+        result.write_csv(args.csv)
+    if args.plot:
+        from .plots import plot_sweep
+
+        plot_sweep(result, args.plot)
+    if not args.json:
+        _print_sweep(result)
+    return result.as_dict()
+
+
+def _print_sweep(result) -> None:
+    wanted = ("creep_mm_per_min", "oscillation_frequency_hz", "damping_ratio")
+    keys = [k for k in (*wanted, "stop_position_m", "stopping_distance_m") if k in result.columns]
+    print(f"{result.parameter:>12s}" + "".join(f"{k:>26s}" for k in keys))
+    for i, value in enumerate(result.values):
+        print(f"{value:12.5g}" + "".join(f"{result.columns[k][i]:26.6g}" for k in keys))
+
+
+def run_study(args) -> dict:
+    """Write the study's figures, tables and Markdown report to ``--out``."""
+    tire, car, scenario, braking_options = study_setup(args)
+    from .report import write_study
+
+    summary = write_study(
+        args.out,
+        tire=tire,
+        car=car,
+        scenario=scenario,
+        braking_options=braking_options,
+        quick=args.quick,
+        progress=not args.json,
+    )
+    if not args.json:
+        print(f"wrote {summary['report']}")
+    return summary

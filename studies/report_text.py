@@ -1,0 +1,207 @@
+"""The Markdown text of the study report, with the answers as numbers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Hill outputs whose elasticities the report tabulates.
+HILL_TABLE = (
+    "creep_velocity_mm_s",
+    "stop_position_m",
+    "oscillation_frequency_hz",
+    "linearized_frequency_hz",
+    "damping_ratio",
+    "hold_force_N_at_90s",
+)
+
+
+def _table(header, rows) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return [*lines, ""]
+
+
+def _g(x, digits: int = 4) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{x:.{digits}g}"
+
+
+def _e(x: float) -> str:
+    """An elasticity; below 1e-9 (integration noise of an exact zero) it is 0."""
+    return "0" if abs(x) < 1e-9 else f"{x:.3g}"
+
+
+def _creep_section(tire, sweep_vn, limit, hill) -> tuple[list[str], dict]:
+    c = sweep_vn.columns
+    rows = [
+        [
+            _g(v),
+            _g(c["creep_mm_per_min"][i]),
+            _g(c["predicted_creep_mm_per_min"][i]),
+            _g(c["standstill_time_constant_s"][i]),
+            _g(1.0 / c["decay_rate_1_s"][i], 3),
+        ]
+        for i, v in enumerate(sweep_vn.values)
+    ]
+    per_vn = float(np.median(c["creep_mm_per_min"] / sweep_vn.values))
+    creep = hill.outputs["creep_velocity_mm_s"]
+    answers = {
+        "creep_mm_per_min_at_paper_vN": 60.0 * creep.value,
+        "creep_elasticity_vN": creep.elasticities["vN"],
+        "creep_mm_per_min_per_m_s": per_vn,
+        "largest_vN_for_1mm_per_min_m_s": limit.vN,
+        "closed_form_vN_for_1mm_per_min_m_s": limit.closed_form_vN,
+    }
+    text = [
+        "## 1. Creep on the hill and vN",
+        "",
+        f"Held on the 15 degree hill, the car creeps downhill. At the paper's vN = "
+        f"{_g(tire.vN)} m/s it creeps **{_g(60 * creep.value)} mm per minute** "
+        f"({_g(creep.value)} mm/s, mean between 10 s and 90 s).",
+        "",
+        f"The creep is proportional to vN: its elasticity is "
+        f"{_g(creep.elasticities['vN'], 5)} (forward sensitivities), and the creep balance "
+        f"W = m g sin(alpha) = F(s*) gives a creep slip s* that does not depend on vN or cx, "
+        f"so creep = 60 * vN * s* = **{_g(per_vn)} mm/min per m/s of vN**. "
+        "Table (sweep, simulated against the creep balance):",
+        "",
+        *_table(
+            ["vN [m/s]", "creep [mm/min]", "creep balance [mm/min]", "Tx [s]", "1/decay [s]"],
+            rows,
+        ),
+        f"**The largest vN that keeps the creep under {_g(limit.limit_mm_per_min)} mm per "
+        f"minute is vN = {limit.vN:.4e} m/s** (Newton on the simulated creep with its "
+        f"forward-sensitivity derivative, {limit.iterations} iterations; the creep balance "
+        f"alone gives {limit.closed_form_vN:.4e} m/s). That is "
+        f"{_g(tire.vN / limit.vN, 3)} times smaller than the paper's vN.",
+        "",
+        "A small vN lengthens the stand-still time constant Tx = dx/cx + dF0/(vN cx) "
+        "(paper eq. 25) in proportion to 1/vN, but not the decay of the hold oscillation: "
+        "its decay time 1/(-Re lambda) stays near 0.6 s because the tire damping dx, "
+        "not the slip, damps the car's motion (the slip part of the decay rate is "
+        "1/(2 Tx*), see studies/analytic.py).",
+        "",
+    ]
+    return text, answers
+
+
+def _cx_section(sweep_cx, hill) -> tuple[list[str], dict]:
+    c = sweep_cx.columns
+    has_d = "stopping_distance_m" in c
+    rows = []
+    for i, v in enumerate(sweep_cx.values):
+        row = [
+            _g(v / 1e3),
+            _g(c["oscillation_frequency_hz"][i]),
+            _g(c["linearized_frequency_hz"][i]),
+        ]
+        row += [_g(c["sticking_frequency_hz"][i]), _g(c["damping_ratio"][i], 3)]
+        row += [_g(c["decay_rate_1_s"][i], 4)]
+        row += [_g(c["stopping_distance_m"][i], 6)] if has_d else []
+        rows.append(row)
+    header = ["cx [kN/m]", "f simulated [Hz]", "f linearized [Hz]", "sqrt(cx/m)/2pi [Hz]"]
+    header += ["damping ratio", "decay rate [1/s]"] + (["stopping distance [m]"] if has_d else [])
+    e = {k: hill.outputs[k].elasticities["cx"] for k in HILL_TABLE}
+    first, last = 0, len(sweep_cx.values) - 1
+    answers = {
+        "frequency_hz_at_cx_min": c["oscillation_frequency_hz"][first],
+        "frequency_hz_at_cx_max": c["oscillation_frequency_hz"][last],
+        "damping_ratio_at_cx_min": c["damping_ratio"][first],
+        "damping_ratio_at_cx_max": c["damping_ratio"][last],
+        "frequency_elasticity_cx": e["oscillation_frequency_hz"],
+        "damping_ratio_elasticity_cx": e["damping_ratio"],
+    }
+    if has_d:
+        answers["stopping_distance_m_at_cx_min"] = c["stopping_distance_m"][first]
+        answers["stopping_distance_m_at_cx_max"] = c["stopping_distance_m"][last]
+    text = [
+        "## 2. cx, the hold oscillation and optimal braking",
+        "",
+        f"From cx = {_g(sweep_cx.values[first] / 1e3)} to {_g(sweep_cx.values[last] / 1e3)} kN/m "
+        f"the hold oscillation's frequency rises from {_g(answers['frequency_hz_at_cx_min'])} to "
+        f"{_g(answers['frequency_hz_at_cx_max'])} Hz (elasticity "
+        f"{_g(e['oscillation_frequency_hz'], 3)} at the paper's cx, close to the 1/2 of "
+        f"sqrt(cx/m)), and its damping ratio falls from "
+        f"{_g(answers['damping_ratio_at_cx_min'], 3)} to "
+        f"{_g(answers['damping_ratio_at_cx_max'], 3)} "
+        f"(elasticity {_g(e['damping_ratio'], 3)}): the decay rate -Re lambda, set mostly by "
+        "dx/(2 m), hardly changes, so a stiffer tire rings more periods before it settles. "
+        "The simulated frequency (from the Fx crossings) is a few per cent above the "
+        "linearized one: the first, large swings of the patch are stiffer than the creep state.",
+        "",
+        *_table(header, rows),
+    ]
+    if has_d:
+        text += [
+            f"The optimal stopping distance from the braking OCP changes from "
+            f"{_g(answers['stopping_distance_m_at_cx_min'], 6)} m to "
+            f"{_g(answers['stopping_distance_m_at_cx_max'], 6)} m over this range.",
+            "",
+        ]
+    return text, answers
+
+
+def _ranking_section(ranking, braking_error, braking_options) -> tuple[list[str], dict]:
+    if ranking is None:
+        return [
+            "## 3. Parameters ranked by the elasticity of the optimal stopping distance",
+            "",
+            f"Not computed: the braking OCP was not usable ({braking_error}).",
+            "",
+        ], {}
+    out = ranking.outputs["stopping_distance_m"]
+    order = sorted(out.elasticities, key=lambda n: -abs(out.elasticities[n]))
+    rows = [
+        [n, _g(ranking.parameters[n]), f"{out.derivatives[n]:.4e}", f"{out.elasticities[n]:.4e}"]
+        for n in order
+    ]
+    v0 = braking_options.get("v0", 20.0)
+    text = [
+        "## 3. Parameters ranked by the elasticity of the optimal stopping distance",
+        "",
+        f"Minimum-distance braking from {_g(v0)} m/s (ocp package): optimal stopping "
+        f"distance **{_g(out.value, 6)} m**. Elasticities (p/d)(dd/dp) from the post-optimal "
+        f"sensitivity of the NLP ({ranking.method}):",
+        "",
+        *_table(["parameter", "value", "d(distance)/dp", "elasticity"], rows),
+    ]
+    top = {f"braking_elasticity_{n}": out.elasticities[n] for n in order[:5]}
+    return text, {"stopping_distance_m": out.value, "braking_ranking": order, **top}
+
+
+def _hill_section(hill) -> list[str]:
+    names = sorted(
+        hill.parameters, key=lambda n: -abs(hill.outputs["stop_position_m"].elasticities[n])
+    )
+    rows = [
+        [n, *(_e(hill.outputs[k].elasticities[n]) for k in HILL_TABLE)]
+        for n in names
+        if any(abs(hill.outputs[k].elasticities[n]) > 1e-9 for k in HILL_TABLE)
+    ]
+    return [
+        "## 4. Elasticities of the hill outputs at the paper's values",
+        "",
+        "IDAS forward sensitivities through the chained phase integrators (event times by "
+        "the implicit function theorem); parameters with no effect are left out.",
+        "",
+        *_table(["parameter", *HILL_TABLE], rows),
+    ]
+
+
+def markdown(*, tire, car, hill, sweeps, limit, ranking, braking_error, braking_options):
+    """The report's Markdown text and the answers as a flat dict of numbers."""
+    creep_text, creep = _creep_section(tire, sweeps["vN"], limit, hill)
+    cx_text, cx = _cx_section(sweeps["cx"], hill)
+    rank_text, rank = _ranking_section(ranking, braking_error, braking_options)
+    head = [
+        "# How vN and cx shape holding, creep and optimal braking",
+        "",
+        f"Tire `{tire.name}`, quarter car m = {_g(car.m)} kg; the paper's Fig. 5 maneuver on "
+        "the 15 degree hill (tmeasy_sym.hill) and minimum-distance braking (ocp). Figures: "
+        "`sweep_vN.png`, `sweep_cx.png`; tables: `sweep_*.csv`, `sweep_*.json`, "
+        "`sensitivities_*.json`. Written by `tmeasy study`.",
+        "",
+    ]
+    text = [*head, *creep_text, *cx_text, *rank_text, *_hill_section(hill)]
+    return "\n".join(text), {**creep, **cx, **rank}
