@@ -76,6 +76,13 @@ def stop_index(result: SimulationResult) -> int:
     return int(candidates[0])
 
 
+def stop_time(result: SimulationResult) -> float:
+    """Time [s] of the stop: v = 0, linearly interpolated on the output grid."""
+    i = stop_index(result)
+    t, v = result.t, result.outputs["v [m/s]"]
+    return float(t[i - 1] - v[i - 1] * (t[i] - t[i - 1]) / (v[i] - v[i - 1]))
+
+
 def _phase_start(result: SimulationResult, label: str) -> float:
     start = 0.0
     for phase in result.scenario.phases:
@@ -117,12 +124,13 @@ def hill_summary(result: SimulationResult, car: QuarterCarParameters) -> dict[st
     ``position_m_at_90s``, ``creep_velocity_mm_s`` (mean between 10 s and
     90 s, positive downhill), ``velocity_m_s_at_100s``,
     ``integration_wall_time_s``; plus ``downhill_force_N`` = m*g*sin(alpha).
+    The stop is where v crosses zero after the brake onset, interpolated.
     """
-    i = stop_index(result)
+    t_stop = stop_time(result)
     x10, x90 = result.at("x [m]", 10.0), result.at("x [m]", 90.0)
     return {
-        "stop_time_s": float(result.t[i]),
-        "stop_position_m": float(result.outputs["x [m]"][i]),
+        "stop_time_s": t_stop,
+        "stop_position_m": result.at("x [m]", t_stop),
         "oscillation_frequency_hz": oscillation_frequency(result),
         "hold_force_N_at_10s": result.at("Fx [N]", 10.0),
         "hold_force_N_at_90s": result.at("Fx [N]", 90.0),
