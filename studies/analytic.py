@@ -76,7 +76,8 @@ def creep_slip(dF0: float, FM: float, sM: float, W: float) -> float:
         raise ParameterError("downhill force", W, f"must lie in (0, FM = {FM:g}) N for creep")
     k = dF0 * sM / FM
     b = W * (k - 2.0) - dF0 * sM
-    sigma = (-b - math.sqrt(b * b - 4.0 * W * W)) / (2.0 * W)
+    # The smaller root as c/q (no cancellation for small W): sigma*sigma' = 1.
+    sigma = 2.0 * W / (-b + math.sqrt(b * b - 4.0 * W * W))
     return sigma * sM
 
 

@@ -1,0 +1,79 @@
+"""The studies' commands end to end: sensitivity, sweep (small) and the sweep's files."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from tmeasy_sym.cli import main
+
+HILL_KEYS = {
+    "creep_velocity_mm_s",
+    "hold_force_N_at_90s",
+    "stop_position_m",
+    "oscillation_frequency_hz",
+}
+
+
+def run_json(capsys, *argv):
+    assert main([*argv, "--json"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1
+    return json.loads(out)
+
+
+def test_sensitivity_json_hill_part(capsys):
+    summary = run_json(capsys, "sensitivity", "--no-braking")
+    assert set(summary) == {"hill", "braking"}
+    assert HILL_KEYS <= set(summary["hill"])
+    for out in summary["hill"].values():
+        assert {"value", "d_dvN", "d_dcx"} <= set(out)
+    creep = summary["hill"]["creep_velocity_mm_s"]
+    assert creep["value"] == pytest.approx(0.581, abs=2e-3)
+    # creep = vN * s*: the elasticity in vN is 1 (to the fading oscillation at 10 s).
+    assert creep["elasticity_vN"] == pytest.approx(1.0, abs=1e-3)
+    assert summary["hill"]["oscillation_frequency_hz"]["elasticity_cx"] == pytest.approx(
+        0.5, abs=0.05
+    )
+
+
+def test_sensitivity_by_name_with_overrides(capsys):
+    summary = run_json(capsys, "sensitivity", "--no-braking", "--wrt", "m,dx", "--set", "vN=0.01")
+    creep = summary["hill"]["creep_velocity_mm_s"]
+    assert set(creep) >= {"d_dm", "d_ddx"} and "d_dvN" not in creep
+    assert creep["value"] == pytest.approx(0.1162, rel=2e-3)
+    assert summary["hill"]["hold_force_N_at_90s"]["elasticity_m"] == pytest.approx(1.0)
+
+
+def test_sensitivity_refuses_an_unknown_parameter(capsys):
+    assert main(["sensitivity", "--no-braking", "--wrt", "vN,bogus"]) == 2
+    assert "bogus" in capsys.readouterr().err
+
+
+def test_small_sweep_end_to_end(capsys, tmp_path):
+    table, figure = tmp_path / "sweep.csv", tmp_path / "sweep.png"
+    summary = run_json(
+        capsys,
+        "sweep",
+        "--param",
+        "cx",
+        "--values",
+        "100000,300000",
+        "--no-braking",
+        "--csv",
+        str(table),
+        "--plot",
+        str(figure),
+    )
+    columns = summary["columns"]
+    assert summary["values"] == [100000.0, 300000.0]
+    f, stick = columns["oscillation_frequency_hz"], columns["sticking_frequency_hz"]
+    assert f[1] > f[0] and all(a < b for a, b in zip(f, stick, strict=True))
+    assert columns["linearized_frequency_hz"] == pytest.approx(columns["predicted_frequency_hz"])
+    with table.open() as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0][0] == "cx" and "creep_mm_per_min [mm/min]" in rows[0]
+    assert len(rows) == 3
+    assert figure.stat().st_size > 30_000
