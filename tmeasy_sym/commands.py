@@ -25,6 +25,8 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     hill = sub.add_parser("hill", parents=[common], help="the paper's Fig. 5 maneuver")
     hill.add_argument("--plot", metavar="FILE.png")
     hill.add_argument("--csv", metavar="FILE.csv")
+    hill.add_argument("--vertical", action="store_true", help="quarter car with vertical dynamics")
+    hill.add_argument("--road", metavar="SPEC", help="road of the vertical car (implies it)")
     hill.set_defaults(func=run_hill)
     forces = sub.add_parser("forces", parents=[common], help="steady-state tire forces")
     forces.add_argument("--sx", type=float, required=True, help="longitudinal slip [-]")
@@ -49,6 +51,10 @@ def setup(args, scenario_names=()):
 
 def run_hill(args) -> dict:
     """Simulate the hill maneuver; print or return its summary."""
+    if args.vertical or args.road:
+        from .road_cli import run_vertical_hill
+
+        return run_vertical_hill(args)
     tire, car, options = setup(args, HILL_OPTIONS)
     result = simulate(hill_scenario(**options), tire=tire, car=car)
     summary = hill_summary(result, car)
