@@ -23,6 +23,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from table import print_table
 
 from tmeasy_sym.codegen import build, codegen_functions, external_functions, generate, run_driver
 from tmeasy_sym.codegen_c import BENCH_STATE, BENCH_TORQUES
@@ -131,22 +132,6 @@ def run(quick: bool = False) -> list[dict]:
         built = build(generate(directory, tire=tire, car=car, scenario=scenario))
         return evaluation_rows(built, tire, car, scenario.alpha, quick) + real_time_rows(
             built, tire, car, quick
-        )
-
-
-def print_table(rows: list[dict]) -> None:
-    """Print rows as a fixed-width table."""
-    print(
-        f"{'benchmark':46s} {'value':>10s} {'unit':4s} {'VM base':>10s} {'ratio':>8s}"
-        f"  {'target':10s} met"
-    )
-    for r in rows:
-        base = "" if r["baseline"] is None else f"{r['baseline']:.4g}"
-        ratio = "" if r["ratio"] is None else f"{r['ratio']:.1f}x"
-        met = "" if r["met"] is None else ("yes" if r["met"] else "NO")
-        print(
-            f"{r['benchmark']:46s} {r['value']:10.4g} {r['unit']:4s} {base:>10s} {ratio:>8s}"
-            f"  {r['target'] or '':10s} {met}"
         )
 
 

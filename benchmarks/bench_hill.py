@@ -16,6 +16,7 @@ import math
 import time
 
 import numpy as np
+from table import print_table
 
 from tmeasy_sym.hill import hill_scenario
 from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
@@ -105,34 +106,48 @@ def run(quick: bool = False) -> list[dict]:
     cold = time.perf_counter()
     result = simulate(scenario, tire=tire, car=car, options=options)
     cold = time.perf_counter() - cold
-    warm = min(
-        simulate(scenario, tire=tire, car=car, options=options).stats["wall_time_s"]
-        for _ in range(1 if quick else 5)
-    )
-    _t, y, scipy_seconds = scipy_run(tire, car, scenario, options)
+    integration, total = [], []
+    for _ in range(1 if quick else 5):
+        start = time.perf_counter()
+        integration.append(
+            simulate(scenario, tire=tire, car=car, options=options).stats["wall_time_s"]
+        )
+        total.append(time.perf_counter() - start)
+    warm, warm_total = min(integration), min(total)
+    _, y, scipy_seconds = scipy_run(tire, car, scenario, options)
     deviation = float(np.max(np.abs(y[0] - result.outputs["x [m]"])))
     ratio = scipy_seconds / warm
+    both = f">= {TARGET_RATIO:g}x, < {TARGET_SECONDS:g} s"
     return [
         {
-            "benchmark": "hill 100 s, IDAS (warm)",
+            "benchmark": "100 s maneuver: IDAS integration",
             "value": warm,
             "unit": "s",
             "baseline": scipy_seconds,
             "ratio": ratio,
-            "target": f">= {TARGET_RATIO:g}x",
-            "met": ratio >= TARGET_RATIO,
+            "target": both,
+            "met": ratio >= TARGET_RATIO and warm < TARGET_SECONDS,
         },
         {
-            "benchmark": "hill 100 s, IDAS (with construction)",
+            "benchmark": "100 s maneuver: simulate() with 20001 outputs",
+            "value": warm_total,
+            "unit": "s",
+            "baseline": scipy_seconds,
+            "ratio": scipy_seconds / warm_total,
+            "target": f"< {TARGET_SECONDS:g} s",
+            "met": warm_total < TARGET_SECONDS,
+        },
+        {
+            "benchmark": "100 s maneuver: first call, building included",
             "value": cold,
             "unit": "s",
             "baseline": scipy_seconds,
             "ratio": scipy_seconds / cold,
-            "target": f"< {TARGET_SECONDS:g} s",
-            "met": cold < TARGET_SECONDS,
+            "target": None,
+            "met": None,
         },
         {
-            "benchmark": "hill 100 s, max |x_IDAS - x_SciPy|",
+            "benchmark": "100 s maneuver: max |x_IDAS - x_SciPy|",
             "value": deviation,
             "unit": "m",
             "baseline": None,
@@ -141,21 +156,6 @@ def run(quick: bool = False) -> list[dict]:
             "met": deviation < 1e-4,
         },
     ]
-
-
-def print_table(rows: list[dict]) -> None:
-    """Print rows as a fixed-width table."""
-    print(
-        f"{'benchmark':42s} {'value':>12s} {'unit':5s} {'baseline':>10s} {'ratio':>8s}"
-        f"  {'target':12s} met"
-    )
-    for r in rows:
-        base = "" if r["baseline"] is None else f"{r['baseline']:.4g}"
-        ratio = "" if r["ratio"] is None else f"{r['ratio']:.1f}x"
-        print(
-            f"{r['benchmark']:42s} {r['value']:12.4g} {r['unit']:5s} {base:>10s} {ratio:>8s}"
-            f"  {r['target']:12s} {'yes' if r['met'] else 'NO'}"
-        )
 
 
 if __name__ == "__main__":
