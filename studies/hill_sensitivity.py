@@ -103,13 +103,7 @@ def hill_sensitivities(
     values, derivatives = hill_outputs(S, dS, events)
     units = dict(OUTPUT_UNITS)
     if linearized:
-        hold = hold_phase(scenario)
-        lin_values, lin_derivatives = linearized_hold(
-            tire, car, alpha_deg=scenario.alpha_deg, TBmax=hold.TBmax, parameters=parameters
-        )
-        values.update(lin_values)
-        derivatives.update(lin_derivatives)
-        units.update(LINEAR_UNITS)
+        _add_linearized(tire, car, scenario, parameters, values, derivatives, units)
     P = dict(zip(model_names(tire), model_vector(tire, car), strict=True))
     chosen = {n: float(P[n]) for n in parameters}
     outputs = {
@@ -130,6 +124,20 @@ def hill_sensitivities(
         method="IDAS forward sensitivities; event times by the implicit function theorem",
         stats=stats,
     )
+
+
+def _add_linearized(tire, car, scenario, parameters, values, derivatives, units) -> None:
+    """Add the linearized hold's outputs (:mod:`studies.linear`) to the dicts."""
+    lin_values, lin_derivatives = linearized_hold(
+        tire,
+        car,
+        alpha_deg=scenario.alpha_deg,
+        TBmax=hold_phase(scenario).TBmax,
+        parameters=parameters,
+    )
+    values.update(lin_values)
+    derivatives.update(lin_derivatives)
+    units.update(LINEAR_UNITS)
 
 
 def hold_phase(scenario: Scenario):

@@ -138,7 +138,7 @@ def sweep(
         The hill maneuver (default :func:`tmeasy_sym.hill.hill_scenario`).
     braking : callable, optional
         ``braking(points, parameter, progress) -> (distances, derivatives)``
-        (:func:`studies.braking.braking_sweep`); None skips braking.
+        (:func:`studies.braking_sweep.braking_sweep`); None skips braking.
     options : SensitivityOptions, optional
     progress : bool
         tqdm progress bars.
@@ -151,20 +151,11 @@ def sweep(
     hill = hill_batch(
         points, scenario=scenario, parameters=(parameter,), options=options, progress=progress
     )
-    rows = []
     TBmax = hold_phase(scenario).TBmax
-    for (t, c), point in zip(points, hill, strict=True):
-        row = {
-            **point.values,
-            **{f"d_{k}_d{parameter}": v[0] for k, v in point.derivatives.items()},
-        }
-        lin, _ = linearized_hold(
-            t, c, alpha_deg=scenario.alpha_deg, TBmax=TBmax, parameters=(parameter,)
-        )
-        row.update(lin)
-        row["creep_mm_per_min"] = 60.0 * point.values["creep_velocity_mm_s"]
-        row.update(_predictions(t, c, scenario.alpha_deg))
-        rows.append(row)
+    rows = [
+        _row(t, c, point, parameter, scenario.alpha_deg, TBmax)
+        for (t, c), point in zip(points, hill, strict=True)
+    ]
     units = {**OUTPUT_UNITS, **LINEAR_UNITS, "creep_mm_per_min": "mm/min", **PREDICTION_UNITS}
     unit = _unit(tire, car, parameter)
     for k in OUTPUT_UNITS:
@@ -177,6 +168,19 @@ def sweep(
         units["stopping_distance_m"] = "m"
         units[f"d_stopping_distance_m_d{parameter}"] = f"m/({unit})"
     return SweepResult(parameter=parameter, values=values, columns=columns, units=units)
+
+
+def _row(tire, car, point, parameter, alpha_deg, TBmax) -> dict[str, float]:
+    """One sweep row: hill outputs, their derivatives, linearized hold, closed forms."""
+    row = {
+        **point.values,
+        **{f"d_{k}_d{parameter}": v[0] for k, v in point.derivatives.items()},
+    }
+    lin, _ = linearized_hold(tire, car, alpha_deg=alpha_deg, TBmax=TBmax, parameters=(parameter,))
+    row.update(lin)
+    row["creep_mm_per_min"] = 60.0 * point.values["creep_velocity_mm_s"]
+    row.update(_predictions(tire, car, alpha_deg))
+    return row
 
 
 def _unit(tire, car, name: str) -> str:
