@@ -9,6 +9,7 @@ with dt = T*dtau, so the phase duration T is a parameter too.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
@@ -20,7 +21,7 @@ from .functions import car_vector, quarter_car_function, tire_vector
 from .parameters import QuarterCarParameters, TireParameters
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
-from .vehicle import STATES, CarValues, car_parameter_names, quarter_car_rhs
+from .vehicle import STATES, CarValues, quarter_car_rhs
 
 #: Layout of the integrator parameter vector ahead of the tire and car values.
 PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
@@ -39,47 +40,68 @@ def structure_key(tire: TireParameters) -> tuple:
     )
 
 
-def phase_dae(tire: TireParameters) -> dict:
-    """The quarter car as an IDAS problem on normalized phase time.
+def car_phase_dae(F: ca.Function) -> dict:
+    """A car model as an IDAS problem on normalized phase time.
 
-    Returns the DAE dict (``x``, ``p``, ``ode``) with
-    ``p = (TD0, TD1, TBmax0, TBmax1, T, alpha, p_tire, p_car)``.
+    ``F`` is a car Function ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)``
+    (the rigid quarter car, the vertical one, ...).  The DAE dict has
+    ``p = (TD0, TD1, TBmax0, TBmax1, T, alpha, p_tire, p_car)``; TD and TBmax
+    are linear in the normalized time tau, and the phase duration T scales
+    the right-hand side.
     """
-    state = ca.MX.sym("state", 4)
+    state = ca.MX.sym("state", F.size1_in(0))
     tau = ca.MX.sym("tau")
     phase = ca.MX.sym("phase", len(PHASE_PARAMETERS))
-    p_tire = ca.MX.sym("p_tire", len(model_parameter_names(tire)))
-    p_car = ca.MX.sym("p_car", len(car_parameter_names()))
+    p_tire, p_car = ca.MX.sym("p_tire", F.size1_in(4)), ca.MX.sym("p_car", F.size1_in(5))
     TD = phase[0] + (phase[1] - phase[0]) * tau
     TBmax = phase[2] + (phase[3] - phase[2]) * tau
-    rhs = quarter_car_function(tire, "SX")
-    ode = rhs(state, TD, TBmax, phase[5], p_tire, p_car)[0]
+    ode = F(state, TD, TBmax, phase[5], p_tire, p_car)[0]
     return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": phase[4] * ode}
 
 
+def phase_dae(tire: TireParameters) -> dict:
+    """The rigid quarter car as an IDAS problem on normalized phase time
+    (:func:`car_phase_dae` of :func:`quarter_car_function`)."""
+    return car_phase_dae(_car_function(*_representative(tire)))
+
+
 @lru_cache(maxsize=64)
-def _integrator(tire: TireParameters, key: tuple, n: int, options: IntegratorOptions):
+def car_phase_integrator(
+    F: ca.Function, n: int, options: IntegratorOptions, max_tau: float | None = None
+) -> ca.Function:
+    """IDAS integrator of one phase of the car ``F`` with ``n`` output intervals.
+
+    ``max_tau`` limits the step in normalized time (None: no limit).  Cached,
+    so a Function built once per model structure gives one integrator per grid.
+    """
     grid = np.linspace(0.0, 1.0, n + 1)[1:]
     opts = {
         "reltol": options.reltol,
         "abstol": options.abstol,
         "max_num_steps": options.max_num_steps,
     }
-    return ca.integrator(f"phase_{n}", "idas", phase_dae(tire), 0.0, grid, opts)
+    if max_tau is not None:
+        opts["max_step_size"] = max_tau
+    return ca.integrator(f"{F.name()}_phase_{n}", "idas", car_phase_dae(F), 0.0, grid, opts)
 
 
 def phase_integrator(tire: TireParameters, n: int, options: IntegratorOptions) -> ca.Function:
-    """IDAS integrator of one phase with ``n`` output intervals (cached)."""
-    key = structure_key(tire)
-    return _integrator(_representative(key, tire), key, n, options)
+    """IDAS integrator of one phase of the rigid quarter car (cached)."""
+    return car_phase_integrator(_car_function(*_representative(tire)), n, options)
 
 
 _REPRESENTATIVES: dict[tuple, TireParameters] = {}
 
 
-def _representative(key: tuple, tire: TireParameters) -> TireParameters:
-    # The cache is keyed by structure; the first tire of a structure builds it.
-    return _REPRESENTATIVES.setdefault(key, tire)
+def _representative(tire: TireParameters) -> tuple[TireParameters, tuple]:
+    # Functions are cached by structure; the first tire of a structure builds them.
+    key = structure_key(tire)
+    return _REPRESENTATIVES.setdefault(key, tire), key
+
+
+@lru_cache(maxsize=32)
+def _car_function(tire: TireParameters, key: tuple) -> ca.Function:
+    return quarter_car_function(tire, "SX")
 
 
 def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
@@ -91,6 +113,72 @@ def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
 def intervals(scenario: Scenario) -> list[int]:
     """Number of output intervals of each phase."""
     return [max(1, round(p.duration / scenario.output_step)) for p in scenario.phases]
+
+
+@dataclass(frozen=True, slots=True)
+class PhaseRun:
+    """Raw result of :func:`integrate_phases`: grid, states, inputs, statistics."""
+
+    t: np.ndarray
+    X: np.ndarray
+    U: np.ndarray
+    stats: list
+    wall_time_s: float
+    success: bool
+    message: str
+
+
+def integrate_phases(
+    F: ca.Function,
+    scenario: Scenario,
+    x0: np.ndarray,
+    p_tire: np.ndarray,
+    p_car: np.ndarray,
+    options: IntegratorOptions,
+    max_step: float | None = None,
+) -> PhaseRun:
+    """Integrate the car ``F`` phase after phase with IDAS; stops at the first failure.
+
+    Parameters
+    ----------
+    F : car Function ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)``
+    scenario : Scenario
+    x0 : initial state
+    p_tire, p_car : parameter vectors
+    options : IntegratorOptions
+    max_step : largest IDAS step [s], or None
+
+    Returns
+    -------
+    PhaseRun: the output grid t, states X (n_state x N), inputs U = (TD, TBmax)
+    (2 x N), per-phase step statistics, wall time, success and message.
+    """
+    p_model = np.concatenate([p_tire, p_car])
+    x = np.asarray(x0, dtype=float)
+    times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
+    t0, success, message = 0.0, True, "integration finished"
+    start = time.perf_counter()
+    for k, n in enumerate(intervals(scenario)):
+        phase, pp = scenario.phases[k], phase_parameters(scenario, k)
+        max_tau = None if max_step is None else max_step / phase.duration
+        integrator = car_phase_integrator(F, n, options, max_tau)
+        try:
+            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+        except RuntimeError as err:
+            success = False
+            message = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}"
+            break
+        stats.append({"phase": phase.label, **_step_stats(integrator)})
+        tau = np.linspace(0.0, 1.0, n + 1)
+        times.append(t0 + phase.duration * tau[1:])
+        states.append(xf)
+        inputs.append(np.vstack([pp[0] + (pp[1] - pp[0]) * tau, pp[2] + (pp[3] - pp[2]) * tau]))
+        x, t0 = xf[:, -1], t0 + phase.duration
+    wall = time.perf_counter() - start
+    # Inputs at each grid point: the first phase's start value at t = 0, else the value
+    # the phase that ends at that point had there (the next phase starts from it).
+    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
+    return PhaseRun(np.concatenate(times), np.hstack(states), U, stats, wall, success, message)
 
 
 def simulate(
@@ -116,34 +204,22 @@ def simulate(
     -------
     SimulationResult with the output grid, states and named outputs.
     """
-    options = options or IntegratorOptions()
-    p_model = np.concatenate([tire_vector(tire), car_vector(car)])
-    x = np.array(scenario.initial_state(), dtype=float)
-    times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
-    t0, success, message = 0.0, True, "integration finished"
-    start = time.perf_counter()
-    for k, n in enumerate(intervals(scenario)):
-        phase = scenario.phases[k]
-        pp = phase_parameters(scenario, k)
-        integrator = phase_integrator(tire, n, options)
-        try:
-            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
-        except RuntimeError as err:
-            success, message = (
-                False,
-                f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}",
-            )
-            break
-        stats.append({"phase": phase.label, **_step_stats(integrator)})
-        tau = np.linspace(0.0, 1.0, n + 1)
-        times.append(t0 + phase.duration * tau[1:])
-        states.append(xf)
-        inputs.append(np.vstack([pp[0] + (pp[1] - pp[0]) * tau, pp[2] + (pp[3] - pp[2]) * tau]))
-        x, t0 = xf[:, -1], t0 + phase.duration
-    wall = time.perf_counter() - start
-    if not success and throw:
-        raise SimulationError(message)
-    return _assemble(tire, car, scenario, times, states, inputs, stats, wall, success, message)
+    F = _car_function(*_representative(tire))
+    x0 = np.array(scenario.initial_state(), dtype=float)
+    run = integrate_phases(
+        F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
+    )
+    if not run.success and throw:
+        raise SimulationError(run.message)
+    return SimulationResult(
+        t=run.t,
+        states={name: run.X[i] for i, name in enumerate(STATES)},
+        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U),
+        stats={"phases": run.stats, "wall_time_s": run.wall_time_s},
+        success=run.success,
+        message=run.message,
+        scenario=scenario,
+    )
 
 
 def _step_stats(integrator: ca.Function) -> dict:
@@ -151,29 +227,9 @@ def _step_stats(integrator: ca.Function) -> dict:
     return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
 
 
-def _assemble(tire, car, scenario, times, states, inputs, stats, wall, success, message):
-    t = np.concatenate(times)
-    X = np.hstack(states)
-    # Inputs at each grid point: the phase's start value at t = 0, else the value the
-    # phase that ends at that point had there (the next phase starts from it).
-    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
-    outputs = evaluate_outputs(tire, car, scenario.alpha, X, U)
-    return SimulationResult(
-        t=t,
-        states={name: X[i] for i, name in enumerate(STATES)},
-        outputs=outputs,
-        stats={"phases": stats, "wall_time_s": wall},
-        success=success,
-        message=message,
-        scenario=scenario,
-    )
-
-
 def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
-    F = _mapped_outputs(
-        _representative(structure_key(tire), tire), structure_key(tire), X.shape[1]
-    )
+    F = _mapped_outputs(*_representative(tire), X.shape[1])
     ode, Fx, TB, sxN, Fz, rOmega = (
         np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
     )

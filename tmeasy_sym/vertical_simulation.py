@@ -1,7 +1,7 @@
 """IDAS integration of the vertical quarter car over a phased scenario and a road.
 
-The same scheme as :mod:`tmeasy_sym.simulation` (whose phase layout,
-output grid and result type it reuses): one integrator per road, tire
+The phase engine of :mod:`tmeasy_sym.simulation` (phase layout, output
+grid, integrator cache and result type): one integrator per road, tire
 structure, contact options and grid length, every number of the tire, the
 car, the torques, the phase duration and the slope a parameter, each phase on
 the normalized time tau in [0, 1].  The road is structure: its values are
@@ -15,7 +15,6 @@ wheel at rest vertically, found by Newton's method); with
 from __future__ import annotations
 
 import math
-import time
 from functools import lru_cache
 
 import casadi as ca
@@ -30,7 +29,7 @@ from .parameters import TireParameters
 from .results import SimulationResult
 from .road import Plane, Road
 from .scenario import IntegratorOptions, Scenario
-from .simulation import PHASE_PARAMETERS, intervals, phase_parameters, structure_key
+from .simulation import integrate_phases, structure_key
 from .vertical_car import (
     VERTICAL_STATES,
     VerticalCarParameters,
@@ -83,32 +82,6 @@ def _car_function(road, tire, key, contact, eps_Fz):
         [out[n] for n in FUNCTION_OUTPUTS],
         FUNCTION_INPUTS,
         FUNCTION_OUTPUTS,
-    )
-
-
-def _phase_dae(F: ca.Function, n_tire: int, n_car: int) -> dict:
-    state = ca.MX.sym("state", len(VERTICAL_STATES))
-    tau = ca.MX.sym("tau")
-    phase = ca.MX.sym("phase", len(PHASE_PARAMETERS))
-    p_tire, p_car = ca.MX.sym("p_tire", n_tire), ca.MX.sym("p_car", n_car)
-    TD = phase[0] + (phase[1] - phase[0]) * tau
-    TBmax = phase[2] + (phase[3] - phase[2]) * tau
-    ode = F(state, TD, TBmax, phase[5], p_tire, p_car)[0]
-    return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": phase[4] * ode}
-
-
-@lru_cache(maxsize=32)
-def _integrator(F, n_tire: int, n_car: int, n: int, options: IntegratorOptions, max_tau):
-    grid = np.linspace(0.0, 1.0, n + 1)[1:]
-    opts = {
-        "reltol": options.reltol,
-        "abstol": options.abstol,
-        "max_num_steps": options.max_num_steps,
-    }
-    if max_tau is not None:
-        opts["max_step_size"] = max_tau
-    return ca.integrator(
-        f"vertical_phase_{n}", "idas", _phase_dae(F, n_tire, n_car), 0.0, grid, opts
     )
 
 
@@ -215,21 +188,16 @@ def simulate_vertical(
     F = vertical_car_function(road, tire, contact, eps_Fz)
     p_tire, p_car = tire_vector(tire), car_vector(car)
     x0 = initial_state(F, scenario, road, tire, car, rolling_start=rolling_start)
-    start = time.perf_counter()
-    run = _integrate_phases(F, scenario, x0, p_tire, p_car, options, max_step)
-    wall = time.perf_counter() - start
-    if not run["success"] and throw:
-        raise SimulationError(run["message"])
-    t, X = np.concatenate(run["times"]), np.hstack(run["states"])
-    inputs = run["inputs"]
-    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
+    run = integrate_phases(F, scenario, x0, p_tire, p_car, options, max_step)
+    if not run.success and throw:
+        raise SimulationError(run.message)
     return SimulationResult(
-        t=t,
-        states={name: X[i] for i, name in enumerate(VERTICAL_STATES)},
-        outputs=vertical_outputs(F, scenario.alpha, X, U, p_tire, p_car),
-        stats={"phases": run["stats"], "wall_time_s": wall, "road": repr(road)},
-        success=run["success"],
-        message=run["message"],
+        t=run.t,
+        states={name: run.X[i] for i, name in enumerate(VERTICAL_STATES)},
+        outputs=vertical_outputs(F, scenario.alpha, run.X, run.U, p_tire, p_car),
+        stats={"phases": run.stats, "wall_time_s": run.wall_time_s, "road": repr(road)},
+        success=run.success,
+        message=run.message,
         scenario=scenario,
     )
 
@@ -240,35 +208,6 @@ def _max_step(road: Road, max_step):
     if max_step is not None and not (isinstance(max_step, (int, float)) and max_step > 0):
         raise ParameterError("max_step", max_step, "must be > 0 s, None or 'auto'")
     return max_step
-
-
-def _integrate_phases(F, scenario, x, p_tire, p_car, options, max_step) -> dict:
-    """Phase after phase with IDAS; stops at the first failure."""
-    p_model = np.concatenate([p_tire, p_car])
-    run = {"times": [np.zeros(1)], "states": [x[:, None]], "inputs": [], "stats": [],
-           "success": True, "message": "integration finished"}  # fmt: skip
-    t0 = 0.0
-    for k, n in enumerate(intervals(scenario)):
-        phase, pp = scenario.phases[k], phase_parameters(scenario, k)
-        max_tau = None if max_step is None else max_step / phase.duration
-        integrator = _integrator(F, p_tire.size, p_car.size, n, options, max_tau)
-        try:
-            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
-        except RuntimeError as err:
-            run["success"] = False
-            run["message"] = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}"
-            break
-        s = integrator.stats()
-        run["stats"].append({"phase": phase.label, "nsteps": int(s["nsteps"]),
-                             "netfails": int(s["netfails"])})  # fmt: skip
-        tau = np.linspace(0.0, 1.0, n + 1)
-        run["times"].append(t0 + phase.duration * tau[1:])
-        run["states"].append(xf)
-        run["inputs"].append(
-            np.vstack([pp[0] + (pp[1] - pp[0]) * tau, pp[2] + (pp[3] - pp[2]) * tau])
-        )
-        x, t0 = xf[:, -1], t0 + phase.duration
-    return run
 
 
 def vertical_outputs(F: ca.Function, alpha, X: np.ndarray, U: np.ndarray, p_tire, p_car) -> dict:
