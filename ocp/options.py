@@ -1,0 +1,166 @@
+"""Options of the braking OCP: transcription and solver, separate frozen objects.
+
+The problem itself (v0, slope, TBmax, rate limit) is
+:class:`ocp.problem.BrakingProblem`; tire and car are tmeasy_sym's parameter
+sets.  Everything that changes the NLP's *structure* lives here (and in the
+tire's structure, the rate limit's presence): a solver is built once per
+(tire structure, rate limit on/off, TranscriptionOptions, SolverOptions) and
+re-solved for any values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from tmeasy_sym.errors import ParameterError
+
+#: Initial guesses :func:`ocp.guess.initial_guess` can make.
+GUESSES = ("slip_controller", "linear")
+DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
+
+
+def _int_at_least(name: str, value: object, low: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ParameterError(name, value, f"must be an integer >= {low}")
+
+
+def _positive(name: str, value: object, *, zero_ok: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(name, value, "must be a finite real number")
+    if value < 0 or (value == 0 and not zero_ok):
+        raise ParameterError(name, value, "must be >= 0" if zero_ok else "must be > 0")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TranscriptionOptions:
+    """How the OCP becomes an NLP (see :mod:`ocp.transcription`).
+
+    Attributes
+    ----------
+    nodes : int
+        Number N of mesh intervals, >= 4.
+    degree : int
+        Collocation points per interval (Radau IIA), 1 to 5.
+    grading : float
+        Mesh refinement g0 >= 0 at the brake onset: intervals up to 1 + g0
+        times smaller there (:func:`ocp.transcription.mesh`); 0 is uniform.
+    end_grading : float
+        Mesh refinement g1 >= 0 at the stop, likewise.
+    control_penalty : float
+        Weight w >= 0 of w * sum((u[k+1] - u[k])^2) in the objective, u the
+        control in units of its bound (TBmax, or the rate): it damps the
+        chattering a singular arc invites; its cost is measured in the tests.
+    guess : str
+        Initial guess: "slip_controller" (default) or "linear" (see
+        :mod:`ocp.guess`); it does not change the NLP.
+    """
+
+    nodes: int = 60
+    degree: int = 3
+    grading: float = 10.0
+    end_grading: float = 3.0
+    control_penalty: float = 1e-4
+    guess: str = "slip_controller"
+
+    def __post_init__(self) -> None:
+        _int_at_least("nodes", self.nodes, 4)
+        _int_at_least("degree", self.degree, 1)
+        if self.degree > 5:
+            raise ParameterError("degree", self.degree, "must be <= 5")
+        _positive("grading", self.grading, zero_ok=True)
+        _positive("end_grading", self.end_grading, zero_ok=True)
+        _positive("control_penalty", self.control_penalty, zero_ok=True)
+        if self.guess not in GUESSES:
+            raise ParameterError("guess", self.guess, f"must be one of {', '.join(GUESSES)}")
+
+    @property
+    def mesh_grading(self) -> tuple[float, float]:
+        """(onset, stop) refinement of the mesh."""
+        return (self.grading, self.end_grading)
+
+    def structure(self) -> tuple:
+        """What the NLP depends on (everything but the guess)."""
+        return (self.nodes, self.degree, self.mesh_grading, self.control_penalty)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SolverOptions:
+    """IPOPT settings and failure handling.
+
+    Attributes
+    ----------
+    tol : float
+        IPOPT's ``tol`` on the scaled NLP.
+    max_iter : int
+        Iteration limit (0 runs only the derivative checker, if asked).
+    mu_init : float
+        IPOPT's initial barrier parameter.  The guess is nearly feasible and
+        close to the optimum; IPOPT's default 0.1 pushes the iterates far
+        from it first (measured: 2081 against 195 iterations on 8 cases), so
+        the default here is 1e-5.
+    print_level : int
+        IPOPT's print level, 0 (silent) to 12.
+    derivative_test : str
+        IPOPT's ``derivative_test``: "none", "first-order", "second-order" or
+        "only-second-order".
+    output_file : str or None
+        IPOPT writes its log there (at ``file_print_level`` 5) if given.
+    throw : bool
+        Raise :class:`~tmeasy_sym.errors.SolverError` when IPOPT fails
+        (default); with False a result with ``success=False`` is returned.
+    ipopt : tuple of (name, value)
+        Further IPOPT options.
+    """
+
+    tol: float = 1e-8
+    max_iter: int = 500
+    mu_init: float = 1e-5
+    print_level: int = 0
+    derivative_test: str = "none"
+    output_file: str | None = None
+    throw: bool = True
+    ipopt: tuple[tuple[str, object], ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        _positive("tol", self.tol)
+        _int_at_least("max_iter", self.max_iter, 0)
+        _positive("mu_init", self.mu_init)
+        _int_at_least("print_level", self.print_level, 0)
+        if self.derivative_test not in DERIVATIVE_TESTS:
+            raise ParameterError(
+                "derivative_test",
+                self.derivative_test,
+                f"must be one of {', '.join(DERIVATIVE_TESTS)}",
+            )
+        for item in self.ipopt:
+            if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
+                raise ParameterError("ipopt", item, "entries must be (name, value) pairs")
+
+    def ipopt_options(self) -> dict[str, object]:
+        """The options dict handed to IPOPT."""
+        opts: dict[str, object] = {
+            "tol": self.tol,
+            "max_iter": self.max_iter,
+            "mu_init": self.mu_init,
+            "print_level": self.print_level,
+            "derivative_test": self.derivative_test,
+            "sb": "yes",
+        }
+        if self.output_file is not None:
+            opts["output_file"] = self.output_file
+            opts["file_print_level"] = 5
+        opts.update(dict(self.ipopt))
+        return opts
+
+    def structure(self) -> tuple:
+        """What the solver object depends on (everything but ``throw``)."""
+        return (
+            self.tol,
+            self.max_iter,
+            self.mu_init,
+            self.print_level,
+            self.derivative_test,
+            self.output_file,
+            self.ipopt,
+        )

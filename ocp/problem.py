@@ -1,0 +1,233 @@
+"""The minimum-distance braking problem: data, parameters, start state, bound.
+
+The quarter car of spec section 7 (states x [m], v [m/s], Omega [rad/s],
+xe [m]; TD = 0) brakes on a slope of ``slope_deg`` degrees (positive when the
+car drives uphill, x points up the slope) from free rolling at ``v0`` to
+rest, with the brake torque TB as the control, -TBmax <= TB <= 0, and
+optionally |dTB/dt| <= ``rate``.
+
+Start state (free rolling, brake released)
+------------------------------------------
+x = 0, v = v0 and (Omega0, xe0) solve, with TB = 0,
+
+    dxe/dt = 0                   (the tire deflection is steady),
+    dv/dt = r * dOmega/dt        (wheel and car accelerate alike).
+
+On a slope the rolling car accelerates with a = -m*g*sin(alpha)/(m + Theta/r^2)
+and the tire force that spins the wheel up with it, Fx = -Theta*a/r^2 (22 N for
+the paper's car on 10 degrees), is held by the deflection xe0 ~ Fx/cx
+(1.2e-4 m); Omega0 = v0/r up to the creep slip ~ Fx/dFx0 (2e-4).  On a flat
+road Omega0 = v0/r and xe0 = 0 exactly.
+
+End (at the free final time tf)
+-------------------------------
+v(tf) = 0 and Omega(tf) = 0.  Nothing is asked of the tire: xe(tf) is free,
+so the tire is still deflected by about -FxM/cx when the car stops.  The
+brake is a dry-friction brake: once the wheel stands it can hold either way
+(the OCP's -TBmax <= TB <= 0 only describes a brake acting on a wheel that
+turns forward).  After tf the deflected tire springs the car back a little
+(a few cm, the 3 Hz hold oscillation of the paper) and the car stays only if
+the tire and the brake can hold it: |m*g*sin(alpha)| <= FxM (adhesion; the
+same condition as a positive deceleration FxM/m + g*sin(alpha) > 0 downhill)
+and r*|m*g*sin(alpha)| <= TBmax.  Even then the TMeasy tire creeps down the
+slope at about vN*|m*g*sin(alpha)|/dFx0 (0.3 mm/s on 10 degrees): the
+stand-still model has no true sticking.  The stopping distance is the
+distance to the first stand-still, x(tf) - x(0); v >= 0 and Omega >= 0 are
+kept on the way (the car never reverses to "stop" earlier).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.combined import TireValues, characteristic_per_load, load_ratio
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.functions import car_vector, tire_vector
+from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.simulation import structure_key
+from tmeasy_sym.vehicle import CarValues
+
+from .model import torque_function
+
+#: Problem values ahead of p_tire and p_car in the NLP parameter vector.
+PROBLEM_PARAMETERS = ("v0", "alpha", "TBmax", "rate")
+
+
+def _finite(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, value, "must be a real number")
+    if not math.isfinite(value):
+        raise ParameterError(name, value, "must be finite")
+    return float(value)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BrakingProblem:
+    """One braking maneuver; every number here is an NLP parameter.
+
+    Attributes
+    ----------
+    v0 : float
+        Initial speed [m/s], > 0.
+    slope_deg : float
+        Slope [deg], positive uphill in the driving direction; |slope_deg| < 45.
+    TBmax : float
+        Brake capacity [N m], > 0: -TBmax <= TB <= 0.
+    rate : float or None
+        Limit of |dTB/dt| [N m/s], > 0; ``None`` for no limit (TB is then
+        the control; with a limit TB is a state and dTB/dt the control).
+    slip_margin : float or None
+        Keep the longitudinal slip within |sxN| <= (1 - slip_margin)*sxM
+        (0 <= slip_margin < 1; default 0.01), i.e. on the stable side of the
+        force peak, as ABS does; ``None`` lifts the bound.  Why: the cubic
+        characteristic (spec section 2) is only C1 at sM, its curvature jumps
+        there (30x for the paper's tire) and the optimal slip sits exactly
+        there; IPOPT then cycles between the two sides for hundreds of
+        iterations.  As a bound on the slip variable (:mod:`ocp.states`)
+        the interior-point iterates never reach the kink.  Its cost is
+        measured in the tests (the unbounded optimum overshoots the slip for
+        a few ms at the brake onset to build the tire force faster).
+    """
+
+    v0: float = field(default=20.0, metadata={"unit": "m/s"})
+    slope_deg: float = field(default=0.0, metadata={"unit": "deg"})
+    TBmax: float = field(default=2000.0, metadata={"unit": "N m"})
+    rate: float | None = field(default=None, metadata={"unit": "N m/s"})
+    slip_margin: float | None = field(default=0.01, metadata={"unit": "-"})
+    onset_window: float = field(default=0.15, metadata={"unit": "s"})
+
+    def __post_init__(self) -> None:
+        if not _finite("v0", self.v0) > 0:
+            raise ParameterError("v0", self.v0, "must be > 0")
+        if not abs(_finite("slope_deg", self.slope_deg)) < 45:
+            raise ParameterError("slope_deg", self.slope_deg, "must satisfy |slope_deg| < 45")
+        if not _finite("TBmax", self.TBmax) > 0:
+            raise ParameterError("TBmax", self.TBmax, "must be > 0")
+        if self.rate is not None and not _finite("rate", self.rate) > 0:
+            raise ParameterError("rate", self.rate, "must be > 0 or None (no limit)")
+        if self.slip_margin is not None and not 0 <= _finite("slip_margin", self.slip_margin) < 1:
+            raise ParameterError("slip_margin", self.slip_margin, "must be in [0, 1) or None")
+        if not _finite("onset_window", self.onset_window) >= 0:
+            raise ParameterError("onset_window", self.onset_window, "must be >= 0")
+
+    @property
+    def alpha(self) -> float:
+        """Slope [rad]."""
+        return math.radians(self.slope_deg)
+
+    @property
+    def rate_limited(self) -> bool:
+        """True if |dTB/dt| is limited (fixes the NLP structure)."""
+        return self.rate is not None
+
+    def vector(self) -> np.ndarray:
+        """(v0, alpha, TBmax, rate) as the NLP sees them (rate 1 when unused)."""
+        rate = 1.0 if self.rate is None else self.rate
+        return np.array([self.v0, self.alpha, self.TBmax, rate])
+
+
+def parameter_vector(problem: BrakingProblem, tire, car) -> np.ndarray:
+    """The NLP parameter vector (v0, alpha, TBmax, rate, p_tire, p_car)."""
+    return np.concatenate([problem.vector(), tire_vector(tire), car_vector(car)])
+
+
+def peak_force(tire: TireParameters, tv: TireValues, Fz):
+    """FxM [N] at the load Fz [N] (numbers or CasADi expressions)."""
+    q = load_ratio(tv, Fz)
+    return q * characteristic_per_load(tv, "x", q)[1]
+
+
+def peak_slip(tire: TireParameters, tv: TireValues, Fz):
+    """sxM [-] at the load Fz [N] (numbers or CasADi expressions)."""
+    return characteristic_per_load(tv, "x", load_ratio(tv, Fz))[2]
+
+
+def reference_deceleration(tire, tv, cv, alpha):
+    """a_ref = FxM(Fz)/m + g*sin(alpha) [m/s^2], Fz = m*g*cos(alpha)."""
+    Fz = cv["m"] * cv["g"] * ca.cos(alpha)
+    return peak_force(tire, tv, Fz) / cv["m"] + cv["g"] * ca.sin(alpha)
+
+
+def lower_bound(problem: BrakingProblem, tire: TireParameters, car: QuarterCarParameters):
+    """Point-mass lower bound d_min = v0^2 / (2*(FxM(Fz)/m + g*sin(alpha))) [m].
+
+    Raises
+    ------
+    ParameterError
+        If the tire cannot decelerate the car (FxM/m + g*sin(alpha) <= 0).
+    """
+    a = check_can_stop(problem, tire, car)
+    return problem.v0**2 / (2.0 * a)
+
+
+def check_can_stop(problem: BrakingProblem, tire, car) -> float:
+    """The reference deceleration [m/s^2]; raises if it is not positive."""
+    a = float(
+        reference_deceleration(
+            tire, TireValues.numeric(tire), CarValues.numeric(car), problem.alpha
+        )
+    )
+    if not a > 0:
+        raise ParameterError(
+            "slope_deg",
+            problem.slope_deg,
+            f"the tire cannot stop the car: FxM/m + g*sin(alpha) = {a:.4g} m/s^2 must be > 0",
+        )
+    return a
+
+
+def free_rolling_residual(tire: TireParameters) -> ca.Function:
+    """Residual of the free-rolling start: ``(state, alpha, p_tire, p_car) -> res[2]``.
+
+    ``res = (dxe/dt * cx/FxM, (dv/dt - r*dOmega/dt)/g)`` with TB = TD = 0, both
+    dimensionless [1/s] and [-]; zero at the start state (module docstring).
+    """
+    S = ca.SX
+    F = torque_function(tire)
+    state, alpha = S.sym("state", 4), S.sym("alpha")
+    pt, pc = S.sym("p_tire", F.size1_in(4)), S.sym("p_car", F.size1_in(5))
+    tv, cv = TireValues.from_vector(tire, pt), CarValues.from_vector(pc)
+    ode = F(state, 0.0, 0.0, alpha, pt, pc)[0]
+    res = ca.vertcat(ode[3] * tv["cx"] / tv["FxM"], (ode[1] - cv["r"] * ode[2]) / cv["g"])
+    return ca.Function(
+        "free_rolling",
+        [state, alpha, pt, pc],
+        [res],
+        ["state", "alpha", "p_tire", "p_car"],
+        ["res"],
+    )
+
+
+_ROLLING: dict[tuple, ca.Function] = {}
+
+
+def _rolling_solver(tire: TireParameters) -> ca.Function:
+    key = structure_key(tire)
+    if key not in _ROLLING:
+        _ROLLING[key] = _build_rolling_solver(tire)
+    return _ROLLING[key]
+
+
+def _build_rolling_solver(tire: TireParameters) -> ca.Function:
+    R = free_rolling_residual(tire)
+    z = ca.SX.sym("z", 2)  # (Omega*r/v0 - 1, xe)
+    par = ca.SX.sym("par", 1 + 1 + R.size1_in(2) + R.size1_in(3))
+    v0, alpha = par[0], par[1]
+    pt = par[2 : 2 + R.size1_in(2)]
+    pc = par[2 + R.size1_in(2) :]
+    r = pc[2]
+    state = ca.vertcat(0.0, v0, v0 / r * (1 + z[0]), z[1] * 1e-3)
+    g = R(state, alpha, pt, pc)
+    return ca.rootfinder("rolling", "newton", {"x": z, "p": par, "g": g}, {"abstol": 1e-13})
+
+
+def free_rolling_state(problem: BrakingProblem, tire, car) -> np.ndarray:
+    """The start state (x, v, Omega, xe) = (0, v0, Omega0, xe0) [m, m/s, rad/s, m]."""
+    solver = _rolling_solver(tire)
+    par = np.concatenate([[problem.v0, problem.alpha], tire_vector(tire), car_vector(car)])
+    z = np.array(solver([0.0, 0.0], par)).ravel()
+    return np.array([0.0, problem.v0, problem.v0 / car.r * (1 + z[0]), z[1] * 1e-3])

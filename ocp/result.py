@@ -1,0 +1,79 @@
+"""The result of a braking OCP solve: frozen, with units in the output names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Trajectory names of :class:`BrakingResult`, with units.
+TRAJECTORIES = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "sxN [-]", "Fx [N]", "TB [N m]")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BrakingResult:
+    """Minimum-distance braking to stand-still, as IPOPT solved it.
+
+    Attributes
+    ----------
+    status : str
+        IPOPT's return status, e.g. ``"Solve_Succeeded"``.
+    success : bool
+        True if IPOPT converged (``Solve_Succeeded`` or
+        ``Solved_To_Acceptable_Level``).
+    message : str
+        A sentence on the outcome.
+    stopping_distance_m : float
+        x(tf) - x(0) [m].
+    stopping_time_s : float
+        tf [s].
+    t : ndarray
+        Time [s] of the start and of every collocation point.
+    trajectories : dict
+        ``"x [m]"``, ``"v [m/s]"``, ``"r*Omega [m/s]"``, ``"xe [m]"``,
+        ``"sxN [-]"``, ``"Fx [N]"`` and ``"TB [N m]"`` along ``t`` (TB at a
+        collocation point is the torque of its interval; at t = 0 the first
+        interval's).
+    iterations : int
+        IPOPT iterations.
+    solve_time_s : float
+        Wall time of IPOPT [s] (the solver is built beforehand, once).
+    nodes : int
+        Mesh intervals N.
+    mesh : ndarray
+        Mesh points [s] (N + 1).
+    objective : float
+        Scaled objective (distance / point-mass distance + control penalty).
+    stats : dict
+        More solver statistics (build time, guess, IPOPT counters).
+    problem : object
+        The :class:`~ocp.problem.BrakingProblem` solved.
+    """
+
+    status: str
+    success: bool
+    message: str
+    stopping_distance_m: float
+    stopping_time_s: float
+    t: np.ndarray
+    trajectories: dict[str, np.ndarray]
+    iterations: int
+    solve_time_s: float
+    nodes: int
+    mesh: np.ndarray
+    objective: float
+    stats: dict[str, Any] = field(default_factory=dict)
+    problem: Any = field(default=None, repr=False)
+
+    def summary(self) -> dict[str, Any]:
+        """The scalar figures as a JSON-able dict."""
+        return {
+            "success": self.success,
+            "status": self.status,
+            "stopping_distance_m": self.stopping_distance_m,
+            "stopping_time_s": self.stopping_time_s,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "nodes": self.nodes,
+        }
