@@ -36,7 +36,8 @@ CREEP_LIMIT = 1.0
 def braking_hook(options):
     """The braking sweep callable, or None (with the reason) if the OCP is unusable."""
     try:
-        from .braking import braking_problem, braking_sweep
+        from .braking import braking_problem
+        from .braking_sweep import braking_sweep
 
         problem = braking_problem(**options)
     except (ImportError, TMeasyError) as err:
