@@ -96,6 +96,7 @@ def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None 
         if not drawn:
             ax.text(0.5, 0.5, "not computed", ha="center", va="center", transform=ax.transAxes)
         ax.set_xscale("log" if logx else "linear")
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
         if logy and drawn and _decades(ax) > 1.0:
             ax.set_yscale("log")
         ax.set_title(title, fontsize=10)

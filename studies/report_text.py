@@ -32,6 +32,11 @@ def _e(x: float) -> str:
     return "0" if abs(x) < 1e-9 else f"{x:.3g}"
 
 
+def _d(x: float, elasticity: float) -> str:
+    """A derivative or elasticity in the ranking; 0 where the elasticity is below 1e-12."""
+    return "0" if abs(elasticity) < 1e-12 else f"{x:.4e}"
+
+
 def _creep_section(tire, sweep_vn, limit, hill) -> tuple[list[str], dict]:
     c = sweep_vn.columns
     rows = [
@@ -83,6 +88,16 @@ def _creep_section(tire, sweep_vn, limit, hill) -> tuple[list[str], dict]:
         "1/(2 Tx*), see studies/analytic.py).",
         "",
     ]
+    if "stopping_distance_m" in c:
+        d = c["stopping_distance_m"]
+        answers["stopping_distance_change_over_vN_sweep_mm"] = 1e3 * float(d[-1] - d[0])
+        text += [
+            f"Over the whole vN range the optimal stopping distance from 20 m/s changes by "
+            f"only {1e3 * abs(d[-1] - d[0]):.2f} mm ({_g(d[0], 7)} m at vN = "
+            f"{_g(sweep_vn.values[0])} m/s, {_g(d[-1], 7)} m at {_g(sweep_vn.values[-1])} m/s): "
+            "vN is a stand-still parameter.",
+            "",
+        ]
     return text, answers
 
 
@@ -133,10 +148,15 @@ def _cx_section(sweep_cx, hill) -> tuple[list[str], dict]:
         *_table(header, rows),
     ]
     if has_d:
+        change = (
+            answers["stopping_distance_m_at_cx_max"] - answers["stopping_distance_m_at_cx_min"]
+        )
         text += [
-            f"The optimal stopping distance from the braking OCP changes from "
+            f"**The optimal stopping distance** from 20 m/s falls from "
             f"{_g(answers['stopping_distance_m_at_cx_min'], 6)} m to "
-            f"{_g(answers['stopping_distance_m_at_cx_max'], 6)} m over this range.",
+            f"{_g(answers['stopping_distance_m_at_cx_max'], 6)} m over this range "
+            f"({change * 100:.1f} cm): a stiffer tire builds its force up sooner; the "
+            "elasticity at the paper's cx is in section 3.",
             "",
         ]
     return text, answers
@@ -152,19 +172,32 @@ def _ranking_section(ranking, braking_error, braking_options) -> tuple[list[str]
         ], {}
     out = ranking.outputs["stopping_distance_m"]
     order = sorted(out.elasticities, key=lambda n: -abs(out.elasticities[n]))
-    rows = [
-        [n, _g(ranking.parameters[n]), f"{out.derivatives[n]:.4e}", f"{out.elasticities[n]:.4e}"]
-        for n in order
-    ]
+    rows = []
+    for n in order:
+        e_n = out.elasticities[n]
+        rows.append([n, _g(ranking.parameters[n]), _d(out.derivatives[n], e_n), _d(e_n, e_n)])
     v0 = braking_options.get("v0", 20.0)
+    ocp_distance = ranking.stats.get("ocp_distance_m", math.nan)
+    e = out.elasticities
     text = [
         "## 3. Parameters ranked by the elasticity of the optimal stopping distance",
         "",
-        f"Minimum-distance braking from {_g(v0)} m/s (ocp package): optimal stopping "
-        f"distance **{_g(out.value, 6)} m**. Elasticities (p/d)(dd/dp) from the post-optimal "
-        f"sensitivity of the NLP ({ranking.method}):",
+        f"Minimum-distance braking from {_g(v0)} m/s on a flat road (ocp package): optimal "
+        f"stopping distance **{_g(out.value, 6)} m** (the ocp's optimum with its control "
+        f"penalty: {_g(ocp_distance, 6)} m). Elasticities (p/d)(dd/dp) by the post-optimal "
+        "cost sensitivity -lam_p of the penalty-free NLP (envelope theorem), checked against "
+        "warm-started re-solves in the tests:",
         "",
         *_table(["parameter", "value", "d(distance)/dp", "elasticity"], rows),
+        f"The point mass d = m v0^2/(2 FxM) has elasticities +1 in m and -1 in FxM; the "
+        f"optimum has {_g(e['m'], 3)} and {_g(e['FxM'], 3)}. The sliding force FxS follows "
+        f"({_g(e['FxS'], 2)}): in its onset window the optimum drives the slip past sxS to "
+        "build the tire force up faster. vN hardly matters for braking "
+        f"({_g(e['vN'], 2)}); a stiffer tire (cx, {_g(e['cx'], 2)}) stops a little shorter, "
+        "because the deflection that carries the force builds up sooner. Parameters of the "
+        "lateral, vertical and rolling-radius model and the brake's dN do not enter this "
+        "maneuver (0).",
+        "",
     ]
     top = {f"braking_elasticity_{n}": out.elasticities[n] for n in order[:5]}
     return text, {"stopping_distance_m": out.value, "braking_ranking": order, **top}
