@@ -42,7 +42,7 @@ from .problem import BrakingProblem, check_can_stop, free_rolling_state, lower_b
 #: Locked-wheel brake capacity as a multiple of r*FxM.
 LOCK_FACTOR = 10.0
 #: Bandwidth of the slip controller [rad/s].
-SLIP_BANDWIDTH = 30.0
+SLIP_BANDWIDTH = 100.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -1,0 +1,58 @@
+"""Plot the optimal braking against the baselines (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .baselines import BaselineRun
+from .result import BrakingResult
+
+#: (trajectory, axis label) of the four panels.
+PANELS = (
+    ("v [m/s]", "v, r*Omega [m/s]"),
+    ("sxN [-]", "slip sxN [-]"),
+    ("Fx [N]", "Fx [N]"),
+    ("TB [N m]", "TB [N m]"),
+)
+
+
+def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) -> None:
+    """Write a figure of the optimal trajectories and the baselines to ``path``.
+
+    Parameters
+    ----------
+    result : BrakingResult
+        The optimal solution (solid lines).
+    baselines : sequence of BaselineRun
+        Simulated runs (dashed), e.g. locked wheel and slip controller.
+    path : str or Path
+        Image file; the format follows the suffix (e.g. ``.png``).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    runs = [("optimal", result.t, result.trajectories, "-")]
+    runs += [(b.name, b.t, b.outputs, "--") for b in baselines]
+    for ax, (key, label) in zip(axes.ravel(), PANELS, strict=True):
+        for i, (name, t, out, style) in enumerate(runs):
+            ax.plot(t, out[key], style, color=f"C{i}", label=name)
+            if key == "v [m/s]":
+                ax.plot(t, out["r*Omega [m/s]"], ":", color=f"C{i}")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[1, 0].set_xlabel("t [s]")
+    axes[1, 1].set_xlabel("t [s]")
+    axes[0, 0].legend(title="dotted: r*Omega")
+    axes[0, 1].set_ylim(-0.6, 0.05)
+    p = result.problem
+    axes[1, 1].set_ylim(-1.1 * p.TBmax, 0.05 * p.TBmax)
+    fig.suptitle(
+        f"Minimum-distance braking, v0 = {p.v0:g} m/s, slope = {p.slope_deg:g} deg: "
+        f"{result.stopping_distance_m:.3f} m (N = {result.nodes})"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
