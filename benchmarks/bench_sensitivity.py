@@ -11,8 +11,9 @@ stop position's weak dependence on vN: no single step serves both).  The
 benchmark times both in this process, checks the accuracy, and adds the
 all-parameter case (one forward run against 2 x 20 re-simulations), the
 batched sweep (``map(n, "thread", 2)`` against one point at a time) and, when
-the ocp package solves, the post-optimal braking sensitivity against
-re-solves.
+the ocp package solves, the post-optimal braking sensitivity (one solve and
+lam_p) against central differences of warm-started re-solves (one solve and
+2 re-solves per parameter), both with the same base solve.
 
 Run: ``python benchmarks/bench_sensitivity.py`` (``--quick`` for one repetition).
 """
@@ -166,28 +167,35 @@ def _braking_rows(tire, car) -> list[dict]:
     except ImportError as err:
         return [_row(f"braking: not available ({err})", float("nan"), "s", None, "-", False)]
     problem = braking_problem()
-    start = time.perf_counter()
-    result = braking_sensitivities(tire=tire, car=car, problem=problem, parameters=NAMES)
-    t_sens = time.perf_counter() - start
-    start = time.perf_counter()
-    fd = resolve_differences(tire=tire, car=car, problem=problem, parameters=NAMES)
-    t_fd = time.perf_counter() - start
+    braking_sensitivities(tire=tire, car=car, problem=problem, parameters=NAMES)  # builds
+    rows = []
+    for names in (NAMES, model_names(tire)):
+        start = time.perf_counter()
+        result = braking_sensitivities(tire=tire, car=car, problem=problem, parameters=names)
+        t_sens = time.perf_counter() - start
+        start = time.perf_counter()
+        fd = resolve_differences(tire=tire, car=car, problem=problem, parameters=names)
+        t_fd = time.perf_counter() - start
+        label = "vN, cx" if names == NAMES else f"all {len(names)}"
+        rows.append(
+            _row(
+                f"braking d/d({label}): lam_p, solve incl.",
+                t_sens,
+                "s",
+                t_fd,
+                ">= 1x vs re-solves",
+                t_fd >= t_sens,
+            )
+        )
     error = max(
         abs(result.derivative("stopping_distance_m", n) - fd[n]) / abs(fd[n]) for n in NAMES
     )
-    return [
-        _row(
-            "braking d/d(vN, cx): lam_p (solve incl.)",
-            t_sens,
-            "s",
-            t_fd,
-            ">= 1x vs re-solves",
-            t_fd >= t_sens,
-        ),
+    rows.append(
         _row(
             "  max rel. deviation lam_p vs re-solves", error, "-", None, "<= 0.001", error <= 1e-3
-        ),
-    ]
+        )
+    )
+    return rows
 
 
 def run(quick: bool = False) -> list[dict]:
