@@ -77,3 +77,17 @@ def test_small_sweep_end_to_end(capsys, tmp_path):
     assert rows[0][0] == "cx" and "creep_mm_per_min [mm/min]" in rows[0]
     assert len(rows) == 3
     assert figure.stat().st_size > 30_000
+
+
+def test_quick_study_writes_its_report(capsys, tmp_path):
+    pytest.importorskip("ocp.solve")
+    summary = run_json(capsys, "study", "--out", str(tmp_path), "--quick")
+    for name in ("report.md", "sweep_vN.png", "sweep_cx.csv", "sensitivities_braking.json"):
+        assert (tmp_path / name).is_file()
+    # creep = 60 vN s*: 1 mm/min is reached at vN = 1/(60 000 s*) = 1.43e-3 m/s.
+    assert summary["largest_vN_for_1mm_per_min_m_s"] == pytest.approx(1.43e-3, rel=0.01)
+    assert summary["braking_ranking"][:2] == ["m", "FxM"]
+    assert summary["frequency_hz_at_cx_max"] > summary["frequency_hz_at_cx_min"]
+    text = (tmp_path / "report.md").read_text()
+    assert "largest vN that keeps the creep under 1 mm per" in text
+    assert "Parameters ranked by the elasticity of the optimal stopping distance" in text
