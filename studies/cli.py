@@ -14,7 +14,7 @@ import math
 import sys
 
 from tmeasy_sym.commands import HILL_OPTIONS, setup
-from tmeasy_sym.errors import ParameterError, TMeasyError
+from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.hill import hill_scenario
 
 #: Braking options of --set and the BrakingProblem fields they set.
@@ -111,7 +111,7 @@ def _braking(tire, car, names, options) -> dict:
         result = braking_sensitivities(
             tire=tire, car=car, problem=braking_problem(**options), parameters=names
         )
-    except (ImportError, TMeasyError) as err:  # the OCP is optional for the hill part
+    except (ImportError, SolverError) as err:  # the OCP is optional for the hill part
         print(f"tmeasy sensitivity: braking skipped: {err}", file=sys.stderr)
         return {"error": str(err)}
     return {k: v.as_dict() for k, v in result.outputs.items()}

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tmeasy_sym.errors import TMeasyError
+from tmeasy_sym.errors import SolverError
 from tmeasy_sym.hill import hill_scenario
 
 from .creep_limit import creep_limit
@@ -40,7 +40,7 @@ def braking_hook(options):
         from .braking_sweep import braking_sweep
 
         problem = braking_problem(**options)
-    except (ImportError, TMeasyError) as err:
+    except (ImportError, SolverError) as err:
         return None, str(err)
 
     def braking(points, parameter, progress):
@@ -57,7 +57,7 @@ def _braking_ranking(tire, car, options):
         result = braking_sensitivities(
             tire=tire, car=car, problem=braking_problem(**options), parameters=model_names(tire)
         )
-    except (ImportError, TMeasyError) as err:
+    except (ImportError, SolverError) as err:
         return None, str(err)
     return result, ""
 
@@ -77,7 +77,7 @@ def _sweeps(out, tire, car, scenario, braking, quick, progress):
                 braking=braking,
                 progress=progress,
             )
-        except TMeasyError as err:  # braking failed inside the sweep: keep the hill part
+        except SolverError as err:  # braking failed inside the sweep: keep the hill part
             print(f"tmeasy study: braking left out of the {name} sweep: {err}", file=sys.stderr)
             result = sweep(name, values, tire=tire, car=car, scenario=scenario, progress=progress)
         result.write_csv(out / f"sweep_{name}.csv")
