@@ -24,6 +24,8 @@ import argparse
 import dataclasses
 import time
 
+from table import print_table
+
 from studies.batch import hill_batch
 from studies.finite_differences import central_differences, hill_values
 from studies.hill_sensitivity import hill_sensitivities
@@ -207,21 +209,6 @@ def run(quick: bool = False) -> list[dict]:
     rows += _batch_rows(tire, car)
     rows += _braking_rows(tire, car)
     return rows
-
-
-def print_table(rows: list[dict]) -> None:
-    """Print rows as a fixed-width table."""
-    print(
-        f"{'benchmark':46s} {'value':>10s} {'unit':4s} {'baseline':>10s} {'ratio':>8s}"
-        f"  {'target':18s} met"
-    )
-    for r in rows:
-        base = "" if r["baseline"] is None else f"{r['baseline']:.4g}"
-        ratio = "" if r["ratio"] is None else f"{r['ratio']:.2f}x"
-        print(
-            f"{r['benchmark']:46s} {r['value']:10.4g} {r['unit']:4s} {base:>10s} {ratio:>8s}"
-            f"  {r['target']:18s} {'yes' if r['met'] else 'NO'}"
-        )
 
 
 if __name__ == "__main__":
