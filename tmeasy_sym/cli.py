@@ -42,7 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The full parser, with plugin commands."""
     from . import commands
 
-    parser = argparse.ArgumentParser(prog="tmeasy", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="tmeasy",
+        description="TMeasy tire model with first-order dynamics, as a symbolic CasADi model",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     common = common_parser()
     commands.register(sub, common)
