@@ -91,6 +91,12 @@ class BrakingProblem:
         the interior-point iterates never reach the kink.  Its cost is
         measured in the tests (the unbounded optimum overshoots the slip for
         a few ms at the brake onset to build the tire force faster).
+    onset_window : float
+        Duration [s] after the brake onset in which the slip bound is lifted
+        (default 0.15 s, measured on the initial guess's time scale): there
+        the optimum overshoots the slip, or locks the wheel for ~50 ms at
+        5 m/s; bounding it too costs 12 % of distance at 5 m/s, 0.6 % at
+        20 m/s (measured).
     """
 
     v0: float = field(default=20.0, metadata={"unit": "m/s"})

@@ -34,7 +34,13 @@ slip variable sigma (:mod:`ocp.states`).  w = (tf_s, sigma0_s, xe0_s, Z, U).
 Constraints: the Radau residuals (divided by the interval width, so O(1)),
 the free-rolling start (:func:`ocp.problem.free_rolling_residual`) and the
 forward-turning wheel v + sigma*vN >= 0 (Omega >= 0) at every collocation
-point but the last, where v = sigma = 0 are bounds.
+point but the last, where v = sigma = 0 are bounds.  The slip variable is
+bounded to |sigma| <= (1 - slip_margin)*sxM/hx at the collocation points
+after the brake onset (t > onset_window on the guess's time scale; see
+:class:`ocp.problem.BrakingProblem`): in the onset window it is free, since
+the optimum briefly overshoots the slip there (or locks the wheel at low
+speed) to build the tire force faster.  Objective: x(tf)/x_ref plus
+``control_penalty`` * sum((u[k+1] - u[k])^2).
 """
 
 from __future__ import annotations
