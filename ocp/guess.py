@@ -8,8 +8,9 @@
 
 The locked-wheel run is no guess: its slip (-v/vN) lies far outside the
 slip bound of the main phase, and from it IPOPT ended at spurious stationary
-points with the brake released in mid-stop (measured: 3 of 15 grid cases at
-the iteration limit, the others 2 % to 185 % above the optimum).  Any
+points, e.g. with the brake released in mid-stop (measured: 4 of the 15
+grid cases at the iteration limit, the other 11 from 0.5 % to 53 % above the
+optimum).  Any
 solution of another case is a good guess, since the NLP variables are
 scaled: pass its ``result.stats["w"]`` as ``initial``.
 

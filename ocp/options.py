@@ -50,7 +50,9 @@ class TranscriptionOptions:
     control_penalty : float
         Weight w >= 0 of w * sum((u[k+1] - u[k])^2) in the objective, u the
         control in units of its bound (TBmax, or the rate): it damps the
-        chattering a singular arc invites; its cost is measured in the tests.
+        chattering a singular arc invites.  Measured at N = 60: it lengthens
+        the stop by at most 3e-5 relative; the 15-case grid takes 504
+        iterations with the default 1e-4, 525 with 0.
     guess : str
         Initial guess: "slip_controller" (default) or "linear" (see
         :mod:`ocp.guess`); it does not change the NLP.
@@ -97,8 +99,9 @@ class SolverOptions:
     mu_init : float
         IPOPT's initial barrier parameter.  The guess is nearly feasible and
         close to the optimum; IPOPT's default 0.1 pushes the iterates far
-        from it first (measured: 2081 against 195 iterations on 8 cases), so
-        the default here is 1e-5.
+        from it first (measured on the 15-case grid at N = 60: 2181
+        iterations and 2 failures against 504 and none), so the default here
+        is 1e-5.
     print_level : int
         IPOPT's print level, 0 (silent) to 12.
     derivative_test : str

@@ -88,15 +88,16 @@ class BrakingProblem:
         there (30x for the paper's tire) and the optimal slip sits exactly
         there; IPOPT then cycles between the two sides for hundreds of
         iterations.  As a bound on the slip variable (:mod:`ocp.states`)
-        the interior-point iterates never reach the kink.  Its cost is
-        measured in the tests (the unbounded optimum overshoots the slip for
-        a few ms at the brake onset to build the tire force faster).
+        the interior-point iterates never reach the kink.  Measured on the
+        15-case grid at N = 60: without it 2 cases fail (2129 iterations in
+        all against 504); where it converges the distance is 0.003 % to
+        0.007 % shorter, the cost of the bound.
     onset_window : float
         Duration [s] after the brake onset in which the slip bound is lifted
         (default 0.15 s, measured on the initial guess's time scale): there
         the optimum overshoots the slip, or locks the wheel for ~50 ms at
-        5 m/s; bounding it too costs 12 % of distance at 5 m/s, 0.6 % at
-        20 m/s (measured).
+        5 m/s; bounding it too costs 9.3 % of distance at 5 m/s, 0.3 % at
+        20 m/s and 0.03 % at 40 m/s (measured, N = 60).
     """
 
     v0: float = field(default=20.0, metadata={"unit": "m/s"})

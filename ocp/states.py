@@ -7,8 +7,8 @@ v - r*Omega relative to r*|Omega| + vN, i.e. on millimetres per second,
 while v and Omega themselves are scaled by v0 (tens of m/s).  With (v, Omega)
 as NLP variables the Newton steps IPOPT takes at the end of the stop are
 huge in slip terms, and it cycled there for hundreds of iterations
-(measured: 1 to 3 of 15 grid cases failed at N = 60 whatever the barrier
-settings).  The slip variable
+(measured: 1 to 8 of the 15 grid cases at the iteration limit at N = 60,
+depending on the barrier and mesh settings).  The slip variable
 
     sigma = (r*Omega - v) / (r*Omega*hx + vN)         (Omega >= 0)
 

@@ -35,7 +35,7 @@ def test_halving_the_mesh_width_changes_the_distance_by_less_than_0_1_percent(pa
     coarse, fine = solve(problem, paper, nodes=60), solve(problem, paper, nodes=120)
     assert fine.success and coarse.success
     change = abs(fine.stopping_distance_m / coarse.stopping_distance_m - 1)
-    assert change < 1e-3  # measured: 1e-4 (5 m/s), 1e-5 (20 m/s), 3e-6 (40 m/s)
+    assert change < 1e-3  # measured: 2.2e-4 (5 m/s), 1.9e-5 (20 m/s), 1.8e-5 (40 m/s)
 
 
 def test_three_initial_guesses_find_the_same_optimum(paper):

@@ -4,8 +4,9 @@ Measured on the paper's tire and car (N = 60, default options), IPOPT
 iterations 25 to 50 per case, 504 in all; the optimum lies 0.29 % (40 m/s)
 to 3.14 % (5 m/s) above the point-mass bound, which the tire's force build-up
 explains: the loss d - d_min is about v0 times 8 to 10 ms at every speed.
-Halving the mesh width changes the distance by at most 3e-4 relative
-(tests/integration/test_ocp_accuracy.py): that is the tolerance on the bound.
+Halving the mesh width (N = 60 to 120) changes the distance by at most
+2.2e-4 relative (tests/integration/test_ocp_accuracy.py); the tolerance on
+the bound is 1e-3.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ SLOPES = (-10.0, 0.0, 10.0)
 CASES = [(v, a) for v in SPEEDS for a in SLOPES]
 #: Guards on IPOPT's effort at N = 60 (measured: at most 50 per case, 504 in all).
 MAX_ITERATIONS, MAX_TOTAL_ITERATIONS = 75, 650
-#: Discretization error of the distance, relative (measured <= 3e-4 on halving).
+#: Discretization error of the distance, relative (measured <= 2.2e-4 on halving).
 DISCRETIZATION = 1e-3
 
 
