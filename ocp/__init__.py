@@ -1,0 +1,21 @@
+"""Minimum-distance braking to stand-still as an optimal control problem (IPOPT).
+
+Entry point :func:`ocp.solve.solve_braking`; problem data
+:class:`ocp.problem.BrakingProblem`; options
+:class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
+baselines in :mod:`ocp.baselines`; the ``tmeasy braking`` command in
+:mod:`ocp.cli`.
+"""
+
+from .options import SolverOptions, TranscriptionOptions
+from .problem import BrakingProblem
+from .result import BrakingResult
+from .solve import solve_braking
+
+__all__ = [
+    "BrakingProblem",
+    "BrakingResult",
+    "SolverOptions",
+    "TranscriptionOptions",
+    "solve_braking",
+]
