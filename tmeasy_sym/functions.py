@@ -79,8 +79,9 @@ def quarter_car_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
 def quarter_car_torque_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
     """Quarter car driven by a given brake torque (the optimal-control model).
 
-    ``(state, TD, TB, alpha, p_tire, p_car) -> (ode, Fx, TB, sxN, Fz, rOmega)``,
-    units as in :func:`quarter_car_function`.
+    ``(state, TD, TB, alpha, p_tire, p_car) -> (ode, Fx, TB_applied, sxN, Fz, rOmega)``,
+    units as in :func:`quarter_car_function` (``TB_applied`` echoes the input:
+    CasADi refuses an output named like an input).
     """
     return _car_function(tire, kind, quarter_car_dynamics, "quarter_car_tb", "TB")
 
@@ -94,10 +95,11 @@ def _car_function(tire, kind, model, name, brake_input):
     tv, cv = TireValues.from_vector(tire, p_tire), CarValues.from_vector(p_car)
     out = model(tv, cv, state, TD, brake, alpha)
     names_in = ("state", "TD", brake_input, "alpha", "p_tire", "p_car")
+    names_out = tuple(n + "_applied" if n == brake_input else n for n in CAR_OUTPUTS)
     return ca.Function(
         name,
         [state, TD, brake, alpha, p_tire, p_car],
         [out[n] for n in CAR_OUTPUTS],
         names_in,
-        CAR_OUTPUTS,
+        names_out,
     )
