@@ -148,6 +148,38 @@ def main(argv=None) -> list[dict]:
     return rows
 
 
+def run(quick: bool = False) -> list[dict]:
+    """Rows {benchmark, value, unit, baseline, ratio, target, met} for run_all.py.
+
+    ``quick``: N = 50 and 100 only (the plain formulation at N = 400 alone
+    takes minutes).
+    """
+    tire, car = paper_tire(), paper_quarter_car()
+    problem = BrakingProblem(v0=20.0, slope_deg=0.0)
+    nodes = (50, 100) if quick else (50, 100, 200, 400)
+    out, times = [], {}
+    for n in nodes:
+        ours = time_ours(tire, car, problem, n, 1 if quick else 3)
+        plain = time_plain(tire, car, problem, n, 1)
+        times[n] = ours["solve_s"]
+        target = "< 1 s, <= 60 it" if n == 100 else None
+        met = (ours["solve_s"] < 1.0 and ours["iterations"] <= 60) if n == 100 else None
+        out.append({
+            "benchmark": f"N = {n}: {ours['iterations']} it vs plain {plain['iterations']} it"
+                         f" ({plain['status'][:20]})",
+            "value": ours["solve_s"], "unit": "s", "baseline": plain["solve_s"],
+            "ratio": plain["solve_s"] / ours["solve_s"], "target": target, "met": met,
+        })  # fmt: skip
+    last = nodes[-1]
+    growth = times[last] / times[100]
+    out.append({
+        "benchmark": f"growth t(N = {last})/t(N = 100), linear = {last / 100:g}",
+        "value": growth, "unit": "-", "baseline": None, "ratio": None,
+        "target": f"about {last / 100:g}", "met": growth <= 1.5 * last / 100,
+    })  # fmt: skip
+    return out
+
+
 def print_head() -> None:
     head = (
         f"{'N':>5} | {'ours: it':>8} {'solve s':>8} {'build s':>8} {'distance m':>11}"
