@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import pytest
 
+from tests.conftest import hmmwv_like_tire
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
 from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
@@ -14,38 +15,7 @@ from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
 
 def load_dependent_tire() -> TireParameters:
     """The HMMWV tire of Project Chrono (HMMWV_TMeasyTire.json), typed in by hand."""
-    return TireParameters(
-        name="HMMWV (Chrono)",
-        FzN=8562.8266,
-        dFx0=151447.29,
-        dFx0_2=236412.79,
-        FxM=7575.3614,
-        FxM_2=12808.276,
-        sxM=0.12,
-        sxM_2=0.15,
-        FxS=4657.9208,
-        FxS_2=8625.3352,
-        sxS=0.9,
-        sxS_2=0.95,
-        dFy0=50931.693,
-        dFy0_2=94293.847,
-        FyM=6615.0404,
-        FyM_2=12509.947,
-        syM=0.38786,
-        syM_2=0.38786,
-        FyS=6091.5092,
-        FyS_2=11443.875,
-        syS=0.82534,
-        syS_2=0.91309,
-        cx=185004.42,
-        cy=164448.37,
-        dx=3700.0,
-        dy=3488.0,
-        vN=0.05,
-        r0=0.4699,
-        cz1=411121.0,
-        cz2=411121.0,
-    )
+    return hmmwv_like_tire(name="HMMWV (Chrono)")
 
 
 def message(field: str, value: object, rule: str) -> str:
