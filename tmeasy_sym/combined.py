@@ -22,13 +22,61 @@ from .smooth import direction_weights, smooth_norm
 NON_MODEL_FIELDS = ("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max")
 
 
-def model_parameter_names(tire: TireParameters) -> tuple[str, ...]:
+@dataclass(frozen=True, slots=True)
+class TireStructure:
+    """What fixes the symbolic form of the tire model, without its values.
+
+    Two tires with equal structures give the same CasADi expressions up to
+    the values in the parameter vector, so Functions, integrators and
+    solvers are cached by structure.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The model values, in vector order (:func:`model_parameter_names`).
+    lateral, load_dependent : bool
+        Whether lateral data and values at 2*FzN are given.
+    shape, repair : str
+        Options of the characteristic.
+    eps_v, eps_s : float
+        Smoothing widths (:mod:`tmeasy_sym.smooth`).
+    """
+
+    names: tuple[str, ...]
+    lateral: bool
+    load_dependent: bool
+    shape: str
+    repair: str
+    eps_v: float
+    eps_s: float
+
+    @classmethod
+    def of(cls, tire: TireParameters | TireStructure) -> TireStructure:
+        """The structure of a tire (a structure is returned as it is)."""
+        if isinstance(tire, TireStructure):
+            return tire
+        return cls(
+            names=tuple(
+                f.name
+                for f in fields(tire)
+                if f.name not in NON_MODEL_FIELDS and getattr(tire, f.name) is not None
+            ),
+            lateral=tire.has_axis("y"),
+            load_dependent=tire.load_dependent,
+            shape=tire.shape,
+            repair=tire.repair,
+            eps_v=tire.eps_v,
+            eps_s=tire.eps_s,
+        )
+
+    def has_axis(self, axis: str) -> bool:
+        """True for ``"x"``, and for ``"y"`` when lateral data are given."""
+        return axis == "x" or self.lateral
+
+
+def model_parameter_names(tire: TireParameters | TireStructure) -> tuple[str, ...]:
     """Numeric model values of ``tire`` in a fixed order (``None`` fields left out)."""
-    return tuple(
-        f.name
-        for f in fields(tire)
-        if f.name not in NON_MODEL_FIELDS and getattr(tire, f.name) is not None
-    )
+    return TireStructure.of(tire).names
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,14 +85,17 @@ class TireValues:
 
     Attributes
     ----------
-    structure : TireParameters
-        The validated set that fixes options and structure.
+    structure : TireStructure
+        Options and structure of the tire.
     values : dict
         Field name -> float or CasADi expression, for every model value.
+    name : str
+        The tire's label, for messages ("" when built from a structure).
     """
 
-    structure: TireParameters
+    structure: TireStructure
     values: dict[str, Any]
+    name: str = ""
 
     def __getitem__(self, name: str) -> Any:
         return self.values[name]
@@ -52,13 +103,15 @@ class TireValues:
     @classmethod
     def numeric(cls, tire: TireParameters) -> TireValues:
         """All values as the floats of ``tire``."""
-        return cls(tire, {n: getattr(tire, n) for n in model_parameter_names(tire)})
+        structure = TireStructure.of(tire)
+        return cls(structure, {n: getattr(tire, n) for n in structure.names}, tire.name)
 
     @classmethod
-    def from_vector(cls, tire: TireParameters, p) -> TireValues:
+    def from_vector(cls, tire: TireParameters | TireStructure, p) -> TireValues:
         """Values taken from a vector ordered as :func:`model_parameter_names`."""
-        names = model_parameter_names(tire)
-        return cls(tire, {n: p[i] for i, n in enumerate(names)})
+        structure = TireStructure.of(tire)
+        values = {n: p[i] for i, n in enumerate(structure.names)}
+        return cls(structure, values, getattr(tire, "name", ""))
 
 
 def characteristic_per_load(tv: TireValues, axis: str, q):

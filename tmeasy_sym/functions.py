@@ -11,7 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .combined import TireValues, model_parameter_names, steady_state_forces
+from .combined import TireStructure, TireValues, model_parameter_names, steady_state_forces
 from .dynamics import tire_state_derivatives
 from .parameters import QuarterCarParameters, TireParameters
 from .vehicle import CarValues, car_parameter_names, quarter_car_dynamics, quarter_car_rhs
@@ -40,7 +40,7 @@ def car_vector(car: QuarterCarParameters) -> np.ndarray:
     return np.array([getattr(car, n) for n in car_parameter_names()], dtype=float)
 
 
-def tire_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
+def tire_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
     """The dynamic tire: ``(vx, vy, Omega, Fz, xe, ye, rD, p) -> (Fx, Fy, dxe, dye, sxN, syN, s)``.
 
     Units: velocities [m/s], Omega [rad/s], Fz [N], deflections [m], rD [m];
@@ -55,7 +55,7 @@ def tire_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
     )
 
 
-def steady_force_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
+def steady_force_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
     """Steady-state forces ``(sxN, syN, Fz, p) -> (Fx, Fy)`` [N] (eq. 6)."""
     S = _sym(kind)
     sxN, syN, Fz = S.sym("sxN"), S.sym("syN"), S.sym("Fz")
@@ -66,7 +66,7 @@ def steady_force_function(tire: TireParameters, kind: str = "SX") -> ca.Function
     )
 
 
-def quarter_car_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
+def quarter_car_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
     """Quarter car with the dry-friction brake.
 
     ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, Fx, TB, sxN, Fz, rOmega)``;
@@ -76,7 +76,9 @@ def quarter_car_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
     return _car_function(tire, kind, quarter_car_rhs, "quarter_car", "TBmax")
 
 
-def quarter_car_torque_function(tire: TireParameters, kind: str = "SX") -> ca.Function:
+def quarter_car_torque_function(
+    tire: TireParameters | TireStructure, kind: str = "SX"
+) -> ca.Function:
     """Quarter car driven by a given brake torque (the optimal-control model).
 
     ``(state, TD, TB, alpha, p_tire, p_car) -> (ode, Fx, TB_applied, sxN, Fz, rOmega)``,

@@ -31,12 +31,11 @@ EPS_FZ = 10.0
 
 def require_vertical(tv: TireValues) -> None:
     """Raise :class:`ParameterError` if the tire has no vertical stiffness."""
-    tire = tv.structure
-    if tire.cz1 is None or tire.cz2 is None:
+    if "cz1" not in tv.values or "cz2" not in tv.values:
         raise ParameterError(
             "cz1",
-            tire.cz1,
-            f"tire '{tire.name}' has no vertical stiffness: the normal force needs cz1 and"
+            None,
+            f"tire '{tv.name}' has no vertical stiffness: the normal force needs cz1 and"
             " cz2 (tangent stiffness at FzN and 2*FzN, N/m); set them, e.g. --set cz1=190e3"
             " --set cz2=206e3",
         )

@@ -15,7 +15,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .combined import TireValues, model_parameter_names
+from .combined import TireStructure, TireValues
 from .errors import SimulationError
 from .functions import car_vector, quarter_car_function, tire_vector
 from .parameters import QuarterCarParameters, TireParameters
@@ -27,17 +27,9 @@ from .vehicle import STATES, CarValues, quarter_car_rhs
 PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
 
 
-def structure_key(tire: TireParameters) -> tuple:
+def structure_key(tire: TireParameters) -> TireStructure:
     """What fixes the symbolic structure of the tire model (not its values)."""
-    return (
-        tire.load_dependent,
-        tire.has_axis("y"),
-        tire.shape,
-        tire.repair,
-        tire.eps_v,
-        tire.eps_s,
-        model_parameter_names(tire),
-    )
+    return TireStructure.of(tire)
 
 
 def car_phase_dae(F: ca.Function) -> dict:
@@ -62,7 +54,7 @@ def car_phase_dae(F: ca.Function) -> dict:
 def phase_dae(tire: TireParameters) -> dict:
     """The rigid quarter car as an IDAS problem on normalized phase time
     (:func:`car_phase_dae` of :func:`quarter_car_function`)."""
-    return car_phase_dae(_car_function(*_representative(tire)))
+    return car_phase_dae(_car_function(TireStructure.of(tire)))
 
 
 @lru_cache(maxsize=64)
@@ -87,21 +79,12 @@ def car_phase_integrator(
 
 def phase_integrator(tire: TireParameters, n: int, options: IntegratorOptions) -> ca.Function:
     """IDAS integrator of one phase of the rigid quarter car (cached)."""
-    return car_phase_integrator(_car_function(*_representative(tire)), n, options)
-
-
-_REPRESENTATIVES: dict[tuple, TireParameters] = {}
-
-
-def _representative(tire: TireParameters) -> tuple[TireParameters, tuple]:
-    # Functions are cached by structure; the first tire of a structure builds them.
-    key = structure_key(tire)
-    return _REPRESENTATIVES.setdefault(key, tire), key
+    return car_phase_integrator(_car_function(TireStructure.of(tire)), n, options)
 
 
 @lru_cache(maxsize=32)
-def _car_function(tire: TireParameters, key: tuple) -> ca.Function:
-    return quarter_car_function(tire, "SX")
+def _car_function(structure: TireStructure) -> ca.Function:
+    return quarter_car_function(structure, "SX")
 
 
 def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
@@ -204,7 +187,7 @@ def simulate(
     -------
     SimulationResult with the output grid, states and named outputs.
     """
-    F = _car_function(*_representative(tire))
+    F = _car_function(TireStructure.of(tire))
     x0 = np.array(scenario.initial_state(), dtype=float)
     run = integrate_phases(
         F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
@@ -229,7 +212,7 @@ def _step_stats(integrator: ca.Function) -> dict:
 
 def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
-    F = _mapped_outputs(*_representative(tire), X.shape[1])
+    F = _mapped_outputs(TireStructure.of(tire), X.shape[1])
     ode, Fx, TB, sxN, Fz, rOmega = (
         np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
     )
@@ -250,8 +233,8 @@ def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str
 
 
 @lru_cache(maxsize=32)
-def _mapped_outputs(tire: TireParameters, key: tuple, n: int) -> ca.Function:
-    return quarter_car_function(tire).map(n)
+def _mapped_outputs(structure: TireStructure, n: int) -> ca.Function:
+    return quarter_car_function(structure).map(n)
 
 
 def rhs_numeric(tire: TireParameters, car: QuarterCarParameters):

@@ -20,7 +20,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .combined import TireValues, model_parameter_names
+from .combined import TireStructure, TireValues, model_parameter_names
 from .contact import ContactOptions
 from .errors import ParameterError, SimulationError
 from .functions import tire_vector
@@ -29,7 +29,7 @@ from .parameters import TireParameters
 from .results import SimulationResult
 from .road import Plane, Road
 from .scenario import IntegratorOptions, Scenario
-from .simulation import integrate_phases, structure_key
+from .simulation import integrate_phases
 from .vertical_car import (
     VERTICAL_STATES,
     VerticalCarParameters,
@@ -47,14 +47,6 @@ def car_vector(car: VerticalCarParameters) -> np.ndarray:
     return np.array([getattr(car, n) for n in VerticalCarParameters.field_names()], dtype=float)
 
 
-_REPRESENTATIVES: dict[tuple, TireParameters] = {}
-
-
-def _representative(tire: TireParameters) -> tuple[TireParameters, tuple]:
-    key = structure_key(tire)
-    return _REPRESENTATIVES.setdefault(key, tire), key
-
-
 def vertical_car_function(
     road: Road, tire: TireParameters, contact: ContactOptions, eps_Fz: float = EPS_FZ
 ) -> ca.Function:
@@ -63,12 +55,11 @@ def vertical_car_function(
     ``p_tire`` is :func:`~tmeasy_sym.functions.tire_vector` of ``tire`` (which
     must have cz1, cz2), ``p_car`` :func:`car_vector`.
     """
-    rep, key = _representative(tire)
-    return _car_function(road, rep, key, contact, eps_Fz)
+    return _car_function(road, TireStructure.of(tire), contact, eps_Fz)
 
 
 @lru_cache(maxsize=32)
-def _car_function(road, tire, key, contact, eps_Fz):
+def _car_function(road, tire: TireStructure, contact, eps_Fz):
     S = ca.SX
     state = S.sym("state", len(VERTICAL_STATES))
     TD, TBmax, alpha = S.sym("TD"), S.sym("TBmax"), S.sym("alpha")
