@@ -34,22 +34,14 @@ from .options import SensitivityOptions, model_names
 #: Rows of the sample matrix: state, tire force [N], dFx/dt [N/s], dv/dt [m/s^2].
 SAMPLE_ROWS = ("x", "v", "Omega", "xe", "Fx", "dFx_dt", "dv_dt")
 
-_TIRES: dict[tuple, TireParameters] = {}
-
-
-def _tire_of(tire: TireParameters) -> tuple[tuple, TireParameters]:
-    key = structure_key(tire)
-    return key, _TIRES.setdefault(key, tire)
-
 
 def segment_integrator(tire: TireParameters, options: SensitivityOptions) -> ca.Function:
     """IDAS integrator of one piece of a phase, tau from 0 to 1 (cached per structure)."""
-    key, representative = _tire_of(tire)
-    return _segment(key, representative, options)
+    return _segment(structure_key(tire), options)
 
 
 @lru_cache(maxsize=32)
-def _segment(key, tire, options):
+def _segment(tire, options):
     # phase_dae is MX around an SX call; expanded to SX, the augmented DAE of
     # the forward sensitivities evaluates about twice as fast.
     dae = phase_dae(tire)
@@ -61,7 +53,7 @@ def _segment(key, tire, options):
 
 
 @lru_cache(maxsize=32)
-def _probe(key, tire):
+def _probe(tire):
     """(state, TD, TBmax, alpha, p_tire, p_car) -> the SAMPLE_ROWS after the state."""
     qc = quarter_car_function(tire, "SX")
     state = ca.SX.sym("state", 4)
@@ -101,14 +93,13 @@ def chain_function(
     ``phases`` is :func:`sample_phases` of the times the function will be
     called with; a time outside its phase gives a wrong (negative) duration.
     """
-    key, representative = _tire_of(tire)
-    return _chain(key, representative, scenario, phases, options)
+    return _chain(structure_key(tire), scenario, phases, options)
 
 
 @lru_cache(maxsize=64)
-def _chain(key, tire, scenario, phases, options):
+def _chain(tire, scenario, phases, options):
     F = segment_integrator(tire, options)
-    probe = _probe(key, tire)
+    probe = _probe(tire)
     n_tire = len(model_parameter_names(tire))
     P = ca.MX.sym("p_model", len(model_names(tire)))
     times = ca.MX.sym("times", len(phases))
@@ -152,12 +143,11 @@ def chain_jacobian(
     ``jacobian`` is d vec(samples) / dq along ``p_model[indices] += scale*q``
     (column-major, one column per index), computed in forward mode only.
     """
-    key, representative = _tire_of(tire)
-    return _jacobian(key, representative, scenario, phases, indices, options)
+    return _jacobian(structure_key(tire), scenario, phases, indices, options)
 
 
 @lru_cache(maxsize=64)
-def _jacobian(key, tire, scenario, phases, indices, options):
+def _jacobian(tire, scenario, phases, indices, options):
     chain = chain_function(tire, scenario, phases, options)
     n = chain.size1_in(0)
     P0 = ca.MX.sym("p_model", n)

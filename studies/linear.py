@@ -35,11 +35,9 @@ LINEAR_UNITS = {
     "damping_ratio": "-",
 }
 
-_TIRES: dict = {}
-
 
 @lru_cache(maxsize=32)
-def _jacobian_graph(key, tire, alpha, TBmax, indices):
+def _jacobian_graph(tire, alpha, TBmax, indices):
     """(p_model, scale, guess) -> (creep state, A, dA/dq) with p = p0 + E*scale*q."""
     F = quarter_car_function(tire, "SX")
     n_tire = len(model_parameter_names(tire))
@@ -80,10 +78,7 @@ def linearized_hold(tire, car, *, alpha_deg: float, TBmax: float, parameters):
     derivatives : dict of ndarray (len(parameters),), d/dp in units per parameter unit
     """
     indices = parameter_indices(tire, parameters)
-    key = structure_key(tire)
-    graph = _jacobian_graph(
-        key, _TIRES.setdefault(key, tire), math.radians(alpha_deg), TBmax, indices
-    )
+    graph = _jacobian_graph(structure_key(tire), math.radians(alpha_deg), TBmax, indices)
     P = model_vector(tire, car)
     scale = parameter_scales(P[list(indices)])
     downhill = car.m * car.g * math.sin(math.radians(alpha_deg))
