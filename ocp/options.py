@@ -112,6 +112,13 @@ class SolverOptions:
     throw : bool
         Raise :class:`~tmeasy_sym.errors.SolverError` when IPOPT fails
         (default); with False a result with ``success=False`` is returned.
+    mumps_pivot_order : int
+        MUMPS's fill-reducing ordering.  The free final time couples every
+        collocation interval (a dense row and column of the KKT matrix);
+        approximate minimum fill (2) keeps the factorization's growth with N
+        lower than MUMPS's automatic choice (measured at 20 m/s: IPOPT time
+        at N = 400 over N = 100 5.2 with 2, 8.0 with the default 7, at the
+        same iterations).
     ipopt : tuple of (name, value)
         Further IPOPT options.
     """
@@ -123,6 +130,7 @@ class SolverOptions:
     derivative_test: str = "none"
     output_file: str | None = None
     throw: bool = True
+    mumps_pivot_order: int = 2
     ipopt: tuple[tuple[str, object], ...] = field(default=())
 
     def __post_init__(self) -> None:
@@ -130,6 +138,10 @@ class SolverOptions:
         _int_at_least("max_iter", self.max_iter, 0)
         _positive("mu_init", self.mu_init)
         _int_at_least("print_level", self.print_level, 0)
+        if self.mumps_pivot_order not in range(8):
+            raise ParameterError(
+                "mumps_pivot_order", self.mumps_pivot_order, "must be an integer from 0 to 7"
+            )
         if self.derivative_test not in DERIVATIVE_TESTS:
             raise ParameterError(
                 "derivative_test",
@@ -148,6 +160,7 @@ class SolverOptions:
             "mu_init": self.mu_init,
             "print_level": self.print_level,
             "derivative_test": self.derivative_test,
+            "mumps_pivot_order": self.mumps_pivot_order,
             "sb": "yes",
         }
         if self.output_file is not None:
@@ -165,5 +178,6 @@ class SolverOptions:
             self.print_level,
             self.derivative_test,
             self.output_file,
+            self.mumps_pivot_order,
             self.ipopt,
         )
