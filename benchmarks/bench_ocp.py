@@ -170,12 +170,12 @@ def run(quick: bool = False) -> list[dict]:
             "value": ours["solve_s"], "unit": "s", "baseline": plain["solve_s"],
             "ratio": plain["solve_s"] / ours["solve_s"], "target": target, "met": met,
         })  # fmt: skip
-    last = nodes[-1]
-    growth = times[last] / times[100]
+    first, last = nodes[0], nodes[-1]
+    growth, linear = times[last] / times[first], last / first
     out.append({
-        "benchmark": f"growth t(N = {last})/t(N = 100), linear = {last / 100:g}",
+        "benchmark": f"growth t(N = {last})/t(N = {first}), linear = {linear:g}",
         "value": growth, "unit": "-", "baseline": None, "ratio": None,
-        "target": f"about {last / 100:g}", "met": growth <= 1.5 * last / 100,
+        "target": f"about {linear:g}", "met": growth <= 1.5 * linear,
     })  # fmt: skip
     return out
 
