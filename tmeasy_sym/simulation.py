@@ -41,10 +41,12 @@ def car_phase_dae(F: ca.Function) -> dict:
     are linear in the normalized time tau, and the phase duration T scales
     the right-hand side.
     """
-    state = ca.MX.sym("state", F.size1_in(0))
-    tau = ca.MX.sym("tau")
-    phase = ca.MX.sym("phase", len(PHASE_PARAMETERS))
-    p_tire, p_car = ca.MX.sym("p_tire", F.size1_in(4)), ca.MX.sym("p_car", F.size1_in(5))
+    # SX symbols inline F's expressions: IDAS then evaluates one SX graph (and its
+    # Jacobian) instead of an MX call of an SX Function.
+    state = ca.SX.sym("state", F.size1_in(0))
+    tau = ca.SX.sym("tau")
+    phase = ca.SX.sym("phase", len(PHASE_PARAMETERS))
+    p_tire, p_car = ca.SX.sym("p_tire", F.size1_in(4)), ca.SX.sym("p_car", F.size1_in(5))
     TD = phase[0] + (phase[1] - phase[0]) * tau
     TBmax = phase[2] + (phase[3] - phase[2]) * tau
     ode = F(state, TD, TBmax, phase[5], p_tire, p_car)[0]
