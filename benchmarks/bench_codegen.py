@@ -23,7 +23,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from table import print_table
+from table import print_table, row
 
 from tmeasy_sym.codegen import build, codegen_functions, external_functions, generate, run_driver
 from tmeasy_sym.codegen_c import BENCH_STATE, BENCH_TORQUES
@@ -68,18 +68,6 @@ def c_loop(program: Path, n: int) -> dict[str, float]:
     """Nanoseconds per call from the C benchmark program."""
     done = subprocess.run([str(program), str(n)], capture_output=True, text=True, check=True)
     return {k[:-3]: float(v) for k, v in (line.split() for line in done.stdout.splitlines())}
-
-
-def row(benchmark, value, unit, baseline, ratio, target=None, met=None) -> dict:
-    return {
-        "benchmark": benchmark,
-        "value": value,
-        "unit": unit,
-        "baseline": baseline,
-        "ratio": ratio,
-        "target": target,
-        "met": met,
-    }
 
 
 def evaluation_rows(built, tire, car, alpha, quick: bool) -> list[dict]:

@@ -24,7 +24,7 @@ import argparse
 import dataclasses
 import time
 
-from table import print_table
+from table import print_table, row
 
 from studies.batch import hill_batch
 from studies.finite_differences import central_differences, hill_values
@@ -58,16 +58,7 @@ def _error(derivatives: dict, reference) -> float:
 
 
 def _row(name, value, unit, baseline, target, met):
-    ratio = None if baseline is None or value == 0 else baseline / value
-    return {
-        "benchmark": name,
-        "value": value,
-        "unit": unit,
-        "baseline": baseline,
-        "ratio": ratio,
-        "target": target,
-        "met": met,
-    }
+    return row(name, value, unit, baseline, target=target, met=met)
 
 
 def _differences(tire, car) -> dict:

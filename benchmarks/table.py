@@ -24,3 +24,18 @@ def print_table(rows: list[dict], *, title: str | None = None) -> None:
             f"{r['benchmark']:58s} {r['value']:11.4g} {r['unit']:5s} {base:>11s} {ratio:>9s}"
             f"  {r.get('target') or '':14s} {met}"
         )
+
+
+def row(benchmark, value, unit, baseline=None, ratio=None, target=None, met=None) -> dict:
+    """One table row; ``ratio`` defaults to baseline/value when a baseline is given."""
+    if ratio is None and baseline is not None and value:
+        ratio = baseline / value
+    return {
+        "benchmark": benchmark,
+        "value": value,
+        "unit": unit,
+        "baseline": baseline,
+        "ratio": ratio,
+        "target": target,
+        "met": met,
+    }
