@@ -15,13 +15,13 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .combined import TireStructure, TireValues
+from .combined import TireStructure
 from .errors import SimulationError
 from .functions import car_vector, quarter_car_function, tire_vector
 from .parameters import QuarterCarParameters, TireParameters
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
-from .vehicle import STATES, CarValues, quarter_car_rhs
+from .vehicle import STATES
 
 #: Layout of the integrator parameter vector ahead of the tire and car values.
 PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
@@ -77,11 +77,6 @@ def car_phase_integrator(
     if max_tau is not None:
         opts["max_step_size"] = max_tau
     return ca.integrator(f"{F.name()}_phase_{n}", "idas", car_phase_dae(F), 0.0, grid, opts)
-
-
-def phase_integrator(tire: TireParameters, n: int, options: IntegratorOptions) -> ca.Function:
-    """IDAS integrator of one phase of the rigid quarter car (cached)."""
-    return car_phase_integrator(_car_function(TireStructure.of(tire)), n, options)
 
 
 @lru_cache(maxsize=32)
@@ -237,13 +232,3 @@ def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str
 @lru_cache(maxsize=32)
 def _mapped_outputs(structure: TireStructure, n: int) -> ca.Function:
     return quarter_car_function(structure).map(n)
-
-
-def rhs_numeric(tire: TireParameters, car: QuarterCarParameters):
-    """Plain-float right-hand side ``f(state, TD, TBmax, alpha)`` (for checks)."""
-    tv, cv = TireValues.numeric(tire), CarValues.numeric(car)
-
-    def f(state, TD, TBmax, alpha):
-        return np.array(quarter_car_rhs(tv, cv, state, TD, TBmax, alpha)["ode"]).ravel()
-
-    return f
