@@ -7,18 +7,20 @@ cached per tire structure:
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 
 from tmeasy_sym.functions import quarter_car_torque_function
 from tmeasy_sym.parameters import TireParameters
 from tmeasy_sym.simulation import structure_key
 
-_CACHE: dict[tuple, ca.Function] = {}
-
 
 def torque_function(tire: TireParameters) -> ca.Function:
     """SX quarter car with the brake torque TB [N m] as input (cached by structure)."""
-    key = structure_key(tire)
-    if key not in _CACHE:
-        _CACHE[key] = quarter_car_torque_function(tire, "SX")
-    return _CACHE[key]
+    return _torque_function(structure_key(tire))
+
+
+@lru_cache(maxsize=32)
+def _torque_function(structure) -> ca.Function:
+    return quarter_car_torque_function(structure, "SX")
