@@ -25,13 +25,19 @@ import casadi as ca
 import numpy as np
 from table import print_table, row
 
-from tmeasy_sym.codegen import build, codegen_functions, external_functions, generate, run_driver
-from tmeasy_sym.codegen_c import BENCH_STATE, BENCH_TORQUES
-from tmeasy_sym.fixed_step import simulate_fixed_step
-from tmeasy_sym.functions import car_vector, tire_vector
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.codegen.c_sources import BENCH_STATE, BENCH_TORQUES
+from tmeasy_sym.codegen.fixed_step import simulate_fixed_step
+from tmeasy_sym.codegen.generate import (
+    build,
+    codegen_functions,
+    external_functions,
+    generate,
+    run_driver,
+)
+from tmeasy_sym.model.functions import car_vector, tire_vector
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.simulation import simulate
 
 TARGET_RHS_JAC_NS, TARGET_REAL_TIME = 1000.0, 1000.0
 LABELS = {"tmeasy_tire": "tire", "tmeasy_rhs_jac": "rhs + Jacobian", "tmeasy_step": "step"}

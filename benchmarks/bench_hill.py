@@ -18,10 +18,10 @@ import time
 import numpy as np
 from table import print_table
 
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.scenario import IntegratorOptions
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.scenario import IntegratorOptions
+from tmeasy_sym.sim.simulation import simulate
 
 TARGET_RATIO, TARGET_SECONDS = 20.0, 0.2
 
@@ -34,7 +34,7 @@ def _smooth_abs(x, eps):
 
 
 def numpy_rhs(tire, car, alpha):
-    """The quarter car of tmeasy_sym.vehicle, by hand for NumPy (paper tire)."""
+    """The quarter car of tmeasy_sym.model.quarter_car, by hand for NumPy (paper tire)."""
     dF0, FM, sM, FS, sS = tire.dFx0, tire.FxM, tire.sxM, tire.FxS, tire.sxS
     m, g, r, Theta, dN = car.m, car.g, car.r, car.Theta, car.dN
 

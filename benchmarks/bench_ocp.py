@@ -32,8 +32,8 @@ from ocp.model import torque_function
 from ocp.options import TranscriptionOptions
 from ocp.problem import BrakingProblem, check_can_stop, free_rolling_state, lower_bound
 from ocp.solve import solve_braking
-from tmeasy_sym.functions import car_vector, tire_vector
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.model.functions import car_vector, tire_vector
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 #: Iteration limit of the plain formulation (ours has 500; IPOPT's default is 3000).
 PLAIN_MAX_ITER = 500

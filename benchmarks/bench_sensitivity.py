@@ -30,7 +30,7 @@ from studies.batch import hill_batch
 from studies.finite_differences import central_differences, hill_values
 from studies.hill_sensitivity import hill_sensitivities
 from studies.options import SensitivityOptions, model_names
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 OUTPUTS = ("stop_time_s", "stop_position_m", "oscillation_frequency_hz", "creep_velocity_mm_s")
 NAMES = ("vN", "cx")

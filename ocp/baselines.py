@@ -31,10 +31,10 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.errors import SimulationError
-from tmeasy_sym.functions import car_vector, quarter_car_function, tire_vector
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.scenario import Phase, Scenario
-from tmeasy_sym.simulation import evaluate_outputs, simulate, structure_key
+from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.sim.scenario import Phase, Scenario
+from tmeasy_sym.sim.simulation import evaluate_outputs, simulate, structure_key
 
 from .model import torque_function
 from .problem import BrakingProblem, check_can_stop, free_rolling_state, lower_bound
@@ -143,7 +143,7 @@ def slip_control_law(tire: TireParameters) -> ca.Function:
 
 def tire_index(tire: TireParameters, name: str) -> int:
     """Position of ``name`` in the tire vector."""
-    from tmeasy_sym.combined import model_parameter_names
+    from tmeasy_sym.model.combined import model_parameter_names
 
     return model_parameter_names(tire).index(name)
 

@@ -1,7 +1,7 @@
 """The ``tmeasy braking`` command: minimum-distance braking to stand-still.
 
 Registered through the entry point ``braking = "ocp.cli:register"`` of the
-group ``tmeasy.commands`` (see ``tmeasy_sym/cli.py``).
+group ``tmeasy.commands`` (see ``tmeasy_sym/cli/main.py``).
 """
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import argparse
 from dataclasses import fields, replace
 from typing import Any
 
-from tmeasy_sym.overrides import apply_overrides, parse_sets
-from tmeasy_sym.parameter_sets import paper_quarter_car
-from tmeasy_sym.tires import load_tire
+from tmeasy_sym.params.overrides import apply_overrides, parse_sets
+from tmeasy_sym.params.sets import paper_quarter_car
+from tmeasy_sym.params.tires import load_tire
 
 from .baselines import locked_wheel, lower_bound_distance, slip_controller
 from .options import SolverOptions, TranscriptionOptions

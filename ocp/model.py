@@ -1,6 +1,6 @@
 """The quarter car driven by a brake torque, as the OCP uses it.
 
-:func:`torque_function` is ``tmeasy_sym.functions.quarter_car_torque_function``
+:func:`torque_function` is ``tmeasy_sym.model.functions.quarter_car_torque_function``
 cached per tire structure:
 ``(state[4], TD, TB, alpha, p_tire, p_car) -> (ode[4], Fx, TB_applied, sxN, Fz, rOmega)``.
 """
@@ -11,9 +11,9 @@ from functools import lru_cache
 
 import casadi as ca
 
-from tmeasy_sym.functions import quarter_car_torque_function
-from tmeasy_sym.parameters import TireParameters
-from tmeasy_sym.simulation import structure_key
+from tmeasy_sym.model.functions import quarter_car_torque_function
+from tmeasy_sym.params.parameters import TireParameters
+from tmeasy_sym.sim.simulation import structure_key
 
 
 def torque_function(tire: TireParameters) -> ca.Function:

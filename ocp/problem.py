@@ -44,12 +44,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.combined import TireValues, characteristic_per_load, load_ratio
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.functions import car_vector, tire_vector
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.simulation import structure_key
-from tmeasy_sym.vehicle import CarValues
+from tmeasy_sym.model.combined import TireValues, characteristic_per_load, load_ratio
+from tmeasy_sym.model.functions import car_vector, tire_vector
+from tmeasy_sym.model.quarter_car import CarValues
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.sim.simulation import structure_key
 
 from .model import torque_function
 

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from tmeasy_sym.combined import TireValues, load_ratio, normalizing_factors_of
-from tmeasy_sym.parameters import TireParameters
-from tmeasy_sym.vehicle import CarValues
+from tmeasy_sym.model.combined import TireValues, load_ratio, normalizing_factors_of
+from tmeasy_sym.model.quarter_car import CarValues
+from tmeasy_sym.params.parameters import TireParameters
 
 from .model import torque_function
 from .problem import PROBLEM_PARAMETERS, peak_force, peak_slip

@@ -15,8 +15,8 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.errors import SolverError
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.simulation import structure_key
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.sim.simulation import structure_key
 
 from .guess import initial_guess
 from .model import torque_function

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.parameters import TireParameters
+from tmeasy_sym.params.parameters import TireParameters
 
 from .problem import free_rolling_residual
 from .scaling import parameter_count, physical_state, scaled_rhs, scales, split_parameters

@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

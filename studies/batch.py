@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.simulation import simulate, structure_key
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.simulation import simulate, structure_key
 
 from .chain import SAMPLE_ROWS, chain_function, chain_jacobian, sample_phases
 from .events import HillEvents, grid_events, refine_events
@@ -63,7 +63,7 @@ def hill_batch(
     ----------
     points : sequence of (TireParameters, QuarterCarParameters)
     scenario : Scenario, optional
-        Default :func:`tmeasy_sym.hill.hill_scenario`.
+        Default :func:`tmeasy_sym.sim.hill.hill_scenario`.
     parameters : sequence of str
         Model values to differentiate with respect to (none: values only).
     options : SensitivityOptions, optional

@@ -1,8 +1,8 @@
 """The hill scenario as one MX graph in the model parameters, sampled at given times.
 
-The phases of a :class:`~tmeasy_sym.scenario.Scenario` are cut at the sample
+The phases of a :class:`~tmeasy_sym.sim.scenario.Scenario` are cut at the sample
 times and each piece is one call of a single IDAS integrator of
-:func:`tmeasy_sym.simulation.phase_dae` (normalized time, duration ``T`` as a
+:func:`tmeasy_sym.sim.simulation.phase_dae` (normalized time, duration ``T`` as a
 parameter), chained symbolically: the state at the end of one piece is the
 initial state of the next.  The sample times are inputs of the graph, so one
 graph serves every parameter value whose events fall into the same phases.
@@ -22,12 +22,12 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.combined import model_parameter_names
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.functions import quarter_car_function
-from tmeasy_sym.parameters import TireParameters
-from tmeasy_sym.scenario import Scenario
-from tmeasy_sym.simulation import phase_dae, structure_key
+from tmeasy_sym.model.combined import model_parameter_names
+from tmeasy_sym.model.functions import quarter_car_function
+from tmeasy_sym.params.parameters import TireParameters
+from tmeasy_sym.sim.scenario import Scenario
+from tmeasy_sym.sim.simulation import phase_dae, structure_key
 
 from .options import SensitivityOptions, model_names
 

@@ -1,7 +1,7 @@
 """The ``tmeasy`` commands of the studies: ``sensitivity``, ``sweep``, ``study``.
 
 Registered through the entry-point group ``tmeasy.commands`` (see
-:mod:`tmeasy_sym.cli`).  ``--set NAME=VALUE`` sets tire and car values, the
+:mod:`tmeasy_sym.cli.main`).  ``--set NAME=VALUE`` sets tire and car values, the
 hill options of ``tmeasy hill`` (``alpha_deg``, ``TD``, ``TBmax``, ...) and
 the braking options ``v0`` [m/s], ``slope_deg`` [deg], ``braking_TBmax``
 [N m] and ``rate`` [N m/s] (default: from 20 m/s on a flat road).
@@ -13,9 +13,9 @@ import argparse
 import math
 import sys
 
-from tmeasy_sym.commands import HILL_OPTIONS, setup
+from tmeasy_sym.cli.commands import HILL_OPTIONS, setup
 from tmeasy_sym.errors import ParameterError, SolverError
-from tmeasy_sym.hill import hill_scenario
+from tmeasy_sym.sim.hill import hill_scenario
 
 #: Braking options of --set and the BrakingProblem fields they set.
 BRAKING_OPTIONS = {"v0": "v0", "slope_deg": "slope_deg", "braking_TBmax": "TBmax", "rate": "rate"}

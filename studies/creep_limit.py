@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 
 from tmeasy_sym.errors import ParameterError, SimulationError
-from tmeasy_sym.hill import hill_scenario
+from tmeasy_sym.sim.hill import hill_scenario
 
 from .analytic import hold_prediction
 from .hill_sensitivity import hill_sensitivities
@@ -55,7 +55,7 @@ def creep_limit(
     limit_mm_per_min : float
         Creep limit [mm/min], > 0.
     scenario : Scenario, optional
-        The hill maneuver (default :func:`tmeasy_sym.hill.hill_scenario`).
+        The hill maneuver (default :func:`tmeasy_sym.sim.hill.hill_scenario`).
     rtol : float
         Relative tolerance on the creep.
     """

@@ -1,6 +1,6 @@
 """Events of the hill maneuver located exactly: the stop and the hold oscillation's crossings.
 
-:func:`tmeasy_sym.hill.hill_summary` reads the stop and the oscillation from
+:func:`tmeasy_sym.sim.hill.hill_summary` reads the stop and the oscillation from
 the 5 ms output grid.  The sensitivities need the events as smooth functions
 of the parameters, so they are defined exactly and found by Newton's method
 on the chained integrators of :mod:`studies.chain`:
@@ -8,7 +8,7 @@ on the chained integrators of :mod:`studies.chain`:
 - the stop time t_s is the first root of v(t) after the brake onset;
 - the crossing times c_k are the roots of Fx(t) - Fx(t_end) (t_end the end
   of the hold) in the window [t_stop_grid, t_stop_grid + 4 s] of
-  :func:`tmeasy_sym.hill.oscillation_frequency`, the first one dropped; the
+  :func:`tmeasy_sym.sim.hill.oscillation_frequency`, the first one dropped; the
   frequency is 0.5*(n - 1)/(c_last - c_first), the mean half period of the n
   crossings kept, as there.
 
@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from tmeasy_sym.errors import SimulationError
-from tmeasy_sym.hill import stop_index, zero_crossings
-from tmeasy_sym.results import SimulationResult
-from tmeasy_sym.scenario import Scenario
+from tmeasy_sym.sim.hill import stop_index, zero_crossings
+from tmeasy_sym.sim.results import SimulationResult
+from tmeasy_sym.sim.scenario import Scenario
 
 from .chain import SAMPLE_ROWS, chain_function, sample_phases
 

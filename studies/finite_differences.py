@@ -13,9 +13,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.simulation import simulate
 
 from .chain import SAMPLE_ROWS, chain_function, sample_phases
 from .events import locate_events

@@ -2,7 +2,7 @@
 
 Entry point :func:`hill_sensitivities`.  The steps:
 
-1. simulate the scenario (:func:`tmeasy_sym.simulation.simulate`) for the
+1. simulate the scenario (:func:`tmeasy_sym.sim.simulation.simulate`) for the
    grid guesses of the events;
 2. locate the stop and the oscillation crossings exactly
    (:mod:`studies.events`);
@@ -23,10 +23,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from tmeasy_sym.errors import SimulationError
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.scenario import Scenario
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.scenario import Scenario
+from tmeasy_sym.sim.simulation import simulate
 
 from .chain import SAMPLE_ROWS, chain_jacobian, sample_phases
 from .events import HillEvents, locate_events
@@ -77,7 +77,7 @@ def hill_sensitivities(
     tire, car : parameters
     scenario : Scenario, optional
         A hill maneuver (phases ``brake and hold`` and ``release``); default
-        :func:`tmeasy_sym.hill.hill_scenario`.
+        :func:`tmeasy_sym.sim.hill.hill_scenario`.
     parameters : sequence of str
         Tire or car model values by name (:func:`studies.options.model_names`).
     options : SensitivityOptions, optional

@@ -1,6 +1,6 @@
 """The held car linearized about its creep state, differentiated symbolically.
 
-:func:`tmeasy_sym.hill.hold_linearization` gives the creep state and the
+:func:`tmeasy_sym.sim.hill.hold_linearization` gives the creep state and the
 eigenvalues of the held car.  Here the same equilibrium is a CasADi
 ``rootfinder`` with the model parameters as its parameter, so the creep
 state z*(p) is differentiable (implicit function theorem, inside CasADi), and
@@ -22,9 +22,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.combined import model_parameter_names
-from tmeasy_sym.functions import quarter_car_function
-from tmeasy_sym.simulation import structure_key
+from tmeasy_sym.model.combined import model_parameter_names
+from tmeasy_sym.model.functions import quarter_car_function
+from tmeasy_sym.sim.simulation import structure_key
 
 from .options import model_vector, parameter_indices, parameter_scales
 

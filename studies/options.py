@@ -1,8 +1,8 @@
 """Options of the sensitivity studies and the model-parameter vector by name.
 
 The symbolic model takes the tire's and the car's values as one vector
-``p_model = (p_tire, p_car)`` (:func:`tmeasy_sym.functions.tire_vector`,
-:func:`~tmeasy_sym.functions.car_vector`); the studies differentiate with
+``p_model = (p_tire, p_car)`` (:func:`tmeasy_sym.model.functions.tire_vector`,
+:func:`~tmeasy_sym.model.functions.car_vector`); the studies differentiate with
 respect to entries of it chosen by name (``"vN"``, ``"cx"``, ``"m"``, ...).
 """
 
@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tmeasy_sym.combined import model_parameter_names
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.functions import car_vector, tire_vector
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.vehicle import car_parameter_names
+from tmeasy_sym.model.combined import model_parameter_names
+from tmeasy_sym.model.functions import car_vector, tire_vector
+from tmeasy_sym.model.quarter_car import car_parameter_names
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 
 #: The parameters every study reports derivatives for, unless told otherwise.
 DEFAULT_PARAMETERS = ("vN", "cx")
@@ -28,7 +28,7 @@ DEFAULT_PARAMETERS = ("vN", "cx")
 class SensitivityOptions:
     """IDAS settings for forward sensitivities.
 
-    The defaults are tighter than :class:`tmeasy_sym.scenario.IntegratorOptions`
+    The defaults are tighter than :class:`tmeasy_sym.sim.scenario.IntegratorOptions`
     so that the sensitivities agree with central finite differences to 1e-4
     relative; ``fsens_err_con`` puts the sensitivities in the error test.
 

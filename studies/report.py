@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from tmeasy_sym.errors import SolverError
-from tmeasy_sym.hill import hill_scenario
+from tmeasy_sym.sim.hill import hill_scenario
 
 from .creep_limit import creep_limit
 from .hill_sensitivity import hill_sensitivities
@@ -104,7 +104,7 @@ def write_study(
         Output directory.
     tire, car : parameters
     scenario : Scenario, optional
-        The hill maneuver (default :func:`tmeasy_sym.hill.hill_scenario`).
+        The hill maneuver (default :func:`tmeasy_sym.sim.hill.hill_scenario`).
     braking_options : dict, optional
         Fields of the braking problem (default 20 m/s on a flat road).
     quick : bool

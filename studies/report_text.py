@@ -231,7 +231,7 @@ def markdown(*, tire, car, hill, sweeps, limit, ranking, braking_error, braking_
         "# How vN and cx shape holding, creep and optimal braking",
         "",
         f"Tire `{tire.name}`, quarter car m = {_g(car.m)} kg; the paper's Fig. 5 maneuver on "
-        "the 15 degree hill (tmeasy_sym.hill) and minimum-distance braking (ocp). Figures: "
+        "the 15 degree hill (tmeasy_sym.sim.hill) and minimum-distance braking (ocp). Figures: "
         "`sweep_vN.png`, `sweep_cx.png`; tables: `sweep_*.csv`, `sweep_*.json`, "
         "`sensitivities_*.json`. Written by `tmeasy study`.",
         "",

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.hill import hill_scenario
+from tmeasy_sym.sim.hill import hill_scenario
 
 from .analytic import hold_prediction
 from .batch import hill_batch
@@ -135,7 +135,7 @@ def sweep(
         Its values, in its unit.
     tire, car : the base parameter sets
     scenario : Scenario, optional
-        The hill maneuver (default :func:`tmeasy_sym.hill.hill_scenario`).
+        The hill maneuver (default :func:`tmeasy_sym.sim.hill.hill_scenario`).
     braking : callable, optional
         ``braking(points, parameter, progress) -> (distances, derivatives)``
         (:func:`studies.braking_sweep.braking_sweep`); None skips braking.

@@ -8,8 +8,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.parameters import TireParameters
+from tmeasy_sym.params.parameters import TireParameters
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 
 def hmmwv_like_tire(**changes) -> TireParameters:

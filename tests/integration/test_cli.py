@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tmeasy_sym.cli import main
+from tmeasy_sym.cli.main import main
 
 CHRONO = Path(__file__).resolve().parents[3] / "shared" / "data" / "chrono"
 HILL_KEYS = {
@@ -94,7 +94,7 @@ def test_console_script_prints_one_json_object():
     )
     assert json.loads(done.stdout)["Fx_N"] < -3100
     module = subprocess.run(
-        [sys.executable, "-m", "tmeasy_sym.cli", "forces", "--sx", "0", "--json"],
+        [sys.executable, "-m", "tmeasy_sym.cli.main", "forces", "--sx", "0", "--json"],
         capture_output=True,
         text=True,
         check=True,

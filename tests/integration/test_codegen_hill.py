@@ -23,12 +23,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tmeasy_sym.codegen import build, find_compiler, generate, read_driver_csv, run_driver
-from tmeasy_sym.fixed_step import StepOptions, rhs_jacobian_function, simulate_fixed_step
-from tmeasy_sym.functions import car_vector, tire_vector
-from tmeasy_sym.hill import BRAKE_START, hill_scenario, hill_summary, zero_crossings
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.codegen.fixed_step import StepOptions, rhs_jacobian_function, simulate_fixed_step
+from tmeasy_sym.codegen.generate import build, find_compiler, generate, read_driver_csv, run_driver
+from tmeasy_sym.model.functions import car_vector, tire_vector
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import BRAKE_START, hill_scenario, hill_summary, zero_crossings
+from tmeasy_sym.sim.simulation import simulate
 
 H = 1e-3
 STATES = ("x [m]", "v [m/s]", "Omega [rad/s]", "xe [m]")

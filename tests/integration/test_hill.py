@@ -8,10 +8,10 @@ from dataclasses import replace
 import pytest
 
 from tmeasy_sym.errors import SimulationError
-from tmeasy_sym.hill import hill_scenario, hill_summary, hold_linearization
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.scenario import IntegratorOptions
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hill_scenario, hill_summary, hold_linearization
+from tmeasy_sym.sim.scenario import IntegratorOptions
+from tmeasy_sym.sim.simulation import simulate
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from ocp.options import SolverOptions, TranscriptionOptions
 from ocp.problem import BrakingProblem
 from ocp.solve import _SOLVERS, solve_braking
 from tmeasy_sym.errors import SolverError
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ import pytest
 from ocp.baselines import locked_wheel, lower_bound_distance, slip_controller
 from ocp.problem import BrakingProblem
 from ocp.solve import solve_braking
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 SPEEDS = (5.0, 10.0, 20.0, 30.0, 40.0)
 SLOPES = (-10.0, 0.0, 10.0)

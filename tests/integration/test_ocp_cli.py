@@ -8,7 +8,7 @@ import json
 import pytest
 
 from ocp.cli import register
-from tmeasy_sym.cli import _jsonable, common_parser
+from tmeasy_sym.cli.main import _jsonable, common_parser
 from tmeasy_sym.errors import ParameterError
 
 KEYS = {

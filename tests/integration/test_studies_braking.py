@@ -11,7 +11,7 @@ pytest.importorskip("ocp.solve")
 from studies.braking import braking_problem, braking_sensitivities, nlp_parameter_names
 from studies.braking_sweep import braking_sweep, resolve_differences
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 NAMES = ("vN", "cx", "FxM", "m")
 
@@ -68,7 +68,7 @@ def test_warm_started_sweep_and_unknown_names(paper):
 def test_sensitivity_command_has_the_braking_part(capsys):
     import json
 
-    from tmeasy_sym.cli import main
+    from tmeasy_sym.cli.main import main
 
     assert main(["sensitivity", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)

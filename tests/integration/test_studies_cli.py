@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tmeasy_sym.cli import main
+from tmeasy_sym.cli.main import main
 
 HILL_KEYS = {
     "creep_velocity_mm_s",

@@ -14,9 +14,9 @@ from studies.batch import hill_batch
 from studies.finite_differences import central_differences, hill_values
 from studies.hill_sensitivity import hill_sensitivities
 from studies.options import SensitivityOptions
-from tmeasy_sym.hill import hill_scenario, hill_summary
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.simulation import simulate
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hill_scenario, hill_summary
+from tmeasy_sym.sim.simulation import simulate
 
 #: Finite differences at reltol 1e-12: their noise (about 1e-10 m on x ~ 33 m) over the
 #: step must stay below 1e-4 of the derivative, while the O(h^2) step error stays small.

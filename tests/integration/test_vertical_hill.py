@@ -8,16 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from tmeasy_sym.cli import main
+from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.hill import hill_scenario, hill_summary
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import car as vertical_car
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import tire as vertical_tire
-from tmeasy_sym.road import Plane
-from tmeasy_sym.simulation import simulate
-from tmeasy_sym.vertical_scenarios import airborne_summary, hill_bump
-from tmeasy_sym.vertical_simulation import simulate_vertical
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import car as vertical_car
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import tire as vertical_tire
+from tmeasy_sym.road.surfaces import Plane
+from tmeasy_sym.sim.hill import hill_scenario, hill_summary
+from tmeasy_sym.sim.simulation import simulate
+from tmeasy_sym.sim.vertical_scenarios import airborne_summary, hill_bump
+from tmeasy_sym.sim.vertical_simulation import simulate_vertical
 
 
 @pytest.fixture(scope="module")

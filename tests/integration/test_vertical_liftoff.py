@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from tmeasy_sym.cli import main
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import car as vertical_car
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import tire as vertical_tire
-from tmeasy_sym.scenario import IntegratorOptions
-from tmeasy_sym.vertical_scenarios import airborne_summary, jump, step
-from tmeasy_sym.vertical_simulation import simulate_vertical
+from tmeasy_sym.cli.main import main
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import car as vertical_car
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import tire as vertical_tire
+from tmeasy_sym.sim.scenario import IntegratorOptions
+from tmeasy_sym.sim.vertical_scenarios import airborne_summary, jump, step
+from tmeasy_sym.sim.vertical_simulation import simulate_vertical
 
 CAR = vertical_car()
 STATIC = CAR.m * CAR.g

@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.characteristic import force, global_derivative
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.model.characteristic import force, global_derivative
 
 #: (dF0, FM, sM, FS, sS): the paper's tire, Chrono's HMMWV at FzN, a steep one,
 #: and one whose parabolas join beyond sS (the parabolic shape falls back to cubic).

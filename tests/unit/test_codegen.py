@@ -10,10 +10,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import central_difference_jacobian
-from tmeasy_sym.cli import main
-from tmeasy_sym.codegen import FUNCTIONS, codegen_functions, generate
-from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.fixed_step import (
+from tmeasy_sym.cli.main import main
+from tmeasy_sym.codegen.fixed_step import (
     StepOptions,
     phase_table,
     rhs_jacobian_function,
@@ -21,9 +19,11 @@ from tmeasy_sym.fixed_step import (
     step_function,
     torque_program,
 )
-from tmeasy_sym.functions import car_vector, quarter_car_function, tire_vector
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.scenario import Phase, Scenario
+from tmeasy_sym.codegen.generate import FUNCTIONS, codegen_functions, generate
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.scenario import Phase, Scenario
 
 H = 1e-3
 

@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from tmeasy_sym.codegen import (
+from tmeasy_sym.codegen.generate import (
     FUNCTIONS,
     build,
     codegen_functions,
@@ -17,9 +17,9 @@ from tmeasy_sym.codegen import (
     run_driver,
 )
 from tmeasy_sym.errors import SimulationError
-from tmeasy_sym.functions import car_vector, tire_vector
-from tmeasy_sym.hill import hill_scenario
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.model.functions import car_vector, tire_vector
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hill_scenario
 
 pytestmark = pytest.mark.skipif(
     find_compiler() is None, reason="no C compiler found ($CC, cc, gcc or clang on PATH)"

@@ -8,9 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.characteristic import force
-from tmeasy_sym.combined import TireValues, normalizing_factors_of, steady_state_forces
-from tmeasy_sym.functions import steady_force_function, tire_vector
+from tmeasy_sym.model.characteristic import force
+from tmeasy_sym.model.combined import TireValues, normalizing_factors_of, steady_state_forces
+from tmeasy_sym.model.functions import steady_force_function, tire_vector
 
 
 def pure(tire, axis, slip, Fz):

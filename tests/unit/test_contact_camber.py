@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from tmeasy_sym.contact import ContactOptions, contact_function
-from tmeasy_sym.contact_area import TAYLOR_FRACTION, deflection_moments, positive_part
-from tmeasy_sym.road import Plane
+from tmeasy_sym.road.contact import ContactOptions, contact_function
+from tmeasy_sym.road.contact_area import TAYLOR_FRACTION, deflection_moments, positive_part
+from tmeasy_sym.road.surfaces import Plane
 
 EPS = ContactOptions().eps_dz
 B, R0 = 0.2, 0.32

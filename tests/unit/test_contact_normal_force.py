@@ -9,19 +9,19 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from tmeasy_sym.combined import TireValues
-from tmeasy_sym.contact import ContactOptions, point_spacing
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.normal_force import (
+from tmeasy_sym.model.combined import TireValues
+from tmeasy_sym.params.sets import paper_tire
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import LOADED_RADIUS
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import tire as vertical_tire
+from tmeasy_sym.road.contact import ContactOptions, point_spacing
+from tmeasy_sym.road.normal_force import (
     EPS_FZ,
     nominal_deflection,
     normal_force,
     static_normal_force,
     vertical_coefficients,
 )
-from tmeasy_sym.parameter_sets import paper_tire
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import LOADED_RADIUS
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import tire as vertical_tire
 
 
 @pytest.mark.parametrize("c1, c2", [(190e3, 206e3), (250e3, 240e3), (180e3, 180e3)])

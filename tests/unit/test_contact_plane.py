@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tmeasy_sym.contact import ContactOptions, contact_function
-from tmeasy_sym.road import Plane
+from tmeasy_sym.road.contact import ContactOptions, contact_function
+from tmeasy_sym.road.surfaces import Plane
 
 R0, WIDTH, DX, DY, LAMBDA = 0.32, 0.2, 0.058, 0.06, 2.0 / 3.0
 

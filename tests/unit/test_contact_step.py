@@ -6,11 +6,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.contact import CONTACT_INPUTS, ContactOptions, contact_function
-from tmeasy_sym.contact_sweep import contact_sweep, tilt_range
-from tmeasy_sym.parameter_sets.rill_hirschberg_2009_vertical import tire as vertical_tire
-from tmeasy_sym.road import Bump, Plane, Sine, Step
-from tmeasy_sym.road_profile import Profile
+from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import tire as vertical_tire
+from tmeasy_sym.road.contact import CONTACT_INPUTS, ContactOptions, contact_function
+from tmeasy_sym.road.contact_sweep import contact_sweep, tilt_range
+from tmeasy_sym.road.profile import Profile
+from tmeasy_sym.road.surfaces import Bump, Plane, Sine, Step
 
 H, XS, W = 0.05, 2.0, 1e-3
 STEP = Step(height_m=H, position=XS, width=W)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import central_difference_jacobian, jacobian_function
-from tmeasy_sym.functions import (
+from tmeasy_sym.model.functions import (
     car_vector,
     quarter_car_function,
     tire_function,

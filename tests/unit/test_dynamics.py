@@ -6,9 +6,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.combined import TireValues
-from tmeasy_sym.dynamics import standstill_time_constants, tire_state_derivatives
-from tmeasy_sym.functions import steady_force_function, tire_function, tire_vector
+from tmeasy_sym.model.combined import TireValues
+from tmeasy_sym.model.dynamics import standstill_time_constants, tire_state_derivatives
+from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
 
 
 def deflection_integrator(tire, vx, vy, Omega, Fz, rD, t_end):
@@ -46,7 +46,7 @@ def test_standstill_deflection_decays_with_the_time_constant(which, tire, hmmwv)
     if tire.has_axis("y"):
         dx0, _, _, _, _ = tire.characteristic_at("x", tire.FzN)
         dy0, _, _, _, _ = tire.characteristic_at("y", tire.FzN)
-        from tmeasy_sym.combined import normalizing_factors_of
+        from tmeasy_sym.model.combined import normalizing_factors_of
 
         hx, hy = (float(h) for h in normalizing_factors_of(tv, 1.0))
         dF0 = np.sqrt(0.5 * (dx0 * hx) ** 2 + 0.5 * (dy0 * hy) ** 2)

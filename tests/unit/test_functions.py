@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tmeasy_sym.functions import (
+from tmeasy_sym.model.functions import (
     car_vector,
     quarter_car_function,
     quarter_car_torque_function,

@@ -11,12 +11,12 @@ from pathlib import Path
 import json5
 import pytest
 
-from tmeasy_sym.characteristic import force
 from tmeasy_sym.errors import ParameterError, ParameterFileError
-from tmeasy_sym.io_chrono import UnusedParameterWarning, read_chrono_json
-from tmeasy_sym.io_toml import read_toml, tire_from_dict, tire_to_dict, write_toml
-from tmeasy_sym.parameter_sets import paper_tire
-from tmeasy_sym.tires import load_tire
+from tmeasy_sym.model.characteristic import force
+from tmeasy_sym.params.io_chrono import UnusedParameterWarning, read_chrono_json
+from tmeasy_sym.params.io_toml import read_toml, tire_from_dict, tire_to_dict, write_toml
+from tmeasy_sym.params.sets import paper_tire
+from tmeasy_sym.params.tires import load_tire
 
 REPO = Path(__file__).resolve().parents[2]
 CHRONO = REPO.parent / "shared" / "data" / "chrono"

@@ -21,7 +21,7 @@ from ocp.scaling import physical_state, scaled_rhs, scales_function
 from ocp.states import slip_rate, slip_variable, wheel_speed
 from ocp.transcription import Layout, collocation_times, interval_function, mesh
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.functions import car_vector, tire_vector
+from tmeasy_sym.model.functions import car_vector, tire_vector
 
 
 @pytest.mark.parametrize(

@@ -9,8 +9,8 @@ import pytest
 
 from tests.conftest import hmmwv_like_tire
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
-from tmeasy_sym.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 
 def load_dependent_tire() -> TireParameters:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.road import Bump, Plane, Ramp, Sine, Step, smoothstep
-from tmeasy_sym.road_profile import Profile
-from tmeasy_sym.road_spec import parse_road
+from tmeasy_sym.road.profile import Profile
+from tmeasy_sym.road.spec import parse_road
+from tmeasy_sym.road.surfaces import Bump, Plane, Ramp, Sine, Step, smoothstep
 
 
 def _derivatives(road, y: float = 0.0):

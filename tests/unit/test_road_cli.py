@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from tmeasy_sym.cli import main
+from tmeasy_sym.cli.main import main
 
 
 def _run(capsys, *argv):

@@ -1,4 +1,4 @@
-"""The regularizations of the singular points (tmeasy_sym.smooth)."""
+"""The regularizations of the singular points (tmeasy_sym.model.smooth)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.smooth import (
+from tmeasy_sym.model.smooth import (
     SMOOTH_ABS_MAX_ERROR,
     direction_weights,
     smooth_abs,

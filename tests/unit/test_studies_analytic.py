@@ -8,12 +8,12 @@ import math
 import pytest
 
 from studies.analytic import creep_slip, hold_prediction
-from tmeasy_sym.characteristic import force
-from tmeasy_sym.combined import TireValues
-from tmeasy_sym.dynamics import standstill_time_constants
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.hill import hold_linearization
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.model.characteristic import force
+from tmeasy_sym.model.combined import TireValues
+from tmeasy_sym.model.dynamics import standstill_time_constants
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hold_linearization
 
 
 @pytest.mark.parametrize("W", [10.0, 1015.6, 3000.0])

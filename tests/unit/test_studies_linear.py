@@ -8,8 +8,8 @@ import pytest
 
 from studies.finite_differences import with_value
 from studies.linear import linearized_hold
-from tmeasy_sym.hill import hold_linearization
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.sim.hill import hold_linearization
 
 NAMES = ("vN", "cx", "dx", "dFx0", "m")
 

@@ -16,7 +16,7 @@ from studies.options import (
     parameter_scales,
 )
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.parameter_sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 
 @pytest.mark.parametrize(

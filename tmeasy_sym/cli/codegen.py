@@ -1,0 +1,63 @@
+"""``tmeasy codegen --out DIR``: write (and optionally build and run) the C code.
+
+A plugin of the ``tmeasy`` command line (entry-point group ``tmeasy.commands``).
+``--tire`` and ``--set`` choose the tire, car and hill-maneuver values that
+become the defaults of the generated driver.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..codegen.fixed_step import SCHEMES, StepOptions
+from ..codegen.generate import build, build_commands, generate, run_driver
+from ..sim.hill import hill_scenario
+from .commands import HILL_OPTIONS, setup
+
+
+def register(subparsers, common: argparse.ArgumentParser) -> None:
+    """Add the ``codegen`` command to the sub-parsers."""
+    parser = subparsers.add_parser(
+        "codegen",
+        parents=[common],
+        help="C code of the tire, the quarter car and a fixed-step integrator",
+    )
+    parser.add_argument("--out", required=True, metavar="DIR", help="directory to write into")
+    default = StepOptions()
+    parser.add_argument("--scheme", choices=tuple(SCHEMES), default=default.scheme)
+    parser.add_argument(
+        "--newton", type=int, default=default.newton_iterations, help="Newton iterations per step"
+    )
+    parser.add_argument("--step", type=float, default=default.step, help="step size [s]")
+    parser.add_argument("--build", action="store_true", help="compile with the C compiler")
+    parser.add_argument("--run", action="store_true", help="build, then run the driver once")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> dict:
+    """Write the sources; returns what was written (and built, and run)."""
+    tire, car, hill_options = setup(args, HILL_OPTIONS)
+    options = StepOptions(scheme=args.scheme, newton_iterations=args.newton, step=args.step)
+    code = generate(
+        args.out, tire=tire, car=car, scenario=hill_scenario(**hill_options), options=options
+    )
+    summary = {
+        "directory": str(code.directory),
+        "files": {role: str(path) for role, path in code.files.items()},
+        "scheme": options.scheme,
+        "newton_iterations": options.newton_iterations,
+        "step_s": options.step,
+        "steps": code.steps,
+        "build_commands": {role: " ".join(c) for role, c in build_commands().items()},
+    }
+    if args.build or args.run:
+        summary["built"] = {role: str(path) for role, path in build(code).items()}
+    if args.run:
+        summary["driver"] = run_driver(summary["built"]["driver"])
+    if not args.json:
+        for kind in ("files", "built"):
+            for role, path in summary.get(kind, {}).items():
+                print(f"{kind} {role:8s} {path}")
+        for key, value in summary.get("driver", {}).items():
+            print(f"{key:18s} {value:.6g}")
+    return summary

@@ -1,0 +1,214 @@
+"""Commands ``tmeasy contact`` and ``tmeasy ride``, and ``tmeasy hill --vertical``.
+
+``contact --road SPEC`` pushes a wheel along the road (see
+:mod:`tmeasy_sym.road.contact_sweep`) and reports how the four-point contact
+smooths it; ``ride --maneuver NAME`` runs a built-in maneuver of the
+vertical quarter car (:mod:`tmeasy_sym.sim.vertical_scenarios`); ``hill
+--vertical [--road SPEC]`` runs the paper's Fig. 5 program with the
+vertical car (:func:`run_vertical_hill`, called from ``tmeasy hill``).
+SPEC is the road mini-language of :mod:`tmeasy_sym.road.spec`.
+
+With ``--tire paper`` (the default) these commands use the paper's tire with
+the assumed vertical data of
+:mod:`tmeasy_sym.params.sets.rill_hirschberg_2009_vertical`; any other
+tire needs cz1 and cz2 (``--set cz1=... --set cz2=...``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import inspect
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model.vertical_car import VerticalCarParameters
+from ..params.overrides import parse_sets, parse_value
+from ..params.parameters import TireParameters
+from ..params.sets import rill_hirschberg_2009_vertical as vertical_set
+from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
+from ..params.tires import load_tire
+from ..road.spec import parse_road
+from ..road.surfaces import Plane
+from ..sim.vertical_scenarios import MANEUVERS, airborne_summary, maneuver
+
+ROAD_HELP = (
+    "road: flat | slope:DEG | ramp:H,L@X | step:H[,W]@X | bump:H,L@X | sine:A,WL | points:F"
+)
+
+
+def register(sub, common: argparse.ArgumentParser) -> None:
+    """Add ``contact`` and ``ride`` to the sub-parsers."""
+    contact = sub.add_parser("contact", parents=[common], help="contact geometry on a road")
+    contact.add_argument("--road", required=True, metavar="SPEC", help=ROAD_HELP)
+    contact.add_argument("--plot", metavar="FILE.png")
+    contact.add_argument("--csv", metavar="FILE.csv", help="write the sweep's columns")
+    contact.add_argument("--start", type=float, help="first wheel centre x [m]")
+    contact.add_argument("--end", type=float, help="last wheel centre x [m]")
+    contact.add_argument("--points", type=int, default=1201, help="number of positions")
+    contact.add_argument("--height", type=float, help="centre above the base plane [m]")
+    contact.add_argument("--camber", type=float, default=0.0, help="camber [deg]")
+    contact.set_defaults(func=run)
+    ride = sub.add_parser("ride", parents=[common], help="vertical quarter car maneuvers")
+    ride.add_argument("--maneuver", choices=tuple(MANEUVERS), default="jump")
+    ride.add_argument("--plot", metavar="FILE.png")
+    ride.add_argument("--csv", metavar="FILE.csv")
+    ride.set_defaults(func=run_ride)
+
+
+def vertical_setup(args, scenario_names=()) -> tuple[TireParameters, VerticalCarParameters, dict]:
+    """Tire, vertical car and scenario options from ``--tire`` and ``--set``."""
+    tire = vertical_set.tire() if args.tire == "paper" else load_tire(args.tire)
+    car = vertical_set.car()
+    tire_names, car_names = set(TireParameters.field_names()), set(car.field_names())
+    kw: dict[str, dict] = {"tire": {}, "car": {}, "scenario": {}}
+    for name, text in parse_sets(args.set).items():
+        value = parse_value(name, text)
+        if name in tire_names:
+            kw["tire"][name] = value
+        elif name in car_names:
+            kw["car"][name] = value
+        elif name in scenario_names:
+            kw["scenario"][name] = value
+        else:
+            known = sorted(tire_names | car_names | set(scenario_names))
+            raise ParameterError(name, text, f"is not a known name; known: {', '.join(known)}")
+    tire = dataclasses.replace(tire, **kw["tire"])
+    return tire, dataclasses.replace(car, **kw["car"]), kw["scenario"]
+
+
+def _sweep_range(args, road, dx: float) -> tuple[float, float]:
+    span = road.feature_range()
+    margin = max(0.25, 3.0 * dx)
+    lo, hi = (0.0, 2.0) if span is None else (span[0] - margin, span[1] + margin)
+    return (lo if args.start is None else args.start, hi if args.end is None else args.end)
+
+
+def run(args) -> dict:
+    """``tmeasy contact``: sweep a wheel along the road; print or return the summary."""
+    from ..model.combined import TireValues
+    from ..road.contact import ContactOptions, point_spacing
+    from ..road.contact_sweep import contact_sweep, tilt_range
+
+    road = parse_road(args.road)
+    tire, _, _ = vertical_setup(args)
+    dx = float(point_spacing(TireValues.numeric(tire), ContactOptions())[0])
+    start, end = _sweep_range(args, road, dx)
+    sweep = contact_sweep(
+        road,
+        tire,
+        start=start,
+        end=end,
+        points=args.points,
+        height=args.height,
+        camber_deg=args.camber,
+    )
+    summary = _sweep_summary(args.road, sweep, tilt_range(sweep))
+    if args.plot:
+        from ..road.plotting import plot_contact_sweep
+
+        plot_contact_sweep(sweep, args.plot, title=f"on '{args.road}'")
+    if args.csv:
+        _write_columns(args.csv, {k: v for k, v in sweep.items() if np.ndim(v) == 1})
+    if not args.json:
+        _print(summary)
+    return summary
+
+
+def _sweep_summary(spec: str, sweep: dict, tilt) -> dict:
+    angle, raw = sweep["track normal angle [deg]"], sweep["road angle [deg]"]
+    return {
+        "road": spec,
+        "dx_m": sweep["dx [m]"],
+        "dy_m": sweep["dy [m]"],
+        "centre_height_m": sweep["height [m]"],
+        "x_range_m": [float(sweep["x [m]"][0]), float(sweep["x [m]"][-1])],
+        "tilt_range_m": None if tilt is None else list(tilt),
+        "tilt_length_m": None if tilt is None else tilt[1] - tilt[0],
+        "max_track_normal_angle_deg": float(np.max(np.abs(angle))),
+        "max_road_angle_deg": float(np.max(np.abs(raw))),
+        "contact_z_range_m": [float(np.min(sweep["Q z [m]"])), float(np.max(sweep["Q z [m]"]))],
+        "dz_range_m": [float(np.min(sweep["dz [m]"])), float(np.max(sweep["dz [m]"]))],
+        "raw_dz_range_m": [float(np.min(sweep["raw dz [m]"])), float(np.max(sweep["raw dz [m]"]))],
+    }
+
+
+def _print(summary: dict) -> None:
+    for key, value in summary.items():
+        if isinstance(value, float):
+            value = f"{value:.6g}"
+        elif isinstance(value, list):
+            value = ", ".join(f"{v:.6g}" for v in value)
+        print(f"{key:28s} {value}")
+
+
+def _write_columns(path, columns: dict) -> None:
+    names = list(columns)
+    data = np.column_stack([columns[n] for n in names])
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
+
+
+def run_ride(args) -> dict:
+    """``tmeasy ride``: a built-in maneuver of the vertical quarter car."""
+    from ..sim.hill import hill_summary
+    from ..sim.vertical_simulation import simulate_vertical
+
+    names = tuple(inspect.signature(MANEUVERS[args.maneuver]).parameters)
+    if args.maneuver == "hill-bump":
+        from .commands import HILL_OPTIONS
+
+        names = names[:-1] + HILL_OPTIONS
+    tire, car, options = vertical_setup(args, names)
+    m = maneuver(args.maneuver, **options)
+    result = simulate_vertical(
+        m.scenario, m.road, tire=tire, car=car, rolling_start=m.rolling_start
+    )
+    summary = {"maneuver": m.name, **airborne_summary(result), **_effort(result)}
+    if m.name == "hill-bump":
+        summary.update(hill_summary(result, car))
+    _outputs(args, result, summary)
+    return summary
+
+
+def _effort(result) -> dict:
+    steps = sum(p.get("nsteps", 0) for p in result.stats["phases"])
+    return {"idas_steps": steps, "integration_wall_time_s": result.stats["wall_time_s"]}
+
+
+def _outputs(args, result, summary: dict, *, hill: bool = False) -> None:
+    if args.plot:
+        if hill:
+            from ..sim.plotting import plot_hill
+
+            plot_hill(result, args.plot)
+        else:
+            from ..road.plotting import plot_vertical
+
+            plot_vertical(result, args.plot)
+    if args.csv:
+        result.write_csv(args.csv)
+    if not args.json:
+        _print(summary)
+
+
+def run_vertical_hill(args) -> dict:
+    """``tmeasy hill --vertical [--road SPEC]``: Fig. 5 with the vertical quarter car.
+
+    The road defaults to the plane of the scenario's slope; with ``--road``
+    the slope is the road's base slope (``--set alpha_deg`` must agree).
+    """
+    from ..sim.hill import hill_scenario, hill_summary
+    from ..sim.vertical_simulation import simulate_vertical
+    from .commands import HILL_OPTIONS
+
+    tire, car, options = vertical_setup(args, HILL_OPTIONS)
+    if args.road:
+        road = parse_road(args.road)
+        options.setdefault("alpha_deg", road.base_slope_deg)
+    else:
+        road = Plane(slope_deg=options.setdefault("alpha_deg", ALPHA_DEG))
+    result = simulate_vertical(hill_scenario(**options), road, tire=tire, car=car)
+    summary = {**hill_summary(result, car), **airborne_summary(result), **_effort(result)}
+    _outputs(args, result, summary, hill=True)
+    return summary

@@ -1,0 +1,92 @@
+"""The TMeasy steady-state characteristic F(s) and its global derivative F/s.
+
+Spec section 2; reference [1] of the paper (Hirschberg, Rill, Weinfurter 2007)
+for the "cubic" shape, Rill's book and Project Chrono for the "parabolic" one.
+
+Five values describe one characteristic: initial slope ``dF0`` [N], maximum
+``FM`` [N] at slip ``sM`` [-], sliding force ``FS`` [N] reached at ``sS`` [-].
+All functions work alike on CasADi SX, MX and plain floats, and the five
+values may themselves be symbolic.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+SHAPES = ("cubic", "parabolic")
+
+
+def check_shape(shape: str) -> str:
+    """Return ``shape`` if it is a known shape, else raise ``ParameterError``."""
+    if shape not in SHAPES:
+        from ..errors import ParameterError
+
+        raise ParameterError("shape", shape, f"must be one of {', '.join(SHAPES)}")
+    return shape
+
+
+def _segment1(s, dF0, FM, sM):
+    """f on 0 <= s <= sM: closed form, smooth at s = 0 with f(0) = dF0 (eq. 24)."""
+    sigma = s / sM
+    return dF0 / (1.0 + sigma * (sigma + dF0 * sM / FM - 2.0))
+
+
+def _cubic_middle(s, FM, sM, FS, sS):
+    """F on sM < s <= sS for the cubic transition of [1]."""
+    tau = (s - sM) / (sS - sM)
+    return FM - (FM - FS) * tau * tau * (3.0 - 2.0 * tau)
+
+
+def _parabolic_middle(s, dF0, FM, sM, FS, sS):
+    """F on sM < s <= sS for the two parabolas of Rill's book and Chrono.
+
+    Falls back to the cubic where the joining slip s* lies beyond sS.
+    """
+    a = FM * FM / (dF0 * sM**3)
+    s_star = sM + (FM - FS) / (a * (sS - sM))
+    # Both parabolas are evaluated with a guarded denominator; if_else picks one.
+    b = a * (s_star - sM) / ca.fmax(sS - s_star, 1e-12 * sS)
+    first = FM - a * (s - sM) ** 2
+    second = FS + b * (sS - s) ** 2
+    parabolic = ca.if_else(s <= s_star, first, second)
+    return ca.if_else(s_star < sS, parabolic, _cubic_middle(s, FM, sM, FS, sS))
+
+
+def global_derivative(s, dF0, FM, sM, FS, sS, shape: str = "cubic"):
+    """Global derivative f(s) = F(s)/s of the characteristic for s >= 0 [N].
+
+    Never divides by s at s = 0: the first segment uses its closed form (its
+    denominator is >= 1 for every s >= 0 when dF0 >= 2*FM/sM), the other two
+    divide by a slip bounded below by sM, so every branch stays finite.
+
+    Parameters
+    ----------
+    s : casadi.SX | casadi.MX | float
+        Slip magnitude, >= 0 [-].
+    dF0, FM, sM, FS, sS : float or symbolic
+        Characteristic values [N], [N], [-], [N], [-].
+    shape : {"cubic", "parabolic"}
+        Transition between maximum and sliding.
+
+    Returns
+    -------
+    f(s) [N]; F(s) = s * f(s).
+    """
+    check_shape(shape)
+    if shape == "cubic":
+        middle = _cubic_middle(ca.fmax(s, sM), FM, sM, FS, sS)
+    else:
+        middle = _parabolic_middle(ca.fmax(s, sM), dF0, FM, sM, FS, sS)
+    return ca.if_else(
+        s <= sM,
+        _segment1(s, dF0, FM, sM),
+        ca.if_else(s <= sS, middle / ca.fmax(s, sM), FS / ca.fmax(s, sS)),
+    )
+
+
+def force(s, dF0, FM, sM, FS, sS, shape: str = "cubic"):
+    """Characteristic force F(s) [N], odd in s (F(-s) = -F(s)).
+
+    Parameters are those of :func:`global_derivative`; ``s`` may be negative.
+    """
+    return s * global_derivative(ca.fabs(s), dF0, FM, sM, FS, sS, shape)

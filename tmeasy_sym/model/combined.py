@@ -1,0 +1,225 @@
+"""Normalized and generalized slip, combined characteristic, force split.
+
+Spec section 4, paper eqs. 3-6.  The functions take a :class:`TireValues`
+(numbers or CasADi expressions by the paper's names) so that any parameter
+can be symbolic; structure (load dependence, lateral data, shape) is fixed by
+the :class:`~tmeasy_sym.params.parameters.TireParameters` it was made from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+import casadi as ca
+
+from ..params.parameters import TireParameters
+from .characteristic import global_derivative
+from .load import force_like_per_load, slip_like
+from .smooth import direction_weights, smooth_norm
+
+#: Fields of TireParameters that are not model values (labels, options, validation).
+NON_MODEL_FIELDS = ("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max")
+
+
+@dataclass(frozen=True, slots=True)
+class TireStructure:
+    """What fixes the symbolic form of the tire model, without its values.
+
+    Two tires with equal structures give the same CasADi expressions up to
+    the values in the parameter vector, so Functions, integrators and
+    solvers are cached by structure.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The model values, in vector order (:func:`model_parameter_names`).
+    lateral, load_dependent : bool
+        Whether lateral data and values at 2*FzN are given.
+    shape, repair : str
+        Options of the characteristic.
+    eps_v, eps_s : float
+        Smoothing widths (:mod:`tmeasy_sym.model.smooth`).
+    """
+
+    names: tuple[str, ...]
+    lateral: bool
+    load_dependent: bool
+    shape: str
+    repair: str
+    eps_v: float
+    eps_s: float
+
+    @classmethod
+    def of(cls, tire: TireParameters | TireStructure) -> TireStructure:
+        """The structure of a tire (a structure is returned as it is)."""
+        if isinstance(tire, TireStructure):
+            return tire
+        return cls(
+            names=tuple(
+                f.name
+                for f in fields(tire)
+                if f.name not in NON_MODEL_FIELDS and getattr(tire, f.name) is not None
+            ),
+            lateral=tire.has_axis("y"),
+            load_dependent=tire.load_dependent,
+            shape=tire.shape,
+            repair=tire.repair,
+            eps_v=tire.eps_v,
+            eps_s=tire.eps_s,
+        )
+
+    def has_axis(self, axis: str) -> bool:
+        """True for ``"x"``, and for ``"y"`` when lateral data are given."""
+        return axis == "x" or self.lateral
+
+
+def model_parameter_names(tire: TireParameters | TireStructure) -> tuple[str, ...]:
+    """Numeric model values of ``tire`` in a fixed order (``None`` fields left out)."""
+    return TireStructure.of(tire).names
+
+
+@dataclass(frozen=True, slots=True)
+class TireValues:
+    """A tire's model values as numbers or CasADi expressions.
+
+    Attributes
+    ----------
+    structure : TireStructure
+        Options and structure of the tire.
+    values : dict
+        Field name -> float or CasADi expression, for every model value.
+    name : str
+        The tire's label, for messages ("" when built from a structure).
+    """
+
+    structure: TireStructure
+    values: dict[str, Any]
+    name: str = ""
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    @classmethod
+    def numeric(cls, tire: TireParameters) -> TireValues:
+        """All values as the floats of ``tire``."""
+        structure = TireStructure.of(tire)
+        return cls(structure, {n: getattr(tire, n) for n in structure.names}, tire.name)
+
+    @classmethod
+    def from_vector(cls, tire: TireParameters | TireStructure, p) -> TireValues:
+        """Values taken from a vector ordered as :func:`model_parameter_names`."""
+        structure = TireStructure.of(tire)
+        values = {n: p[i] for i, n in enumerate(structure.names)}
+        return cls(structure, values, getattr(tire, "name", ""))
+
+
+def characteristic_per_load(tv: TireValues, axis: str, q):
+    """(dF0/q, FM/q, sM, FS/q, sS) of one axis at load ratio ``q`` (section 3).
+
+    Force-like values are divided by q (see :func:`load.force_like_per_load`):
+    the combined force is later multiplied by q.  Without load dependence the
+    values are constant, and q = 1 is used by the caller.
+    """
+    tire = tv.structure
+    if axis == "y" and not tire.has_axis("y"):
+        axis = "x"  # isotropic tire: lateral characteristic = longitudinal one
+    names = TireParameters.characteristic_names(axis)
+    if tire.load_dependent:
+        twins = TireParameters.characteristic_names(axis, "_2")
+        out = []
+        for i, (n1, n2) in enumerate(zip(names, twins, strict=True)):
+            law = slip_like if i in (2, 4) else force_like_per_load
+            out.append(law(tv[n1], tv[n2], q))
+    else:
+        out = [tv[n] for n in names]
+    dF0, FM, sM, FS, sS = out
+    if tire.repair == "chrono":
+        dF0 = ca.fmax(dF0, 2.0 * FM / sM)
+    return dF0, FM, sM, FS, sS
+
+
+def normalizing_factors(char_x, char_y):
+    """Normalizing factors hx, hy (spec section 4); hx + hy = 2.
+
+    Parameters
+    ----------
+    char_x, char_y : tuple
+        (dF0, FM, sM, FS, sS) of the longitudinal and lateral characteristic.
+    """
+    dFx0, FxM, sxM, _, _ = char_x
+    dFy0, FyM, syM, _, _ = char_y
+    ratio_x, ratio_y = FxM / dFx0, FyM / dFy0
+    hx = sxM / (sxM + syM) + ratio_x / (ratio_x + ratio_y)
+    hy = syM / (sxM + syM) + ratio_y / (ratio_x + ratio_y)
+    return hx, hy
+
+
+def combined_parameters(char_x, char_y, hx, hy, cos2, sin2):
+    """Characteristic in the direction phi: (dF0, FM, sM, FS, sS) (section 4)."""
+    dFx0, FxM, sxM, FxS, sxS = char_x
+    dFy0, FyM, syM, FyS, syS = char_y
+
+    def comb(a, b):
+        return ca.sqrt(a * a * cos2 + b * b * sin2)
+
+    return (
+        comb(dFx0 * hx, dFy0 * hy),
+        comb(FxM, FyM),
+        comb(sxM / hx, syM / hy),
+        comb(FxS, FyS),
+        comb(sxS / hx, syS / hy),
+    )
+
+
+def generalized_characteristic(tv: TireValues, sxN, syN, q):
+    """Generalized slip s and global derivative f = F/s at (sxN, syN) [N].
+
+    The force-like values are per unit load ratio; the returned f is
+    multiplied by q.  For an isotropic tire (no lateral data) the
+    longitudinal characteristic is used in every direction.
+
+    Returns
+    -------
+    s : generalized slip [-] (smoothed inside ``eps_s``, see :mod:`smooth`)
+    f : global derivative F(s)/s [N]
+    """
+    tire = tv.structure
+    s = smooth_norm(sxN, syN, tire.eps_s)
+    char_x = characteristic_per_load(tv, "x", q)
+    if tire.has_axis("y"):
+        char_y = characteristic_per_load(tv, "y", q)
+        hx, hy = normalizing_factors(char_x, char_y)
+        cos2, sin2 = direction_weights(sxN, syN, tire.eps_s)
+        char = combined_parameters(char_x, char_y, hx, hy, cos2, sin2)
+    else:
+        char = char_x
+    return s, q * global_derivative(s, *char, shape=tire.shape)
+
+
+def normalizing_factors_of(tv: TireValues, q):
+    """hx, hy of a tire at load ratio q (1, 1 for an isotropic tire)."""
+    if not tv.structure.has_axis("y"):
+        return 1.0, 1.0
+    return normalizing_factors(
+        characteristic_per_load(tv, "x", q), characteristic_per_load(tv, "y", q)
+    )
+
+
+def load_ratio(tv: TireValues, Fz):
+    """q = Fz/FzN with no tension (Fz < 0 counts as 0); 1 without load dependence."""
+    if not tv.structure.load_dependent:
+        return 1.0
+    return ca.fmax(Fz, 0.0) / tv["FzN"]
+
+
+def steady_state_forces(tv: TireValues, sxN, syN, Fz):
+    """Steady-state forces Fx = f*sxN, Fy = f*syN (eq. 6) [N].
+
+    Parameters
+    ----------
+    sxN, syN : modified normalized slips [-] (eqs. 4, 5)
+    Fz : wheel load [N]
+    """
+    _, f = generalized_characteristic(tv, sxN, syN, load_ratio(tv, Fz))
+    return f * sxN, f * syN

@@ -1,0 +1,107 @@
+"""Named ``casadi.Function`` wrappers of the symbolic model.
+
+Built once per tire structure (load dependence, lateral data, shape and the
+smoothing widths are fixed); every numeric value of the tire and the car is
+an input, so the same Function serves integration, Jacobians, optimization,
+sensitivities and code generation.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..params.parameters import QuarterCarParameters, TireParameters
+from .combined import TireStructure, TireValues, model_parameter_names, steady_state_forces
+from .dynamics import tire_state_derivatives
+from .quarter_car import CarValues, car_parameter_names, quarter_car_dynamics, quarter_car_rhs
+
+TIRE_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "rD", "p")
+TIRE_OUTPUTS = ("Fx", "Fy", "dxe", "dye", "sxN", "syN", "s")
+CAR_INPUTS = ("state", "TD", "TBmax", "alpha", "p_tire", "p_car")
+CAR_OUTPUTS = ("ode", "Fx", "TB", "sxN", "Fz", "rOmega")
+
+
+def _sym(kind: str):
+    if kind not in ("SX", "MX"):
+        from ..errors import ParameterError
+
+        raise ParameterError("kind", kind, "must be 'SX' or 'MX'")
+    return ca.SX if kind == "SX" else ca.MX
+
+
+def tire_vector(tire: TireParameters) -> np.ndarray:
+    """The tire's model values as the vector input ``p`` of the Functions."""
+    return np.array([getattr(tire, n) for n in model_parameter_names(tire)], dtype=float)
+
+
+def car_vector(car: QuarterCarParameters) -> np.ndarray:
+    """The car's values as the vector input ``p_car``."""
+    return np.array([getattr(car, n) for n in car_parameter_names()], dtype=float)
+
+
+def tire_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """The dynamic tire: ``(vx, vy, Omega, Fz, xe, ye, rD, p) -> (Fx, Fy, dxe, dye, sxN, syN, s)``.
+
+    Units: velocities [m/s], Omega [rad/s], Fz [N], deflections [m], rD [m];
+    forces [N], rates [m/s], slips [-].  ``p`` is :func:`tire_vector`.
+    """
+    S = _sym(kind)
+    args = [S.sym(n) for n in TIRE_INPUTS[:-1]]
+    p = S.sym("p", len(model_parameter_names(tire)))
+    out = tire_state_derivatives(TireValues.from_vector(tire, p), *args)
+    return ca.Function(
+        "tmeasy_tire", [*args, p], [out[n] for n in TIRE_OUTPUTS], TIRE_INPUTS, TIRE_OUTPUTS
+    )
+
+
+def steady_force_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """Steady-state forces ``(sxN, syN, Fz, p) -> (Fx, Fy)`` [N] (eq. 6)."""
+    S = _sym(kind)
+    sxN, syN, Fz = S.sym("sxN"), S.sym("syN"), S.sym("Fz")
+    p = S.sym("p", len(model_parameter_names(tire)))
+    Fx, Fy = steady_state_forces(TireValues.from_vector(tire, p), sxN, syN, Fz)
+    return ca.Function(
+        "tmeasy_steady", [sxN, syN, Fz, p], [Fx, Fy], ["sxN", "syN", "Fz", "p"], ["Fx", "Fy"]
+    )
+
+
+def quarter_car_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """Quarter car with the dry-friction brake.
+
+    ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, Fx, TB, sxN, Fz, rOmega)``;
+    ``state`` = (x [m], v [m/s], Omega [rad/s], xe [m]); torques [N m];
+    alpha [rad]; ``p_tire`` is :func:`tire_vector`, ``p_car`` :func:`car_vector`.
+    """
+    return _car_function(tire, kind, quarter_car_rhs, "quarter_car", "TBmax")
+
+
+def quarter_car_torque_function(
+    tire: TireParameters | TireStructure, kind: str = "SX"
+) -> ca.Function:
+    """Quarter car driven by a given brake torque (the optimal-control model).
+
+    ``(state, TD, TB, alpha, p_tire, p_car) -> (ode, Fx, TB_applied, sxN, Fz, rOmega)``,
+    units as in :func:`quarter_car_function` (``TB_applied`` echoes the input:
+    CasADi refuses an output named like an input).
+    """
+    return _car_function(tire, kind, quarter_car_dynamics, "quarter_car_tb", "TB")
+
+
+def _car_function(tire, kind, model, name, brake_input):
+    S = _sym(kind)
+    state = S.sym("state", 4)
+    TD, brake, alpha = S.sym("TD"), S.sym(brake_input), S.sym("alpha")
+    p_tire = S.sym("p_tire", len(model_parameter_names(tire)))
+    p_car = S.sym("p_car", len(car_parameter_names()))
+    tv, cv = TireValues.from_vector(tire, p_tire), CarValues.from_vector(p_car)
+    out = model(tv, cv, state, TD, brake, alpha)
+    names_in = ("state", "TD", brake_input, "alpha", "p_tire", "p_car")
+    names_out = tuple(n + "_applied" if n == brake_input else n for n in CAR_OUTPUTS)
+    return ca.Function(
+        name,
+        [state, TD, brake, alpha, p_tire, p_car],
+        [out[n] for n in CAR_OUTPUTS],
+        names_in,
+        names_out,
+    )

@@ -1,0 +1,105 @@
+"""The paper's quarter car on a slope (spec section 7, paper section 4).
+
+States ``x`` [m] (up the slope), ``v`` [m/s], ``Omega`` [rad/s], ``xe`` [m];
+inputs the driving torque ``TD`` and the brake capacity ``TBmax`` [N m]; the
+slope ``alpha`` [rad].  The wheel is rigid in the vertical: rD = rS = r and
+Fz = m*g*cos(alpha).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+import casadi as ca
+
+from ..params.parameters import QuarterCarParameters
+from .combined import TireValues
+from .dynamics import tire_state_derivatives
+from .wheel import brake_torque, wheel_acceleration
+
+STATES = ("x", "v", "Omega", "xe")
+STATE_UNITS = ("m", "m/s", "rad/s", "m")
+INPUTS = ("TD", "TBmax")
+
+
+def car_parameter_names() -> tuple[str, ...]:
+    """Names of the quarter car's model values, in vector order."""
+    return QuarterCarParameters.field_names()
+
+
+@dataclass(frozen=True, slots=True)
+class CarValues:
+    """Quarter-car values as numbers or CasADi expressions, by field name."""
+
+    values: dict[str, Any]
+
+    def __getitem__(self, name: str) -> Any:
+        return self.values[name]
+
+    @classmethod
+    def numeric(cls, car: QuarterCarParameters) -> CarValues:
+        """All values as the floats of ``car``."""
+        return cls({f.name: getattr(car, f.name) for f in fields(car)})
+
+    @classmethod
+    def from_vector(cls, p) -> CarValues:
+        """Values from a vector ordered as :func:`car_parameter_names`."""
+        return cls({n: p[i] for i, n in enumerate(car_parameter_names())})
+
+
+def quarter_car_dynamics(tv: TireValues, cv: CarValues, state, TD, TB, alpha) -> dict:
+    """Quarter car with a given brake torque ``TB`` [N m] (for optimal control).
+
+    Parameters
+    ----------
+    tv, cv : tire and car values
+    state : sequence (x, v, Omega, xe)
+    TD, TB : driving and brake torque [N m]
+    alpha : slope [rad], positive uphill in +x
+
+    Returns
+    -------
+    dict with ``ode`` (vertcat of the four derivatives) and outputs ``Fx``,
+    ``TB``, ``sxN``, ``Fz``, ``rOmega``.
+    """
+    _, v, Omega, xe = (state[i] for i in range(4))
+    tire = _tire(tv, cv, v, Omega, xe, alpha)
+    return _assemble(cv, tire, v, Omega, TD, TB, alpha)
+
+
+def quarter_car_rhs(tv: TireValues, cv: CarValues, state, TD, TBmax, alpha) -> dict:
+    """Quarter car with the enhanced dry-friction brake of capacity ``TBmax``.
+
+    Same arguments and outputs as :func:`quarter_car_dynamics`, with the brake
+    capacity TBmax [N m] in place of the brake torque.
+    """
+    _, v, Omega, xe = (state[i] for i in range(4))
+    tire = _tire(tv, cv, v, Omega, xe, alpha)
+    TB = brake_torque(TD, TBmax, tire["Fx"], Omega, cv["r"], cv["dN"])
+    return _assemble(cv, tire, v, Omega, TD, TB, alpha)
+
+
+def _tire(tv, cv, v, Omega, xe, alpha):
+    Fz = cv["m"] * cv["g"] * ca.cos(alpha)
+    out = tire_state_derivatives(tv, v, 0.0, Omega, Fz, xe, 0.0, cv["r"])
+    return {**out, "Fz": Fz}
+
+
+def _assemble(cv, tire, v, Omega, TD, TB, alpha):
+    m, g, r = cv["m"], cv["g"], cv["r"]
+    Fx = tire["Fx"]
+    ode = ca.vertcat(
+        v,
+        (Fx - m * g * ca.sin(alpha)) / m,
+        wheel_acceleration(TD, TB, Fx, r, cv["Theta"]),
+        tire["dxe"],
+    )
+    return {
+        "ode": ode,
+        "Fx": Fx,
+        "TB": TB,
+        "sxN": tire["sxN"],
+        "Fz": tire["Fz"],
+        "rOmega": r * Omega,
+    }

@@ -1,0 +1,290 @@
+"""Read Project Chrono's TMeasy tire files (JSON with ``//`` comments).
+
+Chrono's ``TMeasyTire`` template reads a JSON file (RapidJSON with comments,
+tolerating trailing commas) whose ``"Parameters"`` object holds the full
+TMeasy parameterization: every characteristic value at the nominal load FzN
+and at 2*FzN.  :func:`read_chrono_json` maps those values onto
+:class:`~tmeasy_sym.params.parameters.TireParameters` and reports, rather than drops,
+every key the model does not use (friction coefficient, rolling resistance,
+aligning torque, mass and inertia, visualization, ...).
+
+Mapping (JSON path -> field)::
+
+    Parameters/Tire Load/Nominal Vertical Force [N]          -> FzN
+    Parameters/Tire Stiffness/Longitudinal [N/m]             -> cx
+    Parameters/Tire Stiffness/Lateral [N/m]                  -> cy
+    Parameters/Tire Stiffness/Vertical [N/m]   [c1, c2]      -> cz1, cz2
+    Parameters/Tire Damping/Longitudinal [Ns/m]              -> dx
+    Parameters/Tire Damping/Lateral [Ns/m]                   -> dy
+    Parameters/Tire Damping/Vertical [Ns/m]                  -> dz
+    Parameters/Dynamic Radius Weighting Coefficients[0]      -> rD_weight
+    Design/Unloaded Radius [m]                               -> r0
+    Design/Width [m]                                         -> width
+    Parameters/Longitudinal/Initial Slopes dFx/dsx [N]       -> dFx0, dFx0_2
+    Parameters/Longitudinal/Maximum Fx Load [N]              -> FxM, FxM_2
+    Parameters/Longitudinal/Sliding Fx Load [N]              -> FxS, FxS_2
+    Parameters/Longitudinal/Slip sx at Maximum Fx            -> sxM, sxM_2
+    Parameters/Longitudinal/Slip sx where sliding begins     -> sxS, sxS_2
+    Parameters/Lateral/... (dFy/dsy, Fy, sy likewise)        -> dFy0 ... syS_2
+    Name (or the file's stem)                                -> name
+
+``"Template"`` must be ``"TMeasyTire"`` and ``"Type"``, where given,
+``"Tire"``; every other key the table does not list, known or new, is
+reported in ``ChronoTire.unused`` and by an :class:`UnusedParameterWarning`.
+
+Each pair is ``[value at FzN, value at 2*FzN]``.  Chrono weights the dynamic
+radius with a load-dependent coefficient, linear in Fz between its values at
+FzN and 2*FzN; ``TireParameters`` has one constant weight, so the value at FzN
+(the first) is taken and the second is reported as unused.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import json5
+
+from ..errors import ParameterError, ParameterFileError
+from .parameters import TireParameters
+
+#: Fictitious velocity [m/s] used when the caller gives none: the value of
+#: Rill & Hirschberg 2009, section 4.  Chrono's own TMeasy code hard-wires
+#: 0.01 m/s, which its files do not record.
+DEFAULT_VN = 0.05
+
+TEMPLATE = "TMeasyTire"
+
+_PARAMS = "Parameters"
+
+_PAIRS = {
+    "Longitudinal": (
+        ("Initial Slopes dFx/dsx [N]", "dFx0"),
+        ("Maximum Fx Load [N]", "FxM"),
+        ("Sliding Fx Load [N]", "FxS"),
+        ("Slip sx at Maximum Fx", "sxM"),
+        ("Slip sx where sliding begins", "sxS"),
+    ),
+    "Lateral": (
+        ("Initial Slopes dFy/dsy [N]", "dFy0"),
+        ("Maximum Fy Load [N]", "FyM"),
+        ("Sliding Fy Load [N]", "FyS"),
+        ("Slip sy at Maximum Fy", "syM"),
+        ("Slip sy where sliding begins", "syS"),
+    ),
+}
+
+_SCALARS = (
+    ((_PARAMS, "Tire Load", "Nominal Vertical Force [N]"), "FzN"),
+    ((_PARAMS, "Tire Stiffness", "Longitudinal [N/m]"), "cx"),
+    ((_PARAMS, "Tire Stiffness", "Lateral [N/m]"), "cy"),
+    ((_PARAMS, "Tire Damping", "Longitudinal [Ns/m]"), "dx"),
+    ((_PARAMS, "Tire Damping", "Lateral [Ns/m]"), "dy"),
+    ((_PARAMS, "Tire Damping", "Vertical [Ns/m]"), "dz"),
+    (("Design", "Unloaded Radius [m]"), "r0"),
+    (("Design", "Width [m]"), "width"),
+)
+
+_MISSING = object()
+
+#: A JSON path: object keys (str) and list indices (int).
+JsonPath = tuple[str | int, ...]
+
+
+def json_path(path: JsonPath) -> str:
+    """Display form of a JSON path: ``"Parameters/Lateral/Slip sy at Maximum Fy[0]"``."""
+    text = ""
+    for key in path:
+        text += f"[{key}]" if isinstance(key, int) else (f"/{key}" if text else key)
+    return text
+
+
+class UnusedParameterWarning(UserWarning):
+    """A parameter file holds values that tmeasy-sym's model does not use."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChronoTire:
+    """Result of :func:`read_chrono_json`.
+
+    Attributes
+    ----------
+    tire : TireParameters
+        The validated tire.
+    unused : tuple of str
+        JSON paths (``"Parameters/Aligning/Normalized Trail at Zero Slip sy"``,
+        ``"Parameters/Dynamic Radius Weighting Coefficients[1]"``) of every
+        value in the file that the model does not use, in file order.
+    """
+
+    tire: TireParameters
+    unused: tuple[str, ...]
+
+
+class _Document:
+    """A parsed file that records which JSON paths were read."""
+
+    def __init__(self, data: Any, file: str) -> None:
+        if not isinstance(data, dict):
+            raise ParameterFileError(f"{file}: expected a JSON object at the top level")
+        self.data = data
+        self.file = file
+        self.used: set[JsonPath] = set()
+
+    def error(self, path: JsonPath, expected: str, got: Any = _MISSING) -> ParameterFileError:
+        found = "" if got is _MISSING else f", got {got!r}"
+        where = json_path(path) or "top level"
+        return ParameterFileError(f"{self.file}: {where}: expected {expected}{found}")
+
+    def get(self, path: JsonPath) -> Any:
+        """The value at ``path``, marked as used; a missing key is an error."""
+        node: Any = self.data
+        for i, key in enumerate(path):
+            if not isinstance(node, dict):
+                raise self.error(path[:i], "a JSON object", node)
+            if key not in node:
+                raise self.error(path, "this key (it is required)")
+            node = node[key]
+        self.used.add(path)
+        return node
+
+    def number(self, path: JsonPath, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(path, "a number", value)
+        return float(value)
+
+    def scalar(self, path: JsonPath) -> float:
+        return self.number(path, self.get(path))
+
+    def pair(self, path: JsonPath, use: tuple[int, ...] = (0, 1)) -> tuple[float, float]:
+        """Read ``[at FzN, at 2*FzN]``; only the entries ``use`` count as used."""
+        value = self.get(path)
+        if not isinstance(value, list) or len(value) != 2:
+            raise self.error(path, "a list of 2 numbers [at FzN, at 2*FzN]", value)
+        first, second = (self.number((*path, i), v) for i, v in enumerate(value))
+        if use != (0, 1):
+            self.used.discard(path)
+            self.used.update((*path, i) for i in use)
+        return first, second
+
+    def unused(self) -> tuple[str, ...]:
+        """Display paths of every value not read, in file order."""
+        return tuple(json_path(p) for p in _leaves(self.data, (), self.used))
+
+
+def _leaves(node: Any, path: JsonPath, used: set[JsonPath]) -> Iterator[JsonPath]:
+    """Paths below ``path`` that were not read; a partly read list is split."""
+    if path in used:
+        return
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _leaves(value, (*path, key), used)
+    elif isinstance(node, list) and any(u[: len(path)] == path for u in used):
+        for i, value in enumerate(node):
+            yield from _leaves(value, (*path, i), used)
+    else:
+        yield path
+
+
+def _values(doc: _Document) -> dict[str, Any]:
+    """TireParameters keyword arguments read from the document."""
+    template = doc.get(("Template",))
+    if template != TEMPLATE:
+        raise doc.error(("Template",), f"{TEMPLATE!r} (only TMeasy tires are read)", template)
+    if "Type" in doc.data and doc.get(("Type",)) != "Tire":
+        raise doc.error(("Type",), "'Tire'", doc.data["Type"])
+    name = doc.get(("Name",)) if "Name" in doc.data else Path(doc.file).stem
+    if not isinstance(name, str):
+        raise doc.error(("Name",), "a string", name)
+    values: dict[str, Any] = {
+        "name": name,
+        "source": f"Project Chrono TMeasy file {Path(doc.file).name}",
+    }
+    for path, field_name in _SCALARS:
+        values[field_name] = doc.scalar(path)
+    stiffness = (_PARAMS, "Tire Stiffness", "Vertical [N/m]")
+    values["cz1"], values["cz2"] = doc.pair(stiffness)
+    # Chrono's weight is linear in Fz between these two values; ours is constant.
+    weights = doc.pair((_PARAMS, "Dynamic Radius Weighting Coefficients"), use=(0,))
+    values["rD_weight"] = weights[0]
+    for section, entries in _PAIRS.items():
+        for key, field_name in entries:
+            pair = doc.pair((_PARAMS, section, key))
+            values[field_name], values[f"{field_name}_2"] = pair
+    return values
+
+
+def read_chrono_json(
+    path: str | Path,
+    *,
+    vN: float = DEFAULT_VN,
+    shape: str = "cubic",
+    repair: str = "none",
+    warn_unused: bool = True,
+    **overrides: Any,
+) -> ChronoTire:
+    """Read a Project Chrono TMeasy tire file (``"Template": "TMeasyTire"``).
+
+    Only fully parameterized files (with a ``"Parameters"`` object) are read;
+    Chrono's estimates from ``"Load Index"`` or ``"Maximum Bearing Capacity"``
+    are not reproduced.  See the module docstring for the key mapping.
+
+    Parameters
+    ----------
+    path : str or Path
+        The JSON file (``//`` comments and trailing commas are accepted).
+    vN : float, optional
+        Fictitious velocity of the modified slips [m/s].  Chrono's files do
+        not carry it; the default 0.05 m/s is the value of Rill & Hirschberg
+        2009 (Chrono's own code uses 0.01 m/s internally).
+    shape : {"cubic", "parabolic"}, optional
+        Transition between maximum and sliding (spec section 2).  Chrono
+        itself uses the parabolic one.
+    repair : {"none", "chrono"}, optional
+        ``"chrono"`` raises dF0 to 2*FM/sM where it is smaller, as Chrono does
+        silently.  The default refuses such a set with a ``ParameterError``.
+    warn_unused : bool, optional
+        Emit one :class:`UnusedParameterWarning` listing the unused keys.
+    **overrides
+        Any other ``TireParameters`` field (e.g. ``Fz_max``, ``name``, ``cx``);
+        it replaces the value read from the file.
+
+    Returns
+    -------
+    ChronoTire
+        ``.tire`` (validated ``TireParameters``) and ``.unused`` (JSON paths).
+
+    Raises
+    ------
+    ParameterFileError
+        The file is not JSON, is not a TMeasy tire, misses a required key or
+        holds a wrong type; the message names the file and the JSON path.
+    ParameterError
+        A value breaks a rule of the model (from ``TireParameters``), or an
+        override is not a field of ``TireParameters``.
+    """
+    file = str(path)
+    try:
+        data = json5.loads(Path(path).read_text(encoding="utf-8"))
+    except ValueError as err:
+        raise ParameterFileError(f"{file}: not a valid JSON file: {err}") from err
+    doc = _Document(data, file)
+    values = _values(doc)
+    fields = set(TireParameters.field_names())
+    for key, value in overrides.items():
+        if key not in fields:
+            raise ParameterError(key, value, "is not a field of TireParameters")
+    values.update(vN=vN, shape=shape, repair=repair, **overrides)
+    tire = TireParameters(**values)
+    unused = doc.unused()
+    if unused and warn_unused:
+        warnings.warn(
+            f"{file}: {len(unused)} values are not used by the TMeasy model of tmeasy-sym"
+            f" (pass warn_unused=False to silence): {'; '.join(unused)}",
+            UnusedParameterWarning,
+            stacklevel=2,
+        )
+    return ChronoTire(tire=tire, unused=unused)

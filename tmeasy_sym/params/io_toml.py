@@ -1,0 +1,162 @@
+"""tmeasy-sym's native tire file format (TOML).
+
+A file holds one tire::
+
+    format = "tmeasy-sym tire"
+    version = 1
+
+    [tire]
+    name = "paper"
+    FzN = 3790.3...  # [N] nominal wheel load
+    ...
+
+The keys of ``[tire]`` are exactly the field names of
+:class:`~tmeasy_sym.params.parameters.TireParameters`; fields that are ``None`` are
+left out.  Floats are written in Python's shortest round-trip form, so
+``read_toml(write_toml(tire))`` gives back an equal tire.  Unknown keys, a
+wrong ``format`` or ``version`` are errors.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from ..errors import ParameterFileError
+from .parameters import TireParameters
+
+FORMAT = "tmeasy-sym tire"
+VERSION = 1
+
+_TEXT_FIELDS = ("name", "source", "shape", "repair")
+
+
+def tire_to_dict(tire: TireParameters) -> dict[str, Any]:
+    """The ``[tire]`` table: field name -> value, ``None`` fields left out.
+
+    Parameters
+    ----------
+    tire : TireParameters
+        The tire to convert.
+
+    Returns
+    -------
+    dict
+        Strings for the text fields, Python floats (units as in
+        ``TireParameters``) for the numbers, in field declaration order.
+    """
+    table: dict[str, Any] = {}
+    for name in TireParameters.field_names():
+        value = getattr(tire, name)
+        if value is None:
+            continue
+        table[name] = value if name in _TEXT_FIELDS else float(value)
+    return table
+
+
+def tire_from_dict(table: dict[str, Any], *, file: str = "<dict>") -> TireParameters:
+    """Build a tire from a ``[tire]`` table as :func:`tire_to_dict` writes it.
+
+    Parameters
+    ----------
+    table : dict
+        Field name -> value.  Integers are accepted for numeric fields.
+    file : str, optional
+        Name used in error messages.
+
+    Raises
+    ------
+    ParameterFileError
+        A key is not a field of ``TireParameters``, or a text field is not a
+        string.
+    ParameterError
+        A value breaks a rule of the model (from ``TireParameters``).
+    """
+    known = TireParameters.field_names()
+    for key, value in table.items():
+        if key not in known:
+            raise ParameterFileError(
+                f"{file}: [tire] {key} = {value!r}: unknown key; the keys are the fields"
+                f" of TireParameters: {', '.join(known)}"
+            )
+        if key in _TEXT_FIELDS and not isinstance(value, str):
+            raise ParameterFileError(f"{file}: [tire] {key} = {value!r}: expected a string")
+    values = {
+        k: float(v) if type(v) is int and k not in _TEXT_FIELDS else v for k, v in table.items()
+    }
+    return TireParameters(**values)
+
+
+def read_toml(path: str | Path) -> TireParameters:
+    """Read a tire from a tmeasy-sym TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    TireParameters
+        The validated tire.
+
+    Raises
+    ------
+    ParameterFileError
+        Not TOML, wrong ``format``/``version``, a missing ``[tire]`` table or
+        an unknown key; the message names the file and the key.
+    ParameterError
+        A value breaks a rule of the model.
+    """
+    file = str(path)
+    try:
+        document = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from err
+    for key, value in document.items():
+        if key not in ("format", "version", "tire"):
+            raise ParameterFileError(
+                f"{file}: {key} = {value!r}: unknown top-level key (expected format,"
+                " version and [tire])"
+            )
+    if document.get("format") != FORMAT:
+        raise ParameterFileError(
+            f"{file}: format = {document.get('format')!r}: expected {FORMAT!r}"
+        )
+    version = document.get("version")
+    if type(version) is not int or version != VERSION:
+        raise ParameterFileError(f"{file}: version = {version!r}: expected {VERSION}")
+    table = document.get("tire")
+    if not isinstance(table, dict):
+        raise ParameterFileError(f"{file}: tire = {table!r}: expected a [tire] table")
+    return tire_from_dict(table, file=file)
+
+
+def write_toml(tire: TireParameters, path: str | Path) -> None:
+    """Write ``tire`` to ``path`` in the tmeasy-sym TOML format.
+
+    Each key is followed by a comment with its unit and meaning.
+
+    Parameters
+    ----------
+    tire : TireParameters
+        The tire.
+    path : str or Path
+        The file to write (overwritten if it exists).
+    """
+    meta = {f.name: f.metadata for f in fields(TireParameters)}
+    lines = [
+        "# TMeasy tire parameters, read by tmeasy_sym.params.io_toml.read_toml",
+        tomli_w.dumps({"format": FORMAT, "version": VERSION}).rstrip(),
+        "",
+        "[tire]",
+    ]
+    for key, value in tire_to_dict(tire).items():
+        line = tomli_w.dumps({key: value}).rstrip()
+        unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
+        lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}")
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")

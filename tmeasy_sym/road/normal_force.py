@@ -1,0 +1,87 @@
+"""Wheel load from the tire deflection (spec section 6, paper section 2.2).
+
+The static part follows Rill's book,
+
+    FzS = a1*dz + a2*dz^2,   a1 = sqrt(2*c1^2 - c2^2),   a2 = (c2^2 - c1^2)/(4*FzN),
+
+where c1, c2 (``cz1``, ``cz2``) are the tangent stiffness dFzS/d(dz) at the
+loads FzN and 2*FzN: indeed (dFzS/d(dz))^2 = a1^2 + 4*a2*FzS, which is c1^2 at
+FzS = FzN and c2^2 at FzS = 2*FzN.  The dynamic part is a damper on the
+deflection rate, with the tire field ``dz`` [N/(m/s)] (the vertical damping;
+not to be confused with the deflection, called ``deflection`` here):
+
+    Fz = smooth_positive(FzS(dz) + dz_damping*d(dz)/dt, eps_Fz).
+
+The tire can only push (Fz >= 0).  :func:`~tmeasy_sym.model.smooth.smooth_positive`
+is exact for a pressure of at least ``eps_Fz`` and exactly 0 for tension, and
+C2 in between, where it lowers the force by at most 0.198*eps_Fz.  With the
+default eps_Fz = 10 N (0.3 % of the paper's FzN) a wheel that is landing or
+lifting off loses at most 2 N, and only while it carries less than 10 N.
+"""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+from ..model.combined import TireValues
+from ..model.smooth import smooth_positive
+
+#: Default smoothing of the no-tension restriction Fz >= 0 [N].
+EPS_FZ = 10.0
+
+
+def require_vertical(tv: TireValues) -> None:
+    """Raise :class:`ParameterError` if the tire has no vertical stiffness."""
+    if "cz1" not in tv.values or "cz2" not in tv.values:
+        raise ParameterError(
+            "cz1",
+            None,
+            f"tire '{tv.name}' has no vertical stiffness: the normal force needs cz1 and"
+            " cz2 (tangent stiffness at FzN and 2*FzN, N/m); set them, e.g. --set cz1=190e3"
+            " --set cz2=206e3",
+        )
+
+
+def vertical_coefficients(tv: TireValues):
+    """a1 [N/m] and a2 [N/m^2] of FzS = a1*dz + a2*dz^2 (Rill's book).
+
+    Raises
+    ------
+    ParameterError
+        The tire has no ``cz1``/``cz2``.
+    """
+    require_vertical(tv)
+    c1, c2 = tv["cz1"], tv["cz2"]
+    return (2.0 * c1 * c1 - c2 * c2) ** 0.5, (c2 * c2 - c1 * c1) / (4.0 * tv["FzN"])
+
+
+def static_normal_force(tv: TireValues, deflection):
+    """FzS(dz) = a1*dz + a2*dz^2 [N] for the deflection dz [m] (no restriction)."""
+    a1, a2 = vertical_coefficients(tv)
+    return deflection * (a1 + a2 * deflection)
+
+
+def nominal_deflection(tv: TireValues):
+    """Deflection [m] at which FzS = FzN.
+
+    The root of a2*dz^2 + a1*dz - FzN = 0, written as 2*FzN/(a1 + c1): the
+    discriminant a1^2 + 4*a2*FzN equals c1^2.
+    """
+    a1, _ = vertical_coefficients(tv)
+    return 2.0 * tv["FzN"] / (a1 + tv["cz1"])
+
+
+def normal_force(tv: TireValues, deflection, deflection_rate, eps_Fz: float = EPS_FZ):
+    """Wheel load Fz [N] (spec section 6), restricted smoothly to Fz >= 0.
+
+    Parameters
+    ----------
+    tv : TireValues
+        Tire values with ``cz1``, ``cz2``, ``FzN`` and the damping ``dz``.
+    deflection : equivalent tire deflection dz [m], >= 0
+    deflection_rate : d(dz)/dt [m/s]
+    eps_Fz : smoothing width of the restriction [N], >= 0 (0: exact ``fmax``)
+    """
+    if not eps_Fz >= 0:
+        raise ParameterError("eps_Fz", eps_Fz, "must be >= 0")
+    raw = static_normal_force(tv, deflection) + tv["dz"] * deflection_rate
+    return smooth_positive(raw, eps_Fz)

@@ -1,0 +1,112 @@
+"""A measured road profile z(x): C2 B-spline interpolation of points."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ParameterError
+from .surfaces import Road, _finite, _positive, smoothstep
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Profile(Road):
+    """A measured longitudinal profile z(x), the same across the lane.
+
+    Interpolated by CasADi's cubic B-spline (C2).  Over its first and last
+    ``blend`` metres the profile fades (quintic smoothstep) into its first
+    and last heights, which it keeps outside the data: C2 everywhere.
+
+    Attributes
+    ----------
+    x : tuple of float
+        Strictly increasing stations [m], at least 4.
+    z : tuple of float
+        Heights [m] at the stations.
+    blend : float
+        Length [m] of the blend into the end heights, > 0.
+    name : str
+        Label (the file it was read from).
+    """
+
+    x: tuple[float, ...]
+    z: tuple[float, ...]
+    blend: float = 0.2
+    name: str = "profile"
+
+    def __post_init__(self) -> None:
+        if len(self.x) != len(self.z):
+            raise ParameterError(
+                "z", len(self.z), f"must have as many values as x ({len(self.x)})"
+            )
+        if len(self.x) < 4:
+            raise ParameterError("x", len(self.x), "a profile needs at least 4 points")
+        for i, (xi, zi) in enumerate(zip(self.x, self.z, strict=True)):
+            _finite(f"x[{i}]", xi)
+            _finite(f"z[{i}]", zi)
+        steps = np.diff(self.x)
+        if not np.all(steps > 0):
+            i = int(np.argmax(steps <= 0)) + 1
+            raise ParameterError(f"x[{i}]", self.x[i], "stations must increase strictly")
+        _positive("blend", self.blend)
+        if not self.blend <= 0.5 * (self.x[-1] - self.x[0]):
+            raise ParameterError("blend", self.blend, "must be <= half the profile length")
+
+    @classmethod
+    def from_csv(cls, path: str | Path, *, blend: float = 0.2) -> Profile:
+        """Read two columns x [m], z [m] (comma, semicolon or blank separated).
+
+        A first line that is not numeric is taken as a header; ``#`` starts a
+        comment line.
+        """
+        rows = _read_rows(Path(path))
+        return cls(
+            x=tuple(r[0] for r in rows),
+            z=tuple(r[1] for r in rows),
+            blend=blend,
+            name=Path(path).name,
+        )
+
+    def height(self, x, y):
+        """Profile height [m] at (x, y) [m]."""
+        x0, x1 = self.x[0], self.x[-1]
+        inside = _spline(self.x, self.z)(ca.fmin(ca.fmax(x, x0), x1))
+        w0 = smoothstep((x - x0) / self.blend)
+        w1 = smoothstep((x1 - x) / self.blend)
+        # w0, w1 and their first two derivatives vanish at the ends: C2 fade.
+        faded = w0 * inside + (1.0 - w0) * self.z[0]
+        return w1 * faded + (1.0 - w1) * self.z[-1]
+
+    def feature_range(self) -> tuple[float, float]:
+        """The stations [m]."""
+        return (self.x[0], self.x[-1])
+
+
+@lru_cache(maxsize=32)
+def _spline(x: tuple[float, ...], z: tuple[float, ...]) -> ca.Function:
+    return ca.interpolant("profile", "bspline", [list(x)], list(z))
+
+
+def _read_rows(path: Path) -> list[tuple[float, float]]:
+    if not path.is_file():
+        raise ParameterError("points", str(path), "no such file")
+    rows: list[tuple[float, float]] = []
+    with open(path, newline="") as handle:
+        lines = [(n, t.strip()) for n, t in enumerate(handle, start=1)]
+    lines = [(n, t) for n, t in lines if t and not t.startswith("#")]
+    for k, (number, text) in enumerate(lines):
+        cells = [c for c in text.replace(";", ",").replace(",", " ").split() if c]
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if k == 0:
+                continue  # header line
+            values = []
+        if len(values) != 2:
+            raise ParameterError(f"{path.name} line {number}", text, "must be two numbers: x, z")
+        rows.append((values[0], values[1]))
+    return rows

@@ -1,0 +1,196 @@
+"""The paper's Fig. 5 maneuver: braking to stand-still on a 15 degree hill.
+
+The paper does not give its torque program.  Ours (spec section 8):
+
+====================  ===============  ===========  ==============
+phase                 time [s]         TD [N m]     TBmax [N m]
+====================  ===============  ===========  ==============
+roll back             0 - 1            0            0
+drive up the hill     1 - 4.505        932.8        0
+brake, stop and hold  4.505 - 98       0            2000
+release               98 - 100         0            0
+====================  ===============  ===========  ==============
+
+The car starts at rest and rolls backwards for 1 s; TD = 932.8 N m (just
+below the torque r*FxM = 960 N m the tire can take) drives it up the hill; at
+4.505 s the brake (2000 N m, more than r*FxM) locks the wheel at once; the
+car slides to rest at t = 6.0 s and, once the hold oscillation has died out,
+stands at x = 32.615 m at t = 10 s: TD and the brake onset were solved for
+these two figures of the paper.  The brake holds the car until 98 s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..model.functions import car_vector, quarter_car_function, tire_vector
+from ..params.parameters import QuarterCarParameters, TireParameters
+from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
+from .results import SimulationResult
+from .scenario import Phase, Scenario
+
+#: Torque program of the built-in hill scenario (see the module docstring).
+DRIVE_TORQUE = 932.8
+DRIVE_START, BRAKE_START, RELEASE, END = 1.0, 4.505, 98.0, 100.0
+BRAKE_CAPACITY = 2000.0
+
+
+def hill_scenario(
+    *,
+    alpha_deg: float = ALPHA_DEG,
+    TD: float = DRIVE_TORQUE,
+    TBmax: float = BRAKE_CAPACITY,
+    drive_start: float = DRIVE_START,
+    brake_start: float = BRAKE_START,
+    release: float = RELEASE,
+    end: float = END,
+    output_step: float = 0.005,
+) -> Scenario:
+    """The paper's maneuver as a :class:`Scenario` (times [s], torques [N m])."""
+    return Scenario(
+        name="hill",
+        alpha_deg=alpha_deg,
+        phases=(
+            Phase(label="roll back", duration=drive_start),
+            Phase(label="drive", duration=brake_start - drive_start, TD=TD),
+            Phase(label="brake and hold", duration=release - brake_start, TBmax=TBmax),
+            Phase(label="release", duration=end - release),
+        ),
+        output_step=output_step,
+    )
+
+
+def stop_index(result: SimulationResult) -> int:
+    """Index of the first grid point after the brake onset where v <= 0."""
+    t, v = result.t, result.outputs["v [m/s]"]
+    brake_start = _phase_start(result, "brake and hold")
+    candidates = np.nonzero((t > brake_start) & (v <= 0.0))[0]
+    if candidates.size == 0:
+        from ..errors import SimulationError
+
+        raise SimulationError("the car did not come to rest after the brake onset")
+    return int(candidates[0])
+
+
+def stop_time(result: SimulationResult) -> float:
+    """Time [s] of the stop: v = 0, linearly interpolated on the output grid."""
+    i = stop_index(result)
+    t, v = result.t, result.outputs["v [m/s]"]
+    return float(t[i - 1] - v[i - 1] * (t[i] - t[i - 1]) / (v[i] - v[i - 1]))
+
+
+def _phase_start(result: SimulationResult, label: str) -> float:
+    start = 0.0
+    for phase in result.scenario.phases:
+        if phase.label == label:
+            return start
+        start += phase.duration
+    raise KeyError(label)
+
+
+def zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Times [s] where ``y`` changes sign, linearly interpolated."""
+    i = np.nonzero(np.sign(y[1:]) != np.sign(y[:-1]))[0]
+    return t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
+
+
+def oscillation_frequency(result: SimulationResult, *, window: float = 4.0) -> float:
+    """Frequency [Hz] of the hold oscillation, measured from the simulation.
+
+    The signal is Fx minus its value at the end of the hold, over ``window``
+    seconds after the stop; the first half-wave (the patch still slides off
+    the stop) is dropped, and the frequency is 1/(2 * mean half period).
+    """
+    i = stop_index(result)
+    t0 = result.t[i]
+    hold_end = _phase_start(result, "release")
+    m = (result.t >= t0) & (result.t <= t0 + window)
+    Fx = result.outputs["Fx [N]"]
+    crossings = zero_crossings(result.t[m], Fx[m] - np.interp(hold_end, result.t, Fx))
+    if crossings.size < 4:
+        return math.nan
+    return 0.5 / float(np.mean(np.diff(crossings[1:])))
+
+
+def hill_summary(result: SimulationResult, car: QuarterCarParameters) -> dict[str, float]:
+    """The figures of the paper's Fig. 5, read from a simulation of it.
+
+    Keys: ``stop_time_s``, ``stop_position_m``, ``oscillation_frequency_hz``,
+    ``hold_force_N_at_10s``, ``hold_force_N_at_90s``, ``position_m_at_10s``,
+    ``position_m_at_90s``, ``creep_velocity_mm_s`` (mean between 10 s and
+    90 s, positive downhill), ``velocity_m_s_at_100s``,
+    ``integration_wall_time_s``; plus ``downhill_force_N`` = m*g*sin(alpha).
+    The stop is where v crosses zero after the brake onset, interpolated.
+    """
+    t_stop = stop_time(result)
+    x10, x90 = result.at("x [m]", 10.0), result.at("x [m]", 90.0)
+    return {
+        "stop_time_s": t_stop,
+        "stop_position_m": result.at("x [m]", t_stop),
+        "oscillation_frequency_hz": oscillation_frequency(result),
+        "hold_force_N_at_10s": result.at("Fx [N]", 10.0),
+        "hold_force_N_at_90s": result.at("Fx [N]", 90.0),
+        "position_m_at_10s": x10,
+        "position_m_at_90s": x90,
+        "creep_velocity_mm_s": -(x90 - x10) / 80.0 * 1000.0,
+        "velocity_m_s_at_100s": result.at("v [m/s]", result.t[-1]),
+        "integration_wall_time_s": float(result.stats["wall_time_s"]),
+        "downhill_force_N": car.m * car.g * math.sin(result.scenario.alpha),
+    }
+
+
+@dataclass(frozen=True, slots=True)
+class HoldLinearization:
+    """The held car linearized about its creep state.
+
+    Attributes
+    ----------
+    state : ndarray
+        Creep state (v [m/s], Omega [rad/s], xe [m]).
+    eigenvalues : ndarray
+        Eigenvalues of the Jacobian [1/s].
+    frequency_hz : float
+        Damped frequency of the oscillatory pair [Hz].
+    damping_ratio : float
+        Its damping ratio [-].
+    sticking_frequency_hz : float
+        sqrt(cx/m)/(2*pi), a patch that sticks (the paper's 3.4 Hz) [Hz].
+    """
+
+    state: np.ndarray
+    eigenvalues: np.ndarray
+    frequency_hz: float
+    damping_ratio: float
+    sticking_frequency_hz: float
+
+
+def hold_linearization(
+    tire: TireParameters, car: QuarterCarParameters, *, alpha_deg: float, TBmax: float
+) -> HoldLinearization:
+    """Creep equilibrium of the braked car and the eigenvalues about it.
+
+    The creep state solves dv/dt = dOmega/dt = dxe/dt = 0 with the brake
+    holding (Newton from the analytical guess v = -vN*Fx/dF0, xe = Fx/cx).
+    """
+    F = quarter_car_function(tire)
+    z = ca.SX.sym("z", 3)
+    alpha = math.radians(alpha_deg)
+    ode = F(ca.vertcat(0, z), 0.0, TBmax, alpha, tire_vector(tire), car_vector(car))[0][1:]
+    downhill = car.m * car.g * math.sin(alpha)
+    guess = [-tire.vN * downhill / tire.dFx0, 0.0, downhill / tire.cx]
+    root = ca.rootfinder("creep", "newton", {"x": z, "g": ode}, {"abstol": 1e-14})
+    state = np.array(root(guess, [])).ravel()
+    J = np.array(ca.Function("J", [z], [ca.jacobian(ode, z)])(state))
+    eig = np.linalg.eigvals(J)
+    pair = eig[np.argmax(np.abs(eig.imag))]
+    return HoldLinearization(
+        state=state,
+        eigenvalues=eig,
+        frequency_hz=float(abs(pair.imag) / (2 * math.pi)),
+        damping_ratio=float(-pair.real / abs(pair)),
+        sticking_frequency_hz=math.sqrt(tire.cx / car.m) / (2 * math.pi),
+    )

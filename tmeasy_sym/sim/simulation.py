@@ -1,0 +1,234 @@
+"""IDAS integration of the quarter car over a phased scenario.
+
+One integrator is built per tire structure and output-grid length and reused:
+every number (tire, car, slope, torques, phase duration) enters as a
+parameter.  Each phase is integrated on the normalized time tau in [0, 1]
+with dt = T*dtau, so the phase duration T is a parameter too.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.combined import TireStructure
+from ..model.functions import car_vector, quarter_car_function, tire_vector
+from ..model.quarter_car import STATES
+from ..params.parameters import QuarterCarParameters, TireParameters
+from .results import SimulationResult
+from .scenario import IntegratorOptions, Scenario
+
+#: Layout of the integrator parameter vector ahead of the tire and car values.
+PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
+
+
+def structure_key(tire: TireParameters) -> TireStructure:
+    """What fixes the symbolic structure of the tire model (not its values)."""
+    return TireStructure.of(tire)
+
+
+def car_phase_dae(F: ca.Function) -> dict:
+    """A car model as an IDAS problem on normalized phase time.
+
+    ``F`` is a car Function ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)``
+    (the rigid quarter car, the vertical one, ...).  The DAE dict has
+    ``p = (TD0, TD1, TBmax0, TBmax1, T, alpha, p_tire, p_car)``; TD and TBmax
+    are linear in the normalized time tau, and the phase duration T scales
+    the right-hand side.
+    """
+    # SX symbols inline F's expressions: IDAS then evaluates one SX graph (and its
+    # Jacobian) instead of an MX call of an SX Function.
+    state = ca.SX.sym("state", F.size1_in(0))
+    tau = ca.SX.sym("tau")
+    phase = ca.SX.sym("phase", len(PHASE_PARAMETERS))
+    p_tire, p_car = ca.SX.sym("p_tire", F.size1_in(4)), ca.SX.sym("p_car", F.size1_in(5))
+    TD = phase[0] + (phase[1] - phase[0]) * tau
+    TBmax = phase[2] + (phase[3] - phase[2]) * tau
+    ode = F(state, TD, TBmax, phase[5], p_tire, p_car)[0]
+    return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": phase[4] * ode}
+
+
+def phase_dae(tire: TireParameters) -> dict:
+    """The rigid quarter car as an IDAS problem on normalized phase time
+    (:func:`car_phase_dae` of :func:`quarter_car_function`)."""
+    return car_phase_dae(_car_function(TireStructure.of(tire)))
+
+
+@lru_cache(maxsize=64)
+def car_phase_integrator(
+    F: ca.Function, n: int, options: IntegratorOptions, max_tau: float | None = None
+) -> ca.Function:
+    """IDAS integrator of one phase of the car ``F`` with ``n`` output intervals.
+
+    ``max_tau`` limits the step in normalized time (None: no limit).  Cached,
+    so a Function built once per model structure gives one integrator per grid.
+    """
+    grid = np.linspace(0.0, 1.0, n + 1)[1:]
+    opts = {
+        "reltol": options.reltol,
+        "abstol": options.abstol,
+        "max_num_steps": options.max_num_steps,
+    }
+    if max_tau is not None:
+        opts["max_step_size"] = max_tau
+    return ca.integrator(f"{F.name()}_phase_{n}", "idas", car_phase_dae(F), 0.0, grid, opts)
+
+
+@lru_cache(maxsize=32)
+def _car_function(structure: TireStructure) -> ca.Function:
+    return quarter_car_function(structure, "SX")
+
+
+def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
+    """(TD0, TD1, TBmax0, TBmax1, T, alpha) of phase ``index``."""
+    phase = scenario.phases[index]
+    return np.array([*phase.torques, phase.duration, scenario.alpha])
+
+
+def intervals(scenario: Scenario) -> list[int]:
+    """Number of output intervals of each phase."""
+    return [max(1, round(p.duration / scenario.output_step)) for p in scenario.phases]
+
+
+@dataclass(frozen=True, slots=True)
+class PhaseRun:
+    """Raw result of :func:`integrate_phases`: grid, states, inputs, statistics."""
+
+    t: np.ndarray
+    X: np.ndarray
+    U: np.ndarray
+    stats: list
+    wall_time_s: float
+    success: bool
+    message: str
+
+
+def integrate_phases(
+    F: ca.Function,
+    scenario: Scenario,
+    x0: np.ndarray,
+    p_tire: np.ndarray,
+    p_car: np.ndarray,
+    options: IntegratorOptions,
+    max_step: float | None = None,
+) -> PhaseRun:
+    """Integrate the car ``F`` phase after phase with IDAS; stops at the first failure.
+
+    Parameters
+    ----------
+    F : car Function ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)``
+    scenario : Scenario
+    x0 : initial state
+    p_tire, p_car : parameter vectors
+    options : IntegratorOptions
+    max_step : largest IDAS step [s], or None
+
+    Returns
+    -------
+    PhaseRun: the output grid t, states X (n_state x N), inputs U = (TD, TBmax)
+    (2 x N), per-phase step statistics, wall time, success and message.
+    """
+    p_model = np.concatenate([p_tire, p_car])
+    x = np.asarray(x0, dtype=float)
+    times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
+    t0, success, message = 0.0, True, "integration finished"
+    start = time.perf_counter()
+    for k, n in enumerate(intervals(scenario)):
+        phase, pp = scenario.phases[k], phase_parameters(scenario, k)
+        max_tau = None if max_step is None else max_step / phase.duration
+        integrator = car_phase_integrator(F, n, options, max_tau)
+        try:
+            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+        except RuntimeError as err:
+            success = False
+            message = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}"
+            break
+        stats.append({"phase": phase.label, **_step_stats(integrator)})
+        tau = np.linspace(0.0, 1.0, n + 1)
+        times.append(t0 + phase.duration * tau[1:])
+        states.append(xf)
+        inputs.append(np.vstack([pp[0] + (pp[1] - pp[0]) * tau, pp[2] + (pp[3] - pp[2]) * tau]))
+        x, t0 = xf[:, -1], t0 + phase.duration
+    wall = time.perf_counter() - start
+    # Inputs at each grid point: the first phase's start value at t = 0, else the value
+    # the phase that ends at that point had there (the next phase starts from it).
+    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
+    return PhaseRun(np.concatenate(times), np.hstack(states), U, stats, wall, success, message)
+
+
+def simulate(
+    scenario: Scenario,
+    *,
+    tire: TireParameters,
+    car: QuarterCarParameters,
+    options: IntegratorOptions | None = None,
+    throw: bool = True,
+) -> SimulationResult:
+    """Integrate the quarter car over ``scenario`` with IDAS.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    tire, car : parameters
+    options : IntegratorOptions, optional
+    throw : bool
+        Raise :class:`SimulationError` on failure (default); with ``False``
+        a result with ``success=False`` and the solver's message is returned.
+
+    Returns
+    -------
+    SimulationResult with the output grid, states and named outputs.
+    """
+    F = _car_function(TireStructure.of(tire))
+    x0 = np.array(scenario.initial_state(), dtype=float)
+    run = integrate_phases(
+        F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
+    )
+    if not run.success and throw:
+        raise SimulationError(run.message)
+    return SimulationResult(
+        t=run.t,
+        states={name: run.X[i] for i, name in enumerate(STATES)},
+        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U),
+        stats={"phases": run.stats, "wall_time_s": run.wall_time_s},
+        success=run.success,
+        message=run.message,
+        scenario=scenario,
+    )
+
+
+def _step_stats(integrator: ca.Function) -> dict:
+    s = integrator.stats()
+    return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
+
+
+def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
+    """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
+    F = _mapped_outputs(TireStructure.of(tire), X.shape[1])
+    ode, Fx, TB, sxN, Fz, rOmega = (
+        np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
+    )
+    return {
+        "x [m]": X[0],
+        "v [m/s]": X[1],
+        "Omega [rad/s]": X[2],
+        "xe [m]": X[3],
+        "r*Omega [m/s]": rOmega.ravel(),
+        "Fx [N]": Fx.ravel(),
+        "TB [N m]": TB.ravel(),
+        "TD [N m]": U[0],
+        "TBmax [N m]": U[1],
+        "sxN [-]": sxN.ravel(),
+        "Fz [N]": Fz.ravel(),
+        "dxe/dt [m/s]": ode[3],
+    }
+
+
+@lru_cache(maxsize=32)
+def _mapped_outputs(structure: TireStructure, n: int) -> ca.Function:
+    return quarter_car_function(structure).map(n)
