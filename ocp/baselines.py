@@ -32,6 +32,7 @@ import numpy as np
 
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
+from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.scenario import Phase, Scenario
 from tmeasy_sym.sim.simulation import evaluate_outputs, simulate, structure_key
@@ -126,8 +127,9 @@ def slip_control_law(tire: TireParameters) -> ca.Function:
     )
     pt, pc = ca.SX.sym("p_tire", F.size1_in(4)), ca.SX.sym("p_car", F.size1_in(5))
     _, Fx, _, sxN, _, _ = F(x, 0.0, 0.0, alpha, pt, pc)
-    m, Theta, r, g = pc[0], pc[1], pc[2], pc[3]
-    vN = pt[tire_index(tire, "vN")]
+    car = car_layout().unpack(pc)
+    m, Theta, r, g = (car[n] for n in ("m", "Theta", "r", "g"))
+    vN = tire_layout(tire).unpack(pt)["vN"]
     a = (Fx - m * g * ca.sin(alpha)) / m
     gain = wc * Theta * (ca.fabs(x[1]) + vN) / r
     desired = r * Fx + Theta * (1 + s_t) * a / r - gain * (sxN - s_t)
@@ -143,9 +145,7 @@ def slip_control_law(tire: TireParameters) -> ca.Function:
 
 def tire_index(tire: TireParameters, name: str) -> int:
     """Position of ``name`` in the tire vector."""
-    from tmeasy_sym.model.combined import model_parameter_names
-
-    return model_parameter_names(tire).index(name)
+    return tire_layout(tire).index(name)
 
 
 def _closed_loop(tire: TireParameters, n: int) -> ca.Function:
@@ -153,9 +153,11 @@ def _closed_loop(tire: TireParameters, n: int) -> ca.Function:
     if key not in _SLIP_CACHE:
         law, car_f = slip_control_law(tire), quarter_car_function(tire, "SX")
         x = ca.MX.sym("x", 4)
-        par = ca.MX.sym("par", 5 + law.size1_in(5) + law.size1_in(6))
-        s_t, wc, TBmax, alpha, T = (par[i] for i in range(5))
-        pt, pc = par[5 : 5 + law.size1_in(5)], par[5 + law.size1_in(5) :]
+        layout = _loop_layout(tire)
+        par = ca.MX.sym("par", layout.size)
+        named = layout.unpack(par)
+        s_t, wc, TBmax, alpha, T = (named[n] for n in LOOP_PARAMETERS)
+        pt, pc = layout.part(par, "tire"), layout.part(par, "car")
         cap = law(x, s_t, wc, TBmax, alpha, pt, pc)
         ode = T * car_f(x, 0.0, cap, alpha, pt, pc)[0]
         grid = np.linspace(0.0, 1.0, n + 1)[1:]
@@ -164,6 +166,16 @@ def _closed_loop(tire: TireParameters, n: int) -> ca.Function:
             "slip_loop", "idas", {"x": x, "p": par, "ode": ode}, 0.0, grid, opts
         )
     return _SLIP_CACHE[key]
+
+
+#: Values of the slip controller's closed loop ahead of p_tire and p_car.
+LOOP_PARAMETERS = ("s_target", "bandwidth", "TBmax", "alpha", "T")
+
+
+def _loop_layout(tire: TireParameters) -> ParameterLayout:
+    """Layout of the closed loop's parameter: controller values, p_tire, p_car."""
+    loop = ParameterLayout.group("loop", LOOP_PARAMETERS)
+    return ParameterLayout.concat(loop, tire_layout(tire), car_layout())
 
 
 def slip_controller(
@@ -192,13 +204,10 @@ def slip_controller(
     T = horizon(problem, tire, car)
     n = 500 * math.ceil(T / 1.0)
     x0 = free_rolling_state(problem, tire, car)
-    par = np.concatenate(
-        [
-            [s_target, bandwidth, problem.TBmax, problem.alpha, T],
-            tire_vector(tire),
-            car_vector(car),
-        ]
+    loop = dict(
+        zip(LOOP_PARAMETERS, (s_target, bandwidth, problem.TBmax, problem.alpha, T), strict=True)
     )
+    par = _loop_layout(tire).pack(loop=loop, tire=tire, car=car)
     try:
         X = np.array(_closed_loop(tire, n)(x0=x0, p=par)["xf"])
     except RuntimeError as err:

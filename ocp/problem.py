@@ -45,9 +45,16 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.model.combined import TireValues, characteristic_per_load, load_ratio
+from tmeasy_sym.model.combined import characteristic_per_load, load_ratio
 from tmeasy_sym.model.functions import car_vector, tire_vector
-from tmeasy_sym.model.quarter_car import CarValues
+from tmeasy_sym.params.checks import require_finite as _finite
+from tmeasy_sym.params.layout import (
+    ParameterLayout,
+    ParameterValues,
+    TireValues,
+    car_layout,
+    tire_layout,
+)
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
@@ -55,14 +62,6 @@ from .model import torque_function
 
 #: Problem values ahead of p_tire and p_car in the NLP parameter vector.
 PROBLEM_PARAMETERS = ("v0", "alpha", "TBmax", "rate")
-
-
-def _finite(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(name, value, "must be a real number")
-    if not math.isfinite(value):
-        raise ParameterError(name, value, "must be finite")
-    return float(value)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -175,7 +174,7 @@ def check_can_stop(problem: BrakingProblem, tire, car) -> float:
     """The reference deceleration [m/s^2]; raises if it is not positive."""
     a = float(
         reference_deceleration(
-            tire, TireValues.numeric(tire), CarValues.numeric(car), problem.alpha
+            tire, TireValues.numeric(tire), ParameterValues.numeric(car), problem.alpha
         )
     )
     if not a > 0:
@@ -197,7 +196,7 @@ def free_rolling_residual(tire: TireParameters) -> ca.Function:
     F = torque_function(tire)
     state, alpha = S.sym("state", 4), S.sym("alpha")
     pt, pc = S.sym("p_tire", F.size1_in(4)), S.sym("p_car", F.size1_in(5))
-    tv, cv = TireValues.from_vector(tire, pt), CarValues.from_vector(pc)
+    tv, cv = TireValues.from_vector(tire, pt), ParameterValues.from_vector(car_layout(), pc)
     ode = F(state, 0.0, 0.0, alpha, pt, pc)[0]
     res = ca.vertcat(ode[3] * tv["cx"] / tv["FxM"], (ode[1] - cv["r"] * ode[2]) / cv["g"])
     return ca.Function(
@@ -222,19 +221,26 @@ def _rolling_solver(tire: TireParameters) -> ca.Function:
 def _build_rolling_solver(tire: TireParameters) -> ca.Function:
     R = free_rolling_residual(tire)
     z = ca.SX.sym("z", 2)  # (Omega*r/v0 - 1, xe)
-    par = ca.SX.sym("par", 1 + 1 + R.size1_in(2) + R.size1_in(3))
-    v0, alpha = par[0], par[1]
-    pt = par[2 : 2 + R.size1_in(2)]
-    pc = par[2 + R.size1_in(2) :]
-    r = pc[2]
+    layout = _rolling_layout(tire)
+    par = ca.SX.sym("par", layout.size)
+    v0, alpha = (layout.unpack(par)[n] for n in ("v0", "alpha"))
+    pt, pc = layout.part(par, "tire"), layout.part(par, "car")
+    r = layout.unpack(par)["r"]
     state = ca.vertcat(0.0, v0, v0 / r * (1 + z[0]), z[1] * 1e-3)
     g = R(state, alpha, pt, pc)
     return ca.rootfinder("rolling", "newton", {"x": z, "p": par, "g": g}, {"abstol": 1e-13})
 
 
+def _rolling_layout(tire: TireParameters) -> ParameterLayout:
+    """Layout of the free-rolling solver's parameter: (v0, alpha), p_tire, p_car."""
+    start = ParameterLayout.group("start", ("v0", "alpha"))
+    return ParameterLayout.concat(start, tire_layout(tire), car_layout())
+
+
 def free_rolling_state(problem: BrakingProblem, tire, car) -> np.ndarray:
     """The start state (x, v, Omega, xe) = (0, v0, Omega0, xe0) [m, m/s, rad/s, m]."""
     solver = _rolling_solver(tire)
-    par = np.concatenate([[problem.v0, problem.alpha], tire_vector(tire), car_vector(car)])
+    start = {"v0": problem.v0, "alpha": problem.alpha}
+    par = _rolling_layout(tire).pack(start=start, tire=tire, car=car)
     z = np.array(solver([0.0, 0.0], par)).ravel()
     return np.array([0.0, problem.v0, problem.v0 / car.r * (1 + z[0]), z[1] * 1e-3])

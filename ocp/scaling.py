@@ -16,8 +16,14 @@ from __future__ import annotations
 
 import casadi as ca
 
-from tmeasy_sym.model.combined import TireValues, load_ratio, normalizing_factors_of
-from tmeasy_sym.model.quarter_car import CarValues
+from tmeasy_sym.model.combined import load_ratio, normalizing_factors_of
+from tmeasy_sym.params.layout import (
+    ParameterLayout,
+    ParameterValues,
+    TireValues,
+    car_layout,
+    model_layout,
+)
 from tmeasy_sym.params.parameters import TireParameters
 
 from .model import torque_function
@@ -28,28 +34,33 @@ from .states import slip_rate, wheel_speed
 STATE_SCALES = ("x", "v", "sigma", "xe", "TB")
 
 
+def nlp_parameter_layout(tire: TireParameters) -> ParameterLayout:
+    """Layout of P: groups ``"problem"`` (PROBLEM_PARAMETERS), ``"tire"``, ``"car"``."""
+    problem = ParameterLayout.group("problem", PROBLEM_PARAMETERS)
+    return ParameterLayout.concat(problem, model_layout(tire))
+
+
 def split_parameters(tire: TireParameters, P):
     """(p_tire, p_car) parts of the NLP parameter vector."""
-    F = torque_function(tire)
-    n0, nt = len(PROBLEM_PARAMETERS), F.size1_in(4)
-    return P[n0 : n0 + nt], P[n0 + nt : n0 + nt + F.size1_in(5)]
+    layout = nlp_parameter_layout(tire)
+    return layout.part(P, "tire"), layout.part(P, "car")
 
 
 def parameter_count(tire: TireParameters) -> int:
     """Length of the NLP parameter vector."""
-    F = torque_function(tire)
-    return len(PROBLEM_PARAMETERS) + F.size1_in(4) + F.size1_in(5)
+    return nlp_parameter_layout(tire).size
 
 
-def values(tire: TireParameters, P) -> tuple[TireValues, CarValues]:
+def values(tire: TireParameters, P) -> tuple[TireValues, ParameterValues]:
     """Tire and car values (expressions) taken from P."""
     pt, pc = split_parameters(tire, P)
-    return TireValues.from_vector(tire, pt), CarValues.from_vector(pc)
+    return TireValues.from_vector(tire, pt), ParameterValues.from_vector(car_layout(), pc)
 
 
 def scales(tire: TireParameters, P) -> dict:
     """Scales of states, control and time, plus ``r``, ``vN`` and ``hx``, from P."""
-    v0, alpha, TBmax, rate = (P[i] for i in range(len(PROBLEM_PARAMETERS)))
+    problem = nlp_parameter_layout(tire).unpack(P)
+    v0, alpha, TBmax, rate = (problem[n] for n in PROBLEM_PARAMETERS)
     tv, cv = values(tire, P)
     Fz = cv["m"] * cv["g"] * ca.cos(alpha)
     FxM = peak_force(tire, tv, Fz)
@@ -95,7 +106,7 @@ def scaled_rhs(tire: TireParameters, rate_limited: bool) -> ca.Function:
     X = physical_state(z, sc)
     pt, pc = split_parameters(tire, P)
     TB = z[4] * sc["TB"] if rate_limited else u * sc["TB"]
-    ode = F(X, 0.0, TB, P[1], pt, pc)[0]
+    ode = F(X, 0.0, TB, nlp_parameter_layout(tire).unpack(P)["alpha"], pt, pc)[0]
     dsigma = slip_rate(X[1], X[2], ode[1], ode[2], sc["r"], sc["vN"], sc["hx"])
     rates = [ode[0], ode[1], dsigma, ode[3]] + ([u * sc["rate"]] if rate_limited else [])
     dz = sc["time"] * ca.vertcat(*rates) / state_scale(sc, ns)

@@ -22,8 +22,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.model.combined import model_parameter_names
-from tmeasy_sym.model.functions import quarter_car_function
+from tmeasy_sym.sim.hill import check_holdable, creep_guess, creep_rootfinder, hold_equations
 from tmeasy_sym.sim.simulation import structure_key
 
 from .options import model_vector, parameter_indices, parameter_scales
@@ -38,13 +37,14 @@ LINEAR_UNITS = {
 
 @lru_cache(maxsize=32)
 def _jacobian_graph(tire, alpha, TBmax, indices):
-    """(p_model, scale, guess) -> (creep state, A, dA/dq) with p = p0 + E*scale*q."""
-    F = quarter_car_function(tire, "SX")
-    n_tire = len(model_parameter_names(tire))
-    n = n_tire + F.size1_in(5)
-    z, P = ca.SX.sym("z", 3), ca.SX.sym("p", n)
-    ode = F(ca.vertcat(0, z), 0.0, TBmax, alpha, P[:n_tire], P[n_tire:])[0][1:]
-    root = ca.rootfinder("creep", "newton", {"x": z, "p": P, "g": ode}, {"abstol": 1e-14})
+    """(p_model, scale, guess) -> (creep state, A, dA/dq) with p = p0 + E*scale*q.
+
+    The equilibrium and its Newton solver are :mod:`tmeasy_sym.sim.hill`'s
+    (:func:`hold_equations`, :func:`creep_rootfinder`).
+    """
+    z, P, ode = hold_equations(tire, alpha=alpha, TBmax=TBmax)
+    n = P.numel()
+    root = creep_rootfinder(z, P, ode)
     A = ca.Function("A", [z, P], [ca.jacobian(ode, z)])
     P0, guess = ca.MX.sym("p_model", n), ca.MX.sym("guess", 3)
     scale, q = ca.MX.sym("scale", len(indices)), ca.MX.sym("q", len(indices))
@@ -78,11 +78,11 @@ def linearized_hold(tire, car, *, alpha_deg: float, TBmax: float, parameters):
     derivatives : dict of ndarray (len(parameters),), d/dp in units per parameter unit
     """
     indices = parameter_indices(tire, parameters)
+    check_holdable(tire, car, alpha_deg=alpha_deg, TBmax=TBmax)
     graph = _jacobian_graph(structure_key(tire), math.radians(alpha_deg), TBmax, indices)
     P = model_vector(tire, car)
     scale = parameter_scales(P[list(indices)])
-    downhill = car.m * car.g * math.sin(math.radians(alpha_deg))
-    guess = [-tire.vN * downhill / tire.dFx0, 0.0, downhill / tire.cx]
+    guess = creep_guess(tire, car, math.radians(alpha_deg))
     _, A, dA = (np.array(v) for v in graph(P, scale, guess))
     lam, dlam = _pair_derivative(A, dA.reshape(3, 3, -1, order="F"))
     dlam = dlam / scale

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.model.combined import model_parameter_names
-from tmeasy_sym.model.functions import car_vector, tire_vector
-from tmeasy_sym.model.quarter_car import car_parameter_names
+from tmeasy_sym.params.checks import require_positive
+from tmeasy_sym.params.layout import ParameterLayout, model_layout
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 
 #: The parameters every study reports derivatives for, unless told otherwise.
@@ -54,9 +53,7 @@ class SensitivityOptions:
 
     def __post_init__(self) -> None:
         for name in ("reltol", "abstol"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-                raise ParameterError(name, value, "must be a finite number > 0")
+            require_positive(name, getattr(self, name))
         for name in ("fsens_err_con", "second_order_correction"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(name, getattr(self, name), "must be True or False")
@@ -76,12 +73,12 @@ class SensitivityOptions:
 
 def model_names(tire: TireParameters) -> tuple[str, ...]:
     """Names of the entries of ``p_model``: the tire's model values, then the car's."""
-    return (*model_parameter_names(tire), *car_parameter_names())
+    return model_layout(tire).names
 
 
 def model_vector(tire: TireParameters, car: QuarterCarParameters) -> np.ndarray:
-    """``p_model = (p_tire, p_car)`` of ``tire`` and ``car``."""
-    return np.concatenate([tire_vector(tire), car_vector(car)])
+    """``p_model = (p_tire, p_car)`` of ``tire`` and ``car`` (:func:`model_layout`)."""
+    return model_layout(tire).pack(tire=tire, car=car)
 
 
 def parameter_indices(tire: TireParameters, names: Sequence[str]) -> tuple[int, ...]:
@@ -92,18 +89,17 @@ def parameter_indices(tire: TireParameters, names: Sequence[str]) -> tuple[int, 
     ParameterError
         A name is not a model value of this tire or of the car, or is repeated.
     """
-    known = model_names(tire)
+    layout: ParameterLayout = model_layout(tire)
     if isinstance(names, str) or len(names) == 0:
         raise ParameterError("parameters", names, "must be a non-empty sequence of names")
     out = []
     for name in names:
-        if name not in known:
-            raise ParameterError(
-                "parameters", name, f"is not a model value; known: {', '.join(known)}"
-            )
-        if known.index(name) in out:
+        if name not in layout.names:
+            known = ", ".join(layout.names)
+            raise ParameterError("parameters", name, f"is not a model value; known: {known}")
+        if layout.index(name) in out:
             raise ParameterError("parameters", name, "is given twice")
-        out.append(known.index(name))
+        out.append(layout.index(name))
     return tuple(out)
 
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from tmeasy_sym.model.characteristic import force
-from tmeasy_sym.model.combined import TireValues, normalizing_factors_of, steady_state_forces
+from tmeasy_sym.model.combined import normalizing_factors_of, steady_state_forces
 from tmeasy_sym.model.functions import steady_force_function, tire_vector
+from tmeasy_sym.params.layout import TireValues
 
 
 def pure(tire, axis, slip, Fz):

@@ -10,7 +10,7 @@ import pytest
 from scipy.optimize import brentq
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.model.combined import TireValues
+from tmeasy_sym.params.layout import TireValues
 from tmeasy_sym.params.sets import paper_tire
 from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import LOADED_RADIUS
 from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import tire as vertical_tire

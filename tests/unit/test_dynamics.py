@@ -6,9 +6,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.model.combined import TireValues
 from tmeasy_sym.model.dynamics import standstill_time_constants, tire_state_derivatives
 from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
+from tmeasy_sym.params.layout import TireValues
 
 
 def deflection_integrator(tire, vx, vy, Omega, Fz, rD, t_end):

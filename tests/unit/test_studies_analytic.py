@@ -10,8 +10,8 @@ import pytest
 from studies.analytic import creep_slip, hold_prediction
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.characteristic import force
-from tmeasy_sym.model.combined import TireValues
 from tmeasy_sym.model.dynamics import standstill_time_constants
+from tmeasy_sym.params.layout import TireValues
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hold_linearization
 

@@ -1,6 +1,6 @@
 """Normalized and generalized slip, combined characteristic, force split.
 
-Spec section 4, paper eqs. 3-6.  The functions take a :class:`TireValues`
+Spec section 4, paper eqs. 3-6.  The functions take a :class:`~tmeasy_sym.params.layout.TireValues`
 (numbers or CasADi expressions by the paper's names) so that any parameter
 can be symbolic; structure (load dependence, lateral data, shape) is fixed by
 the :class:`~tmeasy_sym.params.parameters.TireParameters` it was made from.
@@ -8,110 +8,18 @@ the :class:`~tmeasy_sym.params.parameters.TireParameters` it was made from.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-from typing import Any
-
 import casadi as ca
 
+from ..params.layout import TireStructure, TireValues, tire_layout
 from ..params.parameters import TireParameters
 from .characteristic import global_derivative
 from .load import force_like_per_load, slip_like
 from .smooth import direction_weights, smooth_norm
 
-#: Fields of TireParameters that are not model values (labels, options, validation).
-NON_MODEL_FIELDS = ("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max")
-
-
-@dataclass(frozen=True, slots=True)
-class TireStructure:
-    """What fixes the symbolic form of the tire model, without its values.
-
-    Two tires with equal structures give the same CasADi expressions up to
-    the values in the parameter vector, so Functions, integrators and
-    solvers are cached by structure.
-
-    Attributes
-    ----------
-    names : tuple of str
-        The model values, in vector order (:func:`model_parameter_names`).
-    lateral, load_dependent : bool
-        Whether lateral data and values at 2*FzN are given.
-    shape, repair : str
-        Options of the characteristic.
-    eps_v, eps_s : float
-        Smoothing widths (:mod:`tmeasy_sym.model.smooth`).
-    """
-
-    names: tuple[str, ...]
-    lateral: bool
-    load_dependent: bool
-    shape: str
-    repair: str
-    eps_v: float
-    eps_s: float
-
-    @classmethod
-    def of(cls, tire: TireParameters | TireStructure) -> TireStructure:
-        """The structure of a tire (a structure is returned as it is)."""
-        if isinstance(tire, TireStructure):
-            return tire
-        return cls(
-            names=tuple(
-                f.name
-                for f in fields(tire)
-                if f.name not in NON_MODEL_FIELDS and getattr(tire, f.name) is not None
-            ),
-            lateral=tire.has_axis("y"),
-            load_dependent=tire.load_dependent,
-            shape=tire.shape,
-            repair=tire.repair,
-            eps_v=tire.eps_v,
-            eps_s=tire.eps_s,
-        )
-
-    def has_axis(self, axis: str) -> bool:
-        """True for ``"x"``, and for ``"y"`` when lateral data are given."""
-        return axis == "x" or self.lateral
-
 
 def model_parameter_names(tire: TireParameters | TireStructure) -> tuple[str, ...]:
-    """Numeric model values of ``tire`` in a fixed order (``None`` fields left out)."""
-    return TireStructure.of(tire).names
-
-
-@dataclass(frozen=True, slots=True)
-class TireValues:
-    """A tire's model values as numbers or CasADi expressions.
-
-    Attributes
-    ----------
-    structure : TireStructure
-        Options and structure of the tire.
-    values : dict
-        Field name -> float or CasADi expression, for every model value.
-    name : str
-        The tire's label, for messages ("" when built from a structure).
-    """
-
-    structure: TireStructure
-    values: dict[str, Any]
-    name: str = ""
-
-    def __getitem__(self, name: str) -> Any:
-        return self.values[name]
-
-    @classmethod
-    def numeric(cls, tire: TireParameters) -> TireValues:
-        """All values as the floats of ``tire``."""
-        structure = TireStructure.of(tire)
-        return cls(structure, {n: getattr(tire, n) for n in structure.names}, tire.name)
-
-    @classmethod
-    def from_vector(cls, tire: TireParameters | TireStructure, p) -> TireValues:
-        """Values taken from a vector ordered as :func:`model_parameter_names`."""
-        structure = TireStructure.of(tire)
-        values = {n: p[i] for i, n in enumerate(structure.names)}
-        return cls(structure, values, getattr(tire, "name", ""))
+    """Numeric model values of ``tire`` in vector order (``None`` fields left out)."""
+    return tire_layout(tire).names
 
 
 def characteristic_per_load(tv: TireValues, axis: str, q):

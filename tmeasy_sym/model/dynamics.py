@@ -12,7 +12,8 @@ deflections decay with Tx = dx/cx + dF0/(vN*cx) (eq. 25).
 
 from __future__ import annotations
 
-from .combined import TireValues, generalized_characteristic, load_ratio, normalizing_factors_of
+from ..params.layout import TireValues
+from .combined import generalized_characteristic, load_ratio, normalizing_factors_of
 from .smooth import smooth_abs
 
 

@@ -11,10 +11,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..params.layout import ParameterValues, TireStructure, TireValues, car_layout, tire_layout
 from ..params.parameters import QuarterCarParameters, TireParameters
-from .combined import TireStructure, TireValues, model_parameter_names, steady_state_forces
+from .combined import steady_state_forces
 from .dynamics import tire_state_derivatives
-from .quarter_car import CarValues, car_parameter_names, quarter_car_dynamics, quarter_car_rhs
+from .quarter_car import quarter_car_dynamics, quarter_car_rhs
 
 TIRE_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "rD", "p")
 TIRE_OUTPUTS = ("Fx", "Fy", "dxe", "dye", "sxN", "syN", "s")
@@ -31,13 +32,13 @@ def _sym(kind: str):
 
 
 def tire_vector(tire: TireParameters) -> np.ndarray:
-    """The tire's model values as the vector input ``p`` of the Functions."""
-    return np.array([getattr(tire, n) for n in model_parameter_names(tire)], dtype=float)
+    """The tire's model values as the vector input ``p`` of the Functions (:func:`tire_layout`)."""
+    return tire_layout(tire).pack(tire=tire)
 
 
 def car_vector(car: QuarterCarParameters) -> np.ndarray:
-    """The car's values as the vector input ``p_car``."""
-    return np.array([getattr(car, n) for n in car_parameter_names()], dtype=float)
+    """The car's values as the vector input ``p_car`` (:func:`car_layout`)."""
+    return car_layout(type(car)).pack(car=car)
 
 
 def tire_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
@@ -48,7 +49,7 @@ def tire_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.
     """
     S = _sym(kind)
     args = [S.sym(n) for n in TIRE_INPUTS[:-1]]
-    p = S.sym("p", len(model_parameter_names(tire)))
+    p = S.sym("p", tire_layout(tire).size)
     out = tire_state_derivatives(TireValues.from_vector(tire, p), *args)
     return ca.Function(
         "tmeasy_tire", [*args, p], [out[n] for n in TIRE_OUTPUTS], TIRE_INPUTS, TIRE_OUTPUTS
@@ -59,7 +60,7 @@ def steady_force_function(tire: TireParameters | TireStructure, kind: str = "SX"
     """Steady-state forces ``(sxN, syN, Fz, p) -> (Fx, Fy)`` [N] (eq. 6)."""
     S = _sym(kind)
     sxN, syN, Fz = S.sym("sxN"), S.sym("syN"), S.sym("Fz")
-    p = S.sym("p", len(model_parameter_names(tire)))
+    p = S.sym("p", tire_layout(tire).size)
     Fx, Fy = steady_state_forces(TireValues.from_vector(tire, p), sxN, syN, Fz)
     return ca.Function(
         "tmeasy_steady", [sxN, syN, Fz, p], [Fx, Fy], ["sxN", "syN", "Fz", "p"], ["Fx", "Fy"]
@@ -92,9 +93,9 @@ def _car_function(tire, kind, model, name, brake_input):
     S = _sym(kind)
     state = S.sym("state", 4)
     TD, brake, alpha = S.sym("TD"), S.sym(brake_input), S.sym("alpha")
-    p_tire = S.sym("p_tire", len(model_parameter_names(tire)))
-    p_car = S.sym("p_car", len(car_parameter_names()))
-    tv, cv = TireValues.from_vector(tire, p_tire), CarValues.from_vector(p_car)
+    p_tire = S.sym("p_tire", tire_layout(tire).size)
+    p_car = S.sym("p_car", car_layout().size)
+    tv, cv = TireValues.from_vector(tire, p_tire), ParameterValues.from_vector(car_layout(), p_car)
     out = model(tv, cv, state, TD, brake, alpha)
     names_in = ("state", "TD", brake_input, "alpha", "p_tire", "p_car")
     names_out = tuple(n + "_applied" if n == brake_input else n for n in CAR_OUTPUTS)

@@ -8,13 +8,9 @@ Fz = m*g*cos(alpha).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-from typing import Any
-
 import casadi as ca
 
-from ..params.parameters import QuarterCarParameters
-from .combined import TireValues
+from ..params.layout import ParameterValues, TireValues, car_layout
 from .dynamics import tire_state_derivatives
 from .wheel import brake_torque, wheel_acceleration
 
@@ -24,31 +20,11 @@ INPUTS = ("TD", "TBmax")
 
 
 def car_parameter_names() -> tuple[str, ...]:
-    """Names of the quarter car's model values, in vector order."""
-    return QuarterCarParameters.field_names()
+    """Names of the quarter car's model values, in vector order (:func:`car_layout`)."""
+    return car_layout().names
 
 
-@dataclass(frozen=True, slots=True)
-class CarValues:
-    """Quarter-car values as numbers or CasADi expressions, by field name."""
-
-    values: dict[str, Any]
-
-    def __getitem__(self, name: str) -> Any:
-        return self.values[name]
-
-    @classmethod
-    def numeric(cls, car: QuarterCarParameters) -> CarValues:
-        """All values as the floats of ``car``."""
-        return cls({f.name: getattr(car, f.name) for f in fields(car)})
-
-    @classmethod
-    def from_vector(cls, p) -> CarValues:
-        """Values from a vector ordered as :func:`car_parameter_names`."""
-        return cls({n: p[i] for i, n in enumerate(car_parameter_names())})
-
-
-def quarter_car_dynamics(tv: TireValues, cv: CarValues, state, TD, TB, alpha) -> dict:
+def quarter_car_dynamics(tv: TireValues, cv: ParameterValues, state, TD, TB, alpha) -> dict:
     """Quarter car with a given brake torque ``TB`` [N m] (for optimal control).
 
     Parameters
@@ -68,7 +44,7 @@ def quarter_car_dynamics(tv: TireValues, cv: CarValues, state, TD, TB, alpha) ->
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
 
 
-def quarter_car_rhs(tv: TireValues, cv: CarValues, state, TD, TBmax, alpha) -> dict:
+def quarter_car_rhs(tv: TireValues, cv: ParameterValues, state, TD, TBmax, alpha) -> dict:
     """Quarter car with the enhanced dry-friction brake of capacity ``TBmax``.
 
     Same arguments and outputs as :func:`quarter_car_dynamics`, with the brake

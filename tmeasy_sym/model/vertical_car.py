@@ -33,15 +33,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, fields
-from typing import Any
 
 import casadi as ca
 
+from ..params.layout import ParameterValues, TireValues
 from ..params.parameters import TireParameters, _check_fields, _pos
 from ..road.contact import ContactOptions, contact_state
 from ..road.normal_force import EPS_FZ, normal_force
 from ..road.surfaces import Road
-from .combined import TireValues
 from .dynamics import tire_state_derivatives
 from .wheel import brake_torque, wheel_acceleration
 
@@ -81,26 +80,6 @@ class VerticalCarParameters:
         return tuple(f.name for f in fields(cls))
 
 
-@dataclass(frozen=True, slots=True)
-class VerticalCarValues:
-    """Vertical-car values as numbers or CasADi expressions, by field name."""
-
-    values: dict[str, Any]
-
-    def __getitem__(self, name: str) -> Any:
-        return self.values[name]
-
-    @classmethod
-    def numeric(cls, car: VerticalCarParameters) -> VerticalCarValues:
-        """All values as the floats of ``car``."""
-        return cls({n: getattr(car, n) for n in VerticalCarParameters.field_names()})
-
-    @classmethod
-    def from_vector(cls, p) -> VerticalCarValues:
-        """Values from a vector ordered as :meth:`VerticalCarParameters.field_names`."""
-        return cls({n: p[i] for i, n in enumerate(VerticalCarParameters.field_names())})
-
-
 def load_proportional(tire: TireParameters) -> TireParameters:
     """The tire with forces proportional to the load if it has no load dependence.
 
@@ -136,7 +115,7 @@ def _wheel_contact(road, tv, state, alpha, options):
     return contact_state(road, tv, M, eyR, vM, omega, options), t, n
 
 
-def suspension_force(cv: VerticalCarValues, zC, vzC, zW, vzW):
+def suspension_force(cv: ParameterValues, zC, vzC, zW, vzW):
     """Force Fs [N] of the suspension on the chassis (up), mC*g at zC = zW."""
     spring = cv["spring_stiffness"] * (zW - zC) + cv["chassis_mass"] * cv["g"]
     return spring + cv["damper"] * (vzW - vzC)
@@ -145,7 +124,7 @@ def suspension_force(cv: VerticalCarValues, zC, vzC, zW, vzW):
 def vertical_car_rhs(
     road: Road,
     tv: TireValues,
-    cv: VerticalCarValues,
+    cv: ParameterValues,
     state,
     TD,
     TBmax,

@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..model.characteristic import SHAPES
 from ..model.load import force_like, slip_like
+from .checks import require_finite
 
 REPAIRS = ("none", "chrono")
 _AXES = {"x": "longitudinal", "y": "lateral"}
@@ -27,14 +28,6 @@ def _unit(unit: str, meaning: str) -> dict[str, str]:
     return {"unit": unit, "meaning": meaning}
 
 
-def _check_real(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(name, value, "must be a real number")
-    if not math.isfinite(value):
-        raise ParameterError(name, value, "must be finite")
-    return float(value)
-
-
 def _check_fields(obj: Any) -> None:
     """Type, finiteness and sign checks driven by each field's metadata."""
     for f in fields(obj):
@@ -42,7 +35,7 @@ def _check_fields(obj: Any) -> None:
         sign = f.metadata.get("sign")
         if sign is None or (value is None and f.metadata.get("optional")):
             continue
-        number = _check_real(f.name, value)
+        number = require_finite(f.name, value)
         if sign == "positive" and not number > 0:
             raise ParameterError(f.name, value, "must be > 0")
         if sign == "nonnegative" and not number >= 0:

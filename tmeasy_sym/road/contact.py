@@ -55,7 +55,7 @@ from functools import lru_cache
 import casadi as ca
 
 from ..errors import ParameterError
-from ..model.combined import TireValues
+from ..params.layout import TireValues
 from .contact_area import centroid_fraction, deflection_moments
 from .normal_force import nominal_deflection
 from .surfaces import Road

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.combined import TireValues
+from ..params.layout import TireValues
 from ..params.parameters import TireParameters
 from .contact import ContactOptions, contact_function, point_spacing
 from .normal_force import nominal_deflection

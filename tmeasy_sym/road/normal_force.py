@@ -22,8 +22,8 @@ lifting off loses at most 2 N, and only while it carries less than 10 N.
 from __future__ import annotations
 
 from ..errors import ParameterError
-from ..model.combined import TireValues
 from ..model.smooth import smooth_positive
+from ..params.layout import TireValues
 
 #: Default smoothing of the no-tension restriction Fz >= 0 [N].
 EPS_FZ = 10.0

@@ -10,7 +10,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
-from .surfaces import Road, _finite, _positive, smoothstep
+from ..params.checks import require_finite, require_positive
+from .surfaces import Road, smoothstep
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -46,13 +47,13 @@ class Profile(Road):
         if len(self.x) < 4:
             raise ParameterError("x", len(self.x), "a profile needs at least 4 points")
         for i, (xi, zi) in enumerate(zip(self.x, self.z, strict=True)):
-            _finite(f"x[{i}]", xi)
-            _finite(f"z[{i}]", zi)
+            require_finite(f"x[{i}]", xi)
+            require_finite(f"z[{i}]", zi)
         steps = np.diff(self.x)
         if not np.all(steps > 0):
             i = int(np.argmax(steps <= 0)) + 1
             raise ParameterError(f"x[{i}]", self.x[i], "stations must increase strictly")
-        _positive("blend", self.blend)
+        require_positive("blend", self.blend)
         if not self.blend <= 0.5 * (self.x[-1] - self.x[0]):
             raise ParameterError("blend", self.blend, "must be <= half the profile length")
 

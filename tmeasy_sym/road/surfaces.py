@@ -30,25 +30,13 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..params.checks import require_finite, require_positive
 
 
 def smoothstep(t):
     """C2 quintic ``t^3 (10 - 15 t + 6 t^2)`` of ``t`` clipped to [0, 1] [-]."""
     u = ca.fmin(ca.fmax(t, 0.0), 1.0)
     return u**3 * (10.0 - u * (15.0 - 6.0 * u))
-
-
-def _finite(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(name, value, "must be a real number")
-    if not math.isfinite(value):
-        raise ParameterError(name, value, "must be finite")
-    return float(value)
-
-
-def _positive(name: str, value) -> None:
-    if not _finite(name, value) > 0:
-        raise ParameterError(name, value, "must be > 0")
 
 
 class Road:
@@ -111,9 +99,9 @@ class Plane(Road):
 
     def __post_init__(self) -> None:
         for name in ("slope_deg", "cross_slope_deg"):
-            if not abs(_finite(name, getattr(self, name))) < 90:
+            if not abs(require_finite(name, getattr(self, name))) < 90:
                 raise ParameterError(name, getattr(self, name), "must satisfy |value| < 90")
-        _finite("z0", self.z0)
+        require_finite("z0", self.z0)
 
     def height(self, x, y):
         """Plane height [m] at (x, y) [m]."""
@@ -156,10 +144,10 @@ class Ramp(Road):
     start: float = field(default=0.0, metadata={"unit": "m"})
 
     def __post_init__(self) -> None:
-        if _finite("height_m", self.height_m) == 0:
+        if require_finite("height_m", self.height_m) == 0:
             raise ParameterError("height_m", self.height_m, "must be nonzero")
-        _positive("length", self.length)
-        _finite("start", self.start)
+        require_positive("length", self.length)
+        require_finite("start", self.start)
 
     def height(self, x, y):
         """Ramp height [m] at (x, y) [m]."""
@@ -193,10 +181,10 @@ class Step(Road):
     width: float = field(default=1e-3, metadata={"unit": "m"})
 
     def __post_init__(self) -> None:
-        if _finite("height_m", self.height_m) == 0:
+        if require_finite("height_m", self.height_m) == 0:
             raise ParameterError("height_m", self.height_m, "must be nonzero")
-        _finite("position", self.position)
-        _positive("width", self.width)
+        require_finite("position", self.position)
+        require_positive("width", self.width)
 
     def height(self, x, y):
         """Step height [m] at (x, y) [m]."""
@@ -226,10 +214,10 @@ class Bump(Road):
     position: float = field(default=0.0, metadata={"unit": "m"})
 
     def __post_init__(self) -> None:
-        if _finite("height_m", self.height_m) == 0:
+        if require_finite("height_m", self.height_m) == 0:
             raise ParameterError("height_m", self.height_m, "must be nonzero")
-        _positive("length", self.length)
-        _finite("position", self.position)
+        require_positive("length", self.length)
+        require_finite("position", self.position)
 
     def height(self, x, y):
         """Bump height [m] at (x, y) [m]."""
@@ -264,11 +252,11 @@ class Sine(Road):
     phase_deg: float = field(default=0.0, metadata={"unit": "deg"})
 
     def __post_init__(self) -> None:
-        if _finite("amplitude", self.amplitude) == 0:
+        if require_finite("amplitude", self.amplitude) == 0:
             raise ParameterError("amplitude", self.amplitude, "must be nonzero")
-        _positive("wavelength", self.wavelength)
-        _finite("heading_deg", self.heading_deg)
-        _finite("phase_deg", self.phase_deg)
+        require_positive("wavelength", self.wavelength)
+        require_finite("heading_deg", self.heading_deg)
+        require_finite("phase_deg", self.phase_deg)
 
     def height(self, x, y):
         """Wave height [m] at (x, y) [m]."""

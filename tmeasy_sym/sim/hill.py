@@ -27,7 +27,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.functions import car_vector, quarter_car_function, tire_vector
+from ..errors import ParameterError
+from ..model.functions import quarter_car_function
+from ..params.checks import require_finite, require_nonnegative
+from ..params.layout import model_layout
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
 from .results import SimulationResult
@@ -116,7 +119,9 @@ def oscillation_frequency(result: SimulationResult, *, window: float = 4.0) -> f
     return 0.5 / float(np.mean(np.diff(crossings[1:])))
 
 
-def hill_summary(result: SimulationResult, car: QuarterCarParameters) -> dict[str, float]:
+def hill_summary(
+    result: SimulationResult, car: QuarterCarParameters, *, tire: TireParameters | None = None
+) -> dict[str, float]:
     """The figures of the paper's Fig. 5, read from a simulation of it.
 
     Keys: ``stop_time_s``, ``stop_position_m``, ``oscillation_frequency_hz``,
@@ -125,7 +130,12 @@ def hill_summary(result: SimulationResult, car: QuarterCarParameters) -> dict[st
     90 s, positive downhill), ``velocity_m_s_at_100s``,
     ``integration_wall_time_s``; plus ``downhill_force_N`` = m*g*sin(alpha).
     The stop is where v crosses zero after the brake onset, interpolated.
+    With ``tire`` given, :func:`check_holdable` is asked first, at the
+    scenario's slope and the brake capacity of its hold phase.
     """
+    if tire is not None:
+        hold = next(p for p in result.scenario.phases if p.label == "brake and hold")
+        check_holdable(tire, car, alpha_deg=result.scenario.alpha_deg, TBmax=hold.TBmax)
     t_stop = stop_time(result)
     x10, x90 = result.at("x [m]", 10.0), result.at("x [m]", 90.0)
     return {
@@ -168,23 +178,101 @@ class HoldLinearization:
     sticking_frequency_hz: float
 
 
+def check_holdable(tire: TireParameters, car, *, alpha_deg: float, TBmax: float) -> None:
+    """Refuse, in words, a slope the tire or a brake the car cannot be held with.
+
+    At rest on the slope the tire must carry the downhill force
+    m*g*sin(alpha), at most its peak FxM (at the load Fz = m*g*cos(alpha) for a
+    load-dependent tire), and the brake the torque r*m*g*sin(alpha), at most
+    TBmax.  ``r`` is the car's wheel radius (the tire's r0 for a car without one).
+
+    Raises
+    ------
+    ParameterError
+        On ``alpha_deg`` when the car slides, on ``TBmax`` when the brake slips,
+        naming both figures [N, N m].
+    """
+    if not abs(require_finite("alpha_deg", alpha_deg)) < 90:
+        raise ParameterError("alpha_deg", alpha_deg, "must lie in (-90, 90) degrees")
+    require_nonnegative("TBmax", TBmax)
+    alpha = math.radians(alpha_deg)
+    downhill = abs(car.m * car.g * math.sin(alpha))
+    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(alpha))[1]
+    if downhill > FxM:
+        raise ParameterError(
+            "alpha_deg",
+            alpha_deg,
+            f"m*g*sin(alpha) = {downhill:.1f} N exceeds the tire's FxM = {FxM:.6g} N:"
+            " the car slides",
+        )
+    torque = getattr(car, "r", tire.r0) * downhill
+    if torque > TBmax:
+        raise ParameterError(
+            "TBmax",
+            TBmax,
+            f"r*m*g*sin(alpha) = {torque:.1f} N m exceeds TBmax: the brake cannot hold the car",
+        )
+
+
+def hold_equations(tire: TireParameters, *, alpha: float, TBmax: float):
+    """The creep equilibrium of the held car as SX expressions.
+
+    Parameters
+    ----------
+    tire : TireParameters
+        Fixes the structure; its values enter through ``p_model``.
+    alpha : float
+        Slope [rad].
+    TBmax : float
+        Brake capacity [N m].
+
+    Returns
+    -------
+    z : SX (3,)
+        The creep state (v [m/s], Omega [rad/s], xe [m]).
+    p_model : SX
+        The model values (:func:`~tmeasy_sym.params.layout.model_layout`).
+    residual : SX (3,)
+        (dv/dt, dOmega/dt, dxe/dt) at x = 0, TD = 0; zero at the creep state.
+    """
+    F = quarter_car_function(tire, "SX")
+    layout = model_layout(tire)
+    z, P = ca.SX.sym("z", 3), ca.SX.sym("p_model", layout.size)
+    pt, pc = layout.part(P, "tire"), layout.part(P, "car")
+    residual = F(ca.vertcat(0, z), 0.0, TBmax, alpha, pt, pc)[0][1:]
+    return z, P, residual
+
+
+def creep_rootfinder(z, P, residual) -> ca.Function:
+    """Newton's method on :func:`hold_equations`: ``(guess, p_model) -> z*``."""
+    return ca.rootfinder("creep", "newton", {"x": z, "p": P, "g": residual}, {"abstol": 1e-14})
+
+
+def creep_guess(tire: TireParameters, car, alpha: float) -> list[float]:
+    """Analytical creep state v = -vN*Fx/dF0, Omega = 0, xe = Fx/cx at Fx = m*g*sin(alpha)."""
+    downhill = car.m * car.g * math.sin(alpha)
+    return [-tire.vN * downhill / tire.dFx0, 0.0, downhill / tire.cx]
+
+
 def hold_linearization(
     tire: TireParameters, car: QuarterCarParameters, *, alpha_deg: float, TBmax: float
 ) -> HoldLinearization:
     """Creep equilibrium of the braked car and the eigenvalues about it.
 
     The creep state solves dv/dt = dOmega/dt = dxe/dt = 0 with the brake
-    holding (Newton from the analytical guess v = -vN*Fx/dF0, xe = Fx/cx).
+    holding (Newton from :func:`creep_guess`), after :func:`check_holdable`.
+
+    Raises
+    ------
+    ParameterError
+        The tire or the brake cannot hold the car (:func:`check_holdable`).
     """
-    F = quarter_car_function(tire)
-    z = ca.SX.sym("z", 3)
+    check_holdable(tire, car, alpha_deg=alpha_deg, TBmax=TBmax)
     alpha = math.radians(alpha_deg)
-    ode = F(ca.vertcat(0, z), 0.0, TBmax, alpha, tire_vector(tire), car_vector(car))[0][1:]
-    downhill = car.m * car.g * math.sin(alpha)
-    guess = [-tire.vN * downhill / tire.dFx0, 0.0, downhill / tire.cx]
-    root = ca.rootfinder("creep", "newton", {"x": z, "g": ode}, {"abstol": 1e-14})
-    state = np.array(root(guess, [])).ravel()
-    J = np.array(ca.Function("J", [z], [ca.jacobian(ode, z)])(state))
+    z, P, residual = hold_equations(tire, alpha=alpha, TBmax=TBmax)
+    p = model_layout(tire).pack(tire=tire, car=car)
+    state = np.array(creep_rootfinder(z, P, residual)(creep_guess(tire, car, alpha), p)).ravel()
+    J = np.array(ca.Function("J", [z, P], [ca.jacobian(residual, z)])(state, p))
     eig = np.linalg.eigvals(J)
     pair = eig[np.argmax(np.abs(eig.imag))]
     return HoldLinearization(

@@ -12,11 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import ParameterError
-
-
-def _finite(name: str, value: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ParameterError(name, value, "must be a finite real number")
+from ..params.checks import require_finite
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -46,7 +42,7 @@ class Phase:
         for name in ("duration", "TD", "TD_end", "TBmax", "TBmax_end"):
             value = getattr(self, name)
             if value is not None:
-                _finite(f"phase '{self.label}'.{name}", value)
+                require_finite(f"phase '{self.label}'.{name}", value)
         if not self.duration > 0:
             raise ParameterError(f"phase '{self.label}'.duration", self.duration, "must be > 0")
         for name in ("TBmax", "TBmax_end"):
@@ -89,7 +85,7 @@ class Scenario:
 
     def __post_init__(self) -> None:
         for name in ("alpha_deg", "x0", "v0", "Omega0", "xe0", "output_step"):
-            _finite(name, getattr(self, name))
+            require_finite(name, getattr(self, name))
         if not abs(self.alpha_deg) < 90:
             raise ParameterError("alpha_deg", self.alpha_deg, "must satisfy |alpha_deg| < 90")
         if not self.output_step > 0:
@@ -131,7 +127,7 @@ class IntegratorOptions:
     def __post_init__(self) -> None:
         for name in ("reltol", "abstol"):
             value = getattr(self, name)
-            _finite(name, value)
+            require_finite(name, value)
             if not value > 0:
                 raise ParameterError(name, value, "must be > 0")
         if not isinstance(self.max_num_steps, int) or self.max_num_steps < 1:

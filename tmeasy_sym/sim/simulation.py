@@ -16,15 +16,16 @@ import casadi as ca
 import numpy as np
 
 from ..errors import SimulationError
-from ..model.combined import TireStructure
 from ..model.functions import car_vector, quarter_car_function, tire_vector
 from ..model.quarter_car import STATES
+from ..params.layout import ParameterLayout, TireStructure
 from ..params.parameters import QuarterCarParameters, TireParameters
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
 
 #: Layout of the integrator parameter vector ahead of the tire and car values.
 PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
+PHASE_LAYOUT = ParameterLayout.group("phase", PHASE_PARAMETERS)
 
 
 def structure_key(tire: TireParameters) -> TireStructure:
@@ -45,12 +46,23 @@ def car_phase_dae(F: ca.Function) -> dict:
     # Jacobian) instead of an MX call of an SX Function.
     state = ca.SX.sym("state", F.size1_in(0))
     tau = ca.SX.sym("tau")
-    phase = ca.SX.sym("phase", len(PHASE_PARAMETERS))
+    phase = ca.SX.sym("phase", PHASE_LAYOUT.size)
     p_tire, p_car = ca.SX.sym("p_tire", F.size1_in(4)), ca.SX.sym("p_car", F.size1_in(5))
-    TD = phase[0] + (phase[1] - phase[0]) * tau
-    TBmax = phase[2] + (phase[3] - phase[2]) * tau
-    ode = F(state, TD, TBmax, phase[5], p_tire, p_car)[0]
-    return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": phase[4] * ode}
+    ph = PHASE_LAYOUT.unpack(phase)
+    TD, TBmax = phase_inputs(ph, tau)
+    ode = F(state, TD, TBmax, ph["alpha"], p_tire, p_car)[0]
+    return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": ph["T"] * ode}
+
+
+def phase_inputs(phase: dict, tau):
+    """(TD, TBmax) [N m] at normalized phase time ``tau``, linear in tau.
+
+    ``phase`` maps the names of :data:`PHASE_LAYOUT` to values (numbers or
+    CasADi expressions); ``tau`` is a number, an array or a symbol.
+    """
+    TD = phase["TD0"] + (phase["TD1"] - phase["TD0"]) * tau
+    TBmax = phase["TBmax0"] + (phase["TBmax1"] - phase["TBmax0"]) * tau
+    return TD, TBmax
 
 
 def phase_dae(tire: TireParameters) -> dict:
@@ -85,9 +97,13 @@ def _car_function(structure: TireStructure) -> ca.Function:
 
 
 def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
-    """(TD0, TD1, TBmax0, TBmax1, T, alpha) of phase ``index``."""
+    """(TD0, TD1, TBmax0, TBmax1, T, alpha) of phase ``index`` (:data:`PHASE_LAYOUT`)."""
     phase = scenario.phases[index]
-    return np.array([*phase.torques, phase.duration, scenario.alpha])
+    TD0, TD1, TBmax0, TBmax1 = phase.torques
+    return PHASE_LAYOUT.pack(
+        {"TD0": TD0, "TD1": TD1, "TBmax0": TBmax0, "TBmax1": TBmax1},
+        {"T": phase.duration, "alpha": scenario.alpha},
+    )
 
 
 def intervals(scenario: Scenario) -> list[int]:
@@ -152,7 +168,7 @@ def integrate_phases(
         tau = np.linspace(0.0, 1.0, n + 1)
         times.append(t0 + phase.duration * tau[1:])
         states.append(xf)
-        inputs.append(np.vstack([pp[0] + (pp[1] - pp[0]) * tau, pp[2] + (pp[3] - pp[2]) * tau]))
+        inputs.append(np.vstack(phase_inputs(PHASE_LAYOUT.unpack(pp), tau)))
         x, t0 = xf[:, -1], t0 + phase.duration
     wall = time.perf_counter() - start
     # Inputs at each grid point: the first phase's start value at t = 0, else the value

@@ -21,15 +21,14 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError, SimulationError
-from ..model.combined import TireStructure, TireValues, model_parameter_names
 from ..model.functions import tire_vector
 from ..model.vertical_car import (
     VERTICAL_STATES,
     VerticalCarParameters,
-    VerticalCarValues,
     load_proportional,
     vertical_car_rhs,
 )
+from ..params.layout import ParameterValues, TireStructure, TireValues, car_layout, tire_layout
 from ..params.parameters import TireParameters
 from ..road.contact import ContactOptions
 from ..road.normal_force import EPS_FZ, require_vertical
@@ -43,8 +42,8 @@ FUNCTION_OUTPUTS = ("ode", "Fx", "Fz", "TB", "sxN", "dz", "dz_rate", "rS", "rD",
 
 
 def car_vector(car: VerticalCarParameters) -> np.ndarray:
-    """The car's values as the vector input ``p_car``."""
-    return np.array([getattr(car, n) for n in VerticalCarParameters.field_names()], dtype=float)
+    """The car's values as the vector input ``p_car`` (:func:`car_layout` of the class)."""
+    return car_layout(VerticalCarParameters).pack(car=car)
 
 
 def vertical_car_function(
@@ -63,9 +62,9 @@ def _car_function(road, tire: TireStructure, contact, eps_Fz):
     S = ca.SX
     state = S.sym("state", len(VERTICAL_STATES))
     TD, TBmax, alpha = S.sym("TD"), S.sym("TBmax"), S.sym("alpha")
-    p_tire = S.sym("p_tire", len(model_parameter_names(tire)))
-    p_car = S.sym("p_car", len(VerticalCarParameters.field_names()))
-    tv, cv = TireValues.from_vector(tire, p_tire), VerticalCarValues.from_vector(p_car)
+    car = car_layout(VerticalCarParameters)
+    p_tire, p_car = S.sym("p_tire", tire_layout(tire).size), S.sym("p_car", car.size)
+    tv, cv = TireValues.from_vector(tire, p_tire), ParameterValues.from_vector(car, p_car)
     out = vertical_car_rhs(road, tv, cv, state, TD, TBmax, alpha, contact, eps_Fz)
     return ca.Function(
         "vertical_quarter_car",

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from ...model.combined import TireValues
 from ...model.vertical_car import VerticalCarParameters
+from ...params.layout import TireValues
 from ...road.normal_force import nominal_deflection
 from ..parameters import TireParameters
 from .rill_hirschberg_2009 import tire as paper_tire
