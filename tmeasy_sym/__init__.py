@@ -1,0 +1,141 @@
+"""tmeasy-sym: the TMeasy tire model as a symbolic CasADi model.
+
+The public face: one import gives the loaders, the simulation, the hill
+maneuver, the named CasADi Functions and the parameter layout::
+
+    import tmeasy_sym as tm
+
+    tire, car = tm.load_tire("paper"), tm.load_car("paper")
+    result = tm.simulate(tm.hill_scenario(), tire=tire, car=car)
+    summary = tm.hill_summary(result, car)
+    F = tm.quarter_car_function(tire)          # (state, TD, TBmax, alpha, p_tire, p_car)
+    tm.parameter_names(tire)                   # the order of p_tire
+
+The names are imported on first use (module ``__getattr__``), so
+``import tmeasy_sym`` stays cheap and loads CasADi only when needed.
+"""
+
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
+
+try:
+    __version__ = version("tmeasy-sym")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+#: Public name -> module that defines it.
+_FACE = {
+    "load_tire": "tmeasy_sym.params.tires",
+    "load_car": "tmeasy_sym.params.cars",
+    "paper_tire": "tmeasy_sym.params.sets",
+    "paper_quarter_car": "tmeasy_sym.params.sets",
+    "TireParameters": "tmeasy_sym.params.parameters",
+    "QuarterCarParameters": "tmeasy_sym.params.parameters",
+    "ParameterLayout": "tmeasy_sym.params.layout",
+    "simulate": "tmeasy_sym.sim.simulation",
+    "SimulationResult": "tmeasy_sym.sim.results",
+    "hill_scenario": "tmeasy_sym.sim.hill",
+    "hill_summary": "tmeasy_sym.sim.hill",
+    "check_holdable": "tmeasy_sym.sim.hill",
+    "hold_linearization": "tmeasy_sym.sim.hill",
+    "tire_function": "tmeasy_sym.model.functions",
+    "steady_force_function": "tmeasy_sym.model.functions",
+    "quarter_car_function": "tmeasy_sym.model.functions",
+    "quarter_car_torque_function": "tmeasy_sym.model.functions",
+    "tire_vector": "tmeasy_sym.model.functions",
+    "car_vector": "tmeasy_sym.model.functions",
+    "TMeasyError": "tmeasy_sym.errors",
+    "ParameterError": "tmeasy_sym.errors",
+    "ParameterFileError": "tmeasy_sym.errors",
+    "SimulationError": "tmeasy_sym.errors",
+    "SolverError": "tmeasy_sym.errors",
+}
+
+__all__ = [
+    "ParameterError",
+    "ParameterFileError",
+    "ParameterLayout",
+    "QuarterCarParameters",
+    "SimulationError",
+    "SimulationResult",
+    "SolverError",
+    "TMeasyError",
+    "TireParameters",
+    "__version__",
+    "car_vector",
+    "check_holdable",
+    "hill_scenario",
+    "hill_summary",
+    "hold_linearization",
+    "load_car",
+    "load_tire",
+    "paper_quarter_car",
+    "paper_tire",
+    "parameter_names",
+    "quarter_car_function",
+    "quarter_car_torque_function",
+    "simulate",
+    "steady_force_function",
+    "tire_function",
+    "tire_vector",
+]
+
+
+def parameter_names(tire) -> tuple[str, ...]:
+    """The order of the tire vector ``p`` (``p_tire``) of the Functions.
+
+    Parameters
+    ----------
+    tire : TireParameters
+        Its structure decides which values are entries (``None`` fields are not).
+
+    Returns
+    -------
+    tuple of str
+        The names of :func:`tire_vector`'s entries, in order.
+    """
+    from .params.layout import tire_layout
+
+    return tire_layout(tire).names
+
+
+def __getattr__(name: str) -> Any:
+    module = _FACE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tmeasy_sym' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
+    from .errors import (
+        ParameterError,
+        ParameterFileError,
+        SimulationError,
+        SolverError,
+        TMeasyError,
+    )
+    from .model.functions import (
+        car_vector,
+        quarter_car_function,
+        quarter_car_torque_function,
+        steady_force_function,
+        tire_function,
+        tire_vector,
+    )
+    from .params.cars import load_car
+    from .params.layout import ParameterLayout
+    from .params.parameters import QuarterCarParameters, TireParameters
+    from .params.sets import paper_quarter_car, paper_tire
+    from .params.tires import load_tire
+    from .sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
+    from .sim.results import SimulationResult
+    from .sim.simulation import simulate

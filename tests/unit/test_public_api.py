@@ -1,0 +1,66 @@
+"""The public face: ``import tmeasy_sym as tm``, ``python -m tmeasy_sym``, load_car."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from importlib.metadata import version
+
+import numpy as np
+import pytest
+
+import tmeasy_sym as tm
+from tmeasy_sym.model.vertical_car import VerticalCarParameters
+
+
+@pytest.mark.parametrize("name", tm.__all__)
+def test_every_public_name_resolves(name):
+    assert getattr(tm, name) is not None
+    assert name in dir(tm)
+
+
+def test_unknown_attribute_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="no_such_thing"):
+        _ = tm.no_such_thing
+
+
+def test_version_is_the_installed_distributions():
+    assert tm.__version__ == version("tmeasy-sym")
+
+
+def test_python_dash_m_runs_the_cli():
+    done = subprocess.run(
+        [sys.executable, "-m", "tmeasy_sym", "--help"], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert "hill" in done.stdout and "forces" in done.stdout
+
+
+def test_load_car_by_name():
+    car = tm.load_car("paper")
+    assert isinstance(car, tm.QuarterCarParameters)
+    # The paper's car (Rill & Hirschberg 2009, section 4): 400 kg, 1.2 kg m^2, 0.3 m.
+    assert (car.m, car.Theta, car.r) == (400.0, 1.2, 0.3)
+    assert car == tm.paper_quarter_car()
+    assert isinstance(tm.load_car("paper-vertical"), VerticalCarParameters)
+
+
+def test_load_car_unknown_name_lists_the_known_ones():
+    with pytest.raises(tm.ParameterError, match="known: paper, paper-vertical"):
+        tm.load_car("hmmwv")
+
+
+def test_parameter_names_give_the_order_of_the_tire_vector():
+    tire = tm.load_tire("paper")
+    names = tm.parameter_names(tire)
+    np.testing.assert_array_equal(tm.tire_vector(tire), [getattr(tire, n) for n in names])
+    F = tm.steady_force_function(tire)
+    assert F.size1_in(3) == len(names)
+
+
+def test_the_readme_workflow_through_the_face_only():
+    tire, car = tm.paper_tire(), tm.paper_quarter_car()
+    F = tm.quarter_car_function(tire)
+    assert F.name_in() == ["state", "TD", "TBmax", "alpha", "p_tire", "p_car"]
+    tm.check_holdable(tire, car, alpha_deg=15.0, TBmax=2000.0)
+    assert isinstance(tm.ParameterLayout.group("g", ("a",)), tm.ParameterLayout)
