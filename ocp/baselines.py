@@ -34,6 +34,7 @@ from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+from tmeasy_sym.sim.results import ResultMixin
 from tmeasy_sym.sim.scenario import Phase, Scenario
 from tmeasy_sym.sim.simulation import evaluate_outputs, simulate, structure_key
 
@@ -47,7 +48,7 @@ SLIP_BANDWIDTH = 100.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class BaselineRun:
+class BaselineRun(ResultMixin):
     """A simulated braking run up to its first stand-still.
 
     Attributes
@@ -60,13 +61,27 @@ class BaselineRun:
     outputs : dict
         ``"x [m]"``, ``"v [m/s]"``, ``"r*Omega [m/s]"``, ``"xe [m]"``, ``"sxN [-]"``,
         ``"Fx [N]"``, ``"TB [N m]"`` along ``t``.
+    success, status, message :
+        A run that did not stop raises instead, so these say "stopped".
     """
+
+    PLOT_PANELS = (("v [m/s]", "r*Omega [m/s]"), ("sxN [-]",), ("Fx [N]",), ("TB [N m]",))
 
     name: str
     stopping_distance_m: float
     stopping_time_s: float
     t: np.ndarray
     outputs: dict[str, np.ndarray]
+    success: bool = True
+    status: str = "stopped"
+    message: str = ""
+
+    def _extra_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "stopping_distance_m": self.stopping_distance_m,
+            "stopping_time_s": self.stopping_time_s,
+        }
 
 
 def horizon(problem: BrakingProblem, tire, car) -> float:

@@ -34,7 +34,7 @@ def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) 
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    runs = [("optimal", result.t, result.trajectories, "-")]
+    runs = [("optimal", result.t, result.outputs, "-")]
     runs += [(b.name, b.t, b.outputs, "--") for b in baselines]
     for ax, (key, label) in zip(axes.ravel(), PANELS, strict=True):
         for i, (name, t, out, style) in enumerate(runs):

@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from tmeasy_sym.sim.results import ResultMixin
 
 #: Trajectory names of :class:`BrakingResult`, with units.
 TRAJECTORIES = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "sxN [-]", "Fx [N]", "TB [N m]")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class BrakingResult:
+class BrakingResult(ResultMixin):
     """Minimum-distance braking to stand-still, as IPOPT solved it.
 
     Attributes
@@ -30,11 +33,12 @@ class BrakingResult:
         tf [s].
     t : ndarray
         Time [s] of the start and of every collocation point.
-    trajectories : dict
+    outputs : dict
         ``"x [m]"``, ``"v [m/s]"``, ``"r*Omega [m/s]"``, ``"xe [m]"``,
         ``"sxN [-]"``, ``"Fx [N]"`` and ``"TB [N m]"`` along ``t`` (TB at a
         collocation point is the torque of its interval; at t = 0 the first
-        interval's).
+        interval's).  (Named ``trajectories`` before; that name is a
+        deprecated read-only alias.)
     iterations : int
         IPOPT iterations.
     solve_time_s : float
@@ -57,7 +61,7 @@ class BrakingResult:
     stopping_distance_m: float
     stopping_time_s: float
     t: np.ndarray
-    trajectories: dict[str, np.ndarray]
+    outputs: dict[str, np.ndarray]
     iterations: int
     solve_time_s: float
     nodes: int
@@ -65,6 +69,36 @@ class BrakingResult:
     objective: float
     stats: dict[str, Any] = field(default_factory=dict)
     problem: Any = field(default=None, repr=False)
+
+    @property
+    def trajectories(self) -> dict[str, np.ndarray]:
+        """Deprecated alias of :attr:`outputs` (kept for one release)."""
+        warnings.warn(
+            "BrakingResult.trajectories is deprecated: use BrakingResult.outputs",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.outputs
+
+    def _extra_dict(self) -> dict[str, Any]:
+        extra = {k: v for k, v in self.summary().items() if k not in ("success", "status")}
+        return {**extra, "objective": self.objective, "mesh": self.mesh, "stats": self.stats}
+
+    def plot(self, names=None, *, title: str | None = None):
+        """A Figure of the optimal trajectories: the panels of :mod:`ocp.plotting` by default.
+
+        Parameters and return as :meth:`tmeasy_sym.sim.results.ResultMixin.plot`;
+        pyplot and the global backend are not touched.
+        """
+        if names is not None:
+            return ResultMixin.plot(self, names, title=title)
+        from tmeasy_sym.sim.results import line_figure
+
+        from .plotting import PANELS
+
+        panels = [(key, "r*Omega [m/s]") if key == "v [m/s]" else (key,) for key, _ in PANELS]
+        text = title or f"Minimum-distance braking: {self.stopping_distance_m:.3f} m"
+        return line_figure(self._index(), self.outputs, panels, text)
 
     def summary(self) -> dict[str, Any]:
         """The scalar figures as a JSON-able dict."""

@@ -161,7 +161,7 @@ def _result(bs, problem, tire, P, sc, sol, stats, guess) -> BrakingResult:
         stopping_distance_m=float(traj["x [m]"][-1]),
         stopping_time_s=tf,
         t=t,
-        trajectories=traj,
+        outputs=traj,
         iterations=int(stats["iter_count"]),
         solve_time_s=float(stats["t_wall_total"]),
         nodes=bs.layout.nodes,

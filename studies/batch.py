@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.results import jsonable, library_version, require_pandas
 from tmeasy_sym.sim.simulation import simulate, structure_key
 
 from .chain import SAMPLE_ROWS, chain_function, chain_jacobian, sample_phases
@@ -37,11 +38,50 @@ class PointResult:
     derivatives : dict
         Output -> ndarray of d/dp along the batch's parameters (empty if none).
     events : HillEvents
+    success, status, message :
+        A point whose simulation fails raises instead, so these say "finished".
     """
 
     values: dict[str, float]
     derivatives: dict[str, np.ndarray]
     events: HillEvents
+    success: bool = True
+    status: str = "finished"
+    message: str = ""
+
+    @property
+    def outputs(self) -> dict[str, float]:
+        """The values, as :attr:`values` (the name every result has)."""
+        return self.values
+
+    def to_dict(self) -> dict:
+        """JSON-able: version, success, status, message, values, derivatives, events."""
+        return jsonable(
+            {
+                "version": library_version(),
+                "success": self.success,
+                "status": self.status,
+                "message": self.message,
+                "values": self.values,
+                "derivatives": self.derivatives,
+                "events": self.events,
+            }
+        )
+
+    def to_pandas(self):
+        """A one-row DataFrame of the values (ImportError without pandas)."""
+        return require_pandas().DataFrame([self.values])
+
+    def plot(self, *, title: str | None = None):
+        """Bar chart of the values (each output in its own unit), as a Figure."""
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(8, 0.35 * len(self.values) + 1.5), layout="constrained")
+        ax = fig.subplots()
+        ax.barh(list(self.values), [float(v) for v in self.values.values()])
+        ax.tick_params(axis="y", labelsize=8)
+        ax.set_title(title or "Hill outputs of one parameter set")
+        return fig
 
 
 def _mapped(f, n: int):

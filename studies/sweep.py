@@ -20,6 +20,7 @@ import numpy as np
 
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.results import ResultMixin, jsonable
 
 from .analytic import hold_prediction
 from .batch import hill_batch
@@ -35,8 +36,13 @@ CX_VALUES = tuple(np.linspace(50e3, 500e3, 10))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SweepResult:
+class SweepResult(ResultMixin):
     """One column per quantity along the swept values.
+
+    A result like the others (:class:`tmeasy_sym.sim.results.ResultMixin`),
+    indexed by the swept values instead of time: ``outputs`` names each
+    column with its unit, ``to_pandas`` has one row per value, ``plot``
+    one panel per column (or the given ones) over the parameter.
 
     Attributes
     ----------
@@ -52,12 +58,25 @@ class SweepResult:
         when braking was swept.
     units : dict
         Column name -> unit.
+    success, status, message :
+        A sweep that ran; a point that fails raises instead.
     """
 
     parameter: str
     values: np.ndarray
     columns: dict[str, np.ndarray]
     units: dict[str, str]
+    success: bool = True
+    status: str = "finished"
+    message: str = ""
+
+    @property
+    def outputs(self) -> dict[str, np.ndarray]:
+        """Column ``"name [unit]"`` -> values along :attr:`values`."""
+        return {f"{n} [{self.units[n]}]": np.asarray(v) for n, v in self.columns.items()}
+
+    def _index(self) -> tuple[str, np.ndarray]:
+        return self.parameter, np.asarray(self.values)
 
     def write_csv(self, path) -> None:
         """One row per value; the header names carry the units."""
@@ -70,21 +89,26 @@ class SweepResult:
                     [repr(float(value)), *(repr(float(self.columns[n][i])) for n in names)]
                 )
 
-    def as_dict(self) -> dict:
-        """JSON-able: parameter, values, columns (NaN as None) and units."""
-
-        def clean(a):
-            return [None if not math.isfinite(x) else float(x) for x in np.asarray(a, dtype=float)]
-
+    def _extra_dict(self) -> dict:
         return {
             "parameter": self.parameter,
-            "values": clean(self.values),
-            "columns": {k: clean(v) for k, v in self.columns.items()},
-            "units": dict(self.units),
+            "values": self.values,
+            "columns": self.columns,
+            "units": self.units,
         }
 
+    def to_dict(self) -> dict:
+        """JSON-able: version, parameter, values, columns (NaN as None), units, outputs."""
+        out = ResultMixin.to_dict(self)
+        out["values"] = jsonable(np.asarray(self.values, dtype=float))
+        return out
+
+    def as_dict(self) -> dict:
+        """The same as :meth:`to_dict` (the former name)."""
+        return self.to_dict()
+
     def write_json(self, path) -> None:
-        """:meth:`as_dict` as a JSON file."""
+        """:meth:`to_dict` as a JSON file."""
         with open(path, "w") as handle:
             json.dump(self.as_dict(), handle, indent=1)
 

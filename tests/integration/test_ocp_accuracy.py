@@ -137,7 +137,7 @@ def test_brake_rate_limit_is_respected_and_costs_distance(paper):
     for rate in (1e5, 1e6, 1e7):
         limited = solve_braking(BrakingProblem(v0=20.0, rate=rate), tire=tire, car=car)
         assert limited.status == "Solve_Succeeded" and limited.iterations <= 60  # measured <= 38
-        TB, t = limited.trajectories["TB [N m]"], limited.t
+        TB, t = limited.outputs["TB [N m]"], limited.t
         assert TB[0] == 0.0
         assert np.max(np.abs(np.diff(TB) / np.diff(t))) <= rate * (1 + 1e-6)
         distances.append(limited.stopping_distance_m)

@@ -92,20 +92,20 @@ def test_optimum_beats_both_baselines(grid, case):
 def test_slip_sits_at_the_force_peak_in_the_main_phase(grid, case, paper):
     tire, _ = paper
     result = grid[case]["result"]
-    t, v = result.t, result.trajectories["v [m/s]"]
+    t, v = result.t, result.outputs["v [m/s]"]
     main = (t > 0.2) & (v > 0.05 * case[0])
-    slip = result.trajectories["sxN [-]"][main]
+    slip = result.outputs["sxN [-]"][main]
     assert main.sum() > 20
     # The slip bound is 0.99*sxM: the peak's side of the characteristic.
     np.testing.assert_allclose(slip, -tire.sxM, rtol=0.015)
-    Fx = result.trajectories["Fx [N]"][main]
+    Fx = result.outputs["Fx [N]"][main]
     np.testing.assert_allclose(Fx, -tire.FxM, rtol=5e-3)  # still building at 5 m/s, 0.2 s
 
 
 @pytest.mark.parametrize("case", [(20.0, 0.0), (20.0, -10.0)], ids=ids)
 def test_terminal_state_is_rest_with_a_deflected_tire(grid, case, paper):
     tire, _ = paper
-    tr = grid[case]["result"].trajectories
+    tr = grid[case]["result"].outputs
     assert tr["v [m/s]"][-1] == 0.0
     assert tr["r*Omega [m/s]"][-1] == pytest.approx(0.0, abs=1e-12)
     assert np.all(tr["v [m/s]"] >= -1e-9) and np.all(tr["r*Omega [m/s]"] >= -1e-9)

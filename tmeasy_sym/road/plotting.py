@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sim.plotting import _pyplot
+from ..sim.plotting import new_figure, save_figure
 from ..sim.results import SimulationResult
 
 
@@ -18,9 +18,9 @@ def plot_contact_sweep(sweep: dict, path, *, title: str = "") -> None:
     raw road's slope angle; (3) the equivalent deflection dz against the raw
     deflection r0 - (height of the centre above the road below it).
     """
-    plt = _pyplot()
     x = sweep["x [m]"]
-    fig, (ax_h, ax_a, ax_d) = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    fig = new_figure(figsize=(9, 9))
+    ax_h, ax_a, ax_d = fig.subplots(3, 1, sharex=True)
     ax_h.plot(x, sweep["road z [m]"] * 1e3, "k-", lw=1.0, label="raw road below the centre")
     ax_h.plot(x, sweep["track plane z [m]"] * 1e3, "C0-", label="track plane (mean of Q1..Q4)")
     ax_h.plot(x, sweep["Q z [m]"] * 1e3, "C3--", label="static contact point Q")
@@ -40,8 +40,7 @@ def plot_contact_sweep(sweep: dict, path, *, title: str = "") -> None:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_vertical(result: SimulationResult, path, *, window: tuple | None = None) -> None:
@@ -49,10 +48,10 @@ def plot_vertical(result: SimulationResult, path, *, window: tuple | None = None
 
     ``window`` = (t0, t1) [s] limits the time axis (default: all).
     """
-    plt = _pyplot()
     t, out = result.t, result.outputs
     m = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
-    fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    fig = new_figure(figsize=(9, 11))
+    axes = fig.subplots(4, 1, sharex=True)
     panels = [
         ("velocity [m/s]", [("v [m/s]", 1.0, "v"), ("r*Omega [m/s]", 1.0, "rD*Omega")]),
         ("force [kN]", [("Fz [N]", 1e-3, "Fz"), ("Fx [N]", 1e-3, "Fx"), ("Fs [N]", 1e-3, "Fs")]),
@@ -69,5 +68,4 @@ def plot_vertical(result: SimulationResult, path, *, window: tuple | None = None
     name = getattr(result.scenario, "name", "")
     fig.suptitle(f"Vertical quarter car: {name}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -1,19 +1,43 @@
-"""Figures; matplotlib is imported here only, so the model needs no display."""
+"""Figures; matplotlib is imported here only, so the model needs no display.
+
+Every figure is a ``matplotlib.figure.Figure`` made without pyplot, so
+neither the global backend nor pyplot's figure list is touched, and every
+file is written atomically (:func:`save_figure`).
+"""
 
 from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
 from .results import SimulationResult
 
 
-def _pyplot():
-    import matplotlib
+def new_figure(**kw):
+    """A ``matplotlib.figure.Figure`` (not registered with pyplot)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    return Figure(**kw)
 
-    return plt
+
+def save_figure(fig, path, *, dpi: int = 110) -> None:
+    """Write ``fig`` to ``path`` atomically: a temporary file in the same folder, renamed.
+
+    The format follows the suffix of ``path`` (e.g. ``.png``, ``.pdf``); an
+    interrupted or failed write leaves no partial file at ``path``.
+    """
+    path = Path(path)
+    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(handle)
+    try:
+        fig.savefig(tmp, dpi=dpi, format=path.suffix[1:] or None)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _broken_time(ax_left, ax_right, t, y, left, right, **kw):
@@ -24,15 +48,19 @@ def _broken_time(ax_left, ax_right, t, y, left, right, **kw):
 
 
 def plot_hill(result: SimulationResult, path, *, skip=(10.0, 90.0)) -> None:
-    """The paper's Fig. 5: position, torques, v and r*Omega, Fx.
+    """Write :func:`hill_figure` to ``path`` (atomically, :func:`save_figure`)."""
+    save_figure(hill_figure(result, skip=skip), path)
+
+
+def hill_figure(result: SimulationResult, *, skip=(10.0, 90.0)):
+    """The paper's Fig. 5: position, torques, v and r*Omega, Fx, as a Figure.
 
     Each panel shows 0 - 10 s and 90 - 100 s (the hold in between skipped,
     as in the paper), with a zoom of the hold beside the position.
     """
-    plt = _pyplot()
     t, out = result.t, result.outputs
     left, right = (0.0, skip[0]), (skip[1], float(t[-1]))
-    fig = plt.figure(figsize=(10, 13))
+    fig = new_figure(figsize=(10, 13))
     grid = fig.add_gridspec(5, 2)
     axes = [[fig.add_subplot(grid[row, col]) for col in range(2)] for row in range(4)]
     panels = [
@@ -55,8 +83,7 @@ def plot_hill(result: SimulationResult, path, *, skip=(10.0, 90.0)) -> None:
     _plot_hold(fig.add_subplot(grid[4, :]), result, skip)
     fig.suptitle("Driving and braking on a hill (Rill & Hirschberg 2009, Fig. 5)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def _plot_hold(ax, result: SimulationResult, skip) -> None:
@@ -75,9 +102,9 @@ def _plot_hold(ax, result: SimulationResult, skip) -> None:
 
 
 def plot_curves(curves: dict, path) -> None:
-    """Fx(sx), Fy(sy) at several loads and the combined-slip force map."""
-    plt = _pyplot()
-    fig, (ax_x, ax_y, ax_c) = plt.subplots(1, 3, figsize=(15, 4.5))
+    """Fx(sx), Fy(sy) at several loads and the combined-slip force map (atomic write)."""
+    fig = new_figure(figsize=(15, 4.5))
+    ax_x, ax_y, ax_c = fig.subplots(1, 3)
     s = curves["slip"]
     for Fz, (Fx, Fy) in curves["pure"].items():
         ax_x.plot(s, Fx, label=f"Fz = {Fz:.0f} N")
@@ -95,8 +122,7 @@ def plot_curves(curves: dict, path) -> None:
     ax_c.grid(True, alpha=0.3)
     ax_c.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def unit_circle(n: int = 181) -> tuple[np.ndarray, np.ndarray]:

@@ -1,16 +1,182 @@
-"""Result objects: frozen, with units in the output names."""
+"""Result objects: frozen, with units in the output names, and one way to use them.
+
+Every result of the project (simulation, braking OCP, baselines, sweeps)
+follows :class:`ResultMixin`: it has ``outputs`` (a dict ``"name [unit]"`` ->
+ndarray along its index, the time ``t`` [s] for a trajectory), ``success``,
+``status`` and ``message``, and offers
+
+- :meth:`~ResultMixin.to_dict`: JSON-able (lists, NaN and inf as None), with
+  the library's version under ``"version"``;
+- :meth:`~ResultMixin.to_pandas`: a DataFrame of the index and the outputs
+  (pandas is the optional extra ``tmeasy-sym[pandas]``);
+- :meth:`~ResultMixin.plot`: a matplotlib ``Figure`` made without pyplot, so
+  the global backend is left alone.
+"""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 
+def library_version() -> str:
+    """The installed version of tmeasy-sym ("0+unknown" from an uninstalled tree)."""
+    from .. import __version__
+
+    return __version__
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with arrays as lists, NumPy scalars as Python numbers, NaN/inf as None.
+
+    Dataclasses become dicts of their fields; tuples become lists.
+    """
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, np.generic):
+        return jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    return repr(value)
+
+
+def require_pandas():
+    """The pandas module, or ImportError saying how to install it."""
+    try:
+        import pandas
+    except ImportError:
+        raise ImportError(
+            "to_pandas() needs pandas, an optional dependency: "
+            "pip install 'tmeasy-sym[pandas]' (or pip install pandas)"
+        ) from None
+    return pandas
+
+
+class ResultMixin:
+    """``to_dict``, ``to_pandas`` and ``plot`` for a result with ``outputs``.
+
+    A class using it provides ``outputs``, ``success``, ``status`` and
+    ``message``; trajectories also ``t``.  It may override :meth:`_index`
+    (the independent variable, default ``("t [s]", self.t)``),
+    :meth:`_extra_dict` (more JSON-able entries) and ``PLOT_PANELS``
+    (default panels of :meth:`plot`: tuples of output names).
+    """
+
+    __slots__ = ()
+
+    #: Default panels of :meth:`plot` (names missing from ``outputs`` are skipped).
+    PLOT_PANELS: tuple[tuple[str, ...], ...] = ()
+
+    def _index(self) -> tuple[str, np.ndarray]:
+        return "t [s]", np.asarray(self.t)
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {}
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able dict: version, success, status, message, index, outputs, extras."""
+        label, index = self._index()
+        out = {
+            "version": library_version(),
+            "success": bool(self.success),
+            "status": self.status,
+            "message": self.message,
+            "index": label,
+            label.split(" [")[0]: index,
+            "outputs": dict(self.outputs),
+            **self._extra_dict(),
+        }
+        return jsonable(out)
+
+    def to_pandas(self):
+        """A DataFrame with the index column (e.g. ``"t [s]"``) and one column per output.
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (install the extra ``tmeasy-sym[pandas]``).
+        """
+        pandas = require_pandas()
+        label, index = self._index()
+        columns = {label: np.asarray(index)}
+        columns.update({name: np.asarray(v) for name, v in self.outputs.items()})
+        return pandas.DataFrame(columns)
+
+    def plot(self, names: Sequence[str] | None = None, *, title: str | None = None):
+        """A figure of the outputs over the index, one panel per name.
+
+        Parameters
+        ----------
+        names : sequence of str, optional
+            Outputs to show, one panel each; default the class's
+            ``PLOT_PANELS`` (or every output when it has none).
+        title : str, optional
+            Figure title (default the class name and the message).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Not attached to pyplot: show it in a notebook, or ``fig.savefig``.
+        """
+        panels = _panels(self.outputs, names, self.PLOT_PANELS)
+        return line_figure(self._index(), self.outputs, panels, title or self._title())
+
+    def _title(self) -> str:
+        text = type(self).__name__
+        return f"{text}: {self.message}" if self.message else text
+
+
+def _panels(outputs, names, default) -> list[tuple[str, ...]]:
+    if names is not None:
+        if isinstance(names, str):
+            names = (names,)
+        unknown = [n for n in names if n not in outputs]
+        if unknown:
+            from ..errors import ParameterError
+
+            raise ParameterError("names", unknown, f"are not outputs; known: {', '.join(outputs)}")
+        return [(n,) for n in names]
+    panels = [tuple(n for n in p if n in outputs) for p in default] or [(n,) for n in outputs]
+    return [p for p in panels if p]
+
+
+def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str = ""):
+    """A ``matplotlib.figure.Figure`` with one panel of lines per tuple of output names."""
+    from matplotlib.figure import Figure
+
+    label, x = index
+    n = max(1, len(panels))
+    fig = Figure(figsize=(8, 1.9 * n + 0.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0])
+    for ax, panel in zip(axes, panels, strict=False):
+        for name in panel:
+            ax.plot(x, np.asarray(outputs[name]), label=name)
+        ax.set_ylabel(panel[0] if len(panel) == 1 else "")
+        if len(panel) > 1:
+            ax.legend(fontsize=8, loc="best")
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(label)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SimulationResult:
+class SimulationResult(ResultMixin):
     """Result of :func:`tmeasy_sym.sim.simulation.simulate`.
 
     Attributes
@@ -27,7 +193,16 @@ class SimulationResult:
         Whether the integration finished, and the solver's words if not.
     scenario :
         The scenario that was run.
+    status : str
+        ``"finished"`` or ``"failed"`` (from ``success`` unless given).
     """
+
+    PLOT_PANELS = (
+        ("x [m]",),
+        ("v [m/s]", "r*Omega [m/s]"),
+        ("Fx [N]", "Fz [N]"),
+        ("TD [N m]", "TB [N m]"),
+    )
 
     t: np.ndarray
     states: dict[str, np.ndarray]
@@ -36,6 +211,14 @@ class SimulationResult:
     success: bool
     message: str
     scenario: Any = field(default=None, repr=False)
+    status: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.status:
+            object.__setattr__(self, "status", "finished" if self.success else "failed")
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {"states": self.states, "stats": self.stats, "scenario": self.scenario}
 
     def at(self, name: str, time: float) -> float:
         """Output ``name`` linearly interpolated at ``time`` [s]."""
