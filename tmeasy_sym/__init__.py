@@ -41,6 +41,8 @@ _FACE = {
     "hill_summary": "tmeasy_sym.sim.hill",
     "check_holdable": "tmeasy_sym.sim.hill",
     "hold_linearization": "tmeasy_sym.sim.hill",
+    "hill_figure": "tmeasy_sym.sim.plotting",
+    "plot_hill": "tmeasy_sym.sim.plotting",
     "tire_function": "tmeasy_sym.model.functions",
     "steady_force_function": "tmeasy_sym.model.functions",
     "quarter_car_function": "tmeasy_sym.model.functions",
@@ -67,6 +69,7 @@ __all__ = [
     "__version__",
     "car_vector",
     "check_holdable",
+    "hill_figure",
     "hill_scenario",
     "hill_summary",
     "hold_linearization",
@@ -75,6 +78,7 @@ __all__ = [
     "paper_quarter_car",
     "paper_tire",
     "parameter_names",
+    "plot_hill",
     "quarter_car_function",
     "quarter_car_torque_function",
     "simulate",
@@ -137,5 +141,6 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
     from .params.sets import paper_quarter_car, paper_tire
     from .params.tires import load_tire
     from .sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
+    from .sim.plotting import hill_figure, plot_hill
     from .sim.results import SimulationResult
     from .sim.simulation import simulate

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from importlib.metadata import version
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -64,3 +65,16 @@ def test_the_readme_workflow_through_the_face_only():
     assert F.name_in() == ["state", "TD", "TBmax", "alpha", "p_tire", "p_car"]
     tm.check_holdable(tire, car, alpha_deg=15.0, TBmax=2000.0)
     assert isinstance(tm.ParameterLayout.group("g", ("a",)), tm.ParameterLayout)
+
+
+def test_the_readme_python_example_runs():
+    pytest.importorskip("pandas")
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    code = readme.split("```python\n", 1)[1].split("```", 1)[0]
+    assert "import tmeasy_sym as tm" in code
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    # The example's creep figure: about 0.58 mm/s, as its comment says.
+    summary = namespace["tm"].hill_summary(namespace["result"], namespace["car"])
+    assert summary["creep_velocity_mm_s"] == pytest.approx(0.58, abs=0.01)
+    assert namespace["record"]["version"] == tm.__version__
