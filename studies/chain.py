@@ -25,11 +25,12 @@ import numpy as np
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.combined import model_parameter_names
 from tmeasy_sym.model.functions import quarter_car_function
+from tmeasy_sym.params.layout import model_layout
 from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.sim.scenario import Scenario
 from tmeasy_sym.sim.simulation import phase_dae, structure_key
 
-from .options import SensitivityOptions, model_names
+from .options import SensitivityOptions
 
 #: Rows of the sample matrix: state, tire force [N], dFx/dt [N/s], dv/dt [m/s^2].
 SAMPLE_ROWS = ("x", "v", "Omega", "xe", "Fx", "dFx_dt", "dv_dt")
@@ -100,8 +101,8 @@ def chain_function(
 def _chain(tire, scenario, phases, options):
     F = segment_integrator(tire, options)
     probe = _probe(tire)
-    n_tire = len(model_parameter_names(tire))
-    P = ca.MX.sym("p_model", len(model_names(tire)))
+    layout = model_layout(tire)
+    P = ca.MX.sym("p_model", layout.size)
     times = ca.MX.sym("times", len(phases))
     x, t_prev, start, columns = ca.MX(ca.DM(scenario.initial_state())), 0.0, 0.0, []
     for index, phase in enumerate(scenario.phases):
@@ -123,7 +124,8 @@ def _chain(tire, scenario, phases, options):
             x = F(x0=x, p=p)["xf"]
             t_prev = t_next
             if j is not None:
-                extra = probe(x, TDb, TBb, scenario.alpha, P[:n_tire], P[n_tire:])
+                pt, pc = layout.part(P, "tire"), layout.part(P, "car")
+                extra = probe(x, TDb, TBb, scenario.alpha, pt, pc)
                 columns.append(ca.vertcat(x, extra))
         start = end
     return ca.Function(

@@ -37,6 +37,9 @@ _FACE = {
     "ParameterLayout": "tmeasy_sym.params.layout",
     "simulate": "tmeasy_sym.sim.simulation",
     "SimulationResult": "tmeasy_sym.sim.results",
+    "Scenario": "tmeasy_sym.sim.scenario",
+    "Phase": "tmeasy_sym.sim.scenario",
+    "IntegratorOptions": "tmeasy_sym.sim.scenario",
     "hill_scenario": "tmeasy_sym.sim.hill",
     "hill_summary": "tmeasy_sym.sim.hill",
     "check_holdable": "tmeasy_sym.sim.hill",
@@ -57,10 +60,13 @@ _FACE = {
 }
 
 __all__ = [
+    "IntegratorOptions",
     "ParameterError",
     "ParameterFileError",
     "ParameterLayout",
+    "Phase",
     "QuarterCarParameters",
+    "Scenario",
     "SimulationError",
     "SimulationResult",
     "SolverError",
@@ -143,4 +149,5 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
     from .sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
     from .sim.plotting import hill_figure, plot_hill
     from .sim.results import SimulationResult
+    from .sim.scenario import IntegratorOptions, Phase, Scenario
     from .sim.simulation import simulate

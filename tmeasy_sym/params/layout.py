@@ -282,7 +282,7 @@ class ParameterValues(Mapping):
     @classmethod
     def numeric(cls, obj: Any) -> ParameterValues:
         """All fields of a parameters dataclass ``obj`` as its floats."""
-        return cls({n: getattr(obj, n) for n in car_layout(type(obj)).names})
+        return cls({n: getattr(obj, n) for n in ParameterLayout.of_fields(type(obj)).names})
 
     @classmethod
     def from_vector(cls, layout: ParameterLayout, p) -> ParameterValues:
