@@ -10,10 +10,10 @@ re-solved for any values.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.checks import require_nonnegative, require_positive
 
 #: Initial guesses :func:`ocp.guess.initial_guess` can make.
 GUESSES = ("slip_controller", "linear")
@@ -26,10 +26,7 @@ def _int_at_least(name: str, value: object, low: int) -> None:
 
 
 def _positive(name: str, value: object, *, zero_ok: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ParameterError(name, value, "must be a finite real number")
-    if value < 0 or (value == 0 and not zero_ok):
-        raise ParameterError(name, value, "must be >= 0" if zero_ok else "must be > 0")
+    (require_nonnegative if zero_ok else require_positive)(name, value)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

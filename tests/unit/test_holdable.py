@@ -7,11 +7,13 @@ import re
 
 import pytest
 
+from studies.linear import linearized_hold
 from tests.conftest import hmmwv_like_tire
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.parameters import QuarterCarParameters
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
-from tmeasy_sym.sim.hill import check_holdable, hold_linearization
+from tmeasy_sym.sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
+from tmeasy_sym.sim.simulation import simulate
 
 
 def test_steep_slope_the_tire_cannot_hold():
@@ -66,3 +68,19 @@ def test_bad_numbers_are_refused(alpha_deg, TBmax, field):
     with pytest.raises(ParameterError) as info:
         check_holdable(paper_tire(), paper_quarter_car(), alpha_deg=alpha_deg, TBmax=TBmax)
     assert info.value.field == field
+
+
+def test_hill_summary_with_the_tire_refuses_a_slope_that_slides():
+    tire, car = paper_tire(), paper_quarter_car()
+    times = {"drive_start": 0.2, "brake_start": 0.4, "release": 0.8, "end": 1.0}
+    scenario = hill_scenario(alpha_deg=60.0, **times)
+    result = simulate(scenario, tire=tire, car=car)
+    with pytest.raises(ParameterError, match="the car slides"):
+        hill_summary(result, car, tire=tire)
+
+
+def test_linearized_hold_of_the_studies_refuses_a_weak_brake():
+    with pytest.raises(ParameterError, match="exceeds TBmax"):
+        linearized_hold(
+            paper_tire(), paper_quarter_car(), alpha_deg=15.0, TBmax=100.0, parameters=("vN",)
+        )
