@@ -33,7 +33,7 @@ from ..errors import ParameterError
 
 
 def smoothstep(t):
-    """C2 quintic ``t^3 (10 - 15 t + 6 t^2)`` of ``t`` clipped to [0, 1] [-]."""
+    """C2 quintic ``t^3 (10 - 15 t + 6 t^2)`` of ``t`` clipped to ``[0, 1]`` [-]."""
     u = ca.fmin(ca.fmax(t, 0.0), 1.0)
     return u**3 * (10.0 - u * (15.0 - 6.0 * u))
 
@@ -166,7 +166,7 @@ class Ramp(Road):
         return self.height_m * smoothstep((x - self.start) / self.length)
 
     def feature_range(self) -> tuple[float, float]:
-        """[start, start + length] [m]."""
+        """``[start, start + length]`` [m]."""
         return (self.start, self.start + self.length)
 
 
