@@ -1,0 +1,101 @@
+site_name: tmeasy-sym
+site_description: >-
+  The TMeasy handling tire model with first-order dynamic forces and a smooth
+  transition to stand-still, as a symbolic CasADi model
+repo_url: https://github.com/tmeasy-sym/tmeasy-sym
+repo_name: tmeasy-sym/tmeasy-sym
+edit_uri: ""
+copyright: Copyright &copy; 2026, the tmeasy-sym developers (BSD-3-Clause)
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+  palette:
+    scheme: default
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - def_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.superfences
+  - pymdownx.details
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - gen-files:
+      scripts:
+        - docs/gen_cli.py
+        - docs/gen_api.py
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 2
+            members_order: source
+            show_signature_annotations: true
+            separate_signature: true
+            merge_init_into_class: true
+            filters: ["!^_"]
+
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+
+nav:
+  - Home: index.md
+  - The model:
+      - Conventions and signs: model/conventions.md
+      - Steady-state characteristic: model/characteristic.md
+      - Load dependence: model/load.md
+      - Normalized and generalized slip: model/slip.md
+      - Deflection dynamics: model/dynamics.md
+      - Regularizations: model/regularization.md
+      - Wheel and brake: model/wheel.md
+      - The quarter car and Fig. 5: model/quarter_car.md
+      - Contact geometry and normal force: model/contact.md
+  - Braking OCP: ocp.md
+  - Sensitivities: studies.md
+  - Command line: cli.md
+  - API reference:
+      - tmeasy_sym: api/tmeasy_sym.md
+      - tmeasy_sym.model: api/model.md
+      - tmeasy_sym.params: api/params.md
+      - tmeasy_sym.road: api/road.md
+      - tmeasy_sym.sim: api/sim.md
+      - tmeasy_sym.codegen: api/codegen.md
+      - tmeasy_sym.cli: api/cli.md
+      - ocp: api/ocp.md
+      - studies: api/studies.md
+  - References: references.md
+  - Changelog: changelog.md
+
+exclude_docs: |
+  gen_*.py
