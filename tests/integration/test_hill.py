@@ -1,4 +1,4 @@
-"""The paper's Fig. 5 maneuver on IDAS (spec section 8)."""
+"""The paper's Fig. 5 maneuver on IDAS (docs/model/quarter_car.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Properties of the steady-state characteristic (spec section 2)."""
+"""Properties of the steady-state characteristic (docs/model/characteristic.md)."""
 
 from __future__ import annotations
 

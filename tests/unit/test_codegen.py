@@ -82,7 +82,7 @@ def test_newton_solves_the_theta_method_equations(scheme, tire, car):
     [("trapezoidal", lambda a: (1 - a) / (1 + a)), ("implicit_euler", lambda a: 1 / (1 + 2 * a))],
 )
 def test_held_wheel_decays_with_the_brake_mode(scheme, factor, tire, car):
-    """With the brake holding, Theta*dOmega/dt = -dN*Omega exactly (spec section 7):
+    """With the brake holding, Theta*dOmega/dt = -dN*Omega exactly (docs/model/wheel.md#locked):
     one step multiplies Omega by the scheme's factor at h*lambda = -h*dN/Theta."""
     step = step_function(tire, StepOptions(scheme=scheme))
     downhill = car.m * car.g * np.sin(hill_scenario().alpha)

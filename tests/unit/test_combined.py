@@ -1,4 +1,4 @@
-"""Normalized and generalized slip, combined characteristic (spec section 4)."""
+"""Normalized and generalized slip, combined characteristic (docs/model/slip.md)."""
 
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def test_normalizing_factors_add_up_to_two(hmmwv):
 
 
 def test_combined_slip_matches_hand_computation(hmmwv):
-    """At phi = 30 deg the combined characteristic of spec section 4, by hand."""
+    """At phi = 30 deg the combined characteristic of docs/model/slip.md, by hand."""
     tire = hmmwv
     sxN, syN = 0.2 * np.cos(np.pi / 6), 0.2 * np.sin(np.pi / 6)
     Fx, Fy = (float(v) for v in steady_force_function(tire)(sxN, syN, tire.FzN, tire_vector(tire)))

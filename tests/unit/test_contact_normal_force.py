@@ -1,4 +1,4 @@
-"""Normal force from the deflection (spec section 6)."""
+"""Normal force from the deflection (docs/model/contact.md#normal-force)."""
 
 from __future__ import annotations
 

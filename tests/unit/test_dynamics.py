@@ -1,4 +1,4 @@
-"""First-order deflection dynamics (spec section 5, paper eqs. 20-25)."""
+"""First-order deflection dynamics (docs/model/dynamics.md, paper eqs. 20-25)."""
 
 from __future__ import annotations
 

@@ -263,7 +263,7 @@ def test_hmmwv_longitudinal_load_dependence_by_hand() -> None:
 
 
 def cubic_reference(s: float, dF0: float, FM: float, sM: float, FS: float, sS: float) -> float:
-    """Spec section 2, cubic shape, written out independently of the package."""
+    """docs/model/characteristic.md#cubic, written out independently of the package."""
     if s < 0:
         return -cubic_reference(-s, dF0, FM, sM, FS, sS)
     if s <= sM:
