@@ -1,6 +1,6 @@
 """The minimum-distance braking problem: data, parameters, start state, bound.
 
-The quarter car of spec section 7 (states x [m], v [m/s], Omega [rad/s],
+The quarter car of docs/model/quarter_car.md (states x [m], v [m/s], Omega [rad/s],
 xe [m]; TD = 0) brakes on a slope of ``slope_deg`` degrees (positive when the
 car drives uphill, x points up the slope) from free rolling at ``v0`` to
 rest, with the brake torque TB as the control, -TBmax <= TB <= 0, and
@@ -84,7 +84,7 @@ class BrakingProblem:
         Keep the longitudinal slip within |sxN| <= (1 - slip_margin)*sxM
         (0 <= slip_margin < 1; default 0.01), i.e. on the stable side of the
         force peak, as ABS does; ``None`` lifts the bound.  Why: the cubic
-        characteristic (spec section 2) is only C1 at sM, its curvature jumps
+        characteristic (docs/model/characteristic.md#cubic) is only C1 at sM, its curvature jumps
         there (30x for the paper's tire) and the optimal slip sits exactly
         there; IPOPT then cycles between the two sides for hundreds of
         iterations.  As a bound on the slip variable (:mod:`ocp.states`)

@@ -5,7 +5,7 @@ Why Radau IIA (degree 3)
 The quarter car with the dynamic tire is stiff: the wheel spinning against
 the tire's longitudinal spring has a mode near sqrt(cx*r^2/Theta) ~ 116 rad/s,
 while the whole stop lasts seconds.  Explicit RK4 multiple shooting of this
-model failed (CASADI_NOTES.md, and ``benchmarks/bench_ocp.py``).  Radau IIA
+model failed (measured in ``benchmarks/bench_ocp.py``).  Radau IIA
 is L-stable (the fast mode is damped, not resolved, at h*lambda >> 1),
 stiffly accurate (the last collocation point is the end of the interval, so
 the end state is a collocation state and no separate continuity variable or

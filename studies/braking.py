@@ -45,7 +45,7 @@ from .results import SensitivityResult, output_sensitivity
 
 #: The default maneuver: braking from 20 m/s on a flat road.
 DEFAULT_PROBLEM = {"v0": 20.0, "slope_deg": 0.0}
-#: IPOPT options of the warm-started re-solves (CASADI_NOTES.md).
+#: IPOPT options of the warm-started re-solves (docs/studies.md#braking, step 2).
 WARM = (
     ("warm_start_init_point", "yes"),
     ("mu_init", 1e-7),

@@ -93,8 +93,8 @@ def run_forces(args) -> dict:
 
 
 def characteristic_curves(tire: TireParameters, *, loads=None, n: int = 401) -> dict:
-    """Pure characteristics Fx(sx), Fy(sy) at several loads [N] (spec sections 2, 3)
-    and the combined-slip force map over the normalized slips (section 4)."""
+    """Pure characteristics Fx(sx), Fy(sy) at several loads [N] (docs/model/characteristic.md)
+    and the combined-slip force map over the normalized slips (docs/model/slip.md)."""
     loads = loads or (
         [0.5 * tire.FzN, tire.FzN, 2 * tire.FzN] if tire.load_dependent else [tire.FzN]
     )

@@ -1,6 +1,6 @@
 """The TMeasy steady-state characteristic F(s) and its global derivative F/s.
 
-Spec section 2; reference [1] of the paper (Hirschberg, Rill, Weinfurter 2007)
+docs/model/characteristic.md; reference [1] of the paper (Hirschberg, Rill, Weinfurter 2007)
 for the "cubic" shape, Rill's book and Project Chrono for the "parabolic" one.
 
 Five values describe one characteristic: initial slope ``dF0`` [N], maximum

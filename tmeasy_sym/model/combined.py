@@ -1,6 +1,6 @@
 """Normalized and generalized slip, combined characteristic, force split.
 
-Spec section 4, paper eqs. 3-6.  The functions take a :class:`TireValues`
+docs/model/slip.md, paper eqs. 3-6.  The functions take a :class:`TireValues`
 (numbers or CasADi expressions by the paper's names) so that any parameter
 can be symbolic; structure (load dependence, lateral data, shape) is fixed by
 the :class:`~tmeasy_sym.params.parameters.TireParameters` it was made from.
@@ -115,7 +115,7 @@ class TireValues:
 
 
 def characteristic_per_load(tv: TireValues, axis: str, q):
-    """(dF0/q, FM/q, sM, FS/q, sS) of one axis at load ratio ``q`` (section 3).
+    """(dF0/q, FM/q, sM, FS/q, sS) of one axis at load ratio ``q`` (docs/model/load.md).
 
     Force-like values are divided by q (see :func:`load.force_like_per_load`):
     the combined force is later multiplied by q.  Without load dependence the
@@ -140,7 +140,7 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
 
 
 def normalizing_factors(char_x, char_y):
-    """Normalizing factors hx, hy (spec section 4); hx + hy = 2.
+    """Normalizing factors hx, hy (docs/model/slip.md#normalizing-factors); hx + hy = 2.
 
     Parameters
     ----------
@@ -156,7 +156,7 @@ def normalizing_factors(char_x, char_y):
 
 
 def combined_parameters(char_x, char_y, hx, hy, cos2, sin2):
-    """Characteristic in the direction phi: (dF0, FM, sM, FS, sS) (section 4)."""
+    """Characteristic in the direction phi: (dF0, FM, sM, FS, sS) (docs/model/slip.md)."""
     dFx0, FxM, sxM, FxS, sxS = char_x
     dFy0, FyM, syM, FyS, syS = char_y
 

@@ -1,4 +1,4 @@
-"""First-order tire deflection dynamics (spec section 5, paper eqs. 7-21).
+"""First-order tire deflection dynamics (docs/model/dynamics.md, paper eqs. 7-21).
 
 The contact patch is deflected by xe, ye relative to the rim; its dynamics
 

@@ -1,4 +1,4 @@
-"""Load dependence of the characteristic values (spec section 3; TMeasy [1]).
+"""Load dependence of the characteristic values (docs/model/load.md; TMeasy [1]).
 
 Values are given at the nominal load FzN (``y1``) and at 2*FzN (``y2``);
 ``q = Fz/FzN``.  Works alike on floats and CasADi expressions.

@@ -1,4 +1,4 @@
-"""The paper's quarter car on a slope (spec section 7, paper section 4).
+"""The paper's quarter car on a slope (docs/model/quarter_car.md, paper section 4).
 
 States ``x`` [m] (up the slope), ``v`` [m/s], ``Omega`` [rad/s], ``xe`` [m];
 inputs the driving torque ``TD`` and the brake capacity ``TBmax`` [N m]; the

@@ -1,4 +1,4 @@
-"""Wheel spin and the enhanced dry-friction brake (spec section 7).
+"""Wheel spin and the enhanced dry-friction brake (docs/model/wheel.md).
 
 The brake follows Rill's enhanced dry-friction model (paper ref. [7]): the
 torque that holds the wheel at rest, TBst = -(TD - rS*Fx), damped by dN and

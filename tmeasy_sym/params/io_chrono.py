@@ -241,7 +241,7 @@ def read_chrono_json(
         not carry it; the default 0.05 m/s is the value of Rill & Hirschberg
         2009 (Chrono's own code uses 0.01 m/s internally).
     shape : {"cubic", "parabolic"}, optional
-        Transition between maximum and sliding (spec section 2).  Chrono
+        Transition between maximum and sliding (docs/model/characteristic.md#parabolic).  Chrono
         itself uses the parabolic one.
     repair : {"none", "chrono"}, optional
         ``"chrono"`` raises dF0 to 2*FM/sM where it is smaller, as Chrono does

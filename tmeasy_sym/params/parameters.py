@@ -63,7 +63,7 @@ def _pos_opt(unit: str, meaning: str) -> Any:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class TireParameters:
-    """TMeasy tire with first-order dynamics (spec sections 2-6).
+    """TMeasy tire with first-order dynamics (the model pages in docs/model/).
 
     Characteristic values (``dFx0`` ... ``syS``) are given at ``FzN``; the
     twins ending in ``_2`` at ``2*FzN`` (all or none of them).  Without
@@ -119,7 +119,7 @@ class TireParameters:
         metadata={**_unit("-", "lambda in rD = lambda*r0 + (1-lambda)*rS"), "sign": "fraction"},
     )
     # Options
-    shape: str = field(default="cubic", metadata={"meaning": "cubic | parabolic (section 2)"})
+    shape: str = field(default="cubic", metadata={"meaning": "cubic | parabolic transition"})
     repair: str = field(
         default="none",
         metadata={"meaning": "none | chrono: raise dF0 to 2*FM/sM where it is smaller"},
@@ -211,7 +211,7 @@ class TireParameters:
     def characteristic_at(
         self, axis: str, Fz: float, *, repaired: bool = True
     ) -> tuple[float, float, float, float, float]:
-        """Numeric (dF0, FM, sM, FS, sS) of one axis at load ``Fz`` [N] (section 3).
+        """Numeric (dF0, FM, sM, FS, sS) of one axis at load ``Fz`` [N] (docs/model/load.md).
 
         With ``repair="chrono"`` and ``repaired=True`` dF0 is raised to
         2*FM/sM where it is smaller, as the symbolic model does.
@@ -290,7 +290,7 @@ class TireParameters:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class QuarterCarParameters:
-    """The paper's quarter car on a slope (spec section 7).
+    """The paper's quarter car on a slope (docs/model/quarter_car.md).
 
     The wheel is rigid in the vertical: rD = rS = ``r`` and Fz = m*g*cos(alpha).
     """

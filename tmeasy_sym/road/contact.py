@@ -1,11 +1,11 @@
-"""Contact geometry on uneven roads (spec section 9, paper section 2.1).
+"""Contact geometry on uneven roads (docs/model/contact.md, paper section 2.1).
 
 Inputs: wheel centre M, wheel rotation axis eyR (normalized here), unloaded
 radius r0, tire width b, a :class:`~tmeasy_sym.road.surfaces.Road`.  The construction:
 
 1. First guess of the road normal en0: the normal of the road's base plane
    (:meth:`~tmeasy_sym.road.surfaces.Road.base_normal`: the sum of its planes;
-   vertical for a road without planes).  It is exact on planes.  The spec's
+   vertical for a road without planes).  It is exact on planes.  TMeasy's
    "road normal at the point below M" would be the local normal, which on
    the 1 mm ramp of a step is nearly horizontal and throws P0 (step 2) a
    radius away, past the step; on a true step (Rill's case) the local normal
@@ -14,7 +14,7 @@ radius r0, tire width b, a :class:`~tmeasy_sym.road.surfaces.Road`.  The constru
    four-point guess about the point below M, or a second pass of step 3)
    moves the points past the edge and loses the smoothing.
 2. ex0 = (eyR x en0)/|...|, the radial direction er0 = ex0 x eyR (from the
-   contact towards M; the spec writes ezB) and P0 = M - r0*er0, its height put
+   contact towards M; often written ezB) and P0 = M - r0*er0, its height put
    on the road.
 3. Four road points Q1,2 = P0 +- dx*ex0 (front, rear), Q3,4 = P0 +- dy*ey0
    (left, right), each put on the road height.  The track normal is
@@ -43,7 +43,7 @@ Project Chrono use dy = 0.3*b; Chrono takes dx = 0.1*r0).
 Velocities: ``omega`` is the angular velocity of the wheel carrier (the
 wheel without its spin about eyR).  vx, vy are the velocity of the
 carrier-fixed point at Q, vM + omega x (Q - M), on ex and ey: the spin enters
-the slip through rD*Omega (spec section 1).  d(dz)/dt is the exact time
+the slip through rD*Omega (docs/model/conventions.md#slips).  d(dz)/dt is the exact time
 derivative of dz along vM and d(eyR)/dt = omega x eyR (forward AD).
 """
 

@@ -1,4 +1,4 @@
-"""Wheel load from the tire deflection (spec section 6, paper section 2.2).
+"""Wheel load from the tire deflection (docs/model/contact.md#normal-force, paper section 2.2).
 
 The static part follows Rill's book,
 
@@ -71,7 +71,7 @@ def nominal_deflection(tv: TireValues):
 
 
 def normal_force(tv: TireValues, deflection, deflection_rate, eps_Fz: float = EPS_FZ):
-    """Wheel load Fz [N] (spec section 6), restricted smoothly to Fz >= 0.
+    """Wheel load Fz [N] (docs/model/contact.md#normal-force), restricted smoothly to Fz >= 0.
 
     Parameters
     ----------

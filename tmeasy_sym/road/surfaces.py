@@ -1,4 +1,4 @@
-"""Roads as symbolic height functions z = h(x, y) (spec section 9).
+"""Roads as symbolic height functions z = h(x, y) (docs/model/contact.md#inputs).
 
 Every road is a frozen, validated dataclass whose :meth:`height` returns a
 CasADi expression (or a number for numbers), so the contact geometry built on

@@ -1,6 +1,6 @@
 """The paper's Fig. 5 maneuver: braking to stand-still on a 15 degree hill.
 
-The paper does not give its torque program.  Ours (spec section 8):
+The paper does not give its torque program.  Ours (docs/model/quarter_car.md#torque-program):
 
 ====================  ===============  ===========  ==============
 phase                 time [s]         TD [N m]     TBmax [N m]

@@ -1,6 +1,6 @@
 """The example of G. Rill, W. Hirschberg, "Dynamic tire forces with smooth
 transition to stand-still", EUROMECH Solid Mechanics Conference, Lisbon 2009,
-section 4 (spec section 8).
+section 4 (docs/model/quarter_car.md#parameters).
 
 The paper gives one value per characteristic parameter (no load dependence)
 and no lateral data.  Values the paper does not give are marked "assumed".
