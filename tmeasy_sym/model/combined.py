@@ -1,6 +1,7 @@
 """Normalized and generalized slip, combined characteristic, force split.
 
-Spec section 4, paper eqs. 3-6.  The functions take a :class:`~tmeasy_sym.params.layout.TireValues`
+docs/model/slip.md, paper eqs. 3-6.  The functions take a
+:class:`~tmeasy_sym.params.layout.TireValues`
 (numbers or CasADi expressions by the paper's names) so that any parameter
 can be symbolic; structure (load dependence, lateral data, shape) is fixed by
 the :class:`~tmeasy_sym.params.parameters.TireParameters` it was made from.
@@ -23,7 +24,7 @@ def model_parameter_names(tire: TireParameters | TireStructure) -> tuple[str, ..
 
 
 def characteristic_per_load(tv: TireValues, axis: str, q):
-    """(dF0/q, FM/q, sM, FS/q, sS) of one axis at load ratio ``q`` (section 3).
+    """(dF0/q, FM/q, sM, FS/q, sS) of one axis at load ratio ``q`` (docs/model/load.md).
 
     Force-like values are divided by q (see :func:`load.force_like_per_load`):
     the combined force is later multiplied by q.  Without load dependence the
@@ -48,7 +49,7 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
 
 
 def normalizing_factors(char_x, char_y):
-    """Normalizing factors hx, hy (spec section 4); hx + hy = 2.
+    """Normalizing factors hx, hy (docs/model/slip.md#normalizing-factors); hx + hy = 2.
 
     Parameters
     ----------
@@ -64,7 +65,7 @@ def normalizing_factors(char_x, char_y):
 
 
 def combined_parameters(char_x, char_y, hx, hy, cos2, sin2):
-    """Characteristic in the direction phi: (dF0, FM, sM, FS, sS) (section 4)."""
+    """Characteristic in the direction phi: (dF0, FM, sM, FS, sS) (docs/model/slip.md)."""
     dFx0, FxM, sxM, FxS, sxS = char_x
     dFy0, FyM, syM, FyS, syS = char_y
 

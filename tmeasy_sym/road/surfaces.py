@@ -1,4 +1,4 @@
-"""Roads as symbolic height functions z = h(x, y) (spec section 9).
+"""Roads as symbolic height functions z = h(x, y) (docs/model/contact.md#inputs).
 
 Every road is a frozen, validated dataclass whose :meth:`height` returns a
 CasADi expression (or a number for numbers), so the contact geometry built on
@@ -34,7 +34,7 @@ from ..params.checks import require_finite, require_positive
 
 
 def smoothstep(t):
-    """C2 quintic ``t^3 (10 - 15 t + 6 t^2)`` of ``t`` clipped to [0, 1] [-]."""
+    """C2 quintic ``t^3 (10 - 15 t + 6 t^2)`` of ``t`` clipped to ``[0, 1]`` [-]."""
     u = ca.fmin(ca.fmax(t, 0.0), 1.0)
     return u**3 * (10.0 - u * (15.0 - 6.0 * u))
 
@@ -154,7 +154,7 @@ class Ramp(Road):
         return self.height_m * smoothstep((x - self.start) / self.length)
 
     def feature_range(self) -> tuple[float, float]:
-        """[start, start + length] [m]."""
+        """``[start, start + length]`` [m]."""
         return (self.start, self.start + self.length)
 
 

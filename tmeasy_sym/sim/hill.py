@@ -1,6 +1,6 @@
 """The paper's Fig. 5 maneuver: braking to stand-still on a 15 degree hill.
 
-The paper does not give its torque program.  Ours (spec section 8):
+The paper does not give its torque program.  Ours (docs/model/quarter_car.md#torque-program):
 
 ====================  ===============  ===========  ==============
 phase                 time [s]         TD [N m]     TBmax [N m]
@@ -15,8 +15,8 @@ The car starts at rest and rolls backwards for 1 s; TD = 932.8 N m (just
 below the torque r*FxM = 960 N m the tire can take) drives it up the hill; at
 4.505 s the brake (2000 N m, more than r*FxM) locks the wheel at once; the
 car slides to rest at t = 6.0 s and, once the hold oscillation has died out,
-stands at x = 32.615 m at t = 10 s: TD and the brake onset were solved for
-these two figures of the paper.  The brake holds the car until 98 s.
+stands at x = 32.614 m at t = 10 s (the paper: 32.615 m): TD and the brake
+onset were solved for these two figures of the paper.  The brake holds the car until 98 s.
 """
 
 from __future__ import annotations
