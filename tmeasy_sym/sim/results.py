@@ -42,9 +42,15 @@ class SimulationResult:
         return float(np.interp(time, self.t, self.outputs[name]))
 
     def write_csv(self, path) -> None:
-        """Write ``t [s]`` and every output as columns of a CSV file."""
+        """Write ``t [s]`` and every output as columns of a CSV file.
+
+        The file is written atomically (:func:`tmeasy_sym.files.atomic_write`):
+        a failure mid-way leaves ``path`` as it was.
+        """
+        from ..files import atomic_write
+
         names = list(self.outputs)
-        with open(path, "w", newline="") as handle:
+        with atomic_write(path, newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow(["t [s]", *names])
             columns = [self.t, *(self.outputs[n] for n in names)]
