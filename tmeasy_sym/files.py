@@ -185,3 +185,35 @@ def check_output_path(option: str, path: str | os.PathLike, *, folder: bool = Fa
     if target.exists() and not os.access(target, os.W_OK):
         raise ParameterError(option, str(path), "is not writable")
     return target
+
+
+def read_text_file(path: str | os.PathLike, what: str = "file") -> str:
+    """The UTF-8 text of an input file, or a one-line :class:`ParameterFileError`.
+
+    Parameters
+    ----------
+    path : path
+        The file to read.
+    what : str
+        What the file is, for the message (``"tire file"``).
+
+    Raises
+    ------
+    ParameterFileError
+        The file does not exist, is a folder, cannot be read or is not text.
+    """
+    from .errors import ParameterFileError
+
+    file = Path(path)
+    if not file.exists():
+        raise ParameterFileError(f"{path!s}: {what} not found")
+    if file.is_dir():
+        raise ParameterFileError(f"{path!s}: is a folder, not a {what}")
+    try:
+        return file.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ParameterFileError(
+            f"{path!s}: not a text {what} (byte {err.start} is not UTF-8)"
+        ) from None
+    except OSError as err:
+        raise ParameterFileError(f"{path!s}: cannot read the {what}: {err.strerror}") from None

@@ -49,6 +49,7 @@ from typing import Any
 import json5
 
 from ..errors import ParameterError, ParameterFileError
+from ..files import read_text_file
 from .parameters import TireParameters
 
 #: Fictitious velocity [m/s] used when the caller gives none: the value of
@@ -247,7 +248,8 @@ def read_chrono_json(
         ``"chrono"`` raises dF0 to 2*FM/sM where it is smaller, as Chrono does
         silently.  The default refuses such a set with a ``ParameterError``.
     warn_unused : bool, optional
-        Emit one :class:`UnusedParameterWarning` listing the unused keys.
+        Emit one :class:`UnusedParameterWarning` (one line) listing the
+        unused keys; ``False`` leaves them in ``ChronoTire.unused`` only.
     **overrides
         Any other ``TireParameters`` field (e.g. ``Fz_max``, ``name``, ``cx``);
         it replaces the value read from the file.
@@ -268,7 +270,7 @@ def read_chrono_json(
     """
     file = str(path)
     try:
-        data = json5.loads(Path(path).read_text(encoding="utf-8"))
+        data = json5.loads(read_text_file(path, "tire file"))
     except ValueError as err:
         raise ParameterFileError(f"{file}: not a valid JSON file: {err}") from err
     doc = _Document(data, file)
@@ -282,8 +284,7 @@ def read_chrono_json(
     unused = doc.unused()
     if unused and warn_unused:
         warnings.warn(
-            f"{file}: {len(unused)} values are not used by the TMeasy model of tmeasy-sym"
-            f" (pass warn_unused=False to silence): {'; '.join(unused)}",
+            f"{file}: {len(unused)} values not used by the model: {'; '.join(unused)}",
             UnusedParameterWarning,
             stacklevel=2,
         )

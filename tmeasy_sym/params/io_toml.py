@@ -27,6 +27,7 @@ from typing import Any
 import tomli_w
 
 from ..errors import ParameterFileError
+from ..files import atomic_write, read_text_file
 from .parameters import TireParameters
 
 FORMAT = "tmeasy-sym tire"
@@ -114,7 +115,7 @@ def read_toml(path: str | Path) -> TireParameters:
     """
     file = str(path)
     try:
-        document = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        document = tomllib.loads(read_text_file(path, "tire file"))
     except tomllib.TOMLDecodeError as err:
         raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from err
     for key, value in document.items():
@@ -136,10 +137,11 @@ def read_toml(path: str | Path) -> TireParameters:
     return tire_from_dict(table, file=file)
 
 
-def write_toml(tire: TireParameters, path: str | Path) -> None:
+def write_toml(tire: TireParameters, path: str | Path, *, comment: str = "") -> None:
     """Write ``tire`` to ``path`` in the tmeasy-sym TOML format.
 
-    Each key is followed by a comment with its unit and meaning.
+    Each key is followed by a comment with its unit and meaning.  The file is
+    written atomically (:func:`tmeasy_sym.files.atomic_write`).
 
     Parameters
     ----------
@@ -147,9 +149,15 @@ def write_toml(tire: TireParameters, path: str | Path) -> None:
         The tire.
     path : str or Path
         The file to write (overwritten if it exists).
+    comment : str, optional
+        Text of a comment header (one ``#`` line per line of text), e.g. the
+        origin and license of the values.
     """
     meta = {f.name: f.metadata for f in fields(TireParameters)}
+    header = [f"# {line}".rstrip() for line in comment.splitlines()]
     lines = [
+        *header,
+        *(["#"] if header else []),
         "# TMeasy tire parameters, read by tmeasy_sym.params.io_toml.read_toml",
         tomli_w.dumps({"format": FORMAT, "version": VERSION}).rstrip(),
         "",
@@ -159,4 +167,5 @@ def write_toml(tire: TireParameters, path: str | Path) -> None:
         line = tomli_w.dumps({key: value}).rstrip()
         unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
         lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}")
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with atomic_write(path) as handle:
+        handle.write("\n".join(lines) + "\n")

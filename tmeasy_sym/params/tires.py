@@ -3,16 +3,58 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
+from importlib import resources
 from pathlib import Path
 
 from ..errors import ParameterFileError
 from .io_chrono import read_chrono_json
 from .io_toml import read_toml
 from .parameters import TireParameters
-from .sets import paper_tire
+from .sets import TOML_SETS, paper_tire
+
+
+def _packaged(file: str) -> TireParameters:
+    """A built-in set stored as a TOML file of :mod:`tmeasy_sym.params.sets`."""
+    with resources.as_file(resources.files("tmeasy_sym.params.sets") / file) as path:
+        return read_toml(path)
+
 
 #: Built-in tires by name.
-BUILTIN: dict[str, Callable[[], TireParameters]] = {"paper": paper_tire}
+BUILTIN: dict[str, Callable[[], TireParameters]] = {
+    "paper": paper_tire,
+    **{name: partial(_packaged, file) for name, file in TOML_SETS.items()},
+}
+
+
+def builtin_names() -> tuple[str, ...]:
+    """Names of the built-in tires, as :func:`load_tire` accepts them."""
+    return tuple(BUILTIN)
+
+
+def builtin_sets() -> list[dict]:
+    """Every built-in tire: name, source, load dependence and lateral data.
+
+    Returns
+    -------
+    list of dict
+        ``{"name", "source", "load_dependent", "lateral", "FzN_N",
+        "Fz_range_N"}`` per set, in the order of :data:`BUILTIN`.
+    """
+    rows = []
+    for name, make in BUILTIN.items():
+        tire = make()
+        rows.append(
+            {
+                "name": name,
+                "source": tire.source,
+                "load_dependent": tire.load_dependent,
+                "lateral": tire.has_axis("y"),
+                "FzN_N": tire.FzN,
+                "Fz_range_N": list(tire.load_range),
+            }
+        )
+    return rows
 
 
 def load_tire(name_or_path: str | Path) -> TireParameters:
@@ -21,10 +63,13 @@ def load_tire(name_or_path: str | Path) -> TireParameters:
     Parameters
     ----------
     name_or_path : str or Path
-        ``"paper"`` (Rill & Hirschberg 2009), a Project Chrono TMeasy file
-        ending in ``.json`` (read with :func:`~tmeasy_sym.params.io_chrono.read_chrono_json`
-        and its defaults, e.g. vN = 0.05 m/s; the unused keys are reported by
-        an ``UnusedParameterWarning``) or a tmeasy-sym file ending in ``.toml``.
+        A built-in name (:func:`builtin_names`: ``"paper"``, Rill &
+        Hirschberg 2009; ``"hmmwv"``, ``"hmmwv-converted"``,
+        ``"suv-converted"``, Project Chrono's sets), a Project Chrono TMeasy
+        file ending in ``.json`` (read with
+        :func:`~tmeasy_sym.params.io_chrono.read_chrono_json` and its
+        defaults, e.g. vN = 0.05 m/s; the unused keys are reported by an
+        ``UnusedParameterWarning``) or a tmeasy-sym file ending in ``.toml``.
         Call the readers directly for their options.
 
     Returns
@@ -35,7 +80,8 @@ def load_tire(name_or_path: str | Path) -> TireParameters:
     Raises
     ------
     ParameterFileError
-        Neither a built-in name nor a ``.json``/``.toml`` file, or a bad file.
+        Neither a built-in name nor a ``.json``/``.toml`` file; a missing,
+        binary or bad file.
     """
     if isinstance(name_or_path, str) and name_or_path in BUILTIN:
         return BUILTIN[name_or_path]()
