@@ -21,10 +21,20 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         "codegen",
         parents=[common],
         help="C code of the tire, the quarter car and a fixed-step integrator",
+        description="Write (and optionally build and run) the C code of the tire, the quarter"
+        " car and a fixed-step integrator. --tire and --set choose the values that become the"
+        " defaults of the generated driver (tire, car and hill-maneuver values).",
     )
-    parser.add_argument("--out", required=True, metavar="DIR", help="directory to write into")
+    parser.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="folder to write into (created; filled atomically, other files kept)",
+    )
     default = StepOptions()
-    parser.add_argument("--scheme", choices=tuple(SCHEMES), default=default.scheme)
+    parser.add_argument(
+        "--scheme", choices=tuple(SCHEMES), default=default.scheme, help="integration scheme"
+    )
     parser.add_argument(
         "--newton", type=int, default=default.newton_iterations, help="Newton iterations per step"
     )

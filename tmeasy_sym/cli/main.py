@@ -1,10 +1,17 @@
 """The ``tmeasy`` command line.
 
-Commands of this package: ``hill``, ``forces``, ``curves``.  Other packages
-add commands through the entry-point group ``tmeasy.commands``: each entry
-is a function ``register(subparsers, common)`` that adds a sub-parser (with
-``parents=[common]``) and sets ``func`` on it; ``func(args)`` returns the
-JSON-able summary dict (printed by ``--json``) or ``None``.
+Commands of this package: ``hill``, ``forces``, ``curves``, ``tires``.
+Other packages add commands through the entry-point group
+``tmeasy.commands``: each entry is a function ``register(subparsers,
+common)`` that adds a sub-parser (with ``parents=[common]``) and sets
+``func`` on it; ``func(args)`` returns the JSON-able summary dict (printed
+by ``--json``) or ``None``.  ``args.note(text)`` prints a one-line note on
+stderr unless ``--quiet``.
+
+Exit status: 0 success; 2 a user error (one line on stderr: bad option,
+file, value or output path, all checked before the computation); 3 a solver
+that failed; 1 an unexpected error (also one line; ``TMEASY_DEBUG=1`` shows
+the traceback).
 """
 
 from __future__ import annotations
@@ -12,43 +19,96 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
 import sys
-from importlib.metadata import entry_points
+import warnings
+from functools import partial
+from importlib.metadata import PackageNotFoundError, entry_points, version
 
-from ..errors import TMeasyError
+from ..errors import SolverError, TMeasyError
+from .paths import check_outputs
+
+PROG = "tmeasy"
+
+
+def package_version() -> str:
+    """The installed version of tmeasy-sym (``"unknown"`` when not installed)."""
+    try:
+        return version("tmeasy-sym")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def plain(text: str | None) -> str | None:
+    """Text without reStructuredText markup: ``x`` and :role:`~a.b.x` become x."""
+    if not text:
+        return text
+    text = re.sub(r":[a-z:]+:`~?([^`<]*?)\s*(?:<[^`]*>)?`", lambda m: m[1].split(".")[-1], text)
+    return text.replace("``", "")
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown in the help; descriptions kept as written, without markup."""
+
+    def _get_help_string(self, action):
+        help_text = action.help or ""
+        default = action.default
+        if "default" in help_text.lower() or default is None or default is False or default == []:
+            return help_text
+        return super()._get_help_string(action)
+
+
+class Parser(argparse.ArgumentParser):
+    """The parser of ``tmeasy`` and of every command (plugins included)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        kwargs["description"] = plain(kwargs.get("description"))
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):
+        """One line on stderr and exit status 2 (argparse prints the usage too)."""
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
 
 
 def common_parser() -> argparse.ArgumentParser:
-    """Options every command accepts: ``--tire``, ``--set``, ``--json``."""
+    """Options every command accepts: ``--tire``, ``--set``, ``--json``, ``--quiet``."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
         "--tire",
         default="paper",
         metavar="NAME_OR_FILE",
-        help="built-in tire name (paper) or a Chrono .json / tmeasy .toml file",
+        help="built-in tire name (see 'tmeasy tires') or a Chrono .json / tmeasy .toml file",
     )
     common.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="override a tire, vehicle or scenario value by name (repeatable)",
+        help="override a tire, vehicle or scenario value by name (repeatable; default: none)",
     )
     common.add_argument("--json", action="store_true", help="print one JSON object only")
+    common.add_argument(
+        "--quiet", action="store_true", help="no notes on stderr (errors are still printed)"
+    )
     return common
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with plugin commands."""
-    from . import commands
+    from . import commands, forces, tires
 
-    parser = argparse.ArgumentParser(
-        prog="tmeasy",
+    parser = Parser(
+        prog=PROG,
         description="TMeasy tire model with first-order dynamics, as a symbolic CasADi model",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=f"{PROG} {package_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     common = common_parser()
     commands.register(sub, common)
+    forces.register(sub, common)
+    tires.register(sub, common)
     for entry in sorted(entry_points(group="tmeasy.commands"), key=lambda e: e.name):
         entry.load()(sub, common)
     return parser
@@ -66,15 +126,48 @@ def _jsonable(value):
     return value
 
 
+def one_line(text: object) -> str:
+    """``text`` with its line breaks and runs of blanks folded into single spaces."""
+    return " ".join(str(text).split())
+
+
+def note(command: str, quiet: bool, text: str) -> None:
+    """A one-line note on stderr, unless ``--quiet``."""
+    if not quiet:
+        print(f"{PROG} {command}: note: {one_line(text)}", file=sys.stderr)
+
+
+def _run(args) -> object:
+    """Check the outputs, run the command; warnings become one-line notes."""
+    check_outputs(args)
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = lambda message, *_a, **_k: args.note(str(message))
+        return args.func(args)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
+    args.note = partial(note, args.command, args.quiet)
+    label = f"{PROG} {args.command}"
     try:
-        summary = args.func(args)
+        summary = _run(args)
+    except SolverError as err:
+        print(f"{label}: solver failed: {one_line(err)}", file=sys.stderr)
+        return 3
     except TMeasyError as err:
-        print(f"tmeasy {args.command}: {err}", file=sys.stderr)
+        print(f"{label}: {one_line(err)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"{label}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as err:
+        if os.environ.get("TMEASY_DEBUG"):
+            raise
+        name = type(err).__name__
+        print(f"{label}: unexpected error {name}: {one_line(err)}", file=sys.stderr)
+        return 1
     if args.json:
         print(json.dumps(_jsonable(summary)))
     return 0

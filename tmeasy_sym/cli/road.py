@@ -23,6 +23,7 @@ import inspect
 import numpy as np
 
 from ..errors import ParameterError
+from ..files import atomic_write
 from ..model.vertical_car import VerticalCarParameters
 from ..params.overrides import parse_sets, parse_value
 from ..params.parameters import TireParameters
@@ -32,6 +33,7 @@ from ..params.tires import load_tire
 from ..road.spec import parse_road
 from ..road.surfaces import Plane
 from ..sim.vertical_scenarios import MANEUVERS, airborne_summary, maneuver
+from .paths import saved_figure
 
 ROAD_HELP = (
     "road: flat | slope:DEG | ramp:H,L@X | step:H[,W]@X | bump:H,L@X | sine:A,WL | points:F"
@@ -40,20 +42,41 @@ ROAD_HELP = (
 
 def register(sub, common: argparse.ArgumentParser) -> None:
     """Add ``contact`` and ``ride`` to the sub-parsers."""
-    contact = sub.add_parser("contact", parents=[common], help="contact geometry on a road")
+    contact = sub.add_parser(
+        "contact",
+        parents=[common],
+        help="contact geometry on a road",
+        description=__doc__.split("\n\n")[1],
+    )
     contact.add_argument("--road", required=True, metavar="SPEC", help=ROAD_HELP)
-    contact.add_argument("--plot", metavar="FILE.png")
+    contact.add_argument("--plot", metavar="FILE.png", help="write the sweep's figure (PNG)")
     contact.add_argument("--csv", metavar="FILE.csv", help="write the sweep's columns")
-    contact.add_argument("--start", type=float, help="first wheel centre x [m]")
-    contact.add_argument("--end", type=float, help="last wheel centre x [m]")
+    contact.add_argument(
+        "--start", type=float, help="first wheel centre x [m] (default: before the features)"
+    )
+    contact.add_argument(
+        "--end", type=float, help="last wheel centre x [m] (default: after the features)"
+    )
     contact.add_argument("--points", type=int, default=1201, help="number of positions")
-    contact.add_argument("--height", type=float, help="centre above the base plane [m]")
+    contact.add_argument(
+        "--height",
+        type=float,
+        help="centre above the base plane [m] (default: loaded radius at FzN)",
+    )
     contact.add_argument("--camber", type=float, default=0.0, help="camber [deg]")
     contact.set_defaults(func=run)
-    ride = sub.add_parser("ride", parents=[common], help="vertical quarter car maneuvers")
-    ride.add_argument("--maneuver", choices=tuple(MANEUVERS), default="jump")
-    ride.add_argument("--plot", metavar="FILE.png")
-    ride.add_argument("--csv", metavar="FILE.csv")
+    ride = sub.add_parser(
+        "ride",
+        parents=[common],
+        help="vertical quarter car maneuvers",
+        description="A built-in maneuver of the vertical quarter car. --set takes tire and"
+        " vertical-car values and the keyword options of the maneuver.",
+    )
+    ride.add_argument(
+        "--maneuver", choices=tuple(MANEUVERS), default="jump", help="the maneuver to run"
+    )
+    ride.add_argument("--plot", metavar="FILE.png", help="write the maneuver's figure (PNG)")
+    ride.add_argument("--csv", metavar="FILE.csv", help="write t and every output as columns")
     ride.set_defaults(func=run_ride)
 
 
@@ -108,7 +131,8 @@ def run(args) -> dict:
     if args.plot:
         from ..road.plotting import plot_contact_sweep
 
-        plot_contact_sweep(sweep, args.plot, title=f"on '{args.road}'")
+        with saved_figure(args.plot) as path:
+            plot_contact_sweep(sweep, path, title=f"on '{args.road}'")
     if args.csv:
         _write_columns(args.csv, {k: v for k, v in sweep.items() if np.ndim(v) == 1})
     if not args.json:
@@ -146,7 +170,8 @@ def _print(summary: dict) -> None:
 def _write_columns(path, columns: dict) -> None:
     names = list(columns)
     data = np.column_stack([columns[n] for n in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="")
+    with atomic_write(path) as handle:
+        np.savetxt(handle, data, delimiter=",", header=",".join(names), comments="")
 
 
 def run_ride(args) -> dict:
@@ -181,11 +206,13 @@ def _outputs(args, result, summary: dict, *, hill: bool = False) -> None:
         if hill:
             from ..sim.plotting import plot_hill
 
-            plot_hill(result, args.plot)
+            with saved_figure(args.plot) as path:
+                plot_hill(result, path)
         else:
             from ..road.plotting import plot_vertical
 
-            plot_vertical(result, args.plot)
+            with saved_figure(args.plot) as path:
+                plot_vertical(result, path)
     if args.csv:
         result.write_csv(args.csv)
     if not args.json:

@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError, SimulationError, TMeasyError
+from ..files import atomic_folder
 from ..model.functions import quarter_car_function, tire_function
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.results import SimulationResult
@@ -101,7 +102,11 @@ def generate(
     scenario: Scenario,
     options: StepOptions | None = None,
 ) -> GeneratedCode:
-    """Write the C sources into ``directory`` (created if missing).
+    """Write the C sources into ``directory`` (created with its parents if missing).
+
+    The sources are written into a temporary sibling folder that then
+    replaces ``directory`` (other files in it are kept): a failure leaves
+    the old content as it was.
 
     Parameters
     ----------
@@ -118,13 +123,16 @@ def generate(
     options = options or StepOptions()
     steps = step_count(scenario, options.step)
     out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    gen = ca.CodeGenerator(SOURCES["library"], {"with_header": True})
-    for F in codegen_functions(tire, options).values():
-        gen.add(F)
-    gen.generate(str(out) + os.sep)
-    (out / SOURCES["driver"]).write_text(driver_source(tire, car, scenario, options))
-    (out / SOURCES["bench"]).write_text(bench_source(tire, car, scenario, options))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # Fill a temporary sibling folder first: a failing step leaves the old
+    # content of ``directory`` intact, never half a set of files.
+    with atomic_folder(out) as temp:
+        gen = ca.CodeGenerator(SOURCES["library"], {"with_header": True})
+        for F in codegen_functions(tire, options).values():
+            gen.add(F)
+        gen.generate(str(temp) + os.sep)
+        (temp / SOURCES["driver"]).write_text(driver_source(tire, car, scenario, options))
+        (temp / SOURCES["bench"]).write_text(bench_source(tire, car, scenario, options))
     files = {role: out / name for role, name in SOURCES.items()}
     return GeneratedCode(directory=out, files=files, options=options, steps=steps)
 

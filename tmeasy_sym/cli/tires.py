@@ -1,0 +1,29 @@
+"""``tmeasy tires``: the built-in tire sets, with their sources."""
+
+from __future__ import annotations
+
+from ..params.tires import builtin_sets
+
+
+def register(sub, common) -> None:
+    """Add ``tires`` to the sub-parsers."""
+    tires = sub.add_parser(
+        "tires",
+        parents=[common],
+        help="list the built-in tire sets (names for --tire) with their sources",
+        description="The built-in tire sets: name, whether the set is load dependent and has"
+        " lateral data, its nominal load and validated load range, and its source.",
+    )
+    tires.set_defaults(func=run_tires)
+
+
+def run_tires(args) -> dict:
+    """List the built-in sets; returns ``{"tires": [...]}``."""
+    rows = builtin_sets()
+    if not args.json:
+        print(f"{'name':16s} {'load dep.':9s} {'lateral':7s} {'FzN [N]':>9s}  source")
+        for row in rows:
+            flags = f"{'yes' if row['load_dependent'] else 'no':9s} "
+            flags += f"{'yes' if row['lateral'] else 'no':7s}"
+            print(f"{row['name']:16s} {flags} {row['FzN_N']:9.1f}  {row['source']}")
+    return {"tires": rows}
