@@ -15,7 +15,15 @@ import sys
 
 from tmeasy_sym.cli.commands import HILL_OPTIONS, setup
 from tmeasy_sym.errors import ParameterError, SolverError
+from tmeasy_sym.files import atomic_path
 from tmeasy_sym.sim.hill import hill_scenario
+
+_DESCRIPTION = (
+    "--set NAME=VALUE sets tire and car values, the hill options of 'tmeasy hill' ("
+    + ", ".join(HILL_OPTIONS)
+    + ") and the braking options v0 [m/s], slope_deg [deg], braking_TBmax [N m] and"
+    " rate [N m/s] (default: braking from 20 m/s on a flat road)."
+)
 
 #: Braking options of --set and the BrakingProblem fields they set.
 BRAKING_OPTIONS = {"v0": "v0", "slope_deg": "slope_deg", "braking_TBmax": "TBmax", "rate": "rate"}
@@ -64,27 +72,40 @@ def register_sensitivity(sub, common: argparse.ArgumentParser) -> None:
         "sensitivity",
         parents=[common],
         help="derivatives of the hill outputs and the optimal stopping distance",
+        description=_DESCRIPTION,
     )
-    p.add_argument("--wrt", default="vN,cx", metavar="NAMES", help="parameters (default vN,cx)")
+    p.add_argument("--wrt", default="vN,cx", metavar="NAMES", help="parameters, comma-separated")
     p.add_argument("--no-braking", action="store_true", help="skip the braking OCP")
     p.set_defaults(func=run_sensitivity)
 
 
 def register_sweep(sub, common: argparse.ArgumentParser) -> None:
     """Add ``tmeasy sweep``."""
-    p = sub.add_parser("sweep", parents=[common], help="sweep one tire or car value")
-    p.add_argument("--param", required=True, metavar="NAME")
-    p.add_argument("--values", required=True, metavar="V1,V2,...")
-    p.add_argument("--csv", metavar="FILE")
-    p.add_argument("--plot", metavar="FILE.png")
+    p = sub.add_parser(
+        "sweep",
+        parents=[common],
+        help="sweep one tire or car value",
+        description=_DESCRIPTION,
+    )
+    p.add_argument("--param", required=True, metavar="NAME", help="tire or car value to sweep")
+    p.add_argument("--values", required=True, metavar="V1,V2,...", help="its values")
+    p.add_argument("--csv", metavar="FILE", help="write the sweep's columns")
+    p.add_argument("--plot", metavar="FILE.png", help="write the sweep's figure (PNG)")
     p.add_argument("--no-braking", action="store_true", help="skip the braking OCP")
     p.set_defaults(func=run_sweep)
 
 
 def register_study(sub, common: argparse.ArgumentParser) -> None:
     """Add ``tmeasy study``."""
-    p = sub.add_parser("study", parents=[common], help="the vN and cx study: figures and report")
-    p.add_argument("--out", required=True, metavar="DIR")
+    p = sub.add_parser(
+        "study",
+        parents=[common],
+        help="the vN and cx study: figures and report",
+        description=_DESCRIPTION,
+    )
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="folder of the report (filled atomically)"
+    )
     p.add_argument("--quick", action="store_true", help="fewer sweep points")
     p.set_defaults(func=run_study)
 
@@ -155,11 +176,13 @@ def run_sweep(args) -> dict:
         progress=not args.json,
     )
     if args.csv:
-        result.write_csv(args.csv)
+        with atomic_path(args.csv) as path:
+            result.write_csv(path)
     if args.plot:
         from .plots import plot_sweep
 
-        plot_sweep(result, args.plot)
+        with atomic_path(args.plot) as path:
+            plot_sweep(result, path)
     if not args.json:
         _print_sweep(result)
     return result.as_dict()

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from tmeasy_sym.errors import SolverError
+from tmeasy_sym.files import atomic_folder
 from tmeasy_sym.sim.hill import hill_scenario
 
 from .creep_limit import creep_limit
@@ -101,7 +102,9 @@ def write_study(
     Parameters
     ----------
     out : str or Path
-        Output directory.
+        Output directory (created with its parents; filled atomically: the
+        files are written into a temporary sibling folder that replaces it,
+        other files in it are kept).
     tire, car : parameters
     scenario : Scenario, optional
         The hill maneuver (default :func:`tmeasy_sym.sim.hill.hill_scenario`).
@@ -116,12 +119,22 @@ def write_study(
     -------
     dict with the answers (numbers) and the paths written.
     """
-    from .plots import plot_sweep
-
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
     scenario = scenario or hill_scenario()
     braking_options = braking_options or {}
+    # Every file is written into a temporary sibling folder that replaces
+    # ``out`` at the end: an interrupted study leaves the old report intact.
+    with atomic_folder(out) as temp:
+        answers = _write_files(temp, tire, car, scenario, braking_options, quick, progress)
+        files = sorted(p.name for p in temp.iterdir())
+    return {"report": str(out / "report.md"), "files": files, **_clean(answers)}
+
+
+def _write_files(out: Path, tire, car, scenario, braking_options, quick, progress) -> dict:
+    """Run the study and write its files into the folder ``out``; returns the answers."""
+    from .plots import plot_sweep
+
     hill = hill_sensitivities(tire=tire, car=car, scenario=scenario, parameters=model_names(tire))
     braking, braking_error = braking_hook(braking_options)
     sweeps = _sweeps(out, tire, car, scenario, braking, quick, progress)
@@ -143,8 +156,7 @@ def write_study(
     (out / "sensitivities_hill.json").write_text(json.dumps(hill.as_dict(), indent=1))
     if ranking is not None:
         (out / "sensitivities_braking.json").write_text(json.dumps(ranking.as_dict(), indent=1))
-    files = sorted(p.name for p in out.iterdir())
-    return {"report": str(out / "report.md"), "files": files, **_clean(answers)}
+    return answers
 
 
 def _clean(answers: dict) -> dict:
