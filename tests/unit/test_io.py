@@ -11,6 +11,7 @@ from pathlib import Path
 import json5
 import pytest
 
+import tmeasy_sym.params.sets
 from tmeasy_sym.errors import ParameterError, ParameterFileError
 from tmeasy_sym.model.characteristic import force
 from tmeasy_sym.params.io_chrono import UnusedParameterWarning, read_chrono_json
@@ -18,96 +19,79 @@ from tmeasy_sym.params.io_toml import read_toml, tire_from_dict, tire_to_dict, w
 from tmeasy_sym.params.sets import paper_tire
 from tmeasy_sym.params.tires import load_tire
 
-REPO = Path(__file__).resolve().parents[2]
-CHRONO = REPO.parent / "shared" / "data" / "chrono"
-CHRONO_FILES = (
-    "HMMWV_TMeasyTire.json",
-    "HMMWV_TMeasy_converted.json",
-    "suv_TMeasy_converted.json",
-)
-HMMWV = CHRONO / "HMMWV_TMeasyTire.json"
-
-needs_chrono = pytest.mark.skipif(
-    not CHRONO.is_dir(), reason=f"Project Chrono's tire files are not next to the repo ({CHRONO})"
-)
+DATA = Path(__file__).resolve().parents[1] / "data"
+#: Hand-made file in Chrono's format (// comments, trailing commas), values of our own.
+FIXTURE = DATA / "chrono_tmeasy_fixture.json"
+BUILTIN_CHRONO = ("hmmwv", "hmmwv-converted", "suv-converted")
+#: Chrono keys the model does not use (yet): the friction coefficient is left out of
+#: the exact list, because its mapping to a model field is a separate change.
+FRICTION = "Coefficient of Friction"
 
 
 def read_quietly(path: Path, **options):
     return read_chrono_json(path, warn_unused=False, **options)
 
 
-# -- Project Chrono ---------------------------------------------------------
+# -- Project Chrono's format, on the project's own fixture ------------------
 
 
-@needs_chrono
-@pytest.mark.parametrize("name", CHRONO_FILES)
-def test_chrono_file_loads_and_reports_unused_keys(name: str) -> None:
+def test_chrono_file_loads_and_reports_unused_keys() -> None:
     with pytest.warns(UnusedParameterWarning, match="Normalized Trail at Zero Slip sy") as record:
-        result = read_chrono_json(CHRONO / name)
+        result = read_chrono_json(FIXTURE)
     ours = [w for w in record if w.category is UnusedParameterWarning]
     assert len(ours) == 1
-    assert name in str(ours[0].message)
+    message = str(ours[0].message)
+    assert FIXTURE.name in message and "\n" not in message  # one line
+    assert "warn_unused" not in message  # no advice meant for the API
     tire = result.tire
     assert tire.load_dependent and tire.has_axis("y")
     assert tire.vN == 0.05  # documented default: Chrono files carry no vN
     assert tire.repair == "none" and tire.shape == "cubic"
-    assert "Parameters/Aligning/Normalized Trail at Zero Slip sy" in result.unused
-    assert "Coefficient of Friction" in result.unused
-    assert "Parameters/Dynamic Radius Weighting Coefficients[1]" in result.unused
-    assert "Parameters/Tire Load/Maximum Vertical Force [N]" in result.unused
-    assert "Design/Mass [kg]" in result.unused
     assert not any("Longitudinal/" in u or "Lateral/" in u for u in result.unused)
     assert "Template" not in result.unused and "Name" not in result.unused
 
 
-@needs_chrono
-def test_chrono_mapping_of_the_hmmwv_file() -> None:
-    tire = read_quietly(HMMWV).tire
-    assert tire.name == "HMMWV TMeasy Tire"
+def test_chrono_mapping_of_the_fixture() -> None:
+    tire = read_quietly(FIXTURE).tire
+    # values as typed in tests/data/chrono_tmeasy_fixture.json
+    assert tire.name == "Fixture TMeasy Tire"
     assert (tire.FzN, tire.cx, tire.cy, tire.cz1, tire.cz2) == (
-        8562.8266,
-        185004.42,
-        164448.37,
-        411121.0,
-        411121.0,
+        8000.0,
+        180000.0,
+        160000.0,
+        400000.0,
+        420000.0,
     )
-    assert (tire.dx, tire.dy, tire.dz, tire.r0, tire.width) == (3700, 3488, 3900, 0.4699, 0.3175)
-    assert tire.rD_weight == 0.375
-    assert (tire.dFx0, tire.dFx0_2, tire.FxM, tire.FxM_2) == (
-        151447.29,
-        236412.79,
-        7575.3614,
-        12808.276,
-    )
+    assert (tire.dx, tire.dy, tire.dz, tire.r0, tire.width) == (3600, 3400, 3800, 0.45, 0.3)
+    assert tire.rD_weight == 0.4
+    assert (tire.dFx0, tire.dFx0_2, tire.FxM, tire.FxM_2) == (150000, 240000, 7500, 12800)
     assert (tire.FxS, tire.FxS_2, tire.sxM, tire.sxM_2, tire.sxS, tire.sxS_2) == (
-        4657.9208,
-        8625.3352,
+        4600,
+        8600,
         0.12,
         0.15,
         0.9,
         0.95,
     )
-    assert (tire.dFy0, tire.FyM_2, tire.syM, tire.syS_2) == (
-        50931.693,
-        12509.947,
-        0.38786,
-        0.91309,
+    assert (tire.dFy0, tire.dFy0_2, tire.FyM, tire.FyM_2) == (50000, 94000, 6600, 12500)
+    assert (tire.FyS, tire.FyS_2, tire.syM, tire.syM_2, tire.syS, tire.syS_2) == (
+        6000,
+        11400,
+        0.38,
+        0.38,
+        0.82,
+        0.91,
     )
 
 
-@needs_chrono
 def test_chrono_unused_list_is_complete_and_in_file_order() -> None:
-    result = read_quietly(HMMWV)
-    assert result.unused == (
+    unused = read_quietly(FIXTURE).unused
+    assert tuple(u for u in unused if u != FRICTION) == (
         "Design/Mass [kg]",
         "Design/Inertia [kg.m2]",
         "Design/Rim Radius [m]",
         "Design/Roundness of Cross Section",
-        "Coefficient of Friction",
         "Rolling Resistance Coefficients",
-        "Vehicle Type",
-        "Load Index",
-        "Maximum Bearing Capacity [N]",
         "Parameters/Tire Load/Maximum Vertical Force [N]",
         "Parameters/Dynamic Radius Weighting Coefficients[1]",
         "Parameters/Aligning/Normalized Trail at Zero Slip sy",
@@ -118,15 +102,14 @@ def test_chrono_unused_list_is_complete_and_in_file_order() -> None:
     )
 
 
-@needs_chrono
 def test_chrono_warning_can_be_silenced() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert read_chrono_json(HMMWV, warn_unused=False).unused
+        assert read_chrono_json(FIXTURE, warn_unused=False).unused
 
 
-def hmmwv_data() -> dict:
-    return json5.loads(HMMWV.read_text(encoding="utf-8"))
+def fixture_data() -> dict:
+    return json5.loads(FIXTURE.read_text(encoding="utf-8"))
 
 
 def write_json(tmp_path: Path, data: dict) -> Path:
@@ -135,9 +118,51 @@ def write_json(tmp_path: Path, data: dict) -> Path:
     return path
 
 
-@needs_chrono
+def test_chrono_file_written_from_tire_parameters_reads_back(tmp_path: Path) -> None:
+    """A Chrono file written by the test from a TireParameters gives that tire back."""
+    tire = load_tire("hmmwv")
+    pair = lambda name: [getattr(tire, name), getattr(tire, f"{name}_2")]  # noqa: E731
+    data = {
+        "Name": "written",
+        "Type": "Tire",
+        "Template": "TMeasyTire",
+        "Design": {"Unloaded Radius [m]": tire.r0, "Width [m]": tire.width},
+        "Parameters": {
+            "Tire Load": {"Nominal Vertical Force [N]": tire.FzN},
+            "Tire Stiffness": {
+                "Longitudinal [N/m]": tire.cx,
+                "Lateral [N/m]": tire.cy,
+                "Vertical [N/m]": [tire.cz1, tire.cz2],
+            },
+            "Tire Damping": {
+                "Longitudinal [Ns/m]": tire.dx,
+                "Lateral [Ns/m]": tire.dy,
+                "Vertical [Ns/m]": tire.dz,
+            },
+            "Dynamic Radius Weighting Coefficients": [tire.rD_weight, 0.75],
+            "Longitudinal": {
+                "Initial Slopes dFx/dsx [N]": pair("dFx0"),
+                "Maximum Fx Load [N]": pair("FxM"),
+                "Sliding Fx Load [N]": pair("FxS"),
+                "Slip sx at Maximum Fx": pair("sxM"),
+                "Slip sx where sliding begins": pair("sxS"),
+            },
+            "Lateral": {
+                "Initial Slopes dFy/dsy [N]": pair("dFy0"),
+                "Maximum Fy Load [N]": pair("FyM"),
+                "Sliding Fy Load [N]": pair("FyS"),
+                "Slip sy at Maximum Fy": pair("syM"),
+                "Slip sy where sliding begins": pair("syS"),
+            },
+        },
+    }
+    read = read_quietly(write_json(tmp_path, data), name=tire.name, source=tire.source)
+    assert read.tire == tire
+    assert read.unused == ("Parameters/Dynamic Radius Weighting Coefficients[1]",)
+
+
 def test_chrono_unknown_keys_are_reported(tmp_path: Path) -> None:
-    data = hmmwv_data()
+    data = fixture_data()
     data["Parameters"]["Longitudinal"]["Relaxation Length [m]"] = 0.5
     data["New Section"] = {"a": 1, "b": [1, 2]}
     unused = read_quietly(write_json(tmp_path, data)).unused
@@ -145,12 +170,11 @@ def test_chrono_unknown_keys_are_reported(tmp_path: Path) -> None:
     assert "New Section/a" in unused and "New Section/b" in unused
 
 
-@needs_chrono
 def test_chrono_options_and_overrides() -> None:
-    tire = read_quietly(HMMWV, vN=0.01, shape="parabolic", Fz_max=20_000.0, name="h").tire
+    tire = read_quietly(FIXTURE, vN=0.01, shape="parabolic", Fz_max=20_000.0, name="h").tire
     assert (tire.vN, tire.shape, tire.Fz_max, tire.name) == (0.01, "parabolic", 20_000.0, "h")
     with pytest.raises(ParameterError, match="cx_override"):
-        read_quietly(HMMWV, cx_override=1.0)
+        read_quietly(FIXTURE, cx_override=1.0)
 
 
 def drop(data: dict, *keys: str) -> dict:
@@ -199,10 +223,9 @@ BROKEN = [
 ]
 
 
-@needs_chrono
 @pytest.mark.parametrize(("edit", "expected"), BROKEN)
 def test_broken_chrono_file_is_refused(tmp_path: Path, edit, expected: str) -> None:
-    path = write_json(tmp_path, edit(hmmwv_data()))
+    path = write_json(tmp_path, edit(fixture_data()))
     with pytest.raises(ParameterFileError, match=re.escape(f"{path}: {expected}")):
         read_chrono_json(path)
 
@@ -215,21 +238,19 @@ def test_non_json_or_non_object_is_refused(tmp_path: Path, text: str) -> None:
         read_chrono_json(path)
 
 
-@needs_chrono
 def test_chrono_rule_violation_is_a_parameter_error(tmp_path: Path) -> None:
-    data = put(hmmwv_data(), [0.95, 0.99], "Parameters", "Longitudinal", "Slip sx at Maximum Fx")
+    data = put(fixture_data(), [0.95, 0.99], "Parameters", "Longitudinal", "Slip sx at Maximum Fx")
     # first load checked: FzN/4, where sM = 0.95 + 0.04*(0.25 - 1) = 0.92, sS = 0.8625
-    rule = r"sxM = 0\.95: gives sM = 0\.92, must be < sxS = 0\.8625 \(at Fz = 2140\.71 N\)"
+    rule = r"sxM = 0\.95: gives sM = 0\.92, must be < sxS = 0\.8625 \(at Fz = 2000 N\)"
     with pytest.raises(ParameterError, match=rule):
         read_quietly(write_json(tmp_path, data))
 
 
-@needs_chrono
 def test_chrono_repair_is_passed_through(tmp_path: Path) -> None:
-    # dF0 = 100000 N < 2*FM/sM = 2*7575.3614/0.12 = 126256 N at FzN: Chrono would
+    # dF0 = 100000 N < 2*FM/sM = 2*7500/0.12 = 125000 N at FzN: Chrono would
     # silently raise dF0; we refuse unless repair="chrono" is asked for.
-    slopes = [100_000.0, 236412.79]
-    data = put(hmmwv_data(), slopes, "Parameters", "Longitudinal", "Initial Slopes dFx/dsx [N]")
+    slopes = [100_000.0, 240000.0]
+    data = put(fixture_data(), slopes, "Parameters", "Longitudinal", "Initial Slopes dFx/dsx [N]")
     path = write_json(tmp_path, data)
     with pytest.raises(ParameterError, match=r"dFx0 = 100000\.0: gives dF0 = .* must be >= 2\*"):
         read_quietly(path)
@@ -237,12 +258,77 @@ def test_chrono_repair_is_passed_through(tmp_path: Path) -> None:
     assert (tire.repair, tire.dFx0) == ("chrono", 100_000.0)
 
 
-# -- load dependence and the characteristic of the HMMWV file --------------
+# -- the built-in set "hmmwv" against Chrono's file -------------------------
 
 
-@needs_chrono
+def test_builtin_hmmwv_holds_the_values_of_chronos_file() -> None:
+    # Typed in from Project Chrono's data/vehicle/hmmwv/tire/HMMWV_TMeasyTire.json.
+    tire = load_tire("hmmwv")
+    assert tire.name == "hmmwv"
+    assert tire.source == (
+        "Project Chrono (BSD-3-Clause), data/vehicle/hmmwv/tire/HMMWV_TMeasyTire.json"
+    )
+    assert (tire.FzN, tire.cx, tire.cy, tire.cz1, tire.cz2) == (
+        8562.8266,
+        185004.42,
+        164448.37,
+        411121.0,
+        411121.0,
+    )
+    assert (tire.dx, tire.dy, tire.dz, tire.r0, tire.width) == (3700, 3488, 3900, 0.4699, 0.3175)
+    assert tire.rD_weight == 0.375
+    assert (tire.dFx0, tire.dFx0_2, tire.FxM, tire.FxM_2) == (
+        151447.29,
+        236412.79,
+        7575.3614,
+        12808.276,
+    )
+    assert (tire.FxS, tire.FxS_2, tire.sxM, tire.sxM_2, tire.sxS, tire.sxS_2) == (
+        4657.9208,
+        8625.3352,
+        0.12,
+        0.15,
+        0.9,
+        0.95,
+    )
+    assert (tire.dFy0, tire.dFy0_2, tire.FyM, tire.FyM_2) == (
+        50931.693,
+        94293.847,
+        6615.0404,
+        12509.947,
+    )
+    assert (tire.FyS, tire.FyS_2, tire.syM, tire.syM_2, tire.syS, tire.syS_2) == (
+        6091.5092,
+        11443.875,
+        0.38786,
+        0.38786,
+        0.82534,
+        0.91309,
+    )
+    assert (tire.vN, tire.shape, tire.repair) == (0.05, "cubic", "none")  # reader defaults
+
+
+@pytest.mark.parametrize("name", BUILTIN_CHRONO)
+def test_builtin_chrono_sets_load_by_name(name: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a built-in set loads without notes
+        tire = load_tire(name)
+    assert tire.name == name and tire.load_dependent and tire.has_axis("y")
+    assert tire.source.startswith("Project Chrono (BSD-3-Clause), data/vehicle/")
+    assert tire.source.endswith(".json")
+
+
+def test_builtin_sets_ship_with_the_license_and_a_header() -> None:
+    sets = Path(tmeasy_sym.params.sets.__file__).parent
+    assert "Project Chrono" in (sets / "LICENSE-chrono").read_text(encoding="utf-8")
+    for name in BUILTIN_CHRONO:
+        text = (sets / f"{name}.toml").read_text(encoding="utf-8")
+        assert text.startswith(f"# Built-in tire set '{name}'")
+        assert "LICENSE-chrono" in text.split("[tire]")[0]
+
+
 def test_hmmwv_longitudinal_load_dependence_by_hand() -> None:
-    tire = read_quietly(HMMWV).tire
+    tire = load_tire("hmmwv")
     FzN = 8562.8266
     # Y(q) = q*(2*Y1 - Y2/2 - (Y1 - Y2/2)*q): Y(1) = Y1, Y(2) = Y2 and
     # Y(1.5) = 1.5*(0.5*Y1 + 0.25*Y2) = 0.75*Y1 + 0.375*Y2.
@@ -275,10 +361,9 @@ def cubic_reference(s: float, dF0: float, FM: float, sM: float, FS: float, sS: f
     return FS
 
 
-@needs_chrono
 @pytest.mark.parametrize("q", [1.0, 1.5, 2.0])
 def test_hmmwv_steady_force_against_independent_formula(q: float) -> None:
-    tire = read_quietly(HMMWV).tire
+    tire = load_tire("hmmwv")
     values = tire.characteristic_at("x", q * tire.FzN)
     sM, sS = values[2], values[4]
     for s in (0.0, 1e-4, 0.03, sM, 0.3, 0.6, sS, 1.5, -0.05, -0.5, -2.0):
@@ -308,10 +393,9 @@ def test_toml_round_trip_is_lossless(tmp_path: Path) -> None:
     assert_round_trip([paper_tire(), extreme, replace(paper_tire(), eps_s=5e-324)], tmp_path)
 
 
-@needs_chrono
 def test_toml_round_trip_of_chrono_tires_is_lossless(tmp_path: Path) -> None:
-    tires = [read_quietly(CHRONO / name).tire for name in CHRONO_FILES]
-    tires.append(read_quietly(HMMWV, Fz_min=3000.0, shape="parabolic", repair="chrono").tire)
+    tires = [load_tire(name) for name in BUILTIN_CHRONO]
+    tires.append(read_quietly(FIXTURE, Fz_min=3000.0, shape="parabolic", repair="chrono").tire)
     assert_round_trip(tires, tmp_path)
 
 
@@ -370,15 +454,43 @@ def test_toml_integers_and_rule_violations(tmp_path: Path) -> None:
 # -- load_tire ---------------------------------------------------------------
 
 
-@needs_chrono
 def test_load_tire(tmp_path: Path) -> None:
     assert load_tire("paper") == paper_tire()
     with pytest.warns(UnusedParameterWarning):
-        chrono = load_tire(HMMWV)
-    assert chrono == read_quietly(HMMWV).tire
-    write_toml(chrono, tmp_path / "hmmwv.toml")
-    assert load_tire(str(tmp_path / "hmmwv.toml")) == chrono
-    with pytest.raises(ParameterFileError, match=r"'?nonsense'?: not a built-in tire \(paper\)"):
+        chrono = load_tire(FIXTURE)
+    assert chrono == read_quietly(FIXTURE).tire
+    write_toml(chrono, tmp_path / "fixture.toml")
+    assert load_tire(str(tmp_path / "fixture.toml")) == chrono
+    names = r"\(paper, hmmwv, hmmwv-converted, suv-converted\)"
+    with pytest.raises(ParameterFileError, match=rf"'?nonsense'?: not a built-in tire {names}"):
         load_tire("nonsense")
     with pytest.raises(ParameterFileError, match="not a built-in tire"):
         load_tire(tmp_path / "tire.tir")
+
+
+def binary_file(folder: Path, name: str) -> Path:
+    path = folder / name
+    path.write_bytes(b"\x89PNG\r\n\x1a\n\xff\x00")  # a PNG header: not UTF-8 text
+    return path
+
+
+def folder(parent: Path, name: str) -> Path:
+    (parent / name).mkdir()
+    return parent / name
+
+
+@pytest.mark.parametrize(
+    ("make", "words"),
+    [
+        (lambda tmp: tmp / "missing.json", "missing.json: tire file not found"),
+        (lambda tmp: tmp / "missing.toml", "missing.toml: tire file not found"),
+        (lambda tmp: folder(tmp, "dir.json"), "dir.json: is a folder, not a tire file"),
+        (lambda tmp: binary_file(tmp, "bin.toml"), "not a text tire file (byte 0 is not UTF-8)"),
+        (lambda tmp: binary_file(tmp, "bin.json"), "not a text tire file (byte 0 is not UTF-8)"),
+    ],
+)
+def test_unreadable_tire_files_are_one_line_errors(tmp_path: Path, make, words: str) -> None:
+    path = make(tmp_path)
+    with pytest.raises(ParameterFileError, match=re.escape(words)) as info:
+        load_tire(path)
+    assert "\n" not in str(info.value) and str(path) in str(info.value)
