@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 import subprocess
 import sys
+from importlib.metadata import version
 from pathlib import Path
 
 import pytest
 
 from tmeasy_sym.cli.main import main
 
-CHRONO = Path(__file__).resolve().parents[3] / "shared" / "data" / "chrono"
 HILL_KEYS = {
     "stop_time_s",
     "stop_position_m",
@@ -57,23 +56,151 @@ def test_set_overrides_tire_and_scenario_values(capsys):
     assert abs(flat["hold_force_N_at_90s"]) < 1.0
 
 
-def test_forces_json(capsys):
-    assert run_json(capsys, "forces", "--sx", "0.1") == {"Fx_N": 3200.0, "Fy_N": 0.0}
+def test_forces_json_paper_tire(capsys):
+    # The paper's tire is isotropic (no lateral data): hx = hy = 1, sxN = sx.
+    forces = run_json(capsys, "forces", "--sx", "0.1")
+    assert forces == {
+        "Fx_N": 3200.0,
+        "Fy_N": 0.0,
+        "sx": 0.1,
+        "sy": 0.0,
+        "sxN": 0.1,
+        "syN": 0.0,
+        "hx": 1.0,
+        "hy": 1.0,
+        "Fz_N": pytest.approx(3790.292942358304),
+        "shape": "cubic",
+    }
     parabolic = run_json(capsys, "forces", "--sx", "0.2", "--shape", "parabolic")
     cubic = run_json(capsys, "forces", "--sx", "0.2")
     assert parabolic["Fx_N"] != cubic["Fx_N"]
     assert cubic["Fx_N"] == pytest.approx(3200 - 100 * (1 / 3) ** 2 * (3 - 2 / 3), rel=1e-14)
 
 
-@pytest.mark.skipif(not CHRONO.is_dir(), reason="shared/data/chrono is not beside the repository")
+# Values of the built-in set "hmmwv", typed in from Project Chrono's
+# data/vehicle/hmmwv/tire/HMMWV_TMeasyTire.json (at FzN).
+HMMWV = dict(FzN=8562.8266, dFx0=151447.29, FxM=7575.3614, sxM=0.12)
+HMMWV.update(dFy0=50931.693, FyM=6615.0404, syM=0.38786)
+
+
+def hmmwv_factors() -> tuple[float, float]:
+    """hx, hy at FzN (Rill & Hirschberg 2009, section 4), from the typed-in values."""
+    rx, ry = HMMWV["FxM"] / HMMWV["dFx0"], HMMWV["FyM"] / HMMWV["dFy0"]
+    total = HMMWV["sxM"] + HMMWV["syM"]
+    return HMMWV["sxM"] / total + rx / (rx + ry), HMMWV["syM"] / total + ry / (rx + ry)
+
+
+@pytest.mark.parametrize("shape", ["cubic", "parabolic"])
+def test_forces_at_the_maxima_of_a_chrono_set_are_the_maxima(capsys, shape):
+    # Physical slips: F(sxM) = FxM and F(syM) = FyM at FzN, whatever the shape.
+    x = run_json(capsys, "forces", "--tire", "hmmwv", "--sx", "0.12", "--shape", shape)
+    assert x["Fx_N"] == pytest.approx(HMMWV["FxM"], rel=1e-12)
+    assert x["Fy_N"] == 0.0 and x["Fz_N"] == HMMWV["FzN"]
+    y = run_json(capsys, "forces", "--tire", "hmmwv", "--sx", "0", "--sy", "0.38786")
+    assert y["Fy_N"] == pytest.approx(HMMWV["FyM"], rel=1e-12)
+
+
+def test_forces_json_of_an_anisotropic_tire(capsys):
+    hx, hy = hmmwv_factors()
+    assert abs(hx - 1) > 0.4  # anisotropic: physical and normalized slips differ
+    forces = run_json(capsys, "forces", "--tire", "hmmwv", "--sx", "0.05", "--sy", "0.1")
+    assert forces["hx"] == pytest.approx(hx, rel=1e-12)
+    assert forces["hy"] == pytest.approx(hy, rel=1e-12)
+    assert (forces["sx"], forces["sy"]) == (0.05, 0.1)
+    assert forces["sxN"] == pytest.approx(0.05 / hx, rel=1e-12)
+    assert forces["syN"] == pytest.approx(0.1 / hy, rel=1e-12)
+    assert forces["Fz_N"] == HMMWV["FzN"]
+    normalized = run_json(
+        capsys,
+        "forces",
+        "--tire",
+        "hmmwv",
+        "--normalized",
+        "--sx",
+        repr(0.05 / hx),
+        "--sy",
+        repr(0.1 / hy),
+    )
+    assert normalized["sx"] == pytest.approx(0.05, rel=1e-12)
+    assert normalized["Fx_N"] == pytest.approx(forces["Fx_N"], rel=1e-12)
+    assert normalized["Fy_N"] == pytest.approx(forces["Fy_N"], rel=1e-12)
+    # the combined force points along the normalized slip (eq. 6)
+    assert forces["Fy_N"] / forces["Fx_N"] == pytest.approx((0.1 / hy) / (0.05 / hx))
+
+
+def test_forces_at_another_load(capsys):
+    # FxM at 2*FzN is FxM_2 = 12808.276 N at sxM_2 = 0.15 (HMMWV_TMeasyTire.json).
+    forces = run_json(capsys, "forces", "--tire", "hmmwv", "--sx", "0.15", "--fz", "17125.6532")
+    assert forces["Fx_N"] == pytest.approx(12808.276, rel=1e-12)
+    assert forces["Fz_N"] == 17125.6532
+
+
 def test_curves_with_a_chrono_tire(capsys, tmp_path):
     plot = tmp_path / "curves.png"
-    with pytest.warns(UserWarning, match="not used"):
-        summary = run_json(
-            capsys, "curves", "--tire", str(CHRONO / "HMMWV_TMeasyTire.json"), "--plot", str(plot)
-        )
+    summary = run_json(capsys, "curves", "--tire", "hmmwv", "--plot", str(plot))
     assert summary["Fz_8563_N"]["FxM_N"] == pytest.approx(7575.3614, rel=1e-4)
+    assert summary["Fz_8563_N"]["FyM_N"] == pytest.approx(6615.0404, rel=1e-4)
     assert plot.stat().st_size > 30_000
+    assert [p.name for p in tmp_path.iterdir()] == ["curves.png"]  # no temporary left
+    table = summary["table"]
+    assert table["slip"] == "sx = sy" and table["slips"][:3] == [0.0, 0.05, 0.1]
+    assert table["loads_N"] == pytest.approx([4281.4133, 8562.8266, 17125.6532])
+    assert table["Fx_N"][1][0] == 0.0
+    assert max(table["Fx_N"][1]) <= 7575.3614 + 1e-9
+
+
+def test_curves_table_over_normalized_slips(capsys):
+    hx, _ = hmmwv_factors()
+    physical = run_json(capsys, "curves", "--tire", "hmmwv")["table"]
+    normalized = run_json(capsys, "curves", "--tire", "hmmwv", "--normalized")["table"]
+    assert normalized["slip"] == "sxN = syN"
+    # at sxN = 0.05: sx = hx*0.05; the cubic's first segment (Rill & Hirschberg 2009, eq. 1)
+    sx = hx * 0.05
+    sigma = sx / HMMWV["sxM"]
+    expected = HMMWV["dFx0"] * sx / (1 + sigma * (sigma + HMMWV["dFx0"] * 0.12 / 7575.3614 - 2))
+    assert normalized["Fx_N"][1][1] == pytest.approx(expected, rel=1e-12)
+    assert physical["Fx_N"][1][1] != pytest.approx(expected, rel=1e-3)
+
+
+def test_curves_prints_a_table(capsys):
+    assert main(["curves"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["sx", "=", "sy", "Fx@3790N", "Fy@3790N"]
+    assert len(lines) == 22  # header and 21 slips 0, 0.05, ..., 1
+    slip, Fx, Fy = (float(v) for v in lines[3].split())  # sx = 0.1 = sxM of the paper
+    assert (slip, Fx, Fy) == (0.1, 3200.0, 3200.0)
+
+
+def test_tires_lists_every_builtin_set(capsys):
+    tires = run_json(capsys, "tires")["tires"]
+    assert [t["name"] for t in tires] == ["paper", "hmmwv", "hmmwv-converted", "suv-converted"]
+    paper, hmmwv = tires[0], tires[1]
+    assert (paper["load_dependent"], paper["lateral"]) == (False, False)
+    assert (hmmwv["load_dependent"], hmmwv["lateral"]) == (True, True)
+    assert "Rill" in paper["source"] and "HMMWV_TMeasyTire.json" in hmmwv["source"]
+    assert main(["tires"]) == 0
+    text = capsys.readouterr().out
+    assert "suv_TMeasy_converted.json" in text and "hmmwv-converted" in text
+
+
+def test_notes_are_one_line_and_quiet_silences_them(capsys):
+    fixture = Path(__file__).resolve().parents[1] / "data" / "chrono_tmeasy_fixture.json"
+    assert main(["forces", "--sx", "0.1", "--tire", str(fixture)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("tmeasy forces: note: ")
+    assert "values not used by the model" in err and "warn_unused" not in err
+    assert main(["forces", "--sx", "0.1", "--tire", str(fixture), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["forces", "--sx", "0.1", "--fz", "2000"]) == 0
+    err = capsys.readouterr().err
+    assert (
+        err
+        == "tmeasy forces: note: tire 'paper' has no load dependence: --fz does not change its forces\n"
+    )  # noqa: E501
+    assert main(["forces", "--sx", "0.1", "--fz", "2000", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "2000"]) == 0
+    assert capsys.readouterr().err == ""  # a load-dependent built-in set: nothing to say
 
 
 def test_bad_input_is_reported_with_field_value_and_rule(capsys):
@@ -87,11 +214,12 @@ def test_bad_input_is_reported_with_field_value_and_rule(capsys):
     assert "not a built-in tire" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(shutil.which("tmeasy") is None, reason="the console script is not installed")
 def test_console_script_prints_one_json_object():
+    script = Path(sys.executable).parent / "tmeasy"
     done = subprocess.run(
-        ["tmeasy", "forces", "--sx", "-0.3", "--json"], capture_output=True, text=True, check=True
+        [str(script), "forces", "--sx", "-0.3", "--json"], capture_output=True, text=True
     )
+    assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["Fx_N"] < -3100
     module = subprocess.run(
         [sys.executable, "-m", "tmeasy_sym.cli.main", "forces", "--sx", "0", "--json"],
@@ -99,4 +227,34 @@ def test_console_script_prints_one_json_object():
         text=True,
         check=True,
     )
-    assert json.loads(module.stdout) == {"Fx_N": 0.0, "Fy_N": 0.0}
+    assert json.loads(module.stdout)["Fx_N"] == 0.0
+
+
+def test_version_and_help_show_defaults():
+    script = Path(sys.executable).parent / "tmeasy"
+    done = subprocess.run([str(script), "--version"], capture_output=True, text=True)
+    assert done.returncode == 0
+    assert done.stdout == f"tmeasy {version('tmeasy-sym')}\n"
+    for command in ("hill", "forces", "curves", "tires", "contact", "ride", "codegen", "sweep"):
+        text = subprocess.run(
+            [str(script), command, "--help"], capture_output=True, text=True, check=True
+        ).stdout
+        assert "(default: paper)" in text  # --tire
+        assert "``" not in text and ":mod:" not in text and ":func:" not in text
+
+
+def test_every_option_has_help_with_its_default():
+    import argparse
+
+    from tmeasy_sym.cli.main import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    ours = ("hill", "forces", "curves", "tires", "contact", "ride", "codegen")
+    for name in (*ours, "sweep", "study", "sensitivity"):
+        for action in sub.choices[name]._actions:
+            assert action.help, f"{name} {action.option_strings} has no help"
+            formatter = sub.choices[name]._get_formatter()
+            shown = formatter._get_help_string(action)
+            if action.default not in (None, False, [], argparse.SUPPRESS) and not action.required:
+                assert "default" in shown, f"{name} {action.option_strings}: {shown}"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..errors import ParameterError
 from ..params.tires import builtin_sets
 
 
@@ -19,6 +20,10 @@ def register(sub, common) -> None:
 
 def run_tires(args) -> dict:
     """List the built-in sets; returns ``{"tires": [...]}``."""
+    if args.set:
+        raise ParameterError("--set", args.set[0], "tires lists every built-in set; no --set")
+    if args.tire != "paper":
+        raise ParameterError("--tire", args.tire, "tires lists every built-in set; no --tire")
     rows = builtin_sets()
     if not args.json:
         print(f"{'name':16s} {'load dep.':9s} {'lateral':7s} {'FzN [N]':>9s}  source")
