@@ -193,10 +193,8 @@ def test_notes_are_one_line_and_quiet_silences_them(capsys):
     assert capsys.readouterr().err == ""
     assert main(["forces", "--sx", "0.1", "--fz", "2000"]) == 0
     err = capsys.readouterr().err
-    assert (
-        err
-        == "tmeasy forces: note: tire 'paper' has no load dependence: --fz does not change its forces\n"
-    )  # noqa: E501
+    note = "tire 'paper' has no load dependence: --fz does not change its forces"
+    assert err == f"tmeasy forces: note: {note}\n"
     assert main(["forces", "--sx", "0.1", "--fz", "2000", "--quiet"]) == 0
     assert capsys.readouterr().err == ""
     assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "2000"]) == 0
