@@ -91,3 +91,24 @@ def test_quick_study_writes_its_report(capsys, tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert "largest vN that keeps the creep under 1 mm per" in text
     assert "Parameters ranked by the elasticity of the optimal stopping distance" in text
+
+
+def test_failing_study_leaves_the_old_report_intact(capsys, tmp_path, monkeypatch):
+    import studies.report
+
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "report.md").write_text("old report")
+
+    def half_written(folder, *args):
+        (folder / "sweep_vN.csv").write_text("vN,creep\n0.001,")  # cut mid-row
+        raise KeyboardInterrupt  # the user stops the study half-way
+
+    monkeypatch.setattr(studies.report, "hill_sensitivities", lambda **kw: None)
+    monkeypatch.setattr(studies.report, "braking_hook", lambda options: (None, "off"))
+    monkeypatch.setattr(studies.report, "_sweeps", half_written)
+    assert main(["study", "--out", str(out), "--quick", "--json"]) == 130
+    assert [p.name for p in out.iterdir()] == ["report.md"]
+    assert (out / "report.md").read_text() == "old report"
+    assert [p.name for p in tmp_path.iterdir()] == ["study"]  # no temporary folder left
+    assert "interrupted" in capsys.readouterr().err

@@ -142,3 +142,31 @@ def test_check_output_folder(tmp_path: Path) -> None:
     assert check_output_path("--out", tmp_path, folder=True) == tmp_path
     with pytest.raises(ParameterError, match="does not exist"):
         check_output_path("--out", tmp_path / "a" / "b", folder=True)
+
+
+def test_codegen_with_a_failing_step_leaves_the_old_folder_intact(tmp_path, monkeypatch):
+    from tmeasy_sym.codegen import generate as codegen
+    from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+    from tmeasy_sym.sim.hill import hill_scenario
+
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / "tmeasy.c").write_text("old library")
+    (out / "notes.txt").write_text("mine")
+
+    def failing_bench(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(codegen, "bench_source", failing_bench)
+    kw = dict(tire=paper_tire(), car=paper_quarter_car(), scenario=hill_scenario())
+    with pytest.raises(OSError, match="No space"):
+        codegen.generate(out, **kw)
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "tmeasy.c"]
+    assert (out / "tmeasy.c").read_text() == "old library"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]  # no temporary folder left
+    monkeypatch.undo()
+    code = codegen.generate(out, **kw)
+    assert set(code.files.values()) <= set(out.iterdir())
+    assert (out / "notes.txt").read_text() == "mine"  # other files are kept
+    assert "tmeasy_tire" in (out / "tmeasy.c").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]
