@@ -233,7 +233,7 @@ def test_version_and_help_show_defaults():
     done = subprocess.run([str(script), "--version"], capture_output=True, text=True)
     assert done.returncode == 0
     assert done.stdout == f"tmeasy {version('tmeasy-sym')}\n"
-    for command in ("hill", "forces", "curves", "tires", "contact", "ride", "codegen", "sweep"):
+    for command in ("hill", "forces", "curves", "tires", "codegen", "sweep", "braking"):
         text = subprocess.run(
             [str(script), command, "--help"], capture_output=True, text=True, check=True
         ).stdout
@@ -249,7 +249,7 @@ def test_every_option_has_help_with_its_default():
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     ours = ("hill", "forces", "curves", "tires", "contact", "ride", "codegen")
-    for name in (*ours, "sweep", "study", "sensitivity"):
+    for name in (*ours, "sweep", "study", "sensitivity", "braking"):
         for action in sub.choices[name]._actions:
             assert action.help, f"{name} {action.option_strings} has no help"
             formatter = sub.choices[name]._get_formatter()
