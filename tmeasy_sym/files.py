@@ -35,6 +35,25 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _set_mode(temp: str | Path, target: Path, default: int) -> None:
+    """Give ``temp`` the mode of ``target`` or, for a new one, ``default`` less the umask.
+
+    ``tempfile`` creates private files (0600) and folders (0700); an output
+    should get the permissions an ordinary ``open`` or ``mkdir`` would give.
+    """
+    try:
+        mode = target.stat().st_mode & 0o7777 if target.exists() else default & ~_umask()
+        os.chmod(temp, mode)
+    except OSError:  # e.g. a file system without permissions
+        pass
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike, mode: str = "w", **open_options) -> Iterator[IO]:
     """Open a temporary file beside ``path``; rename it to ``path`` on success.
@@ -61,6 +80,7 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", **open_options) -> It
         open_options.setdefault("encoding", "utf-8")
     fd, temp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
+        _set_mode(temp, target, 0o666)
         with open(fd, mode, **open_options) as handle:
             yield handle
             handle.flush()
@@ -86,6 +106,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     )
     os.close(fd)
     try:
+        _set_mode(temp, target, 0o666)
         yield Path(temp)
         os.replace(temp, target)
     except BaseException:
@@ -113,6 +134,7 @@ def atomic_folder(path: str | os.PathLike) -> Iterator[Path]:
     parent = target.parent
     temp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent))
     try:
+        _set_mode(temp, target, 0o777)
         if target.is_dir():
             shutil.copytree(target, temp, dirs_exist_ok=True, symlinks=True)
         yield temp

@@ -170,3 +170,24 @@ def test_codegen_with_a_failing_step_leaves_the_old_folder_intact(tmp_path, monk
     assert (out / "notes.txt").read_text() == "mine"  # other files are kept
     assert "tmeasy_tire" in (out / "tmeasy.c").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]
+
+
+def test_outputs_get_ordinary_permissions(tmp_path: Path) -> None:
+    # tempfile makes private files (0600) and folders (0700); outputs must not stay so.
+    mask = os.umask(0o022)
+    try:
+        with atomic_write(tmp_path / "a.csv") as handle:
+            handle.write("x")
+        with atomic_path(tmp_path / "b.png") as temp:
+            temp.write_bytes(b"x")
+        with atomic_folder(tmp_path / "c") as temp:
+            (temp / "f").write_text("x")
+    finally:
+        os.umask(mask)
+    assert (tmp_path / "a.csv").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "b.png").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "c").stat().st_mode & 0o777 == 0o755
+    (tmp_path / "a.csv").chmod(0o640)
+    with atomic_write(tmp_path / "a.csv") as handle:
+        handle.write("y")
+    assert (tmp_path / "a.csv").stat().st_mode & 0o777 == 0o640  # an existing file keeps its mode
