@@ -173,7 +173,7 @@ def run_sweep(args) -> dict:
         car=car,
         scenario=scenario,
         braking=braking,
-        progress=not args.json,
+        progress=not (args.json or args.quiet),
     )
     if args.csv:
         with atomic_path(args.csv) as path:
@@ -208,7 +208,7 @@ def run_study(args) -> dict:
         scenario=scenario,
         braking_options=braking_options,
         quick=args.quick,
-        progress=not args.json,
+        progress=not (args.json or args.quiet),
     )
     if not args.json:
         print(f"wrote {summary['report']}")
