@@ -198,7 +198,12 @@ def test_notes_are_one_line_and_quiet_silences_them(capsys):
     assert main(["forces", "--sx", "0.1", "--fz", "2000", "--quiet"]) == 0
     assert capsys.readouterr().err == ""
     assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "2000"]) == 0
-    assert capsys.readouterr().err == ""  # a load-dependent built-in set: nothing to say
+    assert capsys.readouterr().err == ""  # a load-dependent set within its range: no note
+    # hmmwv's range starts at FzN/4 = 8562.8266/4 = 2140.71 N
+    assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "1000"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--fz = 1000 N is below the validated load range" in err
+    assert "[2140.71, 17125.7] N" in err
 
 
 def test_bad_input_is_reported_with_field_value_and_rule(capsys):

@@ -50,6 +50,11 @@ def check_load(args, tire: TireParameters, note) -> float:
         )
     if not tire.load_dependent:
         note(f"tire '{tire.name}' has no load dependence: --fz does not change its forces")
+    elif Fz < lo:
+        note(
+            f"--fz = {Fz:g} N is below the validated load range [{lo:g}, {hi:g}] N of tire"
+            f" '{tire.name}': its characteristic is extrapolated towards zero load"
+        )
     return Fz
 
 
