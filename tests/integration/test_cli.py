@@ -197,7 +197,7 @@ def test_notes_are_one_line_and_quiet_silences_them(capsys):
     assert err == f"tmeasy forces: note: {note}\n"
     assert main(["forces", "--sx", "0.1", "--fz", "2000", "--quiet"]) == 0
     assert capsys.readouterr().err == ""
-    assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "2000"]) == 0
+    assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "3000"]) == 0
     assert capsys.readouterr().err == ""  # a load-dependent set within its range: no note
     # hmmwv's range starts at FzN/4 = 8562.8266/4 = 2140.71 N
     assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "1000"]) == 0
