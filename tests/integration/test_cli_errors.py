@@ -89,7 +89,7 @@ def bad_tires(tmp_path: Path) -> list[tuple[str, str]]:
     ]
 
 
-@pytest.mark.parametrize("command", ["hill", "forces", "curves", "contact", "codegen", "sweep"])
+@pytest.mark.parametrize("command", list(COMMANDS))
 def test_unreadable_tire(capsys, tmp_path, command, no_computation):
     for tire, words in bad_tires(tmp_path):
         one_error(capsys, argv_of(command, tmp_path, "--tire", tire), words)
