@@ -46,7 +46,9 @@ def register(sub, common: argparse.ArgumentParser) -> None:
         "contact",
         parents=[common],
         help="contact geometry on a road",
-        description=__doc__.split("\n\n")[1],
+        description="Push a wheel along a road and report how the four-point contact smooths"
+        " it (contact point, track normal, tilt range). --tire paper uses the paper's tire"
+        " with assumed vertical data; any other tire needs cz1 and cz2.",
     )
     contact.add_argument("--road", required=True, metavar="SPEC", help=ROAD_HELP)
     contact.add_argument("--plot", metavar="FILE.png", help="write the sweep's figure (PNG)")
