@@ -48,8 +48,8 @@ def plain(text: str | None) -> str | None:
     return text.replace("``", "")
 
 
-class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults shown in the help; descriptions kept as written, without markup."""
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults shown in the help of every option that has one."""
 
     def _get_help_string(self, action):
         help_text = action.help or ""
