@@ -33,6 +33,7 @@ def test_contact_on_a_step(capsys, tmp_path):
     assert png.stat().st_size > 10_000
     header = csv.read_text().splitlines()[0]
     assert header.startswith("x [m],centre z [m],road z [m]")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["step.csv", "step.png"]  # no temporary
 
 
 def test_contact_text_output(capsys):
