@@ -1,10 +1,15 @@
-"""Baselines of the braking OCP, with the same car and the same start state.
+"""Baselines of the braking OCP, with the same car, start state, brake and limits.
 
-- :func:`locked_wheel`: tmeasy_sym's IDAS simulation with the dry-friction
-  brake at a capacity far above r*FxM from t = 0 (the wheel locks at once and
-  the tire slides at about FxS).
+Both are closed loops of tmeasy_sym's quarter car with its dry-friction brake
+(``quarter_car_function``: the brake *capacity* is the input, the brake
+holds the wheel at stand-still), integrated with IDAS from the free-rolling
+start:
+
+- :func:`locked_wheel`: full brake, capacity TBmax from t = 0 (the wheel
+  locks where TBmax > r*FxS, and the tire slides at about FxS; a weak brake
+  only decelerates the rolling wheel);
 - :func:`slip_controller`: an ABS-like slip-tracking controller that sets the
-  brake *capacity* (brake pressure) of the same dry-friction brake,
+  capacity (brake pressure),
 
       TB_des = r*Fx + Theta*(1 + s_target)*a/r - K*(sxN - s_target),
       capacity = clip(-TB_des, 0, TBmax),   K = omega_c*Theta*(v + vN)/r,
@@ -12,14 +17,21 @@
   with s_target = -sxM (braking), a = (Fx - m*g*sin(alpha))/m the car's
   deceleration and a bandwidth omega_c [rad/s].  The first two terms are the
   torque that keeps r*Omega/v constant (feed-forward from the measured tire
-  force), the last one the slip feedback with a speed-scheduled gain.  The
-  dry-friction brake makes the torque oppose the spin and hold the wheel at
-  stand-still, so the closed loop may be integrated through the stop.
-- :func:`lower_bound_distance`: the point-mass bound of :mod:`ocp.problem`.
+  force), the last one the slip feedback with a speed-scheduled gain.
 
-Each simulation runs to a fixed horizon (1.5 times the point-mass stopping
-time plus 0.5 s) and the stop is the first crossing of v = 0 (linear
-interpolation on an output grid of at most 2 ms).
+With a rate limit the capacity is a state c that follows the commanded one
+with a time constant RATE_TAU, its rate clipped to +-rate:
+dc/dt = clip((capacity - c)/RATE_TAU, -rate, rate), c(0) = 0, so the brake
+torque (which is -c while the wheel turns) never changes faster than the
+OCP allows.  Without a limit the capacity is applied at once.
+
+The integration runs in chunks of at most CHUNK_S and is cut at the stop,
+the first crossing of v = 0 (linear interpolation between output points of
+at most 2 ms); it gives up only at :func:`horizon`, 1.5 times the stopping
+time at the worst deceleration (grip, sliding at mu/mu0*min(FxS, FxM), and
+brake, whichever of them is positive and smallest) plus the torque build-up
+time TBmax/rate plus 0.5 s.  :func:`lower_bound_distance` is the point-mass
+bound of :mod:`ocp.problem`.
 """
 
 from __future__ import annotations
@@ -33,16 +45,17 @@ import numpy as np
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
-from tmeasy_sym.sim.scenario import Phase, Scenario
-from tmeasy_sym.sim.simulation import evaluate_outputs, simulate, structure_key
+from tmeasy_sym.sim.simulation import evaluate_outputs, structure_key
 
 from .model import torque_function
-from .problem import BrakingProblem, check_can_stop, free_rolling_state, lower_bound
+from .problem import BrakingProblem, free_rolling_state, lower_bound, stop_bound
 
-#: Locked-wheel brake capacity as a multiple of r*FxM.
-LOCK_FACTOR = 10.0
 #: Bandwidth of the slip controller [rad/s].
 SLIP_BANDWIDTH = 100.0
+#: Time constant [s] of the rate-limited brake capacity.
+RATE_TAU = 1e-3
+#: Longest integration chunk [s] and its output points.
+CHUNK_S, CHUNK_POINTS = 0.5, 250
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -69,8 +82,11 @@ class BaselineRun:
 
 
 def horizon(problem: BrakingProblem, tire, car) -> float:
-    """Simulation horizon [s]: 1.5 point-mass stopping times plus 0.5 s."""
-    return 1.5 * problem.v0 / check_can_stop(problem, tire, car) + 0.5
+    """Give-up time [s] of a baseline (module docstring); refuses what cannot stop."""
+    b = stop_bound(problem, tire, car)
+    a = min(x for x in (b.a_grip, b.a_brake, b.a_slide) if x > 0)
+    ramp = 0.0 if problem.rate is None else problem.TBmax / problem.rate
+    return 1.5 * problem.v0 / a + ramp + 0.5
 
 
 def _cut_at_stop(name: str, t: np.ndarray, outputs: dict) -> BaselineRun:
@@ -97,28 +113,22 @@ _KEYS = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "sxN [-]", "Fx [N]", "TB
 def locked_wheel(
     problem: BrakingProblem, *, tire: TireParameters, car: QuarterCarParameters
 ) -> BaselineRun:
-    """Locked-wheel braking from the free-rolling start (tmeasy_sym ``simulate``)."""
-    x0 = free_rolling_state(problem, tire, car)
-    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
-    T = horizon(problem, tire, car)
-    scenario = Scenario(
-        name="locked wheel",
-        alpha_deg=problem.slope_deg,
-        phases=(Phase(label="locked", duration=T, TBmax=LOCK_FACTOR * car.r * FxM),),
-        v0=float(x0[1]),
-        Omega0=float(x0[2]),
-        xe0=float(x0[3]),
-        output_step=min(2e-3, T / 2000),
-    )
-    result = simulate(scenario, tire=tire, car=car)
-    return _cut_at_stop("locked wheel", result.t, {k: result.outputs[k] for k in _KEYS})
+    """Full brake (capacity TBmax, built at ``rate``) from the free-rolling start."""
+    return closed_loop_run(problem, tire=tire, car=car, law="full")
 
 
-_SLIP_CACHE: dict[tuple, ca.Function] = {}
+_SLIP_LAWS: dict[tuple, ca.Function] = {}
 
 
 def slip_control_law(tire: TireParameters) -> ca.Function:
     """``(state, s_target, bandwidth, TBmax, alpha, p_tire, p_car) -> capacity`` [N m]."""
+    key = structure_key(tire)
+    if key not in _SLIP_LAWS:
+        _SLIP_LAWS[key] = _slip_control_law(tire)
+    return _SLIP_LAWS[key]
+
+
+def _slip_control_law(tire: TireParameters) -> ca.Function:
     F = torque_function(tire)
     x, s_t, wc, TBmax, alpha = (
         ca.SX.sym(n, k)
@@ -148,22 +158,79 @@ def tire_index(tire: TireParameters, name: str) -> int:
     return model_parameter_names(tire).index(name)
 
 
-def _closed_loop(tire: TireParameters, n: int) -> ca.Function:
-    key = (structure_key(tire), n)
-    if key not in _SLIP_CACHE:
-        law, car_f = slip_control_law(tire), quarter_car_function(tire, "SX")
-        x = ca.MX.sym("x", 4)
-        par = ca.MX.sym("par", 5 + law.size1_in(5) + law.size1_in(6))
-        s_t, wc, TBmax, alpha, T = (par[i] for i in range(5))
-        pt, pc = par[5 : 5 + law.size1_in(5)], par[5 + law.size1_in(5) :]
-        cap = law(x, s_t, wc, TBmax, alpha, pt, pc)
-        ode = T * car_f(x, 0.0, cap, alpha, pt, pc)[0]
-        grid = np.linspace(0.0, 1.0, n + 1)[1:]
-        opts = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
-        _SLIP_CACHE[key] = ca.integrator(
-            "slip_loop", "idas", {"x": x, "p": par, "ode": ode}, 0.0, grid, opts
-        )
-    return _SLIP_CACHE[key]
+_LOOPS: dict[tuple, tuple[ca.Function, ca.Function]] = {}
+
+#: Closed-loop parameters ahead of p_tire and p_car.
+_LOOP_PARAMETERS = ("s_target", "bandwidth", "TBmax", "alpha", "rate", "duration")
+
+
+def _closed_loop(tire: TireParameters, law: str, rate_limited: bool):
+    """(chunk integrator, capacity Function) of a closed loop, cached."""
+    key = (structure_key(tire), law, rate_limited)
+    if key not in _LOOPS:
+        _LOOPS[key] = _build_loop(tire, law, rate_limited)
+    return _LOOPS[key]
+
+
+def _build_loop(tire: TireParameters, law: str, rate_limited: bool):
+    control, car_f = slip_control_law(tire), quarter_car_function(tire, "SX")
+    nt, nc = control.size1_in(5), control.size1_in(6)
+    x = ca.SX.sym("x", 5 if rate_limited else 4)
+    par = ca.SX.sym("par", len(_LOOP_PARAMETERS) + nt + nc)
+    s_t, wc, TBmax, alpha, rate, T = (par[i] for i in range(len(_LOOP_PARAMETERS)))
+    pt, pc = par[6 : 6 + nt], par[6 + nt :]
+    wanted = TBmax if law == "full" else control(x[:4], s_t, wc, TBmax, alpha, pt, pc)
+    if rate_limited:
+        cap = x[4]
+        rates = [ca.fmin(ca.fmax((wanted - cap) / RATE_TAU, -rate), rate)]
+    else:
+        cap, rates = wanted, []
+    ode = T * ca.vertcat(car_f(x[:4], 0.0, cap, alpha, pt, pc)[0], *rates)
+    grid = np.linspace(0.0, 1.0, CHUNK_POINTS + 1)[1:]
+    opts = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
+    integrator = ca.integrator(
+        f"{law}_loop", "idas", {"x": x, "p": par, "ode": ode}, 0.0, grid, opts
+    )
+    capacity = ca.Function("capacity", [x, par], [cap], ["x", "par"], ["capacity"])
+    return integrator, capacity
+
+
+def closed_loop_run(
+    problem: BrakingProblem,
+    *,
+    tire: TireParameters,
+    car: QuarterCarParameters,
+    law: str,
+    s_target: float = 0.0,
+    bandwidth: float = SLIP_BANDWIDTH,
+) -> BaselineRun:
+    """Integrate a closed loop (``law`` "full" or "slip") in chunks up to its stop."""
+    name = "locked wheel" if law == "full" else "slip controller"
+    T = horizon(problem, tire, car)
+    dt = min(CHUNK_S, T / 2)
+    integrator, capacity = _closed_loop(tire, law, problem.rate_limited)
+    rate = 1.0 if problem.rate is None else problem.rate
+    loop = [s_target, bandwidth, problem.TBmax, problem.alpha, rate, dt]
+    par = np.concatenate([loop, tire_vector(tire), car_vector(car)])
+    x = free_rolling_state(problem, tire, car)
+    if problem.rate_limited:
+        x = np.append(x, 0.0)
+    chunks, t_end = [x[:, None]], 0.0
+    while True:
+        try:
+            X = np.array(integrator(x0=x, p=par)["xf"])
+        except RuntimeError as err:
+            raise SimulationError(f"{name}: IDAS failed: {err}") from None
+        chunks.append(X)
+        t_end += dt
+        x = X[:, -1]
+        if np.any(X[1] <= 0.0) or t_end >= T:
+            break
+    X = np.hstack(chunks)
+    t = np.linspace(0.0, t_end, X.shape[1])
+    cap = np.array(capacity.map(X.shape[1])(X, par)).ravel()
+    out = evaluate_outputs(tire, car, problem.alpha, X[:4], np.vstack([0 * cap, cap]))
+    return _cut_at_stop(name, t, {k: out[k] for k in _KEYS})
 
 
 def slip_controller(
@@ -179,50 +246,23 @@ def slip_controller(
     Parameters
     ----------
     problem : BrakingProblem
-        v0, slope and TBmax (the rate limit is not used).
+        v0, slope, TBmax and the rate limit.
     tire, car : parameters
     s_target : float, optional
         Target slip sxN [-], default -sxM at the load m*g*cos(alpha).
     bandwidth : float
         omega_c of the slip feedback [rad/s].
     """
-    Fz = car.m * car.g * math.cos(problem.alpha)
     if s_target is None:
+        Fz = car.m * car.g * math.cos(problem.alpha)
         s_target = -tire.characteristic_at("x", Fz)[2]
-    T = horizon(problem, tire, car)
-    n = 500 * math.ceil(T / 1.0)
-    x0 = free_rolling_state(problem, tire, car)
-    par = np.concatenate(
-        [
-            [s_target, bandwidth, problem.TBmax, problem.alpha, T],
-            tire_vector(tire),
-            car_vector(car),
-        ]
+    return closed_loop_run(
+        problem, tire=tire, car=car, law="slip", s_target=s_target, bandwidth=bandwidth
     )
-    try:
-        X = np.array(_closed_loop(tire, n)(x0=x0, p=par)["xf"])
-    except RuntimeError as err:
-        raise SimulationError(f"slip controller: IDAS failed: {err}") from None
-    X = np.hstack([x0[:, None], X])
-    t = np.linspace(0.0, T, n + 1)
-    law = slip_control_law(tire).map(n + 1)
-    cap = np.array(
-        law(
-            X,
-            s_target,
-            bandwidth,
-            problem.TBmax,
-            problem.alpha,
-            tire_vector(tire),
-            car_vector(car),
-        )
-    ).ravel()
-    out = evaluate_outputs(tire, car, problem.alpha, X, np.vstack([0 * cap, cap]))
-    return _cut_at_stop("slip controller", t, {k: out[k] for k in _KEYS})
 
 
 def lower_bound_distance(
     problem: BrakingProblem, *, tire: TireParameters, car: QuarterCarParameters
 ) -> float:
-    """Point-mass lower bound v0^2 / (2*(FxM(Fz)/m + g*sin(alpha))) [m]."""
+    """Point-mass lower bound v0^2 / (2*min(a_grip, a_brake)) [m] (:mod:`ocp.problem`)."""
     return lower_bound(problem, tire, car)

@@ -55,6 +55,10 @@ from .model import torque_function
 
 #: Problem values ahead of p_tire and p_car in the NLP parameter vector.
 PROBLEM_PARAMETERS = ("v0", "alpha", "TBmax", "rate")
+#: Speed range [m/s] of a braking maneuver (see :class:`BrakingProblem`).
+V0_MIN, V0_MAX = 0.1, 100.0
+#: Longest stop [s] posed as a braking maneuver (see :func:`stop_bound`).
+MAX_STOP_TIME_S = 60.0
 
 
 def _finite(name: str, value: object) -> float:
@@ -72,9 +76,16 @@ class BrakingProblem:
     Attributes
     ----------
     v0 : float
-        Initial speed [m/s], > 0.
+        Initial speed [m/s], V0_MIN <= v0 <= V0_MAX (0.1 to 100 m/s).  Above
+        100 m/s (360 km/h, beyond the highest tire speed rating, 300 km/h) the
+        speed-independent TMeasy characteristic describes no real tire.  Below
+        0.1 m/s = 2 vN (the paper's fictitious slip velocity) the stop (< 1 mm)
+        is shorter than the tire's deflection FxM/cx (18 mm for the paper's
+        tire), so "distance to stand-still" is the tire spring's, not braking.
     slope_deg : float
-        Slope [deg], positive uphill in the driving direction; |slope_deg| < 45.
+        Slope [deg], positive uphill in the driving direction; |slope_deg| < 90.
+        Whether the car can stop there is decided by the physics
+        (:func:`stop_bound`), not by a fixed angle.
     TBmax : float
         Brake capacity [N m], > 0: -TBmax <= TB <= 0.
     rate : float or None
@@ -110,8 +121,15 @@ class BrakingProblem:
     def __post_init__(self) -> None:
         if not _finite("v0", self.v0) > 0:
             raise ParameterError("v0", self.v0, "must be > 0")
-        if not abs(_finite("slope_deg", self.slope_deg)) < 45:
-            raise ParameterError("slope_deg", self.slope_deg, "must satisfy |slope_deg| < 45")
+        if not V0_MIN <= self.v0 <= V0_MAX:
+            raise ParameterError(
+                "v0",
+                self.v0,
+                f"must be in [{V0_MIN:g}, {V0_MAX:g}] m/s (a braking maneuver of a road"
+                " tire: see BrakingProblem)",
+            )
+        if not abs(_finite("slope_deg", self.slope_deg)) < 90:
+            raise ParameterError("slope_deg", self.slope_deg, "must satisfy |slope_deg| < 90")
         if not _finite("TBmax", self.TBmax) > 0:
             raise ParameterError("TBmax", self.TBmax, "must be > 0")
         if self.rate is not None and not _finite("rate", self.rate) > 0:
@@ -154,37 +172,155 @@ def peak_slip(tire: TireParameters, tv: TireValues, Fz):
 
 
 def reference_deceleration(tire, tv, cv, alpha):
-    """a_ref = FxM(Fz)/m + g*sin(alpha) [m/s^2], Fz = m*g*cos(alpha)."""
+    """a_ref = FxM(Fz)/m + g*sin(alpha) [m/s^2], Fz = m*g*cos(alpha) (the NLP's scale)."""
     Fz = cv["m"] * cv["g"] * ca.cos(alpha)
     return peak_force(tire, tv, Fz) / cv["m"] + cv["g"] * ca.sin(alpha)
 
 
-def lower_bound(problem: BrakingProblem, tire: TireParameters, car: QuarterCarParameters):
-    """Point-mass lower bound d_min = v0^2 / (2*(FxM(Fz)/m + g*sin(alpha))) [m].
+def friction_ratio(tire: TireParameters) -> float:
+    """mu/mu0 [-]: road friction over the friction the tire's characteristic belongs to.
 
-    Raises
-    ------
-    ParameterError
-        If the tire cannot decelerate the car (FxM/m + g*sin(alpha) <= 0).
+    Read as ``getattr(tire, "mu", None) or mu0`` with ``mu0 = getattr(tire, "mu0", 1.0)``,
+    so it is 1 for sets without road friction.
     """
-    a = check_can_stop(problem, tire, car)
-    return problem.v0**2 / (2.0 * a)
+    mu0 = getattr(tire, "mu0", 1.0) or 1.0
+    mu = getattr(tire, "mu", None) or mu0
+    return float(mu) / float(mu0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StopBound:
+    """The point-mass bound of the stop and the decelerations it comes from.
+
+    Attributes
+    ----------
+    distance_m : float
+        v0^2 / (2*min(a_grip, a_brake)) [m].
+    limit : str
+        "grip" if a_grip <= a_brake, else "brake".
+    a_grip, a_brake, a_slide : float
+        mu/mu0*FxM(Fz)/m + g*sin(alpha); (TBmax/r + m*g*sin(alpha))/(m + Theta/r^2);
+        mu/mu0*min(FxS, FxM)(Fz)/m + g*sin(alpha) (the locked wheel) [m/s^2].
+    stop_time_s : float
+        Fastest stop with the torque built at ``rate`` (:func:`ramped_stop_time`) [s].
+    """
+
+    distance_m: float
+    limit: str
+    a_grip: float
+    a_brake: float
+    a_slide: float
+    stop_time_s: float
+
+    @property
+    def deceleration(self) -> float:
+        """min(a_grip, a_brake) [m/s^2]."""
+        return min(self.a_grip, self.a_brake)
+
+
+class CannotStopError(ParameterError):
+    """The car cannot stop: the message starts with "cannot stop:" and names the limit."""
+
+    def __init__(self, field: str, value: object, limit: str, rule: str) -> None:
+        super().__init__(field, value, rule)
+        self.limit = limit
+        self.args = (f"cannot stop: {limit}: {rule} ({field} = {value!r})",)
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+def decelerations(problem: BrakingProblem, tire, car) -> tuple[float, float, float]:
+    """(a_grip, a_brake, a_slide) [m/s^2] of :class:`StopBound` (no checks)."""
+    s = math.sin(problem.alpha)
+    _, FxM, _, FxS, _ = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))
+    k = friction_ratio(tire)
+    a_grip = k * FxM / car.m + car.g * s
+    a_brake = (problem.TBmax / car.r + car.m * car.g * s) / (car.m + car.Theta / car.r**2)
+    a_slide = k * min(FxS, FxM) / car.m + car.g * s
+    return a_grip, a_brake, a_slide
+
+
+def ramped_stop_time(problem: BrakingProblem, car, a_max: float) -> float:
+    """Fastest point-mass stop [s] with TB(t) = min(rate*t, TBmax) and a <= a_max.
+
+    a(t) = min(a_max, (TB(t)/r + m*g*sin(alpha))/m_eff), m_eff = m + Theta/r^2, rises
+    as k*t + c (k = rate/(r*m_eff), c = m*g*sin(alpha)/m_eff) until it reaches a_max at
+    t* = (a_max - c)/k; v(t) = v0 - int a dt = 0 gives the time (v0/a_max without a rate).
+    """
+    if problem.rate is None:
+        return problem.v0 / a_max
+    m_eff = car.m + car.Theta / car.r**2
+    k = problem.rate / (car.r * m_eff)
+    c = car.m * car.g * math.sin(problem.alpha) / m_eff
+    t_star = (a_max - c) / k
+    t = (-c + math.sqrt(c * c + 2 * k * problem.v0)) / k
+    if t <= t_star:
+        return t
+    return t_star + (problem.v0 - (0.5 * k * t_star**2 + c * t_star)) / a_max
+
+
+def stop_bound(problem: BrakingProblem, tire, car) -> StopBound:
+    """The point-mass bound of whichever limit binds; refuses a car that cannot stop.
+
+    Rules (each raises :class:`CannotStopError`, a ParameterError, before any solve):
+
+    - grip: a_grip <= 0, i.e. m*g*|sin(alpha)| >= mu/mu0*FxM(Fz) downhill (the tire
+      cannot hold the car on the slope);
+    - brake capacity: a_brake <= 0, i.e. TBmax/r <= m*g*|sin(alpha)| downhill;
+    - time: the fastest point-mass stop v0/min(a_grip, a_brake) exceeds
+      MAX_STOP_TIME_S (named after the binding limit: grip or brake capacity);
+    - rate: with a rate limit, the fastest stop with the torque built at ``rate``
+      (:func:`ramped_stop_time`) exceeds MAX_STOP_TIME_S.
+
+    MAX_STOP_TIME_S = 60 s: a stop that cannot be done within a minute is no
+    emergency braking maneuver; the baselines and the OCP's time scales are sized
+    for the stop, so such cases are refused rather than integrated for minutes.
+    """
+    a_grip, a_brake, a_slide = decelerations(problem, tire, car)
+    downhill = f"{car.m * car.g * abs(math.sin(problem.alpha)):.6g} N"
+    if not a_grip > 0:
+        rule = (
+            f"downhill force m*g*|sin(alpha)| = {downhill} >= mu/mu0*FxM ="
+            f" {(a_grip - car.g * math.sin(problem.alpha)) * car.m:.6g} N"
+        )
+        raise CannotStopError("slope_deg", problem.slope_deg, "grip", rule)
+    if not a_brake > 0:
+        rule = f"TBmax/r = {problem.TBmax / car.r:.6g} N <= m*g*|sin(alpha)| = {downhill}"
+        raise CannotStopError("TBmax", problem.TBmax, "brake capacity", rule)
+    a, limit = (a_grip, "grip") if a_grip <= a_brake else (a_brake, "brake")
+    if problem.v0 / a > MAX_STOP_TIME_S:
+        rule = (
+            f"the point-mass stop at {a:.4g} m/s^2 needs {problem.v0 / a:.4g} s"
+            f" > {MAX_STOP_TIME_S:g} s"
+        )
+        name = "grip" if limit == "grip" else "brake capacity"
+        raise CannotStopError("v0", problem.v0, name, rule)
+    t_stop = ramped_stop_time(problem, car, a)
+    if t_stop > MAX_STOP_TIME_S:
+        rule = (
+            f"with the torque built at {problem.rate:g} N m/s the stop needs"
+            f" {t_stop:.4g} s > {MAX_STOP_TIME_S:g} s"
+        )
+        raise CannotStopError("rate", problem.rate, "rate", rule)
+    return StopBound(
+        distance_m=problem.v0**2 / (2.0 * a),
+        limit=limit,
+        a_grip=a_grip,
+        a_brake=a_brake,
+        a_slide=a_slide,
+        stop_time_s=t_stop,
+    )
+
+
+def lower_bound(problem: BrakingProblem, tire: TireParameters, car: QuarterCarParameters):
+    """Point-mass lower bound v0^2 / (2*min(a_grip, a_brake)) [m] (:func:`stop_bound`)."""
+    return stop_bound(problem, tire, car).distance_m
 
 
 def check_can_stop(problem: BrakingProblem, tire, car) -> float:
-    """The reference deceleration [m/s^2]; raises if it is not positive."""
-    a = float(
-        reference_deceleration(
-            tire, TireValues.numeric(tire), CarValues.numeric(car), problem.alpha
-        )
-    )
-    if not a > 0:
-        raise ParameterError(
-            "slope_deg",
-            problem.slope_deg,
-            f"the tire cannot stop the car: FxM/m + g*sin(alpha) = {a:.4g} m/s^2 must be > 0",
-        )
-    return a
+    """min(a_grip, a_brake) [m/s^2]; raises :class:`CannotStopError` (:func:`stop_bound`)."""
+    return stop_bound(problem, tire, car).deceleration
 
 
 def free_rolling_residual(tire: TireParameters) -> ca.Function:

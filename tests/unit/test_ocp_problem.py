@@ -29,7 +29,9 @@ from tmeasy_sym.model.functions import car_vector, tire_vector
     [
         ("v0", 0.0),
         ("v0", math.nan),
-        ("slope_deg", 50.0),
+        ("slope_deg", 95.0),
+        ("v0", 1e6),
+        ("v0", 0.05),
         ("TBmax", -1.0),
         ("rate", 0.0),
         ("slip_margin", 1.0),
