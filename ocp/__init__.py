@@ -1,6 +1,7 @@
 """Minimum-distance braking to stand-still as an optimal control problem (IPOPT).
 
-Entry point :func:`ocp.solve.solve_braking`; problem data
+Entry point :func:`ocp.robust.solve_braking` (the low-level solve of one
+mesh from one start is :func:`ocp.solve.solve_braking`); problem data
 :class:`ocp.problem.BrakingProblem`; options
 :class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
 baselines in :mod:`ocp.baselines`; the ``tmeasy braking`` command in
@@ -10,7 +11,7 @@ baselines in :mod:`ocp.baselines`; the ``tmeasy braking`` command in
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
 from .result import BrakingResult
-from .solve import solve_braking
+from .robust import solve_braking
 
 __all__ = [
     "BrakingProblem",

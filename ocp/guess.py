@@ -24,6 +24,8 @@ import math
 
 import numpy as np
 
+from tmeasy_sym.errors import ParameterError
+
 from .baselines import BaselineRun, slip_controller
 from .problem import BrakingProblem, check_can_stop, free_rolling_state
 from .states import SIGMA_MAX, slip_variable
@@ -69,7 +71,17 @@ def initial_guess(
 
     ``scales`` holds the numeric scales of :func:`ocp.transcription.scales`.
     """
-    run = guess_run(problem, tire, car, kind)
+    return guess_from_run(
+        guess_run(problem, tire, car, kind), problem, tire, car, layout, grading, scales
+    )
+
+
+def guess_from_run(
+    run: BaselineRun, problem, tire, car, layout: Layout, grading: tuple[float, float], scales
+) -> np.ndarray:
+    """Scaled decision vector w0 resampled from a run (a baseline, or a solution's
+    trajectories on another mesh: any object with ``t``, ``outputs`` with the keys
+    x, v, r*Omega, xe, TB, and ``stopping_time_s``)."""
     tf = run.stopping_time_s
     t = collocation_times(layout, grading) * tf
     y = {k: np.interp(t, run.t, run.outputs[k]) for k in _STATE_KEYS}
@@ -92,6 +104,34 @@ def initial_guess(
     start = (sigma0 / scales["sigma"], x0[3] / scales["xe"])
     U = _controls(run, layout, grading, tf, scales)
     return layout.join(tf / scales["time"], start, Z, U)
+
+
+def check_initial(initial, layout: Layout) -> np.ndarray:
+    """``initial`` as a float vector of the layout's size with finite entries.
+
+    Raises
+    ------
+    ParameterError
+        If it is no 1-D sequence of numbers, has the wrong length or non-finite entries.
+    """
+    try:
+        w = np.asarray(initial, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            "initial", type(initial).__name__, "must be a vector of numbers"
+        ) from None
+    if w.ndim != 1 or w.size != layout.size:
+        raise ParameterError(
+            "initial",
+            f"shape {w.shape}",
+            f"must be a vector of {layout.size} scaled decision variables (N = {layout.nodes},"
+            f" degree {layout.degree}, {layout.states} states): result.stats['w'] of a solve"
+            " with the same transcription",
+        )
+    bad = np.flatnonzero(~np.isfinite(w))
+    if bad.size:
+        raise ParameterError("initial", f"entry {bad[0]} = {w[bad[0]]}", "must be finite")
+    return w
 
 
 def _controls(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +50,17 @@ class BrakingResult:
         More solver statistics (build time, guess, IPOPT counters).
     problem : object
         The :class:`~ocp.problem.BrakingProblem` solved.
+    lower_bound_m : float
+        Point-mass bound of the binding limit [m] (:func:`ocp.problem.stop_bound`).
+    limit : str
+        The limit that binds in the bound: "grip" or "brake" ("" if not computed).
+    baselines : dict
+        Stopping distance [m] of each baseline by name, None where it did not stop.
+    replay_distance_m : float
+        Distance [m] of the optimum's control re-simulated with IDAS
+        (:mod:`ocp.replay`; nan if not replayed).
+    replay_error : float
+        |replay_distance_m - stopping_distance_m| / stopping_distance_m [-].
     """
 
     status: str
@@ -65,6 +77,11 @@ class BrakingResult:
     objective: float
     stats: dict[str, Any] = field(default_factory=dict)
     problem: Any = field(default=None, repr=False)
+    lower_bound_m: float = math.nan
+    limit: str = ""
+    baselines: dict[str, float | None] = field(default_factory=dict)
+    replay_distance_m: float = math.nan
+    replay_error: float = math.nan
 
     def summary(self) -> dict[str, Any]:
         """The scalar figures as a JSON-able dict."""

@@ -1,0 +1,320 @@
+"""An answer never worse than the baselines, on an adequate mesh.
+
+:func:`solve_braking` orchestrates the low-level solve of :mod:`ocp.solve`:
+
+1. :func:`ocp.problem.stop_bound` refuses a car that cannot stop (before any
+   solve) and gives the point-mass bound of the binding limit;
+2. both baselines (:mod:`ocp.baselines`: full brake, slip controller; same
+   model, start, brake capacity and rate limit) are simulated;
+3. on the mesh (``transcription.nodes``, or :func:`ocp.replay.default_nodes`),
+   the NLP is solved from the guess (or ``initial``).  Where it fails or
+   lands above the best baseline by more than BASELINE_TOLERANCE, it is
+   solved again from the best baseline's trajectory and from the locked
+   wheel with the slip bound lifted (where locking pays, the bound excludes
+   the better solutions; the NLP is then a relaxation of the same OCP); the
+   best converged answer is kept and ``stats["start"]`` names its start;
+4. the answer's control is re-simulated (:func:`ocp.replay.replay`); where
+   the replayed distance differs from the discrete one by more than
+   MESH_TOLERANCE, or the answer is still worse than a baseline, N is
+   doubled (at most MAX_REFINEMENTS times), starting from the previous
+   answer and the baselines.  The replay is open loop: where the optimum holds
+   the wheel near lock (|r*Omega| ~ eps_v at low speed) the torque that holds
+   it is ill-conditioned and the replay drifts by a few per cent on any mesh
+   (measured: 3.2 % at 1 m/s on -20 deg for N = 40 to 320, with the discrete
+   distance unchanged to 1e-4).  The mesh is then accepted when doubling N
+   changes the distance by at most MESH_TOLERANCE (``stats["mesh_check"]`` is
+   "replay" or "refinement"); ``replay_error`` is reported either way.
+
+Status of the result: IPOPT's where it converged on an adequate mesh and is
+no worse than the baselines (``success``); otherwise ``success=False`` with
+the status "Mesh_Inadequate", "Worse_Than_Baseline" or IPOPT's failure.
+
+Tolerance: the answer counts as no worse when its distance is at most
+(1 + BASELINE_TOLERANCE) times the best baseline's.  1e-4 relative: where a
+baseline is the optimum itself (a weak brake fully applied), the discrete
+distance differs from the simulated one by the mesh's error (measured below
+3e-7 on adequate meshes), far within it; a real loss (0.03 % and up) is not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from tmeasy_sym.errors import SimulationError, SolverError
+
+from .baselines import BaselineRun, locked_wheel, slip_controller
+from .guess import check_initial, guess_from_run
+from .options import SolverOptions, TranscriptionOptions
+from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
+from .replay import MESH_TOLERANCE, default_nodes, replay
+from .result import BrakingResult
+from .solve import braking_solver, numeric_scales
+from .solve import solve_braking as solve_once
+
+#: Relative margin over the best baseline within which the answer counts as no worse.
+BASELINE_TOLERANCE = 1e-4
+#: Mesh doublings at most.
+MAX_REFINEMENTS = 3
+
+
+def run_baselines(problem, tire, car) -> tuple[dict[str, BaselineRun], dict[str, str]]:
+    """Runs of the baselines that stopped, and the reasons of those that did not."""
+    runs, failed = {}, {}
+    for f in (locked_wheel, slip_controller):
+        try:
+            run = f(problem, tire=tire, car=car)
+            runs[run.name] = run
+        except SimulationError as err:
+            failed[f.__name__.replace("_", " ")] = str(err)
+    return runs, failed
+
+
+def _as_run(result: BrakingResult) -> BaselineRun:
+    """A solution's trajectories as a run (a start on another mesh)."""
+    return BaselineRun(
+        name="previous mesh",
+        stopping_distance_m=result.stopping_distance_m,
+        stopping_time_s=result.stopping_time_s,
+        t=result.t,
+        outputs=result.trajectories,
+    )
+
+
+class _Case:
+    """One problem with its baselines; solves it from named starts."""
+
+    def __init__(self, problem, tire, car, solver: SolverOptions) -> None:
+        self.problem, self.tire, self.car = problem, tire, car
+        self.solver = replace(solver, throw=False)
+        self.bound = stop_bound(problem, tire, car)
+        self.runs, self.failed = run_baselines(problem, tire, car)
+        self.best_baseline = min(
+            (r.stopping_distance_m for r in self.runs.values()), default=np.inf
+        )
+        self.start = free_rolling_state(problem, tire, car)
+        self.attempts: list[dict] = []
+
+    def good(self, result: BrakingResult) -> bool:
+        """Converged and no worse than the best baseline."""
+        limit = self.best_baseline * (1 + BASELINE_TOLERANCE)
+        return result.success and result.stopping_distance_m <= limit
+
+    def solve(self, transcription, name: str, run=None, initial=None, lifted=False):
+        """Solve from a run, a vector or the transcription's guess; None on a bad start."""
+        problem = replace(self.problem, slip_margin=None) if lifted else self.problem
+        if run is not None:
+            bs = braking_solver(self.tire, problem.rate_limited, transcription, self.solver)
+            sc = numeric_scales(bs, parameter_vector(problem, self.tire, self.car))
+            args = (problem, self.tire, self.car, bs.layout, bs.grading, sc)
+            initial = guess_from_run(run, *args)
+        try:
+            result = solve_once(
+                problem,
+                tire=self.tire,
+                car=self.car,
+                transcription=transcription,
+                solver=self.solver,
+                initial=initial,
+            )
+        except (RuntimeError, SimulationError) as err:
+            self.attempts.append({"start": name, "nodes": transcription.nodes, "error": str(err)})
+            return None
+        self.attempts.append(
+            {
+                "start": name,
+                "nodes": transcription.nodes,
+                "status": result.status,
+                "distance_m": result.stopping_distance_m,
+                "iterations": result.iterations,
+            }
+        )
+        result.stats["start"] = name
+        return replace(result, problem=self.problem)
+
+    def starts(self, previous, skip: str | None = None):
+        """(name, run, lifted) of the fallback starts, best baseline first, but ``skip``."""
+        out = [] if previous is None else [("previous mesh", _as_run(previous), False)]
+        for run in sorted(self.runs.values(), key=lambda r: r.stopping_distance_m):
+            if run.name != skip:
+                out.append((run.name, run, False))
+        if "locked wheel" in self.runs:
+            out.append(("locked wheel, slip bound lifted", self.runs["locked wheel"], True))
+        return out
+
+
+def _better(a: BrakingResult | None, b: BrakingResult | None) -> BrakingResult | None:
+    """The converged one of the two with the shorter distance (a failed one if none)."""
+    if a is None or (not a.success and b is not None):
+        return b
+    if b is None or not b.success:
+        return a
+    return a if a.stopping_distance_m <= b.stopping_distance_m else b
+
+
+def _first(case: _Case, transcription, initial) -> BrakingResult | None:
+    """The solve from ``initial`` or the transcription's guess."""
+    if initial is not None:
+        return case.solve(transcription, "initial", initial=initial)
+    if transcription.guess == "slip_controller" and "slip controller" in case.runs:
+        return case.solve(transcription, "slip_controller", run=case.runs["slip controller"])
+    return case.solve(transcription, transcription.guess)
+
+
+def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult | None:
+    """Best answer on one mesh: the first start, then the fallbacks while not good."""
+    best = _first(case, transcription, initial) if previous is None else None
+    if best is not None and case.good(best):
+        return best
+    skip = None
+    if previous is None and initial is None and transcription.guess == "slip_controller":
+        skip = "slip controller"  # the first start was made from it
+    for name, run, lifted in case.starts(previous, skip):
+        best = _better(best, case.solve(transcription, name, run=run, lifted=lifted))
+        if best is not None and case.good(best):
+            break
+    if best is None or not best.success:
+        linear = replace(transcription, guess="linear")
+        best = _better(best, case.solve(linear, "linear"))
+    return best
+
+
+def solve_braking(
+    problem: BrakingProblem,
+    *,
+    tire,
+    car,
+    transcription: TranscriptionOptions | None = None,
+    solver: SolverOptions | None = None,
+    initial: np.ndarray | None = None,
+    refine: bool = True,
+) -> BrakingResult:
+    """Minimum-distance braking to stand-still, checked against baselines and a replay.
+
+    Parameters
+    ----------
+    problem : BrakingProblem
+    tire, car : tmeasy_sym parameters
+    transcription : TranscriptionOptions, optional
+        Default: the default options with N from :func:`ocp.replay.default_nodes`.
+    solver : SolverOptions, optional
+    initial : ndarray, optional
+        Scaled decision vector of the first solve (``result.stats["w"]`` of a solve
+        with the same transcription); checked for length and finite values.
+    refine : bool
+        Double N where the mesh is inadequate or the answer worse than a baseline.
+
+    Returns
+    -------
+    BrakingResult
+        With ``lower_bound_m``, ``limit``, ``baselines``, ``replay_distance_m``,
+        ``replay_error``; ``stats["start"]`` the start that won, ``stats["attempts"]``
+        every solve.
+
+    Raises
+    ------
+    CannotStopError (a ParameterError)
+        If the car cannot stop (:func:`ocp.problem.stop_bound`), before solving.
+    ParameterError
+        If ``initial`` has the wrong length or non-finite entries.
+    SolverError
+        If no adequate answer no worse than the baselines was found and
+        ``solver.throw`` is True (the default).
+    """
+    solver = solver or SolverOptions()
+    if transcription is None:
+        transcription = TranscriptionOptions(nodes=default_nodes(problem, tire, car))
+    case = _Case(problem, tire, car, solver)
+    if initial is not None:
+        bs = braking_solver(tire, problem.rate_limited, transcription, case.solver)
+        initial = check_initial(initial, bs.layout)
+    best, previous = None, None
+    for level in range(MAX_REFINEMENTS + 1 if refine else 1):
+        t = replace(transcription, nodes=transcription.nodes * 2**level)
+        found = _solve_mesh(case, t, initial if level == 0 else None, previous)
+        if found is None or not found.success:
+            best = best or found
+            continue
+        found = _with_checks(case, found, replay(found, problem, tire, car, case.start))
+        found.stats["mesh_check"] = _mesh_check(found, previous)
+        if best is None or not best.success or _rank(found) < _rank(best):
+            best = found
+        if _adequate(case, best):
+            break
+        previous = found
+    result = _final(case, best, transcription)
+    if not result.success and solver.throw:
+        raise SolverError(result.message)
+    return result
+
+
+def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:
+    distances = {name: None for name in case.failed}
+    distances.update({name: r.stopping_distance_m for name, r in case.runs.items()})
+    result.stats["attempts"] = list(case.attempts)
+    return replace(
+        result,
+        lower_bound_m=case.bound.distance_m,
+        limit=case.bound.limit,
+        baselines=distances,
+        replay_distance_m=check.distance_m,
+        replay_error=check.error,
+    )
+
+
+def _mesh_check(result: BrakingResult, previous: BrakingResult | None) -> str:
+    """How the mesh was found adequate: "replay", "refinement" or "" (not adequate)."""
+    if result.replay_error <= MESH_TOLERANCE:
+        return "replay"
+    if previous is not None and previous.success:
+        d, d0 = result.stopping_distance_m, previous.stopping_distance_m
+        if abs(d - d0) <= MESH_TOLERANCE * d:
+            return "refinement"
+    return ""
+
+
+def _adequate(case: _Case, result: BrakingResult) -> bool:
+    return case.good(result) and bool(result.stats.get("mesh_check"))
+
+
+def _rank(result: BrakingResult) -> tuple:
+    """Adequate answers first, then the shorter distance."""
+    return (not result.stats.get("mesh_check"), result.stopping_distance_m)
+
+
+def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingResult:
+    """The kept answer with its honest status and message."""
+    if best is None:
+        raise SolverError(
+            f"no solve of the braking NLP ran (N = {transcription.nodes}):"
+            f" {case.attempts[-1].get('error', '') if case.attempts else ''}"
+        )
+    if not best.success:
+        best = _with_checks(case, best, _NO_REPLAY)
+        return replace(best, message=best.message + "; no start converged")
+    if not best.stats.get("mesh_check"):
+        status = "Mesh_Inadequate"
+        why = (
+            f"the replayed distance {best.replay_distance_m:.6g} m differs from the discrete"
+            f" {best.stopping_distance_m:.6g} m by {best.replay_error:.2e} > {MESH_TOLERANCE:g}"
+        )
+    elif not case.good(best):
+        status = "Worse_Than_Baseline"
+        why = (
+            f"the distance {best.stopping_distance_m:.6g} m exceeds the best baseline"
+            f" {case.best_baseline:.6g} m"
+        )
+    else:
+        return replace(best, message=best.message + f"; start: {best.stats['start']}")
+    return replace(
+        best, success=False, status=status, message=f"{status}: {why} (N = {best.nodes})"
+    )
+
+
+class _NoReplay:
+    distance_m = np.nan
+    error = np.nan
+
+
+_NO_REPLAY = _NoReplay()
