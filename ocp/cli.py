@@ -7,17 +7,19 @@ group ``tmeasy.commands`` (see ``tmeasy_sym/cli/main.py``).
 from __future__ import annotations
 
 import argparse
+import json
 from dataclasses import fields, replace
 from typing import Any
 
+from tmeasy_sym.cli.main import _jsonable
+from tmeasy_sym.errors import SolverError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
-from .baselines import locked_wheel, lower_bound_distance, slip_controller
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
-from .solve import solve_braking
+from .robust import solve_braking
 
 #: Problem values ``--set`` may change besides tire and car values.
 PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem))
@@ -35,7 +37,12 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
     p.add_argument(
         "--slope-deg", type=float, default=0.0, help="slope [deg], positive uphill (default 0)"
     )
-    p.add_argument("--nodes", type=int, default=60, help="mesh intervals N (default 60)")
+    p.add_argument(
+        "--nodes",
+        type=int,
+        default=None,
+        help="mesh intervals N (default: from the stop time, see ocp.replay.default_nodes)",
+    )
     p.add_argument("--tbmax", type=float, default=2000.0, help="brake capacity [N m]")
     p.add_argument("--rate", type=float, default=None, help="limit of |dTB/dt| [N m/s]")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
@@ -58,43 +65,73 @@ def build_case(args) -> tuple[BrakingProblem, Any, Any]:
 
 
 def run(args) -> dict[str, Any]:
-    """Solve, simulate the baselines, print a summary; returns the JSON dict."""
+    """Solve (with baselines and replay), print a summary; returns the JSON dict.
+
+    Raises
+    ------
+    CannotStopError, ParameterError
+        A car that cannot stop or bad input (exit 2), before solving.
+    SolverError
+        No adequate answer no worse than the baselines (exit 3); with ``--json``
+        the summary (``success`` false) is printed first.
+    """
     problem, tire, car = build_case(args)
+    transcription = None if args.nodes is None else TranscriptionOptions(nodes=args.nodes)
     result = solve_braking(
         problem,
         tire=tire,
         car=car,
-        transcription=TranscriptionOptions(nodes=args.nodes),
+        transcription=transcription,
         solver=SolverOptions(throw=False),
     )
-    locked = locked_wheel(problem, tire=tire, car=car)
-    slip = slip_controller(problem, tire=tire, car=car)
-    summary = {
-        **result.summary(),
-        "lower_bound_m": lower_bound_distance(problem, tire=tire, car=car),
-        "locked_wheel_distance_m": locked.stopping_distance_m,
-        "slip_controller_distance_m": slip.stopping_distance_m,
-    }
+    summary = summarize(result)
     if args.plot:
         from .plotting import plot_braking
 
-        plot_braking(result, [locked, slip], args.plot)
-    if not args.json:
+        plot_braking(result, list(result.stats.get("baseline_runs", {}).values()), args.plot)
+    if args.json and not result.success:
+        print(json.dumps(_jsonable(summary)))
+    elif not args.json:
         print(human_summary(summary, problem))
+    if not result.success:
+        raise SolverError(f"{result.status}: {result.message}")
     return summary
 
 
+def summarize(result) -> dict[str, Any]:
+    """The JSON dict of a result: outcome, mesh, bound, baselines and replay."""
+    baselines = result.baselines
+    return {
+        **result.summary(),
+        "message": result.message,
+        "lower_bound_m": result.lower_bound_m,
+        "limit": result.limit,
+        "locked_wheel_distance_m": baselines.get("locked wheel"),
+        "slip_controller_distance_m": baselines.get("slip controller"),
+        "replay_distance_m": result.replay_distance_m,
+        "replay_error": result.replay_error,
+        "start": result.stats.get("start"),
+    }
+
+
 def human_summary(summary: dict[str, Any], problem: BrakingProblem) -> str:
-    """The summary as a few lines of text."""
+    """The summary as a few lines of text ("optimal" only for a solved problem)."""
     lb = summary["lower_bound_m"]
     d = summary["stopping_distance_m"]
+    word = "optimal" if summary["success"] else "NOT SOLVED, last iterate's"
     lines = [
         f"braking from {problem.v0:g} m/s on {problem.slope_deg:g} deg: "
         f"{summary['status']} in {summary['iterations']} iterations, "
         f"{summary['solve_time_s']:.3f} s (N = {summary['nodes']})",
-        f"  optimal stopping distance {d:.4f} m in {summary['stopping_time_s']:.4f} s"
-        f" ({100 * (d / lb - 1):+.2f} % against the point-mass bound {lb:.4f} m)",
-        f"  locked wheel              {summary['locked_wheel_distance_m']:.4f} m",
-        f"  slip controller           {summary['slip_controller_distance_m']:.4f} m",
+        f"  {word} stopping distance {d:.4f} m in {summary['stopping_time_s']:.4f} s"
+        f" ({100 * (d / lb - 1):+.2f} % against the point-mass bound {lb:.4f} m,"
+        f" {summary['limit']}-limited)",
+        f"  replayed with IDAS        {summary['replay_distance_m']:.4f} m",
     ]
+    for name in ("locked_wheel", "slip_controller"):
+        value = summary[f"{name}_distance_m"]
+        text = "did not stop" if value is None else f"{value:.4f} m"
+        lines.append(f"  {name.replace('_', ' '):<26}{text}")
+    if not summary["success"]:
+        lines.append(f"  {summary['message']}")
     return "\n".join(lines)

@@ -253,6 +253,7 @@ def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:
     distances = {name: None for name in case.failed}
     distances.update({name: r.stopping_distance_m for name, r in case.runs.items()})
     result.stats["attempts"] = list(case.attempts)
+    result.stats["baseline_runs"] = dict(case.runs)
     return replace(
         result,
         lower_bound_m=case.bound.distance_m,

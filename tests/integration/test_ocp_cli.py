@@ -8,6 +8,7 @@ import json
 import pytest
 
 from ocp.cli import register
+from ocp.problem import BrakingProblem
 from tmeasy_sym.cli.main import _jsonable, common_parser
 from tmeasy_sym.errors import ParameterError
 
@@ -22,6 +23,11 @@ KEYS = {
     "iterations",
     "solve_time_s",
     "nodes",
+    "message",
+    "limit",
+    "replay_distance_m",
+    "replay_error",
+    "start",
 }
 
 
@@ -39,7 +45,11 @@ def test_json_summary_has_the_documented_keys(capsys):
     assert set(summary) == KEYS
     json.dumps(_jsonable(summary))
     assert summary["success"] and summary["status"] == "Solve_Succeeded"
-    assert summary["nodes"] == 60
+    # default N: 1.5 intervals per tau_x = 1/sqrt(cx/m) = 1/sqrt(180000/400) = 0.0471 s
+    # over the stop v0/a = 20/8 = 2.5 s: 79.6 -> 80 (a multiple of 10)
+    assert summary["nodes"] == 80
+    assert summary["limit"] == "grip"
+    assert abs(summary["replay_distance_m"] / summary["stopping_distance_m"] - 1) < 1e-3
     assert summary["lower_bound_m"] == pytest.approx(25.0)
     assert (
         summary["lower_bound_m"]
@@ -89,3 +99,84 @@ def test_unknown_set_name_is_an_error():
     args = parse(["braking", "--v0", "20", "--set", "grip=1"])
     with pytest.raises(ParameterError, match="grip"):
         args.func(args)
+
+
+def run_main(argv, capsys):
+    from tmeasy_sym.cli.main import main
+
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize(
+    ("argv", "word"),
+    [
+        (["--v0", "20", "--tbmax", "100", "--slope-deg", "-20"], "brake capacity"),
+        (["--v0", "20", "--slope-deg", "-60"], "grip"),
+        (["--v0", "20", "--rate", "1"], "rate"),
+    ],
+)
+def test_a_car_that_cannot_stop_is_refused_with_exit_2(argv, word, capsys):
+    code, out, err = run_main(["braking", *argv], capsys)
+    assert code == 2 and out == ""
+    assert err.startswith("tmeasy braking: cannot stop: " + word)
+    assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("v0", ["1e6", "1e-6"])
+def test_speeds_outside_a_braking_maneuver_are_refused_at_once(v0, capsys):
+    import time
+
+    start = time.perf_counter()
+    code, _, err = run_main(["braking", "--v0", v0], capsys)
+    assert code == 2 and "v0" in err and "[0.1, 100] m/s" in err
+    assert time.perf_counter() - start < 5.0  # no integration: refused by the rule
+
+
+def test_a_solver_failure_raises_and_exits_3_with_the_json_first(capsys):
+    argv = ["braking", "--v0", "20", "--json", "--set", "TBmax=2000"]
+    import ocp.robust as robust
+
+    args = parse(argv)
+    original = robust.MAX_REFINEMENTS
+    # an iteration limit of 1 cannot converge: every start fails
+    from ocp import cli as ocp_cli
+    from tmeasy_sym.errors import SolverError
+
+    real = ocp_cli.SolverOptions
+    robust.MAX_REFINEMENTS = 0  # one mesh is enough to see the failure
+    ocp_cli.SolverOptions = lambda **kw: real(max_iter=1, **kw)
+    try:
+        with pytest.raises(SolverError):
+            args.func(args)
+        printed = json.loads(capsys.readouterr().out)
+        assert printed["success"] is False and printed["status"] != "Solve_Succeeded"
+        assert set(printed) == KEYS
+        code, _, err = run_main(argv, capsys)
+        assert code == 3 and err.startswith("tmeasy braking: ")
+    finally:
+        ocp_cli.SolverOptions = real
+        robust.MAX_REFINEMENTS = original
+
+
+def test_human_output_never_says_optimal_for_an_unsolved_problem():
+    from ocp.cli import human_summary
+
+    summary = {
+        "success": False,
+        "status": "Maximum_Iterations_Exceeded",
+        "message": "IPOPT: Maximum_Iterations_Exceeded",
+        "iterations": 500,
+        "solve_time_s": 1.0,
+        "nodes": 60,
+        "stopping_distance_m": 65.0,
+        "stopping_time_s": 6.0,
+        "lower_bound_m": 64.6,
+        "limit": "grip",
+        "replay_distance_m": 66.0,
+        "locked_wheel_distance_m": 70.0,
+        "slip_controller_distance_m": None,
+    }
+    text = human_summary(summary, BrakingProblem(v0=20.0, slope_deg=-30.0))
+    assert "optimal" not in text and "NOT SOLVED" in text and "did not stop" in text

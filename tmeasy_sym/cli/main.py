@@ -15,7 +15,7 @@ import math
 import sys
 from importlib.metadata import entry_points
 
-from ..errors import TMeasyError
+from ..errors import SolverError, TMeasyError
 
 
 def common_parser() -> argparse.ArgumentParser:
@@ -72,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         summary = args.func(args)
+    except SolverError as err:
+        print(f"tmeasy {args.command}: {err}", file=sys.stderr)
+        return 3
     except TMeasyError as err:
         print(f"tmeasy {args.command}: {err}", file=sys.stderr)
         return 2
