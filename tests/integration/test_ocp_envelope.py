@@ -1,0 +1,52 @@
+"""The braking OCP across its envelope: a fixed sample of ocp.envelope's grid.
+
+Every case is either solved (success, distance <= (1 + 1e-4) times every
+baseline, <= 3 times the point-mass bound: ocp.envelope.run_case) or refused
+with the "cannot stop:" reason the physics gives.  The expected reason is
+computed here from the point-mass formulas (ocp/problem.py's rules written
+out again): grip if m*g*|sin| >= mu/mu0*FxM downhill, brake capacity if
+TBmax/r <= m*g*|sin| downhill.  The full grid runs in
+benchmarks/bench_envelope.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ocp.envelope import grid, run_case, with_mu
+from tests.conftest import hmmwv_like_tire
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+
+TIRES = {"paper": paper_tire(), "chrono": hmmwv_like_tire()}
+CAR = paper_quarter_car()
+#: Every 11th case of the grid (11 is prime to every axis length, so all axes vary):
+#: 17 of the 180 cases, plus one refusal of each tire.
+ALL = grid(tuple(TIRES))
+REFUSED = [c for c in ALL if c.problem.slope_deg == -20 and c.problem.TBmax == 300]
+SAMPLE = ALL[::11] + [REFUSED[0], REFUSED[-1]]
+
+
+def expected_refusal(case) -> str | None:
+    p, tire = case.problem, with_mu(TIRES[case.tire], case.mu)
+    mg_sin = CAR.m * CAR.g * math.sin(math.radians(p.slope_deg))
+    FxM = tire.characteristic_at("x", CAR.m * CAR.g * math.cos(math.radians(p.slope_deg)))[1]
+    mu0 = getattr(tire, "mu0", 1.0) or 1.0
+    ratio = (getattr(tire, "mu", None) or mu0) / mu0
+    if -mg_sin >= ratio * FxM:
+        return "grip"
+    if p.TBmax / CAR.r <= -mg_sin:
+        return "brake capacity"
+    return None
+
+
+@pytest.mark.parametrize("case", SAMPLE, ids=lambda c: c.label)
+def test_case_is_solved_or_rightly_refused(case):
+    row = run_case(case, TIRES[case.tire], CAR)
+    expected = expected_refusal(case)
+    if expected is not None:
+        assert row["verdict"] == "refused", row
+        assert row["limit"] == expected and row["message"].startswith("cannot stop: " + expected)
+    else:
+        assert row["verdict"] == "solved", row
