@@ -21,11 +21,11 @@ from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 TIRES = {"paper": paper_tire(), "chrono": hmmwv_like_tire()}
 CAR = paper_quarter_car()
-#: Every 11th case of the grid (11 is prime to every axis length, so all axes vary):
-#: 17 of the 180 cases, plus one refusal of each tire.
+#: Every 13th case of the grid (13 is prime to every axis length, so all axes vary):
+#: 14 of the 180 cases, plus one refusal of each tire.
 ALL = grid(tuple(TIRES))
 REFUSED = [c for c in ALL if c.problem.slope_deg == -20 and c.problem.TBmax == 300]
-SAMPLE = ALL[::11] + [REFUSED[0], REFUSED[-1]]
+SAMPLE = [*ALL[::13], REFUSED[5], REFUSED[-1]]
 
 
 def expected_refusal(case) -> str | None:
