@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
@@ -114,7 +115,7 @@ def locked_wheel(
     return _cut_at_stop("locked wheel", result.t, {k: result.outputs[k] for k in _KEYS})
 
 
-_SLIP_CACHE: dict[tuple, ca.Function] = {}
+_SLIP_CACHE = keyed_cache("ocp.baselines._SLIP_CACHE")
 
 
 def slip_control_law(tire: TireParameters) -> ca.Function:
@@ -200,7 +201,9 @@ def slip_controller(
         ]
     )
     try:
-        X = np.array(_closed_loop(tire, n)(x0=x0, p=par)["xf"])
+        loop = _closed_loop(tire, n)
+        with call_lock(loop):  # one IDAS integrator is not safe in two threads at once
+            X = np.array(loop(x0=x0, p=par)["xf"])
     except RuntimeError as err:
         raise SimulationError(f"slip controller: IDAS failed: {err}") from None
     X = np.hstack([x0[:, None], X])

@@ -7,10 +7,9 @@ cached per tire structure:
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import casadi as ca
 
+from tmeasy_sym.cache import cached
 from tmeasy_sym.model.functions import quarter_car_torque_function
 from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.sim.simulation import structure_key
@@ -21,6 +20,6 @@ def torque_function(tire: TireParameters) -> ca.Function:
     return _torque_function(structure_key(tire))
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _torque_function(structure) -> ca.Function:
     return quarter_car_torque_function(structure, "SX")

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.combined import TireValues, characteristic_per_load, load_ratio
 from tmeasy_sym.model.functions import car_vector, tire_vector
@@ -209,7 +210,7 @@ def free_rolling_residual(tire: TireParameters) -> ca.Function:
     )
 
 
-_ROLLING: dict[tuple, ca.Function] = {}
+_ROLLING = keyed_cache("ocp.problem._ROLLING")
 
 
 def _rolling_solver(tire: TireParameters) -> ca.Function:
@@ -236,5 +237,6 @@ def free_rolling_state(problem: BrakingProblem, tire, car) -> np.ndarray:
     """The start state (x, v, Omega, xe) = (0, v0, Omega0, xe0) [m, m/s, rad/s, m]."""
     solver = _rolling_solver(tire)
     par = np.concatenate([[problem.v0, problem.alpha], tire_vector(tire), car_vector(car)])
-    z = np.array(solver([0.0, 0.0], par)).ravel()
+    with call_lock(solver):
+        z = np.array(solver([0.0, 0.0], par)).ravel()
     return np.array([0.0, problem.v0, problem.v0 / car.r * (1 + z[0]), z[1] * 1e-3])

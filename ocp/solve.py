@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import SolverError
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
@@ -51,7 +52,7 @@ class BrakingSolver:
         )
 
 
-_SOLVERS: dict[tuple, BrakingSolver] = {}
+_SOLVERS = keyed_cache("ocp.solve._SOLVERS")
 
 
 def braking_solver(
@@ -62,9 +63,7 @@ def braking_solver(
 ) -> BrakingSolver:
     """The cached solver for this structure (built on first use)."""
     key = (structure_key(tire), rate_limited, transcription.structure(), solver.structure())
-    if key not in _SOLVERS:
-        _SOLVERS[key] = _build(tire, rate_limited, transcription, solver)
-    return _SOLVERS[key]
+    return _SOLVERS.get(key, lambda: _build(tire, rate_limited, transcription, solver))
 
 
 def _build(tire, rate_limited, transcription, solver_options) -> BrakingSolver:
@@ -136,8 +135,9 @@ def solve_braking(
     else:
         w0 = np.asarray(initial, dtype=float)
     start = time.perf_counter()
-    sol = bs.solver(x0=w0, p=P, **bs.bounds(sc, problem, w0[0] * sc["time"]))
-    stats = {**bs.solver.stats(), "t_wall_total": time.perf_counter() - start}
+    with call_lock(bs.solver):  # one IPOPT solver is not safe in two threads at once
+        sol = bs.solver(x0=w0, p=P, **bs.bounds(sc, problem, w0[0] * sc["time"]))
+        stats = {**bs.solver.stats(), "t_wall_total": time.perf_counter() - start}
     result = _result(bs, problem, tire, P, sc, sol, stats, transcription.guess)
     if not result.success and solver.throw:
         raise SolverError(result.message)

@@ -17,7 +17,7 @@ import numpy as np
 from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.simulation import simulate, structure_key
 
-from .chain import SAMPLE_ROWS, chain_function, chain_jacobian, sample_phases
+from .chain import SAMPLE_ROWS, chain_function, chain_jacobian, chain_lock, sample_phases
 from .events import HillEvents, grid_events, refine_events
 from .hill_outputs import hill_outputs
 from .options import SensitivityOptions, model_vector, parameter_indices, parameter_scales
@@ -101,15 +101,20 @@ def _solve_chunk(points, guesses, part, layout, scenario, parameters, options, r
     times = np.column_stack([[guesses[i][0][lab] for lab in labels] for i in part])
     tire = points[part[0]][0]
     chain = chain_function(tire, scenario, phases, options)
-    T, iterations = refine_events(_mapped(chain, len(part)), P, times, labels, phases, scenario)
+    with chain_lock(tire, options):
+        T, iterations = refine_events(
+            _mapped(chain, len(part)), P, times, labels, phases, scenario
+        )
     k, rows = len(labels), len(SAMPLE_ROWS)
     if parameters:
         indices = parameter_indices(tire, parameters)
         scale = np.column_stack([parameter_scales(P[list(indices), j]) for j in range(len(part))])
         J = _mapped(chain_jacobian(tire, scenario, phases, indices, options), len(part))
-        S, dS = (np.array(v) for v in J(P, T, scale))
+        with chain_lock(tire, options):
+            S, dS = (np.array(v) for v in J(P, T, scale))
     else:
-        S, dS = np.array(_mapped(chain, len(part))(P, T)), None
+        with chain_lock(tire, options):
+            S, dS = np.array(_mapped(chain, len(part))(P, T)), None
     m = len(parameters)
     for j, i in enumerate(part):
         Sj = S[:, j * k : (j + 1) * k]

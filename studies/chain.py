@@ -17,11 +17,11 @@ integrator call with IDAS forward sensitivities.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import DEFAULT_SIZE, cached, call_lock
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.combined import model_parameter_names
 from tmeasy_sym.model.functions import quarter_car_function
@@ -40,7 +40,13 @@ def segment_integrator(tire: TireParameters, options: SensitivityOptions) -> ca.
     return _segment(structure_key(tire), options)
 
 
-@lru_cache(maxsize=32)
+def chain_lock(tire: TireParameters, options: SensitivityOptions):
+    """The lock to hold while calling any chain of this structure (see
+    :func:`tmeasy_sym.cache.call_lock`): they all share one IDAS integrator."""
+    return call_lock(segment_integrator(tire, options))
+
+
+@cached()
 def _segment(tire, options):
     # phase_dae is MX around an SX call; expanded to SX, the augmented DAE of
     # the forward sensitivities evaluates about twice as fast.
@@ -52,7 +58,7 @@ def _segment(tire, options):
     return ca.integrator("segment", "idas", sx_dae, 0.0, [1.0], options.idas())
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _probe(tire):
     """(state, TD, TBmax, alpha, p_tire, p_car) -> the SAMPLE_ROWS after the state."""
     qc = quarter_car_function(tire, "SX")
@@ -96,7 +102,7 @@ def chain_function(
     return _chain(structure_key(tire), scenario, phases, options)
 
 
-@lru_cache(maxsize=64)
+@cached(maxsize=4 * DEFAULT_SIZE)
 def _chain(tire, scenario, phases, options):
     F = segment_integrator(tire, options)
     probe = _probe(tire)
@@ -146,7 +152,7 @@ def chain_jacobian(
     return _jacobian(structure_key(tire), scenario, phases, indices, options)
 
 
-@lru_cache(maxsize=64)
+@cached(maxsize=4 * DEFAULT_SIZE)
 def _jacobian(tire, scenario, phases, indices, options):
     chain = chain_function(tire, scenario, phases, options)
     n = chain.size1_in(0)

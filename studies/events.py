@@ -28,7 +28,7 @@ from tmeasy_sym.sim.hill import stop_index, zero_crossings
 from tmeasy_sym.sim.results import SimulationResult
 from tmeasy_sym.sim.scenario import Scenario
 
-from .chain import SAMPLE_ROWS, chain_function, sample_phases
+from .chain import SAMPLE_ROWS, chain_function, chain_lock, sample_phases
 
 #: Fixed sample times of the hill outputs [s] (those of hill_summary).
 CREEP_START, CREEP_END = 10.0, 90.0
@@ -166,5 +166,6 @@ def locate_events(tire, scenario: Scenario, result: SimulationResult, p_model, o
     phases = sample_phases(scenario, times)
     chain = chain_function(tire, scenario, phases, options)
     P = np.asarray(p_model, dtype=float)[:, None]
-    times, iterations = refine_events(chain, P, times[:, None], labels, phases, scenario)
+    with chain_lock(tire, options):
+        times, iterations = refine_events(chain, P, times[:, None], labels, phases, scenario)
     return HillEvents(labels=labels, times=times[:, 0], crossings=n, newton_iterations=iterations)

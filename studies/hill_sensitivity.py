@@ -28,7 +28,7 @@ from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.scenario import Scenario
 from tmeasy_sym.sim.simulation import simulate
 
-from .chain import SAMPLE_ROWS, chain_jacobian, sample_phases
+from .chain import SAMPLE_ROWS, chain_jacobian, chain_lock, sample_phases
 from .events import HillEvents, locate_events
 from .hill_outputs import OUTPUT_UNITS, hill_outputs
 from .linear import LINEAR_UNITS, linearized_hold
@@ -55,7 +55,8 @@ def sampled_jacobian(tire, car, scenario, events: HillEvents, indices, options):
     scale = parameter_scales(P[list(indices)])
     phases = sample_phases(scenario, events.times)
     J = chain_jacobian(tire, scenario, phases, tuple(indices), options)
-    S, dS = (np.array(v) for v in J(P, events.times, scale))
+    with chain_lock(tire, options):
+        S, dS = (np.array(v) for v in J(P, events.times, scale))
     k, rows = S.shape[1], len(SAMPLE_ROWS)
     dS = dS.reshape(k, rows, len(indices)).transpose(1, 0, 2) / scale
     return S, dS

@@ -17,11 +17,11 @@ from which follow the frequency |Im lambda|/(2*pi), the decay rate
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import cached, call_lock
 from tmeasy_sym.model.combined import model_parameter_names
 from tmeasy_sym.model.functions import quarter_car_function
 from tmeasy_sym.sim.simulation import structure_key
@@ -36,7 +36,7 @@ LINEAR_UNITS = {
 }
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _jacobian_graph(tire, alpha, TBmax, indices):
     """(p_model, scale, guess) -> (creep state, A, dA/dq) with p = p0 + E*scale*q."""
     F = quarter_car_function(tire, "SX")
@@ -83,7 +83,8 @@ def linearized_hold(tire, car, *, alpha_deg: float, TBmax: float, parameters):
     scale = parameter_scales(P[list(indices)])
     downhill = car.m * car.g * math.sin(math.radians(alpha_deg))
     guess = [-tire.vN * downhill / tire.dFx0, 0.0, downhill / tire.cx]
-    _, A, dA = (np.array(v) for v in graph(P, scale, guess))
+    with call_lock(graph):  # holds a rootfinder: one thread at a time
+        _, A, dA = (np.array(v) for v in graph(P, scale, guess))
     lam, dlam = _pair_derivative(A, dA.reshape(3, 3, -1, order="F"))
     dlam = dlam / scale
     modulus = abs(lam)

@@ -50,10 +50,10 @@ derivative of dz along vM and d(eyR)/dt = omega x eyR (forward AD).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 
+from ..cache import DEFAULT_SIZE, cached
 from ..errors import ParameterError
 from ..model.combined import TireValues
 from .contact_area import centroid_fraction, deflection_moments
@@ -194,7 +194,7 @@ def _length(r0, dz, belt_share):
     return ca.if_else(belt > 0, 2.0 * ca.sqrt(ca.fmax(belt, 1e-300)), 0.0)
 
 
-@lru_cache(maxsize=64)
+@cached(maxsize=4 * DEFAULT_SIZE)
 def contact_function(road: Road, options: ContactOptions = ContactOptions()) -> ca.Function:
     """The contact as a named ``casadi.Function`` (cached per road and options).
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from ..cache import cached
 from ..errors import ParameterError
 from .surfaces import Road, _finite, _positive, smoothstep
 
@@ -86,7 +86,7 @@ class Profile(Road):
         return (self.x[0], self.x[-1])
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _spline(x: tuple[float, ...], z: tuple[float, ...]) -> ca.Function:
     return ca.interpolant("profile", "bspline", [list(x)], list(z))
 

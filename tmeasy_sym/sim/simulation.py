@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from ..cache import DEFAULT_SIZE, cached, call_lock
 from ..errors import SimulationError
 from ..model.combined import TireStructure
 from ..model.functions import car_vector, quarter_car_function, tire_vector
@@ -59,7 +59,7 @@ def phase_dae(tire: TireParameters) -> dict:
     return car_phase_dae(_car_function(TireStructure.of(tire)))
 
 
-@lru_cache(maxsize=64)
+@cached(maxsize=4 * DEFAULT_SIZE)
 def car_phase_integrator(
     F: ca.Function, n: int, options: IntegratorOptions, max_tau: float | None = None
 ) -> ca.Function:
@@ -79,7 +79,7 @@ def car_phase_integrator(
     return ca.integrator(f"{F.name()}_phase_{n}", "idas", car_phase_dae(F), 0.0, grid, opts)
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _car_function(structure: TireStructure) -> ca.Function:
     return quarter_car_function(structure, "SX")
 
@@ -143,12 +143,13 @@ def integrate_phases(
         max_tau = None if max_step is None else max_step / phase.duration
         integrator = car_phase_integrator(F, n, options, max_tau)
         try:
-            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+            with call_lock(integrator):  # one IDAS instance is not safe in two threads at once
+                xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+                stats.append({"phase": phase.label, **_step_stats(integrator)})
         except RuntimeError as err:
             success = False
             message = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}"
             break
-        stats.append({"phase": phase.label, **_step_stats(integrator)})
         tau = np.linspace(0.0, 1.0, n + 1)
         times.append(t0 + phase.duration * tau[1:])
         states.append(xf)
@@ -229,6 +230,6 @@ def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str
     }
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _mapped_outputs(structure: TireStructure, n: int) -> ca.Function:
     return quarter_car_function(structure).map(n)

@@ -15,11 +15,11 @@ wheel at rest vertically, found by Newton's method); with
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from ..cache import cached
 from ..errors import ParameterError, SimulationError
 from ..model.combined import TireStructure, TireValues, model_parameter_names
 from ..model.functions import tire_vector
@@ -58,7 +58,7 @@ def vertical_car_function(
     return _car_function(road, TireStructure.of(tire), contact, eps_Fz)
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _car_function(road, tire: TireStructure, contact, eps_Fz):
     S = ca.SX
     state = S.sym("state", len(VERTICAL_STATES))
