@@ -73,8 +73,8 @@ def run_hill(args) -> dict:
     if args.csv:
         result.write_csv(args.csv)
     if not args.json:
-        for key, value in summary.items():
-            print(f"{key:28s} {value:.6g}")
+        for key, value in summary.items():  # None and notes where the car does not hold
+            print(f"{key:28s} {value:.6g}" if isinstance(value, float) else f"{key:28s} {value}")
     return summary
 
 

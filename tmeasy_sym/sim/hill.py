@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import SimulationError
 from ..model.functions import car_vector, quarter_car_function, tire_vector
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
@@ -70,8 +71,6 @@ def stop_index(result: SimulationResult) -> int:
     brake_start = _phase_start(result, "brake and hold")
     candidates = np.nonzero((t > brake_start) & (v <= 0.0))[0]
     if candidates.size == 0:
-        from ..errors import SimulationError
-
         raise SimulationError("the car did not come to rest after the brake onset")
     return int(candidates[0])
 
@@ -116,31 +115,95 @@ def oscillation_frequency(result: SimulationResult, *, window: float = 4.0) -> f
     return 0.5 / float(np.mean(np.diff(crossings[1:])))
 
 
-def hill_summary(result: SimulationResult, car: QuarterCarParameters) -> dict[str, float]:
+#: The paper's figure times [s]: hold force and position at 10 s and 90 s.
+FIGURE_TIMES = (10.0, 90.0)
+#: Largest |v| [m/s] of the creep that still counts as stand-still.
+STILL_SPEED = 0.01
+
+
+def creep_window(result: SimulationResult) -> tuple[float, float] | str:
+    """Times (start, end) [s] over which the held car creeps, or why there are none.
+
+    The stand-still is reached at the first stop after the brake onset
+    (:func:`stop_time`) plus the settling of the hold oscillation: the first
+    time after which v stays within ``max(|v_c|/4, 0.1 mm/s)`` of the creep
+    velocity v_c (the median of v between the stop and the end of the
+    window) until the end.  The window is the paper's 10-90 s
+    (:data:`FIGURE_TIMES`), starting later where the stand-still comes after
+    10 s and ending at the release where it comes before 90 s.  It needs
+    at least 1 s, and |v_c| <= :data:`STILL_SPEED`.
+    """
+    try:
+        t_stop = stop_time(result)
+    except SimulationError:
+        return "the car does not come to rest after the brake onset"
+    end = min(FIGURE_TIMES[1], _phase_start(result, "release"))
+    t, v = result.t, result.outputs["v [m/s]"]
+    m = (t >= t_stop) & (t <= end)
+    if t_stop >= end - 1.0 or np.count_nonzero(m) < 3:
+        return f"the car stops at {t_stop:.4g} s, less than 1 s before {end:.4g} s"
+    v_c = float(np.median(v[m]))
+    if abs(v_c) > STILL_SPEED:
+        return f"no stand-still: the held car moves at {1e3 * v_c:.4g} mm/s after the stop"
+    off = np.nonzero(np.abs(v[m] - v_c) > max(0.25 * abs(v_c), 1e-4))[0]
+    settled = t[m][off[-1] + 1] if off.size else t_stop
+    start = max(float(settled), FIGURE_TIMES[0])
+    if start > end - 1.0:
+        return f"the hold oscillation settles only at {settled:.4g} s (window ends {end:.4g} s)"
+    return start, end
+
+
+def hill_summary(result: SimulationResult, car: QuarterCarParameters) -> dict[str, object]:
     """The figures of the paper's Fig. 5, read from a simulation of it.
 
     Keys: ``stop_time_s``, ``stop_position_m``, ``oscillation_frequency_hz``,
     ``hold_force_N_at_10s``, ``hold_force_N_at_90s``, ``position_m_at_10s``,
-    ``position_m_at_90s``, ``creep_velocity_mm_s`` (mean between 10 s and
-    90 s, positive downhill), ``velocity_m_s_at_100s``,
-    ``integration_wall_time_s``; plus ``downhill_force_N`` = m*g*sin(alpha).
-    The stop is where v crosses zero after the brake onset, interpolated.
+    ``position_m_at_90s``, ``creep_velocity_mm_s`` (mean over
+    :func:`creep_window`, positive downhill), ``creep_window_s`` (its start
+    and end), ``velocity_m_s_at_100s``, ``integration_wall_time_s``; plus
+    ``downhill_force_N`` = m*g*sin(alpha).  The stop is where v crosses zero
+    after the brake onset, interpolated.  Where the car does not stand still
+    the stop figures, the creep and the hold forces outside the window are
+    ``None``, and ``creep_velocity_note`` (``hold_force_note``) says why.
     """
-    t_stop = stop_time(result)
-    x10, x90 = result.at("x [m]", 10.0), result.at("x [m]", 90.0)
-    return {
+    window = creep_window(result)
+    stopped = not (isinstance(window, str) and window.startswith("the car does not"))
+    t_stop = stop_time(result) if stopped else None
+    summary: dict[str, object] = {
         "stop_time_s": t_stop,
-        "stop_position_m": result.at("x [m]", t_stop),
-        "oscillation_frequency_hz": oscillation_frequency(result),
-        "hold_force_N_at_10s": result.at("Fx [N]", 10.0),
-        "hold_force_N_at_90s": result.at("Fx [N]", 90.0),
-        "position_m_at_10s": x10,
-        "position_m_at_90s": x90,
-        "creep_velocity_mm_s": -(x90 - x10) / 80.0 * 1000.0,
-        "velocity_m_s_at_100s": result.at("v [m/s]", result.t[-1]),
-        "integration_wall_time_s": float(result.stats["wall_time_s"]),
-        "downhill_force_N": car.m * car.g * math.sin(result.scenario.alpha),
+        "stop_position_m": result.at("x [m]", t_stop) if stopped else None,
+        "oscillation_frequency_hz": oscillation_frequency(result) if stopped else None,
     }
+    summary.update(_hold_figures(result, window))
+    summary.update(
+        {
+            "velocity_m_s_at_100s": result.at("v [m/s]", result.t[-1]),
+            "integration_wall_time_s": float(result.stats["wall_time_s"]),
+            "downhill_force_N": car.m * car.g * math.sin(result.scenario.alpha),
+        }
+    )
+    return summary
+
+
+def _hold_figures(result: SimulationResult, window: tuple[float, float] | str) -> dict:
+    """Hold forces, positions and the creep over the window (None with notes outside)."""
+    out: dict[str, object] = {}
+    notes = {}
+    for t in FIGURE_TIMES:
+        held = not isinstance(window, str) and window[0] <= t <= window[1]
+        out[f"hold_force_N_at_{t:.0f}s"] = result.at("Fx [N]", t) if held else None
+        if not held:
+            notes[t] = "not standing still" if isinstance(window, str) else "outside the window"
+    out.update({f"position_m_at_{t:.0f}s": result.at("x [m]", t) for t in FIGURE_TIMES})
+    if isinstance(window, str):
+        out.update(creep_velocity_mm_s=None, creep_window_s=None, creep_velocity_note=window)
+    else:
+        (a, b), downhill = window, -math.copysign(1.0, result.scenario.alpha)
+        dx = result.at("x [m]", b) - result.at("x [m]", a)
+        out.update(creep_velocity_mm_s=downhill * dx / (b - a) * 1000.0, creep_window_s=[a, b])
+    if notes:
+        out["hold_force_note"] = "; ".join(f"at {t:.0f} s: {n}" for t, n in notes.items())
+    return out
 
 
 @dataclass(frozen=True, slots=True)
