@@ -79,8 +79,8 @@ def test_curves_with_a_chrono_tire(capsys, tmp_path):
 def test_bad_input_is_reported_with_field_value_and_rule(capsys):
     assert main(["hill", "--set", "vN=-1"]) == 2
     assert "vN = -1.0: must be > 0" in capsys.readouterr().err
-    assert main(["hill", "--set", "mu=0.8"]) == 2
-    assert "mu = '0.8': is not a known name" in capsys.readouterr().err
+    assert main(["hill", "--set", "mu_road=0.8"]) == 2
+    assert "mu_road = '0.8': is not a known name" in capsys.readouterr().err
     assert main(["forces", "--sx", "0.1", "--set", "cx=abc"]) == 2
     assert "cx = 'abc': must be a number" in capsys.readouterr().err
     assert main(["forces", "--sx", "0.1", "--tire", "nonsense"]) == 2

@@ -52,7 +52,8 @@ def test_chrono_file_loads_and_reports_unused_keys(name: str) -> None:
     assert tire.vN == 0.05  # documented default: Chrono files carry no vN
     assert tire.repair == "none" and tire.shape == "cubic"
     assert "Parameters/Aligning/Normalized Trail at Zero Slip sy" in result.unused
-    assert "Coefficient of Friction" in result.unused
+    assert "Coefficient of Friction" not in result.unused  # read as mu0
+    assert (tire.mu0, tire.mu) == (0.8, 0.8)  # the file's "Coefficient of Friction": 0.8
     assert "Parameters/Dynamic Radius Weighting Coefficients[1]" in result.unused
     assert "Parameters/Tire Load/Maximum Vertical Force [N]" in result.unused
     assert "Design/Mass [kg]" in result.unused
@@ -103,7 +104,6 @@ def test_chrono_unused_list_is_complete_and_in_file_order() -> None:
         "Design/Inertia [kg.m2]",
         "Design/Rim Radius [m]",
         "Design/Roundness of Cross Section",
-        "Coefficient of Friction",
         "Rolling Resistance Coefficients",
         "Vehicle Type",
         "Load Index",
@@ -340,7 +340,7 @@ def paper_toml(tmp_path: Path) -> str:
 @pytest.mark.parametrize(
     ("edit", "expected"),
     [
-        (lambda t: t + "mu = 0.8\n", "[tire] mu = 0.8: unknown key"),
+        (lambda t: t + "mu_road = 0.8\n", "[tire] mu_road = 0.8: unknown key"),
         (lambda t: "comment = 'x'\n" + t, "comment = 'x': unknown top-level key"),
         (lambda t: t.replace('"tmeasy-sym tire"', '"tire"'), "format = 'tire': expected"),
         (lambda t: t.replace("version = 1", "version = 2"), "version = 2: expected 1"),
@@ -363,8 +363,8 @@ def test_toml_integers_and_rule_violations(tmp_path: Path) -> None:
     text = paper_toml(tmp_path).replace("cx = 180000.0", "cx = -1.0")
     with pytest.raises(ParameterError, match=r"cx = -1\.0: must be > 0"):
         read_toml(toml_file(tmp_path, text))
-    with pytest.raises(ParameterFileError, match=r"<dict>: \[tire\] mu = 0\.8: unknown key"):
-        tire_from_dict({**tire_to_dict(paper_tire()), "mu": 0.8})
+    with pytest.raises(ParameterFileError, match=r"<dict>: \[tire\] mu_road = 0\.8: unknown key"):
+        tire_from_dict({**tire_to_dict(paper_tire()), "mu_road": 0.8})
 
 
 # -- load_tire ---------------------------------------------------------------

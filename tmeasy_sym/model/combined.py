@@ -120,6 +120,14 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     Force-like values are divided by q (see :func:`load.force_like_per_load`):
     the combined force is later multiplied by q.  Without load dependence the
     values are constant, and q = 1 is used by the caller.
+
+    Road friction (section 10): FM, sM, FS and sS are multiplied by
+    ``mu/mu0`` and dF0 is kept, as Chrono 8's ``ChTMeasyTire`` does
+    (``muscale = mu_road/mu_0`` on fm, sm, fs, ss of the combined
+    characteristic; "dfx0 does not vary with road friction").  The rules of
+    the characteristic (sM < sS, FS <= FM, dF0 >= 2*FM/sM) are invariant
+    under this scaling, and so are hx and hy (every term of
+    :func:`normalizing_factors` is a ratio of two values scaled alike).
     """
     tire = tv.structure
     if axis == "y" and not tire.has_axis("y"):
@@ -134,6 +142,8 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     else:
         out = [tv[n] for n in names]
     dF0, FM, sM, FS, sS = out
+    k = tv["mu"] / tv["mu0"]
+    FM, sM, FS, sS = k * FM, k * sM, k * FS, k * sS
     if tire.repair == "chrono":
         dF0 = ca.fmax(dF0, 2.0 * FM / sM)
     return dF0, FM, sM, FS, sS

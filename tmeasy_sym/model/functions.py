@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from ..params.parameters import QuarterCarParameters, TireParameters
+from ..road.friction import FrictionProfile
 from .combined import TireStructure, TireValues, model_parameter_names, steady_state_forces
 from .dynamics import tire_state_derivatives
 from .quarter_car import CarValues, car_parameter_names, quarter_car_dynamics, quarter_car_rhs
@@ -66,36 +67,44 @@ def steady_force_function(tire: TireParameters | TireStructure, kind: str = "SX"
     )
 
 
-def quarter_car_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+def quarter_car_function(
+    tire: TireParameters | TireStructure,
+    kind: str = "SX",
+    friction: FrictionProfile | None = None,
+) -> ca.Function:
     """Quarter car with the dry-friction brake.
 
     ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, Fx, TB, sxN, Fz, rOmega)``;
     ``state`` = (x [m], v [m/s], Omega [rad/s], xe [m]); torques [N m];
     alpha [rad]; ``p_tire`` is :func:`tire_vector`, ``p_car`` :func:`car_vector`.
+    ``friction`` (a :class:`~tmeasy_sym.road.friction.FrictionProfile`)
+    multiplies the road friction ``mu`` by its factor at the position x.
     """
-    return _car_function(tire, kind, quarter_car_rhs, "quarter_car", "TBmax")
+    return _car_function(tire, kind, quarter_car_rhs, "quarter_car", "TBmax", friction)
 
 
 def quarter_car_torque_function(
-    tire: TireParameters | TireStructure, kind: str = "SX"
+    tire: TireParameters | TireStructure,
+    kind: str = "SX",
+    friction: FrictionProfile | None = None,
 ) -> ca.Function:
     """Quarter car driven by a given brake torque (the optimal-control model).
 
     ``(state, TD, TB, alpha, p_tire, p_car) -> (ode, Fx, TB_applied, sxN, Fz, rOmega)``,
     units as in :func:`quarter_car_function` (``TB_applied`` echoes the input:
-    CasADi refuses an output named like an input).
+    CasADi refuses an output named like an input); ``friction`` as there.
     """
-    return _car_function(tire, kind, quarter_car_dynamics, "quarter_car_tb", "TB")
+    return _car_function(tire, kind, quarter_car_dynamics, "quarter_car_tb", "TB", friction)
 
 
-def _car_function(tire, kind, model, name, brake_input):
+def _car_function(tire, kind, model, name, brake_input, friction=None):
     S = _sym(kind)
     state = S.sym("state", 4)
     TD, brake, alpha = S.sym("TD"), S.sym(brake_input), S.sym("alpha")
     p_tire = S.sym("p_tire", len(model_parameter_names(tire)))
     p_car = S.sym("p_car", len(car_parameter_names()))
     tv, cv = TireValues.from_vector(tire, p_tire), CarValues.from_vector(p_car)
-    out = model(tv, cv, state, TD, brake, alpha)
+    out = model(tv, cv, state, TD, brake, alpha, friction)
     names_in = ("state", "TD", brake_input, "alpha", "p_tire", "p_car")
     names_out = tuple(n + "_applied" if n == brake_input else n for n in CAR_OUTPUTS)
     return ca.Function(

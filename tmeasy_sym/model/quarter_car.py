@@ -8,12 +8,13 @@ Fz = m*g*cos(alpha).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import casadi as ca
 
 from ..params.parameters import QuarterCarParameters
+from ..road.friction import FrictionProfile
 from .combined import TireValues
 from .dynamics import tire_state_derivatives
 from .wheel import brake_torque, wheel_acceleration
@@ -48,7 +49,9 @@ class CarValues:
         return cls({n: p[i] for i, n in enumerate(car_parameter_names())})
 
 
-def quarter_car_dynamics(tv: TireValues, cv: CarValues, state, TD, TB, alpha) -> dict:
+def quarter_car_dynamics(
+    tv: TireValues, cv: CarValues, state, TD, TB, alpha, friction: FrictionProfile | None = None
+) -> dict:
     """Quarter car with a given brake torque ``TB`` [N m] (for optimal control).
 
     Parameters
@@ -57,27 +60,38 @@ def quarter_car_dynamics(tv: TireValues, cv: CarValues, state, TD, TB, alpha) ->
     state : sequence (x, v, Omega, xe)
     TD, TB : driving and brake torque [N m]
     alpha : slope [rad], positive uphill in +x
+    friction : FrictionProfile, optional
+        Factor on the road friction along x: the tire meets mu*friction(x).
 
     Returns
     -------
     dict with ``ode`` (vertcat of the four derivatives) and outputs ``Fx``,
     ``TB``, ``sxN``, ``Fz``, ``rOmega``.
     """
-    _, v, Omega, xe = (state[i] for i in range(4))
-    tire = _tire(tv, cv, v, Omega, xe, alpha)
+    x, v, Omega, xe = (state[i] for i in range(4))
+    tire = _tire(_on_road(tv, friction, x), cv, v, Omega, xe, alpha)
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
 
 
-def quarter_car_rhs(tv: TireValues, cv: CarValues, state, TD, TBmax, alpha) -> dict:
+def quarter_car_rhs(
+    tv: TireValues, cv: CarValues, state, TD, TBmax, alpha, friction: FrictionProfile | None = None
+) -> dict:
     """Quarter car with the enhanced dry-friction brake of capacity ``TBmax``.
 
     Same arguments and outputs as :func:`quarter_car_dynamics`, with the brake
     capacity TBmax [N m] in place of the brake torque.
     """
-    _, v, Omega, xe = (state[i] for i in range(4))
-    tire = _tire(tv, cv, v, Omega, xe, alpha)
+    x, v, Omega, xe = (state[i] for i in range(4))
+    tire = _tire(_on_road(tv, friction, x), cv, v, Omega, xe, alpha)
     TB = brake_torque(TD, TBmax, tire["Fx"], Omega, cv["r"], cv["dN"])
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
+
+
+def _on_road(tv: TireValues, friction: FrictionProfile | None, x) -> TireValues:
+    """The tire values with mu multiplied by the profile's factor at x."""
+    if friction is None:
+        return tv
+    return replace(tv, values={**tv.values, "mu": tv["mu"] * friction(x)})
 
 
 def _tire(tv, cv, v, Omega, xe, alpha):

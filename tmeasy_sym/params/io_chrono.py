@@ -5,7 +5,7 @@ tolerating trailing commas) whose ``"Parameters"`` object holds the full
 TMeasy parameterization: every characteristic value at the nominal load FzN
 and at 2*FzN.  :func:`read_chrono_json` maps those values onto
 :class:`~tmeasy_sym.params.parameters.TireParameters` and reports, rather than drops,
-every key the model does not use (friction coefficient, rolling resistance,
+every key the model does not use (rolling resistance,
 aligning torque, mass and inertia, visualization, ...).
 
 Mapping (JSON path -> field)::
@@ -20,6 +20,7 @@ Mapping (JSON path -> field)::
     Parameters/Dynamic Radius Weighting Coefficients[0]      -> rD_weight
     Design/Unloaded Radius [m]                               -> r0
     Design/Width [m]                                         -> width
+    Coefficient of Friction (optional; 1.0 where missing)    -> mu0
     Parameters/Longitudinal/Initial Slopes dFx/dsx [N]       -> dFx0, dFx0_2
     Parameters/Longitudinal/Maximum Fx Load [N]              -> FxM, FxM_2
     Parameters/Longitudinal/Sliding Fx Load [N]              -> FxS, FxS_2
@@ -205,6 +206,8 @@ def _values(doc: _Document) -> dict[str, Any]:
     }
     for path, field_name in _SCALARS:
         values[field_name] = doc.scalar(path)
+    if "Coefficient of Friction" in doc.data:  # the friction the characteristic belongs to
+        values["mu0"] = doc.scalar(("Coefficient of Friction",))
     stiffness = (_PARAMS, "Tire Stiffness", "Vertical [N/m]")
     values["cz1"], values["cz2"] = doc.pair(stiffness)
     # Chrono's weight is linear in Fz between these two values; ours is constant.

@@ -118,6 +118,11 @@ class TireParameters:
         default=2.0 / 3.0,
         metadata={**_unit("-", "lambda in rD = lambda*r0 + (1-lambda)*rS"), "sign": "fraction"},
     )
+    # Friction (section 10): the characteristic is scaled by mu/mu0
+    mu0: float = _pos("-", "friction coefficient the characteristic was measured at", default=1.0)
+    mu: float | None = _pos_opt(
+        "-", "road friction under this tire (None: mu0; fixed when the tire is made)"
+    )
     # Options
     shape: str = field(default="cubic", metadata={"meaning": "cubic | parabolic (section 2)"})
     repair: str = field(
@@ -141,6 +146,8 @@ class TireParameters:
 
     def __post_init__(self) -> None:
         _check_fields(self)
+        if self.mu is None:  # the road has the friction the data belong to
+            object.__setattr__(self, "mu", float(self.mu0))
         if self.shape not in SHAPES:
             raise ParameterError("shape", self.shape, f"must be one of {', '.join(SHAPES)}")
         if self.repair not in REPAIRS:

@@ -20,6 +20,7 @@ from ..model.combined import TireStructure
 from ..model.functions import car_vector, quarter_car_function, tire_vector
 from ..model.quarter_car import STATES
 from ..params.parameters import QuarterCarParameters, TireParameters
+from ..road.friction import FrictionProfile
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
 
@@ -80,8 +81,10 @@ def car_phase_integrator(
 
 
 @cached()
-def _car_function(structure: TireStructure) -> ca.Function:
-    return quarter_car_function(structure, "SX")
+def _car_function(
+    structure: TireStructure, friction: FrictionProfile | None = None
+) -> ca.Function:
+    return quarter_car_function(structure, "SX", friction)
 
 
 def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
@@ -169,6 +172,7 @@ def simulate(
     car: QuarterCarParameters,
     options: IntegratorOptions | None = None,
     throw: bool = True,
+    friction: FrictionProfile | None = None,
 ) -> SimulationResult:
     """Integrate the quarter car over ``scenario`` with IDAS.
 
@@ -180,12 +184,14 @@ def simulate(
     throw : bool
         Raise :class:`SimulationError` on failure (default); with ``False``
         a result with ``success=False`` and the solver's message is returned.
+    friction : FrictionProfile, optional
+        Factor on the road friction ``tire.mu`` along the distance x.
 
     Returns
     -------
     SimulationResult with the output grid, states and named outputs.
     """
-    F = _car_function(TireStructure.of(tire))
+    F = _car_function(TireStructure.of(tire), friction)
     x0 = np.array(scenario.initial_state(), dtype=float)
     run = integrate_phases(
         F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
@@ -195,7 +201,7 @@ def simulate(
     return SimulationResult(
         t=run.t,
         states={name: run.X[i] for i, name in enumerate(STATES)},
-        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U),
+        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction),
         stats={"phases": run.stats, "wall_time_s": run.wall_time_s},
         success=run.success,
         message=run.message,
@@ -208,9 +214,11 @@ def _step_stats(integrator: ca.Function) -> dict:
     return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
 
 
-def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
+def evaluate_outputs(
+    tire, car, alpha, X: np.ndarray, U: np.ndarray, friction: FrictionProfile | None = None
+) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
-    F = _mapped_outputs(TireStructure.of(tire), X.shape[1])
+    F = _mapped_outputs(TireStructure.of(tire), X.shape[1], friction)
     ode, Fx, TB, sxN, Fz, rOmega = (
         np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
     )
@@ -231,5 +239,5 @@ def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str
 
 
 @cached()
-def _mapped_outputs(structure: TireStructure, n: int) -> ca.Function:
-    return quarter_car_function(structure).map(n)
+def _mapped_outputs(structure: TireStructure, n: int, friction=None) -> ca.Function:
+    return quarter_car_function(structure, "SX", friction).map(n)
