@@ -16,7 +16,10 @@ last bit), and it never exceeds the exact value by more than
 
     0 <= r - p(r) <= SMOOTH_ABS_MAX_ERROR * eps   (about 0.1412 * eps).
 
-With ``eps = 0`` the exact, non-smooth form is used.
+With ``eps = 0`` the exact, non-smooth form is used; at the origin, where the
+norm has no derivative and the direction is undefined, it gives the norm 0
+with derivative 0 and the direction weights (1/2, 1/2) (as Chrono does), with
+no 0/0 in any branch, so values and Jacobians stay finite.
 """
 
 from __future__ import annotations
@@ -25,6 +28,11 @@ import casadi as ca
 
 #: max over 0 <= u <= 1 of u - (15/8 u^2 - 5/4 u^4 + 3/8 u^6), computed in tests.
 SMOOTH_ABS_MAX_ERROR = 0.1412
+
+
+def _nonzero(r2):
+    """``r2`` where it is > 0, else 1: a denominator that is never 0."""
+    return ca.if_else(r2 > 0, r2, 1.0)
 
 
 def _inner(r2, eps):
@@ -49,7 +57,9 @@ def smooth_norm(x, y, eps: float):
     """
     r2 = x * x + y * y
     if eps == 0:
-        return ca.sqrt(r2)
+        # |(x, y)| has no derivative at 0; the branches give it 0 there instead of
+        # the 0/0 of sqrt's, and each branch is finite everywhere.
+        return ca.if_else(r2 > 0, ca.sqrt(_nonzero(r2)), 0.0)
     # sqrt(fmax(.)) keeps the inactive branch finite, with zero derivative, at 0.
     return ca.if_else(r2 >= eps**2, ca.sqrt(ca.fmax(r2, eps**2)), _inner(r2, eps))
 
@@ -81,13 +91,20 @@ def direction_weights(x, y, eps: float, wx0: float = 0.5):
     x, y : casadi.SX | casadi.MX | float
         Components of the normalized slip.
     eps : float
-        Radius of the blending ball (> 0 for a finite result at the origin).
+        Radius of the blending ball; 0 gives the exact weights, and
+        ``(wx0, 1 - wx0)`` at the origin itself.
     wx0 : float
         ``cos^2 phi`` used at the origin.
     """
     r2 = x * x + y * y
     if eps == 0:
-        return x * x / r2, y * y / r2
+        # exact away from the origin; at it, where the direction is undefined, the
+        # 45-degree blend (wx0, 1 - wx0), without the 0/0 in either branch.
+        den = _nonzero(r2)
+        return (
+            ca.if_else(r2 > 0, x * x / den, wx0),
+            ca.if_else(r2 > 0, y * y / den, 1.0 - wx0),
+        )
     t = ca.fmin(r2 / eps**2, 1.0)
     g = eps**2 * (1.0 - t) ** 3
     den = r2 + g
