@@ -98,8 +98,10 @@ class FrictionProfile:
     def __call__(self, s: Any) -> Any:
         """The factor at distance ``s`` [m] (float, ndarray or CasADi expression)."""
         value = self.factors[0]
-        for xi, lo, hi in zip(self.x, self.factors[:-1], self.factors[1:], strict=True):
-            value = value + (hi - lo) * smooth_step((s - xi) / self.width + 0.5)
+        for xi, hi in zip(self.x, self.factors[1:], strict=True):
+            # a blend, not an increment: each level is met to the last bit
+            w = smooth_step((s - xi) / self.width + 0.5)
+            value = value * (1.0 - w) + hi * w
         return value
 
     def levels(self) -> tuple[tuple[float, float, float], ...]:
