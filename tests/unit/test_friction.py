@@ -201,3 +201,14 @@ def test_hill_on_a_wet_road_against_the_closed_forms():
         assert mask.sum() > 20
         assert np.polyfit(t[mask], v[mask], 1)[0] == pytest.approx(a, rel=1e-4)
     np.testing.assert_allclose(result.outputs["Fx [N]"][locked], -FS, rtol=1e-4)
+
+
+def test_simulate_takes_a_profile():
+    """A profile at factor 0.5 over the whole manoeuvre (its step lies at 1 km) is mu = 0.5."""
+    tire, car = paper_tire(), paper_quarter_car()
+    scenario = hill_scenario(end=8.0, release=7.0)
+    prof = FrictionProfile.steps(x=[1000.0], factors=[0.5, 1.0], width=1.0)
+    a = simulate(scenario, tire=tire, car=car, friction=prof)
+    b = simulate(scenario, tire=replace(tire, mu=0.5), car=car)
+    for key in ("x [m]", "v [m/s]", "Fx [N]"):
+        np.testing.assert_allclose(a.outputs[key], b.outputs[key], rtol=1e-9, atol=1e-9)

@@ -191,7 +191,8 @@ def simulate(
     -------
     SimulationResult with the output grid, states and named outputs.
     """
-    F = _car_function(TireStructure.of(tire), friction)
+    profile = () if friction is None else (friction,)  # no profile: phase_dae's cache key
+    F = _car_function(TireStructure.of(tire), *profile)
     x0 = np.array(scenario.initial_state(), dtype=float)
     run = integrate_phases(
         F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
@@ -218,7 +219,8 @@ def evaluate_outputs(
     tire, car, alpha, X: np.ndarray, U: np.ndarray, friction: FrictionProfile | None = None
 ) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
-    F = _mapped_outputs(TireStructure.of(tire), X.shape[1], friction)
+    profile = () if friction is None else (friction,)
+    F = _mapped_outputs(TireStructure.of(tire), X.shape[1], *profile)
     ode, Fx, TB, sxN, Fz, rOmega = (
         np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
     )
