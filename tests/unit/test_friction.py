@@ -210,5 +210,6 @@ def test_simulate_takes_a_profile():
     prof = FrictionProfile.steps(x=[1000.0], factors=[0.5, 1.0], width=1.0)
     a = simulate(scenario, tire=tire, car=car, friction=prof)
     b = simulate(scenario, tire=replace(tire, mu=0.5), car=car)
-    for key in ("x [m]", "v [m/s]", "Fx [N]"):
-        np.testing.assert_allclose(a.outputs[key], b.outputs[key], rtol=1e-9, atol=1e-9)
+    # the same model up to the factor's arithmetic: equal to IDAS's tolerances
+    for key, atol in (("x [m]", 1e-6), ("v [m/s]", 1e-6), ("Fx [N]", 1e-3)):
+        np.testing.assert_allclose(a.outputs[key], b.outputs[key], rtol=1e-6, atol=atol)
