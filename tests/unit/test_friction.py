@@ -213,3 +213,10 @@ def test_simulate_takes_a_profile():
     # the same model up to the factor's arithmetic: equal to IDAS's tolerances
     for key, atol in (("x [m]", 1e-6), ("v [m/s]", 1e-6), ("Fx [N]", 1e-3)):
         np.testing.assert_allclose(a.outputs[key], b.outputs[key], rtol=1e-6, atol=atol)
+
+
+def test_curves_show_the_road_characteristic(capsys):
+    assert main(["curves", "--set", "mu=0.3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (maxima,) = out.values()
+    assert maxima["FxM_N"] == pytest.approx(0.3 * 3200.0, rel=1e-6)  # 0.3*FxM, paper tire

@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 
 from ..model.characteristic import force
+from ..model.combined import characteristic_on_road
 from ..model.functions import steady_force_function, tire_vector
 from ..params.overrides import apply_overrides, parse_sets
 from ..params.parameters import TireParameters
@@ -102,9 +103,9 @@ def characteristic_curves(tire: TireParameters, *, loads=None, n: int = 401) -> 
     axes = ("x", "y") if tire.has_axis("y") else ("x", "x")
     pure = {}
     for Fz in loads:
-        pure[Fz] = tuple(
-            np.array(force(slip, *tire.characteristic_at(axis, Fz), shape=tire.shape)).ravel()
-            for axis in axes
+        pure[Fz] = tuple(  # on the road: FM, sM, FS, sS times mu/mu0
+            np.array(force(slip, *characteristic_on_road(tire, a, Fz), shape=tire.shape)).ravel()
+            for a in axes
         )
     F = steady_force_function(tire)
     c, s = unit_circle()

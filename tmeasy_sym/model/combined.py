@@ -149,6 +149,20 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     return dF0, FM, sM, FS, sS
 
 
+def characteristic_on_road(
+    tire: TireParameters, axis: str, Fz: float
+) -> tuple[float, float, float, float, float]:
+    """Numeric (dF0, FM, sM, FS, sS) of one axis at load ``Fz`` [N] on the road ``tire.mu``.
+
+    :meth:`TireParameters.characteristic_at` (the data, at ``mu0``) with FM,
+    sM, FS and sS multiplied by mu/mu0, as :func:`characteristic_per_load`
+    does symbolically.
+    """
+    dF0, FM, sM, FS, sS = tire.characteristic_at(axis, Fz)
+    k = tire.mu / tire.mu0
+    return dF0, k * FM, k * sM, k * FS, k * sS
+
+
 def normalizing_factors(char_x, char_y):
     """Normalizing factors hx, hy (spec section 4); hx + hy = 2.
 
