@@ -139,19 +139,22 @@ class BoundedCache:
                 return value
             try:
                 value = build()
-            finally:
+            except BaseException:
                 with self._lock:
                     self._building.pop(key, None)
-            with self._lock:
+                raise
+            with self._lock:  # insert before the key lock goes: no second build meanwhile
                 self._misses += 1
                 self._insert(key, value)
+                self._building.pop(key, None)
         return value
 
     def _lookup(self, key: Hashable, count: bool = True) -> tuple[bool, Any]:
         with self._lock:
             if key in self._data:
                 self._data.move_to_end(key)
-                self._hits += count
+                if count:
+                    self._hits += 1
                 return True, self._data[key]
         return False, None
 
