@@ -6,7 +6,9 @@ Run: ``python benchmarks/bench_cache.py [--solves 60] [--nodes 60] [--calls 16]`
    each with a tire of its own structure (shape, load dependence, lateral
    data, eps_v and eps_s vary), so every solve builds a new IPOPT solver,
    torque Function, free-rolling rootfinder and slip-controller integrator.
-   RSS (VmRSS of /proc/self/status) is printed after every 10 solves; once
+   RSS (VmRSS of /proc/self/status) is printed after every 10 solves, as it is
+   and after glibc's ``malloc_trim(0)`` (memory freed with the evicted
+   solvers but kept by the allocator does not count there); once
    the caches are full (:data:`tmeasy_sym.cache.DEFAULT_SIZE` structures) it
    must stay flat: the ratio RSS(last)/RSS(at full) is the figure.
    ``--maxsize`` sets every cache's bound first (e.g. 1000 to see the growth
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import ctypes
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -38,6 +41,12 @@ from tmeasy_sym.cache import DEFAULT_SIZE, cache_info, clear_caches
 from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
+
+
+def trim() -> None:
+    """Hand memory the allocator keeps after frees back to the system (glibc only)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
 
 
 def rss_mb() -> float:
@@ -98,11 +107,14 @@ def memory(solves: int, nodes: int) -> list[dict]:
     for k, tire in enumerate(distinct_tires(solves), start=1):
         solve_braking(problem, tire=tire, car=car, transcription=transcription)
         if k % 10 == 0 or k == full:
+            raw = rss_mb()
+            trim()
             marks[k] = rss_mb()
             took = time.perf_counter() - start
-            print(f"  after {k:3d} solves: RSS {marks[k]:8.1f} MB ({took:.0f} s)")
+            print(f"  after {k:3d} solves: RSS {raw:7.1f} MB, trimmed {marks[k]:7.1f} MB", end="")
+            print(f" ({took:.0f} s)")
     for k, value in sorted(marks.items()):
-        rows.append(row(f"RSS after {k} distinct-structure OCP solves", value, "MB"))
+        rows.append(row(f"RSS after {k} distinct-structure OCP solves, trimmed", value, "MB"))
     last = max(marks)
     if full in marks and last > full:
         ratio = marks[last] / marks[full]
@@ -115,8 +127,9 @@ def memory(solves: int, nodes: int) -> list[dict]:
                 met=ratio <= 1.10,
             )
         )
-    held = max(info.size for info in cache_info())
-    rows.append(row("largest cache size after the run (entries)", held, "-"))
+    for info in cache_info():
+        if info.size:
+            print(f"  {info.name:50s} {info.size:3d} / {info.maxsize}")
     return rows
 
 
