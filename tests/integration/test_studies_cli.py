@@ -86,7 +86,10 @@ def test_quick_study_writes_its_report(capsys, tmp_path):
         assert (tmp_path / name).is_file()
     # creep = 60 vN s*: 1 mm/min is reached at vN = 1/(60 000 s*) = 1.43e-3 m/s.
     assert summary["largest_vN_for_1mm_per_min_m_s"] == pytest.approx(1.43e-3, rel=0.01)
-    assert summary["braking_ranking"][:2] == ["m", "FxM"]
+    # road friction scales FxM, FxS (and the slips): mu's elasticity is about FxM's plus
+    # FxS's, mu0's its negative, so they rank with FxM right after m
+    ranking = summary["braking_ranking"]
+    assert ranking[0] == "m" and set(ranking[1:4]) == {"mu0", "mu", "FxM"}
     assert summary["frequency_hz_at_cx_max"] > summary["frequency_hz_at_cx_min"]
     text = (tmp_path / "report.md").read_text()
     assert "largest vN that keeps the creep under 1 mm per" in text
