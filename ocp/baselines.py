@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.model.functions import quarter_car_function
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
@@ -133,7 +134,7 @@ def locked_wheel(
     return closed_loop_run(problem, tire=tire, car=car, law="full")
 
 
-_SLIP_LAWS: dict[tuple, ca.Function] = {}
+_SLIP_LAWS = keyed_cache("ocp.baselines._SLIP_LAWS")
 
 
 def slip_control_law(tire: TireParameters) -> ca.Function:
@@ -173,7 +174,7 @@ def tire_index(tire: TireParameters, name: str) -> int:
     return tire_layout(tire).index(name)
 
 
-_LOOPS: dict[tuple, tuple[ca.Function, ca.Function]] = {}
+_LOOPS = keyed_cache("ocp.baselines._LOOPS")
 
 #: Closed-loop parameters ahead of p_tire and p_car.
 LOOP_PARAMETERS = ("s_target", "bandwidth", "TBmax", "alpha", "rate", "duration")
@@ -235,7 +236,8 @@ def closed_loop_run(
     chunks, t_end = [x[:, None]], 0.0
     while True:
         try:
-            X = np.array(integrator(x0=x, p=par)["xf"])
+            with call_lock(integrator):  # one IDAS instance: one thread at a time
+                X = np.array(integrator(x0=x, p=par)["xf"])
         except RuntimeError as err:
             raise SimulationError(f"{name}: IDAS failed: {err}") from None
         chunks.append(X)

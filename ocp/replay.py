@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.model.functions import quarter_car_function
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.sim.simulation import structure_key
@@ -79,7 +80,7 @@ class Replay:
     v: np.ndarray
 
 
-_INTEGRATORS: dict[tuple, ca.Function] = {}
+_INTEGRATORS = keyed_cache("ocp.replay._INTEGRATORS")
 
 
 def _integrator(tire, rate_limited: bool, tau: np.ndarray) -> ca.Function:
@@ -132,7 +133,9 @@ def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Rep
     x0 = np.append(start, 0.0) if rate_limited else np.asarray(start, dtype=float)
     p = _replay_layout(tire).pack(replay={"tf": tf, "alpha": problem.alpha}, tire=tire, car=car)
     try:
-        X = np.array(_integrator(tire, rate_limited, tau)(x0=x0, u=u[None, :], p=p)["xf"])
+        integrator = _integrator(tire, rate_limited, tau)
+        with call_lock(integrator):  # one IDAS instance: one thread at a time
+            X = np.array(integrator(x0=x0, u=u[None, :], p=p)["xf"])
     except RuntimeError:
         return Replay(distance_m=math.nan, error=math.inf, t=tau * tf, x=tau * 0, v=tau * 0)
     X = np.hstack([x0[:, None], X])

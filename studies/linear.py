@@ -17,11 +17,11 @@ from which follow the frequency |Im lambda|/(2*pi), the decay rate
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import cached, call_lock
 from tmeasy_sym.sim.hill import check_holdable, creep_guess, creep_rootfinder, hold_equations
 from tmeasy_sym.sim.simulation import structure_key
 
@@ -35,7 +35,7 @@ LINEAR_UNITS = {
 }
 
 
-@lru_cache(maxsize=32)
+@cached()
 def _jacobian_graph(tire, alpha, TBmax, indices):
     """(p_model, scale, guess) -> (creep state, A, dA/dq) with p = p0 + E*scale*q.
 
@@ -83,7 +83,8 @@ def linearized_hold(tire, car, *, alpha_deg: float, TBmax: float, parameters):
     P = model_vector(tire, car)
     scale = parameter_scales(P[list(indices)])
     guess = creep_guess(tire, car, math.radians(alpha_deg))
-    _, A, dA = (np.array(v) for v in graph(P, scale, guess))
+    with call_lock(graph):  # holds a rootfinder: one thread at a time
+        _, A, dA = (np.array(v) for v in graph(P, scale, guess))
     lam, dlam = _pair_derivative(A, dA.reshape(3, 3, -1, order="F"))
     dlam = dlam / scale
     modulus = abs(lam)

@@ -52,6 +52,9 @@ _FACE = {
     "quarter_car_torque_function": "tmeasy_sym.model.functions",
     "tire_vector": "tmeasy_sym.model.functions",
     "car_vector": "tmeasy_sym.model.functions",
+    "clear_caches": "tmeasy_sym.cache",
+    "cache_info": "tmeasy_sym.cache",
+    "FrictionProfile": "tmeasy_sym.road.friction",
     "TMeasyError": "tmeasy_sym.errors",
     "ParameterError": "tmeasy_sym.errors",
     "ParameterFileError": "tmeasy_sym.errors",
@@ -60,6 +63,7 @@ _FACE = {
 }
 
 __all__ = [
+    "FrictionProfile",
     "IntegratorOptions",
     "ParameterError",
     "ParameterFileError",
@@ -73,8 +77,10 @@ __all__ = [
     "TMeasyError",
     "TireParameters",
     "__version__",
+    "cache_info",
     "car_vector",
     "check_holdable",
+    "clear_caches",
     "hill_figure",
     "hill_scenario",
     "hill_summary",

@@ -47,6 +47,8 @@ def test_chrono_file_loads_and_reports_unused_keys() -> None:
     assert tire.load_dependent and tire.has_axis("y")
     assert tire.vN == 0.05  # documented default: Chrono files carry no vN
     assert tire.repair == "none" and tire.shape == "cubic"
+    assert FRICTION not in result.unused  # read as mu0
+    assert (tire.mu0, tire.mu) == (0.8, 0.8)  # the fixture's "Coefficient of Friction": 0.8
     assert not any("Longitudinal/" in u or "Lateral/" in u for u in result.unused)
     assert "Template" not in result.unused and "Name" not in result.unused
 
@@ -424,7 +426,7 @@ def paper_toml(tmp_path: Path) -> str:
 @pytest.mark.parametrize(
     ("edit", "expected"),
     [
-        (lambda t: t + "mu = 0.8\n", "[tire] mu = 0.8: unknown key"),
+        (lambda t: t + "mu_road = 0.8\n", "[tire] mu_road = 0.8: unknown key"),
         (lambda t: "comment = 'x'\n" + t, "comment = 'x': unknown top-level key"),
         (lambda t: t.replace('"tmeasy-sym tire"', '"tire"'), "format = 'tire': expected"),
         (lambda t: t.replace("version = 1", "version = 2"), "version = 2: expected 1"),
@@ -447,8 +449,8 @@ def test_toml_integers_and_rule_violations(tmp_path: Path) -> None:
     text = paper_toml(tmp_path).replace("cx = 180000.0", "cx = -1.0")
     with pytest.raises(ParameterError, match=r"cx = -1\.0: must be > 0"):
         read_toml(toml_file(tmp_path, text))
-    with pytest.raises(ParameterFileError, match=r"<dict>: \[tire\] mu = 0\.8: unknown key"):
-        tire_from_dict({**tire_to_dict(paper_tire()), "mu": 0.8})
+    with pytest.raises(ParameterFileError, match=r"<dict>: \[tire\] mu_road = 0\.8: unknown key"):
+        tire_from_dict({**tire_to_dict(paper_tire()), "mu_road": 0.8})
 
 
 # -- load_tire ---------------------------------------------------------------

@@ -17,8 +17,9 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model.characteristic import force
-from ..model.combined import TireValues, load_ratio, normalizing_factors_of
+from ..model.combined import characteristic_on_road, load_ratio, normalizing_factors_of
 from ..model.functions import steady_force_function, tire_vector
+from ..params.layout import TireValues
 from ..params.parameters import TireParameters
 from ..sim.plotting import unit_circle
 
@@ -175,7 +176,9 @@ def pure_forces(tire: TireParameters, slip, Fz: float, *, hx: float = 1.0, hy: f
     slip = np.asarray(slip, dtype=float)
     axes = ("x", "y") if tire.has_axis("y") else ("x", "x")
     return tuple(
-        np.array(force(h * slip, *tire.characteristic_at(axis, Fz), shape=tire.shape)).ravel()
+        np.array(
+            force(h * slip, *characteristic_on_road(tire, axis, Fz), shape=tire.shape)
+        ).ravel()
         for axis, h in zip(axes, (hx, hy), strict=True)
     )
 
