@@ -60,6 +60,7 @@ def test_default_size_and_registry():
     assert (info.size, info.maxsize) == (DEFAULT_SIZE, DEFAULT_SIZE)
     # every former module-level cache of the library is registered
     import ocp.baselines
+    import ocp.replay
     import ocp.solve  # noqa: F401
     import tmeasy_sym.road.contact
     import tmeasy_sym.sim.simulation  # noqa: F401
@@ -69,7 +70,10 @@ def test_default_size_and_registry():
         "tmeasy_sym.sim.simulation.car_phase_integrator",
         "tmeasy_sym.road.contact.contact_function",
         "ocp.solve._SOLVERS",
-        "ocp.baselines._SLIP_CACHE",
+        "ocp.baselines._SLIP_LAWS",
+        "ocp.baselines._LOOPS",
+        "ocp.replay._INTEGRATORS",
+        "ocp.problem._ROLLING",
     } <= registered
 
 
