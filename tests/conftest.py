@@ -98,3 +98,9 @@ def jacobian_function(F: ca.Function, inputs: list[str], wrt: list[str]) -> ca.F
 
 
 __all__ = ["central_difference_jacobian", "hmmwv_like_tire", "jacobian_function", "replace"]
+
+
+@pytest.fixture
+def aniso_tire() -> TireParameters:
+    """Anisotropic (hx != 1, sxM != syM) and load-dependent: Chrono's HMMWV values."""
+    return hmmwv_like_tire()
