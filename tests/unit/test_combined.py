@@ -8,29 +8,25 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.model.characteristic import force
+from tests import reference as ref
 from tmeasy_sym.model.combined import TireValues, normalizing_factors_of, steady_state_forces
 from tmeasy_sym.model.functions import steady_force_function, tire_vector
-
-
-def pure(tire, axis, slip, Fz):
-    """Pure characteristic of one axis at load Fz, evaluated independently."""
-    return float(force(slip, *tire.characteristic_at(axis, Fz), shape=tire.shape))
+from tmeasy_sym.model.smooth import SMOOTH_ABS_MAX_ERROR
 
 
 @pytest.mark.parametrize("which", ["paper", "hmmwv"])
 def test_pure_longitudinal_slip_reduces_to_the_pure_characteristic(which, tire, hmmwv, shape):
+    """Fx(sxN, 0) = F_pure(hx*sxN), hx and F_pure from tests/reference.py."""
     tire = replace(tire if which == "paper" else hmmwv, shape=shape)
     F = steady_force_function(tire)
     p = tire_vector(tire)
     for Fz in (0.5 * tire.FzN, tire.FzN, 1.7 * tire.FzN):
-        hx, _ = (float(h) for h in normalizing_factors_of(TireValues.numeric(tire), Fz / tire.FzN))
-        if not tire.load_dependent:
-            hx = 1.0
+        hx, _ = ref.hx_hy(tire, Fz)
+        char = ref.pure_characteristic(tire, "x", Fz)
         for sxN in (-2.0, -0.3, -0.05, 1e-3, 0.02, 0.11, 0.5, 3.0):
             Fx, Fy = (float(v) for v in F(sxN, 0.0, Fz, p))
             # s = |sxN| in the combined model; the pure characteristic's slip is hx*sxN
-            expected = pure(tire, "x", hx * sxN, Fz)
+            expected = np.sign(sxN) * ref.characteristic(abs(hx * sxN), *char, shape=shape)
             assert Fx == pytest.approx(expected, rel=1e-12, abs=1e-12)
             assert Fy == 0.0
 
@@ -38,10 +34,12 @@ def test_pure_longitudinal_slip_reduces_to_the_pure_characteristic(which, tire, 
 def test_pure_lateral_slip_reduces_to_the_pure_characteristic(hmmwv, shape):
     tire = replace(hmmwv, shape=shape)
     F = steady_force_function(tire)
-    _, hy = (float(h) for h in normalizing_factors_of(TireValues.numeric(tire), 1.0))
+    _, hy = ref.hx_hy(tire, tire.FzN)
+    char = ref.pure_characteristic(tire, "y", tire.FzN)
     for syN in (-1.0, -0.2, 0.01, 0.3, 2.0):
         Fx, Fy = (float(v) for v in F(0.0, syN, tire.FzN, tire_vector(tire)))
-        assert Fy == pytest.approx(pure(tire, "y", hy * syN, tire.FzN), rel=1e-12)
+        expected = np.sign(syN) * ref.characteristic(abs(hy * syN), *char, shape=shape)
+        assert Fy == pytest.approx(expected, rel=1e-12)
         assert Fx == 0.0
 
 
@@ -50,8 +48,8 @@ def test_normalizing_factors_add_up_to_two(hmmwv):
     for q in (0.25, 1.0, 2.0):
         hx, hy = (float(h) for h in normalizing_factors_of(tv, q))
         assert hx + hy == pytest.approx(2.0, abs=1e-15)
-        dFx0, FxM, sxM, _, _ = hmmwv.characteristic_at("x", q * hmmwv.FzN)
-        dFy0, FyM, syM, _, _ = hmmwv.characteristic_at("y", q * hmmwv.FzN)
+        dFx0, FxM, sxM, _, _ = ref.pure_characteristic(hmmwv, "x", q * hmmwv.FzN)
+        dFy0, FyM, syM, _, _ = ref.pure_characteristic(hmmwv, "y", q * hmmwv.FzN)
         rx, ry = FxM / dFx0, FyM / dFy0
         assert hx == pytest.approx(sxM / (sxM + syM) + rx / (rx + ry), rel=1e-14)
 
@@ -61,8 +59,9 @@ def test_combined_slip_matches_hand_computation(hmmwv):
     tire = hmmwv
     sxN, syN = 0.2 * np.cos(np.pi / 6), 0.2 * np.sin(np.pi / 6)
     Fx, Fy = (float(v) for v in steady_force_function(tire)(sxN, syN, tire.FzN, tire_vector(tire)))
-    dFx0, FxM, sxM, _FxS, _sxS = tire.characteristic_at("x", tire.FzN)
-    dFy0, FyM, syM, _FyS, _syS = tire.characteristic_at("y", tire.FzN)
+    # at FzN the values are those of the set (q = 1 in the load law)
+    dFx0, FxM, sxM = tire.dFx0, tire.FxM, tire.sxM
+    dFy0, FyM, syM = tire.dFy0, tire.FyM, tire.syM
     rx, ry = FxM / dFx0, FyM / dFy0
     hx = sxM / (sxM + syM) + rx / (rx + ry)
     hy = 2.0 - hx
@@ -79,7 +78,9 @@ def test_combined_slip_matches_hand_computation(hmmwv):
 
 def test_regularization_effect_on_forces_is_bounded(hmmwv):
     """Within the smoothing ball |s| < eps_s the force differs from the exact
-    model by less than dF0*0.1412*eps_s*|slip| ... bounded by 1e-3 of dF0*eps_s."""
+    model by at most SMOOTH_ABS_MAX_ERROR*eps_s*dF0 (smooth.py: 0 <= r - p(r)
+    <= 0.1412*eps), dF0 the smallest initial slope over the directions
+    (1.07 N for this tire; measured worst 0.031 N)."""
     eps = hmmwv.eps_s
     smooth = steady_force_function(hmmwv)
     exact = steady_force_function(replace(hmmwv, eps_s=0.0))
@@ -95,9 +96,9 @@ def test_regularization_effect_on_forces_is_bounded(hmmwv):
         if r >= eps:
             np.testing.assert_array_equal(a, b)
         worst = max(worst, float(np.max(np.abs(a - b))))
-    dF0_max = max(hmmwv.characteristic_at(ax, hmmwv.FzN)[0] for ax in "xy") * 2
-    assert worst <= dF0_max * eps  # the force itself is below dF0*eps in the ball
-    assert worst > 0.0
+    hx, hy = ref.hx_hy(hmmwv, hmmwv.FzN)
+    bound = SMOOTH_ABS_MAX_ERROR * eps * min(hmmwv.dFx0 * hx, hmmwv.dFy0 * hy)
+    assert 0.0 < worst <= bound
 
 
 def test_steady_forces_are_finite_and_zero_at_zero_slip(hmmwv):

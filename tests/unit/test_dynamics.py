@@ -6,9 +6,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from tests import reference as ref
 from tmeasy_sym.model.combined import TireValues
 from tmeasy_sym.model.dynamics import standstill_time_constants, tire_state_derivatives
-from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
+from tmeasy_sym.model.functions import tire_function, tire_vector
 
 
 def deflection_integrator(tire, vx, vy, Omega, Fz, rD, t_end):
@@ -28,9 +29,9 @@ def test_constant_slip_settles_to_the_steady_state_force(hmmwv, vx, vy, Omega):
     tire, rD, Fz = hmmwv, 0.45, 1.3 * hmmwv.FzN
     F = tire_function(tire)
     p = tire_vector(tire)
-    out = F(vx=vx, vy=vy, Omega=Omega, Fz=Fz, xe=0.0, ye=0.0, rD=rD, p=p)
-    sxN, syN = float(out["sxN"]), float(out["syN"])
-    Fx_ss, Fy_ss = (float(v) for v in steady_force_function(tire)(sxN, syN, Fz, p))
+    # slips and steady-state forces from the independent reference (eqs. 4-6, 19)
+    rates = ref.tire_rates(tire, vx, vy, Omega, Fz, 0.0, 0.0, rD)
+    Fx_ss, Fy_ss = ref.steady_forces(tire, rates.sxN, rates.syN, Fz)
     e = np.array(deflection_integrator(tire, vx, vy, Omega, Fz, rD, 5.0)(x0=[0.0, 0.0])["xf"])
     settled = F(vx=vx, vy=vy, Omega=Omega, Fz=Fz, xe=e[0], ye=e[1], rD=rD, p=p)
     scale = max(abs(Fx_ss), abs(Fy_ss))
@@ -44,12 +45,8 @@ def test_standstill_deflection_decays_with_the_time_constant(which, tire, hmmwv)
     tv = TireValues.numeric(tire)
     # at s = 0 the direction weights are 1/2, 1/2: dF0 of the combined characteristic
     if tire.has_axis("y"):
-        dx0, _, _, _, _ = tire.characteristic_at("x", tire.FzN)
-        dy0, _, _, _, _ = tire.characteristic_at("y", tire.FzN)
-        from tmeasy_sym.model.combined import normalizing_factors_of
-
-        hx, hy = (float(h) for h in normalizing_factors_of(tv, 1.0))
-        dF0 = np.sqrt(0.5 * (dx0 * hx) ** 2 + 0.5 * (dy0 * hy) ** 2)
+        hx, hy = ref.hx_hy(tire, tire.FzN)
+        dF0 = np.sqrt(0.5 * (tire.dFx0 * hx) ** 2 + 0.5 * (tire.dFy0 * hy) ** 2)
     else:
         dF0 = tire.dFx0
     Tx, Ty = (float(T) for T in standstill_time_constants(tv, dF0))

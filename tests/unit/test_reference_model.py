@@ -9,8 +9,6 @@ run on the paper's isotropic tire and on an anisotropic, load-dependent one
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -99,50 +97,7 @@ def test_hmmwv_normalizing_factor_hand_value(aniso_tire):
     assert hx + hy == pytest.approx(2.0, rel=1e-15)
 
 
-@pytest.mark.parametrize("either", TIRES, indirect=True)
-@pytest.mark.parametrize("shape", ["cubic", "parabolic"])
-def test_pure_slip_reduces_to_the_pure_characteristic(either, shape):
-    """Pure sxN: Fx = F_pure(hx*sxN) with hx and F_pure from the reference."""
-    tire = replace(either, shape=shape)
-    F = steady_force_function(tire)
-    p = tire_vector(tire)
-    for Fz in (0.5 * tire.FzN, tire.FzN, 1.7 * tire.FzN):
-        hx, hy = ref.hx_hy(tire, Fz)
-        char_x = ref.pure_characteristic(tire, "x", Fz)
-        char_y = ref.pure_characteristic(tire, "y", Fz)
-        for slip in (-2.0, -0.3, -0.05, 1e-3, 0.02, 0.11, 0.5, 3.0):
-            Fx, Fy = (float(v) for v in F(slip, 0.0, Fz, p))
-            sign = np.sign(slip)
-            expected = sign * ref.characteristic(abs(hx * slip), *char_x, shape=shape)
-            assert Fx == pytest.approx(expected, rel=1e-12)
-            assert Fy == 0.0
-            Fx, Fy = (float(v) for v in F(0.0, slip, Fz, p))
-            expected = sign * ref.characteristic(abs(hy * slip), *char_y, shape=shape)
-            assert Fy == pytest.approx(expected, rel=1e-12)
-            assert Fx == 0.0
-
-
-def test_regularization_bound_of_the_docstring(aniso_tire):
-    """Inside the ball s < eps_s the force differs from the exact model by
-    less than SMOOTH_ABS_MAX_ERROR*eps_s*dF0 (smooth.py: 0 <= r - p(r) <=
-    0.1412*eps), dF0 the smallest initial slope over the directions."""
-    tire = aniso_tire
-    eps = tire.eps_s
-    smooth = steady_force_function(tire)
-    p = tire_vector(tire)
-    hx, hy = ref.hx_hy(tire, tire.FzN)
-    dF0 = min(tire.dFx0 * hx, tire.dFy0 * hy)
-    bound = SMOOTH_ABS_MAX_ERROR * eps * dF0  # about 1.07 N for this tire
-    rng = np.random.default_rng(7)
-    worst = 0.0
-    for r, phi in zip(
-        rng.uniform(1e-3, 1, 200) * eps, rng.uniform(0, 2 * np.pi, 200), strict=True
-    ):
-        sx, sy = r * np.cos(phi), r * np.sin(phi)
-        got = np.array([float(v) for v in smooth(sx, sy, tire.FzN, p)])
-        exact = np.array(ref.steady_forces(tire, sx, sy, tire.FzN))
-        worst = max(worst, float(np.max(np.abs(got - exact))))
-    assert 0.0 < worst <= bound
+# Pure slip and the regularization bound: tests/unit/test_combined.py (on the reference).
 
 
 # --- section 5: first-order dynamics ---------------------------------------------------
