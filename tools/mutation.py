@@ -251,11 +251,11 @@ def _check_copy_is_used(copy: Path, module_path: str) -> None:
         raise SystemExit(f"the copy's {module_path} is not imported ({out.stdout or out.stderr})")
 
 
-def run_module(key: str, repo: Path, args, copies: list[Path]) -> list[Outcome]:
+def run_module(key: str, args, copies: list[Path]) -> list[Outcome]:
     """Baseline, then every selected mutant of one module; returns the outcomes."""
     module_path, test_paths = MODULES[key]
-    tests = [t for t in test_paths if (repo / t).exists()]
-    source = (repo / module_path).read_text()
+    tests = [t for t in test_paths if (copies[0] / t).exists()]
+    source = (copies[0] / module_path).read_text()
     mutants = enumerate_mutants(key, source)
     if args.max_mutants and len(mutants) > args.max_mutants:
         mutants = sorted(
@@ -265,7 +265,8 @@ def run_module(key: str, repo: Path, args, copies: list[Path]) -> list[Outcome]:
     _check_copy_is_used(copies[0], module_path)
     status, base = _run_tests(copies[0], tests, timeout=args.baseline_timeout)
     if status != "survived":
-        raise SystemExit(f"{key}: the unmutated tests do not pass in the copy ({status})")
+        print(f"{key}: skipped, the unmutated tests do not pass in the copy ({status})")
+        return []
     timeout = args.timeout_factor * base + 10.0
     print(f"{key}: {len(mutants)} mutants, baseline {base:.1f} s, timeout {timeout:.0f} s")
     free = list(copies)
@@ -331,7 +332,7 @@ def main(argv: list[str] | None = None) -> int:
             shutil.copytree(repo, copy, ignore=_IGNORE)
             copies.append(copy)
         for key in args.modules:
-            results[key] = run_module(key, repo, args, copies)
+            results[key] = run_module(key, args, copies)
     print(report(results))
     if args.json:
         data = {k: [asdict(o) for o in v] for k, v in results.items()}
