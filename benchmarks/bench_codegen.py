@@ -7,7 +7,8 @@ out), the same through the compiled library (``casadi.external``, same
 ``map``) and a pure C loop (``bench.c``, -O2, 10^6 calls).  Then the
 real-time factor (simulated s / wall s) of the 100 s hill maneuver at 1 kHz:
 the compiled driver against the same fixed-step scheme in the VM, with IDAS
-(variable step, not real-time capable) for context.  The ratio is the
+(variable step, not real-time capable) for context; the VM and IDAS are warmed
+up once (their build is not timed) and, like the driver, timed best of k.  The ratio is the
 speed-up over the baseline.  Everything runs in this process's machine.
 
 Run: ``python benchmarks/bench_codegen.py`` (``--quick`` for shorter loops).
@@ -98,14 +99,24 @@ def evaluation_rows(built, tire, car, alpha, quick: bool) -> list[dict]:
 
 
 def real_time_rows(built, tire, car, quick: bool) -> list[dict]:
-    """Real-time factor of the hill maneuver at 1 kHz."""
+    """Real-time factor of the hill maneuver at 1 kHz.
+
+    Every side is timed by the same protocol: one warm-up call (which builds
+    the VM's Functions and the IDAS integrators), then the best of k runs.
+    """
     scenario = hill_scenario()
-    vm = simulate_fixed_step(scenario, tire=tire, car=car)
-    base = scenario.duration / vm.stats["wall_time_s"]
-    summary = run_driver(built["driver"], repeats=1 if quick else 5)
+    k = 1 if quick else 5
+
+    def best(run_once):
+        run_once()  # warm-up: builds and caches
+        return min(run_once() for _ in range(k))
+
+    vm = best(lambda: simulate_fixed_step(scenario, tire=tire, car=car).stats["wall_time_s"])
+    base = scenario.duration / vm
+    summary = run_driver(built["driver"], repeats=k)
     value = summary["real_time_factor"]
-    idas = simulate(scenario, tire=tire, car=car)
-    idas_rtf = scenario.duration / idas.stats["wall_time_s"]
+    idas = best(lambda: simulate(scenario, tire=tire, car=car).stats["wall_time_s"])
+    idas_rtf = scenario.duration / idas
     target, met = f"> {TARGET_REAL_TIME:g}", value > TARGET_REAL_TIME
     return [
         row("hill 1 kHz: C driver, real-time factor", value, "-", base, value / base, target, met),
