@@ -9,6 +9,8 @@ run on the paper's isotropic tire and on an anisotropic, load-dependent one
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -95,6 +97,14 @@ def test_hmmwv_normalizing_factor_hand_value(aniso_tire):
     hx, hy = ref.hx_hy(aniso_tire, aniso_tire.FzN)
     assert hx == pytest.approx(0.5143271, rel=1e-6)
     assert hx + hy == pytest.approx(2.0, rel=1e-15)
+
+
+def test_chrono_repair_raises_dF0_to_two_FM_over_sM(tire):
+    """repair="chrono": dF0 = max(dF0, 2*FM/sM); the paper tire with dFx0 = 50 kN
+    gets 2*3200/0.1 = 64 kN, so F(0.02) = 64000*0.02/(1 + 0.2*(0.2 + 2 - 2)) = 1230.769 N."""
+    weak = replace(tire, dFx0=50_000.0, repair="chrono")
+    Fx, _ = (float(v) for v in steady_force_function(weak)(0.02, 0.0, weak.FzN, tire_vector(weak)))
+    assert Fx == pytest.approx(64_000.0 * 0.02 / 1.04, rel=1e-12)
 
 
 # Pure slip and the regularization bound: tests/unit/test_combined.py (on the reference).
