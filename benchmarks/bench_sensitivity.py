@@ -2,15 +2,18 @@
 
 Both sides must reach the same accuracy: every derivative of the stop time,
 stop position, oscillation frequency and creep velocity in vN and cx within
-1e-4 relative of a reference (forward sensitivities at reltol 1e-12).  The
+1e-4 relative of a reference that is not the method under test: central
+differences at reltol 1e-13, Richardson-extrapolated from the steps 2h and
+h/2 (error O(h^4); the timed differences use h itself).  The
 cheapest settings that do so were measured: forward sensitivities already at
 reltol 1e-8; central differences need reltol 1e-12 and relative steps of
 2e-3 for vN and 5e-4 for cx (the step error O(h^2), large for the creep's
 weak dependence on cx, against the integration noise over h, large for the
 stop position's weak dependence on vN: no single step serves both).  The
-benchmark times both in this process, checks the accuracy, and adds the
-all-parameter case (one forward run against 2 x 20 re-simulations), the
-batched sweep (``map(n, "thread", 2)`` against one point at a time) and, when
+benchmark times both in this process by the same protocol (best of k runs),
+checks the accuracy, and adds the all-parameter case (one forward run
+against the 2 x 20 re-simulations, measured), the batched sweep
+(``map(n, "thread", 2)`` against one point at a time) and, when
 the ocp package solves, the post-optimal braking sensitivity (one solve and
 lam_p) against central differences of warm-started re-solves (one solve and
 2 re-solves per parameter), both with the same base solve.
@@ -27,9 +30,9 @@ import time
 from table import print_table, row
 
 from studies.batch import hill_batch
-from studies.finite_differences import central_differences, hill_values
+from studies.finite_differences import central_differences, hill_values, with_value
 from studies.hill_sensitivity import hill_sensitivities
-from studies.options import SensitivityOptions, model_names
+from studies.options import SensitivityOptions, model_names, model_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 OUTPUTS = ("stop_time_s", "stop_position_m", "oscillation_frequency_hz", "creep_velocity_mm_s")
@@ -61,25 +64,35 @@ def _row(name, value, unit, baseline, target, met):
     return row(name, value, unit, baseline, target=target, met=met)
 
 
-def _differences(tire, car) -> dict:
+def _differences(tire, car, scale: float = 1.0, options=FD) -> dict:
+    """Central differences in vN and cx at FD_STEPS times ``scale``."""
     out: dict = {}
     for name, step in FD_STEPS.items():
         fd = central_differences(
-            lambda t, c: hill_values(t, c, options=FD), tire, car, (name,), step=step
+            lambda t, c: hill_values(t, c, options=options), tire, car, (name,), step=scale * step
         )
         for key, value in fd.items():
             out.setdefault(key, {}).update(value)
     return out
 
 
+class _Reference:
+    """Richardson extrapolation of central differences at 2h and h/2: the
+    error terms h^2 cancel, (16*D(h/2) - D(2h))/15 = D + O(h^4)."""
+
+    def __init__(self, tire, car):
+        fine = SensitivityOptions(reltol=1e-13, abstol=1e-15)
+        coarse, small = _differences(tire, car, 2.0, fine), _differences(tire, car, 0.5, fine)
+        self.values = {
+            k: {n: (16.0 * small[k][n] - coarse[k][n]) / 15.0 for n in NAMES} for k in OUTPUTS
+        }
+
+    def derivative(self, key: str, name: str) -> float:
+        return self.values[key][name]
+
+
 def _hill_rows(tire, car, repeats: int) -> list[dict]:
-    reference = hill_sensitivities(
-        tire=tire,
-        car=car,
-        parameters=NAMES,
-        linearized=False,
-        options=SensitivityOptions(reltol=1e-12, abstol=1e-14),
-    )
+    reference = _Reference(tire, car)
     hill_sensitivities(tire=tire, car=car, parameters=NAMES, linearized=False, options=SENS)
     t_sens, sens = _best(
         lambda: hill_sensitivities(
@@ -127,8 +140,18 @@ def _all_parameter_rows(tire, car, repeats: int) -> list[dict]:
         ),
         repeats,
     )
-    t_one, _ = _best(lambda: hill_values(tire, car, options=FD), repeats)
-    t_fd = 2 * len(names) * t_one
+    values = dict(zip(names, model_vector(tire, car), strict=True))
+    central = tuple(n for n in names if values[n] != 0.0)
+    # a value at 0 (dz, vertical damping, has a bound there) gets a one-sided difference
+
+    def differences():
+        evaluate = lambda t, c: hill_values(t, c, options=FD)  # noqa: E731
+        central_differences(evaluate, tire, car, central, step=1e-3)
+        for n in set(names) - set(central):
+            evaluate(*with_value(tire, car, n, 1e-3))
+        hill_values(tire, car, options=FD)  # the base point of the one-sided differences
+
+    t_fd, _ = _best(differences, repeats)
     return [
         _row(
             f"hill d/d(all {len(names)}): forward sens",
@@ -144,13 +167,13 @@ def _all_parameter_rows(tire, car, repeats: int) -> list[dict]:
 def _batch_rows(tire, car) -> list[dict]:
     points = [(dataclasses.replace(tire, vN=v), car) for v in (0.002, 0.01, 0.05, 0.2)]
     hill_batch(points[:2], parameters=("vN",), chunk=2, progress=False)
-    start = time.perf_counter()
-    hill_batch(points, parameters=("vN",), chunk=4, progress=False)
-    t_map = time.perf_counter() - start
-    start = time.perf_counter()
-    hill_batch(points, parameters=("vN",), chunk=1, progress=False)
-    t_loop = time.perf_counter() - start
-    return [_row("sweep of 4 points: map(4, 'thread', 2)", t_map, "s", t_loop, "report", True)]
+    t_map, _ = _best(lambda: hill_batch(points, parameters=("vN",), chunk=4, progress=False), 2)
+    t_loop, _ = _best(lambda: hill_batch(points, parameters=("vN",), chunk=1, progress=False), 2)
+    return [
+        _row(
+            "sweep of 4 points: map(4, 'thread', 2)", t_map, "s", t_loop, "< loop", t_map < t_loop
+        )
+    ]
 
 
 def _braking_rows(tire, car) -> list[dict]:
