@@ -115,6 +115,7 @@ class Mutant:
     index: int
     kind: str
     line: int
+    column: int
     description: str
 
 
@@ -175,9 +176,15 @@ def enumerate_mutants(module: str, source: str) -> list[Mutant]:
     mutants = []
     for index, node in enumerate(ast.walk(tree)):
         for kind, description in _variants(node, skip):
-            line = getattr(node, "lineno", 0)
             mutants.append(
-                Mutant(module=module, index=index, kind=kind, line=line, description=description)
+                Mutant(
+                    module=module,
+                    index=index,
+                    kind=kind,
+                    line=getattr(node, "lineno", 0),
+                    column=getattr(node, "col_offset", 0) + 1,
+                    description=description,
+                )
             )
     return mutants
 
@@ -280,7 +287,8 @@ def run_module(key: str, args, copies: list[Path]) -> list[Outcome]:
             (copy / module_path).write_text(source)
             free.append(copy)
         outcome = Outcome(mutant=mutant, status=status, seconds=seconds)
-        print(f"  {status:8s} {module_path}:{mutant.line} {mutant.description}", flush=True)
+        where = f"{module_path}:{mutant.line}:{mutant.column}"
+        print(f"  {status:8s} {where} {mutant.description}", flush=True)
         return outcome
 
     with ThreadPoolExecutor(max_workers=len(copies)) as pool:
@@ -308,7 +316,7 @@ def report(results: dict[str, list[Outcome]]) -> str:
     lines.append("Survivors:" if survivors else "No survivors.")
     for o in survivors:
         path = MODULES[o.mutant.module][0]
-        lines.append(f"  {path}:{o.mutant.line}  {o.mutant.description}")
+        lines.append(f"  {path}:{o.mutant.line}:{o.mutant.column}  {o.mutant.description}")
     return "\n".join(lines)
 
 
