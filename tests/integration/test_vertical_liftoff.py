@@ -33,12 +33,51 @@ def test_wheel_leaves_the_road_and_lands(flight):
     result, air = flight
     assert air["finite"]
     assert air["flights"] == 1
-    assert 0.02 < air["airborne_s"] < 0.04  # 29.5 ms at 15 m/s over 5 cm x 0.5 m
+    assert air["airborne_s"] > 0.0  # its length: test_free_flight_lands_where_the_ballistics_say
     assert air["liftoff_s"] > 0.2  # the bump's crest passes at 0.2 s
     # Landing: the load overshoots the static load, below the impact on the bump.
     assert 1.2 * STATIC < air["peak_Fz_landing_N"] < air["peak_Fz_N"]
     # Settled at the end: the static load again.
     assert result.outputs["Fz [N]"][-1] == pytest.approx(STATIC, rel=0.05)
+
+
+def test_free_flight_lands_where_the_ballistics_say(flight):
+    """The flight replayed from the first output without contact (dz = 0) by
+    the two-mass free flight written here (vertical_car docstring, alpha = 0,
+    no tire force): mC*zC'' = cS*(zW - zC) + dS*(vzW - vzC),
+    mW*zW'' = -cS*(zW - zC) - dS*(vzW - vzC) - (mC + mW)*g, until the wheel
+    centre is r0 above the flat road behind the bump (which ends at
+    x = 3.25 m); v is constant in the air (no tire force).  Its landing
+    falls within the output step (0.5 ms) before the first output in contact.
+    The wheel counts as airborne (Fz = 0) from a little before the lift-off
+    (unloading, the damper would pull), never after the landing."""
+    from scipy.integrate import solve_ivp
+
+    result, air = flight
+    t, out = result.t, result.outputs
+    off = np.flatnonzero(out["dz [m]"] == 0.0)
+    i, j = off[0], off[-1] + 1  # first sample in the air, first one in contact again
+    mC, mW, cS, dS, g = CAR.chassis_mass, CAR.wheel_mass, CAR.spring_stiffness, CAR.damper, CAR.g
+    r0 = vertical_tire().r0
+
+    def flight_ode(_, y):
+        zC, vzC, zW, vzW = y
+        Fs = cS * (zW - zC) + dS * (vzW - vzC)
+        return [vzC, Fs / mC, vzW, (-Fs - (mC + mW) * g) / mW]
+
+    def touchdown(_, y):
+        return y[2] - r0
+
+    touchdown.terminal, touchdown.direction = True, -1
+    y0 = [out[k][i] for k in ("zC [m]", "vzC [m/s]", "zW [m]", "vzW [m/s]")]
+    sol = solve_ivp(flight_ode, (t[i], t[i] + 0.2), y0, events=touchdown, rtol=1e-10, atol=1e-12)
+    landing = float(sol.t_events[0][0])
+    assert out["x [m]"][i] + out["v [m/s]"][i] * (landing - t[i]) > 3.25 + 0.1  # on the flat
+    assert t[j - 1] - 1e-9 <= landing <= t[j] + 1e-9
+    assert air["landing_s"] == pytest.approx(t[j], abs=1e-9)
+    unloaded_before = (t >= air["liftoff_s"]) & (t < t[i])
+    assert air["liftoff_s"] <= t[i] and np.all(out["d(dz)/dt [m/s]"][unloaded_before] < 0)
+    assert air["airborne_s"] == pytest.approx(air["landing_s"] - air["liftoff_s"], abs=1e-9)
 
 
 def test_in_the_air_the_wheel_flies_free(flight):
