@@ -82,6 +82,7 @@ def test_quarter_car_matches_the_reference(which, alpha, tire, aniso_tire, car):
             assert float(out[2]) == pytest.approx(TB, rel=1e-10, abs=1e-9)
             assert float(out[1]) == pytest.approx(rates.Fx, rel=1e-11, abs=1e-9)
             assert float(out[4]) == pytest.approx(Fz, rel=1e-14)
+            assert float(out[5]) == pytest.approx(car.r * state[2], rel=1e-14)  # rOmega
             # size of the terms of each derivative, for the rounding of sums
             scale = np.array(
                 [
