@@ -38,7 +38,8 @@ def test_hill_json_plot_and_csv(capsys, tmp_path):
     plot, table = tmp_path / "hill.png", tmp_path / "hill.csv"
     summary = run_json(capsys, "hill", "--plot", str(plot), "--csv", str(table))
     assert HILL_KEYS <= set(summary)
-    assert 0.45 <= summary["creep_velocity_mm_s"] <= 0.7
+    # the creep balance of the paper tire (tests/integration/test_hill.py): 0.58105 mm/s
+    assert summary["creep_velocity_mm_s"] == pytest.approx(0.58105, rel=1e-3)
     assert plot.stat().st_size > 50_000
     with table.open() as handle:
         rows = list(csv.reader(handle))
