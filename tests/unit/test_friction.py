@@ -218,5 +218,5 @@ def test_simulate_takes_a_profile():
 def test_curves_show_the_road_characteristic(capsys):
     assert main(["curves", "--set", "mu=0.3", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    (maxima,) = out.values()
+    (maxima,) = (v for k, v in out.items() if k.startswith("Fz_"))  # one load: no load law
     assert maxima["FxM_N"] == pytest.approx(0.3 * 3200.0, rel=1e-6)  # 0.3*FxM, paper tire
