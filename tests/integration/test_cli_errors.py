@@ -79,8 +79,11 @@ def bad_tires(tmp_path: Path) -> list[tuple[str, str]]:
     binary.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe")
     folder = tmp_path / "folder.toml"
     folder.mkdir()
+    nul = tmp_path / "nul.json"
+    nul.write_bytes(b"\x00\x01 not JSON")  # valid UTF-8, not JSON: escaped in the message
     return [
         (str(tmp_path / "missing.json"), "tire file not found"),
+        (str(nul), 'not a valid JSON file: <string>:1 Unexpected "\\x00"'),
         (str(tmp_path / "missing.toml"), "tire file not found"),
         (str(binary), "not a text tire file"),
         (str(folder), "is a folder, not a tire file"),

@@ -272,10 +272,12 @@ def read_chrono_json(
         override is not a field of ``TireParameters``.
     """
     file = str(path)
+    text = read_text_file(path, "tire file")  # a missing or binary file says so itself
     try:
-        data = json5.loads(read_text_file(path, "tire file"))
+        data = json5.loads(text)
     except ValueError as err:
-        raise ParameterFileError(f"{file}: not a valid JSON file: {err}") from err
+        printable = str(err).encode("unicode_escape").decode("ascii")
+        raise ParameterFileError(f"{file}: not a valid JSON file: {printable}") from err
     doc = _Document(data, file)
     values = _values(doc)
     fields = set(TireParameters.field_names())
