@@ -98,7 +98,7 @@ def check_derivatives(
         P = parameter_vector(problem, tire, car)
         sc = numeric_scales(bs, P)
         w0 = initial_guess(problem, tire, car, bs.layout, bs.grading, sc, transcription.guess)
-        bounds = _opened(bs, bs.bounds(sc, problem, w0[0] * sc["time"]), w0)
+        bounds = _opened(bs, bs.bounds(sc, problem, bs.slip_free(problem, w0, sc)), w0)
         bs.solver(x0=w0, p=P, **bounds)
         return parse_derivative_checker(Path(path).read_text())
 
@@ -106,8 +106,9 @@ def check_derivatives(
 def _opened(bs, bounds: dict, w0) -> dict:
     """Move the terminal v and sigma (scaled) off zero, in w0, and free their bounds."""
     layout = bs.layout
-    end = 3 + layout.states * layout.degree * layout.nodes - layout.states
+    last = layout.degree * layout.nodes - 1
+    v_end, sigma_end = layout.state_index(1, last), layout.state_index(2, last)
     lbx, ubx = bounds["lbx"].copy(), bounds["ubx"].copy()
-    for i, value, low, high in ((end + 1, 0.01, 0.0, 2.0), (end + 2, -0.5, -0.99, 0.99)):
+    for i, value, low, high in ((v_end, 0.01, 0.0, 2.0), (sigma_end, -0.5, -0.99, 0.99)):
         w0[i], lbx[i], ubx[i] = value, low, high
     return {**bounds, "lbx": lbx, "ubx": ubx}

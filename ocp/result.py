@@ -7,6 +7,52 @@ from typing import Any
 
 import numpy as np
 
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NlpSolution:
+    """The braking NLP as IPOPT left it: solution, multipliers, bounds, parameters.
+
+    All in the NLP's scaled units (:mod:`ocp.scaling`); the layout of ``x``
+    is :class:`ocp.transcription.Layout`.
+
+    Attributes
+    ----------
+    x : ndarray
+        Primal solution w*.
+    f : float
+        Objective f(w*) [-] (distance / point-mass distance + control penalty).
+    g : ndarray
+        Constraints g(w*).
+    lam_x, lam_g : ndarray
+        Multipliers of the bounds on x and of g (CasADi's sign convention:
+        negative at an active lower bound, positive at an active upper bound).
+    lam_p : ndarray
+        Multipliers of the parameters P: df*/dP = -lam_p when the bounds do
+        not move with P (otherwise add -lam . d(bound)/dP of the active ones).
+    lbx, ubx, lbg, ubg : ndarray
+        The bounds the solve used.
+    p : ndarray
+        The parameter vector P (:func:`ocp.problem.parameter_vector`).
+    slip_free : ndarray of bool
+        Collocation points where the slip bound was lifted
+        (:meth:`ocp.solve.BrakingSolver.slip_free`); re-solves keep it so
+        that the NLP stays the same.
+    """
+
+    x: np.ndarray
+    f: float
+    g: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    lam_p: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    p: np.ndarray
+    slip_free: np.ndarray
+
+
 #: Trajectory names of :class:`BrakingResult`, with units.
 TRAJECTORIES = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "sxN [-]", "Fx [N]", "TB [N m]")
 
@@ -49,6 +95,13 @@ class BrakingResult:
         More solver statistics (build time, guess, IPOPT counters).
     problem : object
         The :class:`~ocp.problem.BrakingProblem` solved.
+    nlp : NlpSolution or None
+        The NLP's solution with its multipliers (None for results that do
+        not come from the NLP).
+    scales : dict
+        The numeric scales of the solve (:func:`ocp.scaling.scales`), e.g.
+        ``scales["x"]`` the point-mass distance [m] the objective is
+        measured in.
     """
 
     status: str
@@ -65,6 +118,8 @@ class BrakingResult:
     objective: float
     stats: dict[str, Any] = field(default_factory=dict)
     problem: Any = field(default=None, repr=False)
+    nlp: NlpSolution | None = field(default=None, repr=False)
+    scales: dict[str, float] = field(default_factory=dict, repr=False)
 
     def summary(self) -> dict[str, Any]:
         """The scalar figures as a JSON-able dict."""

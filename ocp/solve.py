@@ -1,20 +1,23 @@
 """Solve the minimum-distance braking OCP with IPOPT; solvers are built once.
 
-:func:`solve_braking` is the entry point.  The solver is cached per
-(tire structure, rate limit on/off, transcription structure, solver
-options); v0, slope, TBmax, the rate and every tire and car value are NLP
-parameters, so a new case is only a new call of the cached solver.
+:class:`BrakingSolver` is the public solver: built for a tire structure,
+the rate limit on/off and the options, it solves any
+:class:`~ocp.problem.BrakingProblem` with any tire and car values of that
+structure (v0, slope, TBmax, the rate and every tire and car value are NLP
+parameters) and returns a :class:`~ocp.result.BrakingResult` carrying the
+NLP's solution with its multipliers (``result.nlp``).
+:func:`braking_solver` caches one per structure; :func:`solve_braking` is
+the one-call entry.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.errors import SolverError
+from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
@@ -22,33 +25,206 @@ from .guess import initial_guess
 from .model import torque_function
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, check_can_stop, parameter_vector
-from .result import BrakingResult
+from .result import BrakingResult, NlpSolution
 from .scaling import physical_state, scales_function, split_parameters
-from .transcription import Layout, bounds, build_nlp, collocation_times, mesh
+from .transcription import (
+    BoundParts,
+    bound_parts,
+    bound_terms,
+    build_nlp,
+    collocation_times,
+    mesh,
+)
 
+#: The slip bound is lifted where the remaining stop is shorter than this many
+#: relaxation lengths of the tire (:meth:`BrakingSolver.slip_free`).
+RELEASE_LENGTHS = 1.0
 #: IPOPT return statuses that count as success.
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-@dataclass(frozen=True, slots=True)
 class BrakingSolver:
-    """A built NLP solver with what is needed to use its results."""
+    """IPOPT on the braking NLP of one tire structure, rate limit on/off and options.
 
-    solver: ca.Function
-    layout: Layout
-    rate_limited: bool
-    n_eq: int
-    n_g: int
-    scales: ca.Function
-    grading: tuple[float, float]
-    build_time_s: float
+    Parameters
+    ----------
+    tire : TireParameters
+        Fixes the structure (shape, load dependence); its values are NLP
+        parameters, any tire of the same structure can be solved.
+    rate_limited : bool
+        Whether |dTB/dt| is limited (TB a state, dTB/dt the control).
+    transcription : TranscriptionOptions, optional
+    solver : SolverOptions, optional
 
-    def bounds(self, sc: dict, problem: BrakingProblem, tf: float) -> dict:
-        """lbx, ubx, lbg, ubg at the numeric scales ``sc``, for a stop of about tf [s]."""
-        free = collocation_times(self.layout, self.grading) * tf < problem.onset_window
-        return bounds(
-            self.layout, self.rate_limited, self.n_eq, self.n_g, sc, problem.slip_margin, free
+    Attributes
+    ----------
+    solver : casadi.Function
+        The ``nlpsol`` Function (inputs x0, p, lbx, ubx, lbg, ubg, lam_x0,
+        lam_g0; outputs x, f, g, lam_x, lam_g, lam_p).
+    layout : ocp.transcription.Layout
+    n_eq, n_g : int
+        Number of equality constraints (the first ``n_eq`` of g) and of all.
+    scales : casadi.Function
+        ``P -> scales`` (:func:`ocp.scaling.scales`).
+    build_time_s : float
+        Time [s] the build took.
+    """
+
+    def __init__(
+        self,
+        tire: TireParameters,
+        *,
+        rate_limited: bool = False,
+        transcription: TranscriptionOptions | None = None,
+        solver: SolverOptions | None = None,
+    ) -> None:
+        start = time.perf_counter()
+        t = transcription or TranscriptionOptions()
+        self.transcription, self.options = t, solver or SolverOptions()
+        self.rate_limited, self.structure = bool(rate_limited), structure_key(tire)
+        nlp, self.layout, self.n_eq = build_nlp(
+            tire, self.rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty
         )
+        self.n_g = nlp["g"].size1()
+        ipopt = self.options.ipopt_options()
+        opts = {"expand": True, "print_time": False, "ipopt": ipopt}
+        self.solver = ca.nlpsol("braking", "ipopt", nlp, opts)
+        self.scales = scales_function(tire)
+        self.grading = t.mesh_grading
+        self.build_time_s = time.perf_counter() - start
+
+    @classmethod
+    def for_problem(
+        cls,
+        problem: BrakingProblem,
+        *,
+        tire: TireParameters,
+        transcription: TranscriptionOptions | None = None,
+        solver: SolverOptions | None = None,
+    ) -> BrakingSolver:
+        """The cached solver (:func:`braking_solver`) that fits ``problem``."""
+        return braking_solver(
+            tire,
+            problem.rate_limited,
+            transcription or TranscriptionOptions(),
+            solver or SolverOptions(),
+        )
+
+    def numeric_scales(self, P) -> dict[str, float]:
+        """The scales (:func:`ocp.scaling.scales`) at the parameters P."""
+        return {k: float(v) for k, v in self.scales(P=P).items()}
+
+    def slip_free(self, problem: BrakingProblem, w, sc: dict) -> np.ndarray:
+        """Collocation points where the slip bound is lifted, judged on the vector ``w``.
+
+        Free are the points in the onset window (t < ``problem.onset_window``
+        on w's time scale), and all points of a short stop: one whose
+        point-mass distance v0^2/(2 a_ref) is below RELEASE_LENGTHS
+        relaxation lengths FxM/(sxM*cx) of the tire.  There the tire force
+        never settles, it lags the slip, and the optimal slip lies beyond
+        sxM, away from the characteristic's kink (:mod:`ocp.transcription`).
+        """
+        tf = float(np.asarray(w, dtype=float)[0]) * sc["time"]
+        t = collocation_times(self.layout, self.grading) * tf
+        length = sc["xe"] / (sc["sigma"] * sc["hx"])
+        if sc["x"] < RELEASE_LENGTHS * length:
+            return np.ones(t.size, dtype=bool)
+        return t < problem.onset_window
+
+    def bound_parts(self, problem: BrakingProblem, free) -> BoundParts:
+        """The bounds, affine in the scales, with the slip bound lifted where ``free``."""
+        return bound_parts(
+            self.layout, self.rate_limited, self.n_eq, self.n_g, problem.slip_margin, free
+        )
+
+    def bounds(self, sc: dict, problem: BrakingProblem, free) -> dict:
+        """lbx, ubx, lbg, ubg at the numeric scales ``sc`` (slip bound lifted where ``free``)."""
+        return self.bound_parts(problem, free).at(bound_terms(sc))
+
+    def bounds_function(self, problem: BrakingProblem, free) -> ca.Function:
+        """``P -> (lbx, ubx, lbg, ubg)`` as a CasADi Function (for d(bound)/dP by AD)."""
+        return self.bound_parts(problem, free).function(self.scales)
+
+    def guess(self, problem: BrakingProblem, *, tire, car, sc: dict) -> np.ndarray:
+        """The initial guess of the transcription options (:mod:`ocp.guess`)."""
+        return initial_guess(
+            problem, tire, car, self.layout, self.grading, sc, self.transcription.guess
+        )
+
+    def solve(
+        self,
+        problem: BrakingProblem,
+        *,
+        tire: TireParameters,
+        car: QuarterCarParameters,
+        initial: np.ndarray | NlpSolution | None = None,
+        parameters: np.ndarray | None = None,
+    ) -> BrakingResult:
+        """Solve ``problem`` for this tire and car.
+
+        Parameters
+        ----------
+        problem : BrakingProblem
+        tire, car : parameters (the tire of this solver's structure)
+        initial : ndarray or NlpSolution, optional
+            A scaled decision vector to start from, or the ``nlp`` of an
+            earlier result: then its multipliers start IPOPT too and its
+            slip bound keeps its layout (``slip_free``), so that the NLP stays
+            the same (use solver options with warm-start settings).
+        parameters : ndarray, optional
+            The NLP parameter vector P to solve at instead of
+            :func:`ocp.problem.parameter_vector` of problem, tire and car
+            (e.g. one entry perturbed, for a check by differences); the
+            guess, if one is made, still comes from problem, tire and car.
+
+        Returns
+        -------
+        BrakingResult
+            With ``nlp`` and ``scales``; ``success`` False when IPOPT failed
+            (see :func:`solve_braking` for raising instead).
+        """
+        self._check(problem, tire)
+        check_can_stop(problem, tire, car)
+        P = parameter_vector(problem, tire, car)
+        if parameters is not None:
+            P = self._checked_parameters(parameters, P.size)
+        sc = self.numeric_scales(P)
+        args = {"p": P}
+        if isinstance(initial, NlpSolution):
+            args.update(x0=initial.x, lam_x0=initial.lam_x, lam_g0=initial.lam_g)
+            free = initial.slip_free
+        else:
+            w0 = self.guess(problem, tire=tire, car=car, sc=sc) if initial is None else initial
+            args["x0"] = self._checked_initial(w0)
+            free = self.slip_free(problem, args["x0"], sc)
+        args.update(self.bounds(sc, problem, free))
+        start = time.perf_counter()
+        sol = self.solver(**args)
+        stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
+        nlp = _nlp_solution(sol, args, free)
+        return _result(self, problem, tire, sc, nlp, stats)
+
+    def _check(self, problem: BrakingProblem, tire: TireParameters) -> None:
+        if problem.rate_limited != self.rate_limited:
+            rule = f"must match the solver's rate limit ({'on' if self.rate_limited else 'off'})"
+            raise ParameterError("rate", problem.rate, rule)
+        if structure_key(tire) != self.structure:
+            raise ParameterError("tire", "structure", "must match the solver's tire structure")
+
+    @staticmethod
+    def _checked_parameters(P, size: int) -> np.ndarray:
+        P = np.asarray(P, dtype=float).ravel()
+        if P.size != size or not np.all(np.isfinite(P)):
+            raise ParameterError("parameters", P.size, f"must be {size} finite numbers")
+        return P
+
+    def _checked_initial(self, w0) -> np.ndarray:
+        w0 = np.asarray(w0, dtype=float).ravel()
+        if w0.size != self.layout.size:
+            raise ParameterError("initial", w0.size, f"must have {self.layout.size} entries")
+        if not np.all(np.isfinite(w0)):
+            raise ParameterError("initial", "non-finite entries", "must be finite")
+        return w0
 
 
 _SOLVERS: dict[tuple, BrakingSolver] = {}
@@ -63,33 +239,15 @@ def braking_solver(
     """The cached solver for this structure (built on first use)."""
     key = (structure_key(tire), rate_limited, transcription.structure(), solver.structure())
     if key not in _SOLVERS:
-        _SOLVERS[key] = _build(tire, rate_limited, transcription, solver)
+        _SOLVERS[key] = BrakingSolver(
+            tire, rate_limited=rate_limited, transcription=transcription, solver=solver
+        )
     return _SOLVERS[key]
 
 
-def _build(tire, rate_limited, transcription, solver_options) -> BrakingSolver:
-    start = time.perf_counter()
-    t = transcription
-    nlp, layout, n_eq = build_nlp(
-        tire, rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty
-    )
-    opts = {"expand": True, "print_time": False, "ipopt": solver_options.ipopt_options()}
-    solver = ca.nlpsol("braking", "ipopt", nlp, opts)
-    return BrakingSolver(
-        solver,
-        layout,
-        rate_limited,
-        n_eq,
-        nlp["g"].size1(),
-        scales_function(tire),
-        t.mesh_grading,
-        time.perf_counter() - start,
-    )
-
-
 def numeric_scales(bs: BrakingSolver, P: np.ndarray) -> dict[str, float]:
-    """The scales of :func:`ocp.transcription.scales` at the parameters P."""
-    return {k: float(v) for k, v in bs.scales(P=P).items()}
+    """The scales of :func:`ocp.scaling.scales` at the parameters P."""
+    return bs.numeric_scales(P)
 
 
 def solve_braking(
@@ -99,7 +257,7 @@ def solve_braking(
     car: QuarterCarParameters,
     transcription: TranscriptionOptions | None = None,
     solver: SolverOptions | None = None,
-    initial: np.ndarray | None = None,
+    initial: np.ndarray | NlpSolution | None = None,
 ) -> BrakingResult:
     """Minimum-distance braking to stand-still (see :mod:`ocp.problem`).
 
@@ -110,9 +268,10 @@ def solve_braking(
     tire, car : tmeasy_sym parameters
     transcription : TranscriptionOptions, optional
     solver : SolverOptions, optional
-    initial : ndarray, optional
+    initial : ndarray or NlpSolution, optional
         A scaled decision vector to start from (e.g. ``result.stats["w"]``
-        of a solve with the same structure) instead of the guess.
+        of a solve with the same structure) instead of the guess, or a
+        result's ``nlp`` (see :meth:`BrakingSolver.solve`).
 
     Returns
     -------
@@ -125,30 +284,37 @@ def solve_braking(
     ParameterError
         If the tire cannot stop the car on this slope.
     """
-    transcription = transcription or TranscriptionOptions()
     solver = solver or SolverOptions()
-    check_can_stop(problem, tire, car)
-    bs = braking_solver(tire, problem.rate_limited, transcription, solver)
-    P = parameter_vector(problem, tire, car)
-    sc = numeric_scales(bs, P)
-    if initial is None:
-        w0 = initial_guess(problem, tire, car, bs.layout, bs.grading, sc, transcription.guess)
-    else:
-        w0 = np.asarray(initial, dtype=float)
-    start = time.perf_counter()
-    sol = bs.solver(x0=w0, p=P, **bs.bounds(sc, problem, w0[0] * sc["time"]))
-    stats = {**bs.solver.stats(), "t_wall_total": time.perf_counter() - start}
-    result = _result(bs, problem, tire, P, sc, sol, stats, transcription.guess)
+    bs = BrakingSolver.for_problem(problem, tire=tire, transcription=transcription, solver=solver)
+    result = bs.solve(problem, tire=tire, car=car, initial=initial)
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result
 
 
-def _result(bs, problem, tire, P, sc, sol, stats, guess) -> BrakingResult:
-    w = np.array(sol["x"]).ravel()
+def _nlp_solution(sol: dict, args: dict, free) -> NlpSolution:
+    def arr(v):
+        return np.array(v, dtype=float).ravel()
+
+    return NlpSolution(
+        x=arr(sol["x"]),
+        f=float(sol["f"]),
+        g=arr(sol["g"]),
+        lam_x=arr(sol["lam_x"]),
+        lam_g=arr(sol["lam_g"]),
+        lam_p=arr(sol["lam_p"]),
+        lbx=arr(args["lbx"]),
+        ubx=arr(args["ubx"]),
+        lbg=arr(args["lbg"]),
+        ubg=arr(args["ubg"]),
+        p=arr(args["p"]),
+        slip_free=np.asarray(free, dtype=bool),
+    )
+
+
+def _result(bs: BrakingSolver, problem, tire, sc, nlp: NlpSolution, stats) -> BrakingResult:
     status = str(stats["return_status"])
-    success = status in SUCCESS
-    t, traj, tf = trajectories(bs, tire, P, sc, w)
+    t, traj, tf = trajectories(bs, tire, nlp.p, sc, nlp.x)
     message = (
         f"IPOPT: {status} after {stats['iter_count']} iterations"
         f" (v0 = {problem.v0:g} m/s, slope = {problem.slope_deg:g} deg,"
@@ -156,7 +322,7 @@ def _result(bs, problem, tire, P, sc, sol, stats, guess) -> BrakingResult:
     )
     return BrakingResult(
         status=status,
-        success=success,
+        success=status in SUCCESS,
         message=message,
         stopping_distance_m=float(traj["x [m]"][-1]),
         stopping_time_s=tf,
@@ -166,14 +332,16 @@ def _result(bs, problem, tire, P, sc, sol, stats, guess) -> BrakingResult:
         solve_time_s=float(stats["t_wall_total"]),
         nodes=bs.layout.nodes,
         mesh=mesh(bs.layout.nodes, bs.grading) * tf,
-        objective=float(sol["f"]),
+        objective=nlp.f,
         stats={
             "build_time_s": bs.build_time_s,
-            "guess": guess,
-            "w": w,
+            "guess": bs.transcription.guess,
+            "w": nlp.x,
             "n_call_nlp_f": int(stats.get("n_call_nlp_f", 0)),
         },
         problem=problem,
+        nlp=nlp,
+        scales=dict(sc),
     )
 
 

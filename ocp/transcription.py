@@ -18,8 +18,14 @@ the non-smooth points of the optimal control (brake onset, wheel lock).
 
 Time and mesh
 -------------
-t = tf*tau with tau in [0, 1] and tf free (a decision variable in units of
-the point-mass stopping time).  The N intervals of the mesh in tau have
+t = tf*tau with tau in [0, 1] and tf free (in units of the point-mass
+stopping time).  Each interval k carries its own copy T_k of tf, chained by
+the equalities T_{k+1} = T_k: a single tf variable would enter every
+interval's residuals, a dense column of the constraint Jacobian and a dense
+row and column of the KKT matrix, and MUMPS's factorization would grow
+faster than N (measured before: t(400)/t(100) = 5.2 to 8).  With the copies
+every column of the Jacobian has at most ns*d + 2 entries and the KKT
+matrix is banded.  The N intervals of the mesh in tau have
 widths proportional to 1/(1 + g0*exp(-tau/0.02) + g1*exp(-(1 - tau)/0.01))
 (:func:`mesh`; g0 = g1 = 0 is uniform): the brake onset, where the tire force
 builds up (the first ~2 % of the stop), gets intervals up to 1 + g0 times
@@ -30,17 +36,28 @@ or dTB/dt with a rate limit) is constant on each interval.
 Variables, constraints
 ----------------------
 States and control are scaled (:mod:`ocp.scaling`), the wheel state is the
-slip variable sigma (:mod:`ocp.states`).  w = (tf_s, sigma0_s, xe0_s, Z, U).
-Constraints: the Radau residuals (divided by the interval width, so O(1)),
-the free-rolling start (:func:`ocp.problem.free_rolling_residual`) and the
-forward-turning wheel v + sigma*vN >= 0 (Omega >= 0) at every collocation
-point but the last, where v = sigma = 0 are bounds.  The slip variable is
-bounded to |sigma| <= (1 - slip_margin)*sxM/hx at the collocation points
-after the brake onset (t > onset_window on the guess's time scale; see
-:class:`ocp.problem.BrakingProblem`): in the onset window it is free, since
-the optimum briefly overshoots the slip there (or locks the wheel at low
-speed) to build the tire force faster.  Objective: x(tf)/x_ref plus
+slip variable sigma (:mod:`ocp.states`).  w = (tf_s, sigma0_s, xe0_s, Z, U,
+T_1..T_{N-1}).  Constraints: the Radau residuals (divided by the interval
+width, so O(1)), the chain of the T_k, the free-rolling start
+(:func:`ocp.problem.free_rolling_residual`) and the forward-turning wheel
+v + sigma*vN >= 0 (Omega >= 0) at every collocation point but the last,
+where v = sigma = 0 are bounds.  Objective: x(tf)/x_ref plus
 ``control_penalty`` * sum((u[k+1] - u[k])^2).
+
+The slip bound
+--------------
+The cubic characteristic is only C1 at sM and the optimal slip of a long
+stop sits exactly there: IPOPT cycles across the kink.  The slip variable
+is therefore bounded to |sigma| <= (1 - slip_margin)*sxM/hx at the
+collocation points where ``free`` is False
+(:meth:`ocp.solve.BrakingSolver.slip_free`): free are the points of the
+onset window (the optimum briefly overshoots the slip, or locks the wheel,
+to build the tire force faster), and every point of a stop shorter than
+one relaxation length FxM/(sxM*cx) of the tire (0.18 m for the paper's
+tire, e.g. 1 m/s): there the force lags the slip all the way, the optimal
+slip lies well beyond sxM, off the kink, and the bound would exclude it
+(measured at 1 m/s on -20 ... 10 degrees: 0.3 % to 3 % shorter without it,
+and shorter than the locked wheel's, in 46 to 59 iterations).
 """
 
 from __future__ import annotations
@@ -87,9 +104,11 @@ def collocation_times(layout: Layout, grading: tuple[float, float]) -> np.ndarra
 class Layout:
     """Where the variables sit in the NLP's decision vector w.
 
-    w = (tf_s, sigma0_s, xe0_s, Z, U): ``Z`` the scaled states at the d
-    collocation points of each of the N intervals (ns x d*N, column-major),
-    ``U`` the N scaled controls.
+    w = (tf_s, sigma0_s, xe0_s, Z, U, T_1, ..., T_{N-1}): ``Z`` the scaled
+    states at the d collocation points of each of the N intervals
+    (ns x d*N, column-major), ``U`` the N scaled controls and T_k the stop
+    time (in units of t_ref) as interval k sees it, T_0 = tf_s; the NLP
+    chains them by T_{k+1} = T_k (module docstring).
     """
 
     nodes: int
@@ -99,17 +118,30 @@ class Layout:
     @property
     def size(self) -> int:
         """Number of decision variables."""
-        return 3 + self.states * self.degree * self.nodes + self.nodes
+        return 3 + self.states * self.degree * self.nodes + 2 * self.nodes - 1
+
+    def state_index(self, state: int, column: int) -> int:
+        """Position in w of ``state`` at collocation column ``column`` (0 ... d*N - 1)."""
+        return 3 + column * self.states + state
 
     def split(self, w):
         """(tf_s, start, Z as ns x (d*N), U as 1 x N) of a vector ``w``."""
         nz = self.states * self.degree * self.nodes
         Z = ca.reshape(w[3 : 3 + nz], self.states, self.degree * self.nodes)
-        return w[0], w[1:3], Z, ca.reshape(w[3 + nz :], 1, self.nodes)
+        return w[0], w[1:3], Z, ca.reshape(w[3 + nz : 3 + nz + self.nodes], 1, self.nodes)
+
+    def interval_times(self, w):
+        """(T_0, ..., T_{N-1}) of a vector ``w`` as a 1 x N row."""
+        tail = w[self.size - self.nodes + 1 :]
+        return ca.horzcat(w[0], ca.reshape(tail, 1, self.nodes - 1))
 
     def join(self, tf_s, start, Z, U) -> np.ndarray:
-        """Inverse of :meth:`split` for numbers."""
-        return np.concatenate([[tf_s], np.ravel(start), np.ravel(Z, order="F"), np.ravel(U)])
+        """Inverse of :meth:`split` and :meth:`interval_times` for numbers.
+
+        ``tf_s`` is one stop time (every T_k equal) or the N values T_k.
+        """
+        T = np.broadcast_to(np.ravel(np.asarray(tf_s, dtype=float)), (self.nodes,))
+        return np.concatenate([T[:1], np.ravel(start), np.ravel(Z, order="F"), np.ravel(U), T[1:]])
 
 
 def interval_function(tire: TireParameters, rate_limited: bool, degree: int) -> ca.Function:
@@ -151,25 +183,117 @@ def build_nlp(
 ) -> tuple[dict, Layout, int]:
     """The NLP ``{x, p, f, g}`` (MX), its layout and its number of equalities.
 
-    g = (Radau residuals, free-rolling residuals | wheel turns forward): the
-    first ``n_eq`` entries are equalities, the rest ``>= 0``.
+    g = (Radau residuals, T_{k+1} - T_k, free-rolling residuals | wheel turns
+    forward): the first ``n_eq`` entries are equalities, the rest ``>= 0``.
     """
     ns = 5 if rate_limited else 4
     layout = Layout(nodes, degree, ns)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", parameter_count(tire))
-    tf_s, start, Z, U = layout.split(w)
+    _, start, Z, U = layout.split(w)
+    T = layout.interval_times(w)
     z0 = start_state(rate_limited, start)
     ends = Z[:, degree - 1 :: degree]
     zs = ca.horzcat(z0, ends[:, : nodes - 1])
     dtau = ca.DM(np.diff(mesh(nodes, grading))).T
-    res = interval_function(tire, rate_limited, degree).map(nodes)(zs, Z, U, tf_s, dtau, P)
+    res = interval_function(tire, rate_limited, degree).map(nodes)(zs, Z, U, T, dtau, P)
+    chain = T[0, 1:] - T[0, :-1]
     sc = scales(tire, P)
     pt, pc = split_parameters(tire, P)
     rolling = free_rolling_residual(tire)(physical_state(z0, sc), P[1], pt, pc)
     forward = Z[1, :-1] + Z[2, :-1] * (sc["sigma"] * sc["vN"] / sc["v"])
     f = ends[0, nodes - 1] + control_penalty * ca.sumsqr(ca.diff(U, 1, 1))
-    g = ca.vertcat(ca.vec(res), rolling, forward.T)
-    return {"x": w, "p": P, "f": f, "g": g}, layout, res.numel() + 2
+    g = ca.vertcat(ca.vec(res), chain.T, rolling, forward.T)
+    return {"x": w, "p": P, "f": f, "g": g}, layout, res.numel() + nodes - 1 + 2
+
+
+def bound_terms(sc: dict) -> dict:
+    """The bound values that move with the parameters, from the scales ``sc``.
+
+    ``sigma_lock``: the scaled slip variable of a wheel locked at 2 v0 (its
+    magnitude); ``sigma_max``: SIGMA_MAX/hx scaled.  Numbers or CasADi
+    expressions alike.
+    """
+    return {
+        "sigma_lock": 2.0 * sc["v"] / (sc["vN"] * sc["sigma"]),
+        "sigma_max": SIGMA_MAX / (sc["hx"] * sc["sigma"]),
+    }
+
+
+@dataclass(frozen=True, slots=True)
+class BoundParts:
+    """Bounds as ``base + sum(coefficient[term] * value[term])``, affine in :func:`bound_terms`.
+
+    ``base[key]`` and ``coefficients[term][key]`` are arrays for the keys
+    lbx, ubx, lbg, ubg.
+    """
+
+    base: dict
+    coefficients: dict
+
+    def at(self, values: dict) -> dict:
+        """Numeric bounds for the term values ``values`` (numbers)."""
+        out = {k: v.copy() for k, v in self.base.items()}
+        for term, coefficient in self.coefficients.items():
+            for key, c in coefficient.items():
+                out[key] = out[key] + c * float(values[term])
+        return out
+
+    def function(self, scales_function: ca.Function) -> ca.Function:
+        """``P -> (lbx, ubx, lbg, ubg)`` as a CasADi Function (finite parts only).
+
+        Infinite bounds (``ubg`` of the inequalities) are returned as 0
+        there: they do not move with P.
+        """
+        P = ca.SX.sym("P", scales_function.size1_in(0))
+        terms = bound_terms(scales_function(P=P))
+        out = []
+        for key in ("lbx", "ubx", "lbg", "ubg"):
+            base = np.where(np.isfinite(self.base[key]), self.base[key], 0.0)
+            expr = ca.DM(base)
+            for term, coefficient in self.coefficients.items():
+                if key in coefficient:
+                    expr = expr + ca.DM(coefficient[key]) * terms[term]
+            out.append(expr)
+        return ca.Function("bounds", [P], out, ["P"], ["lbx", "ubx", "lbg", "ubg"])
+
+
+def bound_parts(
+    layout: Layout,
+    rate_limited: bool,
+    n_eq: int,
+    n_g: int,
+    slip_margin: float | None,
+    free,
+) -> BoundParts:
+    """Bounds of the scaled variables and constraints (see :func:`bounds`)."""
+    ns, nz = layout.states, layout.degree * layout.nodes
+    lo = np.repeat(np.array([-0.1, 0.0, 0.0, -3.0, -1.0][:ns])[:, None], nz, axis=1)
+    hi = np.repeat(np.array([10.0, 2.0, 0.0, 3.0, 0.0][:ns])[:, None], nz, axis=1)
+    c_lock, c_max = np.zeros_like(lo), np.zeros_like(hi)
+    c_lock[2], c_max[2] = -1.0, 1.0
+    if slip_margin is not None:
+        bounded = ~np.asarray(free, dtype=bool)
+        lo[2, bounded], hi[2, bounded] = -(1.0 - slip_margin), 1.0 - slip_margin
+        c_lock[2, bounded] = c_max[2, bounded] = 0.0
+    lo[1:3, -1] = hi[1:3, -1] = c_lock[2, -1] = c_max[2, -1] = 0.0
+    u_lo, u_hi = (-1.0, 1.0) if rate_limited else (-1.0, 0.0)
+    nodes = layout.nodes
+
+    def vector(tf, start, Z, u):
+        return layout.join(tf, start, Z, np.full(nodes, u))
+
+    zero = np.zeros(2)
+    base = {
+        "lbx": vector(np.r_[0.5, np.full(nodes - 1, -np.inf)], (-1.0, -3.0), lo, u_lo),
+        "ubx": vector(np.r_[20.0, np.full(nodes - 1, np.inf)], (1.0, 3.0), hi, u_hi),
+        "lbg": np.zeros(n_g),
+        "ubg": np.concatenate([np.zeros(n_eq), np.full(n_g - n_eq, np.inf)]),
+    }
+    coefficients = {
+        "sigma_lock": {"lbx": vector(0.0, zero, c_lock, 0.0)},
+        "sigma_max": {"ubx": vector(0.0, zero, c_max, 0.0)},
+    }
+    return BoundParts(base, coefficients)
 
 
 def bounds(
@@ -186,20 +310,10 @@ def bounds(
     On the way: v in [0, 2 v0]; sigma in [-2 v0/vN, SIGMA_MAX/hx] (the wheel
     may lock at any speed), or +-(1 - slip_margin)*sxM/hx at the collocation
     points where ``free`` (bool, d*N) is False; |xe| <= 3 FxM/cx; TB in
-    [-TBmax, 0]; x in [-0.1, 10] point-mass distances; tf in [0.5, 20] t_ref.
-    At tf: v = sigma = 0.
+    [-TBmax, 0]; x in [-0.1, 10] point-mass distances; tf = T_0 in
+    [0.5, 20] t_ref (the other T_k are tied to it, unbounded: N barrier
+    terms on copies of one value would weigh its bound N times).  At tf:
+    v = sigma = 0.
     """
-    ns, nz = layout.states, layout.degree * layout.nodes
-    lo = np.array([-0.1, 0.0, -2.0 * sc["v"] / sc["vN"] / sc["sigma"], -3.0, -1.0][:ns])
-    hi = np.array([10.0, 2.0, SIGMA_MAX / sc["hx"] / sc["sigma"], 3.0, 0.0][:ns])
-    lo, hi = np.repeat(lo[:, None], nz, axis=1), np.repeat(hi[:, None], nz, axis=1)
-    if slip_margin is not None:
-        bounded = ~np.asarray(free, dtype=bool)
-        lo[2, bounded], hi[2, bounded] = -(1.0 - slip_margin), 1.0 - slip_margin
-    lo[1:3, -1] = hi[1:3, -1] = 0.0
-    u_lo, u_hi = (-1.0, 1.0) if rate_limited else (-1.0, 0.0)
-    lbx = layout.join(0.5, (-1.0, -3.0), lo, np.full(layout.nodes, u_lo))
-    ubx = layout.join(20.0, (1.0, 3.0), hi, np.full(layout.nodes, u_hi))
-    lbg = np.zeros(n_g)
-    ubg = np.concatenate([np.zeros(n_eq), np.full(n_g - n_eq, np.inf)])
-    return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+    parts = bound_parts(layout, rate_limited, n_eq, n_g, slip_margin, free)
+    return parts.at(bound_terms(sc))

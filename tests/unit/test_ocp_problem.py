@@ -184,6 +184,7 @@ def test_mesh_is_monotone_normalized_and_graded():
 def test_layout_split_and_join_are_inverse():
     layout = Layout(nodes=5, degree=3, states=4)
     w = np.arange(layout.size, dtype=float)
-    tf_s, start, Z, U = (np.array(a) for a in layout.split(ca.DM(w)))
-    np.testing.assert_array_equal(layout.join(float(tf_s.item()), start, Z, U), w)
+    _, start, Z, U = (np.array(a) for a in layout.split(ca.DM(w)))
+    T = np.array(layout.interval_times(ca.DM(w))).ravel()
+    np.testing.assert_array_equal(layout.join(T, start, Z, U), w)
     assert collocation_times(layout, (0.0, 0.0))[-1] == pytest.approx(1.0)
