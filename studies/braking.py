@@ -12,7 +12,8 @@ x_ref the point-mass distance and w a small weight on the control's changes
    penalized figure is kept in the stats (``ocp_distance_m``, 1 mm more).
 3. Cost sensitivity (envelope theorem): dD/dP = (dx_ref/dP)*f* + x_ref*df*/dP
    with df*/dP = -lam_p (CasADi's multiplier of the parameters) minus
-   lam * d(bound)/dP for bounds that move with P.  It needs neither a unique
+   lam * d(bound)/dP for bounds that move with P; dx_ref/dP and d(bound)/dP
+   by automatic differentiation of CasADi Functions of P.  It needs neither a unique
    primal solution nor strict complementarity, unlike primal sensitivities
    dw*/dP through the KKT matrix, which is singular here (the slip bound is
    touched along the whole stop with vanishing multipliers).  Without step
@@ -28,16 +29,14 @@ import dataclasses
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ocp.guess import initial_guess
 from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import PROBLEM_PARAMETERS, BrakingProblem, check_can_stop, parameter_vector
-from ocp.solve import braking_solver, numeric_scales, trajectories
+from ocp.problem import PROBLEM_PARAMETERS, BrakingProblem
+from ocp.result import BrakingResult, NlpSolution
+from ocp.solve import BrakingSolver
 from tmeasy_sym.errors import ParameterError, SolverError
 
 from .options import model_names
@@ -78,82 +77,51 @@ def nlp_indices(tire, parameters: Sequence[str]) -> list[int]:
     return [known.index(n) for n in parameters]
 
 
-@dataclass(frozen=True)
-class Bounds:
-    """lbx, ubx, lbg, ubg of the ocp's NLP as a function of P.
+def solve_nlp(bs: BrakingSolver, problem, tire, car, initial, parameters=None) -> BrakingResult:
+    """One solve of ``bs``; a SolverError when IPOPT does not succeed.
 
-    The ocp lays its bounds out for a stop time ``tf`` [s] (the guess's; a
-    window after the brake onset is left free), so a problem keeps the
-    ``tf`` of its first solve for re-solves and derivatives: the NLP then
-    stays the same.
+    ``initial`` None (the guess), a decision vector or an
+    :class:`~ocp.result.NlpSolution` (warm start, same slip-bound layout);
+    ``parameters`` a P to use instead of the problem's, tire's and car's.
     """
-
-    solver: Any
-    problem: BrakingProblem
-    tf: float
-
-    def __call__(self, P) -> dict:
-        """The bounds at the parameters P."""
-        return self.solver.bounds(numeric_scales(self.solver, P), self.problem, self.tf)
+    result = bs.solve(problem, tire=tire, car=car, initial=initial, parameters=parameters)
+    if not result.success:
+        raise SolverError(result.message)
+    return result
 
 
-def solve_nlp(bs, bounds: Bounds, P, x0, lam_x0=None, lam_g0=None) -> dict:
-    """Call the ocp's IPOPT solver; the solution with its multipliers and ``iterations``.
+def bound_rates(bs: BrakingSolver, problem, nlp: NlpSolution) -> dict[str, np.ndarray]:
+    """d(bound)/dP of lbx, ubx, lbg, ubg (n x len(P)) by automatic differentiation.
 
-    Raises
-    ------
-    SolverError
-        IPOPT did not succeed; the message holds its status.
+    The bounds are a CasADi Function of P
+    (:meth:`ocp.solve.BrakingSolver.bounds_function`, with the solve's
+    slip-bound layout); absent (infinite) bounds do not move.
     """
-    args = {"x0": x0, "p": P, **bounds(P)}
-    if lam_x0 is not None:
-        args.update(lam_x0=lam_x0, lam_g0=lam_g0)
-    sol = {k: np.array(v).ravel() for k, v in bs.solver(**args).items()}
-    stats = bs.solver.stats()
-    if not stats["success"]:
-        raise SolverError(
-            f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations"
-        )
-    return {**sol, "iterations": int(stats["iter_count"]), "bounds": bounds}
+    F = bs.bounds_function(problem, nlp.slip_free)
+    P = ca.SX.sym("P", nlp.p.size)
+    out = F(P=P)
+    J = ca.Function("bound_rates", [P], [ca.jacobian(out[k], P) for k in BOUND_KEYS])
+    return {k: np.array(v) for k, v in zip(BOUND_KEYS, J(nlp.p), strict=True)}
 
 
-def bound_rates(bounds: Bounds, P, step: float = 1e-6) -> dict[str, np.ndarray]:
-    """d(bound)/dP of lbx, ubx, lbg, ubg (n x len(P)) by central differences.
-
-    The bounds are numbers computed from P by the ocp (affine in its scales),
-    so the differences are exact to rounding; absent (infinite) bounds give 0.
-    """
-    rates = {k: [] for k in ("lbx", "ubx", "lbg", "ubg")}
-    for i in range(P.size):
-        h = step * max(abs(P[i]), 1.0)
-        up, down = P.copy(), P.copy()
-        up[i] += h
-        down[i] -= h
-        bu, bd = bounds(up), bounds(down)
-        for k in rates:
-            with np.errstate(invalid="ignore"):  # inf - inf of absent bounds
-                d = (np.asarray(bu[k], float) - np.asarray(bd[k], float)) / (2 * h)
-            rates[k].append(np.where(np.isfinite(d), d, 0.0))
-    return {k: np.column_stack(v) for k, v in rates.items()}
+#: Names of the bound vectors of the NLP.
+BOUND_KEYS = ("lbx", "ubx", "lbg", "ubg")
 
 
-def _bound_terms(sol, rates) -> np.ndarray:
+def _bound_terms(nlp: NlpSolution, rates) -> np.ndarray:
     """-sum(lam * d(active bound)/dP): the bounds' part of df*/dP."""
     out = np.zeros(rates["lbx"].shape[1])
-    for lam, lo, hi in ((sol["lam_x"], "lbx", "ubx"), (sol["lam_g"], "lbg", "ubg")):
+    for lam, lo, hi in ((nlp.lam_x, "lbx", "ubx"), (nlp.lam_g, "lbg", "ubg")):
         d = np.where(lam[:, None] < 0, rates[lo], rates[hi])
         out -= lam @ d
     return out
 
 
-def distance_at(bs, tire, P, w) -> tuple[float, float, np.ndarray]:
-    """D [m], x_ref [m] and dx_ref/dP at the solution w."""
-    sc = numeric_scales(bs, P)
-    _, traj, _ = trajectories(bs, tire, P, sc, w)
-    Ps = ca.MX.sym("P", P.size)
+def reference_rate(bs: BrakingSolver, P) -> np.ndarray:
+    """dx_ref/dP at P by automatic differentiation of the scales Function."""
+    Ps = ca.SX.sym("P", np.size(P))
     x_ref = bs.scales(P=Ps)["x"]
-    dx = ca.Function("dx_ref", [Ps], [ca.jacobian(x_ref, Ps)])
-    return float(traj["x [m]"][-1]), sc["x"], np.array(dx(P)).ravel()
+    return np.array(ca.Function("dx_ref", [Ps], [ca.jacobian(x_ref, Ps)])(P)).ravel()
 
 
 def braking_sensitivities(
@@ -176,31 +144,34 @@ def braking_sensitivities(
     parameters : sequence of str
         Entries of the NLP parameters by name (:func:`nlp_parameter_names`).
     transcription, solver : ocp options, optional
-    initial : dict, optional
+    initial : NlpSolution, optional
         ``stats["solution"]`` of a nearby solve: warm start.
 
     Returns
     -------
     SensitivityResult with the output ``stopping_distance_m`` [m]; its stats
     hold the ocp's penalized distance, IPOPT's iterations and the solution
-    (for warm starts).
+    (``stats["solution"]``, the :class:`~ocp.result.NlpSolution`, for warm
+    starts).
     """
     problem = problem or braking_problem()
     transcription = transcription or TranscriptionOptions()
     solver = solver or SolverOptions()
     indices = nlp_indices(tire, parameters)
     start = time.perf_counter()
-    bs, P, sol = solve_optimum(problem, tire, car, transcription, solver, initial=initial)
-    gradient, stats = _distance_gradient(bs, tire, P, sol, indices)
-    values = dict(zip(nlp_parameter_names(tire), P, strict=True))
+    bs, result, solve_stats = solve_optimum(
+        problem, tire, car, transcription, solver, initial=initial
+    )
+    gradient, stats = _distance_gradient(bs, problem, result, indices)
+    values = dict(zip(nlp_parameter_names(tire), result.nlp.p, strict=True))
     chosen = {n: float(values[n]) for n in parameters}
     out = output_sensitivity(stats["distance_m"], "m", gradient, tuple(parameters), chosen)
     stats.update(
         wall_time_s=time.perf_counter() - start,
-        iterations=sol["iterations"],
-        ocp_distance_m=sol["ocp_distance_m"],
+        iterations=solve_stats["iterations"],
+        ocp_distance_m=solve_stats["ocp_distance_m"],
     )
-    stats["solution"] = {k: sol[k] for k in ("x", "lam_x", "lam_g", "bounds")}
+    stats["solution"] = result.nlp
     return SensitivityResult(
         parameters=chosen,
         outputs={"stopping_distance_m": out},
@@ -209,52 +180,49 @@ def braking_sensitivities(
     )
 
 
-def _penalty_free(solver, transcription, problem, tire):
+def _penalty_free(solver, transcription, problem, tire) -> BrakingSolver:
     """The warm-start solver of the ocp's NLP with control_penalty = 0."""
     free = dataclasses.replace(transcription, control_penalty=0.0)
     warm = dataclasses.replace(solver, ipopt=(*solver.ipopt, *WARM))
-    return braking_solver(tire, problem.rate_limited, free, warm)
-
-
-def _warm(bs, problem, P, start: dict) -> dict:
-    bounds = Bounds(bs, problem, start["bounds"].tf)
-    return solve_nlp(bs, bounds, P, start["x"], start["lam_x"], start["lam_g"])
+    return BrakingSolver.for_problem(problem, tire=tire, transcription=free, solver=warm)
 
 
 def solve_optimum(problem, tire, car, transcription, solver, *, initial=None):
-    """The penalty-free braking optimum with its multipliers: ``(solver, P, solution)``.
+    """The penalty-free braking optimum: ``(solver, result, stats)``.
 
-    The ocp's :class:`~ocp.result.BrakingResult` holds the primal solution
-    only, so the ocp's cached solvers (:func:`ocp.solve.braking_solver`) are
-    called here directly: the ocp's NLP from its initial guess, then the
-    polish with control_penalty = 0 (module docstring).  With ``initial``
-    (``stats["solution"]`` of a nearby problem) the polish solver starts
-    there instead and the ocp's solve is the fallback.  The solution holds
-    ``ocp_distance_m`` (the penalized optimum's distance, NaN after a warm
-    start) and ``iterations`` of both solves.
+    The ocp's NLP is solved from its guess, then polished with
+    control_penalty = 0 from that solution and its multipliers (module
+    docstring).  With ``initial`` (the ``nlp`` of a nearby problem's
+    result) the polish solver starts there instead and the ocp's solve is
+    the fallback.  ``stats`` holds ``ocp_distance_m`` (the penalized
+    optimum's distance, NaN after a warm start) and ``iterations`` of both
+    solves.
     """
-    check_can_stop(problem, tire, car)
-    P = parameter_vector(problem, tire, car)
     free = _penalty_free(solver, transcription, problem, tire)
     if initial is not None:
         try:
-            return free, P, {**_warm(free, problem, P, initial), "ocp_distance_m": math.nan}
+            result = solve_nlp(free, problem, tire, car, initial)
+            return free, result, {"iterations": result.iterations, "ocp_distance_m": math.nan}
         except SolverError:
             pass  # fall back to the ocp's solve from its guess
-    bs = braking_solver(tire, problem.rate_limited, transcription, solver)
-    sc = numeric_scales(bs, P)
-    w0 = initial_guess(problem, tire, car, bs.layout, bs.grading, sc, transcription.guess)
-    # As ocp.solve.solve_braking: the bounds are laid out for the guess's stop time.
-    first = solve_nlp(bs, Bounds(bs, problem, float(w0[0]) * sc["time"]), P, w0)
-    polished = _warm(free, problem, P, first)
-    polished["iterations"] += first["iterations"]
-    polished["ocp_distance_m"] = distance_at(bs, tire, P, first["x"])[0]
-    return free, P, polished
+    bs = BrakingSolver.for_problem(problem, tire=tire, transcription=transcription, solver=solver)
+    first = solve_nlp(bs, problem, tire, car, None)
+    polished = solve_nlp(free, problem, tire, car, first.nlp)
+    stats = {
+        "iterations": first.iterations + polished.iterations,
+        "ocp_distance_m": first.stopping_distance_m,
+    }
+    return free, polished, stats
 
 
-def _distance_gradient(bs, tire, P, sol, indices):
+def _distance_gradient(bs, problem, result: BrakingResult, indices):
     """dD/dP from the cost sensitivity of the penalty-free NLP (module docstring)."""
-    D, x_ref, dx_ref = distance_at(bs, tire, P, sol["x"])
-    df = -sol["lam_p"] + _bound_terms(sol, bound_rates(sol["bounds"], P))
-    gradient = (dx_ref * float(sol["f"][0]) + x_ref * df)[indices]
-    return gradient, {"distance_m": D, "x_ref_m": x_ref, "objective_m": x_ref * float(sol["f"][0])}
+    nlp, x_ref = result.nlp, result.scales["x"]
+    df = -nlp.lam_p + _bound_terms(nlp, bound_rates(bs, problem, nlp))
+    gradient = (reference_rate(bs, nlp.p) * nlp.f + x_ref * df)[indices]
+    stats = {
+        "distance_m": result.stopping_distance_m,
+        "x_ref_m": x_ref,
+        "objective_m": x_ref * nlp.f,
+    }
+    return gradient, stats

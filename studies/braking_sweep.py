@@ -7,10 +7,8 @@ import numpy as np
 from ocp.options import SolverOptions, TranscriptionOptions
 
 from .braking import (
-    Bounds,
     braking_problem,
     braking_sensitivities,
-    distance_at,
     nlp_indices,
     solve_nlp,
     solve_optimum,
@@ -37,7 +35,8 @@ def resolve_differences(
     problem = problem or braking_problem()
     transcription = transcription or TranscriptionOptions()
     solver = solver or SolverOptions()
-    bs, P0, sol = solve_optimum(problem, tire, car, transcription, solver)
+    bs, optimum, _ = solve_optimum(problem, tire, car, transcription, solver)
+    P0 = optimum.nlp.p
     out = {}
     for name, i in zip(parameters, nlp_indices(tire, parameters), strict=True):
         h = step * max(abs(P0[i]), 1e-12)
@@ -45,9 +44,8 @@ def resolve_differences(
         for sign in (1.0, -1.0):
             P = P0.copy()
             P[i] += sign * h
-            bounds = Bounds(bs, problem, sol["bounds"].tf)
-            s = solve_nlp(bs, bounds, P, sol["x"], sol["lam_x"], sol["lam_g"])
-            distance.append(distance_at(bs, tire, P, s["x"])[0])
+            s = solve_nlp(bs, problem, tire, car, optimum.nlp, parameters=P)
+            distance.append(s.stopping_distance_m)
         out[name] = (distance[0] - distance[1]) / (2 * h)
     return out
 
