@@ -1,134 +1,243 @@
-"""Benchmark: the braking OCP (ocp package) against a plain formulation.
+"""Benchmark: the braking OCP (ocp package) against a plain Opti collocation.
 
-Run: ``python benchmarks/bench_ocp.py [--speed 20] [--slope 0] [--nodes 50,100,200,400]``.
+Run: ``python benchmarks/bench_ocp.py [--speed 20] [--slope 0]
+[--nodes 50,100,200,400,800] [--repeat 3] [--rss 200]``.
 
 Both solve minimum-distance braking of the paper's quarter car from v0 to
-rest with IPOPT in the same process:
+rest with IPOPT in the same process, at the same ``tol`` (1e-8) and
+iteration limit (500), with MUMPS:
 
-- ours: :func:`ocp.solve.solve_braking` (Radau IIA degree 3, graded mesh,
-  scaled slip-variable states, free-rolling start, guess from the slip
-  controller; the solver is built once and cached);
-- plain: explicit RK4 multiple shooting of the same model Function
-  (one RK4 step per interval), unscaled states (x, v, Omega, xe) and control
-  TB [N m], free tf, IPOPT defaults but max_iter = 500, a naive guess (states linear from the
-  start to rest over the point-mass stopping time, TB = -TBmax/2).
+- ours: :class:`ocp.solve.BrakingSolver` (Radau IIA degree 3, graded mesh,
+  scaled slip-variable states, per-interval time copies, free-rolling
+  start, guess from the slip controller; built once per N);
+- plain: what a competent CasADi user writes with ``casadi.Opti``: Radau
+  degree 3 direct collocation on a uniform mesh, the physical states
+  (x, v, Omega, xe) and the control TB [N m], free tf, the model Function of
+  tmeasy_sym with the numbers fixed, ``expand`` to SX, Omega >= 0 at every
+  collocation point but the stop (LICQ), v(tf) = Omega(tf) = 0, and a linear
+  guess (v falls linearly over the point-mass stopping time, r*Omega = v,
+  xe = 0, TB = -r*FxM); one Opti solve stops after OPTI_MAX_WALL_S (its
+  status then says so).
 
-Printed: iterations, IPOPT wall time (best of ``--repeat`` solves), build
-time, distance and status per N, the ratio plain/ours of the solve times
-and the growth of our solve time from one N to the next.  The plain NLP is
-solved once per N (it runs to its iteration limit).
+Both sides are timed alike: the best of ``--repeat`` solves from the same
+start (the guess excluded), the wall time of the solve call, after one
+untimed solve on each side (Opti builds its solver in its first solve; its
+build column holds set-up plus that first solve).  ``--opti-repeat`` may
+set a smaller k for the slow side.  Printed per
+N: iterations, solve time, distance and status of both, the ratio
+plain/ours and our growth t(N)/t(first N).  Then the memory figure: our
+RSS growth over ``--rss`` solves of one built solver (N = 100).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 
 import casadi as ca
 import numpy as np
+from table import print_table, row
 
 from ocp.model import torque_function
-from ocp.options import TranscriptionOptions
-from ocp.problem import BrakingProblem, check_can_stop, free_rolling_state, lower_bound
-from ocp.solve import solve_braking
+from ocp.options import SolverOptions, TranscriptionOptions
+from ocp.problem import (
+    BrakingProblem,
+    check_can_stop,
+    free_rolling_state,
+    lower_bound,
+    parameter_vector,
+)
+from ocp.solve import BrakingSolver
 from tmeasy_sym.model.functions import car_vector, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
-#: Iteration limit of the plain formulation (ours has 500; IPOPT's default is 3000).
-PLAIN_MAX_ITER = 500
+#: Same tolerance and iteration limit on both sides.
+TOL, MAX_ITER = 1e-8, 500
+#: Wall-time limit of one Opti solve [s] (IPOPT's max_wall_time; ours needs none).
+OPTI_MAX_WALL_S = 60.0
+#: Distance at v0 = 20 m/s on a flat road before the linear-cost transcription [m].
+REFERENCE_DISTANCE_M = 25.1588
 
 
-def rk4_step(tire, car, alpha: float) -> ca.Function:
-    """One RK4 step ``(x[4], TB, h) -> x_next`` of the quarter car (numbers fixed)."""
+def opti_collocation(tire, car, problem: BrakingProblem, nodes: int, degree: int = 3):
+    """The plain Opti NLP (module docstring): ``(opti, x_end, tf)``, guess set."""
     F = torque_function(tire)
-    x, TB, h = ca.SX.sym("x", 4), ca.SX.sym("TB"), ca.SX.sym("h")
     pt, pc = tire_vector(tire), car_vector(car)
-
-    def f(z):
-        return F(z, 0.0, TB, alpha, pt, pc)[0]
-
-    k1 = f(x)
-    k2 = f(x + h / 2 * k1)
-    k3 = f(x + h / 2 * k2)
-    k4 = f(x + h * k3)
-    return ca.Function("rk4", [x, TB, h], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
-
-
-def plain_solver(tire, car, problem: BrakingProblem, nodes: int):
-    """The plain NLP: RK4 multiple shooting, unscaled; returns (solver, bounds, guess)."""
-    step = rk4_step(tire, car, problem.alpha).map(nodes)
-    X = ca.MX.sym("X", 4, nodes + 1)
-    U = ca.MX.sym("U", 1, nodes)
-    tf = ca.MX.sym("tf")
-    w = ca.vertcat(ca.vec(X), ca.vec(U), tf)
-    gap = step(X[:, :-1], U, tf / nodes) - X[:, 1:]
-    nlp = {"x": w, "f": X[0, -1], "g": ca.vec(gap)}
-    ipopt = {"print_level": 0, "sb": "yes", "max_iter": PLAIN_MAX_ITER}
-    solver = ca.nlpsol(
-        "plain", "ipopt", nlp, {"expand": True, "print_time": False, "ipopt": ipopt}
-    )
+    tau = ca.collocation_points(degree, "radau")
+    C, _, _ = ca.collocation_coeff(tau)
+    opti = ca.Opti()
+    X = opti.variable(4, nodes * degree + 1)  # start, then the collocation points
+    U = opti.variable(1, nodes)
+    tf = opti.variable()
+    h = tf / nodes
     x0 = free_rolling_state(problem, tire, car)
-    lo = np.tile([[-10.0], [0.0], [0.0], [-0.1]], (1, nodes + 1))
-    hi = np.tile([[1e3], [2 * problem.v0], [2 * problem.v0 / car.r], [0.1]], (1, nodes + 1))
-    lo[:, 0] = hi[:, 0] = x0
-    lo[1:3, -1] = hi[1:3, -1] = 0.0
-    lbx = np.concatenate([lo.ravel("F"), np.full(nodes, -problem.TBmax), [0.1]])
-    ubx = np.concatenate([hi.ravel("F"), np.zeros(nodes), [20.0]])
-    bounds = {"lbx": lbx, "ubx": ubx, "lbg": 0.0, "ubg": 0.0}
-    return solver, bounds, naive_guess(tire, car, problem, nodes, x0)
+    opti.subject_to(X[:, 0] == x0)
+    ends = X[:, degree : nodes * degree + 1 : degree]
+    starts = ca.horzcat(X[:, :1], ends[:, :-1])
+    Xc = X[:, 1:]
+    Uc = ca.repmat(U, degree, 1)
+    ode = F.map(nodes * degree)(Xc, 0.0, ca.vec(Uc).T, problem.alpha, pt, pc)[0]
+    for k in range(nodes):
+        block = ca.horzcat(starts[:, k], Xc[:, k * degree : (k + 1) * degree])
+        opti.subject_to(block @ C == h * ode[:, k * degree : (k + 1) * degree])
+    opti.subject_to(opti.bounded(-problem.TBmax, U, 0.0))
+    opti.subject_to(X[1, 1:] >= 0)
+    opti.subject_to(X[2, 1:-1] >= 0)
+    opti.subject_to(X[1:3, -1] == 0)
+    opti.subject_to(opti.bounded(0.1, tf, 20.0))
+    opti.minimize(X[0, -1])
+    _linear_guess(opti, X, U, tf, tire, car, problem, x0, nodes, degree)
+    ipopt = {"tol": TOL, "max_iter": MAX_ITER, "print_level": 0, "sb": "yes"}
+    ipopt["max_wall_time"] = OPTI_MAX_WALL_S
+    opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
+    return opti, X[0, -1], tf
 
 
-def naive_guess(tire, car, problem, nodes, x0) -> np.ndarray:
-    """States linear from the start to rest over v0/a_ref, TB = -TBmax/2."""
-    tf = problem.v0 / check_can_stop(problem, tire, car)
-    s = np.linspace(0.0, 1.0, nodes + 1)
-    end = np.array([problem.v0 * tf / 2, 0.0, 0.0, 0.0])
-    X = x0[:, None] * (1 - s) + end[:, None] * s
-    return np.concatenate([X.ravel("F"), np.full(nodes, -problem.TBmax / 2), [tf]])
+def _linear_guess(opti, X, U, tf, tire, car, problem, x0, nodes, degree) -> None:
+    a = check_can_stop(problem, tire, car)
+    T = problem.v0 / a
+    c = np.array(ca.collocation_points(degree, "radau"))
+    t = np.concatenate([[0.0], ((np.arange(nodes)[:, None] + c[None, :]) / nodes).ravel()]) * T
+    v = problem.v0 * (1 - t / T)
+    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
+    opti.set_initial(X, np.vstack([problem.v0 * (t - t**2 / (2 * T)), v, v / car.r, 0 * t]))
+    opti.set_initial(X[:, 0], x0)
+    opti.set_initial(U, np.full(nodes, -car.r * FxM))
+    opti.set_initial(tf, T)
 
 
-def time_plain(tire, car, problem, nodes, repeat):
+def time_opti(tire, car, problem, nodes, repeat) -> dict:
+    """Best-of-``repeat`` IPOPT wall time of the plain Opti collocation."""
     start = time.perf_counter()
-    solver, bounds, w0 = plain_solver(tire, car, problem, nodes)
-    build = time.perf_counter() - start
-    best, sol = math.inf, None
+    opti, x_end, _ = opti_collocation(tire, car, problem, nodes)
+    opti.solve_limited()  # builds the solver (untimed, as ours is built beforehand)
+    build, best = time.perf_counter() - start, math.inf
     for _ in range(repeat):
-        start = time.perf_counter()
-        sol = solver(x0=w0, **bounds)
-        best = min(best, time.perf_counter() - start)
-    stats = solver.stats()
-    distance = float(np.array(sol["x"]).ravel()[4 * nodes])
+        begin = time.perf_counter()
+        sol = opti.solve_limited()
+        best = min(best, time.perf_counter() - begin)
+    stats = sol.stats()
     return {
-        "iterations": stats["iter_count"],
+        "iterations": int(stats["iter_count"]),
         "solve_s": best,
         "build_s": build,
-        "distance_m": distance,
-        "status": stats["return_status"],
+        "distance_m": float(sol.value(x_end)),
+        "status": str(stats["return_status"]),
     }
 
 
-def time_ours(tire, car, problem, nodes, repeat):
-    opts = TranscriptionOptions(nodes=nodes)
+def _solver(tire, nodes) -> BrakingSolver:
+    options = SolverOptions(tol=TOL, max_iter=MAX_ITER, throw=False)
+    return BrakingSolver(tire, transcription=TranscriptionOptions(nodes=nodes), solver=options)
+
+
+def time_ours(tire, car, problem, nodes, repeat) -> dict:
+    """Best-of-``repeat`` IPOPT wall time of ours, from the slip-controller guess."""
+    bs = _solver(tire, nodes)
+    w0 = bs.guess(
+        problem, tire=tire, car=car, sc=bs.numeric_scales(parameter_vector(problem, tire, car))
+    )
     best, result = math.inf, None
     for _ in range(repeat):
-        result = solve_braking(problem, tire=tire, car=car, transcription=opts)
+        result = bs.solve(problem, tire=tire, car=car, initial=w0)
         best = min(best, result.solve_time_s)
     return {
         "iterations": result.iterations,
         "solve_s": best,
-        "build_s": result.stats["build_time_s"],
+        "build_s": bs.build_time_s,
         "distance_m": result.stopping_distance_m,
         "status": result.status,
     }
 
 
+def rss_growth(tire, car, problem, solves: int, nodes: int = 100) -> tuple[float, float]:
+    """(RSS after the first solve [MB], growth over ``solves`` more [MB]) of one solver."""
+    bs = _solver(tire, nodes)
+    w0 = bs.guess(
+        problem, tire=tire, car=car, sc=bs.numeric_scales(parameter_vector(problem, tire, car))
+    )
+    first = _rss_mb()
+    for _ in range(solves):
+        bs.solve(problem, tire=tire, car=car, initial=w0)
+    return first, _rss_mb() - first
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        pages = int(f.read().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def measure(problem, nodes, repeat, opti_repeat=None) -> list[dict]:
+    """Per N: ours and plain side by side (printed as they come)."""
+    tire, car = paper_tire(), paper_quarter_car()
+    rows = []
+    for n in nodes:
+        ours = time_ours(tire, car, problem, n, repeat)
+        plain = time_opti(tire, car, problem, n, opti_repeat or repeat)
+        rows.append({"N": n, "ours": ours, "plain": plain})
+        print_row(rows[-1], rows[0]["ours"]["solve_s"])
+    return rows
+
+
+def table_rows(rows: list[dict], rss: tuple[float, float, int] | None) -> list[dict]:
+    """benchmarks/table.py rows: per N, growth, iterations, distance, memory."""
+    out = []
+    t = {r["N"]: r["ours"]["solve_s"] for r in rows}
+    for r in rows:
+        o, p, n = r["ours"], r["plain"], r["N"]
+        name = f"N = {n}: {o['iterations']} it vs Opti {p['iterations']} it ({p['status'][:14]})"
+        target = "< 0.15 s, <= 40 it" if n == 100 else None
+        met = (o["solve_s"] < 0.15 and o["iterations"] <= 40) if n == 100 else None
+        out.append(row(name, o["solve_s"], "s", p["solve_s"], target=target, met=met))
+    for n, limit in ((400, 4.4), (800, 9.0)):
+        if n in t and 100 in t:
+            growth = t[n] / t[100]
+            out.append(row(f"growth t({n})/t(100)", growth, "-", target=f"<= {limit:g}",
+                           met=growth <= limit))  # fmt: skip
+    its = [r["ours"]["iterations"] for r in rows]
+    out.append(row(f"iterations over N = {rows[0]['N']}..{rows[-1]['N']}: {its}", max(its),
+                   "it", target="<= 40 at every N", met=max(its) <= 40))  # fmt: skip
+    d100 = next((r["ours"]["distance_m"] for r in rows if r["N"] == 100), None)
+    if d100 is not None:
+        rel = abs(d100 / REFERENCE_DISTANCE_M - 1)
+        out.append(row("distance N = 100 vs 25.1588 m (relative)", rel, "-",
+                       target="<= 2e-4", met=rel <= 2e-4))  # fmt: skip
+    if rss is not None:
+        first, growth, solves = rss
+        out.append(row(f"RSS growth over {solves} solves (N = 100; {first:.0f} MB)", growth,
+                       "MB", target="< 20 MB", met=growth < 20))  # fmt: skip
+    return out
+
+
+def run(quick: bool = False) -> list[dict]:
+    """Rows {benchmark, value, unit, baseline, ratio, target, met} for run_all.py.
+
+    ``quick``: N = 50, 100, 400, one solve each side and 20 solves for RSS;
+    otherwise N = 50 ... 800, best of 3 and 200 solves.
+    """
+    tire, car = paper_tire(), paper_quarter_car()
+    problem = BrakingProblem(v0=20.0, slope_deg=0.0)
+    nodes = (50, 100, 400) if quick else (50, 100, 200, 400, 800)
+    print_head()
+    rows = measure(problem, nodes, 1 if quick else 3, 1)
+    solves = 20 if quick else 200
+    first, growth = rss_growth(tire, car, problem, solves)
+    return table_rows(rows, (first, growth, solves))
+
+
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speed", type=float, default=20.0, help="v0 [m/s]")
-    parser.add_argument("--slope", type=float, default=0.0, help="slope [deg]")
-    parser.add_argument("--nodes", default="50,100,200,400", help="comma-separated N")
-    parser.add_argument("--repeat", type=int, default=3, help="solves per timing")
+    parser.add_argument("--speed", type=float, default=20.0, help="v0 [m/s] (default 20)")
+    parser.add_argument("--slope", type=float, default=0.0, help="slope [deg] (default 0)")
+    parser.add_argument("--nodes", default="50,100,200,400,800", help="comma-separated N")
+    parser.add_argument("--repeat", type=int, default=3, help="solves per timing (default 3)")
+    parser.add_argument(
+        "--opti-repeat", type=int, default=None, help="Opti's k (default --repeat)"
+    )
+    parser.add_argument("--rss", type=int, default=200, help="solves for RSS (0: skip)")
     args = parser.parse_args(argv)
     tire, car = paper_tire(), paper_quarter_car()
     problem = BrakingProblem(v0=args.speed, slope_deg=args.slope)
@@ -136,67 +245,35 @@ def main(argv=None) -> list[dict]:
         f"v0 = {args.speed:g} m/s, slope = {args.slope:g} deg, point-mass bound "
         f"{lower_bound(problem, tire, car):.4f} m"
     )
-    rows, previous = [], None
     print_head()
-    for n in (int(s) for s in args.nodes.split(",")):
-        ours = time_ours(tire, car, problem, n, args.repeat)
-        plain = time_plain(tire, car, problem, n, 1)
-        growth = ours["solve_s"] / previous if previous else math.nan
-        previous = ours["solve_s"]
-        rows.append({"N": n, "ours": ours, "plain": plain, "growth": growth})
-        print_row(rows[-1])
+    nodes = [int(s) for s in args.nodes.split(",")]
+    rows = measure(problem, nodes, args.repeat, args.opti_repeat)
+    rss = None
+    if args.rss:
+        first, growth = rss_growth(tire, car, problem, args.rss)
+        rss = (first, growth, args.rss)
+    print_table(table_rows(rows, rss), title="ocp")
     return rows
-
-
-def run(quick: bool = False) -> list[dict]:
-    """Rows {benchmark, value, unit, baseline, ratio, target, met} for run_all.py.
-
-    ``quick``: N = 50 and 100 only (the plain formulation at N = 400 alone
-    takes minutes).
-    """
-    tire, car = paper_tire(), paper_quarter_car()
-    problem = BrakingProblem(v0=20.0, slope_deg=0.0)
-    nodes = (50, 100) if quick else (50, 100, 200, 400)
-    out, times = [], {}
-    for n in nodes:
-        ours = time_ours(tire, car, problem, n, 1 if quick else 3)
-        plain = time_plain(tire, car, problem, n, 1)
-        times[n] = ours["solve_s"]
-        target = "< 1 s, <= 60 it" if n == 100 else None
-        met = (ours["solve_s"] < 1.0 and ours["iterations"] <= 60) if n == 100 else None
-        out.append({
-            "benchmark": f"N = {n}: {ours['iterations']} it vs plain {plain['iterations']} it"
-                         f" ({plain['status'][:20]})",
-            "value": ours["solve_s"], "unit": "s", "baseline": plain["solve_s"],
-            "ratio": plain["solve_s"] / ours["solve_s"], "target": target, "met": met,
-        })  # fmt: skip
-    first, last = nodes[0], nodes[-1]
-    growth, linear = times[last] / times[first], last / first
-    out.append({
-        "benchmark": f"growth t(N = {last})/t(N = {first}), linear = {linear:g}",
-        "value": growth, "unit": "-", "baseline": None, "ratio": None,
-        "target": f"about {linear:g}", "met": growth <= 1.5 * linear,
-    })  # fmt: skip
-    return out
 
 
 def print_head() -> None:
     head = (
         f"{'N':>5} | {'ours: it':>8} {'solve s':>8} {'build s':>8} {'distance m':>11}"
-        f" {'status':<16} | {'plain: it':>9} {'solve s':>8} {'distance m':>11}"
-        f" {'status':<28} | {'plain/ours':>10} | {'ours t(N)/t(prev N)':>19}"
+        f" {'status':<16} | {'Opti: it':>8} {'solve s':>8} {'build s':>8} {'distance m':>11}"
+        f" {'status':<24} | {'Opti/ours':>9} | {'ours t(N)/t(N0)':>15}"
     )
     print(head)
     print("-" * len(head), flush=True)
 
 
-def print_row(r) -> None:
+def print_row(r, first: float) -> None:
     o, p = r["ours"], r["plain"]
     print(
         f"{r['N']:>5} | {o['iterations']:>8} {o['solve_s']:>8.3f} {o['build_s']:>8.2f}"
-        f" {o['distance_m']:>11.4f} {o['status']:<16} | {p['iterations']:>9}"
-        f" {p['solve_s']:>8.3f} {p['distance_m']:>11.4f} {p['status']:<28} |"
-        f" {p['solve_s'] / o['solve_s']:>10.1f} | {r['growth']:>19.2f}",
+        f" {o['distance_m']:>11.4f} {o['status']:<16} | {p['iterations']:>8}"
+        f" {p['solve_s']:>8.3f} {p['build_s']:>8.2f} {p['distance_m']:>11.4f}"
+        f" {p['status'][:24]:<24} | {p['solve_s'] / o['solve_s']:>9.1f} |"
+        f" {o['solve_s'] / first:>15.2f}",
         flush=True,
     )
 
