@@ -20,10 +20,11 @@ iteration limit (500), with MUMPS:
   status then says so).
 
 Both sides are timed alike: the best of ``--repeat`` solves from the same
-start (the guess excluded), the wall time of the solve call, after one
-untimed solve on each side (Opti builds its solver in its first solve; its
-build column holds set-up plus that first solve).  ``--opti-repeat`` may
-set a smaller k for the slow side.  Printed per
+start (the guess excluded), after one untimed solve on each side (Opti
+builds its solver in its first solve; its build column holds set-up plus
+that first solve); ``--opti-repeat`` may set a smaller k for the slow
+side.  Wall time of the solve call, and process CPU time, which a loaded
+machine disturbs less (IPOPT with MUMPS runs on one thread).  Printed per
 N: iterations, solve time, distance and status of both, the ratio
 plain/ours and our growth t(N)/t(first N).  Then the memory figure: our
 RSS growth over ``--rss`` solves of one built solver (N = 100).
@@ -113,15 +114,17 @@ def time_opti(tire, car, problem, nodes, repeat) -> dict:
     start = time.perf_counter()
     opti, x_end, _ = opti_collocation(tire, car, problem, nodes)
     opti.solve_limited()  # builds the solver (untimed, as ours is built beforehand)
-    build, best = time.perf_counter() - start, math.inf
+    build, best, cpu = time.perf_counter() - start, math.inf, math.inf
     for _ in range(repeat):
-        begin = time.perf_counter()
+        begin, begin_cpu = time.perf_counter(), time.process_time()
         sol = opti.solve_limited()
         best = min(best, time.perf_counter() - begin)
+        cpu = min(cpu, time.process_time() - begin_cpu)
     stats = sol.stats()
     return {
         "iterations": int(stats["iter_count"]),
         "solve_s": best,
+        "cpu_s": cpu,
         "build_s": build,
         "distance_m": float(sol.value(x_end)),
         "status": str(stats["return_status"]),
@@ -139,13 +142,16 @@ def time_ours(tire, car, problem, nodes, repeat) -> dict:
     w0 = bs.guess(
         problem, tire=tire, car=car, sc=bs.numeric_scales(parameter_vector(problem, tire, car))
     )
-    best, result = math.inf, None
+    best, result, cpu = math.inf, None, math.inf
     for _ in range(repeat):
+        begin_cpu = time.process_time()
         result = bs.solve(problem, tire=tire, car=car, initial=w0)
+        cpu = min(cpu, time.process_time() - begin_cpu)
         best = min(best, result.solve_time_s)
     return {
         "iterations": result.iterations,
         "solve_s": best,
+        "cpu_s": cpu,
         "build_s": bs.build_time_s,
         "distance_m": result.stopping_distance_m,
         "status": result.status,
@@ -192,11 +198,15 @@ def table_rows(rows: list[dict], rss: tuple[float, float, int] | None) -> list[d
         target = "< 0.15 s, <= 40 it" if n == 100 else None
         met = (o["solve_s"] < 0.15 and o["iterations"] <= 40) if n == 100 else None
         out.append(row(name, o["solve_s"], "s", p["solve_s"], target=target, met=met))
+    cpu = {r["N"]: r["ours"]["cpu_s"] for r in rows}
     for n, limit in ((400, 4.4), (800, 9.0)):
         if n in t and 100 in t:
             growth = t[n] / t[100]
-            out.append(row(f"growth t({n})/t(100)", growth, "-", target=f"<= {limit:g}",
+            out.append(row(f"growth t({n})/t(100), wall", growth, "-", target=f"<= {limit:g}",
                            met=growth <= limit))  # fmt: skip
+            growth = cpu[n] / cpu[100]
+            out.append(row(f"growth t({n})/t(100), process CPU", growth, "-",
+                           target=f"<= {limit:g}", met=growth <= limit))  # fmt: skip
     its = [r["ours"]["iterations"] for r in rows]
     out.append(row(f"iterations over N = {rows[0]['N']}..{rows[-1]['N']}: {its}", max(its),
                    "it", target="<= 40 at every N", met=max(its) <= 40))  # fmt: skip
@@ -270,7 +280,7 @@ def print_row(r, first: float) -> None:
     o, p = r["ours"], r["plain"]
     print(
         f"{r['N']:>5} | {o['iterations']:>8} {o['solve_s']:>8.3f} {o['build_s']:>8.2f}"
-        f" {o['distance_m']:>11.4f} {o['status']:<16} | {p['iterations']:>8}"
+        f" {o['distance_m']:>11.4f} {o['status']:<16} cpu {o['cpu_s']:.3f} | {p['iterations']:>8}"
         f" {p['solve_s']:>8.3f} {p['build_s']:>8.2f} {p['distance_m']:>11.4f}"
         f" {p['status'][:24]:<24} | {p['solve_s'] / o['solve_s']:>9.1f} |"
         f" {o['solve_s'] / first:>15.2f}",
