@@ -5,17 +5,23 @@ mesh from one start is :func:`ocp.solve.solve_braking`); problem data
 :class:`ocp.problem.BrakingProblem`; options
 :class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
 baselines in :mod:`ocp.baselines`; the ``tmeasy braking`` command in
-:mod:`ocp.cli`.
+:mod:`ocp.cli`.  :class:`ocp.solve.BrakingSolver` is the built NLP of one
+tire structure; its results carry the NLP solution with its multipliers
+(:class:`ocp.result.NlpSolution`), which the post-optimal sensitivities of
+:mod:`studies.braking` use.
 """
 
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
-from .result import BrakingResult
+from .result import BrakingResult, NlpSolution
 from .robust import solve_braking
+from .solve import BrakingSolver
 
 __all__ = [
     "BrakingProblem",
     "BrakingResult",
+    "BrakingSolver",
+    "NlpSolution",
     "SolverOptions",
     "TranscriptionOptions",
     "solve_braking",

@@ -49,7 +49,7 @@ def replay(tire, car, result, alpha):
 
 def interval_torques(result) -> np.ndarray:
     """TB of each mesh interval, checked constant over its collocation points."""
-    t, mesh, TB = result.t, result.mesh, result.trajectories["TB [N m]"]
+    t, mesh, TB = result.t, result.mesh, result.outputs["TB [N m]"]
     out = []
     for a, b in itertools.pairwise(mesh):
         inside = np.flatnonzero((t > a + 1e-12 * mesh[-1]) & (t <= b + 1e-12 * mesh[-1]))
