@@ -35,7 +35,7 @@ def replay(tire, car, result, alpha):
     ode = F(state, 0.0, TB, alpha, tire_vector(tire), car_vector(car))[0]
     dae = {"x": state, "p": TB, "ode": ode}
     opts = {"reltol": 1e-10, "abstol": 1e-12, "max_num_steps": 200000}
-    traj, mesh = result.trajectories, result.mesh
+    traj, mesh = result.outputs, result.mesh
     r = car.r
     x = np.array(
         [traj["x [m]"][0], traj["v [m/s]"][0], traj["r*Omega [m/s]"][0] / r, traj["xe [m]"][0]]
