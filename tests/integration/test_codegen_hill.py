@@ -1,7 +1,9 @@
 """The compiled fixed-step driver on the paper's hill maneuver (1 kHz).
 
-"Close to IDAS" means, for the trapezoidal rule at h = 1 ms (bounds set by
-the step size; what we measure is in the comments):
+"Close to IDAS" means, for each second-order scheme at h = 1 ms (the
+compiled default, the linearly implicit trapezoidal rule; ROS2; the
+trapezoidal rule with two Newton iterations), bounds set by the step size
+(what we measure for the default is in the comments; the others are alike):
 
 - stop time within h = 1 ms: one step; the brake onset is a grid point and
   the stop is the interpolated zero of v (measured 5 us);
@@ -53,9 +55,25 @@ def driver(models, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def vm(models):
+def fixed(models):
+    """simulate_fixed_step by (scheme, Newton iterations), each run once."""
     tire, car, scenario = models
-    return simulate_fixed_step(scenario, tire=tire, car=car)
+    cache = {}
+
+    def run(scheme: str, newton: int = 2):
+        if (scheme, newton) not in cache:
+            options = StepOptions(scheme=scheme, newton_iterations=newton)
+            cache[scheme, newton] = simulate_fixed_step(
+                scenario, tire=tire, car=car, options=options
+            )
+        return cache[scheme, newton]
+
+    return run
+
+
+@pytest.fixture(scope="module")
+def vm(fixed):
+    return fixed(StepOptions().scheme)
 
 
 @pytest.fixture(scope="module")
@@ -91,10 +109,18 @@ def test_driver_reproduces_the_virtual_machine(driver, vm):
     np.testing.assert_array_equal(final, table[-1, 1:5])
 
 
+@pytest.fixture(params=["compiled default", "ros2", "trapezoidal"])
+def scheme_result(request, driver, fixed):
+    """The compiled driver (default scheme), or another scheme in the VM."""
+    if request.param == "compiled default":
+        return driver[2]
+    return fixed(request.param)
+
+
 @needs_compiler
-def test_fixed_step_follows_idas(driver, idas, models):
+def test_fixed_step_follows_idas(scheme_result, idas, models):
     _, car, _ = models
-    ours, ref = figures(driver[2], car), figures(idas, car)
+    ours, ref = figures(scheme_result, car), figures(idas, car)
     assert ours["stop_time_s"] == pytest.approx(ref["stop_time_s"], abs=H)
     assert ref["stop_time_s"] == pytest.approx(6.0, abs=0.01)  # the paper's stop
     for key in ("stop_position_m", "position_m_at_10s", "position_m_at_90s"):
@@ -106,30 +132,25 @@ def test_fixed_step_follows_idas(driver, idas, models):
         assert ours[key] == pytest.approx(ref[key], rel=1e-4), key
     assert ours["creep_velocity_mm_s"] == pytest.approx(ref["creep_velocity_mm_s"], rel=1e-3)
     assert ours["velocity_m_s_at_100s"] == pytest.approx(ref["velocity_m_s_at_100s"], abs=1e-4)
-    x = driver[2].outputs["x [m]"]
+    x = scheme_result.outputs["x [m]"]
     assert np.max(np.abs(x - idas.outputs["x [m]"])) <= 1e-3
 
 
-def test_two_newton_iterations_are_converged_enough(vm, models):
-    """The fixed iteration count costs far less than the step size: two
-    iterations differ from four by 1e-6 m at most (measured 3e-8 m), against
-    a discretization error of 5e-5 m."""
-    tire, car, scenario = models
-    more = simulate_fixed_step(
-        scenario, tire=tire, car=car, options=StepOptions(newton_iterations=4)
-    )
+def test_two_newton_iterations_are_converged_enough(fixed):
+    """The trapezoidal rule's fixed iteration count costs far less than the
+    step size: two iterations differ from four by 1e-6 m at most (measured
+    3e-8 m), against a discretization error of 5e-5 m."""
+    two, more = fixed("trapezoidal", 2), fixed("trapezoidal", 4)
     bounds = (1e-6, 1e-6, 1e-4, 1e-7)  # measured 3e-8 m, 2e-8 m/s, 2e-6 rad/s, 6e-9 m
     for name, bound in zip(STATES, bounds, strict=True):
-        assert np.max(np.abs(vm.outputs[name] - more.outputs[name])) <= bound, name
+        assert np.max(np.abs(two.outputs[name] - more.outputs[name])) <= bound, name
 
 
-def test_implicit_euler_would_miss_the_stop(models, idas):
-    """Why the trapezoidal rule: first-order implicit Euler at 1 ms puts the
-    stop several mm off (measured 7.7 mm), beyond the 1 mm bound."""
-    tire, car, scenario = models
-    euler = simulate_fixed_step(
-        scenario, tire=tire, car=car, options=StepOptions(scheme="implicit_euler")
-    )
+def test_implicit_euler_would_miss_the_stop(models, idas, fixed):
+    """Why second order: first-order implicit Euler at 1 ms puts the stop
+    several mm off (measured 7.7 mm), beyond the 1 mm bound."""
+    _, car, _ = models
+    euler = fixed("implicit_euler")
     error = abs(figures(euler, car)["stop_position_m"] - figures(idas, car)["stop_position_m"])
     assert 3e-3 < error < 2e-2
 

@@ -164,7 +164,7 @@ def test_cli_writes_the_overridden_values(tmp_path, capsys, tire):
     )
     summary = json.loads(capsys.readouterr().out)
     assert set(summary["files"]) == {"library", "header", "driver", "bench"}
-    assert summary["scheme"] == "trapezoidal" and summary["newton_iterations"] == 2
+    assert summary["scheme"] == "linear_trapezoidal" and summary["newton_iterations"] is None
     main_c = (out / "main.c").read_text()
     assert c_array(main_c, "p_tire") == tire_vector(replace(tire, cx=150000.0)).tolist()
     assert "900.0, 900.0, 0.0, 0.0} /* drive */" in main_c

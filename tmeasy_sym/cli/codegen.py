@@ -10,9 +10,13 @@ from __future__ import annotations
 import argparse
 
 from ..codegen.fixed_step import SCHEMES, StepOptions
-from ..codegen.generate import build, build_commands, generate, run_driver
+from ..codegen.generate import build, build_commands, generate
+from ..codegen.measure import realtime_figures
 from ..sim.hill import hill_scenario
 from .commands import HILL_OPTIONS, setup
+
+#: Optimization levels offered for the build (the first is the default).
+OPT_LEVELS = ("-O2", "-O3")
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
@@ -40,34 +44,50 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--step", type=float, default=default.step, help="step size [s]")
     parser.add_argument("--build", action="store_true", help="compile with the C compiler")
-    parser.add_argument("--run", action="store_true", help="build, then run the driver once")
+    parser.add_argument(
+        "--run",
+        action="store_true",
+        help="build, run the benchmark and the driver, and IDAS on the same maneuver",
+    )
+    parser.add_argument(
+        "--opt", choices=OPT_LEVELS, default=OPT_LEVELS[0], help="optimization level of cc"
+    )
     parser.set_defaults(func=run)
 
 
 def run(args) -> dict:
-    """Write the sources; returns what was written (and built, and run)."""
+    """Write the sources; returns what was written (and built, and run).
+
+    With ``--run`` the summary holds the figures of
+    :func:`~tmeasy_sym.codegen.measure.realtime_figures` at the top level
+    (``ns_per_step``, ``rhs_jacobian_ns``, ``real_time_factor``,
+    ``idas_real_time_factor``, ``max_position_error_m``, ``steps``, ``scheme``)
+    and the driver's own summary under ``driver``.
+    """
     tire, car, hill_options = setup(args, HILL_OPTIONS)
     options = StepOptions(scheme=args.scheme, newton_iterations=args.newton, step=args.step)
-    code = generate(
-        args.out, tire=tire, car=car, scenario=hill_scenario(**hill_options), options=options
-    )
+    scenario = hill_scenario(**hill_options)
+    code = generate(args.out, tire=tire, car=car, scenario=scenario, options=options)
+    flags = (args.opt,)
     summary = {
         "directory": str(code.directory),
         "files": {role: str(path) for role, path in code.files.items()},
         "scheme": options.scheme,
-        "newton_iterations": options.newton_iterations,
+        "newton_iterations": None if options.linearly_implicit else options.newton_iterations,
         "step_s": options.step,
         "steps": code.steps,
-        "build_commands": {role: " ".join(c) for role, c in build_commands().items()},
+        "build_commands": {role: " ".join(c) for role, c in build_commands(flags=flags).items()},
     }
     if args.build or args.run:
-        summary["built"] = {role: str(path) for role, path in build(code).items()}
+        built = build(code, flags=flags)
+        summary["built"] = {role: str(path) for role, path in built.items()}
     if args.run:
-        summary["driver"] = run_driver(summary["built"]["driver"])
+        summary.update(realtime_figures(code, built, tire=tire, car=car, scenario=scenario))
     if not args.json:
         for kind in ("files", "built"):
             for role, path in summary.get(kind, {}).items():
                 print(f"{kind} {role:8s} {path}")
-        for key, value in summary.get("driver", {}).items():
-            print(f"{key:18s} {value:.6g}")
+        for key, value in summary.items():
+            if isinstance(value, float):
+                print(f"{key:22s} {value:.6g}")
     return summary

@@ -16,7 +16,7 @@ from ..model.combined import model_parameter_names
 from ..model.quarter_car import car_parameter_names
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.scenario import Scenario
-from .fixed_step import StepOptions, phase_table, step_count
+from .fixed_step import SCHEMES, StepOptions, phase_table, step_count
 
 #: State and inputs at which ``bench.c`` times the functions (rolling uphill).
 BENCH_STATE = (5.0, 4.0, 14.0, 0.003)
@@ -39,7 +39,7 @@ static const double ALPHA = $alpha; /* slope [rad] = $alpha_deg deg */
 
 _DRIVER = Template("""\
 /* main.c: the "$scenario" maneuver at a fixed step of $step_ms ms with the
- * generated tmeasy_step ($scheme rule, $newton Newton iterations per step).
+ * generated tmeasy_step ($scheme).
  * Written by tmeasy-sym (tmeasy codegen).
  *
  * Build:  cc -O2 -o tmeasy_hill main.c tmeasy.c -lm
@@ -299,6 +299,14 @@ def parameters_source(tire: TireParameters, car: QuarterCarParameters, scenario:
     )
 
 
+def scheme_description(options: StepOptions) -> str:
+    """The scheme in words, for the comments of the C sources."""
+    if options.linearly_implicit:
+        return SCHEMES[options.scheme]
+    rule = options.scheme.replace("_", " ")
+    return f"{rule} rule, {options.newton_iterations} Newton iterations"
+
+
 def driver_source(
     tire: TireParameters, car: QuarterCarParameters, scenario: Scenario, options: StepOptions
 ) -> str:
@@ -310,8 +318,7 @@ def driver_source(
     return _DRIVER.substitute(
         scenario=scenario.name,
         step_ms=f"{1e3 * options.step:g}",
-        scheme=options.scheme.replace("_", " "),
-        newton=options.newton_iterations,
+        scheme=scheme_description(options),
         parameters=parameters_source(tire, car, scenario),
         tire_names=", ".join(f'"{n}"' for n in model_parameter_names(tire)),
         car_names=", ".join(f'"{n}"' for n in car_parameter_names()),

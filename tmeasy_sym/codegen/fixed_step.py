@@ -1,30 +1,40 @@
-"""A fixed-step implicit integrator of the quarter car, for real-time loops.
+"""Fixed-step integrators of the car models, for real-time loops.
 
 IDAS cannot be code-generated, so a real-time loop needs its own scheme.
-:func:`step_function` builds one symbolically, the theta method
+:func:`step_of` builds one step symbolically over any Function
+``(state, inputs..., parameters) -> (ode, ...)`` (the quarter car, the
+vertical car, a tire alone) and its analytic Jacobian J = d ode/d state:
 
-    x+ = x + h*((1 - theta)*f(x) + theta*f(x+)),
+- ``linear_trapezoidal`` (default): the linearly implicit trapezoidal rule
+  x+ = x + h*(I - h/2*J(x))^-1 f(x), one right-hand side with its Jacobian
+  and one linear solve per step.  Second order, A-stable, R(-inf) = -1;
+- ``ros2``: the two-stage Rosenbrock-W method ROS2 (Verwer, Spee, Blom and
+  Hundsdorfer 1999), gamma = 1 - 1/sqrt(2): second order for any W, L-stable,
+  one Jacobian, one factorization and two solves, and a second right-hand side;
+- ``trapezoidal`` and ``implicit_euler``: the theta method
+  x+ = x + h*((1 - theta)*f(x) + theta*f(x+)) solved with a FIXED number of
+  Newton iterations from x+ = x (the former default: two iterations).
 
-solved with a FIXED number of Newton iterations from the guess x+ = x, each
-with the analytic Jacobian I - h*theta*df/dx (a 4 x 4 solve that CasADi
-writes out).  The default is the trapezoidal rule (theta = 1/2) with two
-Newton iterations at h = 1 ms, because (figures of the paper's hill
-maneuver, ``tests/integration/test_codegen_hill.py``):
+The linear systems I - c*h*J are written out by :func:`block_solver`: block
+triangular form, then Cramer's rule on the blocks (the quarter car's are
+1 x 1 and 3 x 3, the position entering no derivative).  Figures of the
+paper's hill maneuver at h = 1 ms (``tests/integration/test_codegen_hill.py``):
 
 - Stability.  The stiffest eigenvalue of df/dx along the maneuver is the
   brake's damping mode -dN/Theta = -417 1/s (2.4 ms); the wheel-tire
   torsional pair is about -58 +- 101i 1/s (r*sqrt(cx/Theta) = 116 rad/s).
-  So |h*lambda| <= 0.42: both schemes are A-stable, and the trapezoidal
-  factor of the brake mode, (1 - 0.21)/(1 + 0.21) = 0.65, does not ring
-  (it would for |h*lambda| > 2, where implicit Euler's L-stability helps).
-- Accuracy.  The trapezoidal rule is second order: at 1 ms it follows IDAS
-  to 5e-5 m over the 100 s, and its frequency error on the 3.2 Hz hold
-  oscillation is (omega*h)^2/12 = 3e-5.  Implicit Euler (first order) is
-  7.7 mm off at the stop and 0.4 % off in the hold frequency.
-- Newton.  Two iterations differ from the converged step by at most 3e-8 m
-  and 2e-6 rad/s along the maneuver (three reach round-off; the first alone
-  is the linearly implicit trapezoidal rule).  A third costs 60 % more time
-  per step and changes nothing visible at this step size.
+  So |h*lambda| <= 0.42: every scheme here is A-stable there, and the
+  trapezoidal factor of the brake mode, (1 - 0.21)/(1 + 0.21) = 0.65, shared
+  by the linearly implicit trapezoidal rule (the mode is linear), does not
+  ring (it would for |h*lambda| > 2, where ROS2's L-stability helps).
+- Accuracy.  All three second-order schemes follow IDAS to 5e-5 m over the
+  100 s (max |x - x_IDAS|: linear trapezoidal 5.1e-5 m, ROS2 4.2e-5 m,
+  trapezoidal with two Newton iterations 4.8e-5 m); the frequency error on
+  the 3.2 Hz hold oscillation is about (omega*h)^2/12 = 3e-5.  Implicit Euler
+  (first order) is 7.7 mm off at the stop and 0.4 % off in the hold frequency.
+- Cost (C, -O2, ``benchmarks/bench_realtime.py``): the linearly implicit
+  trapezoidal step costs about 1.2 right-hand sides with Jacobian, ROS2 about
+  2, the trapezoidal rule with two Newton iterations about 3.
 
 The torque program is held over each step at its value at the step's
 midpoint t = (k + 1/2)*h: a phase boundary on the step grid is then exact,
@@ -51,8 +61,17 @@ from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
 from ..sim.simulation import evaluate_outputs
 
-#: Weight theta of the new point in the theta method, per scheme.
-SCHEMES = {"trapezoidal": 0.5, "implicit_euler": 1.0}
+#: The fixed-step schemes: theta methods solved by Newton's method, and
+#: linearly implicit (Rosenbrock-W) methods with one Jacobian per step.
+SCHEMES = {
+    "trapezoidal": "theta = 1/2, Newton iterations on the analytic Jacobian",
+    "implicit_euler": "theta = 1, Newton iterations on the analytic Jacobian",
+    "linear_trapezoidal": "linearly implicit trapezoidal rule: one Jacobian, one solve",
+    "ros2": "ROS2, gamma = 1 - 1/sqrt(2) (L-stable): one Jacobian, two solves",
+}
+THETA = {"trapezoidal": 0.5, "implicit_euler": 1.0}
+#: gamma of the linearly implicit schemes (W = I - gamma*h*J).
+GAMMA = {"linear_trapezoidal": 0.5, "ros2": 1.0 - 1.0 / math.sqrt(2.0)}
 STEP_INPUTS = (*CAR_INPUTS, "h")
 _CHUNK = 5000
 
@@ -64,14 +83,16 @@ class StepOptions:
     Attributes
     ----------
     scheme : str
-        ``"trapezoidal"`` (default) or ``"implicit_euler"``.
+        One of :data:`SCHEMES`: ``"linear_trapezoidal"`` (default),
+        ``"ros2"``, ``"trapezoidal"`` or ``"implicit_euler"``.
     newton_iterations : int
-        Fixed number of Newton iterations per step, >= 1.
+        Fixed number of Newton iterations per step of the theta methods,
+        >= 1 (the linearly implicit schemes take none).
     step : float
         Step size h [s], > 0.
     """
 
-    scheme: str = "trapezoidal"
+    scheme: str = "linear_trapezoidal"
     newton_iterations: int = 2
     step: float = field(default=1e-3, metadata={"unit": "s"})
 
@@ -86,14 +107,31 @@ class StepOptions:
             raise ParameterError("step", h, "must be a finite number > 0 [s]")
 
     @property
-    def theta(self) -> float:
-        """Weight of the new point (1/2 trapezoidal, 1 implicit Euler) [-]."""
-        return SCHEMES[self.scheme]
+    def theta(self) -> float | None:
+        """Weight of the new point of a theta method [-]; None for the others."""
+        return THETA.get(self.scheme)
+
+    @property
+    def linearly_implicit(self) -> bool:
+        """True for the Rosenbrock-W schemes (no Newton iteration)."""
+        return self.scheme in GAMMA
 
 
 def function_symbols(F: ca.Function) -> list[ca.SX]:
     """SX symbols shaped and named like the inputs of ``F``."""
     return [ca.SX.sym(n, F.size1_in(i)) for i, n in enumerate(F.name_in())]
+
+
+def with_jacobian(F: ca.Function, name: str = "rhs_jac") -> ca.Function:
+    """``(state, ...) -> (ode, jac)`` from any ``F(state, ...) -> (ode, ...)``.
+
+    ``jac`` = d ode / d state, the analytic Jacobian (SX, common
+    subexpressions merged); the other inputs are those of ``F``.
+    """
+    args = function_symbols(F)
+    ode = F(*args)[0]
+    jac = ca.jacobian(ode, args[0])
+    return ca.Function(name, args, [ode, jac], F.name_in(), ["ode", "jac"], {"cse": True})
 
 
 def rhs_jacobian_function(tire: TireParameters) -> ca.Function:
@@ -103,35 +141,114 @@ def rhs_jacobian_function(tire: TireParameters) -> ca.Function:
     xe' [m/s]) and its analytic Jacobian d ode/d state (4 x 4, SI units);
     inputs as in :func:`~tmeasy_sym.model.functions.quarter_car_function`.
     """
-    F = quarter_car_function(tire, "SX")
-    args = function_symbols(F)
-    ode = F(*args)[0]
-    jac = ca.jacobian(ode, args[0])
-    return ca.Function(
-        "tmeasy_rhs_jac", args, [ode, jac], F.name_in(), ["ode", "jac"], {"cse": True}
-    )
+    return with_jacobian(quarter_car_function(tire, "SX"), "tmeasy_rhs_jac")
+
+
+def block_solver(W: ca.SX):
+    """A solver ``b -> W^-1 b`` for the square SX matrix ``W``, written out.
+
+    ``W`` is brought into block upper triangular form (Dulmage-Mendelsohn,
+    :meth:`casadi.Sparsity.btf`) and solved by block back substitution;
+    each diagonal block of size <= 3 is inverted by minors (Cramer's rule),
+    a larger one by CasADi's symbolic QR factorization.  The block inverses
+    are formed once, so further right-hand sides (ROS2's second stage) cost
+    only the products.  CasADi's own ``solve`` factors the whole 4 x 4 of
+    the quarter car by QR (188 operations); its blocks here are 1 x 1 and
+    3 x 3 (the position enters no derivative), about a quarter of that.
+    """
+    _, rows, cols, rowblock, colblock, _, _ = W.sparsity().btf()
+    A = W[rows, cols]
+    blocks = []
+    for k in range(len(rowblock) - 1):
+        r, c = range(rowblock[k], rowblock[k + 1]), range(colblock[k], colblock[k + 1])
+        D = A[list(r), list(c)]
+        if D.size1() <= 3:
+            blocks.append((r, c, ca.inv_minor(D), None))
+        else:
+            Q, R = ca.qr(D)
+            blocks.append((r, c, Q, R))
+
+    n = W.size2()
+    # the documentation of btf says upper block triangular; a lower triangular
+    # pattern comes back lower: substitute in whichever order the pattern has
+    upper = any(A[list(r), c.stop :].nnz() for r, c, *_ in blocks)
+    order = blocks[::-1] if upper else blocks
+
+    def solve(b: ca.SX) -> ca.SX:
+        bp, x = b[rows], [None] * n
+        for r, c, Q, R in order:
+            rhs = bp[list(r)]
+            known = range(c.stop, n) if upper else range(c.start)
+            if len(known):
+                rhs = rhs - ca.mtimes(A[list(r), list(known)], ca.vertcat(*[x[j] for j in known]))
+            y = ca.mtimes(Q, rhs) if R is None else ca.solve(R, ca.mtimes(Q.T, rhs))
+            for i, j in enumerate(c):
+                x[j] = y[i]
+        out = [None] * n
+        for j, col in enumerate(cols):
+            out[col] = x[j]
+        return ca.vertcat(*out)
+
+    return solve
+
+
+def _theta_step(rhs, state, rest, h, theta: float, iterations: int):
+    """The theta method with ``iterations`` Newton iterations from z = state."""
+    n = state.numel()
+    f0 = rhs(state, *rest)[0]
+    z = state
+    for _ in range(iterations):
+        fz, jz = rhs(z, *rest)
+        residual = z - state - h * ((1 - theta) * f0 + theta * fz)
+        z = z - block_solver(ca.SX.eye(n) - h * theta * jz)(residual)
+    return z
+
+
+def _rosenbrock_step(rhs, state, rest, h, scheme: str):
+    """A linearly implicit step with W = I - gamma*h*J(state).
+
+    ``linear_trapezoidal`` (gamma = 1/2): k = W^-1 f(x), x+ = x + h*k,
+    second order, A-stable, R(-inf) = -1.  ``ros2`` (Verwer et al. 1999,
+    gamma = 1 - 1/sqrt(2)): k1 = W^-1 f(x), k2 = W^-1 (f(x + h*k1) - 2*k1),
+    x+ = x + h*(3/2*k1 + 1/2*k2), second order for any W, L-stable.  The
+    factorization of W is written once (common subexpressions merged).
+    """
+    f0, jac = rhs(state, *rest)
+    solve = block_solver(ca.SX.eye(state.numel()) - GAMMA[scheme] * h * jac)
+    k1 = solve(f0)
+    if scheme == "linear_trapezoidal":
+        return state + h * k1
+    f1 = rhs(state + h * k1, *rest)[0]
+    k2 = solve(f1 - 2 * k1)
+    return state + h * (1.5 * k1 + 0.5 * k2)
+
+
+def step_of(F: ca.Function, options: StepOptions | None = None, name: str = "step") -> ca.Function:
+    """One fixed step of any ``F(state, ...) -> (ode, ...)``: ``(state, ..., h) -> state_next``.
+
+    The inputs after ``state`` (controls, parameters) are held over the step
+    of length h [s] (an input, so ``options.step`` is not built in).  Serves
+    every car model: the quarter car, the vertical car, a tire alone.
+    """
+    options = options or StepOptions()
+    rhs = with_jacobian(F)
+    args = function_symbols(rhs)
+    state, rest, h = args[0], args[1:], ca.SX.sym("h")
+    if options.linearly_implicit:
+        z = _rosenbrock_step(rhs, state, rest, h, options.scheme)
+    else:
+        z = _theta_step(rhs, state, rest, h, options.theta, options.newton_iterations)
+    names = (*F.name_in(), "h")
+    return ca.Function(name, [*args, h], [z], names, ["state_next"], {"cse": True})
 
 
 def step_function(tire: TireParameters, options: StepOptions | None = None) -> ca.Function:
     """One step: ``tmeasy_step(state, TD, TBmax, alpha, p_tire, p_car, h) -> state_next``.
 
-    The theta method of the module docstring with ``options.newton_iterations``
-    Newton iterations from the guess state_next = state; TD, TBmax [N m] and
-    alpha [rad] are held over the step of length h [s] (an input, so
-    ``options.step`` is not built in).
+    The scheme of ``options`` (:data:`SCHEMES`) on the quarter car; TD,
+    TBmax [N m] and alpha [rad] are held over the step of length h [s].
     """
-    options = options or StepOptions()
-    rhs = rhs_jacobian_function(tire)
-    args = function_symbols(rhs)
-    state, rest = args[0], args[1:]
-    h, theta = ca.SX.sym("h"), options.theta
-    f0 = rhs(state, *rest)[0]
-    z = state
-    for _ in range(options.newton_iterations):
-        fz, jz = rhs(z, *rest)
-        residual = z - state - h * ((1 - theta) * f0 + theta * fz)
-        z = z - ca.solve(ca.SX.eye(4) - h * theta * jz, residual)
-    return ca.Function("tmeasy_step", [*args, h], [z], STEP_INPUTS, ["state_next"], {"cse": True})
+    return step_of(quarter_car_function(tire, "SX"), options, "tmeasy_step")
 
 
 def step_count(scenario: Scenario, step: float) -> int:
@@ -200,7 +317,7 @@ def simulate_fixed_step(
         "wall_time_s": time.perf_counter() - start,
         "steps": n,
         "scheme": options.scheme,
-        "newton_iterations": options.newton_iterations,
+        "newton_iterations": None if options.linearly_implicit else options.newton_iterations,
     }
     return fixed_step_result(scenario, tire, car, np.hstack(states), options.step, stats=stats)
 

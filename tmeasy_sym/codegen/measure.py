@@ -1,0 +1,96 @@
+"""Real-time figures of the compiled fixed-step code against IDAS, in one run.
+
+:func:`realtime_figures` times the compiled functions (``bench.c``), runs the
+compiled driver over its scenario, integrates the same scenario with IDAS
+(:func:`~tmeasy_sym.sim.simulation.simulate`, its integrators built by a
+first call so that only the integration is timed) and compares the two
+trajectories.  ``tmeasy codegen --run`` and ``benchmarks/bench_realtime.py``
+report these figures.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..params.parameters import QuarterCarParameters, TireParameters
+from ..sim.scenario import Scenario
+from ..sim.simulation import simulate
+from .generate import GeneratedCode, read_driver_csv, run_driver
+
+
+def run_bench(program: str | Path, calls: int = 1_000_000) -> dict[str, float]:
+    """Nanoseconds per call of the generated functions from ``tmeasy_bench``.
+
+    Returns ``{"tmeasy_tire": ns, "tmeasy_rhs_jac": ns, "tmeasy_step": ns}``
+    (each the best of three loops of ``calls`` calls).
+    """
+    done = subprocess.run(
+        [str(Path(program).resolve()), str(int(calls))], capture_output=True, text=True
+    )
+    if done.returncode != 0:
+        raise SimulationError(f"the benchmark failed ({done.returncode}): {done.stderr.strip()}")
+    return {k.removesuffix("_ns"): float(v) for k, v in map(str.split, done.stdout.splitlines())}
+
+
+def idas_run(scenario: Scenario, tire: TireParameters, car: QuarterCarParameters, repeats: int):
+    """IDAS on ``scenario``: the result and its fastest integration wall time [s].
+
+    A first call builds (and caches) the integrators; ``repeats`` timed calls follow.
+    """
+    result = simulate(scenario, tire=tire, car=car)
+    wall = min(simulate(scenario, tire=tire, car=car).stats["wall_time_s"] for _ in range(repeats))
+    return result, wall
+
+
+def realtime_figures(
+    code: GeneratedCode,
+    built: dict[str, Path],
+    *,
+    tire: TireParameters,
+    car: QuarterCarParameters,
+    scenario: Scenario,
+    repeats: int = 3,
+    calls: int = 1_000_000,
+) -> dict:
+    """The figures of ``tmeasy codegen --run --json``.
+
+    Returns
+    -------
+    dict with ``ns_per_step`` and ``rhs_jacobian_ns`` (one call of
+    ``tmeasy_step`` and of ``tmeasy_rhs_jac`` in the C benchmark loop [ns]),
+    ``step_to_rhs_jacobian`` (their ratio), ``driver_ns_per_step`` (the
+    driver's loop with its torque program and trajectory [ns]),
+    ``real_time_factor`` (of the driver), ``idas_real_time_factor`` and
+    ``idas_integration_s`` (IDAS on the same maneuver, output grid = the
+    driver's step, integration only), ``max_position_error_m`` (max |x - x_IDAS|
+    over the grid), ``steps``, ``step_s`` and ``scheme``.
+    """
+    h = code.options.step
+    timings = run_bench(built["bench"], calls)
+    with tempfile.TemporaryDirectory() as directory:
+        csv = Path(directory) / "trajectory.csv"
+        driver = run_driver(built["driver"], csv=csv, repeats=repeats)
+        ours, _ = read_driver_csv(csv, scenario, tire=tire, car=car, step=h)
+    idas, wall = idas_run(replace(scenario, output_step=h), tire, car, repeats)
+    x, x_ref = ours.outputs["x [m]"], idas.outputs["x [m]"]
+    if x.shape != x_ref.shape or not np.allclose(ours.t, idas.t, rtol=0, atol=1e-9):
+        x = np.interp(idas.t, ours.t, x)
+    return {
+        "scheme": code.options.scheme,
+        "steps": int(driver["steps"]),
+        "step_s": h,
+        "ns_per_step": timings["tmeasy_step"],
+        "rhs_jacobian_ns": timings["tmeasy_rhs_jac"],
+        "step_to_rhs_jacobian": timings["tmeasy_step"] / timings["tmeasy_rhs_jac"],
+        "driver_ns_per_step": 1e3 * driver["us_per_step"],
+        "real_time_factor": driver["real_time_factor"],
+        "idas_real_time_factor": scenario.duration / wall,
+        "idas_integration_s": wall,
+        "max_position_error_m": float(np.max(np.abs(x - x_ref))),
+    }
