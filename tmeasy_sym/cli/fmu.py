@@ -1,0 +1,65 @@
+"""``tmeasy fmu --out FILE.fmu [--model quarter-car|tire|vertical-car]``: build an FMU.
+
+A plugin of the ``tmeasy`` command line (entry-point group ``tmeasy.commands``).
+The FMU (FMI 2.0, Model Exchange and Co-Simulation) starts from the values of
+``--tire`` and ``--set``; every tire and car value stays a tunable parameter.
+Building needs FMPy (its FMI 2 headers) and a C compiler.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..codegen.fixed_step import SCHEMES, StepOptions
+from ..fmu import MODELS, build_fmu, quarter_car_model, tire_model, vertical_car_model
+from .commands import setup
+
+
+def register(subparsers, common: argparse.ArgumentParser) -> None:
+    """Add the ``fmu`` command to the sub-parsers."""
+    parser = subparsers.add_parser(
+        "fmu",
+        parents=[common],
+        help="an FMI 2.0 FMU (model exchange and co-simulation) with directional derivatives",
+    )
+    parser.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
+    parser.add_argument("--model", choices=MODELS, default=MODELS[0])
+    parser.add_argument(
+        "--scheme",
+        choices=tuple(SCHEMES),
+        default=StepOptions().scheme,
+        help="fixed-step scheme of the co-simulation",
+    )
+    parser.set_defaults(func=run)
+
+
+def model_of(args):
+    """The FmuModel of ``--model`` with the values of ``--tire`` and ``--set``."""
+    if args.model == "vertical-car":
+        from .road import vertical_setup
+
+        tire, car, _ = vertical_setup(args)
+        return vertical_car_model(tire, car)
+    tire, car, _ = setup(args)
+    return tire_model(tire) if args.model == "tire" else quarter_car_model(tire, car)
+
+
+def run(args) -> dict:
+    """Build the FMU; returns its path and variables."""
+    model = model_of(args)
+    path = build_fmu(args.out, model, options=StepOptions(scheme=args.scheme))
+    summary = {
+        "fmu": str(path),
+        "model": args.model,
+        "model_identifier": model.identifier,
+        "scheme": args.scheme,
+        "states": [v.name for v in model.states],
+        "inputs": [v.name for v in model.inputs],
+        "outputs": [v.name for v in model.outputs],
+        "parameters": len(model.parameters),
+    }
+    if not args.json:
+        print(f"wrote {path} ({model.identifier}: {len(model.states)} states, "
+              f"inputs {', '.join(summary['inputs'])}, outputs {', '.join(summary['outputs'])}, "
+              f"{len(model.parameters)} tunable parameters)")  # fmt: skip
+    return summary

@@ -1,0 +1,206 @@
+"""The models an FMU can hold: states, inputs, outputs, parameters and Functions.
+
+Each :class:`FmuModel` carries one CasADi Function
+``tm_ode(x, u, p) -> (xdot, y)`` of the states x, the inputs u and the
+parameter vector p (every tire and car value), from which the builder
+derives the Jacobian of (xdot, y) with respect to (x, u) for
+``fmi2GetDirectionalDerivative`` and the fixed-step scheme of
+:mod:`tmeasy_sym.codegen.fixed_step` for co-simulation.
+
+- ``quarter-car``: the rigid quarter car with the dry-friction brake;
+  inputs TD, TBmax [N m] and the slope alpha [rad];
+- ``tire``: the dynamic tire alone; inputs vx, vy [m/s], Omega [rad/s],
+  Fz [N], rD [m]; states the deflections xe, ye [m];
+- ``vertical-car``: the quarter car with vertical dynamics on a plane of
+  the hill's slope (the road is structure, built in); inputs TD, TBmax.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import casadi as ca
+
+from ..model.combined import model_parameter_names
+from ..model.functions import car_vector, quarter_car_function, tire_function, tire_vector
+from ..model.quarter_car import STATES, car_parameter_names
+from ..model.vertical_car import VERTICAL_STATES, VerticalCarParameters
+from ..params.parameters import QuarterCarParameters, TireParameters
+from ..road.contact import ContactOptions
+from ..road.surfaces import Plane
+from ..sim.hill import hill_scenario
+from ..sim.vertical_simulation import car_vector as vertical_car_vector
+from ..sim.vertical_simulation import initial_state, vertical_car_function
+
+#: Model names of ``tmeasy fmu --model``.
+MODELS = ("quarter-car", "tire", "vertical-car")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Variable:
+    """A scalar variable of the FMU: name, unit ("" for none), start value, description."""
+
+    name: str
+    unit: str = ""
+    start: float = 0.0
+    description: str = ""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FmuModel:
+    """What an FMU exposes and the Function that computes it.
+
+    Attributes
+    ----------
+    identifier : str
+        The FMI modelIdentifier (the binary's name).
+    description : str
+    states, inputs, outputs, parameters : tuple of Variable
+    ode : casadi.Function
+        ``(x, u, p) -> (xdot, y)`` in the order of the variables, SX.
+    """
+
+    identifier: str
+    description: str
+    states: tuple[Variable, ...]
+    inputs: tuple[Variable, ...]
+    outputs: tuple[Variable, ...]
+    parameters: tuple[Variable, ...]
+    ode: ca.Function
+
+
+def _units(cls) -> dict[str, str]:
+    return {f.name: f.metadata.get("unit") or "" for f in fields(cls)}
+
+
+def _clean(unit: str) -> str:
+    return "" if unit in ("-", None) else unit
+
+
+def _parameters(names, values, units, prefix: str) -> tuple[Variable, ...]:
+    return tuple(
+        Variable(
+            name=n, unit=_clean(units.get(n, "")), start=float(v), description=f"{prefix} {n}"
+        )
+        for n, v in zip(names, values, strict=True)
+    )
+
+
+def _function(x, u, p, xdot, y) -> ca.Function:
+    return ca.Function("tm_ode", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"])
+
+
+STATE_UNITS = {"x": "m", "v": "m/s", "Omega": "rad/s", "xe": "m", "ye": "m"}
+STATE_UNITS |= {"zC": "m", "vzC": "m/s", "zW": "m", "vzW": "m/s"}
+
+
+def _states(names, values) -> tuple[Variable, ...]:
+    return tuple(
+        Variable(name=n, unit=STATE_UNITS[n], start=float(v), description=f"state {n}")
+        for n, v in zip(names, values, strict=True)
+    )
+
+
+def quarter_car_model(tire: TireParameters, car: QuarterCarParameters) -> FmuModel:
+    """The rigid quarter car; starts as the hill maneuver does."""
+    scenario = hill_scenario()
+    F = quarter_car_function(tire, "SX")
+    n_tire = len(model_parameter_names(tire))
+    x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 3)
+    p = ca.SX.sym("p", n_tire + len(car_parameter_names()))
+    ode, Fx, TB, sxN, Fz, rOmega = F(x, u[0], u[1], u[2], p[:n_tire], p[n_tire:])
+    params = _parameters(
+        model_parameter_names(tire), tire_vector(tire), _units(TireParameters), "tire"
+    ) + _parameters(car_parameter_names(), car_vector(car), _units(QuarterCarParameters), "car")
+    return FmuModel(
+        identifier="tmeasy_quarter_car",
+        description=f"TMeasy quarter car with dry-friction brake, tire {tire.name}",
+        states=_states(STATES, scenario.initial_state()),
+        inputs=(
+            Variable(name="TD", unit="N m", description="drive torque"),
+            Variable(name="TBmax", unit="N m", description="brake capacity"),
+            Variable(name="alpha", unit="rad", start=scenario.alpha, description="road slope"),
+        ),
+        outputs=(
+            Variable(name="Fx", unit="N", description="longitudinal tire force"),
+            Variable(name="TB", unit="N m", description="brake torque"),
+            Variable(name="sxN", description="normalized longitudinal slip"),
+            Variable(name="Fz", unit="N", description="wheel load"),
+            Variable(name="rOmega", unit="m/s", description="wheel circumferential speed"),
+        ),
+        parameters=params,
+        ode=_function(x, u, p, ode, ca.vertcat(Fx, TB, sxN, Fz, rOmega)),
+    )
+
+
+def tire_model(tire: TireParameters) -> FmuModel:
+    """The dynamic tire: contact velocities, Omega, Fz, rD in; forces and slips out."""
+    F = tire_function(tire, "SX")
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 5)
+    p = ca.SX.sym("p", len(model_parameter_names(tire)))
+    Fx, Fy, dxe, dye, sxN, syN, s = F(u[0], u[1], u[2], u[3], x[0], x[1], u[4], p)
+    return FmuModel(
+        identifier="tmeasy_tire",
+        description=f"TMeasy dynamic tire (first-order deflections), {tire.name}",
+        states=_states(("xe", "ye"), (0.0, 0.0)),
+        inputs=(
+            Variable(name="vx", unit="m/s", description="longitudinal contact velocity"),
+            Variable(name="vy", unit="m/s", description="lateral contact velocity"),
+            Variable(name="Omega", unit="rad/s", description="wheel angular velocity"),
+            Variable(name="Fz", unit="N", start=tire.FzN, description="wheel load"),
+            Variable(name="rD", unit="m", start=tire.r0, description="dynamic rolling radius"),
+        ),
+        outputs=(
+            Variable(name="Fx", unit="N", description="longitudinal force"),
+            Variable(name="Fy", unit="N", description="lateral force"),
+            Variable(name="sxN", description="normalized longitudinal slip"),
+            Variable(name="syN", description="normalized lateral slip"),
+            Variable(name="s", description="combined slip"),
+        ),
+        parameters=_parameters(
+            model_parameter_names(tire), tire_vector(tire), _units(TireParameters), "tire"
+        ),
+        ode=_function(x, u, p, ca.vertcat(dxe, dye), ca.vertcat(Fx, Fy, sxN, syN, s)),
+    )
+
+
+def vertical_car_model(tire: TireParameters, car: VerticalCarParameters) -> FmuModel:
+    """The vertical quarter car on the hill's plane, at rest in its static equilibrium."""
+    scenario = hill_scenario()
+    road = Plane(slope_deg=scenario.alpha_deg)
+    F = vertical_car_function(road, tire, ContactOptions())
+    x0 = initial_state(F, scenario, road, tire, car, rolling_start=False)
+    n_tire = len(model_parameter_names(tire))
+    x, u = ca.SX.sym("x", len(VERTICAL_STATES)), ca.SX.sym("u", 2)
+    p = ca.SX.sym("p", n_tire + len(VerticalCarParameters.field_names()))
+    out = F(x, u[0], u[1], scenario.alpha, p[:n_tire], p[n_tire:])
+    ode, Fx, Fz, TB, sxN, _, _, rS, rD = out[:9]
+    params = _parameters(
+        model_parameter_names(tire), tire_vector(tire), _units(TireParameters), "tire"
+    ) + _parameters(
+        VerticalCarParameters.field_names(),
+        vertical_car_vector(car),
+        _units(VerticalCarParameters),
+        "car",
+    )
+    slope = f"{scenario.alpha_deg:g} deg ({math.radians(scenario.alpha_deg):.6g} rad)"
+    return FmuModel(
+        identifier="tmeasy_vertical_car",
+        description=f"TMeasy quarter car with vertical dynamics on a {slope} plane, {tire.name}",
+        states=_states(VERTICAL_STATES, x0),
+        inputs=(
+            Variable(name="TD", unit="N m", description="drive torque"),
+            Variable(name="TBmax", unit="N m", description="brake capacity"),
+        ),
+        outputs=(
+            Variable(name="Fx", unit="N", description="longitudinal tire force"),
+            Variable(name="Fz", unit="N", description="wheel load"),
+            Variable(name="TB", unit="N m", description="brake torque"),
+            Variable(name="sxN", description="normalized longitudinal slip"),
+            Variable(name="rS", unit="m", description="static tire radius"),
+            Variable(name="rD", unit="m", description="dynamic rolling radius"),
+        ),
+        parameters=params,
+        ode=_function(x, u, p, ode, ca.vertcat(Fx, Fz, TB, sxN, rS, rD)),
+    )
