@@ -81,8 +81,9 @@ def test_validate_fmu_reports_nothing(fmus, model):
     assert description.coSimulation.providesDirectionalDerivative
     parameters = [v for v in description.modelVariables if v.causality == "parameter"]
     assert parameters and all(v.variability == "tunable" for v in parameters)
-    states = [v for v in description.modelVariables if v.initial == "exact" and
-              v.causality == "local"]  # fmt: skip
+    states = [
+        v for v in description.modelVariables if v.initial == "exact" and v.causality == "local"
+    ]
     assert len(description.derivatives) == len(states) > 0 and description.outputs
 
 
@@ -197,8 +198,9 @@ def test_tire_fmu_is_the_tire_function(fmus, tmp_path, tire):
     try:
         set_point(fmu, refs, TIRE_POINT)
         p = TIRE_POINT
-        out = tire_function(tire)(p["vx"], p["vy"], p["Omega"], p["Fz"], p["xe"], p["ye"],
-                                  tire.r0, tire_vector(tire))  # fmt: skip
+        out = tire_function(tire)(
+            p["vx"], p["vy"], p["Omega"], p["Fz"], p["xe"], p["ye"], tire.r0, tire_vector(tire)
+        )
         expected = [float(out[i]) for i in (0, 1, 2, 3, 4, 5, 6)]
         names = ["Fx", "Fy", "der(xe)", "der(ye)", "sxN", "syN", "s"]
         np.testing.assert_allclose(fmu.getReal([refs[n] for n in names]), expected, rtol=1e-12)
@@ -217,8 +219,9 @@ def test_parameters_are_tunable(fmus, tmp_path, tire, car):
         state = [p["x"], p["v"], p["Omega"], p["xe"]]
         tv = tire_vector(tire)
         tv[list(model_parameter_names(tire)).index("cx")] = 150_000.0
-        ode = quarter_car_function(tire)(state, p["TD"], p["TBmax"], hill_scenario().alpha, tv,
-                                         car_vector(car))[0]  # fmt: skip
+        ode = quarter_car_function(tire)(
+            state, p["TD"], p["TBmax"], hill_scenario().alpha, tv, car_vector(car)
+        )[0]
         got = fmu.getReal([refs[f"der({n})"] for n in ("x", "v", "Omega", "xe")])
         np.testing.assert_allclose(got, np.array(ode).ravel(), rtol=1e-12)
     finally:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 
 import numpy as np
@@ -101,3 +102,24 @@ def test_driver_refuses_an_unknown_name(compiled):
     _, _, built = compiled
     with pytest.raises(SimulationError, match="not NAME=VALUE with a tire or car name"):
         run_driver(built["driver"], sets={"no_such_value": 1.0})
+
+
+def test_cli_run_json_reports_the_realtime_figures(tmp_path, capsys):
+    """codegen --run --json: C timings, real-time factors of C and IDAS, the
+    error against IDAS on the same maneuver (bounds of the hill test)."""
+    from tmeasy_sym.cli.main import main
+
+    assert main(["codegen", "--out", str(tmp_path / "c"), "--run", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["scheme"] == "linear_trapezoidal" and summary["steps"] == 100_000
+    for key in ("ns_per_step", "rhs_jacobian_ns", "real_time_factor", "idas_real_time_factor"):
+        assert 0 < summary[key] < 1e9, key
+    assert summary["step_to_rhs_jacobian"] == pytest.approx(
+        summary["ns_per_step"] / summary["rhs_jacobian_ns"]
+    )
+    # 100 s simulated over the driver's own wall time
+    assert summary["real_time_factor"] == pytest.approx(
+        1e9 * 100.0 / (summary["driver_ns_per_step"] * 100_000), rel=1e-3
+    )
+    assert summary["idas_real_time_factor"] == pytest.approx(100.0 / summary["idas_integration_s"])
+    assert 0 < summary["max_position_error_m"] <= 1e-4  # measured 5.1e-5 m

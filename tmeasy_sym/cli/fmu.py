@@ -59,7 +59,9 @@ def run(args) -> dict:
         "parameters": len(model.parameters),
     }
     if not args.json:
-        print(f"wrote {path} ({model.identifier}: {len(model.states)} states, "
-              f"inputs {', '.join(summary['inputs'])}, outputs {', '.join(summary['outputs'])}, "
-              f"{len(model.parameters)} tunable parameters)")  # fmt: skip
+        print(
+            f"wrote {path} ({model.identifier}: {len(model.states)} states, "
+            f"inputs {', '.join(summary['inputs'])}, outputs {', '.join(summary['outputs'])}, "
+            f"{len(model.parameters)} tunable parameters)"
+        )
     return summary

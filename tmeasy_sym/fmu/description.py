@@ -105,15 +105,30 @@ def model_description(
         )
     for i, v in enumerate(model.states):
         d = Variable(name=f"der({v.name})", description=f"time derivative of {v.name}")
-        _variable(mv, d, nx + i, "local", "continuous", derivative=str(i + 1),
-                  unit=derivative_unit(v.unit))  # fmt: skip
+        _variable(
+            mv,
+            d,
+            nx + i,
+            "local",
+            "continuous",
+            derivative=str(i + 1),
+            unit=derivative_unit(v.unit),
+        )
     for i, v in enumerate(model.inputs):
         _variable(mv, v, 2 * nx + i, "input", "continuous", unit=v.unit, start=repr(v.start))
     for i, v in enumerate(model.outputs):
         _variable(mv, v, 2 * nx + nu + i, "output", "continuous", unit=v.unit)
     for i, v in enumerate(model.parameters):
-        _variable(mv, v, 2 * nx + nu + ny + i, "parameter", "tunable", initial="exact",
-                  unit=v.unit, start=repr(v.start))  # fmt: skip
+        _variable(
+            mv,
+            v,
+            2 * nx + nu + ny + i,
+            "parameter",
+            "tunable",
+            initial="exact",
+            unit=v.unit,
+            start=repr(v.start),
+        )
     _structure(root, model, dependencies(model))
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, "unicode") + "\n"
