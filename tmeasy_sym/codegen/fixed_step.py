@@ -149,12 +149,13 @@ def block_solver(W: ca.SX):
 
     ``W`` is brought into block upper triangular form (Dulmage-Mendelsohn,
     :meth:`casadi.Sparsity.btf`) and solved by block back substitution;
-    each diagonal block of size <= 3 is inverted by minors (Cramer's rule),
-    a larger one by CasADi's symbolic QR factorization.  The block inverses
+    each diagonal block of size <= 3 is inverted by its adjugate over its
+    determinant (Cramer's rule, one division), a larger one by CasADi's
+    symbolic QR factorization.  The block inverses
     are formed once, so further right-hand sides (ROS2's second stage) cost
     only the products.  CasADi's own ``solve`` factors the whole 4 x 4 of
     the quarter car by QR (188 operations); its blocks here are 1 x 1 and
-    3 x 3 (the position enters no derivative), about a quarter of that.
+    3 x 3 (the position enters no derivative): 80 operations.
     """
     _, rows, cols, rowblock, colblock, _, _ = W.sparsity().btf()
     A = W[rows, cols]
@@ -163,7 +164,8 @@ def block_solver(W: ca.SX):
         r, c = range(rowblock[k], rowblock[k + 1]), range(colblock[k], colblock[k + 1])
         D = A[list(r), list(c)]
         if D.size1() <= 3:
-            blocks.append((r, c, ca.inv_minor(D), None))
+            # adjugate times 1/det: one division instead of one per entry
+            blocks.append((r, c, ca.adj(D) * (1 / ca.det(D)), None))
         else:
             Q, R = ca.qr(D)
             blocks.append((r, c, Q, R))
