@@ -235,6 +235,8 @@ def test_unwritable_path_exits_2(tmp_path, capsys):
     assert main(["fmu", "--out", str(blocker / "x.fmu")]) == 2
     err = capsys.readouterr().err
     assert "cannot be written" in err and len(err.strip().splitlines()) == 1
+    assert main(["fmu", "--out", str(tmp_path / "missing" / "x.fmu")]) == 2
+    assert "its folder does not exist" in capsys.readouterr().err
     assert main(["fmu", "--out", str(tmp_path / "x.zip")]) == 2
     assert "must end in .fmu" in capsys.readouterr().err
 

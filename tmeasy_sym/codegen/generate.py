@@ -114,7 +114,8 @@ def generate(
     tire, car : parameters; their values become the driver's defaults
     scenario : the driver's torque program, e.g. ``hill_scenario()``
     options : StepOptions, optional
-        Scheme and Newton iterations of ``tmeasy_step``; the driver's step [s].
+        Scheme of ``tmeasy_step`` (:data:`~tmeasy_sym.codegen.fixed_step.SCHEMES`,
+        Newton iterations of the theta methods); the driver's step [s].
 
     Returns
     -------

@@ -123,6 +123,8 @@ def build_fmu(
     path = Path(path)
     if path.suffix != ".fmu":
         raise ParameterError("out", str(path), "must end in .fmu")
+    if not path.parent.is_dir():
+        raise ParameterError("out", str(path), "cannot be written: its folder does not exist")
     headers, platform = fmi2_headers()
     functions = model_functions(model, options)
     guid_text = guid(model, options.scheme)
