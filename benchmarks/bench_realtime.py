@@ -38,12 +38,14 @@ SCHEMES = (
     StepOptions(scheme="linear_trapezoidal"),
     StepOptions(scheme="ros2"),
     StepOptions(scheme="trapezoidal", newton_iterations=2),
+    StepOptions(scheme="heun"),
+    StepOptions(scheme="explicit_rk4"),
 )
 TARGET_STEP_RATIO, TARGET_RTF, TARGET_IDAS_RATIO = 2.0, 10_000.0, 2.0
 
 
 def label(options: StepOptions) -> str:
-    if options.linearly_implicit:
+    if not options.iterates:
         return options.scheme
     return f"{options.scheme} ({options.newton_iterations} Newton)"
 

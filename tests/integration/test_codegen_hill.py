@@ -109,7 +109,7 @@ def test_driver_reproduces_the_virtual_machine(driver, vm):
     np.testing.assert_array_equal(final, table[-1, 1:5])
 
 
-@pytest.fixture(params=["compiled default", "ros2", "trapezoidal"])
+@pytest.fixture(params=["compiled default", "ros2", "trapezoidal", "explicit_rk4"])
 def scheme_result(request, driver, fixed):
     """The compiled driver (default scheme), or another scheme in the VM."""
     if request.param == "compiled default":
@@ -153,6 +153,14 @@ def test_implicit_euler_would_miss_the_stop(models, idas, fixed):
     euler = fixed("implicit_euler")
     error = abs(figures(euler, car)["stop_position_m"] - figures(idas, car)["stop_position_m"])
     assert 3e-3 < error < 2e-2
+
+
+def test_heun_is_off_by_more_than_the_position_bound(models, idas, fixed):
+    """The explicit trapezoidal rule (Heun) is stable at 1 ms (|h*lambda| =
+    0.42 < 2) and second order, but its error constant is larger: max
+    |x - x_IDAS| is 2.0e-4 m, beyond the 1e-4 m the other schemes keep."""
+    error = np.max(np.abs(fixed("heun").outputs["x [m]"] - idas.outputs["x [m]"]))
+    assert 1e-4 < error < 1e-3
 
 
 def test_the_stiffest_mode_is_the_brake(vm, models):

@@ -42,12 +42,19 @@ FACTORS = {
     "linear_trapezoidal": lambda z: (1 + z / 2) / (1 - z / 2),
     "ros2": ros2_factor,
 }
+#: Stability polynomials of the explicit schemes (Taylor series of exp(z)).
+POLYNOMIALS = {
+    "heun": lambda z: 1 + z + z**2 / 2,
+    "explicit_rk4": lambda z: 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24,
+}
 
 
 def test_the_default_is_the_linearly_implicit_trapezoidal_rule():
     assert StepOptions().scheme == "linear_trapezoidal"
     assert StepOptions().linearly_implicit and StepOptions().theta is None
-    assert set(SCHEMES) == {"trapezoidal", "implicit_euler", "linear_trapezoidal", "ros2"}
+    assert set(SCHEMES) == {
+        "trapezoidal", "implicit_euler", "linear_trapezoidal", "ros2", "heun", "explicit_rk4"
+    }  # fmt: skip
 
 
 @pytest.mark.parametrize("scheme", sorted(FACTORS))
@@ -63,7 +70,18 @@ def test_linear_test_equation_has_the_stability_function(scheme):
     assert limit == pytest.approx({"ros2": 0.0, "linear_trapezoidal": -1.0}[scheme], abs=1e-6)
 
 
-@pytest.mark.parametrize("scheme", sorted(FACTORS))
+@pytest.mark.parametrize("scheme", sorted(POLYNOMIALS))
+def test_explicit_schemes_have_their_stability_polynomial(scheme):
+    y, lam = ca.SX.sym("state"), ca.SX.sym("p")
+    F = ca.Function("linear", [y, lam], [lam * y], ["state", "p"], ["ode"])
+    step = step_of(F, StepOptions(scheme=scheme))
+    for z in (-0.42, -2.0, -3.0):
+        assert float(step(1.0, z, 1.0)) == pytest.approx(POLYNOMIALS[scheme](z), rel=1e-12)
+    # the brake mode's z = -0.42 is inside the region, z = -3 outside of both
+    assert abs(POLYNOMIALS[scheme](-0.42)) < 1 < abs(POLYNOMIALS[scheme](-3.0))
+
+
+@pytest.mark.parametrize("scheme", sorted(FACTORS | POLYNOMIALS))
 def test_held_wheel_decays_with_the_brake_mode(scheme, tire, car):
     """With the brake holding, Theta*dOmega/dt = -dN*Omega exactly (spec
     section 7), a linear mode: one step multiplies Omega by R(h*lambda)."""
@@ -73,25 +91,30 @@ def test_held_wheel_decays_with_the_brake_mode(scheme, tire, car):
     out = np.array(step(state, 0.0, 2000.0, alpha, tire_vector(tire), car_vector(car), H)).ravel()
     z = -H * car.dN / car.Theta
     assert z == pytest.approx(-0.4167, abs=1e-4)
-    assert out[2] == pytest.approx(state[2] * FACTORS[scheme](z), rel=1e-9)
+    assert out[2] == pytest.approx(state[2] * (FACTORS | POLYNOMIALS)[scheme](z), rel=1e-9)
 
 
-@pytest.mark.parametrize("scheme", sorted(FACTORS))
-def test_local_error_is_third_order(scheme, tire, car):
-    """Second-order schemes: one step of h against two of h/2 differs by
-    O(h^3), so halving h divides it by 8 (median over rolling points)."""
+@pytest.mark.parametrize(
+    ("scheme", "order", "steps"),
+    [("linear_trapezoidal", 2, (2e-4, 1e-4)), ("ros2", 2, (2e-4, 1e-4)),
+     ("heun", 2, (2e-4, 1e-4)), ("explicit_rk4", 4, (2e-3, 1e-3))],
+)  # fmt: skip
+def test_local_error_has_the_order_of_the_scheme(scheme, order, steps, tire, car):
+    """One step of h against two of h/2 differs by O(h^(order+1)), so
+    halving h divides it by 2^(order+1) (median over rolling points; RK4 at
+    larger h, its error being near round-off at 1e-4 s)."""
     step = step_function(tire, StepOptions(scheme=scheme))
     p, q = tire_vector(tire), car_vector(car)
     scale = np.array([1.0, 1.0, 1.0 / car.r, 1e-3])
     ratios = []
     for state, *inputs in rolling_points(tire, car, 20, seed=7):
         errors = []
-        for h in (2e-4, 1e-4):
+        for h in steps:
             one = np.array(step(state, *inputs, p, q, h)).ravel()
             two = np.array(step(step(state, *inputs, p, q, h / 2), *inputs, p, q, h / 2)).ravel()
             errors.append(np.linalg.norm((one - two) / scale))
         ratios.append(errors[0] / errors[1])
-    assert np.median(ratios) == pytest.approx(8.0, rel=0.1)
+    assert np.median(ratios) == pytest.approx(2.0 ** (order + 1), rel=0.1)
 
 
 def test_linear_trapezoidal_is_one_newton_iteration_of_the_trapezoidal_rule(tire, car):

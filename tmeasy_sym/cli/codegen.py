@@ -73,7 +73,7 @@ def run(args) -> dict:
         "directory": str(code.directory),
         "files": {role: str(path) for role, path in code.files.items()},
         "scheme": options.scheme,
-        "newton_iterations": None if options.linearly_implicit else options.newton_iterations,
+        "newton_iterations": options.newton_iterations if options.iterates else None,
         "step_s": options.step,
         "steps": code.steps,
         "build_commands": {role: " ".join(c) for role, c in build_commands(flags=flags).items()},

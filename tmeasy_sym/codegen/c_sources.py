@@ -301,7 +301,7 @@ def parameters_source(tire: TireParameters, car: QuarterCarParameters, scenario:
 
 def scheme_description(options: StepOptions) -> str:
     """The scheme in words, for the comments of the C sources."""
-    if options.linearly_implicit:
+    if not options.iterates:
         return SCHEMES[options.scheme]
     rule = options.scheme.replace("_", " ")
     return f"{rule} rule, {options.newton_iterations} Newton iterations"

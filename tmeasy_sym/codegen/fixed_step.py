@@ -13,7 +13,10 @@ vertical car, a tire alone) and its analytic Jacobian J = d ode/d state:
   one Jacobian, one factorization and two solves, and a second right-hand side;
 - ``trapezoidal`` and ``implicit_euler``: the theta method
   x+ = x + h*((1 - theta)*f(x) + theta*f(x+)) solved with a FIXED number of
-  Newton iterations from x+ = x (the former default: two iterations).
+  Newton iterations from x+ = x (the former default: two iterations);
+- ``heun`` and ``explicit_rk4``: explicit Runge-Kutta of order 2 and 4, no
+  Jacobian; stable here only because |h*lambda| <= 0.42 (below), with no
+  margin for a stiffer tire or brake.
 
 The linear systems I - c*h*J are written out by :func:`block_solver`: block
 triangular form, then Cramer's rule on the blocks (the quarter car's are
@@ -27,14 +30,17 @@ paper's hill maneuver at h = 1 ms (``tests/integration/test_codegen_hill.py``):
   trapezoidal factor of the brake mode, (1 - 0.21)/(1 + 0.21) = 0.65, shared
   by the linearly implicit trapezoidal rule (the mode is linear), does not
   ring (it would for |h*lambda| > 2, where ROS2's L-stability helps).
-- Accuracy.  All three second-order schemes follow IDAS to 5e-5 m over the
-  100 s (max |x - x_IDAS|: linear trapezoidal 5.1e-5 m, ROS2 4.2e-5 m,
+- Accuracy.  The implicit second-order schemes follow IDAS to 5e-5 m over
+  the 100 s (max |x - x_IDAS|: linear trapezoidal 5.1e-5 m, ROS2 4.2e-5 m,
   trapezoidal with two Newton iterations 4.8e-5 m); the frequency error on
-  the 3.2 Hz hold oscillation is about (omega*h)^2/12 = 3e-5.  Implicit Euler
-  (first order) is 7.7 mm off at the stop and 0.4 % off in the hold frequency.
+  the 3.2 Hz hold oscillation is about (omega*h)^2/12 = 3e-5.  RK4 is no
+  closer (5.2e-5 m: the brake's kinks and the held torques limit every
+  scheme), Heun is 2.0e-4 m off; implicit Euler (first order) is 7.7 mm off
+  at the stop and 0.4 % off in the hold frequency.
 - Cost (C, -O2, ``benchmarks/bench_realtime.py``): the linearly implicit
   trapezoidal step costs about 1.2 right-hand sides with Jacobian, ROS2 about
-  2, the trapezoidal rule with two Newton iterations about 3.
+  2, the trapezoidal rule with two Newton iterations about 2.5, Heun about 1
+  (two right-hand sides one after the other) and RK4 about 2.4.
 
 The torque program is held over each step at its value at the step's
 midpoint t = (k + 1/2)*h: a phase boundary on the step grid is then exact,
@@ -68,6 +74,8 @@ SCHEMES = {
     "implicit_euler": "theta = 1, Newton iterations on the analytic Jacobian",
     "linear_trapezoidal": "linearly implicit trapezoidal rule: one Jacobian, one solve",
     "ros2": "ROS2, gamma = 1 - 1/sqrt(2) (L-stable): one Jacobian, two solves",
+    "heun": "explicit trapezoidal rule (Heun, RK2): two right-hand sides, no Jacobian",
+    "explicit_rk4": "classical explicit Runge-Kutta of order 4: four right-hand sides",
 }
 THETA = {"trapezoidal": 0.5, "implicit_euler": 1.0}
 #: gamma of the linearly implicit schemes (W = I - gamma*h*J).
@@ -115,6 +123,16 @@ class StepOptions:
     def linearly_implicit(self) -> bool:
         """True for the Rosenbrock-W schemes (no Newton iteration)."""
         return self.scheme in GAMMA
+
+    @property
+    def explicit(self) -> bool:
+        """True for the explicit Runge-Kutta schemes (no Jacobian)."""
+        return self.scheme in ("heun", "explicit_rk4")
+
+    @property
+    def iterates(self) -> bool:
+        """True for the theta methods, which take ``newton_iterations``."""
+        return self.scheme in THETA
 
 
 def function_symbols(F: ca.Function) -> list[ca.SX]:
@@ -225,6 +243,19 @@ def _rosenbrock_step(rhs, state, rest, h, scheme: str):
     return state + h * (1.5 * k1 + 0.5 * k2)
 
 
+def _explicit_step(F, state, rest, h, scheme: str):
+    """Heun (RK2) or the classical RK4; stable only for |h*lambda| inside their
+    regions (to -2 and -2.79 on the real axis: the brake mode's 0.42 is)."""
+    f = lambda y: F(y, *rest)[0]  # noqa: E731
+    k1 = f(state)
+    if scheme == "heun":
+        return state + h / 2 * (k1 + f(state + h * k1))
+    k2 = f(state + h / 2 * k1)
+    k3 = f(state + h / 2 * k2)
+    k4 = f(state + h * k3)
+    return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def step_of(F: ca.Function, options: StepOptions | None = None, name: str = "step") -> ca.Function:
     """One fixed step of any ``F(state, ...) -> (ode, ...)``: ``(state, ..., h) -> state_next``.
 
@@ -233,12 +264,14 @@ def step_of(F: ca.Function, options: StepOptions | None = None, name: str = "ste
     every car model: the quarter car, the vertical car, a tire alone.
     """
     options = options or StepOptions()
-    rhs = with_jacobian(F)
-    args = function_symbols(rhs)
+    args = function_symbols(F)
     state, rest, h = args[0], args[1:], ca.SX.sym("h")
-    if options.linearly_implicit:
-        z = _rosenbrock_step(rhs, state, rest, h, options.scheme)
+    if options.explicit:
+        z = _explicit_step(F, state, rest, h, options.scheme)
+    elif options.linearly_implicit:
+        z = _rosenbrock_step(with_jacobian(F), state, rest, h, options.scheme)
     else:
+        rhs = with_jacobian(F)
         z = _theta_step(rhs, state, rest, h, options.theta, options.newton_iterations)
     names = (*F.name_in(), "h")
     return ca.Function(name, [*args, h], [z], names, ["state_next"], {"cse": True})
@@ -319,7 +352,7 @@ def simulate_fixed_step(
         "wall_time_s": time.perf_counter() - start,
         "steps": n,
         "scheme": options.scheme,
-        "newton_iterations": None if options.linearly_implicit else options.newton_iterations,
+        "newton_iterations": options.newton_iterations if options.iterates else None,
     }
     return fixed_step_result(scenario, tire, car, np.hstack(states), options.step, stats=stats)
 
