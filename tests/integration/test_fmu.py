@@ -131,6 +131,34 @@ def test_quarter_car_follows_idas_on_the_hill(fmus, idas, fmi_type, options, bou
     assert ours == pytest.approx(ref, abs=1e-3)
 
 
+@pytest.mark.parametrize(
+    ("fmi_type", "options", "bound"),
+    [
+        ("CoSimulation", {}, 1e-4),
+        ("ModelExchange", {"solver": "CVode", "relative_tolerance": 1e-8}, 1e-5),
+    ],
+)
+def test_vertical_car_on_the_plane_is_the_rigid_car(fmus, fmi_type, options, bound):
+    """On the plane the vertical car's travel is the rigid car's (as in
+    test_vertical_hill): its FMU follows IDAS of the rigid car over the stop
+    and hold (first 10 s), within the bounds of the quarter-car FMU
+    (measured 5.1e-5 m and 5.4e-7 m)."""
+    scenario = hill_scenario(output_step=H, release=9.0, end=10.0)
+    ref = simulate(scenario, tire=paper_tire(), car=paper_quarter_car())
+    signal = torque_signal(scenario)[["time", "TD", "TBmax"]]
+    result = simulate_fmu(
+        str(fmus["vertical-car"]),
+        fmi_type=fmi_type,
+        stop_time=scenario.duration,
+        output_interval=H,
+        input=signal,
+        output=["x"],
+        **options,
+    )
+    x = np.interp(ref.t, result["time"], result["x"])
+    assert np.max(np.abs(x - ref.outputs["x [m]"])) <= bound
+
+
 def instantiate(path, tmp_path):
     """An FMU2Model of ``path`` in Model Exchange, initialized; and its variables by name."""
     description = read_model_description(str(path))

@@ -170,6 +170,12 @@ def test_cli_writes_the_overridden_values(tmp_path, capsys, tire):
     assert "900.0, 900.0, 0.0, 0.0} /* drive */" in main_c
 
 
+def test_cli_chooses_the_optimization_level(tmp_path, capsys):
+    assert main(["codegen", "--out", str(tmp_path), "--opt", "O3", "--json"]) == 0
+    commands = json.loads(capsys.readouterr().out)["build_commands"]
+    assert all(c.split()[1] == "-O3" for c in commands.values())
+
+
 def test_cli_refuses_a_bad_newton_count(tmp_path, capsys):
     assert main(["codegen", "--out", str(tmp_path), "--newton", "0"]) == 2
     assert "newton_iterations = 0" in capsys.readouterr().err

@@ -16,7 +16,7 @@ from ..sim.hill import hill_scenario
 from .commands import HILL_OPTIONS, setup
 
 #: Optimization levels offered for the build (the first is the default).
-OPT_LEVELS = ("-O2", "-O3")
+OPT_LEVELS = ("O2", "O3")
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
@@ -50,7 +50,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         help="build, run the benchmark and the driver, and IDAS on the same maneuver",
     )
     parser.add_argument(
-        "--opt", choices=OPT_LEVELS, default=OPT_LEVELS[0], help="optimization level of cc"
+        "--opt", choices=OPT_LEVELS, default=OPT_LEVELS[0], help="optimization level (cc -O2, -O3)"
     )
     parser.set_defaults(func=run)
 
@@ -68,7 +68,7 @@ def run(args) -> dict:
     options = StepOptions(scheme=args.scheme, newton_iterations=args.newton, step=args.step)
     scenario = hill_scenario(**hill_options)
     code = generate(args.out, tire=tire, car=car, scenario=scenario, options=options)
-    flags = (args.opt,)
+    flags = (f"-{args.opt}",)
     summary = {
         "directory": str(code.directory),
         "files": {role: str(path) for role, path in code.files.items()},
