@@ -67,8 +67,8 @@ from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
 from ..sim.simulation import evaluate_outputs
 
-#: The fixed-step schemes: theta methods solved by Newton's method, and
-#: linearly implicit (Rosenbrock-W) methods with one Jacobian per step.
+#: The fixed-step schemes: theta methods solved by Newton's method, linearly
+#: implicit (Rosenbrock-W) methods with one Jacobian per step, explicit RK.
 SCHEMES = {
     "trapezoidal": "theta = 1/2, Newton iterations on the analytic Jacobian",
     "implicit_euler": "theta = 1, Newton iterations on the analytic Jacobian",
@@ -92,10 +92,11 @@ class StepOptions:
     ----------
     scheme : str
         One of :data:`SCHEMES`: ``"linear_trapezoidal"`` (default),
-        ``"ros2"``, ``"trapezoidal"`` or ``"implicit_euler"``.
+        ``"ros2"``, ``"trapezoidal"``, ``"implicit_euler"``, ``"heun"`` or
+        ``"explicit_rk4"``.
     newton_iterations : int
         Fixed number of Newton iterations per step of the theta methods,
-        >= 1 (the linearly implicit schemes take none).
+        >= 1 (the other schemes take none and ignore it).
     step : float
         Step size h [s], > 0.
     """

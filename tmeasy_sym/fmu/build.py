@@ -127,13 +127,14 @@ def build_fmu(
         raise ParameterError("out", str(path), "cannot be written: its folder does not exist")
     headers, platform = fmi2_headers()
     functions = model_functions(model, options)
-    guid_text = guid(model, options.scheme)
     with tempfile.TemporaryDirectory() as tmp:
         directory = Path(tmp)
         gen = ca.CodeGenerator("model.c", {"with_header": False})
         for F in functions:
             gen.add(F)
         gen.generate(str(directory) + os.sep)
+        # the GUID changes with the generated code, not only with the variables
+        guid_text = guid(model, options.scheme + (directory / "model.c").read_text())
         source = wrapper_source(model, functions, guid_text, options.scheme)
         (directory / "fmu.c").write_text(source)
         library = _compile(directory, model.identifier, headers, flags)

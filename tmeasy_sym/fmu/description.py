@@ -39,7 +39,7 @@ def dependencies(model: FmuModel) -> list[list[int]]:
 
 
 def guid(model: FmuModel, extra: str = "") -> str:
-    """A GUID that changes with the model's variables, values and Function."""
+    """A GUID from the model's variables and values and ``extra`` (the generated code)."""
     text = repr((model.identifier, model.states, model.inputs, model.outputs, model.parameters))
     digest = hashlib.sha256((text + str(model.ode) + extra).encode()).hexdigest()
     return "{" + str(uuid.UUID(digest[:32])) + "}"
