@@ -121,5 +121,7 @@ def test_cli_run_json_reports_the_realtime_figures(tmp_path, capsys):
     assert summary["real_time_factor"] == pytest.approx(
         1e9 * 100.0 / (summary["driver_ns_per_step"] * 100_000), rel=1e-3
     )
+    # one thread: its CPU time is at most its wall time (the fastest of each)
+    assert summary["cpu_real_time_factor"] >= summary["real_time_factor"] * (1 - 1e-3)
     assert summary["idas_real_time_factor"] == pytest.approx(100.0 / summary["idas_integration_s"])
     assert 0 < summary["max_position_error_m"] <= 1e-4  # measured 5.1e-5 m

@@ -50,7 +50,9 @@ _DRIVER = Template("""\
  *   -s  replace a default tire or car value by name (not validated here;
  *       `tmeasy codegen --set NAME=VALUE` validates and writes it in)
  * Prints "key value" lines: steps, step_s, simulated_s, wall_s (the
- * integration loop only), us_per_step, real_time_factor, the final state.
+ * integration loop only), us_per_step, real_time_factor, cpu_s and
+ * cpu_real_time_factor (the process's CPU time of the same loop: on a
+ * shared machine, the time it ran), the final state.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -75,6 +77,12 @@ $phases
 static double now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -160,7 +168,7 @@ int main(int argc, char **argv) {
   const char *csv = NULL;
   long every = 1;
   int repeats = 1, i;
-  double best = 1e300, wall, *traj, *inputs, *x;
+  double best = 1e300, best_cpu = 1e300, wall, cpu, *traj, *inputs, *x;
   for (i = 1; i < argc; ++i) {
     if (i + 1 < argc && !strcmp(argv[i], "-o")) csv = argv[++i];
     else if (i + 1 < argc && !strcmp(argv[i], "-e")) every = atol(argv[++i]);
@@ -178,14 +186,18 @@ int main(int argc, char **argv) {
   if (!traj || !inputs) { fprintf(stderr, "out of memory\\n"); return 1; }
   for (i = 0; i < repeats; ++i) {
     wall = now();
+    cpu = cpu_now();
     if (integrate(traj, inputs)) { fprintf(stderr, "tmeasy_step failed\\n"); return 1; }
+    cpu = cpu_now() - cpu;
     wall = now() - wall;
     if (wall < best) best = wall;
+    if (cpu < best_cpu) best_cpu = cpu;
   }
   x = traj + 4 * N_STEPS;
   printf("steps %ld\\nstep_s %.17g\\nsimulated_s %.17g\\n", N_STEPS, STEP, N_STEPS * STEP);
   printf("wall_s %.9g\\nus_per_step %.6g\\n", best, 1e6 * best / N_STEPS);
   printf("real_time_factor %.6g\\n", N_STEPS * STEP / best);
+  printf("cpu_s %.9g\\ncpu_real_time_factor %.6g\\n", best_cpu, N_STEPS * STEP / best_cpu);
   printf("x_m %.17g\\nv_m_s %.17g\\nOmega_rad_s %.17g\\nxe_m %.17g\\n", x[0], x[1], x[2], x[3]);
   if (csv && write_csv(csv, traj, inputs, every)) {
     fprintf(stderr, "cannot write %s\\n", csv);

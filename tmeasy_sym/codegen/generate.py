@@ -205,7 +205,8 @@ def run_driver(
     Returns
     -------
     dict with ``steps``, ``step_s``, ``simulated_s``, ``wall_s``,
-    ``us_per_step``, ``real_time_factor`` and the final state ``x_m``,
+    ``us_per_step``, ``real_time_factor``, ``cpu_s``,
+    ``cpu_real_time_factor`` and the final state ``x_m``,
     ``v_m_s``, ``Omega_rad_s``, ``xe_m``.
     """
     command = [str(Path(program).resolve()), "-e", str(every), "-r", str(repeats)]

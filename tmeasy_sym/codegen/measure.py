@@ -66,7 +66,9 @@ def realtime_figures(
     ``tmeasy_step`` and of ``tmeasy_rhs_jac`` in the C benchmark loop [ns]),
     ``step_to_rhs_jacobian`` (their ratio), ``driver_ns_per_step`` (the
     driver's loop with its torque program and trajectory [ns]),
-    ``real_time_factor`` (of the driver), ``idas_real_time_factor`` and
+    ``real_time_factor`` (of the driver, wall time), ``cpu_real_time_factor``
+    (the same over the driver's CPU time: what it ran on a shared machine),
+    ``idas_real_time_factor`` and
     ``idas_integration_s`` (IDAS on the same maneuver, output grid = the
     driver's step, integration only), ``max_position_error_m`` (max |x - x_IDAS|
     over the grid), ``steps``, ``step_s`` and ``scheme``.
@@ -90,6 +92,7 @@ def realtime_figures(
         "step_to_rhs_jacobian": timings["tmeasy_step"] / timings["tmeasy_rhs_jac"],
         "driver_ns_per_step": 1e3 * driver["us_per_step"],
         "real_time_factor": driver["real_time_factor"],
+        "cpu_real_time_factor": driver["cpu_real_time_factor"],
         "idas_real_time_factor": scenario.duration / wall,
         "idas_integration_s": wall,
         "max_position_error_m": float(np.max(np.abs(x - x_ref))),
