@@ -65,50 +65,24 @@ def scheme_rows(directory: Path, options: StepOptions, flag: str, quick: bool) -
         calls=200_000 if quick else 2_000_000,
     )
     name = f"{label(options)} {flag}"
-    ratio = f["step_to_rhs_jacobian"]
+    ratio, error = f["step_to_rhs_jacobian"], f["max_position_error_m"]
     rtf, idas = f["real_time_factor"], f["idas_real_time_factor"]
+    targets = {"step": f"<= {TARGET_STEP_RATIO:g}x", "rtf": f">= {TARGET_RTF:g}"}
+    targets["idas"] = f">= {TARGET_IDAS_RATIO:g}x"
     return [
         row(f"{name}: step (C loop)", f["ns_per_step"], "ns"),
         row(f"{name}: rhs + Jacobian (C loop)", f["rhs_jacobian_ns"], "ns"),
-        row(
-            f"{name}: step / (rhs + Jacobian)",
-            ratio,
-            "x",
-            None,
-            None,
-            f"<= {TARGET_STEP_RATIO:g}x",
-            ratio <= TARGET_STEP_RATIO,
-        ),
+        row(f"{name}: step / (rhs + Jacobian)", ratio, "x", target=targets["step"],
+            met=ratio <= TARGET_STEP_RATIO),
         row(f"{name}: driver per step", f["driver_ns_per_step"], "ns"),
-        row(
-            f"{name}: real-time factor 1 kHz",
-            rtf,
-            "-",
-            idas,
-            rtf / idas,
-            f">= {TARGET_RTF:g}",
-            rtf >= TARGET_RTF,
-        ),
-        row(
-            f"{name}: real-time factor vs IDAS",
-            rtf / idas,
-            "x",
-            None,
-            None,
-            f">= {TARGET_IDAS_RATIO:g}x",
-            rtf / idas >= TARGET_IDAS_RATIO,
-        ),
-        row(
-            f"{name}: max |x - x_IDAS|",
-            f["max_position_error_m"],
-            "m",
-            None,
-            None,
-            "<= 1e-4 m",
-            f["max_position_error_m"] <= 1e-4,
-        ),
+        row(f"{name}: real-time factor 1 kHz", rtf, "-", idas, rtf / idas, targets["rtf"],
+            rtf >= TARGET_RTF),
+        row(f"{name}: real-time factor over CPU time", f["cpu_real_time_factor"], "-"),
+        row(f"{name}: real-time factor vs IDAS", rtf / idas, "x", target=targets["idas"],
+            met=rtf / idas >= TARGET_IDAS_RATIO),
+        row(f"{name}: max |x - x_IDAS|", error, "m", target="<= 1e-4 m", met=error <= 1e-4),
         row("IDAS hill: real-time factor (integration only)", idas, "-"),
-    ]
+    ]  # fmt: skip
 
 
 def fmu_step_seconds(path: Path, communication_step: float, steps: int, repeats: int) -> float:
