@@ -61,8 +61,8 @@ def run(args) -> dict:
     With ``--run`` the summary holds the figures of
     :func:`~tmeasy_sym.codegen.measure.realtime_figures` at the top level
     (``ns_per_step``, ``rhs_jacobian_ns``, ``real_time_factor``,
-    ``idas_real_time_factor``, ``max_position_error_m``, ``steps``, ``scheme``)
-    and the driver's own summary under ``driver``.
+    ``idas_real_time_factor``, ``max_position_error_m``, ``steps``, ``scheme``
+    and more).
     """
     tire, car, hill_options = setup(args, HILL_OPTIONS)
     options = StepOptions(scheme=args.scheme, newton_iterations=args.newton, step=args.step)

@@ -21,6 +21,11 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         "fmu",
         parents=[common],
         help="an FMI 2.0 FMU (model exchange and co-simulation) with directional derivatives",
+        description="Build an FMI 2.0 FMU for model exchange and co-simulation from the"
+        " generated C, with the system C compiler and FMPy's FMI 2 headers (pip install"
+        " fmpy). Every tire and car value is a tunable parameter starting from --tire and"
+        " --set; co-simulation integrates with --scheme at steps of 1 ms or less. The"
+        " vertical car runs on a plane of the hill's 15 deg slope.",
     )
     parser.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
     parser.add_argument("--model", choices=MODELS, default=MODELS[0])
