@@ -24,6 +24,8 @@ import pytest
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.codegen.fixed_step import phase_table
 from tmeasy_sym.codegen.generate import find_compiler
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.fmu import build_fmu, tire_model
 from tmeasy_sym.model.combined import model_parameter_names
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_function, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
@@ -258,15 +260,22 @@ def test_parameters_are_tunable(fmus, tmp_path, tire, car):
 
 
 def test_unwritable_path_exits_2(tmp_path, capsys):
+    """One line on stderr naming the path, and no file (the command line
+    checks --out before anything is built; build_fmu checks it too)."""
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
-    assert main(["fmu", "--out", str(blocker / "x.fmu")]) == 2
-    err = capsys.readouterr().err
-    assert "cannot be written" in err and len(err.strip().splitlines()) == 1
-    assert main(["fmu", "--out", str(tmp_path / "missing" / "x.fmu")]) == 2
-    assert "its folder does not exist" in capsys.readouterr().err
+    for out in (blocker / "x.fmu", tmp_path / "missing" / "x.fmu"):
+        assert main(["fmu", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert str(out.parent) in err and len(err.strip().splitlines()) == 1
+        assert not out.exists()
     assert main(["fmu", "--out", str(tmp_path / "x.zip")]) == 2
     assert "must end in .fmu" in capsys.readouterr().err
+
+
+def test_build_fmu_refuses_a_missing_folder(tmp_path, tire):
+    with pytest.raises(ParameterError, match="does not exist"):
+        build_fmu(tmp_path / "missing" / "x.fmu", tire_model(tire))
 
 
 def test_without_fmpy_exits_2_naming_it(tmp_path, capsys, monkeypatch):

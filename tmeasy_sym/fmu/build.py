@@ -12,7 +12,8 @@ writes the wrapper :data:`~tmeasy_sym.fmu.wrapper.WRAPPER`, compiles it with
 the system C compiler against the FMI 2 headers that FMPy ships
 (``fmpy/c-code``), and zips ``modelDescription.xml``,
 ``binaries/<platform>/<modelIdentifier>.so`` and the sources.  The FMU is
-written under a temporary name and renamed, so a failed build leaves no file.
+written under a temporary name and renamed (:mod:`tmeasy_sym.files`), so a
+failed build leaves no file.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import casadi as ca
 from ..codegen.fixed_step import StepOptions, step_of
 from ..codegen.generate import BuildError, find_compiler
 from ..errors import ParameterError
+from ..files import atomic_write, check_output_path
 from .description import guid, model_description
 from .models import FmuModel
 from .wrapper import WRAPPER
@@ -116,15 +118,14 @@ def build_fmu(
     ``options`` chooses the co-simulation's fixed-step scheme (its ``step``
     is the default experiment's step size; internal steps are at most
     :data:`MAX_STEP`).  Raises :class:`ParameterError` when ``path`` cannot
-    be written, FMPy or the compiler is missing, :class:`BuildError` when
-    the compiler fails.
+    be written (checked before anything is built), FMPy or the compiler is
+    missing, :class:`BuildError` when the compiler fails.
     """
     options = options or StepOptions()
     path = Path(path)
     if path.suffix != ".fmu":
         raise ParameterError("out", str(path), "must end in .fmu")
-    if not path.parent.is_dir():
-        raise ParameterError("out", str(path), "cannot be written: its folder does not exist")
+    check_output_path("out", path)
     headers, platform = fmi2_headers()
     functions = model_functions(model, options)
     with tempfile.TemporaryDirectory() as tmp:
@@ -146,23 +147,9 @@ def build_fmu(
 
 
 def _write_zip(path: Path, xml: str, library: Path, platform: str, sources: Path) -> None:
-    """The FMU archive, written under a temporary name in the target folder and renamed."""
-    try:
-        handle, temporary = tempfile.mkstemp(
-            prefix=f".{path.name}.", suffix=".tmp", dir=path.parent
-        )
-    except OSError as err:
-        raise ParameterError("out", str(path), f"cannot be written: {err.strerror}") from None
-    try:
-        with os.fdopen(handle, "wb") as stream, zipfile.ZipFile(stream, "w") as archive:
-            archive.writestr("modelDescription.xml", xml)
-            archive.write(library, f"binaries/{platform}/{library.name}")
-            for name in ("fmu.c", "model.c"):
-                archive.write(sources / name, f"sources/{name}")
-        os.replace(temporary, path)
-    except OSError as err:
-        Path(temporary).unlink(missing_ok=True)
-        raise ParameterError("out", str(path), f"cannot be written: {err.strerror}") from None
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    """The FMU archive, written atomically (:func:`~tmeasy_sym.files.atomic_write`)."""
+    with atomic_write(path, "wb") as stream, zipfile.ZipFile(stream, "w") as archive:
+        archive.writestr("modelDescription.xml", xml)
+        archive.write(library, f"binaries/{platform}/{library.name}")
+        for name in ("fmu.c", "model.c"):
+            archive.write(sources / name, f"sources/{name}")
