@@ -164,10 +164,16 @@ def test_cli_writes_the_overridden_values(tmp_path, capsys, tire):
     )
     summary = json.loads(capsys.readouterr().out)
     assert set(summary["files"]) == {"library", "header", "driver", "bench"}
-    assert summary["scheme"] == "trapezoidal" and summary["newton_iterations"] == 2
+    assert summary["scheme"] == "linear_trapezoidal" and summary["newton_iterations"] is None
     main_c = (out / "main.c").read_text()
     assert c_array(main_c, "p_tire") == tire_vector(replace(tire, cx=150000.0)).tolist()
     assert "900.0, 900.0, 0.0, 0.0} /* drive */" in main_c
+
+
+def test_cli_chooses_the_optimization_level(tmp_path, capsys):
+    assert main(["codegen", "--out", str(tmp_path), "--opt", "O3", "--json"]) == 0
+    commands = json.loads(capsys.readouterr().out)["build_commands"]
+    assert all(c.split()[1] == "-O3" for c in commands.values())
 
 
 def test_cli_refuses_a_bad_newton_count(tmp_path, capsys):

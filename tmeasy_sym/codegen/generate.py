@@ -114,7 +114,8 @@ def generate(
     tire, car : parameters; their values become the driver's defaults
     scenario : the driver's torque program, e.g. ``hill_scenario()``
     options : StepOptions, optional
-        Scheme and Newton iterations of ``tmeasy_step``; the driver's step [s].
+        Scheme of ``tmeasy_step`` (:data:`~tmeasy_sym.codegen.fixed_step.SCHEMES`,
+        Newton iterations of the theta methods); the driver's step [s].
 
     Returns
     -------
@@ -204,7 +205,8 @@ def run_driver(
     Returns
     -------
     dict with ``steps``, ``step_s``, ``simulated_s``, ``wall_s``,
-    ``us_per_step``, ``real_time_factor`` and the final state ``x_m``,
+    ``us_per_step``, ``real_time_factor``, ``cpu_s``,
+    ``cpu_real_time_factor`` and the final state ``x_m``,
     ``v_m_s``, ``Omega_rad_s``, ``xe_m``.
     """
     command = [str(Path(program).resolve()), "-e", str(every), "-r", str(repeats)]
