@@ -21,6 +21,8 @@ SUITES = {
     "ocp": "bench_ocp",
     "codegen": "bench_codegen",
     "sensitivity": "bench_sensitivity",
+    "realtime": "bench_realtime",
+    "cache": "bench_cache",
 }
 
 
