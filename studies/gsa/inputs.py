@@ -201,7 +201,7 @@ def build_space(
     for name in [*names, *ranges]:
         if name not in chosen:
             known = ", ".join(sorted(chosen))
-            raise ParameterError(name, None, f"is not a known input; known: {known}")
+            raise ParameterError("--params", name, f"is not a known input; known: {known}")
     if explicit:
         extra = sorted(set(ranges) - set(names))
         if extra:

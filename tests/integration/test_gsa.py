@@ -1,0 +1,219 @@
+"""Global sensitivity (studies.gsa): the methods against closed forms and
+SALib, DGSM's bound on our outputs, Morris on the stopping distance, the
+command's JSON, exit codes and failure handling (all in this process)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from studies.gsa import Ishigami, make_study, run_study
+from studies.gsa.methods import ranking
+from tmeasy_sym.cli.main import main
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+
+TIRE, CAR = paper_tire(), paper_quarter_car()
+
+
+def ishigami_study(method, n, **kw):
+    return make_study(
+        method=method, outputs=["ishigami"], tire=TIRE, car=CAR, n=n, plugins=[Ishigami()], **kw
+    )
+
+
+def test_sobol_reproduces_ishigami_indices_within_their_confidence(tmp_path):
+    study = ishigami_study("sobol", 1024, batch_size=512)
+    result = run_study(study, tmp_path, progress=False)
+    exact = Ishigami().indices()  # closed form (Saltelli et al. 2008, section 4.5)
+    got = result.to_dict()["ishigami"]
+    for name, idx in exact.items():
+        for key in ("S1", "ST"):
+            assert abs(got[name][key] - idx[key]) <= got[name][f"{key}_conf"], (name, key)
+    assert result.status_counts == {"ishigami": {"ok": 1024 * 5}}
+
+
+def test_dgsm_of_ishigami_matches_closed_form_and_bounds_the_total_index(tmp_path):
+    result = run_study(ishigami_study("dgsm", 2048, batch_size=1024), tmp_path, progress=False)
+    got = result.to_dict()["ishigami"]
+    a, b, pi = 7.0, 0.1, math.pi
+    # nu_i = E[(df/dx_i)^2] with x_i uniform on [-pi, pi]: E[cos^2] = E[sin^2] = 1/2,
+    # E[x^4] = pi^4/5, E[x^6] = pi^6/7, E[x^8] = pi^8/9, E[sin^2(2x)] = 1/2.
+    nu = {
+        "x1": 0.5 * (1 + 2 * b * pi**4 / 5 + b**2 * pi**8 / 9),
+        "x2": a**2 / 2,
+        "x3": 16 * b**2 * pi**6 / 7 / 2,
+    }
+    exact = Ishigami().indices()
+    for name in nu:
+        assert got[name]["vi"] == pytest.approx(nu[name], rel=0.03)
+        assert exact[name]["ST"] <= got[name]["dgsm"]
+
+
+def test_dgsm_agrees_with_salib_finite_differences():
+    """Our DGSM formula (exact gradients) against SALib's dgsm on its own design."""
+    from SALib.analyze import dgsm
+    from SALib.sample import finite_diff
+
+    from studies.gsa.methods import analyze
+
+    study = ishigami_study("dgsm", 64)
+    problem = study.space.problem()
+    X = finite_diff.sample(problem, 256, delta=1e-6, seed=3)
+    f = Ishigami()
+    Y = np.array([f(dict(zip(f.inputs, x, strict=True)), False)["ishigami"][0] for x in X])
+    ref = dgsm.analyze(problem, X, Y, seed=3)
+    base = X[::4]
+    grads = [f(dict(zip(f.inputs, x, strict=True)), True)["ishigami"][1] for x in base]
+    G = np.array([[g[n] for n in f.inputs] for g in grads])
+    ours = analyze("dgsm", study.space, base, Y[::4], G, np.ones(len(base), bool), 3)
+    for i, name in enumerate(f.inputs):
+        assert ours.indices[name]["vi"] == pytest.approx(ref["vi"][i], rel=1e-4)
+        assert ours.indices[name]["dgsm"] == pytest.approx(ref["dgsm"][i], rel=1e-4)
+
+
+def test_dgsm_bounds_the_total_sobol_index_of_the_creep(tmp_path):
+    """Sobol' & Kucherenko (2009): ST_i <= C_i nu_i / V, here on the hill's creep."""
+    common = dict(outputs=["creep_velocity_mm_s"], params=["vN", "m"], tire=TIRE, car=CAR)
+    sobol = run_study(make_study(method="sobol", n=8, **common), tmp_path / "s", progress=False)
+    dgsm = run_study(make_study(method="dgsm", n=8, **common), tmp_path / "d", progress=False)
+    s = sobol.to_dict()["creep_velocity_mm_s"]
+    d = dgsm.to_dict()["creep_velocity_mm_s"]
+    for name in ("vN", "m"):
+        assert s[name]["ST"] <= d[name]["dgsm"] + s[name]["ST_conf"] + d[name]["dgsm_conf"]
+        # the creep ~ vN*m*g*sin(alpha)/dFx0 is nearly linear in each: then the
+        # bound is 12/pi^2 times the index (linear f, uniform x), far from 0.
+        assert d[name]["dgsm"] > 0.2
+
+
+def test_morris_on_the_stopping_distance_ranks_m_and_fxm_first(tmp_path):
+    # The point-mass distance D = m*v0^2/(2*FxM) has the elasticities +1 (m) and
+    # -1 (FxM); vN, cx and dFx0 move D by well under 1 % (studies/braking.py's
+    # local derivatives).  FxS is lowered so that FxM's +-20 % stays above it.
+    tire = dataclasses.replace(TIRE, FxS=2400.0)
+    study = make_study(
+        method="morris",
+        outputs=["stopping_distance_m"],
+        params=["vN", "cx", "m", "dFx0", "FxM"],
+        tire=tire,
+        car=CAR,
+        n=3,
+    )
+    result = run_study(study, tmp_path, progress=False)
+    indices = result.to_dict()["stopping_distance_m"]
+    assert set(ranking("morris", indices)[:2]) == {"m", "FxM"}
+    assert result.status_counts == {"stopping_distance_m": {"ok": 18}}
+
+
+def test_invalid_samples_are_refused_before_any_solve():
+    with pytest.raises(ParameterError, match="FxS"):
+        make_study(method="morris", outputs=["stop_position_m"], tire=TIRE, car=CAR, n=4)
+
+
+@dataclasses.dataclass(frozen=True)
+class HalfFails(Ishigami):
+    """Ishigami that fails (ArithmeticError) where x1 > 0."""
+
+    def __call__(self, values, gradient):
+        if values["x1"] > 0:
+            raise ArithmeticError("x1 > 0 refused")
+        return Ishigami.__call__(self, values, gradient)
+
+
+@dataclasses.dataclass(frozen=True)
+class AlwaysFails(Ishigami):
+    def __call__(self, values, gradient):
+        raise ArithmeticError("no value here")
+
+
+def test_failed_samples_are_reported_and_each_method_says_what_it_did(tmp_path):
+    plugin = [HalfFails()]
+    for method, n in (("sobol", 16), ("morris", 8), ("dgsm", 32)):
+        study = make_study(
+            method=method, outputs=["ishigami"], tire=TIRE, car=CAR, n=n, plugins=plugin
+        )
+        result = run_study(study, tmp_path / method, progress=False)
+        counts = result.status_counts["ishigami"]
+        X = study.design()
+        assert counts["failed"] == int((X[:, 0] > 0).sum()) > 0
+        analysis = result.analyses["ishigami"]
+        assert analysis.failed == counts["failed"]
+        rows = [
+            json.loads(line)
+            for p in (tmp_path / method / "rows").glob("*.jsonl")
+            for line in p.read_text().splitlines()
+        ]
+        assert len(rows) == study.samples
+        assert {r["status"] for r in rows} == {"ok", "failed"}
+        if method == "sobol":
+            assert "refused" in analysis.note
+            assert all(v["ST"] is None for v in analysis.indices.values())
+        elif method == "morris":
+            assert "trajectories dropped" in analysis.note
+        else:
+            assert analysis.used == counts["ok"]
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_cli_json_of_morris_and_the_report(tmp_path, capsys):
+    out = tmp_path / "study"
+    code, stdout, _ = run_cli(
+        capsys, "gsa", "--method", "morris", "--outputs", "ishigami", "--plugin",
+        "studies.gsa:Ishigami", "--trajectories", "6", "--out", str(out), "--json",
+    )  # fmt: skip
+    assert code == 0
+    data = json.loads(stdout)
+    assert set(data) == {"ishigami"} and set(data["ishigami"]) == {"x1", "x2", "x3"}
+    assert {"mu_star", "sigma", "mu_star_conf"} <= set(data["ishigami"]["x1"])
+    report = (out / "report.md").read_text()
+    assert "![ishigami](ishigami.png)" in report and (out / "ishigami.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    "args, word",
+    [
+        (["--outputs", "bogus"], "bogus"),
+        (["--outputs", "creep_velocity_mm_s", "--params", "nope"], "nope"),
+        (["--outputs", "creep_velocity_mm_s", "--params", "dz"], "dz"),
+        (["--method", "dgsm", "--outputs", "creep_velocity_mm_s", "--params", "TD"], "DGSM"),
+        (["--outputs", "creep_velocity_mm_s", "--samples", "8"], "--trajectories"),
+    ],
+)
+def test_cli_user_errors_exit_2_with_one_line(tmp_path, capsys, args, word):
+    argv = ["gsa", "--method", "morris", *args, "--out", str(tmp_path / "x")]
+    if "--method" in args:
+        argv = ["gsa", *args, "--out", str(tmp_path / "x")]
+    code, stdout, err = run_cli(capsys, *argv)
+    assert code == 2 and stdout == ""
+    assert err.count("\n") == 1 and word in err and "Traceback" not in err
+
+
+def test_cli_bad_range_file_and_unwritable_out_exit_2(tmp_path, capsys):
+    ranges = tmp_path / "r.toml"
+    ranges.write_text("[inputs.vN]\nbounds = [0.06, 0.04]\n")
+    base = ["gsa", "--method", "morris", "--outputs", "creep_velocity_mm_s"]
+    code, _, err = run_cli(capsys, *base, "--ranges", str(ranges), "--out", str(tmp_path / "o"))
+    assert code == 2 and "low < high" in err
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    code, _, err = run_cli(capsys, *base, "--params", "vN", "--out", str(blocker / "sub"))
+    assert code == 2 and "cannot be written" in err
+
+
+def test_cli_exits_3_when_every_sample_fails(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_info:  # the shell sees exit status 3
+        plugin = f"{__name__}:AlwaysFails"
+        main(["gsa", "--method", "sobol", "--outputs", "ishigami", "--samples", "4",
+              "--plugin", plugin, "--out", str(tmp_path), "--json"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert exit_info.value.code == 3 and captured.out == ""
+    assert "all 20 samples failed" in captured.err
