@@ -133,7 +133,7 @@ def _morris(space, X, Y, ok, seed) -> Analysis:
         num_resamples=RESAMPLES,
         conf_level=CONF_LEVEL,
         num_levels=MORRIS_LEVELS,
-        seed=seed,
+        seed=np.random.default_rng(seed),
     )
     indices = {
         n: {key: float(res[key][i]) for key in KEYS["morris"]} for i, n in enumerate(space.names)
@@ -156,7 +156,7 @@ def _sobol(space, Y, ok, seed) -> Analysis:
             calc_second_order=False,
             num_resamples=RESAMPLES,
             conf_level=CONF_LEVEL,
-            seed=seed,
+            seed=np.random.default_rng(seed),  # SALib's sobol skips a falsy seed (0)
         )
     indices = {
         n: {key: float(res[key][i]) for key in KEYS["sobol"]} for i, n in enumerate(space.names)

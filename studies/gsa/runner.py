@@ -157,7 +157,7 @@ def dask_client(workers: int | None, scheduler: str | None):
         n_workers=workers,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # a free port: several clusters may run on one machine
         silence_logs=logging.ERROR,
     )
     with cluster, Client(cluster) as client:
