@@ -125,7 +125,7 @@ def _hill(context, points, outputs, names, gradient):
             )
             for i, res in zip(members, results, strict=True):
                 out[i] = _hill_records(res, outputs, attempts=1)
-        except TMeasyError:
+        except (TMeasyError, ArithmeticError, RuntimeError):  # find which point failed
             for i in members:
                 out[i] = _hill_alone(cases[i], dict(key), outputs, wrt)
     return out

@@ -217,3 +217,51 @@ def test_cli_exits_3_when_every_sample_fails(tmp_path, capsys):
     captured = capsys.readouterr()
     assert exit_info.value.code == 3 and captured.out == ""
     assert "all 20 samples failed" in captured.err
+
+
+def test_a_failed_braking_solve_is_retried_from_other_guesses(monkeypatch):
+    """Warm start and the ocp's guess forced to fail: the linear guess is the third try."""
+    import ocp
+    from studies.gsa.runner import evaluate_batch
+    from tmeasy_sym.errors import SolverError
+
+    real = ocp.solve_braking
+    tried = []
+
+    def flaky(problem, *, transcription=None, initial=None, **kw):
+        guess = "warm" if initial is not None else (transcription and transcription.guess)
+        tried.append(guess)
+        if guess != "linear":
+            raise SolverError(f"forced failure ({guess})")
+        return real(problem, transcription=transcription, initial=initial, **kw)
+
+    monkeypatch.setattr(ocp, "solve_braking", flaky)
+    study = make_study(method="morris", outputs=["stopping_distance_m"], params=["m", "vN"],
+                       tire=TIRE, car=CAR, n=2)  # fmt: skip
+    X = study.design()[:2]
+    rows = evaluate_batch(study, [0, 1], X)
+    recs = [r["outputs"]["stopping_distance_m"] for r in rows]
+    assert [r["status"] for r in recs] == ["ok", "ok"]
+    assert [r["attempts"] for r in recs] == [2, 3]  # no warm start for the first sample
+    assert tried == [None, "linear", "warm", None, "linear"]
+    # D ~ m*v0^2/(2*FxM) for an optimal ABS: within 3 % of the point mass (m from the sample)
+    for x, r in zip(X, recs, strict=True):
+        assert r["value"] == pytest.approx(x[0] * 20.0**2 / (2 * TIRE.FxM), rel=0.03)
+
+
+def test_a_braking_sample_that_always_fails_is_a_row_with_its_message(monkeypatch):
+    import ocp
+    from studies.gsa.runner import evaluate_batch
+    from tmeasy_sym.errors import SolverError
+
+    def failing(*args, **kw):
+        raise SolverError("IPOPT: Maximum_Iterations_Exceeded (forced)")
+
+    monkeypatch.setattr(ocp, "solve_braking", failing)
+    study = make_study(method="morris", outputs=["stopping_distance_m"], params=["m"],
+                       tire=TIRE, car=CAR, n=2)  # fmt: skip
+    rows = evaluate_batch(study, [0, 1], study.design()[:2])
+    for row in rows:
+        rec = row["outputs"]["stopping_distance_m"]
+        assert row["status"] == rec["status"] == "failed" and rec["value"] is None
+        assert rec["attempts"] == 2 and "Maximum_Iterations_Exceeded" in rec["message"]
