@@ -265,3 +265,29 @@ def test_a_braking_sample_that_always_fails_is_a_row_with_its_message(monkeypatc
         rec = row["outputs"]["stopping_distance_m"]
         assert row["status"] == rec["status"] == "failed" and rec["value"] is None
         assert rec["attempts"] == 2 and "Maximum_Iterations_Exceeded" in rec["message"]
+
+
+def test_a_failed_hill_run_is_retried_on_a_finer_grid(monkeypatch):
+    import studies.batch
+    from studies.gsa.outputs import RETRY_OUTPUT_STEP
+    from studies.gsa.runner import evaluate_batch
+    from tmeasy_sym.errors import SimulationError
+
+    real = studies.batch.hill_batch
+    steps = []
+
+    def flaky(points, *, scenario, **kw):
+        steps.append((len(points), scenario.output_step))
+        if scenario.output_step != RETRY_OUTPUT_STEP:
+            raise SimulationError("IDAS: forced failure")
+        return real(points, scenario=scenario, **kw)
+
+    monkeypatch.setattr(studies.batch, "hill_batch", flaky)
+    study = make_study(method="morris", outputs=["stop_position_m"], params=["vN"],
+                       tire=TIRE, car=CAR, n=2)  # fmt: skip
+    (row,) = evaluate_batch(study, [0], study.design()[:1])
+    rec = row["outputs"]["stop_position_m"]
+    assert rec["status"] == "ok" and rec["attempts"] == 2
+    assert steps == [(1, 0.005), (1, 0.005), (1, RETRY_OUTPUT_STEP)]
+    # the stop of the paper's maneuver at about 32.67 m (hill_summary of the chosen set)
+    assert rec["value"] == pytest.approx(32.67, abs=0.5)
