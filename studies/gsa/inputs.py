@@ -123,12 +123,19 @@ class InputSpace:
 
 
 def numeric_fields(obj) -> dict[str, float]:
-    """The fields of a parameters dataclass that hold a number (not None, not text)."""
+    """The number fields of a parameters dataclass and their values.
+
+    A field that may hold a number but is None in this set (e.g. an optional
+    value that defaults to another) is an input too, with the value NaN: it
+    needs explicit bounds.
+    """
     out = {}
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             out[f.name] = float(value)
+        elif value is None and "float" in str(f.type):
+            out[f.name] = math.nan
     return out
 
 
@@ -146,7 +153,9 @@ def chosen_values(tire, car, hill: Mapping, braking: Mapping, plugins=()) -> dic
     times = np.cumsum([p.duration for p in scenario.phases])
     hill_values.update(zip(("drive_start", "brake_start", "release", "end"), times, strict=True))
     problem = {**_problem_defaults(), **DEFAULT_PROBLEM, **braking}
-    brake_values = {k: problem[v] for k, v in BRAKING_INPUTS.items() if problem[v] is not None}
+    brake_values = {
+        k: math.nan if problem[v] is None else problem[v] for k, v in BRAKING_INPUTS.items()
+    }
     values = {**numeric_fields(tire), **numeric_fields(car), **hill_values, **brake_values}
     for plugin in plugins:
         values.update({n: math.nan for n in plugin.inputs})
