@@ -72,7 +72,8 @@ class Study:
         return jsonable(
             {
                 "method": self.method,
-                "inputs": self.space.as_dict(),
+                # a list: the order of the inputs is the order of the design's columns
+                "inputs": [[i.name, i.dist, list(i.bounds)] for i in self.space.inputs],
                 "outputs": list(self.outputs),
                 "n": self.n,
                 "samples": self.samples,

@@ -111,3 +111,13 @@ def test_resume_after_an_interruption_gives_the_same_indices(tmp_path):
     assert rows_text(out)[:2] == written
     fresh = run_study(study, tmp_path / "fresh", progress=False)
     assert resumed.to_dict() == fresh.to_dict()
+
+
+def test_resume_refuses_the_same_inputs_in_another_order(tmp_path):
+    first = make_study(method="morris", outputs=["ishigami"], tire=TIRE, car=CAR, n=2,
+                       params=["x1", "x2", "x3"], plugins=[Ishigami()])  # fmt: skip
+    other = make_study(method="morris", outputs=["ishigami"], tire=TIRE, car=CAR, n=2,
+                       params=["x2", "x1", "x3"], plugins=[Ishigami()])  # fmt: skip
+    run_study(first, tmp_path, progress=False)
+    with pytest.raises(Exception, match="another study"):
+        run_study(other, tmp_path, resume=True, progress=False)
