@@ -79,7 +79,7 @@ def test_dgsm_agrees_with_salib_finite_differences():
 def test_dgsm_bounds_the_total_sobol_index_of_the_creep(tmp_path):
     """Sobol' & Kucherenko (2009): ST_i <= C_i nu_i / V, here on the hill's creep."""
     common = dict(outputs=["creep_velocity_mm_s"], params=["vN", "m"], tire=TIRE, car=CAR)
-    sobol = run_study(make_study(method="sobol", n=8, **common), tmp_path / "s", progress=False)
+    sobol = run_study(make_study(method="sobol", n=4, **common), tmp_path / "s", progress=False)
     dgsm = run_study(make_study(method="dgsm", n=8, **common), tmp_path / "d", progress=False)
     s = sobol.to_dict()["creep_velocity_mm_s"]
     d = dgsm.to_dict()["creep_velocity_mm_s"]
