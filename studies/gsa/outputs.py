@@ -25,6 +25,7 @@ before it is recorded as failed.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -39,6 +40,8 @@ from .inputs import BRAKING_INPUTS, HILL_INPUTS, split_point
 UNITS = {**HILL_UNITS, "stopping_distance_m": "m"}
 #: The hill maneuver's output step of the retry (a finer grid: other event guesses) [s].
 RETRY_OUTPUT_STEP = 0.001
+#: IPOPT's barrier start and iteration limit of the last braking attempt.
+LAST_MU_INIT, LAST_MAX_ITER = 0.1, 1000
 
 
 def record(status, value=None, gradient=None, attempts=1, message="") -> dict:
@@ -182,18 +185,31 @@ def _braking(context, points, names, gradient):
 
 
 def _braking_point(problem, tire, car, names, gradient, previous):
-    """Warm start, then the ocp's own guess, then the linear guess."""
+    """Warm start, the ocp's own guess, the linear guess, then IPOPT's default mu_init.
+
+    The last start keeps the ocp's guess but begins IPOPT's barrier at its
+    default 0.1 instead of the ocp's 1e-5 (:class:`ocp.options.SolverOptions`):
+    on the samples of the study of all values where the first three stopped
+    at the iteration limit, it converged in 120 to 280 iterations.
+    """
     from ocp.options import SolverOptions, TranscriptionOptions
 
-    starts = [("warm", previous), ("slip_controller", None), ("linear", None)]
+    default = SolverOptions(throw=False)
+    barrier = SolverOptions(throw=False, mu_init=LAST_MU_INIT, max_iter=LAST_MAX_ITER)
+    starts = [
+        ("warm", previous, default),
+        ("slip_controller", None, default),
+        ("linear", None, default),
+        ("slip_controller", None, barrier),
+    ]
     if previous is None:
         starts = starts[1:]
     message = ""
-    for attempt, (guess, initial) in enumerate(starts, start=1):
+    for attempt, (guess, initial, options) in enumerate(starts, start=1):
         transcription = TranscriptionOptions(guess="linear") if guess == "linear" else None
         try:
             if gradient:
-                case = (problem, tire, car)
+                case = (problem, tire, car, options)
                 return _braking_gradient(*case, names, transcription, initial, attempt)
             from ocp import solve_braking
 
@@ -202,7 +218,7 @@ def _braking_point(problem, tire, car, names, gradient, previous):
                 tire=tire,
                 car=car,
                 transcription=transcription,
-                solver=SolverOptions(throw=False),
+                solver=options,
                 initial=initial,
             )
             if res.success and math.isfinite(res.stopping_distance_m):
@@ -215,7 +231,7 @@ def _braking_point(problem, tire, car, names, gradient, previous):
     return record("failed", attempts=len(starts), message=message), None
 
 
-def _braking_gradient(problem, tire, car, names, transcription, initial, attempt):
+def _braking_gradient(problem, tire, car, options, names, transcription, initial, attempt):
     from studies.braking import braking_sensitivities
 
     nlp = [BRAKING_INPUTS.get(n, n) for n in names]
@@ -226,6 +242,7 @@ def _braking_gradient(problem, tire, car, names, transcription, initial, attempt
         problem=problem,
         parameters=nlp,
         transcription=transcription,
+        solver=dataclasses.replace(options, throw=True),
         initial=initial,
     )
     out = res.outputs["stopping_distance_m"]

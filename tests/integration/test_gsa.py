@@ -220,7 +220,7 @@ def test_cli_exits_3_when_every_sample_fails(tmp_path, capsys):
 
 
 def test_a_failed_braking_solve_is_retried_from_other_guesses(monkeypatch):
-    """Warm start and the ocp's guess forced to fail: the linear guess is the third try."""
+    """Warm start and the ocp's guess forced to fail: the linear guess is the next try."""
     import ocp
     from studies.gsa.runner import evaluate_batch
     from tmeasy_sym.errors import SolverError
@@ -254,7 +254,10 @@ def test_a_braking_sample_that_always_fails_is_a_row_with_its_message(monkeypatc
     from studies.gsa.runner import evaluate_batch
     from tmeasy_sym.errors import SolverError
 
-    def failing(*args, **kw):
+    barriers = []
+
+    def failing(*args, solver, **kw):
+        barriers.append(solver.mu_init)
         raise SolverError("IPOPT: Maximum_Iterations_Exceeded (forced)")
 
     monkeypatch.setattr(ocp, "solve_braking", failing)
@@ -264,7 +267,9 @@ def test_a_braking_sample_that_always_fails_is_a_row_with_its_message(monkeypatc
     for row in rows:
         rec = row["outputs"]["stopping_distance_m"]
         assert row["status"] == rec["status"] == "failed" and rec["value"] is None
-        assert rec["attempts"] == 2 and "Maximum_Iterations_Exceeded" in rec["message"]
+        assert rec["attempts"] == 3 and "Maximum_Iterations_Exceeded" in rec["message"]
+    # per sample: the ocp's guess, the linear guess, then IPOPT's default barrier start
+    assert barriers == [1e-5, 1e-5, 0.1] * 2
 
 
 def test_a_failed_hill_run_is_retried_on_a_finer_grid(monkeypatch):
