@@ -83,6 +83,7 @@ nav:
       - Contact geometry and normal force: model/contact.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md
+  - Global sensitivity: gsa.md
   - Command line: cli.md
   - API reference:
       - tmeasy_sym: api/tmeasy_sym.md
@@ -91,6 +92,7 @@ nav:
       - tmeasy_sym.road: api/road.md
       - tmeasy_sym.sim: api/sim.md
       - tmeasy_sym.codegen: api/codegen.md
+      - tmeasy_sym.fmu: api/fmu.md
       - tmeasy_sym.cli: api/cli.md
       - ocp: api/ocp.md
       - studies: api/studies.md

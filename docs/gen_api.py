@@ -29,6 +29,7 @@ PAGES = {
     ),
     "sim": ("tmeasy_sym.sim", "tmeasy_sym.sim", "Scenarios, IDAS simulation and results."),
     "codegen": ("tmeasy_sym.codegen", "tmeasy_sym.codegen", "C code generation."),
+    "fmu": ("tmeasy_sym.fmu", "tmeasy_sym.fmu", "FMI 2.0 FMUs built from the generated C."),
     "cli": ("tmeasy_sym.cli", "tmeasy_sym.cli", "The `tmeasy` command line."),
     "ocp": ("ocp", "ocp", "The minimum-distance braking optimal control problem."),
     "studies": ("studies", "studies", "Sensitivity studies of holding, creep and braking."),
