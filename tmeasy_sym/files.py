@@ -192,6 +192,8 @@ def check_output_path(option: str, path: str | os.PathLike, *, folder: bool = Fa
     if not folder and target.is_dir():
         raise ParameterError(option, str(path), "is a folder, not a file")
     parent = target.parent
+    if parent.exists() and not parent.is_dir():
+        raise ParameterError(option, str(path), f"{str(parent)!r} is a file, not a folder")
     if not parent.is_dir():
         raise ParameterError(option, str(path), f"folder {str(parent)!r} does not exist")
     # Writing a file or swapping a folder creates a temporary name in the

@@ -207,6 +207,10 @@ def _braking_point(problem, tire, car, names, gradient, previous):
     message = ""
     for attempt, (guess, initial, options) in enumerate(starts, start=1):
         transcription = TranscriptionOptions(guess="linear") if guess == "linear" else None
+        if guess == "warm" and not gradient:
+            # the optimum's vector fits only its own mesh: solve on that mesh
+            initial, nodes = initial
+            transcription = TranscriptionOptions(nodes=nodes)
         try:
             if gradient:
                 case = (problem, tire, car, options)
@@ -222,7 +226,8 @@ def _braking_point(problem, tire, car, names, gradient, previous):
                 initial=initial,
             )
             if res.success and math.isfinite(res.stopping_distance_m):
-                return record("ok", res.stopping_distance_m, None, attempt), res.stats["w"]
+                warm = (res.stats["w"], res.nodes)
+                return record("ok", res.stopping_distance_m, None, attempt), warm
             message = res.message
         except ParameterError as err:  # e.g. a tire that cannot stop the car
             return record("invalid", attempts=attempt, message=err), previous

@@ -206,7 +206,7 @@ def test_cli_bad_range_file_and_unwritable_out_exit_2(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("")
     code, _, err = run_cli(capsys, *base, "--params", "vN", "--out", str(blocker / "sub"))
-    assert code == 2 and "cannot be written" in err
+    assert code == 2 and "is a file, not a folder" in err  # checked before any solve
 
 
 def test_cli_exits_3_when_every_sample_fails(tmp_path, capsys):
