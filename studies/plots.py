@@ -1,8 +1,15 @@
-"""Figures of the sweeps; matplotlib (Agg) is imported inside the functions."""
+"""Figures of the sweeps.
+
+Each figure is a ``matplotlib.figure.Figure`` made without pyplot, so neither
+the global backend nor pyplot's figure list is touched, and the file is
+written atomically (:func:`tmeasy_sym.files.atomic_path`).
+"""
 
 from __future__ import annotations
 
 import numpy as np
+
+from tmeasy_sym.files import atomic_path
 
 from .sweep import SweepResult
 
@@ -58,15 +65,6 @@ PANELS = (
 )
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None = None) -> None:
     """Six panels of the sweep with the analytical predictions overlaid.
 
@@ -78,13 +76,15 @@ def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None 
     threshold_mm_per_min : float, optional
         Draw this creep limit [mm/min] in the creep panel.
     """
-    plt = _pyplot()
+    from matplotlib.figure import Figure
+
     columns = dict(result.columns)
     if "decay_rate_1_s" in columns:
         columns["decay_time_s"] = 1.0 / np.asarray(columns["decay_rate_1_s"])
     x = result.values
     logx = x.min() > 0 and x.max() / x.min() > 20
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    fig = Figure(figsize=(15, 8.5))
+    axes = fig.subplots(2, 3)
     for ax, (title, ylabel, series, logy) in zip(axes.ravel(), PANELS, strict=True):
         drawn = False
         for name, label, style in series:
@@ -107,8 +107,8 @@ def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None 
             ax.legend(fontsize=7, loc="best")
     fig.suptitle(f"Sweep of {result.parameter}: the paper's hill (15 deg) and optimal braking")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    with atomic_path(path) as temp:
+        fig.savefig(temp, dpi=100)
 
 
 def _decades(ax) -> float:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
+import matplotlib
 import pytest
 
 from tmeasy_sym.cli.main import main
@@ -54,19 +55,29 @@ def test_sensitivity_refuses_an_unknown_parameter(capsys):
 
 def test_small_sweep_end_to_end(capsys, tmp_path):
     table, figure = tmp_path / "sweep.csv", tmp_path / "sweep.png"
-    summary = run_json(
-        capsys,
-        "sweep",
-        "--param",
-        "cx",
-        "--values",
-        "100000,300000",
-        "--no-braking",
-        "--csv",
-        str(table),
-        "--plot",
-        str(figure),
-    )
+    # The plot must leave the caller's backend alone: set one that is not Agg (the
+    # headless default, which a matplotlib.use("Agg") would not visibly change).
+    original = matplotlib.get_backend()
+    matplotlib.use("svg")
+    try:
+        summary = run_json(
+            capsys,
+            "sweep",
+            "--param",
+            "cx",
+            "--values",
+            "100000,300000",
+            "--no-braking",
+            "--csv",
+            str(table),
+            "--plot",
+            str(figure),
+        )
+        assert matplotlib.get_backend() == "svg"
+    finally:
+        matplotlib.use(original)
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
     columns = summary["columns"]
     assert summary["values"] == [100000.0, 300000.0]
     f, stick = columns["oscillation_frequency_hz"], columns["sticking_frequency_hz"]
