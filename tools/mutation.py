@@ -66,6 +66,7 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
         "tmeasy_sym/model/vertical_car.py",
         (
             "tests/unit/test_contact_normal_force.py",
+            "tests/unit/test_vertical_car.py",
             "tests/unit/test_reference_car.py",
             "tests/integration/test_vertical_hill.py",
             "tests/integration/test_vertical_liftoff.py",
@@ -75,6 +76,7 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
         "ocp/transcription.py",
         (
             "tests/unit/test_ocp_problem.py",
+            "tests/unit/test_ocp_transcription.py",
             "tests/integration/test_reference_ocp_replay.py",
             "tests/integration/test_ocp_braking.py",
         ),
