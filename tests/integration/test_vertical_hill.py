@@ -75,24 +75,52 @@ def test_vertical_states_stay_at_equilibrium(vertical):
     assert steps < 8000
 
 
-def test_hill_with_a_bump():
+def test_hill_with_a_bump(vertical):
     """Crossing a 2 cm bump while sliding: the load swings, the car still stops
-    and holds; the stop moves by millimetres (less friction while unloaded)."""
+    and holds, near the plane's stop.
+
+    The expectations are relations, not stored figures:
+
+    - the peak load comes while the contact point is on the bump's base
+      (elsewhere the road is the plane);
+    - the stop moves from the plane run's by at most the distance bought by
+      losing all friction where the load is below static: the locked wheel
+      slides beyond sS, so Fx = -FS*Fz/FzN (the set's forces scale with the
+      load), the friction impulse lost is at most (FS/FzN)*D with D the
+      integral of max(0, Fz_static - Fz), the velocity gained dv = that/m, and
+      on the plane's constant deceleration a = (FS/FzN)*g*cos(alpha) - g*sin(alpha)
+      the stop moves by v*dv/a (v the speed at the crossing);
+    - the hold force is m*g*sin(alpha) (the car at rest on the plane after the bump).
+    """
     m = hill_bump()
-    result = simulate_vertical(m.scenario, m.road, tire=vertical_tire(), car=vertical_car())
-    summary, air = hill_summary(result, vertical_car()), airborne_summary(result)
-    static = vertical_car().m * 9.81 * math.cos(math.radians(15.0))
+    car, tire = vertical_car(), vertical_tire()
+    result = simulate_vertical(m.scenario, m.road, tire=tire, car=car)
+    summary, air = hill_summary(result, car), airborne_summary(result)
+    alpha = math.radians(15.0)
+    static = car.m * car.g * math.cos(alpha)
     assert air["finite"]
     assert air["peak_Fz_N"] > 1.5 * static and air["min_Fz_N"] < 0.5 * static
-    assert summary["stop_time_s"] == pytest.approx(6.0, abs=0.05)
-    assert summary["stop_position_m"] == pytest.approx(32.667, abs=0.02)
-    assert summary["hold_force_N_at_90s"] == pytest.approx(summary["downhill_force_N"], abs=0.01)
-    t, x = result.t, result.outputs["x [m]"]
-    crossing = t[np.argmax(result.outputs["Fz [N]"])]
-    assert 4.505 < crossing < 6.0  # while braking
-    assert x[np.searchsorted(t, crossing)] * math.cos(math.radians(15)) == pytest.approx(
-        26.0, abs=0.5
-    )
+    t, out = result.t, result.outputs
+    peak = np.argmax(out["Fz [N]"])
+    assert 4.505 < t[peak] < 6.0  # while braking (the program brakes from 4.5 s)
+    # the contact point's horizontal position at the peak lies on the bump's base
+    bump = m.road.feature_range()
+    assert bump == pytest.approx((25.75, 26.25))  # position 26 m, length 0.5 m
+    assert bump[0] <= out["Qx [m]"][peak] <= bump[1]
+    # the stop, against the plane run of the same car
+    _, plane = vertical
+    mu_sliding = tire.FxS / tire.FzN
+    assert out["sxN [-]"][peak] < -tire.sxS  # sliding beyond sS at the crossing
+    before = t <= summary["stop_time_s"]  # (from 90 s the car rolls back over the bump)
+    deficit = np.trapezoid(np.maximum(0.0, static - out["Fz [N]"][before]), t[before])
+    dv = mu_sliding * deficit / car.m
+    a = mu_sliding * car.g * math.cos(alpha) - car.g * math.sin(alpha)
+    shift = out["v [m/s]"][peak] * dv / a
+    assert 0.0 < shift < 0.5  # the bound is below the bump's length
+    assert summary["stop_position_m"] == pytest.approx(plane["stop_position_m"], abs=shift)
+    assert summary["stop_time_s"] == pytest.approx(plane["stop_time_s"], abs=dv / a)
+    downhill = car.m * car.g * math.sin(alpha)
+    assert summary["hold_force_N_at_90s"] == pytest.approx(downhill, abs=0.01)
 
 
 def test_cli_vertical_hill(capsys, vertical):
