@@ -120,3 +120,36 @@ def test_batch_through_map_equals_single_runs(paper):
             assert point.derivatives[key][0] == pytest.approx(
                 single.derivative(key, "vN"), rel=1e-5, abs=1e-12
             )
+
+
+#: The anisotropic, load-dependent tire (hx != 1) on a car whose load, 0.66 FzN, lies
+#: between the tire's two loads, so that the load law's interpolation enters.
+ANISO_NAMES = ("vN", "dFx0_2", "FxS_2", "cx")
+
+
+def test_anisotropic_tire_sensitivities_match_central_differences(aniso_tire):
+    car = dataclasses.replace(paper_quarter_car(), m=600.0)
+    load = car.m * car.g * math.cos(math.radians(15.0))
+    assert 0.6 < load / aniso_tire.FzN < 0.7  # 3790 * 1.5 / 8563 = 0.664
+    sens = hill_sensitivities(tire=aniso_tire, car=car, parameters=ANISO_NAMES, linearized=False)
+    fd = central_differences(
+        lambda t, c: hill_values(t, c, options=FD_OPTIONS), aniso_tire, car, ANISO_NAMES,
+        step=2e-3,
+    )  # fmt: skip
+    # Compared as elasticities (p/y dy/dp): the central difference's step error is
+    # O(h^2) = 4e-6 of the curvature (p/y)^2 d3y/dp3 (of order 1), so a difference
+    # below 1e-5 in every pair; where the dependence is real (elasticity >= 0.1), also
+    # the 1e-4 relative agreement of the paper tire's test.
+    real = 0
+    for key in (*OUTPUTS, "creep_distance_mm", "hold_force_N_at_90s"):
+        y = sens.value(key)
+        for name in ANISO_NAMES:
+            p = getattr(aniso_tire, name)
+            e_sens, e_fd = p / y * sens.derivative(key, name), p / y * fd[key][name]
+            assert e_sens == pytest.approx(e_fd, abs=1e-5), (key, name)
+            if abs(e_fd) >= 0.1:
+                real += 1
+                assert sens.derivative(key, name) == pytest.approx(fd[key][name], rel=1e-4)
+    # at least: creep = vN s* (elasticity 1 in vN, velocity and distance) and the hold
+    # frequency in cx (about 1/2: f ~ sqrt(cx/m) for a stiff patch)
+    assert real >= 3
