@@ -33,7 +33,12 @@ def test_hold_force_equals_the_downhill_force(run):
 
 def test_creep_and_release(run):
     _, summary, _, _ = run
-    assert 0.45 <= summary["creep_velocity_mm_s"] <= 0.7
+    # (a 0.45-0.7 mm/s band without a source before): the value is checked against the
+    # creep balance in test_creep_matches_the_creep_balance; here it is the mean creep
+    # of the window, downhill distance over 80 s (the paper: 43 mm, 0.54 mm/s)
+    creep_mm = (summary["position_m_at_10s"] - summary["position_m_at_90s"]) * 1000.0
+    assert creep_mm > 0.0
+    assert summary["creep_velocity_mm_s"] == pytest.approx(creep_mm / 80.0, rel=1e-9)
     assert summary["velocity_m_s_at_100s"] < -1.0  # rolling downhill after the release
 
 
@@ -67,8 +72,11 @@ def test_hold_oscillation_against_the_paper_and_the_linearization(run):
     lin = hold_linearization(tire, car, alpha_deg=15.0, TBmax=2000.0)
     assert lin.sticking_frequency_hz == pytest.approx(3.4, abs=0.03)  # sqrt(cx/m)/(2 pi)
     f = summary["oscillation_frequency_hz"]
-    assert f == pytest.approx(3.4, rel=0.10)
-    assert f < lin.sticking_frequency_hz  # the patch slides a little: slower
+    # (was 3.4 Hz +- 10 %, without a source): the paper's 3.4 Hz is the sticking patch's
+    # sqrt(cx/m)/(2 pi) = 3.376 Hz; the creeping patch is slower, and its frequency falls
+    # with the amplitude toward the linearized one (docs, the hold frequency period by
+    # period: 3.14-3.24 Hz, 3.122 Hz late), so the mean over the window lies between.
+    assert lin.frequency_hz <= f < lin.sticking_frequency_hz
     assert f == pytest.approx(lin.frequency_hz, rel=0.03)
     assert 0.0 < lin.damping_ratio < 0.2
     assert lin.state[0] == pytest.approx(-summary["creep_velocity_mm_s"] / 1000, rel=1e-3)

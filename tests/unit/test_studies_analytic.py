@@ -54,7 +54,8 @@ def test_standstill_time_constant_and_sticking_frequency():
     assert closed.standstill_time_constant_s == pytest.approx(1500 / 180e3 + 1e5 / 9e3)
     assert closed.sticking_frequency_hz == pytest.approx(math.sqrt(180e3 / 400) / (2 * math.pi))
     # The paper's 3.4 Hz is the sticking patch; the creeping patch is slower.
-    assert 3.3 < closed.sticking_frequency_hz < 3.45
+    # (was 3.3 < f < 3.45): the paper gives it to two digits
+    assert round(closed.sticking_frequency_hz, 1) == 3.4
     assert closed.frequency_hz < closed.sticking_frequency_hz
 
 
