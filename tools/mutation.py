@@ -77,6 +77,7 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
         (
             "tests/unit/test_ocp_problem.py",
             "tests/unit/test_ocp_transcription.py",
+            "tests/unit/test_ocp_bound_terms.py",
             "tests/integration/test_reference_ocp_replay.py",
             # test_ocp_braking's solves add about a minute per mutant on a shared
             # machine; the unit tests and the IDAS replay carry the transcription.
