@@ -110,6 +110,7 @@ def summarize(result) -> dict[str, Any]:
         "slip_controller_distance_m": baselines.get("slip controller"),
         "replay_distance_m": result.replay_distance_m,
         "replay_error": result.replay_error,
+        "replay_defect": result.replay_defect,
         "start": result.stats.get("start"),
     }
 
@@ -126,7 +127,8 @@ def human_summary(summary: dict[str, Any], problem: BrakingProblem) -> str:
         f"  {word} stopping distance {d:.4f} m in {summary['stopping_time_s']:.4f} s"
         f" ({100 * (d / lb - 1):+.2f} % against the point-mass bound {lb:.4f} m,"
         f" {summary['limit']}-limited)",
-        f"  replayed with IDAS        {summary['replay_distance_m']:.4f} m",
+        f"  replayed with IDAS        {summary['replay_distance_m']:.4f} m"
+        f" (largest interval defect {summary['replay_defect']:.1e})",
     ]
     for name in ("locked_wheel", "slip_controller"):
         value = summary[f"{name}_distance_m"]

@@ -1,17 +1,37 @@
 """Mesh adequacy of a braking optimum: re-simulate its control with IDAS.
 
-The optimum's control is applied to tmeasy_sym's quarter car on the same
-mesh: TB constant on each interval (without a rate limit), or TB linear on
-each interval with dTB/dt = u_k (with a rate limit), through the
-dry-friction brake of ``quarter_car_function`` with capacity -TB.  The brake
-applies TB exactly while the wheel turns forward (the OCP's
--TBmax <= TB <= 0 describes that brake, see :mod:`ocp.problem`) and holds the
-wheel once it stands, so the replay needs no Omega >= 0 constraint.  IDAS
-(rtol 1e-8) integrates on SUBSTEPS output points per interval and past tf up
-to 1.5 tf with the last torque held; the replayed distance is x at the first
-v = 0 (linear interpolation).  Its relative difference to the discrete
-distance is the discretization error of the mesh, which
-:func:`ocp.robust.solve_braking` keeps below MESH_TOLERANCE by doubling N.
+The optimum's control is applied, with IDAS (rtol 1e-8), to the model the OCP
+solves (:func:`ocp.model.torque_function`: the brake torque TB is the input):
+TB constant on each interval (without a rate limit), or TB a state with
+dTB/dt = u_k constant on each interval (with a rate limit).  Two checks:
+
+- the open-loop replay from the free-rolling start, on SUBSTEPS output points
+  per interval and past tf up to END*tf with the last control held; its
+  distance is x at the first v = 0 (linear interpolation) and its relative
+  difference to the discrete distance, ``error``, is the criterion of mesh
+  adequacy of :func:`ocp.robust.solve_braking` (at most MESH_TOLERANCE);
+- the multiple-shooting defects: each interval is integrated from the
+  discrete state at its start, and its end is compared with the discrete
+  state at its end, in units of the state scales (distance d, v0, v0/r,
+  FxM/cx, TBmax); ``defect`` is the largest, with the state and time it
+  belongs to.  They are the local errors of the collocation and show where
+  the mesh is coarse, whatever the stability of the open loop.
+
+Why the OCP's own model and not the simulation's dry-friction brake
+--------------------------------------------------------------------
+Replayed through ``quarter_car_function``'s enhanced dry-friction brake with
+capacity -TB, the control drifts by a few per cent at low speed on any mesh
+(measured: 3.9 % at 1 m/s on -20 deg for the paper's tire, 0.65 % to 0.67 %
+for the HMMWV set at 1 m/s on 0 and -20 deg, with N = 80 to 160).  That is
+not the mesh: the same controls replayed through the OCP's model differ from
+the discrete distance by 6.8e-4, 1.6e-6 and 3.6e-5, and their largest defect
+is below 2e-2 (in Omega, near lock) and 1e-6 in x.  The dry-friction brake
+regularizes sticking: while |r*Fx - dN*Omega| < capacity it applies
+r*Fx - dN*Omega, which drives the wheel to rest with the time constant
+Theta/dN (2.4 ms for the paper's car) instead of the torque asked for.  Where
+the optimum locks and releases the wheel (at 1 m/s a third of the stop has
+r*Omega < 1 cm/s) those milliseconds add up.  The dry-friction replay is
+therefore a model difference, not a discretization error, and is not used.
 
 Default mesh
 ------------
@@ -31,10 +51,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.model.functions import quarter_car_function
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.sim.simulation import structure_key
 
+from .model import torque_function
 from .problem import BrakingProblem, stop_bound
 
 #: Output points per mesh interval, and the replay's end in units of tf.
@@ -43,6 +63,9 @@ SUBSTEPS, END = 4, 1.5
 MESH_TOLERANCE = 1e-3
 #: Range of :func:`default_nodes`, and intervals per relaxation time.
 MIN_NODES, MAX_NODES, NODES_PER_RELAXATION = 40, 320, 1.5
+#: State names of the defects, in state order.
+DEFECT_STATES = ("x", "v", "Omega", "xe", "TB")
+_OPTS = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
 
 
 def default_nodes(problem: BrakingProblem, tire, car) -> int:
@@ -63,17 +86,26 @@ class Replay:
     Attributes
     ----------
     distance_m : float
-        x at the first v = 0 [m] (nan if the car did not stop by END*tf).
+        Open loop: x at the first v = 0 [m] (nan if the car did not stop by END*tf).
     error : float
         |distance_m - discrete distance| / discrete distance [-] (inf if no stop).
+    defect : float
+        Largest multiple-shooting defect in units of the state scales [-].
+    defect_state : str
+        The state of the largest defect ("x", "v", "Omega", "xe" or "TB").
+    defect_time_s : float
+        Start [s] of the interval with the largest defect.
     t : ndarray
-        Output times [s] up to the stop.
+        Output times [s] of the open loop up to the stop.
     x, v : ndarray
         Distance [m] and speed [m/s] along ``t``.
     """
 
     distance_m: float
     error: float
+    defect: float
+    defect_state: str
+    defect_time_s: float
     t: np.ndarray
     x: np.ndarray
     v: np.ndarray
@@ -82,29 +114,42 @@ class Replay:
 _INTEGRATORS: dict[tuple, ca.Function] = {}
 
 
+def _dae(tire, rate_limited: bool) -> dict:
+    """The OCP's model with time scaled by the parameter ``h``: p = (h, alpha, p_tire, p_car)."""
+    F = torque_function(tire)
+    x = ca.SX.sym("x", 5 if rate_limited else 4)
+    u = ca.SX.sym("u")
+    layout = _replay_layout(tire)
+    p = ca.SX.sym("p", layout.size)
+    named = layout.unpack(p)
+    pt, pc = layout.part(p, "tire"), layout.part(p, "car")
+    TB = x[4] if rate_limited else u
+    ode = F(x[:4], 0.0, TB, named["alpha"], pt, pc)[0]
+    rhs = ca.vertcat(ode, u) if rate_limited else ode
+    return {"x": x, "u": u, "p": p, "ode": named["h"] * rhs}
+
+
 def _integrator(tire, rate_limited: bool, tau: np.ndarray) -> ca.Function:
-    key = (structure_key(tire), rate_limited, tau.size, float(tau[1]), float(tau[-2]))
+    """Open loop on the normalized output grid ``tau`` (h = tf)."""
+    key = ("open", structure_key(tire), rate_limited, tau.size, float(tau[1]), float(tau[-2]))
     if key not in _INTEGRATORS:
-        car_f = quarter_car_function(tire, "SX")
-        x = ca.SX.sym("x", 5 if rate_limited else 4)
-        u = ca.SX.sym("u")
-        layout = _replay_layout(tire)
-        p = ca.SX.sym("p", layout.size)
-        named = layout.unpack(p)
-        tf, alpha = named["tf"], named["alpha"]
-        pt, pc = layout.part(p, "tire"), layout.part(p, "car")
-        capacity = ca.fmax(-x[4], 0.0) if rate_limited else -u
-        ode = car_f(x[:4], 0.0, capacity, alpha, pt, pc)[0]
-        rhs = ca.vertcat(ode, u) if rate_limited else ode
-        dae = {"x": x, "u": u, "p": p, "ode": tf * rhs}
-        opts = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
-        _INTEGRATORS[key] = ca.integrator("replay", "idas", dae, 0.0, tau[1:], opts)
+        dae = _dae(tire, rate_limited)
+        _INTEGRATORS[key] = ca.integrator("replay", "idas", dae, 0.0, tau[1:], _OPTS)
+    return _INTEGRATORS[key]
+
+
+def _shooting(tire, rate_limited: bool, nodes: int) -> ca.Function:
+    """One interval of length h from a given state, mapped over ``nodes`` intervals."""
+    key = ("shoot", structure_key(tire), rate_limited, nodes)
+    if key not in _INTEGRATORS:
+        one = ca.integrator("interval", "idas", _dae(tire, rate_limited), 0.0, 1.0, _OPTS)
+        _INTEGRATORS[key] = one.map(nodes)
     return _INTEGRATORS[key]
 
 
 def _replay_layout(tire) -> ParameterLayout:
-    """Layout of the replay's parameter: tf [s], alpha [rad], p_tire, p_car."""
-    head = ParameterLayout.group("replay", ("tf", "alpha"))
+    """Layout of the replay's parameter: h [s] (time scale), alpha [rad], p_tire, p_car."""
+    head = ParameterLayout.group("replay", ("h", "alpha"))
     return ParameterLayout.concat(head, tire_layout(tire), car_layout())
 
 
@@ -116,6 +161,38 @@ def interval_controls(result, rate_limited: bool) -> np.ndarray:
     if not rate_limited:
         return TB[1::d][:n]
     return np.diff(TB[::d][: n + 1]) / np.diff(result.mesh)
+
+
+def mesh_states(result, car, rate_limited: bool) -> np.ndarray:
+    """Discrete states at the N + 1 mesh points: (x, v, Omega, xe[, TB]) by rows."""
+    d = (result.t.size - 1) // result.nodes
+    o = result.outputs
+    rows = [o["x [m]"], o["v [m/s]"], o["r*Omega [m/s]"] / car.r, o["xe [m]"]]
+    if rate_limited:
+        rows.append(o["TB [N m]"])
+    return np.vstack(rows)[:, ::d]
+
+
+def defects(result, problem: BrakingProblem, tire, car) -> tuple[float, str, float]:
+    """Largest scaled multiple-shooting defect, its state and interval start [s]."""
+    rl = problem.rate_limited
+    X = mesh_states(result, car, rl)
+    h = np.diff(result.mesh)
+    layout = _replay_layout(tire)
+    base = np.asarray(layout.pack(replay={"h": 1.0, "alpha": problem.alpha}, tire=tire, car=car))
+    P = np.repeat(base.reshape(-1, 1), h.size, axis=1)
+    P[layout.index("h")] = h
+    u = interval_controls(result, rl)[None, :]
+    try:
+        end = np.array(_shooting(tire, rl, result.nodes)(x0=X[:, :-1], u=u, p=P)["xf"])
+    except RuntimeError:
+        return math.inf, "", math.nan
+    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
+    scale = [result.stopping_distance_m, problem.v0, problem.v0 / car.r, FxM / tire.cx]
+    scale = np.array([*scale, problem.TBmax])[: X.shape[0], None]
+    D = np.abs(end - X[:, 1:]) / scale
+    i, k = np.unravel_index(int(np.argmax(D)), D.shape)
+    return float(D[i, k]), DEFECT_STATES[i], float(result.mesh[k])
 
 
 def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Replay:
@@ -130,16 +207,17 @@ def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Rep
     u = np.repeat(interval_controls(result, rate_limited), SUBSTEPS)
     u = np.concatenate([u, np.full(extra.size, 0.0 if rate_limited else u[-1])])
     x0 = np.append(start, 0.0) if rate_limited else np.asarray(start, dtype=float)
-    p = _replay_layout(tire).pack(replay={"tf": tf, "alpha": problem.alpha}, tire=tire, car=car)
+    p = _replay_layout(tire).pack(replay={"h": tf, "alpha": problem.alpha}, tire=tire, car=car)
+    defect = defects(result, problem, tire, car)
     try:
         X = np.array(_integrator(tire, rate_limited, tau)(x0=x0, u=u[None, :], p=p)["xf"])
     except RuntimeError:
-        return Replay(distance_m=math.nan, error=math.inf, t=tau * tf, x=tau * 0, v=tau * 0)
+        return _no_stop(tau * tf, defect)
     X = np.hstack([x0[:, None], X])
     t, x, v = tau * tf, X[0], X[1]
     below = np.flatnonzero(v[1:] <= 0.0)
     if below.size == 0:
-        return Replay(distance_m=math.nan, error=math.inf, t=t, x=x, v=v)
+        return _no_stop(t, defect, x, v)
     i = int(below[0]) + 1
     w = v[i - 1] / (v[i - 1] - v[i])
     distance = float(x[i - 1] + w * (x[i] - x[i - 1]))
@@ -147,7 +225,24 @@ def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Rep
     return Replay(
         distance_m=distance,
         error=abs(distance - d) / d,
+        defect=defect[0],
+        defect_state=defect[1],
+        defect_time_s=defect[2],
         t=t[: i + 1],
         x=x[: i + 1],
         v=v[: i + 1],
+    )
+
+
+def _no_stop(t, defect, x=None, v=None) -> Replay:
+    x = t * 0 if x is None else x
+    return Replay(
+        distance_m=math.nan,
+        error=math.inf,
+        defect=defect[0],
+        defect_state=defect[1],
+        defect_time_s=defect[2],
+        t=t,
+        x=x,
+        v=t * 0 if v is None else v,
     )

@@ -65,6 +65,10 @@ class BrakingResult(ResultMixin):
         (:mod:`ocp.replay`; nan if not replayed).
     replay_error : float
         |replay_distance_m - stopping_distance_m| / stopping_distance_m [-].
+    replay_defect : float
+        Largest multiple-shooting defect of the replay, in units of the state
+        scales [-] (:func:`ocp.replay.defects`; its state and time are
+        ``stats["defect_state"]`` and ``stats["defect_time_s"]``).
     """
 
     status: str
@@ -86,6 +90,7 @@ class BrakingResult(ResultMixin):
     baselines: dict[str, float | None] = field(default_factory=dict)
     replay_distance_m: float = math.nan
     replay_error: float = math.nan
+    replay_defect: float = math.nan
 
     @property
     def trajectories(self) -> dict[str, np.ndarray]:

@@ -13,17 +13,16 @@
    wheel with the slip bound lifted (where locking pays, the bound excludes
    the better solutions; the NLP is then a relaxation of the same OCP); the
    best converged answer is kept and ``stats["start"]`` names its start;
-4. the answer's control is re-simulated (:func:`ocp.replay.replay`); where
-   the replayed distance differs from the discrete one by more than
-   MESH_TOLERANCE, or the answer is still worse than a baseline, N is
-   doubled (at most MAX_REFINEMENTS times), starting from the previous
-   answer and the baselines.  The replay is open loop: where the optimum holds
-   the wheel near lock (|r*Omega| ~ eps_v at low speed) the torque that holds
-   it is ill-conditioned and the replay drifts by a few per cent on any mesh
-   (measured: 3.2 % at 1 m/s on -20 deg for N = 40 to 320, with the discrete
-   distance unchanged to 1e-4).  The mesh is then accepted when doubling N
-   changes the distance by at most MESH_TOLERANCE (``stats["mesh_check"]`` is
-   "replay" or "refinement"); ``replay_error`` is reported either way.
+4. the answer's control is re-simulated with the OCP's model
+   (:func:`ocp.replay.replay`: the open loop from the start, and each interval
+   from the discrete state at its start); where the replayed distance
+   differs from the discrete one by more than MESH_TOLERANCE, or the answer
+   is still worse than a baseline, N is doubled (at most MAX_REFINEMENTS
+   times), starting from the previous answer and the baselines.  There is no
+   other way to pass: an answer whose replay still differs after the last
+   doubling is returned with ``success=False`` and the status
+   "Mesh_Inadequate", its message giving the replayed and discrete
+   distances and the largest multiple-shooting defect (state, time).
 
 Status of the result: IPOPT's where it converged on an adequate mesh and is
 no worse than the baselines (``success``); otherwise ``success=False`` with
@@ -237,7 +236,7 @@ def solve_braking(
             best = best or found
             continue
         found = _with_checks(case, found, replay(found, problem, tire, car, case.start))
-        found.stats["mesh_check"] = _mesh_check(found, previous)
+        found.stats["mesh_check"] = _mesh_check(found)
         if best is None or not best.success or _rank(found) < _rank(best):
             best = found
         if _adequate(case, best):
@@ -254,6 +253,8 @@ def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:
     distances.update({name: r.stopping_distance_m for name, r in case.runs.items()})
     result.stats["attempts"] = list(case.attempts)
     result.stats["baseline_runs"] = dict(case.runs)
+    result.stats["defect_state"] = check.defect_state
+    result.stats["defect_time_s"] = check.defect_time_s
     return replace(
         result,
         lower_bound_m=case.bound.distance_m,
@@ -261,18 +262,13 @@ def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:
         baselines=distances,
         replay_distance_m=check.distance_m,
         replay_error=check.error,
+        replay_defect=check.defect,
     )
 
 
-def _mesh_check(result: BrakingResult, previous: BrakingResult | None) -> str:
-    """How the mesh was found adequate: "replay", "refinement" or "" (not adequate)."""
-    if result.replay_error <= MESH_TOLERANCE:
-        return "replay"
-    if previous is not None and previous.success:
-        d, d0 = result.stopping_distance_m, previous.stopping_distance_m
-        if abs(d - d0) <= MESH_TOLERANCE * d:
-            return "refinement"
-    return ""
+def _mesh_check(result: BrakingResult) -> str:
+    """ "replay" if the replayed distance is within MESH_TOLERANCE, else ""."""
+    return "replay" if result.replay_error <= MESH_TOLERANCE else ""
 
 
 def _adequate(case: _Case, result: BrakingResult) -> bool:
@@ -298,7 +294,9 @@ def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingRes
         status = "Mesh_Inadequate"
         why = (
             f"the replayed distance {best.replay_distance_m:.6g} m differs from the discrete"
-            f" {best.stopping_distance_m:.6g} m by {best.replay_error:.2e} > {MESH_TOLERANCE:g}"
+            f" {best.stopping_distance_m:.6g} m by {best.replay_error:.2e} > {MESH_TOLERANCE:g};"
+            f" largest defect {best.replay_defect:.2e} in {best.stats['defect_state']}"
+            f" at t = {best.stats['defect_time_s']:.4g} s"
         )
     elif not case.good(best):
         status = "Worse_Than_Baseline"
@@ -316,6 +314,9 @@ def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingRes
 class _NoReplay:
     distance_m = np.nan
     error = np.nan
+    defect = np.nan
+    defect_state = ""
+    defect_time_s = np.nan
 
 
 _NO_REPLAY = _NoReplay()

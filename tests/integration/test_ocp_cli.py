@@ -27,6 +27,7 @@ KEYS = {
     "limit",
     "replay_distance_m",
     "replay_error",
+    "replay_defect",
     "start",
 }
 
@@ -175,6 +176,7 @@ def test_human_output_never_says_optimal_for_an_unsolved_problem():
         "lower_bound_m": 64.6,
         "limit": "grip",
         "replay_distance_m": 66.0,
+        "replay_defect": 1e-3,
         "locked_wheel_distance_m": 70.0,
         "slip_controller_distance_m": None,
     }
