@@ -12,9 +12,11 @@ from ocp.baselines import lower_bound_distance
 from ocp.diagnostics import check_derivatives, parse_derivative_checker
 from ocp.options import SolverOptions, TranscriptionOptions
 from ocp.problem import BrakingProblem
+from ocp.robust import solve_braking as robust_solve
 from ocp.solve import _SOLVERS, solve_braking
 from tmeasy_sym.errors import SolverError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.tires import load_tire
 
 
 @pytest.fixture(scope="module")
@@ -158,3 +160,35 @@ def test_failure_raises_or_returns_an_unsuccessful_result(paper):
     assert not result.success
     assert result.status == "Maximum_Iterations_Exceeded"
     assert "v0 = 20" in result.message
+
+
+def test_a_coarse_mesh_whose_replay_differs_is_no_success(paper):
+    # N = 5 without refinement: the replayed distance differs by ~2 % (measured 2.4e-2)
+    tire, car = paper
+    problem = BrakingProblem(v0=20.0)
+    coarse = TranscriptionOptions(nodes=5)
+    result = robust_solve(
+        problem,
+        tire=tire,
+        car=car,
+        transcription=coarse,
+        solver=SolverOptions(throw=False),
+        refine=False,
+    )
+    assert not result.success and result.status == "Mesh_Inadequate"
+    assert result.replay_error > 1e-3
+    assert f"{result.replay_distance_m:.6g} m" in result.message
+    assert "largest defect" in result.message
+    with pytest.raises(SolverError, match="Mesh_Inadequate"):
+        robust_solve(problem, tire=tire, car=car, transcription=coarse, refine=False)
+
+
+def test_low_speed_optimum_replays_through_the_ocp_model():
+    # 1 m/s on the HMMWV set: the optimum locks and releases the wheel; its control
+    # replayed through the OCP's model stops within 1e-3 of the discrete distance
+    car = paper_quarter_car()
+    problem = BrakingProblem(v0=1.0, TBmax=1000.0)
+    result = robust_solve(problem, tire=load_tire("hmmwv"), car=car)
+    assert result.success and result.replay_error <= 1e-3
+    assert result.stats["mesh_check"] == "replay"
+    assert result.stopping_distance_m <= min(result.baselines.values())

@@ -12,10 +12,13 @@ import pytest
 from ocp.options import SolverOptions, TranscriptionOptions
 from ocp.problem import (
     BrakingProblem,
+    CannotStopError,
     free_rolling_residual,
     free_rolling_state,
     lower_bound,
     parameter_vector,
+    ramped_stop_time,
+    stop_bound,
 )
 from ocp.scaling import physical_state, scaled_rhs, scales_function
 from ocp.states import slip_rate, slip_variable, wheel_speed
@@ -75,6 +78,77 @@ def test_lower_bound_is_the_point_mass_formula(tire, car):
         problem = BrakingProblem(v0=20.0, slope_deg=slope)
         a = tire.FxM / car.m + car.g * math.sin(math.radians(slope))
         assert lower_bound(problem, tire, car) == pytest.approx(400.0 / (2 * a), rel=1e-14)
+
+
+# The paper's tire and car: FxM = 3200 N, FxS = 3100 N (load-independent),
+# m = 400 kg, Theta = 1.2 kg m^2, r = 0.3 m, g = 9.81 m/s^2.
+M_EFF = 400.0 + 1.2 / 0.3**2  # m + Theta/r^2 = 413.333 kg
+MG_SIN20 = 400.0 * 9.81 * math.sin(math.radians(20.0))  # 1342.09 N
+
+
+@pytest.mark.parametrize(
+    ("slope", "TBmax", "a_grip", "a_brake", "limit"),
+    [
+        # flat, strong brake: grip 3200/400 = 8; brake (3000/0.3)/413.333 = 24.19
+        (0.0, 3000.0, 8.0, 10000.0 / M_EFF, "grip"),
+        # flat, weak brake: (300/0.3)/413.333 = 2.419 < 8
+        (0.0, 300.0, 8.0, 1000.0 / M_EFF, "brake"),
+        # +-20 deg: m g sin(20 deg) = 1342.09 N helps uphill, works against the brake downhill
+        (-20.0, 1000.0, 8.0 - MG_SIN20 / 400, (1000.0 / 0.3 - MG_SIN20) / M_EFF, "grip"),
+        (20.0, 300.0, 8.0 + MG_SIN20 / 400, (300.0 / 0.3 + MG_SIN20) / M_EFF, "brake"),
+    ],
+)
+def test_stop_bound_by_value(tire, car, slope, TBmax, a_grip, a_brake, limit):
+    b = stop_bound(BrakingProblem(v0=20.0, slope_deg=slope, TBmax=TBmax), tire, car)
+    assert b.limit == limit
+    assert b.a_grip == pytest.approx(a_grip, rel=1e-6)
+    assert b.a_brake == pytest.approx(a_brake, rel=1e-6)
+    assert b.a_slide == pytest.approx(a_grip - 100.0 / 400.0, rel=1e-6)  # FxS = FxM - 100 N
+    assert b.distance_m == pytest.approx(400.0 / (2 * min(a_grip, a_brake)), rel=1e-6)
+    assert b.stop_time_s == pytest.approx(20.0 / min(a_grip, a_brake), rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("problem", "field", "limit"),
+    [
+        # TBmax/r = 1000 N <= m g sin(20 deg) = 1342 N
+        (BrakingProblem(v0=5.0, slope_deg=-20.0, TBmax=300.0), "TBmax", "brake capacity"),
+        # a_brake = (100/0.3)/413.333 = 0.806 m/s^2: 100/0.806 = 124 s > 60 s
+        (BrakingProblem(v0=100.0, TBmax=100.0), "v0", "brake capacity"),
+        # ramp only: k = 1/(0.3*413.333) = 8.06e-3 m/s^3, t = sqrt(2*20/k) = 70.4 s > 60 s
+        (BrakingProblem(v0=20.0, rate=1.0), "rate", "rate"),
+    ],
+)
+def test_stop_bound_refusals_name_the_limit(tire, car, problem, field, limit):
+    with pytest.raises(CannotStopError) as err:
+        stop_bound(problem, tire, car)
+    assert err.value.field == field and err.value.limit == limit
+    assert str(err.value).startswith(f"cannot stop: {limit}:")
+
+
+def test_ramped_stop_time_by_value(car):
+    k = 20_000.0 / (0.3 * M_EFF)  # deceleration ramp [m/s^3] of a 20 kN m/s torque ramp
+    # without a rate: v0/a
+    assert ramped_stop_time(BrakingProblem(v0=20.0), car, 8.0) == pytest.approx(2.5)
+    # flat, the ramp reaches a = 8 at t* = 8/k; then v0 = a*(t - t*) + a*t*/2, so
+    # t = v0/a + a/(2k) = 2.5 + 8/(2*161.29) = 2.5248 s
+    flat = BrakingProblem(v0=20.0, rate=20_000.0)
+    assert ramped_stop_time(flat, car, 8.0) == pytest.approx(2.5 + 8.0 / (2 * k), rel=1e-12)
+    # a stop within the ramp: v0 = k t^2/2
+    short = BrakingProblem(v0=0.1, rate=20_000.0)
+    assert ramped_stop_time(short, car, 8.0) == pytest.approx(math.sqrt(0.2 / k), rel=1e-12)
+
+
+def test_ramped_stop_time_on_a_slope_integrates_the_ramp(car):
+    # uphill, a(t) = min(a_max, k t + c), c = m g sin(alpha)/m_eff: integrate v' = -a
+    # numerically (trapezoid on 1 us steps) until v = 0
+    problem = BrakingProblem(v0=5.0, slope_deg=20.0, rate=2_000.0)
+    k, c, a_max = 2_000.0 / (0.3 * M_EFF), MG_SIN20 / M_EFF, 9.0
+    t = np.arange(0.0, 2.0, 1e-6)
+    a = np.minimum(a_max, k * t + c)
+    v = 5.0 - np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * 1e-6)])
+    expected = t[np.argmax(v <= 0.0)]
+    assert ramped_stop_time(problem, car, a_max) == pytest.approx(expected, abs=2e-6)
 
 
 def test_a_slope_the_tire_cannot_hold_is_refused(tire, car):
