@@ -16,10 +16,10 @@ import math
 import pytest
 
 from ocp.envelope import grid, run_case, with_mu
-from tests.conftest import hmmwv_like_tire
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.tires import load_tire
 
-TIRES = {"paper": paper_tire(), "chrono": hmmwv_like_tire()}
+TIRES = {"paper": paper_tire(), "chrono": load_tire("hmmwv")}
 CAR = paper_quarter_car()
 #: Every 13th case of the grid (13 is prime to every axis length, so all axes vary):
 #: 14 of the 180 cases, plus one refusal of each tire.
