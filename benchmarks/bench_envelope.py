@@ -2,21 +2,27 @@
 
 Runs every case of :func:`ocp.envelope.grid` (v0, slope, road friction, TBmax,
 rate limit; the paper tire and a Chrono set) and prints per class (tire x
-rate limit x TBmax) the success rate (solved or rightly refused), the worst
-ratio of the distance to the point-mass bound and to the best baseline, and
-the wall time.  The baseline of "never worse" is measured in the same run:
-both baselines (:mod:`ocp.baselines`) on the same model.
+rate limit x binding limit, grip or brake, or refused) the success rate
+(solved, or rightly refused), the worst ratio of the distance to the
+point-mass bound and to the best baseline, and the wall time; then the
+refused cases by reason and every failure with its message.  The baseline of
+"never worse" is measured in the same run: both baselines
+(:mod:`ocp.baselines`) on the same model.
 
-Run: ``python benchmarks/bench_envelope.py --chrono HMMWV_TMeasyTire.json``
-(without ``--chrono`` the built-in ``hmmwv`` set is used where it exists,
-else only the paper tire).
+Run: ``python benchmarks/bench_envelope.py`` (the built-in ``hmmwv`` set as
+the Chrono tire, or ``--chrono FILE.json``).  ``--tires paper`` runs one tire
+only, ``--rows FILE.jsonl`` writes every case as it finishes, and
+``--table FILE.jsonl ...`` prints the table of rows written before (e.g. by
+two runs of one tire each).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict
 
 from ocp.envelope import grid, run_case
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
@@ -33,41 +39,75 @@ def tires(chrono: str | None) -> dict:
     return out
 
 
+def run(sets: dict, names: list[str], rows_path: str | None) -> list[dict]:
+    """Every case of the grid for the named tires; rows also appended to ``rows_path``."""
+    car, rows = paper_quarter_car(), []
+    out = open(rows_path, "a") if rows_path else None
+    try:
+        for case in grid(tuple(names)):
+            row = run_case(case, sets[case.tire], car)
+            p = case.problem
+            row.update(tire=case.tire, rate="off" if p.rate is None else f"{p.rate:g}")
+            rows.append(row)
+            print(f"{row['verdict']:8s} {row['case']:45s} {row['time_s']:6.1f} s", flush=True)
+            if out:
+                out.write(json.dumps(row, default=str) + "\n")
+                out.flush()
+    finally:
+        if out:
+            out.close()
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    """The per-class table, the refusals by reason and the failures."""
+    classes: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        kind = "refused" if r["verdict"] == "refused" else r["limit"]
+        classes[r["tire"], r["rate"], kind].append(r)
+    lines = [
+        f"{'class (tire, rate, limit)':30s} {'cases':>5s} {'solved':>6s} {'refused':>7s}"
+        f" {'ok %':>6s} {'worst d/bound':>13s} {'worst d/baseline':>16s} {'time s':>7s}"
+    ]
+    for key, group in sorted(classes.items()):
+        solved = [r for r in group if r["verdict"] == "solved"]
+        refused = [r for r in group if r["verdict"] == "refused"]
+        bound = max((r["to_bound"] for r in solved), default=math.nan)
+        base = max((r["to_baseline"] for r in solved), default=math.nan)
+        t = sum(r["time_s"] for r in group)
+        ok = len(solved) + len(refused)
+        lines.append(
+            f"{', '.join(key):30s} {len(group):5d} {len(solved):6d} {len(refused):7d}"
+            f" {100 * ok / len(group):6.1f} {bound:13.4f} {base:16.6f} {t:7.1f}"
+        )
+    ok = sum(r["verdict"] != "failed" for r in rows)
+    lines.append(f"\nall: {ok}/{len(rows)} solved or refused ({100 * ok / len(rows):.1f} %)")
+    reasons = Counter(
+        r["message"].split(" (")[0].split(":")[1].strip()
+        for r in rows
+        if r["verdict"] == "refused"
+    )
+    lines.append("refused by limit: " + ", ".join(f"{k} {n}" for k, n in reasons.items()))
+    lines += [f"FAILED {r['case']}: {r['message']}" for r in rows if r["verdict"] == "failed"]
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--chrono", default=None, help="a Chrono TMeasy .json file")
+    parser.add_argument("--tires", default=None, help="comma-separated labels: paper,chrono")
+    parser.add_argument("--rows", default=None, help="append every case to this JSONL file")
+    parser.add_argument("--table", nargs="+", default=None, help="print the table of JSONL files")
     args = parser.parse_args()
-    sets, car = tires(args.chrono), paper_quarter_car()
-    classes: dict[tuple, list[dict]] = defaultdict(list)
+    if args.table:
+        rows = [json.loads(line) for path in args.table for line in open(path)]
+        print(table(rows))
+        return
+    sets = tires(args.chrono)
+    names = list(sets) if args.tires is None else args.tires.split(",")
     start = time.perf_counter()
-    for case in grid(tuple(sets)):
-        row = run_case(case, sets[case.tire], car)
-        p = case.problem
-        classes[case.tire, "off" if p.rate is None else "20k", p.TBmax].append(row)
-        if row["verdict"] == "failed":
-            print(f"FAILED {row['case']}: {row['message']}")
-    print(
-        f"\n{'class (tire, rate, TBmax)':30s} {'cases':>5s} {'solved':>6s} {'refused':>7s}"
-        f" {'ok %':>6s} {'worst d/bound':>13s} {'worst d/baseline':>16s} {'time s':>7s}"
-    )
-    total = ok = 0
-    for key, rows in sorted(classes.items(), key=lambda kv: str(kv[0])):
-        solved = [r for r in rows if r["verdict"] == "solved"]
-        refused = [r for r in rows if r["verdict"] == "refused"]
-        bound = max((r["to_bound"] for r in solved), default=float("nan"))
-        base = max((r["to_baseline"] for r in solved), default=float("nan"))
-        t = sum(r["time_s"] for r in rows)
-        total, ok = total + len(rows), ok + len(solved) + len(refused)
-        label = f"{key[0]}, {key[1]}, {key[2]:g}"
-        print(
-            f"{label:30s} {len(rows):5d} {len(solved):6d} {len(refused):7d}"
-            f" {100 * (len(solved) + len(refused)) / len(rows):6.1f} {bound:13.4f}"
-            f" {base:16.6f} {t:7.1f}"
-        )
-    print(
-        f"\nall: {ok}/{total} solved or refused ({100 * ok / total:.1f} %),"
-        f" {time.perf_counter() - start:.0f} s"
-    )
+    rows = run(sets, names, args.rows)
+    print("\n" + table(rows) + f"\n{time.perf_counter() - start:.0f} s")
 
 
 if __name__ == "__main__":

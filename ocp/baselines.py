@@ -50,7 +50,14 @@ from tmeasy_sym.sim.results import ResultMixin
 from tmeasy_sym.sim.simulation import evaluate_outputs, structure_key
 
 from .model import torque_function
-from .problem import BrakingProblem, free_rolling_state, lower_bound, stop_bound
+from .problem import (
+    BrakingProblem,
+    free_rolling_state,
+    friction_ratio,
+    lower_bound,
+    stop_bound,
+)
+from .road import current
 
 #: Bandwidth of the slip controller [rad/s].
 SLIP_BANDWIDTH = 100.0
@@ -138,7 +145,7 @@ _SLIP_LAWS: dict[tuple, ca.Function] = {}
 
 def slip_control_law(tire: TireParameters) -> ca.Function:
     """``(state, s_target, bandwidth, TBmax, alpha, p_tire, p_car) -> capacity`` [N m]."""
-    key = structure_key(tire)
+    key = (structure_key(tire), current())
     if key not in _SLIP_LAWS:
         _SLIP_LAWS[key] = _slip_control_law(tire)
     return _SLIP_LAWS[key]
@@ -181,14 +188,14 @@ LOOP_PARAMETERS = ("s_target", "bandwidth", "TBmax", "alpha", "rate", "duration"
 
 def _closed_loop(tire: TireParameters, law: str, rate_limited: bool):
     """(chunk integrator, capacity Function) of a closed loop, cached."""
-    key = (structure_key(tire), law, rate_limited)
+    key = (structure_key(tire), current(), law, rate_limited)
     if key not in _LOOPS:
         _LOOPS[key] = _build_loop(tire, law, rate_limited)
     return _LOOPS[key]
 
 
 def _build_loop(tire: TireParameters, law: str, rate_limited: bool):
-    control, car_f = slip_control_law(tire), quarter_car_function(tire, "SX")
+    control, car_f = slip_control_law(tire), _car_function(tire)
     layout = _loop_layout(tire)
     x = ca.SX.sym("x", 5 if rate_limited else 4)
     par = ca.SX.sym("par", layout.size)
@@ -246,8 +253,16 @@ def closed_loop_run(
     X = np.hstack(chunks)
     t = np.linspace(0.0, t_end, X.shape[1])
     cap = np.array(capacity.map(X.shape[1])(X, par)).ravel()
-    out = evaluate_outputs(tire, car, problem.alpha, X[:4], np.vstack([0 * cap, cap]))
+    U = np.vstack([0 * cap, cap])
+    road = () if current() is None else (current(),)
+    out = evaluate_outputs(tire, car, problem.alpha, X[:4], U, *road)
     return _cut_at_stop(name, t, {k: out[k] for k in _KEYS})
+
+
+def _car_function(tire: TireParameters) -> ca.Function:
+    """The quarter car with its dry-friction brake on the road in force."""
+    road = () if current() is None else (current(),)
+    return quarter_car_function(tire, "SX", *road)
 
 
 def _loop_layout(tire: TireParameters) -> ParameterLayout:
@@ -272,13 +287,14 @@ def slip_controller(
         v0, slope, TBmax and the rate limit.
     tire, car : parameters
     s_target : float, optional
-        Target slip sxN [-], default -sxM at the load m*g*cos(alpha).
+        Target slip sxN [-], default -sxM*mu/mu0 at the load m*g*cos(alpha) (the
+        peak slip on the road; on a friction profile that of the uniform ``mu``).
     bandwidth : float
         omega_c of the slip feedback [rad/s].
     """
     if s_target is None:
         Fz = car.m * car.g * math.cos(problem.alpha)
-        s_target = -tire.characteristic_at("x", Fz)[2]
+        s_target = -friction_ratio(tire) * tire.characteristic_at("x", Fz)[2]  # sM*mu/mu0
     return closed_loop_run(
         problem, tire=tire, car=car, law="slip", s_target=s_target, bandwidth=bandwidth
     )

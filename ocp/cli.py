@@ -19,10 +19,11 @@ from tmeasy_sym.params.tires import load_tire
 
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
+from .road import JUMP_WIDTH, mu_jump
 from .robust import solve_braking
 
-#: Problem values ``--set`` may change besides tire and car values.
-PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem))
+#: Problem values ``--set`` may change besides tire and car values (numbers only).
+PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem) if f.name != "friction")
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -45,6 +46,13 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
     )
     p.add_argument("--tbmax", type=float, default=2000.0, help="brake capacity [N m]")
     p.add_argument("--rate", type=float, default=None, help="limit of |dTB/dt| [N m/s]")
+    p.add_argument(
+        "--mu-jump",
+        metavar="X:MU1,MU2[,WIDTH]",
+        default=None,
+        help="road friction MU1 before the distance X [m] and MU2 after it, a smooth step"
+        f" WIDTH [m] long (default {JUMP_WIDTH:g} m) centred at X (ocp.road.mu_jump)",
+    )
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
     p.set_defaults(func=run)
     return p
@@ -61,7 +69,9 @@ def build_case(args) -> tuple[BrakingProblem, Any, Any]:
         car=paper_quarter_car(),
         scenario_names=PROBLEM_NAMES,
     )
-    return replace(problem, **changes), tire, car
+    spec = getattr(args, "mu_jump", None)
+    friction = None if spec is None else mu_jump(spec, tire)
+    return replace(problem, friction=friction, **changes), tire, car
 
 
 def run(args) -> dict[str, Any]:
@@ -84,7 +94,7 @@ def run(args) -> dict[str, Any]:
         transcription=transcription,
         solver=SolverOptions(throw=False),
     )
-    summary = summarize(result)
+    summary = {**summarize(result), "mu_jump": getattr(args, "mu_jump", None)}
     if args.plot:
         from .plotting import plot_braking
 

@@ -27,7 +27,7 @@ import numpy as np
 from tmeasy_sym.errors import ParameterError
 
 from .baselines import BaselineRun, slip_controller
-from .problem import BrakingProblem, check_can_stop, free_rolling_state
+from .problem import BrakingProblem, check_can_stop, free_rolling_state, friction_ratio
 from .states import SIGMA_MAX, slip_variable
 from .transcription import Layout, collocation_times, mesh
 
@@ -37,6 +37,7 @@ _STATE_KEYS = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "TB [N m]")
 def _linear_run(problem: BrakingProblem, tire, car) -> BaselineRun:
     a = check_can_stop(problem, tire, car)
     FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
+    FxM *= friction_ratio(tire)  # the peak on the road
     tf = 1.05 * problem.v0 / a
     t = np.linspace(0.0, tf, 201)
     v = problem.v0 * (1 - t / tf)

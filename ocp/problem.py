@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -102,6 +103,11 @@ class BrakingProblem:
         15-case grid at N = 60: without it 2 cases fail (2129 iterations in
         all against 504); where it converges the distance is 0.003 % to
         0.007 % shorter, the cost of the bound.
+    friction : FrictionProfile or None
+        Road friction along x as a factor on the tire's ``mu``
+        (``tmeasy_sym.road.friction.FrictionProfile``, :mod:`ocp.road`): a
+        mu-jump; None (default) for uniform ``mu``.  It is structure, not an
+        NLP parameter: :func:`ocp.robust.solve_braking` builds on it.
     onset_window : float
         Duration [s] after the brake onset in which the slip bound is lifted
         (default 0.15 s, measured on the initial guess's time scale): there
@@ -116,6 +122,7 @@ class BrakingProblem:
     rate: float | None = field(default=None, metadata={"unit": "N m/s"})
     slip_margin: float | None = field(default=0.01, metadata={"unit": "-"})
     onset_window: float = field(default=0.15, metadata={"unit": "s"})
+    friction: Any = field(default=None, metadata={"unit": "-"})
 
     def __post_init__(self) -> None:
         if not _finite("v0", self.v0) > 0:
@@ -137,6 +144,8 @@ class BrakingProblem:
             raise ParameterError("slip_margin", self.slip_margin, "must be in [0, 1) or None")
         if not _finite("onset_window", self.onset_window) >= 0:
             raise ParameterError("onset_window", self.onset_window, "must be >= 0")
+        if self.friction is not None and not hasattr(self.friction, "levels"):
+            raise ParameterError("friction", self.friction, "must be a FrictionProfile or None")
 
     @property
     def alpha(self) -> float:
@@ -194,12 +203,14 @@ class StopBound:
     Attributes
     ----------
     distance_m : float
-        v0^2 / (2*min(a_grip, a_brake)) [m].
+        v0^2 / (2*min(a_grip, a_brake)) [m]; on a friction profile the point-mass
+        stop over it, int_0^d min(a_grip(x), a_brake) dx = v0^2/2 (:mod:`ocp.road`).
     limit : str
         "grip" if a_grip <= a_brake, else "brake".
     a_grip, a_brake, a_slide : float
         mu/mu0*FxM(Fz)/m + g*sin(alpha); (TBmax/r + m*g*sin(alpha))/(m + Theta/r^2);
-        mu/mu0*min(FxS, FxM)(Fz)/m + g*sin(alpha) (the locked wheel) [m/s^2].
+        mu/mu0*min(FxS, FxM)(Fz)/m + g*sin(alpha) (the locked wheel) [m/s^2]; on a
+        friction profile at its lowest level.
     stop_time_s : float
         Fastest stop with the torque built at ``rate`` (:func:`ramped_stop_time`) [s].
     """
@@ -230,14 +241,35 @@ class CannotStopError(ParameterError):
 
 
 def decelerations(problem: BrakingProblem, tire, car) -> tuple[float, float, float]:
-    """(a_grip, a_brake, a_slide) [m/s^2] of :class:`StopBound` (no checks)."""
+    """(a_grip, a_brake, a_slide) [m/s^2] of :class:`StopBound` (no checks).
+
+    On a friction profile, at its lowest level (the refusals and the
+    baselines' horizon need the worst deceleration).
+    """
     s = math.sin(problem.alpha)
     _, FxM, _, FxS, _ = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))
-    k = friction_ratio(tire)
+    k = friction_ratio(tire) * _lowest_factor(problem)
     a_grip = k * FxM / car.m + car.g * s
     a_brake = (problem.TBmax / car.r + car.m * car.g * s) / (car.m + car.Theta / car.r**2)
     a_slide = k * min(FxS, FxM) / car.m + car.g * s
     return a_grip, a_brake, a_slide
+
+
+def _lowest_factor(problem: BrakingProblem) -> float:
+    f = problem.friction
+    return 1.0 if f is None else min(level for _, _, level in f.levels())
+
+
+def _profile_distance(problem: BrakingProblem, tire, car, a_brake: float) -> float:
+    """Point-mass distance over the friction profile (:func:`ocp.road.profile_bound`)."""
+    from .road import profile_bound
+
+    s = math.sin(problem.alpha)
+    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
+    k = friction_ratio(tire)
+    return profile_bound(
+        problem.v0, lambda f: k * f * FxM / car.m + car.g * s, problem.friction, a_brake
+    )
 
 
 def ramped_stop_time(problem: BrakingProblem, car, a_max: float) -> float:
@@ -302,8 +334,11 @@ def stop_bound(problem: BrakingProblem, tire, car) -> StopBound:
             f" {t_stop:.4g} s > {MAX_STOP_TIME_S:g} s"
         )
         raise CannotStopError("rate", problem.rate, "rate", rule)
+    distance = problem.v0**2 / (2.0 * a)
+    if problem.friction is not None:
+        distance = _profile_distance(problem, tire, car, a_brake)
     return StopBound(
-        distance_m=problem.v0**2 / (2.0 * a),
+        distance_m=distance,
         limit=limit,
         a_grip=a_grip,
         a_brake=a_brake,
@@ -318,7 +353,16 @@ def lower_bound(problem: BrakingProblem, tire: TireParameters, car: QuarterCarPa
 
 
 def check_can_stop(problem: BrakingProblem, tire, car) -> float:
-    """min(a_grip, a_brake) [m/s^2]; raises :class:`CannotStopError` (:func:`stop_bound`)."""
+    """min(a_grip, a_brake) [m/s^2]; raises :class:`CannotStopError` (:func:`stop_bound`).
+
+    Also refuses a problem whose friction profile is not the road in force
+    (:func:`ocp.road.current`): the models would be built without it.
+    """
+    from .road import current
+
+    if problem.friction != current():
+        rule = "solve inside ocp.road.road(problem.friction) or with ocp.robust.solve_braking"
+        raise ParameterError("friction", problem.friction, rule)
     return stop_bound(problem, tire, car).deceleration
 
 
@@ -348,7 +392,9 @@ _ROLLING: dict[tuple, ca.Function] = {}
 
 
 def _rolling_solver(tire: TireParameters) -> ca.Function:
-    key = structure_key(tire)
+    from .road import current
+
+    key = (structure_key(tire), current())
     if key not in _ROLLING:
         _ROLLING[key] = _build_rolling_solver(tire)
     return _ROLLING[key]

@@ -56,6 +56,7 @@ from tmeasy_sym.sim.simulation import structure_key
 
 from .model import torque_function
 from .problem import BrakingProblem, stop_bound
+from .road import current
 
 #: Output points per mesh interval, and the replay's end in units of tf.
 SUBSTEPS, END = 4, 1.5
@@ -131,7 +132,7 @@ def _dae(tire, rate_limited: bool) -> dict:
 
 def _integrator(tire, rate_limited: bool, tau: np.ndarray) -> ca.Function:
     """Open loop on the normalized output grid ``tau`` (h = tf)."""
-    key = ("open", structure_key(tire), rate_limited, tau.size, float(tau[1]), float(tau[-2]))
+    key = ("open", structure_key(tire), current(), rate_limited, tau.size, tau[1], tau[-2])
     if key not in _INTEGRATORS:
         dae = _dae(tire, rate_limited)
         _INTEGRATORS[key] = ca.integrator("replay", "idas", dae, 0.0, tau[1:], _OPTS)
@@ -140,7 +141,7 @@ def _integrator(tire, rate_limited: bool, tau: np.ndarray) -> ca.Function:
 
 def _shooting(tire, rate_limited: bool, nodes: int) -> ca.Function:
     """One interval of length h from a given state, mapped over ``nodes`` intervals."""
-    key = ("shoot", structure_key(tire), rate_limited, nodes)
+    key = ("shoot", structure_key(tire), current(), rate_limited, nodes)
     if key not in _INTEGRATORS:
         one = ca.integrator("interval", "idas", _dae(tire, rate_limited), 0.0, 1.0, _OPTS)
         _INTEGRATORS[key] = one.map(nodes)

@@ -49,6 +49,7 @@ from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
+from .road import road
 from .solve import braking_solver, numeric_scales
 from .solve import solve_braking as solve_once
 
@@ -221,6 +222,11 @@ def solve_braking(
         If no adequate answer no worse than the baselines was found and
         ``solver.throw`` is True (the default).
     """
+    with road(problem.friction):
+        return _solve_on_road(problem, tire, car, transcription, solver, initial, refine)
+
+
+def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
     solver = solver or SolverOptions()
     if transcription is None:
         transcription = TranscriptionOptions(nodes=default_nodes(problem, tire, car))
