@@ -51,6 +51,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.sim.simulation import structure_key
 
@@ -112,7 +113,7 @@ class Replay:
     v: np.ndarray
 
 
-_INTEGRATORS: dict[tuple, ca.Function] = {}
+_INTEGRATORS = keyed_cache("ocp.replay._INTEGRATORS")
 
 
 def _dae(tire, rate_limited: bool) -> dict:
@@ -184,8 +185,10 @@ def defects(result, problem: BrakingProblem, tire, car) -> tuple[float, str, flo
     P = np.repeat(base.reshape(-1, 1), h.size, axis=1)
     P[layout.index("h")] = h
     u = interval_controls(result, rl)[None, :]
+    shooting = _shooting(tire, rl, result.nodes)
     try:
-        end = np.array(_shooting(tire, rl, result.nodes)(x0=X[:, :-1], u=u, p=P)["xf"])
+        with call_lock(shooting):  # one IDAS instance: one thread at a time
+            end = np.array(shooting(x0=X[:, :-1], u=u, p=P)["xf"])
     except RuntimeError:
         return math.inf, "", math.nan
     FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
@@ -211,7 +214,9 @@ def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Rep
     p = _replay_layout(tire).pack(replay={"h": tf, "alpha": problem.alpha}, tire=tire, car=car)
     defect = defects(result, problem, tire, car)
     try:
-        X = np.array(_integrator(tire, rate_limited, tau)(x0=x0, u=u[None, :], p=p)["xf"])
+        integrator = _integrator(tire, rate_limited, tau)
+        with call_lock(integrator):  # one IDAS instance: one thread at a time
+            X = np.array(integrator(x0=x0, u=u[None, :], p=p)["xf"])
     except RuntimeError:
         return _no_stop(tau * tf, defect)
     X = np.hstack([x0[:, None], X])

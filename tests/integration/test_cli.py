@@ -38,7 +38,8 @@ def test_hill_json_plot_and_csv(capsys, tmp_path):
     plot, table = tmp_path / "hill.png", tmp_path / "hill.csv"
     summary = run_json(capsys, "hill", "--plot", str(plot), "--csv", str(table))
     assert HILL_KEYS <= set(summary)
-    assert 0.45 <= summary["creep_velocity_mm_s"] <= 0.7
+    # the creep balance of the paper tire (tests/integration/test_hill.py): 0.58105 mm/s
+    assert summary["creep_velocity_mm_s"] == pytest.approx(0.58105, rel=1e-3)
     assert plot.stat().st_size > 50_000
     with table.open() as handle:
         rows = list(csv.reader(handle))
@@ -209,8 +210,8 @@ def test_notes_are_one_line_and_quiet_silences_them(capsys):
 def test_bad_input_is_reported_with_field_value_and_rule(capsys):
     assert main(["hill", "--set", "vN=-1"]) == 2
     assert "vN = -1.0: must be > 0" in capsys.readouterr().err
-    assert main(["hill", "--set", "mu=0.8"]) == 2
-    assert "mu = '0.8': is not a known name" in capsys.readouterr().err
+    assert main(["hill", "--set", "mu_road=0.8"]) == 2
+    assert "mu_road = '0.8': is not a known name" in capsys.readouterr().err
     assert main(["forces", "--sx", "0.1", "--set", "cx=abc"]) == 2
     assert "cx = 'abc': must be a number" in capsys.readouterr().err
     assert main(["forces", "--sx", "0.1", "--tire", "nonsense"]) == 2

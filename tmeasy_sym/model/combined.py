@@ -29,6 +29,14 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     Force-like values are divided by q (see :func:`load.force_like_per_load`):
     the combined force is later multiplied by q.  Without load dependence the
     values are constant, and q = 1 is used by the caller.
+
+    Road friction (section 10): FM, sM, FS and sS are multiplied by
+    ``mu/mu0`` and dF0 is kept, as Chrono 8's ``ChTMeasyTire`` does
+    (``muscale = mu_road/mu_0`` on fm, sm, fs, ss of the combined
+    characteristic; "dfx0 does not vary with road friction").  The rules of
+    the characteristic (sM < sS, FS <= FM, dF0 >= 2*FM/sM) are invariant
+    under this scaling, and so are hx and hy (every term of
+    :func:`normalizing_factors` is a ratio of two values scaled alike).
     """
     tire = tv.structure
     if axis == "y" and not tire.has_axis("y"):
@@ -43,9 +51,25 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     else:
         out = [tv[n] for n in names]
     dF0, FM, sM, FS, sS = out
+    k = tv["mu"] / tv["mu0"]
+    FM, sM, FS, sS = k * FM, k * sM, k * FS, k * sS
     if tire.repair == "chrono":
         dF0 = ca.fmax(dF0, 2.0 * FM / sM)
     return dF0, FM, sM, FS, sS
+
+
+def characteristic_on_road(
+    tire: TireParameters, axis: str, Fz: float
+) -> tuple[float, float, float, float, float]:
+    """Numeric (dF0, FM, sM, FS, sS) of one axis at load ``Fz`` [N] on the road ``tire.mu``.
+
+    :meth:`TireParameters.characteristic_at` (the data, at ``mu0``) with FM,
+    sM, FS and sS multiplied by mu/mu0, as :func:`characteristic_per_load`
+    does symbolically.
+    """
+    dF0, FM, sM, FS, sS = tire.characteristic_at(axis, Fz)
+    k = tire.mu / tire.mu0
+    return dF0, k * FM, k * sM, k * FS, k * sS
 
 
 def normalizing_factors(char_x, char_y):

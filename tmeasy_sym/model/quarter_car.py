@@ -8,9 +8,12 @@ Fz = m*g*cos(alpha).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 
 from ..params.layout import ParameterValues, TireValues, car_layout
+from ..road.friction import FrictionProfile
 from .dynamics import tire_state_derivatives
 from .wheel import brake_torque, wheel_acceleration
 
@@ -24,7 +27,15 @@ def car_parameter_names() -> tuple[str, ...]:
     return car_layout().names
 
 
-def quarter_car_dynamics(tv: TireValues, cv: ParameterValues, state, TD, TB, alpha) -> dict:
+def quarter_car_dynamics(
+    tv: TireValues,
+    cv: ParameterValues,
+    state,
+    TD,
+    TB,
+    alpha,
+    friction: FrictionProfile | None = None,
+) -> dict:
     """Quarter car with a given brake torque ``TB`` [N m] (for optimal control).
 
     Parameters
@@ -33,27 +44,44 @@ def quarter_car_dynamics(tv: TireValues, cv: ParameterValues, state, TD, TB, alp
     state : sequence (x, v, Omega, xe)
     TD, TB : driving and brake torque [N m]
     alpha : slope [rad], positive uphill in +x
+    friction : FrictionProfile, optional
+        Factor on the road friction along x: the tire meets mu*friction(x).
 
     Returns
     -------
     dict with ``ode`` (vertcat of the four derivatives) and outputs ``Fx``,
     ``TB``, ``sxN``, ``Fz``, ``rOmega``.
     """
-    _, v, Omega, xe = (state[i] for i in range(4))
-    tire = _tire(tv, cv, v, Omega, xe, alpha)
+    x, v, Omega, xe = (state[i] for i in range(4))
+    tire = _tire(_on_road(tv, friction, x), cv, v, Omega, xe, alpha)
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
 
 
-def quarter_car_rhs(tv: TireValues, cv: ParameterValues, state, TD, TBmax, alpha) -> dict:
+def quarter_car_rhs(
+    tv: TireValues,
+    cv: ParameterValues,
+    state,
+    TD,
+    TBmax,
+    alpha,
+    friction: FrictionProfile | None = None,
+) -> dict:
     """Quarter car with the enhanced dry-friction brake of capacity ``TBmax``.
 
     Same arguments and outputs as :func:`quarter_car_dynamics`, with the brake
     capacity TBmax [N m] in place of the brake torque.
     """
-    _, v, Omega, xe = (state[i] for i in range(4))
-    tire = _tire(tv, cv, v, Omega, xe, alpha)
+    x, v, Omega, xe = (state[i] for i in range(4))
+    tire = _tire(_on_road(tv, friction, x), cv, v, Omega, xe, alpha)
     TB = brake_torque(TD, TBmax, tire["Fx"], Omega, cv["r"], cv["dN"])
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
+
+
+def _on_road(tv: TireValues, friction: FrictionProfile | None, x) -> TireValues:
+    """The tire values with mu multiplied by the profile's factor at x."""
+    if friction is None:
+        return tv
+    return replace(tv, values={**tv.values, "mu": tv["mu"] * friction(x)})
 
 
 def _tire(tv, cv, v, Omega, xe, alpha):

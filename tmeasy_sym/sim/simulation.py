@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
+from ..cache import DEFAULT_SIZE, cached, call_lock
 from ..errors import SimulationError
 from ..model.functions import car_vector, quarter_car_function, tire_vector
 from ..model.quarter_car import STATES
 from ..params.layout import ParameterLayout, TireStructure
 from ..params.parameters import QuarterCarParameters, TireParameters
+from ..road.friction import FrictionProfile
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
 
@@ -71,7 +72,7 @@ def phase_dae(tire: TireParameters) -> dict:
     return car_phase_dae(_car_function(TireStructure.of(tire)))
 
 
-@lru_cache(maxsize=64)
+@cached(maxsize=4 * DEFAULT_SIZE)
 def car_phase_integrator(
     F: ca.Function, n: int, options: IntegratorOptions, max_tau: float | None = None
 ) -> ca.Function:
@@ -91,9 +92,11 @@ def car_phase_integrator(
     return ca.integrator(f"{F.name()}_phase_{n}", "idas", car_phase_dae(F), 0.0, grid, opts)
 
 
-@lru_cache(maxsize=32)
-def _car_function(structure: TireStructure) -> ca.Function:
-    return quarter_car_function(structure, "SX")
+@cached()
+def _car_function(
+    structure: TireStructure, friction: FrictionProfile | None = None
+) -> ca.Function:
+    return quarter_car_function(structure, "SX", friction)
 
 
 def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
@@ -159,12 +162,13 @@ def integrate_phases(
         max_tau = None if max_step is None else max_step / phase.duration
         integrator = car_phase_integrator(F, n, options, max_tau)
         try:
-            xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+            with call_lock(integrator):  # one IDAS instance is not safe in two threads at once
+                xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
+                stats.append({"phase": phase.label, **_step_stats(integrator)})
         except RuntimeError as err:
             success = False
             message = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}"
             break
-        stats.append({"phase": phase.label, **_step_stats(integrator)})
         tau = np.linspace(0.0, 1.0, n + 1)
         times.append(t0 + phase.duration * tau[1:])
         states.append(xf)
@@ -184,6 +188,7 @@ def simulate(
     car: QuarterCarParameters,
     options: IntegratorOptions | None = None,
     throw: bool = True,
+    friction: FrictionProfile | None = None,
 ) -> SimulationResult:
     """Integrate the quarter car over ``scenario`` with IDAS.
 
@@ -195,12 +200,15 @@ def simulate(
     throw : bool
         Raise :class:`SimulationError` on failure (default); with ``False``
         a result with ``success=False`` and the solver's message is returned.
+    friction : FrictionProfile, optional
+        Factor on the road friction ``tire.mu`` along the distance x.
 
     Returns
     -------
     SimulationResult with the output grid, states and named outputs.
     """
-    F = _car_function(TireStructure.of(tire))
+    profile = () if friction is None else (friction,)  # no profile: phase_dae's cache key
+    F = _car_function(TireStructure.of(tire), *profile)
     x0 = np.array(scenario.initial_state(), dtype=float)
     run = integrate_phases(
         F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
@@ -210,7 +218,7 @@ def simulate(
     return SimulationResult(
         t=run.t,
         states={name: run.X[i] for i, name in enumerate(STATES)},
-        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U),
+        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction),
         stats={"phases": run.stats, "wall_time_s": run.wall_time_s},
         success=run.success,
         message=run.message,
@@ -223,9 +231,12 @@ def _step_stats(integrator: ca.Function) -> dict:
     return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
 
 
-def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str, np.ndarray]:
+def evaluate_outputs(
+    tire, car, alpha, X: np.ndarray, U: np.ndarray, friction: FrictionProfile | None = None
+) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
-    F = _mapped_outputs(TireStructure.of(tire), X.shape[1])
+    profile = () if friction is None else (friction,)
+    F = _mapped_outputs(TireStructure.of(tire), X.shape[1], *profile)
     ode, Fx, TB, sxN, Fz, rOmega = (
         np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
     )
@@ -245,6 +256,6 @@ def evaluate_outputs(tire, car, alpha, X: np.ndarray, U: np.ndarray) -> dict[str
     }
 
 
-@lru_cache(maxsize=32)
-def _mapped_outputs(structure: TireStructure, n: int) -> ca.Function:
-    return quarter_car_function(structure).map(n)
+@cached()
+def _mapped_outputs(structure: TireStructure, n: int, friction=None) -> ca.Function:
+    return quarter_car_function(structure, "SX", friction).map(n)
