@@ -11,7 +11,7 @@ refused cases by reason and every failure with its message.  The baseline of
 
 Run: ``python benchmarks/bench_envelope.py`` (the built-in ``hmmwv`` set as
 the Chrono tire, or ``--chrono FILE.json``).  ``--tires paper`` runs one tire
-only, ``--rows FILE.jsonl`` writes every case as it finishes, and
+only, ``--mu 0.2,0.5`` some road friction values only, ``--rows FILE.jsonl`` writes every case as it finishes, and
 ``--table FILE.jsonl ...`` prints the table of rows written before (e.g. by
 two runs of one tire each).
 """
@@ -39,12 +39,12 @@ def tires(chrono: str | None) -> dict:
     return out
 
 
-def run(sets: dict, names: list[str], rows_path: str | None) -> list[dict]:
+def run(sets: dict, names: list[str], rows_path: str | None, mus=None) -> list[dict]:
     """Every case of the grid for the named tires; rows also appended to ``rows_path``."""
     car, rows = paper_quarter_car(), []
     out = open(rows_path, "a") if rows_path else None
     try:
-        for case in grid(tuple(names)):
+        for case in grid(tuple(names), mus):
             row = run_case(case, sets[case.tire], car)
             p = case.problem
             row.update(tire=case.tire, rate="off" if p.rate is None else f"{p.rate:g}")
@@ -64,9 +64,9 @@ def table(rows: list[dict]) -> str:
     classes: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         kind = "refused" if r["verdict"] == "refused" else r["limit"]
-        classes[r["tire"], r["rate"], kind].append(r)
+        classes[r["tire"], r["case"].split("-mu")[1].split("-")[0], r["rate"], kind].append(r)
     lines = [
-        f"{'class (tire, rate, limit)':30s} {'cases':>5s} {'solved':>6s} {'refused':>7s}"
+        f"{'class (tire, mu, rate, limit)':34s} {'cases':>5s} {'solved':>6s} {'refused':>7s}"
         f" {'ok %':>6s} {'worst d/bound':>13s} {'worst d/baseline':>16s} {'time s':>7s}"
     ]
     for key, group in sorted(classes.items()):
@@ -77,7 +77,7 @@ def table(rows: list[dict]) -> str:
         t = sum(r["time_s"] for r in group)
         ok = len(solved) + len(refused)
         lines.append(
-            f"{', '.join(key):30s} {len(group):5d} {len(solved):6d} {len(refused):7d}"
+            f"{', '.join(key):34s} {len(group):5d} {len(solved):6d} {len(refused):7d}"
             f" {100 * ok / len(group):6.1f} {bound:13.4f} {base:16.6f} {t:7.1f}"
         )
     ok = sum(r["verdict"] != "failed" for r in rows)
@@ -96,6 +96,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--chrono", default=None, help="a Chrono TMeasy .json file")
     parser.add_argument("--tires", default=None, help="comma-separated labels: paper,chrono")
+    parser.add_argument("--mu", default=None, help="comma-separated road friction values")
     parser.add_argument("--rows", default=None, help="append every case to this JSONL file")
     parser.add_argument("--table", nargs="+", default=None, help="print the table of JSONL files")
     args = parser.parse_args()
@@ -106,7 +107,8 @@ def main() -> None:
     sets = tires(args.chrono)
     names = list(sets) if args.tires is None else args.tires.split(",")
     start = time.perf_counter()
-    rows = run(sets, names, args.rows)
+    mus = None if args.mu is None else tuple(float(m) for m in args.mu.split(","))
+    rows = run(sets, names, args.rows, mus)
     print("\n" + table(rows) + f"\n{time.perf_counter() - start:.0f} s")
 
 

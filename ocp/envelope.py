@@ -3,9 +3,8 @@
 Axes (issue 10): v0 in {1, 5, 20, 40, 60} m/s, slope in {-20, 0, 20} deg,
 TBmax in {300, 1000, 3000} N m, rate limit off or 20 kN m/s, road friction mu
 and the tire (paper and a Chrono set, passed in).  ``MU`` holds the road
-friction values; ``None`` is the tire's own mu0 (the placeholder until road
-friction lands: then ``MU = (0.2, 0.5, 1.0)`` is the one-line change, and
-:func:`with_mu` sets ``mu`` on the tire).
+friction values, mu in {0.2, 0.5, 1.0}; :func:`with_mu` sets ``mu`` on the tire
+(``None`` keeps the tire's own mu0).
 
 :func:`run_case` gives each case one verdict:
 
@@ -31,8 +30,8 @@ from .robust import BASELINE_TOLERANCE, solve_braking
 
 SPEEDS = (1.0, 5.0, 20.0, 40.0, 60.0)
 SLOPES = (-20.0, 0.0, 20.0)
-#: Road friction values; None = the tire's own (placeholder until mu lands).
-MU: tuple[float | None, ...] = (None,)
+#: Road friction values (None would be the tire's own mu0).
+MU: tuple[float | None, ...] = (0.2, 0.5, 1.0)
 CAPACITIES = (300.0, 1000.0, 3000.0)
 RATES: tuple[float | None, ...] = (None, 20_000.0)
 #: Largest distance over the point-mass bound of a solved case.

@@ -7,17 +7,16 @@ Expected values from the point-mass formulas of the paper's car: FxM/m = 3200/40
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import pytest
 
-pytest.importorskip("tmeasy_sym.road.friction")
-
-from ocp.problem import BrakingProblem, stop_bound  # noqa: E402
-from ocp.road import current, mu_jump, road  # noqa: E402
-from ocp.robust import solve_braking  # noqa: E402
-from tmeasy_sym.cli.main import main  # noqa: E402
-from tmeasy_sym.errors import ParameterError  # noqa: E402
-from tmeasy_sym.params.sets import paper_quarter_car, paper_tire  # noqa: E402
+from ocp.problem import BrakingProblem, stop_bound
+from ocp.road import current, mu_jump, road
+from ocp.robust import solve_braking
+from tmeasy_sym.cli.main import main
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 CAR = paper_quarter_car()
 
@@ -31,7 +30,7 @@ def test_braking_on_mu_0_3_lands_within_4_percent_of_the_point_mass_stop(capsys)
 
 
 def test_mu_jump_reads_levels_relative_to_the_tire_mu():
-    tire = paper_tire(mu=0.5)
+    tire = replace(paper_tire(), mu=0.5)
     profile = mu_jump("10:1.0,0.3,2", tire)
     assert profile.x == (10.0,) and profile.width == 2.0
     assert profile.factors == pytest.approx((2.0, 0.6))  # MU/mu with mu = 0.5
