@@ -11,9 +11,9 @@ refused cases by reason and every failure with its message.  The baseline of
 
 Run: ``python benchmarks/bench_envelope.py`` (the built-in ``hmmwv`` set as
 the Chrono tire, or ``--chrono FILE.json``).  ``--tires paper`` runs one tire
-only, ``--mu 0.2,0.5`` some road friction values only, ``--rows FILE.jsonl`` writes every case as it finishes, and
-``--table FILE.jsonl ...`` prints the table of rows written before (e.g. by
-two runs of one tire each).
+only, ``--mu 0.2,0.5`` some road friction values only, ``--rows FILE.jsonl``
+writes every case as it finishes, and ``--table FILE.jsonl ...`` prints the
+table of rows written before (e.g. by two runs of one tire each).
 """
 
 from __future__ import annotations
