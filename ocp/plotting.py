@@ -49,8 +49,12 @@ def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) 
     axes[0, 1].set_ylim(-0.6, 0.05)
     p = result.problem
     axes[1, 1].set_ylim(-1.1 * p.TBmax, 0.05 * p.TBmax)
+    road = ""
+    if getattr(p, "friction", None) is not None:
+        f = p.friction
+        road = f", mu factor {' -> '.join(f'{v:g}' for v in f.factors)} at x = {f.x[0]:g} m"
     fig.suptitle(
-        f"Minimum-distance braking, v0 = {p.v0:g} m/s, slope = {p.slope_deg:g} deg: "
+        f"Minimum-distance braking, v0 = {p.v0:g} m/s, slope = {p.slope_deg:g} deg{road}: "
         f"{result.stopping_distance_m:.3f} m (N = {result.nodes})"
     )
     fig.tight_layout()

@@ -261,18 +261,6 @@ def _lowest_factor(problem: BrakingProblem) -> float:
     return 1.0 if f is None else min(level for _, _, level in f.levels())
 
 
-def _profile_distance(problem: BrakingProblem, tire, car, a_brake: float) -> float:
-    """Point-mass distance over the friction profile (:func:`ocp.road.profile_bound`)."""
-    from .road import profile_bound
-
-    s = math.sin(problem.alpha)
-    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
-    k = friction_ratio(tire)
-    return profile_bound(
-        problem.v0, lambda f: k * f * FxM / car.m + car.g * s, problem.friction, a_brake
-    )
-
-
 def ramped_stop_time(problem: BrakingProblem, car, a_max: float) -> float:
     """Fastest point-mass stop [s] with TB(t) = min(rate*t, TBmax) and a <= a_max.
 
@@ -337,7 +325,9 @@ def stop_bound(problem: BrakingProblem, tire, car) -> StopBound:
         raise CannotStopError("rate", problem.rate, "rate", rule)
     distance = problem.v0**2 / (2.0 * a)
     if problem.friction is not None:
-        distance = _profile_distance(problem, tire, car, a_brake)
+        from .road import profile_distance
+
+        distance = profile_distance(problem, tire, car, a_brake)
     return StopBound(
         distance_m=distance,
         limit=limit,

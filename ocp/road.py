@@ -99,3 +99,18 @@ def profile_bound(v0: float, a_of_factor, friction, a_brake: float) -> float:
     a = np.minimum(a_of_factor(np.asarray(friction(x), dtype=float)), a_brake)
     work = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dx)])
     return float(np.interp(v0**2 / 2, work, x))
+
+
+def profile_distance(problem, tire, car, a_brake: float) -> float:
+    """:func:`profile_bound` of a :class:`~ocp.problem.BrakingProblem` with a friction profile.
+
+    a_grip(f) = f*mu/mu0*FxM(Fz)/m + g*sin(alpha) at the factor f on mu.
+    """
+    from .problem import friction_ratio
+
+    s = math.sin(problem.alpha)
+    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
+    k = friction_ratio(tire)
+    return profile_bound(
+        problem.v0, lambda f: k * f * FxM / car.m + car.g * s, problem.friction, a_brake
+    )

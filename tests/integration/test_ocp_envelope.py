@@ -12,6 +12,7 @@ benchmarks/bench_envelope.py.
 from __future__ import annotations
 
 import math
+import random
 
 import pytest
 
@@ -21,11 +22,17 @@ from tmeasy_sym.params.tires import load_tire
 
 TIRES = {"paper": paper_tire(), "chrono": load_tire("hmmwv")}
 CAR = paper_quarter_car()
-#: Every 13th case of the grid (13 is prime to every axis length, so all axes vary):
-#: 14 of the 180 cases, plus one refusal of each tire.
+#: 14 cases of the 540 drawn with a fixed seed (every axis varies), plus a refusal
+#: of each kind: brake capacity on each tire, grip (mu = 0.2 on -20 deg).
 ALL = grid(tuple(TIRES))
 REFUSED = [c for c in ALL if c.problem.slope_deg == -20 and c.problem.TBmax == 300]
-SAMPLE = [*ALL[::13], REFUSED[5], REFUSED[-1]]
+GRIP = [c for c in ALL if c.problem.slope_deg == -20 and c.mu == 0.2 and c.problem.TBmax == 3000]
+SAMPLE = [
+    *(ALL[i] for i in sorted(random.Random(10).sample(range(len(ALL)), 14))),
+    REFUSED[5],
+    REFUSED[-1],
+    GRIP[0],
+]
 
 
 def expected_refusal(case) -> str | None:
