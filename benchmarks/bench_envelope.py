@@ -11,7 +11,8 @@ refused cases by reason and every failure with its message.  The baseline of
 
 Run: ``python benchmarks/bench_envelope.py`` (the built-in ``hmmwv`` set as
 the Chrono tire, or ``--chrono FILE.json``).  ``--tires paper`` runs one tire
-only, ``--mu 0.2,0.5`` some road friction values only, ``--rows FILE.jsonl``
+only, ``--mu 0.2,0.5`` and ``--v0 1,5`` some road friction values and speeds
+only, ``--rows FILE.jsonl``
 writes every case as it finishes, and ``--table FILE.jsonl ...`` prints the
 table of rows written before (e.g. by two runs of one tire each).
 """
@@ -39,12 +40,15 @@ def tires(chrono: str | None) -> dict:
     return out
 
 
-def run(sets: dict, names: list[str], rows_path: str | None, mus=None) -> list[dict]:
-    """Every case of the grid for the named tires; rows also appended to ``rows_path``."""
+def run(sets: dict, names: list[str], rows_path: str | None, mus=None, speeds=None) -> list:
+    """Every case of the grid for the named tires (and speeds); rows also appended to
+    ``rows_path``."""
     car, rows = paper_quarter_car(), []
     out = open(rows_path, "a") if rows_path else None
     try:
         for case in grid(tuple(names), mus):
+            if speeds is not None and case.problem.v0 not in speeds:
+                continue
             row = run_case(case, sets[case.tire], car)
             p = case.problem
             row.update(tire=case.tire, rate="off" if p.rate is None else f"{p.rate:g}")
@@ -97,6 +101,7 @@ def main() -> None:
     parser.add_argument("--chrono", default=None, help="a Chrono TMeasy .json file")
     parser.add_argument("--tires", default=None, help="comma-separated labels: paper,chrono")
     parser.add_argument("--mu", default=None, help="comma-separated road friction values")
+    parser.add_argument("--v0", default=None, help="comma-separated speeds of the grid [m/s]")
     parser.add_argument("--rows", default=None, help="append every case to this JSONL file")
     parser.add_argument("--table", nargs="+", default=None, help="print the table of JSONL files")
     args = parser.parse_args()
@@ -108,7 +113,8 @@ def main() -> None:
     names = list(sets) if args.tires is None else args.tires.split(",")
     start = time.perf_counter()
     mus = None if args.mu is None else tuple(float(m) for m in args.mu.split(","))
-    rows = run(sets, names, args.rows, mus)
+    speeds = None if args.v0 is None else tuple(float(v) for v in args.v0.split(","))
+    rows = run(sets, names, args.rows, mus, speeds)
     print("\n" + table(rows) + f"\n{time.perf_counter() - start:.0f} s")
 
 
