@@ -25,6 +25,8 @@ import time
 from dataclasses import dataclass, replace
 from itertools import product
 
+from tmeasy_sym.errors import SolverError
+
 from .problem import BrakingProblem, CannotStopError
 from .robust import BASELINE_TOLERANCE, solve_braking
 
@@ -76,6 +78,15 @@ def run_case(case: Case, tire, car) -> dict:
         result = solve_braking(
             case.problem, tire=with_mu(tire, case.mu), car=car, solver=_no_throw()
         )
+    except SolverError as err:  # no solve ran at all
+        return {
+            **out,
+            "verdict": "failed",
+            "status": "no solve",
+            "limit": "",
+            "message": str(err),
+            "time_s": time.perf_counter() - start,
+        }
     except CannotStopError as err:
         return {
             **out,

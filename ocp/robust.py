@@ -44,7 +44,7 @@ import numpy as np
 from tmeasy_sym.errors import SimulationError, SolverError
 
 from .baselines import BaselineRun, locked_wheel, slip_controller
-from .guess import check_initial, guess_from_run
+from .guess import check_initial, guess_from_run, guess_run
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
@@ -159,7 +159,14 @@ def _first(case: _Case, transcription, initial) -> BrakingResult | None:
         return case.solve(transcription, "initial", initial=initial)
     if transcription.guess == "slip_controller" and "slip controller" in case.runs:
         return case.solve(transcription, "slip_controller", run=case.runs["slip controller"])
-    return case.solve(transcription, transcription.guess)
+    return _linear(case, transcription)
+
+
+def _linear(case: _Case, transcription) -> BrakingResult | None:
+    """The solve from the linear guess, made here: a cached solver's own guess option
+    is that of the transcription it was built with (the guess is no structure)."""
+    run = guess_run(case.problem, case.tire, case.car, "linear")
+    return case.solve(replace(transcription, guess="linear"), "linear", run=run)
 
 
 def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult | None:
@@ -175,8 +182,7 @@ def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult 
         if best is not None and case.good(best):
             break
     if best is None or not best.success:
-        linear = replace(transcription, guess="linear")
-        best = _better(best, case.solve(linear, "linear"))
+        best = _better(best, _linear(case, transcription))
     return best
 
 
