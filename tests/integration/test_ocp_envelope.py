@@ -22,17 +22,12 @@ from tmeasy_sym.params.tires import load_tire
 
 TIRES = {"paper": paper_tire(), "chrono": load_tire("hmmwv")}
 CAR = paper_quarter_car()
-#: 14 cases of the 540 drawn with a fixed seed (every axis varies), plus a refusal
+#: 14 cases of the 540 drawn with a fixed seed (every axis varies), but those where
+#: the locked wheel slides away (see below), plus a refusal
 #: of each kind: brake capacity on each tire, grip (mu = 0.2 on -20 deg).
 ALL = grid(tuple(TIRES))
 REFUSED = [c for c in ALL if c.problem.slope_deg == -20 and c.problem.TBmax == 300]
 GRIP = [c for c in ALL if c.problem.slope_deg == -20 and c.mu == 0.2 and c.problem.TBmax == 3000]
-SAMPLE = [
-    *(ALL[i] for i in sorted(random.Random(10).sample(range(len(ALL)), 14))),
-    REFUSED[5],
-    REFUSED[-1],
-    GRIP[0],
-]
 
 
 def expected_refusal(case) -> str | None:
@@ -46,6 +41,27 @@ def expected_refusal(case) -> str | None:
     if p.TBmax / CAR.r <= -mg_sin:
         return "brake capacity"
     return None
+
+
+DRAWN = [ALL[i] for i in sorted(random.Random(10).sample(range(len(ALL)), 14))]
+
+
+def locked_wheel_slides_away(case) -> bool:
+    """mu/mu0*min(FxS, FxM)/m + g*sin(alpha) <= 0: a locked wheel never stops, so both
+    baselines fail and the solves start from the linear guess (minutes per case: in
+    benchmarks/bench_envelope.py, not here; drawn above: 2 cases of the HMMWV set)."""
+    p, tire = case.problem, with_mu(TIRES[case.tire], case.mu)
+    _, FxM, _, FxS, _ = tire.characteristic_at("x", CAR.m * CAR.g * math.cos(p.alpha))
+    ratio = tire.mu / tire.mu0
+    return ratio * min(FxS, FxM) / CAR.m + CAR.g * math.sin(p.alpha) <= 0
+
+
+SAMPLE = [
+    *(c for c in DRAWN if expected_refusal(c) is not None or not locked_wheel_slides_away(c)),
+    REFUSED[5],
+    REFUSED[-1],
+    GRIP[0],
+]
 
 
 @pytest.mark.parametrize("case", SAMPLE, ids=lambda c: c.label)
