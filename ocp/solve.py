@@ -146,11 +146,16 @@ class BrakingSolver:
         """``P -> (lbx, ubx, lbg, ubg)`` as a CasADi Function (for d(bound)/dP by AD)."""
         return self.bound_parts(problem, free).function(self.scales)
 
-    def guess(self, problem: BrakingProblem, *, tire, car, sc: dict) -> np.ndarray:
-        """The initial guess of the transcription options (:mod:`ocp.guess`)."""
-        return initial_guess(
-            problem, tire, car, self.layout, self.grading, sc, self.transcription.guess
-        )
+    def guess(
+        self, problem: BrakingProblem, *, tire, car, sc: dict, kind: str | None = None
+    ) -> np.ndarray:
+        """The initial guess ``kind`` (:mod:`ocp.guess`; default the solver's options').
+
+        The kind of guess is not part of the NLP's structure, so one cached
+        solver serves every kind: callers pass the kind they asked for.
+        """
+        kind = self.transcription.guess if kind is None else kind
+        return initial_guess(problem, tire, car, self.layout, self.grading, sc, kind)
 
     def solve(
         self,
@@ -160,6 +165,7 @@ class BrakingSolver:
         car: QuarterCarParameters,
         initial: np.ndarray | NlpSolution | None = None,
         parameters: np.ndarray | None = None,
+        guess: str | None = None,
     ) -> BrakingResult:
         """Solve ``problem`` for this tire and car.
 
@@ -177,6 +183,9 @@ class BrakingSolver:
             :func:`ocp.problem.parameter_vector` of problem, tire and car
             (e.g. one entry perturbed, for a check by differences); the
             guess, if one is made, still comes from problem, tire and car.
+        guess : str, optional
+            The kind of initial guess (:mod:`ocp.guess`) where ``initial`` is
+            not given; default the one of the solver's transcription options.
 
         Returns
         -------
@@ -195,7 +204,12 @@ class BrakingSolver:
             args.update(x0=initial.x, lam_x0=initial.lam_x, lam_g0=initial.lam_g)
             free = initial.slip_free
         else:
-            w0 = self.guess(problem, tire=tire, car=car, sc=sc) if initial is None else initial
+            kind = guess or self.transcription.guess
+            w0 = (
+                self.guess(problem, tire=tire, car=car, sc=sc, kind=kind)
+                if initial is None
+                else initial
+            )
             args["x0"] = self._checked_initial(w0)
             free = self.slip_free(problem, args["x0"], sc)
         args.update(self.bounds(sc, problem, free))
@@ -204,6 +218,7 @@ class BrakingSolver:
             sol = self.solver(**args)
             stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
         nlp = _nlp_solution(sol, args, free)
+        stats["guess"] = guess or self.transcription.guess
         return _result(self, problem, tire, sc, nlp, stats)
 
     def _check(self, problem: BrakingProblem, tire: TireParameters) -> None:
@@ -289,7 +304,8 @@ def solve_braking(
     """
     solver = solver or SolverOptions()
     bs = BrakingSolver.for_problem(problem, tire=tire, transcription=transcription, solver=solver)
-    result = bs.solve(problem, tire=tire, car=car, initial=initial)
+    guess = (transcription or TranscriptionOptions()).guess
+    result = bs.solve(problem, tire=tire, car=car, initial=initial, guess=guess)
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result
@@ -338,7 +354,7 @@ def _result(bs: BrakingSolver, problem, tire, sc, nlp: NlpSolution, stats) -> Br
         objective=nlp.f,
         stats={
             "build_time_s": bs.build_time_s,
-            "guess": bs.transcription.guess,
+            "guess": stats["guess"],
             "w": nlp.x,
             "n_call_nlp_f": int(stats.get("n_call_nlp_f", 0)),
         },
