@@ -75,22 +75,12 @@ def atomic_write(path: str | os.PathLike, mode: str = "w", **open_options) -> It
     """
     if mode not in ("w", "wb"):
         raise ParameterError("mode", mode, "must be 'w' or 'wb'")
-    target = Path(path)
     if "b" not in mode:
         open_options.setdefault("encoding", "utf-8")
-    fd, temp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        _set_mode(temp, target, 0o666)
-        with open(fd, mode, **open_options) as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temp, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temp)
-        raise
-    _fsync_folder(target.parent)
+    with atomic_path(path) as temp, open(temp, mode, **open_options) as handle:
+        yield handle
+        handle.flush()
+        os.fsync(handle.fileno())
 
 
 @contextlib.contextmanager
