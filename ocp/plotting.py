@@ -1,4 +1,4 @@
-"""Plot the optimal braking against the baselines (matplotlib, Agg backend)."""
+"""Plot the optimal braking against the baselines (a matplotlib Figure, no pyplot)."""
 
 from __future__ import annotations
 
@@ -19,6 +19,9 @@ PANELS = (
 def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) -> None:
     """Write a figure of the optimal trajectories and the baselines to ``path``.
 
+    The figure is a :class:`matplotlib.figure.Figure` (matplotlib's global
+    backend is left alone) saved atomically (:func:`tmeasy_sym.files.atomic_path`).
+
     Parameters
     ----------
     result : BrakingResult
@@ -28,12 +31,12 @@ def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) 
     path : str or Path
         Image file; the format follows the suffix (e.g. ``.png``).
     """
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from tmeasy_sym.files import atomic_path
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    fig = Figure(figsize=(10, 7))
+    axes = fig.subplots(2, 2, sharex=True)
     runs = [("optimal", result.t, result.outputs, "-")]
     runs += [(b.name, b.t, b.outputs, "--") for b in baselines]
     for ax, (key, label) in zip(axes.ravel(), PANELS, strict=True):
@@ -58,5 +61,5 @@ def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) 
         f"{result.stopping_distance_m:.3f} m (N = {result.nodes})"
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    with atomic_path(path) as temp:
+        fig.savefig(temp, dpi=120)
