@@ -11,8 +11,12 @@ def test_plot_braking_keeps_the_backend_and_leaves_no_temporary(tmp_path, tire, 
     problem = ocp.BrakingProblem(v0=10.0, slope_deg=0.0)
     result = ocp.solve_braking(problem, tire=tire, car=car)
     before = matplotlib.get_backend()
-    path = tmp_path / "braking.png"
-    plot_braking(result, [locked_wheel(problem, tire=tire, car=car)], path)
-    assert matplotlib.get_backend() == before
+    matplotlib.use("svg")  # not Agg, so that a switch to Agg would show
+    try:
+        path = tmp_path / "braking.png"
+        plot_braking(result, [locked_wheel(problem, tire=tire, car=car)], path)
+        assert matplotlib.get_backend() == "svg"
+    finally:
+        matplotlib.use(before)
     assert path.read_bytes()[:4] == b"\x89PNG"
     assert [p.name for p in tmp_path.iterdir()] == ["braking.png"]
