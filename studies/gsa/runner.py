@@ -168,15 +168,19 @@ def _run_dask(study, X, todo, store, bar, workers, scheduler) -> None:
     from distributed import as_completed
 
     with dask_client(workers, scheduler) as client:
-        shared = client.scatter(study, broadcast=True)
+        # The study (a small frozen record) travels with each task rather than
+        # being scattered once: scattered data lives on workers, and a task whose
+        # data died with its worker is cancelled instead of retried.
         futures = {}
         for b, ids in todo:
             fut = client.submit(
-                evaluate_batch, shared, list(ids), X[list(ids)], retries=TASK_RETRIES, pure=False
+                evaluate_batch, study, list(ids), X[list(ids)], retries=TASK_RETRIES, pure=False
             )
             futures[fut] = (b, ids)
-        for fut, rows in as_completed(futures, with_results=True):
+        for fut, rows in as_completed(futures, with_results=True, raise_errors=True):
             b, ids = futures[fut]
+            if isinstance(rows, BaseException):  # a cancelled task: nothing to write
+                raise RuntimeError(f"batch {b} of the study was lost: {rows!r}") from rows
             store.write_batch(b, rows)
             bar.update(len(ids))
 
