@@ -46,7 +46,9 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plugin", action="append", default=[], metavar="MODULE:NAME", help="output plug-in"
     )
-    p.set_defaults(func=run_gsa)
+    # --json is the documented {output: {param: indices}} map: no version key in it
+    # (the version is in the report and in indices.json's folder, report.md)
+    p.set_defaults(func=run_gsa, json_version=False)
 
 
 def _names(option: str, text: str | None) -> tuple[str, ...] | None:

@@ -222,6 +222,12 @@ def _hill_section(hill) -> list[str]:
     ]
 
 
+def _version() -> str:
+    import tmeasy_sym
+
+    return tmeasy_sym.__version__
+
+
 def markdown(*, tire, car, hill, sweeps, limit, ranking, braking_error, braking_options):
     """The report's Markdown text and the answers as a flat dict of numbers."""
     creep_text, creep = _creep_section(tire, sweeps["vN"], limit, hill)
@@ -233,7 +239,7 @@ def markdown(*, tire, car, hill, sweeps, limit, ranking, braking_error, braking_
         f"Tire `{tire.name}`, quarter car m = {_g(car.m)} kg; the paper's Fig. 5 maneuver on "
         "the 15 degree hill (tmeasy_sym.sim.hill) and minimum-distance braking (ocp). Figures: "
         "`sweep_vN.png`, `sweep_cx.png`; tables: `sweep_*.csv`, `sweep_*.json`, "
-        "`sensitivities_*.json`. Written by `tmeasy study`.",
+        f"`sensitivities_*.json`. Written by `tmeasy study` (tmeasy-sym {_version()}).",
         "",
     ]
     text = [*head, *creep_text, *cx_text, *rank_text, *_hill_section(hill)]

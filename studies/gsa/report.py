@@ -83,6 +83,12 @@ def write_report(study, result, out) -> Path:
     return path
 
 
+def _version() -> str:
+    import tmeasy_sym
+
+    return tmeasy_sym.__version__
+
+
 def _head(study, result) -> list[str]:
     what = "trajectories" if study.method == "morris" else "base samples"
     lines = [
@@ -90,7 +96,8 @@ def _head(study, result) -> list[str]:
         "",
         f"{study.n} {what}, {result.samples} samples, seed {study.seed}, "
         f"{study.batch_size} samples per batch; this run evaluated {result.evaluated} "
-        f"and reused {result.reused} from disk ({result.wall_time_s:.1f} s).",
+        f"and reused {result.reused} from disk ({result.wall_time_s:.1f} s); "
+        f"tmeasy-sym {_version()}.",
         "",
         "| input | distribution | range |",
         "| --- | --- | --- |",

@@ -169,6 +169,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{label}: unexpected error {name}: {one_line(err)}", file=sys.stderr)
         return 1
     if args.json:
+        # every JSON output records the version, except a command whose object is a
+        # map of names (it sets json_version=False and records the version elsewhere)
+        if isinstance(summary, dict) and getattr(args, "json_version", True):
+            summary = {**summary, "version": package_version()}
         print(json.dumps(_jsonable(summary)))
     return 0
 
