@@ -14,20 +14,13 @@ from ocp.problem import BrakingProblem, parameter_vector
 from ocp.result import NlpSolution
 from ocp.solve import BrakingSolver, braking_solver
 from ocp.transcription import bound_terms, build_nlp
+from studies.braking import WARM  # the IPOPT settings of warm re-solves from an optimum
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 #: Distance at v0 = 20 m/s on a flat road of the transcription with one dense
 #: tf column (before the per-interval time copies), N = 60 ... 400 [m].
 REFERENCE_DISTANCE_M = 25.1588
-#: IPOPT settings of warm re-solves from an optimum (CASADI_NOTES.md).
-WARM = (
-    ("warm_start_init_point", "yes"),
-    ("mu_init", 1e-7),
-    ("warm_start_bound_push", 1e-9),
-    ("warm_start_mult_bound_push", 1e-9),
-    ("warm_start_slack_bound_push", 1e-9),
-)
 
 
 @pytest.fixture(scope="module")

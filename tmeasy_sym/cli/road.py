@@ -17,15 +17,13 @@ tire needs cz1 and cz2 (``--set cz1=... --set cz2=...``).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import inspect
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..files import atomic_write
 from ..model.vertical_car import VerticalCarParameters
-from ..params.overrides import parse_sets, parse_value
+from ..params.overrides import apply_overrides, parse_sets
 from ..params.parameters import TireParameters
 from ..params.sets import rill_hirschberg_2009_vertical as vertical_set
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
@@ -85,22 +83,9 @@ def register(sub, common: argparse.ArgumentParser) -> None:
 def vertical_setup(args, scenario_names=()) -> tuple[TireParameters, VerticalCarParameters, dict]:
     """Tire, vertical car and scenario options from ``--tire`` and ``--set``."""
     tire = vertical_set.tire() if args.tire == "paper" else load_tire(args.tire)
-    car = vertical_set.car()
-    tire_names, car_names = set(TireParameters.field_names()), set(car.field_names())
-    kw: dict[str, dict] = {"tire": {}, "car": {}, "scenario": {}}
-    for name, text in parse_sets(args.set).items():
-        value = parse_value(name, text)
-        if name in tire_names:
-            kw["tire"][name] = value
-        elif name in car_names:
-            kw["car"][name] = value
-        elif name in scenario_names:
-            kw["scenario"][name] = value
-        else:
-            known = sorted(tire_names | car_names | set(scenario_names))
-            raise ParameterError(name, text, f"is not a known name; known: {', '.join(known)}")
-    tire = dataclasses.replace(tire, **kw["tire"])
-    return tire, dataclasses.replace(car, **kw["car"]), kw["scenario"]
+    return apply_overrides(
+        parse_sets(args.set), tire=tire, car=vertical_set.car(), scenario_names=scenario_names
+    )
 
 
 def _sweep_range(args, road, dx: float) -> tuple[float, float]:

@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
 from .parameters import QuarterCarParameters, TireParameters
+
+if TYPE_CHECKING:
+    from ..model.vertical_car import VerticalCarParameters
 
 _TEXT_FIELDS = {"name", "source", "shape", "repair"}
 
@@ -44,7 +48,7 @@ def apply_overrides(
     sets: Mapping[str, str],
     *,
     tire: TireParameters,
-    car: QuarterCarParameters,
+    car: QuarterCarParameters | VerticalCarParameters,
     scenario_names: Iterable[str] = (),
 ) -> tuple[TireParameters, QuarterCarParameters, dict[str, object]]:
     """Apply overrides to the tire, the car and the scenario options.
@@ -54,7 +58,7 @@ def apply_overrides(
     lists what can be set.
     """
     tire_names = set(TireParameters.field_names())
-    car_names = set(QuarterCarParameters.field_names())
+    car_names = set(type(car).field_names())  # the quarter car or the vertical car
     scenario_names = set(scenario_names)
     tire_kw, car_kw, scenario_kw = {}, {}, {}
     for name, text in sets.items():
