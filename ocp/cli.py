@@ -122,6 +122,7 @@ def summarize(result) -> dict[str, Any]:
         "replay_error": result.replay_error,
         "replay_defect": result.replay_defect,
         "start": result.stats.get("start"),
+        "answer": result.stats.get("answer", "nlp"),
     }
 
 
@@ -144,6 +145,11 @@ def human_summary(summary: dict[str, Any], problem: BrakingProblem) -> str:
         value = summary[f"{name}_distance_m"]
         text = "did not stop" if value is None else f"{value:.4f} m"
         lines.append(f"  {name.replace('_', ' '):<26}{text}")
+    if summary.get("answer", "nlp") != "nlp":
+        lines.append(
+            f"  the answer is the {summary['answer']} run: it stops shorter than the"
+            " discrete optimum (within the mesh's error)"
+        )
     if not summary["success"]:
         lines.append(f"  {summary['message']}")
     return "\n".join(lines)

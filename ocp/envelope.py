@@ -8,8 +8,10 @@ friction values, mu in {0.2, 0.5, 1.0}; :func:`with_mu` sets ``mu`` on the tire
 
 :func:`run_case` gives each case one verdict:
 
-- "solved": success, distance <= (1 + BASELINE_TOLERANCE) times every baseline
-  and <= BOUND_FACTOR times ``lower_bound_m``;
+- "solved": success, distance <= every baseline (where a baseline beats the
+  discrete optimum within the mesh's error, :func:`ocp.robust.solve_braking`
+  returns the baseline: ``answer`` names it) and <= BOUND_FACTOR times
+  ``lower_bound_m``;
 - "refused": :class:`~ocp.problem.CannotStopError` before solving, its limit
   recorded (the test checks it against the physics);
 - "failed": anything else (solver failure, worse than a baseline, mesh, bound).
@@ -28,7 +30,7 @@ from itertools import product
 from tmeasy_sym.errors import SolverError
 
 from .problem import BrakingProblem, CannotStopError
-from .robust import BASELINE_TOLERANCE, solve_braking
+from .robust import solve_braking
 
 SPEEDS = (1.0, 5.0, 20.0, 40.0, 60.0)
 SLOPES = (-20.0, 0.0, 20.0)
@@ -99,9 +101,7 @@ def run_case(case: Case, tire, car) -> dict:
     baselines = [b for b in result.baselines.values() if b is not None]
     worst_baseline = max((d / b for b in baselines), default=0.0)
     to_bound = d / result.lower_bound_m
-    solved = (
-        result.success and worst_baseline <= 1 + BASELINE_TOLERANCE and to_bound <= BOUND_FACTOR
-    )
+    solved = result.success and worst_baseline <= 1.0 and to_bound <= BOUND_FACTOR
     return {
         **out,
         "verdict": "solved" if solved else "failed",
@@ -112,6 +112,7 @@ def run_case(case: Case, tire, car) -> dict:
         "limit": result.limit,
         "nodes": result.nodes,
         "start": result.stats.get("start"),
+        "answer": result.stats.get("answer", "nlp"),
         "message": result.message,
         "time_s": time.perf_counter() - start,
     }

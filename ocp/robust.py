@@ -29,8 +29,10 @@ no worse than the baselines (``success``); otherwise ``success=False`` with
 the status "Mesh_Inadequate", "Worse_Than_Baseline" or IPOPT's failure.
 
 Tolerance: the answer counts as no worse when its distance is at most
-(1 + BASELINE_TOLERANCE) times the best baseline's.  1e-4 relative: where a
-baseline is the optimum itself (a weak brake fully applied), the discrete
+(1 + BASELINE_TOLERANCE) times the best baseline's; within that margin but
+above the baseline, the baseline itself is returned as the answer
+(:func:`_no_worse`), so a successful result is never longer than a baseline.
+1e-4 relative: where a baseline is the optimum itself (a weak brake fully applied), the discrete
 distance differs from the simulated one by the mesh's error (measured below
 3e-7 on adequate meshes), far within it; a real loss (0.03 % and up) is not.
 """
@@ -317,9 +319,50 @@ def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingRes
             f" {case.best_baseline:.6g} m"
         )
     else:
-        return replace(best, message=best.message + f"; start: {best.stats['start']}")
+        best = replace(best, message=best.message + f"; start: {best.stats['start']}")
+        return _no_worse(case, best)
     return replace(
         best, success=False, status=status, message=f"{status}: {why} (N = {best.nodes})"
+    )
+
+
+def _no_worse(case: _Case, best: BrakingResult) -> BrakingResult:
+    """The answer, or the best baseline where it is shorter still (within the tolerance).
+
+    Where a baseline is itself the optimum (a weak brake applied at once, at its
+    rate), the discrete optimum can only match it up to the mesh's error, which
+    has either sign.  A control that the baseline shows to stop shorter on the
+    same model is then the better answer: it is returned, its simulated
+    trajectory replacing the collocation's, with ``stats["answer"]`` naming it
+    and the message giving both distances.  The NLP's own figures stay in
+    ``stats`` (``nlp_distance_m``, ``nlp_replay_distance_m``) and ``nlp``.
+    """
+    best.stats["answer"] = "nlp"
+    if not case.runs or best.stopping_distance_m <= case.best_baseline:
+        return best
+    run = min(case.runs.values(), key=lambda r: r.stopping_distance_m)
+    gap = best.stopping_distance_m / run.stopping_distance_m - 1
+    stats = {
+        **best.stats,
+        "answer": f"baseline: {run.name}",
+        "nlp_distance_m": best.stopping_distance_m,
+        "nlp_replay_distance_m": best.replay_distance_m,
+    }
+    note = (
+        f"; the {run.name} baseline stops in {run.stopping_distance_m:.6g} m, {gap:.1e}"
+        f" relative shorter than the discrete optimum {best.stopping_distance_m:.6g} m"
+        f" (within the mesh's error): the baseline is the answer"
+    )
+    return replace(
+        best,
+        stopping_distance_m=run.stopping_distance_m,
+        stopping_time_s=run.stopping_time_s,
+        t=run.t,
+        outputs=run.outputs,
+        replay_distance_m=run.stopping_distance_m,
+        replay_error=0.0,
+        stats=stats,
+        message=best.message + note,
     )
 
 

@@ -29,6 +29,7 @@ KEYS = {
     "replay_error",
     "replay_defect",
     "start",
+    "answer",
     "mu_jump",
 }
 

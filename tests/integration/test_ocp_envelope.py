@@ -1,7 +1,7 @@
 """The braking OCP across its envelope: a fixed sample of ocp.envelope's grid.
 
-Every case is either solved (success, distance <= (1 + 1e-4) times every
-baseline, <= 3 times the point-mass bound: ocp.envelope.run_case) or refused
+Every case is either solved (success, distance <= every baseline, <= 3 times
+the point-mass bound: ocp.envelope.run_case) or refused
 with the "cannot stop:" reason the physics gives.  The expected reason is
 computed here from the point-mass formulas (ocp/problem.py's rules written
 out again): grip if m*g*|sin| >= mu/mu0*FxM downhill, brake capacity if
@@ -74,3 +74,25 @@ def test_case_is_solved_or_rightly_refused(case):
         assert row["limit"] == expected and row["message"].startswith("cannot stop: " + expected)
     else:
         assert row["verdict"] == "solved", row
+
+
+def test_a_weak_brake_at_its_rate_is_never_beaten_by_its_baseline():
+    """TBmax = 300 N m at 20 kN m/s from 20 m/s: the brake limits, so applying it at
+    its rate (the full-brake baseline) is the optimum itself, which the piecewise
+    constant control on the mesh matches only up to the mesh's error (measured
+    1.3e-5 longer).  The result must still not be longer than any baseline, and when
+    the baseline is returned the NLP's own distance is kept and is the longer one."""
+    from ocp.problem import BrakingProblem
+    from ocp.robust import solve_braking
+
+    problem = BrakingProblem(v0=20.0, TBmax=300.0, rate=20000.0)
+    result = solve_braking(problem, tire=TIRES["paper"], car=CAR)
+    assert result.success, result.message
+    baselines = [b for b in result.baselines.values() if b is not None]
+    assert baselines and result.stopping_distance_m <= min(baselines)
+    answer = result.stats["answer"]
+    if answer != "nlp":
+        assert answer.startswith("baseline: ")
+        assert result.stats["nlp_distance_m"] > result.stopping_distance_m
+        assert result.replay_distance_m == result.stopping_distance_m
+        assert result.outputs["x [m]"][-1] == pytest.approx(result.stopping_distance_m)
