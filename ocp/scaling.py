@@ -5,7 +5,11 @@ NLP states z = (x/x_ref, v/v0, sigma/sxM, xe/xe_ref[, TB/TBmax]) with
 - x_ref = v0^2/(2*a_ref), the point-mass stopping distance [m],
 - v0 [m/s], sxM(Fz)/hx [-] (sigma is the slip variable of :mod:`ocp.states`;
   the force peak is at sigma = -sxM/hx), xe_ref = FxM(Fz)/cx [m], TBmax [N m],
-- time in units of t_ref = v0/a_ref [s], a_ref = FxM/m + g*sin(alpha),
+- time in units of t_ref = v0/a_ref [s], a_ref the deceleration of the
+  binding limit (as in :func:`ocp.problem.stop_bound`): the smaller of the
+  grip's FxM/m + g*sin(alpha) and the brake's
+  (TBmax/r + m*g*sin(alpha))/(m + Theta/r^2) (a weak brake stops slower
+  than the tire allows; its stop must still fit the tf bound, 20*t_ref),
 - the control u = TB/TBmax, or u = (dTB/dt)/rate with a rate limit.
 
 The scales are CasADi expressions of the NLP parameters P = (v0, alpha,
@@ -64,7 +68,10 @@ def scales(tire: TireParameters, P) -> dict:
     tv, cv = values(tire, P)
     Fz = cv["m"] * cv["g"] * ca.cos(alpha)
     FxM = peak_force(tire, tv, Fz)
-    a_ref = FxM / cv["m"] + cv["g"] * ca.sin(alpha)
+    a_grip = FxM / cv["m"] + cv["g"] * ca.sin(alpha)
+    m_eff = cv["m"] + cv["Theta"] / cv["r"] ** 2
+    a_brake = (TBmax / cv["r"] + cv["m"] * cv["g"] * ca.sin(alpha)) / m_eff
+    a_ref = ca.fmin(a_grip, a_brake)
     hx = normalizing_factors_of(tv, load_ratio(tv, Fz))[0]
     return {
         "x": v0**2 / (2 * a_ref),
