@@ -44,7 +44,7 @@ def test_defaults_and_rules():
     assert (tire.mu0, tire.mu) == (1.0, 1.0)  # the paper set: mu0 = 1, the road = mu0
     assert replace(tire, mu0=0.8).mu == 1.0  # mu is fixed when the tire is made
     assert hmmwv_like_tire(mu0=0.8).mu == 0.8
-    assert model_parameter_names(tire)[-2:] == ("mu0", "mu")  # both are model values
+    assert {"mu0", "mu"} <= set(model_parameter_names(tire))  # both are model values
     for name in ("mu", "mu0"):
         for bad in (0.0, -0.3):
             with pytest.raises(ParameterError, match=f"{name} = {bad}: must be > 0"):

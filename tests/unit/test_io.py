@@ -122,7 +122,8 @@ def write_json(tmp_path: Path, data: dict) -> Path:
 
 def test_chrono_file_written_from_tire_parameters_reads_back(tmp_path: Path) -> None:
     """A Chrono file written by the test from a TireParameters gives that tire back."""
-    tire = load_tire("hmmwv")
+    # a Chrono file has no torsion values: the set's assumed c_psi, d_psi are left out
+    tire = replace(load_tire("hmmwv"), c_psi=None, d_psi=None, assumed=())
     pair = lambda name: [getattr(tire, name), getattr(tire, f"{name}_2")]  # noqa: E731
     data = {
         "Name": "written",

@@ -13,7 +13,8 @@ def register(sub, common) -> None:
         parents=[common],
         help="list the built-in tire sets (names for --tire) with their sources",
         description="The built-in tire sets: name, whether the set is load dependent and has"
-        " lateral data, its nominal load and validated load range, and its source.",
+        " lateral data, its nominal load and validated load range, its source, and the values"
+        " that are assumed (not from the source).",
     )
     tires.set_defaults(func=run_tires)
 
@@ -31,4 +32,6 @@ def run_tires(args) -> dict:
             flags = f"{'yes' if row['load_dependent'] else 'no':9s} "
             flags += f"{'yes' if row['lateral'] else 'no':7s}"
             print(f"{row['name']:16s} {flags} {row['FzN_N']:9.1f}  {row['source']}")
+            if row["assumed"]:
+                print(f"{'':16s} assumed (not from the source): {', '.join(row['assumed'])}")
     return {"tires": rows}

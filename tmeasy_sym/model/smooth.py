@@ -123,3 +123,23 @@ def smooth_positive(x, eps: float):
     u = ca.fmin(ca.fmax(x / eps, 0.0), 1.0)
     blend = eps * u**3 * (6.0 - u * (8.0 - 3.0 * u))
     return ca.if_else(x >= eps, x, blend)
+
+
+def smooth_radius(r2, eps: float):
+    """Regularized ``sqrt(r2)`` of a sum of squares ``r2 >= 0``, exact for ``r2 >= eps^2``.
+
+    :func:`smooth_norm` for any number of components (the bore torque's
+    generalized slip has three): the same polynomial inside the ball, so the
+    result is C2 in the components, 0 with zero slope at the origin, and
+    ``eps = 0`` gives the exact root with derivative 0 at the origin.
+
+    Parameters
+    ----------
+    r2 : casadi.SX | casadi.MX | float
+        Sum of the squared components (unit of ``eps`` squared).
+    eps : float
+        Radius of the smoothing ball, >= 0.
+    """
+    if eps == 0:
+        return ca.if_else(r2 > 0, ca.sqrt(_nonzero(r2)), 0.0)
+    return ca.if_else(r2 >= eps**2, ca.sqrt(ca.fmax(r2, eps**2)), _inner(r2, eps))

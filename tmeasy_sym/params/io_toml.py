@@ -53,7 +53,10 @@ def tire_to_dict(tire: TireParameters) -> dict[str, Any]:
     table: dict[str, Any] = {}
     for name in TireParameters.field_names():
         value = getattr(tire, name)
-        if value is None:
+        if value is None or (name == "assumed" and not value):
+            continue
+        if name == "assumed":  # bore-torque block: the names of the assumed values
+            table[name] = list(value)
             continue
         table[name] = value if name in _TEXT_FIELDS else float(value)
     return table
@@ -86,9 +89,15 @@ def tire_from_dict(table: dict[str, Any], *, file: str = "<dict>") -> TireParame
             )
         if key in _TEXT_FIELDS and not isinstance(value, str):
             raise ParameterFileError(f"{file}: [tire] {key} = {value!r}: expected a string")
+        if key == "assumed" and not (
+            isinstance(value, list) and all(isinstance(v, str) for v in value)
+        ):
+            raise ParameterFileError(f"{file}: [tire] {key} = {value!r}: expected a list of names")
     values = {
         k: float(v) if type(v) is int and k not in _TEXT_FIELDS else v for k, v in table.items()
     }
+    if "assumed" in values:
+        values["assumed"] = tuple(values["assumed"])
     return TireParameters(**values)
 
 
@@ -164,7 +173,10 @@ def write_toml(tire: TireParameters, path: str | Path, *, comment: str = "") -> 
         "[tire]",
     ]
     for key, value in tire_to_dict(tire).items():
-        line = tomli_w.dumps({key: value}).rstrip()
+        if key == "assumed":  # one line, the names of the assumed values
+            line = f"{key} = [{', '.join(tomli_w.dumps({'n': n})[4:].strip() for n in value)}]"
+        else:
+            line = tomli_w.dumps({key: value}).rstrip()
         unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
         lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}")
     with atomic_write(path) as handle:

@@ -24,7 +24,10 @@ from ..errors import ParameterError
 from .parameters import QuarterCarParameters, TireParameters
 
 #: Fields of TireParameters that are not model values (labels, options, validation).
-NON_MODEL_FIELDS = ("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max")
+NON_MODEL_FIELDS = (
+    *("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max"),
+    "assumed",  # bore-torque block: the names of assumed values, not a value
+)
 
 
 @dataclass(frozen=True, slots=True)

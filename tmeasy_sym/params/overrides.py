@@ -72,4 +72,6 @@ def apply_overrides(
         else:
             known = sorted(tire_names | car_names | scenario_names)
             raise ParameterError(name, text, f"is not a known name; known: {', '.join(known)}")
+    if tire_kw and tire.assumed:  # a value the user sets is no longer the set's assumption
+        tire_kw.setdefault("assumed", tuple(n for n in tire.assumed if n not in tire_kw))
     return dataclasses.replace(tire, **tire_kw), dataclasses.replace(car, **car_kw), scenario_kw

@@ -44,6 +44,22 @@ def _check_fields(obj: Any) -> None:
             raise ParameterError(f.name, value, "must lie in [0, 1]")
 
 
+def _check_assumed(tire: Any) -> None:
+    """``assumed`` as a tuple of distinct field names that the tire gives (not None)."""
+    names = tire.assumed
+    if isinstance(names, str) or not isinstance(names, (tuple, list)):
+        raise ParameterError("assumed", names, "must be a list of field names")
+    known = {f.name for f in fields(tire)}
+    for name in names:
+        if name not in known or name == "assumed":
+            raise ParameterError("assumed", name, "is not a field of TireParameters")
+        if getattr(tire, name) is None:
+            raise ParameterError("assumed", name, "names a field the tire does not give")
+    if len(set(names)) != len(names):
+        raise ParameterError("assumed", names, "must not repeat a name")
+    object.__setattr__(tire, "assumed", tuple(names))
+
+
 def _pos(unit: str, meaning: str, **kw: Any) -> Any:
     return field(metadata={**_unit(unit, meaning), "sign": "positive"}, **kw)
 
@@ -136,9 +152,23 @@ class TireParameters:
             "sign": "nonnegative",
         },
     )
+    # -- Bore torque (docs/model/bore.md; block of the bore-torque work) --
+    c_psi: float | None = _pos_opt("N m/rad", "torsional stiffness of the tire about en")
+    d_psi: float | None = _pos_opt("N m s/rad", "torsional damping of the tire about en")
+    patch_width: float | None = _pos_opt(
+        "m", "contact patch width b in the bore radius (None: the tire width)"
+    )
+    patch_length: float | None = _pos_opt(
+        "m", "contact patch length at FzN without contact geometry (None: from cz1, cz2)"
+    )
+    assumed: tuple[str, ...] = field(
+        default=(), metadata={"meaning": "fields whose values are assumed, not from the source"}
+    )
+    # -- end of the bore-torque block --
 
     def __post_init__(self) -> None:
         _check_fields(self)
+        _check_assumed(self)
         if self.mu is None:  # the road has the friction the data belong to
             object.__setattr__(self, "mu", float(self.mu0))
         if self.shape not in SHAPES:

@@ -39,7 +39,8 @@ def builtin_sets() -> list[dict]:
     -------
     list of dict
         ``{"name", "source", "load_dependent", "lateral", "FzN_N",
-        "Fz_range_N"}`` per set, in the order of :data:`BUILTIN`.
+        "Fz_range_N", "assumed"}`` per set, in the order of :data:`BUILTIN`;
+        ``assumed`` lists the fields whose values are assumed, not from the source.
     """
     rows = []
     for name, make in BUILTIN.items():
@@ -52,6 +53,7 @@ def builtin_sets() -> list[dict]:
                 "lateral": tire.has_axis("y"),
                 "FzN_N": tire.FzN,
                 "Fz_range_N": list(tire.load_range),
+                "assumed": list(tire.assumed),
             }
         )
     return rows

@@ -3,7 +3,8 @@ transition to stand-still", EUROMECH Solid Mechanics Conference, Lisbon 2009,
 section 4 (docs/model/quarter_car.md#parameters).
 
 The paper gives one value per characteristic parameter (no load dependence)
-and no lateral data.  Values the paper does not give are marked "assumed".
+and no lateral data.  Values the paper does not give are marked "assumed" here and
+listed in the tire's ``assumed`` field (shown by ``tmeasy tires``).
 """
 
 from __future__ import annotations
@@ -38,6 +39,17 @@ def tire() -> TireParameters:
         dy=1500.0,
         vN=0.05,
         r0=0.3,
+        # assumed: a passenger-car tire width (the paper gives none); it enters the bore radius
+        width=0.2,
+        # -- bore torque (docs/model/bore.md), all assumed: the paper has no bore torque --
+        # the patch length at FzN of the assumed vertical data of 'paper-vertical'
+        # (cz1 = 190 kN/m: dzN = 20.9 mm, L = 2*sqrt(r0*dzN/2) = 0.1158 m)
+        patch_length=0.116,
+        # the rectangular-patch estimate (cy*L^2 + cx*b^2)/12 and (dy*L^2 + dx*b^2)/12
+        # (docs/model/bore.md#torsion-estimate), to 3 digits
+        c_psi=802.0,
+        d_psi=6.68,
+        assumed=("FzN", "cy", "dy", "width", "patch_length", "c_psi", "d_psi"),
     )
 
 

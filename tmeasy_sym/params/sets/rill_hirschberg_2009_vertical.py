@@ -40,9 +40,10 @@ def tire() -> TireParameters:
         cz2=206e3,
         dz=250.0,
         rD_weight=0.0,
+        assumed=(*paper_tire().assumed, "cz1", "cz2", "dz", "rD_weight"),
     )
     dzN = float(nominal_deflection(TireValues.numeric(base)))
-    return dataclasses.replace(base, r0=LOADED_RADIUS + dzN)
+    return dataclasses.replace(base, r0=LOADED_RADIUS + dzN, assumed=(*base.assumed, "r0"))
 
 
 def car() -> VerticalCarParameters:
