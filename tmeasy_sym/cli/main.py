@@ -1,6 +1,6 @@
 """The ``tmeasy`` command line.
 
-Commands of this package: ``hill``, ``forces``, ``curves``, ``tires``.
+Commands of this package: ``hill``, ``forces``, ``curves``, ``parking``, ``tires``.
 Other packages add commands through the entry-point group
 ``tmeasy.commands``: each entry is a function ``register(subparsers,
 common)`` that adds a sub-parser (with ``parents=[common]``) and sets
@@ -97,7 +97,7 @@ def common_parser() -> argparse.ArgumentParser:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with plugin commands."""
-    from . import commands, forces, tires
+    from . import commands, forces, parking, tires
 
     parser = Parser(
         prog=PROG,
@@ -108,6 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     common = common_parser()
     commands.register(sub, common)
     forces.register(sub, common)
+    parking.register(sub, common)
     tires.register(sub, common)
     for entry in sorted(entry_points(group="tmeasy.commands"), key=lambda e: e.name):
         entry.load()(sub, common)
