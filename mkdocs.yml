@@ -77,6 +77,7 @@ nav:
       - Load dependence: model/load.md
       - Normalized and generalized slip: model/slip.md
       - Deflection dynamics: model/dynamics.md
+      - Bore torque and parking: model/bore.md
       - Regularizations: model/regularization.md
       - Wheel and brake: model/wheel.md
       - The quarter car and Fig. 5: model/quarter_car.md

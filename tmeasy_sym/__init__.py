@@ -63,6 +63,11 @@ _FACE = {
     "ParameterFileError": "tmeasy_sym.errors",
     "SimulationError": "tmeasy_sym.errors",
     "SolverError": "tmeasy_sym.errors",
+    # the bore torque and parking (docs/model/bore.md)
+    "bore_function": "tmeasy_sym.model.bore",
+    "simulate_parking": "tmeasy_sym.sim.parking",
+    "ParkingScenario": "tmeasy_sym.sim.parking",
+    "parking_figure": "tmeasy_sym.sim.parking_plot",
 }
 
 __all__ = [
@@ -71,6 +76,7 @@ __all__ = [
     "ParameterError",
     "ParameterFileError",
     "ParameterLayout",
+    "ParkingScenario",
     "Phase",
     "QuarterCarParameters",
     "Scenario",
@@ -80,6 +86,7 @@ __all__ = [
     "TMeasyError",
     "TireParameters",
     "__version__",
+    "bore_function",
     "builtin_sets",
     "cache_info",
     "car_vector",
@@ -96,10 +103,12 @@ __all__ = [
     "paper_quarter_car",
     "paper_tire",
     "parameter_names",
+    "parking_figure",
     "plot_hill",
     "quarter_car_function",
     "quarter_car_torque_function",
     "simulate",
+    "simulate_parking",
     "steady_force_function",
     "tire_function",
     "tire_vector",
