@@ -46,8 +46,12 @@ HILL_INPUTS = ("alpha_deg", "TD", "TBmax", "drive_start", "brake_start", "releas
 BRAKING_INPUTS = {"v0": "v0", "slope_deg": "slope_deg", "braking_TBmax": "TBmax", "rate": "rate"}
 #: The default spread of a range around the chosen value.
 DEFAULT_SPREAD = 0.2
-#: Model values left out of the default inputs: a constant of nature.
-NOT_DEFAULT = ("g",)
+#: Model values left out of the default inputs: a constant of nature, and values no output uses.
+NOT_DEFAULT = (
+    "g",
+    # the bore torque's values: no hill or braking output depends on them
+    *("c_psi", "d_psi", "patch_width", "patch_length"),
+)
 _KEYS = {"bounds", "spread", "distribution", "mean", "sd"}
 
 
