@@ -6,6 +6,7 @@ import json
 import math
 from dataclasses import replace
 
+import matplotlib
 import pytest
 
 import tmeasy_sym
@@ -70,7 +71,8 @@ def test_loop_is_bounded_by_the_sliding_torque_and_dissipates(paper_runs):
 
 
 def test_a_smaller_amplitude_sticks_more():
-    # at 2 deg the rim turns slowly (sB <= 0.044 < sM): the torque stays below RB*FM
+    # at 2 deg the rim turns slowly (|sB| <= RB*A*2*pi*f/vN = 0.046 < sM = 0.1):
+    # the torque stays well below RB*FM
     small = simulate_parking(paper_tire(), ParkingScenario(amplitude_deg=2.0, hold_duration=3.0))
     assert small.figures["bore_torque_max_Nm"] < 0.9 * (0.316 / 6) * 3200
 
@@ -90,7 +92,8 @@ def test_scenario_rules():
     for kw, words in (
         ({"hold_fraction": 1.0}, "hold_fraction = 1.0: must be < 1"),
         ({"cycles": 1.5}, "cycles = 1.5: must be a whole number"),
-        ({"Fz": -5.0}, "Fz = -5.0: must be a load"),
+        ({"Fz": -5.0}, "Fz = -5.0: must be a load > 0 N"),
+        ({"Fz": 0.0}, "Fz = 0.0: must be a load > 0 N"),
         ({"creep_window": 20.0}, "creep_window = 20.0: must be < hold_duration"),
         ({"steer_inertia": 0.0}, "steer_inertia = 0.0: must be > 0"),
     ):
@@ -100,7 +103,14 @@ def test_scenario_rules():
 
 def test_parking_json_and_plot(capsys, tmp_path):
     plot = tmp_path / "parking.png"
-    assert main(["parking", "--tire", "hmmwv", "--plot", str(plot), "--json"]) == 0
+    before = matplotlib.get_backend()
+    matplotlib.use("svg")  # not Agg, so that a switch to Agg would show
+    try:
+        assert main(["parking", "--tire", "hmmwv", "--plot", str(plot), "--json"]) == 0
+        assert matplotlib.get_backend() == "svg"
+    finally:
+        matplotlib.use(before)
+    assert plot.read_bytes()[:4] == b"\x89PNG"
     out = capsys.readouterr().out
     assert out.count("\n") == 1
     summary = json.loads(out)
@@ -128,6 +138,7 @@ def test_parking_set_changes_load_and_vN(capsys):
         (["--set", "wings=2"], "wings = '2': is not a known name"),
         (["--tire", "hmmwv", "--set", "c_psi=none"], "c_psi = None: the bore torque needs"),
         (["--set", "patch_length=none"], "patch_length = None: tire 'paper' gives neither"),
+        (["--tire", "hmmwv", "--set", "Fz=20000"], "Fz = 20000.0: is above the validated"),
     ],
 )
 def test_parking_errors_exit_2_with_one_line(capsys, argv, words):

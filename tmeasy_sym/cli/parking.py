@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..errors import ParameterError
 from ..params.overrides import apply_overrides, parse_sets
 from ..params.sets import paper_quarter_car
 from ..params.tires import load_tire
@@ -42,7 +43,9 @@ def run_parking(args) -> dict:
         car=paper_quarter_car(),
         scenario_names=PARKING_OPTIONS,
     )
-    result = simulate_parking(tire, ParkingScenario(**options))
+    scenario = ParkingScenario(**options)
+    _check_load(tire, tire.FzN if scenario.Fz is None else scenario.Fz, args.note)
+    result = simulate_parking(tire, scenario)
     if args.plot:
         from ..sim.parking_plot import plot_parking
 
@@ -57,3 +60,20 @@ def run_parking(args) -> dict:
         if tire.assumed:
             print(f"{'assumed values of the tire':30s} {', '.join(tire.assumed)}")
     return summary
+
+
+def _check_load(tire, Fz: float, note) -> None:
+    """Refuse a load above the set's validated range; a note below it (as ``forces``)."""
+    lo, hi = tire.load_range
+    if Fz > hi:
+        raise ParameterError(
+            "Fz",
+            Fz,
+            f"is above the validated load range [{lo:g}, {hi:g}] N of tire '{tire.name}'"
+            " (set Fz_max to validate a larger range)",
+        )
+    if tire.load_dependent and Fz < lo:
+        note(
+            f"Fz = {Fz:g} N is below the validated load range [{lo:g}, {hi:g}] N of tire"
+            f" '{tire.name}': its characteristic is extrapolated towards zero load"
+        )

@@ -84,8 +84,8 @@ class ParkingScenario:
             require_finite(name, getattr(self, name))
             if not getattr(self, name) > 0:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
-        if self.Fz is not None and not (require_finite("Fz", self.Fz) >= 0):
-            raise ParameterError("Fz", self.Fz, "must be a load >= 0 N")
+        if self.Fz is not None and not (require_finite("Fz", self.Fz) > 0):
+            raise ParameterError("Fz", self.Fz, "must be a load > 0 N (no load, no bore torque)")
         if float(self.cycles) != int(self.cycles) or self.cycles < 1:
             raise ParameterError("cycles", self.cycles, "must be a whole number >= 1")
         object.__setattr__(self, "cycles", int(self.cycles))
