@@ -41,8 +41,9 @@ def slip_like(x1, x2, q):
     return x1 + (x2 - x1) * (q - 1)
 
 
-def hmmwv_bore_characteristic(Fz):
-    """The hmmwv set's combined characteristic at 45 degrees (pure bore slip) by hand.
+def hmmwv_bore_characteristic(Fz, cos2=0.5):
+    """The hmmwv set's combined characteristic in the direction cos^2(phi) by hand
+    (45 degrees, cos2 = 1/2, at pure bore slip).
 
     Values of tmeasy_sym/params/sets/hmmwv.toml (Chrono's HMMWV_TMeasyTire.json);
     docs/model/load.md for the load laws, docs/model/slip.md for hx, hy and the
@@ -68,7 +69,7 @@ def hmmwv_bore_characteristic(Fz):
     hy = cy[2] / (cx[2] + cy[2]) + ry / (rx + ry)
 
     def comb(a, b):
-        return math.sqrt(0.5 * a * a + 0.5 * b * b)
+        return math.sqrt(cos2 * a * a + (1 - cos2) * b * b)
 
     return (
         comb(cx[0] * hx, cy[0] * hy),
@@ -111,6 +112,18 @@ def test_steady_bore_torque_of_a_rolling_cambered_hmmwv_tire_by_hand(q):
     F = cubic_reference(abs(sB), *hmmwv_bore_characteristic(Fz))
     assert out["sB"] == pytest.approx(sB, rel=1e-14)
     assert out["Mb_steady"] == pytest.approx(RB * F * math.copysign(1, sB), rel=1e-12)
+
+
+def test_bore_slip_joins_the_force_slips_in_the_generalized_slip_by_hand():
+    tire = load_tire("hmmwv")
+    sxN, syN, psi_dot, L = 0.03, -0.08, -0.2, 0.13
+    out = call(bore_function(tire), tire, psi_dot=psi_dot, sxN=sxN, syN=syN, L=L)
+    RB = (L + 0.3175) / 6
+    sB = -RB * psi_dot / 0.05
+    s = math.sqrt(sxN**2 + syN**2 + sB**2)  # the direction stays that of (sxN, syN)
+    F = cubic_reference(s, *hmmwv_bore_characteristic(tire.FzN, sxN**2 / (sxN**2 + syN**2)))
+    assert out["s"] == pytest.approx(s, rel=1e-14)
+    assert out["Mb_steady"] == pytest.approx(RB * F / s * sB, rel=1e-12)
 
 
 def test_deflection_settles_at_the_steady_torque_and_decays_at_stand_still():
