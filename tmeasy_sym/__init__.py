@@ -47,6 +47,7 @@ _FACE = {
     "hill_figure": "tmeasy_sym.sim.plotting",
     "plot_hill": "tmeasy_sym.sim.plotting",
     "tire_function": "tmeasy_sym.model.functions",
+    "tire_moment_function": "tmeasy_sym.model.functions",
     "steady_force_function": "tmeasy_sym.model.functions",
     "quarter_car_function": "tmeasy_sym.model.functions",
     "quarter_car_torque_function": "tmeasy_sym.model.functions",
@@ -102,6 +103,7 @@ __all__ = [
     "simulate",
     "steady_force_function",
     "tire_function",
+    "tire_moment_function",
     "tire_vector",
 ]
 
@@ -151,6 +153,7 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
         quarter_car_torque_function,
         steady_force_function,
         tire_function,
+        tire_moment_function,
         tire_vector,
     )
     from .params.cars import load_car

@@ -36,7 +36,7 @@ def read_quietly(path: Path, **options):
 
 
 def test_chrono_file_loads_and_reports_unused_keys() -> None:
-    with pytest.warns(UnusedParameterWarning, match="Normalized Trail at Zero Slip sy") as record:
+    with pytest.warns(UnusedParameterWarning, match="Roundness of Cross Section") as record:
         result = read_chrono_json(FIXTURE)
     ours = [w for w in record if w.category is UnusedParameterWarning]
     assert len(ours) == 1
@@ -84,6 +84,20 @@ def test_chrono_mapping_of_the_fixture() -> None:
         0.82,
         0.91,
     )
+    # the moment, cap and radius-weight data (docs/model/moments.md), as typed in the file
+    assert (tire.rD_weight, tire.rD_weight_2, tire.Fz_cap) == (0.4, 0.7, 28000.0)
+    assert (tire.fR, tire.fR_2) == (0.01, 0.01)
+    assert (tire.nL0, tire.nL0_2, tire.sy0, tire.sy0_2) == (0.17, 0.18, 0.2, 0.2)
+    assert (tire.syE, tire.syE_2) == (0.6, 0.6)
+
+
+def test_chrono_file_without_moment_data_reads_without_them(tmp_path: Path) -> None:
+    data = fixture_data()
+    del data["Rolling Resistance Coefficients"]
+    del data["Parameters"]["Aligning"]
+    del data["Parameters"]["Tire Load"]["Maximum Vertical Force [N]"]
+    tire = read_quietly(write_json(tmp_path, data)).tire
+    assert (tire.fR, tire.nL0, tire.sy0, tire.syE, tire.Fz_cap) == (None,) * 5
 
 
 def test_chrono_unused_list_is_complete_and_in_file_order() -> None:
@@ -93,12 +107,6 @@ def test_chrono_unused_list_is_complete_and_in_file_order() -> None:
         "Design/Inertia [kg.m2]",
         "Design/Rim Radius [m]",
         "Design/Roundness of Cross Section",
-        "Rolling Resistance Coefficients",
-        "Parameters/Tire Load/Maximum Vertical Force [N]",
-        "Parameters/Dynamic Radius Weighting Coefficients[1]",
-        "Parameters/Aligning/Normalized Trail at Zero Slip sy",
-        "Parameters/Aligning/Slip sy where Trail Changes Sign",
-        "Parameters/Aligning/Slip sy where Trail Tends to Zero",
         "Visualization/Mesh Filename Left",
         "Visualization/Mesh Filename Right",
     )
@@ -130,7 +138,10 @@ def test_chrono_file_written_from_tire_parameters_reads_back(tmp_path: Path) -> 
         "Template": "TMeasyTire",
         "Design": {"Unloaded Radius [m]": tire.r0, "Width [m]": tire.width},
         "Parameters": {
-            "Tire Load": {"Nominal Vertical Force [N]": tire.FzN},
+            "Tire Load": {
+                "Nominal Vertical Force [N]": tire.FzN,
+                "Maximum Vertical Force [N]": tire.Fz_cap,
+            },
             "Tire Stiffness": {
                 "Longitudinal [N/m]": tire.cx,
                 "Lateral [N/m]": tire.cy,
@@ -141,7 +152,7 @@ def test_chrono_file_written_from_tire_parameters_reads_back(tmp_path: Path) -> 
                 "Lateral [Ns/m]": tire.dy,
                 "Vertical [Ns/m]": tire.dz,
             },
-            "Dynamic Radius Weighting Coefficients": [tire.rD_weight, 0.75],
+            "Dynamic Radius Weighting Coefficients": pair("rD_weight"),
             "Longitudinal": {
                 "Initial Slopes dFx/dsx [N]": pair("dFx0"),
                 "Maximum Fx Load [N]": pair("FxM"),
@@ -156,11 +167,18 @@ def test_chrono_file_written_from_tire_parameters_reads_back(tmp_path: Path) -> 
                 "Slip sy at Maximum Fy": pair("syM"),
                 "Slip sy where sliding begins": pair("syS"),
             },
+            "Aligning": {
+                "Normalized Trail at Zero Slip sy": pair("nL0"),
+                "Slip sy where Trail Changes Sign": pair("sy0"),
+                "Slip sy where Trail Tends to Zero": pair("syE"),
+            },
         },
+        "Coefficient of Friction": tire.mu0,
+        "Rolling Resistance Coefficients": pair("fR"),
     }
     read = read_quietly(write_json(tmp_path, data), name=tire.name, source=tire.source)
     assert read.tire == tire
-    assert read.unused == ("Parameters/Dynamic Radius Weighting Coefficients[1]",)
+    assert read.unused == ()
 
 
 def test_chrono_unknown_keys_are_reported(tmp_path: Path) -> None:

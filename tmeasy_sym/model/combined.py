@@ -139,11 +139,25 @@ def normalizing_factors_of(tv: TireValues, q):
     )
 
 
+def capped_load(tv: TireValues, Fz):
+    """The load the characteristic sees [N]: max(Fz, 0), and at most ``Fz_cap`` if given.
+
+    The cap (Chrono's ``pn_max``, 3.5*FzN in its files) keeps the quadratic
+    load dependence from extrapolating far beyond the data; like ``fmin`` it
+    has a kink at the cap.  Without ``Fz_cap`` only tension is cut off.
+    """
+    load = ca.fmax(Fz, 0.0)
+    if "Fz_cap" in tv.values:
+        load = ca.fmin(load, tv["Fz_cap"])
+    return load
+
+
 def load_ratio(tv: TireValues, Fz):
-    """q = Fz/FzN with no tension (Fz < 0 counts as 0); 1 without load dependence."""
+    """q = Fz/FzN with no tension (Fz < 0 counts as 0) and the optional cap
+    (:func:`capped_load`); 1 without load dependence."""
     if not tv.structure.load_dependent:
         return 1.0
-    return ca.fmax(Fz, 0.0) / tv["FzN"]
+    return capped_load(tv, Fz) / tv["FzN"]
 
 
 def steady_state_forces(tv: TireValues, sxN, syN, Fz):

@@ -16,10 +16,16 @@ from ..params.parameters import QuarterCarParameters, TireParameters
 from ..road.friction import FrictionProfile
 from .combined import steady_state_forces
 from .dynamics import tire_state_derivatives
+from .moments import tire_moments
 from .quarter_car import quarter_car_dynamics, quarter_car_rhs
 
 TIRE_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "rD", "p")
 TIRE_OUTPUTS = ("Fx", "Fy", "dxe", "dye", "sxN", "syN", "s")
+MOMENT_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "gamma", "rD", "p")
+MOMENT_OUTPUTS = (
+    *("Fx", "Fy", "Mz", "Mx", "My", "dxe", "dye"),
+    *("sxN", "syN", "s", "n", "L", "Fy_camber"),
+)
 CAR_INPUTS = ("state", "TD", "TBmax", "alpha", "p_tire", "p_car")
 CAR_OUTPUTS = ("ode", "Fx", "TB", "sxN", "Fz", "rOmega")
 
@@ -57,6 +63,28 @@ def tire_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.
     )
 
 
+def tire_moment_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """The dynamic tire with its moments, ``tmeasy_tire_moments`` (docs/model/moments.md).
+
+    ``(vx, vy, Omega, Fz, xe, ye, gamma, rD, p) -> (Fx, Fy, Mz, Mx, My, dxe, dye,
+    sxN, syN, s, n, L, Fy_camber)``: the inputs of :func:`tire_function` and
+    the camber gamma [rad]; moments [N m], trail n and contact length L [m],
+    ``Fy`` the slip force plus the camber side force ``Fy_camber`` [N].
+    A moment whose data the tire lacks is 0.
+    """
+    S = _sym(kind)
+    args = [S.sym(n) for n in MOMENT_INPUTS[:-1]]
+    p = S.sym("p", tire_layout(tire).size)
+    out = tire_moments(TireValues.from_vector(tire, p), *args)
+    return ca.Function(
+        "tmeasy_tire_moments",
+        [*args, p],
+        [out[n] for n in MOMENT_OUTPUTS],
+        MOMENT_INPUTS,
+        MOMENT_OUTPUTS,
+    )
+
+
 def steady_force_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
     """Steady-state forces ``(sxN, syN, Fz, p) -> (Fx, Fy)`` [N] (eq. 6)."""
     S = _sym(kind)
@@ -72,6 +100,7 @@ def quarter_car_function(
     tire: TireParameters | TireStructure,
     kind: str = "SX",
     friction: FrictionProfile | None = None,
+    rolling_resistance: bool = False,
 ) -> ca.Function:
     """Quarter car with the dry-friction brake.
 
@@ -80,8 +109,14 @@ def quarter_car_function(
     alpha [rad]; ``p_tire`` is :func:`tire_vector`, ``p_car`` :func:`car_vector`.
     ``friction`` (a :class:`~tmeasy_sym.road.friction.FrictionProfile`)
     multiplies the road friction ``mu`` by its factor at the position x.
+    ``rolling_resistance`` adds the tire's rolling resistance torque to the
+    wheel (:func:`~tmeasy_sym.model.quarter_car.quarter_car_rhs`; off by
+    default, the paper's car; the Function is then named ``quarter_car_my``).
     """
-    return _car_function(tire, kind, quarter_car_rhs, "quarter_car", "TBmax", friction)
+    name = "quarter_car_my" if rolling_resistance else "quarter_car"
+    return _car_function(
+        tire, kind, quarter_car_rhs, name, "TBmax", friction, rolling_resistance
+    )
 
 
 def quarter_car_torque_function(
@@ -98,14 +133,14 @@ def quarter_car_torque_function(
     return _car_function(tire, kind, quarter_car_dynamics, "quarter_car_tb", "TB", friction)
 
 
-def _car_function(tire, kind, model, name, brake_input, friction=None):
+def _car_function(tire, kind, model, name, brake_input, friction=None, rolling=False):
     S = _sym(kind)
     state = S.sym("state", 4)
     TD, brake, alpha = S.sym("TD"), S.sym(brake_input), S.sym("alpha")
     p_tire = S.sym("p_tire", tire_layout(tire).size)
     p_car = S.sym("p_car", car_layout().size)
     tv, cv = TireValues.from_vector(tire, p_tire), ParameterValues.from_vector(car_layout(), p_car)
-    out = model(tv, cv, state, TD, brake, alpha, friction)
+    out = model(tv, cv, state, TD, brake, alpha, friction, rolling)
     names_in = ("state", "TD", brake_input, "alpha", "p_tire", "p_car")
     names_out = tuple(n + "_applied" if n == brake_input else n for n in CAR_OUTPUTS)
     return ca.Function(

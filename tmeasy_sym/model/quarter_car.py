@@ -15,6 +15,7 @@ import casadi as ca
 from ..params.layout import ParameterValues, TireValues, car_layout
 from ..road.friction import FrictionProfile
 from .dynamics import tire_state_derivatives
+from .moments import rolling_resistance_torque
 from .wheel import brake_torque, wheel_acceleration
 
 STATES = ("x", "v", "Omega", "xe")
@@ -35,6 +36,7 @@ def quarter_car_dynamics(
     TB,
     alpha,
     friction: FrictionProfile | None = None,
+    rolling_resistance: bool = False,
 ) -> dict:
     """Quarter car with a given brake torque ``TB`` [N m] (for optimal control).
 
@@ -46,6 +48,11 @@ def quarter_car_dynamics(
     alpha : slope [rad], positive uphill in +x
     friction : FrictionProfile, optional
         Factor on the road friction along x: the tire meets mu*friction(x).
+    rolling_resistance : bool
+        Add the rolling resistance torque My
+        (:func:`~tmeasy_sym.model.moments.rolling_resistance_torque`, lever
+        and rD the wheel radius r) to the wheel's equation; the tire needs
+        ``fR``.  Off by default: the paper's car has none.
 
     Returns
     -------
@@ -54,6 +61,7 @@ def quarter_car_dynamics(
     """
     x, v, Omega, xe = (state[i] for i in range(4))
     tire = _tire(_on_road(tv, friction, x), cv, v, Omega, xe, alpha)
+    TD = TD + _rolling(tv, cv, tire, Omega) if rolling_resistance else TD
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
 
 
@@ -65,14 +73,18 @@ def quarter_car_rhs(
     TBmax,
     alpha,
     friction: FrictionProfile | None = None,
+    rolling_resistance: bool = False,
 ) -> dict:
     """Quarter car with the enhanced dry-friction brake of capacity ``TBmax``.
 
     Same arguments and outputs as :func:`quarter_car_dynamics`, with the brake
-    capacity TBmax [N m] in place of the brake torque.
+    capacity TBmax [N m] in place of the brake torque.  With
+    ``rolling_resistance`` the brake holds the rolling resistance torque too
+    (it enters with the driving torque).
     """
     x, v, Omega, xe = (state[i] for i in range(4))
     tire = _tire(_on_road(tv, friction, x), cv, v, Omega, xe, alpha)
+    TD = TD + _rolling(tv, cv, tire, Omega) if rolling_resistance else TD
     TB = brake_torque(TD, TBmax, tire["Fx"], Omega, cv["r"], cv["dN"])
     return _assemble(cv, tire, v, Omega, TD, TB, alpha)
 
@@ -82,6 +94,16 @@ def _on_road(tv: TireValues, friction: FrictionProfile | None, x) -> TireValues:
     if friction is None:
         return tv
     return replace(tv, values={**tv.values, "mu": tv["mu"] * friction(x)})
+
+
+def _rolling(tv: TireValues, cv: ParameterValues, tire: dict, Omega):
+    """My of the rigid wheel (lever and rD the radius r); the tire must have ``fR``."""
+    if "fR" not in tv.values:
+        from ..errors import ParameterError
+
+        raise ParameterError("fR", None, "the rolling resistance needs the coefficient fR")
+    r = cv["r"]
+    return rolling_resistance_torque(tv, tire["Fz"], Omega, r, r)
 
 
 def _tire(tv, cv, v, Omega, xe, alpha):

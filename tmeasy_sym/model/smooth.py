@@ -123,3 +123,18 @@ def smooth_positive(x, eps: float):
     u = ca.fmin(ca.fmax(x / eps, 0.0), 1.0)
     blend = eps * u**3 * (6.0 - u * (8.0 - 3.0 * u))
     return ca.if_else(x >= eps, x, blend)
+
+
+def smooth_sign(x, eps: float):
+    """Regularized ``sign(x)``: the derivative of :func:`smooth_abs`.
+
+    Exactly ``sign(x)`` for ``|x| >= eps``; inside, the odd polynomial
+    ``15/4 u - 5 u^3 + 9/4 u^5`` (``u = x/eps``), which is 0 at 0 with slope
+    ``15/(4*eps)``, and meets +-1 with zero slope at ``|x| = eps``: C1, odd,
+    monotonic and bounded by 1.  ``eps = 0`` gives ``sign`` (0 at 0).
+    """
+    if eps == 0:
+        return ca.sign(x)
+    u = ca.fmin(ca.fmax(x / eps, -1.0), 1.0)
+    inner = u * (15.0 / 4.0 - u * u * (5.0 - u * u * 9.0 / 4.0))
+    return ca.if_else(ca.fabs(x) >= eps, ca.sign(x), inner)

@@ -5,8 +5,7 @@ tolerating trailing commas) whose ``"Parameters"`` object holds the full
 TMeasy parameterization: every characteristic value at the nominal load FzN
 and at 2*FzN.  :func:`read_chrono_json` maps those values onto
 :class:`~tmeasy_sym.params.parameters.TireParameters` and reports, rather than drops,
-every key the model does not use (rolling resistance,
-aligning torque, mass and inertia, visualization, ...).
+every key the model does not use (mass and inertia, visualization, ...).
 
 Mapping (JSON path -> field)::
 
@@ -17,7 +16,7 @@ Mapping (JSON path -> field)::
     Parameters/Tire Damping/Longitudinal [Ns/m]              -> dx
     Parameters/Tire Damping/Lateral [Ns/m]                   -> dy
     Parameters/Tire Damping/Vertical [Ns/m]                  -> dz
-    Parameters/Dynamic Radius Weighting Coefficients[0]      -> rD_weight
+    Parameters/Dynamic Radius Weighting Coefficients         -> rD_weight, rD_weight_2
     Design/Unloaded Radius [m]                               -> r0
     Design/Width [m]                                         -> width
     Coefficient of Friction (optional; 1.0 where missing)    -> mu0
@@ -29,14 +28,22 @@ Mapping (JSON path -> field)::
     Parameters/Lateral/... (dFy/dsy, Fy, sy likewise)        -> dFy0 ... syS_2
     Name (or the file's stem)                                -> name
 
+Optional (read where the file has them; docs/model/moments.md)::
+
+    Parameters/Tire Load/Maximum Vertical Force [N]          -> Fz_cap
+    Rolling Resistance Coefficients                          -> fR, fR_2
+    Parameters/Aligning/Normalized Trail at Zero Slip sy     -> nL0, nL0_2
+    Parameters/Aligning/Slip sy where Trail Changes Sign     -> sy0, sy0_2
+    Parameters/Aligning/Slip sy where Trail Tends to Zero    -> syE, syE_2
+
 ``"Template"`` must be ``"TMeasyTire"`` and ``"Type"``, where given,
 ``"Tire"``; every other key the table does not list, known or new, is
 reported in ``ChronoTire.unused`` and by an :class:`UnusedParameterWarning`.
 
 Each pair is ``[value at FzN, value at 2*FzN]``.  Chrono weights the dynamic
 radius with a load-dependent coefficient, linear in Fz between its values at
-FzN and 2*FzN; ``TireParameters`` has one constant weight, so the value at FzN
-(the first) is taken and the second is reported as unused.
+FzN and 2*FzN; both are read (``rD_weight``, ``rD_weight_2``,
+:func:`tmeasy_sym.model.moments.radius_weight`).
 """
 
 from __future__ import annotations
@@ -90,6 +97,14 @@ _SCALARS = (
     (("Design", "Width [m]"), "width"),
 )
 
+#: Optional pairs: JSON path -> field (twin field_2).
+_OPTIONAL_PAIRS = (
+    (("Rolling Resistance Coefficients",), "fR"),
+    ((_PARAMS, "Aligning", "Normalized Trail at Zero Slip sy"), "nL0"),
+    ((_PARAMS, "Aligning", "Slip sy where Trail Changes Sign"), "sy0"),
+    ((_PARAMS, "Aligning", "Slip sy where Trail Tends to Zero"), "syE"),
+)
+
 _MISSING = object()
 
 #: A JSON path: object keys (str) and list indices (int).
@@ -117,9 +132,8 @@ class ChronoTire:
     tire : TireParameters
         The validated tire.
     unused : tuple of str
-        JSON paths (``"Parameters/Aligning/Normalized Trail at Zero Slip sy"``,
-        ``"Parameters/Dynamic Radius Weighting Coefficients[1]"``) of every
-        value in the file that the model does not use, in file order.
+        JSON paths (``"Design/Mass [kg]"``, ``"Load Index"``) of every value
+        in the file that the model does not use, in file order.
     """
 
     tire: TireParameters
@@ -157,6 +171,15 @@ class _Document:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(path, "a number", value)
         return float(value)
+
+    def has(self, path: JsonPath) -> bool:
+        """True if every key of ``path`` exists (nothing is marked as used)."""
+        node: Any = self.data
+        for key in path:
+            if not isinstance(node, dict) or key not in node:
+                return False
+            node = node[key]
+        return True
 
     def scalar(self, path: JsonPath) -> float:
         return self.number(path, self.get(path))
@@ -211,9 +234,15 @@ def _values(doc: _Document) -> dict[str, Any]:
         values["mu0"] = doc.scalar(("Coefficient of Friction",))
     stiffness = (_PARAMS, "Tire Stiffness", "Vertical [N/m]")
     values["cz1"], values["cz2"] = doc.pair(stiffness)
-    # Chrono's weight is linear in Fz between these two values; ours is constant.
-    weights = doc.pair((_PARAMS, "Dynamic Radius Weighting Coefficients"), use=(0,))
-    values["rD_weight"] = weights[0]
+    # Chrono's weight is linear in Fz between these two values (model.moments.radius_weight).
+    weights = doc.pair((_PARAMS, "Dynamic Radius Weighting Coefficients"))
+    values["rD_weight"], values["rD_weight_2"] = weights
+    cap = (_PARAMS, "Tire Load", "Maximum Vertical Force [N]")
+    if doc.has(cap):
+        values["Fz_cap"] = doc.scalar(cap)
+    for path, field_name in _OPTIONAL_PAIRS:
+        if doc.has(path):
+            values[field_name], values[f"{field_name}_2"] = doc.pair(path)
     for section, entries in _PAIRS.items():
         for key, field_name in entries:
             pair = doc.pair((_PARAMS, section, key))

@@ -19,6 +19,7 @@ from ..errors import ParameterError
 from ..model.characteristic import SHAPES
 from ..model.load import force_like, slip_like
 from .checks import require_finite
+from .moment_checks import check_moment_data
 
 REPAIRS = ("none", "chrono")
 _AXES = {"x": "longitudinal", "y": "lateral"}
@@ -111,6 +112,36 @@ class TireParameters:
         default=2.0 / 3.0,
         metadata={**_unit("-", "lambda in rD = lambda*r0 + (1-lambda)*rS"), "sign": "fraction"},
     )
+    rD_weight_2: float | None = field(
+        default=None,
+        metadata={
+            **_unit("-", "lambda at 2*FzN (lambda linear in Fz, Chrono; docs/model/moments.md)"),
+            "sign": "fraction",
+            "optional": True,
+        },
+    )
+    Fz_cap: float | None = _pos_opt(
+        "N", "load cap: the forces and moments see min(Fz, Fz_cap) (Chrono: 3.5*FzN)"
+    )
+    # Moments (docs/model/moments.md): pneumatic trail and rolling resistance
+    nL0: float | None = _pos_opt("-", "normalized pneumatic trail n/L at sy = 0")
+    sy0: float | None = _pos_opt("-", "lateral slip where the pneumatic trail changes sign")
+    syE: float | None = _pos_opt("-", "lateral slip where the pneumatic trail tends to zero")
+    nL0_2: float | None = _pos_opt("-", "nL0 at 2*FzN")
+    sy0_2: float | None = _pos_opt("-", "sy0 at 2*FzN")
+    syE_2: float | None = _pos_opt("-", "syE at 2*FzN")
+    fR: float | None = field(
+        default=None,
+        metadata={
+            **_unit("-", "rolling resistance coefficient: My = -fR*Fz*rS at rolling"),
+            "sign": "nonnegative",
+            "optional": True,
+        },
+    )
+    fR_2: float | None = field(
+        default=None,
+        metadata={**_unit("-", "fR at 2*FzN"), "sign": "nonnegative", "optional": True},
+    )
     # Friction (section 10): the characteristic is scaled by mu/mu0
     mu0: float = _pos("-", "friction coefficient the characteristic was measured at", default=1.0)
     mu: float | None = _pos_opt(
@@ -159,6 +190,7 @@ class TireParameters:
         for axis in ("x", "y"):
             if self.has_axis(axis):
                 self._check_characteristic(axis)
+        check_moment_data(self)
 
     # -- structure -------------------------------------------------------
     @staticmethod
