@@ -114,9 +114,7 @@ def quarter_car_function(
     default, the paper's car; the Function is then named ``quarter_car_my``).
     """
     name = "quarter_car_my" if rolling_resistance else "quarter_car"
-    return _car_function(
-        tire, kind, quarter_car_rhs, name, "TBmax", friction, rolling_resistance
-    )
+    return _car_function(tire, kind, quarter_car_rhs, name, "TBmax", friction, rolling_resistance)
 
 
 def quarter_car_torque_function(

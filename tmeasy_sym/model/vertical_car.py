@@ -15,8 +15,10 @@ States ``VERTICAL_STATES``:
 
 The spring carries mC*g when zC = zW (its design position); the wheel travel
 (suspension compression) is zW - zC.  The contact (:mod:`tmeasy_sym.road.contact`)
-gives the track frame, the deflection and its rate, rS and rD; the wheel
-load follows :func:`~tmeasy_sym.road.normal_force.normal_force`; the force
+gives the track frame, the deflection and its rate, rS and rD (with the
+weight interpolated in the load, :func:`~tmeasy_sym.model.moments.radius_weight`,
+where the tire gives ``rD_weight_2``); the wheel load follows
+:func:`~tmeasy_sym.road.normal_force.normal_force`; the force
 F = Fx*ex + Fz*en of the road acts on the wheel, and the wheel spins with the
 enhanced dry-friction brake of :mod:`tmeasy_sym.model.wheel`:
 
@@ -42,6 +44,7 @@ from ..road.contact import ContactOptions, contact_state
 from ..road.normal_force import EPS_FZ, normal_force
 from ..road.surfaces import Road
 from .dynamics import tire_state_derivatives
+from .moments import dynamic_radius
 from .wheel import brake_torque, wheel_acceleration
 
 VERTICAL_STATES = ("x", "v", "Omega", "xe", "zC", "vzC", "zW", "vzW")
@@ -151,7 +154,8 @@ def vertical_car_rhs(
     Omega, xe, zC, vzC, zW, vzW = (state[i] for i in range(2, 8))
     c, t, n = _wheel_contact(road, tv, state, alpha, options or ContactOptions())
     Fz = normal_force(tv, c["dz"], c["dz_rate"], eps_Fz)
-    tire = tire_state_derivatives(tv, c["vx"], 0.0, Omega, Fz, xe, 0.0, c["rD"])
+    rD = dynamic_radius(tv, c["rS"], Fz) if "rD_weight_2" in tv.values else c["rD"]
+    tire = tire_state_derivatives(tv, c["vx"], 0.0, Omega, Fz, xe, 0.0, rD)
     Fx = tire["Fx"]
     F = Fx * c["ex"] + Fz * c["en"]
     TB = brake_torque(TD, TBmax, Fx, Omega, c["rS"], cv["dN"])
@@ -175,5 +179,6 @@ def vertical_car_rhs(
         "TB": TB,
         "sxN": tire["sxN"],
         "Fs": Fs,
-        **{k: c[k] for k in ("dz", "dz_rate", "rS", "rD", "Q", "en", "vx")},
+        "rD": rD,
+        **{k: c[k] for k in ("dz", "dz_rate", "rS", "Q", "en", "vx")},
     }
