@@ -72,6 +72,15 @@ def test_forces_json_paper_tire(capsys):
         "hy": 1.0,
         "Fz_N": pytest.approx(3790.292942358304),
         "shape": "cubic",
+        # no moment data (no trail, no rolling resistance, no vertical stiffness): zeros
+        "Mz_Nm": 0.0,
+        "Mx_Nm": 0.0,
+        "My_Nm": 0.0,
+        "Fy_camber_N": 0.0,
+        "trail_m": 0.0,
+        "contact_length_m": 0.0,
+        "camber_deg": 0.0,
+        "rolling": "forward",
         "version": tmeasy_sym.__version__,  # every JSON output records the version
     }
     parabolic = run_json(capsys, "forces", "--sx", "0.2", "--shape", "parabolic")
@@ -264,3 +273,32 @@ def test_every_option_has_help_with_its_default():
             shown = formatter._get_help_string(action)
             if action.default not in (None, False, [], argparse.SUPPRESS) and not action.required:
                 assert "default" in shown, f"{name} {action.option_strings}: {shown}"
+
+
+def test_forces_json_moments_of_a_chrono_set(capsys):
+    """Mz, Mx, My of steady rolling (docs/model/moments.md), against hand formulas."""
+    import math
+
+    forward = run_json(capsys, "forces", "--tire", "hmmwv", "--sx", "0", "--sy", "0.1")
+    backward = run_json(
+        capsys, "forces", "--tire", "hmmwv", "--sx", "0", "--sy", "0.1", "--rolling", "backward"
+    )
+    FzN, r0, cz = HMMWV["FzN"], 0.4699, 411121.0  # HMMWV_TMeasyTire.json, a linear spring
+    dz = FzN / cz
+    L = 2 * math.sqrt(r0 * dz)  # Chrono's contact length
+    w = 0.40726 / 0.82534
+    u = 0.1 / 0.40726
+    nL = 0.178 * ((1 - w) * (1 - u) + w * (1 - (3 - 2 * u) * u * u))  # Rill's trail
+    assert forward["contact_length_m"] == pytest.approx(L, rel=1e-12)
+    assert forward["Mz_Nm"] == pytest.approx(-nL * L * forward["Fy_N"], rel=1e-12)
+    assert forward["My_Nm"] == pytest.approx(-0.015 * FzN * (r0 - dz), rel=1e-12)
+    assert backward["My_Nm"] == pytest.approx(-forward["My_Nm"], rel=1e-15)
+    assert forward["Mx_Nm"] == 0.0 and forward["Fy_camber_N"] == 0.0
+    cambered = run_json(
+        capsys, "forces", "--tire", "hmmwv", "--sx", "0", "--sy", "0", "--camber-deg", "1"
+    )
+    g = math.radians(1)
+    # both edges on the road: Mx = -cz*b^2/12*sin(gamma)*cos(gamma) (Chrono's -cz*b^2/12*gamma)
+    expected = -cz * 0.3175**2 / 12 * math.sin(g) * math.cos(g)
+    assert cambered["Mx_Nm"] == pytest.approx(expected, rel=1e-12)
+    assert cambered["Fy_camber_N"] < 0 and cambered["Fy_N"] == cambered["Fy_camber_N"]

@@ -5,7 +5,10 @@ sx = -(vx - rD*Omega)/(rD*|Omega|) and sy = -vy/(rD*|Omega|).  At steady
 rolling (vN negligible against rD*|Omega|) the model's modified normalized
 slips (eqs. 4, 5) are sxN = sx/hx and syN = sy/hy, with the normalizing
 factors hx, hy at the given load (docs/model/slip.md).  ``--normalized`` gives sxN,
-syN directly.
+syN directly.  The moments (``Mz_Nm``, ``Mx_Nm``, ``My_Nm``) are those of
+steady rolling in the ``--rolling`` direction at the camber ``--camber-deg``
+(docs/model/moments.md); ``Fy_N`` includes the camber side force
+``Fy_camber_N``.  A tire without the data of a moment gives 0 for it.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from ..errors import ParameterError
 from ..model.characteristic import force
 from ..model.combined import characteristic_on_road, load_ratio, normalizing_factors_of
 from ..model.functions import steady_force_function, tire_vector
+from ..model.moments import steady_moments
 from ..params.layout import TireValues
 from ..params.parameters import TireParameters
 from ..sim.plotting import unit_circle
@@ -75,6 +79,18 @@ def register(sub, common) -> None:
     )
     _load_options(forces)
     forces.add_argument(
+        "--camber-deg",
+        type=float,
+        default=0.0,
+        help="camber angle [deg] for the camber side force and Mx (default 0)",
+    )
+    forces.add_argument(
+        "--rolling",
+        choices=("forward", "backward"),
+        default="forward",
+        help="rolling direction for My and the camber force (default forward)",
+    )
+    forces.add_argument(
         "--shape",
         choices=("cubic", "parabolic"),
         default=None,
@@ -123,9 +139,10 @@ def run_forces(args) -> dict:
         sx, sy = args.sx, args.sy
         sxN, syN = sx / hx, sy / hy
     Fx, Fy = steady_force_function(tire)(sxN, syN, Fz, tire_vector(tire))
+    moments = _moments(args, tire, sxN, syN, Fz)
     summary = {
         "Fx_N": float(Fx),
-        "Fy_N": float(Fy),
+        "Fy_N": float(Fy) + moments["Fy_camber_N"],
         "sx": sx,
         "sy": sy,
         "sxN": sxN,
@@ -134,12 +151,37 @@ def run_forces(args) -> dict:
         "hy": hy,
         "Fz_N": Fz,
         "shape": tire.shape,
+        **moments,
     }
     if not args.json:
         print(f"sx = {sx:g}, sy = {sy:g} (sxN = {sxN:g}, syN = {syN:g}; hx = {hx:.6g},", end="")
         print(f" hy = {hy:.6g}), Fz = {Fz:g} N ({tire.shape}):")
         print(f"Fx = {summary['Fx_N']:.6g} N, Fy = {summary['Fy_N']:.6g} N")
+        print(
+            f"Mz = {summary['Mz_Nm']:.6g} N m, Mx = {summary['Mx_Nm']:.6g} N m,"
+            f" My = {summary['My_Nm']:.6g} N m (rolling {args.rolling},"
+            f" camber {args.camber_deg:g} deg)"
+        )
     return summary
+
+
+def _moments(args, tire: TireParameters, sxN: float, syN: float, Fz: float) -> dict:
+    """Steady-rolling moments (docs/model/moments.md) for the options of ``forces``."""
+    gamma = args.camber_deg
+    if not math.isfinite(gamma) or abs(gamma) >= 90:
+        raise ParameterError("--camber-deg", gamma, "must be a finite angle within (-90, 90) deg")
+    direction = 1.0 if args.rolling == "forward" else -1.0
+    out = steady_moments(TireValues.numeric(tire), sxN, syN, Fz, math.radians(gamma), direction)
+    return {
+        "Mz_Nm": float(out["Mz"]) + 0.0,  # no -0.0
+        "Mx_Nm": float(out["Mx"]) + 0.0,
+        "My_Nm": float(out["My"]) + 0.0,
+        "Fy_camber_N": float(out["Fy_camber"]) + 0.0,
+        "trail_m": float(out["n"]) + 0.0,
+        "contact_length_m": float(out["L"]),
+        "camber_deg": gamma,
+        "rolling": args.rolling,
+    }
 
 
 def default_loads(tire: TireParameters) -> list[float]:

@@ -50,7 +50,12 @@ import casadi as ca
 
 from ..params.layout import TireValues
 from ..road.normal_force import vertical_coefficients
-from .combined import capped_load, load_ratio, normalizing_factors_of
+from .combined import (
+    capped_load,
+    generalized_characteristic,
+    load_ratio,
+    normalizing_factors_of,
+)
 from .dynamics import tire_state_derivatives
 from .load import slip_like
 from .smooth import smooth_abs, smooth_sign
@@ -241,4 +246,42 @@ def tire_moments(tv: TireValues, vx, vy, Omega, Fz, xe, ye, gamma, rD) -> dict:
         "My": rolling_resistance_torque(tv, Fz, Omega, rD, rolling_lever(tv, Fz, rD)),
         "n": n,
         "L": L,
+    }
+
+
+def steady_moments(tv: TireValues, sxN, syN, Fz, gamma, direction: float = 1.0) -> dict:
+    """Moments and camber force of a tire rolling steadily at the normalized slips.
+
+    Steady rolling with rD*|Omega| >> vN and >> :data:`EPS_ROLL`, in the
+    ``direction`` +1 (forward) or -1 (backward): the deflections carry the
+    steady-state forces, the camber slip is -(L/2)*direction*sin(gamma)/rD
+    and My = -fR*Fz*rS*direction.  rD is the weighted radius at Fz
+    (:func:`dynamic_radius`; r0 without vertical data).
+
+    Returns
+    -------
+    dict with ``Fx``, ``Fy`` (slip force), ``Fy_camber`` [N], ``Mz``,
+    ``Mx``, ``My`` [N m], ``n``, ``L``, ``rD`` [m].
+    """
+    q = load_ratio(tv, Fz)
+    _, f = generalized_characteristic(tv, sxN, syN, q)
+    _, hy = normalizing_factors_of(tv, q)
+    L = contact_length(tv, Fz)
+    rS = tv["r0"] - static_deflection(tv, Fz) if has_vertical(tv) else tv["r0"]
+    rD = dynamic_radius(tv, rS, Fz)
+    Fy = f * syN
+    n = pneumatic_trail(tv, hy * syN, Fz)
+    My = 0.0
+    if "fR" in tv.values:
+        My = -_linear_in_load(tv, "fR", Fz) * ca.fmax(Fz, 0.0) * rS * direction
+    return {
+        "Fx": f * sxN,
+        "Fy": Fy,
+        "Fy_camber": f / 3.0 * (-0.5 * L * direction * ca.sin(gamma) / rD),
+        "Mz": -n * Fy,
+        "Mx": overturning_moment(tv, Fz, gamma),
+        "My": My,
+        "n": n,
+        "L": L,
+        "rD": rD,
     }
