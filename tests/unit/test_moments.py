@@ -291,3 +291,29 @@ def test_bad_moment_data_is_refused(changes, field, rule, hmmwv_set) -> None:
     with pytest.raises(ParameterError, match=rule) as err:
         replace(hmmwv_set, **changes)
     assert err.value.field == field
+
+
+NEW_FIELDS = (
+    "rD_weight_2",
+    "Fz_cap",
+    "nL0",
+    "sy0",
+    "syE",
+    "nL0_2",
+    "sy0_2",
+    "syE_2",
+    "fR",
+    "fR_2",
+)
+
+
+def test_new_fields_are_symbolic_inputs_only_where_given(hmmwv_set) -> None:
+    from tmeasy_sym.params.layout import tire_layout
+
+    assert not set(NEW_FIELDS) & set(tire_layout(paper_tire()).names)  # the paper's p unchanged
+    layout = tire_layout(hmmwv_set)
+    p = vector(hmmwv_set)
+    # values of HMMWV_TMeasyTire.json, as typed there
+    typed = dict(rD_weight_2=0.75, Fz_cap=29969.893, nL0=0.178, nL0_2=0.19, fR=0.015)
+    for name, value in typed.items():
+        assert p[layout.index(name)] == value
