@@ -317,3 +317,22 @@ def test_new_fields_are_symbolic_inputs_only_where_given(hmmwv_set) -> None:
     typed = dict(rD_weight_2=0.75, Fz_cap=29969.893, nL0=0.178, nL0_2=0.19, fR=0.015)
     for name, value in typed.items():
         assert p[layout.index(name)] == value
+
+
+def test_smooth_sign_is_exact_outside_monotonic_and_odd() -> None:
+    from tmeasy_sym.model.smooth import smooth_sign
+
+    eps = 0.1
+
+    def f(x):
+        return float(smooth_sign(x, eps))
+
+    assert (f(0.0), f(eps), f(-eps), f(3.0), f(-3.0)) == (0.0, 1.0, -1.0, 1.0, -1.0)
+    u = 0.4  # the quintic (15u - 10u^3 + 3u^5)/8
+    assert f(u * eps) == pytest.approx((15 * u - 10 * u**3 + 3 * u**5) / 8, rel=1e-14)
+    assert f(-u * eps) == -f(u * eps)
+    left, right = one_sided_slopes(f, eps, 1e-9)
+    assert abs(left) < 1e-6 and right == 0.0  # slope 0 on both sides of the joint
+    xs = np.linspace(-2 * eps, 2 * eps, 401)
+    values = [f(x) for x in xs]
+    assert np.all(np.diff(values) >= 0) and max(map(abs, values)) <= 1.0

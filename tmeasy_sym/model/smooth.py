@@ -126,15 +126,15 @@ def smooth_positive(x, eps: float):
 
 
 def smooth_sign(x, eps: float):
-    """Regularized ``sign(x)``: the derivative of :func:`smooth_abs`.
+    """Regularized ``sign(x)``, exact for ``|x| >= eps``.
 
-    Exactly ``sign(x)`` for ``|x| >= eps``; inside, the odd polynomial
-    ``15/4 u - 5 u^3 + 9/4 u^5`` (``u = x/eps``), which is 0 at 0 with slope
-    ``15/(4*eps)``, and meets +-1 with zero slope at ``|x| = eps``: C1, odd,
-    monotonic and bounded by 1.  ``eps = 0`` gives ``sign`` (0 at 0).
+    Inside, the odd quintic ``(15u - 10u^3 + 3u^5)/8`` (``u = x/eps``): 0 at 0
+    with slope ``15/(8*eps)``, and +-1 with zero first and second derivative
+    at ``|x| = eps`` (its slope ``15/8 (1 - u^2)^2`` is never negative).  So it
+    is C2, odd, monotonic and bounded by 1.  ``eps = 0`` gives ``sign`` (0 at 0).
     """
     if eps == 0:
         return ca.sign(x)
     u = ca.fmin(ca.fmax(x / eps, -1.0), 1.0)
-    inner = u * (15.0 / 4.0 - u * u * (5.0 - u * u * 9.0 / 4.0))
+    inner = u * (15.0 - u * u * (10.0 - 3.0 * u * u)) / 8.0
     return ca.if_else(ca.fabs(x) >= eps, ca.sign(x), inner)
