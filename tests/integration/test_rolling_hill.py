@@ -64,3 +64,16 @@ def test_rolling_resistance_torque_vanishes_at_standstill() -> None:
 def test_rolling_resistance_needs_the_coefficient() -> None:
     with pytest.raises(ParameterError, match="fR"):
         quarter_car_function(paper_tire(), "SX", None, True)
+
+
+def test_torque_driven_car_takes_the_rolling_resistance_too() -> None:
+    from tmeasy_sym.model.functions import quarter_car_torque_function
+
+    tire, car = replace(paper_tire(), fR=F_R), paper_quarter_car()
+    p_tire, p_car = tire_vector(tire), car_vector(car)
+    off, on = (quarter_car_torque_function(tire, "SX", None, r) for r in (False, True))
+    rolling = [0.0, 10.0, 10.0 / car.r, 0.0]
+    d_on = np.array(on(rolling, 0, -100, 0.0, p_tire, p_car)[0]).ravel()
+    d_off = np.array(off(rolling, 0, -100, 0.0, p_tire, p_car)[0]).ravel()
+    My = -F_R * car.m * car.g * car.r  # full rolling resistance at r*Omega = 10 m/s
+    assert d_on[2] - d_off[2] == pytest.approx(My / car.Theta, rel=1e-12)

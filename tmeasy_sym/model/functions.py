@@ -121,14 +121,19 @@ def quarter_car_torque_function(
     tire: TireParameters | TireStructure,
     kind: str = "SX",
     friction: FrictionProfile | None = None,
+    rolling_resistance: bool = False,
 ) -> ca.Function:
     """Quarter car driven by a given brake torque (the optimal-control model).
 
     ``(state, TD, TB, alpha, p_tire, p_car) -> (ode, Fx, TB_applied, sxN, Fz, rOmega)``,
     units as in :func:`quarter_car_function` (``TB_applied`` echoes the input:
-    CasADi refuses an output named like an input); ``friction`` as there.
+    CasADi refuses an output named like an input); ``friction`` and
+    ``rolling_resistance`` as there.
     """
-    return _car_function(tire, kind, quarter_car_dynamics, "quarter_car_tb", "TB", friction)
+    name = "quarter_car_tb_my" if rolling_resistance else "quarter_car_tb"
+    return _car_function(
+        tire, kind, quarter_car_dynamics, name, "TB", friction, rolling_resistance
+    )
 
 
 def _car_function(tire, kind, model, name, brake_input, friction=None, rolling=False):
