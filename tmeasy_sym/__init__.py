@@ -47,6 +47,7 @@ _FACE = {
     "hill_figure": "tmeasy_sym.sim.plotting",
     "plot_hill": "tmeasy_sym.sim.plotting",
     "tire_function": "tmeasy_sym.model.functions",
+    "tire_moment_function": "tmeasy_sym.model.functions",
     "steady_force_function": "tmeasy_sym.model.functions",
     "quarter_car_function": "tmeasy_sym.model.functions",
     "quarter_car_torque_function": "tmeasy_sym.model.functions",
@@ -111,6 +112,7 @@ __all__ = [
     "simulate_parking",
     "steady_force_function",
     "tire_function",
+    "tire_moment_function",
     "tire_vector",
 ]
 
@@ -160,6 +162,7 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
         quarter_car_torque_function,
         steady_force_function,
         tire_function,
+        tire_moment_function,
         tire_vector,
     )
     from .params.cars import load_car

@@ -143,3 +143,18 @@ def smooth_radius(r2, eps: float):
     if eps == 0:
         return ca.if_else(r2 > 0, ca.sqrt(_nonzero(r2)), 0.0)
     return ca.if_else(r2 >= eps**2, ca.sqrt(ca.fmax(r2, eps**2)), _inner(r2, eps))
+
+
+def smooth_sign(x, eps: float):
+    """Regularized ``sign(x)``, exact for ``|x| >= eps``.
+
+    Inside, the odd quintic ``(15u - 10u^3 + 3u^5)/8`` (``u = x/eps``): 0 at 0
+    with slope ``15/(8*eps)``, and +-1 with zero first and second derivative
+    at ``|x| = eps`` (its slope ``15/8 (1 - u^2)^2`` is never negative).  So it
+    is C2, odd, monotonic and bounded by 1.  ``eps = 0`` gives ``sign`` (0 at 0).
+    """
+    if eps == 0:
+        return ca.sign(x)
+    u = ca.fmin(ca.fmax(x / eps, -1.0), 1.0)
+    inner = u * (15.0 - u * u * (10.0 - 3.0 * u * u)) / 8.0
+    return ca.if_else(ca.fabs(x) >= eps, ca.sign(x), inner)
