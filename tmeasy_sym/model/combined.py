@@ -30,6 +30,11 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     the combined force is later multiplied by q.  Without load dependence the
     values are constant, and q = 1 is used by the caller.
 
+    With ``repair="chrono"`` under the paper's convention dF0 is raised to
+    2*FM/sM here, per axis and before hx; under ``convention="chrono8"``
+    the values stay as they are (hx is computed from them, as Chrono does)
+    and :func:`generalized_characteristic` repairs the combined dF0.
+
     Road friction (section 10): FM, sM, FS and sS are multiplied by
     ``mu/mu0`` and dF0 is kept, as Chrono 8's ``ChTMeasyTire`` does
     (``muscale = mu_road/mu_0`` on fm, sm, fs, ss of the combined
@@ -53,7 +58,7 @@ def characteristic_per_load(tv: TireValues, axis: str, q):
     dF0, FM, sM, FS, sS = out
     k = tv["mu"] / tv["mu0"]
     FM, sM, FS, sS = k * FM, k * sM, k * FS, k * sS
-    if tire.repair == "chrono":
+    if tire.repair == "chrono" and not tire.chrono8:
         dF0 = ca.fmax(dF0, 2.0 * FM / sM)
     return dF0, FM, sM, FS, sS
 
@@ -112,6 +117,9 @@ def generalized_characteristic(tv: TireValues, sxN, syN, q):
     multiplied by q.  For an isotropic tire (no lateral data) the
     longitudinal characteristic is used in every direction.
 
+    Under ``convention="chrono8"`` the combined dF0 is repaired as Chrono
+    does (:func:`chrono_repair`) and the transition is the parabolic one.
+
     Returns
     -------
     s : generalized slip [-] (smoothed inside ``eps_s``, see :mod:`smooth`)
@@ -127,7 +135,20 @@ def generalized_characteristic(tv: TireValues, sxN, syN, q):
         char = combined_parameters(char_x, char_y, hx, hy, cos2, sin2)
     else:
         char = char_x
-    return s, q * global_derivative(s, *char, shape=tire.shape)
+    if tire.chrono8:
+        char = chrono_repair(char)
+    return s, q * global_derivative(s, *char, shape=tire.transition)
+
+
+def chrono_repair(char):
+    """Chrono 8's repair of a (combined) characteristic: dF0 raised to 2*FM/sM where smaller.
+
+    ``ChTMeasyTire::tmxy_combined`` applies it to the characteristic of the
+    current direction, after hx (computed from the data as they are); the
+    force-like values may be per unit load (the ratio FM/sM is the same).
+    """
+    dF0, FM, sM, FS, sS = char
+    return ca.fmax(dF0, 2.0 * FM / sM), FM, sM, FS, sS
 
 
 def normalizing_factors_of(tv: TireValues, q):

@@ -8,6 +8,11 @@ The contact patch is deflected by xe, ye relative to the rim; its dynamics
 with the modified transport velocities vTx = rD*|Omega|*hx + vN,
 vTy = rD*|Omega|*hy + vN (eq. 19) stay finite at stand-still, where the
 deflections decay with Tx = dx/cx + dF0/(vN*cx) (eq. 25).
+
+Under ``convention="chrono8"`` (Project Chrono 8's ``ChTMeasyTire``) the
+fictitious velocity is added before the normalization, vTx = (rD*|Omega| +
+vN)*hx and vTy = (rD*|Omega| + vN)*hy, so its stand-still time constant is
+Tx = dx/cx + dF0/(hx*vN*cx) (docs/model/chrono.md).
 """
 
 from __future__ import annotations
@@ -39,8 +44,10 @@ def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD) -> dic
     q = load_ratio(tv, Fz)
     hx, hy = normalizing_factors_of(tv, q)
     transport = smooth_abs(rD * Omega, tire.eps_v)
-    vTx = transport * hx + tv["vN"]
-    vTy = transport * hy + tv["vN"]
+    if tire.chrono8:  # Chrono 8: vta = rD*|Omega| + vnum, then sxN = sx/hx (vnum = vN)
+        vTx, vTy = (transport + tv["vN"]) * hx, (transport + tv["vN"]) * hy
+    else:
+        vTx, vTy = transport * hx + tv["vN"], transport * hy + tv["vN"]
     slip_velocity = vx - rD * Omega
     sxN = -slip_velocity / vTx
     syN = -vy / vTy

@@ -33,7 +33,7 @@ from .parameters import TireParameters
 FORMAT = "tmeasy-sym tire"
 VERSION = 1
 
-_TEXT_FIELDS = ("name", "source", "shape", "repair")
+_TEXT_FIELDS = ("name", "source", "shape", "repair", "convention")
 
 
 def tire_to_dict(tire: TireParameters) -> dict[str, Any]:

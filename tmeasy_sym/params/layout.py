@@ -21,10 +21,20 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from .parameters import QuarterCarParameters, TireParameters
+from .parameters import QuarterCarParameters, TireParameters, check_convention
 
 #: Fields of TireParameters that are not model values (labels, options, validation).
-NON_MODEL_FIELDS = ("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max")
+NON_MODEL_FIELDS = (
+    "name",
+    "source",
+    "shape",
+    "repair",
+    "convention",
+    "eps_v",
+    "eps_s",
+    "Fz_min",
+    "Fz_max",
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,6 +206,9 @@ class TireStructure:
         Options of the characteristic.
     eps_v, eps_s : float
         Smoothing widths (:mod:`tmeasy_sym.model.smooth`).
+    convention : str
+        ``"paper"`` (the default) or ``"chrono8"``: the places where Project
+        Chrono 8's ``ChTMeasyTire`` differs from the paper (docs/model/chrono.md).
     """
 
     names: tuple[str, ...]
@@ -205,6 +218,10 @@ class TireStructure:
     repair: str
     eps_v: float
     eps_s: float
+    convention: str = "paper"
+
+    def __post_init__(self) -> None:
+        check_convention(self.convention)
 
     @classmethod
     def of(cls, tire: TireParameters | TireStructure) -> TireStructure:
@@ -223,6 +240,7 @@ class TireStructure:
             repair=tire.repair,
             eps_v=tire.eps_v,
             eps_s=tire.eps_s,
+            convention=tire.convention,
         )
 
     @property
@@ -233,6 +251,16 @@ class TireStructure:
     def has_axis(self, axis: str) -> bool:
         """True for ``"x"``, and for ``"y"`` when lateral data are given."""
         return axis == "x" or self.lateral
+
+    @property
+    def chrono8(self) -> bool:
+        """True under Project Chrono 8's convention."""
+        return self.convention == "chrono8"
+
+    @property
+    def transition(self) -> str:
+        """The shape the model uses: the tire's, or Chrono's ``"parabolic"`` under chrono8."""
+        return "parabolic" if self.chrono8 else self.shape
 
 
 def tire_layout(tire: TireParameters | TireStructure) -> ParameterLayout:

@@ -18,7 +18,7 @@ from .parameters import QuarterCarParameters, TireParameters
 if TYPE_CHECKING:
     from ..model.vertical_car import VerticalCarParameters
 
-_TEXT_FIELDS = {"name", "source", "shape", "repair"}
+_TEXT_FIELDS = {"name", "source", "shape", "repair", "convention"}
 
 
 def parse_sets(items: Iterable[str]) -> dict[str, str]:

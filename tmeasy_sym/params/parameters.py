@@ -21,6 +21,8 @@ from ..model.load import force_like, slip_like
 from .checks import require_finite
 
 REPAIRS = ("none", "chrono")
+#: Conventions of the force and deflection equations (docs/model/chrono.md).
+CONVENTIONS = ("paper", "chrono8")
 _AXES = {"x": "longitudinal", "y": "lateral"}
 
 
@@ -52,6 +54,13 @@ def _pos_opt(unit: str, meaning: str) -> Any:
     return field(
         default=None, metadata={**_unit(unit, meaning), "sign": "positive", "optional": True}
     )
+
+
+def check_convention(convention: str, field_name: str = "convention") -> str:
+    """Return ``convention`` if it is one of :data:`CONVENTIONS`, else raise ``ParameterError``."""
+    if convention not in CONVENTIONS:
+        raise ParameterError(field_name, convention, f"must be one of {', '.join(CONVENTIONS)}")
+    return convention
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -122,6 +131,13 @@ class TireParameters:
         default="none",
         metadata={"meaning": "none | chrono: raise dF0 to 2*FM/sM where it is smaller"},
     )
+    convention: str = field(
+        default="paper",
+        metadata={
+            "meaning": "paper | chrono8: the paper's equations or Project Chrono 8's"
+            " ChTMeasyTire (vN*hx, dF0 repair after hx per direction, parabolic transition)"
+        },
+    )
     eps_v: float = field(
         default=1e-3,
         metadata={
@@ -145,6 +161,7 @@ class TireParameters:
             raise ParameterError("shape", self.shape, f"must be one of {', '.join(SHAPES)}")
         if self.repair not in REPAIRS:
             raise ParameterError("repair", self.repair, f"must be one of {', '.join(REPAIRS)}")
+        check_convention(self.convention)
         for axis in ("x", "y"):
             self._check_groups(axis)
         lo, hi = self.load_range

@@ -1,0 +1,305 @@
+"""An independent plain-float transcription of Project Chrono 8's TMeasy tire, for the tests.
+
+Written from reading ``ChTMeasyTire`` (``src/chrono_vehicle/wheeled_vehicle/
+tire/ChTMeasyTire.cpp`` and ``.h`` of projectchrono/chrono before the 2023
+rewrite, i.e. release 8.0.0 of 2022-12-21; BSD-3 licence), in our own words
+and not from the package: ``math`` on floats, the exact ``|x|`` and norms, and
+a tire read only through its public fields (the characteristic pairs at FzN
+and 2*FzN, cx, cy, dx, dy, mu0, mu and vN, which plays Chrono's ``m_vnum``).
+Nothing here imports ``tmeasy_sym``.
+
+Chrono's per-step order, as far as the forces are concerned:
+
+1. kinematics: vta = R_eff*|omega| + vnum, vsx = vx - omega*R_eff, vsy = vy,
+   sx = -vsx/vta, sy = -vsy/vta (the *physical* slips with the fictitious
+   velocity added before any normalization);
+2. characteristic at the load Fz = min(Fn, pn_max): dF0 by the quadratic
+   law (not scaled by friction), FM, FS by the quadratic law and sM, sS by
+   the linear law, the last four times muscale = mu/mu0;
+3. hx, hy from these values (no repair yet), sxn = sx/hx, syn = sy/hy;
+4. the combined characteristic in the direction of (sxn, syn), cos = sin =
+   sqrt(2)/2 at the origin; with the camber bore slip sb the generalized slip
+   is sg = hypot(|(sxn, syn)|, sb);
+5. ``tmxy_combined``: dF0 raised to max(dF0, 2*FM/sM) of the *combined*
+   values, two parabolas between sM and sS (a cubic where they do not meet
+   before sS), F = FS beyond sS;
+6. the deflections (relaxation on, Chrono's default) with vtxs = vta*hx,
+   vtys = vta*hy and fos = F(sg)/sg::
+
+       dxe/dt = (-vtxs*cx*xe - fos*vsx)/(vtxs*dx + fos)   (ye likewise)
+       Fx = cx*xe + dx*dxe/dt,   Fy = cy*ye + dy*dye/dt.
+
+What this file does *not* follow, on purpose (docs/model/chrono.md):
+Chrono's ``tmxy_combined`` returns fos = 0 at exactly sg = 0, where the
+limit is dF0 (we use the limit); Chrono integrates the deflections with its
+own semi-implicit Euler step and blends the applied force with a clamped
+copy (``Fx_struct``) below |vsx| = 1.5 m/s; it clamps the road's mu to
+[0.1, 1].  Those are time-stepping and safety details, not equations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+SQRT1_2 = math.sqrt(2.0) / 2.0
+
+
+# -- load and friction --------------------------------------------------------
+def interp_linear(Fz: float, FzN: float, w1: float, w2: float) -> float:
+    """Chrono's ``InterpL``: w1 + (w2 - w1)*(Fz/FzN - 1)."""
+    return w1 + (w2 - w1) * (Fz / FzN - 1.0)
+
+
+def interp_quadratic(Fz: float, FzN: float, w1: float, w2: float) -> float:
+    """Chrono's ``InterpQ``: (Fz/FzN)*(2*w1 - w2/2 - (w1 - w2/2)*Fz/FzN)."""
+    q = Fz / FzN
+    return q * (2.0 * w1 - 0.5 * w2 - (w1 - 0.5 * w2) * q)
+
+
+def capped_load(Fz: float, Fz_cap: float | None = None) -> float:
+    """The load the characteristic sees: min(Fz, pn_max), never negative."""
+    Fz = max(Fz, 0.0)
+    return Fz if Fz_cap is None else min(Fz, Fz_cap)
+
+
+def axis_values(tire, axis: str, Fz: float) -> tuple[float, float, float, float, float]:
+    """(dF0, FM, sM, FS, sS) of one axis at load Fz, muscale applied, no repair."""
+    if axis == "y" and getattr(tire, "dFy0", None) is None:
+        axis = "x"
+    names = [n.replace("?", axis) for n in ("dF?0", "F?M", "s?M", "F?S", "s?S")]
+    first = [float(getattr(tire, n)) for n in names]
+    if getattr(tire, "dFx0_2", None) is None:  # no load dependence: the values as they are
+        values = first
+    else:
+        second = [float(getattr(tire, n + "_2")) for n in names]
+        laws = (interp_quadratic, interp_quadratic, interp_linear, interp_quadratic, interp_linear)
+        values = [law(Fz, tire.FzN, a, b) for law, a, b in zip(laws, first, second, strict=True)]
+    k = tire.mu / tire.mu0  # Chrono's muscale; dF0 "does not vary with road friction"
+    dF0, FM, sM, FS, sS = values
+    return dF0, k * FM, k * sM, k * FS, k * sS
+
+
+def normalizing_factors(tire, Fz: float) -> tuple[float, float]:
+    """hx, hy from the unrepaired values at load Fz; (1, 1) without lateral data."""
+    if getattr(tire, "dFy0", None) is None:
+        return 1.0, 1.0
+    dFx0, FxM, sxM, _, _ = axis_values(tire, "x", Fz)
+    dFy0, FyM, syM, _, _ = axis_values(tire, "y", Fz)
+    rx, ry = FxM / dFx0, FyM / dFy0
+    return sxM / (sxM + syM) + rx / (rx + ry), syM / (sxM + syM) + ry / (rx + ry)
+
+
+# -- the combined characteristic ----------------------------------------------
+def tmxy_combined(s: float, dF0, sM, FM, sS, FS) -> tuple[float, float]:
+    """(F, F/s) of Chrono's combined characteristic at s >= 0, with its dF0 repair.
+
+    At s = 0 the limit F/s = dF0 is returned (Chrono returns 0 there).
+    """
+    dF0 = max(2.0 * FM / sM, dF0)
+    if s > sS:
+        return FS, FS / s
+    if s < sM:
+        p = dF0 * sM / FM - 2.0
+        sn = s / sM
+        den = 1.0 + (sn + p) * sn
+        return dF0 * sM * sn / den, dF0 / den
+    a = (FM / sM) ** 2 / (dF0 * sM)
+    s_star = sM + (FM - FS) / (a * (sS - sM))
+    if s_star <= sS:
+        if s <= s_star:
+            F = FM - a * (s - sM) ** 2
+        else:
+            b = a * (s_star - sM) / (sS - s_star)
+            F = FS + b * (sS - s) ** 2
+    else:
+        t = (s - sM) / (sS - sM)
+        F = FM - (FM - FS) * t * t * (3.0 - 2.0 * t)
+    return F, F / s
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Combined:
+    """The combined characteristic at one slip: slips, factors, F and F/s."""
+
+    sxn: float
+    syn: float
+    sg: float
+    hx: float
+    hy: float
+    F: float
+    fos: float
+
+
+def combined(tire, sx: float, sy: float, Fz: float, *, sb: float = 0.0, Fz_cap=None) -> Combined:
+    """Steps 2-5 of the module docstring at the physical slips sx, sy and load Fz."""
+    Fz = capped_load(Fz, Fz_cap)
+    hx, hy = normalizing_factors(tire, Fz)
+    sxn, syn = sx / hx, sy / hy
+    sc = math.hypot(sxn, syn)
+    c, s = (sxn / sc, syn / sc) if sc > 0 else (SQRT1_2, SQRT1_2)
+    dFx0, FxM, sxM, FxS, sxS = axis_values(tire, "x", Fz)
+    dFy0, FyM, syM, FyS, syS = axis_values(tire, "y", Fz)
+    df0 = math.hypot(dFx0 * c * hx, dFy0 * s * hy)
+    fm = math.hypot(FxM * c, FyM * s)
+    sm = math.hypot(sxM * c / hx, syM * s / hy)
+    fs = math.hypot(FxS * c, FyS * s)
+    ss = math.hypot(sxS * c / hx, syS * s / hy)
+    sg = math.hypot(sc, sb)
+    F, fos = tmxy_combined(sg, df0, sm, fm, ss, fs)
+    return Combined(sxn=sxn, syn=syn, sg=sg, hx=hx, hy=hy, F=F, fos=fos)
+
+
+def steady_forces(tire, sx: float, sy: float, Fz: float, **kw) -> tuple[float, float]:
+    """The steady state of Chrono's relaxed forces: Fx = fos*sxn, Fy = fos*syn [N].
+
+    With dxe/dt = 0, cx*xe = -fos*vsx/vtxs = fos*sx/hx (step 6).
+    """
+    c = combined(tire, sx, sy, Fz, **kw)
+    return c.fos * c.sxn, c.fos * c.syn
+
+
+def unrelaxed_forces(tire, sx: float, sy: float, Fz: float, **kw) -> tuple[float, float]:
+    """Chrono's force without relaxation: F*sx/sg, F*sy/sg (the slips *not* normalized).
+
+    Chrono computes it in every step and applies it only with relaxation off;
+    it is hx (hy) times :func:`steady_forces`.
+    """
+    c = combined(tire, sx, sy, Fz, **kw)
+    if c.sg == 0.0:
+        return 0.0, 0.0
+    return c.F * sx / c.sg, c.F * sy / c.sg
+
+
+# -- the deflection dynamics --------------------------------------------------
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Rates:
+    """Chrono's tire at one state: slips, transport velocities, rates and forces."""
+
+    sx: float
+    sy: float
+    vtxs: float
+    vtys: float
+    fos: float
+    dxe: float
+    dye: float
+    Fx: float
+    Fy: float
+
+
+def tire_rates(tire, vx, vy, Omega, Fz, xe, ye, rD, **kw) -> Rates:
+    """Step 1 and step 6 of the module docstring (rD is Chrono's R_eff) [SI units]."""
+    vta = rD * abs(Omega) + tire.vN
+    vsx, vsy = vx - Omega * rD, vy
+    sx, sy = -vsx / vta, -vsy / vta
+    c = combined(tire, sx, sy, Fz, **kw)
+    vtxs, vtys = vta * c.hx, vta * c.hy
+    cy = tire.cy if tire.cy is not None else tire.cx
+    dy = tire.dy if tire.dy is not None else tire.dx
+    dxe = (-vtxs * tire.cx * xe - c.fos * vsx) / (vtxs * tire.dx + c.fos)
+    dye = (-vtys * cy * ye - c.fos * vsy) / (vtys * dy + c.fos)
+    return Rates(
+        sx=sx,
+        sy=sy,
+        vtxs=vtxs,
+        vtys=vtys,
+        fos=c.fos,
+        dxe=dxe,
+        dye=dye,
+        Fx=tire.cx * xe + tire.dx * dxe,
+        Fy=cy * ye + dy * dye,
+    )
+
+
+def quarter_car_ode(tire, car, state, TD, TB, alpha) -> list[float]:
+    """d/dt (x, v, Omega, xe) of the paper's quarter car on Chrono's tire (rD = rS = r)."""
+    _, v, Omega, xe = state
+    Fz = car.m * car.g * math.cos(alpha)
+    rates = tire_rates(tire, v, 0.0, Omega, Fz, xe, 0.0, car.r)
+    return [
+        v,
+        (rates.Fx - car.m * car.g * math.sin(alpha)) / car.m,
+        (TD + TB - car.r * rates.Fx) / car.Theta,
+        rates.dxe,
+    ]
+
+
+# -- trail, radius, moments (Chrono 8's formulas, for the moment work) ---------
+def sine_step(x: float, x1: float, y1: float, x2: float, y2: float) -> float:
+    """Chrono's ``ChSineStep``: y1 below x1, y2 above x2, a sine-corrected ramp between."""
+    if x <= x1:
+        return y1
+    if x >= x2:
+        return y2
+    u = (x - x1) / (x2 - x1)
+    return y1 + (y2 - y1) * (u - math.sin(2.0 * math.pi * u) / (2.0 * math.pi))
+
+
+def normalized_trail(sy: float, nL0: float, sy0: float, syE: float) -> float:
+    """Chrono's ``tmy_tireoff``: n/L at the *physical* lateral slip sy.
+
+    sy0 and syE are those of the data times muscale (nL0 is not scaled);
+    syE is raised to sy0 where smaller.
+    """
+    a = abs(sy)
+    syE = max(syE, sy0)
+    if a >= syE:
+        return 0.0
+    w = sy0 / syE
+    if a <= sy0:
+        u = a / sy0
+        return (1.0 - w) * nL0 * (1.0 - u) + w * nL0 * (1.0 - (3.0 - 2.0 * u) * u * u)
+    u = (syE - a) / (syE - sy0)
+    return -nL0 * (1.0 - w) * (a - sy0) / sy0 * u * u
+
+
+def aligning_torque(Fy: float, sy: float, depth: float, r0: float, trail) -> float:
+    """Mz of the trail: -L*(n/L)*Fy with the patch length L = 2*sqrt(r0*depth) [N m]."""
+    return -2.0 * math.sqrt(r0 * depth) * normalized_trail(sy, *trail) * Fy
+
+
+def radius_weight(Fn: float, FzN: float, w1: float, w2: float) -> float:
+    """Chrono's load-dependent weight lambda of R_eff = lambda*r0 + (1 - lambda)*(r0 - depth).
+
+    Linear in the (uncapped) normal force Fn up to Fcrit = FzN*(w2 - 2*w1 + 1)/(2*(w2 - w1)),
+    constant above it (where lambda*... stops the rolling radius from growing).
+    """
+    if w2 == w1:
+        return w1
+    Fcrit = FzN * (w2 - 2.0 * w1 + 1.0) / (2.0 * (w2 - w1))
+    return interp_linear(min(Fn, Fcrit), FzN, w1, w2)
+
+
+def rolling_radius(Fn: float, depth: float, r0: float, FzN: float, w1: float, w2: float) -> float:
+    """Chrono's R_eff at normal force Fn and deflection depth [m]."""
+    lam = radius_weight(Fn, FzN, w1, w2)
+    return lam * r0 + (1.0 - lam) * (r0 - depth)
+
+
+def rolling_resistance(
+    Fn: float, Omega: float, vta: float, depth: float, r0: float, coefficient: float
+) -> float:
+    """Chrono's My = -sinestep(vta; 0.125 -> 0, 0.5 -> 1)*c_rr*Fn*(r0 - depth)*sign(Omega)."""
+    sign = (Omega > 0) - (Omega < 0)
+    return -sine_step(vta, 0.125, 0.0, 0.5, 1.0) * coefficient * Fn * (r0 - depth) * sign
+
+
+def camber_terms(
+    Omega: float, gamma: float, vta: float, depth: float, r0: float, width: float
+) -> tuple[float, float, float]:
+    """(rb, sb, sy_c): bore radius [m], camber bore slip and camber slip [-] of Chrono.
+
+    rb = (2/3)*(L/2 + b/2)/2, sb = -rb*Omega*sin(gamma)/vta and
+    sy_c = -(L/2)*Omega*sin(gamma)/vta with L = 2*sqrt(r0*depth); the camber
+    side force is fos/3*sy_c and the bore torque rb*F*sb/sg.
+    """
+    L = 2.0 * math.sqrt(r0 * depth)
+    rb = 2.0 / 3.0 * 0.5 * (0.5 * L + 0.5 * width)
+    sb = -rb * Omega * math.sin(gamma) / vta
+    return rb, sb, -0.5 * L * Omega * math.sin(gamma) / vta
+
+
+def bore_lag_gain(vta: float, rD: float) -> float:
+    """1/tau of Chrono's first-order lag of the bore torque, tau = clamp(0.66*2*pi*rD/vta)."""
+    tau = min(max(0.66 * 2.0 * math.pi * rD / vta, 1.0e-4), 0.25)
+    return 1.0 / tau
