@@ -81,6 +81,7 @@ nav:
       - Wheel and brake: model/wheel.md
       - The quarter car and Fig. 5: model/quarter_car.md
       - Contact geometry and normal force: model/contact.md
+      - Migrating from Chrono: model/chrono.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md

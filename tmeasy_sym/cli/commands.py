@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
+from ..errors import ParameterError
 from ..params.overrides import apply_overrides, parse_sets
+from ..params.parameters import CONVENTIONS, TireParameters
 from ..params.sets import paper_quarter_car
 from ..params.tires import load_tire
 from ..sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
@@ -33,17 +36,48 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     hill.add_argument("--csv", metavar="FILE.csv", help="write t and every output as columns")
     hill.add_argument("--vertical", action="store_true", help="quarter car with vertical dynamics")
     hill.add_argument("--road", metavar="SPEC", help="road of the vertical car (implies it)")
+    add_convention_option(hill)
     hill.set_defaults(func=run_hill)
 
 
+def add_convention_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--convention paper|chrono8`` (default: the tire's own, ``paper`` for the sets)."""
+    parser.add_argument(
+        "--convention",
+        choices=CONVENTIONS,
+        default=None,
+        help="the paper's equations or Project Chrono 8's ChTMeasyTire (vN*hx, its dF0"
+        " repair and parabolic transition; docs: Migrating from Chrono) (default: the tire's)",
+    )
+
+
+def apply_convention(args, tire: TireParameters) -> TireParameters:
+    """``tire`` under the ``--convention`` of ``args`` (unchanged without the option).
+
+    Raises
+    ------
+    ParameterError
+        ``--set convention=...`` asks for another convention than ``--convention``.
+    """
+    convention = getattr(args, "convention", None)
+    if convention is None or convention == tire.convention:
+        return tire
+    if "convention" in parse_sets(args.set):
+        raise ParameterError(
+            "--convention", convention, f"contradicts --set convention={tire.convention}"
+        )
+    return dataclasses.replace(tire, convention=convention)
+
+
 def setup(args, scenario_names=()):
-    """Tire, car and scenario options from ``--tire`` and ``--set``."""
-    return apply_overrides(
+    """Tire, car and scenario options from ``--tire``, ``--set`` and ``--convention``."""
+    tire, car, options = apply_overrides(
         parse_sets(args.set),
         tire=load_tire(args.tire),
         car=paper_quarter_car(),
         scenario_names=scenario_names,
     )
+    return apply_convention(args, tire), car, options
 
 
 def run_hill(args) -> dict:
@@ -78,4 +112,12 @@ def run_hill(args) -> dict:
     return summary
 
 
-__all__ = ["HILL_OPTIONS", "characteristic_curves", "register", "run_hill", "setup"]
+__all__ = [
+    "HILL_OPTIONS",
+    "add_convention_option",
+    "apply_convention",
+    "characteristic_curves",
+    "register",
+    "run_hill",
+    "setup",
+]

@@ -19,7 +19,7 @@ from ..errors import ParameterError
 from ..model.characteristic import force
 from ..model.combined import characteristic_on_road, load_ratio, normalizing_factors_of
 from ..model.functions import steady_force_function, tire_vector
-from ..params.layout import TireValues
+from ..params.layout import TireStructure, TireValues
 from ..params.parameters import TireParameters
 from ..sim.plotting import unit_circle
 
@@ -80,6 +80,9 @@ def register(sub, common) -> None:
         default=None,
         help="transition between maximum and sliding (default: the tire's)",
     )
+    from .commands import add_convention_option
+
+    add_convention_option(forces)
     forces.set_defaults(func=run_forces)
     curves = sub.add_parser(
         "curves",
@@ -113,6 +116,10 @@ def run_forces(args) -> dict:
 
     tire, _, _ = setup(args)
     if args.shape:
+        if tire.convention == "chrono8" and args.shape != "parabolic":
+            raise ParameterError(
+                "--shape", args.shape, "convention chrono8 has Chrono's parabolic transition only"
+            )
         tire = dataclasses.replace(tire, shape=args.shape)
     Fz = check_load(args, tire, args.note)
     hx, hy = normalizing_factors_at(tire, Fz)
@@ -123,6 +130,7 @@ def run_forces(args) -> dict:
         sx, sy = args.sx, args.sy
         sxN, syN = sx / hx, sy / hy
     Fx, Fy = steady_force_function(tire)(sxN, syN, Fz, tire_vector(tire))
+    shape = TireStructure.of(tire).transition  # chrono8 uses Chrono's parabolic transition
     summary = {
         "Fx_N": float(Fx),
         "Fy_N": float(Fy),
@@ -133,11 +141,12 @@ def run_forces(args) -> dict:
         "hx": hx,
         "hy": hy,
         "Fz_N": Fz,
-        "shape": tire.shape,
+        "shape": shape,
+        "convention": tire.convention,
     }
     if not args.json:
         print(f"sx = {sx:g}, sy = {sy:g} (sxN = {sxN:g}, syN = {syN:g}; hx = {hx:.6g},", end="")
-        print(f" hy = {hy:.6g}), Fz = {Fz:g} N ({tire.shape}):")
+        print(f" hy = {hy:.6g}), Fz = {Fz:g} N ({shape}, {tire.convention}):")
         print(f"Fx = {summary['Fx_N']:.6g} N, Fy = {summary['Fy_N']:.6g} N")
     return summary
 

@@ -81,11 +81,14 @@ def register(sub, common: argparse.ArgumentParser) -> None:
 
 
 def vertical_setup(args, scenario_names=()) -> tuple[TireParameters, VerticalCarParameters, dict]:
-    """Tire, vertical car and scenario options from ``--tire`` and ``--set``."""
+    """Tire, vertical car and scenario options from ``--tire``, ``--set``, ``--convention``."""
+    from .commands import apply_convention
+
     tire = vertical_set.tire() if args.tire == "paper" else load_tire(args.tire)
-    return apply_overrides(
+    tire, car, options = apply_overrides(
         parse_sets(args.set), tire=tire, car=vertical_set.car(), scenario_names=scenario_names
     )
+    return apply_convention(args, tire), car, options
 
 
 def _sweep_range(args, road, dx: float) -> tuple[float, float]:
