@@ -72,6 +72,7 @@ def test_forces_json_paper_tire(capsys):
         "hy": 1.0,
         "Fz_N": pytest.approx(3790.292942358304),
         "shape": "cubic",
+        "convention": "paper",
         "version": tmeasy_sym.__version__,  # every JSON output records the version
     }
     parabolic = run_json(capsys, "forces", "--sx", "0.2", "--shape", "parabolic")

@@ -225,3 +225,31 @@ def test_cli_convention_errors(capsys, argv):
     assert code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "convention" in err
+
+
+@pytest.mark.parametrize("near_standstill", [False, True])
+def test_chrono8_tire_jacobian_matches_finite_differences(near_standstill):
+    from tests.conftest import jacobian_function
+    from tests.unit.test_derivatives import (
+        TIRE_ARGS,
+        check_jacobian,
+        kink_distance,
+        random_tire_points,
+    )
+
+    tire = dataclasses.replace(load_tire("hmmwv"), convention="chrono8")
+    F = tire_function(tire)
+    J = jacobian_function(F, TIRE_ARGS, TIRE_ARGS)
+    p = tire_vector(tire)
+    checked = 0
+    for point in random_tire_points(tire, np.random.default_rng(7), 60, near_standstill):
+        out = F(**point, p=p)
+        if kink_distance(tire, out, point["Fz"], point["Omega"] * point["rD"]) < 1e-3:
+            continue
+        x = np.array([point[k] for k in TIRE_ARGS[:-1]] + list(p))
+        steps = 1e-4 * np.maximum(np.abs(x), 1e-3)
+        slices = {k: slice(i, i + 1) for i, k in enumerate(TIRE_ARGS[:-1])}
+        slices["p"] = slice(len(TIRE_ARGS) - 1, None)
+        check_jacobian(J, {**point, "p": p}, slices, x, steps, rtol=1e-6)
+        checked += 1
+    assert checked >= 40

@@ -184,10 +184,9 @@ def pure_forces(tire: TireParameters, slip, Fz: float, *, hx: float = 1.0, hy: f
     """Fx(hx*slip), Fy(hy*slip) of the pure characteristics at load ``Fz`` [N]."""
     slip = np.asarray(slip, dtype=float)
     axes = ("x", "y") if tire.has_axis("y") else ("x", "x")
+    shape = TireStructure.of(tire).transition
     return tuple(
-        np.array(
-            force(h * slip, *characteristic_on_road(tire, axis, Fz), shape=tire.shape)
-        ).ravel()
+        np.array(force(h * slip, *characteristic_on_road(tire, axis, Fz), shape=shape)).ravel()
         for axis, h in zip(axes, (hx, hy), strict=True)
     )
 
