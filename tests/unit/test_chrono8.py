@@ -253,3 +253,13 @@ def test_chrono8_tire_jacobian_matches_finite_differences(near_standstill):
         check_jacobian(J, {**point, "p": p}, slices, x, steps, rtol=1e-6)
         checked += 1
     assert checked >= 40
+
+
+def test_convention_round_trips_through_toml(tmp_path):
+    from tmeasy_sym.params.io_toml import read_toml, write_toml
+
+    tire = dataclasses.replace(load_tire("hmmwv"), convention="chrono8")
+    path = tmp_path / "tire.toml"
+    write_toml(tire, path)
+    assert read_toml(path) == tire
+    assert 'convention = "chrono8"' in path.read_text()
