@@ -253,8 +253,25 @@ def normalized_trail(sy: float, nL0: float, sy0: float, syE: float) -> float:
     return -nL0 * (1.0 - w) * (a - sy0) / sy0 * u * u
 
 
+def trail_parameters(Fz: float, FzN: float, nL0, sy0, syE, muscale: float = 1.0):
+    """(nL0, sy0, syE) at the capped load Fz from their pairs at (FzN, 2*FzN).
+
+    All three are linear in the load (``InterpL``); the two slips are
+    multiplied by muscale = mu/mu0, the normalized trail nL0 is not.
+    """
+    return (
+        interp_linear(Fz, FzN, *nL0),
+        muscale * interp_linear(Fz, FzN, *sy0),
+        muscale * interp_linear(Fz, FzN, *syE),
+    )
+
+
 def aligning_torque(Fy: float, sy: float, depth: float, r0: float, trail) -> float:
-    """Mz of the trail: -L*(n/L)*Fy with the patch length L = 2*sqrt(r0*depth) [N m]."""
+    """Mz of the trail: -L*(n/L)*Fy with the patch length L = 2*sqrt(r0*depth) [N m].
+
+    Chrono takes the *physical* lateral slip sy = -vy/vta and, with
+    relaxation on, the dynamic lateral force Fy_dyn.
+    """
     return -2.0 * math.sqrt(r0 * depth) * normalized_trail(sy, *trail) * Fy
 
 
@@ -279,7 +296,11 @@ def rolling_radius(Fn: float, depth: float, r0: float, FzN: float, w1: float, w2
 def rolling_resistance(
     Fn: float, Omega: float, vta: float, depth: float, r0: float, coefficient: float
 ) -> float:
-    """Chrono's My = -sinestep(vta; 0.125 -> 0, 0.5 -> 1)*c_rr*Fn*(r0 - depth)*sign(Omega)."""
+    """Chrono's My = -sinestep(vta; 0.125 -> 0, 0.5 -> 1)*c_rr*Fn*(r0 - depth)*sign(Omega).
+
+    Fn is the (uncapped) normal force; c_rr = ``interp_linear`` of the
+    "Rolling Resistance Coefficients" pair at the capped load.
+    """
     sign = (Omega > 0) - (Omega < 0)
     return -sine_step(vta, 0.125, 0.0, 0.5, 1.0) * coefficient * Fn * (r0 - depth) * sign
 
@@ -297,6 +318,15 @@ def camber_terms(
     rb = 2.0 / 3.0 * 0.5 * (0.5 * L + 0.5 * width)
     sb = -rb * Omega * math.sin(gamma) / vta
     return rb, sb, -0.5 * L * Omega * math.sin(gamma) / vta
+
+
+def bore_torque(F: float, sb: float, sg: float, rb: float) -> float:
+    """Chrono's steady bore torque rb*F*sb/sg (0 at sg = 0), F = F(sg) of ``combined`` [N m].
+
+    Mz = -L*(n/L)*Fy_dyn + Mb_dyn, where Mb_dyn follows it with the lag of
+    :func:`bore_lag_gain`: dMb_dyn/dt = (Mb - Mb_dyn)*gain.
+    """
+    return rb * F * sb / sg if sg > 0.0 else 0.0
 
 
 def bore_lag_gain(vta: float, rD: float) -> float:
