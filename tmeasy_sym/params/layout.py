@@ -24,17 +24,10 @@ from ..errors import ParameterError
 from .parameters import QuarterCarParameters, TireParameters, check_convention
 
 #: Fields of TireParameters that are not model values (labels, options, validation).
-NON_MODEL_FIELDS = (
-    "name",
-    "source",
-    "shape",
-    "repair",
-    "convention",
-    "eps_v",
-    "eps_s",
-    "Fz_min",
-    "Fz_max",
-)
+NON_MODEL_FIELDS = ("name", "source", "shape", "repair", "eps_v", "eps_s", "Fz_min", "Fz_max")
+
+#: ... and the convention of the equations (docs/model/chrono.md), an option too.
+NON_MODEL_FIELDS = (*NON_MODEL_FIELDS, "convention")
 
 
 @dataclass(frozen=True, slots=True)
