@@ -83,6 +83,7 @@ nav:
       - The quarter car and Fig. 5: model/quarter_car.md
       - Contact geometry and normal force: model/contact.md
       - Moments, camber, load cap: model/moments.md
+      - Migrating from Chrono: model/chrono.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md

@@ -81,6 +81,7 @@ def test_forces_json_paper_tire(capsys):
         "contact_length_m": 0.0,
         "camber_deg": 0.0,
         "rolling": "forward",
+        "convention": "paper",
         "version": tmeasy_sym.__version__,  # every JSON output records the version
     }
     parabolic = run_json(capsys, "forces", "--sx", "0.2", "--shape", "parabolic")

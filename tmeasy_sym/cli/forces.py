@@ -23,7 +23,7 @@ from ..model.characteristic import force
 from ..model.combined import characteristic_on_road, load_ratio, normalizing_factors_of
 from ..model.functions import steady_force_function, tire_vector
 from ..model.moments import steady_moments
-from ..params.layout import TireValues
+from ..params.layout import TireStructure, TireValues
 from ..params.parameters import TireParameters
 from ..sim.plotting import unit_circle
 
@@ -96,6 +96,9 @@ def register(sub, common) -> None:
         default=None,
         help="transition between maximum and sliding (default: the tire's)",
     )
+    from .commands import add_convention_option
+
+    add_convention_option(forces)
     forces.set_defaults(func=run_forces)
     curves = sub.add_parser(
         "curves",
@@ -129,6 +132,10 @@ def run_forces(args) -> dict:
 
     tire, _, _ = setup(args)
     if args.shape:
+        if tire.convention == "chrono8" and args.shape != "parabolic":
+            raise ParameterError(
+                "--shape", args.shape, "convention chrono8 has Chrono's parabolic transition only"
+            )
         tire = dataclasses.replace(tire, shape=args.shape)
     Fz = check_load(args, tire, args.note)
     hx, hy = normalizing_factors_at(tire, Fz)
@@ -140,6 +147,7 @@ def run_forces(args) -> dict:
         sxN, syN = sx / hx, sy / hy
     Fx, Fy = steady_force_function(tire)(sxN, syN, Fz, tire_vector(tire))
     moments = _moments(args, tire, sxN, syN, Fz)
+    shape = TireStructure.of(tire).transition  # chrono8 uses Chrono's parabolic transition
     summary = {
         "Fx_N": float(Fx),
         "Fy_N": float(Fy) + moments["Fy_camber_N"],
@@ -150,12 +158,13 @@ def run_forces(args) -> dict:
         "hx": hx,
         "hy": hy,
         "Fz_N": Fz,
-        "shape": tire.shape,
+        "shape": shape,
+        "convention": tire.convention,
         **moments,
     }
     if not args.json:
         print(f"sx = {sx:g}, sy = {sy:g} (sxN = {sxN:g}, syN = {syN:g}; hx = {hx:.6g},", end="")
-        print(f" hy = {hy:.6g}), Fz = {Fz:g} N ({tire.shape}):")
+        print(f" hy = {hy:.6g}), Fz = {Fz:g} N ({shape}, {tire.convention}):")
         print(f"Fx = {summary['Fx_N']:.6g} N, Fy = {summary['Fy_N']:.6g} N")
         print(
             f"Mz = {summary['Mz_Nm']:.6g} N m, Mx = {summary['Mx_Nm']:.6g} N m,"
@@ -217,10 +226,9 @@ def pure_forces(tire: TireParameters, slip, Fz: float, *, hx: float = 1.0, hy: f
     """Fx(hx*slip), Fy(hy*slip) of the pure characteristics at load ``Fz`` [N]."""
     slip = np.asarray(slip, dtype=float)
     axes = ("x", "y") if tire.has_axis("y") else ("x", "x")
+    shape = TireStructure.of(tire).transition
     return tuple(
-        np.array(
-            force(h * slip, *characteristic_on_road(tire, axis, Fz), shape=tire.shape)
-        ).ravel()
+        np.array(force(h * slip, *characteristic_on_road(tire, axis, Fz), shape=shape)).ravel()
         for axis, h in zip(axes, (hx, hy), strict=True)
     )
 
