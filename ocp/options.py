@@ -103,11 +103,8 @@ class SolverOptions:
         IPOPT's initial barrier parameter.  The guess is nearly feasible and
         close to the optimum; IPOPT's default 0.1 pushes the iterates far
         from it first (measured on the 15-case grid at N = 60: 2181
-        iterations and 2 failures against 504 and none with 1e-5).  The
-        default is 3e-6: over 20 m/s flat, 40 m/s on 10 deg and 5 m/s on
-        -20 deg at N = 50, 100, 200 and 400 it takes 457 iterations against
-        488 with 1e-5, and on the benchmark case (20 m/s, flat) 24, 32, 21,
-        37 and 39 at N = 50 ... 800 against 31, 37, 45, 37 and 44.
+        iterations and 2 failures against 504 and none), so the default here
+        is 1e-5.
     print_level : int
         IPOPT's print level, 0 (silent) to 12.
     derivative_test : str
@@ -131,7 +128,7 @@ class SolverOptions:
 
     tol: float = 1e-8
     max_iter: int = 500
-    mu_init: float = 3e-6
+    mu_init: float = 1e-5
     print_level: int = 0
     derivative_test: str = "none"
     output_file: str | None = None
