@@ -1,0 +1,130 @@
+"""The TOML form of a two-track vehicle.
+
+A file holds one vehicle::
+
+    format = "tmeasy-sym vehicle"
+    version = 1
+
+    [vehicle]
+    name = "hmmwv"
+    m = 2569.966  # [kg] total mass, wheels included
+    ...
+
+The keys of ``[vehicle]`` are exactly the fields of
+:class:`~tmeasy_sym.params.vehicles.TwoTrackParameters`; a missing key takes
+the field's default (an error where there is none).  Floats are written in
+Python's shortest round-trip form, so ``read_vehicle_toml(write_vehicle_toml(v))``
+gives back an equal vehicle.  Unknown keys, a wrong ``format`` or
+``version`` are errors.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from ..errors import ParameterFileError
+from ..files import atomic_write, read_text_file
+from .vehicles import TEXT_FIELDS, TwoTrackParameters
+
+FORMAT = "tmeasy-sym vehicle"
+VERSION = 1
+
+
+def vehicle_to_dict(vehicle: TwoTrackParameters) -> dict[str, Any]:
+    """The ``[vehicle]`` table: field name -> value (text or float), in field order."""
+    return {
+        n: getattr(vehicle, n) if n in TEXT_FIELDS else float(getattr(vehicle, n))
+        for n in TwoTrackParameters.field_names()
+    }
+
+
+def vehicle_from_dict(table: dict[str, Any], *, file: str = "<dict>") -> TwoTrackParameters:
+    """A vehicle from a ``[vehicle]`` table.
+
+    Raises
+    ------
+    ParameterFileError
+        An unknown key, a text field that is not a string, a number that is not
+        a number, or a missing key without a default.
+    ParameterError
+        A value breaks a rule of :class:`TwoTrackParameters`.
+    """
+    known = TwoTrackParameters.field_names()
+    for key, value in table.items():
+        if key not in known:
+            raise ParameterFileError(
+                f"{file}: [vehicle] {key} = {value!r}: unknown key; the keys are the fields"
+                f" of TwoTrackParameters: {', '.join(known)}"
+            )
+        text = key in TEXT_FIELDS
+        if text != isinstance(value, str) or isinstance(value, bool):
+            kind = "a string" if text else "a number"
+            raise ParameterFileError(f"{file}: [vehicle] {key} = {value!r}: expected {kind}")
+    try:
+        return TwoTrackParameters(
+            **{k: v if k in TEXT_FIELDS else float(v) for k, v in table.items()}
+        )
+    except TypeError as err:  # a required field is missing
+        raise ParameterFileError(f"{file}: [vehicle]: {err}") from None
+
+
+def read_vehicle_toml(path: str | Path) -> TwoTrackParameters:
+    """Read a vehicle from a tmeasy-sym vehicle TOML file.
+
+    Raises
+    ------
+    ParameterFileError
+        Not TOML, wrong ``format``/``version``, no ``[vehicle]`` table, an
+        unknown key; the message names the file and the key.
+    ParameterError
+        A value breaks a rule of the vehicle.
+    """
+    file = str(path)
+    try:
+        document = tomllib.loads(read_text_file(path, "vehicle file"))
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from err
+    for key, value in document.items():
+        if key not in ("format", "version", "vehicle"):
+            raise ParameterFileError(
+                f"{file}: {key} = {value!r}: unknown top-level key (expected format,"
+                " version and [vehicle])"
+            )
+    if document.get("format") != FORMAT:
+        raise ParameterFileError(
+            f"{file}: format = {document.get('format')!r}: expected {FORMAT!r}"
+        )
+    version = document.get("version")
+    if type(version) is not int or version != VERSION:
+        raise ParameterFileError(f"{file}: version = {version!r}: expected {VERSION}")
+    table = document.get("vehicle")
+    if not isinstance(table, dict):
+        raise ParameterFileError(f"{file}: vehicle = {table!r}: expected a [vehicle] table")
+    return vehicle_from_dict(table, file=file)
+
+
+def write_vehicle_toml(
+    vehicle: TwoTrackParameters, path: str | Path, *, comment: str = ""
+) -> None:
+    """Write ``vehicle`` atomically, each key followed by its unit and meaning."""
+    meta = {f.name: f.metadata for f in fields(TwoTrackParameters)}
+    header = [f"# {line}".rstrip() for line in comment.splitlines()]
+    lines = [
+        *header,
+        *(["#"] if header else []),
+        "# Two-track vehicle parameters, read by tmeasy_sym.params.io_vehicle.read_vehicle_toml",
+        tomli_w.dumps({"format": FORMAT, "version": VERSION}).rstrip(),
+        "",
+        "[vehicle]",
+    ]
+    for key, value in vehicle_to_dict(vehicle).items():
+        unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
+        line = tomli_w.dumps({key: value}).rstrip()
+        lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}")
+    with atomic_write(path) as handle:
+        handle.write("\n".join(lines) + "\n")

@@ -1,0 +1,177 @@
+"""The built-in maneuvers of the two-track vehicle (``tmeasy vehicle --maneuver NAME``).
+
+- ``hill``: the paper's Fig. 5 program (:mod:`.hill`) on all four wheels, up
+  the 15 deg slope: roll back, drive, brake and hold, release.  The torques
+  of each wheel are the quarter car's, scaled by the wheel's grip
+  rS*FxM(Fz) against the paper's r*FxM = 960 N m (so the paper vehicle gets
+  exactly 932.8 N m and 2000 N m), the brake limited to the vehicle's TBmax.
+- ``side-slope``: parked across a side slope (beta = 15 deg), every brake
+  holding with the vehicle's TBmax; the vehicle creeps downhill.
+- ``mu-split-abs``: straight braking from v0 on a road with the friction
+  factors mu_left and mu_right, ABS on every wheel, the driver holding the lane.
+- ``curve``: a steady left turn of radius R at v0 (driver and speed
+  controller), then ABS braking in the turn to stand-still.
+
+Each maneuver is a :class:`~tmeasy_sym.sim.vehicle_simulation.VehicleScenario`
+built from keyword options (:data:`OPTIONS`); its summary is computed by
+:mod:`.vehicle_summary`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from ..errors import ParameterError
+from ..model.combined import characteristic_on_road, normalizing_factors
+from ..model.vehicle import STATES
+from ..model.vehicle_loads import LEFT, WHEELS, wheel_positions
+from ..params.parameters import TireParameters
+from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
+from ..params.vehicles import TwoTrackParameters
+from .hill import BRAKE_CAPACITY, BRAKE_START, DRIVE_START, DRIVE_TORQUE, END, RELEASE
+from .vehicle_simulation import VehiclePhase, VehicleScenario
+
+#: The paper's r*FxM [N m], the grip the hill program's torques were chosen for.
+PAPER_GRIP = 0.3 * 3200.0
+
+#: Keyword options of each maneuver with their defaults (what ``--set`` may change).
+OPTIONS: dict[str, dict[str, float]] = {
+    "hill": {"alpha_deg": ALPHA_DEG, "brake_start": BRAKE_START, "release": RELEASE, "end": END},
+    "side-slope": {"beta_deg": 15.0, "duration": 60.0},
+    "mu-split-abs": {"v0": 20.0, "mu_left": 0.8, "mu_right": 0.2},
+    "curve": {"v0": 15.0, "radius": 100.0, "turn_time": 3.0, "mu_left": 1.0, "mu_right": 1.0},
+}
+COMMON_OPTIONS = ("load_transfer_filtered", "output_step")
+
+
+def rolling_state(vehicle: TwoTrackParameters, v0: float, yaw_rate: float = 0.0) -> tuple:
+    """Start state: vx = v0, yaw rate r, each wheel rolling freely, tires undeflected."""
+    Omegas = [(v0 - yaw_rate * yi) / vehicle.rD for _, yi in wheel_positions(_values(vehicle))]
+    return (0.0, 0.0, 0.0, v0, 0.0, yaw_rate, *Omegas, *([0.0] * 8))
+
+
+def _values(vehicle: TwoTrackParameters) -> dict:
+    return {n: getattr(vehicle, n) for n in vehicle.model_names()}
+
+
+def peak_slip_targets(
+    tire: TireParameters, vehicle: TwoTrackParameters, mu_left: float, mu_right: float
+) -> dict[str, float]:
+    """ABS targets sxN = -sxM/hx of each wheel at its static load on its side's road [-]."""
+    out = {}
+    for i, (w, Fz) in enumerate(zip(WHEELS, vehicle.static_loads(), strict=True)):
+        road = replace(tire, mu=tire.mu * (mu_left if LEFT[i] else mu_right))
+        cx = characteristic_on_road(road, "x", Fz)
+        hx = 1.0  # an isotropic tire has hx = hy = 1
+        if road.has_axis("y"):
+            hx = normalizing_factors(cx, characteristic_on_road(road, "y", Fz))[0]
+        out[f"s_target_{w}"] = -cx[2] / hx
+    return out
+
+
+def hill_torques(tire: TireParameters, vehicle: TwoTrackParameters, alpha_deg: float):
+    """(TD, TBmax) of each wheel for the hill program [N m] (module docstring)."""
+    Fz = min(vehicle.static_loads(math.radians(alpha_deg)))
+    scale = vehicle.rS * tire.characteristic_at("x", Fz)[1] * tire.mu / tire.mu0 / PAPER_GRIP
+    return DRIVE_TORQUE * scale, min(BRAKE_CAPACITY * scale, vehicle.TBmax)
+
+
+def maneuver(
+    name: str, *, tire: TireParameters, vehicle: TwoTrackParameters, **options
+) -> VehicleScenario:
+    """The built-in maneuver ``name`` with keyword ``options`` (:data:`OPTIONS`).
+
+    ``load_transfer_filtered=1`` selects the filtered load transfer, and
+    ``output_step`` the output grid [s] (default 0.005).
+
+    Raises
+    ------
+    ParameterError
+        An unknown maneuver or option.
+    """
+    if name not in OPTIONS:
+        raise ParameterError("maneuver", name, f"must be one of {', '.join(OPTIONS)}")
+    known = set(OPTIONS[name]) | set(COMMON_OPTIONS)
+    for key in options:
+        if key not in known:
+            raise ParameterError(key, options[key], f"is not an option of '{name}'; known:"
+                                 f" {', '.join(sorted(known))}")  # fmt: skip
+    values = {**OPTIONS[name], **options}
+    form = "filtered" if values.pop("load_transfer_filtered", 0.0) else "dae"
+    common = {"load_transfer": form, "output_step": values.pop("output_step", 0.005)}
+    build = {"hill": _hill, "side-slope": _side_slope, "mu-split-abs": _mu_split, "curve": _curve}
+    return build[name](tire, vehicle, common, **values)
+
+
+def _hill(tire, vehicle, common, *, alpha_deg, brake_start, release, end):
+    TD, TBmax = hill_torques(tire, vehicle, alpha_deg)
+    if not DRIVE_START < brake_start < release < end:
+        raise ParameterError("brake_start", brake_start, "needs 1 < brake_start < release < end")
+    phases = (
+        VehiclePhase(label="roll back", duration=DRIVE_START),
+        VehiclePhase(label="drive", duration=brake_start - DRIVE_START, TD=TD),
+        VehiclePhase(label="brake and hold", duration=release - brake_start, TBmax=TBmax),
+        VehiclePhase(label="release", duration=end - release),
+    )
+    return VehicleScenario(
+        name="hill", phases=phases, alpha_deg=alpha_deg, x0=(0.0,) * len(STATES), **common
+    )
+
+
+def _side_slope(tire, vehicle, common, *, beta_deg, duration):
+    phase = VehiclePhase(label="parked", duration=duration, TBmax=vehicle.TBmax)
+    return VehicleScenario(
+        name="side-slope", phases=(phase,), beta_deg=beta_deg, x0=(0.0,) * len(STATES), **common
+    )
+
+
+def _mu_split(tire, vehicle, common, *, v0, mu_left, mu_right):
+    _positive(v0=v0)
+    phase = VehiclePhase(
+        label="brake", duration=_horizon(v0, tire, min(mu_left, mu_right), vehicle.g),
+        abs=True, driver=True, until_stop=True,
+    )  # fmt: skip
+    return VehicleScenario(
+        name="mu-split-abs",
+        phases=(phase,),
+        mu_left=mu_left,
+        mu_right=mu_right,
+        control=peak_slip_targets(tire, vehicle, mu_left, mu_right),
+        x0=rolling_state(vehicle, v0),
+        **common,
+    )
+
+
+def _curve(tire, vehicle, common, *, v0, radius, turn_time, mu_left, mu_right):
+    _positive(v0=v0, radius=radius, turn_time=turn_time)
+    phases = (
+        VehiclePhase(label="turn", duration=turn_time, driver=True, speed=v0),
+        VehiclePhase(
+            label="brake", duration=_horizon(v0, tire, min(mu_left, mu_right), vehicle.g),
+            abs=True, driver=True, until_stop=True,
+        ),
+    )  # fmt: skip
+    return VehicleScenario(
+        name="curve",
+        phases=phases,
+        mu_left=mu_left,
+        mu_right=mu_right,
+        path="circle",
+        radius=radius,
+        control=peak_slip_targets(tire, vehicle, mu_left, mu_right),
+        x0=rolling_state(vehicle, v0, v0 / radius),
+        **common,
+    )
+
+
+def _horizon(v0: float, tire: TireParameters, factor: float, g: float) -> float:
+    """Give-up time [s]: three times the stop at the sliding friction of the worse side, + 2 s."""
+    grip = factor * tire.mu / tire.mu0 * tire.FxS / tire.FzN
+    return 3.0 * v0 / (grip * g) + 2.0
+
+
+def _positive(**values) -> None:
+    for name, value in values.items():
+        if not value > 0:
+            raise ParameterError(name, value, "must be > 0")
