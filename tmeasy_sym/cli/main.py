@@ -1,6 +1,6 @@
 """The ``tmeasy`` command line.
 
-Commands of this package: ``hill``, ``forces``, ``curves``, ``tires``.
+Commands of this package: ``hill``, ``forces``, ``curves``, ``tires``, ``vehicle``.
 Other packages add commands through the entry-point group
 ``tmeasy.commands``: each entry is a function ``register(subparsers,
 common)`` that adds a sub-parser (with ``parents=[common]``) and sets
@@ -97,7 +97,7 @@ def common_parser() -> argparse.ArgumentParser:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with plugin commands."""
-    from . import commands, forces, tires
+    from . import commands, forces, tires, vehicle
 
     parser = Parser(
         prog=PROG,
@@ -109,6 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands.register(sub, common)
     forces.register(sub, common)
     tires.register(sub, common)
+    vehicle.register(sub, common)
     for entry in sorted(entry_points(group="tmeasy.commands"), key=lambda e: e.name):
         entry.load()(sub, common)
     return parser

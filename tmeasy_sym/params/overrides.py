@@ -1,8 +1,10 @@
 """``--set NAME=VALUE`` overrides of tire, car and scenario values by name.
 
-Names are the fields of :class:`TireParameters` and
-:class:`QuarterCarParameters` (the paper's symbols: ``vN``, ``cx``, ``m``,
-...) and the keyword options of the command's scenario.  An unknown name or a
+Names are the fields of :class:`TireParameters` and of the car
+(:class:`QuarterCarParameters`, the vertical car or the two-track vehicle's
+:class:`~tmeasy_sym.params.vehicles.TwoTrackParameters`; the paper's
+symbols: ``vN``, ``cx``, ``m``, ...) and the keyword options of the
+command's scenario.  An unknown name or a
 value that is not a number (where a number is needed) is an error.
 """
 
@@ -17,6 +19,7 @@ from .parameters import QuarterCarParameters, TireParameters
 
 if TYPE_CHECKING:
     from ..model.vertical_car import VerticalCarParameters
+    from .vehicles import TwoTrackParameters
 
 _TEXT_FIELDS = {"name", "source", "shape", "repair"}
 
@@ -48,7 +51,7 @@ def apply_overrides(
     sets: Mapping[str, str],
     *,
     tire: TireParameters,
-    car: QuarterCarParameters | VerticalCarParameters,
+    car: QuarterCarParameters | VerticalCarParameters | TwoTrackParameters,
     scenario_names: Iterable[str] = (),
 ) -> tuple[TireParameters, QuarterCarParameters, dict[str, object]]:
     """Apply overrides to the tire, the car and the scenario options.
@@ -58,7 +61,7 @@ def apply_overrides(
     lists what can be set.
     """
     tire_names = set(TireParameters.field_names())
-    car_names = set(type(car).field_names())  # the quarter car or the vertical car
+    car_names = set(type(car).field_names())  # the quarter car, vertical car or vehicle
     scenario_names = set(scenario_names)
     tire_kw, car_kw, scenario_kw = {}, {}, {}
     for name, text in sets.items():

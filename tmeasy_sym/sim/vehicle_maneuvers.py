@@ -42,7 +42,9 @@ OPTIONS: dict[str, dict[str, float]] = {
     "mu-split-abs": {"v0": 20.0, "mu_left": 0.8, "mu_right": 0.2},
     "curve": {"v0": 15.0, "radius": 100.0, "turn_time": 3.0, "mu_left": 1.0, "mu_right": 1.0},
 }
-COMMON_OPTIONS = ("load_transfer_filtered", "output_step")
+#: Controller gains every maneuver takes (:data:`~tmeasy_sym.sim.vehicle_control.CONTROL`).
+CONTROL_OPTIONS = ("bandwidth", "k_y", "k_psi", "k_r", "k_v")
+COMMON_OPTIONS = ("load_transfer_filtered", "output_step", *CONTROL_OPTIONS)
 
 
 def rolling_state(vehicle: TwoTrackParameters, v0: float, yaw_rate: float = 0.0) -> tuple:
@@ -82,8 +84,10 @@ def maneuver(
 ) -> VehicleScenario:
     """The built-in maneuver ``name`` with keyword ``options`` (:data:`OPTIONS`).
 
-    ``load_transfer_filtered=1`` selects the filtered load transfer, and
-    ``output_step`` the output grid [s] (default 0.005).
+    ``load_transfer_filtered=1`` selects the filtered load transfer,
+    ``output_step`` the output grid [s] (default 0.005), and the gains of
+    :data:`CONTROL_OPTIONS` replace those of
+    :data:`~tmeasy_sym.sim.vehicle_simulation.DEFAULT_CONTROL`.
 
     Raises
     ------
@@ -100,8 +104,10 @@ def maneuver(
     values = {**OPTIONS[name], **options}
     form = "filtered" if values.pop("load_transfer_filtered", 0.0) else "dae"
     common = {"load_transfer": form, "output_step": values.pop("output_step", 0.005)}
+    gains = {k: float(values.pop(k)) for k in CONTROL_OPTIONS if k in values}
     build = {"hill": _hill, "side-slope": _side_slope, "mu-split-abs": _mu_split, "curve": _curve}
-    return build[name](tire, vehicle, common, **values)
+    scenario = build[name](tire, vehicle, common, **values)
+    return replace(scenario, control={**scenario.control, **gains}) if gains else scenario
 
 
 def _hill(tire, vehicle, common, *, alpha_deg, brake_start, release, end):
@@ -175,3 +181,46 @@ def _positive(**values) -> None:
     for name, value in values.items():
         if not value > 0:
             raise ParameterError(name, value, "must be > 0")
+
+
+def run_maneuver(
+    name: str, *, tire: TireParameters, vehicle: TwoTrackParameters, options=None, **kw
+):
+    """Simulate the built-in maneuver ``name`` and summarize it.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`OPTIONS`.
+    tire, vehicle : parameters
+    options : IntegratorOptions, optional
+    **kw : the maneuver's keyword options (:func:`maneuver`)
+
+    Returns
+    -------
+    (VehicleResult, dict)
+        The simulation and its figures (:mod:`.vehicle_summary`); the hill
+        of a vehicle that is four quarter cars (h = 0, a = b, rD = rS) also
+        gives its differences from the quarter car on the same program.
+
+    Raises
+    ------
+    SimulationError
+        IDAS failed.
+    """
+    from . import vehicle_summary as summaries
+    from .vehicle_simulation import simulate_vehicle
+
+    scenario = maneuver(name, tire=tire, vehicle=vehicle, **kw)
+    result = simulate_vehicle(scenario, tire=tire, vehicle=vehicle, options=options)
+    if name == "hill":
+        summary = summaries.hill_summary(result)
+        if summaries.equal_loads(vehicle, tire):
+            summary.update(summaries.quarter_car_comparison(result, tire, vehicle))
+    elif name == "side-slope":
+        summary = summaries.side_slope_summary(result, tire, vehicle)
+    else:
+        summary = summaries.braking_summary(result)
+    summary = {"maneuver": name, "vehicle": vehicle.name, "tire": tire.name, **summary}
+    summary["load_transfer"] = scenario.load_transfer
+    return result, summary

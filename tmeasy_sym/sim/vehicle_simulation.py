@@ -269,9 +269,9 @@ def _parameters(scenario, phase, T, tau0, tau1, tire, vehicle) -> np.ndarray:
 DEFAULT_CONTROL = {
     **{f"s_target_{w}": -0.1 for w in ("fl", "fr", "rl", "rr")},
     "bandwidth": 100.0,
-    "k_y": 0.05,
-    "k_psi": 0.8,
-    "k_r": 0.1,
+    "k_y": 0.1,
+    "k_psi": 2.0,
+    "k_r": 0.3,
     "k_v": 2000.0,
 }
 
