@@ -80,6 +80,7 @@ nav:
       - Regularizations: model/regularization.md
       - Wheel and brake: model/wheel.md
       - The quarter car and Fig. 5: model/quarter_car.md
+      - The two-track vehicle: model/vehicle.md
       - Contact geometry and normal force: model/contact.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md

@@ -63,6 +63,16 @@ _FACE = {
     "ParameterFileError": "tmeasy_sym.errors",
     "SimulationError": "tmeasy_sym.errors",
     "SolverError": "tmeasy_sym.errors",
+    "load_vehicle": "tmeasy_sym.params.vehicles",
+    "TwoTrackParameters": "tmeasy_sym.params.vehicles",
+    "vehicle_vector": "tmeasy_sym.params.vehicles",
+    "two_track_function": "tmeasy_sym.model.vehicle_functions",
+    "simulate_vehicle": "tmeasy_sym.sim.vehicle_simulation",
+    "VehicleScenario": "tmeasy_sym.sim.vehicle_simulation",
+    "VehiclePhase": "tmeasy_sym.sim.vehicle_simulation",
+    "VehicleResult": "tmeasy_sym.sim.vehicle_simulation",
+    "vehicle_maneuver": "tmeasy_sym.sim.vehicle_maneuvers",
+    "run_vehicle_maneuver": "tmeasy_sym.sim.vehicle_maneuvers",
 }
 
 __all__ = [
@@ -79,6 +89,10 @@ __all__ = [
     "SolverError",
     "TMeasyError",
     "TireParameters",
+    "TwoTrackParameters",
+    "VehiclePhase",
+    "VehicleResult",
+    "VehicleScenario",
     "__version__",
     "builtin_sets",
     "cache_info",
@@ -93,16 +107,22 @@ __all__ = [
     "hold_linearization",
     "load_car",
     "load_tire",
+    "load_vehicle",
     "paper_quarter_car",
     "paper_tire",
     "parameter_names",
     "plot_hill",
     "quarter_car_function",
     "quarter_car_torque_function",
+    "run_vehicle_maneuver",
     "simulate",
+    "simulate_vehicle",
     "steady_force_function",
     "tire_function",
     "tire_vector",
+    "two_track_function",
+    "vehicle_maneuver",
+    "vehicle_vector",
 ]
 
 
@@ -153,13 +173,22 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
         tire_function,
         tire_vector,
     )
+    from .model.vehicle_functions import two_track_function
     from .params.cars import load_car
     from .params.layout import ParameterLayout
     from .params.parameters import QuarterCarParameters, TireParameters
     from .params.sets import paper_quarter_car, paper_tire
     from .params.tires import load_tire
+    from .params.vehicles import TwoTrackParameters, load_vehicle, vehicle_vector
     from .sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
     from .sim.plotting import hill_figure, plot_hill
     from .sim.results import SimulationResult
     from .sim.scenario import IntegratorOptions, Phase, Scenario
     from .sim.simulation import simulate
+    from .sim.vehicle_maneuvers import run_vehicle_maneuver, vehicle_maneuver
+    from .sim.vehicle_simulation import (
+        VehiclePhase,
+        VehicleResult,
+        VehicleScenario,
+        simulate_vehicle,
+    )

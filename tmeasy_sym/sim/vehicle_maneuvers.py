@@ -221,6 +221,13 @@ def run_maneuver(
         summary = summaries.side_slope_summary(result, tire, vehicle)
     else:
         summary = summaries.braking_summary(result)
+    if name == "curve":
+        summary.update(summaries.turn_summary(result))
     summary = {"maneuver": name, "vehicle": vehicle.name, "tire": tire.name, **summary}
     summary["load_transfer"] = scenario.load_transfer
     return result, summary
+
+
+#: Names of the public face (``tm.vehicle_maneuver``, ``tm.run_vehicle_maneuver``).
+vehicle_maneuver = maneuver
+run_vehicle_maneuver = run_maneuver

@@ -89,6 +89,16 @@ def braking_summary(result: VehicleResult, brake_label: str = "brake") -> dict:
     }
 
 
+def turn_summary(result: VehicleResult, turn_label: str = "turn") -> dict:
+    """The steady turn before the brake: lateral acceleration, steering, offset."""
+    t0, t1 = phase_start(result, turn_label), phase_start(result, "brake")
+    return {
+        "turn_lateral_acceleration_m_s2": result.at("ay [m/s^2]", t1),
+        "turn_steer_deg": math.degrees(result.at("delta [rad]", t1)),
+        "turn_max_lateral_offset_m": float(np.abs(_window(result, t0, t1, "e_y [m]")).max()),
+    }
+
+
 def side_slope_summary(result: VehicleResult, tire, vehicle, *, settle: float = 10.0) -> dict:
     """Creep of the parked vehicle over [settle, end], against the closed form."""
     end = float(result.t[-1])
