@@ -1,0 +1,120 @@
+"""Benchmark: the two-track vehicle under IDAS and through the fixed-step C generator.
+
+In one run:
+
+- the IDAS real-time factor (simulated time over integration wall time, the
+  integrators built by a first call, the fastest of repeated runs) of the
+  HMMWV's ``hill`` (100 s) and ``side-slope`` (60 s) maneuvers, DAE form;
+- the C cost of one fixed step (filtered form, 20 states, four tires) and of
+  one right-hand side with its Jacobian, per scheme (``-O2``; ``benchmarks``
+  of the quarter car's step in the same run as the baseline, so the ratios
+  do not depend on the load of the machine), against the target of issue 13:
+  below LFDM's 367 ns per step of its 18-DoF HMMWV with four tires;
+- the accuracy of the explicit schemes at 1 ms against IDAS on the hill
+  (same filtered ODE, 1 ms output grid): the largest |X - X_IDAS|.
+
+Run: ``python benchmarks/bench_vehicle.py`` (``--quick``: shorter loops, no accuracy runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from table import print_table, row
+
+from tmeasy_sym.codegen.fixed_step import StepOptions
+from tmeasy_sym.codegen.generate import build, generate
+from tmeasy_sym.codegen.measure import run_bench
+from tmeasy_sym.codegen.vehicle import simulate_vehicle_fixed_step, vehicle_bench
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.tires import load_tire
+from tmeasy_sym.params.vehicles import load_vehicle
+from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.vehicle_maneuvers import maneuver
+from tmeasy_sym.sim.vehicle_simulation import simulate_vehicle
+
+SCHEMES = ("heun", "explicit_rk4", "linear_trapezoidal")
+LFDM_NS = 367.0  # LFDM's 18-DoF HMMWV step with four tires (issue 13)
+
+
+def idas_rows(tire, vehicle, repeats: int) -> list[dict]:
+    rows = []
+    for name in ("hill", "side-slope"):
+        scenario = maneuver(name, tire=tire, vehicle=vehicle)
+        simulate_vehicle(scenario, tire=tire, vehicle=vehicle)  # builds the integrators
+        wall = min(
+            simulate_vehicle(scenario, tire=tire, vehicle=vehicle).stats["wall_time_s"]
+            for _ in range(repeats)
+        )
+        duration = sum(p.duration for p in scenario.phases)
+        rows.append(row(f"vehicle IDAS real-time factor, {name} ({duration:g} s)",
+                        duration / wall, "x"))  # fmt: skip
+    return rows
+
+
+def quarter_car_ns(directory: Path, calls: int) -> dict[str, float]:
+    """The quarter car's C step and rhs+Jacobian [ns] (the baseline of this run)."""
+    code = generate(directory, tire=paper_tire(), car=paper_quarter_car(),
+                    scenario=hill_scenario(), options=StepOptions())  # fmt: skip
+    return run_bench(build(code)["bench"], calls)
+
+
+def c_rows(tire, vehicle, calls: int) -> list[dict]:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        base = quarter_car_ns(Path(tmp) / "quarter", 5 * calls)
+        rows.append(row("quarter car C step (linear_trapezoidal, baseline)",
+                        base["tmeasy_step"], "ns"))  # fmt: skip
+        for scheme in SCHEMES:
+            ns = vehicle_bench(Path(tmp) / scheme, tire=tire, vehicle=vehicle,
+                               options=StepOptions(scheme=scheme), calls=calls)  # fmt: skip
+            step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
+            rows.append(row(f"vehicle C step, {scheme} (4 tires, 20 states)", step, "ns",
+                            baseline=base["tmeasy_step"], ratio=step / base["tmeasy_step"],
+                            target=f"< {LFDM_NS:g} ns", met=step < LFDM_NS))  # fmt: skip
+        rows.append(
+            row(
+                "vehicle C rhs + Jacobian (20 x 20)",
+                rhs,
+                "ns",
+                baseline=base["tmeasy_rhs_jac"],
+                ratio=rhs / base["tmeasy_rhs_jac"],
+            )
+        )
+    return rows  # fmt: skip
+
+
+def accuracy_rows(tire, vehicle) -> list[dict]:
+    scenario = maneuver("hill", tire=tire, vehicle=vehicle, load_transfer_filtered=1.0,
+                        output_step=0.001)  # fmt: skip
+    ref = simulate_vehicle(scenario, tire=tire, vehicle=vehicle)
+    rows = []
+    for scheme in ("heun", "explicit_rk4"):
+        t, X, _ = simulate_vehicle_fixed_step(scenario, tire=tire, vehicle=vehicle,
+                                              options=StepOptions(scheme=scheme))  # fmt: skip
+        error = float(np.max(np.abs(X[0] - np.interp(t, ref.t, ref.outputs["X [m]"]))))
+        rows.append(row(f"vehicle hill at 1 ms, {scheme}: max |X - X_IDAS|", error, "m"))
+    return rows
+
+
+def run(quick: bool = False) -> list[dict]:
+    vehicle = load_vehicle("hmmwv")
+    tire = load_tire(vehicle.tire)
+    rows = idas_rows(tire, vehicle, 1 if quick else 3)
+    rows += c_rows(tire, vehicle, 20_000 if quick else 200_000)
+    if not quick:
+        rows += accuracy_rows(tire, vehicle)
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    print_table(run(parser.parse_args().quick), title="two-track vehicle")
+
+
+if __name__ == "__main__":
+    main()
