@@ -110,3 +110,16 @@ def test_cli_vehicle_json_plot_csv_and_errors(capsys, tmp_path):
     assert err.count("\n") == 1 and "nonsense" in err
     assert main(["vehicle", "--maneuver", "hill", "--vehicle", "nowhere"]) == 2
     assert main(["vehicle", "--maneuver", "side-slope", "--set", "beta_deg=75"]) == 2
+
+
+def test_an_idas_failure_raises_or_is_reported(hmmwv_pair):
+    from tmeasy_sym.errors import SimulationError
+    from tmeasy_sym.sim.scenario import IntegratorOptions
+
+    tire, vehicle = hmmwv_pair
+    sc = maneuver("mu-split-abs", tire=tire, vehicle=vehicle, v0=10.0)
+    starved = IntegratorOptions(max_num_steps=3)
+    with pytest.raises(SimulationError, match="IDAS failed in 'brake'"):
+        simulate_vehicle(sc, tire=tire, vehicle=vehicle, options=starved)
+    result = simulate_vehicle(sc, tire=tire, vehicle=vehicle, options=starved, throw=False)
+    assert not result.success and result.status == "failed" and result.t.size == 1

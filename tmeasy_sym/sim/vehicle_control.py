@@ -47,7 +47,13 @@ from ..model.vehicle import (
 )
 from ..model.vehicle_functions import vehicle_symbols
 from ..model.wheel import brake_torque
-from ..params.layout import ParameterLayout, TireStructure, tire_layout
+from ..params.layout import (
+    ParameterLayout,
+    ParameterValues,
+    TireStructure,
+    TireValues,
+    tire_layout,
+)
 from ..params.vehicles import vehicle_layout
 
 #: Values of a phase: duration, open-loop programs (linear in the phase) and switches.
@@ -91,41 +97,28 @@ def loop_equations(structure: TireStructure, load_transfer: str, path: str):
     normalized phase time), ``alg`` and ``outputs`` (dict of expressions).
     """
     check_load_transfer(load_transfer)
-    x, z, _, _, _, tv, vp = vehicle_symbols(structure, "SX", load_transfer)
+    x, z, *_ = vehicle_symbols(structure, "SX", load_transfer)
     layout = loop_layout(structure)
     p, tau = ca.SX.sym("p", layout.size), ca.SX.sym("tau")
     named = layout.unpack(p)
     road = {n: named[n] for n in ROAD_LAYOUT.names}
-    tv = type(tv).from_vector(structure, layout.part(p, "tire"))
-    vp = type(vp).from_vector(vehicle_layout(), layout.part(p, "vehicle"))
+    tv = TireValues.from_vector(structure, layout.part(p, "tire"))
+    vp = ParameterValues.from_vector(vehicle_layout(), layout.part(p, "vehicle"))
     s = split_state(x)
 
     def program(name):
         return named[name + "0"] + (named[name + "1"] - named[name + "0"]) * tau
 
     e_y, e_psi, kappa = path_errors(s, path, named["radius"])
-    steer = (
-        kappa * (vp["a"] + vp["b"])
-        - named["k_y"] * e_y
-        - named["k_psi"] * e_psi
-        - named["k_r"] * (s["r"] - kappa * s["vx"])
-    )
-    delta_cmd = program("delta") + named["driver_on"] * steer
-    delta = ca.fmin(ca.fmax(delta_cmd, -vp["delta_max"]), vp["delta_max"])
+    delta = driver_steering(named, vp, s, (e_y, e_psi, kappa), program("delta"))
     TD = program("TD") + named["speed_on"] * named["k_v"] * (named["v_ref"] - s["vx"])
     acc = loading_accelerations(x, z, load_transfer)
     forces = tire_forces(tv, vp, x, acc, delta, road)
-    wanted = [
-        abs_capacity(tv, vp, tire, TD, acc[0], named[f"s_target_{w}"], named["bandwidth"])
-        for w, tire in zip(WHEELS, forces["tires"], strict=True)
+    capacity = brake_capacities(named, tv, vp, forces, TD, acc[0], program("TBmax"))
+    TB = [
+        brake_torque(TD, cap, tire["Fx"], s[f"Omega_{w}"], vp["rS"], vp["dN"])
+        for w, tire, cap in zip(WHEELS, forces["tires"], capacity, strict=True)
     ]
-    low = ca.fmin(wanted[2], wanted[3])  # select-low on the rear axle
-    capacity, TB = [], []
-    for i, (w, tire) in enumerate(zip(WHEELS, forces["tires"], strict=True)):
-        cap = wanted[i] if i < 2 else low
-        cap = named["abs_on"] * cap + (1.0 - named["abs_on"]) * program("TBmax")
-        capacity.append(cap)
-        TB.append(brake_torque(TD, cap, tire["Fx"], s[f"Omega_{w}"], vp["rS"], vp["dN"]))
     motion = assemble(vp, x, forces, [TD] * 4, TB)
     ode, alg = close(vp, x, z, motion, load_transfer)
     outputs = {
@@ -135,10 +128,42 @@ def loop_equations(structure: TireStructure, load_transfer: str, path: str):
         "ay [m/s^2]": motion["ay"],
         "e_y [m]": e_y,
         "e_psi [rad]": e_psi,
+        **wheel_outputs(forces, TB, capacity),
     }
+    return {"x": x, "z": z, "tau": tau, "p": p, "ode": named["T"] * ode, "alg": alg,
+            "outputs": outputs}  # fmt: skip
+
+
+def driver_steering(named, vp, s, errors, delta_program):
+    """Steering angle [rad]: the program plus the driver (when on), clipped to delta_max."""
+    e_y, e_psi, kappa = errors
+    steer = (
+        kappa * (vp["a"] + vp["b"])
+        - named["k_y"] * e_y
+        - named["k_psi"] * e_psi
+        - named["k_r"] * (s["r"] - kappa * s["vx"])
+    )
+    delta = delta_program + named["driver_on"] * steer
+    return ca.fmin(ca.fmax(delta, -vp["delta_max"]), vp["delta_max"])
+
+
+def brake_capacities(named, tv, vp, forces, TD, ax, program) -> list:
+    """Capacity of each brake [N m]: ABS (rear select-low) when on, else the program."""
+    wanted = [
+        abs_capacity(tv, vp, tire, TD, ax, named[f"s_target_{w}"], named["bandwidth"])
+        for w, tire in zip(WHEELS, forces["tires"], strict=True)
+    ]
+    low = ca.fmin(wanted[2], wanted[3])  # select-low on the rear axle
+    on = named["abs_on"]
+    return [on * (wanted[i] if i < 2 else low) + (1.0 - on) * program for i in range(4)]
+
+
+def wheel_outputs(forces: dict, TB, capacity) -> dict:
+    """Per-wheel outputs by name with units."""
+    out = {}
     for i, w in enumerate(WHEELS):
         tire = forces["tires"][i]
-        outputs.update(
+        out.update(
             {
                 f"Fz_{w} [N]": forces["Fz"][i],
                 f"Fx_{w} [N]": tire["Fx"],
@@ -149,8 +174,7 @@ def loop_equations(structure: TireStructure, load_transfer: str, path: str):
                 f"capacity_{w} [N m]": capacity[i],
             }
         )
-    return {"x": x, "z": z, "tau": tau, "p": p, "ode": named["T"] * ode, "alg": alg,
-            "outputs": outputs}  # fmt: skip
+    return out
 
 
 def abs_capacity(tv, vp, tire: dict, TD, ax, s_target, bandwidth):

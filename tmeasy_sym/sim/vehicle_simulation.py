@@ -291,67 +291,94 @@ def simulate_vehicle(
     SimulationError
         IDAS failed (unless ``throw=False``: then ``success=False``).
     """
-    options = options or IntegratorOptions()
-    structure = TireStructure.of(tire)
-    form = scenario.load_transfer
-    _, out_f, names, init = loop_functions(structure, form, scenario.path)
-    x = np.array(scenario.x0 + ((0.0, 0.0) if form == "filtered" else ()), dtype=float)
-    z = np.zeros(2 if form == "dae" else 0)
-    ts, Xs, Zs, taus, Ps, stats = [0.0], [x[:, None]], [z[:, None]], [0.0], [], []
-    t0, success, message = 0.0, True, "integration finished"
     start = time.perf_counter()
-    stopped = False
-    for phase in scenario.phases:
-        done = 0.0
-        while done < phase.duration - 1e-12 and not stopped:
-            T = min(CHUNK_S if phase.until_stop else phase.duration, phase.duration - done)
-            n = max(1, round(T / scenario.output_step))
-            p = _parameters(scenario, phase, T, done / phase.duration,
-                            (done + T) / phase.duration, tire, vehicle)  # fmt: skip
-            if init is not None and t0 == 0.0:
-                z = np.array(init(z, np.concatenate([x, [0.0], p]))).ravel()
-                Zs[0] = z[:, None]
-            try:
-                res, step_stats = _integrate_chunk(structure, scenario, n, options, x, z, p)
-                stats.append({"phase": phase.label, **step_stats})
-            except RuntimeError as err:
-                success, message = False, f"IDAS failed in '{phase.label}' at t = {t0:g} s: {err}"
-                break
-            X, Z = np.array(res["xf"]), np.array(res["zf"]).reshape(len(z), n)
-            tau = np.linspace(0.0, 1.0, n + 1)[1:]
-            ts.extend(t0 + T * tau)
-            Xs.append(X)
-            Zs.append(Z)
-            taus.extend(tau)
-            Ps.extend([p] * n)
-            x, z, t0, done = X[:, -1], Z[:, -1], t0 + T, done + T
-            stopped = phase.until_stop and bool(np.any(X[3] <= 0.0))
-        if not success or stopped:
-            break
+    run = _integrate(scenario, tire, vehicle, options or IntegratorOptions())
     wall = time.perf_counter() - start
-    if not success and throw:
-        raise SimulationError(message)
-    Ps.insert(0, Ps[0] if Ps else _parameters(scenario, scenario.phases[0], 1, 0, 0, tire,
-                                             vehicle))  # fmt: skip
-    t, X, Z = np.array(ts), np.hstack(Xs), np.hstack(Zs)
-    taus, P = np.array(taus), np.array(Ps).T
-    if stopped:  # keep the grid up to the first point with vx <= 0
-        keep = int(np.nonzero((t > t0 - CHUNK_S - 1e-9) & (X[3] <= 0.0))[0][0]) + 1
-        t, X, Z, taus, P = t[:keep], X[:, :keep], Z[:, :keep], taus[:keep], P[:, :keep]
+    if not run.success and throw:
+        raise SimulationError(run.message)
+    _, out_f, names, _ = loop_functions(TireStructure.of(tire), scenario.load_transfer,
+                                        scenario.path)  # fmt: skip
+    t, X, Z, taus, P = run.arrays()
     Y = np.array(out_f.map(X.shape[1])(X, Z, taus, P))
     outputs = {
         f"{n} [{u}]": X[i] for i, (n, u) in enumerate(zip(STATES, STATE_UNITS, strict=True))
     }
     outputs.update({name: Y[i] for i, name in enumerate(names)})
     outputs["speed [m/s]"] = np.hypot(X[3], X[4])
-    return VehicleResult(
-        t=t,
-        outputs=outputs,
-        stats={"chunks": stats, "wall_time_s": wall, "states": state_size(form)},
-        success=success,
-        message=message,
-        scenario=scenario,
-    )
+    stats = {"chunks": run.stats, "wall_time_s": wall}
+    stats["states"] = state_size(scenario.load_transfer)
+    return VehicleResult(t=t, outputs=outputs, stats=stats, success=run.success,
+                         message=run.message, scenario=scenario)  # fmt: skip
+
+
+@dataclass(slots=True)
+class _Run:
+    """The grid, states, algebraic values, phase times and parameters gathered so far."""
+
+    t: list
+    X: list
+    Z: list
+    tau: list
+    P: list
+    p0: np.ndarray
+    stats: list = field(default_factory=list)
+    success: bool = True
+    message: str = "integration finished"
+    stop_from: float | None = None
+
+    def add(self, t0: float, T: float, X: np.ndarray, Z: np.ndarray, p: np.ndarray) -> None:
+        n = X.shape[1]
+        tau = np.linspace(0.0, 1.0, n + 1)[1:]
+        self.t.extend(t0 + T * tau)
+        self.X.append(X)
+        self.Z.append(Z)
+        self.tau.extend(tau)
+        self.P.extend([p] * n)
+
+    def arrays(self):
+        """(t, X, Z, tau, P) as arrays; with a stop, up to the first point with vx <= 0."""
+        P = [self.p0, *self.P]  # the start point takes the first phase's parameters
+        t, X, Z = np.array(self.t), np.hstack(self.X), np.hstack(self.Z)
+        tau, P = np.array(self.tau), np.array(P).T
+        if self.stop_from is not None:
+            keep = int(np.nonzero((t > self.stop_from) & (X[3] <= 0.0))[0][0]) + 1
+            t, X, Z, tau, P = t[:keep], X[:, :keep], Z[:, :keep], tau[:keep], P[:, :keep]
+        return t, X, Z, tau, P
+
+
+def _integrate(scenario, tire, vehicle, options) -> _Run:
+    """Phase after phase, chunk after chunk, until the end, a stop or a failure."""
+    structure, form = TireStructure.of(tire), scenario.load_transfer
+    init = loop_functions(structure, form, scenario.path)[3]
+    x = np.array(scenario.x0 + ((0.0, 0.0) if form == "filtered" else ()), dtype=float)
+    z = np.zeros(2 if form == "dae" else 0)
+    first = scenario.phases[0]
+    p0 = _parameters(scenario, first, first.duration, 0.0, 0.0, tire, vehicle)
+    if init is not None:  # consistent accelerations at the start
+        z = np.array(init(z, np.concatenate([x, [0.0], p0]))).ravel()
+    run = _Run(t=[0.0], X=[x[:, None]], Z=[z[:, None]], tau=[0.0], P=[], p0=p0)
+    t0 = 0.0
+    for phase in scenario.phases:
+        done = 0.0
+        while done < phase.duration - 1e-12:
+            T = min(CHUNK_S if phase.until_stop else phase.duration, phase.duration - done)
+            n = max(1, round(T / scenario.output_step))
+            p = _parameters(scenario, phase, T, done / phase.duration,
+                            (done + T) / phase.duration, tire, vehicle)  # fmt: skip
+            try:
+                res, step_stats = _integrate_chunk(structure, scenario, n, options, x, z, p)
+            except RuntimeError as err:
+                run.success = False
+                run.message = f"IDAS failed in '{phase.label}' at t = {t0:g} s: {err}"
+                return run
+            run.stats.append({"phase": phase.label, **step_stats})
+            X, Z = np.array(res["xf"]), np.array(res["zf"]).reshape(len(z), n)
+            run.add(t0, T, X, Z, p)
+            x, z, t0, done = X[:, -1], Z[:, -1], t0 + T, done + T
+            if phase.until_stop and np.any(X[3] <= 0.0):
+                run.stop_from = t0 - T - 1e-9
+                return run
+    return run
 
 
 def _stats(integrator: ca.Function) -> dict:
