@@ -6,10 +6,12 @@ In one run:
   integrators built by a first call, the fastest of repeated runs) of the
   HMMWV's ``hill`` (100 s) and ``side-slope`` (60 s) maneuvers, DAE form;
 - the C cost of one fixed step (filtered form, 20 states, four tires) and of
-  one right-hand side with its Jacobian, per scheme (``-O2``; ``benchmarks``
-  of the quarter car's step in the same run as the baseline, so the ratios
-  do not depend on the load of the machine), against the target of issue 13:
-  below LFDM's 367 ns per step of its 18-DoF HMMWV with four tires;
+  one right-hand side with its Jacobian, per scheme (``-O2``), against the
+  target of issue 13: below LFDM's 367 ns per step of its 18-DoF HMMWV with
+  four tires.  The baseline, run in the same process so that the ratios do
+  not depend on the load of the shared machine, is four quarter cars on the
+  same tire (the quarter car's Heun step, one tire each); the vehicle's step
+  on the paper's cheaper tire (isotropic, no load dependence) is given too;
 - the accuracy of the explicit schemes at 1 ms against IDAS on the hill
   (same filtered ODE, 1 ms output grid): the largest |X - X_IDAS|.
 
@@ -55,36 +57,44 @@ def idas_rows(tire, vehicle, repeats: int) -> list[dict]:
     return rows
 
 
-def quarter_car_ns(directory: Path, calls: int) -> dict[str, float]:
-    """The quarter car's C step and rhs+Jacobian [ns] (the baseline of this run)."""
-    code = generate(directory, tire=paper_tire(), car=paper_quarter_car(),
-                    scenario=hill_scenario(), options=StepOptions())  # fmt: skip
+def quarter_car_ns(directory: Path, tire, calls: int) -> dict[str, float]:
+    """The quarter car's C step (Heun) and rhs+Jacobian [ns] on ``tire``: the baseline."""
+    options = StepOptions(scheme="heun")
+    code = generate(
+        directory, tire=tire, car=paper_quarter_car(), scenario=hill_scenario(), options=options
+    )
     return run_bench(build(code)["bench"], calls)
 
 
 def c_rows(tire, vehicle, calls: int) -> list[dict]:
+    """C costs; the ratio column is the vehicle's cost over four quarter cars' (one tire each)."""
+    target = f"< {LFDM_NS:g} ns"
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        base = quarter_car_ns(Path(tmp) / "quarter", 5 * calls)
-        rows.append(row("quarter car C step (linear_trapezoidal, baseline)",
-                        base["tmeasy_step"], "ns"))  # fmt: skip
+        base = quarter_car_ns(Path(tmp) / "quarter", tire, 5 * calls)
+        four = 4 * base["tmeasy_step"]
+        name = f"quarter car C step, heun, {tire.name} tire (baseline)"
+        rows.append(row(name, base["tmeasy_step"], "ns"))
         for scheme in SCHEMES:
-            ns = vehicle_bench(Path(tmp) / scheme, tire=tire, vehicle=vehicle,
-                               options=StepOptions(scheme=scheme), calls=calls)  # fmt: skip
-            step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
-            rows.append(row(f"vehicle C step, {scheme} (4 tires, 20 states)", step, "ns",
-                            baseline=base["tmeasy_step"], ratio=step / base["tmeasy_step"],
-                            target=f"< {LFDM_NS:g} ns", met=step < LFDM_NS))  # fmt: skip
-        rows.append(
-            row(
-                "vehicle C rhs + Jacobian (20 x 20)",
-                rhs,
-                "ns",
-                baseline=base["tmeasy_rhs_jac"],
-                ratio=rhs / base["tmeasy_rhs_jac"],
+            options = StepOptions(scheme=scheme)
+            ns = vehicle_bench(
+                Path(tmp) / scheme, tire=tire, vehicle=vehicle, options=options, calls=calls
             )
-        )
-    return rows  # fmt: skip
+            step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
+            name = f"vehicle C step, {scheme} (4 tires, 20 states)"
+            rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
+        four_rhs = 4 * base["tmeasy_rhs_jac"]
+        rows.append(row("vehicle C rhs + Jacobian (20 x 20)", rhs, "ns", four_rhs, rhs / four_rhs))
+        paper = vehicle_bench(
+            Path(tmp) / "paper",
+            tire=paper_tire(),
+            vehicle=vehicle,
+            options=StepOptions(scheme="heun"),
+            calls=calls,
+        )["tmeasy_vehicle_step"]
+        name = "vehicle C step, heun, paper tire (isotropic, no load dependence)"
+        rows.append(row(name, paper, "ns", target=target, met=paper < LFDM_NS))
+    return rows
 
 
 def accuracy_rows(tire, vehicle) -> list[dict]:

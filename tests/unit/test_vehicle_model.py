@@ -11,7 +11,7 @@ import pytest
 from tests.conftest import central_difference_jacobian, jacobian_function
 from tmeasy_sym.model.functions import tire_vector
 from tmeasy_sym.model.vehicle import CONTROLS, STATES, state_size
-from tmeasy_sym.model.vehicle_functions import two_track_function
+from tmeasy_sym.model.vehicle_functions import two_track_function, two_track_layout
 from tmeasy_sym.model.vehicle_loads import gravity_in_body, wheel_loads
 from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
 
@@ -129,3 +129,12 @@ def test_inputs_and_outputs_are_named(hmmwv):
     assert F.name_in() == ["x", "z", "u", "road", "p_tire", "p_vehicle"]
     assert F.size1_in("u") == len(CONTROLS) and F.size1_in("x") == len(STATES)
     assert isinstance(two_track_function(hmmwv, "MX"), ca.Function)
+
+
+def test_two_track_layout_concatenates_road_tire_and_vehicle(hmmwv, vehicle):
+    layout = two_track_layout(hmmwv)
+    assert layout.group_names == ("road", "tire", "vehicle")
+    p = layout.pack({"alpha": 0.1, "beta": 0.0, "mu_left": 1.0, "mu_right": 0.5},
+                    tire=hmmwv, vehicle=vehicle)  # fmt: skip
+    np.testing.assert_array_equal(layout.part(p, "tire"), tire_vector(hmmwv))
+    np.testing.assert_array_equal(layout.part(p, "vehicle"), vehicle_vector(vehicle))

@@ -12,7 +12,13 @@ from __future__ import annotations
 import casadi as ca
 
 from ..cache import cached
-from ..params.layout import ParameterValues, TireStructure, TireValues, tire_layout
+from ..params.layout import (
+    ParameterLayout,
+    ParameterValues,
+    TireStructure,
+    TireValues,
+    tire_layout,
+)
 from ..params.parameters import TireParameters
 from ..params.vehicles import vehicle_layout
 from .functions import _sym
@@ -20,6 +26,15 @@ from .vehicle import ALGEBRAIC, CONTROLS, ROAD_LAYOUT, state_size, two_track_equ
 
 INPUTS = ("x", "z", "u", "road", "p_tire", "p_vehicle")
 OUTPUTS = ("ode", "alg", "Fz", "Fx", "Fy", "sxN", "syN", "TB", "acc")
+
+
+def two_track_layout(tire: TireParameters | TireStructure) -> ParameterLayout:
+    """Layout of ``(road, p_tire, p_vehicle)`` one after the other: groups road, tire, vehicle.
+
+    The parameter vector of a problem over the vehicle (an OCP, a study)
+    that treats every road, tire and vehicle value alike.
+    """
+    return ParameterLayout.concat(ROAD_LAYOUT, tire_layout(tire), vehicle_layout())
 
 
 def vehicle_symbols(tire: TireParameters | TireStructure, kind: str, load_transfer: str):
