@@ -78,3 +78,8 @@ def test_the_readme_python_example_runs():
     summary = namespace["tm"].hill_summary(namespace["result"], namespace["car"])
     assert summary["creep_velocity_mm_s"] == pytest.approx(0.58, abs=0.01)
     assert namespace["record"]["version"] == tm.__version__
+    # the vehicle's side-slope creep: about 1.70 mm/s, as the closed form (docs/model/vehicle.md)
+    creep = namespace["summary"]["lateral_creep_velocity_mm_s"]
+    closed = namespace["summary"]["closed_form_creep_velocity_mm_s"]
+    assert creep == pytest.approx(closed, rel=1e-3)
+    assert creep == pytest.approx(1.70, abs=0.01)
