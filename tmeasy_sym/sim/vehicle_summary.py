@@ -100,26 +100,40 @@ def turn_summary(result: VehicleResult, turn_label: str = "turn") -> dict:
 
 
 def side_slope_summary(result: VehicleResult, tire, vehicle, *, settle: float = 10.0) -> dict:
-    """Creep of the parked vehicle over [settle, end], against the closed form."""
+    """Creep of the parked vehicle over [settle, end], against the closed form.
+
+    Velocities are positive downhill.  Where the closed form has no solution
+    (the tires cannot carry the slope: the vehicle slides) its figures are
+    None and ``closed_form_note`` says why.
+    """
     end = float(result.t[-1])
     a = min(settle, end / 2)
+    beta = math.radians(result.scenario.beta_deg)
+    downhill = -math.copysign(1.0, beta)  # gravity pulls towards -Y for beta > 0
     dY = result.at("Y [m]", end) - result.at("Y [m]", a)
     dpsi = result.at("psi [rad]", end) - result.at("psi [rad]", a)
-    creep = -dY / (end - a) * 1e3
-    beta = math.radians(result.scenario.beta_deg)
-    closed = creep_closed_form(tire, vehicle, beta)
-    linear = creep_linear(tire, vehicle, beta)
-    return {
+    creep = downhill * dY / (end - a) * 1e3
+    out = {
         "lateral_creep_velocity_mm_s": creep,
-        "closed_form_creep_velocity_mm_s": -closed["vy"] * 1e3,
-        "linear_creep_velocity_mm_s": linear * 1e3,
-        "relative_error_closed_form": creep / (-closed["vy"] * 1e3) - 1.0,
+        "closed_form_creep_velocity_mm_s": None,
+        "linear_creep_velocity_mm_s": creep_linear(tire, vehicle, beta) * 1e3,
+        "relative_error_closed_form": None,
         "yaw_creep_deg_per_h": math.degrees(dpsi / (end - a)) * 3600.0,
-        "closed_form_yaw_creep_deg_per_h": math.degrees(closed["r"]) * 3600.0,
+        "closed_form_yaw_creep_deg_per_h": None,
         "creep_window_s": [a, end],
         "wheel_loads_N": [result.at(f"Fz_{w} [N]", end) for w in WHEELS],
         "integration_wall_time_s": float(result.stats["wall_time_s"]),
     }
+    try:
+        closed = creep_closed_form(tire, vehicle, beta)
+    except RuntimeError as err:
+        out["closed_form_note"] = f"no steady creep (the tires cannot hold the slope): {err}"
+        return out
+    vy = downhill * closed["vy"] * 1e3
+    out["closed_form_creep_velocity_mm_s"] = vy
+    out["relative_error_closed_form"] = creep / vy - 1.0 if vy != 0 else None
+    out["closed_form_yaw_creep_deg_per_h"] = math.degrees(closed["r"]) * 3600.0
+    return out
 
 
 def _creep_setup(tire, vehicle, beta):
