@@ -123,3 +123,17 @@ def test_an_idas_failure_raises_or_is_reported(hmmwv_pair):
         simulate_vehicle(sc, tire=tire, vehicle=vehicle, options=starved)
     result = simulate_vehicle(sc, tire=tire, vehicle=vehicle, options=starved, throw=False)
     assert not result.success and result.status == "failed" and result.t.size == 1
+
+
+def test_cli_exits_3_when_idas_fails(monkeypatch, capsys):
+    """A failed integration is a solver failure (exit 3, one line), not a user error."""
+    from tmeasy_sym.cli import vehicle as cli_vehicle
+    from tmeasy_sym.errors import SimulationError
+
+    def failing(*args, **kwargs):
+        raise SimulationError("IDAS failed in 'brake' at t = 0 s: IDA_ERR_FAIL")
+
+    monkeypatch.setattr(cli_vehicle, "run_maneuver", failing)
+    assert main(["vehicle", "--maneuver", "mu-split-abs"]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "solver failed" in err
