@@ -138,3 +138,20 @@ def test_two_track_layout_concatenates_road_tire_and_vehicle(hmmwv, vehicle):
                     tire=hmmwv, vehicle=vehicle)  # fmt: skip
     np.testing.assert_array_equal(layout.part(p, "tire"), tire_vector(hmmwv))
     np.testing.assert_array_equal(layout.part(p, "vehicle"), vehicle_vector(vehicle))
+
+
+def test_bad_options_are_refused_by_name(hmmwv):
+    from tmeasy_sym.errors import ParameterError
+    from tmeasy_sym.sim.vehicle_simulation import VehiclePhase, VehicleScenario
+
+    with pytest.raises(ParameterError, match="brake"):
+        two_track_function(hmmwv, brake="disc")
+    with pytest.raises(ParameterError, match="load_transfer"):
+        two_track_function(hmmwv, load_transfer="static")
+    phase = VehiclePhase(label="p", duration=1.0)
+    with pytest.raises(ParameterError, match="k_x"):
+        VehicleScenario(name="s", phases=(phase,), x0=(0.0,) * 18, control={"k_x": 1.0})
+    with pytest.raises(ParameterError, match="x0"):
+        VehicleScenario(name="s", phases=(phase,), x0=(0.0,) * 4)
+    with pytest.raises(ParameterError, match="duration"):
+        VehiclePhase(label="p", duration=0.0)

@@ -188,6 +188,10 @@ def two_track_equations(
     frame), ``sxN``, ``syN``, ``TB`` (per wheel, vertcat) and ``acc`` (ax, ay).
     """
     check_load_transfer(load_transfer)
+    if brake not in ("capacity", "torque"):
+        from ..errors import ParameterError
+
+        raise ParameterError("brake", brake, "must be 'capacity' or 'torque'")
     delta, TD, TBin = u[0], [u[1 + i] for i in range(4)], [u[5 + i] for i in range(4)]
     forces = tire_forces(tv, vp, x, loading_accelerations(x, z, load_transfer), delta, road)
     if brake == "capacity":

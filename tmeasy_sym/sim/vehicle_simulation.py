@@ -29,7 +29,7 @@ from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters
 from .results import ResultMixin
 from .scenario import IntegratorOptions
-from .vehicle_control import PATHS, loop_functions, loop_layout
+from .vehicle_control import CONTROL, PATHS, loop_functions, loop_layout
 
 #: Longest integration chunk [s].
 CHUNK_S = 0.5
@@ -151,8 +151,16 @@ class VehicleScenario:
             raise ParameterError("path", self.path, f"must be one of {', '.join(PATHS)}")
         if len(self.x0) != len(STATES):
             raise ParameterError("x0", len(self.x0), f"needs {len(STATES)} values (STATES)")
-        if not self.phases:
-            raise ParameterError("phases", self.phases, "must be a non-empty tuple")
+        if not self.phases or not all(isinstance(p, VehiclePhase) for p in self.phases):
+            raise ParameterError(
+                "phases", self.phases, "must be a non-empty tuple of VehiclePhase"
+            )
+        for key, value in self.control.items():
+            if key not in CONTROL:
+                raise ParameterError(
+                    key, value, f"is not a controller value; known: {', '.join(CONTROL)}"
+                )
+            require_finite(key, value)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
