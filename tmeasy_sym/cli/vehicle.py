@@ -31,6 +31,9 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     from .main import common_parser
 
     common = common_parser()
+    for action in common._actions:  # this copy's own --tire: the vehicle's tire by default
+        if action.dest == "tire":
+            action.help = "tire set or file (default: the vehicle's own, e.g. hmmwv)"
     options = "; ".join(f"{k}: {', '.join(v)}" for k, v in OPTIONS.items())
     cmd = sub.add_parser(
         "vehicle",
