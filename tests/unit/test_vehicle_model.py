@@ -28,10 +28,11 @@ def _evaluate(F, x, z, u, road, tire, vehicle):
     return {n: np.array(o).ravel() for n, o in zip(F.name_out(), out, strict=True)}
 
 
-@pytest.mark.parametrize("form", ["dae", "filtered"])
-def test_no_nan_at_standstill_of_all_four_wheels(hmmwv, vehicle, form):
+@pytest.mark.parametrize("form, brake", [("dae", "capacity"), ("filtered", "capacity"),
+                                         ("dae", "torque")])  # fmt: skip
+def test_no_nan_at_standstill_of_all_four_wheels(hmmwv, vehicle, form, brake):
     """At rest (every velocity and spin 0) outputs and Jacobians are finite."""
-    F = two_track_function(hmmwv, load_transfer=form)
+    F = two_track_function(hmmwv, load_transfer=form, brake=brake)
     J = jacobian_function(F, list(F.name_in()), ["x", "z", "u"] if form == "dae" else ["x", "u"])
     x = np.zeros(state_size(form))
     z = np.zeros(F.size1_in("z"))
