@@ -14,9 +14,10 @@ import numpy as np
 from ..params.layout import ParameterValues, TireStructure, TireValues, car_layout, tire_layout
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..road.friction import FrictionProfile
+from .bore import bore_state_derivatives, require_bore
 from .combined import steady_state_forces
 from .dynamics import tire_state_derivatives
-from .moments import tire_moments
+from .moments import contact_length, tire_moments
 from .quarter_car import quarter_car_dynamics, quarter_car_rhs
 
 TIRE_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "rD", "p")
@@ -26,6 +27,8 @@ MOMENT_OUTPUTS = (
     *("Fx", "Fy", "Mz", "Mx", "My", "dxe", "dye"),
     *("sxN", "syN", "s", "n", "L", "Fy_camber"),
 )
+FULL_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "gamma", "psi_dot", "psie", "rD", "p")
+FULL_OUTPUTS = (*MOMENT_OUTPUTS, "Mb", "dpsie", "sB", "RB")
 CAR_INPUTS = ("state", "TD", "TBmax", "alpha", "p_tire", "p_car")
 CAR_OUTPUTS = ("ode", "Fx", "TB", "sxN", "Fz", "rOmega")
 
@@ -82,6 +85,46 @@ def tire_moment_function(tire: TireParameters | TireStructure, kind: str = "SX")
         [out[n] for n in MOMENT_OUTPUTS],
         MOMENT_INPUTS,
         MOMENT_OUTPUTS,
+    )
+
+
+def tire_full_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """The whole force and moment set with the bore torque, ``tmeasy_tire_full``.
+
+    ``(vx, vy, Omega, Fz, xe, ye, gamma, psi_dot, psie, rD, p) -> (Fx, Fy, Mz,
+    Mx, My, dxe, dye, sxN, syN, s, n, L, Fy_camber, Mb, dpsie, sB, RB)``: the
+    inputs and outputs of :func:`tire_moment_function`, plus the rim's turn
+    rate ``psi_dot`` [rad/s] about the track normal (steering), the torsional
+    deflection ``psie`` [rad] and its rate, the bore torque ``Mb`` [N m], the
+    bore slip ``sB`` and radius ``RB`` [m] (docs/model/bore.md).  The bore
+    slip takes the forces' slips sxN, syN of the same state and the camber
+    (omega_n = psi_dot - Omega*sin(gamma)); the patch length is the set's
+    ``patch_length`` where it gives one, else the contact length L of the
+    moments.  One Function, so its Jacobian couples all of them exactly.
+
+    Raises
+    ------
+    ParameterError
+        The tire has no ``c_psi`` or ``d_psi``.
+    """
+    require_bore(tire)
+    S = _sym(kind)
+    args = [S.sym(n) for n in FULL_INPUTS[:-1]]
+    vx, vy, Omega, Fz, xe, ye, gamma, psi_dot, psie, rD = args
+    p = S.sym("p", tire_layout(tire).size)
+    tv = TireValues.from_vector(tire, p)
+    out = tire_moments(tv, vx, vy, Omega, Fz, xe, ye, gamma, rD)
+    L = tv["patch_length"] if "patch_length" in tv.values else contact_length(tv, Fz)
+    bore = bore_state_derivatives(
+        tv, psi_dot, Omega, gamma, Fz, psie, rD, L, out["sxN"], out["syN"]
+    )
+    values = {**out, **{k: bore[k] for k in ("Mb", "dpsie", "sB", "RB")}}
+    return ca.Function(
+        "tmeasy_tire_full",
+        [*args, p],
+        [values[n] for n in FULL_OUTPUTS],
+        FULL_INPUTS,
+        FULL_OUTPUTS,
     )
 
 
