@@ -38,7 +38,7 @@ from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.vehicle_maneuvers import maneuver
 from tmeasy_sym.sim.vehicle_simulation import simulate_vehicle
 
-SCHEMES = ("heun", "explicit_rk4", "linear_trapezoidal")
+SCHEMES = ("explicit_euler", "heun", "explicit_rk4", "linear_trapezoidal")
 LFDM_NS = 367.0  # LFDM's 18-DoF HMMWV step with four tires (issue 13)
 
 
@@ -83,6 +83,18 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
             name = f"vehicle C step, {scheme} (4 tires, 20 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
+        for scheme in ("explicit_euler", "heun"):  # built as LFDM was, with -O3
+            ns = vehicle_bench(
+                Path(tmp) / f"{scheme}-O3",
+                tire=tire,
+                vehicle=vehicle,
+                options=StepOptions(scheme=scheme),
+                calls=calls,
+                flags=("-O3",),
+            )
+            step = ns["tmeasy_vehicle_step"]
+            name = f"vehicle C step, {scheme}, -O3 (4 tires, 20 states)"
+            rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
         four_rhs = 4 * base["tmeasy_rhs_jac"]
         rows.append(row("vehicle C rhs + Jacobian (20 x 20)", rhs, "ns", four_rhs, rhs / four_rhs))
         paper = vehicle_bench(
@@ -102,7 +114,7 @@ def accuracy_rows(tire, vehicle) -> list[dict]:
                         output_step=0.001)  # fmt: skip
     ref = simulate_vehicle(scenario, tire=tire, vehicle=vehicle)
     rows = []
-    for scheme in ("heun", "explicit_rk4"):
+    for scheme in ("explicit_euler", "heun", "explicit_rk4"):
         t, X, _ = simulate_vehicle_fixed_step(scenario, tire=tire, vehicle=vehicle,
                                               options=StepOptions(scheme=scheme))  # fmt: skip
         error = float(np.max(np.abs(X[0] - np.interp(t, ref.t, ref.outputs["X [m]"]))))

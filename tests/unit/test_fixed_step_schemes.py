@@ -44,6 +44,7 @@ FACTORS = {
 }
 #: Stability polynomials of the explicit schemes (Taylor series of exp(z)).
 POLYNOMIALS = {
+    "explicit_euler": lambda z: 1 + z,
     "heun": lambda z: 1 + z + z**2 / 2,
     "explicit_rk4": lambda z: 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24,
 }
@@ -53,7 +54,8 @@ def test_the_default_is_the_linearly_implicit_trapezoidal_rule():
     assert StepOptions().scheme == "linear_trapezoidal"
     assert StepOptions().linearly_implicit and StepOptions().theta is None
     assert set(SCHEMES) == {
-        "trapezoidal", "implicit_euler", "linear_trapezoidal", "ros2", "heun", "explicit_rk4"
+        "trapezoidal", "implicit_euler", "linear_trapezoidal", "ros2", "explicit_euler", "heun",
+        "explicit_rk4",
     }  # fmt: skip
 
 
@@ -97,7 +99,8 @@ def test_held_wheel_decays_with_the_brake_mode(scheme, tire, car):
 @pytest.mark.parametrize(
     ("scheme", "order", "steps"),
     [("linear_trapezoidal", 2, (2e-4, 1e-4)), ("ros2", 2, (2e-4, 1e-4)),
-     ("heun", 2, (2e-4, 1e-4)), ("explicit_rk4", 4, (2e-3, 1e-3))],
+     ("explicit_euler", 1, (2e-4, 1e-4)), ("heun", 2, (2e-4, 1e-4)),
+     ("explicit_rk4", 4, (2e-3, 1e-3))],
 )  # fmt: skip
 def test_local_error_has_the_order_of_the_scheme(scheme, order, steps, tire, car):
     """One step of h against two of h/2 differs by O(h^(order+1)), so

@@ -14,8 +14,8 @@ vertical car, a tire alone) and its analytic Jacobian J = d ode/d state:
 - ``trapezoidal`` and ``implicit_euler``: the theta method
   x+ = x + h*((1 - theta)*f(x) + theta*f(x+)) solved with a FIXED number of
   Newton iterations from x+ = x (the former default: two iterations);
-- ``heun`` and ``explicit_rk4``: explicit Runge-Kutta of order 2 and 4, no
-  Jacobian; stable here only because |h*lambda| <= 0.42 (below), with no
+- ``explicit_euler``, ``heun`` and ``explicit_rk4``: explicit Runge-Kutta of
+  order 1, 2 and 4, no Jacobian; stable here only because |h*lambda| <= 0.42 (below), with no
   margin for a stiffer tire or brake.
 
 The linear systems I - c*h*J are written out by :func:`block_solver`: block
@@ -74,6 +74,7 @@ SCHEMES = {
     "implicit_euler": "theta = 1, Newton iterations on the analytic Jacobian",
     "linear_trapezoidal": "linearly implicit trapezoidal rule: one Jacobian, one solve",
     "ros2": "ROS2, gamma = 1 - 1/sqrt(2) (L-stable): one Jacobian, two solves",
+    "explicit_euler": "forward Euler: one right-hand side, no Jacobian (LFDM's kind of step)",
     "heun": "explicit trapezoidal rule (Heun, RK2): two right-hand sides, no Jacobian",
     "explicit_rk4": "classical explicit Runge-Kutta of order 4: four right-hand sides",
 }
@@ -92,8 +93,8 @@ class StepOptions:
     ----------
     scheme : str
         One of :data:`SCHEMES`: ``"linear_trapezoidal"`` (default),
-        ``"ros2"``, ``"trapezoidal"``, ``"implicit_euler"``, ``"heun"`` or
-        ``"explicit_rk4"``.
+        ``"ros2"``, ``"trapezoidal"``, ``"implicit_euler"``, ``"explicit_euler"``,
+        ``"heun"`` or ``"explicit_rk4"``.
     newton_iterations : int
         Fixed number of Newton iterations per step of the theta methods,
         >= 1 (the other schemes take none and ignore it).
@@ -128,7 +129,7 @@ class StepOptions:
     @property
     def explicit(self) -> bool:
         """True for the explicit Runge-Kutta schemes (no Jacobian)."""
-        return self.scheme in ("heun", "explicit_rk4")
+        return self.scheme in ("explicit_euler", "heun", "explicit_rk4")
 
     @property
     def iterates(self) -> bool:
@@ -245,10 +246,15 @@ def _rosenbrock_step(rhs, state, rest, h, scheme: str):
 
 
 def _explicit_step(F, state, rest, h, scheme: str):
-    """Heun (RK2) or the classical RK4; stable only for |h*lambda| inside their
-    regions (to -2 and -2.79 on the real axis: the brake mode's 0.42 is)."""
+    """Forward Euler, Heun (RK2) or the classical RK4; stable only for h*lambda
+    inside their regions (to -2, -2 and -2.79 on the real axis: the brake
+    mode's -0.42 is; Euler's region, the disc |1 + z| <= 1, holds the least of
+    an oscillating mode).  Euler is first order: one right-hand side a step,
+    the cost of the explicit codes (LFDM) the real-time benchmarks compare to."""
     f = lambda y: F(y, *rest)[0]  # noqa: E731
     k1 = f(state)
+    if scheme == "explicit_euler":
+        return state + h * k1
     if scheme == "heun":
         return state + h / 2 * (k1 + f(state + h * k1))
     k2 = f(state + h / 2 * k1)
