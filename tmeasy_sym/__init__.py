@@ -9,6 +9,7 @@ maneuver, the named CasADi Functions and the parameter layout::
     result = tm.simulate(tm.hill_scenario(), tire=tire, car=car)
     summary = tm.hill_summary(result, car)
     F = tm.quarter_car_function(tire)          # (state, TD, TBmax, alpha, p_tire, p_car)
+    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=tire)   # NumPy arrays of any length
     tm.parameter_names(tire)                   # the order of p_tire
 
 The names are imported on first use (module ``__getattr__``), so
@@ -48,6 +49,8 @@ _FACE = {
     "plot_hill": "tmeasy_sym.sim.plotting",
     "tire_function": "tmeasy_sym.model.functions",
     "steady_force_function": "tmeasy_sym.model.functions",
+    "steady_forces": "tmeasy_sym.model.batch",
+    "tire_forces": "tmeasy_sym.model.batch",
     "quarter_car_function": "tmeasy_sym.model.functions",
     "quarter_car_torque_function": "tmeasy_sym.model.functions",
     "tire_vector": "tmeasy_sym.model.functions",
@@ -101,6 +104,8 @@ __all__ = [
     "quarter_car_torque_function",
     "simulate",
     "steady_force_function",
+    "steady_forces",
+    "tire_forces",
     "tire_function",
     "tire_vector",
 ]
@@ -145,6 +150,7 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
         SolverError,
         TMeasyError,
     )
+    from .model.batch import steady_forces, tire_forces
     from .model.functions import (
         car_vector,
         quarter_car_function,

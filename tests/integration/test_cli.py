@@ -25,6 +25,7 @@ HILL_KEYS = {
     "creep_velocity_mm_s",
     "velocity_m_s_at_100s",
     "integration_wall_time_s",
+    "build_wall_time_s",
 }
 
 

@@ -185,7 +185,11 @@ def run_ride(args) -> dict:
 
 def _effort(result) -> dict:
     steps = sum(p.get("nsteps", 0) for p in result.stats["phases"])
-    return {"idas_steps": steps, "integration_wall_time_s": result.stats["wall_time_s"]}
+    return {
+        "idas_steps": steps,
+        "integration_wall_time_s": result.stats["wall_time_s"],
+        "build_wall_time_s": result.stats["build_wall_time_s"],
+    }
 
 
 def _outputs(args, result, summary: dict, *, hill: bool = False) -> None:

@@ -164,7 +164,9 @@ def hill_summary(
     ``hold_force_N_at_10s``, ``hold_force_N_at_90s``, ``position_m_at_10s``,
     ``position_m_at_90s``, ``creep_velocity_mm_s`` (mean over
     :func:`creep_window`, positive downhill), ``creep_window_s`` (its start
-    and end), ``velocity_m_s_at_100s``, ``integration_wall_time_s``; plus
+    and end), ``velocity_m_s_at_100s``, ``integration_wall_time_s`` (the
+    integration alone) and ``build_wall_time_s`` (building the integrators, 0
+    s-ish when they were cached, timed apart since this version); plus
     ``downhill_force_N`` = m*g*sin(alpha).  The stop is where v crosses zero
     after the brake onset, interpolated.  Where the car does not stand still
     the stop figures, the creep and the hold forces outside the window are
@@ -188,6 +190,7 @@ def hill_summary(
         {
             "velocity_m_s_at_100s": result.at("v [m/s]", result.t[-1]),
             "integration_wall_time_s": float(result.stats["wall_time_s"]),
+            "build_wall_time_s": float(result.stats.get("build_wall_time_s", math.nan)),
             "downhill_force_N": car.m * car.g * math.sin(result.scenario.alpha),
         }
     )

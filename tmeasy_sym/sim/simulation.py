@@ -116,7 +116,11 @@ def intervals(scenario: Scenario) -> list[int]:
 
 @dataclass(frozen=True, slots=True)
 class PhaseRun:
-    """Raw result of :func:`integrate_phases`: grid, states, inputs, statistics."""
+    """Raw result of :func:`integrate_phases`: grid, states, inputs, statistics.
+
+    ``wall_time_s`` [s] is the integration alone; ``build_wall_time_s`` [s]
+    the building (or the cache look-up) of the phases' integrators before it.
+    """
 
     t: np.ndarray
     X: np.ndarray
@@ -125,6 +129,7 @@ class PhaseRun:
     wall_time_s: float
     success: bool
     message: str
+    build_wall_time_s: float = 0.0
 
 
 def integrate_phases(
@@ -150,17 +155,22 @@ def integrate_phases(
     Returns
     -------
     PhaseRun: the output grid t, states X (n_state x N), inputs U = (TD, TBmax)
-    (2 x N), per-phase step statistics, wall time, success and message.
+    (2 x N), per-phase step statistics, the wall times of the integration and
+    of building the integrators (timed apart), success and message.
     """
     p_model = np.concatenate([p_tire, p_car])
     x = np.asarray(x0, dtype=float)
     times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
     t0, success, message = 0.0, True, "integration finished"
     start = time.perf_counter()
+    integrators = [
+        car_phase_integrator(F, n, options, None if max_step is None else max_step / p.duration)
+        for n, p in zip(intervals(scenario), scenario.phases, strict=True)
+    ]
+    build = time.perf_counter() - start
+    start = time.perf_counter()
     for k, n in enumerate(intervals(scenario)):
-        phase, pp = scenario.phases[k], phase_parameters(scenario, k)
-        max_tau = None if max_step is None else max_step / phase.duration
-        integrator = car_phase_integrator(F, n, options, max_tau)
+        phase, pp, integrator = scenario.phases[k], phase_parameters(scenario, k), integrators[k]
         try:
             with call_lock(integrator):  # one IDAS instance is not safe in two threads at once
                 xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
@@ -178,7 +188,9 @@ def integrate_phases(
     # Inputs at each grid point: the first phase's start value at t = 0, else the value
     # the phase that ends at that point had there (the next phase starts from it).
     U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
-    return PhaseRun(np.concatenate(times), np.hstack(states), U, stats, wall, success, message)
+    return PhaseRun(
+        np.concatenate(times), np.hstack(states), U, stats, wall, success, message, build
+    )
 
 
 def simulate(
@@ -205,7 +217,10 @@ def simulate(
 
     Returns
     -------
-    SimulationResult with the output grid, states and named outputs.
+    SimulationResult with the output grid, states and named outputs; its
+    ``stats`` hold the phases' step counts, ``wall_time_s`` (the integration
+    alone [s]), ``build_wall_time_s`` (building or looking up the integrators
+    [s]) and ``outputs_wall_time_s`` (evaluating the outputs over the grid [s]).
     """
     profile = () if friction is None else (friction,)  # no profile: phase_dae's cache key
     F = _car_function(TireStructure.of(tire), *profile)
@@ -215,11 +230,19 @@ def simulate(
     )
     if not run.success and throw:
         raise SimulationError(run.message)
+    start = time.perf_counter()
+    outputs = evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction)
+    stats = {
+        "phases": run.stats,
+        "wall_time_s": run.wall_time_s,
+        "build_wall_time_s": run.build_wall_time_s,
+        "outputs_wall_time_s": time.perf_counter() - start,
+    }
     return SimulationResult(
         t=run.t,
         states={name: run.X[i] for i, name in enumerate(STATES)},
-        outputs=evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction),
-        stats={"phases": run.stats, "wall_time_s": run.wall_time_s},
+        outputs=outputs,
+        stats=stats,
         success=run.success,
         message=run.message,
         scenario=scenario,
@@ -232,30 +255,47 @@ def _step_stats(integrator: ca.Function) -> dict:
 
 
 def evaluate_outputs(
-    tire, car, alpha, X: np.ndarray, U: np.ndarray, friction: FrictionProfile | None = None
+    tire,
+    car,
+    alpha,
+    X: np.ndarray,
+    U: np.ndarray,
+    friction: FrictionProfile | None = None,
+    *,
+    backend: str = "auto",
 ) -> dict[str, np.ndarray]:
-    """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N)."""
+    """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N).
+
+    One evaluation of the quarter car over the whole grid
+    (:func:`tmeasy_sym.model.batch.evaluate`): by default the Function compiled
+    as a C loop (once per tire structure), else ``Function.map``; ``backend``
+    as there.
+    """
+    from ..model.batch import evaluate
+
     profile = () if friction is None else (friction,)
-    F = _mapped_outputs(TireStructure.of(tire), X.shape[1], *profile)
-    ode, Fx, TB, sxN, Fz, rOmega = (
-        np.array(v) for v in F(X, U[0], U[1], alpha, tire_vector(tire), car_vector(car))
+    structure = TireStructure.of(tire)
+    n = X.shape[1]
+    ode, Fx, TB, sxN, Fz, rOmega = evaluate(
+        ("quarter_car", structure, friction),
+        lambda: _car_function(structure, *profile),
+        (0, 1, 2),
+        [X.T, U[0], U[1], np.array([alpha], dtype=float), tire_vector(tire), car_vector(car)],
+        n,
+        backend=backend,
+        threads=1,
     )
     return {
         "x [m]": X[0],
         "v [m/s]": X[1],
         "Omega [rad/s]": X[2],
         "xe [m]": X[3],
-        "r*Omega [m/s]": rOmega.ravel(),
-        "Fx [N]": Fx.ravel(),
-        "TB [N m]": TB.ravel(),
+        "r*Omega [m/s]": rOmega[:, 0],
+        "Fx [N]": Fx[:, 0],
+        "TB [N m]": TB[:, 0],
         "TD [N m]": U[0],
         "TBmax [N m]": U[1],
-        "sxN [-]": sxN.ravel(),
-        "Fz [N]": Fz.ravel(),
-        "dxe/dt [m/s]": ode[3],
+        "sxN [-]": sxN[:, 0],
+        "Fz [N]": Fz[:, 0],
+        "dxe/dt [m/s]": np.ascontiguousarray(ode[:, 3]),
     }
-
-
-@cached()
-def _mapped_outputs(structure: TireStructure, n: int, friction=None) -> ca.Function:
-    return quarter_car_function(structure, "SX", friction).map(n)

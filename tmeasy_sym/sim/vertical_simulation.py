@@ -185,7 +185,12 @@ def simulate_vertical(
         t=run.t,
         states={name: run.X[i] for i, name in enumerate(VERTICAL_STATES)},
         outputs=vertical_outputs(F, scenario.alpha, run.X, run.U, p_tire, p_car),
-        stats={"phases": run.stats, "wall_time_s": run.wall_time_s, "road": repr(road)},
+        stats={
+            "phases": run.stats,
+            "wall_time_s": run.wall_time_s,
+            "build_wall_time_s": run.build_wall_time_s,
+            "road": repr(road),
+        },
         success=run.success,
         message=run.message,
         scenario=scenario,

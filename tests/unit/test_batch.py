@@ -1,0 +1,177 @@
+"""Batched evaluation (tmeasy_sym.model.batch, tmeasy_sym.codegen.batch)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tmeasy_sym as tm
+from tests import reference as ref
+from tmeasy_sym.codegen import batch as cbatch
+from tmeasy_sym.codegen.generate import find_compiler
+from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
+
+BACKENDS = ("c", "map", "thread", "loop", "auto")
+needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+
+
+def steady_points(tire, n=257, seed=3):
+    rng = np.random.default_rng(seed)
+    sxN = rng.normal(scale=0.5, size=n)
+    syN = rng.normal(scale=0.5, size=n)
+    Fz = rng.uniform(0.0, 2.2 * tire.FzN, size=n)
+    sxN[:3], syN[:3], Fz[:3] = (0.0, 1e-9, -2.0), (0.0, 0.0, 0.4), (0.0, tire.FzN, 0.0)
+    return sxN, syN, Fz
+
+
+def tire_points(tire, n=193, seed=5):
+    rng = np.random.default_rng(seed)
+    return (
+        rng.normal(scale=8.0, size=n),
+        rng.normal(scale=1.0, size=n),
+        rng.normal(scale=25.0, size=n),
+        rng.uniform(0.0, 2.0 * tire.FzN, size=n),
+        rng.normal(scale=2e-3, size=n),
+        rng.normal(scale=2e-3, size=n),
+        rng.uniform(0.3, 0.5, size=n),
+    )
+
+
+def close(a, b, rel=1e-12):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return np.all(np.abs(a - b) <= rel * np.maximum(np.abs(b), 1e-300) + 1e-300)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("which", ["paper", "hmmwv"])
+def test_steady_forces_are_the_single_calls(backend, which, tire, hmmwv):
+    tire = tire if which == "paper" else hmmwv
+    if backend == "c" and find_compiler() is None:
+        pytest.skip("no C compiler")
+    sxN, syN, Fz = steady_points(tire)
+    F, p = steady_force_function(tire), tire_vector(tire)
+    points = zip(sxN, syN, Fz, strict=True)
+    single = np.array([[float(v) for v in F(a, b, c, p)] for a, b, c in points])
+    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=tire, backend=backend, threads=2)
+    assert Fx.shape == Fy.shape == (sxN.size,)
+    assert close(Fx, single[:, 0]) and close(Fy, single[:, 1])
+
+
+@pytest.mark.parametrize("backend", ["c", "map"])
+def test_steady_forces_match_the_independent_transcription(backend, hmmwv):
+    if backend == "c" and find_compiler() is None:
+        pytest.skip("no C compiler")
+    # Loads above 0 and slips outside the smoothing width eps_s, where the
+    # reference (the model by hand, tests/reference.py) has no smoothing.
+    rng = np.random.default_rng(11)
+    angle, size = rng.uniform(0, 2 * np.pi, 40), rng.uniform(0.02, 2.0, 40)
+    sxN, syN = size * np.cos(angle), size * np.sin(angle)
+    Fz = rng.uniform(0.2, 2.2, 40) * hmmwv.FzN
+    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=hmmwv, backend=backend)
+    points = zip(sxN, syN, Fz, strict=True)
+    expected = np.array([ref.steady_forces(hmmwv, a, b, c) for a, b, c in points])
+    assert np.allclose(Fx, expected[:, 0], rtol=1e-6, atol=1e-6)
+    assert np.allclose(Fy, expected[:, 1], rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_tire_forces_are_the_single_calls(backend, hmmwv):
+    if backend == "c" and find_compiler() is None:
+        pytest.skip("no C compiler")
+    points = tire_points(hmmwv)
+    F, p = tire_function(hmmwv), tire_vector(hmmwv)
+    out = tm.tire_forces(*points, tire=hmmwv, backend=backend, threads=2)
+    assert list(out) == list(F.name_out())
+    for i in range(points[0].size):
+        single = F(*(a[i] for a in points), p)
+        for name, value in zip(F.name_out(), single, strict=True):
+            assert close(out[name][i], float(value)), (name, i)
+
+
+def test_numbers_are_broadcast_and_all_numbers_give_floats(tire):
+    sxN = np.linspace(-0.5, 0.5, 11)
+    Fx, Fy = tm.steady_forces(sxN, 0.0, 3000.0, tire=tire)
+    F, p = steady_force_function(tire), tire_vector(tire)
+    assert close(Fx, [float(F(s, 0.0, 3000.0, p)[0]) for s in sxN])
+    assert np.all(Fy == 0.0)
+    one = tm.steady_forces(0.1, 0.0, 3000.0, tire=tire)
+    assert isinstance(one[0], float) and one[0] == pytest.approx(Fx[6], rel=1e-12)
+    empty = tm.steady_forces(np.zeros(0), 0.0, 3000.0, tire=tire)
+    assert empty[0].shape == (0,)
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"syN": np.zeros(4)}, "syN"),
+        ({"Fz": np.array([1.0, -1.0, 2.0])}, "Fz"),
+        ({"sxN": np.array([0.1, np.nan, 0.2])}, "sxN"),
+        ({"syN": np.inf}, "syN"),
+        ({"Fz": np.ones((3, 1))}, "Fz"),
+        ({"sxN": "fast"}, "sxN"),
+    ],
+)
+def test_bad_input_names_the_field(changes, field, tire):
+    values = {"sxN": np.zeros(3), "syN": 0.0, "Fz": 3000.0, **changes}
+    with pytest.raises(tm.ParameterError) as info:
+        tm.steady_forces(**values, tire=tire)
+    assert info.value.field == field
+
+
+def test_bad_tire_input_names_the_field(hmmwv):
+    points = list(tire_points(hmmwv, n=5))
+    points[6] = -points[6]
+    with pytest.raises(tm.ParameterError) as info:
+        tm.tire_forces(*points, tire=hmmwv)
+    assert info.value.field == "rD"
+
+
+@pytest.mark.parametrize(("option", "value"), [("backend", "gpu"), ("threads", 0)])
+def test_bad_options_are_refused(option, value, tire):
+    with pytest.raises(tm.ParameterError) as info:
+        tm.steady_forces(0.1, 0.0, 3000.0, tire=tire, **{option: value})
+    assert info.value.field == option
+
+
+def test_without_a_compiler_auto_maps_and_c_says_why(monkeypatch, tire):
+    sxN, syN, Fz = steady_points(tire, n=30)
+    expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
+    monkeypatch.setattr("tmeasy_sym.codegen.generate.find_compiler", lambda: None)
+    tm.clear_caches()
+    try:
+        got = tm.steady_forces(sxN, syN, Fz, tire=tire)
+        assert close(got[0], expected[0]) and close(got[1], expected[1])
+        with pytest.raises(tm.ParameterError) as info:
+            tm.steady_forces(sxN, syN, Fz, tire=tire, backend="c")
+        assert info.value.field == "CC"
+    finally:
+        tm.clear_caches()
+
+
+@needs_cc
+def test_the_kernel_is_compiled_once_into_the_cache_folder(monkeypatch, tmp_path, hmmwv):
+    monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
+    F = steady_force_function(hmmwv)
+    kernel = cbatch.compiled_batch(F, (0, 1, 2))
+    assert kernel.path.parent == tmp_path and kernel.path.exists()
+    stamp = kernel.path.stat().st_mtime_ns
+    again = cbatch.compiled_batch(steady_force_function(hmmwv), (0, 1, 2))
+    assert again.path == kernel.path and again.path.stat().st_mtime_ns == stamp
+    sxN, syN, Fz = steady_points(hmmwv, n=5000)
+    p = tire_vector(hmmwv)
+    one, two = kernel([sxN, syN, Fz, p], 5000, 1), kernel([sxN, syN, Fz, p], 5000, 2)
+    assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))
+    with pytest.raises(tm.ParameterError):
+        kernel([sxN[:10], syN, Fz, p], 5000, 1)
+
+
+@needs_cc
+def test_openmp_is_detected_and_its_absence_compiles_serially(monkeypatch, tmp_path, tire):
+    monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(cbatch, "OPENMP_FLAG", "-fno-such-openmp-flag")
+    kernel = cbatch.compiled_batch(steady_force_function(tire), (0, 1, 2))
+    assert kernel.openmp is False  # the flag was refused, the loop compiled without it
+    sxN, syN, Fz = steady_points(tire, n=50)
+    Fx, Fy = kernel([sxN, syN, Fz, tire_vector(tire)], 50, 2)
+    expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
+    assert close(Fx[:, 0], expected[0]) and close(Fy[:, 0], expected[1])

@@ -1,0 +1,263 @@
+"""Batched evaluation: the steady-state and the dynamic tire at N points in one call.
+
+A fleet simulation or a parameter-fitting loop evaluates the tire at many
+points with one set of tire values.  :func:`steady_forces` and
+:func:`tire_forces` take NumPy arrays of any length (numbers are broadcast)
+and evaluate them through one of the backends
+
+- ``"c"``: the Function compiled as a C loop over the points, with OpenMP
+  where the compiler has it (:mod:`tmeasy_sym.codegen.batch`; compiled once
+  per tire structure into the kernel cache folder);
+- ``"map"`` / ``"thread"``: CasADi's ``Function.map`` over the points,
+  serial or with ``threads`` threads;
+- ``"loop"``: one call of the Function per point (the reference);
+- ``"auto"`` (default): ``"c"`` where a C compiler is found and compiles the
+  kernel, else ``"map"``.
+
+Every backend gives the results of single calls of
+:func:`~tmeasy_sym.model.functions.steady_force_function` and
+:func:`~tmeasy_sym.model.functions.tire_function`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Hashable, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..cache import cached, keyed_cache
+from ..errors import ParameterError, TMeasyError
+from ..params.layout import TireStructure
+from .functions import TIRE_OUTPUTS, steady_force_function, tire_function, tire_vector
+
+BACKENDS = ("auto", "c", "map", "thread", "loop")
+_KERNELS = keyed_cache("batch kernels")
+_FUNCTIONS = keyed_cache("batch functions")
+#: Kernels that did not build ("auto" then maps instead of trying again).
+_FAILED = keyed_cache("batch kernel failures")
+
+
+def batch_inputs(
+    values: dict[str, object], nonnegative: Sequence[str] = ()
+) -> tuple[int, list[np.ndarray], bool]:
+    """Checked, broadcast per-point inputs.
+
+    Parameters
+    ----------
+    values : dict
+        Name -> a number or a 1-d array; the arrays must share one length.
+    nonnegative : names whose entries must be >= 0
+
+    Returns
+    -------
+    n : number of points (1 when every value is a number)
+    arrays : one float array of length n per value
+    scalar : True when every value was a number
+
+    Raises
+    ------
+    ParameterError
+        Naming the field: not numeric, not 1-d, of another length than the
+        first array, not finite, or negative where it must not be.
+    """
+    arrays, n, first = {}, None, None
+    for name, value in values.items():
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(name, value, "must be a number or an array of numbers") from None
+        if a.ndim > 1:
+            raise ParameterError(name, f"shape {a.shape}", "must be a number or a 1-d array")
+        if a.ndim == 1 and n is None:
+            n, first = a.size, name
+        elif a.ndim == 1 and a.size != n:
+            rule = f"must have the length {n} of {first} (or be a number)"
+            raise ParameterError(name, f"length {a.size}", rule)
+        arrays[name] = a
+    for name, a in arrays.items():
+        _check_entries(name, a.ravel(), name in nonnegative)
+    size = 1 if n is None else n
+    return size, [np.broadcast_to(a, (size,)) for a in arrays.values()], n is None
+
+
+def _check_entries(name: str, a: np.ndarray, nonnegative: bool) -> None:
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise ParameterError(name, float(a[bad[0]]), f"must be finite (entry {bad[0]})")
+    low = np.flatnonzero(a < 0) if nonnegative else ()
+    if len(low):
+        raise ParameterError(name, float(a[low[0]]), f"must be >= 0 (entry {low[0]})")
+
+
+def check_backend(backend: str, threads: int | None) -> int:
+    """The thread count to use (``os.cpu_count()`` for None); refuses unknown backends."""
+    if backend not in BACKENDS:
+        raise ParameterError("backend", backend, f"must be one of {', '.join(BACKENDS)}")
+    if threads is None:
+        return os.cpu_count() or 1
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ParameterError("threads", threads, "must be an integer >= 1")
+    return threads
+
+
+def evaluate(
+    key: Hashable,
+    build: Callable[[], ca.Function],
+    varying: tuple[int, ...],
+    inputs: Sequence[np.ndarray],
+    n: int,
+    *,
+    backend: str = "auto",
+    threads: int | None = None,
+) -> list[np.ndarray]:
+    """Evaluate the Function ``build()`` (cached under ``key``) at ``n`` points.
+
+    Parameters
+    ----------
+    key : hashable
+        What fixes the Function (e.g. its kind and the tire structure).
+    build : callable
+        Returns the Function (called once per key).
+    varying : tuple of int
+        Inputs given per point, each as an (n, size) or (n,) array; the other
+        inputs are one vector shared by every point.
+    inputs : sequence of arrays, one per input of the Function
+    n : int
+        Number of points.
+    backend, threads : see the module docstring
+
+    Returns
+    -------
+    list of ndarray, one (n, size) array per output of the Function.
+    """
+    threads = check_backend(backend, threads)
+    F = _FUNCTIONS.get(key, build)
+    if n == 0:
+        return [np.empty((0, F.nnz_out(k))) for k in range(F.n_out())]
+    if backend in ("auto", "c"):
+        kernel = _kernel(key, F, varying, strict=backend == "c")
+        if kernel is not None:
+            return kernel(inputs, n, threads)
+        backend = "map"
+    if backend == "loop":
+        return _loop(F, varying, inputs, n)
+    mapped = _mapped(key, F, n, "serial" if backend == "map" else "thread", threads)
+    args = [np.reshape(a, (n, -1)).T if k in varying else a for k, a in enumerate(inputs)]
+    return [np.array(v).T for v in mapped(*args)]
+
+
+def _kernel(key, F, varying, strict: bool):
+    """The compiled kernel, or None ("auto" with no compiler or a failed build)."""
+    from ..codegen.batch import compiled_batch
+
+    full = (key, varying)
+    if not strict and full in _FAILED:
+        return None
+    try:
+        return _KERNELS.get(full, lambda: compiled_batch(F, varying))
+    except TMeasyError:  # no compiler (a ParameterError on CC) or a failed build
+        if strict:
+            raise
+        _FAILED[full] = True
+        return None
+
+
+@cached()
+def _mapped(key, F: ca.Function, n: int, mode: str, threads: int) -> ca.Function:
+    return F.map(n) if mode == "serial" else F.map(n, "thread", threads)
+
+
+def _loop(F: ca.Function, varying, inputs, n: int) -> list[np.ndarray]:
+    outs = [np.empty((n, F.nnz_out(k))) for k in range(F.n_out())]
+    for i in range(n):
+        args = [a[i] if k in varying else a for k, a in enumerate(inputs)]
+        for out, value in zip(outs, F(*args), strict=True):
+            out[i] = np.array(value).ravel()
+    return outs
+
+
+def _result(values: np.ndarray, scalar: bool):
+    return float(values[0, 0]) if scalar else values[:, 0]
+
+
+def steady_forces(
+    sxN, syN, Fz, *, tire, backend: str = "auto", threads: int | None = None
+) -> tuple:
+    """Steady-state forces (Fx, Fy) [N] (eq. 6) at many points.
+
+    Parameters
+    ----------
+    sxN, syN : number or 1-d array
+        Modified normalized slips [-] (eqs. 4, 5).
+    Fz : number or 1-d array
+        Wheel load [N], >= 0.
+    tire : TireParameters
+    backend : {"auto", "c", "map", "thread", "loop"}
+    threads : int, optional
+        Threads of the ``"c"`` and ``"thread"`` backends (default all cores).
+
+    Returns
+    -------
+    (Fx, Fy) : arrays of the points' length, or floats when every input is a number.
+
+    Raises
+    ------
+    ParameterError
+        An input that is not finite, of another length, or a negative Fz
+        (the message names the field); an unknown backend.
+    """
+    n, arrays, scalar = batch_inputs({"sxN": sxN, "syN": syN, "Fz": Fz}, ("Fz",))
+    structure = TireStructure.of(tire)
+    outs = evaluate(
+        ("steady", structure),
+        lambda: steady_force_function(structure),
+        (0, 1, 2),
+        [*arrays, tire_vector(tire)],
+        n,
+        backend=backend,
+        threads=threads,
+    )
+    return tuple(_result(o, scalar) for o in outs)
+
+
+def tire_forces(
+    vx, vy, Omega, Fz, xe, ye, rD, *, tire, backend: str = "auto", threads: int | None = None
+) -> dict:
+    """The dynamic tire (:func:`~tmeasy_sym.model.functions.tire_function`) at many points.
+
+    Parameters
+    ----------
+    vx, vy : number or 1-d array
+        Contact point velocity, longitudinal and lateral [m/s].
+    Omega : number or 1-d array
+        Wheel angular velocity [rad/s].
+    Fz : number or 1-d array
+        Wheel load [N], >= 0.
+    xe, ye : number or 1-d array
+        Tire deflections [m].
+    rD : number or 1-d array
+        Dynamic rolling radius [m], >= 0.
+    tire : TireParameters
+    backend, threads : as in :func:`steady_forces`
+
+    Returns
+    -------
+    dict
+        ``Fx``, ``Fy`` [N], ``dxe``, ``dye`` [m/s], ``sxN``, ``syN``, ``s``
+        [-]: arrays of the points' length, or floats when every input is a number.
+    """
+    values = {"vx": vx, "vy": vy, "Omega": Omega, "Fz": Fz, "xe": xe, "ye": ye, "rD": rD}
+    n, arrays, scalar = batch_inputs(values, ("Fz", "rD"))
+    structure = TireStructure.of(tire)
+    outs = evaluate(
+        ("tire", structure),
+        lambda: tire_function(structure),
+        tuple(range(7)),
+        [*arrays, tire_vector(tire)],
+        n,
+        backend=backend,
+        threads=threads,
+    )
+    return {name: _result(o, scalar) for name, o in zip(TIRE_OUTPUTS, outs, strict=True)}
