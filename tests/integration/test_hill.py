@@ -1,4 +1,4 @@
-"""The paper's Fig. 5 maneuver on IDAS (docs/model/quarter_car.md)."""
+"""The paper's Fig. 5 maneuver on IDAS and on the compiled RODAS (docs/model/quarter_car.md)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import pytest
 
+from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario, hill_summary, hold_linearization
@@ -14,10 +15,14 @@ from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import simulate
 
 
-@pytest.fixture(scope="module")
-def run():
+@pytest.fixture(scope="module", params=["idas", "rodas"])
+def run(request):
+    if request.param == "rodas" and find_compiler() is None:
+        pytest.skip("no C compiler")
     tire, car = paper_tire(), paper_quarter_car()
-    result = simulate(hill_scenario(), tire=tire, car=car)
+    options = IntegratorOptions(method=request.param)
+    result = simulate(hill_scenario(), tire=tire, car=car, options=options)
+    assert {p["method"] for p in result.stats["phases"]} == {request.param}
     return result, hill_summary(result, car), tire, car
 
 
@@ -85,7 +90,7 @@ def test_hold_oscillation_against_the_paper_and_the_linearization(run):
 def test_integrator_effort_is_guarded(run):
     result, summary, _, _ = run
     steps = sum(p["nsteps"] for p in result.stats["phases"])
-    assert steps < 8000  # 5013 measured at reltol 1e-8
+    assert steps < 8000  # 5013 (IDAS) and 3072 (RODAS) measured at reltol 1e-8
     assert next(p["phase"] for p in result.stats["phases"]) == "roll back"
     assert summary["integration_wall_time_s"] > 0
 
@@ -98,20 +103,15 @@ def test_vN_changes_creep_as_the_balance_says():
     assert summary["creep_velocity_mm_s"] > 2.0 * 0.58  # more than twice the vN = 0.05 creep
 
 
-def test_failed_integration_names_the_phase():
+@pytest.mark.parametrize(("method", "name"), [("idas", "IDAS"), ("rodas", "RODAS")])
+def test_failed_integration_names_the_phase(method, name):
+    if method == "rodas" and find_compiler() is None:
+        pytest.skip("no C compiler")
+    options = IntegratorOptions(max_num_steps=5, method=method)
     with pytest.raises(SimulationError, match="phase 'roll back'"):
-        simulate(
-            hill_scenario(),
-            tire=paper_tire(),
-            car=paper_quarter_car(),
-            options=IntegratorOptions(max_num_steps=5),
-        )
+        simulate(hill_scenario(), tire=paper_tire(), car=paper_quarter_car(), options=options)
     result = simulate(
-        hill_scenario(),
-        tire=paper_tire(),
-        car=paper_quarter_car(),
-        options=IntegratorOptions(max_num_steps=5),
-        throw=False,
+        hill_scenario(), tire=paper_tire(), car=paper_quarter_car(), options=options, throw=False
     )
     assert not result.success
-    assert "IDAS failed" in result.message
+    assert f"{name} failed" in result.message

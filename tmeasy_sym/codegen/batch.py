@@ -189,11 +189,11 @@ class CompiledBatch:
         return outs
 
 
-def _compile(source: str, compiler: str, target: Path) -> bool:
-    """Compile ``source`` into ``target`` (atomically); True when OpenMP was used."""
+def _compile(source: str, compiler: str, target: Path) -> None:
+    """Compile ``source`` into ``target`` atomically, with OpenMP where the compiler has it."""
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-        c_file, lib = Path(tmp) / "batch.c", Path(tmp) / target.name
+        c_file, lib = Path(tmp) / "kernel.c", Path(tmp) / target.name
         c_file.write_text(source)
         errors = ""
         for extra in ((OPENMP_FLAG,), ()):
@@ -201,9 +201,35 @@ def _compile(source: str, compiler: str, target: Path) -> bool:
             done = subprocess.run(command, capture_output=True, text=True)
             if done.returncode == 0:
                 os.replace(lib, target)
-                return bool(extra)
+                return
             errors = done.stderr.strip()
-    raise KernelBuildError(f"compiling a batch kernel failed: {errors}")
+    raise KernelBuildError(f"compiling a kernel failed: {errors}")
+
+
+def compiled_library(name: str, source: str, compiler: str | None = None) -> ctypes.CDLL:
+    """The shared library of C ``source``, compiled once into :func:`kernel_cache_dir`.
+
+    The file is named by ``name`` and the SHA-256 of the source and the
+    compiler command, so an unchanged source is loaded without compiling.
+
+    Raises
+    ------
+    ParameterError
+        No C compiler is found (field ``CC``).
+    KernelBuildError
+        The compiler failed.
+    """
+    from .generate import find_compiler
+
+    compiler = compiler or find_compiler()
+    if compiler is None:
+        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    digest = hashlib.sha256("\0".join([source, compiler, *FLAGS]).encode()).hexdigest()
+    path = kernel_cache_dir() / f"{name}-{digest[:24]}.so"
+    with _LOAD_LOCK:
+        if not path.exists():
+            _compile(source, compiler, path)
+        return ctypes.CDLL(str(path))
 
 
 def compiled_batch(
@@ -227,24 +253,13 @@ def compiled_batch(
     KernelBuildError
         The compiler failed.
     """
-    from .generate import find_compiler
-
-    compiler = compiler or find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
     kernel = dense_kernel(F)
-    source = loop_source(kernel, tuple(varying))
-    digest = hashlib.sha256("\0".join([source, compiler, *FLAGS]).encode()).hexdigest()
-    path = kernel_cache_dir() / f"{F.name()}-{digest[:24]}.so"
-    with _LOAD_LOCK:
-        if not path.exists():
-            _compile(source, compiler, path)
-        lib = ctypes.CDLL(str(path))
+    lib = compiled_library(F.name(), loop_source(kernel, tuple(varying)), compiler)
     call = lib.tmeasy_batch
     call.restype = ctypes.c_long
     call.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
     return CompiledBatch(
-        path=path,
+        path=Path(lib._name),
         openmp=bool(lib.tmeasy_batch_openmp()),
         n_in=kernel.n_in(),
         n_out=kernel.n_out(),

@@ -108,21 +108,33 @@ class Scenario:
         return (self.x0, self.v0, self.Omega0, self.xe0)
 
 
+#: Integration methods of :class:`IntegratorOptions`.
+METHODS = ("auto", "idas", "rodas")
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class IntegratorOptions:
-    """Options of the IDAS integration.
+    """Options of the integration.
 
     Attributes
     ----------
     reltol, abstol : float
-        Relative and absolute tolerance of IDAS.
+        Relative and absolute tolerance (IDAS's weighted RMS norm, the same
+        norm in RODAS).
     max_num_steps : int
         Step limit per phase.
+    method : str
+        ``"idas"`` (SUNDIALS IDAS through CasADi), ``"rodas"`` (the compiled
+        variable-step RODAS4 loop of :mod:`tmeasy_sym.codegen.variable_step`,
+        which needs a C compiler) or ``"auto"`` (default): RODAS where a C
+        compiler builds it for :func:`~tmeasy_sym.sim.simulation.simulate`,
+        else IDAS; the vertical car's ``"auto"`` is IDAS.
     """
 
     reltol: float = 1e-8
     abstol: float = 1e-10
     max_num_steps: int = 200_000
+    method: str = "auto"
 
     def __post_init__(self) -> None:
         for name in ("reltol", "abstol"):
@@ -132,3 +144,5 @@ class IntegratorOptions:
                 raise ParameterError(name, value, "must be > 0")
         if not isinstance(self.max_num_steps, int) or self.max_num_steps < 1:
             raise ParameterError("max_num_steps", self.max_num_steps, "must be an integer >= 1")
+        if self.method not in METHODS:
+            raise ParameterError("method", self.method, f"must be one of {', '.join(METHODS)}")

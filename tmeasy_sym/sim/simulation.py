@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
-from ..errors import SimulationError
+from ..errors import SimulationError, TMeasyError
 from ..model.functions import car_vector, quarter_car_function, tire_vector
 from ..model.quarter_car import STATES
 from ..params.layout import ParameterLayout, TireStructure
@@ -193,6 +193,41 @@ def integrate_phases(
     )
 
 
+def integrate(
+    F: ca.Function,
+    scenario: Scenario,
+    x0: np.ndarray,
+    p_tire: np.ndarray,
+    p_car: np.ndarray,
+    options: IntegratorOptions,
+    max_step: float | None = None,
+    *,
+    auto: str = "rodas",
+) -> PhaseRun:
+    """:func:`integrate_phases` (IDAS) or its compiled RODAS twin, by ``options.method``.
+
+    ``"auto"`` means ``auto`` ("rodas" or "idas"); RODAS falls back to IDAS
+    under ``"auto"`` when no C compiler builds it (an explicit ``"rodas"``
+    raises instead).  The phases' statistics name the method.
+    """
+    method = auto if options.method == "auto" else options.method
+    run = None
+    if method == "rodas":
+        from ..codegen.variable_step import integrate_phases_rodas
+
+        try:
+            run = integrate_phases_rodas(F, scenario, x0, p_tire, p_car, options, max_step)
+        except TMeasyError:  # no compiler or a failed build
+            if options.method == "rodas":
+                raise
+            method = "idas"
+    if run is None:
+        run = integrate_phases(F, scenario, x0, p_tire, p_car, options, max_step)
+    for phase in run.stats:
+        phase["method"] = method
+    return run
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -202,7 +237,7 @@ def simulate(
     throw: bool = True,
     friction: FrictionProfile | None = None,
 ) -> SimulationResult:
-    """Integrate the quarter car over ``scenario`` with IDAS.
+    """Integrate the quarter car over ``scenario`` (RODAS or IDAS: ``options.method``).
 
     Parameters
     ----------
@@ -225,7 +260,7 @@ def simulate(
     profile = () if friction is None else (friction,)  # no profile: phase_dae's cache key
     F = _car_function(TireStructure.of(tire), *profile)
     x0 = np.array(scenario.initial_state(), dtype=float)
-    run = integrate_phases(
+    run = integrate(
         F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
     )
     if not run.success and throw:
@@ -268,8 +303,8 @@ def evaluate_outputs(
 
     One evaluation of the quarter car over the whole grid
     (:func:`tmeasy_sym.model.batch.evaluate`): by default the Function compiled
-    as a C loop (once per tire structure), else ``Function.map``; ``backend``
-    as there.
+    as a C loop (once per tire structure, on one thread), else
+    ``Function.map``; ``backend`` as there.
     """
     from ..model.batch import evaluate
 

@@ -35,7 +35,7 @@ from ..road.normal_force import EPS_FZ, require_vertical
 from ..road.surfaces import Plane, Road
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
-from .simulation import integrate_phases
+from .simulation import integrate
 
 FUNCTION_INPUTS = ("state", "TD", "TBmax", "alpha", "p_tire", "p_car")
 FUNCTION_OUTPUTS = ("ode", "Fx", "Fz", "TB", "sxN", "dz", "dz_rate", "rS", "rD", "Q", "en", "Fs")
@@ -178,7 +178,7 @@ def simulate_vertical(
     F = vertical_car_function(road, tire, contact, eps_Fz)
     p_tire, p_car = tire_vector(tire), car_vector(car)
     x0 = initial_state(F, scenario, road, tire, car, rolling_start=rolling_start)
-    run = integrate_phases(F, scenario, x0, p_tire, p_car, options, max_step)
+    run = integrate(F, scenario, x0, p_tire, p_car, options, max_step, auto="idas")
     if not run.success and throw:
         raise SimulationError(run.message)
     return SimulationResult(
