@@ -38,6 +38,7 @@ from tmeasy_sym.codegen.generate import (
 from tmeasy_sym.model.functions import car_vector, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import simulate
 
 TARGET_RHS_JAC_NS, TARGET_REAL_TIME = 1000.0, 1000.0
@@ -115,7 +116,10 @@ def real_time_rows(built, tire, car, quick: bool) -> list[dict]:
     base = scenario.duration / vm
     summary = run_driver(built["driver"], repeats=k)
     value = summary["real_time_factor"]
-    idas = best(lambda: simulate(scenario, tire=tire, car=car).stats["wall_time_s"])
+    idas_options = IntegratorOptions(method="idas")
+    idas = best(
+        lambda: simulate(scenario, tire=tire, car=car, options=idas_options).stats["wall_time_s"]
+    )
     idas_rtf = scenario.duration / idas
     target, met = f"> {TARGET_REAL_TIME:g}", value > TARGET_REAL_TIME
     return [

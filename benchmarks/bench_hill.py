@@ -1,13 +1,20 @@
-"""Benchmark: the 100 s hill maneuver on IDAS against SciPy's solve_ivp.
+"""Benchmark: the main job (the 100 s hill maneuver) against its peers, in one run.
 
-Baseline: ``scipy.integrate.solve_ivp`` with each of its stiff-capable
-methods (LSODA, BDF, Radau), given the same model as CasADi Functions (the
-right-hand side and its analytic Jacobian, built once; build time reported
-in its own row), at the same tolerances and on the same output grid, phase
-by phase.  Both sides are timed by the same protocol, the best of k runs
-(k = 5, 1 with ``--quick``); the ratio is the fastest SciPy method over
-IDAS.  The deviation row checks the baseline against an independent NumPy
-transcription of the model (paper tire, longitudinal only).
+Contenders, each integrating the same model phase by phase at the project's
+tolerances (reltol 1e-8, abstol 1e-10) on the same 5 ms output grid
+(20,001 points), integration time only (whatever is built once, the
+integrators, CasADi Functions or JIT, is built beforehand and reported
+apart): ``simulate`` with IDAS (as shipped until RODAS) and with the
+compiled RODAS (the default ``method="auto"``), CasADi's CVODES on the same
+phase DAE, SciPy's ``solve_ivp`` LSODA, BDF and Radau given the CasADi
+right-hand side and its analytic Jacobian, and diffrax's Kvaerno5 with a PID
+controller on a JAX transcription of the model where diffrax is installed
+(an optional contender, not in CI: skipped with a printed line otherwise).
+Each time is the best of k runs (k = 5, 1 with ``--quick``); ratios are
+against IDAS.  Every contender must lie within 1e-6 m of every other one
+in position (flagged otherwise).  Also: ``simulate()`` against its own
+integration (target <= 1.5x), the integrators' build, and an independent
+NumPy transcription of the model (Radau) against IDAS.
 
 Run: ``python benchmarks/bench_hill.py`` (``--quick`` for one repetition).
 """
@@ -19,17 +26,27 @@ import math
 import time
 
 import casadi as ca
+import hill_diffrax
 import numpy as np
 from table import print_table, row
 
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
+from tmeasy_sym.params.layout import TireStructure
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.scenario import IntegratorOptions
-from tmeasy_sym.sim.simulation import simulate
+from tmeasy_sym.sim.simulation import (
+    _car_function,
+    car_phase_dae,
+    intervals,
+    phase_parameters,
+    simulate,
+)
 
-TARGET_RATIO, TARGET_SECONDS = 20.0, 0.2
 METHODS = ("LSODA", "BDF", "Radau")
+#: Every contender within this distance [m] of the others; RODAS >= 10x LSODA;
+#: simulate() at most 1.5x its integration.
+AGREEMENT_M, TARGET_LSODA_RATIO, TARGET_SIMULATE_RATIO = 1e-6, 10.0, 1.5
 
 
 def _smooth_abs(x, eps):
@@ -127,79 +144,142 @@ def best_of(k: int, fn) -> float:
     return min(fn() for _ in range(k))
 
 
+def cvodes_runner(tire, car, scenario, options):
+    """CVODES on the phase DAE of simulate (built here, once): returns run() -> (x, s)."""
+    F = _car_function(TireStructure.of(tire))
+    opts = {"reltol": options.reltol, "abstol": options.abstol}
+    opts["max_num_steps"] = options.max_num_steps
+    integrators = [
+        ca.integrator(f"cvodes_{k}", "cvodes", car_phase_dae(F), 0.0,
+                      np.linspace(0, 1, n + 1)[1:], opts)
+        for k, n in enumerate(intervals(scenario))
+    ]  # fmt: skip
+    p_model = np.concatenate([tire_vector(tire), car_vector(car)])
+
+    def run():
+        x, xs = np.array(scenario.initial_state(), float), [np.array([scenario.x0])]
+        start = time.perf_counter()
+        for k, integrator in enumerate(integrators):
+            p = np.concatenate([phase_parameters(scenario, k), p_model])
+            xf = np.array(integrator(x0=x, p=p)["xf"])
+            xs.append(xf[0])
+            x = xf[:, -1]
+        return np.concatenate(xs), time.perf_counter() - start
+
+    return run
+
+
+def simulate_runner(tire, car, scenario, options, method):
+    opts = IntegratorOptions(reltol=options.reltol, abstol=options.abstol, method=method)
+
+    def run():
+        result = simulate(scenario, tire=tire, car=car, options=opts)
+        return result.outputs["x [m]"], result.stats["wall_time_s"]
+
+    first = simulate(scenario, tire=tire, car=car, options=opts)  # builds: integrators, kernels
+    return run, first.stats["build_wall_time_s"]
+
+
+def contenders(tire, car, scenario, options) -> tuple[dict, dict]:
+    """name -> run() -> (x on the grid, integration seconds); name -> build seconds."""
+    runs, builds = {}, {}
+    runs["IDAS (simulate, method='idas')"], builds["IDAS"] = simulate_runner(
+        tire, car, scenario, options, "idas"
+    )
+    runs["RODAS compiled (simulate default)"], builds["RODAS"] = simulate_runner(
+        tire, car, scenario, options, "auto"
+    )
+    start = time.perf_counter()
+    runs["CasADi CVODES"] = cvodes_runner(tire, car, scenario, options)
+    builds["CVODES"] = time.perf_counter() - start
+    start = time.perf_counter()
+    rhs, jac = casadi_rhs(tire, car, scenario.alpha)
+    builds["SciPy's CasADi rhs + Jacobian"] = time.perf_counter() - start
+    for method in METHODS:
+
+        def scipy(m=method):
+            _, y, seconds = scipy_run(scenario, options, rhs, jac, m)
+            return y[0], seconds
+
+        runs[f"SciPy {method} + analytic Jacobian"] = scipy
+    diffrax = hill_diffrax.runner(tire, car, scenario, options)
+    if diffrax is None:
+        print("[hill: diffrax (and JAX) not importable: the Kvaerno5 contender is skipped]")
+    else:
+        runs["diffrax Kvaerno5, PID controller"], builds["diffrax JIT"] = diffrax
+    return runs, builds
+
+
+def print_contenders(table: list[tuple]) -> None:
+    """The side-by-side table: time, ratio to IDAS, position difference to IDAS."""
+    print(f"\n{'contender':40s} {'time [s]':>10s} {'vs IDAS':>8s} {'max |x - x_IDAS| [m]':>22s}")
+    for name, seconds, ratio, dx in table:
+        flag = "" if dx < AGREEMENT_M else "  <-- beyond 1e-6 m"
+        print(f"{name:40s} {seconds:10.4g} {ratio:7.2f}x {dx:22.3g}{flag}")
+
+
 def run(quick: bool = False) -> list[dict]:
-    """Rows {benchmark, value, unit, baseline, ratio, target, met}."""
+    """Rows {benchmark, value, unit, baseline, ratio, target, met}; prints the contenders."""
     tire, car, scenario = paper_tire(), paper_quarter_car(), hill_scenario()
     options = IntegratorOptions(reltol=1e-8, abstol=1e-10)
     k = 1 if quick else 5
-    cold = time.perf_counter()
-    result = simulate(scenario, tire=tire, car=car, options=options)
-    cold = time.perf_counter() - cold
-
-    def idas():
-        return simulate(scenario, tire=tire, car=car, options=options).stats["wall_time_s"]
-
-    def idas_total():
-        start = time.perf_counter()
-        simulate(scenario, tire=tire, car=car, options=options)
-        return time.perf_counter() - start
-
-    warm, warm_total = best_of(k, idas), best_of(k, idas_total)
-    build = time.perf_counter()
-    rhs, jac = casadi_rhs(tire, car, scenario.alpha)
-    build = time.perf_counter() - build
-    baselines, deviation = {}, 0.0
-    for method in METHODS:
-        _, y, _ = scipy_run(scenario, options, rhs, jac, method)
-        deviation = max(deviation, float(np.max(np.abs(y[0] - result.outputs["x [m]"]))))
-        baselines[method] = best_of(
-            k, lambda m=method: scipy_run(scenario, options, rhs, jac, m)[2]
-        )
-    _, y, _ = scipy_run(scenario, options, numpy_rhs(tire, car, scenario.alpha), None, "Radau")
-    independent = float(np.max(np.abs(y[0] - result.outputs["x [m]"])))
-    best = min(baselines, key=baselines.get)
-    ratio = baselines[best] / warm
+    runs, builds = contenders(tire, car, scenario, options)
+    x = {name: fn()[0] for name, fn in runs.items()}
+    times = {name: best_of(k, lambda fn=fn: fn()[1]) for name, fn in runs.items()}
+    idas_name = next(iter(runs))
+    idas, lsoda = times[idas_name], times["SciPy LSODA + analytic Jacobian"]
+    table = [
+        (n, t, t / idas, float(np.max(np.abs(x[n] - x[idas_name])))) for n, t in times.items()
+    ]
+    print_contenders(table)
+    spread = max(float(np.max(np.abs(a - b))) for a in x.values() for b in x.values())
+    rodas = times["RODAS compiled (simulate default)"]
     rows = [
-        row(
-            f"100 s maneuver: IDAS integration vs SciPy {best}",
-            warm,
-            "s",
-            baselines[best],
-            ratio,
-            f">= {TARGET_RATIO:g}x, < {TARGET_SECONDS:g} s",
-            ratio >= TARGET_RATIO and warm < TARGET_SECONDS,
-        ),
-    ]
-    rows += [
-        row(f"100 s maneuver: SciPy {m} (+ CasADi rhs, Jacobian)", t, "s")
-        for m, t in baselines.items()
+        row(f"hill: {n}", t, "s", idas, r, f"< {AGREEMENT_M:g} m off", dx < AGREEMENT_M)
+        for n, t, r, dx in table
     ]
     rows += [
         row(
-            "100 s maneuver: simulate() with 20001 outputs",
-            warm_total,
+            "hill: RODAS integration vs SciPy LSODA + Jacobian",
+            rodas,
             "s",
-            baselines[best],
-            target=f"< {TARGET_SECONDS:g} s",
-            met=warm_total < TARGET_SECONDS,
+            lsoda,
+            lsoda / rodas,
+            f">= {TARGET_LSODA_RATIO:g}x",
+            lsoda / rodas >= TARGET_LSODA_RATIO,
         ),
-        row("100 s maneuver: IDAS first call, building included", cold, "s"),
-        row("100 s maneuver: SciPy's CasADi rhs + Jacobian build", build, "s"),
-        row(
-            "100 s maneuver: max |x_IDAS - x_SciPy| over methods",
-            deviation,
-            "m",
-            target="< 1e-4 m",
-            met=deviation < 1e-4,
-        ),
-        row(
-            "100 s maneuver: max |x_IDAS - x_NumPy model (Radau)|",
-            independent,
-            "m",
-            target="< 1e-4 m",
-            met=independent < 1e-4,
-        ),
-    ]
+        row("hill: largest position spread between contenders", spread, "m",
+            target=f"< {AGREEMENT_M:g} m", met=spread < AGREEMENT_M),
+    ]  # fmt: skip
+    rows += simulate_rows(tire, car, scenario, options, k)
+    rows += [row(f"hill: build of {name} (not in its time)", s, "s") for name, s in builds.items()]
+    _, y, _ = scipy_run(scenario, options, numpy_rhs(tire, car, scenario.alpha), None, "Radau")
+    independent = float(np.max(np.abs(y[0] - x[idas_name])))
+    rows.append(
+        row("hill: max |x_IDAS - x_NumPy model (Radau)|", independent, "m",
+            target="< 1e-4 m", met=independent < 1e-4)
+    )  # fmt: skip
+    return rows
+
+
+def simulate_rows(tire, car, scenario, options, k: int) -> list[dict]:
+    """simulate() (default method, 20,001 outputs) against its own integration."""
+    rows = []
+    for method in ("auto", "idas"):
+        opts = IntegratorOptions(reltol=options.reltol, abstol=options.abstol, method=method)
+        pairs = []
+        for _ in range(max(k, 3)):
+            start = time.perf_counter()
+            result = simulate(scenario, tire=tire, car=car, options=opts)
+            pairs.append((time.perf_counter() - start, result.stats["wall_time_s"]))
+        total, integration = min(p[0] for p in pairs), min(p[1] for p in pairs)
+        name = "RODAS" if method == "auto" else "IDAS"
+        rows.append(
+            row(f"hill: simulate() / its integration ({name})", total / integration, "-",
+                target=f"<= {TARGET_SIMULATE_RATIO:g}",
+                met=total / integration <= TARGET_SIMULATE_RATIO)
+        )  # fmt: skip
+        rows.append(row(f"hill: simulate() with 20001 outputs ({name})", total, "s"))
     return rows
 
 

@@ -23,6 +23,7 @@ SUITES = {
     "sensitivity": "bench_sensitivity",
     "realtime": "bench_realtime",
     "cache": "bench_cache",
+    "batch": "bench_batch",
 }
 
 

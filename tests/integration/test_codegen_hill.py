@@ -30,6 +30,7 @@ from tmeasy_sym.codegen.generate import build, find_compiler, generate, read_dri
 from tmeasy_sym.model.functions import car_vector, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import BRAKE_START, hill_scenario, hill_summary, zero_crossings
+from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import simulate
 
 H = 1e-3
@@ -79,7 +80,7 @@ def vm(fixed):
 @pytest.fixture(scope="module")
 def idas(models):
     tire, car, scenario = models
-    return simulate(scenario, tire=tire, car=car)
+    return simulate(scenario, tire=tire, car=car, options=IntegratorOptions(method="idas"))
 
 
 def figures(result, car) -> dict[str, float]:

@@ -30,6 +30,7 @@ from tmeasy_sym.model.combined import model_parameter_names
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_function, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import BRAKE_START, hill_scenario, zero_crossings
+from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import simulate
 
 fmpy = pytest.importorskip("fmpy")
@@ -57,7 +58,8 @@ def fmus(tmp_path_factory):
 @pytest.fixture(scope="module")
 def idas():
     scenario = hill_scenario(output_step=H)
-    return simulate(scenario, tire=paper_tire(), car=paper_quarter_car())
+    options = IntegratorOptions(method="idas")
+    return simulate(scenario, tire=paper_tire(), car=paper_quarter_car(), options=options)
 
 
 def torque_signal(scenario) -> np.ndarray:
@@ -146,7 +148,8 @@ def test_vertical_car_on_the_plane_is_the_rigid_car(fmus, fmi_type, options, bou
     and hold (first 10 s), within the bounds of the quarter-car FMU
     (measured 5.1e-5 m and 5.4e-7 m)."""
     scenario = hill_scenario(output_step=H, release=9.0, end=10.0)
-    ref = simulate(scenario, tire=paper_tire(), car=paper_quarter_car())
+    options = IntegratorOptions(method="idas")
+    ref = simulate(scenario, tire=paper_tire(), car=paper_quarter_car(), options=options)
     signal = torque_signal(scenario)[["time", "TD", "TBmax"]]
     result = simulate_fmu(
         str(fmus["vertical-car"]),

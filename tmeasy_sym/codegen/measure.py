@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..params.parameters import QuarterCarParameters, TireParameters
-from ..sim.scenario import Scenario
+from ..sim.scenario import IntegratorOptions, Scenario
 from ..sim.simulation import simulate
 from .generate import GeneratedCode, read_driver_csv, run_driver
 
@@ -41,10 +41,15 @@ def run_bench(program: str | Path, calls: int = 1_000_000) -> dict[str, float]:
 def idas_run(scenario: Scenario, tire: TireParameters, car: QuarterCarParameters, repeats: int):
     """IDAS on ``scenario``: the result and its fastest integration wall time [s].
 
-    A first call builds (and caches) the integrators; ``repeats`` timed calls follow.
+    A first call builds (and caches) the integrators; ``repeats`` timed calls
+    follow.  IDAS is asked for by name (``simulate``'s default may be RODAS).
     """
-    result = simulate(scenario, tire=tire, car=car)
-    wall = min(simulate(scenario, tire=tire, car=car).stats["wall_time_s"] for _ in range(repeats))
+    options = IntegratorOptions(method="idas")
+    result = simulate(scenario, tire=tire, car=car, options=options)
+    wall = min(
+        simulate(scenario, tire=tire, car=car, options=options).stats["wall_time_s"]
+        for _ in range(repeats)
+    )
     return result, wall
 
 

@@ -83,6 +83,8 @@ def batch_inputs(
 
 
 def _check_entries(name: str, a: np.ndarray, nonnegative: bool) -> None:
+    if np.isfinite(a).all() and not (nonnegative and a.min(initial=0.0) < 0):
+        return
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
         raise ParameterError(name, float(a[bad[0]]), f"must be finite (entry {bad[0]})")
