@@ -175,3 +175,20 @@ def test_openmp_is_detected_and_its_absence_compiles_serially(monkeypatch, tmp_p
     Fx, Fy = kernel([sxN, syN, Fz, tire_vector(tire)], 50, 2)
     expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
     assert close(Fx[:, 0], expected[0]) and close(Fy[:, 0], expected[1])
+
+
+@needs_cc
+def test_an_unwritable_cache_folder_is_a_build_error_and_auto_maps(monkeypatch, tmp_path, tire):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv(cbatch.CACHE_ENV, str(blocker / "kernels"))
+    with pytest.raises(cbatch.KernelBuildError, match="TMEASY_KERNEL_CACHE"):
+        cbatch.compiled_batch(steady_force_function(tire), (0, 1, 2))
+    tm.clear_caches()
+    try:
+        sxN, syN, Fz = steady_points(tire, n=20)
+        got = tm.steady_forces(sxN, syN, Fz, tire=tire)
+        expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
+        assert close(got[0], expected[0]) and close(got[1], expected[1])
+    finally:
+        tm.clear_caches()

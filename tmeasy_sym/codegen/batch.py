@@ -217,7 +217,7 @@ def compiled_library(name: str, source: str, compiler: str | None = None) -> cty
     ParameterError
         No C compiler is found (field ``CC``).
     KernelBuildError
-        The compiler failed.
+        The compiler failed, or the cache folder cannot be written.
     """
     from .generate import find_compiler
 
@@ -227,9 +227,12 @@ def compiled_library(name: str, source: str, compiler: str | None = None) -> cty
     digest = hashlib.sha256("\0".join([source, compiler, *FLAGS]).encode()).hexdigest()
     path = kernel_cache_dir() / f"{name}-{digest[:24]}.so"
     with _LOAD_LOCK:
-        if not path.exists():
-            _compile(source, compiler, path)
-        return ctypes.CDLL(str(path))
+        try:
+            if not path.exists():
+                _compile(source, compiler, path)
+            return ctypes.CDLL(str(path))
+        except OSError as err:  # an unwritable cache folder, a library that does not load
+            raise KernelBuildError(f"kernel {path}: {err} (set ${CACHE_ENV})") from err
 
 
 def compiled_batch(
