@@ -21,6 +21,7 @@ Every backend gives the results of single calls of
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Hashable, Sequence
 
@@ -83,7 +84,9 @@ def batch_inputs(
 
 
 def _check_entries(name: str, a: np.ndarray, nonnegative: bool) -> None:
-    if np.isfinite(a).all() and not (nonnegative and a.min(initial=0.0) < 0):
+    # A finite sum means finite entries (a NaN or an inf makes it NaN or inf); it
+    # costs no temporary array, so the common case stays cheap at millions of points.
+    if math.isfinite(a.sum()) and not (nonnegative and a.min(initial=0.0) < 0):
         return
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
