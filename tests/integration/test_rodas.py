@@ -70,3 +70,24 @@ def test_without_a_compiler_auto_is_idas(monkeypatch):
     assert {p["method"] for p in result.stats["phases"]} == {"idas"}
     with pytest.raises(ParameterError):
         hill("rodas")
+
+
+def test_the_same_generator_serves_the_vertical_car():
+    """RODAS of the vertical car (8 states) on the plane hill follows its IDAS run."""
+    from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import car, tire
+    from tmeasy_sym.road.surfaces import Plane
+    from tmeasy_sym.sim.vertical_simulation import simulate_vertical
+
+    runs = {
+        method: simulate_vertical(
+            hill_scenario(),
+            Plane(slope_deg=15.0),
+            tire=tire(),
+            car=car(),
+            options=IntegratorOptions(method=method),
+        )
+        for method in ("idas", "rodas")
+    }
+    assert {p["method"] for p in runs["rodas"].stats["phases"]} == {"rodas"}
+    x = {m: r.outputs["x [m]"] for m, r in runs.items()}
+    assert np.max(np.abs(x["rodas"] - x["idas"])) < 1e-6  # 3.7e-8 m measured
