@@ -165,8 +165,8 @@ def hill_summary(
     ``position_m_at_90s``, ``creep_velocity_mm_s`` (mean over
     :func:`creep_window`, positive downhill), ``creep_window_s`` (its start
     and end), ``velocity_m_s_at_100s``, ``integration_wall_time_s`` (the
-    integration alone) and ``build_wall_time_s`` (building the integrators, 0
-    s-ish when they were cached, timed apart since this version); plus
+    integration alone) and ``build_wall_time_s`` (building the integrators, or
+    finding them in the cache, before it); plus
     ``downhill_force_N`` = m*g*sin(alpha).  The stop is where v crosses zero
     after the brake onset, interpolated.  Where the car does not stand still
     the stop figures, the creep and the hold forces outside the window are
