@@ -1,6 +1,7 @@
 """Benchmark: batched tire evaluations per second (tm.steady_forces, tm.tire_forces).
 
-Baseline: a Python loop of single calls of the CasADi Function (what a
+Baseline: a Python loop of single calls of the CasADi Function (over the
+physical slips for the steady-state forces; what a
 fitting loop does without batching), on fewer points and scaled to a rate.
 Contenders through the public calls (input checks included), one process,
 one run: ``Function.map`` serial and with 2 threads, and the compiled C loop
@@ -22,7 +23,8 @@ from table import print_table, row
 
 import tmeasy_sym as tm
 from tmeasy_sym.codegen.generate import find_compiler
-from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
+from tmeasy_sym.model.batch import physical_steady_force_function
+from tmeasy_sym.model.functions import tire_function, tire_vector
 
 TARGET_RATE = 20e6
 #: Repetitions and points of the loop, the maps and the C loop (full run).
@@ -94,7 +96,7 @@ def run(quick: bool = False) -> list[dict]:
     paper, hmmwv = tm.load_tire("paper"), tm.load_tire("hmmwv")
     rows = []
     for label, tire in (("paper", paper), ("hmmwv", hmmwv)):
-        F, name = steady_force_function(tire), f"steady forces, {label}"
+        F, name = physical_steady_force_function(tire), f"steady forces, {label}"
         rows += case_rows(name, F, tm.steady_forces, steady_points, tire, quick)
     F = tire_function(hmmwv)
     rows += case_rows("dynamic tire, hmmwv", F, tm.tire_forces, tire_points, hmmwv, quick)

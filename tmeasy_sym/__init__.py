@@ -9,7 +9,7 @@ maneuver, the named CasADi Functions and the parameter layout::
     result = tm.simulate(tm.hill_scenario(), tire=tire, car=car)
     summary = tm.hill_summary(result, car)
     F = tm.quarter_car_function(tire)          # (state, TD, TBmax, alpha, p_tire, p_car)
-    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=tire)   # NumPy arrays of any length
+    Fx, Fy = tm.steady_forces(sx, sy, Fz, tire=tire)     # NumPy arrays of any length
     tm.parameter_names(tire)                   # the order of p_tire
 
 The names are imported on first use (module ``__getattr__``), so

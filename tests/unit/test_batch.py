@@ -7,6 +7,7 @@ import pytest
 
 import tmeasy_sym as tm
 from tests import reference as ref
+from tmeasy_sym.cli.forces import normalizing_factors_at
 from tmeasy_sym.codegen import batch as cbatch
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
@@ -52,7 +53,7 @@ def test_steady_forces_are_the_single_calls(backend, which, tire, hmmwv):
     F, p = steady_force_function(tire), tire_vector(tire)
     points = zip(sxN, syN, Fz, strict=True)
     single = np.array([[float(v) for v in F(a, b, c, p)] for a, b, c in points])
-    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=tire, backend=backend, threads=2)
+    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=tire, normalized=True, backend=backend, threads=2)
     assert Fx.shape == Fy.shape == (sxN.size,)
     assert close(Fx, single[:, 0]) and close(Fy, single[:, 1])
 
@@ -67,11 +68,26 @@ def test_steady_forces_match_the_independent_transcription(backend, hmmwv):
     angle, size = rng.uniform(0, 2 * np.pi, 40), rng.uniform(0.02, 2.0, 40)
     sxN, syN = size * np.cos(angle), size * np.sin(angle)
     Fz = rng.uniform(0.2, 2.2, 40) * hmmwv.FzN
-    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=hmmwv, backend=backend)
+    Fx, Fy = tm.steady_forces(sxN, syN, Fz, tire=hmmwv, normalized=True, backend=backend)
     points = zip(sxN, syN, Fz, strict=True)
     expected = np.array([ref.steady_forces(hmmwv, a, b, c) for a, b, c in points])
     assert np.allclose(Fx, expected[:, 0], rtol=1e-6, atol=1e-6)
     assert np.allclose(Fy, expected[:, 1], rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("backend", ["c", "map", "loop"])
+def test_physical_slips_are_read_as_tmeasy_forces_reads_them(backend, hmmwv):
+    """sxN = sx/hx, syN = sy/hy with hx, hy at each load (the route of ``tmeasy forces``:
+    cli.forces.normalizing_factors_at, then single calls of steady_force_function)."""
+    if backend == "c" and find_compiler() is None:
+        pytest.skip("no C compiler")
+    sx, sy, Fz = steady_points(hmmwv, n=60, seed=8)
+    Fx, Fy = tm.steady_forces(sx, sy, Fz, tire=hmmwv, backend=backend)
+    F, p = steady_force_function(hmmwv), tire_vector(hmmwv)
+    for i in range(sx.size):
+        hx, hy = normalizing_factors_at(hmmwv, Fz[i])
+        expected = [float(v) for v in F(sx[i] / hx, sy[i] / hy, Fz[i], p)]
+        assert close(Fx[i], expected[0], rel=1e-11) and close(Fy[i], expected[1], rel=1e-11)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -90,11 +106,11 @@ def test_tire_forces_are_the_single_calls(backend, hmmwv):
 
 def test_numbers_are_broadcast_and_all_numbers_give_floats(tire):
     sxN = np.linspace(-0.5, 0.5, 11)
-    Fx, Fy = tm.steady_forces(sxN, 0.0, 3000.0, tire=tire)
+    Fx, Fy = tm.steady_forces(sxN, 0.0, 3000.0, tire=tire, normalized=True)
     F, p = steady_force_function(tire), tire_vector(tire)
     assert close(Fx, [float(F(s, 0.0, 3000.0, p)[0]) for s in sxN])
     assert np.all(Fy == 0.0)
-    one = tm.steady_forces(0.1, 0.0, 3000.0, tire=tire)
+    one = tm.steady_forces(0.1, 0.0, 3000.0, tire=tire, normalized=True)
     assert isinstance(one[0], float) and one[0] == pytest.approx(Fx[6], rel=1e-12)
     empty = tm.steady_forces(np.zeros(0), 0.0, 3000.0, tire=tire)
     assert empty[0].shape == (0,)
@@ -103,16 +119,17 @@ def test_numbers_are_broadcast_and_all_numbers_give_floats(tire):
 @pytest.mark.parametrize(
     ("changes", "field"),
     [
-        ({"syN": np.zeros(4)}, "syN"),
+        ({"sy": np.zeros(4)}, "sy"),
         ({"Fz": np.array([1.0, -1.0, 2.0])}, "Fz"),
-        ({"sxN": np.array([0.1, np.nan, 0.2])}, "sxN"),
-        ({"syN": np.inf}, "syN"),
+        ({"sx": np.array([0.1, np.nan, 0.2])}, "sx"),
+        ({"sy": np.inf}, "sy"),
         ({"Fz": np.ones((3, 1))}, "Fz"),
-        ({"sxN": "fast"}, "sxN"),
+        ({"sx": "fast"}, "sx"),
+        ({"normalized": "yes"}, "normalized"),
     ],
 )
 def test_bad_input_names_the_field(changes, field, tire):
-    values = {"sxN": np.zeros(3), "syN": 0.0, "Fz": 3000.0, **changes}
+    values = {"sx": np.zeros(3), "sy": 0.0, "Fz": 3000.0, **changes}
     with pytest.raises(tm.ParameterError) as info:
         tm.steady_forces(**values, tire=tire)
     assert info.value.field == field
@@ -173,7 +190,7 @@ def test_openmp_is_detected_and_its_absence_compiles_serially(monkeypatch, tmp_p
     assert kernel.openmp is False  # the flag was refused, the loop compiled without it
     sxN, syN, Fz = steady_points(tire, n=50)
     Fx, Fy = kernel([sxN, syN, Fz, tire_vector(tire)], 50, 2)
-    expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
+    expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop", normalized=True)
     assert close(Fx[:, 0], expected[0]) and close(Fy[:, 0], expected[1])
 
 

@@ -1,7 +1,8 @@
 """Batched evaluation: the steady-state and the dynamic tire at N points in one call.
 
 A fleet simulation or a parameter-fitting loop evaluates the tire at many
-points with one set of tire values.  :func:`steady_forces` and
+points with one set of tire values.  :func:`steady_forces` (over the
+physical slips sx, sy, or the normalized sxN, syN) and
 :func:`tire_forces` take NumPy arrays of any length (numbers are broadcast)
 and evaluate them through one of the backends
 
@@ -15,8 +16,9 @@ and evaluate them through one of the backends
   kernel, else ``"map"``.
 
 Every backend gives the results of single calls of
-:func:`~tmeasy_sym.model.functions.steady_force_function` and
-:func:`~tmeasy_sym.model.functions.tire_function`.
+:func:`physical_steady_force_function` (of
+:func:`~tmeasy_sym.model.functions.steady_force_function` with
+``normalized=True``) and of :func:`~tmeasy_sym.model.functions.tire_function`.
 """
 
 from __future__ import annotations
@@ -30,7 +32,9 @@ import numpy as np
 
 from ..cache import cached, keyed_cache
 from ..errors import ParameterError, TMeasyError
-from ..params.layout import TireStructure
+from ..params.layout import TireStructure, TireValues, tire_layout
+from ..params.parameters import TireParameters
+from .combined import load_ratio, normalizing_factors_of, steady_state_forces
 from .functions import TIRE_OUTPUTS, steady_force_function, tire_function, tire_vector
 
 BACKENDS = ("auto", "c", "map", "thread", "loop")
@@ -187,18 +191,47 @@ def _result(values: np.ndarray, scalar: bool):
     return float(values[0, 0]) if scalar else values[:, 0]
 
 
+def physical_steady_force_function(tire: TireParameters | TireStructure) -> ca.Function:
+    """Steady-state forces over the physical slips: ``(sx, sy, Fz, p) -> (Fx, Fy)`` [N].
+
+    sxN = sx/hx and syN = sy/hy with the normalizing factors hx, hy at the
+    load Fz (docs/model/slip.md), then eq. 6, as ``tmeasy forces`` reads its
+    ``--sx``/``--sy``.
+    """
+    sx, sy, Fz = ca.SX.sym("sx"), ca.SX.sym("sy"), ca.SX.sym("Fz")
+    p = ca.SX.sym("p", tire_layout(tire).size)
+    tv = TireValues.from_vector(tire, p)
+    hx, hy = normalizing_factors_of(tv, load_ratio(tv, Fz))
+    Fx, Fy = steady_state_forces(tv, sx / hx, sy / hy, Fz)
+    return ca.Function(
+        "tmeasy_steady_physical", [sx, sy, Fz, p], [Fx, Fy], ["sx", "sy", "Fz", "p"], ["Fx", "Fy"]
+    )
+
+
 def steady_forces(
-    sxN, syN, Fz, *, tire, backend: str = "auto", threads: int | None = None
+    sx,
+    sy,
+    Fz,
+    *,
+    tire,
+    normalized: bool = False,
+    backend: str = "auto",
+    threads: int | None = None,
 ) -> tuple:
     """Steady-state forces (Fx, Fy) [N] (eq. 6) at many points.
 
     Parameters
     ----------
-    sxN, syN : number or 1-d array
-        Modified normalized slips [-] (eqs. 4, 5).
+    sx, sy : number or 1-d array
+        Physical slips [-] of the literature and of Chrono, sx =
+        -(vx - rD*Omega)/(rD*|Omega|), sy = -vy/(rD*|Omega|) (read as sxN =
+        sx/hx, syN = sy/hy at the load Fz, like ``tmeasy forces``); with
+        ``normalized=True`` the modified normalized slips sxN, syN (eqs. 4, 5).
     Fz : number or 1-d array
         Wheel load [N], >= 0.
     tire : TireParameters
+    normalized : bool
+        Take sxN, syN instead of sx, sy.
     backend : {"auto", "c", "map", "thread", "loop"}
     threads : int, optional
         Threads of the ``"c"`` and ``"thread"`` backends (default all cores).
@@ -213,11 +246,15 @@ def steady_forces(
         An input that is not finite, of another length, or a negative Fz
         (the message names the field); an unknown backend.
     """
-    n, arrays, scalar = batch_inputs({"sxN": sxN, "syN": syN, "Fz": Fz}, ("Fz",))
+    if not isinstance(normalized, bool):
+        raise ParameterError("normalized", normalized, "must be True or False")
+    names = ("sxN", "syN") if normalized else ("sx", "sy")
+    n, arrays, scalar = batch_inputs({names[0]: sx, names[1]: sy, "Fz": Fz}, ("Fz",))
     structure = TireStructure.of(tire)
+    build = steady_force_function if normalized else physical_steady_force_function
     outs = evaluate(
-        ("steady", structure),
-        lambda: steady_force_function(structure),
+        ("steady", normalized, structure),
+        lambda: build(structure),
         (0, 1, 2),
         [*arrays, tire_vector(tire)],
         n,
