@@ -148,8 +148,8 @@ def test_vertical_car_on_the_plane_is_the_rigid_car(fmus, fmi_type, options, bou
     and hold (first 10 s), within the bounds of the quarter-car FMU
     (measured 5.1e-5 m and 5.4e-7 m)."""
     scenario = hill_scenario(output_step=H, release=9.0, end=10.0)
-    options = IntegratorOptions(method="idas")
-    ref = simulate(scenario, tire=paper_tire(), car=paper_quarter_car(), options=options)
+    idas = IntegratorOptions(method="idas")
+    ref = simulate(scenario, tire=paper_tire(), car=paper_quarter_car(), options=idas)
     signal = torque_signal(scenario)[["time", "TD", "TBmax"]]
     result = simulate_fmu(
         str(fmus["vertical-car"]),
