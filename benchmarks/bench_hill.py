@@ -235,12 +235,12 @@ def run(quick: bool = False) -> list[dict]:
     spread = max(float(np.max(np.abs(a - b))) for a in x.values() for b in x.values())
     rodas = times["RODAS compiled (simulate default)"]
     rows = [
-        row(f"hill: {n}", t, "s", idas, r, f"< {AGREEMENT_M:g} m off", dx < AGREEMENT_M)
+        row(f"100 s maneuver: {n}", t, "s", idas, r, f"< {AGREEMENT_M:g} m off", dx < AGREEMENT_M)
         for n, t, r, dx in table
     ]
     rows += [
         row(
-            "hill: RODAS integration vs SciPy LSODA + Jacobian",
+            "100 s maneuver: RODAS integration vs SciPy LSODA + Jacobian",
             rodas,
             "s",
             lsoda,
@@ -248,15 +248,17 @@ def run(quick: bool = False) -> list[dict]:
             f">= {TARGET_LSODA_RATIO:g}x",
             lsoda / rodas >= TARGET_LSODA_RATIO,
         ),
-        row("hill: largest position spread between contenders", spread, "m",
+        row("100 s maneuver: largest position spread between contenders", spread, "m",
             target=f"< {AGREEMENT_M:g} m", met=spread < AGREEMENT_M),
     ]  # fmt: skip
     rows += simulate_rows(tire, car, scenario, options, k)
-    rows += [row(f"hill: build of {name} (not in its time)", s, "s") for name, s in builds.items()]
+    rows += [
+        row(f"100 s maneuver: build of {n} (not in its time)", s, "s") for n, s in builds.items()
+    ]
     _, y, _ = scipy_run(scenario, options, numpy_rhs(tire, car, scenario.alpha), None, "Radau")
     independent = float(np.max(np.abs(y[0] - x[idas_name])))
     rows.append(
-        row("hill: max |x_IDAS - x_NumPy model (Radau)|", independent, "m",
+        row("100 s maneuver: max |x_IDAS - x_NumPy model (Radau)|", independent, "m",
             target="< 1e-4 m", met=independent < 1e-4)
     )  # fmt: skip
     return rows
@@ -275,11 +277,11 @@ def simulate_rows(tire, car, scenario, options, k: int) -> list[dict]:
         total, integration = min(p[0] for p in pairs), min(p[1] for p in pairs)
         name = "RODAS" if method == "auto" else "IDAS"
         rows.append(
-            row(f"hill: simulate() / its integration ({name})", total / integration, "-",
+            row(f"100 s maneuver: simulate() / integration ({name})", total / integration, "-",
                 target=f"<= {TARGET_SIMULATE_RATIO:g}",
                 met=total / integration <= TARGET_SIMULATE_RATIO)
         )  # fmt: skip
-        rows.append(row(f"hill: simulate() with 20001 outputs ({name})", total, "s"))
+        rows.append(row(f"100 s maneuver: simulate(), 20001 outputs ({name})", total, "s"))
     return rows
 
 

@@ -260,13 +260,12 @@ def simulate(
     profile = () if friction is None else (friction,)  # no profile: phase_dae's cache key
     F = _car_function(TireStructure.of(tire), *profile)
     x0 = np.array(scenario.initial_state(), dtype=float)
-    run = integrate(
-        F, scenario, x0, tire_vector(tire), car_vector(car), options or IntegratorOptions()
-    )
+    vectors = (tire_vector(tire), car_vector(car))
+    run = integrate(F, scenario, x0, *vectors, options or IntegratorOptions())
     if not run.success and throw:
         raise SimulationError(run.message)
     start = time.perf_counter()
-    outputs = evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction)
+    outputs = evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction, vectors=vectors)
     stats = {
         "phases": run.stats,
         "wall_time_s": run.wall_time_s,
@@ -298,24 +297,27 @@ def evaluate_outputs(
     friction: FrictionProfile | None = None,
     *,
     backend: str = "auto",
+    vectors: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N).
 
     One evaluation of the quarter car over the whole grid
     (:func:`tmeasy_sym.model.batch.evaluate`): by default the Function compiled
     as a C loop (once per tire structure, on one thread), else
-    ``Function.map``; ``backend`` as there.
+    ``Function.map``; ``backend`` as there.  ``vectors`` are
+    (:func:`tire_vector`, :func:`car_vector`) when the caller has them already.
     """
     from ..model.batch import evaluate
 
     profile = () if friction is None else (friction,)
     structure = TireStructure.of(tire)
+    vectors = vectors if vectors is not None else (tire_vector(tire), car_vector(car))
     n = X.shape[1]
     ode, Fx, TB, sxN, Fz, rOmega = evaluate(
         ("quarter_car", structure, friction),
         lambda: _car_function(structure, *profile),
         (0, 1, 2),
-        [X.T, U[0], U[1], np.array([alpha], dtype=float), tire_vector(tire), car_vector(car)],
+        [X.T, U[0], U[1], np.array([alpha], dtype=float), *vectors],
         n,
         backend=backend,
         threads=1,
