@@ -24,6 +24,7 @@ SUITES = {
     "realtime": "bench_realtime",
     "cache": "bench_cache",
     "vehicle": "bench_vehicle",
+    "batch": "bench_batch",
 }
 
 
