@@ -304,3 +304,16 @@ def test_forces_json_moments_of_a_chrono_set(capsys):
     expected = -cz * 0.3175**2 / 12 * math.sin(g) * math.cos(g)
     assert cambered["Mx_Nm"] == pytest.approx(expected, rel=1e-12)
     assert cambered["Fy_camber_N"] < 0 and cambered["Fy_N"] == cambered["Fy_camber_N"]
+
+
+def test_hill_method_rodas_follows_idas_and_the_vertical_car_refuses_it(capsys):
+    from tmeasy_sym.codegen.generate import find_compiler
+
+    idas = run_json(capsys, "hill")
+    if find_compiler() is not None:  # RODAS is compiled C
+        rodas = run_json(capsys, "hill", "--method", "rodas")
+        for key in ("stop_position_m", "position_m_at_10s", "position_m_at_90s"):
+            assert rodas[key] == pytest.approx(idas[key], abs=1e-6), key
+    assert main(["hill", "--vertical", "--method", "rodas"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--method" in err and "idas" in err

@@ -11,6 +11,7 @@ from ..params.parameters import CONVENTIONS, TireParameters
 from ..params.sets import paper_quarter_car
 from ..params.tires import load_tire
 from ..sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
+from ..sim.scenario import METHODS, IntegratorOptions
 from ..sim.simulation import simulate
 from .forces import characteristic_curves
 from .paths import saved_figure
@@ -36,6 +37,14 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     hill.add_argument("--csv", metavar="FILE.csv", help="write t and every output as columns")
     hill.add_argument("--vertical", action="store_true", help="quarter car with vertical dynamics")
     hill.add_argument("--road", metavar="SPEC", help="road of the vertical car (implies it)")
+    hill.add_argument(
+        "--method",
+        choices=METHODS,
+        default="idas",
+        help="integrator: idas (default), rodas (compiled variable-step RODAS4, needs a C"
+        " compiler, about 10x faster) or auto (rodas where it builds, else idas);"
+        " the vertical car integrates with IDAS",
+    )
     add_convention_option(hill)
     hill.set_defaults(func=run_hill)
 
@@ -85,11 +94,15 @@ def run_hill(args) -> dict:
     if args.vertical or args.road:
         from .road import run_vertical_hill
 
+        if args.method != "idas":
+            raise ParameterError("--method", args.method, "the vertical car integrates with idas")
+
         return run_vertical_hill(args)
     tire, car, options = setup(args, HILL_OPTIONS)
     scenario = hill_scenario(**options)
     check_holdable(tire, car, alpha_deg=scenario.alpha_deg, TBmax=scenario.phases[2].TBmax)
-    result = simulate(scenario, tire=tire, car=car)
+    integrator = IntegratorOptions(method=args.method)
+    result = simulate(scenario, tire=tire, car=car, options=integrator)
     summary = hill_summary(result, car, tire=tire)
     lin = hold_linearization(
         tire,
