@@ -38,6 +38,7 @@ SCHEMES = (
     StepOptions(scheme="linear_trapezoidal"),
     StepOptions(scheme="ros2"),
     StepOptions(scheme="trapezoidal", newton_iterations=2),
+    StepOptions(scheme="explicit_euler"),
     StepOptions(scheme="heun"),
     StepOptions(scheme="explicit_rk4"),
 )
