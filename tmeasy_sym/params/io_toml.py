@@ -122,28 +122,44 @@ def read_toml(path: str | Path) -> TireParameters:
     ParameterError
         A value breaks a rule of the model.
     """
+    table, file = read_table(path, fmt=FORMAT, version=VERSION, table="tire")
+    return tire_from_dict(table, file=file)
+
+
+def read_table(
+    path: str | Path, *, fmt: str, version: int, table: str
+) -> tuple[dict[str, Any], str]:
+    """The ``[table]`` of a tmeasy-sym TOML file and the file's name, checked.
+
+    The document must hold ``format = fmt``, ``version = version`` and the
+    table, and nothing else (the tire and the vehicle files alike).
+
+    Raises
+    ------
+    ParameterFileError
+        Not TOML, another format or version, no such table, an unknown
+        top-level key; the message names the file and the key.
+    """
     file = str(path)
     try:
-        document = tomllib.loads(read_text_file(path, "tire file"))
+        document = tomllib.loads(read_text_file(path, f"{table} file"))
     except tomllib.TOMLDecodeError as err:
         raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from err
     for key, value in document.items():
-        if key not in ("format", "version", "tire"):
+        if key not in ("format", "version", table):
             raise ParameterFileError(
                 f"{file}: {key} = {value!r}: unknown top-level key (expected format,"
-                " version and [tire])"
+                f" version and [{table}])"
             )
-    if document.get("format") != FORMAT:
-        raise ParameterFileError(
-            f"{file}: format = {document.get('format')!r}: expected {FORMAT!r}"
-        )
-    version = document.get("version")
-    if type(version) is not int or version != VERSION:
-        raise ParameterFileError(f"{file}: version = {version!r}: expected {VERSION}")
-    table = document.get("tire")
-    if not isinstance(table, dict):
-        raise ParameterFileError(f"{file}: tire = {table!r}: expected a [tire] table")
-    return tire_from_dict(table, file=file)
+    if document.get("format") != fmt:
+        raise ParameterFileError(f"{file}: format = {document.get('format')!r}: expected {fmt!r}")
+    found = document.get("version")
+    if type(found) is not int or found != version:
+        raise ParameterFileError(f"{file}: version = {found!r}: expected {version}")
+    body = document.get(table)
+    if not isinstance(body, dict):
+        raise ParameterFileError(f"{file}: {table} = {body!r}: expected a [{table}] table")
+    return body, file
 
 
 def write_toml(tire: TireParameters, path: str | Path, *, comment: str = "") -> None:

@@ -20,7 +20,6 @@ gives back an equal vehicle.  Unknown keys, a wrong ``format`` or
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -28,7 +27,8 @@ from typing import Any
 import tomli_w
 
 from ..errors import ParameterFileError
-from ..files import atomic_write, read_text_file
+from ..files import atomic_write
+from .io_toml import read_table
 from .vehicles import TEXT_FIELDS, TwoTrackParameters
 
 FORMAT = "tmeasy-sym vehicle"
@@ -84,27 +84,7 @@ def read_vehicle_toml(path: str | Path) -> TwoTrackParameters:
     ParameterError
         A value breaks a rule of the vehicle.
     """
-    file = str(path)
-    try:
-        document = tomllib.loads(read_text_file(path, "vehicle file"))
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from err
-    for key, value in document.items():
-        if key not in ("format", "version", "vehicle"):
-            raise ParameterFileError(
-                f"{file}: {key} = {value!r}: unknown top-level key (expected format,"
-                " version and [vehicle])"
-            )
-    if document.get("format") != FORMAT:
-        raise ParameterFileError(
-            f"{file}: format = {document.get('format')!r}: expected {FORMAT!r}"
-        )
-    version = document.get("version")
-    if type(version) is not int or version != VERSION:
-        raise ParameterFileError(f"{file}: version = {version!r}: expected {VERSION}")
-    table = document.get("vehicle")
-    if not isinstance(table, dict):
-        raise ParameterFileError(f"{file}: vehicle = {table!r}: expected a [vehicle] table")
+    table, file = read_table(path, fmt=FORMAT, version=VERSION, table="vehicle")
     return vehicle_from_dict(table, file=file)
 
 
