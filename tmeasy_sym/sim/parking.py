@@ -127,10 +127,6 @@ class ParkingResult(ResultMixin):
     scenario: Any = field(default=None, repr=False)
     status: str = ""
 
-    def __post_init__(self) -> None:
-        if not self.status:
-            object.__setattr__(self, "status", "finished" if self.success else "failed")
-
     def _extra_dict(self) -> dict[str, Any]:
         hold = {"t [s]": self.hold_t, **self.hold_outputs}
         return {"figures": self.figures, "hold": hold, "stats": self.stats}

@@ -78,6 +78,11 @@ class ResultMixin:
 
     __slots__ = ()
 
+    def __post_init__(self) -> None:
+        """An empty ``status`` becomes "finished" or "failed", from ``success``."""
+        if not getattr(self, "status", "set"):
+            object.__setattr__(self, "status", "finished" if self.success else "failed")
+
     #: Default panels of :meth:`plot` (names missing from ``outputs`` are skipped).
     PLOT_PANELS: tuple[tuple[str, ...], ...] = ()
 
@@ -212,10 +217,6 @@ class SimulationResult(ResultMixin):
     message: str
     scenario: Any = field(default=None, repr=False)
     status: str = ""
-
-    def __post_init__(self) -> None:
-        if not self.status:
-            object.__setattr__(self, "status", "finished" if self.success else "failed")
 
     def _extra_dict(self) -> dict[str, Any]:
         return {"states": self.states, "stats": self.stats, "scenario": self.scenario}

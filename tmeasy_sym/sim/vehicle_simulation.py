@@ -188,10 +188,6 @@ class VehicleResult(ResultMixin):
     scenario: Any = field(default=None, repr=False)
     status: str = ""
 
-    def __post_init__(self) -> None:
-        if not self.status:
-            object.__setattr__(self, "status", "finished" if self.success else "failed")
-
     def _extra_dict(self) -> dict[str, Any]:
         return {"stats": self.stats}
 
