@@ -27,7 +27,12 @@ from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.fmu import build_fmu, tire_model
 from tmeasy_sym.model.combined import model_parameter_names
-from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_function, tire_vector
+from tmeasy_sym.model.functions import (
+    car_vector,
+    quarter_car_function,
+    tire_full_function,
+    tire_vector,
+)
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import BRAKE_START, hill_scenario, zero_crossings
 from tmeasy_sym.sim.scenario import IntegratorOptions
@@ -188,6 +193,7 @@ def set_point(fmu, refs, values: dict) -> None:
 
 QUARTER_CAR_POINT = {"x": 3.0, "v": 4.0, "Omega": 14.0, "xe": 0.003, "TD": 500.0, "TBmax": 300.0}
 TIRE_POINT = {"xe": 0.002, "ye": -0.001, "vx": 5.0, "vy": 0.3, "Omega": 17.5, "Fz": 3000.0}
+TIRE_POINT |= {"gamma": 0.02, "psi_dot": 0.1, "psie": 0.003}
 POINTS = {
     "quarter-car": QUARTER_CAR_POINT,
     "tire": TIRE_POINT,
@@ -226,16 +232,21 @@ def test_directional_derivatives_match_finite_differences(fmus, tmp_path, model)
 
 
 def test_tire_fmu_is_the_tire_function(fmus, tmp_path, tire):
-    """Outputs and derivatives at a point equal tmeasy_tire's in CasADi."""
+    """Outputs and derivatives at a point equal tmeasy_tire_full's in CasADi (the paper
+    set has the bore data, as assumed values, so psie is a state)."""
     fmu, refs, _ = instantiate(fmus["tire"], tmp_path)
     try:
         set_point(fmu, refs, TIRE_POINT)
         p = TIRE_POINT
-        out = tire_function(tire)(
-            p["vx"], p["vy"], p["Omega"], p["Fz"], p["xe"], p["ye"], tire.r0, tire_vector(tire)
-        )
-        expected = [float(out[i]) for i in (0, 1, 2, 3, 4, 5, 6)]
-        names = ["Fx", "Fy", "der(xe)", "der(ye)", "sxN", "syN", "s"]
+        out = tire_full_function(tire)(
+            vx=p["vx"], vy=p["vy"], Omega=p["Omega"], Fz=p["Fz"], xe=p["xe"], ye=p["ye"],
+            gamma=p["gamma"], psi_dot=p["psi_dot"], psie=p["psie"], rD=tire.r0,
+            p=tire_vector(tire),
+        )  # fmt: skip
+        pairs = {"der(xe)": "dxe", "der(ye)": "dye", "der(psie)": "dpsie"}
+        names = ["Fx", "Fy", "Mz", "Mx", "My", "Mb", "sxN", "syN", "s", *pairs]
+        expected = [float(out[pairs.get(n, n)]) for n in names]
+        assert expected[names.index("Mb")] != 0.0
         np.testing.assert_allclose(fmu.getReal([refs[n] for n in names]), expected, rtol=1e-12)
     finally:
         fmu.terminate()
@@ -292,7 +303,19 @@ def test_cli_json_names_the_variables(tmp_path, capsys):
     out = tmp_path / "tire.fmu"
     assert main(["fmu", "--out", str(out), "--model", "tire", "--json", "--set", "cx=150000"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["inputs"] == ["vx", "vy", "Omega", "Fz", "rD"]
-    assert summary["states"] == ["xe", "ye"] and summary["outputs"][:2] == ["Fx", "Fy"]
+    assert summary["inputs"] == ["vx", "vy", "Omega", "Fz", "rD", "gamma", "psi_dot"]
+    assert summary["states"] == ["xe", "ye", "psie"]
+    assert summary["outputs"] == ["Fx", "Fy", "Mz", "Mx", "My", "sxN", "syN", "s", "Mb"]
     variables = {v.name: v for v in read_model_description(str(out)).modelVariables}
     assert float(variables["cx"].start) == 150_000.0
+
+
+def test_tire_without_bore_data_has_no_torsion_state(tire):
+    """Without c_psi, d_psi the tire FMU is the moment Function: no psie, no psi_dot, no Mb."""
+    import dataclasses
+
+    kept = tuple(a for a in tire.assumed if a not in ("c_psi", "d_psi"))
+    model = tire_model(dataclasses.replace(tire, c_psi=None, d_psi=None, assumed=kept))
+    assert [v.name for v in model.states] == ["xe", "ye"]
+    assert [v.name for v in model.inputs][-1] == "gamma"
+    assert [v.name for v in model.outputs] == ["Fx", "Fy", "Mz", "Mx", "My", "sxN", "syN", "s"]

@@ -23,7 +23,15 @@ from dataclasses import dataclass, fields
 import casadi as ca
 
 from ..model.combined import model_parameter_names
-from ..model.functions import car_vector, quarter_car_function, tire_function, tire_vector
+from ..model.functions import (
+    FULL_OUTPUTS,
+    MOMENT_OUTPUTS,
+    car_vector,
+    quarter_car_function,
+    tire_full_function,
+    tire_moment_function,
+    tire_vector,
+)
 from ..model.quarter_car import STATES, car_parameter_names
 from ..model.vertical_car import VERTICAL_STATES, VerticalCarParameters
 from ..params.parameters import QuarterCarParameters, TireParameters
@@ -92,7 +100,7 @@ def _function(x, u, p, xdot, y) -> ca.Function:
 
 
 STATE_UNITS = {"x": "m", "v": "m/s", "Omega": "rad/s", "xe": "m", "ye": "m"}
-STATE_UNITS |= {"zC": "m", "vzC": "m/s", "zW": "m", "vzW": "m/s"}
+STATE_UNITS |= {"zC": "m", "vzC": "m/s", "zW": "m", "vzW": "m/s", "psie": "rad"}
 
 
 def _states(names, values) -> tuple[Variable, ...]:
@@ -134,34 +142,67 @@ def quarter_car_model(tire: TireParameters, car: QuarterCarParameters) -> FmuMod
     )
 
 
+#: Outputs of the tire FMU: name, unit, description (the bore torque where the set has it).
+_TIRE_OUTPUTS = (
+    ("Fx", "N", "longitudinal force"),
+    ("Fy", "N", "lateral force (slip and camber)"),
+    ("Mz", "N m", "aligning torque"),
+    ("Mx", "N m", "overturning moment"),
+    ("My", "N m", "rolling resistance torque"),
+    ("sxN", "", "normalized longitudinal slip"),
+    ("syN", "", "normalized lateral slip"),
+    ("s", "", "combined slip"),
+)
+
+
 def tire_model(tire: TireParameters) -> FmuModel:
-    """The dynamic tire: contact velocities, Omega, Fz, rD in; forces and slips out."""
-    F = tire_function(tire, "SX")
-    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 5)
+    """The dynamic tire: contact velocities, Omega, Fz, rD, camber (and the turn rate) in;
+    forces, moments and slips out.
+
+    The states are xe, ye and, where the set has ``c_psi`` and ``d_psi``, the
+    torsional deflection psie of the bore torque (then the turn rate
+    ``psi_dot`` is an input and ``Mb`` an output): :func:`tire_full_function`,
+    else :func:`tire_moment_function`.
+    """
+    bore = tire.c_psi is not None and tire.d_psi is not None
+    ns, nu = (3, 7) if bore else (2, 6)
+    x, u = ca.SX.sym("x", ns), ca.SX.sym("u", nu)
     p = ca.SX.sym("p", len(model_parameter_names(tire)))
-    Fx, Fy, dxe, dye, sxN, syN, s = F(u[0], u[1], u[2], u[3], x[0], x[1], u[4], p)
+    vx, vy, Omega, Fz, rD, gamma = (u[i] for i in range(6))
+    if bore:
+        full = tire_full_function(tire, "SX")
+        out = full(vx, vy, Omega, Fz, x[0], x[1], gamma, u[6], x[2], rD, p)
+        names = FULL_OUTPUTS
+    else:
+        out = tire_moment_function(tire, "SX")(vx, vy, Omega, Fz, x[0], x[1], gamma, rD, p)
+        names = MOMENT_OUTPUTS
+    values = dict(zip(names, out, strict=True))
+    rates = [values["dxe"], values["dye"]] + ([values["dpsie"]] if bore else [])
+    outputs = [*_TIRE_OUTPUTS, *((("Mb", "N m", "bore torque"),) if bore else ())]
+    inputs = [
+        Variable(name="vx", unit="m/s", description="longitudinal contact velocity"),
+        Variable(name="vy", unit="m/s", description="lateral contact velocity"),
+        Variable(name="Omega", unit="rad/s", description="wheel angular velocity"),
+        Variable(name="Fz", unit="N", start=tire.FzN, description="wheel load"),
+        Variable(name="rD", unit="m", start=tire.r0, description="dynamic rolling radius"),
+        Variable(name="gamma", unit="rad", description="camber angle"),
+    ]
+    if bore:
+        inputs.append(
+            Variable(name="psi_dot", unit="rad/s", description="turn rate of the rim (steering)")
+        )
     return FmuModel(
         identifier="tmeasy_tire",
         description=f"TMeasy dynamic tire (first-order deflections), {tire.name}",
-        states=_states(("xe", "ye"), (0.0, 0.0)),
-        inputs=(
-            Variable(name="vx", unit="m/s", description="longitudinal contact velocity"),
-            Variable(name="vy", unit="m/s", description="lateral contact velocity"),
-            Variable(name="Omega", unit="rad/s", description="wheel angular velocity"),
-            Variable(name="Fz", unit="N", start=tire.FzN, description="wheel load"),
-            Variable(name="rD", unit="m", start=tire.r0, description="dynamic rolling radius"),
-        ),
-        outputs=(
-            Variable(name="Fx", unit="N", description="longitudinal force"),
-            Variable(name="Fy", unit="N", description="lateral force"),
-            Variable(name="sxN", description="normalized longitudinal slip"),
-            Variable(name="syN", description="normalized lateral slip"),
-            Variable(name="s", description="combined slip"),
-        ),
+        states=_states(("xe", "ye", "psie")[:ns], (0.0,) * ns),
+        inputs=tuple(inputs),
+        outputs=tuple(Variable(name=n, unit=un, description=d) for n, un, d in outputs),
         parameters=_parameters(
             model_parameter_names(tire), tire_vector(tire), _units(TireParameters), "tire"
         ),
-        ode=_function(x, u, p, ca.vertcat(dxe, dye), ca.vertcat(Fx, Fy, sxN, syN, s)),
+        ode=_function(
+            x, u, p, ca.vertcat(*rates), ca.vertcat(*[values[n] for n, _, _ in outputs])
+        ),
     )
 
 
