@@ -111,31 +111,38 @@ def collocation_times(layout: Layout, grading: tuple[float, float]) -> np.ndarra
 class Layout:
     """Where the variables sit in the NLP's decision vector w.
 
-    w = (tf_s, sigma0_s, xe0_s, Z, U, T_1, ..., T_{N-1}): ``Z`` the scaled
-    states at the d collocation points of each of the N intervals
-    (ns x d*N, column-major), ``U`` the N scaled controls and T_k the stop
-    time (in units of t_ref) as interval k sees it, T_0 = tf_s; the NLP
-    chains them by T_{k+1} = T_k (module docstring).
+    w = (tf_s, start, Z, U, T_1, ..., T_{N-1}): ``start`` the ``start`` free
+    values of the start state (2 for the quarter car: sigma0_s, xe0_s),
+    ``Z`` the scaled states at the d collocation points of each of the N
+    intervals (ns x d*N, column-major), ``U`` the scaled controls
+    (``controls`` x N, column-major) and T_k the stop time (in units of
+    t_ref) as interval k sees it, T_0 = tf_s; the NLP chains them by
+    T_{k+1} = T_k (module docstring).
     """
 
     nodes: int
     degree: int
     states: int
+    start: int = 2
+    controls: int = 1
 
     @property
     def size(self) -> int:
         """Number of decision variables."""
-        return 3 + self.states * self.degree * self.nodes + 2 * self.nodes - 1
+        nz = self.states * self.degree * self.nodes
+        return 1 + self.start + nz + (self.controls + 1) * self.nodes - 1
 
     def state_index(self, state: int, column: int) -> int:
         """Position in w of ``state`` at collocation column ``column`` (0 ... d*N - 1)."""
-        return 3 + column * self.states + state
+        return 1 + self.start + column * self.states + state
 
     def split(self, w):
-        """(tf_s, start, Z as ns x (d*N), U as 1 x N) of a vector ``w``."""
-        nz = self.states * self.degree * self.nodes
-        Z = ca.reshape(w[3 : 3 + nz], self.states, self.degree * self.nodes)
-        return w[0], w[1:3], Z, ca.reshape(w[3 + nz : 3 + nz + self.nodes], 1, self.nodes)
+        """(tf_s, start, Z as ns x (d*N), U as controls x N) of a vector ``w``."""
+        nz, head = self.states * self.degree * self.nodes, 1 + self.start
+        Z = ca.reshape(w[head : head + nz], self.states, self.degree * self.nodes)
+        nu = self.controls * self.nodes
+        U = ca.reshape(w[head + nz : head + nz + nu], self.controls, self.nodes)
+        return w[0], w[1:head], Z, U
 
     def interval_times(self, w):
         """(T_0, ..., T_{N-1}) of a vector ``w`` as a 1 x N row."""
@@ -148,23 +155,29 @@ class Layout:
         ``tf_s`` is one stop time (every T_k equal) or the N values T_k.
         """
         T = np.broadcast_to(np.ravel(np.asarray(tf_s, dtype=float)), (self.nodes,))
-        return np.concatenate([T[:1], np.ravel(start), np.ravel(Z, order="F"), np.ravel(U), T[1:]])
+        parts = [T[:1], np.ravel(start), np.ravel(Z, order="F"), np.ravel(U, order="F"), T[1:]]
+        return np.concatenate(parts)
 
 
-def interval_function(tire: TireParameters, rate_limited: bool, degree: int) -> ca.Function:
-    """Radau residuals of one interval: ``(zs, Z, u, tf_s, dtau, P) -> res`` (ns x d).
+def radau_interval(rhs: ca.Function, degree: int, algebraic: int = 0) -> ca.Function:
+    """Radau residuals of one interval of any scaled model ``rhs``: ``(z, u, P) -> dz``.
 
-    ``zs`` the scaled state at the interval's start, ``Z`` at its collocation
-    points; ``res = (Lagrange derivative)/dtau - tf_s * f_s(Z, u, P)`` = 0.
+    Returns ``(zs, Z, u, tf_s, dtau, P) -> res`` (ns x d): ``zs`` the scaled
+    state at the interval's start, ``Z`` at its collocation points;
+    ``res = (Lagrange derivative)/dtau - tf_s * f_s(Z, u, P)`` = 0.  The
+    last ``algebraic`` rows of z are algebraic variables (an index-1 DAE):
+    ``rhs`` returns their residuals there, which must vanish at the
+    collocation points (the start's value of them is not used).
     """
-    rhs = scaled_rhs(tire, rate_limited)
-    ns = rhs.size1_in(0)
+    ns, nu = rhs.size1_in(0), rhs.size1_in(1)
     C, _, _ = ca.collocation_coeff(ca.collocation_points(degree, "radau"))
     zs, Z = ca.SX.sym("zs", ns), ca.SX.sym("Z", ns, degree)
-    u, tf_s, dtau = ca.SX.sym("u"), ca.SX.sym("tf_s"), ca.SX.sym("dtau")
+    u, tf_s, dtau = ca.SX.sym("u", nu), ca.SX.sym("tf_s"), ca.SX.sym("dtau")
     P = ca.SX.sym("P", rhs.size1_in(2))
-    slopes = ca.horzcat(zs, Z) @ ca.DM(C)
-    res = slopes / dtau - tf_s * rhs.map(degree)(Z, u, P)
+    f = rhs.map(degree)(Z, u, P)
+    nd = ns - algebraic
+    slopes = ca.horzcat(zs[:nd], Z[:nd, :]) @ ca.DM(C)
+    res = ca.vertcat(slopes / dtau - tf_s * f[:nd, :], f[nd:, :])
     return ca.Function(
         "radau_interval",
         [zs, Z, u, tf_s, dtau, P],
@@ -172,6 +185,11 @@ def interval_function(tire: TireParameters, rate_limited: bool, degree: int) -> 
         ["zs", "Z", "u", "tf_s", "dtau", "P"],
         ["res"],
     )
+
+
+def interval_function(tire: TireParameters, rate_limited: bool, degree: int) -> ca.Function:
+    """Radau residuals of one interval of the quarter car (:func:`radau_interval`)."""
+    return radau_interval(scaled_rhs(tire, rate_limited), degree)
 
 
 def start_state(rate_limited: bool, start):

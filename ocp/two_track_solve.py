@@ -1,0 +1,296 @@
+"""Solve the two-track stop: IPOPT from the ABS baseline, never worse than it.
+
+:func:`solve_vehicle_braking` is the entry: it simulates the slip-controller
+baseline of the same model (``tmeasy_sym.sim``'s ``mu-split-abs`` maneuver,
+or ``curve`` with ABS braking in the turn; per-wheel ABS with the driver
+holding the lane), starts the NLP (:mod:`ocp.two_track_nlp`) from it, as
+:mod:`ocp.robust` does for the quarter car, and, where that fails or lands
+above the baseline by more than BASELINE_TOLERANCE, solves again from a
+linear guess; the best converged answer is kept.  Status: IPOPT's, or
+"Worse_Than_Baseline" (``success`` False) if no converged answer is at most
+(1 + BASELINE_TOLERANCE) times the baseline's distance.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.cache import call_lock, keyed_cache
+from tmeasy_sym.errors import SimulationError
+from tmeasy_sym.model.vehicle import STATES
+from tmeasy_sym.model.vehicle_functions import two_track_function
+from tmeasy_sym.model.vehicle_loads import WHEELS
+from tmeasy_sym.sim.simulation import structure_key
+
+from .options import SolverOptions, TranscriptionOptions
+from .robust import BASELINE_TOLERANCE
+from .solve import SUCCESS
+from .transcription import collocation_times, mesh
+from .two_track import (
+    VehicleBrakingProblem,
+    controls,
+    lower_bound,
+    nlp_layout,
+    parameter_vector,
+    physical,
+    rolling_start,
+    scales_function,
+)
+from .two_track_nlp import (
+    along,
+    bounds,
+    build_nlp,
+    lane_offset,
+    numeric_vehicle,
+    scaled_columns,
+)
+
+#: Default mesh intervals of the vehicle's stop.
+DEFAULT_NODES = 60
+
+
+class VehicleBrakingSolver:
+    """IPOPT on the two-track NLP of one tire structure, path and options."""
+
+    def __init__(self, tire, path: str, transcription: TranscriptionOptions,
+                 solver: SolverOptions) -> None:  # fmt: skip
+        start = time.perf_counter()
+        self.path, self.transcription, self.options = path, transcription, solver
+        t = transcription
+        nlp, self.layout, self.n_eq = build_nlp(
+            tire, path, t.nodes, t.degree, t.mesh_grading, t.control_penalty
+        )
+        self.n_g = nlp["g"].size1()
+        opts = {"expand": True, "print_time": False, "ipopt": solver.ipopt_options()}
+        self.solver = ca.nlpsol("two_track_braking", "ipopt", nlp, opts)
+        self.scales = scales_function(tire)
+        self.grading = t.mesh_grading
+        self.build_time_s = time.perf_counter() - start
+
+    def tau(self) -> np.ndarray:
+        """Normalized times of the collocation points."""
+        return collocation_times(self.layout, self.grading)
+
+    def solve(self, P: np.ndarray, w0: np.ndarray, delta_max: float) -> tuple[np.ndarray, dict]:
+        """(w, stats) of one IPOPT run from ``w0`` at the parameters ``P``."""
+        sc = {k: float(v) for k, v in self.scales(P=P).items()}
+        args = {"p": P, "x0": w0, **bounds(self.layout, self.n_eq, self.n_g, sc, delta_max)}
+        with call_lock(self.solver):
+            start = time.perf_counter()
+            sol = self.solver(**args)
+            stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
+        return np.array(sol["x"], dtype=float).ravel(), stats
+
+
+_SOLVERS = keyed_cache("ocp.two_track_solve._SOLVERS")
+
+
+def vehicle_solver(tire, path, transcription, solver) -> VehicleBrakingSolver:
+    """The cached solver of this structure (built on first use)."""
+    key = (structure_key(tire), path, transcription.structure(), solver.structure())
+    return _SOLVERS.get(key, lambda: VehicleBrakingSolver(tire, path, transcription, solver))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleBrakingResult:
+    """An optimal stop of the two-track vehicle (lengths [m], times [s]).
+
+    ``outputs`` maps names with units to arrays on ``t`` (the start and the
+    collocation points); ``start`` names the guess of the kept answer.
+    """
+
+    success: bool
+    status: str
+    message: str
+    stopping_distance_m: float
+    stopping_time_s: float
+    lower_bound_m: float
+    abs_distance_m: float | None
+    max_lateral_offset_m: float
+    iterations: int
+    solve_time_s: float
+    nodes: int
+    start: str
+    t: np.ndarray = field(repr=False)
+    outputs: dict[str, np.ndarray] = field(repr=False)
+    mesh: np.ndarray = field(repr=False)
+    problem: VehicleBrakingProblem | None = field(default=None, repr=False)
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON keys of ``tmeasy braking --vehicle two-track``."""
+        keys = ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
+                "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
+                "solve_time_s", "nodes", "start")  # fmt: skip
+        return {k: getattr(self, k) for k in keys}
+
+
+def abs_baseline(problem: VehicleBrakingProblem, tire, vehicle):
+    """(run, summary, brake onset [s]) of the slip-controller baseline on the same model."""
+    from tmeasy_sym.sim.vehicle_maneuvers import run_maneuver
+    from tmeasy_sym.sim.vehicle_summary import phase_start
+
+    sides = {"mu_left": problem.mu_left, "mu_right": problem.mu_right}
+    if problem.path == "straight":
+        run, summary = run_maneuver("mu-split-abs", tire=tire, vehicle=vehicle, v0=problem.v0,
+                                    **sides)  # fmt: skip
+        return run, summary, 0.0
+    run, summary = run_maneuver("curve", tire=tire, vehicle=vehicle, v0=problem.v0,
+                                radius=problem.curve_radius, **sides)  # fmt: skip
+    return run, summary, phase_start(run, "brake")
+
+
+def run_guess(bs: VehicleBrakingSolver, run, t0: float, ts: float, sc: dict, vp) -> np.ndarray:
+    """The scaled decision vector of a simulated stop from t0 lasting ts [s]."""
+    tc = t0 + bs.tau() * ts
+    out = run.outputs
+    states = {n: np.interp(tc, run.t, out[f"{n} [{_unit(n)}]"]) for n in STATES}
+    acc = [np.interp(tc, run.t, out[f"{n} [m/s^2]"]) for n in ("ax", "ay")]
+    Z = scaled_columns(states, acc, sc, vp)
+    tau = mesh(bs.layout.nodes, bs.grading)
+    tm = t0 + 0.5 * (tau[1:] + tau[:-1]) * ts
+    U = [np.interp(tm, run.t, out["delta [rad]"]) / sc["delta"]]
+    U += [np.clip(np.interp(tm, run.t, out[f"TB_{w} [N m]"]) / sc["TB"], -1, 0) for w in WHEELS]
+    return bs.layout.join(ts / sc["time"], [], Z, np.array(U))
+
+
+def linear_guess(bs: VehicleBrakingSolver, x0: np.ndarray, sc: dict, vp) -> np.ndarray:
+    """A linear guess: the speed falls linearly over 1.1 point-mass stop times, wheels rolling.
+
+    The brake torques are those that give the point-mass deceleration
+    (a_ref*m*rS/4 on each wheel), the steering angle and slips are zero.
+    """
+    ts = 1.1 * sc["time"]
+    tc = bs.tau() * ts
+    v0 = x0[3]
+    v = v0 * (1 - tc / ts)
+    states = {n: np.full(tc.size, x0[i]) for i, n in enumerate(STATES)}
+    states.update({"X": x0[0] + v0 * (tc - 0.5 * tc**2 / ts), "vx": v})
+    for i, w in enumerate(WHEELS):
+        states[f"Omega_{w}"] = v / vp["rD"] * (x0[6 + i] * vp["rD"] / max(v0, 1e-9))
+    Z = scaled_columns(states, [np.full(tc.size, -v0 / ts), np.zeros(tc.size)], sc, vp)
+    torque = min(1.0, sc["a"] * vp["m"] * vp["rS"] / 4.0 / sc["TB"])
+    U = np.zeros((5, bs.layout.nodes))
+    U[1:] = -torque
+    return bs.layout.join(ts / sc["time"], [], Z, U)
+
+
+def _unit(name: str) -> str:
+    from tmeasy_sym.model.vehicle import STATE_UNITS
+
+    return STATE_UNITS[STATES.index(name)]
+
+
+def trajectories(bs, tire, P, sc: dict, vp, w, problem) -> tuple[np.ndarray, dict, float]:
+    """(t [s], named trajectories, tf [s]) of a scaled solution ``w``."""
+    tf_s, _, Z, U = (np.array(a) for a in bs.layout.split(ca.DM(w)))
+    tf = float(tf_s.item()) * sc["time"]
+    x0 = np.asarray(P[2 : 2 + len(STATES)], dtype=float)
+    cols = [np.array(physical(ca.DM(Z[:, k]), sc, vp)[0]).ravel() for k in range(Z.shape[1])]
+    X = np.column_stack([x0, *cols])
+    acc = np.column_stack([[0.0, 0.0], Z[18:20] * sc["a"]])
+    Uk = np.repeat(U, bs.layout.degree, axis=1)
+    Uk = np.hstack([Uk[:, :1], Uk])
+    u = np.array([np.array(controls(ca.DM(Uk[:, k]), sc)).ravel() for k in range(Uk.shape[1])]).T
+    layout = nlp_layout(tire)
+    parts = [np.array(layout.part(ca.DM(P), g)).ravel() for g in ("road", "tire", "vehicle")]
+    F = two_track_function(tire, "SX", "dae", "torque").map(X.shape[1])
+    out = F(X, acc, u, *parts)
+    sxN, TB = np.array(out[5]), np.array(out[7])
+    radius = problem.curve_radius or 0.0
+    traj = {f"{n} [{_unit(n)}]": X[i] for i, n in enumerate(STATES)}
+    traj["e [m]"] = np.array(lane_offset(X[0], X[1], radius, problem.path), dtype=float).ravel()
+    traj["s [m]"] = np.ravel(np.array(along(X[0], X[1], radius, problem.path), dtype=float))
+    traj["s [m]"] = traj["s [m]"] - traj["s [m]"][0]
+    traj["delta [rad]"] = u[0]
+    for i, wname in enumerate(WHEELS):
+        traj[f"sxN_{wname} [-]"], traj[f"TB_{wname} [N m]"] = sxN[i], TB[i]
+    t = np.concatenate([[0.0], bs.tau()]) * tf
+    return t, traj, tf
+
+
+def solve_vehicle_braking(
+    problem: VehicleBrakingProblem,
+    *,
+    tire,
+    vehicle,
+    transcription: TranscriptionOptions | None = None,
+    solver: SolverOptions | None = None,
+) -> VehicleBrakingResult:
+    """Minimum-distance stop of the two-track vehicle (module docstring).
+
+    Raises
+    ------
+    ParameterError
+        Bad problem values.
+    """
+    transcription = transcription or TranscriptionOptions(nodes=DEFAULT_NODES)
+    solver = solver or SolverOptions(throw=False)
+    bs = vehicle_solver(tire, problem.path, transcription, solver)
+    vp = numeric_vehicle(vehicle)
+    try:
+        run, base, t0 = abs_baseline(problem, tire, vehicle)
+    except SimulationError:
+        run, base, t0 = None, {"stopped": False}, 0.0
+    x0 = _start(problem, vehicle, run, t0)
+    P = parameter_vector(problem, tire, vehicle, x0)
+    sc = {k: float(v) for k, v in bs.scales(P=P).items()}
+    abs_d = base.get("stopping_distance_m") if base.get("stopped") else None
+    starts = {}
+    if abs_d is not None:
+        starts["slip controller"] = lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp)
+    starts["linear"] = lambda: linear_guess(bs, x0, sc, vp)
+    tries, total_iter, total_time = [], 0, 0.0
+    for name, make in starts.items():
+        w, stats = bs.solve(P, make(), vehicle.delta_max)
+        total_iter += int(stats["iter_count"])
+        total_time += float(stats["t_wall_total"])
+        t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
+        ok = str(stats["return_status"]) in SUCCESS
+        tries.append((name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf))
+        if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
+            break
+    return _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time)
+
+
+def _start(problem, vehicle, run, t0: float) -> np.ndarray:
+    if problem.path == "straight" or run is None:
+        yaw = 0.0 if problem.path == "straight" else problem.v0 / problem.curve_radius
+        return rolling_start(vehicle, problem.v0, yaw)
+    return np.array([np.interp(t0, run.t, run.outputs[f"{n} [{_unit(n)}]"]) for n in STATES])
+
+
+def _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time):
+    converged = [tr for tr in tries if tr[1]]
+    name, ok, d, stats, t, traj, tf = min(converged or tries, key=lambda tr: tr[2])
+    status = str(stats["return_status"])
+    success = ok
+    if ok and abs_d is not None and d > abs_d * (1 + BASELINE_TOLERANCE):
+        status, success = "Worse_Than_Baseline", False
+    message = (
+        f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations from the"
+        f" {name} guess (v0 = {problem.v0:g} m/s, mu = {problem.mu_left:g}/{problem.mu_right:g},"
+        f" N = {bs.layout.nodes})"
+    )
+    return VehicleBrakingResult(
+        success=success,
+        status=status,
+        message=message,
+        stopping_distance_m=d,
+        stopping_time_s=tf,
+        lower_bound_m=lower_bound(problem, tire, vehicle),
+        abs_distance_m=abs_d,
+        max_lateral_offset_m=float(np.abs(traj["e [m]"]).max()),
+        iterations=total_iter,
+        solve_time_s=total_time,
+        nodes=bs.layout.nodes,
+        start=name,
+        t=t,
+        outputs=traj,
+        mesh=mesh(bs.layout.nodes, bs.grading) * tf,
+        problem=problem,
+    )
