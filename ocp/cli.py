@@ -12,7 +12,7 @@ from dataclasses import fields, replace
 from typing import Any
 
 from tmeasy_sym.cli.main import _jsonable
-from tmeasy_sym.errors import SolverError
+from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
@@ -22,12 +22,28 @@ from .problem import BrakingProblem
 from .road import JUMP_WIDTH, mu_jump
 from .robust import solve_braking
 
+#: Vehicles of ``--vehicle``.
+VEHICLES = ("quarter-car", "two-track")
+#: Two-track options and their defaults (refused with the quarter car when changed).
+TWO_TRACK_ONLY = {"vehicle_set": "hmmwv", "mu_split": None, "lane": 3.5, "curve_radius": None}
 #: Problem values ``--set`` may change besides tire and car values (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem) if f.name != "friction")
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add the ``braking`` sub-command (``parents=[common]``: --tire, --set, --json)."""
+    """Add the ``braking`` sub-command (--tire, --set, --json of the common options).
+
+    It gets its own copy of the common options (``common_parser()``) whose
+    ``--tire`` defaults to None: the quarter car's tire is then ``paper``, the
+    two-track vehicle's its own set (argparse shares a parent's option
+    objects among its children, so ``common`` itself is left alone).
+    """
+    from tmeasy_sym.cli.main import common_parser
+
+    common = common_parser()
+    for action in common._actions:
+        if action.dest == "tire":
+            action.help = "tire set or file (default: paper; the two-track vehicle's own set)"
     p = subparsers.add_parser(
         "braking",
         parents=[common],
@@ -54,18 +70,55 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         f" WIDTH [m] long (default {JUMP_WIDTH:g} m) centred at X (ocp.road.mu_jump)",
     )
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
-    p.set_defaults(func=run)
+    add_vehicle_arguments(p)
+    p.set_defaults(func=run, tire=None)
     return p
+
+
+def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``--vehicle two-track`` (:mod:`ocp.two_track_cli`)."""
+    p.add_argument(
+        "--vehicle",
+        choices=VEHICLES,
+        default="quarter-car",
+        help="the quarter car (default) or the two-track vehicle (four brake torques and"
+        " the steering angle as controls)",
+    )
+    p.add_argument(
+        "--vehicle-set",
+        default="hmmwv",
+        metavar="NAME_OR_FILE",
+        help="two-track only: built-in vehicle (hmmwv, paper) or vehicle TOML file",
+    )
+    p.add_argument(
+        "--mu-split",
+        metavar="L,R",
+        default=None,
+        help="two-track only: friction factors of the road's left and right side (default 1,1)",
+    )
+    p.add_argument(
+        "--lane", type=float, default=3.5, help="two-track only: lane width [m] (default 3.5)"
+    )
+    p.add_argument(
+        "--curve-radius",
+        type=float,
+        default=None,
+        help="two-track only: stop in a left curve of this radius [m] (default: straight)",
+    )
 
 
 def build_case(args) -> tuple[BrakingProblem, Any, Any]:
     """Problem, tire and car from the arguments (``--set`` applied last)."""
+    for name, default in TWO_TRACK_ONLY.items():
+        if getattr(args, name, default) != default:
+            flag = "--" + name.replace("_", "-")
+            raise ParameterError(flag, getattr(args, name), "needs --vehicle two-track")
     problem = BrakingProblem(
         v0=args.v0, slope_deg=args.slope_deg, TBmax=args.tbmax, rate=args.rate
     )
     tire, car, changes = apply_overrides(
         parse_sets(args.set),
-        tire=load_tire(args.tire),
+        tire=load_tire(args.tire if args.tire is not None else "paper"),
         car=paper_quarter_car(),
         scenario_names=PROBLEM_NAMES,
     )
@@ -85,6 +138,10 @@ def run(args) -> dict[str, Any]:
         No adequate answer no worse than the baselines (exit 3); with ``--json``
         the summary (``success`` false) is printed first.
     """
+    if getattr(args, "vehicle", "quarter-car") == "two-track":
+        from .two_track_cli import run as run_two_track
+
+        return run_two_track(args)
     problem, tire, car = build_case(args)
     transcription = None if args.nodes is None else TranscriptionOptions(nodes=args.nodes)
     result = solve_braking(

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.cache import call_lock, keyed_cache
-from tmeasy_sym.errors import SimulationError
+from tmeasy_sym.errors import ParameterError, SimulationError
 from tmeasy_sym.model.vehicle import STATES
 from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.model.vehicle_loads import WHEELS
@@ -220,8 +220,12 @@ def solve_vehicle_braking(
     vehicle,
     transcription: TranscriptionOptions | None = None,
     solver: SolverOptions | None = None,
+    starts: tuple[str, ...] | None = None,
 ) -> VehicleBrakingResult:
     """Minimum-distance stop of the two-track vehicle (module docstring).
+
+    ``starts`` are the guesses to try in turn ("slip controller", "linear"),
+    by default :func:`default_starts`.
 
     Raises
     ------
@@ -240,13 +244,18 @@ def solve_vehicle_braking(
     P = parameter_vector(problem, tire, vehicle, x0)
     sc = {k: float(v) for k, v in bs.scales(P=P).items()}
     abs_d = base.get("stopping_distance_m") if base.get("stopped") else None
-    starts = {}
-    if abs_d is not None:
-        starts["slip controller"] = lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp)
-    starts["linear"] = lambda: linear_guess(bs, x0, sc, vp)
+    makers = {
+        "slip controller": lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp),
+        "linear": lambda: linear_guess(bs, x0, sc, vp),
+    }
+    order = default_starts(problem) if starts is None else starts
     tries, total_iter, total_time = [], 0, 0.0
-    for name, make in starts.items():
-        w, stats = bs.solve(P, make(), vehicle.delta_max)
+    for name in order:
+        if name not in makers:
+            raise ParameterError("starts", name, f"must be among {', '.join(makers)}")
+        if name == "slip controller" and abs_d is None:
+            continue
+        w, stats = bs.solve(P, makers[name](), vehicle.delta_max)
         total_iter += int(stats["iter_count"])
         total_time += float(stats["t_wall_total"])
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
@@ -255,6 +264,20 @@ def solve_vehicle_braking(
         if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
             break
     return _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time)
+
+
+def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
+    """The slip controller's run first on a uniform road, the linear guess first on mu-split.
+
+    Measured at N = 30 on the HMMWV at 20 m/s, 0.8/0.2: from the ABS run
+    (62.4 m, its rear wheels select-low) IPOPT comes near the optimum
+    (50.2 m) in 40 iterations and then wanders at the iteration limit of
+    500; from the linear guess it converges in 79.  On the uniform 0.8 road
+    the ABS run is nearly optimal (19 iterations).
+    """
+    if problem.mu_left == problem.mu_right:
+        return ("slip controller", "linear")
+    return ("linear", "slip controller")
 
 
 def _start(problem, vehicle, run, t0: float) -> np.ndarray:

@@ -1,0 +1,117 @@
+"""``tmeasy braking --vehicle two-track``: the two-track vehicle's optimal stop.
+
+The vehicle is ``--vehicle-set`` (default ``hmmwv``, or a vehicle TOML file)
+on its own tire set unless ``--tire`` is given; ``--set`` takes the tire's
+and the vehicle's fields and the problem's (:class:`ocp.two_track.VehicleBrakingProblem`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import fields, replace
+from typing import Any
+
+from tmeasy_sym.cli.main import _jsonable
+from tmeasy_sym.errors import ParameterError, SolverError
+from tmeasy_sym.params.overrides import apply_overrides, parse_sets
+from tmeasy_sym.params.tires import load_tire
+from tmeasy_sym.params.vehicles import load_vehicle
+
+from .options import SolverOptions, TranscriptionOptions
+from .two_track import VehicleBrakingProblem
+from .two_track_solve import DEFAULT_NODES, solve_vehicle_braking
+
+#: Problem values ``--set`` may change (numbers only).
+PROBLEM_NAMES = tuple(f.name for f in fields(VehicleBrakingProblem) if f.name != "curve_radius")
+#: Quarter-car options that have no meaning for the vehicle, with their defaults.
+QUARTER_CAR_ONLY = {"slope_deg": 0.0, "tbmax": 2000.0, "rate": None, "mu_jump": None}
+
+
+def mu_split(text: str | None) -> tuple[float, float]:
+    """(left, right) friction factors of ``--mu-split L,R``; (1, 1) when not given."""
+    if text is None:
+        return 1.0, 1.0
+    try:
+        left, right = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ParameterError("--mu-split", text, "must be two numbers L,R") from None
+    return left, right
+
+
+def build_case(args):
+    """Problem, tire and vehicle from the arguments (``--set`` applied last)."""
+    for name, default in QUARTER_CAR_ONLY.items():
+        if getattr(args, name, default) != default:
+            flag = "--" + name.replace("_", "-")
+            raise ParameterError(flag, getattr(args, name), "is a quarter-car option only")
+    left, right = mu_split(args.mu_split)
+    problem = VehicleBrakingProblem(
+        v0=args.v0,
+        mu_left=left,
+        mu_right=right,
+        lane_width=args.lane,
+        curve_radius=args.curve_radius,
+    )
+    vehicle = load_vehicle(args.vehicle_set)
+    tire = load_tire(args.tire if args.tire is not None else vehicle.tire)
+    tire, vehicle, changes = apply_overrides(
+        parse_sets(args.set), tire=tire, car=vehicle, scenario_names=PROBLEM_NAMES
+    )
+    return replace(problem, **changes), tire, vehicle
+
+
+def run(args) -> dict[str, Any]:
+    """Solve and print the summary; returns the JSON dict (exit 3 when not solved)."""
+    problem, tire, vehicle = build_case(args)
+    nodes = DEFAULT_NODES if args.nodes is None else args.nodes
+    result = solve_vehicle_braking(
+        problem,
+        tire=tire,
+        vehicle=vehicle,
+        transcription=TranscriptionOptions(nodes=nodes),
+        solver=SolverOptions(throw=False),
+    )
+    summary = {
+        "vehicle": "two-track",
+        "vehicle_set": vehicle.name,
+        "tire": tire.name,
+        "mu_split": [problem.mu_left, problem.mu_right],
+        "lane_width_m": problem.lane_width,
+        "curve_radius_m": problem.curve_radius,
+        **result.summary(),
+    }
+    if args.plot:
+        from .two_track_plotting import plot_vehicle_braking
+
+        plot_vehicle_braking(result, args.plot)
+    if args.json and not result.success:
+        print(json.dumps(_jsonable(summary)))
+    elif not args.json:
+        print(human_summary(summary))
+    if not result.success:
+        raise SolverError(f"{result.status}: {result.message}")
+    return summary
+
+
+def human_summary(s: dict[str, Any]) -> str:
+    """The summary as a few lines of text."""
+    d, lb = s["stopping_distance_m"], s["lower_bound_m"]
+    road = (
+        "a straight road" if s["curve_radius_m"] is None else f"a {s['curve_radius_m']:g} m curve"
+    )
+    base = s["abs_distance_m"]
+    word = "optimal" if s["success"] else "NOT SOLVED, last iterate's"
+    lines = [
+        f"two-track stop on {road}, mu {s['mu_split'][0]:g} left / {s['mu_split'][1]:g} right:"
+        f" {s['status']} in {s['iterations']} iterations, {s['solve_time_s']:.3f} s"
+        f" (N = {s['nodes']}, from the {s['start']} guess)",
+        f"  {word} stopping distance {d:.4f} m in {s['stopping_time_s']:.4f} s"
+        f" ({100 * (d / lb - 1):+.2f} % against the point-mass bound {lb:.4f} m)",
+        "  ABS (slip controller)     "
+        + ("did not stop" if base is None else f"{base:.4f} m ({100 * (d / base - 1):+.2f} %)"),
+        f"  largest lane offset       {s['max_lateral_offset_m']:.4f} m"
+        f" (lane {s['lane_width_m']:g} m)",
+    ]
+    if not s["success"]:
+        lines.append(f"  {s['message']}")
+    return "\n".join(lines)
