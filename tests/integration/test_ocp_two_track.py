@@ -1,0 +1,128 @@
+"""The two-track vehicle's minimum-distance stop (ocp.two_track*, tmeasy braking --vehicle).
+
+Small mesh (N = 30) at 20 m/s on the HMMWV: one NLP build serves every case.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ocp.options import TranscriptionOptions
+from ocp.two_track import VehicleBrakingProblem, lower_bound
+from ocp.two_track_solve import solve_vehicle_braking
+from tmeasy_sym.cli.main import main
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.tires import load_tire
+from tmeasy_sym.params.vehicles import load_vehicle
+
+N, V0 = 30, 20.0
+CASES = {"uniform 0.8": (0.8, 0.8), "uniform 0.2": (0.2, 0.2), "split": (0.8, 0.2),
+         "mirrored": (0.2, 0.8)}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return load_tire("hmmwv"), load_vehicle("hmmwv")
+
+
+@pytest.fixture(scope="module")
+def stops(setup):
+    tire, vehicle = setup
+    out = {}
+    for name, (left, right) in CASES.items():
+        problem = VehicleBrakingProblem(v0=V0, mu_left=left, mu_right=right)
+        out[name] = solve_vehicle_braking(
+            problem, tire=tire, vehicle=vehicle, transcription=TranscriptionOptions(nodes=N)
+        )
+    return out
+
+
+def test_uniform_stop_is_not_worse_than_abs_nor_better_than_the_bound(stops):
+    for name in ("uniform 0.8", "uniform 0.2"):
+        r = stops[name]
+        assert r.success, r.message
+        assert r.abs_distance_m is not None
+        assert r.stopping_distance_m <= r.abs_distance_m * (1 + 1e-4)
+        # the point-mass bound: v0^2/(2*a), a = sum of the four peak forces at the static loads / m
+        assert r.stopping_distance_m >= r.lower_bound_m
+        # straight and symmetric: the car stays on the lane's centre line
+        assert r.max_lateral_offset_m < 1e-3
+
+
+def test_the_stop_ends_at_rest_with_every_wheel_stopped(stops):
+    out = stops["split"].outputs
+    for name in ("vx [m/s]", "vy [m/s]", "r [rad/s]", *(f"Omega_{w} [rad/s]" for w in
+                                                       ("fl", "fr", "rl", "rr"))):  # fmt: skip
+        assert abs(out[name][-1]) < 1e-6, name
+    assert np.all(out["vx [m/s]"] >= -1e-9)
+    torques = np.array([out[f"TB_{w} [N m]"] for w in ("fl", "fr", "rl", "rr")])
+    assert np.all(torques <= 1e-6) and np.all(torques >= -4000.0 - 1e-6)  # hmmwv TBmax 4000 N m
+
+
+def test_mu_split_lies_between_the_uniform_optima_and_keeps_the_lane(stops):
+    r = stops["split"]
+    assert r.success, r.message
+    low, high = stops["uniform 0.8"], stops["uniform 0.2"]
+    assert low.stopping_distance_m < r.stopping_distance_m < high.stopping_distance_m
+    assert r.max_lateral_offset_m <= 0.5 * 3.5 + 1e-6  # the default lane, 3.5 m
+    assert r.stopping_distance_m <= r.abs_distance_m
+
+
+def test_swapping_the_sides_mirrors_the_path(stops):
+    a, b = stops["split"], stops["mirrored"]
+    assert b.success, b.message
+    assert b.stopping_distance_m == pytest.approx(a.stopping_distance_m, rel=1e-6)
+    ya = np.interp(np.linspace(0, 1, 50), a.t / a.t[-1], a.outputs["Y [m]"])
+    yb = np.interp(np.linspace(0, 1, 50), b.t / b.t[-1], b.outputs["Y [m]"])
+    np.testing.assert_allclose(yb, -ya, atol=1e-4)
+    assert a.outputs["X [m]"][-1] == pytest.approx(b.outputs["X [m]"][-1], rel=1e-6)
+
+
+def test_lower_bound_is_the_point_mass_stop_at_the_static_peak_forces(setup):
+    tire, vehicle = setup
+    problem = VehicleBrakingProblem(v0=V0, mu_left=0.8, mu_right=0.2)
+    loads = vehicle.static_loads()
+    # by hand: left wheels (fl, rl) on 0.8, right (fr, rr) on 0.2; FxM(Fz)*mu/mu0 each
+    force = sum(
+        k * tire.characteristic_at("x", Fz)[1] * tire.mu / tire.mu0
+        for k, Fz in zip((0.8, 0.2, 0.8, 0.2), loads, strict=True)
+    )
+    assert lower_bound(problem, tire, vehicle) == pytest.approx(V0**2 / (2 * force / vehicle.m))
+
+
+def test_json_has_the_documented_keys(capsys, monkeypatch):
+    code = main(["braking", "--vehicle", "two-track", "--v0", "20", "--mu-split", "0.8,0.8",
+                 "--nodes", str(N), "--json"])  # fmt: skip
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
+                "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
+                "solve_time_s", "nodes"):  # fmt: skip
+        assert key in data, key
+    assert data["success"] is True and data["nodes"] == N
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--vehicle", "two-track", "--v0", "20", "--mu-split", "0.8"],
+        ["--vehicle", "two-track", "--v0", "20", "--mu-split", "0.8,-1"],
+        ["--vehicle", "two-track", "--v0", "20", "--lane", "0"],
+        ["--vehicle", "two-track", "--v0", "20", "--slope-deg", "5"],
+        ["--v0", "20", "--mu-split", "0.8,0.2"],
+    ],
+)
+def test_user_errors_exit_2_with_one_line(capsys, argv):
+    assert main(["braking", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err and "\n" not in err
+
+
+def test_problem_refuses_bad_values():
+    with pytest.raises(ParameterError, match="curve_radius"):
+        VehicleBrakingProblem(curve_radius=-5.0)
+    with pytest.raises(ParameterError, match="v0"):
+        VehicleBrakingProblem(v0=0.0)
