@@ -22,7 +22,11 @@ at the same ``tol`` (1e-8) and iteration limit (500):
   but the stop, vx >= 0, the lane |Y| <= W/2, rest at tf; a linear guess (vx
   falls linearly over the point-mass stopping time, rD*Omega_i = vx,
   deflections zero, TB_i = -a_ref*m*rS/4); one solve stops after
-  OPTI_MAX_WALL_S (its status then says so).
+  OPTI_MAX_WALL_S (its status then says so).  IPOPT checks that limit
+  between iterations only, and one iteration of the unscaled NLP can take
+  minutes (MUMPS reallocating and the inertia correction refactorizing:
+  measured 5 iterations in 587 s at N = 100), so Opti runs only up to
+  ``--opti-max-nodes`` (default 100).
 
 One solve per side and N (the machine's load disturbs the times; the CPU
 time is printed too).  Target: N = 100 solved in under 10 s with at most
@@ -49,6 +53,9 @@ from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
 TOL, MAX_ITER = 1e-8, 500
 OPTI_MAX_WALL_S = 60.0
 CASES = {"uniform": (0.8, 0.8), "split": (0.8, 0.2)}
+#: Opti's figures where it was not run (N above --opti-max-nodes).
+SKIPPED = {"iterations": 0, "solve_s": float("nan"), "cpu_s": float("nan"), "build_s": 0.0,
+           "distance_m": float("nan"), "status": "not run"}  # fmt: skip
 
 
 def opti_collocation(tire, vehicle, problem: VehicleBrakingProblem, nodes: int, degree: int = 3):
@@ -152,6 +159,7 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--nodes", default="50,100,200")
     parser.add_argument("--cases", default="uniform,split")
     parser.add_argument("--v0", type=float, default=20.0)
+    parser.add_argument("--opti-max-nodes", type=int, default=100)
     args = parser.parse_args(argv)
     tire, vehicle = load_tire("hmmwv"), load_vehicle("hmmwv")
     rows, table = [], []
@@ -160,7 +168,9 @@ def main(argv=None) -> list[dict]:
         problem = VehicleBrakingProblem(v0=args.v0, mu_left=left, mu_right=right)
         for nodes in (int(n) for n in args.nodes.split(",")):
             ours = time_ours(tire, vehicle, problem, nodes)
-            plain = time_opti(tire, vehicle, problem, nodes)
+            plain = SKIPPED
+            if nodes <= args.opti_max_nodes:
+                plain = time_opti(tire, vehicle, problem, nodes)
             rows.append({"case": case, "nodes": nodes, "ours": ours, "plain": plain})
             print_row(case, nodes, ours, plain)
             met = None
@@ -168,7 +178,8 @@ def main(argv=None) -> list[dict]:
                 met = ours["solve_s"] < 10.0 and ours["iterations"] <= 100
             name = f"{case} N = {nodes}: {ours['iterations']} it vs Opti {plain['iterations']} it"
             target = "<10 s, <=100 it" if nodes == 100 else None
-            table.append(row(name, ours["solve_s"], "s", plain["solve_s"], target=target, met=met))
+            base = None if plain is SKIPPED else plain["solve_s"]
+            table.append(row(name, ours["solve_s"], "s", base, target=target, met=met))
     print_table(table, title="two-track OCP: IPOPT wall time, ours against plain Opti")
     return rows
 

@@ -9,6 +9,11 @@ baselines in :mod:`ocp.baselines`; the ``tmeasy braking`` command in
 tire structure; its results carry the NLP solution with its multipliers
 (:class:`ocp.result.NlpSolution`), which the post-optimal sensitivities of
 :mod:`studies.braking` use.
+
+The two-track vehicle's stop (``tmeasy braking --vehicle two-track``):
+:func:`ocp.two_track_solve.solve_vehicle_braking` with
+:class:`ocp.two_track.VehicleBrakingProblem`, on the same transcription
+(:mod:`ocp.two_track_nlp`).
 """
 
 from .options import SolverOptions, TranscriptionOptions
