@@ -43,7 +43,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
     common = common_parser()
     for action in common._actions:
         if action.dest == "tire":
-            action.help = "tire set or file (default: paper; the two-track vehicle's own set)"
+            action.help = "tire set or file (default: paper)"
     p = subparsers.add_parser(
         "braking",
         parents=[common],
@@ -88,7 +88,8 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
         "--vehicle-set",
         default="hmmwv",
         metavar="NAME_OR_FILE",
-        help="two-track only: built-in vehicle (hmmwv, paper) or vehicle TOML file",
+        help="two-track only: built-in vehicle (hmmwv, paper) or vehicle TOML file, on its"
+        " own tire set unless --tire is given (default hmmwv)",
     )
     p.add_argument(
         "--mu-split",
