@@ -52,8 +52,6 @@ from .two_track_nlp import (
 
 #: Default mesh intervals of the vehicle's stop.
 DEFAULT_NODES = 60
-#: Mesh of the coarse solve whose optimum starts a finer one on mu-split (:func:`default_starts`).
-COARSE_NODES = 30
 
 
 class VehicleBrakingSolver:
@@ -247,26 +245,18 @@ def solve_vehicle_braking(
     P = parameter_vector(problem, tire, vehicle, x0)
     sc = {k: float(v) for k, v in bs.scales(P=P).items()}
     abs_d = base.get("stopping_distance_m") if base.get("stopped") else None
-    coarse = []
     makers = {
         "slip controller": lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp),
         "linear": lambda: linear_guess(bs, x0, sc, vp),
-        "coarse": lambda: coarse_guess(
-            bs, problem, (tire, vehicle), (transcription, solver), (sc, vp), coarse
-        ),
     }
-    order = default_starts(problem, bs.layout.nodes) if starts is None else starts
+    order = default_starts(problem) if starts is None else starts
     tries, total_iter, total_time = [], 0, 0.0
     for name in order:
         if name not in makers:
             raise ParameterError("starts", name, f"must be among {', '.join(makers)}")
         if name == "slip controller" and abs_d is None:
             continue
-        w0 = makers[name]()
-        total_iter += sum(c.iterations for c in coarse)
-        total_time += sum(c.solve_time_s for c in coarse)
-        coarse.clear()
-        w, stats = bs.solve(P, w0, vehicle.delta_max)
+        w, stats = bs.solve(P, makers[name](), vehicle.delta_max)
         total_iter += int(stats["iter_count"])
         total_time += float(stats["t_wall_total"])
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
@@ -277,43 +267,20 @@ def solve_vehicle_braking(
     return _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time)
 
 
-def coarse_guess(bs, problem, models, options, numbers, record: list) -> np.ndarray:
-    """The guess interpolated from the optimum on COARSE_NODES intervals (appended to ``record``).
-
-    ``models`` = (tire, vehicle), ``options`` = (transcription, solver),
-    ``numbers`` = (numeric scales, vehicle values).
-    """
-    from dataclasses import replace
-    from types import SimpleNamespace
-
-    (tire, vehicle), (transcription, solver), (sc, vp) = models, options, numbers
-    small = replace(transcription, nodes=COARSE_NODES)
-    coarse = solve_vehicle_braking(
-        problem, tire=tire, vehicle=vehicle, solver=solver, transcription=small
-    )
-    record.append(coarse)
-    run = SimpleNamespace(t=coarse.t, outputs=coarse.outputs)
-    return run_guess(bs, run, 0.0, coarse.stopping_time_s, sc, vp)
-
-
-def default_starts(problem: VehicleBrakingProblem, nodes: int) -> tuple[str, ...]:
+def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
     """The slip controller's run first on a uniform road, the linear guess first on mu-split.
-
-    On mu-split with more than COARSE_NODES intervals the optimum on
-    COARSE_NODES intervals (itself from the linear guess) goes first: from
-    the linear guess at N = 100 IPOPT needed 305 iterations (112 s under
-    load) where N = 30 needs 79.
 
     Measured at N = 30 on the HMMWV at 20 m/s, 0.8/0.2: from the ABS run
     (62.4 m, its rear wheels select-low) IPOPT comes near the optimum
     (50.2 m) in 40 iterations and then wanders at the iteration limit of
     500; from the linear guess it converges in 79.  On the uniform 0.8 road
-    the ABS run is nearly optimal (19 iterations).
+    the ABS run is nearly optimal (19 iterations).  At N = 100 on mu-split
+    the linear guess needs 305 iterations (112 s under load); starting from
+    the N = 30 optimum interpolated onto the mesh was worse (884 iterations
+    in all).
     """
     if problem.mu_left == problem.mu_right:
         return ("slip controller", "linear")
-    if nodes > COARSE_NODES:
-        return ("coarse", "linear", "slip controller")
     return ("linear", "slip controller")
 
 
