@@ -14,7 +14,8 @@ linear guess; the best converged answer is kept.  Status: IPOPT's, or
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from types import SimpleNamespace
 from typing import Any
 
 import casadi as ca
@@ -248,7 +249,11 @@ def solve_vehicle_braking(
     makers = {
         "slip controller": lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp),
         "linear": lambda: linear_guess(bs, x0, sc, vp),
+        "mirror": lambda: mirror_guess(
+            bs, problem, tire, vehicle, transcription, solver, sc, vp, nested
+        ),
     }
+    nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
     order = default_starts(problem) if starts is None else starts
     tries, total_iter, total_time = [], 0, 0.0
     for name in order:
@@ -263,8 +268,51 @@ def solve_vehicle_braking(
         ok = str(stats["return_status"]) in SUCCESS
         tries.append((name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf))
         if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
-            break
+            if name != "linear" or "mirror" not in order:
+                break
+    total_iter += sum(other.iterations for other in nested)
+    total_time += sum(other.solve_time_s for other in nested)
     return _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time)
+
+
+def mirrored(t: np.ndarray, traj: dict) -> SimpleNamespace:
+    """The mirror image (y -> -y) of a stop's trajectories, as a run to start from.
+
+    Y, the yaw angle, vy, the yaw rate, the lateral deflections ye, ay, the
+    lane offset and the steering angle change sign; the left and right wheels
+    trade places (fl <-> fr, rl <-> rr).
+    """
+    swap = {"fl": "fr", "fr": "fl", "rl": "rr", "rr": "rl"}
+    odd = {"Y", "psi", "vy", "r", "ay", "e", "delta", "ye"}
+    out = {}
+    for name, values in traj.items():
+        base, _, unit = name.partition(" ")
+        stem, _, wheel = base.rpartition("_")
+        if wheel in swap:
+            base = f"{stem}_{swap[wheel]}"
+        else:
+            stem = base
+        out[f"{base} {unit}"] = -np.asarray(values) if stem in odd else np.asarray(values)
+    return SimpleNamespace(t=np.asarray(t), outputs=out)
+
+
+def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nested) -> np.ndarray:
+    """Start from the mirror image of the side-swapped problem's optimum (from its linear guess).
+
+    On mu-split the NLP has several local optima, and which one the linear
+    guess reaches depends on the side (measured at N = 30, HMMWV, 20 m/s:
+    50.174 m for 0.8/0.2, 50.250 m for 0.2/0.8 in 199 iterations).  The mirror
+    of the other side's answer is a start of the same quality for this side,
+    so both sides try the same pair of starts and keep the shorter stop.
+    """
+    swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
+    other = solve_vehicle_braking(
+        swapped, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
+        starts=("linear",),
+    )  # fmt: skip
+    nested.append(other)
+    run = mirrored(other.t, other.outputs)
+    return run_guess(bs, run, 0.0, other.stopping_time_s, sc, vp)
 
 
 def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
@@ -281,7 +329,9 @@ def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
     """
     if problem.mu_left == problem.mu_right:
         return ("slip controller", "linear")
-    return ("linear", "slip controller")
+    if problem.path != "straight":  # a curve's mirror turns the other way
+        return ("linear", "slip controller")
+    return ("linear", "mirror", "slip controller")
 
 
 def _start(problem, vehicle, run, t0: float) -> np.ndarray:
