@@ -186,7 +186,7 @@ def contenders(tire, car, scenario, options) -> tuple[dict, dict]:
     runs["IDAS (simulate, method='idas')"], builds["IDAS"] = simulate_runner(
         tire, car, scenario, options, "idas"
     )
-    runs["RODAS compiled (method="rodas")"], builds["RODAS"] = simulate_runner(
+    runs["RODAS compiled (method='rodas')"], builds["RODAS"] = simulate_runner(
         tire, car, scenario, options, "auto"
     )
     start = time.perf_counter()
@@ -233,7 +233,7 @@ def run(quick: bool = False) -> list[dict]:
     ]
     print_contenders(table)
     spread = max(float(np.max(np.abs(a - b))) for a in x.values() for b in x.values())
-    rodas = times["RODAS compiled (method="rodas")"]
+    rodas = times["RODAS compiled (method='rodas')"]
     rows = [
         row(f"100 s maneuver: {n}", t, "s", idas, r, f"< {AGREEMENT_M:g} m off", dx < AGREEMENT_M)
         for n, t, r, dx in table
