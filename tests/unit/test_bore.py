@@ -258,3 +258,23 @@ def test_assumed_values_are_named_and_checked():
     with pytest.raises(ParameterError, match="must be a list of field names"):
         replace(tire, assumed="cx")
     assert replace(tire, assumed=["cx"]).assumed == ("cx",)
+
+
+@pytest.mark.parametrize("convention", ["paper", "chrono8"])
+def test_bore_characteristic_without_bore_slip_is_the_forces(convention):
+    """At sB = 0 the bore's characteristic is the forces' own, in either convention
+    (it used to keep the cubic shape and skip the repair under chrono8)."""
+    import dataclasses
+
+    from tmeasy_sym.model.bore import bore_characteristic
+    from tmeasy_sym.model.combined import generalized_characteristic, load_ratio
+    from tmeasy_sym.params.layout import TireValues
+    from tmeasy_sym.params.tires import load_tire
+
+    tire = dataclasses.replace(load_tire("hmmwv"), convention=convention)
+    tv = TireValues.numeric(tire)
+    q = load_ratio(tv, 1.3 * tire.FzN)
+    for sxN, syN in [(0.05, 0.02), (0.3, -0.1), (1.2, 0.4)]:
+        a = [float(v) for v in bore_characteristic(tv, sxN, syN, 0.0, q)]
+        b = [float(v) for v in generalized_characteristic(tv, sxN, syN, q)]
+        assert a == pytest.approx(b, rel=1e-14)

@@ -29,14 +29,8 @@ import casadi as ca
 from ..errors import ParameterError
 from ..params.layout import TireStructure, TireValues, tire_layout
 from ..params.parameters import TireParameters
-from .characteristic import global_derivative
-from .combined import (
-    characteristic_per_load,
-    combined_parameters,
-    load_ratio,
-    normalizing_factors,
-)
-from .smooth import direction_weights, smooth_abs, smooth_radius
+from .combined import generalized_characteristic, load_ratio
+from .smooth import smooth_abs, smooth_radius
 
 BORE_INPUTS = ("psi_dot", "Omega", "gamma", "Fz", "psie", "rD", "L", "sxN", "syN", "p")
 BORE_OUTPUTS = ("Mb", "dpsie", "sB", "RB", "Mb_steady", "s")
@@ -94,18 +88,12 @@ def bore_characteristic(tv: TireValues, sxN, syN, sB, q):
     (docs/model/slip.md); the bore slip adds to the length of the slip, not to
     its direction, as in Chrono 8 and TUM's ADTM.  At pure bore slip the
     direction weights are (1/2, 1/2) (:func:`~.smooth.direction_weights`).
+    It is the forces' :func:`~.combined.generalized_characteristic` at that
+    slip, so it follows the tire's convention (under "chrono8": the repaired
+    dF0 and the parabolic transition) as the forces do.
     """
-    tire = tv.structure
-    s = smooth_radius(sxN * sxN + syN * syN + sB * sB, tire.eps_s)
-    char_x = characteristic_per_load(tv, "x", q)
-    if tire.has_axis("y"):
-        char_y = characteristic_per_load(tv, "y", q)
-        hx, hy = normalizing_factors(char_x, char_y)
-        cos2, sin2 = direction_weights(sxN, syN, tire.eps_s)
-        char = combined_parameters(char_x, char_y, hx, hy, cos2, sin2)
-    else:
-        char = char_x
-    return s, q * global_derivative(s, *char, shape=tire.shape)
+    s = smooth_radius(sxN * sxN + syN * syN + sB * sB, tv.structure.eps_s)
+    return generalized_characteristic(tv, sxN, syN, q, s=s)
 
 
 def bore_state_derivatives(

@@ -110,8 +110,12 @@ def combined_parameters(char_x, char_y, hx, hy, cos2, sin2):
     )
 
 
-def generalized_characteristic(tv: TireValues, sxN, syN, q):
+def generalized_characteristic(tv: TireValues, sxN, syN, q, s=None):
     """Generalized slip s and global derivative f = F/s at (sxN, syN) [N].
+
+    ``s`` replaces the generalized slip where another slip joins it (the
+    bore torque's sqrt(sxN^2 + syN^2 + sB^2)); the direction of (sxN, syN)
+    still weights the characteristic.
 
     The force-like values are per unit load ratio; the returned f is
     multiplied by q.  For an isotropic tire (no lateral data) the
@@ -126,7 +130,8 @@ def generalized_characteristic(tv: TireValues, sxN, syN, q):
     f : global derivative F(s)/s [N]
     """
     tire = tv.structure
-    s = smooth_norm(sxN, syN, tire.eps_s)
+    if s is None:
+        s = smooth_norm(sxN, syN, tire.eps_s)
     char_x = characteristic_per_load(tv, "x", q)
     if tire.has_axis("y"):
         char_y = characteristic_per_load(tv, "y", q)
