@@ -209,20 +209,10 @@ int main(int argc, char **argv) {
 }
 """)
 
-_BENCH = Template("""\
-/* bench.c: nanoseconds per call of the generated functions, each looped
- * N times (default 1000000; best of 3 runs).  Written by tmeasy-sym.
- * Build:  cc -O2 -o tmeasy_bench bench.c tmeasy.c -lm
- * Run:    ./tmeasy_bench [N]     prints "NAME_ns VALUE" lines
- */
-#define _POSIX_C_SOURCE 199309L
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-
-#include "tmeasy.h"
-
-$parameters
+#: The timing loop of the C benchmarks (``bench.c`` here, ``bench_vehicle.c`` of
+#: :mod:`~tmeasy_sym.codegen.vehicle`): ``now()`` and ``per_call()``, on the work
+#: arrays ``iw`` and ``w`` the including source declares.
+TIMING_C = """\
 typedef int (*casadi_fun)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
 static double sink = 0.0;
 
@@ -235,8 +225,6 @@ static double now(void) {
 /* Seconds per call of f; *vary is perturbed so that no call repeats the last. */
 static double per_call(casadi_fun f, const casadi_real **arg, casadi_real **res,
                        double *vary, const double *watch, long n) {
-  static casadi_int iw[256];
-  static casadi_real w[256];
   double base = *vary, best = 1e300, t;
   long i;
   int run;
@@ -253,7 +241,25 @@ static double per_call(casadi_fun f, const casadi_real **arg, casadi_real **res,
   *vary = base;
   return best;
 }
+"""
 
+_BENCH = Template("""\
+/* bench.c: nanoseconds per call of the generated functions, each looped
+ * N times (default 1000000; best of 3 runs).  Written by tmeasy-sym.
+ * Build:  cc -O2 -o tmeasy_bench bench.c tmeasy.c -lm
+ * Run:    ./tmeasy_bench [N]     prints "NAME_ns VALUE" lines
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "tmeasy.h"
+
+$parameters
+static casadi_int iw[256];
+static casadi_real w[256];
+$timing
 int main(int argc, char **argv) {
   long n = argc > 1 ? atol(argv[1]) : 1000000L;
   double state[4] = {$state}, TD = $TD, TBmax = $TBmax, alpha = ALPHA, h = $step;
@@ -351,6 +357,7 @@ def bench_source(
     """``bench.c``: a timing loop at :data:`BENCH_STATE` and :data:`BENCH_TORQUES`."""
     options = options or StepOptions()
     return _BENCH.substitute(
+        timing=TIMING_C,
         parameters=parameters_source(tire, car, scenario),
         state=", ".join(_c_number(v) for v in BENCH_STATE),
         TD=_c_number(BENCH_TORQUES[0]),

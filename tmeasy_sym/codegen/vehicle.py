@@ -31,6 +31,7 @@ from ..model.vehicle_functions import two_track_function
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_vector
 from ..sim.vehicle_simulation import VehicleScenario
+from .c_sources import TIMING_C
 from .fixed_step import StepOptions, function_symbols, step_of, with_jacobian
 from .generate import BuildError, find_compiler
 
@@ -138,36 +139,9 @@ _BENCH = Template("""\
 #include <time.h>
 #include "vehicle.h"
 
-typedef int (*casadi_fun)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
-static double sink = 0.0;
 static casadi_int iw[$iw];
 static casadi_real w[$w];
-
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double per_call(casadi_fun f, const casadi_real **arg, casadi_real **res,
-                       double *vary, const double *watch, long n) {
-  double base = *vary, best = 1e300, t;
-  long i;
-  int run;
-  for (run = 0; run < 3; ++run) {
-    t = now();
-    for (i = 0; i < n; ++i) {
-      *vary = base * (1.0 + 1e-9 * (double)(i & 1023));
-      f(arg, res, iw, w, 0);
-      sink += *watch;
-    }
-    t = (now() - t) / (double)n;
-    if (t < best) best = t;
-  }
-  *vary = base;
-  return best;
-}
-
+$timing
 int main(int argc, char **argv) {
   long n = argc > 1 ? atol(argv[1]) : 200000L;
   double x[20] = {$x};
@@ -230,7 +204,8 @@ def vehicle_bench(
             gen.add(F)
         gen.generate(str(temp) + os.sep)
         (temp / "bench_vehicle.c").write_text(_BENCH.substitute(
-            iw=max(1, *sizes[1]), w=max(1, *sizes[0]), x=_numbers(x), u=_numbers(u),
+            timing=TIMING_C, iw=max(1, *sizes[1]), w=max(1, *sizes[0]),
+            x=_numbers(x), u=_numbers(u),
             road=_numbers([0.0, 0.0, 1.0, 1.0]), nt=len(tire_vector(tire)),
             p_tire=_numbers(tire_vector(tire)), nv=len(vehicle_vector(vehicle)),
             p_vehicle=_numbers(vehicle_vector(vehicle)), h=repr(options.step),
