@@ -1,7 +1,10 @@
 """Benchmark: the fixed-step C step near its limit, against IDAS, and the FMUs.
 
 For each fixed-step scheme (and -O2 / -O3): the C cost of one step and of
-one right-hand side with its Jacobian in the same C loop (``bench.c``), the
+one right-hand side with its Jacobian in the same C loop (``bench.c``; the
+prepared Functions of :mod:`tmeasy_sym.codegen.hoist`, their baseline column
+the plain ones that work on every fixed value at each call; the step taken
+one after another as a simulation takes it, and in independent calls), the
 real-time factor of the compiled 1 kHz driver on the paper's 100 s hill, the
 same maneuver integrated by IDAS (``tm.simulate``, integrators built
 beforehand, integration time only, 1 ms output grid) and the largest
@@ -71,8 +74,11 @@ def scheme_rows(directory: Path, options: StepOptions, flag: str, quick: bool) -
     targets = {"step": f"<= {TARGET_STEP_RATIO:g}x", "rtf": f">= {TARGET_RTF:g}"}
     targets["idas"] = f">= {TARGET_IDAS_RATIO:g}x"
     return [
-        row(f"{name}: step (C loop)", f["ns_per_step"], "ns"),
-        row(f"{name}: rhs + Jacobian (C loop)", f["rhs_jacobian_ns"], "ns"),
+        row(f"{name}: step (C loop, one after another)", f["ns_per_step"], "ns",
+            f["plain_ns_per_step"], f["ns_per_step"] / f["plain_ns_per_step"]),
+        row(f"{name}: step (C loop, independent calls)", f["independent_ns_per_step"], "ns"),
+        row(f"{name}: rhs + Jacobian (C loop)", f["rhs_jacobian_ns"], "ns",
+            f["plain_rhs_jacobian_ns"], f["rhs_jacobian_ns"] / f["plain_rhs_jacobian_ns"]),
         row(f"{name}: step / (rhs + Jacobian)", ratio, "x", target=targets["step"],
             met=ratio <= TARGET_STEP_RATIO),
         row(f"{name}: driver per step", f["driver_ns_per_step"], "ns"),

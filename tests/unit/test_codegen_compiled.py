@@ -51,12 +51,19 @@ def compiled(tmp_path_factory):
     return tire, car, build(code)
 
 
-def random_inputs(F, tire, car, rng) -> list[np.ndarray]:
-    """Random columns for every input of F; the parameters within +-20 % of the paper's."""
+def random_inputs(F, tire, car, rng, prepare=None) -> list[np.ndarray]:
+    """Random columns for every input of F; the parameters within +-20 % of the paper's.
+
+    The input q of a prepared Function is ``prepare`` (its VM Function) at
+    random fixed inputs.
+    """
     values = {"p": tire_vector(tire), "p_tire": tire_vector(tire), "p_car": car_vector(car)}
     inputs = []
     for name in F.name_in():
-        if name in values:
+        if name == "q":
+            fixed = random_inputs(prepare, tire, car, rng)
+            inputs.append(np.array(prepare.map(N_POINTS)(*fixed)))
+        elif name in values:
             inputs.append(
                 values[name][:, None] * rng.uniform(0.8, 1.2, (values[name].size, N_POINTS))
             )
@@ -77,8 +84,11 @@ def max_relative_error(a: np.ndarray, b: np.ndarray) -> float:
 @pytest.mark.parametrize("name", FUNCTIONS)
 def test_compiled_function_agrees_with_the_virtual_machine(name, compiled):
     tire, car, built = compiled
-    vm, ext = codegen_functions(tire)[name], external_functions(built["library"])[name]
-    inputs = random_inputs(vm, tire, car, np.random.default_rng(FUNCTIONS.index(name)))
+    functions = codegen_functions(tire)
+    vm, ext = functions[name], external_functions(built["library"])[name]
+    prepare = functions[name[:-1]] if name.endswith("_prepared") else None
+    rng = np.random.default_rng(FUNCTIONS.index(name))
+    inputs = random_inputs(vm, tire, car, rng, prepare)
     expected = vm.map(N_POINTS)(*inputs)
     got = ext.map(N_POINTS)(*inputs)
     if vm.n_out() == 1:
@@ -88,13 +98,21 @@ def test_compiled_function_agrees_with_the_virtual_machine(name, compiled):
         assert max_relative_error(np.array(a), np.array(b)) <= 1e-12, vm.name_out(i)
 
 
-def test_benchmark_program_times_the_three_functions(compiled):
+def test_benchmark_program_times_the_functions(compiled):
     _, _, built = compiled
     done = subprocess.run(
         [str(built["bench"]), "1000"], capture_output=True, text=True, check=True
     )
     timings = dict(line.split() for line in done.stdout.splitlines())
-    assert set(timings) == {"tmeasy_tire_ns", "tmeasy_rhs_jac_ns", "tmeasy_step_ns"}
+    assert set(timings) == {
+        "tmeasy_tire_ns",
+        "tmeasy_rhs_jac_ns",
+        "tmeasy_step_ns",
+        "tmeasy_rhs_jac_prepared_ns",
+        "tmeasy_step_prepared_ns",
+        "tmeasy_step_chained_ns",
+        "tmeasy_step_prepared_chained_ns",
+    }
     assert all(0 < float(v) < 1e6 for v in timings.values())
 
 

@@ -39,7 +39,8 @@ static const double ALPHA = $alpha; /* slope [rad] = $alpha_deg deg */
 
 _DRIVER = Template("""\
 /* main.c: the "$scenario" maneuver at a fixed step of $step_ms ms with the
- * generated tmeasy_step ($scheme).
+ * generated tmeasy_step ($scheme), its fixed part done once
+ * (tmeasy_step_prepare, then tmeasy_step_prepared at each step).
  * Written by tmeasy-sym (tmeasy codegen).
  *
  * Build:  cc -O2 -o tmeasy_hill main.c tmeasy.c -lm
@@ -97,29 +98,43 @@ static void torques(long k, int *phase, double *TD, double *TBmax) {
   *TBmax = p[5] + (p[6] - p[5]) * u;
 }
 
-/* traj: 4*(N_STEPS + 1) states; inputs: 2*N_STEPS torques. 0 on success. */
+/* Work arrays that serve tmeasy_step_prepare and tmeasy_step_prepared */
+#define SZ_ARG (tmeasy_step_prepare_SZ_ARG + tmeasy_step_prepared_SZ_ARG)
+#define SZ_RES (tmeasy_step_prepare_SZ_RES + tmeasy_step_prepared_SZ_RES)
+#define SZ_IW (tmeasy_step_prepare_SZ_IW + tmeasy_step_prepared_SZ_IW + 1)
+#define SZ_W (tmeasy_step_prepare_SZ_W + tmeasy_step_prepared_SZ_W + 1)
+#define N_Q_MAX 1024
+
+/* traj: 4*(N_STEPS + 1) states; inputs: 2*N_STEPS torques. 0 on success.
+ * The fixed part of the step (slope, tire and car values, h) is computed
+ * once by tmeasy_step_prepare; tmeasy_step_prepared takes each step. */
 static int integrate(double *traj, double *inputs) {
-  const casadi_real *arg[tmeasy_step_SZ_ARG];
-  casadi_real *res[tmeasy_step_SZ_RES];
-  casadi_int iw[tmeasy_step_SZ_IW + 1];
-  casadi_real w[tmeasy_step_SZ_W + 1];
+  const casadi_real *arg[SZ_ARG];
+  casadi_real *res[SZ_RES], q[N_Q_MAX];
+  casadi_int iw[SZ_IW];
+  casadi_real w[SZ_W];
   double h = STEP, alpha = ALPHA;
-  int phase = 0, flag = 0, mem = tmeasy_step_checkout();
+  int phase = 0, flag = 0, mem;
   long k;
+  if (tmeasy_step_prepare_sparsity_out(0)[0] > N_Q_MAX) return 1;
   memcpy(traj, X0, sizeof X0);
-  arg[3] = &alpha;
-  arg[4] = p_tire;
-  arg[5] = p_car;
-  arg[6] = &h;
+  arg[0] = &alpha;
+  arg[1] = p_tire;
+  arg[2] = p_car;
+  arg[3] = &h;
+  res[0] = q;
+  if (tmeasy_step_prepare(arg, res, iw, w, 0)) return 1;
+  arg[3] = q;
+  mem = tmeasy_step_prepared_checkout();
   for (k = 0; k < N_STEPS && !flag; ++k) {
     torques(k, &phase, inputs + 2 * k, inputs + 2 * k + 1);
     arg[0] = traj + 4 * k;
     arg[1] = inputs + 2 * k;
     arg[2] = inputs + 2 * k + 1;
     res[0] = traj + 4 * (k + 1);
-    flag = tmeasy_step(arg, res, iw, w, mem);
+    flag = tmeasy_step_prepared(arg, res, iw, w, mem);
   }
-  tmeasy_step_release(mem);
+  tmeasy_step_prepared_release(mem);
   return flag;
 }
 
@@ -246,6 +261,9 @@ static double per_call(casadi_fun f, const casadi_real **arg, casadi_real **res,
 _BENCH = Template("""\
 /* bench.c: nanoseconds per call of the generated functions, each looped
  * N times (default 1000000; best of 3 runs).  Written by tmeasy-sym.
+ * NAME_ns: independent calls (the processor may overlap one call with the
+ * next); NAME_chained_ns: steps taken one after another, each from the
+ * last one's result, as a simulation takes them.
  * Build:  cc -O2 -o tmeasy_bench bench.c tmeasy.c -lm
  * Run:    ./tmeasy_bench [N]     prints "NAME_ns VALUE" lines
  */
@@ -260,6 +278,29 @@ $parameters
 static casadi_int iw[256];
 static casadi_real w[256];
 $timing
+/* Seconds per step of f, each step from the last one's result, in runs of
+ * 1000 steps that restart at x0; arg[0] is pointed at the running state. */
+static double per_step(casadi_fun f, const casadi_real **arg, const double *x0, long n) {
+  double x[4], best = 1e300, t;
+  casadi_real *res[1] = {x};
+  const casadi_real *saved = arg[0];
+  long i, j, runs = n / 1000 > 0 ? n / 1000 : 1;
+  int run;
+  arg[0] = x;
+  for (run = 0; run < 3; ++run) {
+    t = now();
+    for (i = 0; i < runs; ++i) {
+      x[0] = x0[0], x[1] = x0[1], x[2] = x0[2], x[3] = x0[3];
+      for (j = 0; j < 1000; ++j) f(arg, res, iw, w, 0);
+      sink += x[1];
+    }
+    t = (now() - t) / (1000.0 * (double)runs);
+    if (t < best) best = t;
+  }
+  arg[0] = saved;
+  return best;
+}
+
 int main(int argc, char **argv) {
   long n = argc > 1 ? atol(argv[1]) : 1000000L;
   double state[4] = {$state}, TD = $TD, TBmax = $TBmax, alpha = ALPHA, h = $step;
@@ -268,15 +309,36 @@ int main(int argc, char **argv) {
   const casadi_real *tire_arg[8] = {&vx, &vy, &Omega, &Fz, &xe, &ye, &rD, p_tire};
   const casadi_real *car_arg[7] = {state, &TD, &TBmax, &alpha, p_tire, p_car, &h};
   casadi_real *res[7] = {out, out + 8, out + 16, out + 24, out + 32, out + 40, out + 48};
+  double q_step[1024], q_rhs[1024];
+  const casadi_real *fixed_arg[4] = {&alpha, p_tire, p_car, &h};
+  const casadi_real *step_arg[4] = {state, &TD, &TBmax, q_step};
+  const casadi_real *rhs_arg[4] = {state, &TD, &TBmax, q_rhs};
+  casadi_real *q_res[2] = {q_step, q_rhs};
   if (tmeasy_tire_SZ_W > 256 || tmeasy_rhs_jac_SZ_W > 256 || tmeasy_step_SZ_W > 256 ||
-      tmeasy_tire_SZ_IW > 256 || tmeasy_rhs_jac_SZ_IW > 256 || tmeasy_step_SZ_IW > 256) {
+      tmeasy_tire_SZ_IW > 256 || tmeasy_rhs_jac_SZ_IW > 256 || tmeasy_step_SZ_IW > 256 ||
+      tmeasy_step_prepared_SZ_W > 256 || tmeasy_rhs_jac_prepared_SZ_W > 256 ||
+      tmeasy_step_prepare_SZ_W > 256 || tmeasy_rhs_jac_prepare_SZ_W > 256 ||
+      tmeasy_step_prepare_sparsity_out(0)[0] > 1024 ||
+      tmeasy_rhs_jac_prepare_sparsity_out(0)[0] > 1024) {
     fprintf(stderr, "work arrays too small\\n");
+    return 1;
+  }
+  if (tmeasy_step_prepare(fixed_arg, q_res, iw, w, 0) ||
+      tmeasy_rhs_jac_prepare(fixed_arg, q_res + 1, iw, w, 0)) {
+    fprintf(stderr, "prepare failed\\n");
     return 1;
   }
   printf("tmeasy_tire_ns %.6g\\n", 1e9 * per_call(tmeasy_tire, tire_arg, res, &vx, out, n));
   printf("tmeasy_rhs_jac_ns %.6g\\n",
          1e9 * per_call(tmeasy_rhs_jac, car_arg, res, state + 1, out + 8, n));
   printf("tmeasy_step_ns %.6g\\n", 1e9 * per_call(tmeasy_step, car_arg, res, state + 1, out, n));
+  printf("tmeasy_rhs_jac_prepared_ns %.6g\\n",
+         1e9 * per_call(tmeasy_rhs_jac_prepared, rhs_arg, res, state + 1, out + 8, n));
+  printf("tmeasy_step_prepared_ns %.6g\\n",
+         1e9 * per_call(tmeasy_step_prepared, step_arg, res, state + 1, out, n));
+  printf("tmeasy_step_chained_ns %.6g\\n", 1e9 * per_step(tmeasy_step, car_arg, state, n));
+  printf("tmeasy_step_prepared_chained_ns %.6g\\n",
+         1e9 * per_step(tmeasy_step_prepared, step_arg, state, n));
   return sink == 12345.678; /* keeps the results alive */
 }
 """)

@@ -66,6 +66,7 @@ from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
 from ..sim.simulation import evaluate_outputs
+from .hoist import Hoisted, hoist
 
 #: The fixed-step schemes: theta methods solved by Newton's method, linearly
 #: implicit (Rosenbrock-W) methods with one Jacobian per step, explicit RK.
@@ -82,6 +83,8 @@ THETA = {"trapezoidal": 0.5, "implicit_euler": 1.0}
 #: gamma of the linearly implicit schemes (W = I - gamma*h*J).
 GAMMA = {"linear_trapezoidal": 0.5, "ros2": 1.0 - 1.0 / math.sqrt(2.0)}
 STEP_INPUTS = (*CAR_INPUTS, "h")
+#: Inputs of the quarter car's step that stay fixed over a run (:mod:`.hoist`).
+STEP_FIXED = ("alpha", "p_tire", "p_car", "h")
 _CHUNK = 5000
 
 
@@ -293,6 +296,20 @@ def step_function(tire: TireParameters, options: StepOptions | None = None) -> c
     return step_of(quarter_car_function(tire, "SX"), options, "tmeasy_step")
 
 
+def prepared_step(tire: TireParameters, options: StepOptions | None = None) -> Hoisted:
+    """:func:`step_function` split by :func:`~tmeasy_sym.codegen.hoist.hoist`.
+
+    ``tmeasy_step_prepare(alpha, p_tire, p_car, h) -> q`` once per run,
+    ``tmeasy_step_prepared(state, TD, TBmax, q) -> state_next`` per step.
+    """
+    return hoist(step_function(tire, options), STEP_FIXED)
+
+
+def prepared_rhs_jacobian(tire: TireParameters) -> Hoisted:
+    """:func:`rhs_jacobian_function` split like :func:`prepared_step` (no h)."""
+    return hoist(rhs_jacobian_function(tire), STEP_FIXED[:-1])
+
+
 def step_count(scenario: Scenario, step: float) -> int:
     """Number of steps of length ``step`` [s] that cover the scenario exactly.
 
@@ -336,14 +353,17 @@ def simulate_fixed_step(
 ) -> SimulationResult:
     """Integrate ``scenario`` with :func:`step_function` in CasADi's virtual machine.
 
-    Returns a SimulationResult on the step grid t = k*h [s], k = 0 ... N;
+    The step is evaluated as the compiled driver evaluates it, through
+    :func:`prepared_step` (its fixed part computed once), so that the two
+    agree to the last bits.  Returns a SimulationResult on the step grid t = k*h [s], k = 0 ... N;
     ``stats`` holds the wall time [s], the step count and the scheme.
     """
     options = options or StepOptions()
     U = torque_program(scenario, options.step)
-    step = step_function(tire, options)
+    hoisted = prepared_step(tire, options)
     x0 = np.array(scenario.initial_state(), dtype=float)
-    p_tire, p_car = tire_vector(tire), car_vector(car)
+    q = hoisted.prepare(scenario.alpha, tire_vector(tire), car_vector(car), options.step)
+    step = hoisted.prepared
     # mapaccum in chunks: building one over 1e5 steps takes seconds, over 5000 milliseconds
     n = U.shape[1]
     size = min(_CHUNK, n)
@@ -353,7 +373,7 @@ def simulate_fixed_step(
     for k in range(0, n, size):
         u = U[:, k : k + size]
         F = chunk if u.shape[1] == size else step.mapaccum(u.shape[1])
-        states.append(np.array(F(x, u[0], u[1], scenario.alpha, p_tire, p_car, options.step)))
+        states.append(np.array(F(x, u[0], u[1], q)))
         x = states[-1][:, -1]
     stats = {
         "wall_time_s": time.perf_counter() - start,

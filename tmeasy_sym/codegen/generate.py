@@ -7,6 +7,11 @@
   (right-hand side and its analytic Jacobian d ode/d state) and
   ``tmeasy_step`` (one step of :mod:`tmeasy_sym.codegen.fixed_step`), all in
   CasADi's calling convention; every tire and car value is an input;
+  ``tmeasy_step_prepare`` / ``tmeasy_step_prepared`` and
+  ``tmeasy_rhs_jac_prepare`` / ``tmeasy_rhs_jac_prepared``: the step and the
+  right-hand side with their work on the fixed values (slope, tire and car
+  values, step size) done once (:mod:`tmeasy_sym.codegen.hoist`), which the
+  driver calls;
 - ``main.c``: a driver that runs a scenario's torque program (the paper's
   hill maneuver) at a fixed step, with the chosen tire's values as defaults,
   writes the trajectory and measures the wall time of the loop;
@@ -39,13 +44,24 @@ from .fixed_step import (
     StepOptions,
     fixed_step_result,
     function_symbols,
+    prepared_rhs_jacobian,
+    prepared_step,
     rhs_jacobian_function,
     step_count,
     step_function,
 )
 
 #: Names of the generated C functions, in file order.
-FUNCTIONS = ("tmeasy_tire", "tmeasy_quarter_car", "tmeasy_rhs_jac", "tmeasy_step")
+FUNCTIONS = (
+    "tmeasy_tire",
+    "tmeasy_quarter_car",
+    "tmeasy_rhs_jac",
+    "tmeasy_step",
+    "tmeasy_rhs_jac_prepare",
+    "tmeasy_rhs_jac_prepared",
+    "tmeasy_step_prepare",
+    "tmeasy_step_prepared",
+)
 SOURCES = {"library": "tmeasy.c", "header": "tmeasy.h", "driver": "main.c", "bench": "bench.c"}
 PROGRAMS = {"library": "libtmeasy.so", "driver": "tmeasy_hill", "bench": "tmeasy_bench"}
 OBJECT = "tmeasy.o"
@@ -65,11 +81,16 @@ def codegen_functions(
     tire: TireParameters, options: StepOptions | None = None
 ) -> dict[str, ca.Function]:
     """The Functions written to ``tmeasy.c``, by their C names (:data:`FUNCTIONS`)."""
+    rhs, step = prepared_rhs_jacobian(tire), prepared_step(tire, options)
     return {
         "tmeasy_tire": _renamed(tire_function(tire, "SX"), "tmeasy_tire"),
         "tmeasy_quarter_car": _renamed(quarter_car_function(tire, "SX"), "tmeasy_quarter_car"),
         "tmeasy_rhs_jac": rhs_jacobian_function(tire),
         "tmeasy_step": step_function(tire, options),
+        "tmeasy_rhs_jac_prepare": rhs.prepare,
+        "tmeasy_rhs_jac_prepared": rhs.prepared,
+        "tmeasy_step_prepare": step.prepare,
+        "tmeasy_step_prepared": step.prepared,
     }
 
 

@@ -27,8 +27,12 @@ from .generate import GeneratedCode, read_driver_csv, run_driver
 def run_bench(program: str | Path, calls: int = 1_000_000) -> dict[str, float]:
     """Nanoseconds per call of the generated functions from ``tmeasy_bench``.
 
-    Returns ``{"tmeasy_tire": ns, "tmeasy_rhs_jac": ns, "tmeasy_step": ns}``
-    (each the best of three loops of ``calls`` calls).
+    Returns ``{"tmeasy_tire": ns, "tmeasy_rhs_jac": ns, "tmeasy_step": ns,
+    "tmeasy_rhs_jac_prepared": ns, "tmeasy_step_prepared": ns,
+    "tmeasy_step_chained": ns, "tmeasy_step_prepared_chained": ns}`` (each
+    the best of three loops of ``calls`` calls; the prepared ones with their
+    fixed part computed before the loop; the chained ones each step from the
+    last one's result, the others independent calls).
     """
     done = subprocess.run(
         [str(Path(program).resolve()), str(int(calls))], capture_output=True, text=True
@@ -67,9 +71,15 @@ def realtime_figures(
 
     Returns
     -------
-    dict with ``ns_per_step`` and ``rhs_jacobian_ns`` (one call of
-    ``tmeasy_step`` and of ``tmeasy_rhs_jac`` in the C benchmark loop [ns]),
-    ``step_to_rhs_jacobian`` (their ratio), ``driver_ns_per_step`` (the
+    dict with ``ns_per_step`` (``tmeasy_step_prepared``, the step the driver
+    takes, steps one after another as in a simulation) and ``rhs_jacobian_ns``
+    (``tmeasy_rhs_jac_prepared``, the right-hand side with its Jacobian
+    treated alike, independent calls), both from the C benchmark loop [ns],
+    ``step_to_rhs_jacobian`` (their ratio), ``independent_ns_per_step`` (the
+    prepared step in independent calls), ``plain_ns_per_step`` and
+    ``plain_rhs_jacobian_ns`` (``tmeasy_step`` one after another and
+    ``tmeasy_rhs_jac``: every fixed value worked on at each call),
+    ``driver_ns_per_step`` (the
     driver's loop with its torque program and trajectory [ns]),
     ``real_time_factor`` (of the driver, wall time), ``cpu_real_time_factor``
     (the same over the driver's CPU time: what it ran on a shared machine),
@@ -92,9 +102,13 @@ def realtime_figures(
         "scheme": code.options.scheme,
         "steps": int(driver["steps"]),
         "step_s": h,
-        "ns_per_step": timings["tmeasy_step"],
-        "rhs_jacobian_ns": timings["tmeasy_rhs_jac"],
-        "step_to_rhs_jacobian": timings["tmeasy_step"] / timings["tmeasy_rhs_jac"],
+        "ns_per_step": timings["tmeasy_step_prepared_chained"],
+        "rhs_jacobian_ns": timings["tmeasy_rhs_jac_prepared"],
+        "step_to_rhs_jacobian": timings["tmeasy_step_prepared_chained"]
+        / timings["tmeasy_rhs_jac_prepared"],
+        "independent_ns_per_step": timings["tmeasy_step_prepared"],
+        "plain_ns_per_step": timings["tmeasy_step_chained"],
+        "plain_rhs_jacobian_ns": timings["tmeasy_rhs_jac"],
         "driver_ns_per_step": 1e3 * driver["us_per_step"],
         "real_time_factor": driver["real_time_factor"],
         "cpu_real_time_factor": driver["cpu_real_time_factor"],

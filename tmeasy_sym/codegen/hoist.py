@@ -1,0 +1,168 @@
+"""Work on fixed values done once: a Function split into ``prepare`` and ``prepared``.
+
+A real-time loop calls its step with the same parameters (the tire and car
+values, the slope, the step size) a hundred thousand times.  Whatever the
+step computes from those alone (sin(alpha), quotients of tire values, the
+reciprocals of the values it divides by) is the same at every step.
+:func:`hoist` rewrites an SX Function ``F(inputs)`` into
+
+- ``NAME_prepare(fixed inputs) -> q``, called once (and again whenever a
+  fixed value changes), and
+- ``NAME_prepared(other inputs, q) -> outputs``, called at every step,
+
+such that ``NAME_prepared(other, NAME_prepare(fixed))`` is ``F(other, fixed)``
+to round-off.  Two rewrites, in this order:
+
+1. **Reciprocals.**  A division ``a/b`` whose divisor ``b`` depends on fixed
+   inputs only becomes ``a*r`` with ``r = 1/b`` computed in ``prepare``
+   (a constant divisor too: its reciprocal is an entry of q).  A
+   division costs about 15 cycles of latency where a multiplication costs 4;
+   the quarter car's step divides 53 times, 20 of them by fixed values.
+   ``a*(1/b)`` can differ from ``a/b`` in the last bit: this is the rounding
+   of ``-freciprocal-math``, done in the expression graph rather than by the
+   compiler, so that CasADi's virtual machine and the compiled C evaluate the
+   same operations.
+2. **Fixed subexpressions** (:func:`casadi.extract_parametric`): every other
+   maximal subexpression of fixed inputs alone (sin(alpha), products of tire
+   values) becomes an entry of q.
+
+q holds the fixed inputs themselves first (``prepared`` still reads some of
+them directly), then the extracted subexpressions, then the reciprocals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..errors import ParameterError
+
+
+@dataclass(frozen=True, slots=True)
+class Hoisted:
+    """The two halves of a hoisted Function (:func:`hoist`).
+
+    Attributes
+    ----------
+    prepare : casadi.Function
+        ``(fixed inputs) -> q``.
+    prepared : casadi.Function
+        ``(other inputs, q) -> outputs`` of the original Function.
+    size : int
+        Number of entries of q.
+    """
+
+    prepare: ca.Function
+    prepared: ca.Function
+    size: int
+
+
+def _reciprocal_form(F: ca.Function, symbols: list, fixed: set[int]):
+    """F's outputs rebuilt from its algorithm with divisions by fixed values replaced.
+
+    Returns ``(outputs, reciprocals)``: ``reciprocals`` is a list of
+    ``(symbol, expression)``, the expression in the fixed inputs only.
+    """
+    work, varying = {}, {}
+    outputs = [ca.SX.zeros(F.sparsity_out(i)) for i in range(F.n_out())]
+    reciprocals: list[tuple[ca.SX, ca.SX]] = []
+    for k in range(F.n_instructions()):
+        op, out, ins = F.instruction_id(k), F.instruction_output(k), F.instruction_input(k)
+        if op == ca.OP_INPUT:
+            work[out[0]], varying[out[0]] = symbols[ins[0]][ins[1]], ins[0] not in fixed
+            continue
+        if op == ca.OP_OUTPUT:
+            outputs[out[0]].nz[out[1]] = work[ins[0]]
+            continue
+        if op == ca.OP_CONST:
+            work[out[0]], varying[out[0]] = ca.SX(F.instruction_constant(k)), False
+            continue
+        ins = [j for j in ins if j >= 0]
+        if len(ins) > 2:
+            raise ParameterError("F", F.name(), f"operation {op} has {len(ins)} operands")
+        # read the operands' flags before the result overwrites a register they share
+        args, flags = [work[j] for j in ins], [varying[j] for j in ins]
+        if op == ca.OP_DIV and not flags[1]:
+            work[out[0]] = args[0] * _reciprocal(args[1], reciprocals)
+        elif len(args) == 2:
+            work[out[0]] = ca.SX.binary(op, args[0], args[1])
+        else:
+            work[out[0]] = ca.SX.unary(op, args[0])
+        varying[out[0]] = any(flags)
+    return outputs, reciprocals
+
+
+def _reciprocal(b: ca.SX, reciprocals: list) -> ca.SX:
+    """1/b as a new symbol recorded in ``reciprocals``.
+
+    A symbol, not the expression 1/b: CasADi folds a*(1/b) back into a/b,
+    and a*c into a/(1/c) for a constant c whose reciprocal is an integer.
+    Earlier reciprocal symbols inside b are replaced by their expressions,
+    so that every recorded expression is in the fixed inputs alone.
+    """
+    value = 1 / b
+    if reciprocals:
+        names = ca.vertcat(*(s for s, _ in reciprocals))
+        value = ca.substitute(value, names, ca.vertcat(*(e for _, e in reciprocals)))
+    symbol = ca.SX.sym(f"r{len(reciprocals)}")
+    reciprocals.append((symbol, value))
+    return symbol
+
+
+def hoist(F: ca.Function, fixed: tuple[str, ...], name: str | None = None) -> Hoisted:
+    """Split ``F`` into ``NAME_prepare`` and ``NAME_prepared`` (module docstring).
+
+    Parameters
+    ----------
+    F : casadi.Function
+        An SX Function (or one that expands to SX) with dense vector inputs.
+    fixed : tuple of str
+        Names of the inputs that stay fixed over many calls (parameters).
+    name : str, optional
+        Base name of the two Functions; ``F.name()`` by default.
+    """
+    name = name or F.name()
+    unknown = [n for n in fixed if n not in F.name_in()]
+    if unknown:
+        raise ParameterError("fixed", unknown, f"must name inputs of {F.name()}: {F.name_in()}")
+    F = F if F.is_a("SXFunction") else F.expand()
+    symbols = [ca.SX.sym(n, F.sparsity_in(i)) for i, n in enumerate(F.name_in())]
+    index = {F.index_in(n) for n in fixed}
+    outputs, reciprocals = _reciprocal_form(F, symbols, index)
+    raw = ca.vertcat(*(ca.vec(symbols[i]) for i in sorted(index)))
+    nonzeros = ca.vertcat(*(o.nz[:] for o in outputs))
+    exprs, extracted, values = ca.extract_parametric(nonzeros, raw)
+    q_symbols = ca.vertcat(*extracted, *(s for s, _ in reciprocals))
+    q_values = ca.vertcat(*values, *(e for _, e in reciprocals))
+    q = ca.SX.sym("q", raw.numel() + q_symbols.numel())
+    head, tail = q[: raw.numel()], q[raw.numel() :]
+    exprs = ca.substitute(ca.substitute(exprs, q_symbols, tail), raw, head)
+    offsets = [0, *_cumsum(o.nnz() for o in outputs)]
+    parts = ca.vertsplit(exprs, offsets) if len(outputs) > 1 else [exprs]
+    outs = [ca.SX(o.sparsity(), p) for o, p in zip(outputs, parts, strict=True)]
+    others = [i for i in range(F.n_in()) if i not in index]
+    prepare = ca.Function(
+        f"{name}_prepare",
+        [symbols[i] for i in sorted(index)],
+        [ca.vertcat(raw, q_values)],
+        [F.name_in(i) for i in sorted(index)],
+        ["q"],
+        {"cse": True},
+    )
+    prepared = ca.Function(
+        f"{name}_prepared",
+        [*(symbols[i] for i in others), q],
+        outs,
+        [*(F.name_in(i) for i in others), "q"],
+        F.name_out(),
+        {"cse": True},
+    )
+    return Hoisted(prepare, prepared, q.numel())
+
+
+def _cumsum(sizes):
+    total = 0
+    for s in sizes:
+        total += s
+        yield total
