@@ -86,3 +86,17 @@ def test_the_prepared_jacobian_keeps_its_sparsity_and_values():
     ode_h, jac_h = h.prepared(state, 500.0, 0.0, q)
     np.testing.assert_allclose(np.array(ode_h), np.array(ode), rtol=1e-13)
     np.testing.assert_allclose(np.array(jac_h), np.array(jac), rtol=1e-13, atol=1e-9)
+
+
+def test_divisions_by_one_varying_value_share_one_division():
+    """a/b + c/b + d/b with b = y + 1 varying: one division 2/b, exact scalings."""
+    y, p = ca.SX.sym("y"), ca.SX.sym("p", 3)
+    b = y + 1
+    F = ca.Function("g", [y, p], [p[0] / b + p[1] / b + p[2] / b + y / (y - 3)], ["y", "p"], ["g"])
+    h = hoist(F, ("p",))
+    assert operations(F, ca.OP_DIV) == 4
+    assert operations(h.prepared, ca.OP_DIV) == 2  # 2/b once, y/(y - 3) used once
+    rng = np.random.default_rng(5)
+    for y0, *p0 in rng.uniform(-0.9, 2.0, (20, 4)):
+        expected = (p0[0] + p0[1] + p0[2]) / (y0 + 1) + y0 / (y0 - 3)
+        assert float(h.prepared(y0, h.prepare(p0))) == pytest.approx(expected, rel=1e-13)

@@ -25,6 +25,10 @@ to round-off.  Two rewrites, in this order:
 2. **Fixed subexpressions** (:func:`casadi.extract_parametric`): every other
    maximal subexpression of fixed inputs alone (sin(alpha), products of tire
    values) becomes an entry of q.
+3. **Shared divisors.**  Divisions of ``prepared`` by one varying value
+   (the quarter car's step divides nine times by one slip denominator) share
+   one division: a/b and c/b become 0.5*(a*r) and 0.5*(c*r) with r = 2/b.
+   The quarter car's step then divides 12 times per call instead of 53.
 
 q holds the fixed inputs themselves first (``prepared`` still reads some of
 them directly), then the extracted subexpressions, then the reciprocals.
@@ -58,39 +62,89 @@ class Hoisted:
     size: int
 
 
+def _rebuild(F: ca.Function, symbols: list, rule) -> list:
+    """F's outputs rebuilt from its algorithm, each operation through ``rule``.
+
+    ``rule(op, args, producers, k)`` returns the SX value of the operation
+    ``op`` (instruction ``k``) on ``args``; ``producers`` are the indices of
+    the instructions that wrote the operands (the same value has the same
+    producer, a register reused does not).
+    """
+    work, producer = {}, {}
+    outputs = [ca.SX.zeros(F.sparsity_out(i)) for i in range(F.n_out())]
+    for k in range(F.n_instructions()):
+        op, out, ins = F.instruction_id(k), F.instruction_output(k), F.instruction_input(k)
+        if op == ca.OP_OUTPUT:
+            outputs[out[0]].nz[out[1]] = work[ins[0]]
+            continue
+        if op == ca.OP_INPUT:
+            work[out[0]] = symbols[ins[0]][ins[1]]
+        elif op == ca.OP_CONST:
+            work[out[0]] = ca.SX(F.instruction_constant(k))
+        else:
+            ins = [j for j in ins if j >= 0]
+            if len(ins) > 2:
+                raise ParameterError("F", F.name(), f"operation {op} has {len(ins)} operands")
+            # operands are read before the result overwrites a register they share
+            work[out[0]] = rule(op, [work[j] for j in ins], [producer[j] for j in ins], k)
+        producer[out[0]] = k
+    return outputs
+
+
+def _operation(op: int, args: list) -> ca.SX:
+    return ca.SX.binary(op, *args) if len(args) == 2 else ca.SX.unary(op, *args)
+
+
 def _reciprocal_form(F: ca.Function, symbols: list, fixed: set[int]):
-    """F's outputs rebuilt from its algorithm with divisions by fixed values replaced.
+    """F's outputs with divisions by fixed values replaced (rewrite 1).
 
     Returns ``(outputs, reciprocals)``: ``reciprocals`` is a list of
     ``(symbol, expression)``, the expression in the fixed inputs only.
     """
-    work, varying = {}, {}
-    outputs = [ca.SX.zeros(F.sparsity_out(i)) for i in range(F.n_out())]
+    varying = {}  # by instruction: does its value depend on a non-fixed input?
     reciprocals: list[tuple[ca.SX, ca.SX]] = []
     for k in range(F.n_instructions()):
-        op, out, ins = F.instruction_id(k), F.instruction_output(k), F.instruction_input(k)
-        if op == ca.OP_INPUT:
-            work[out[0]], varying[out[0]] = symbols[ins[0]][ins[1]], ins[0] not in fixed
-            continue
-        if op == ca.OP_OUTPUT:
-            outputs[out[0]].nz[out[1]] = work[ins[0]]
-            continue
-        if op == ca.OP_CONST:
-            work[out[0]], varying[out[0]] = ca.SX(F.instruction_constant(k)), False
-            continue
-        ins = [j for j in ins if j >= 0]
-        if len(ins) > 2:
-            raise ParameterError("F", F.name(), f"operation {op} has {len(ins)} operands")
-        # read the operands' flags before the result overwrites a register they share
-        args, flags = [work[j] for j in ins], [varying[j] for j in ins]
+        op = F.instruction_id(k)
+        if op in (ca.OP_INPUT, ca.OP_CONST):
+            varying[k] = op == ca.OP_INPUT and F.instruction_input(k)[0] not in fixed
+
+    def rule(op, args, producers, k):
+        flags = [varying[p] for p in producers]
+        varying[k] = any(flags)
         if op == ca.OP_DIV and not flags[1]:
-            work[out[0]] = args[0] * _reciprocal(args[1], reciprocals)
-        elif len(args) == 2:
-            work[out[0]] = ca.SX.binary(op, args[0], args[1])
-        else:
-            work[out[0]] = ca.SX.unary(op, args[0])
-        varying[out[0]] = any(flags)
-    return outputs, reciprocals
+            return args[0] * _reciprocal(args[1], reciprocals)
+        return _operation(op, args)
+
+    return _rebuild(F, symbols, rule), reciprocals
+
+
+def _shared_divisors(F: ca.Function) -> ca.Function:
+    """F with one division per divisor used more than once (rewrite 3).
+
+    a/b and c/b become 0.5*(a*r) and 0.5*(c*r) with r = 2/b computed once:
+    exactly a*(1/b), since the factors 2 and 0.5 scale without rounding
+    (CasADi folds a*(1/b) back into a/b, but not a*(2/b)).
+    """
+    symbols = [ca.SX.sym(n, F.sparsity_in(i)) for i, n in enumerate(F.name_in())]
+    uses: dict[int, int] = {}
+
+    def count(op, args, producers, k):
+        if op == ca.OP_DIV:
+            uses[producers[1]] = uses.get(producers[1], 0) + 1
+        return _operation(op, args)
+
+    _rebuild(F, symbols, count)
+    twice: dict[int, ca.SX] = {}
+
+    def share(op, args, producers, k):
+        if op != ca.OP_DIV or uses[producers[1]] < 2:
+            return _operation(op, args)
+        if producers[1] not in twice:
+            twice[producers[1]] = ca.SX.binary(ca.OP_DIV, ca.SX(2.0), args[1])
+        return 0.5 * (args[0] * twice[producers[1]])
+
+    outputs = _rebuild(F, symbols, share)
+    return ca.Function(F.name(), symbols, outputs, F.name_in(), F.name_out(), {"cse": True})
 
 
 def _reciprocal(b: ca.SX, reciprocals: list) -> ca.SX:
@@ -158,7 +212,7 @@ def hoist(F: ca.Function, fixed: tuple[str, ...], name: str | None = None) -> Ho
         F.name_out(),
         {"cse": True},
     )
-    return Hoisted(prepare, prepared, q.numel())
+    return Hoisted(prepare, _shared_divisors(prepared), q.numel())
 
 
 def _cumsum(sizes):
