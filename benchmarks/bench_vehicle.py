@@ -83,6 +83,9 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
             name = f"vehicle C step, {scheme} (4 tires, 20 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
+            step = ns["tmeasy_vehicle_step_prepared"]
+            name = f"vehicle C step, {scheme}, prepared (fixed part once)"
+            rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
         for scheme in ("explicit_euler", "heun"):  # built as LFDM was, with -O3
             ns = vehicle_bench(
                 Path(tmp) / f"{scheme}-O3",

@@ -7,15 +7,18 @@ import pytest
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import find_compiler
+from tmeasy_sym.codegen.hoist import hoist
 from tmeasy_sym.codegen.vehicle import (
+    VEHICLE_FIXED,
     input_program,
     simulate_vehicle_fixed_step,
     vehicle_bench,
     vehicle_step_function,
 )
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.model.functions import tire_vector
 from tmeasy_sym.params.tires import load_tire
-from tmeasy_sym.params.vehicles import load_vehicle
+from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
 from tmeasy_sym.sim.vehicle_maneuvers import maneuver
 from tmeasy_sym.sim.vehicle_simulation import simulate_vehicle
 
@@ -57,3 +60,18 @@ def test_generated_c_builds_and_runs(pair, tmp_path):
     ns = vehicle_bench(tmp_path / "c", tire=pair[0], vehicle=pair[1],
                        options=StepOptions(scheme="heun"), calls=200)  # fmt: skip
     assert ns["tmeasy_vehicle_step"] > 0 and ns["tmeasy_vehicle_rhs_jac"] > 0
+    assert ns["tmeasy_vehicle_step_prepared"] > 0
+
+
+def test_the_prepared_vehicle_step_is_the_step(pair):
+    """hoist on the vehicle: (x, u, q) with q from (road, p_tire, p_vehicle, h)."""
+    tire, vehicle = pair
+    step = vehicle_step_function(tire, StepOptions(scheme="heun"))
+    h = hoist(step, VEHICLE_FIXED)
+    fixed = (np.array([0.05, -0.02, 1.0, 0.6]), tire_vector(tire), vehicle_vector(vehicle), 1e-3)
+    x = np.array([0.0, 0.0, 0.0, 20.0, 0.1, 0.05, *([60.0] * 4), *([-0.01] * 4), *([0.002] * 4),
+                  -4.0, 0.5])  # fmt: skip
+    u = np.array([0.05, 0.0, 0.0, 0.0, 0.0, 2000.0, 2000.0, 1500.0, 1500.0])
+    expected = np.array(step(x, u, *fixed)).ravel()
+    got = np.array(h.prepared(x, u, h.prepare(*fixed))).ravel()
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-14)

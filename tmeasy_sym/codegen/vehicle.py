@@ -34,9 +34,12 @@ from ..sim.vehicle_simulation import VehicleScenario
 from .c_sources import TIMING_C
 from .fixed_step import StepOptions, function_symbols, step_of, with_jacobian
 from .generate import BuildError, find_compiler
+from .hoist import hoist
 
 #: Names of the generated C functions.
 VEHICLE_FUNCTIONS = ("tmeasy_vehicle", "tmeasy_vehicle_rhs_jac", "tmeasy_vehicle_step")
+#: Inputs of the vehicle's step that stay fixed over a run (:mod:`.hoist`).
+VEHICLE_FIXED = ("road", "p_tire", "p_vehicle", "h")
 
 
 def vehicle_ode_function(tire: TireParameters) -> ca.Function:
@@ -150,13 +153,18 @@ int main(int argc, char **argv) {
   double p_tire[$nt] = {$p_tire};
   double p_vehicle[$nv] = {$p_vehicle};
   double h = $h;
-  static double out[512];
+  static double out[512], q[$nq];
   const casadi_real *arg[6] = {x, u, road, p_tire, p_vehicle, &h};
-  casadi_real *res[2] = {out, out + 20};
+  const casadi_real *fixed_arg[4] = {road, p_tire, p_vehicle, &h};
+  const casadi_real *prepared_arg[3] = {x, u, q};
+  casadi_real *res[2] = {out, out + 20}, *q_res[1] = {q};
+  if (tmeasy_vehicle_step_prepare(fixed_arg, q_res, iw, w, 0)) return 1;
   printf("tmeasy_vehicle_rhs_jac_ns %.6g\\n",
          1e9 * per_call(tmeasy_vehicle_rhs_jac, arg, res, x + 3, out, n));
   printf("tmeasy_vehicle_step_ns %.6g\\n",
          1e9 * per_call(tmeasy_vehicle_step, arg, res, x + 3, out, n));
+  printf("tmeasy_vehicle_step_prepared_ns %.6g\\n",
+         1e9 * per_call(tmeasy_vehicle_step_prepared, prepared_arg, res, x + 3, out, n));
   return sink == 12345.678;
 }
 """)
@@ -177,7 +185,9 @@ def vehicle_bench(
 ) -> dict[str, float]:
     """Generate, compile and time the vehicle's step and rhs+Jacobian in C [ns per call].
 
-    The state is a braking HMMWV-like point: 20 m/s, wheels slipping by 10 %,
+    Keys ``tmeasy_vehicle_rhs_jac``, ``tmeasy_vehicle_step`` and
+    ``tmeasy_vehicle_step_prepared`` (the step with its work on the road,
+    tire and vehicle values and h done once, :func:`~.hoist.hoist`).  The state is a braking HMMWV-like point: 20 m/s, wheels slipping by 10 %,
     tires deflected, steering 0.05 rad, the brakes at 2000 N m.
 
     Raises
@@ -192,7 +202,9 @@ def vehicle_bench(
     if compiler is None:
         raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
     out = Path(directory)
-    functions = [vehicle_rhs_jacobian(tire), vehicle_step_function(tire, options)]
+    step = vehicle_step_function(tire, options)
+    prepared = hoist(step, VEHICLE_FIXED)
+    functions = [vehicle_rhs_jacobian(tire), step, prepared.prepare, prepared.prepared]
     sizes = [f.sz_w() for f in functions], [f.sz_iw() for f in functions]
     v0 = 20.0
     x = [0.0, 0.0, 0.0, v0, 0.1, 0.05, *([0.9 * v0 / vehicle.rD] * 4)]
@@ -209,6 +221,7 @@ def vehicle_bench(
             road=_numbers([0.0, 0.0, 1.0, 1.0]), nt=len(tire_vector(tire)),
             p_tire=_numbers(tire_vector(tire)), nv=len(vehicle_vector(vehicle)),
             p_vehicle=_numbers(vehicle_vector(vehicle)), h=repr(options.step),
+            nq=prepared.size,
         ))  # fmt: skip
     command = [compiler, *flags, "-o", "bench_vehicle", "bench_vehicle.c", "vehicle.c", "-lm"]
     done = subprocess.run(command, cwd=out, capture_output=True, text=True)
@@ -222,6 +235,7 @@ def vehicle_bench(
 
 __all__ = [
     "STATES",
+    "VEHICLE_FIXED",
     "VEHICLE_FUNCTIONS",
     "input_program",
     "simulate_vehicle_fixed_step",
