@@ -187,7 +187,8 @@ def vehicle_bench(
 
     Keys ``tmeasy_vehicle_rhs_jac``, ``tmeasy_vehicle_step`` and
     ``tmeasy_vehicle_step_prepared`` (the step with its work on the road,
-    tire and vehicle values and h done once, :func:`~.hoist.hoist`).  The state is a braking HMMWV-like point: 20 m/s, wheels slipping by 10 %,
+    tire and vehicle values and h done once, :func:`~.hoist.hoist`).  The
+    state is a braking HMMWV-like point: 20 m/s, wheels slipping by 10 %,
     tires deflected, steering 0.05 rad, the brakes at 2000 N m.
 
     Raises
