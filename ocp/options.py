@@ -17,6 +17,10 @@ from tmeasy_sym.params.checks import require_nonnegative, require_positive
 
 #: Initial guesses :func:`ocp.guess.initial_guess` can make.
 GUESSES = ("slip_controller", "linear")
+#: How IPOPT gets the NLP's derivatives (:class:`SolverOptions`).
+DERIVATIVES = ("structured", "expanded")
+#: How the structured derivatives are mapped over the intervals.
+MAP_MODES = ("serial", "unroll")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
 
@@ -122,6 +126,20 @@ class SolverOptions:
         lower than MUMPS's automatic choice (measured at 20 m/s: IPOPT time
         at N = 400 over N = 100 5.2 with 2, 8.0 with the default 7, at the
         same iterations).
+    derivatives : str
+        How IPOPT gets the constraint Jacobian and the Hessian of the
+        Lagrangian: "structured" (default) differentiates one collocation
+        interval and maps it over the N intervals (:mod:`ocp.structured`);
+        "expanded" is CasADi's own, on the whole NLP expanded to one SX graph
+        (the path before; its cost per iteration grows faster than N).
+    map_mode : str
+        How the structured derivatives run over the intervals: "serial"
+        (default) or "unroll" (CasADi's ``Function.map``).
+    jit : bool
+        Compile the structured derivatives' interval Functions with CasADi's
+        "shell" compiler (needs a C compiler; default False).
+    expand : bool
+        With "structured": expand the NLP's own functions (f, g) to SX too.
     ipopt : tuple of (name, value)
         Further IPOPT options.
     """
@@ -134,6 +152,10 @@ class SolverOptions:
     output_file: str | None = None
     throw: bool = True
     mumps_pivot_order: int = 2
+    derivatives: str = "expanded"
+    map_mode: str = "serial"
+    jit: bool = False
+    expand: bool = False
     ipopt: tuple[tuple[str, object], ...] = field(default=())
 
     def __post_init__(self) -> None:
@@ -151,6 +173,16 @@ class SolverOptions:
                 self.derivative_test,
                 f"must be one of {', '.join(DERIVATIVE_TESTS)}",
             )
+        if self.derivatives not in DERIVATIVES:
+            raise ParameterError(
+                "derivatives", self.derivatives, f"must be one of {', '.join(DERIVATIVES)}"
+            )
+        if self.map_mode not in MAP_MODES:
+            rule = f"must be one of {', '.join(MAP_MODES)}"
+            raise ParameterError("map_mode", self.map_mode, rule)
+        for name in ("jit", "expand"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(name, getattr(self, name), "must be True or False")
         for item in self.ipopt:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ParameterError("ipopt", item, "entries must be (name, value) pairs")
@@ -182,5 +214,9 @@ class SolverOptions:
             self.derivative_test,
             self.output_file,
             self.mumps_pivot_order,
+            self.derivatives,
+            self.map_mode,
+            self.jit,
+            self.expand,
             self.ipopt,
         )

@@ -28,11 +28,12 @@ from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, check_can_stop, parameter_vector
 from .result import BrakingResult, NlpSolution
 from .scaling import nlp_parameter_layout, physical_state, scales_function, split_parameters
+from .structured import BlockNlp, structured_functions
 from .transcription import (
     BoundParts,
     bound_parts,
     bound_terms,
-    build_nlp,
+    build_parts,
     collocation_times,
     mesh,
 )
@@ -83,13 +84,12 @@ class BrakingSolver:
         t = transcription or TranscriptionOptions()
         self.transcription, self.options = t, solver or SolverOptions()
         self.rate_limited, self.structure = bool(rate_limited), structure_key(tire)
-        nlp, self.layout, self.n_eq = build_nlp(
+        parts, self.layout, self.n_eq = build_parts(
             tire, self.rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty
         )
+        nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
-        ipopt = self.options.ipopt_options()
-        opts = {"expand": True, "print_time": False, "ipopt": ipopt}
-        self.solver = ca.nlpsol("braking", "ipopt", nlp, opts)
+        self.solver = ca.nlpsol("braking", "ipopt", nlp, nlpsol_options(self.options, parts))
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
         self.build_time_s = time.perf_counter() - start
@@ -242,6 +242,21 @@ class BrakingSolver:
         if not np.all(np.isfinite(w0)):
             raise ParameterError("initial", "non-finite entries", "must be finite")
         return w0
+
+
+def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
+    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for.
+
+    "expanded": CasADi's own derivatives of the NLP expanded to one SX graph;
+    "structured": the interval blocks' derivatives mapped and scattered
+    (:mod:`ocp.structured`), the NLP's functions kept as MX (with the mapped
+    SX interval Function inside) unless ``options.expand``.
+    """
+    opts = {"print_time": False, "ipopt": options.ipopt_options()}
+    if options.derivatives == "expanded":
+        return {**opts, "expand": True}
+    functions = structured_functions(parts, map_mode=options.map_mode, jit=options.jit)
+    return {**opts, "expand": options.expand, **functions}
 
 
 _SOLVERS = keyed_cache("ocp.solve._SOLVERS")

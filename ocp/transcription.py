@@ -79,6 +79,7 @@ from .scaling import (
     split_parameters,
 )
 from .states import SIGMA_MAX
+from .structured import BlockNlp
 
 #: Widths of the mesh refinement at the brake onset and at the stop, in normalized time.
 ONSET_WIDTH, STOP_WIDTH = 0.02, 0.01
@@ -211,6 +212,19 @@ def build_nlp(
     g = (Radau residuals, T_{k+1} - T_k, free-rolling residuals | wheel turns
     forward): the first ``n_eq`` entries are equalities, the rest ``>= 0``.
     """
+    parts, layout, n_eq = build_parts(tire, rate_limited, nodes, degree, grading, control_penalty)
+    return parts.nlp(), layout, n_eq
+
+
+def build_parts(
+    tire: TireParameters,
+    rate_limited: bool,
+    nodes: int,
+    degree: int,
+    grading: tuple[float, float],
+    control_penalty: float,
+) -> tuple[BlockNlp, Layout, int]:
+    """The NLP of :func:`build_nlp` as N interval blocks and the rest (:mod:`ocp.structured`)."""
     ns = 5 if rate_limited else 4
     layout = Layout(nodes, degree, ns)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", parameter_count(tire))
@@ -220,7 +234,7 @@ def build_nlp(
     ends = Z[:, degree - 1 :: degree]
     zs = ca.horzcat(z0, ends[:, : nodes - 1])
     dtau = ca.DM(np.diff(mesh(nodes, grading))).T
-    res = interval_function(tire, rate_limited, degree).map(nodes)(zs, Z, U, T, dtau, P)
+    block = interval_function(tire, rate_limited, degree)
     chain = T[0, 1:] - T[0, :-1]
     sc = scales(tire, P)
     pt, pc = split_parameters(tire, P)
@@ -228,8 +242,11 @@ def build_nlp(
     rolling = free_rolling_residual(tire)(physical_state(z0, sc), alpha, pt, pc)
     forward = Z[1, :-1] + Z[2, :-1] * (sc["sigma"] * sc["vN"] / sc["v"])
     f = ends[0, nodes - 1] + control_penalty * ca.sumsqr(ca.diff(U, 1, 1))
-    g = ca.vertcat(ca.vec(res), chain.T, rolling, forward.T)
-    return {"x": w, "p": P, "f": f, "g": g}, layout, res.numel() + nodes - 1 + 2
+    rest = ca.vertcat(chain.T, rolling, forward.T)
+    parts = BlockNlp(w=w, p=P, f=f, block=block, args=(zs, Z, U, T, dtau, P), rest=rest,
+                     nodes=nodes)  # fmt: skip
+    n_res = ns * degree * nodes
+    return parts, layout, n_res + nodes - 1 + 2
 
 
 def bound_terms(sc: dict) -> dict:

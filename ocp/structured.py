@@ -1,0 +1,280 @@
+"""Structured NLP derivatives: the blocks' Jacobian and Hessian per block, mapped, scattered.
+
+Why
+---
+With ``expand=True`` CasADi flattens the whole NLP into one SX graph and
+differentiates it there: the Hessian of the Lagrangian of the braking NLP at
+N = 800 is one instruction stream of 2.6 M instructions over a work vector
+of 151 k doubles, far beyond the cache, and its cost per call grows faster
+than N (12x from N = 100 to 800, the constraint Jacobian likewise).  Yet
+the NLP is a chain of N copies of one small block (the Radau residuals of
+one interval, :func:`ocp.transcription.radau_interval`) plus a few small
+terms.  Here the block's Jacobian and the Hessian of lam_k' res_k are
+differentiated once, as small SX Functions over the block's own ~20
+variables, evaluated N times by ``map`` (each call's instructions and work
+vector stay in L1), and their nonzeros are scattered into the NLP's global
+sparsity by one constant sparse matrix, which sums where blocks share a
+variable (the start state of interval k is the end state of interval k-1).
+The remaining terms (objective, chain of the T_k, start conditions, path
+inequalities) are small or linear: CasADi differentiates them as SX.
+
+The block's arguments
+---------------------
+:class:`BlockNlp` holds the NLP as g = (vec(block.map(N)(*args)), rest).
+Each argument of the block that depends on the decision vector w must be a
+selection of w's entries mixed with entries that do not depend on w
+(numbers, or expressions of the parameters P): :func:`selection` finds the
+positions, and checks it.  Arguments free of w (the interval widths, P)
+reach the mapped block as they are.  Any block Function works (algebraic
+rows included); its first output is the residual.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .options import MAP_MODES
+
+
+@dataclass(frozen=True, slots=True)
+class BlockNlp:
+    """An NLP ``min f(w, P) s.t. g = (vec(block.map(N)(*args)), rest)``.
+
+    Attributes
+    ----------
+    w, p : casadi.MX
+        Decision vector and parameter vector (symbols).
+    f : casadi.MX
+        Objective.
+    block : casadi.Function
+        One block (e.g. one collocation interval); its first output is its
+        residual.
+    args : tuple
+        The arguments of ``block.map(nodes)``: MX expressions of w and p, or
+        numbers; each has the block input's size or ``nodes`` times its
+        columns.
+    rest : casadi.MX
+        The constraints after the blocks' residuals.
+    nodes : int
+        Number N of blocks.
+    """
+
+    w: ca.MX
+    p: ca.MX
+    f: ca.MX
+    block: ca.Function
+    args: tuple
+    rest: ca.MX
+    nodes: int
+
+    def residuals(self) -> ca.MX:
+        """The blocks' residuals vec(block.map(N)(*args))."""
+        return ca.vec(self.block.map(self.nodes)(*self.args))
+
+    def nlp(self) -> dict:
+        """``{x, p, f, g}`` for ``nlpsol``."""
+        g = ca.vertcat(self.residuals(), self.rest)
+        return {"x": self.w, "p": self.p, "f": self.f, "g": g}
+
+
+def selection(expr: ca.MX, w: ca.MX) -> tuple[np.ndarray, ca.MX]:
+    """Where the entries of vec(expr) sit in ``w``: ``(index, offset)``.
+
+    ``index[i]`` is the position in w of entry i, or -1 where the entry does
+    not depend on w; then it is ``offset[i]`` (an expression free of w).
+
+    Raises
+    ------
+    ValueError
+        If an entry depends on w other than as one of its entries.
+    """
+    v = ca.vec(expr)
+    jac = ca.jacobian(v, w)
+    if ca.symvar(jac):
+        raise ValueError("argument: not a selection of w (its derivative is not constant)")
+    J = ca.evalf(jac)
+    rows, cols = (np.asarray(a, dtype=int) for a in J.sparsity().get_triplet())
+    values = np.asarray(J.nonzeros(), dtype=float)
+    keep = values != 0.0
+    rows, cols, values = rows[keep], cols[keep], values[keep]
+    if np.any(values != 1.0) or np.unique(rows).size != rows.size:
+        raise ValueError("argument: an entry is not a single entry of w")
+    index = np.full(v.numel(), -1, dtype=int)
+    index[rows] = cols
+    offset = ca.substitute(v, w, ca.MX.zeros(w.sparsity()))
+    if rows.size:
+        picked = offset[rows.tolist()]
+        symbols = ca.symvar(picked)
+        value = ca.Function("picked", symbols, [picked])(*[np.random.default_rng(0).normal(
+            size=s.shape) for s in symbols])  # fmt: skip
+        if np.any(np.asarray(value if symbols else ca.evalf(picked)) != 0.0):
+            raise ValueError("argument: an entry of w is shifted by a term")
+    return index, offset
+
+
+def gather(parts: BlockNlp) -> tuple[list[int], np.ndarray, ca.MX, list]:
+    """The blocks' variables as positions in wext = (w, offsets).
+
+    Returns ``(variables, index, wext, others)``: the block inputs that
+    depend on w, the (nx x N) positions in wext of each block's local
+    variable vector x_k = (vec of those inputs' slices), wext, and the
+    other arguments (as given).
+    """
+    n_w, N, block = parts.w.numel(), parts.nodes, parts.block
+    pieces, extra, others, variables = [], [], [], []
+    size = n_w
+    for j, arg in enumerate(parts.args):
+        if not (isinstance(arg, ca.MX) and ca.depends_on(arg, parts.w)):
+            others.append(arg)
+            continue
+        variables.append(j)
+        rows, cols = block.size1_in(j), block.size2_in(j)
+        if arg.size1() != rows or arg.size2() not in (cols, cols * N):
+            raise ValueError(f"argument {block.name_in(j)}: shape {arg.shape} does not fit")
+        index, offset = selection(arg, parts.w)
+        free = np.flatnonzero(index < 0)
+        if free.size:
+            extra.append(offset[free.tolist()])
+            index[free] = size + np.arange(free.size)
+            size += free.size
+        index = index.reshape((rows, arg.size2()), order="F")
+        if arg.size2() == cols:  # the same variables for every block
+            index = np.tile(index, (1, N))
+        pieces.append(np.stack([index[:, k * cols : (k + 1) * cols].ravel(order="F")
+                                for k in range(N)], axis=1))  # fmt: skip
+    wext = ca.vertcat(parts.w, *extra)
+    return variables, np.vstack(pieces), wext, others
+
+
+def block_functions(block: ca.Function, variables: list[int], options: dict | None = None):
+    """The block's ``(jac, hess)`` over its local variables x, as small SX Functions.
+
+    ``jac: (x, others...) -> (res, nonzeros of d res/dx)``;
+    ``hess: (x, others..., lam) -> nonzeros of triu(d^2 (lam' res)/dx^2)``;
+    also returned: the two local sparsities.
+    """
+    syms = [ca.SX.sym(block.name_in(j), block.sparsity_in(j)) for j in range(block.n_in())]
+    x = ca.vertcat(*[ca.vec(syms[j]) for j in variables])
+    others = [s for j, s in enumerate(syms) if j not in variables]
+    res = ca.vec(block.call(syms)[0])
+    J = ca.jacobian(res, x)
+    lam = ca.SX.sym("lam", res.numel())
+    H = ca.triu(ca.hessian(ca.dot(lam, res), x)[0])
+    opts = dict(options or {})
+    names = ["x", *[block.name_in(j) for j in range(block.n_in()) if j not in variables]]
+    jac = ca.Function(f"{block.name()}_jac", [x, *others], [res, _nonzeros(J)],
+                      names, ["res", "jac"], opts)  # fmt: skip
+    hess = ca.Function(f"{block.name()}_hess", [x, *others, lam], [_nonzeros(H)],
+                       [*names, "lam"], ["hess"], opts)  # fmt: skip
+    return jac, hess, J.sparsity(), H.sparsity()
+
+
+def _nonzeros(M: ca.SX) -> ca.SX:
+    return ca.vertcat(*M.nonzeros()) if M.nnz() else ca.SX(0, 1)
+
+
+def scatter(shape, rows, cols, sources, weights, n_sources: int):
+    """Global sparsity of the triplets (rows, cols) and the matrix A: nonzeros = A @ sources.
+
+    Triplets that meet in one entry are summed, each with its weight.
+    """
+    nrow, ncol = shape
+    key = np.asarray(cols, dtype=np.int64) * nrow + np.asarray(rows, dtype=np.int64)
+    unique, position = np.unique(key, return_inverse=True)
+    sp = ca.Sparsity.triplet(nrow, ncol, (unique % nrow).tolist(), (unique // nrow).tolist())
+    n = unique.size  # pairs (nonzero, source) in column-major order, the order of A's nonzeros
+    pair = np.asarray(sources, dtype=np.int64) * n + position.astype(np.int64)
+    pairs, where = np.unique(pair, return_inverse=True)
+    summed = np.bincount(where, weights=np.asarray(weights, dtype=float))
+    A_sp = ca.Sparsity.triplet(n, n_sources, (pairs % n).tolist(), (pairs // n).tolist())
+    return sp, ca.DM(A_sp, summed)
+
+
+def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool = False):
+    """``{"jac_g": ..., "hess_lag": ...}`` for ``nlpsol``'s options, from ``parts``.
+
+    ``jac_g: (x, p) -> (g, jac_g_x)`` and ``hess_lag: (x, p, lam_f, lam_g)
+    -> triu_hess_gamma_x_x`` (the upper triangle), the signatures nlpsol's
+    own ``nlp_jac_g`` and ``nlp_hess_l`` have.  ``map_mode``: how the block
+    Functions run over the N blocks; ``jit``: compile the two block Functions
+    (CasADi's "shell" compiler, -O2).
+    """
+    if map_mode not in MAP_MODES:
+        raise ValueError(f"map_mode {map_mode!r}: must be one of {', '.join(MAP_MODES)}")
+    options = _jit_options() if jit else {}
+    variables, index, wext, others = gather(parts)
+    jac, hess, J_sp, H_sp = block_functions(parts.block, variables, options)
+    w, P, N = parts.w, parts.p, parts.nodes
+    X = wext[ca.DM(index)]
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", parts.residuals().numel()
+                                                  + parts.rest.numel())  # fmt: skip
+    nr = jac.size1_out(0)
+    rest_jac, rest_hess, rJ_sp, rH_sp = _rest_functions(parts)
+    res, jac_vals = jac.map(N, map_mode)(X, *others)
+    rest, rest_jnz = rest_jac(w, P)
+    n_g, n_w = N * nr + parts.rest.numel(), w.numel()
+    sp, A = scatter((n_g, n_w), *_jacobian_triplets(J_sp, rJ_sp, index, n_w, N, nr))
+    J = ca.MX(sp, ca.mtimes(A, ca.vertcat(ca.vec(jac_vals), rest_jnz)))
+    jac_g = ca.Function("nlp_jac_g", [w, P], [ca.vertcat(ca.vec(res), rest), J],
+                        ["x", "p"], ["g", "jac_g_x"])  # fmt: skip
+    Lam = ca.reshape(lam_g[: N * nr], nr, N)
+    hess_vals = hess.map(N, map_mode)(X, *others, Lam)
+    rest_hnz = rest_hess(w, P, lam_f, lam_g[N * nr :])
+    sp, A = scatter((n_w, n_w), *_hessian_triplets(H_sp, rH_sp, index, n_w, N))
+    H = ca.MX(sp, ca.mtimes(A, ca.vertcat(ca.vec(hess_vals), rest_hnz)))
+    hess_lag = ca.Function("nlp_hess_l", [w, P, lam_f, lam_g], [H],
+                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])  # fmt: skip
+    return {"jac_g": jac_g, "hess_lag": hess_lag}
+
+
+def _jit_options() -> dict:
+    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
+
+
+def _rest_functions(parts: BlockNlp):
+    """SX derivatives of the objective and the rest: (jac, hess) and their sparsities."""
+    expanded = ca.Function("rest", [parts.w, parts.p], [parts.f, parts.rest]).expand()
+    w = ca.SX.sym("w", parts.w.sparsity())
+    P = ca.SX.sym("p", parts.p.sparsity())
+    f, rest = expanded(w, P)
+    lam_f, lam_r = ca.SX.sym("lam_f"), ca.SX.sym("lam_r", rest.numel())
+    J = ca.jacobian(rest, w)
+    H = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_r, rest), w)[0])
+    jac = ca.Function("rest_jac", [w, P], [rest, _nonzeros(J)])
+    hess = ca.Function("rest_hess", [w, P, lam_f, lam_r], [_nonzeros(H)])
+    return jac, hess, J.sparsity(), H.sparsity()
+
+
+def _jacobian_triplets(local: ca.Sparsity, rest: ca.Sparsity, index, n_w: int, N: int, nr: int):
+    r, c = (np.asarray(a, dtype=np.int64) for a in local.get_triplet())
+    nnz = r.size
+    k = np.repeat(np.arange(N), nnz)
+    rows = np.tile(r, N) + k * nr
+    cols = index[np.tile(c, N), k]
+    sources = np.arange(N * nnz)
+    keep = cols < n_w
+    rr, rc = (np.asarray(a, dtype=np.int64) for a in rest.get_triplet())
+    rows = np.concatenate([rows[keep], rr + N * nr])
+    cols = np.concatenate([cols[keep], rc])
+    sources = np.concatenate([sources[keep], N * nnz + np.arange(rr.size)])
+    return rows, cols, sources, np.ones(rows.size), N * nnz + rr.size
+
+
+def _hessian_triplets(local: ca.Sparsity, rest: ca.Sparsity, index, n_w: int, N: int):
+    i, j = (np.asarray(a, dtype=np.int64) for a in local.get_triplet())
+    nnz = i.size
+    k = np.repeat(np.arange(N), nnz)
+    gi, gj = index[np.tile(i, N), k], index[np.tile(j, N), k]
+    # an off-diagonal local entry whose two variables are one global variable counts twice
+    weights = np.where((np.tile(i, N) != np.tile(j, N)) & (gi == gj), 2.0, 1.0)
+    keep = (gi < n_w) & (gj < n_w)
+    sources = np.arange(N * nnz)[keep]
+    rows, cols = np.minimum(gi, gj)[keep], np.maximum(gi, gj)[keep]
+    rr, rc = (np.asarray(a, dtype=np.int64) for a in rest.get_triplet())
+    rows, cols = np.concatenate([rows, rr]), np.concatenate([cols, rc])
+    sources = np.concatenate([sources, N * nnz + np.arange(rr.size)])
+    weights = np.concatenate([weights[keep], np.ones(rr.size)])
+    return rows, cols, sources, weights, N * nnz + rr.size

@@ -1,0 +1,119 @@
+"""Structured NLP derivatives (ocp.structured) against CasADi's own on the expanded NLP."""
+
+from __future__ import annotations
+
+import shutil
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocp.options import SolverOptions, TranscriptionOptions
+from ocp.problem import BrakingProblem, parameter_vector
+from ocp.solve import BrakingSolver
+from ocp.structured import BlockNlp, selection, structured_functions
+from ocp.transcription import build_parts
+from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+
+
+def _reference(nlp: dict) -> tuple[ca.Function, ca.Function]:
+    """CasADi's own nlp_jac_g and nlp_hess_l of the NLP expanded to SX."""
+    solver = ca.nlpsol("reference", "ipopt", nlp, {"expand": True, "print_time": False})
+    return solver.get_function("nlp_jac_g"), solver.get_function("nlp_hess_l")
+
+
+def _relative(a, b) -> float:
+    a, b = np.asarray(ca.DM(a).full()), np.asarray(ca.DM(b).full())
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+def _compare(parts: BlockNlp, x, P, lam_f, lam_g, **options) -> None:
+    jac_ref, hess_ref = _reference(parts.nlp())
+    ours = structured_functions(parts, **options)
+    g, J = ours["jac_g"](x, P)
+    g_ref, J_ref = jac_ref(x, P)
+    assert _relative(g, g_ref) <= 1e-10
+    assert _relative(J, J_ref) <= 1e-10
+    H = ours["hess_lag"](x, P, lam_f, lam_g)
+    assert H.sparsity().is_triu()  # the convention of nlpsol's own nlp_hess_l
+    assert _relative(H, hess_ref(x, P, lam_f, lam_g)) <= 1e-10
+
+
+@pytest.mark.parametrize("nodes", [3, 7])
+@pytest.mark.parametrize("rate_limited", [False, True])
+def test_assembled_derivatives_equal_casadis_own(nodes, rate_limited):
+    tire, car = paper_tire(), paper_quarter_car()
+    parts, layout, _ = build_parts(tire, rate_limited, nodes, 3, (10.0, 3.0), 1e-4)
+    rng = np.random.default_rng(nodes + 10 * rate_limited)
+    problem = BrakingProblem(v0=20.0, slope_deg=5.0, rate=2e4 if rate_limited else None)
+    P = parameter_vector(problem, tire, car) * rng.uniform(0.9, 1.1, parts.p.numel())
+    x = rng.uniform(-1.0, 1.0, layout.size)
+    x[0] = rng.uniform(0.5, 2.0)  # tf_s: the time copies T_k are the last N - 1 entries
+    x[-(nodes - 1) :] = x[0] * rng.uniform(0.9, 1.1, nodes - 1)
+    n_g = parts.residuals().numel() + parts.rest.numel()
+    _compare(parts, x, P, rng.uniform(0.5, 2.0), rng.normal(size=n_g))
+
+
+def _toy(args_of):
+    """A block (a, b, c) -> (a*b^2 + sin(a*c), c*exp(b)) over N = 4 instances."""
+    a, b, c = ca.SX.sym("a"), ca.SX.sym("b"), ca.SX.sym("c")
+    block = ca.Function("toy", [a, b, c], [ca.vertcat(a * b**2 + ca.sin(a * c), c * ca.exp(b))])
+    w, p = ca.MX.sym("w", 9), ca.MX.sym("p")
+    args = args_of(w, p)
+    f = ca.sumsqr(w) * p
+    return BlockNlp(w=w, p=p, f=f, block=block, args=args, rest=w[0] * w[8], nodes=4)
+
+
+@pytest.mark.parametrize(
+    "args_of",
+    [
+        # the second block input of every instance is one shared variable w[8]
+        lambda w, p: (w[:4].T, w[8], ca.horzcat(p, w[4:7].T)),
+        # one variable in two inputs of the same block: its Hessian entries sum
+        lambda w, p: (w[:4].T, w[:4].T, 2.0),
+    ],
+    ids=["shared", "repeated"],
+)
+@pytest.mark.parametrize("map_mode", ["serial", "unroll"])
+def test_blocks_sharing_variables(args_of, map_mode):
+    parts = _toy(args_of)
+    rng = np.random.default_rng(3)
+    x, lam_g = rng.normal(size=9), rng.normal(size=9)
+    _compare(parts, x, 0.7, 1.3, lam_g, map_mode=map_mode)
+
+
+def test_an_argument_that_is_not_a_selection_is_refused():
+    w = ca.MX.sym("w", 3)
+    with pytest.raises(ValueError, match="single entry"):
+        selection(2.0 * w, w)
+    with pytest.raises(ValueError, match="not a selection"):
+        selection(w * w, w)
+    index, offset = selection(ca.vertcat(w[2], 5.0, w[0]), w)
+    assert index.tolist() == [2, -1, 0]
+    assert float(ca.evalf(offset[1])) == 5.0
+
+
+def test_both_derivative_paths_stop_alike():
+    tire, car = paper_tire(), paper_quarter_car()
+    problem = BrakingProblem(v0=20.0, slope_deg=0.0)
+    t = TranscriptionOptions(nodes=30)
+    distances = []
+    for derivatives in ("expanded", "structured"):
+        bs = BrakingSolver(tire, transcription=t, solver=SolverOptions(derivatives=derivatives))
+        result = bs.solve(problem, tire=tire, car=car)
+        assert result.success
+        distances.append(result.stopping_distance_m)
+    # both converge to tol = 1e-8 on the same NLP: the optima agree far below the mesh error
+    assert distances[1] == pytest.approx(distances[0], rel=1e-7)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                    reason="needs a C compiler")  # fmt: skip
+def test_compiled_blocks_equal_casadis_own():
+    tire, car = paper_tire(), paper_quarter_car()
+    parts, layout, _ = build_parts(tire, False, 3, 2, (0.0, 0.0), 1e-4)
+    rng = np.random.default_rng(5)
+    P = parameter_vector(BrakingProblem(v0=10.0, slope_deg=0.0), tire, car)
+    x = rng.uniform(0.2, 1.0, layout.size)
+    n_g = parts.residuals().numel() + parts.rest.numel()
+    _compare(parts, x, P, 1.0, rng.normal(size=n_g), jit=True)
