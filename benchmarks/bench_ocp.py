@@ -1,7 +1,8 @@
 """Benchmark: the braking OCP (ocp package) against a plain Opti collocation.
 
 Run: ``python benchmarks/bench_ocp.py [--speed 20] [--slope 0]
-[--nodes 50,100,200,400,800] [--repeat 3] [--rss 200]``.
+[--nodes 50,100,200,400,800] [--repeat 3] [--rss 200] [--derivatives structured]
+[--jit] [--no-opti] [--no-expanded]``.
 
 Both solve minimum-distance braking of the paper's quarter car from v0 to
 rest with IPOPT in the same process, at the same ``tol`` (1e-8) and
@@ -18,6 +19,11 @@ iteration limit (500), with MUMPS:
   guess (v falls linearly over the point-mass stopping time, r*Omega = v,
   xe = 0, TB = -r*FxM); one Opti solve stops after OPTI_MAX_WALL_S (its
   status then says so).
+
+Ours is also timed with CasADi's own derivatives of the expanded NLP
+(``SolverOptions(derivatives="expanded")``, the path before the structured
+derivatives of :mod:`ocp.structured`) in the same process: the column
+"exp/ours" is that time over ours (skip it with ``--no-expanded``).
 
 Both sides are timed alike: the best of ``--repeat`` solves from the same
 start (the guess excluded), after one untimed solve on each side (Opti
@@ -131,14 +137,18 @@ def time_opti(tire, car, problem, nodes, repeat) -> dict:
     }
 
 
-def _solver(tire, nodes) -> BrakingSolver:
-    options = SolverOptions(tol=TOL, max_iter=MAX_ITER, throw=False)
+#: Solver options of ours (``--derivatives``, ``--jit``), set by :func:`main`.
+OURS: dict = {}
+
+
+def _solver(tire, nodes, **options) -> BrakingSolver:
+    options = SolverOptions(tol=TOL, max_iter=MAX_ITER, throw=False, **{**OURS, **options})
     return BrakingSolver(tire, transcription=TranscriptionOptions(nodes=nodes), solver=options)
 
 
-def time_ours(tire, car, problem, nodes, repeat) -> dict:
+def time_ours(tire, car, problem, nodes, repeat, **options) -> dict:
     """Best-of-``repeat`` IPOPT wall time of ours, from the slip-controller guess."""
-    bs = _solver(tire, nodes)
+    bs = _solver(tire, nodes, **options)
     w0 = bs.guess(
         problem, tire=tire, car=car, sc=bs.numeric_scales(parameter_vector(problem, tire, car))
     )
@@ -176,15 +186,18 @@ def _rss_mb() -> float:
     return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def measure(problem, nodes, repeat, opti_repeat=None) -> list[dict]:
-    """Per N: ours and plain side by side (printed as they come)."""
+def measure(problem, nodes, repeat, opti_repeat=None, *, opti=True, expanded=True) -> list[dict]:
+    """Per N: ours, ours with the expanded derivatives and plain side by side (printed)."""
     tire, car = paper_tire(), paper_quarter_car()
     rows = []
     for n in nodes:
         ours = time_ours(tire, car, problem, n, repeat)
-        plain = time_opti(tire, car, problem, n, opti_repeat or repeat)
-        rows.append({"N": n, "ours": ours, "plain": plain})
-        print_row(rows[-1], rows[0]["ours"]["solve_s"])
+        exp = (
+            time_ours(tire, car, problem, n, repeat, derivatives="expanded") if expanded else None
+        )
+        plain = time_opti(tire, car, problem, n, opti_repeat or repeat) if opti else None
+        rows.append({"N": n, "ours": ours, "expanded": exp, "plain": plain})
+        print_row(rows[-1], rows[0]["ours"]["solve_s"], rows[0]["expanded"])
     return rows
 
 
@@ -193,11 +206,24 @@ def table_rows(rows: list[dict], rss: tuple[float, float, int] | None) -> list[d
     out = []
     t = {r["N"]: r["ours"]["solve_s"] for r in rows}
     for r in rows:
-        o, p, n = r["ours"], r["plain"], r["N"]
-        name = f"N = {n}: {o['iterations']} it vs Opti {p['iterations']} it ({p['status'][:14]})"
+        o, p, e, n = r["ours"], r["plain"], r["expanded"], r["N"]
         target = "< 0.15 s, <= 40 it" if n == 100 else None
         met = (o["solve_s"] < 0.15 and o["iterations"] <= 40) if n == 100 else None
-        out.append(row(name, o["solve_s"], "s", p["solve_s"], target=target, met=met))
+        if p is not None:
+            name = (
+                f"N = {n}: {o['iterations']} it vs Opti {p['iterations']} it ({p['status'][:14]})"
+            )
+            out.append(row(name, o["solve_s"], "s", p["solve_s"], target=target, met=met))
+        if e is not None:
+            name = f"N = {n}: {o['iterations']} it vs expanded derivatives {e['iterations']} it"
+            if p is not None:  # the target sits on the Opti row
+                target = met = None
+            out.append(row(name, o["solve_s"], "s", e["solve_s"], target=target, met=met))
+    if 100 in t and rows[0]["expanded"] is not None:
+        e = {r["N"]: r["expanded"]["solve_s"] for r in rows}
+        for n in (400, 800):
+            if n in e:
+                out.append(row(f"growth t({n})/t(100), expanded derivatives", e[n] / e[100], "-"))
     cpu = {r["N"]: r["ours"]["cpu_s"] for r in rows}
     for n, limit in ((400, 4.4), (800, 9.0)):
         if n in t and 100 in t:
@@ -248,7 +274,20 @@ def main(argv=None) -> list[dict]:
         "--opti-repeat", type=int, default=None, help="Opti's k (default --repeat)"
     )
     parser.add_argument("--rss", type=int, default=200, help="solves for RSS (0: skip)")
+    parser.add_argument(
+        "--derivatives", choices=("structured", "expanded"), default=None,
+        help="ours' SolverOptions.derivatives (default: SolverOptions' default)",
+    )  # fmt: skip
+    parser.add_argument("--jit", action="store_true", help="ours with SolverOptions(jit=True)")
+    parser.add_argument("--opti", action=argparse.BooleanOptionalAction, default=True,
+                        help="time the plain Opti collocation (default yes)")  # fmt: skip
+    parser.add_argument("--expanded", action=argparse.BooleanOptionalAction, default=True,
+                        help="also time ours with the expanded derivatives")  # fmt: skip
     args = parser.parse_args(argv)
+    OURS.clear()
+    OURS.update({"jit": args.jit} if args.jit else {})
+    if args.derivatives is not None:
+        OURS["derivatives"] = args.derivatives
     tire, car = paper_tire(), paper_quarter_car()
     problem = BrakingProblem(v0=args.speed, slope_deg=args.slope)
     print(
@@ -257,7 +296,8 @@ def main(argv=None) -> list[dict]:
     )
     print_head()
     nodes = [int(s) for s in args.nodes.split(",")]
-    rows = measure(problem, nodes, args.repeat, args.opti_repeat)
+    rows = measure(problem, nodes, args.repeat, args.opti_repeat, opti=args.opti,
+                   expanded=args.expanded)  # fmt: skip
     rss = None
     if args.rss:
         first, growth = rss_growth(tire, car, problem, args.rss)
@@ -269,23 +309,35 @@ def main(argv=None) -> list[dict]:
 def print_head() -> None:
     head = (
         f"{'N':>5} | {'ours: it':>8} {'solve s':>8} {'build s':>8} {'distance m':>11}"
-        f" {'status':<16} | {'Opti: it':>8} {'solve s':>8} {'build s':>8} {'distance m':>11}"
-        f" {'status':<24} | {'Opti/ours':>9} | {'ours t(N)/t(N0)':>15}"
+        f" {'status':<16} | {'exp: it':>7} {'solve s':>8} {'build s':>8} {'exp/ours':>8}"
+        f" | {'Opti: it':>8} {'solve s':>8} {'build s':>8} {'distance m':>11}"
+        f" {'status':<24} | {'Opti/ours':>9} | {'ours t(N)/t(N0)':>15} {'exp t(N)/t(N0)':>14}"
     )
     print(head)
     print("-" * len(head), flush=True)
 
 
-def print_row(r, first: float) -> None:
-    o, p = r["ours"], r["plain"]
-    print(
+def print_row(r, first: float, first_expanded: dict | None = None) -> None:
+    o, p, e = r["ours"], r["plain"], r["expanded"]
+    line = (
         f"{r['N']:>5} | {o['iterations']:>8} {o['solve_s']:>8.3f} {o['build_s']:>8.2f}"
-        f" {o['distance_m']:>11.4f} {o['status']:<16} cpu {o['cpu_s']:.3f} | {p['iterations']:>8}"
-        f" {p['solve_s']:>8.3f} {p['build_s']:>8.2f} {p['distance_m']:>11.4f}"
-        f" {p['status'][:24]:<24} | {p['solve_s'] / o['solve_s']:>9.1f} |"
-        f" {o['solve_s'] / first:>15.2f}",
-        flush=True,
+        f" {o['distance_m']:>11.4f} {o['status']:<16} cpu {o['cpu_s']:.3f} | "
     )
+    if e is not None:
+        line += (f"{e['iterations']:>7} {e['solve_s']:>8.3f} {e['build_s']:>8.2f}"
+                 f" {e['solve_s'] / o['solve_s']:>8.2f} | ")  # fmt: skip
+    else:
+        line += f"{'-':>7} {'':>8} {'':>8} {'':>8} | "
+    if p is not None:
+        line += (f"{p['iterations']:>8} {p['solve_s']:>8.3f} {p['build_s']:>8.2f}"
+                 f" {p['distance_m']:>11.4f} {p['status'][:24]:<24} |"
+                 f" {p['solve_s'] / o['solve_s']:>9.1f} |")  # fmt: skip
+    else:
+        line += f"{'-':>8} {'':>8} {'':>8} {'':>11} {'':<24} | {'':>9} |"
+    line += f" {o['solve_s'] / first:>15.2f}"
+    if e is not None and first_expanded is not None:
+        line += f" {e['solve_s'] / first_expanded['solve_s']:>14.2f}"
+    print(line, flush=True)
 
 
 if __name__ == "__main__":

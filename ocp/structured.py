@@ -31,12 +31,18 @@ rows included); its first output is the residual.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import keyed_cache
+
 from .options import MAP_MODES
+
+#: The block Functions by (block, its variable inputs, jit): an N sweep compiles once.
+_BLOCKS = keyed_cache("ocp.structured._BLOCKS")
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,13 +155,21 @@ def gather(parts: BlockNlp) -> tuple[list[int], np.ndarray, ca.MX, list]:
     return variables, np.vstack(pieces), wext, others
 
 
-def block_functions(block: ca.Function, variables: list[int], options: dict | None = None):
+def block_functions(block: ca.Function, variables: list[int], jit: bool = False):
     """The block's ``(jac, hess)`` over its local variables x, as small SX Functions.
 
     ``jac: (x, others...) -> (res, nonzeros of d res/dx)``;
     ``hess: (x, others..., lam) -> nonzeros of triu(d^2 (lam' res)/dx^2)``;
-    also returned: the two local sparsities.
+    also returned: the two local sparsities.  Cached by the block's
+    serialization (:data:`_BLOCKS`), so that solvers for several N share one
+    compilation.
     """
+    digest = hashlib.sha256(block.serialize().encode()).hexdigest()
+    key = (digest, tuple(variables), bool(jit))
+    return _BLOCKS.get(key, lambda: _block_functions(block, variables, jit))
+
+
+def _block_functions(block: ca.Function, variables: list[int], jit: bool):
     syms = [ca.SX.sym(block.name_in(j), block.sparsity_in(j)) for j in range(block.n_in())]
     x = ca.vertcat(*[ca.vec(syms[j]) for j in variables])
     others = [s for j, s in enumerate(syms) if j not in variables]
@@ -163,7 +177,7 @@ def block_functions(block: ca.Function, variables: list[int], options: dict | No
     J = ca.jacobian(res, x)
     lam = ca.SX.sym("lam", res.numel())
     H = ca.triu(ca.hessian(ca.dot(lam, res), x)[0])
-    opts = dict(options or {})
+    opts = _jit_options() if jit else {}
     names = ["x", *[block.name_in(j) for j in range(block.n_in()) if j not in variables]]
     jac = ca.Function(f"{block.name()}_jac", [x, *others], [res, _nonzeros(J)],
                       names, ["res", "jac"], opts)  # fmt: skip
@@ -204,9 +218,8 @@ def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool
     """
     if map_mode not in MAP_MODES:
         raise ValueError(f"map_mode {map_mode!r}: must be one of {', '.join(MAP_MODES)}")
-    options = _jit_options() if jit else {}
     variables, index, wext, others = gather(parts)
-    jac, hess, J_sp, H_sp = block_functions(parts.block, variables, options)
+    jac, hess, J_sp, H_sp = block_functions(parts.block, variables, jit)
     w, P, N = parts.w, parts.p, parts.nodes
     X = wext[ca.DM(index)]
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", parts.residuals().numel()
