@@ -146,26 +146,35 @@ def _solver(tire, nodes, **options) -> BrakingSolver:
     return BrakingSolver(tire, transcription=TranscriptionOptions(nodes=nodes), solver=options)
 
 
-def time_ours(tire, car, problem, nodes, repeat, **options) -> dict:
-    """Best-of-``repeat`` IPOPT wall time of ours, from the slip-controller guess."""
-    bs = _solver(tire, nodes, **options)
-    w0 = bs.guess(
-        problem, tire=tire, car=car, sc=bs.numeric_scales(parameter_vector(problem, tire, car))
-    )
-    best, result, cpu = math.inf, None, math.inf
+def time_ours(tire, car, problem, nodes, repeat, *variants: dict) -> list[dict]:
+    """Best-of-``repeat`` IPOPT wall time of ours, from the slip-controller guess.
+
+    One solver per entry of ``variants`` (solver options over :data:`OURS`),
+    their solves alternating, so that a burst of load on the machine hits
+    every variant alike.
+    """
+    solvers = [_solver(tire, nodes, **options) for options in variants or ({},)]
+    P = parameter_vector(problem, tire, car)
+    w0 = solvers[0].guess(problem, tire=tire, car=car, sc=solvers[0].numeric_scales(P))
+    best, cpu = [math.inf] * len(solvers), [math.inf] * len(solvers)
+    results = [None] * len(solvers)
     for _ in range(repeat):
-        begin_cpu = time.process_time()
-        result = bs.solve(problem, tire=tire, car=car, initial=w0)
-        cpu = min(cpu, time.process_time() - begin_cpu)
-        best = min(best, result.solve_time_s)
-    return {
-        "iterations": result.iterations,
-        "solve_s": best,
-        "cpu_s": cpu,
-        "build_s": bs.build_time_s,
-        "distance_m": result.stopping_distance_m,
-        "status": result.status,
-    }
+        for i, bs in enumerate(solvers):
+            begin_cpu = time.process_time()
+            results[i] = bs.solve(problem, tire=tire, car=car, initial=w0)
+            cpu[i] = min(cpu[i], time.process_time() - begin_cpu)
+            best[i] = min(best[i], results[i].solve_time_s)
+    return [
+        {
+            "iterations": result.iterations,
+            "solve_s": best[i],
+            "cpu_s": cpu[i],
+            "build_s": bs.build_time_s,
+            "distance_m": result.stopping_distance_m,
+            "status": result.status,
+        }
+        for i, (bs, result) in enumerate(zip(solvers, results, strict=True))
+    ]
 
 
 def rss_growth(tire, car, problem, solves: int, nodes: int = 100) -> tuple[float, float]:
@@ -191,10 +200,8 @@ def measure(problem, nodes, repeat, opti_repeat=None, *, opti=True, expanded=Tru
     tire, car = paper_tire(), paper_quarter_car()
     rows = []
     for n in nodes:
-        ours = time_ours(tire, car, problem, n, repeat)
-        exp = (
-            time_ours(tire, car, problem, n, repeat, derivatives="expanded") if expanded else None
-        )
+        variants = ({}, {"derivatives": "expanded"}) if expanded else ({},)
+        ours, exp = (*time_ours(tire, car, problem, n, repeat, *variants), None)[:2]
         plain = time_opti(tire, car, problem, n, opti_repeat or repeat) if opti else None
         rows.append({"N": n, "ours": ours, "expanded": exp, "plain": plain})
         print_row(rows[-1], rows[0]["ours"]["solve_s"], rows[0]["expanded"])

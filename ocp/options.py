@@ -152,7 +152,7 @@ class SolverOptions:
     output_file: str | None = None
     throw: bool = True
     mumps_pivot_order: int = 2
-    derivatives: str = "expanded"
+    derivatives: str = "structured"
     map_mode: str = "serial"
     jit: bool = False
     expand: bool = False
