@@ -112,11 +112,12 @@ def selection(expr: ca.MX, w: ca.MX) -> tuple[np.ndarray, ca.MX]:
     index[rows] = cols
     offset = ca.substitute(v, w, ca.MX.zeros(w.sparsity()))
     if rows.size:
-        picked = offset[rows.tolist()]
-        symbols = ca.symvar(picked)
-        value = ca.Function("picked", symbols, [picked])(*[np.random.default_rng(0).normal(
-            size=s.shape) for s in symbols])  # fmt: skip
-        if np.any(np.asarray(value if symbols else ca.evalf(picked)) != 0.0):
+        picked = offset[rows.tolist()]  # zero, whatever the other symbols (P) are
+        symbols, rng = ca.symvar(picked), np.random.default_rng(0)
+        value = ca.Function("picked", symbols, [picked]).call(
+            [rng.normal(size=s.shape) for s in symbols]
+        )[0]
+        if np.any(np.asarray(value) != 0.0):
             raise ValueError("argument: an entry of w is shifted by a term")
     return index, offset
 

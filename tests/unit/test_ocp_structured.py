@@ -117,3 +117,11 @@ def test_compiled_blocks_equal_casadis_own():
     x = rng.uniform(0.2, 1.0, layout.size)
     n_g = parts.residuals().numel() + parts.rest.numel()
     _compare(parts, x, P, 1.0, rng.normal(size=n_g), jit=True)
+
+
+def test_an_entry_of_w_shifted_by_a_parameter_is_refused():
+    w, p = ca.MX.sym("w", 3), ca.MX.sym("p")
+    with pytest.raises(ValueError, match="shifted"):
+        selection(ca.vertcat(w[0] + p, w[1]), w)
+    index, _ = selection(ca.vertcat(p, w[1]), w)  # an entry of p alone is an offset
+    assert index.tolist() == [-1, 1]
