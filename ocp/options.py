@@ -131,13 +131,18 @@ class SolverOptions:
         Lagrangian: "structured" (default) differentiates one collocation
         interval and maps it over the N intervals (:mod:`ocp.structured`);
         "expanded" is CasADi's own, on the whole NLP expanded to one SX graph
-        (the path before; its cost per iteration grows faster than N).
+        (the path before; its cost per call grows faster than N inside IPOPT,
+        and its build takes seconds).  Measured at 20 m/s: equal solve times
+        up to N = 100, 1.1 to 1.2 times faster structured at N = 200 and 800,
+        builds 6 to 48 times shorter (docs: ocp.md, Derivatives).
     map_mode : str
         How the structured derivatives run over the intervals: "serial"
         (default) or "unroll" (CasADi's ``Function.map``).
     jit : bool
         Compile the structured derivatives' interval Functions with CasADi's
-        "shell" compiler (needs a C compiler; default False).
+        "shell" compiler (needs a C compiler; default False): about 1.2 s
+        once per tire structure and rate limit, then solves 1.25 to 1.45
+        times faster than with the expanded derivatives.
     expand : bool
         With "structured": expand the NLP's own functions (f, g) to SX too.
     ipopt : tuple of (name, value)
