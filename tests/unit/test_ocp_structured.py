@@ -41,9 +41,10 @@ def _compare(parts: BlockNlp, x, P, lam_f, lam_g, **options) -> None:
 
 @pytest.mark.parametrize("nodes", [3, 7])
 @pytest.mark.parametrize("rate_limited", [False, True])
-def test_assembled_derivatives_equal_casadis_own(nodes, rate_limited):
+@pytest.mark.parametrize("degree", [3, 1])
+def test_assembled_derivatives_equal_casadis_own(nodes, rate_limited, degree):
     tire, car = paper_tire(), paper_quarter_car()
-    parts, layout, _ = build_parts(tire, rate_limited, nodes, 3, (10.0, 3.0), 1e-4)
+    parts, layout, _ = build_parts(tire, rate_limited, nodes, degree, (10.0, 3.0), 1e-4)
     rng = np.random.default_rng(nodes + 10 * rate_limited)
     problem = BrakingProblem(v0=20.0, slope_deg=5.0, rate=2e4 if rate_limited else None)
     P = parameter_vector(problem, tire, car) * rng.uniform(0.9, 1.1, parts.p.numel())
