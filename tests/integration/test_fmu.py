@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from tmeasy_sym.cli.main import main
-from tmeasy_sym.codegen.fixed_step import phase_table
+from tmeasy_sym.codegen.fixed_step import phase_table, step_function
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.fmu import build_fmu, tire_model
@@ -40,7 +40,7 @@ from tmeasy_sym.sim.simulation import simulate
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
-from fmpy.fmi2 import FMU2Model  # noqa: E402
+from fmpy.fmi2 import FMU2Model, FMU2Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 pytestmark = pytest.mark.skipif(
@@ -268,6 +268,43 @@ def test_parameters_are_tunable(fmus, tmp_path, tire, car):
         )[0]
         got = fmu.getReal([refs[f"der({n})"] for n in ("x", "v", "Omega", "xe")])
         np.testing.assert_allclose(got, np.array(ode).ravel(), rtol=1e-12)
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_co_simulation_follows_a_changed_parameter_and_step(fmus, tmp_path, tire, car):
+    """doStep prepares the step's fixed part again after setReal of a parameter
+    and after a new communication step: each doStep is the VM's step."""
+    path = fmus["quarter-car"]
+    description = read_model_description(str(path))
+    fmu = FMU2Slave(
+        guid=description.guid,
+        unzipDirectory=fmpy.extract(str(path), unzipdir=str(tmp_path / "cs")),
+        modelIdentifier=description.coSimulation.modelIdentifier,
+        instanceName="cs",
+    )
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    names = ("x", "v", "Omega", "xe")
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        set_point(fmu, refs, QUARTER_CAR_POINT)
+        p, alpha = QUARTER_CAR_POINT, hill_scenario().alpha
+        step, tv, t = step_function(tire), tire_vector(tire), 0.0
+        set_point(fmu, refs, {"alpha": alpha})
+        for cx, h in ((None, 1e-3), (150_000.0, 1e-3), (None, 5e-4)):
+            if cx is not None:  # only this doStep follows a setReal of a parameter
+                set_point(fmu, refs, {"cx": cx})
+                tv[list(model_parameter_names(tire)).index("cx")] = cx
+            before = fmu.getReal([refs[n] for n in names])
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            t += h
+            expected = step(before, p["TD"], p["TBmax"], alpha, tv, car_vector(car), h)
+            got = fmu.getReal([refs[n] for n in names])
+            np.testing.assert_allclose(got, np.array(expected).ravel(), rtol=1e-12)
     finally:
         fmu.terminate()
         fmu.freeInstance()

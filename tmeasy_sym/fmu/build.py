@@ -5,7 +5,9 @@
 - ``tm_ode(x, u, p) -> (xdot, y)``: derivatives and outputs;
 - ``tm_jac(x, u, p) -> J``: J = d(xdot, y)/d(x, u), dense, for
   ``fmi2GetDirectionalDerivative``;
-- ``tm_step(x, u, p, h) -> x_next``: one step of the fixed-step scheme of
+- ``tm_step_prepare(p, h) -> q`` and ``tm_step_prepared(x, u, q) -> x_next``:
+  one step (``tm_step(x, u, p, h)`` split by :func:`~tmeasy_sym.codegen.hoist.hoist`)
+  of the fixed-step scheme of
   :mod:`tmeasy_sym.codegen.fixed_step`, for ``fmi2DoStep``;
 
 writes the wrapper :data:`~tmeasy_sym.fmu.wrapper.WRAPPER`, compiles it with
@@ -28,6 +30,7 @@ import casadi as ca
 
 from ..codegen.fixed_step import StepOptions, step_of
 from ..codegen.generate import BuildError, find_compiler
+from ..codegen.hoist import hoist
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_path
 from .description import guid, model_description
@@ -56,7 +59,11 @@ def fmi2_headers() -> tuple[Path, str]:
 
 
 def model_functions(model: FmuModel, options: StepOptions) -> list[ca.Function]:
-    """``tm_ode``, ``tm_jac`` and ``tm_step`` of the model (SX, CSE)."""
+    """``tm_ode``, ``tm_jac``, ``tm_step_prepare`` and ``tm_step_prepared`` (SX, CSE).
+
+    The step is split by :func:`~tmeasy_sym.codegen.hoist.hoist`: its work on
+    the parameters and the step size runs once per change of either.
+    """
     F = model.ode
     x, u, p = (ca.SX.sym(n, F.size1_in(i)) for i, n in enumerate(F.name_in()))
     xdot, y = F(x, u, p)
@@ -64,8 +71,8 @@ def model_functions(model: FmuModel, options: StepOptions) -> list[ca.Function]:
     opts = {"cse": True}
     ode = ca.Function("tm_ode", [x, u, p], [xdot, y], ["x", "u", "p"], ["xdot", "y"], opts)
     jac = ca.Function("tm_jac", [x, u, p], [J], ["x", "u", "p"], ["jac"], opts)
-    step = step_of(ode, options, "tm_step")
-    return [ode, jac, step]
+    step = hoist(step_of(ode, options, "tm_step"), ("p", "h"))
+    return [ode, jac, step.prepare, step.prepared]
 
 
 def _numbers(values) -> str:
@@ -86,6 +93,7 @@ def wrapper_source(model: FmuModel, functions: list[ca.Function], guid_text: str
         x_start=_numbers(v.start for v in model.states),
         u_start=_numbers(v.start for v in model.inputs),
         p_start=_numbers(v.start for v in model.parameters),
+        nq=functions[-1].size1_in(functions[-1].n_in() - 1),
         sz_w=max(F.sz_w() for F in functions),
         sz_iw=max(F.sz_iw() for F in functions),
         sz_arg=max(F.sz_arg() for F in functions),

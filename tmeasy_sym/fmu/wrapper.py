@@ -1,7 +1,8 @@
 """The FMI 2.0 wrapper C of the FMUs (Model Exchange and Co-Simulation in one binary).
 
 :data:`WRAPPER` is a ``string.Template`` of ``fmu.c``; the generated model
-(``model.c``: ``tm_ode``, ``tm_jac``, ``tm_step`` in CasADi's calling
+(``model.c``: ``tm_ode``, ``tm_jac``, ``tm_step_prepare`` and
+``tm_step_prepared`` in CasADi's calling
 convention) is included into it, so the binary exports only the fmi2
 functions.  Value references: states ``[0, NX)``, their derivatives
 ``[NX, 2 NX)``, inputs, outputs, then parameters, in the order of
@@ -40,6 +41,7 @@ WRAPPER = Template(r"""/* fmu.c: FMI 2.0 Model Exchange and Co-Simulation of "$i
 #define NJAC ((NX + NY) * (NX + NU))
 #define SZ_ARG $sz_arg
 #define SZ_RES $sz_res
+#define NQ $nq
 
 static const double X_START[NX] = {$x_start};
 static const double U_START[NU] = {$u_start};
@@ -47,7 +49,8 @@ static const double P_START[NP] = {$p_start};
 
 typedef struct {
   double time, x[NX], u[NU], p[NP], dx[NX], y[NY], jac[NJAC];
-  int dirty, jac_dirty, logging;
+  double q[NQ], q_h; /* the step's fixed part, for the parameters p and the step q_h */
+  int dirty, jac_dirty, q_dirty, logging;
   fmi2Type type;
   fmi2String name;
   const fmi2CallbackFunctions *cb;
@@ -91,6 +94,7 @@ static void reset(Instance *c) {
   memcpy(c->x, X_START, sizeof c->x);
   memcpy(c->u, U_START, sizeof c->u);
   memcpy(c->p, P_START, sizeof c->p);
+  c->q_dirty = 1;
   changed(c);
 }
 
@@ -158,7 +162,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     fmi2ValueReference r = vr[i];
     if (r < VR_DER) c->x[r] = value[i];
     else if (r >= VR_U && r < VR_Y) c->u[r - VR_U] = value[i];
-    else if (r >= VR_P && r < NVR) c->p[r - VR_P] = value[i];
+    else if (r >= VR_P && r < NVR) c->p[r - VR_P] = value[i], c->q_dirty = 1;
     else { logmsg(c, fmi2Error, "value reference cannot be set"); return fmi2Error; }
   }
   changed(c);
@@ -343,11 +347,21 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
   n = (long)ceil(H / MAX_STEP - 1e-9);
   if (n < 1) n = 1;
   h = H / (double)n;
-  arg[0] = c->x; arg[1] = c->u; arg[2] = c->p; arg[3] = &h;
+  if (H > 0.0 && (c->q_dirty || h != c->q_h)) {
+    arg[0] = c->p; arg[1] = &h;
+    res[0] = c->q;
+    if (tm_step_prepare(arg, res, c->iw, c->w, 0)) {
+      logmsg(c, fmi2Error, "tm_step_prepare failed");
+      return fmi2Error;
+    }
+    c->q_h = h;
+    c->q_dirty = 0;
+  }
+  arg[0] = c->x; arg[1] = c->u; arg[2] = c->q;
   res[0] = next;
   for (k = 0; k < n && H > 0.0; ++k) {
-    if (tm_step(arg, res, c->iw, c->w, 0)) {
-      logmsg(c, fmi2Error, "tm_step failed");
+    if (tm_step_prepared(arg, res, c->iw, c->w, 0)) {
+      logmsg(c, fmi2Error, "tm_step_prepared failed");
       return fmi2Error;
     }
     memcpy(c->x, next, sizeof next);
