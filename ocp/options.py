@@ -138,11 +138,16 @@ class SolverOptions:
     map_mode : str
         How the structured derivatives run over the intervals: "serial"
         (default) or "unroll" (CasADi's ``Function.map``).
-    jit : bool
-        Compile the structured derivatives' interval Functions with CasADi's
-        "shell" compiler (needs a C compiler; default False): about 1.2 s
-        once per tire structure and rate limit, then solves 1.25 to 1.45
-        times faster than with the expanded derivatives.
+    jit : bool or "auto"
+        Compile the structured derivatives' interval Functions to C (-O2)
+        and load them with ``casadi.external``: True (a C compiler is
+        needed), False, or "auto" (default: where a C compiler is found).
+        The library is compiled once per tire structure, rate limit and
+        degree, about 1 s, into the kernel cache folder
+        (``$TMEASY_KERNEL_CACHE``, default ``~/.cache/tmeasy-sym/kernels``),
+        where later processes find it; then the Hessian costs 6 to 8 times
+        and the Jacobian 2 to 3.5 times less per call, and the solve at
+        N = 100 about 0.8 times as long.
     expand : bool
         With "structured": expand the NLP's own functions (f, g) to SX too.
     ipopt : tuple of (name, value)
@@ -159,7 +164,7 @@ class SolverOptions:
     mumps_pivot_order: int = 2
     derivatives: str = "structured"
     map_mode: str = "serial"
-    jit: bool = False
+    jit: bool | str = "auto"
     expand: bool = False
     ipopt: tuple[tuple[str, object], ...] = field(default=())
 
@@ -185,9 +190,10 @@ class SolverOptions:
         if self.map_mode not in MAP_MODES:
             rule = f"must be one of {', '.join(MAP_MODES)}"
             raise ParameterError("map_mode", self.map_mode, rule)
-        for name in ("jit", "expand"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(name, getattr(self, name), "must be True or False")
+        if not isinstance(self.expand, bool):
+            raise ParameterError("expand", self.expand, "must be True or False")
+        if not (isinstance(self.jit, bool) or self.jit == "auto"):
+            raise ParameterError("jit", self.jit, 'must be True, False or "auto"')
         for item in self.ipopt:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ParameterError("ipopt", item, "entries must be (name, value) pairs")

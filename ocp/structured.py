@@ -38,6 +38,8 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.cache import keyed_cache
+from tmeasy_sym.codegen.batch import compiled_library_path
+from tmeasy_sym.codegen.generate import find_compiler
 
 from .options import MAP_MODES
 
@@ -156,7 +158,7 @@ def gather(parts: BlockNlp) -> tuple[list[int], np.ndarray, ca.MX, list]:
     return variables, np.vstack(pieces), wext, others
 
 
-def block_functions(block: ca.Function, variables: list[int], jit: bool = False):
+def block_functions(block: ca.Function, variables: list[int], jit: bool | str = False):
     """The block's ``(jac, hess)`` over its local variables x, as small SX Functions.
 
     ``jac: (x, others...) -> (res, nonzeros of d res/dx)``;
@@ -165,8 +167,9 @@ def block_functions(block: ca.Function, variables: list[int], jit: bool = False)
     serialization (:data:`_BLOCKS`), so that solvers for several N share one
     compilation.
     """
+    jit = compiles(jit)
     digest = hashlib.sha256(block.serialize().encode()).hexdigest()
-    key = (digest, tuple(variables), bool(jit))
+    key = (digest, tuple(variables), jit)
     return _BLOCKS.get(key, lambda: _block_functions(block, variables, jit))
 
 
@@ -178,13 +181,33 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool):
     J = ca.jacobian(res, x)
     lam = ca.SX.sym("lam", res.numel())
     H = ca.triu(ca.hessian(ca.dot(lam, res), x)[0])
-    opts = _jit_options() if jit else {}
     names = ["x", *[block.name_in(j) for j in range(block.n_in()) if j not in variables]]
     jac = ca.Function(f"{block.name()}_jac", [x, *others], [res, _nonzeros(J)],
-                      names, ["res", "jac"], opts)  # fmt: skip
+                      names, ["res", "jac"])  # fmt: skip
     hess = ca.Function(f"{block.name()}_hess", [x, *others, lam], [_nonzeros(H)],
-                       [*names, "lam"], ["hess"], opts)  # fmt: skip
+                       [*names, "lam"], ["hess"])  # fmt: skip
+    if jit:
+        jac, hess = _compiled(jac, hess)
     return jac, hess, J.sparsity(), H.sparsity()
+
+
+def compiles(jit: bool | str) -> bool:
+    """Whether the block Functions are compiled: ``jit``, or for "auto" whether
+    a C compiler is found."""
+    if jit == "auto":
+        return find_compiler() is not None
+    return bool(jit)
+
+
+def _compiled(*functions: ca.Function) -> tuple[ca.Function, ...]:
+    """The Functions as C, compiled once per source into the kernel cache
+    (:func:`tmeasy_sym.codegen.batch.compiled_library_path`, -O2) and loaded
+    with ``casadi.external``: a later process finds the library there."""
+    gen = ca.CodeGenerator("ocp_block.c")
+    for F in functions:
+        gen.add(F)
+    path = compiled_library_path("ocp-block", gen.dump())
+    return tuple(ca.external(F.name(), str(path)) for F in functions)
 
 
 def _nonzeros(M: ca.SX) -> ca.SX:
@@ -208,7 +231,7 @@ def scatter(shape, rows, cols, sources, weights, n_sources: int):
     return sp, ca.DM(A_sp, summed)
 
 
-def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool = False):
+def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool | str = False):
     """``{"jac_g": ..., "hess_lag": ...}`` for ``nlpsol``'s options, from ``parts``.
 
     ``jac_g: (x, p) -> (g, jac_g_x)`` and ``hess_lag: (x, p, lam_f, lam_g)
@@ -242,10 +265,6 @@ def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool
     hess_lag = ca.Function("nlp_hess_l", [w, P, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])  # fmt: skip
     return {"jac_g": jac_g, "hess_lag": hess_lag}
-
-
-def _jit_options() -> dict:
-    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
 
 
 def _rest_functions(parts: BlockNlp):

@@ -13,6 +13,7 @@ from ocp.problem import BrakingProblem, parameter_vector
 from ocp.solve import BrakingSolver
 from ocp.structured import BlockNlp, selection, structured_functions
 from ocp.transcription import build_parts
+from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 
@@ -126,3 +127,10 @@ def test_an_entry_of_w_shifted_by_a_parameter_is_refused():
         selection(ca.vertcat(w[0] + p, w[1]), w)
     index, _ = selection(ca.vertcat(p, w[1]), w)  # an entry of p alone is an offset
     assert index.tolist() == [-1, 1]
+
+
+@pytest.mark.parametrize("value", ["yes", 1, None])
+def test_jit_takes_true_false_or_auto(value):
+    with pytest.raises(ParameterError, match="jit"):
+        SolverOptions(jit=value)
+    assert SolverOptions().jit == "auto"

@@ -206,11 +206,11 @@ def _compile(source: str, compiler: str, target: Path) -> None:
     raise KernelBuildError(f"compiling a kernel failed: {errors}")
 
 
-def compiled_library(name: str, source: str, compiler: str | None = None) -> ctypes.CDLL:
+def compiled_library_path(name: str, source: str, compiler: str | None = None) -> Path:
     """The shared library of C ``source``, compiled once into :func:`kernel_cache_dir`.
 
     The file is named by ``name`` and the SHA-256 of the source and the
-    compiler command, so an unchanged source is loaded without compiling.
+    compiler command, so an unchanged source is found without compiling.
 
     Raises
     ------
@@ -230,9 +230,27 @@ def compiled_library(name: str, source: str, compiler: str | None = None) -> cty
         try:
             if not path.exists():
                 _compile(source, compiler, path)
-            return ctypes.CDLL(str(path))
-        except OSError as err:  # an unwritable cache folder, a library that does not load
+        except OSError as err:  # an unwritable cache folder
             raise KernelBuildError(f"kernel {path}: {err} (set ${CACHE_ENV})") from err
+    return path
+
+
+def compiled_library(name: str, source: str, compiler: str | None = None) -> ctypes.CDLL:
+    """:func:`compiled_library_path`, loaded with ctypes.
+
+    Raises
+    ------
+    ParameterError
+        No C compiler is found (field ``CC``).
+    KernelBuildError
+        The compiler failed, the cache folder cannot be written, or the
+        library does not load.
+    """
+    path = compiled_library_path(name, source, compiler)
+    try:
+        return ctypes.CDLL(str(path))
+    except OSError as err:  # a library that does not load
+        raise KernelBuildError(f"kernel {path}: {err} (set ${CACHE_ENV})") from err
 
 
 def compiled_batch(
