@@ -111,7 +111,18 @@ def human_summary(s: dict[str, Any]) -> str:
         + ("did not stop" if base is None else f"{base:.4f} m ({100 * (d / base - 1):+.2f} %)"),
         f"  largest lane offset       {s['max_lateral_offset_m']:.4f} m"
         f" (lane {s['lane_width_m']:g} m)",
+        "  (distances along the lane's centre line; path lengths"
+        f" {s['path_length_m']:.4f} m"
+        + ("" if base is None else f", ABS {s['abs_path_length_m']:.4f} m")
+        + ")",
     ]
+    if s["mesh"]:
+        lines.append(
+            f"  replayed with IDAS        {s['replay_distance_m']:.4f} m"
+            f" (relative difference {s['replay_relative_error']:.1e}, largest lane offset"
+            f" {s['replay_max_lateral_offset_m']:.4f} m; mesh"
+            f" {'adequate' if s['mesh']['adequate'] else 'INADEQUATE'})"
+        )
     if not s["success"]:
         lines.append(f"  {s['message']}")
     return "\n".join(lines)

@@ -14,9 +14,8 @@ linear guess; the best converged answer is kept.  Status: IPOPT's, or
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from types import SimpleNamespace
-from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -50,6 +49,8 @@ from .two_track_nlp import (
     numeric_vehicle,
     scaled_columns,
 )
+from .two_track_replay import LANE_TOLERANCE, MESH_TOLERANCE, adequate, replay
+from .two_track_result import VehicleBrakingResult, abs_distances, path_length
 
 #: Default mesh intervals of the vehicle's stop.
 DEFAULT_NODES = 60
@@ -95,39 +96,6 @@ def vehicle_solver(tire, path, transcription, solver) -> VehicleBrakingSolver:
     """The cached solver of this structure (built on first use)."""
     key = (structure_key(tire), path, transcription.structure(), solver.structure())
     return _SOLVERS.get(key, lambda: VehicleBrakingSolver(tire, path, transcription, solver))
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class VehicleBrakingResult:
-    """An optimal stop of the two-track vehicle (lengths [m], times [s]).
-
-    ``outputs`` maps names with units to arrays on ``t`` (the start and the
-    collocation points); ``start`` names the guess of the kept answer.
-    """
-
-    success: bool
-    status: str
-    message: str
-    stopping_distance_m: float
-    stopping_time_s: float
-    lower_bound_m: float
-    abs_distance_m: float | None
-    max_lateral_offset_m: float
-    iterations: int
-    solve_time_s: float
-    nodes: int
-    start: str
-    t: np.ndarray = field(repr=False)
-    outputs: dict[str, np.ndarray] = field(repr=False)
-    mesh: np.ndarray = field(repr=False)
-    problem: VehicleBrakingProblem | None = field(default=None, repr=False)
-
-    def summary(self) -> dict[str, Any]:
-        """The JSON keys of ``tmeasy braking --vehicle two-track``."""
-        keys = ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
-                "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
-                "solve_time_s", "nodes", "start")  # fmt: skip
-        return {k: getattr(self, k) for k in keys}
 
 
 def abs_baseline(problem: VehicleBrakingProblem, tire, vehicle):
@@ -223,11 +191,19 @@ def solve_vehicle_braking(
     transcription: TranscriptionOptions | None = None,
     solver: SolverOptions | None = None,
     starts: tuple[str, ...] | None = None,
+    check_mesh: bool = True,
+    refine: bool = True,
 ) -> VehicleBrakingResult:
     """Minimum-distance stop of the two-track vehicle (module docstring).
 
-    ``starts`` are the guesses to try in turn ("slip controller", "linear"),
-    by default :func:`default_starts`.
+    ``starts`` are the guesses to try in turn ("slip controller", "linear",
+    "mirror"), by default :func:`default_starts`.  With ``check_mesh`` the
+    answer's controls are replayed (:mod:`ocp.two_track_replay`); where the
+    replay is not adequate and ``refine`` is set, N is doubled once and the
+    stop solved again from the previous answer (then from the default
+    starts); an answer whose replay is still inadequate has the status
+    "Mesh_Inadequate" and ``success`` False.  Iterations and time count
+    every solve.
 
     Raises
     ------
@@ -236,25 +212,58 @@ def solve_vehicle_braking(
     """
     transcription = transcription or TranscriptionOptions(nodes=DEFAULT_NODES)
     solver = solver or SolverOptions(throw=False)
-    bs = vehicle_solver(tire, problem.path, transcription, solver)
-    vp = numeric_vehicle(vehicle)
+    case = _case(problem, tire, vehicle)
+    order = default_starts(problem) if starts is None else starts
+    result = _solve_mesh(case, transcription, solver, order, None)
+    if not (check_mesh and result.success):
+        return result
+    result = _checked(case, result, [transcription.nodes])
+    if result.mesh_check["adequate"] or not refine:
+        return _final(result)
+    finer = replace(transcription, nodes=2 * transcription.nodes)
+    again = _solve_mesh(case, finer, solver, ("previous mesh", *order), result)
+    effort = {"iterations": result.iterations + again.iterations,
+              "solve_time_s": result.solve_time_s + again.solve_time_s}  # fmt: skip
+    if not again.success:
+        return _final(replace(result, **effort))
+    again = _checked(case, again, [transcription.nodes, finer.nodes])
+    return _final(replace(again, **effort))
+
+
+def _case(problem, tire, vehicle) -> SimpleNamespace:
+    """The problem with its ABS baseline, start state and parameters P."""
     try:
         run, base, t0 = abs_baseline(problem, tire, vehicle)
     except SimulationError:
         run, base, t0 = None, {"stopped": False}, 0.0
     x0 = _start(problem, vehicle, run, t0)
-    P = parameter_vector(problem, tire, vehicle, x0)
+    abs_d, abs_path = abs_distances(run, t0, base, problem)
+    return SimpleNamespace(
+        problem=problem, tire=tire, vehicle=vehicle, run=run, base=base, t0=t0, x0=x0,
+        P=parameter_vector(problem, tire, vehicle, x0), abs_d=abs_d, abs_path=abs_path,
+    )  # fmt: skip
+
+
+def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingResult:
+    """The best answer on one mesh from the starts ``order`` in turn."""
+    problem, tire, vehicle, P = case.problem, case.tire, case.vehicle, case.P
+    bs = vehicle_solver(tire, problem.path, transcription, solver)
+    vp = numeric_vehicle(vehicle)
     sc = {k: float(v) for k, v in bs.scales(P=P).items()}
-    abs_d = base.get("stopping_distance_m") if base.get("stopped") else None
+    abs_d, base = case.abs_d, case.base
     makers = {
-        "slip controller": lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp),
-        "linear": lambda: linear_guess(bs, x0, sc, vp),
+        "slip controller": lambda: run_guess(bs, case.run, case.t0, base["stopping_time_s"],
+                                             sc, vp),
+        "linear": lambda: linear_guess(bs, case.x0, sc, vp),
         "mirror": lambda: mirror_guess(
             bs, problem, tire, vehicle, transcription, solver, sc, vp, nested
         ),
-    }
+        "previous mesh": lambda: run_guess(
+            bs, SimpleNamespace(t=previous.t, outputs=previous.outputs), 0.0,
+            previous.stopping_time_s, sc, vp,
+        ),
+    }  # fmt: skip
     nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
-    order = default_starts(problem) if starts is None else starts
     tries, total_iter, total_time = [], 0, 0.0
     for name in order:
         if name not in makers:
@@ -272,7 +281,37 @@ def solve_vehicle_braking(
                 break
     total_iter += sum(other.iterations for other in nested)
     total_time += sum(other.solve_time_s for other in nested)
-    return _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time)
+    return _result(case, bs, tries, total_iter, total_time)
+
+
+def _checked(case, result: VehicleBrakingResult, nodes: list) -> VehicleBrakingResult:
+    """``result`` with its replay's figures and ``mesh_check``."""
+    check = replay(result, case.P, case.tire)
+    ok = adequate(check, case.problem.lane_width)
+    mesh_check = {"check": "replay", "adequate": ok, "nodes": nodes,
+                  "tolerance": MESH_TOLERANCE, "lane_tolerance_m": LANE_TOLERANCE}  # fmt: skip
+    return replace(
+        result,
+        replay_distance_m=check.distance_m,
+        replay_relative_error=check.error,
+        replay_max_lateral_offset_m=check.max_lateral_offset_m,
+        mesh_check=mesh_check,
+    )
+
+
+def _final(result: VehicleBrakingResult) -> VehicleBrakingResult:
+    """``result``, or it marked "Mesh_Inadequate" where its replay fails the check."""
+    if result.mesh_check["adequate"]:
+        return result
+    why = (
+        f"Mesh_Inadequate: the replayed distance {result.replay_distance_m:.6g} m differs from"
+        f" the discrete {result.stopping_distance_m:.6g} m by {result.replay_relative_error:.2e}"
+        f" (at most {MESH_TOLERANCE:g}), its largest lane offset"
+        f" {result.replay_max_lateral_offset_m:.4g} m (at most W/2 + {LANE_TOLERANCE:g} m);"
+        f" N = {' then '.join(str(n) for n in result.mesh_check['nodes'])}"
+    )
+    return replace(result, success=False, status="Mesh_Inadequate",
+                   message=f"{why}; {result.message}")  # fmt: skip
 
 
 def mirrored(t: np.ndarray, traj: dict) -> SimpleNamespace:
@@ -308,7 +347,7 @@ def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nest
     swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
     other = solve_vehicle_braking(
         swapped, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
-        starts=("linear",),
+        starts=("linear",), check_mesh=False,
     )  # fmt: skip
     nested.append(other)
     run = mirrored(other.t, other.outputs)
@@ -341,7 +380,8 @@ def _start(problem, vehicle, run, t0: float) -> np.ndarray:
     return np.array([np.interp(t0, run.t, run.outputs[f"{n} [{_unit(n)}]"]) for n in STATES])
 
 
-def _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time):
+def _result(case, bs, tries, total_iter, total_time) -> VehicleBrakingResult:
+    problem, abs_d = case.problem, case.abs_d
     converged = [tr for tr in tries if tr[1]]
     name, ok, d, stats, t, traj, tf = min(converged or tries, key=lambda tr: tr[2])
     status = str(stats["return_status"])
@@ -358,9 +398,11 @@ def _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time):
         status=status,
         message=message,
         stopping_distance_m=d,
+        path_length_m=path_length(t, traj, bs.layout.nodes, bs.layout.degree),
         stopping_time_s=tf,
-        lower_bound_m=lower_bound(problem, tire, vehicle),
+        lower_bound_m=lower_bound(problem, case.tire, case.vehicle),
         abs_distance_m=abs_d,
+        abs_path_length_m=case.abs_path,
         max_lateral_offset_m=float(np.abs(traj["e [m]"]).max()),
         iterations=total_iter,
         solve_time_s=total_time,

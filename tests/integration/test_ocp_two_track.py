@@ -1,6 +1,8 @@
 """The two-track vehicle's minimum-distance stop (ocp.two_track*, tmeasy braking --vehicle).
 
-Small mesh (N = 30) at 20 m/s on the HMMWV: one NLP build serves every case.
+Small mesh (N = 30) at 20 m/s on the HMMWV: one NLP build serves every case.  The
+answers are replayed with IDAS (the mesh check) but not refined (``refine=False``):
+the 11 s stop on 0.2 is too long for 30 intervals, and the check says so.
 """
 
 from __future__ import annotations
@@ -35,7 +37,11 @@ def stops(setup):
     for name, (left, right) in CASES.items():
         problem = VehicleBrakingProblem(v0=V0, mu_left=left, mu_right=right)
         out[name] = solve_vehicle_braking(
-            problem, tire=tire, vehicle=vehicle, transcription=TranscriptionOptions(nodes=N)
+            problem,
+            tire=tire,
+            vehicle=vehicle,
+            transcription=TranscriptionOptions(nodes=N),
+            refine=False,
         )
     return out
 
@@ -43,13 +49,46 @@ def stops(setup):
 def test_uniform_stop_is_not_worse_than_abs_nor_better_than_the_bound(stops):
     for name in ("uniform 0.8", "uniform 0.2"):
         r = stops[name]
-        assert r.success, r.message
+        assert r.success or r.status == "Mesh_Inadequate", r.message
         assert r.abs_distance_m is not None
         assert r.stopping_distance_m <= r.abs_distance_m * (1 + 1e-4)
         # the point-mass bound: v0^2/(2*a), a = sum of the four peak forces at the static loads / m
         assert r.stopping_distance_m >= r.lower_bound_m
         # straight and symmetric: the car stays on the lane's centre line
         assert r.max_lateral_offset_m < 1e-3
+
+
+def test_the_replay_checks_the_mesh(stops):
+    # uniform 0.8: a 2.8 s stop on 30 intervals, the replay within the tolerance 1e-3
+    good = stops["uniform 0.8"]
+    assert good.success and good.mesh_check["adequate"], good.message
+    assert good.replay_relative_error == pytest.approx(
+        abs(good.replay_distance_m / good.stopping_distance_m - 1)
+    )
+    assert good.replay_relative_error <= 1e-3
+    # uniform 0.2: an 11 s stop on 30 intervals of ~0.37 s: the replayed car stops more
+    # than 0.1 % (measured 1.5 %) later, and the answer is not passed as a success
+    coarse = stops["uniform 0.2"]
+    assert coarse.status == "Mesh_Inadequate" and not coarse.success
+    assert coarse.replay_relative_error > 1e-3
+    assert "Mesh_Inadequate" in coarse.message and coarse.mesh_check["nodes"] == [N]
+    # mu-split: the replayed car keeps the lane within the stated tolerance
+    split = stops["split"]
+    assert split.mesh_check["adequate"], split.message
+    assert split.replay_max_lateral_offset_m <= 0.5 * 3.5 + 0.05
+
+
+def test_distances_are_along_the_centre_line_and_path_lengths_are_longer(stops):
+    for r in stops.values():
+        # along the straight lane's centre line: X at the stop (the start at X = 0)
+        assert r.stopping_distance_m == pytest.approx(r.outputs["X [m]"][-1], rel=1e-12)
+        # a path is never shorter than its projection on the line
+        assert r.path_length_m >= r.stopping_distance_m * (1 - 1e-9)
+        assert r.abs_path_length_m >= r.abs_distance_m * (1 - 1e-9)
+    # straight along the line (no offset): the path length equals the distance (Radau
+    # quadrature of vx against the collocated X, to the solver's tolerance)
+    r = stops["uniform 0.8"]
+    assert r.path_length_m == pytest.approx(r.stopping_distance_m, rel=1e-6)
 
 
 def test_the_stop_ends_at_rest_with_every_wheel_stopped(stops):
@@ -100,9 +139,11 @@ def test_json_has_the_documented_keys(capsys, monkeypatch):
     data = json.loads(capsys.readouterr().out)
     for key in ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
                 "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
-                "solve_time_s", "nodes"):  # fmt: skip
+                "solve_time_s", "nodes", "path_length_m", "abs_path_length_m",
+                "replay_distance_m", "replay_relative_error", "mesh"):  # fmt: skip
         assert key in data, key
     assert data["success"] is True and data["nodes"] == N
+    assert data["mesh"]["adequate"] is True and data["mesh"]["nodes"] == [N]
 
 
 @pytest.mark.parametrize(

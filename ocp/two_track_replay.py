@@ -1,0 +1,205 @@
+"""Mesh adequacy of a two-track stop: re-simulate its controls with IDAS.
+
+The optimum's controls (the steering angle and the four brake torques, each
+constant on its mesh interval as in the NLP) are applied open loop, with
+IDAS (rtol 1e-8), to the model the NLP solves: ``two_track_tb`` of
+:func:`tmeasy_sym.model.vehicle_functions.two_track_function` (brake torques
+as inputs, the load transfer as a DAE whose algebraic accelerations IDAS
+solves), from the NLP's start state, on the same road, tire and vehicle
+values.  This is :mod:`ocp.replay`'s check of the quarter car on the
+vehicle (see there why the OCP's own torque model and not the simulation's
+dry-friction brake).
+
+Replayed distance
+-----------------
+The replay runs interval by interval (IDAS restarted with a consistent
+initial condition at each jump of the controls; one integration over the
+whole grid with piecewise constant inputs failed at the first jump on
+mu-split, measured), on SUBSTEPS output points per mesh interval up to tf
+and past it, up to END*tf, with the last interval's controls held.  Its
+distance is the distance along the lane's centre line (X on the straight,
+R times the arc angle in a curve; :func:`ocp.two_track_nlp.along`, the
+NLP's objective) at the first output point where vx <= 0, interpolated
+linearly between it and the point before.  The end of the stop is where
+the replay is most sensitive: every wheel locks, and a brake torque that
+the NLP holds against a standing wheel turns a replayed wheel backwards
+once it stands a few milliseconds early.  The first vx = 0 is the end of
+the stop the NLP also means (vx = 0 at tf); what a wheel does after it
+does not move the car by more than the tire's deflection (millimetres).
+A replay that does not reach vx = 0 by END*tf has no distance (nan) and
+an infinite error.
+
+Criteria (:func:`adequate`): the relative difference of replayed and
+discrete distance at most MESH_TOLERANCE (the quarter car's, 1e-3), and the
+replayed car within LANE_TOLERANCE of the lane's edge (|e| <= W/2 +
+LANE_TOLERANCE up to its stop).  The open loop has no driver: a lateral
+error grows with the yaw dynamics, so the lane criterion is looser than the
+distance's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.cache import call_lock, keyed_cache
+from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
+from tmeasy_sym.model.vehicle_functions import two_track_function, two_track_layout
+from tmeasy_sym.model.vehicle_loads import WHEELS
+from tmeasy_sym.sim.simulation import structure_key
+
+from .two_track_nlp import along, lane_offset
+
+#: Output points per mesh interval, and the replay's end in units of tf.
+SUBSTEPS, END = 4, 1.5
+#: Largest relative difference of replayed and discrete distance on an adequate mesh.
+MESH_TOLERANCE = 1e-3
+#: How far [m] the replayed centre of gravity may pass the lane's edge on an adequate mesh.
+LANE_TOLERANCE = 0.05
+_OPTS = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
+_INTEGRATORS = keyed_cache("ocp.two_track_replay._INTEGRATORS")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleReplay:
+    """A two-track stop's controls re-simulated open loop.
+
+    Attributes
+    ----------
+    distance_m : float
+        Distance along the lane's centre line at the first vx = 0 [m]
+        (nan if the car did not stop by END*tf).
+    error : float
+        |distance_m - discrete distance| / discrete distance [-] (inf if no stop).
+    max_lateral_offset_m : float
+        Largest |e| of the replayed centre of gravity up to its stop [m].
+    stopped : bool
+        Whether vx reached 0 by END*tf.
+    t : ndarray
+        Output times [s] up to the stop.
+    outputs : dict
+        ``"X [m]"``, ``"Y [m]"``, ``"vx [m/s]"``, ``"e [m]"``, ``"s [m]"`` along ``t``.
+    """
+
+    distance_m: float
+    error: float
+    max_lateral_offset_m: float
+    stopped: bool
+    t: np.ndarray
+    outputs: dict
+
+
+def _integrator(tire) -> ca.Function:
+    """IDAS over one interval of length h, constant controls u, SUBSTEPS output points.
+
+    ``(x0, z0, p) -> (xf, zf)`` with p = (h, u (5), road, p_tire, p_vehicle).  One
+    call per interval, so that IDAS starts afresh (its consistent initial
+    condition) at each jump of the controls.
+    """
+    key = structure_key(tire)
+    if key not in _INTEGRATORS:
+        F = two_track_function(tire, "SX", "dae", "torque")
+        layout = two_track_layout(tire)
+        x, z = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", len(ALGEBRAIC))
+        p = ca.SX.sym("p", 6 + layout.size)
+        parts = [layout.part(p[6:], g) for g in ("road", "tire", "vehicle")]
+        inputs = ca.vertcat(p[1], 0.0, 0.0, 0.0, 0.0, p[2:6])
+        ode, alg = F(x, z, inputs, *parts)[:2]
+        dae = {"x": x, "z": z, "p": p, "ode": p[0] * ode, "alg": alg}
+        grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)[1:]
+        _INTEGRATORS[key] = ca.integrator("two_track_replay", "idas", dae, 0.0, grid, _OPTS)
+    return _INTEGRATORS[key]
+
+
+def interval_controls(result) -> np.ndarray:
+    """(delta [rad], TB_fl, TB_fr, TB_rl, TB_rr [N m]) by rows, one column per interval."""
+    d = (result.t.size - 1) // result.nodes
+    names = ("delta [rad]", *(f"TB_{w} [N m]" for w in WHEELS))
+    return np.array([result.outputs[n][1::d][: result.nodes] for n in names])
+
+
+def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
+    """Re-simulate ``result``'s controls from its start (module docstring).
+
+    ``parameters`` is the NLP's P (:func:`ocp.two_track.parameter_vector`): the
+    start state and the road, tire and vehicle values come from it.
+    """
+    from .two_track import PROBLEM
+
+    problem, tf = result.problem, result.stopping_time_s
+    P = np.asarray(parameters, dtype=float)
+    head = len(PROBLEM)
+    x, z = P[head - len(STATES) : head], np.zeros(len(ALGEBRAIC))
+    U = interval_controls(result)
+    widths = list(np.diff(result.mesh))
+    extra = math.ceil((END - 1.0) * tf / widths[-1])
+    widths += [widths[-1]] * extra
+    integrator = _integrator(tire)
+    t, X = [0.0], [x[:, None]]
+    for k, h in enumerate(widths):
+        u = U[:, min(k, U.shape[1] - 1)]
+        try:
+            with call_lock(integrator):  # one IDAS instance: one thread at a time
+                out = integrator(x0=x, z0=z, p=np.concatenate([[h], u, P[head:]]))
+        except RuntimeError:
+            return _no_stop(np.array(t), np.hstack(X), problem)
+        xs = np.array(out["xf"])
+        t.extend(t[-1] + h * np.linspace(0.0, 1.0, SUBSTEPS + 1)[1:])
+        X.append(xs)
+        x, z = xs[:, -1], np.array(out["zf"])[:, -1]
+        if np.any(xs[STATES.index("vx")] <= 0.0):
+            break
+    return _measure(np.array(t), np.hstack(X), problem, result.stopping_distance_m)
+
+
+def _paths(X: np.ndarray, problem) -> tuple[np.ndarray, np.ndarray]:
+    radius = problem.curve_radius or 0.0
+    e = np.ravel(np.array(lane_offset(X[0], X[1], radius, problem.path), dtype=float))
+    s = np.ravel(np.array(along(X[0], X[1], radius, problem.path), dtype=float))
+    return e, s - s[0]
+
+
+def _measure(t, X, problem, discrete: float) -> VehicleReplay:
+    e, s = _paths(X, problem)
+    vx = X[STATES.index("vx")]
+    below = np.flatnonzero(vx[1:] <= 0.0)
+    if below.size == 0:
+        return _no_stop(t, X, problem)
+    i = int(below[0]) + 1
+    w = vx[i - 1] / (vx[i - 1] - vx[i])
+    distance = float(s[i - 1] + w * (s[i] - s[i - 1]))
+    keep = slice(0, i + 1)
+    return VehicleReplay(
+        distance_m=distance,
+        error=abs(distance - discrete) / discrete,
+        max_lateral_offset_m=float(np.abs(e[keep]).max()),
+        stopped=True,
+        t=t[keep],
+        outputs=_outputs(X[:, keep], e[keep], s[keep]),
+    )
+
+
+def _outputs(X, e, s) -> dict:
+    out = {"X [m]": X[0], "Y [m]": X[1], "vx [m/s]": X[STATES.index("vx")]}
+    return {**out, "e [m]": e, "s [m]": s}
+
+
+def _no_stop(t, X, problem) -> VehicleReplay:
+    e, s = _paths(X, problem)
+    return VehicleReplay(
+        distance_m=math.nan,
+        error=math.inf,
+        max_lateral_offset_m=float(np.abs(e).max()),
+        stopped=False,
+        t=t,
+        outputs=_outputs(X, e, s),
+    )
+
+
+def adequate(check: VehicleReplay, lane_width: float) -> bool:
+    """The replay stops within MESH_TOLERANCE of the discrete distance and keeps the lane."""
+    inside = check.max_lateral_offset_m <= 0.5 * lane_width + LANE_TOLERANCE
+    return check.stopped and check.error <= MESH_TOLERANCE and inside
