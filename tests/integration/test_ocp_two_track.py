@@ -167,3 +167,31 @@ def test_problem_refuses_bad_values():
         VehicleBrakingProblem(curve_radius=-5.0)
     with pytest.raises(ParameterError, match="v0"):
         VehicleBrakingProblem(v0=0.0)
+
+
+def test_the_curve_stop_is_shorter_than_abs_and_keeps_the_lane_from_the_arc(setup):
+    tire, vehicle = setup
+    radius, lane, v0 = 100.0, 3.5, 15.0
+    problem = VehicleBrakingProblem(v0=v0, curve_radius=radius, lane_width=lane)
+    r = solve_vehicle_braking(
+        problem, tire=tire, vehicle=vehicle, transcription=TranscriptionOptions(nodes=N)
+    )
+    assert r.success, r.message
+    assert r.mesh_check["adequate"] and r.mesh_check["nodes"] == [N]
+    out = r.outputs
+    X, Y = out["X [m]"], out["Y [m]"]
+    # a left curve about (0, R): the offset from the arc and the arc length by hand
+    e = radius - np.hypot(X, radius - Y)
+    assert np.abs(e).max() <= 0.5 * lane + 1e-6
+    assert r.max_lateral_offset_m == pytest.approx(np.abs(e).max(), abs=1e-9)
+    arc = radius * (np.arctan2(X[-1], radius - Y[-1]) - np.arctan2(X[0], radius - Y[0]))
+    assert r.stopping_distance_m == pytest.approx(arc, rel=1e-9)
+    # the ABS run, measured the same way (along the arc), is not shorter
+    assert r.abs_distance_m is not None
+    assert r.stopping_distance_m <= r.abs_distance_m * (1 + 1e-4)
+    # the point-mass bound v0^2/(2a) limits the path's length (the speed falls at most
+    # at a = sum of the peak forces at the static loads / m)
+    assert r.path_length_m >= r.lower_bound_m
+    assert r.lower_bound_m == pytest.approx(lower_bound(problem, tire, vehicle))
+    for name in ("vx [m/s]", "vy [m/s]", "r [rad/s]"):
+        assert abs(out[name][-1]) < 1e-6, name
