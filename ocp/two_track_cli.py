@@ -120,7 +120,8 @@ def human_summary(s: dict[str, Any]) -> str:
         lines.append(
             f"  replayed with IDAS        {s['replay_distance_m']:.4f} m"
             f" (relative difference {s['replay_relative_error']:.1e}, largest lane offset"
-            f" {s['replay_max_lateral_offset_m']:.4f} m; mesh"
+            f" {s['replay_max_lateral_offset_m']:.4f} m, largest interval defect"
+            f" {s['replay_defect']:.1e}; mesh"
             f" {'adequate' if s['mesh']['adequate'] else 'INADEQUATE'})"
         )
     if not s["success"]:

@@ -29,6 +29,15 @@ does not move the car by more than the tire's deflection (millimetres).
 A replay that does not reach vx = 0 by END*tf has no distance (nan) and
 an infinite error.
 
+The multiple-shooting defects (:func:`defects`) tell a mesh error from the
+open loop's own sensitivity: each interval is integrated from the discrete
+state at its start (its algebraic accelerations from the collocation) and
+its end compared with the discrete state at its end, in units of the state
+scales (X, Y: the distance; psi: 0.1 rad; vx, vy: v0; r: 0.2 rad/s; Omega:
+v0/rD; xe, ye: their largest magnitude on the stop).  Small defects with a
+large replay difference mean a sensitive open loop (a wheel at the peak
+slip drifts down the characteristic and locks), large ones a coarse mesh.
+
 Criteria (:func:`adequate`): the relative difference of replayed and
 discrete distance at most MESH_TOLERANCE (the quarter car's, 1e-3), and the
 replayed car within LANE_TOLERANCE of the lane's edge (|e| <= W/2 +
@@ -40,7 +49,7 @@ distance's.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -78,6 +87,12 @@ class VehicleReplay:
         Largest |e| of the replayed centre of gravity up to its stop [m].
     stopped : bool
         Whether vx reached 0 by END*tf.
+    defect : float
+        Largest multiple-shooting defect in units of the state scales [-].
+    defect_state : str
+        The state of the largest defect.
+    defect_time_s : float
+        Start [s] of the interval with the largest defect.
     t : ndarray
         Output times [s] up to the stop.
     outputs : dict
@@ -90,6 +105,9 @@ class VehicleReplay:
     stopped: bool
     t: np.ndarray
     outputs: dict
+    defect: float = math.nan
+    defect_state: str = ""
+    defect_time_s: float = math.nan
 
 
 def _integrator(tire) -> ca.Function:
@@ -138,6 +156,7 @@ def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
     extra = math.ceil((END - 1.0) * tf / widths[-1])
     widths += [widths[-1]] * extra
     integrator = _integrator(tire)
+    defect = defects(result, P, tire)
     t, X = [0.0], [x[:, None]]
     for k, h in enumerate(widths):
         u = U[:, min(k, U.shape[1] - 1)]
@@ -145,14 +164,65 @@ def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
             with call_lock(integrator):  # one IDAS instance: one thread at a time
                 out = integrator(x0=x, z0=z, p=np.concatenate([[h], u, P[head:]]))
         except RuntimeError:
-            return _no_stop(np.array(t), np.hstack(X), problem)
+            return replace(_no_stop(np.array(t), np.hstack(X), problem), **_named(defect))
         xs = np.array(out["xf"])
         t.extend(t[-1] + h * np.linspace(0.0, 1.0, SUBSTEPS + 1)[1:])
         X.append(xs)
         x, z = xs[:, -1], np.array(out["zf"])[:, -1]
         if np.any(xs[STATES.index("vx")] <= 0.0):
             break
-    return _measure(np.array(t), np.hstack(X), problem, result.stopping_distance_m)
+    check = _measure(np.array(t), np.hstack(X), problem, result.stopping_distance_m)
+    return replace(check, **_named(defect))
+
+
+def _named(defect: tuple) -> dict:
+    return dict(zip(("defect", "defect_state", "defect_time_s"), defect, strict=True))
+
+
+def defects(result, parameters: np.ndarray, tire) -> tuple[float, str, float]:
+    """Largest scaled multiple-shooting defect, its state and interval start [s]."""
+    from .two_track import PROBLEM
+
+    P, head = np.asarray(parameters, dtype=float), len(PROBLEM)
+    d = (result.t.size - 1) // result.nodes
+    out = result.outputs
+    Xd = np.array([out[_name(n)] for n in STATES])[:, ::d]
+    Zd = np.array([out[f"{n} [m/s^2]"] for n in ALGEBRAIC])
+    U, widths = interval_controls(result), np.diff(result.mesh)
+    integrator = _integrator(tire)
+    ends = []
+    for k, h in enumerate(widths):
+        p = np.concatenate([[h], U[:, k], P[head:]])
+        try:
+            with call_lock(integrator):
+                xf = integrator(x0=Xd[:, k], z0=Zd[:, 1 + k * d], p=p)["xf"]
+            ends.append(np.array(xf)[:, -1])
+        except RuntimeError:
+            return math.inf, STATES[0], float(result.mesh[k])
+    D = np.abs(np.array(ends).T - Xd[:, 1:]) / _defect_scales(result, P, head)[:, None]
+    i, k = np.unravel_index(int(np.argmax(D)), D.shape)
+    return float(D[i, k]), STATES[i], float(result.mesh[k])
+
+
+def _name(state: str) -> str:
+    from tmeasy_sym.model.vehicle import STATE_UNITS
+
+    return f"{state} [{STATE_UNITS[STATES.index(state)]}]"
+
+
+def _defect_scales(result, P, head) -> np.ndarray:
+    """Scales of the 18 states for the defects (module docstring)."""
+    from tmeasy_sym.params.layout import ParameterValues
+    from tmeasy_sym.params.vehicles import vehicle_layout
+
+    v0 = float(P[head - len(STATES) + STATES.index("vx")])
+    # the vehicle's values are the last part of P (ocp.two_track.nlp_layout)
+    rD = float(ParameterValues.from_vector(vehicle_layout(), P[-vehicle_layout().size :])["rD"])
+    out = result.outputs
+    deflection = [max(np.abs(out[_name(f"{a}_{w}")]).max() for w in WHEELS) for a in ("xe", "ye")]
+    head_scales = [result.stopping_distance_m] * 2 + [0.1, v0, v0, 0.2]
+    scales = head_scales + [v0 / rD] * 4 + [deflection[0]] * 4 + [deflection[1]] * 4
+    return np.maximum(np.array(scales), 1e-9)
 
 
 def _paths(X: np.ndarray, problem) -> tuple[np.ndarray, np.ndarray]:

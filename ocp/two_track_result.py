@@ -26,6 +26,7 @@ SUMMARY_KEYS = (
     "stopping_time_s", "lower_bound_m", "abs_distance_m", "abs_path_length_m",
     "max_lateral_offset_m", "iterations", "solve_time_s", "nodes", "start",
     "replay_distance_m", "replay_relative_error", "replay_max_lateral_offset_m",
+    "replay_defect",
 )  # fmt: skip
 
 
@@ -64,6 +65,7 @@ class VehicleBrakingResult:
     replay_distance_m: float = math.nan
     replay_relative_error: float = math.nan
     replay_max_lateral_offset_m: float = math.nan
+    replay_defect: float = math.nan
     mesh_check: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def summary(self) -> dict[str, Any]:

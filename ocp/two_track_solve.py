@@ -289,12 +289,15 @@ def _checked(case, result: VehicleBrakingResult, nodes: list) -> VehicleBrakingR
     check = replay(result, case.P, case.tire)
     ok = adequate(check, case.problem.lane_width)
     mesh_check = {"check": "replay", "adequate": ok, "nodes": nodes,
-                  "tolerance": MESH_TOLERANCE, "lane_tolerance_m": LANE_TOLERANCE}  # fmt: skip
+                  "tolerance": MESH_TOLERANCE, "lane_tolerance_m": LANE_TOLERANCE,
+                  "defect_state": check.defect_state,
+                  "defect_time_s": check.defect_time_s}  # fmt: skip
     return replace(
         result,
         replay_distance_m=check.distance_m,
         replay_relative_error=check.error,
         replay_max_lateral_offset_m=check.max_lateral_offset_m,
+        replay_defect=check.defect,
         mesh_check=mesh_check,
     )
 
@@ -308,6 +311,8 @@ def _final(result: VehicleBrakingResult) -> VehicleBrakingResult:
         f" the discrete {result.stopping_distance_m:.6g} m by {result.replay_relative_error:.2e}"
         f" (at most {MESH_TOLERANCE:g}), its largest lane offset"
         f" {result.replay_max_lateral_offset_m:.4g} m (at most W/2 + {LANE_TOLERANCE:g} m);"
+        f" largest interval defect {result.replay_defect:.2e} in"
+        f" {result.mesh_check['defect_state']} at t = {result.mesh_check['defect_time_s']:.4g} s;"
         f" N = {' then '.join(str(n) for n in result.mesh_check['nodes'])}"
     )
     return replace(result, success=False, status="Mesh_Inadequate",
