@@ -1,7 +1,8 @@
 """Benchmark: the two-track optimal stop (ocp.two_track*) against a plain Opti collocation.
 
-Run: ``python benchmarks/bench_vehicle_ocp.py [--nodes 50,100,200] [--cases uniform,split]
-[--v0 20]``.
+Run: ``python benchmarks/bench_vehicle_ocp.py [--nodes 50,100,200] [--split-nodes 50,100]
+[--cases uniform,split] [--v0 20]``: by default N = 50, 100, 200 on the uniform road
+and N = 50, 100 on mu-split, in one run.
 
 Both solve the minimum-distance stop of Chrono's HMMWV (hmmwv tire set) from
 v0 to rest on a straight road in a 3.5 m lane, with the four brake torques
@@ -12,7 +13,10 @@ at the same ``tol`` (1e-8) and iteration limit (500):
   car's Radau IIA degree 3 on its graded mesh, scaled slip-variable states,
   per-interval time copies; started from the ABS run on a uniform road, from
   the linear guess first on mu-split; the NLP built once per N, its build
-  time reported apart).  Iterations and IPOPT wall time over all its tries.
+  time reported apart).  Iterations and IPOPT wall time over all its tries;
+  its answer replayed with IDAS (:mod:`ocp.two_track_replay`, the relative
+  difference of the replayed distance printed) but not refined, so each row
+  is one N.
 - plain: what a competent CasADi user writes with ``casadi.Opti``: Radau
   degree 3 on a uniform mesh, the physical states (X, Y, psi, vx, vy, r,
   Omega_i, xe_i, ye_i) and the algebraic accelerations (ax, ay) at the
@@ -140,8 +144,9 @@ def time_ours(tire, vehicle, problem, nodes) -> dict:
     bs = vehicle_solver(tire, problem.path, transcription, solver)
     cpu = time.process_time()
     r = solve_vehicle_braking(
-        problem, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver
-    )
+        problem, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
+        refine=False,
+    )  # fmt: skip
     return {
         "iterations": r.iterations,
         "solve_s": r.solve_time_s,
@@ -151,12 +156,14 @@ def time_ours(tire, vehicle, problem, nodes) -> dict:
         "status": r.status,
         "abs_m": r.abs_distance_m,
         "bound_m": r.lower_bound_m,
+        "replay": r.replay_relative_error,
     }
 
 
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--nodes", default="50,100,200")
+    parser.add_argument("--nodes", default="50,100,200", help="N on the uniform road")
+    parser.add_argument("--split-nodes", default="50,100", help="N on mu-split")
     parser.add_argument("--cases", default="uniform,split")
     parser.add_argument("--v0", type=float, default=20.0)
     parser.add_argument("--opti-max-nodes", type=int, default=100)
@@ -166,7 +173,8 @@ def main(argv=None) -> list[dict]:
     for case in args.cases.split(","):
         left, right = CASES[case]
         problem = VehicleBrakingProblem(v0=args.v0, mu_left=left, mu_right=right)
-        for nodes in (int(n) for n in args.nodes.split(",")):
+        grid = args.nodes if case == "uniform" else args.split_nodes
+        for nodes in (int(n) for n in grid.split(",") if n):
             ours = time_ours(tire, vehicle, problem, nodes)
             plain = SKIPPED
             if nodes <= args.opti_max_nodes:
@@ -189,7 +197,8 @@ def print_row(case, nodes, o, p) -> None:
     print(
         f"{case:8s} N={nodes:4d} | ours {o['iterations']:4d} it {o['solve_s']:8.2f} s"
         f" (cpu {o['cpu_s']:7.2f} s, build {o['build_s']:6.2f} s) {o['distance_m']:9.4f} m"
-        f" {o['status'][:20]:20s} (ABS {o['abs_m']:.4f} m, bound {o['bound_m']:.4f} m) |"
+        f" {o['status'][:20]:20s} (ABS {o['abs_m']:.4f} m, bound {o['bound_m']:.4f} m,"
+        f" replay {o['replay']:.1e}) |"
         f" Opti {p['iterations']:4d} it {p['solve_s']:8.2f} s (cpu {p['cpu_s']:7.2f} s)"
         f" {p['distance_m']:9.4f} m {p['status'][:24]}",
         flush=True,

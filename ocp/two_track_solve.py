@@ -277,8 +277,7 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
         ok = str(stats["return_status"]) in SUCCESS
         tries.append((name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf))
         if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
-            if name != "linear" or "mirror" not in order:
-                break
+            break
     total_iter += sum(other.iterations for other in nested)
     total_time += sum(other.solve_time_s for other in nested)
     return _result(case, bs, tries, total_iter, total_time)
@@ -344,10 +343,12 @@ def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nest
     """Start from the mirror image of the side-swapped problem's optimum (from its linear guess).
 
     On mu-split the NLP has several local optima, and which one the linear
-    guess reaches depends on the side (measured at N = 30, HMMWV, 20 m/s:
-    50.174 m for 0.8/0.2, 50.250 m for 0.2/0.8 in 199 iterations).  The mirror
-    of the other side's answer is a start of the same quality for this side,
-    so both sides try the same pair of starts and keep the shorter stop.
+    guess reaches depends on the side (the problem is symmetric, IPOPT's path
+    is not; measured at N = 30, HMMWV, 20 m/s: 50.174 m for 0.8/0.2 in 61
+    iterations, 50.250 m for 0.2/0.8 in 199).  The side with the higher
+    friction on the left is solved from the linear guess, the other side
+    from the mirror image of that answer (:func:`default_starts`), so both
+    sides reach mirrored answers.
     """
     swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
     other = solve_vehicle_braking(
@@ -360,22 +361,29 @@ def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nest
 
 
 def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
-    """The slip controller's run first on a uniform road, the linear guess first on mu-split.
+    """The starts to try in turn, by road (the first that converges no worse than ABS wins).
 
-    Measured at N = 30 on the HMMWV at 20 m/s, 0.8/0.2: from the ABS run
-    (62.4 m, its rear wheels select-low) IPOPT comes near the optimum
-    (50.2 m) in 40 iterations and then wanders at the iteration limit of
-    500; from the linear guess it converges in 79.  On the uniform 0.8 road
-    the ABS run is nearly optimal (19 iterations).  At N = 100 on mu-split
-    the linear guess needs 305 iterations (112 s under load); starting from
-    the N = 30 optimum interpolated onto the mesh was worse (884 iterations
-    in all).
+    - Uniform road: the slip controller's run, then the linear guess.  On
+      the 0.8 road the ABS run is nearly optimal (28 iterations at N = 30);
+      the linear guess ends in a worse local optimum (28.71 m against 28.50 m).
+    - Straight mu-split, the higher friction on the left: the linear guess,
+      then the ABS run.  From the ABS run (62.4 m at 0.8/0.2, its rear wheels
+      select-low) IPOPT came near the optimum (50.2 m) in 40 iterations and
+      then wandered to the iteration limit of 500 (N = 30).
+    - Straight mu-split, the higher friction on the right: the mirror image
+      of the side-swapped problem's answer (:func:`mirror_guess`), then the
+      linear guess and the ABS run.  Main's earlier rule (both sides tried
+      both the linear and the mirror start and kept the shorter) gave the
+      same distances at N = 30 (50.17389 m both ways) at three times the
+      work (347 iterations at 0.8/0.2 against 61).
+    - Curve: the linear guess, then the ABS run (a curve's mirror turns the
+      other way).
     """
     if problem.mu_left == problem.mu_right:
         return ("slip controller", "linear")
-    if problem.path != "straight":  # a curve's mirror turns the other way
+    if problem.path != "straight" or problem.mu_left > problem.mu_right:
         return ("linear", "slip controller")
-    return ("linear", "mirror", "slip controller")
+    return ("mirror", "linear", "slip controller")
 
 
 def _start(problem, vehicle, run, t0: float) -> np.ndarray:
