@@ -17,9 +17,9 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
-from .options import SolverOptions, TranscriptionOptions
+from .options import SolverOptions
 from .two_track import VehicleBrakingProblem
-from .two_track_solve import DEFAULT_NODES, solve_vehicle_braking
+from .two_track_solve import DEFAULT_NODES, solve_vehicle_braking, vehicle_transcription
 
 #: Problem values ``--set`` may change (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(VehicleBrakingProblem) if f.name != "curve_radius")
@@ -68,7 +68,7 @@ def run(args) -> dict[str, Any]:
         problem,
         tire=tire,
         vehicle=vehicle,
-        transcription=TranscriptionOptions(nodes=nodes),
+        transcription=vehicle_transcription(nodes),
         solver=SolverOptions(throw=False),
     )
     summary = {

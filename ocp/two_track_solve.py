@@ -54,6 +54,19 @@ from .two_track_result import VehicleBrakingResult, abs_distances, path_length
 
 #: Default mesh intervals of the vehicle's stop.
 DEFAULT_NODES = 60
+#: Default weight of the control penalty (TranscriptionOptions.control_penalty) for the vehicle.
+#: Measured on the HMMWV at 20 m/s against the quarter car's 1e-4: every distance shorter
+#: (0.8/0.2: 50.17323 m against 50.17389 at N = 30, 50.15374 against 50.15513 at N = 50,
+#: 50.14200 against 50.14527 at N = 100; uniform 0.8: 28.49824 against 28.49846 at N = 30,
+#: 28.49778 against 28.49803 at N = 50, 28.49764 at N = 100), and the uniform road at
+#: N = 50 ends Solve_Succeeded (95 iterations) instead of at the acceptable level (90);
+#: 1e-3 was worse (0.8/0.2 at N = 50: 249 iterations, 50.16706 m).
+CONTROL_PENALTY = 1e-5
+
+
+def vehicle_transcription(nodes: int = DEFAULT_NODES, **options) -> TranscriptionOptions:
+    """The vehicle's default transcription: N intervals, the control penalty CONTROL_PENALTY."""
+    return TranscriptionOptions(nodes=nodes, **{"control_penalty": CONTROL_PENALTY, **options})
 
 
 class VehicleBrakingSolver:
@@ -210,7 +223,7 @@ def solve_vehicle_braking(
     ParameterError
         Bad problem values.
     """
-    transcription = transcription or TranscriptionOptions(nodes=DEFAULT_NODES)
+    transcription = transcription or vehicle_transcription()
     solver = solver or SolverOptions(throw=False)
     case = _case(problem, tire, vehicle)
     order = default_starts(problem) if starts is None else starts

@@ -12,9 +12,8 @@ import json
 import numpy as np
 import pytest
 
-from ocp.options import TranscriptionOptions
 from ocp.two_track import VehicleBrakingProblem, lower_bound
-from ocp.two_track_solve import solve_vehicle_braking
+from ocp.two_track_solve import solve_vehicle_braking, vehicle_transcription
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.tires import load_tire
@@ -40,7 +39,7 @@ def stops(setup):
             problem,
             tire=tire,
             vehicle=vehicle,
-            transcription=TranscriptionOptions(nodes=N),
+            transcription=vehicle_transcription(N),
             refine=False,
         )
     return out
@@ -174,7 +173,7 @@ def test_the_curve_stop_is_shorter_than_abs_and_keeps_the_lane_from_the_arc(setu
     radius, lane, v0 = 100.0, 3.5, 15.0
     problem = VehicleBrakingProblem(v0=v0, curve_radius=radius, lane_width=lane)
     r = solve_vehicle_braking(
-        problem, tire=tire, vehicle=vehicle, transcription=TranscriptionOptions(nodes=N)
+        problem, tire=tire, vehicle=vehicle, transcription=vehicle_transcription(N)
     )
     assert r.success, r.message
     assert r.mesh_check["adequate"] and r.mesh_check["nodes"] == [N]
