@@ -1,14 +1,19 @@
-"""Solve the two-track stop: IPOPT from the ABS baseline, never worse than it.
+"""Solve the two-track stop: IPOPT from the ABS baseline, never worse than it, on a checked mesh.
 
 :func:`solve_vehicle_braking` is the entry: it simulates the slip-controller
 baseline of the same model (``tmeasy_sym.sim``'s ``mu-split-abs`` maneuver,
 or ``curve`` with ABS braking in the turn; per-wheel ABS with the driver
-holding the lane), starts the NLP (:mod:`ocp.two_track_nlp`) from it, as
-:mod:`ocp.robust` does for the quarter car, and, where that fails or lands
-above the baseline by more than BASELINE_TOLERANCE, solves again from a
-linear guess; the best converged answer is kept.  Status: IPOPT's, or
-"Worse_Than_Baseline" (``success`` False) if no converged answer is at most
-(1 + BASELINE_TOLERANCE) times the baseline's distance.
+holding the lane), solves the NLP (:mod:`ocp.two_track_nlp`) from the
+starts of :func:`default_starts` in turn, as :mod:`ocp.robust` does for the
+quarter car, and keeps the best converged answer.  It then replays the
+answer's controls with IDAS (:mod:`ocp.two_track_replay`); where the replay
+is inadequate, N is doubled once and the stop solved again from the
+previous answer.  Status: IPOPT's, or (``success`` False)
+"Worse_Than_Baseline" if no converged answer is at most
+(1 + BASELINE_TOLERANCE) times the baseline's distance, or
+"Mesh_Inadequate" if the replay of the last answer still fails the check.
+Distances are along the lane's centre line for the answer and the
+baseline alike (:mod:`ocp.two_track_result`).
 """
 
 from __future__ import annotations
@@ -47,10 +52,16 @@ from .two_track_nlp import (
     build_nlp,
     lane_offset,
     numeric_vehicle,
-    scaled_columns,
 )
 from .two_track_replay import LANE_TOLERANCE, MESH_TOLERANCE, adequate, replay
 from .two_track_result import VehicleBrakingResult, abs_distances, path_length
+from .two_track_starts import (
+    _unit,
+    default_starts,
+    linear_guess,
+    mirror_guess,
+    run_guess,
+)
 
 #: Default mesh intervals of the vehicle's stop.
 DEFAULT_NODES = 60
@@ -124,47 +135,6 @@ def abs_baseline(problem: VehicleBrakingProblem, tire, vehicle):
     run, summary = run_maneuver("curve", tire=tire, vehicle=vehicle, v0=problem.v0,
                                 radius=problem.curve_radius, **sides)  # fmt: skip
     return run, summary, phase_start(run, "brake")
-
-
-def run_guess(bs: VehicleBrakingSolver, run, t0: float, ts: float, sc: dict, vp) -> np.ndarray:
-    """The scaled decision vector of a simulated stop from t0 lasting ts [s]."""
-    tc = t0 + bs.tau() * ts
-    out = run.outputs
-    states = {n: np.interp(tc, run.t, out[f"{n} [{_unit(n)}]"]) for n in STATES}
-    acc = [np.interp(tc, run.t, out[f"{n} [m/s^2]"]) for n in ("ax", "ay")]
-    Z = scaled_columns(states, acc, sc, vp)
-    tau = mesh(bs.layout.nodes, bs.grading)
-    tm = t0 + 0.5 * (tau[1:] + tau[:-1]) * ts
-    U = [np.interp(tm, run.t, out["delta [rad]"]) / sc["delta"]]
-    U += [np.clip(np.interp(tm, run.t, out[f"TB_{w} [N m]"]) / sc["TB"], -1, 0) for w in WHEELS]
-    return bs.layout.join(ts / sc["time"], [], Z, np.array(U))
-
-
-def linear_guess(bs: VehicleBrakingSolver, x0: np.ndarray, sc: dict, vp) -> np.ndarray:
-    """A linear guess: the speed falls linearly over 1.1 point-mass stop times, wheels rolling.
-
-    The brake torques are those that give the point-mass deceleration
-    (a_ref*m*rS/4 on each wheel), the steering angle and slips are zero.
-    """
-    ts = 1.1 * sc["time"]
-    tc = bs.tau() * ts
-    v0 = x0[3]
-    v = v0 * (1 - tc / ts)
-    states = {n: np.full(tc.size, x0[i]) for i, n in enumerate(STATES)}
-    states.update({"X": x0[0] + v0 * (tc - 0.5 * tc**2 / ts), "vx": v})
-    for i, w in enumerate(WHEELS):
-        states[f"Omega_{w}"] = v / vp["rD"] * (x0[6 + i] * vp["rD"] / max(v0, 1e-9))
-    Z = scaled_columns(states, [np.full(tc.size, -v0 / ts), np.zeros(tc.size)], sc, vp)
-    torque = min(1.0, sc["a"] * vp["m"] * vp["rS"] / 4.0 / sc["TB"])
-    U = np.zeros((5, bs.layout.nodes))
-    U[1:] = -torque
-    return bs.layout.join(ts / sc["time"], [], Z, U)
-
-
-def _unit(name: str) -> str:
-    from tmeasy_sym.model.vehicle import STATE_UNITS
-
-    return STATE_UNITS[STATES.index(name)]
 
 
 def trajectories(bs, tire, P, sc: dict, vp, w, problem) -> tuple[np.ndarray, dict, float]:
@@ -329,74 +299,6 @@ def _final(result: VehicleBrakingResult) -> VehicleBrakingResult:
     )
     return replace(result, success=False, status="Mesh_Inadequate",
                    message=f"{why}; {result.message}")  # fmt: skip
-
-
-def mirrored(t: np.ndarray, traj: dict) -> SimpleNamespace:
-    """The mirror image (y -> -y) of a stop's trajectories, as a run to start from.
-
-    Y, the yaw angle, vy, the yaw rate, the lateral deflections ye, ay, the
-    lane offset and the steering angle change sign; the left and right wheels
-    trade places (fl <-> fr, rl <-> rr).
-    """
-    swap = {"fl": "fr", "fr": "fl", "rl": "rr", "rr": "rl"}
-    odd = {"Y", "psi", "vy", "r", "ay", "e", "delta", "ye"}
-    out = {}
-    for name, values in traj.items():
-        base, _, unit = name.partition(" ")
-        stem, _, wheel = base.rpartition("_")
-        if wheel in swap:
-            base = f"{stem}_{swap[wheel]}"
-        else:
-            stem = base
-        out[f"{base} {unit}"] = -np.asarray(values) if stem in odd else np.asarray(values)
-    return SimpleNamespace(t=np.asarray(t), outputs=out)
-
-
-def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nested) -> np.ndarray:
-    """Start from the mirror image of the side-swapped problem's optimum (from its linear guess).
-
-    On mu-split the NLP has several local optima, and which one the linear
-    guess reaches depends on the side (the problem is symmetric, IPOPT's path
-    is not; measured at N = 30, HMMWV, 20 m/s: 50.174 m for 0.8/0.2 in 61
-    iterations, 50.250 m for 0.2/0.8 in 199).  The side with the higher
-    friction on the left is solved from the linear guess, the other side
-    from the mirror image of that answer (:func:`default_starts`), so both
-    sides reach mirrored answers.
-    """
-    swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
-    other = solve_vehicle_braking(
-        swapped, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
-        starts=("linear",), check_mesh=False,
-    )  # fmt: skip
-    nested.append(other)
-    run = mirrored(other.t, other.outputs)
-    return run_guess(bs, run, 0.0, other.stopping_time_s, sc, vp)
-
-
-def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
-    """The starts to try in turn, by road (the first that converges no worse than ABS wins).
-
-    - Uniform road: the slip controller's run, then the linear guess.  On
-      the 0.8 road the ABS run is nearly optimal (28 iterations at N = 30);
-      the linear guess ends in a worse local optimum (28.71 m against 28.50 m).
-    - Straight mu-split, the higher friction on the left: the linear guess,
-      then the ABS run.  From the ABS run (62.4 m at 0.8/0.2, its rear wheels
-      select-low) IPOPT came near the optimum (50.2 m) in 40 iterations and
-      then wandered to the iteration limit of 500 (N = 30).
-    - Straight mu-split, the higher friction on the right: the mirror image
-      of the side-swapped problem's answer (:func:`mirror_guess`), then the
-      linear guess and the ABS run.  Main's earlier rule (both sides tried
-      both the linear and the mirror start and kept the shorter) gave the
-      same distances at N = 30 (50.17389 m both ways) at three times the
-      work (347 iterations at 0.8/0.2 against 61).
-    - Curve: the linear guess, then the ABS run (a curve's mirror turns the
-      other way).
-    """
-    if problem.mu_left == problem.mu_right:
-        return ("slip controller", "linear")
-    if problem.path != "straight" or problem.mu_left > problem.mu_right:
-        return ("linear", "slip controller")
-    return ("mirror", "linear", "slip controller")
 
 
 def _start(problem, vehicle, run, t0: float) -> np.ndarray:
