@@ -289,7 +289,7 @@ def _final(result: VehicleBrakingResult) -> VehicleBrakingResult:
     if result.mesh_check["adequate"]:
         return result
     why = (
-        f"Mesh_Inadequate: the replayed distance {result.replay_distance_m:.6g} m differs from"
+        f"the replayed distance {result.replay_distance_m:.6g} m differs from"
         f" the discrete {result.stopping_distance_m:.6g} m by {result.replay_relative_error:.2e}"
         f" (at most {MESH_TOLERANCE:g}), its largest lane offset"
         f" {result.replay_max_lateral_offset_m:.4g} m (at most W/2 + {LANE_TOLERANCE:g} m);"

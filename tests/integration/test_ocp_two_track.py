@@ -70,7 +70,7 @@ def test_the_replay_checks_the_mesh(stops):
     coarse = stops["uniform 0.2"]
     assert coarse.status == "Mesh_Inadequate" and not coarse.success
     assert coarse.replay_relative_error > 1e-3
-    assert "Mesh_Inadequate" in coarse.message and coarse.mesh_check["nodes"] == [N]
+    assert "the replayed distance" in coarse.message and coarse.mesh_check["nodes"] == [N]
     # mu-split: the replayed car keeps the lane within the stated tolerance
     split = stops["split"]
     assert split.mesh_check["adequate"], split.message
