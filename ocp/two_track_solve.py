@@ -65,14 +65,16 @@ from .two_track_starts import (
 
 #: Default mesh intervals of the vehicle's stop.
 DEFAULT_NODES = 60
-#: Default weight of the control penalty (TranscriptionOptions.control_penalty) for the vehicle.
-#: Measured on the HMMWV at 20 m/s against the quarter car's 1e-4: every distance shorter
-#: (0.8/0.2: 50.17323 m against 50.17389 at N = 30, 50.15374 against 50.15513 at N = 50,
-#: 50.14200 against 50.14527 at N = 100; uniform 0.8: 28.49824 against 28.49846 at N = 30,
-#: 28.49778 against 28.49803 at N = 50, 28.49764 at N = 100), and the uniform road at
-#: N = 50 ends Solve_Succeeded (95 iterations) instead of at the acceptable level (90);
-#: 1e-3 was worse (0.8/0.2 at N = 50: 249 iterations, 50.16706 m).
-CONTROL_PENALTY = 1e-5
+#: Default weight of the control penalty (TranscriptionOptions.control_penalty) for the vehicle,
+#: the quarter car's.  Measured on the HMMWV at 20 m/s, 1e-5 against 1e-4: every distance
+#: shorter (0.8/0.2: 50.17323 m against 50.17389 at N = 30, 50.15374 against 50.15513 at
+#: N = 50, 50.14200 against 50.14527 at N = 100; uniform 0.8: 28.49824 against 28.49846 at
+#: N = 30, 28.49767 against 28.49822 at N = 60) by at most 6.5e-5 relative, the uniform road
+#: at N = 50 Solve_Succeeded (95 iterations) instead of the acceptable level (90), but worse
+#: convergence elsewhere: uniform N = 60 102 iterations (acceptable level) against 46, N = 100
+#: 95 against 35, N = 200 133 (acceptable level) against 69; mu-split N = 100 321 against 272.
+#: 1e-3 was worse still (0.8/0.2 at N = 50: 249 iterations, 50.16706 m).
+CONTROL_PENALTY = 1e-4
 
 
 def vehicle_transcription(nodes: int = DEFAULT_NODES, **options) -> TranscriptionOptions:
