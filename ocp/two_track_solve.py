@@ -72,7 +72,8 @@ DEFAULT_NODES = 60
 #: N = 30, 28.49767 against 28.49822 at N = 60) by at most 6.5e-5 relative, the uniform road
 #: at N = 50 Solve_Succeeded (95 iterations) instead of the acceptable level (90), but worse
 #: convergence elsewhere: uniform N = 60 102 iterations (acceptable level) against 46, N = 100
-#: 95 against 35, N = 200 133 (acceptable level) against 69; mu-split N = 100 321 against 272.
+#: 95 against 30; mu-split N = 100 321 against 272 (acceptable level).  (Uniform N = 200: 133,
+#: acceptable level, against 2 x 500, the iteration limit from both starts, with 1e-4.)
 #: 1e-3 was worse still (0.8/0.2 at N = 50: 249 iterations, 50.16706 m).
 CONTROL_PENALTY = 1e-4
 
