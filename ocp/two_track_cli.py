@@ -17,9 +17,9 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
-from .options import SolverOptions, TranscriptionOptions
+from .options import SolverOptions
 from .two_track import VehicleBrakingProblem
-from .two_track_solve import DEFAULT_NODES, solve_vehicle_braking
+from .two_track_solve import DEFAULT_NODES, solve_vehicle_braking, vehicle_transcription
 
 #: Problem values ``--set`` may change (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(VehicleBrakingProblem) if f.name != "curve_radius")
@@ -68,7 +68,7 @@ def run(args) -> dict[str, Any]:
         problem,
         tire=tire,
         vehicle=vehicle,
-        transcription=TranscriptionOptions(nodes=nodes),
+        transcription=vehicle_transcription(nodes),
         solver=SolverOptions(throw=False),
     )
     summary = {
@@ -111,7 +111,19 @@ def human_summary(s: dict[str, Any]) -> str:
         + ("did not stop" if base is None else f"{base:.4f} m ({100 * (d / base - 1):+.2f} %)"),
         f"  largest lane offset       {s['max_lateral_offset_m']:.4f} m"
         f" (lane {s['lane_width_m']:g} m)",
+        "  (distances along the lane's centre line; path lengths"
+        f" {s['path_length_m']:.4f} m"
+        + ("" if base is None else f", ABS {s['abs_path_length_m']:.4f} m")
+        + ")",
     ]
+    if s["mesh"]:
+        lines.append(
+            f"  replayed with IDAS        {s['replay_distance_m']:.4f} m"
+            f" (relative difference {s['replay_relative_error']:.1e}, largest lane offset"
+            f" {s['replay_max_lateral_offset_m']:.4f} m, largest interval defect"
+            f" {s['replay_defect']:.1e}; mesh"
+            f" {'adequate' if s['mesh']['adequate'] else 'INADEQUATE'})"
+        )
     if not s["success"]:
         lines.append(f"  {s['message']}")
     return "\n".join(lines)

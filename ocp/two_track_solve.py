@@ -1,22 +1,26 @@
-"""Solve the two-track stop: IPOPT from the ABS baseline, never worse than it.
+"""Solve the two-track stop: IPOPT from the ABS baseline, never worse than it, on a checked mesh.
 
 :func:`solve_vehicle_braking` is the entry: it simulates the slip-controller
 baseline of the same model (``tmeasy_sym.sim``'s ``mu-split-abs`` maneuver,
 or ``curve`` with ABS braking in the turn; per-wheel ABS with the driver
-holding the lane), starts the NLP (:mod:`ocp.two_track_nlp`) from it, as
-:mod:`ocp.robust` does for the quarter car, and, where that fails or lands
-above the baseline by more than BASELINE_TOLERANCE, solves again from a
-linear guess; the best converged answer is kept.  Status: IPOPT's, or
-"Worse_Than_Baseline" (``success`` False) if no converged answer is at most
-(1 + BASELINE_TOLERANCE) times the baseline's distance.
+holding the lane), solves the NLP (:mod:`ocp.two_track_nlp`) from the
+starts of :func:`default_starts` in turn, as :mod:`ocp.robust` does for the
+quarter car, and keeps the best converged answer.  It then replays the
+answer's controls with IDAS (:mod:`ocp.two_track_replay`); where the replay
+is inadequate, N is doubled once and the stop solved again from the
+previous answer.  Status: IPOPT's, or (``success`` False)
+"Worse_Than_Baseline" if no converged answer is at most
+(1 + BASELINE_TOLERANCE) times the baseline's distance, or
+"Mesh_Inadequate" if the replay of the last answer still fails the check.
+Distances are along the lane's centre line for the answer and the
+baseline alike (:mod:`ocp.two_track_result`).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from types import SimpleNamespace
-from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -48,11 +52,35 @@ from .two_track_nlp import (
     build_nlp,
     lane_offset,
     numeric_vehicle,
-    scaled_columns,
+)
+from .two_track_replay import LANE_TOLERANCE, MESH_TOLERANCE, adequate, replay
+from .two_track_result import VehicleBrakingResult, abs_distances, path_length
+from .two_track_starts import (
+    _unit,
+    default_starts,
+    linear_guess,
+    mirror_guess,
+    run_guess,
 )
 
 #: Default mesh intervals of the vehicle's stop.
 DEFAULT_NODES = 60
+#: Default weight of the control penalty (TranscriptionOptions.control_penalty) for the vehicle,
+#: the quarter car's.  Measured on the HMMWV at 20 m/s, 1e-5 against 1e-4: every distance
+#: shorter (0.8/0.2: 50.17323 m against 50.17389 at N = 30, 50.15374 against 50.15513 at
+#: N = 50, 50.14200 against 50.14527 at N = 100; uniform 0.8: 28.49824 against 28.49846 at
+#: N = 30, 28.49767 against 28.49822 at N = 60) by at most 6.5e-5 relative, the uniform road
+#: at N = 50 Solve_Succeeded (95 iterations) instead of the acceptable level (90), but worse
+#: convergence elsewhere: uniform N = 60 102 iterations (acceptable level) against 46, N = 100
+#: 95 against 30; mu-split N = 100 321 against 272 (acceptable level).  (Uniform N = 200: 133,
+#: acceptable level, against 2 x 500, the iteration limit from both starts, with 1e-4.)
+#: 1e-3 was worse still (0.8/0.2 at N = 50: 249 iterations, 50.16706 m).
+CONTROL_PENALTY = 1e-4
+
+
+def vehicle_transcription(nodes: int = DEFAULT_NODES, **options) -> TranscriptionOptions:
+    """The vehicle's default transcription: N intervals, the control penalty CONTROL_PENALTY."""
+    return TranscriptionOptions(nodes=nodes, **{"control_penalty": CONTROL_PENALTY, **options})
 
 
 class VehicleBrakingSolver:
@@ -97,39 +125,6 @@ def vehicle_solver(tire, path, transcription, solver) -> VehicleBrakingSolver:
     return _SOLVERS.get(key, lambda: VehicleBrakingSolver(tire, path, transcription, solver))
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class VehicleBrakingResult:
-    """An optimal stop of the two-track vehicle (lengths [m], times [s]).
-
-    ``outputs`` maps names with units to arrays on ``t`` (the start and the
-    collocation points); ``start`` names the guess of the kept answer.
-    """
-
-    success: bool
-    status: str
-    message: str
-    stopping_distance_m: float
-    stopping_time_s: float
-    lower_bound_m: float
-    abs_distance_m: float | None
-    max_lateral_offset_m: float
-    iterations: int
-    solve_time_s: float
-    nodes: int
-    start: str
-    t: np.ndarray = field(repr=False)
-    outputs: dict[str, np.ndarray] = field(repr=False)
-    mesh: np.ndarray = field(repr=False)
-    problem: VehicleBrakingProblem | None = field(default=None, repr=False)
-
-    def summary(self) -> dict[str, Any]:
-        """The JSON keys of ``tmeasy braking --vehicle two-track``."""
-        keys = ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
-                "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
-                "solve_time_s", "nodes", "start")  # fmt: skip
-        return {k: getattr(self, k) for k in keys}
-
-
 def abs_baseline(problem: VehicleBrakingProblem, tire, vehicle):
     """(run, summary, brake onset [s]) of the slip-controller baseline on the same model."""
     from tmeasy_sym.sim.vehicle_maneuvers import run_maneuver
@@ -143,47 +138,6 @@ def abs_baseline(problem: VehicleBrakingProblem, tire, vehicle):
     run, summary = run_maneuver("curve", tire=tire, vehicle=vehicle, v0=problem.v0,
                                 radius=problem.curve_radius, **sides)  # fmt: skip
     return run, summary, phase_start(run, "brake")
-
-
-def run_guess(bs: VehicleBrakingSolver, run, t0: float, ts: float, sc: dict, vp) -> np.ndarray:
-    """The scaled decision vector of a simulated stop from t0 lasting ts [s]."""
-    tc = t0 + bs.tau() * ts
-    out = run.outputs
-    states = {n: np.interp(tc, run.t, out[f"{n} [{_unit(n)}]"]) for n in STATES}
-    acc = [np.interp(tc, run.t, out[f"{n} [m/s^2]"]) for n in ("ax", "ay")]
-    Z = scaled_columns(states, acc, sc, vp)
-    tau = mesh(bs.layout.nodes, bs.grading)
-    tm = t0 + 0.5 * (tau[1:] + tau[:-1]) * ts
-    U = [np.interp(tm, run.t, out["delta [rad]"]) / sc["delta"]]
-    U += [np.clip(np.interp(tm, run.t, out[f"TB_{w} [N m]"]) / sc["TB"], -1, 0) for w in WHEELS]
-    return bs.layout.join(ts / sc["time"], [], Z, np.array(U))
-
-
-def linear_guess(bs: VehicleBrakingSolver, x0: np.ndarray, sc: dict, vp) -> np.ndarray:
-    """A linear guess: the speed falls linearly over 1.1 point-mass stop times, wheels rolling.
-
-    The brake torques are those that give the point-mass deceleration
-    (a_ref*m*rS/4 on each wheel), the steering angle and slips are zero.
-    """
-    ts = 1.1 * sc["time"]
-    tc = bs.tau() * ts
-    v0 = x0[3]
-    v = v0 * (1 - tc / ts)
-    states = {n: np.full(tc.size, x0[i]) for i, n in enumerate(STATES)}
-    states.update({"X": x0[0] + v0 * (tc - 0.5 * tc**2 / ts), "vx": v})
-    for i, w in enumerate(WHEELS):
-        states[f"Omega_{w}"] = v / vp["rD"] * (x0[6 + i] * vp["rD"] / max(v0, 1e-9))
-    Z = scaled_columns(states, [np.full(tc.size, -v0 / ts), np.zeros(tc.size)], sc, vp)
-    torque = min(1.0, sc["a"] * vp["m"] * vp["rS"] / 4.0 / sc["TB"])
-    U = np.zeros((5, bs.layout.nodes))
-    U[1:] = -torque
-    return bs.layout.join(ts / sc["time"], [], Z, U)
-
-
-def _unit(name: str) -> str:
-    from tmeasy_sym.model.vehicle import STATE_UNITS
-
-    return STATE_UNITS[STATES.index(name)]
 
 
 def trajectories(bs, tire, P, sc: dict, vp, w, problem) -> tuple[np.ndarray, dict, float]:
@@ -223,38 +177,79 @@ def solve_vehicle_braking(
     transcription: TranscriptionOptions | None = None,
     solver: SolverOptions | None = None,
     starts: tuple[str, ...] | None = None,
+    check_mesh: bool = True,
+    refine: bool = True,
 ) -> VehicleBrakingResult:
     """Minimum-distance stop of the two-track vehicle (module docstring).
 
-    ``starts`` are the guesses to try in turn ("slip controller", "linear"),
-    by default :func:`default_starts`.
+    ``starts`` are the guesses to try in turn ("slip controller", "linear",
+    "mirror"), by default :func:`default_starts`.  With ``check_mesh`` the
+    answer's controls are replayed (:mod:`ocp.two_track_replay`); where the
+    replay is not adequate and ``refine`` is set, N is doubled once and the
+    stop solved again from the previous answer (then from the default
+    starts); an answer whose replay is still inadequate has the status
+    "Mesh_Inadequate" and ``success`` False.  Iterations and time count
+    every solve.
 
     Raises
     ------
     ParameterError
         Bad problem values.
     """
-    transcription = transcription or TranscriptionOptions(nodes=DEFAULT_NODES)
+    transcription = transcription or vehicle_transcription()
     solver = solver or SolverOptions(throw=False)
-    bs = vehicle_solver(tire, problem.path, transcription, solver)
-    vp = numeric_vehicle(vehicle)
+    case = _case(problem, tire, vehicle)
+    order = default_starts(problem) if starts is None else starts
+    result = _solve_mesh(case, transcription, solver, order, None)
+    if not (check_mesh and result.success):
+        return result
+    result = _checked(case, result, [transcription.nodes])
+    if result.mesh_check["adequate"] or not refine:
+        return _final(result)
+    finer = replace(transcription, nodes=2 * transcription.nodes)
+    again = _solve_mesh(case, finer, solver, ("previous mesh", *order), result)
+    effort = {"iterations": result.iterations + again.iterations,
+              "solve_time_s": result.solve_time_s + again.solve_time_s}  # fmt: skip
+    if not again.success:
+        return _final(replace(result, **effort))
+    again = _checked(case, again, [transcription.nodes, finer.nodes])
+    return _final(replace(again, **effort))
+
+
+def _case(problem, tire, vehicle) -> SimpleNamespace:
+    """The problem with its ABS baseline, start state and parameters P."""
     try:
         run, base, t0 = abs_baseline(problem, tire, vehicle)
     except SimulationError:
         run, base, t0 = None, {"stopped": False}, 0.0
     x0 = _start(problem, vehicle, run, t0)
-    P = parameter_vector(problem, tire, vehicle, x0)
+    abs_d, abs_path = abs_distances(run, t0, base, problem)
+    return SimpleNamespace(
+        problem=problem, tire=tire, vehicle=vehicle, run=run, base=base, t0=t0, x0=x0,
+        P=parameter_vector(problem, tire, vehicle, x0), abs_d=abs_d, abs_path=abs_path,
+    )  # fmt: skip
+
+
+def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingResult:
+    """The best answer on one mesh from the starts ``order`` in turn."""
+    problem, tire, vehicle, P = case.problem, case.tire, case.vehicle, case.P
+    bs = vehicle_solver(tire, problem.path, transcription, solver)
+    vp = numeric_vehicle(vehicle)
     sc = {k: float(v) for k, v in bs.scales(P=P).items()}
-    abs_d = base.get("stopping_distance_m") if base.get("stopped") else None
+    abs_d, base = case.abs_d, case.base
     makers = {
-        "slip controller": lambda: run_guess(bs, run, t0, base["stopping_time_s"], sc, vp),
-        "linear": lambda: linear_guess(bs, x0, sc, vp),
+        "slip controller": lambda: run_guess(bs, case.run, case.t0, base["stopping_time_s"],
+                                             sc, vp),
+        "linear": lambda: linear_guess(bs, case.x0, sc, vp),
         "mirror": lambda: mirror_guess(
             bs, problem, tire, vehicle, transcription, solver, sc, vp, nested
         ),
-    }
+        "previous mesh": lambda: run_guess(
+            bs, SimpleNamespace(t=previous.t, outputs=previous.outputs), 0.0,
+            previous.stopping_time_s, sc, vp,
+        ),
+    }  # fmt: skip
     nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
-    order = default_starts(problem) if starts is None else starts
     tries, total_iter, total_time = [], 0, 0.0
     for name in order:
         if name not in makers:
@@ -268,70 +263,45 @@ def solve_vehicle_braking(
         ok = str(stats["return_status"]) in SUCCESS
         tries.append((name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf))
         if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
-            if name != "linear" or "mirror" not in order:
-                break
+            break
     total_iter += sum(other.iterations for other in nested)
     total_time += sum(other.solve_time_s for other in nested)
-    return _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time)
+    return _result(case, bs, tries, total_iter, total_time)
 
 
-def mirrored(t: np.ndarray, traj: dict) -> SimpleNamespace:
-    """The mirror image (y -> -y) of a stop's trajectories, as a run to start from.
-
-    Y, the yaw angle, vy, the yaw rate, the lateral deflections ye, ay, the
-    lane offset and the steering angle change sign; the left and right wheels
-    trade places (fl <-> fr, rl <-> rr).
-    """
-    swap = {"fl": "fr", "fr": "fl", "rl": "rr", "rr": "rl"}
-    odd = {"Y", "psi", "vy", "r", "ay", "e", "delta", "ye"}
-    out = {}
-    for name, values in traj.items():
-        base, _, unit = name.partition(" ")
-        stem, _, wheel = base.rpartition("_")
-        if wheel in swap:
-            base = f"{stem}_{swap[wheel]}"
-        else:
-            stem = base
-        out[f"{base} {unit}"] = -np.asarray(values) if stem in odd else np.asarray(values)
-    return SimpleNamespace(t=np.asarray(t), outputs=out)
+def _checked(case, result: VehicleBrakingResult, nodes: list) -> VehicleBrakingResult:
+    """``result`` with its replay's figures and ``mesh_check``."""
+    check = replay(result, case.P, case.tire)
+    ok = adequate(check, case.problem.lane_width)
+    mesh_check = {"check": "replay", "adequate": ok, "nodes": nodes,
+                  "tolerance": MESH_TOLERANCE, "lane_tolerance_m": LANE_TOLERANCE,
+                  "defect_state": check.defect_state,
+                  "defect_time_s": check.defect_time_s}  # fmt: skip
+    return replace(
+        result,
+        replay_distance_m=check.distance_m,
+        replay_relative_error=check.error,
+        replay_max_lateral_offset_m=check.max_lateral_offset_m,
+        replay_defect=check.defect,
+        mesh_check=mesh_check,
+    )
 
 
-def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nested) -> np.ndarray:
-    """Start from the mirror image of the side-swapped problem's optimum (from its linear guess).
-
-    On mu-split the NLP has several local optima, and which one the linear
-    guess reaches depends on the side (measured at N = 30, HMMWV, 20 m/s:
-    50.174 m for 0.8/0.2, 50.250 m for 0.2/0.8 in 199 iterations).  The mirror
-    of the other side's answer is a start of the same quality for this side,
-    so both sides try the same pair of starts and keep the shorter stop.
-    """
-    swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
-    other = solve_vehicle_braking(
-        swapped, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
-        starts=("linear",),
-    )  # fmt: skip
-    nested.append(other)
-    run = mirrored(other.t, other.outputs)
-    return run_guess(bs, run, 0.0, other.stopping_time_s, sc, vp)
-
-
-def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
-    """The slip controller's run first on a uniform road, the linear guess first on mu-split.
-
-    Measured at N = 30 on the HMMWV at 20 m/s, 0.8/0.2: from the ABS run
-    (62.4 m, its rear wheels select-low) IPOPT comes near the optimum
-    (50.2 m) in 40 iterations and then wanders at the iteration limit of
-    500; from the linear guess it converges in 79.  On the uniform 0.8 road
-    the ABS run is nearly optimal (19 iterations).  At N = 100 on mu-split
-    the linear guess needs 305 iterations (112 s under load); starting from
-    the N = 30 optimum interpolated onto the mesh was worse (884 iterations
-    in all).
-    """
-    if problem.mu_left == problem.mu_right:
-        return ("slip controller", "linear")
-    if problem.path != "straight":  # a curve's mirror turns the other way
-        return ("linear", "slip controller")
-    return ("linear", "mirror", "slip controller")
+def _final(result: VehicleBrakingResult) -> VehicleBrakingResult:
+    """``result``, or it marked "Mesh_Inadequate" where its replay fails the check."""
+    if result.mesh_check["adequate"]:
+        return result
+    why = (
+        f"the replayed distance {result.replay_distance_m:.6g} m differs from"
+        f" the discrete {result.stopping_distance_m:.6g} m by {result.replay_relative_error:.2e}"
+        f" (at most {MESH_TOLERANCE:g}), its largest lane offset"
+        f" {result.replay_max_lateral_offset_m:.4g} m (at most W/2 + {LANE_TOLERANCE:g} m);"
+        f" largest interval defect {result.replay_defect:.2e} in"
+        f" {result.mesh_check['defect_state']} at t = {result.mesh_check['defect_time_s']:.4g} s;"
+        f" N = {' then '.join(str(n) for n in result.mesh_check['nodes'])}"
+    )
+    return replace(result, success=False, status="Mesh_Inadequate",
+                   message=f"{why}; {result.message}")  # fmt: skip
 
 
 def _start(problem, vehicle, run, t0: float) -> np.ndarray:
@@ -341,7 +311,8 @@ def _start(problem, vehicle, run, t0: float) -> np.ndarray:
     return np.array([np.interp(t0, run.t, run.outputs[f"{n} [{_unit(n)}]"]) for n in STATES])
 
 
-def _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time):
+def _result(case, bs, tries, total_iter, total_time) -> VehicleBrakingResult:
+    problem, abs_d = case.problem, case.abs_d
     converged = [tr for tr in tries if tr[1]]
     name, ok, d, stats, t, traj, tf = min(converged or tries, key=lambda tr: tr[2])
     status = str(stats["return_status"])
@@ -358,9 +329,11 @@ def _result(problem, tire, vehicle, bs, tries, abs_d, total_iter, total_time):
         status=status,
         message=message,
         stopping_distance_m=d,
+        path_length_m=path_length(t, traj, bs.layout.nodes, bs.layout.degree),
         stopping_time_s=tf,
-        lower_bound_m=lower_bound(problem, tire, vehicle),
+        lower_bound_m=lower_bound(problem, case.tire, case.vehicle),
         abs_distance_m=abs_d,
+        abs_path_length_m=case.abs_path,
         max_lateral_offset_m=float(np.abs(traj["e [m]"]).max()),
         iterations=total_iter,
         solve_time_s=total_time,
