@@ -85,6 +85,8 @@ GAMMA = {"linear_trapezoidal": 0.5, "ros2": 1.0 - 1.0 / math.sqrt(2.0)}
 STEP_INPUTS = (*CAR_INPUTS, "h")
 #: Inputs of the quarter car's step that stay fixed over a run (:mod:`.hoist`).
 STEP_FIXED = ("alpha", "p_tire", "p_car", "h")
+#: Those of its right-hand side with Jacobian (no step size).
+RHS_FIXED = STEP_FIXED[:-1]
 _CHUNK = 5000
 
 
@@ -307,7 +309,7 @@ def prepared_step(tire: TireParameters, options: StepOptions | None = None) -> H
 
 def prepared_rhs_jacobian(tire: TireParameters) -> Hoisted:
     """:func:`rhs_jacobian_function` split like :func:`prepared_step` (no h)."""
-    return hoist(rhs_jacobian_function(tire), STEP_FIXED[:-1])
+    return hoist(rhs_jacobian_function(tire), RHS_FIXED)
 
 
 def step_count(scenario: Scenario, step: float) -> int:

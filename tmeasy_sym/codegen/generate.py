@@ -41,15 +41,16 @@ from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
 from .c_sources import bench_source, driver_source
 from .fixed_step import (
+    RHS_FIXED,
+    STEP_FIXED,
     StepOptions,
     fixed_step_result,
     function_symbols,
-    prepared_rhs_jacobian,
-    prepared_step,
     rhs_jacobian_function,
     step_count,
     step_function,
 )
+from .hoist import hoist
 
 #: Names of the generated C functions, in file order.
 FUNCTIONS = (
@@ -81,16 +82,19 @@ def codegen_functions(
     tire: TireParameters, options: StepOptions | None = None
 ) -> dict[str, ca.Function]:
     """The Functions written to ``tmeasy.c``, by their C names (:data:`FUNCTIONS`)."""
-    rhs, step = prepared_rhs_jacobian(tire), prepared_step(tire, options)
+    rhs, step = rhs_jacobian_function(tire), step_function(tire, options)
+    # the prepared forms of these two (as prepared_rhs_jacobian and prepared_step
+    # give them), each Function built once
+    rhs_parts, step_parts = hoist(rhs, RHS_FIXED), hoist(step, STEP_FIXED)
     return {
         "tmeasy_tire": _renamed(tire_function(tire, "SX"), "tmeasy_tire"),
         "tmeasy_quarter_car": _renamed(quarter_car_function(tire, "SX"), "tmeasy_quarter_car"),
-        "tmeasy_rhs_jac": rhs_jacobian_function(tire),
-        "tmeasy_step": step_function(tire, options),
-        "tmeasy_rhs_jac_prepare": rhs.prepare,
-        "tmeasy_rhs_jac_prepared": rhs.prepared,
-        "tmeasy_step_prepare": step.prepare,
-        "tmeasy_step_prepared": step.prepared,
+        "tmeasy_rhs_jac": rhs,
+        "tmeasy_step": step,
+        "tmeasy_rhs_jac_prepare": rhs_parts.prepare,
+        "tmeasy_rhs_jac_prepared": rhs_parts.prepared,
+        "tmeasy_step_prepare": step_parts.prepare,
+        "tmeasy_step_prepared": step_parts.prepared,
     }
 
 

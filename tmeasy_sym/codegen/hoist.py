@@ -37,6 +37,7 @@ them directly), then the extracted subexpressions, then the reciprocals.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import accumulate
 
 import casadi as ca
 
@@ -192,8 +193,7 @@ def hoist(F: ca.Function, fixed: tuple[str, ...], name: str | None = None) -> Ho
     q = ca.SX.sym("q", raw.numel() + q_symbols.numel())
     head, tail = q[: raw.numel()], q[raw.numel() :]
     exprs = ca.substitute(ca.substitute(exprs, q_symbols, tail), raw, head)
-    offsets = [0, *_cumsum(o.nnz() for o in outputs)]
-    parts = ca.vertsplit(exprs, offsets) if len(outputs) > 1 else [exprs]
+    parts = ca.vertsplit(exprs, [0, *accumulate(o.nnz() for o in outputs)])
     outs = [ca.SX(o.sparsity(), p) for o, p in zip(outputs, parts, strict=True)]
     others = [i for i in range(F.n_in()) if i not in index]
     prepare = ca.Function(
@@ -213,10 +213,3 @@ def hoist(F: ca.Function, fixed: tuple[str, ...], name: str | None = None) -> Ho
         {"cse": True},
     )
     return Hoisted(prepare, _shared_divisors(prepared), q.numel())
-
-
-def _cumsum(sizes):
-    total = 0
-    for s in sizes:
-        total += s
-        yield total
