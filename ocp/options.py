@@ -120,12 +120,26 @@ class SolverOptions:
         Raise :class:`~tmeasy_sym.errors.SolverError` when IPOPT fails
         (default); with False a result with ``success=False`` is returned.
     mumps_pivot_order : int
-        MUMPS's fill-reducing ordering.  The free final time couples every
-        collocation interval (a dense row and column of the KKT matrix);
-        approximate minimum fill (2) keeps the factorization's growth with N
-        lower than MUMPS's automatic choice (measured at 20 m/s: IPOPT time
-        at N = 400 over N = 100 5.2 with 2, 8.0 with the default 7, at the
-        same iterations).
+        MUMPS's fill-reducing ordering (ICNTL(7)).  The NLP is banded (the
+        per-interval time copies chain the intervals), and approximate
+        minimum degree (0) orders it best of the eight: IPOPT time at
+        20 m/s, N = 100 / 800, best of 3, 0.107 / 1.377 s with 0, 0.123 /
+        1.506 s with approximate minimum fill (2, the default before),
+        0.129 / 1.601 s with MUMPS's automatic choice (7); 6 (QAMD) ties with 0.
+    mumps_mem_percent : int
+        MUMPS's workspace margin over its estimate, in percent (ICNTL(14)).
+        IPOPT's default, 1000, makes MUMPS allocate and clear eleven times
+        the estimate at every factorization; past a few MB that memory comes
+        fresh from the kernel each time, and its page faults made the cost
+        per iteration grow faster than N.  20 (default): N = 400 / 800 over
+        N = 100 3.9 / 11.0 against 5.0 / 12.3 with 1000 (with ordering 0
+        and 2 respectively; docs: ocp.md, Solver).  Where the margin is too
+        small IPOPT raises it and factorizes again.
+    blas_threads : int or None
+        Threads of CasADi's bundled OpenBLAS, which MUMPS calls
+        (:mod:`ocp.blas`): set once per process when a solver is built.
+        1 (default) gives the same wall time as 2 at a third less CPU time;
+        None leaves the library's own setting.
     derivatives : str
         How IPOPT gets the constraint Jacobian and the Hessian of the
         Lagrangian: "structured" (default) differentiates one collocation
@@ -161,7 +175,9 @@ class SolverOptions:
     derivative_test: str = "none"
     output_file: str | None = None
     throw: bool = True
-    mumps_pivot_order: int = 2
+    mumps_pivot_order: int = 0
+    mumps_mem_percent: int = 20
+    blas_threads: int | None = 1
     derivatives: str = "structured"
     map_mode: str = "serial"
     jit: bool | str = "auto"
@@ -177,6 +193,9 @@ class SolverOptions:
             raise ParameterError(
                 "mumps_pivot_order", self.mumps_pivot_order, "must be an integer from 0 to 7"
             )
+        _int_at_least("mumps_mem_percent", self.mumps_mem_percent, 0)
+        if self.blas_threads is not None:
+            _int_at_least("blas_threads", self.blas_threads, 1)
         if self.derivative_test not in DERIVATIVE_TESTS:
             raise ParameterError(
                 "derivative_test",
@@ -207,6 +226,7 @@ class SolverOptions:
             "print_level": self.print_level,
             "derivative_test": self.derivative_test,
             "mumps_pivot_order": self.mumps_pivot_order,
+            "mumps_mem_percent": self.mumps_mem_percent,
             "sb": "yes",
         }
         if self.output_file is not None:
@@ -225,6 +245,8 @@ class SolverOptions:
             self.derivative_test,
             self.output_file,
             self.mumps_pivot_order,
+            self.mumps_mem_percent,
+            self.blas_threads,
             self.derivatives,
             self.map_mode,
             self.jit,

@@ -22,6 +22,7 @@ from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
+from .blas import limit_threads
 from .guess import initial_guess
 from .model import torque_function
 from .options import SolverOptions, TranscriptionOptions
@@ -89,6 +90,7 @@ class BrakingSolver:
         )
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
+        limit_threads(self.options.blas_threads)
         self.solver = ca.nlpsol("braking", "ipopt", nlp, nlpsol_options(self.options, parts))
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading

@@ -89,7 +89,10 @@ def run(args) -> dict[str, Any]:
     elif not args.json:
         print(human_summary(summary))
     if not result.success:
-        raise SolverError(f"{result.status}: {result.message}")
+        message = result.message
+        if not message.startswith(result.status):  # a message that names its status
+            message = f"{result.status}: {message}"
+        raise SolverError(message)
     return summary
 
 
