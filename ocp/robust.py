@@ -7,18 +7,24 @@
 2. both baselines (:mod:`ocp.baselines`: full brake, slip controller; same
    model, start, brake capacity and rate limit) are simulated;
 3. on the mesh (``transcription.nodes``, or :func:`ocp.replay.default_nodes`),
-   the NLP is solved from the guess (or ``initial``).  Where it fails or
-   lands above the best baseline by more than BASELINE_TOLERANCE, it is
-   solved again from the best baseline's trajectory and from the locked
-   wheel with the slip bound lifted (where locking pays, the bound excludes
-   the better solutions; the NLP is then a relaxation of the same OCP); the
-   best converged answer is kept and ``stats["start"]`` names its start;
+   the NLP is solved from the guess (or ``initial``), and every converged
+   answer is replayed (4.).  Where it fails, lands above the best baseline
+   by more than BASELINE_TOLERANCE or fails the replay, it is solved again
+   from the best baseline's trajectory, from the locked wheel with the slip
+   bound lifted (where locking pays, the bound excludes the better
+   solutions; the NLP is then a relaxation of the same OCP) and from the
+   linear guess; the first adequate answer, else the best
+   converged one, is kept and ``stats["start"]`` names its start;
 4. the answer's control is re-simulated with the OCP's model
    (:func:`ocp.replay.replay`: the open loop from the start, and each interval
    from the discrete state at its start); where the replayed distance
    differs from the discrete one by more than MESH_TOLERANCE, or the answer
    is still worse than a baseline, N is doubled (at most MAX_REFINEMENTS
-   times), starting from the previous answer and the baselines.  There is no
+   times), starting from the previous answer and the baselines; where the
+   largest defect lies in the brake onset's layer (its interval starts
+   before ONSET_LAYERS onset widths of the stop), the onset grading is also
+   multiplied by ONSET_REFINEMENT, up to MAX_ONSET_GRADING (:func:`refined`).
+   There is no
    other way to pass: an answer whose replay still differs after the last
    doubling is returned with ``success=False`` and the status
    "Mesh_Inadequate", its message giving the replayed and discrete
@@ -54,11 +60,16 @@ from .result import BrakingResult
 from .road import road
 from .solve import braking_solver, numeric_scales
 from .solve import solve_braking as solve_once
+from .transcription import ONSET_WIDTH
 
 #: Relative margin over the best baseline within which the answer counts as no worse.
 BASELINE_TOLERANCE = 1e-4
 #: Mesh doublings at most.
 MAX_REFINEMENTS = 3
+#: The onset's layer, in onset widths of the mesh grading (ONSET_WIDTH of tf).
+ONSET_LAYERS = 3.0
+#: Factor on the onset grading per refinement where the defect sits there, and its cap.
+ONSET_REFINEMENT, MAX_ONSET_GRADING = 10.0, 100.0
 
 
 def run_baselines(problem, tire, car) -> tuple[dict[str, BaselineRun], dict[str, str]]:
@@ -172,20 +183,48 @@ def _linear(case: _Case, transcription) -> BrakingResult | None:
 
 
 def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult | None:
-    """Best answer on one mesh: the first start, then the fallbacks while not good."""
-    best = _first(case, transcription, initial) if previous is None else None
-    if best is not None and case.good(best):
-        return best
+    """Best answer on one mesh: the first start, then the fallbacks while none is adequate.
+
+    Every converged answer is replayed (:func:`_checked`); the search stops at
+    the first one that is no worse than the baselines and passes the replay
+    (:func:`_adequate`), else it keeps the best by :func:`_rank` (a converged
+    answer before a failed one).  A start that converges to an answer the mesh
+    cannot resolve (on a refined mesh, typically the previous mesh's answer
+    interpolated) thus does not end the search.
+    """
+    best = None
+    candidates = []
+    if previous is None:
+        candidates.append(lambda: _first(case, transcription, initial))
     skip = None
     if previous is None and initial is None and transcription.guess == "slip_controller":
         skip = "slip controller"  # the first start was made from it
     for name, run, lifted in case.starts(previous, skip):
-        best = _better(best, case.solve(transcription, name, run=run, lifted=lifted))
-        if best is not None and case.good(best):
+        candidates.append(
+            lambda name=name, run=run, lifted=lifted: case.solve(
+                transcription, name, run=run, lifted=lifted
+            )
+        )
+    candidates.append(lambda: _linear(case, transcription))
+    for attempt in candidates:
+        found = attempt()
+        if found is None or not found.success:
+            best = _better(best, found) if best is None or not best.success else best
+            continue
+        found = _checked(case, found)
+        if best is None or not best.success or _rank(found) < _rank(best):
+            best = found
+        if _adequate(case, found):
             break
-    if best is None or not best.success:
-        best = _better(best, _linear(case, transcription))
     return best
+
+
+def _checked(case: _Case, result: BrakingResult) -> BrakingResult:
+    """A converged answer with its replay and mesh check (``stats["mesh_check"]``)."""
+    check = replay(result, case.problem, case.tire, case.car, case.start)
+    result = _with_checks(case, result, check)
+    result.stats["mesh_check"] = _mesh_check(result)
+    return result
 
 
 def solve_braking(
@@ -242,15 +281,14 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
     if initial is not None:
         bs = braking_solver(tire, problem.rate_limited, transcription, case.solver)
         initial = check_initial(initial, bs.layout)
-    best, previous = None, None
+    best, previous, t = None, None, transcription
     for level in range(MAX_REFINEMENTS + 1 if refine else 1):
-        t = replace(transcription, nodes=transcription.nodes * 2**level)
+        if level:
+            t = refined(t, previous)
         found = _solve_mesh(case, t, initial if level == 0 else None, previous)
         if found is None or not found.success:
             best = best or found
             continue
-        found = _with_checks(case, found, replay(found, problem, tire, car, case.start))
-        found.stats["mesh_check"] = _mesh_check(found)
         if best is None or not best.success or _rank(found) < _rank(best):
             best = found
         if _adequate(case, best):
@@ -260,6 +298,31 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result
+
+
+def refined(transcription: TranscriptionOptions, previous: BrakingResult | None):
+    """The next mesh: N doubled, and the onset graded finer where the defect sits there.
+
+    ``previous`` is the answer on the mesh before (None if no start converged
+    there): where its largest multiple-shooting defect starts within
+    ONSET_LAYERS onset widths (ONSET_WIDTH of the stop time) of the brake
+    onset, the onset grading is multiplied by ONSET_REFINEMENT, at most to
+    MAX_ONSET_GRADING.  Measured on the paper tire, 20 deg downhill, where
+    the wheel locks within milliseconds of the onset: at 1 m/s (mu 0.5,
+    TB 1000 and 3000 N m) doubling N alone still failed the replay at
+    N = 400 (0.992 m replayed against 0.883 m), N = 100 with the grading
+    100 passes it (3.3e-4 and 6.9e-6); at 5 m/s (mu 1, TB 3000 N m) the
+    optimum locks the wheel for a moment at 7 ms and N = 240 with grading
+    100 passes (9.2e-6), N = 240 and 480 with grading 1000 did not.
+    """
+    t = replace(transcription, nodes=2 * transcription.nodes)
+    if previous is None or transcription.grading >= MAX_ONSET_GRADING:
+        return t
+    layer = ONSET_LAYERS * ONSET_WIDTH * previous.stopping_time_s
+    if previous.stats.get("defect_time_s", np.inf) < layer:
+        grading = max(transcription.grading, 1.0) * ONSET_REFINEMENT
+        t = replace(t, grading=min(grading, MAX_ONSET_GRADING))
+    return t
 
 
 def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:

@@ -57,12 +57,29 @@ def locked_wheel_slides_away(case) -> bool:
     return ratio * min(FxS, FxM) / CAR.m + CAR.g * math.sin(p.alpha) <= 0
 
 
+#: The cases the onset refinement (ocp.robust.refined) made pass: the wheel locks within
+#: milliseconds of the onset, and doubling N alone never resolved it.
+ONSET = [
+    c
+    for c in ALL
+    if c.tire == "paper"
+    and c.problem.slope_deg == -20
+    and c.problem.rate is None
+    and c.problem.TBmax == 3000
+    and (c.problem.v0, c.mu) in ((1.0, 0.5), (5.0, 1.0))
+]
+
 SAMPLE = [
     *(c for c in DRAWN if expected_refusal(c) is not None or not locked_wheel_slides_away(c)),
     REFUSED[5],
     REFUSED[-1],
     GRIP[0],
+    *ONSET,
 ]
+
+
+def test_the_onset_cases_are_in_the_sample():
+    assert len(ONSET) == 2
 
 
 @pytest.mark.parametrize("case", SAMPLE, ids=lambda c: c.label)
