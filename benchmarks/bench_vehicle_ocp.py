@@ -46,9 +46,13 @@ import casadi as ca
 import numpy as np
 from table import print_table, row
 
-from ocp.options import SolverOptions
 from ocp.two_track import VehicleBrakingProblem, lower_bound, rolling_start
-from ocp.two_track_solve import solve_vehicle_braking, vehicle_solver, vehicle_transcription
+from ocp.two_track_solve import (
+    solve_vehicle_braking,
+    vehicle_solver,
+    vehicle_solver_options,
+    vehicle_transcription,
+)
 from tmeasy_sym.model.functions import tire_vector
 from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.params.tires import load_tire
@@ -140,7 +144,7 @@ def time_opti(tire, vehicle, problem, nodes) -> dict:
 def time_ours(tire, vehicle, problem, nodes) -> dict:
     """One solve of ours (the NLP built first, untimed in the solve column)."""
     transcription = vehicle_transcription(nodes)
-    solver = SolverOptions(tol=TOL, max_iter=MAX_ITER, throw=False)
+    solver = vehicle_solver_options(tol=TOL, max_iter=MAX_ITER)
     bs = vehicle_solver(tire, problem.path, transcription, solver)
     cpu = time.process_time()
     r = solve_vehicle_braking(

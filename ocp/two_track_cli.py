@@ -17,9 +17,13 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
-from .options import SolverOptions
 from .two_track import VehicleBrakingProblem
-from .two_track_solve import DEFAULT_NODES, solve_vehicle_braking, vehicle_transcription
+from .two_track_solve import (
+    DEFAULT_NODES,
+    solve_vehicle_braking,
+    vehicle_solver_options,
+    vehicle_transcription,
+)
 
 #: Problem values ``--set`` may change (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(VehicleBrakingProblem) if f.name != "curve_radius")
@@ -69,7 +73,7 @@ def run(args) -> dict[str, Any]:
         tire=tire,
         vehicle=vehicle,
         transcription=vehicle_transcription(nodes),
-        solver=SolverOptions(throw=False),
+        solver=vehicle_solver_options(),
     )
     summary = {
         "vehicle": "two-track",

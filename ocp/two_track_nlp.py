@@ -46,6 +46,14 @@ def along(X, Y, radius, path: str):
 
 def build_nlp(tire, path: str, nodes: int, degree: int, grading, control_penalty: float):
     """The NLP ``{x, p, f, g}`` (MX), its layout and its number of equalities."""
+    parts, layout, n_eq = build_parts(tire, path, nodes, degree, grading, control_penalty)
+    return parts.nlp(), layout, n_eq
+
+
+def build_parts(tire, path: str, nodes: int, degree: int, grading, control_penalty: float):
+    """The NLP as a :class:`~ocp.structured.BlockNlp` (the Radau interval the block),
+    its layout and its number of equalities."""
+    from .structured import BlockNlp
     from .two_track import nlp_layout
 
     layout = Layout(nodes, degree, NS, start=0, controls=NU)
@@ -60,7 +68,6 @@ def build_nlp(tire, path: str, nodes: int, degree: int, grading, control_penalty
     zs = ca.horzcat(z0, ends[:, : nodes - 1])
     dtau = ca.DM(np.diff(mesh(nodes, grading))).T
     interval = radau_interval(scaled_rhs(tire), degree, NALG)
-    res = interval.map(nodes)(zs, Z, U, T, dtau, P)
     chain = T[0, 1:] - T[0, :-1]
     vx, r = Z[ROW["vx"], :] * sc["v"], Z[ROW["r"], :] * sc["r"]
     vcx = corner_speeds(vp, vx, r)
@@ -74,8 +81,10 @@ def build_nlp(tire, path: str, nodes: int, degree: int, grading, control_penalty
     lane = ca.horzcat(half - e, half + e)
     distance = along(X[-1], Y[-1], radius, path) - along(x0[0], x0[1], radius, path)
     f = distance / sc["x"] + control_penalty * ca.sumsqr(ca.diff(U, 1, 1))
-    g = ca.vertcat(ca.vec(res), chain.T, *[ca.vec(v) for v in forward], lane.T)
-    return {"x": w, "p": P, "f": f, "g": g}, layout, res.numel() + nodes - 1
+    rest = ca.vertcat(chain.T, *[ca.vec(v) for v in forward], lane.T)
+    parts = BlockNlp(w=w, p=P, f=f, block=interval, args=(zs, Z, U, T, dtau, P), rest=rest,
+                     nodes=nodes)  # fmt: skip
+    return parts, layout, NS * degree * nodes + nodes - 1
 
 
 def bounds(layout: Layout, n_eq: int, n_g: int, sc: dict, delta_max: float) -> dict:

@@ -32,9 +32,10 @@ from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
+from .blas import limit_threads
 from .options import SolverOptions, TranscriptionOptions
 from .robust import BASELINE_TOLERANCE
-from .solve import SUCCESS
+from .solve import SUCCESS, nlpsol_options
 from .transcription import collocation_times, mesh
 from .two_track import (
     VehicleBrakingProblem,
@@ -49,7 +50,7 @@ from .two_track import (
 from .two_track_nlp import (
     along,
     bounds,
-    build_nlp,
+    build_parts,
     lane_offset,
     numeric_vehicle,
 )
@@ -83,6 +84,20 @@ def vehicle_transcription(nodes: int = DEFAULT_NODES, **options) -> Transcriptio
     return TranscriptionOptions(nodes=nodes, **{"control_penalty": CONTROL_PENALTY, **options})
 
 
+#: MUMPS's ordering for the vehicle: METIS (5).  Measured at 20 m/s on the HMMWV (structured
+#: derivatives compiled; iterations, IPOPT s), METIS against AMD (0, the quarter car's best):
+#: mu-split 0.8/0.2 N = 100 72 it 5.3 s against 207 it 14.0 s (AMF, 2: 293 it 39.3 s);
+#: N = 60 373 it 18.2 s against 543 it 22.7 s; 0.2/0.8 N = 60 (both solves) 469 it 22.3 s
+#: against 842 it 36.0 s and Mesh_Inadequate; the curve 66 it 3.3 s against 90 it 4.8 s;
+#: uniform 0.8 N = 60 33 it 2.2 s against 23 it 0.9 s.
+VEHICLE_PIVOT_ORDER = 5
+
+
+def vehicle_solver_options(**options) -> SolverOptions:
+    """The vehicle's default solver options: no raising, MUMPS ordering VEHICLE_PIVOT_ORDER."""
+    return SolverOptions(**{"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **options})
+
+
 class VehicleBrakingSolver:
     """IPOPT on the two-track NLP of one tire structure, path and options."""
 
@@ -91,11 +106,13 @@ class VehicleBrakingSolver:
         start = time.perf_counter()
         self.path, self.transcription, self.options = path, transcription, solver
         t = transcription
-        nlp, self.layout, self.n_eq = build_nlp(
+        parts, self.layout, self.n_eq = build_parts(
             tire, path, t.nodes, t.degree, t.mesh_grading, t.control_penalty
         )
+        nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
-        opts = {"expand": True, "print_time": False, "ipopt": solver.ipopt_options()}
+        limit_threads(solver.blas_threads)
+        opts = nlpsol_options(solver, parts)
         self.solver = ca.nlpsol("two_track_braking", "ipopt", nlp, opts)
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
@@ -197,7 +214,7 @@ def solve_vehicle_braking(
         Bad problem values.
     """
     transcription = transcription or vehicle_transcription()
-    solver = solver or SolverOptions(throw=False)
+    solver = solver or vehicle_solver_options()
     case = _case(problem, tire, vehicle)
     order = default_starts(problem) if starts is None else starts
     result = _solve_mesh(case, transcription, solver, order, None)
