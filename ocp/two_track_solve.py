@@ -98,6 +98,25 @@ def vehicle_solver_options(**options) -> SolverOptions:
     return SolverOptions(**{"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **options})
 
 
+#: IPOPT options of the mirror start's polish (:func:`polish`).
+POLISH_IPOPT = (("bound_push", 1e-9), ("bound_frac", 1e-9), ("least_square_init_duals", "yes"))
+
+
+def polish(solver: SolverOptions) -> SolverOptions:
+    """``solver`` for a start that is already an optimum: the mirror image of the side-swapped
+    problem's answer (:func:`~ocp.two_track_starts.mirror_guess`).
+
+    IPOPT's defaults push such a start off its bounds and away (initial barrier
+    1e-5): measured at N = 60, HMMWV, 20 m/s, 0.2/0.8 from the mirror of the
+    0.8/0.2 answer (50.181141 m), 96 iterations to another local optimum,
+    50.180011 m, so the two sides disagreed.  Started with the barrier at 1e-8,
+    the bounds pushed by 1e-9 only and least-squares multipliers, IPOPT stays:
+    12 iterations to 50.181141 m (the same to 1e-14), and the two sides give
+    mirrored answers.
+    """
+    return replace(solver, mu_init=1e-8, ipopt=(*POLISH_IPOPT, *solver.ipopt))
+
+
 class VehicleBrakingSolver:
     """IPOPT on the two-track NLP of one tire structure, path and options."""
 
@@ -273,7 +292,10 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
             raise ParameterError("starts", name, f"must be among {', '.join(makers)}")
         if name == "slip controller" and abs_d is None:
             continue
-        w, stats = bs.solve(P, makers[name](), vehicle.delta_max)
+        solver_of_start = bs
+        if name == "mirror":  # the swapped optimum mirrored: polished, not solved afresh
+            solver_of_start = vehicle_solver(tire, problem.path, transcription, polish(solver))
+        w, stats = solver_of_start.solve(P, makers[name](), vehicle.delta_max)
         total_iter += int(stats["iter_count"])
         total_time += float(stats["t_wall_total"])
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)

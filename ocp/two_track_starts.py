@@ -86,22 +86,24 @@ def mirrored(t: np.ndarray, traj: dict) -> SimpleNamespace:
 
 
 def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nested) -> np.ndarray:
-    """Start from the mirror image of the side-swapped problem's optimum (from its linear guess).
+    """Start from the mirror image of the side-swapped problem's optimum.
 
-    On mu-split the NLP has several local optima, and which one the linear
-    guess reaches depends on the side (the problem is symmetric, IPOPT's path
-    is not; measured at N = 30, HMMWV, 20 m/s: 50.174 m for 0.8/0.2 in 61
-    iterations, 50.250 m for 0.2/0.8 in 199).  The side with the higher
-    friction on the left is solved from the linear guess, the other side
-    from the mirror image of that answer (:func:`default_starts`), so both
-    sides reach mirrored answers.
+    On mu-split the NLP has several local optima, and which one IPOPT
+    reaches depends on the side: the problem is symmetric, IPOPT's path is
+    not (measured at N = 30, HMMWV, 20 m/s, from the linear guess: 50.174 m
+    for 0.8/0.2 in 61 iterations, 50.250 m for 0.2/0.8 in 199).  The side
+    with the higher friction on the left is solved from its default starts,
+    the other side from the mirror image of that answer
+    (:func:`default_starts`), solved with the options of
+    :func:`~ocp.two_track_solve.polish` so that IPOPT stays at that optimum:
+    both sides reach mirrored answers.
     """
     from .two_track_solve import solve_vehicle_braking
 
     swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
     other = solve_vehicle_braking(
         swapped, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
-        starts=("linear",), check_mesh=False,
+        starts=default_starts(swapped), check_mesh=False,
     )  # fmt: skip
     nested.append(other)
     run = mirrored(other.t, other.outputs)
@@ -111,24 +113,26 @@ def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nest
 def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
     """The starts to try in turn, by road (the first that converges no worse than ABS wins).
 
-    - Uniform road: the slip controller's run, then the linear guess.  On
-      the 0.8 road the ABS run is nearly optimal (28 iterations at N = 30);
-      the linear guess ends in a worse local optimum (28.71 m against 28.50 m).
-    - Straight mu-split, the higher friction on the left: the linear guess,
-      then the ABS run.  From the ABS run (62.4 m at 0.8/0.2, its rear wheels
-      select-low) IPOPT came near the optimum (50.2 m) in 40 iterations and
-      then wandered to the iteration limit of 500 (N = 30).
-    - Straight mu-split, the higher friction on the right: the mirror image
-      of the side-swapped problem's answer (:func:`mirror_guess`), then the
-      linear guess and the ABS run.  Main's earlier rule (both sides tried
-      both the linear and the mirror start and kept the shorter) gave the
-      same distances at N = 30 (50.17389 m both ways) at three times the
-      work (347 iterations at 0.8/0.2 against 61).
-    - Curve: the linear guess, then the ABS run (a curve's mirror turns the
-      other way).
+    - Every road: the slip controller's run (ABS), then the linear guess.
+      The ABS run is a simulation of the same model, so its states, slips
+      and deflections agree with its torques, where the linear guess (wheels
+      rolling under the braking torques, no tire force) starts IPOPT with an
+      infeasibility of 1e4 and into its restoration phase.  Measured (HMMWV,
+      20 m/s, mu-split 0.8/0.2; iterations, distance): from ABS 38 at N = 30
+      (50.1828 m), 42 at N = 60 (50.1507 m), 53 at N = 100 (50.1450 m); from
+      the linear guess 335 (50.8617 m, a worse local optimum), 373 (50.1811 m)
+      and 72 (50.1450 m).  (Before the linear algebra of
+      :class:`~ocp.options.SolverOptions` and the structured derivatives,
+      IPOPT came near the optimum from the ABS run in 40 iterations on
+      mu-split and then wandered to the iteration limit; no longer.)  On the
+      uniform 0.8 road the linear guess ends in a worse local optimum
+      (28.71 m against 28.50 m).
+    - Straight mu-split with the higher friction on the right: first the
+      mirror image of the side-swapped problem's answer (:func:`mirror_guess`),
+      so that both sides give mirrored answers: IPOPT's path is not symmetric,
+      although the problem is.
     """
-    if problem.mu_left == problem.mu_right:
-        return ("slip controller", "linear")
-    if problem.path != "straight" or problem.mu_left > problem.mu_right:
-        return ("linear", "slip controller")
-    return ("mirror", "linear", "slip controller")
+    first = ("slip controller", "linear")
+    if problem.path == "straight" and problem.mu_left < problem.mu_right:
+        return ("mirror", *first)
+    return first

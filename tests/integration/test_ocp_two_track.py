@@ -112,7 +112,7 @@ def test_mu_split_lies_between_the_uniform_optima_and_keeps_the_lane(stops):
 def test_swapping_the_sides_mirrors_the_path(stops):
     a, b = stops["split"], stops["mirrored"]
     assert b.success, b.message
-    assert b.stopping_distance_m == pytest.approx(a.stopping_distance_m, rel=1e-6)
+    assert b.stopping_distance_m == pytest.approx(a.stopping_distance_m, rel=1e-9)
     ya = np.interp(np.linspace(0, 1, 50), a.t / a.t[-1], a.outputs["Y [m]"])
     yb = np.interp(np.linspace(0, 1, 50), b.t / b.t[-1], b.outputs["Y [m]"])
     np.testing.assert_allclose(yb, -ya, atol=1e-4)
