@@ -30,7 +30,7 @@ from pathlib import Path
 from table import print_table, row
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
-from tmeasy_sym.codegen.generate import build, generate
+from tmeasy_sym.codegen.generate import MATH_FLAGS, build, generate
 from tmeasy_sym.codegen.measure import realtime_figures
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import car as vertical_car
@@ -58,7 +58,7 @@ def scheme_rows(directory: Path, options: StepOptions, flag: str, quick: bool) -
     """Step cost, real-time factors and accuracy of one scheme at one -O level."""
     tire, car, scenario = paper_tire(), paper_quarter_car(), hill_scenario()
     code = generate(directory, tire=tire, car=car, scenario=scenario, options=options)
-    built = build(code, flags=(flag,))
+    built = build(code, flags=(flag, *MATH_FLAGS))
     f = realtime_figures(
         code,
         built,

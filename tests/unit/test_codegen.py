@@ -174,6 +174,8 @@ def test_cli_chooses_the_optimization_level(tmp_path, capsys):
     assert main(["codegen", "--out", str(tmp_path), "--opt", "O3", "--json"]) == 0
     commands = json.loads(capsys.readouterr().out)["build_commands"]
     assert all(c.split()[1] == "-O3" for c in commands.values())
+    # no errno from sqrt: the same values, one instruction (codegen.generate.MATH_FLAGS)
+    assert all(c.split()[2] == "-fno-math-errno" for c in commands.values())
 
 
 def test_cli_refuses_a_bad_newton_count(tmp_path, capsys):

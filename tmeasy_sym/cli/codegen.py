@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 
 from ..codegen.fixed_step import SCHEMES, StepOptions
-from ..codegen.generate import build, build_commands, generate
+from ..codegen.generate import build, build_commands, generate, optimization_flags
 from ..codegen.measure import realtime_figures
 from ..sim.hill import hill_scenario
 from .commands import HILL_OPTIONS, setup
@@ -50,8 +50,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         help="build, run the benchmark and the driver, and IDAS on the same maneuver",
     )
     parser.add_argument(
-        "--opt", choices=OPT_LEVELS, default=OPT_LEVELS[0], help="optimization level (cc -O2, -O3)"
-    )
+        "--opt", choices=OPT_LEVELS, default=OPT_LEVELS[0],
+        help="optimization level (cc -O2, -O3; with -fno-math-errno)",
+    )  # fmt: skip
     parser.set_defaults(func=run)
 
 
@@ -68,7 +69,7 @@ def run(args) -> dict:
     options = StepOptions(scheme=args.scheme, newton_iterations=args.newton, step=args.step)
     scenario = hill_scenario(**hill_options)
     code = generate(args.out, tire=tire, car=car, scenario=scenario, options=options)
-    flags = (f"-{args.opt}",)
+    flags = optimization_flags(args.opt)
     summary = {
         "directory": str(code.directory),
         "files": {role: str(path) for role, path in code.files.items()},

@@ -36,10 +36,11 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError, TMeasyError
+from .generate import C_FLAGS
 
 #: Environment variable naming the kernel cache folder.
 CACHE_ENV = "TMEASY_KERNEL_CACHE"
-FLAGS = ("-O2", "-fPIC", "-shared")
+FLAGS = (*C_FLAGS, "-fPIC", "-shared")
 OPENMP_FLAG = "-fopenmp"
 _LOAD_LOCK = threading.Lock()
 

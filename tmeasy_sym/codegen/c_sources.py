@@ -43,7 +43,7 @@ _DRIVER = Template("""\
  * (tmeasy_step_prepare, then tmeasy_step_prepared at each step).
  * Written by tmeasy-sym (tmeasy codegen).
  *
- * Build:  cc -O2 -o tmeasy_hill main.c tmeasy.c -lm
+ * Build:  cc -O2 -fno-math-errno -o tmeasy_hill main.c tmeasy.c -lm
  * Run:    ./tmeasy_hill [-o trajectory.csv] [-e EVERY] [-r REPEATS] [-s NAME=VALUE]...
  *   -o  write t [s], x [m], v [m/s], Omega [rad/s], xe [m], Fx [N], TB [N m]
  *       every EVERY-th step (default 1) as CSV
@@ -264,7 +264,7 @@ _BENCH = Template("""\
  * NAME_ns: independent calls (the processor may overlap one call with the
  * next); NAME_chained_ns: steps taken one after another, each from the
  * last one's result, as a simulation takes them.
- * Build:  cc -O2 -o tmeasy_bench bench.c tmeasy.c -lm
+ * Build:  cc -O2 -fno-math-errno -o tmeasy_bench bench.c tmeasy.c -lm
  * Run:    ./tmeasy_bench [N]     prints "NAME_ns VALUE" lines
  */
 #define _POSIX_C_SOURCE 199309L

@@ -17,7 +17,8 @@
   writes the trajectory and measures the wall time of the loop;
 - ``bench.c``: a timing loop over the generated functions.
 
-:func:`build` compiles them (``-O2``; the library with ``-shared -fPIC``),
+:func:`build` compiles them (``-O2 -fno-math-errno``, :data:`C_FLAGS`; the library
+with ``-shared -fPIC``),
 :func:`external_functions` loads the library with ``casadi.external`` and
 :func:`run_driver` runs the driver.
 """
@@ -163,13 +164,30 @@ def generate(
     return GeneratedCode(directory=out, files=files, options=options, steps=steps)
 
 
+#: Flags of every generated C build beside the optimization level: no errno from
+#: the math functions.  Without it GCC compiles each sqrt to the instruction, a
+#: test of the argument and a library call that only sets errno for negative
+#: arguments; the values are the same bit for bit.  The vehicle's step
+#: (36 square roots) takes about 5 % less time (benchmarks/bench_vehicle.py).
+MATH_FLAGS = ("-fno-math-errno",)
+
+
+def optimization_flags(level: str = "O2") -> tuple[str, ...]:
+    """Compiler flags of a generated C build at optimization ``level`` ("O2", "O3")."""
+    return (f"-{level}", *MATH_FLAGS)
+
+
+#: The default flags of the C builds.
+C_FLAGS = optimization_flags("O2")
+
+
 def find_compiler() -> str | None:
     """The C compiler: ``$CC`` if set, else the first of cc, gcc, clang on PATH."""
     names = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
     return next((path for path in map(shutil.which, names) if path), None)
 
 
-def build_commands(compiler: str = "cc", flags: tuple[str, ...] = ("-O2",)) -> dict:
+def build_commands(compiler: str = "cc", flags: tuple[str, ...] = C_FLAGS) -> dict:
     """Compiler command lines by role, to run in the generated directory.
 
     The model is compiled once (position independent) and linked into the
@@ -184,7 +202,7 @@ def build_commands(compiler: str = "cc", flags: tuple[str, ...] = ("-O2",)) -> d
 
 
 def build(
-    code: GeneratedCode, *, compiler: str | None = None, flags: tuple[str, ...] = ("-O2",)
+    code: GeneratedCode, *, compiler: str | None = None, flags: tuple[str, ...] = C_FLAGS
 ) -> dict[str, Path]:
     """Compile the shared library, the driver and the benchmark of ``code``.
 

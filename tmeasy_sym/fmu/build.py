@@ -29,7 +29,7 @@ from pathlib import Path
 import casadi as ca
 
 from ..codegen.fixed_step import StepOptions, step_of
-from ..codegen.generate import BuildError, find_compiler
+from ..codegen.generate import C_FLAGS, BuildError, find_compiler
 from ..codegen.hoist import hoist
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_path
@@ -119,7 +119,7 @@ def build_fmu(
     model: FmuModel,
     *,
     options: StepOptions | None = None,
-    flags: tuple[str, ...] = ("-O2",),
+    flags: tuple[str, ...] = C_FLAGS,
 ) -> Path:
     """Build the FMU of ``model`` into ``path`` (a ``.fmu`` file); returns the path.
 
