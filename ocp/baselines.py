@@ -43,12 +43,13 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.cache import call_lock, keyed_cache
-from tmeasy_sym.errors import SimulationError
+from tmeasy_sym.errors import IntegratorError, SimulationError
 from tmeasy_sym.model.functions import quarter_car_function
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.results import ResultMixin
 from tmeasy_sym.sim.simulation import evaluate_outputs, structure_key
+from tmeasy_sym.sundials import captured, failure
 
 from .model import torque_function
 from .problem import (
@@ -243,10 +244,10 @@ def closed_loop_run(
     chunks, t_end = [x[:, None]], 0.0
     while True:
         try:
-            with call_lock(integrator):  # one IDAS instance: one thread at a time
+            with call_lock(integrator), captured() as messages:  # one thread at a time
                 X = np.array(integrator(x0=x, p=par)["xf"])
         except RuntimeError as err:
-            raise SimulationError(f"{name}: IDAS failed: {err}") from None
+            raise IntegratorError(f"{name}: IDAS failed: {failure(err, messages)}") from None
         chunks.append(X)
         t_end += dt
         x = X[:, -1]

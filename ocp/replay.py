@@ -54,6 +54,7 @@ import numpy as np
 from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.sim.simulation import structure_key
+from tmeasy_sym.sundials import captured
 
 from .model import torque_function
 from .problem import BrakingProblem, stop_bound
@@ -187,7 +188,7 @@ def defects(result, problem: BrakingProblem, tire, car) -> tuple[float, str, flo
     u = interval_controls(result, rl)[None, :]
     shooting = _shooting(tire, rl, result.nodes)
     try:
-        with call_lock(shooting):  # one IDAS instance: one thread at a time
+        with call_lock(shooting), captured():  # one IDAS instance: one thread at a time
             end = np.array(shooting(x0=X[:, :-1], u=u, p=P)["xf"])
     except RuntimeError:
         return math.inf, "", math.nan
@@ -215,7 +216,7 @@ def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Rep
     defect = defects(result, problem, tire, car)
     try:
         integrator = _integrator(tire, rate_limited, tau)
-        with call_lock(integrator):  # one IDAS instance: one thread at a time
+        with call_lock(integrator), captured():  # one IDAS instance: one thread at a time
             X = np.array(integrator(x0=x0, u=u[None, :], p=p)["xf"])
     except RuntimeError:
         return _no_stop(tau * tf, defect)

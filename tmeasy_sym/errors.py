@@ -34,7 +34,14 @@ class ParameterFileError(TMeasyError, ValueError):
 
 
 class SimulationError(TMeasyError, RuntimeError):
-    """The integrator failed; the message names the phase and the solver's words."""
+    """A simulation cannot give its answer (the car did not stop, an event was not
+    found, the integrator failed); the message says which."""
+
+
+class IntegratorError(SimulationError):
+    """The integrator (IDAS) failed; the message names the phase, SUNDIALS' reason
+    and its return flag.  The command line exits with 3 on it, as on a failed
+    optimization."""
 
 
 class SolverError(TMeasyError, RuntimeError):

@@ -10,9 +10,9 @@ by ``--json``) or ``None``.  ``args.note(text)`` prints a one-line note on
 stderr unless ``--quiet``.
 
 Exit status: 0 success; 2 a user error (one line on stderr: bad option,
-file, value or output path, all checked before the computation); 3 a solver
-that failed; 1 an unexpected error (also one line; ``TMEASY_DEBUG=1`` shows
-the traceback).
+file, value or output path, all checked before the computation) or an
+impossible case; 3 a solver or an integrator (IDAS) that failed; 1 an
+unexpected error (also one line; ``TMEASY_DEBUG=1`` shows the traceback).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import warnings
 from functools import partial
 from importlib.metadata import PackageNotFoundError, entry_points, version
 
-from ..errors import SolverError, TMeasyError
+from ..errors import IntegratorError, SolverError, TMeasyError
 from .paths import check_outputs
 
 PROG = "tmeasy"
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     except TMeasyError as err:
         print(f"{label}: {one_line(err)}", file=sys.stderr)
-        return 2
+        return 3 if isinstance(err, IntegratorError) else 2
     except KeyboardInterrupt:
         print(f"{label}: interrupted", file=sys.stderr)
         return 130

@@ -26,13 +26,14 @@ import casadi as ca
 import numpy as np
 
 from ..cache import cached, call_lock
-from ..errors import ParameterError, SimulationError
+from ..errors import IntegratorError, ParameterError
 from ..model.bore import BORE_OUTPUTS, bore_function, patch_length_at, require_bore
 from ..model.combined import characteristic_on_road, combined_parameters, normalizing_factors
 from ..model.functions import tire_vector
 from ..params.checks import require_finite
 from ..params.layout import TireStructure
 from ..params.parameters import TireParameters
+from ..sundials import captured, failure
 from .results import ResultMixin
 from .scenario import IntegratorOptions
 
@@ -172,10 +173,11 @@ def _integrator(structure: TireStructure, kind: str, grid: tuple, options: Integ
 def _run(structure, kind, grid, x0, p, options) -> np.ndarray:
     integrator = _integrator(structure, kind, tuple(float(g) for g in grid), options)
     try:
-        with call_lock(integrator):
+        with call_lock(integrator), captured() as messages:
             xf = np.array(integrator(x0=x0, p=p)["xf"])
     except RuntimeError as err:
-        raise SimulationError(f"IDAS failed in the parking {kind} run: {err}") from None
+        reason = failure(err, messages)
+        raise IntegratorError(f"IDAS failed in the parking {kind} run: {reason}") from None
     return np.hstack([np.reshape(x0, (-1, 1)), xf])
 
 

@@ -15,12 +15,13 @@ import casadi as ca
 import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
-from ..errors import SimulationError, TMeasyError
+from ..errors import IntegratorError, TMeasyError
 from ..model.functions import car_vector, quarter_car_function, tire_vector
 from ..model.quarter_car import STATES
 from ..params.layout import ParameterLayout, TireStructure
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..road.friction import FrictionProfile
+from ..sundials import captured, failure
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
 
@@ -172,12 +173,13 @@ def integrate_phases(
     for k, n in enumerate(intervals(scenario)):
         phase, pp, integrator = scenario.phases[k], phase_parameters(scenario, k), integrators[k]
         try:
-            with call_lock(integrator):  # one IDAS instance is not safe in two threads at once
+            with call_lock(integrator), captured() as messages:  # one IDAS instance: one thread
                 xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
                 stats.append({"phase": phase.label, **_step_stats(integrator)})
         except RuntimeError as err:
             success = False
-            message = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {err}"
+            reason = failure(err, messages)
+            message = f"IDAS failed in phase '{phase.label}' at t = {t0:g} s: {reason}"
             break
         tau = np.linspace(0.0, 1.0, n + 1)
         times.append(t0 + phase.duration * tau[1:])
@@ -263,7 +265,7 @@ def simulate(
     vectors = (tire_vector(tire), car_vector(car))
     run = integrate(F, scenario, x0, *vectors, options or IntegratorOptions())
     if not run.success and throw:
-        raise SimulationError(run.message)
+        raise IntegratorError(run.message)
     start = time.perf_counter()
     outputs = evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction, vectors=vectors)
     stats = {

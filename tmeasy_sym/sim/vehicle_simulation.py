@@ -21,12 +21,13 @@ import casadi as ca
 import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
-from ..errors import ParameterError, SimulationError
+from ..errors import IntegratorError, ParameterError
 from ..model.vehicle import STATE_UNITS, STATES, state_size
 from ..params.checks import require_finite
 from ..params.layout import TireStructure
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters
+from ..sundials import captured, failure
 from .results import ResultMixin
 from .scenario import IntegratorOptions
 from .vehicle_control import CONTROL, PATHS, loop_functions, loop_layout
@@ -240,11 +241,11 @@ def _integrate_chunk(structure, scenario, n, options, x, z, p):
         integ = chunk_integrator(structure, scenario.load_transfer, scenario.path, n, options,
                                  calc_ic)  # fmt: skip
         try:
-            with call_lock(integ):  # one IDAS instance: one thread at a time
+            with call_lock(integ), captured() as messages:  # one IDAS instance: one thread
                 res = integ(x0=x, z0=z, p=p)
                 return res, _stats(integ)
         except RuntimeError as err:
-            error = err
+            error = RuntimeError(failure(err, messages))
             if scenario.load_transfer != "dae":
                 break
     raise error
@@ -299,7 +300,7 @@ def simulate_vehicle(
     run = _integrate(scenario, tire, vehicle, options or IntegratorOptions())
     wall = time.perf_counter() - start
     if not run.success and throw:
-        raise SimulationError(run.message)
+        raise IntegratorError(run.message)
     _, out_f, names, _ = loop_functions(TireStructure.of(tire), scenario.load_transfer,
                                         scenario.path)  # fmt: skip
     t, X, Z, taus, P = run.arrays()

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..cache import cached
-from ..errors import ParameterError, SimulationError
+from ..errors import IntegratorError, ParameterError, SimulationError
 from ..model.functions import tire_vector
 from ..model.vertical_car import (
     VERTICAL_STATES,
@@ -180,7 +180,7 @@ def simulate_vertical(
     x0 = initial_state(F, scenario, road, tire, car, rolling_start=rolling_start)
     run = integrate(F, scenario, x0, p_tire, p_car, options, max_step, auto="idas")
     if not run.success and throw:
-        raise SimulationError(run.message)
+        raise IntegratorError(run.message)
     return SimulationResult(
         t=run.t,
         states={name: run.X[i] for i, name in enumerate(VERTICAL_STATES)},
