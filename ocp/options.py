@@ -107,8 +107,20 @@ class SolverOptions:
         IPOPT's initial barrier parameter.  The guess is nearly feasible and
         close to the optimum; IPOPT's default 0.1 pushes the iterates far
         from it first (measured on the 15-case grid at N = 60: 2181
-        iterations and 2 failures against 504 and none), so the default here
-        is 1e-5.
+        iterations and 2 failures against 504 and none with 1e-5).  The
+        default is 1e-6, with ``perturb_dec_fact`` 0.03: at 20 m/s on a flat
+        road the iterations at N = 50, 100, 200, 400, 800 are 27, 30, 25, 26
+        and 27, against 31, 37, 45, 37 and 44 with 1e-5 and IPOPT's 1/3
+        (docs: ocp.md, Solver).
+    perturb_dec_fact : float or None
+        IPOPT's ``perturb_dec_fact``: how fast the Hessian's regularization
+        falls after an iteration that needed it (IPOPT's default 1/3 where
+        None).  The NLP is nonconvex in many iterations, and every iteration
+        that starts from too large a regularization costs an extra
+        factorization; 0.03 lets it go sooner once it is no longer needed.
+        At 20 m/s, N = 800: 27 iterations against 32 with 0.1 and 33 with
+        0.05; at 10 m/s, N = 800: 48 against 65 with 0.1 (docs: ocp.md,
+        Solver).
     print_level : int
         IPOPT's print level, 0 (silent) to 12.
     derivative_test : str
@@ -170,7 +182,8 @@ class SolverOptions:
 
     tol: float = 1e-8
     max_iter: int = 500
-    mu_init: float = 1e-5
+    mu_init: float = 1e-6
+    perturb_dec_fact: float | None = 0.03
     print_level: int = 0
     derivative_test: str = "none"
     output_file: str | None = None
@@ -188,6 +201,14 @@ class SolverOptions:
         _positive("tol", self.tol)
         _int_at_least("max_iter", self.max_iter, 0)
         _positive("mu_init", self.mu_init)
+        if self.perturb_dec_fact is not None and not (
+            isinstance(self.perturb_dec_fact, (int, float))
+            and not isinstance(self.perturb_dec_fact, bool)
+            and 0 < self.perturb_dec_fact < 1
+        ):
+            raise ParameterError(
+                "perturb_dec_fact", self.perturb_dec_fact, "must be a number in (0, 1) or None"
+            )
         _int_at_least("print_level", self.print_level, 0)
         if self.mumps_pivot_order not in range(8):
             raise ParameterError(
@@ -229,6 +250,8 @@ class SolverOptions:
             "mumps_mem_percent": self.mumps_mem_percent,
             "sb": "yes",
         }
+        if self.perturb_dec_fact is not None:
+            opts["perturb_dec_fact"] = self.perturb_dec_fact
         if self.output_file is not None:
             opts["output_file"] = self.output_file
             opts["file_print_level"] = 5
@@ -241,6 +264,7 @@ class SolverOptions:
             self.tol,
             self.max_iter,
             self.mu_init,
+            self.perturb_dec_fact,
             self.print_level,
             self.derivative_test,
             self.output_file,

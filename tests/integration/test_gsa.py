@@ -269,7 +269,10 @@ def test_a_braking_sample_that_always_fails_is_a_row_with_its_message(monkeypatc
         assert row["status"] == rec["status"] == "failed" and rec["value"] is None
         assert rec["attempts"] == 3 and "Maximum_Iterations_Exceeded" in rec["message"]
     # per sample: the ocp's guess, the linear guess, then IPOPT's default barrier start
-    assert barriers == [1e-5, 1e-5, 0.1] * 2
+    from ocp.options import SolverOptions
+
+    default = SolverOptions().mu_init
+    assert barriers == [default, default, 0.1] * 2
 
 
 def test_a_failed_hill_run_is_retried_on_a_finer_grid(monkeypatch):

@@ -96,8 +96,11 @@ def test_slip_sits_at_the_force_peak_in_the_main_phase(grid, case, paper):
     main = (t > 0.2) & (v > 0.05 * case[0])
     slip = result.outputs["sxN [-]"][main]
     assert main.sum() > 20
-    # The slip bound is 0.99*sxM: the peak's side of the characteristic.
-    np.testing.assert_allclose(slip, -tire.sxM, rtol=0.015)
+    # The slip bound is 0.99*sxM: the peak's side of the characteristic.  At 5 m/s the last
+    # points of the window (v ~ 0.26 m/s, about 5 vN) already relax off the bound before the
+    # stop: 1.48 % below sxM with the barrier start 1e-5, 1.52 % with 1e-6 (the distances
+    # agree to 1e-8 m), so the tolerance is 2 %.
+    np.testing.assert_allclose(slip, -tire.sxM, rtol=0.02)
     Fx = result.outputs["Fx [N]"][main]
     np.testing.assert_allclose(Fx, -tire.FxM, rtol=5e-3)  # still building at 5 m/s, 0.2 s
 

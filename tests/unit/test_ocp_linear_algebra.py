@@ -26,6 +26,12 @@ def test_the_defaults_reach_ipopt():
     assert SolverOptions().blas_threads == 1
 
 
+def test_the_barrier_defaults_reach_ipopt_and_none_leaves_ipopts_own():
+    opts = SolverOptions().ipopt_options()
+    assert opts["mu_init"] == 1e-6 and opts["perturb_dec_fact"] == 0.03
+    assert "perturb_dec_fact" not in SolverOptions(perturb_dec_fact=None).ipopt_options()
+
+
 def test_an_ipopt_option_given_by_name_wins():
     opts = SolverOptions(ipopt=(("mumps_mem_percent", 1000),)).ipopt_options()
     assert opts["mumps_mem_percent"] == 1000
@@ -39,6 +45,9 @@ def test_an_ipopt_option_given_by_name_wins():
         ("mumps_mem_percent", True),
         ("blas_threads", 0),
         ("blas_threads", "1"),
+        ("perturb_dec_fact", 0.0),
+        ("perturb_dec_fact", 1.0),
+        ("perturb_dec_fact", "0.1"),
     ],
 )
 def test_bad_linear_algebra_values_are_refused_by_name(field, value):
