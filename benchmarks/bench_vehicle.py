@@ -5,7 +5,7 @@ In one run:
 - the IDAS real-time factor (simulated time over integration wall time, the
   integrators built by a first call, the fastest of repeated runs) of the
   HMMWV's ``hill`` (100 s) and ``side-slope`` (60 s) maneuvers, DAE form;
-- the C cost of one fixed step (filtered form, 20 states, four tires) and of
+- the C cost of one fixed step (filtered form, 24 states, four tires) and of
   one right-hand side with its Jacobian, per scheme (``-O2``), against the
   target of issue 13: below LFDM's 367 ns per step of its 18-DoF HMMWV with
   four tires.  The baseline, run in the same process so that the ratios do
@@ -28,7 +28,7 @@ import numpy as np
 from table import print_table, row
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
-from tmeasy_sym.codegen.generate import build, generate
+from tmeasy_sym.codegen.generate import build, generate, optimization_flags
 from tmeasy_sym.codegen.measure import run_bench
 from tmeasy_sym.codegen.vehicle import simulate_vehicle_fixed_step, vehicle_bench
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
@@ -81,7 +81,7 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
                 Path(tmp) / scheme, tire=tire, vehicle=vehicle, options=options, calls=calls
             )
             step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
-            name = f"vehicle C step, {scheme} (4 tires, 20 states)"
+            name = f"vehicle C step, {scheme} (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
             step = ns["tmeasy_vehicle_step_prepared"]
             name = f"vehicle C step, {scheme}, prepared (fixed part once)"
@@ -93,13 +93,13 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
                 vehicle=vehicle,
                 options=StepOptions(scheme=scheme),
                 calls=calls,
-                flags=("-O3",),
+                flags=optimization_flags("O3"),
             )
             step = ns["tmeasy_vehicle_step"]
-            name = f"vehicle C step, {scheme}, -O3 (4 tires, 20 states)"
+            name = f"vehicle C step, {scheme}, -O3 (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
         four_rhs = 4 * base["tmeasy_rhs_jac"]
-        rows.append(row("vehicle C rhs + Jacobian (20 x 20)", rhs, "ns", four_rhs, rhs / four_rhs))
+        rows.append(row("vehicle C rhs + Jacobian (24 x 24)", rhs, "ns", four_rhs, rhs / four_rhs))
         paper = vehicle_bench(
             Path(tmp) / "paper",
             tire=paper_tire(),

@@ -54,6 +54,7 @@ from ocp.two_track_solve import (
     vehicle_transcription,
 )
 from tmeasy_sym.model.functions import tire_vector
+from tmeasy_sym.model.vehicle import STATES
 from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
@@ -74,7 +75,7 @@ def opti_collocation(tire, vehicle, problem: VehicleBrakingProblem, nodes: int, 
     C, _, _ = ca.collocation_coeff(ca.collocation_points(degree, "radau"))
     opti = ca.Opti()
     n = nodes * degree
-    X = opti.variable(18, n + 1)
+    X = opti.variable(len(STATES), n + 1)
     Zc = opti.variable(2, n)
     U = opti.variable(5, nodes)
     tf = opti.variable()
@@ -111,7 +112,7 @@ def _linear_guess(opti, X, Zc, U, tf, tire, vehicle, problem, x0, nodes, degree)
     c = np.array(ca.collocation_points(degree, "radau"))
     t = np.concatenate([[0.0], ((np.arange(nodes)[:, None] + c[None, :]) / nodes).ravel()]) * T
     v = problem.v0 * (1 - t / T)
-    guess = np.zeros((18, t.size))
+    guess = np.zeros((len(STATES), t.size))
     guess[0], guess[3] = problem.v0 * (t - t**2 / (2 * T)), v
     guess[6:10] = v / vehicle.rD
     opti.set_initial(X, guess)

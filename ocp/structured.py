@@ -182,10 +182,11 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool):
     lam = ca.SX.sym("lam", res.numel())
     H = ca.triu(ca.hessian(ca.dot(lam, res), x)[0])
     names = ["x", *[block.name_in(j) for j in range(block.n_in()) if j not in variables]]
+    cse = {"cse": True}  # the block's derivatives repeat subexpressions; CasADi merges them
     jac = ca.Function(f"{block.name()}_jac", [x, *others], [res, _nonzeros(J)],
-                      names, ["res", "jac"])  # fmt: skip
+                      names, ["res", "jac"], cse)  # fmt: skip
     hess = ca.Function(f"{block.name()}_hess", [x, *others, lam], [_nonzeros(H)],
-                       [*names, "lam"], ["hess"])  # fmt: skip
+                       [*names, "lam"], ["hess"], cse)  # fmt: skip
     if jit:
         jac, hess = _compiled(jac, hess)
     return jac, hess, J.sparsity(), H.sparsity()

@@ -8,9 +8,10 @@ are zero.  The NLP (:mod:`ocp.two_track_nlp`) is the quarter car's Radau
 collocation (:func:`ocp.transcription.radau_interval`, the same mesh and
 per-interval time copies); this module gives it the scaled right-hand side.
 
-Scaled states z (20): X/x_ref, Y/1 m, psi/0.1 rad, vx/v0, vy/(1 m/s),
+Scaled states z (24): X/x_ref, Y/1 m, psi/0.1 rad, vx/v0, vy/(1 m/s),
 r/(0.2 rad/s), the slip variables sigma_i/sxM, xe_i/(FxM/cx),
-ye_i/(FyM/cy) and the algebraic accelerations (ax, ay)/a_ref.  As for the
+ye_i/(FyM/cy), psie_i/(0.01 rad) and the algebraic accelerations
+(ax, ay)/a_ref.  As for the
 quarter car (:mod:`ocp.states`) the wheel state is the slip variable
 
     sigma_i = (rD*Omega_i - vcx_i) / (rD*Omega_i + vN),   vcx_i = vx - r*y_i,
@@ -45,11 +46,16 @@ from .states import slip_rate, slip_variable, wheel_speed
 
 #: Values ahead of (road, p_tire, p_vehicle) in P: half lane width [m], arc radius [m]
 #: (0 on the straight) and the start state (:data:`~tmeasy_sym.model.vehicle.STATES`).
-PROBLEM = ("half_lane", "radius", *(f"start_{n}" for n in STATES))
-#: Scaled states: the 18 differential ones, then the algebraic (ax, ay).
-NS, NALG, NU = len(STATES) + 2, 2, 5
+PROBLEM = ("half_lane", "radius", "steer_weight", *(f"start_{n}" for n in STATES))
+#: Weight of the steering level in the objective on a mirror-symmetric stop (a straight
+#: lane, the same friction on both sides), 0 otherwise (:func:`steer_weight`).
+STEER_WEIGHT = 1e-4
+#: Model states (:data:`~tmeasy_sym.model.vehicle.STATES`, 22); the scaled state z has
+#: them (the slip variables in place of the spins), then the algebraic (ax, ay).
+NX = len(STATES)
+NS, NALG, NU = NX + 2, 2, 5
 #: Fixed scales of Y [m], psi [rad], vy [m/s], r [rad/s] and delta [rad].
-FIXED = {"Y": 1.0, "psi": 0.1, "vy": 1.0, "r": 0.2, "delta": 0.1}
+FIXED = {"Y": 1.0, "psi": 0.1, "vy": 1.0, "r": 0.2, "delta": 0.1, "psie": 0.01}
 PATHS = ("straight", "circle")
 
 
@@ -110,9 +116,29 @@ def parameter_vector(problem, tire, vehicle, start) -> np.ndarray:
     """P of ``problem`` for this tire and vehicle, from the physical start state."""
     from tmeasy_sym.model.functions import tire_vector
 
-    head = [0.5 * problem.lane_width, problem.curve_radius or 0.0, *np.ravel(start)]
+    head = [0.5 * problem.lane_width, problem.curve_radius or 0.0, steer_weight(problem),
+            *np.ravel(start)]  # fmt: skip
     road = [0.0, 0.0, problem.mu_left, problem.mu_right]
     return np.concatenate([head, road, tire_vector(tire), np.ravel(vehicle_vector(vehicle))])
+
+
+def steer_weight(problem) -> float:
+    """STEER_WEIGHT on a mirror-symmetric stop, else 0 (the objective's steering term).
+
+    On a straight lane with the same friction on both sides the stop is
+    mirror-symmetric, and its optimum steers straight ahead (delta = 0); the
+    lateral states (half of the NLP) stay at zero and the reduced Hessian is
+    nearly singular in them, so IPOPT factorized 3.6 times per iteration.
+    A term weight*sum(delta_s^2) has zero value and zero gradient at that
+    optimum (it stays a KKT point of the same value) and adds the curvature
+    the lateral directions lack.  Measured (HMMWV, 20 m/s, 0.8, N = 100,
+    bench_vehicle_ocp.py): 37 iterations and 5.5 s against 49 to 79 and
+    10.8 to 16.4 s without it, the same 28.4980 m.  On
+    mu-split and in a curve the optimum steers, where the term would bias
+    it (1e-5 lengthened the mu-split stop by 4e-5 relative): 0 there.
+    """
+    symmetric = problem.path == "straight" and problem.mu_left == problem.mu_right
+    return STEER_WEIGHT if symmetric else 0.0
 
 
 def values(tire, P) -> tuple[dict, dict, TireValues, ParameterValues]:
@@ -177,11 +203,10 @@ def _lateral(tv: TireValues) -> TireValues:
 
 
 def state_scale(sc: dict):
-    """Column of the 20 state scales (module docstring)."""
+    """Column of the NS state scales (module docstring)."""
     head = [sc["x"], sc["Y"], sc["psi"], sc["v"], sc["vy"], sc["r"]]
-    return ca.vertcat(
-        *head, *[sc["sigma"]] * 4, *[sc["xe"]] * 4, *[sc["ye"]] * 4, sc["a"], sc["a"]
-    )
+    wheels = [*[sc["sigma"]] * 4, *[sc["xe"]] * 4, *[sc["ye"]] * 4, *[sc["psie"]] * 4]
+    return ca.vertcat(*head, *wheels, sc["a"], sc["a"])
 
 
 def corner_speeds(vp, vx, r) -> list:
@@ -190,18 +215,18 @@ def corner_speeds(vp, vx, r) -> list:
 
 
 def physical(z, sc: dict, vp) -> tuple:
-    """(x (18 model states, Omega in rad/s), (ax, ay)) of one scaled column z."""
+    """(x (the NX model states, Omega in rad/s), (ax, ay)) of one scaled column z."""
     q = z * state_scale(sc)
     vcx = corner_speeds(vp, q[3], q[5])
     Omega = [wheel_speed(vcx[i], q[6 + i], sc["rD"], sc["vN"]) for i in range(4)]
-    return ca.vertcat(q[:6], *Omega, q[10:18]), q[18:20]
+    return ca.vertcat(q[:6], *Omega, q[10:NX]), q[NX : NX + 2]
 
 
 def scaled_start(x0, sc: dict, vp):
-    """Scaled column z (20) of the physical start state x0 (18; accelerations 0)."""
+    """Scaled column z (NS) of the physical start state x0 (NX; accelerations 0)."""
     vcx = corner_speeds(vp, x0[3], x0[5])
     sigma = [slip_variable(vcx[i], x0[6 + i], sc["rD"], sc["vN"]) for i in range(4)]
-    q = ca.vertcat(x0[:6], *sigma, x0[10:18], 0.0, 0.0)
+    q = ca.vertcat(x0[:6], *sigma, x0[10:NX], 0.0, 0.0)
     return q / state_scale(sc)
 
 
@@ -225,8 +250,8 @@ def scaled_rhs(tire) -> ca.Function:
     dsigma = [
         slip_rate(vcx[i], x[6 + i], dvcx[i], ode[6 + i], sc["rD"], sc["vN"]) for i in range(4)
     ]
-    rates = ca.vertcat(ode[:6], *dsigma, ode[10:18])
-    dz = ca.vertcat(sc["time"] * rates / state_scale(sc)[:18], alg / sc["a"])
+    rates = ca.vertcat(ode[:6], *dsigma, ode[10:NX])
+    dz = ca.vertcat(sc["time"] * rates / state_scale(sc)[:NX], alg / sc["a"])
     return ca.Function("two_track_scaled_rhs", [z, u, P], [dz], ["z", "u", "P"], ["dz"])
 
 

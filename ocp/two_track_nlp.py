@@ -16,7 +16,8 @@ straight, R - sqrt(X^2 + (R - Y)^2) on the arc about (0, R)).  Bounds at
 the stop (the last collocation point is the interval's end): vx = vy = r = 0
 and sigma_i = 0, i.e. Omega_i = 0 (every wheel stands).  Objective: the
 distance along the centre line (X, or R times the arc angle) over x_ref plus
-``control_penalty`` * sum((u[k+1] - u[k])^2).
+``control_penalty`` * sum((u[k+1] - u[k])^2) plus, on a mirror-symmetric stop
+only, ``steer_weight`` * sum(delta_s,k^2) (:func:`ocp.two_track.steer_weight`).
 """
 
 from __future__ import annotations
@@ -26,10 +27,11 @@ import numpy as np
 
 from .states import SIGMA_MAX
 from .transcription import Layout, mesh, radau_interval
-from .two_track import NALG, NS, NU, corner_speeds, scaled_rhs, scaled_start, scales, values
+from .two_track import NALG, NS, NU, NX, corner_speeds, scaled_rhs, scaled_start, scales, values
 
 #: Rows of the scaled state: positions, velocities, slips, deflections, accelerations.
-ROW = {"X": 0, "Y": 1, "psi": 2, "vx": 3, "vy": 4, "r": 5, "sigma": 6, "xe": 10, "ye": 14}
+ROW = {"X": 0, "Y": 1, "psi": 2, "vx": 3, "vy": 4, "r": 5, "sigma": 6, "xe": 10, "ye": 14,
+       "psie": 18}  # fmt: skip
 
 
 def lane_offset(X, Y, radius, path: str):
@@ -81,6 +83,7 @@ def build_parts(tire, path: str, nodes: int, degree: int, grading, control_penal
     lane = ca.horzcat(half - e, half + e)
     distance = along(X[-1], Y[-1], radius, path) - along(x0[0], x0[1], radius, path)
     f = distance / sc["x"] + control_penalty * ca.sumsqr(ca.diff(U, 1, 1))
+    f = f + problem["steer_weight"] * ca.sumsqr(U[0, :])  # 0 but on a symmetric stop
     rest = ca.vertcat(chain.T, *[ca.vec(v) for v in forward], lane.T)
     parts = BlockNlp(w=w, p=P, f=f, block=interval, args=(zs, Z, U, T, dtau, P), rest=rest,
                      nodes=nodes)  # fmt: skip
@@ -92,7 +95,7 @@ def bounds(layout: Layout, n_eq: int, n_g: int, sc: dict, delta_max: float) -> d
 
     On the way: vx in [0, 2 v0], |vy| <= 5 m/s, |r| <= 2 rad/s, sigma_i in
     [-2 v0/vN, SIGMA_MAX] (a wheel may lock), |xe_i|, |ye_i| <= 5 times
-    their scales, |ax|, |ay| <= 3 a_ref; |delta| <= delta_max, TB_i in
+    their scales, |psie_i| <= 0.5 rad, |ax|, |ay| <= 3 a_ref; |delta| <= delta_max, TB_i in
     [-TBmax, 0]; tf = T_0 in [0.5, 20] t_ref.
     """
     nz = layout.degree * layout.nodes
@@ -102,7 +105,8 @@ def bounds(layout: Layout, n_eq: int, n_g: int, sc: dict, delta_max: float) -> d
     lo[6:10] = -2.0 * sc["v"] / (sc["vN"] * sc["sigma"])
     hi[6:10] = SIGMA_MAX / sc["sigma"]
     lo[10:18], hi[10:18] = -5.0, 5.0
-    lo[18:], hi[18:] = -3.0, 3.0
+    lo[ROW["psie"] : NX], hi[ROW["psie"] : NX] = -50.0, 50.0
+    lo[NX:], hi[NX:] = -3.0, 3.0
     LO, HI = np.repeat(lo[:, None], nz, axis=1), np.repeat(hi[:, None], nz, axis=1)
     LO[3:10, -1] = HI[3:10, -1] = 0.0
     u_lo = np.r_[-delta_max / sc["delta"], -np.ones(4)]
@@ -119,14 +123,14 @@ def bounds(layout: Layout, n_eq: int, n_g: int, sc: dict, delta_max: float) -> d
 
 
 def scaled_columns(states: dict, acc, sc: dict, vp) -> np.ndarray:
-    """Scaled state columns (20 x n) of physical trajectories ``states`` (name -> array)."""
+    """Scaled state columns (NS x n) of physical trajectories ``states`` (name -> array)."""
     from tmeasy_sym.model.vehicle import STATES
 
     X = np.array([np.asarray(states[n], dtype=float) for n in STATES])
     X[3] = np.maximum(X[3], 0.0)
     cols = [np.array(scaled_start(ca.DM(X[:, k]), sc, vp)).ravel() for k in range(X.shape[1])]
     Z = np.array(cols).T
-    Z[18:20] = np.asarray(acc, dtype=float) / sc["a"]
+    Z[NX : NX + 2] = np.asarray(acc, dtype=float) / sc["a"]
     return Z
 
 

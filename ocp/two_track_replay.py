@@ -34,7 +34,8 @@ open loop's own sensitivity: each interval is integrated from the discrete
 state at its start (its algebraic accelerations from the collocation) and
 its end compared with the discrete state at its end, in units of the state
 scales (X, Y: the distance; psi: 0.1 rad; vx, vy: v0; r: 0.2 rad/s; Omega:
-v0/rD; xe, ye: their largest magnitude on the stop).  Small defects with a
+v0/rD; xe, ye: their largest magnitude on the stop; psie: the same, at
+least PSIE_FLOOR).  Small defects with a
 large replay difference mean a sensitive open loop (a wheel at the peak
 slip drifts down the characteristic and locks), large ones a coarse mesh.
 
@@ -59,6 +60,7 @@ from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
 from tmeasy_sym.model.vehicle_functions import two_track_function, two_track_layout
 from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
+from tmeasy_sym.sundials import captured
 
 from .two_track_nlp import along, lane_offset
 
@@ -161,7 +163,7 @@ def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
     for k, h in enumerate(widths):
         u = U[:, min(k, U.shape[1] - 1)]
         try:
-            with call_lock(integrator):  # one IDAS instance: one thread at a time
+            with call_lock(integrator), captured():  # one IDAS instance: one thread at a time
                 out = integrator(x0=x, z0=z, p=np.concatenate([[h], u, P[head:]]))
         except RuntimeError:
             return replace(_no_stop(np.array(t), np.hstack(X), problem), **_named(defect))
@@ -194,7 +196,7 @@ def defects(result, parameters: np.ndarray, tire) -> tuple[float, str, float]:
     for k, h in enumerate(widths):
         p = np.concatenate([[h], U[:, k], P[head:]])
         try:
-            with call_lock(integrator):
+            with call_lock(integrator), captured():
                 xf = integrator(x0=Xd[:, k], z0=Zd[:, 1 + k * d], p=p)["xf"]
             ends.append(np.array(xf)[:, -1])
         except RuntimeError:
@@ -210,8 +212,12 @@ def _name(state: str) -> str:
     return f"{state} [{STATE_UNITS[STATES.index(state)]}]"
 
 
+#: Smallest scale of the torsional deflections psie in the defects [rad].
+PSIE_FLOOR = 1e-3
+
+
 def _defect_scales(result, P, head) -> np.ndarray:
-    """Scales of the 18 states for the defects (module docstring)."""
+    """Scales of the NX model states for the defects (module docstring)."""
     from tmeasy_sym.params.layout import ParameterValues
     from tmeasy_sym.params.vehicles import vehicle_layout
 
@@ -219,9 +225,11 @@ def _defect_scales(result, P, head) -> np.ndarray:
     # the vehicle's values are the last part of P (ocp.two_track.nlp_layout)
     rD = float(ParameterValues.from_vector(vehicle_layout(), P[-vehicle_layout().size :])["rD"])
     out = result.outputs
-    deflection = [max(np.abs(out[_name(f"{a}_{w}")]).max() for w in WHEELS) for a in ("xe", "ye")]
+    names = ("xe", "ye", "psie")
+    deflection = [max(np.abs(out[_name(f"{a}_{w}")]).max() for w in WHEELS) for a in names]
     head_scales = [result.stopping_distance_m] * 2 + [0.1, v0, v0, 0.2]
-    scales = head_scales + [v0 / rD] * 4 + [deflection[0]] * 4 + [deflection[1]] * 4
+    deflection[2] = max(deflection[2], PSIE_FLOOR)  # psie is 0 on a straight uniform stop
+    scales = head_scales + [v0 / rD] * 4 + [d for d in deflection for _ in range(4)]
     return np.maximum(np.array(scales), 1e-9)
 
 

@@ -38,6 +38,8 @@ from .robust import BASELINE_TOLERANCE
 from .solve import SUCCESS, nlpsol_options
 from .transcription import collocation_times, mesh
 from .two_track import (
+    NX,
+    PROBLEM,
     VehicleBrakingProblem,
     controls,
     lower_bound,
@@ -84,18 +86,25 @@ def vehicle_transcription(nodes: int = DEFAULT_NODES, **options) -> Transcriptio
     return TranscriptionOptions(nodes=nodes, **{"control_penalty": CONTROL_PENALTY, **options})
 
 
-#: MUMPS's ordering for the vehicle: METIS (5).  Measured at 20 m/s on the HMMWV (structured
-#: derivatives compiled; iterations, IPOPT s), METIS against AMD (0, the quarter car's best):
-#: mu-split 0.8/0.2 N = 100 72 it 5.3 s against 207 it 14.0 s (AMF, 2: 293 it 39.3 s);
-#: N = 60 373 it 18.2 s against 543 it 22.7 s; 0.2/0.8 N = 60 (both solves) 469 it 22.3 s
-#: against 842 it 36.0 s and Mesh_Inadequate; the curve 66 it 3.3 s against 90 it 4.8 s;
-#: uniform 0.8 N = 60 33 it 2.2 s against 23 it 0.9 s.
-VEHICLE_PIVOT_ORDER = 5
+#: MUMPS's ordering for the vehicle: AMD (0), as the quarter car's.  Measured at 20 m/s on the
+#: HMMWV with the bore and aligning torques (22 states; structured derivatives compiled;
+#: iterations, IPOPT s, one process on an idle machine), AMD against METIS (5): N = 100
+#: mu-split 0.8/0.2 57 it 7.5 s against 69 it 10.8 s, uniform 0.8 49 it 11.1 s against 60 it
+#: 13.1 s.  (Without the torques, 20 states, METIS had been ahead on mu-split: 72 it 5.3 s
+#: against 207 it 14.0 s from the linear guess.)
+VEHICLE_PIVOT_ORDER = 0
+
+
+#: The vehicle's barrier start and regularization decrease: those its figures were measured
+#: with (the quarter car's before its defaults became 1e-6 and 0.1).
+VEHICLE_BARRIER = {"mu_init": 1e-5, "perturb_dec_fact": None}
 
 
 def vehicle_solver_options(**options) -> SolverOptions:
-    """The vehicle's default solver options: no raising, MUMPS ordering VEHICLE_PIVOT_ORDER."""
-    return SolverOptions(**{"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **options})
+    """The vehicle's default solver options: no raising, MUMPS ordering VEHICLE_PIVOT_ORDER,
+    the barrier settings VEHICLE_BARRIER."""
+    defaults = {"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **VEHICLE_BARRIER}
+    return SolverOptions(**{**defaults, **options})
 
 
 #: IPOPT options of the mirror start's polish (:func:`polish`).
@@ -180,10 +189,10 @@ def trajectories(bs, tire, P, sc: dict, vp, w, problem) -> tuple[np.ndarray, dic
     """(t [s], named trajectories, tf [s]) of a scaled solution ``w``."""
     tf_s, _, Z, U = (np.array(a) for a in bs.layout.split(ca.DM(w)))
     tf = float(tf_s.item()) * sc["time"]
-    x0 = np.asarray(P[2 : 2 + len(STATES)], dtype=float)
+    x0 = np.asarray(P[len(PROBLEM) - len(STATES) : len(PROBLEM)], dtype=float)
     cols = [np.array(physical(ca.DM(Z[:, k]), sc, vp)[0]).ravel() for k in range(Z.shape[1])]
     X = np.column_stack([x0, *cols])
-    acc = np.column_stack([Z[18:20, :1] * sc["a"], Z[18:20] * sc["a"]])
+    acc = np.column_stack([Z[NX : NX + 2, :1] * sc["a"], Z[NX : NX + 2] * sc["a"]])
     Uk = np.repeat(U, bs.layout.degree, axis=1)
     Uk = np.hstack([Uk[:, :1], Uk])
     u = np.array([np.array(controls(ca.DM(Uk[:, k]), sc)).ravel() for k in range(Uk.shape[1])]).T

@@ -32,6 +32,15 @@ def test_the_barrier_defaults_reach_ipopt_and_none_leaves_ipopts_own():
     assert "perturb_dec_fact" not in SolverOptions(perturb_dec_fact=None).ipopt_options()
 
 
+def test_the_vehicle_keeps_the_barrier_its_figures_were_measured_with():
+    from ocp.two_track_solve import VEHICLE_PIVOT_ORDER, vehicle_solver_options
+
+    opts = vehicle_solver_options().ipopt_options()
+    assert opts["mu_init"] == 1e-5 and "perturb_dec_fact" not in opts
+    assert opts["mumps_pivot_order"] == VEHICLE_PIVOT_ORDER
+    assert vehicle_solver_options(mu_init=1e-7).mu_init == 1e-7  # the caller's value wins
+
+
 def test_an_ipopt_option_given_by_name_wins():
     opts = SolverOptions(ipopt=(("mumps_mem_percent", 1000),)).ipopt_options()
     assert opts["mumps_mem_percent"] == 1000

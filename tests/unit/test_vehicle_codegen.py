@@ -70,7 +70,7 @@ def test_the_prepared_vehicle_step_is_the_step(pair):
     h = hoist(step, VEHICLE_FIXED)
     fixed = (np.array([0.05, -0.02, 1.0, 0.6]), tire_vector(tire), vehicle_vector(vehicle), 1e-3)
     x = np.array([0.0, 0.0, 0.0, 20.0, 0.1, 0.05, *([60.0] * 4), *([-0.01] * 4), *([0.002] * 4),
-                  -4.0, 0.5])  # fmt: skip
+                  *([0.001] * 4), -4.0, 0.5])  # fmt: skip
     u = np.array([0.05, 0.0, 0.0, 0.0, 0.0, 2000.0, 2000.0, 1500.0, 1500.0])
     expected = np.array(step(x, u, *fixed)).ravel()
     got = np.array(h.prepared(x, u, h.prepare(*fixed))).ravel()

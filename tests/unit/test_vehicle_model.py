@@ -57,6 +57,7 @@ def test_jacobians_against_finite_differences_at_standstill(hmmwv, vehicle):
         x[3:6] = rng.uniform(-1e-3, 1e-3, 3)  # vx, vy, r
         x[6:10] = rng.uniform(-1e-3, 1e-3, 4)  # Omega: rD*|Omega| < eps_v
         x[10:18] = rng.uniform(-2e-3, 2e-3, 8)  # deflections
+        x[18:22] = rng.uniform(-2e-3, 2e-3, 4)  # torsional deflections psie
         z = rng.uniform(-0.5, 0.5, 2)
         u = np.r_[rng.uniform(-0.2, 0.2), rng.uniform(-50, 50, 4), np.full(4, 4000.0)]
         point = np.concatenate([x, z, u])
@@ -95,14 +96,14 @@ def test_wheel_loads_balance_the_vehicle(vehicle):
 
 
 def _mirror_state(x):
-    """Y, psi, vy, r change sign; left and right wheels swap; ye changes sign."""
+    """Y, psi, vy, r change sign; left and right wheels swap; ye and psie change sign."""
     x = np.array(x, dtype=float)
     swap = [1, 0, 3, 2]
     out = x.copy()
     out[[1, 2, 4, 5]] *= -1
-    for k in (6, 10, 14):
+    for k in (6, 10, 14, 18):
         out[k : k + 4] = x[k : k + 4][swap]
-    out[14:18] *= -1
+    out[14:22] *= -1
     return out
 
 
@@ -111,7 +112,7 @@ def test_mirror_symmetry_of_the_equations(hmmwv, vehicle):
     F = two_track_function(hmmwv)
     rng = np.random.default_rng(3)
     x = np.r_[rng.uniform(-5, 5, 3), 12.0, rng.uniform(-0.5, 0.5, 2), rng.uniform(20, 30, 4),
-              rng.uniform(-0.01, 0.01, 8)]  # fmt: skip
+              rng.uniform(-0.01, 0.01, 8), rng.uniform(-0.02, 0.02, 4)]  # fmt: skip
     z = np.array([-2.0, 1.5])
     u = np.r_[0.05, rng.uniform(0, 500, 4), rng.uniform(0, 3000, 4)]
     um = u.copy()
@@ -151,7 +152,7 @@ def test_bad_options_are_refused_by_name(hmmwv):
         two_track_function(hmmwv, load_transfer="static")
     phase = VehiclePhase(label="p", duration=1.0)
     with pytest.raises(ParameterError, match="k_x"):
-        VehicleScenario(name="s", phases=(phase,), x0=(0.0,) * 18, control={"k_x": 1.0})
+        VehicleScenario(name="s", phases=(phase,), x0=(0.0,) * len(STATES), control={"k_x": 1.0})
     with pytest.raises(ParameterError, match="x0"):
         VehicleScenario(name="s", phases=(phase,), x0=(0.0,) * 4)
     with pytest.raises(ParameterError, match="duration"):

@@ -2,7 +2,7 @@
 
 IDAS cannot be code-generated, and the fixed-step schemes need an ODE: the
 vehicle enters in its filtered form (``load_transfer="filtered"``: the
-accelerations that load the wheels are two lag states, 20 states in all),
+accelerations that load the wheels are two lag states, 24 states in all),
 with open-loop inputs (steering, driving torques, brake capacities).
 :func:`vehicle_step_function` is :func:`~tmeasy_sym.codegen.fixed_step.step_of`
 of it, the same generator as the quarter car's and the vertical car's;
@@ -33,7 +33,7 @@ from ..params.vehicles import TwoTrackParameters, vehicle_vector
 from ..sim.vehicle_simulation import VehicleScenario
 from .c_sources import TIMING_C
 from .fixed_step import StepOptions, function_symbols, step_of, with_jacobian
-from .generate import BuildError, find_compiler
+from .generate import C_FLAGS, BuildError, find_compiler
 from .hoist import hoist
 
 #: Names of the generated C functions.
@@ -45,7 +45,7 @@ VEHICLE_FIXED = ("road", "p_tire", "p_vehicle", "h")
 def vehicle_ode_function(tire: TireParameters) -> ca.Function:
     """``tmeasy_vehicle(x, u, road, p_tire, p_vehicle) -> (ode, Fz)``: the filtered form as an ODE.
 
-    ``x`` has the 18 states of :data:`~tmeasy_sym.model.vehicle.STATES` and the
+    ``x`` has the 22 states of :data:`~tmeasy_sym.model.vehicle.STATES` and the
     two filter states ax_f, ay_f [m/s^2]; ``u`` is
     :data:`~tmeasy_sym.model.vehicle.CONTROLS` (brake capacities); ``Fz`` are the
     four wheel loads [N].
@@ -61,7 +61,7 @@ def vehicle_ode_function(tire: TireParameters) -> ca.Function:
 
 
 def vehicle_rhs_jacobian(tire: TireParameters) -> ca.Function:
-    """``(x, u, road, p_tire, p_vehicle) -> (ode, jac)`` with jac = d ode/d x (20 x 20)."""
+    """``(x, u, road, p_tire, p_vehicle) -> (ode, jac)`` with jac = d ode/d x (24 x 24)."""
     return with_jacobian(vehicle_ode_function(tire), "tmeasy_vehicle_rhs_jac")
 
 
@@ -113,7 +113,7 @@ def simulate_vehicle_fixed_step(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """The open-loop scenario with the fixed step in CasADi's virtual machine.
 
-    Returns (t [s] on the step grid, states X (20 x N+1), wall time [s]).
+    Returns (t [s] on the step grid, states X (24 x N+1), wall time [s]).
     """
     options = options or StepOptions()
     U = input_program(scenario, options.step)
@@ -147,17 +147,17 @@ static casadi_real w[$w];
 $timing
 int main(int argc, char **argv) {
   long n = argc > 1 ? atol(argv[1]) : 200000L;
-  double x[20] = {$x};
+  double x[$nx] = {$x};
   double u[9] = {$u};
   double road[4] = {$road};
   double p_tire[$nt] = {$p_tire};
   double p_vehicle[$nv] = {$p_vehicle};
   double h = $h;
-  static double out[512], q[$nq];
+  static double out[$nout], q[$nq];
   const casadi_real *arg[6] = {x, u, road, p_tire, p_vehicle, &h};
   const casadi_real *fixed_arg[4] = {road, p_tire, p_vehicle, &h};
   const casadi_real *prepared_arg[3] = {x, u, q};
-  casadi_real *res[2] = {out, out + 20}, *q_res[1] = {q};
+  casadi_real *res[2] = {out, out + $nx}, *q_res[1] = {q};
   if (tmeasy_vehicle_step_prepare(fixed_arg, q_res, iw, w, 0)) return 1;
   printf("tmeasy_vehicle_rhs_jac_ns %.6g\\n",
          1e9 * per_call(tmeasy_vehicle_rhs_jac, arg, res, x + 3, out, n));
@@ -180,7 +180,7 @@ def vehicle_bench(
     tire: TireParameters,
     vehicle: TwoTrackParameters,
     options: StepOptions | None = None,
-    flags: tuple[str, ...] = ("-O2",),
+    flags: tuple[str, ...] = C_FLAGS,
     calls: int = 200_000,
 ) -> dict[str, float]:
     """Generate, compile and time the vehicle's step and rhs+Jacobian in C [ns per call].
@@ -209,7 +209,9 @@ def vehicle_bench(
     sizes = [f.sz_w() for f in functions], [f.sz_iw() for f in functions]
     v0 = 20.0
     x = [0.0, 0.0, 0.0, v0, 0.1, 0.05, *([0.9 * v0 / vehicle.rD] * 4)]
-    x += [-0.01, -0.01, -0.008, -0.008, 0.002, 0.002, 0.001, 0.001, -4.0, 0.5]
+    x += [-0.01, -0.01, -0.008, -0.008, 0.002, 0.002, 0.001, 0.001]
+    x += [0.001, -0.001, 0.0005, -0.0005, -4.0, 0.5]  # psie, then the filter states ax, ay
+    nx = len(x)
     u = [0.05, 0.0, 0.0, 0.0, 0.0, 2000.0, 2000.0, 2000.0, 2000.0]
     with atomic_folder(out) as temp:
         gen = ca.CodeGenerator("vehicle.c", {"with_header": True})
@@ -222,7 +224,7 @@ def vehicle_bench(
             road=_numbers([0.0, 0.0, 1.0, 1.0]), nt=len(tire_vector(tire)),
             p_tire=_numbers(tire_vector(tire)), nv=len(vehicle_vector(vehicle)),
             p_vehicle=_numbers(vehicle_vector(vehicle)), h=repr(options.step),
-            nq=prepared.size,
+            nq=prepared.size, nx=nx, nout=nx * (nx + 1),
         ))  # fmt: skip
     command = [compiler, *flags, "-o", "bench_vehicle", "bench_vehicle.c", "vehicle.c", "-lm"]
     done = subprocess.run(command, cwd=out, capture_output=True, text=True)

@@ -61,6 +61,12 @@ def patch_width(tv: TireValues):
     return tv["patch_width"] if "patch_width" in tv.values else tv["width"]
 
 
+def has_bore(tv: TireValues) -> bool:
+    """Whether the tire values give c_psi and d_psi (the non-raising form of
+    :func:`require_bore`, for models that add the bore torque where it exists)."""
+    return "c_psi" in tv.values and "d_psi" in tv.values
+
+
 def require_bore(tire: TireParameters | TireStructure) -> None:
     """Raise :class:`ParameterError` unless the tire gives ``c_psi`` and ``d_psi``."""
     names = TireStructure.of(tire).names

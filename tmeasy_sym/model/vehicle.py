@@ -2,10 +2,25 @@
 
 States (:data:`STATES`): position X, Y [m] on the road plane, yaw psi [rad],
 the velocities vx, vy [m/s] of the centre of gravity in the vehicle frame,
-the yaw rate r [rad/s], the four wheel spins Omega_i [rad/s] and the tire
-deflections xe_i, ye_i [m] (wheels fl, fr, rl, rr).  The bore torque and its
-deflection psi_e are not part of the tire model yet: they would add a state
-per wheel and a moment to the yaw balance (:func:`assemble`).
+the yaw rate r [rad/s], the four wheel spins Omega_i [rad/s], the tire
+deflections xe_i, ye_i [m] and the torsional deflections psie_i [rad] of
+the contact patches (wheels fl, fr, rl, rr).
+
+Yaw moments of the tires (:func:`assemble`), besides the lever arms of
+their forces:
+
+- the aligning torque Mz = -n*Fy of each tire
+  (:func:`~tmeasy_sym.model.moments.tire_moments`, camber 0; 0 for a tire
+  without trail data);
+- the bore torque Mb with its deflection psie (:mod:`.bore`, the paper's
+  first-order approach, finite at stand-still), where the tire gives its
+  torsional stiffness and damping c_psi, d_psi.  The patch turns with the
+  yaw rate r (the steering rate is not an input: the steering angle is,
+  and in the OCP it is constant on each interval).  A tire without c_psi,
+  d_psi has Mb = 0 and psie stays at its start value (dpsie = 0).
+
+The rolling resistance My is left out: it would act on the wheel spin, and
+the paper's quarter car, which the ``hill`` maneuver reproduces, has none.
 
 Algebraic variables (:data:`ALGEBRAIC`): the accelerations ax, ay [m/s^2] of
 the centre of gravity in the vehicle frame.  The wheel loads follow from them
@@ -31,7 +46,8 @@ from dataclasses import replace
 import casadi as ca
 
 from ..params.layout import ParameterLayout, ParameterValues, TireValues
-from .dynamics import tire_state_derivatives
+from .bore import bore_state_derivatives, has_bore
+from .moments import tire_moments
 from .vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
 from .wheel import brake_torque, wheel_acceleration
 
@@ -43,8 +59,9 @@ STATES = (
     *(f"Omega_{w}" for w in WHEELS),
     *(f"xe_{w}" for w in WHEELS),
     *(f"ye_{w}" for w in WHEELS),
+    *(f"psie_{w}" for w in WHEELS),
 )
-STATE_UNITS = (*BODY_UNITS, *("rad/s",) * 4, *("m",) * 8)
+STATE_UNITS = (*BODY_UNITS, *("rad/s",) * 4, *("m",) * 8, *("rad",) * 4)
 #: Extra states of the filtered load transfer.
 FILTER_STATES = ("ax_f", "ay_f")
 #: Algebraic variables of the DAE form.
@@ -92,8 +109,11 @@ def tire_forces(tv: TireValues, vp: ParameterValues, x, acc, delta, road) -> dic
     -------
     dict with ``Fz``, ``gravity`` (gx, gy, gN), ``delta`` (per wheel) and
     ``tires``: per wheel the dict of
-    :func:`~tmeasy_sym.model.dynamics.tire_state_derivatives` plus ``vxw``,
-    ``vyw`` (contact velocity in the wheel frame) [m/s].
+    :func:`~tmeasy_sym.model.moments.tire_moments` (camber 0: the forces of
+    :func:`~tmeasy_sym.model.dynamics.tire_state_derivatives`, the aligning
+    torque ``Mz``) plus ``vxw``, ``vyw`` (contact velocity in the wheel frame)
+    [m/s] and the bore torque ``Mb`` [N m] with ``dpsie`` [rad/s]
+    (module docstring).
     """
     s = split_state(x)
     gravity = gravity_in_body(vp["g"], road["alpha"], road["beta"], s["psi"])
@@ -106,10 +126,17 @@ def tire_forces(tv: TireValues, vp: ParameterValues, x, acc, delta, road) -> dic
         vxw, vyw = c * vcx + sn * vcy, -sn * vcx + c * vcy
         factor = road["mu_left"] if LEFT[i] else road["mu_right"]
         on_road = replace(tv, values={**tv.values, "mu": tv["mu"] * factor})
-        out = tire_state_derivatives(
-            on_road, vxw, vyw, s[f"Omega_{w}"], Fz[i], s[f"xe_{w}"], s[f"ye_{w}"], vp["rD"]
+        Omega = s[f"Omega_{w}"]
+        out = tire_moments(
+            on_road, vxw, vyw, Omega, Fz[i], s[f"xe_{w}"], s[f"ye_{w}"], 0.0, vp["rD"]
         )
-        tires.append({**out, "vxw": vxw, "vyw": vyw})
+        bore = {"Mb": 0.0, "dpsie": 0.0 * s[f"psie_{w}"]}
+        if has_bore(tv):
+            bore = bore_state_derivatives(
+                on_road, s["r"], Omega, 0.0, Fz[i], s[f"psie_{w}"], vp["rD"], out["L"],
+                out["sxN"], out["syN"],
+            )  # fmt: skip
+        tires.append({**out, "vxw": vxw, "vyw": vyw, "Mb": bore["Mb"], "dpsie": bore["dpsie"]})
     return {"Fz": Fz, "gravity": gravity, "delta": steer, "tires": tires}
 
 
@@ -117,8 +144,8 @@ def assemble(vp: ParameterValues, x, forces: dict, TD, TB) -> dict:
     """Equations of motion from the tire forces and the wheel torques.
 
     Returns the derivatives of :data:`STATES` (``ode``) and the accelerations
-    ``ax``, ``ay`` of the centre of gravity the forces give [m/s^2].  (The
-    aligning and bore torques, once the tire has them, add to ``Mz``.)
+    ``ax``, ``ay`` of the centre of gravity the forces give [m/s^2].  The
+    tires' aligning and bore torques add to the yaw moment.
     """
     s = split_state(x)
     m = vp["m"]
@@ -129,7 +156,8 @@ def assemble(vp: ParameterValues, x, forces: dict, TD, TB) -> dict:
         tire = forces["tires"][i]
         c, sn = ca.cos(forces["delta"][i]), ca.sin(forces["delta"][i])
         Fxb, Fyb = c * tire["Fx"] - sn * tire["Fy"], sn * tire["Fx"] + c * tire["Fy"]
-        FX, FY, MZ = FX + Fxb, FY + Fyb, MZ + xi * Fyb - yi * Fxb
+        FX, FY = FX + Fxb, FY + Fyb
+        MZ = MZ + xi * Fyb - yi * Fxb + tire["Mz"] + tire["Mb"]
         dOmega.append(wheel_acceleration(TD[i], TB[i], tire["Fx"], vp["rS"], vp["Theta"]))
     ax, ay = FX / m + gx, FY / m + gy
     cp, sp = ca.cos(s["psi"]), ca.sin(s["psi"])
@@ -143,6 +171,7 @@ def assemble(vp: ParameterValues, x, forces: dict, TD, TB) -> dict:
         *dOmega,
         *(t["dxe"] for t in forces["tires"]),
         *(t["dye"] for t in forces["tires"]),
+        *(t["dpsie"] for t in forces["tires"]),
     )
     return {"ode": ode, "ax": ax, "ay": ay}
 
@@ -218,4 +247,6 @@ def outputs(forces: dict, TB, motion: dict) -> dict:
         "syN": ca.vertcat(*(t["syN"] for t in tires)),
         "TB": ca.vertcat(*TB),
         "acc": ca.vertcat(motion["ax"], motion["ay"]),
+        "Mz": ca.vertcat(*(t["Mz"] for t in tires)),
+        "Mb": ca.vertcat(*(t["Mb"] for t in tires)),
     }

@@ -1,7 +1,7 @@
 """Named ``casadi.Function`` of the two-track vehicle.
 
 ``two_track``: ``(x, z, u, road, p_tire, p_vehicle) -> (ode, alg, Fz, Fx, Fy,
-sxN, syN, TB, acc)``, built once per tire structure and form; every value
+sxN, syN, TB, acc, Mz, Mb)``, built once per tire structure and form; every value
 of the tire (:func:`~tmeasy_sym.model.functions.tire_vector`), the vehicle
 (:func:`~tmeasy_sym.params.vehicles.vehicle_vector`) and the road
 (:data:`~tmeasy_sym.model.vehicle.ROAD`) is an input.
@@ -25,7 +25,7 @@ from .functions import _sym
 from .vehicle import ALGEBRAIC, CONTROLS, ROAD_LAYOUT, state_size, two_track_equations
 
 INPUTS = ("x", "z", "u", "road", "p_tire", "p_vehicle")
-OUTPUTS = ("ode", "alg", "Fz", "Fx", "Fy", "sxN", "syN", "TB", "acc")
+OUTPUTS = ("ode", "alg", "Fz", "Fx", "Fy", "sxN", "syN", "TB", "acc", "Mz", "Mb")
 
 
 def two_track_layout(tire: TireParameters | TireStructure) -> ParameterLayout:
@@ -65,7 +65,8 @@ def two_track_function(
     [N m]; with ``brake="torque"`` the last four are brake torques).
     Outputs: ``ode``, ``alg`` (zero on the solution), per wheel ``Fz``,
     ``Fx``, ``Fy`` [N] (wheel frame), ``sxN``, ``syN`` [-], ``TB`` [N m], and
-    ``acc`` = (ax, ay) the forces give [m/s^2].
+    ``acc`` = (ax, ay) the forces give [m/s^2], per wheel the aligning torque
+    ``Mz`` and the bore torque ``Mb`` [N m].
     """
     return _two_track(TireStructure.of(tire), kind, load_transfer, brake)
 
@@ -78,6 +79,8 @@ def _two_track(structure: TireStructure, kind: str, load_transfer: str, brake: s
         tv, vp, x, z, u, ROAD_LAYOUT.unpack(road), load_transfer=load_transfer, brake=brake
     )
     name = "two_track" if brake == "capacity" else "two_track_tb"
+    options = {"cse": True} if kind == "SX" else {}
     return ca.Function(
-        name, [x, z, u, road, p_tire, p_vehicle], [out[n] for n in OUTPUTS], INPUTS, OUTPUTS
-    )
+        name, [x, z, u, road, p_tire, p_vehicle], [out[n] for n in OUTPUTS], INPUTS, OUTPUTS,
+        options,
+    )  # fmt: skip

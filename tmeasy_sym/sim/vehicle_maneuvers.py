@@ -48,9 +48,11 @@ COMMON_OPTIONS = ("load_transfer_filtered", "output_step", *CONTROL_OPTIONS)
 
 
 def rolling_state(vehicle: TwoTrackParameters, v0: float, yaw_rate: float = 0.0) -> tuple:
-    """Start state: vx = v0, yaw rate r, each wheel rolling freely, tires undeflected."""
+    """Start state: vx = v0, yaw rate r, each wheel rolling freely, tires undeflected
+    (xe, ye and psie 0)."""
     Omegas = [(v0 - yaw_rate * yi) / vehicle.rD for _, yi in wheel_positions(_values(vehicle))]
-    return (0.0, 0.0, 0.0, v0, 0.0, yaw_rate, *Omegas, *([0.0] * 8))
+    state = (0.0, 0.0, 0.0, v0, 0.0, yaw_rate, *Omegas)
+    return state + (0.0,) * (len(STATES) - len(state))
 
 
 def _values(vehicle: TwoTrackParameters) -> dict:

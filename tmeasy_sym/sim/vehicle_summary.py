@@ -11,7 +11,11 @@ force and moment balances
 
     sum Fx_i + m*gx = 0,   sum Fy_i + m*gy = 0,   sum (x_i*Fy_i - y_i*Fx_i) = 0,
 
-with vcx_i = vx - r*y_i, vcy_i = vy + r*x_i.  The slips, not the velocities,
+with vcx_i = vx - r*y_i, vcy_i = vy + r*x_i, and in the moment balance
+the tires' aligning torques -n_i*Fy_i (the trail at the slip hy*syN) and,
+where the tire has them, their steady bore torques RB*f*sB at the patch's
+turn rate r (sB = -RB*r/vN at Omega = 0: :mod:`~tmeasy_sym.model.bore`,
+its deflection at rest).  The slips, not the velocities,
 are fixed by the loads, so the creep velocity is proportional to vN.  To
 first order in the slip (F = dF0*s, the combined initial slope dFy0*hy in
 the lateral direction) and without yaw, the lateral creep is
@@ -26,7 +30,9 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..model.bore import bore_state_derivatives, has_bore
 from ..model.combined import characteristic_on_road, normalizing_factors, steady_state_forces
+from ..model.moments import contact_length, steady_moments
 from ..model.vehicle_loads import WHEELS, gravity_in_body, wheel_positions
 from ..params.layout import TireValues
 from .vehicle_simulation import VehicleResult
@@ -149,8 +155,15 @@ def creep_closed_form(tire, vehicle, beta: float) -> dict[str, float]:
     w = ca.SX.sym("w", 3)  # (vx, vy, r) in units of vN: the slips
     FX = FY = MZ = 0.0
     for (xi, yi), Fz in zip(wheel_positions(values), loads, strict=True):
-        Fx, Fy = steady_state_forces(tv, -(w[0] - w[2] * yi), -(w[1] + w[2] * xi), Fz)
-        FX, FY, MZ = FX + Fx, FY + Fy, MZ + xi * Fy - yi * Fx
+        sx, sy = -(w[0] - w[2] * yi), -(w[1] + w[2] * xi)
+        Fx, Fy = steady_state_forces(tv, sx, sy, Fz)
+        Mz = steady_moments(tv, sx, sy, Fz, 0.0)["Mz"]
+        if has_bore(tv):
+            L = contact_length(tv, Fz)
+            bore = bore_state_derivatives(tv, w[2] * tire.vN, 0.0, 0.0, Fz, 0.0, vehicle.rD, L,
+                                          sx, sy)  # fmt: skip
+            Mz = Mz + bore["Mb_steady"]
+        FX, FY, MZ = FX + Fx, FY + Fy, MZ + xi * Fy - yi * Fx + Mz
     m = vehicle.m
     g = ca.vertcat(FX + m * gx, FY + m * gy, MZ / vehicle.wheelbase)
     solve = ca.rootfinder("creep", "newton", {"x": w, "g": g}, {"abstol": 1e-10})
