@@ -9,12 +9,14 @@
 3. on the mesh (``transcription.nodes``, or :func:`ocp.replay.default_nodes`),
    the NLP is solved from the guess (or ``initial``), and every converged
    answer is replayed (4.).  Where it fails, lands above the best baseline
-   by more than BASELINE_TOLERANCE or fails the replay, it is solved again
-   from the best baseline's trajectory, from the locked wheel with the slip
-   bound lifted (where locking pays, the bound excludes the better
-   solutions; the NLP is then a relaxation of the same OCP) and from the
-   linear guess; the first adequate answer, else the best
-   converged one, is kept and ``stats["start"]`` names its start;
+   by more than BASELINE_TOLERANCE or fails the replay, it is solved again:
+   on a mesh at least twice as fine as the maneuver's own
+   (:func:`ocp.replay.default_nodes`) first from that coarse mesh's answer
+   (:func:`_from_coarse`), then from the best baseline's trajectory, from
+   the locked wheel with the slip bound lifted (where locking pays, the
+   bound excludes the better solutions; the NLP is then a relaxation of the
+   same OCP) and from the linear guess; the first adequate answer, else the
+   best converged one, is kept and ``stats["start"]`` names its start;
 4. the answer's control is re-simulated with the OCP's model
    (:func:`ocp.replay.replay`: the open loop from the start, and each interval
    from the discrete state at its start); where the replayed distance
@@ -182,7 +184,9 @@ def _linear(case: _Case, transcription) -> BrakingResult | None:
     return case.solve(replace(transcription, guess="linear"), "linear", run=run)
 
 
-def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult | None:
+def _solve_mesh(
+    case: _Case, transcription, initial, previous, coarse_start: bool = False
+) -> BrakingResult | None:
     """Best answer on one mesh: the first start, then the fallbacks while none is adequate.
 
     Every converged answer is replayed (:func:`_checked`); the search stops at
@@ -190,12 +194,16 @@ def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult 
     (:func:`_adequate`), else it keeps the best by :func:`_rank` (a converged
     answer before a failed one).  A start that converges to an answer the mesh
     cannot resolve (on a refined mesh, typically the previous mesh's answer
-    interpolated) thus does not end the search.
+    interpolated) thus does not end the search.  ``coarse_start``: the
+    user's mesh, which may get the start of :func:`_from_coarse`.
     """
     best = None
     candidates = []
     if previous is None:
         candidates.append(lambda: _first(case, transcription, initial))
+        coarse = default_nodes(case.problem, case.tire, case.car) if coarse_start else 0
+        if coarse and transcription.nodes >= 2 * coarse:
+            candidates.append(lambda: _from_coarse(case, transcription, coarse))
     skip = None
     if previous is None and initial is None and transcription.guess == "slip_controller":
         skip = "slip controller"  # the first start was made from it
@@ -209,7 +217,8 @@ def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult 
     for attempt in candidates:
         found = attempt()
         if found is None or not found.success:
-            best = _better(best, found) if best is None or not best.success else best
+            if best is None or not best.success:  # no converged answer yet
+                best = _better(best, found)
             continue
         found = _checked(case, found)
         if best is None or not best.success or _rank(found) < _rank(best):
@@ -217,6 +226,24 @@ def _solve_mesh(case: _Case, transcription, initial, previous) -> BrakingResult 
         if _adequate(case, found):
             break
     return best
+
+
+def _from_coarse(case: _Case, transcription, coarse: int) -> BrakingResult | None:
+    """The solve from the answer on the maneuver's own mesh (N = ``coarse``).
+
+    A start for a mesh much finer than the maneuver needs, where the first
+    start failed: at low speed the optimum locks and releases the wheel in the
+    brake onset, and IPOPT finds that structure on a coarse mesh more easily.
+    Measured on a flat road, N = 800: at 5 m/s the slip controller's start
+    ended at the iteration limit (500), the start from the optimum at
+    N = 40 (default_nodes) converged in 179 iterations (from N = 100's in
+    165); at 10 and 20 m/s, where the first start converges (48 and 27
+    iterations), the start from N = 100's optimum would take 63 and 34.
+    """
+    found = _solve_mesh(case, replace(transcription, nodes=coarse), None, None)
+    if found is None or not found.success:
+        return None
+    return case.solve(transcription, "coarse mesh", run=_as_run(found))
 
 
 def _checked(case: _Case, result: BrakingResult) -> BrakingResult:
@@ -285,7 +312,8 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
     for level in range(MAX_REFINEMENTS + 1 if refine else 1):
         if level:
             t = refined(t, previous)
-        found = _solve_mesh(case, t, initial if level == 0 else None, previous)
+        # the coarse start on the user's mesh only: a refined mesh has the one before
+        found = _solve_mesh(case, t, initial if level == 0 else None, previous, level == 0)
         if found is None or not found.success:
             best = best or found
             continue
