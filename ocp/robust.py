@@ -9,14 +9,15 @@
 3. on the mesh (``transcription.nodes``, or :func:`ocp.replay.default_nodes`),
    the NLP is solved from the guess (or ``initial``), and every converged
    answer is replayed (4.).  Where it fails, lands above the best baseline
-   by more than BASELINE_TOLERANCE or fails the replay, it is solved again:
-   on a mesh at least twice as fine as the maneuver's own
-   (:func:`ocp.replay.default_nodes`) first from that coarse mesh's answer
-   (:func:`_from_coarse`), then from the best baseline's trajectory, from
+   by more than BASELINE_TOLERANCE or fails the replay, it is solved again
+   from the best baseline's trajectory, from
    the locked wheel with the slip bound lifted (where locking pays, the
    bound excludes the better solutions; the NLP is then a relaxation of the
    same OCP) and from the linear guess; the first adequate answer, else the
-   best converged one, is kept and ``stats["start"]`` names its start;
+   best converged one, is kept and ``stats["start"]`` names its start.  On
+   a mesh at least twice as fine as the maneuver's own
+   (:func:`ocp.replay.default_nodes`) the first start is that coarse mesh's
+   answer (:func:`_from_coarse`; after ``initial`` where one is given);
 4. the answer's control is re-simulated with the OCP's model
    (:func:`ocp.replay.replay`: the open loop from the start, and each interval
    from the discrete state at its start); where the replayed distance
@@ -26,6 +27,10 @@
    largest defect lies in the brake onset's layer (its interval starts
    before ONSET_LAYERS onset widths of the stop), the onset grading is also
    multiplied by ONSET_REFINEMENT, up to MAX_ONSET_GRADING (:func:`refined`).
+   A mesh whose kept answer is adequate is refined too where another start
+   converged to an answer no worse than the baselines, shorter by more than
+   PURSUE_MARGIN, that the mesh could not resolve: the next mesh starts from
+   it (:func:`_pursued`), and the adequate answer stays the fallback.
    There is no
    other way to pass: an answer whose replay still differs after the last
    doubling is returned with ``success=False`` and the status
@@ -48,6 +53,7 @@ distance differs from the simulated one by the mesh's error (measured below
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
@@ -68,6 +74,9 @@ from .transcription import ONSET_WIDTH
 BASELINE_TOLERANCE = 1e-4
 #: Mesh doublings at most.
 MAX_REFINEMENTS = 3
+#: Relative margin by which an answer that failed the mesh check must be shorter than the
+#: kept one (discrete and replayed distance) for the next mesh to start from it (:func:`_pursued`).
+PURSUE_MARGIN = 1e-3
 #: The onset's layer, in onset widths of the mesh grading (ONSET_WIDTH of tf).
 ONSET_LAYERS = 3.0
 #: Factor on the onset grading per refinement where the defect sits there, and its cap.
@@ -195,15 +204,21 @@ def _solve_mesh(
     answer before a failed one).  A start that converges to an answer the mesh
     cannot resolve (on a refined mesh, typically the previous mesh's answer
     interpolated) thus does not end the search.  ``coarse_start``: the
-    user's mesh, which may get the start of :func:`_from_coarse`.
+    user's mesh, which on a mesh at least twice as fine as the maneuver's
+    own starts from :func:`_from_coarse` (after ``initial`` where one is
+    given, else before the guess).
     """
     best = None
     candidates = []
     if previous is None:
-        candidates.append(lambda: _first(case, transcription, initial))
+        first = partial(_first, case, transcription, initial)
         coarse = default_nodes(case.problem, case.tire, case.car) if coarse_start else 0
         if coarse and transcription.nodes >= 2 * coarse:
-            candidates.append(lambda: _from_coarse(case, transcription, coarse))
+            from_coarse = partial(_from_coarse, case, transcription, coarse)
+            # the caller's own start first; else the coarse mesh's answer, then the guess
+            candidates += [first, from_coarse] if initial is not None else [from_coarse, first]
+        else:
+            candidates.append(first)
     skip = None
     if previous is None and initial is None and transcription.guess == "slip_controller":
         skip = "slip controller"  # the first start was made from it
@@ -214,6 +229,7 @@ def _solve_mesh(
             )
         )
     candidates.append(lambda: _linear(case, transcription))
+    shortest = None
     for attempt in candidates:
         found = attempt()
         if found is None or not found.success:
@@ -221,29 +237,43 @@ def _solve_mesh(
                 best = _better(best, found)
             continue
         found = _checked(case, found)
+        if case.good(found) and (
+            shortest is None or found.stopping_distance_m < shortest.stopping_distance_m
+        ):
+            shortest = found
         if best is None or not best.success or _rank(found) < _rank(best):
             best = found
         if _adequate(case, found):
             break
-    return best
+    return best, shortest
 
 
 def _from_coarse(case: _Case, transcription, coarse: int) -> BrakingResult | None:
     """The solve from the answer on the maneuver's own mesh (N = ``coarse``).
 
-    A start for a mesh much finer than the maneuver needs, where the first
-    start failed: at low speed the optimum locks and releases the wheel in the
-    brake onset, and IPOPT finds that structure on a coarse mesh more easily.
-    Measured on a flat road, N = 800: at 5 m/s the slip controller's start
-    ended at the iteration limit (500), the start from the optimum at
-    N = 40 (default_nodes) converged in 179 iterations (from N = 100's in
-    165); at 10 and 20 m/s, where the first start converges (48 and 27
-    iterations), the start from N = 100's optimum would take 63 and 34.
+    The first start on a mesh much finer than the maneuver needs (after a
+    caller's ``initial``): at low speed the optimum locks and releases the
+    wheel in the brake onset, and IPOPT finds that structure on a coarse mesh
+    more easily.  Measured with ``tmeasy braking --nodes 800`` (paper tire,
+    flat unless said; iterations on the fine mesh, wall time of the command),
+    from the coarse answer against the slip controller's start first:
+
+    - 5 m/s: 172 it, 10-12 s, against the iteration limit (500) and then
+      this start, 31-38 s; 3 m/s: 247 it, 17 s against 35 s;
+    - 5 m/s on -20 deg: 190 it, 13 s, 2.7744 m; the slip controller's start
+      failed and the coarse mesh's adequate answer, 2.9029 m, was kept;
+    - 5 m/s on 20 deg: 276 it, 15 s (the slip controller's start: 500);
+    - 10 and 20 m/s: 49 and 33 it, 4 s each, against 48 and 27 (the same
+      distances, the coarse solve's 0.05-0.07 s on top); 40 m/s 23 against 24.
     """
-    found = _solve_mesh(case, replace(transcription, nodes=coarse), None, None)
-    if found is None or not found.success:
+    found, shortest = _solve_mesh(case, replace(transcription, nodes=coarse), None, None)
+    # the fine mesh is the coarse one's refinement: it starts from the shortest answer
+    # no worse than the baselines, adequate on the coarse mesh or not (its replay is
+    # the fine mesh's own check)
+    start = shortest or found
+    if start is None or not start.success:
         return None
-    return case.solve(transcription, "coarse mesh", run=_as_run(found))
+    return case.solve(transcription, "coarse mesh", run=_as_run(start))
 
 
 def _checked(case: _Case, result: BrakingResult) -> BrakingResult:
@@ -313,19 +343,47 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
         if level:
             t = refined(t, previous)
         # the coarse start on the user's mesh only: a refined mesh has the one before
-        found = _solve_mesh(case, t, initial if level == 0 else None, previous, level == 0)
+        found, shortest = _solve_mesh(
+            case, t, initial if level == 0 else None, previous, level == 0
+        )
         if found is None or not found.success:
             best = best or found
             continue
         if best is None or not best.success or _rank(found) < _rank(best):
             best = found
-        if _adequate(case, best):
+        pursue = _pursued(shortest, best)
+        if _adequate(case, best) and pursue is None:
             break
-        previous = found
+        previous = pursue or found
     result = _final(case, best, transcription)
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result
+
+
+def _pursued(shortest: BrakingResult | None, best: BrakingResult) -> BrakingResult | None:
+    """A shorter answer than ``best`` that failed the mesh check and is worth a finer mesh.
+
+    Some start may converge, on a mesh that cannot resolve it, to an answer
+    no worse than the baselines but shorter by more than PURSUE_MARGIN than
+    the adequate one the search kept.  The next mesh then starts from it
+    instead of ending the search; the adequate answer stays the fallback,
+    and the doublings are MAX_REFINEMENTS as ever.  Measured: 5 m/s on
+    -20 deg (TBmax 2000 N m, paper tire) at N = 40, the slip controller's
+    start converged to 2.7768 m (replay failed) and the lifted locked
+    wheel's to an adequate 2.9030 m, which ended the search; pursued, N = 320
+    gives an adequate 2.7744 m (20.7 s against 1.4 s).  On the envelope
+    benchmark 8 of 540 cases shorten (by 0.02 % to 2.1 %), and its time grows
+    by 16 % (paper) and 8 % (chrono); where the shorter answer's replay stays
+    off on every mesh (5 m/s, 20 deg, 3000 N m: 1.1309 m, replayed 1.140 to
+    1.159 m) the search runs its doublings for nothing (0.5 s -> 26.6 s).
+    """
+    if shortest is None or shortest is best or shortest.stats.get("mesh_check"):
+        return None
+    limit = best.stopping_distance_m * (1 - PURSUE_MARGIN)
+    if shortest.stopping_distance_m < limit:
+        return shortest
+    return None
 
 
 def refined(transcription: TranscriptionOptions, previous: BrakingResult | None):

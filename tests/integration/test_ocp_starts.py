@@ -1,12 +1,16 @@
-"""ocp.robust's starts: a mesh much finer than the maneuver's falls back on
-the optimum of the maneuver's own mesh (N = default_nodes) when its first
-start fails, before the baselines.
+"""ocp.robust's starts.
 
-The first start is made to fail here (the slip controller's start at
-N = 800 and 5 m/s ended at the iteration limit; too slow for the suite).
+- A mesh at least twice as fine as the maneuver's starts from the optimum of
+  the maneuver's own mesh (N = default_nodes), before the guess; the guess
+  follows where that start fails, and a caller's ``initial`` goes first.
+- A mesh that kept an adequate answer goes on to a finer mesh where another
+  start converged to an answer shorter by more than PURSUE_MARGIN that the
+  mesh could not resolve (:func:`ocp.robust._pursued`).
 """
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import pytest
 
@@ -24,27 +28,104 @@ def case():
     return problem, tire, car, default_nodes(problem, tire, car)
 
 
-def _solve(case, nodes, monkeypatch=None):
+def _solve(case, nodes, **options):
     problem, tire, car, _ = case
-    if monkeypatch is not None:
-        monkeypatch.setattr(robust, "_first", lambda *args: None)
     t = TranscriptionOptions(nodes=nodes)
-    return robust.solve_braking(problem, tire=tire, car=car, transcription=t, refine=False)
+    return robust.solve_braking(problem, tire=tire, car=car, transcription=t, **options)
 
 
-def test_a_fine_mesh_starts_from_the_coarse_optimum_when_the_first_start_fails(case, monkeypatch):
+def _starts(result):
+    return [(a["start"], a["nodes"]) for a in result.stats["attempts"]]
+
+
+def test_a_fine_mesh_starts_from_the_coarse_optimum(case, monkeypatch):
     coarse = case[3]
-    reference = _solve(case, 2 * coarse)
-    result = _solve(case, 2 * coarse, monkeypatch)
+    result = _solve(case, 2 * coarse, refine=False)
     assert result.success and result.nodes == 2 * coarse
     assert result.stats["start"] == "coarse mesh"
-    starts = [(a["start"], a["nodes"]) for a in result.stats["attempts"]]
-    assert starts[-1] == ("coarse mesh", 2 * coarse)
-    assert any(n == coarse for _, n in starts[:-1])  # the coarse mesh was solved first
+    starts = _starts(result)
+    assert starts[0][1] == coarse and starts[-1] == ("coarse mesh", 2 * coarse)
+    # the same optimum as the solve from the guess on the fine mesh
+    monkeypatch.setattr(robust, "_from_coarse", lambda *args: None)
+    reference = _solve(case, 2 * coarse, refine=False)
+    assert reference.stats["start"] == "slip_controller"
     assert result.stopping_distance_m == pytest.approx(reference.stopping_distance_m, rel=1e-6)
 
 
-def test_the_maneuvers_own_mesh_has_no_coarse_start(case, monkeypatch):
-    result = _solve(case, case[3], monkeypatch)
+def test_the_guess_follows_where_the_coarse_start_fails(case, monkeypatch):
+    coarse = case[3]
+    monkeypatch.setattr(robust, "_from_coarse", lambda *args: None)
+    result = _solve(case, 2 * coarse, refine=False)
+    assert result.success and result.stats["start"] == "slip_controller"
+    assert _starts(result)[0] == ("slip_controller", 2 * coarse)
+
+
+def test_a_callers_initial_goes_before_the_coarse_start(case):
+    coarse = case[3]
+    first = _solve(case, 2 * coarse, refine=False)
+    again = _solve(case, 2 * coarse, refine=False, initial=first.stats["w"])
+    assert again.success and _starts(again)[0] == ("initial", 2 * coarse)
+    assert again.stopping_distance_m == pytest.approx(first.stopping_distance_m, rel=1e-8)
+
+
+def test_the_maneuvers_own_mesh_has_no_coarse_start(case):
+    result = _solve(case, case[3], refine=False)
     assert result.success
     assert all(a["start"] != "coarse mesh" for a in result.stats["attempts"])
+
+
+def _answer(distance, adequate):
+    return SimpleNamespace(
+        stopping_distance_m=distance, stats={"mesh_check": adequate and "replay"}
+    )
+
+
+def test_only_a_shorter_unresolved_answer_is_pursued():
+    kept = _answer(2.903, True)
+    shorter = _answer(2.777, False)
+    assert robust._pursued(shorter, kept) is shorter
+    assert robust._pursued(None, kept) is None
+    assert robust._pursued(kept, kept) is None
+    assert robust._pursued(_answer(2.777, True), kept) is None  # adequate: it would be kept
+    margin = kept.stopping_distance_m * (1 - 0.5 * robust.PURSUE_MARGIN)
+    assert robust._pursued(_answer(margin, False), kept) is None  # within the margin
+
+
+def test_the_search_refines_from_a_shorter_unresolved_answer(monkeypatch, case):
+    """Scripted meshes: N = 40 keeps an adequate 2.9 m beside an unresolved 2.77 m;
+    the next mesh starts from the 2.77 m answer and resolves it."""
+    problem, tire, car, _ = case
+    calls = []
+
+    def result(distance, nodes, adequate):
+        return SimpleNamespace(
+            success=True, stopping_distance_m=distance, nodes=nodes, stopping_time_s=1.0,
+            stats={"mesh_check": "replay" if adequate else "", "start": "s"},
+        )  # fmt: skip
+
+    adequate_40, shorter_40 = result(2.9, 40, True), result(2.77, 40, False)
+    script = {40: (adequate_40, shorter_40), 80: (result(2.775, 80, True),) * 2}
+
+    def solve_mesh(case_, t, initial, previous, coarse_start=False):
+        calls.append((t.nodes, previous))
+        return script[t.nodes]
+
+    monkeypatch.setattr(robust, "_solve_mesh", solve_mesh)
+    monkeypatch.setattr(robust, "_final", lambda case_, best, t: best)
+    monkeypatch.setattr(robust._Case, "good", lambda self, r: True)
+    out = robust.solve_braking(
+        problem, tire=tire, car=car, transcription=TranscriptionOptions(nodes=40)
+    )
+    assert calls == [(40, None), (80, shorter_40)]
+    assert out.stopping_distance_m == 2.775 and out.nodes == 80
+
+
+def test_a_better_optimum_the_default_mesh_cannot_resolve_is_found():
+    """5 m/s on -20 deg: at N = 40 the lifted locked wheel's adequate 2.9030 m ended
+    the search, though the slip controller's start had converged to 2.7768 m."""
+    tire, car = paper_tire(), paper_quarter_car()
+    problem = BrakingProblem(v0=5.0, slope_deg=-20.0)
+    result = robust.solve_braking(problem, tire=tire, car=car)
+    assert result.success and result.stats["mesh_check"] == "replay"
+    assert result.stopping_distance_m < 2.78
+    assert result.replay_error <= 1e-3
