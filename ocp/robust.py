@@ -75,7 +75,7 @@ BASELINE_TOLERANCE = 1e-4
 #: Mesh doublings at most.
 MAX_REFINEMENTS = 3
 #: Relative margin by which an answer that failed the mesh check must be shorter than the
-#: kept one (discrete and replayed distance) for the next mesh to start from it (:func:`_pursued`).
+#: kept one (its discrete distance) for the next mesh to start from it (:func:`_pursued`).
 PURSUE_MARGIN = 1e-3
 #: The onset's layer, in onset widths of the mesh grading (ONSET_WIDTH of tf).
 ONSET_LAYERS = 3.0
@@ -195,8 +195,11 @@ def _linear(case: _Case, transcription) -> BrakingResult | None:
 
 def _solve_mesh(
     case: _Case, transcription, initial, previous, coarse_start: bool = False
-) -> BrakingResult | None:
-    """Best answer on one mesh: the first start, then the fallbacks while none is adequate.
+) -> tuple[BrakingResult | None, BrakingResult | None]:
+    """(best, shortest) on one mesh: the first start, then the fallbacks while none is adequate.
+
+    ``best`` is the answer the mesh keeps; ``shortest`` the shortest converged
+    answer no worse than the baselines, adequate or not (None if there is none).
 
     Every converged answer is replayed (:func:`_checked`); the search stops at
     the first one that is no worse than the baselines and passes the replay
