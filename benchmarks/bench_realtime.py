@@ -30,7 +30,7 @@ from pathlib import Path
 from table import print_table, row
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
-from tmeasy_sym.codegen.generate import MATH_FLAGS, build, generate
+from tmeasy_sym.codegen.generate import build, generate, optimization_flags
 from tmeasy_sym.codegen.measure import realtime_figures
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import car as vertical_car
@@ -54,11 +54,11 @@ def label(options: StepOptions) -> str:
     return f"{options.scheme} ({options.newton_iterations} Newton)"
 
 
-def scheme_rows(directory: Path, options: StepOptions, flag: str, quick: bool) -> list[dict]:
-    """Step cost, real-time factors and accuracy of one scheme at one -O level."""
+def scheme_rows(directory: Path, options: StepOptions, level: str, quick: bool) -> list[dict]:
+    """Step cost, real-time factors and accuracy of one scheme at one -O level ("O2", "O3")."""
     tire, car, scenario = paper_tire(), paper_quarter_car(), hill_scenario()
     code = generate(directory, tire=tire, car=car, scenario=scenario, options=options)
-    built = build(code, flags=(flag, *MATH_FLAGS))
+    built = build(code, flags=optimization_flags(level))
     f = realtime_figures(
         code,
         built,
@@ -68,7 +68,7 @@ def scheme_rows(directory: Path, options: StepOptions, flag: str, quick: bool) -
         repeats=2 if quick else 5,
         calls=200_000 if quick else 2_000_000,
     )
-    name = f"{label(options)} {flag}"
+    name = f"{label(options)} -{level}"
     ratio, error = f["step_to_rhs_jacobian"], f["max_position_error_m"]
     rtf, idas = f["real_time_factor"], f["idas_real_time_factor"]
     targets = {"step": f"<= {TARGET_STEP_RATIO:g}x", "rtf": f">= {TARGET_RTF:g}"}
@@ -162,12 +162,12 @@ def fmu_rows(directory: Path, quick: bool) -> list[dict]:
 def run(quick: bool = False) -> list[dict]:
     """Rows {benchmark, value, unit, baseline, ratio, target, met}."""
     rows = []
-    flags = ("-O2",) if quick else ("-O2", "-O3")
+    levels = ("O2",) if quick else ("O2", "O3")
     with tempfile.TemporaryDirectory() as tmp:
         for options in SCHEMES:
-            for flag in flags:
-                directory = Path(tmp) / f"{options.scheme}{flag}"
-                rows += scheme_rows(directory, options, flag, quick)
+            for level in levels:
+                directory = Path(tmp) / f"{options.scheme}-{level}"
+                rows += scheme_rows(directory, options, level, quick)
         try:
             rows += fmu_rows(Path(tmp), quick)
         except ImportError:
