@@ -24,8 +24,20 @@ shows exactly what `tmeasy COMMAND --help` prints.
 
 Every command accepts `--tire`, `--set` and `--json`.  Exit status: 0 on
 success; 2 for a user error or an impossible case, with one line on stderr;
-3 when a solver fails.  With `--json` a command prints exactly one JSON
-object on stdout.
+3 when a solver fails; 1 when an output or the standard output cannot be
+written (a full disk), or on an unexpected error, again with one line; 130
+after an interrupt and 143 after SIGTERM, which leave no output of the run
+half-written and no temporary behind.  With `--json` a command prints
+exactly one JSON object on stdout, with the command's `wall_time_s`.
+
+Outputs: the files of one run are put in place together after the
+computation (all or none).  A regular file is replaced atomically, keeping
+its mode (a new one follows the umask); a device or FIFO is written to
+directly; a symbolic link is followed and stays; a folder, a socket, a name
+longer than the file system allows, two outputs on one path, or an output
+that is one of the run's input files (`--tire`, `--vehicle`, `--road
+points:FILE`, `--ranges`, a `--plugin` module) are refused before any
+computation, and so is a `--plot` whose suffix is not a figure format.
 """
 
 

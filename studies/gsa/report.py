@@ -6,15 +6,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
+from tmeasy_sym.files import atomic_path, atomic_write
 from tmeasy_sym.sim.results import jsonable
 
 from .methods import KEYS, RANK_KEY, ranking
 from .outputs import UNITS
-from .store import atomic_write
 
 #: Bars of each method: (index, its confidence half-width).
 BARS = {
@@ -56,15 +54,14 @@ def _num(value) -> float:
 
 
 def save_figure(fig, path: Path) -> None:
-    """Save a Figure as PNG through a temporary file and a rename."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Save a Figure as PNG atomically (:func:`tmeasy_sym.files.atomic_path`)."""
+    with atomic_path(path) as temp:
+        fig.savefig(temp, dpi=110, format="png")
+
+
+def _write_text(path: Path, text: str) -> None:
+    with atomic_write(path) as handle:
+        handle.write(text)
 
 
 def write_report(study, result, out) -> Path:
@@ -72,14 +69,14 @@ def write_report(study, result, out) -> Path:
     out = Path(out)
     data = {"indices": result.to_dict(), "status_counts": result.status_counts}
     data["notes"] = {k: a.note for k, a in result.analyses.items()}
-    atomic_write(out / "indices.json", json.dumps(jsonable(data), indent=1) + "\n")
+    _write_text(out / "indices.json", json.dumps(jsonable(data), indent=1) + "\n")
     lines = _head(study, result)
     for output, analysis in result.analyses.items():
         chart = f"{output}.png"
         save_figure(bar_chart(study.method, output, analysis.indices), out / chart)
         lines += _section(study, output, analysis, result.status_counts[output], chart)
     path = out / "report.md"
-    atomic_write(path, "\n".join(lines) + "\n")
+    _write_text(path, "\n".join(lines) + "\n")
     return path
 
 

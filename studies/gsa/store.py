@@ -17,10 +17,9 @@ with Python's shortest round-trip repr, so the rows read back bitwise.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
+from tmeasy_sym import files
 from tmeasy_sym.errors import ParameterError
 
 ROWS = "rows"
@@ -28,15 +27,11 @@ MANIFEST = "study.json"
 
 
 def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write ``text`` to ``path`` through a temporary file and a rename, at once:
+    a study's batches stay on disk if the run is interrupted later
+    (:func:`tmeasy_sym.files.atomic_write` with ``immediate=True``)."""
+    with files.atomic_write(path, immediate=True) as handle:
+        handle.write(text)
 
 
 class Store:

@@ -84,6 +84,7 @@ def test_forces_json_paper_tire(capsys):
         "rolling": "forward",
         "convention": "paper",
         "version": tmeasy_sym.__version__,  # every JSON output records the version
+        "wall_time_s": pytest.approx(0.5, abs=0.5),  # and the run's wall time
     }
     parabolic = run_json(capsys, "forces", "--sx", "0.2", "--shape", "parabolic")
     cubic = run_json(capsys, "forces", "--sx", "0.2")
@@ -205,11 +206,13 @@ def test_notes_are_one_line_and_quiet_silences_them(capsys):
     assert "values not used by the model" in err and "warn_unused" not in err
     assert main(["forces", "--sx", "0.1", "--tire", str(fixture), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
-    assert main(["forces", "--sx", "0.1", "--fz", "2000"]) == 0
-    err = capsys.readouterr().err
-    note = "tire 'paper' has no load dependence: --fz does not change its forces"
-    assert err == f"tmeasy forces: note: {note}\n"
-    assert main(["forces", "--sx", "0.1", "--fz", "2000", "--quiet"]) == 0
+    # a set without load data has one characteristic, at its FzN: no other load
+    for fz in ("2000", "0"):
+        assert main(["forces", "--sx", "0.1", "--fz", fz, "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--fz = {float(fz)}: tire 'paper' has no load data" in err
+        assert "FzN = 3790.292942 N only" in err
+    assert main(["forces", "--sx", "0.1", "--fz", "3790.292942358304"]) == 0
     assert capsys.readouterr().err == ""
     assert main(["forces", "--sx", "0.1", "--tire", "hmmwv", "--fz", "3000"]) == 0
     assert capsys.readouterr().err == ""  # a load-dependent set within its range: no note

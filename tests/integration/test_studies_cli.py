@@ -27,7 +27,7 @@ def run_json(capsys, *argv):
 
 def test_sensitivity_json_hill_part(capsys):
     summary = run_json(capsys, "sensitivity", "--no-braking")
-    assert set(summary) == {"hill", "braking", "version"}
+    assert set(summary) == {"hill", "braking", "version", "wall_time_s"}
     assert HILL_KEYS <= set(summary["hill"])
     for out in summary["hill"].values():
         assert {"value", "d_dvN", "d_dcx"} <= set(out)

@@ -35,7 +35,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         default=StepOptions().scheme,
         help="fixed-step scheme of the co-simulation",
     )
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run, out_is_file=True)
 
 
 def model_of(args):

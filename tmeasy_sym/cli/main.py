@@ -11,23 +11,35 @@ stderr unless ``--quiet``.
 
 Exit status: 0 success; 2 a user error (one line on stderr: bad option,
 file, value or output path, all checked before the computation) or an
-impossible case; 3 a solver or an integrator (IDAS) that failed; 1 an
-unexpected error (also one line; ``TMEASY_DEBUG=1`` shows the traceback).
+impossible case; 3 a solver or an integrator (IDAS) that failed; 1 an output
+or the standard output that could not be written, or an unexpected error
+(also one line; ``TMEASY_DEBUG=1`` shows the traceback); 130 and 143 an
+interrupt (SIGINT) or SIGTERM, after which no output of the run is left
+half-written (:func:`tmeasy_sym.files.output_transaction`).
+
+The outputs of a run (``--csv``, ``--plot``, ...) are put in place together
+after the computation, all of them or none; the JSON object of ``--json``
+holds the whole command's ``wall_time_s``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import re
+import signal
 import sys
+import threading
+import time
 import warnings
 from functools import partial
 from importlib.metadata import PackageNotFoundError, entry_points, version
 
 from ..errors import IntegratorError, SolverError, TMeasyError
+from ..files import OutputError, output_transaction
 from .paths import check_outputs
 
 PROG = "tmeasy"
@@ -140,43 +152,148 @@ def note(command: str, quiet: bool, text: str) -> None:
         print(f"{PROG} {command}: note: {one_line(text)}", file=sys.stderr)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (or SIGHUP) received: unwinds like an interrupt, so temporaries go."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _terminate(signum, _frame):
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _termination_unwinds():
+    """SIGTERM and SIGHUP raise :class:`Terminated` in the block (main thread only)."""
+    names = ("SIGTERM", "SIGHUP")
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {}
+    for name in names:
+        number = getattr(signal, name, None)
+        if number is not None and signal.getsignal(number) is signal.SIG_DFL:
+            saved[number] = signal.signal(number, _terminate)
+    try:
+        yield
+    finally:
+        for number, handler in saved.items():
+            signal.signal(number, handler)
+
+
 def _run(args) -> object:
     """Check the outputs, run the command; warnings become one-line notes."""
     check_outputs(args)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), output_transaction():
         warnings.simplefilter("default")
         warnings.showwarning = lambda message, *_a, **_k: args.note(str(message))
         return args.func(args)
 
 
+def _status(label: str, err: BaseException) -> int:
+    """Print the one line of ``err`` and return the exit status (see the module docstring)."""
+    if isinstance(err, SolverError):
+        print(f"{label}: solver failed: {one_line(err)}", file=sys.stderr)
+        return 3
+    if isinstance(err, OutputError):
+        print(f"{label}: {one_line(err)}", file=sys.stderr)
+        return 1
+    if isinstance(err, TMeasyError):
+        print(f"{label}: {one_line(err)}", file=sys.stderr)
+        return 3 if isinstance(err, IntegratorError) else 2
+    if isinstance(err, Terminated):
+        print(f"{label}: terminated ({err})", file=sys.stderr)
+        return 128 + err.signum
+    if isinstance(err, KeyboardInterrupt):
+        print(f"{label}: interrupted", file=sys.stderr)
+        return 130
+    print(f"{label}: unexpected error {type(err).__name__}: {one_line(err)}", file=sys.stderr)
+    return 1
+
+
+class StdoutError(OSError):
+    """Writing the standard output failed (a full disk, a closed pipe)."""
+
+
+class _GuardedStdout:
+    """``sys.stdout`` whose write failures raise :class:`StdoutError`, so that the
+    handler can tell them from any other OSError of the command."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError as err:
+            raise StdoutError(err.errno, err.strerror) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as err:
+            raise StdoutError(err.errno, err.strerror) from None
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
+@contextlib.contextmanager
+def _guarded_stdout():
+    stream = sys.stdout
+    sys.stdout = _GuardedStdout(stream)
+    try:
+        yield
+    finally:
+        sys.stdout = stream
+
+
+def _stdout_failed(label: str, err: OSError) -> int:
+    """One line for a standard output that cannot be written; stdout goes to
+    /dev/null so that Python's flush at exit does not fail a second time."""
+    print(f"{label}: cannot write the standard output: {err.strerror or err}", file=sys.stderr)
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    return 1
+
+
+def _print_json(args, summary, started: float) -> None:
+    # every JSON output records the version and the wall time, except a command whose
+    # object is a map of names (it sets json_version=False and records them elsewhere)
+    if isinstance(summary, dict) and getattr(args, "json_version", True):
+        wall = time.perf_counter() - started
+        summary = {**summary, "version": package_version(), "wall_time_s": wall}
+    print(json.dumps(_jsonable(summary)))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    started = time.perf_counter()
+    try:
+        parser = build_parser()  # imports the package: TMEASY_CACHE_SIZE is read here
+    except TMeasyError as err:
+        return _status(PROG, err)
+    args = parser.parse_args(argv)
     args.note = partial(note, args.command, args.quiet)
     label = f"{PROG} {args.command}"
     try:
-        summary = _run(args)
-    except SolverError as err:
-        print(f"{label}: solver failed: {one_line(err)}", file=sys.stderr)
-        return 3
-    except TMeasyError as err:
-        print(f"{label}: {one_line(err)}", file=sys.stderr)
-        return 3 if isinstance(err, IntegratorError) else 2
-    except KeyboardInterrupt:
-        print(f"{label}: interrupted", file=sys.stderr)
-        return 130
-    except Exception as err:
-        if os.environ.get("TMEASY_DEBUG"):
+        with _termination_unwinds(), _guarded_stdout():
+            summary = _run(args)
+            if args.json:
+                _print_json(args, summary, started)
+            sys.stdout.flush()
+    except StdoutError as err:
+        return _stdout_failed(label, err)
+    except (Exception, KeyboardInterrupt) as err:
+        if os.environ.get("TMEASY_DEBUG") and not isinstance(
+            err, (TMeasyError, KeyboardInterrupt)
+        ):
             raise
-        name = type(err).__name__
-        print(f"{label}: unexpected error {name}: {one_line(err)}", file=sys.stderr)
-        return 1
-    if args.json:
-        # every JSON output records the version, except a command whose object is a
-        # map of names (it sets json_version=False and records the version elsewhere)
-        if isinstance(summary, dict) and getattr(args, "json_version", True):
-            summary = {**summary, "version": package_version()}
-        print(json.dumps(_jsonable(summary)))
+        return _status(label, err)
     return 0
 
 

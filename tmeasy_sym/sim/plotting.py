@@ -7,8 +7,6 @@ file is written atomically (:func:`save_figure`).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -24,20 +22,16 @@ def new_figure(**kw):
 
 
 def save_figure(fig, path, *, dpi: int = 110) -> None:
-    """Write ``fig`` to ``path`` atomically: a temporary file in the same folder, renamed.
+    """Write ``fig`` to ``path`` atomically (:func:`tmeasy_sym.files.atomic_path`).
 
     The format follows the suffix of ``path`` (e.g. ``.png``, ``.pdf``); an
     interrupted or failed write leaves no partial file at ``path``.
     """
+    from ..files import atomic_path
+
     path = Path(path)
-    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(handle)
-    try:
-        fig.savefig(tmp, dpi=dpi, format=path.suffix[1:] or None)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as temp:
+        fig.savefig(temp, dpi=dpi, format=path.suffix[1:] or None)
 
 
 def _broken_time(ax_left, ax_right, t, y, left, right, **kw):
