@@ -38,8 +38,8 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.cache import keyed_cache
-from tmeasy_sym.codegen.batch import compiled_library_path
 from tmeasy_sym.codegen.generate import find_compiler
+from tmeasy_sym.codegen.kernel_cache import KernelBuildError, fallback_note, load_compiled
 
 from .options import MAP_MODES
 
@@ -188,7 +188,10 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool):
     hess = ca.Function(f"{block.name()}_hess", [x, *others, lam], [_nonzeros(H)],
                        [*names, "lam"], ["hess"], cse)  # fmt: skip
     if jit:
-        jac, hess = _compiled(jac, hess)
+        try:
+            jac, hess = _compiled(jac, hess)
+        except KernelBuildError as err:  # a failed build, an unwritable cache folder
+            fallback_note(err, "the OCP's interval derivatives run uncompiled (CasADi's VM)")
     return jac, hess, J.sparsity(), H.sparsity()
 
 
@@ -202,13 +205,16 @@ def compiles(jit: bool | str) -> bool:
 
 def _compiled(*functions: ca.Function) -> tuple[ca.Function, ...]:
     """The Functions as C, compiled once per source into the kernel cache
-    (:func:`tmeasy_sym.codegen.batch.compiled_library_path`, -O2) and loaded
-    with ``casadi.external``: a later process finds the library there."""
+    (:func:`tmeasy_sym.codegen.kernel_cache.load_compiled`, -O2: verified before it
+    is loaded, rebuilt once when it is damaged) and loaded with
+    ``casadi.external``: a later process finds the library there."""
     gen = ca.CodeGenerator("ocp_block.c")
     for F in functions:
         gen.add(F)
-    path = compiled_library_path("ocp-block", gen.dump())
-    return tuple(ca.external(F.name(), str(path)) for F in functions)
+    names = [F.name() for F in functions]
+    return load_compiled(
+        "ocp-block", gen.dump(), lambda path: tuple(ca.external(n, str(path)) for n in names)
+    )
 
 
 def _nonzeros(M: ca.SX) -> ca.SX:

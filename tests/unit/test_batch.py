@@ -9,6 +9,7 @@ import tmeasy_sym as tm
 from tests import reference as ref
 from tmeasy_sym.cli.forces import normalizing_factors_at
 from tmeasy_sym.codegen import batch as cbatch
+from tmeasy_sym.codegen import kernel_cache
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
 
@@ -185,7 +186,7 @@ def test_the_kernel_is_compiled_once_into_the_cache_folder(monkeypatch, tmp_path
 @needs_cc
 def test_openmp_is_detected_and_its_absence_compiles_serially(monkeypatch, tmp_path, tire):
     monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
-    monkeypatch.setattr(cbatch, "OPENMP_FLAG", "-fno-such-openmp-flag")
+    monkeypatch.setattr(kernel_cache, "OPENMP_FLAG", "-fno-such-openmp-flag")
     kernel = cbatch.compiled_batch(steady_force_function(tire), (0, 1, 2))
     assert kernel.openmp is False  # the flag was refused, the loop compiled without it
     sxN, syN, Fz = steady_points(tire, n=50)

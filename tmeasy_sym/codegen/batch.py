@@ -12,11 +12,12 @@ where a *varying* input ``k`` (size m) of point ``i`` is row ``i`` of a C
 contiguous n x m array and a *shared* input is one vector for every point;
 every output is an n x (its size) array.  The library is compiled once
 (``-O2 -fPIC -shared``, with ``-fopenmp`` where the compiler takes it, else
-without: the loop then runs on one thread) into the kernel cache folder
-(:func:`kernel_cache_dir`), under the SHA-256 of its source and the compiler
-command, so another process with the same model structure loads it without
-compiling; it is called through :mod:`ctypes` (the GIL is released during
-the call).
+without: the loop then runs on one thread) into the kernel cache
+(:mod:`tmeasy_sym.codegen.kernel_cache`: named by the SHA-256 of its source
+and the compiler command, verified by the digest of its bytes before it is
+loaded, compiled once by concurrent processes), so another process with the
+same model structure loads it without compiling; it is called through
+:mod:`ctypes` (the GIL is released during the call).
 
 The kernels hold no state: several threads may call one at once.
 """
@@ -24,11 +25,6 @@ The kernels hold no state: several threads may call one at once.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import subprocess
-import tempfile
-import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,26 +32,26 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError, TMeasyError
-from .generate import C_FLAGS
+from .kernel_cache import (
+    CACHE_ENV,
+    KernelBuildError,
+    compiled_library,
+    compiled_library_path,
+    kernel_cache_dir,
+)
 
-#: Environment variable naming the kernel cache folder.
-CACHE_ENV = "TMEASY_KERNEL_CACHE"
-FLAGS = (*C_FLAGS, "-fPIC", "-shared")
-OPENMP_FLAG = "-fopenmp"
-_LOAD_LOCK = threading.Lock()
-
-
-class KernelBuildError(TMeasyError, RuntimeError):
-    """The C compiler failed on a batch kernel; the message holds its words."""
-
-
-def kernel_cache_dir() -> Path:
-    """Folder of the compiled kernels: ``$TMEASY_KERNEL_CACHE``, else
-    ``$XDG_CACHE_HOME/tmeasy-sym/kernels`` (``~/.cache`` without XDG)."""
-    if os.environ.get(CACHE_ENV):
-        return Path(os.environ[CACHE_ENV])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "tmeasy-sym" / "kernels"
+#: The kernel cache's names, here too for the callers of this module.
+__all__ = [
+    "CACHE_ENV",
+    "CompiledBatch",
+    "KernelBuildError",
+    "compiled_batch",
+    "compiled_library",
+    "compiled_library_path",
+    "dense_kernel",
+    "kernel_cache_dir",
+    "loop_source",
+]
 
 
 def dense_kernel(F: ca.Function, name: str = "kernel") -> ca.Function:
@@ -190,70 +186,6 @@ class CompiledBatch:
         return outs
 
 
-def _compile(source: str, compiler: str, target: Path) -> None:
-    """Compile ``source`` into ``target`` atomically, with OpenMP where the compiler has it."""
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-        c_file, lib = Path(tmp) / "kernel.c", Path(tmp) / target.name
-        c_file.write_text(source)
-        errors = ""
-        for extra in ((OPENMP_FLAG,), ()):
-            command = [compiler, *FLAGS, *extra, "-o", str(lib), str(c_file), "-lm"]
-            done = subprocess.run(command, capture_output=True, text=True)
-            if done.returncode == 0:
-                os.replace(lib, target)
-                return
-            errors = done.stderr.strip()
-    raise KernelBuildError(f"compiling a kernel failed: {errors}")
-
-
-def compiled_library_path(name: str, source: str, compiler: str | None = None) -> Path:
-    """The shared library of C ``source``, compiled once into :func:`kernel_cache_dir`.
-
-    The file is named by ``name`` and the SHA-256 of the source and the
-    compiler command, so an unchanged source is found without compiling.
-
-    Raises
-    ------
-    ParameterError
-        No C compiler is found (field ``CC``).
-    KernelBuildError
-        The compiler failed, or the cache folder cannot be written.
-    """
-    from .generate import find_compiler
-
-    compiler = compiler or find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
-    digest = hashlib.sha256("\0".join([source, compiler, *FLAGS]).encode()).hexdigest()
-    path = kernel_cache_dir() / f"{name}-{digest[:24]}.so"
-    with _LOAD_LOCK:
-        try:
-            if not path.exists():
-                _compile(source, compiler, path)
-        except OSError as err:  # an unwritable cache folder
-            raise KernelBuildError(f"kernel {path}: {err} (set ${CACHE_ENV})") from err
-    return path
-
-
-def compiled_library(name: str, source: str, compiler: str | None = None) -> ctypes.CDLL:
-    """:func:`compiled_library_path`, loaded with ctypes.
-
-    Raises
-    ------
-    ParameterError
-        No C compiler is found (field ``CC``).
-    KernelBuildError
-        The compiler failed, the cache folder cannot be written, or the
-        library does not load.
-    """
-    path = compiled_library_path(name, source, compiler)
-    try:
-        return ctypes.CDLL(str(path))
-    except OSError as err:  # a library that does not load
-        raise KernelBuildError(f"kernel {path}: {err} (set ${CACHE_ENV})") from err
-
-
 def compiled_batch(
     F: ca.Function, varying: tuple[int, ...], compiler: str | None = None
 ) -> CompiledBatch:
@@ -273,10 +205,13 @@ def compiled_batch(
     ParameterError
         No C compiler is found (field ``CC``).
     KernelBuildError
-        The compiler failed.
+        The compiler failed, the cache folder cannot be written, or the
+        library does not load after a rebuild (:func:`compiled_library`).
     """
     kernel = dense_kernel(F)
-    lib = compiled_library(F.name(), loop_source(kernel, tuple(varying)), compiler)
+    source = loop_source(kernel, tuple(varying))
+    symbols = ("tmeasy_batch", "tmeasy_batch_openmp")
+    lib = compiled_library(F.name(), source, compiler, symbols)
     call = lib.tmeasy_batch
     call.restype = ctypes.c_long
     call.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]

@@ -13,7 +13,11 @@ and evaluate them through one of the backends
   serial or with ``threads`` threads;
 - ``"loop"``: one call of the Function per point (the reference);
 - ``"auto"`` (default): ``"c"`` where a C compiler is found and compiles the
-  kernel, else ``"map"``.
+  kernel, else ``"map"``; a kernel that does not build or load (a compiler
+  error, a cache folder that cannot be written) is noted once with a
+  :class:`~tmeasy_sym.codegen.kernel_cache.KernelFallbackWarning`, while
+  ``"c"`` raises a one-line
+  :class:`~tmeasy_sym.codegen.kernel_cache.KernelBuildError` instead.
 
 Every backend gives the results of single calls of
 :func:`physical_steady_force_function` (of
@@ -158,17 +162,25 @@ def evaluate(
 
 
 def _kernel(key, F, varying, strict: bool):
-    """The compiled kernel, or None ("auto" with no compiler or a failed build)."""
+    """The compiled kernel, or None ("auto" with no compiler or a failed build).
+
+    "auto" notes a kernel that does not build (:func:`fallback_note`), once
+    per fault, and then maps; "c" raises (no compiler: a ParameterError on
+    CC; else a one-line KernelBuildError).
+    """
     from ..codegen.batch import compiled_batch
+    from ..codegen.kernel_cache import KernelBuildError, fallback_note
 
     full = (key, varying)
     if not strict and full in _FAILED:
         return None
     try:
         return _KERNELS.get(full, lambda: compiled_batch(F, varying))
-    except TMeasyError:  # no compiler (a ParameterError on CC) or a failed build
+    except TMeasyError as err:  # no compiler, a failed build, an unwritable cache
         if strict:
             raise
+        if isinstance(err, KernelBuildError):
+            fallback_note(err, "evaluating with CasADi's Function.map, not the compiled kernel")
         _FAILED[full] = True
         return None
 

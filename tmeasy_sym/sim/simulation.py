@@ -219,9 +219,13 @@ def integrate(
 
         try:
             run = integrate_phases_rodas(F, scenario, x0, p_tire, p_car, options, max_step)
-        except TMeasyError:  # no compiler or a failed build
+        except TMeasyError as err:  # no compiler, a failed build, an unwritable cache
             if options.method == "rodas":
                 raise
+            from ..codegen.kernel_cache import KernelBuildError, fallback_note
+
+            if isinstance(err, KernelBuildError):
+                fallback_note(err, "integrating with IDAS, not the compiled RODAS kernel")
             method = "idas"
     if run is None:
         run = integrate_phases(F, scenario, x0, p_tire, p_car, options, max_step)
