@@ -410,7 +410,7 @@ def assert_round_trip(tires, tmp_path: Path) -> None:
 
 
 def test_toml_round_trip_is_lossless(tmp_path: Path) -> None:
-    extreme = replace(paper_tire(), vN=0.1 + 0.2, cx=1e6 / 3, dx=1.0000000000000002e300)
+    extreme = replace(paper_tire(), vN=0.1 + 0.2, cx=1e6 / 3, dx=1.0000000000000002e7)
     assert_round_trip([paper_tire(), extreme, replace(paper_tire(), eps_s=5e-324)], tmp_path)
 
 

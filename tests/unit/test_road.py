@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.errors import ParameterError, ParameterFileError
 from tmeasy_sym.road.profile import Profile
 from tmeasy_sym.road.spec import parse_road
 from tmeasy_sym.road.surfaces import Bump, Plane, Ramp, Sine, Step, smoothstep
@@ -147,7 +147,7 @@ def test_bad_specs_name_the_rule(spec, words):
 
 
 def test_bad_profiles(tmp_path):
-    with pytest.raises(ParameterError, match="no such file"):
+    with pytest.raises(ParameterFileError, match="road profile file not found"):
         parse_road(f"points:{tmp_path / 'missing.csv'}")
     bad = tmp_path / "bad.csv"
     bad.write_text("0, 0\n1, 0\n1, 0.1\n2, 0\n3, 0\n")

@@ -48,6 +48,8 @@ FzN and 2*FzN; both are read (``rD_weight``, ``rD_weight_2``,
 
 from __future__ import annotations
 
+import json
+import re
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -170,7 +172,10 @@ class _Document:
     def number(self, path: JsonPath, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(path, "a number", value)
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond 1.8e308
+            raise self.error(path, "a finite number", f"{str(value)[:12]}...") from None
 
     def has(self, path: JsonPath) -> bool:
         """True if every key of ``path`` exists (nothing is marked as used)."""
@@ -250,6 +255,53 @@ def _values(doc: _Document) -> dict[str, Any]:
     return values
 
 
+#: Strings, comments and trailing commas of JSON with comments (RapidJSON's dialect).
+_COMMENTS = re.compile(r'"(?:[^"\\\n]|\\.)*"|//[^\n]*|/\*.*?(?:\*/|\Z)', re.S)
+_TRAILING_COMMAS = re.compile(r'"(?:[^"\\\n]|\\.)*"|,(?=\s*[\]}])')
+#: Longest text [characters] handed to json5 (pure Python, about 60 us per
+#: character) when the fast reader refuses it: more than a tire file needs.
+JSON5_LIMIT = 32 * 1024
+
+
+def _keep_strings(match: re.Match) -> str:
+    return match[0] if match[0].startswith('"') else " "
+
+
+def load_json(text: str, file: str = "<text>") -> Any:
+    """The document of a Chrono JSON text (``//`` and ``/* */`` comments, trailing commas).
+
+    Python's own JSON reader does the work, after the comments and trailing
+    commas are blanked out (strings are kept as they are), so a large file
+    takes milliseconds.  A small text it refuses is given to json5 (the
+    other forms of JSON5, and its message); a large one is refused with
+    the JSON reader's message.
+
+    Raises
+    ------
+    ParameterFileError
+        Not JSON; the message names the file and the position.
+    RecursionError
+        Nested too deeply (the caller names the file).
+    """
+    try:
+        return json.loads(text)
+    except ValueError:
+        pass
+    stripped = _TRAILING_COMMAS.sub(_keep_strings, _COMMENTS.sub(_keep_strings, text))
+    try:
+        return json.loads(stripped)
+    except json.JSONDecodeError as err:
+        if len(text) > JSON5_LIMIT:
+            raise ParameterFileError(f"{file}: not a valid JSON file: {err}") from None
+    except ValueError as err:  # e.g. an integer of more than 4300 digits
+        raise ParameterFileError(f"{file}: not a valid JSON file: {err}") from None
+    try:
+        return json5.loads(text)
+    except ValueError as err:
+        printable = str(err).encode("unicode_escape").decode("ascii")
+        raise ParameterFileError(f"{file}: not a valid JSON file: {printable}") from None
+
+
 def read_chrono_json(
     path: str | Path,
     *,
@@ -303,19 +355,17 @@ def read_chrono_json(
     file = str(path)
     text = read_text_file(path, "tire file")  # a missing or binary file says so itself
     try:
-        data = json5.loads(text)
-    except ValueError as err:
-        printable = str(err).encode("unicode_escape").decode("ascii")
-        raise ParameterFileError(f"{file}: not a valid JSON file: {printable}") from err
-    doc = _Document(data, file)
-    values = _values(doc)
+        doc = _Document(load_json(text, file), file)
+        values = _values(doc)
+        unused = doc.unused()
+    except RecursionError:
+        raise ParameterFileError(f"{file}: not a tire file: nested too deeply") from None
     fields = set(TireParameters.field_names())
     for key, value in overrides.items():
         if key not in fields:
             raise ParameterError(key, value, "is not a field of TireParameters")
     values.update(vN=vN, shape=shape, repair=repair, **overrides)
     tire = TireParameters(**values)
-    unused = doc.unused()
     if unused and warn_unused:
         warnings.warn(
             f"{file}: {len(unused)} values not used by the model: {'; '.join(unused)}",

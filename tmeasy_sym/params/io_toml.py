@@ -20,7 +20,7 @@ wrong ``format`` or ``version`` are errors.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import fields
+from dataclasses import MISSING, fields
 from pathlib import Path
 from typing import Any
 
@@ -93,12 +93,52 @@ def tire_from_dict(table: dict[str, Any], *, file: str = "<dict>") -> TireParame
             isinstance(value, list) and all(isinstance(v, str) for v in value)
         ):
             raise ParameterFileError(f"{file}: [tire] {key} = {value!r}: expected a list of names")
+    require_keys(TireParameters, table, file=file, table_name="tire")
     values = {
-        k: float(v) if type(v) is int and k not in _TEXT_FIELDS else v for k, v in table.items()
+        k: v if k in _TEXT_FIELDS else file_number(file, "tire", k, v) for k, v in table.items()
     }
-    if "assumed" in values:
-        values["assumed"] = tuple(values["assumed"])
+    if "assumed" in table:
+        values["assumed"] = tuple(table["assumed"])
     return TireParameters(**values)
+
+
+def require_keys(cls: type, table: dict[str, Any], *, file: str, table_name: str = "") -> None:
+    """Refuse a table that misses a field of ``cls`` without a default, naming them all.
+
+    Raises
+    ------
+    ParameterFileError
+        ``FILE: [tire] misses the required keys FxM, sxM (fields of TireParameters
+        without a default)``.
+    """
+    missing = [
+        f.name
+        for f in fields(cls)
+        if f.name not in table and f.default is MISSING and f.default_factory is MISSING
+    ]
+    if missing:
+        keys = "key" if len(missing) == 1 else "keys"
+        raise ParameterFileError(
+            f"{file}: [{table_name}] misses the required {keys} {', '.join(missing)}"
+            f" (fields of {cls.__name__} without a default)"
+        )
+
+
+def file_number(file: str, table: str, key: str, value: Any) -> Any:
+    """An int of a file as a float; an int too large for a float is refused.
+
+    Other values are returned as they are (the dataclass names a wrong type,
+    NaN or inf as "must be a real number" or "must be finite").
+    """
+    if type(value) is int:
+        try:
+            return float(value)
+        except OverflowError:
+            raise ParameterFileError(
+                f"{file}: [{table}] {key} = {str(value)[:12]}...:"
+                " an integer too large for a number"
+            ) from None
+    return value
 
 
 def read_toml(path: str | Path) -> TireParameters:
@@ -141,10 +181,15 @@ def read_table(
         top-level key; the message names the file and the key.
     """
     file = str(path)
+    text = read_text_file(path, f"{table} file")
     try:
-        document = tomllib.loads(read_text_file(path, f"{table} file"))
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from err
+        raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from None
+    except RecursionError:
+        raise ParameterFileError(f"{file}: not a {table} file: nested too deeply") from None
+    except ValueError as err:  # e.g. an integer of more than 4300 digits
+        raise ParameterFileError(f"{file}: not a valid TOML file: {err}") from None
     for key, value in document.items():
         if key not in ("format", "version", table):
             raise ParameterFileError(

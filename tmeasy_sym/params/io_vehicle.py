@@ -28,7 +28,7 @@ import tomli_w
 
 from ..errors import ParameterFileError
 from ..files import atomic_write
-from .io_toml import read_table
+from .io_toml import file_number, read_table, require_keys
 from .vehicles import TEXT_FIELDS, TwoTrackParameters
 
 FORMAT = "tmeasy-sym vehicle"
@@ -65,12 +65,13 @@ def vehicle_from_dict(table: dict[str, Any], *, file: str = "<dict>") -> TwoTrac
         if text != isinstance(value, str) or isinstance(value, bool):
             kind = "a string" if text else "a number"
             raise ParameterFileError(f"{file}: [vehicle] {key} = {value!r}: expected {kind}")
-    try:
-        return TwoTrackParameters(
-            **{k: v if k in TEXT_FIELDS else float(v) for k, v in table.items()}
-        )
-    except TypeError as err:  # a required field is missing
-        raise ParameterFileError(f"{file}: [vehicle]: {err}") from None
+    require_keys(TwoTrackParameters, table, file=file, table_name="vehicle")
+    return TwoTrackParameters(
+        **{
+            k: v if k in TEXT_FIELDS else float(file_number(file, "vehicle", k, v))
+            for k, v in table.items()
+        }
+    )
 
 
 def read_vehicle_toml(path: str | Path) -> TwoTrackParameters:

@@ -5,6 +5,13 @@ A characteristic value given at the nominal load ``FzN`` has a twin with the
 suffix ``_2`` at ``2*FzN``; when every twin is ``None`` the tire has no load
 dependence (the paper's example).  Variants are made with
 ``dataclasses.replace``, which validates again.
+
+Every number has a documented finite range: the sign rule of its field
+(``> 0``, ``>= 0`` or a fraction in [0, 1]) and an upper bound, the field's
+``max`` where it gives one, else that of its unit in :data:`UNIT_MAX` (1e8 N
+for forces and loads, 100 m for lengths, ...; 1e12 for a unit not listed).
+The bounds are far beyond any tire or car, and they keep every product the
+model forms finite: ``FzN = 1e308`` is refused, not a LinAlgError later.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..model.characteristic import SHAPES
 from ..model.load import force_like, slip_like
-from .checks import require_finite
+from .checks import range_text, require_finite
 from .moment_checks import check_moment_data
 
 REPAIRS = ("none", "chrono")
@@ -31,20 +38,59 @@ def _unit(unit: str, meaning: str) -> dict[str, str]:
     return {"unit": unit, "meaning": meaning}
 
 
+#: Largest value [SI] of a field by its unit, where the field gives no ``max``
+#: (and 1e12 for a unit not listed): bounds far beyond any tire or car.
+UNIT_MAX: dict[str, float] = {
+    "N": 1e8,
+    "N/m": 1e10,
+    "N/(m/s)": 1e8,
+    "m/s": 100.0,
+    "m/s^2": 1000.0,
+    "m": 100.0,
+    "-": 1000.0,
+    "kg": 1e6,
+    "kg m^2": 1e7,
+    "N m": 1e7,
+    "N m s": 1e7,
+    "N m/rad": 1e9,
+    "N m s/rad": 1e8,
+    "rad": 10.0,
+    "s": 1e4,
+}
+#: Upper bound of a field whose unit :data:`UNIT_MAX` does not list.
+DEFAULT_MAX = 1e12
+
+
+def field_range(f: Any) -> tuple[float, float, bool] | None:
+    """(lo, hi, lo_open) of a numeric field from its metadata; None for a text field."""
+    sign = f.metadata.get("sign")
+    if sign is None:
+        return None
+    hi = f.metadata.get("max", UNIT_MAX.get(f.metadata.get("unit", ""), DEFAULT_MAX))
+    if sign == "fraction":
+        return (0.0, min(hi, 1.0), False)
+    return (0.0, hi, sign == "positive")
+
+
 def _check_fields(obj: Any) -> None:
-    """Type, finiteness and sign checks driven by each field's metadata."""
+    """Type, finiteness, sign and range checks driven by each field's metadata."""
     for f in fields(obj):
         value = getattr(obj, f.name)
-        sign = f.metadata.get("sign")
-        if sign is None or (value is None and f.metadata.get("optional")):
+        bounds = field_range(f)
+        if bounds is None or (value is None and f.metadata.get("optional")):
             continue
+        lo, hi, lo_open = bounds
         number = require_finite(f.name, value)
-        if sign == "positive" and not number > 0:
+        if f.metadata["sign"] == "fraction" and not lo <= number <= hi:
+            raise ParameterError(f.name, value, f"must lie in {range_text(lo, hi)}")
+        if lo_open and not number > lo:
             raise ParameterError(f.name, value, "must be > 0")
-        if sign == "nonnegative" and not number >= 0:
+        if not lo_open and not number >= lo:
             raise ParameterError(f.name, value, "must be >= 0")
-        if sign == "fraction" and not 0 <= number <= 1:
-            raise ParameterError(f.name, value, "must lie in [0, 1]")
+        if not number <= hi:
+            unit = f.metadata.get("unit", "")
+            text = range_text(lo, hi, "" if unit == "-" else unit, lo_open=lo_open)
+            raise ParameterError(f.name, value, f"must lie in {text}")
 
 
 def _check_assumed(tire: Any) -> None:

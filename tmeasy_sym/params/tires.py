@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from functools import partial
 from importlib import resources
 from pathlib import Path
 
-from ..errors import ParameterFileError
+from ..errors import ParameterError, ParameterFileError
 from .io_chrono import read_chrono_json
 from .io_toml import read_toml
 from .parameters import TireParameters
@@ -84,7 +85,13 @@ def load_tire(name_or_path: str | Path) -> TireParameters:
     ParameterFileError
         Neither a built-in name nor a ``.json``/``.toml`` file; a missing,
         binary or bad file.
+    ParameterError
+        ``name_or_path`` is neither a str nor a path; a value of the file
+        breaks its field's rule (the message names the field).
     """
+    if not isinstance(name_or_path, (str, os.PathLike)) or isinstance(name_or_path, bytes):
+        shown = type(name_or_path).__name__
+        raise ParameterError("name_or_path", shown, "must be a built-in name (str) or a path")
     if isinstance(name_or_path, str) and name_or_path in BUILTIN:
         return BUILTIN[name_or_path]()
     suffix = Path(name_or_path).suffix.lower()

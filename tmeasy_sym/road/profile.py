@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -10,8 +11,14 @@ import numpy as np
 
 from ..cache import cached
 from ..errors import ParameterError
+from ..files import read_text_file
 from ..params.checks import require_finite, require_positive
 from .surfaces import Road, smoothstep
+
+#: Most stations a profile file may hold.
+MAX_POINTS = 100_000
+#: Largest |x| and |z| [m] in a profile file.
+LIMITS = {"x": 1e6, "z": 1e4}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -62,7 +69,17 @@ class Profile(Road):
         """Read two columns x [m], z [m] (comma, semicolon or blank separated).
 
         A first line that is not numeric is taken as a header; ``#`` starts a
-        comment line.
+        comment line.  At most :data:`MAX_POINTS` rows, |x| <= 1e6 m and
+        |z| <= 1e4 m (:data:`LIMITS`).
+
+        Raises
+        ------
+        ParameterFileError
+            The file is missing, a folder, not text or too large
+            (:func:`tmeasy_sym.files.read_text_file`).
+        ParameterError
+            A row that is not two finite numbers within the limits (the
+            message names the file and the line), or a profile the class refuses.
         """
         rows = _read_rows(Path(path))
         return cls(
@@ -93,21 +110,29 @@ def _spline(x: tuple[float, ...], z: tuple[float, ...]) -> ca.Function:
 
 
 def _read_rows(path: Path) -> list[tuple[float, float]]:
-    if not path.is_file():
-        raise ParameterError("points", str(path), "no such file")
-    rows: list[tuple[float, float]] = []
-    with open(path, newline="") as handle:
-        lines = [(n, t.strip()) for n, t in enumerate(handle, start=1)]
+    """The (x, z) rows of a profile file, each number finite and within :data:`LIMITS`."""
+    text = read_text_file(path, "road profile file")  # missing, folder, binary, too large
+    lines = [(n, t.strip()) for n, t in enumerate(text.splitlines(), start=1)]
     lines = [(n, t) for n, t in lines if t and not t.startswith("#")]
-    for k, (number, text) in enumerate(lines):
-        cells = [c for c in text.replace(";", ",").replace(",", " ").split() if c]
+    if len(lines) > MAX_POINTS + 1:
+        raise ParameterError("points", str(path), f"has {len(lines)} rows, at most {MAX_POINTS}")
+    rows: list[tuple[float, float]] = []
+    for k, (number, line) in enumerate(lines):
+        cells = [c for c in line.replace(";", ",").replace(",", " ").split() if c]
         try:
             values = [float(c) for c in cells]
         except ValueError:
             if k == 0:
                 continue  # header line
             values = []
+        where = f"{path} line {number}"
         if len(values) != 2:
-            raise ParameterError(f"{path.name} line {number}", text, "must be two numbers: x, z")
+            raise ParameterError(where, line, "must be two numbers: x, z")
+        for name, value in zip("xz", values, strict=True):
+            limit = LIMITS[name]
+            if not (math.isfinite(value) and abs(value) <= limit):
+                raise ParameterError(
+                    where, line, f"{name} must be finite, |{name}| <= {limit:g} m"
+                )
         rows.append((values[0], values[1]))
     return rows
