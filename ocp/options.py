@@ -24,9 +24,16 @@ MAP_MODES = ("serial", "unroll")
 DERIVATIVE_TESTS = ("none", "first-order", "second-order", "only-second-order")
 
 
-def _int_at_least(name: str, value: object, low: int) -> None:
+def _int_at_least(name: str, value: object, low: int, high: int | None = None) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise ParameterError(name, value, f"must be an integer >= {low}")
+    if high is not None and value > high:
+        raise ParameterError(name, value, f"must be an integer in [{low}, {high}]")
+
+
+#: Most mesh intervals of a transcription (the NLP grows with N; 100 times the
+#: usual 80, and the refinement doubles N only a few times).
+MAX_NODES = 10_000
 
 
 def _positive(name: str, value: object, *, zero_ok: bool = False) -> None:
@@ -40,7 +47,7 @@ class TranscriptionOptions:
     Attributes
     ----------
     nodes : int
-        Number N of mesh intervals, >= 4.
+        Number N of mesh intervals, in [4, :data:`MAX_NODES`].
     degree : int
         Collocation points per interval (Radau IIA), 1 to 5.
     grading : float
@@ -67,7 +74,7 @@ class TranscriptionOptions:
     guess: str = "slip_controller"
 
     def __post_init__(self) -> None:
-        _int_at_least("nodes", self.nodes, 4)
+        _int_at_least("nodes", self.nodes, 4, MAX_NODES)
         _int_at_least("degree", self.degree, 1)
         if self.degree > 5:
             raise ParameterError("degree", self.degree, "must be <= 5")

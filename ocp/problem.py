@@ -63,6 +63,11 @@ from tmeasy_sym.sim.simulation import structure_key
 from .model import torque_function
 
 #: Problem values ahead of p_tire and p_car in the NLP parameter vector.
+#: Largest brake capacity [N m]: beyond any road vehicle's wheel brake, and small
+#: enough that the NLP's scaled torque and its derivatives stay finite.
+TBMAX_MAX = 1e5
+#: Largest |dTB/dt| limit [N m/s] (a brake builds its torque in milliseconds at most).
+RATE_MAX = 1e7
 PROBLEM_PARAMETERS = ("v0", "alpha", "TBmax", "rate")
 #: Speed range [m/s] of a braking maneuver (see :class:`BrakingProblem`).
 V0_MIN, V0_MAX = 0.1, 100.0
@@ -88,9 +93,9 @@ class BrakingProblem:
         Whether the car can stop there is decided by the physics
         (:func:`stop_bound`), not by a fixed angle.
     TBmax : float
-        Brake capacity [N m], > 0: -TBmax <= TB <= 0.
+        Brake capacity [N m], in (0, :data:`TBMAX_MAX`]: -TBmax <= TB <= 0.
     rate : float or None
-        Limit of |dTB/dt| [N m/s], > 0; ``None`` for no limit (TB is then
+        Limit of |dTB/dt| [N m/s], in (0, :data:`RATE_MAX`]; ``None`` for no limit (TB is then
         the control; with a limit TB is a state and dTB/dt the control).
     slip_margin : float or None
         Keep the longitudinal slip within |sxN| <= (1 - slip_margin)*sxM
@@ -137,10 +142,12 @@ class BrakingProblem:
             )
         if not abs(_finite("slope_deg", self.slope_deg)) < 90:
             raise ParameterError("slope_deg", self.slope_deg, "must satisfy |slope_deg| < 90")
-        if not _finite("TBmax", self.TBmax) > 0:
-            raise ParameterError("TBmax", self.TBmax, "must be > 0")
-        if self.rate is not None and not _finite("rate", self.rate) > 0:
-            raise ParameterError("rate", self.rate, "must be > 0 or None (no limit)")
+        if not 0 < _finite("TBmax", self.TBmax) <= TBMAX_MAX:
+            raise ParameterError("TBmax", self.TBmax, f"must lie in (0, {TBMAX_MAX:g}] N m")
+        if self.rate is not None and not 0 < _finite("rate", self.rate) <= RATE_MAX:
+            raise ParameterError(
+                "rate", self.rate, f"must lie in (0, {RATE_MAX:g}] N m/s or be None (no limit)"
+            )
         if self.slip_margin is not None and not 0 <= _finite("slip_margin", self.slip_margin) < 1:
             raise ParameterError("slip_margin", self.slip_margin, "must be in [0, 1) or None")
         if not _finite("onset_window", self.onset_window) >= 0:

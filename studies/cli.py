@@ -48,13 +48,23 @@ def _names(text: str) -> tuple[str, ...]:
     return names
 
 
+#: Most values of one sweep.
+MAX_VALUES = 1000
+
+
 def _floats(text: str) -> list[float]:
+    items = [v.strip() for v in text.split(",")]
+    if "" in items:
+        where = items.index("") + 1
+        raise ParameterError("--values", text, f"item {where} is empty: V1,V2,... without gaps")
     try:
-        values = [float(v) for v in text.split(",") if v.strip()]
+        values = [float(v) for v in items]
     except ValueError:
         raise ParameterError("--values", text, "must be comma-separated numbers") from None
-    if not values or not all(math.isfinite(v) for v in values):
-        raise ParameterError("--values", text, "must be finite numbers, at least one")
+    if not all(math.isfinite(v) for v in values):
+        raise ParameterError("--values", text, "must be finite numbers")
+    if len(values) > MAX_VALUES:
+        raise ParameterError("--values", f"{len(values)} values", f"at most {MAX_VALUES}")
     return values
 
 

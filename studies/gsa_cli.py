@@ -19,6 +19,7 @@ from tmeasy_sym.cli.commands import setup
 from tmeasy_sym.errors import ParameterError
 
 from .gsa.inputs import BRAKING_INPUTS, HILL_INPUTS
+from .gsa.study import check_plugin
 
 
 def register(sub, common: argparse.ArgumentParser) -> None:
@@ -67,7 +68,9 @@ def load_plugin(spec: str):
         obj = getattr(importlib.import_module(module), attr)
     except (ImportError, AttributeError, ValueError) as err:
         raise ParameterError("--plugin", spec, f"cannot be loaded: {err}") from None
-    return obj() if isinstance(obj, type) else obj
+    plugin = obj() if isinstance(obj, type) else obj
+    check_plugin(plugin, "--plugin", spec)
+    return plugin
 
 
 def _size(args) -> int | None:

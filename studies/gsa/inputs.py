@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from tmeasy_sym.errors import ParameterError, ParameterFileError
+from tmeasy_sym.files import read_text_file
 from tmeasy_sym.params.layout import model_layout
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 
@@ -263,13 +264,18 @@ def read_ranges(path: str | Path) -> dict[str, dict]:
     Raises
     ------
     ParameterFileError
-        The file cannot be read or has other top-level keys.
+        The file is missing, a folder, not UTF-8 text, larger than
+        :data:`tmeasy_sym.files.MAX_INPUT_BYTES`, not TOML, or has other
+        top-level keys.
     """
     path = Path(path)
+    text = read_text_file(path, "ranges file")  # missing, a folder, binary, too large
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ParameterFileError(f"{path}: {err}") from None
+        data = tomllib.loads(text)
+    except RecursionError:
+        raise ParameterFileError(f"{path}: not a ranges file: nested too deeply") from None
+    except ValueError as err:  # TOMLDecodeError, an integer of more than 4300 digits
+        raise ParameterFileError(f"{path}: not a valid TOML file: {err}") from None
     if set(data) != {"inputs"} or not isinstance(data["inputs"], dict):
         raise ParameterFileError(f"{path}: expected only [inputs.NAME] tables, got {sorted(data)}")
     for name, table in data["inputs"].items():

@@ -132,13 +132,17 @@ def run_study(
     done = store.done()
     todo = [(b, ids) for b, ids in enumerate(study.batches()) if b not in done]
     evaluated = sum(len(ids) for _, ids in todo)
-    with progress_bar(study.samples, f"gsa {study.method}", progress) as bar:
-        bar.update(study.samples - evaluated)
-        if todo and (workers or scheduler):
-            _run_dask(study, X, todo, store, bar, workers, scheduler)
-        for b, ids in todo if not (workers or scheduler) else ():
-            store.write_batch(b, evaluate_batch(study, list(ids), X[list(ids)]))
-            bar.update(len(ids))
+    distributed = bool(todo and (workers or scheduler))
+    with contextlib.ExitStack() as stack:
+        # the cluster first: a scheduler that cannot be reached fails before the bar shows
+        client = stack.enter_context(dask_client(workers, scheduler)) if distributed else None
+        with progress_bar(study.samples, f"gsa {study.method}", progress) as bar:
+            bar.update(study.samples - evaluated)
+            if client is not None:
+                _run_dask(client, study, X, todo, store, bar)
+            for b, ids in todo if client is None else ():
+                store.write_batch(b, evaluate_batch(study, list(ids), X[list(ids)]))
+                bar.update(len(ids))
     return analyse(study, store, X, evaluated, time.perf_counter() - start)
 
 
@@ -164,25 +168,24 @@ def dask_client(workers: int | None, scheduler: str | None):
         yield client
 
 
-def _run_dask(study, X, todo, store, bar, workers, scheduler) -> None:
+def _run_dask(client, study, X, todo, store, bar) -> None:
     from distributed import as_completed
 
-    with dask_client(workers, scheduler) as client:
-        # The study (a small frozen record) travels with each task rather than
-        # being scattered once: scattered data lives on workers, and a task whose
-        # data died with its worker is cancelled instead of retried.
-        futures = {}
-        for b, ids in todo:
-            fut = client.submit(
-                evaluate_batch, study, list(ids), X[list(ids)], retries=TASK_RETRIES, pure=False
-            )
-            futures[fut] = (b, ids)
-        for fut, rows in as_completed(futures, with_results=True, raise_errors=True):
-            b, ids = futures[fut]
-            if isinstance(rows, BaseException):  # a cancelled task: nothing to write
-                raise RuntimeError(f"batch {b} of the study was lost: {rows!r}") from rows
-            store.write_batch(b, rows)
-            bar.update(len(ids))
+    # The study (a small frozen record) travels with each task rather than
+    # being scattered once: scattered data lives on workers, and a task whose
+    # data died with its worker is cancelled instead of retried.
+    futures = {}
+    for b, ids in todo:
+        fut = client.submit(
+            evaluate_batch, study, list(ids), X[list(ids)], retries=TASK_RETRIES, pure=False
+        )
+        futures[fut] = (b, ids)
+    for fut, rows in as_completed(futures, with_results=True, raise_errors=True):
+        b, ids = futures[fut]
+        if isinstance(rows, BaseException):  # a cancelled task: nothing to write
+            raise RuntimeError(f"batch {b} of the study was lost: {rows!r}") from rows
+        store.write_batch(b, rows)
+        bar.update(len(ids))
 
 
 def analyse(study: Study, store: Store, X, evaluated: int, wall: float) -> StudyResult:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tmeasy_sym.errors import ParameterError, TMeasyError
+from tmeasy_sym.params.checks import require_count
 
 from .inputs import build_space, chosen_values, default_names, split_point
 from .methods import check_design, sample, sample_count
@@ -88,6 +89,57 @@ class Study:
         )
 
 
+#: Largest seed of a design (NumPy's legacy seeds, which SALib uses, are 32 bit).
+MAX_SEED = 2**32 - 1
+#: What an output plug-in has: attribute -> what it must be.
+PLUGIN_ATTRIBUTES = {
+    "name": "a string",
+    "inputs": "a sequence of names",
+    "outputs": "a sequence of names",
+    "bounds": "a mapping of input names to (low, high)",
+    "gradients": "a bool",
+}
+
+
+def check_plugin(plugin, field: str = "plugin", value=None) -> None:
+    """Refuse an object that is not an output plug-in, naming what it lacks.
+
+    A plug-in is callable as ``plugin(values, gradient)`` and has the
+    attributes of :data:`PLUGIN_ATTRIBUTES`.
+
+    Raises
+    ------
+    ParameterError
+        Field ``field`` (``plugin``) with ``value`` (the object's type): the first
+        attribute the object lacks or has wrong.
+    """
+    what = f"{type(plugin).__name__} object" if value is None else value
+    for attr, kind in PLUGIN_ATTRIBUTES.items():
+        value = getattr(plugin, attr, None)
+        good = {
+            "name": isinstance(value, str),
+            "inputs": _names(value),
+            "outputs": _names(value),
+            "bounds": isinstance(value, Mapping),
+            "gradients": isinstance(value, bool),
+        }[attr]
+        if not good:
+            raise ParameterError(
+                field, what, f"is not an output plug-in: its {attr!r} must be {kind}"
+            )
+    if not callable(plugin):
+        rule = "is not an output plug-in: it must be callable as plugin(values, gradient)"
+        raise ParameterError(field, what, rule)
+
+
+def _names(value) -> bool:
+    return (
+        isinstance(value, Sequence)
+        and not isinstance(value, str)
+        and all(isinstance(v, str) for v in value)
+    )
+
+
 def make_study(
     *,
     method: str,
@@ -120,6 +172,7 @@ def make_study(
     n : int, optional
         Morris trajectories (default 10) or base samples (default 64).
     seed : int
+        Seed of the design, a whole number in [0, :data:`MAX_SEED`].
     hill, braking : mapping, optional
         Hill maneuver options and braking problem fields of the chosen set.
     plugins : sequence
@@ -128,6 +181,9 @@ def make_study(
         Samples per task (part of the study: it fixes the warm starts).
     """
     hill, braking, plugins = dict(hill or {}), dict(braking or {}), tuple(plugins)
+    seed = require_count("seed", seed, 0, MAX_SEED)
+    for plugin in plugins:
+        check_plugin(plugin)
     outputs = check_outputs(outputs, plugins)
     groups = {group_of(o, plugins) for o in outputs}
     chosen = chosen_values(tire, car, hill, braking, plugins)
@@ -156,7 +212,7 @@ def make_study(
         space=space,
         outputs=outputs,
         n=n,
-        seed=int(seed),
+        seed=seed,
         tire=tire,
         car=car,
         hill=hill,

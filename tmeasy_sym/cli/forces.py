@@ -23,6 +23,7 @@ from ..model.characteristic import force
 from ..model.combined import characteristic_on_road, load_ratio, normalizing_factors_of
 from ..model.functions import steady_force_function, tire_vector
 from ..model.moments import steady_moments
+from ..params.checks import require_range
 from ..params.layout import TireStructure, TireValues
 from ..params.parameters import TireParameters
 from ..sim.plotting import unit_circle
@@ -38,8 +39,23 @@ def normalizing_factors_at(tire: TireParameters, Fz: float) -> tuple[float, floa
     return float(hx), float(hy)
 
 
+#: Largest |slip| of ``--sx``/``--sy`` (a wheel about to lock has sx -> -inf; the
+#: forces are those of full sliding long before this).
+MAX_SLIP = 1e6
+#: Relative difference from FzN within which ``--fz`` names the nominal load of a
+#: tire without load data.
+LOAD_TOLERANCE = 1e-9
+
+
 def check_load(args, tire: TireParameters, note) -> float:
-    """The wheel load of ``--fz`` [N] (default FzN), checked against the set."""
+    """The wheel load of ``--fz`` [N] (default FzN), checked against the set.
+
+    A load above the set's validated range is refused, one below it noted
+    (the characteristic is extrapolated towards zero load, where it gives no
+    force).  A set without load data (the paper's) has one characteristic,
+    that of its FzN: any other ``--fz`` is refused rather than answered with
+    the forces of FzN (a tire at zero load has none).
+    """
     if args.fz is None:
         return tire.FzN
     Fz = args.fz
@@ -53,9 +69,15 @@ def check_load(args, tire: TireParameters, note) -> float:
             f"is above the validated load range [{lo:g}, {hi:g}] N of tire '{tire.name}'"
             " (set Fz_max to validate a larger range)",
         )
-    if not tire.load_dependent:
-        note(f"tire '{tire.name}' has no load dependence: --fz does not change its forces")
-    elif Fz < lo:
+    if not tire.load_dependent and not math.isclose(Fz, tire.FzN, rel_tol=LOAD_TOLERANCE):
+        raise ParameterError(
+            "--fz",
+            Fz,
+            f"tire '{tire.name}' has no load data: its characteristic holds at its nominal"
+            f" load FzN = {tire.FzN:.10g} N only (it would give the same forces at any load,"
+            " zero included); leave --fz out or choose a set with load dependence",
+        )
+    if tire.load_dependent and Fz < lo:
         note(
             f"--fz = {Fz:g} N is below the validated load range [{lo:g}, {hi:g}] N of tire"
             f" '{tire.name}': its characteristic is extrapolated towards zero load"
@@ -137,6 +159,8 @@ def run_forces(args) -> dict:
                 "--shape", args.shape, "convention chrono8 has Chrono's parabolic transition only"
             )
         tire = dataclasses.replace(tire, shape=args.shape)
+    for option, value in (("--sx", args.sx), ("--sy", args.sy)):
+        require_range(option, value, -MAX_SLIP, MAX_SLIP)
     Fz = check_load(args, tire, args.note)
     hx, hy = normalizing_factors_at(tire, Fz)
     if args.normalized:

@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..params.checks import require_count, require_finite, require_range
 from ..params.layout import TireValues
 from ..params.parameters import TireParameters
 from .contact import ContactOptions, contact_function, point_spacing
@@ -57,9 +58,9 @@ def contact_sweep(
     ----------
     road, tire : the road and the tire (cz1, cz2 needed unless ``options.dx``
         and ``height`` are given)
-    start, end : range of the wheel centre's x [m], start < end
-    points : number of positions, >= 2
-    height : distance of the wheel centre from the base plane [m]
+    start, end : range of the wheel centre's x [m], start < end, |.| <= 1e6
+    points : number of positions, in [2, 1e6]
+    height : distance of the wheel centre from the base plane [m], |.| <= 100
         (default r0 - dzN)
     camber_deg : camber of the wheel against the base plane [deg], |.| < 45
 
@@ -70,7 +71,7 @@ def contact_sweep(
     ``"road angle [deg]"``, ``"dz [m]"``, ``"raw dz [m]"``, ...) and
     ``"dx [m]"``, ``"dy [m]"``, ``"height [m]"`` as floats.
     """
-    _check_sweep(start, end, points, camber_deg)
+    _check_sweep(start, end, points, camber_deg, height)
     options = options or ContactOptions()
     tv = TireValues.numeric(tire)
     dx, dy = (float(v) for v in point_spacing(tv, options))
@@ -106,13 +107,20 @@ def contact_sweep(
     }
 
 
-def _check_sweep(start, end, points, camber_deg) -> None:
+#: Largest |x| of a sweep [m], most positions, largest |height| [m].
+MAX_X, MAX_POINTS, MAX_HEIGHT = 1e6, 1_000_000, 100.0
+
+
+def _check_sweep(start, end, points, camber_deg, height) -> None:
+    require_range("start", start, -MAX_X, MAX_X, "m")
+    require_range("end", end, -MAX_X, MAX_X, "m")
     if not end > start:
         raise ParameterError("end", end, f"must be > start = {start:g} m")
-    if not (isinstance(points, int) and points >= 2):
-        raise ParameterError("points", points, "must be an integer >= 2")
-    if not abs(camber_deg) < 45:
+    require_count("points", points, 2, MAX_POINTS)
+    if not abs(require_finite("camber_deg", camber_deg)) < 45:
         raise ParameterError("camber_deg", camber_deg, "must satisfy |camber_deg| < 45")
+    if height is not None:
+        require_range("height", height, -MAX_HEIGHT, MAX_HEIGHT, "m")
 
 
 def tilt_range(sweep: dict, *, threshold_deg: float = 0.01) -> tuple[float, float] | None:

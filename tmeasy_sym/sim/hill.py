@@ -40,6 +40,8 @@ from .scenario import Phase, Scenario
 DRIVE_TORQUE = 932.8
 DRIVE_START, BRAKE_START, RELEASE, END = 1.0, 4.505, 98.0, 100.0
 BRAKE_CAPACITY = 2000.0
+#: Latest end of the hill maneuver [s] (2e6 points of the 5 ms output grid).
+MAX_END = 1e4
 
 
 def hill_scenario(
@@ -53,7 +55,26 @@ def hill_scenario(
     end: float = END,
     output_step: float = 0.005,
 ) -> Scenario:
-    """The paper's maneuver as a :class:`Scenario` (times [s], torques [N m])."""
+    """The paper's maneuver as a :class:`Scenario` (times [s], torques [N m]).
+
+    Raises
+    ------
+    ParameterError
+        A time out of order (0 < drive_start < brake_start < release < end) or
+        ``end`` beyond :data:`MAX_END` s, naming the option; the phases and the
+        scenario check the rest (torques, slope, output step).
+    """
+    times = {"drive_start": drive_start, "brake_start": brake_start, "release": release}
+    times["end"] = end
+    previous, before = "0", 0.0
+    for name, value in times.items():
+        require_finite(name, value)
+        if name == "end" and not before < value <= MAX_END:
+            rule = f"must lie in ({previous} = {before:g} s, {MAX_END:g} s]"
+            raise ParameterError(name, value, rule)
+        if not before < value:
+            raise ParameterError(name, value, f"must be > {previous} = {before:g} s")
+        previous, before = name, value
     return Scenario(
         name="hill",
         alpha_deg=alpha_deg,

@@ -14,6 +14,11 @@ from dataclasses import dataclass, field
 from ..errors import ParameterError
 from ..params.checks import require_finite
 
+#: Largest |torque| of a phase [N m]: far beyond any wheel, and finite in every product.
+MAX_TORQUE = 1e7
+#: Most points of a scenario's output grid (each a row of every output).
+MAX_OUTPUT_POINTS = 2_000_000
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Phase:
@@ -29,6 +34,8 @@ class Phase:
         Driving torque at the start and end of the phase [N m].
     TBmax, TBmax_end : float
         Brake capacity at the start and end [N m], >= 0.
+
+    Every torque is at most :data:`MAX_TORQUE` in magnitude.
     """
 
     label: str
@@ -43,6 +50,11 @@ class Phase:
             value = getattr(self, name)
             if value is not None:
                 require_finite(f"phase '{self.label}'.{name}", value)
+        for name in ("TD", "TD_end", "TBmax", "TBmax_end"):
+            value = getattr(self, name)
+            if value is not None and not abs(value) <= MAX_TORQUE:
+                where = f"phase '{self.label}'.{name}"
+                raise ParameterError(where, value, f"must satisfy |{name}| <= {MAX_TORQUE:g} N m")
         if not self.duration > 0:
             raise ParameterError(f"phase '{self.label}'.duration", self.duration, "must be > 0")
         for name in ("TBmax", "TBmax_end"):
@@ -71,7 +83,8 @@ class Scenario:
     x0, v0, Omega0, xe0 : float
         Initial state [m], [m/s], [rad/s], [m].
     output_step : float
-        Spacing of the output grid [s], > 0.
+        Spacing of the output grid [s], > 0; the grid has at most
+        :data:`MAX_OUTPUT_POINTS` points.
     """
 
     name: str
@@ -92,6 +105,14 @@ class Scenario:
             raise ParameterError("output_step", self.output_step, "must be > 0")
         if not self.phases or not all(isinstance(p, Phase) for p in self.phases):
             raise ParameterError("phases", self.phases, "must be a non-empty tuple of Phase")
+        points = self.duration / self.output_step
+        if not points <= MAX_OUTPUT_POINTS:
+            raise ParameterError(
+                "output_step",
+                self.output_step,
+                f"gives {points:.3g} output points over {self.duration:g} s,"
+                f" more than {MAX_OUTPUT_POINTS:g}: shorten the maneuver or coarsen the grid",
+            )
 
     @property
     def duration(self) -> float:

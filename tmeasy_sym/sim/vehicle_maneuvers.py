@@ -26,6 +26,7 @@ from ..errors import ParameterError
 from ..model.combined import characteristic_on_road, normalizing_factors
 from ..model.vehicle import STATES
 from ..model.vehicle_loads import LEFT, WHEELS, wheel_positions
+from ..params.checks import require_range
 from ..params.parameters import TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
 from ..params.vehicles import TwoTrackParameters
@@ -42,6 +43,23 @@ OPTIONS: dict[str, dict[str, float]] = {
     "mu-split-abs": {"v0": 20.0, "mu_left": 0.8, "mu_right": 0.2},
     "curve": {"v0": 15.0, "radius": 100.0, "turn_time": 3.0, "mu_left": 1.0, "mu_right": 1.0},
 }
+#: Range (lo, hi, unit) of each maneuver option: lo < value <= hi (lo <= value for
+#: the slopes), so that no option asks for an impossible road or unbounded work.
+OPTION_RANGES: dict[str, tuple[float, float, str]] = {
+    "alpha_deg": (-59.0, 59.0, "deg"),
+    "beta_deg": (-59.0, 59.0, "deg"),
+    "brake_start": (0.0, 1e4, "s"),
+    "release": (0.0, 1e4, "s"),
+    "end": (0.0, 1e4, "s"),
+    "duration": (0.0, 1e4, "s"),
+    "v0": (0.0, 70.0, "m/s"),
+    "mu_left": (0.0, 2.0, ""),
+    "mu_right": (0.0, 2.0, ""),
+    "radius": (0.0, 1e5, "m"),
+    "turn_time": (0.0, 100.0, "s"),
+    "output_step": (0.0, 1.0, "s"),
+}
+SIGNED_OPTIONS = ("alpha_deg", "beta_deg")
 #: Controller gains every maneuver takes (:data:`~tmeasy_sym.sim.vehicle_control.CONTROL`).
 CONTROL_OPTIONS = ("bandwidth", "k_y", "k_psi", "k_r", "k_v")
 COMMON_OPTIONS = ("load_transfer_filtered", "output_step", *CONTROL_OPTIONS)
@@ -94,7 +112,8 @@ def maneuver(
     Raises
     ------
     ParameterError
-        An unknown maneuver or option.
+        An unknown maneuver or option, or an option outside its range
+        (:data:`OPTION_RANGES`).
     """
     if name not in OPTIONS:
         raise ParameterError("maneuver", name, f"must be one of {', '.join(OPTIONS)}")
@@ -104,6 +123,10 @@ def maneuver(
             raise ParameterError(key, options[key], f"is not an option of '{name}'; known:"
                                  f" {', '.join(sorted(known))}")  # fmt: skip
     values = {**OPTIONS[name], **options}
+    for key, value in values.items():
+        if key in OPTION_RANGES:
+            lo, hi, unit = OPTION_RANGES[key]
+            require_range(key, value, lo, hi, unit, lo_open=key not in SIGNED_OPTIONS)
     form = "filtered" if values.pop("load_transfer_filtered", 0.0) else "dae"
     common = {"load_transfer": form, "output_step": values.pop("output_step", 0.005)}
     gains = {k: float(values.pop(k)) for k in CONTROL_OPTIONS if k in values}
@@ -114,8 +137,10 @@ def maneuver(
 
 def _hill(tire, vehicle, common, *, alpha_deg, brake_start, release, end):
     TD, TBmax = hill_torques(tire, vehicle, alpha_deg)
-    if not DRIVE_START < brake_start < release < end:
-        raise ParameterError("brake_start", brake_start, "needs 1 < brake_start < release < end")
+    times = (("drive_start", DRIVE_START), ("brake_start", brake_start), ("release", release))
+    for (before, earlier), (name, value) in zip(times, (*times[1:], ("end", end)), strict=True):
+        if not earlier < value:
+            raise ParameterError(name, value, f"must be > {before} = {earlier:g} s")
     phases = (
         VehiclePhase(label="roll back", duration=DRIVE_START),
         VehiclePhase(label="drive", duration=brake_start - DRIVE_START, TD=TD),
