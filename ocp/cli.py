@@ -184,6 +184,7 @@ def summarize(result) -> dict[str, Any]:
         "replay_defect": result.replay_defect,
         "start": result.stats.get("start"),
         "answer": result.stats.get("answer", "nlp"),
+        "attempts": result.stats.get("attempts", []),
     }
 
 

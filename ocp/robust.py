@@ -52,6 +52,7 @@ distance differs from the simulated one by the mesh's error (measured below
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 from functools import partial
 
@@ -61,7 +62,7 @@ from tmeasy_sym.errors import SimulationError, SolverError
 
 from .baselines import BaselineRun, locked_wheel, slip_controller
 from .guess import check_initial, guess_from_run, guess_run
-from .options import SolverOptions, TranscriptionOptions
+from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
@@ -127,6 +128,7 @@ class _Case:
 
     def solve(self, transcription, name: str, run=None, initial=None, lifted=False):
         """Solve from a run, a vector or the transcription's guess; None on a bad start."""
+        started = time.perf_counter()
         problem = replace(self.problem, slip_margin=None) if lifted else self.problem
         if run is not None:
             bs = braking_solver(self.tire, problem.rate_limited, transcription, self.solver)
@@ -143,7 +145,17 @@ class _Case:
                 initial=initial,
             )
         except (RuntimeError, SimulationError) as err:
-            self.attempts.append({"start": name, "nodes": transcription.nodes, "error": str(err)})
+            wall = time.perf_counter() - started
+            self.attempts.append(
+                {
+                    "start": name,
+                    "nodes": transcription.nodes,
+                    "status": "error",
+                    "error": str(err),
+                    "iterations": 0,
+                    "time_s": wall,
+                }
+            )
             return None
         self.attempts.append(
             {
@@ -152,6 +164,7 @@ class _Case:
                 "status": result.status,
                 "distance_m": result.stopping_distance_m,
                 "iterations": result.iterations,
+                "time_s": time.perf_counter() - started,
             }
         )
         result.stats["start"] = name
@@ -317,7 +330,10 @@ def solve_braking(
     BrakingResult
         With ``lower_bound_m``, ``limit``, ``baselines``, ``replay_distance_m``,
         ``replay_error``; ``stats["start"]`` the start that won, ``stats["attempts"]``
-        every solve.
+        every solve (start, nodes, status, iterations, ``time_s``: its guess and
+        IPOPT's run; a start that raised has status "error").  ``solve_time_s``
+        is the sum over every attempt, failed ones included;
+        ``stats["answer_solve_time_s"]`` IPOPT's time for the answer kept.
 
     Raises
     ------
@@ -344,6 +360,8 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
     best, previous, t = None, None, transcription
     for level in range(MAX_REFINEMENTS + 1 if refine else 1):
         if level:
+            if 2 * t.nodes > MAX_NODES:
+                break  # no finer mesh within the transcription's bound
             t = refined(t, previous)
         # the coarse start on the user's mesh only: a refined mesh has the one before
         found, shortest = _solve_mesh(
@@ -359,6 +377,16 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
             break
         previous = pursue or found
     result = _final(case, best, transcription)
+    # every start counts (a failed one too): the time of the answer is one of them
+    result = replace(
+        result,
+        solve_time_s=sum(a["time_s"] for a in case.attempts),
+        stats={
+            **result.stats,
+            "attempts": list(case.attempts),
+            "answer_solve_time_s": result.solve_time_s,  # IPOPT's time for the answer kept
+        },
+    )
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result

@@ -26,7 +26,7 @@ SUMMARY_KEYS = (
     "stopping_time_s", "lower_bound_m", "abs_distance_m", "abs_path_length_m",
     "max_lateral_offset_m", "iterations", "solve_time_s", "nodes", "start",
     "replay_distance_m", "replay_relative_error", "replay_max_lateral_offset_m",
-    "replay_defect",
+    "replay_defect", "attempts",
 )  # fmt: skip
 
 
@@ -41,7 +41,9 @@ class VehicleBrakingResult:
     ``mesh_check`` says how the mesh was checked (:meth:`summary`'s
     ``"mesh"``).  ``outputs`` maps names with units to arrays on ``t`` (the
     start and the collocation points); ``mesh`` holds the mesh points [s];
-    ``start`` names the guess of the kept answer.
+    ``start`` names the guess of the kept answer; ``attempts`` lists every
+    start solved (start, nodes, status, iterations, ``time_s``), and
+    ``iterations`` and ``solve_time_s`` are their sums.
     """
 
     success: bool
@@ -67,6 +69,7 @@ class VehicleBrakingResult:
     replay_max_lateral_offset_m: float = math.nan
     replay_defect: float = math.nan
     mesh_check: dict[str, Any] = field(default_factory=dict, repr=False)
+    attempts: tuple[dict[str, Any], ...] = ()
 
     def summary(self) -> dict[str, Any]:
         """The JSON keys of ``tmeasy braking --vehicle two-track``, and ``"mesh"``."""

@@ -33,7 +33,7 @@ from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
 from .blas import limit_threads
-from .options import SolverOptions, TranscriptionOptions
+from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .robust import BASELINE_TOLERANCE
 from .solve import SUCCESS, nlpsol_options
 from .transcription import collocation_times, mesh
@@ -249,12 +249,13 @@ def solve_vehicle_braking(
     if not (check_mesh and result.success):
         return result
     result = _checked(case, result, [transcription.nodes])
-    if result.mesh_check["adequate"] or not refine:
+    if result.mesh_check["adequate"] or not refine or 2 * transcription.nodes > MAX_NODES:
         return _final(result)
     finer = replace(transcription, nodes=2 * transcription.nodes)
     again = _solve_mesh(case, finer, solver, ("previous mesh", *order), result)
     effort = {"iterations": result.iterations + again.iterations,
-              "solve_time_s": result.solve_time_s + again.solve_time_s}  # fmt: skip
+              "solve_time_s": result.solve_time_s + again.solve_time_s,
+              "attempts": result.attempts + again.attempts}  # fmt: skip
     if not again.success:
         return _final(replace(result, **effort))
     again = _checked(case, again, [transcription.nodes, finer.nodes])
@@ -295,7 +296,7 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
         ),
     }  # fmt: skip
     nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
-    tries, total_iter, total_time = [], 0, 0.0
+    tries, attempts, total_iter, total_time = [], [], 0, 0.0
     for name in order:
         if name not in makers:
             raise ParameterError("starts", name, f"must be among {', '.join(makers)}")
@@ -310,11 +311,23 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
         ok = str(stats["return_status"]) in SUCCESS
         tries.append((name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf))
+        attempts.append(
+            {
+                "start": name,
+                "nodes": transcription.nodes,
+                "status": str(stats["return_status"]),
+                "distance_m": tries[-1][2],
+                "iterations": int(stats["iter_count"]),
+                "time_s": float(stats["t_wall_total"]),
+            }
+        )
         if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
             break
     total_iter += sum(other.iterations for other in nested)
     total_time += sum(other.solve_time_s for other in nested)
-    return _result(case, bs, tries, total_iter, total_time)
+    for other in nested:  # the mirror start's own solve, named as such
+        attempts[:0] = [{**a, "start": f"mirror: {a['start']}"} for a in other.attempts]
+    return replace(_result(case, bs, tries, total_iter, total_time), attempts=tuple(attempts))
 
 
 def _checked(case, result: VehicleBrakingResult, nodes: list) -> VehicleBrakingResult:

@@ -31,6 +31,7 @@ KEYS = {
     "start",
     "answer",
     "mu_jump",
+    "attempts",
 }
 
 
@@ -47,6 +48,11 @@ def test_json_summary_has_the_documented_keys(capsys):
     assert capsys.readouterr().out == ""  # --json: the core prints the JSON
     assert set(summary) == KEYS
     json.dumps(_jsonable(summary))
+    # every start is listed with its time, and solve_time_s is their sum
+    attempts = summary["attempts"]
+    assert attempts and all(a["time_s"] > 0 and a["nodes"] > 0 for a in attempts)
+    assert {"start", "status", "iterations"} <= set(attempts[-1])
+    assert summary["solve_time_s"] == pytest.approx(sum(a["time_s"] for a in attempts))
     assert summary["success"] and summary["status"] == "Solve_Succeeded"
     # default N: 1.5 intervals per tau_x = 1/sqrt(cx/m) = 1/sqrt(180000/400) = 0.0471 s
     # over the stop v0/a = 20/8 = 2.5 s: 79.6 -> 80 (a multiple of 10)

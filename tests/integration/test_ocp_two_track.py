@@ -139,8 +139,10 @@ def test_json_has_the_documented_keys(capsys, monkeypatch):
     for key in ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
                 "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
                 "solve_time_s", "nodes", "path_length_m", "abs_path_length_m",
-                "replay_distance_m", "replay_relative_error", "mesh"):  # fmt: skip
+                "replay_distance_m", "replay_relative_error", "mesh", "attempts"):  # fmt: skip
         assert key in data, key
+    assert sum(a["iterations"] for a in data["attempts"]) == data["iterations"]
+    assert sum(a["time_s"] for a in data["attempts"]) == pytest.approx(data["solve_time_s"])
     assert data["success"] is True and data["nodes"] == N
     assert data["mesh"]["adequate"] is True and data["mesh"]["nodes"] == [N]
 
