@@ -377,16 +377,6 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
             break
         previous = pursue or found
     result = _final(case, best, transcription)
-    # every start counts (a failed one too): the time of the answer is one of them
-    result = replace(
-        result,
-        solve_time_s=sum(a["time_s"] for a in case.attempts),
-        stats={
-            **result.stats,
-            "attempts": list(case.attempts),
-            "answer_solve_time_s": result.solve_time_s,  # IPOPT's time for the answer kept
-        },
-    )
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result
@@ -475,6 +465,24 @@ def _rank(result: BrakingResult) -> tuple:
 
 
 def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingResult:
+    """The kept answer with its honest status, message and time.
+
+    Every start counts in ``solve_time_s`` (a failed one too); the answer's
+    own IPOPT time stays in ``stats["answer_solve_time_s"]``.
+    """
+    result = _verdict(case, best, transcription)
+    return replace(
+        result,
+        solve_time_s=sum(a["time_s"] for a in case.attempts),
+        stats={
+            **result.stats,
+            "attempts": list(case.attempts),
+            "answer_solve_time_s": result.solve_time_s,
+        },
+    )
+
+
+def _verdict(case: _Case, best: BrakingResult | None, transcription) -> BrakingResult:
     """The kept answer with its honest status and message."""
     if best is None:
         raise SolverError(
