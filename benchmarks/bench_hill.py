@@ -4,8 +4,9 @@ Contenders, each integrating the same model phase by phase at the project's
 tolerances (reltol 1e-8, abstol 1e-10) on the same 5 ms output grid
 (20,001 points), integration time only (whatever is built once, the
 integrators, CasADi Functions or JIT, is built beforehand and reported
-apart): ``simulate`` with IDAS (as shipped until RODAS) and with the
-compiled RODAS (the default ``method="auto"``), CasADi's CVODES on the same
+apart): ``simulate`` with IDAS, with the compiled RODAS and on the default
+path (``IntegratorOptions()``: ``method="auto"``, RODAS where a C compiler
+builds it), CasADi's CVODES on the same
 phase DAE, SciPy's ``solve_ivp`` LSODA, BDF and Radau given the CasADi
 right-hand side and its analytic Jacobian, and diffrax's Kvaerno5 with a PID
 controller on a JAX transcription of the model where diffrax is installed
@@ -187,7 +188,11 @@ def contenders(tire, car, scenario, options) -> tuple[dict, dict]:
         tire, car, scenario, options, "idas"
     )
     runs["RODAS compiled (method='rodas')"], builds["RODAS"] = simulate_runner(
-        tire, car, scenario, options, "auto"
+        tire, car, scenario, options, "rodas"
+    )
+    default = IntegratorOptions().method  # what a user gets without asking
+    runs[f"default path (method='{default}')"], builds["default path"] = simulate_runner(
+        tire, car, scenario, options, default
     )
     start = time.perf_counter()
     runs["CasADi CVODES"] = cvodes_runner(tire, car, scenario, options)
@@ -202,6 +207,12 @@ def contenders(tire, car, scenario, options) -> tuple[dict, dict]:
             return y[0], seconds
 
         runs[f"SciPy {method} + analytic Jacobian"] = scipy
+    try:  # SUNDIALS' own Python bindings: an optional contender, not in CI
+        import sksundae  # noqa: F401
+    except ImportError:
+        print("[hill: SUNDIALS' Python bindings (sksundae) not importable: CVODE skipped]")
+    else:
+        print("[hill: sksundae is importable but has no runner here yet: CVODE skipped]")
     diffrax = hill_diffrax.runner(tire, car, scenario, options)
     if diffrax is None:
         print("[hill: diffrax (and JAX) not importable: the Kvaerno5 contender is skipped]")
@@ -234,6 +245,7 @@ def run(quick: bool = False) -> list[dict]:
     print_contenders(table)
     spread = max(float(np.max(np.abs(a - b))) for a in x.values() for b in x.values())
     rodas = times["RODAS compiled (method='rodas')"]
+    default_name = next(n for n in times if n.startswith("default path"))
     rows = [
         row(f"100 s maneuver: {n}", t, "s", idas, r, f"< {AGREEMENT_M:g} m off", dx < AGREEMENT_M)
         for n, t, r, dx in table
@@ -247,6 +259,15 @@ def run(quick: bool = False) -> list[dict]:
             lsoda / rodas,
             f">= {TARGET_LSODA_RATIO:g}x",
             lsoda / rodas >= TARGET_LSODA_RATIO,
+        ),
+        row(
+            "100 s maneuver: default path integration vs SciPy LSODA + Jacobian",
+            times[default_name],
+            "s",
+            lsoda,
+            lsoda / times[default_name],
+            f">= {TARGET_LSODA_RATIO:g}x",
+            lsoda / times[default_name] >= TARGET_LSODA_RATIO,
         ),
         row("100 s maneuver: largest position spread between contenders", spread, "m",
             target=f"< {AGREEMENT_M:g} m", met=spread < AGREEMENT_M),

@@ -52,6 +52,18 @@ def test_rodas_takes_the_phases_step_limit():
     assert not result.success and "max_num_steps" in result.message
 
 
+def test_the_default_is_rodas_where_it_builds_and_says_so(capsys):
+    from tmeasy_sym.cli.main import main
+
+    assert IntegratorOptions().method == "auto"
+    result = simulate(hill_scenario(), tire=paper_tire(), car=paper_quarter_car())
+    assert result.stats["method"] == "rodas"
+    assert {p["method"] for p in result.stats["phases"]} == {"rodas"}
+    for argv, method in ((["hill"], "rodas"), (["hill", "--method", "idas"], "idas")):
+        assert main([*argv, "--json"]) == 0
+        assert __import__("json").loads(capsys.readouterr().out)["method"] == method
+
+
 def test_unknown_method_is_refused():
     with pytest.raises(ParameterError) as info:
         IntegratorOptions(method="lsoda")
@@ -68,6 +80,7 @@ def test_without_a_compiler_auto_is_idas(monkeypatch):
     monkeypatch.setattr(vs, "_STEPS", vs.keyed_cache("rodas integrators (test)"))
     result = hill("auto")
     assert {p["method"] for p in result.stats["phases"]} == {"idas"}
+    assert result.stats["method"] == "idas"
     with pytest.raises(ParameterError):
         hill("rodas")
 

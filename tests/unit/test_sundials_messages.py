@@ -59,7 +59,7 @@ def test_failure_without_a_reason_or_flag_is_the_error_on_one_line():
 
 
 def test_a_failed_integration_exits_3_with_one_line(capsys):
-    assert main(["hill", "--set", "cx=1e10"]) == 3
+    assert main(["hill", "--method", "idas", "--set", "cx=1e10"]) == 3
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("tmeasy hill: IDAS failed in phase")
     assert "(IDACalcIC: IDA_CONV_FAIL)" in err and "casadi" not in err

@@ -40,10 +40,11 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     hill.add_argument(
         "--method",
         choices=METHODS,
-        default="idas",
-        help="integrator: idas (default), rodas (compiled variable-step RODAS4, needs a C"
-        " compiler, about 10x faster) or auto (rodas where it builds, else idas);"
-        " the vertical car integrates with IDAS",
+        default="auto",
+        help="integrator: auto (default: rodas where a C compiler builds it, else idas),"
+        " rodas (compiled variable-step RODAS4, about 10x faster than idas) or idas"
+        " (SUNDIALS IDAS, the reference); the vertical car integrates with IDAS"
+        " (its auto); the JSON's method says which ran",
     )
     add_convention_option(hill)
     hill.set_defaults(func=run_hill)
@@ -94,8 +95,10 @@ def run_hill(args) -> dict:
     if args.vertical or args.road:
         from .road import run_vertical_hill
 
-        if args.method != "idas":
-            raise ParameterError("--method", args.method, "the vertical car integrates with idas")
+        if args.method == "rodas":
+            raise ParameterError(
+                "--method", args.method, "the vertical car integrates with idas (or auto)"
+            )
 
         return run_vertical_hill(args)
     tire, car, options = setup(args, HILL_OPTIONS)

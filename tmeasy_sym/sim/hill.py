@@ -188,7 +188,8 @@ def hill_summary(
     and end), ``velocity_m_s_at_100s``, ``integration_wall_time_s`` (the
     integration alone) and ``build_wall_time_s`` (building the integrators, or
     finding them in the cache, before it); plus
-    ``downhill_force_N`` = m*g*sin(alpha).  The stop is where v crosses zero
+    ``downhill_force_N`` = m*g*sin(alpha) and ``method``, the integrator
+    that ran (``"rodas"`` or ``"idas"``).  The stop is where v crosses zero
     after the brake onset, interpolated.  Where the car does not stand still
     the stop figures, the creep and the hold forces outside the window are
     ``None``, and ``creep_velocity_note`` (``hold_force_note``) says why.
@@ -213,6 +214,7 @@ def hill_summary(
             "integration_wall_time_s": float(result.stats["wall_time_s"]),
             "build_wall_time_s": float(result.stats.get("build_wall_time_s", math.nan)),
             "downhill_force_N": car.m * car.g * math.sin(result.scenario.alpha),
+            "method": result.stats.get("method", "idas"),
         }
     )
     return summary

@@ -145,21 +145,23 @@ class IntegratorOptions:
     max_num_steps : int
         Step limit per phase.
     method : str
-        ``"idas"`` (default: SUNDIALS IDAS through CasADi, the model's
-        reference integrator), ``"rodas"`` (the compiled variable-step RODAS4
-        loop of :mod:`tmeasy_sym.codegen.variable_step`, which needs a C
-        compiler: about 10x faster than IDAS on the hill, 1.5e-8 m from it,
-        ``benchmarks/bench_hill.py``) or ``"auto"``: RODAS where a C compiler
-        builds it for :func:`~tmeasy_sym.sim.simulation.simulate`, else IDAS;
-        the vertical car's ``"auto"`` is IDAS.  IDAS stays the default: every
-        figure of the paper and of the tests is IDAS's, and RODAS compiles C
-        on its first use of a structure (about 1.2 s).
+        ``"auto"`` (default): for :func:`~tmeasy_sym.sim.simulation.simulate`
+        the compiled variable-step RODAS4 loop of
+        :mod:`tmeasy_sym.codegen.variable_step` where a C compiler builds it
+        and its kernel loads (about 10x faster than IDAS on the hill, 1.5e-8
+        m from it, ``benchmarks/bench_hill.py``; it compiles once per tire
+        structure into the kernel cache, about 1.2 s), else IDAS; the vertical
+        car, the parking wheel and the two-track vehicle have no compiled
+        loop, their ``"auto"`` is IDAS.  ``"idas"``: SUNDIALS IDAS through
+        CasADi, the model's reference integrator, everywhere; ``"rodas"``:
+        the compiled loop or an error.  The method used is in the result's
+        ``stats["method"]``.
     """
 
     reltol: float = 1e-8
     abstol: float = 1e-10
     max_num_steps: int = 200_000
-    method: str = "idas"
+    method: str = "auto"
 
     def __post_init__(self) -> None:
         for name in ("reltol", "abstol"):

@@ -259,7 +259,8 @@ def simulate(
     Returns
     -------
     SimulationResult with the output grid, states and named outputs; its
-    ``stats`` hold the phases' step counts, ``wall_time_s`` (the integration
+    ``stats`` hold ``method`` (``"rodas"`` or ``"idas"``: what ``"auto"``
+    chose), the phases' step counts, ``wall_time_s`` (the integration
     alone [s]), ``build_wall_time_s`` (building or looking up the integrators
     [s]) and ``outputs_wall_time_s`` (evaluating the outputs over the grid [s]).
     """
@@ -273,6 +274,7 @@ def simulate(
     start = time.perf_counter()
     outputs = evaluate_outputs(tire, car, scenario.alpha, run.X, run.U, friction, vectors=vectors)
     stats = {
+        "method": run.stats[0]["method"] if run.stats else options_method(options),
         "phases": run.stats,
         "wall_time_s": run.wall_time_s,
         "build_wall_time_s": run.build_wall_time_s,
@@ -287,6 +289,11 @@ def simulate(
         message=run.message,
         scenario=scenario,
     )
+
+
+def options_method(options: IntegratorOptions | None) -> str:
+    """The method ``options`` ask for ("auto" by default)."""
+    return (options or IntegratorOptions()).method
 
 
 def _step_stats(integrator: ca.Function) -> dict:
