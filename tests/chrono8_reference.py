@@ -5,7 +5,9 @@ tire/ChTMeasyTire.cpp`` and ``.h`` of projectchrono/chrono before the 2023
 rewrite, i.e. release 8.0.0 of 2022-12-21; BSD-3 licence), in our own words
 and not from the package: ``math`` on floats, the exact ``|x|`` and norms, and
 a tire read only through its public fields (the characteristic pairs at FzN
-and 2*FzN, cx, cy, dx, dy, mu0, mu and vN, which plays Chrono's ``m_vnum``).
+and 2*FzN, cx, cy, dx, dy, mu0, mu and vN, which plays Chrono's ``m_vnum``;
+for the moments also r0, width, cz1, cz2, Fz_cap, the trail and radius-weight
+pairs).
 Nothing here imports ``tmeasy_sym``.
 
 Chrono's per-step order, as far as the forces are concerned:
@@ -29,11 +31,20 @@ Chrono's per-step order, as far as the forces are concerned:
        dxe/dt = (-vtxs*cx*xe - fos*vsx)/(vtxs*dx + fos)   (ye likewise)
        Fx = cx*xe + dx*dxe/dt,   Fy = cy*ye + dy*dye/dt.
 
+7. the applied force (``Fx_res``): below |vsx| = 1 m/s a copy of Fx clamped
+   to +-muscale*FxM(2*FzN), blended into Fx by ChSineStep(|vsx|; 1 -> 1,
+   1.5 -> 0) (lateral likewise with FyM(2*FzN) and |vsy|); the camber side
+   force fy_c is added only to the unrelaxed force, which is not applied;
+8. the moments (``applied``): camber clamped to +-5 deg; Mz = -plen*levN*Fy_dyn
+   + Mb_dyn, the bore torque Mb = rb*F(sg)*sb/sg followed by Mb_dyn with a
+   first-order lag; Mx = -cz*b^2*gamma/12 with the tangent stiffness
+   cz = 1000*(a1 + 2*a2*depth) of Chrono's spring Fn = cz*depth (a1, a2 in kN).
+
 What this file does *not* follow, on purpose (docs/model/chrono.md):
 Chrono's ``tmxy_combined`` returns fos = 0 at exactly sg = 0, where the
-limit is dF0 (we use the limit); Chrono integrates the deflections with its
-own semi-implicit Euler step and blends the applied force with a clamped
-copy (``Fx_struct``) below |vsx| = 1.5 m/s; it clamps the road's mu to
+limit is dF0 (we use the limit); Chrono integrates the deflections and the
+bore torque with its own semi-implicit Euler step (here: their continuous-time
+rates, so the clamp acts on cx*xe + dx*dxe/dt); it clamps the road's mu to
 [0.1, 1].  Those are time-stepping and safety details, not equations.
 """
 
@@ -187,17 +198,23 @@ class Rates:
     Fy: float
 
 
-def tire_rates(tire, vx, vy, Omega, Fz, xe, ye, rD, **kw) -> Rates:
-    """Step 1 and step 6 of the module docstring (rD is Chrono's R_eff) [SI units]."""
+def tire_rates(tire, vx, vy, Omega, Fz, xe, ye, rD, *, sb: float = 0.0, **kw) -> Rates:
+    """Steps 1, 6 and 7 of the module docstring (rD is Chrono's R_eff) [SI units].
+
+    ``Fx``, ``Fy`` are the applied forces (step 7: the low-speed clamp
+    included); ``sb`` is the camber bore slip of the generalized slip.
+    """
     vta = rD * abs(Omega) + tire.vN
     vsx, vsy = vx - Omega * rD, vy
     sx, sy = -vsx / vta, -vsy / vta
-    c = combined(tire, sx, sy, Fz, **kw)
+    c = combined(tire, sx, sy, Fz, sb=sb, **kw)
     vtxs, vtys = vta * c.hx, vta * c.hy
     cy = tire.cy if tire.cy is not None else tire.cx
     dy = tire.dy if tire.dy is not None else tire.dx
     dxe = (-vtxs * tire.cx * xe - c.fos * vsx) / (vtxs * tire.dx + c.fos)
     dye = (-vtys * cy * ye - c.fos * vsy) / (vtys * dy + c.fos)
+    Fx_dyn, Fy_dyn = tire.cx * xe + tire.dx * dxe, cy * ye + dy * dye
+    Fx_max, Fy_max = struct_limits(tire)
     return Rates(
         sx=sx,
         sy=sy,
@@ -206,9 +223,28 @@ def tire_rates(tire, vx, vy, Omega, Fz, xe, ye, rD, **kw) -> Rates:
         fos=c.fos,
         dxe=dxe,
         dye=dye,
-        Fx=tire.cx * xe + tire.dx * dxe,
-        Fy=cy * ye + dy * dye,
+        Fx=low_speed_force(Fx_dyn, vsx, Fx_max),
+        Fy=low_speed_force(Fy_dyn, vsy, Fy_max),
     )
+
+
+def struct_limits(tire) -> tuple[float, float]:
+    """Chrono's Fx_struct_max, Fy_struct_max: muscale times FxM, FyM of the data at 2*FzN [N]."""
+    k = tire.mu / tire.mu0
+    FxM2 = tire.FxM_2 if tire.FxM_2 is not None else tire.FxM
+    if getattr(tire, "FyM", None) is None:
+        return k * FxM2, k * FxM2
+    FyM2 = tire.FyM_2 if tire.FyM_2 is not None else tire.FyM
+    return k * FxM2, k * FyM2
+
+
+def low_speed_force(F_dyn: float, vs: float, F_max: float) -> float:
+    """Chrono's applied force w*clamp(F_dyn, +-F_max) + (1 - w)*F_dyn [N].
+
+    w = ChSineStep(|vs|; 1 -> 1, 1.5 -> 0) of the slip velocity vs [m/s].
+    """
+    w = sine_step(abs(vs), 1.0, 1.0, 1.5, 0.0)
+    return w * min(max(F_dyn, -F_max), F_max) + (1.0 - w) * F_dyn
 
 
 def quarter_car_ode(tire, car, state, TD, TB, alpha) -> list[float]:
@@ -333,3 +369,133 @@ def bore_lag_gain(vta: float, rD: float) -> float:
     """1/tau of Chrono's first-order lag of the bore torque, tau = clamp(0.66*2*pi*rD/vta)."""
     tau = min(max(0.66 * 2.0 * math.pi * rD / vta, 1.0e-4), 0.25)
     return 1.0 / tau
+
+
+# -- camber, vertical spring, the applied moments (Chrono 8's Advance) ---------
+GAMMA_LIMIT = math.radians(5.0)  # Chrono's m_gamma_limit = 5 [deg]
+
+
+def spring_coefficients(tire) -> tuple[float, float]:
+    """Chrono's m_a1 [kN/m], m_a2 [kN/m^2] from the tangent stiffness pair (cz1, cz2) [N/m].
+
+    a1 = sqrt(2*cz1^2 - cz2^2), a2 = (cz2^2 - cz1^2)/(4*pn), all in kN.
+    """
+    c1, c2, pn = tire.cz1 / 1000.0, tire.cz2 / 1000.0, tire.FzN / 1000.0
+    return math.sqrt(2.0 * c1 * c1 - c2 * c2), (c2 * c2 - c1 * c1) / (4.0 * pn)
+
+
+def vertical_stiffness(tire, depth: float) -> float:
+    """Chrono's ``UpdateVerticalStiffness``: cz = 1000*(a1 + 2*a2*depth) [N/m]."""
+    a1, a2 = spring_coefficients(tire)
+    return 1000.0 * (a1 + 2.0 * a2 * depth)
+
+
+def spring_force(tire, depth: float) -> float:
+    """Chrono's ``GetNormalStiffnessForce``: cz(depth)*depth [N] (no damping)."""
+    return vertical_stiffness(tire, depth) * depth
+
+
+def depth_at(tire, Fn: float) -> float:
+    """The depth with spring_force = Fn, by bisection (so as not to share a closed form) [m]."""
+    lo, hi = 0.0, 1.0
+    while spring_force(tire, hi) < Fn:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if spring_force(tire, mid) < Fn:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-17 * hi:
+            break
+    # one Newton step from the bracket for the last bits
+    d = 0.5 * (lo + hi)
+    a1, a2 = spring_coefficients(tire)
+    return d - (spring_force(tire, d) - Fn) / (1000.0 * (a1 + 4.0 * a2 * d))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Applied:
+    """What Chrono 8 applies at one state: forces [N], moments [N m] and the lag's rate."""
+
+    Fx: float
+    Fy: float
+    Mz: float
+    Mx: float
+    dxe: float
+    dye: float
+    dMb: float
+    Mb: float
+    sb: float
+    Fx_dyn: float
+    Fy_dyn: float
+
+
+def applied(tire, vx, vy, Omega, Fn, xe, ye, Mb_dyn, gamma, rD, *, depth=None) -> Applied:
+    """Chrono 8's relaxed Advance at one state (steps 1-8 of the module docstring).
+
+    ``Fn`` is the normal force (the characteristic sees min(Fn, pn_max)),
+    ``depth`` the penetration (default: Chrono's spring at Fn), rD its R_eff,
+    ``Mb_dyn`` the lagged bore torque, gamma the camber [rad] before the limit.
+    """
+    if depth is None:
+        depth = depth_at(tire, Fn)
+    g = min(max(gamma, -GAMMA_LIMIT), GAMMA_LIMIT)
+    vta = rD * abs(Omega) + tire.vN
+    vsx, vsy = vx - Omega * rD, vy
+    sx, sy = -vsx / vta, -vsy / vta
+    Fz = capped_load(Fn, tire.Fz_cap)
+    plen = 2.0 * math.sqrt(tire.r0 * depth)
+    rb = 2.0 / 3.0 * 0.5 * (0.5 * plen + 0.5 * tire.width)
+    sb = -rb * Omega * math.sin(g) / vta
+    c = combined(tire, sx, sy, Fz, sb=sb)
+    F = c.fos * c.sg  # F(sg)
+    rates = tire_rates(tire, vx, vy, Omega, Fz, xe, ye, rD, sb=sb)
+    cy = tire.cy if tire.cy is not None else tire.cx
+    dy = tire.dy if tire.dy is not None else tire.dx
+    Fy_dyn = cy * ye + dy * rates.dye
+    Fx_dyn = tire.cx * xe + tire.dx * rates.dxe
+    trail = trail_parameters(
+        Fz, tire.FzN, (tire.nL0, tire.nL0_2), (tire.sy0, tire.sy0_2), (tire.syE, tire.syE_2),
+        muscale=tire.mu / tire.mu0,
+    )  # fmt: skip
+    Mb = bore_torque(F, sb, c.sg, rb)
+    Mz = -plen * normalized_trail(sy, *trail) * Fy_dyn + Mb_dyn
+    Mx = -(tire.width**2) * vertical_stiffness(tire, depth) / 12.0 * g
+    return Applied(
+        Fx=rates.Fx,
+        Fy=rates.Fy,
+        Mz=Mz,
+        Mx=Mx,
+        dxe=rates.dxe,
+        dye=rates.dye,
+        dMb=(Mb - Mb_dyn) * bore_lag_gain(vta, rD),
+        Mb=Mb,
+        sb=sb,
+        Fx_dyn=Fx_dyn,
+        Fy_dyn=Fy_dyn,
+    )
+
+
+def steady_applied(tire, sx, sy, Fn, gamma, speed, direction=1.0) -> Applied:
+    """Chrono 8's applied forces and moments once the deflections and Mb_dyn have settled.
+
+    Rolling at rD*|Omega| = ``speed`` [m/s] in ``direction`` (+1 forward)
+    with the physical slips sx, sy: vsx = -sx*vta, vsy = -sy*vta.  The settled
+    xe, ye solve dxe/dt = dye/dt = 0 (step 6) and Mb_dyn = Mb.
+    """
+    depth = depth_at(tire, Fn)
+    rD = rolling_radius(Fn, depth, tire.r0, tire.FzN, tire.rD_weight, tire.rD_weight_2)
+    Omega = direction * speed / rD
+    vta = speed + tire.vN
+    vsx, vsy = -sx * vta, -sy * vta
+    vx = vsx + Omega * rD
+    first = applied(tire, vx, vsy, Omega, Fn, 0.0, 0.0, 0.0, gamma, rD, depth=depth)
+    # with xe = 0 the rate is -fos*vsx/(vtxs*dx + fos); the settled xe = -fos*vsx/(vtxs*cx)
+    Fz = capped_load(Fn, tire.Fz_cap)
+    c = combined(tire, sx, sy, Fz, sb=first.sb)
+    hx, hy = c.hx, c.hy
+    cy = tire.cy if tire.cy is not None else tire.cx
+    xe = -c.fos * vsx / (vta * hx * tire.cx)
+    ye = -c.fos * vsy / (vta * hy * cy)
+    return applied(tire, vx, vsy, Omega, Fn, xe, ye, first.Mb, gamma, rD, depth=depth)

@@ -5,6 +5,10 @@ Values by hand from the formulas quoted in the docstrings there.
 
 from __future__ import annotations
 
+import dataclasses
+import math
+from types import SimpleNamespace
+
 import pytest
 
 from tests import chrono8_reference as ref
@@ -53,3 +57,39 @@ def test_sine_step_by_hand():
     assert ref.sine_step(0.0, 0.125, 0.0, 0.5, 1.0) == 0.0
     assert ref.sine_step(0.3125, 0.125, 0.0, 0.5, 1.0) == pytest.approx(0.5)  # midpoint
     assert ref.sine_step(2.0, 0.125, 0.0, 0.5, 1.0) == 1.0
+
+
+def test_spring_by_hand():
+    # cz1 = 400 kN/m, cz2 = 460 kN/m, pn = 8 kN: a1 = sqrt(2*400^2 - 460^2) = 333.766 kN/m,
+    # a2 = (460^2 - 400^2)/(4*8) = 1612.5 kN/m^2; Chrono: Fn = 1000*(a1 + 2*a2*d)*d
+    tire = SimpleNamespace(cz1=400e3, cz2=460e3, FzN=8000.0)
+    a1, a2 = ref.spring_coefficients(tire)
+    assert (a1, a2) == pytest.approx((math.sqrt(2 * 400**2 - 460**2), 1612.5), rel=1e-14)
+    d = 0.02
+    expected = 1000 * (a1 + 2 * 1612.5 * d) * d
+    assert ref.spring_force(tire, d) == pytest.approx(expected, rel=1e-14)
+    assert ref.vertical_stiffness(tire, d) == pytest.approx(1000 * (a1 + 64.5), rel=1e-14)
+    assert ref.depth_at(tire, expected) == pytest.approx(d, rel=1e-13)
+
+
+def test_low_speed_force_by_hand():
+    assert ref.low_speed_force(5000.0, 0.3, 4000.0) == 4000.0  # clamped below 1 m/s
+    assert ref.low_speed_force(-5000.0, -0.9, 4000.0) == -4000.0
+    assert ref.low_speed_force(5000.0, 1.6, 4000.0) == 5000.0  # free above 1.5 m/s
+    assert ref.low_speed_force(3000.0, 0.2, 4000.0) == 3000.0  # inside the limits
+    # midway (|vs| = 1.25): the sine step is 1/2, the mean of 4000 and 5000
+    assert ref.low_speed_force(5000.0, 1.25, 4000.0) == pytest.approx(4500.0, rel=1e-14)
+    tire = SimpleNamespace(mu=0.4, mu0=0.8, FxM=7.0, FxM_2=12.0, FyM=6.0, FyM_2=11.0)
+    assert ref.struct_limits(tire) == pytest.approx((6.0, 5.5), rel=1e-15)
+
+
+def test_steady_state_is_settled():
+    """steady_applied's deflections and bore torque are at rest: zero rates."""
+    from tmeasy_sym.params.tires import load_tire
+
+    tire = dataclasses.replace(load_tire("hmmwv"), vN=0.01)
+    r = ref.steady_applied(tire, 0.05, -0.04, 1.3 * tire.FzN, math.radians(3), 2.0)
+    assert abs(r.dxe) < 1e-15 and abs(r.dye) < 1e-15 and abs(r.dMb) < 1e-9
+    # Mz = trail part + bore torque; the bore torque of a forward-rolling wheel at
+    # positive camber turns against it (sb < 0, Mb < 0)
+    assert r.sb < 0 and r.Mb < 0

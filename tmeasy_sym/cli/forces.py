@@ -8,7 +8,10 @@ factors hx, hy at the given load (docs/model/slip.md).  ``--normalized`` gives s
 syN directly.  The moments (``Mz_Nm``, ``Mx_Nm``, ``My_Nm``) are those of
 steady rolling in the ``--rolling`` direction at the camber ``--camber-deg``
 (docs/model/moments.md); ``Fy_N`` includes the camber side force
-``Fy_camber_N``.  A tire without the data of a moment gives 0 for it.
+``Fy_camber_N``.  Under ``--convention chrono8`` the forces and moments are
+those Chrono 8 applies (docs/model/chrono.md): the camber's bore slip lowers
+Fx and Fy, no camber side force is applied (``Fy_camber_N`` = 0), Mz holds
+the bore torque.  A tire without the data of a moment gives 0 for it.
 """
 
 from __future__ import annotations
@@ -171,6 +174,9 @@ def run_forces(args) -> dict:
         sxN, syN = sx / hx, sy / hy
     Fx, Fy = steady_force_function(tire)(sxN, syN, Fz, tire_vector(tire))
     moments = _moments(args, tire, sxN, syN, Fz)
+    forces = moments.pop("forces")
+    if tire.convention == "chrono8":  # the camber's bore slip enters Chrono's forces
+        Fx, Fy = forces
     shape = TireStructure.of(tire).transition  # chrono8 uses Chrono's parabolic transition
     summary = {
         "Fx_N": float(Fx),
@@ -210,6 +216,7 @@ def _moments(args, tire: TireParameters, sxN: float, syN: float, Fz: float) -> d
         "Mx_Nm": float(out["Mx"]) + 0.0,
         "My_Nm": float(out["My"]) + 0.0,
         "Fy_camber_N": float(out["Fy_camber"]) + 0.0,
+        "forces": (float(out["Fx"]), float(out["Fy"])),
         "trail_m": float(out["n"]) + 0.0,
         "contact_length_m": float(out["L"]),
         "camber_deg": gamma,

@@ -12,17 +12,21 @@ deflections decay with Tx = dx/cx + dF0/(vN*cx) (eq. 25).
 Under ``convention="chrono8"`` (Project Chrono 8's ``ChTMeasyTire``) the
 fictitious velocity is added before the normalization, vTx = (rD*|Omega| +
 vN)*hx and vTy = (rD*|Omega| + vN)*hy, so its stand-still time constant is
-Tx = dx/cx + dF0/(hx*vN*cx) (docs/model/chrono.md).
+Tx = dx/cx + dF0/(hx*vN*cx) (docs/model/chrono.md).  There the applied
+forces ``Fx``, ``Fy`` are Chrono's low-speed blend of the deflection forces
+with their clamped copies (:func:`~tmeasy_sym.model.chrono8.low_speed_force`),
+and a camber bore slip ``sB`` may join the generalized slip.
 """
 
 from __future__ import annotations
 
 from ..params.layout import TireValues
+from .chrono8 import clamp_limits, low_speed_force
 from .combined import generalized_characteristic, load_ratio, normalizing_factors_of
-from .smooth import smooth_abs
+from .smooth import smooth_abs, smooth_radius
 
 
-def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD) -> dict:
+def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD, sB=None) -> dict:
     """Deflection rates, dynamic forces and slips of the tire.
 
     Parameters
@@ -34,11 +38,16 @@ def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD) -> dic
     Fz : wheel load [N]
     xe, ye : tire deflections [m]
     rD : dynamic rolling radius [m]
+    sB : bore slip [-] in the generalized slip sqrt(sxN^2 + syN^2 + sB^2)
+        (chrono8's camber bore slip); None: the slip of (sxN, syN) alone
 
     Returns
     -------
-    dict with ``dxe``, ``dye`` [m/s], ``Fx``, ``Fy`` [N] (eqs. 15, 16),
-    ``sxN``, ``syN``, ``s`` [-] and ``f`` [N], the global derivative used.
+    dict with ``dxe``, ``dye`` [m/s], ``Fx``, ``Fy`` [N] (eqs. 15, 16; under
+    chrono8 after Chrono's low-speed clamp), ``Fx_dyn``, ``Fy_dyn`` [N] (the
+    deflection forces cx*xe + dx*dxe/dt, equal to ``Fx``, ``Fy`` under the
+    paper's convention), ``sxN``, ``syN``, ``s`` [-] and ``f`` [N], the global
+    derivative used.
     """
     tire = tv.structure
     q = load_ratio(tv, Fz)
@@ -51,15 +60,24 @@ def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD) -> dic
     slip_velocity = vx - rD * Omega
     sxN = -slip_velocity / vTx
     syN = -vy / vTy
-    s, f = generalized_characteristic(tv, sxN, syN, q)
+    s = None if sB is None else smooth_radius(sxN * sxN + syN * syN + sB * sB, tire.eps_s)
+    s, f = generalized_characteristic(tv, sxN, syN, q, s=s)
     cx, cy, dx, dy = tv["cx"], tv["cy"], tv["dx"], tv["dy"]
     dxe = (-f * slip_velocity - vTx * cx * xe) / (vTx * dx + f)
     dye = (-f * vy - vTy * cy * ye) / (vTy * dy + f)
+    Fx_dyn, Fy_dyn = cx * xe + dx * dxe, cy * ye + dy * dye
+    Fx, Fy = Fx_dyn, Fy_dyn
+    if tire.chrono8:  # Chrono's Fx_res, Fy_res: the clamped copy below |vs| = 1.5 m/s
+        Fx_max, Fy_max = clamp_limits(tv)
+        Fx = low_speed_force(tv, Fx_dyn, slip_velocity, Fx_max)
+        Fy = low_speed_force(tv, Fy_dyn, vy, Fy_max)
     return {
         "dxe": dxe,
         "dye": dye,
-        "Fx": cx * xe + dx * dxe,
-        "Fy": cy * ye + dy * dye,
+        "Fx": Fx,
+        "Fy": Fy,
+        "Fx_dyn": Fx_dyn,
+        "Fy_dyn": Fy_dyn,
         "sxN": sxN,
         "syN": syN,
         "s": s,

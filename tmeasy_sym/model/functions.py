@@ -17,7 +17,7 @@ from ..road.friction import FrictionProfile
 from .bore import bore_state_derivatives, require_bore
 from .combined import steady_state_forces
 from .dynamics import tire_state_derivatives
-from .moments import contact_length, tire_moments
+from .moments import contact_length, steady_moments, tire_moments
 from .quarter_car import quarter_car_dynamics, quarter_car_rhs
 
 TIRE_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "rD", "p")
@@ -29,6 +29,10 @@ MOMENT_OUTPUTS = (
 )
 FULL_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "gamma", "psi_dot", "psie", "rD", "p")
 FULL_OUTPUTS = (*MOMENT_OUTPUTS, "Mb", "dpsie", "sB", "RB")
+CHRONO8_INPUTS = ("vx", "vy", "Omega", "Fz", "xe", "ye", "Mb_dyn", "gamma", "rD", "p")
+CHRONO8_OUTPUTS = (*("Fx", "Fy", "Mz", "Mx", "My", "dxe", "dye", "dMb"), *("Mb", "sB", "s"))
+STEADY_MOMENT_INPUTS = ("sxN", "syN", "Fz", "gamma", "speed", "direction", "p")
+STEADY_MOMENT_OUTPUTS = ("Fx", "Fy", "Mz", "Mx", "My")
 CAR_INPUTS = ("state", "TD", "TBmax", "alpha", "p_tire", "p_car")
 CAR_OUTPUTS = ("ode", "Fx", "TB", "sxN", "Fz", "rOmega")
 
@@ -72,7 +76,9 @@ def tire_moment_function(tire: TireParameters | TireStructure, kind: str = "SX")
     ``(vx, vy, Omega, Fz, xe, ye, gamma, rD, p) -> (Fx, Fy, Mz, Mx, My, dxe, dye,
     sxN, syN, s, n, L, Fy_camber)``: the inputs of :func:`tire_function` and
     the camber gamma [rad]; moments [N m], trail n and contact length L [m],
-    ``Fy`` the slip force plus the camber side force ``Fy_camber`` [N].
+    ``Fy`` the slip force plus the camber side force ``Fy_camber`` [N]
+    (under chrono8 Chrono's applied force, ``Fy_camber`` = 0, and ``Mz`` with
+    the settled bore torque: :func:`chrono8_tire_function` has its lag).
     A moment whose data the tire lacks is 0.
     """
     S = _sym(kind)
@@ -101,6 +107,9 @@ def tire_full_function(tire: TireParameters | TireStructure, kind: str = "SX") -
     (omega_n = psi_dot - Omega*sin(gamma)); the patch length is the set's
     ``patch_length`` where it gives one, else the contact length L of the
     moments.  One Function, so its Jacobian couples all of them exactly.
+    Under ``convention="chrono8"`` ``Mz`` already holds Chrono's settled
+    camber bore torque (docs/model/chrono.md) and ``Mb`` is the torsional
+    model's: with camber, add one of them, not both.
 
     Raises
     ------
@@ -125,6 +134,62 @@ def tire_full_function(tire: TireParameters | TireStructure, kind: str = "SX") -
         [values[n] for n in FULL_OUTPUTS],
         FULL_INPUTS,
         FULL_OUTPUTS,
+    )
+
+
+def chrono8_tire_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """Chrono 8's dynamic tire with its lagged bore torque, ``tmeasy_chrono8_tire``.
+
+    ``(vx, vy, Omega, Fz, xe, ye, Mb_dyn, gamma, rD, p) -> (Fx, Fy, Mz, Mx, My,
+    dxe, dye, dMb, Mb, sB, s)``: the inputs of :func:`tire_moment_function`
+    and the state ``Mb_dyn`` [N m] of Chrono's first-order bore-torque lag,
+    whose rate is ``dMb`` [N m/s]; ``Mb`` is the settled bore torque [N m],
+    ``sB`` the camber bore slip (docs/model/chrono.md).
+
+    Raises
+    ------
+    ParameterError
+        The tire's convention is not ``"chrono8"``.
+    """
+    if not TireStructure.of(tire).chrono8:
+        from ..errors import ParameterError
+
+        raise ParameterError("convention", TireStructure.of(tire).convention, "must be chrono8")
+    S = _sym(kind)
+    args = [S.sym(n) for n in CHRONO8_INPUTS[:-1]]
+    vx, vy, Omega, Fz, xe, ye, Mb_dyn, gamma, rD = args
+    p = S.sym("p", tire_layout(tire).size)
+    tv = TireValues.from_vector(tire, p)
+    out = tire_moments(tv, vx, vy, Omega, Fz, xe, ye, gamma, rD, Mb_dyn=Mb_dyn)
+    return ca.Function(
+        "tmeasy_chrono8_tire",
+        [*args, p],
+        [out[n] for n in CHRONO8_OUTPUTS],
+        CHRONO8_INPUTS,
+        CHRONO8_OUTPUTS,
+    )
+
+
+def steady_moment_function(tire: TireParameters | TireStructure, kind: str = "SX") -> ca.Function:
+    """Steady rolling forces and moments, ``tmeasy_steady_moments``.
+
+    ``(sxN, syN, Fz, gamma, speed, direction, p) -> (Fx, Fy, Mz, Mx, My)`` of
+    :func:`~tmeasy_sym.model.moments.steady_moments` at the rolling speed
+    ``speed`` = rD*|Omega| [m/s] (used under chrono8 only) in ``direction``
+    (+1 forward, -1 backward); forces [N], moments [N m].  Under the paper's
+    convention ``Fy`` is the slip force without the camber side force.
+    """
+    S = _sym(kind)
+    args = [S.sym(n) for n in STEADY_MOMENT_INPUTS[:-1]]
+    sxN, syN, Fz, gamma, speed, direction = args
+    p = S.sym("p", tire_layout(tire).size)
+    out = steady_moments(TireValues.from_vector(tire, p), sxN, syN, Fz, gamma, direction, speed)
+    return ca.Function(
+        "tmeasy_steady_moments",
+        [*args, p],
+        [out[n] for n in STEADY_MOMENT_OUTPUTS],
+        STEADY_MOMENT_INPUTS,
+        STEADY_MOMENT_OUTPUTS,
     )
 
 

@@ -41,7 +41,16 @@ of a moment gets that moment as 0 (the fields are optional):
   spring and both edges on the road this is Chrono's Mx = -cz*b^2*gamma/12.
   A model that already applies Fz at Q must not add Mx again.
 
-The bore torque (and the camber bore slip) are not here.
+The bore torque (and the camber bore slip) are not here under the paper's
+convention (:mod:`~tmeasy_sym.model.bore`).
+
+Under ``convention="chrono8"`` the applied forces and moments are Chrono 8's
+(:mod:`~tmeasy_sym.model.chrono8`, docs/model/chrono.md): the camber is
+limited to +-5 deg; its bore slip sB = -RB*Omega*sin(gamma)/vta joins the
+generalized slip of the forces; no camber side force is applied
+(``Fy_camber`` = 0); Mz = -n*Fy_dyn + Mb with the bore torque Mb = RB*f*sB
+(its lagged value ``Mb_dyn`` where the caller carries it); Mx = -cz*b^2*gamma/12;
+and the static deflection is that of Chrono's spring a1*dz + 2*a2*dz^2.
 """
 
 from __future__ import annotations
@@ -49,7 +58,8 @@ from __future__ import annotations
 import casadi as ca
 
 from ..params.layout import TireValues
-from ..road.normal_force import vertical_coefficients
+from ..road.normal_force import quadratic_coefficient, tangent_stiffness, vertical_coefficients
+from . import chrono8
 from .combined import (
     capped_load,
     generalized_characteristic,
@@ -58,7 +68,7 @@ from .combined import (
 )
 from .dynamics import tire_state_derivatives
 from .load import slip_like
-from .smooth import smooth_abs, smooth_sign
+from .smooth import smooth_abs, smooth_radius, smooth_sign
 
 #: Half width of the smooth sign of the rolling resistance, on rD*Omega [m/s].
 EPS_ROLL = 0.1
@@ -91,9 +101,11 @@ def static_deflection(tv: TireValues, Fz):
     """Deflection dz [m] with FzS(dz) = max(Fz, 0): 2*Fz/(a1 + sqrt(a1^2 + 4*a2*Fz)).
 
     Beyond the largest load of a degressive tire (c2 < c1, far above 2*FzN)
-    the discriminant is kept at >= 0.
+    the discriminant is kept at >= 0.  Under chrono8 a2 is Chrono's 2*a2
+    (:func:`~tmeasy_sym.road.normal_force.quadratic_coefficient`).
     """
-    a1, a2 = vertical_coefficients(tv)
+    a1, _ = vertical_coefficients(tv)
+    a2 = quadratic_coefficient(tv)
     F = ca.fmax(Fz, 0.0)
     return 2.0 * F / (a1 + ca.sqrt(ca.fmax(a1 * a1 + 4.0 * a2 * F, 0.0)))
 
@@ -218,19 +230,24 @@ def dynamic_radius(tv: TireValues, rS, Fz):
     return lam * tv["r0"] + (1.0 - lam) * rS
 
 
-def tire_moments(tv: TireValues, vx, vy, Omega, Fz, xe, ye, gamma, rD) -> dict:
+def tire_moments(tv: TireValues, vx, vy, Omega, Fz, xe, ye, gamma, rD, Mb_dyn=None) -> dict:
     """Forces, moments and deflection rates of the tire.
 
     Parameters are those of
-    :func:`~tmeasy_sym.model.dynamics.tire_state_derivatives` and the camber
-    ``gamma`` [rad].
+    :func:`~tmeasy_sym.model.dynamics.tire_state_derivatives`, the camber
+    ``gamma`` [rad] and, under chrono8 only, the lagged bore torque ``Mb_dyn``
+    [N m] of Chrono (None: its settled value Mb, no lag).
 
     Returns
     -------
     dict with the keys of ``tire_state_derivatives`` (``Fy`` now the slip
     force plus the camber side force, ``Fy_slip`` the slip force alone) and
-    ``Fy_camber`` [N], ``Mz``, ``Mx``, ``My`` [N m], ``n``, ``L`` [m].
+    ``Fy_camber`` [N], ``Mz``, ``Mx``, ``My`` [N m], ``n``, ``L`` [m]; under
+    chrono8 also ``Mb`` (the settled bore torque), ``Mb_dyn`` [N m], ``dMb``
+    [N m/s] (0 without ``Mb_dyn``), ``sB`` [-] and ``RB`` [m].
     """
+    if tv.structure.chrono8:
+        return _chrono8_tire_moments(tv, vx, vy, Omega, Fz, xe, ye, gamma, rD, Mb_dyn)
     out = tire_state_derivatives(tv, vx, vy, Omega, Fz, xe, ye, rD)
     _, hy = normalizing_factors_of(tv, load_ratio(tv, Fz))
     L = contact_length(tv, Fz)
@@ -249,39 +266,106 @@ def tire_moments(tv: TireValues, vx, vy, Omega, Fz, xe, ye, gamma, rD) -> dict:
     }
 
 
-def steady_moments(tv: TireValues, sxN, syN, Fz, gamma, direction: float = 1.0) -> dict:
+def _chrono8_camber(tv: TireValues, Fz, gamma):
+    """(L, limited camber, Mx) of Chrono 8 at the load Fz (0 moments without vertical data)."""
+    L = contact_length(tv, Fz)
+    g = chrono8.limited_camber(gamma)
+    Mx = 0.0
+    if has_vertical(tv):
+        cz = tangent_stiffness(tv, static_deflection(tv, Fz))
+        Mx = chrono8.overturning_moment(cz, tv["width"], g)
+    return L, g, Mx
+
+
+def _chrono8_tire_moments(tv: TireValues, vx, vy, Omega, Fz, xe, ye, gamma, rD, Mb_dyn):
+    """:func:`tire_moments` under chrono8 (module docstring)."""
+    L, g, Mx = _chrono8_camber(tv, Fz, gamma)
+    vT = smooth_abs(rD * Omega, tv.structure.eps_v) + tv["vN"]
+    sB, RB = chrono8.camber_bore_slip(L, tv["width"], Omega / vT, g)
+    out = tire_state_derivatives(tv, vx, vy, Omega, Fz, xe, ye, rD, sB=sB)
+    _, hy = normalizing_factors_of(tv, load_ratio(tv, Fz))
+    n = pneumatic_trail(tv, hy * out["syN"], Fz)  # hy*syN = -vy/vta, Chrono's sy
+    Mb = RB * out["f"] * sB  # RB*F(s)*sB/s
+    dMb = 0.0
+    if Mb_dyn is None:
+        Mb_dyn = Mb
+    else:
+        dMb = (Mb - Mb_dyn) * chrono8.bore_lag_gain(rD, vT)
+    return {
+        **out,
+        "Fy_slip": out["Fy"],
+        "Fy_camber": 0.0 * out["Fy"],
+        "Mz": -n * out["Fy_dyn"] + Mb_dyn,
+        "Mx": Mx,
+        "My": rolling_resistance_torque(tv, Fz, Omega, rD, rolling_lever(tv, Fz, rD)),
+        "n": n,
+        "L": L,
+        "Mb": Mb,
+        "Mb_dyn": Mb_dyn,
+        "dMb": dMb,
+        "sB": sB,
+        "RB": RB,
+    }
+
+
+def steady_moments(
+    tv: TireValues, sxN, syN, Fz, gamma, direction: float = 1.0, speed=None
+) -> dict:
     """Moments and camber force of a tire rolling steadily at the normalized slips.
 
     Steady rolling with rD*|Omega| >> vN and >> :data:`EPS_ROLL`, in the
     ``direction`` +1 (forward) or -1 (backward): the deflections carry the
     steady-state forces, the camber slip is -(L/2)*direction*sin(gamma)/rD
     and My = -fR*Fz*rS*direction.  rD is the weighted radius at Fz
-    (:func:`dynamic_radius`; r0 without vertical data).
+    (:func:`dynamic_radius`; r0 without vertical data).  Under chrono8 the
+    rolling speed ``speed`` = rD*|Omega| [m/s] may be given: then
+    vta = speed + vN (not just rD*|Omega|) and the slip velocities
+    -sx*vta, -sy*vta of Chrono's low-speed clamp enter (None: fast rolling,
+    no clamp); the paper's convention ignores it.
 
     Returns
     -------
-    dict with ``Fx``, ``Fy`` (slip force), ``Fy_camber`` [N], ``Mz``,
-    ``Mx``, ``My`` [N m], ``n``, ``L``, ``rD`` [m].
+    dict with ``Fx``, ``Fy`` (slip force; under chrono8 the applied force),
+    ``Fy_camber`` [N], ``Mz``, ``Mx``, ``My`` [N m], ``n``, ``L``, ``rD`` [m].
     """
     q = load_ratio(tv, Fz)
-    _, f = generalized_characteristic(tv, sxN, syN, q)
     _, hy = normalizing_factors_of(tv, q)
     L = contact_length(tv, Fz)
     rS = tv["r0"] - static_deflection(tv, Fz) if has_vertical(tv) else tv["r0"]
     rD = dynamic_radius(tv, rS, Fz)
-    Fy = f * syN
     n = pneumatic_trail(tv, hy * syN, Fz)
     My = 0.0
     if "fR" in tv.values:
         My = -_linear_in_load(tv, "fR", Fz) * ca.fmax(Fz, 0.0) * rS * direction
+    common = {"My": My, "n": n, "L": L, "rD": rD}
+    if tv.structure.chrono8:
+        return {**common, **_chrono8_steady(tv, sxN, syN, Fz, gamma, direction, speed, rD, n)}
+    _, f = generalized_characteristic(tv, sxN, syN, q)
+    Fy = f * syN
     return {
+        **common,
         "Fx": f * sxN,
         "Fy": Fy,
         "Fy_camber": f / 3.0 * (-0.5 * L * direction * ca.sin(gamma) / rD),
         "Mz": -n * Fy,
         "Mx": overturning_moment(tv, Fz, gamma),
-        "My": My,
-        "n": n,
-        "L": L,
-        "rD": rD,
     }
+
+
+def _chrono8_steady(tv: TireValues, sxN, syN, Fz, gamma, direction, speed, rD, n) -> dict:
+    """Fx, Fy, Fy_camber, Mz, Mx of :func:`steady_moments` under chrono8."""
+    L, g, Mx = _chrono8_camber(tv, Fz, gamma)
+    ratio = 1.0 if speed is None else speed / (speed + tv["vN"])  # rD*|Omega|/vta
+    sB, RB = chrono8.camber_bore_slip(L, tv["width"], direction * ratio / rD, g)
+    q = load_ratio(tv, Fz)
+    s = smooth_radius(sxN * sxN + syN * syN + sB * sB, tv.structure.eps_s)
+    _, f = generalized_characteristic(tv, sxN, syN, q, s=s)
+    Fx, Fy = f * sxN, f * syN
+    Mz = -n * Fy + RB * f * sB
+    if speed is not None:
+        hx, hy = normalizing_factors_of(tv, q)
+        vT = speed + tv["vN"]
+        Fx_max, Fy_max = chrono8.clamp_limits(tv)
+        Fx = chrono8.low_speed_force(tv, Fx, -sxN * hx * vT, Fx_max)
+        Fy = chrono8.low_speed_force(tv, Fy, -syN * hy * vT, Fy_max)
+    return {"Fx": Fx, "Fy": Fy, "Fy_camber": 0.0 * Fy, "Mz": Mz, "Mx": Mx}

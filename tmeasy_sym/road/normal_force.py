@@ -12,6 +12,13 @@ not to be confused with the deflection, called ``deflection`` here):
 
     Fz = smooth_positive(FzS(dz) + dz_damping*d(dz)/dt, eps_Fz).
 
+Under ``convention="chrono8"`` the spring is Project Chrono 8's: it forms
+the tangent stiffness cz(dz) = a1 + 2*a2*dz of the law above and multiplies
+it by the deflection, FzS = cz(dz)*dz = a1*dz + 2*a2*dz^2 (its
+``UpdateVerticalStiffness`` and ``GetNormalStiffnessForce``; the a2 term
+doubled, docs/model/chrono.md).  Both laws agree where cz1 = cz2 (a2 = 0, the
+shipped Chrono sets).
+
 The tire can only push (Fz >= 0).  :func:`~tmeasy_sym.model.smooth.smooth_positive`
 is exact for a pressure of at least ``eps_Fz`` and exactly 0 for tension, and
 C2 in between, where it lowers the force by at most 0.198*eps_Fz.  With the
@@ -54,19 +61,37 @@ def vertical_coefficients(tv: TireValues):
     return (2.0 * c1 * c1 - c2 * c2) ** 0.5, (c2 * c2 - c1 * c1) / (4.0 * tv["FzN"])
 
 
+def quadratic_coefficient(tv: TireValues):
+    """The dz^2 coefficient of FzS [N/m^2]: a2, or 2*a2 under chrono8 (module docstring)."""
+    _, a2 = vertical_coefficients(tv)
+    return 2.0 * a2 if tv.structure.chrono8 else a2
+
+
 def static_normal_force(tv: TireValues, deflection):
-    """FzS(dz) = a1*dz + a2*dz^2 [N] for the deflection dz [m] (no restriction)."""
+    """FzS(dz) = a1*dz + a2*dz^2 [N] for the deflection dz [m] (no restriction).
+
+    Under chrono8 Chrono's a1*dz + 2*a2*dz^2 (module docstring).
+    """
+    a1, _ = vertical_coefficients(tv)
+    return deflection * (a1 + quadratic_coefficient(tv) * deflection)
+
+
+def tangent_stiffness(tv: TireValues, deflection):
+    """dFzS/d(dz) of the paper's law, a1 + 2*a2*dz [N/m]: Chrono's cz(dz) under chrono8."""
     a1, a2 = vertical_coefficients(tv)
-    return deflection * (a1 + a2 * deflection)
+    return a1 + 2.0 * a2 * deflection
 
 
 def nominal_deflection(tv: TireValues):
     """Deflection [m] at which FzS = FzN.
 
     The root of a2*dz^2 + a1*dz - FzN = 0, written as 2*FzN/(a1 + c1): the
-    discriminant a1^2 + 4*a2*FzN equals c1^2.
+    discriminant a1^2 + 4*a2*FzN equals c1^2.  Under chrono8 the root of
+    2*a2*dz^2 + a1*dz - FzN = 0, 2*FzN/(a1 + sqrt(a1^2 + 8*a2*FzN)).
     """
-    a1, _ = vertical_coefficients(tv)
+    a1, a2 = vertical_coefficients(tv)
+    if tv.structure.chrono8:
+        return 2.0 * tv["FzN"] / (a1 + (a1 * a1 + 8.0 * a2 * tv["FzN"]) ** 0.5)
     return 2.0 * tv["FzN"] / (a1 + tv["cz1"])
 
 
