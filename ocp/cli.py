@@ -11,6 +11,7 @@ import json
 from dataclasses import fields, replace
 from typing import Any
 
+from tmeasy_sym.cli.helptext import command_help
 from tmeasy_sym.cli.main import _jsonable
 from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
@@ -48,7 +49,43 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         "braking",
         parents=[common],
         help="minimum-distance braking to stand-still (optimal control, IPOPT)",
-        description=__doc__.splitlines()[0],
+        **command_help(
+            "Solve the minimum-distance braking to stand-still from --v0 as an optimal"
+            " control problem (IPOPT) and compare it with the locked wheel, a slip controller"
+            " and the point-mass bound, replayed with IDAS to check the mesh.",
+            details="--vehicle two-track stops the two-track vehicle instead (four brake"
+            " torques and the steering angle, the lane as a path constraint) against its ABS"
+            " run; its JSON holds vehicle, vehicle_set, tire, mu_split, lane_width_m,"
+            " curve_radius_m, stopping_distance_m, lower_bound_m, abs_distance_m and the"
+            " solver's success, status and message.",
+            outputs=(
+                "success",
+                "status",
+                "message",
+                "stopping_distance_m",
+                "stopping_time_s",
+                "iterations",
+                "solve_time_s",
+                "nodes",
+                "lower_bound_m",
+                "limit",
+                "locked_wheel_distance_m",
+                "slip_controller_distance_m",
+                "replay_distance_m",
+                "replay_error",
+                "replay_defect",
+                "start",
+                "answer",
+                "attempts",
+                "mu_jump",
+            ),
+            parameters=("every TireParameters and QuarterCarParameters field", *PROBLEM_NAMES),
+            examples=(
+                "tmeasy braking --v0 20 --plot braking.png",
+                "tmeasy braking --v0 15 --slope-deg -5 --mu-jump 10:1.0,0.4 --json",
+                "tmeasy braking --vehicle two-track --v0 20 --mu-split 1,0.5",
+            ),
+        ),
     )
     p.add_argument("--v0", type=float, required=True, help="initial speed [m/s]")
     p.add_argument(

@@ -14,6 +14,7 @@ import math
 import sys
 
 from tmeasy_sym.cli.commands import HILL_OPTIONS, setup
+from tmeasy_sym.cli.helptext import command_help
 from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.files import atomic_path
 from tmeasy_sym.sim.hill import hill_scenario
@@ -82,7 +83,25 @@ def register_sensitivity(sub, common: argparse.ArgumentParser) -> None:
         "sensitivity",
         parents=[common],
         help="derivatives of the hill outputs and the optimal stopping distance",
-        description=_DESCRIPTION,
+        **command_help(
+            "Compute the exact derivatives (IDAS forward sensitivities, the OCP's"
+            " post-optimal sensitivity) of the hill outputs and of the optimal stopping"
+            " distance with respect to the --wrt parameters.",
+            details=_DESCRIPTION,
+            outputs_title="outputs (--json: hill and braking, each {output: {value, unit,"
+            " d_dNAME, elasticity_NAME}})",
+            outputs=(*HILL_REPORT, "stopping_distance_m (braking)"),
+            parameters_title="parameters (--wrt NAMES and --set NAME=VALUE)",
+            parameters=(
+                "every tire and car value of the model (vN, cx, dFx0, FxM, m, ...)",
+                *HILL_OPTIONS,
+                *BRAKING_OPTIONS,
+            ),
+            examples=(
+                "tmeasy sensitivity --wrt vN,cx,m",
+                "tmeasy sensitivity --wrt vN --no-braking --json",
+            ),
+        ),
     )
     p.add_argument("--wrt", default="vN,cx", metavar="NAMES", help="parameters, comma-separated")
     p.add_argument("--no-braking", action="store_true", help="skip the braking OCP")
@@ -95,7 +114,37 @@ def register_sweep(sub, common: argparse.ArgumentParser) -> None:
         "sweep",
         parents=[common],
         help="sweep one tire or car value",
-        description=_DESCRIPTION,
+        **command_help(
+            "Sweep one tire or car value over --values and compute the hill outputs, their"
+            " derivatives and closed-form predictions, and the optimal stopping distance at"
+            " each.",
+            details=_DESCRIPTION,
+            outputs_title="outputs (--json: parameter, values, columns, units; the columns)",
+            outputs=(
+                *HILL_REPORT[:6],
+                "d_OUTPUT_dNAME of each",
+                *HILL_REPORT[6:],
+                "creep_mm_per_min",
+                "predicted_creep_velocity_mm_s",
+                "predicted_creep_mm_per_min",
+                "standstill_time_constant_s",
+                "predicted_frequency_hz",
+                "predicted_decay_rate_1_s",
+                "sticking_frequency_hz",
+                "stopping_distance_m",
+                "d_stopping_distance_m_dNAME",
+            ),
+            parameters_title="parameters (--param NAME and --set NAME=VALUE)",
+            parameters=(
+                "every tire and car value of the model (vN, cx, dFx0, FxM, m, ...)",
+                *HILL_OPTIONS,
+                *BRAKING_OPTIONS,
+            ),
+            examples=(
+                "tmeasy sweep --param vN --values 0.02,0.05,0.1 --plot sweep.png",
+                "tmeasy sweep --param cx --values 1e5,2e5 --no-braking --csv sweep.csv",
+            ),
+        ),
     )
     p.add_argument("--param", required=True, metavar="NAME", help="tire or car value to sweep")
     p.add_argument("--values", required=True, metavar="V1,V2,...", help="its values")
@@ -111,7 +160,18 @@ def register_study(sub, common: argparse.ArgumentParser) -> None:
         "study",
         parents=[common],
         help="the vN and cx study: figures and report",
-        description=_DESCRIPTION,
+        **command_help(
+            "Run the vN and cx study (sweeps, sensitivities, the creep limit and the optimal"
+            " stopping distance) and write its figures, tables and a Markdown report to --out.",
+            details=_DESCRIPTION,
+            outputs=("report", "files", "the numbers of the report (its answers)"),
+            parameters=(
+                "every tire and car value of the model (vN, cx, dFx0, FxM, m, ...)",
+                *HILL_OPTIONS,
+                *BRAKING_OPTIONS,
+            ),
+            examples=("tmeasy study --out study", "tmeasy study --out study --quick --json"),
+        ),
     )
     p.add_argument(
         "--out", required=True, metavar="DIR", help="folder of the report (filled atomically)"

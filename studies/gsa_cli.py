@@ -16,9 +16,14 @@ import importlib
 import sys
 
 from tmeasy_sym.cli.commands import setup
+from tmeasy_sym.cli.helptext import command_help
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.extras import require_extra
+from tmeasy_sym.params.sets import paper_tire
 
-from .gsa.inputs import BRAKING_INPUTS, HILL_INPUTS
+from .gsa.inputs import BRAKING_INPUTS, HILL_INPUTS, default_names
+from .gsa.methods import NEEDS
+from .gsa.outputs import UNITS
 from .gsa.study import check_plugin
 
 
@@ -28,11 +33,44 @@ def register(sub, common: argparse.ArgumentParser) -> None:
         "gsa",
         parents=[common],
         help="global sensitivity (Morris, Sobol, DGSM) of the hill and braking outputs",
-        description=__doc__.splitlines()[0],
+        **command_help(
+            "Compute the global sensitivity indices (Morris, Sobol or DGSM) of the hill and"
+            " braking outputs over ranges of the tire, car and maneuver values, writing one"
+            " row per sample and a Markdown report with bar charts to --out.",
+            details="The default range of an input is +-20 % around the chosen set (--tire,"
+            " --set), with the sides that the tire's rules (FS <= FM, sM < sS, dF0*sM >= 2*FM)"
+            " bind shrunk so that every sample is a valid tire; --ranges FILE.toml gives"
+            " bounds or distributions per name. --set also takes the hill options and the"
+            " braking options v0, slope_deg, braking_TBmax, rate. Samples run in this process,"
+            " or on Dask with --workers or --scheduler. --json prints {output: {input:"
+            " {index: value}}} with the indices mu_star, sigma, mu_star_conf, mu (Morris);"
+            " S1, S1_conf, ST, ST_conf (Sobol); dgsm, dgsm_conf, vi, vi_std (DGSM). Needs the"
+            ' extra gsa (pip install "tmeasy-sym[gsa]").',
+            outputs_title="outputs (--outputs NAMES)",
+            outputs=(*UNITS, "a plug-in's outputs (--plugin)"),
+            parameters_title="parameters (--params NAMES; default: the model values but g"
+            " and those that are 0)",
+            parameters=(*default_names(paper_tire()), *HILL_INPUTS, *BRAKING_INPUTS),
+            examples=(
+                "tmeasy gsa --method morris --outputs stopping_distance_m --out runs/morris",
+                "tmeasy gsa --method sobol --outputs creep_velocity_mm_s --params vN,cx,m"
+                " --out runs/sobol",
+                "tmeasy gsa --method dgsm --outputs stop_position_m --params vN,cx --out runs/d",
+            ),
+        ),
     )
-    p.add_argument("--method", required=True, choices=("morris", "sobol", "dgsm"))
-    p.add_argument("--outputs", required=True, metavar="NAMES", help="comma-separated outputs")
-    p.add_argument("--params", metavar="NAMES", help="inputs (default: every model value but g)")
+    p.add_argument(
+        "--method",
+        required=True,
+        choices=("morris", "sobol", "dgsm"),
+        help="Morris elementary effects, Sobol indices (Saltelli) or DGSM's bound",
+    )
+    p.add_argument(
+        "--outputs", required=True, metavar="NAMES", help="comma-separated outputs (see below)"
+    )
+    p.add_argument(
+        "--params", metavar="NAMES", help="inputs (default: every model value but g; see below)"
+    )
     p.add_argument("--ranges", metavar="FILE.toml", help="[inputs.NAME] bounds or distributions")
     size = p.add_mutually_exclusive_group()
     size.add_argument("--trajectories", type=int, metavar="N", help="Morris trajectories")
@@ -47,9 +85,13 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plugin", action="append", default=[], metavar="MODULE:NAME", help="output plug-in"
     )
-    # --json is the documented {output: {param: indices}} map: no version key in it
-    # (the version is in the report and in indices.json's folder, report.md)
-    p.set_defaults(func=run_gsa, json_version=False)
+    # --json: the {output: {param: indices}} map, with "version" and "wall_time_s"
+    # beside the outputs as in every command's object (no output may take those names)
+    p.set_defaults(func=run_gsa)
+
+
+#: Keys of the --json object besides the outputs (tmeasy_sym.cli.main._print_json).
+JSON_KEYS = ("version", "wall_time_s")
 
 
 def _names(option: str, text: str | None) -> tuple[str, ...] | None:
@@ -81,10 +123,24 @@ def _size(args) -> int | None:
     return args.trajectories if args.method == "morris" else args.samples
 
 
+def require_gsa_extra(args) -> None:
+    """Refuse to start without the extra ``gsa``: SALib and SciPy, and Dask
+    distributed for ``--workers`` / ``--scheduler`` (one line, exit status 2)."""
+    modules = ["scipy", "SALib"]  # SALib needs SciPy: name the first one missing
+    if args.workers is not None or args.scheduler is not None:
+        modules.append("distributed")
+    for module in modules:
+        require_extra(module, "gsa", NEEDS)
+
+
 def build_study(args):
     """The checked study of the command's arguments."""
     from .gsa import make_study, read_ranges
 
+    require_gsa_extra(args)
+    outputs = _names("--outputs", args.outputs)
+    for name in sorted(set(outputs) & set(JSON_KEYS)):
+        raise ParameterError("--outputs", name, f"is a key of the --json object {JSON_KEYS}")
     tire, car, options = setup(args, (*HILL_INPUTS, *BRAKING_INPUTS))
     hill = {k: v for k, v in options.items() if k in HILL_INPUTS}
     braking = {BRAKING_INPUTS[k]: v for k, v in options.items() if k in BRAKING_INPUTS}
@@ -92,7 +148,7 @@ def build_study(args):
         raise ParameterError("--workers", args.workers, "must be >= 1")
     return make_study(
         method=args.method,
-        outputs=_names("--outputs", args.outputs),
+        outputs=outputs,
         tire=tire,
         car=car,
         params=_names("--params", args.params),

@@ -46,3 +46,24 @@ class IntegratorError(SimulationError):
 
 class SolverError(TMeasyError, RuntimeError):
     """An optimization solver did not converge; the message holds its status."""
+
+
+class MissingExtraError(TMeasyError, ImportError):
+    """An optional dependency is not installed; the message holds the install line.
+
+    Parameters
+    ----------
+    module : str
+        The module that cannot be imported (``SALib``, ``distributed``, ...).
+    extra : str
+        The extra of tmeasy-sym that installs it (``gsa``, ``pandas``).
+    what : str
+        What needs it, in words (``tmeasy gsa``, ``to_pandas()``).
+    """
+
+    def __init__(self, module: str, extra: str, what: str) -> None:
+        self.module = module
+        self.extra = extra
+        super().__init__(
+            f'{what} needs {module}, an optional dependency: pip install "tmeasy-sym[{extra}]"'
+        )

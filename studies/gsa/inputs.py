@@ -13,6 +13,29 @@ Each input has a distribution of SALib's vocabulary:
 - ``unif`` on ``[low, high]``; the default is +-20 % around the chosen value;
 - ``norm`` with ``mean`` and ``sd``.
 
+The default ranges never break the rules of the tire's characteristic
+(:meth:`tmeasy_sym.params.parameters.TireParameters._check_characteristic`):
+``FS <= FM``, ``sM < sS`` and, without Chrono's repair, ``dF0*sM >= 2*FM``.
+Each rule bounds one side of each range it involves (FS's upper end against
+FM's lower end; sM's upper end against sS's lower end; dF0's and sM's lower
+ends against FM's upper end), so every side keeps its 20 % unless a rule
+binds it, and the sides a rule binds are shrunk together, by the same
+fraction, to the largest that keeps the rule at every corner of the box (less
+a relative 1e-6 for rounding) -- :func:`studies.gsa.rules.fit_to_rules`.  The box is then the
+largest of this shape, and every point of it is a valid tire: the paper's
+tire (FxS = 3100 N, FxM = 3200 N, dFx0 = 1e5 N, sxM = 0.1) samples FxS in
+[2480, 3149] N, FxM in [3149, 3662] N, dFx0 in [85600, 120000] N and sxM in
+[0.0856, 0.12], rather than +-1.6 % around each (the largest box centred on
+the set).  The inputs stay the tire's own values, so the indices are those of
+dFx0, FxS, ... as named (sampling ratios such as FS/FM instead would rename
+the inputs and take DGSM's exact gradients away).  For a tire with values at
+2*FzN the rules are fitted at FzN and at 2*FzN; the loads between, and that
+tire's other rules (e.g. ``rD_weight``'s lambda in [0, 1]), are not, so its
+default design may still be refused: give ``--ranges``.  A range given in
+the ``--ranges`` file is the user's and is not changed; a design with an
+invalid sample is refused before any solve
+(:func:`studies.gsa.study.check_samples`).
+
 A TOML file gives them per name::
 
     [inputs.vN]
@@ -40,6 +63,8 @@ from tmeasy_sym.errors import ParameterError, ParameterFileError
 from tmeasy_sym.files import read_text_file
 from tmeasy_sym.params.layout import model_layout
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
+
+from .rules import fit_to_rules
 
 #: Options of the hill maneuver (keywords of tmeasy_sym.sim.hill.hill_scenario).
 HILL_INPUTS = ("alpha_deg", "TD", "TBmax", "drive_start", "brake_start", "release", "end")
@@ -190,6 +215,7 @@ def build_space(
     defaults: Mapping[str, tuple[float, float]] | None = None,
     spread: float = DEFAULT_SPREAD,
     default_inputs: Sequence[str] = (),
+    tire=None,
 ) -> InputSpace:
     """The input space of ``names`` (or of the ``ranges`` file, or the defaults).
 
@@ -206,6 +232,9 @@ def build_space(
         Name -> uniform bounds of plug-in inputs.
     spread : float
         Relative half-width of the default ranges.
+    tire : TireParameters, optional
+        The chosen tire: the default ranges of its characteristic values are
+        fitted to its rules (:func:`studies.gsa.rules.fit_to_rules`).
     """
     ranges = dict(ranges or {})
     defaults = dict(defaults or {})
@@ -220,12 +249,19 @@ def build_space(
         extra = sorted(set(ranges) - set(names))
         if extra:
             raise ParameterError("--ranges", extra, "names ranges of inputs not in --params")
-    inputs = []
+    inputs, fitted = [], set()
     for name in names:
         table = ranges.get(name)
         if table is None and name in defaults:
             table = {"bounds": list(defaults[name])}
+        fitted.update({name} if table is None else ())
         inputs.append(_input(name, chosen[name], table or {"spread": spread}))
+    if tire is not None:
+        bounds = fit_to_rules({i.name: i for i in inputs}, fitted, chosen, tire, spread)
+        inputs = [
+            dataclasses.replace(i, bounds=bounds[i.name]) if i.name in fitted else i
+            for i in inputs
+        ]
     return InputSpace(inputs=tuple(inputs))
 
 

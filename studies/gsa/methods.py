@@ -30,9 +30,9 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm, qmc
 
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.extras import require_extra
 
 from .inputs import InputSpace
 
@@ -49,6 +49,19 @@ KEYS = {
     "sobol": ("S1", "S1_conf", "ST", "ST_conf"),
     "dgsm": ("dgsm", "dgsm_conf", "vi", "vi_std"),
 }
+#: What needs the extra ``gsa`` (SALib, SciPy, Dask), in its error message.
+NEEDS = "the global sensitivity analysis (studies.gsa)"
+
+
+def gsa_module(module: str):
+    """``module`` of the extra ``gsa`` (SALib, SciPy), imported at its point of use.
+
+    Raises
+    ------
+    tmeasy_sym.errors.MissingExtraError
+        It is not installed; the message holds ``pip install "tmeasy-sym[gsa]"``.
+    """
+    return require_extra(module, "gsa", NEEDS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,8 +100,9 @@ def check_design(method: str, space: InputSpace, n: int) -> None:
 
 def sample(method: str, space: InputSpace, n: int, seed: int) -> np.ndarray:
     """The design, (samples, inputs), from the seed alone."""
-    from SALib.sample import morris, sobol
-    from SALib.util import scale_samples
+    morris, sobol = gsa_module("SALib.sample.morris"), gsa_module("SALib.sample.sobol")
+    scale_samples = gsa_module("SALib.util").scale_samples
+    qmc = gsa_module("scipy.stats").qmc
 
     problem = space.problem()
     with warnings.catch_warnings():  # SALib and scipy warn on N not a power of 2
@@ -118,7 +132,7 @@ def _empty(method, space, used, failed, note) -> Analysis:
 
 
 def _morris(space, X, Y, ok, seed) -> Analysis:
-    from SALib.analyze import morris
+    morris = gsa_module("SALib.analyze.morris")
 
     k = len(space.inputs)
     whole = ok.reshape(-1, k + 1).all(axis=1)
@@ -142,7 +156,7 @@ def _morris(space, X, Y, ok, seed) -> Analysis:
 
 
 def _sobol(space, Y, ok, seed) -> Analysis:
-    from SALib.analyze import sobol
+    sobol = gsa_module("SALib.analyze.sobol")
 
     if not ok.all():
         failed = int((~ok).sum())
@@ -176,7 +190,7 @@ def _dgsm(space, Y, G, ok, seed) -> Analysis:
     with np.errstate(divide="ignore", invalid="ignore"):
         boot = np.array([np.mean(G[p] ** 2, axis=0) * C / np.var(Y[p]) for p in picks])
     boot = boot[np.all(np.isfinite(boot), axis=1)]  # resamples of one repeated point
-    z = norm.ppf(0.5 + CONF_LEVEL / 2)
+    z = gsa_module("scipy.stats").norm.ppf(0.5 + CONF_LEVEL / 2)
     values = {
         "dgsm": nu * C / V,
         "dgsm_conf": z * boot.std(axis=0, ddof=1) if len(boot) > 1 else np.full(C.size, np.nan),

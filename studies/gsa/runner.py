@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from studies.progress import progress_bar
+from tmeasy_sym.extras import require_extra
 
-from .methods import Analysis, analyze
+from .methods import NEEDS, Analysis, analyze
 from .outputs import evaluate_group, group_of
 from .store import Store
 from .study import Study
@@ -151,7 +152,8 @@ def dask_client(workers: int | None, scheduler: str | None):
     """A distributed Client: of a new LocalCluster, or of the scheduler at an address."""
     import logging
 
-    from distributed import Client, LocalCluster
+    distributed = require_extra("distributed", "gsa", NEEDS)
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     if scheduler:
         with Client(scheduler) as client:
@@ -169,7 +171,7 @@ def dask_client(workers: int | None, scheduler: str | None):
 
 
 def _run_dask(client, study, X, todo, store, bar) -> None:
-    from distributed import as_completed
+    as_completed = require_extra("distributed", "gsa", NEEDS).as_completed
 
     # The study (a small frozen record) travels with each task rather than
     # being scattered once: scattered data lives on workers, and a task whose

@@ -168,7 +168,10 @@ def make_study(
         The inputs (default: those of ``ranges``, else every model value but g,
         or a plug-in's inputs when only plug-in outputs are asked for).
     ranges : mapping, optional
-        ``[inputs.NAME]`` tables (:func:`studies.gsa.inputs.read_ranges`).
+        ``[inputs.NAME]`` tables (:func:`studies.gsa.inputs.read_ranges`).  An
+        input without one has the default range, +-20 % around the chosen
+        value, with the sides that the tire's rules (FS <= FM, sM < sS,
+        dF0*sM >= 2*FM) bind shrunk to keep them (:mod:`studies.gsa.inputs`).
     n : int, optional
         Morris trajectories (default 10) or base samples (default 64).
     seed : int
@@ -191,7 +194,12 @@ def make_study(
     plugin_only = groups <= {p.name for p in plugins}
     default_inputs = [n for p in plugins for n in p.inputs] if plugin_only else default_names(tire)
     space = build_space(
-        params, chosen, ranges=ranges, defaults=defaults, default_inputs=default_inputs
+        params,
+        chosen,
+        ranges=ranges,
+        defaults=defaults,
+        default_inputs=default_inputs,
+        tire=tire,
     )
     n = n if n is not None else (10 if method == "morris" else 64)
     check_design(method, space, n)

@@ -5,6 +5,7 @@ command's JSON, exit codes and failure handling (all in this process)."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 
@@ -12,9 +13,12 @@ import numpy as np
 import pytest
 
 from studies.gsa import Ishigami, make_study, run_study
+from studies.gsa.inputs import split_point
 from studies.gsa.methods import ranking
-from tmeasy_sym.cli.main import main
+from studies.gsa_cli import build_study
+from tmeasy_sym.cli.main import build_parser, main, package_version
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 TIRE, CAR = paper_tire(), paper_quarter_car()
@@ -110,8 +114,65 @@ def test_morris_on_the_stopping_distance_ranks_m_and_fxm_first(tmp_path):
 
 
 def test_invalid_samples_are_refused_before_any_solve():
+    # ranges of the user are not fitted to the tire's rules: FxS above FxM is refused
+    ranges = {"FxM": {"spread": 0.2}, "FxS": {"spread": 0.2}}
     with pytest.raises(ParameterError, match="FxS"):
-        make_study(method="morris", outputs=["stop_position_m"], tire=TIRE, car=CAR, n=4)
+        make_study(
+            method="morris", outputs=["stop_position_m"], tire=TIRE, car=CAR, n=4, ranges=ranges
+        )
+
+
+def _corners(space, names):
+    lows = {n: space.inputs[space.names.index(n)].bounds for n in names}
+    for ends in itertools.product((0, 1), repeat=len(names)):
+        yield {n: lows[n][e] for n, e in zip(names, ends, strict=True)}
+
+
+def test_the_default_ranges_keep_the_tire_rules_at_every_sample_and_corner(tmp_path):
+    # the design of `tmeasy gsa --method morris --outputs stopping_distance_m --out DIR`
+    parser = build_parser()
+    argv = ["gsa", "--method", "morris", "--outputs", "stopping_distance_m"]
+    study = build_study(parser.parse_args([*argv, "--out", str(tmp_path / "o")]))
+    names = study.space.names
+    assert "FxS" in names and "FxM" in names and "dFx0" in names  # all of them varied
+    for x in study.design():  # the project's own validation of every sample
+        split_point(dict(zip(names, map(float, x), strict=True)), TIRE, CAR, {}, {})
+    # every corner of the characteristic's box is a valid tire: the box, not the design
+    group = TireParameters.characteristic_names("x")
+    for corner in _corners(study.space, group):
+        dataclasses.replace(TIRE, **corner)
+    bounds = study.space.as_dict()
+    # a side no rule binds keeps its 20 %; the bound ones meet at the rule
+    assert bounds["FxS"]["bounds"][0] == pytest.approx(0.8 * TIRE.FxS)
+    assert bounds["sxS"]["bounds"] == pytest.approx([0.8 * TIRE.sxS, 1.2 * TIRE.sxS])
+    assert bounds["FxS"]["bounds"][1] == pytest.approx(bounds["FxM"]["bounds"][0], rel=1e-5)
+    assert bounds["FxS"]["bounds"][1] < bounds["FxM"]["bounds"][0]
+    dF0, sM, FM = (bounds[n]["bounds"] for n in ("dFx0", "sxM", "FxM"))
+    assert dF0[0] * sM[0] == pytest.approx(2 * FM[1], rel=1e-5)
+    for name in ("cx", "vN", "m"):  # values without a rule: +-20 %
+        value = getattr(TIRE, name, None) or getattr(CAR, name)
+        assert bounds[name]["bounds"] == pytest.approx([0.8 * value, 1.2 * value])
+
+
+def test_the_default_sobol_and_dgsm_designs_are_valid():
+    for method, outputs in (("sobol", ["creep_velocity_mm_s"]), ("dgsm", ["stop_position_m"])):
+        params = None if method == "sobol" else ["dFx0", "FxM", "sxM", "FxS", "sxS"]
+        study = make_study(method=method, outputs=outputs, tire=TIRE, car=CAR, params=params)
+        assert study.samples > 0  # make_study refuses a design with an invalid sample
+
+
+def test_cli_morris_with_the_default_ranges_succeeds(tmp_path, capsys):
+    out = tmp_path / "study"
+    code, stdout, err = run_cli(
+        capsys, "gsa", "--method", "morris", "--outputs", "creep_velocity_mm_s",
+        "--trajectories", "2", "--out", str(out), "--json",
+    )  # fmt: skip
+    assert code == 0, err
+    indices = json.loads(stdout)["creep_velocity_mm_s"]
+    assert {"FxM", "FxS", "dFx0", "vN", "m"} <= set(indices)
+    assert all(v["mu_star"] is not None for v in indices.values())
+    # the creep velocity grows with vN (the regularization's speed): vN moves it
+    assert indices["vN"]["mu_star"] > 0 and indices["FzN"]["mu_star"] >= 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -172,7 +233,9 @@ def test_cli_json_of_morris_and_the_report(tmp_path, capsys):
     )  # fmt: skip
     assert code == 0
     data = json.loads(stdout)
-    assert set(data) == {"ishigami"} and set(data["ishigami"]) == {"x1", "x2", "x3"}
+    assert set(data) == {"ishigami", "version", "wall_time_s"}
+    assert data["version"] == package_version() and data["wall_time_s"] > 0
+    assert set(data["ishigami"]) == {"x1", "x2", "x3"}
     assert {"mu_star", "sigma", "mu_star_conf"} <= set(data["ishigami"]["x1"])
     report = (out / "report.md").read_text()
     assert "![ishigami](ishigami.png)" in report and (out / "ishigami.png").stat().st_size > 0

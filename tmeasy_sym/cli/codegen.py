@@ -14,6 +14,7 @@ from ..codegen.generate import build, build_commands, generate, optimization_fla
 from ..codegen.measure import realtime_figures
 from ..sim.hill import hill_scenario
 from .commands import HILL_OPTIONS, setup
+from .helptext import command_help
 
 #: Optimization levels offered for the build (the first is the default).
 OPT_LEVELS = ("O2", "O3")
@@ -25,9 +26,29 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         "codegen",
         parents=[common],
         help="C code of the tire, the quarter car and a fixed-step integrator",
-        description="Write (and optionally build and run) the C code of the tire, the quarter"
-        " car and a fixed-step integrator. --tire and --set choose the values that become the"
-        " defaults of the generated driver (tire, car and hill-maneuver values).",
+        **command_help(
+            "Write (and optionally build and run) the C code of the tire, the quarter car"
+            " and a fixed-step integrator of the hill maneuver.",
+            details="--tire and --set choose the values that become the defaults of the"
+            " generated driver (tire, car and hill-maneuver values). With --run the JSON also"
+            " holds the timing figures (ns_per_step, rhs_jacobian_ns, real_time_factor,"
+            " idas_real_time_factor, max_position_error_m, ...).",
+            outputs=(
+                "directory",
+                "files",
+                "scheme",
+                "newton_iterations",
+                "step_s",
+                "steps",
+                "build_commands",
+                "built (with --build or --run)",
+            ),
+            parameters=("every TireParameters and QuarterCarParameters field", *HILL_OPTIONS),
+            examples=(
+                "tmeasy codegen --out generated",
+                "tmeasy codegen --out generated --run --json",
+            ),
+        ),
     )
     parser.add_argument(
         "--out",

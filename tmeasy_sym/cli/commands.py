@@ -14,9 +14,30 @@ from ..sim.hill import check_holdable, hill_scenario, hill_summary, hold_lineari
 from ..sim.scenario import METHODS, IntegratorOptions
 from ..sim.simulation import simulate
 from .forces import characteristic_curves
+from .helptext import command_help
 from .paths import saved_figure
 
 HILL_OPTIONS = ("alpha_deg", "TD", "TBmax", "drive_start", "brake_start", "release", "end")
+
+#: The keys of ``tmeasy hill --json`` (besides version and wall_time_s).
+HILL_OUTPUTS = (
+    "stop_time_s",
+    "stop_position_m",
+    "oscillation_frequency_hz",
+    "hold_force_N_at_10s",
+    "hold_force_N_at_90s",
+    "position_m_at_10s",
+    "position_m_at_90s",
+    "creep_velocity_mm_s",
+    "creep_window_s",
+    "velocity_m_s_at_100s",
+    "downhill_force_N",
+    "linearized_frequency_hz",
+    "sticking_frequency_hz",
+    "method",
+    "integration_wall_time_s",
+    "build_wall_time_s",
+)
 
 SET_HELP = (
     "Values --set may change: every field of TireParameters and QuarterCarParameters"
@@ -30,8 +51,18 @@ def register(sub, common: argparse.ArgumentParser) -> None:
         "hill",
         parents=[common],
         help="the paper's Fig. 5 maneuver (drive, brake, hold on a slope)",
-        description="Drive up the paper's 15 deg slope, brake to stand-still and hold"
-        " (Rill & Hirschberg 2009, Fig. 5); prints the summary. " + SET_HELP,
+        **command_help(
+            "Simulate the quarter car driving up the paper's 15 deg slope, braking to"
+            " stand-still and holding (Rill & Hirschberg 2009, Fig. 5), and print the stop,"
+            " hold, creep and oscillation figures.",
+            details=SET_HELP,
+            outputs=HILL_OUTPUTS,
+            parameters=("every TireParameters and QuarterCarParameters field", *HILL_OPTIONS),
+            examples=(
+                "tmeasy hill --plot hill.png",
+                "tmeasy hill --set vN=0.02 --set alpha_deg=10 --json",
+            ),
+        ),
     )
     hill.add_argument("--plot", metavar="FILE.png", help="write the Fig. 5 figure (PNG)")
     hill.add_argument("--csv", metavar="FILE.csv", help="write t and every output as columns")

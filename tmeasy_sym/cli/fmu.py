@@ -13,6 +13,7 @@ import argparse
 from ..codegen.fixed_step import SCHEMES, StepOptions
 from ..fmu import MODELS, build_fmu, quarter_car_model, tire_model, vertical_car_model
 from .commands import setup
+from .helptext import command_help
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
@@ -21,11 +22,29 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         "fmu",
         parents=[common],
         help="an FMI 2.0 FMU (model exchange and co-simulation) with directional derivatives",
-        description="Build an FMI 2.0 FMU for model exchange and co-simulation from the"
-        " generated C, with the system C compiler and FMPy's FMI 2 headers (pip install"
-        " fmpy). Every tire and car value is a tunable parameter starting from --tire and"
-        " --set; co-simulation integrates with --scheme at steps of 1 ms or less. The"
-        " vertical car runs on a plane of the hill's 15 deg slope.",
+        **command_help(
+            "Build an FMI 2.0 FMU (model exchange and co-simulation, directional derivatives)"
+            " of the quarter car, the tire or the vertical car from the generated C.",
+            details="It needs the system C compiler and FMPy's FMI 2 headers (pip install"
+            " fmpy). Every tire and car value is a tunable parameter starting from --tire and"
+            " --set; co-simulation integrates with --scheme at steps of 1 ms or less. The"
+            " vertical car runs on a plane of the hill's 15 deg slope.",
+            outputs=(
+                "fmu",
+                "model",
+                "model_identifier",
+                "scheme",
+                "states",
+                "inputs",
+                "outputs",
+                "parameters",
+            ),
+            parameters=("every field of the tire and of the chosen car",),
+            examples=(
+                "tmeasy fmu --out quarter_car.fmu",
+                "tmeasy fmu --out tire.fmu --model tire --json",
+            ),
+        ),
     )
     parser.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
     parser.add_argument("--model", choices=MODELS, default=MODELS[0])

@@ -32,6 +32,7 @@ import os
 import re
 import signal
 import sys
+import textwrap
 import threading
 import time
 import warnings
@@ -62,7 +63,28 @@ def plain(text: str | None) -> str | None:
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
-    """Defaults shown in the help of every option that has one."""
+    """Defaults shown in the help of every option that has one; the description and
+    the epilog are filled per paragraph, and a paragraph with indented lines (a list
+    of outputs, an example, :mod:`tmeasy_sym.cli.helptext`) is kept as written."""
+
+    def _fill_text(self, text, width, indent):
+        paragraphs = []
+        for paragraph in text.strip("\n").split("\n\n"):
+            lines = paragraph.splitlines()
+            if any(line[:1].isspace() for line in lines[1:]):
+                paragraphs.append("\n".join(indent + line for line in lines))
+            else:  # argparse's filling, without breaking words at hyphens (hill-bump)
+                text = " ".join(paragraph.split())
+                paragraphs.append(
+                    textwrap.fill(
+                        text,
+                        width,
+                        initial_indent=indent,
+                        subsequent_indent=indent,
+                        break_on_hyphens=False,
+                    )
+                )
+        return "\n\n".join(paragraphs)
 
     def _get_help_string(self, action):
         help_text = action.help or ""
@@ -78,6 +100,7 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("formatter_class", HelpFormatter)
         kwargs["description"] = plain(kwargs.get("description"))
+        kwargs["epilog"] = plain(kwargs.get("epilog"))
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):
@@ -110,7 +133,7 @@ def common_parser() -> argparse.ArgumentParser:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with plugin commands."""
-    from . import commands, forces, parking, tires, vehicle
+    from . import commands, forces, helptext, parking, tires, vehicle
 
     parser = Parser(
         prog=PROG,
@@ -126,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     vehicle.register(sub, common)
     for entry in sorted(entry_points(group="tmeasy.commands"), key=lambda e: e.name):
         entry.load()(sub, common)
+    helptext.complete(sub)
     return parser
 
 

@@ -7,6 +7,7 @@ from ..params.overrides import apply_overrides, parse_sets
 from ..params.sets import paper_quarter_car
 from ..params.tires import load_tire
 from ..sim.parking import PARKING_OPTIONS, ParkingScenario, simulate_parking
+from .helptext import command_help
 from .paths import saved_figure
 
 #: The keys of the summary, in print order.
@@ -23,13 +24,19 @@ def register(sub, common) -> None:
         "parking",
         parents=[common],
         help="bore torque of a standing wheel: steer loop and creep under a held torque",
-        description="A standing wheel (Omega = 0, v = 0) under load (FzN unless --set"
-        " Fz=...) is steered through +-30 deg and back at 0.2 Hz for two cycles (IDAS);"
-        " prints the largest bore torque, the area of the torque-steer loop of the last"
-        " cycle, then the creep rate of a steering system (inertia 1 kg m^2, assumed)"
-        " held by a constant torque of half the largest steady bore torque, beside its"
-        " closed form (proportional to vN). Values --set may change: every field of"
-        " TireParameters and the options " + ", ".join(PARKING_OPTIONS) + ".",
+        **command_help(
+            "Compute the bore torque of a standing wheel steered through +-30 deg (its"
+            " largest value and the loop area) and the creep of a steering held by a"
+            " constant torque, beside its closed form.",
+            details="A standing wheel (Omega = 0, v = 0) under load (FzN unless --set"
+            " Fz=...) is steered through +-30 deg and back at 0.2 Hz for two cycles (IDAS);"
+            " the steering system (inertia 1 kg m^2, assumed) is then held by a constant"
+            " torque of half the largest steady bore torque; its creep rate is proportional"
+            " to vN.",
+            outputs=(*SUMMARY_KEYS, "tire", "assumed"),
+            parameters=("every TireParameters field", *PARKING_OPTIONS),
+            examples=("tmeasy parking --plot parking.png", "tmeasy parking --set vN=0.02 --json"),
+        ),
     )
     parking.add_argument("--plot", metavar="FILE.png", help="write the loop and creep figure")
     parking.set_defaults(func=run_parking)

@@ -31,6 +31,7 @@ from ..params.tires import load_tire
 from ..road.spec import parse_road
 from ..road.surfaces import Plane
 from ..sim.vertical_scenarios import MANEUVERS, airborne_summary, maneuver
+from .helptext import command_help
 from .paths import saved_figure
 
 ROAD_HELP = (
@@ -44,9 +45,31 @@ def register(sub, common: argparse.ArgumentParser) -> None:
         "contact",
         parents=[common],
         help="contact geometry on a road",
-        description="Push a wheel along a road and report how the four-point contact smooths"
-        " it (contact point, track normal, tilt range). --tire paper uses the paper's tire"
-        " with assumed vertical data; any other tire needs cz1 and cz2.",
+        **command_help(
+            "Push a wheel along a road and report how the four-point contact smooths it"
+            " (contact point, track normal, tilt range).",
+            details="--tire paper uses the paper's tire with assumed vertical data; any other"
+            " tire needs cz1 and cz2. " + ROAD_HELP + ", joined with +.",
+            outputs=(
+                "road",
+                "dx_m",
+                "dy_m",
+                "centre_height_m",
+                "x_range_m",
+                "tilt_range_m",
+                "tilt_length_m",
+                "max_track_normal_angle_deg",
+                "max_road_angle_deg",
+                "contact_z_range_m",
+                "dz_range_m",
+                "raw_dz_range_m",
+            ),
+            parameters=("every TireParameters field",),
+            examples=(
+                "tmeasy contact --road bump:0.05,0.5@1 --plot contact.png",
+                "tmeasy contact --road step:0.03@1 --json",
+            ),
+        ),
     )
     contact.add_argument("--road", required=True, metavar="SPEC", help=ROAD_HELP)
     contact.add_argument("--plot", metavar="FILE.png", help="write the sweep's figure (PNG)")
@@ -69,8 +92,31 @@ def register(sub, common: argparse.ArgumentParser) -> None:
         "ride",
         parents=[common],
         help="vertical quarter car maneuvers",
-        description="A built-in maneuver of the vertical quarter car. --set takes tire and"
-        " vertical-car values and the keyword options of the maneuver.",
+        **command_help(
+            "Simulate a built-in maneuver of the quarter car with vertical dynamics on a road"
+            " (" + ", ".join(MANEUVERS) + ") and report its flights and wheel loads.",
+            details="--set takes tire and vertical-car values and the keyword options of the"
+            " maneuver.",
+            outputs=(
+                "maneuver",
+                "airborne_s",
+                "flights",
+                "liftoff_s",
+                "landing_s",
+                "peak_Fz_N",
+                "peak_Fz_landing_N",
+                "min_Fz_N",
+                "finite",
+                "idas_steps",
+                "integration_wall_time_s",
+                "build_wall_time_s",
+            ),
+            parameters=(
+                "every TireParameters and VerticalCarParameters field",
+                "the maneuver's keyword options",
+            ),
+            examples=("tmeasy ride --maneuver jump --plot ride.png", "tmeasy ride --json"),
+        ),
     )
     ride.add_argument(
         "--maneuver", choices=tuple(MANEUVERS), default="jump", help="the maneuver to run"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..errors import ParameterError
 from ..params.tires import builtin_sets
+from .helptext import command_help
 
 
 def register(sub, common) -> None:
@@ -12,9 +13,17 @@ def register(sub, common) -> None:
         "tires",
         parents=[common],
         help="list the built-in tire sets (names for --tire) with their sources",
-        description="The built-in tire sets: name, whether the set is load dependent and has"
-        " lateral data, its nominal load and validated load range, its source, and the values"
-        " that are assumed (not from the source).",
+        **command_help(
+            "List the built-in tire sets (the names --tire takes) with their sources.",
+            details="For each set: its name, whether it is load dependent and has lateral"
+            " data, its nominal load and validated load range, its source, and the values that"
+            " are assumed (not from the source).",
+            outputs=(
+                "tires: a list of {name, source, load_dependent, lateral, FzN_N,"
+                " Fz_range_N, assumed}",
+            ),
+            examples=("tmeasy tires", "tmeasy tires --json"),
+        ),
     )
     tires.set_defaults(func=run_tires)
 

@@ -18,6 +18,7 @@ from ..params.overrides import apply_overrides, parse_sets
 from ..params.tires import load_tire
 from ..params.vehicles import load_vehicle
 from ..sim.vehicle_maneuvers import COMMON_OPTIONS, OPTIONS, run_maneuver
+from .helptext import command_help
 
 
 def register(sub, common: argparse.ArgumentParser) -> None:
@@ -39,10 +40,27 @@ def register(sub, common: argparse.ArgumentParser) -> None:
         "vehicle",
         parents=[common],
         help="two-track vehicle with four dynamic tires (hill, side slope, mu-split, curve)",
-        description="Simulate a maneuver of the planar two-track vehicle with four dynamic"
-        " TMeasy tires (IDAS, load transfer as a DAE); prints the summary. --set takes the"
-        " tire's and the vehicle's fields and the maneuver's options (" + options + "; every"
-        " maneuver: " + ", ".join(COMMON_OPTIONS) + ").",
+        **command_help(
+            "Simulate a maneuver of the planar two-track vehicle with four dynamic TMeasy"
+            " tires (IDAS, load transfer as a DAE) and print its summary.",
+            details="--set takes the tire's and the vehicle's fields and the maneuver's"
+            " options (" + options + "; every maneuver: " + ", ".join(COMMON_OPTIONS) + ").",
+            outputs=(
+                "maneuver, vehicle, tire, wheel_loads_N, integration_wall_time_s and the"
+                " maneuver's figures, e.g. for side-slope: lateral_creep_velocity_mm_s,"
+                " closed_form_creep_velocity_mm_s, linear_creep_velocity_mm_s,"
+                " relative_error_closed_form, yaw_creep_deg_per_h, creep_window_s",
+            ),
+            parameters=(
+                "every field of the tire and of TwoTrackParameters",
+                *dict.fromkeys(o for v in OPTIONS.values() for o in v),
+                *COMMON_OPTIONS,
+            ),
+            examples=(
+                "tmeasy vehicle --maneuver hill --plot vehicle.png",
+                "tmeasy vehicle --maneuver side-slope --vehicle paper --json",
+            ),
+        ),
     )
     cmd.add_argument("--maneuver", choices=tuple(OPTIONS), required=True, help="the maneuver")
     cmd.add_argument(

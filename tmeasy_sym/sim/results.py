@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from ..extras import require_extra
+
 
 def library_version() -> str:
     """The installed version of tmeasy-sym ("0+unknown" from an uninstalled tree)."""
@@ -55,15 +57,8 @@ def jsonable(value: Any) -> Any:
 
 
 def require_pandas():
-    """The pandas module, or ImportError saying how to install it."""
-    try:
-        import pandas
-    except ImportError:
-        raise ImportError(
-            "to_pandas() needs pandas, an optional dependency: "
-            "pip install 'tmeasy-sym[pandas]' (or pip install pandas)"
-        ) from None
-    return pandas
+    """The pandas module, or MissingExtraError (an ImportError) saying how to install it."""
+    return require_extra("pandas", "pandas", "to_pandas()")
 
 
 class ResultMixin:

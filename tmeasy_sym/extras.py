@@ -1,0 +1,43 @@
+"""Optional dependencies, imported where they are used.
+
+The base install is CasADi, NumPy, Matplotlib and small pure-Python helpers.
+The extras of ``pyproject.toml`` add the rest:
+
+- ``gsa``: SALib, SciPy and Dask distributed (:mod:`studies.gsa`, ``tmeasy gsa``);
+- ``pandas``: pandas (the results' ``to_pandas()``).
+
+A feature that needs one calls :func:`require_extra` at its point of use, so
+that a missing module is one line with the install command (the command line
+exits with 2 on it), not a traceback at import time.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+from .errors import MissingExtraError
+
+
+def require_extra(module: str, extra: str, what: str | None = None) -> ModuleType:
+    """The imported ``module``, or MissingExtraError naming the extra that installs it.
+
+    Parameters
+    ----------
+    module : str
+        Dotted module name (``"SALib.sample.morris"``, ``"distributed"``).
+    extra : str
+        The extra of tmeasy-sym that installs it (``"gsa"``).
+    what : str, optional
+        What needs it, for the message (default: ``"this feature"``).
+
+    Raises
+    ------
+    MissingExtraError
+        The module (or one it imports) cannot be imported; the message is
+        ``WHAT needs MODULE, an optional dependency: pip install "tmeasy-sym[EXTRA]"``.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtraError(module.partition(".")[0], extra, what or "this feature") from None
