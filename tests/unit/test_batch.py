@@ -205,7 +205,8 @@ def test_an_unwritable_cache_folder_is_a_build_error_and_auto_maps(monkeypatch, 
     tm.clear_caches()
     try:
         sxN, syN, Fz = steady_points(tire, n=20)
-        got = tm.steady_forces(sxN, syN, Fz, tire=tire)
+        with pytest.warns(UserWarning, match="cannot be written"):
+            got = tm.steady_forces(sxN, syN, Fz, tire=tire)
         expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
         assert close(got[0], expected[0]) and close(got[1], expected[1])
     finally:
