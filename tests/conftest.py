@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -10,6 +11,53 @@ import pytest
 
 from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+
+#: The modules of ``pytest -m quick``: one or more from each layer (parameters
+#: and files, the characteristic and its derivatives, contact and road, the
+#: dynamics and the quarter car, the OCP's building blocks, the paper's Fig. 5
+#: hill, the CLI's help and fuzzed user errors), chosen so the subset runs in
+#: about a minute from an empty kernel cache.  README.md gives its time.
+QUICK_MODULES = frozenset(
+    {
+        "unit/test_parameters.py",
+        "unit/test_layout.py",
+        "unit/test_io.py",
+        "unit/test_files.py",
+        "unit/test_output_safety.py",
+        "unit/test_characteristic.py",
+        "unit/test_combined.py",
+        "unit/test_smooth.py",
+        "unit/test_friction.py",
+        "unit/test_derivatives.py",
+        "unit/test_functions.py",
+        "unit/test_road.py",
+        "unit/test_contact_plane.py",
+        "unit/test_contact_normal_force.py",
+        "unit/test_dynamics.py",
+        "unit/test_exact_form.py",
+        "unit/test_reference_model.py",
+        "unit/test_reference_car.py",
+        "unit/test_chrono8_reference.py",
+        "unit/test_ocp_problem.py",
+        "unit/test_ocp_transcription.py",
+        "unit/test_studies_analytic.py",
+        "unit/test_cli_help.py",
+        "integration/test_hill.py",
+        "fuzz/test_fuzz_python.py",
+    }
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of :data:`QUICK_MODULES` ``quick``; a name that names no module fails."""
+    root = Path(__file__).parent
+    missing = sorted(name for name in QUICK_MODULES if not (root / name).is_file())
+    if missing:
+        raise pytest.UsageError(f"tests/conftest.py: QUICK_MODULES names no module: {missing}")
+    for item in items:
+        relative = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
+        if relative in QUICK_MODULES:
+            item.add_marker(pytest.mark.quick)
 
 
 def hmmwv_like_tire(**changes) -> TireParameters:
