@@ -411,4 +411,5 @@ def fixed_step_result(
         success=True,
         message="integration finished",
         scenario=scenario,
+        tire_name=tire.name,
     )

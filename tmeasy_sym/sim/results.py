@@ -165,7 +165,7 @@ def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str
     for ax, panel in zip(axes, panels, strict=False):
         for name in panel:
             ax.plot(x, np.asarray(outputs[name]), label=name)
-        ax.set_ylabel(panel[0] if len(panel) == 1 else "")
+        ax.set_ylabel(panel_label(panel))
         if len(panel) > 1:
             ax.legend(fontsize=8, loc="best")
         ax.grid(True, alpha=0.3)
@@ -173,6 +173,18 @@ def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str
     if title:
         fig.suptitle(title)
     return fig
+
+
+def panel_label(names: Sequence[str]) -> str:
+    """The y label of a panel of outputs: ``"Fx, Fz [N]"`` where they share a unit.
+
+    Names without a shared ``" [unit]"`` suffix are joined whole.
+    """
+    parts = [name.rsplit(" [", 1) for name in names]
+    units = {part[1] for part in parts if len(part) == 2}
+    if len(units) == 1 and all(len(part) == 2 for part in parts):
+        return f"{', '.join(part[0] for part in parts)} [{units.pop()}"
+    return ", ".join(names)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -195,6 +207,11 @@ class SimulationResult(ResultMixin):
         The scenario that was run.
     status : str
         ``"finished"`` or ``"failed"`` (from ``success`` unless given).
+    tire_name : str
+        The name of the tire that was simulated (``TireParameters.name``).
+    road :
+        The road of the vertical quarter car
+        (:func:`~tmeasy_sym.sim.vertical_simulation.simulate_vertical`), else None.
     """
 
     PLOT_PANELS = (
@@ -212,9 +229,23 @@ class SimulationResult(ResultMixin):
     message: str
     scenario: Any = field(default=None, repr=False)
     status: str = ""
+    tire_name: str = ""
+    road: Any = field(default=None, repr=False)
 
     def _extra_dict(self) -> dict[str, Any]:
         return {"states": self.states, "stats": self.stats, "scenario": self.scenario}
+
+    def _title(self) -> str:
+        """What was simulated: the car, the scenario and the tire; the message on failure."""
+        car = "Vertical quarter car" if "zW" in self.states else "Quarter car"
+        text = car
+        if self.scenario is not None:
+            text += f", {getattr(self.scenario, 'name', '')!s} maneuver"
+            slope = getattr(self.scenario, "alpha_deg", 0.0)
+            text += f" on a {slope:g} deg slope" if slope else ""
+        if self.tire_name:
+            text += f", tire '{self.tire_name}'"
+        return text if self.success else f"{text}: {self.message}"
 
     def at(self, name: str, time: float) -> float:
         """Output ``name`` linearly interpolated at ``time`` [s]."""

@@ -288,6 +288,7 @@ def simulate(
         success=run.success,
         message=run.message,
         scenario=scenario,
+        tire_name=tire.name,
     )
 
 

@@ -192,6 +192,12 @@ class VehicleResult(ResultMixin):
     def _extra_dict(self) -> dict[str, Any]:
         return {"stats": self.stats}
 
+    def _title(self) -> str:
+        """The maneuver that was simulated; the message on failure."""
+        name = getattr(self.scenario, "name", "")
+        text = f"Two-track vehicle, {name} maneuver" if name else "Two-track vehicle"
+        return text if self.success else f"{text}: {self.message}"
+
     def at(self, name: str, t: float) -> float:
         """Output ``name`` linearly interpolated at ``t`` [s]."""
         return float(np.interp(t, self.t, self.outputs[name]))

@@ -194,6 +194,8 @@ def simulate_vertical(
         success=run.success,
         message=run.message,
         scenario=scenario,
+        tire_name=tire.name,
+        road=road,
     )
 
 
