@@ -6,6 +6,8 @@ from __future__ import annotations
 import pytest
 
 import tmeasy_sym as tm
+from tmeasy_sym.cli.forces import characteristic_curves
+from tmeasy_sym.sim.plotting import curves_figure
 
 
 def _drawn(fig):
@@ -41,3 +43,16 @@ def test_result_plot_says_what_was_simulated(short_run):
     for ax in fig.axes:  # panels of several outputs are labelled with their shared unit
         assert ax.get_ylabel().endswith("]"), ax.get_ylabel()
     assert "Fx, Fz [N]" in [ax.get_ylabel() for ax in fig.axes]
+
+
+def test_curves_legends_cover_no_axes():
+    tire = tm.load_tire("hmmwv")
+    fig = _drawn(curves_figure(characteristic_curves(tire, n=101)))
+    renderer = fig.canvas.get_renderer()
+    legends = [*fig.legends, *(ax.get_legend() for ax in fig.axes if ax.get_legend())]
+    assert len(legends) == 2
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            assert not _overlap(box, ax.get_window_extent(renderer)), ax.get_title()
+    assert_every_axis_labelled(fig)

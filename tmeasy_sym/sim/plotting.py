@@ -96,27 +96,38 @@ def _plot_hold(ax, result: SimulationResult, skip) -> None:
 
 
 def plot_curves(curves: dict, path) -> None:
-    """Fx(sx), Fy(sy) at several loads and the combined-slip force map (atomic write)."""
-    fig = new_figure(figsize=(15, 4.5))
-    ax_x, ax_y, ax_c = fig.subplots(1, 3)
+    """Write :func:`curves_figure` to ``path`` (atomically, :func:`save_figure`)."""
+    save_figure(curves_figure(curves), path)
+
+
+def curves_figure(curves: dict):
+    """Fx(sx), Fy(sy) at several loads and the combined-slip force map, as a Figure.
+
+    The legends sit outside the axes (the loads' one below the two pure-slip
+    panels, the map's levels right of the map), so that none covers a curve.
+    """
+    fig = new_figure(figsize=(15, 5.2), layout="constrained")
+    ax_x, ax_y, ax_c = fig.subplots(1, 3, width_ratios=(1.0, 1.0, 1.25))
     s = curves["slip"]
     for Fz, (Fx, Fy) in curves["pure"].items():
         ax_x.plot(s, Fx, label=f"Fz = {Fz:.0f} N")
         ax_y.plot(s, Fy, label=f"Fz = {Fz:.0f} N")
-    for ax, name in ((ax_x, "Fx [N] over sx [-]"), (ax_y, "Fy [N] over sy [-]")):
-        ax.set_title(name)
+    for ax, axis in ((ax_x, "x"), (ax_y, "y")):
+        ax.set_title(f"F{axis}(s{axis}), pure slip")
+        ax.set_xlabel(f"s{axis} [-]")
+        ax.set_ylabel(f"F{axis} [N]")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+    handles, labels = ax_x.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower left", ncols=min(len(labels), 6), fontsize=8)
     for level, (Fx, Fy) in curves["map"].items():
-        ax_c.plot(Fx, Fy, label=f"|(sxN, syN)| = {level:g}")
+        ax_c.plot(Fx, Fy, label=f"{level:g}")
     ax_c.set_aspect("equal")
     ax_c.set_title(f"Combined forces at Fz = {curves['map_load']:.0f} N (friction ellipse)")
     ax_c.set_xlabel("Fx [N]")
     ax_c.set_ylabel("Fy [N]")
     ax_c.grid(True, alpha=0.3)
-    ax_c.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    save_figure(fig, path)
+    ax_c.legend(title="|(sxN, syN)| [-]", fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    return fig
 
 
 def unit_circle(n: int = 181) -> tuple[np.ndarray, np.ndarray]:
