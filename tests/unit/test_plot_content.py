@@ -3,9 +3,12 @@ the scales that show a law, titles that say what was simulated."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import tmeasy_sym as tm
+from studies.plots import law_axes, sweep_figure
+from studies.sweep import SweepResult
 from tmeasy_sym.cli.forces import characteristic_curves
 from tmeasy_sym.sim.plotting import curves_figure
 
@@ -56,3 +59,50 @@ def test_curves_legends_cover_no_axes():
         for ax in fig.axes:
             assert not _overlap(box, ax.get_window_extent(renderer)), ax.get_title()
     assert_every_axis_labelled(fig)
+
+
+def _sweep(values, **columns):
+    units = {"d_stop_time_s_dvN": "s/(m/s)"}
+    return SweepResult(parameter="vN", values=np.asarray(values), columns=columns, units=units)
+
+
+def test_sweep_axes_show_the_laws():
+    vN = np.array([0.005, 0.01, 0.02, 0.05, 0.1])  # a factor 20: the range that misled
+    creep = 700.0 * vN  # proportional to vN [mm/min]
+    tau = 0.01 + 0.5 / vN  # Tx, a power law with exponent ~ -1 over this range [s]
+    sweep = _sweep(
+        vN,
+        creep_mm_per_min=creep * 1.001,
+        predicted_creep_mm_per_min=creep,
+        decay_rate_1_s=np.full(vN.size, 1.6),
+        standstill_time_constant_s=tau,
+        stop_position_m=32.6 - 0.01 * vN,
+    )
+    fig = sweep_figure(sweep)
+    axes = {ax.get_title(): ax for ax in fig.axes}
+    # No panel without data: the braking OCP (not computed) and the frequency are left out.
+    assert set(axes) == {
+        "Creep on the hill",
+        "Hold decay and stand-still time constant",
+        "Stop on the hill",
+    }
+    creep_ax = axes["Creep on the hill"]
+    assert (creep_ax.get_xscale(), creep_ax.get_yscale()) == ("linear", "linear")
+    assert creep_ax.get_xlim()[0] == 0.0 and creep_ax.get_ylim()[0] == 0.0
+    labels = [line.get_label() for line in creep_ax.get_lines()]
+    assert "creep balance: proportional to vN" in labels
+    decay_ax = axes["Hold decay and stand-still time constant"]
+    assert (decay_ax.get_xscale(), decay_ax.get_yscale()) == ("log", "log")
+    assert any("vN^-1.00" in line.get_label() for line in decay_ax.get_lines())
+    for ax in fig.axes:  # never one log axis over one linear axis where a law is drawn
+        if ax is not axes["Stop on the hill"]:
+            assert ax.get_xscale() == ax.get_yscale()
+    assert_every_axis_labelled(fig)
+
+
+def test_law_axes_tells_power_laws_from_others():
+    x = np.geomspace(0.01, 1.0, 6)
+    assert law_axes(x, 3.0 * x) == ("linear", pytest.approx(1.0))
+    assert law_axes(x, 2.0 * x**-0.5) == ("log", pytest.approx(-0.5))
+    assert law_axes(x, 1.0 + x) == ("linear", None)  # not straight in log-log
+    assert law_axes(x, x - 0.5) == ("linear", None)  # values <= 0
