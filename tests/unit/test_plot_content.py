@@ -106,3 +106,31 @@ def test_law_axes_tells_power_laws_from_others():
     assert law_axes(x, 2.0 * x**-0.5) == ("log", pytest.approx(-0.5))
     assert law_axes(x, 1.0 + x) == ("linear", None)  # not straight in log-log
     assert law_axes(x, x - 0.5) == ("linear", None)  # values <= 0
+
+
+@pytest.fixture(scope="module")
+def hill_run():
+    """The paper's Fig. 5 program, 100 s."""
+    car = tm.paper_quarter_car()
+    result = tm.simulate(tm.hill_scenario(), tire=tm.paper_tire(), car=car)
+    return result, tm.hill_summary(result, car)
+
+
+def test_hill_figure_labels_every_axis_and_draws_the_creep(hill_run):
+    result, summary = hill_run
+    fig = tm.hill_figure(result)
+    assert_every_axis_labelled(fig)
+    for ax in fig.axes:
+        if len(ax.get_lines()) > 1:
+            assert ax.get_legend() is not None, ax.get_ylabel()
+    right = [ax for ax in fig.axes if ax.get_xlim() == (90.0, 100.0)]
+    assert len(right) == 4 and all(ax.get_ylabel() for ax in right)
+    (creep,) = [ax for ax in fig.axes if "creep velocity" in ax.get_ylabel()]
+    assert "[mm/s]" in creep.get_ylabel()
+    simulated = np.asarray(creep.get_lines()[0].get_ydata())
+    # The data are the creep velocity in mm/s: the summary's mean, 0.58 mm/s.
+    assert np.median(simulated) == pytest.approx(summary["creep_velocity_mm_s"], rel=1e-3)
+    (crept,) = [ax for ax in fig.axes if "crept" in ax.get_ylabel()]
+    assert "[mm]" in crept.get_ylabel()
+    distance = np.asarray(crept.get_lines()[0].get_ydata())
+    assert distance[-1] == pytest.approx(80.0 * summary["creep_velocity_mm_s"], rel=1e-2)

@@ -46,53 +46,81 @@ def plot_hill(result: SimulationResult, path, *, skip=(10.0, 90.0)) -> None:
     save_figure(hill_figure(result, skip=skip), path)
 
 
-def hill_figure(result: SimulationResult, *, skip=(10.0, 90.0)):
-    """The paper's Fig. 5: position, torques, v and r*Omega, Fx, as a Figure.
+#: Panels of :func:`hill_figure`: y label and (output, scale, legend label) series.
+HILL_PANELS = (
+    ("position x [m]", (("x [m]", 1.0, "x"),)),
+    ("torque [kN m]", (("TD [N m]", 1e-3, "drive TD"), ("TB [N m]", 1e-3, "brake TB"))),
+    ("velocity [m/s]", (("v [m/s]", 1.0, "car v"), ("r*Omega [m/s]", 1.0, "wheel r Omega"))),
+    ("longitudinal force Fx [kN]", (("Fx [N]", 1e-3, "Fx"),)),
+)
 
-    Each panel shows 0 - 10 s and 90 - 100 s (the hold in between skipped,
-    as in the paper), with a zoom of the hold beside the position.
+
+def hill_figure(result: SimulationResult, *, skip=(10.0, 90.0)):
+    """The paper's Fig. 5 (position, torques, v and r*Omega, Fx) and the creep, as a Figure.
+
+    Each of the four rows shows 0 - 10 s (left) and 90 - 100 s (right), the
+    hold in between skipped, as in the paper.  The bottom row shows the hold
+    that is skipped above: the distance the held car creeps downhill [mm]
+    and its creep velocity [mm/s], with the mean creep velocity over the
+    creep window (:func:`~tmeasy_sym.sim.hill.creep_window`) where the car
+    stands still.
     """
     t, out = result.t, result.outputs
     left, right = (0.0, skip[0]), (skip[1], float(t[-1]))
-    fig = new_figure(figsize=(10, 13))
-    grid = fig.add_gridspec(5, 2)
-    axes = [[fig.add_subplot(grid[row, col]) for col in range(2)] for row in range(4)]
-    panels = [
-        ("Vehicle position [m]", [("x [m]", 1.0, "x")]),
-        ("Torques [kN m]", [("TD [N m]", 1e-3, "TD"), ("TB [N m]", 1e-3, "TB")]),
-        ("Velocities [m/s]", [("v [m/s]", 1.0, "v"), ("r*Omega [m/s]", 1.0, "r Omega")]),
-        ("Longitudinal force [kN]", [("Fx [N]", 1e-3, "Fx")]),
-    ]
-    for row, (title, series) in enumerate(panels):
-        ax_l, ax_r = axes[row]
+    fig = new_figure(figsize=(10, 14), layout="constrained")
+    grid = fig.add_gridspec(5, 2, height_ratios=(1, 1, 1, 1, 1.15))
+    for row, (ylabel, series) in enumerate(HILL_PANELS):
+        ax_l, ax_r = fig.add_subplot(grid[row, 0]), fig.add_subplot(grid[row, 1])
         for key, scale, label in series:
             _broken_time(ax_l, ax_r, t, out[key] * scale, left, right, label=label)
-        ax_l.set_ylabel(title)
         ax_r.yaxis.tick_right()
-        ax_l.legend(loc="best", fontsize=8)
-        for ax in (ax_l, ax_r):
+        ax_r.yaxis.set_label_position("right")
+        for ax, (a, b) in ((ax_l, left), (ax_r, right)):
+            ax.set_ylabel(ylabel)
+            ax.set_xlabel(f"t [s]  ({a:g} - {b:g} s)")
             ax.grid(True, alpha=0.3)
-    axes[-1][0].set_xlabel("t [s]  (0 - 10 s)")
-    axes[-1][1].set_xlabel(f"t [s]  ({skip[1]:g} - {t[-1]:g} s)")
-    _plot_hold(fig.add_subplot(grid[4, :]), result, skip)
+            if len(series) > 1:
+                ax.legend(loc="best", fontsize=8)
+    _plot_creep(fig.add_subplot(grid[4, 0]), fig.add_subplot(grid[4, 1]), result, skip)
     fig.suptitle("Driving and braking on a hill (Rill & Hirschberg 2009, Fig. 5)")
-    fig.tight_layout()
     return fig
 
 
-def _plot_hold(ax, result: SimulationResult, skip) -> None:
-    """The hold zoomed: position and Fx while the brake holds the car."""
+def _plot_creep(ax_x, ax_v, result: SimulationResult, skip) -> None:
+    """The skipped hold: distance crept downhill [mm] and creep velocity [mm/s].
+
+    Downhill is -x on an uphill slope (alpha > 0).  Where the car stands
+    still the mean creep velocity over the creep window is drawn as a line.
+    """
+    from .hill import creep_window
+
     t, out = result.t, result.outputs
+    downhill = -1.0 if getattr(result.scenario, "alpha_deg", 1.0) >= 0 else 1.0
     hold = (t >= skip[0]) & (t <= skip[1])
-    ax.plot(t[hold], out["x [m]"][hold], label="x [m]")
-    ax.set_ylabel("x [m] (hold, zoomed)")
-    ax.set_xlabel("t [s]")
-    ax.grid(True, alpha=0.3)
-    twin = ax.twinx()
-    twin.plot(t[hold], out["Fx [N]"][hold], color="C3", label="Fx [N]")
-    twin.set_ylabel("Fx [N]")
-    lines = ax.get_lines() + twin.get_lines()
-    ax.legend(lines, [line.get_label() for line in lines], loc="upper right", fontsize=8)
+    x0 = float(np.interp(skip[0], t, out["x [m]"]))
+    crept = downhill * (out["x [m]"][hold] - x0) * 1e3
+    ax_x.plot(t[hold], crept, label="simulated")
+    ax_v.plot(t[hold], downhill * out["v [m/s]"][hold] * 1e3, label="simulated")
+    window = creep_window(result)
+    if not isinstance(window, str):
+        a, b = window
+        x_a, x_b = (float(np.interp(time, t, out["x [m]"])) for time in (a, b))
+        mean = downhill * (x_b - x_a) / (b - a) * 1e3
+        text = f"mean {mean:.3g} mm/s ({a:g} - {b:g} s)"
+        span = np.array([a, b])
+        ax_x.plot(span, downhill * (x_a - x0) * 1e3 + mean * (span - a), "k--", lw=1, label=text)
+        ax_v.axhline(mean, color="k", ls="--", lw=1, label=text)
+    ax_x.set_ylabel("crept downhill [mm]")
+    ax_x.set_title("hold: distance crept", fontsize=10)
+    ax_v.set_ylabel("creep velocity downhill [mm/s]")
+    ax_v.set_title("hold: creep velocity", fontsize=10)
+    ax_v.yaxis.tick_right()
+    ax_v.yaxis.set_label_position("right")
+    for ax in (ax_x, ax_v):
+        ax.set_xlabel(f"t [s]  ({skip[0]:g} - {skip[1]:g} s, the hold)")
+        ax.ticklabel_format(axis="y", useOffset=False)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
 
 
 def plot_curves(curves: dict, path) -> None:
