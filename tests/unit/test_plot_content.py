@@ -134,3 +134,49 @@ def test_hill_figure_labels_every_axis_and_draws_the_creep(hill_run):
     assert "[mm]" in crept.get_ylabel()
     distance = np.asarray(crept.get_lines()[0].get_ydata())
     assert distance[-1] == pytest.approx(80.0 * summary["creep_velocity_mm_s"], rel=1e-2)
+
+
+def test_side_slope_figure_shows_the_creep_on_an_equal_aspect_path():
+    from tmeasy_sym.sim.vehicle_plotting import vehicle_figure
+
+    result, summary = tm.run_vehicle_maneuver(
+        "side-slope", tire=tm.load_tire("hmmwv"), vehicle=tm.load_vehicle("hmmwv"), duration=20.0
+    )
+    fig = _drawn(vehicle_figure(result))
+    assert_every_axis_labelled(fig)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert not any("sxN" in label or "delta" in label for label in labels)  # held, not steered
+    (path,) = [ax for ax in fig.axes if ax.get_xlabel().startswith("X")]
+    assert path.get_aspect() == 1.0 and path.get_xlabel() == "X [mm]"
+    for axis in (path.xaxis, path.yaxis):
+        assert axis.get_major_formatter().get_offset() == ""  # no 1e-5 above the axis
+    (crept,) = [ax for ax in fig.axes if "crept" in ax.get_ylabel()]
+    assert crept.get_ylabel().endswith("[mm]")
+    t, distance = (np.asarray(v) for v in crept.get_lines()[0].get_data())
+    a, b = summary["creep_window_s"]
+    rate = (np.interp(b, t, distance) - np.interp(a, t, distance)) / (b - a)
+    assert rate == pytest.approx(summary["lateral_creep_velocity_mm_s"], rel=1e-6)  # mm/s
+    (velocity,) = [ax for ax in fig.axes if "creep velocity" in ax.get_ylabel()]
+    assert velocity.get_ylabel().endswith("[mm/s]")
+    assert np.median(velocity.get_lines()[0].get_ydata()) == pytest.approx(rate, rel=1e-3)
+    (torque,) = [ax for ax in fig.axes if "TB" in ax.get_ylabel()]
+    assert torque.get_ylabel().endswith("[N m]")  # a few N m, not 0.005 kN m
+
+
+def test_braking_figure_keeps_the_panels_with_content():
+    from tmeasy_sym.sim.vehicle_plotting import vehicle_figure
+
+    result, _ = tm.run_vehicle_maneuver(
+        "mu-split-abs", tire=tm.load_tire("hmmwv"), vehicle=tm.load_vehicle("hmmwv"), v0=8.0
+    )
+    fig = vehicle_figure(result)
+    assert_every_axis_labelled(fig)
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels == [
+        "Y [m]",
+        "speed [m/s]",
+        "steering delta [deg]",
+        "longitudinal slip sxN [-]",
+        "brake torque TB [kN m]",
+    ]
+    assert fig.axes[0].get_aspect() == 1.0
