@@ -180,3 +180,30 @@ def test_braking_figure_keeps_the_panels_with_content():
         "brake torque TB [kN m]",
     ]
     assert fig.axes[0].get_aspect() == 1.0
+
+
+def test_ride_figure_shows_the_road_under_the_wheel_and_the_speed():
+    from tmeasy_sym.cli.road import vertical_set
+    from tmeasy_sym.road.plotting import vertical_figure
+    from tmeasy_sym.sim.vertical_scenarios import maneuver
+    from tmeasy_sym.sim.vertical_simulation import simulate_vertical
+
+    jump = maneuver("jump", duration=0.4)
+    result = simulate_vertical(
+        jump.scenario, jump.road, tire=vertical_set.tire(), car=vertical_set.car(),
+        rolling_start=True,
+    )  # fmt: skip
+    assert result.road is jump.road
+    fig = vertical_figure(result)
+    assert_every_axis_labelled(fig)
+    road_ax = fig.axes[0]
+    assert road_ax.get_ylabel() == "height above the base plane [mm]"
+    road = road_ax.get_lines()[0]  # the road's outline under the wheel centre
+    t, z = (np.asarray(v) for v in road.get_data())
+    assert np.max(z) == pytest.approx(50.0, rel=0.02)  # the 5 cm bump, in mm
+    assert np.interp(3.0 / 15.0, t, z) == pytest.approx(50.0, rel=0.05)  # under it at x = 3 m
+    assert any("in the air" in c.get_label() for c in road_ax.collections)
+    (speed,) = [ax for ax in fig.axes if ax.get_ylabel() == "speed [m/s]"]
+    car_v = np.asarray(speed.get_lines()[0].get_ydata())
+    assert np.median(car_v) == pytest.approx(15.0, rel=0.01)
+    assert "jump" in fig.get_suptitle()
