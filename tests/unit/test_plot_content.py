@@ -161,6 +161,16 @@ def test_side_slope_figure_shows_the_creep_on_an_equal_aspect_path():
     assert np.median(velocity.get_lines()[0].get_ydata()) == pytest.approx(rate, rel=1e-3)
     (torque,) = [ax for ax in fig.axes if "TB" in ax.get_ylabel()]
     assert torque.get_ylabel().endswith("[N m]")  # a few N m, not 0.005 kN m
+    # The generic result.plot(): titled by the maneuver, the constant steering left out,
+    # the legends beside the axes.
+    generic = _drawn(result.plot())
+    assert generic.get_suptitle() == "Two-track vehicle, side-slope maneuver"
+    assert [ax.get_ylabel() for ax in generic.axes][-1] == "TB (fl, fr, rl, rr) [N m]"
+    renderer = generic.canvas.get_renderer()
+    for ax in generic.axes:
+        if ax.get_legend():
+            box = ax.get_legend().get_window_extent(renderer)
+            assert not _overlap(box, ax.get_window_extent(renderer)), ax.get_ylabel()
 
 
 def test_braking_figure_keeps_the_panels_with_content():

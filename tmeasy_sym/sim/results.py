@@ -123,9 +123,10 @@ class ResultMixin:
         ----------
         names : sequence of str, optional
             Outputs to show, one panel each; default the class's
-            ``PLOT_PANELS`` (or every output when it has none).
+            ``PLOT_PANELS`` (or every output when it has none), without the
+            panels whose outputs are constant.
         title : str, optional
-            Figure title (default the class name and the message).
+            Figure title (default: what was simulated, and the message of a failure).
 
         Returns
         -------
@@ -151,7 +152,15 @@ def _panels(outputs, names, default) -> list[tuple[str, ...]]:
             raise ParameterError("names", unknown, f"are not outputs; known: {', '.join(outputs)}")
         return [(n,) for n in names]
     panels = [tuple(n for n in p if n in outputs) for p in default] or [(n,) for n in outputs]
-    return [p for p in panels if p]
+    panels = [p for p in panels if p]
+    varying = [p for p in panels if not all(_constant(outputs[n]) for n in p)]
+    return varying or panels  # a default panel of constant outputs is left out
+
+
+def _constant(values) -> bool:
+    values = np.asarray(values, dtype=float)
+    finite = values[np.isfinite(values)]
+    return finite.size == 0 or bool(np.ptp(finite) <= 1e-12 * max(1.0, np.max(np.abs(finite))))
 
 
 def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str = ""):
@@ -166,8 +175,8 @@ def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str
         for name in panel:
             ax.plot(x, np.asarray(outputs[name]), label=name)
         ax.set_ylabel(panel_label(panel))
-        if len(panel) > 1:
-            ax.legend(fontsize=8, loc="best")
+        if len(panel) > 1:  # beside the axes, where it covers no line
+            ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel(label)
     if title:
@@ -176,13 +185,17 @@ def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str
 
 
 def panel_label(names: Sequence[str]) -> str:
-    """The y label of a panel of outputs: ``"Fx, Fz [N]"`` where they share a unit.
+    """The y label of a panel of outputs: ``"Fx, Fz [N]"`` where they share a unit,
+    ``"TB (fl, fr) [N m]"`` where they are one quantity of several wheels.
 
     Names without a shared ``" [unit]"`` suffix are joined whole.
     """
     parts = [name.rsplit(" [", 1) for name in names]
     units = {part[1] for part in parts if len(part) == 2}
     if len(units) == 1 and all(len(part) == 2 for part in parts):
+        bases = [part[0].rsplit("_", 1) for part in parts]
+        if len(names) > 1 and all(len(b) == 2 for b in bases) and len({b[0] for b in bases}) == 1:
+            return f"{bases[0][0]} ({', '.join(b[1] for b in bases)}) [{units.pop()}"
         return f"{', '.join(part[0] for part in parts)} [{units.pop()}"
     return ", ".join(names)
 
