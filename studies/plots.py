@@ -128,13 +128,21 @@ def _has_data(columns: dict, name: str) -> bool:
 
 
 def _sweep_panel(ax, x, columns, series, law, parameter) -> None:
-    """Draw the ``series`` of one panel on the axes its law asks for."""
+    """Draw the ``series`` of one panel on the axes its law asks for.
+
+    A constant law (independent of the parameter) takes the x axis of a
+    panel without a law; its y axis starts at zero, as a proportional law's
+    axes both do.
+    """
     lines = [(n, label, style) for n, label, style in series if _has_data(columns, n)]
     law_name = series[law][0] if law is not None else None
+    if law_name is not None and not _has_data(columns, law_name):
+        law_name = None
     scale, exponent = "linear", None
-    if law_name is not None and _has_data(columns, law_name):
+    if law_name is not None:
         scale, exponent = law_axes(x, np.asarray(columns[law_name], dtype=float))
-    elif x.min() > 0 and x.max() / x.min() > 20:
+    constant = exponent is not None and abs(exponent) < 0.02
+    if (law_name is None or constant) and x.min() > 0 and x.max() / x.min() > 20:
         ax.set_xscale("log")
     for name, label, style in lines:
         if name == law_name:
@@ -143,9 +151,12 @@ def _sweep_panel(ax, x, columns, series, law, parameter) -> None:
     if scale == "log":
         ax.set_xscale("log")
         ax.set_yscale("log")
-    elif law_name is not None:  # a law on linear axes: from the origin, where it starts
-        ax.set_xlim(left=min(0.0, float(np.nanmin(x))))
-        ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+    elif law_name is not None:  # a law on linear axes: from zero, where it starts
+        if not constant:
+            ax.set_xlim(left=min(0.0, float(np.nanmin(x))))
+        data = np.concatenate([np.asarray(columns[n], dtype=float) for n, _, _ in lines])
+        top = max(ax.get_ylim()[1], 1.08 * float(np.nanmax(data)))
+        ax.set_ylim(min(0.0, ax.get_ylim()[0]), top)
     if scale == "linear":
         ax.ticklabel_format(axis="y", useOffset=False, style="plain")
 
@@ -157,8 +168,9 @@ def law_axes(x, y, *, straightness: float = 0.01) -> tuple[str, float | None]:
     in log-log (no point further than ``straightness`` decades from the
     least-squares line); n is that line's slope.  A proportional law
     (|n - 1| < 0.02) is drawn linear-linear (a straight line through the
-    origin shows it best), another power law log-log; a law that is no power
-    law (or has non-positive values, or one point) linear-linear.
+    origin shows it best), as is a constant one (|n| < 0.02), another power
+    law log-log; a law that is no power law (or has non-positive values, or
+    one point) linear-linear.
     """
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     ok = np.isfinite(x) & np.isfinite(y)
@@ -169,7 +181,7 @@ def law_axes(x, y, *, straightness: float = 0.01) -> tuple[str, float | None]:
     n, c = np.polyfit(lx, ly, 1)
     if np.max(np.abs(ly - (n * lx + c))) > straightness:
         return "linear", None
-    return ("linear" if abs(n - 1.0) < 0.02 else "log"), float(n)
+    return ("linear" if abs(n - 1.0) < 0.02 or abs(n) < 0.02 else "log"), float(n)
 
 
 def _law_text(parameter: str, exponent: float | None) -> str:
@@ -177,6 +189,8 @@ def _law_text(parameter: str, exponent: float | None) -> str:
         return "no power law"
     if abs(exponent - 1.0) < 0.02:
         return f"proportional to {parameter}"
+    if abs(exponent) < 0.02:
+        return f"independent of {parameter}"
     return f"~ {parameter}^{exponent:.2f} (log-log slope)"
 
 

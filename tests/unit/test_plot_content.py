@@ -104,6 +104,7 @@ def test_law_axes_tells_power_laws_from_others():
     x = np.geomspace(0.01, 1.0, 6)
     assert law_axes(x, 3.0 * x) == ("linear", pytest.approx(1.0))
     assert law_axes(x, 2.0 * x**-0.5) == ("log", pytest.approx(-0.5))
+    assert law_axes(x, np.full(x.size, 35.0)) == ("linear", pytest.approx(0.0))  # cx on creep
     assert law_axes(x, 1.0 + x) == ("linear", None)  # not straight in log-log
     assert law_axes(x, x - 0.5) == ("linear", None)  # values <= 0
 
@@ -217,3 +218,14 @@ def test_ride_figure_shows_the_road_under_the_wheel_and_the_speed():
     car_v = np.asarray(speed.get_lines()[0].get_ydata())
     assert np.median(car_v) == pytest.approx(15.0, rel=0.01)
     assert "jump" in fig.get_suptitle()
+
+
+def test_sweep_draws_a_constant_law_from_zero():
+    cx = np.array([1e5, 4e5, 1.6e6, 3.2e6])
+    sweep = _sweep(
+        cx, creep_mm_per_min=np.full(4, 34.9), predicted_creep_mm_per_min=np.full(4, 34.9)
+    )
+    (ax,) = sweep_figure(sweep).axes
+    assert ax.get_yscale() == "linear" and ax.get_ylim()[0] == 0.0
+    assert ax.get_ylim()[1] > 34.9 * 1.05  # the line is not on the frame
+    assert any("independent of vN" in line.get_label() for line in ax.get_lines())
