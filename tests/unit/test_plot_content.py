@@ -218,6 +218,11 @@ def test_ride_figure_shows_the_road_under_the_wheel_and_the_speed():
     car_v = np.asarray(speed.get_lines()[0].get_ydata())
     assert np.median(car_v) == pytest.approx(15.0, rel=0.01)
     assert "jump" in fig.get_suptitle()
+    renderer = _drawn(fig).canvas.get_renderer()
+    for ax in fig.axes:  # the legends sit beside the panels, off the road and the lines
+        if ax.get_legend():
+            box = ax.get_legend().get_window_extent(renderer)
+            assert not _overlap(box, ax.get_window_extent(renderer)), ax.get_ylabel()
 
 
 def test_sweep_draws_a_constant_law_from_zero():

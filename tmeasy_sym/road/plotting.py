@@ -69,7 +69,7 @@ def vertical_figure(result: SimulationResult, *, window: tuple | None = None, ro
     """
     t, out = result.t, result.outputs
     m = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
-    fig = new_figure(figsize=(9, 13), layout="constrained")
+    fig = new_figure(figsize=(11, 13), layout="constrained")
     axes = fig.subplots(5, 1, sharex=True, height_ratios=(1.2, 1, 1, 1, 1))
     _road_panel(axes[0], result, m, road if road is not None else result.road)
     panels = [
@@ -85,7 +85,7 @@ def vertical_figure(result: SimulationResult, *, window: tuple | None = None, ro
     for ax in axes:
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the data
     fig.suptitle(result._title())
     return fig
 
@@ -100,14 +100,14 @@ def _road_panel(ax, result: SimulationResult, m, road) -> None:
         z = np.asarray(road.height(X, 0.0), dtype=float).ravel()
         z = (z - np.asarray(road.base_height(X, 0.0), dtype=float).ravel()) * np.cos(alpha)
         floor = min(float(np.min(z * 1e3)), float(np.min(bottom))) - 5.0
-        ax.fill_between(t, floor, z * 1e3, color="0.8", label="road under the wheel centre")
+        ax.fill_between(t, floor, z * 1e3, color="0.8", label="road under the\nwheel centre")
         ax.plot(t, z * 1e3, color="0.35", lw=1.0)
-    ax.plot(t, bottom, "C0", label="undeformed tire's lowest point (zW - r0)")
+    ax.plot(t, bottom, "C0", label="undeformed tire's\nlowest point (zW - r0)")
     air = out["Fz [N]"] <= 0.0
     if np.any(air):
         span = ax.get_xaxis_transform()  # x in data, y over the full height of the axes
         ax.fill_between(t, 0, 1, where=air, color="C3", alpha=0.15, transform=span,
-                        label="wheel in the air (Fz = 0)")  # fmt: skip
+                        label="wheel in the air\n(Fz = 0)")  # fmt: skip
     ax.set_ylabel("height above the base plane [mm]")
     x = out["x [m]"]
     if x.size > 1 and np.all(np.diff(x) > 0):  # rolling one way: where on the road, on top
