@@ -123,9 +123,10 @@ class ResultMixin:
         ----------
         names : sequence of str, optional
             Outputs to show, one panel each; default the class's
-            ``PLOT_PANELS`` (or every output when it has none).
+            ``PLOT_PANELS`` (or every output when it has none), without the
+            panels whose outputs are constant.
         title : str, optional
-            Figure title (default the class name and the message).
+            Figure title (default: what was simulated, and the message of a failure).
 
         Returns
         -------
@@ -151,7 +152,15 @@ def _panels(outputs, names, default) -> list[tuple[str, ...]]:
             raise ParameterError("names", unknown, f"are not outputs; known: {', '.join(outputs)}")
         return [(n,) for n in names]
     panels = [tuple(n for n in p if n in outputs) for p in default] or [(n,) for n in outputs]
-    return [p for p in panels if p]
+    panels = [p for p in panels if p]
+    varying = [p for p in panels if not all(_constant(outputs[n]) for n in p)]
+    return varying or panels  # a default panel of constant outputs is left out
+
+
+def _constant(values) -> bool:
+    values = np.asarray(values, dtype=float)
+    finite = values[np.isfinite(values)]
+    return finite.size == 0 or bool(np.ptp(finite) <= 1e-12 * max(1.0, np.max(np.abs(finite))))
 
 
 def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str = ""):
@@ -165,14 +174,30 @@ def line_figure(index: tuple[str, np.ndarray], outputs: dict, panels, title: str
     for ax, panel in zip(axes, panels, strict=False):
         for name in panel:
             ax.plot(x, np.asarray(outputs[name]), label=name)
-        ax.set_ylabel(panel[0] if len(panel) == 1 else "")
-        if len(panel) > 1:
-            ax.legend(fontsize=8, loc="best")
+        ax.set_ylabel(panel_label(panel))
+        if len(panel) > 1:  # beside the axes, where it covers no line
+            ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel(label)
     if title:
         fig.suptitle(title)
     return fig
+
+
+def panel_label(names: Sequence[str]) -> str:
+    """The y label of a panel of outputs: ``"Fx, Fz [N]"`` where they share a unit,
+    ``"TB (fl, fr) [N m]"`` where they are one quantity of several wheels.
+
+    Names without a shared ``" [unit]"`` suffix are joined whole.
+    """
+    parts = [name.rsplit(" [", 1) for name in names]
+    units = {part[1] for part in parts if len(part) == 2}
+    if len(units) == 1 and all(len(part) == 2 for part in parts):
+        bases = [part[0].rsplit("_", 1) for part in parts]
+        if len(names) > 1 and all(len(b) == 2 for b in bases) and len({b[0] for b in bases}) == 1:
+            return f"{bases[0][0]} ({', '.join(b[1] for b in bases)}) [{units.pop()}"
+        return f"{', '.join(part[0] for part in parts)} [{units.pop()}"
+    return ", ".join(names)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -195,6 +220,11 @@ class SimulationResult(ResultMixin):
         The scenario that was run.
     status : str
         ``"finished"`` or ``"failed"`` (from ``success`` unless given).
+    tire_name : str
+        The name of the tire that was simulated (``TireParameters.name``).
+    road :
+        The road of the vertical quarter car
+        (:func:`~tmeasy_sym.sim.vertical_simulation.simulate_vertical`), else None.
     """
 
     PLOT_PANELS = (
@@ -212,9 +242,23 @@ class SimulationResult(ResultMixin):
     message: str
     scenario: Any = field(default=None, repr=False)
     status: str = ""
+    tire_name: str = ""
+    road: Any = field(default=None, repr=False)
 
     def _extra_dict(self) -> dict[str, Any]:
         return {"states": self.states, "stats": self.stats, "scenario": self.scenario}
+
+    def _title(self) -> str:
+        """What was simulated: the car, the scenario and the tire; the message on failure."""
+        car = "Vertical quarter car" if "zW" in self.states else "Quarter car"
+        text = car
+        if self.scenario is not None:
+            text += f", {getattr(self.scenario, 'name', '')!s} maneuver"
+            slope = getattr(self.scenario, "alpha_deg", 0.0)
+            text += f" on a {slope:g} deg slope" if slope else ""
+        if self.tire_name:
+            text += f", tire '{self.tire_name}'"
+        return text if self.success else f"{text}: {self.message}"
 
     def at(self, name: str, time: float) -> float:
         """Output ``name`` linearly interpolated at ``time`` [s]."""
