@@ -68,6 +68,9 @@ class BlockNlp:
         The constraints after the blocks' residuals.
     nodes : int
         Number N of blocks.
+    label : str
+        The block in words, for the notes of its compile (e.g. "the two-track
+        interval block").
     """
 
     w: ca.MX
@@ -77,6 +80,7 @@ class BlockNlp:
     args: tuple
     rest: ca.MX
     nodes: int
+    label: str = "the OCP's interval block"
 
     def residuals(self) -> ca.MX:
         """The blocks' residuals vec(block.map(N)(*args))."""
@@ -158,22 +162,27 @@ def gather(parts: BlockNlp) -> tuple[list[int], np.ndarray, ca.MX, list]:
     return variables, np.vstack(pieces), wext, others
 
 
-def block_functions(block: ca.Function, variables: list[int], jit: bool | str = False):
+def block_functions(
+    block: ca.Function,
+    variables: list[int],
+    jit: bool | str = False,
+    label: str = "the OCP's interval block",
+):
     """The block's ``(jac, hess)`` over its local variables x, as small SX Functions.
 
     ``jac: (x, others...) -> (res, nonzeros of d res/dx)``;
     ``hess: (x, others..., lam) -> nonzeros of triu(d^2 (lam' res)/dx^2)``;
     also returned: the two local sparsities.  Cached by the block's
     serialization (:data:`_BLOCKS`), so that solvers for several N share one
-    compilation.
+    compilation.  ``label`` names the block in the notes of its compile.
     """
     jit = compiles(jit)
     digest = hashlib.sha256(block.serialize().encode()).hexdigest()
     key = (digest, tuple(variables), jit)
-    return _BLOCKS.get(key, lambda: _block_functions(block, variables, jit))
+    return _BLOCKS.get(key, lambda: _block_functions(block, variables, jit, label))
 
 
-def _block_functions(block: ca.Function, variables: list[int], jit: bool):
+def _block_functions(block: ca.Function, variables: list[int], jit: bool, label: str):
     syms = [ca.SX.sym(block.name_in(j), block.sparsity_in(j)) for j in range(block.n_in())]
     x = ca.vertcat(*[ca.vec(syms[j]) for j in variables])
     others = [s for j, s in enumerate(syms) if j not in variables]
@@ -189,7 +198,7 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool):
                        [*names, "lam"], ["hess"], cse)  # fmt: skip
     if jit:
         try:
-            jac, hess = _compiled(jac, hess)
+            jac, hess = _compiled(jac, hess, what=f"the derivatives of {label}")
         except KernelBuildError as err:  # a failed build, an unwritable cache folder
             fallback_note(err, "the OCP's interval derivatives run uncompiled (CasADi's VM)")
     return jac, hess, J.sparsity(), H.sparsity()
@@ -203,7 +212,7 @@ def compiles(jit: bool | str) -> bool:
     return bool(jit)
 
 
-def _compiled(*functions: ca.Function) -> tuple[ca.Function, ...]:
+def _compiled(*functions: ca.Function, what: str) -> tuple[ca.Function, ...]:
     """The Functions as C, compiled once per source into the kernel cache
     (:func:`tmeasy_sym.codegen.kernel_cache.load_compiled`, -O2: verified before it
     is loaded, rebuilt once when it is damaged) and loaded with
@@ -213,7 +222,10 @@ def _compiled(*functions: ca.Function) -> tuple[ca.Function, ...]:
         gen.add(F)
     names = [F.name() for F in functions]
     return load_compiled(
-        "ocp-block", gen.dump(), lambda path: tuple(ca.external(n, str(path)) for n in names)
+        "ocp-block",
+        gen.dump(),
+        lambda path: tuple(ca.external(n, str(path)) for n in names),
+        what=what,
     )
 
 
@@ -250,7 +262,7 @@ def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool
     if map_mode not in MAP_MODES:
         raise ValueError(f"map_mode {map_mode!r}: must be one of {', '.join(MAP_MODES)}")
     variables, index, wext, others = gather(parts)
-    jac, hess, J_sp, H_sp = block_functions(parts.block, variables, jit)
+    jac, hess, J_sp, H_sp = block_functions(parts.block, variables, jit, parts.label)
     w, P, N = parts.w, parts.p, parts.nodes
     X = wext[ca.DM(index)]
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", parts.residuals().numel()

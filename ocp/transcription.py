@@ -244,7 +244,7 @@ def build_parts(
     f = ends[0, nodes - 1] + control_penalty * ca.sumsqr(ca.diff(U, 1, 1))
     rest = ca.vertcat(chain.T, rolling, forward.T)
     parts = BlockNlp(w=w, p=P, f=f, block=block, args=(zs, Z, U, T, dtau, P), rest=rest,
-                     nodes=nodes)  # fmt: skip
+                     nodes=nodes, label="the quarter-car interval block")  # fmt: skip
     n_res = ns * degree * nodes
     return parts, layout, n_res + nodes - 1 + 2
 

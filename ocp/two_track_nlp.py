@@ -86,7 +86,7 @@ def build_parts(tire, path: str, nodes: int, degree: int, grading, control_penal
     f = f + problem["steer_weight"] * ca.sumsqr(U[0, :])  # 0 but on a symmetric stop
     rest = ca.vertcat(chain.T, *[ca.vec(v) for v in forward], lane.T)
     parts = BlockNlp(w=w, p=P, f=f, block=interval, args=(zs, Z, U, T, dtau, P), rest=rest,
-                     nodes=nodes)  # fmt: skip
+                     nodes=nodes, label="the two-track interval block")  # fmt: skip
     return parts, layout, NS * degree * nodes + nodes - 1
 
 

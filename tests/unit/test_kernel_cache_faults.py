@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -34,6 +35,18 @@ sx = np.linspace(-1, 1, 7)
 Fx, Fy = tm.steady_forces(sx, 0.1, 3000.0, tire=tm.paper_tire(), backend="{backend}")
 print(repr(np.concatenate([Fx, Fy]).tolist()))
 """
+
+
+def rebuild_notes(stderr: str, prefix: str = "tmeasy_sym: ") -> bool:
+    """``stderr`` is exactly the two notes of a recompile of a damaged library
+    (tmeasy_sym.notes): what it compiles and why, then its time."""
+    lines = stderr.splitlines()
+    return (
+        len(lines) == 2
+        and lines[0].startswith(f"{prefix}note: compiling ")
+        and "damaged or did not load" in lines[0]
+        and re.match(rf"{re.escape(prefix)}note: compiled .* in \d+\.\d s$", lines[1]) is not None
+    )
 
 
 def child(code: str, cache: Path, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
@@ -98,7 +111,7 @@ def test_a_damaged_entry_is_rebuilt_and_gives_the_right_forces(cache, damage, ba
     DAMAGE[damage](path)
     done = child(STEADY.format(backend=backend), cache)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stderr == ""  # rebuilt in silence: the user's work is unchanged
+    assert rebuild_notes(done.stderr), done.stderr  # rebuilt, said in two notes only
     assert np.allclose(eval(done.stdout), expected_forces(), rtol=1e-12, atol=1e-9)
     assert kc.verified(path) and path.read_bytes() == good
 
@@ -111,7 +124,7 @@ def test_a_library_without_the_kernels_symbols_is_rebuilt(cache):
     os.replace(other, path)  # another kernel's library, with a digest that matches it
     kc.digest_path(path).write_text(f"{kc._sha256(path)}  {path.name}\n")
     done = child(STEADY.format(backend="c"), cache)
-    assert done.returncode == 0 and done.stderr == "", done.stderr[-2000:]
+    assert done.returncode == 0 and rebuild_notes(done.stderr), done.stderr[-2000:]
     assert np.allclose(eval(done.stdout), expected_forces(), rtol=1e-12, atol=1e-9)
 
 
@@ -143,7 +156,8 @@ def test_a_damaged_rodas_kernel_is_rebuilt_by_hill(cache):
     assert len(entries) == 1
     garble(entries[0])
     again = child(code, cache, "hill", "--method", "rodas", "--json")
-    assert again.returncode == 0 and again.stderr == "", again.stderr[-2000:]
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert rebuild_notes(again.stderr, "tmeasy hill: "), again.stderr[-2000:]
     one, two = (
         {k: v for k, v in json.loads(d.stdout).items() if "time" not in k} for d in (first, again)
     )

@@ -7,7 +7,9 @@ Other packages add commands through the entry-point group
 common)`` that adds a sub-parser (with ``parents=[common]``) and sets
 ``func`` on it; ``func(args)`` returns the JSON-able summary dict (printed
 by ``--json``) or ``None``.  ``args.note(text)`` prints a one-line note on
-stderr unless ``--quiet``.
+stderr unless ``--quiet``; so do the warnings of a command and the notes of
+the package (a C compile announces itself and its time,
+:mod:`tmeasy_sym.notes`).
 
 Exit status: 0 success; 2 a user error (one line on stderr: bad option,
 file, value or output path, all checked before the computation) or an
@@ -41,6 +43,7 @@ from importlib.metadata import PackageNotFoundError, entry_points, version
 
 from ..errors import IntegratorError, SolverError, TMeasyError
 from ..files import OutputError, output_transaction
+from ..notes import QUIET_ENV, notes_to
 from .paths import check_outputs
 
 PROG = "tmeasy"
@@ -207,10 +210,32 @@ def _termination_unwinds():
             signal.signal(number, handler)
 
 
+@contextlib.contextmanager
+def _quiet_environment(quiet: bool):
+    """``$TMEASY_QUIET`` set in the block when ``quiet`` (the processes a command
+    starts, e.g. Dask workers, print no notes either); restored after it."""
+    saved = os.environ.get(QUIET_ENV)
+    if quiet:
+        os.environ[QUIET_ENV] = "1"
+    try:
+        yield
+    finally:
+        if quiet and saved is None:
+            os.environ.pop(QUIET_ENV, None)
+        elif quiet:
+            os.environ[QUIET_ENV] = saved
+
+
 def _run(args) -> object:
-    """Check the outputs, run the command; warnings become one-line notes."""
+    """Check the outputs, run the command; warnings and the package's notes (a
+    compile, :mod:`tmeasy_sym.notes`) become one-line notes."""
     check_outputs(args)
-    with warnings.catch_warnings(), output_transaction():
+    with (
+        warnings.catch_warnings(),
+        output_transaction(),
+        notes_to(args.note),
+        _quiet_environment(args.quiet),
+    ):
         warnings.simplefilter("default")
         warnings.showwarning = lambda message, *_a, **_k: args.note(str(message))
         return args.func(args)

@@ -211,7 +211,8 @@ def compiled_batch(
     kernel = dense_kernel(F)
     source = loop_source(kernel, tuple(varying))
     symbols = ("tmeasy_batch", "tmeasy_batch_openmp")
-    lib = compiled_library(F.name(), source, compiler, symbols)
+    what = f"the batch kernel of {F.name()}"
+    lib = compiled_library(F.name(), source, compiler, symbols, what=what)
     call = lib.tmeasy_batch
     call.restype = ctypes.c_long
     call.argtypes = [ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]

@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import ParameterError, SimulationError, TMeasyError
 from ..files import atomic_folder
 from ..model.functions import quarter_car_function, tire_function
+from ..notes import compiling
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
@@ -213,10 +214,12 @@ def build(
     compiler = compiler or find_compiler()
     if compiler is None:
         raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
-    for role, command in build_commands(compiler, flags).items():
-        done = subprocess.run(command, cwd=code.directory, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise BuildError(f"building the {role} failed: {done.stderr.strip()}")
+    commands = build_commands(compiler, flags)
+    with compiling("the generated C code", f"{len(commands)} compiler commands"):
+        for role, command in commands.items():
+            done = subprocess.run(command, cwd=code.directory, capture_output=True, text=True)
+            if done.returncode != 0:
+                raise BuildError(f"building the {role} failed: {done.stderr.strip()}")
     return {role: code.directory / name for role, name in PROGRAMS.items()}
 
 

@@ -28,6 +28,14 @@ first removes the build folders of killed runs (a lock file that can be
 taken is stale; a folder without one is removed after
 :data:`UNLOCKED_BUILD_AGE` seconds).
 
+Every compile says so first, in one note (:func:`tmeasy_sym.notes.compiling`:
+what it compiles, the size of its C source, seconds or minutes, and the
+folder), and its time in a second note after it; so does a wait for another
+process's compile.  A warm cache compiles nothing and notes nothing.  The rule
+is every compile, not an estimate of the long ones: a compile happens once per
+machine and kernel, and on a loaded machine even the smallest kernel can take
+seconds.
+
 A caller that can do without a kernel catches :class:`KernelBuildError` and
 says so with :func:`fallback_note`: one :class:`KernelFallbackWarning` per
 fault and process (a cache folder that cannot be written is one fault,
@@ -58,6 +66,7 @@ except ImportError:  # not POSIX: no locks, the compiler runs as a plain child
 
 from ..cache import keyed_cache
 from ..errors import ParameterError, TMeasyError
+from ..notes import compiling, duration_text, note, size_text
 from . import generate
 
 #: Environment variable naming the kernel cache folder.
@@ -155,9 +164,17 @@ def fallback_note(err: KernelBuildError, instead: str) -> None:
 
 
 def load_compiled(
-    name: str, source: str, load: Callable[[Path], _T], compiler: str | None = None
+    name: str,
+    source: str,
+    load: Callable[[Path], _T],
+    compiler: str | None = None,
+    *,
+    what: str | None = None,
 ) -> _T:
     """``load(path)`` of the library of C ``source``, compiled once into the cache.
+
+    ``what`` names the kernel in the notes of a compile (default ``kernel
+    NAME``).
 
     The library is verified before ``load`` sees it (see the module
     docstring); one that fails the check, or whose ``load`` raises OSError,
@@ -178,13 +195,14 @@ def load_compiled(
     if compiler is None:
         raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
     path = entry_path(name, source, compiler)
+    what = what or f"kernel {name}"
     failure, rebuilt = None, False
     while True:
         if failure is not None or not verified(path):
             if rebuilt:
                 message = f"kernel {path} does not load after a rebuild: {failure}"
                 raise KernelBuildError(message, ("entry", str(path))) from failure
-            rebuilt = _rebuild(path, source, compiler, force=failure is not None)
+            rebuilt = _rebuild(path, source, compiler, force=failure is not None, what=what)
         try:
             if failure is None:
                 return load(path)
@@ -209,13 +227,20 @@ def _private_copy(path: Path) -> Iterator[Path]:
         Path(name).unlink(missing_ok=True)
 
 
-def compiled_library_path(name: str, source: str, compiler: str | None = None) -> Path:
+def compiled_library_path(
+    name: str, source: str, compiler: str | None = None, *, what: str | None = None
+) -> Path:
     """The verified library of C ``source`` (:func:`load_compiled`), not loaded."""
-    return load_compiled(name, source, lambda path: path, compiler)
+    return load_compiled(name, source, lambda path: path, compiler, what=what)
 
 
 def compiled_library(
-    name: str, source: str, compiler: str | None = None, symbols: tuple[str, ...] = ()
+    name: str,
+    source: str,
+    compiler: str | None = None,
+    symbols: tuple[str, ...] = (),
+    *,
+    what: str | None = None,
 ) -> ctypes.CDLL:
     """The library of C ``source`` (:func:`load_compiled`), loaded with ctypes.
 
@@ -228,21 +253,29 @@ def compiled_library(
             getattr(library, symbol)
         return library
 
-    return load_compiled(name, source, load, compiler)
+    return load_compiled(name, source, load, compiler, what=what)
 
 
-def _rebuild(path: Path, source: str, compiler: str, force: bool) -> bool:
-    """Compile the entry ``path`` under its lock; False when (not ``force``) another
-    process has built it meanwhile."""
+def _rebuild(path: Path, source: str, compiler: str, force: bool, what: str) -> bool:
+    """Compile the entry ``path`` under its lock, with its notes; False when (not
+    ``force``) another process has built it meanwhile."""
     folder = path.parent
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        with _locked(path.with_name(f".{path.name}.lock"), f"kernel {path.name}"):
+        with _locked(path.with_name(f".{path.name}.lock"), what):
             if not force and verified(path):
                 return False
+            damaged = force or path.exists() or digest_path(path).exists()
             for stale in (digest_path(path), path):
                 stale.unlink(missing_ok=True)
-            _compile(source, compiler, path)
+            size = len(source.encode())
+            detail = f"{size_text(size)} of C, {duration_text(size)}"
+            if damaged:
+                detail += "; the cached library was damaged or did not load"
+            else:
+                detail += f"; once per machine, into {folder}"
+            with compiling(what, detail):
+                _compile(source, compiler, path)
             return True
     except OSError as err:
         message = (
@@ -254,15 +287,22 @@ def _rebuild(path: Path, source: str, compiler: str, force: bool) -> bool:
 
 @contextlib.contextmanager
 def _locked(lock: Path, what: str) -> Iterator[None]:
-    """Hold the flock of the file ``lock`` (waiting up to :data:`LOCK_TIMEOUT` s)."""
+    """Hold the flock of the file ``lock`` (waiting up to :data:`LOCK_TIMEOUT` s, with
+    a note before and after a wait)."""
     fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
     try:
-        deadline = time.monotonic() + LOCK_TIMEOUT
+        started = time.monotonic()
+        waited = False
         while not _try_lock(fd):
-            if time.monotonic() >= deadline:
+            if not waited:
+                note(f"waiting for another process that compiles {what} (lock {lock})")
+                waited = True
+            if time.monotonic() >= started + LOCK_TIMEOUT:
                 message = f"{what}: another process has held {lock} for {LOCK_TIMEOUT:g} s"
                 raise KernelBuildError(message, ("entry", str(lock)))
             time.sleep(_POLL)
+        if waited:
+            note(f"waited {time.monotonic() - started:.1f} s for {what}")
         yield
     finally:
         os.close(fd)  # releases the lock

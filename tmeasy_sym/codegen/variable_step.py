@@ -208,7 +208,8 @@ def rodas_integrator(F: ca.Function):
     def build():
         step = rodas_step_function(F)
         source = driver_source(step, F.size1_in(0))
-        lib = compiled_library(f"rodas_{F.name()}", source, symbols=("tmeasy_rodas",))
+        what = f"the RODAS integrator of {F.name()}"
+        lib = compiled_library(f"rodas_{F.name()}", source, symbols=("tmeasy_rodas",), what=what)
         call = lib.tmeasy_rodas
         call.restype = ctypes.c_long
         call.argtypes = [ctypes.c_void_p] * 2 + [ctypes.c_long, ctypes.c_void_p]

@@ -28,6 +28,7 @@ from ..files import atomic_folder
 from ..model.functions import tire_vector
 from ..model.vehicle import CONTROLS, ROAD_LAYOUT, STATES
 from ..model.vehicle_functions import two_track_function
+from ..notes import compiling, size_text
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_vector
 from ..sim.vehicle_simulation import VehicleScenario
@@ -227,7 +228,9 @@ def vehicle_bench(
             nq=prepared.size, nx=nx, nout=nx * (nx + 1),
         ))  # fmt: skip
     command = [compiler, *flags, "-o", "bench_vehicle", "bench_vehicle.c", "vehicle.c", "-lm"]
-    done = subprocess.run(command, cwd=out, capture_output=True, text=True)
+    size = sum((out / name).stat().st_size for name in ("bench_vehicle.c", "vehicle.c"))
+    with compiling("the vehicle benchmark", f"{size_text(size)} of C"):
+        done = subprocess.run(command, cwd=out, capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"building the vehicle benchmark failed: {done.stderr.strip()}")
     run = subprocess.run([str(out / "bench_vehicle"), str(calls)], capture_output=True, text=True)

@@ -33,6 +33,7 @@ from ..codegen.generate import C_FLAGS, BuildError, find_compiler
 from ..codegen.hoist import hoist
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_path
+from ..notes import compiling, size_text
 from .description import guid, model_description
 from .models import FmuModel
 from .wrapper import WRAPPER
@@ -108,7 +109,9 @@ def _compile(directory: Path, identifier: str, headers: Path, flags: tuple[str, 
     library = directory / f"{identifier}.so"
     command = [compiler, *flags, "-shared", "-fPIC", "-fvisibility=hidden", "-I", str(headers)]
     command += ["-o", str(library), "fmu.c", "-lm"]
-    done = subprocess.run(command, cwd=directory, capture_output=True, text=True)
+    size = size_text(sum((directory / name).stat().st_size for name in ("fmu.c", "model.c")))
+    with compiling("the FMU binary", f"{size} of C"):
+        done = subprocess.run(command, cwd=directory, capture_output=True, text=True)
     if done.returncode != 0:
         raise BuildError(f"building the FMU binary failed: {done.stderr.strip()}")
     return library
