@@ -124,9 +124,7 @@ def register_sweep(sub, common: argparse.ArgumentParser) -> None:
                 *HILL_REPORT[:6],
                 "d_OUTPUT_dNAME of each",
                 *HILL_REPORT[6:],
-                "creep_mm_per_min",
                 "predicted_creep_velocity_mm_s",
-                "predicted_creep_mm_per_min",
                 "standstill_time_constant_s",
                 "predicted_frequency_hz",
                 "predicted_decay_rate_1_s",
@@ -259,7 +257,7 @@ def run_sweep(args) -> dict:
 
 
 def _print_sweep(result) -> None:
-    wanted = ("creep_mm_per_min", "oscillation_frequency_hz", "damping_ratio")
+    wanted = ("creep_velocity_mm_s", "oscillation_frequency_hz", "damping_ratio")
     keys = [k for k in (*wanted, "stop_position_m", "stopping_distance_m") if k in result.columns]
     print(f"{result.parameter:>12s}" + "".join(f"{k:>26s}" for k in keys))
     for i, value in enumerate(result.values):

@@ -17,10 +17,10 @@ from .sweep import SweepResult
 PANELS = (
     (
         "Creep on the hill",
-        "creep [mm/min]",
+        "creep [mm/s]",
         (
-            ("creep_mm_per_min", "simulated, mean 10-90 s", "o-"),
-            ("predicted_creep_mm_per_min", "creep balance", "k--"),
+            ("creep_velocity_mm_s", "simulated, mean 10-90 s", "o-"),
+            ("predicted_creep_velocity_mm_s", "creep balance", "k--"),
         ),
         True,
     ),
@@ -65,7 +65,7 @@ PANELS = (
 )
 
 
-def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None = None) -> None:
+def plot_sweep(result: SweepResult, path, *, threshold_mm_s: float | None = None) -> None:
     """Six panels of the sweep with the analytical predictions overlaid.
 
     Parameters
@@ -73,8 +73,8 @@ def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None 
     result : SweepResult
     path : str or Path
         PNG file to write.
-    threshold_mm_per_min : float, optional
-        Draw this creep limit [mm/min] in the creep panel.
+    threshold_mm_s : float, optional
+        Draw this creep limit [mm/s] in the creep panel.
     """
     from matplotlib.figure import Figure
 
@@ -91,8 +91,8 @@ def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None 
             if name in columns and np.any(np.isfinite(columns[name])):
                 ax.plot(x, columns[name], style, label=label, markersize=4)
                 drawn = True
-        if title.startswith("Creep") and threshold_mm_per_min is not None:
-            ax.axhline(threshold_mm_per_min, color="C3", lw=1, label="limit")
+        if title.startswith("Creep") and threshold_mm_s is not None:
+            ax.axhline(threshold_mm_s, color="C3", lw=1, label="limit")
         if not drawn:
             ax.text(0.5, 0.5, "not computed", ha="center", va="center", transform=ax.transAxes)
         ax.set_xscale("log" if logx else "linear")

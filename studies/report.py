@@ -6,7 +6,7 @@
    value (one forward-sensitivity run with all directions);
 2. the vN sweep (0.001 to 1 m/s, log spaced) and the cx sweep (50 to
    500 kN/m), with the optimal stopping distance when the OCP is available;
-3. the largest vN that keeps the creep under 1 mm per minute;
+3. the largest vN that keeps the creep under 1/60 mm/s (1 mm per minute);
 4. the elasticities of the optimal stopping distance for every parameter;
 
 and writes CSV, JSON, PNG and ``report.md`` to the output directory.
@@ -30,8 +30,8 @@ from .options import model_names
 from .report_text import markdown
 from .sweep import CX_VALUES, VN_VALUES, sweep
 
-#: Creep limit of the study [mm/min].
-CREEP_LIMIT = 1.0
+#: Creep limit of the study [mm/s]: 1 mm per minute.
+CREEP_LIMIT_MM_S = 1.0 / 60.0
 
 
 def braking_hook(options):
@@ -138,9 +138,9 @@ def _write_files(out: Path, tire, car, scenario, braking_options, quick, progres
     hill = hill_sensitivities(tire=tire, car=car, scenario=scenario, parameters=model_names(tire))
     braking, braking_error = braking_hook(braking_options)
     sweeps = _sweeps(out, tire, car, scenario, braking, quick, progress)
-    plot_sweep(sweeps["vN"], out / "sweep_vN.png", threshold_mm_per_min=CREEP_LIMIT)
+    plot_sweep(sweeps["vN"], out / "sweep_vN.png", threshold_mm_s=CREEP_LIMIT_MM_S)
     plot_sweep(sweeps["cx"], out / "sweep_cx.png")
-    limit = creep_limit(tire, car, limit_mm_per_min=CREEP_LIMIT, scenario=scenario)
+    limit = creep_limit(tire, car, limit_mm_s=CREEP_LIMIT_MM_S, scenario=scenario)
     ranking, ranking_error = _braking_ranking(tire, car, braking_options)
     text, answers = markdown(
         tire=tire,

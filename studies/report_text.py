@@ -42,43 +42,45 @@ def _creep_section(tire, sweep_vn, limit, hill) -> tuple[list[str], dict]:
     rows = [
         [
             _g(v),
-            _g(c["creep_mm_per_min"][i]),
-            _g(c["predicted_creep_mm_per_min"][i]),
+            _g(c["creep_velocity_mm_s"][i]),
+            _g(c["predicted_creep_velocity_mm_s"][i]),
             _g(c["standstill_time_constant_s"][i]),
             _g(1.0 / c["decay_rate_1_s"][i], 3),
         ]
         for i, v in enumerate(sweep_vn.values)
     ]
-    per_vn = float(np.median(c["creep_mm_per_min"] / sweep_vn.values))
+    per_vn = float(np.median(c["creep_velocity_mm_s"] / sweep_vn.values))
     creep = hill.outputs["creep_velocity_mm_s"]
     answers = {
-        "creep_mm_per_min_at_paper_vN": 60.0 * creep.value,
+        "creep_velocity_mm_s_at_paper_vN": creep.value,
         "creep_elasticity_vN": creep.elasticities["vN"],
-        "creep_mm_per_min_per_m_s": per_vn,
-        "largest_vN_for_1mm_per_min_m_s": limit.vN,
-        "closed_form_vN_for_1mm_per_min_m_s": limit.closed_form_vN,
+        "creep_velocity_mm_s_per_m_s_of_vN": per_vn,
+        "creep_limit_mm_s": limit.limit_mm_s,
+        "largest_vN_for_creep_limit_m_s": limit.vN,
+        "closed_form_vN_for_creep_limit_m_s": limit.closed_form_vN,
     }
     text = [
         "## 1. Creep on the hill and vN",
         "",
         f"Held on the 15 degree hill, the car creeps downhill. At the paper's vN = "
-        f"{_g(tire.vN)} m/s it creeps **{_g(60 * creep.value)} mm per minute** "
-        f"({_g(creep.value)} mm/s, mean between 10 s and 90 s).",
+        f"{_g(tire.vN)} m/s it creeps at **{_g(creep.value)} mm/s** "
+        f"(mean between 10 s and 90 s; {_g(60 * creep.value)} mm per minute).",
         "",
         f"The creep is proportional to vN: its elasticity is "
         f"{_g(creep.elasticities['vN'], 5)} (forward sensitivities), and the creep balance "
         f"W = m g sin(alpha) = F(s*) gives a creep slip s* that does not depend on vN or cx, "
-        f"so creep = 60 * vN * s* = **{_g(per_vn)} mm/min per m/s of vN**. "
+        f"so creep = 1000 * vN * s* = **{_g(per_vn)} mm/s per m/s of vN**. "
         "Table (sweep, simulated against the creep balance):",
         "",
         *_table(
-            ["vN [m/s]", "creep [mm/min]", "creep balance [mm/min]", "Tx [s]", "1/decay [s]"],
+            ["vN [m/s]", "creep [mm/s]", "creep balance [mm/s]", "Tx [s]", "1/decay [s]"],
             rows,
         ),
-        f"**The largest vN that keeps the creep under {_g(limit.limit_mm_per_min)} mm per "
-        f"minute is vN = {limit.vN:.4e} m/s** (Newton on the simulated creep with its "
-        f"forward-sensitivity derivative, {limit.iterations} iterations; the creep balance "
-        f"alone gives {limit.closed_form_vN:.4e} m/s). That is "
+        f"**The largest vN that keeps the creep under {_g(limit.limit_mm_s)} mm/s "
+        f"({_g(60 * limit.limit_mm_s)} mm per minute) is vN = {limit.vN:.4e} m/s** "
+        f"(Newton on the simulated creep with its forward-sensitivity derivative, "
+        f"{limit.iterations} iterations; the creep balance alone gives "
+        f"{limit.closed_form_vN:.4e} m/s). That is "
         f"{_g(tire.vN / limit.vN, 3)} times smaller than the paper's vN.",
         "",
         "A small vN lengthens the stand-still time constant Tx = dx/cx + dF0/(vN cx) "

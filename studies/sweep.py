@@ -120,7 +120,6 @@ def _predictions(tire, car, alpha_deg) -> dict[str, float]:
         return dict.fromkeys(PREDICTION_UNITS, math.nan)
     return {
         "predicted_creep_velocity_mm_s": p.creep_velocity_mm_s,
-        "predicted_creep_mm_per_min": 60.0 * p.creep_velocity_mm_s,
         "standstill_time_constant_s": p.standstill_time_constant_s,
         "predicted_frequency_hz": p.frequency_hz,
         "predicted_decay_rate_1_s": p.decay_rate_1_s,
@@ -130,7 +129,6 @@ def _predictions(tire, car, alpha_deg) -> dict[str, float]:
 
 PREDICTION_UNITS = {
     "predicted_creep_velocity_mm_s": "mm/s",
-    "predicted_creep_mm_per_min": "mm/min",
     "standstill_time_constant_s": "s",
     "predicted_frequency_hz": "Hz",
     "predicted_decay_rate_1_s": "1/s",
@@ -180,7 +178,7 @@ def sweep(
         _row(t, c, point, parameter, scenario.alpha_deg, TBmax)
         for (t, c), point in zip(points, hill, strict=True)
     ]
-    units = {**OUTPUT_UNITS, **LINEAR_UNITS, "creep_mm_per_min": "mm/min", **PREDICTION_UNITS}
+    units = {**OUTPUT_UNITS, **LINEAR_UNITS, **PREDICTION_UNITS}
     unit = _unit(tire, car, parameter)
     for k in OUTPUT_UNITS:
         units[f"d_{k}_d{parameter}"] = f"{OUTPUT_UNITS[k]}/({unit})"
@@ -202,7 +200,6 @@ def _row(tire, car, point, parameter, alpha_deg, TBmax) -> dict[str, float]:
     }
     lin, _ = linearized_hold(tire, car, alpha_deg=alpha_deg, TBmax=TBmax, parameters=(parameter,))
     row.update(lin)
-    row["creep_mm_per_min"] = 60.0 * point.values["creep_velocity_mm_s"]
     row.update(_predictions(tire, car, alpha_deg))
     return row
 

@@ -85,7 +85,8 @@ def test_small_sweep_end_to_end(capsys, tmp_path):
     assert columns["linearized_frequency_hz"] == pytest.approx(columns["predicted_frequency_hz"])
     with table.open() as handle:
         rows = list(csv.reader(handle))
-    assert rows[0][0] == "cx" and "creep_mm_per_min [mm/min]" in rows[0]
+    assert rows[0][0] == "cx" and "creep_velocity_mm_s [mm/s]" in rows[0]
+    assert not [name for name in rows[0] if "min" in name.split("[")[-1]]  # creep in mm/s only
     assert len(rows) == 3
     assert figure.stat().st_size > 30_000
 
@@ -95,15 +96,18 @@ def test_quick_study_writes_its_report(capsys, tmp_path):
     summary = run_json(capsys, "study", "--out", str(tmp_path), "--quick")
     for name in ("report.md", "sweep_vN.png", "sweep_cx.csv", "sensitivities_braking.json"):
         assert (tmp_path / name).is_file()
-    # creep = 60 vN s*: 1 mm/min is reached at vN = 1/(60 000 s*) = 1.43e-3 m/s.
-    assert summary["largest_vN_for_1mm_per_min_m_s"] == pytest.approx(1.43e-3, rel=0.01)
+    # creep = 1000 vN s* [mm/s]: 1/60 mm/s (1 mm/min) is reached at vN = 1/(60 000 s*)
+    # = 1.43e-3 m/s.
+    assert summary["creep_limit_mm_s"] == pytest.approx(1 / 60)
+    assert summary["largest_vN_for_creep_limit_m_s"] == pytest.approx(1.43e-3, rel=0.01)
     # road friction scales FxM, FxS (and the slips): mu's elasticity is about FxM's plus
     # FxS's, mu0's its negative, so they rank with FxM right after m
     ranking = summary["braking_ranking"]
     assert ranking[0] == "m" and set(ranking[1:4]) == {"mu0", "mu", "FxM"}
     assert summary["frequency_hz_at_cx_max"] > summary["frequency_hz_at_cx_min"]
     text = (tmp_path / "report.md").read_text()
-    assert "largest vN that keeps the creep under 1 mm per" in text
+    assert "largest vN that keeps the creep under 0.01667 mm/s (1 mm per minute)" in text
+    assert "mm/min" not in text  # creep in mm/s, as in every output
     assert "Parameters ranked by the elasticity of the optimal stopping distance" in text
 
 
