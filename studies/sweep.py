@@ -57,7 +57,8 @@ class SweepResult(ResultMixin):
         ``stopping_distance_m`` with ``d_stopping_distance_m_d<parameter>``
         when braking was swept.
     units : dict
-        Column name -> unit.
+        Column name -> unit; also the parameter's unit under its name, where
+        it has one.
     success, status, message :
         A sweep that ran; a point that fails raises instead.
     """
@@ -72,11 +73,14 @@ class SweepResult(ResultMixin):
 
     @property
     def outputs(self) -> dict[str, np.ndarray]:
-        """Column ``"name [unit]"`` -> values along :attr:`values`."""
+        """Column ``"name [unit]"`` -> values along :attr:`values` (``to_pandas``:
+        the plain names, their units in ``df.attrs["units"]``)."""
         return {f"{n} [{self.units[n]}]": np.asarray(v) for n, v in self.columns.items()}
 
     def _index(self) -> tuple[str, np.ndarray]:
-        return self.parameter, np.asarray(self.values)
+        unit = self.units.get(self.parameter)
+        label = f"{self.parameter} [{unit}]" if unit else self.parameter
+        return label, np.asarray(self.values)
 
     def write_csv(self, path) -> None:
         """One row per value; the header names carry the units."""
@@ -180,6 +184,7 @@ def sweep(
     ]
     units = {**OUTPUT_UNITS, **LINEAR_UNITS, **PREDICTION_UNITS}
     unit = _unit(tire, car, parameter)
+    units[parameter] = unit
     for k in OUTPUT_UNITS:
         units[f"d_{k}_d{parameter}"] = f"{OUTPUT_UNITS[k]}/({unit})"
     columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}

@@ -44,8 +44,14 @@ def test_simulation_result_to_dict_is_json_with_the_version(short_run):
 def test_simulation_result_to_pandas(short_run):
     pytest.importorskip("pandas")
     frame = short_run.to_pandas()
-    assert list(frame.columns) == ["t [s]", *short_run.outputs]
-    np.testing.assert_array_equal(frame["Fx [N]"].to_numpy(), short_run.outputs["Fx [N]"])
+    names = [label.split(" [")[0] for label in short_run.outputs]
+    assert list(frame.columns) == ["t", *names] and "Fx" in names and "x" in names
+    np.testing.assert_array_equal(frame["Fx"].to_numpy(), short_run.outputs["Fx [N]"])
+    np.testing.assert_array_equal(frame["t"].to_numpy(), short_run.t)
+    units = frame.attrs["units"]
+    assert list(units) == list(frame.columns)  # every column has its unit
+    assert units["t"] == "s" and units["x"] == "m" and units["Fx"] == "N"
+    assert all(f"{n} [{units[n]}]" in short_run.outputs for n in names)
 
 
 def test_to_pandas_without_pandas_says_how_to_install(short_run, monkeypatch):
@@ -130,7 +136,9 @@ def test_baseline_run_follows_the_same_names():
     assert d["version"] == tm.__version__ and d["name"] == "locked wheel" and d["success"]
     assert isinstance(run.plot(), Figure)
     pytest.importorskip("pandas")
-    assert list(run.to_pandas().columns) == ["t [s]", "v [m/s]", "x [m]"]
+    frame = run.to_pandas()
+    assert list(frame.columns) == ["t", "v", "x"]
+    assert frame.attrs["units"] == {"t": "s", "v": "m/s", "x": "m"}
 
 
 def test_sweep_result_is_indexed_by_the_parameter():
@@ -147,7 +155,30 @@ def test_sweep_result_is_indexed_by_the_parameter():
     assert sweep.as_dict() == sweep.to_dict()
     assert isinstance(sweep.plot(), Figure)
     pytest.importorskip("pandas")
-    assert list(sweep.to_pandas().columns) == ["vN", "creep_velocity_mm_s [mm/s]"]
+    frame = sweep.to_pandas()
+    assert list(frame.columns) == ["vN", "creep_velocity_mm_s"]
+    assert frame.attrs["units"] == {"creep_velocity_mm_s": "mm/s"}  # vN without a unit
+    with_unit = SweepResult(
+        parameter="vN",
+        values=sweep.values,
+        columns=sweep.columns,
+        units={**sweep.units, "vN": "m/s"},
+    )
+    assert with_unit.to_dict()["index"] == "vN [m/s]" and "vN" in with_unit.to_dict()
+    assert with_unit.to_pandas().attrs["units"] == {"vN": "m/s", "creep_velocity_mm_s": "mm/s"}
+
+
+def test_to_pandas_refuses_two_columns_of_one_name():
+    pytest.importorskip("pandas")
+    run = BaselineRun(
+        name="twice",
+        stopping_distance_m=1.0,
+        stopping_time_s=1.0,
+        t=np.zeros(2),
+        outputs={"x [m]": np.zeros(2), "x [mm]": np.zeros(2)},
+    )
+    with pytest.raises(ValueError, match="two columns are named 'x'"):
+        run.to_pandas()
 
 
 def test_sensitivity_and_point_results_carry_the_version():

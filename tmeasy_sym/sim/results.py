@@ -7,8 +7,10 @@ ndarray along its index, the time ``t`` [s] for a trajectory), ``success``,
 
 - :meth:`~ResultMixin.to_dict`: JSON-able (lists, NaN and inf as None), with
   the library's version under ``"version"``;
-- :meth:`~ResultMixin.to_pandas`: a DataFrame of the index and the outputs
-  (pandas is the optional extra ``tmeasy-sym[pandas]``);
+- :meth:`~ResultMixin.to_pandas`: a DataFrame of the index and the outputs,
+  the columns named plainly (``"x"``), their units in ``df.attrs["units"]``
+  (``{"t": "s", "x": "m", ...}``; pandas is the optional extra
+  ``tmeasy-sym[pandas]``);
 - :meth:`~ResultMixin.plot`: a matplotlib ``Figure`` made without pyplot, so
   the global backend is left alone.
 """
@@ -54,6 +56,14 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, (str, int, float, bool)) or value is None:
         return value
     return repr(value)
+
+
+def split_label(label: str) -> tuple[str, str | None]:
+    """``"x [m]"`` -> ``("x", "m")``; a label without a unit -> ``(label, None)``."""
+    name, bracket, rest = label.partition(" [")
+    if bracket and rest.endswith("]"):
+        return name, rest[:-1]
+    return label, None
 
 
 def require_pandas():
@@ -103,18 +113,33 @@ class ResultMixin:
         return jsonable(out)
 
     def to_pandas(self):
-        """A DataFrame with the index column (e.g. ``"t [s]"``) and one column per output.
+        """A DataFrame with the index column and one column per output, named plainly.
+
+        The columns are the names without their units (``"t"``, ``"x"``,
+        ``"Fx"``); ``df.attrs["units"]`` maps each of them to its unit
+        (``{"t": "s", "x": "m", "Fx": "N", ...}``; a column whose label has no
+        unit, such as a sweep's parameter without one, has no entry).
 
         Raises
         ------
         ImportError
             pandas is not installed (install the extra ``tmeasy-sym[pandas]``).
+        ValueError
+            Two outputs have the same name in different units.
         """
         pandas = require_pandas()
         label, index = self._index()
-        columns = {label: np.asarray(index)}
-        columns.update({name: np.asarray(v) for name, v in self.outputs.items()})
-        return pandas.DataFrame(columns)
+        columns, units = {}, {}
+        for text, values in [(label, index), *self.outputs.items()]:
+            name, unit = split_label(text)
+            if name in columns:
+                raise ValueError(f"to_pandas: two columns are named {name!r} ({text!r})")
+            columns[name] = np.asarray(values)
+            if unit is not None:
+                units[name] = unit
+        frame = pandas.DataFrame(columns)
+        frame.attrs["units"] = units
+        return frame
 
     def plot(self, names: Sequence[str] | None = None, *, title: str | None = None):
         """A figure of the outputs over the index, one panel per name.
