@@ -7,12 +7,11 @@ group ``tmeasy.commands`` (see ``tmeasy_sym/cli/main.py``).
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import fields, replace
 from typing import Any
 
 from tmeasy_sym.cli.helptext import command_help
-from tmeasy_sym.cli.main import _jsonable
+from tmeasy_sym.cli.main import print_json
 from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
@@ -195,7 +194,7 @@ def run(args) -> dict[str, Any]:
 
         plot_braking(result, list(result.stats.get("baseline_runs", {}).values()), args.plot)
     if args.json and not result.success:
-        print(json.dumps(_jsonable(summary)))
+        print_json(args, summary)  # then exit 3
     elif not args.json:
         print(human_summary(summary, problem))
     if not result.success:

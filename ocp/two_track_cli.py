@@ -7,11 +7,10 @@ and the vehicle's fields and the problem's (:class:`ocp.two_track.VehicleBraking
 
 from __future__ import annotations
 
-import json
 from dataclasses import fields, replace
 from typing import Any
 
-from tmeasy_sym.cli.main import _jsonable
+from tmeasy_sym.cli.main import print_json
 from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
@@ -89,7 +88,7 @@ def run(args) -> dict[str, Any]:
 
         plot_vehicle_braking(result, args.plot)
     if args.json and not result.success:
-        print(json.dumps(_jsonable(summary)))
+        print_json(args, summary)  # then exit 3
     elif not args.json:
         print(human_summary(summary))
     if not result.success:

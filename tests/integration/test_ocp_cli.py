@@ -161,7 +161,7 @@ def test_a_solver_failure_raises_and_exits_3_with_the_json_first(capsys):
             args.func(args)
         printed = json.loads(capsys.readouterr().out)
         assert printed["success"] is False and printed["status"] != "Solve_Succeeded"
-        assert set(printed) == KEYS
+        assert set(printed) == KEYS | {"version", "wall_time_s"}  # as every --json
         code, _, err = run_main(argv, capsys)
         assert code == 3 and err.startswith("tmeasy braking: ")
     finally:

@@ -310,11 +310,17 @@ def _stdout_failed(label: str, err: OSError) -> int:
     return 1
 
 
-def _print_json(args, summary, started: float) -> None:
-    # every JSON output records the version and the wall time, except a command whose
-    # object is a map of names (it sets json_version=False and records them elsewhere)
+def print_json(args, summary) -> None:
+    """Print the JSON object of ``--json``: ``summary`` with ``version`` and the
+    command's ``wall_time_s`` (since ``args.started``).
+
+    Every JSON output goes through here (a command that prints its object
+    before it fails, e.g. ``braking`` whose solver failed, calls it itself),
+    except a command whose object is a map of names: it sets
+    ``json_version=False`` and records them elsewhere.
+    """
     if isinstance(summary, dict) and getattr(args, "json_version", True):
-        wall = time.perf_counter() - started
+        wall = time.perf_counter() - getattr(args, "started", time.perf_counter())
         summary = {**summary, "version": package_version(), "wall_time_s": wall}
     print(json.dumps(_jsonable(summary)))
 
@@ -328,12 +334,13 @@ def main(argv: list[str] | None = None) -> int:
         return _status(PROG, err)
     args = parser.parse_args(argv)
     args.note = partial(note, args.command, args.quiet)
+    args.started = started
     label = f"{PROG} {args.command}"
     try:
         with _termination_unwinds(), _guarded_stdout():
             summary = _run(args)
             if args.json:
-                _print_json(args, summary, started)
+                print_json(args, summary)
             sys.stdout.flush()
     except StdoutError as err:
         return _stdout_failed(label, err)

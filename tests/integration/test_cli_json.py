@@ -1,0 +1,41 @@
+"""Every subcommand's ``--json`` object records the version and the wall time.
+
+Each command of the parser (the package's and the plugins') runs its cheapest
+valid command line (``tests/fuzz/cases.BASE``) with ``--json``; the study's
+figures and report (30 s) are replaced by a stand-in, the rest of its command
+(the parser, the setup, the JSON) runs as it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import tmeasy_sym as tm
+from tests.fuzz.cases import BASE, fill
+from tmeasy_sym.cli.main import build_parser, main
+
+
+def subcommands() -> list[str]:
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return sorted(sub.choices)
+
+
+def test_every_subcommand_json_has_the_version(capsys, tmp_path, monkeypatch):
+    import studies.report
+
+    monkeypatch.setattr(
+        studies.report, "write_study", lambda out, **_: {"report": f"{out}/report.md"}
+    )
+    commands = subcommands()
+    assert len(commands) >= 15 and set(commands) == set(BASE)  # BASE names every one
+    for command in commands:
+        run = tmp_path / command
+        run.mkdir()
+        argv = [command, *fill(BASE[command], tmp_path, run), "--json", "--quiet"]
+        assert main(argv) == 0, argv
+        captured = capsys.readouterr()
+        summary = json.loads(captured.out)
+        assert summary["version"] == tm.__version__, command
+        assert 0 < summary["wall_time_s"] < 600, command
