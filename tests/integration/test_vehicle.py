@@ -13,7 +13,12 @@ import pytest
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
-from tmeasy_sym.sim.vehicle_maneuvers import maneuver, run_maneuver
+from tmeasy_sym.sim.vehicle_maneuvers import (
+    hill_torques,
+    maneuver,
+    maneuver_inputs,
+    run_maneuver,
+)
 from tmeasy_sym.sim.vehicle_simulation import simulate_vehicle
 
 
@@ -94,13 +99,20 @@ def test_braking_in_a_curve_stops_near_the_arc(hmmwv_pair):
 
 def test_cli_vehicle_json_plot_csv_and_errors(capsys, tmp_path):
     plot, table = tmp_path / "v.png", tmp_path / "v.csv"
-    argv = ["vehicle", "--maneuver", "mu-split-abs", "--set", "v0=8", "--plot", str(plot),
-            "--csv", str(table), "--json"]  # fmt: skip
+    argv = ["vehicle", "--maneuver", "mu-split-abs", "--set", "v0=8", "--set", "mu_left=0.7",
+            "--plot", str(plot), "--csv", str(table), "--json"]  # fmt: skip
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.count("\n") == 1
     summary = json.loads(out)
     assert summary["version"] and summary["stopped"] and summary["tire"] == "hmmwv"
+    inputs = summary["inputs"]  # the friction values and the speed it ran with
+    assert (inputs["mu_left"], inputs["mu_right"], inputs["v0_m_s"]) == (0.7, 0.2, 8.0)
+    mu = load_tire("hmmwv").mu
+    assert inputs["road_mu_left"] == pytest.approx(0.7 * mu) and inputs["tire_mu"] == mu
+    (phase,) = inputs["phases"]
+    assert phase["abs"] and phase["driver"] and phase["until_stop"]
+    assert inputs["control"]["s_target_fl"] < inputs["control"]["s_target_fr"] < 0
     assert plot.stat().st_size > 0
     with table.open() as handle:
         header = next(csv.reader(handle))
@@ -110,6 +122,26 @@ def test_cli_vehicle_json_plot_csv_and_errors(capsys, tmp_path):
     assert err.count("\n") == 1 and "nonsense" in err
     assert main(["vehicle", "--maneuver", "hill", "--vehicle", "nowhere"]) == 2
     assert main(["vehicle", "--maneuver", "side-slope", "--set", "beta_deg=75"]) == 2
+
+
+def test_every_maneuver_names_the_inputs_that_define_it(hmmwv_pair):
+    tire, vehicle = hmmwv_pair
+    hill = maneuver_inputs(maneuver("hill", tire=tire, vehicle=vehicle, alpha_deg=10.0), tire)
+    assert hill["alpha_deg"] == 10.0 and hill["v0_m_s"] == 0.0
+    assert [p["label"] for p in hill["phases"]] == ["roll back", "drive", "brake and hold",
+                                                    "release"]  # fmt: skip
+    TD, TBmax = hill_torques(tire, vehicle, 10.0)
+    assert hill["phases"][1]["TD_Nm"] == [TD, TD] and hill["phases"][2]["TBmax_Nm"][0] == TBmax
+    side = maneuver_inputs(maneuver("side-slope", tire=tire, vehicle=vehicle), tire)
+    assert side["beta_deg"] == 15.0 and side["phases"][0]["TBmax_Nm"] == [vehicle.TBmax] * 2
+    options = {"v0": 12.0, "radius": 80.0, "mu_right": 0.5}
+    curve = maneuver_inputs(maneuver("curve", tire=tire, vehicle=vehicle, **options), tire)
+    assert (curve["v0_m_s"], curve["radius_m"], curve["path"]) == (12.0, 80.0, "circle")
+    assert curve["yaw_rate0_deg_s"] == pytest.approx(np.degrees(12.0 / 80.0))
+    assert curve["mu_right"] == 0.5 and curve["road_mu_right"] == pytest.approx(0.5 * tire.mu)
+    assert curve["phases"][0]["speed_m_s"] == 12.0 and curve["phases"][0]["driver"]
+    assert curve["phases"][1]["abs"] and curve["control"]["k_v"] > 0
+    json.dumps(curve, allow_nan=False)
 
 
 def test_an_idas_failure_raises_or_is_reported(hmmwv_pair):

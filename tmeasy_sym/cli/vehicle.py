@@ -46,7 +46,10 @@ def register(sub, common: argparse.ArgumentParser) -> None:
             details="--set takes the tire's and the vehicle's fields and the maneuver's"
             " options (" + options + "; every maneuver: " + ", ".join(COMMON_OPTIONS) + ").",
             outputs=(
-                "maneuver, vehicle, tire, wheel_loads_N, integration_wall_time_s and the"
+                "maneuver, vehicle, tire, wheel_loads_N, integration_wall_time_s, inputs (what"
+                " defines the maneuver: alpha_deg, beta_deg, tire_mu, mu_left, mu_right,"
+                " road_mu_left, road_mu_right, v0_m_s, path, radius_m, phases with their"
+                " torques, steering, ABS, driver and speed, control) and the"
                 " maneuver's figures, e.g. for side-slope: lateral_creep_velocity_mm_s,"
                 " closed_form_creep_velocity_mm_s, linear_creep_velocity_mm_s,"
                 " relative_error_closed_form, yaw_creep_deg_per_h, creep_window_s",
@@ -95,6 +98,22 @@ def run_vehicle(args) -> dict:
     if args.csv:
         result.write_csv(args.csv)
     if not args.json:
-        for key, value in summary.items():
+        for key, value in flat(summary).items():
             print(f"{key:36s} {value:.6g}" if isinstance(value, float) else f"{key:36s} {value}")
     return summary
+
+
+def flat(summary: dict, prefix: str = "") -> dict:
+    """``summary`` with its nested dicts and lists of dicts as dotted keys
+    (``inputs.phases[0].TD_Nm``), for the text output."""
+    out = {}
+    for key, value in summary.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flat(value, f"{name}."))
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            for i, item in enumerate(value):
+                out.update(flat(item, f"{name}[{i}]."))
+        else:
+            out[name] = value
+    return out

@@ -14,7 +14,10 @@
 
 Each maneuver is a :class:`~tmeasy_sym.sim.vehicle_simulation.VehicleScenario`
 built from keyword options (:data:`OPTIONS`); its summary is computed by
-:mod:`.vehicle_summary`.
+:mod:`.vehicle_summary`, and its ``inputs`` (:func:`maneuver_inputs`) are the
+values that define the scenario that ran: slopes, friction left and right,
+start speed, path, every phase's torques, steering, ABS, driver and speed,
+the controller's values.
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from ..params.parameters import TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
 from ..params.vehicles import TwoTrackParameters
 from .hill import BRAKE_CAPACITY, BRAKE_START, DRIVE_START, DRIVE_TORQUE, END, RELEASE
-from .vehicle_simulation import VehiclePhase, VehicleScenario
+from .vehicle_simulation import DEFAULT_CONTROL, VehiclePhase, VehicleScenario
 
 #: The paper's r*FxM [N m], the grip the hill program's torques were chosen for.
 PAPER_GRIP = 0.3 * 3200.0
@@ -210,6 +213,56 @@ def _positive(**values) -> None:
             raise ParameterError(name, value, "must be > 0")
 
 
+def maneuver_inputs(scenario: VehicleScenario, tire: TireParameters) -> dict:
+    """The values that define ``scenario`` (its options after the defaults), JSON-able.
+
+    ``mu_left``, ``mu_right`` are the factors on the tire's road friction
+    ``tire_mu``; ``road_mu_left``, ``road_mu_right`` their products, the
+    friction of each side.  ``phases`` lists each phase's duration, torques
+    per wheel (``TD_Nm``, ``TBmax_Nm``, at the start and end), open-loop
+    steering (``delta_deg``), ``abs``, ``driver`` (closed-loop steering along
+    the path), ``speed_m_s`` (the speed controller's set point, or None) and
+    ``until_stop``; ``control`` the controller's values (ABS slip targets,
+    driver and speed gains).
+    """
+
+    def ramp(start, end, scale=1.0):
+        return [start * scale, (start if end is None else end) * scale]
+
+    phases = [
+        {
+            "label": p.label,
+            "duration_s": p.duration,
+            "TD_Nm": ramp(p.TD, p.TD_end),
+            "TBmax_Nm": ramp(p.TBmax, p.TBmax_end),
+            "delta_deg": ramp(p.delta, p.delta_end, math.degrees(1.0)),
+            "abs": p.abs,
+            "driver": p.driver,
+            "speed_m_s": p.speed,
+            "until_stop": p.until_stop,
+        }
+        for p in scenario.phases
+    ]
+    start = dict(zip(STATES, scenario.x0, strict=True))
+    return {
+        "alpha_deg": scenario.alpha_deg,
+        "beta_deg": scenario.beta_deg,
+        "tire_mu": tire.mu,
+        "mu_left": scenario.mu_left,
+        "mu_right": scenario.mu_right,
+        "road_mu_left": tire.mu * scenario.mu_left,
+        "road_mu_right": tire.mu * scenario.mu_right,
+        "v0_m_s": start["vx"],
+        "yaw_rate0_deg_s": math.degrees(start["r"]),
+        "path": scenario.path,
+        "radius_m": scenario.radius if scenario.path == "circle" else None,
+        "phases": phases,
+        "control": {**DEFAULT_CONTROL, **scenario.control},
+        "output_step_s": scenario.output_step,
+        "load_transfer": scenario.load_transfer,
+    }
+
+
 def run_maneuver(
     name: str, *, tire: TireParameters, vehicle: TwoTrackParameters, options=None, **kw
 ):
@@ -226,7 +279,8 @@ def run_maneuver(
     Returns
     -------
     (VehicleResult, dict)
-        The simulation and its figures (:mod:`.vehicle_summary`); the hill
+        The simulation and its figures (:mod:`.vehicle_summary`), with the
+        maneuver's defining values under ``"inputs"`` (:func:`maneuver_inputs`); the hill
         of a vehicle that is four quarter cars (h = 0, a = b, rD = rS) also
         gives its differences from the quarter car on the same program.
 
@@ -252,6 +306,7 @@ def run_maneuver(
         summary.update(summaries.turn_summary(result))
     summary = {"maneuver": name, "vehicle": vehicle.name, "tire": tire.name, **summary}
     summary["load_transfer"] = scenario.load_transfer
+    summary["inputs"] = maneuver_inputs(scenario, tire)
     return result, summary
 
 
