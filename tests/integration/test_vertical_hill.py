@@ -134,6 +134,23 @@ def test_cli_vertical_hill(capsys, vertical):
     assert "must equal its slope 10 deg" in capsys.readouterr().err
 
 
+def test_a_road_profile_lies_on_the_hill_slope(capsys):
+    """--road without a plane term is laid on the hill's slope (it replaced the 15 deg
+    slope by a flat road before): the same run as the spec that writes the slope out."""
+    bump = "bump:0.02,1@25"
+    assert main(["hill", "--road", bump, "--set", "alpha_deg=12", "--json"]) == 0
+    on_hill = json.loads(capsys.readouterr().out)
+    assert on_hill["road"] == f"slope:12+{bump}" and on_hill["road_slope_deg"] == 12.0
+    car = vertical_car()
+    downhill = car.m * car.g * math.sin(math.radians(12.0))
+    assert on_hill["hold_force_N_at_90s"] == pytest.approx(downhill, rel=1e-6)
+    assert main(["hill", "--road", f"slope:12+{bump}", "--json"]) == 0
+    written = json.loads(capsys.readouterr().out)
+    assert written["road"] == f"slope:12+{bump}" and written["road_slope_deg"] == 12.0
+    for key in ("stop_time_s", "stop_position_m", "creep_velocity_mm_s", "peak_Fz_N"):
+        assert on_hill[key] == pytest.approx(written[key], rel=1e-12, abs=1e-12), key
+
+
 def test_bad_inputs_are_refused():
     with pytest.raises(ParameterError, match="no vertical stiffness"):
         simulate_vertical(hill_scenario(), Plane(slope_deg=15), tire=paper_tire(),

@@ -67,7 +67,13 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     hill.add_argument("--plot", metavar="FILE.png", help="write the Fig. 5 figure (PNG)")
     hill.add_argument("--csv", metavar="FILE.csv", help="write t and every output as columns")
     hill.add_argument("--vertical", action="store_true", help="quarter car with vertical dynamics")
-    hill.add_argument("--road", metavar="SPEC", help="road of the vertical car (implies it)")
+    hill.add_argument(
+        "--road",
+        metavar="SPEC",
+        help="road of the vertical car (implies it), laid on the hill's slope alpha_deg:"
+        " --road bump:0.02,1@25 is slope:15+bump:0.02,1@25; a SPEC with slope:DEG or flat"
+        " gives the slope itself (--set alpha_deg must agree)",
+    )
     hill.add_argument(
         "--method",
         choices=METHODS,

@@ -259,25 +259,41 @@ def _outputs(args, result, summary: dict, *, hill: bool = False) -> None:
         _print(summary)
 
 
+def hill_road(spec: str | None, options: dict):
+    """The road of ``hill --vertical`` and its spec as run (:func:`run_vertical_hill`);
+    sets ``options["alpha_deg"]`` where it is not given."""
+    road = None if spec is None else parse_road(spec)
+    parts = () if road is None else getattr(road, "parts", (road,))
+    if any(isinstance(part, Plane) for part in parts):  # the road gives the slope
+        options.setdefault("alpha_deg", road.base_slope_deg)
+        return road, spec
+    alpha = options.setdefault("alpha_deg", ALPHA_DEG)
+    plane = Plane(slope_deg=alpha)
+    if road is None:
+        return plane, f"slope:{alpha:g}"
+    return plane + road, f"slope:{alpha:g}+{spec}"  # the profile lies on the hill
+
+
 def run_vertical_hill(args) -> dict:
     """``tmeasy hill --vertical [--road SPEC]``: Fig. 5 with the vertical quarter car.
 
-    The road defaults to the plane of the scenario's slope; with ``--road``
-    the slope is the road's base slope (``--set alpha_deg`` must agree).
+    The road is the plane of the scenario's slope (``alpha_deg``, default
+    15 deg) with the terms of ``--road`` on top of it (their heights add, as
+    ``slope:15+bump:...`` does), so ``--road bump:0.02,1@25`` is a bump on the
+    hill.  A ``--road`` with a plane term (``slope:DEG`` or ``flat``) gives the
+    slope itself: ``alpha_deg`` defaults to it and ``--set alpha_deg`` must
+    agree.  The summary says which road ran (``road``, ``road_slope_deg``).
     """
     from ..sim.hill import check_holdable, hill_scenario, hill_summary
     from ..sim.vertical_simulation import simulate_vertical
     from .commands import HILL_OPTIONS
 
     tire, car, options = vertical_setup(args, HILL_OPTIONS)
-    if args.road:
-        road = parse_road(args.road)
-        options.setdefault("alpha_deg", road.base_slope_deg)
-    else:
-        road = Plane(slope_deg=options.setdefault("alpha_deg", ALPHA_DEG))
+    road, spec = hill_road(args.road, options)
     scenario = hill_scenario(**options)
     check_holdable(tire, car, alpha_deg=scenario.alpha_deg, TBmax=scenario.phases[2].TBmax)
     result = simulate_vertical(scenario, road, tire=tire, car=car)
     summary = {**hill_summary(result, car), **airborne_summary(result), **_effort(result)}
+    summary.update(road=spec, road_slope_deg=road.base_slope_deg)
     _outputs(args, result, summary, hill=True)
     return summary
