@@ -18,10 +18,10 @@ from .sweep import SweepResult
 PANELS = (
     (
         "Creep on the hill",
-        "creep [mm/min]",
+        "creep [mm/s]",
         (
-            ("creep_mm_per_min", "simulated, mean 10-90 s", "o-"),
-            ("predicted_creep_mm_per_min", "creep balance", "k--"),
+            ("creep_velocity_mm_s", "simulated, mean 10-90 s", "o-"),
+            ("predicted_creep_velocity_mm_s", "creep balance", "k--"),
         ),
         1,
     ),
@@ -66,14 +66,14 @@ PANELS = (
 )
 
 
-def plot_sweep(result: SweepResult, path, *, threshold_mm_per_min: float | None = None) -> None:
+def plot_sweep(result: SweepResult, path, *, threshold_mm_s: float | None = None) -> None:
     """Write :func:`sweep_figure` to ``path`` (PNG), atomically."""
-    fig = sweep_figure(result, threshold_mm_per_min=threshold_mm_per_min)
+    fig = sweep_figure(result, threshold_mm_s=threshold_mm_s)
     with atomic_path(path) as temp:
         fig.savefig(temp, dpi=100)
 
 
-def sweep_figure(result: SweepResult, *, threshold_mm_per_min: float | None = None):
+def sweep_figure(result: SweepResult, *, threshold_mm_s: float | None = None):
     """The panels of :data:`PANELS` that have data, with the closed-form laws overlaid.
 
     A panel with a law is drawn on the axes that show it (:func:`law_axes`):
@@ -87,8 +87,8 @@ def sweep_figure(result: SweepResult, *, threshold_mm_per_min: float | None = No
     Parameters
     ----------
     result : SweepResult
-    threshold_mm_per_min : float, optional
-        Draw this creep limit [mm/min] in the creep panel.
+    threshold_mm_s : float, optional
+        Draw this creep limit [mm/s] in the creep panel.
 
     Returns
     -------
@@ -108,8 +108,8 @@ def sweep_figure(result: SweepResult, *, threshold_mm_per_min: float | None = No
     xlabel = f"{result.parameter} [{_unit(result)}]"
     for ax, (title, ylabel, series, law) in zip(axes, drawn, strict=False):
         _sweep_panel(ax, x, columns, series, law, result.parameter)
-        if title.startswith("Creep") and threshold_mm_per_min is not None:
-            ax.axhline(threshold_mm_per_min, color="C3", lw=1, label="limit")
+        if title.startswith("Creep") and threshold_mm_s is not None:
+            ax.axhline(threshold_mm_s, color="C3", lw=1, label="limit")
         ax.set_title(title, fontsize=10)
         ax.set_ylabel(ylabel)
         ax.set_xlabel(xlabel)

@@ -57,7 +57,8 @@ class SweepResult(ResultMixin):
         ``stopping_distance_m`` with ``d_stopping_distance_m_d<parameter>``
         when braking was swept.
     units : dict
-        Column name -> unit.
+        Column name -> unit; also the parameter's unit under its name, where
+        it has one.
     success, status, message :
         A sweep that ran; a point that fails raises instead.
     """
@@ -72,11 +73,14 @@ class SweepResult(ResultMixin):
 
     @property
     def outputs(self) -> dict[str, np.ndarray]:
-        """Column ``"name [unit]"`` -> values along :attr:`values`."""
+        """Column ``"name [unit]"`` -> values along :attr:`values` (``to_pandas``:
+        the plain names, their units in ``df.attrs["units"]``)."""
         return {f"{n} [{self.units[n]}]": np.asarray(v) for n, v in self.columns.items()}
 
     def _index(self) -> tuple[str, np.ndarray]:
-        return self.parameter, np.asarray(self.values)
+        unit = self.units.get(self.parameter)
+        label = f"{self.parameter} [{unit}]" if unit else self.parameter
+        return label, np.asarray(self.values)
 
     def write_csv(self, path) -> None:
         """One row per value; the header names carry the units."""
@@ -120,7 +124,6 @@ def _predictions(tire, car, alpha_deg) -> dict[str, float]:
         return dict.fromkeys(PREDICTION_UNITS, math.nan)
     return {
         "predicted_creep_velocity_mm_s": p.creep_velocity_mm_s,
-        "predicted_creep_mm_per_min": 60.0 * p.creep_velocity_mm_s,
         "standstill_time_constant_s": p.standstill_time_constant_s,
         "predicted_frequency_hz": p.frequency_hz,
         "predicted_decay_rate_1_s": p.decay_rate_1_s,
@@ -130,7 +133,6 @@ def _predictions(tire, car, alpha_deg) -> dict[str, float]:
 
 PREDICTION_UNITS = {
     "predicted_creep_velocity_mm_s": "mm/s",
-    "predicted_creep_mm_per_min": "mm/min",
     "standstill_time_constant_s": "s",
     "predicted_frequency_hz": "Hz",
     "predicted_decay_rate_1_s": "1/s",
@@ -180,8 +182,9 @@ def sweep(
         _row(t, c, point, parameter, scenario.alpha_deg, TBmax)
         for (t, c), point in zip(points, hill, strict=True)
     ]
-    units = {**OUTPUT_UNITS, **LINEAR_UNITS, "creep_mm_per_min": "mm/min", **PREDICTION_UNITS}
+    units = {**OUTPUT_UNITS, **LINEAR_UNITS, **PREDICTION_UNITS}
     unit = _unit(tire, car, parameter)
+    units[parameter] = unit
     for k in OUTPUT_UNITS:
         units[f"d_{k}_d{parameter}"] = f"{OUTPUT_UNITS[k]}/({unit})"
     columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}
@@ -202,7 +205,6 @@ def _row(tire, car, point, parameter, alpha_deg, TBmax) -> dict[str, float]:
     }
     lin, _ = linearized_hold(tire, car, alpha_deg=alpha_deg, TBmax=TBmax, parameters=(parameter,))
     row.update(lin)
-    row["creep_mm_per_min"] = 60.0 * point.values["creep_velocity_mm_s"]
     row.update(_predictions(tire, car, alpha_deg))
     return row
 
