@@ -68,12 +68,12 @@ def _sweep(values, **columns):
 
 def test_sweep_axes_show_the_laws():
     vN = np.array([0.005, 0.01, 0.02, 0.05, 0.1])  # a factor 20: the range that misled
-    creep = 700.0 * vN  # proportional to vN [mm/min]
+    creep = 700.0 / 60.0 * vN  # proportional to vN [mm/s]
     tau = 0.01 + 0.5 / vN  # Tx, a power law with exponent ~ -1 over this range [s]
     sweep = _sweep(
         vN,
-        creep_mm_per_min=creep * 1.001,
-        predicted_creep_mm_per_min=creep,
+        creep_velocity_mm_s=creep * 1.001,
+        predicted_creep_velocity_mm_s=creep,
         decay_rate_1_s=np.full(vN.size, 1.6),
         standstill_time_constant_s=tau,
         stop_position_m=32.6 - 0.01 * vN,
@@ -228,9 +228,9 @@ def test_ride_figure_shows_the_road_under_the_wheel_and_the_speed():
 def test_sweep_draws_a_constant_law_from_zero():
     cx = np.array([1e5, 4e5, 1.6e6, 3.2e6])
     sweep = _sweep(
-        cx, creep_mm_per_min=np.full(4, 34.9), predicted_creep_mm_per_min=np.full(4, 34.9)
+        cx, creep_velocity_mm_s=np.full(4, 0.58), predicted_creep_velocity_mm_s=np.full(4, 0.58)
     )
     (ax,) = sweep_figure(sweep).axes
     assert ax.get_yscale() == "linear" and ax.get_ylim()[0] == 0.0
-    assert ax.get_ylim()[1] > 34.9 * 1.05  # the line is not on the frame
+    assert ax.get_ylim()[1] > 0.58 * 1.05  # the line is not on the frame
     assert any("independent of vN" in line.get_label() for line in ax.get_lines())
