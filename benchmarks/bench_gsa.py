@@ -9,8 +9,14 @@
    over six inputs at growing sizes; the cheapest size of each whose top-3
    ranking equals the reference (the largest Sobol's ST ranking), in samples
    and in seconds of this process.
+4. The fast path: the Morris study of the creep over four inputs in this
+   process (one worker), its hill samples by IDAS (``hill_method="idas"``,
+   the path before) and by the compiled RODAS (``"auto"``), after a warm-up
+   study of each; samples per second of both (target >= 5x), the largest
+   relative difference of the creep values, and each input's mu_star of the
+   new path against the old one's confidence interval.
 
-Usage: python benchmarks/bench_gsa.py [--quick]
+Usage: python benchmarks/bench_gsa.py [--quick] [--fast-only]
 """
 
 from __future__ import annotations
@@ -104,9 +110,49 @@ def ranking_cost(sizes: dict, root: Path) -> list[dict]:
     return rows
 
 
+def fast_path(trajectories: int, root: Path) -> list[dict]:
+    """Samples per second of the Morris creep study on the IDAS and the RODAS path."""
+    from studies.gsa.store import Store
+
+    out = "creep_velocity_mm_s"
+    rates, indices, values = {}, {}, {}
+    for method in ("idas", "auto"):
+        warm = make_study(method="morris", outputs=[out], params=SCALING_INPUTS, tire=TIRE,
+                          car=CAR, n=2, seed=99, hill_method=method)  # fmt: skip
+        run_study(warm, root / f"fast-warm-{method}", progress=False)
+        study = make_study(method="morris", outputs=[out], params=SCALING_INPUTS, tire=TIRE,
+                           car=CAR, n=trajectories, hill_method=method)  # fmt: skip
+        start = time.perf_counter()
+        result = run_study(study, root / f"fast-{method}", progress=False)
+        rates[method] = study.samples / (time.perf_counter() - start)
+        indices[method] = result.to_dict()[out]
+        rows = Store(root / f"fast-{method}").read_rows()
+        values[method] = [r["outputs"][out]["value"] for r in rows]
+    ratio = rates["auto"] / rates["idas"]
+    old, new = values["idas"], values["auto"]
+    both = [(a, b) for a, b in zip(old, new, strict=True) if a is not None and b is not None]
+    rel = max(abs(b - a) / abs(a) for a, b in both) if both else float("nan")
+    samples = len(old)
+    new_rate = "morris creep, RODAS samples per second (the default)"
+    rows = [
+        row(f"morris creep, IDAS samples per second ({samples} samples)", rates["idas"], "1/s"),
+        row(new_rate, rates["auto"], "1/s", rates["idas"], ratio, ">= 5x", ratio >= 5.0),
+        row(f"  creep values compared ({len(both)} of {samples})", rel, "rel",
+            target="<= 1e-6", met=rel <= 1e-6),
+    ]  # fmt: skip
+    for name, idx in indices["idas"].items():
+        new_mu = indices["auto"][name]["mu_star"]
+        gap = abs(new_mu - idx["mu_star"])
+        inside = gap <= idx["mu_star_conf"]
+        label = f"  mu_star({name}) RODAS - IDAS (IDAS CI {idx['mu_star_conf']:.3g})"
+        rows.append(row(label, gap, "mm/s", target="<= CI", met=inside))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller studies")
+    parser.add_argument("--fast-only", action="store_true", help="only the fast-path rows")
     args = parser.parse_args()
     trajectories = 4 if args.quick else 8
     sizes = {"morris": [2, 4, 8], "sobol": [4, 8, 16], "dgsm": [4, 8, 16]}
@@ -114,6 +160,10 @@ def main() -> None:
         sizes = {"morris": [2, 4], "sobol": [4, 8], "dgsm": [4, 8]}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
+        title = "gsa in one process: the hill samples by IDAS and by the compiled RODAS"
+        print_table(fast_path(trajectories, root), title=title)
+        if args.fast_only:
+            return
         print_table(scaling(trajectories, root), title="gsa on a LocalCluster: scaling, memory")
         print_table(ranking_cost(sizes, root), title="gsa: cost of the creep's top-3 ranking")
 

@@ -2,9 +2,11 @@
 
 The points are grouped by what fixes the graph (tire structure, sample
 labels, phases of the samples); each group's Newton refinements of the
-events and its forward-sensitivity Jacobians are single calls of the mapped
-chain, ``map(n, "thread", 2)``, in chunks.  Only the grid simulations that
-give the starting guesses run one by one.
+events and its values are single calls of :func:`studies.samples.samples_function`
+(the compiled RODAS chain on two threads by default, else the IDAS chain
+mapped with ``map(n, "thread", 2)``), its forward-sensitivity Jacobians
+single calls of the mapped IDAS chain, in chunks.  Only the grid
+simulations that give the starting guesses run one by one.
 """
 
 from __future__ import annotations
@@ -18,13 +20,12 @@ from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.results import jsonable, library_version, require_pandas
 from tmeasy_sym.sim.simulation import simulate, structure_key
 
-from .chain import SAMPLE_ROWS, chain_function, chain_jacobian, chain_lock, sample_phases
+from .chain import SAMPLE_ROWS, chain_jacobian, chain_lock, sample_phases
 from .events import HillEvents, grid_events, refine_events
 from .hill_outputs import hill_outputs
 from .options import SensitivityOptions, model_vector, parameter_indices, parameter_scales
 from .progress import progress_bar
-
-THREADS = 2
+from .samples import mapped, samples_function
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -84,10 +85,6 @@ class PointResult:
         return fig
 
 
-def _mapped(f, n: int):
-    return f.map(n, "thread", THREADS) if n > 1 else f
-
-
 def hill_batch(
     points: Sequence[tuple],
     *,
@@ -140,21 +137,17 @@ def _solve_chunk(points, guesses, part, layout, scenario, parameters, options, r
     P = np.column_stack([model_vector(*points[i]) for i in part])
     times = np.column_stack([[guesses[i][0][lab] for lab in labels] for i in part])
     tire = points[part[0]][0]
-    chain = chain_function(tire, scenario, phases, options)
-    with chain_lock(tire, options):
-        T, iterations = refine_events(
-            _mapped(chain, len(part)), P, times, labels, phases, scenario
-        )
+    samples = samples_function(tire, scenario, phases, options, len(part))
+    T, iterations = refine_events(samples, P, times, labels, phases, scenario)
     k, rows = len(labels), len(SAMPLE_ROWS)
     if parameters:
         indices = parameter_indices(tire, parameters)
         scale = np.column_stack([parameter_scales(P[list(indices), j]) for j in range(len(part))])
-        J = _mapped(chain_jacobian(tire, scenario, phases, indices, options), len(part))
+        J = mapped(chain_jacobian(tire, scenario, phases, indices, options), len(part))
         with chain_lock(tire, options):
             S, dS = (np.array(v) for v in J(P, T, scale))
     else:
-        with chain_lock(tire, options):
-            S, dS = np.array(_mapped(chain, len(part))(P, T)), None
+        S, dS = samples(P, T), None
     m = len(parameters)
     for j, i in enumerate(part):
         Sj = S[:, j * k : (j + 1) * k]

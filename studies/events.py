@@ -3,7 +3,8 @@
 :func:`tmeasy_sym.sim.hill.hill_summary` reads the stop and the oscillation from
 the 5 ms output grid.  The sensitivities need the events as smooth functions
 of the parameters, so they are defined exactly and found by Newton's method
-on the chained integrators of :mod:`studies.chain`:
+on the chained integrators of :mod:`studies.chain` (integrated by
+:func:`studies.samples.samples_function`):
 
 - the stop time t_s is the first root of v(t) after the brake onset;
 - the crossing times c_k are the roots of Fx(t) - Fx(t_end) (t_end the end
@@ -28,7 +29,8 @@ from tmeasy_sym.sim.hill import stop_index, zero_crossings
 from tmeasy_sym.sim.results import SimulationResult
 from tmeasy_sym.sim.scenario import Scenario
 
-from .chain import SAMPLE_ROWS, chain_function, chain_lock, sample_phases
+from .chain import SAMPLE_ROWS, sample_phases
+from .samples import samples_function
 
 #: Fixed sample times of the hill outputs [s] (those of hill_summary).
 CREEP_START, CREEP_END = 10.0, 90.0
@@ -118,9 +120,10 @@ def refine_events(chain, P: np.ndarray, times: np.ndarray, labels, phases, scena
 
     Parameters
     ----------
-    chain : casadi.Function
-        :func:`~studies.chain.chain_function` (mapped over the columns when
-        there are several).
+    chain : callable
+        ``(P, times) -> samples``: :func:`studies.samples.samples_function`
+        (or :func:`~studies.chain.chain_function`, mapped over the columns
+        when there are several).
     P : ndarray (n_model, N)
     times : ndarray (k, N)
         Starting times of the samples ``labels`` per column [s].
@@ -164,8 +167,7 @@ def locate_events(tire, scenario: Scenario, result: SimulationResult, p_model, o
     labels = tuple(sorted(guesses, key=guesses.get))
     times = np.array([guesses[k] for k in labels])
     phases = sample_phases(scenario, times)
-    chain = chain_function(tire, scenario, phases, options)
+    samples = samples_function(tire, scenario, phases, options)
     P = np.asarray(p_model, dtype=float)[:, None]
-    with chain_lock(tire, options):
-        times, iterations = refine_events(chain, P, times[:, None], labels, phases, scenario)
+    times, iterations = refine_events(samples, P, times[:, None], labels, phases, scenario)
     return HillEvents(labels=labels, times=times[:, 0], crossings=n, newton_iterations=iterations)

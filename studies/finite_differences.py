@@ -17,10 +17,11 @@ from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.simulation import simulate
 
-from .chain import SAMPLE_ROWS, chain_function, chain_lock, sample_phases
+from .chain import SAMPLE_ROWS, sample_phases
 from .events import locate_events
 from .hill_outputs import hill_outputs
 from .options import SensitivityOptions, model_names, model_vector, parameter_scales
+from .samples import samples_function
 
 
 def with_value(tire: TireParameters, car: QuarterCarParameters, name: str, value: float):
@@ -37,9 +38,8 @@ def hill_values(tire, car, *, scenario=None, options=None) -> dict[str, float]:
     result = simulate(scenario, tire=tire, car=car)
     P = model_vector(tire, car)
     events = locate_events(tire, scenario, result, P, options)
-    chain = chain_function(tire, scenario, sample_phases(scenario, events.times), options)
-    with chain_lock(tire, options):
-        S = np.array(chain(P, events.times))
+    samples = samples_function(tire, scenario, sample_phases(scenario, events.times), options)
+    S = samples(P, events.times)
     values, _ = hill_outputs(S, np.zeros((len(SAMPLE_ROWS), S.shape[1], 0)), events)
     return values
 

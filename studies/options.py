@@ -21,6 +21,8 @@ from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 
 #: The parameters every study reports derivatives for, unless told otherwise.
 DEFAULT_PARAMETERS = ("vN", "cx")
+#: Integrators of the hill's samples (:attr:`SensitivityOptions.method`).
+METHODS = ("auto", "idas")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -43,6 +45,13 @@ class SensitivityOptions:
         IDAS's second-order correction in the Newton iteration of the
         augmented (state + sensitivity) system; off, the sensitivities are
         as accurate here and about twice as cheap.
+    method : str
+        What integrates the hill's samples without derivatives (the Newton
+        steps of the events, the values): ``"auto"`` (default) the compiled
+        RODAS of :mod:`tmeasy_sym.codegen.variable_step` at these
+        tolerances where a C compiler builds it, else IDAS;  ``"idas"``
+        IDAS always (the path before RODAS).  Forward sensitivities are
+        IDAS's under either.
     """
 
     reltol: float = 1e-10
@@ -50,8 +59,11 @@ class SensitivityOptions:
     fsens_err_con: bool = True
     max_num_steps: int = 500_000
     second_order_correction: bool = False
+    method: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ParameterError("method", self.method, f"must be one of {', '.join(METHODS)}")
         for name in ("reltol", "abstol"):
             require_positive(name, getattr(self, name))
         for name in ("fsens_err_con", "second_order_correction"):

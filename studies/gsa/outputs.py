@@ -124,17 +124,27 @@ def _hill(context, points, outputs, names, gradient):
         scenario = hill_scenario(**dict(key))
         try:
             results = hill_batch(
-                [cases[i] for i in members], scenario=scenario, parameters=wrt, progress=False
+                [cases[i] for i in members],
+                scenario=scenario,
+                parameters=wrt,
+                options=_options(context),
+                progress=False,
             )
             for i, res in zip(members, results, strict=True):
                 out[i] = _hill_records(res, outputs, attempts=1)
         except (TMeasyError, ArithmeticError, RuntimeError):  # find which point failed
             for i in members:
-                out[i] = _hill_alone(cases[i], dict(key), outputs, wrt)
+                out[i] = _hill_alone(cases[i], dict(key), outputs, wrt, _options(context))
     return out
 
 
-def _hill_alone(case, hill, outputs, wrt):
+def _options(context):
+    from studies.options import SensitivityOptions
+
+    return SensitivityOptions(method=context.get("hill_method", "auto"))
+
+
+def _hill_alone(case, hill, outputs, wrt, options):
     """One point alone; failing, once more from the events of a finer output grid."""
     from studies.batch import hill_batch
     from tmeasy_sym.sim.hill import hill_scenario
@@ -144,7 +154,9 @@ def _hill_alone(case, hill, outputs, wrt):
         opts = dict(hill) if step is None else {**hill, "output_step": step}
         try:
             scenario = hill_scenario(**opts)
-            res = hill_batch([case], scenario=scenario, parameters=wrt, progress=False)
+            res = hill_batch(
+                [case], scenario=scenario, parameters=wrt, options=options, progress=False
+            )
             return _hill_records(res[0], outputs, attempts=attempt)
         except (TMeasyError, ArithmeticError, RuntimeError) as err:
             message = str(err)

@@ -47,6 +47,7 @@ def evaluate_batch(study: Study, ids: list[int], X: np.ndarray) -> list[dict]:
         "hill": study.hill,
         "braking": study.braking,
         "plugins": study.plugins,
+        "hill_method": study.hill_method,
     }
     gradient = study.method == "dgsm"
     groups: dict[str, list[str]] = {}

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from studies.options import SensitivityOptions
 from tmeasy_sym.errors import ParameterError, TMeasyError
 from tmeasy_sym.params.checks import require_count
 
@@ -37,6 +38,10 @@ class Study:
         Output plug-ins (:mod:`studies.gsa.outputs`).
     batch_size : int
         Samples per task.
+    hill_method : str
+        What integrates the hill's samples
+        (:attr:`studies.options.SensitivityOptions.method`): ``"auto"``, the
+        compiled RODAS where it builds, or ``"idas"``.
     """
 
     method: str
@@ -50,6 +55,7 @@ class Study:
     braking: dict = field(default_factory=dict)
     plugins: tuple = ()
     batch_size: int = 8
+    hill_method: str = "auto"
 
     @property
     def samples(self) -> int:
@@ -80,6 +86,7 @@ class Study:
                 "samples": self.samples,
                 "seed": self.seed,
                 "batch_size": self.batch_size,
+                "hill_method": self.hill_method,
                 "tire": asdict(self.tire) if self.tire is not None else None,
                 "car": asdict(self.car) if self.car is not None else None,
                 "hill": self.hill,
@@ -154,6 +161,7 @@ def make_study(
     braking: Mapping | None = None,
     plugins: Sequence = (),
     batch_size: int = 8,
+    hill_method: str = "auto",
 ) -> Study:
     """A checked :class:`Study`; every user error is a ParameterError naming it.
 
@@ -182,6 +190,10 @@ def make_study(
         Output plug-ins.
     batch_size : int
         Samples per task (part of the study: it fixes the warm starts).
+    hill_method : str
+        ``"auto"`` (default) or ``"idas"``: what integrates the hill's samples
+        (:attr:`studies.options.SensitivityOptions.method`; the forward
+        sensitivities of DGSM are IDAS's under either).
     """
     hill, braking, plugins = dict(hill or {}), dict(braking or {}), tuple(plugins)
     seed = require_count("seed", seed, 0, MAX_SEED)
@@ -205,6 +217,7 @@ def make_study(
     check_design(method, space, n)
     if not isinstance(batch_size, int) or batch_size < 1:
         raise ParameterError("batch_size", batch_size, "must be an integer >= 1")
+    SensitivityOptions(method=hill_method)  # checks the name
     if method == "dgsm":
         for group in groups:
             exact = exact_gradient_names(group, tire, plugins)
@@ -227,6 +240,7 @@ def make_study(
         braking=braking,
         plugins=plugins,
         batch_size=batch_size,
+        hill_method=hill_method,
     )
     check_samples(study, study.design())
     return study
