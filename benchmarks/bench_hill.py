@@ -14,8 +14,12 @@ controller on a JAX transcription of the model where diffrax is installed
 Each time is the best of k runs (k = 5, 1 with ``--quick``); ratios are
 against IDAS.  Every contender must lie within 1e-6 m of every other one
 in position (flagged otherwise).  Also: ``simulate()`` against its own
-integration (target <= 1.5x), the integrators' build, and an independent
-NumPy transcription of the model (Radau) against IDAS.
+integration (target <= 1.5x), the integrators' build, an independent
+NumPy transcription of the model (Radau) against IDAS, and IDAS on the phase
+DAE compiled to C through the kernel cache (``casadi.external`` with its
+``jac_`` and ``fwd1_`` Functions) against IDAS on the SX DAE, with IDAS on
+one output per phase beside them: what compiling the model can save, and
+what the output grid costs.
 
 Run: ``python benchmarks/bench_hill.py`` (``--quick`` for one repetition).
 """
@@ -170,6 +174,76 @@ def cvodes_runner(tire, car, scenario, options):
     return run
 
 
+def compiled_dae(F: ca.Function) -> ca.Function:
+    """The phase DAE of simulate as C from the kernel cache: ``casadi.external`` of the
+    DAE Function (IDAS's inputs and outputs) with ``jac_`` and ``fwd1_`` beside it."""
+    from tmeasy_sym.codegen.kernel_cache import compiled_library_path
+
+    dae, empty = car_phase_dae(F), ca.SX(0, 1)
+    f = ca.Function(
+        "hill_dae",
+        [dae["t"], dae["x"], empty, dae["p"], empty],
+        [dae["ode"], empty, empty, empty],
+        ca.dyn_in(),
+        ca.dyn_out(),
+        {"cse": True},
+    )
+    gen = ca.CodeGenerator("hill_dae.c", {"with_header": False})
+    for g in (f, f.jacobian(), f.forward(1)):  # named jac_hill_dae and fwd1_hill_dae
+        gen.add(g)
+    return ca.external("hill_dae", str(compiled_library_path("hill_dae", gen.dump())))
+
+
+def idas_runner(tire, car, scenario, options, dae, outputs=None):
+    """IDAS on ``dae`` phase by phase (``outputs`` points per phase, default the grid's)."""
+    opts = {"reltol": options.reltol, "abstol": options.abstol}
+    opts["max_num_steps"] = options.max_num_steps
+    integrators = [
+        ca.integrator(f"idas_{k}", "idas", dae, 0.0,
+                      np.linspace(0, 1, (outputs or n) + 1)[1:], opts)
+        for k, n in enumerate(intervals(scenario))
+    ]  # fmt: skip
+    p_model = np.concatenate([tire_vector(tire), car_vector(car)])
+
+    def run():
+        x, xs = np.array(scenario.initial_state(), float), [np.array([scenario.x0])]
+        start = time.perf_counter()
+        for k, integrator in enumerate(integrators):
+            p = np.concatenate([phase_parameters(scenario, k), p_model])
+            xf = np.array(integrator(x0=x, p=p)["xf"])
+            xs.append(xf[0])
+            x = xf[:, -1]
+        return np.concatenate(xs), time.perf_counter() - start
+
+    return run
+
+
+def compiled_idas_rows(tire, car, scenario, options, k: int) -> list[dict]:
+    """IDAS on the SX phase DAE against IDAS on the same DAE compiled, in one run;
+    and IDAS with one output per phase (what the 20,001 outputs cost)."""
+    F = _car_function(TireStructure.of(tire))
+    try:
+        compiled = compiled_dae(F)
+    except Exception as err:  # no compiler or no cache folder: the row says why
+        return [row(f"100 s maneuver: compiled IDAS skipped ({err})"[:58], 0.0, "-")]
+    runs = {
+        "SX": idas_runner(tire, car, scenario, options, car_phase_dae(F)),
+        "compiled": idas_runner(tire, car, scenario, options, compiled),
+        "one output": idas_runner(tire, car, scenario, options, car_phase_dae(F), outputs=1),
+    }
+    x = {name: fn()[0] for name, fn in runs.items()}
+    times = {name: best_of(max(k, 3), lambda fn=fn: fn()[1]) for name, fn in runs.items()}
+    ratio = times["SX"] / times["compiled"]
+    dx = float(np.max(np.abs(x["compiled"] - x["SX"])))
+    return [
+        row("100 s maneuver: IDAS, DAE compiled (casadi.external) vs SX", times["compiled"],
+            "s", times["SX"], ratio, ">= 3x", ratio >= 3.0),
+        row("  its max |x - x_IDAS|", dx, "m", target="<= 1e-9 m", met=dx <= 1e-9),
+        row("100 s maneuver: IDAS, SX DAE, one output per phase", times["one output"], "s",
+            times["SX"]),
+    ]  # fmt: skip
+
+
 def simulate_runner(tire, car, scenario, options, method):
     opts = IntegratorOptions(reltol=options.reltol, abstol=options.abstol, method=method)
 
@@ -273,6 +347,7 @@ def run(quick: bool = False) -> list[dict]:
             target=f"< {AGREEMENT_M:g} m", met=spread < AGREEMENT_M),
     ]  # fmt: skip
     rows += simulate_rows(tire, car, scenario, options, k)
+    rows += compiled_idas_rows(tire, car, scenario, options, k)
     rows += [
         row(f"100 s maneuver: build of {n} (not in its time)", s, "s") for n, s in builds.items()
     ]
