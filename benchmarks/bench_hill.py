@@ -232,7 +232,10 @@ def compiled_idas_rows(tire, car, scenario, options, k: int) -> list[dict]:
         "one output": idas_runner(tire, car, scenario, options, car_phase_dae(F), outputs=1),
     }
     x = {name: fn()[0] for name, fn in runs.items()}
-    times = {name: best_of(max(k, 3), lambda fn=fn: fn()[1]) for name, fn in runs.items()}
+    times = dict.fromkeys(runs, math.inf)
+    for _ in range(max(2 * k, 7)):  # interleaved: a busy machine slows all three alike
+        for name, fn in runs.items():
+            times[name] = min(times[name], fn()[1])
     ratio = times["SX"] / times["compiled"]
     dx = float(np.max(np.abs(x["compiled"] - x["SX"])))
     return [
