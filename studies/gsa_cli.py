@@ -25,6 +25,7 @@ from .gsa.inputs import BRAKING_INPUTS, HILL_INPUTS, default_names
 from .gsa.methods import NEEDS
 from .gsa.outputs import UNITS
 from .gsa.study import check_plugin
+from .options import METHODS
 
 
 def register(sub, common: argparse.ArgumentParser) -> None:
@@ -82,6 +83,13 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="study directory")
     p.add_argument("--resume", action="store_true", help="finish the study in --out")
     p.add_argument("--batch-size", type=int, default=8, metavar="B", help="samples per task")
+    p.add_argument(
+        "--hill-method",
+        default="auto",
+        metavar="{auto,idas}",
+        help="what integrates the hill's samples: the compiled RODAS where it builds"
+        " (auto, default) or IDAS; DGSM's sensitivities are IDAS's under either",
+    )
     p.add_argument(
         "--plugin", action="append", default=[], metavar="MODULE:NAME", help="output plug-in"
     )
@@ -146,6 +154,8 @@ def build_study(args):
     braking = {BRAKING_INPUTS[k]: v for k, v in options.items() if k in BRAKING_INPUTS}
     if args.workers is not None and args.workers < 1:
         raise ParameterError("--workers", args.workers, "must be >= 1")
+    if args.hill_method not in METHODS:
+        raise ParameterError("--hill-method", args.hill_method, f"must be one of {METHODS}")
     return make_study(
         method=args.method,
         outputs=outputs,
@@ -159,6 +169,7 @@ def build_study(args):
         braking=braking,
         plugins=[load_plugin(s) for s in args.plugin],
         batch_size=args.batch_size,
+        hill_method=args.hill_method,
     )
 
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from studies.options import SensitivityOptions
+from studies.options import METHODS
 from tmeasy_sym.errors import ParameterError, TMeasyError
 from tmeasy_sym.params.checks import require_count
 
@@ -217,7 +217,8 @@ def make_study(
     check_design(method, space, n)
     if not isinstance(batch_size, int) or batch_size < 1:
         raise ParameterError("batch_size", batch_size, "must be an integer >= 1")
-    SensitivityOptions(method=hill_method)  # checks the name
+    if hill_method not in METHODS:
+        raise ParameterError("hill_method", hill_method, f"must be one of {METHODS}")
     if method == "dgsm":
         for group in groups:
             exact = exact_gradient_names(group, tire, plugins)

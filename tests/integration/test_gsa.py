@@ -175,6 +175,26 @@ def test_cli_morris_with_the_default_ranges_succeeds(tmp_path, capsys):
     assert indices["vN"]["mu_star"] > 0 and indices["FzN"]["mu_star"] >= 0
 
 
+def test_cli_hill_method_idas_gives_the_indices_of_the_default_path(tmp_path, capsys):
+    indices = {}
+    for method in ("idas", "auto"):
+        out = tmp_path / method
+        code, stdout, err = run_cli(
+            capsys, "gsa", "--method", "morris", "--outputs", "creep_velocity_mm_s",
+            "--params", "vN,cx", "--trajectories", "2", "--hill-method", method,
+            "--out", str(out), "--json",
+        )  # fmt: skip
+        assert code == 0, err
+        assert json.loads((out / "study.json").read_text())["hill_method"] == method
+        indices[method] = json.loads(stdout)["creep_velocity_mm_s"]
+    # the creep values agree to ~1e-9 relative; cx's small effect (4e-4 of vN's) is a
+    # difference of nearly equal creeps, so the bound is on the scale of the largest index
+    largest = max(idx["mu_star"] for idx in indices["idas"].values())
+    for name, idx in indices["idas"].items():
+        gap = abs(indices["auto"][name]["mu_star"] - idx["mu_star"])
+        assert gap <= 1e-6 * largest and gap <= idx["mu_star_conf"]
+
+
 @dataclasses.dataclass(frozen=True)
 class HalfFails(Ishigami):
     """Ishigami that fails (ArithmeticError) where x1 > 0."""
@@ -249,6 +269,7 @@ def test_cli_json_of_morris_and_the_report(tmp_path, capsys):
         (["--outputs", "creep_velocity_mm_s", "--params", "dz"], "dz"),
         (["--method", "dgsm", "--outputs", "creep_velocity_mm_s", "--params", "TD"], "DGSM"),
         (["--outputs", "creep_velocity_mm_s", "--samples", "8"], "--trajectories"),
+        (["--outputs", "creep_velocity_mm_s", "--hill-method", "rodas"], "--hill-method"),
     ],
 )
 def test_cli_user_errors_exit_2_with_one_line(tmp_path, capsys, args, word):
