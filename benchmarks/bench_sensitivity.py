@@ -4,7 +4,9 @@ Both sides must reach the same accuracy: every derivative of the stop time,
 stop position, oscillation frequency and creep velocity in vN and cx within
 1e-4 relative of a reference that is not the method under test: central
 differences at reltol 1e-13, Richardson-extrapolated from the steps 2h and
-h/2 (error O(h^4); the timed differences use h itself).  The
+h/2 (error O(h^4); the timed differences use h itself), re-simulated with
+IDAS (the differences by the compiled RODAS, the default of ``hill_values``,
+are timed beside them).  The
 cheapest settings that do so were measured: forward sensitivities already at
 reltol 1e-8; central differences need reltol 1e-12 and relative steps of
 2e-3 for vN and 5e-4 for cx (the step error O(h^2), large for the creep's
@@ -13,7 +15,8 @@ stop position's weak dependence on vN: no single step serves both).  The
 benchmark times both in this process by the same protocol (best of k runs),
 checks the accuracy, and adds the all-parameter case (one forward run
 against the 2 x 20 re-simulations, measured), the batched sweep
-(``map(n, "thread", 2)`` against one point at a time) and, when
+(``map(n, "thread", 2)`` against one point at a time; its events by the
+compiled RODAS, the default, against IDAS) and, when
 the ocp package solves, the post-optimal braking sensitivity (one solve and
 lam_p) against central differences of warm-started re-solves (one solve and
 2 re-solves per parameter), both with the same base solve.
@@ -39,7 +42,10 @@ OUTPUTS = ("stop_time_s", "stop_position_m", "oscillation_frequency_hz", "creep_
 NAMES = ("vN", "cx")
 ACCURACY = 1e-4
 SENS = SensitivityOptions(reltol=1e-8, abstol=1e-10)
-FD = SensitivityOptions(reltol=1e-12, abstol=1e-14)
+#: The differences and their reference re-simulate with IDAS, the integrator of the
+#: sensitivities; FD_RODAS is the default path of hill_values (the compiled RODAS).
+FD = SensitivityOptions(reltol=1e-12, abstol=1e-14, method="idas")
+FD_RODAS = SensitivityOptions(reltol=1e-12, abstol=1e-14)
 FD_STEPS = {"vN": 2e-3, "cx": 5e-4}
 
 
@@ -81,7 +87,7 @@ class _Reference:
     error terms h^2 cancel, (16*D(h/2) - D(2h))/15 = D + O(h^4)."""
 
     def __init__(self, tire, car):
-        fine = SensitivityOptions(reltol=1e-13, abstol=1e-15)
+        fine = SensitivityOptions(reltol=1e-13, abstol=1e-15, method="idas")
         coarse, small = _differences(tire, car, 2.0, fine), _differences(tire, car, 0.5, fine)
         self.values = {
             k: {n: (16.0 * small[k][n] - coarse[k][n]) / 15.0 for n in NAMES} for k in OUTPUTS
@@ -101,8 +107,10 @@ def _hill_rows(tire, car, repeats: int) -> list[dict]:
         repeats,
     )
     t_fd, fd = _best(lambda: _differences(tire, car), repeats)
+    t_rodas, fd_rodas = _best(lambda: _differences(tire, car, options=FD_RODAS), repeats)
     sens_d = {k: {n: sens.derivative(k, n) for n in NAMES} for k in OUTPUTS}
     e_sens, e_fd = _error(sens_d, reference), _error(fd, reference)
+    e_rodas = _error(fd_rodas, reference)
     return [
         _row(
             "hill d/d(vN, cx): forward sens (rtol 1e-8)",
@@ -128,7 +136,11 @@ def _hill_rows(tire, car, repeats: int) -> list[dict]:
             f"<= {ACCURACY:g}",
             e_fd <= ACCURACY,
         ),
-    ]
+        _row("hill d/d(vN, cx): FD by RODAS (rtol 1e-12) vs forward sens", t_rodas, "s", t_sens,
+             None, None),
+        _row("  max rel. error, central FD by RODAS", e_rodas, "-", None, f"<= {ACCURACY:g}",
+             e_rodas <= ACCURACY),
+    ]  # fmt: skip
 
 
 def _all_parameter_rows(tire, car, repeats: int) -> list[dict]:
@@ -169,11 +181,26 @@ def _batch_rows(tire, car) -> list[dict]:
     hill_batch(points[:2], parameters=("vN",), chunk=2, progress=False)
     t_map, _ = _best(lambda: hill_batch(points, parameters=("vN",), chunk=4, progress=False), 2)
     t_loop, _ = _best(lambda: hill_batch(points, parameters=("vN",), chunk=1, progress=False), 2)
+    idas = SensitivityOptions(method="idas")
+    t_idas, slow = _best(
+        lambda: hill_batch(points, parameters=("vN",), options=idas, progress=False), 2
+    )
+    t_auto, fast = _best(lambda: hill_batch(points, parameters=("vN",), progress=False), 2)
+    gap = max(
+        abs(a.values[k] - b.values[k]) / abs(b.values[k])
+        for a, b in zip(fast, slow, strict=True)
+        for k in b.values
+        if b.values[k]
+    )
     return [
         _row(
             "sweep of 4 points: map(4, 'thread', 2)", t_map, "s", t_loop, "< loop", t_map < t_loop
-        )
-    ]
+        ),
+        _row("sweep of 4 points d/dvN: events by RODAS (default)", t_auto, "s", t_idas,
+             ">= 1x vs IDAS", t_idas >= t_auto),
+        _row("  max rel. difference of the values to IDAS", gap, "-", None, "<= 1e-7",
+             gap <= 1e-7),
+    ]  # fmt: skip
 
 
 def _braking_rows(tire, car) -> list[dict]:
