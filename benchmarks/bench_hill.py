@@ -19,7 +19,8 @@ NumPy transcription of the model (Radau) against IDAS, and IDAS on the phase
 DAE compiled to C through the kernel cache (``casadi.external`` with its
 ``jac_`` and ``fwd1_`` Functions) against IDAS on the SX DAE, with IDAS on
 one output per phase beside them: what compiling the model can save, and
-what the output grid costs.
+what the output grid costs; and simulate's IDAS call, which CasADi writes
+into a NumPy array (``call_into_numpy``), against the plain call's DM.
 
 Run: ``python benchmarks/bench_hill.py`` (``--quick`` for one repetition).
 """
@@ -42,6 +43,7 @@ from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import (
     _car_function,
+    call_into_numpy,
     car_phase_dae,
     intervals,
     phase_parameters,
@@ -194,8 +196,9 @@ def compiled_dae(F: ca.Function) -> ca.Function:
     return ca.external("hill_dae", str(compiled_library_path("hill_dae", gen.dump())))
 
 
-def idas_runner(tire, car, scenario, options, dae, outputs=None):
-    """IDAS on ``dae`` phase by phase (``outputs`` points per phase, default the grid's)."""
+def idas_runner(tire, car, scenario, options, dae, outputs=None, into_numpy=False):
+    """IDAS on ``dae`` phase by phase (``outputs`` points per phase, default the grid's),
+    called plainly (a DM, converted) or ``into_numpy`` (simulate's call)."""
     opts = {"reltol": options.reltol, "abstol": options.abstol}
     opts["max_num_steps"] = options.max_num_steps
     integrators = [
@@ -210,7 +213,10 @@ def idas_runner(tire, car, scenario, options, dae, outputs=None):
         start = time.perf_counter()
         for k, integrator in enumerate(integrators):
             p = np.concatenate([phase_parameters(scenario, k), p_model])
-            xf = np.array(integrator(x0=x, p=p)["xf"])
+            if into_numpy:
+                xf = call_into_numpy(integrator, x, p, integrator.size2_out(0))[0]
+            else:
+                xf = np.array(integrator(x0=x, p=p)["xf"])
             xs.append(xf[0])
             x = xf[:, -1]
         return np.concatenate(xs), time.perf_counter() - start
@@ -226,10 +232,12 @@ def compiled_idas_rows(tire, car, scenario, options, k: int) -> list[dict]:
         compiled = compiled_dae(F)
     except Exception as err:  # no compiler or no cache folder: the row says why
         return [row(f"100 s maneuver: compiled IDAS skipped ({err})"[:58], 0.0, "-")]
+    sx = car_phase_dae(F)
     runs = {
-        "SX": idas_runner(tire, car, scenario, options, car_phase_dae(F)),
+        "SX": idas_runner(tire, car, scenario, options, sx),
+        "into NumPy": idas_runner(tire, car, scenario, options, sx, into_numpy=True),
         "compiled": idas_runner(tire, car, scenario, options, compiled),
-        "one output": idas_runner(tire, car, scenario, options, car_phase_dae(F), outputs=1),
+        "one output": idas_runner(tire, car, scenario, options, sx, outputs=1),
     }
     x = {name: fn()[0] for name, fn in runs.items()}
     times = dict.fromkeys(runs, math.inf)
@@ -238,7 +246,10 @@ def compiled_idas_rows(tire, car, scenario, options, k: int) -> list[dict]:
             times[name] = min(times[name], fn()[1])
     ratio = times["SX"] / times["compiled"]
     dx = float(np.max(np.abs(x["compiled"] - x["SX"])))
+    same = bool(np.array_equal(x["into NumPy"], x["SX"]))
     return [
+        row("100 s maneuver: IDAS into NumPy (simulate) vs DM call", times["into NumPy"], "s",
+            times["SX"], target="bitwise equal", met=same),
         row("100 s maneuver: IDAS, DAE compiled (casadi.external) vs SX", times["compiled"],
             "s", times["SX"], ratio, ">= 3x", ratio >= 3.0),
         row("  its max |x - x_IDAS|", dx, "m", target="<= 1e-9 m", met=dx <= 1e-9),

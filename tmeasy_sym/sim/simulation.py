@@ -174,8 +174,8 @@ def integrate_phases(
         phase, pp, integrator = scenario.phases[k], phase_parameters(scenario, k), integrators[k]
         try:
             with call_lock(integrator), captured() as messages:  # one IDAS instance: one thread
-                xf = np.array(integrator(x0=x, p=np.concatenate([pp, p_model]))["xf"])
-                stats.append({"phase": phase.label, **_step_stats(integrator)})
+                xf, counts = call_into_numpy(integrator, x, np.concatenate([pp, p_model]), n)
+                stats.append({"phase": phase.label, **_step_stats(counts)})
         except RuntimeError as err:
             success = False
             reason = failure(err, messages)
@@ -193,6 +193,30 @@ def integrate_phases(
     return PhaseRun(
         np.concatenate(times), np.hstack(states), U, stats, wall, success, message, build
     )
+
+
+def call_into_numpy(
+    integrator: ca.Function, x0: np.ndarray, p: np.ndarray, n: int
+) -> tuple[np.ndarray, dict]:
+    """``xf`` (n_state x ``n``) of one call of ``integrator``, written by CasADi into
+    NumPy, and the call's statistics.
+
+    The same numbers as ``np.array(integrator(x0=x0, p=p)["xf"])`` without the
+    conversion of the DM (element by element, about 1 us per point of a
+    20,001-point grid): CasADi's FunctionBuffer evaluates into the array, in
+    a memory of its own, so the statistics are the buffer's (``integrator.stats()``
+    would be those of the last plain call).  A failure raises the RuntimeError
+    of the plain call.  Hold the integrator's :func:`~tmeasy_sym.cache.call_lock`.
+    """
+    buffer, evaluate = integrator.buffer()
+    x0 = np.ascontiguousarray(x0, dtype=float)
+    p = np.ascontiguousarray(p, dtype=float)
+    out = np.empty((n, x0.size))  # column-major n_state x n
+    buffer.set_arg(integrator.index_in("x0"), memoryview(x0))
+    buffer.set_arg(integrator.index_in("p"), memoryview(p))
+    buffer.set_res(integrator.index_out("xf"), memoryview(out))
+    evaluate()
+    return out.T, buffer.stats()
 
 
 def integrate(
@@ -296,8 +320,8 @@ def options_method(options: IntegratorOptions | None) -> str:
     return (options or IntegratorOptions()).method
 
 
-def _step_stats(integrator: ca.Function) -> dict:
-    s = integrator.stats()
+def _step_stats(s: dict) -> dict:
+    """The step counts of an IDAS call's statistics."""
     return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
 
 
