@@ -8,8 +8,10 @@ torques linear in time within each phase) with the compiled RODAS loop of
 :mod:`tmeasy_sym.codegen.variable_step`, one C call per piece at the study's
 tolerances, and evaluates the ``SAMPLE_ROWS`` with the same probe; the points
 of a batch run on :data:`THREADS` threads (the C loop releases the GIL and
-holds no state).  IDAS takes about five times longer for the same samples
-(``benchmarks/bench_gsa.py``).
+holds no state).  The samples agree with IDAS's to about 1e-9 relative,
+Newton needs fewer steps on them (they move less with the cuts), and a
+Morris study of the creep runs about nine times as many samples per second
+(``benchmarks/bench_gsa.py --fast-only``).
 
 :func:`samples_function` chooses by :attr:`studies.options.SensitivityOptions.method`:
 ``"auto"`` RODAS where it builds (else IDAS, with one note when the kernel
