@@ -15,6 +15,8 @@ theme:
     - content.code.copy
   palette:
     scheme: default
+  # The system's fonts: no font is loaded from another host (the site works offline).
+  font: false
 
 markdown_extensions:
   - admonition
@@ -34,7 +36,11 @@ markdown_extensions:
 
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  # MathJax 3, copied into the site by docs/hooks/offline.py.
+  - assets/mathjax/tex-mml-chtml.js
+
+hooks:
+  - docs/hooks/offline.py
 
 plugins:
   - search
@@ -105,3 +111,4 @@ nav:
 
 exclude_docs: |
   gen_*.py
+  hooks/
