@@ -48,6 +48,7 @@ plugins:
       scripts:
         - docs/gen_cli.py
         - docs/gen_api.py
+        - docs/gen_figures.py
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -77,6 +78,7 @@ validation:
 
 nav:
   - Home: index.md
+  - Gallery: gallery.md
   - The model:
       - Conventions and signs: model/conventions.md
       - Steady-state characteristic: model/characteristic.md
