@@ -55,6 +55,10 @@ plugins:
         python:
           paths: [.]
           options:
+            # The project's docstrings as written: Sphinx roles become links,
+            # prose Returns sections descriptions (docs/hooks/griffe_docstrings.py).
+            extensions:
+              - docs/hooks/griffe_docstrings.py:ProjectDocstrings
             docstring_style: numpy
             show_source: false
             show_root_heading: true
