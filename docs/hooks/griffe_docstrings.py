@@ -19,6 +19,7 @@ Two things the NumPy parser does not know:
   A Returns section written as prose over several lines (``dict with
   ``ode`` and ...``) is read as one description; the parser would take each
   line as a return type.
+- ``text::`` before a literal block reads ``text:``, as in reStructuredText.
 """
 
 from __future__ import annotations
@@ -235,5 +236,7 @@ class ProjectDocstrings(griffe.Extension):
         for obj in [pkg, *_walk(pkg)]:
             if obj.docstring is None:
                 continue
-            value = sections_as_written(obj.docstring.value)
+            # "text::" before a literal block is "text:" (reStructuredText).
+            value = re.sub(r"(?<=\S)::$", ":", obj.docstring.value, flags=re.M)
+            value = sections_as_written(value)
             obj.docstring.value = roles_as_links(value, obj, resolver)
