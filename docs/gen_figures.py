@@ -8,8 +8,9 @@ figures go to ``figures/NAME.png``; this script also writes ``gallery.md``.
 
 The options are the commands' defaults, except where a default costs much of
 the build: the sweep runs three values of vN, and the two-track
-minimum-distance stop starts from 5 m/s on a mesh of 20 intervals (about 25 s;
-the default 10 m/s takes minutes).
+minimum-distance stop starts from 5 m/s on a mesh of 20 intervals, on
+mu-split to show the steering (10 to 25 s on a shared 2-core machine; from
+10 m/s it took over three minutes).
 """
 
 from __future__ import annotations
@@ -114,8 +115,9 @@ FIGURES = (
         name="vehicle-side-slope",
         title="Two-track vehicle: parked across a side slope",
         args=("vehicle", "--maneuver", "side-slope"),
-        text="Every brake holds on a 15 degree side slope; the vehicle creeps "
-        "sideways down the slope (the path is in metres: the creep is small).",
+        text="Every brake holds on a 15 degree side slope, and the vehicle still "
+        "creeps slowly sideways down the slope (the path, seen from above, is in "
+        "metres).  See [the two-track vehicle](model/vehicle.md).",
     ),
     Figure(
         name="vehicle-mu-split-abs",
