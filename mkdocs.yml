@@ -15,6 +15,8 @@ theme:
     - content.code.copy
   palette:
     scheme: default
+  # The system's fonts: no font is loaded from another host (the site works offline).
+  font: false
 
 markdown_extensions:
   - admonition
@@ -34,7 +36,11 @@ markdown_extensions:
 
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  # MathJax 3, copied into the site by docs/hooks/offline.py.
+  - assets/mathjax/tex-mml-chtml.js
+
+hooks:
+  - docs/hooks/offline.py
 
 plugins:
   - search
@@ -42,12 +48,17 @@ plugins:
       scripts:
         - docs/gen_cli.py
         - docs/gen_api.py
+        - docs/gen_figures.py
   - mkdocstrings:
       default_handler: python
       handlers:
         python:
           paths: [.]
           options:
+            # The project's docstrings as written: Sphinx roles become links,
+            # prose Returns sections descriptions (docs/hooks/griffe_docstrings.py).
+            extensions:
+              - docs/hooks/griffe_docstrings.py:ProjectDocstrings
             docstring_style: numpy
             show_source: false
             show_root_heading: true
@@ -71,6 +82,7 @@ validation:
 
 nav:
   - Home: index.md
+  - Gallery: gallery.md
   - The model:
       - Conventions and signs: model/conventions.md
       - Steady-state characteristic: model/characteristic.md
@@ -105,3 +117,4 @@ nav:
 
 exclude_docs: |
   gen_*.py
+  hooks/
