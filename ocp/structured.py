@@ -27,11 +27,32 @@ selection of w's entries mixed with entries that do not depend on w
 positions, and checks it.  Arguments free of w (the interval widths, P)
 reach the mapped block as they are.  Any block Function works (algebraic
 rows included); its first output is the residual.
+
+Compiling a large block
+-----------------------
+A vehicle's interval Hessian is 150 k instructions in one C function: gcc
+-O2 took 132 to 151 s and 2.5 GB for it, -O1 68 to 82 s and 2.1 GB
+(register allocation grows faster than the function), -O0 16 to 20 s and
+1 GB.  So the compiled derivatives are built as one library per Function,
+the Hessian split by its nonzeros into pieces of at most
+:data:`PIECE_INSTRUCTIONS` (each piece an SX Function of the same inputs;
+the pieces repeat some shared subexpressions: 164 k instructions in two
+pieces for the 150 k), and a source of :data:`LARGE_SOURCE_BYTES` or more is
+compiled at the level ``$TMEASY_LARGE_KERNEL_LEVEL`` names, -O0 by default
+(:func:`large_kernel_level`).  Measured on the two-track stop from 20 m/s,
+one process from an empty kernel cache: 32 s of wall time at -O0 against
+144 s at -O2 (the solve itself 10.1 s against 6.8 s: -O0 code is slower per
+call).  A user who solves many stops on one machine sets
+``TMEASY_LARGE_KERNEL_LEVEL=O2`` once: the -O2 libraries are entries of
+their own.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
+import math
+import os
 from dataclasses import dataclass
 
 import casadi as ca
@@ -39,12 +60,33 @@ import numpy as np
 
 from tmeasy_sym.cache import keyed_cache
 from tmeasy_sym.codegen.generate import find_compiler
-from tmeasy_sym.codegen.kernel_cache import KernelBuildError, fallback_note, load_compiled
+from tmeasy_sym.codegen.kernel_cache import (
+    LEVELS,
+    KernelBuildError,
+    fallback_note,
+    load_compiled,
+)
+from tmeasy_sym.errors import ParameterError
 
 from .options import MAP_MODES
 
 #: The block Functions by (block, its variable inputs, jit): an N sweep compiles once.
 _BLOCKS = keyed_cache("ocp.structured._BLOCKS")
+
+#: At most this many instructions per compiled piece of a block's Hessian.
+PIECE_INSTRUCTIONS = 100_000
+#: C sources of this size or more compile at :func:`large_kernel_level` [bytes].
+LARGE_SOURCE_BYTES = 1_000_000
+#: Environment variable naming the optimization level of large sources.
+LARGE_LEVEL_ENV = "TMEASY_LARGE_KERNEL_LEVEL"
+
+
+def large_kernel_level() -> str:
+    """The level of large sources: ``$TMEASY_LARGE_KERNEL_LEVEL`` (O0, O1, O2, O3), O0 unset."""
+    level = os.environ.get(LARGE_LEVEL_ENV, "") or "O0"
+    if level not in LEVELS:
+        raise ParameterError(LARGE_LEVEL_ENV, level, f"must be one of {', '.join(LEVELS)}")
+    return level
 
 
 @dataclass(frozen=True, slots=True)
@@ -198,7 +240,7 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool, label:
                        [*names, "lam"], ["hess"], cse)  # fmt: skip
     if jit:
         try:
-            jac, hess = _compiled(jac, hess, what=f"the derivatives of {label}")
+            jac, hess = _compiled(jac, hess, f"the derivatives of {label}")
         except KernelBuildError as err:  # a failed build, an unwritable cache folder
             fallback_note(err, "the OCP's interval derivatives run uncompiled (CasADi's VM)")
     return jac, hess, J.sparsity(), H.sparsity()
@@ -212,21 +254,73 @@ def compiles(jit: bool | str) -> bool:
     return bool(jit)
 
 
-def _compiled(*functions: ca.Function, what: str) -> tuple[ca.Function, ...]:
-    """The Functions as C, compiled once per source into the kernel cache
-    (:func:`tmeasy_sym.codegen.kernel_cache.load_compiled`, -O2: verified before it
-    is loaded, rebuilt once when it is damaged) and loaded with
-    ``casadi.external``: a later process finds the library there."""
-    gen = ca.CodeGenerator("ocp_block.c")
-    for F in functions:
+def _compiled(jac: ca.Function, hess: ca.Function, what: str) -> tuple[ca.Function, ca.Function]:
+    """``jac`` and ``hess`` as C, compiled once per source into the kernel cache
+    (:func:`tmeasy_sym.codegen.kernel_cache.load_compiled`: verified before it is
+    loaded, rebuilt once when it is damaged) and loaded with ``casadi.external``:
+    a later process finds the libraries there.
+
+    One library per Function and per piece of the Hessian (:func:`pieces`);
+    the pieces are joined again by an MX Function of ``hess``'s name and
+    signature.  Sources of :data:`LARGE_SOURCE_BYTES` or more compile at
+    :func:`large_kernel_level` (module docstring), the others at -O2.
+    """
+    level = large_kernel_level()
+    parts = pieces(hess, PIECE_INSTRUCTIONS)
+    (jac,) = _libraries([jac], f"{what}: Jacobian", level)
+    loaded = _libraries(parts, f"{what}: Hessian", level)
+    if len(loaded) == 1:
+        return jac, loaded[0]
+    args = hess.mx_in()
+    joined = ca.vertcat(*[piece(*args) for piece in loaded])
+    hess = ca.Function(hess.name(), args, [joined], hess.name_in(), hess.name_out())
+    return jac, hess
+
+
+def _libraries(functions: list[ca.Function], what: str, level: str) -> list[ca.Function]:
+    """Each Function compiled into a library of its own (numbered in the notes)."""
+    out = []
+    for k, F in enumerate(functions):
+        gen = ca.CodeGenerator(f"{F.name()}.c")
         gen.add(F)
-    names = [F.name() for F in functions]
-    return load_compiled(
-        "ocp-block",
-        gen.dump(),
-        lambda path: tuple(ca.external(n, str(path)) for n in names),
-        what=what,
-    )
+        source = gen.dump()
+        label = what if len(functions) == 1 else f"{what}, part {k + 1} of {len(functions)}"
+        lib_level = level if len(source) >= LARGE_SOURCE_BYTES else "O2"
+        loader = _external(F.name())
+        out.append(load_compiled("ocp-block", source, loader, what=label, level=lib_level))
+    return out
+
+
+def _external(name: str):
+    """The loader of the Function ``name`` from a library path."""
+    return lambda path: ca.external(name, str(path))
+
+
+def pieces(F: ca.Function, most: int) -> list[ca.Function]:
+    """``F`` (an SX Function with one column output) split by its output's
+    nonzeros into SX Functions of about ``most`` instructions or fewer.
+
+    The pieces take ``F``'s inputs; their outputs stacked are ``F``'s.  A
+    Function within ``most`` is returned alone.
+    """
+    count = max(1, math.ceil(F.n_instructions() / most))
+    if count == 1:
+        return [F]
+    args = F.sx_in()
+    (out,) = F.call(args)
+    n = out.numel()
+    bounds = np.linspace(0, n, count + 1).round().astype(int)
+    return [
+        ca.Function(
+            f"{F.name()}_{k}",
+            args,
+            [out[int(a) : int(b)]],
+            F.name_in(),
+            [f"{F.name_out(0)}_{k}"],
+            {"cse": True},
+        )
+        for k, (a, b) in enumerate(itertools.pairwise(bounds))
+    ]
 
 
 def _nonzeros(M: ca.SX) -> ca.SX:

@@ -8,11 +8,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from ocp import structured
 from ocp.options import SolverOptions, TranscriptionOptions
 from ocp.problem import BrakingProblem, parameter_vector
 from ocp.solve import BrakingSolver
 from ocp.structured import BlockNlp, selection, structured_functions
 from ocp.transcription import build_parts
+from tmeasy_sym.cache import keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
@@ -134,3 +136,46 @@ def test_jit_takes_true_false_or_auto(value):
     with pytest.raises(ParameterError, match="jit"):
         SolverOptions(jit=value)
     assert SolverOptions().jit == "auto"
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                    reason="needs a C compiler")  # fmt: skip
+def test_a_hessian_compiled_in_pieces_at_o0_equals_casadis_own(monkeypatch, tmp_path, capsys):
+    """The large-block path on a small block: pieces of 50 instructions, every source "large"."""
+    monkeypatch.setenv("TMEASY_KERNEL_CACHE", str(tmp_path / "kernels"))
+    monkeypatch.setattr(structured, "PIECE_INSTRUCTIONS", 50)
+    monkeypatch.setattr(structured, "LARGE_SOURCE_BYTES", 0)
+    monkeypatch.setattr(structured, "_BLOCKS", keyed_cache("test_pieces"))
+    tire, car = paper_tire(), paper_quarter_car()
+    parts, layout, _ = build_parts(tire, False, 3, 2, (0.0, 0.0), 1e-4)
+    rng = np.random.default_rng(6)
+    P = parameter_vector(BrakingProblem(v0=10.0, slope_deg=0.0), tire, car)
+    x = rng.uniform(0.2, 1.0, layout.size)
+    n_g = parts.residuals().numel() + parts.rest.numel()
+    _compare(parts, x, P, 1.0, rng.normal(size=n_g), jit=True)
+    notes = capsys.readouterr().err
+    assert "Hessian, part 1 of " in notes and "at -O0" in notes and "at -O2" not in notes
+    libraries = sorted((tmp_path / "kernels").glob("ocp-block-*.so"))
+    assert len(libraries) >= 3  # the Jacobian and at least two pieces of the Hessian
+
+
+def test_pieces_stack_to_the_function():
+    x = ca.SX.sym("x", 4)
+    y = ca.SX.sym("y")
+    out = ca.vertcat(*[ca.sin(x[i] * y) * ca.exp(x[(i + 1) % 4]) for i in range(4)], x[0] * y)
+    F = ca.Function("F", [x, y], [out], ["x", "y"], ["out"])
+    parts = structured.pieces(F, max(1, F.n_instructions() // 3))
+    assert len(parts) >= 3
+    assert structured.pieces(F, F.n_instructions()) == [F]
+    args = (np.array([0.3, -1.2, 0.7, 2.0]), 0.9)
+    stacked = np.vstack([np.asarray(p(*args)) for p in parts])
+    assert np.array_equal(stacked, np.asarray(F(*args)))
+
+
+@pytest.mark.parametrize("value", ["O4", "fast", "-O2"])
+def test_the_large_kernel_level_must_be_a_level(monkeypatch, value):
+    monkeypatch.setenv("TMEASY_LARGE_KERNEL_LEVEL", value)
+    with pytest.raises(ParameterError, match="TMEASY_LARGE_KERNEL_LEVEL"):
+        structured.large_kernel_level()
+    monkeypatch.setenv("TMEASY_LARGE_KERNEL_LEVEL", "")
+    assert structured.large_kernel_level() == "O0"

@@ -72,6 +72,19 @@ from . import generate
 #: Environment variable naming the kernel cache folder.
 CACHE_ENV = "TMEASY_KERNEL_CACHE"
 FLAGS = (*generate.C_FLAGS, "-fPIC", "-shared")
+#: The optimization levels a kernel may be compiled at (``load_compiled(level=...)``).
+LEVELS = ("O0", "O1", "O2", "O3")
+
+
+def flags(level: str = "O2") -> tuple[str, ...]:
+    """The flags of a kernel compiled at optimization ``level`` (:data:`FLAGS` at "O2")."""
+    if level not in LEVELS:
+        raise ValueError(f"level {level!r}: must be one of {', '.join(LEVELS)}")
+    if level == "O2":
+        return FLAGS
+    return (*generate.optimization_flags(level), "-fPIC", "-shared")
+
+
 OPENMP_FLAG = "-fopenmp"
 #: Seconds a process waits for another one that compiles the same kernel.
 LOCK_TIMEOUT = 900.0
@@ -127,9 +140,9 @@ def kernel_cache_dir() -> Path:
     return Path(base) / "tmeasy-sym" / "kernels"
 
 
-def entry_path(name: str, source: str, compiler: str) -> Path:
-    """The library of C ``source`` built by ``compiler``, in :func:`kernel_cache_dir`."""
-    digest = hashlib.sha256("\0".join([source, compiler, *FLAGS]).encode()).hexdigest()
+def entry_path(name: str, source: str, compiler: str, level: str = "O2") -> Path:
+    """The library of C ``source`` built by ``compiler`` at ``level`` (in the cache folder)."""
+    digest = hashlib.sha256("\0".join([source, compiler, *flags(level)]).encode()).hexdigest()
     return kernel_cache_dir() / f"{name}-{digest[:24]}.so"
 
 
@@ -170,11 +183,13 @@ def load_compiled(
     compiler: str | None = None,
     *,
     what: str | None = None,
+    level: str = "O2",
 ) -> _T:
     """``load(path)`` of the library of C ``source``, compiled once into the cache.
 
     ``what`` names the kernel in the notes of a compile (default ``kernel
-    NAME``).
+    NAME``); ``level`` is the optimization level (:data:`LEVELS`; part of the
+    entry's name, so each level has its own entry).
 
     The library is verified before ``load`` sees it (see the module
     docstring); one that fails the check, or whose ``load`` raises OSError,
@@ -194,7 +209,7 @@ def load_compiled(
     compiler = compiler or generate.find_compiler()
     if compiler is None:
         raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
-    path = entry_path(name, source, compiler)
+    path = entry_path(name, source, compiler, level)
     what = what or f"kernel {name}"
     failure, rebuilt = None, False
     while True:
@@ -202,7 +217,7 @@ def load_compiled(
             if rebuilt:
                 message = f"kernel {path} does not load after a rebuild: {failure}"
                 raise KernelBuildError(message, ("entry", str(path))) from failure
-            rebuilt = _rebuild(path, source, compiler, force=failure is not None, what=what)
+            rebuilt = _rebuild(path, source, compiler, failure is not None, what, level)
         try:
             if failure is None:
                 return load(path)
@@ -256,7 +271,9 @@ def compiled_library(
     return load_compiled(name, source, load, compiler, what=what)
 
 
-def _rebuild(path: Path, source: str, compiler: str, force: bool, what: str) -> bool:
+def _rebuild(
+    path: Path, source: str, compiler: str, force: bool, what: str, level: str = "O2"
+) -> bool:
     """Compile the entry ``path`` under its lock, with its notes; False when (not
     ``force``) another process has built it meanwhile."""
     folder = path.parent
@@ -269,13 +286,14 @@ def _rebuild(path: Path, source: str, compiler: str, force: bool, what: str) -> 
             for stale in (digest_path(path), path):
                 stale.unlink(missing_ok=True)
             size = len(source.encode())
-            detail = f"{size_text(size)} of C, {duration_text(size)}"
+            speed = 6.0 if level == "O0" else 1.0  # -O0 compiles about 6x faster than -O2
+            detail = f"{size_text(size)} of C at -{level}, {duration_text(size / speed)}"
             if damaged:
                 detail += "; the cached library was damaged or did not load"
             else:
                 detail += f"; once per machine, into {folder}"
             with compiling(what, detail):
-                _compile(source, compiler, path)
+                _compile(source, compiler, path, level)
             return True
     except OSError as err:
         message = (
@@ -318,7 +336,7 @@ def _try_lock(fd: int) -> bool:
     return True
 
 
-def _compile(source: str, compiler: str, target: Path) -> None:
+def _compile(source: str, compiler: str, target: Path, level: str = "O2") -> None:
     """Compile ``source`` into ``target``, then write its digest; OpenMP where the
     compiler has it."""
     clean_stale_builds(target.parent)
@@ -327,7 +345,7 @@ def _compile(source: str, compiler: str, target: Path) -> None:
         c_file.write_text(source)
         errors = ""
         for extra in ((OPENMP_FLAG,), ()):
-            command = [compiler, *FLAGS, *extra, "-o", str(library), str(c_file), "-lm"]
+            command = [compiler, *flags(level), *extra, "-o", str(library), str(c_file), "-lm"]
             done = run_compiler(command, build)
             if done.returncode == 0:
                 digest = _sha256(library)
