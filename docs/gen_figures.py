@@ -52,9 +52,10 @@ FIGURES = (
         args=("hill",),
         text="The quarter car on the 15 degree hill: it rolls back, drives up, brakes "
         "to stand-still at 6 s and holds with the brake; the patch creeps down at "
-        "the creep slip until the brake is released at 98 s.  The lowest panel "
-        "zooms into the hold: the oscillation of Fx dies out and x falls linearly "
-        "(the creep).  See [the quarter car](model/quarter_car.md).",
+        "the creep slip until the brake is released at 98 s.  The bottom row is "
+        "the hold the right column skips: the distance crept downhill [mm] grows "
+        "linearly and the creep velocity settles at its mean (about 0.58 mm/s) "
+        "once the oscillation of Fx has died out.  See [the quarter car](model/quarter_car.md).",
     ),
     Figure(
         name="curves",
@@ -116,8 +117,10 @@ FIGURES = (
         title="Two-track vehicle: parked across a side slope",
         args=("vehicle", "--maneuver", "side-slope"),
         text="Every brake holds on a 15 degree side slope, and the vehicle still "
-        "creeps slowly sideways down the slope (the path, seen from above, is in "
-        "metres).  See [the two-track vehicle](model/vehicle.md).",
+        "creeps slowly sideways down the slope: the path seen from above (equal "
+        "scales, mm), the distance crept and the creep velocity (about 1.7 mm/s), "
+        "the lateral forces that hold it and the brake torques.  See "
+        "[the two-track vehicle](model/vehicle.md).",
     ),
     Figure(
         name="vehicle-mu-split-abs",
