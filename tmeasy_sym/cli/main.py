@@ -234,7 +234,7 @@ def _run(args) -> object:
         warnings.catch_warnings(),
         output_transaction(),
         notes_to(args.note),
-        _quiet_environment(args.quiet),
+        _quiet_environment(getattr(args, "quiet", False)),
     ):
         warnings.simplefilter("default")
         warnings.showwarning = lambda message, *_a, **_k: args.note(str(message))
