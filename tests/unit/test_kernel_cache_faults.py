@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import threading
@@ -316,6 +317,7 @@ def test_the_compiler_dies_with_a_killed_process(tmp_path):
 
 
 def test_the_compiler_dies_on_an_interrupt(tmp_path, monkeypatch):
+    """A real SIGINT (Ctrl-C) while the compiler runs: KeyboardInterrupt at once, compiler gone."""
     marker = tmp_path / "compiler.pid"
     fake = f"import os, time; open({str(marker)!r}, 'w').write(str(os.getpid())); time.sleep(120)"
 
@@ -323,13 +325,13 @@ def test_the_compiler_dies_on_an_interrupt(tmp_path, monkeypatch):
         deadline = time.monotonic() + 60
         while not (marker.exists() and marker.read_text()) and time.monotonic() < deadline:
             time.sleep(0.05)
-        import _thread
-
-        _thread.interrupt_main()
+        os.kill(os.getpid(), signal.SIGINT)  # wakes the main thread's wait, as Ctrl-C does
 
     threading.Thread(target=interrupt, daemon=True).start()
+    started = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
         kc.run_compiler([sys.executable, "-c", fake], tmp_path)
+    assert time.monotonic() - started < 60  # it did not wait for the compiler's 120 s
     compiler = int(marker.read_text())
     deadline = time.monotonic() + 10
     while alive(compiler) and time.monotonic() < deadline:
