@@ -97,6 +97,7 @@ nav:
       - Contact geometry and normal force: model/contact.md
       - Moments, camber, load cap: model/moments.md
       - Migrating from Chrono: model/chrono.md
+      - The Magic Formula from .tir files: model/magic_formula.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md

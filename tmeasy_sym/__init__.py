@@ -74,6 +74,10 @@ _FACE = {
     "ParkingScenario": "tmeasy_sym.sim.parking",
     "parking_figure": "tmeasy_sym.sim.parking_plot",
     "load_vehicle": "tmeasy_sym.params.vehicles",
+    # the Magic Formula from .tir files (docs/model/magic_formula.md)
+    "read_tir": "tmeasy_sym.params.io_tir",
+    "mf_forces": "tmeasy_sym.model.magic_formula",
+    "mf_function": "tmeasy_sym.model.magic_formula",
     "TwoTrackParameters": "tmeasy_sym.params.vehicles",
     "vehicle_vector": "tmeasy_sym.params.vehicles",
     "two_track_function": "tmeasy_sym.model.vehicle_functions",
@@ -120,6 +124,8 @@ __all__ = [
     "load_car",
     "load_tire",
     "load_vehicle",
+    "mf_forces",
+    "mf_function",
     "paper_quarter_car",
     "paper_tire",
     "parameter_names",
@@ -127,6 +133,7 @@ __all__ = [
     "plot_hill",
     "quarter_car_function",
     "quarter_car_torque_function",
+    "read_tir",
     "run_vehicle_maneuver",
     "simulate",
     "simulate_parking",
@@ -194,8 +201,10 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
         tire_moment_function,
         tire_vector,
     )
+    from .model.magic_formula import mf_forces, mf_function
     from .model.vehicle_functions import two_track_function
     from .params.cars import load_car
+    from .params.io_tir import read_tir
     from .params.layout import ParameterLayout
     from .params.parameters import QuarterCarParameters, TireParameters
     from .params.sets import paper_quarter_car, paper_tire

@@ -1,6 +1,8 @@
-"""Notes: one-line messages on stderr about a wait the user did not ask for.
+"""Notes: one-line messages on stderr: a wait the user did not ask for, or what a reader skipped.
 
-Today the only notes are those of a C compile (:func:`compiling`): every
+Besides the note of :func:`~tmeasy_sym.params.io_tir.read_tir` (the keys of
+a ``.tir`` file the Magic Formula model does not use, in one line), the
+notes are those of a C compile (:func:`compiling`): every
 compile into the kernel cache (:mod:`tmeasy_sym.codegen.kernel_cache`; once
 per machine and kernel) and every explicit build (``tmeasy fmu``, ``tmeasy
 codegen --build``) says what it compiles in one line before it starts and

@@ -234,3 +234,11 @@ def test_reader_refuses_binary_and_huge_files(tmp_path):
         handle.truncate(10 * 1024 * 1024 + 1)
     with pytest.raises(ParameterFileError, match="limit"):
         read_tir(huge)
+
+
+def test_public_face():
+    import tmeasy_sym as tm
+
+    assert tm.read_tir is read_tir and tm.mf_forces is mf_forces and tm.mf_function is mf_function
+    F = tm.mf_function(_quiet_read("mf_185_80R14.tir")[0])
+    assert F.name_in() == ["kappa", "alpha", "Fz", "gamma"] and F.name_out() == ["Fx", "Fy", "Mz"]
