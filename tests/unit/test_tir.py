@@ -150,6 +150,8 @@ def test_pressure_terms():
     sedan, _ = _quiet_read("Sedan_Pac02Tire.tir")
     with pytest.raises(ParameterError, match="no pressure terms"):
         mf_forces(sedan, 0.0, 0.0, 4000.0, 0.0, pressure=2.2e5)
+    with pytest.raises(ParameterError, match=r"Fz = 0\.0: the wheel load"):
+        mf_forces(sedan, 0.0, 0.0, 0.0, 0.0)
 
 
 def test_unused_keys_are_one_note():

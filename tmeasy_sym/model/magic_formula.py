@@ -232,8 +232,11 @@ def mf_forces(
     Raises
     ------
     ParameterError
-        ``pressure`` is given for a file without pressure terms.
+        ``pressure`` is given for a file without pressure terms, or a float
+        ``Fz`` is not > 0.
     """
+    if isinstance(Fz, int | float) and not Fz > 0:
+        raise ParameterError("Fz", Fz, "the wheel load must be > 0 N")
     c = coefficients(tir)
     dpi = _pressure_change(c, pressure)
     Fz0 = c["FNOMIN"] * c["LFZO"]
