@@ -104,7 +104,7 @@ def forces(
     muy = abs(
         (g("PDY1") + g("PDY2") * dfz)
         * (1 + g("PPY3") * dpi + g("PPY4") * dpi * dpi)
-        * (1 + g("PDY3") * gy * gy)
+        * (1 - g("PDY3") * gy * gy)
         * lam("LMUY")
     )
     dy = muy * Fz

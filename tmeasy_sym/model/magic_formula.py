@@ -170,7 +170,7 @@ def _lateral(c, alpha, Fz, gamma, dfz, dpi):
     mu_y = ca.fabs(
         (c["PDY1"] + c["PDY2"] * dfz)
         * (1 + c["PPY3"] * dpi + c["PPY4"] * dpi**2)
-        * (1 + c["PDY3"] * gamma_y**2)
+        * (1 - c["PDY3"] * gamma_y**2)
         * c["LMUY"]
     )
     Dy = mu_y * Fz
