@@ -113,7 +113,18 @@ def test_derivatives_finite_at_zero_slip_and_match_differences(name):
     F = mf_function(tir)
     y = ca.vertcat(*F(x[0], x[1], x[2], x[3]))
     J = ca.Function("J", [x], [ca.jacobian(y, x)])
-    for point in ([0, 0, Fz, 0], [0.1, 0, Fz, 0], [0, 0.1, Fz, 0], [0, 0, Fz, 0.05]):
+    # alpha = -SHt: the equivalent slip angle of the trail is exactly 0 at kappa = 0.
+    c = ref.load(tir_path(name))
+    Fz0 = c["FNOMIN"] * c.get("LFZO", 1.0)
+    alpha_t0 = -(c.get("QHZ1", 0.0) + c.get("QHZ2", 0.0) * (Fz - Fz0) / Fz0)
+    points = (
+        [0, 0, Fz, 0],
+        [0.1, 0, Fz, 0],
+        [0, 0.1, Fz, 0],
+        [0, 0, Fz, 0.05],
+        [0, alpha_t0, Fz, 0],
+    )
+    for point in points:
         assert np.all(np.isfinite(np.asarray(J(point)))), point
     value = ca.Function("y", [x], [y])
     rng = np.random.default_rng(28)
@@ -244,3 +255,39 @@ def test_public_face():
     assert tm.read_tir is read_tir and tm.mf_forces is mf_forces and tm.mf_function is mf_function
     F = tm.mf_function(_quiet_read("mf_185_80R14.tir")[0])
     assert F.name_in() == ["kappa", "alpha", "Fz", "gamma"] and F.name_out() == ["Fx", "Fy", "Mz"]
+
+
+def test_mutated_files_are_read_or_refused_in_one_line():
+    """Random damage to a real file: read, or a one-line ParameterError; nothing else."""
+    lines = tir_path("Sedan_Pac02Tire.tir").read_text(encoding="utf-8").splitlines()
+    rng = np.random.default_rng(28)
+    damage = (
+        "",
+        "= 1",
+        "[",
+        "PCX1 = 2",
+        "KEY = 'open",
+        "1 2 3",
+        "X = 1e+",
+        "\t",
+        "= =",
+        "[UNITS]",
+    )
+    refused = 0
+    for _ in range(300):
+        text = list(lines)
+        i = int(rng.integers(len(text)))
+        how = int(rng.integers(3))
+        piece = damage[int(rng.integers(len(damage)))]
+        if how == 0:
+            text[i] = piece
+        elif how == 1:
+            text.insert(i, piece)
+        else:
+            text[i] = text[i][: int(rng.integers(len(text[i]) + 1))]
+        try:
+            parse_tir("\n".join(text), name="damaged")
+        except ParameterError as err:
+            refused += 1
+            assert "\n" not in str(err) and str(err).startswith("damaged")
+    assert 0 < refused < 300
