@@ -74,6 +74,8 @@ _FACE = {
     "ParkingScenario": "tmeasy_sym.sim.parking",
     "parking_figure": "tmeasy_sym.sim.parking_plot",
     "load_vehicle": "tmeasy_sym.params.vehicles",
+    # the engineer's guess from a tire size (docs/model/guess.md)
+    "guess_tire": "tmeasy_sym.params.guess",
     # the Magic Formula from .tir files (docs/model/magic_formula.md)
     "read_tir": "tmeasy_sym.params.io_tir",
     "mf_forces": "tmeasy_sym.model.magic_formula",
@@ -117,6 +119,7 @@ __all__ = [
     "check_holdable",
     "clear_caches",
     "force",
+    "guess_tire",
     "hill_figure",
     "hill_scenario",
     "hill_summary",

@@ -210,7 +210,8 @@ def read_table(
 def write_toml(tire: TireParameters, path: str | Path, *, comment: str = "") -> None:
     """Write ``tire`` to ``path`` in the tmeasy-sym TOML format.
 
-    Each key is followed by a comment with its unit and meaning.  The file is
+    Each key is followed by a comment with its unit and meaning, and
+    ``; assumed`` for a field that ``tire.assumed`` names.  The file is
     written atomically (:func:`tmeasy_sym.files.atomic_write`).
 
     Parameters
@@ -239,6 +240,7 @@ def write_toml(tire: TireParameters, path: str | Path, *, comment: str = "") -> 
         else:
             line = tomli_w.dumps({key: value}).rstrip()
         unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
-        lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}")
+        marker = "; assumed" if key in tire.assumed else ""
+        lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}{marker}")
     with atomic_write(path) as handle:
         handle.write("\n".join(lines) + "\n")
