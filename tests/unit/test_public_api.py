@@ -51,6 +51,15 @@ def test_load_car_unknown_name_lists_the_known_ones():
         tm.load_car("hmmwv")
 
 
+def test_guess_tire_is_the_engineers_guess():
+    from tmeasy_sym.params.guess import guess_tire
+
+    assert tm.guess_tire is guess_tire
+    tire = tm.guess_tire("205/55 R16 91V")
+    assert isinstance(tire, tm.TireParameters) and tire.name == "205/55 R16 91V"
+    assert tire.FzN == 615 * 9.81 / 2  # half the load of load index 91
+
+
 def test_parameter_names_give_the_order_of_the_tire_vector():
     tire = tm.load_tire("paper")
     names = tm.parameter_names(tire)
