@@ -2,21 +2,17 @@
 
 Rill showed that TMeasy's parameters, normalized by the nominal load, vary
 so little between tires of one kind that a set can be estimated from the
-size and the load index alone [1]_.  Project Chrono's ``ChTMeasyTire``
-(release 8.0.0, ``GuessPassCar70Par`` and ``GuessTruck80Par``) implements
-that estimate with one pattern of normalized values for passenger-car tires
-(aspect ratio about 70 %) and one for truck tires (about 80 %) [2]_.
-:func:`guess_tire` follows Chrono 8's estimate; the equations are written
-out in docs/model/guess.md.  Every value of the result is assumed: the
-tire's ``assumed`` lists them all.
-
-References
-----------
-.. [1] G. Rill, "An Engineer's Guess on Tyre Model Parameter Made Possible
-   with TMeasy", 4th International Tyre Colloquium, Guildford, 2015.
-.. [2] Project Chrono, ``src/chrono_vehicle/wheeled_vehicle/tire/
-   ChTMeasyTire.cpp`` (release 8.0.0), Copyright (c) 2017 projectchrono.org,
-   BSD-3-Clause (see ``sets/LICENSE-chrono``).
+size and the load index alone (G. Rill, "An Engineer's Guess on Tyre Model
+Parameter Made Possible with TMeasy", 4th International Tyre Colloquium,
+Guildford, 2015).  Project Chrono's ``ChTMeasyTire`` (release 8.0.0,
+``GuessPassCar70Par`` and ``GuessTruck80Par`` in
+``src/chrono_vehicle/wheeled_vehicle/tire/ChTMeasyTire.cpp``, Copyright (c)
+2017 projectchrono.org, BSD-3-Clause, see ``sets/LICENSE-chrono``)
+implements that estimate with one pattern of normalized values for
+passenger-car tires (aspect ratio about 70 %) and one for truck tires (about
+80 %).  :func:`guess_tire` follows Chrono 8's estimate, written in our own
+words; the equations are in docs/model/guess.md.  Every value of the result
+is assumed: the tire's ``assumed`` lists them all.
 """
 
 from __future__ import annotations
@@ -100,7 +96,7 @@ def guess_tire(
     pressure_ratio: float = 1.0,
     vN: float = DEFAULT_VN,
 ) -> TireParameters:
-    """A full TMeasy set from a size designation: the engineer's guess [1]_, [2]_.
+    """A full TMeasy set from a size designation: the engineer's guess (Rill 2015, Chrono 8).
 
     With the load index's largest load ``FL`` [N] (ETRTO table * 9.81), the
     section height ``h`` = width * aspect ratio [m] and the rim diameter
@@ -151,13 +147,6 @@ def guess_tire(
         A bad designation (the field is ``spec``), an unknown ``kind``, an
         option out of range; or the guessed set breaks a rule of the model
         (the message names the field: the published pattern is not repaired).
-
-    References
-    ----------
-    .. [1] G. Rill, "An Engineer's Guess on Tyre Model Parameter Made
-       Possible with TMeasy", 4th International Tyre Colloquium, Guildford, 2015.
-    .. [2] Project Chrono 8.0.0, ``ChTMeasyTire::GuessPassCar70Par`` and
-       ``GuessTruck80Par`` (BSD-3-Clause).
     """
     size = parse_tire_size(spec)
     if kind is None:
