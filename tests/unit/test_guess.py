@@ -41,6 +41,8 @@ CAR, TRUCK = "205/55 R16 91V", "315/80 R22.5 156/150L"
         ("225/45 ZR17 94W", "225/45 ZR17 94W", 0.225, 0.45, 17.0, 94, None, "W"),
         ("215/65 R16C 109/107T", "215/65 R16C 109/107T", 0.215, 0.65, 16.0, 109, 107, "T"),
         ("175/65 R14 82", "175/65 R14 82", 0.175, 0.65, 14.0, 82, None, None),
+        ("225/45 R17 94W XL", "225/45 R17 94W", 0.225, 0.45, 17.0, 94, None, "W"),
+        ("225/45r17 94w rf", "225/45 R17 94W", 0.225, 0.45, 17.0, 94, None, "W"),
     ],
 )
 def test_sizes_are_read(spec, text, width, ratio, rim_inch, li, li2, speed):
@@ -79,6 +81,7 @@ def test_speed_symbols_are_the_standards(symbol, kmh):
         ("205/55 R16 999Z", "load index 999 is not in the ETRTO table"),
         ("205/55 R16 91Z", "speed symbol 'Z'"),
         ("205/55 R16 91V extra", "is not a tire size"),
+        ("205/55 R16 91V XL XL", "is not a tire size"),
         ("205/55 D16 91V", "only radial tires"),
         ("205/55 16 91V", "only radial tires"),
         ("5/55 R16 91V", "width 5 mm"),

@@ -5,7 +5,9 @@ mm, the aspect ratio in percent, the construction (``R`` radial, ``ZR``
 radial for more than 240 km/h), the rim diameter in inches (``16``,
 ``22.5``; a light-truck ``C`` may follow) and the service description: one
 load index, or two (``156/150``: single and dual mounting), and a speed
-symbol.  :func:`parse_tire_size` reads it; :data:`LOAD_INDEX_KG` and
+symbol, and perhaps a marking (``XL``, ``RF``, ``REINF``: reinforced; it is
+read and dropped, the load index already says the load).
+:func:`parse_tire_size` reads it; :data:`LOAD_INDEX_KG` and
 :data:`SPEED_SYMBOL_KMH` are the standard's tables.
 """
 
@@ -76,7 +78,8 @@ ASPECT_PERCENT = (20, 110)
 RIM_INCH = (8.0, 30.0)
 
 _GRAMMAR = (
-    "WIDTH/RATIO [Z]R RIM[C] LI[/LI2][SPEED], e.g. '205/55 R16 91V' or '315/80 R22.5 156/150L'"
+    "WIDTH/RATIO [Z]R RIM[C] LI[/LI2][SPEED] [XL|RF|REINF],"
+    " e.g. '205/55 R16 91V' or '315/80 R22.5 156/150L'"
 )
 _PATTERN = re.compile(
     r"""
@@ -85,6 +88,7 @@ _PATTERN = re.compile(
     (?P<rim>\d+(?:\.\d+)?) \s* (?P<c>C)? \s+
     (?P<li>\d+) (?: \s* / \s* (?P<li2>\d+) )? \s*
     (?P<speed>[A-Z]{1,2})?
+    (?: \s+ (?P<marking>XL|RF|REINF) )?
     """,
     re.VERBOSE,
 )
@@ -153,9 +157,10 @@ def parse_tire_size(spec: str, *, field: str = "spec") -> TireSize:
     Parameters
     ----------
     spec : str
-        ``WIDTH/RATIO [Z]R RIM[C] LI[/LI2][SPEED]``: section width [mm],
-        aspect ratio [%], rim diameter [inch], load index (two for single and
-        dual mounting: the first is used), speed symbol.
+        ``WIDTH/RATIO [Z]R RIM[C] LI[/LI2][SPEED] [XL|RF|REINF]``: section
+        width [mm], aspect ratio [%], rim diameter [inch], load index (two for
+        single and dual mounting: the first is used), speed symbol, a
+        reinforced marking (read and dropped).
     field : str
         Name of the input in error messages (the CLI passes ``"--guess"``).
 
