@@ -20,6 +20,7 @@ wrong ``format`` or ``version`` are errors.
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Collection
 from dataclasses import MISSING, fields
 from pathlib import Path
 from typing import Any
@@ -224,23 +225,52 @@ def write_toml(tire: TireParameters, path: str | Path, *, comment: str = "") -> 
         Text of a comment header (one ``#`` line per line of text), e.g. the
         origin and license of the values.
     """
-    meta = {f.name: f.metadata for f in fields(TireParameters)}
+    text = commented_document(
+        tire_to_dict(tire),
+        {f.name: f.metadata for f in fields(TireParameters)},
+        title="TMeasy tire parameters, read by tmeasy_sym.params.io_toml.read_toml",
+        fmt=FORMAT,
+        version=VERSION,
+        table="tire",
+        comment=comment,
+        assumed=tire.assumed,
+    )
+    with atomic_write(path) as handle:
+        handle.write(text)
+
+
+def commented_document(
+    values: dict[str, Any],
+    metadata: dict[str, Any],
+    *,
+    title: str,
+    fmt: str,
+    version: int,
+    table: str,
+    comment: str = "",
+    assumed: Collection[str] = (),
+) -> str:
+    """A tmeasy-sym TOML document: ``comment`` as ``#`` lines, the ``title``
+    line, ``format`` and ``version``, then ``[table]`` with one line per value,
+    each followed by ``# [unit] meaning`` from its field's ``metadata`` and
+    ``; assumed`` for a name in ``assumed``.  A value ``assumed`` (a list of
+    names) is written on one line.  The tire and the vehicle writers share it.
+    """
     header = [f"# {line}".rstrip() for line in comment.splitlines()]
     lines = [
         *header,
         *(["#"] if header else []),
-        "# TMeasy tire parameters, read by tmeasy_sym.params.io_toml.read_toml",
-        tomli_w.dumps({"format": FORMAT, "version": VERSION}).rstrip(),
+        f"# {title}",
+        tomli_w.dumps({"format": fmt, "version": version}).rstrip(),
         "",
-        "[tire]",
+        f"[{table}]",
     ]
-    for key, value in tire_to_dict(tire).items():
+    for key, value in values.items():
         if key == "assumed":  # one line, the names of the assumed values
             line = f"{key} = [{', '.join(tomli_w.dumps({'n': n})[4:].strip() for n in value)}]"
         else:
             line = tomli_w.dumps({key: value}).rstrip()
-        unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
-        marker = "; assumed" if key in tire.assumed else ""
+        unit, meaning = metadata[key].get("unit"), metadata[key].get("meaning", "")
+        marker = "; assumed" if key in assumed else ""
         lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}{marker}")
-    with atomic_write(path) as handle:
-        handle.write("\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"

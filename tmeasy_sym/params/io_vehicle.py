@@ -24,11 +24,9 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-import tomli_w
-
 from ..errors import ParameterFileError
 from ..files import atomic_write
-from .io_toml import file_number, read_table, require_keys
+from .io_toml import commented_document, file_number, read_table, require_keys
 from .vehicles import TEXT_FIELDS, TwoTrackParameters
 
 FORMAT = "tmeasy-sym vehicle"
@@ -93,19 +91,15 @@ def write_vehicle_toml(
     vehicle: TwoTrackParameters, path: str | Path, *, comment: str = ""
 ) -> None:
     """Write ``vehicle`` atomically, each key followed by its unit and meaning."""
-    meta = {f.name: f.metadata for f in fields(TwoTrackParameters)}
-    header = [f"# {line}".rstrip() for line in comment.splitlines()]
-    lines = [
-        *header,
-        *(["#"] if header else []),
-        "# Two-track vehicle parameters, read by tmeasy_sym.params.io_vehicle.read_vehicle_toml",
-        tomli_w.dumps({"format": FORMAT, "version": VERSION}).rstrip(),
-        "",
-        "[vehicle]",
-    ]
-    for key, value in vehicle_to_dict(vehicle).items():
-        unit, meaning = meta[key].get("unit"), meta[key].get("meaning", "")
-        line = tomli_w.dumps({key: value}).rstrip()
-        lines.append(f"{line}  # {f'[{unit}] ' if unit else ''}{meaning}")
+    text = commented_document(
+        vehicle_to_dict(vehicle),
+        {f.name: f.metadata for f in fields(TwoTrackParameters)},
+        title="Two-track vehicle parameters, read by"
+        " tmeasy_sym.params.io_vehicle.read_vehicle_toml",
+        fmt=FORMAT,
+        version=VERSION,
+        table="vehicle",
+        comment=comment,
+    )
     with atomic_write(path) as handle:
-        handle.write("\n".join(lines) + "\n")
+        handle.write(text)
