@@ -27,7 +27,7 @@ import numpy as np
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.sim.hill import stop_index, zero_crossings
 from tmeasy_sym.sim.results import SimulationResult
-from tmeasy_sym.sim.scenario import Scenario
+from tmeasy_sym.sim.scenario import Scenario, phase_start
 
 from .chain import SAMPLE_ROWS, sample_phases
 from .samples import samples_function
@@ -65,16 +65,6 @@ class HillEvents:
     def time(self, label: str) -> float:
         """Time [s] of the sample ``label``."""
         return float(self.times[self.labels.index(label)])
-
-
-def phase_start(scenario: Scenario, label: str) -> float:
-    """Start time [s] of the phase labelled ``label``."""
-    start = 0.0
-    for phase in scenario.phases:
-        if phase.label == label:
-            return start
-        start += phase.duration
-    raise SimulationError(f"the scenario '{scenario.name}' has no phase '{label}'")
 
 
 def grid_events(result: SimulationResult) -> tuple[dict[str, float], int]:

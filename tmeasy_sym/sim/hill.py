@@ -34,7 +34,7 @@ from ..params.layout import model_layout
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
 from .results import SimulationResult
-from .scenario import Phase, Scenario
+from .scenario import Phase, Scenario, phase_start
 
 #: Torque program of the built-in hill scenario (see the module docstring).
 DRIVE_TORQUE = 932.8
@@ -91,7 +91,7 @@ def hill_scenario(
 def stop_index(result: SimulationResult) -> int:
     """Index of the first grid point after the brake onset where v <= 0."""
     t, v = result.t, result.outputs["v [m/s]"]
-    brake_start = _phase_start(result, "brake and hold")
+    brake_start = phase_start(result.scenario, "brake and hold")
     candidates = np.nonzero((t > brake_start) & (v <= 0.0))[0]
     if candidates.size == 0:
         raise SimulationError("the car did not come to rest after the brake onset")
@@ -103,15 +103,6 @@ def stop_time(result: SimulationResult) -> float:
     i = stop_index(result)
     t, v = result.t, result.outputs["v [m/s]"]
     return float(t[i - 1] - v[i - 1] * (t[i] - t[i - 1]) / (v[i] - v[i - 1]))
-
-
-def _phase_start(result: SimulationResult, label: str) -> float:
-    start = 0.0
-    for phase in result.scenario.phases:
-        if phase.label == label:
-            return start
-        start += phase.duration
-    raise KeyError(label)
 
 
 def zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -129,7 +120,7 @@ def oscillation_frequency(result: SimulationResult, *, window: float = 4.0) -> f
     """
     i = stop_index(result)
     t0 = result.t[i]
-    hold_end = _phase_start(result, "release")
+    hold_end = phase_start(result.scenario, "release")
     m = (result.t >= t0) & (result.t <= t0 + window)
     Fx = result.outputs["Fx [N]"]
     crossings = zero_crossings(result.t[m], Fx[m] - np.interp(hold_end, result.t, Fx))
@@ -160,7 +151,7 @@ def creep_window(result: SimulationResult) -> tuple[float, float] | str:
         t_stop = stop_time(result)
     except SimulationError:
         return "the car does not come to rest after the brake onset"
-    end = min(FIGURE_TIMES[1], _phase_start(result, "release"))
+    end = min(FIGURE_TIMES[1], phase_start(result.scenario, "release"))
     t, v = result.t, result.outputs["v [m/s]"]
     m = (t >= t_stop) & (t <= end)
     if t_stop >= end - 1.0 or np.count_nonzero(m) < 3:

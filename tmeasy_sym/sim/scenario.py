@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SimulationError
 from ..params.checks import require_finite
 
 #: Largest |torque| of a phase [N m]: far beyond any wheel, and finite in every product.
@@ -131,6 +131,26 @@ class Scenario:
 
 #: Integration methods of :class:`IntegratorOptions`.
 METHODS = ("auto", "idas", "rodas")
+
+
+def phase_start(scenario, label: str) -> float:
+    """Start time [s] of the phase labelled ``label`` of ``scenario``.
+
+    Any scenario whose ``phases`` have a ``label`` and a ``duration`` (the
+    quarter car's :class:`Scenario`, the vehicle's ``VehicleScenario``).
+
+    Raises
+    ------
+    SimulationError
+        The scenario has no such phase.
+    """
+    start = 0.0
+    for phase in scenario.phases:
+        if phase.label == label:
+            return start
+        start += phase.duration
+    name = getattr(scenario, "name", "")
+    raise SimulationError(f"the scenario '{name}' has no phase '{label}'")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

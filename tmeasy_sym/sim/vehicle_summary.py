@@ -35,6 +35,7 @@ from ..model.combined import characteristic_on_road, normalizing_factors, steady
 from ..model.moments import contact_length, steady_moments
 from ..model.vehicle_loads import WHEELS, gravity_in_body, wheel_positions
 from ..params.layout import TireValues
+from .scenario import phase_start as scenario_phase_start
 from .vehicle_simulation import VehicleResult
 
 
@@ -65,13 +66,9 @@ def _max_deg(values: np.ndarray) -> float:
 
 
 def phase_start(result: VehicleResult, label: str) -> float:
-    """Start time [s] of the phase ``label``."""
-    start = 0.0
-    for phase in result.scenario.phases:
-        if phase.label == label:
-            return start
-        start += phase.duration
-    raise KeyError(label)
+    """Start time [s] of the phase ``label`` of the result's scenario
+    (:func:`tmeasy_sym.sim.scenario.phase_start`)."""
+    return scenario_phase_start(result.scenario, label)
 
 
 def braking_summary(result: VehicleResult, brake_label: str = "brake") -> dict:
