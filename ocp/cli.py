@@ -17,6 +17,7 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
+from .limits import check_time_budget
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
 from .road import JUMP_WIDTH, mu_jump
@@ -26,6 +27,10 @@ from .robust import solve_braking
 VEHICLES = ("quarter-car", "two-track")
 #: Two-track options and their defaults (refused with the quarter car when changed).
 TWO_TRACK_ONLY = {"vehicle_set": "hmmwv", "mu_split": None, "lane": 3.5, "curve_radius": None}
+#: Wall time [s] of ``tmeasy braking``'s search unless ``--time-budget`` says otherwise:
+#: the search measured at 31 s (an idle machine) to 74 s (a loaded one) on the slowest known
+#: case, whose adequate answer came after 3 s (issue 24); one solve takes 0.05 to 2 s.
+DEFAULT_TIME_BUDGET = 30.0
 #: Problem values ``--set`` may change besides tire and car values (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem) if f.name != "friction")
 
@@ -76,6 +81,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
                 "start",
                 "answer",
                 "attempts",
+                "time_budget_s",
+                "best_so_far",
                 "mu_jump",
             ),
             parameters=("every TireParameters and QuarterCarParameters field", *PROBLEM_NAMES),
@@ -104,6 +111,15 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         default=None,
         help="road friction MU1 before the distance X [m] and MU2 after it, a smooth step"
         f" WIDTH [m] long (default {JUMP_WIDTH:g} m) centred at X (ocp.road.mu_jump)",
+    )
+    p.add_argument(
+        "--time-budget",
+        type=float,
+        default=None,
+        metavar="S",
+        help="wall time [s] of the search, > 0 and finite (default"
+        f" {DEFAULT_TIME_BUDGET:g}); past it the best adequate answer so far, status"
+        " Time_Budget, exit 3",
     )
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
     add_vehicle_arguments(p)
@@ -179,6 +195,7 @@ def run(args) -> dict[str, Any]:
         from .two_track_cli import run as run_two_track
 
         return run_two_track(args)
+    budget = time_budget(args)
     problem, tire, car = build_case(args)
     transcription = None if args.nodes is None else TranscriptionOptions(nodes=args.nodes)
     result = solve_braking(
@@ -187,9 +204,10 @@ def run(args) -> dict[str, Any]:
         car=car,
         transcription=transcription,
         solver=SolverOptions(throw=False),
+        time_budget=budget,
     )
     summary = {**summarize(result), "mu_jump": getattr(args, "mu_jump", None)}
-    if args.plot:
+    if args.plot and result.t.size:
         from .plotting import plot_braking
 
         plot_braking(result, list(result.stats.get("baseline_runs", {}).values()), args.plot)
@@ -203,6 +221,18 @@ def run(args) -> dict[str, Any]:
             message = f"{result.status}: {message}"
         raise SolverError(message)
     return summary
+
+
+def time_budget(args) -> float:
+    """``--time-budget`` [s] (DEFAULT_TIME_BUDGET where not given), checked.
+
+    Raises
+    ------
+    ParameterError
+        Naming --time-budget, the value and the rule (exit 2).
+    """
+    value = getattr(args, "time_budget", None)
+    return check_time_budget(DEFAULT_TIME_BUDGET if value is None else value, "--time-budget")
 
 
 def summarize(result) -> dict[str, Any]:
@@ -221,6 +251,8 @@ def summarize(result) -> dict[str, Any]:
         "start": result.stats.get("start"),
         "answer": result.stats.get("answer", "nlp"),
         "attempts": result.stats.get("attempts", []),
+        "time_budget_s": result.stats.get("time_budget_s"),
+        "best_so_far": result.stats.get("best_so_far", False),
     }
 
 
@@ -229,6 +261,16 @@ def human_summary(summary: dict[str, Any], problem: BrakingProblem) -> str:
     lb = summary["lower_bound_m"]
     d = summary["stopping_distance_m"]
     word = "optimal" if summary["success"] else "NOT SOLVED, last iterate's"
+    if summary.get("best_so_far"):
+        word = "NOT SOLVED (time budget), best adequate answer so far:"
+    if d is None or d != d:  # no answer (nan, null in JSON)
+        return "\n".join(
+            [
+                f"braking from {problem.v0:g} m/s on {problem.slope_deg:g} deg:"
+                f" {summary['status']}, no answer",
+                f"  {summary['message']}",
+            ]
+        )
     lines = [
         f"braking from {problem.v0:g} m/s on {problem.slope_deg:g} deg: "
         f"{summary['status']} in {summary['iterations']} iterations, "

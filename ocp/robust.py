@@ -62,6 +62,7 @@ from tmeasy_sym.errors import SimulationError, SolverError
 
 from .baselines import BaselineRun, locked_wheel, slip_controller
 from .guess import check_initial, guess_from_run, guess_run
+from .limits import TIME_BUDGET, Budget, check_time_budget
 from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
@@ -107,10 +108,15 @@ def _as_run(result: BrakingResult) -> BaselineRun:
     )
 
 
-class _Case:
-    """One problem with its baselines; solves it from named starts."""
+class _BudgetSpent(Exception):
+    """The search's time budget ran out (before a start, or during a solve)."""
 
-    def __init__(self, problem, tire, car, solver: SolverOptions) -> None:
+
+class _Case:
+    """One problem with its baselines; solves it from named starts within a budget."""
+
+    def __init__(self, problem, tire, car, solver: SolverOptions, budget: Budget) -> None:
+        self.budget = budget
         self.problem, self.tire, self.car = problem, tire, car
         self.solver = replace(solver, throw=False)
         self.bound = stop_bound(problem, tire, car)
@@ -120,6 +126,8 @@ class _Case:
         )
         self.start = free_rolling_state(problem, tire, car)
         self.attempts: list[dict] = []
+        #: the shortest adequate answer so far (the answer of a search cut by the budget)
+        self.adequate: BrakingResult | None = None
 
     def good(self, result: BrakingResult) -> bool:
         """Converged and no worse than the best baseline."""
@@ -127,7 +135,15 @@ class _Case:
         return result.success and result.stopping_distance_m <= limit
 
     def solve(self, transcription, name: str, run=None, initial=None, lifted=False):
-        """Solve from a run, a vector or the transcription's guess; None on a bad start."""
+        """Solve from a run, a vector or the transcription's guess; None on a bad start.
+
+        Raises _BudgetSpent where no time is left before the start, or the
+        solve was stopped by the time left (its attempt is recorded first).
+        """
+        left = self.budget.left()
+        if left is not None and left <= 0:
+            self._record(name, transcription, TIME_BUDGET, 0, 0.0, not_run=True)
+            raise _BudgetSpent
         started = time.perf_counter()
         problem = replace(self.problem, slip_margin=None) if lifted else self.problem
         if run is not None:
@@ -143,6 +159,7 @@ class _Case:
                 transcription=transcription,
                 solver=self.solver,
                 initial=initial,
+                max_wall_time=None if left is None else max(left, 1e-3),
             )
         except (RuntimeError, SimulationError) as err:
             wall = time.perf_counter() - started
@@ -167,8 +184,29 @@ class _Case:
                 "time_s": time.perf_counter() - started,
             }
         )
+        if result.status == TIME_BUDGET:
+            raise _BudgetSpent
         result.stats["start"] = name
         return replace(result, problem=self.problem)
+
+    def _record(self, name, transcription, status, iterations, time_s, **more) -> None:
+        self.attempts.append(
+            {
+                "start": name,
+                "nodes": transcription.nodes,
+                "status": status,
+                "iterations": iterations,
+                "time_s": time_s,
+                **more,
+            }
+        )
+
+    def offer(self, result: BrakingResult) -> None:
+        """Keep ``result`` as the best so far if adequate and shorter than the one kept."""
+        if _adequate(self, result) and (
+            self.adequate is None or result.stopping_distance_m < self.adequate.stopping_distance_m
+        ):
+            self.adequate = result
 
     def starts(self, previous, skip: str | None = None):
         """(name, run, lifted) of the fallback starts, best baseline first, but ``skip``."""
@@ -297,6 +335,7 @@ def _checked(case: _Case, result: BrakingResult) -> BrakingResult:
     check = replay(result, case.problem, case.tire, case.car, case.start)
     result = _with_checks(case, result, check)
     result.stats["mesh_check"] = _mesh_check(result)
+    case.offer(result)
     return result
 
 
@@ -309,6 +348,7 @@ def solve_braking(
     solver: SolverOptions | None = None,
     initial: np.ndarray | None = None,
     refine: bool = True,
+    time_budget: float | None = None,
 ) -> BrakingResult:
     """Minimum-distance braking to stand-still, checked against baselines and a replay.
 
@@ -324,6 +364,14 @@ def solve_braking(
         with the same transcription); checked for length and finite values.
     refine : bool
         Double N where the mesh is inadequate or the answer worse than a baseline.
+    time_budget : float, optional
+        Wall time [s] of the whole search (> 0 and finite; default None, no
+        budget), counted from this call (the baselines' simulations included).
+        Before each start the time left is checked, and each IPOPT solve gets
+        it as its ``max_wall_time`` (:mod:`ocp.limits`).  Past the budget the
+        result has the status "Time_Budget" and ``success=False``: the best
+        adequate answer so far (``stats["best_so_far"]`` True), or where
+        there is none, no answer (``stopping_distance_m`` nan).
 
     Returns
     -------
@@ -331,7 +379,8 @@ def solve_braking(
         With ``lower_bound_m``, ``limit``, ``baselines``, ``replay_distance_m``,
         ``replay_error``; ``stats["start"]`` the start that won, ``stats["attempts"]``
         every solve (start, nodes, status, iterations, ``time_s``: its guess and
-        IPOPT's run; a start that raised has status "error").  ``solve_time_s``
+        IPOPT's run; a start that raised has status "error", one the budget
+        stopped "Time_Budget", with ``not_run`` where it did not begin).  ``solve_time_s``
         is the sum over every attempt, failed ones included;
         ``stats["answer_solve_time_s"]`` IPOPT's time for the answer kept.
 
@@ -340,23 +389,36 @@ def solve_braking(
     CannotStopError (a ParameterError)
         If the car cannot stop (:func:`ocp.problem.stop_bound`), before solving.
     ParameterError
-        If ``initial`` has the wrong length or non-finite entries.
+        If ``initial`` has the wrong length or non-finite entries, or
+        ``time_budget`` is not a number > 0 and finite.
     SolverError
-        If no adequate answer no worse than the baselines was found and
-        ``solver.throw`` is True (the default).
+        If no adequate answer no worse than the baselines was found (or the
+        budget ran out) and ``solver.throw`` is True (the default).
     """
+    budget = Budget(check_time_budget(time_budget))
     with road(problem.friction):
-        return _solve_on_road(problem, tire, car, transcription, solver, initial, refine)
+        return _solve_on_road(problem, tire, car, transcription, solver, initial, refine, budget)
 
 
-def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
+def _solve_on_road(problem, tire, car, transcription, solver, initial, refine, budget):
     solver = solver or SolverOptions()
     if transcription is None:
         transcription = TranscriptionOptions(nodes=default_nodes(problem, tire, car))
-    case = _Case(problem, tire, car, solver)
+    case = _Case(problem, tire, car, solver, budget)
     if initial is not None:
         bs = braking_solver(tire, problem.rate_limited, transcription, case.solver)
         initial = check_initial(initial, bs.layout)
+    try:
+        result = _search(case, transcription, initial, refine)
+    except _BudgetSpent:
+        result = _out_of_time(case, transcription)
+    if not result.success and solver.throw:
+        raise SolverError(result.message)
+    return result
+
+
+def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
+    """The starts on the user's mesh and its refinements (:func:`solve_braking`, 3. and 4.)."""
     best, previous, t = None, None, transcription
     for level in range(MAX_REFINEMENTS + 1 if refine else 1):
         if level:
@@ -376,10 +438,7 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine):
         if _adequate(case, best) and pursue is None:
             break
         previous = pursue or found
-    result = _final(case, best, transcription)
-    if not result.success and solver.throw:
-        raise SolverError(result.message)
-    return result
+    return _final(case, best, transcription)
 
 
 def _pursued(shortest: BrakingResult | None, best: BrakingResult) -> BrakingResult | None:
@@ -478,7 +537,73 @@ def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingRes
             **result.stats,
             "attempts": list(case.attempts),
             "answer_solve_time_s": result.solve_time_s,
+            "best_so_far": False,
+            "time_budget_s": case.budget.seconds,
         },
+    )
+
+
+def _out_of_time(case: _Case, transcription) -> BrakingResult:
+    """The result of a search the budget cut: the best adequate answer so far, or none.
+
+    The answer is what the search had when the time ran out, not its end (a
+    later start or mesh might have shortened it): ``success`` is False, the
+    status "Time_Budget", ``stats["best_so_far"]`` True where an adequate
+    answer (converged, no worse than the baselines, passing the replay) exists.
+    Without one the distance and time are nan.
+    """
+    ran = sum(1 for a in case.attempts if not a.get("not_run"))
+    spent = f"the time budget of {case.budget.seconds:g} s ran out after {ran} solves"
+    best = case.adequate
+    if best is None:
+        result = _no_answer(case, transcription)
+        message = f"{TIME_BUDGET}: {spent}, before any adequate answer"
+    else:
+        result = _no_worse(case, best)
+        message = (
+            f"{TIME_BUDGET}: {spent}; the best adequate answer so far:"
+            f" {result.stopping_distance_m:.6g} m (start: {best.stats['start']},"
+            f" N = {best.nodes}), not the end of the search"
+        )
+    return replace(
+        result,
+        success=False,
+        status=TIME_BUDGET,
+        message=message,
+        solve_time_s=sum(a["time_s"] for a in case.attempts),
+        stats={
+            **result.stats,
+            "attempts": list(case.attempts),
+            "answer_solve_time_s": result.solve_time_s,
+            "best_so_far": best is not None,
+            "time_budget_s": case.budget.seconds,
+        },
+    )
+
+
+def _no_answer(case: _Case, transcription) -> BrakingResult:
+    """A result without an answer: no distance, the bound and baselines only."""
+    distances = {name: None for name in case.failed}
+    distances.update({name: r.stopping_distance_m for name, r in case.runs.items()})
+    empty = np.zeros(0)
+    return BrakingResult(
+        status=TIME_BUDGET,
+        success=False,
+        message="",
+        stopping_distance_m=np.nan,
+        stopping_time_s=np.nan,
+        t=empty,
+        outputs={},
+        iterations=0,
+        solve_time_s=0.0,
+        nodes=transcription.nodes,
+        mesh=empty,
+        objective=np.nan,
+        stats={"start": None, "answer": None, "baseline_runs": dict(case.runs)},
+        problem=case.problem,
+        lower_bound_m=case.bound.distance_m,
+        limit=case.bound.limit,
+        baselines=distances,
     )
 
 

@@ -24,6 +24,7 @@ from tmeasy_sym.sim.simulation import structure_key
 
 from .blas import limit_threads
 from .guess import initial_guess
+from .limits import StopRule
 from .model import torque_function
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, check_can_stop, parameter_vector
@@ -69,6 +70,9 @@ class BrakingSolver:
         Number of equality constraints (the first ``n_eq`` of g) and of all.
     scales : casadi.Function
         ``P -> scales`` (:func:`ocp.scaling.scales`).
+    stop_rule : ocp.limits.StopRule
+        IPOPT's iteration callback, which holds a solve's ``max_wall_time``
+        and ``max_iter`` (:meth:`solve`).
     build_time_s : float
         Time [s] the build took.
     """
@@ -91,7 +95,9 @@ class BrakingSolver:
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
         limit_threads(self.options.blas_threads)
-        self.solver = ca.nlpsol("braking", "ipopt", nlp, nlpsol_options(self.options, parts))
+        self.stop_rule = StopRule("braking_limits", self.layout.size, self.n_g)
+        opts = {**nlpsol_options(self.options, parts), "iteration_callback": self.stop_rule}
+        self.solver = ca.nlpsol("braking", "ipopt", nlp, opts)
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
         self.build_time_s = time.perf_counter() - start
@@ -168,6 +174,8 @@ class BrakingSolver:
         initial: np.ndarray | NlpSolution | None = None,
         parameters: np.ndarray | None = None,
         guess: str | None = None,
+        max_wall_time: float | None = None,
+        max_iter: int | None = None,
     ) -> BrakingResult:
         """Solve ``problem`` for this tire and car.
 
@@ -188,6 +196,13 @@ class BrakingSolver:
         guess : str, optional
             The kind of initial guess (:mod:`ocp.guess`) where ``initial`` is
             not given; default the one of the solver's transcription options.
+        max_wall_time : float, optional
+            Wall-time limit of this solve [s], checked at every IPOPT
+            iteration (:mod:`ocp.limits`); a solve stopped by it has the
+            status "Time_Budget".
+        max_iter : int, optional
+            Iteration cap of this solve, below the options' ``max_iter``; a
+            solve stopped by it has the status "Maximum_Iterations_Exceeded".
 
         Returns
         -------
@@ -217,8 +232,11 @@ class BrakingSolver:
         args.update(self.bounds(sc, problem, free))
         with call_lock(self.solver):  # one IPOPT solver is not safe in two threads at once
             start = time.perf_counter()
+            self.stop_rule.arm(max_wall_time, max_iter)
             sol = self.solver(**args)
             stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
+            if self.stop_rule.reason and stats["return_status"] == "User_Requested_Stop":
+                stats["return_status"] = self.stop_rule.reason
         nlp = _nlp_solution(sol, args, free)
         stats["guess"] = guess or self.transcription.guess
         return _result(self, problem, tire, sc, nlp, stats)
@@ -293,6 +311,8 @@ def solve_braking(
     transcription: TranscriptionOptions | None = None,
     solver: SolverOptions | None = None,
     initial: np.ndarray | NlpSolution | None = None,
+    max_wall_time: float | None = None,
+    max_iter: int | None = None,
 ) -> BrakingResult:
     """Minimum-distance braking to stand-still (see :mod:`ocp.problem`).
 
@@ -307,6 +327,8 @@ def solve_braking(
         A scaled decision vector to start from (e.g. ``result.stats["w"]``
         of a solve with the same structure) instead of the guess, or a
         result's ``nlp`` (see :meth:`BrakingSolver.solve`).
+    max_wall_time, max_iter : optional
+        Limits of this solve [s, iterations] (:meth:`BrakingSolver.solve`).
 
     Returns
     -------
@@ -322,7 +344,15 @@ def solve_braking(
     solver = solver or SolverOptions()
     bs = BrakingSolver.for_problem(problem, tire=tire, transcription=transcription, solver=solver)
     guess = (transcription or TranscriptionOptions()).guess
-    result = bs.solve(problem, tire=tire, car=car, initial=initial, guess=guess)
+    result = bs.solve(
+        problem,
+        tire=tire,
+        car=car,
+        initial=initial,
+        guess=guess,
+        max_wall_time=max_wall_time,
+        max_iter=max_iter,
+    )
     if not result.success and solver.throw:
         raise SolverError(result.message)
     return result

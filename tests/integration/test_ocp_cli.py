@@ -32,6 +32,8 @@ KEYS = {
     "answer",
     "mu_jump",
     "attempts",
+    "time_budget_s",
+    "best_so_far",
 }
 
 
