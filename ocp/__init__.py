@@ -4,7 +4,8 @@ Entry point :func:`ocp.robust.solve_braking` (the low-level solve of one
 mesh from one start is :func:`ocp.solve.solve_braking`); problem data
 :class:`ocp.problem.BrakingProblem`; options
 :class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
-baselines in :mod:`ocp.baselines`; the ``tmeasy braking`` command in
+baselines in :mod:`ocp.baselines`; the search's time budget and each
+solve's limits in :mod:`ocp.limits`; the ``tmeasy braking`` command in
 :mod:`ocp.cli`.  :class:`ocp.solve.BrakingSolver` is the built NLP of one
 tire structure; its results carry the NLP solution with its multipliers
 (:class:`ocp.result.NlpSolution`), which the post-optimal sensitivities of

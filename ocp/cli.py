@@ -83,6 +83,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
                 "attempts",
                 "time_budget_s",
                 "best_so_far",
+                "skipped_starts",
                 "mu_jump",
             ),
             parameters=("every TireParameters and QuarterCarParameters field", *PROBLEM_NAMES),
@@ -194,6 +195,10 @@ def run(args) -> dict[str, Any]:
     if getattr(args, "vehicle", "quarter-car") == "two-track":
         from .two_track_cli import run as run_two_track
 
+        if getattr(args, "time_budget", None) is not None:
+            rule = "applies to the quarter car only (the two-track stop has no time budget)"
+            raise ParameterError("--time-budget", args.time_budget, rule)
+
         return run_two_track(args)
     budget = time_budget(args)
     problem, tire, car = build_case(args)
@@ -253,6 +258,7 @@ def summarize(result) -> dict[str, Any]:
         "attempts": result.stats.get("attempts", []),
         "time_budget_s": result.stats.get("time_budget_s"),
         "best_so_far": result.stats.get("best_so_far", False),
+        "skipped_starts": result.stats.get("skipped_starts", []),
     }
 
 

@@ -68,7 +68,7 @@ from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
 from .road import road
-from .solve import braking_solver, numeric_scales
+from .solve import SUCCESS, braking_solver, numeric_scales
 from .solve import solve_braking as solve_once
 from .transcription import ONSET_WIDTH
 
@@ -79,6 +79,9 @@ MAX_REFINEMENTS = 3
 #: Relative margin by which an answer that failed the mesh check must be shorter than the
 #: kept one (its discrete distance) for the next mesh to start from it (:func:`_pursued`).
 PURSUE_MARGIN = 1e-3
+#: Relative margin over the shortest converged answer of a mesh beyond which a start's answer
+#: there is hopeless: the next mesh does not try that start again (:func:`_hopeless`).
+FAR_WORSE = 0.05
 #: The onset's layer, in onset widths of the mesh grading (ONSET_WIDTH of tf).
 ONSET_LAYERS = 3.0
 #: Factor on the onset grading per refinement where the defect sits there, and its cap.
@@ -126,6 +129,8 @@ class _Case:
         )
         self.start = free_rolling_state(problem, tire, car)
         self.attempts: list[dict] = []
+        #: (nodes, start) of the starts not tried again on a finer mesh (:func:`_hopeless`)
+        self.skipped: list[dict] = []
         #: the shortest adequate answer so far (the answer of a search cut by the budget)
         self.adequate: BrakingResult | None = None
 
@@ -245,7 +250,12 @@ def _linear(case: _Case, transcription) -> BrakingResult | None:
 
 
 def _solve_mesh(
-    case: _Case, transcription, initial, previous, coarse_start: bool = False
+    case: _Case,
+    transcription,
+    initial,
+    previous,
+    coarse_start: bool = False,
+    hopeless: frozenset = frozenset(),
 ) -> tuple[BrakingResult | None, BrakingResult | None]:
     """(best, shortest) on one mesh: the first start, then the fallbacks while none is adequate.
 
@@ -260,7 +270,8 @@ def _solve_mesh(
     interpolated) thus does not end the search.  ``coarse_start``: the
     user's mesh, which on a mesh at least twice as fine as the maneuver's
     own starts from :func:`_from_coarse` (after ``initial`` where one is
-    given, else before the guess).
+    given, else before the guess).  ``hopeless``: the fallback starts not to
+    try (:func:`_hopeless` of the mesh before).
     """
     best = None
     candidates = []
@@ -276,13 +287,23 @@ def _solve_mesh(
     skip = None
     if previous is None and initial is None and transcription.guess == "slip_controller":
         skip = "slip controller"  # the first start was made from it
+
+    def skipped(name: str) -> bool:
+        if name in hopeless:
+            case.skipped.append({"start": name, "nodes": transcription.nodes})
+            return True
+        return False
+
     for name, run, lifted in case.starts(previous, skip):
+        if skipped(name):
+            continue
         candidates.append(
             lambda name=name, run=run, lifted=lifted: case.solve(
                 transcription, name, run=run, lifted=lifted
             )
         )
-    candidates.append(lambda: _linear(case, transcription))
+    if not skipped("linear"):
+        candidates.append(lambda: _linear(case, transcription))
     shortest = None
     for attempt in candidates:
         found = attempt()
@@ -419,16 +440,18 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine, b
 
 def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
     """The starts on the user's mesh and its refinements (:func:`solve_braking`, 3. and 4.)."""
-    best, previous, t = None, None, transcription
+    best, previous, t, hopeless = None, None, transcription, frozenset()
     for level in range(MAX_REFINEMENTS + 1 if refine else 1):
         if level:
             if 2 * t.nodes > MAX_NODES:
                 break  # no finer mesh within the transcription's bound
             t = refined(t, previous)
+        begin = len(case.attempts)
         # the coarse start on the user's mesh only: a refined mesh has the one before
         found, shortest = _solve_mesh(
-            case, t, initial if level == 0 else None, previous, level == 0
+            case, t, initial if level == 0 else None, previous, level == 0, hopeless
         )
+        hopeless = _hopeless(case.attempts[begin:], t.nodes)
         if found is None or not found.success:
             best = best or found
             continue
@@ -439,6 +462,42 @@ def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
             break
         previous = pursue or found
     return _final(case, best, transcription)
+
+
+def _hopeless(attempts: list[dict], nodes: int) -> frozenset:
+    """The starts of one mesh whose answer was more than FAR_WORSE longer than its shortest.
+
+    ``attempts`` are the mesh's (those on ``nodes``; a coarse mesh's inside
+    them are left out).  A start that converged there to a stop longer than
+    (1 + FAR_WORSE) times the mesh's shortest converged one is not tried on
+    the next mesh: it starts from the same baseline run, and on the finer
+    mesh it converged longer again or ran into the iteration limit.  A start
+    that failed is tried again (it may converge on the finer mesh).
+    Measured on the slowest known case (issue 24: 5.708 m/s, -7.514 deg,
+    vN 0.0352, m 429.44): "locked wheel" converged at N = 160 to 2.9759 m
+    against the shortest 2.7054 m (10 % longer), and then took 500
+    iterations and 15.8 s at N = 320 for nothing; the lifted locked wheel,
+    3.1 % longer at N = 160, gave the answer at N = 320.  Replaying the
+    attempts of the envelope benchmark (540 cases), skipping the starts
+    beyond 5 % or 10 % never skipped the answer or a start that ended its
+    mesh's search (and saved 27 of the 577 s of its solves); skipping the
+    failed starts too skipped the slow case's answer and that of one
+    envelope case (paper, 20 m/s, -20 deg, mu 0.5, 1000 N m), and iteration
+    caps (3 times the iterations of a converged
+    start, at least 100) would have cut 17 starts that converged.
+    """
+    mesh = [a for a in attempts if a["nodes"] == nodes]
+    converged = [a for a in mesh if a["status"] in SUCCESS]
+    if not converged:
+        return frozenset()
+    limit = (1 + FAR_WORSE) * min(a["distance_m"] for a in converged)
+    far = [a["start"] for a in converged if a["distance_m"] > limit]
+    names = {_FALLBACK_NAMES.get(name, name) for name in far}
+    return frozenset(names - {"previous mesh"})
+
+
+#: The first start's name on the user's mesh, as the fallback starts name the same run.
+_FALLBACK_NAMES = {"slip_controller": "slip controller"}
 
 
 def _pursued(shortest: BrakingResult | None, best: BrakingResult) -> BrakingResult | None:
@@ -539,6 +598,7 @@ def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingRes
             "answer_solve_time_s": result.solve_time_s,
             "best_so_far": False,
             "time_budget_s": case.budget.seconds,
+            "skipped_starts": list(case.skipped),
         },
     )
 
@@ -577,6 +637,7 @@ def _out_of_time(case: _Case, transcription) -> BrakingResult:
             "answer_solve_time_s": result.solve_time_s,
             "best_so_far": best is not None,
             "time_budget_s": case.budget.seconds,
+            "skipped_starts": list(case.skipped),
         },
     )
 

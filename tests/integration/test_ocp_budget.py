@@ -133,3 +133,41 @@ def test_the_library_refuses_a_bad_time_budget_before_solving(value, slow_case):
     problem, tire, car = slow_case
     with pytest.raises(ParameterError, match="time_budget"):
         solve_braking(problem, tire=tire, car=car, time_budget=value)
+
+
+def test_the_two_track_stop_refuses_a_time_budget(capsys):
+    argv = ["braking", "--vehicle", "two-track", "--v0", "20", "--time-budget", "10"]
+    code, out, err = run_main(argv, capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "--time-budget" in err and "quarter car only" in err
+
+
+def test_a_start_far_worse_on_a_mesh_is_not_tried_on_the_next():
+    from ocp.robust import FAR_WORSE, _hopeless
+
+    ok = "Solve_Succeeded"
+    attempts = [
+        {"start": "slip_controller", "nodes": 40, "status": ok, "distance_m": 3.5},  # coarse
+        {"start": "previous mesh", "nodes": 80, "status": ok, "distance_m": 2.7},
+        {"start": "locked wheel", "nodes": 80, "status": ok, "distance_m": 2.7 * 1.2},
+        {"start": "slip_controller", "nodes": 80, "status": ok, "distance_m": 2.7 * 1.06},
+        {"start": "linear", "nodes": 80, "status": ok, "distance_m": 2.7 * (1 + FAR_WORSE)},
+        {"start": "lifted", "nodes": 80, "status": "Maximum_Iterations_Exceeded",
+         "distance_m": 9.0},
+    ]  # fmt: skip
+    # the failed start is tried again, the one at the margin too, the coarse mesh ignored
+    assert _hopeless(attempts, 80) == {"locked wheel", "slip controller"}
+    assert _hopeless(attempts[-1:], 80) == frozenset()
+
+
+def test_the_slow_case_keeps_its_answer_without_the_hopeless_start(slow_case):
+    """Issue 24's case: the same answer as before (2.789860700878949 m at N = 320)."""
+    problem, tire, car = slow_case
+    result = solve_braking(problem, tire=tire, car=car)
+    assert result.success and result.nodes == 320
+    assert result.stopping_distance_m == pytest.approx(2.789860700878949, rel=1e-6)
+    assert result.stats["start"] == "locked wheel, slip bound lifted"
+    # "locked wheel" ended 10 % longer at N = 160 and took 500 iterations at N = 320
+    assert result.stats["skipped_starts"] == [{"start": "locked wheel", "nodes": 320}]
+    ran = {(a["start"], a["nodes"]) for a in result.stats["attempts"]}
+    assert ("locked wheel", 160) in ran and ("locked wheel", 320) not in ran

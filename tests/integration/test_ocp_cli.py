@@ -34,6 +34,7 @@ KEYS = {
     "attempts",
     "time_budget_s",
     "best_so_far",
+    "skipped_starts",
 }
 
 

@@ -106,7 +106,7 @@ def test_the_search_refines_from_a_shorter_unresolved_answer(monkeypatch, case):
     adequate_40, shorter_40 = result(2.9, 40, True), result(2.77, 40, False)
     script = {40: (adequate_40, shorter_40), 80: (result(2.775, 80, True),) * 2}
 
-    def solve_mesh(case_, t, initial, previous, coarse_start=False):
+    def solve_mesh(case_, t, initial, previous, coarse_start=False, hopeless=frozenset()):
         calls.append((t.nodes, previous))
         return script[t.nodes]
 
