@@ -34,12 +34,14 @@ ITERATION_CAP = "Maximum_Iterations_Exceeded"
 class StopRule(ca.Callback):
     """IPOPT's intermediate callback: stops a solve past a deadline or an iteration cap.
 
+    Its inputs are ``nlpsol``'s outputs (x, f, g, lam_x, lam_g, lam_p), each
+    declared empty: the rule reads none of them, so no vector is copied to
+    Python at an iteration (a call is one Python call, against 4.6 to 27 ms
+    per IPOPT iteration at N = 80 to 320).
+
     Parameters
     ----------
     name : str
-    nx, ng : int
-        Sizes of the decision vector and of the constraints (the callback's
-        inputs are ``nlpsol``'s outputs x, f, g, lam_x, lam_g, lam_p).
 
     Attributes
     ----------
@@ -48,9 +50,8 @@ class StopRule(ca.Callback):
         :data:`ITERATION_CAP` or "" (not by this rule).
     """
 
-    def __init__(self, name: str, nx: int, ng: int) -> None:
+    def __init__(self, name: str) -> None:
         ca.Callback.__init__(self)
-        self.nx, self.ng = nx, ng
         self.deadline, self.max_iter = math.inf, None
         self.calls, self.reason = 0, ""
         self.construct(name, {})
@@ -74,13 +75,6 @@ class StopRule(ca.Callback):
         return "ret"
 
     def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
         return ca.Sparsity(0, 0)
 
     def eval(self, arg):

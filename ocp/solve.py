@@ -95,7 +95,7 @@ class BrakingSolver:
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
         limit_threads(self.options.blas_threads)
-        self.stop_rule = StopRule("braking_limits", self.layout.size, self.n_g)
+        self.stop_rule = StopRule("braking_limits")
         opts = {**nlpsol_options(self.options, parts), "iteration_callback": self.stop_rule}
         self.solver = ca.nlpsol("braking", "ipopt", nlp, opts)
         self.scales = scales_function(tire)
