@@ -36,8 +36,10 @@ class StopRule(ca.Callback):
 
     Its inputs are ``nlpsol``'s outputs (x, f, g, lam_x, lam_g, lam_p), each
     declared empty: the rule reads none of them, so no vector is copied to
-    Python at an iteration (a call is one Python call, against 4.6 to 27 ms
-    per IPOPT iteration at N = 80 to 320).
+    Python at an iteration.  Its cost is within the noise: CPU time per
+    iteration at 5 m/s on -20 deg (paper tire), solvers with and without it
+    alternating in one process, best of 5: 5.24 against 5.21 ms at N = 80,
+    15.9 against 15.3 ms at N = 320, the same iterations.
 
     Parameters
     ----------
