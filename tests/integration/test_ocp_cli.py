@@ -32,6 +32,9 @@ KEYS = {
     "answer",
     "mu_jump",
     "attempts",
+    "time_budget_s",
+    "best_so_far",
+    "skipped_starts",
 }
 
 
