@@ -143,6 +143,7 @@ def test_jit_takes_true_false_or_auto(value):
 def test_a_hessian_compiled_in_pieces_at_o0_equals_casadis_own(monkeypatch, tmp_path, capsys):
     """The large-block path on a small block: pieces of 50 instructions, every source "large"."""
     monkeypatch.setenv("TMEASY_KERNEL_CACHE", str(tmp_path / "kernels"))
+    monkeypatch.delenv("TMEASY_QUIET", raising=False)  # the notes are checked below
     monkeypatch.setattr(structured, "PIECE_INSTRUCTIONS", 50)
     monkeypatch.setattr(structured, "LARGE_SOURCE_BYTES", 0)
     monkeypatch.setattr(structured, "_BLOCKS", keyed_cache("test_pieces"))
