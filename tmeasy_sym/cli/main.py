@@ -136,7 +136,7 @@ def common_parser() -> argparse.ArgumentParser:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with plugin commands."""
-    from . import commands, forces, helptext, parking, tires, vehicle
+    from . import commands, fit, forces, helptext, parking, tires, vehicle
 
     parser = Parser(
         prog=PROG,
@@ -146,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     common = common_parser()
     commands.register(sub, common)
+    fit.register(sub, common)
     forces.register(sub, common)
     parking.register(sub, common)
     tires.register(sub, common)

@@ -29,6 +29,8 @@ INPUT_OPTIONS = {
     "road": "--road",
     "ranges": "--ranges",
     "plugin": "--plugin",
+    "tir": "--tir",
+    "csv_in": "--csv",
 }
 
 

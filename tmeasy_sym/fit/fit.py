@@ -1,0 +1,311 @@
+"""``fit_tire``: TMeasy parameters fitted to a Magic Formula file or to measured points.
+
+docs/model/fit.md.  The fitted fields are the five characteristic values of
+both directions at FzN and at 2*FzN, the trail data (nL0, sy0, syE and their
+twins) where the data have Mz, and the radius weights (rD_weight,
+rD_weight_2) where the file has the effective rolling radius (BREFF, DREFF,
+FREFF).  FzN is half the largest load of the fit, so that the data reach
+2*FzN.  The other fields come from the file where it gives them (r0, width,
+cz1 = cz2, dz, fR) and else from the ``base`` tire, listed in ``assumed``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..params.io_tir import TirFile, read_tir
+from ..params.parameters import TireParameters, check_convention
+from .data import FitData, tir_data
+from .guess import axis_guess, trail_guess
+from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, with_values
+from .solve import jacobian_at, residual_layout, solve
+from .stats import identification
+
+#: Fields a fit takes from the base tire when the source does not give them.
+FROM_BASE = ("cx", "cy", "dx", "dy", "vN")
+#: Relative singular value below which a direction of the scaled Jacobian is not identified.
+IDENTIFIABLE = 1e-6
+#: |correlation| above which a pair of parameters is reported.
+CORRELATED = 0.95
+
+
+@dataclass(frozen=True, slots=True)
+class FitResult:
+    """The outcome of :func:`fit_tire`.
+
+    Attributes
+    ----------
+    tire : TireParameters
+        The fitted tire (validated: every rule holds).
+    parameters : dict
+        Fitted field -> {"value", "stderr"} (stderr None where not identified).
+    rms_percent_of_peak, max_percent_of_peak : dict
+        Quantity -> kind ("pure", "combined") -> load [N] (as text) -> % of the
+        quantity's pure-slip peak at that load.
+    correlated_pairs : list
+        ``[a, b, r]`` with |r| > :data:`CORRELATED`.
+    unidentifiable : list of str
+        The fields the data cannot determine (small singular values).
+    active_rules : list of str
+        The rules that hold with equality at the optimum (the constraints that bind).
+    notes : list of str
+        Exclusions and extrapolations of the data.
+    iterations : int
+    solve_time_s : float
+        IPOPT's iterations and its wall time [s].
+    data : FitData
+    model : dict
+        Quantity -> the fitted model at every row of ``data``.
+    """
+
+    tire: TireParameters
+    parameters: dict
+    rms_percent_of_peak: dict
+    max_percent_of_peak: dict
+    correlated_pairs: list
+    unidentifiable: list
+    active_rules: list
+    notes: list
+    iterations: int
+    solve_time_s: float
+    data: FitData = field(repr=False)
+    model: dict = field(repr=False)
+    radius: dict = field(default_factory=dict)
+    solver_status: dict = field(default_factory=dict)
+
+    def table_lines(self) -> list[str]:
+        """The text table of ``tmeasy fit``."""
+        from .output import table_lines
+
+        return table_lines(self)
+
+    def summary(self) -> dict:
+        """The JSON-able summary (``tmeasy fit --json``)."""
+        return {
+            "source": self.tire.source,
+            "rms_percent_of_peak": self.rms_percent_of_peak,
+            "max_percent_of_peak": self.max_percent_of_peak,
+            "parameters": self.parameters,
+            "correlated_pairs": self.correlated_pairs,
+            "unidentifiable": self.unidentifiable,
+            "active_rules": self.active_rules,
+            "radius": self.radius,
+            "notes": self.notes,
+            "iterations": self.iterations,
+            "solver_status": self.solver_status,
+            "solve_time_s": self.solve_time_s,
+        }
+
+
+def _base_tire(base) -> TireParameters:
+    from ..params.tires import load_tire
+
+    return base if isinstance(base, TireParameters) else load_tire(base)
+
+
+def template_tire(data: FitData, base: TireParameters, convention: str) -> TireParameters:
+    """The starting tire: guessed characteristic and trail, the geometry of the source."""
+    loads = data.loads
+    FzN = max(loads) / 2.0
+    v = data.vertical
+    values: dict = {"FzN": FzN, "Fz_min": min(loads), "Fz_max": max(loads)}
+    for axis in "xy":
+        for suffix, Fz in (("", FzN), ("_2", 2 * FzN)):
+            names = TireParameters.characteristic_names(axis, suffix)
+            values.update(zip(names, axis_guess(data, axis, Fz), strict=True))
+    assumed = [n for n in FROM_BASE]
+    geometry = {"r0": v.get("r0", base.r0), "width": v.get("width", base.width)}
+    if "cz" in v:
+        geometry.update(cz1=v["cz"], cz2=v["cz"], dz=v.get("dz", base.dz))
+    else:
+        geometry.update(cz1=base.cz1, cz2=base.cz2, dz=base.dz)
+        assumed += [n for n in ("cz1", "cz2") if getattr(base, n) is not None]
+    if "r0" not in v:
+        assumed += ["r0", "width"]
+    values.update(geometry)
+    if v.get("QSY1", 0.0) > 0:
+        values.update(fR=v["QSY1"], fR_2=v["QSY1"])
+    with_mz = "Mz" in data.quantities()
+    if with_mz and values["cz1"] is None:
+        raise ParameterError(
+            "Mz",
+            "given",
+            "the trail needs the vertical stiffness: the base tire"
+            " has no cz1, cz2 (choose one that has, e.g. hmmwv)",
+        )
+    if with_mz:
+        for suffix, Fz in (("", FzN), ("_2", 2 * FzN)):
+            L = 2.0 * math.sqrt(values["r0"] * Fz / values["cz1"])
+            sy_max = float(np.max(np.abs(data.sy)))
+            names = [n + suffix for n in ("nL0", "sy0", "syE")]
+            values.update(zip(names, trail_guess(data, Fz, L, sy_max), strict=True))
+    else:
+        values.update(dict.fromkeys(("nL0", "sy0", "syE", "nL0_2", "sy0_2", "syE_2")))
+    radius = {"BREFF", "DREFF", "FREFF", "cz"} <= set(v)
+    values.update(rD_weight=0.5, rD_weight_2=0.5 if radius else None)
+    try:
+        tire = _replace(base, data, convention, values)
+    except ParameterError:  # the guessed twins break a rule between the loads: start linear
+        for axis in "xy":
+            for i, name in enumerate(TireParameters.characteristic_names(axis)):
+                values[name + "_2"] = values[name] * (1.0 if i in (2, 4) else 2.0)
+        if values["nL0"] is not None:
+            values.update({n + "_2": values[n] for n in ("nL0", "sy0", "syE")})
+        tire = _replace(base, data, convention, values)
+    return dataclasses.replace(
+        tire, assumed=tuple(n for n in assumed if getattr(tire, n) is not None)
+    )
+
+
+def _replace(base, data, convention, values) -> TireParameters:
+    return dataclasses.replace(
+        base,
+        name=Path(data.source.split()[3] if data.source.startswith("Magic") else "fit").stem,
+        source=data.source,
+        convention=convention,
+        repair="none",
+        mu0=1.0,
+        mu=None,
+        Fz_cap=None,
+        assumed=(),
+        c_psi=None,
+        d_psi=None,
+        patch_width=None,
+        patch_length=None,
+        **values,
+    )
+
+
+def _errors(data: FitData, model: dict, res) -> tuple[dict, dict]:
+    rms: dict = {}
+    worst: dict = {}
+    for q in np.unique(res.quantity):
+        for kind in ("pure", "combined"):
+            for Fz in data.loads:
+                pick = (res.quantity == q) & (res.kind == kind) & (res.load == Fz)
+                if not pick.any():
+                    continue
+                rows = res.row[pick]
+                e = (model[q][rows] - data.values[q][rows]) / res.scale[pick] * 100.0
+                key = f"{Fz:.6g}"
+                rms.setdefault(q, {}).setdefault(kind, {})[key] = float(np.sqrt(np.mean(e * e)))
+                worst.setdefault(q, {}).setdefault(kind, {})[key] = float(np.max(np.abs(e)))
+    return rms, worst
+
+
+def fit_tire(
+    source,
+    *,
+    loads=None,
+    camber_deg: float = 0.0,
+    convention: str = "paper",
+    base="paper",
+) -> FitResult:
+    """Fit the TMeasy parameters to a Magic Formula file or to measured points.
+
+    Parameters
+    ----------
+    source : path, TirFile or FitData
+        A ``.tir`` file (read with :func:`~tmeasy_sym.params.io_tir.read_tir`),
+        a ``.csv`` file (:func:`~tmeasy_sym.fit.csv_data`) or rows.
+    loads : sequence of float, optional
+        For a .tir file: load factors times FNOMIN*LFZO (default 0.5, 1, 1.5, 2).
+    camber_deg : float
+        Camber of the .tir file's rows [deg].
+    convention : {"paper", "chrono8"}
+        The force equations of the fitted tire.
+    base : str or TireParameters
+        The tire whose values the data cannot give (cx, cy, dx, dy, vN; and for
+        measured points r0, width, cz1, cz2) are taken from.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    ParameterError
+        Bad input (the message names the key); ``SolverError`` if IPOPT fails.
+    """
+    check_convention(convention)
+    data = _data(source, loads, camber_deg)
+    template = template_tire(data, _base_tire(base), convention)
+    names = fitted_names(template.nL0 is not None, template.rD_weight_2 is not None)
+    res = residual_layout(data)
+    lo, hi = template.load_range
+    rule_loads = list(np.linspace(lo, hi, RULE_LOADS))
+    forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
+    chars = [n for n in names if n in CHARACTERISTIC]
+    first = solve(template, chars, data, res, rule_loads, forces)
+    tire = _scaled(template, chars, first.z)
+    iterations, solve_time, active, sol = first.iterations, first.solve_time_s, first.active, first
+    status = {"forces": first.status}
+    rest = [n for n in names if n not in CHARACTERISTIC]
+    if rest:  # the trail and the radius, the forces held
+        sol = solve(
+            tire,
+            rest,
+            data,
+            res,
+            rule_loads,
+            ["Mz"] if "Mz" in data.quantities() else [],
+            exact=True,
+            required=False,
+        )
+        tire = _scaled(tire, rest, sol.z)
+        iterations, solve_time = iterations + sol.iterations, solve_time + sol.solve_time_s
+        active = active + sol.active
+        status["trail_radius"] = sol.status
+    model = {q: first.model[q] if q in forces else sol.model[q] for q in ("Fx", "Fy", "Mz")}
+    rms, worst = _errors(data, model, res)
+    p0 = np.array([getattr(tire, n) for n in names])
+    r, J = jacobian_at(tire, names, data, res, data.quantities())
+    ident = identification(names, r, J, p0, IDENTIFIABLE, CORRELATED)
+    radius = {}
+    if sol.radius_target is not None:
+        radius = {"Re_file_m": sol.radius_target.tolist()}
+    return FitResult(
+        tire=tire,
+        parameters={
+            n: {"value": float(getattr(tire, n)), "stderr": ident.stderr[n]} for n in names
+        },
+        rms_percent_of_peak=rms,
+        max_percent_of_peak=worst,
+        correlated_pairs=ident.correlated,
+        unidentifiable=ident.unidentifiable,
+        active_rules=active,
+        notes=list(data.notes),
+        iterations=iterations,
+        solve_time_s=solve_time,
+        data=data,
+        model=model,
+        radius=radius,
+        solver_status=status,
+    )
+
+
+def _scaled(tire: TireParameters, names, z) -> TireParameters:
+    return with_values(tire, names, np.asarray(z) * np.array([getattr(tire, n) for n in names]))
+
+
+def _data(source, loads, camber_deg) -> FitData:
+    from .data import csv_data
+
+    if isinstance(source, FitData):
+        return source
+    if isinstance(source, TirFile):
+        return tir_data(source, loads=loads, camber_deg=camber_deg)
+    suffix = Path(source).suffix.lower()
+    if suffix == ".tir":
+        return tir_data(read_tir(source), loads=loads, camber_deg=camber_deg)
+    if suffix == ".csv":
+        if loads is not None:
+            raise ParameterError("--loads", loads, "a CSV fit takes the CSV's own loads")
+        return csv_data(source)
+    raise ParameterError("source", str(source), "must be a .tir or a .csv file")

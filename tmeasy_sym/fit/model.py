@@ -1,0 +1,112 @@
+"""The TMeasy side of a fit: the fitted names, the template tire, the point Function.
+
+One SX Function ``tmeasy_fit_point(sx, sy, Fz, gamma, p) -> (Fx, Fy, Mz)``
+gives the steady-state forces and aligning torque of the tire at the
+physical slips (sxN = sx/hx, syN = sy/hy with hx, hy of the current values,
+docs/model/slip.md), rolling forward fast (vN negligible).  The rules of the
+characteristic are written as constraint expressions of the values at a grid
+of loads (:func:`rule_expressions`), so IPOPT keeps them rather than a repair.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+
+from ..model.combined import characteristic_per_load, load_ratio, normalizing_factors_of
+from ..model.moments import steady_moments, trail_values
+from ..params.layout import TireValues, tire_layout
+from ..params.parameters import TireParameters
+
+#: Characteristic names fitted per axis and load.
+CHARACTERISTIC = tuple(
+    n + s for axis in "xy" for s in ("", "_2") for n in TireParameters.characteristic_names(axis)
+)
+TRAIL = ("nL0", "sy0", "syE", "nL0_2", "sy0_2", "syE_2")
+RADIUS = ("rD_weight", "rD_weight_2")
+#: Relative margin of the strict rules (sM < sS, dF0 sM > 2 FM) at the optimum.
+MARGIN = 1e-4
+#: Loads per unit of the validated range at which the rules are constraints.
+RULE_LOADS = 41
+
+
+def fitted_names(with_trail: bool, with_radius: bool) -> tuple[str, ...]:
+    """The fields a fit determines, in vector order."""
+    return CHARACTERISTIC + (TRAIL if with_trail else ()) + (RADIUS if with_radius else ())
+
+
+def point_function(
+    template: TireParameters, names: tuple[str, ...]
+) -> tuple[ca.Function, np.ndarray]:
+    """``(sx, sy, Fz, gamma, z) -> (Fx, Fy, Mz)`` and the full vector ``p0`` of ``template``.
+
+    ``z`` holds the fitted values divided by their entries in ``p0`` (scaled
+    to 1 at the template), the other entries of ``p`` are the template's.
+    """
+    layout = tire_layout(template)
+    p0 = layout.pack(tire=template)
+    z = ca.SX.sym("z", len(names))
+    p = ca.SX(p0)
+    for i, name in enumerate(names):
+        p[layout.index(name)] = z[i] * p0[layout.index(name)]
+    sx, sy, Fz, gamma = (ca.SX.sym(n) for n in ("sx", "sy", "Fz", "gamma"))
+    tv = TireValues.from_vector(template, p)
+    hx, hy = normalizing_factors_of(tv, load_ratio(tv, Fz))
+    out = steady_moments(tv, sx / hx, sy / hy, Fz, gamma)
+    Fy = out["Fy"] + out["Fy_camber"]
+    f = ca.Function(
+        "tmeasy_fit_point",
+        [sx, sy, Fz, gamma, z],
+        [out["Fx"], Fy, out["Mz"]],
+        ["sx", "sy", "Fz", "gamma", "z"],
+        ["Fx", "Fy", "Mz"],
+    )
+    return f, p0
+
+
+def rule_expressions(template: TireParameters, names, z, loads) -> tuple[list, list[str]]:
+    """Constraint expressions g >= 0 of the rules at each of ``loads`` [N], with labels.
+
+    Per axis: dF0, FM, sM, FS, sS > 0 (as ratios to their template values),
+    sS/sM - 1, 1 - FS/FM, dF0 sM/(2 FM) - 1 (each >= MARGIN); the trail:
+    nL0 > 0, sy0 > 0, syE/sy0 - 1; the radius weight in [0, 1].
+    """
+    layout = tire_layout(template)
+    p0 = layout.pack(tire=template)
+    p = ca.SX(p0)
+    for i, name in enumerate(names):
+        p[layout.index(name)] = z[i] * p0[layout.index(name)]
+    tv = TireValues.from_vector(template, p)
+    g, labels = [], []
+    for Fz in loads:
+        q = Fz / template.FzN
+        for axis in "xy" if "dFx0" in names else ():
+            dF0, FM, sM, FS, sS = characteristic_per_load(tv, axis, q)
+            ref = template.characteristic_at(axis, Fz, repaired=False)
+            n = TireParameters.characteristic_names(axis)
+            for value, r, label in zip((dF0 * q, FM * q, sM, FS * q, sS), ref, n, strict=True):
+                g.append(value / r)
+                labels.append(f"{label} > 0 at Fz = {Fz:.6g} N")
+            g += [sS / sM - 1.0, 1.0 - FS / FM, dF0 * sM / (2.0 * FM) - 1.0]
+            labels += [f"{n[2]} < {n[4]}", f"{n[3]} <= {n[1]}", f"{n[0]} >= 2*{n[1]}/{n[2]}"]
+            labels[-3:] = [f"{t} at Fz = {Fz:.6g} N" for t in labels[-3:]]
+        if "nL0" in names:
+            nL0, sy0, syE = trail_values(tv, Fz)
+            g += [nL0 / template.nL0, sy0 / template.sy0, syE / sy0 - 1.0]
+            labels += [f"{t} at Fz = {Fz:.6g} N" for t in ("nL0 > 0", "sy0 > 0", "sy0 < syE")]
+    if "rD_weight" in names:
+        w1, w2 = tv["rD_weight"], tv["rD_weight_2"]
+        for q in (0.0, max(loads) / template.FzN):
+            w = w1 + (w2 - w1) * (q - 1.0)
+            g += [w, 1.0 - w]
+            labels += [f"rD_weight >= 0 at q = {q:g}", f"rD_weight <= 1 at q = {q:g}"]
+    return g, labels
+
+
+def with_values(template: TireParameters, names, values) -> TireParameters:
+    """The template with the fitted ``values`` (validated by TireParameters)."""
+    return dataclasses.replace(
+        template, **{n: float(v) for n, v in zip(names, values, strict=True)}
+    )
