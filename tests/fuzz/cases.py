@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -23,11 +24,13 @@ import tomli_w
 
 import tmeasy_sym as tm
 from tmeasy_sym.cli.main import build_parser
+from tmeasy_sym.params.io_tir import tir_path
 from tmeasy_sym.params.io_toml import tire_to_dict
 
 #: Each command with the least arguments it needs (a valid, cheap run).
 BASE: dict[str, list[str]] = {
     "hill": [],
+    "fit": ["--tir", "{in}/good.tir", "--out", "{tmp}/fit.toml"],
     "forces": ["--sx", "0.1"],
     "curves": [],
     "parking": [],
@@ -224,6 +227,19 @@ SPECIFIC: dict[str, list[tuple[list[str], str | None]]] = {
     "tires": [
         (["--json", "--set", "cx=1"], "no --set"),
     ],
+    "fit": [
+        (["--loads", "0.5,4"], "--loads"),
+        (["--loads", "0.5,,1"], "--loads"),
+        (["--loads", "nan,1"], "--loads"),
+        (["--loads", "1"], "--loads"),
+        (["--tir", "{in}/nolateral.tir"], "[LATERAL_COEFFICIENTS]"),
+        (["--tir", "{in}/nan.tir"], "PDX1"),
+        (["--tir", "{in}/missing.tir"], "not found"),
+        (["--out", "{tmp}/fit.txt"], "--out"),
+        (["--out", "{in}/good.tir"], None),
+        (["--tir", "{in}/good.toml"], "source"),
+        (["--convention", "chrono9"], "chrono9"),
+    ],
     "curves": [],
     "parking": [],
 }
@@ -251,6 +267,13 @@ def make_inputs(folder: Path) -> Path:
         json.dump({"pad": "x" * (11 * 1024 * 1024)}, out)
     (folder / "bad_points.csv").write_text("x,z\n0,0\n1,2,3\n")
     (folder / "nan_points.csv").write_text("x,z\n0,0\n1,nan\n2,0\n")
+    good_tir = tir_path("HMMWV_Pac02Tire.tir").read_text()
+    (folder / "good.tir").write_text(good_tir)
+    (folder / "nan.tir").write_text(re.sub(r"(?m)^PDX1 .*$", "PDX1 = nan", good_tir))
+    lines = good_tir.splitlines()
+    (folder / "nolateral.tir").write_text(
+        "\n".join(line for line in lines if "[LATERAL_COEFFICIENTS]" not in line)
+    )
     (folder / "bad_ranges.toml").write_text("[inputs.vN]\nbounds = [0.06, 0.04]\n")
     return folder
 
@@ -302,13 +325,19 @@ def cases() -> Iterator[tuple[str, str, list[str], str | None]]:
                 yield command, f"{option}=bogus", _with(base, option, "bogus"), "bogus"
         lists = "tires lists every built-in set"  # tires takes no --set or --tire
         for item, words in BAD_SETS:
-            words = lists if command == "tires" else words
+            words = (
+                lists
+                if command == "tires"
+                else "fit takes no --set"
+                if command == "fit"
+                else words
+            )
             yield command, f"--set {item}", [*base, "--set", item], words
         for value, words in BAD_TIRES:
             words = lists if command == "tires" else words
             yield command, f"--tire {value}", [*base, "--tire", value], words
         for option in ("--csv", "--plot"):
-            if option not in names:
+            if option not in names or (command, option) == ("fit", "--csv"):  # an input there
                 continue
             for path, words in BAD_FILE_OUTPUTS:
                 if path == "{in}/good.toml":  # the run's own tire file as the output

@@ -26,7 +26,7 @@ COMMANDS = subcommands()
 
 
 def test_every_entry_point_command_is_checked():
-    expected = {"hill", "forces", "curves", "parking", "tires", "vehicle", "braking", "gsa"}
+    expected = {"hill", "fit", "forces", "curves", "parking", "tires", "vehicle", "braking", "gsa"}
     assert expected | {"codegen", "contact", "ride", "fmu", "sensitivity", "study", "sweep"} == (
         set(COMMANDS)
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..errors import ParameterError
+from ..params.checks import require_finite
 from .helptext import command_help
 from .paths import saved_figure
 
@@ -10,9 +11,13 @@ from .paths import saved_figure
 def _loads(text: str) -> tuple[float, ...]:
     """``0.5,1,1.5,2`` as floats (ParameterError naming --loads otherwise)."""
     try:
-        return tuple(float(part) for part in text.split(","))
+        values = tuple(float(part) for part in text.split(","))
     except ValueError:
         raise ParameterError("--loads", text, "must be comma-separated numbers") from None
+    for value in values:
+        if not (value > 0 and value < 1e3):
+            raise ParameterError("--loads", text, "the factors must be finite and > 0")
+    return values
 
 
 def register(sub, common) -> None:
@@ -53,8 +58,8 @@ def register(sub, common) -> None:
     source.add_argument("--csv", dest="csv_in", metavar="FILE", help="measured points (.csv)")
     parser.add_argument(
         "--loads",
-        type=_loads,
         default=None,
+        metavar="FACTORS",
         help="load factors times FNOMIN*LFZO, e.g. 0.5,1,1.5,2 (default: those of 0.5,1,1.5,2"
         " inside FZMIN..FZMAX)",
     )
@@ -79,12 +84,14 @@ def run_fit(args) -> dict:
 
     if args.set:
         raise ParameterError("--set", args.set[0], "fit takes no --set")
+    require_finite("--camber-deg", args.camber_deg)
     if not str(args.out).lower().endswith(".toml"):
         raise ParameterError("--out", args.out, "the fitted tire is written as a .toml file")
+    loads = None if args.loads is None else _loads(args.loads)
     source = args.tir if args.tir is not None else args.csv_in
     result = fit_tire(
         source,
-        loads=args.loads,
+        loads=loads,
         camber_deg=args.camber_deg,
         convention=args.convention,
         base=args.tire,

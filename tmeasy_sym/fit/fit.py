@@ -19,7 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..params.io_tir import TirFile, read_tir
+from ..files import read_text_file
+from ..notes import note
+from ..params.io_tir import TirFile, parse_tir
 from ..params.parameters import TireParameters, check_convention
 from .data import FitData, tir_data
 from .guess import axis_guess, trail_guess
@@ -31,6 +33,8 @@ from .stats import identification
 FROM_BASE = ("cx", "cy", "dx", "dy", "vN")
 #: Relative singular value below which a direction of the scaled Jacobian is not identified.
 IDENTIFIABLE = 1e-6
+#: IPOPT's statuses of a converged solve.
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: |correlation| above which a pair of parameters is reported.
 CORRELATED = 0.95
 
@@ -234,18 +238,25 @@ def fit_tire(
         Bad input (the message names the key); ``SolverError`` if IPOPT fails.
     """
     check_convention(convention)
+    base = _base_tire(base)
     data = _data(source, loads, camber_deg)
-    template = template_tire(data, _base_tire(base), convention)
+    template = template_tire(data, base, convention)
     names = fitted_names(template.nL0 is not None, template.rD_weight_2 is not None)
     res = residual_layout(data)
     lo, hi = template.load_range
     rule_loads = list(np.linspace(lo, hi, RULE_LOADS))
     forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
     chars = [n for n in names if n in CHARACTERISTIC]
-    first = solve(template, chars, data, res, rule_loads, forces)
+    first = solve(template, chars, data, res, rule_loads, forces, required=False)
     tire = _scaled(template, chars, first.z)
-    iterations, solve_time, active, sol = first.iterations, first.solve_time_s, first.active, first
+    iterations, solve_time = first.iterations, first.solve_time_s
     status = {"forces": first.status}
+    if first.status not in SUCCESS:  # once more, from the feasible point where IPOPT stopped
+        first = solve(tire, chars, data, res, rule_loads, forces)
+        tire = _scaled(tire, chars, first.z)
+        iterations, solve_time = iterations + first.iterations, solve_time + first.solve_time_s
+        status["forces"] += f", restarted: {first.status}"
+    active, sol = first.active, first
     rest = [n for n in names if n not in CHARACTERISTIC]
     if rest:  # the trail and the radius, the forces held
         sol = solve(
@@ -302,8 +313,12 @@ def _data(source, loads, camber_deg) -> FitData:
     if isinstance(source, TirFile):
         return tir_data(source, loads=loads, camber_deg=camber_deg)
     suffix = Path(source).suffix.lower()
-    if suffix == ".tir":
-        return tir_data(read_tir(source), loads=loads, camber_deg=camber_deg)
+    if suffix == ".tir":  # read_tir's note on the unused keys once the options are checked
+        tir = parse_tir(read_text_file(source, "tire property file"), name=Path(source).name)
+        data = tir_data(tir, loads=loads, camber_deg=camber_deg)
+        if tir.unused:
+            note(f"{tir.name}: {len(tir.unused)} keys the Magic Formula model does not use")
+        return data
     if suffix == ".csv":
         if loads is not None:
             raise ParameterError("--loads", loads, "a CSV fit takes the CSV's own loads")

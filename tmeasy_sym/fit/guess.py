@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from .data import FitData
 
 
@@ -42,6 +43,10 @@ def axis_guess(data: FitData, axis: str, Fz: float) -> tuple[float, ...]:
     rows = (data.load == at) & (data.kind == kind) & np.isfinite(data.values[q])
     if rows.sum() < 3:
         rows = (data.load == at) & np.isfinite(data.values[q]) & (np.abs(slip) > 0)
+    if rows.sum() < 3:  # no data of this direction: start from the other one (isotropic)
+        if axis == "x":
+            raise ParameterError("Fx", None, "a fit needs rows with longitudinal slip and Fx")
+        return axis_guess(data, "x", Fz)
     dF0, FM, sM, FS, sS = characteristic_guess(slip[rows], data.values[q][rows])
     k = Fz / at
     return dF0 * k, FM * k, sM, FS * k, sS
@@ -56,12 +61,13 @@ def trail_guess(
     rows = (data.load == at) & (data.kind == "pure_y")
     rows &= np.isfinite(data.values["Mz"]) & np.isfinite(data.values["Fy"])
     sy, Fy, Mz = np.abs(data.sy[rows]), data.values["Fy"][rows], data.values["Mz"][rows]
-    ok = np.abs(Fy) > 1e-3 * np.max(np.abs(Fy))
+    ok = (np.abs(Fy) > 1e-3 * np.max(np.abs(Fy))) & (sy > 1e-6)
     sy, n = sy[ok], -Mz[ok] / Fy[ok]
     order = np.argsort(sy)
     sy, n = sy[order], n[order]
     nL0 = max(float(n[0]) / length, 1e-3) if n.size else 0.1
     crossing = sy[n <= 0]
     sy0 = float(crossing[0]) if crossing.size else 0.5 * sy_max
+    sy0 = max(sy0, 1e-3)
     syE = max(2.0 * sy0, 0.9 * sy_max) if sy0 < 0.45 * sy_max else 2.0 * sy0
     return nL0, sy0, syE

@@ -21,11 +21,13 @@ def fit_figure(result):
     data = result.data
     panels = [p for p in _PANELS if p[1] in data.quantities()]
     fig, axes = plt.subplots(1, len(panels), figsize=(5.0 * len(panels), 4.2), squeeze=False)
+    x_of = {"sx": data.kappa, "sy": data.alpha}  # a .tir file: its own slips
+    x_label = {"sx": "kappa [-]", "sy": "alpha [rad]"} if data.kappa is not None else {}
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(data.loads)))
     for ax, (kind, q, slip, label) in zip(axes[0], panels, strict=True):
         for colour, Fz in zip(colours, data.loads, strict=True):
             rows = (data.load == Fz) & (data.kind == kind) & np.isfinite(data.values[q])
-            s = getattr(data, slip)[rows]
+            s = getattr(data, slip)[rows] if data.kappa is None else x_of[slip][rows]
             order = np.argsort(s)
             ax.plot(
                 s[order],
@@ -36,7 +38,7 @@ def fit_figure(result):
                 label=f"source, Fz = {Fz:.0f} N",
             )
             ax.plot(s[order], result.model[q][rows][order], "-", color=colour, label="fit")
-        ax.set_xlabel(f"{slip} [-]")
+        ax.set_xlabel(x_label.get(slip, f"{slip} [-]"))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=7)

@@ -167,10 +167,11 @@ def solve(
     nlp = {"x": z, "f": 0.5 * ca.dot(r, r), "g": g}
     J = ca.jacobian(r, z)
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
-    gauss_newton = ca.Function(  # the Hessian of the Lagrangian, constraint curvature left out
+    constraint_curvature, _ = ca.hessian(ca.dot(lam_g, g), z)
+    gauss_newton = ca.Function(  # J^T J of the residuals and the exact curvature of the rules
         "gauss_newton",
         [z, ca.SX.sym("p", 0), lam_f, lam_g],
-        [ca.triu(lam_f * ca.mtimes(J.T, J))],
+        [ca.triu(lam_f * ca.mtimes(J.T, J) + constraint_curvature)],
         ["x", "p", "lam_f", "lam_g"],
         ["hess_gamma_x_x"],
     )

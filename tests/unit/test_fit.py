@@ -1,0 +1,162 @@
+"""tmeasy fit / tmeasy_sym.fit.fit_tire: TMeasy parameters fitted by IPOPT (docs/model/fit.md)."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+import tmeasy_sym as tm
+from tmeasy_sym.cli.main import main
+from tmeasy_sym.fit import fit_tire
+from tmeasy_sym.params.io_tir import tir_path
+from tmeasy_sym.params.parameters import TireParameters
+
+HMMWV = tir_path("HMMWV_Pac02Tire.tir")
+CHARACTERISTIC = [
+    n + s for axis in "xy" for s in ("", "_2") for n in TireParameters.characteristic_names(axis)
+]
+
+
+@pytest.fixture(scope="module")
+def hmmwv_fit(tmp_path_factory):
+    """One CLI fit of the HMMWV file: (JSON summary, path of the TOML)."""
+    out = tmp_path_factory.mktemp("fit") / "hmmwv-fit.toml"
+    capture = tmp_path_factory.mktemp("fit") / "stdout.json"
+    import contextlib
+    import io
+
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        status = main(
+            ["fit", "--tir", str(HMMWV), "--tire", "hmmwv", "--out", str(out), "--json", "--quiet"]
+        )
+    capture.write_text(buffer.getvalue())
+    assert status == 0
+    return json.loads(buffer.getvalue()), out
+
+
+def test_hmmwv_fit_errors_stay_within_the_achieved_bounds(hmmwv_fit):
+    """Regression bounds of what the fit reaches on the HMMWV file (the issue's 3 % for pure
+    Fx is not reached: the Magic Formula is about odd in kappa, TMeasy is odd in
+    sx = kappa/(1+kappa); docs/model/fit.md#limits)."""
+    summary, _ = hmmwv_fit
+    rms = summary["rms_percent_of_peak"]
+    assert set(rms) == {"Fx", "Fy", "Mz"}
+    assert len(rms["Fx"]["pure"]) == 4  # the four loads 0.5, 1, 1.5, 2 x FNOMIN*LFZO
+    assert max(rms["Fx"]["pure"].values()) < 8.0
+    assert max(rms["Fy"]["pure"].values()) < 6.0
+    assert max(rms["Fx"]["combined"].values()) < 8.0
+    assert max(rms["Fy"]["combined"].values()) < 7.0
+    assert max(rms["Mz"]["pure"].values()) < 35.0
+    for q, kinds in summary["max_percent_of_peak"].items():
+        for kind, loads in kinds.items():
+            for Fz, worst in loads.items():
+                assert worst >= rms[q][kind][Fz]
+    assert summary["iterations"] < 1000 and summary["solve_time_s"] > 0
+    assert {"version", "wall_time_s", "parameters", "unidentifiable", "correlated_pairs"} <= set(
+        summary
+    )
+
+
+def test_the_fitted_toml_loads_and_keeps_the_rules(hmmwv_fit):
+    summary, out = hmmwv_fit
+    tire = tm.load_tire(out)
+    assert "HMMWV_Pac02Tire.tir" in tire.source and "HMMWV_Pac02Tire.tir" in out.read_text()
+    for name, entry in summary["parameters"].items():
+        assert getattr(tire, name) == pytest.approx(entry["value"], rel=1e-12)
+    lo, hi = tire.load_range
+    for Fz in np.linspace(lo, hi, 13):
+        for axis in "xy":
+            dF0, FM, sM, FS, sS = tire.characteristic_at(axis, Fz, repaired=False)
+            assert dF0 * sM >= 2 * FM and FS <= FM and sM < sS
+    assert tire.r0 == 0.4699 and tire.cz1 == 1e6  # the file's radius and vertical stiffness
+    assert set(tire.assumed) == {"cx", "cy", "dx", "dy", "vN"}
+
+
+def _tmeasy_csv(tire, path, *, lateral=True):
+    """Rows of the steady-state forces of ``tire`` at the physical slips, 4 loads."""
+    rows = ["sx,sy,Fz,Fx,Fy"]
+    slips = np.concatenate([-np.geomspace(1.5, 0.005, 16), np.geomspace(0.005, 1.5, 16)])
+    for q in (0.5, 1.0, 1.5, 2.0):
+        Fz = q * tire.FzN
+        pairs = [(s, 0.0) for s in slips]
+        if lateral:
+            pairs += [(0.0, s) for s in slips]
+            pairs += [(a, b) for a in (-0.2, -0.05, 0.1, 0.3) for b in (-0.3, -0.08, 0.04, 0.2)]
+        sx, sy = np.array(pairs).T
+        Fx, Fy = tm.steady_forces(sx, sy, np.full(sx.size, Fz), tire=tire)  # physical slips
+        rows += [
+            ",".join(repr(float(v)) for v in r)
+            for r in zip(sx, sy, np.full(sx.size, Fz), Fx, Fy, strict=True)
+        ]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_a_csv_of_a_known_tmeasy_set_is_recovered(tmp_path):
+    known = tm.load_tire("hmmwv")
+    result = fit_tire(_tmeasy_csv(known, tmp_path / "hmmwv.csv"), base="hmmwv")
+    assert result.tire.FzN == pytest.approx(known.FzN)
+    for name in CHARACTERISTIC:
+        assert getattr(result.tire, name) == pytest.approx(getattr(known, name), rel=0.02), name
+    for kinds in result.rms_percent_of_peak.values():
+        for loads in kinds.values():
+            assert max(loads.values()) < 0.2
+
+
+def test_pure_longitudinal_data_leave_the_lateral_values_unidentifiable(tmp_path):
+    known = tm.load_tire("hmmwv")
+    result = fit_tire(_tmeasy_csv(known, tmp_path / "x.csv", lateral=False), base="hmmwv")
+    lateral = {n for n in CHARACTERISTIC if "y" in n}
+    assert lateral <= set(result.unidentifiable)
+    assert not {"FxM", "FxM_2"} & set(result.unidentifiable)
+    assert result.parameters["FxM"]["stderr"] is not None
+    assert result.parameters["FyM"]["stderr"] is None
+
+
+def _one_line(capsys, argv):
+    status = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    return status, err
+
+
+@pytest.mark.parametrize(
+    ("edit", "extra", "words"),
+    [
+        (
+            lambda t: "\n".join(l for l in t.splitlines() if "[LATERAL_COEFFICIENTS]" not in l),
+            [],
+            "[LATERAL_COEFFICIENTS]",
+        ),
+        (lambda t: re.sub(r"(?m)^PDX1 .*$", "PDX1 = nan", t), [], "PDX1"),
+        (lambda t: t, ["--loads", "0.5,4"], "--loads"),
+        (lambda t: t, ["--loads", "0.5,x"], "--loads"),
+        (lambda t: t, ["--camber-deg", "nan"], "--camber-deg"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_naming_the_key(capsys, tmp_path, edit, extra, words):
+    tir = tmp_path / "bad.tir"
+    tir.write_text(edit(HMMWV.read_text()))
+    out = tmp_path / "out.toml"
+    status, err = _one_line(capsys, ["fit", "--tir", str(tir), "--out", str(out), *extra])
+    assert status == 2 and len(err) == 1 and words in err[0], err
+    assert not out.exists()
+
+
+def test_a_csv_with_a_missing_column_exits_2(capsys, tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("sx,Fz,Fx\n0.1,1000,50\n")
+    status, err = _one_line(capsys, ["fit", "--csv", str(bad), "--out", str(tmp_path / "o.toml")])
+    assert status == 2 and len(err) == 1 and "column sy" in err[0]
+
+
+def test_the_tir_file_is_not_touched(tmp_path, capsys):
+    tir = tmp_path / "h.tir"
+    shutil.copy(HMMWV, tir)
+    status, err = _one_line(capsys, ["fit", "--tir", str(tir), "--out", str(tir)])
+    assert status == 2 and len(err) == 1 and "input" in err[0], err
+    assert tir.read_bytes() == HMMWV.read_bytes()
