@@ -98,6 +98,7 @@ nav:
       - Moments, camber, load cap: model/moments.md
       - Migrating from Chrono: model/chrono.md
       - The Magic Formula from .tir files: model/magic_formula.md
+      - Fitting TMeasy to a .tir file or measurements: model/fit.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md
