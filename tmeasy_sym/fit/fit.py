@@ -273,6 +273,11 @@ def fit_tire(
         iterations, solve_time = iterations + sol.iterations, solve_time + sol.solve_time_s
         active = active + sol.active
         status["trail_radius"] = sol.status
+        if sol.status not in SUCCESS:
+            data.notes.append(
+                f"the trail and radius fit stopped with IPOPT's {sol.status}: its values are"
+                " those of the last (feasible) iterate, not a converged optimum"
+            )
     model = {q: first.model[q] if q in forces else sol.model[q] for q in ("Fx", "Fy", "Mz")}
     rms, worst = _errors(data, model, res)
     p0 = np.array([getattr(tire, n) for n in names])

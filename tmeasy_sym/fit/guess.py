@@ -14,20 +14,33 @@ def characteristic_guess(s: np.ndarray, F: np.ndarray) -> tuple[float, float, fl
     dF0 from the smallest slips, FM and sM at the largest |F|, FS at the
     largest slip; then FS < FM, sM < sS and dF0 > 2 FM/sM are made to hold.
     """
+    dF0_central = _central_slope(s, F)
     a, f = np.abs(s), np.abs(F)
     keep = a > 1e-9
     a, f = a[keep], f[keep]
     order = np.argsort(a)
     a, f = a[order], f[order]
     small = a <= max(a[min(2, a.size - 1)], 1e-3)
-    dF0 = float(np.median(f[small] / a[small]))
+    dF0 = float(np.median(f[small] / a[small])) if dF0_central is None else dF0_central
     i = int(np.argmax(f))
     FM, sM = float(f[i]), float(a[i])
     sM = min(sM, 0.8 * a[-1])
     FS = float(min(f[-1], 0.98 * FM))
-    sS = float(max(0.8 * a[-1], 1.5 * sM))
+    sS = float(max(min(0.8 * a[-1], 4.0 * sM), 1.5 * sM))
     dF0 = max(dF0, 2.2 * FM / sM)
     return dF0, FM, sM, FS, sS
+
+
+def _central_slope(s: np.ndarray, F: np.ndarray) -> float | None:
+    """(F(s+) - F(s-))/(s+ - s-) at the smallest slips of either sign (free of an offset
+    F(0) != 0 of the source), or None when the curve has one side only."""
+    plus, minus = s > 1e-9, s < -1e-9
+    if not (plus.any() and minus.any()):
+        return None
+    i = np.flatnonzero(plus)[np.argmin(s[plus])]
+    j = np.flatnonzero(minus)[np.argmax(s[minus])]
+    slope = (F[i] - F[j]) / (s[i] - s[j])
+    return float(abs(slope)) if slope != 0 else None
 
 
 def nearest_load(data: FitData, Fz: float) -> float:
