@@ -78,6 +78,9 @@ _FACE = {
     "read_tir": "tmeasy_sym.params.io_tir",
     "mf_forces": "tmeasy_sym.model.magic_formula",
     "mf_function": "tmeasy_sym.model.magic_formula",
+    # fitting TMeasy to a .tir file or measurements (docs/model/fit.md)
+    "fit_tire": "tmeasy_sym.fit",
+    "FitResult": "tmeasy_sym.fit",
     "TwoTrackParameters": "tmeasy_sym.params.vehicles",
     "vehicle_vector": "tmeasy_sym.params.vehicles",
     "two_track_function": "tmeasy_sym.model.vehicle_functions",
@@ -90,6 +93,7 @@ _FACE = {
 }
 
 __all__ = [
+    "FitResult",
     "FrictionProfile",
     "IntegratorOptions",
     "ParameterError",
@@ -116,6 +120,7 @@ __all__ = [
     "characteristic_curves",
     "check_holdable",
     "clear_caches",
+    "fit_tire",
     "force",
     "hill_figure",
     "hill_scenario",
@@ -190,6 +195,7 @@ if TYPE_CHECKING:  # static analysers and IDEs see the face eagerly
         SolverError,
         TMeasyError,
     )
+    from .fit import FitResult, fit_tire
     from .model.batch import steady_forces, tire_forces
     from .model.functions import (
         car_vector,
