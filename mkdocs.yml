@@ -99,6 +99,7 @@ nav:
       - Migrating from Chrono: model/chrono.md
       - The Magic Formula from .tir files: model/magic_formula.md
       - The engineer's guess from a tire size: model/guess.md
+      - Fitting TMeasy to a .tir file or measurements: model/fit.md
   - Braking OCP: ocp.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md
