@@ -12,7 +12,7 @@ import argparse
 import json
 
 import tmeasy_sym as tm
-from tests.fuzz.cases import BASE, fill
+from tests.fuzz.cases import BASE, fill, make_inputs
 from tmeasy_sym.cli.main import build_parser, main
 
 
@@ -29,11 +29,12 @@ def test_every_subcommand_json_has_the_version(capsys, tmp_path, monkeypatch):
         studies.report, "write_study", lambda out, **_: {"report": f"{out}/report.md"}
     )
     commands = subcommands()
+    inputs = make_inputs(tmp_path / "inputs")  # the files BASE's {in} names (fit's good.tir)
     assert len(commands) >= 15 and set(commands) == set(BASE)  # BASE names every one
     for command in commands:
         run = tmp_path / command
         run.mkdir()
-        argv = [command, *fill(BASE[command], tmp_path, run), "--json", "--quiet"]
+        argv = [command, *fill(BASE[command], inputs, run), "--json", "--quiet"]
         assert main(argv) == 0, argv
         captured = capsys.readouterr()
         summary = json.loads(captured.out)
