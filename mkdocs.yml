@@ -111,6 +111,7 @@ nav:
       - tmeasy_sym.road: api/road.md
       - tmeasy_sym.sim: api/sim.md
       - tmeasy_sym.codegen: api/codegen.md
+      - tmeasy_sym.fit: api/fit.md
       - tmeasy_sym.fmu: api/fmu.md
       - tmeasy_sym.cli: api/cli.md
       - ocp: api/ocp.md

@@ -42,6 +42,11 @@ PAGES = {
         "tmeasy_sym.codegen",
         "C code generation: fixed-step loops, batch kernels, the RODAS integrator.",
     ),
+    "fit": (
+        "tmeasy_sym.fit",
+        "tmeasy_sym.fit",
+        "TMeasy parameters fitted to a Magic Formula file or measured points.",
+    ),
     "fmu": ("tmeasy_sym.fmu", "tmeasy_sym.fmu", "FMI 2.0 FMUs built from the generated C."),
     "cli": ("tmeasy_sym.cli", "tmeasy_sym.cli", "The `tmeasy` command line."),
     "ocp": ("ocp", "ocp", "The minimum-distance braking optimal control problem."),

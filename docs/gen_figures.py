@@ -16,6 +16,7 @@ mu-split to show the steering (10 to 25 s on a shared 2-core machine; from
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import io
 import logging
 import shlex
@@ -27,6 +28,7 @@ from pathlib import Path
 import mkdocs_gen_files
 
 from tmeasy_sym.cli.main import main
+from tmeasy_sym.params.io_tir import tir_path
 
 log = logging.getLogger("mkdocs.plugins.gen_figures")
 
@@ -39,10 +41,23 @@ class Figure:
     title: str
     args: tuple[str, ...]
     text: str
+    #: The arguments as a user types them, where they differ from ``args``
+    #: (``{tmp}`` in ``args`` is the build's scratch folder).
+    shown: tuple[str, ...] = ()
+    #: A command without ``--plot`` that writes its figure into ``--out DIR``:
+    #: the figure's file name there.
+    chart: str = ""
+    #: The module the command needs (an optional extra); missing, the figure is left out.
+    needs: str = ""
 
     def command(self) -> str:
         """The command line a user types to draw it."""
-        return shlex.join(["tmeasy", *self.args, "--plot", f"{self.name}.png"])
+        words = ["tmeasy", *(self.shown or self.args)]
+        return shlex.join(words if self.chart else [*words, "--plot", f"{self.name}.png"])
+
+    def available(self) -> bool:
+        """Whether the command can run here (its optional extra is installed)."""
+        return not self.needs or importlib.util.find_spec(self.needs) is not None
 
 
 FIGURES = (
@@ -173,13 +188,61 @@ FIGURES = (
         "harder, and the steering holds the lane.  See "
         "[the two-track OCP](ocp.md#two-track).",
     ),
+    Figure(
+        name="fit",
+        title="TMeasy fitted to a Magic Formula file",
+        args=("fit", "--tir", str(tir_path("HMMWV_Pac02Tire.tir")), "--out", "{tmp}/fit.toml"),
+        shown=("fit", "--tir", "HMMWV_Pac02Tire.tir", "--out", "fit.toml"),
+        text="Chrono's HMMWV PAC2002 file (shipped in `tmeasy_sym/params/tir_files`) "
+        "against the TMeasy set fitted to it, per load: the Magic Formula's "
+        "curves and the fitted ones.  See [the fit](model/fit.md), which also "
+        "says where the two forms cannot agree.",
+    ),
+    Figure(
+        name="gsa-creep",
+        title="Global sensitivity of the creep (Morris)",
+        args=(
+            "gsa",
+            "--method",
+            "morris",
+            "--outputs",
+            "creep_velocity_mm_s",
+            "--trajectories",
+            "4",
+            "--out",
+            "{tmp}/gsa",
+        ),
+        shown=(
+            "gsa",
+            "--method",
+            "morris",
+            "--outputs",
+            "creep_velocity_mm_s",
+            "--trajectories",
+            "4",
+            "--out",
+            "gsa",
+        ),
+        chart="creep_velocity_mm_s.png",
+        needs="SALib",
+        text="The Morris screening of the hill's creep velocity over the model's "
+        "values (4 trajectories here, to keep the build short): the mean "
+        "absolute elementary effect mu* of each input with its 95 % bootstrap "
+        "interval; `tmeasy gsa` writes one such chart per output into `--out`, "
+        "with `report.md` and `indices.json`.  See [global sensitivity](gsa.md).",
+    ),
 )
 
 
 def draw(figure: Figure, folder: Path) -> bytes:
     """Run the figure's command with ``--plot`` into ``folder``; the PNG's bytes."""
-    path = folder / f"{figure.name}.png"
-    argv = [*figure.args, "--plot", str(path), "--quiet"]
+    args = [a.replace("{tmp}", str(folder)) for a in figure.args]
+    if figure.chart:  # the command writes its figure into its --out folder
+        path = Path(args[args.index("--out") + 1]) / figure.chart
+        argv = [*args, "--quiet"]
+    else:
+        path = folder / f"{figure.name}.png"
+        argv = [*args, "--plot", str(path), "--quiet"]
     started = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
         status = main(argv)
@@ -197,10 +260,14 @@ def gallery() -> str:
         "site was built (`docs/gen_figures.py`).  Each one shows the command line "
         "that draws it; `--plot` takes any figure suffix (`.png`, `.pdf`, `.svg`).\n",
         "The vN and cx study (`tmeasy study`) draws the sweep figures below for "
-        "both parameters, and `tmeasy gsa` draws bar charts of the indices it "
-        "computes ([global sensitivity](gsa.md)).\n",
+        "both parameters.\n",
     ]
     for figure in FIGURES:
+        if not figure.available():
+            parts.append(f"## {figure.title} {{#{figure.name}}}\n")
+            parts.append(f"Not drawn in this build: `{figure.command()}` needs "
+                         f"the optional extra that provides `{figure.needs}`.\n")  # fmt: skip
+            continue
         parts.append(f"## {figure.title} {{#{figure.name}}}\n")
         parts.append(figure.text + "\n")
         parts.append(f"```sh\n{figure.command()}\n```\n")
@@ -210,6 +277,9 @@ def gallery() -> str:
 
 with tempfile.TemporaryDirectory(prefix="tmeasy-figures-") as tmp:
     for figure in FIGURES:
+        if not figure.available():
+            log.warning("%s needs %s, not installed: left out", figure.name, figure.needs)
+            continue
         data = draw(figure, Path(tmp))
         with mkdocs_gen_files.open(f"figures/{figure.name}.png", "wb") as handle:
             handle.write(data)

@@ -20,6 +20,12 @@ BARS = {
     "sobol": (("S1", "S1_conf"), ("ST", "ST_conf")),
     "dgsm": (("dgsm", "dgsm_conf"),),
 }
+#: The x label of each method's chart ({unit}: the output's unit, from its name).
+_XLABEL = {
+    "morris": "mu* [{unit}]",
+    "sobol": "index [-]",
+    "dgsm": "bound on ST [-]",
+}
 _TITLE = {
     "morris": "Morris: mean absolute elementary effect mu* (95 % bootstrap interval)",
     "sobol": "Sobol: first-order S1 and total ST indices (95 % bootstrap intervals)",
@@ -43,10 +49,20 @@ def bar_chart(method: str, output: str, indices: dict):
         ax.barh(pos, values, height=height, xerr=errors, capsize=2, label=key)
     ax.set_yticks(range(len(names)), names, fontsize=8)
     ax.set_title(f"{output}\n{_TITLE[method]}", fontsize=9)
+    ax.set_xlabel(_XLABEL[method].format(unit=output_unit(output)), fontsize=9)
     if len(bars) > 1:
         ax.legend(fontsize=8)
     ax.axvline(0.0, color="k", lw=0.5)
     return fig
+
+
+def output_unit(output: str) -> str:
+    """The unit an output's name ends in (``creep_velocity_mm_s`` -> ``mm/s``)."""
+    for suffix, unit in (("_mm_s", "mm/s"), ("_m_s", "m/s"), ("_mm", "mm"), ("_m", "m"),
+                         ("_s", "s"), ("_N", "N"), ("_Hz", "Hz"), ("_hz", "Hz")):  # fmt: skip
+        if output.endswith(suffix):
+            return unit
+    return "the output's unit"
 
 
 def _num(value) -> float:

@@ -383,3 +383,16 @@ def test_a_failed_hill_run_is_retried_on_a_finer_grid(monkeypatch):
     assert steps == [(1, 0.005), (1, 0.005), (1, RETRY_OUTPUT_STEP)]
     # the stop of the paper's maneuver at about 32.67 m (hill_summary of the chosen set)
     assert rec["value"] == pytest.approx(32.67, abs=0.5)
+
+
+def test_the_bar_chart_labels_its_axis_with_the_output_unit():
+    from studies.gsa.report import bar_chart, output_unit
+
+    assert output_unit("creep_velocity_mm_s") == "mm/s"
+    assert output_unit("stopping_distance_m") == "m"
+    indices = {
+        "vN": {"mu_star": 0.2, "mu_star_conf": 0.01},
+        "cx": {"mu_star": 0.0, "mu_star_conf": 0.0},
+    }
+    (ax,) = bar_chart("morris", "creep_velocity_mm_s", indices).axes
+    assert ax.get_xlabel() == "mu* [mm/s]"
