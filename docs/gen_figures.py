@@ -162,6 +162,14 @@ FIGURES = (
         "See [sensitivities](studies.md).",
     ),
     Figure(
+        name="sweep-cx",
+        title="Sweep of the longitudinal tire stiffness cx",
+        args=("sweep", "--param", "cx", "--values", "1e5,4e5,1.6e6", "--no-braking"),
+        text="The same panels over cx (the second sweep `tmeasy study` draws; the "
+        "braking OCP left out here): the creep does not depend on cx, the hold "
+        "oscillates faster on a stiffer tire.  See [sensitivities](studies.md).",
+    ),
+    Figure(
         name="braking",
         title="Minimum-distance braking of the quarter car",
         args=("braking", "--v0", "10"),
@@ -259,8 +267,7 @@ def gallery() -> str:
         "Every figure the `tmeasy` commands draw, drawn by those commands when this "
         "site was built (`docs/gen_figures.py`).  Each one shows the command line "
         "that draws it; `--plot` takes any figure suffix (`.png`, `.pdf`, `.svg`).\n",
-        "The vN and cx study (`tmeasy study`) draws the sweep figures below for "
-        "both parameters.\n",
+        "The vN and cx study (`tmeasy study`) draws the two sweep figures below.\n",
     ]
     for figure in FIGURES:
         if not figure.available():
