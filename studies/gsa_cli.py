@@ -185,7 +185,7 @@ def run_gsa(args) -> dict:
             workers=args.workers,
             scheduler=args.scheduler,
             resume=args.resume,
-            progress=not args.json,
+            progress=not (args.json or args.quiet),
         )
     except OSError as err:  # e.g. no scheduler at --scheduler
         where = ("--scheduler", args.scheduler) if args.scheduler else ("--out", args.out)

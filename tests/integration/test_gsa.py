@@ -396,3 +396,12 @@ def test_the_bar_chart_labels_its_axis_with_the_output_unit():
     }
     (ax,) = bar_chart("morris", "creep_velocity_mm_s", indices).axes
     assert ax.get_xlabel() == "mu* [mm/s]"
+
+
+def test_quiet_silences_the_progress_bar(tmp_path, capsys):
+    args = ("gsa", "--method", "morris", "--outputs", "creep_velocity_mm_s",
+            "--params", "vN,cx", "--trajectories", "2")  # fmt: skip
+    code, _, err = run_cli(capsys, *args, "--out", str(tmp_path / "loud"))
+    assert code == 0 and "gsa morris" in err  # the bar, without --quiet
+    code, _, err = run_cli(capsys, *args, "--out", str(tmp_path / "quiet"), "--quiet")
+    assert code == 0 and err == ""
