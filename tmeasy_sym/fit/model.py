@@ -37,6 +37,17 @@ def fitted_names(with_trail: bool, with_radius: bool) -> tuple[str, ...]:
     return CHARACTERISTIC + (TRAIL if with_trail else ()) + (RADIUS if with_radius else ())
 
 
+def scaled_values(template: TireParameters, names, z) -> tuple[TireValues, np.ndarray]:
+    """The values of ``template`` with ``names`` set to ``z`` times their template
+    entries (``z`` symbolic), and the template's full vector ``p0``."""
+    layout = tire_layout(template)
+    p0 = layout.pack(tire=template)
+    p = ca.SX(p0)
+    for i, name in enumerate(names):
+        p[layout.index(name)] = z[i] * p0[layout.index(name)]
+    return TireValues.from_vector(template, p), p0
+
+
 def point_function(
     template: TireParameters, names: tuple[str, ...]
 ) -> tuple[ca.Function, np.ndarray]:
@@ -45,14 +56,9 @@ def point_function(
     ``z`` holds the fitted values divided by their entries in ``p0`` (scaled
     to 1 at the template), the other entries of ``p`` are the template's.
     """
-    layout = tire_layout(template)
-    p0 = layout.pack(tire=template)
     z = ca.SX.sym("z", len(names))
-    p = ca.SX(p0)
-    for i, name in enumerate(names):
-        p[layout.index(name)] = z[i] * p0[layout.index(name)]
     sx, sy, Fz, gamma = (ca.SX.sym(n) for n in ("sx", "sy", "Fz", "gamma"))
-    tv = TireValues.from_vector(template, p)
+    tv, p0 = scaled_values(template, names, z)
     hx, hy = normalizing_factors_of(tv, load_ratio(tv, Fz))
     out = steady_moments(tv, sx / hx, sy / hy, Fz, gamma)
     Fy = out["Fy"] + out["Fy_camber"]
@@ -73,12 +79,7 @@ def rule_expressions(template: TireParameters, names, z, loads) -> tuple[list, l
     sS/sM - 1, 1 - FS/FM, dF0 sM/(2 FM) - 1 (each >= MARGIN); the trail:
     nL0 > 0, sy0 > 0, syE/sy0 - 1; the radius weight in [0, 1].
     """
-    layout = tire_layout(template)
-    p0 = layout.pack(tire=template)
-    p = ca.SX(p0)
-    for i, name in enumerate(names):
-        p[layout.index(name)] = z[i] * p0[layout.index(name)]
-    tv = TireValues.from_vector(template, p)
+    tv, _ = scaled_values(template, names, z)
     g, labels = [], []
     for Fz in loads:
         q = Fz / template.FzN

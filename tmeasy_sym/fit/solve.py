@@ -10,10 +10,9 @@ import numpy as np
 
 from ..errors import SolverError
 from ..model.moments import dynamic_radius, static_deflection
-from ..params.layout import TireValues, tire_layout
 from ..params.parameters import TireParameters
 from .data import FitData
-from .model import MARGIN, point_function, rule_expressions
+from .model import MARGIN, point_function, rule_expressions, scaled_values
 
 #: IPOPT's options of a fit.
 IPOPT_OPTIONS = {
@@ -81,12 +80,7 @@ def radius_residuals(template: TireParameters, names, z, data: FitData):
     v = data.vertical
     if "rD_weight" not in names or not {"BREFF", "DREFF", "FREFF", "cz"} <= set(v):
         return None, None
-    layout = tire_layout(template)
-    p0 = layout.pack(tire=template)
-    p = ca.SX(p0)
-    for i, name in enumerate(names):
-        p[layout.index(name)] = z[i] * p0[layout.index(name)]
-    tv = TireValues.from_vector(template, p)
+    tv, _ = scaled_values(template, names, z)
     loads = np.linspace(min(data.loads), max(data.loads), 9)
     out, target = [], []
     for Fz in loads:
