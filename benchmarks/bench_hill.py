@@ -153,27 +153,8 @@ def best_of(k: int, fn) -> float:
 
 def cvodes_runner(tire, car, scenario, options):
     """CVODES on the phase DAE of simulate (built here, once): returns run() -> (x, s)."""
-    F = _car_function(TireStructure.of(tire))
-    opts = {"reltol": options.reltol, "abstol": options.abstol}
-    opts["max_num_steps"] = options.max_num_steps
-    integrators = [
-        ca.integrator(f"cvodes_{k}", "cvodes", car_phase_dae(F), 0.0,
-                      np.linspace(0, 1, n + 1)[1:], opts)
-        for k, n in enumerate(intervals(scenario))
-    ]  # fmt: skip
-    p_model = np.concatenate([tire_vector(tire), car_vector(car)])
-
-    def run():
-        x, xs = np.array(scenario.initial_state(), float), [np.array([scenario.x0])]
-        start = time.perf_counter()
-        for k, integrator in enumerate(integrators):
-            p = np.concatenate([phase_parameters(scenario, k), p_model])
-            xf = np.array(integrator(x0=x, p=p)["xf"])
-            xs.append(xf[0])
-            x = xf[:, -1]
-        return np.concatenate(xs), time.perf_counter() - start
-
-    return run
+    dae = car_phase_dae(_car_function(TireStructure.of(tire)))
+    return idas_runner(tire, car, scenario, options, dae, plugin="cvodes")
 
 
 def compiled_dae(F: ca.Function) -> ca.Function:
@@ -196,13 +177,14 @@ def compiled_dae(F: ca.Function) -> ca.Function:
     return ca.external("hill_dae", str(compiled_library_path("hill_dae", gen.dump())))
 
 
-def idas_runner(tire, car, scenario, options, dae, outputs=None, into_numpy=False):
-    """IDAS on ``dae`` phase by phase (``outputs`` points per phase, default the grid's),
-    called plainly (a DM, converted) or ``into_numpy`` (simulate's call)."""
+def idas_runner(tire, car, scenario, options, dae, outputs=None, into_numpy=False, plugin="idas"):
+    """IDAS (or CasADi's ``plugin``) on ``dae`` phase by phase (``outputs`` points per
+    phase, default the grid's), called plainly (a DM, converted) or ``into_numpy``
+    (simulate's call)."""
     opts = {"reltol": options.reltol, "abstol": options.abstol}
     opts["max_num_steps"] = options.max_num_steps
     integrators = [
-        ca.integrator(f"idas_{k}", "idas", dae, 0.0,
+        ca.integrator(f"{plugin}_{k}", plugin, dae, 0.0,
                       np.linspace(0, 1, (outputs or n) + 1)[1:], opts)
         for k, n in enumerate(intervals(scenario))
     ]  # fmt: skip
