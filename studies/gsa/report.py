@@ -57,12 +57,8 @@ def bar_chart(method: str, output: str, indices: dict):
 
 
 def output_unit(output: str) -> str:
-    """The unit an output's name ends in (``creep_velocity_mm_s`` -> ``mm/s``)."""
-    for suffix, unit in (("_mm_s", "mm/s"), ("_m_s", "m/s"), ("_mm", "mm"), ("_m", "m"),
-                         ("_s", "s"), ("_N", "N"), ("_Hz", "Hz"), ("_hz", "Hz")):  # fmt: skip
-        if output.endswith(suffix):
-            return unit
-    return "the output's unit"
+    """The unit of a built-in output (:data:`studies.gsa.outputs.UNITS`)."""
+    return UNITS.get(output, "the output's unit")
 
 
 def _num(value) -> float:

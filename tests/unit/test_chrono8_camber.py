@@ -20,6 +20,7 @@ import pytest
 
 from tests import chrono8_reference as ref
 from tests.conftest import central_difference_jacobian
+from tests.unit.test_chrono8 import rk4  # the same scheme on both sides
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.model import chrono8
 from tmeasy_sym.model.functions import (
@@ -206,20 +207,6 @@ def test_dynamic_function_jacobian_matches_finite_differences():
         assert np.all(np.abs(exact - approx) <= 1e-5 * (np.abs(exact) + 1e-3 * scale + 1e-9))
         checked += 1
     assert checked >= 15
-
-
-def rk4(rhs, x0, h: float, n: int) -> np.ndarray:
-    """The classical fixed-step Runge-Kutta scheme, the same for both right-hand sides."""
-    out = np.empty((n + 1, len(x0)))
-    out[0] = x = np.asarray(x0, dtype=float)
-    for k in range(n):
-        t = k * h
-        k1 = rhs(t, x)
-        k2 = rhs(t + h / 2, x + h / 2 * k1)
-        k3 = rhs(t + h / 2, x + h / 2 * k2)
-        k4 = rhs(t + h, x + h * k3)
-        out[k + 1] = x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return out
 
 
 def maneuver(t: float, Omega: float) -> tuple[float, float, float]:
