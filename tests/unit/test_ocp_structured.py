@@ -114,13 +114,18 @@ def test_both_derivative_paths_stop_alike():
 @pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
                     reason="needs a C compiler")  # fmt: skip
 def test_compiled_blocks_equal_casadis_own():
+    _compare(*_small_case(5), jit=True)
+
+
+def _small_case(seed: int):
+    """(parts, x, P, lam_f, lam_g) of a 3-interval braking NLP at random x and lam_g."""
     tire, car = paper_tire(), paper_quarter_car()
     parts, layout, _ = build_parts(tire, False, 3, 2, (0.0, 0.0), 1e-4)
-    rng = np.random.default_rng(5)
+    rng = np.random.default_rng(seed)
     P = parameter_vector(BrakingProblem(v0=10.0, slope_deg=0.0), tire, car)
     x = rng.uniform(0.2, 1.0, layout.size)
     n_g = parts.residuals().numel() + parts.rest.numel()
-    _compare(parts, x, P, 1.0, rng.normal(size=n_g), jit=True)
+    return parts, x, P, 1.0, rng.normal(size=n_g)
 
 
 def test_an_entry_of_w_shifted_by_a_parameter_is_refused():
@@ -147,13 +152,7 @@ def test_a_hessian_compiled_in_pieces_at_o0_equals_casadis_own(monkeypatch, tmp_
     monkeypatch.setattr(structured, "PIECE_INSTRUCTIONS", 50)
     monkeypatch.setattr(structured, "LARGE_SOURCE_BYTES", 0)
     monkeypatch.setattr(structured, "_BLOCKS", keyed_cache("test_pieces"))
-    tire, car = paper_tire(), paper_quarter_car()
-    parts, layout, _ = build_parts(tire, False, 3, 2, (0.0, 0.0), 1e-4)
-    rng = np.random.default_rng(6)
-    P = parameter_vector(BrakingProblem(v0=10.0, slope_deg=0.0), tire, car)
-    x = rng.uniform(0.2, 1.0, layout.size)
-    n_g = parts.residuals().numel() + parts.rest.numel()
-    _compare(parts, x, P, 1.0, rng.normal(size=n_g), jit=True)
+    _compare(*_small_case(6), jit=True)
     notes = capsys.readouterr().err
     assert "Hessian, part 1 of " in notes and "at -O0" in notes and "at -O2" not in notes
     libraries = sorted((tmp_path / "kernels").glob("ocp-block-*.so"))
