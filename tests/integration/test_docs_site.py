@@ -1,8 +1,11 @@
 """The built documentation site works offline and shows no raw docstring markup.
 
 Builds the site once (``mkdocs build --strict`` into a temporary folder, as CI
-does; about 40-60 s on a shared 2-core machine, most of it the figures) and
-checks the HTML:
+does; about 40-80 s on a 2-core machine, most of it the figures) and checks
+the HTML.  Where the environment variable ``TMEASY_DOCS_SITE`` names a site
+that ``mkdocs build --strict`` has just built (``.ci/run`` builds it once,
+before the tests, and passes it on), the tests check that site instead of
+building a second one:
 
 - no page loads a script, style, font, image or frame from another host (links
   to other sites are fine), every local file a page loads is in the site, and
@@ -96,6 +99,13 @@ def _local_file(site: Path, page: Path, url: str) -> Path | None:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
+    built = os.environ.get("TMEASY_DOCS_SITE")
+    if built:
+        folder = Path(built)
+        assert (folder / "index.html").is_file(), (
+            f"TMEASY_DOCS_SITE={built!r} names no built site (it has no index.html)"
+        )
+        return folder
     folder = tmp_path_factory.mktemp("site")
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1", "DISABLE_MKDOCS_2_WARNING": "true"}
     command = [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet"]
