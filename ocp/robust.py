@@ -82,6 +82,11 @@ PURSUE_MARGIN = 1e-3
 #: Relative margin over the shortest converged answer of a mesh beyond which a start's answer
 #: there is hopeless: the next mesh does not try that start again (:func:`_hopeless`).
 FAR_WORSE = 0.05
+#: Relative margin within which two starts' converged answers on one mesh agree: the
+#: mesh's optimum is found, and where it fails the replay, the mesh (not the start) is
+#: what is lacking (:func:`_solve_mesh`).  Half the replay's MESH_TOLERANCE: closer than
+#: the replay can tell two answers apart.
+AGREE = 5e-4
 #: The onset's layer, in onset widths of the mesh grading (ONSET_WIDTH of tf).
 ONSET_LAYERS = 3.0
 #: Factor on the onset grading per refinement where the defect sits there, and its cap.
@@ -213,14 +218,24 @@ class _Case:
         ):
             self.adequate = result
 
-    def starts(self, previous, skip: str | None = None):
-        """(name, run, lifted) of the fallback starts, best baseline first, but ``skip``."""
-        out = [] if previous is None else [("previous mesh", _as_run(previous), False)]
+    def starts(self, previous, skip: str | None = None, ranking: dict | None = None):
+        """(name, run, lifted) of the fallback starts, but ``skip``.
+
+        Best baseline first; on a refined mesh (``ranking``: a start's
+        converged distance on the mesh before, :func:`_ranking`) the starts
+        that converged there go first, shortest first, and the others follow
+        in the baselines' order.
+        """
+        out = []
         for run in sorted(self.runs.values(), key=lambda r: r.stopping_distance_m):
             if run.name != skip:
                 out.append((run.name, run, False))
         if "locked wheel" in self.runs:
             out.append(("locked wheel, slip bound lifted", self.runs["locked wheel"], True))
+        if ranking:
+            out.sort(key=lambda start: ranking.get(start[0], np.inf))  # stable: ties keep order
+        if previous is not None:
+            out.insert(0, ("previous mesh", _as_run(previous), False))
         return out
 
 
@@ -256,6 +271,8 @@ def _solve_mesh(
     previous,
     coarse_start: bool = False,
     hopeless: frozenset = frozenset(),
+    ranking: dict | None = None,
+    last: bool = True,
 ) -> tuple[BrakingResult | None, BrakingResult | None]:
     """(best, shortest) on one mesh: the first start, then the fallbacks while none is adequate.
 
@@ -271,15 +288,18 @@ def _solve_mesh(
     user's mesh, which on a mesh at least twice as fine as the maneuver's
     own starts from :func:`_from_coarse` (after ``initial`` where one is
     given, else before the guess).  ``hopeless``: the fallback starts not to
-    try (:func:`_hopeless` of the mesh before).
+    try (:func:`_hopeless` of the mesh before); ``ranking``: the order of the
+    fallback starts (:meth:`_Case.starts`).  On a refined mesh the starts end
+    where two of them agree (:func:`_agrees`); on the search's ``last`` mesh
+    only the kept adequate answer's start follows.
     """
     best = None
-    candidates = []
+    candidates = []  # (name, solve)
     if previous is None:
-        first = partial(_first, case, transcription, initial)
+        first = ("first", partial(_first, case, transcription, initial))
         coarse = default_nodes(case.problem, case.tire, case.car) if coarse_start else 0
         if coarse and transcription.nodes >= 2 * coarse:
-            from_coarse = partial(_from_coarse, case, transcription, coarse)
+            from_coarse = ("coarse mesh", partial(_from_coarse, case, transcription, coarse))
             # the caller's own start first; else the coarse mesh's answer, then the guess
             candidates += [first, from_coarse] if initial is not None else [from_coarse, first]
         else:
@@ -294,18 +314,24 @@ def _solve_mesh(
             return True
         return False
 
-    for name, run, lifted in case.starts(previous, skip):
+    for name, run, lifted in case.starts(previous, skip, ranking):
         if skipped(name):
             continue
         candidates.append(
-            lambda name=name, run=run, lifted=lifted: case.solve(
-                transcription, name, run=run, lifted=lifted
+            (
+                name,
+                lambda name=name, run=run, lifted=lifted: case.solve(
+                    transcription, name, run=run, lifted=lifted
+                ),
             )
         )
     if not skipped("linear"):
-        candidates.append(lambda: _linear(case, transcription))
-    shortest = None
-    for attempt in candidates:
+        candidates.append(("linear", lambda: _linear(case, transcription)))
+    shortest, good, only = None, [], None
+    for name, attempt in candidates:
+        if only is not None and name != only:
+            case.skipped.append({"start": name, "nodes": transcription.nodes})
+            continue
         found = attempt()
         if found is None or not found.success:
             if best is None or not best.success:  # no converged answer yet
@@ -320,7 +346,40 @@ def _solve_mesh(
             best = found
         if _adequate(case, found):
             break
+        if previous is not None and only is None and case.good(found):
+            if _agrees(found, good):
+                if not last or case.adequate is None:
+                    break
+                # the last mesh: the kept adequate answer's start, resolved on it
+                kept = case.adequate.stats.get("start", "")
+                only = _FALLBACK_NAMES.get(kept, kept)
+            good.append(found)
     return best, shortest
+
+
+def _agrees(found: BrakingResult, others: list[BrakingResult]) -> bool:
+    """Whether another start's answer on the same mesh is within AGREE of ``found``.
+
+    On a refined mesh, two starts that converge to one distance (no worse
+    than the baselines, both failing the replay) found the mesh's optimum: a
+    third start would find it again, and the finer mesh is what the answer
+    needs.  Measured on 5 m/s, -10 deg (paper tire): at N = 80 the previous
+    mesh's start and the slip controller's both gave 2.046557 m, at N = 160
+    2.046760 and 2.046857 m; the further starts there (the locked wheel, the
+    lifted locked wheel, 1.45 and 5.15 s, and the linear guess) converged to
+    the same or a longer stop: 16.0 s of solves before, 5.2 s after, the same
+    2.046791 m.  On 5 m/s, -20 deg at N = 80 2.774592 and 2.775495 m (3.3e-4
+    apart), at N = 160 2.774539 and 2.774889 m.  Only on a refined mesh: on the user's mesh the
+    fallbacks also look for a different optimum (:func:`_pursued`).  On the
+    search's last mesh the start of the adequate answer kept so far (an
+    earlier mesh's) is still tried, and only it: resolved on the finest mesh
+    it is the answer the search returns (the case of
+    ``tests/integration/test_ocp_budget.py``'s SLOW: the lifted locked
+    wheel's 2.789861 m at N = 320, against its 2.789969 m at N = 40; the
+    locked wheel's start, 500 iterations and 18.7 s there, is left out).
+    """
+    d = found.stopping_distance_m
+    return any(abs(o.stopping_distance_m - d) <= AGREE * d for o in others)
 
 
 def _from_coarse(case: _Case, transcription, coarse: int) -> BrakingResult | None:
@@ -440,18 +499,21 @@ def _solve_on_road(problem, tire, car, transcription, solver, initial, refine, b
 
 def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
     """The starts on the user's mesh and its refinements (:func:`solve_braking`, 3. and 4.)."""
-    best, previous, t, hopeless = None, None, transcription, frozenset()
-    for level in range(MAX_REFINEMENTS + 1 if refine else 1):
+    best, previous, t, hopeless, ranking = None, None, transcription, frozenset(), None
+    levels = MAX_REFINEMENTS + 1 if refine else 1
+    for level in range(levels):
         if level:
             if 2 * t.nodes > MAX_NODES:
                 break  # no finer mesh within the transcription's bound
             t = refined(t, previous)
         begin = len(case.attempts)
+        last = level == levels - 1 or 2 * t.nodes > MAX_NODES
         # the coarse start on the user's mesh only: a refined mesh has the one before
         found, shortest = _solve_mesh(
-            case, t, initial if level == 0 else None, previous, level == 0, hopeless
+            case, t, initial if level == 0 else None, previous, level == 0, hopeless, ranking, last
         )
         hopeless = _hopeless(case.attempts[begin:], t.nodes)
+        ranking = _ranking(case.attempts[begin:], t.nodes)
         if found is None or not found.success:
             best = best or found
             continue
@@ -494,6 +556,24 @@ def _hopeless(attempts: list[dict], nodes: int) -> frozenset:
     far = [a["start"] for a in converged if a["distance_m"] > limit]
     names = {_FALLBACK_NAMES.get(name, name) for name in far}
     return frozenset(names - {"previous mesh"})
+
+
+def _ranking(attempts: list[dict], nodes: int) -> dict:
+    """Start name -> its converged distance on the mesh of ``nodes`` (the shortest if twice).
+
+    The next mesh tries its fallback starts in this order (:meth:`_Case.starts`):
+    the start that found the shortest stop tends to find it again.  Measured on
+    5 m/s, -20 deg (paper tire): at N = 80 and 160 the locked wheel (2.7883,
+    2.8050 m) was tried before the slip controller (2.7755 m at N = 80) in the
+    baselines' order, and at N = 320 it took 500 iterations and 13 s before the
+    slip controller's start gave the answer, 2.7744 m, in 53.
+    """
+    out: dict[str, float] = {}
+    for a in attempts:
+        if a["nodes"] == nodes and a["status"] in SUCCESS:
+            name = _FALLBACK_NAMES.get(a["start"], a["start"])
+            out[name] = min(out.get(name, np.inf), a["distance_m"])
+    return out
 
 
 #: The first start's name on the user's mesh, as the fallback starts name the same run.

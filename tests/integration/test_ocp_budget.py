@@ -167,7 +167,11 @@ def test_the_slow_case_keeps_its_answer_without_the_hopeless_start(slow_case):
     assert result.success and result.nodes == 320
     assert result.stopping_distance_m == pytest.approx(2.789860700878949, rel=1e-6)
     assert result.stats["start"] == "locked wheel, slip bound lifted"
-    # "locked wheel" ended 10 % longer at N = 160 and took 500 iterations at N = 320
+    # "locked wheel" took 500 iterations at N = 320 (and ended 10 % longer at N = 160);
+    # on N = 80 and 160 two starts agree (ocp.robust._agrees), and on N = 320 only the
+    # kept adequate answer's start follows them
     assert result.stats["skipped_starts"] == [{"start": "locked wheel", "nodes": 320}]
-    ran = {(a["start"], a["nodes"]) for a in result.stats["attempts"]}
-    assert ("locked wheel", 160) in ran and ("locked wheel", 320) not in ran
+    ran = [(a["start"], a["nodes"]) for a in result.stats["attempts"]]
+    assert ("locked wheel", 320) not in ran
+    assert [n for _, n in ran].count(80) == [n for _, n in ran].count(160) == 2
+    assert len(ran) == 10, ran

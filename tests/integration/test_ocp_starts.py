@@ -6,6 +6,9 @@
 - A mesh that kept an adequate answer goes on to a finer mesh where another
   start converged to an answer shorter by more than PURSUE_MARGIN that the
   mesh could not resolve (:func:`ocp.robust._pursued`).
+- A refined mesh tries its fallback starts in the order of their distances
+  on the mesh before (:func:`ocp.robust._ranking`), and ends its starts where
+  two converged answers agree (:func:`ocp.robust._agrees`).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from types import SimpleNamespace
 import pytest
 
 import ocp.robust as robust
-from ocp.options import TranscriptionOptions
+from ocp.options import SolverOptions, TranscriptionOptions
 from ocp.problem import BrakingProblem
 from ocp.replay import default_nodes
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
@@ -106,7 +109,16 @@ def test_the_search_refines_from_a_shorter_unresolved_answer(monkeypatch, case):
     adequate_40, shorter_40 = result(2.9, 40, True), result(2.77, 40, False)
     script = {40: (adequate_40, shorter_40), 80: (result(2.775, 80, True),) * 2}
 
-    def solve_mesh(case_, t, initial, previous, coarse_start=False, hopeless=frozenset()):
+    def solve_mesh(
+        case_,
+        t,
+        initial,
+        previous,
+        coarse_start=False,
+        hopeless=frozenset(),
+        ranking=None,
+        last=True,
+    ):
         calls.append((t.nodes, previous))
         return script[t.nodes]
 
@@ -118,6 +130,32 @@ def test_the_search_refines_from_a_shorter_unresolved_answer(monkeypatch, case):
     )
     assert calls == [(40, None), (80, shorter_40)]
     assert out.stopping_distance_m == 2.775 and out.nodes == 80
+
+
+def test_a_refined_mesh_tries_first_the_starts_that_converged_shortest_before(case):
+    """The fallbacks follow the mesh before's distances; the untried keep the baselines' order."""
+    problem, tire, car, _ = case
+    c = robust._Case(problem, tire, car, SolverOptions(), robust.Budget(None))
+    plain = [name for name, _, _ in c.starts(None)]
+    assert plain[-1] == "locked wheel, slip bound lifted"
+    attempts = [
+        {"start": "locked wheel", "nodes": 80, "status": "Solve_Succeeded", "distance_m": 2.79},
+        {"start": "slip_controller", "nodes": 80, "status": "Solve_Succeeded", "distance_m": 2.78},
+        {"start": "linear", "nodes": 40, "status": "Solve_Succeeded", "distance_m": 2.0},
+        {"start": "linear", "nodes": 80, "status": "Maximum_Iterations_Exceeded"},
+    ]
+    ranking = robust._ranking(attempts, 80)
+    assert ranking == {"locked wheel": 2.79, "slip controller": 2.78}
+    ordered = [name for name, _, _ in c.starts(None, None, ranking)]
+    assert ordered[:2] == ["slip controller", "locked wheel"]
+    assert sorted(ordered) == sorted(plain)
+
+
+def test_two_agreeing_starts_end_a_refined_meshs_search():
+    d = 2.0465
+    assert robust._agrees(_answer(d, False), [_answer(d * (1 + 0.9 * robust.AGREE), False)])
+    assert not robust._agrees(_answer(d, False), [_answer(d * (1 + 1.1 * robust.AGREE), False)])
+    assert not robust._agrees(_answer(d, False), [])
 
 
 def test_a_better_optimum_the_default_mesh_cannot_resolve_is_found():
