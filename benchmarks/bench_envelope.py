@@ -5,7 +5,9 @@ rate limit; the paper tire and a Chrono set) and prints per class (tire x
 rate limit x binding limit, grip or brake, or refused) the success rate
 (solved, or rightly refused), the worst ratio of the distance to the
 point-mass bound and to the best baseline, and the wall time; then the
-refused cases by reason and every failure with its message.  The baseline of
+refused cases by reason, the median, p90 and largest ratio of the search's
+wall time to one solve of the same case (its first start) per tire, and
+every failure with its message.  The baseline of
 "never worse" is measured in the same run: both baselines
 (:mod:`ocp.baselines`) on the same model.
 
@@ -24,6 +26,8 @@ import json
 import math
 import time
 from collections import Counter, defaultdict
+
+import numpy as np
 
 from ocp.envelope import grid, run_case
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
@@ -92,7 +96,31 @@ def table(rows: list[dict]) -> str:
         if r["verdict"] == "refused"
     )
     lines.append("refused by limit: " + ", ".join(f"{k} {n}" for k, n in reasons.items()))
+    lines.append(_over_one_solve(rows))
     lines += [f"FAILED {r['case']}: {r['message']}" for r in rows if r["verdict"] == "failed"]
+    return "\n".join(lines)
+
+
+def _over_one_solve(rows: list[dict]) -> str:
+    """The search's wall time over one solve of the same case (its first start), per tire.
+
+    ``time_s`` is solve_braking's whole call (baselines, every start, the
+    replays); ``first_solve_s`` the first start's IPOPT solve on the user's mesh.
+    """
+    lines = ["solve_braking wall time / one solve (the first start), solved cases:"]
+    for tire in sorted({r["tire"] for r in rows}):
+        ratios = [
+            r["time_s"] / r["first_solve_s"]
+            for r in rows
+            if r["tire"] == tire and r["verdict"] == "solved" and r.get("first_solve_s")
+        ]
+        if not ratios:
+            lines.append(f"  {tire}: no rows with first_solve_s")
+            continue
+        q = np.percentile(ratios, [50, 90, 100])
+        lines.append(
+            f"  {tire}: median {q[0]:.2f}, p90 {q[1]:.2f}, max {q[2]:.1f} ({len(ratios)} cases)"
+        )
     return "\n".join(lines)
 
 

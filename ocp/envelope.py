@@ -98,6 +98,7 @@ def run_case(case: Case, tire, car) -> dict:
             "time_s": time.perf_counter() - start,
         }
     d = result.stopping_distance_m
+    attempts = result.stats.get("attempts", [])
     baselines = [b for b in result.baselines.values() if b is not None]
     worst_baseline = max((d / b for b in baselines), default=0.0)
     to_bound = d / result.lower_bound_m
@@ -114,6 +115,9 @@ def run_case(case: Case, tire, car) -> dict:
         "start": result.stats.get("start"),
         "answer": result.stats.get("answer", "nlp"),
         "message": result.message,
+        # the first start's solve on the user's mesh: what one BrakingSolver solve costs
+        "first_solve_s": attempts[0]["time_s"] if attempts else None,
+        "attempts": len(attempts),
         "time_s": time.perf_counter() - start,
     }
 
