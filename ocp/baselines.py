@@ -59,7 +59,6 @@ from .problem import (
     lower_bound,
     stop_bound,
 )
-from .road import current
 
 #: Bandwidth of the slip controller [rad/s].
 SLIP_BANDWIDTH = 100.0
@@ -145,16 +144,19 @@ def locked_wheel(
 _SLIP_LAWS = keyed_cache("ocp.baselines._SLIP_LAWS")
 
 
-def slip_control_law(tire: TireParameters) -> ca.Function:
-    """``(state, s_target, bandwidth, TBmax, alpha, p_tire, p_car) -> capacity`` [N m]."""
-    key = (structure_key(tire), current())
+def slip_control_law(tire: TireParameters, friction=None) -> ca.Function:
+    """``(state, s_target, bandwidth, TBmax, alpha, p_tire, p_car) -> capacity`` [N m].
+
+    On the road ``friction`` (a friction profile, None: uniform ``mu``).
+    """
+    key = (structure_key(tire), friction)
     if key not in _SLIP_LAWS:
-        _SLIP_LAWS[key] = _slip_control_law(tire)
+        _SLIP_LAWS[key] = _slip_control_law(tire, friction)
     return _SLIP_LAWS[key]
 
 
-def _slip_control_law(tire: TireParameters) -> ca.Function:
-    F = torque_function(tire)
+def _slip_control_law(tire: TireParameters, friction) -> ca.Function:
+    F = torque_function(tire, friction)
     x, s_t, wc, TBmax, alpha = (
         ca.SX.sym(n, k)
         for n, k in (("state", 4), ("s_target", 1), ("bandwidth", 1), ("TBmax", 1), ("alpha", 1))
@@ -188,16 +190,16 @@ _LOOPS = keyed_cache("ocp.baselines._LOOPS")
 LOOP_PARAMETERS = ("s_target", "bandwidth", "TBmax", "alpha", "rate", "duration")
 
 
-def _closed_loop(tire: TireParameters, law: str, rate_limited: bool):
-    """(chunk integrator, capacity Function) of a closed loop, cached."""
-    key = (structure_key(tire), current(), law, rate_limited)
+def _closed_loop(tire: TireParameters, law: str, rate_limited: bool, friction):
+    """(chunk integrator, capacity Function) of a closed loop on a road, cached."""
+    key = (structure_key(tire), friction, law, rate_limited)
     if key not in _LOOPS:
-        _LOOPS[key] = _build_loop(tire, law, rate_limited)
+        _LOOPS[key] = _build_loop(tire, law, rate_limited, friction)
     return _LOOPS[key]
 
 
-def _build_loop(tire: TireParameters, law: str, rate_limited: bool):
-    control, car_f = slip_control_law(tire), _car_function(tire)
+def _build_loop(tire: TireParameters, law: str, rate_limited: bool, friction):
+    control, car_f = slip_control_law(tire, friction), _car_function(tire, friction)
     layout = _loop_layout(tire)
     x = ca.SX.sym("x", 5 if rate_limited else 4)
     par = ca.SX.sym("par", layout.size)
@@ -233,7 +235,7 @@ def closed_loop_run(
     name = "locked wheel" if law == "full" else "slip controller"
     T = horizon(problem, tire, car)
     dt = min(CHUNK_S, T / 2)
-    integrator, capacity = _closed_loop(tire, law, problem.rate_limited)
+    integrator, capacity = _closed_loop(tire, law, problem.rate_limited, problem.friction)
     rate = 1.0 if problem.rate is None else problem.rate
     values = (s_target, bandwidth, problem.TBmax, problem.alpha, rate, dt)
     loop = dict(zip(LOOP_PARAMETERS, values, strict=True))
@@ -257,14 +259,14 @@ def closed_loop_run(
     t = np.linspace(0.0, t_end, X.shape[1])
     cap = np.array(capacity.map(X.shape[1])(X, par)).ravel()
     U = np.vstack([0 * cap, cap])
-    road = () if current() is None else (current(),)
+    road = () if problem.friction is None else (problem.friction,)
     out = evaluate_outputs(tire, car, problem.alpha, X[:4], U, *road)
     return _cut_at_stop(name, t, {k: out[k] for k in _KEYS})
 
 
-def _car_function(tire: TireParameters) -> ca.Function:
-    """The quarter car with its dry-friction brake on the road in force."""
-    road = () if current() is None else (current(),)
+def _car_function(tire: TireParameters, friction) -> ca.Function:
+    """The quarter car with its dry-friction brake on the road ``friction``."""
+    road = () if friction is None else (friction,)
     return quarter_car_function(tire, "SX", *road)
 
 

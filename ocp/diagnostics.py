@@ -94,7 +94,7 @@ def check_derivatives(
             throw=False,
             ipopt=(("point_perturbation_radius", 0.0), ("derivative_test_tol", tol)),
         )
-        bs = braking_solver(tire, problem.rate_limited, transcription, options)
+        bs = braking_solver(tire, problem.rate_limited, transcription, options, problem.friction)
         P = parameter_vector(problem, tire, car)
         sc = numeric_scales(bs, P)
         w0 = initial_guess(problem, tire, car, bs.layout, bs.grading, sc, transcription.guess)

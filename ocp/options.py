@@ -90,14 +90,8 @@ class TranscriptionOptions:
         return (self.grading, self.end_grading)
 
     def structure(self) -> tuple:
-        """What the NLP depends on (everything but the guess), and the road in force.
-
-        The road (:func:`ocp.road.current`, a friction profile or None) is read
-        here so that a solver built on one road is never used on another.
-        """
-        from .road import current
-
-        return (self.nodes, self.degree, self.mesh_grading, self.control_penalty, current())
+        """What the NLP depends on (everything but the guess; the road is the solver's own)."""
+        return (self.nodes, self.degree, self.mesh_grading, self.control_penalty)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -5,15 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from .baselines import BaselineRun
-from .result import BrakingResult
-
-#: (trajectory, axis label) of the four panels.
-PANELS = (
-    ("v [m/s]", "v, r*Omega [m/s]"),
-    ("sxN [-]", "slip sxN [-]"),
-    ("Fx [N]", "Fx [N]"),
-    ("TB [N m]", "TB [N m]"),
-)
+from .result import PANELS, BrakingResult
 
 
 def plot_braking(result: BrakingResult, baselines: Sequence[BaselineRun], path) -> None:

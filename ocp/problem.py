@@ -61,6 +61,7 @@ from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
 from .model import torque_function
+from .road import profile_bound
 
 #: Problem values ahead of p_tire and p_car in the NLP parameter vector.
 #: Largest brake capacity [N m]: beyond any road vehicle's wheel brake, and small
@@ -332,9 +333,7 @@ def stop_bound(problem: BrakingProblem, tire, car) -> StopBound:
         raise CannotStopError("rate", problem.rate, "rate", rule)
     distance = problem.v0**2 / (2.0 * a)
     if problem.friction is not None:
-        from .road import profile_distance
-
-        distance = profile_distance(problem, tire, car, a_brake)
+        distance = _profile_distance(problem, tire, car, a_brake)
     return StopBound(
         distance_m=distance,
         limit=limit,
@@ -345,33 +344,39 @@ def stop_bound(problem: BrakingProblem, tire, car) -> StopBound:
     )
 
 
+def _profile_distance(problem, tire, car, a_brake: float) -> float:
+    """:func:`profile_bound` of a :class:`~ocp.problem.BrakingProblem` with a friction profile.
+
+    a_grip(f) = f*mu/mu0*FxM(Fz)/m + g*sin(alpha) at the factor f on mu.
+    """
+    s = math.sin(problem.alpha)
+    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
+    k = friction_ratio(tire)
+    return profile_bound(
+        problem.v0, lambda f: k * f * FxM / car.m + car.g * s, problem.friction, a_brake
+    )
+
+
 def lower_bound(problem: BrakingProblem, tire: TireParameters, car: QuarterCarParameters):
     """Point-mass lower bound v0^2 / (2*min(a_grip, a_brake)) [m] (:func:`stop_bound`)."""
     return stop_bound(problem, tire, car).distance_m
 
 
 def check_can_stop(problem: BrakingProblem, tire, car) -> float:
-    """min(a_grip, a_brake) [m/s^2]; raises :class:`CannotStopError` (:func:`stop_bound`).
-
-    Also refuses a problem whose friction profile is not the road in force
-    (:func:`ocp.road.current`): the models would be built without it.
-    """
-    from .road import current
-
-    if problem.friction != current():
-        rule = "solve inside ocp.road.road(problem.friction) or with ocp.robust.solve_braking"
-        raise ParameterError("friction", problem.friction, rule)
+    """min(a_grip, a_brake) [m/s^2]; raises :class:`CannotStopError` (:func:`stop_bound`)."""
     return stop_bound(problem, tire, car).deceleration
 
 
-def free_rolling_residual(tire: TireParameters) -> ca.Function:
+def free_rolling_residual(tire: TireParameters, friction=None) -> ca.Function:
     """Residual of the free-rolling start: ``(state, alpha, p_tire, p_car) -> res[2]``.
+
+    On the road ``friction`` (a friction profile, None: uniform ``mu``).
 
     ``res = (dxe/dt * cx/FxM, (dv/dt - r*dOmega/dt)/g)`` with TB = TD = 0, both
     dimensionless [1/s] and [-]; zero at the start state (module docstring).
     """
     S = ca.SX
-    F = torque_function(tire)
+    F = torque_function(tire, friction)
     state, alpha = S.sym("state", 4), S.sym("alpha")
     pt, pc = S.sym("p_tire", F.size1_in(4)), S.sym("p_car", F.size1_in(5))
     tv, cv = TireValues.from_vector(tire, pt), ParameterValues.from_vector(car_layout(), pc)
@@ -389,17 +394,15 @@ def free_rolling_residual(tire: TireParameters) -> ca.Function:
 _ROLLING = keyed_cache("ocp.problem._ROLLING")
 
 
-def _rolling_solver(tire: TireParameters) -> ca.Function:
-    from .road import current
-
-    key = (structure_key(tire), current())
+def _rolling_solver(tire: TireParameters, friction) -> ca.Function:
+    key = (structure_key(tire), friction)
     if key not in _ROLLING:
-        _ROLLING[key] = _build_rolling_solver(tire)
+        _ROLLING[key] = _build_rolling_solver(tire, friction)
     return _ROLLING[key]
 
 
-def _build_rolling_solver(tire: TireParameters) -> ca.Function:
-    R = free_rolling_residual(tire)
+def _build_rolling_solver(tire: TireParameters, friction) -> ca.Function:
+    R = free_rolling_residual(tire, friction)
     z = ca.SX.sym("z", 2)  # (Omega*r/v0 - 1, xe)
     layout = _rolling_layout(tire)
     par = ca.SX.sym("par", layout.size)
@@ -419,7 +422,7 @@ def _rolling_layout(tire: TireParameters) -> ParameterLayout:
 
 def free_rolling_state(problem: BrakingProblem, tire, car) -> np.ndarray:
     """The start state (x, v, Omega, xe) = (0, v0, Omega0, xe0) [m, m/s, rad/s, m]."""
-    solver = _rolling_solver(tire)
+    solver = _rolling_solver(tire, problem.friction)
     start = {"v0": problem.v0, "alpha": problem.alpha}
     par = _rolling_layout(tire).pack(start=start, tire=tire, car=car)
     with call_lock(solver):

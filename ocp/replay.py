@@ -58,9 +58,9 @@ from tmeasy_sym.sundials import captured
 
 from .model import torque_function
 from .problem import BrakingProblem, stop_bound
-from .road import current
 
-#: Output points per mesh interval, and the replay's end in units of tf.
+#: Output points per mesh interval, and the replay's end in units of tf (the two-track
+#: replay, :mod:`ocp.two_track_replay`, uses these, MESH_TOLERANCE and _OPTS too).
 SUBSTEPS, END = 4, 1.5
 #: Largest relative difference of replayed and discrete distance on an adequate mesh.
 MESH_TOLERANCE = 1e-3
@@ -117,9 +117,9 @@ class Replay:
 _INTEGRATORS = keyed_cache("ocp.replay._INTEGRATORS")
 
 
-def _dae(tire, rate_limited: bool) -> dict:
+def _dae(tire, rate_limited: bool, friction) -> dict:
     """The OCP's model with time scaled by the parameter ``h``: p = (h, alpha, p_tire, p_car)."""
-    F = torque_function(tire)
+    F = torque_function(tire, friction)
     x = ca.SX.sym("x", 5 if rate_limited else 4)
     u = ca.SX.sym("u")
     layout = _replay_layout(tire)
@@ -132,20 +132,21 @@ def _dae(tire, rate_limited: bool) -> dict:
     return {"x": x, "u": u, "p": p, "ode": named["h"] * rhs}
 
 
-def _integrator(tire, rate_limited: bool, tau: np.ndarray) -> ca.Function:
-    """Open loop on the normalized output grid ``tau`` (h = tf)."""
-    key = ("open", structure_key(tire), current(), rate_limited, tau.size, tau[1], tau[-2])
+def _integrator(tire, rate_limited: bool, tau: np.ndarray, friction=None) -> ca.Function:
+    """Open loop on the normalized output grid ``tau`` (h = tf), on the road ``friction``."""
+    key = ("open", structure_key(tire), friction, rate_limited, tau.size, tau[1], tau[-2])
     if key not in _INTEGRATORS:
-        dae = _dae(tire, rate_limited)
+        dae = _dae(tire, rate_limited, friction)
         _INTEGRATORS[key] = ca.integrator("replay", "idas", dae, 0.0, tau[1:], _OPTS)
     return _INTEGRATORS[key]
 
 
-def _shooting(tire, rate_limited: bool, nodes: int) -> ca.Function:
+def _shooting(tire, rate_limited: bool, nodes: int, friction=None) -> ca.Function:
     """One interval of length h from a given state, mapped over ``nodes`` intervals."""
-    key = ("shoot", structure_key(tire), current(), rate_limited, nodes)
+    key = ("shoot", structure_key(tire), friction, rate_limited, nodes)
     if key not in _INTEGRATORS:
-        one = ca.integrator("interval", "idas", _dae(tire, rate_limited), 0.0, 1.0, _OPTS)
+        dae = _dae(tire, rate_limited, friction)
+        one = ca.integrator("interval", "idas", dae, 0.0, 1.0, _OPTS)
         _INTEGRATORS[key] = one.map(nodes)
     return _INTEGRATORS[key]
 
@@ -186,7 +187,7 @@ def defects(result, problem: BrakingProblem, tire, car) -> tuple[float, str, flo
     P = np.repeat(base.reshape(-1, 1), h.size, axis=1)
     P[layout.index("h")] = h
     u = interval_controls(result, rl)[None, :]
-    shooting = _shooting(tire, rl, result.nodes)
+    shooting = _shooting(tire, rl, result.nodes, problem.friction)
     try:
         with call_lock(shooting), captured():  # one IDAS instance: one thread at a time
             end = np.array(shooting(x0=X[:, :-1], u=u, p=P)["xf"])
@@ -215,7 +216,7 @@ def replay(result, problem: BrakingProblem, tire, car, start: np.ndarray) -> Rep
     p = _replay_layout(tire).pack(replay={"h": tf, "alpha": problem.alpha}, tire=tire, car=car)
     defect = defects(result, problem, tire, car)
     try:
-        integrator = _integrator(tire, rate_limited, tau)
+        integrator = _integrator(tire, rate_limited, tau, problem.friction)
         with call_lock(integrator), captured():  # one IDAS instance: one thread at a time
             X = np.array(integrator(x0=x0, u=u[None, :], p=p)["xf"])
     except RuntimeError:

@@ -11,6 +11,15 @@ import numpy as np
 
 from tmeasy_sym.sim.results import ResultMixin
 
+#: (trajectory, axis label) of the four panels of a braking result's figure
+#: (:meth:`BrakingResult.plot`, :func:`ocp.plotting.plot_braking`).
+PANELS = (
+    ("v [m/s]", "v, r*Omega [m/s]"),
+    ("sxN [-]", "slip sxN [-]"),
+    ("Fx [N]", "Fx [N]"),
+    ("TB [N m]", "TB [N m]"),
+)
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class NlpSolution:
@@ -168,8 +177,6 @@ class BrakingResult(ResultMixin):
         if names is not None:
             return ResultMixin.plot(self, names, title=title)
         from tmeasy_sym.sim.results import line_figure
-
-        from .plotting import PANELS
 
         panels = [(key, "r*Omega [m/s]") if key == "v [m/s]" else (key,) for key, _ in PANELS]
         text = title or f"Minimum-distance braking: {self.stopping_distance_m:.3f} m"

@@ -3,16 +3,10 @@
 The road friction ``mu`` is a tire value (``TireParameters.mu``, an NLP
 parameter).  A friction *profile* (``tmeasy_sym.road.friction.FrictionProfile``,
 a factor on ``mu`` as a smooth function of the distance x) is structure: it
-changes the model's expressions.  The OCP's model, its start state, its
-baselines and its replay all take it from one place, the road set by
-:func:`road` (a context variable, so threads keep their own):
-
-    with road(profile):
-        ...  # every model Function built here meets mu * profile(x)
-
-:func:`ocp.robust.solve_braking` sets ``road(problem.friction)`` itself; the
-solver caches include the road in their keys (:func:`current`), so a solver
-built on one road is never used on another.
+changes the model's expressions.  It is the problem's
+(``BrakingProblem.friction``) and every part takes it from there, explicitly:
+the solver (``BrakingSolver(..., friction=...)``, cached per road), the
+start state, the baselines and the replay.
 
 :func:`mu_jump` reads the ``--mu-jump X:MU1,MU2[,WIDTH]`` of ``tmeasy braking``;
 :func:`profile_bound` is the point-mass bound over the profile.
@@ -21,10 +15,6 @@ built on one road is never used on another.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
-from contextvars import ContextVar
-from typing import Any
 
 import numpy as np
 
@@ -32,23 +22,6 @@ from tmeasy_sym.errors import ParameterError
 
 #: Default length [m] of the friction step of :func:`mu_jump`.
 JUMP_WIDTH = 1.0
-
-_ROAD: ContextVar[Any] = ContextVar("ocp_road", default=None)
-
-
-@contextmanager
-def road(friction) -> Iterator[None]:
-    """Build and solve on the friction profile ``friction`` (None: uniform ``mu``)."""
-    token = _ROAD.set(friction)
-    try:
-        yield
-    finally:
-        _ROAD.reset(token)
-
-
-def current():
-    """The friction profile of the road in force (None: uniform ``mu``); hashable."""
-    return _ROAD.get()
 
 
 def mu_jump(spec: str, tire):
@@ -99,18 +72,3 @@ def profile_bound(v0: float, a_of_factor, friction, a_brake: float) -> float:
     a = np.minimum(a_of_factor(np.asarray(friction(x), dtype=float)), a_brake)
     work = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dx)])
     return float(np.interp(v0**2 / 2, work, x))
-
-
-def profile_distance(problem, tire, car, a_brake: float) -> float:
-    """:func:`profile_bound` of a :class:`~ocp.problem.BrakingProblem` with a friction profile.
-
-    a_grip(f) = f*mu/mu0*FxM(Fz)/m + g*sin(alpha) at the factor f on mu.
-    """
-    from .problem import friction_ratio
-
-    s = math.sin(problem.alpha)
-    FxM = tire.characteristic_at("x", car.m * car.g * math.cos(problem.alpha))[1]
-    k = friction_ratio(tire)
-    return profile_bound(
-        problem.v0, lambda f: k * f * FxM / car.m + car.g * s, problem.friction, a_brake
-    )

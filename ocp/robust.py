@@ -67,7 +67,6 @@ from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
-from .road import road
 from .solve import SUCCESS, braking_solver, numeric_scales
 from .solve import solve_braking as solve_once
 from .transcription import ONSET_WIDTH
@@ -157,7 +156,9 @@ class _Case:
         started = time.perf_counter()
         problem = replace(self.problem, slip_margin=None) if lifted else self.problem
         if run is not None:
-            bs = braking_solver(self.tire, problem.rate_limited, transcription, self.solver)
+            bs = braking_solver(
+                self.tire, problem.rate_limited, transcription, self.solver, problem.friction
+            )
             sc = numeric_scales(bs, parameter_vector(problem, self.tire, self.car))
             args = (problem, self.tire, self.car, bs.layout, bs.grading, sc)
             initial = guess_from_run(run, *args)
@@ -476,17 +477,18 @@ def solve_braking(
         budget ran out) and ``solver.throw`` is True (the default).
     """
     budget = Budget(check_time_budget(time_budget))
-    with road(problem.friction):
-        return _solve_on_road(problem, tire, car, transcription, solver, initial, refine, budget)
+    return _solve(problem, tire, car, transcription, solver, initial, refine, budget)
 
 
-def _solve_on_road(problem, tire, car, transcription, solver, initial, refine, budget):
+def _solve(problem, tire, car, transcription, solver, initial, refine, budget):
     solver = solver or SolverOptions()
     if transcription is None:
         transcription = TranscriptionOptions(nodes=default_nodes(problem, tire, car))
     case = _Case(problem, tire, car, solver, budget)
     if initial is not None:
-        bs = braking_solver(tire, problem.rate_limited, transcription, case.solver)
+        bs = braking_solver(
+            tire, problem.rate_limited, transcription, case.solver, problem.friction
+        )
         initial = check_initial(initial, bs.layout)
     try:
         result = _search(case, transcription, initial, refine)

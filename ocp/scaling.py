@@ -99,13 +99,15 @@ def physical_state(z, sc: dict):
     return ca.vertcat(x, v, wheel_speed(v, sigma, sc["r"], sc["vN"], sc["hx"]), xe)
 
 
-def scaled_rhs(tire: TireParameters, rate_limited: bool) -> ca.Function:
+def scaled_rhs(tire: TireParameters, rate_limited: bool, friction=None) -> ca.Function:
     """``(z, u, P) -> dz/dt_s``: the model's right-hand side in scaled units.
+
+    On the road ``friction`` (a friction profile, None: uniform ``mu``).
 
     The derivatives are per unit of the time scale t_ref, in units of the
     state scales; sigma's rate follows from the chain rule (:mod:`ocp.states`).
     """
-    F = torque_function(tire)
+    F = torque_function(tire, friction)
     ns = 5 if rate_limited else 4
     z, u = ca.SX.sym("z", ns), ca.SX.sym("u")
     P = ca.SX.sym("P", parameter_count(tire))

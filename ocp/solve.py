@@ -59,6 +59,11 @@ class BrakingSolver:
         Whether |dTB/dt| is limited (TB a state, dTB/dt the control).
     transcription : TranscriptionOptions, optional
     solver : SolverOptions, optional
+    friction : FrictionProfile, optional
+        The road's friction profile along x (a factor on ``mu``,
+        ``tmeasy_sym.road.friction.FrictionProfile``; None: the uniform
+        ``mu``).  It is structure: a solver solves the problems whose
+        ``friction`` is this one.
 
     Attributes
     ----------
@@ -84,13 +89,15 @@ class BrakingSolver:
         rate_limited: bool = False,
         transcription: TranscriptionOptions | None = None,
         solver: SolverOptions | None = None,
+        friction=None,
     ) -> None:
         start = time.perf_counter()
         t = transcription or TranscriptionOptions()
         self.transcription, self.options = t, solver or SolverOptions()
         self.rate_limited, self.structure = bool(rate_limited), structure_key(tire)
+        self.friction = friction
         parts, self.layout, self.n_eq = build_parts(
-            tire, self.rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty
+            tire, self.rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty, friction
         )
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
@@ -117,6 +124,7 @@ class BrakingSolver:
             problem.rate_limited,
             transcription or TranscriptionOptions(),
             solver or SolverOptions(),
+            problem.friction,
         )
 
     def numeric_scales(self, P) -> dict[str, float]:
@@ -247,6 +255,9 @@ class BrakingSolver:
             raise ParameterError("rate", problem.rate, rule)
         if structure_key(tire) != self.structure:
             raise ParameterError("tire", "structure", "must match the solver's tire structure")
+        if problem.friction != self.friction:
+            rule = "must be the solver's road (BrakingSolver(..., friction=problem.friction))"
+            raise ParameterError("friction", problem.friction, rule)
 
     @staticmethod
     def _checked_parameters(P, size: int) -> np.ndarray:
@@ -287,13 +298,24 @@ def braking_solver(
     rate_limited: bool,
     transcription: TranscriptionOptions,
     solver: SolverOptions,
+    friction=None,
 ) -> BrakingSolver:
-    """The cached solver for this structure (built on first use)."""
-    key = (structure_key(tire), rate_limited, transcription.structure(), solver.structure())
+    """The cached solver for this structure and road (built on first use)."""
+    key = (
+        structure_key(tire),
+        rate_limited,
+        transcription.structure(),
+        solver.structure(),
+        friction,
+    )
     return _SOLVERS.get(
         key,
         lambda: BrakingSolver(
-            tire, rate_limited=rate_limited, transcription=transcription, solver=solver
+            tire,
+            rate_limited=rate_limited,
+            transcription=transcription,
+            solver=solver,
+            friction=friction,
         ),
     )
 
@@ -422,7 +444,7 @@ def trajectories(bs: BrakingSolver, tire, P, sc, w):
     Uk = np.repeat(U.ravel(), layout.degree)
     TB = Z[4] * sc["TB"] if layout.states == 5 else np.concatenate([[Uk[0]], Uk]) * sc["TB"]
     t = np.concatenate([[0.0], collocation_times(layout, bs.grading)]) * tf
-    F = torque_function(tire).map(X.shape[1])
+    F = torque_function(tire, bs.friction).map(X.shape[1])
     pt, pc = (np.array(v).ravel() for v in split_parameters(tire, ca.DM(P)))
     alpha = float(nlp_parameter_layout(tire).unpack(np.asarray(P, dtype=float))["alpha"])
     _, Fx, _, sxN, _, rOmega = (np.array(v).ravel() for v in F(X, 0.0, TB, alpha, pt, pc))

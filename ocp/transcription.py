@@ -188,9 +188,11 @@ def radau_interval(rhs: ca.Function, degree: int, algebraic: int = 0) -> ca.Func
     )
 
 
-def interval_function(tire: TireParameters, rate_limited: bool, degree: int) -> ca.Function:
+def interval_function(
+    tire: TireParameters, rate_limited: bool, degree: int, friction=None
+) -> ca.Function:
     """Radau residuals of one interval of the quarter car (:func:`radau_interval`)."""
-    return radau_interval(scaled_rhs(tire, rate_limited), degree)
+    return radau_interval(scaled_rhs(tire, rate_limited, friction), degree)
 
 
 def start_state(rate_limited: bool, start):
@@ -206,13 +208,17 @@ def build_nlp(
     degree: int,
     grading: tuple[float, float],
     control_penalty: float,
+    friction=None,
 ) -> tuple[dict, Layout, int]:
     """The NLP ``{x, p, f, g}`` (MX), its layout and its number of equalities.
 
     g = (Radau residuals, T_{k+1} - T_k, free-rolling residuals | wheel turns
     forward): the first ``n_eq`` entries are equalities, the rest ``>= 0``.
+    ``friction``: the road's friction profile (None: uniform ``mu``).
     """
-    parts, layout, n_eq = build_parts(tire, rate_limited, nodes, degree, grading, control_penalty)
+    parts, layout, n_eq = build_parts(
+        tire, rate_limited, nodes, degree, grading, control_penalty, friction
+    )
     return parts.nlp(), layout, n_eq
 
 
@@ -223,6 +229,7 @@ def build_parts(
     degree: int,
     grading: tuple[float, float],
     control_penalty: float,
+    friction=None,
 ) -> tuple[BlockNlp, Layout, int]:
     """The NLP of :func:`build_nlp` as N interval blocks and the rest (:mod:`ocp.structured`)."""
     ns = 5 if rate_limited else 4
@@ -234,12 +241,12 @@ def build_parts(
     ends = Z[:, degree - 1 :: degree]
     zs = ca.horzcat(z0, ends[:, : nodes - 1])
     dtau = ca.DM(np.diff(mesh(nodes, grading))).T
-    block = interval_function(tire, rate_limited, degree)
+    block = interval_function(tire, rate_limited, degree, friction)
     chain = T[0, 1:] - T[0, :-1]
     sc = scales(tire, P)
     pt, pc = split_parameters(tire, P)
     alpha = nlp_parameter_layout(tire).unpack(P)["alpha"]
-    rolling = free_rolling_residual(tire)(physical_state(z0, sc), alpha, pt, pc)
+    rolling = free_rolling_residual(tire, friction)(physical_state(z0, sc), alpha, pt, pc)
     forward = Z[1, :-1] + Z[2, :-1] * (sc["sigma"] * sc["vN"] / sc["v"])
     f = ends[0, nodes - 1] + control_penalty * ca.sumsqr(ca.diff(U, 1, 1))
     rest = ca.vertcat(chain.T, rolling, forward.T)

@@ -62,15 +62,12 @@ from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 from tmeasy_sym.sundials import captured
 
+# The quarter car's replay settings: one mesh tolerance and one IDAS setting for both stops.
+from .replay import _OPTS, END, MESH_TOLERANCE, SUBSTEPS
 from .two_track_nlp import along, lane_offset
 
-#: Output points per mesh interval, and the replay's end in units of tf.
-SUBSTEPS, END = 4, 1.5
-#: Largest relative difference of replayed and discrete distance on an adequate mesh.
-MESH_TOLERANCE = 1e-3
 #: How far [m] the replayed centre of gravity may pass the lane's edge on an adequate mesh.
 LANE_TOLERANCE = 0.05
-_OPTS = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
 _INTEGRATORS = keyed_cache("ocp.two_track_replay._INTEGRATORS")
 
 

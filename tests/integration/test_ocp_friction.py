@@ -12,7 +12,7 @@ from dataclasses import replace
 import pytest
 
 from ocp.problem import BrakingProblem, stop_bound
-from ocp.road import current, mu_jump, road
+from ocp.road import mu_jump
 from ocp.robust import solve_braking
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
@@ -54,15 +54,18 @@ def test_the_bound_over_a_jump_is_the_piecewise_point_mass_stop():
     assert bound.a_grip == pytest.approx(0.3 * 8.0)  # the lowest level, for the refusals
 
 
-def test_a_solve_outside_its_road_is_refused():
-    from ocp.solve import solve_braking as solve_once
+def test_the_road_is_the_solvers_and_a_problem_on_another_road_is_refused():
+    from ocp.options import TranscriptionOptions
+    from ocp.solve import BrakingSolver
 
-    problem = BrakingProblem(v0=20.0, friction=mu_jump("10:1.0,0.3", paper_tire()))
+    tire, t = paper_tire(), TranscriptionOptions(nodes=8)
+    problem = BrakingProblem(v0=20.0, friction=mu_jump("10:1.0,0.3", tire))
+    uniform = BrakingSolver.for_problem(BrakingProblem(v0=20.0), tire=tire, transcription=t)
     with pytest.raises(ParameterError, match="friction"):
-        solve_once(problem, tire=paper_tire(), car=CAR)
-    assert current() is None
-    with road(problem.friction):
-        assert current() is problem.friction
+        uniform.solve(problem, tire=tire, car=CAR)
+    on_road = BrakingSolver.for_problem(problem, tire=tire, transcription=t)
+    assert on_road.friction is problem.friction and on_road is not uniform
+    assert uniform.friction is None
 
 
 def test_optimum_across_a_mu_jump_is_above_the_bound_and_below_the_baselines():
@@ -71,4 +74,3 @@ def test_optimum_across_a_mu_jump_is_above_the_bound_and_below_the_baselines():
     assert result.success and result.replay_error <= 1e-3
     assert 60.0 < result.stopping_distance_m < 1.05 * 60.0
     assert result.stopping_distance_m <= min(result.baselines.values()) * (1 + 1e-4)
-    assert current() is None
