@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_cache.py [--solves 60] [--nodes 60] [--calls 16]``.
 
-1. **Memory.**  ``--solves`` braking OCP solves (:func:`ocp.solve.solve_braking`),
+1. **Memory.**  ``--solves`` braking OCP solves (:func:`ocp.solve.solve_mesh`),
    each with a tire of its own structure (shape, load dependence, lateral
    data, eps_v and eps_s vary), so every solve builds a new IPOPT solver,
    torque Function, free-rolling rootfinder and slip-controller integrator.
@@ -35,7 +35,7 @@ from table import print_table, row
 import tmeasy_sym.sim.simulation as simulation
 from ocp.options import TranscriptionOptions
 from ocp.problem import BrakingProblem
-from ocp.solve import solve_braking
+from ocp.solve import solve_mesh
 from tmeasy_sym.cache import _REGISTRY as REGISTRY
 from tmeasy_sym.cache import DEFAULT_SIZE, cache_info, clear_caches
 from tmeasy_sym.params.parameters import TireParameters
@@ -105,7 +105,7 @@ def memory(solves: int, nodes: int) -> list[dict]:
     full = DEFAULT_SIZE + 4  # a few solves after the caches filled
     start = time.perf_counter()
     for k, tire in enumerate(distinct_tires(solves), start=1):
-        solve_braking(problem, tire=tire, car=car, transcription=transcription)
+        solve_mesh(problem, tire=tire, car=car, transcription=transcription)
         if k % 10 == 0 or k == full:
             raw = rss_mb()
             trim()

@@ -1,7 +1,7 @@
 """Minimum-distance braking to stand-still as an optimal control problem (IPOPT).
 
 Entry point :func:`ocp.robust.solve_braking` (the low-level solve of one
-mesh from one start is :func:`ocp.solve.solve_braking`); problem data
+mesh from one start is :func:`ocp.solve.solve_mesh`); problem data
 :class:`ocp.problem.BrakingProblem`; options
 :class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
 baselines in :mod:`ocp.baselines`; the search's time budget and each

@@ -67,8 +67,7 @@ from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
-from .solve import SUCCESS, braking_solver, numeric_scales
-from .solve import solve_braking as solve_once
+from .solve import SUCCESS, braking_solver, numeric_scales, solve_mesh
 from .transcription import ONSET_WIDTH
 
 #: Relative margin over the best baseline within which the answer counts as no worse.
@@ -163,7 +162,7 @@ class _Case:
             args = (problem, self.tire, self.car, bs.layout, bs.grading, sc)
             initial = guess_from_run(run, *args)
         try:
-            result = solve_once(
+            result = solve_mesh(
                 problem,
                 tire=self.tire,
                 car=self.car,

@@ -6,8 +6,9 @@ the rate limit on/off and the options, it solves any
 structure (v0, slope, TBmax, the rate and every tire and car value are NLP
 parameters) and returns a :class:`~ocp.result.BrakingResult` carrying the
 NLP's solution with its multipliers (``result.nlp``).
-:func:`braking_solver` caches one per structure; :func:`solve_braking` is
-the one-call entry.
+:func:`braking_solver` caches one per structure and road; :func:`solve_mesh`
+is one solve on one mesh from one start (no fallback starts, no refinement,
+no replay: the public :func:`ocp.robust.solve_braking` does those).
 """
 
 from __future__ import annotations
@@ -216,7 +217,7 @@ class BrakingSolver:
         -------
         BrakingResult
             With ``nlp`` and ``scales``; ``success`` False when IPOPT failed
-            (see :func:`solve_braking` for raising instead).
+            (see :func:`solve_mesh` for raising instead).
         """
         self._check(problem, tire)
         check_can_stop(problem, tire, car)
@@ -325,7 +326,7 @@ def numeric_scales(bs: BrakingSolver, P: np.ndarray) -> dict[str, float]:
     return bs.numeric_scales(P)
 
 
-def solve_braking(
+def solve_mesh(
     problem: BrakingProblem,
     *,
     tire: TireParameters,
@@ -336,7 +337,10 @@ def solve_braking(
     max_wall_time: float | None = None,
     max_iter: int | None = None,
 ) -> BrakingResult:
-    """Minimum-distance braking to stand-still (see :mod:`ocp.problem`).
+    """Minimum-distance braking to stand-still: one solve on one mesh (see :mod:`ocp.problem`).
+
+    The search of :func:`ocp.robust.solve_braking` calls this once per start
+    and mesh.
 
     Parameters
     ----------

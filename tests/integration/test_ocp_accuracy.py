@@ -13,7 +13,7 @@ from ocp.diagnostics import check_derivatives, parse_derivative_checker
 from ocp.options import SolverOptions, TranscriptionOptions
 from ocp.problem import BrakingProblem
 from ocp.robust import solve_braking as robust_solve
-from ocp.solve import _SOLVERS, solve_braking
+from ocp.solve import _SOLVERS, solve_mesh
 from tmeasy_sym.errors import SolverError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.tires import load_tire
@@ -26,7 +26,7 @@ def paper():
 
 def solve(problem, paper, **transcription):
     tire, car = paper
-    return solve_braking(
+    return solve_mesh(
         problem, tire=tire, car=car, transcription=TranscriptionOptions(**transcription)
     )
 
@@ -47,7 +47,7 @@ def test_three_initial_guesses_find_the_same_optimum(paper):
     # A solution of another case: the NLP's variables are scaled, so it fits.
     other = solve(BrakingProblem(v0=40.0, slope_deg=10.0), paper)
     tire, car = paper
-    warm = solve_braking(problem, tire=tire, car=car, initial=other.stats["w"])
+    warm = solve_mesh(problem, tire=tire, car=car, initial=other.stats["w"])
     for result, limit in ((ref, 40), (linear, 60), (warm, 60)):  # measured 31, 39, 35
         assert result.status == "Solve_Succeeded"
         assert result.iterations <= limit
@@ -59,9 +59,9 @@ def test_three_initial_guesses_find_the_same_optimum(paper):
 def test_regularization_widths_change_the_optimum_negligibly(paper):
     tire, car = paper
     problem = BrakingProblem(v0=20.0, slope_deg=-10.0)
-    base = solve_braking(problem, tire=tire, car=car).stopping_distance_m
+    base = solve_mesh(problem, tire=tire, car=car).stopping_distance_m
     for change in ({"eps_v": 10 * tire.eps_v}, {"eps_s": 10 * tire.eps_s}):
-        other = solve_braking(problem, tire=replace(tire, **change), car=car)
+        other = solve_mesh(problem, tire=replace(tire, **change), car=car)
         assert other.success
         # measured: 1e-15 (eps_v) and 1e-8 (eps_s): the smoothed regions are
         # |r*Omega| < eps_v (the last 0.1 ms) and |sxN| < eps_s (the start).
@@ -116,9 +116,9 @@ def test_derivative_checker_parser_sees_a_wrong_derivative(tmp_path):
 def test_tire_and_car_values_are_nlp_parameters(paper):
     tire, car = paper
     problem = BrakingProblem(v0=20.0, slope_deg=0.0)
-    base = solve_braking(problem, tire=tire, car=car)
+    base = solve_mesh(problem, tire=tire, car=car)
     built = len(_SOLVERS)
-    grippy = solve_braking(
+    grippy = solve_mesh(
         problem, tire=replace(tire, FxM=3600.0, cx=150_000.0), car=replace(car, m=380.0)
     )
     assert len(_SOLVERS) == built  # re-solved, not rebuilt
@@ -134,10 +134,10 @@ def test_tire_and_car_values_are_nlp_parameters(paper):
 
 def test_brake_rate_limit_is_respected_and_costs_distance(paper):
     tire, car = paper
-    free = solve_braking(BrakingProblem(v0=20.0), tire=tire, car=car).stopping_distance_m
+    free = solve_mesh(BrakingProblem(v0=20.0), tire=tire, car=car).stopping_distance_m
     distances = []
     for rate in (1e5, 1e6, 1e7):
-        limited = solve_braking(BrakingProblem(v0=20.0, rate=rate), tire=tire, car=car)
+        limited = solve_mesh(BrakingProblem(v0=20.0, rate=rate), tire=tire, car=car)
         assert limited.status == "Solve_Succeeded" and limited.iterations <= 60  # measured <= 38
         TB, t = limited.outputs["TB [N m]"], limited.t
         assert TB[0] == 0.0
@@ -153,10 +153,8 @@ def test_failure_raises_or_returns_an_unsuccessful_result(paper):
     tire, car = paper
     problem = BrakingProblem(v0=20.0)
     with pytest.raises(SolverError, match="Maximum_Iterations_Exceeded"):
-        solve_braking(problem, tire=tire, car=car, solver=SolverOptions(max_iter=3))
-    result = solve_braking(
-        problem, tire=tire, car=car, solver=SolverOptions(max_iter=3, throw=False)
-    )
+        solve_mesh(problem, tire=tire, car=car, solver=SolverOptions(max_iter=3))
+    result = solve_mesh(problem, tire=tire, car=car, solver=SolverOptions(max_iter=3, throw=False))
     assert not result.success
     assert result.status == "Maximum_Iterations_Exceeded"
     assert "v0 = 20" in result.message

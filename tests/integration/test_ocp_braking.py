@@ -16,7 +16,7 @@ import pytest
 
 from ocp.baselines import locked_wheel, lower_bound_distance, slip_controller
 from ocp.problem import BrakingProblem
-from ocp.solve import solve_braking
+from ocp.solve import solve_mesh
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 SPEEDS = (5.0, 10.0, 20.0, 30.0, 40.0)
@@ -41,7 +41,7 @@ def grid(paper):
     for v0, slope in CASES:
         problem = BrakingProblem(v0=v0, slope_deg=slope)
         out[v0, slope] = {
-            "result": solve_braking(problem, tire=tire, car=car),
+            "result": solve_mesh(problem, tire=tire, car=car),
             "bound": lower_bound_distance(problem, tire=tire, car=car),
             "locked": locked_wheel(problem, tire=tire, car=car),
             "slip": slip_controller(problem, tire=tire, car=car),

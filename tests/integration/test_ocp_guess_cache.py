@@ -8,19 +8,19 @@ depended on what had been solved before (1e-6 relative in a full-suite run).
 
 from ocp.options import TranscriptionOptions
 from ocp.problem import BrakingProblem
-from ocp.solve import solve_braking
+from ocp.solve import solve_mesh
 from tmeasy_sym.cache import clear_caches
 
 
 def test_default_solve_is_the_same_after_a_linear_guess_built_the_solver(tire, car):
     problem = BrakingProblem(v0=20.0, slope_deg=-10.0)
     clear_caches()
-    fresh = solve_braking(problem, tire=tire, car=car)
+    fresh = solve_mesh(problem, tire=tire, car=car)
     clear_caches()
-    linear = solve_braking(
+    linear = solve_mesh(
         problem, tire=tire, car=car, transcription=TranscriptionOptions(guess="linear")
     )
-    after = solve_braking(problem, tire=tire, car=car)
+    after = solve_mesh(problem, tire=tire, car=car)
     assert linear.stats["guess"] == "linear" and after.stats["guess"] == fresh.stats["guess"]
     assert after.stopping_distance_m == fresh.stopping_distance_m  # bitwise: same start
     assert after.iterations == fresh.iterations

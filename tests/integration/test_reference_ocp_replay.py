@@ -21,7 +21,7 @@ import pytest
 
 from ocp.options import TranscriptionOptions
 from ocp.problem import BrakingProblem
-from ocp.solve import solve_braking
+from ocp.solve import solve_mesh
 from tests.reference import pure_characteristic
 from tmeasy_sym.model.functions import car_vector, quarter_car_torque_function, tire_vector
 
@@ -62,7 +62,7 @@ def interval_torques(result) -> np.ndarray:
 def test_replayed_distance_matches_the_ocp(which, slope, tire, aniso_tire, car):
     tire = tire if which == "paper" else aniso_tire
     problem = BrakingProblem(v0=20.0, slope_deg=slope)
-    result = solve_braking(problem, tire=tire, car=car)
+    result = solve_mesh(problem, tire=tire, car=car)
     assert result.success, result.message
     alpha = math.radians(slope)
     distance, end = replay(tire, car, result, alpha)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ocp.options import TranscriptionOptions
 from ocp.problem import BrakingProblem
-from ocp.solve import solve_braking
+from ocp.solve import solve_mesh
 from tests.conftest import hmmwv_like_tire
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
@@ -52,7 +52,7 @@ def test_braking_ocp_from_four_threads_matches_the_serial_run():
     problems = [BrakingProblem(v0=v0, slope_deg=s) for v0 in (10.0, 20.0) for s in (0.0, 5.0)]
 
     def job(problem):
-        return lambda: solve_braking(problem, tire=tire, car=car, transcription=transcription)
+        return lambda: solve_mesh(problem, tire=tire, car=car, transcription=transcription)
 
     serial = [job(p)() for p in problems]
     threaded = _in_threads([job(p) for p in problems])
