@@ -31,6 +31,11 @@ TIME_BUDGET = "Time_Budget"
 ITERATION_CAP = "Maximum_Iterations_Exceeded"
 
 
+#: Relative margin over the best baseline within which an answer counts as no worse
+#: (:mod:`ocp.robust`, where its choice is measured; the two-track stop uses it too).
+BASELINE_TOLERANCE = 1e-4
+
+
 class StopRule(ca.Callback):
     """IPOPT's intermediate callback: stops a solve past a deadline or an iteration cap.
 

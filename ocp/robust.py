@@ -62,7 +62,7 @@ from tmeasy_sym.errors import SimulationError, SolverError
 
 from .baselines import BaselineRun, locked_wheel, slip_controller
 from .guess import check_initial, guess_from_run, guess_run
-from .limits import TIME_BUDGET, Budget, check_time_budget
+from .limits import BASELINE_TOLERANCE, TIME_BUDGET, Budget, check_time_budget
 from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
@@ -70,8 +70,6 @@ from .result import BrakingResult
 from .solve import SUCCESS, braking_solver, numeric_scales, solve_mesh
 from .transcription import ONSET_WIDTH
 
-#: Relative margin over the best baseline within which the answer counts as no worse.
-BASELINE_TOLERANCE = 1e-4
 #: Mesh doublings at most.
 MAX_REFINEMENTS = 3
 #: Relative margin by which an answer that failed the mesh check must be shorter than the

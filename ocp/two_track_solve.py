@@ -33,8 +33,8 @@ from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
 from .blas import limit_threads
+from .limits import BASELINE_TOLERANCE
 from .options import MAX_NODES, SolverOptions, TranscriptionOptions
-from .robust import BASELINE_TOLERANCE
 from .solve import SUCCESS, nlpsol_options
 from .transcription import collocation_times, mesh
 from .two_track import (
@@ -288,7 +288,8 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
                                              sc, vp),
         "linear": lambda: linear_guess(bs, case.x0, sc, vp),
         "mirror": lambda: mirror_guess(
-            bs, problem, tire, vehicle, transcription, solver, sc, vp, nested
+            bs, problem, tire, vehicle, transcription, solver, sc, vp, nested,
+            solve_vehicle_braking,
         ),
         "previous mesh": lambda: run_guess(
             bs, SimpleNamespace(t=previous.t, outputs=previous.outputs), 0.0,

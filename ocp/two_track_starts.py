@@ -85,8 +85,13 @@ def mirrored(t: np.ndarray, traj: dict) -> SimpleNamespace:
     return SimpleNamespace(t=np.asarray(t), outputs=out)
 
 
-def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nested) -> np.ndarray:
+def mirror_guess(
+    bs, problem, tire, vehicle, transcription, solver, sc, vp, nested, solve
+) -> np.ndarray:
     """Start from the mirror image of the side-swapped problem's optimum.
+
+    ``solve`` is the stop's own solve (:func:`ocp.two_track_solve.solve_vehicle_braking`,
+    passed in so that this module does not import the one that imports it).
 
     On mu-split the NLP has several local optima, and which one IPOPT
     reaches depends on the side: the problem is symmetric, IPOPT's path is
@@ -98,10 +103,8 @@ def mirror_guess(bs, problem, tire, vehicle, transcription, solver, sc, vp, nest
     :func:`~ocp.two_track_solve.polish` so that IPOPT stays at that optimum:
     both sides reach mirrored answers.
     """
-    from .two_track_solve import solve_vehicle_braking
-
     swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
-    other = solve_vehicle_braking(
+    other = solve(
         swapped, tire=tire, vehicle=vehicle, transcription=transcription, solver=solver,
         starts=default_starts(swapped), check_mesh=False,
     )  # fmt: skip
