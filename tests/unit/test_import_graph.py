@@ -37,9 +37,10 @@ import pytest
 PACKAGE = "tmeasy_sym"
 ROOT = Path(__file__).resolve().parents[2] / PACKAGE
 
-#: The layers, from the bottom. A module's layer is the first entry whose
-#: prefix matches its dotted name (longest prefix wins); it may import any
-#: module of its own layer or of a layer with a smaller number.
+#: The layers, from the bottom: (name, module prefixes). A module's layer is
+#: that of its longest matching prefix (``tmeasy_sym.model.batch`` is in
+#: "kernels", the rest of ``tmeasy_sym.model`` in "model"). A module may
+#: import any module of its own layer or of a layer below, never one above.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     (
         "utilities",
@@ -50,14 +51,33 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "tmeasy_sym.cache",
             "tmeasy_sym.extras",
             "tmeasy_sym.sundials",
+            "tmeasy_sym.version",
         ),
     ),
     ("laws", ("tmeasy_sym.laws",)),
     ("params", ("tmeasy_sym.params",)),
-    ("model", ("tmeasy_sym.model",)),
-    ("codegen", ("tmeasy_sym.codegen",)),
-    ("sim", ("tmeasy_sym.sim",)),
     ("road", ("tmeasy_sym.road",)),
+    ("model", ("tmeasy_sym.model",)),
+    (
+        "problems",
+        (
+            "tmeasy_sym.sim.scenario",
+            "tmeasy_sym.sim.phases",
+            "tmeasy_sym.sim.results",
+            "tmeasy_sym.sim.vehicle_scenario",
+        ),
+    ),
+    ("kernels", ("tmeasy_sym.codegen", "tmeasy_sym.model.batch")),
+    ("sim", ("tmeasy_sym.sim",)),
+    (
+        "plotting",
+        (
+            "tmeasy_sym.road.plotting",
+            "tmeasy_sym.sim.plotting",
+            "tmeasy_sym.sim.vehicle_plotting",
+            "tmeasy_sym.sim.parking_plot",
+        ),
+    ),
     ("fit, fmu", ("tmeasy_sym.fit", "tmeasy_sym.fmu")),
     ("cli", ("tmeasy_sym.cli", "tmeasy_sym.__main__")),
     ("face", ("tmeasy_sym",)),

@@ -27,10 +27,10 @@ import math
 import casadi as ca
 
 from ..errors import ParameterError
+from ..laws.smooth import smooth_abs, smooth_radius
 from ..params.layout import TireStructure, TireValues, tire_layout
 from ..params.parameters import TireParameters
 from .combined import generalized_characteristic, load_ratio
-from .smooth import smooth_abs, smooth_radius
 
 BORE_INPUTS = ("psi_dot", "Omega", "gamma", "Fz", "psie", "rD", "L", "sxN", "syN", "p")
 BORE_OUTPUTS = ("Mb", "dpsie", "sB", "RB", "Mb_steady", "s")

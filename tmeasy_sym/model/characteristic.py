@@ -13,16 +13,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-SHAPES = ("cubic", "parabolic")
+from ..laws.shapes import SHAPES, check_shape
 
-
-def check_shape(shape: str) -> str:
-    """Return ``shape`` if it is a known shape, else raise ``ParameterError``."""
-    if shape not in SHAPES:
-        from ..errors import ParameterError
-
-        raise ParameterError("shape", shape, f"must be one of {', '.join(SHAPES)}")
-    return shape
+__all__ = ["SHAPES", "check_shape", "force", "global_derivative"]
 
 
 def _segment1(s, dF0, FM, sM):

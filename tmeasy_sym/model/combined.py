@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..laws.load import force_like_per_load, slip_like
+from ..laws.smooth import direction_weights, smooth_norm
 from ..params.layout import TireStructure, TireValues, tire_layout
 from ..params.parameters import TireParameters
 from .characteristic import global_derivative
-from .load import force_like_per_load, slip_like
-from .smooth import direction_weights, smooth_norm
 
 
 def model_parameter_names(tire: TireParameters | TireStructure) -> tuple[str, ...]:

@@ -20,10 +20,10 @@ and a camber bore slip ``sB`` may join the generalized slip.
 
 from __future__ import annotations
 
+from ..laws.smooth import smooth_abs, smooth_radius
 from ..params.layout import TireValues
 from .chrono8 import clamp_limits, low_speed_force
 from .combined import generalized_characteristic, load_ratio, normalizing_factors_of
-from .smooth import smooth_abs, smooth_radius
 
 
 def tire_state_derivatives(tv: TireValues, vx, vy, Omega, Fz, xe, ye, rD, sB=None) -> dict:

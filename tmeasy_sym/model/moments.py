@@ -57,6 +57,8 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..laws.load import slip_like
+from ..laws.smooth import smooth_abs, smooth_radius, smooth_sign
 from ..params.layout import TireValues
 from ..road.normal_force import quadratic_coefficient, tangent_stiffness, vertical_coefficients
 from . import chrono8
@@ -67,8 +69,6 @@ from .combined import (
     normalizing_factors_of,
 )
 from .dynamics import tire_state_derivatives
-from .load import slip_like
-from .smooth import smooth_abs, smooth_radius, smooth_sign
 
 #: Half width of the smooth sign of the rolling resistance, on rD*Omega [m/s].
 EPS_ROLL = 0.1

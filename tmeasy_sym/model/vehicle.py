@@ -45,10 +45,10 @@ from dataclasses import replace
 
 import casadi as ca
 
+from ..laws.vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
 from ..params.layout import ParameterLayout, ParameterValues, TireValues
 from .bore import bore_state_derivatives, has_bore
 from .moments import tire_moments
-from .vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
 from .wheel import brake_torque, wheel_acceleration
 
 BODY_STATES = ("X", "Y", "psi", "vx", "vy", "r")

@@ -34,12 +34,12 @@ left out.  On a plane at rest Fz = (mC + mW) g cos(alpha), the rigid car's.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, fields
 
 import casadi as ca
 
 from ..params.layout import ParameterValues, TireValues
-from ..params.parameters import TireParameters, _check_fields, _pos
+from ..params.parameters import TireParameters
+from ..params.vertical import VerticalCarParameters
 from ..road.contact import ContactOptions, contact_state
 from ..road.normal_force import EPS_FZ, normal_force
 from ..road.surfaces import Road
@@ -47,40 +47,18 @@ from .dynamics import tire_state_derivatives
 from .moments import dynamic_radius
 from .wheel import brake_torque, wheel_acceleration
 
+__all__ = [
+    "VERTICAL_STATES",
+    "VERTICAL_STATE_UNITS",
+    "VerticalCarParameters",
+    "car_frame",
+    "load_proportional",
+    "suspension_force",
+    "vertical_car_rhs",
+]
+
 VERTICAL_STATES = ("x", "v", "Omega", "xe", "zC", "vzC", "zW", "vzW")
 VERTICAL_STATE_UNITS = ("m", "m/s", "rad/s", "m", "m", "m/s", "m", "m/s")
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class VerticalCarParameters:
-    """Quarter car with chassis heave and wheel travel.
-
-    ``m`` (total mass) and ``g`` make it usable where the rigid car's
-    figures are read (:func:`~tmeasy_sym.sim.hill.hill_summary`).
-    """
-
-    chassis_mass: float = _pos("kg", "sprung mass mC")
-    wheel_mass: float = _pos("kg", "unsprung mass mW: wheel, tire, brake, carrier")
-    Theta: float = _pos("kg m^2", "wheel inertia about its axis")
-    spring_stiffness: float = _pos("N/m", "suspension spring cS")
-    damper: float = dataclasses.field(
-        metadata={"unit": "N/(m/s)", "meaning": "suspension damper dS", "sign": "nonnegative"}
-    )
-    g: float = _pos("m/s^2", "gravity", default=9.81)
-    dN: float = _pos("N m s", "damping constant of the enhanced dry-friction brake", default=500.0)
-
-    def __post_init__(self) -> None:
-        _check_fields(self)
-
-    @property
-    def m(self) -> float:
-        """Total mass mC + mW [kg]."""
-        return self.chassis_mass + self.wheel_mass
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """Names of all fields, in vector order."""
-        return tuple(f.name for f in fields(cls))
 
 
 def load_proportional(tire: TireParameters) -> TireParameters:

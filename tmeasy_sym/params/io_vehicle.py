@@ -27,7 +27,7 @@ from typing import Any
 from ..errors import ParameterFileError
 from ..files import atomic_write
 from .io_toml import commented_document, file_number, read_table, require_keys
-from .vehicles import TEXT_FIELDS, TwoTrackParameters
+from .two_track import TEXT_FIELDS, TwoTrackParameters
 
 FORMAT = "tmeasy-sym vehicle"
 VERSION = 1

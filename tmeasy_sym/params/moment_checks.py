@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.load import slip_like
+from ..laws.load import slip_like
 
 #: Fields of the pneumatic trail at FzN; the twins at 2*FzN end in ``_2``.
 TRAIL_NAMES = ("nL0", "sy0", "syE")

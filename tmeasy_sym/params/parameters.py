@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.characteristic import SHAPES
-from ..model.load import force_like, slip_like
+from ..laws.load import force_like, slip_like
+from ..laws.shapes import SHAPES
 from .checks import range_text, require_finite
 from .moment_checks import check_moment_data
 

@@ -29,36 +29,23 @@ lifting off loses at most 2 N, and only while it carries less than 10 N.
 from __future__ import annotations
 
 from ..errors import ParameterError
-from ..model.smooth import smooth_positive
+from ..laws.smooth import smooth_positive
 from ..params.layout import TireValues
+from ..params.vertical import nominal_deflection, require_vertical, vertical_coefficients
+
+__all__ = [
+    "EPS_FZ",
+    "nominal_deflection",
+    "normal_force",
+    "quadratic_coefficient",
+    "require_vertical",
+    "static_normal_force",
+    "tangent_stiffness",
+    "vertical_coefficients",
+]
 
 #: Default smoothing of the no-tension restriction Fz >= 0 [N].
 EPS_FZ = 10.0
-
-
-def require_vertical(tv: TireValues) -> None:
-    """Raise :class:`ParameterError` if the tire has no vertical stiffness."""
-    if "cz1" not in tv.values or "cz2" not in tv.values:
-        raise ParameterError(
-            "cz1",
-            None,
-            f"tire '{tv.name}' has no vertical stiffness: the normal force needs cz1 and"
-            " cz2 (tangent stiffness at FzN and 2*FzN, N/m); set them, e.g. --set cz1=190e3"
-            " --set cz2=206e3",
-        )
-
-
-def vertical_coefficients(tv: TireValues):
-    """a1 [N/m] and a2 [N/m^2] of FzS = a1*dz + a2*dz^2 (Rill's book).
-
-    Raises
-    ------
-    ParameterError
-        The tire has no ``cz1``/``cz2``.
-    """
-    require_vertical(tv)
-    c1, c2 = tv["cz1"], tv["cz2"]
-    return (2.0 * c1 * c1 - c2 * c2) ** 0.5, (c2 * c2 - c1 * c1) / (4.0 * tv["FzN"])
 
 
 def quadratic_coefficient(tv: TireValues):
@@ -80,19 +67,6 @@ def tangent_stiffness(tv: TireValues, deflection):
     """dFzS/d(dz) of the paper's law, a1 + 2*a2*dz [N/m]: Chrono's cz(dz) under chrono8."""
     a1, a2 = vertical_coefficients(tv)
     return a1 + 2.0 * a2 * deflection
-
-
-def nominal_deflection(tv: TireValues):
-    """Deflection [m] at which FzS = FzN.
-
-    The root of a2*dz^2 + a1*dz - FzN = 0, written as 2*FzN/(a1 + c1): the
-    discriminant a1^2 + 4*a2*FzN equals c1^2.  Under chrono8 the root of
-    2*a2*dz^2 + a1*dz - FzN = 0, 2*FzN/(a1 + sqrt(a1^2 + 8*a2*FzN)).
-    """
-    a1, a2 = vertical_coefficients(tv)
-    if tv.structure.chrono8:
-        return 2.0 * tv["FzN"] / (a1 + (a1 * a1 + 8.0 * a2 * tv["FzN"]) ** 0.5)
-    return 2.0 * tv["FzN"] / (a1 + tv["cz1"])
 
 
 def normal_force(tv: TireValues, deflection, deflection_rate, eps_Fz: float = EPS_FZ):

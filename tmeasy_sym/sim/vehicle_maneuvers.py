@@ -26,9 +26,9 @@ import math
 from dataclasses import replace
 
 from ..errors import ParameterError
+from ..laws.vehicle_loads import LEFT, WHEELS, wheel_positions
 from ..model.combined import characteristic_on_road, normalizing_factors
 from ..model.vehicle import STATES
-from ..model.vehicle_loads import LEFT, WHEELS, wheel_positions
 from ..params.checks import require_range
 from ..params.parameters import TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..model.vehicle_loads import WHEELS
+from ..laws.vehicle_loads import WHEELS
 from .plotting import new_figure, save_figure
 from .vehicle_simulation import VehicleResult
 

@@ -30,10 +30,10 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..laws.vehicle_loads import WHEELS, gravity_in_body, wheel_positions
 from ..model.bore import bore_state_derivatives, has_bore
 from ..model.combined import characteristic_on_road, normalizing_factors, steady_state_forces
 from ..model.moments import contact_length, steady_moments
-from ..model.vehicle_loads import WHEELS, gravity_in_body, wheel_positions
 from ..params.layout import TireValues
 from .scenario import phase_start as scenario_phase_start
 from .vehicle_simulation import VehicleResult

@@ -18,10 +18,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from ...model.vertical_car import VerticalCarParameters
-from ...params.layout import TireValues
-from ...road.normal_force import nominal_deflection
+from ..layout import TireValues
 from ..parameters import TireParameters
+from ..vertical import VerticalCarParameters, nominal_deflection
 from .rill_hirschberg_2009 import tire as paper_tire
 
 SOURCE = "Rill & Hirschberg 2009, section 4; vertical values assumed"
