@@ -19,13 +19,11 @@ The names are imported on first use (module ``__getattr__``), so
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
-try:
-    __version__ = version("tmeasy-sym")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+unknown"
+from .version import library_version
+
+__version__ = library_version()
 
 #: Public name -> module that defines it.
 _FACE = {

@@ -16,6 +16,7 @@ from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_ve
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.scenario import IntegratorOptions
+from tmeasy_sym.sim.phases import PhaseProblem
 from tmeasy_sym.sim.simulation import integrate_phases
 
 F_R = 0.015  # Chrono's HMMWV coefficient, on the paper's tire
@@ -25,9 +26,15 @@ def hold(rolling: bool):
     tire, car, scenario = replace(paper_tire(), fR=F_R), paper_quarter_car(), hill_scenario()
     F = quarter_car_function(tire, "SX", None, rolling)
     x0 = np.array(scenario.initial_state(), dtype=float)
-    run = integrate_phases(
-        F, scenario, x0, tire_vector(tire), car_vector(car), IntegratorOptions()
+    problem = PhaseProblem(
+        F=F,
+        scenario=scenario,
+        x0=x0,
+        p_tire=tire_vector(tire),
+        p_car=car_vector(car),
+        options=IntegratorOptions(),
     )
+    run = integrate_phases(problem)
     assert run.success, run.message
     window = (run.t >= 30.0) & (run.t <= 95.0)  # braked and at rest
     t, x, Omega = run.t[window], run.X[0][window], run.X[2][window]

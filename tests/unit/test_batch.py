@@ -154,7 +154,7 @@ def test_bad_options_are_refused(option, value, tire):
 def test_without_a_compiler_auto_maps_and_c_says_why(monkeypatch, tire):
     sxN, syN, Fz = steady_points(tire, n=30)
     expected = tm.steady_forces(sxN, syN, Fz, tire=tire, backend="loop")
-    monkeypatch.setattr("tmeasy_sym.codegen.generate.find_compiler", lambda: None)
+    monkeypatch.setattr("tmeasy_sym.codegen.compiler.find_compiler", lambda: None)
     tm.clear_caches()
     try:
         got = tm.steady_forces(sxN, syN, Fz, tire=tire)

@@ -256,7 +256,6 @@ def test_no_import_circles():
     )
 
 
-@_PENDING
 def test_no_import_against_the_layers():
     bad = against_layers(imports())
     assert not bad, (

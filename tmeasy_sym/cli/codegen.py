@@ -11,8 +11,8 @@ import argparse
 
 from ..codegen.fixed_step import SCHEMES, StepOptions
 from ..codegen.generate import build, build_commands, generate, optimization_flags
-from ..codegen.measure import realtime_figures
 from ..sim.hill import hill_scenario
+from ..sim.measure import realtime_figures
 from .commands import HILL_OPTIONS, setup
 from .helptext import command_help
 
@@ -81,7 +81,7 @@ def run(args) -> dict:
     """Write the sources; returns what was written (and built, and run).
 
     With ``--run`` the summary holds the figures of
-    :func:`~tmeasy_sym.codegen.measure.realtime_figures` at the top level
+    :func:`~tmeasy_sym.sim.measure.realtime_figures` at the top level
     (``ns_per_step``, ``rhs_jacobian_ns``, ``real_time_factor``,
     ``idas_real_time_factor``, ``max_position_error_m``, ``steps``, ``scheme``
     and more).

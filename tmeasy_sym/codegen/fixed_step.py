@@ -60,12 +60,12 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
+from ..model.batch import evaluate_outputs
 from ..model.functions import CAR_INPUTS, car_vector, quarter_car_function, tire_vector
 from ..model.quarter_car import STATES
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
-from ..sim.simulation import evaluate_outputs
 from .hoist import Hoisted, hoist
 
 #: The fixed-step schemes: theta methods solved by Newton's method, linearly

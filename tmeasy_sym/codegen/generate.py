@@ -26,7 +26,6 @@ with ``-shared -fPIC``),
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +33,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError, SimulationError, TMeasyError
+from ..errors import ParameterError, SimulationError
 from ..files import atomic_folder
 from ..model.functions import quarter_car_function, tire_function
 from ..notes import compiling
@@ -42,6 +41,9 @@ from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
 from .c_sources import bench_source, driver_source
+from .compiler import C_FLAGS, BuildError, find_compiler
+from .compiler import MATH_FLAGS as MATH_FLAGS  # by their former home
+from .compiler import optimization_flags as optimization_flags
 from .fixed_step import (
     RHS_FIXED,
     STEP_FIXED,
@@ -68,10 +70,6 @@ FUNCTIONS = (
 SOURCES = {"library": "tmeasy.c", "header": "tmeasy.h", "driver": "main.c", "bench": "bench.c"}
 PROGRAMS = {"library": "libtmeasy.so", "driver": "tmeasy_hill", "bench": "tmeasy_bench"}
 OBJECT = "tmeasy.o"
-
-
-class BuildError(TMeasyError, RuntimeError):
-    """The C compiler failed; the message holds the role and its messages."""
 
 
 def _renamed(F: ca.Function, name: str) -> ca.Function:
@@ -163,29 +161,6 @@ def generate(
         (temp / SOURCES["bench"]).write_text(bench_source(tire, car, scenario, options))
     files = {role: out / name for role, name in SOURCES.items()}
     return GeneratedCode(directory=out, files=files, options=options, steps=steps)
-
-
-#: Flags of every generated C build beside the optimization level: no errno from
-#: the math functions.  Without it GCC compiles each sqrt to the instruction, a
-#: test of the argument and a library call that only sets errno for negative
-#: arguments; the values are the same bit for bit.  The vehicle's step
-#: (36 square roots) takes about 5 % less time (benchmarks/bench_vehicle.py).
-MATH_FLAGS = ("-fno-math-errno",)
-
-
-def optimization_flags(level: str = "O2") -> tuple[str, ...]:
-    """Compiler flags of a generated C build at optimization ``level`` ("O2", "O3")."""
-    return (f"-{level}", *MATH_FLAGS)
-
-
-#: The default flags of the C builds.
-C_FLAGS = optimization_flags("O2")
-
-
-def find_compiler() -> str | None:
-    """The C compiler: ``$CC`` if set, else the first of cc, gcc, clang on PATH."""
-    names = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    return next((path for path in map(shutil.which, names) if path), None)
 
 
 def build_commands(compiler: str = "cc", flags: tuple[str, ...] = C_FLAGS) -> dict:

@@ -67,11 +67,11 @@ except ImportError:  # not POSIX: no locks, the compiler runs as a plain child
 from ..cache import keyed_cache
 from ..errors import ParameterError, TMeasyError
 from ..notes import compiling, duration_text, note, size_text
-from . import generate
+from . import compiler as _compiler
 
 #: Environment variable naming the kernel cache folder.
 CACHE_ENV = "TMEASY_KERNEL_CACHE"
-FLAGS = (*generate.C_FLAGS, "-fPIC", "-shared")
+FLAGS = (*_compiler.C_FLAGS, "-fPIC", "-shared")
 #: The optimization levels a kernel may be compiled at (``load_compiled(level=...)``).
 LEVELS = ("O0", "O1", "O2", "O3")
 
@@ -82,7 +82,7 @@ def flags(level: str = "O2") -> tuple[str, ...]:
         raise ValueError(f"level {level!r}: must be one of {', '.join(LEVELS)}")
     if level == "O2":
         return FLAGS
-    return (*generate.optimization_flags(level), "-fPIC", "-shared")
+    return (*_compiler.optimization_flags(level), "-fPIC", "-shared")
 
 
 OPENMP_FLAG = "-fopenmp"
@@ -206,7 +206,7 @@ def load_compiled(
         process held the entry's lock for :data:`LOCK_TIMEOUT` s, or the
         library does not load after a rebuild.
     """
-    compiler = compiler or generate.find_compiler()
+    compiler = compiler or _compiler.find_compiler()
     if compiler is None:
         raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
     path = entry_path(name, source, compiler, level)

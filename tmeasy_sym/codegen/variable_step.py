@@ -10,7 +10,7 @@ for the output grid.
 
 One step is built symbolically by :func:`rodas_step_function` over any car
 Function ``F(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)`` on the
-normalized phase time of :func:`~tmeasy_sym.sim.simulation.car_phase_dae`:
+normalized phase time of :func:`~tmeasy_sym.sim.phases.car_phase_dae`:
 the phase time tau is appended to the state (tau' = 1), so the torque ramps
 enter through the Jacobian; W = I/(gamma*h) - J is solved in block
 triangular form (:func:`~tmeasy_sym.codegen.fixed_step.block_solver`).  The
@@ -29,9 +29,9 @@ import casadi as ca
 import numpy as np
 
 from ..cache import keyed_cache
-from ..sim.scenario import IntegratorOptions, Scenario
-from ..sim.simulation import (
+from ..sim.phases import (
     PHASE_LAYOUT,
+    PhaseProblem,
     PhaseRun,
     car_phase_dae,
     intervals,
@@ -87,7 +87,7 @@ def rodas_step_function(F: ca.Function) -> ca.Function:
 
     ``rodas_step(y, h, p) -> (y_new, err, cont3, cont4)``: ``y`` is the state
     with tau appended, ``h`` the step in tau, ``p`` the phase parameters of
-    :func:`~tmeasy_sym.sim.simulation.car_phase_dae`; ``err`` is the
+    :func:`~tmeasy_sym.sim.phases.car_phase_dae`; ``err`` is the
     difference to the embedded third-order solution, ``cont3`` and ``cont4``
     the coefficients of the continuous extension
     y(s) = y*(1-s) + s*(y_new + (1-s)*(cont3 + s*cont4)).
@@ -223,25 +223,18 @@ def _pointer(a: np.ndarray):
     return a.ctypes.data_as(ctypes.c_void_p)
 
 
-def integrate_phases_rodas(
-    F: ca.Function,
-    scenario: Scenario,
-    x0: np.ndarray,
-    p_tire: np.ndarray,
-    p_car: np.ndarray,
-    options: IntegratorOptions,
-    max_step: float | None = None,
-) -> PhaseRun:
+def integrate_phases_rodas(problem: PhaseProblem) -> PhaseRun:
     """:func:`~tmeasy_sym.sim.simulation.integrate_phases` with the compiled RODAS loop.
 
     Same arguments and result; the step statistics are ``nsteps`` and
     ``netfails`` (rejected steps) per phase.
     """
+    scenario, options = problem.scenario, problem.options
     start = time.perf_counter()
-    call = rodas_integrator(F)
+    call = rodas_integrator(problem.F)
     build = time.perf_counter() - start
-    p_model = np.concatenate([p_tire, p_car])
-    x = np.ascontiguousarray(x0, dtype=float)
+    p_model = problem.p_model
+    x = np.ascontiguousarray(problem.x0, dtype=float)
     nx = x.size
     times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
     t0, success, message = 0.0, True, "integration finished"
@@ -251,7 +244,8 @@ def integrate_phases_rodas(
         phase, pp = scenario.phases[k], phase_parameters(scenario, k)
         p = np.concatenate([pp, p_model])
         out = np.empty((n + 1, nx))
-        hmax = 1.0 if max_step is None else max_step / phase.duration
+        max_tau = problem.max_tau(phase.duration)
+        hmax = 1.0 if max_tau is None else max_tau
         status = call(
             _pointer(x), _pointer(p), n, _pointer(out), options.reltol, options.abstol,
             min(1e-5, hmax), hmax, options.max_num_steps, _pointer(counts),
@@ -267,7 +261,4 @@ def integrate_phases_rodas(
         inputs.append(np.vstack(phase_inputs(PHASE_LAYOUT.unpack(pp), tau)))
         x, t0 = np.ascontiguousarray(out[-1]), t0 + phase.duration
     wall = time.perf_counter() - start
-    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
-    return PhaseRun(
-        np.concatenate(times), np.hstack(states), U, stats, wall, success, message, build
-    )
+    return PhaseRun.of_phases(times, states, inputs, stats, wall, success, message, build)

@@ -19,6 +19,7 @@ import subprocess
 import time
 from pathlib import Path
 from string import Template
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -31,11 +32,13 @@ from ..model.vehicle_functions import two_track_function
 from ..notes import compiling, size_text
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_vector
-from ..sim.vehicle_simulation import VehicleScenario
 from .c_sources import TIMING_C
 from .fixed_step import StepOptions, function_symbols, step_of, with_jacobian
 from .generate import C_FLAGS, BuildError, find_compiler
 from .hoist import hoist
+
+if TYPE_CHECKING:  # an annotation only: the scenario is the simulation's
+    from ..sim.vehicle_simulation import VehicleScenario
 
 #: Names of the generated C functions.
 VEHICLE_FUNCTIONS = ("tmeasy_vehicle", "tmeasy_vehicle_rhs_jac", "tmeasy_vehicle_step")

@@ -19,7 +19,13 @@ and evaluate them through one of the backends
   ``"c"`` raises a one-line
   :class:`~tmeasy_sym.codegen.kernel_cache.KernelBuildError` instead.
 
-Every backend gives the results of single calls of
+:func:`evaluate_outputs` evaluates the quarter car's named outputs along a
+trajectory this way, for the integrators of :mod:`tmeasy_sym.sim` and
+:mod:`tmeasy_sym.codegen.fixed_step`.
+
+The module sits with the compiled kernels it dispatches to, above the
+symbolic model (docs/architecture.md).  Every backend gives the results of
+single calls of
 :func:`physical_steady_force_function` (of
 :func:`~tmeasy_sym.model.functions.steady_force_function` with
 ``normalized=True``) and of :func:`~tmeasy_sym.model.functions.tire_function`.
@@ -35,11 +41,21 @@ import casadi as ca
 import numpy as np
 
 from ..cache import cached, keyed_cache
+from ..codegen.batch import compiled_batch
+from ..codegen.kernel_cache import KernelBuildError, fallback_note
 from ..errors import ParameterError, TMeasyError
 from ..params.layout import TireStructure, TireValues, tire_layout
 from ..params.parameters import TireParameters
+from ..road.friction import FrictionProfile
 from .combined import load_ratio, normalizing_factors_of, steady_state_forces
-from .functions import TIRE_OUTPUTS, steady_force_function, tire_function, tire_vector
+from .functions import (
+    TIRE_OUTPUTS,
+    car_vector,
+    quarter_car_function,
+    steady_force_function,
+    tire_function,
+    tire_vector,
+)
 
 BACKENDS = ("auto", "c", "map", "thread", "loop")
 _KERNELS = keyed_cache("batch kernels")
@@ -168,9 +184,6 @@ def _kernel(key, F, varying, strict: bool):
     per fault, and then maps; "c" raises (no compiler: a ParameterError on
     CC; else a one-line KernelBuildError).
     """
-    from ..codegen.batch import compiled_batch
-    from ..codegen.kernel_cache import KernelBuildError, fallback_note
-
     full = (key, varying)
     if not strict and full in _FAILED:
         return None
@@ -315,3 +328,58 @@ def tire_forces(
         threads=threads,
     )
     return {name: _result(o, scalar) for name, o in zip(TIRE_OUTPUTS, outs, strict=True)}
+
+
+@cached()
+def quarter_car_sx(
+    structure: TireStructure, friction: FrictionProfile | None = None
+) -> ca.Function:
+    """The quarter car Function of a tire structure in SX (and friction profile), built once."""
+    return quarter_car_function(structure, "SX", friction)
+
+
+def evaluate_outputs(
+    tire,
+    car,
+    alpha,
+    X: np.ndarray,
+    U: np.ndarray,
+    friction: FrictionProfile | None = None,
+    *,
+    backend: str = "auto",
+    vectors: tuple[np.ndarray, np.ndarray] | None = None,
+) -> dict[str, np.ndarray]:
+    """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N).
+
+    One evaluation of the quarter car over the whole grid (:func:`evaluate`):
+    by default the Function compiled as a C loop (once per tire structure, on one thread), else
+    ``Function.map``; ``backend`` as there.  ``vectors`` are
+    (:func:`tire_vector`, :func:`car_vector`) when the caller has them already.
+    """
+    profile = () if friction is None else (friction,)
+    structure = TireStructure.of(tire)
+    vectors = vectors if vectors is not None else (tire_vector(tire), car_vector(car))
+    n = X.shape[1]
+    ode, Fx, TB, sxN, Fz, rOmega = evaluate(
+        ("quarter_car", structure, friction),
+        lambda: quarter_car_sx(structure, *profile),
+        (0, 1, 2),
+        [X.T, U[0], U[1], np.array([alpha], dtype=float), *vectors],
+        n,
+        backend=backend,
+        threads=1,
+    )
+    return {
+        "x [m]": X[0],
+        "v [m/s]": X[1],
+        "Omega [rad/s]": X[2],
+        "xe [m]": X[3],
+        "r*Omega [m/s]": rOmega[:, 0],
+        "Fx [N]": Fx[:, 0],
+        "TB [N m]": TB[:, 0],
+        "TD [N m]": U[0],
+        "TBmax [N m]": U[1],
+        "sxN [-]": sxN[:, 0],
+        "Fz [N]": Fz[:, 0],
+        "dxe/dt [m/s]": np.ascontiguousarray(ode[:, 3]),
+    }

@@ -27,13 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..extras import require_extra
-
-
-def library_version() -> str:
-    """The installed version of tmeasy-sym ("0+unknown" from an uninstalled tree)."""
-    from .. import __version__
-
-    return __version__
+from ..version import library_version
 
 
 def jsonable(value: Any) -> Any:

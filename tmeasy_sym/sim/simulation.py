@@ -9,62 +9,63 @@ with dt = T*dtau, so the phase duration T is a parameter too.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
+from ..codegen.kernel_cache import KernelBuildError, fallback_note
+from ..codegen.variable_step import integrate_phases_rodas
 from ..errors import IntegratorError, TMeasyError
-from ..model.functions import car_vector, quarter_car_function, tire_vector
+from ..model.batch import evaluate_outputs, quarter_car_sx
+from ..model.functions import car_vector, tire_vector
 from ..model.quarter_car import STATES
-from ..params.layout import ParameterLayout, TireStructure
+from ..params.layout import TireStructure
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..road.friction import FrictionProfile
 from ..sundials import captured, failure
+from .phases import (
+    PHASE_LAYOUT,
+    PHASE_PARAMETERS,
+    PhaseProblem,
+    PhaseRun,
+    car_phase_dae,
+    intervals,
+    phase_inputs,
+    phase_parameters,
+)
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
 
-#: Layout of the integrator parameter vector ahead of the tire and car values.
-PHASE_PARAMETERS = ("TD0", "TD1", "TBmax0", "TBmax1", "T", "alpha")
-PHASE_LAYOUT = ParameterLayout.group("phase", PHASE_PARAMETERS)
+#: Names defined in :mod:`.phases` and :mod:`tmeasy_sym.model.batch`, kept here by
+#: their former home.
+__all__ = [
+    "PHASE_LAYOUT",
+    "PHASE_PARAMETERS",
+    "PhaseProblem",
+    "PhaseRun",
+    "call_into_numpy",
+    "car_phase_dae",
+    "car_phase_integrator",
+    "evaluate_outputs",
+    "integrate",
+    "integrate_phases",
+    "intervals",
+    "options_method",
+    "phase_dae",
+    "phase_inputs",
+    "phase_parameters",
+    "simulate",
+    "structure_key",
+]
+
+#: The quarter car Function of a tire structure (:func:`tmeasy_sym.model.batch.quarter_car_sx`).
+_car_function = quarter_car_sx
 
 
 def structure_key(tire: TireParameters) -> TireStructure:
     """What fixes the symbolic structure of the tire model (not its values)."""
     return TireStructure.of(tire)
-
-
-def car_phase_dae(F: ca.Function) -> dict:
-    """A car model as an IDAS problem on normalized phase time.
-
-    ``F`` is a car Function ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)``
-    (the rigid quarter car, the vertical one, ...).  The DAE dict has
-    ``p = (TD0, TD1, TBmax0, TBmax1, T, alpha, p_tire, p_car)``; TD and TBmax
-    are linear in the normalized time tau, and the phase duration T scales
-    the right-hand side.
-    """
-    # SX symbols inline F's expressions: IDAS then evaluates one SX graph (and its
-    # Jacobian) instead of an MX call of an SX Function.
-    state = ca.SX.sym("state", F.size1_in(0))
-    tau = ca.SX.sym("tau")
-    phase = ca.SX.sym("phase", PHASE_LAYOUT.size)
-    p_tire, p_car = ca.SX.sym("p_tire", F.size1_in(4)), ca.SX.sym("p_car", F.size1_in(5))
-    ph = PHASE_LAYOUT.unpack(phase)
-    TD, TBmax = phase_inputs(ph, tau)
-    ode = F(state, TD, TBmax, ph["alpha"], p_tire, p_car)[0]
-    return {"x": state, "t": tau, "p": ca.vertcat(phase, p_tire, p_car), "ode": ph["T"] * ode}
-
-
-def phase_inputs(phase: dict, tau):
-    """(TD, TBmax) [N m] at normalized phase time ``tau``, linear in tau.
-
-    ``phase`` maps the names of :data:`PHASE_LAYOUT` to values (numbers or
-    CasADi expressions); ``tau`` is a number, an array or a symbol.
-    """
-    TD = phase["TD0"] + (phase["TD1"] - phase["TD0"]) * tau
-    TBmax = phase["TBmax0"] + (phase["TBmax1"] - phase["TBmax0"]) * tau
-    return TD, TBmax
 
 
 def phase_dae(tire: TireParameters) -> dict:
@@ -93,65 +94,14 @@ def car_phase_integrator(
     return ca.integrator(f"{F.name()}_phase_{n}", "idas", car_phase_dae(F), 0.0, grid, opts)
 
 
-@cached()
-def _car_function(
-    structure: TireStructure, friction: FrictionProfile | None = None
-) -> ca.Function:
-    return quarter_car_function(structure, "SX", friction)
-
-
-def phase_parameters(scenario: Scenario, index: int) -> np.ndarray:
-    """(TD0, TD1, TBmax0, TBmax1, T, alpha) of phase ``index`` (:data:`PHASE_LAYOUT`)."""
-    phase = scenario.phases[index]
-    TD0, TD1, TBmax0, TBmax1 = phase.torques
-    return PHASE_LAYOUT.pack(
-        {"TD0": TD0, "TD1": TD1, "TBmax0": TBmax0, "TBmax1": TBmax1},
-        {"T": phase.duration, "alpha": scenario.alpha},
-    )
-
-
-def intervals(scenario: Scenario) -> list[int]:
-    """Number of output intervals of each phase."""
-    return [max(1, round(p.duration / scenario.output_step)) for p in scenario.phases]
-
-
-@dataclass(frozen=True, slots=True)
-class PhaseRun:
-    """Raw result of :func:`integrate_phases`: grid, states, inputs, statistics.
-
-    ``wall_time_s`` [s] is the integration alone; ``build_wall_time_s`` [s]
-    the building (or the cache look-up) of the phases' integrators before it.
-    """
-
-    t: np.ndarray
-    X: np.ndarray
-    U: np.ndarray
-    stats: list
-    wall_time_s: float
-    success: bool
-    message: str
-    build_wall_time_s: float = 0.0
-
-
-def integrate_phases(
-    F: ca.Function,
-    scenario: Scenario,
-    x0: np.ndarray,
-    p_tire: np.ndarray,
-    p_car: np.ndarray,
-    options: IntegratorOptions,
-    max_step: float | None = None,
-) -> PhaseRun:
-    """Integrate the car ``F`` phase after phase with IDAS; stops at the first failure.
+def integrate_phases(problem: PhaseProblem) -> PhaseRun:
+    """Integrate the car ``problem.F`` phase after phase with IDAS; stops at the first failure.
 
     Parameters
     ----------
-    F : car Function ``(state, TD, TBmax, alpha, p_tire, p_car) -> (ode, ...)``
-    scenario : Scenario
-    x0 : initial state
-    p_tire, p_car : parameter vectors
-    options : IntegratorOptions
-    max_step : largest IDAS step [s], or None
+    problem : PhaseProblem
+        The car Function, scenario, initial state, parameter vectors,
+        options and largest IDAS step [s] (or None).
 
     Returns
     -------
@@ -159,13 +109,13 @@ def integrate_phases(
     (2 x N), per-phase step statistics, the wall times of the integration and
     of building the integrators (timed apart), success and message.
     """
-    p_model = np.concatenate([p_tire, p_car])
-    x = np.asarray(x0, dtype=float)
+    F, scenario, options, p_model = problem.F, problem.scenario, problem.options, problem.p_model
+    x = np.asarray(problem.x0, dtype=float)
     times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
     t0, success, message = 0.0, True, "integration finished"
     start = time.perf_counter()
     integrators = [
-        car_phase_integrator(F, n, options, None if max_step is None else max_step / p.duration)
+        car_phase_integrator(F, n, options, problem.max_tau(p.duration))
         for n, p in zip(intervals(scenario), scenario.phases, strict=True)
     ]
     build = time.perf_counter() - start
@@ -187,12 +137,7 @@ def integrate_phases(
         inputs.append(np.vstack(phase_inputs(PHASE_LAYOUT.unpack(pp), tau)))
         x, t0 = xf[:, -1], t0 + phase.duration
     wall = time.perf_counter() - start
-    # Inputs at each grid point: the first phase's start value at t = 0, else the value
-    # the phase that ends at that point had there (the next phase starts from it).
-    U = np.hstack([inputs[0][:, :1]] + [u[:, 1:] for u in inputs]) if inputs else np.zeros((2, 1))
-    return PhaseRun(
-        np.concatenate(times), np.hstack(states), U, stats, wall, success, message, build
-    )
+    return PhaseRun.of_phases(times, states, inputs, stats, wall, success, message, build)
 
 
 def call_into_numpy(
@@ -219,40 +164,27 @@ def call_into_numpy(
     return out.T, buffer.stats()
 
 
-def integrate(
-    F: ca.Function,
-    scenario: Scenario,
-    x0: np.ndarray,
-    p_tire: np.ndarray,
-    p_car: np.ndarray,
-    options: IntegratorOptions,
-    max_step: float | None = None,
-    *,
-    auto: str = "rodas",
-) -> PhaseRun:
-    """:func:`integrate_phases` (IDAS) or its compiled RODAS twin, by ``options.method``.
+def integrate(problem: PhaseProblem, *, auto: str = "rodas") -> PhaseRun:
+    """:func:`integrate_phases` (IDAS) or its compiled RODAS twin, by ``problem.options.method``.
 
     ``"auto"`` means ``auto`` ("rodas" or "idas"); RODAS falls back to IDAS
     under ``"auto"`` when no C compiler builds it (an explicit ``"rodas"``
     raises instead).  The phases' statistics name the method.
     """
-    method = auto if options.method == "auto" else options.method
+    asked = problem.options.method
+    method = auto if asked == "auto" else asked
     run = None
     if method == "rodas":
-        from ..codegen.variable_step import integrate_phases_rodas
-
         try:
-            run = integrate_phases_rodas(F, scenario, x0, p_tire, p_car, options, max_step)
+            run = integrate_phases_rodas(problem)
         except TMeasyError as err:  # no compiler, a failed build, an unwritable cache
-            if options.method == "rodas":
+            if asked == "rodas":
                 raise
-            from ..codegen.kernel_cache import KernelBuildError, fallback_note
-
             if isinstance(err, KernelBuildError):
                 fallback_note(err, "integrating with IDAS, not the compiled RODAS kernel")
             method = "idas"
     if run is None:
-        run = integrate_phases(F, scenario, x0, p_tire, p_car, options, max_step)
+        run = integrate_phases(problem)
     for phase in run.stats:
         phase["method"] = method
     return run
@@ -292,7 +224,15 @@ def simulate(
     F = _car_function(TireStructure.of(tire), *profile)
     x0 = np.array(scenario.initial_state(), dtype=float)
     vectors = (tire_vector(tire), car_vector(car))
-    run = integrate(F, scenario, x0, *vectors, options or IntegratorOptions())
+    problem = PhaseProblem(
+        F=F,
+        scenario=scenario,
+        x0=x0,
+        p_tire=vectors[0],
+        p_car=vectors[1],
+        options=options or IntegratorOptions(),
+    )
+    run = integrate(problem)
     if not run.success and throw:
         raise IntegratorError(run.message)
     start = time.perf_counter()
@@ -324,53 +264,3 @@ def options_method(options: IntegratorOptions | None) -> str:
 def _step_stats(s: dict) -> dict:
     """The step counts of an IDAS call's statistics."""
     return {k: int(s[k]) for k in ("nsteps", "nfevals", "nlinsetups", "netfails") if k in s}
-
-
-def evaluate_outputs(
-    tire,
-    car,
-    alpha,
-    X: np.ndarray,
-    U: np.ndarray,
-    friction: FrictionProfile | None = None,
-    *,
-    backend: str = "auto",
-    vectors: tuple[np.ndarray, np.ndarray] | None = None,
-) -> dict[str, np.ndarray]:
-    """Named outputs with units along a trajectory ``X`` (4 x N) with inputs ``U`` (2 x N).
-
-    One evaluation of the quarter car over the whole grid
-    (:func:`tmeasy_sym.model.batch.evaluate`): by default the Function compiled
-    as a C loop (once per tire structure, on one thread), else
-    ``Function.map``; ``backend`` as there.  ``vectors`` are
-    (:func:`tire_vector`, :func:`car_vector`) when the caller has them already.
-    """
-    from ..model.batch import evaluate
-
-    profile = () if friction is None else (friction,)
-    structure = TireStructure.of(tire)
-    vectors = vectors if vectors is not None else (tire_vector(tire), car_vector(car))
-    n = X.shape[1]
-    ode, Fx, TB, sxN, Fz, rOmega = evaluate(
-        ("quarter_car", structure, friction),
-        lambda: _car_function(structure, *profile),
-        (0, 1, 2),
-        [X.T, U[0], U[1], np.array([alpha], dtype=float), *vectors],
-        n,
-        backend=backend,
-        threads=1,
-    )
-    return {
-        "x [m]": X[0],
-        "v [m/s]": X[1],
-        "Omega [rad/s]": X[2],
-        "xe [m]": X[3],
-        "r*Omega [m/s]": rOmega[:, 0],
-        "Fx [N]": Fx[:, 0],
-        "TB [N m]": TB[:, 0],
-        "TD [N m]": U[0],
-        "TBmax [N m]": U[1],
-        "sxN [-]": sxN[:, 0],
-        "Fz [N]": Fz[:, 0],
-        "dxe/dt [m/s]": np.ascontiguousarray(ode[:, 3]),
-    }

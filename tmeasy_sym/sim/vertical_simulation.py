@@ -33,6 +33,7 @@ from ..params.parameters import TireParameters
 from ..road.contact import ContactOptions
 from ..road.normal_force import EPS_FZ, require_vertical
 from ..road.surfaces import Plane, Road
+from .phases import PhaseProblem
 from .results import SimulationResult
 from .scenario import IntegratorOptions, Scenario
 from .simulation import integrate
@@ -178,7 +179,16 @@ def simulate_vertical(
     F = vertical_car_function(road, tire, contact, eps_Fz)
     p_tire, p_car = tire_vector(tire), car_vector(car)
     x0 = initial_state(F, scenario, road, tire, car, rolling_start=rolling_start)
-    run = integrate(F, scenario, x0, p_tire, p_car, options, max_step, auto="idas")
+    problem = PhaseProblem(
+        F=F,
+        scenario=scenario,
+        x0=x0,
+        p_tire=p_tire,
+        p_car=p_car,
+        options=options,
+        max_step=max_step,
+    )
+    run = integrate(problem, auto="idas")
     if not run.success and throw:
         raise IntegratorError(run.message)
     return SimulationResult(

@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..codegen.generate import GeneratedCode, read_driver_csv, run_driver
 from ..errors import SimulationError
 from ..params.parameters import QuarterCarParameters, TireParameters
-from ..sim.scenario import IntegratorOptions, Scenario
-from ..sim.simulation import simulate
-from .generate import GeneratedCode, read_driver_csv, run_driver
+from .scenario import IntegratorOptions, Scenario
+from .simulation import simulate
 
 
 def run_bench(program: str | Path, calls: int = 1_000_000) -> dict[str, float]:
