@@ -15,8 +15,8 @@ from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
-from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.phases import PhaseProblem
+from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import integrate_phases
 
 F_R = 0.015  # Chrono's HMMWV coefficient, on the paper's tire

@@ -95,3 +95,19 @@ def test_the_cli_page_is_generated_from_the_help(monkeypatch):
     for name in COMMANDS:
         assert f"## tmeasy {name} {{#{name}}}" in page
         assert f"\n  tmeasy {name} " in page
+
+
+def test_common_options_come_from_one_registry():
+    """Every command's common options are the registry's; vehicle's --tire has its own help."""
+    from tmeasy_sym.cli.options import COMMON_OPTIONS, common_parser
+    from tmeasy_sym.errors import ParameterError
+
+    for name, command in COMMANDS.items():
+        dests = {a.dest for a in command._actions}
+        assert set(COMMON_OPTIONS) <= dests, name
+    tire = {c: next(a for a in p._actions if a.dest == "tire") for c, p in COMMANDS.items()}
+    assert "vehicle's own" in tire["vehicle"].help
+    assert tire["hill"].help == COMMON_OPTIONS["tire"].settings["help"]
+    assert common_parser().parse_args([]).tire == "paper"
+    with pytest.raises(ParameterError, match="names no common option"):
+        common_parser({"tyre": {"help": "?"}})

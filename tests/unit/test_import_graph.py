@@ -32,8 +32,6 @@ import ast
 from dataclasses import dataclass
 from pathlib import Path
 
-import pytest
-
 PACKAGE = "tmeasy_sym"
 ROOT = Path(__file__).resolve().parents[2] / PACKAGE
 
@@ -244,10 +242,6 @@ def test_every_module_has_a_layer():
         layer(name)
 
 
-_PENDING = pytest.mark.xfail(strict=True, reason="issue 29: the circles are being removed")
-
-
-@_PENDING
 def test_no_import_circles():
     found = imports()
     components = cycles(found)

@@ -13,8 +13,8 @@ from ..codegen.fixed_step import SCHEMES, StepOptions
 from ..codegen.generate import build, build_commands, generate, optimization_flags
 from ..sim.hill import hill_scenario
 from ..sim.measure import realtime_figures
-from .commands import HILL_OPTIONS, setup
 from .helptext import command_help
+from .options import HILL_OPTIONS, setup
 
 #: Optimization levels offered for the build (the first is the default).
 OPT_LEVELS = ("O2", "O3")

@@ -1,23 +1,23 @@
-"""``tmeasy hill`` (the paper's Fig. 5 maneuver) and the setup shared by the commands."""
+"""``tmeasy hill``: the paper's Fig. 5 maneuver.
+
+The setup the commands share is :mod:`tmeasy_sym.cli.options`; its names are
+kept here by their former home.
+"""
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
 from ..errors import ParameterError
-from ..params.overrides import apply_overrides, parse_sets
-from ..params.parameters import CONVENTIONS, TireParameters
-from ..params.sets import paper_quarter_car
-from ..params.tires import load_tire
 from ..sim.hill import check_holdable, hill_scenario, hill_summary, hold_linearization
+from ..sim.plotting import plot_hill
 from ..sim.scenario import METHODS, IntegratorOptions
 from ..sim.simulation import simulate
 from .forces import characteristic_curves
 from .helptext import command_help
+from .options import HILL_OPTIONS, add_convention_option, apply_convention, setup
 from .paths import saved_figure
-
-HILL_OPTIONS = ("alpha_deg", "TD", "TBmax", "drive_start", "brake_start", "release", "end")
+from .road import run_vertical_hill
 
 #: The keys of ``tmeasy hill --json`` (besides version and wall_time_s).
 HILL_OUTPUTS = (
@@ -87,51 +87,9 @@ def register(sub, common: argparse.ArgumentParser) -> None:
     hill.set_defaults(func=run_hill)
 
 
-def add_convention_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--convention paper|chrono8`` (default: the tire's own, ``paper`` for the sets)."""
-    parser.add_argument(
-        "--convention",
-        choices=CONVENTIONS,
-        default=None,
-        help="the paper's equations or Project Chrono 8's ChTMeasyTire (vN*hx, its dF0"
-        " repair and parabolic transition; docs: Migrating from Chrono) (default: the tire's)",
-    )
-
-
-def apply_convention(args, tire: TireParameters) -> TireParameters:
-    """``tire`` under the ``--convention`` of ``args`` (unchanged without the option).
-
-    Raises
-    ------
-    ParameterError
-        ``--set convention=...`` asks for another convention than ``--convention``.
-    """
-    convention = getattr(args, "convention", None)
-    if convention is None or convention == tire.convention:
-        return tire
-    if "convention" in parse_sets(args.set):
-        raise ParameterError(
-            "--convention", convention, f"contradicts --set convention={tire.convention}"
-        )
-    return dataclasses.replace(tire, convention=convention)
-
-
-def setup(args, scenario_names=()):
-    """Tire, car and scenario options from ``--tire``, ``--set`` and ``--convention``."""
-    tire, car, options = apply_overrides(
-        parse_sets(args.set),
-        tire=load_tire(args.tire),
-        car=paper_quarter_car(),
-        scenario_names=scenario_names,
-    )
-    return apply_convention(args, tire), car, options
-
-
 def run_hill(args) -> dict:
     """Simulate the hill maneuver; print or return its summary."""
     if args.vertical or args.road:
-        from .road import run_vertical_hill
-
         if args.method == "rodas":
             raise ParameterError(
                 "--method", args.method, "the vertical car integrates with idas (or auto)"
@@ -153,8 +111,6 @@ def run_hill(args) -> dict:
     summary["linearized_frequency_hz"] = lin.frequency_hz
     summary["sticking_frequency_hz"] = lin.sticking_frequency_hz
     if args.plot:
-        from ..sim.plotting import plot_hill
-
         with saved_figure(args.plot) as path:
             plot_hill(result, path)
     if args.csv:

@@ -12,8 +12,8 @@ import argparse
 
 from ..codegen.fixed_step import SCHEMES, StepOptions
 from ..fmu import MODELS, build_fmu, quarter_car_model, tire_model, vertical_car_model
-from .commands import setup
 from .helptext import command_help
+from .options import setup
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:

@@ -29,7 +29,9 @@ from ..model.moments import steady_moments
 from ..params.checks import require_range
 from ..params.layout import TireStructure, TireValues
 from ..params.parameters import TireParameters
-from ..sim.plotting import unit_circle
+from ..sim.plotting import plot_curves, unit_circle
+from .options import add_convention_option, setup
+from .paths import saved_figure
 
 #: Slips of the table of ``tmeasy curves``.
 TABLE_SLIPS = tuple(round(0.05 * i, 2) for i in range(21))
@@ -121,8 +123,6 @@ def register(sub, common) -> None:
         default=None,
         help="transition between maximum and sliding (default: the tire's)",
     )
-    from .commands import add_convention_option
-
     add_convention_option(forces)
     forces.set_defaults(func=run_forces)
     curves = sub.add_parser(
@@ -153,8 +153,6 @@ def _load_options(parser) -> None:
 
 def run_forces(args) -> dict:
     """Steady-state forces at the given slips (physical, or normalized)."""
-    from .commands import setup
-
     tire, _, _ = setup(args)
     if args.shape:
         if tire.convention == "chrono8" and args.shape != "parabolic":
@@ -292,14 +290,9 @@ def print_table(table: dict) -> None:
 
 def run_curves(args) -> dict:
     """Compute the characteristics: print a table, plot; returns maxima and table."""
-    from .commands import setup
-    from .paths import saved_figure
-
     tire, _, _ = setup(args)
     curves = characteristic_curves(tire)
     if args.plot:
-        from ..sim.plotting import plot_curves
-
         with saved_figure(args.plot) as path:
             plot_curves(curves, path)
     table = force_table(tire, normalized=args.normalized)

@@ -44,7 +44,11 @@ from importlib.metadata import PackageNotFoundError, entry_points, version
 from ..errors import IntegratorError, SolverError, TMeasyError
 from ..files import OutputError, output_transaction
 from ..notes import QUIET_ENV, notes_to
+from .options import common_parser
 from .paths import check_outputs
+
+#: Kept here by its former home (plugins build their parsers with it).
+__all__ = ["PROG", "Parser", "build_parser", "common_parser", "main", "print_json"]
 
 PROG = "tmeasy"
 
@@ -111,31 +115,13 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
 
 
-def common_parser() -> argparse.ArgumentParser:
-    """Options every command accepts: ``--tire``, ``--set``, ``--json``, ``--quiet``."""
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument(
-        "--tire",
-        default="paper",
-        metavar="NAME_OR_FILE",
-        help="built-in tire name (see 'tmeasy tires') or a Chrono .json / tmeasy .toml file",
-    )
-    common.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="override a tire, vehicle or scenario value by name (repeatable; default: none)",
-    )
-    common.add_argument("--json", action="store_true", help="print one JSON object only")
-    common.add_argument(
-        "--quiet", action="store_true", help="no notes on stderr (errors are still printed)"
-    )
-    return common
-
-
 def build_parser() -> argparse.ArgumentParser:
-    """The full parser, with plugin commands."""
+    """The full parser, with plugin commands.
+
+    The commands are imported here, not at the top: importing them imports
+    the package, and an error there (a bad ``TMEASY_CACHE_SIZE``) is then
+    one of :func:`main`'s, reported as a user error.
+    """
     from . import commands, fit, forces, helptext, parking, tires, vehicle
 
     parser = Parser(

@@ -32,6 +32,7 @@ from ..road.spec import parse_road
 from ..road.surfaces import Plane
 from ..sim.vertical_scenarios import MANEUVERS, airborne_summary, maneuver
 from .helptext import command_help
+from .options import HILL_OPTIONS, apply_convention
 from .paths import saved_figure
 
 ROAD_HELP = (
@@ -128,8 +129,6 @@ def register(sub, common: argparse.ArgumentParser) -> None:
 
 def vertical_setup(args, scenario_names=()) -> tuple[TireParameters, VerticalCarParameters, dict]:
     """Tire, vertical car and scenario options from ``--tire``, ``--set``, ``--convention``."""
-    from .commands import apply_convention
-
     tire = vertical_set.tire() if args.tire == "paper" else load_tire(args.tire)
     tire, car, options = apply_overrides(
         parse_sets(args.set), tire=tire, car=vertical_set.car(), scenario_names=scenario_names
@@ -217,8 +216,6 @@ def run_ride(args) -> dict:
 
     names = tuple(inspect.signature(MANEUVERS[args.maneuver]).parameters)
     if args.maneuver == "hill-bump":
-        from .commands import HILL_OPTIONS
-
         names = names[:-1] + HILL_OPTIONS
     tire, car, options = vertical_setup(args, names)
     m = maneuver(args.maneuver, **options)
@@ -286,7 +283,6 @@ def run_vertical_hill(args) -> dict:
     """
     from ..sim.hill import check_holdable, hill_scenario, hill_summary
     from ..sim.vertical_simulation import simulate_vertical
-    from .commands import HILL_OPTIONS
 
     tire, car, options = vertical_setup(args, HILL_OPTIONS)
     road, spec = hill_road(args.road, options)

@@ -19,22 +19,20 @@ from ..params.tires import load_tire
 from ..params.vehicles import load_vehicle
 from ..sim.vehicle_maneuvers import COMMON_OPTIONS, OPTIONS, run_maneuver
 from .helptext import command_help
+from .options import common_parser
 
 
 def register(sub, common: argparse.ArgumentParser) -> None:
     """Add ``vehicle`` to the sub-parsers.
 
-    It gets its own copy of the common options (``common_parser()``), whose
-    ``--tire`` defaults to None (the vehicle's own tire): argparse shares a
-    parent's option objects among its children, so changing the default on
-    ``common`` would change it for every command.
+    It gets its own parent of the common options (:func:`~.options.common_parser`)
+    whose ``--tire`` says that it defaults to the vehicle's own tire: argparse
+    shares a parent's option objects among its children, so the shared
+    ``common`` is not changed.
     """
-    from .main import common_parser
-
-    common = common_parser()
-    for action in common._actions:  # this copy's own --tire: the vehicle's tire by default
-        if action.dest == "tire":
-            action.help = "tire set or file (default: the vehicle's own, e.g. hmmwv)"
+    common = common_parser(
+        {"tire": {"help": "tire set or file (default: the vehicle's own, e.g. hmmwv)"}}
+    )
     options = "; ".join(f"{k}: {', '.join(v)}" for k, v in OPTIONS.items())
     cmd = sub.add_parser(
         "vehicle",
