@@ -31,11 +31,11 @@ from table import print_table, row
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import build, generate, optimization_flags
-from tmeasy_sym.sim.measure import realtime_figures
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import car as vertical_car
 from tmeasy_sym.params.sets.rill_hirschberg_2009_vertical import tire as vertical_tire
 from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.measure import realtime_figures
 
 SCHEMES = (
     StepOptions(scheme="linear_trapezoidal"),

@@ -29,12 +29,12 @@ from table import print_table, row
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import build, generate, optimization_flags
-from tmeasy_sym.sim.measure import run_bench
 from tmeasy_sym.codegen.vehicle import simulate_vehicle_fixed_step, vehicle_bench
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 from tmeasy_sym.sim.hill import hill_scenario
+from tmeasy_sym.sim.measure import run_bench
 from tmeasy_sym.sim.vehicle_maneuvers import maneuver
 from tmeasy_sym.sim.vehicle_simulation import simulate_vehicle
 
