@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 from ..errors import ParameterError
+from ..fit import fit_tire
+from ..fit.output import write_fit
+from ..fit.plot import fit_figure
 from ..params.checks import require_finite
 from .helptext import command_help
 from .paths import saved_figure
@@ -79,9 +82,6 @@ def register(sub, common) -> None:
 
 def run_fit(args) -> dict:
     """Fit, write the TOML (and the plot); returns the summary of ``--json``."""
-    from ..fit import fit_tire
-    from ..fit.output import write_fit
-
     if args.set:
         raise ParameterError("--set", args.set[0], "fit takes no --set")
     require_finite("--camber-deg", args.camber_deg)
@@ -98,8 +98,6 @@ def run_fit(args) -> dict:
     )
     write_fit(result, args.out)
     if args.plot:
-        from ..fit.plot import fit_figure
-
         figure = fit_figure(result)
         with saved_figure(args.plot) as path:
             figure.savefig(path, dpi=110)

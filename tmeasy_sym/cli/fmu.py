@@ -14,6 +14,7 @@ from ..codegen.fixed_step import SCHEMES, StepOptions
 from ..fmu import MODELS, build_fmu, quarter_car_model, tire_model, vertical_car_model
 from .helptext import command_help
 from .options import setup
+from .road import vertical_setup
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> None:
@@ -60,8 +61,6 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
 def model_of(args):
     """The FmuModel of ``--model`` with the values of ``--tire`` and ``--set``."""
     if args.model == "vertical-car":
-        from .road import vertical_setup
-
         tire, car, _ = vertical_setup(args)
         return vertical_car_model(tire, car)
     tire, car, _ = setup(args)

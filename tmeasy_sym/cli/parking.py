@@ -7,6 +7,7 @@ from ..params.overrides import apply_overrides, parse_sets
 from ..params.sets import paper_quarter_car
 from ..params.tires import load_tire
 from ..sim.parking import PARKING_OPTIONS, ParkingScenario, simulate_parking
+from ..sim.parking_plot import plot_parking
 from .helptext import command_help
 from .paths import saved_figure
 
@@ -54,8 +55,6 @@ def run_parking(args) -> dict:
     _check_load(tire, tire.FzN if scenario.Fz is None else scenario.Fz, args.note)
     result = simulate_parking(tire, scenario)
     if args.plot:
-        from ..sim.parking_plot import plot_parking
-
         with saved_figure(args.plot) as path:
             plot_parking(result, path)
     summary = {key: result.figures[key] for key in SUMMARY_KEYS}

@@ -23,14 +23,21 @@ import numpy as np
 
 from ..files import atomic_write
 from ..model.vertical_car import VerticalCarParameters
+from ..params.layout import TireValues
 from ..params.overrides import apply_overrides, parse_sets
 from ..params.parameters import TireParameters
 from ..params.sets import rill_hirschberg_2009_vertical as vertical_set
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
 from ..params.tires import load_tire
+from ..road.contact import ContactOptions, point_spacing
+from ..road.contact_sweep import contact_sweep, tilt_range
+from ..road.plotting import plot_contact_sweep, plot_vertical
 from ..road.spec import parse_road
 from ..road.surfaces import Plane
+from ..sim.hill import check_holdable, hill_scenario, hill_summary
+from ..sim.plotting import plot_hill
 from ..sim.vertical_scenarios import MANEUVERS, airborne_summary, maneuver
+from ..sim.vertical_simulation import simulate_vertical
 from .helptext import command_help
 from .options import HILL_OPTIONS, apply_convention
 from .paths import saved_figure
@@ -145,10 +152,6 @@ def _sweep_range(args, road, dx: float) -> tuple[float, float]:
 
 def run(args) -> dict:
     """``tmeasy contact``: sweep a wheel along the road; print or return the summary."""
-    from ..params.layout import TireValues
-    from ..road.contact import ContactOptions, point_spacing
-    from ..road.contact_sweep import contact_sweep, tilt_range
-
     road = parse_road(args.road)
     tire, _, _ = vertical_setup(args)
     dx = float(point_spacing(TireValues.numeric(tire), ContactOptions())[0])
@@ -164,8 +167,6 @@ def run(args) -> dict:
     )
     summary = _sweep_summary(args.road, sweep, tilt_range(sweep))
     if args.plot:
-        from ..road.plotting import plot_contact_sweep
-
         with saved_figure(args.plot) as path:
             plot_contact_sweep(sweep, path, title=f"on '{args.road}'")
     if args.csv:
@@ -211,9 +212,6 @@ def _write_columns(path, columns: dict) -> None:
 
 def run_ride(args) -> dict:
     """``tmeasy ride``: a built-in maneuver of the vertical quarter car."""
-    from ..sim.hill import hill_summary
-    from ..sim.vertical_simulation import simulate_vertical
-
     names = tuple(inspect.signature(MANEUVERS[args.maneuver]).parameters)
     if args.maneuver == "hill-bump":
         names = names[:-1] + HILL_OPTIONS
@@ -241,13 +239,9 @@ def _effort(result) -> dict:
 def _outputs(args, result, summary: dict, *, hill: bool = False) -> None:
     if args.plot:
         if hill:
-            from ..sim.plotting import plot_hill
-
             with saved_figure(args.plot) as path:
                 plot_hill(result, path)
         else:
-            from ..road.plotting import plot_vertical
-
             with saved_figure(args.plot) as path:
                 plot_vertical(result, path)
     if args.csv:
@@ -281,9 +275,6 @@ def run_vertical_hill(args) -> dict:
     slope itself: ``alpha_deg`` defaults to it and ``--set alpha_deg`` must
     agree.  The summary says which road ran (``road``, ``road_slope_deg``).
     """
-    from ..sim.hill import check_holdable, hill_scenario, hill_summary
-    from ..sim.vertical_simulation import simulate_vertical
-
     tire, car, options = vertical_setup(args, HILL_OPTIONS)
     road, spec = hill_road(args.road, options)
     scenario = hill_scenario(**options)

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import SolverError
+from ..errors import SimulationError, SolverError
 from ..params.overrides import apply_overrides, parse_sets
 from ..params.tires import load_tire
 from ..params.vehicles import load_vehicle
 from ..sim.vehicle_maneuvers import COMMON_OPTIONS, OPTIONS, run_maneuver
+from ..sim.vehicle_plotting import plot_vehicle
 from .helptext import command_help
 from .options import common_parser
 
@@ -82,7 +83,6 @@ def vehicle_setup(args, maneuver: str):
 
 def run_vehicle(args) -> dict:
     """Run the maneuver; print or return its summary (exit 3 when IDAS fails)."""
-    from ..errors import SimulationError
 
     tire, vehicle, options = vehicle_setup(args, args.maneuver)
     try:
@@ -90,8 +90,6 @@ def run_vehicle(args) -> dict:
     except SimulationError as err:
         raise SolverError(str(err)) from None
     if args.plot:
-        from ..sim.vehicle_plotting import plot_vehicle
-
         plot_vehicle(result, args.plot)
     if args.csv:
         result.write_csv(args.csv)

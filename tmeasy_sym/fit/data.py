@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..files import read_text_file
+from ..model.magic_formula import mf_function
 from ..params.io_tir import TirFile
 
 #: The kinds of rows.
@@ -246,7 +247,6 @@ def tir_data(tir: TirFile, *, loads=None, camber_deg: float = 0.0) -> FitData:
         :data:`ALPHA_CAP`), a combined grid; rows where the Magic Formula's
         force has the wrong sign (not physical) are left out and reported.
     """
-    from ..model.magic_formula import mf_function
 
     gamma = math.radians(_camber(camber_deg, tir))
     chosen, notes = fit_loads(tir, loads)

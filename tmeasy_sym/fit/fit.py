@@ -23,9 +23,11 @@ from ..files import read_text_file
 from ..notes import note
 from ..params.io_tir import TirFile, parse_tir
 from ..params.parameters import TireParameters, check_convention
-from .data import FitData, tir_data
+from ..params.tires import load_tire
+from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
 from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, with_values
+from .output import table_lines
 from .solve import jacobian_at, residual_layout, solve
 from .stats import identification
 
@@ -85,7 +87,6 @@ class FitResult:
 
     def table_lines(self) -> list[str]:
         """The text table of ``tmeasy fit``."""
-        from .output import table_lines
 
         return table_lines(self)
 
@@ -108,8 +109,6 @@ class FitResult:
 
 
 def _base_tire(base) -> TireParameters:
-    from ..params.tires import load_tire
-
     return base if isinstance(base, TireParameters) else load_tire(base)
 
 
@@ -311,8 +310,6 @@ def _scaled(tire: TireParameters, names, z) -> TireParameters:
 
 
 def _data(source, loads, camber_deg) -> FitData:
-    from .data import csv_data
-
     if isinstance(source, FitData):
         return source
     if isinstance(source, TirFile):

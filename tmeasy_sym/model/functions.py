@@ -11,6 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..errors import ParameterError
 from ..params.layout import ParameterValues, TireStructure, TireValues, car_layout, tire_layout
 from ..params.parameters import QuarterCarParameters, TireParameters
 from ..road.friction import FrictionProfile
@@ -39,8 +40,6 @@ CAR_OUTPUTS = ("ode", "Fx", "TB", "sxN", "Fz", "rOmega")
 
 def _sym(kind: str):
     if kind not in ("SX", "MX"):
-        from ..errors import ParameterError
-
         raise ParameterError("kind", kind, "must be 'SX' or 'MX'")
     return ca.SX if kind == "SX" else ca.MX
 
@@ -152,8 +151,6 @@ def chrono8_tire_function(tire: TireParameters | TireStructure, kind: str = "SX"
         The tire's convention is not ``"chrono8"``.
     """
     if not TireStructure.of(tire).chrono8:
-        from ..errors import ParameterError
-
         raise ParameterError("convention", TireStructure.of(tire).convention, "must be chrono8")
     S = _sym(kind)
     args = [S.sym(n) for n in CHRONO8_INPUTS[:-1]]

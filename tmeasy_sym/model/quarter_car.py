@@ -12,6 +12,7 @@ from dataclasses import replace
 
 import casadi as ca
 
+from ..errors import ParameterError
 from ..params.layout import ParameterValues, TireValues, car_layout
 from ..road.friction import FrictionProfile
 from .dynamics import tire_state_derivatives
@@ -99,8 +100,6 @@ def _on_road(tv: TireValues, friction: FrictionProfile | None, x) -> TireValues:
 def _rolling(tv: TireValues, cv: ParameterValues, tire: dict, Omega):
     """My of the rigid wheel (lever and rD the radius r); the tire must have ``fR``."""
     if "fR" not in tv.values:
-        from ..errors import ParameterError
-
         raise ParameterError("fR", None, "the rolling resistance needs the coefficient fR")
     r = cv["r"]
     return rolling_resistance_torque(tv, tire["Fz"], Omega, r, r)

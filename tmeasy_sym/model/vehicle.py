@@ -45,6 +45,7 @@ from dataclasses import replace
 
 import casadi as ca
 
+from ..errors import ParameterError
 from ..laws.vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
 from ..params.layout import ParameterLayout, ParameterValues, TireValues
 from .bore import bore_state_derivatives, has_bore
@@ -83,8 +84,6 @@ def state_size(load_transfer: str = "dae") -> int:
 def check_load_transfer(load_transfer: str) -> None:
     """ParameterError unless ``load_transfer`` is one of :data:`LOAD_TRANSFER`."""
     if load_transfer not in LOAD_TRANSFER:
-        from ..errors import ParameterError
-
         raise ParameterError("load_transfer", load_transfer, "must be 'dae' or 'filtered'")
 
 
@@ -218,8 +217,6 @@ def two_track_equations(
     """
     check_load_transfer(load_transfer)
     if brake not in ("capacity", "torque"):
-        from ..errors import ParameterError
-
         raise ParameterError("brake", brake, "must be 'capacity' or 'torque'")
     delta, TD, TBin = u[0], [u[1 + i] for i in range(4)], [u[5 + i] for i in range(4)]
     forces = tire_forces(tv, vp, x, loading_accelerations(x, z, load_transfer), delta, road)

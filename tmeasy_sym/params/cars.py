@@ -7,11 +7,10 @@ from typing import Any
 
 from ..errors import ParameterError
 from .sets import paper_quarter_car
+from .sets.rill_hirschberg_2009_vertical import car
 
 
 def _paper_vertical() -> Any:
-    from .sets.rill_hirschberg_2009_vertical import car
-
     return car()
 
 

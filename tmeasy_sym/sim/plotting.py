@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import atomic_path
+from .hill import creep_window
 from .results import SimulationResult
 
 
@@ -27,7 +29,6 @@ def save_figure(fig, path, *, dpi: int = 110) -> None:
     The format follows the suffix of ``path`` (e.g. ``.png``, ``.pdf``); an
     interrupted or failed write leaves no partial file at ``path``.
     """
-    from ..files import atomic_path
 
     path = Path(path)
     with atomic_path(path) as temp:
@@ -92,7 +93,6 @@ def _plot_creep(ax_x, ax_v, result: SimulationResult, skip) -> None:
     Downhill is -x on an uphill slope (alpha > 0).  Where the car stands
     still the mean creep velocity over the creep window is drawn as a line.
     """
-    from .hill import creep_window
 
     t, out = result.t, result.outputs
     downhill = -1.0 if getattr(result.scenario, "alpha_deg", 1.0) >= 0 else 1.0

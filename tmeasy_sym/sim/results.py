@@ -26,7 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..extras import require_extra
+from ..files import atomic_write
 from ..version import library_version
 
 
@@ -166,8 +168,6 @@ def _panels(outputs, names, default) -> list[tuple[str, ...]]:
             names = (names,)
         unknown = [n for n in names if n not in outputs]
         if unknown:
-            from ..errors import ParameterError
-
             raise ParameterError("names", unknown, f"are not outputs; known: {', '.join(outputs)}")
         return [(n,) for n in names]
     panels = [tuple(n for n in p if n in outputs) for p in default] or [(n,) for n in outputs]
@@ -289,7 +289,6 @@ class SimulationResult(ResultMixin):
         The file is written atomically (:func:`tmeasy_sym.files.atomic_write`):
         a failure mid-way leaves ``path`` as it was.
         """
-        from ..files import atomic_write
 
         names = list(self.outputs)
         with atomic_write(path, newline="") as handle:

@@ -33,8 +33,9 @@ from ..params.checks import require_range
 from ..params.parameters import TireParameters
 from ..params.sets.rill_hirschberg_2009 import ALPHA_DEG
 from ..params.vehicles import TwoTrackParameters
+from . import vehicle_summary as summaries
 from .hill import BRAKE_CAPACITY, BRAKE_START, DRIVE_START, DRIVE_TORQUE, END, RELEASE
-from .vehicle_simulation import DEFAULT_CONTROL, VehiclePhase, VehicleScenario
+from .vehicle_simulation import DEFAULT_CONTROL, VehiclePhase, VehicleScenario, simulate_vehicle
 
 #: The paper's r*FxM [N m], the grip the hill program's torques were chosen for.
 PAPER_GRIP = 0.3 * 3200.0
@@ -289,9 +290,6 @@ def run_maneuver(
     SimulationError
         IDAS failed.
     """
-    from . import vehicle_summary as summaries
-    from .vehicle_simulation import simulate_vehicle
-
     scenario = maneuver(name, tire=tire, vehicle=vehicle, **kw)
     result = simulate_vehicle(scenario, tire=tire, vehicle=vehicle, options=options)
     if name == "hill":

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
 from ..errors import IntegratorError, ParameterError
+from ..files import atomic_write
 from ..model.vehicle import STATE_UNITS, STATES, state_size
 from ..params.checks import require_finite
 from ..params.layout import TireStructure
@@ -205,8 +206,6 @@ class VehicleResult(ResultMixin):
     def write_csv(self, path) -> None:
         """Write ``t [s]`` and every output as CSV columns, atomically."""
         import csv
-
-        from ..files import atomic_write
 
         names = list(self.outputs)
         with atomic_write(path, newline="") as handle:

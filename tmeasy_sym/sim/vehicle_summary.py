@@ -35,7 +35,10 @@ from ..model.bore import bore_state_derivatives, has_bore
 from ..model.combined import characteristic_on_road, normalizing_factors, steady_state_forces
 from ..model.moments import contact_length, steady_moments
 from ..params.layout import TireValues
+from ..params.parameters import QuarterCarParameters
+from .hill import hill_scenario
 from .scenario import phase_start as scenario_phase_start
+from .simulation import simulate
 from .vehicle_simulation import VehicleResult
 
 
@@ -214,10 +217,6 @@ def quarter_car_comparison(result: VehicleResult, tire, vehicle) -> dict:
 
     Only for a vehicle with :func:`equal_loads`, where the two models coincide.
     """
-    from ..params.parameters import QuarterCarParameters
-    from .hill import hill_scenario
-    from .simulation import simulate
-
     car = QuarterCarParameters(
         m=vehicle.m / 4, Theta=vehicle.Theta, r=vehicle.rD, g=vehicle.g, dN=vehicle.dN
     )
