@@ -220,25 +220,63 @@ def panel_label(names: Sequence[str]) -> str:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SimulationResult(ResultMixin):
-    """Result of :func:`tmeasy_sym.sim.simulation.simulate`.
+class TrajectoryResult(ResultMixin):
+    """The fields and methods every simulation's result shares: a time grid and outputs.
 
     Attributes
     ----------
     t : ndarray
         Output time grid [s].
-    states : dict
-        ``x``, ``v``, ``Omega``, ``xe`` along ``t``.
     outputs : dict
         Named outputs with units, e.g. ``"Fx [N]"``, ``"TB [N m]"``.
     stats : dict
-        Integrator statistics per phase and the wall time.
+        Integrator statistics and the wall time.
     success, message :
         Whether the integration finished, and the solver's words if not.
     scenario :
         The scenario that was run.
     status : str
         ``"finished"`` or ``"failed"`` (from ``success`` unless given).
+    """
+
+    t: np.ndarray
+    outputs: dict[str, np.ndarray]
+    stats: dict[str, Any]
+    success: bool
+    message: str
+    scenario: Any = field(default=None, repr=False)
+    status: str = ""
+
+    def at(self, name: str, time: float) -> float:
+        """Output ``name`` linearly interpolated at ``time`` [s]."""
+        return float(np.interp(time, self.t, self.outputs[name]))
+
+    def write_csv(self, path) -> None:
+        """Write ``t [s]`` and every output as columns of a CSV file.
+
+        The file is written atomically (:func:`tmeasy_sym.files.atomic_write`):
+        a failure mid-way leaves ``path`` as it was.
+        """
+        names = list(self.outputs)
+        with atomic_write(path, newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["t [s]", *names])
+            columns = [self.t, *(self.outputs[n] for n in names)]
+            writer.writerows(zip(*(c.tolist() for c in columns), strict=True))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimulationResult(TrajectoryResult):
+    """Result of :func:`tmeasy_sym.sim.simulation.simulate`.
+
+    The fields of :class:`TrajectoryResult` (``t``, ``outputs``, ``stats``
+    with the integrator statistics per phase, ``success``, ``message``,
+    ``scenario``, ``status``) and
+
+    Attributes
+    ----------
+    states : dict
+        ``x``, ``v``, ``Omega``, ``xe`` along ``t``.
     tire_name : str
         The name of the tire that was simulated (``TireParameters.name``).
     road :
@@ -253,14 +291,7 @@ class SimulationResult(ResultMixin):
         ("TD [N m]", "TB [N m]"),
     )
 
-    t: np.ndarray
     states: dict[str, np.ndarray]
-    outputs: dict[str, np.ndarray]
-    stats: dict[str, Any]
-    success: bool
-    message: str
-    scenario: Any = field(default=None, repr=False)
-    status: str = ""
     tire_name: str = ""
     road: Any = field(default=None, repr=False)
 
@@ -278,21 +309,3 @@ class SimulationResult(ResultMixin):
         if self.tire_name:
             text += f", tire '{self.tire_name}'"
         return text if self.success else f"{text}: {self.message}"
-
-    def at(self, name: str, time: float) -> float:
-        """Output ``name`` linearly interpolated at ``time`` [s]."""
-        return float(np.interp(time, self.t, self.outputs[name]))
-
-    def write_csv(self, path) -> None:
-        """Write ``t [s]`` and every output as columns of a CSV file.
-
-        The file is written atomically (:func:`tmeasy_sym.files.atomic_write`):
-        a failure mid-way leaves ``path`` as it was.
-        """
-
-        names = list(self.outputs)
-        with atomic_write(path, newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["t [s]", *names])
-            columns = [self.t, *(self.outputs[n] for n in names)]
-            writer.writerows(zip(*(c.tolist() for c in columns), strict=True))

@@ -22,14 +22,13 @@ import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
 from ..errors import IntegratorError, ParameterError
-from ..files import atomic_write
 from ..model.vehicle import STATE_UNITS, STATES, state_size
 from ..params.checks import require_finite
 from ..params.layout import TireStructure
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters
 from ..sundials import captured, failure
-from .results import ResultMixin
+from .results import TrajectoryResult
 from .scenario import IntegratorOptions
 from .vehicle_control import CONTROL, PATHS, loop_functions, loop_layout
 
@@ -166,9 +165,10 @@ class VehicleScenario:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class VehicleResult(ResultMixin):
+class VehicleResult(TrajectoryResult):
     """Result of :func:`simulate_vehicle`: grid, states and named outputs with units.
 
+    The fields of :class:`~tmeasy_sym.sim.results.TrajectoryResult`;
     ``outputs`` holds the states (``"X [m]"``, ...), the per-wheel forces,
     slips and brake torques (``"Fx_fl [N]"``, ...), the steering angle, the
     accelerations and the path errors.
@@ -182,14 +182,6 @@ class VehicleResult(ResultMixin):
         ("delta [rad]",),
     )
 
-    t: np.ndarray
-    outputs: dict[str, np.ndarray]
-    stats: dict[str, Any]
-    success: bool
-    message: str
-    scenario: Any = field(default=None, repr=False)
-    status: str = ""
-
     def _extra_dict(self) -> dict[str, Any]:
         return {"stats": self.stats}
 
@@ -198,21 +190,6 @@ class VehicleResult(ResultMixin):
         name = getattr(self.scenario, "name", "")
         text = f"Two-track vehicle, {name} maneuver" if name else "Two-track vehicle"
         return text if self.success else f"{text}: {self.message}"
-
-    def at(self, name: str, t: float) -> float:
-        """Output ``name`` linearly interpolated at ``t`` [s]."""
-        return float(np.interp(t, self.t, self.outputs[name]))
-
-    def write_csv(self, path) -> None:
-        """Write ``t [s]`` and every output as CSV columns, atomically."""
-        import csv
-
-        names = list(self.outputs)
-        with atomic_write(path, newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["t [s]", *names])
-            columns = [self.t, *(self.outputs[n] for n in names)]
-            writer.writerows(zip(*(c.tolist() for c in columns), strict=True))
 
 
 @cached(maxsize=4 * DEFAULT_SIZE)
