@@ -104,8 +104,10 @@ nav:
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md
   - Command line: cli.md
+  - Architecture: architecture.md
   - API reference:
       - tmeasy_sym: api/tmeasy_sym.md
+      - tmeasy_sym.laws: api/laws.md
       - tmeasy_sym.model: api/model.md
       - tmeasy_sym.params: api/params.md
       - tmeasy_sym.road: api/road.md

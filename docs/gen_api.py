@@ -25,6 +25,11 @@ ROOT = Path(__file__).resolve().parent.parent
 # page -> (title, package, blurb)
 PAGES = {
     "tmeasy_sym": ("tmeasy_sym", "tmeasy_sym", "The package's top level and its errors."),
+    "laws": (
+        "tmeasy_sym.laws",
+        "tmeasy_sym.laws",
+        "The laws under the parameters: load dependence, regularizations, wheel loads.",
+    ),
     "model": ("tmeasy_sym.model", "tmeasy_sym.model", "The symbolic tire and car models."),
     "params": (
         "tmeasy_sym.params",

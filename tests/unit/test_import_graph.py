@@ -15,11 +15,12 @@ Imports under ``if TYPE_CHECKING:`` are left out: they never run, and they are
 how annotations name a type of a higher layer without depending on it.
 
 Imports inside functions are legitimate for heavy or optional third-party
-packages (matplotlib, dask, SALib, pythonfmu, scipy's optimizers): they keep
+packages (matplotlib and fmpy here; dask and SALib in ``studies``): they keep
 ``import tmeasy_sym`` cheap and let the core run without a display or the
-extras. The test does not count those against anything; it reports how many
-imports of ``tmeasy_sym`` modules still sit inside functions, which should
-only be there to keep the package's face (``tmeasy_sym/__init__.py``) lazy.
+extras, and the test leaves them alone. An import of a ``tmeasy_sym`` module
+inside a function is allowed only in :data:`LAZY_OWN_IMPORTS`: the package's
+face (each public name imported on first use) and ``cli.main.build_parser``
+(an error while importing the commands is reported as a CLI error).
 
 ``python -m tests.unit.test_import_graph`` prints the counts (circles,
 imports against the layers, imports inside functions) and the details.
@@ -62,7 +63,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "tmeasy_sym.sim.scenario",
             "tmeasy_sym.sim.phases",
             "tmeasy_sym.sim.results",
-            "tmeasy_sym.sim.vehicle_scenario",
         ),
     ),
     ("kernels", ("tmeasy_sym.codegen", "tmeasy_sym.model.batch")),
@@ -80,6 +80,13 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("cli", ("tmeasy_sym.cli", "tmeasy_sym.__main__")),
     ("face", ("tmeasy_sym",)),
 )
+
+
+#: Modules that may import ``tmeasy_sym`` modules inside functions, and why.
+LAZY_OWN_IMPORTS = {
+    "tmeasy_sym": "the face imports each public name on first use",
+    "tmeasy_sym.cli.main": "build_parser reports an import error as a CLI error",
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -258,6 +265,14 @@ def test_no_import_against_the_layers():
     )
 
 
+def test_own_imports_inside_functions_only_where_laziness_is_the_point():
+    local = [e for e in imports() if e.in_function and e.source not in LAZY_OWN_IMPORTS]
+    assert not local, (
+        "imports of tmeasy_sym modules inside functions (move them to the top; a circle"
+        " they dodge is still a circle):\n" + "\n".join(_describe(e) for e in local)
+    )
+
+
 def test_the_graph_sees_relative_function_level_imports():
     """The reader itself: a relative import inside a function is an edge."""
     found = imports()
@@ -278,10 +293,24 @@ def main() -> None:
     for e in bad:
         print("  " + _describe(e))
     print(f"import statements inside functions (any package): {local_imports()}")
-    print(f"imports of tmeasy_sym modules inside functions: {len(local)}")
+    print(
+        f"imports of tmeasy_sym modules inside functions (one per imported module): {len(local)}"
+    )
     for e in local:
         print(f"  {e.source} -> {e.target} (line {e.line})")
 
 
 if __name__ == "__main__":
     main()
+
+
+def test_a_circle_closed_inside_a_function_and_an_upward_import_are_found():
+    """The checks themselves, on a made-up graph."""
+    made_up = [
+        Import("tmeasy_sym.model.a", "tmeasy_sym.model.b", 1, False),
+        Import("tmeasy_sym.model.b", "tmeasy_sym.model.a", 9, True),
+        Import("tmeasy_sym.params.c", "tmeasy_sym.sim.d", 3, False),
+    ]
+    assert cycles(made_up) == [["tmeasy_sym.model.a", "tmeasy_sym.model.b"]]
+    assert against_layers(made_up) == [made_up[2]]
+    assert "line 3" in _describe(made_up[2])

@@ -27,7 +27,7 @@ of a moment gets that moment as 0 (the fields are optional):
   (Chrono's ``InterpL``).  Mz = -n*Fy with the dynamic slip force Fy.
 - **Rolling resistance** My = -fR*Fz*rS*sgn(rD*Omega) with fR linear in the
   load, rS = r0 - dz (rD without vertical data) and the C2 sign
-  :func:`~tmeasy_sym.model.smooth.smooth_sign` of width :data:`EPS_ROLL`:
+  :func:`~tmeasy_sym.laws.smooth.smooth_sign` of width :data:`EPS_ROLL`:
   a viscous torque near Omega = 0 that vanishes at stand-still, so it can
   neither drive nor hold the wheel.
 - **Camber side force** (Chrono 8): Fy_gamma = f/3 * sy_gamma with the

@@ -24,7 +24,7 @@ the paper's quarter car, which the ``hill`` maneuver reproduces, has none.
 
 Algebraic variables (:data:`ALGEBRAIC`): the accelerations ax, ay [m/s^2] of
 the centre of gravity in the vehicle frame.  The wheel loads follow from them
-(:func:`~tmeasy_sym.model.vehicle_loads.wheel_loads`), the tire forces from
+(:func:`~tmeasy_sym.laws.vehicle_loads.wheel_loads`), the tire forces from
 the loads, and the accelerations from the forces: an algebraic loop, solved
 by IDAS as an index-1 DAE (``load_transfer="dae"``).  The option
 ``"filtered"`` makes the accelerations that load the wheels two more states,

@@ -201,7 +201,7 @@ class TireStructure:
     shape, repair : str
         Options of the characteristic.
     eps_v, eps_s : float
-        Smoothing widths (:mod:`tmeasy_sym.model.smooth`).
+        Smoothing widths (:mod:`tmeasy_sym.laws.smooth`).
     convention : str
         ``"paper"`` (the default) or ``"chrono8"``: the places where Project
         Chrono 8's ``ChTMeasyTire`` differs from the paper (docs/model/chrono.md).

@@ -88,7 +88,7 @@ class TwoTrackParameters:
 
         ``alpha`` is the longitudinal and ``beta`` the side slope [rad] of
         the road under the vehicle's heading (the gravity components of
-        :func:`tmeasy_sym.model.vehicle_loads.gravity_in_body`).
+        :func:`tmeasy_sym.laws.vehicle_loads.gravity_in_body`).
         """
         return static_wheel_loads(self, alpha, beta)
 

@@ -21,7 +21,7 @@ the first moment are
 
 and the centroid is at ``t = E/D``.  With the exact ``g = max(u, 0)`` these
 are C1 in (d0, h) except at h = 0 (upright), where D = max(d0, 0) has a kink
-at first contact.  We take ``g`` = :func:`~tmeasy_sym.model.smooth.smooth_positive`
+at first contact.  We take ``g`` = :func:`~tmeasy_sym.laws.smooth.smooth_positive`
 with a small width ``eps`` (exactly ``u`` for ``u >= eps``): then D and E are
 C3 everywhere, also at first contact of an upright tire, and exact (the
 trapezoid formulas to the last bit) whenever the whole tread is at least

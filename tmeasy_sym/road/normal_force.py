@@ -19,7 +19,7 @@ it by the deflection, FzS = cz(dz)*dz = a1*dz + 2*a2*dz^2 (its
 doubled, docs/model/chrono.md).  Both laws agree where cz1 = cz2 (a2 = 0, the
 shipped Chrono sets).
 
-The tire can only push (Fz >= 0).  :func:`~tmeasy_sym.model.smooth.smooth_positive`
+The tire can only push (Fz >= 0).  :func:`~tmeasy_sym.laws.smooth.smooth_positive`
 is exact for a pressure of at least ``eps_Fz`` and exactly 0 for tension, and
 C2 in between, where it lowers the force by at most 0.198*eps_Fz.  With the
 default eps_Fz = 10 N (0.3 % of the paper's FzN) a wheel that is landing or
