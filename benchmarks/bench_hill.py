@@ -36,13 +36,13 @@ import hill_diffrax
 import numpy as np
 from table import print_table, row
 
+from tmeasy_sym.model.batch import quarter_car_sx
 from tmeasy_sym.model.functions import car_vector, quarter_car_function, tire_vector
 from tmeasy_sym.params.layout import TireStructure
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.scenario import IntegratorOptions
 from tmeasy_sym.sim.simulation import (
-    _car_function,
     call_into_numpy,
     car_phase_dae,
     intervals,
@@ -153,7 +153,7 @@ def best_of(k: int, fn) -> float:
 
 def cvodes_runner(tire, car, scenario, options):
     """CVODES on the phase DAE of simulate (built here, once): returns run() -> (x, s)."""
-    dae = car_phase_dae(_car_function(TireStructure.of(tire)))
+    dae = car_phase_dae(quarter_car_sx(TireStructure.of(tire)))
     return idas_runner(tire, car, scenario, options, dae, plugin="cvodes")
 
 
@@ -209,7 +209,7 @@ def idas_runner(tire, car, scenario, options, dae, outputs=None, into_numpy=Fals
 def compiled_idas_rows(tire, car, scenario, options, k: int) -> list[dict]:
     """IDAS on the SX phase DAE against IDAS on the same DAE compiled, in one run;
     and IDAS with one output per phase (what the 20,001 outputs cost)."""
-    F = _car_function(TireStructure.of(tire))
+    F = quarter_car_sx(TireStructure.of(tire))
     try:
         compiled = compiled_dae(F)
     except Exception as err:  # no compiler or no cache folder: the row says why

@@ -28,10 +28,10 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.errors import SimulationError, TMeasyError
+from tmeasy_sym.model.batch import quarter_car_sx
 from tmeasy_sym.params.layout import TireStructure, model_layout
 from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.sim.scenario import Scenario
-from tmeasy_sym.sim.simulation import _car_function
 
 from .chain import _probe, chain_function, chain_lock
 from .options import SensitivityOptions
@@ -87,7 +87,7 @@ def rodas_chain(tire, scenario, phases, options) -> RodasChain | None:
 
     structure = TireStructure.of(tire)
     try:
-        call = rodas_integrator(_car_function(structure))
+        call = rodas_integrator(quarter_car_sx(structure))
     except TMeasyError as err:  # no compiler, a failed build, an unwritable cache
         if isinstance(err, KernelBuildError):
             fallback_note(err, "the hill's samples by IDAS, not the compiled RODAS kernel")

@@ -59,9 +59,6 @@ __all__ = [
     "structure_key",
 ]
 
-#: The quarter car Function of a tire structure (:func:`tmeasy_sym.model.batch.quarter_car_sx`).
-_car_function = quarter_car_sx
-
 
 def structure_key(tire: TireParameters) -> TireStructure:
     """What fixes the symbolic structure of the tire model (not its values)."""
@@ -71,7 +68,7 @@ def structure_key(tire: TireParameters) -> TireStructure:
 def phase_dae(tire: TireParameters) -> dict:
     """The rigid quarter car as an IDAS problem on normalized phase time
     (:func:`car_phase_dae` of :func:`quarter_car_function`)."""
-    return car_phase_dae(_car_function(TireStructure.of(tire)))
+    return car_phase_dae(quarter_car_sx(TireStructure.of(tire)))
 
 
 @cached(maxsize=4 * DEFAULT_SIZE)
@@ -221,7 +218,7 @@ def simulate(
     [s]) and ``outputs_wall_time_s`` (evaluating the outputs over the grid [s]).
     """
     profile = () if friction is None else (friction,)  # no profile: phase_dae's cache key
-    F = _car_function(TireStructure.of(tire), *profile)
+    F = quarter_car_sx(TireStructure.of(tire), *profile)
     x0 = np.array(scenario.initial_state(), dtype=float)
     vectors = (tire_vector(tire), car_vector(car))
     problem = PhaseProblem(
