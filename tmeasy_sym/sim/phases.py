@@ -125,10 +125,11 @@ class PhaseRun:
 class PhaseProblem:
     """What an integrator of the phased scenario needs: the car, the scenario, the start.
 
-    One object for IDAS (:func:`tmeasy_sym.sim.simulation.integrate_phases`)
-    and the compiled RODAS loop
-    (:func:`tmeasy_sym.codegen.variable_step.integrate_phases_rodas`), both
-    behind :func:`tmeasy_sym.sim.simulation.integrate`.
+    One object for IDAS (:func:`tmeasy_sym.sim.simulation.integrate_phases`),
+    the compiled RODAS loop
+    (:func:`tmeasy_sym.codegen.variable_step.integrate_phases_rodas`) and the
+    fixed-step schemes (:func:`tmeasy_sym.codegen.fixed_step.integrate_phases_fixed`),
+    all behind :func:`tmeasy_sym.sim.simulation.integrate`.
 
     Attributes
     ----------

@@ -14,9 +14,10 @@ import casadi as ca
 import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
+from ..codegen.fixed_step import StepOptions, integrate_phases_fixed
 from ..codegen.kernel_cache import KernelBuildError, fallback_note
 from ..codegen.variable_step import integrate_phases_rodas
-from ..errors import IntegratorError, TMeasyError
+from ..errors import IntegratorError, ParameterError, TMeasyError
 from ..model.batch import evaluate_outputs, quarter_car_sx
 from ..model.functions import car_vector, tire_vector
 from ..model.quarter_car import STATES
@@ -35,7 +36,7 @@ from .phases import (
     phase_parameters,
 )
 from .results import SimulationResult
-from .scenario import IntegratorOptions, Scenario
+from .scenario import METHODS, IntegratorOptions, Scenario
 
 #: Names defined in :mod:`.phases` and :mod:`tmeasy_sym.model.batch`, kept here by
 #: their former home.
@@ -161,14 +162,43 @@ def call_into_numpy(
     return out.T, buffer.stats()
 
 
-def integrate(problem: PhaseProblem, *, auto: str = "rodas") -> PhaseRun:
-    """:func:`integrate_phases` (IDAS) or its compiled RODAS twin, by ``problem.options.method``.
+def integrate(
+    problem: PhaseProblem, method: str | StepOptions | None = None, *, auto: str = "rodas"
+) -> PhaseRun:
+    """The phased problem with one of the integrators: IDAS, the compiled RODAS or a fixed step.
 
-    ``"auto"`` means ``auto`` ("rodas" or "idas"); RODAS falls back to IDAS
-    under ``"auto"`` when no C compiler builds it (an explicit ``"rodas"``
-    raises instead).  The phases' statistics name the method.
+    Parameters
+    ----------
+    problem : PhaseProblem
+    method : str or StepOptions, optional
+        ``"idas"`` (:func:`integrate_phases`), ``"rodas"`` (its compiled
+        twin, :func:`~tmeasy_sym.codegen.variable_step.integrate_phases_rodas`),
+        ``"auto"``, or a :class:`~tmeasy_sym.codegen.fixed_step.StepOptions`
+        for a fixed-step scheme
+        (:func:`~tmeasy_sym.codegen.fixed_step.integrate_phases_fixed`).
+        Default ``problem.options.method``.
+    auto : {"rodas", "idas"}
+        What ``"auto"`` means.  RODAS falls back to IDAS under ``"auto"``
+        when no C compiler builds it (an explicit ``"rodas"`` raises instead).
+
+    Returns
+    -------
+    PhaseRun whose phases' statistics name the method (the scheme of a fixed step).
+
+    Raises
+    ------
+    ParameterError
+        ``method`` is none of these.
     """
-    asked = problem.options.method
+    if isinstance(method, StepOptions):
+        run = integrate_phases_fixed(problem, method)
+        for phase in run.stats:
+            phase["method"] = method.scheme
+        return run
+    asked = problem.options.method if method is None else method
+    if asked not in METHODS:
+        known = ", ".join(METHODS)
+        raise ParameterError("method", asked, f"must be one of {known} or a StepOptions")
     method = auto if asked == "auto" else asked
     run = None
     if method == "rodas":
