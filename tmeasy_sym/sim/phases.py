@@ -128,7 +128,7 @@ class PhaseProblem:
     One object for IDAS (:func:`tmeasy_sym.sim.simulation.integrate_phases`),
     the compiled RODAS loop
     (:func:`tmeasy_sym.codegen.variable_step.integrate_phases_rodas`) and the
-    fixed-step schemes (:func:`tmeasy_sym.codegen.fixed_step.integrate_phases_fixed`),
+    fixed-step schemes (:func:`tmeasy_sym.codegen.fixed_phases.integrate_phases_fixed`),
     all behind :func:`tmeasy_sym.sim.simulation.integrate`.
 
     Attributes

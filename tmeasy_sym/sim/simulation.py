@@ -14,7 +14,8 @@ import casadi as ca
 import numpy as np
 
 from ..cache import DEFAULT_SIZE, cached, call_lock
-from ..codegen.fixed_step import StepOptions, integrate_phases_fixed
+from ..codegen.fixed_phases import integrate_phases_fixed
+from ..codegen.fixed_step import StepOptions
 from ..codegen.kernel_cache import KernelBuildError, fallback_note
 from ..codegen.variable_step import integrate_phases_rodas
 from ..errors import IntegratorError, ParameterError, TMeasyError
@@ -175,7 +176,7 @@ def integrate(
         twin, :func:`~tmeasy_sym.codegen.variable_step.integrate_phases_rodas`),
         ``"auto"``, or a :class:`~tmeasy_sym.codegen.fixed_step.StepOptions`
         for a fixed-step scheme
-        (:func:`~tmeasy_sym.codegen.fixed_step.integrate_phases_fixed`).
+        (:func:`~tmeasy_sym.codegen.fixed_phases.integrate_phases_fixed`).
         Default ``problem.options.method``.
     auto : {"rodas", "idas"}
         What ``"auto"`` means.  RODAS falls back to IDAS under ``"auto"``
