@@ -34,15 +34,15 @@ def _accumulated_step(F: ca.Function, options: StepOptions, size: int) -> ca.Fun
 
 
 def integrate_phases_fixed(problem: PhaseProblem, options: StepOptions) -> PhaseRun:
-    """The phased problem with a fixed-step scheme (:func:`~tmeasy_sym.codegen.fixed_step.step_of`
-    of ``problem.F``).
+    """The phased problem with a fixed-step scheme: ``step_of(problem.F, options)``.
 
     Each output interval of a phase (:func:`~tmeasy_sym.sim.phases.intervals`)
     is cut into the fewest equal steps no longer than ``options.step``; the
     torques are held over each step at their value at its midpoint, as in
     :func:`~tmeasy_sym.codegen.fixed_step.simulate_fixed_step`.
-    ``problem.max_step`` and the tolerances of ``problem.options`` do not apply.  The run fails (``success=False``) at
-    the first phase whose states are not finite.
+    ``problem.max_step`` and the tolerances of ``problem.options`` do not
+    apply.  The run fails (``success=False``) at the first phase whose states
+    are not finite.
 
     Returns
     -------
