@@ -1,9 +1,12 @@
-"""IDAS integration of the quarter car over a phased scenario.
+"""Integration of the quarter car over a phased scenario: :func:`simulate`, :func:`integrate`.
 
-One integrator is built per tire structure and output-grid length and reused:
-every number (tire, car, slope, torques, phase duration) enters as a
-parameter.  Each phase is integrated on the normalized time tau in [0, 1]
-with dt = T*dtau, so the phase duration T is a parameter too.
+The phased problem (:class:`~tmeasy_sym.sim.phases.PhaseProblem`) is
+integrated by :func:`integrate` with IDAS (:func:`integrate_phases`), the
+compiled RODAS or a fixed-step scheme.  One IDAS integrator is built per tire
+structure and output-grid length and reused: every number (tire, car, slope,
+torques, phase duration) enters as a parameter.  Each phase is integrated on
+the normalized time tau in [0, 1] with dt = T*dtau, so the phase duration T
+is a parameter too (:mod:`tmeasy_sym.sim.phases`).
 """
 
 from __future__ import annotations
@@ -39,8 +42,8 @@ from .phases import (
 from .results import SimulationResult
 from .scenario import METHODS, IntegratorOptions, Scenario
 
-#: Names defined in :mod:`.phases` and :mod:`tmeasy_sym.model.batch`, kept here by
-#: their former home.
+#: The module's names and, by their former home, those of :mod:`.phases` and
+#: :func:`~tmeasy_sym.model.batch.evaluate_outputs`.
 __all__ = [
     "PHASE_LAYOUT",
     "PHASE_PARAMETERS",
