@@ -13,28 +13,27 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import SolverError
+from ..errors import SimulationError, SolverError
 from ..params.overrides import apply_overrides, parse_sets
 from ..params.tires import load_tire
 from ..params.vehicles import load_vehicle
 from ..sim.vehicle_maneuvers import COMMON_OPTIONS, OPTIONS, run_maneuver
+from ..sim.vehicle_plotting import plot_vehicle
 from .helptext import command_help
+from .options import common_parser
 
 
 def register(sub, common: argparse.ArgumentParser) -> None:
     """Add ``vehicle`` to the sub-parsers.
 
-    It gets its own copy of the common options (``common_parser()``), whose
-    ``--tire`` defaults to None (the vehicle's own tire): argparse shares a
-    parent's option objects among its children, so changing the default on
-    ``common`` would change it for every command.
+    It gets its own parent of the common options (:func:`~.options.common_parser`)
+    whose ``--tire`` says that it defaults to the vehicle's own tire: argparse
+    shares a parent's option objects among its children, so the shared
+    ``common`` is not changed.
     """
-    from .main import common_parser
-
-    common = common_parser()
-    for action in common._actions:  # this copy's own --tire: the vehicle's tire by default
-        if action.dest == "tire":
-            action.help = "tire set or file (default: the vehicle's own, e.g. hmmwv)"
+    common = common_parser(
+        {"tire": {"help": "tire set or file (default: the vehicle's own, e.g. hmmwv)"}}
+    )
     options = "; ".join(f"{k}: {', '.join(v)}" for k, v in OPTIONS.items())
     cmd = sub.add_parser(
         "vehicle",
@@ -84,7 +83,6 @@ def vehicle_setup(args, maneuver: str):
 
 def run_vehicle(args) -> dict:
     """Run the maneuver; print or return its summary (exit 3 when IDAS fails)."""
-    from ..errors import SimulationError
 
     tire, vehicle, options = vehicle_setup(args, args.maneuver)
     try:
@@ -92,8 +90,6 @@ def run_vehicle(args) -> dict:
     except SimulationError as err:
         raise SolverError(str(err)) from None
     if args.plot:
-        from ..sim.vehicle_plotting import plot_vehicle
-
         plot_vehicle(result, args.plot)
     if args.csv:
         result.write_csv(args.csv)
