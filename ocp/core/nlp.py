@@ -1,0 +1,215 @@
+"""The NLP of a core problem: objective, constraints and their bounds.
+
+:func:`build` lays out w and g (:mod:`ocp.core.transcription`'s docstring)
+as a :class:`ocp.structured.BlockNlp` (the Radau interval the block, so the
+structured derivatives of :mod:`ocp.structured` apply), and
+:class:`Bounds` gives lbx, ubx, lbg, ubg for numeric parameters P: the slip
+bound, the start and end values of the slip variable move with P.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.errors import ParameterError
+
+from ..structured import BlockNlp
+from .problem import OptimalControlProblem
+from .slip import slip_variable
+from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
+
+
+@dataclass(frozen=True, slots=True)
+class Rows:
+    """Bounds of the constraint rows after the residuals, as (name, lower, upper) blocks."""
+
+    blocks: tuple[tuple[str, np.ndarray, np.ndarray], ...]
+
+    def lower(self) -> np.ndarray:
+        return np.concatenate([b[1] for b in self.blocks] or [np.zeros(0)])
+
+    def upper(self) -> np.ndarray:
+        return np.concatenate([b[2] for b in self.blocks] or [np.zeros(0)])
+
+
+def _rows(constraint, values, n_cols: int) -> tuple[str, np.ndarray, np.ndarray]:
+    n = constraint.function.numel_out(0)
+    lo = np.broadcast_to(np.asarray(constraint.lower, dtype=float), (n,))
+    hi = np.broadcast_to(np.asarray(constraint.upper, dtype=float), (n,))
+    if np.any(lo > hi):
+        raise ParameterError(f"{constraint.name}.lower", constraint.lower, "must be <= upper")
+    return constraint.name, np.tile(lo, n_cols), np.tile(hi, n_cols)
+
+
+def path_columns(problem: OptimalControlProblem, layout: Layout) -> np.ndarray:
+    """Collocation columns with path constraints: all but the last where end values sit
+    (a bound and a path constraint on one node would break LICQ)."""
+    ends = problem.end or any(s.end is not None for s in problem.states)
+    return np.arange(layout.columns - (1 if ends else 0))
+
+
+def build(problem: OptimalControlProblem, transcription: Transcription):
+    """``(parts, layout, scaled, rows)``: the NLP of ``problem``."""
+    sc = Scaled.of(problem)
+    ns, nu, N, d = len(sc.scales), len(problem.controls), transcription.nodes, transcription.degree
+    layout = Layout(N, d, ns, nu, problem.end_time.free)
+    w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", len(problem.parameters))
+    z0, Z, U, T = layout.split(w)
+    if T is None:
+        T = ca.DM.ones(1, N)  # t = T*tau with T = value = time_scale: 1 in its own unit
+    ends = Z[:, d - 1 :: d]
+    zs = ca.horzcat(z0, ends[:, : N - 1])
+    dtau = np.diff(transcription.mesh())
+    block = radau_interval(sc.rhs(), d)
+    cols = path_columns(problem, layout)
+    Ucol = ca.repmat(U, d, 1)
+    Ucol = ca.reshape(Ucol, nu, d * N)  # the interval's control at each of its points
+    phys = ca.Function(
+        "physical",
+        [z := ca.MX.sym("z", ns), v := ca.MX.sym("u", nu), P],
+        list(sc.physical(z, v, P)),
+    )
+    X, Uphys = phys.map(d * N)(Z, Ucol, P)
+    rest, blocks = [], []
+    if problem.end_time.free:
+        rest.append((T[0, 1:] - T[0, :-1]).T)
+        blocks.append(("time copies", np.zeros(N - 1), np.zeros(N - 1)))
+    slip = problem.slip
+    if slip is not None and not slip.variable and slip.margin is not None:
+        sv = slip.values(problem.parameters, P)
+        s, wh = problem.index(slip.speed), problem.index(slip.wheel)
+        sb = (1.0 - slip.margin) * sv["sM"] / sv["hx"]
+        rows = X[wh, cols] * sv["r"] * (1 - sb * sv["hx"]) - X[s, cols] - sb * sv["vN"]
+        rest.append(rows.T / problem.states[s].scale)
+        blocks.append(("slip bound", np.full(cols.size, -np.inf), np.zeros(cols.size)))
+    if slip is not None and slip.variable and slip.forward:
+        sv = problem.slip.values(problem.parameters, P)
+        s, wh = sc.speed, sc.wheel
+        rest.append((Z[s, cols] * sc.scales[s] + Z[wh, cols] * sc.scales[wh] * sv["vN"]).T)
+        blocks.append(("wheel turns forward", np.zeros(cols.size), np.full(cols.size, np.inf)))
+    for c in problem.path:
+        rest.append(ca.vec(c.function.map(cols.size)(X[:, cols], Uphys[:, cols], P)))
+        blocks.append(_rows(c, None, cols.size))
+    x0, _ = sc.physical(z0, U[:, 0], P)
+    xT, _ = sc.physical(ends[:, -1], U[:, -1], P)
+    for c in problem.start:
+        rest.append(c.function(x0, P))
+        blocks.append(_rows(c, None, 1))
+    for c in problem.end:
+        rest.append(c.function(xT, P))
+        blocks.append(_rows(c, None, 1))
+    cost = problem.cost
+    Tphys = T[0, -1] * sc.time_scale
+    f = 0
+    if cost.mayer is not None:
+        f += cost.mayer(xT, Tphys, P)
+    if cost.lagrange is not None:
+        L = cost.lagrange.map(d * N)(X, Uphys, P)
+        weights = (dtau[:, None] * quadrature_weights(d)[None, :]).ravel()
+        Tcol = ca.reshape(ca.repmat(T, d, 1), 1, d * N)
+        f += sc.time_scale * ca.sum2(L * Tcol * ca.DM(weights).T)
+    f = f / cost.scale
+    if cost.control_change:
+        f += cost.control_change * ca.sumsqr(ca.diff(U, 1, 1))
+    parts = BlockNlp(
+        w=w,
+        p=P,
+        f=f,
+        block=block,
+        args=(zs, Z, U, T, ca.DM(dtau).T, P),
+        rest=ca.vertcat(*rest) if rest else ca.MX(0, 1),
+        nodes=N,
+        label=f"the {problem.name} interval block",
+    )
+    return parts, layout, sc, Rows(tuple(blocks))
+
+
+class Bounds:
+    """lbx, ubx, lbg, ubg of the NLP for numeric parameters P."""
+
+    def __init__(self, problem, transcription: Transcription, layout: Layout, sc: Scaled, rows):
+        self.problem, self.transcription, self.layout, self.sc = problem, transcription, layout, sc
+        n_res = layout.states * layout.columns
+        self.rows = rows
+        self.lbg = np.concatenate([np.zeros(n_res), rows.lower()])
+        self.ubg = np.concatenate([np.zeros(n_res), rows.upper()])
+
+    def columns_in_onset(self) -> np.ndarray:
+        """Collocation columns at t <= onset (times from the fixed T or the guess)."""
+        onset = self.problem.slip.onset
+        t = self.transcription.collocation_times() * self.problem.end_time.time_scale
+        if self.problem.end_time.free:
+            t = self.transcription.collocation_times() * self.problem.end_time.guess
+        return t <= onset
+
+    def at(self, P) -> dict:
+        pr, sc, lay = self.problem, self.sc, self.layout
+        nm, ncol = len(pr.states), lay.columns
+        lo = np.array([s.lower for s in pr.states] + [pr.controls[i].lower for i in sc.rated])
+        hi = np.array([s.upper for s in pr.states] + [pr.controls[i].upper for i in sc.rated])
+        lo, hi = lo / sc.scales, hi / sc.scales
+        z0_lo, z0_hi = lo.copy(), hi.copy()
+        for i, s in enumerate(pr.states):
+            if s.start is not None:
+                z0_lo[i] = z0_hi[i] = s.start / sc.scales[i]
+        for k, i in enumerate(sc.rated):
+            c = pr.controls[i]
+            if c.start is not None:
+                z0_lo[nm + k] = z0_hi[nm + k] = c.start / sc.scales[nm + k]
+        Zlo, Zhi = np.repeat(lo[:, None], ncol, 1), np.repeat(hi[:, None], ncol, 1)
+        for i, s in enumerate(pr.states):
+            if s.end is not None:
+                Zlo[i, -1] = Zhi[i, -1] = s.end / sc.scales[i]
+        if sc.wheel is not None:
+            self._slip(P, z0_lo, z0_hi, Zlo, Zhi)
+        ulo = np.array([-1.0 if c.rate else c.lower / c.scale for c in pr.controls])
+        uhi = np.array([1.0 if c.rate else c.upper / c.scale for c in pr.controls])
+        Ulo, Uhi = np.repeat(ulo[:, None], lay.nodes, 1), np.repeat(uhi[:, None], lay.nodes, 1)
+        et = pr.end_time
+        T_lo = T_hi = None
+        if et.free:
+            T_lo = np.r_[et.lower / sc.time_scale, np.full(lay.nodes - 1, -np.inf)]
+            T_hi = np.r_[et.upper / sc.time_scale, np.full(lay.nodes - 1, np.inf)]
+        ubg = self.ubg.copy()
+        if pr.slip is not None and not pr.slip.variable and pr.slip.margin is not None:
+            at = self.lbg.size - self.rows.lower().size
+            for name, lo, _ in self.rows.blocks:
+                if name == "slip bound":
+                    onset = self.columns_in_onset()[path_columns(pr, lay)]
+                    ubg[at : at + lo.size][onset] = np.inf
+                at += lo.size
+        return {
+            "lbx": lay.join(z0_lo, Zlo, Ulo, T_lo),
+            "ubx": lay.join(z0_hi, Zhi, Uhi, T_hi),
+            "lbg": self.lbg,
+            "ubg": ubg,
+        }
+
+    def _slip(self, P, z0_lo, z0_hi, Zlo, Zhi) -> None:
+        pr, sc, slip = self.problem, self.sc, self.problem.slip
+        sv = {k: float(v) for k, v in slip.values(pr.parameters, ca.DM(P)).items()}
+        w, s, scale = sc.wheel, sc.speed, sc.scales[sc.wheel]
+        wide = slip.sigma_max / sv["hx"] / scale
+        lo_free = -np.inf if slip.forward else -wide
+        Zlo[w, :], Zhi[w, :] = lo_free, wide
+        if slip.margin is not None:
+            tight = (1.0 - slip.margin) * sv["sM"] / sv["hx"] / scale
+            after = ~self.columns_in_onset()
+            Zlo[w, after], Zhi[w, after] = -tight, tight
+        z0_lo[w], z0_hi[w] = lo_free, wide
+        for which, lo, hi, col in (("start", z0_lo, z0_hi, None), ("end", Zlo, Zhi, -1)):
+            wheel_value = getattr(pr.states[w], which)
+            if wheel_value is None:
+                continue
+            speed_value = getattr(pr.states[s], which)
+            if speed_value is None:
+                rule = f"a fixed wheel {which} needs a fixed speed {which} with a slip variable"
+                raise ParameterError(f"{pr.states[s].name}.{which}", None, rule)
+            sigma = slip_variable(speed_value, wheel_value, sv["r"], sv["vN"], sv["hx"]) / scale
+            if col is None:
+                lo[w] = hi[w] = sigma
+            else:
+                lo[w, col] = hi[w, col] = sigma

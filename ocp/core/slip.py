@@ -1,0 +1,122 @@
+"""The stand-still slip handling: the wheel speed replaced by a slip variable, bounded.
+
+Why
+---
+Near stand-still the tire's behaviour depends on the slip velocity
+r*Omega - v relative to r*|Omega|*hx + vN, i.e. on millimetres per second,
+while v and Omega are scaled by the whole manoeuvre's speed; and the
+characteristic has its kink (the end of the C1 force curve's first
+segment, where the optimum sits) at the slip sM.  The slip variable
+
+    sigma = (r*Omega - v) / (r*Omega*hx + vN)            (Omega >= 0)
+
+is the paper's modified slip sxN (eq. 4, driving positive), O(sM) at any
+speed.  It is a change of variables only: the model is evaluated at the
+exact r*Omega = (v + sigma*vN)/(1 - sigma*hx) (sigma*hx < 1), and
+dsigma/dt follows by the chain rule.  Being an NLP variable it can be
+bounded: |sigma| <= (1 - margin)*sM/hx keeps IPOPT on the smooth side of
+the kink; in the ``onset`` window [0, onset] s the slip is free
+(|sigma*hx| <= ``sigma_max``), because building the tire's force from rest
+needs a slip *velocity*: the patch deflection xe must reach FM/cx
+(1.8 cm for the paper's tire), and at a slip sM from rest the slip
+velocity is only sM*vN/(1 - sM) (5.6 mm/s), so a bound from t = 0 on
+throttles the launch for seconds.  ``wheel_speed`` and ``slip_variable``
+are the two directions of the map.
+
+The quantities r, vN, hx and sM are parameters of the problem: each is a
+number, the name of an entry of p, or a CasADi Function ``p -> value``
+(e.g. sM at the load the car puts on the wheel), so the bound follows a
+new parameter value without a rebuild.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.checks import require_nonnegative
+
+
+def wheel_speed(v, sigma, r, vN, hx=1.0):
+    """Omega [rad/s] from the speed v [m/s] and the slip variable sigma [-] (driving > 0)."""
+    return (v + sigma * vN) / ((1.0 - sigma * hx) * r)
+
+
+def slip_variable(v, Omega, r, vN, hx=1.0):
+    """sigma [-] of the speed v [m/s] and the wheel speed Omega >= 0 [rad/s]."""
+    return (r * Omega - v) / (r * Omega * hx + vN)
+
+
+def slip_rate(v, Omega, dv, dOmega, r, vN, hx=1.0):
+    """dsigma/dt [1/s] from dv/dt [m/s^2] and dOmega/dt [rad/s^2]."""
+    den = r * Omega * hx + vN
+    return (r * dOmega * (v * hx + vN) - dv * den) / (den * den)
+
+
+def quantity(value, parameters: tuple[str, ...], p):
+    """The value of a quantity (number, parameter name or Function of p) at p."""
+    if isinstance(value, str):
+        if value not in parameters:
+            raise ParameterError("slip quantity", value, "must name a parameter of the problem")
+        return p[parameters.index(value)]
+    if isinstance(value, ca.Function):
+        return value(p)
+    return float(value)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SlipVariable:
+    """Replace the wheel-speed state by the slip variable sigma (module docstring).
+
+    Attributes
+    ----------
+    wheel, speed : str
+        The states Omega [rad/s] and v [m/s] (v the contact point's speed).
+    radius, vN, hx, peak_slip : float, str or casadi.Function
+        r [m], the fictitious velocity vN [m/s], the normalizing factor hx
+        [-] and the peak slip sM [-] of the characteristic at the wheel's
+        load: numbers, names of parameters, or Functions ``p -> value``.
+    onset : float
+        The window [0, onset] [s] in which the slip is only held to
+        |sigma*hx| <= sigma_max (0: bounded from the start).
+    margin : float or None
+        After the window |sigma| <= (1 - margin)*sM/hx; None: no slip bound
+        (only |sigma*hx| <= sigma_max).
+    sigma_max : float
+        Largest |sigma*hx| (< 1: the map to Omega needs sigma*hx < 1).
+    forward : bool
+        Keep Omega >= 0 (v + sigma*vN >= 0) at every collocation point.
+    variable : bool
+        True: the NLP's wheel state is sigma (bounded as above).  False: the
+        wheel state stays Omega and the slip bound after the window is the
+        linear inequality r*Omega*(1 - sb*hx) - v - sb*vN <= 0,
+        sb = (1 - margin)*sM/hx (sxN <= sb for Omega >= 0), with no bound
+        at all in the window (the wheel may spin up freely there).
+    """
+
+    wheel: str = "Omega"
+    speed: str = "v"
+    radius: object = "r"
+    vN: object = "vN"
+    hx: object = 1.0
+    peak_slip: object = "sxM"
+    onset: float = 0.0
+    margin: float | None = 0.01
+    sigma_max: float = 0.9
+    forward: bool = True
+    variable: bool = True
+
+    def __post_init__(self) -> None:
+        require_nonnegative("slip.onset", self.onset)
+        if self.margin is not None and not 0 <= self.margin < 1:
+            raise ParameterError("slip.margin", self.margin, "must be in [0, 1) or None")
+        if not 0 < self.sigma_max < 1:
+            raise ParameterError("slip.sigma_max", self.sigma_max, "must be in (0, 1)")
+
+    def values(self, parameters: tuple[str, ...], p) -> dict:
+        """r, vN, hx, sM at p (numbers or expressions alike)."""
+        names = ("r", "vN", "hx", "sM")
+        items = (self.radius, self.vN, self.hx, self.peak_slip)
+        return {n: quantity(q, parameters, p) for n, q in zip(names, items, strict=True)}

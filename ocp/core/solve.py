@@ -1,0 +1,264 @@
+"""Build the NLP of a core problem once, solve it for any parameters and starts.
+
+:class:`CoreSolver` holds the IPOPT solver (MUMPS, the options of
+:class:`ocp.options.SolverOptions`: tolerance, barrier start, pivot order,
+workspace, BLAS threads, the derivatives "expanded" or "structured"), the
+bounds and the layout.  :meth:`CoreSolver.solve` returns an
+:class:`OcpSolution`; a per-solve wall-time limit and iteration cap come
+from :class:`ocp.limits.StopRule` (status ``Time_Budget``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.errors import ParameterError, SolverError
+
+from ..blas import limit_threads
+from ..limits import StopRule
+from ..options import SolverOptions
+from ..structured import structured_functions
+from .nlp import Bounds, build
+from .problem import OptimalControlProblem
+from .slip import slip_variable
+from .transcription import Transcription
+
+#: IPOPT statuses that count as solved.
+SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Guess:
+    """An initial guess in the model's units: states and controls along times ``t`` [s].
+
+    ``x`` is (states x len(t)), ``u`` (controls x len(t)); ``end_time`` [s]
+    the guessed T (the problem's fixed one where None).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    end_time: float | None = None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OcpSolution:
+    """One solve of a core problem.
+
+    Attributes
+    ----------
+    t : ndarray
+        Times [s]: 0 and the d*N collocation points.
+    x : ndarray
+        States (model's units, e.g. Omega [rad/s]) along t.
+    u : ndarray
+        Controls along t (the interval's value; rate-limited ones as states).
+    rates : ndarray
+        The NLP's controls per interval in the model's units (a control's
+        value, or its rate [unit/s] with a rate limit).
+    mesh : ndarray
+        Mesh times [s] (N + 1).
+    end_time : float
+        T [s].
+    cost : float
+        The scaled objective J.
+    success, status, message, iterations, solve_time_s
+        IPOPT's outcome.
+    w, lam_x, lam_g, P : ndarray
+        The scaled decision vector, its multipliers, the parameters.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    rates: np.ndarray
+    mesh: np.ndarray
+    end_time: float
+    cost: float
+    success: bool
+    status: str
+    message: str
+    iterations: int
+    solve_time_s: float
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    P: np.ndarray
+    state_names: tuple[str, ...] = ()
+    control_names: tuple[str, ...] = ()
+    stats: dict = field(default_factory=dict)
+
+    def state(self, name: str) -> np.ndarray:
+        """The state ``name`` along :attr:`t`."""
+        if name not in self.state_names:
+            raise ParameterError("state", name, f"must be one of {self.state_names}")
+        return self.x[self.state_names.index(name)]
+
+    def control(self, name: str) -> np.ndarray:
+        """The control ``name`` along :attr:`t`."""
+        if name not in self.control_names:
+            raise ParameterError("control", name, f"must be one of {self.control_names}")
+        return self.u[self.control_names.index(name)]
+
+
+class CoreSolver:
+    """The built NLP of ``problem`` on ``transcription`` with IPOPT.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    transcription : Transcription
+    options : SolverOptions
+        ``derivatives="structured"`` maps the interval's derivatives
+        (:mod:`ocp.structured`, worth it from N of a few hundred or for a
+        large model); "expanded" (CasADi's own on one SX graph) is quicker
+        to build for small problems.
+    """
+
+    def __init__(
+        self,
+        problem: OptimalControlProblem,
+        transcription: Transcription | None = None,
+        options: SolverOptions | None = None,
+    ) -> None:
+        self.problem = problem
+        self.transcription = transcription or Transcription()
+        self.options = options or SolverOptions(derivatives="expanded", jit=False)
+        parts, self.layout, self.scaled, rows = build(problem, self.transcription)
+        self.bounds = Bounds(problem, self.transcription, self.layout, self.scaled, rows)
+        limit_threads(self.options.blas_threads)
+        self.stop_rule = StopRule(f"{problem.name}_limits")
+        opts = {
+            "print_time": False,
+            "ipopt": self.options.ipopt_options(),
+            "iteration_callback": self.stop_rule,
+        }
+        if self.options.derivatives == "expanded":
+            opts["expand"] = True
+        else:
+            opts["expand"] = self.options.expand
+            opts.update(
+                structured_functions(parts, map_mode=self.options.map_mode, jit=self.options.jit)
+            )
+        self.nlp = parts.nlp()
+        self.solver = ca.nlpsol(f"{problem.name}_nlp", "ipopt", self.nlp, opts)
+        z = ca.MX.sym("z", self.layout.states)
+        v, P = ca.MX.sym("u", self.layout.controls), ca.MX.sym("P", len(problem.parameters))
+        self._physical = ca.Function("physical", [z, v, P], list(self.scaled.physical(z, v, P)))
+
+    def parameters(self, P=None) -> np.ndarray:
+        """P as a checked vector (the problem's defaults where None)."""
+        P = np.asarray(self.problem.values if P is None else P, dtype=float).ravel()
+        if P.size != len(self.problem.parameters) or not np.all(np.isfinite(P)):
+            rule = f"must be {len(self.problem.parameters)} finite numbers"
+            raise ParameterError("parameters", P.size, rule)
+        return P
+
+    def times(self, end_time: float) -> np.ndarray:
+        """0 and the collocation times [s] at the end time T."""
+        return np.r_[0.0, self.transcription.collocation_times()] * end_time
+
+    def initial(self, guess: Guess, P=None) -> np.ndarray:
+        """The scaled decision vector of a :class:`Guess` (interpolated)."""
+        pr, sc, lay = self.problem, self.scaled, self.layout
+        P = self.parameters(P)
+        T = guess.end_time or pr.end_time.value or pr.end_time.guess
+        t = self.times(T)
+        x = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.x)])
+        u = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.u)])
+        if sc.wheel is not None:
+            sv = {k: float(v) for k, v in pr.slip.values(pr.parameters, ca.DM(P)).items()}
+            sigma = slip_variable(
+                x[sc.speed], np.maximum(x[sc.wheel], 0.0), sv["r"], sv["vN"], sv["hx"]
+            )
+            x[sc.wheel] = np.clip(
+                sigma, -pr.slip.sigma_max / sv["hx"], pr.slip.sigma_max / sv["hx"]
+            )
+        z = np.vstack([x, u[list(sc.rated)]]) / sc.scales[:, None]
+        mid = self.transcription.mesh()[:-1] * T
+        U = np.array([np.interp(mid, guess.t, row) for row in np.atleast_2d(guess.u)])
+        for i in sc.rated:
+            U[i] = np.gradient(U[i], mid) if mid.size > 1 else 0.0
+        U = U / sc.control_scales[:, None]
+        return lay.join(z[:, 0], z[:, 1:], U, T / sc.time_scale)
+
+    def solve(self, initial, *, P=None, max_wall_time=None, max_iter=None, lam=None):
+        """Solve from ``initial`` (a Guess, a scaled vector or an OcpSolution).
+
+        Returns an :class:`OcpSolution` (``success`` False where IPOPT failed;
+        never raises for a failed solve).
+        """
+        P = self.parameters(P)
+        if isinstance(initial, Guess):
+            w0 = self.initial(initial, P)
+        elif isinstance(initial, OcpSolution):
+            w0 = np.asarray(initial.w)
+        else:
+            w0 = np.asarray(initial, dtype=float).ravel()
+        if w0.size != self.layout.size or not np.all(np.isfinite(w0)):
+            raise ParameterError("initial", w0.size, f"must be {self.layout.size} finite numbers")
+        b = self.bounds.at(P)
+        w0 = np.clip(w0, b["lbx"], b["ubx"])
+        args = {"x0": w0, "p": P, **b}
+        if lam is not None:
+            args.update(lam_x0=lam[0], lam_g0=lam[1])
+        self.stop_rule.arm(max_wall_time, max_iter)
+        start = time.perf_counter()
+        out = self.solver(**args)
+        elapsed = time.perf_counter() - start
+        stats = self.solver.stats()
+        status = str(stats["return_status"])
+        if self.stop_rule.reason and status == "User_Requested_Stop":
+            status = self.stop_rule.reason
+        return self._solution(out, P, status, int(stats["iter_count"]), elapsed)
+
+    def _solution(self, out, P, status, iterations, elapsed) -> OcpSolution:
+        pr, sc, lay = self.problem, self.scaled, self.layout
+        w = np.array(out["x"]).ravel()
+        z0, Z, U, T = lay.split(ca.DM(w))
+        T_end = float(T[0, -1]) * sc.time_scale if T is not None else pr.end_time.value
+        Ucol = np.repeat(np.array(U), lay.degree, axis=1)
+        zall = np.hstack([np.array(z0), np.array(Z)])
+        uall = np.hstack([Ucol[:, :1], Ucol])
+        x, u = self._physical.map(zall.shape[1])(zall, uall, P)
+        rates = np.array(U) * sc.control_scales[:, None]
+        success = status in SOLVED
+        message = f"IPOPT: {status} after {iterations} iterations"
+        return OcpSolution(
+            t=self.times(T_end),
+            x=np.array(x),
+            u=np.array(u),
+            rates=rates,
+            mesh=self.transcription.mesh() * T_end,
+            end_time=T_end,
+            cost=float(out["f"]),
+            success=success,
+            status=status,
+            message=message,
+            iterations=iterations,
+            solve_time_s=elapsed,
+            w=w,
+            lam_x=np.array(out["lam_x"]).ravel(),
+            lam_g=np.array(out["lam_g"]).ravel(),
+            P=P,
+            state_names=tuple(s.name for s in pr.states),
+            control_names=tuple(c.name for c in pr.controls),
+        )
+
+
+def solve_ocp(problem, initial, *, transcription=None, options=None, P=None, throw=True):
+    """Build and solve once: the one-call entry (:class:`CoreSolver` to re-solve).
+
+    Raises
+    ------
+    SolverError
+        IPOPT failed (with ``throw``), naming its status.
+    """
+    solution = CoreSolver(problem, transcription, options).solve(initial, P=P)
+    if throw and not solution.success:
+        raise SolverError(f"{problem.name}: {solution.message}")
+    return solution

@@ -1,0 +1,224 @@
+"""Radau IIA collocation of a core problem, with per-interval time copies.
+
+The scheme is the one of the braking OCP (:mod:`ocp.transcription`, whose
+docstring gives the reasons): Radau IIA of degree d (3 by default) is
+L-stable, so the stiff wheel-tire mode (~116 rad/s for the paper's car) is
+damped rather than resolved, and stiffly accurate, so the end of each
+interval is its last collocation point and no continuity variable is
+needed.  Time is t = T*tau, tau in [0, 1]; with a free end time each
+interval k carries its own copy T_k, chained by T_{k+1} = T_k, so that no
+column of the constraint Jacobian is dense and the KKT matrix stays banded
+(with a fixed end time T is a number).  Controls are constant on each
+interval; a rate-limited control is a state whose rate is the NLP's
+control.
+
+Variables (all scaled: x/scale, u/scale, T/time_scale)::
+
+    w = (z0, Z, U, T_0 ... T_{N-1})     z0: ns, Z: ns x d*N, U: nu x N
+
+where the states are the model's (the wheel speed replaced by the slip
+variable sigma with :class:`ocp.core.slip.SlipVariable`) followed by the
+rate-limited controls.  Constraints g = (Radau residuals (divided by the
+interval width, O(1)), the chain of the T_k, Omega >= 0 with a slip
+variable, path constraints at the collocation points, start and end
+constraints).  The mesh in tau has widths proportional to
+1/(1 + grading*exp(-tau/grading_width)) (0: uniform): a launch or a brake
+onset, where the tire force builds up, gets intervals 1 + grading times
+smaller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.checks import require_count, require_nonnegative, require_positive
+
+from .problem import OptimalControlProblem
+from .slip import slip_rate, wheel_speed
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Transcription:
+    """How the problem becomes an NLP.
+
+    Attributes
+    ----------
+    nodes : int
+        Mesh intervals N (2 ... 5000).
+    degree : int
+        Radau IIA degree d (1 ... 9).
+    grading, grading_width : float
+        Refinement at the start: widths proportional to
+        1/(1 + grading*exp(-tau/grading_width)) (tau the normalized time).
+    """
+
+    nodes: int = 50
+    degree: int = 3
+    grading: float = 0.0
+    grading_width: float = 0.02
+
+    def __post_init__(self) -> None:
+        require_count("nodes", self.nodes, 2, 5000)
+        require_count("degree", self.degree, 1, 9)
+        require_nonnegative("grading", self.grading)
+        require_positive("grading_width", self.grading_width)
+
+    def mesh(self) -> np.ndarray:
+        """Mesh points 0 = tau_0 < ... < tau_N = 1."""
+        u = (np.arange(self.nodes) + 0.5) / self.nodes
+        for _ in range(5):  # widths at the (refined) interval midpoints
+            w = 1.0 / (1.0 + self.grading * np.exp(-u / self.grading_width))
+            tau = np.concatenate([[0.0], np.cumsum(w) / np.sum(w)])
+            u = 0.5 * (tau[1:] + tau[:-1])
+        return tau
+
+    def collocation_times(self) -> np.ndarray:
+        """tau of the d*N collocation points, interval by interval."""
+        tau = self.mesh()
+        c = np.array(ca.collocation_points(self.degree, "radau"))
+        return (tau[:-1, None] + np.diff(tau)[:, None] * c[None, :]).ravel()
+
+
+@dataclass(frozen=True, slots=True)
+class Layout:
+    """Positions in w = (z0, Z, U, T_0..T_{N-1}) (T only with a free end time)."""
+
+    nodes: int
+    degree: int
+    states: int
+    controls: int
+    free_time: bool
+
+    @property
+    def columns(self) -> int:
+        return self.degree * self.nodes
+
+    @property
+    def size(self) -> int:
+        ns, nu, N = self.states, self.controls, self.nodes
+        return ns + ns * self.columns + nu * N + (N if self.free_time else 0)
+
+    def split(self, w):
+        """(z0, Z, U, T) of ``w`` (T a 1 x N row, or None with a fixed end time)."""
+        ns, nu, N = self.states, self.controls, self.nodes
+        nz = ns * self.columns
+        z0 = w[:ns]
+        Z = ca.reshape(w[ns : ns + nz], ns, self.columns)
+        U = ca.reshape(w[ns + nz : ns + nz + nu * N], nu, N)
+        T = ca.reshape(w[ns + nz + nu * N :], 1, N) if self.free_time else None
+        return z0, Z, U, T
+
+    def join(self, z0, Z, U, T=None) -> np.ndarray:
+        """Inverse of :meth:`split` for numbers (T one value or N values)."""
+        parts = [np.ravel(z0), np.ravel(Z, order="F"), np.ravel(U, order="F")]
+        if self.free_time:
+            parts.append(np.broadcast_to(np.ravel(np.asarray(T, dtype=float)), (self.nodes,)))
+        return np.concatenate(parts)
+
+
+@dataclass(frozen=True, slots=True)
+class Scaled:
+    """The transcribed states: scales, names, and the map back to the model's x."""
+
+    problem: OptimalControlProblem
+    scales: np.ndarray  # of the transcribed states
+    names: tuple[str, ...]
+    wheel: int | None  # index of the wheel state (sigma in the NLP)
+    speed: int | None
+    rated: tuple[int, ...]  # controls that are states
+    control_scales: np.ndarray  # of the NLP's controls (rates for rated ones)
+    time_scale: float
+
+    @classmethod
+    def of(cls, problem: OptimalControlProblem) -> Scaled:
+        scales = [s.scale for s in problem.states]
+        names = [s.name for s in problem.states]
+        wheel = speed = None
+        if problem.slip is not None and problem.slip.variable:
+            wheel, speed = problem.index(problem.slip.wheel), problem.index(problem.slip.speed)
+            sv = problem.slip.values(problem.parameters, ca.DM(problem.values))
+            scales[wheel] = float(sv["sM"] / sv["hx"])
+            names[wheel] = "sigma"
+        rated = tuple(i for i, c in enumerate(problem.controls) if c.rate is not None)
+        for i in rated:
+            scales.append(problem.controls[i].scale)
+            names.append(problem.controls[i].name)
+        cs = [c.rate if c.rate is not None else c.scale for c in problem.controls]
+        return cls(
+            problem,
+            np.array(scales),
+            tuple(names),
+            wheel,
+            speed,
+            rated,
+            np.array(cs),
+            problem.end_time.time_scale,
+        )
+
+    def physical(self, z, u, p):
+        """(x, u) in the model's units from scaled columns z and NLP controls u."""
+        x = z[: len(self.problem.states)] * ca.DM(self.scales[: len(self.problem.states)])
+        if self.wheel is not None:
+            sv = self.problem.slip.values(self.problem.parameters, p)
+            v, sigma = x[self.speed], x[self.wheel]
+            Omega = wheel_speed(v, sigma, sv["r"], sv["vN"], sv["hx"])
+            x = ca.vertcat(x[: self.wheel], Omega, x[self.wheel + 1 :])
+        uu = [u[i] * self.control_scales[i] for i in range(len(self.problem.controls))]
+        for k, i in enumerate(self.rated):
+            uu[i] = z[len(self.problem.states) + k] * self.scales[len(self.problem.states) + k]
+        return x, ca.vertcat(*uu)
+
+    def rhs(self) -> ca.Function:
+        """``(z, u, P) -> dz/dt_s`` (per time_scale, in state scales), SX."""
+        pr = self.problem
+        ns, nu, npar = len(self.scales), len(pr.controls), len(pr.parameters)
+        z, u, p = ca.SX.sym("z", ns), ca.SX.sym("u", nu), ca.SX.sym("p", npar)
+        x, uu = self.physical(z, u, p)
+        xdot = pr.model(x, uu, p)
+        xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
+        rates = [xdot[i] for i in range(len(pr.states))]
+        if self.wheel is not None:
+            sv = pr.slip.values(pr.parameters, p)
+            w, s = self.wheel, self.speed
+            rates[w] = slip_rate(x[s], x[w], xdot[s], xdot[w], sv["r"], sv["vN"], sv["hx"])
+        rates += [u[i] * self.control_scales[i] for i in self.rated]
+        dz = self.time_scale * ca.vertcat(*rates) / ca.DM(self.scales)
+        return ca.Function("scaled_rhs", [z, u, p], [dz], ["z", "u", "P"], ["dz"])
+
+
+def radau_interval(rhs: ca.Function, degree: int) -> ca.Function:
+    """Radau residuals of one interval: ``(zs, Z, u, T, dtau, P) -> res`` (ns x d).
+
+    ``res = (Lagrange derivative at the points)/dtau - T*rhs(Z, u, P)``.
+    """
+    ns, nu = rhs.size1_in(0), rhs.size1_in(1)
+    C, _, _ = ca.collocation_coeff(ca.collocation_points(degree, "radau"))
+    zs, Z = ca.SX.sym("zs", ns), ca.SX.sym("Z", ns, degree)
+    u, T, dtau = ca.SX.sym("u", nu), ca.SX.sym("T"), ca.SX.sym("dtau")
+    P = ca.SX.sym("P", rhs.size1_in(2))
+    f = rhs.map(degree)(Z, u, P)
+    res = ca.horzcat(zs, Z) @ ca.DM(C) / dtau - T * f
+    return ca.Function(
+        "radau_interval",
+        [zs, Z, u, T, dtau, P],
+        [res],
+        ["zs", "Z", "u", "T", "dtau", "P"],
+        ["res"],
+    )
+
+
+def quadrature_weights(degree: int) -> np.ndarray:
+    """Radau quadrature weights of the d points over a unit interval."""
+    return np.array(ca.collocation_coeff(ca.collocation_points(degree, "radau"))[2]).ravel()
+
+
+def _expand(lower, upper, n: int, name: str) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.broadcast_to(np.asarray(lower, dtype=float), (n,)).copy()
+    hi = np.broadcast_to(np.asarray(upper, dtype=float), (n,)).copy()
+    if np.any(lo > hi):
+        raise ParameterError(f"{name}.lower", lower, f"must be <= upper = {upper!r}")
+    return lo, hi

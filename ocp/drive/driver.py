@@ -1,0 +1,287 @@
+"""One driver for any core problem: starts, mesh refinement, baselines, a time budget.
+
+:func:`drive` solves a :class:`ocp.core.OptimalControlProblem` on a list
+of meshes (coarse to fine) from a list of starts and keeps the best
+*adequate* answer: a solved NLP whose IDAS replay (:func:`ocp.verify.replay`)
+confirms its figure of merit within ``tolerance`` (the problem's
+``assess`` decides both the figure and the adequacy).  On the first mesh
+every start is tried until one is adequate and no worse than the
+baselines; each later mesh starts from the best answer so far,
+interpolated, and is only solved while no adequate answer is found.
+
+Never worse than the baselines: the baselines are the figures of simple
+feasible strategies the problem supplies (simulated, so they are real), and
+an answer worse than the best of them is not returned as the optimum: the
+result then names the baseline (``answer``) and carries its figure.
+
+The wall-time budget (:class:`ocp.limits.Budget`): every solve gets the
+time that is left as its limit; when it is spent the result has the status
+``Time_Budget``, ``success`` False, and the best adequate answer so far
+(``best_so_far`` True) if there is one.  ``attempts`` lists every solve.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+from tmeasy_sym.errors import ParameterError
+
+from ..core.problem import OptimalControlProblem
+from ..core.solve import CoreSolver, Guess, OcpSolution
+from ..core.transcription import Transcription
+from ..limits import TIME_BUDGET, Budget, check_time_budget
+from ..options import SolverOptions
+from ..verify.replay import Replay, replay
+
+#: Status when a baseline beat every adequate answer of the NLP.
+BASELINE = "Baseline_Better"
+#: Status when no attempt gave an adequate answer.
+NOT_ADEQUATE = "No_Adequate_Answer"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Attempt:
+    """One solve: mesh, start, IPOPT's outcome, the figure and its check."""
+
+    nodes: int
+    start: str
+    status: str
+    iterations: int
+    solve_time_s: float
+    value: float | None
+    adequate: bool
+    replay_error: float | None
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__slots__}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DriveResult:
+    """What :func:`drive` found.
+
+    Attributes
+    ----------
+    success, status, message
+        ``success`` when an adequate answer no worse than the baselines was
+        found within the budget (status IPOPT's, or :data:`BASELINE` with a
+        baseline as the answer); :data:`ocp.limits.TIME_BUDGET` when the
+        budget ran out.
+    solution, replay : OcpSolution, Replay or None
+        The answer's NLP solution and replay (the best adequate one, or the
+        best solved one where none is adequate).
+    value : float or None
+        The answer's figure (the baseline's where a baseline is the answer).
+    answer : str
+        "nlp" or the baseline's name.
+    best_so_far : bool
+        The budget ran out and ``solution`` is the best adequate one so far.
+    attempts : tuple of Attempt
+    wall_time_s : float
+    """
+
+    success: bool
+    status: str
+    message: str
+    solution: OcpSolution | None
+    replay: Replay | None
+    value: float | None
+    replay_error: float | None
+    answer: str
+    best_so_far: bool
+    attempts: tuple[Attempt, ...]
+    wall_time_s: float
+    baselines: dict = field(default_factory=dict)
+
+
+Assess = Callable[[OcpSolution, Replay], tuple[float, float]]
+
+
+def _better(a: float, b: float | None, maximize: bool) -> bool:
+    return b is None or (a > b if maximize else a < b)
+
+
+def drive(
+    problem: OptimalControlProblem,
+    *,
+    starts: Mapping[str, Guess],
+    meshes: Sequence[Transcription],
+    assess: Assess,
+    maximize: bool = False,
+    baselines: Mapping[str, float] | None = None,
+    tolerance: float = 1e-3,
+    time_budget: float | None = None,
+    options: SolverOptions | None = None,
+) -> DriveResult:
+    """Solve ``problem`` robustly (module docstring).
+
+    Parameters
+    ----------
+    starts : mapping name -> Guess
+        Initial guesses, tried in order.
+    meshes : sequence of Transcription
+        Coarse to fine.
+    assess : callable (solution, replay) -> (value, error)
+        The figure of merit of a solution and its relative error against
+        its replay; adequate when error <= ``tolerance``.
+    maximize : bool
+        Whether a larger value is better.
+    baselines : mapping name -> value
+        Figures of feasible simple strategies.
+    time_budget : float or None
+        Wall time [s] of the whole search.
+    """
+    if not starts:
+        raise ParameterError("starts", starts, "must hold at least one initial guess")
+    if not meshes:
+        raise ParameterError("meshes", meshes, "must hold at least one Transcription")
+    budget = Budget(check_time_budget(time_budget))
+    baselines = dict(baselines or {})
+    t0 = time.perf_counter()
+    attempts: list[Attempt] = []
+    best: tuple | None = None  # (value, error, solution, replay) of the best adequate answer
+    fallback: tuple | None = None  # the best solved one
+    best_baseline = None
+    for name, value in baselines.items():
+        if value is not None and math.isfinite(value) and _better(value, best_baseline, maximize):
+            best_baseline, baseline_name = value, name
+
+    def good_enough(value: float) -> bool:
+        if best_baseline is None:
+            return True
+        slack = tolerance * max(abs(best_baseline), 1e-12)
+        return value >= best_baseline - slack if maximize else value <= best_baseline + slack
+
+    for tr in meshes:
+        if budget.spent():
+            break
+        solver = CoreSolver(problem, tr, options)
+        if best is None and fallback is None:
+            inits = list(starts.items())
+        else:
+            src = (best or fallback)[2]
+            inits = [
+                (
+                    f"refined from N={src.mesh.size - 1}",
+                    Guess(t=src.t, x=src.x, u=src.u, end_time=src.end_time),
+                )
+            ]
+            inits += list(starts.items()) if best is None else []
+        for start, init in inits:
+            if budget.spent():
+                break
+            sol = solver.solve(init, max_wall_time=budget.left())
+            value = error = None
+            rep = None
+            if sol.success:
+                rep = replay(problem, sol)
+                value, error = assess(sol, rep)
+            adequate = bool(sol.success and error is not None and error <= tolerance)
+            attempts.append(
+                Attempt(
+                    nodes=tr.nodes,
+                    start=start,
+                    status=sol.status,
+                    iterations=sol.iterations,
+                    solve_time_s=sol.solve_time_s,
+                    value=value,
+                    adequate=adequate,
+                    replay_error=error,
+                )
+            )
+            if sol.success and (fallback is None or _better(value, fallback[0], maximize)):
+                fallback = (value, error, sol, rep)
+            if adequate and (best is None or _better(value, best[0], maximize)):
+                best = (value, error, sol, rep)
+            if best is not None and good_enough(best[0]):
+                break
+        if best is not None and good_enough(best[0]):
+            break
+    wall = time.perf_counter() - t0
+    return _result(
+        best,
+        fallback,
+        attempts,
+        budget,
+        wall,
+        baselines,
+        best_baseline,
+        locals().get("baseline_name"),
+        good_enough,
+    )
+
+
+def _result(
+    best, fallback, attempts, budget, wall, baselines, best_baseline, baseline_name, good_enough
+) -> DriveResult:
+    common = {"attempts": tuple(attempts), "wall_time_s": wall, "baselines": baselines}
+    answer = best or fallback
+    sol = answer[2] if answer else None
+    rep = answer[3] if answer else None
+    value = answer[0] if answer else None
+    error = answer[1] if answer else None
+    if budget.spent() and not (best is not None and good_enough(best[0])):
+        message = (
+            f"the time budget of {budget.seconds:g} s ran out after {len(attempts)}"
+            " solves"
+            + ("; the answer is the best adequate one so far" if best else "; no adequate answer")
+        )
+        return DriveResult(
+            success=False,
+            status=TIME_BUDGET,
+            message=message,
+            solution=sol,
+            replay=rep,
+            value=value,
+            replay_error=error,
+            answer="nlp",
+            best_so_far=best is not None,
+            **common,
+        )
+    if best is None:
+        status = attempts[-1].status if attempts else NOT_ADEQUATE
+        message = f"no adequate answer in {len(attempts)} solves (last: {status})"
+        return DriveResult(
+            success=False,
+            status=status if status != "Solve_Succeeded" else NOT_ADEQUATE,
+            message=message,
+            solution=sol,
+            replay=rep,
+            value=value,
+            replay_error=error,
+            answer="nlp",
+            best_so_far=False,
+            **common,
+        )
+    if not good_enough(best[0]):
+        message = (
+            f"the baseline {baseline_name!r} ({best_baseline:.6g}) beats the NLP's"
+            f" best adequate answer ({best[0]:.6g})"
+        )
+        return DriveResult(
+            success=True,
+            status=BASELINE,
+            message=message,
+            solution=sol,
+            replay=rep,
+            value=best_baseline,
+            replay_error=error,
+            answer=baseline_name,
+            best_so_far=False,
+            **common,
+        )
+    return DriveResult(
+        success=True,
+        status=sol.status,
+        message=sol.message,
+        solution=sol,
+        replay=rep,
+        value=value,
+        replay_error=error,
+        answer="nlp",
+        best_so_far=False,
+        **common,
+    )

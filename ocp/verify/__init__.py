@@ -1,0 +1,8 @@
+"""Checks of a core solution against its own model: the IDAS replay and the defects.
+
+:func:`replay` (one tolerance, any :class:`ocp.core.OptimalControlProblem`).
+"""
+
+from .replay import TOLERANCE, Replay, replay
+
+__all__ = ["TOLERANCE", "Replay", "replay"]
