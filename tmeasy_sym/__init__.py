@@ -11,6 +11,7 @@ maneuver, the named CasADi Functions and the parameter layout::
     F = tm.quarter_car_function(tire)          # (state, TD, TBmax, alpha, p_tire, p_car)
     Fx, Fy = tm.steady_forces(sx, sy, Fz, tire=tire)     # NumPy arrays of any length
     tm.parameter_names(tire)                   # the order of p_tire
+    tm.parameter_names(car)                    # the order of p_car
 
 The names are imported on first use (module ``__getattr__``), so
 ``import tmeasy_sym`` stays cheap and loads CasADi only when needed.
@@ -159,22 +160,36 @@ __all__ = [
 ]
 
 
-def parameter_names(tire) -> tuple[str, ...]:
-    """The order of the tire vector ``p`` (``p_tire``) of the Functions.
+def parameter_names(parameters) -> tuple[str, ...]:
+    """The order of a parameter vector of the Functions: ``p_tire`` or ``p_car``.
 
     Parameters
     ----------
-    tire : TireParameters
-        Its structure decides which values are entries (``None`` fields are not).
+    parameters : TireParameters, or a car (QuarterCarParameters or its class)
+        A tire: its structure decides which values are entries (``None``
+        fields are not), the order of :func:`tire_vector`.  A car (an
+        instance or the class): the order of :func:`car_vector` (for the
+        quarter car ``("m", "Theta", "r", "g", "dN")``).
 
     Returns
     -------
     tuple of str
-        The names of :func:`tire_vector`'s entries, in order.
+        The names of the vector's entries, in order.
     """
-    from .params.layout import tire_layout
+    from dataclasses import is_dataclass
 
-    return tire_layout(tire).names
+    from .params.layout import TireStructure, car_layout, tire_layout
+    from .params.parameters import TireParameters
+
+    if isinstance(parameters, (TireParameters, TireStructure)):
+        return tire_layout(parameters).names
+    car_class = parameters if isinstance(parameters, type) else type(parameters)
+    if not is_dataclass(car_class):
+        from .errors import ParameterError
+
+        rule = "must be a TireParameters, a car parameters object or its class"
+        raise ParameterError("parameters", type(parameters).__name__, rule)
+    return car_layout(car_class).names
 
 
 def __getattr__(name: str) -> Any:

@@ -68,6 +68,16 @@ def test_parameter_names_give_the_order_of_the_tire_vector():
     assert F.size1_in(3) == len(names)
 
 
+def test_parameter_names_give_the_order_of_the_car_vector():
+    car = tm.paper_quarter_car()
+    names = tm.parameter_names(car)
+    assert names == tm.parameter_names(type(car)) == ("m", "Theta", "r", "g", "dN")
+    np.testing.assert_array_equal(tm.car_vector(car), [getattr(car, n) for n in names])
+    assert tm.quarter_car_function(tm.paper_tire()).size1_in(5) == len(names)
+    with pytest.raises(tm.ParameterError, match="parameters = 'str'"):
+        tm.parameter_names("paper")
+
+
 def test_the_readme_workflow_through_the_face_only():
     tire, car = tm.paper_tire(), tm.paper_quarter_car()
     F = tm.quarter_car_function(tire)

@@ -1,0 +1,207 @@
+"""The core transcription on problems with known optima: a double integrator and a point mass."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocp.core import (
+    Constraint,
+    Control,
+    CoreSolver,
+    Cost,
+    EndTime,
+    Guess,
+    OptimalControlProblem,
+    State,
+    Transcription,
+    model_function,
+    solve_ocp,
+)
+from ocp.verify import replay
+from tmeasy_sym.errors import ParameterError, SolverError
+
+
+def double_integrator(kind: str = "time", D: float = 4.0, T: float = 2.0, rate=None):
+    """x'' = u, |u| <= amax: min time to (D, 0), or max distance in T (with v(T) free)."""
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u"), ca.SX.sym("p", 1)
+    model = ca.Function("di", [x, u, p], [ca.vertcat(x[1], u)], ["x", "u", "p"], ["xdot"])
+    X, Tm = ca.SX.sym("X", 2), ca.SX.sym("T")
+    if kind == "time":
+        mayer = ca.Function("T", [X, Tm, p], [Tm])
+        states = (
+            State(name="s", scale=D, start=0.0, end=D, unit="m"),
+            State(name="v", scale=D, start=0.0, end=0.0, unit="m/s"),
+        )
+        end_time = EndTime(guess=1.3 * 2 * math.sqrt(D), lower=0.1, upper=50.0)
+        cost = Cost(mayer=mayer, scale=2 * math.sqrt(D))
+    else:
+        mayer = ca.Function("d", [X, Tm, p], [-X[0]])
+        states = (
+            State(name="s", scale=T**2, start=0.0, unit="m"),
+            State(name="v", scale=T, start=0.0, unit="m/s"),
+        )
+        end_time, cost = EndTime(value=T), Cost(mayer=mayer, scale=T**2 / 2)
+    return OptimalControlProblem(
+        model=model,
+        states=states,
+        controls=(
+            Control(name="u", lower=-1.0, upper=1.0, rate=rate, start=0.0 if rate else None),
+        ),
+        parameters=("unused",),
+        values=(0.0,),
+        end_time=end_time,
+        cost=cost,
+        name="double_integrator",
+    )
+
+
+def linear_guess(T: float, D: float) -> Guess:
+    t = np.linspace(0.0, T, 11)
+    return Guess(t=t, x=np.vstack([D * t / T, np.full_like(t, D / T)]), u=np.zeros((1, 11)))
+
+
+def test_min_time_double_integrator_is_bang_bang_at_two_sqrt_d():
+    """T* = 2*sqrt(D/amax) (bang-bang, switching at T*/2), here D = 4: 4 s."""
+    problem = double_integrator("time", D=4.0)
+    solver = CoreSolver(problem, Transcription(nodes=20))
+    sol = solver.solve(linear_guess(5.0, 4.0))
+    assert sol.success, sol.message
+    assert sol.iterations <= 40
+    assert sol.end_time == pytest.approx(4.0, rel=1e-6)
+    u = sol.rates[0]
+    assert np.all(u[:9] > 0.99) and np.all(u[-9:] < -0.99)
+    rep = replay(problem, sol)
+    assert rep.end[0] == pytest.approx(4.0, rel=1e-6)
+    assert rep.defect < 1e-6
+
+
+def test_max_distance_point_mass_is_half_a_t_squared():
+    """Full acceleration throughout: s(T) = T^2/2."""
+    sol = solve_ocp(
+        double_integrator("distance", T=2.0),
+        linear_guess(2.0, 1.0),
+        transcription=Transcription(nodes=10),
+    )
+    assert sol.state("s")[-1] == pytest.approx(2.0, rel=1e-7)
+    assert np.allclose(sol.control("u"), 1.0, atol=1e-6)
+
+
+def test_rate_limit_is_a_state_and_the_optimum_ramps():
+    """|du/dt| <= 4 from u(0) = 0: u ramps to 1 in 0.25 s, s(T) = T^2/2 - (area lost)."""
+    problem = double_integrator("distance", T=2.0, rate=4.0)
+    sol = solve_ocp(problem, linear_guess(2.0, 1.0), transcription=Transcription(nodes=40))
+    # u = 4t on [0, 0.25]: v(T) loses 0.125, s(T) loses int_0^0.25 (t - 2t^2)... = exact below
+    lost = sum(0.5 * 0.25 * (2.0 - t) for t in [0.25 / 3])  # centroid of the ramp's deficit
+    assert sol.state("s")[-1] == pytest.approx(2.0 - lost, rel=1e-4)
+    assert np.max(np.abs(np.diff(sol.control("u")) / np.diff(sol.t))) <= 4.0 + 1e-6
+    assert replay(problem, sol).defect < 1e-5
+
+
+def test_path_and_lagrange_terms():
+    """min int u^2 dt from rest to s = 1 at T = 1 with v(T) = 0: u = 6 - 12t, J = 12."""
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u"), ca.SX.sym("p", 1)
+    model = ca.Function("di", [x, u, p], [ca.vertcat(x[1], u)], ["x", "u", "p"], ["xdot"])
+    lagrange = ca.Function("L", [x, u, p], [u**2])
+    speed = Constraint(
+        function=ca.Function("g", [x, u, p], [x[1]]), lower=-10.0, upper=10.0, name="speed"
+    )
+    problem = OptimalControlProblem(
+        model=model,
+        states=(State(name="s", start=0.0, end=1.0), State(name="v", start=0.0, end=0.0)),
+        controls=(Control(name="u", lower=-20.0, upper=20.0),),
+        parameters=("unused",),
+        values=(0.0,),
+        end_time=EndTime(value=1.0),
+        cost=Cost(lagrange=lagrange, scale=12.0),
+        path=(speed,),
+    )
+    sol = solve_ocp(problem, linear_guess(1.0, 1.0), transcription=Transcription(nodes=60))
+    assert sol.cost == pytest.approx(1.0, rel=2e-3)  # piecewise-constant u: O(1/N^2)
+
+
+def test_model_function_maps_named_inputs():
+    import tmeasy_sym as tm
+
+    tire = tm.load_tire("paper")
+    F = tm.quarter_car_torque_function(tire)
+    model, names = model_function(
+        F,
+        state="state",
+        derivative="ode",
+        controls=("TD",),
+        parameters={
+            "alpha": ("alpha",),
+            "p_tire": tm.parameter_names(tire),
+            "p_car": tm.parameter_names(tm.paper_quarter_car()),
+        },
+        fixed={"TB": 0.0},
+        outputs=("Fx",),
+    )
+    assert names[0] == "alpha" and names[-5:] == ("m", "Theta", "r", "g", "dN")
+    P = np.r_[0.1, tm.tire_vector(tire), tm.car_vector(tm.paper_quarter_car())]
+    state = [1.0, 10.0, 34.0, 0.001]
+    ode, Fx = model(state, 300.0, P)
+    ref = F(state, 300.0, 0.0, 0.1, tm.tire_vector(tire), tm.car_vector(tm.paper_quarter_car()))
+    assert np.allclose(np.array(ode), np.array(ref[0])) and float(Fx) == float(ref[1])
+    with pytest.raises(ParameterError, match=r"model inputs.*must be mapped"):
+        model_function(F, state="state", derivative="ode", controls=("TD",), parameters={})
+    with pytest.raises(ParameterError, match=r"p_car.*must name its 5 entries"):
+        model_function(
+            F,
+            state="state",
+            derivative="ode",
+            controls=("TD",),
+            parameters={"alpha": ["a"], "p_tire": tm.parameter_names(tire), "p_car": ["m"]},
+            fixed={"TB": 0.0},
+        )
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: State(name="x", scale=0.0), "x.scale"),
+        (lambda: State(name="x", lower=1.0, upper=0.0), "x.lower = 1.0: must be <= x.upper"),
+        (lambda: Control(name="u", lower=0.0, upper=math.inf), "u.upper"),
+        (lambda: Control(name="u", lower=-1.0, upper=1.0, start=3.0), r"u.start = 3.0: must lie"),
+        (lambda: EndTime(), "end_time.guess = None: a free end time needs a guess"),
+        (lambda: Cost(scale=-1.0), "cost.scale"),
+        (lambda: Transcription(nodes=1), "nodes"),
+    ],
+)
+def test_bad_inputs_name_field_value_and_rule(make, match):
+    with pytest.raises(ParameterError, match=match):
+        make()
+
+
+def test_problem_checks_the_model_sizes():
+    problem = double_integrator("time")
+    with pytest.raises(ParameterError, match="states = 1: must have 2 entries"):
+        OptimalControlProblem(
+            model=problem.model,
+            states=problem.states[:1],
+            controls=problem.controls,
+            parameters=("unused",),
+            values=(0.0,),
+            end_time=problem.end_time,
+            cost=problem.cost,
+        )
+
+
+def test_failed_solve_raises_naming_the_status():
+    problem = double_integrator("time", D=4.0)
+    # an end time bounded below the optimum makes the problem infeasible
+    bad = OptimalControlProblem(
+        model=problem.model,
+        states=problem.states,
+        controls=problem.controls,
+        parameters=("unused",),
+        values=(0.0,),
+        cost=problem.cost,
+        end_time=EndTime(guess=1.0, lower=0.5, upper=2.0),
+    )
+    with pytest.raises(SolverError, match="IPOPT: Infeasible"):
+        solve_ocp(bad, linear_guess(1.0, 4.0), transcription=Transcription(nodes=10))
