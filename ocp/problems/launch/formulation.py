@@ -44,6 +44,11 @@ ONSET = 0.5
 MARGIN = 0.01
 #: Default mesh: intervals, and the refinement at the start (1 + GRADING times smaller).
 NODES, GRADING, GRADING_WIDTH = 40, 8.0, 0.03
+#: Lowest r*Omega in units of the speed scale: 0 makes the rate-limited uphill start
+#: infeasible (the wheel rolls back before TD holds it), and a wide bound costs iterations
+#: (paper tire, flat, T = 2 s, N = 40, the grip start: 27 iterations with 0, 35 with 0.01,
+#: 160 with 0.3, 224 with 5; on hmmwv +10 deg 43, 29, 35).
+ROLL_BACK = 0.01
 #: Starts of the driver, in order (:func:`guess`).
 STARTS = ("grip", "rolling")
 
@@ -91,6 +96,9 @@ def launch_ocp(
     a = bound.acceleration
     v_max = max(a * T, 1.0)
     xe_ref = float(q["FxM"]) / tire.cx
+    # the wheel may roll back a little (uphill, while a rate-limited TD builds up); the slip
+    # variable's map needs Omega >= 0
+    omega_min = 0.0 if slip == "variable" else -ROLL_BACK * v_max / car.r
     states = (
         State(
             name="x",
@@ -102,7 +110,7 @@ def launch_ocp(
             unit="m",
         ),
         State(name="v", scale=v_max, lower=-0.5 * v_max, upper=5 * v_max, start=0.0, unit="m/s"),
-        State(name="Omega", scale=v_max / car.r, lower=0.0, start=0.0, unit="rad/s"),
+        State(name="Omega", scale=v_max / car.r, lower=omega_min, start=0.0, unit="rad/s"),
         State(
             name="xe",
             scale=xe_ref,

@@ -11,18 +11,19 @@ the rate limit where there is one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.model.functions import tire_vector
 from tmeasy_sym.sundials import captured
 
 from ...drive import DriveResult, drive
 from ...options import SolverOptions
 from .formulation import STARTS, guess, launch_ocp, transcription
-from .problem import LaunchBound, LaunchProblem
+from .problem import LaunchBound, LaunchProblem, tire_quantities
 
 #: Default mesh intervals per second of the launch (at least MIN_NODES, at most MAX_NODES).
 NODES_PER_SECOND, MIN_NODES, MAX_NODES = 20, 40, 400
@@ -59,6 +60,8 @@ class LaunchResult:
     replay_t: np.ndarray
     replay_x: np.ndarray
     baselines: dict = field(default_factory=dict)
+    quantities: dict = field(default_factory=dict)
+    radius_m: float = 0.0
 
     @property
     def success(self) -> bool:
@@ -189,7 +192,9 @@ def solve_launch(
         time_budget=time_budget,
         options=options,
     )
-    return _launch_result(problem, bound, core, result, base)
+    q = tire_quantities(tire, tire_vector(tire), car.m * car.g * math.cos(problem.alpha))
+    extra = {"quantities": {k: float(v) for k, v in q.items()}, "radius_m": car.r}
+    return replace(_launch_result(problem, bound, core, result, base), **extra)
 
 
 def _launch_result(problem, bound, core, result: DriveResult, base) -> LaunchResult:
