@@ -113,10 +113,16 @@ class CoreSolver:
     problem : OptimalControlProblem
     transcription : Transcription
     options : SolverOptions
-        ``derivatives="structured"`` maps the interval's derivatives
-        (:mod:`ocp.structured`, worth it from N of a few hundred or for a
-        large model); "expanded" (CasADi's own on one SX graph) is quicker
-        to build for small problems.
+        Default ``SolverOptions(jit=False)``: the structured derivatives
+        (:mod:`ocp.structured`: one interval differentiated, mapped over
+        the N intervals) without compiling them.  Measured on the launch
+        (2 s, N = 40 / 80, build and solve [s]): paper tire 0.29 and 0.27 /
+        0.28 and 3.3 against 0.81 and 0.27 / 1.7 and 1.7 expanded (CasADi's
+        own derivatives of the whole NLP as one SX graph); hmmwv 0.32 and
+        0.32 / 0.24 and 0.78 against 1.17 and 0.39 / 2.65 and 0.83.
+        ``jit=True`` compiles the interval's derivatives once per model into
+        the kernel cache (~5 s the first time), then solves 1.3 to 2 times
+        faster.
     """
 
     def __init__(
@@ -127,7 +133,7 @@ class CoreSolver:
     ) -> None:
         self.problem = problem
         self.transcription = transcription or Transcription()
-        self.options = options or SolverOptions(derivatives="expanded", jit=False)
+        self.options = options or SolverOptions(jit=False)
         parts, self.layout, self.scaled, rows = build(problem, self.transcription)
         self.bounds = Bounds(problem, self.transcription, self.layout, self.scaled, rows)
         limit_threads(self.options.blas_threads)

@@ -6,8 +6,10 @@ of meshes (coarse to fine) from a list of starts and keeps the best
 confirms its figure of merit within ``tolerance`` (the problem's
 ``assess`` decides both the figure and the adequacy).  On the first mesh
 every start is tried until one is adequate and no worse than the
-baselines; each later mesh starts from the best answer so far,
-interpolated, and is only solved while no adequate answer is found.
+baselines; a start that solves but whose replay disagrees (the mesh is too
+coarse for it) moves the search to the next mesh at once, which starts
+from the best answer so far, interpolated (and, while none is adequate,
+from the starts after it).
 
 Never worse than the baselines: the baselines are the figures of simple
 feasible strategies the problem supplies (simulated, so they are real), and
@@ -198,6 +200,8 @@ def drive(
                 best = (value, error, sol, rep)
             if best is not None and good_enough(best[0]):
                 break
+            if sol.success and not adequate:
+                break  # solved but not confirmed by the replay: the mesh is too coarse
         if best is not None and good_enough(best[0]):
             break
     wall = time.perf_counter() - t0
