@@ -31,7 +31,7 @@ def launch_figure(result):
     q = result.quantities
     ax[1, 0].plot(t, tr["sxN"], label="sxN")
     ax[1, 0].axhline(q["sxM"] / q["hx"], color="k", ls=":", label="sxM/hx (peak)")
-    ax[1, 0].set_ylim(-0.05, min(1.05, max(1.2 * float(np.max(tr["sxN"])), 0.3)))
+    ax[1, 0].set_ylim(-0.05, min(2.5, max(1.1 * float(np.max(tr["sxN"])), 0.3)))
     ax[1, 0].set_ylabel("slip sxN [-]")
     ax[1, 1].plot(t, tr["Fx"], label="Fx [N]")
     ax[1, 1].plot(t, tr["TD"], label="TD [N m]")
@@ -44,8 +44,9 @@ def launch_figure(result):
     for a in ax[1]:
         a.set_xlabel("time t [s]")
     p = result.problem
-    goal = f"max distance in {p.time:g} s"
-    if not p.maximize_distance:
+    if p.maximize_distance:
+        goal = f"max distance in {p.time:g} s"
+    else:
         goal = f"min time to {p.distance:g} m"
     fig.suptitle(f"standing start: {goal}, |TD| <= {p.TDmax:g} N m, slope {p.slope_deg:g} deg")
     return fig
