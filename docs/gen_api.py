@@ -49,7 +49,11 @@ PAGES = {
     ),
     "fmu": ("tmeasy_sym.fmu", "tmeasy_sym.fmu", "FMI 2.0 FMUs built from the generated C."),
     "cli": ("tmeasy_sym.cli", "tmeasy_sym.cli", "The `tmeasy` command line."),
-    "ocp": ("ocp", "ocp", "The minimum-distance braking optimal control problem."),
+    "ocp": (
+        "ocp",
+        "ocp",
+        "Optimal control: the core, its replay, the driver, the launch and braking problems.",
+    ),
     "studies": ("studies", "studies", "Sensitivity studies of holding, creep and braking."),
 }
 

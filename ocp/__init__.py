@@ -1,7 +1,36 @@
-"""Minimum-distance braking to stand-still as an optimal control problem (IPOPT).
+"""Optimal control with the TMeasy tire: a generic core, its checks, a driver, and problems.
 
-Entry point :func:`ocp.robust.solve_braking` (the low-level solve of one
-mesh from one start is :func:`ocp.solve.solve_braking`); problem data
+The layers
+----------
+- :mod:`ocp.core`: describe any optimal control problem
+  (:class:`OptimalControlProblem` from :class:`State`, :class:`Control`,
+  :class:`Constraint`, :class:`EndTime`, :class:`Cost`, the stand-still
+  :class:`SlipVariable`; the model a CasADi Function of tmeasy_sym made
+  ``(x, u, p) -> xdot`` by :func:`model_function`), transcribe it (Radau
+  IIA with per-interval time copies, :class:`Transcription`) and solve it
+  with IPOPT (:class:`CoreSolver`, :func:`solve_ocp`).  It imports no problem.
+- :mod:`ocp.verify`: :func:`ocp.verify.replay`, the IDAS replay of a solution's
+  controls through the model and the multiple-shooting defects.
+- :mod:`ocp.drive`: :func:`ocp.drive.drive`, one driver for any core problem: starts,
+  mesh refinement, never worse than the problem's baselines, a wall-time
+  budget, the list of attempts.
+- :mod:`ocp.problems`: problems built on these three only, e.g.
+  :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``).  A
+  lap-time problem (the two-track vehicle along a track, time as the cost)
+  would be ``ocp/problems/lap/``; a controller (receding-horizon re-solves of
+  a :class:`CoreSolver` from the measured state, warm-started) would be
+  ``ocp/control/`` on top of core and verify.
+
+The core's names are exported here (``from ocp import OptimalControlProblem``);
+the replay and the driver are imported from their packages
+(``from ocp.verify import replay``, ``from ocp.drive import drive``: the
+names ``ocp.replay`` and ``ocp.drive`` are modules).
+
+The braking problems (to move onto the core later)
+--------------------------------------------------
+Minimum-distance braking to stand-still: entry point
+:func:`ocp.robust.solve_braking` (the low-level solve of one mesh from one
+start is :func:`ocp.solve.solve_braking`); problem data
 :class:`ocp.problem.BrakingProblem`; options
 :class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
 baselines in :mod:`ocp.baselines`; the search's time budget and each
@@ -17,6 +46,21 @@ The two-track vehicle's stop (``tmeasy braking --vehicle two-track``):
 (:mod:`ocp.two_track_nlp`).
 """
 
+from .core import (
+    Constraint,
+    Control,
+    CoreSolver,
+    Cost,
+    EndTime,
+    Guess,
+    OcpSolution,
+    OptimalControlProblem,
+    SlipVariable,
+    State,
+    Transcription,
+    model_function,
+    solve_ocp,
+)
 from .options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
 from .result import BrakingResult, NlpSolution
@@ -27,8 +71,21 @@ __all__ = [
     "BrakingProblem",
     "BrakingResult",
     "BrakingSolver",
+    "Constraint",
+    "Control",
+    "CoreSolver",
+    "Cost",
+    "EndTime",
+    "Guess",
     "NlpSolution",
+    "OcpSolution",
+    "OptimalControlProblem",
+    "SlipVariable",
     "SolverOptions",
+    "State",
+    "Transcription",
     "TranscriptionOptions",
+    "model_function",
     "solve_braking",
+    "solve_ocp",
 ]
