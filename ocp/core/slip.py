@@ -79,7 +79,7 @@ class SlipVariable:
         [-] and the peak slip sM [-] of the characteristic at the wheel's
         load: numbers, names of parameters, or Functions ``p -> value``.
     onset : float
-        The window [0, onset] [s] in which the slip is only held to
+        The time [s] from 0 to which the slip is only held to
         |sigma*hx| <= sigma_max (0: bounded from the start).
     margin : float or None
         After the window |sigma| <= (1 - margin)*sM/hx; None: no slip bound
