@@ -59,7 +59,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", len(problem.parameters))
     z0, Z, U, T = layout.split(w)
     if T is None:
-        T = ca.DM.ones(1, N)  # t = T*tau with T = value = time_scale: 1 in its own unit
+        T = ca.DM.ones(1, N) * (problem.end_time.value / sc.time_scale)  # T in time_scale units
     ends = Z[:, d - 1 :: d]
     zs = ca.horzcat(z0, ends[:, : N - 1])
     dtau = np.diff(transcription.mesh())
@@ -140,9 +140,8 @@ class Bounds:
     def columns_in_onset(self) -> np.ndarray:
         """Collocation columns at t <= onset (times from the fixed T or the guess)."""
         onset = self.problem.slip.onset
-        t = self.transcription.collocation_times() * self.problem.end_time.time_scale
-        if self.problem.end_time.free:
-            t = self.transcription.collocation_times() * self.problem.end_time.guess
+        et = self.problem.end_time
+        t = self.transcription.collocation_times() * (et.guess if et.free else et.value)
         return t <= onset
 
     def at(self, P) -> dict:

@@ -110,8 +110,6 @@ class Control:
             if not self.lower <= self.start <= self.upper:
                 rule = f"must lie in [{self.lower:g}, {self.upper:g}]"
                 raise ParameterError(f"{self.name}.start", self.start, rule)
-        elif self.rate is None:
-            pass
 
     @property
     def scale(self) -> float:

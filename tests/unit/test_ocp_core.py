@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import casadi as ca
@@ -205,3 +206,61 @@ def test_failed_solve_raises_naming_the_status():
     )
     with pytest.raises(SolverError, match="IPOPT: Infeasible"):
         solve_ocp(bad, linear_guess(1.0, 4.0), transcription=Transcription(nodes=10))
+
+
+def test_structured_and_expanded_derivatives_agree():
+    from ocp.core import SolverOptions
+
+    problem = double_integrator("time", D=4.0)
+    a = CoreSolver(problem, Transcription(nodes=16), SolverOptions(jit=False))
+    b = CoreSolver(problem, Transcription(nodes=16), SolverOptions(derivatives="expanded"))
+    sa, sb = a.solve(linear_guess(5.0, 4.0)), b.solve(linear_guess(5.0, 4.0))
+    assert sa.iterations == sb.iterations
+    np.testing.assert_allclose(sa.w, sb.w, atol=1e-9)
+
+
+def test_end_time_scale_apart_from_its_value():
+    """A fixed T whose time unit is not T itself (scale = 1 s, T = 2 s)."""
+    problem = dataclasses.replace(double_integrator("distance", T=2.0),
+                                  end_time=EndTime(value=2.0, scale=1.0))  # fmt: skip
+    sol = solve_ocp(problem, linear_guess(2.0, 1.0), transcription=Transcription(nodes=10))
+    assert sol.t[-1] == 2.0 and sol.state("s")[-1] == pytest.approx(2.0, rel=1e-7)
+
+
+LAYERS = ("core", "verify", "drive")
+#: The generic modules of ocp that the layers may use (they import no problem).
+GENERIC = {"ocp.options", "ocp.limits", "ocp.blas", "ocp.structured"}
+
+
+def _ocp_imports(path, top):
+    import ast
+
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = ".".join(path.relative_to(top).with_suffix("").parts[:-1])
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                yield f"{base}.{node.module}" if node.module else base
+            elif node.module:
+                yield node.module
+        elif isinstance(node, ast.Import):
+            yield from (alias.name for alias in node.names)
+
+
+def test_the_layers_import_no_problem():
+    from pathlib import Path
+
+    import ocp
+
+    root = Path(ocp.__file__).parent
+    allowed = tuple(f"ocp.{layer}" for layer in LAYERS)
+    for layer in (*LAYERS, "problems"):
+        for path in (root / layer).rglob("*.py"):
+            for name in _ocp_imports(path, root.parent):
+                if name == "ocp" or name.startswith("ocp."):
+                    assert (
+                        name in GENERIC
+                        or name.startswith(allowed)
+                        or (layer == "problems" and name.startswith("ocp.problems"))
+                    ), f"{path.name} imports {name}"

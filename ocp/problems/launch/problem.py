@@ -158,7 +158,11 @@ def parameter_values(problem: LaunchProblem, tire, car) -> tuple[float, ...]:
 
 
 def load_functions(tire) -> dict[str, ca.Function]:
-    """``p -> sxM`` and ``p -> hx`` at the car's load m*g*cos(alpha) (Functions of P)."""
+    """``p -> sxM``, ``p -> hx`` and ``p -> FxM`` at the car's load m*g*cos(alpha) as Functions.
+
+    sxM [-] is the slip of the peak force FxM [N] (both with mu/mu0), so
+    that the peak of the modified slip sxN (driving positive) is sxM/hx.
+    """
     names = parameter_names(tire)
     p = ca.SX.sym("p", len(names))
     nt = tire_layout(tire).size
@@ -168,7 +172,14 @@ def load_functions(tire) -> dict[str, ca.Function]:
 
 
 def launch_model(tire) -> tuple[ca.Function, tuple[str, ...]]:
-    """The quarter car as ``(x, u, p) -> (xdot, Fx, sxN)``, u = TD, p = :func:`parameter_names`."""
+    """The quarter car as ``(x, u, p) -> (xdot, Fx, sxN)``, u = TD, p = :func:`parameter_names`.
+
+    x = (x [m] up the slope, v [m/s], Omega [rad/s], xe [m]); TD [N m] the
+    drive torque, driving positive; the brake torque TB is 0 (TB < 0 would
+    brake a wheel turning forward); Fx [N] the road's force on the tire,
+    driving positive; sxN [-] the modified longitudinal slip (eq. 4),
+    positive when driving; alpha [rad] positive uphill.
+    """
     model, names = model_function(
         quarter_car_torque_function(tire),
         state="state",
