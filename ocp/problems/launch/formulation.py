@@ -49,6 +49,9 @@ NODES, GRADING, GRADING_WIDTH = 40, 8.0, 0.03
 #: (paper tire, flat, T = 2 s, N = 40, the grip start: 27 iterations with 0, 35 with 0.01,
 #: 160 with 0.3, 224 with 5; on hmmwv +10 deg 43, 29, 35).
 ROLL_BACK = 0.01
+#: The grip start's end time over the bound's, for a distance (measured, N = 40, paper and
+#: hmmwv at -10, 0, +10 deg: 37 to 67 iterations with 1.05, 24 to 99 with 1.0).
+GRIP_TIME = 1.05
 #: Starts of the driver, in order (:func:`guess`).
 STARTS = ("grip", "rolling")
 
@@ -159,10 +162,18 @@ def launch_ocp(
 
 def guess(problem: LaunchProblem, tire, car, bound: LaunchBound, kind: str = "grip") -> Guess:
     """A start: ``"grip"`` the point mass at the bound with the wheel at 0.9*sxM,
-    ``"rolling"`` half the bound's acceleration on a rolling wheel."""
-    T = problem.time if problem.maximize_distance else bound.time_s * 1.05
+    ``"rolling"`` half the bound's acceleration on a rolling wheel.
+
+    For a distance, the guess reaches it at its end time: GRIP_TIME times the
+    bound's time (grip), sqrt(2) times (rolling).
+    """
+    if problem.maximize_distance:
+        T = problem.time
+        a = bound.acceleration * (1.0 if kind == "grip" else 0.5)
+    else:  # the guess reaches the distance at its end time
+        T = bound.time_s * (GRIP_TIME if kind == "grip" else math.sqrt(2.0))
+        a = 2.0 * problem.distance / T**2
     t = np.linspace(0.0, T, 201)
-    a = bound.acceleration * (1.0 if kind == "grip" else 0.5)
     q = tire_quantities(tire, tire_vector(tire), car.m * car.g * math.cos(problem.alpha))
     s = 0.9 * float(q["sxM"]) / float(q["hx"]) if kind == "grip" else 0.0
     v = a * t
