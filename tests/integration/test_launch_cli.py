@@ -86,3 +86,13 @@ def test_time_budget_exits_3_with_the_summary(tmeasy, capsys):
     out = json.loads(captured.out)
     assert out["status"] == "Time_Budget" and out["success"] is False
     assert "solver failed: Time_Budget" in captured.err and captured.err.count("\n") == 1
+
+
+def test_help_has_a_summary_outputs_and_examples(tmeasy, capsys):
+    with pytest.raises(SystemExit) as stop:
+        tmeasy(["launch", "--help"])
+    assert stop.value.code == 0
+    text = capsys.readouterr().out
+    assert "standing start" in text and "tmeasy launch --time 2 --tdmax 1500" in text
+    for key in ("distance_m or time_s", "bound_m or bound_s", "replay_error", "attempts"):
+        assert key in text

@@ -26,7 +26,13 @@ COMMANDS = subcommands()
 
 
 def test_every_entry_point_command_is_checked():
+    from importlib.metadata import entry_points
+
     expected = {"hill", "fit", "forces", "curves", "parking", "tires", "vehicle", "braking", "gsa"}
+    # launch (ocp.problems.launch) is in pyproject.toml; an installed metadata older than it
+    # lacks the entry point (tests/integration/test_launch_cli.py adds it there)
+    installed = {e.name for e in entry_points(group="tmeasy.commands")}
+    expected |= {"launch"} & installed
     assert expected | {"codegen", "contact", "ride", "fmu", "sensitivity", "study", "sweep"} == (
         set(COMMANDS)
     )
