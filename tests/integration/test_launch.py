@@ -130,15 +130,25 @@ def test_budget_gives_the_best_adequate_answer_so_far():
     """An unbeatable baseline keeps the driver searching until the budget ends."""
     problem = double_integrator("time", D=4.0)
     meshes = [Transcription(nodes=n) for n in range(20, 400, 4)]
-    result = drive(problem, starts={"linear": linear_guess(5.0, 4.0)}, meshes=meshes,
-                   assess=lambda s, r: (s.end_time, abs(r.end[0] - 4.0) / 4.0),
-                   baselines={"oracle": 1.0}, time_budget=1.0)  # fmt: skip
+    result = drive(
+        problem,
+        starts={"linear": linear_guess(5.0, 4.0)},
+        meshes=meshes,
+        assess=lambda s, r: (s.end_time, abs(r.end[0] - 4.0) / 4.0),
+        baselines={"oracle": 1.0},
+        time_budget=1.0,
+    )
     assert result.status == TIME_BUDGET and not result.success and result.best_so_far
     assert result.value == pytest.approx(4.0, rel=1e-6)
     assert 1.0 <= result.wall_time_s < 4.0 and len(result.attempts) >= 2
     # with few meshes the search ends, and the baseline is the answer, named
-    done = drive(problem, starts={"linear": linear_guess(5.0, 4.0)}, meshes=meshes[:2],
-                 assess=lambda s, r: (s.end_time, 0.0), baselines={"oracle": 1.0})  # fmt: skip
+    done = drive(
+        problem,
+        starts={"linear": linear_guess(5.0, 4.0)},
+        meshes=meshes[:2],
+        assess=lambda s, r: (s.end_time, 0.0),
+        baselines={"oracle": 1.0},
+    )
     assert done.status == BASELINE and done.answer == "oracle" and done.value == 1.0
 
 
@@ -147,9 +157,14 @@ def test_never_worse_than_a_baseline_tries_the_next_start():
     lp = LaunchProblem(time=2.0)
     core, bound = launch_ocp(lp, tire, CAR)
     starts = {k: guess(lp, tire, CAR, bound, k) for k in ("grip", "rolling")}
-    result = drive(core, starts=starts, meshes=[transcription(40)], maximize=True,
-                   assess=lambda s, r: (float(s.state("x")[-1]), 0.0),
-                   baselines={"better": 15.9})  # fmt: skip
+    result = drive(
+        core,
+        starts=starts,
+        meshes=[transcription(40)],
+        maximize=True,
+        assess=lambda s, r: (float(s.state("x")[-1]), 0.0),
+        baselines={"better": 15.9},
+    )
     assert [a.start for a in result.attempts] == ["grip", "rolling"]
     assert result.answer == "better"
 
@@ -164,3 +179,26 @@ def test_solver_is_built_once_and_resolved_for_new_parameters():
     second = solver.solve(first, P=P)
     assert second.success
     assert second.state("x")[-1] == pytest.approx(0.9 * first.state("x")[-1], rel=0.01)
+
+
+def test_ipopt_derivative_checker_accepts_the_structured_derivatives(tmp_path):
+    """First and second derivatives of the launch NLP (rate limit, free slip) against IPOPT's
+    finite differences at the grip start (the second ones to 1e-3: one entry of size 3e-5
+    differs by 5e-4 relative, the differences' own error)."""
+    from ocp.core import SolverOptions
+
+    tire = tm.load_tire("paper")
+    lp = LaunchProblem(time=2.0, rate=20_000.0)
+    core, bound = launch_ocp(lp, tire, CAR)
+    log = tmp_path / "ipopt.txt"
+    options = SolverOptions(
+        jit=False,
+        derivative_test="second-order",
+        max_iter=0,
+        output_file=str(log),
+        ipopt=(("derivative_test_tol", 1e-3),),
+    )
+    CoreSolver(core, Transcription(nodes=8), options).solve(guess(lp, tire, CAR, bound))
+    text = log.read_text()
+    assert "Starting derivative checker for second derivatives" in text
+    assert "No errors detected by derivative checker" in text

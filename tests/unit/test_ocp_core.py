@@ -221,8 +221,9 @@ def test_structured_and_expanded_derivatives_agree():
 
 def test_end_time_scale_apart_from_its_value():
     """A fixed T whose time unit is not T itself (scale = 1 s, T = 2 s)."""
-    problem = dataclasses.replace(double_integrator("distance", T=2.0),
-                                  end_time=EndTime(value=2.0, scale=1.0))  # fmt: skip
+    problem = dataclasses.replace(
+        double_integrator("distance", T=2.0), end_time=EndTime(value=2.0, scale=1.0)
+    )
     sol = solve_ocp(problem, linear_guess(2.0, 1.0), transcription=Transcription(nodes=10))
     assert sol.t[-1] == 2.0 and sol.state("s")[-1] == pytest.approx(2.0, rel=1e-7)
 

@@ -89,9 +89,13 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
 
 def build_case(args) -> tuple[LaunchProblem, Any, Any]:
     """Problem, tire and car from the arguments (``--set`` applied last)."""
-    for flag, value in (("--time", args.time), ("--distance", args.distance),
-                        ("--tdmax", args.tdmax), ("--rate", args.rate),
-                        ("--slope-deg", args.slope_deg)):  # fmt: skip
+    for flag, value in (
+        ("--time", args.time),
+        ("--distance", args.distance),
+        ("--tdmax", args.tdmax),
+        ("--rate", args.rate),
+        ("--slope-deg", args.slope_deg),
+    ):
         if value is not None and not math.isfinite(value):
             raise ParameterError(flag, value, "must be finite")
     if args.nodes is not None and not 2 <= args.nodes <= 5000:
@@ -102,8 +106,14 @@ def build_case(args) -> tuple[LaunchProblem, Any, Any]:
         car=paper_quarter_car(),
         scenario_names=PROBLEM_NAMES,
     )
-    values = {"time": args.time, "distance": args.distance, "TDmax": args.tdmax,
-              "rate": args.rate, "slope_deg": args.slope_deg, **changes}  # fmt: skip
+    values = {
+        "time": args.time,
+        "distance": args.distance,
+        "TDmax": args.tdmax,
+        "rate": args.rate,
+        "slope_deg": args.slope_deg,
+        **changes,
+    }
     return LaunchProblem(**values), tire, car
 
 
@@ -139,9 +149,11 @@ def human_summary(summary: dict[str, Any], problem: LaunchProblem) -> str:
     """A few lines of text."""
     iterations = summary["iterations"]
     effort = "no solve" if iterations is None else f"{iterations} iterations"
-    head = (f"launch on {problem.slope_deg:g} deg, |TD| <= {problem.TDmax:g} N m: "
-            f"{summary['status']} after {effort}, "
-            f"{summary['solve_time_s'] or 0:.3f} s (N = {summary['nodes']})")  # fmt: skip
+    head = (
+        f"launch on {problem.slope_deg:g} deg, |TD| <= {problem.TDmax:g} N m: "
+        f"{summary['status']} after {effort}, "
+        f"{summary['solve_time_s'] or 0:.3f} s (N = {summary['nodes']})"
+    )
     word = "" if summary["success"] else "NOT SOLVED, last iterate's "
     if summary.get("best_so_far"):
         word = "NOT SOLVED (time budget), best adequate answer so far: "
