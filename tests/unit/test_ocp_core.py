@@ -265,3 +265,14 @@ def test_the_layers_import_no_problem():
                         or name.startswith(allowed)
                         or (layer == "problems" and name.startswith("ocp.problems"))
                     ), f"{path.name} imports {name}"
+
+
+def test_control_change_penalty_smooths_the_switch():
+    """Bang-bang has one jump of 2 (sum of squared changes 4); the penalty spreads it."""
+    plain = double_integrator("time", D=4.0)
+    smooth = dataclasses.replace(plain, cost=dataclasses.replace(plain.cost, control_change=0.05))
+    a = solve_ocp(plain, linear_guess(5.0, 4.0), transcription=Transcription(nodes=20))
+    b = solve_ocp(smooth, linear_guess(5.0, 4.0), transcription=Transcription(nodes=20))
+    assert np.sum(np.diff(a.rates[0]) ** 2) == pytest.approx(4.0, abs=1e-3)
+    assert np.sum(np.diff(b.rates[0]) ** 2) < 2.0
+    assert 4.0 < b.end_time < 4.2
