@@ -35,7 +35,7 @@ class Rows:
         return np.concatenate([b[2] for b in self.blocks] or [np.zeros(0)])
 
 
-def _rows(constraint, values, n_cols: int) -> tuple[str, np.ndarray, np.ndarray]:
+def _rows(constraint, n_cols: int) -> tuple[str, np.ndarray, np.ndarray]:
     n = constraint.function.numel_out(0)
     lo = np.broadcast_to(np.asarray(constraint.lower, dtype=float), (n,))
     hi = np.broadcast_to(np.asarray(constraint.upper, dtype=float), (n,))
@@ -92,15 +92,15 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
         blocks.append(("wheel turns forward", np.zeros(cols.size), np.full(cols.size, np.inf)))
     for c in problem.path:
         rest.append(ca.vec(c.function.map(cols.size)(X[:, cols], Uphys[:, cols], P)))
-        blocks.append(_rows(c, None, cols.size))
+        blocks.append(_rows(c, cols.size))
     x0, _ = sc.physical(z0, U[:, 0], P)
     xT, _ = sc.physical(ends[:, -1], U[:, -1], P)
     for c in problem.start:
         rest.append(c.function(x0, P))
-        blocks.append(_rows(c, None, 1))
+        blocks.append(_rows(c, 1))
     for c in problem.end:
         rest.append(c.function(xT, P))
-        blocks.append(_rows(c, None, 1))
+        blocks.append(_rows(c, 1))
     cost = problem.cost
     Tphys = T[0, -1] * sc.time_scale
     f = 0
