@@ -22,9 +22,9 @@ rate-limited controls.  Constraints g = (Radau residuals (divided by the
 interval width, O(1)), the chain of the T_k, Omega >= 0 with a slip
 variable, path constraints at the collocation points, start and end
 constraints).  The mesh in tau has widths proportional to
-1/(1 + grading*exp(-tau/grading_width)) (0: uniform): a launch or a brake
-onset, where the tire force builds up, gets intervals 1 + grading times
-smaller.
+1/(1 + g0*exp(-tau/w0) + g1*exp(-(1 - tau)/w1)) (g0 = g1 = 0: uniform): a
+launch or a brake onset, where the tire force builds up, gets intervals
+1 + g0 times smaller, a stop (the wheel locking as v falls to 0) 1 + g1.
 """
 
 from __future__ import annotations
@@ -53,27 +53,37 @@ class Transcription:
         Radau IIA degree d (1 ... 9).
     grading, grading_width : float
         Refinement at the start: widths proportional to
-        1/(1 + grading*exp(-tau/grading_width)) (tau the normalized time).
+        1/(1 + grading*exp(-tau/grading_width) + ...) (tau the normalized time).
+    end_grading, end_grading_width : float
+        ... + end_grading*exp(-(1 - tau)/end_grading_width): refinement at
+        the end (a stop, where the wheel locks as the car comes to rest).
     """
 
     nodes: int = 50
     degree: int = 3
     grading: float = 0.0
     grading_width: float = 0.02
+    end_grading: float = 0.0
+    end_grading_width: float = 0.01
 
     def __post_init__(self) -> None:
         require_count("nodes", self.nodes, 2, 5000)
         require_count("degree", self.degree, 1, 9)
         require_nonnegative("grading", self.grading)
         require_positive("grading_width", self.grading_width)
+        require_nonnegative("end_grading", self.end_grading)
+        require_positive("end_grading_width", self.end_grading_width)
 
     def mesh(self) -> np.ndarray:
         """Mesh points 0 = tau_0 < ... < tau_N = 1."""
         u = (np.arange(self.nodes) + 0.5) / self.nodes
         for _ in range(5):  # widths at the (refined) interval midpoints
-            w = 1.0 / (1.0 + self.grading * np.exp(-u / self.grading_width))
+            start = self.grading * np.exp(-u / self.grading_width)
+            end = self.end_grading * np.exp(-(1.0 - u) / self.end_grading_width)
+            w = 1.0 / (1.0 + start + end)
             tau = np.concatenate([[0.0], np.cumsum(w) / np.sum(w)])
             u = 0.5 * (tau[1:] + tau[:-1])
+        tau[-1] = 1.0  # exactly (the sum's rounding)
         return tau
 
     def collocation_times(self) -> np.ndarray:

@@ -276,3 +276,15 @@ def test_control_change_penalty_smooths_the_switch():
     assert np.sum(np.diff(a.rates[0]) ** 2) == pytest.approx(4.0, abs=1e-3)
     assert np.sum(np.diff(b.rates[0]) ** 2) < 2.0
     assert 4.0 < b.end_time < 4.2
+
+
+def test_mesh_grading_refines_the_start_and_the_end():
+    tau = Transcription(
+        nodes=50, grading=8.0, grading_width=0.03, end_grading=4.0, end_grading_width=0.02
+    ).mesh()
+    w = np.diff(tau)
+    assert tau[0] == 0.0 and tau[-1] == 1.0 and np.all(w > 0)
+    middle = w[len(w) // 2]
+    assert w[0] == pytest.approx(middle / 9.0, rel=0.15)  # 1 + g0 at tau -> 0
+    assert w[-1] == pytest.approx(middle / 5.0, rel=0.15)
+    assert np.allclose(np.diff(Transcription(nodes=10).mesh()), 0.1)
