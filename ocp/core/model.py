@@ -48,6 +48,13 @@ def model_function(
     outputs : sequence of str
         Further outputs to keep (``"Fx"``, ``"sxN"``).
 
+    Notes
+    -----
+    The signs are the Function's own.  tmeasy_sym's quarter car: x up the
+    slope, alpha positive uphill, TD the drive torque (driving positive), TB
+    the brake torque (negative on a wheel turning forward), Fx the road's
+    force on the tire and the slip sxN (eq. 4) positive when driving.
+
     Raises
     ------
     ParameterError

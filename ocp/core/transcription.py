@@ -53,10 +53,11 @@ class Transcription:
         Radau IIA degree d (1 ... 9).
     grading, grading_width : float
         Refinement at the start: widths proportional to
-        1/(1 + grading*exp(-tau/grading_width) + ...) (tau the normalized time).
+        ``1/(1 + grading*exp(-tau/grading_width) + end)`` (tau the normalized
+        time).
     end_grading, end_grading_width : float
-        ... + end_grading*exp(-(1 - tau)/end_grading_width): refinement at
-        the end (a stop, where the wheel locks as the car comes to rest).
+        ``end = end_grading*exp(-(1 - tau)/end_grading_width)``: refinement
+        at the end (a stop, where the wheel locks as the car comes to rest).
     """
 
     nodes: int = 50
