@@ -99,16 +99,16 @@ class Import:
     in_function: bool
 
 
-def module_name(path: Path) -> str:
-    parts = list(path.relative_to(ROOT.parent).with_suffix("").parts)
+def module_name(path: Path, root: Path = ROOT) -> str:
+    parts = list(path.relative_to(root.parent).with_suffix("").parts)
     if parts[-1] == "__init__":
         parts.pop()
     return ".".join(parts)
 
 
-def modules() -> dict[str, Path]:
-    """Every module of the package: dotted name -> file."""
-    return {module_name(p): p for p in sorted(ROOT.rglob("*.py"))}
+def modules(root: Path = ROOT) -> dict[str, Path]:
+    """Every module of the package in ``root``: dotted name -> file."""
+    return {module_name(p, root): p for p in sorted(root.rglob("*.py"))}
 
 
 def _is_type_checking(test: ast.expr) -> bool:
@@ -138,8 +138,8 @@ def _walk(tree: ast.AST, in_function: bool = False):
         yield from _walk(node, inner)
 
 
-def imports(known: dict[str, Path] | None = None) -> list[Import]:
-    """Every import of a ``tmeasy_sym`` module by a ``tmeasy_sym`` module."""
+def imports(known: dict[str, Path] | None = None, package: str = PACKAGE) -> list[Import]:
+    """Every import of a ``package`` module by a module of ``known`` (tmeasy_sym's)."""
     known = modules() if known is None else known
     found: list[Import] = []
     for name, path in known.items():
@@ -158,7 +158,7 @@ def imports(known: dict[str, Path] | None = None) -> list[Import]:
                 while target and target not in known:
                     target = target.rpartition(".")[0]
                 edge = Import(name, target, node.lineno, in_function)
-                if target.startswith(PACKAGE) and target != name and edge not in found:
+                if target.startswith(package) and target != name and edge not in found:
                     found.append(edge)
     return found
 
