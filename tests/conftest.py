@@ -14,8 +14,9 @@ from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 #: The modules of ``pytest -m quick``: one or more from each layer (parameters
 #: and files, the characteristic and its derivatives, contact and road, the
-#: dynamics and the quarter car, the OCP's building blocks, the paper's Fig. 5
-#: hill, the CLI's help and fuzzed user errors), chosen so the subset runs in
+#: dynamics and the quarter car, the OCP's building blocks and its generic
+#: core, the import graphs, the paper's Fig. 5 hill, the CLI's help and fuzzed
+#: user errors), chosen so the subset runs in
 #: about a minute from an empty kernel cache.  README.md gives its time.
 QUICK_MODULES = frozenset(
     {
@@ -40,6 +41,9 @@ QUICK_MODULES = frozenset(
         "unit/test_chrono8_reference.py",
         "unit/test_ocp_problem.py",
         "unit/test_ocp_transcription.py",
+        "unit/test_ocp_core.py",
+        "unit/test_import_graph.py",
+        "unit/test_ocp_import_graph.py",
         "unit/test_studies_analytic.py",
         "unit/test_cli_help.py",
         "integration/test_hill.py",
