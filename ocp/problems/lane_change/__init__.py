@@ -6,12 +6,16 @@ the solve (:mod:`.solve`), the IDAS replay (:mod:`.replay`), the plot
 """
 
 from .course import Course, Lane, VehicleBody, body_of, gate_violation, iso3888_2
+from .solve import LaneChangeProblem, LaneChangeResult, solve_lane_change
 
 __all__ = [
     "Course",
     "Lane",
+    "LaneChangeProblem",
+    "LaneChangeResult",
     "VehicleBody",
     "body_of",
     "gate_violation",
     "iso3888_2",
+    "solve_lane_change",
 ]

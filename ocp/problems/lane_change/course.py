@@ -214,23 +214,36 @@ def x_range(course: Course, body: VehicleBody) -> tuple[float, float]:
     return course.lanes[0].x_start - body.front, course.x_end + body.rear
 
 
-def mesh_points(course: Course, body: VehicleBody, nodes: int) -> np.ndarray:
+def mesh_points(course: Course, body: VehicleBody, nodes: int, pace=None) -> np.ndarray:
     """Mesh points of the CG's X [m]: every window's ends, the rest about evenly spaced.
 
     About ``nodes`` intervals: each stretch between two window ends gets
     ceil(length/h) equal intervals with h = (end - start)/nodes; the result
     has at least ``nodes`` intervals (a few more where short stretches round up).
+    ``pace`` = (X [m], dt/dX [s/m]) of an answer spaces them evenly in
+    tau(X) = X/L + t(X)/t_end instead (half the nodes by length, half by time:
+    an answer that slows down gets shorter intervals there).
     """
     start, end = x_range(course, body)
     ends = {start, end, course.lanes[0].x_start, course.x_end}  # the timed stretch's ends
     for win in windows(course, body):
         ends.update(x for x in (win.x_lo, win.x_hi) if start < x < end)
     breaks = np.array(sorted(ends))
-    h = (end - start) / nodes
+    fine = np.linspace(start, end, 2001)
+    tau = (fine - start) / (end - start)
+    if pace is not None:
+        rate = np.interp(fine, *pace)
+        t = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(fine))])
+        tau = 0.5 * (tau + t / t[-1])
+    tau_breaks = np.interp(breaks, fine, tau)
+    h = 1.0 / nodes
     points = [breaks[:1]]
-    for a, b in itertools.pairwise(breaks):
-        count = max(1, math.ceil((b - a) / h - 1e-9))
-        points.append(np.linspace(a, b, count + 1)[1:])
+    for (_, b), (ta, tb) in zip(
+        itertools.pairwise(breaks), itertools.pairwise(tau_breaks), strict=True
+    ):
+        count = max(1, math.ceil((tb - ta) / h - 1e-9))
+        inner = np.interp(np.linspace(ta, tb, count + 1)[1:-1], tau, fine)
+        points.append(np.concatenate([inner, [b]]))
     return np.concatenate(points)
 
 

@@ -1,0 +1,165 @@
+"""``tmeasy lane-change``: the ISO 3888-2 double lane change of the HMMWV (its OCP).
+
+One coarse mesh (about 50 intervals, refined once to about 100 where the
+replay asks for it) serves the tests; the solves go through the command line.
+
+The command's entry point is declared in pyproject.toml; ``tmeasy`` reads its
+commands from the installed package's entry-point metadata
+(tmeasy_sym/cli/main.py), which predates this entry in an installation made
+before it.  :func:`declared_commands` adds the entries pyproject.toml declares
+and the metadata lacks, so ``main`` sees what a fresh ``pip install`` gives.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import tomllib
+from contextlib import redirect_stderr, redirect_stdout
+from importlib.metadata import EntryPoint
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tmeasy_sym.cli.main as cli_main
+from ocp.problems.lane_change.course import body_of, iso3888_2, x_range
+from ocp.problems.lane_change.nlp import centre_path
+from tmeasy_sym.params.tires import load_tire
+from tmeasy_sym.params.vehicles import load_vehicle
+
+NODES = "50"
+PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
+KEYS = ("success", "status", "entry_speed_m_s", "time_s", "max_lateral_acceleration_m_s2",
+        "max_slip_angle_deg", "iterations", "solve_time_s", "wall_time_s",
+        "replay_max_gate_violation_m", "version")  # fmt: skip
+
+
+def _declare(mp: pytest.MonkeyPatch) -> None:
+    """``tmeasy``'s entry points plus those pyproject.toml declares and the metadata lacks."""
+    declared = tomllib.loads(PYPROJECT.read_text())["project"]["entry-points"]["tmeasy.commands"]
+    installed = cli_main.entry_points
+
+    def entry_points(group):
+        have = list(installed(group=group))
+        names = {e.name for e in have}
+        return have + [EntryPoint(n, v, group) for n, v in declared.items() if n not in names]
+
+    mp.setattr(cli_main, "entry_points", entry_points)
+
+
+@pytest.fixture(autouse=True)
+def declared_commands(monkeypatch):
+    _declare(monkeypatch)
+
+
+def run(capsys, *argv) -> tuple[int, dict | None, str]:
+    """Exit status, JSON object (or None) and stderr of ``tmeasy lane-change ARGV``
+    (argparse's own errors exit 2 through SystemExit)."""
+    try:
+        code = cli_main.main(["lane-change", *argv])
+    except SystemExit as exit_:
+        code = exit_.code
+    captured = capsys.readouterr()
+    data = json.loads(captured.out) if captured.out.strip() else None
+    return code, data, captured.err
+
+
+@pytest.fixture(scope="module")
+def setup():
+    tire, vehicle = load_tire("hmmwv"), load_vehicle("hmmwv")
+    return tire, vehicle, body_of(vehicle, tire)
+
+
+@pytest.fixture(scope="module")
+def maximum(tmp_path_factory):
+    """The largest entry speed, through the command line (JSON and plot)."""
+    plot = tmp_path_factory.mktemp("lane") / "lane_change.png"
+    out, err = io.StringIO(), io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, redirect_stdout(out), redirect_stderr(err):
+        _declare(mp)
+        code = cli_main.main(["lane-change", "--nodes", NODES, "--json", "--plot", str(plot)])
+    return code, json.loads(out.getvalue()), err.getvalue(), plot
+
+
+def peak_acceleration(tire, vehicle) -> float:
+    """4*max(FxM, FyM)(m g/4)/m [m/s^2]: TMeasy's peak forces are concave in the load,
+    so no split of the weight over the four wheels gives more."""
+    Fz = vehicle.m * vehicle.g / 4.0
+    peaks = [tire.characteristic_at(axis, Fz)[1] for axis in ("x", "y")]
+    return 4.0 * max(peaks) * tire.mu / tire.mu0 / vehicle.m
+
+
+def test_the_largest_entry_speed_passes_the_gates_in_the_replay(maximum):
+    code, data, err, plot = maximum
+    assert code == 0, err
+    for key in KEYS:
+        assert key in data, key
+    assert data["success"] and data["status"] == "Solve_Succeeded", data["message"]
+    # the discrete answer keeps the whole body inside the lanes (exact measure) ...
+    assert data["max_gate_violation_m"] <= 1e-6
+    # ... and so does its IDAS replay, within 1 cm
+    assert 0.0 <= data["replay_max_gate_violation_m"] <= 0.01
+    assert data["replay_time_s"] == pytest.approx(data["time_s"], rel=2e-3)
+    assert data["iterations"] <= 400
+    assert plot.stat().st_size > 10_000
+
+
+def test_the_largest_entry_speed_is_physically_plausible(maximum, setup):
+    tire, vehicle, body = setup
+    data = maximum[1]
+    v0, a = data["entry_speed_m_s"], peak_acceleration(tire, vehicle)
+    course = iso3888_2(body.width)
+    l1, l3, _ = course.lanes
+    # upper bound, a point mass with |ax|, |ay| <= a: the centre of gravity starts straight
+    # at Y <= (lane 1's left edge) - w/2 and must be at Y >= lane 3's right edge once the
+    # whole body is in lane 3 (CG at X = 25.5 + rear), D = 1 + w/2 sideways over L; the
+    # longest time over L is braking all the way, t_L = (v0 - sqrt(v0^2 - 2 a L))/a, and
+    # D <= a t_L^2/2 needs t_L >= sqrt(2 D/a), which bounds v0:
+    L = l3.x_start + body.rear - x_range(course, body)[0]
+    D = l3.y_right - (l1.y_left - 0.5 * body.width)
+    t_min = math.sqrt(2.0 * D / a)
+    upper = (2 * a * L + (a * t_min) ** 2) / (2 * a * t_min)  # t_L(upper) = t_min
+    assert v0 < upper
+    # the lateral acceleration is within the friction limit
+    assert data["max_lateral_acceleration_m_s2"] <= a
+    # lower estimate: the centre path through the lanes' centres at half the friction limit
+    X = np.linspace(0.0, 61.0, 2001)
+    _, dY, d2Y = centre_path(course, X)
+    kappa = max(abs(d2Y) / (1 + dY**2) ** 1.5)
+    assert v0 > math.sqrt(0.5 * a / kappa)
+    # and it is no crawl: the time from X = 0 to 61 m
+    assert data["time_s"] < 61.0 / 5.0
+
+
+def test_a_two_percent_faster_fixed_entry_is_infeasible(maximum, capsys):
+    v0 = 1.02 * maximum[1]["entry_speed_m_s"]
+    code, data, err = run(capsys, "--objective", "min-time", "--v0", f"{v0:.6f}",
+                          "--nodes", NODES, "--json")  # fmt: skip
+    assert code == 3, err
+    assert data["status"] == "Infeasible_Entry_Speed" and not data["success"]
+    assert f"{v0:g}" in data["message"] and data["entry_speed_m_s"] < v0
+    for key in KEYS:
+        assert key in data, key
+    assert err.count("\n") == 1 and "Infeasible_Entry_Speed" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--objective", "min-time"], "--v0"),
+        (["--v0", "15"], "--v0"),
+        (["--objective", "min-time", "--v0", "-3"], "--v0"),
+        (["--objective", "min-time", "--v0", "nan"], "--v0"),
+        (["--nodes", "3"], "--nodes"),
+        (["--time-budget", "0"], "--time-budget"),
+        (["--set", "gate_margin=-1"], "gate_margin"),
+        (["--vehicle", "no-such-vehicle"], "no-such-vehicle"),
+        (["--objective", "fastest"], "--objective"),
+    ],
+)
+def test_user_errors_exit_2_with_one_line(capsys, argv, words):
+    code, _, err = run(capsys, *argv)
+    assert code == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err and words in err, err
