@@ -1,13 +1,14 @@
 """``tmeasy lane-change``: the ISO 3888-2 double lane change of the HMMWV (its OCP).
 
-One coarse mesh (about 50 intervals, refined once to about 100 where the
-replay asks for it) serves the tests; the solves go through the command line.
+The default mesh (about 100 intervals, from an answer on about 50; refined
+once where the replay asks for it) serves the tests, through the command line.
 
 The command's entry point is declared in pyproject.toml; ``tmeasy`` reads its
 commands from the installed package's entry-point metadata
-(tmeasy_sym/cli/main.py), which predates this entry in an installation made
-before it.  :func:`declared_commands` adds the entries pyproject.toml declares
-and the metadata lacks, so ``main`` sees what a fresh ``pip install`` gives.
+(tmeasy_sym/cli/main.py), which is that of whichever tree was installed last
+(one without this entry, or with entries of modules this tree lacks).
+:func:`declared_commands` gives ``main`` the entries this tree's
+pyproject.toml declares, as a fresh ``pip install`` of it would.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from ocp.problems.lane_change.nlp import centre_path
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
-NODES = "50"
+NODES = "100"
 PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
 KEYS = ("success", "status", "entry_speed_m_s", "time_s", "max_lateral_acceleration_m_s2",
         "max_slip_angle_deg", "iterations", "solve_time_s", "wall_time_s",
@@ -37,14 +38,14 @@ KEYS = ("success", "status", "entry_speed_m_s", "time_s", "max_lateral_accelerat
 
 
 def _declare(mp: pytest.MonkeyPatch) -> None:
-    """``tmeasy``'s entry points plus those pyproject.toml declares and the metadata lacks."""
+    """``tmeasy``'s commands are exactly those pyproject.toml declares (as a fresh install)."""
     declared = tomllib.loads(PYPROJECT.read_text())["project"]["entry-points"]["tmeasy.commands"]
     installed = cli_main.entry_points
 
     def entry_points(group):
-        have = list(installed(group=group))
-        names = {e.name for e in have}
-        return have + [EntryPoint(n, v, group) for n, v in declared.items() if n not in names]
+        if group != "tmeasy.commands":
+            return installed(group=group)
+        return [EntryPoint(n, v, group) for n, v in declared.items()]
 
     mp.setattr(cli_main, "entry_points", entry_points)
 
@@ -135,11 +136,16 @@ def test_the_largest_entry_speed_is_physically_plausible(maximum, setup):
 
 def test_a_two_percent_faster_fixed_entry_is_infeasible(maximum, capsys):
     v0 = 1.02 * maximum[1]["entry_speed_m_s"]
+    # on the coarse mesh (about 66 intervals from about 40): 2 % is far more than the
+    # largest entry speed's change with the mesh (22.389 to 22.412 m/s from N = 56 to 133)
     code, data, err = run(capsys, "--objective", "min-time", "--v0", f"{v0:.6f}",
-                          "--nodes", NODES, "--json")  # fmt: skip
+                          "--nodes", "50", "--json")  # fmt: skip
     assert code == 3, err
     assert data["status"] == "Infeasible_Entry_Speed" and not data["success"]
     assert f"{v0:g}" in data["message"] and data["entry_speed_m_s"] < v0
+    # the message names the largest entry speed on that mesh, within the mesh's change
+    largest = float(data["message"].split("largest entry speed of this course, ")[1].split()[0])
+    assert largest == pytest.approx(maximum[1]["entry_speed_m_s"], rel=5e-3)
     for key in KEYS:
         assert key in data, key
     assert err.count("\n") == 1 and "Infeasible_Entry_Speed" in err and "Traceback" not in err

@@ -35,7 +35,7 @@ lanes' end cones), in metres.  Objective: plus ``control_penalty``*sum((u[k+1] -
   min-time one at v0 (the time falls with the entry speed at least near
   the optimum, and the weight outbids any rise); where it cannot, the NLP
   is still feasible and IPOPT converges as usual to an entry speed below
-  v0, about the largest (:data:`~.solve.INFEASIBLE`), in one solve instead
+  v0 (:data:`~.solve.INFEASIBLE` once max-entry-speed confirms it) instead
   of a restoration phase that ends at the iteration limit.
 """
 
@@ -54,7 +54,11 @@ from .course import Course, VehicleBody, windows
 OBJECTIVES = ("max-entry-speed", "min-time")
 #: Weight of the (scaled) time in the max-entry-speed objective (:func:`build_parts`).
 TIME_WEIGHT = 1e-3
-#: Weight of -vx0_s in the min-time objective (an exact penalty, :func:`build_parts`).
+#: Weight of -vx0_s in the min-time objective (an exact penalty, :func:`build_parts`).  Where
+#: v0 is too fast the answer's entry speed is a feasible one, not the largest (HMMWV: 21.985
+#: m/s from 22.667 against the largest 22.222), so a lowered v0 is checked by max-entry-speed
+#: (:func:`ocp.problems.lane_change.solve.solve_lane_change`).  With 1/TIME_WEIGHT = 1000 (the
+#: same trade as max-entry-speed's) the min-time solve at 22.1 m/s ended at the iteration limit.
 ENTRY_WEIGHT = 10.0
 #: Shortest time [s] in which a brake torque goes from 0 to TBmax (or back).
 BRAKE_RISE_TIME = 0.1

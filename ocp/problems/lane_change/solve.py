@@ -1,9 +1,74 @@
 """Solve the double lane change: problem, solver and entry function.
 
 :func:`solve_lane_change` builds (once per structure) IPOPT on the NLP of
-:mod:`ocp.problems.lane_change.nlp`, starts it from the centre path
-(:func:`~ocp.problems.lane_change.nlp.path_guess`) and replays the answer's
-controls with IDAS (:mod:`ocp.problems.lane_change.replay`).
+:mod:`ocp.problems.lane_change.nlp`, solves it on half the nodes from the
+centre path (:func:`~ocp.problems.lane_change.nlp.path_guess`), then on the
+requested mesh from that answer (mesh continuation, CASADI_NOTES), replays
+the answer's controls with IDAS (:mod:`ocp.problems.lane_change.replay`)
+and, where the replay leaves a lane by more than REPLAY_TOLERANCE, solves
+once more on twice the nodes.
+
+What was chosen, and why
+------------------------
+- Time stays the independent variable and the nodes are placed in X by
+  bounds (X at each interval's end fixed), each interval with its own time
+  T_k: the stop's Radau block, scaled model and compiled derivatives are
+  reused unchanged (one kernel-cache entry for both problems), and every
+  gate window covers whole intervals (:mod:`.course`).  The spatial
+  reformulation (dz/dX = f/Xdot) would have needed a new block and its
+  compile.
+- The whole body, not the CG: its four corners within the lane while they
+  are in its X range, its side lines outside the lanes' end cones; the
+  windows are placed at psi = 0 and the corner windows widened by
+  CORNER_MARGIN (0.25 m) for the yaw angle (:mod:`.course`).
+- Brakes free, no drive torque, steering free within delta_max; the brake
+  torques rise and fall in no less than BRAKE_RISE_TIME = 0.1 s (0 to
+  TBmax): without that limit the optimum switched 4000 N m from one
+  interval to the next, and the wheel's spin-up transient, which the
+  collocation does not resolve, made the replay drift (1.9 cm against
+  1.3 cm at N = 92, the same mesh).
+- max-entry-speed: -v0 + 1e-3*(time); min-time: time - 10*v0 with v0 free
+  below the given speed (an exact penalty, scaled).  A too fast v0 is then
+  no infeasible NLP (a restoration phase to the iteration limit) but one
+  that converges to a lower entry speed; max-entry-speed on the same mesh,
+  from that answer, then says whether v0 is above the largest entry speed
+  (status Infeasible_Entry_Speed, the message naming both speeds).
+- The refined mesh's interval lengths follow half the X and half the time
+  of the coarse answer (:func:`~.course.mesh_points`), and the refined solve
+  starts from the coarse answer with the polish options of
+  :func:`ocp.two_track_solve.polish` (33 iterations against 48 with the
+  stop's defaults).
+
+Measured (HMMWV on its tires, mu 0.8, default nodes 100: about 114
+intervals after the continuation from about 57; a 2-core machine shared with
+other jobs, so the times vary by up to 2x; ``tmeasy lane-change [...] --json``):
+
+===============================  ===============  =====  ======  =====  ======  =====  =====
+case                             result           iter.  IPOPT   wall   replay  ay     beta
+                                                         [s]     [s]    [mm]    [m/s2] [deg]
+===============================  ===============  =====  ======  =====  ======  =====  =====
+(max-entry-speed)                22.2224 m/s      99     14.6    23.2   7.6     6.29   9.28
+--objective min-time --v0 20     4.3837 s         382    95.6    109.6  3.9     6.72   10.69
+--objective min-time --v0 21.78  4.6279 s         138    15.5    23.0   4.5     6.67   9.80
+--objective min-time --v0 22.667 Infeasible_E...  253    49.4    59.6   -       -      -
+===============================  ===============  =====  ======  =====  ======  =====  =====
+
+(result: the entry speed, or the time from X = 0 to 61 m; replay: the IDAS
+replay's largest gate violation; ay: the largest lateral acceleration;
+beta: the largest vehicle side-slip angle; the largest tire slip angle is
+19 to 21 degrees.  22.667 m/s is 1.02 times the largest: exit 3, the
+message names 22.2218 m/s, max-entry-speed's on that mesh.)  Known limit:
+the min-time NLP lowers an entry speed within about 1 % below the largest
+(21.985 to 21.994 m/s where it cannot keep v0); there max-entry-speed finds
+v0 feasible and the status is "Entry_Speed_Not_Reached" (exit 3; measured at
+22.1 m/s), not a wrong "infeasible".  The min-time solve at 20 m/s is the
+slowest: 164 iterations on the coarse mesh and 218 on the fine one.
+
+The max-entry-speed answer brakes from 22.2 m/s to about
+8 m/s by X = 33 m (lane 3), using the front brakes unequally to yaw the car,
+and coasts through lane 5.  The mesh matters: the largest entry speed was
+22.389, 22.402 and 22.412 m/s at N = 56, 92 and 133 without the brake-rate
+limit, whose replays left the lanes by 56, 18 and 4.8 mm.
 """
 
 from __future__ import annotations
@@ -32,9 +97,11 @@ from .course import Course, VehicleBody, body_of, iso3888_2, mesh_points, x_rang
 from .nlp import OBJECTIVES, answer_guess, bounds, build_parts, path_guess, start_bounds
 
 #: Default number of mesh intervals (about; :func:`~.course.mesh_points`).
-DEFAULT_NODES = 80
+DEFAULT_NODES = 100
 #: Control penalty (the stop's, :data:`ocp.two_track_solve.CONTROL_PENALTY`).
 CONTROL_PENALTY = 1e-4
+#: Fewest nodes of the coarse mesh of the continuation (:func:`solve_lane_change`).
+COARSE_MIN = 20
 #: Reference speed [m/s] of the scales and of the guess for max-entry-speed.
 V_REF = 15.0
 #: Largest gate violation [m] of the replay on an adequate mesh.
@@ -224,6 +291,7 @@ def solve_lane_change(
     body: VehicleBody | None = None,
     replay_controls: bool = True,
     refine: bool = True,
+    coarse: bool = True,
     initial: LaneChangeResult | None = None,
 ) -> LaneChangeResult:
     """The ISO 3888-2 double lane change of ``vehicle`` on ``tire`` (module docstring).
@@ -234,7 +302,11 @@ def solve_lane_change(
     the message names both speeds.  Where the replay leaves a lane by more
     than REPLAY_TOLERANCE and ``refine`` is set, the problem is solved again
     on twice the nodes from the answer; still so, the status is
-    "Mesh_Inadequate".
+    "Mesh_Inadequate".  With ``coarse`` (and no ``initial`` answer to start
+    from) the problem is solved first on half the nodes from the centre path
+    and then on ``nodes`` from that answer (mesh continuation: IPOPT's
+    iterations from the centre path are cheaper on the coarse mesh).
+    Iterations and times count every solve.
 
     Raises
     ------
@@ -244,6 +316,12 @@ def solve_lane_change(
     if isinstance(nodes, bool) or not isinstance(nodes, int) or not 8 <= nodes <= MAX_NODES:
         raise ParameterError("nodes", nodes, f"must be an integer in [8, {MAX_NODES}]")
     solver = solver or lane_change_solver_options()
+    if initial is None and coarse and nodes >= 2 * COARSE_MIN:
+        first = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes // 2,
+                                  solver=solver, body=body, replay_controls=False,
+                                  refine=False, coarse=False)  # fmt: skip
+        if first.status in SUCCESS or first.status == INFEASIBLE:
+            initial = first
     case = case_of(problem, tire, vehicle, body)
     pace = None
     if initial is not None:  # the refined mesh follows the answer's time (course.mesh_points)
@@ -265,28 +343,44 @@ def solve_lane_change(
         result = replace(result, iterations=result.iterations + initial.iterations,
                          solve_time_s=result.solve_time_s + initial.solve_time_s)  # fmt: skip
     short = problem.v0 is not None and result.entry_speed_m_s < problem.v0 * (1 - ENTRY_TOLERANCE)
-    if ok and short:  # min-time: the entry speed had to fall below v0
-        return _infeasible(result, problem.v0)
+    if ok and short and replay_controls:  # min-time: the entry speed had to fall below v0
+        return _infeasible(result, problem, tire, vehicle, nodes, solver, body)
+    if ok and short:  # a coarse step of the continuation: the fine mesh decides
+        return replace(result, success=False, status=INFEASIBLE)
     if ok and replay_controls:
         result = _replayed(result, bs, case, w, sc, tire, vehicle)
         coarse = result.replay_max_gate_violation_m > REPLAY_TOLERANCE
         if coarse and refine and 2 * nodes <= MAX_NODES:
             return solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=2 * nodes,
-                                     solver=solver, body=body,
-                                     refine=False, initial=result)  # fmt: skip
+                                     solver=solver, body=body, refine=False,
+                                     initial=result)  # fmt: skip
         if coarse:
             result = _mesh_inadequate(result)
     return result
 
 
-def _infeasible(result: LaneChangeResult, v0: float) -> LaneChangeResult:
-    """``result`` marked INFEASIBLE: its entry speed had to fall below the given v0."""
+def _infeasible(result, problem, tire, vehicle, nodes, solver, body) -> LaneChangeResult:
+    """``result`` (min-time, its entry speed lowered below v0) checked by max-entry-speed
+    on the same mesh from it: INFEASIBLE where v0 is above that largest entry speed."""
+    v0 = problem.v0
+    best = solve_lane_change(replace(problem, objective="max-entry-speed", v0=None), tire=tire,
+                             vehicle=vehicle, nodes=nodes, solver=solver, body=body,
+                             replay_controls=False, initial=result)  # fmt: skip
+    effort = {"iterations": best.iterations, "solve_time_s": best.solve_time_s}
+    if best.status not in SUCCESS or v0 <= best.entry_speed_m_s:
+        why = (
+            f"the min-time NLP lowered the entry speed v0 = {v0:g} m/s to"
+            f" {result.entry_speed_m_s:.4f} m/s, and max-entry-speed gave"
+            f" {best.entry_speed_m_s:.4f} m/s ({best.status})"
+        )
+        return replace(result, success=False, status="Entry_Speed_Not_Reached",
+                       message=f"{why}; {result.message}", **effort)  # fmt: skip
     message = (
-        f"entry speed v0 = {v0:g} m/s is above the largest entry speed of this course, about"
-        f" {result.entry_speed_m_s:.4f} m/s (the min-time NLP lowered it; N = {result.nodes});"
-        f" {result.message}"
+        f"entry speed v0 = {v0:g} m/s is above the largest entry speed of this course,"
+        f" {best.entry_speed_m_s:.4f} m/s (max-entry-speed, N = {best.nodes}; the min-time"
+        f" NLP lowered v0 to {result.entry_speed_m_s:.4f} m/s); {result.message}"
     )
-    return replace(result, success=False, status=INFEASIBLE, message=message)
+    return replace(result, success=False, status=INFEASIBLE, message=message, **effort)
 
 
 def _mesh_inadequate(result: LaneChangeResult) -> LaneChangeResult:
