@@ -57,12 +57,14 @@ case                             result           iter.  IPOPT   wall   replay  
 replay's largest gate violation; ay: the largest lateral acceleration;
 beta: the largest vehicle side-slip angle; the largest tire slip angle is
 19 to 21 degrees.  22.667 m/s is 1.02 times the largest: exit 3, the
-message names 22.2218 m/s, max-entry-speed's on that mesh.)  Known limit:
-the min-time NLP lowers an entry speed within about 1 % below the largest
-(21.985 to 21.994 m/s where it cannot keep v0); there max-entry-speed finds
-v0 feasible and the status is "Entry_Speed_Not_Reached" (exit 3; measured at
-22.1 m/s), not a wrong "infeasible".  The min-time solve at 20 m/s is the
-slowest: 164 iterations on the coarse mesh and 218 on the fine one.
+message names 22.2218 m/s, max-entry-speed's on that mesh.)  The penalty
+falls short within about 1 % below the largest: the min-time NLP lowers
+such an entry speed (to 21.985 to 21.994 m/s); max-entry-speed then finds
+v0 feasible, and min-time is solved again from that answer with v0 fixed:
+at 22.1 m/s 4.9675 s, replay 2.4 mm, 395 iterations in all, 135.6 s of IPOPT
+(158 s wall).  Should that fail too, the status is "Entry_Speed_Not_Reached"
+(exit 3), not a wrong "infeasible".  The min-time solve at 20 m/s is slow:
+164 iterations on the coarse mesh and 218 on the fine one.
 
 The max-entry-speed answer brakes from 22.2 m/s to about
 8 m/s by X = 33 m (lane 3), using the front brakes unequally to yaw the car,
@@ -293,6 +295,7 @@ def solve_lane_change(
     refine: bool = True,
     coarse: bool = True,
     initial: LaneChangeResult | None = None,
+    fixed_entry: bool = False,
 ) -> LaneChangeResult:
     """The ISO 3888-2 double lane change of ``vehicle`` on ``tire`` (module docstring).
 
@@ -306,7 +309,8 @@ def solve_lane_change(
     from) the problem is solved first on half the nodes from the centre path
     and then on ``nodes`` from that answer (mesh continuation: IPOPT's
     iterations from the centre path are cheaper on the coarse mesh).
-    Iterations and times count every solve.
+    Iterations and times count every solve.  ``fixed_entry`` (min-time) bounds
+    the entry speed to v0 exactly (the second try where the penalty fell short).
 
     Raises
     ------
@@ -335,6 +339,8 @@ def solve_lane_change(
     else:
         w0 = answer_guess(bs.layout, points, initial.t, initial.outputs, sc, vp)
     vx0 = (V0_MIN, V0_MAX if problem.v0 is None else problem.v0)
+    if fixed_entry:
+        vx0 = (problem.v0, problem.v0)
     w, stats = bs.solve(case.P, w0, vx0, vehicle.delta_max, polished=initial is not None)
     status = str(stats["return_status"])
     ok = status in SUCCESS
@@ -353,7 +359,7 @@ def solve_lane_change(
         if coarse and refine and 2 * nodes <= MAX_NODES:
             return solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=2 * nodes,
                                      solver=solver, body=body, refine=False,
-                                     initial=result)  # fmt: skip
+                                     initial=result, fixed_entry=fixed_entry)  # fmt: skip
         if coarse:
             result = _mesh_inadequate(result)
     return result
@@ -367,11 +373,18 @@ def _infeasible(result, problem, tire, vehicle, nodes, solver, body) -> LaneChan
                              vehicle=vehicle, nodes=nodes, solver=solver, body=body,
                              replay_controls=False, initial=result)  # fmt: skip
     effort = {"iterations": best.iterations, "solve_time_s": best.solve_time_s}
+    if best.status in SUCCESS and v0 <= best.entry_speed_m_s:  # v0 can pass: fix it, again
+        again = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes,
+                                  solver=solver, body=body, initial=best,
+                                  fixed_entry=True)  # fmt: skip
+        if again.status in SUCCESS:
+            return again
+        effort = {"iterations": again.iterations, "solve_time_s": again.solve_time_s}
     if best.status not in SUCCESS or v0 <= best.entry_speed_m_s:
         why = (
             f"the min-time NLP lowered the entry speed v0 = {v0:g} m/s to"
             f" {result.entry_speed_m_s:.4f} m/s, and max-entry-speed gave"
-            f" {best.entry_speed_m_s:.4f} m/s ({best.status})"
+            f" {best.entry_speed_m_s:.4f} m/s ({best.status}); with v0 fixed it did not converge"
         )
         return replace(result, success=False, status="Entry_Speed_Not_Reached",
                        message=f"{why}; {result.message}", **effort)  # fmt: skip
