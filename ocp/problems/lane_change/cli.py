@@ -147,9 +147,13 @@ def human_summary(s: dict[str, Any]) -> str:
         f"  largest lateral acceleration {s['max_lateral_acceleration_m_s2']:.3f} m/s^2,"
         f" side-slip angle {s['max_slip_angle_deg']:.2f} deg, tire slip angle"
         f" {s['max_tire_slip_angle_deg']:.2f} deg",
-        f"  replayed with IDAS: largest gate violation {s['replay_max_gate_violation_m']:.4f} m,"
-        f" time {s['replay_time_s']:.4f} s",
     ]
+    replayed = s["replay_max_gate_violation_m"]
+    if replayed is None or not math.isfinite(replayed):
+        lines.append("  not replayed (no adequate answer to replay)")
+    else:
+        lines.append(f"  replayed with IDAS: largest gate violation {replayed:.4f} m,"
+                     f" time {s['replay_time_s']:.4f} s")  # fmt: skip
     if not s["success"]:
         lines.append(f"  {s['message']}")
     return "\n".join(lines)
