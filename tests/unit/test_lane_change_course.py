@@ -16,6 +16,7 @@ from ocp.problems.lane_change.course import (
     windows,
     x_range,
 )
+from ocp.problems.lane_change.solve import LaneChangeProblem
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
@@ -122,3 +123,21 @@ def test_windows_and_mesh_points():
                 assert np.min(np.abs(points - x)) < 1e-12
     for x in (0.0, 61.0):  # the timed stretch's ends
         assert np.min(np.abs(points - x)) < 1e-12
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"objective": "fastest"}, "objective"),
+        ({"objective": "min-time"}, "v0"),
+        ({"objective": "min-time", "v0": -1.0}, "v0"),
+        ({"objective": "min-time", "v0": math.nan}, "v0"),
+        ({"v0": 15.0}, "v0"),
+        ({"mu": 0.0}, "mu"),
+        ({"gate_margin": -0.01}, "gate_margin"),
+    ],
+)
+def test_bad_problems_are_refused_naming_the_field(kwargs, field):
+    with pytest.raises(ParameterError) as info:
+        LaneChangeProblem(**kwargs)
+    assert info.value.field == field
