@@ -101,6 +101,7 @@ nav:
       - The engineer's guess from a tire size: model/guess.md
       - Fitting TMeasy to a .tir file or measurements: model/fit.md
   - Braking OCP: ocp.md
+  - Double lane change OCP: lane_change.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md
   - Command line: cli.md
