@@ -141,3 +141,30 @@ def test_bad_problems_are_refused_naming_the_field(kwargs, field):
     with pytest.raises(ParameterError) as info:
         LaneChangeProblem(**kwargs)
     assert info.value.field == field
+
+
+def test_the_windows_rules_keep_the_body_inside_the_lanes():
+    """Where every rule whose window holds the CG's X is met, the exact measure is 0:
+    corners and lane-end side lines are the whole rule (course docstring), up to yaw
+    angles whose shift of a corner's X, |l|(1 - cos psi) + w/2 |sin psi|, is within
+    CORNER_MARGIN (0.18 rad for this body)."""
+    from ocp.problems.lane_change.nlp import window_terms
+
+    rng = np.random.default_rng(24)
+    wins = windows(COURSE, BODY)
+    start, end = x_range(COURSE, BODY)
+    n, met, outside = 20000, 0, 0
+    X = rng.uniform(start, end, n)
+    Y = rng.uniform(-0.5, 7.5, n)
+    psi = rng.uniform(-0.18, 0.18, n)
+    for k in range(n):
+        terms = [t for win in wins if win.x_lo <= X[k] <= win.x_hi
+                 for t in window_terms(win, COURSE, BODY, X[k], Y[k], psi[k],
+                                       trig=(np.sin, np.cos))]  # fmt: skip
+        v = gate_violation(COURSE, BODY, X[k], Y[k], psi[k])
+        if min(terms, default=1.0) >= 0.0:
+            met += 1
+            assert v <= 1e-12, (X[k], Y[k], psi[k], v)
+        elif v > 0.0:
+            outside += 1
+    assert met > 1000 and outside > 1000  # both cases sampled

@@ -82,10 +82,27 @@ def window_columns(points: np.ndarray, degree: int, lo: float, hi: float) -> lis
     return sorted(set(cols))
 
 
+def window_terms(win, course: Course, body: VehicleBody, X, Y, psi, margin: float = 0.0,
+                 trig=(ca.sin, ca.cos)) -> list:  # fmt: skip
+    """The inequalities (>= 0, metres) of one window at the poses (X, Y, psi) [m, m, rad].
+
+    A corner window: its corner's Y above the lane's right edge and below its
+    left edge; an edge window: the cone outside the body's side line (module
+    docstring).  ``trig`` = (sin, cos): CasADi's, or NumPy's for numbers.
+    """
+    sin, cos = trig
+    lane = course.lanes[win.lane]
+    if win.kind == "corner":
+        l, s = body.corners()[win.corner]
+        Yc = Y + l * sin(psi) + s * cos(psi)
+        return [Yc - (lane.y_right + margin), (lane.y_left - margin) - Yc]
+    eta = -(win.x_cone - X) * sin(psi) + (win.y_cone - Y) * cos(psi)
+    return [win.side * eta - 0.5 * body.width - margin]
+
+
 def gate_rows(course: Course, body: VehicleBody, points, degree, Z, sc, margin: float):
     """The gate inequalities (>= 0, metres) on the scaled states Z (module docstring)."""
     rows = []
-    corners = body.corners()
     for win in windows(course, body):
         cols = window_columns(points, degree, win.x_lo, win.x_hi)
         if not cols:
@@ -93,14 +110,7 @@ def gate_rows(course: Course, body: VehicleBody, points, degree, Z, sc, margin: 
         X = Z[ROW["X"], cols] * sc["x"]
         Y = Z[ROW["Y"], cols] * sc["Y"]
         psi = Z[ROW["psi"], cols] * sc["psi"]
-        lane = course.lanes[win.lane]
-        if win.kind == "corner":
-            l, s = corners[win.corner]
-            Yc = Y + l * ca.sin(psi) + s * ca.cos(psi)
-            rows += [Yc - (lane.y_right + margin), (lane.y_left - margin) - Yc]
-        else:
-            eta = -(win.x_cone - X) * ca.sin(psi) + (win.y_cone - Y) * ca.cos(psi)
-            rows.append(win.side * eta - 0.5 * body.width - margin)
+        rows += window_terms(win, course, body, X, Y, psi, margin)
     return ca.vec(ca.horzcat(*rows)) if rows else ca.MX(0, 1)
 
 
