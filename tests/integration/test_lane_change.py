@@ -169,3 +169,10 @@ def test_user_errors_exit_2_with_one_line(capsys, argv, words):
     code, _, err = run(capsys, *argv)
     assert code == 2, err
     assert err.count("\n") == 1 and "Traceback" not in err and words in err, err
+
+
+def test_a_time_budget_too_short_exits_3_naming_the_status(capsys):
+    code, data, err = run(capsys, "--time-budget", "0.5", "--nodes", "40", "--json")
+    assert code == 3, err
+    assert data["status"] == "Maximum_WallTime_Exceeded" and not data["success"]
+    assert err.count("\n") == 1 and "Maximum_WallTime_Exceeded" in err
