@@ -102,6 +102,7 @@ nav:
       - Fitting TMeasy to a .tir file or measurements: model/fit.md
   - Braking OCP: ocp.md
   - Your own optimal control problem: own_ocp.md
+  - Double lane change OCP: lane_change.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md
   - Command line: cli.md
