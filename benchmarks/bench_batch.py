@@ -1,23 +1,36 @@
 """Benchmark: batched tire evaluations per second (tm.steady_forces, tm.tire_forces).
 
 Baseline: a Python loop of single calls of the CasADi Function (over the
-physical slips for the steady-state forces; what a
-fitting loop does without batching), on fewer points and scaled to a rate.
-Contenders through the public calls (input checks included), one process,
-one run: ``Function.map`` serial and with 2 threads, and the compiled C loop
-(``backend="c"``, OpenMP) on 1 and 2 threads.  Each rate is the best of k
-calls (k = 5, 2 with ``--quick``); the ratio is against the loop.  Target
-(issue 13): at least 20 million tire evaluations per second in C on this
-machine (2 cores), on the steady-state forces of the paper tire.
+physical slips for the steady-state forces; what a fitting loop does
+without batching), on fewer points and scaled to a rate.  Contenders through
+the public calls (input checks included), one process, one run:
+``Function.map`` serial and with 2 threads, the C loop of single calls of
+CasADi's generated function (``backend="c-calls"``, the kernel before issue
+29) and the vectorized straight-line C loop (``backend="c"``,
+:mod:`tmeasy_sym.codegen.soa`), each on 1 and 2 threads.  Each rate is the
+best of k calls (k = 5, 2 with ``--quick``); the ratio is against the loop.
 
-Run: ``python benchmarks/bench_batch.py`` (``--quick``: fewer points).
+Targets (issue 29): on one thread, the vectorized kernel at >= 150 M/s for
+the paper tire's steady forces (physical slips), >= 80 M/s for the hmmwv
+tire's, >= 50 M/s for the dynamic hmmwv tire; two threads >= 1.7x one; and
+>= 2x a JAX ``jit(vmap)`` float64 transcription of the same Function (the
+steady forces, one thread; a row when jax is installed, a line saying so
+when not).  The transcription walks the Function's instructions
+(:func:`jax_transcription`), so it computes what the kernel computes.
+
+Run: ``python benchmarks/bench_batch.py`` (``--quick``: fewer points;
+``--only-c``: no loop, map or JAX rows).  The load of the machine
+(``os.getloadavg``) is printed with the table: on a machine shared with other
+work the figures (the thread rows above all) are indicative only.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
+import casadi as ca
 import numpy as np
 from table import print_table, row
 
@@ -26,9 +39,16 @@ from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.model.batch import physical_steady_force_function
 from tmeasy_sym.model.functions import tire_function, tire_vector
 
-TARGET_RATE = 20e6
-#: Repetitions and points of the loop, the maps and the C loop (full run).
-SIZES = (5, 10_000, 200_000, 2_000_000)
+#: One-thread targets of the vectorized kernel [1/s] by case.
+TARGETS = {
+    "steady forces, paper": 150e6,
+    "steady forces, hmmwv": 80e6,
+    "dynamic tire, hmmwv": 50e6,
+}
+THREAD_GAIN = 1.7
+JAX_GAIN = 2.0
+#: Repetitions and points of the loop, the maps and the C loops (full run).
+SIZES = (5, 10_000, 200_000, 1_000_000)
 
 
 def steady_points(tire, n: int) -> list[np.ndarray]:
@@ -67,43 +87,146 @@ def loop_rate(F, points, p, n: int) -> float:
     return n / (time.perf_counter() - start)
 
 
-def case_rows(name, F, call, points_of, tire, quick: bool) -> list[dict]:
-    k, n_loop, n_map, n_c = (2, 2_000, 50_000, 500_000) if quick else SIZES
-    base = loop_rate(F, points_of(tire, n_loop), tire_vector(tire), n_loop)
-    rows = [row(f"{name}: Python loop of single calls", base, "1/s", base, 1.0)]
-    contenders = [("map", "Function.map, serial", 1, n_map)]
-    contenders += [("thread", "Function.map, 2 threads", 2, n_map)]
-    if find_compiler() is not None:
-        contenders += [("c", "compiled C, 1 thread", 1, n_c)]
-        contenders += [("c", "compiled C, 2 threads", 2, n_c)]
+def jax_transcription(F: ca.Function):
+    """``F`` (SX, scalar inputs but the last, a shared vector) as a JAX function of
+    its inputs, one ``jnp`` operation per instruction; None without jax."""
+    try:
+        import jax
+        import jax.numpy as jnp
+    except ImportError:
+        return None
+    jax.config.update("jax_enable_x64", True)
+    unary = {
+        ca.OP_ASSIGN: lambda x: x,
+        ca.OP_NEG: jnp.negative,
+        ca.OP_SQRT: jnp.sqrt,
+        ca.OP_SQ: jnp.square,
+        ca.OP_TWICE: lambda x: x + x,
+        ca.OP_FABS: jnp.abs,
+        ca.OP_NOT: lambda x: jnp.where(x == 0, 1.0, 0.0),
+        ca.OP_INV: lambda x: 1.0 / x,
+        ca.OP_EXP: jnp.exp,
+        ca.OP_LOG: jnp.log,
+        ca.OP_SIGN: jnp.sign,
+    }
+    binary = {
+        ca.OP_ADD: jnp.add,
+        ca.OP_SUB: jnp.subtract,
+        ca.OP_MUL: jnp.multiply,
+        ca.OP_DIV: jnp.divide,
+        ca.OP_FMIN: jnp.fmin,
+        ca.OP_FMAX: jnp.fmax,
+        ca.OP_LE: lambda x, y: jnp.where(x <= y, 1.0, 0.0),
+        ca.OP_LT: lambda x, y: jnp.where(x < y, 1.0, 0.0),
+        ca.OP_IF_ELSE_ZERO: lambda c, y: jnp.where(c != 0, y, 0.0),
+        ca.OP_POW: jnp.power,
+        ca.OP_CONSTPOW: jnp.power,
+    }
+    program = [
+        (F.instruction_id(k), F.instruction_input(k), F.instruction_output(k), k)
+        for k in range(F.n_instructions())
+    ]
+
+    def point(*args):
+        work, outs = {}, [None] * F.n_out()
+        for op, ins, res, k in program:
+            if op == ca.OP_INPUT:
+                a = args[ins[0]]
+                work[res[0]] = a[ins[1]] if a.ndim else a
+            elif op == ca.OP_OUTPUT:
+                outs[res[0]] = work[ins[0]]
+            elif op == ca.OP_CONST:
+                work[res[0]] = F.instruction_constant(k)
+            elif op in unary:
+                work[res[0]] = unary[op](work[ins[0]])
+            else:
+                work[res[0]] = binary[op](work[ins[0]], work[ins[1]])
+        return tuple(outs)
+
+    batched = jax.vmap(point, in_axes=(*([0] * (F.n_in() - 1)), None))
+    return jax.jit(batched)
+
+
+def jax_row(name, F, points, p, c_rate, k: int) -> dict | None:
+    """The JAX jit(vmap) rate of ``F`` on one thread, and the kernel's gain over it."""
+    os.environ.setdefault(
+        "XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+    )
+    f = jax_transcription(F)
+    if f is None:
+        print("[batch: jax is not installed: no JAX jit(vmap) row]")
+        return None
+    import jax
+
+    args = [jax.device_put(a) for a in points] + [jax.device_put(p)]
+    jax.block_until_ready(f(*args))
+    value = rate(k, points[0].size, lambda: jax.block_until_ready(f(*args)))
+    target = f">= {JAX_GAIN:g}x JAX"
+    label = f"{name}: JAX jit(vmap) float64 (ratio: C vectorized/JAX)"
+    return row(label, value, "1/s", value, c_rate / value, target, c_rate / value >= JAX_GAIN)
+
+
+def case_rows(name, F, call, points_of, tire, quick: bool, only_c: bool) -> list[dict]:
+    k, n_loop, n_map, n_c = (2, 2_000, 50_000, 200_000) if quick else SIZES
+    if only_c:
+        base = None
+        rows = []
     else:
+        base = loop_rate(F, points_of(tire, n_loop), tire_vector(tire), n_loop)
+        rows = [row(f"{name}: Python loop of single calls", base, "1/s", base, 1.0)]
+    contenders = [] if only_c else [("map", "Function.map, serial", 1, n_map)]
+    contenders += [] if only_c else [("thread", "Function.map, 2 threads", 2, n_map)]
+    if find_compiler() is None:
         print(f"[batch: no C compiler, {name}: the compiled rows are skipped]")
+    else:
+        contenders += [("c-calls", "C, one call per point, 1 thread", 1, n_c)]
+        contenders += [("c-calls", "C, one call per point, 2 threads", 2, n_c)]
+        contenders += [("c", "C vectorized, 1 thread", 1, n_c)]
+        contenders += [("c", "C vectorized, 2 threads", 2, n_c)]
+    rates = {}
     for backend, label, threads, n in contenders:
         points = points_of(tire, n)
         call(*points, tire=tire, backend=backend, threads=threads)  # builds (compiles) and warms
         value = rate(
             k, n, lambda p=points, b=backend, t=threads: call(*p, tire=tire, backend=b, threads=t)
         )
+        rates[backend, threads] = value
         target = met = None
-        if backend == "c" and name.startswith("steady forces, paper"):
-            target, met = f">= {TARGET_RATE:.0e} /s", value >= TARGET_RATE
-        rows.append(row(f"{name}: {label}", value, "1/s", base, value / base, target, met))
+        if backend == "c" and threads == 1:
+            target, met = f">= {TARGETS[name]:.3g} /s", value >= TARGETS[name]
+        if backend == "c" and threads == 2:
+            gain = value / rates["c", 1]
+            target, met = f">= {THREAD_GAIN:g}x 1 thread", gain >= THREAD_GAIN
+        ratio = None if base is None else value / base
+        rows.append(row(f"{name}: {label}", value, "1/s", base, ratio, target, met))
+    if ("c", 1) in rates:
+        gain = rates["c", 1] / rates["c-calls", 1]
+        rows.append(row(f"{name}: vectorized / one call per point, 1 thread", gain, "x"))
+        if name.startswith("steady forces") and not only_c:
+            points = points_of(tire, n_c)
+            jax = jax_row(name, F, points, tire_vector(tire), rates["c", 1], k)
+            rows += [jax] if jax else []
     return rows
 
 
-def run(quick: bool = False) -> list[dict]:
+def run(quick: bool = False, only_c: bool = False) -> list[dict]:
     """Rows {benchmark, value, unit, baseline, ratio, target, met}."""
     paper, hmmwv = tm.load_tire("paper"), tm.load_tire("hmmwv")
     rows = []
     for label, tire in (("paper", paper), ("hmmwv", hmmwv)):
         F, name = physical_steady_force_function(tire), f"steady forces, {label}"
-        rows += case_rows(name, F, tm.steady_forces, steady_points, tire, quick)
+        rows += case_rows(name, F, tm.steady_forces, steady_points, tire, quick, only_c)
     F = tire_function(hmmwv)
-    rows += case_rows("dynamic tire, hmmwv", F, tm.tire_forces, tire_points, hmmwv, quick)
+    rows += case_rows("dynamic tire, hmmwv", F, tm.tire_forces, tire_points, hmmwv, quick, only_c)
     return rows
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    print_table(run(parser.parse_args().quick))
+    parser.add_argument("--only-c", action="store_true", help="only the compiled rows")
+    args = parser.parse_args()
+    rows = run(args.quick, args.only_c)
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"[batch: load average {load} on {os.cpu_count()} cores]")
+    print_table(rows)

@@ -6,9 +6,14 @@ physical slips sx, sy, or the normalized sxN, syN) and
 :func:`tire_forces` take NumPy arrays of any length (numbers are broadcast)
 and evaluate them through one of the backends
 
-- ``"c"``: the Function compiled as a C loop over the points, with OpenMP
-  where the compiler has it (:mod:`tmeasy_sym.codegen.batch`; compiled once
-  per tire structure into the kernel cache folder);
+- ``"c"``: the Function compiled as one vectorized, branch-free C loop
+  over the points, with OpenMP where the compiler has it
+  (:mod:`tmeasy_sym.codegen.soa`; compiled once per tire structure into the
+  kernel cache folder), or where the Function has an operation that loop
+  does not write, the loop of single calls of ``"c-calls"``;
+- ``"c-calls"``: the C loop that calls CasADi's generated function once
+  per point (:mod:`tmeasy_sym.codegen.batch`; the kernel before the
+  vectorized one);
 - ``"map"`` / ``"thread"``: CasADi's ``Function.map`` over the points,
   serial or with ``threads`` threads;
 - ``"loop"``: one call of the Function per point (the reference);
@@ -41,7 +46,7 @@ from ..params.parameters import TireParameters
 from .combined import load_ratio, normalizing_factors_of, steady_state_forces
 from .functions import TIRE_OUTPUTS, steady_force_function, tire_function, tire_vector
 
-BACKENDS = ("auto", "c", "map", "thread", "loop")
+BACKENDS = ("auto", "c", "c-calls", "map", "thread", "loop")
 _KERNELS = keyed_cache("batch kernels")
 _FUNCTIONS = keyed_cache("batch functions")
 #: Kernels that did not build ("auto" then maps instead of trying again).
@@ -149,8 +154,8 @@ def evaluate(
     F = _FUNCTIONS.get(key, build)
     if n == 0:
         return [np.empty((0, F.nnz_out(k))) for k in range(F.n_out())]
-    if backend in ("auto", "c"):
-        kernel = _kernel(key, F, varying, strict=backend == "c")
+    if backend in ("auto", "c", "c-calls"):
+        kernel = _kernel(key, F, varying, strict=backend != "auto", calls=backend == "c-calls")
         if kernel is not None:
             return kernel(inputs, n, threads)
         backend = "map"
@@ -161,21 +166,24 @@ def evaluate(
     return [np.array(v).T for v in mapped(*args)]
 
 
-def _kernel(key, F, varying, strict: bool):
+def _kernel(key, F, varying, strict: bool, calls: bool = False):
     """The compiled kernel, or None ("auto" with no compiler or a failed build).
 
     "auto" notes a kernel that does not build (:func:`fallback_note`), once
-    per fault, and then maps; "c" raises (no compiler: a ParameterError on
-    CC; else a one-line KernelBuildError).
+    per fault, and then maps; "c" and "c-calls" raise (no compiler: a
+    ParameterError on CC; else a one-line KernelBuildError).  ``calls``: the
+    per-point loop (:func:`compiled_batch`), else :func:`batch_kernel`.
     """
     from ..codegen.batch import compiled_batch
     from ..codegen.kernel_cache import KernelBuildError, fallback_note
+    from ..codegen.soa import batch_kernel
 
-    full = (key, varying)
+    full = (key, varying, calls)
     if not strict and full in _FAILED:
         return None
+    build = compiled_batch if calls else batch_kernel
     try:
-        return _KERNELS.get(full, lambda: compiled_batch(F, varying))
+        return _KERNELS.get(full, lambda: build(F, varying))
     except TMeasyError as err:  # no compiler, a failed build, an unwritable cache
         if strict:
             raise
@@ -244,7 +252,7 @@ def steady_forces(
     tire : TireParameters
     normalized : bool
         Take sxN, syN instead of sx, sy.
-    backend : {"auto", "c", "map", "thread", "loop"}
+    backend : {"auto", "c", "c-calls", "map", "thread", "loop"}
     threads : int, optional
         Threads of the ``"c"`` and ``"thread"`` backends (default all cores).
 
