@@ -66,7 +66,7 @@ def dense_kernel(F: ca.Function, name: str = "kernel") -> ca.Function:
         if not (sp.is_dense() and sp.is_column()):
             raise ParameterError(f"{F.name()}.{F.name_in(i)}", sp.dim(), "must be a dense column")
     args = [ca.SX.sym(F.name_in(i), F.size1_in(i)) for i in range(F.n_in())]
-    outs = [ca.densify(ca.vec(o)) for o in F(*args)]
+    outs = [ca.densify(ca.vec(o)) for o in F.call(args)]  # a list for one output too
     return ca.Function(name, args, outs, F.name_in(), F.name_out(), {"cse": True})
 
 

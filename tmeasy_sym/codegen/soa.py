@@ -5,46 +5,58 @@ function once per point through a work vector, so the compiler cannot
 vectorize across points.  :func:`soa_batch` instead walks the Function's
 algorithm (``instruction_id``, ``instruction_input``, ``instruction_output``,
 ``instruction_constant``) and writes each instruction as a local ``double``
-of the body of
+of the body of one loop,
 
 .. code-block:: c
 
-    #pragma omp parallel for simd num_threads(threads) schedule(simd:static)
-    for (i = 0; i < n; ++i) { const double v7 = in0[i] / p3; ... out0[i] = v41; }
+    const double v28 = shared0[16] / shared0[15];     /* the tire's algebra, once */
+    #pragma omp simd
+    for (i = start; i < stop; ++i) {
+      const double v1 = in0[i]; ...; out0[i] = v72;   /* one point */
+    }
 
 where every component of a *varying* input and of an output is an array of
 its own (``restrict`` pointers) and a *shared* input (the tire vector ``p``)
 is read once.  Instructions that depend only on shared inputs and constants
-(the parameter algebra of the tire: its load dependence, its curve
-coefficients) are computed once before the loop, as loop-invariant scalars;
-so the kernel is compiled once per tire structure and serves every set of
+(the tire's parameter algebra) are computed before the loop, as
+loop-invariant scalars, so one kernel per tire structure serves every set of
 tire values.  The body has no branches: ``fmin``, ``fmax``, ``sign``, the
 comparisons and ``if_else_zero`` are conditional expressions on doubles,
-which the compiler turns into blends, with CasADi's semantics kept for NaN
-and signed zeros (``fmin``/``fmax`` return the other argument of a NaN, as
-``std::fmin`` does).  Sharing of repeated subexpressions is CasADi's own
-(SX is built with CSE).
+which the compiler turns into blends, with CasADi's semantics for NaN and
+signed zeros (``fmin``/``fmax`` return the other argument of a NaN, as
+``std::fmin`` does; ``if_else(c, a, b)``, SX's ``if_else_zero(c, a) +
+if_else_zero(!c, b)``, is one blend plus ``0.0``).  Repeated subexpressions
+are shared by SX itself (CSE); divisions by one denominator share its
+reciprocal, and a loop-invariant denominator is inverted before the loop
+(one more rounding each, relative 1.1e-16; ``reciprocals=False`` keeps every
+division).  ``tmeasy_soa(n, in, out, threads)`` splits the points into one
+contiguous slice per OpenMP thread (without OpenMP, :class:`SoaBatch` runs
+Python threads over slices: the call releases the GIL).
 
-Compilation: ``-O3 -fno-math-errno`` (:mod:`tmeasy_sym.codegen.kernel_cache`,
-with OpenMP where the compiler has it), no fast-math, so the results are
-those of single calls of the Function to rounding (the tests hold them to
-1e-12).  Two opt-ins, off by default, each an argument of :func:`soa_batch`
-and an environment variable:
+Compilation: ``-O3 -fno-math-errno`` (:mod:`tmeasy_sym.codegen.kernel_cache`:
+compiled once per machine into the verified, locked cache, with a note
+before the compile; OpenMP where the compiler has it) and GCC's
+``no-trapping-math`` (value-safe: without it GCC does not if-convert the
+blends and vectorizes nothing).  The loop is compiled twice,
+``target_clones("avx2", "default")``, and the loader picks the AVX2 one where
+the CPU has AVX2: one cached library serves any x86-64.  AVX2 without FMA,
+and no fast-math, so the results are those of single calls of the Function
+to rounding (the tests hold them to 1e-12 of each output's scale;
+bit-identical with ``reciprocals=False``).  Two opt-ins, off by default,
+each an argument of :func:`soa_batch` and an environment variable:
 
-- ``native=True`` / ``TMEASY_NATIVE=1``: the instruction set of this machine
-  (the SIMD extensions ``cc -march=native`` enables here, written into the
-  source as ``#pragma GCC target``, so they are part of the cache entry's
-  name).  Off by default because a kernel cache may be shared by machines.
-  The compiler then also fuses multiply-adds (differences in the last bits).
+- ``native=True`` / ``TMEASY_NATIVE=1``: the SIMD extensions
+  ``cc -march=native`` enables on this machine (FMA and AVX-512 included),
+  written into the source as ``#pragma GCC target``, so they are part of the
+  cache entry's name.  Off by default because a kernel cache may be shared
+  by machines; fused multiply-adds change the last bits.
 - ``fast_math=True`` / ``TMEASY_FAST_MATH=1``: ``#pragma GCC optimize
-  ("fast-math")``: reciprocals, reassociation and no NaN/Inf semantics; the
-  results then differ from single calls beyond rounding (documented, not
-  tested to 1e-12).
+  ("fast-math")``: reassociation and no NaN/Inf semantics; the results then
+  differ from single calls beyond rounding (not held to 1e-12 by the tests).
 
-Without OpenMP the kernel runs ``threads`` Python threads over slices of the
-points (the call releases the GIL).  Functions with operations the emitter
-does not write (calls of other Functions, ...) raise :class:`SoaUnsupported`;
-the batch API then uses the kernel of :mod:`tmeasy_sym.codegen.batch`.
+Functions with operations the emitter does not write (calls of other
+Functions, ...) raise :class:`SoaUnsupported`; :func:`batch_kernel` then
+gives the kernel of :mod:`tmeasy_sym.codegen.batch`.
 """
 
 from __future__ import annotations
@@ -70,7 +82,7 @@ NATIVE_ENV = "TMEASY_NATIVE"
 FAST_MATH_ENV = "TMEASY_FAST_MATH"
 #: Optimization level of the kernels (:data:`~tmeasy_sym.codegen.kernel_cache.LEVELS`).
 LEVEL = "O3"
-#: Below this many points per thread the loop runs on one thread.
+#: Fewer points per thread than this: fewer threads (read at each call).
 MIN_POINTS_PER_THREAD = 4096
 #: SIMD extensions taken from ``-march=native`` when ``native`` is on.
 _NATIVE_FEATURES = (
@@ -186,7 +198,7 @@ static void tmeasy_soa_range(long start, long stop, const double *const *in, dou
 /* The n points on up to `threads` threads, each a contiguous slice. */
 void tmeasy_soa(long n, const double *const *in, double *const *out, int threads) {{
 #ifdef _OPENMP
-  if (threads > 1 && n >= {min_points}L * threads) {{
+  if (threads > 1) {{
     #pragma omp parallel num_threads(threads)
     {{
       long t = omp_get_thread_num(), m = omp_get_num_threads();
@@ -436,7 +448,6 @@ def soa_source(
         pointers="\n".join(pointers),
         before="\n  ".join(before),
         body="\n    ".join(body),
-        min_points=MIN_POINTS_PER_THREAD,
     )
     return source, layout
 
@@ -452,8 +463,8 @@ class SoaBatch:
         The shared library.
     openmp : bool
         Whether the loop was compiled with OpenMP (else Python threads split it).
-    native, fast_math : bool
-        The opt-ins it was compiled with.
+    native, fast_math, reciprocals : bool
+        The options it was compiled with (:func:`soa_batch`).
     varying : tuple of int
         Inputs given per point.
     nnz_in, nnz_out : tuple of int
@@ -465,6 +476,7 @@ class SoaBatch:
     openmp: bool
     native: bool
     fast_math: bool
+    reciprocals: bool
     varying: tuple[int, ...]
     nnz_in: tuple[int, ...]
     nnz_out: tuple[int, ...]
@@ -517,10 +529,10 @@ class SoaBatch:
             arg = (pointer * max(len(ins), 1))(*(a.ctypes.data_as(pointer) for a in views))
             rows = [r[start:stop].ctypes.data_as(pointer) for r in block]
             res = (pointer * max(len(block), 1))(*rows)
-            self._call(stop - start, arg, res, threads if self.openmp else 1)
+            self._call(stop - start, arg, res, pieces if self.openmp else 1)
 
-        pieces = 1 if self.openmp else min(threads, max(1, n // MIN_POINTS_PER_THREAD))
-        if pieces == 1:
+        pieces = min(threads, max(1, n // MIN_POINTS_PER_THREAD))
+        if pieces == 1 or self.openmp:
             call(0, n)
             return
         bounds = np.linspace(0, n, pieces + 1).astype(int)
@@ -535,6 +547,7 @@ def soa_batch(
     *,
     native: bool | None = None,
     fast_math: bool | None = None,
+    reciprocals: bool = True,
 ) -> SoaBatch:
     """``F`` as a structure-of-arrays C loop (the module docstring), from the cache.
 
@@ -551,6 +564,11 @@ def soa_batch(
     fast_math : bool, optional
         ``fast-math`` (default ``$TMEASY_FAST_MATH``, off): results then
         differ from single calls beyond rounding.
+    reciprocals : bool
+        Divisions by one denominator share its reciprocal, and loop-invariant
+        denominators are inverted before the loop (default); False: every
+        division as CasADi does it, results bit-identical to single calls
+        (without ``native`` and ``fast_math``).
 
     Raises
     ------
@@ -571,7 +589,9 @@ def soa_batch(
     pragmas = (native_pragma(compiler),) if native else ()
     if fast_math:
         pragmas += ('#pragma GCC optimize("fast-math")',)
-    source, layout = soa_source(F, tuple(varying), pragmas=pragmas, native=native)
+    source, layout = soa_source(
+        F, tuple(varying), pragmas=pragmas, native=native, reciprocals=reciprocals
+    )
 
     def load(path: Path) -> ctypes.CDLL:
         library = ctypes.CDLL(str(path))
@@ -592,6 +612,7 @@ def soa_batch(
         openmp=bool(lib.tmeasy_soa_openmp()),
         native=native,
         fast_math=fast_math,
+        reciprocals=reciprocals,
         varying=tuple(varying),
         nnz_in=tuple(F.nnz_in(k) for k in range(F.n_in())),
         nnz_out=tuple(sum(o == k for o, _ in layout.outputs) for k in range(F.n_out())),
