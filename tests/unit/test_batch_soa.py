@@ -280,3 +280,20 @@ def test_native_is_an_opt_in_with_its_own_cache_entry(tire, monkeypatch):
     a = default([*points.T, p], points.shape[0], 1)
     b = native([*points.T, p], points.shape[0], 1)
     assert_close(np.column_stack(b), np.column_stack(a))
+
+
+def test_recycled_output_memory_never_overwrites_a_held_result(hmmwv, monkeypatch):
+    F = tire_function(hmmwv)
+    kernel = soa.soa_batch(F, tuple(range(7)))
+    monkeypatch.setattr(kernel.blocks, "min_size", 1)  # recycle even these small blocks
+    points = tire_cases(hmmwv, F, n=61)
+    args, n = [*points.T, tire_vector(hmmwv)], points.shape[0]
+    held = kernel(args, n, 1)[0][::2, 0]  # a slice of one output keeps the block
+    copy = held.copy()
+    other = kernel([*(points[::-1].T), tire_vector(hmmwv)], n, 1)
+    assert not np.shares_memory(held, other[0]) and np.array_equal(held, copy)
+    address = other[0].__array_interface__["data"][0]
+    del other
+    again = kernel(args, n, 1)  # the dropped block comes back
+    assert again[0].__array_interface__["data"][0] == address
+    assert np.array_equal(again[0][::2, 0], copy)

@@ -65,6 +65,8 @@ import ctypes
 import math
 import os
 import subprocess
+import threading
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -452,6 +454,50 @@ def soa_source(
     return source, layout
 
 
+class OutputBlocks:
+    """Recycled memory for the output blocks of one kernel.
+
+    A fresh block of many megabytes costs the operating system's page faults
+    and zeroing at its first write (for the dynamic tire's seven outputs at a
+    million points, about 10 ms, half the kernel's own time), and the C
+    library hands such blocks back at each free.  So a block of at least
+    :attr:`min_size` doubles goes back here when the last array that views it
+    is gone (a ``weakref.finalize`` on the block, which every result array
+    views), and the next call of the same size takes it; at most
+    :attr:`keep` free blocks are held (bounded; :func:`clear` empties them).
+    Callers see ordinary arrays that stay valid as long as they are held.
+    """
+
+    def __init__(self, keep: int = 2, min_size: int = 1 << 17) -> None:
+        self.keep, self.min_size = keep, min_size
+        self._free: list[np.ndarray] = []
+        self._lock = threading.Lock()
+
+    def take(self, rows: int, n: int) -> np.ndarray:
+        """An uninitialized (rows, n) block."""
+        size = rows * n
+        if size < self.min_size:
+            return np.empty((rows, n))
+        with self._lock:
+            match = next((k for k, b in enumerate(self._free) if b.size == size), None)
+            memory = self._free.pop(match) if match is not None else np.empty(size)
+        # Every view of the block (results, their slices) has `flat` as its base.
+        flat = np.frombuffer(memory.data, dtype=np.float64)
+        finalizer = weakref.finalize(flat, self._give_back, memory)
+        finalizer.atexit = False
+        return flat.reshape(rows, n)
+
+    def _give_back(self, memory: np.ndarray) -> None:
+        with self._lock:
+            self._free.append(memory)
+            del self._free[: -self.keep]
+
+    def clear(self) -> None:
+        """Drop the free blocks (their memory goes back to the system)."""
+        with self._lock:
+            self._free.clear()
+
+
 @dataclass(frozen=True, slots=True)
 class SoaBatch:
     """A loaded structure-of-arrays kernel (:func:`soa_batch`); called like
@@ -470,6 +516,8 @@ class SoaBatch:
     nnz_in, nnz_out : tuple of int
         Sizes of each input and output of one point.
     layout : SoaLayout
+    blocks : OutputBlocks
+        The recycled memory of the results.
     """
 
     path: Path
@@ -482,6 +530,7 @@ class SoaBatch:
     nnz_out: tuple[int, ...]
     layout: SoaLayout
     _call: object = field(repr=False)
+    blocks: OutputBlocks = field(default_factory=OutputBlocks, repr=False)
 
     def __call__(self, inputs, n: int, threads: int = 1) -> list[np.ndarray]:
         """Evaluate at ``n`` points.
@@ -498,7 +547,8 @@ class SoaBatch:
 
         Returns
         -------
-        list of ndarray, one (n, size) array per output (views of one block).
+        list of ndarray, one (n, size) array per output (views of one block,
+        from :attr:`blocks`).
         """
         if len(inputs) != len(self.nnz_in):
             raise ParameterError("inputs", len(inputs), f"must be {len(self.nnz_in)} arrays")
@@ -511,7 +561,7 @@ class SoaBatch:
             arrays.append(a.reshape(rows, self.nnz_in[k]) if k in self.varying else a.ravel())
         columns = [np.ascontiguousarray(arrays[k][:, j]) for k, j in self.layout.columns]
         shared = [np.ascontiguousarray(arrays[k]) for k in self.layout.shared]
-        block = np.empty((len(self.layout.outputs), n))
+        block = self.blocks.take(len(self.layout.outputs), n)
         if n:
             self._run([*columns, *shared], block, n, max(1, int(threads)))
         outs, row = [], 0
