@@ -310,13 +310,19 @@ class _Blends:
     arithmetic use; the compiler drops the unused ones), but ``if_else_zero``
     and the logic ops read the condition itself; and ``if_else_zero(c, a) +
     if_else_zero(!c, b)``, CasADi's ``if_else(c, a, b)``, becomes one blend
-    ``(c ? a : b) + 0.0`` (the ``+ 0.0`` keeps the sign of a zero as the sum did).
+    ``(c ? a : b) + 0.0`` (the ``+ 0.0`` keeps the sign of a zero as the sum did);
+    where a and b are both divisions (the branches of TMeasy's curve, F/s
+    over three ranges of s), the operands are chosen and divided once,
+    ``(c ? na : nb) / (c ? da : db) + 0.0``: the active branch's division
+    exactly, and the inactive ones (discarded by ``if_else_zero`` anyway) not
+    at all.
     """
 
     def __init__(self) -> None:
         self.cond: dict[str, str] = {}
         self.negation: dict[str, str] = {}  # name of not(x) -> x
         self.choice: dict[str, tuple[str, str]] = {}  # if_else_zero -> (condition, value)
+        self.quotient: dict[str, tuple[str, str]] = {}  # a division -> (numerator, denominator)
 
     def test(self, name: str) -> str:
         return self.cond.get(name, f"({name} != 0.0)")
@@ -340,10 +346,17 @@ class _Blends:
             return f"{self.test(names[0])} ? {names[1]} : 0.0"
         if op == ca.OP_ADD and names[0] in self.choice and names[1] in self.choice:
             (c1, a), (c2, b) = self.choice[names[0]], self.choice[names[1]]
-            if self.negation.get(c2) == c1:
-                return f"({self.test(c1)} ? {a} : {b}) + 0.0"
             if self.negation.get(c1) == c2:
-                return f"({self.test(c2)} ? {b} : {a}) + 0.0"
+                c1, a, b = c2, b, a
+            elif self.negation.get(c2) != c1:
+                return expr
+            test = self.test(c1)
+            if a in self.quotient and b in self.quotient:  # one division of the chosen operands
+                (na, da), (nb, db) = self.quotient[a], self.quotient[b]
+                num, den = f"({test} ? {na} : {nb})", f"({test} ? {da} : {db})"
+                self.quotient[name] = (num, den)
+                return f"({num} / {den}) + 0.0"
+            return f"({test} ? {a} : {b}) + 0.0"
         return expr
 
 
@@ -372,7 +385,6 @@ def _body(
             written.add(step[1])
             continue
         name, op, names, expr, fixed = step
-        expr = blends.rewrite(name, op, names, expr)
         if op == ca.OP_DIV and not fixed and names[1] in shared:
             den = names[1]
             if den not in inverted:
@@ -381,6 +393,9 @@ def _body(
                 )
                 inverted.add(den)
             expr = f"{names[0]} * r{den}"
+        elif op == ca.OP_DIV and not fixed:
+            blends.quotient[name] = (names[0], names[1])
+        expr = blends.rewrite(name, op, names, expr)
         (before if fixed else body).append(f"const double {name} = {expr};")
     for o in range(len(layout.outputs)):
         if o not in written:
