@@ -19,9 +19,10 @@ when not).  The transcription walks the Function's instructions
 (:func:`jax_transcription`), so it computes what the kernel computes.
 
 Run: ``python benchmarks/bench_batch.py`` (``--quick``: fewer points;
-``--only-c``: no loop, map or JAX rows).  The load of the machine
-(``os.getloadavg``) is printed with the table: on a machine shared with other
-work the figures (the thread rows above all) are indicative only.
+``--only-c``: no loop, map or JAX rows; ``--clock cpu``: the one-thread rows
+timed by this process's CPU time, for a machine shared with other work).
+The load of the machine (``os.getloadavg``) is printed with the table: on a
+loaded machine the figures (the thread rows above all) are indicative only.
 """
 
 from __future__ import annotations
@@ -69,22 +70,30 @@ def tire_points(tire, n: int) -> list[np.ndarray]:
     ]
 
 
-def rate(k: int, n: int, fn) -> float:
-    """Evaluations per second: n over the fastest of k calls of ``fn``."""
+#: The clock of the one-thread rows: wall time, or with ``--clock cpu`` this
+#: process's CPU time (what a loaded machine's waits for a core leave out).
+CLOCK = {"clock": time.perf_counter}
+
+
+def rate(k: int, n: int, fn, threads: int = 1) -> float:
+    """Evaluations per second: n over the fastest of k calls of ``fn`` (wall time
+    for more than one thread)."""
+    clock = CLOCK["clock"] if threads == 1 else time.perf_counter
     best = np.inf
     for _ in range(k):
-        start = time.perf_counter()
+        start = clock()
         fn()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return n / best
 
 
 def loop_rate(F, points, p, n: int) -> float:
     """Single calls of ``F`` from Python, one per point (the baseline)."""
-    start = time.perf_counter()
+    clock = CLOCK["clock"]
+    start = clock()
     for i in range(n):
         F(*(a[i] for a in points), p)
-    return n / (time.perf_counter() - start)
+    return n / (clock() - start)
 
 
 def jax_transcription(F: ca.Function):
@@ -188,7 +197,10 @@ def case_rows(name, F, call, points_of, tire, quick: bool, only_c: bool) -> list
         points = points_of(tire, n)
         call(*points, tire=tire, backend=backend, threads=threads)  # builds (compiles) and warms
         value = rate(
-            k, n, lambda p=points, b=backend, t=threads: call(*p, tire=tire, backend=b, threads=t)
+            k,
+            n,
+            lambda p=points, b=backend, t=threads: call(*p, tire=tire, backend=b, threads=t),
+            threads,
         )
         rates[backend, threads] = value
         target = met = None
@@ -225,8 +237,16 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--only-c", action="store_true", help="only the compiled rows")
+    parser.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="clock of the one-thread rows (cpu: this process's CPU time; 2 threads: wall)",
+    )
     args = parser.parse_args()
+    if args.clock == "cpu":
+        CLOCK["clock"] = time.process_time
     rows = run(args.quick, args.only_c)
     load = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    print(f"[batch: load average {load} on {os.cpu_count()} cores]")
+    print(f"[batch: load average {load} on {os.cpu_count()} cores; clock {args.clock}]")
     print_table(rows)
