@@ -297,3 +297,20 @@ def test_recycled_output_memory_never_overwrites_a_held_result(hmmwv, monkeypatc
     again = kernel(args, n, 1)  # the dropped block comes back
     assert again[0].__array_interface__["data"][0] == address
     assert np.array_equal(again[0][::2, 0], copy)
+
+
+def test_without_openmp_python_threads_split_the_points(monkeypatch, tmp_path, tire):
+    from tmeasy_sym.codegen import kernel_cache
+
+    monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(kernel_cache, "OPENMP_FLAG", "-fno-such-openmp-flag")
+    F = steady_force_function(tire)
+    kernel = soa.soa_batch(F, (0, 1, 2))
+    assert kernel.openmp is False  # the flag was refused, the loop compiled without it
+    points = steady_cases(tire, F, n=97)
+    args, n = [*points.T, tire_vector(tire)], points.shape[0]
+    one = kernel(args, n, 1)
+    monkeypatch.setattr(soa, "MIN_POINTS_PER_THREAD", 8)
+    two = kernel(args, n, 3)
+    assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))
+    assert_close(np.column_stack(two), single_calls(F, points, tire_vector(tire)))

@@ -670,7 +670,7 @@ def soa_batch(
         ]
         return library
 
-    what = f"the vectorized batch kernel of {F.name()}"
+    what = f"the batch kernel of {F.name()}"
     lib = load_compiled(f"{F.name()}_soa", source, load, compiler, what=what, level=LEVEL)
     return SoaBatch(
         path=Path(lib._name),
