@@ -314,3 +314,14 @@ def test_without_openmp_python_threads_split_the_points(monkeypatch, tmp_path, t
     two = kernel(args, n, 3)
     assert all(np.array_equal(a, b) for a, b in zip(one, two, strict=True))
     assert_close(np.column_stack(two), single_calls(F, points, tire_vector(tire)))
+
+
+def test_fast_math_is_an_opt_in_close_to_the_single_calls(hmmwv, monkeypatch):
+    F = physical_steady_force_function(hmmwv)
+    monkeypatch.setenv(soa.FAST_MATH_ENV, "1")
+    kernel = soa.soa_batch(F, (0, 1, 2), native=False)
+    assert kernel.fast_math and not soa.soa_batch(F, (0, 1, 2), fast_math=False).fast_math
+    points = steady_cases(hmmwv, F, n=101)
+    p = tire_vector(hmmwv)
+    got = kernel([*points.T, p], points.shape[0], 1)
+    assert_close(np.column_stack(got), single_calls(F, points, p), tol=1e-9)
