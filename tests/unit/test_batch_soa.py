@@ -11,7 +11,7 @@ import pytest
 
 import tmeasy_sym as tm
 from tmeasy_sym.codegen import batch as cbatch
-from tmeasy_sym.codegen import soa
+from tmeasy_sym.codegen import soa, soa_emit
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.model.batch import physical_steady_force_function
 from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
@@ -235,7 +235,7 @@ def test_branch_free_forms_keep_casadi_semantics_for_nan_and_signed_zeros():
 def test_an_operation_without_a_c_form_falls_back_to_the_per_point_kernel(monkeypatch):
     x = ca.SX.sym("x")
     F = ca.Function("with_hypot", [x], [ca.hypot(x, 2 * x) + 1])
-    monkeypatch.delitem(soa._TEMPLATES, ca.OP_HYPOT)  # as if the emitter had no form for it
+    monkeypatch.delitem(soa_emit._TEMPLATES, ca.OP_HYPOT)  # as if the emitter had no form for it
     with pytest.raises(soa.SoaUnsupported, match="OP_HYPOT"):
         soa.soa_source(F, (0,))
     kernel = soa.batch_kernel(F, (0,))
@@ -248,7 +248,8 @@ def test_compiled_once_into_the_cache_with_a_note(monkeypatch, tmp_path, tire, c
     monkeypatch.delenv("TMEASY_QUIET", raising=False)
     F = steady_force_function(tire)
     kernel = soa.soa_batch(F, (0, 1, 2), native=False)
-    assert "compiling the vectorized batch kernel" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "compiling the batch kernel of tmeasy_steady (" in err and "of C at -O3" in err
     assert kernel.path.parent == tmp_path and not kernel.native
     stamp = kernel.path.stat().st_mtime_ns
     again = soa.soa_batch(F, (0, 1, 2), native=False)

@@ -62,7 +62,6 @@ gives the kernel of :mod:`tmeasy_sym.codegen.batch`.
 from __future__ import annotations
 
 import ctypes
-import math
 import os
 import subprocess
 import threading
@@ -74,10 +73,25 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError, TMeasyError
+from ..errors import ParameterError
 from . import generate
-from .batch import dense_kernel
 from .kernel_cache import load_compiled
+from .soa_emit import SoaLayout, SoaUnsupported, soa_layout, soa_source
+
+__all__ = [
+    "FAST_MATH_ENV",
+    "NATIVE_ENV",
+    "OutputBlocks",
+    "SoaBatch",
+    "SoaLayout",
+    "SoaUnsupported",
+    "batch_kernel",
+    "native_pragma",
+    "soa_batch",
+    "soa_layout",
+    "soa_source",
+]
+
 
 #: Environment variables of the two opt-ins (any value but empty or ``0`` turns one on).
 NATIVE_ENV = "TMEASY_NATIVE"
@@ -92,134 +106,6 @@ _NATIVE_FEATURES = (
     *("avx512f", "avx512dq", "avx512vl", "avx512bw", "avx512cd"),
 )
 
-_BINARY_COMPARE = {
-    ca.OP_LT: "<",
-    ca.OP_LE: "<=",
-    ca.OP_EQ: "==",
-    ca.OP_NE: "!=",
-}
-#: C of each operation over its arguments {0}, {1} (all doubles).
-_TEMPLATES = {
-    ca.OP_ASSIGN: "{0}",
-    ca.OP_ADD: "{0} + {1}",
-    ca.OP_SUB: "{0} - {1}",
-    ca.OP_MUL: "{0} * {1}",
-    ca.OP_DIV: "{0} / {1}",
-    ca.OP_NEG: "-{0}",
-    ca.OP_TWICE: "{0} + {0}",
-    ca.OP_SQ: "{0} * {0}",
-    ca.OP_INV: "1.0 / {0}",
-    ca.OP_SQRT: "sqrt({0})",
-    ca.OP_FABS: "fabs({0})",
-    ca.OP_EXP: "exp({0})",
-    ca.OP_LOG: "log({0})",
-    ca.OP_POW: "pow({0}, {1})",
-    ca.OP_CONSTPOW: "pow({0}, {1})",
-    ca.OP_SIN: "sin({0})",
-    ca.OP_COS: "cos({0})",
-    ca.OP_TAN: "tan({0})",
-    ca.OP_ASIN: "asin({0})",
-    ca.OP_ACOS: "acos({0})",
-    ca.OP_ATAN: "atan({0})",
-    ca.OP_ATAN2: "atan2({0}, {1})",
-    ca.OP_SINH: "sinh({0})",
-    ca.OP_COSH: "cosh({0})",
-    ca.OP_TANH: "tanh({0})",
-    ca.OP_ASINH: "asinh({0})",
-    ca.OP_ACOSH: "acosh({0})",
-    ca.OP_ATANH: "atanh({0})",
-    ca.OP_ERF: "erf({0})",
-    ca.OP_FLOOR: "floor({0})",
-    ca.OP_CEIL: "ceil({0})",
-    ca.OP_FMOD: "fmod({0}, {1})",
-    ca.OP_COPYSIGN: "copysign({0}, {1})",
-    ca.OP_HYPOT: "hypot({0}, {1})",
-    ca.OP_LOG1P: "log1p({0})",
-    ca.OP_EXPM1: "expm1({0})",
-    # Branch-free forms (blends) with CasADi's semantics:
-    **{op: f"({{0}} {sym} {{1}}) ? 1.0 : 0.0" for op, sym in _BINARY_COMPARE.items()},
-    ca.OP_NOT: "({0} == 0.0) ? 1.0 : 0.0",
-    ca.OP_AND: "(({0} != 0.0) & ({1} != 0.0)) ? 1.0 : 0.0",
-    ca.OP_OR: "(({0} != 0.0) | ({1} != 0.0)) ? 1.0 : 0.0",
-    ca.OP_IF_ELSE_ZERO: "({0} != 0.0) ? {1} : 0.0",
-    # std::fmin/fmax: a NaN argument yields the other one.
-    ca.OP_FMIN: "(({0} <= {1}) | ({1} != {1})) ? {0} : {1}",
-    ca.OP_FMAX: "(({0} >= {1}) | ({1} != {1})) ? {0} : {1}",
-    ca.OP_SIGN: "({0} < 0.0) ? -1.0 : (({0} > 0.0) ? 1.0 : {0})",
-}
-
-#: Where the compiler has ``target_clones`` (GCC, clang on x86-64): the loop is
-#: compiled for AVX2 and for the baseline, chosen when the library loads.
-_CLONES = """\
-#if defined(__x86_64__) && defined(__has_attribute)
-#if __has_attribute(target_clones)
-#define TMEASY_CLONES __attribute__((target_clones("avx2", "default")))
-#endif
-#endif"""
-
-_TEMPLATE = """\
-/* {name}: {instructions} instructions, {hoisted} of them before the loop. */
-#if defined(__GNUC__) && !defined(__clang__)
-/* No floating-point traps are observed: GCC then if-converts the blends. */
-#pragma GCC optimize("no-trapping-math")
-#endif
-{pragmas}
-#include <math.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-{clones}
-#ifndef TMEASY_CLONES
-#define TMEASY_CLONES
-#endif
-
-int tmeasy_soa_openmp(void) {{
-#ifdef _OPENMP
-  return 1;
-#else
-  return 0;
-#endif
-}}
-
-/* Points [start, stop): in = the columns, then the shared inputs; out = the output columns. */
-TMEASY_CLONES
-static void tmeasy_soa_range(long start, long stop, const double *const *in, double *const *out) {{
-{pointers}
-  long i;
-  {before}
-#ifdef _OPENMP
-  #pragma omp simd
-#else
-  #pragma GCC ivdep
-#endif
-  for (i = start; i < stop; ++i) {{
-    {body}
-  }}
-}}
-
-/* The n points on up to `threads` threads, each a contiguous slice. */
-void tmeasy_soa(long n, const double *const *in, double *const *out, int threads) {{
-#ifdef _OPENMP
-  if (threads > 1) {{
-    #pragma omp parallel num_threads(threads)
-    {{
-      long t = omp_get_thread_num(), m = omp_get_num_threads();
-      long chunk = ((n + m - 1) / m + 7) / 8 * 8;
-      long start = t * chunk, stop = start + chunk < n ? start + chunk : n;
-      if (start < stop) tmeasy_soa_range(start, stop, in, out);
-    }}
-    return;
-  }}
-#endif
-  (void)threads;
-  tmeasy_soa_range(0, n, in, out);
-}}
-"""
-
-
-class SoaUnsupported(TMeasyError, ValueError):
-    """The Function has an operation (or a layout) the straight-line emitter does not write."""
-
 
 def _flag(value: bool | None, env: str, name: str) -> bool:
     if value is None:
@@ -227,180 +113,6 @@ def _flag(value: bool | None, env: str, name: str) -> bool:
     if not isinstance(value, bool):
         raise ParameterError(name, value, "must be True, False or None (then $" + env + ")")
     return value
-
-
-def _literal(x: float) -> str:
-    if math.isnan(x):
-        return "NAN"
-    if math.isinf(x):
-        return "INFINITY" if x > 0 else "-INFINITY"
-    return repr(float(x))  # the shortest repr that reads back as the same double
-
-
-@dataclass(frozen=True, slots=True)
-class SoaLayout:
-    """Where each array of the kernel comes from.
-
-    Attributes
-    ----------
-    columns : tuple of (input, component)
-        The per-point arrays, in the order of the kernel's ``in`` pointers.
-    shared : tuple of int
-        The inputs shared by every point, after the columns.
-    outputs : tuple of (output, component)
-        The per-point output arrays, in the order of ``out``.
-    """
-
-    columns: tuple[tuple[int, int], ...]
-    shared: tuple[int, ...]
-    outputs: tuple[tuple[int, int], ...]
-
-
-def soa_layout(kernel: ca.Function, varying: tuple[int, ...]) -> SoaLayout:
-    """The arrays of the kernel of ``kernel`` (dense column inputs and outputs)."""
-    columns = tuple(
-        (k, j) for k in range(kernel.n_in()) if k in varying for j in range(kernel.nnz_in(k))
-    )
-    shared = tuple(k for k in range(kernel.n_in()) if k not in varying)
-    outputs = tuple((k, j) for k in range(kernel.n_out()) for j in range(kernel.nnz_out(k)))
-    return SoaLayout(columns, shared, outputs)
-
-
-def _steps(kernel: ca.Function, layout: SoaLayout) -> list[tuple]:
-    """The algorithm as ``(name, op, argument names, C expression, invariant)``
-    steps, and ``(None, output index, [value name], "", False)`` for the output writes."""
-    column = {key: c for c, key in enumerate(layout.columns)}
-    shared = {k: s for s, k in enumerate(layout.shared)}
-    output = {key: o for o, key in enumerate(layout.outputs)}
-    work: dict[int, str] = {}  # work-vector slot -> the C name of its current value
-    invariant: set[str] = set()
-    steps = []
-    for k in range(kernel.n_instructions()):
-        op = kernel.instruction_id(k)
-        args, res = kernel.instruction_input(k), kernel.instruction_output(k)
-        if op == ca.OP_OUTPUT:
-            steps.append((None, output[(res[0], res[1])], [work[args[0]]], "", False))
-            continue
-        names = []
-        if op == ca.OP_CONST:
-            expr, fixed = _literal(kernel.instruction_constant(k)), True
-        elif op == ca.OP_INPUT and args[0] in shared:
-            expr, fixed = f"shared{shared[args[0]]}[{args[1]}]", True
-        elif op == ca.OP_INPUT:
-            expr, fixed = f"in{column[(args[0], args[1])]}[i]", False
-        elif op in _TEMPLATES:
-            names = [work[a] for a in args]
-            expr = _TEMPLATES[op].format(*names)
-            fixed = all(n in invariant for n in names)
-        else:
-            opname = next((n for n, v in vars(ca).items() if n.startswith("OP_") and v == op), op)
-            raise SoaUnsupported(f"{kernel.name()}: operation {opname} has no straight-line form")
-        name = f"v{k}"
-        if fixed:
-            invariant.add(name)
-        steps.append((name, op, names, expr, fixed))
-        work[res[0]] = name
-    return steps
-
-
-class _Blends:
-    """Conditions kept as C conditions, not as doubles 0/1 tested again.
-
-    A comparison, ``not``, ``and`` and ``or`` is still a double (for any
-    arithmetic use; the compiler drops the unused ones), but ``if_else_zero``
-    and the logic ops read the condition itself; and ``if_else_zero(c, a) +
-    if_else_zero(!c, b)``, CasADi's ``if_else(c, a, b)``, becomes one blend
-    ``(c ? a : b) + 0.0`` (the ``+ 0.0`` keeps the sign of a zero as the sum did);
-    where a and b are both divisions (the branches of TMeasy's curve, F/s
-    over three ranges of s), the operands are chosen and divided once,
-    ``(c ? na : nb) / (c ? da : db) + 0.0``: the active branch's division
-    exactly, and the inactive ones (discarded by ``if_else_zero`` anyway) not
-    at all.
-    """
-
-    def __init__(self) -> None:
-        self.cond: dict[str, str] = {}
-        self.negation: dict[str, str] = {}  # name of not(x) -> x
-        self.choice: dict[str, tuple[str, str]] = {}  # if_else_zero -> (condition, value)
-        self.quotient: dict[str, tuple[str, str]] = {}  # a division -> (numerator, denominator)
-
-    def test(self, name: str) -> str:
-        return self.cond.get(name, f"({name} != 0.0)")
-
-    def rewrite(self, name: str, op: int, names: list[str], expr: str) -> str:
-        if op in _BINARY_COMPARE:
-            self.cond[name] = f"({names[0]} {_BINARY_COMPARE[op]} {names[1]})"
-        elif op == ca.OP_NOT:
-            self.cond[name] = f"(!{self.test(names[0])})"
-            self.negation[name] = names[0]
-        elif op in (ca.OP_AND, ca.OP_OR):
-            sym = "&" if op == ca.OP_AND else "|"
-            self.cond[name] = f"({self.test(names[0])} {sym} {self.test(names[1])})"
-        else:
-            return self._select(name, op, names, expr)
-        return f"{self.cond[name]} ? 1.0 : 0.0"
-
-    def _select(self, name: str, op: int, names: list[str], expr: str) -> str:
-        if op == ca.OP_IF_ELSE_ZERO:
-            self.choice[name] = (names[0], names[1])
-            return f"{self.test(names[0])} ? {names[1]} : 0.0"
-        if op == ca.OP_ADD and names[0] in self.choice and names[1] in self.choice:
-            (c1, a), (c2, b) = self.choice[names[0]], self.choice[names[1]]
-            if self.negation.get(c1) == c2:
-                c1, a, b = c2, b, a
-            elif self.negation.get(c2) != c1:
-                return expr
-            test = self.test(c1)
-            if a in self.quotient and b in self.quotient:  # one division of the chosen operands
-                (na, da), (nb, db) = self.quotient[a], self.quotient[b]
-                num, den = f"({test} ? {na} : {nb})", f"({test} ? {da} : {db})"
-                self.quotient[name] = (num, den)
-                return f"({num} / {den}) + 0.0"
-            return f"({test} ? {a} : {b}) + 0.0"
-        return expr
-
-
-def _body(
-    kernel: ca.Function, layout: SoaLayout, reciprocals: bool
-) -> tuple[list[str], list[str]]:
-    """C lines before the loop (loop-invariant) and of the loop body.
-
-    With ``reciprocals``, the divisions in the loop by one denominator share
-    its reciprocal (computed once per point), and a loop-invariant
-    denominator is inverted once before the loop: a multiplication in
-    place of a division, one more rounding (relative 1.1e-16) each.
-    """
-    steps = _steps(kernel, layout)
-    invariant = {s[0] for s in steps if s[0] is not None and s[4]}
-    uses: dict[str, int] = {}
-    for name, op, names, _, fixed in steps:
-        if name is not None and op == ca.OP_DIV and not fixed:
-            uses[names[1]] = uses.get(names[1], 0) + 1
-    shared = {d for d, count in uses.items() if reciprocals and (count > 1 or d in invariant)}
-    before, body, written, inverted = [], [], set(), set()
-    blends = _Blends()
-    for step in steps:
-        if step[0] is None:
-            body.append(f"out{step[1]}[i] = {step[2][0]};")
-            written.add(step[1])
-            continue
-        name, op, names, expr, fixed = step
-        if op == ca.OP_DIV and not fixed and names[1] in shared:
-            den = names[1]
-            if den not in inverted:
-                (before if den in invariant else body).append(
-                    f"const double r{den} = 1.0 / {den};"
-                )
-                inverted.add(den)
-            expr = f"{names[0]} * r{den}"
-        elif op == ca.OP_DIV and not fixed:
-            blends.quotient[name] = (names[0], names[1])
-        expr = blends.rewrite(name, op, names, expr)
-        (before if fixed else body).append(f"const double {name} = {expr};")
-    for o in range(len(layout.outputs)):
-        if o not in written:
-            body.append(f"out{o}[i] = 0.0;")
-    return before, body
 
 
 def native_pragma(compiler: str) -> str:
@@ -429,46 +141,6 @@ def native_pragma(compiler: str) -> str:
     return f'#pragma GCC target("{features}")'
 
 
-def soa_source(
-    F: ca.Function,
-    varying: tuple[int, ...],
-    *,
-    pragmas: tuple[str, ...] = (),
-    native: bool = False,
-    reciprocals: bool = True,
-) -> tuple[str, SoaLayout]:
-    """C of ``tmeasy_soa`` (the loop of the module docstring) and its array layout.
-
-    Raises
-    ------
-    SoaUnsupported
-        ``F`` is not an SX Function or has an operation without a C form here.
-    """
-    if not F.is_a("SXFunction"):
-        raise SoaUnsupported(f"{F.name()}: not an SX Function")
-    kernel = dense_kernel(F, F.name())
-    layout = soa_layout(kernel, tuple(varying))
-    before, body = _body(kernel, layout, reciprocals)
-    pointers = [f"  const double *restrict in{c} = in[{c}];" for c in range(len(layout.columns))]
-    pointers += [
-        f"  const double *restrict shared{s} = in[{len(layout.columns) + s}];"
-        for s in range(len(layout.shared))
-    ]
-    pointers += [f"  double *restrict out{o} = out[{o}];" for o in range(len(layout.outputs))]
-    clones = "" if native else _CLONES
-    source = _TEMPLATE.format(
-        name=F.name(),
-        instructions=F.n_instructions(),
-        hoisted=len(before),
-        pragmas="\n".join(pragmas),
-        clones=clones,
-        pointers="\n".join(pointers),
-        before="\n  ".join(before),
-        body="\n    ".join(body),
-    )
-    return source, layout
-
-
 class OutputBlocks:
     """Recycled memory for the output blocks of one kernel.
 
@@ -476,10 +148,10 @@ class OutputBlocks:
     and zeroing at its first write (for the dynamic tire's seven outputs at a
     million points, about 10 ms, half the kernel's own time), and the C
     library hands such blocks back at each free.  So a block of at least
-    :attr:`min_size` doubles goes back here when the last array that views it
+    ``min_size`` doubles goes back here when the last array that views it
     is gone (a ``weakref.finalize`` on the block, which every result array
     views), and the next call of the same size takes it; at most
-    :attr:`keep` free blocks are held (bounded; :func:`clear` empties them).
+    ``keep`` free blocks are held (bounded; ``clear()`` empties them).
     Callers see ordinary arrays that stay valid as long as they are held.
     """
 
@@ -563,7 +235,7 @@ class SoaBatch:
         Returns
         -------
         list of ndarray, one (n, size) array per output (views of one block,
-        from :attr:`blocks`).
+        from ``blocks``).
         """
         if len(inputs) != len(self.nnz_in):
             raise ParameterError("inputs", len(inputs), f"must be {len(self.nnz_in)} arrays")
