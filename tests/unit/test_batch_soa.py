@@ -326,3 +326,19 @@ def test_fast_math_is_an_opt_in_close_to_the_single_calls(hmmwv, monkeypatch):
     p = tire_vector(hmmwv)
     got = kernel([*points.T, p], points.shape[0], 1)
     assert_close(np.column_stack(got), single_calls(F, points, p), tol=1e-9)
+
+
+def test_a_vectorized_kernel_that_does_not_compile_falls_back_with_one_note(
+    monkeypatch, tmp_path, tire
+):
+    from tmeasy_sym.codegen.kernel_cache import KernelFallbackWarning
+
+    monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(soa_emit, "_TEMPLATE", "#error refused\n" + soa_emit._TEMPLATE)
+    F = steady_force_function(tire)
+    with pytest.warns(KernelFallbackWarning, match="per-point C kernel"):
+        kernel = soa.batch_kernel(F, (0, 1, 2))
+    assert isinstance(kernel, cbatch.CompiledBatch)
+    points = steady_cases(tire, F, n=33)
+    got = kernel([*points.T, tire_vector(tire)], points.shape[0], 1)
+    assert_close(np.column_stack(got), single_calls(F, points, tire_vector(tire)))
