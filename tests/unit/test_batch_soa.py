@@ -342,3 +342,36 @@ def test_a_vectorized_kernel_that_does_not_compile_falls_back_with_one_note(
     points = steady_cases(tire, F, n=33)
     got = kernel([*points.T, tire_vector(tire)], points.shape[0], 1)
     assert_close(np.column_stack(got), single_calls(F, points, tire_vector(tire)))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_kernel_finds_bad_entries_as_it_reads_them(tire, threads, monkeypatch):
+    monkeypatch.setattr(soa, "MIN_POINTS_PER_THREAD", 8)
+    F = steady_force_function(tire)
+    kernel = soa.soa_batch(F, (0, 1, 2))
+    points = steady_cases(tire, F, n=61)
+    n, p = points.shape[0], tire_vector(tire)
+    assert kernel.checked([*points.T, p], n, threads, (2,))[1] is False
+    for column, value, rule in [(0, np.nan, ()), (1, -np.inf, ()), (2, -1.0, (2,))]:
+        bad = points.copy()
+        bad[n - 3, column] = value
+        assert kernel.checked([*bad.T, p], n, threads, rule)[1] is True
+    negative = points.copy()
+    negative[5, 0] = -3.0  # a negative slip is no fault
+    assert kernel.checked([*negative.T, p], n, threads, (2,))[1] is False
+
+
+@pytest.mark.parametrize("backend", ["c", "c-calls", "map"])
+def test_every_backend_names_a_bad_entry_and_a_number_beside_empty_arrays(tire, backend):
+    with pytest.raises(tm.ParameterError) as info:
+        tm.steady_forces(np.zeros(0), np.nan, 3000.0, tire=tire, backend=backend)
+    assert info.value.field == "sy"
+    values = [np.full(9, 0.45) for _ in range(7)]
+    values[3][6] = -1.0  # Fz
+    with pytest.raises(tm.ParameterError) as info:
+        tm.tire_forces(*values, tire=tire, backend=backend)
+    assert info.value.field == "Fz" and "entry 6" in str(info.value)
+    values[3][6], values[6][8] = 3000.0, np.inf  # rD
+    with pytest.raises(tm.ParameterError) as info:
+        tm.tire_forces(*values, tire=tire, backend=backend)
+    assert info.value.field == "rD" and "entry 8" in str(info.value)

@@ -237,6 +237,14 @@ class SoaBatch:
         list of ndarray, one (n, size) array per output (views of one block,
         from ``blocks``).
         """
+        return self.checked(inputs, n, threads)[0]
+
+    def checked(
+        self, inputs, n: int, threads: int = 1, nonnegative: tuple[int, ...] = ()
+    ) -> tuple[list[np.ndarray], bool]:
+        """:meth:`__call__` and whether a varying input holds a NaN or an infinity,
+        or an input of ``nonnegative`` (indices) a negative entry, as the kernel
+        found while reading them (the outputs are then not to be used)."""
         if len(inputs) != len(self.nnz_in):
             raise ParameterError("inputs", len(inputs), f"must be {len(self.nnz_in)} arrays")
         arrays = []
@@ -248,33 +256,37 @@ class SoaBatch:
             arrays.append(a.reshape(rows, self.nnz_in[k]) if k in self.varying else a.ravel())
         columns = [np.ascontiguousarray(arrays[k][:, j]) for k, j in self.layout.columns]
         shared = [np.ascontiguousarray(arrays[k]) for k in self.layout.shared]
+        lowest = np.finfo(np.float64).min  # a column without a rule: any finite value
+        lows = np.array([0.0 if k in nonnegative else lowest for k, _ in self.layout.columns])
         block = self.blocks.take(len(self.layout.outputs), n)
-        if n:
-            self._run([*columns, *shared], block, n, max(1, int(threads)))
+        bad = bool(n) and not self._run([*columns, *shared], block, n, max(1, int(threads)), lows)
         outs, row = [], 0
         for m in self.nnz_out:
             outs.append(block[row : row + m].T)
             row += m
-        return outs
+        return outs, bad
 
-    def _run(self, ins: list[np.ndarray], block: np.ndarray, n: int, threads: int) -> None:
+    def _run(
+        self, ins: list[np.ndarray], block: np.ndarray, n: int, threads: int, lows: np.ndarray
+    ) -> bool:
+        """Run the kernel; True where every entry passed its checks."""
         ncol = len(self.layout.columns)
         pointer = ctypes.POINTER(ctypes.c_double)
+        low_pointer = lows.ctypes.data_as(pointer)
 
-        def call(start: int, stop: int) -> None:
+        def call(start: int, stop: int) -> int:
             views = [a[start:stop] if c < ncol else a for c, a in enumerate(ins)]
             arg = (pointer * max(len(ins), 1))(*(a.ctypes.data_as(pointer) for a in views))
             rows = [r[start:stop].ctypes.data_as(pointer) for r in block]
             res = (pointer * max(len(block), 1))(*rows)
-            self._call(stop - start, arg, res, pieces if self.openmp else 1)
+            return self._call(stop - start, arg, res, pieces if self.openmp else 1, low_pointer)
 
         pieces = min(threads, max(1, n // MIN_POINTS_PER_THREAD))
         if pieces == 1 or self.openmp:
-            call(0, n)
-            return
+            return bool(call(0, n))
         bounds = np.linspace(0, n, pieces + 1).astype(int)
         with ThreadPoolExecutor(pieces) as pool:
-            list(pool.map(call, bounds[:-1], bounds[1:]))
+            return all(pool.map(call, bounds[:-1], bounds[1:]))
 
 
 def soa_batch(
@@ -333,12 +345,9 @@ def soa_batch(
     def load(path: Path) -> ctypes.CDLL:
         library = ctypes.CDLL(str(path))
         library.tmeasy_soa_openmp.restype = ctypes.c_int
-        library.tmeasy_soa.restype = None
+        library.tmeasy_soa.restype = ctypes.c_int
         library.tmeasy_soa.argtypes = [
-            ctypes.c_long,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_int,
+            *(ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p)
         ]
         return library
 

@@ -89,6 +89,7 @@ _TEMPLATE = """\
 #pragma GCC optimize("no-trapping-math")
 #endif
 {pragmas}
+#include <float.h>
 #include <math.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -106,38 +107,50 @@ int tmeasy_soa_openmp(void) {{
 #endif
 }}
 
-/* Points [start, stop): in = the columns, then the shared inputs; out = the output columns. */
+/* Points [start, stop): in = the columns, then the shared inputs; out = the output
+   columns.  Returns 0 where a column holds a NaN or an infinity, or an entry below
+   its lower bound (lows[c]: 0 for a column that must be >= 0, else -DBL_MAX): the
+   entry checks of the batch API, made as the inputs are read. */
 TMEASY_CLONES
-static void tmeasy_soa_range(long start, long stop, const double *const *in, double *const *out) {{
+static int tmeasy_soa_range(long start, long stop, const double *const *in, double *const *out,
+                            const double *lows) {{
 {pointers}
+  {lows}
   long i;
+  double ok = 1.0; /* a blend and a min reduction: GCC vectorizes it for SSE2 too */
   {before}
 #ifdef _OPENMP
-  #pragma omp simd
+  #pragma omp simd reduction(min:ok)
 #else
   #pragma GCC ivdep
 #endif
   for (i = start; i < stop; ++i) {{
     {body}
+    ok = ({check}) ? ok : 0.0;
   }}
+  return ok == 1.0;
 }}
 
-/* The n points on up to `threads` threads, each a contiguous slice. */
-void tmeasy_soa(long n, const double *const *in, double *const *out, int threads) {{
+/* The n points on up to `threads` threads, each a contiguous slice; 1 where every
+   entry passed the checks. */
+int tmeasy_soa(long n, const double *const *in, double *const *out, int threads,
+               const double *lows) {{
+  int ok = 1;
 #ifdef _OPENMP
   if (threads > 1) {{
-    #pragma omp parallel num_threads(threads)
+    #pragma omp parallel num_threads(threads) reduction(&:ok)
     {{
       long t = omp_get_thread_num(), m = omp_get_num_threads();
       long chunk = ((n + m - 1) / m + 7) / 8 * 8;
       long start = t * chunk, stop = start + chunk < n ? start + chunk : n;
-      if (start < stop) tmeasy_soa_range(start, stop, in, out);
+      if (start < stop) ok &= tmeasy_soa_range(start, stop, in, out, lows);
     }}
-    return;
+    return ok;
   }}
 #endif
   (void)threads;
-  tmeasy_soa_range(0, n, in, out);
+  ok = tmeasy_soa_range(0, n, in, out, lows);
+  return ok;
 }}
 """
 
@@ -356,5 +369,10 @@ def soa_source(
         pointers="\n".join(pointers),
         before="\n  ".join(before),
         body="\n    ".join(body),
+        lows=" ".join(f"const double low{c} = lows[{c}];" for c in range(len(layout.columns))),
+        check=" & ".join(
+            f"(in{c}[i] >= low{c}) & (in{c}[i] <= DBL_MAX)" for c in range(len(layout.columns))
+        )
+        or "1",
     )
     return source, layout

@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -54,7 +55,7 @@ _FAILED = keyed_cache("batch kernel failures")
 
 
 def batch_inputs(
-    values: dict[str, object], nonnegative: Sequence[str] = ()
+    values: dict[str, object], nonnegative: Sequence[str] = (), *, check: bool = True
 ) -> tuple[int, list[np.ndarray], bool]:
     """Checked, broadcast per-point inputs.
 
@@ -63,6 +64,9 @@ def batch_inputs(
     values : dict
         Name -> a number or a 1-d array; the arrays must share one length.
     nonnegative : names whose entries must be >= 0
+    check : bool
+        Check the entries here (else :func:`evaluate` does, given
+        :class:`EntryRules`: the vectorized kernel as it reads them).
 
     Returns
     -------
@@ -90,8 +94,8 @@ def batch_inputs(
             rule = f"must have the length {n} of {first} (or be a number)"
             raise ParameterError(name, f"length {a.size}", rule)
         arrays[name] = a
-    for name, a in arrays.items():
-        _check_entries(name, a.ravel(), name in nonnegative)
+    if check:
+        EntryRules(arrays, tuple(nonnegative)).check()
     size = 1 if n is None else n
     return size, [np.broadcast_to(a, (size,)) for a in arrays.values()], n is None
 
@@ -107,6 +111,21 @@ def _check_entries(name: str, a: np.ndarray, nonnegative: bool) -> None:
     low = np.flatnonzero(a < 0) if nonnegative else ()
     if len(low):
         raise ParameterError(name, float(a[low[0]]), f"must be >= 0 (entry {low[0]})")
+
+
+@dataclass(frozen=True)
+class EntryRules:
+    """The entry checks of :func:`batch_inputs` not made yet: ``arrays`` (name ->
+    the values, numbers or arrays as given, of the Function's first inputs, in
+    order) must be finite, and those named in ``nonnegative`` >= 0."""
+
+    arrays: dict[str, object]
+    nonnegative: tuple[str, ...] = ()
+
+    def check(self) -> None:
+        """Raise the ParameterError of the first bad entry (see :func:`batch_inputs`)."""
+        for name, a in self.arrays.items():
+            _check_entries(name, np.ravel(np.asarray(a, dtype=float)), name in self.nonnegative)
 
 
 def check_backend(backend: str, threads: int | None) -> int:
@@ -129,6 +148,7 @@ def evaluate(
     *,
     backend: str = "auto",
     threads: int | None = None,
+    rules: EntryRules | None = None,
 ) -> list[np.ndarray]:
     """Evaluate the Function ``build()`` (cached under ``key``) at ``n`` points.
 
@@ -145,6 +165,10 @@ def evaluate(
     n : int
         Number of points.
     backend, threads : see the module docstring
+    rules : EntryRules, optional
+        Entry checks still to make: the vectorized kernel makes them as it
+        reads the inputs (and on a fault ``rules.check()`` names the entry);
+        any other backend first.
 
     Returns
     -------
@@ -153,17 +177,37 @@ def evaluate(
     threads = check_backend(backend, threads)
     F = _FUNCTIONS.get(key, build)
     if n == 0:
+        if rules is not None:
+            rules.check()  # a number beside empty arrays is still checked
         return [np.empty((0, F.nnz_out(k))) for k in range(F.n_out())]
     if backend in ("auto", "c", "c-calls"):
         kernel = _kernel(key, F, varying, strict=backend != "auto", calls=backend == "c-calls")
         if kernel is not None:
-            return kernel(inputs, n, threads)
+            return _call_kernel(kernel, inputs, n, threads, rules)
         backend = "map"
+    if rules is not None:
+        rules.check()
     if backend == "loop":
         return _loop(F, varying, inputs, n)
     mapped = _mapped(key, F, n, "serial" if backend == "map" else "thread", threads)
     args = [np.reshape(a, (n, -1)).T if k in varying else a for k, a in enumerate(inputs)]
     return [np.array(v).T for v in mapped(*args)]
+
+
+def _call_kernel(kernel, inputs, n: int, threads: int, rules: EntryRules | None):
+    """``kernel(inputs, n, threads)``, with the entry checks of ``rules``: in the
+    kernel where it makes them (:meth:`~tmeasy_sym.codegen.soa.SoaBatch.checked`),
+    else before it."""
+    if rules is None:
+        return kernel(inputs, n, threads)
+    if not hasattr(kernel, "checked"):
+        rules.check()
+        return kernel(inputs, n, threads)
+    nonnegative = tuple(k for k, name in enumerate(rules.arrays) if name in rules.nonnegative)
+    outs, bad = kernel.checked(inputs, n, threads, nonnegative)
+    if bad:
+        rules.check()  # raises, naming the entry
+    return outs
 
 
 def _kernel(key, F, varying, strict: bool, calls: bool = False):
@@ -269,7 +313,8 @@ def steady_forces(
     if not isinstance(normalized, bool):
         raise ParameterError("normalized", normalized, "must be True or False")
     names = ("sxN", "syN") if normalized else ("sx", "sy")
-    n, arrays, scalar = batch_inputs({names[0]: sx, names[1]: sy, "Fz": Fz}, ("Fz",))
+    values = {names[0]: sx, names[1]: sy, "Fz": Fz}
+    n, arrays, scalar = batch_inputs(values, ("Fz",), check=False)
     structure = TireStructure.of(tire)
     build = steady_force_function if normalized else physical_steady_force_function
     outs = evaluate(
@@ -280,6 +325,7 @@ def steady_forces(
         n,
         backend=backend,
         threads=threads,
+        rules=EntryRules(values, ("Fz",)),
     )
     return tuple(_result(o, scalar) for o in outs)
 
@@ -311,7 +357,7 @@ def tire_forces(
         [-]: arrays of the points' length, or floats when every input is a number.
     """
     values = {"vx": vx, "vy": vy, "Omega": Omega, "Fz": Fz, "xe": xe, "ye": ye, "rD": rD}
-    n, arrays, scalar = batch_inputs(values, ("Fz", "rD"))
+    n, arrays, scalar = batch_inputs(values, ("Fz", "rD"), check=False)
     structure = TireStructure.of(tire)
     outs = evaluate(
         ("tire", structure),
@@ -321,5 +367,6 @@ def tire_forces(
         n,
         backend=backend,
         threads=threads,
+        rules=EntryRules(values, ("Fz", "rD")),
     )
     return {name: _result(o, scalar) for name, o in zip(TIRE_OUTPUTS, outs, strict=True)}
