@@ -29,7 +29,10 @@ if_else_zero(!c, b)``, is one blend plus ``0.0``).  Repeated subexpressions
 are shared by SX itself (CSE); divisions by one denominator share its
 reciprocal, and a loop-invariant denominator is inverted before the loop
 (one more rounding each, relative 1.1e-16; ``reciprocals=False`` keeps every
-division).  ``tmeasy_soa(n, in, out, threads)`` splits the points into one
+division).  The loop also makes the entry checks of the batch API as it
+reads the inputs (each varying input finite, the ones with a rule >= 0;
+:meth:`SoaBatch.checked`), so they cost no second pass over memory.
+``tmeasy_soa(n, in, out, threads, lows)`` splits the points into one
 contiguous slice per OpenMP thread (without OpenMP, :class:`SoaBatch` runs
 Python threads over slices: the call releases the GIL).
 
