@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_ocp.py [--speed 20] [--slope 0]
 [--nodes 50,100,200,400,800] [--repeat 3] [--rss 200] [--derivatives structured]
-[--jit] [--no-opti] [--no-expanded]``.
+[--jit] [--no-opti] [--no-expanded] [--no-solvers] [--no-rockit]``.
 
 Both solve minimum-distance braking of the paper's quarter car from v0 to
 rest with IPOPT in the same process, at the same ``tol`` (1e-8) and
@@ -34,6 +34,12 @@ machine disturbs less (IPOPT with MUMPS runs on one thread).  Printed per
 N: iterations, solve time, distance and status of both, the ratio
 plain/ours and our growth t(N)/t(first N).  Then the memory figure: our
 RSS growth over ``--rss`` solves of one built solver (N = 100).
+
+Then the solver comparison of :mod:`ocp_solvers` at N = 100 (skip it with
+``--no-solvers``): ours against fatrop and IPOPT on our NLP laid out stage
+by stage (:mod:`ocp.stagewise`), and rockit's multiple shooting with IPOPT
+and with fatrop (the ``rockit`` extra; without it one line says so; skip
+rockit with ``--no-rockit``).
 """
 
 from __future__ import annotations
@@ -45,6 +51,7 @@ import time
 
 import casadi as ca
 import numpy as np
+import ocp_solvers
 from table import print_table, row
 
 from ocp.model import torque_function
@@ -290,6 +297,10 @@ def main(argv=None) -> list[dict]:
                         help="time the plain Opti collocation (default yes)")  # fmt: skip
     parser.add_argument("--expanded", action=argparse.BooleanOptionalAction, default=True,
                         help="also time ours with the expanded derivatives")  # fmt: skip
+    parser.add_argument("--solvers", action=argparse.BooleanOptionalAction, default=True,
+                        help="fatrop and rockit at N = 100 (default yes)")  # fmt: skip
+    parser.add_argument("--rockit", action=argparse.BooleanOptionalAction, default=True,
+                        help="rockit rows, if installed (default yes)")  # fmt: skip
     args = parser.parse_args(argv)
     OURS.clear()
     OURS.update({"jit": args.jit} if args.jit else {})
@@ -309,7 +320,11 @@ def main(argv=None) -> list[dict]:
     if args.rss:
         first, growth = rss_growth(tire, car, problem, args.rss)
         rss = (first, growth, args.rss)
-    print_table(table_rows(rows, rss), title="ocp")
+    extra = []
+    if args.solvers:
+        results = ocp_solvers.compare(tire, car, problem, 100, args.repeat, rockit=args.rockit)
+        extra = ocp_solvers.table_rows(results, problem)
+    print_table(table_rows(rows, rss) + extra, title="ocp")
     return rows
 
 

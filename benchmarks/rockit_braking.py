@@ -10,7 +10,12 @@ interval; one step per interval is unstable on the wheel-tire mode near
 116 rad/s, CASADI_NOTES) with IPOPT or fatrop, each from the linear guess of
 bench_ocp.py's plain Opti side (v falling linearly over the point-mass stop
 time).  States scaled by rockit's ``scale=`` (x_ref, v0, v0/r, 1 mm), the
-time by t_ref.
+stop time by t_ref.  The stop time is a state tf with dtf/dtau = 0 on the
+normalized time tau in [0, 1] (the dynamics times tf): rockit's
+``FreeTime`` is one NLP variable in every interval's dynamics, a column
+fatrop's structure detection refuses ("Constraint found depending on a state
+of the previous interval"); the state form is the same NLP for IPOPT and
+fatrop.
 """
 
 from __future__ import annotations
@@ -41,14 +46,15 @@ def braking_ocp(tire, car, problem: BrakingProblem, nodes: int, solver: str, tol
                 max_iter: int, max_wall: float):  # fmt: skip
     """(ocp, x_end, tf) of rockit, solver and linear guess set."""
     import casadi as ca
-    from rockit import FreeTime, MultipleShooting, Ocp
+    from rockit import MultipleShooting, Ocp
 
     F = torque_function(tire)
     pt, pc = tire_vector(tire), car_vector(car)
     a = check_can_stop(problem, tire, car)
     T = problem.v0 / a
     x_ref = problem.v0**2 / (2 * a)
-    ocp = Ocp(T=FreeTime(T), scale=T)
+    ocp = Ocp(T=1.0)  # normalized time tau in [0, 1]: t = tf * tau
+    tf = ocp.state(scale=T)  # the stop time as a constant state (module docstring)
     x = ocp.state(scale=x_ref)
     v = ocp.state(scale=problem.v0)
     omega = ocp.state(scale=problem.v0 / car.r)
@@ -56,7 +62,8 @@ def braking_ocp(tire, car, problem: BrakingProblem, nodes: int, solver: str, tol
     TB = ocp.control(scale=problem.TBmax)
     ode = F(ca.vertcat(x, v, omega, xe), 0.0, TB, problem.alpha, pt, pc)[0]
     for k, s in enumerate((x, v, omega, xe)):
-        ocp.set_der(s, ode[k])
+        ocp.set_der(s, tf * ode[k])
+    ocp.set_der(tf, 0)
     x0 = free_rolling_state(problem, tire, car)
     ocp.subject_to(ocp.at_t0(ca.vertcat(x, v, omega, xe)) == x0)
     ocp.subject_to(-problem.TBmax <= (TB <= 0))
@@ -64,8 +71,9 @@ def braking_ocp(tire, car, problem: BrakingProblem, nodes: int, solver: str, tol
     ocp.subject_to(omega >= 0, include_first=False, include_last=False)
     ocp.subject_to(ocp.at_tf(v) == 0)
     ocp.subject_to(ocp.at_tf(omega) == 0)
-    ocp.subject_to(0.1 <= (ocp.T <= 20.0))
+    ocp.subject_to(0.1 <= (ocp.at_t0(tf) <= 20.0))
     ocp.add_objective(ocp.at_tf(x))
+    ocp.set_initial(tf, T)
     t = np.linspace(0, T, nodes + 1)
     vg = problem.v0 * (1 - t / T)
     ocp.set_initial(x, problem.v0 * (t - t**2 / (2 * T)) / 1.0)
@@ -83,7 +91,7 @@ def braking_ocp(tire, car, problem: BrakingProblem, nodes: int, solver: str, tol
         opts = {"tol": tol, "max_iter": max_iter, "print_level": 0}
         ocp.solver("fatrop", {"expand": True, "print_time": False,
                               "structure_detection": "auto", "fatrop": opts})  # fmt: skip
-    return ocp, ocp.at_tf(x), ocp.T
+    return ocp, ocp.at_tf(x), ocp.at_t0(tf)
 
 
 def time_rockit(tire, car, problem, nodes: int, solver: str, repeat: int, *, tol: float,
