@@ -34,6 +34,7 @@ the same solution and the same multipliers of the common constraints.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import casadi as ca
@@ -41,7 +42,7 @@ import numpy as np
 
 from tmeasy_sym.params.parameters import TireParameters
 
-from .problem import free_rolling_residual
+from .problem import free_rolling_residual, parameter_vector
 from .scaling import (
     nlp_parameter_layout,
     parameter_count,
@@ -49,6 +50,7 @@ from .scaling import (
     scales,
     split_parameters,
 )
+from .solve import trajectories
 from .structured import BlockNlp
 from .transcription import Layout, interval_function, mesh, start_state
 
@@ -284,11 +286,6 @@ class StageSolver:
         Returns {iterations, solve_s, distance_m, status, success, w}: ``w``
         the solution as an original vector.
         """
-        import time
-
-        from .problem import parameter_vector
-        from .solve import trajectories
-
         bs = self.braking
         P = parameter_vector(problem, tire, car)
         sc = bs.numeric_scales(P)
