@@ -11,10 +11,13 @@ At one N (default 100) and one problem, from the same start:
   discretization (RK4 steps on a uniform grid), so its distance differs from
   ours by the scheme's error.
 
-Best of ``repeat`` solves each, the contenders alternating (a burst of load
-hits all alike), after one untimed solve; rockit, slow, once after its
-untimed solve.  Columns: iterations, solve time, distance, status, time over
-ours.
+A fatrop solve runs in a forked child process with a wall-time limit
+(:data:`FATROP_LIMIT_S`): on some problems fatrop enters its restoration
+phase and never returns (at 5 m/s on -10 deg, N = 100, and at N <= 16 at
+20 m/s, measured); the row then says "hung".  Best of ``repeat`` solves
+each, the contenders alternating (a burst of load hits all alike), after
+one untimed solve; rockit, slow, once after its untimed solve.  Columns:
+iterations, solve time, distance, status, time over ours.
 """
 
 from __future__ import annotations
@@ -31,6 +34,35 @@ from ocp.stagewise import StageSolver, fatrop_available
 
 #: Same tolerance and iteration limit as bench_ocp.py.
 TOL, MAX_ITER = 1e-8, 500
+#: Wall-time limit of one fatrop solve [s] (module docstring).
+FATROP_LIMIT_S = 60.0
+
+
+def limited(function, seconds: float) -> dict:
+    """``function()`` (a dict) in a forked child; a "hung" result after ``seconds``."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("fork")
+    receive, send = context.Pipe(duplex=False)
+
+    def child():
+        result = function()
+        send.send({k: v for k, v in result.items() if k != "w"})
+
+    process = context.Process(target=child)
+    begin = time.perf_counter()
+    process.start()
+    ready = receive.poll(seconds)
+    result = receive.recv() if ready else None
+    process.join(0 if result is None else None)
+    if process.is_alive():
+        process.kill()
+        process.join()
+    if result is None:
+        elapsed = time.perf_counter() - begin
+        return {"iterations": -1, "solve_s": math.nan, "distance_m": math.nan,
+                "status": f"hung (killed after {elapsed:.0f} s)"}  # fmt: skip
+    return result
 
 
 def compare(tire, car, problem, nodes: int = 100, repeat: int = 3, *, rockit: bool = True):
@@ -44,18 +76,28 @@ def compare(tire, car, problem, nodes: int = 100, repeat: int = 3, *, rockit: bo
         contenders["fatrop, stage-wise NLP"] = StageSolver(bs, tire, "fatrop")
     contenders["IPOPT, stage-wise NLP"] = StageSolver(bs, tire, "ipopt")
     results = {name: {"solve_s": math.inf} for name in contenders}
-    for _ in range(repeat + 1):  # the first round untimed
+    for round in range(repeat + 1):  # the first round untimed
         for name, solver in contenders.items():
-            r = _solve(bs, solver, problem, tire, car, P_guess)
-            if r["solve_s"] < results[name]["solve_s"] or "iterations" not in results[name]:
+            if "hung" in str(results[name].get("status", "")):
+                continue  # not again
+
+            def one(solver=solver):
+                return _solve(bs, solver, problem, tire, car, P_guess)
+
+            r = limited(one, FATROP_LIMIT_S) if name.startswith("fatrop") else one()
+            hung = "hung" in str(r["status"])
+            if hung or (round > 0 and r["solve_s"] < results[name]["solve_s"]):
                 results[name] = r
     if rockit and not rockit_braking.available():
         print("rockit is not installed (pip install tmeasy-sym[rockit]): no rockit rows")
     elif rockit:
         for solver in ("ipopt", "fatrop"):
-            results[f"rockit MS + {solver}"] = rockit_braking.time_rockit(
-                tire, car, problem, nodes, solver, 1, tol=TOL, max_iter=MAX_ITER, max_wall=120.0
-            )
+
+            def one(solver=solver):
+                return rockit_braking.time_rockit(tire, car, problem, nodes, solver, 1, tol=TOL,
+                                                  max_iter=MAX_ITER, max_wall=120.0)  # fmt: skip
+
+            results[f"rockit MS + {solver}"] = one() if solver == "ipopt" else limited(one, 300.0)
     _print(results, problem, nodes)
     return results
 
@@ -87,7 +129,7 @@ def _print(results: dict, problem, nodes: int) -> None:
     print(head)
     print("-" * len(head))
     for name, r in results.items():
-        rel = r["distance_m"] / ours["distance_m"] - 1
+        rel = r["distance_m"] / ours["distance_m"] - 1  # nan where a solve hung
         print(f"{name:26s} {r['iterations']:>5} {r['solve_s']:>9.3f} {r['distance_m']:>12.6f}"
               f" {rel:>12.1e} {str(r['status'])[:28]:<28} {r['solve_s'] / ours['solve_s']:>7.2f}",
               flush=True)  # fmt: skip

@@ -21,6 +21,7 @@ fatrop.
 from __future__ import annotations
 
 import math
+import re
 import time
 
 import numpy as np
@@ -100,15 +101,15 @@ def time_rockit(tire, car, problem, nodes: int, solver: str, repeat: int, *, tol
     start = time.perf_counter()
     try:
         ocp, x_end, _ = braking_ocp(tire, car, problem, nodes, solver, tol, max_iter, max_wall)
-        sol = _solve(ocp)
+        sol = _solve(ocp, x_end)
     except Exception as error:  # a transcription fatrop refuses, an IPOPT crash
-        return {"status": f"error: {str(error).splitlines()[0][:60]}", "iterations": 0,
+        return {"status": str(error).splitlines()[0][:60], "iterations": 0,
                 "solve_s": math.nan, "build_s": time.perf_counter() - start,
                 "distance_m": math.nan}  # fmt: skip
     build, best = time.perf_counter() - start, math.inf
     for _ in range(repeat):
         begin = time.perf_counter()
-        sol = _solve(ocp)
+        sol = _solve(ocp, x_end)
         best = min(best, time.perf_counter() - begin)
     stats = sol.stats
     return {
@@ -120,9 +121,20 @@ def time_rockit(tire, car, problem, nodes: int, solver: str, repeat: int, *, tol
     }
 
 
-def _solve(ocp):
-    """One solve; a failed one still returns its last iterate (``ocp.non_converged_solution``)."""
+def _solve(ocp, probe):
+    """One solve; a failed one still returns its last iterate (``ocp.non_converged_solution``).
+
+    Where that cannot be read either, raises with the solver's return status.
+    """
     try:
         return ocp.solve()
-    except Exception:
-        return ocp.non_converged_solution
+    except Exception as error:
+        try:
+            solution = ocp.non_converged_solution
+            solution.value(probe)
+            return solution
+        except Exception:
+            found = re.search(r"return_status is '([^']*)'", str(error))
+            last = re.sub(r"^.*?:\d+: ", "", str(error).strip().splitlines()[-1])
+            status = f"return_status {found.group(1)}" if found else last[:40]
+            raise RuntimeError(f"failed ({status}), no iterate") from error
