@@ -37,6 +37,8 @@ BASE: dict[str, list[str]] = {
     "tires": [],
     "vehicle": ["--maneuver", "side-slope"],
     "braking": ["--v0", "10"],
+    "launch": ["--time", "1", "--nodes", "10"],
+    "lane-change": ["--nodes", "50"],
     "codegen": ["--out", "{tmp}/code"],
     "contact": ["--road", "flat", "--points", "11"],
     "ride": [],
@@ -138,6 +140,30 @@ SPECIFIC: dict[str, list[tuple[list[str], str | None]]] = {
         (["--vehicle", "{in}/missing.toml"], "not found"),
         (["--vehicle", "{in}/binary.toml"], "not a text"),
         (["--vehicle", "{in}/good.toml"], None),
+    ],
+    "launch": [
+        (["--time", "0"], "time"),
+        (["--time", "-1"], "time"),
+        (["--time", "1e9"], "time"),
+        (["--distance", "5"], "--distance"),  # with --time: one of the two
+        (["--tdmax", "0"], "tdmax"),
+        (["--tdmax", "-1500"], "tdmax"),
+        (["--rate", "0"], "rate"),
+        (["--slope-deg", "60"], "slope"),
+        (["--slope-deg", "-90"], "slope"),
+        (["--nodes", "0"], "nodes"),
+        (["--nodes", "100000000"], "nodes"),
+        (["--time-budget", "0"], "time_budget"),
+    ],
+    "lane-change": [
+        (["--v0", "20"], "--v0"),  # only with --objective min-time
+        (["--objective", "min-time"], "--v0"),  # min-time needs --v0
+        (["--objective", "min-time", "--v0", "0"], "v0"),
+        (["--objective", "min-time", "--v0", "-3"], "v0"),
+        (["--nodes", "0"], "nodes"),
+        (["--nodes", "100000000"], "nodes"),
+        (["--time-budget", "0"], "time_budget"),
+        (["--vehicle", "nosuch"], "nosuch"),
     ],
     "braking": [
         (["--v0", "0"], "v0"),

@@ -231,6 +231,20 @@ def test_end_time_scale_apart_from_its_value():
 LAYERS = ("core", "verify", "drive")
 #: The generic modules of ocp that the layers may use (they import no problem).
 GENERIC = {"ocp.options", "ocp.limits", "ocp.blas", "ocp.structured"}
+#: The problems not yet on the core, and the older modules they still use: the lane
+#: change is built on the two-track stop's scaled model, transcription and solver
+#: (ocp.two_track*), which are to move onto the core with the braking problems.
+NOT_YET_ON_THE_CORE = {
+    "lane_change": {
+        "ocp.problem",
+        "ocp.solve",
+        "ocp.states",
+        "ocp.transcription",
+        "ocp.two_track",
+        "ocp.two_track_nlp",
+        "ocp.two_track_solve",
+    },
+}
 
 
 def _ocp_imports(path, top):
@@ -256,15 +270,23 @@ def test_the_layers_import_no_problem():
 
     root = Path(ocp.__file__).parent
     allowed = tuple(f"ocp.{layer}" for layer in LAYERS)
+    seen = set()
     for layer in (*LAYERS, "problems"):
         for path in (root / layer).rglob("*.py"):
+            parts = path.relative_to(root / layer).parts
+            legacy = NOT_YET_ON_THE_CORE.get(parts[0], set()) if layer == "problems" else set()
             for name in _ocp_imports(path, root.parent):
                 if name == "ocp" or name.startswith("ocp."):
+                    if name in legacy:
+                        seen.add(name)
+                        continue
                     assert (
                         name in GENERIC
                         or name.startswith(allowed)
                         or (layer == "problems" and name.startswith("ocp.problems"))
-                    ), f"{path.name} imports {name}"
+                    ), f"{path.relative_to(root)} imports {name}"
+    # the exceptions are real (a problem moved onto the core leaves the list)
+    assert seen == set().union(*NOT_YET_ON_THE_CORE.values())
 
 
 def test_control_change_penalty_smooths_the_switch():
