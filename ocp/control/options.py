@@ -1,0 +1,125 @@
+"""Options of the closed-loop braking controller (:mod:`ocp.control`).
+
+:class:`NmpcOptions` is the controller (sample time, horizon, nodes, weights)
+and :class:`EstimatorOptions` the friction estimator; both are frozen data,
+validated here, varied with ``dataclasses.replace``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from tmeasy_sym.errors import ParameterError
+
+
+def _positive(name: str, value: float, upper: float = math.inf) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= upper):
+        raise ParameterError(name, value, f"must be a finite number in (0, {upper:g}]")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NmpcOptions:
+    """The receding-horizon controller.
+
+    Attributes
+    ----------
+    sample_s : float
+        Sample time Ts [s] (default 2 ms): one estimator update and one
+        real-time iteration per sample, the brake capacity held over it.
+    horizon_s : float
+        Prediction horizon H [s] (default 0.05 s, a few wheel-tire time
+        constants; the terminal cost carries the rest of the stop).
+    nodes : int
+        Control intervals N of the horizon (default 10): the first is one
+        sample long, the other N - 1 share H - Ts equally.
+    substeps : int
+        RK4 steps per interval of the prediction (default 1).
+    slip_margin : float
+        The slip bound sxN >= -(1 - slip_margin)*sxM(mu_est) (default 0.01, as
+        the braking OCP's).
+    weight_rate : float
+        Weight of the squared change of u = capacity/TBmax between intervals.
+    weight_pull : float
+        Weight of (1 - u)^2 per interval: the demand saturates to TBmax where
+        the cost no longer depends on it (the wheel held at stand-still).
+    weight_prox : float
+        Weight of the squared step of u from the shifted previous solution (the
+        real-time iteration's Levenberg-Marquardt term).  0.15: below about 0.1
+        qrqp cycled on the QPs right after a drop of the friction (the
+        linearization far from the new solution, many nearly parallel rows).
+    weight_slack : float
+        Linear and quadratic weight of the slack of the soft slip and v >= 0
+        bounds (the slack in units of sxM and of 1 % of v0); 1 is above the
+        bounds' multipliers (about 0.15), so the soft bounds are exact.
+    """
+
+    sample_s: float = 0.002
+    horizon_s: float = 0.05
+    nodes: int = 10
+    substeps: int = 1
+    slip_margin: float = 0.01
+    weight_rate: float = 1e-3
+    weight_pull: float = 1e-4
+    weight_prox: float = 0.15
+    weight_slack: float = 1.0
+
+    def __post_init__(self) -> None:
+        _positive("sample_s", self.sample_s, 0.1)
+        _positive("horizon_s", self.horizon_s, 5.0)
+        for name in ("nodes", "substeps"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and 1 <= value <= 200):
+                raise ParameterError(name, value, "must be an integer from 1 to 200")
+        if self.nodes < 2:
+            raise ParameterError("nodes", self.nodes, "must be at least 2")
+        if not self.horizon_s > self.sample_s * 1.5:
+            raise ParameterError(
+                "horizon_s", self.horizon_s, f"must exceed 1.5 samples ({self.sample_s:g} s)"
+            )
+        if not (0 <= self.slip_margin < 1):
+            raise ParameterError("slip_margin", self.slip_margin, "must be in [0, 1)")
+        for name in ("weight_rate", "weight_pull", "weight_prox", "weight_slack"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ParameterError(name, value, "must be finite and >= 0")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EstimatorOptions:
+    """The extended Kalman filter on (x, v, Omega, xe, mu) (:mod:`ocp.control.estimator`).
+
+    Attributes
+    ----------
+    mu_guess : float or None
+        Prior of the road friction [-]; None: the tire's nominal ``mu``.
+    mu_sigma0 : float
+        Prior standard deviation of mu [-].
+    mu_walk : float
+        Standard deviation of mu's random walk per second, sqrt(s) scaled [-/sqrt(s)]:
+        how fast a change of the road is followed.
+    state_walk : float
+        Process noise of the states per sample, as a fraction of their scales.
+    measurement_floor : float
+        Smallest measurement standard deviation, as a fraction of the scales
+        (the filter's R uses max(noise, floor)).
+    mu_min, mu_max : float
+        The estimate is kept in [mu_min, mu_max].
+    """
+
+    mu_guess: float | None = None
+    mu_sigma0: float = 0.3
+    mu_walk: float = 2.0
+    state_walk: float = 1e-3
+    measurement_floor: float = 1e-3
+    mu_min: float = 0.05
+    mu_max: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.mu_guess is not None:
+            _positive("mu_guess", self.mu_guess, 5.0)
+        for name in ("mu_sigma0", "mu_walk", "state_walk", "measurement_floor"):
+            _positive(name, getattr(self, name))
+        _positive("mu_min", self.mu_min)
+        if not self.mu_max > self.mu_min:
+            raise ParameterError("mu_max", self.mu_max, f"must exceed mu_min = {self.mu_min}")
