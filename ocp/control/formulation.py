@@ -31,16 +31,17 @@ minimize over u_0..u_{N-1}
     + weight_rate*sum (u_k - u_{k-1})^2 + weight_pull*sum (1 - u_k)^2
     + weight_prox*sum (u_k - ubar_k)^2 + weight_slack*(e + e^2)
 
-subject to sxN(X_k) + e*sxM_est >= -(1 - slip_margin)*sxM_est*(1 + L/d),
+subject to sxN(X_k) + e*sxM_est >= -(1 - slip_margin)*sxM_est*(1 + min((L/d)^8, 30)),
 v_k + e*V_TOLERANCE*v_ref >= 0 (k = 1..N), e >= 0, U_MIN <= u_k <= 1.  The terminal term is
 the point mass's remaining distance at a_est = mu_est/mu0*FxM(Fz)/m +
 g*sin(alpha) (at least 0.5 m/s^2): a short horizon then wants what the whole
 stop wants, the largest deceleration.  The slip bound keeps the slip on the
 stable side of the characteristic's kink at sM (as the braking OCP's bound
 does, ocp/transcription.py "The slip bound"), soft so that every linearized
-QP is feasible.  The bound widens by the ratio of the tire's relaxation
-length L = FxM/(sxM*cx) (0.18 m for the paper tire, independent of mu) to
-the remaining point-mass distance d = v_0^2/(2*a_est): a stop shorter than L
+QP is feasible.  The bound widens by a steep power of the ratio of the
+tire's relaxation length L = FxM/(sxM*cx) (0.18 m for the paper tire,
+independent of mu) to the remaining point-mass distance d = v_0^2/(2*a_est)
+(WIDEN_POWER, capped at WIDEN_MAX): a stop shorter than L
 is over before the force follows the slip, and there, as in the braking
 OCP (which frees the slip of such stops), the optimal slip lies beyond
 sxM, up to the locked wheel.  The stand-still needs no switch: once the wheel is held by
@@ -82,7 +83,13 @@ V_TOLERANCE = 0.01
 #: Smallest u = capacity/TBmax: at u = 0 the dry-friction brake's clip(., -c, c) has a
 #: zero derivative in c (CasADi's fmin at a tie), and the QP would not see the brake.
 U_MIN = 1e-3
-#: Upper bound of the slack (finite: qrqp prefers finite bounds).
+#: The slip bound is widened by min((L/d)^WIDEN_POWER, WIDEN_MAX) (module docstring): a
+#: steep power lifts it where the remaining stop d becomes shorter than L and leaves it
+#: alone before (measured on mu = 1: powers 1, 2, 4 lock the wheel early and stop 0.2 to
+#: 0.3 % longer than 8); the cap keeps the QP's numbers moderate.
+WIDEN_POWER = 8
+WIDEN_MAX = 30.0
+#: Upper bound of the slack (a finite bound keeps the QP's numbers moderate).
 SLACK_MAX = 100.0
 
 
@@ -250,7 +257,8 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     g = ca.vertcat(g_u, w)
     relax = FM / (sM * m.tire_with(mu)[tire_layout(tire).index("cx")])
     remaining = x0[1] ** 2 / (2 * a_est)
-    bound = -(1 - nmpc.slip_margin) * sM * (1 + relax / ca.fmax(remaining, 1e-6))
+    widen = ca.fmin((relax / ca.fmax(remaining, 1e-6)) ** WIDEN_POWER, WIDEN_MAX)
+    bound = -(1 - nmpc.slip_margin) * sM * (1 + widen)
     v_tol = V_TOLERANCE * m.scenario["v_ref"]
     A = ca.vertcat(
         ca.horzcat(ca.jacobian(slips, u) / sM, ca.SX.ones(N, 1)),

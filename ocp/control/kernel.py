@@ -12,7 +12,6 @@ microseconds of ctypes, not CasADi's ~100 us per call from Python.
 from __future__ import annotations
 
 import ctypes
-import re
 from pathlib import Path
 
 import casadi as ca
@@ -78,43 +77,10 @@ class CompiledStep:
 
 
 def c_source(function: ca.Function) -> str:
-    """The C source of ``function`` (CasADi's CodeGenerator, no header), its QP's
-    status tolerated (:func:`tolerate_qp_status`)."""
+    """The C source of ``function`` (CasADi's CodeGenerator, no header)."""
     gen = ca.CodeGenerator(f"{function.name()}.c", {"with_header": False})
     gen.add(function)
-    return tolerate_qp_status(gen.dump())
-
-
-_CALL = re.compile(r"if \((casadi_f\d+)\(arg1, res1, iw, w, 0\)\) return 1;")
-
-
-def tolerate_qp_status(source: str) -> str:
-    """The generated source with the QP's failure no longer aborting the step.
-
-    In CasADi's VM a QP with ``error_on_fail=False`` that stops unsolved
-    (iteration limit, no search direction) hands back its last iterate and
-    the Function goes on; the generated C instead returns 1 from the
-    enclosing function at once, leaving the later outputs unwritten.  The
-    step checks the QP's answer itself (a step that violates the rows or
-    bounds is refused, :mod:`ocp.control.step`), so the call of the QP is
-    made to go on as in the VM.  The QP is the one generated function that
-    calls ``casadi_qrqp_prepare``; its call must occur exactly once.
-
-    Raises
-    ------
-    RuntimeError
-        The source does not have that shape (another CasADi version).
-    """
-    bodies = re.split(r"(?m)^static int (casadi_f\d+)\(", source)
-    names = [
-        bodies[i] for i in range(1, len(bodies), 2) if "casadi_qrqp_prepare(" in bodies[i + 1]
-    ]
-    calls = [m for m in _CALL.finditer(source) if m.group(1) in names]
-    if len(names) != 1 or len(calls) != 1:
-        raise RuntimeError("nmpc_step: the generated C does not call its QP once as expected")
-    call = calls[0]
-    tolerant = f"{call.group(1)}(arg1, res1, iw, w, 0); /* QP status: checked by the step */"
-    return source[: call.start()] + tolerant + source[call.end() :]
+    return gen.dump()
 
 
 def compiled_step(function: ca.Function) -> CompiledStep:

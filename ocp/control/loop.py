@@ -121,7 +121,7 @@ class Controller:
         """(capacity [N m], mu estimate) for the measured state y."""
         if self.z is None:
             self.z = np.append(y, self.mu0)
-        cap, self.z, self.P, self.u, _, ok = self.step(
+        cap, self.z, self.P, self.u, _, ok, _ = self.step(
             y, self.capacity, self.z, self.P, self.u, self.par
         )
         self.refused += int(ok[0] == 0)
