@@ -6,7 +6,8 @@ Mehrotra's predictor-corrector from x = 0 with slacks max(residual, 1) and
 multipliers 1/slack (a centred start: inactive rows far from their bound,
 such as the widened slip bound at the end of a stop, start with small
 multipliers), :data:`ITERATIONS` steps, each with the fraction-to-the-boundary
-rule at :data:`TAU`; the bounds are kept apart from the rows, so the Newton
+rule at :data:`TAU`, frozen once converged (:data:`MU_STOP`); the bounds
+are kept apart from the rows, so the Newton
 matrix is H + A' W A + W_lower + W_upper.  A fixed count and no branches:
 the solver is a plain SX expression of H, g, A, b and the bounds, with
 their structural zeros (the condensed slip rows are lower triangular), so
@@ -30,6 +31,11 @@ import casadi as ca
 #: Interior-point steps per QP (measured on a degenerate QP of the controller, after a
 #: friction drop: a mean complementarity of 4e-9 after 8 steps, 4e-17 after 12).
 ITERATIONS = 8
+#: Mean complementarity below which the iterate no longer moves (past it
+#: the Newton systems divide by slacks near 0 and the steps lose all accuracy).
+MU_STOP = 1e-9
+#: Largest weight lam/s in the Newton matrix (its condition stays below ~1e16).
+W_MAX = 1e12
 #: Fraction to the boundary.
 TAU = 0.99
 
@@ -63,7 +69,7 @@ def solve_dense_qp(H, g, A, b, lower, upper, iterations: int = ITERATIONS):
             - sum((adj(li) for (_, _, adj), li in zip(blocks, lam, strict=True)), ca.SX(n, 1))
         )
         r_prim = [value(x) - si for (value, _, _), si in zip(blocks, s, strict=True)]
-        w = [li / si for li, si in zip(lam, s, strict=True)]
+        w = [ca.fmin(li / si, W_MAX) for li, si in zip(lam, s, strict=True)]
         M = H + A.T @ ca.diag(w[0]) @ A + ca.diag(w[1] + w[2])
         mu = sum(ca.dot(si, li) for si, li in zip(s, lam, strict=True)) / count
 
@@ -94,7 +100,7 @@ def solve_dense_qp(H, g, A, b, lower, upper, iterations: int = ITERATIONS):
         )
         sigma = (gap_aff / count / mu) ** 3
         dx, ds, dlam = direction([sigma * mu - di * dl for di, dl in zip(ds, dlam, strict=True)])
-        alpha = length(ds, dlam)
+        alpha = ca.if_else(mu < MU_STOP, 0.0, length(ds, dlam))  # converged: stay
         x = x + alpha * dx
         s = [si + alpha * di for si, di in zip(s, ds, strict=True)]
         lam = [li + alpha * dl for li, dl in zip(lam, dlam, strict=True)]

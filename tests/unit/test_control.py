@@ -1,0 +1,138 @@
+"""The NMPC's pieces (ocp.control): the friction estimator, the interior-point QP and the
+generated per-sample step against the same Function in CasADi's VM."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocp.control.formulation import estimator_function, kernel_layout, shift_matrix
+from ocp.control.kernel import compiled_step
+from ocp.control.loop import Controller
+from ocp.control.options import EstimatorOptions, NmpcOptions
+from ocp.control.plant import Plant
+from ocp.control.qp import solve_dense_qp
+from ocp.control.step import step_function
+from ocp.problem import BrakingProblem, free_rolling_state
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.sets import paper_quarter_car
+from tmeasy_sym.params.tires import load_tire
+
+
+@pytest.fixture(scope="module")
+def case():
+    tire, car = load_tire("paper"), paper_quarter_car()
+    return BrakingProblem(v0=20.0, slope_deg=0.0, TBmax=2000.0), tire, car
+
+
+def _par(problem, tire, car, noise=0.0):
+    scenario = {"TBmax": problem.TBmax, "alpha": problem.alpha, "v_ref": problem.v0,
+                "x_ref": 25.0, "noise": noise}  # fmt: skip
+    return kernel_layout(tire).pack(scenario=scenario, tire=tire, car=car)
+
+
+@pytest.mark.parametrize("mu_road", [0.5, 0.3])
+def test_estimator_converges_to_the_road_friction(case, mu_road):
+    """A synthetic run on a road of known mu, the brake at a constant capacity that takes
+    the slip beyond the peak (where the force depends on mu): the EKF started at the
+    nominal mu = 1 settles on the road's mu."""
+    problem, tire, car = case
+    options, est = NmpcOptions(), EstimatorOptions()
+    road = replace(tire, mu=mu_road)
+    plant = Plant(road, car, None, 0.0, options.sample_s)
+    ekf = estimator_function(tire, options, est)
+    par = _par(problem, tire, car)
+    x = free_rolling_state(problem, tire, car)
+    z = np.append(x, 1.0)
+    P = np.diag([1e-6, 1e-6, 1e-6, 1e-10, est.mu_sigma0**2]).ravel()
+    cap = 0.0
+    for _ in range(100):  # 0.2 s
+        z, P = (np.array(v).ravel() for v in ekf(x, cap, z, P, par))
+        cap = 1500.0
+        x = plant.step(x, cap)
+    assert z[4] == pytest.approx(mu_road, abs=0.01)
+    assert P.reshape(5, 5)[4, 4] < 0.25 * est.mu_sigma0**2  # the standard deviation halved
+
+
+def test_estimator_keeps_mu_where_the_force_does_not_depend_on_it(case):
+    """Free rolling (no slip): mu is not observable and the estimate stays at its prior."""
+    problem, tire, car = case
+    options, est = NmpcOptions(), EstimatorOptions()
+    plant = Plant(replace(tire, mu=0.4), car, None, 0.0, options.sample_s)
+    ekf = estimator_function(tire, options, est)
+    par = _par(problem, tire, car)
+    x = free_rolling_state(problem, tire, car)
+    z, P = np.append(x, 1.0), np.diag([1e-6, 1e-6, 1e-6, 1e-10, 0.09]).ravel()
+    for _ in range(50):
+        z, P = (np.array(v).ravel() for v in ekf(x, 0.0, z, P, par))
+        x = plant.step(x, 0.0)
+    assert z[4] == pytest.approx(1.0, abs=1e-3)
+
+
+def test_interior_point_qp_matches_qrqp_on_a_well_conditioned_qp():
+    rng = np.random.default_rng(3)
+    n, m = 6, 5
+    L = rng.normal(size=(n, n))
+    H, g = L @ L.T + n * np.eye(n), rng.normal(size=n)
+    A, b = rng.normal(size=(m, n)), rng.normal(size=m) - 1.0
+    lower, upper = -np.ones(n), np.ones(n)
+    shapes = {"H": (n, n), "g": (n, 1), "A": (m, n), "b": (m, 1), "l": (n, 1), "u": (n, 1)}
+    syms = [ca.SX.sym(k, *s) for k, s in shapes.items()]
+    x, gap = solve_dense_qp(*syms, iterations=15)
+    ours, gap = (
+        np.array(v).ravel() for v in ca.Function("f", syms, [x, gap])(H, g, A, b, lower, upper)
+    )
+    quiet = {"print_iter": False, "print_header": False, "print_info": False}
+    qp = ca.conic("q", "qrqp", {"h": ca.DM(H).sparsity(), "a": ca.DM(A).sparsity()}, quiet)
+    ref = np.array(qp(h=H, g=g, a=A, lba=b, uba=np.inf, lbx=lower, ubx=upper)["x"]).ravel()
+    assert gap[0] < 1e-8
+    np.testing.assert_allclose(ours, ref, atol=1e-7)
+
+
+def test_shift_moves_the_previous_solution_by_one_sample():
+    S = shift_matrix(NmpcOptions(sample_s=0.002, horizon_s=0.02, nodes=4))
+    # intervals 2, 6, 6, 6 ms: the new first (1..3 ms) lies in the old second, the new
+    # second (5..11 ms) in the old second, then the third and the last.
+    np.testing.assert_array_equal(S @ np.arange(4.0), [1.0, 1.0, 2.0, 3.0])
+
+
+def test_generated_step_agrees_with_the_python_step(case):
+    """The generated C of the per-sample Function and the Function in CasADi's VM, along a
+    few samples of a stop (warm starts, estimator and the QP all active): equal to 1e-10."""
+    problem, tire, car = case
+    options = NmpcOptions(nodes=3, horizon_s=0.02)
+    F = step_function(tire, options, EstimatorOptions())
+    compiled = compiled_step(F)
+    law = Controller(problem, tire, car, options, EstimatorOptions(), 0.0, compiled=False)
+    plant = Plant(replace(tire, mu=0.6), car, None, 0.0, options.sample_s)
+    x = free_rolling_state(problem, tire, car)
+    checked = 0
+    for k in range(40):
+        args = (x, law.capacity, np.append(x, law.mu0) if law.z is None else law.z, law.P,
+                law.u, law.par)  # fmt: skip
+        if k % 8 == 0:
+            vm = [np.array(v).ravel() for v in F(*args)]
+            c = compiled(*args)
+            for a, b in zip(vm, c, strict=True):
+                np.testing.assert_allclose(b, a, rtol=1e-10, atol=1e-10)
+            checked += 1
+        cap, _ = law(x)
+        x = plant.step(x, cap)
+    assert checked == 5 and law.capacity > 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"nodes": 1}, "nodes"),
+        ({"sample_s": 0.0}, "sample_s"),
+        ({"horizon_s": 0.002}, "horizon_s"),
+        ({"slip_margin": 1.0}, "slip_margin"),
+    ],
+)
+def test_options_refuse_bad_values(kwargs, field):
+    with pytest.raises(ParameterError, match=field):
+        NmpcOptions(**kwargs)
