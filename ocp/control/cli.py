@@ -130,9 +130,6 @@ def run(args) -> dict[str, Any]:
         The car did not stop or did not hold (exit 3).
     """
     problem, tire, car, options = build_case(args)
-    from ..robust import solve_braking
-
-    optimum = solve_braking(problem, tire=tire, car=car, solver=SolverOptions(throw=False))
     try:
         result = run_abs(
             problem,
@@ -145,6 +142,9 @@ def run(args) -> dict[str, Any]:
         )
     except SimulationError as err:
         raise SolverError(f"{args.controller}: {err}") from None
+    from ..robust import solve_braking
+
+    optimum = solve_braking(problem, tire=tire, car=car, solver=SolverOptions(throw=False))
     summary = summarize(result, optimum, args)
     if args.plot:
         from .plotting import plot_abs

@@ -1,0 +1,117 @@
+"""Closed-loop braking (ocp.control, ``tmeasy abs``) on the paper tire: the NMPC against the
+open-loop optimum and the slip controller, the hold at the end, the command line.
+
+At a coarser setting than the defaults (N = 5 over 0.04 s, from 15 m/s): a smaller kernel
+compiles in seconds; the defaults' table is in the NMPC's docs (issue 27)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from dataclasses import replace
+from importlib.metadata import EntryPoint
+
+import pytest
+
+import tmeasy_sym.cli.main as cli
+from ocp.baselines import slip_controller
+from ocp.control import NmpcOptions, run_abs
+from ocp.problem import BrakingProblem
+from ocp.road import mu_jump
+from ocp.robust import solve_braking
+from tmeasy_sym.errors import SimulationError
+from tmeasy_sym.params.sets import paper_quarter_car
+from tmeasy_sym.params.tires import load_tire
+
+COARSE = NmpcOptions(nodes=5, horizon_s=0.04)
+V0 = 15.0
+
+
+def _compare(problem, tire, car):
+    run = run_abs(problem, tire=tire, car=car, options=COARSE)
+    best = solve_braking(problem, tire=tire, car=car).stopping_distance_m
+    slip = slip_controller(problem, tire=tire, car=car).stopping_distance_m
+    return run, best, slip
+
+
+def test_uniform_road_within_2_percent_of_the_optimum_and_held():
+    tire, car = replace(load_tire("paper"), mu=0.5), paper_quarter_car()
+    run, best, slip = _compare(BrakingProblem(v0=V0, slope_deg=0.0, TBmax=2000.0), tire, car)
+    assert run.stopping_distance_m <= 1.02 * best
+    assert run.stopping_distance_m <= slip
+    assert run.held and run.hold_drift_m < 0.05
+    assert run.outputs["mu estimate [-]"][-1] == pytest.approx(0.5, abs=0.02)
+
+
+def test_friction_jump_learned_and_beats_the_slip_controller():
+    tire, car = load_tire("paper"), paper_quarter_car()
+    problem = BrakingProblem(
+        v0=V0, slope_deg=0.0, TBmax=2000.0, friction=mu_jump("5:1.0,0.5", tire)
+    )
+    run, best, slip = _compare(problem, tire, car)
+    assert run.stopping_distance_m <= 1.03 * best
+    assert run.stopping_distance_m <= slip
+    assert run.outputs["mu estimate [-]"][-1] == pytest.approx(0.5, abs=0.02)
+    assert run.wheel_lock_time_s < 0.1
+
+
+@pytest.fixture
+def tmeasy(monkeypatch):
+    """``main`` with the ``abs`` entry point added (the installed metadata may predate it;
+    entry points of modules this tree lacks are left out)."""
+    found = cli.entry_points(group="tmeasy.commands")
+    ours = EntryPoint(name="abs", value="ocp.control.cli:register", group="tmeasy.commands")
+    entries = [e for e in found if e.name != "abs" and _importable(e.module)] + [ours]
+    monkeypatch.setattr(cli, "entry_points", lambda group: entries)
+    return cli.main
+
+
+def _importable(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+KEYS = {
+    *("success", "status", "stopping_distance_m", "open_loop_optimum_m", "slip_controller_m"),
+    *("ratio_to_optimum", "median_step_us", "max_step_us", "sample_time_s", "horizon_s"),
+    *("nodes", "mu_estimate_final", "wheel_lock_time_s", "version"),
+}
+
+
+def test_command_json_on_a_slope_holds(tmeasy, capsys, tmp_path):
+    plot = tmp_path / "abs.png"
+    argv = ["abs", "--v0", "10", "--slope-deg", "10", "--nodes", "5", "--horizon-s", "0.04",
+            "--json", "--plot", str(plot)]  # fmt: skip
+    assert tmeasy(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= KEYS and out["success"] and out["held"]
+    assert out["ratio_to_optimum"] <= 1.03 and out["nodes"] == 5
+    assert out["sample_time_s"] == 0.002 and plot.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--noise", "0.5"], "--noise = 0.5: must be in [0, 0.2]"),
+        (["--sample-ms", "0"], "--sample-ms"),
+        (["--mu-jump", "x"], "mu_jump"),
+        (["--plot", "abs.nope"], "--plot"),
+    ],
+)
+def test_user_errors_exit_2_with_one_line(tmeasy, capsys, argv, message):
+    assert tmeasy(["abs", "--v0", "10", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err and "Traceback" not in err
+
+
+def test_a_car_that_does_not_stop_exits_3(tmeasy, capsys, monkeypatch):
+    import ocp.control.cli as abs_cli
+
+    def no_stop(*args, **kwargs):
+        raise SimulationError("nmpc: the car did not stop within 9 s")
+
+    monkeypatch.setattr(abs_cli, "run_abs", no_stop)
+    assert tmeasy(["abs", "--v0", "5"]) == 3
+    assert "did not stop" in capsys.readouterr().err
