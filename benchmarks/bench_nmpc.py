@@ -6,7 +6,9 @@ Each sample's controller work (the generated C through ctypes, the copies
 in and out included) is timed with ``perf_counter_ns``; the median and
 the largest over the stop and its hold are reported.  Baseline: the same
 Function in CasADi's VM, on the first 300 samples of the uniform stop.
-Targets (issue 27): median <= 200 us, max <= 1 ms.  On a shared machine
+A last pair of rows times the C step alone, called again and again on one
+sample's inputs (ctypes only): its minimum is the kernel's cost without the
+scheduler.  Targets (issue 27): median <= 200 us, max <= 1 ms.  On a shared machine
 the max is the scheduler's as much as the kernel's: the machine's load
 (``uptime``) is printed with the figures.
 
@@ -49,6 +51,27 @@ def vm_median_us(tire, car, samples: int = 300) -> float:
     return float(np.median(times))
 
 
+def kernel_alone_us(tire, car, repeats: int = 3000) -> tuple[float, float]:
+    """(min, median) [us] of the compiled step called again and again on one sample's
+    inputs (mid-stop, the slip at its bound): the kernel without the loop around it."""
+    problem = BrakingProblem(v0=20.0, slope_deg=0.0, TBmax=2000.0)
+    law = Controller(problem, tire, car, NmpcOptions(), EstimatorOptions(), 0.0)
+    run = run_abs(problem, tire=tire, car=car, hold_s=0.0)
+    k = run.t.size // 2
+    y = np.array([run.outputs[key][k] for key in ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]")])
+    y[2] /= car.r
+    for _ in range(50):  # a warm start on this state
+        law(y)
+    step = law.step
+    step.load(y, law.capacity, law.z, law.P, law.u, law.par)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter_ns()
+        step.run()
+        times.append((time.perf_counter_ns() - t0) / 1e3)
+    return float(np.min(times)), float(np.median(times))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
@@ -71,6 +94,12 @@ def main() -> None:
                 met=worst <= MAX_TARGET_US),
             row(f"{name}: 99th percentile", float(np.percentile(run.step_us, 99)), "us"),
         ]  # fmt: skip
+    best, median = kernel_alone_us(tire, car)
+    rows += [
+        row("the C step alone, one input, 3000 calls: min", best, "us"),
+        row("the C step alone, one input, 3000 calls: median", median, "us",
+            target=f"<= {MEDIAN_TARGET_US:g} us", met=median <= MEDIAN_TARGET_US),
+    ]  # fmt: skip
     print_table(rows, title="NMPC per-sample work (baseline: the same Function in CasADi's VM)")
     print(f"load average (1, 5, 15 min): {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
