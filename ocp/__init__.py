@@ -17,9 +17,12 @@ The layers
 - :mod:`ocp.problems`: problems built on these three only, e.g.
   :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``).  A
   lap-time problem (the two-track vehicle along a track, time as the cost)
-  would be ``ocp/problems/lap/``; a controller (receding-horizon re-solves of
-  a :class:`CoreSolver` from the measured state, warm-started) would be
-  ``ocp/control/`` on top of core and verify.
+  would be ``ocp/problems/lap/``.
+- :mod:`ocp.control`: closed-loop braking on an unknown road (``tmeasy
+  abs``), a real-time NMPC (one Gauss-Newton step per sample as generated C)
+  with an online friction estimate, against an IDAS plant; its short fixed
+  horizon is built with CasADi directly rather than on the core's free-end-time
+  Radau transcription (why: :mod:`ocp.control.formulation`).
 
 The core's names are exported here (``from ocp import OptimalControlProblem``);
 the replay and the driver are imported from their packages
