@@ -18,6 +18,29 @@ It builds on the braking problem's data and baselines (:mod:`ocp.problem`,
 :mod:`ocp.baselines`) and on tmeasy_sym's model Functions; why its
 short-horizon NLP is not ocp.core's Radau transcription is said in
 :mod:`ocp.control.formulation`.
+
+Measured (paper tire, paper car, 20 m/s, TBmax = 2000 N m, the defaults:
+Ts = 2 ms, H = 0.05 s, N = 10; ``tmeasy abs --v0 20 ...``, stopping distance
+over the open-loop optimum, in brackets the slip controller's over the
+optimum; every car held at the end):
+
+===================  ==============  ==============  ===========================
+road                 noise 0         noise 0.02      slip controller / optimum
+===================  ==============  ==============  ===========================
+mu 1.0               1.0052          1.0199          1.0061
+mu 0.5               1.0032          1.0214          1.0039
+mu 0.3               1.0019          1.0190          1.0025
+jump 10:1.0,0.3      1.0233          1.0687          1.0371
+jump 10:0.3,1.0      1.0024          1.0131          1.0026
+jump 5:1.0,0.5       1.0068          1.0305          1.0160
+slope +10 deg        1.0056          (not run)       1.0061
+slope -10 deg        1.0051          (not run)       1.0060
+===================  ==============  ==============  ===========================
+
+The 1.0 -> 0.3 jump misses the 2 % target: after the drop the controller
+cycles from sample to sample (the brake torque between 0 and about 600 N m
+at mu = 0.3) and the mean slip lies below the new peak.  With noise the
+friction estimate drifts at low speed (to 0.15 at the end of that stop).
 """
 
 from .loop import AbsRun, run_abs
