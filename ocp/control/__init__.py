@@ -20,9 +20,10 @@ short-horizon NLP is not ocp.core's Radau transcription is said in
 :mod:`ocp.control.formulation`.
 
 Measured (paper tire, paper car, 20 m/s, TBmax = 2000 N m, the defaults:
-Ts = 2 ms, H = 0.05 s, N = 10; ``tmeasy abs --v0 20 ...``, stopping distance
-over the open-loop optimum, in brackets the slip controller's over the
-optimum; every car held at the end):
+Ts = 2 ms, H = 0.05 s, N = 10; ``tmeasy abs --v0 20 ...``): the stopping
+distance over the open-loop optimum's, and the slip controller's over the
+optimum's; every car held at the end, every noise-free stop no longer than
+the slip controller's:
 
 ===================  ==============  ==============  ===========================
 road                 noise 0         noise 0.02      slip controller / optimum
