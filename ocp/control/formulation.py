@@ -30,6 +30,7 @@ minimize over u_0..u_{N-1}
     (x_N - x_0 + v_N^2/(2*a_est)) / (max(v_0, 1)*H)           (the stop's remainder)
     + weight_rate*sum (u_k - u_{k-1})^2 + weight_pull*sum (1 - u_k)^2
     + weight_prox*sum (u_k - ubar_k)^2 + weight_slack*(e + e^2)
+    + weight_hold*(sxM/sxM_est)^2*(u_0 - u_last)^2     (u_last: the last sample's)
 
 subject to sxN(X_k) + e*sxM_est >= -(1 - slip_margin)*sxM_est*(1 + min((L/d)^8, 30)),
 v_k + e*V_TOLERANCE*v_ref >= 0 (k = 1..N), e >= 0, U_MIN <= u_k <= 1.  The terminal term is
@@ -221,7 +222,7 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
 def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     """The condensed Gauss-Newton QP of one sample (module docstring).
 
-    ``(z, ubar, par) -> (H, g, A, lba, lbx, ubx)`` in the variables
+    ``(z, ubar, u_last, par) -> (H, g, A, lba, lbx, ubx)`` in the variables
     (du_0..du_{N-1}, e); rows of A: the N slip bounds (in units of sxM_est), then the
     N v >= 0 (in units of V_TOLERANCE*v_ref), each with the slack's coefficient 1:
     rows of one scale, which qrqp needs (unscaled, it stalled or returned an
@@ -231,6 +232,7 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     par = ca.SX.sym("par", kernel_layout(tire).size)
     m = Model(tire, par)
     z, u = ca.SX.sym("z", 5), ca.SX.sym("ubar", N)
+    u_last = ca.SX.sym("u_last")
     x0, mu = z[:4], z[4]
     TBmax, alpha = m.scenario["TBmax"], m.scenario["alpha"]
     h = interval_lengths(nmpc)
@@ -252,6 +254,13 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     DtD = ca.DM(D.T @ D)
     H_u += 2 * nmpc.weight_rate * DtD + 2 * (nmpc.weight_pull + nmpc.weight_prox) * ca.DM.eye(N)
     g_u += 2 * nmpc.weight_rate * DtD @ u - 2 * nmpc.weight_pull * (1 - u)
+    # the change from the control applied over the last sample (damps a 2-sample cycle)
+    # in units of the slip bound: (sM_nominal/sM_est)^2, so that a low friction (a narrow
+    # bound that the same step of u crosses at once) is damped alike
+    sM_nominal = m.peak(m.p_tire[m.mu_index])[0]
+    hold = nmpc.weight_hold * (sM_nominal / sM) ** 2
+    H_u[0, 0] += 2 * hold
+    g_u[0] += 2 * hold * (u[0] - u_last)
     w = nmpc.weight_slack
     H = ca.blockcat([[H_u, ca.SX.zeros(N, 1)], [ca.SX.zeros(1, N), ca.SX(2 * w)]])
     g = ca.vertcat(g_u, w)
@@ -269,9 +278,9 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     ubx = ca.vertcat(1 - u, SLACK_MAX)
     return ca.Function(
         "nmpc_qp_data",
-        [z, u, par],
+        [z, u, u_last, par],
         [H, g, A, lba, lbx, ubx],
-        ["z", "ubar", "par"],
+        ["z", "ubar", "u_last", "par"],
         ["H", "g", "A", "lba", "lbx", "ubx"],
         {"cse": True},
     )

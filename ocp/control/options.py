@@ -52,6 +52,13 @@ class NmpcOptions:
         Linear and quadratic weight of the slack of the soft slip and v >= 0
         bounds (the slack in units of sxM and of 1 % of v0); 1 is above the
         bounds' multipliers (about 0.15), so the soft bounds are exact.
+    weight_hold : float
+        Weight of the squared change of u from the last sample's control, scaled
+        by (sxM(mu)/sxM(mu_est))^2 (the slip bound's units).  It damps the
+        sample-to-sample cycle of the brake on a low friction but slows the
+        onset.  Measured from 20 m/s: 0 (default), 0.01, 0.02 stop the
+        1.0 -> 0.3 jump at 1.0233, 1.0173, 1.0123 times the optimum, and
+        mu = 1 at 25.290, 25.325, 25.322 m (the slip controller: 25.312 m).
     """
 
     sample_s: float = 0.002
@@ -63,6 +70,7 @@ class NmpcOptions:
     weight_pull: float = 1e-4
     weight_prox: float = 0.05
     weight_slack: float = 1.0
+    weight_hold: float = 0.0
 
     def __post_init__(self) -> None:
         _positive("sample_s", self.sample_s, 0.1)
@@ -79,7 +87,7 @@ class NmpcOptions:
             )
         if not (0 <= self.slip_margin < 1):
             raise ParameterError("slip_margin", self.slip_margin, "must be in [0, 1)")
-        for name in ("weight_rate", "weight_pull", "weight_prox", "weight_slack"):
+        for name in ("weight_rate", "weight_pull", "weight_prox", "weight_slack", "weight_hold"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError(name, value, "must be finite and >= 0")

@@ -51,7 +51,8 @@ def step_function(
     par = ca.SX.sym("par", kernel_layout(tire).size)
     z_new, P_new = ekf(y, cap_prev, z, P, par)
     ubar = ca.mtimes(ca.DM(shift_matrix(nmpc)), u_prev)
-    H, g, A, lba, lbx, ubx = data(z_new, ubar, par)
+    TBmax = kernel_layout(tire).unpack(par)["TBmax"]
+    H, g, A, lba, lbx, ubx = data(z_new, ubar, cap_prev / TBmax, par)
     du, gap = solve_dense_qp(H, g, A, lba, lbx, ubx)
     # The interior-point iterate after a fixed count may violate the rows a little (an
     # unconverged QP): the slack is raised to what the rows need, so the step is always a
@@ -62,7 +63,6 @@ def step_function(
     accepted = ca.logic_and(ca.mmax(ca.fabs(du_u)) < 10, ca.fabs(slack) < 1e12)
     du = ca.if_else(accepted, ca.vertcat(du_u, slack), ca.DM.zeros(N + 1))
     u_new = ca.fmin(ca.fmax(ubar + du[:N], U_MIN), 1.0)
-    TBmax = kernel_layout(tire).unpack(par)["TBmax"]
     return ca.Function(
         "nmpc_step",
         [y, cap_prev, z, P, u_prev, par],
