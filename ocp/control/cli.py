@@ -63,7 +63,12 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
             ),
         ),
     )
-    p.add_argument("--controller", choices=("nmpc", "slip"), default="nmpc")
+    p.add_argument(
+        "--controller",
+        choices=("nmpc", "slip"),
+        default="nmpc",
+        help="the NMPC (default) or the slip controller of tmeasy braking, sampled alike",
+    )
     p.add_argument("--v0", type=float, required=True, help="initial speed [m/s]")
     p.add_argument(
         "--slope-deg", type=float, default=0.0, help="slope [deg], positive uphill (default 0)"

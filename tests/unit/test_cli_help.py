@@ -27,7 +27,7 @@ COMMANDS = subcommands()
 
 def test_every_entry_point_command_is_checked():
     expected = {"hill", "fit", "forces", "curves", "parking", "tires", "vehicle", "braking", "gsa"}
-    expected |= {"launch"}
+    expected |= {"launch", "abs"}
     assert expected | {"codegen", "contact", "ride", "fmu", "sensitivity", "study", "sweep"} == (
         set(COMMANDS)
     )
