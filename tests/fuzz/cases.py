@@ -39,6 +39,7 @@ BASE: dict[str, list[str]] = {
     "braking": ["--v0", "10"],
     "launch": ["--time", "1", "--nodes", "10"],
     "lane-change": ["--nodes", "50"],
+    "abs": ["--v0", "5", "--nodes", "5", "--horizon-s", "0.04"],
     "codegen": ["--out", "{tmp}/code"],
     "contact": ["--road", "flat", "--points", "11"],
     "ride": [],
@@ -154,6 +155,18 @@ SPECIFIC: dict[str, list[tuple[list[str], str | None]]] = {
         (["--nodes", "0"], "nodes"),
         (["--nodes", "100000000"], "nodes"),
         (["--time-budget", "0"], "time_budget"),
+    ],
+    "abs": [
+        (["--v0", "0"], "v0"),
+        (["--v0", "-5"], "v0"),
+        (["--tbmax", "0"], "tbmax"),
+        (["--slope-deg", "90"], "slope"),
+        (["--noise", "-0.1"], "noise"),
+        (["--sample-ms", "0"], "sample"),
+        (["--horizon-s", "0"], "horizon"),
+        (["--horizon-s", "0.001"], "horizon"),  # shorter than one sample
+        (["--nodes", "0"], "nodes"),
+        (["--mu-jump", "abc"], "--mu-jump"),
     ],
     "lane-change": [
         (["--v0", "20"], "--v0"),  # only with --objective min-time

@@ -1,0 +1,50 @@
+"""Closed-loop optimal braking: a real-time NMPC with an online friction estimate.
+
+The controller (issue 27) brakes the quarter car to stand-still on a road it
+does not know, from the measured state:
+
+- :mod:`ocp.control.formulation`: the short-horizon problem of one sample
+  (the plant's model with the estimated friction, the point-mass terminal
+  cost, the soft slip bound) and the extended Kalman filter on mu;
+- :mod:`ocp.control.step`: the per-sample work as one CasADi Function
+  (estimator, shift, one Gauss-Newton SQP step with ``qrqp``);
+- :mod:`ocp.control.kernel`: that Function as generated C from the kernel cache;
+- :mod:`ocp.control.plant`: the IDAS plant on the true road;
+- :mod:`ocp.control.loop`: :func:`run_abs`, the closed loop (or the slip
+  controller, sampled alike);
+- :mod:`ocp.control.cli`: ``tmeasy abs``.
+
+It builds on the braking problem's data and baselines (:mod:`ocp.problem`,
+:mod:`ocp.baselines`) and on tmeasy_sym's model Functions; why its
+short-horizon NLP is not ocp.core's Radau transcription is said in
+:mod:`ocp.control.formulation`.
+
+Measured (paper tire, paper car, 20 m/s, TBmax = 2000 N m, the defaults:
+Ts = 2 ms, H = 0.05 s, N = 10; ``tmeasy abs --v0 20 ...``): the stopping
+distance over the open-loop optimum's, and the slip controller's over the
+optimum's; every car held at the end, every noise-free stop no longer than
+the slip controller's:
+
+===================  ==============  ==============  ===========================
+road                 noise 0         noise 0.02      slip controller / optimum
+===================  ==============  ==============  ===========================
+mu 1.0               1.0052          1.0199          1.0061
+mu 0.5               1.0032          1.0214          1.0039
+mu 0.3               1.0019          1.0190          1.0025
+jump 10:1.0,0.3      1.0233          1.0687          1.0371
+jump 10:0.3,1.0      1.0024          1.0131          1.0026
+jump 5:1.0,0.5       1.0068          1.0305          1.0160
+slope +10 deg        1.0056          (not run)       1.0061
+slope -10 deg        1.0051          (not run)       1.0060
+===================  ==============  ==============  ===========================
+
+The 1.0 -> 0.3 jump misses the 2 % target: after the drop the controller
+cycles from sample to sample (the brake torque between 0 and about 600 N m
+at mu = 0.3) and the mean slip lies below the new peak.  With noise the
+friction estimate drifts at low speed (to 0.15 at the end of that stop).
+"""
+
+from .loop import AbsRun, run_abs
+from .options import EstimatorOptions, NmpcOptions
+
+__all__ = ["AbsRun", "EstimatorOptions", "NmpcOptions", "run_abs"]
