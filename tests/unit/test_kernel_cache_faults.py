@@ -321,11 +321,16 @@ def test_the_compiler_dies_on_an_interrupt(tmp_path, monkeypatch):
     marker = tmp_path / "compiler.pid"
     fake = f"import os, time; open({str(marker)!r}, 'w').write(str(os.getpid())); time.sleep(120)"
 
+    waiting = threading.get_ident()  # the thread that runs the compiler and waits for it
+
     def interrupt():
         deadline = time.monotonic() + 60
         while not (marker.exists() and marker.read_text()) and time.monotonic() < deadline:
             time.sleep(0.05)
-        os.kill(os.getpid(), signal.SIGINT)  # wakes the main thread's wait, as Ctrl-C does
+        # SIGINT to the waiting thread itself: a signal sent to the process may be taken
+        # by any of its threads that does not block it (POSIX), and then the wait is not
+        # interrupted (seen once in CI under pytest-xdist: the test waited the whole 120 s)
+        signal.pthread_kill(waiting, signal.SIGINT)
 
     threading.Thread(target=interrupt, daemon=True).start()
     started = time.monotonic()
