@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import json
 
+import pytest
+
 import tmeasy_sym as tm
 from tests.fuzz.cases import BASE, fill, make_inputs
 from tmeasy_sym.cli.main import build_parser, main
@@ -22,21 +24,27 @@ def subcommands() -> list[str]:
     return sorted(sub.choices)
 
 
-def test_every_subcommand_json_has_the_version(capsys, tmp_path, monkeypatch):
+COMMANDS = subcommands()
+
+
+def test_every_subcommand_has_a_base_command_line():
+    assert len(COMMANDS) >= 15 and set(COMMANDS) == set(BASE)  # BASE names every one
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_subcommand_json_has_the_version(command, capsys, tmp_path, monkeypatch):
+    """One test per command, so that the commands run side by side under pytest -n."""
     import studies.report
 
     monkeypatch.setattr(
         studies.report, "write_study", lambda out, **_: {"report": f"{out}/report.md"}
     )
-    commands = subcommands()
     inputs = make_inputs(tmp_path / "inputs")  # the files BASE's {in} names (fit's good.tir)
-    assert len(commands) >= 15 and set(commands) == set(BASE)  # BASE names every one
-    for command in commands:
-        run = tmp_path / command
-        run.mkdir()
-        argv = [command, *fill(BASE[command], inputs, run), "--json", "--quiet"]
-        assert main(argv) == 0, argv
-        captured = capsys.readouterr()
-        summary = json.loads(captured.out)
-        assert summary["version"] == tm.__version__, command
-        assert 0 < summary["wall_time_s"] < 600, command
+    run = tmp_path / command
+    run.mkdir()
+    argv = [command, *fill(BASE[command], inputs, run), "--json", "--quiet"]
+    assert main(argv) == 0, argv
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["version"] == tm.__version__, command
+    assert 0 < summary["wall_time_s"] < 600, command

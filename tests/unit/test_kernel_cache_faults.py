@@ -327,15 +327,22 @@ def test_the_compiler_dies_on_an_interrupt(tmp_path, monkeypatch):
         deadline = time.monotonic() + 60
         while not (marker.exists() and marker.read_text()) and time.monotonic() < deadline:
             time.sleep(0.05)
-        # SIGINT to the waiting thread itself: a signal sent to the process may be taken
-        # by any of its threads that does not block it (POSIX), and then the wait is not
-        # interrupted (seen once in CI under pytest-xdist: the test waited the whole 120 s)
+        # SIGINT to the waiting thread itself (a signal sent to the process may be taken
+        # by any of its threads that does not block it)
         signal.pthread_kill(waiting, signal.SIGINT)
 
-    threading.Thread(target=interrupt, daemon=True).start()
-    started = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        kc.run_compiler([sys.executable, "-c", fake], tmp_path)
+    # A process started with SIGINT ignored (a background job of a non-interactive
+    # shell, as a CI runner may start the tests: then the worker's SIGINT is SIG_IGN and
+    # this test waited the compiler's whole 120 s) gets Python's own handler here, which
+    # is what an interactive user has.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Thread(target=interrupt, daemon=True).start()
+        started = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            kc.run_compiler([sys.executable, "-c", fake], tmp_path)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - started < 60  # it did not wait for the compiler's 120 s
     compiler = int(marker.read_text())
     deadline = time.monotonic() + 10
