@@ -52,8 +52,8 @@ from tmeasy_sym.sim.simulation import (
 
 METHODS = ("LSODA", "BDF", "Radau")
 #: Every contender within this distance [m] of the others; RODAS >= 10x LSODA;
-#: simulate() at most 1.5x its integration.
-AGREEMENT_M, TARGET_LSODA_RATIO, TARGET_SIMULATE_RATIO = 1e-6, 10.0, 1.5
+#: simulate() at most 1.3x its integration (issue 29, item 3; it was 1.5).
+AGREEMENT_M, TARGET_LSODA_RATIO, TARGET_SIMULATE_RATIO = 1e-6, 10.0, 1.3
 
 
 def _smooth_abs(x, eps):
