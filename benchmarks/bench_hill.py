@@ -14,7 +14,7 @@ controller on a JAX transcription of the model where diffrax is installed
 Each time is the best of k runs (k = 5, 1 with ``--quick``); ratios are
 against IDAS.  Every contender must lie within 1e-6 m of every other one
 in position (flagged otherwise).  Also: ``simulate()`` against its own
-integration (target <= 1.5x), the integrators' build, an independent
+integration (target <= 1.3x), the integrators' build, an independent
 NumPy transcription of the model (Radau) against IDAS, and IDAS on the phase
 DAE compiled to C through the kernel cache (``casadi.external`` with its
 ``jac_`` and ``fwd1_`` Functions) against IDAS on the SX DAE, with IDAS on
