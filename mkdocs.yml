@@ -103,6 +103,7 @@ nav:
   - Braking OCP: ocp.md
   - Your own optimal control problem: own_ocp.md
   - Double lane change OCP: lane_change.md
+  - Closed-loop braking (NMPC): closed_loop.md
   - Sensitivities: studies.md
   - Global sensitivity: gsa.md
   - Command line: cli.md

@@ -7,7 +7,8 @@ does not know, from the measured state:
   (the plant's model with the estimated friction, the point-mass terminal
   cost, the soft slip bound) and the extended Kalman filter on mu;
 - :mod:`ocp.control.step`: the per-sample work as one CasADi Function
-  (estimator, shift, one Gauss-Newton SQP step with ``qrqp``);
+  (estimator, shift, one Gauss-Newton SQP step whose QP is solved by the
+  fixed-step interior-point method of :mod:`ocp.control.qp`);
 - :mod:`ocp.control.kernel`: that Function as generated C from the kernel cache;
 - :mod:`ocp.control.plant`: the IDAS plant on the true road;
 - :mod:`ocp.control.loop`: :func:`run_abs`, the closed loop (or the slip
