@@ -109,14 +109,14 @@ class VehicleReplay:
     defect_time_s: float = math.nan
 
 
-def _integrator(tire) -> ca.Function:
-    """IDAS over one interval of length h, constant controls u, SUBSTEPS output points.
+def _integrator(tire, substeps: int = SUBSTEPS) -> ca.Function:
+    """IDAS over one interval of length h, constant controls u, ``substeps`` output points.
 
     ``(x0, z0, p) -> (xf, zf)`` with p = (h, u (5), road, p_tire, p_vehicle).  One
     call per interval, so that IDAS starts afresh (its consistent initial
-    condition) at each jump of the controls.
+    condition) at each jump of the controls.  The lane change's replay uses it too.
     """
-    key = structure_key(tire)
+    key = (structure_key(tire), substeps)
     if key not in _INTEGRATORS:
         F = two_track_function(tire, "SX", "dae", "torque")
         layout = two_track_layout(tire)
@@ -126,7 +126,7 @@ def _integrator(tire) -> ca.Function:
         inputs = ca.vertcat(p[1], 0.0, 0.0, 0.0, 0.0, p[2:6])
         ode, alg = F(x, z, inputs, *parts)[:2]
         dae = {"x": x, "z": z, "p": p, "ode": p[0] * ode, "alg": alg}
-        grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)[1:]
+        grid = np.linspace(0.0, 1.0, substeps + 1)[1:]
         _INTEGRATORS[key] = ca.integrator("two_track_replay", "idas", dae, 0.0, grid, _OPTS)
     return _INTEGRATORS[key]
 

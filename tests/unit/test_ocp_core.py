@@ -242,6 +242,7 @@ NOT_YET_ON_THE_CORE = {
         "ocp.transcription",
         "ocp.two_track",
         "ocp.two_track_nlp",
+        "ocp.two_track_replay",
         "ocp.two_track_solve",
     },
 }

@@ -20,37 +20,22 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.cache import call_lock, keyed_cache
+from ocp.two_track_replay import _integrator as _two_track_integrator
+from tmeasy_sym.cache import call_lock
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
-from tmeasy_sym.model.vehicle_functions import two_track_function, two_track_layout
-from tmeasy_sym.sim.simulation import structure_key
 from tmeasy_sym.sundials import captured
 
 from .course import gate_violation
 
 #: Output points per mesh interval.
 SUBSTEPS = 8
-_OPTS = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
-_INTEGRATORS = keyed_cache("ocp.problems.lane_change.replay._INTEGRATORS")
 
 
 def integrator(tire) -> ca.Function:
     """IDAS over one interval of length h with constant controls: ``(x0, z0, p) -> (xf, zf)``,
-    p = (h, delta, TB_fl, TB_fr, TB_rl, TB_rr, road, p_tire, p_vehicle), SUBSTEPS outputs."""
-
-    def build():
-        F = two_track_function(tire, "SX", "dae", "torque")
-        layout = two_track_layout(tire)
-        x, z = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", len(ALGEBRAIC))
-        p = ca.SX.sym("p", 6 + layout.size)
-        parts = [layout.part(p[6:], g) for g in ("road", "tire", "vehicle")]
-        inputs = ca.vertcat(p[1], 0.0, 0.0, 0.0, 0.0, p[2:6])
-        ode, alg = F(x, z, inputs, *parts)[:2]
-        dae = {"x": x, "z": z, "p": p, "ode": p[0] * ode, "alg": alg}
-        grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)[1:]
-        return ca.integrator("lane_change_replay", "idas", dae, 0.0, grid, _OPTS)
-
-    return _INTEGRATORS.get(structure_key(tire), build)
+    p = (h, delta, TB_fl, TB_fr, TB_rl, TB_rr, road, p_tire, p_vehicle), SUBSTEPS outputs
+    (the two-track stop's replay integrator, :func:`ocp.two_track_replay._integrator`)."""
+    return _two_track_integrator(tire, SUBSTEPS)
 
 
 def replay(tire, x0: np.ndarray, model_parameters: np.ndarray, widths, controls) -> tuple:
