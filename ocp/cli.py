@@ -11,8 +11,8 @@ from dataclasses import fields, replace
 from typing import Any
 
 from tmeasy_sym.cli.helptext import command_help
-from tmeasy_sym.cli.main import print_json
-from tmeasy_sym.errors import ParameterError, SolverError
+from tmeasy_sym.cli.main import solver_outcome
+from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
@@ -216,16 +216,7 @@ def run(args) -> dict[str, Any]:
         from .plotting import plot_braking
 
         plot_braking(result, list(result.stats.get("baseline_runs", {}).values()), args.plot)
-    if args.json and not result.success:
-        print_json(args, summary)  # then exit 3
-    elif not args.json:
-        print(human_summary(summary, problem))
-    if not result.success:
-        message = result.message
-        if not message.startswith(result.status):  # a message that names its status
-            message = f"{result.status}: {message}"
-        raise SolverError(message)
-    return summary
+    return solver_outcome(args, summary, result, human_summary(summary, problem))
 
 
 def time_budget(args) -> float:

@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import fields, replace
 from typing import Any
 
-from tmeasy_sym.cli.main import print_json
-from tmeasy_sym.errors import ParameterError, SolverError
+from tmeasy_sym.cli.main import solver_outcome
+from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
@@ -87,16 +87,7 @@ def run(args) -> dict[str, Any]:
         from .two_track_plotting import plot_vehicle_braking
 
         plot_vehicle_braking(result, args.plot)
-    if args.json and not result.success:
-        print_json(args, summary)  # then exit 3
-    elif not args.json:
-        print(human_summary(summary))
-    if not result.success:
-        message = result.message
-        if not message.startswith(result.status):  # a message that names its status
-            message = f"{result.status}: {message}"
-        raise SolverError(message)
-    return summary
+    return solver_outcome(args, summary, result, human_summary(summary))
 
 
 def human_summary(s: dict[str, Any]) -> str:

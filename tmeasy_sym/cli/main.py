@@ -312,6 +312,27 @@ def print_json(args, summary) -> None:
     print(json.dumps(_jsonable(summary)))
 
 
+def solver_outcome(args, summary: dict, result, human: str) -> dict:
+    """The end of a solver command: ``summary`` where ``result`` succeeded, else exit 3.
+
+    With ``--json`` a failed result's object is printed before the failure
+    (:func:`print_json`), without it the ``human`` text is printed; a failed
+    result raises :class:`SolverError` with its message, led by its status
+    where the message does not start with it.  ``result`` has ``success``,
+    ``status`` and ``message``.
+    """
+    if args.json and not result.success:
+        print_json(args, summary)  # then exit 3
+    elif not args.json:
+        print(human)
+    if not result.success:
+        message = result.message
+        if not message.startswith(result.status):  # a message that names its status
+            message = f"{result.status}: {message}"
+        raise SolverError(message)
+    return summary
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     started = time.perf_counter()
