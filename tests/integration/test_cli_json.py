@@ -26,12 +26,25 @@ def subcommands() -> list[str]:
 
 COMMANDS = subcommands()
 
+#: Commands whose own tests already run their command line with ``--json`` and
+#: check this test's two keys (the version and the wall time) on the answer;
+#: running them here too would solve the same problem again (the lane change
+#: is the slowest command of the suite, the fit the second).
+CHECKED_ELSEWHERE = {
+    "lane-change": "tests/integration/test_lane_change.py (the module fixture `maximum`)",
+    "fit": "tests/unit/test_fit.py (the module fixture `hmmwv_fit`)",
+}
+
 
 def test_every_subcommand_has_a_base_command_line():
     assert len(COMMANDS) >= 15 and set(COMMANDS) == set(BASE)  # BASE names every one
 
 
-@pytest.mark.parametrize("command", COMMANDS)
+def test_the_commands_checked_elsewhere_are_commands():
+    assert set(CHECKED_ELSEWHERE) <= set(COMMANDS)
+
+
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c not in CHECKED_ELSEWHERE])
 def test_every_subcommand_json_has_the_version(command, capsys, tmp_path, monkeypatch):
     """One test per command, so that the commands run side by side under pytest -n."""
     import studies.report

@@ -17,6 +17,7 @@ from contextlib import redirect_stderr, redirect_stdout
 import numpy as np
 import pytest
 
+import tmeasy_sym as tm
 import tmeasy_sym.cli.main as cli_main
 from ocp.problems.lane_change.course import body_of, iso3888_2, x_range
 from ocp.problems.lane_change.nlp import centre_path
@@ -70,6 +71,8 @@ def test_the_largest_entry_speed_passes_the_gates_in_the_replay(maximum):
     assert code == 0, err
     for key in KEYS:
         assert key in data, key
+    # the keys every --json has (tests/integration/test_cli_json.py leaves them to this test)
+    assert data["version"] == tm.__version__ and 0 < data["wall_time_s"] < 600
     assert data["success"] and data["status"] == "Solve_Succeeded", data["message"]
     # the discrete answer keeps the whole body inside the lanes (exact measure) ...
     assert data["max_gate_violation_m"] <= 1e-6

@@ -60,6 +60,8 @@ def test_hmmwv_fit_errors_stay_within_the_achieved_bounds(hmmwv_fit):
     assert {"version", "wall_time_s", "parameters", "unidentifiable", "correlated_pairs"} <= set(
         summary
     )
+    # the keys every --json has (tests/integration/test_cli_json.py leaves them to this test)
+    assert summary["version"] == tm.__version__ and 0 < summary["wall_time_s"] < 600
 
 
 def test_the_fitted_toml_loads_and_keeps_the_rules(hmmwv_fit):
