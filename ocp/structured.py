@@ -50,10 +50,13 @@ their own.
 from __future__ import annotations
 
 import hashlib
+import inspect
 import itertools
+import json
 import math
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -63,10 +66,14 @@ from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.codegen.kernel_cache import (
     LEVELS,
     KernelBuildError,
+    entry_path,
     fallback_note,
+    kernel_cache_dir,
     load_compiled,
+    verified,
 )
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.files import atomic_write
 
 from .options import MAP_MODES
 
@@ -221,10 +228,23 @@ def block_functions(
     jit = compiles(jit)
     digest = hashlib.sha256(block.serialize().encode()).hexdigest()
     key = (digest, tuple(variables), jit)
-    return _BLOCKS.get(key, lambda: _block_functions(block, variables, jit, label))
+    return _BLOCKS.get(key, lambda: _stored_or_built(block, variables, jit, label, digest))
 
 
-def _block_functions(block: ca.Function, variables: list[int], jit: bool, label: str):
+def _stored_or_built(block, variables, jit: bool, label: str, digest: str):
+    """The compiled block Functions from their manifest in the kernel cache
+    (:func:`manifest_path`), else built by :func:`_block_functions` (which
+    writes the manifest)."""
+    if jit:
+        stored = _from_manifest(manifest_path(digest, variables))
+        if stored is not None:
+            return stored
+    return _block_functions(block, variables, jit, label, digest)
+
+
+def _block_functions(
+    block: ca.Function, variables: list[int], jit: bool, label: str, digest: str | None = None
+):
     syms = [ca.SX.sym(block.name_in(j), block.sparsity_in(j)) for j in range(block.n_in())]
     x = ca.vertcat(*[ca.vec(syms[j]) for j in variables])
     others = [s for j, s in enumerate(syms) if j not in variables]
@@ -240,10 +260,95 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool, label:
                        [*names, "lam"], ["hess"], cse)  # fmt: skip
     if jit:
         try:
-            jac, hess = _compiled(jac, hess, f"the derivatives of {label}")
+            jac, hess, entries = _compiled(jac, hess, f"the derivatives of {label}")
         except KernelBuildError as err:  # a failed build, an unwritable cache folder
             fallback_note(err, "the OCP's interval derivatives run uncompiled (CasADi's VM)")
+        else:
+            if digest is not None:
+                _write_manifest(manifest_path(digest, variables), entries, hess,
+                                J.sparsity(), H.sparsity())  # fmt: skip
     return jac, hess, J.sparsity(), H.sparsity()
+
+
+# The manifest of a block's compiled derivatives
+# ----------------------------------------------
+# Building the derivatives of a vehicle's interval block is symbolic work of
+# its own before any compile: the Hessian, CasADi's common-subexpression
+# elimination, the pieces and their C sources take 8 to 10 s on a quiet
+# machine for the two-track stop and the lane change, in every process, also
+# when the libraries are in the cache.  The manifest (a small JSON file
+# beside the libraries) records which libraries a block's derivatives are
+# and the two local sparsities, so a later process loads them without
+# building anything.  It is named by everything the libraries depend on: the
+# block's serialization, its variable inputs, the pieces' size, the levels,
+# the compiler, CasADi's version and the source of the functions that derive
+# them (a change of that code names other manifests).  A manifest that does
+# not parse, names a library that is missing or fails its digest, or does
+# not load, is ignored: the derivatives are built again and the manifest
+# written again.
+
+#: The manifest's format (its ``format`` entry).
+MANIFEST_FORMAT = 1
+
+
+def manifest_path(digest: str, variables) -> Path:
+    """The manifest of the compiled derivatives of the block of serialization
+    digest ``digest`` over its inputs ``variables`` (in the kernel cache)."""
+    parts = [digest, repr(tuple(variables)), str(PIECE_INSTRUCTIONS), str(LARGE_SOURCE_BYTES),
+             large_kernel_level(), find_compiler() or "", ca.__version__, _DERIVATION,
+             str(MANIFEST_FORMAT)]  # fmt: skip
+    key = hashlib.sha256("\0".join(parts).encode()).hexdigest()
+    return kernel_cache_dir() / f"ocp-block-manifest-{key[:24]}.json"
+
+
+def _write_manifest(path: Path, entries, hess: ca.Function, J_sp, H_sp) -> None:
+    """Record ``entries`` ([(library, Function name)], the Jacobian first) and the
+    sparsities; a cache that cannot be written only costs the next process the build."""
+    data = {
+        "format": MANIFEST_FORMAT,
+        "jac": list(entries[0]),
+        "hess": [list(e) for e in entries[1:]],
+        "hess_name": hess.name(),
+        "hess_out": hess.name_out(0),
+        "jac_sparsity": J_sp.serialize(),
+        "hess_sparsity": H_sp.serialize(),
+    }
+    try:
+        with atomic_write(path, immediate=True) as out:
+            json.dump(data, out)
+    except OSError:
+        pass
+
+
+def _from_manifest(path: Path):
+    """``(jac, hess, J_sparsity, H_sparsity)`` from the manifest ``path``, or None."""
+    try:
+        data = json.loads(path.read_text())
+        if data.get("format") != MANIFEST_FORMAT:
+            return None
+        folder = path.parent
+        loaded = []
+        for library, name in [data["jac"], *data["hess"]]:
+            entry = folder / library
+            if Path(library).name != library or not verified(entry):
+                return None
+            loaded.append(ca.external(name, str(entry)))
+        J_sp = ca.Sparsity.deserialize(data["jac_sparsity"])
+        H_sp = ca.Sparsity.deserialize(data["hess_sparsity"])
+        jac, parts = loaded[0], loaded[1:]
+        hess = _joined(parts, data["hess_name"], data["hess_out"])
+    except (OSError, ValueError, KeyError, TypeError, RuntimeError):
+        return None
+    return jac, hess, J_sp, H_sp
+
+
+def _joined(parts: list[ca.Function], name: str, out: str) -> ca.Function:
+    """The Hessian pieces ``parts`` (same inputs) as one Function ``name``."""
+    if len(parts) == 1:
+        return parts[0]
+    args = parts[0].mx_in()
+    joined = ca.vertcat(*[piece(*args) for piece in parts])
+    return ca.Function(name, args, [joined], parts[0].name_in(), [out])
 
 
 def compiles(jit: bool | str) -> bool:
@@ -254,7 +359,7 @@ def compiles(jit: bool | str) -> bool:
     return bool(jit)
 
 
-def _compiled(jac: ca.Function, hess: ca.Function, what: str) -> tuple[ca.Function, ca.Function]:
+def _compiled(jac: ca.Function, hess: ca.Function, what: str):
     """``jac`` and ``hess`` as C, compiled once per source into the kernel cache
     (:func:`tmeasy_sym.codegen.kernel_cache.load_compiled`: verified before it is
     loaded, rebuilt once when it is damaged) and loaded with ``casadi.external``:
@@ -264,22 +369,23 @@ def _compiled(jac: ca.Function, hess: ca.Function, what: str) -> tuple[ca.Functi
     the pieces are joined again by an MX Function of ``hess``'s name and
     signature.  Sources of :data:`LARGE_SOURCE_BYTES` or more compile at
     :func:`large_kernel_level` (module docstring), the others at -O2.
+
+    Also returned: the libraries' entries, ``[(file name, Function name)]``,
+    the Jacobian's first (for the manifest).
     """
     level = large_kernel_level()
     parts = pieces(hess, PIECE_INSTRUCTIONS)
-    (jac,) = _libraries([jac], f"{what}: Jacobian", level)
-    loaded = _libraries(parts, f"{what}: Hessian", level)
-    if len(loaded) == 1:
-        return jac, loaded[0]
-    args = hess.mx_in()
-    joined = ca.vertcat(*[piece(*args) for piece in loaded])
-    hess = ca.Function(hess.name(), args, [joined], hess.name_in(), hess.name_out())
-    return jac, hess
+    (jac,), jac_entries = _libraries([jac], f"{what}: Jacobian", level)
+    loaded, hess_entries = _libraries(parts, f"{what}: Hessian", level)
+    hess = _joined(loaded, hess.name(), hess.name_out(0))
+    return jac, hess, jac_entries + hess_entries
 
 
-def _libraries(functions: list[ca.Function], what: str, level: str) -> list[ca.Function]:
-    """Each Function compiled into a library of its own (numbered in the notes)."""
-    out = []
+def _libraries(functions: list[ca.Function], what: str, level: str):
+    """Each Function compiled into a library of its own (numbered in the notes),
+    and the libraries' entries ``[(file name, Function name)]``."""
+    out, entries = [], []
+    compiler = find_compiler()
     for k, F in enumerate(functions):
         gen = ca.CodeGenerator(f"{F.name()}.c")
         gen.add(F)
@@ -287,8 +393,11 @@ def _libraries(functions: list[ca.Function], what: str, level: str) -> list[ca.F
         label = what if len(functions) == 1 else f"{what}, part {k + 1} of {len(functions)}"
         lib_level = level if len(source) >= LARGE_SOURCE_BYTES else "O2"
         loader = _external(F.name())
-        out.append(load_compiled("ocp-block", source, loader, what=label, level=lib_level))
-    return out
+        out.append(load_compiled("ocp-block", source, loader, compiler, what=label,
+                                 level=lib_level))  # fmt: skip
+        if compiler is not None:
+            entries.append((entry_path("ocp-block", source, compiler, lib_level).name, F.name()))
+    return out, entries
 
 
 def _external(name: str):
@@ -424,3 +533,12 @@ def _hessian_triplets(local: ca.Sparsity, rest: ca.Sparsity, index, n_w: int, N:
     sources = np.concatenate([sources, N * nnz + np.arange(rr.size)])
     weights = np.concatenate([weights[keep], np.ones(rr.size)])
     return rows, cols, sources, weights, N * nnz + rr.size
+
+
+#: The source of the code that derives and compiles a block's derivatives, part
+#: of a manifest's name (read once, when the module is imported).
+_DERIVATION = hashlib.sha256(
+    "".join(
+        inspect.getsource(f) for f in (_block_functions, _compiled, _libraries, pieces, _nonzeros)
+    ).encode()
+).hexdigest()

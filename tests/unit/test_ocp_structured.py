@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 
 import casadi as ca
@@ -157,6 +158,55 @@ def test_a_hessian_compiled_in_pieces_at_o0_equals_casadis_own(monkeypatch, tmp_
     assert "Hessian, part 1 of " in notes and "at -O0" in notes and "at -O2" not in notes
     libraries = sorted((tmp_path / "kernels").glob("ocp-block-*.so"))
     assert len(libraries) >= 3  # the Jacobian and at least two pieces of the Hessian
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                    reason="needs a C compiler")  # fmt: skip
+def test_a_later_process_loads_the_compiled_derivatives_from_the_manifest(monkeypatch, tmp_path):
+    """The second build of a block (a new process: an empty in-memory cache) builds nothing:
+    the manifest names the libraries; a damaged manifest or library is built again."""
+    cache = tmp_path / "kernels"
+    monkeypatch.setenv("TMEASY_KERNEL_CACHE", str(cache))
+    block = _toy(lambda w, p: (w[:4].T, w[8], 2.0)).block  # a small block: quick compiles
+    variables = [0, 1]
+    hess_vm = structured.block_functions(block, variables, False)[1]
+    # a Hessian in two pieces
+    monkeypatch.setattr(structured, "PIECE_INSTRUCTIONS", hess_vm.n_instructions() // 2 + 1)
+    rng = np.random.default_rng(1)
+    inputs = [rng.uniform(0.2, 1.0, hess_vm.sparsity_in(i).shape) for i in range(hess_vm.n_in())]
+
+    def values(functions):
+        jac, hess, J_sp, H_sp = functions
+        res, nz = jac(*inputs[:-1])
+        return [np.asarray(res), np.asarray(nz), np.asarray(hess(*inputs)),
+                J_sp.serialize(), H_sp.serialize()]  # fmt: skip
+
+    def fresh():
+        monkeypatch.setattr(structured, "_BLOCKS", keyed_cache("test_manifest"))
+        return structured.block_functions(block, variables, True)
+
+    built = values(fresh())
+    (manifest,) = cache.glob("ocp-block-manifest-*.json")
+    assert len(json.loads(manifest.read_text())["hess"]) >= 2
+    builds = []
+    original = structured._block_functions
+    monkeypatch.setattr(structured, "_block_functions",
+                        lambda *a: builds.append(a) or original(*a))  # fmt: skip
+    loaded = values(fresh())
+    assert builds == [] and all(np.array_equal(a, b) for a, b in zip(loaded, built, strict=True))
+    # a garbled manifest: built again, and the manifest written again
+    manifest.write_text("{not json")
+    assert all(np.array_equal(a, b) for a, b in zip(values(fresh()), built, strict=True))
+    assert len(builds) == 1 and json.loads(manifest.read_text())["format"] == 1
+    # a library it names fails its digest: built again (and the library rebuilt)
+    library = cache / json.loads(manifest.read_text())["hess"][0][0]
+    damaged = library.with_name("damaged")
+    damaged.write_bytes(b"damaged")
+    damaged.replace(library)  # a new file: this process has the old one mapped
+    assert all(np.array_equal(a, b) for a, b in zip(values(fresh()), built, strict=True))
+    assert len(builds) == 2
+    assert all(np.array_equal(a, b) for a, b in zip(values(fresh()), built, strict=True))
+    assert len(builds) == 2  # the manifest serves again
 
 
 def test_pieces_stack_to_the_function():
