@@ -61,6 +61,16 @@ import numpy as np
 from tmeasy_sym.errors import SimulationError, SolverError
 
 from .baselines import BaselineRun, locked_wheel, slip_controller
+from .drive.search import (
+    BudgetSpent,
+    StartSearch,
+    agrees,
+    hopeless,
+    pursued,
+    ranking,
+    search_meshes,
+    try_starts,
+)
 from .guess import check_initial, guess_from_run, guess_run
 from .limits import BASELINE_TOLERANCE, TIME_BUDGET, Budget, check_time_budget
 from .options import MAX_NODES, SolverOptions, TranscriptionOptions
@@ -112,15 +122,32 @@ def _as_run(result: BrakingResult) -> BaselineRun:
     )
 
 
-class _BudgetSpent(Exception):
-    """The search's time budget ran out (before a start, or during a solve)."""
+#: The search's time budget ran out (before a start, or during a solve).
+_BudgetSpent = BudgetSpent
+
+#: The first start's name on the user's mesh, as the fallback starts name the same run.
+_FALLBACK_NAMES = {"slip_controller": "slip controller"}
 
 
-class _Case:
-    """One problem with its baselines; solves it from named starts within a budget."""
+class _Case(StartSearch):
+    """One problem with its baselines; solves it from named starts within a budget.
+
+    The search's hooks (:class:`ocp.drive.search.StartSearch`): the figure is
+    the stopping distance, an answer is resolved where its replay passes the
+    mesh check (``stats["mesh_check"]``), good where it converged no worse
+    than the best baseline; the rules' numbers are this module's.
+    """
+
+    agree = AGREE
+    far_worse = FAR_WORSE
+    pursue_margin = PURSUE_MARGIN
+    converged_statuses = SUCCESS
+    value_key = "distance_m"
+    aliases = _FALLBACK_NAMES
+    always = frozenset({"previous mesh"})
 
     def __init__(self, problem, tire, car, solver: SolverOptions, budget: Budget) -> None:
-        self.budget = budget
+        super().__init__(budget)
         self.problem, self.tire, self.car = problem, tire, car
         self.solver = replace(solver, throw=False)
         self.bound = stop_bound(problem, tire, car)
@@ -129,11 +156,17 @@ class _Case:
             (r.stopping_distance_m for r in self.runs.values()), default=np.inf
         )
         self.start = free_rolling_state(problem, tire, car)
-        self.attempts: list[dict] = []
-        #: (nodes, start) of the starts not tried again on a finer mesh (:func:`_hopeless`)
-        self.skipped: list[dict] = []
-        #: the shortest adequate answer so far (the answer of a search cut by the budget)
-        self.adequate: BrakingResult | None = None
+
+    @staticmethod
+    def value(result: BrakingResult) -> float:
+        return result.stopping_distance_m
+
+    @staticmethod
+    def resolved(result: BrakingResult) -> bool:
+        return bool(result.stats.get("mesh_check"))
+
+    def check(self, result: BrakingResult) -> BrakingResult:
+        return _checked(self, result)
 
     def good(self, result: BrakingResult) -> bool:
         """Converged and no worse than the best baseline."""
@@ -146,10 +179,7 @@ class _Case:
         Raises _BudgetSpent where no time is left before the start, or the
         solve was stopped by the time left (its attempt is recorded first).
         """
-        left = self.budget.left()
-        if left is not None and left <= 0:
-            self._record(name, transcription, TIME_BUDGET, 0, 0.0, not_run=True)
-            raise _BudgetSpent
+        left = self.time_left(name, transcription.nodes)
         started = time.perf_counter()
         problem = replace(self.problem, slip_margin=None) if lifted else self.problem
         if run is not None:
@@ -197,25 +227,6 @@ class _Case:
         result.stats["start"] = name
         return replace(result, problem=self.problem)
 
-    def _record(self, name, transcription, status, iterations, time_s, **more) -> None:
-        self.attempts.append(
-            {
-                "start": name,
-                "nodes": transcription.nodes,
-                "status": status,
-                "iterations": iterations,
-                "time_s": time_s,
-                **more,
-            }
-        )
-
-    def offer(self, result: BrakingResult) -> None:
-        """Keep ``result`` as the best so far if adequate and shorter than the one kept."""
-        if _adequate(self, result) and (
-            self.adequate is None or result.stopping_distance_m < self.adequate.stopping_distance_m
-        ):
-            self.adequate = result
-
     def starts(self, previous, skip: str | None = None, ranking: dict | None = None):
         """(name, run, lifted) of the fallback starts, but ``skip``.
 
@@ -235,15 +246,6 @@ class _Case:
         if previous is not None:
             out.insert(0, ("previous mesh", _as_run(previous), False))
         return out
-
-
-def _better(a: BrakingResult | None, b: BrakingResult | None) -> BrakingResult | None:
-    """The converged one of the two with the shorter distance (a failed one if none)."""
-    if a is None or (not a.success and b is not None):
-        return b
-    if b is None or not b.success:
-        return a
-    return a if a.stopping_distance_m <= b.stopping_distance_m else b
 
 
 def _first(case: _Case, transcription, initial) -> BrakingResult | None:
@@ -277,9 +279,10 @@ def _solve_mesh(
     ``best`` is the answer the mesh keeps; ``shortest`` the shortest converged
     answer no worse than the baselines, adequate or not (None if there is none).
 
+    The starts are made here; they run in :func:`ocp.drive.search.try_starts`.
     Every converged answer is replayed (:func:`_checked`); the search stops at
     the first one that is no worse than the baselines and passes the replay
-    (:func:`_adequate`), else it keeps the best by :func:`_rank` (a converged
+    (adequate), else it keeps the best by :meth:`_Case.rank` (a converged
     answer before a failed one).  A start that converges to an answer the mesh
     cannot resolve (on a refined mesh, typically the previous mesh's answer
     interpolated) thus does not end the search.  ``coarse_start``: the
@@ -291,7 +294,6 @@ def _solve_mesh(
     where two of them agree (:func:`_agrees`); on the search's ``last`` mesh
     only the kept adequate answer's start follows.
     """
-    best = None
     candidates = []  # (name, solve)
     if previous is None:
         first = ("first", partial(_first, case, transcription, initial))
@@ -308,7 +310,7 @@ def _solve_mesh(
 
     def skipped(name: str) -> bool:
         if name in hopeless:
-            case.skipped.append({"start": name, "nodes": transcription.nodes})
+            case.skip(name, transcription.nodes)
             return True
         return False
 
@@ -325,38 +327,12 @@ def _solve_mesh(
         )
     if not skipped("linear"):
         candidates.append(("linear", lambda: _linear(case, transcription)))
-    shortest, good, only = None, [], None
-    for name, attempt in candidates:
-        if only is not None and name != only:
-            case.skipped.append({"start": name, "nodes": transcription.nodes})
-            continue
-        found = attempt()
-        if found is None or not found.success:
-            if best is None or not best.success:  # no converged answer yet
-                best = _better(best, found)
-            continue
-        found = _checked(case, found)
-        if case.good(found) and (
-            shortest is None or found.stopping_distance_m < shortest.stopping_distance_m
-        ):
-            shortest = found
-        if best is None or not best.success or _rank(found) < _rank(best):
-            best = found
-        if _adequate(case, found):
-            break
-        if previous is not None and only is None and case.good(found):
-            if _agrees(found, good):
-                if not last or case.adequate is None:
-                    break
-                # the last mesh: the kept adequate answer's start, resolved on it
-                kept = case.adequate.stats.get("start", "")
-                only = _FALLBACK_NAMES.get(kept, kept)
-            good.append(found)
-    return best, shortest
+    return try_starts(case, candidates, transcription.nodes, previous is not None, last)
 
 
 def _agrees(found: BrakingResult, others: list[BrakingResult]) -> bool:
-    """Whether another start's answer on the same mesh is within AGREE of ``found``.
+    """Whether another start's answer on the same mesh is within AGREE of ``found``
+    (the agreement rule of :func:`ocp.drive.search.try_starts`, with AGREE).
 
     On a refined mesh, two starts that converge to one distance (no worse
     than the baselines, both failing the replay) found the mesh's optimum: a
@@ -376,8 +352,7 @@ def _agrees(found: BrakingResult, others: list[BrakingResult]) -> bool:
     wheel's 2.789861 m at N = 320, against its 2.789969 m at N = 40; the
     locked wheel's start, 500 iterations and 18.7 s there, is left out).
     """
-    d = found.stopping_distance_m
-    return any(abs(o.stopping_distance_m - d) <= AGREE * d for o in others)
+    return agrees(found, others, value=_Case.value, tolerance=AGREE)
 
 
 def _from_coarse(case: _Case, transcription, coarse: int) -> BrakingResult | None:
@@ -497,31 +472,19 @@ def _solve(problem, tire, car, transcription, solver, initial, refine, budget):
 
 
 def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
-    """The starts on the user's mesh and its refinements (:func:`solve_braking`, 3. and 4.)."""
-    best, previous, t, hopeless, ranking = None, None, transcription, frozenset(), None
+    """The starts on the user's mesh and its refinements (:func:`solve_braking`, 3. and 4.),
+    searched by :func:`ocp.drive.search.search_meshes`."""
     levels = MAX_REFINEMENTS + 1 if refine else 1
-    for level in range(levels):
-        if level:
-            if 2 * t.nodes > MAX_NODES:
-                break  # no finer mesh within the transcription's bound
-            t = refined(t, previous)
-        begin = len(case.attempts)
-        last = level == levels - 1 or 2 * t.nodes > MAX_NODES
+
+    def solve_mesh(t, level, previous, hopeless, ranking, last):
         # the coarse start on the user's mesh only: a refined mesh has the one before
-        found, shortest = _solve_mesh(
-            case, t, initial if level == 0 else None, previous, level == 0, hopeless, ranking, last
-        )
-        hopeless = _hopeless(case.attempts[begin:], t.nodes)
-        ranking = _ranking(case.attempts[begin:], t.nodes)
-        if found is None or not found.success:
-            best = best or found
-            continue
-        if best is None or not best.success or _rank(found) < _rank(best):
-            best = found
-        pursue = _pursued(shortest, best)
-        if _adequate(case, best) and pursue is None:
-            break
-        previous = pursue or found
+        start = initial if level == 0 else None
+        return _solve_mesh(case, t, start, previous, level == 0, hopeless, ranking, last)
+
+    best = search_meshes(
+        case, transcription, levels=levels, max_nodes=MAX_NODES, refine=refined,
+        solve_mesh=solve_mesh,
+    )  # fmt: skip
     return _final(case, best, transcription)
 
 
@@ -547,14 +510,7 @@ def _hopeless(attempts: list[dict], nodes: int) -> frozenset:
     caps (3 times the iterations of a converged
     start, at least 100) would have cut 17 starts that converged.
     """
-    mesh = [a for a in attempts if a["nodes"] == nodes]
-    converged = [a for a in mesh if a["status"] in SUCCESS]
-    if not converged:
-        return frozenset()
-    limit = (1 + FAR_WORSE) * min(a["distance_m"] for a in converged)
-    far = [a["start"] for a in converged if a["distance_m"] > limit]
-    names = {_FALLBACK_NAMES.get(name, name) for name in far}
-    return frozenset(names - {"previous mesh"})
+    return hopeless(_Case, attempts, nodes)
 
 
 def _ranking(attempts: list[dict], nodes: int) -> dict:
@@ -567,16 +523,7 @@ def _ranking(attempts: list[dict], nodes: int) -> dict:
     baselines' order, and at N = 320 it took 500 iterations and 13 s before the
     slip controller's start gave the answer, 2.7744 m, in 53.
     """
-    out: dict[str, float] = {}
-    for a in attempts:
-        if a["nodes"] == nodes and a["status"] in SUCCESS:
-            name = _FALLBACK_NAMES.get(a["start"], a["start"])
-            out[name] = min(out.get(name, np.inf), a["distance_m"])
-    return out
-
-
-#: The first start's name on the user's mesh, as the fallback starts name the same run.
-_FALLBACK_NAMES = {"slip_controller": "slip controller"}
+    return ranking(_Case, attempts, nodes)
 
 
 def _pursued(shortest: BrakingResult | None, best: BrakingResult) -> BrakingResult | None:
@@ -596,12 +543,7 @@ def _pursued(shortest: BrakingResult | None, best: BrakingResult) -> BrakingResu
     off on every mesh (5 m/s, 20 deg, 3000 N m: 1.1309 m, replayed 1.140 to
     1.159 m) the search runs its doublings for nothing (0.5 s -> 26.6 s).
     """
-    if shortest is None or shortest is best or shortest.stats.get("mesh_check"):
-        return None
-    limit = best.stopping_distance_m * (1 - PURSUE_MARGIN)
-    if shortest.stopping_distance_m < limit:
-        return shortest
-    return None
+    return pursued(_Case, shortest, best)
 
 
 def refined(transcription: TranscriptionOptions, previous: BrakingResult | None):
@@ -650,15 +592,6 @@ def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:
 def _mesh_check(result: BrakingResult) -> str:
     """ "replay" if the replayed distance is within MESH_TOLERANCE, else ""."""
     return "replay" if result.replay_error <= MESH_TOLERANCE else ""
-
-
-def _adequate(case: _Case, result: BrakingResult) -> bool:
-    return case.good(result) and bool(result.stats.get("mesh_check"))
-
-
-def _rank(result: BrakingResult) -> tuple:
-    """Adequate answers first, then the shorter distance."""
-    return (not result.stats.get("mesh_check"), result.stopping_distance_m)
 
 
 def _final(case: _Case, best: BrakingResult | None, transcription) -> BrakingResult:
