@@ -8,7 +8,11 @@ starts of :func:`default_starts` in turn, as :mod:`ocp.robust` does for the
 quarter car, and keeps the best converged answer.  It then replays the
 answer's controls with IDAS (:mod:`ocp.two_track_replay`); where the replay
 is inadequate, N is doubled once and the stop solved again from the
-previous answer.  Status: IPOPT's, or (``success`` False)
+previous answer.  The starts' loop and the meshes are those of
+:mod:`ocp.drive.search` (:func:`~ocp.drive.search.try_starts`,
+:func:`~ocp.drive.search.search_meshes`, with the hooks of :class:`_Tries`
+and :class:`_Meshes`); this module gives the starts, the baseline, the
+replay and the verdict.  Status: IPOPT's, or (``success`` False)
 "Worse_Than_Baseline" if no converged answer is at most
 (1 + BASELINE_TOLERANCE) times the baseline's distance, or
 "Mesh_Inadequate" if the replay of the last answer still fails the check.
@@ -20,7 +24,9 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from functools import partial
 from types import SimpleNamespace
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -33,7 +39,8 @@ from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
 from .blas import limit_threads
-from .limits import BASELINE_TOLERANCE
+from .drive.search import StartSearch, search_meshes, try_starts
+from .limits import BASELINE_TOLERANCE, Budget
 from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .solve import SUCCESS, nlpsol_options
 from .transcription import collocation_times, mesh
@@ -245,21 +252,97 @@ def solve_vehicle_braking(
     solver = solver or vehicle_solver_options()
     case = _case(problem, tire, vehicle)
     order = default_starts(problem) if starts is None else starts
-    result = _solve_mesh(case, transcription, solver, order, None)
-    if not (check_mesh and result.success):
-        return result
-    result = _checked(case, result, [transcription.nodes])
-    if result.mesh_check["adequate"] or not refine or 2 * transcription.nodes > MAX_NODES:
-        return _final(result)
-    finer = replace(transcription, nodes=2 * transcription.nodes)
-    again = _solve_mesh(case, finer, solver, ("previous mesh", *order), result)
-    effort = {"iterations": result.iterations + again.iterations,
-              "solve_time_s": result.solve_time_s + again.solve_time_s,
-              "attempts": result.attempts + again.attempts}  # fmt: skip
-    if not again.success:
-        return _final(replace(result, **effort))
-    again = _checked(case, again, [transcription.nodes, finer.nodes])
-    return _final(replace(again, **effort))
+    meshes: list[VehicleBrakingResult] = []  # each mesh's answer, before its check
+    nodes: list[int] = []
+
+    def solve_mesh(t, level, previous, hopeless, ranking, last):
+        first = order if previous is None else ("previous mesh", *order)
+        result = _solve_mesh(case, t, solver, first, previous)
+        meshes.append(result)
+        nodes.append(t.nodes)
+        if check_mesh and result.success:
+            result = _checked(case, result, list(nodes))
+        return result, None
+
+    best = search_meshes(
+        _Meshes(Budget(None)), transcription, levels=2 if check_mesh and refine else 1,
+        max_nodes=MAX_NODES, refine=_doubled, solve_mesh=solve_mesh, refine_failed=False,
+    )  # fmt: skip
+    if not best.mesh_check:
+        return best  # not checked: failed, or check_mesh off
+    if len(meshes) > 1:
+        first, again = meshes
+        best = replace(best, iterations=first.iterations + again.iterations,
+                       solve_time_s=first.solve_time_s + again.solve_time_s,
+                       attempts=first.attempts + again.attempts)  # fmt: skip
+    return _final(best)
+
+
+def _doubled(transcription: TranscriptionOptions, previous) -> TranscriptionOptions:
+    return replace(transcription, nodes=2 * transcription.nodes)
+
+
+class _Try(NamedTuple):
+    """One start's solve on a mesh: its name, IPOPT converged, the distance, IPOPT's
+    stats, the times, trajectories and stop time."""
+
+    name: str
+    ok: bool
+    distance: float
+    stats: dict
+    t: Any
+    traj: dict
+    tf: float
+
+
+class _Tries(StartSearch):
+    """The starts of one mesh (:func:`ocp.drive.search.try_starts`): a try's figure is its
+    distance; it ends the mesh's starts where it converged no worse than the ABS baseline
+    (by at most BASELINE_TOLERANCE); the replay checks the mesh's answer, not each try;
+    where none converged, the shortest is kept."""
+
+    def __init__(self, abs_d: float | None) -> None:
+        super().__init__(Budget(None))
+        self.abs_d = abs_d
+
+    @staticmethod
+    def value(tr: _Try) -> float:
+        return tr.distance
+
+    @staticmethod
+    def resolved(tr: _Try) -> bool:
+        return True
+
+    def converged(self, tr: _Try) -> bool:
+        return tr.ok
+
+    def good(self, tr: _Try) -> bool:
+        limit = None if self.abs_d is None else self.abs_d * (1 + BASELINE_TOLERANCE)
+        return tr.ok and (limit is None or tr.distance <= limit)
+
+    def better(self, a, b):
+        if a is None or (b is not None and self.converged(b) and not self.converged(a)):
+            return b
+        if b is None or self.converged(a) != self.converged(b):
+            return a
+        return b if self.value(b) < self.value(a) else a  # the first of the shortest
+
+
+class _Meshes(StartSearch):
+    """The meshes of the stop (:func:`ocp.drive.search.search_meshes`): a mesh's answer is
+    adequate where it succeeded and its replay passed (or was not asked for); the finer
+    mesh's answer is kept over the coarser one's."""
+
+    @staticmethod
+    def value(result: VehicleBrakingResult) -> float:
+        return result.stopping_distance_m
+
+    @staticmethod
+    def resolved(result: VehicleBrakingResult) -> bool:
+        return bool(result.mesh_check.get("adequate", True))
+
+    def rank(self, result: VehicleBrakingResult) -> tuple:
+        return (not self.resolved(result), -result.nodes, self.value(result))
 
 
 def _case(problem, tire, vehicle) -> SimpleNamespace:
@@ -297,38 +380,45 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
         ),
     }  # fmt: skip
     nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
-    tries, attempts, total_iter, total_time = [], [], 0, 0.0
-    for name in order:
-        if name not in makers:
-            raise ParameterError("starts", name, f"must be among {', '.join(makers)}")
-        if name == "slip controller" and abs_d is None:
-            continue
+    attempts, effort = [], {"iterations": 0, "time_s": 0.0}
+
+    def solve_from(name: str) -> _Try:
         solver_of_start = bs
         if name == "mirror":  # the swapped optimum mirrored: polished, not solved afresh
             solver_of_start = vehicle_solver(tire, problem.path, transcription, polish(solver))
         w, stats = solver_of_start.solve(P, makers[name](), vehicle.delta_max)
-        total_iter += int(stats["iter_count"])
-        total_time += float(stats["t_wall_total"])
+        effort["iterations"] += int(stats["iter_count"])
+        effort["time_s"] += float(stats["t_wall_total"])
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
         ok = str(stats["return_status"]) in SUCCESS
-        tries.append((name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf))
+        tried = _Try(name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf)
         attempts.append(
             {
                 "start": name,
                 "nodes": transcription.nodes,
                 "status": str(stats["return_status"]),
-                "distance_m": tries[-1][2],
+                "distance_m": tried.distance,
                 "iterations": int(stats["iter_count"]),
                 "time_s": float(stats["t_wall_total"]),
             }
         )
-        if ok and (abs_d is None or tries[-1][2] <= abs_d * (1 + BASELINE_TOLERANCE)):
-            break
-    total_iter += sum(other.iterations for other in nested)
-    total_time += sum(other.solve_time_s for other in nested)
+        return tried
+
+    def candidates():
+        for name in order:
+            if name not in makers:
+                raise ParameterError("starts", name, f"must be among {', '.join(makers)}")
+            if name == "slip controller" and abs_d is None:
+                continue
+            yield name, partial(solve_from, name)
+
+    best, _ = try_starts(_Tries(abs_d), candidates(), transcription.nodes, False, True)
+    total_iter = effort["iterations"] + sum(other.iterations for other in nested)
+    total_time = effort["time_s"] + sum(other.solve_time_s for other in nested)
     for other in nested:  # the mirror start's own solve, named as such
         attempts[:0] = [{**a, "start": f"mirror: {a['start']}"} for a in other.attempts]
-    return replace(_result(case, bs, tries, total_iter, total_time), attempts=tuple(attempts))
+    kept = [] if best is None else [best]  # none: no start to try (min() raises as before)
+    return replace(_result(case, bs, kept, total_iter, total_time), attempts=tuple(attempts))
 
 
 def _checked(case, result: VehicleBrakingResult, nodes: list) -> VehicleBrakingResult:

@@ -210,13 +210,15 @@ def search_meshes(
     max_nodes: int,
     refine: Callable,
     solve_mesh: Callable,
+    refine_failed: bool = True,
 ):
     """The best answer over ``first`` and up to ``levels - 1`` refinements (module docstring).
 
     ``refine(mesh, previous)`` gives the next mesh (its ``nodes`` at most
     ``max_nodes``, twice the one before); ``solve_mesh(mesh, level, previous,
     hopeless, ranking, last)`` gives (best, shortest) on one mesh
-    (:func:`try_starts`).  The best answer is
+    (:func:`try_starts`).  A mesh where no start converged goes on to the next
+    one where ``refine_failed``, else it ends the search.  The best answer is
     the best by :meth:`StartSearch.rank` of the meshes' (a converged one
     before a failed one).
     """
@@ -233,7 +235,9 @@ def search_meshes(
         ranking_ = ranking(search, search.attempts[begin:], t.nodes)
         if found is None or not search.converged(found):
             best = best or found
-            continue
+            if refine_failed:
+                continue
+            break
         if best is None or not search.converged(best) or search.rank(found) < search.rank(best):
             best = found
         pursue = pursued(search, shortest, best)
