@@ -13,7 +13,10 @@ The layers
   controls through the model and the multiple-shooting defects.
 - :mod:`ocp.drive`: :func:`ocp.drive.drive`, one driver for any core problem: starts,
   mesh refinement, never worse than the problem's baselines, a wall-time
-  budget, the list of attempts.
+  budget, the list of attempts; and a search with hooks
+  (:class:`ocp.drive.StartSearch`, :func:`ocp.drive.try_starts`,
+  :func:`ocp.drive.search_meshes`) for a problem that solves its own NLP: the
+  braking problems below run on it.
 - :mod:`ocp.problems`: problems built on these three only, e.g.
   :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``).  A
   lap-time problem (the two-track vehicle along a track, time as the cost)
@@ -32,8 +35,8 @@ names ``ocp.replay`` and ``ocp.drive`` are modules).
 The braking problems (to move onto the core later)
 --------------------------------------------------
 Minimum-distance braking to stand-still: entry point
-:func:`ocp.robust.solve_braking` (the low-level solve of one mesh from one
-start is :func:`ocp.solve.solve_mesh`); problem data
+:func:`ocp.robust.solve_braking` (its search is :mod:`ocp.drive.search`'s;
+the low-level solve of one mesh from one start is :func:`ocp.solve.solve_mesh`); problem data
 :class:`ocp.problem.BrakingProblem`; options
 :class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
 baselines in :mod:`ocp.baselines`; the search's time budget and each
@@ -46,7 +49,8 @@ tire structure; its results carry the NLP solution with its multipliers
 The two-track vehicle's stop (``tmeasy braking --vehicle two-track``):
 :func:`ocp.two_track_solve.solve_vehicle_braking` with
 :class:`ocp.two_track.VehicleBrakingProblem`, on the same transcription
-(:mod:`ocp.two_track_nlp`).
+(:mod:`ocp.two_track_nlp`); its starts and refinement run on
+:mod:`ocp.drive.search` too.
 """
 
 from .core import (

@@ -20,6 +20,11 @@ The wall-time budget (:class:`ocp.limits.Budget`): every solve gets the
 time that is left as its limit; when it is spent the result has the status
 ``Time_Budget``, ``success`` False, and the best adequate answer so far
 (``best_so_far`` True) if there is one.  ``attempts`` lists every solve.
+
+A problem that builds and solves its own NLP (the braking problems) runs its
+search on :mod:`ocp.drive.search` instead, through hooks, with its further
+rules (the agreement of two starts, the starts ranked by the mesh before,
+hopeless starts left out, a shorter unresolved answer pursued).
 """
 
 from __future__ import annotations

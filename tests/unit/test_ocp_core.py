@@ -233,7 +233,8 @@ LAYERS = ("core", "verify", "drive")
 GENERIC = {"ocp.options", "ocp.limits", "ocp.blas", "ocp.structured"}
 #: The problems not yet on the core, and the older modules they still use: the lane
 #: change is built on the two-track stop's scaled model, transcription and solver
-#: (ocp.two_track*), which are to move onto the core with the braking problems.
+#: (ocp.two_track*), which are to move onto the core with the braking problems (whose
+#: searches over starts and meshes already run on ocp.drive.search).
 NOT_YET_ON_THE_CORE = {
     "lane_change": {
         "ocp.problem",
