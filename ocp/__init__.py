@@ -13,10 +13,10 @@ The layers
   controls through the model and the multiple-shooting defects.
 - :mod:`ocp.drive`: :func:`ocp.drive.drive`, one driver for any core problem: starts,
   mesh refinement, never worse than the problem's baselines, a wall-time
-  budget, the list of attempts; and a search with hooks
+  budget, the list of attempts.  The search underneath takes hooks
   (:class:`ocp.drive.StartSearch`, :func:`ocp.drive.try_starts`,
-  :func:`ocp.drive.search_meshes`) for a problem that solves its own NLP: the
-  braking problems below run on it.
+  :func:`ocp.drive.search_meshes`), so a problem that solves its own NLP runs
+  on it too: the braking problems below do.
 - :mod:`ocp.problems`: problems built on these three only, e.g.
   :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``).  A
   lap-time problem (the two-track vehicle along a track, time as the cost)

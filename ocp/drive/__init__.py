@@ -1,9 +1,10 @@
 """The driver of problems: starts, meshes, baselines, time budget, the attempts.
 
-:func:`drive` solves a core problem (:mod:`ocp.core`) itself; a problem with
-its own NLP and solver runs the same search through the hooks of a
-:class:`StartSearch` (:func:`search_meshes`, :func:`try_starts`;
-:mod:`ocp.drive.search`).
+One search over starts and meshes (:mod:`ocp.drive.search`:
+:func:`try_starts`, :func:`search_meshes`) with the hooks of a
+:class:`StartSearch`.  :func:`drive` runs it on a core problem
+(:mod:`ocp.core`), solving and replaying it itself; a problem with its own
+NLP and solver (the braking problems) gives its own hooks.
 """
 
 from .driver import BASELINE, NOT_ADEQUATE, Attempt, DriveResult, drive

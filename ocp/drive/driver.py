@@ -21,10 +21,13 @@ time that is left as its limit; when it is spent the result has the status
 ``Time_Budget``, ``success`` False, and the best adequate answer so far
 (``best_so_far`` True) if there is one.  ``attempts`` lists every solve.
 
-A problem that builds and solves its own NLP (the braking problems) runs its
-search on :mod:`ocp.drive.search` instead, through hooks, with its further
-rules (the agreement of two starts, the starts ranked by the mesh before,
-hopeless starts left out, a shorter unresolved answer pursued).
+The starts' loop and the meshes' are those of :mod:`ocp.drive.search`
+(:func:`~ocp.drive.search.try_starts`, :func:`~ocp.drive.search.search_meshes`)
+with the hooks of :class:`_CoreSearch`.  A problem that builds and solves
+its own NLP (the braking problems) runs on the same search through hooks of
+its own, with further rules (the agreement of two starts, the starts ranked
+by the mesh before, hopeless starts left out, a shorter unresolved answer
+pursued).
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import partial
+from typing import NamedTuple
 
 from tmeasy_sym.errors import ParameterError
 
@@ -42,6 +47,7 @@ from ..core.transcription import Transcription
 from ..limits import TIME_BUDGET, Budget, check_time_budget
 from ..options import SolverOptions
 from ..verify.replay import Replay, replay
+from .search import StartSearch, search_meshes, try_starts
 
 #: Status when a baseline beat every adequate answer of the NLP.
 BASELINE = "Baseline_Better"
@@ -111,6 +117,40 @@ def _better(a: float, b: float | None, maximize: bool) -> bool:
     return b is None or (a > b if maximize else a < b)
 
 
+class _Try(NamedTuple):
+    """One solve: the solution, its figure and whether its replay confirms it."""
+
+    sol: OcpSolution
+    value: float | None
+    adequate: bool
+
+
+class _CoreSearch(StartSearch):
+    """The hooks of :func:`drive` on :mod:`ocp.drive.search`: a mesh's starts end at the
+    first adequate answer no worse than the baselines, or at a solved one the replay does
+    not confirm (the mesh is too coarse); the meshes end where the best adequate answer
+    is no worse than the baselines.  The answer itself is :func:`drive`'s own (the best
+    adequate one, else the best solved one)."""
+
+    stop_unresolved = True
+
+    def __init__(self, budget: Budget, maximize: bool, good_enough: Callable) -> None:
+        super().__init__(budget)
+        self.maximize, self.good_enough = maximize, good_enough
+
+    def value(self, r: _Try) -> float:
+        return -r.value if self.maximize else r.value
+
+    def resolved(self, r: _Try) -> bool:
+        return r.adequate
+
+    def converged(self, r: _Try) -> bool:
+        return bool(r.sol.success)
+
+    def good(self, r: _Try) -> bool:
+        return self.converged(r) and self.good_enough(r.value)
+
+
 def drive(
     problem: OptimalControlProblem,
     *,
@@ -149,8 +189,6 @@ def drive(
     baselines = dict(baselines or {})
     t0 = time.perf_counter()
     attempts: list[Attempt] = []
-    best: tuple | None = None  # (value, error, solution, replay) of the best adequate answer
-    fallback: tuple | None = None  # the best solved one
     best_baseline = None
     for name, value in baselines.items():
         if value is not None and math.isfinite(value) and _better(value, best_baseline, maximize):
@@ -162,10 +200,43 @@ def drive(
         slack = tolerance * max(abs(best_baseline), 1e-12)
         return value >= best_baseline - slack if maximize else value <= best_baseline + slack
 
-    for tr in meshes:
+    search = _CoreSearch(budget, maximize, good_enough)
+    # (value, error, solution, replay) of the best adequate answer and of the best solved one
+    found: dict = {"best": None, "fallback": None}
+
+    def solve(solver, tr, start, init) -> _Try:
+        sol = solver.solve(init, max_wall_time=budget.left())
+        value = error = None
+        rep = None
+        if sol.success:
+            rep = replay(problem, sol)
+            value, error = assess(sol, rep)
+        adequate = bool(sol.success and error is not None and error <= tolerance)
+        attempts.append(
+            Attempt(
+                nodes=tr.nodes,
+                start=start,
+                status=sol.status,
+                iterations=sol.iterations,
+                solve_time_s=sol.solve_time_s,
+                value=value,
+                adequate=adequate,
+                replay_error=error,
+            )
+        )
+        fallback, best = found["fallback"], found["best"]
+        if sol.success and (fallback is None or _better(value, fallback[0], maximize)):
+            found["fallback"] = (value, error, sol, rep)
+        if adequate and (best is None or _better(value, best[0], maximize)):
+            found["best"] = (value, error, sol, rep)
+        return _Try(sol, value, adequate)
+
+    def solve_mesh(_mesh, level, _previous, _hopeless, _ranking, _last):
         if budget.spent():
-            break
+            return None, None
+        tr = meshes[level]
         solver = CoreSolver(problem, tr, options)
+        best, fallback = found["best"], found["fallback"]
         if best is None and fallback is None:
             inits = list(starts.items())
         else:
@@ -177,38 +248,24 @@ def drive(
                 )
             ]
             inits += list(starts.items()) if best is None else []
-        for start, init in inits:
-            if budget.spent():
-                break
-            sol = solver.solve(init, max_wall_time=budget.left())
-            value = error = None
-            rep = None
-            if sol.success:
-                rep = replay(problem, sol)
-                value, error = assess(sol, rep)
-            adequate = bool(sol.success and error is not None and error <= tolerance)
-            attempts.append(
-                Attempt(
-                    nodes=tr.nodes,
-                    start=start,
-                    status=sol.status,
-                    iterations=sol.iterations,
-                    solve_time_s=sol.solve_time_s,
-                    value=value,
-                    adequate=adequate,
-                    replay_error=error,
-                )
-            )
-            if sol.success and (fallback is None or _better(value, fallback[0], maximize)):
-                fallback = (value, error, sol, rep)
-            if adequate and (best is None or _better(value, best[0], maximize)):
-                best = (value, error, sol, rep)
-            if best is not None and good_enough(best[0]):
-                break
-            if sol.success and not adequate:
-                break  # solved but not confirmed by the replay: the mesh is too coarse
-        if best is not None and good_enough(best[0]):
-            break
+
+        def candidates():
+            for start, init in inits:
+                if budget.spent():
+                    return
+                yield start, partial(solve, solver, tr, start, init)
+
+        return try_starts(search, candidates(), tr.nodes, False, True)
+
+    search_meshes(
+        search,
+        meshes[0],
+        levels=len(meshes),
+        max_nodes=math.inf,
+        refine=lambda mesh, previous: mesh,  # the next of ``meshes``: solve_mesh's level
+        solve_mesh=solve_mesh,
+    )
+    best, fallback = found["best"], found["fallback"]
     wall = time.perf_counter() - t0
     return _result(
         best,

@@ -17,7 +17,8 @@ itself is generic:
   the baselines and agree within ``agree`` (relative) found the mesh's
   optimum, and the mesh's starts end there; on the search's last mesh only
   the start of the adequate answer kept so far (:attr:`StartSearch.adequate`,
-  of an earlier mesh) is still tried.
+  of an earlier mesh) is still tried.  With ``stop_unresolved`` a converged
+  answer the mesh cannot resolve ends the mesh's starts at once.
 - :func:`search_meshes`: the meshes, coarse to fine (``refine`` gives the next
   from the one before and its answer), until the kept answer is adequate and
   no shorter answer is worth a finer mesh (:func:`pursued`); a refined mesh
@@ -75,6 +76,9 @@ class StartSearch:
     aliases: Mapping[str, str] = {}
     #: Starts never left out as hopeless (the answer of the mesh before).
     always: frozenset = frozenset()
+    #: Whether a converged answer the mesh cannot resolve ends the mesh's starts (the mesh,
+    #: not the start, is then what is lacking: :func:`ocp.drive.drive`'s rule).
+    stop_unresolved: bool = False
 
     def __init__(self, budget: Budget) -> None:
         self.budget = budget
@@ -190,6 +194,8 @@ def try_starts(
         if best is None or not search.converged(best) or search.rank(found) < search.rank(best):
             best = found
         if search.is_adequate(found):
+            break
+        if search.stop_unresolved and not search.resolved(found):
             break
         if refined and only is None and search.good(found):
             if agrees(found, good, value=search.value, tolerance=search.agree):

@@ -2,7 +2,8 @@
 
 - try_starts: the first adequate answer ends a mesh's starts; on a refined
   mesh two agreeing answers end them, and on the last mesh only the kept
-  adequate answer's start follows.
+  adequate answer's start follows; with ``stop_unresolved`` (ocp.drive.drive's
+  rule) an unresolved converged answer ends them.
 - search_meshes: refines until the kept answer is adequate; a failed mesh
   ends the search where ``refine_failed`` is off; the budget's not-run start
   is recorded.
@@ -118,3 +119,15 @@ def test_a_spent_budget_records_the_start_that_did_not_run():
         {"start": "a", "nodes": 40, "status": "Time_Budget", "iterations": 0, "time_s": 0.0,
          "not_run": True}
     ]  # fmt: skip
+
+
+def test_stop_unresolved_ends_a_meshs_starts_at_an_unresolved_answer():
+    class Strict(Fake):
+        stop_unresolved = True
+
+    s = Strict(Budget(None))
+    ran, c = starts(
+        s, ("a", answer(2.0, success=False)), ("b", answer(1.5)), ("c", answer(1.0, True))
+    )
+    best, _ = try_starts(s, c, 40, refined=False, last=True)
+    assert ran == ["a", "b"] and best.d == 1.5
