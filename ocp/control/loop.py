@@ -93,15 +93,7 @@ class Controller:
         self.function = step_function(tire, options, estimator)
         self.step = compiled_step(self.function) if compiled else self._vm
         layout = kernel_layout(tire)
-        b = stop_bound(problem, tire, car)
-        x_ref = problem.v0**2 / (2 * max(b.a_grip, 0.5))
-        scenario = {
-            "TBmax": problem.TBmax,
-            "alpha": problem.alpha,
-            "v_ref": problem.v0,
-            "x_ref": x_ref,
-            "noise": noise,
-        }
+        scenario = scenario_values(problem, tire, car, noise)
         self.par = layout.pack(scenario=scenario, tire=tire, car=car)
         par = ca.SX.sym("par", layout.size)
         self.scale = np.array(ca.Function("s", [par], [Model(tire, par).scales()])(self.par))
@@ -215,17 +207,24 @@ def run_abs(
     )
 
 
-def _scales(problem, tire, car) -> np.ndarray:
-    layout = kernel_layout(tire)
+def scenario_values(problem: BrakingProblem, tire, car, noise: float) -> dict[str, float]:
+    """The scenario part of the step's parameter vector (:data:`~.formulation.SCENARIO`):
+    TBmax and alpha of ``problem``, the scales v_ref = v0 and x_ref = the point-mass
+    distance v0^2/(2*max(a_grip, 0.5)), and the measurement noise (a fraction of the scales).
+    """
     b = stop_bound(problem, tire, car)
-    scenario = {
+    return {
         "TBmax": problem.TBmax,
         "alpha": problem.alpha,
         "v_ref": problem.v0,
         "x_ref": problem.v0**2 / (2 * max(b.a_grip, 0.5)),
-        "noise": 0.0,
+        "noise": noise,
     }
-    p = layout.pack(scenario=scenario, tire=tire, car=car)
+
+
+def _scales(problem, tire, car) -> np.ndarray:
+    layout = kernel_layout(tire)
+    p = layout.pack(scenario=scenario_values(problem, tire, car, 0.0), tire=tire, car=car)
     par = ca.SX.sym("par", layout.size)
     return np.array(ca.Function("s", [par], [Model(tire, par).scales()])(p)).ravel()
 

@@ -1,0 +1,294 @@
+"""The FMI 2.0 co-simulation wrapper C of a sampled system (:mod:`tmeasy_sym.fmu.sampled`).
+
+:data:`SAMPLED_WRAPPER` is a ``string.Template`` of ``fmu.c``; the generated
+code (``model.c``: ``tm_init(u, p) -> s`` and ``tm_step(s, u, p) -> (s_next, y)``
+in CasADi's calling convention) is included into it, so the binary exports
+only the fmi2 functions.  Value references: inputs ``[0, NU)``, outputs
+``[NU, NU + NY)``, then parameters, in the order of
+:class:`~tmeasy_sym.fmu.sampled.SampledModel`.  The discrete state s lives in
+the instance: ``fmi2Reset`` and a new instance start from ``tm_init`` at the
+first sample; ``fmi2GetFMUstate`` copies it.
+"""
+
+from __future__ import annotations
+
+from string import Template
+
+SAMPLED_WRAPPER = Template(r"""/* fmu.c: FMI 2.0 Co-Simulation of the sampled system "$identifier".
+ * Written by tmeasy-sym (tmeasy fmu); the model functions are CasADi's code.
+ * One call of tm_step per sample of $sample_s s; a communication step must be a
+ * whole number of samples (the inputs held over it).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#include "model.c"
+
+#define NS $ns
+#define NU $nu
+#define NY $ny
+#define NP $np
+#define VR_Y (NU)
+#define VR_P (NU + NY)
+#define NVR (NU + NY + NP)
+#define SAMPLE $sample_s
+#define GUID "$guid"
+#define SZ_ARG $sz_arg
+#define SZ_RES $sz_res
+
+static const double U_START[NU] = {$u_start};
+static const double Y_START[NY] = {$y_start};
+static const double P_START[NP] = {$p_start};
+
+typedef struct {
+  double time, s[NS], s_next[NS], u[NU], y[NY], p[NP];
+  long samples; /* samples run since the start; 0: the first one starts from tm_init */
+  int logging;
+  fmi2Type type;
+  fmi2String name;
+  const fmi2CallbackFunctions *cb;
+  casadi_real w[$sz_w + 1];
+  casadi_int iw[$sz_iw + 1];
+} Instance;
+
+static void logmsg(Instance *c, fmi2Status status, const char *message) {
+  if (c->cb && c->cb->logger)
+    c->cb->logger(c->cb->componentEnvironment, c->name, status,
+                  status == fmi2OK ? "logAll" : "logStatusError", "%s", message);
+}
+
+static void reset(Instance *c) {
+  c->time = 0.0;
+  c->samples = 0;
+  memset(c->s, 0, sizeof c->s);
+  memcpy(c->u, U_START, sizeof c->u);
+  memcpy(c->y, Y_START, sizeof c->y);
+  memcpy(c->p, P_START, sizeof c->p);
+}
+
+/* One sample: tm_init at the first one, then tm_step on the held inputs. */
+static fmi2Status sample(Instance *c) {
+  const casadi_real *arg[SZ_ARG];
+  casadi_real *res[SZ_RES];
+  if (c->samples == 0) {
+    arg[0] = c->u; arg[1] = c->p;
+    res[0] = c->s;
+    if (tm_init(arg, res, c->iw, c->w, 0)) {
+      logmsg(c, fmi2Error, "tm_init failed");
+      return fmi2Error;
+    }
+  }
+  arg[0] = c->s; arg[1] = c->u; arg[2] = c->p;
+  res[0] = c->s_next; res[1] = c->y;
+  if (tm_step(arg, res, c->iw, c->w, 0)) {
+    logmsg(c, fmi2Error, "tm_step failed");
+    return fmi2Error;
+  }
+  memcpy(c->s, c->s_next, sizeof c->s);
+  c->samples += 1;
+  return fmi2OK;
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
+                               const fmi2String categories[]) {
+  (void)n; (void)categories;
+  ((Instance *)c)->logging = on;
+  return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
+                              fmi2String location, const fmi2CallbackFunctions *cb,
+                              fmi2Boolean visible, fmi2Boolean logging) {
+  Instance *c;
+  (void)location; (void)visible;
+  if (type != fmi2CoSimulation) {
+    if (cb && cb->logger)
+      cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError",
+                 "%s", "this FMU is for co-simulation only");
+    return NULL;
+  }
+  if (!guid || strcmp(guid, GUID)) return NULL;
+  c = calloc(1, sizeof *c);
+  if (!c) return NULL;
+  c->name = name;
+  c->type = type;
+  c->cb = cb;
+  c->logging = logging;
+  reset(c);
+  return c;
+}
+
+void fmi2FreeInstance(fmi2Component c) { free(c); }
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance_defined, fmi2Real tol,
+                               fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop) {
+  (void)tolerance_defined; (void)tol; (void)stop_defined; (void)stop;
+  ((Instance *)c)->time = start;
+  return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2Reset(fmi2Component c) { reset((Instance *)c); return fmi2OK; }
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
+                       fmi2Real value[]) {
+  Instance *c = (Instance *)comp;
+  size_t i;
+  for (i = 0; i < n; ++i) {
+    fmi2ValueReference r = vr[i];
+    if (r < VR_Y) value[i] = c->u[r];
+    else if (r < VR_P) value[i] = c->y[r - VR_Y];
+    else if (r < NVR) value[i] = c->p[r - VR_P];
+    else { logmsg(c, fmi2Error, "unknown value reference"); return fmi2Error; }
+  }
+  return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
+                       const fmi2Real value[]) {
+  Instance *c = (Instance *)comp;
+  size_t i;
+  for (i = 0; i < n; ++i) {
+    fmi2ValueReference r = vr[i];
+    if (r < VR_Y) c->u[r] = value[i];
+    else if (r >= VR_P && r < NVR) c->p[r - VR_P] = value[i];
+    else { logmsg(c, fmi2Error, "value reference cannot be set"); return fmi2Error; }
+  }
+  return fmi2OK;
+}
+
+#define NO_VARIABLES(kind, type)                                                       \
+  fmi2Status fmi2Get##kind(fmi2Component c, const fmi2ValueReference vr[], size_t n,     \
+                           type value[]) {                                               \
+    (void)vr; (void)value;                                                               \
+    if (n) logmsg((Instance *)c, fmi2Error, "no " #kind " variables");                  \
+    return n ? fmi2Error : fmi2OK;                                                       \
+  }                                                                                      \
+  fmi2Status fmi2Set##kind(fmi2Component c, const fmi2ValueReference vr[], size_t n,     \
+                           const type value[]) {                                         \
+    (void)vr; (void)value;                                                               \
+    if (n) logmsg((Instance *)c, fmi2Error, "no " #kind " variables");                  \
+    return n ? fmi2Error : fmi2OK;                                                       \
+  }
+NO_VARIABLES(Integer, fmi2Integer)
+NO_VARIABLES(Boolean, fmi2Boolean)
+NO_VARIABLES(String, fmi2String)
+
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
+  Instance *copy = *state ? (Instance *)*state : malloc(sizeof *copy);
+  if (!copy) return fmi2Error;
+  memcpy(copy, comp, sizeof *copy);
+  *state = copy;
+  return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
+  memcpy(comp, state, sizeof(Instance));
+  return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
+  (void)comp;
+  free(*state);
+  *state = NULL;
+  return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
+  (void)c; (void)s;
+  *size = sizeof(Instance);
+  return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte bytes[], size_t n) {
+  if (n < sizeof(Instance)) {
+    logmsg((Instance *)c, fmi2Error, "buffer too small");
+    return fmi2Error;
+  }
+  memcpy(bytes, s, sizeof(Instance));
+  return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t n,
+                                   fmi2FMUstate *s) {
+  if (n != sizeof(Instance)) {
+    logmsg((Instance *)c, fmi2Error, "wrong state size");
+    return fmi2Error;
+  }
+  return fmi2GetFMUstate((fmi2Component)bytes, s);
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[],
+                                        size_t nu, const fmi2ValueReference k[], size_t nk,
+                                        const fmi2Real dk[], fmi2Real du[]) {
+  (void)u; (void)nu; (void)k; (void)nk; (void)dk; (void)du;
+  logmsg((Instance *)c, fmi2Error, "directional derivatives are not provided");
+  return fmi2Error;
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+  (void)vr; (void)order; (void)value;
+  if (n) logmsg((Instance *)c, fmi2Error, "input derivatives are not supported");
+  return n ? fmi2Error : fmi2OK;
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t n, const fmi2Integer order[], fmi2Real value[]) {
+  (void)vr; (void)order; (void)value;
+  if (n) logmsg((Instance *)c, fmi2Error, "output derivatives are not supported");
+  return n ? fmi2Error : fmi2OK;
+}
+
+/* A communication step of n samples (n >= 0 whole): n calls of tm_step, inputs held. */
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no_set_prior) {
+  Instance *c = (Instance *)comp;
+  double ratio;
+  long k, n;
+  (void)no_set_prior;
+  if (!(H >= 0.0)) { logmsg(c, fmi2Error, "negative communication step"); return fmi2Error; }
+  ratio = H / SAMPLE;
+  n = (long)floor(ratio + 0.5);
+  if (fabs(ratio - (double)n) > 1e-9 * (ratio > 1.0 ? ratio : 1.0)) {
+    char text[160];
+    snprintf(text, sizeof text,
+             "the communication step %.17g s is not a multiple of the sample time %.17g s",
+             (double)H, (double)SAMPLE);
+    logmsg(c, fmi2Error, text);
+    return fmi2Error;
+  }
+  for (k = 0; k < n; ++k)
+    if (sample(c)) return fmi2Error;
+  c->time = t + H;
+  return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+  (void)c; (void)s; *value = fmi2OK; return fmi2Discard;
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+  Instance *inst = (Instance *)c;
+  if (s == fmi2LastSuccessfulTime) { *value = inst->time; return fmi2OK; }
+  return fmi2Discard;
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+  (void)c; (void)s; (void)value; return fmi2Discard;
+}
+""")
