@@ -270,6 +270,8 @@ def case_of(args) -> tuple[BrakingProblem, TireParameters, QuarterCarParameters,
                         ("--tbmax", tbmax), ("--slope-deg", slope_deg)):  # fmt: skip
         if not math.isfinite(value):
             raise ParameterError(flag, value, "must be finite")
+    if not 0 < sample_ms <= 100:
+        raise ParameterError("--sample-ms", sample_ms, "must be in (0, 100] ms")
     try:
         options = NmpcOptions(sample_s=sample_ms / 1e3, horizon_s=horizon_s, nodes=nodes)
         problem = BrakingProblem(v0=v0, slope_deg=slope_deg, TBmax=tbmax)
@@ -310,9 +312,20 @@ def build(args) -> dict:
 #: The entry point ``nmpc-abs = "ocp.control.fmu:FMU_PLUGIN"`` of ``tmeasy.fmu_models``.
 FMU_PLUGIN = FmuPlugin(
     name="nmpc-abs",
-    help="the NMPC braking controller (EKF and one real-time iteration per sample,"
-    " co-simulation only, the sample time fixed)",
+    help="the NMPC braking controller of tmeasy abs, co-simulation only: each sample"
+    " (--sample-ms, fixed; a communication step that is no whole number of samples is an"
+    " FMI error) runs the friction estimator (EKF) and one real-time iteration on the"
+    " inputs x, v, Omega, xe (the measured state) and TBmax; outputs TB_command (the"
+    " brake torque to hold over the next sample), mu_estimate, the filtered state x_est,"
+    " v_est, Omega_est, xe_est, the slips sxN_est and sxN_pred (one sample ahead), the"
+    " QP's slack, accepted, gap and refused; parameters alpha, v_ref, x_ref (the scales of"
+    " --v0), noise, mu_guess and the tire and car values of the controller's model.",
     options=OPTIONS,
     add_arguments=add_arguments,
     build=build,
+    json_keys=("sample_time_s", "horizon_s", "nodes"),
+    examples=(
+        "tmeasy fmu --out abs.fmu --model nmpc-abs",
+        "tmeasy fmu --out abs.fmu --model nmpc-abs --nodes 5 --horizon-s 0.04 --v0 15 --json",
+    ),
 )

@@ -29,7 +29,8 @@ from .road import vertical_setup
 def register(subparsers, common: argparse.ArgumentParser) -> None:
     """Add the ``fmu`` command to the sub-parsers (with the models of the FMU plugins)."""
     plugins = fmu_plugins()
-    plugin_lines = "".join(f" --model {name}: {p.help}." for name, p in plugins.items())
+    plugin_text = "".join(f" --model {name}: {p.help}" for name, p in plugins.items())
+    plugin_keys = [k for p in plugins.values() for k in p.json_keys]
     parser = subparsers.add_parser(
         "fmu",
         parents=[common],
@@ -37,22 +38,12 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         **command_help(
             "Build an FMI 2.0 FMU (model exchange and co-simulation, directional derivatives)"
             " of the quarter car, the tire or the vertical car from the generated C"
-            + (", or of a sampled controller (co-simulation)" if plugins else "")
+            + (", or of a model of another package: " + ", ".join(plugins) if plugins else "")
             + ".",
             details="It needs the system C compiler and FMPy's FMI 2 headers (pip install"
             " fmpy). Every tire and car value is a tunable parameter starting from --tire and"
             " --set; co-simulation integrates with --scheme at steps of 1 ms or less. The"
-            " vertical car runs on a plane of the hill's 15 deg slope."
-            + plugin_lines
-            + (
-                " --model nmpc-abs: inputs x, v, Omega, xe (the measured state) and TBmax;"
-                " outputs TB_command (the brake torque to hold over the next sample),"
-                " mu_estimate, the filtered state, sxN_est, sxN_pred, slack, accepted, gap,"
-                " refused; each doStep runs the estimator and one real-time iteration per"
-                " sample of --sample-ms (a step that is no multiple of it is an FMI error)."
-                if "nmpc-abs" in plugins
-                else ""
-            ),
+            " vertical car runs on a plane of the hill's 15 deg slope." + plugin_text,
             outputs=(
                 "fmu",
                 "model",
@@ -62,17 +53,13 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
                 "inputs",
                 "outputs",
                 "parameters",
-                *(("sample_time_s", "horizon_s", "nodes") if plugins else ()),
+                *dict.fromkeys(plugin_keys),
             ),
             parameters=("every field of the tire and of the chosen car",),
             examples=(
                 "tmeasy fmu --out quarter_car.fmu",
                 "tmeasy fmu --out tire.fmu --model tire --json",
-                *(
-                    ("tmeasy fmu --out abs.fmu --model nmpc-abs --nodes 5 --horizon-s 0.04",)
-                    if "nmpc-abs" in plugins
-                    else ()
-                ),
+                *(e for p in plugins.values() for e in p.examples),
             ),
         ),
     )

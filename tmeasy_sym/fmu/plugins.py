@@ -29,7 +29,8 @@ class FmuPlugin:
     name : str
         The ``--model`` name.
     help : str
-        One sentence for the command's help: what the FMU computes.
+        The model's paragraph of the command's help: what the FMU computes, its
+        inputs, outputs and sample time.
     options : tuple of str
         The ``dest`` names of the options ``add_arguments`` adds (default
         None each); ``tmeasy fmu`` refuses them with another model.
@@ -38,6 +39,10 @@ class FmuPlugin:
     build : callable
         ``build(args) -> dict``: builds ``args.out`` and returns the JSON summary;
         user errors raise :class:`~tmeasy_sym.errors.ParameterError` naming the option.
+    json_keys : tuple of str
+        The keys of that summary beyond the command's own (listed in the help).
+    examples : tuple of str
+        Command lines for the help, each starting with ``tmeasy fmu``.
     """
 
     name: str
@@ -45,6 +50,8 @@ class FmuPlugin:
     options: tuple[str, ...]
     add_arguments: Callable[[argparse.ArgumentParser], None]
     build: Callable[[argparse.Namespace], dict]
+    json_keys: tuple[str, ...] = ()
+    examples: tuple[str, ...] = ()
 
 
 def _entry_points():
