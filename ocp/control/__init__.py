@@ -13,7 +13,10 @@ does not know, from the measured state:
 - :mod:`ocp.control.plant`: the IDAS plant on the true road;
 - :mod:`ocp.control.loop`: :func:`run_abs`, the closed loop (or the slip
   controller, sampled alike);
-- :mod:`ocp.control.cli`: ``tmeasy abs``.
+- :mod:`ocp.control.cli`: ``tmeasy abs``;
+- :mod:`ocp.control.fmu`: the per-sample work as a co-simulation FMU
+  (``tmeasy fmu --model nmpc-abs``, through the entry-point group
+  ``tmeasy.fmu_models``), for a HIL loop.
 
 It builds on the braking problem's data and baselines (:mod:`ocp.problem`,
 :mod:`ocp.baselines`) and on tmeasy_sym's model Functions; why its
