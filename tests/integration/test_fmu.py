@@ -356,3 +356,80 @@ def test_tire_without_bore_data_has_no_torsion_state(tire):
     assert [v.name for v in model.states] == ["xe", "ye"]
     assert [v.name for v in model.inputs][-1] == "gamma"
     assert [v.name for v in model.outputs] == ["Fx", "Fy", "Mz", "Mx", "My", "sxN", "syN", "s"]
+
+
+def _integrator_model(sample_s=0.01):
+    """A sampled discrete integrator: s0 = u at the first sample, s += k*u*Ts; y = (s, k*u)."""
+    import casadi as ca
+
+    from tmeasy_sym.fmu.models import Variable
+    from tmeasy_sym.fmu.sampled import SampledModel
+
+    s, u, p = ca.SX.sym("s"), ca.SX.sym("u"), ca.SX.sym("p")
+    return SampledModel(
+        identifier="sampled_integrator",
+        description="a discrete integrator",
+        inputs=(Variable(name="u", unit="m/s", start=1.0),),
+        outputs=(Variable(name="y", unit="m"), Variable(name="rate", unit="m/s")),
+        parameters=(Variable(name="k", start=2.0),),
+        sample_s=sample_s,
+        init=ca.Function("init", [u, p], [u]),
+        step=ca.Function("step", [s, u, p], [s + p * u * sample_s, ca.vertcat(s, p * u)]),
+    )
+
+
+def test_sampled_fmu_steps_whole_samples_and_resets(tmp_path, capsys):
+    """tmeasy_sym.fmu.sampled on a discrete integrator: one step per sample, the state in
+    the instance, a reset, and a step of no whole number of samples refused."""
+    from fmpy import extract
+    from fmpy.fmi1 import FMICallException
+
+    from tmeasy_sym.fmu.sampled import build_sampled_fmu
+
+    path = build_sampled_fmu(tmp_path / "integrator.fmu", _integrator_model())
+    assert validate_fmu(str(path)) == []
+    description = read_model_description(str(path))
+    assert description.modelExchange is None and description.defaultExperiment.stepSize == "0.01"
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    fmu = FMU2Slave(
+        guid=description.guid,
+        unzipDirectory=extract(str(path), str(tmp_path / "unzipped")),
+        modelIdentifier=description.coSimulation.modelIdentifier,
+        instanceName="integrator",
+    )
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.setReal([vr["u"]], [3.0])
+        fmu.doStep(0.0, 0.03)  # three samples: s0 = 3, then 3 + 3 * (2 * 3 * 0.01)
+        assert fmu.getReal([vr["y"], vr["rate"]]) == pytest.approx([3.0 + 2 * 0.06, 6.0])
+        capsys.readouterr()
+        with pytest.raises(FMICallException):
+            fmu.doStep(0.03, 0.015)
+        assert "not a multiple of the sample time 0.01 s" in capsys.readouterr().out
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.setReal([vr["k"]], [1.0])
+        fmu.doStep(0.0, 0.01)
+        assert fmu.getReal([vr["y"]]) == [1.0]  # s0 = u = 1 (the start) after the reset
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_sampled_model_must_fit_its_variables(tmp_path):
+    import dataclasses
+
+    from tmeasy_sym.fmu.sampled import build_sampled_fmu
+
+    model = _integrator_model()
+    bad = dataclasses.replace(model, parameters=())
+    with pytest.raises(ParameterError, match=r"init inputs \[1, 1\] must be \[1, 0\]"):
+        build_sampled_fmu(tmp_path / "x.fmu", bad)
+    with pytest.raises(ParameterError, match="sample_s"):
+        build_sampled_fmu(tmp_path / "x.fmu", dataclasses.replace(model, sample_s=0.0))
+    assert not (tmp_path / "x.fmu").exists()
