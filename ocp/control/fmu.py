@@ -67,7 +67,7 @@ INPUTS = (
     ("v", "m/s", "measured car speed"),
     ("Omega", "rad/s", "measured wheel angular velocity"),
     ("xe", "m", "measured longitudinal tire deflection"),
-    ("TBmax", "N m", "largest brake torque (the command is u*TBmax, 0 < u <= 1)"),
+    ("TBmax", "N m", "largest brake torque, > 0 (the command is u*TBmax, 0 < u <= 1)"),
 )
 #: The FMU's outputs: (name, unit, description).
 OUTPUTS = (
@@ -292,6 +292,8 @@ def build(args) -> dict:
         "fmu": str(path),
         "model": "nmpc-abs",
         "model_identifier": model.identifier,
+        "scheme": None,  # no integration: one step of the controller per sample
+        "states": [],  # the controller's state is internal (the instance's)
         "sample_time_s": options.sample_s,
         "horizon_s": options.horizon_s,
         "nodes": options.nodes,

@@ -247,3 +247,4 @@ def test_json_summary_of_the_build(built, fmu_path):
     assert summary["sample_time_s"] == 0.002 and summary["nodes"] == 3
     assert summary["inputs"] == ["x", "v", "Omega", "xe", "TBmax"]
     assert summary["outputs"][0] == "TB_command" and summary["parameters"] > 20
+    assert summary["states"] == [] and summary["scheme"] is None

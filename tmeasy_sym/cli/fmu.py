@@ -64,7 +64,13 @@ def register(subparsers, common: argparse.ArgumentParser) -> None:
         ),
     )
     parser.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
-    parser.add_argument("--model", choices=(*MODELS, *plugins), default=MODELS[0])
+    parser.add_argument(
+        "--model",
+        choices=(*MODELS, *plugins),
+        default=MODELS[0],
+        help="the model: the quarter car, the tire, the vertical car"
+        + (" or another package's (" + ", ".join(plugins) + ")" if plugins else ""),
+    )
     parser.add_argument(
         "--scheme",
         choices=tuple(SCHEMES),
