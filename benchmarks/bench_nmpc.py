@@ -21,7 +21,9 @@ measured state at each sample (the plant takes the kernel path's command):
 each sample's ``fmi2DoStep`` (FMPy's ctypes call included) and its set,
 doStep and get are timed, the baseline of each row is the same statistic of
 the kernel-path step over the same samples (timed just before), and the
-largest difference of the two paths' commands is a row.  The first sample
+largest difference of the two paths' commands is a row; a last pair of rows
+times doStep alone, as the C step alone above (mid-stop, 3000 calls on one
+input, the state of the instance carried on), against those rows.  The first sample
 of either path also touches its work arrays for the first time: the max
 after it is a row of its own.  ``--nodes N`` sets the horizon's nodes of
 every row (default 10, the controller's default).
@@ -93,9 +95,10 @@ def kernel_alone_us(tire, car, options: NmpcOptions, repeats: int = 3000) -> tup
     return float(np.min(times)), float(np.median(times))
 
 
-def fmu_rows(tire, car, options: NmpcOptions) -> list[dict]:
+def fmu_rows(tire, car, options: NmpcOptions, alone: tuple[float, float]) -> list[dict]:
     """The FMU's rows (module docstring): doStep per sample against the kernel path,
-    both fed the same measured state at each sample of one stop (paired timings)."""
+    both fed the same measured state at each sample of one stop (paired timings), and
+    doStep alone against ``alone``, the (min, median) of :func:`kernel_alone_us`."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -121,7 +124,7 @@ def fmu_rows(tire, car, options: NmpcOptions) -> list[dict]:
         plant = Plant(tire, car, problem.friction, problem.alpha, options.sample_s)
         x = free_rolling_state(problem, tire, car)
         inputs, command = [vr[n] for n in ("x", "v", "Omega", "xe")], [vr["TB_command"]]
-        kernel_us, step_us, sample_us, difference = [], [], [], 0.0
+        kernel_us, step_us, sample_us, difference, states = [], [], [], 0.0, []
         Ts, k, stop = options.sample_s, 0, None
         while stop is None or (k - stop) * Ts < HOLD_S:  # the loop's stop and hold
             t0 = time.perf_counter_ns()
@@ -137,10 +140,24 @@ def fmu_rows(tire, car, options: NmpcOptions) -> list[dict]:
             step_us.append((t3 - t2) / 1e3)
             sample_us.append((t4 - t1) / 1e3)
             difference = max(difference, abs(cap_fmu - cap))
+            states.append(x)
             x = plant.step(x, cap)
             k += 1
             if stop is None and x[1] <= 0.0:
                 stop = k
+        # doStep alone, as kernel_alone_us: mid-stop, 50 samples of warm start, 3000 calls
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.setReal(inputs, list(states[stop // 2]))
+        for j in range(50):
+            fmu.doStep(j * Ts, Ts)
+        alone_us = []
+        for j in range(50, 3050):
+            t0 = time.perf_counter_ns()
+            fmu.doStep(j * Ts, Ts)
+            alone_us.append((time.perf_counter_ns() - t0) / 1e3)
         fmu.terminate()
         fmu.freeInstance()
     finally:
@@ -166,6 +183,11 @@ def fmu_rows(tire, car, options: NmpcOptions) -> list[dict]:
         stat("set + doStep + get: median", np.median, sample_us, kernel_us),
         stat("set + doStep + get: max", np.max, sample_us, kernel_us),
         row("FMU vs kernel path: largest command difference", difference, "N m"),
+        row("FMU doStep alone, one input, 3000 calls: min", float(np.min(alone_us)), "us",
+            alone[0]),
+        row("FMU doStep alone, one input, 3000 calls: median", float(np.median(alone_us)),
+            "us", alone[1], target=f"<= {MEDIAN_TARGET_US:g} us",
+            met=float(np.median(alone_us)) <= MEDIAN_TARGET_US),
     ]  # fmt: skip
 
 
@@ -204,7 +226,8 @@ def main() -> None:
     print_table(rows, title="NMPC per-sample work (baseline: the same Function in CasADi's VM)")
     if args.fmu:
         title = "NMPC as a co-simulation FMU (baseline: the kernel-path step, the same stop)"
-        print_table(fmu_rows(tire, car, options), title=f"{title}, N = {options.nodes}")
+        rows = fmu_rows(tire, car, options, (best, median))
+        print_table(rows, title=f"{title}, N = {options.nodes}")
     print(f"load average (1, 5, 15 min): {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
