@@ -7,7 +7,7 @@
 - ``step(s, u, p) -> (s_next, y)``: one sample, the inputs held over it;
 
 with the FMU's inputs u, outputs y and tunable parameters p as
-:class:`~tmeasy_sym.fmu.models.Variable`\\ s, and the sample time.
+:class:`~tmeasy_sym.fmu.models.Variable` objects, and the sample time.
 :func:`build_sampled_fmu` generates their C, writes the wrapper
 :data:`~tmeasy_sym.fmu.sampled_wrapper.SAMPLED_WRAPPER`, compiles it against
 FMPy's FMI 2 headers and zips the FMU (:func:`tmeasy_sym.fmu.build.build_fmu`'s
