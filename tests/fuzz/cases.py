@@ -223,6 +223,10 @@ SPECIFIC: dict[str, list[tuple[list[str], str | None]]] = {
         (["--model", "nosuch"], "--model"),
         (["--out", "{in}"], "folder"),
         (["--out", "{in}/good.toml"], None),
+        (["--model", "nmpc-abs", "--nodes", "1"], "--nodes"),
+        (["--model", "nmpc-abs", "--sample-ms", "0"], "--sample-ms"),
+        (["--model", "nmpc-abs", "--horizon-s", "nan"], "--horizon-s"),
+        (["--nodes", "3"], "--nodes"),
     ],
     "gsa": [
         (["--seed", "-1"], "seed"),

@@ -18,7 +18,6 @@ import functools
 import io
 import json
 import shutil
-from importlib.metadata import EntryPoint
 
 import numpy as np
 import pytest
@@ -50,20 +49,9 @@ FAST_FLAGS = ("-O0", "-fno-math-errno")
 STATE = ("x", "v", "Omega", "xe")
 
 
-@pytest.fixture(scope="module", autouse=True)
-def nmpc_plugin():
-    """The entry point ``nmpc-abs`` of ``tmeasy.fmu_models`` (pyproject.toml).
-
-    TEMPORARY: until the installed metadata is refreshed (pip install -e .), the
-    group is not in it; the lookup is given the entry point here.  Remove the
-    patch once ``importlib.metadata.entry_points(group="tmeasy.fmu_models")``
-    lists it.
-    """
-    with pytest.MonkeyPatch.context() as mp:
-        if "nmpc-abs" not in {e.name for e in plugins._entry_points()}:
-            entry = EntryPoint("nmpc-abs", "ocp.control.fmu:FMU_PLUGIN", plugins.GROUP)
-            mp.setattr(plugins, "_entry_points", lambda: [entry])
-        yield
+def test_the_model_is_an_entry_point_of_the_fmu_group():
+    """``nmpc-abs`` reaches ``tmeasy fmu`` through pyproject.toml's ``tmeasy.fmu_models``."""
+    assert "nmpc-abs" in {e.name for e in plugins._entry_points()}
 
 
 @pytest.fixture(scope="module")
