@@ -103,7 +103,8 @@ def test_generated_step_agrees_with_the_python_step(case):
     """The generated C of the per-sample Function and the Function in CasADi's VM, along a
     few samples of a stop (warm starts, estimator and the QP all active): equal to 1e-10."""
     problem, tire, car = case
-    options = NmpcOptions(nodes=3, horizon_s=0.02)
+    # the mesh of tests/integration/test_abs.py and notebook 09: one compile serves them all
+    options = NmpcOptions(nodes=5, horizon_s=0.04)
     F = step_function(tire, options, EstimatorOptions())
     compiled = compiled_step(F)
     law = Controller(problem, tire, car, options, EstimatorOptions(), 0.0, compiled=False)
