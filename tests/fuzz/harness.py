@@ -21,6 +21,19 @@ import pytest
 from tmeasy_sym.cli.main import main
 
 
+#: SHA-256 of regular files by (path, device, inode, size, mtime, ctime): a file whose
+#: status is unchanged has the same bytes (any write sets its ctime, which no call can
+#: set back), so the inputs' 12 MB are read once per process, not twice per case.
+_DIGESTS: dict[tuple, str] = {}
+
+
+def _digest(path: str, info: os.stat_result) -> str:
+    key = (path, info.st_dev, info.st_ino, info.st_size, info.st_mtime_ns, info.st_ctime_ns)
+    if key not in _DIGESTS:
+        _DIGESTS[key] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return _DIGESTS[key]
+
+
 def snapshot(*folders: str | os.PathLike) -> dict[str, tuple]:
     """Kind, mode, size and SHA-256 of every entry below ``folders`` (links not followed)."""
     state: dict[str, tuple] = {}
@@ -31,7 +44,7 @@ def snapshot(*folders: str | os.PathLike) -> dict[str, tuple]:
                 info = os.lstat(path)
                 digest = None
                 if stat.S_ISREG(info.st_mode):
-                    digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+                    digest = _digest(path, info)
                 elif stat.S_ISLNK(info.st_mode):
                     digest = os.readlink(path)
                 state[path] = (stat.S_IFMT(info.st_mode), info.st_mode & 0o7777, digest)
