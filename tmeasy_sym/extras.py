@@ -13,7 +13,9 @@ exits with 2 on it), not a traceback at import time.
 
 from __future__ import annotations
 
+import functools
 import importlib
+from importlib.metadata import EntryPoint, entry_points
 from types import ModuleType
 
 from .errors import MissingExtraError
@@ -41,3 +43,14 @@ def require_extra(module: str, extra: str, what: str | None = None) -> ModuleTyp
         return importlib.import_module(module)
     except ImportError:
         raise MissingExtraError(module.partition(".")[0], extra, what or "this feature") from None
+
+
+@functools.cache
+def installed_entry_points(group: str) -> tuple[EntryPoint, ...]:
+    """The entry points of ``group`` in the installed distributions, sorted by name.
+
+    Read once per process: reading every distribution's metadata takes some
+    20 ms, and the command line asks for two groups each time it builds its
+    parser.
+    """
+    return tuple(sorted(entry_points(group=group), key=lambda e: e.name))

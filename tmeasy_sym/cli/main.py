@@ -39,9 +39,10 @@ import threading
 import time
 import warnings
 from functools import partial
-from importlib.metadata import PackageNotFoundError, entry_points, version
+from importlib.metadata import PackageNotFoundError, version
 
 from ..errors import IntegratorError, SolverError, TMeasyError
+from ..extras import installed_entry_points
 from ..files import OutputError, output_transaction
 from ..notes import QUIET_ENV, notes_to
 from .options import common_parser
@@ -137,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     parking.register(sub, common)
     tires.register(sub, common)
     vehicle.register(sub, common)
-    for entry in sorted(entry_points(group="tmeasy.commands"), key=lambda e: e.name):
+    for entry in installed_entry_points("tmeasy.commands"):
         entry.load()(sub, common)
     helptext.complete(sub)
     return parser

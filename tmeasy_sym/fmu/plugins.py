@@ -14,7 +14,8 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
-from importlib.metadata import entry_points
+
+from ..extras import installed_entry_points
 
 #: The entry-point group of the FMU models of other packages.
 GROUP = "tmeasy.fmu_models"
@@ -56,7 +57,7 @@ class FmuPlugin:
 
 def _entry_points():
     """The group's entry points (a function of its own: tests replace it)."""
-    return entry_points(group=GROUP)
+    return installed_entry_points(GROUP)
 
 
 def fmu_plugins() -> dict[str, FmuPlugin]:
