@@ -202,6 +202,28 @@ def test_a_step_of_whole_samples_runs_them_and_another_is_an_fmi_error(fmu_path,
 
 
 @pytest.mark.parametrize(
+    ("name", "value", "rule"),
+    [("TBmax", 0.0, "must be > 0"), ("TBmax", -5.0, "must be > 0"), ("v", float("nan"),
+     "must be finite"), ("noise", -0.01, "must be >= 0"), ("x_ref", float("inf"),
+     "must be finite")],
+)  # fmt: skip
+def test_a_value_against_its_rule_is_an_fmi_error_and_not_taken(fmu_path, capsys, name,
+                                                                 value, rule):  # fmt: skip
+    slave = Slave(fmu_path)
+    try:
+        (before,) = slave.fmu.getReal([slave.vr[name]])
+        capsys.readouterr()
+        with pytest.raises(FMICallException):
+            slave.fmu.setReal([slave.vr[name]], [value])
+        logged = capsys.readouterr().out
+        assert f"{name} = " in logged and rule in logged, logged
+        assert slave.fmu.getReal([slave.vr[name]]) == [before]  # the value it had
+        slave.fmu.setReal([slave.vr[name]], [before])  # a good value is taken
+    finally:
+        slave.close()
+
+
+@pytest.mark.parametrize(
     ("extra", "flag"),
     [
         (["--model", "nmpc-abs", "--nodes", "1"], "--nodes"),

@@ -47,12 +47,20 @@ MODELS = ("quarter-car", "tire", "vertical-car")
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Variable:
-    """A scalar variable of the FMU: name, unit ("" for none), start value, description."""
+    """A scalar variable of the FMU: name, unit ("" for none), start value, description.
+
+    ``above``: a value the variable must exceed (``strict``) or reach; a
+    sampled FMU (:mod:`tmeasy_sym.fmu.sampled`) refuses to set an input or a
+    parameter below it, or one that is not finite, with ``fmi2Error`` and a
+    logged message naming the variable, the value and the rule.
+    """
 
     name: str
     unit: str = ""
     start: float = 0.0
     description: str = ""
+    above: float | None = None
+    strict: bool = True
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

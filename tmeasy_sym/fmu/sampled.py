@@ -23,6 +23,8 @@ afresh from ``init`` at the next sample.
 from __future__ import annotations
 
 import hashlib
+import json
+import math
 import os
 import tempfile
 import uuid
@@ -86,6 +88,14 @@ class SampledModel:
             raise ParameterError("model", self.identifier, "has a variable name twice")
         if not self.sample_s > 0:
             raise ParameterError("sample_s", self.sample_s, "must be positive")
+        for v in (*self.inputs, *self.parameters):
+            if v.above is None:
+                continue
+            rule = f"{'>' if v.strict else '>='} {v.above:g}"
+            if not math.isfinite(v.above):
+                raise ParameterError(f"{v.name}.above", v.above, "must be finite")
+            if not (v.start > v.above if v.strict else v.start >= v.above):
+                raise ParameterError(f"{v.name}.start", v.start, f"must be {rule} (its bound)")
 
 
 def sampled_guid(model: SampledModel, code: str) -> str:
@@ -171,6 +181,7 @@ def sampled_description(model: SampledModel, guid_text: str, stop_time: float = 
 
 def sampled_source(model: SampledModel, functions: list[ca.Function], guid_text: str) -> str:
     """The text of ``fmu.c``."""
+    settable = (*model.inputs, *model.parameters)
     return SAMPLED_WRAPPER.substitute(
         identifier=model.identifier,
         sample_s=repr(float(model.sample_s)),
@@ -182,6 +193,11 @@ def sampled_source(model: SampledModel, functions: list[ca.Function], guid_text:
         u_start=_numbers(v.start for v in model.inputs),
         y_start=_numbers(v.start for v in model.outputs),
         p_start=_numbers(v.start for v in model.parameters),
+        set_names=", ".join(json.dumps(v.name) for v in settable),
+        above=", ".join(
+            "-HUGE_VAL" if v.above is None else repr(float(v.above)) for v in settable
+        ),
+        strict=", ".join("1" if v.strict else "0" for v in settable),
         sz_w=max(F.sz_w() for F in functions),
         sz_iw=max(F.sz_iw() for F in functions),
         sz_arg=max(max(F.sz_arg() for F in functions), 3),

@@ -43,6 +43,11 @@ SAMPLED_WRAPPER = Template(r"""/* fmu.c: FMI 2.0 Co-Simulation of the sampled sy
 static const double U_START[NU] = {$u_start};
 static const double Y_START[NY] = {$y_start};
 static const double P_START[NP] = {$p_start};
+/* The settable variables (inputs, then parameters): names and the bound each must keep
+ * (value > ABOVE where STRICT, value >= ABOVE otherwise; -HUGE_VAL for none). */
+static const char *SET_NAMES[NU + NP] = {$set_names};
+static const double ABOVE[NU + NP] = {$above};
+static const int STRICT[NU + NP] = {$strict};
 
 typedef struct {
   double time, s[NS], s_next[NS], u[NU], y[NY], p[NP];
@@ -153,15 +158,34 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
   return fmi2OK;
 }
 
+/* 0 when the settable variable k may take v, else 1 with a logged message. */
+static int refused_value(Instance *c, size_t k, double v) {
+  char text[200];
+  if (!isfinite(v)) {
+    snprintf(text, sizeof text, "%s = %.17g: must be finite", SET_NAMES[k], v);
+  } else if (STRICT[k] ? !(v > ABOVE[k]) : !(v >= ABOVE[k])) {
+    snprintf(text, sizeof text, "%s = %.17g: must be %s %.17g", SET_NAMES[k], v,
+             STRICT[k] ? ">" : ">=", ABOVE[k]);
+  } else {
+    return 0;
+  }
+  logmsg(c, fmi2Error, text);
+  return 1;
+}
+
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real value[]) {
   Instance *c = (Instance *)comp;
   size_t i;
   for (i = 0; i < n; ++i) {
     fmi2ValueReference r = vr[i];
-    if (r < VR_Y) c->u[r] = value[i];
-    else if (r >= VR_P && r < NVR) c->p[r - VR_P] = value[i];
+    size_t k;
+    if (r < VR_Y) k = r;
+    else if (r >= VR_P && r < NVR) k = NU + (r - VR_P);
     else { logmsg(c, fmi2Error, "value reference cannot be set"); return fmi2Error; }
+    if (refused_value(c, k, value[i])) return fmi2Error; /* the variable keeps its value */
+    if (r < VR_Y) c->u[r] = value[i];
+    else c->p[r - VR_P] = value[i];
   }
   return fmi2OK;
 }
