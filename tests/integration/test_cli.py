@@ -255,12 +255,22 @@ def test_version_and_help_show_defaults():
     done = subprocess.run([str(script), "--version"], capture_output=True, text=True)
     assert done.returncode == 0
     assert done.stdout == f"tmeasy {version('tmeasy-sym')}\n"
-    for command in ("hill", "forces", "curves", "tires", "codegen", "sweep", "braking"):
-        text = subprocess.run(
-            [str(script), command, "--help"], capture_output=True, text=True, check=True
-        ).stdout
-        assert "(default: paper)" in text  # --tire
-        assert "``" not in text and ":mod:" not in text and ":func:" not in text
+    # one help through the console script; the others from the parser it builds (one
+    # interpreter start each cost about a second)
+    text = subprocess.run(
+        [str(script), "hill", "--help"], capture_output=True, text=True, check=True
+    ).stdout
+    helps = {"hill": text}
+    import argparse
+
+    from tmeasy_sym.cli.main import build_parser
+
+    (sub,) = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    for command in ("forces", "curves", "tires", "codegen", "sweep", "braking"):
+        helps[command] = sub.choices[command].format_help()
+    for command, text in helps.items():
+        assert "(default: paper)" in text, command  # --tire
+        assert "``" not in text and ":mod:" not in text and ":func:" not in text, command
 
 
 def test_every_option_has_help_with_its_default():
