@@ -52,16 +52,66 @@ QUICK_MODULES = frozenset(
 )
 
 
+#: The costliest modules, costliest first (their total time in a full run from an
+#: empty kernel cache, ``--durations=0``): collected first, so that under
+#: ``pytest -n auto`` they are spread over the workers at the start and the run
+#: ends on short tests (longest first), instead of one worker finishing a lane change
+#: while the other has nothing left.
+COSTLIEST_FIRST = (
+    "integration/test_lane_change.py",
+    "integration/test_notebooks.py",
+    "integration/test_abs.py",
+    "integration/test_ocp_two_track.py",
+    "integration/test_cli_json.py",
+    "integration/test_codegen_hill.py",
+    "integration/test_gsa.py",
+    "integration/test_ocp_envelope.py",
+    "unit/test_chrono8.py",
+    "unit/test_kernel_cache_faults.py",
+    "unit/test_chrono8_camber.py",
+    "integration/test_ocp_budget.py",
+    "integration/test_abs_fmu.py",
+    "integration/test_fmu.py",
+    "integration/test_launch.py",
+    "unit/test_vehicle_codegen.py",
+    "integration/test_ocp_accuracy.py",
+    "integration/test_gsa_dask.py",
+    "unit/test_fit.py",
+    "integration/test_ocp_starts.py",
+)
+#: Modules whose tests share a costly module-scoped fixture (a solve, a build): each
+#: runs on one worker (an ``xdist_group`` of its own; ``--dist loadgroup`` in
+#: pyproject.toml), so the fixture is not computed on both.
+SHARED_FIXTURE_MODULES = frozenset(
+    {
+        "integration/test_lane_change.py",
+        "integration/test_ocp_two_track.py",
+        "integration/test_abs_fmu.py",
+        "integration/test_fmu.py",
+        "integration/test_ocp_braking.py",
+        "unit/test_fit.py",
+    }
+)
+
+
 def pytest_collection_modifyitems(config, items):
-    """Mark the tests of :data:`QUICK_MODULES` ``quick``; a name that names no module fails."""
+    """Mark the tests of :data:`QUICK_MODULES` ``quick``, group those of
+    :data:`SHARED_FIXTURE_MODULES` and put :data:`COSTLIEST_FIRST` first; a name
+    that names no module fails."""
     root = Path(__file__).parent
-    missing = sorted(name for name in QUICK_MODULES if not (root / name).is_file())
+    named = QUICK_MODULES | SHARED_FIXTURE_MODULES | set(COSTLIEST_FIRST)
+    missing = sorted(name for name in named if not (root / name).is_file())
     if missing:
-        raise pytest.UsageError(f"tests/conftest.py: QUICK_MODULES names no module: {missing}")
+        raise pytest.UsageError(f"tests/conftest.py: a module list names no module: {missing}")
+    rank = {name: k for k, name in enumerate(COSTLIEST_FIRST)}
+    relative = {}
     for item in items:
-        relative = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
-        if relative in QUICK_MODULES:
+        relative[item] = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
+        if relative[item] in QUICK_MODULES:
             item.add_marker(pytest.mark.quick)
+        if relative[item] in SHARED_FIXTURE_MODULES:
+            item.add_marker(pytest.mark.xdist_group(relative[item]))
+    items.sort(key=lambda item: rank.get(relative[item], len(rank)))  # stable: the rest in order
 
 
 def hmmwv_like_tire(**changes) -> TireParameters:
