@@ -25,6 +25,18 @@ def inputs(tmp_path_factory):
     return make_inputs(tmp_path_factory.mktemp("inputs"))
 
 
+@pytest.fixture(scope="module")
+def one_parser():
+    """``tmeasy``'s parser built once for the module's 1,780 command lines (building it
+    takes some 20 ms; parsing does not change it), instead of once per line."""
+    import tmeasy_sym.cli.main as cli_main
+
+    parser = cli_main.build_parser()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cli_main, "build_parser", lambda: parser)
+        yield parser
+
+
 def test_there_are_enough_cases_for_every_subcommand():
     from tests.fuzz.cases import BASE
 
@@ -34,7 +46,7 @@ def test_there_are_enough_cases_for_every_subcommand():
 
 @pytest.mark.parametrize(("command", "argv", "words"), CASES)
 def test_a_bad_command_line_is_one_line_and_exit_2(
-    capsys, monkeypatch, tmp_path, inputs, command, argv, words
+    capsys, monkeypatch, tmp_path, inputs, one_parser, command, argv, words
 ):
     run = tmp_path / "run"
     run.mkdir()
