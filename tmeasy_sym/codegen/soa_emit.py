@@ -10,6 +10,7 @@ selections (``_Blends``), shared reciprocals.  Nothing here compiles.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import casadi as ca
@@ -202,22 +203,40 @@ def _steps(kernel: ca.Function, layout: SoaLayout) -> list[tuple]:
     column = {key: c for c, key in enumerate(layout.columns)}
     shared = {k: s for s, k in enumerate(layout.shared)}
     output = {key: o for o, key in enumerate(layout.outputs)}
+
+    def read(k: int, j: int) -> tuple[str, bool]:
+        if k in shared:
+            return f"shared{shared[k]}[{j}]", True
+        return f"in{column[(k, j)]}[i]", False
+
+    return _instruction_steps(kernel, read, lambda k, j: output[(k, j)])
+
+
+def _instruction_steps(kernel: ca.Function, read, target, given=None) -> list[tuple]:
+    """:func:`_steps` with ``read(input, component) -> (C expression, invariant)``
+    and ``target(output, component) -> key`` of the output writes; ``given`` maps
+    ``(op, input, component)`` of a unary operation on an input to the C
+    expression of its value (computed by the caller)."""
     work: dict[int, str] = {}  # work-vector slot -> the C name of its current value
     invariant: set[str] = set()
+    inputs: dict[str, tuple[int, int]] = {}  # C name -> the input entry it holds
+    given = given or {}
     steps = []
     for k in range(kernel.n_instructions()):
         op = kernel.instruction_id(k)
         args, res = kernel.instruction_input(k), kernel.instruction_output(k)
         if op == ca.OP_OUTPUT:
-            steps.append((None, output[(res[0], res[1])], [work[args[0]]], "", False))
+            steps.append((None, target(res[0], res[1]), [work[args[0]]], "", False))
             continue
         names = []
         if op == ca.OP_CONST:
             expr, fixed = _literal(kernel.instruction_constant(k)), True
-        elif op == ca.OP_INPUT and args[0] in shared:
-            expr, fixed = f"shared{shared[args[0]]}[{args[1]}]", True
         elif op == ca.OP_INPUT:
-            expr, fixed = f"in{column[(args[0], args[1])]}[i]", False
+            expr, fixed = read(args[0], args[1])
+            inputs[f"v{k}"] = (args[0], args[1])
+        elif len(args) == 1 and (op, *inputs.get(work[args[0]], (-1, -1))) in given:
+            expr = given[(op, *inputs[work[args[0]]])]
+            fixed = work[args[0]] in invariant
         elif op in _TEMPLATES:
             names = [work[a] for a in args]
             expr = _TEMPLATES[op].format(*names)
@@ -300,7 +319,55 @@ def _body(
     denominator is inverted once before the loop: a multiplication in
     place of a division, one more rounding (relative 1.1e-16) each.
     """
-    steps = _steps(kernel, layout)
+    return _lines(
+        _steps(kernel, layout),
+        lambda o, value: f"out{o}[i] = {value};",
+        range(len(layout.outputs)),
+        reciprocals,
+    )
+
+
+def straight_lines(
+    kernel: ca.Function,
+    read,
+    write,
+    outputs,
+    *,
+    reciprocals: bool = True,
+    prefix: str = "",
+    given: dict | None = None,
+) -> tuple[list[str], list[str]]:
+    """C lines of ``kernel``'s algorithm for any array layout: (invariant lines, the rest).
+
+    ``read(input, component)`` gives the C expression of an input's entry and
+    whether it is loop-invariant; ``write(key, value)`` the C statement that
+    stores a value, where ``key`` is ``(output, component)``; ``outputs`` are
+    the keys every call writes (those no instruction writes get ``0.0``).
+    The names of the locals start with ``prefix`` (``v`` after it), so that
+    several kernels share one C function.  ``given`` maps ``(op, input,
+    component)`` of a unary operation on an input entry (``ca.OP_COS`` of
+    the yaw angle) to the C expression of a value the caller computes once.
+    The forms of :func:`soa_source`: branch-free blends and, with
+    ``reciprocals``, shared reciprocals.
+    """
+    steps = _instruction_steps(kernel, read, lambda k, j: (k, j), given)
+    if prefix:
+        steps = [_renamed(step, prefix) for step in steps]
+    return _lines(steps, write, list(outputs), reciprocals)
+
+
+def _renamed(step: tuple, prefix: str) -> tuple:
+    def sub(text: str) -> str:
+        return re.sub(r"\bv(\d+)\b", rf"{prefix}v\1", text)
+
+    name, op, names, expr, fixed = step
+    if name is None:
+        return (None, op, [sub(n) for n in names], expr, fixed)
+    return (sub(name), op, [sub(n) for n in names], sub(expr), fixed)
+
+
+def _lines(steps: list[tuple], write, outputs, reciprocals: bool) -> tuple[list[str], list[str]]:
+    """Lines of :func:`_body` from the steps; ``write(key, value)`` stores an output."""
     invariant = {s[0] for s in steps if s[0] is not None and s[4]}
     uses: dict[str, int] = {}
     for name, op, names, _, fixed in steps:
@@ -311,7 +378,7 @@ def _body(
     blends = _Blends()
     for step in steps:
         if step[0] is None:
-            body.append(f"out{step[1]}[i] = {step[2][0]};")
+            body.append(write(step[1], step[2][0]))
             written.add(step[1])
             continue
         name, op, names, expr, fixed = step
@@ -327,9 +394,9 @@ def _body(
             blends.quotient[name] = (names[0], names[1])
         expr = blends.rewrite(name, op, names, expr)
         (before if fixed else body).append(f"const double {name} = {expr};")
-    for o in range(len(layout.outputs)):
+    for o in outputs:
         if o not in written:
-            body.append(f"out{o}[i] = 0.0;")
+            body.append(write(o, "0.0"))
     return before, body
 
 

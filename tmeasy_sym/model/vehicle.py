@@ -124,19 +124,30 @@ def tire_forces(tv: TireValues, vp: ParameterValues, x, acc, delta, road) -> dic
         c, sn = ca.cos(steer[i]), ca.sin(steer[i])
         vxw, vyw = c * vcx + sn * vcy, -sn * vcx + c * vcy
         factor = road["mu_left"] if LEFT[i] else road["mu_right"]
-        on_road = replace(tv, values={**tv.values, "mu": tv["mu"] * factor})
-        Omega = s[f"Omega_{w}"]
-        out = tire_moments(
-            on_road, vxw, vyw, Omega, Fz[i], s[f"xe_{w}"], s[f"ye_{w}"], 0.0, vp["rD"]
-        )
-        bore = {"Mb": 0.0, "dpsie": 0.0 * s[f"psie_{w}"]}
-        if has_bore(tv):
-            bore = bore_state_derivatives(
-                on_road, s["r"], Omega, 0.0, Fz[i], s[f"psie_{w}"], vp["rD"], out["L"],
-                out["sxN"], out["syN"],
-            )  # fmt: skip
-        tires.append({**out, "vxw": vxw, "vyw": vyw, "Mb": bore["Mb"], "dpsie": bore["dpsie"]})
+        tires.append(wheel_tire(
+            tv, vp, vxw, vyw, s[f"Omega_{w}"], Fz[i], s[f"xe_{w}"], s[f"ye_{w}"],
+            s[f"psie_{w}"], s["r"], factor,
+        ))  # fmt: skip
     return {"Fz": Fz, "gravity": gravity, "delta": steer, "tires": tires}
+
+
+def wheel_tire(tv: TireValues, vp: ParameterValues, vxw, vyw, Omega, Fz, xe, ye, psie, r,
+               factor) -> dict:  # fmt: skip
+    """One wheel's tire on a road of friction factor ``factor``, in the wheel frame.
+
+    The dict of :func:`~tmeasy_sym.model.moments.tire_moments` (camber 0) plus
+    ``vxw``, ``vyw`` [m/s], the bore torque ``Mb`` [N m] and ``dpsie`` [rad/s];
+    the same expressions for every wheel (:func:`tire_forces` calls it four
+    times; the vehicle's C kernels run the four in SIMD lanes).
+    """
+    on_road = replace(tv, values={**tv.values, "mu": tv["mu"] * factor})
+    out = tire_moments(on_road, vxw, vyw, Omega, Fz, xe, ye, 0.0, vp["rD"])
+    bore = {"Mb": 0.0, "dpsie": 0.0 * psie}
+    if has_bore(tv):
+        bore = bore_state_derivatives(
+            on_road, r, Omega, 0.0, Fz, psie, vp["rD"], out["L"], out["sxN"], out["syN"]
+        )
+    return {**out, "vxw": vxw, "vyw": vyw, "Mb": bore["Mb"], "dpsie": bore["dpsie"]}
 
 
 def assemble(vp: ParameterValues, x, forces: dict, TD, TB) -> dict:

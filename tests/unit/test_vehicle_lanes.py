@@ -1,0 +1,144 @@
+"""The vehicle's lane kernel (codegen.vehicle_lanes) against the step of codegen.vehicle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tmeasy_sym.codegen.fixed_step import StepOptions
+from tmeasy_sym.codegen.generate import find_compiler
+from tmeasy_sym.codegen.vehicle import vehicle_ode_function, vehicle_step_function
+from tmeasy_sym.codegen.vehicle_lanes import (
+    LANE_SCHEMES,
+    WHEEL_INPUTS,
+    vehicle_lanes,
+    vehicle_parts,
+)
+from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.model.functions import tire_vector
+from tmeasy_sym.params.tires import load_tire
+from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
+
+H = 1e-3
+ROAD = np.array([0.05, -0.02, 1.0, 0.6])  # slopes, mu-split
+
+
+@pytest.fixture(scope="module")
+def pair():
+    vehicle = load_vehicle("hmmwv")
+    return load_tire(vehicle.tire), vehicle
+
+
+@pytest.fixture(scope="module")
+def kernel(pair):
+    if find_compiler() is None:
+        pytest.skip("no C compiler found")
+    return vehicle_lanes(pair[0])
+
+
+@pytest.fixture(scope="module")
+def steps(pair):
+    return {s: vehicle_step_function(pair[0], StepOptions(scheme=s)) for s in LANE_SCHEMES}
+
+
+def states(n: int, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """n states (24 x n) and controls (9 x n): driving, braking, steering, slipping,
+    one at stand-still, one spinning backwards."""
+    rng = np.random.default_rng(seed)
+    X = np.zeros((24, n))
+    X[0:3] = rng.normal(0, [[50.0], [20.0], [2.0]], (3, n))
+    X[3] = rng.uniform(-2.0, 30.0, n)
+    X[4:6] = rng.normal(0, [[0.5], [0.2]], (2, n))
+    X[6:10] = X[3] / 0.47 * rng.uniform(0.7, 1.3, (4, n))
+    X[10:22] = rng.normal(0, 2e-3, (12, n))
+    X[22:24] = rng.normal(0, [[3.0], [1.0]], (2, n))
+    U = np.zeros((9, n))
+    U[0] = rng.normal(0, 0.05, n)
+    U[1:5] = rng.uniform(-200.0, 800.0, (4, n))
+    U[5:9] = rng.uniform(0.0, 3000.0, (4, n))
+    X[3:10, 0] = 0.0  # stand-still
+    X[6:10, 1] = -5.0  # wheels spinning backwards
+    return X, U
+
+
+def assert_close(got: np.ndarray, want: np.ndarray, tol: float = 1e-12) -> None:
+    """Within tol of each state's magnitude (its largest over the vehicles, at least 1e-300)."""
+    scale = np.maximum(np.abs(want).max(axis=1, keepdims=True), 1e-300)
+    err = np.abs(got - want) / scale
+    assert np.all(np.isfinite(got)) and err.max() <= tol, err.max()
+
+
+def test_the_parts_are_the_right_hand_side(pair):
+    """post(wheel over pre's four columns) is the ode of the vehicle (CasADi, no C)."""
+    tire, vehicle = pair
+    pre, wheel, post = vehicle_parts(tire)
+    ode = vehicle_ode_function(tire)
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    X, U = states(4)
+    for i in range(X.shape[1]):
+        w, g = (np.array(a).ravel() for a in pre(X[:, i], U[:, i], ROAD, pv))
+        W = w.reshape(len(WHEEL_INPUTS), 4)
+        o = np.column_stack([np.array(wheel(W[:, j], pt, pv)).ravel() for j in range(4)])
+        got = np.array(post(X[:, i], U[:, i], g, o.ravel(), pv)).ravel()
+        want = np.array(ode(X[:, i], U[:, i], ROAD, pt, pv)[0]).ravel()
+        np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-12)
+
+
+@pytest.mark.parametrize("scheme", LANE_SCHEMES)
+def test_one_step_is_the_casadi_step(kernel, steps, pair, scheme):
+    tire, vehicle = pair
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    q = kernel.prepare(ROAD, pt, pv, H)
+    X, U = states(9)
+    want = np.column_stack(
+        [np.array(steps[scheme](X[:, i], U[:, i], ROAD, pt, pv, H)).ravel() for i in range(9)]
+    )
+    got = np.column_stack([kernel.step(X[:, i], U[:, i], q, scheme) for i in range(9)])
+    assert_close(got, want)
+
+
+@pytest.mark.parametrize("scheme", LANE_SCHEMES)
+def test_the_batch_is_single_steps(kernel, pair, scheme):
+    """7 vehicles (a block of 4 and 3 alone), 3 steps, 2 threads: the single steps."""
+    tire, vehicle = pair
+    q = kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), H)
+    X, U = states(7, seed=5)
+    want = X.copy()
+    for _ in range(3):
+        want = np.column_stack([kernel.step(want[:, i], U[:, i], q, scheme) for i in range(7)])
+    got = kernel.batch(X, U, q, 3, scheme=scheme, threads=2)
+    assert_close(got, want)
+    assert_close(kernel.batch(X, U, q, 0, scheme=scheme), X)
+
+
+def test_the_batch_takes_a_q_per_vehicle(kernel, steps, pair):
+    """Each vehicle its own road and step size: two steps of the CasADi step each."""
+    tire, vehicle = pair
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    X, U = states(5, seed=8)
+    roads = [ROAD * [1.0, 1.0, 1.0, 1.0], [0.0, 0.1, 0.8, 0.8], ROAD, [-0.1, 0.0, 1.0, 0.3], ROAD]
+    hs = [H, 2e-3, 5e-4, H, H]
+    Q = np.vstack([kernel.prepare(r, pt, pv, h) for r, h in zip(roads, hs, strict=True)])
+    want = []
+    for i in range(5):
+        x = X[:, i]
+        for _ in range(2):
+            x = np.array(steps["heun"](x, U[:, i], roads[i], pt, pv, hs[i])).ravel()
+        want.append(x)
+    assert_close(kernel.batch(X, U, Q, 2, threads=2), np.column_stack(want))
+
+
+def test_wrong_shapes_are_refused(kernel, pair):
+    tire, vehicle = pair
+    q = kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), H)
+    X, U = states(3)
+    with pytest.raises(ParameterError, match="scheme"):
+        kernel.step(X[:, 0], U[:, 0], q, "explicit_rk4")
+    with pytest.raises(ParameterError, match="U"):
+        kernel.batch(X, U[:, :2], q)
+    with pytest.raises(ParameterError, match="q"):
+        kernel.batch(X, U, q[:-1])
+    with pytest.raises(ParameterError, match="k"):
+        kernel.batch(X, U, q, -1)
+    with pytest.raises(ParameterError, match="h"):
+        kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), 0.0)

@@ -1,0 +1,593 @@
+"""The two-track vehicle's explicit step with its four tires in SIMD lanes.
+
+The step of :mod:`.vehicle` is one SX Function: CasADi writes its four
+tires one after the other, in scalar code (364 ns for the explicit Euler
+step, prepared, issue 29; Heun twice that).  The four tires compute the
+same expressions on different inputs, so here the right-hand side is split
+into three SX Functions (:func:`vehicle_parts`), each emitted as
+straight-line C by :func:`~tmeasy_sym.codegen.soa_emit.straight_lines`:
+
+- ``pre(x, u, road, p_vehicle) -> (w, g)``: gravity in the body frame, the
+  wheel loads, the contact velocities in the wheel frames; ``w`` holds the
+  11 inputs of :data:`WHEEL_INPUTS` of the four wheels (entry
+  ``c*4 + wheel``), ``g`` = (gx, gy);
+- ``wheel(w_i, p_tire, p_vehicle) -> o_i``: one wheel's tire
+  (:func:`~tmeasy_sym.model.vehicle.wheel_tire`) and its brake torque,
+  :data:`WHEEL_OUTPUTS`, run as a loop over the four wheels that the
+  compiler vectorizes (AVX2: four doubles, one tire per lane);
+- ``post(x, u, g, o, p_vehicle) -> ode``: the equations of motion
+  (:func:`~tmeasy_sym.model.vehicle.assemble`) and the load filter.
+
+Each part is split by :func:`~tmeasy_sym.codegen.hoist.hoist` first: what
+the road, tire and vehicle values and h alone give is computed once, in the
+vector ``q`` (:meth:`VehicleLanes.prepare`).  The schemes are explicit Euler
+and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes them
+(``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
+:func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
+(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale).
+
+The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
+its own state, controls and (optionally) q, stepped k times with the
+controls held, over OpenMP threads; the arrays are structures of arrays
+(state j of vehicle i at ``j*N + i``), each vehicle's state is gathered into
+a local vector for its k steps.  Compiled at ``-O3`` into the kernel cache
+(:func:`~tmeasy_sym.codegen.kernel_cache.load_compiled`), with the loop of
+the wheels in an AVX2 and a baseline clone (``target_clones``), as the
+batch kernels of :mod:`.soa`.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ParameterError
+from ..laws.vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
+from ..model.vehicle import CONTROLS, assemble, close, split_state, state_size, wheel_tire
+from ..model.wheel import brake_torque
+from ..params.layout import ParameterValues, TireStructure, TireValues, tire_layout
+from ..params.parameters import TireParameters
+from ..params.vehicles import vehicle_layout
+from .hoist import Hoisted, hoist
+from .kernel_cache import load_compiled
+from .soa_emit import straight_lines
+
+__all__ = [
+    "LANE_SCHEMES",
+    "WHEEL_INPUTS",
+    "WHEEL_OUTPUTS",
+    "VehicleLanes",
+    "lanes_source",
+    "vehicle_lanes",
+    "vehicle_parts",
+]
+
+#: The explicit schemes of the lane kernel.
+LANE_SCHEMES = ("explicit_euler", "heun")
+#: Inputs of one wheel (``pre``'s output ``w``, entry ``c*4 + wheel``).
+WHEEL_INPUTS = ("vxw", "vyw", "Omega", "Fz", "xe", "ye", "psie", "r", "factor", "TD", "TBmax")
+#: Outputs of one wheel (``wheel``'s output, entry ``c*4 + wheel`` in ``post``'s input ``o``).
+WHEEL_OUTPUTS = ("Fx", "Fy", "Mz", "Mb", "TB", "dxe", "dye", "dpsie")
+NX = state_size("filtered")
+NU = len(CONTROLS)
+#: Optimization level of the kernel (``kernel_cache.LEVELS``).
+LEVEL = "O3"
+
+
+def vehicle_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ...]:
+    """``(pre, wheel, post)``: the filtered vehicle's right-hand side in three SX Functions.
+
+    ``post(x, u, g, o, p_vehicle)`` of ``wheel`` over the four columns of
+    ``pre(x, u, road, p_vehicle)`` is the ``ode`` of
+    :func:`~tmeasy_sym.codegen.vehicle.vehicle_ode_function` (module docstring).
+    """
+    structure = TireStructure.of(tire)
+    x, u = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
+    road = ca.SX.sym("road", 4)
+    p_tire = ca.SX.sym("p_tire", tire_layout(structure).size)
+    p_vehicle = ca.SX.sym("p_vehicle", vehicle_layout().size)
+    tv = TireValues.from_vector(structure, p_tire)
+    vp = ParameterValues.from_vector(vehicle_layout(), p_vehicle)
+    s = split_state(x)
+    # pre: as model.vehicle.tire_forces computes the wheels' inputs
+    gx, gy, gN = gravity_in_body(vp["g"], road[0], road[1], s["psi"])
+    Fz = wheel_loads(vp, s["ax_f"], s["ay_f"], gx, gy, gN)
+    steer = (u[0], u[0], 0.0, 0.0)
+    columns = []
+    for i, (w, (xi, yi)) in enumerate(zip(WHEELS, wheel_positions(vp), strict=True)):
+        vcx, vcy = s["vx"] - s["r"] * yi, s["vy"] + s["r"] * xi
+        c, sn = ca.cos(steer[i]), ca.sin(steer[i])
+        factor = road[2] if LEFT[i] else road[3]
+        columns.append([
+            c * vcx + sn * vcy, -sn * vcx + c * vcy, s[f"Omega_{w}"], Fz[i], s[f"xe_{w}"],
+            s[f"ye_{w}"], s[f"psie_{w}"], s["r"], factor, u[1 + i], u[5 + i],
+        ])  # fmt: skip
+    wheel_in = ca.vertcat(*(columns[i][c] for c in range(len(WHEEL_INPUTS)) for i in range(4)))
+    pre = ca.Function(
+        "tmeasy_lanes_pre", [x, u, road, p_vehicle], [wheel_in, ca.vertcat(gx, gy)],
+        ["x", "u", "road", "p_vehicle"], ["w", "g"], {"cse": True},
+    )  # fmt: skip
+    # wheel: one tire and its brake
+    wi = ca.SX.sym("w", len(WHEEL_INPUTS))
+    a = dict(zip(WHEEL_INPUTS, ca.vertsplit(wi), strict=True))
+    tire_out = wheel_tire(
+        tv, vp, a["vxw"], a["vyw"], a["Omega"], a["Fz"], a["xe"], a["ye"], a["psie"], a["r"],
+        a["factor"],
+    )  # fmt: skip
+    TB = brake_torque(a["TD"], a["TBmax"], tire_out["Fx"], a["Omega"], vp["rS"], vp["dN"])
+    values = {**tire_out, "TB": TB}
+    wheel = ca.Function(
+        "tmeasy_lanes_wheel", [wi, p_tire, p_vehicle],
+        [ca.vertcat(*(values[n] for n in WHEEL_OUTPUTS))],
+        ["w", "p_tire", "p_vehicle"], ["o"], {"cse": True},
+    )  # fmt: skip
+    # post: the equations of motion from the wheels' outputs
+    g = ca.SX.sym("g", 2)
+    o = ca.SX.sym("o", 4 * len(WHEEL_OUTPUTS))
+    col = {n: [o[c * 4 + i] for i in range(4)] for c, n in enumerate(WHEEL_OUTPUTS)}
+    tires = [{n: col[n][i] for n in WHEEL_OUTPUTS} for i in range(4)]
+    forces = {"gravity": (g[0], g[1], None), "delta": steer, "tires": tires}
+    motion = assemble(vp, x, forces, [u[1 + i] for i in range(4)], col["TB"])
+    ode = close(vp, x, ca.SX(0, 1), motion, "filtered")[0]
+    post = ca.Function(
+        "tmeasy_lanes_post", [x, u, g, o, p_vehicle], [ode],
+        ["x", "u", "g", "o", "p_vehicle"], ["ode"], {"cse": True},
+    )  # fmt: skip
+    return pre, wheel, post
+
+
+def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, Hoisted, Hoisted]:
+    pre, wheel, post = vehicle_parts(tire)
+    return (
+        hoist(pre, ("road", "p_vehicle")),
+        hoist(wheel, ("p_tire", "p_vehicle")),
+        hoist(post, ("p_vehicle",)),
+    )
+
+
+#: The sines and cosines of the yaw angle (x[2]) and the steering angle (u[0]):
+#: computed once per right-hand side (per call for the steering), read from ``trig``.
+_TRIG = {
+    (ca.OP_COS, 0, 2): "trig[0]",
+    (ca.OP_SIN, 0, 2): "trig[1]",
+    (ca.OP_COS, 1, 0): "trig[2]",
+    (ca.OP_SIN, 1, 0): "trig[3]",
+}
+
+
+def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> str:
+    """A part's C lines: ``reads[k]`` names input k's array, ``writes[k]`` output k's.
+
+    ``kind`` is ``"wheel"`` (the loop over the L lanes: entry c of lane i at
+    ``[c*L + i]`` of the first input and the output), ``"pre"`` (its output
+    ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``: vehicle wb/4 of a
+    block) or ``"post"`` (its input ``o`` read so).  The last input, q, is
+    invariant.
+    """
+    last = F.n_in() - 1
+    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind)
+
+    def lane(j: int) -> str:
+        c, wheel = divmod(j, 4)
+        return f"{c} * L + wb + {wheel}"
+
+    def read(k: int, j: int) -> tuple[str, bool]:
+        if kind == "wheel" and k == 0:
+            return f"{reads[k]}[{j} * L + i]", False
+        if spread == ("in", k):
+            return f"{reads[k]}[{lane(j)}]", False
+        return f"{reads[k]}[{j}]", k == last
+
+    def write(key: tuple[int, int], value: str) -> str:
+        k, j = key
+        if kind == "wheel":
+            return f"{writes[k]}[{j} * L + i] = {value};"
+        if spread == ("out", k):
+            return f"{writes[k]}[{lane(j)}] = {value};"
+        return f"{writes[k]}[{j}] = {value};"
+
+    keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
+    given = None if kind == "wheel" else _TRIG
+    before, body = straight_lines(F, read, write, keys, prefix=prefix, given=given)
+    if kind != "wheel":
+        return "\n  ".join([*before, *body])
+    return "\n  ".join([
+        *before,
+        "int i;",
+        "TMEASY_LANES_SIMD",
+        "for (i = 0; i < L; ++i) {",
+        *(f"  {line}" for line in body),
+        "}",
+    ])  # fmt: skip
+
+
+#: Vehicles per block of the batch call: their 4*BLOCK tires share one loop of lanes.
+BLOCK = 4
+
+_TEMPLATE = """\
+/* tmeasy_lanes: the two-track vehicle's explicit steps, the four tires in SIMD lanes.
+   Written by tmeasy-sym (codegen.vehicle_lanes). */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-trapping-math")
+#endif
+#include <math.h>
+#ifdef _OPENMP
+#include <omp.h>
+#define TMEASY_LANES_SIMD _Pragma("omp simd")
+#else
+#define TMEASY_LANES_SIMD _Pragma("GCC ivdep")
+#endif
+#if defined(__x86_64__) && defined(__has_attribute)
+#if __has_attribute(target_clones)
+#define TMEASY_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+#endif
+#ifndef TMEASY_CLONES
+#define TMEASY_CLONES
+#endif
+
+#define NX {nx}
+#define NU {nu}
+#define NQ {nq}
+#define NW {nw}
+#define NO {no}
+#define B {block}
+
+int tmeasy_lanes_openmp(void) {{
+#ifdef _OPENMP
+  return 1;
+#else
+  return 0;
+#endif
+}}
+int tmeasy_lanes_nq(void) {{ return NQ; }}
+int tmeasy_lanes_block(void) {{ return B; }}
+
+/* Wheel loads and contact velocities of one vehicle: w (NW entries of each of the L
+   lanes, this vehicle's four from lane wb), g = (gx, gy). */
+static inline __attribute__((always_inline)) void
+lanes_pre(const double *restrict x, const double *restrict u, const double *restrict qp,
+          const double *restrict trig, double *restrict w, double *restrict g, const int L,
+          const int wb) {{
+  {pre}
+}}
+
+/* The equations of motion of one vehicle from its four lanes of o. */
+static inline __attribute__((always_inline)) void
+lanes_post(const double *restrict x, const double *restrict u, const double *restrict g,
+           const double *restrict o, const double *restrict qo, const double *restrict trig,
+           double *restrict f, const int L, const int wb) {{
+  {post}
+}}
+
+/* The tires, one per lane (L lanes): functions of their own, as GCC does not
+   vectorize the loop once it is inlined into the right-hand side. */
+#define LANES_WHEELS(NAME, LANES) \\
+TMEASY_CLONES __attribute__((noinline)) \\
+static void NAME(const double *restrict w, const double *restrict qw, double *restrict o) {{ \\
+  const int L = LANES; \\
+  LANES_WHEEL_BODY \\
+}}
+#define LANES_WHEEL_BODY {wheel_macro}
+LANES_WHEELS(lanes_wheels1, 4)
+LANES_WHEELS(lanes_wheelsB, 4 * B)
+
+/* The right-hand sides of the b vehicles x[b*NX], u[b*NU] into f[b*NX]; su holds
+   cos and sin of each one's steering angle. */
+static inline __attribute__((always_inline)) void
+lanes_rhs(const int b, const double *restrict x, const double *restrict u,
+          const double *restrict su, const double *restrict q, double *restrict f) {{
+  double w[NW * 4 * B], g[2 * B], o[NO * 4 * B], trig[4 * B];
+  int v;
+  for (v = 0; v < b; ++v) {{
+    trig[4 * v] = cos(x[v * NX + 2]);
+    trig[4 * v + 1] = sin(x[v * NX + 2]);
+    trig[4 * v + 2] = su[2 * v];
+    trig[4 * v + 3] = su[2 * v + 1];
+  }}
+  for (v = 0; v < b; ++v)
+    lanes_pre(x + v * NX, u + v * NU, q + {q_pre}, trig + 4 * v, w, g + 2 * v, 4 * b, 4 * v);
+  if (b == 1)
+    lanes_wheels1(w, q + {q_wheel}, o);
+  else
+    lanes_wheelsB(w, q + {q_wheel}, o);
+  for (v = 0; v < b; ++v)
+    lanes_post(x + v * NX, u + v * NU, g + 2 * v, o, q + {q_post}, trig + 4 * v, f + v * NX,
+               4 * b, 4 * v);
+}}
+
+/* lanes_rhs for one vehicle and for B: functions of their own, so that the step's
+   variants share them (the compile takes half the time; one call more per rhs). */
+#define LANES_RHS(NAME, BB) \\
+TMEASY_CLONES __attribute__((noinline)) \\
+static void NAME(const double *restrict x, const double *restrict u, \\
+                 const double *restrict su, const double *restrict q, double *restrict f) {{ \\
+  lanes_rhs(BB, x, u, su, q, f); \\
+}}
+LANES_RHS(lanes_rhs1, 1)
+LANES_RHS(lanes_rhsB, B)
+#define LANES_RHS_OF(b, x, u, su, q, f) \\
+  ((b) == 1 ? lanes_rhs1(x, u, su, q, f) : lanes_rhsB(x, u, su, q, f))
+
+/* One step of b vehicles (b = 1 or B): x -> xn, u held, q from prepare (h = q[0]);
+   scheme 0 explicit Euler, x + h*k1; 1 Heun, x + h/2*(k1 + k2). */
+static inline __attribute__((always_inline)) void
+lanes_step(const int scheme, const int b, const double *restrict x, const double *restrict u,
+           const double *restrict su, const double *restrict q, double *restrict xn) {{
+  const double h = q[0];
+  double k1[NX * B];
+  int j;
+  LANES_RHS_OF(b, x, u, su, q, k1);
+  if (scheme == 0) {{
+    for (j = 0; j < NX * b; ++j) xn[j] = x[j] + h * k1[j];
+  }} else {{
+    double x1[NX * B], k2[NX * B];
+    for (j = 0; j < NX * b; ++j) x1[j] = x[j] + h * k1[j];
+    LANES_RHS_OF(b, x1, u, su, q, k2);
+    const double h2 = h / 2;
+    for (j = 0; j < NX * b; ++j) xn[j] = x[j] + h2 * (k1[j] + k2[j]);
+  }}
+}}
+
+/* One step of one vehicle. */
+TMEASY_CLONES
+void tmeasy_lanes_euler(const double *restrict x, const double *restrict u,
+                        const double *restrict q, double *restrict xn) {{
+  const double su[2] = {{cos(u[0]), sin(u[0])}};
+  lanes_step(0, 1, x, u, su, q, xn);
+}}
+TMEASY_CLONES
+void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
+                       const double *restrict q, double *restrict xn) {{
+  const double su[2] = {{cos(u[0]), sin(u[0])}};
+  lanes_step(1, 1, x, u, su, q, xn);
+}}
+
+/* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U. */
+static inline __attribute__((always_inline)) void
+lanes_steps(const int scheme, const int b, long i0, long n, long k, double *restrict X,
+            const double *restrict U, const double *restrict q) {{
+  double x[NX * B], y[NX * B], u[NU * B], su[2 * B];
+  long s;
+  int j, v;
+  for (v = 0; v < b; ++v) {{
+    for (j = 0; j < NX; ++j) x[v * NX + j] = X[j * n + i0 + v];
+    for (j = 0; j < NU; ++j) u[v * NU + j] = U[j * n + i0 + v];
+    su[2 * v] = cos(u[v * NU]);
+    su[2 * v + 1] = sin(u[v * NU]);
+  }}
+  for (s = 0; s + 1 < k; s += 2) {{
+    lanes_step(scheme, b, x, u, su, q, y);
+    lanes_step(scheme, b, y, u, su, q, x);
+  }}
+  if (s < k) {{
+    lanes_step(scheme, b, x, u, su, q, y);
+    for (j = 0; j < NX * b; ++j) x[j] = y[j];
+  }}
+  for (v = 0; v < b; ++v)
+    for (j = 0; j < NX; ++j) X[j * n + i0 + v] = x[v * NX + j];
+}}
+
+/* Vehicles [start, stop) of n, k steps each; X (NX x n), U (NU x n) structures of
+   arrays, q of vehicle i at q + i*q_stride.  One q for all (q_stride 0): blocks of
+   B vehicles, their 4*B tires in one loop of lanes; else one vehicle at a time. */
+#define LANES_RANGE(NAME, SCHEME) \\
+TMEASY_CLONES \\
+static void NAME(long start, long stop, long n, long k, double *restrict X, \\
+                 const double *restrict U, const double *restrict q, long q_stride) {{ \\
+  long i = start; \\
+  if (q_stride == 0) \\
+    for (; i + B <= stop; i += B) lanes_steps(SCHEME, B, i, n, k, X, U, q); \\
+  for (; i < stop; ++i) lanes_steps(SCHEME, 1, i, n, k, X, U, q + i * q_stride); \\
+}}
+LANES_RANGE(lanes_range_euler, 0)
+LANES_RANGE(lanes_range_heun, 1)
+
+static void lanes_range(int scheme, long start, long stop, long n, long k, double *X,
+                        const double *U, const double *q, long q_stride) {{
+  if (scheme == 0)
+    lanes_range_euler(start, stop, n, k, X, U, q, q_stride);
+  else
+    lanes_range_heun(start, stop, n, k, X, U, q, q_stride);
+}}
+
+/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps. */
+void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
+                        const double *q, long q_stride, int threads) {{
+#ifdef _OPENMP
+  if (threads > 1 && n > 1) {{
+    #pragma omp parallel num_threads(threads)
+    {{
+      long t = omp_get_thread_num(), m = omp_get_num_threads();
+      long chunk = ((n + m - 1) / m + B - 1) / B * B;
+      long start = t * chunk, stop = start + chunk < n ? start + chunk : n;
+      if (start < stop) lanes_range(scheme, start, stop, n, k, X, U, q, q_stride);
+    }}
+    return;
+  }}
+#endif
+  (void)threads;
+  lanes_range(scheme, 0, n, n, k, X, U, q, q_stride);
+}}
+"""
+
+
+def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
+    """C of the lane kernel (module docstring) and the three hoisted parts."""
+    pre, wheel, post = parts = _hoisted(tire)
+    offsets = [1, 1 + pre.size, 1 + pre.size + wheel.size]
+    wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
+    source = _TEMPLATE.format(
+        nx=NX,
+        nu=NU,
+        nq=offsets[2] + post.size,
+        nw=len(WHEEL_INPUTS),
+        no=len(WHEEL_OUTPUTS),
+        block=BLOCK,
+        q_pre=offsets[0],
+        q_wheel=offsets[1],
+        q_post=offsets[2],
+        pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
+        wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
+        post=_part(
+            post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post"
+        ),
+    )
+    return source, parts
+
+
+_DOUBLES = ctypes.POINTER(ctypes.c_double)
+
+
+def _pointer(a: np.ndarray):
+    return a.ctypes.data_as(_DOUBLES)
+
+
+def _scheme(scheme: str) -> int:
+    if scheme not in LANE_SCHEMES:
+        raise ParameterError("scheme", scheme, f"must be one of {', '.join(LANE_SCHEMES)}")
+    return LANE_SCHEMES.index(scheme)
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleLanes:
+    """A loaded lane kernel (:func:`vehicle_lanes`): both schemes of :data:`LANE_SCHEMES`.
+
+    Attributes
+    ----------
+    path : Path
+        The shared library.
+    openmp : bool
+        Whether the batch call runs OpenMP threads.
+    nq : int
+        Size of q (:meth:`prepare`).
+    block : int
+        Vehicles whose tires share one loop of lanes in the batch call.
+    """
+
+    path: Path
+    openmp: bool
+    nq: int
+    block: int
+    _parts: tuple = field(repr=False)
+    _library: object = field(repr=False)
+
+    def prepare(self, road, p_tire, p_vehicle, h: float) -> np.ndarray:
+        """q of the road values, the tire and vehicle vectors and the step h [s] (once per run)."""
+        if not 0 < float(h) < np.inf:
+            raise ParameterError("h", h, "must be a finite number > 0 [s]")
+        pre, wheel, post = self._parts
+        q = np.concatenate([
+            [float(h)],
+            np.asarray(pre.prepare(road, p_vehicle), dtype=float).ravel(),
+            np.asarray(wheel.prepare(p_tire, p_vehicle), dtype=float).ravel(),
+            np.asarray(post.prepare(p_vehicle), dtype=float).ravel(),
+        ])  # fmt: skip
+        if q.size != self.nq:
+            raise ParameterError("q", q.size, f"the kernel takes {self.nq} values")
+        return q
+
+    def step(self, x, u, q, scheme: str = "heun") -> np.ndarray:
+        """One step of one vehicle: the 24 states after h (``q`` from :meth:`prepare`)."""
+        code = _scheme(scheme)
+        x, u, q = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, u, q))
+        _check(x, NX, "x"), _check(u, NU, "u"), _check(q, self.nq, "q")
+        out = np.empty(NX)
+        call = self._library.tmeasy_lanes_heun if code else self._library.tmeasy_lanes_euler
+        call(_pointer(x), _pointer(u), _pointer(q), _pointer(out))
+        return out
+
+    def batch(self, X, U, q, k: int = 1, *, scheme: str = "heun", threads: int = 1) -> np.ndarray:
+        """N vehicles stepped ``k`` times with their controls held.
+
+        Parameters
+        ----------
+        X : array (24, N)
+            States, one column per vehicle.
+        U : array (9, N)
+            Controls, one column per vehicle (held over the k steps).
+        q : array (nq,) or (N, nq)
+            One q for every vehicle, or one per vehicle (:meth:`prepare`).
+        k : int
+            Steps (>= 0).
+        scheme : str
+            ``"heun"`` (default) or ``"explicit_euler"``.
+        threads : int
+            OpenMP threads (one slice of the vehicles each).
+
+        Returns
+        -------
+        ndarray (24, N): the states after k steps (a new array).
+        """
+        code = _scheme(scheme)
+        X = np.array(X, dtype=np.float64, order="C", copy=True)
+        if X.ndim != 2 or X.shape[0] != NX:
+            raise ParameterError("X", X.shape, f"must be ({NX}, N)")
+        n = X.shape[1]
+        U = np.ascontiguousarray(U, dtype=np.float64)
+        if U.shape != (NU, n):
+            raise ParameterError("U", U.shape, f"must be ({NU}, {n})")
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        if q.shape == (self.nq,):
+            stride = 0
+        elif q.shape == (n, self.nq):
+            stride = self.nq
+        else:
+            raise ParameterError("q", q.shape, f"must be ({self.nq},) or ({n}, {self.nq})")
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+            raise ParameterError("k", k, "must be an integer >= 0")
+        if n and k:
+            self._library.tmeasy_lanes_batch(
+                code, n, int(k), _pointer(X), _pointer(U), _pointer(q), stride,
+                max(1, int(threads)),
+            )  # fmt: skip
+        return X
+
+
+def _check(a: np.ndarray, size: int, name: str) -> None:
+    if a.size != size:
+        raise ParameterError(name, a.size, f"must have {size} entries")
+
+
+def vehicle_lanes(
+    tire: TireParameters | TireStructure, compiler: str | None = None
+) -> VehicleLanes:
+    """The lane kernel of ``tire``'s structure (any values of it), from the kernel cache.
+
+    Raises
+    ------
+    ParameterError
+        No C compiler (field ``CC``).
+    KernelBuildError
+        The compiler failed, or the cache folder cannot be written.
+    """
+    source, parts = lanes_source(tire)
+
+    def load(path: Path) -> ctypes.CDLL:
+        library = ctypes.CDLL(str(path))
+        for name in ("tmeasy_lanes_openmp", "tmeasy_lanes_nq", "tmeasy_lanes_block"):
+            getattr(library, name).restype = ctypes.c_int
+        for name in ("tmeasy_lanes_euler", "tmeasy_lanes_heun"):
+            getattr(library, name).restype = None
+            getattr(library, name).argtypes = [_DOUBLES] * 4
+        library.tmeasy_lanes_batch.restype = None
+        library.tmeasy_lanes_batch.argtypes = [
+            *(ctypes.c_int, ctypes.c_long, ctypes.c_long, _DOUBLES, _DOUBLES, _DOUBLES),
+            *(ctypes.c_long, ctypes.c_int),
+        ]
+        return library
+
+    what = "the vehicle's lane kernel (explicit Euler and Heun)"
+    library = load_compiled("tmeasy_lanes", source, load, compiler, what=what, level=LEVEL)
+    return VehicleLanes(
+        path=Path(library._name),
+        openmp=bool(library.tmeasy_lanes_openmp()),
+        nq=int(library.tmeasy_lanes_nq()),
+        block=int(library.tmeasy_lanes_block()),
+        _parts=parts,
+        _library=library,
+    )
