@@ -12,6 +12,13 @@ In one run:
   not depend on the load of the shared machine, is four quarter cars on the
   same tire (the quarter car's Heun step, one tire each); the vehicle's step
   on the paper's cheaper tire (isotropic, no load dependence) is given too;
+- the lane kernel (:mod:`tmeasy_sym.codegen.vehicle_lanes`: the four tires
+  in SIMD lanes, ``-O3``): its explicit Euler and Heun steps against the
+  prepared steps above (targets of issue 29: <= 180 ns and <= 367 ns), and
+  its batch call of 4096 vehicles x 25 steps in vehicle-steps per second on
+  one and two threads (target: >= 10 M/s with Heun on two; the ratio
+  column is against one thread).  Wall-clock times, like every C row: on a
+  machine shared with other work the ratios are the figures to read;
 - the accuracy of the explicit schemes at 1 ms against IDAS on the hill
   (same filtered ODE, 1 ms output grid): the largest |X - X_IDAS|.
 
@@ -29,7 +36,8 @@ from table import print_table, row
 
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import build, generate, optimization_flags
-from tmeasy_sym.codegen.vehicle import simulate_vehicle_fixed_step, vehicle_bench
+from tmeasy_sym.codegen.vehicle import bench_point, simulate_vehicle_fixed_step, vehicle_bench
+from tmeasy_sym.codegen.vehicle_lanes import lanes_bench
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
@@ -40,6 +48,9 @@ from tmeasy_sym.sim.vehicle_simulation import simulate_vehicle
 
 SCHEMES = ("explicit_euler", "heun", "explicit_rk4", "linear_trapezoidal")
 LFDM_NS = 367.0  # LFDM's 18-DoF HMMWV step with four tires (issue 13)
+#: Targets of issue 29 (item 2) for the lane kernel: single steps [ns], the batch [1/s].
+LANES_NS = {"explicit_euler": 180.0, "heun": 367.0}
+BATCH_RATE = 10e6
 
 
 def idas_rows(tire, vehicle, repeats: int) -> list[dict]:
@@ -70,6 +81,7 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
     """C costs; the ratio column is the vehicle's cost over four quarter cars' (one tire each)."""
     target = f"< {LFDM_NS:g} ns"
     rows = []
+    prepared = {}
     with tempfile.TemporaryDirectory() as tmp:
         base = quarter_car_ns(Path(tmp) / "quarter", tire, 5 * calls)
         four = 4 * base["tmeasy_step"]
@@ -83,7 +95,7 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
             name = f"vehicle C step, {scheme} (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
-            step = ns["tmeasy_vehicle_step_prepared"]
+            step = prepared[scheme] = ns["tmeasy_vehicle_step_prepared"]
             name = f"vehicle C step, {scheme}, prepared (fixed part once)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
         for scheme in ("explicit_euler", "heun"):  # built as LFDM was, with -O3
@@ -98,6 +110,7 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             step = ns["tmeasy_vehicle_step"]
             name = f"vehicle C step, {scheme}, -O3 (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
+        rows += lanes_rows(Path(tmp) / "lanes", tire, vehicle, calls, prepared)
         four_rhs = 4 * base["tmeasy_rhs_jac"]
         rows.append(row("vehicle C rhs + Jacobian (24 x 24)", rhs, "ns", four_rhs, rhs / four_rhs))
         paper = vehicle_bench(
@@ -109,6 +122,30 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
         )["tmeasy_vehicle_step"]
         name = "vehicle C step, heun, paper tire (isotropic, no load dependence)"
         rows.append(row(name, paper, "ns", target=target, met=paper < LFDM_NS))
+    return rows
+
+
+def lanes_rows(directory: Path, tire, vehicle, calls: int, prepared: dict) -> list[dict]:
+    """The lane kernel (codegen.vehicle_lanes, the four tires in SIMD lanes): its single
+    steps against the prepared CasADi steps above (baseline; ratio = baseline / value),
+    and its batch call in vehicle-steps per second (4096 vehicles, 25 steps each)."""
+    x, u = bench_point(vehicle)
+    ns = lanes_bench(directory, tire=tire, vehicle=vehicle, x=x, u=u, calls=calls)
+    rows = []
+    for scheme, key in (("explicit_euler", "euler"), ("heun", "heun")):
+        step, limit = ns[f"tmeasy_lanes_{key}"], LANES_NS[scheme]
+        name = f"vehicle lanes C step, {scheme} (4 tires in SIMD lanes)"
+        rows.append(row(name, step, "ns", prepared[scheme], None, f"<= {limit:g} ns",
+                        step <= limit))  # fmt: skip
+    for scheme, key in (("explicit_euler", "euler"), ("heun", "heun")):
+        one = ns[f"batch_{key}_1"]
+        for threads in (1, 2):
+            rate = ns[f"batch_{key}_{threads}"]
+            name = f"vehicle lanes batch, {scheme}, {threads} thread{'s' * (threads > 1)}"
+            target = met = None
+            if scheme == "heun" and threads == 2:
+                target, met = f">= {BATCH_RATE / 1e6:g} M/s", rate >= BATCH_RATE
+            rows.append(row(name, rate / 1e6, "M/s", one / 1e6, rate / one, target, met))
     return rows
 
 

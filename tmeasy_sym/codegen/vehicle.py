@@ -178,6 +178,18 @@ def _numbers(values) -> str:
     return ", ".join(repr(float(v)) for v in values)
 
 
+def bench_point(vehicle: TwoTrackParameters) -> tuple[list[float], list[float]]:
+    """The state (24) and controls (9) the vehicle's C benchmarks time: a braking
+    HMMWV-like point, 20 m/s, wheels slipping by 10 %, tires deflected, steering
+    0.05 rad, the brakes at 2000 N m."""
+    v0 = 20.0
+    x = [0.0, 0.0, 0.0, v0, 0.1, 0.05, *([0.9 * v0 / vehicle.rD] * 4)]
+    x += [-0.01, -0.01, -0.008, -0.008, 0.002, 0.002, 0.001, 0.001]
+    x += [0.001, -0.001, 0.0005, -0.0005, -4.0, 0.5]  # psie, then the filter states ax, ay
+    u = [0.05, 0.0, 0.0, 0.0, 0.0, 2000.0, 2000.0, 2000.0, 2000.0]
+    return x, u
+
+
 def vehicle_bench(
     directory: str | os.PathLike,
     *,
@@ -191,9 +203,8 @@ def vehicle_bench(
 
     Keys ``tmeasy_vehicle_rhs_jac``, ``tmeasy_vehicle_step`` and
     ``tmeasy_vehicle_step_prepared`` (the step with its work on the road,
-    tire and vehicle values and h done once, :func:`~.hoist.hoist`).  The
-    state is a braking HMMWV-like point: 20 m/s, wheels slipping by 10 %,
-    tires deflected, steering 0.05 rad, the brakes at 2000 N m.
+    tire and vehicle values and h done once, :func:`~.hoist.hoist`), at
+    :func:`bench_point` (a braking HMMWV-like point).
 
     Raises
     ------
@@ -211,12 +222,8 @@ def vehicle_bench(
     prepared = hoist(step, VEHICLE_FIXED)
     functions = [vehicle_rhs_jacobian(tire), step, prepared.prepare, prepared.prepared]
     sizes = [f.sz_w() for f in functions], [f.sz_iw() for f in functions]
-    v0 = 20.0
-    x = [0.0, 0.0, 0.0, v0, 0.1, 0.05, *([0.9 * v0 / vehicle.rD] * 4)]
-    x += [-0.01, -0.01, -0.008, -0.008, 0.002, 0.002, 0.001, 0.001]
-    x += [0.001, -0.001, 0.0005, -0.0005, -4.0, 0.5]  # psie, then the filter states ax, ay
+    x, u = bench_point(vehicle)
     nx = len(x)
-    u = [0.05, 0.0, 0.0, 0.0, 0.0, 2000.0, 2000.0, 2000.0, 2000.0]
     with atomic_folder(out) as temp:
         gen = ca.CodeGenerator("vehicle.c", {"with_header": True})
         for F in functions:
@@ -246,6 +253,7 @@ __all__ = [
     "STATES",
     "VEHICLE_FIXED",
     "VEHICLE_FUNCTIONS",
+    "bench_point",
     "input_program",
     "simulate_vehicle_fixed_step",
     "vehicle_bench",

@@ -39,21 +39,26 @@ batch kernels of :mod:`.soa`.
 from __future__ import annotations
 
 import ctypes
+import os
+import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SimulationError
+from ..files import atomic_folder
 from ..laws.vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
+from ..model.functions import tire_vector
 from ..model.vehicle import CONTROLS, assemble, close, split_state, state_size, wheel_tire
 from ..model.wheel import brake_torque
 from ..params.layout import ParameterValues, TireStructure, TireValues, tire_layout
 from ..params.parameters import TireParameters
-from ..params.vehicles import vehicle_layout
+from ..params.vehicles import TwoTrackParameters, vehicle_layout, vehicle_vector
+from . import compiler as compilers
 from .hoist import Hoisted, hoist
-from .kernel_cache import load_compiled
+from .kernel_cache import OPENMP_FLAG, load_compiled
 from .soa_emit import straight_lines
 
 __all__ = [
@@ -61,6 +66,7 @@ __all__ = [
     "WHEEL_INPUTS",
     "WHEEL_OUTPUTS",
     "VehicleLanes",
+    "lanes_bench",
     "lanes_source",
     "vehicle_lanes",
     "vehicle_parts",
@@ -591,3 +597,146 @@ def vehicle_lanes(
         _parts=parts,
         _library=library,
     )
+
+
+_BENCH = """\
+/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 3 loops of n
+   calls] and its batch call [vehicle-steps per second, best of 3] on 1 and 2 threads.
+   Written by tmeasy-sym.  Prints "NAME VALUE" lines. */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "lanes.c"
+
+typedef void (*lanes_fun)(const double *, const double *, const double *, double *);
+static double sink = 0.0;
+static const double q[NQ] = {%(q)s};
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double per_call(lanes_fun f, double *x, const double *u, long n) {
+  double base = x[3], best = 1e300, t, out[NX];
+  long i;
+  int run;
+  for (run = 0; run < 3; ++run) {
+    t = now();
+    for (i = 0; i < n; ++i) {
+      x[3] = base * (1.0 + 1e-9 * (double)(i & 1023));
+      f(x, u, q, out);
+      sink += out[3];
+    }
+    t = (now() - t) / (double)n;
+    if (t < best) best = t;
+  }
+  x[3] = base;
+  return best;
+}
+
+static double rate(int scheme, const double *x, const double *u, long n, long k, int threads) {
+  double *X = malloc(sizeof(double) * NX * n), *U = malloc(sizeof(double) * NU * n);
+  double best = 1e300, t;
+  long i;
+  int j, run;
+  for (run = 0; run < 3; ++run) {
+    for (i = 0; i < n; ++i) {
+      for (j = 0; j < NX; ++j) X[j * n + i] = x[j] * (1.0 + 1e-6 * (double)(i & 255));
+      for (j = 0; j < NU; ++j) U[j * n + i] = u[j];
+    }
+    t = now();
+    tmeasy_lanes_batch(scheme, n, k, X, U, q, 0, threads);
+    t = now() - t;
+    sink += X[3 * n];
+    if (t < best) best = t;
+  }
+  free(X);
+  free(U);
+  return (double)n * (double)k / best;
+}
+
+int main(int argc, char **argv) {
+  long n = argc > 1 ? atol(argv[1]) : 200000L;
+  long vehicles = argc > 2 ? atol(argv[2]) : 4096L, k = argc > 3 ? atol(argv[3]) : 25L;
+  double x[NX] = {%(x)s};
+  const double u[NU] = {%(u)s};
+  int threads;
+  printf("tmeasy_lanes_euler_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_euler, x, u, n));
+  printf("tmeasy_lanes_heun_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_heun, x, u, n));
+  for (threads = 1; threads <= 2; ++threads) {
+    printf("batch_euler_%%d_per_s %%.6g\\n", threads, rate(0, x, u, vehicles, k, threads));
+    printf("batch_heun_%%d_per_s %%.6g\\n", threads, rate(1, x, u, vehicles, k, threads));
+  }
+  return sink == 12345.678;
+}
+"""
+
+
+def lanes_bench(
+    directory,
+    *,
+    tire: TireParameters,
+    vehicle: TwoTrackParameters,
+    x,
+    u,
+    h: float = 1e-3,
+    calls: int = 200_000,
+    vehicles: int = 4096,
+    steps: int = 25,
+) -> dict[str, float]:
+    """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
+
+    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step],
+    ``batch_euler_T`` and ``batch_heun_T`` [vehicle-steps per second of the
+    batch call, ``vehicles`` vehicles stepped ``steps`` times, T = 1, 2
+    threads].  Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler
+    has it, as the cached kernel.
+
+    Raises
+    ------
+    ParameterError
+        No C compiler.
+    BuildError
+        The compiler failed.
+    SimulationError
+        The program failed.
+    """
+    cc = compilers.find_compiler()
+    if cc is None:
+        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    kernel = vehicle_lanes(tire)
+    q = kernel.prepare([0.0, 0.0, 1.0, 1.0], tire_vector(tire), vehicle_vector(vehicle), h)
+    source, _ = lanes_source(tire)
+    out = Path(directory)
+
+    def numbers(values) -> str:
+        return ", ".join(repr(float(v)) for v in values)
+
+    with atomic_folder(out) as temp:
+        (temp / "lanes.c").write_text(source)
+        (temp / "bench_lanes.c").write_text(
+            _BENCH % {"q": numbers(q), "x": numbers(x), "u": numbers(u)}
+        )
+    flags = compilers.optimization_flags(LEVEL)
+    done = None
+    for extra in ((OPENMP_FLAG,), ()):
+        command = [cc, *flags, *extra, "-o", "bench_lanes", "bench_lanes.c", "-lm"]
+        done = subprocess.run(command, cwd=out, capture_output=True, text=True)
+        if done.returncode == 0:
+            break
+    if done.returncode != 0:
+        raise compilers.BuildError(f"building the lane benchmark failed: {done.stderr.strip()}")
+    run = subprocess.run(
+        [str(out / "bench_lanes"), str(calls), str(vehicles), str(steps)],
+        capture_output=True,
+        text=True,
+    )
+    if run.returncode != 0:
+        raise SimulationError(f"the lane benchmark failed: {run.stderr.strip()}")
+    values = {}
+    for key, value in map(str.split, run.stdout.splitlines()):
+        values[key.removesuffix("_ns").removesuffix("_per_s")] = float(value)
+    return values
