@@ -219,6 +219,56 @@ def block_solver(W: ca.SX):
     return solve
 
 
+def schur_solver(W: ca.SX, groups: tuple[tuple[int, ...], ...]):
+    """A solver ``b -> W^-1 b`` by block elimination, for W whose ``groups`` are
+    decoupled from each other (W[i, j] = 0 for i, j in different groups).
+
+    W = [[A, B], [C, D]] with D (the groups) block diagonal: each block of D
+    is inverted on its own (:func:`block_solver`'s adjugate for <= 3 x 3, its
+    own block triangular form first; larger by the adjugate over the
+    determinant, one division), then the Schur complement S = A - B D^-1 C of
+    the rest is solved by :func:`block_solver`, and
+    x_rest = S^-1 (b_rest - B D^-1 b_groups), x_groups = D^-1 (b_groups - C x_rest).
+    The two-track vehicle's W is 24 x 24 with four 4 x 4 wheel blocks: the
+    Schur complement is 8 x 8 (X, Y, psi, vx, vy, r and the two filter
+    states) where :func:`block_solver` alone factors a 20 x 20 block.  The
+    inverses and S^-1 are formed once: a second right-hand side costs products.
+    """
+    n = W.size1()
+    blocked = [j for g in groups for j in g]
+    if len(set(blocked)) != len(blocked) or not all(0 <= j < n for j in blocked):
+        raise ParameterError("groups", groups, f"must be disjoint indices below {n}")
+    for a, g in enumerate(groups):
+        others = [j for b, h in enumerate(groups) if b != a for j in h]
+        if others and (W[list(g), others].nnz() or W[others, list(g)].nnz()):
+            raise ParameterError("groups", groups, "are coupled in W")
+    rest = [j for j in range(n) if j not in set(blocked)]
+    inverses = []
+    for g in groups:
+        D = W[list(g), list(g)]
+        solve_block = block_solver(D)
+        # the columns of D^-1, written out once
+        inverses.append(ca.horzcat(*(solve_block(ca.SX.eye(len(g))[:, k]) for k in range(len(g)))))
+    A, B, C = W[rest, rest], W[rest, blocked], W[blocked, rest]
+    Dinv = ca.diagcat(*inverses)
+    DinvC = ca.mtimes(Dinv, C)
+    solve_rest = block_solver(A - ca.mtimes(B, DinvC))
+
+    def solve(b: ca.SX) -> ca.SX:
+        b_rest, b_blocked = b[rest], b[blocked]
+        y = ca.mtimes(Dinv, b_blocked)
+        x_rest = solve_rest(b_rest - ca.mtimes(B, y))
+        x_blocked = y - ca.mtimes(DinvC, x_rest)
+        out = [None] * n
+        for i, j in enumerate(rest):
+            out[j] = x_rest[i]
+        for i, j in enumerate(blocked):
+            out[j] = x_blocked[i]
+        return ca.vertcat(*out)
+
+    return solve
+
+
 def _theta_step(rhs, state, rest, h, theta: float, iterations: int):
     """The theta method with ``iterations`` Newton iterations from z = state."""
     n = state.numel()
@@ -231,7 +281,7 @@ def _theta_step(rhs, state, rest, h, theta: float, iterations: int):
     return z
 
 
-def _rosenbrock_step(rhs, state, rest, h, scheme: str):
+def _rosenbrock_step(rhs, state, rest, h, scheme: str, solver=block_solver):
     """A linearly implicit step with W = I - gamma*h*J(state).
 
     ``linear_trapezoidal`` (gamma = 1/2): k = W^-1 f(x), x+ = x + h*k,
@@ -241,7 +291,7 @@ def _rosenbrock_step(rhs, state, rest, h, scheme: str):
     factorization of W is written once (common subexpressions merged).
     """
     f0, jac = rhs(state, *rest)
-    solve = block_solver(ca.SX.eye(state.numel()) - GAMMA[scheme] * h * jac)
+    solve = solver(ca.SX.eye(state.numel()) - GAMMA[scheme] * h * jac)
     k1 = solve(f0)
     if scheme == "linear_trapezoidal":
         return state + h * k1
@@ -268,12 +318,16 @@ def _explicit_step(F, state, rest, h, scheme: str):
     return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def step_of(F: ca.Function, options: StepOptions | None = None, name: str = "step") -> ca.Function:
+def step_of(
+    F: ca.Function, options: StepOptions | None = None, name: str = "step", solver=block_solver
+) -> ca.Function:
     """One fixed step of any ``F(state, ...) -> (ode, ...)``: ``(state, ..., h) -> state_next``.
 
     The inputs after ``state`` (controls, parameters) are held over the step
     of length h [s] (an input, so ``options.step`` is not built in).  Serves
     every car model: the quarter car, the vertical car, a tire alone.
+    ``solver(W)`` gives the solver of the linearly implicit schemes' W
+    (:func:`block_solver`, or a :func:`schur_solver` of the model's blocks).
     """
     options = options or StepOptions()
     args = function_symbols(F)
@@ -281,7 +335,7 @@ def step_of(F: ca.Function, options: StepOptions | None = None, name: str = "ste
     if options.explicit:
         z = _explicit_step(F, state, rest, h, options.scheme)
     elif options.linearly_implicit:
-        z = _rosenbrock_step(with_jacobian(F), state, rest, h, options.scheme)
+        z = _rosenbrock_step(with_jacobian(F), state, rest, h, options.scheme, solver)
     else:
         rhs = with_jacobian(F)
         z = _theta_step(rhs, state, rest, h, options.theta, options.newton_iterations)

@@ -33,7 +33,14 @@ from ..notes import compiling, size_text
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_vector
 from .c_sources import TIMING_C
-from .fixed_step import StepOptions, function_symbols, step_of, with_jacobian
+from .fixed_step import (
+    StepOptions,
+    block_solver,
+    function_symbols,
+    schur_solver,
+    step_of,
+    with_jacobian,
+)
 from .generate import C_FLAGS, BuildError, find_compiler
 from .hoist import hoist
 
@@ -69,9 +76,28 @@ def vehicle_rhs_jacobian(tire: TireParameters) -> ca.Function:
     return with_jacobian(vehicle_ode_function(tire), "tmeasy_vehicle_rhs_jac")
 
 
-def vehicle_step_function(tire: TireParameters, options: StepOptions | None = None):
-    """One fixed step ``(x, u, road, p_tire, p_vehicle, h) -> x_next`` (:func:`step_of`)."""
-    return step_of(vehicle_ode_function(tire), options, "tmeasy_vehicle_step")
+#: The wheels' states (Omega, xe, ye, psie of each wheel): the blocks of W that
+#: :func:`~.fixed_step.schur_solver` inverts one by one.
+WHEEL_BLOCKS = tuple((6 + i, 10 + i, 14 + i, 18 + i) for i in range(4))
+#: How the linearly implicit steps solve W (``solver`` of :func:`vehicle_step_function`).
+SOLVERS = ("dense", "blocks")
+
+
+def vehicle_step_function(
+    tire: TireParameters, options: StepOptions | None = None, solver: str = "dense"
+):
+    """One fixed step ``(x, u, road, p_tire, p_vehicle, h) -> x_next`` (:func:`step_of`).
+
+    ``solver`` of the linearly implicit schemes: ``"dense"``, the block
+    triangular form of W (one 20 x 20 block, factored by QR, written out), or
+    ``"blocks"``, the four wheel blocks (4 x 4) and the Schur complement of
+    the rest (8 x 8, :func:`~.fixed_step.schur_solver`): the same W, the same
+    step to rounding.
+    """
+    if solver not in SOLVERS:
+        raise ParameterError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
+    solve = block_solver if solver == "dense" else lambda W: schur_solver(W, WHEEL_BLOCKS)
+    return step_of(vehicle_ode_function(tire), options, "tmeasy_vehicle_step", solve)
 
 
 def input_program(scenario: VehicleScenario, step: float) -> np.ndarray:
@@ -198,13 +224,15 @@ def vehicle_bench(
     options: StepOptions | None = None,
     flags: tuple[str, ...] = C_FLAGS,
     calls: int = 200_000,
+    solver: str = "dense",
 ) -> dict[str, float]:
     """Generate, compile and time the vehicle's step and rhs+Jacobian in C [ns per call].
 
     Keys ``tmeasy_vehicle_rhs_jac``, ``tmeasy_vehicle_step`` and
     ``tmeasy_vehicle_step_prepared`` (the step with its work on the road,
     tire and vehicle values and h done once, :func:`~.hoist.hoist`), at
-    :func:`bench_point` (a braking HMMWV-like point).
+    :func:`bench_point` (a braking HMMWV-like point).  ``solver``: how a
+    linearly implicit step solves W (:func:`vehicle_step_function`).
 
     Raises
     ------
@@ -218,7 +246,7 @@ def vehicle_bench(
     if compiler is None:
         raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
     out = Path(directory)
-    step = vehicle_step_function(tire, options)
+    step = vehicle_step_function(tire, options, solver)
     prepared = hoist(step, VEHICLE_FIXED)
     functions = [vehicle_rhs_jacobian(tire), step, prepared.prepare, prepared.prepared]
     sizes = [f.sz_w() for f in functions], [f.sz_iw() for f in functions]
@@ -250,9 +278,11 @@ def vehicle_bench(
 
 
 __all__ = [
+    "SOLVERS",
     "STATES",
     "VEHICLE_FIXED",
     "VEHICLE_FUNCTIONS",
+    "WHEEL_BLOCKS",
     "bench_point",
     "input_program",
     "simulate_vehicle_fixed_step",
