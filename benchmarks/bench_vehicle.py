@@ -19,6 +19,11 @@ In one run:
   one and two threads (target: >= 10 M/s with Heun on two; the ratio
   column is against one thread).  Wall-clock times, like every C row: on a
   machine shared with other work the ratios are the figures to read;
+- the linearly implicit trapezoidal step with W solved by its four wheel
+  blocks and the Schur complement of the rest (``solver="blocks"``,
+  :func:`tmeasy_sym.codegen.fixed_step.schur_solver`) against the dense
+  solve above (baseline; ratio = baseline / value; target of issue 29:
+  <= 1 us);
 - the accuracy of the explicit schemes at 1 ms against IDAS on the hill
   (same filtered ODE, 1 ms output grid): the largest |X - X_IDAS|.
 
@@ -51,6 +56,8 @@ LFDM_NS = 367.0  # LFDM's 18-DoF HMMWV step with four tires (issue 13)
 #: Targets of issue 29 (item 2) for the lane kernel: single steps [ns], the batch [1/s].
 LANES_NS = {"explicit_euler": 180.0, "heun": 367.0}
 BATCH_RATE = 10e6
+#: Target of the linearly implicit step with W solved by its wheel blocks [ns].
+BLOCKS_NS = 1000.0
 
 
 def idas_rows(tire, vehicle, repeats: int) -> list[dict]:
@@ -93,6 +100,8 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
                 Path(tmp) / scheme, tire=tire, vehicle=vehicle, options=options, calls=calls
             )
             step, rhs = ns["tmeasy_vehicle_step"], ns["tmeasy_vehicle_rhs_jac"]
+            if scheme == "linear_trapezoidal":
+                dense_lt = step
             name = f"vehicle C step, {scheme} (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
             step = prepared[scheme] = ns["tmeasy_vehicle_step_prepared"]
@@ -111,6 +120,16 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             name = f"vehicle C step, {scheme}, -O3 (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
         rows += lanes_rows(Path(tmp) / "lanes", tire, vehicle, calls, prepared)
+        ns = vehicle_bench(Path(tmp) / "blocks", tire=tire, vehicle=vehicle,
+                           options=StepOptions(scheme="linear_trapezoidal"), calls=calls // 10,
+                           solver="blocks")  # fmt: skip
+        for key, label, base in (
+            ("tmeasy_vehicle_step", "", dense_lt),
+            ("tmeasy_vehicle_step_prepared", ", prepared", prepared["linear_trapezoidal"]),
+        ):
+            name = f"vehicle C step, linear_trapezoidal{label}, W by wheel blocks"
+            rows.append(row(name, ns[key], "ns", base, None, f"<= {BLOCKS_NS:g} ns",
+                            ns[key] <= BLOCKS_NS))  # fmt: skip
         four_rhs = 4 * base["tmeasy_rhs_jac"]
         rows.append(row("vehicle C rhs + Jacobian (24 x 24)", rhs, "ns", four_rhs, rhs / four_rhs))
         paper = vehicle_bench(
