@@ -123,12 +123,12 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
         ns = vehicle_bench(Path(tmp) / "blocks", tire=tire, vehicle=vehicle,
                            options=StepOptions(scheme="linear_trapezoidal"), calls=calls // 10,
                            solver="blocks")  # fmt: skip
-        for key, label, base in (
+        for key, label, dense in (
             ("tmeasy_vehicle_step", "", dense_lt),
             ("tmeasy_vehicle_step_prepared", ", prepared", prepared["linear_trapezoidal"]),
         ):
             name = f"vehicle C step, linear_trapezoidal{label}, W by wheel blocks"
-            rows.append(row(name, ns[key], "ns", base, None, f"<= {BLOCKS_NS:g} ns",
+            rows.append(row(name, ns[key], "ns", dense, None, f"<= {BLOCKS_NS:g} ns",
                             ns[key] <= BLOCKS_NS))  # fmt: skip
         four_rhs = 4 * base["tmeasy_rhs_jac"]
         rows.append(row("vehicle C rhs + Jacobian (24 x 24)", rhs, "ns", four_rhs, rhs / four_rhs))
