@@ -20,7 +20,6 @@ import pytest
 
 from tmeasy_sym.cli.main import main
 
-
 #: SHA-256 of regular files by (path, device, inode, size, mtime, ctime): a file whose
 #: status is unchanged has the same bytes (any write sets its ctime, which no call can
 #: set back), so the inputs' 12 MB are read once per process, not twice per case.
