@@ -52,32 +52,36 @@ QUICK_MODULES = frozenset(
 )
 
 
-#: The costliest modules, costliest first (their total time in a full run from an
-#: empty kernel cache, ``--durations=0``): collected first, so that under
-#: ``pytest -n auto`` they are spread over the workers at the start and the run
-#: ends on short tests (longest first), instead of one worker finishing a lane change
-#: while the other has nothing left.
+#: The costliest modules (or tests, by node id), about costliest first (their total
+#: time in a full run from an empty kernel cache, ``--durations=0``): collected
+#: first, so that under ``pytest -n auto`` they are spread over the workers at the
+#: start and the run ends on short tests, instead of one worker finishing a lane
+#: change while the other has nothing left.  Modules that load a kernel another one compiles come
+#: later than it, so a worker does not wait for the other's compile: the two-track
+#: stop after the lane change (the vehicle's interval derivatives, some 20 s), the
+#: NMPC tests after notebook 09 (its per-sample step, some 16 s).
 COSTLIEST_FIRST = (
     "integration/test_lane_change.py",
+    "integration/test_notebooks.py::test_notebook_runs[09_closed_loop_abs]",
     "integration/test_notebooks.py",
-    "integration/test_abs.py",
+    "integration/test_ocp_envelope.py",
+    "integration/test_gsa.py",
+    "integration/test_ocp_budget.py",
+    "integration/test_ocp_starts.py",
+    "unit/test_chrono8_camber.py",
+    "integration/test_studies_cli.py",
+    "unit/test_kernel_cache_faults.py",
     "integration/test_ocp_two_track.py",
     "integration/test_cli_json.py",
-    "integration/test_codegen_hill.py",
-    "integration/test_gsa.py",
-    "integration/test_ocp_envelope.py",
-    "unit/test_chrono8.py",
-    "unit/test_kernel_cache_faults.py",
-    "unit/test_chrono8_camber.py",
-    "integration/test_ocp_budget.py",
-    "integration/test_abs_fmu.py",
     "integration/test_fmu.py",
-    "integration/test_launch.py",
-    "unit/test_vehicle_codegen.py",
-    "integration/test_ocp_accuracy.py",
-    "integration/test_gsa_dask.py",
     "unit/test_fit.py",
-    "integration/test_ocp_starts.py",
+    "integration/test_codegen_hill.py",
+    "integration/test_abs.py",
+    "unit/test_ocp_structured.py",
+    "integration/test_ocp_accuracy.py",
+    "unit/test_chrono8.py",
+    "unit/test_derivatives.py",
+    "integration/test_launch.py",
 )
 #: Modules whose tests share a costly module-scoped fixture (a solve, a build): each
 #: runs on one worker (an ``xdist_group`` of its own; ``--dist loadgroup`` in
@@ -99,19 +103,23 @@ def pytest_collection_modifyitems(config, items):
     :data:`SHARED_FIXTURE_MODULES` and put :data:`COSTLIEST_FIRST` first; a name
     that names no module fails."""
     root = Path(__file__).parent
-    named = QUICK_MODULES | SHARED_FIXTURE_MODULES | set(COSTLIEST_FIRST)
+    named = QUICK_MODULES | SHARED_FIXTURE_MODULES | {n.split("::")[0] for n in COSTLIEST_FIRST}
     missing = sorted(name for name in named if not (root / name).is_file())
     if missing:
         raise pytest.UsageError(f"tests/conftest.py: a module list names no module: {missing}")
-    rank = {name: k for k, name in enumerate(COSTLIEST_FIRST)}
-    relative = {}
+    rank = {}
     for item in items:
-        relative[item] = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
-        if relative[item] in QUICK_MODULES:
+        relative = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
+        if relative in QUICK_MODULES:
             item.add_marker(pytest.mark.quick)
-        if relative[item] in SHARED_FIXTURE_MODULES:
-            item.add_marker(pytest.mark.xdist_group(relative[item]))
-    items.sort(key=lambda item: rank.get(relative[item], len(rank)))  # stable: the rest in order
+        if relative in SHARED_FIXTURE_MODULES:
+            item.add_marker(pytest.mark.xdist_group(relative))
+        node = f"{relative}::{item.name}"
+        rank[item] = next(
+            (k for k, n in enumerate(COSTLIEST_FIRST) if node == n or relative == n),
+            len(COSTLIEST_FIRST),
+        )
+    items.sort(key=rank.__getitem__)  # stable: the rest in their order
 
 
 def hmmwv_like_tire(**changes) -> TireParameters:

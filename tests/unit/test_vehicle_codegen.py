@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tmeasy_sym.codegen.compiler import optimization_flags
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.codegen.hoist import hoist
@@ -57,8 +58,11 @@ def test_step_function_is_named(pair):
 
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler found")
 def test_generated_c_builds_and_runs(pair, tmp_path):
+    # at -O0 (the C is the benchmark's; -O2 compiles its 345 kB for some 10 s, and the
+    # timing is benchmarks/bench_vehicle.py's job)
     ns = vehicle_bench(tmp_path / "c", tire=pair[0], vehicle=pair[1],
-                       options=StepOptions(scheme="heun"), calls=200)  # fmt: skip
+                       options=StepOptions(scheme="heun"), calls=200,
+                       flags=optimization_flags("O0"))  # fmt: skip
     assert ns["tmeasy_vehicle_step"] > 0 and ns["tmeasy_vehicle_rhs_jac"] > 0
     assert ns["tmeasy_vehicle_step_prepared"] > 0
 
