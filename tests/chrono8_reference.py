@@ -50,6 +50,7 @@ rates, so the clamp acts on cx*xe + dx*dxe/dt); it clamps the road's mu to
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -396,7 +397,18 @@ def spring_force(tire, depth: float) -> float:
 
 
 def depth_at(tire, Fn: float) -> float:
-    """The depth with spring_force = Fn, by bisection (so as not to share a closed form) [m]."""
+    """The depth with spring_force = Fn, by bisection (so as not to share a closed form) [m].
+
+    Remembered per (cz1, cz2, FzN, Fn), the values it depends on: a grid of states at
+    a few loads asks for the same depths (the 200 bisection steps were half the time
+    of the camber grid's reference).
+    """
+    return _depth(tire.cz1, tire.cz2, tire.FzN, Fn)
+
+
+@functools.lru_cache(maxsize=4096)
+def _depth(cz1: float, cz2: float, FzN: float, Fn: float) -> float:
+    tire = _Spring(cz1=cz1, cz2=cz2, FzN=FzN)
     lo, hi = 0.0, 1.0
     while spring_force(tire, hi) < Fn:
         hi *= 2.0
@@ -412,6 +424,15 @@ def depth_at(tire, Fn: float) -> float:
     d = 0.5 * (lo + hi)
     a1, a2 = spring_coefficients(tire)
     return d - (spring_force(tire, d) - Fn) / (1000.0 * (a1 + 4.0 * a2 * d))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Spring:
+    """The values of a tire the vertical spring uses."""
+
+    cz1: float
+    cz2: float
+    FzN: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
