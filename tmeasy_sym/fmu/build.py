@@ -35,6 +35,7 @@ from ..errors import ParameterError
 from ..files import atomic_write, check_output_path
 from ..notes import compiling, size_text
 from .description import guid, model_description
+from .fmi2_common import TEMPLATE_PARTS
 from .models import FmuModel
 from .wrapper import WRAPPER
 
@@ -83,6 +84,7 @@ def _numbers(values) -> str:
 def wrapper_source(model: FmuModel, functions: list[ca.Function], guid_text: str, scheme: str):
     """The text of ``fmu.c``."""
     return WRAPPER.substitute(
+        **TEMPLATE_PARTS,
         identifier=model.identifier,
         scheme=scheme,
         max_step=repr(MAX_STEP),

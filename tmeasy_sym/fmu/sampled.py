@@ -38,6 +38,7 @@ from ..codegen.generate import C_FLAGS
 from ..errors import ParameterError
 from ..files import check_output_path
 from .build import _compile, _numbers, _write_zip, fmi2_headers
+from .fmi2_common import TEMPLATE_PARTS
 from .models import Variable
 from .sampled_wrapper import SAMPLED_WRAPPER
 
@@ -183,6 +184,7 @@ def sampled_source(model: SampledModel, functions: list[ca.Function], guid_text:
     """The text of ``fmu.c``."""
     settable = (*model.inputs, *model.parameters)
     return SAMPLED_WRAPPER.substitute(
+        **TEMPLATE_PARTS,
         identifier=model.identifier,
         sample_s=repr(float(model.sample_s)),
         ns=functions[1].nnz_in(0),

@@ -7,6 +7,9 @@ convention) is included into it, so the binary exports only the fmi2
 functions.  Value references: states ``[0, NX)``, their derivatives
 ``[NX, 2 NX)``, inputs, outputs, then parameters, in the order of
 :class:`~tmeasy_sym.fmu.models.FmuModel`.
+
+The FMI 2.0 functions every wrapper shares are :mod:`tmeasy_sym.fmu.fmi2_common`'s,
+filled in at their placeholders (``$fmi2_info``, ``$fmi2_state``, ...).
 """
 
 from __future__ import annotations
@@ -98,15 +101,7 @@ static void reset(Instance *c) {
   changed(c);
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
-                               const fmi2String categories[]) {
-  (void)n; (void)categories;
-  ((Instance *)c)->logging = on;
-  return fmi2OK;
-}
+$fmi2_info
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String location, const fmi2CallbackFunctions *cb,
@@ -124,19 +119,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
   return c;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
-
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolerance_defined, fmi2Real tol,
-                               fmi2Real start, fmi2Boolean stop_defined, fmi2Real stop) {
-  (void)tolerance_defined; (void)tol; (void)stop_defined; (void)stop;
-  ((Instance *)c)->time = start;
-  return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { reset((Instance *)c); return fmi2OK; }
+$fmi2_lifecycle
 
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                        fmi2Real value[]) {
@@ -169,66 +152,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
   return fmi2OK;
 }
 
-#define NO_VARIABLES(kind, type)                                                       \
-  fmi2Status fmi2Get##kind(fmi2Component c, const fmi2ValueReference vr[], size_t n,     \
-                           type value[]) {                                               \
-    (void)vr; (void)value;                                                               \
-    if (n) logmsg((Instance *)c, fmi2Error, "no " #kind " variables");                  \
-    return n ? fmi2Error : fmi2OK;                                                       \
-  }                                                                                      \
-  fmi2Status fmi2Set##kind(fmi2Component c, const fmi2ValueReference vr[], size_t n,     \
-                           const type value[]) {                                         \
-    (void)vr; (void)value;                                                               \
-    if (n) logmsg((Instance *)c, fmi2Error, "no " #kind " variables");                  \
-    return n ? fmi2Error : fmi2OK;                                                       \
-  }
-NO_VARIABLES(Integer, fmi2Integer)
-NO_VARIABLES(Boolean, fmi2Boolean)
-NO_VARIABLES(String, fmi2String)
-
-fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
-  Instance *copy = *state ? (Instance *)*state : malloc(sizeof *copy);
-  if (!copy) return fmi2Error;
-  memcpy(copy, comp, sizeof *copy);
-  *state = copy;
-  return fmi2OK;
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
-  memcpy(comp, state, sizeof(Instance));
-  return fmi2OK;
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
-  (void)comp;
-  free(*state);
-  *state = NULL;
-  return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
-  (void)c; (void)s;
-  *size = sizeof(Instance);
-  return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte bytes[], size_t n) {
-  if (n < sizeof(Instance)) {
-    logmsg((Instance *)c, fmi2Error, "buffer too small");
-    return fmi2Error;
-  }
-  memcpy(bytes, s, sizeof(Instance));
-  return fmi2OK;
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t n,
-                                   fmi2FMUstate *s) {
-  if (n != sizeof(Instance)) {
-    logmsg((Instance *)c, fmi2Error, "wrong state size");
-    return fmi2Error;
-  }
-  return fmi2GetFMUstate((fmi2Component)bytes, s);
-}
+$fmi2_state
 
 /* d unknown = J d known, J = d(xdot, y)/d(x, u) from the CasADi Jacobian (column major). */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference unknown[],
@@ -322,19 +246,7 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real nominal[]
 }
 
 /* Co-Simulation: the fixed-step scheme over the communication step, inputs held. */
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Integer order[], const fmi2Real value[]) {
-  (void)vr; (void)order; (void)value;
-  if (n) logmsg((Instance *)c, fmi2Error, "input derivatives are not supported");
-  return n ? fmi2Error : fmi2OK;
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                        size_t n, const fmi2Integer order[], fmi2Real value[]) {
-  (void)vr; (void)order; (void)value;
-  if (n) logmsg((Instance *)c, fmi2Error, "output derivatives are not supported");
-  return n ? fmi2Error : fmi2OK;
-}
+$fmi2_no_io_derivatives
 
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no_set_prior) {
   Instance *c = (Instance *)comp;
@@ -371,23 +283,5 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
   return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
-
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-  (void)c; (void)s; *value = fmi2OK; return fmi2Discard;
-}
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-  Instance *inst = (Instance *)c;
-  if (s == fmi2LastSuccessfulTime) { *value = inst->time; return fmi2OK; }
-  return fmi2Discard;
-}
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-  (void)c; (void)s; (void)value; return fmi2Discard;
-}
+$fmi2_status
 """)
