@@ -91,15 +91,16 @@ SCENARIO_PARAMETERS = (
     ("x_ref", "m", "distance scale (the point-mass stopping distance)"),
     ("noise", "", "measurement noise of the filter, a fraction of the scales"),
 )
-#: The bounds the FMU keeps on its inputs and parameters: name -> (bound, strict); a
-#: value at or below a strict bound (below a non-strict one) is refused with fmi2Error,
-#: and so is any value that is not finite (tmeasy_sym.fmu.sampled).
+#: The bounds the FMU keeps on its inputs and parameters, as the fields ``above`` and
+#: ``strict`` of their :class:`~tmeasy_sym.fmu.models.Variable`: a value at or below a
+#: strict bound (below a non-strict one) is refused with fmi2Error, and so is any value
+#: that is not finite (tmeasy_sym.fmu.sampled).
 BOUNDS = {
-    "TBmax": (0.0, True),
-    "v_ref": (0.0, True),
-    "x_ref": (0.0, True),
-    "noise": (0.0, False),
-    "mu_guess": (0.0, True),
+    "TBmax": {"above": 0.0},
+    "v_ref": {"above": 0.0},
+    "x_ref": {"above": 0.0},
+    "noise": {"above": 0.0, "strict": False},
+    "mu_guess": {"above": 0.0},
 }
 #: The options of ``tmeasy fmu`` this model adds (their dest; default None each).
 OPTIONS = ("nodes", "sample_ms", "horizon_s", "v0", "tbmax", "slope_deg")
@@ -159,9 +160,8 @@ def abs_fmu_model(
         else:
             group = "tire" if name in tire_layout(tire).names else "car"
             unit, text = units.get(name, ""), f"{group} {name} (the controller's model)"
-        above, strict = BOUNDS.get(name, (None, True))
         parameters.append(Variable(name=name, unit=unit, start=float(value), description=text,
-                                   above=above, strict=strict))  # fmt: skip
+                                   **BOUNDS.get(name, {})))  # fmt: skip
     assert layout.names[0] == "TBmax" and car_layout().size + tire_layout(tire).size + 5 == n_par
 
     u, p = ca.SX.sym("u", len(INPUTS)), ca.SX.sym("p", n_par)
@@ -211,8 +211,7 @@ def abs_fmu_model(
                 unit=un,
                 start=input_start.get(n, 0.0),
                 description=d,
-                above=BOUNDS.get(n, (None, True))[0],
-                strict=BOUNDS.get(n, (None, True))[1],
+                **BOUNDS.get(n, {}),
             )
             for n, un, d in INPUTS
         ),
