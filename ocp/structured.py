@@ -242,9 +242,7 @@ def _stored_or_built(block, variables, jit: bool, label: str, digest: str):
     return _block_functions(block, variables, jit, label, digest)
 
 
-def _block_functions(
-    block: ca.Function, variables: list[int], jit: bool, label: str, digest: str | None = None
-):
+def _block_functions(block: ca.Function, variables: list[int], jit: bool, label: str, digest: str):
     syms = [ca.SX.sym(block.name_in(j), block.sparsity_in(j)) for j in range(block.n_in())]
     x = ca.vertcat(*[ca.vec(syms[j]) for j in variables])
     others = [s for j, s in enumerate(syms) if j not in variables]
@@ -264,9 +262,8 @@ def _block_functions(
         except KernelBuildError as err:  # a failed build, an unwritable cache folder
             fallback_note(err, "the OCP's interval derivatives run uncompiled (CasADi's VM)")
         else:
-            if digest is not None:
-                _write_manifest(manifest_path(digest, variables), entries, hess,
-                                J.sparsity(), H.sparsity())  # fmt: skip
+            _write_manifest(manifest_path(digest, variables), entries, hess,
+                            J.sparsity(), H.sparsity())  # fmt: skip
     return jac, hess, J.sparsity(), H.sparsity()
 
 
@@ -274,7 +271,7 @@ def _block_functions(
 # ----------------------------------------------
 # Building the derivatives of a vehicle's interval block is symbolic work of
 # its own before any compile: the Hessian, CasADi's common-subexpression
-# elimination, the pieces and their C sources take 8 to 10 s on a quiet
+# elimination, the pieces and their C sources took about 4.5 s on a quiet
 # machine for the two-track stop and the lane change, in every process, also
 # when the libraries are in the cache.  The manifest (a small JSON file
 # beside the libraries) records which libraries a block's derivatives are
