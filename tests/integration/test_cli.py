@@ -261,13 +261,11 @@ def test_version_and_help_show_defaults():
         [str(script), "hill", "--help"], capture_output=True, text=True, check=True
     ).stdout
     helps = {"hill": text}
-    import argparse
+    from tests.unit.test_cli_help import subcommands
 
-    from tmeasy_sym.cli.main import build_parser
-
-    (sub,) = [a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)]
+    parsers = subcommands()
     for command in ("forces", "curves", "tires", "codegen", "sweep", "braking"):
-        helps[command] = sub.choices[command].format_help()
+        helps[command] = parsers[command].format_help()
     for command, text in helps.items():
         assert "(default: paper)" in text, command  # --tire
         assert "``" not in text and ":mod:" not in text and ":func:" not in text, command
