@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import shutil
 
-from ..errors import TMeasyError
+from ..errors import ParameterError, TMeasyError
 
 
 class BuildError(TMeasyError, RuntimeError):
@@ -33,3 +33,17 @@ def find_compiler() -> str | None:
     """The C compiler: ``$CC`` if set, else the first of cc, gcc, clang on PATH."""
     names = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
     return next((path for path in map(shutil.which, names) if path), None)
+
+
+def required_compiler(compiler: str | None = None) -> str:
+    """``compiler``, else :func:`find_compiler`'s.
+
+    Raises
+    ------
+    ParameterError
+        There is none (field ``CC``).
+    """
+    compiler = compiler or find_compiler()
+    if compiler is None:
+        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    return compiler

@@ -33,7 +33,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
+from ..errors import SimulationError
 from ..files import atomic_folder
 from ..model.functions import quarter_car_function, tire_function
 from ..notes import compiling
@@ -41,8 +41,9 @@ from ..params.parameters import QuarterCarParameters, TireParameters
 from ..sim.results import SimulationResult
 from ..sim.scenario import Scenario
 from .c_sources import bench_source, driver_source
-from .compiler import C_FLAGS, BuildError, find_compiler
+from .compiler import C_FLAGS, BuildError, required_compiler
 from .compiler import MATH_FLAGS as MATH_FLAGS  # by their former home
+from .compiler import find_compiler as find_compiler
 from .compiler import optimization_flags as optimization_flags
 from .fixed_step import (
     RHS_FIXED,
@@ -186,9 +187,7 @@ def build(
     when no compiler is found and :class:`BuildError` with the compiler's
     messages when a command fails.
     """
-    compiler = compiler or find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    compiler = required_compiler(compiler)
     commands = build_commands(compiler, flags)
     with compiling("the generated C code", f"{len(commands)} compiler commands"):
         for role, command in commands.items():

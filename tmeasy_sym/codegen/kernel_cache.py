@@ -65,7 +65,7 @@ except ImportError:  # not POSIX: no locks, the compiler runs as a plain child
     fcntl = None
 
 from ..cache import keyed_cache
-from ..errors import ParameterError, TMeasyError
+from ..errors import TMeasyError
 from ..notes import compiling, duration_text, note, size_text
 from . import compiler as _compiler
 
@@ -206,9 +206,7 @@ def load_compiled(
         process held the entry's lock for :data:`LOCK_TIMEOUT` s, or the
         library does not load after a rebuild.
     """
-    compiler = compiler or _compiler.find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    compiler = _compiler.required_compiler(compiler)
     path = entry_path(name, source, compiler, level)
     what = what or f"kernel {name}"
     failure, rebuilt = None, False

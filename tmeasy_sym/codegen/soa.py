@@ -336,9 +336,7 @@ def soa_batch(
     """
     native = _flag(native, NATIVE_ENV, "native")
     fast_math = _flag(fast_math, FAST_MATH_ENV, "fast_math")
-    compiler = compiler or compilers.find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    compiler = compilers.required_compiler(compiler)
     pragmas = (native_pragma(compiler),) if native else ()
     if fast_math:
         pragmas += ('#pragma GCC optimize("fast-math")',)

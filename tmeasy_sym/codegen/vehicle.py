@@ -33,6 +33,7 @@ from ..notes import compiling, size_text
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_vector
 from .c_sources import TIMING_C
+from .compiler import required_compiler
 from .fixed_step import (
     StepOptions,
     block_solver,
@@ -41,7 +42,7 @@ from .fixed_step import (
     step_of,
     with_jacobian,
 )
-from .generate import C_FLAGS, BuildError, find_compiler
+from .generate import C_FLAGS, BuildError
 from .hoist import hoist
 
 if TYPE_CHECKING:  # an annotation only: the scenario is the simulation's
@@ -242,9 +243,7 @@ def vehicle_bench(
         The compiler failed.
     """
     options = options or StepOptions()
-    compiler = find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    compiler = required_compiler()
     out = Path(directory)
     step = vehicle_step_function(tire, options, solver)
     prepared = hoist(step, VEHICLE_FIXED)

@@ -39,7 +39,6 @@ batch kernels of :mod:`.soa`.
 from __future__ import annotations
 
 import ctypes
-import os
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -704,9 +703,7 @@ def lanes_bench(
     SimulationError
         The program failed.
     """
-    cc = compilers.find_compiler()
-    if cc is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    cc = compilers.required_compiler()
     kernel = vehicle_lanes(tire)
     q = kernel.prepare([0.0, 0.0, 1.0, 1.0], tire_vector(tire), vehicle_vector(vehicle), h)
     source, _ = lanes_source(tire)

@@ -28,8 +28,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..codegen.compiler import required_compiler
 from ..codegen.fixed_step import StepOptions, step_of
-from ..codegen.generate import C_FLAGS, BuildError, find_compiler
+from ..codegen.generate import C_FLAGS, BuildError
 from ..codegen.hoist import hoist
 from ..errors import ParameterError
 from ..files import atomic_write, check_output_path
@@ -105,9 +106,7 @@ def wrapper_source(model: FmuModel, functions: list[ca.Function], guid_text: str
 
 
 def _compile(directory: Path, identifier: str, headers: Path, flags: tuple[str, ...]) -> Path:
-    compiler = find_compiler()
-    if compiler is None:
-        raise ParameterError("CC", os.environ.get("CC"), "no C compiler found (cc, gcc, clang)")
+    compiler = required_compiler()
     library = directory / f"{identifier}.so"
     command = [compiler, *flags, "-shared", "-fPIC", "-fvisibility=hidden", "-I", str(headers)]
     command += ["-o", str(library), "fmu.c", "-lm"]
