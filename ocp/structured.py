@@ -49,6 +49,7 @@ their own.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import itertools
@@ -292,7 +293,7 @@ def manifest_path(digest: str, variables) -> Path:
     """The manifest of the compiled derivatives of the block of serialization
     digest ``digest`` over its inputs ``variables`` (in the kernel cache)."""
     parts = [digest, repr(tuple(variables)), str(PIECE_INSTRUCTIONS), str(LARGE_SOURCE_BYTES),
-             large_kernel_level(), find_compiler() or "", ca.__version__, _DERIVATION,
+             large_kernel_level(), find_compiler() or "", ca.__version__, _derivation(),
              str(MANIFEST_FORMAT)]  # fmt: skip
     key = hashlib.sha256("\0".join(parts).encode()).hexdigest()
     return kernel_cache_dir() / f"ocp-block-manifest-{key[:24]}.json"
@@ -532,10 +533,9 @@ def _hessian_triplets(local: ca.Sparsity, rest: ca.Sparsity, index, n_w: int, N:
     return rows, cols, sources, weights, N * nnz + rr.size
 
 
-#: The source of the code that derives and compiles a block's derivatives, part
-#: of a manifest's name (read once, when the module is imported).
-_DERIVATION = hashlib.sha256(
-    "".join(
-        inspect.getsource(f) for f in (_block_functions, _compiled, _libraries, pieces, _nonzeros)
-    ).encode()
-).hexdigest()
+@functools.cache
+def _derivation() -> str:
+    """Digest of the source of the code that derives and compiles a block's derivatives,
+    part of a manifest's name (read on the first manifest, not when the module loads)."""
+    functions = (_block_functions, _compiled, _libraries, pieces, _nonzeros)
+    return hashlib.sha256("".join(inspect.getsource(f) for f in functions).encode()).hexdigest()
