@@ -56,10 +56,10 @@ QUICK_MODULES = frozenset(
 #: time in a full run from an empty kernel cache, ``--durations=0``): collected
 #: first, so that under ``pytest -n auto`` they are spread over the workers at the
 #: start and the run ends on short tests, instead of one worker finishing a lane
-#: change while the other has nothing left.  Modules that load a kernel another one compiles come
-#: later than it, so a worker does not wait for the other's compile: the two-track
-#: stop after the lane change (the vehicle's interval derivatives, some 20 s), the
-#: NMPC tests after notebook 09 (its per-sample step, some 16 s).
+#: change while the other has nothing left.  Modules that load a kernel another one
+#: compiles come later than it, so a worker does not wait for the other's compile:
+#: the NMPC tests after notebook 09 (its per-sample step, some 16 s).  (The grouped
+#: modules below are scheduled before all of these: see SHARED_FIXTURE_GROUPS.)
 COSTLIEST_FIRST = (
     "integration/test_lane_change.py",
     "integration/test_notebooks.py::test_notebook_runs[09_closed_loop_abs]",
@@ -83,27 +83,32 @@ COSTLIEST_FIRST = (
     "unit/test_derivatives.py",
     "integration/test_launch.py",
 )
-#: Modules whose tests share a costly module-scoped fixture (a solve, a build): each
-#: runs on one worker (an ``xdist_group`` of its own; ``--dist loadgroup`` in
-#: pyproject.toml), so the fixture is not computed on both.
-SHARED_FIXTURE_MODULES = frozenset(
-    {
-        "integration/test_lane_change.py",
-        "integration/test_ocp_two_track.py",
-        "integration/test_abs_fmu.py",
-        "integration/test_fmu.py",
-        "integration/test_ocp_braking.py",
-        "unit/test_fit.py",
-    }
-)
+#: Modules whose tests share a costly module-scoped fixture (a solve, a build), by
+#: the ``xdist_group`` they run in (``--dist loadgroup`` in pyproject.toml): a group
+#: runs on one worker, in the order above, so its fixtures are not computed on both.
+#: pytest-xdist hands out the groups first, the largest (most tests) first, before
+#: the single tests in collection order.  The lane change and the two-track stop
+#: share one group: both load the vehicle's compiled interval derivatives (some 20 s
+#: of compiling at -O0), and in two groups they started together on the two workers,
+#: the second waiting for the first's compile (the two-track fixture took 39 s
+#: instead of 9 s).
+SHARED_FIXTURE_GROUPS = {
+    "integration/test_lane_change.py": "vehicle-interval-blocks",
+    "integration/test_ocp_two_track.py": "vehicle-interval-blocks",
+    "integration/test_abs_fmu.py": "integration/test_abs_fmu.py",
+    "integration/test_fmu.py": "integration/test_fmu.py",
+    "integration/test_ocp_braking.py": "integration/test_ocp_braking.py",
+    "unit/test_fit.py": "unit/test_fit.py",
+}
 
 
 def pytest_collection_modifyitems(config, items):
     """Mark the tests of :data:`QUICK_MODULES` ``quick``, group those of
-    :data:`SHARED_FIXTURE_MODULES` and put :data:`COSTLIEST_FIRST` first; a name
+    :data:`SHARED_FIXTURE_GROUPS` and put :data:`COSTLIEST_FIRST` first; a name
     that names no module fails."""
     root = Path(__file__).parent
-    named = QUICK_MODULES | SHARED_FIXTURE_MODULES | {n.split("::")[0] for n in COSTLIEST_FIRST}
+    listed = {n.split("::")[0] for n in COSTLIEST_FIRST}
+    named = QUICK_MODULES | set(SHARED_FIXTURE_GROUPS) | listed
     missing = sorted(name for name in named if not (root / name).is_file())
     if missing:
         raise pytest.UsageError(f"tests/conftest.py: a module list names no module: {missing}")
@@ -112,8 +117,8 @@ def pytest_collection_modifyitems(config, items):
         relative = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
         if relative in QUICK_MODULES:
             item.add_marker(pytest.mark.quick)
-        if relative in SHARED_FIXTURE_MODULES:
-            item.add_marker(pytest.mark.xdist_group(relative))
+        if relative in SHARED_FIXTURE_GROUPS:
+            item.add_marker(pytest.mark.xdist_group(SHARED_FIXTURE_GROUPS[relative]))
         node = f"{relative}::{item.name}"
         rank[item] = next(
             (k for k, n in enumerate(COSTLIEST_FIRST) if node == n or relative == n),
