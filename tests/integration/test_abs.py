@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import pytest
 
+import tmeasy_sym as tm
 import tmeasy_sym.cli.main as cli
 from ocp.baselines import slip_controller
 from ocp.control import NmpcOptions, run_abs
@@ -73,6 +74,8 @@ def test_command_json_on_a_slope_holds(tmeasy, capsys, tmp_path):
     assert tmeasy(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= KEYS and out["success"] and out["held"]
+    # the keys every --json has (tests/integration/test_cli_json.py leaves them to this test)
+    assert out["version"] == tm.__version__ and 0 < out["wall_time_s"] < 600
     assert out["ratio_to_optimum"] <= 1.03 and out["nodes"] == 5
     assert out["sample_time_s"] == 0.002 and plot.stat().st_size > 10_000
 

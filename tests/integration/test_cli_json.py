@@ -29,8 +29,10 @@ COMMANDS = subcommands()
 #: Commands whose own tests already run their command line with ``--json`` and
 #: check this test's two keys (the version and the wall time) on the answer;
 #: running them here too would solve the same problem again (the lane change
-#: is the slowest command of the suite, the fit the second).
+#: is the slowest command of the suite, the fit the second; the NMPC's command
+#: would compile or wait for its per-sample kernel).
 CHECKED_ELSEWHERE = {
+    "abs": "tests/integration/test_abs.py (test_command_json_on_a_slope_holds)",
     "lane-change": "tests/integration/test_lane_change.py (the module fixture `maximum`)",
     "fit": "tests/unit/test_fit.py (the module fixture `hmmwv_fit`)",
 }
