@@ -11,8 +11,6 @@ import dataclasses
 import itertools
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 
@@ -292,16 +290,13 @@ def test_cli_prints_writes_and_the_file_loads(tmp_path, capsys):
         (["--guess", CAR, "--out", "x.txt"], "--out = 'x.txt': must end in .toml"),
     ],
 )
-def test_cli_refuses_bad_specs_in_one_line(argv, words, tmp_path):
-    done = subprocess.run(
-        [sys.executable, "-m", "tmeasy_sym", "tires", *argv],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
-    assert done.returncode == 2
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and words in lines[0], done.stderr
-    assert done.stdout == ""
+def test_cli_refuses_bad_specs_in_one_line(argv, words, tmp_path, capsys, monkeypatch):
+    # in this process (tests/integration/test_cli_errors.py runs user errors through
+    # the console script, a second interpreter start per case)
+    monkeypatch.chdir(tmp_path)
+    assert main(["tires", *argv]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], captured.err
+    assert "Traceback" not in captured.err and captured.out == ""
     assert not (tmp_path / "x.toml").exists() and not (tmp_path / "x.txt").exists()
