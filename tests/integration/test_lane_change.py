@@ -112,16 +112,17 @@ def test_the_largest_entry_speed_is_physically_plausible(maximum, setup):
 
 def test_a_two_percent_faster_fixed_entry_is_infeasible(maximum, capsys):
     v0 = 1.02 * maximum[1]["entry_speed_m_s"]
-    # on the coarse mesh (about 66 intervals from about 40): 2 % is far more than the
-    # largest entry speed's change with the mesh (22.389 to 22.412 m/s from N = 56 to 133)
+    # on a coarse mesh (about 44 intervals from about 30: 107 IPOPT iterations in all,
+    # 235 on --nodes 50): 2 % is four times the largest entry speed's change with the mesh
+    # (22.340 m/s there, 22.222 m/s on the default mesh)
     code, data, err = run(capsys, "--objective", "min-time", "--v0", f"{v0:.6f}",
-                          "--nodes", "50", "--json")  # fmt: skip
+                          "--nodes", "30", "--json")  # fmt: skip
     assert code == 3, err
     assert data["status"] == "Infeasible_Entry_Speed" and not data["success"]
     assert f"{v0:g}" in data["message"] and data["entry_speed_m_s"] < v0
     # the message names the largest entry speed on that mesh, within the mesh's change
     largest = float(data["message"].split("largest entry speed of this course, ")[1].split()[0])
-    assert largest == pytest.approx(maximum[1]["entry_speed_m_s"], rel=5e-3)
+    assert largest == pytest.approx(maximum[1]["entry_speed_m_s"], rel=1e-2)
     for key in KEYS:
         assert key in data, key
     assert err.count("\n") == 1 and "Infeasible_Entry_Speed" in err and "Traceback" not in err
