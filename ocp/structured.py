@@ -39,12 +39,13 @@ the Hessian split by its nonzeros into pieces of at most
 the pieces repeat some shared subexpressions: 164 k instructions in two
 pieces for the 150 k), and a source of :data:`LARGE_SOURCE_BYTES` or more is
 compiled at the level ``$TMEASY_LARGE_KERNEL_LEVEL`` names, -O0 by default
-(:func:`large_kernel_level`).  Measured on the two-track stop from 20 m/s,
-one process from an empty kernel cache: 32 s of wall time at -O0 against
-144 s at -O2 (the solve itself 10.1 s against 6.8 s: -O0 code is slower per
-call).  A user who solves many stops on one machine sets
-``TMEASY_LARGE_KERNEL_LEVEL=O2`` once: the -O2 libraries are entries of
-their own.
+(:func:`large_kernel_level`; ``$TMEASY_KERNEL_LEVEL`` sets the level of every
+kernel, these included: :func:`tmeasy_sym.codegen.kernel_cache.kernel_level`).
+Measured on the two-track stop from 20 m/s, one process from an empty
+kernel cache: 32 s of wall time at -O0 against 144 s at -O2 (the solve
+itself 10.1 s against 6.8 s: -O0 code is slower per call).  A user who
+solves many stops on one machine sets ``TMEASY_LARGE_KERNEL_LEVEL=O2``
+once: the -O2 libraries are entries of their own.
 """
 
 from __future__ import annotations
@@ -70,6 +71,7 @@ from tmeasy_sym.codegen.kernel_cache import (
     entry_path,
     fallback_note,
     kernel_cache_dir,
+    kernel_level,
     load_compiled,
     verified,
 )
@@ -293,8 +295,8 @@ def manifest_path(digest: str, variables) -> Path:
     """The manifest of the compiled derivatives of the block of serialization
     digest ``digest`` over its inputs ``variables`` (in the kernel cache)."""
     parts = [digest, repr(tuple(variables)), str(PIECE_INSTRUCTIONS), str(LARGE_SOURCE_BYTES),
-             large_kernel_level(), find_compiler() or "", ca.__version__, _derivation(),
-             str(MANIFEST_FORMAT)]  # fmt: skip
+             large_kernel_level(), kernel_level(""), find_compiler() or "", ca.__version__,
+             _derivation(), str(MANIFEST_FORMAT)]  # fmt: skip
     key = hashlib.sha256("\0".join(parts).encode()).hexdigest()
     return kernel_cache_dir() / f"ocp-block-manifest-{key[:24]}.json"
 
@@ -389,7 +391,7 @@ def _libraries(functions: list[ca.Function], what: str, level: str):
         gen.add(F)
         source = gen.dump()
         label = what if len(functions) == 1 else f"{what}, part {k + 1} of {len(functions)}"
-        lib_level = level if len(source) >= LARGE_SOURCE_BYTES else "O2"
+        lib_level = kernel_level(level if len(source) >= LARGE_SOURCE_BYTES else "O2")
         loader = _external(F.name())
         out.append(load_compiled("ocp-block", source, loader, compiler, what=label,
                                  level=lib_level))  # fmt: skip

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -9,8 +10,19 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from tmeasy_sym.codegen.kernel_cache import LEVEL_ENV
 from tmeasy_sym.params.parameters import TireParameters
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+
+#: The suite compiles its kernels at -O0 (unless $TMEASY_KERNEL_LEVEL says otherwise):
+#: it checks values, not speed (benchmarks/ measures that, at each kernel's own
+#: level), and -O0 compiles several times faster: on a busy 2-core machine,
+#: test_ocp_envelope.py and test_abs.py took 37 s at -O0, 47 s at -O1 and 49 s at
+#: -O2 from an empty kernel cache, the NMPC's 946 kB step compiled in 3.8 s
+#: instead of 18.9 s.  Set here, before any kernel is built, so the notebooks'
+#: kernels and the child processes inherit it.  The tests of the levels themselves
+#: remove it (monkeypatch.delenv).
+os.environ.setdefault(LEVEL_ENV, "O0")
 
 #: The modules of ``pytest -m quick``: one or more from each layer (parameters
 #: and files, the characteristic and its derivatives, contact and road, the

@@ -11,6 +11,7 @@ import pytest
 
 import tmeasy_sym as tm
 from tmeasy_sym.codegen import batch as cbatch
+from tmeasy_sym.codegen import kernel_cache as kc
 from tmeasy_sym.codegen import soa, soa_emit
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.model.batch import physical_steady_force_function
@@ -246,6 +247,7 @@ def test_an_operation_without_a_c_form_falls_back_to_the_per_point_kernel(monkey
 def test_compiled_once_into_the_cache_with_a_note(monkeypatch, tmp_path, tire, capsys):
     monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
     monkeypatch.delenv("TMEASY_QUIET", raising=False)
+    monkeypatch.delenv(kc.LEVEL_ENV, raising=False)  # the kernel's own level (the suite sets O0)
     F = steady_force_function(tire)
     kernel = soa.soa_batch(F, (0, 1, 2), native=False)
     err = capsys.readouterr().err
@@ -255,6 +257,24 @@ def test_compiled_once_into_the_cache_with_a_note(monkeypatch, tmp_path, tire, c
     again = soa.soa_batch(F, (0, 1, 2), native=False)
     assert again.path == kernel.path and again.path.stat().st_mtime_ns == stamp
     assert capsys.readouterr().err == ""
+
+
+def test_the_level_variable_sets_every_kernels_level(monkeypatch, tmp_path, tire, capsys):
+    monkeypatch.setenv(cbatch.CACHE_ENV, str(tmp_path))
+    monkeypatch.delenv("TMEASY_QUIET", raising=False)
+    F = steady_force_function(tire)
+    monkeypatch.setenv(kc.LEVEL_ENV, "O1")
+    one = soa.soa_batch(F, (0, 1, 2), native=False)
+    assert "of C at -O1" in capsys.readouterr().err
+    monkeypatch.setenv(kc.LEVEL_ENV, "")  # empty: the kernel's own level, an entry of its own
+    own = soa.soa_batch(F, (0, 1, 2), native=False)
+    assert "of C at -O3" in capsys.readouterr().err and own.path != one.path
+    x = [np.array([0.1, -0.3]), np.array([0.2, 0.0]), np.array([3e3, 5e3]), tire_vector(tire)]
+    assert all(map(np.array_equal, one(x, 2, 1), own(x, 2, 1)))
+    monkeypatch.setenv(kc.LEVEL_ENV, "-O2")
+    with pytest.raises(tm.ParameterError) as info:
+        soa.soa_batch(F, (0, 1, 2), native=False)
+    assert info.value.field == kc.LEVEL_ENV and "must be one of O0, O1, O2, O3" in str(info.value)
 
 
 def test_bad_options_name_the_field(tire, monkeypatch):

@@ -36,6 +36,13 @@ is every compile, not an estimate of the long ones: a compile happens once per
 machine and kernel, and on a loaded machine even the smallest kernel can take
 seconds.
 
+Each kernel has its level (-O2 for most, -O3 for the SoA batch loops, -O0
+for sources of 1 MB or more); ``$TMEASY_KERNEL_LEVEL`` (:data:`LEVEL_ENV`,
+one of :data:`LEVELS`) compiles every kernel at that level instead
+(:func:`kernel_level`), for example O0 for the shortest compiles where
+speed does not matter (the test suite sets it: it checks values, not
+speed), O3 for the fastest code.  The level is part of an entry's name.
+
 A caller that can do without a kernel catches :class:`KernelBuildError` and
 says so with :func:`fallback_note`: one :class:`KernelFallbackWarning` per
 fault and process (a cache folder that cannot be written is one fault,
@@ -65,7 +72,7 @@ except ImportError:  # not POSIX: no locks, the compiler runs as a plain child
     fcntl = None
 
 from ..cache import keyed_cache
-from ..errors import TMeasyError
+from ..errors import ParameterError, TMeasyError
 from ..notes import compiling, duration_text, note, size_text
 from . import compiler as _compiler
 
@@ -74,6 +81,25 @@ CACHE_ENV = "TMEASY_KERNEL_CACHE"
 FLAGS = (*_compiler.C_FLAGS, "-fPIC", "-shared")
 #: The optimization levels a kernel may be compiled at (``load_compiled(level=...)``).
 LEVELS = ("O0", "O1", "O2", "O3")
+#: Environment variable naming the level of every kernel, in place of each one's own.
+LEVEL_ENV = "TMEASY_KERNEL_LEVEL"
+
+
+def kernel_level(level: str = "O2") -> str:
+    """The level a kernel of level ``level`` is compiled at: ``$TMEASY_KERNEL_LEVEL``
+    (one of :data:`LEVELS`) where it is set and not empty, else ``level``.
+
+    Raises
+    ------
+    ParameterError
+        ``$TMEASY_KERNEL_LEVEL`` is not one of :data:`LEVELS`.
+    """
+    value = os.environ.get(LEVEL_ENV, "")
+    if not value:
+        return level
+    if value not in LEVELS:
+        raise ParameterError(LEVEL_ENV, value, f"must be one of {', '.join(LEVELS)}")
+    return value
 
 
 def flags(level: str = "O2") -> tuple[str, ...]:
@@ -141,7 +167,9 @@ def kernel_cache_dir() -> Path:
 
 
 def entry_path(name: str, source: str, compiler: str, level: str = "O2") -> Path:
-    """The library of C ``source`` built by ``compiler`` at ``level`` (in the cache folder)."""
+    """The library of C ``source`` built by ``compiler`` at ``level`` (in the cache folder;
+    at ``$TMEASY_KERNEL_LEVEL`` where it is set: :func:`kernel_level`)."""
+    level = kernel_level(level)
     digest = hashlib.sha256("\0".join([source, compiler, *flags(level)]).encode()).hexdigest()
     return kernel_cache_dir() / f"{name}-{digest[:24]}.so"
 
@@ -189,7 +217,8 @@ def load_compiled(
 
     ``what`` names the kernel in the notes of a compile (default ``kernel
     NAME``); ``level`` is the optimization level (:data:`LEVELS`; part of the
-    entry's name, so each level has its own entry).
+    entry's name, so each level has its own entry), unless
+    ``$TMEASY_KERNEL_LEVEL`` names another (:func:`kernel_level`).
 
     The library is verified before ``load`` sees it (see the module
     docstring); one that fails the check, or whose ``load`` raises OSError,
@@ -200,13 +229,15 @@ def load_compiled(
     Raises
     ------
     ParameterError
-        No C compiler is found (field ``CC``).
+        No C compiler is found (field ``CC``), or ``$TMEASY_KERNEL_LEVEL`` is
+        not a level.
     KernelBuildError
         The compiler failed, the cache folder cannot be written, another
         process held the entry's lock for :data:`LOCK_TIMEOUT` s, or the
         library does not load after a rebuild.
     """
     compiler = _compiler.required_compiler(compiler)
+    level = kernel_level(level)
     path = entry_path(name, source, compiler, level)
     what = what or f"kernel {name}"
     failure, rebuilt = None, False
