@@ -171,7 +171,21 @@ def _clustered(lo: float, hi: float) -> np.ndarray:
     return np.where(u < 0, -lo * -(u * u), hi * u * u)
 
 
-def _grid(tir: TirFile, Fz: float, gamma: float):
+def combined_slip_keys(tir: TirFile) -> list[str]:
+    """The combined-slip coefficients RBX1, RBY1 that ``tir`` lacks (or gives as 0).
+
+    Without them the Magic Formula's weighting functions are 1: its combined
+    forces are the pure ones, with no friction limit, which no combined-slip
+    model follows.
+    """
+    return [
+        key
+        for section, key in (("LONGITUDINAL_COEFFICIENTS", "RBX1"), ("LATERAL_COEFFICIENTS", "RBY1"))
+        if tir.value(section, key, 0.0) == 0.0
+    ]
+
+
+def _grid(tir: TirFile, Fz: float, gamma: float, combined: bool = True):
     """kappa, alpha, kind of one load's rows, and notes on the ranges."""
     klo, khi, kfound = _slip_range(tir, "LONG_SLIP_RANGE", "KPUMIN", "KPUMAX", KAPPA_FLOOR, 1.0)
     alo, ahi, afound = _slip_range(
@@ -182,7 +196,7 @@ def _grid(tir: TirFile, Fz: float, gamma: float):
     kind = ["pure_x"] * PURE_POINTS + ["pure_y"] * PURE_POINTS
     ck = np.linspace(max(klo, -COMBINED_KAPPA), min(khi, COMBINED_KAPPA), COMBINED_POINTS)
     ca_ = np.linspace(max(alo, -COMBINED_ALPHA), min(ahi, COMBINED_ALPHA), COMBINED_POINTS)
-    for k in ck:
+    for k in ck if combined else ():
         for a in ca_:
             if abs(k) > 1e-12 and abs(a) > 1e-12:
                 kappa.append(k)
@@ -244,16 +258,23 @@ def tir_data(tir: TirFile, *, loads=None, camber_deg: float = 0.0) -> FitData:
     FitData
         Per load: a pure longitudinal curve over KPUMIN..KPUMAX (from
         :data:`KAPPA_FLOOR`), a pure lateral one over ALPMIN..ALPMAX (within
-        :data:`ALPHA_CAP`), a combined grid; rows where the Magic Formula's
+        :data:`ALPHA_CAP`), a combined grid (none when the file lacks RBX1 or
+        RBY1); rows where the Magic Formula's
         force has the wrong sign (not physical) are left out and reported.
     """
 
     gamma = math.radians(_camber(camber_deg, tir))
     chosen, notes = fit_loads(tir, loads)
+    missing = combined_slip_keys(tir)
+    if missing:
+        notes.append(
+            f"no combined rows: the file has no combined-slip coefficient {', '.join(missing)}"
+            " (0), so its combined forces are the pure ones without a friction limit"
+        )
     rows = {k: [] for k in ("kappa", "alpha", "kind", "Fz")}
     ranges = None
     for Fz in chosen:
-        kappa, alpha, kind, range_notes, ranges = _grid(tir, Fz, gamma)
+        kappa, alpha, kind, range_notes, ranges = _grid(tir, Fz, gamma, not missing)
         rows["kappa"].append(kappa)
         rows["alpha"].append(alpha)
         rows["kind"].append(kind)
