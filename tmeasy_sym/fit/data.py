@@ -174,13 +174,18 @@ def _clustered(lo: float, hi: float) -> np.ndarray:
 def combined_slip_keys(tir: TirFile) -> list[str]:
     """The combined-slip coefficients RBX1, RBY1 that ``tir`` lacks (or gives as 0).
 
-    Without them the Magic Formula's weighting functions are 1: its combined
-    forces are the pure ones, with no friction limit, which no combined-slip
-    model follows.
+    Without RBX1 (RBY1) the Magic Formula's weighting function of Fx (Fy) is 1:
+    its combined force is the pure one, with no friction limit, which no
+    combined-slip model follows; those combined values are not fitted (nor
+    Mz's, which is made of both forces), and without either there are no
+    combined rows.
     """
     return [
         key
-        for section, key in (("LONGITUDINAL_COEFFICIENTS", "RBX1"), ("LATERAL_COEFFICIENTS", "RBY1"))
+        for section, key in (
+            ("LONGITUDINAL_COEFFICIENTS", "RBX1"),
+            ("LATERAL_COEFFICIENTS", "RBY1"),
+        )
         if tir.value(section, key, 0.0) == 0.0
     ]
 
@@ -258,23 +263,29 @@ def tir_data(tir: TirFile, *, loads=None, camber_deg: float = 0.0) -> FitData:
     FitData
         Per load: a pure longitudinal curve over KPUMIN..KPUMAX (from
         :data:`KAPPA_FLOOR`), a pure lateral one over ALPMIN..ALPMAX (within
-        :data:`ALPHA_CAP`), a combined grid (none when the file lacks RBX1 or
-        RBY1); rows where the Magic Formula's
-        force has the wrong sign (not physical) are left out and reported.
+        :data:`ALPHA_CAP`), a combined grid (see :func:`combined_slip_keys`);
+        rows where the Magic Formula's force has the wrong sign (not
+        physical) are left out and reported.
     """
 
     gamma = math.radians(_camber(camber_deg, tir))
     chosen, notes = fit_loads(tir, loads)
     missing = combined_slip_keys(tir)
+    # the combined quantities without their reduction: Fx needs RBX1, Fy RBY1, Mz both
+    unlimited = {"Fx"} if "RBX1" in missing else set()
+    unlimited |= {"Fy", "Mz"} if "RBY1" in missing else set()
+    unlimited |= {"Mz"} if missing else set()
     if missing:
         notes.append(
-            f"no combined rows: the file has no combined-slip coefficient {', '.join(missing)}"
-            " (0), so its combined forces are the pure ones without a friction limit"
+            f"combined {', '.join(sorted(unlimited))} not fitted: the file has no combined-slip"
+            f" coefficient {', '.join(missing)} (0), so its combined"
+            f" {'forces are' if len(missing) > 1 else 'force is'} the pure one"
+            f"{'s' if len(missing) > 1 else ''}, without a friction limit"
         )
     rows = {k: [] for k in ("kappa", "alpha", "kind", "Fz")}
     ranges = None
     for Fz in chosen:
-        kappa, alpha, kind, range_notes, ranges = _grid(tir, Fz, gamma, not missing)
+        kappa, alpha, kind, range_notes, ranges = _grid(tir, Fz, gamma, len(missing) < 2)
         rows["kappa"].append(kappa)
         rows["alpha"].append(alpha)
         rows["kind"].append(kind)
@@ -284,6 +295,8 @@ def tir_data(tir: TirFile, *, loads=None, camber_deg: float = 0.0) -> FitData:
     kind, Fz = np.concatenate(rows["kind"]), np.concatenate(rows["Fz"])
     F = mf_function(tir).map(kappa.size)
     Fx, Fy, Mz = (np.asarray(v).ravel() for v in F(kappa, alpha, Fz, np.full(kappa.size, gamma)))
+    for values in (v for q, v in zip(QUANTITIES, (Fx, Fy, Mz), strict=True) if q in unlimited):
+        values[kind == "combined"] = np.nan
     data = FitData(
         sx=kappa / (1.0 + kappa),
         sy=-np.tan(alpha) / (1.0 + kappa),
