@@ -7,6 +7,9 @@ import numpy as np
 from ..errors import ParameterError
 from .data import FitData
 
+#: Smallest |Fy| (fraction of its peak) at which the trail guess reads n = -Mz/Fy.
+TRAIL_FY = 0.05
+
 
 def characteristic_guess(s: np.ndarray, F: np.ndarray) -> tuple[float, float, float, float, float]:
     """(dF0, FM, sM, FS, sS) of one pure-slip curve, both sides folded onto s >= 0.
@@ -69,18 +72,38 @@ def trail_guess(
     data: FitData, Fz: float, length: float, sy_max: float
 ) -> tuple[float, float, float]:
     """(nL0, sy0, syE) at ``Fz`` [N] from n = -Mz/Fy of the pure lateral curve; ``length`` [m]
-    the contact length there."""
+    the contact length there.
+
+    n is averaged over the two sides of each slip (the file's offsets, Fy and Mz at zero
+    slip, cancel to first order) and read where |Fy| is at least :data:`TRAIL_FY` of its
+    peak (below it n = -Mz/Fy is offset over almost nothing): nL0 extrapolated to zero
+    slip from the two smallest slips, sy0 where n first crosses zero, and syE from the
+    most negative n, which Rill's trail reaches a third of the way from sy0 to syE.
+    """
     at = nearest_load(data, Fz)
     rows = (data.load == at) & (data.kind == "pure_y")
     rows &= np.isfinite(data.values["Mz"]) & np.isfinite(data.values["Fy"])
-    sy, Fy, Mz = np.abs(data.sy[rows]), data.values["Fy"][rows], data.values["Mz"][rows]
-    ok = (np.abs(Fy) > 1e-3 * np.max(np.abs(Fy))) & (sy > 1e-6)
-    sy, n = sy[ok], -Mz[ok] / Fy[ok]
-    order = np.argsort(sy)
-    sy, n = sy[order], n[order]
-    nL0 = max(float(n[0]) / length, 1e-3) if n.size else 0.1
-    crossing = sy[n <= 0]
-    sy0 = float(crossing[0]) if crossing.size else 0.5 * sy_max
-    sy0 = max(sy0, 1e-3)
-    syE = max(2.0 * sy0, 0.9 * sy_max) if sy0 < 0.45 * sy_max else 2.0 * sy0
-    return nL0, sy0, syE
+    sy, Fy, Mz = data.sy[rows], data.values["Fy"][rows], data.values["Mz"][rows]
+    ok = np.abs(Fy) >= TRAIL_FY * np.max(np.abs(Fy))
+    a, n_avg = [], []
+    for v in np.unique(np.abs(sy[sy != 0])):
+        side = np.isclose(np.abs(sy), v, rtol=1e-9, atol=0)
+        if ok[side].all():  # both sides (where the curve has both) clear of the offsets
+            a.append(v)
+            n_avg.append(float(np.mean(-Mz[side] / Fy[side])))
+    a, n_avg = np.array(a), np.array(n_avg)
+    if a.size < 2 or not n_avg[0] > 0:
+        return 0.1, 0.5 * sy_max, 0.9 * sy_max
+    nL0 = n_avg[0] - (n_avg[1] - n_avg[0]) / (a[1] - a[0]) * a[0]
+    nL0 = max(float(nL0 if nL0 > n_avg[0] else n_avg[0]) / length, 1e-3)
+    below = np.flatnonzero(n_avg <= 0)
+    if below.size:
+        i = below[0]  # linear between the last positive and the first non-positive n
+        sy0 = float(a[i - 1] + n_avg[i - 1] * (a[i] - a[i - 1]) / (n_avg[i - 1] - n_avg[i]))
+        j = int(np.argmin(n_avg))
+        syE = sy0 + 3.0 * (float(a[j]) - sy0) if j > i and j < a.size - 1 else 2.0 * sy0
+        syE = max(syE, 1.5 * sy0)
+    else:
+        sy0 = 0.5 * sy_max
+        syE = 0.9 * sy_max
+    return nL0, max(sy0, 1e-3), syE
