@@ -11,22 +11,29 @@ import numpy as np
 from ..errors import SolverError
 from ..model.moments import dynamic_radius, static_deflection
 from ..params.parameters import TireParameters
-from .data import FitData
+from .data import QUANTITIES, FitData
 from .model import MARGIN, point_function, rule_expressions, scaled_values
 
 #: IPOPT's options of a fit.
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
     "ipopt.tol": 1e-8,
-    "ipopt.acceptable_tol": 1e-7,
+    # a stop short of tol counts where the objective has stopped changing: 10 iterations
+    # with NLP error < 1e-4 and relative change < 1e-10 (the residuals' kinks, at sM, sS,
+    # sy0, syE, leave a gradient that cannot be resolved much finer in the rows' units)
+    "ipopt.acceptable_tol": 1e-4,
+    "ipopt.acceptable_iter": 10,
+    "ipopt.acceptable_obj_change_tol": 1e-10,
     "ipopt.max_iter": 500,
     "ipopt.sb": "yes",
     "print_time": False,
 }
 
 
-#: Largest ratio of a fitted value to its starting value.
-Z_MAX = 20.0
+#: Smallest and largest ratio of a fitted value to its starting value.
+Z_MIN, Z_MAX = 1e-3, 20.0
+#: Violation of a rule [-] below which IPOPT's last iterate counts as feasible.
+FEASIBLE_TOL = 1e-6
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,25 +116,80 @@ class Solution:
     radius_target: np.ndarray | None
 
 
-def residual_expression(template, names, data: FitData, res: Residuals, quantities, z):
-    """The weighted residuals [% of peak] of ``quantities`` (and of the radius when fitted)
-    as an SX expression of the scaled values ``z``, with the model at every row."""
+def residual_function(
+    template, names, data: FitData, res: Residuals, quantities, *, second: bool = False
+):
+    """``z -> (r, model)`` and ``z -> (r, J)``: the weighted residuals [% of peak] of
+    ``quantities`` (and of the radius when fitted) at the scaled values ``z``, with the
+    model (Fx; Fy; Mz) at every row or their Jacobian; and the Magic Formula's radius
+    (None without it).  With ``second``, a third Function ``z -> sum_i r_i H_i`` (H_i
+    the Hessian of residual i), the part of the exact Hessian of r.r/2 beyond J^T J.
+
+    The tire is one SX Function of a row and ``z``, with its gradients in ``z``, mapped
+    over the rows (MX): building it costs a few ms however many rows there are, where
+    the rows' expressions written out in SX and differentiated took seconds.
+    """
     point, _ = point_function(template, names)
+    nz = len(names)
+    zs = ca.SX.sym("z", nz)
+    row = [ca.SX.sym(n) for n in ("sx", "sy", "Fz", "gamma")]
+    values = point(*row, zs)
+    grads = [ca.gradient(values[QUANTITIES.index(q)], zs) for q in quantities]
     n = data.sx.size
-    mapped = point.map(n)
-    Fx, Fy, Mz = mapped(data.sx, data.sy, data.Fz, data.gamma, ca.repmat(z, 1, n))
-    model = {"Fx": Fx, "Fy": Fy, "Mz": Mz}
-    parts = []
+    args = (data.sx, data.sy, data.Fz, data.gamma)
+    value_rows = ca.Function("tmeasy_fit_rows", [*row, zs], [ca.vertcat(*values)]).map(n)
+    grad_rows = ca.Function("tmeasy_fit_grads", [*row, zs], grads).map(n)
+    radius, radius_target = radius_residuals(template, names, zs, data)
+    weight_sym = ca.SX.sym("c", radius.numel() if radius is not None else 0)
+    if radius is not None:
+        radius_second = ca.Function(
+            "tmeasy_fit_radius_second",
+            [zs, weight_sym],
+            [ca.hessian(ca.dot(weight_sym, radius), zs)[0]],
+        )
+        radius = ca.Function("tmeasy_fit_radius", [zs], [radius, ca.jacobian(radius, zs)])
+    z = ca.MX.sym("z", nz)
+    model = value_rows(*args, ca.repmat(z, 1, n))
+    grad = dict(zip(quantities, grad_rows.call([*args, ca.repmat(z, 1, n)]), strict=True))
+    r_parts, J_parts = [], []
     for q in quantities:
         pick = res.quantity == q
         if pick.any():
             rows = [int(i) for i in res.row[pick]]
             w = res.weight[pick] / res.scale[pick] * 100.0
-            parts.append((model[q][rows].T - data.values[q][rows]) * w)
-    radius, radius_target = radius_residuals(template, names, z, data)
+            k = QUANTITIES.index(q)
+            r_parts.append((model[k, rows].T - data.values[q][rows]) * w)
+            J_parts.append((grad[q][:, rows] * np.tile(w, (nz, 1))).T)
     if radius is not None:
-        parts.append(radius)
-    return ca.vertcat(*parts), ca.vertcat(Fx, Fy, Mz), radius_target
+        rr, rJ = radius(z)
+        r_parts.append(rr)
+        J_parts.append(rJ)
+    r, J = ca.vertcat(*r_parts), ca.vertcat(*J_parts)
+    only = ca.Function("fit_residuals", [z], [r, model], ["z"], ["r", "model"])
+    both = ca.Function("fit_residual_jacobian", [z], [r, J], ["z"], ["r", "J"])
+    if not second:
+        return only, both, radius_target
+    c = ca.SX.sym("c")
+    total = ca.MX.zeros(nz, nz)
+    offset = 0
+    for q in quantities:
+        pick = res.quantity == q
+        if not pick.any():
+            continue
+        rows = res.row[pick]
+        w = res.weight[pick] / res.scale[pick] * 100.0
+        hess = ca.hessian(values[QUANTITIES.index(q)], zs)[0]
+        summed = ca.Function("tmeasy_fit_second", [*row, zs, c], [c * hess])
+        summed = summed.map(n, [False] * 6, [True])
+        select = ca.DM(
+            ca.Sparsity.triplet(n, rows.size, list(map(int, rows)), list(range(rows.size))), 1.0
+        )
+        weights = ca.mtimes(select, r[offset : offset + rows.size] * w).T
+        total += summed(*args, ca.repmat(z, 1, n), weights)
+        offset += rows.size
+    if radius is not None:
+        total += radius_second(z, r[offset:])
+    return only, both, radius_target, ca.Function("fit_second", [z], [total])
 
 
 def solve(
@@ -138,12 +200,14 @@ def solve(
     rule_loads,
     quantities,
     *,
-    exact: bool = False,
     required: bool = True,
+    exact: bool = False,
+    x0=None,
 ) -> Solution:
     """Minimize the weighted squared residuals of ``quantities`` over ``names`` with the
-    rules as constraints (IPOPT, exact Jacobians; the Gauss-Newton Hessian J^T J of the
-    residuals, or with ``exact`` the exact Hessian of the Lagrangian).
+    rules as constraints (IPOPT, exact Jacobians; the Hessian of the Lagrangian is the
+    Gauss-Newton J^T J of the residuals plus the exact curvature of the rules), from the
+    scaled start ``x0`` (default: the template, all ones).
 
     With ``required=False`` a solve that stops at a feasible point without
     IPOPT's success (a kink of the model at the optimum) is returned with its
@@ -154,41 +218,59 @@ def solve(
     SolverError
         IPOPT did not converge; the message holds its status.
     """
-    z = ca.SX.sym("z", len(names))
-    r, model, radius_target = residual_expression(template, names, data, res, quantities, z)
-    g, labels = rule_expressions(template, names, z, rule_loads)
-    g = ca.vertcat(*g)
-    nlp = {"x": z, "f": 0.5 * ca.dot(r, r), "g": g}
-    J = ca.jacobian(r, z)
-    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
-    constraint_curvature, _ = ca.hessian(ca.dot(lam_g, g), z)
+    nz = len(names)
+    residuals, jacobian, radius_target, *more = residual_function(
+        template, names, data, res, quantities, second=exact
+    )
+    zs = ca.SX.sym("z", nz)
+    gs, labels = rule_expressions(template, names, zs, rule_loads)
+    gs = ca.vertcat(*gs)
+    lam_g = ca.SX.sym("lam_g", gs.numel())
+    rules = ca.Function("fit_rules", [zs], [gs])
+    curvature = ca.Function(
+        "fit_rule_curvature", [zs, lam_g], [ca.triu(ca.hessian(ca.dot(lam_g, gs), zs)[0])]
+    )
+    z = ca.MX.sym("z", nz)
+    r, J = jacobian(z)
+    lam_f, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", gs.numel())
     gauss_newton = ca.Function(  # J^T J of the residuals and the exact curvature of the rules
         "gauss_newton",
-        [z, ca.SX.sym("p", 0), lam_f, lam_g],
-        [ca.triu(lam_f * ca.mtimes(J.T, J) + constraint_curvature)],
+        [z, ca.MX.sym("p", 0), lam_f, lam],
+        [ca.triu(lam_f * (ca.mtimes(J.T, J) + (more[0](z) if exact else 0))) + curvature(z, lam)],
         ["x", "p", "lam_f", "lam_g"],
         ["hess_gamma_x_x"],
     )
-    options = {**IPOPT_OPTIONS, "hess_lag": gauss_newton} if not exact else IPOPT_OPTIONS
+    gradient = ca.Function(  # J^T r, from the rows' gradients rather than reverse AD
+        "fit_gradient",
+        [z, ca.MX.sym("p", 0)],
+        [0.5 * ca.dot(r, r), ca.mtimes(J.T, r)],
+        ["x", "p"],
+        ["f", "grad_f_x"],
+    )
+    r_only = residuals(z)[0]
+    nlp = {"x": z, "f": 0.5 * ca.dot(r_only, r_only), "g": rules(z)}
+    options = {**IPOPT_OPTIONS, "hess_lag": gauss_newton, "grad_f": gradient}
     solver = ca.nlpsol("tmeasy_fit", "ipopt", nlp, options)
     started = time.perf_counter()
     sol = solver(
-        x0=np.ones(len(names)),
-        lbx=np.full(len(names), 1e-3),
-        ubx=np.full(len(names), Z_MAX),
-        lbg=np.full(g.numel(), MARGIN),
-        ubg=np.full(g.numel(), np.inf),
+        x0=np.ones(nz) if x0 is None else x0,
+        lbx=np.full(nz, Z_MIN),
+        ubx=np.full(nz, Z_MAX),
+        lbg=np.full(gs.numel(), MARGIN),
+        ubg=np.full(gs.numel(), np.inf),
     )
     elapsed = time.perf_counter() - started
     stats = solver.stats()
     zo = np.asarray(sol["x"]).ravel()
-    values = ca.Function("fit_values", [z], [r, g, model])
-    rv, gv, M = (np.asarray(v) for v in values(zo))
-    if not stats["success"] and (required or not np.all(gv >= MARGIN * (1 - 1e-6))):
+    rv, M = (np.asarray(v) for v in residuals(zo))
+    gv = np.asarray(rules(zo)).ravel()
+    # IPOPT relaxes the bounds by its bound_relax_factor (1e-8): the rules hold to that
+    feasible = bool(np.all(gv >= MARGIN - FEASIBLE_TOL))
+    if not stats["success"] and (required or not feasible):
         raise SolverError(
             f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations"
         )
-    active = [lab for lab, val in zip(labels, gv.ravel(), strict=True) if val < 10 * MARGIN]
+    active = [lab for lab, val in zip(labels, gv, strict=True) if val < 10 * MARGIN]
     return Solution(
         z=zo,
         residual=rv.ravel(),
@@ -204,8 +286,6 @@ def solve(
 
 def jacobian_at(tire, names, data: FitData, res: Residuals, quantities):
     """(residuals, Jacobian) of ``quantities`` with respect to the scaled ``names`` at ``tire``."""
-    z = ca.SX.sym("z", len(names))
-    r, _, _ = residual_expression(tire, names, data, res, quantities, z)
-    f = ca.Function("fit_jacobian", [z], [r, ca.jacobian(r, z)])
+    _, f, _ = residual_function(tire, names, data, res, quantities)[:3]
     rv, J = f(np.ones(len(names)))
     return np.asarray(rv).ravel(), np.asarray(J)
