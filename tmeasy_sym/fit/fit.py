@@ -28,7 +28,7 @@ from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
 from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, with_values
 from .output import table_lines
-from .solve import jacobian_at, residual_layout, solve
+from .solve import active_rules_at, jacobian_at, residual_layout, solve
 from .stats import identification
 
 #: Fields a fit takes from the base tire when the source does not give them.
@@ -60,6 +60,9 @@ class FitResult:
         The fields the data cannot determine (small singular values).
     active_rules : list of str
         The rules that hold with equality at the optimum (the constraints that bind).
+    at_bounds : list of str
+        The fields held at a bound of the fit (1e-3 or 20 times their starting value):
+        the data do not determine them; they get no standard error.
     notes : list of str
         Exclusions and extrapolations of the data.
     iterations : int
@@ -84,6 +87,7 @@ class FitResult:
     model: dict = field(repr=False)
     radius: dict = field(default_factory=dict)
     solver_status: dict = field(default_factory=dict)
+    at_bounds: list = field(default_factory=list)
 
     def table_lines(self) -> list[str]:
         """The text table of ``tmeasy fit``."""
@@ -100,6 +104,7 @@ class FitResult:
             "correlated_pairs": self.correlated_pairs,
             "unidentifiable": self.unidentifiable,
             "active_rules": self.active_rules,
+            "at_bounds": self.at_bounds,
             "radius": self.radius,
             "notes": self.notes,
             "iterations": self.iterations,
@@ -281,7 +286,14 @@ def fit_tire(
     rms, worst = _errors(data, model, res)
     p0 = np.array([getattr(tire, n) for n in names])
     r, J = jacobian_at(tire, names, data, res, data.quantities())
-    ident = identification(names, r, J, p0, IDENTIFIABLE, CORRELATED)
+    at_bounds = first.at_bounds + (sol.at_bounds if sol is not first else [])
+    if at_bounds:
+        data.notes.append(
+            f"{', '.join(at_bounds)} held at a bound of the fit (1e-3 or 20 times the starting"
+            " value): the data do not determine them, no standard error"
+        )
+    _, A = active_rules_at(tire, names, rule_loads)
+    ident = identification(names, r, J, p0, IDENTIFIABLE, CORRELATED, A, at_bounds)
     radius = {}
     if sol.radius_target is not None:
         radius = {"Re_file_m": sol.radius_target.tolist()}
@@ -295,6 +307,7 @@ def fit_tire(
         correlated_pairs=ident.correlated,
         unidentifiable=ident.unidentifiable,
         active_rules=active,
+        at_bounds=at_bounds,
         notes=list(data.notes),
         iterations=iterations,
         solve_time_s=solve_time,

@@ -32,6 +32,8 @@ IPOPT_OPTIONS = {
 
 #: Smallest and largest ratio of a fitted value to its starting value.
 Z_MIN, Z_MAX = 1e-3, 20.0
+#: A scaled value within this factor of Z_MIN or Z_MAX is held at its bound.
+AT_BOUND = 2.0
 #: Violation of a rule [-] below which IPOPT's last iterate counts as feasible.
 FEASIBLE_TOL = 1e-6
 
@@ -114,6 +116,7 @@ class Solution:
     status: str
     active: list[str]
     radius_target: np.ndarray | None
+    at_bounds: list[str]
 
 
 def residual_function(
@@ -281,7 +284,26 @@ def solve(
         status=stats["return_status"],
         active=active,
         radius_target=radius_target,
+        at_bounds=[
+            n
+            for n, v in zip(names, zo, strict=True)
+            if not Z_MIN * AT_BOUND < v < Z_MAX / AT_BOUND
+        ],
     )
+
+
+def active_rules_at(tire, names, rule_loads) -> tuple[list[str], np.ndarray]:
+    """The rules that bind at ``tire`` (g < 10*MARGIN) and their gradients in the scaled
+    ``names`` (rows)."""
+    zs = ca.SX.sym("z", len(names))
+    g, labels = rule_expressions(tire, names, zs, rule_loads)
+    g = ca.vertcat(*g)
+    gv, A = (
+        np.asarray(v)
+        for v in ca.Function("fit_rules_at", [zs], [g, ca.jacobian(g, zs)])(np.ones(len(names)))
+    )
+    pick = np.flatnonzero(gv.ravel() < 10 * MARGIN)
+    return [labels[i] for i in pick], A[pick]
 
 
 def jacobian_at(tire, names, data: FitData, res: Residuals, quantities):
