@@ -16,6 +16,8 @@ from tmeasy_sym.params.io_tir import tir_path
 from tmeasy_sym.params.parameters import TireParameters
 
 HMMWV = tir_path("HMMWV_Pac02Tire.tir")
+SEDAN = tir_path("Sedan_Pac02Tire.tir")
+G275 = tir_path("335_65R22_5_G275MSA_40psi.tir")
 CHARACTERISTIC = [
     n + s for axis in "xy" for s in ("", "_2") for n in TireParameters.characteristic_names(axis)
 ]
@@ -135,6 +137,14 @@ def _one_line(capsys, argv):
             "[LATERAL_COEFFICIENTS]",
         ),
         (lambda t: re.sub(r"(?m)^PDX1 .*$", "PDX1 = nan", t), [], "PDX1"),
+        (
+            lambda t: re.sub(
+                r"(?m)^PROPERTY_FILE_FORMAT .*$", "PROPERTY_FILE_FORMAT = 'MF_99'", t
+            ),
+            [],
+            "PROPERTY_FILE_FORMAT",
+        ),
+        (lambda t: t.replace("[VERTICAL]\n", "[VERTICAL]\nthis is no key\n", 1), [], "[VERTICAL]"),
         (lambda t: t, ["--loads", "0.5,4"], "--loads"),
         (lambda t: t, ["--loads", "0.5,x"], "--loads"),
         (lambda t: t, ["--camber-deg", "nan"], "--camber-deg"),
@@ -162,3 +172,46 @@ def test_the_tir_file_is_not_touched(tmp_path, capsys):
     status, err = _one_line(capsys, ["fit", "--tir", str(tir), "--out", str(tir)])
     assert status == 2 and len(err) == 1 and "input" in err[0], err
     assert tir.read_bytes() == HMMWV.read_bytes()
+
+
+def test_the_sedan_file_converges_without_combined_rows():
+    """The Sedan file has no combined-slip coefficients (RBX1, RBY1): its combined forces are
+    the pure ones, which drove sxS onto sxM and IPOPT to its iteration limit; they are left
+    out and reported, and both stages converge."""
+    result = fit_tire(SEDAN)
+    assert set(result.solver_status.values()) <= {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+    assert "combined" not in result.data.kind
+    assert any("RBX1, RBY1" in n for n in result.notes)
+    for q in ("Fx", "Fy"):
+        assert max(result.rms_percent_of_peak[q]["pure"].values()) < 6.0
+
+
+def test_a_file_without_rby1_gives_combined_fx_but_not_fy():
+    from tmeasy_sym.fit.data import tir_data
+    from tmeasy_sym.params.io_tir import read_tir
+
+    data = tir_data(read_tir(G275))
+    combined = data.kind == "combined"
+    assert combined.any() and np.isfinite(data.values["Fx"][combined]).all()
+    assert np.isnan(data.values["Fy"][combined]).all()
+    assert np.isnan(data.values["Mz"][combined]).all()
+    assert any("RBY1" in n and "Fy, Mz" in n for n in data.notes)
+
+
+def test_binding_rules_and_bounds_enter_the_standard_errors():
+    """A linear problem y = a + b x: with b held at a bound b has no stderr and a's is that
+    of the one-parameter fit; with the rule a = b binding, both get the error of their sum."""
+    from tmeasy_sym.fit.stats import identification
+
+    x = np.linspace(0.0, 1.0, 21)
+    J = np.column_stack([np.ones_like(x), x])
+    r = np.where(np.arange(x.size) % 2, 0.1, -0.1)
+    s2 = r @ r / (x.size - 1)
+    held = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, at_bounds=["b"])
+    assert held.stderr["b"] is None
+    assert held.stderr["a"] == pytest.approx(np.sqrt(s2 / x.size))
+    tied = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, active=[[1.0, -1.0]])
+    expected = np.sqrt(s2 / np.sum((1 + x) ** 2))
+    assert tied.stderr["a"] == pytest.approx(expected) and tied.stderr["b"] == pytest.approx(
+        expected
+    )
