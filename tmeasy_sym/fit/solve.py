@@ -19,9 +19,9 @@ IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
     "ipopt.tol": 1e-8,
     # a stop short of tol counts where the objective has stopped changing: 10 iterations
-    # with NLP error < 1e-4 and relative change < 1e-10 (the residuals' kinks, at sM, sS,
+    # with NLP error < 1e-3 and relative change < 1e-10 (the residuals' kinks, at sM, sS,
     # sy0, syE, leave a gradient that cannot be resolved much finer in the rows' units)
-    "ipopt.acceptable_tol": 1e-4,
+    "ipopt.acceptable_tol": 1e-3,
     "ipopt.acceptable_iter": 10,
     "ipopt.acceptable_obj_change_tol": 1e-10,
     "ipopt.max_iter": 500,
