@@ -4,12 +4,15 @@ Fits the HMMWV .tir file, takes the fitted model's own forces Fx, Fy at the
 fit's rows, adds Gaussian noise of 1 % of each (quantity, load) group's peak,
 refits for ``--seeds`` seeds and compares, per characteristic value, the
 spread of the refitted values (sample standard deviation) with the median of
-the predicted standard errors (Gauss-Newton covariance at each optimum).
+the predicted standard errors (Gauss-Newton covariance at each optimum, over
+the seeds that give one: a value held at a bound gets none, counted in the
+last column).
 
     python benchmarks/bench_fit_stderr.py --seeds 50
 
-Prints one line per value: name, predicted, observed, their ratio, and the
-largest ratio (or its inverse) over the identified values.
+Prints one line per value: name, predicted, observed, their ratio, the seeds
+without a stderr, and the largest ratio (or its inverse) over the identified
+values.
 """
 
 from __future__ import annotations
@@ -53,14 +56,18 @@ def main() -> None:
         values.append([result.parameters[n]["value"] for n in CHARACTERISTIC])
         predicted.append([result.parameters[n]["stderr"] or np.nan for n in CHARACTERISTIC])
     observed = np.std(np.array(values), axis=0, ddof=1)
-    median = np.nanmedian(np.array(predicted), axis=0)
+    predicted = np.array(predicted)
+    held = np.sum(np.isnan(predicted), axis=0)  # at a bound (or unidentified): no stderr
+    median = [
+        np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan for c in predicted.T
+    ]
     worst = 1.0
-    print(f"{'name':8s} {'predicted':>12s} {'observed':>12s} {'ratio':>7s}")
-    for name, p, o in zip(CHARACTERISTIC, median, observed, strict=True):
+    print(f"{'name':8s} {'predicted':>12s} {'observed':>12s} {'ratio':>7s} {'no stderr':>9s}")
+    for name, p, o, h in zip(CHARACTERISTIC, median, observed, held, strict=True):
         ratio = p / o if o > 0 else np.nan
         if np.isfinite(ratio):
             worst = max(worst, ratio, 1.0 / ratio)
-        print(f"{name:8s} {p:12.5g} {o:12.5g} {ratio:7.3f}")
+        print(f"{name:8s} {p:12.5g} {o:12.5g} {ratio:7.3f} {h:9d}")
     print(f"seeds {args.seeds}, noise {args.noise:g} of the peak: largest factor {worst:.3f}")
     print(f"wall time {time.perf_counter() - started:.1f} s")
 

@@ -215,3 +215,15 @@ def test_binding_rules_and_bounds_enter_the_standard_errors():
     assert tied.stderr["a"] == pytest.approx(expected) and tied.stderr["b"] == pytest.approx(
         expected
     )
+
+
+def test_the_trail_starts_where_n_crosses_zero_not_at_an_offset():
+    """n = -Mz/Fy of the mf_185 file is offset near zero slip (it crossed zero at sy = 0.003
+    on one side); the guess reads it clear of the offsets, where n changes sign near 0.3."""
+    from tmeasy_sym.fit.data import tir_data
+    from tmeasy_sym.fit.guess import trail_guess
+    from tmeasy_sym.params.io_tir import read_tir
+
+    data = tir_data(read_tir(tir_path("mf_185_80R14.tir")))
+    nL0, sy0, syE = trail_guess(data, 3800.0, 0.1, float(np.max(np.abs(data.sy))))
+    assert 0.2 < sy0 < 0.4 and sy0 < syE < 3.0 and nL0 > 0

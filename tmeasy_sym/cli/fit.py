@@ -44,6 +44,7 @@ def register(sub, common) -> None:
                 "correlated_pairs",
                 "unidentifiable",
                 "active_rules",
+                "at_bounds",
                 "notes",
                 "iterations",
                 "solve_time_s",
