@@ -253,6 +253,11 @@ def solve(
     r_only = residuals(z)[0]
     nlp = {"x": z, "f": 0.5 * ca.dot(r_only, r_only), "g": rules(z)}
     options = {**IPOPT_OPTIONS, "hess_lag": gauss_newton, "grad_f": gradient}
+    if not exact:
+        # the force stage: with the monotone barrier update IPOPT ends the mf_185 file in a
+        # local optimum (objective 240.75) from every start tried, the adaptive one reaches
+        # 239.16, and in fewer iterations on the other files (docs/model/fit.md#problem)
+        options["ipopt.mu_strategy"] = "adaptive"
     solver = ca.nlpsol("tmeasy_fit", "ipopt", nlp, options)
     started = time.perf_counter()
     sol = solver(
