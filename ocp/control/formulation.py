@@ -31,8 +31,11 @@ minimize over u_0..u_{N-1}
     + weight_rate*sum (u_k - u_{k-1})^2 + weight_pull*sum (1 - u_k)^2
     + weight_prox*sum (u_k - ubar_k)^2 + weight_slack*(e + e^2)
     + weight_hold*(sxM/sxM_est)^2*(u_0 - u_last)^2     (u_last: the last sample's)
+    + weight_trust*|J_s (u - ubar)|^2/(sxM_est*(1 + widen))^2
+                              (J_s: the predicted slips' Jacobian in u; widen below)
 
-subject to sxN(X_k) + e*sxM_est >= -(1 - slip_margin)*sxM_est*(1 + min((L/d)^8, 30)),
+subject to sxN(X_k) + e*sxM_est >= -(1 - slip_margin)*sxM_est*(1 + widen),
+widen = min((L/d)^8, 30),
 v_k + e*V_TOLERANCE*v_ref >= 0 (k = 1..N), e >= 0, U_MIN <= u_k <= 1.  The terminal term is
 the point mass's remaining distance at a_est = mu_est/mu0*FxM(Fz)/m +
 g*sin(alpha) (at least 0.5 m/s^2): a short horizon then wants what the whole
@@ -53,7 +56,14 @@ the car down a slope (rolling back would shorten x).
 The real-time iteration: one Gauss-Newton SQP step from the shifted previous
 solution ubar (the distance term is linear in x_N, v_N^2 is a square: its
 Gauss-Newton Hessian is J_v' J_v / a_est; the regularizations are exact
-quadratics), linearized at the rollout of ubar from the estimated state.
+quadratics), linearized at the rollout of ubar from the estimated state.  The
+weight_trust term is the step's Levenberg-Marquardt term in the slip's own units:
+without it the one step overshot where the linearization is poor (the slip near the
+peak, where the force no longer grows with it), most on a low friction, whose narrow
+bound a small step of u crosses, and the brake cycled from sample to sample (after
+the 1.0 -> 0.3 jump between 0 and 600 N m, its mean slip short of the peak's; on the
+hmmwv tire, 9.5 % longer than the optimum).  Divided by the widened bound, it fades
+at the end of the stop, where the slip is free and grows fast in u as v falls.
 """
 
 from __future__ import annotations
@@ -253,6 +263,14 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     D = np.diff(np.eye(N), axis=0)  # (N-1) x N: u_{k+1} - u_k
     DtD = ca.DM(D.T @ D)
     H_u += 2 * nmpc.weight_rate * DtD + 2 * (nmpc.weight_pull + nmpc.weight_prox) * ca.DM.eye(N)
+    relax = FM / (sM * m.tire_with(mu)[tire_layout(tire).index("cx")])
+    remaining = x0[1] ** 2 / (2 * a_est)
+    widen = ca.fmin((relax / ca.fmax(remaining, 1e-6)) ** WIDEN_POWER, WIDEN_MAX)
+    J_slip = ca.jacobian(slips, u)
+    if nmpc.weight_trust:
+        # the step's change of the predicted slips, in units of the (widened) slip bound
+        Js = J_slip / (sM * (1 + widen))
+        H_u += 2 * nmpc.weight_trust * Js.T @ Js
     g_u += 2 * nmpc.weight_rate * DtD @ u - 2 * nmpc.weight_pull * (1 - u)
     # the change from the control applied over the last sample (damps a 2-sample cycle)
     # in units of the slip bound: (sM_nominal/sM_est)^2, so that a low friction (a narrow
@@ -264,13 +282,10 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     w = nmpc.weight_slack
     H = ca.blockcat([[H_u, ca.SX.zeros(N, 1)], [ca.SX.zeros(1, N), ca.SX(2 * w)]])
     g = ca.vertcat(g_u, w)
-    relax = FM / (sM * m.tire_with(mu)[tire_layout(tire).index("cx")])
-    remaining = x0[1] ** 2 / (2 * a_est)
-    widen = ca.fmin((relax / ca.fmax(remaining, 1e-6)) ** WIDEN_POWER, WIDEN_MAX)
     bound = -(1 - nmpc.slip_margin) * sM * (1 + widen)
     v_tol = V_TOLERANCE * m.scenario["v_ref"]
     A = ca.vertcat(
-        ca.horzcat(ca.jacobian(slips, u) / sM, ca.SX.ones(N, 1)),
+        ca.horzcat(J_slip / sM, ca.SX.ones(N, 1)),
         ca.horzcat(ca.jacobian(speeds, u) / v_tol, ca.SX.ones(N, 1)),
     )
     lba = ca.vertcat((bound - slips) / sM, -speeds / v_tol)

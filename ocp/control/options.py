@@ -58,7 +58,23 @@ class NmpcOptions:
         sample-to-sample cycle of the brake on a low friction but slows the
         onset.  Measured from 20 m/s: 0 (default), 0.01, 0.02 stop the
         1.0 -> 0.3 jump at 1.0233, 1.0173, 1.0123 times the optimum, and
-        mu = 1 at 25.290, 25.325, 25.322 m (the slip controller: 25.312 m).
+        mu = 1 at 25.290, 25.325, 25.322 m (the slip controller: 25.312 m), all
+        three measured without ``weight_trust`` (which removes that cycle).
+    weight_trust : float
+        Weight of the squared change of the predicted slips by the step, in units of
+        the slip bound (sxM_est, widened at the end of the stop): a Levenberg-Marquardt
+        term in the slip's own space, weight_trust*|J_s du/(sxM_est*(1 + widen))|^2,
+        J_s the slips' Jacobian in u.  A step in u that moves the slip by a sxM costs
+        the same on every road (a low friction has a narrow bound that a small step of
+        u crosses), so the one Gauss-Newton step no longer overshoots where the
+        linearization is poor: the slip near its peak, the tire's force there no longer
+        growing with it.  Without it (0) the brake cycled from sample to sample after
+        the 1.0 -> 0.3 jump (0 to 600 N m) and on the hmmwv tire, its mean slip short
+        of the peak's.  Measured from 20 m/s, over the open-loop optimum, for
+        0, 0.003, 0.01, 0.03 (default), 0.1: the 1.0 -> 0.3 jump 1.0233, 1.0078,
+        1.0073, 1.0073, 1.0087 (with noise 0.02: 1.0687, 1.0570, 1.0412, 1.0289,
+        1.0235), the hmmwv tire 1.0952, 1.0071, 1.0070, 1.0065, 1.0074, mu = 1
+        1.0052, 1.0051, 1.0051, 1.0052, 1.0053.
     """
 
     sample_s: float = 0.002
@@ -71,6 +87,7 @@ class NmpcOptions:
     weight_prox: float = 0.05
     weight_slack: float = 1.0
     weight_hold: float = 0.0
+    weight_trust: float = 0.03
 
     def __post_init__(self) -> None:
         _positive("sample_s", self.sample_s, 0.1)
@@ -87,7 +104,14 @@ class NmpcOptions:
             )
         if not (0 <= self.slip_margin < 1):
             raise ParameterError("slip_margin", self.slip_margin, "must be in [0, 1)")
-        for name in ("weight_rate", "weight_pull", "weight_prox", "weight_slack", "weight_hold"):
+        for name in (
+            "weight_rate",
+            "weight_pull",
+            "weight_prox",
+            "weight_slack",
+            "weight_hold",
+            "weight_trust",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError(name, value, "must be finite and >= 0")

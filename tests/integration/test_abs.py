@@ -9,11 +9,15 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
+import casadi as ca
+import numpy as np
 import pytest
 
 import tmeasy_sym.cli.main as cli
 from ocp.baselines import slip_controller
 from ocp.control import NmpcOptions, run_abs
+from ocp.control.formulation import Model, kernel_layout
+from ocp.control.loop import scenario_values
 from ocp.problem import BrakingProblem
 from ocp.road import mu_jump
 from ocp.robust import solve_braking
@@ -51,6 +55,30 @@ def test_friction_jump_learned_and_beats_the_slip_controller():
     assert run.stopping_distance_m <= slip
     assert run.outputs["mu estimate [-]"][-1] == pytest.approx(0.5, abs=0.02)
     assert run.wheel_lock_time_s < 0.1
+
+
+def test_no_sample_to_sample_cycle_after_a_friction_drop():
+    """After the drop 1.0 -> 0.3 the brake holds the slip at its bound, smoothly: without
+    the trust term (NmpcOptions.weight_trust) the capacity cycled by about 400 N m from
+    one sample to the next here, and the mean slip lay short of the bound."""
+    tire, car = load_tire("paper"), paper_quarter_car()
+    problem = BrakingProblem(
+        v0=V0, slope_deg=0.0, TBmax=2000.0, friction=mu_jump("5:1.0,0.3", tire)
+    )
+    run, best, slip = _compare(problem, tire, car)
+    assert run.stopping_distance_m <= 1.02 * best
+    assert run.stopping_distance_m <= slip
+    out = run.outputs
+    after = (out["x [m]"] > 7.0) & (out["v [m/s]"] > 3.0)
+    assert np.count_nonzero(after) > 500
+    assert np.mean(np.abs(np.diff(out["capacity [N m]"][after]))) < 5.0
+    layout = kernel_layout(tire)
+    par = ca.SX.sym("par", layout.size)
+    peak = ca.Function("peak", [par], [Model(tire, par).peak(0.3)[0]])
+    sM = float(peak(layout.pack(scenario=scenario_values(problem, tire, car, 0.0), tire=tire,
+                                car=car)))  # fmt: skip
+    bound = -(1 - COARSE.slip_margin) * sM  # the normalized slip bound on mu = 0.3
+    assert np.mean(out["sxN [-]"][after]) == pytest.approx(bound, rel=0.01)
 
 
 @pytest.fixture

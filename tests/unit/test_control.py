@@ -9,7 +9,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.control.formulation import estimator_function, kernel_layout, shift_matrix
+from ocp.control.formulation import (
+    estimator_function,
+    kernel_layout,
+    qp_data_function,
+    shift_matrix,
+)
 from ocp.control.kernel import compiled_step
 from ocp.control.loop import Controller
 from ocp.control.options import EstimatorOptions, NmpcOptions
@@ -125,6 +130,35 @@ def test_generated_step_agrees_with_the_python_step(case):
     assert checked == 5 and law.capacity > 0
 
 
+def test_trust_term_is_the_slip_rows_gram_matrix(case):
+    """weight_trust adds 2*w*J'J to the QP's Hessian, J the slip rows of A (the slips'
+    Jacobian in u over sxM_est): mid-stop, where the bound is not widened, exactly that;
+    near the stand-still, where the bound is widened, it fades by (1 + widen)^2."""
+    problem, tire, car = case
+    par = _par(problem, tire, car)
+    x = free_rolling_state(problem, tire, car)
+    ubar = np.full(5, 0.4)
+    mesh = {"nodes": 5, "horizon_s": 0.04}
+    w = NmpcOptions().weight_trust
+    assert w > 0
+    on = qp_data_function(tire, NmpcOptions(**mesh))
+    off = qp_data_function(tire, NmpcOptions(**mesh, weight_trust=0.0))
+    for v, faded in ((15.0, False), (0.3, True)):
+        z = np.append(x * np.array([1.0, v / x[1], v / x[1], 1.0]), 1.0)
+        H, _, A, *_ = (np.array(m) for m in on(z, ubar, 0.4, par))
+        H0, _, A0, *_ = (np.array(m) for m in off(z, ubar, 0.4, par))
+        np.testing.assert_array_equal(A, A0)
+        J = A[:5, :5]
+        gram = 2 * w * J.T @ J
+        assert np.linalg.norm(gram) > 1e-3
+        if faded:
+            assert np.linalg.norm(H - H0) < 1e-2 * np.linalg.norm(gram)
+        else:
+            np.testing.assert_allclose(
+                H - H0, np.pad(gram, ((0, 1), (0, 1))), rtol=1e-9, atol=1e-12
+            )
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [
@@ -132,6 +166,7 @@ def test_generated_step_agrees_with_the_python_step(case):
         ({"sample_s": 0.0}, "sample_s"),
         ({"horizon_s": 0.002}, "horizon_s"),
         ({"slip_margin": 1.0}, "slip_margin"),
+        ({"weight_trust": -0.1}, "weight_trust"),
     ],
 )
 def test_options_refuse_bad_values(kwargs, field):
