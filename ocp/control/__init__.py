@@ -32,20 +32,23 @@ the slip controller's:
 ===================  ==============  ==============  ===========================
 road                 noise 0         noise 0.02      slip controller / optimum
 ===================  ==============  ==============  ===========================
-mu 1.0               1.0052          1.0199          1.0061
-mu 0.5               1.0032          1.0214          1.0039
-mu 0.3               1.0019          1.0190          1.0025
-jump 10:1.0,0.3      1.0233          1.0687          1.0371
-jump 10:0.3,1.0      1.0024          1.0131          1.0026
-jump 5:1.0,0.5       1.0068          1.0305          1.0160
-slope +10 deg        1.0056          (not run)       1.0061
-slope -10 deg        1.0051          (not run)       1.0060
+mu 1.0               1.0052          1.0110          1.0061
+mu 0.5               1.0026          1.0091          1.0039
+mu 0.3               1.0017          1.0086          1.0025
+jump 10:1.0,0.3      1.0073          1.0289          1.0370
+jump 10:0.3,1.0      1.0014          1.0074          1.0026
+jump 5:1.0,0.5       1.0059          1.0170          1.0160
+slope +10 deg        1.0052          (not run)       1.0061
+slope -10 deg        1.0048          (not run)       1.0060
+hmmwv tire           1.0065          (not run)       1.2664
+hmmwv, 10:1.0,0.3    0.9943          (not run)       1.3020
 ===================  ==============  ==============  ===========================
 
-The 1.0 -> 0.3 jump misses the 2 % target: after the drop the controller
-cycles from sample to sample (the brake torque between 0 and about 600 N m
-at mu = 0.3) and the mean slip lies below the new peak.  With noise the
-friction estimate drifts at low speed (to 0.15 at the end of that stop).
+Without ``NmpcOptions.weight_trust`` (the step damped in the slip's units) the
+brake cycled from sample to sample after the 1.0 -> 0.3 jump (between 0 and
+about 600 N m, the mean slip below the new peak: 1.0233, 1.0687 with noise)
+and on the hmmwv tire (1.0952).  With noise the friction estimate still
+drifts low in the last metres of a stop (to 0.08 on mu = 0.3).
 """
 
 from .loop import AbsRun, run_abs
