@@ -28,6 +28,12 @@ of either path also touches its work arrays for the first time: the max
 after it is a row of its own.  ``--nodes N`` sets the horizon's nodes of
 every row (default 10, the controller's default).
 
+The process is pinned to one CPU (``--cpu N``, default the first it may run
+on; ``--cpu -1`` leaves it to the scheduler), as a real-time task is: on this
+2-core machine, quiet, each of three unpinned runs had one of the two stops'
+medians at 221 to 225 us (the other 138 to 145 us), four pinned runs 141 to
+159 us; the pinned CPU is printed with the figures.
+
 Run: ``python benchmarks/bench_nmpc.py`` (``--quick``: the uniform stop only;
 ``--fmu``: the FMU's rows too).
 """
@@ -196,7 +202,13 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--fmu", action="store_true", help="the FMU's rows too")
     parser.add_argument("--nodes", type=int, default=NmpcOptions().nodes)
+    allowed = sorted(os.sched_getaffinity(0))
+    parser.add_argument("--cpu", type=int, default=allowed[0], help="the CPU to pin to (-1: none)")
     args = parser.parse_args()
+    if args.cpu >= 0:
+        if args.cpu not in allowed:
+            parser.error(f"--cpu {args.cpu}: must be -1 or one of {allowed}")
+        os.sched_setaffinity(0, {args.cpu})
     options = dataclasses.replace(NmpcOptions(), nodes=args.nodes)
     tire, car = load_tire("paper"), paper_quarter_car()
     cases = [("uniform mu = 1", None)]
@@ -228,7 +240,9 @@ def main() -> None:
         title = "NMPC as a co-simulation FMU (baseline: the kernel-path step, the same stop)"
         rows = fmu_rows(tire, car, options, (best, median))
         print_table(rows, title=f"{title}, N = {options.nodes}")
-    print(f"load average (1, 5, 15 min): {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    pinned = f"pinned to CPU {args.cpu}" if args.cpu >= 0 else "not pinned"
+    print(f"load average (1, 5, 15 min): {', '.join(f'{x:.2f}' for x in os.getloadavg())};",
+          pinned)  # fmt: skip
 
 
 if __name__ == "__main__":
