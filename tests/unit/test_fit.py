@@ -64,6 +64,10 @@ def test_hmmwv_fit_errors_stay_within_the_achieved_bounds(hmmwv_fit):
     )
     # the keys every --json has (tests/integration/test_cli_json.py leaves them to this test)
     assert summary["version"] == tm.__version__ and 0 < summary["wall_time_s"] < 600
+    # the file's slip range beyond the sampled one is reported (KPUMIN..KPUMAX = -1.5..1.5)
+    notes = summary["notes"]
+    assert any(n.startswith("kappa < -0.9 left out (KPUMIN = -1.5)") for n in notes), notes
+    assert any(n.startswith("kappa > 1 left out (KPUMAX = 1.5)") for n in notes), notes
 
 
 def test_the_fitted_toml_loads_and_keeps_the_rules(hmmwv_fit):

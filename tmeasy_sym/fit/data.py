@@ -38,6 +38,8 @@ KINDS = ("pure_x", "pure_y", "combined")
 QUANTITIES = ("Fx", "Fy", "Mz")
 #: Smallest kappa sampled: kappa = -1 is a locked wheel, where sx = kappa/(1+kappa) is infinite.
 KAPPA_FLOOR = -0.9
+#: Largest kappa of the pure longitudinal rows (sx = 0.5); beyond it is left out and reported.
+KAPPA_CAP = 1.0
 #: Largest |alpha| [rad] sampled in pure lateral slip (sy = tan(alpha) = 2.75).
 ALPHA_CAP = math.radians(70.0)
 #: Combined slip grid: |kappa| <= 0.3, |alpha| <= 10 deg (inside the file's ranges).
@@ -192,7 +194,9 @@ def combined_slip_keys(tir: TirFile) -> list[str]:
 
 def _grid(tir: TirFile, Fz: float, gamma: float, combined: bool = True):
     """kappa, alpha, kind of one load's rows, and notes on the ranges."""
-    klo, khi, kfound = _slip_range(tir, "LONG_SLIP_RANGE", "KPUMIN", "KPUMAX", KAPPA_FLOOR, 1.0)
+    klo, khi, kfound = _slip_range(
+        tir, "LONG_SLIP_RANGE", "KPUMIN", "KPUMAX", KAPPA_FLOOR, KAPPA_CAP
+    )
     alo, ahi, afound = _slip_range(
         tir, "SLIP_ANGLE_RANGE", "ALPMIN", "ALPMAX", -ALPHA_CAP, ALPHA_CAP
     )
@@ -212,6 +216,11 @@ def _grid(tir: TirFile, Fz: float, gamma: float, combined: bool = True):
         notes.append(
             f"kappa < {KAPPA_FLOOR:g} left out (KPUMIN = {kfound[0]:g}): near the locked"
             " wheel kappa = -1, sx = kappa/(1+kappa) runs to -inf"
+        )
+    if kfound is not None and kfound[1] > KAPPA_CAP:
+        notes.append(
+            f"kappa > {KAPPA_CAP:g} left out (KPUMAX = {kfound[1]:g}): the driving rows end"
+            f" at sx = kappa/(1+kappa) = {KAPPA_CAP / (1 + KAPPA_CAP):g}"
         )
     if afound is not None and max(-afound[0], afound[1]) > ALPHA_CAP:
         notes.append(
@@ -262,7 +271,7 @@ def tir_data(tir: TirFile, *, loads=None, camber_deg: float = 0.0) -> FitData:
     -------
     FitData
         Per load: a pure longitudinal curve over KPUMIN..KPUMAX (from
-        :data:`KAPPA_FLOOR`), a pure lateral one over ALPMIN..ALPMAX (within
+        :data:`KAPPA_FLOOR` to :data:`KAPPA_CAP`), a pure lateral one over ALPMIN..ALPMAX (within
         :data:`ALPHA_CAP`), a combined grid (see :func:`combined_slip_keys`);
         rows where the Magic Formula's force has the wrong sign (not
         physical) are left out and reported.
