@@ -39,6 +39,7 @@ from .transcription import (
     build_parts,
     collocation_times,
     mesh,
+    slip_peak_factor,
 )
 
 #: The slip bound is lifted where the remaining stop is shorter than this many
@@ -152,7 +153,13 @@ class BrakingSolver:
     def bound_parts(self, problem: BrakingProblem, free) -> BoundParts:
         """The bounds, affine in the scales, with the slip bound lifted where ``free``."""
         return bound_parts(
-            self.layout, self.rate_limited, self.n_eq, self.n_g, problem.slip_margin, free
+            self.layout,
+            self.rate_limited,
+            self.n_eq,
+            self.n_g,
+            problem.slip_margin,
+            free,
+            slip_peak_factor(problem.friction),
         )
 
     def bounds(self, sc: dict, problem: BrakingProblem, free) -> dict:

@@ -48,8 +48,9 @@ The slip bound
 --------------
 The cubic characteristic is only C1 at sM and the optimal slip of a long
 stop sits exactly there: IPOPT cycles across the kink.  The slip variable
-is therefore bounded to |sigma| <= (1 - slip_margin)*sxM/hx at the
-collocation points where ``free`` is False
+is therefore bounded to |sigma| <= (1 - slip_margin)*sxM/hx (on a friction
+profile that exceeds the tire's mu, at its largest factor's peak:
+:func:`slip_peak_factor`) at the collocation points where ``free`` is False
 (:meth:`ocp.solve.BrakingSolver.slip_free`): free are the points of the
 onset window (the optimum briefly overshoots the slip, or locks the wheel,
 to build the tire force faster), and every point of a stop shorter than
@@ -307,6 +308,21 @@ class BoundParts:
         return ca.Function("bounds", [P], out, ["P"], ["lbx", "ubx", "lbg", "ubg"])
 
 
+def slip_peak_factor(friction) -> float:
+    """The slip bound's factor on the road ``friction`` (a friction profile, None: uniform).
+
+    The slips of the characteristic scale with the road's friction (sxM with
+    mu/mu0), and the slip scale sxM/hx is the tire's on its own ``mu``: on a
+    profile whose factor exceeds 1 somewhere, a bound at that scale would hold
+    the slip below the peak there (on the hmmwv tire, mu = 0.8, across a jump
+    to 1.0 the optimum was 1.3 % longer than a closed loop that did not know
+    the road).  So the bound is at the largest factor's peak, at least the
+    tire's own: where the factor is smaller the optimal slip lies below the
+    bound, at its own peak, as on a jump down from the tire's own friction.
+    """
+    return 1.0 if friction is None else max(1.0, *friction.factors)
+
+
 def bound_parts(
     layout: Layout,
     rate_limited: bool,
@@ -314,8 +330,10 @@ def bound_parts(
     n_g: int,
     slip_margin: float | None,
     free,
+    peak_factor: float = 1.0,
 ) -> BoundParts:
-    """Bounds of the scaled variables and constraints (see :func:`bounds`)."""
+    """Bounds of the scaled variables and constraints (see :func:`bounds`); the slip
+    bound is ``peak_factor`` times (1 - slip_margin)*sxM/hx (:func:`slip_peak_factor`)."""
     ns, nz = layout.states, layout.degree * layout.nodes
     lo = np.repeat(np.array([-0.1, 0.0, 0.0, -3.0, -1.0][:ns])[:, None], nz, axis=1)
     hi = np.repeat(np.array([10.0, 2.0, 0.0, 3.0, 0.0][:ns])[:, None], nz, axis=1)
@@ -323,7 +341,8 @@ def bound_parts(
     c_lock[2], c_max[2] = -1.0, 1.0
     if slip_margin is not None:
         bounded = ~np.asarray(free, dtype=bool)
-        lo[2, bounded], hi[2, bounded] = -(1.0 - slip_margin), 1.0 - slip_margin
+        limit = (1.0 - slip_margin) * peak_factor
+        lo[2, bounded], hi[2, bounded] = -limit, limit
         c_lock[2, bounded] = c_max[2, bounded] = 0.0
     lo[1:3, -1] = hi[1:3, -1] = c_lock[2, -1] = c_max[2, -1] = 0.0
     u_lo, u_hi = (-1.0, 1.0) if rate_limited else (-1.0, 0.0)
@@ -354,16 +373,17 @@ def bounds(
     sc: dict,
     slip_margin: float | None,
     free,
+    peak_factor: float = 1.0,
 ) -> dict:
     """Bounds of the scaled variables and constraints at the numeric scales ``sc``.
 
     On the way: v in [0, 2 v0]; sigma in [-2 v0/vN, SIGMA_MAX/hx] (the wheel
-    may lock at any speed), or +-(1 - slip_margin)*sxM/hx at the collocation
-    points where ``free`` (bool, d*N) is False; |xe| <= 3 FxM/cx; TB in
+    may lock at any speed), or +-(1 - slip_margin)*peak_factor*sxM/hx at the
+    collocation points where ``free`` (bool, d*N) is False; |xe| <= 3 FxM/cx; TB in
     [-TBmax, 0]; x in [-0.1, 10] point-mass distances; tf = T_0 in
     [0.5, 20] t_ref (the other T_k are tied to it, unbounded: N barrier
     terms on copies of one value would weigh its bound N times).  At tf:
     v = sigma = 0.
     """
-    parts = bound_parts(layout, rate_limited, n_eq, n_g, slip_margin, free)
+    parts = bound_parts(layout, rate_limited, n_eq, n_g, slip_margin, free, peak_factor)
     return parts.at(bound_terms(sc))

@@ -14,9 +14,11 @@ import pytest
 from ocp.problem import BrakingProblem, stop_bound
 from ocp.road import mu_jump
 from ocp.robust import solve_braking
+from ocp.transcription import slip_peak_factor
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
+from tmeasy_sym.params.tires import load_tire
 
 CAR = paper_quarter_car()
 
@@ -74,3 +76,19 @@ def test_optimum_across_a_mu_jump_is_above_the_bound_and_below_the_baselines():
     assert result.success and result.replay_error <= 1e-3
     assert 60.0 < result.stopping_distance_m < 1.05 * 60.0
     assert result.stopping_distance_m <= min(result.baselines.values()) * (1 + 1e-4)
+
+
+def test_the_slip_bound_follows_a_road_above_the_tires_own_friction():
+    """The hmmwv tire (mu = mu0 = 0.8) onto a road of 1.0: the slips scale with the road's
+    friction, so the bound is at the largest factor's peak (slip_peak_factor).  At the
+    tire's own peak the slip was held below the peak of the 1.0 road and the stop was
+    24.577 m, 2.4 % over the point-mass bound (a closed loop that did not know the road
+    stopped at 24.268 m)."""
+    tire = load_tire("hmmwv")
+    friction = mu_jump("10:0.3,1.0", tire)
+    assert slip_peak_factor(friction) == pytest.approx(1.25)
+    assert slip_peak_factor(None) == 1.0
+    assert slip_peak_factor(mu_jump("10:0.5,0.3", tire)) == 1.0  # below the tire's own
+    result = solve_braking(BrakingProblem(v0=20.0, friction=friction), tire=tire, car=CAR)
+    assert result.success and result.replay_error <= 1e-3
+    assert result.lower_bound_m < result.stopping_distance_m < 1.01 * result.lower_bound_m
