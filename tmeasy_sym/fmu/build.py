@@ -118,6 +118,41 @@ def _compile(directory: Path, identifier: str, headers: Path, flags: tuple[str, 
     return library
 
 
+def checked_fmu_path(path: str | os.PathLike) -> Path:
+    """``path`` as a Path; :class:`ParameterError` (field ``out``) unless it ends in
+    ``.fmu`` and may be written (:func:`~tmeasy_sym.files.check_output_path`)."""
+    path = Path(path)
+    if path.suffix != ".fmu":
+        raise ParameterError("out", str(path), "must end in .fmu")
+    check_output_path("out", path)
+    return path
+
+
+def package_fmu(
+    path: Path,
+    identifier: str,
+    functions: list[ca.Function],
+    texts,
+    headers: tuple[Path, str],
+    flags: tuple[str, ...],
+) -> Path:
+    """Generate ``model.c`` of ``functions``, write ``fmu.c`` and modelDescription.xml from
+    ``texts(code) -> (fmu.c, XML)`` of the generated code, compile the binary
+    against ``headers`` (:func:`fmi2_headers`) and write the archive ``path``."""
+    include, platform = headers
+    with tempfile.TemporaryDirectory() as tmp:
+        directory = Path(tmp)
+        gen = ca.CodeGenerator("model.c", {"with_header": False})
+        for F in functions:
+            gen.add(F)
+        gen.generate(str(directory) + os.sep)
+        source, xml = texts((directory / "model.c").read_text())
+        (directory / "fmu.c").write_text(source)
+        library = _compile(directory, identifier, include, flags)
+        _write_zip(path, xml, library, platform, directory)
+    return path
+
+
 def build_fmu(
     path: str | os.PathLike,
     model: FmuModel,
@@ -134,28 +169,20 @@ def build_fmu(
     missing, :class:`BuildError` when the compiler fails.
     """
     options = options or StepOptions()
-    path = Path(path)
-    if path.suffix != ".fmu":
-        raise ParameterError("out", str(path), "must end in .fmu")
-    check_output_path("out", path)
-    headers, platform = fmi2_headers()
+    path = checked_fmu_path(path)
+    headers = fmi2_headers()
     functions = model_functions(model, options)
-    with tempfile.TemporaryDirectory() as tmp:
-        directory = Path(tmp)
-        gen = ca.CodeGenerator("model.c", {"with_header": False})
-        for F in functions:
-            gen.add(F)
-        gen.generate(str(directory) + os.sep)
+
+    def texts(code: str) -> tuple[str, str]:
         # the GUID changes with the generated code, not only with the variables
-        guid_text = guid(model, options.scheme + (directory / "model.c").read_text())
+        guid_text = guid(model, options.scheme + code)
         source = wrapper_source(model, functions, guid_text, options.scheme)
-        (directory / "fmu.c").write_text(source)
-        library = _compile(directory, model.identifier, headers, flags)
         xml = model_description(
             model, guid_text=guid_text, stop_time=100.0, step=options.step, scheme=options.scheme
         )
-        _write_zip(path, xml, library, platform, directory)
-    return path
+        return source, xml
+
+    return package_fmu(path, model.identifier, functions, texts, headers, flags)
 
 
 def _write_zip(path: Path, xml: str, library: Path, platform: str, sources: Path) -> None:

@@ -26,7 +26,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import uuid
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -36,8 +35,8 @@ import casadi as ca
 
 from ..codegen.generate import C_FLAGS
 from ..errors import ParameterError
-from ..files import check_output_path
-from .build import _compile, _numbers, _write_zip, fmi2_headers
+from .build import _numbers, checked_fmu_path, fmi2_headers, package_fmu
+from .description import _variable
 from .fmi2_common import TEMPLATE_PARTS
 from .models import Variable
 from .sampled_wrapper import SAMPLED_WRAPPER
@@ -153,22 +152,13 @@ def sampled_description(model: SampledModel, guid_text: str, stop_time: float = 
     )
     mv = ET.SubElement(root, "ModelVariables")
 
-    def add(v: Variable, vr: int, causality: str, variability: str, real: dict) -> None:
-        attrs = {"name": v.name, "valueReference": str(vr), "causality": causality}
-        attrs["variability"] = variability
-        if causality == "parameter":
-            attrs["initial"] = "exact"
-        if v.description:
-            attrs["description"] = v.description
-        element = ET.SubElement(mv, "ScalarVariable", attrs)
-        ET.SubElement(element, "Real", {k: val for k, val in real.items() if val})
-
     for i, v in enumerate(model.inputs):
-        add(v, i, "input", "continuous", {"unit": v.unit, "start": repr(v.start)})
+        _variable(mv, v, i, "input", "continuous", unit=v.unit, start=repr(v.start))
     for i, v in enumerate(model.outputs):
-        add(v, nu + i, "output", "discrete", {"unit": v.unit})
+        _variable(mv, v, nu + i, "output", "discrete", unit=v.unit)
     for i, v in enumerate(model.parameters):
-        add(v, nu + ny + i, "parameter", "tunable", {"unit": v.unit, "start": repr(v.start)})
+        _variable(mv, v, nu + ny + i, "parameter", "tunable", initial="exact", unit=v.unit,
+                  start=repr(v.start))  # fmt: skip
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
     for i in range(ny):  # changed by doStep only: no direct feedthrough of an input
@@ -217,22 +207,13 @@ def build_sampled_fmu(
     variables, FMPy or the compiler is missing; :class:`BuildError` when the
     compiler fails.
     """
-    path = Path(path)
-    if path.suffix != ".fmu":
-        raise ParameterError("out", str(path), "must end in .fmu")
-    check_output_path("out", path)
+    path = checked_fmu_path(path)
     model.check()
-    headers, platform = fmi2_headers()
+    headers = fmi2_headers()
     functions = sampled_functions(model)
-    with tempfile.TemporaryDirectory() as tmp:
-        directory = Path(tmp)
-        gen = ca.CodeGenerator("model.c", {"with_header": False})
-        for F in functions:
-            gen.add(F)
-        gen.generate(str(directory) + os.sep)
-        code = (directory / "model.c").read_text()
+
+    def texts(code: str) -> tuple[str, str]:
         guid_text = sampled_guid(model, code)
-        (directory / "fmu.c").write_text(sampled_source(model, functions, guid_text))
-        library = _compile(directory, model.identifier, headers, flags)
-        _write_zip(path, sampled_description(model, guid_text), library, platform, directory)
-    return path
+        return sampled_source(model, functions, guid_text), sampled_description(model, guid_text)
+
+    return package_fmu(path, model.identifier, functions, texts, headers, flags)
