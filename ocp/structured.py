@@ -391,7 +391,8 @@ def _libraries(functions: list[ca.Function], what: str, level: str):
         gen.add(F)
         source = gen.dump()
         label = what if len(functions) == 1 else f"{what}, part {k + 1} of {len(functions)}"
-        lib_level = kernel_level(level if len(source) >= LARGE_SOURCE_BYTES else "O2")
+        # (load_compiled and entry_path put $TMEASY_KERNEL_LEVEL in place of it)
+        lib_level = level if len(source) >= LARGE_SOURCE_BYTES else "O2"
         loader = _external(F.name())
         out.append(load_compiled("ocp-block", source, loader, compiler, what=label,
                                  level=lib_level))  # fmt: skip
