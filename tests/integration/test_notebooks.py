@@ -6,8 +6,9 @@ notebook, are paid once): before each notebook it closes every figure, goes to
 the notebooks' folder and forgets every name (``%reset -f``), so a notebook
 that uses a name it does not define or import still fails.  What a shared
 kernel keeps is the modules already imported and their caches (the model's
-Functions, the loaded kernels), which change no value.  (A notebook that kills its kernel fails, and so do the
-notebooks after it on the same worker: rerun the first failure alone.)
+Functions, the loaded kernels), which change no value.  (A notebook that kills
+its kernel fails, and so do the notebooks after it on the same worker: rerun
+the first failure alone.)
 """
 
 from __future__ import annotations
