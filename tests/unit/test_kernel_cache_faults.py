@@ -1,7 +1,8 @@
 """Faults of the kernel cache (tmeasy_sym.codegen.kernel_cache): damaged entries,
 unwritable folders, locks, killed builds and orphaned compilers.
 
-Every test has its own cache folder (``TMEASY_KERNEL_CACHE`` in ``tmp_path``);
+Every test has its own cache folder (``TMEASY_KERNEL_CACHE`` in ``tmp_path``),
+the steady forces' library built once and copied there where a test damages it;
 a damaged library is loaded only by a child process, so that a crash fails
 the test instead of ending the suite.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -72,10 +74,27 @@ def expected_forces() -> list[float]:
     return np.concatenate([Fx, Fy]).tolist()
 
 
-def steady_entry(cache: Path) -> Path:
-    """Build the kernel of ``tm.steady_forces`` (paper tire) in ``cache``; its library."""
-    tm.steady_forces(0.1, 0.0, 3000.0, tire=tm.paper_tire(), backend="c")
-    (path,) = cache.glob("*.so")
+@pytest.fixture(scope="module")
+def built_entry(tmp_path_factory) -> Path:
+    """The library of ``tm.steady_forces``'s kernel (paper tire), built once in a cache
+    folder of its own (its digest beside it)."""
+    folder = tmp_path_factory.mktemp("built-kernels")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(kc.CACHE_ENV, str(folder))
+        tm.clear_caches()
+        tm.steady_forces(0.1, 0.0, 3000.0, tire=tm.paper_tire(), backend="c")
+        tm.clear_caches()
+    (path,) = folder.glob("*.so")
+    return path
+
+
+@pytest.fixture
+def steady_entry(cache, built_entry) -> Path:
+    """``built_entry`` and its digest copied into ``cache``: the library, verified."""
+    cache.mkdir(parents=True, exist_ok=True)
+    for source in (built_entry, kc.digest_path(built_entry)):
+        shutil.copy2(source, cache / source.name)
+    path = cache / built_entry.name
     assert kc.verified(path)
     return path
 
@@ -106,8 +125,10 @@ DAMAGE = {
 
 @pytest.mark.parametrize("damage", sorted(DAMAGE))
 @pytest.mark.parametrize("backend", ["c", "auto"])
-def test_a_damaged_entry_is_rebuilt_and_gives_the_right_forces(cache, damage, backend):
-    path = steady_entry(cache)
+def test_a_damaged_entry_is_rebuilt_and_gives_the_right_forces(
+    cache, steady_entry, damage, backend
+):
+    path = steady_entry
     good = path.read_bytes()
     DAMAGE[damage](path)
     done = child(STEADY.format(backend=backend), cache)
@@ -117,8 +138,8 @@ def test_a_damaged_entry_is_rebuilt_and_gives_the_right_forces(cache, damage, ba
     assert kc.verified(path) and path.read_bytes() == good
 
 
-def test_a_library_without_the_kernels_symbols_is_rebuilt(cache):
-    path = steady_entry(cache)
+def test_a_library_without_the_kernels_symbols_is_rebuilt(cache, steady_entry):
+    path = steady_entry
     other = cache / "other.so"
     source = "double tmeasy_other(double x) { return x; }\n"
     kc._compile(source, find_compiler(), other)
@@ -129,8 +150,10 @@ def test_a_library_without_the_kernels_symbols_is_rebuilt(cache):
     assert np.allclose(eval(done.stdout), expected_forces(), rtol=1e-12, atol=1e-9)
 
 
-def test_a_rebuild_that_fails_is_one_error_for_c_and_one_warning_for_auto(cache, monkeypatch):
-    path = steady_entry(cache)
+def test_a_rebuild_that_fails_is_one_error_for_c_and_one_warning_for_auto(
+    cache, steady_entry, monkeypatch
+):
+    path = steady_entry
     garble(path)
     tm.clear_caches()  # this process loads the kernel again, as a new one would
     failed = subprocess.CompletedProcess([], 1, "", "kernel.c:1: error: no space left\n")
