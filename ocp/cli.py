@@ -31,6 +31,12 @@ TWO_TRACK_ONLY = {"vehicle_set": "hmmwv", "mu_split": None, "lane": 3.5, "curve_
 #: the search measured at 31 s (an idle machine) to 74 s (a loaded one) on the slowest known
 #: case, whose adequate answer came after 3 s (issue 24); one solve takes 0.05 to 2 s.
 DEFAULT_TIME_BUDGET = 30.0
+#: The same for ``--vehicle two-track``, twice the quarter car's: one solve of the HMMWV's
+#: stop at 20 m/s took 7.7 s at the default N = 60 and 17 s at N = 100 (a warm kernel
+#: cache, a loaded two-core machine; the first build on an empty cache compiles for about
+#: 16 s more), a stop may take three starts and one refinement (N doubled), and issue 24
+#: measured one mu-split stop at 78.6 s.
+TWO_TRACK_TIME_BUDGET = 60.0
 #: Problem values ``--set`` may change besides tire and car values (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem) if f.name != "friction")
 
@@ -60,8 +66,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
             details="--vehicle two-track stops the two-track vehicle instead (four brake"
             " torques and the steering angle, the lane as a path constraint) against its ABS"
             " run; its JSON holds vehicle, vehicle_set, tire, mu_split, lane_width_m,"
-            " curve_radius_m, stopping_distance_m, lower_bound_m, abs_distance_m and the"
-            " solver's success, status and message.",
+            " curve_radius_m, stopping_distance_m, lower_bound_m, abs_distance_m,"
+            " time_budget_s, best_so_far and the solver's success, status and message.",
             outputs=(
                 "success",
                 "status",
@@ -119,8 +125,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         default=None,
         metavar="S",
         help="wall time [s] of the search, > 0 and finite (default"
-        f" {DEFAULT_TIME_BUDGET:g}); past it the best adequate answer so far, status"
-        " Time_Budget, exit 3",
+        f" {DEFAULT_TIME_BUDGET:g}, {TWO_TRACK_TIME_BUDGET:g} with --vehicle two-track);"
+        " past it the best adequate answer so far (best_so_far), status Time_Budget, exit 3",
     )
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
     add_vehicle_arguments(p)
@@ -195,11 +201,7 @@ def run(args) -> dict[str, Any]:
     if getattr(args, "vehicle", "quarter-car") == "two-track":
         from .two_track_cli import run as run_two_track
 
-        if getattr(args, "time_budget", None) is not None:
-            rule = "applies to the quarter car only (the two-track stop has no time budget)"
-            raise ParameterError("--time-budget", args.time_budget, rule)
-
-        return run_two_track(args)
+        return run_two_track(args, time_budget(args, TWO_TRACK_TIME_BUDGET))
     budget = time_budget(args)
     problem, tire, car = build_case(args)
     transcription = None if args.nodes is None else TranscriptionOptions(nodes=args.nodes)
@@ -219,8 +221,9 @@ def run(args) -> dict[str, Any]:
     return solver_outcome(args, summary, result, human_summary(summary, problem))
 
 
-def time_budget(args) -> float:
-    """``--time-budget`` [s] (DEFAULT_TIME_BUDGET where not given), checked.
+def time_budget(args, default: float = DEFAULT_TIME_BUDGET) -> float:
+    """``--time-budget`` [s] (``default`` where not given: DEFAULT_TIME_BUDGET, the quarter
+    car's, or TWO_TRACK_TIME_BUDGET), checked.
 
     Raises
     ------
@@ -228,7 +231,7 @@ def time_budget(args) -> float:
         Naming --time-budget, the value and the rule (exit 2).
     """
     value = getattr(args, "time_budget", None)
-    return check_time_budget(DEFAULT_TIME_BUDGET if value is None else value, "--time-budget")
+    return check_time_budget(default if value is None else value, "--time-budget")
 
 
 def summarize(result) -> dict[str, Any]:

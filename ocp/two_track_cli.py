@@ -63,8 +63,9 @@ def build_case(args):
     return replace(problem, **changes), tire, vehicle
 
 
-def run(args) -> dict[str, Any]:
-    """Solve and print the summary; returns the JSON dict (exit 3 when not solved)."""
+def run(args, time_budget: float | None = None) -> dict[str, Any]:
+    """Solve within ``time_budget`` [s] (``--time-budget``, checked by :mod:`ocp.cli`) and
+    print the summary; returns the JSON dict (exit 3 when not solved or past the budget)."""
     problem, tire, vehicle = build_case(args)
     nodes = DEFAULT_NODES if args.nodes is None else args.nodes
     result = solve_vehicle_braking(
@@ -73,6 +74,7 @@ def run(args) -> dict[str, Any]:
         vehicle=vehicle,
         transcription=vehicle_transcription(nodes),
         solver=vehicle_solver_options(),
+        time_budget=time_budget,
     )
     summary = {
         "vehicle": "two-track",
@@ -83,7 +85,7 @@ def run(args) -> dict[str, Any]:
         "curve_radius_m": problem.curve_radius,
         **result.summary(),
     }
-    if args.plot:
+    if args.plot and result.t.size:
         from .two_track_plotting import plot_vehicle_braking
 
         plot_vehicle_braking(result, args.plot)
@@ -98,6 +100,13 @@ def human_summary(s: dict[str, Any]) -> str:
     )
     base = s["abs_distance_m"]
     word = "optimal" if s["success"] else "NOT SOLVED, last iterate's"
+    if s.get("best_so_far"):
+        word = "NOT SOLVED (time budget), best adequate answer so far:"
+    if d is None or d != d:  # no answer (nan, null in JSON)
+        return (
+            f"two-track stop on {road}, mu {s['mu_split'][0]:g} left / {s['mu_split'][1]:g}"
+            f" right: {s['status']}, no answer\n  {s['message']}"
+        )
     lines = [
         f"two-track stop on {road}, mu {s['mu_split'][0]:g} left / {s['mu_split'][1]:g} right:"
         f" {s['status']} in {s['iterations']} iterations, {s['solve_time_s']:.3f} s"

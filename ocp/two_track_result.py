@@ -26,7 +26,7 @@ SUMMARY_KEYS = (
     "stopping_time_s", "lower_bound_m", "abs_distance_m", "abs_path_length_m",
     "max_lateral_offset_m", "iterations", "solve_time_s", "nodes", "start",
     "replay_distance_m", "replay_relative_error", "replay_max_lateral_offset_m",
-    "replay_defect", "attempts",
+    "replay_defect", "attempts", "time_budget_s", "best_so_far",
 )  # fmt: skip
 
 
@@ -43,7 +43,10 @@ class VehicleBrakingResult:
     start and the collocation points); ``mesh`` holds the mesh points [s];
     ``start`` names the guess of the kept answer; ``attempts`` lists every
     start solved (start, nodes, status, iterations, ``time_s``), and
-    ``iterations`` and ``solve_time_s`` are their sums.
+    ``iterations`` and ``solve_time_s`` are their sums.  ``time_budget_s`` is
+    the search's wall-time budget (None: none), ``best_so_far`` True where the
+    budget ran out and the answer is the best adequate one found by then
+    (status "Time_Budget"; :func:`ocp.two_track_solve.solve_vehicle_braking`).
     """
 
     success: bool
@@ -57,7 +60,7 @@ class VehicleBrakingResult:
     iterations: int
     solve_time_s: float
     nodes: int
-    start: str
+    start: str | None
     t: np.ndarray = field(repr=False)
     outputs: dict[str, np.ndarray] = field(repr=False)
     mesh: np.ndarray = field(repr=False)
@@ -70,6 +73,8 @@ class VehicleBrakingResult:
     replay_defect: float = math.nan
     mesh_check: dict[str, Any] = field(default_factory=dict, repr=False)
     attempts: tuple[dict[str, Any], ...] = ()
+    time_budget_s: float | None = None
+    best_so_far: bool = False
 
     def summary(self) -> dict[str, Any]:
         """The JSON keys of ``tmeasy braking --vehicle two-track``, and ``"mesh"``."""

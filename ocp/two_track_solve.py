@@ -15,7 +15,8 @@ and :class:`_Meshes`); this module gives the starts, the baseline, the
 replay and the verdict.  Status: IPOPT's, or (``success`` False)
 "Worse_Than_Baseline" if no converged answer is at most
 (1 + BASELINE_TOLERANCE) times the baseline's distance, or
-"Mesh_Inadequate" if the replay of the last answer still fails the check.
+"Mesh_Inadequate" if the replay of the last answer still fails the check,
+or "Time_Budget" past ``time_budget`` (:func:`solve_vehicle_braking`).
 Distances are along the lane's centre line for the answer and the
 baseline alike (:mod:`ocp.two_track_result`).
 """
@@ -39,8 +40,8 @@ from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
 from .blas import limit_threads
-from .drive.search import StartSearch, search_meshes, try_starts
-from .limits import BASELINE_TOLERANCE, Budget
+from .drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
+from .limits import BASELINE_TOLERANCE, TIME_BUDGET, Budget, StopRule, check_time_budget
 from .options import MAX_NODES, SolverOptions, TranscriptionOptions
 from .solve import SUCCESS, nlpsol_options
 from .transcription import collocation_times, mesh
@@ -147,7 +148,10 @@ class VehicleBrakingSolver:
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
         limit_threads(solver.blas_threads)
-        opts = nlpsol_options(solver, parts)
+        # IPOPT's iteration callback: a solve's wall-time limit (ocp.limits; it only counts
+        # without one)
+        self.stop_rule = StopRule("two_track_limits")
+        opts = {**nlpsol_options(solver, parts), "iteration_callback": self.stop_rule}
         self.solver = ca.nlpsol("two_track_braking", "ipopt", nlp, opts)
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
@@ -157,14 +161,20 @@ class VehicleBrakingSolver:
         """Normalized times of the collocation points."""
         return collocation_times(self.layout, self.grading)
 
-    def solve(self, P: np.ndarray, w0: np.ndarray, delta_max: float) -> tuple[np.ndarray, dict]:
-        """(w, stats) of one IPOPT run from ``w0`` at the parameters ``P``."""
+    def solve(
+        self, P: np.ndarray, w0: np.ndarray, delta_max: float, max_wall_time: float | None = None
+    ) -> tuple[np.ndarray, dict]:
+        """(w, stats) of one IPOPT run from ``w0`` at the parameters ``P``; a run stopped
+        by ``max_wall_time`` [s] has the status "Time_Budget"."""
         sc = {k: float(v) for k, v in self.scales(P=P).items()}
         args = {"p": P, "x0": w0, **bounds(self.layout, self.n_eq, self.n_g, sc, delta_max)}
         with call_lock(self.solver):
             start = time.perf_counter()
+            self.stop_rule.arm(max_wall_time)
             sol = self.solver(**args)
             stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
+            if self.stop_rule.reason and stats["return_status"] == "User_Requested_Stop":
+                stats["return_status"] = self.stop_rule.reason
         return np.array(sol["x"], dtype=float).ravel(), stats
 
 
@@ -231,6 +241,7 @@ def solve_vehicle_braking(
     starts: tuple[str, ...] | None = None,
     check_mesh: bool = True,
     refine: bool = True,
+    time_budget: float | None = None,
 ) -> VehicleBrakingResult:
     """Minimum-distance stop of the two-track vehicle (module docstring).
 
@@ -243,39 +254,107 @@ def solve_vehicle_braking(
     "Mesh_Inadequate" and ``success`` False.  Iterations and time count
     every solve.
 
+    ``time_budget`` [s] (> 0 and finite; default None, no budget) bounds the
+    wall time of the whole stop, counted from this call (the ABS baseline's
+    simulation and the solvers' builds included), as
+    :func:`ocp.robust.solve_braking`'s does: before each start the time left
+    is checked, and each IPOPT run gets it as its wall-time limit (the
+    solver's :class:`~ocp.limits.StopRule`; the mirror start's side-swapped
+    stop gets what is left).  Past it the result has the status
+    "Time_Budget" and ``success`` False: the best adequate answer so far
+    (converged, no worse than ABS, its replay passed; ``best_so_far`` True),
+    or where there is none, no answer (``stopping_distance_m`` nan).  The
+    search ends at its first adequate answer, so a cut stop has none.
+    ``attempts`` lists what ran, the run the budget stopped with the status
+    "Time_Budget" (a start it stopped before it began has ``not_run``).
+    ``time_budget_s`` holds the budget.
+
     Raises
     ------
     ParameterError
-        Bad problem values.
+        Bad problem values, or ``time_budget`` not a number > 0 and finite.
     """
+    budget = Budget(check_time_budget(time_budget))
     transcription = transcription or vehicle_transcription()
     solver = solver or vehicle_solver_options()
     case = _case(problem, tire, vehicle)
     order = default_starts(problem) if starts is None else starts
     meshes: list[VehicleBrakingResult] = []  # each mesh's answer, before its check
     nodes: list[int] = []
+    search = _Meshes(budget)
+    log: list[dict] = []  # every attempt, the meshes' in turn (an out-of-time result's)
 
     def solve_mesh(t, level, previous, hopeless, ranking, last):
         first = order if previous is None else ("previous mesh", *order)
-        result = _solve_mesh(case, t, solver, first, previous)
+        result = _solve_mesh(case, t, solver, first, previous, budget, log)
         meshes.append(result)
         nodes.append(t.nodes)
         if check_mesh and result.success:
             result = _checked(case, result, list(nodes))
+        search.offer(result)
         return result, None
 
-    best = search_meshes(
-        _Meshes(Budget(None)), transcription, levels=2 if check_mesh and refine else 1,
-        max_nodes=MAX_NODES, refine=_doubled, solve_mesh=solve_mesh, refine_failed=False,
-    )  # fmt: skip
+    try:
+        best = search_meshes(
+            search, transcription, levels=2 if check_mesh and refine else 1,
+            max_nodes=MAX_NODES, refine=_doubled, solve_mesh=solve_mesh, refine_failed=False,
+        )  # fmt: skip
+    except BudgetSpent:
+        return _out_of_time(case, search.adequate, budget, log, transcription)
     if not best.mesh_check:
-        return best  # not checked: failed, or check_mesh off
+        return replace(best, time_budget_s=budget.seconds)  # not checked: failed, or off
     if len(meshes) > 1:
         first, again = meshes
         best = replace(best, iterations=first.iterations + again.iterations,
                        solve_time_s=first.solve_time_s + again.solve_time_s,
                        attempts=first.attempts + again.attempts)  # fmt: skip
-    return _final(best)
+    return replace(_final(best), time_budget_s=budget.seconds)
+
+
+def _out_of_time(case, best, budget: Budget, log: list, transcription) -> VehicleBrakingResult:
+    """The result of a stop the budget cut: the best adequate answer so far, or none.
+
+    The answer is what the search had when the time ran out, not its end:
+    ``success`` False, the status "Time_Budget", ``best_so_far`` True where an
+    adequate answer exists; without one the distance and times are nan.
+    Iterations and time count every attempt that ran (``log``).
+    """
+    ran = sum(1 for a in log if not a.get("not_run"))
+    spent = f"the time budget of {budget.seconds:g} s ran out after {ran} solves"
+    effort = {
+        "iterations": sum(a["iterations"] for a in log),
+        "solve_time_s": sum(a["time_s"] for a in log),
+        "attempts": tuple(log),
+        "time_budget_s": budget.seconds,
+        "best_so_far": best is not None,
+        "success": False,
+        "status": TIME_BUDGET,
+    }
+    if best is not None:
+        message = (
+            f"{TIME_BUDGET}: {spent}; the best adequate answer so far:"
+            f" {best.stopping_distance_m:.6g} m (start: {best.start}, N = {best.nodes}),"
+            " not the end of the search"
+        )
+        return replace(best, message=message, **effort)
+    empty = np.zeros(0)
+    problem = case.problem
+    return VehicleBrakingResult(
+        message=f"{TIME_BUDGET}: {spent}, before any adequate answer",
+        stopping_distance_m=np.nan,
+        stopping_time_s=np.nan,
+        lower_bound_m=lower_bound(problem, case.tire, case.vehicle),
+        abs_distance_m=case.abs_d,
+        abs_path_length_m=case.abs_path,
+        max_lateral_offset_m=np.nan,
+        nodes=transcription.nodes,
+        start=None,
+        t=empty,
+        outputs={},
+        mesh=empty,
+        problem=problem,
+        **effort,
+    )
 
 
 def _doubled(transcription: TranscriptionOptions, previous) -> TranscriptionOptions:
@@ -359,9 +438,41 @@ def _case(problem, tire, vehicle) -> SimpleNamespace:
     )  # fmt: skip
 
 
-def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingResult:
-    """The best answer on one mesh from the starts ``order`` in turn."""
+def _solve_mesh(
+    case, transcription, solver, order, previous, budget: Budget | None = None,
+    log: list | None = None,
+) -> VehicleBrakingResult:  # fmt: skip
+    """The best answer on one mesh from the starts ``order`` in turn.
+
+    Within ``budget`` (:func:`solve_vehicle_braking`): BudgetSpent where it ran
+    out before a start or stopped a run; the mesh's attempts, the stopped one
+    last, are appended to ``log`` either way.
+    """
+    budget = budget or Budget(None)
+    log = [] if log is None else log
     problem, tire, vehicle, P = case.problem, case.tire, case.vehicle, case.P
+    attempts, effort = [], {"iterations": 0, "time_s": 0.0}
+    nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
+
+    def time_left(name: str) -> float | None:
+        """The time left for the start ``name``; BudgetSpent (recorded) where none is."""
+        left = budget.left()
+        if left is not None and left <= 0:
+            attempts.append({"start": name, "nodes": transcription.nodes, "status": TIME_BUDGET,
+                             "iterations": 0, "time_s": 0.0, "not_run": True})  # fmt: skip
+            raise BudgetSpent
+        return None if left is None else max(left, 1e-3)
+
+    def logged() -> list[dict]:
+        """The attempts, the mirror start's own solves before them, named as such."""
+        mirror = [{**a, "start": f"mirror: {a['start']}"} for o in nested for a in o.attempts]
+        return mirror + attempts
+
+    try:
+        time_left(order[0] if order else "")  # before the solver's build
+    except BudgetSpent:
+        log.extend(logged())
+        raise
     bs = vehicle_solver(tire, problem.path, transcription, solver)
     vp = numeric_vehicle(vehicle)
     sc = {k: float(v) for k, v in bs.scales(P=P).items()}
@@ -371,22 +482,29 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
                                              sc, vp),
         "linear": lambda: linear_guess(bs, case.x0, sc, vp),
         "mirror": lambda: mirror_guess(
-            bs, problem, tire, vehicle, transcription, solver, sc, vp, nested,
-            solve_vehicle_braking,
+            bs, problem, tire, vehicle, transcription, solver, sc, vp, nested, nested_solve,
         ),
         "previous mesh": lambda: run_guess(
             bs, SimpleNamespace(t=previous.t, outputs=previous.outputs), 0.0,
             previous.stopping_time_s, sc, vp,
         ),
     }  # fmt: skip
-    nested: list = []  # the side-swapped solve behind the mirror start: its effort counts
-    attempts, effort = [], {"iterations": 0, "time_s": 0.0}
+
+    def nested_solve(*args, **options) -> VehicleBrakingResult:
+        """The side-swapped stop of the mirror start, within the time left."""
+        other = solve_vehicle_braking(*args, time_budget=time_left("mirror"), **options)
+        if other.status == TIME_BUDGET:
+            nested.append(other)
+            raise BudgetSpent
+        return other
 
     def solve_from(name: str) -> _Try:
+        time_left(name)
         solver_of_start = bs
         if name == "mirror":  # the swapped optimum mirrored: polished, not solved afresh
             solver_of_start = vehicle_solver(tire, problem.path, transcription, polish(solver))
-        w, stats = solver_of_start.solve(P, makers[name](), vehicle.delta_max)
+        w0 = makers[name]()
+        w, stats = solver_of_start.solve(P, w0, vehicle.delta_max, time_left(name))
         effort["iterations"] += int(stats["iter_count"])
         effort["time_s"] += float(stats["t_wall_total"])
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
@@ -402,6 +520,8 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
                 "time_s": float(stats["t_wall_total"]),
             }
         )
+        if tried.stats["return_status"] == TIME_BUDGET:
+            raise BudgetSpent
         return tried
 
     def candidates():
@@ -412,13 +532,14 @@ def _solve_mesh(case, transcription, solver, order, previous) -> VehicleBrakingR
                 continue
             yield name, partial(solve_from, name)
 
-    best, _ = try_starts(_Tries(abs_d), candidates(), transcription.nodes, False, True)
+    try:
+        best, _ = try_starts(_Tries(abs_d), candidates(), transcription.nodes, False, True)
+    finally:
+        log.extend(logged())
     total_iter = effort["iterations"] + sum(other.iterations for other in nested)
     total_time = effort["time_s"] + sum(other.solve_time_s for other in nested)
-    for other in nested:  # the mirror start's own solve, named as such
-        attempts[:0] = [{**a, "start": f"mirror: {a['start']}"} for a in other.attempts]
     kept = [] if best is None else [best]  # none: no start to try (min() raises as before)
-    return replace(_result(case, bs, kept, total_iter, total_time), attempts=tuple(attempts))
+    return replace(_result(case, bs, kept, total_iter, total_time), attempts=tuple(logged()))
 
 
 def _checked(case, result: VehicleBrakingResult, nodes: list) -> VehicleBrakingResult:

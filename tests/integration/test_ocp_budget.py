@@ -135,11 +135,16 @@ def test_the_library_refuses_a_bad_time_budget_before_solving(value, slow_case):
         solve_braking(problem, tire=tire, car=car, time_budget=value)
 
 
-def test_the_two_track_stop_refuses_a_time_budget(capsys):
-    argv = ["braking", "--vehicle", "two-track", "--v0", "20", "--time-budget", "10"]
+@pytest.mark.parametrize("value", ["0", "inf"])
+def test_the_two_track_stop_refuses_a_bad_time_budget(value, capsys):
+    """The two-track stop has the quarter car's budget (tests/integration/test_ocp_two_track.py
+    runs it); a bad value is refused before any simulation."""
+    argv = ["braking", "--vehicle", "two-track", "--v0", "20", "--time-budget", value]
+    started = time.perf_counter()
     code, out, err = run_main(argv, capsys)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
-    assert "--time-budget" in err and "quarter car only" in err
+    assert "--time-budget" in err and "> 0 and finite" in err
+    assert time.perf_counter() - started < 5.0
 
 
 def test_a_start_far_worse_on_a_mesh_is_not_tried_on_the_next():

@@ -12,6 +12,7 @@ import json
 import numpy as np
 import pytest
 
+from ocp.cli import TWO_TRACK_TIME_BUDGET
 from ocp.two_track import VehicleBrakingProblem, lower_bound
 from ocp.two_track_solve import solve_vehicle_braking, vehicle_transcription
 from tmeasy_sym.cli.main import main
@@ -139,8 +140,10 @@ def test_json_has_the_documented_keys(capsys, monkeypatch):
     for key in ("success", "status", "message", "stopping_distance_m", "stopping_time_s",
                 "lower_bound_m", "abs_distance_m", "max_lateral_offset_m", "iterations",
                 "solve_time_s", "nodes", "path_length_m", "abs_path_length_m",
-                "replay_distance_m", "replay_relative_error", "mesh", "attempts"):  # fmt: skip
+                "replay_distance_m", "replay_relative_error", "mesh", "attempts",
+                "time_budget_s", "best_so_far"):  # fmt: skip
         assert key in data, key
+    assert data["time_budget_s"] == TWO_TRACK_TIME_BUDGET and data["best_so_far"] is False
     assert sum(a["iterations"] for a in data["attempts"]) == data["iterations"]
     assert sum(a["time_s"] for a in data["attempts"]) == pytest.approx(data["solve_time_s"])
     assert data["success"] is True and data["nodes"] == N
@@ -196,3 +199,62 @@ def test_the_curve_stop_is_shorter_than_abs_and_keeps_the_lane_from_the_arc(setu
     assert r.lower_bound_m == pytest.approx(lower_bound(problem, tire, vehicle))
     for name in ("vx [m/s]", "vy [m/s]", "r [rad/s]"):
         assert abs(out[name][-1]) < 1e-6, name
+
+
+def test_a_budget_spent_before_the_first_start_gives_no_answer(setup):
+    """The budget counts from the call (the ABS run included): spent before any start."""
+    tire, vehicle = setup
+    problem = VehicleBrakingProblem(v0=V0, mu_left=0.8, mu_right=0.8)
+    r = solve_vehicle_braking(
+        problem, tire=tire, vehicle=vehicle, transcription=vehicle_transcription(N),
+        time_budget=1e-3,
+    )  # fmt: skip
+    assert r.status == "Time_Budget" and not r.success
+    assert r.best_so_far is False and r.time_budget_s == 1e-3
+    assert np.isnan(r.stopping_distance_m) and r.start is None and r.t.size == 0
+    assert [a.get("not_run") for a in r.attempts] == [True]
+    assert r.attempts[0]["status"] == "Time_Budget" and r.iterations == 0
+    assert "before any adequate answer" in r.message
+    assert r.abs_distance_m is not None and r.lower_bound_m > 0
+
+
+def test_a_run_the_budget_stops_is_the_last_attempt(setup, monkeypatch):
+    """A budget with 1 ms left at every start: the first IPOPT run is stopped (its
+    StopRule), recorded with the status Time_Budget, and the search ends there."""
+    import ocp.two_track_solve as tts
+
+    class Tight(tts.Budget):
+        def left(self):
+            return 1e-3
+
+    monkeypatch.setattr(tts, "Budget", Tight)
+    tire, vehicle = setup
+    problem = VehicleBrakingProblem(v0=V0, mu_left=0.8, mu_right=0.8)
+    r = solve_vehicle_braking(
+        problem, tire=tire, vehicle=vehicle, transcription=vehicle_transcription(N),
+        time_budget=1.0,
+    )  # fmt: skip
+    assert r.status == "Time_Budget" and not r.success and r.best_so_far is False
+    assert [a["status"] for a in r.attempts] == ["Time_Budget"]
+    assert r.attempts[0]["start"] == "slip controller" and not r.attempts[0].get("not_run")
+    assert r.iterations == r.attempts[0]["iterations"] < 10
+    assert r.solve_time_s == pytest.approx(r.attempts[0]["time_s"])
+
+
+def test_past_the_budget_the_command_exits_3_with_the_budget_keys(capsys):
+    code = main(["braking", "--vehicle", "two-track", "--v0", "20", "--mu-split", "0.8,0.8",
+                 "--nodes", str(N), "--time-budget", "0.001", "--json"])  # fmt: skip
+    out = capsys.readouterr()
+    assert code == 3 and out.err.startswith("tmeasy braking: solver failed: Time_Budget: ")
+    data = json.loads(out.out)
+    assert data["status"] == "Time_Budget" and data["success"] is False
+    assert data["time_budget_s"] == 0.001 and data["best_so_far"] is False
+    assert data["stopping_distance_m"] is None
+    assert data["attempts"][-1]["not_run"] is True
+
+
+def test_the_human_summary_of_a_stop_without_an_answer(capsys):
+    code = main(["braking", "--vehicle", "two-track", "--v0", "20", "--mu-split", "0.8,0.8",
+                 "--nodes", str(N), "--time-budget", "0.001"])  # fmt: skip
+    out = capsys.readouterr()
+    assert code == 3 and "Time_Budget, no answer" in out.out
