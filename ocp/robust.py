@@ -27,6 +27,11 @@
    largest defect lies in the brake onset's layer (its interval starts
    before ONSET_LAYERS onset widths of the stop), the onset grading is also
    multiplied by ONSET_REFINEMENT, up to MAX_ONSET_GRADING (:func:`refined`).
+   Where the grading stays, the mesh kept no adequate answer and the replay
+   failed by more than 32 times the tolerance, N is multiplied by 4 or 8
+   instead (:func:`mesh_factor`; never beyond the finest mesh of the
+   doublings), and the start the previous answer's chain of meshes began
+   from is made afresh first, before the previous answer (:meth:`_Case.starts`).
    A mesh whose kept answer is adequate is refined too where another start
    converged to an answer no worse than the baselines, shorter by more than
    PURSUE_MARGIN, that the mesh could not resolve: the next mesh starts from
@@ -227,13 +232,28 @@ class _Case(StartSearch):
         result.stats["start"] = name
         return replace(result, problem=self.problem)
 
-    def starts(self, previous, skip: str | None = None, ranking: dict | None = None):
+    def starts(
+        self,
+        previous,
+        skip: str | None = None,
+        ranking: dict | None = None,
+        fresh_first: bool = False,
+    ):
         """(name, run, lifted) of the fallback starts, but ``skip``.
 
         Best baseline first; on a refined mesh (``ranking``: a start's
         converged distance on the mesh before, :func:`_ranking`) the starts
         that converged there go first, shortest first, and the others follow
-        in the baselines' order.
+        in the baselines' order.  ``previous`` (the answer of the mesh before)
+        is the first start; with ``fresh_first`` (a mesh more than twice as
+        fine as the one before, :func:`mesh_factor`) the start its chain of
+        meshes began from (:func:`origin`), made afresh on this mesh, goes
+        before it: the coarse answer interpolated onto a mesh 4 or 8 times as
+        fine carries the coarse mesh's unresolved onset.  Measured from N = 80
+        to 320 (paper tire): 5 m/s on -10 deg, the answer of N = 80 433
+        iterations to an unresolved 2.046533 m, the slip controller's start
+        afresh 51 to the adequate 2.046790759 m (that of the doublings); 5 m/s
+        on -20 deg from N = 40, 363 against 53.
         """
         out = []
         for run in sorted(self.runs.values(), key=lambda r: r.stopping_distance_m):
@@ -245,7 +265,18 @@ class _Case(StartSearch):
             out.sort(key=lambda start: ranking.get(start[0], np.inf))  # stable: ties keep order
         if previous is not None:
             out.insert(0, ("previous mesh", _as_run(previous), False))
+            own = origin(previous)
+            fresh = [start for start in out if start[0] == _FALLBACK_NAMES.get(own, own)]
+            if fresh_first and fresh:
+                out.remove(fresh[0])
+                out.insert(0, fresh[0])
         return out
+
+
+def origin(result: BrakingResult) -> str:
+    """The start a result's chain of meshes began from: its own start, or where that is
+    "previous mesh", the origin of the answer it was refined from (``stats["origin"]``)."""
+    return result.stats.get("origin", result.stats.get("start", ""))
 
 
 def _first(case: _Case, transcription, initial) -> BrakingResult | None:
@@ -314,17 +345,20 @@ def _solve_mesh(
             return True
         return False
 
-    for name, run, lifted in case.starts(previous, skip, ranking):
+    # a mesh more than twice as fine as the one before: its chain's own start first
+    jump = previous is not None and transcription.nodes > 2 * previous.nodes
+    chain = None if previous is None else origin(previous)
+
+    def solve(name, run, lifted):
+        found = case.solve(transcription, name, run=run, lifted=lifted)
+        if found is not None:
+            found.stats["origin"] = chain if name == "previous mesh" else name
+        return found
+
+    for name, run, lifted in case.starts(previous, skip, ranking, fresh_first=jump):
         if skipped(name):
             continue
-        candidates.append(
-            (
-                name,
-                lambda name=name, run=run, lifted=lifted: case.solve(
-                    transcription, name, run=run, lifted=lifted
-                ),
-            )
-        )
+        candidates.append((name, partial(solve, name, run, lifted)))
     if not skipped("linear"):
         candidates.append(("linear", lambda: _linear(case, transcription)))
     return try_starts(case, candidates, transcription.nodes, previous is not None, last)
@@ -476,13 +510,29 @@ def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
     searched by :func:`ocp.drive.search.search_meshes`."""
     levels = MAX_REFINEMENTS + 1 if refine else 1
 
+    settled = {}  # nodes -> whether the mesh kept an adequate answer
+
     def solve_mesh(t, level, previous, hopeless, ranking, last):
         # the coarse start on the user's mesh only: a refined mesh has the one before
         start = initial if level == 0 else None
-        return _solve_mesh(case, t, start, previous, level == 0, hopeless, ranking, last)
+        found, shortest = _solve_mesh(
+            case, t, start, previous, level == 0, hopeless, ranking, last
+        )
+        settled[t.nodes] = found is not None and case.is_adequate(found)
+        return found, shortest
+
+    finest = min(transcription.nodes * 2**MAX_REFINEMENTS, MAX_NODES)
+
+    fresh_starts = {name for name, _, _ in case.starts(None)}
+
+    def refine(t, previous):
+        # a mesh refined by more than 2 starts from its chain's own start made afresh
+        own = None if previous is None else origin(previous)
+        fresh = _FALLBACK_NAMES.get(own, own) in fresh_starts
+        return refined(t, previous, finest, settled.get(t.nodes, False) or not fresh)
 
     best = search_meshes(
-        case, transcription, levels=levels, max_nodes=MAX_NODES, refine=refined,
+        case, transcription, levels=levels, max_nodes=finest, refine=refine,
         solve_mesh=solve_mesh,
     )  # fmt: skip
     return _final(case, best, transcription)
@@ -546,8 +596,14 @@ def _pursued(shortest: BrakingResult | None, best: BrakingResult) -> BrakingResu
     return pursued(_Case, shortest, best)
 
 
-def refined(transcription: TranscriptionOptions, previous: BrakingResult | None):
-    """The next mesh: N doubled, and the onset graded finer where the defect sits there.
+def refined(
+    transcription: TranscriptionOptions,
+    previous: BrakingResult | None,
+    finest: int = MAX_NODES,
+    settled: bool = False,
+):
+    """The next mesh: N doubled, and the onset graded finer where the defect sits there;
+    or N times 4, 8, ... where the replay failed far (:func:`mesh_factor`).
 
     ``previous`` is the answer on the mesh before (None if no start converged
     there): where its largest multiple-shooting defect starts within
@@ -560,15 +616,53 @@ def refined(transcription: TranscriptionOptions, previous: BrakingResult | None)
     100 passes it (3.3e-4 and 6.9e-6); at 5 m/s (mu 1, TB 3000 N m) the
     optimum locks the wheel for a moment at 7 ms and N = 240 with grading
     100 passes (9.2e-6), N = 240 and 480 with grading 1000 did not.
+
+    Where the grading stays and the mesh kept no adequate answer (``settled``
+    False: the search goes on for the mesh, not to pursue a shorter answer;
+    :func:`_search` also sets it where the previous answer's chain of meshes
+    began from no baseline run, which the finer mesh could make afresh),
+    N is multiplied by :func:`mesh_factor` instead, at most to ``finest``.
     """
     t = replace(transcription, nodes=2 * transcription.nodes)
-    if previous is None or transcription.grading >= MAX_ONSET_GRADING:
-        return t
-    layer = ONSET_LAYERS * ONSET_WIDTH * previous.stopping_time_s
-    if previous.stats.get("defect_time_s", np.inf) < layer:
-        grading = max(transcription.grading, 1.0) * ONSET_REFINEMENT
-        t = replace(t, grading=min(grading, MAX_ONSET_GRADING))
-    return t
+    if previous is not None and transcription.grading < MAX_ONSET_GRADING:
+        layer = ONSET_LAYERS * ONSET_WIDTH * previous.stopping_time_s
+        if previous.stats.get("defect_time_s", np.inf) < layer:
+            grading = max(transcription.grading, 1.0) * ONSET_REFINEMENT
+            t = replace(t, grading=min(grading, MAX_ONSET_GRADING))
+    if settled or t.grading != transcription.grading:
+        return t  # the grading is the remedy, or a pursuit: N doubled
+    factor = mesh_factor(transcription.nodes, previous, finest, transcription.degree)
+    return replace(t, nodes=factor * transcription.nodes)
+
+
+def mesh_factor(
+    nodes: int, previous: BrakingResult | None, finest: int = MAX_NODES, degree: int = 3
+) -> int:
+    """The factor 2**k (k >= 1) on ``nodes`` of the next mesh, from ``previous``'s replay error.
+
+    The smallest k with (2**k)**p >= e/MESH_TOLERANCE (e the replay error of
+    ``previous``, p = 2*degree - 1 the Radau collocation's order, the fastest
+    a finer mesh can bring the error down), at most ``finest`` (the finest
+    such multiple within it).  So N is doubled unless even that order could
+    not make the doubled mesh pass: the replay failed by more than 2**p = 32
+    times the tolerance (degree 3).  Where ``previous`` passed the replay or
+    has no finite error, or there is none, N is doubled.  Measured (paper
+    tire; replay errors of the answer the next mesh starts from): 5 m/s on
+    -10 deg, 4.8e-2 at N = 80 (grading 100): N = 320 at once, the same
+    answer in 6 solves instead of 9; 1 m/s, mu 0.2, 300 N m, 20 kN m/s,
+    1.0e-2 at N = 40, and 2.8e-5 at 80 (a drop beyond third order); 2 m/s
+    on 20 deg, 7.1e-3 at N = 80 and 1.4e-3 at 160.  Assuming the first or
+    the third order instead took such cases to a finer mesh, past the
+    adequate answer of the one in between, to a longer answer (docs/ocp.md).
+    """
+    error = np.inf if previous is None else previous.replay_error
+    if not (np.isfinite(error) and error > MESH_TOLERANCE):
+        return 2
+    order = 2.0 * degree - 1.0
+    k = max(1, int(np.ceil(np.log2(error / MESH_TOLERANCE) / order - 1e-9)))
+    while k > 1 and nodes * 2**k > finest:
+        k -= 1
+    return 2**k
 
 
 def _with_checks(case: _Case, result: BrakingResult, check) -> BrakingResult:

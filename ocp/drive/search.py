@@ -221,7 +221,7 @@ def search_meshes(
     """The best answer over ``first`` and up to ``levels - 1`` refinements (module docstring).
 
     ``refine(mesh, previous)`` gives the next mesh (its ``nodes`` at most
-    ``max_nodes``, twice the one before); ``solve_mesh(mesh, level, previous,
+    ``max_nodes``, at least twice the one before); ``solve_mesh(mesh, level, previous,
     hopeless, ranking, last)`` gives (best, shortest) on one mesh
     (:func:`try_starts`).  A mesh where no start converged goes on to the next
     one where ``refine_failed``, else it ends the search.  The best answer is

@@ -18,8 +18,9 @@ from ocp.solve import BrakingSolver
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
-#: A case whose search takes many starts on four meshes (issue 24: 31 to 74 s), with an
-#: adequate answer on the first mesh (N = 40) after three starts (about 1 s).
+#: A case whose search took many starts on four meshes (issue 24: 31 to 74 s; now three,
+#: N = 40, 80 and 320), with an adequate answer on the first mesh (N = 40) after three
+#: starts (about 1 s).
 SLOW = ["--v0", "5.708", "--slope-deg", "-7.514", "--set", "vN=0.0352", "--set", "m=429.44"]
 
 
@@ -66,7 +67,9 @@ def test_a_solve_stops_at_its_wall_time_limit():
 
 def test_past_the_budget_the_best_adequate_answer_so_far_is_kept(slow_case):
     problem, tire, car = slow_case
-    budget = 6.0
+    # the adequate answer of N = 40 comes after about 1 s; the five solves on N = 80 and
+    # 320 that follow take longer than the rest of the budget
+    budget = 3.0
     started = time.perf_counter()
     result = solve_braking(
         problem, tire=tire, car=car, solver=SolverOptions(throw=False), time_budget=budget
@@ -172,11 +175,20 @@ def test_the_slow_case_keeps_its_answer_without_the_hopeless_start(slow_case):
     assert result.success and result.nodes == 320
     assert result.stopping_distance_m == pytest.approx(2.789860700878949, rel=1e-6)
     assert result.stats["start"] == "locked wheel, slip bound lifted"
-    # "locked wheel" took 500 iterations at N = 320 (and ended 10 % longer at N = 160);
-    # on N = 80 and 160 two starts agree (ocp.robust._agrees), and on N = 320 only the
-    # kept adequate answer's start follows them
+    # "locked wheel" took 500 iterations at N = 320 (and ended 10 % longer at N = 160,
+    # which the search now leaves out: the replay failed by 5.0e-2 at N = 80, and
+    # ocp.robust.mesh_factor goes to N = 320 at once); on N = 80 two starts agree
+    # (ocp.robust._agrees), on N = 320 the chain's own start (the slip controller's)
+    # made afresh and the previous mesh's agree, and only the kept adequate answer's
+    # start follows them
     assert result.stats["skipped_starts"] == [{"start": "locked wheel", "nodes": 320}]
     ran = [(a["start"], a["nodes"]) for a in result.stats["attempts"]]
     assert ("locked wheel", 320) not in ran
-    assert [n for _, n in ran].count(80) == [n for _, n in ran].count(160) == 2
-    assert len(ran) == 10, ran
+    assert sorted({n for _, n in ran}) == [40, 80, 320]
+    assert ran[3:] == [
+        ("previous mesh", 80),
+        ("slip controller", 80),
+        ("slip controller", 320),
+        ("previous mesh", 320),
+        ("locked wheel, slip bound lifted", 320),
+    ]

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import pytest
@@ -167,3 +168,43 @@ def test_a_better_optimum_the_default_mesh_cannot_resolve_is_found():
     assert result.success and result.stats["mesh_check"] == "replay"
     assert result.stopping_distance_m < 2.78
     assert result.replay_error <= 1e-3
+
+
+def _failed_by(error):
+    return SimpleNamespace(replay_error=error, stopping_time_s=1.0, stats={})
+
+
+def test_a_replay_far_off_refines_by_4_or_8_within_the_finest_mesh():
+    """N doubled unless even fifth order (the collocation's) would not pass on 2N."""
+    assert robust.mesh_factor(80, _failed_by(4.8e-2), 320) == 4  # 5 m/s, -10 deg
+    assert robust.mesh_factor(40, _failed_by(1.0e-2), 320) == 2  # 10 < 2**5
+    assert robust.mesh_factor(40, _failed_by(2.0), 320) == 8
+    assert robust.mesh_factor(40, _failed_by(2.0), 160) == 4  # the finest mesh bounds it
+    for passed in (_failed_by(1e-4), _failed_by(float("inf")), None):
+        assert robust.mesh_factor(40, passed, 320) == 2
+
+
+def test_a_pursuit_or_a_finer_onset_grading_doubles_the_mesh():
+    t = TranscriptionOptions(nodes=80, grading=robust.MAX_ONSET_GRADING)
+    far = SimpleNamespace(replay_error=4.8e-2, stopping_time_s=1.0, stats={"defect_time_s": 0.5})
+    assert robust.refined(t, far, 320).nodes == 320
+    assert robust.refined(t, far, 320, settled=True).nodes == 160  # a pursuit
+    onset = SimpleNamespace(replay_error=4.8e-2, stopping_time_s=1.0, stats={"defect_time_s": 0.0})
+    coarse = replace(t, nodes=40, grading=10.0)
+    finer = robust.refined(coarse, onset, 320)
+    assert (finer.nodes, finer.grading) == (80, robust.MAX_ONSET_GRADING)
+
+
+def test_a_mesh_refined_by_more_than_2_starts_from_its_chains_own_start(case):
+    problem, tire, car, _ = case
+    c = robust._Case(problem, tire, car, SolverOptions(), robust.Budget(None))
+    run = c.runs["slip controller"]
+    previous = SimpleNamespace(
+        stopping_distance_m=run.stopping_distance_m, stopping_time_s=run.stopping_time_s,
+        t=run.t, outputs=run.outputs,
+        stats={"start": "previous mesh", "origin": "slip_controller"},
+    )  # fmt: skip
+    assert robust.origin(previous) == "slip_controller"
+    assert next(n for n, _, _ in c.starts(previous)) == "previous mesh"
+    fresh = [n for n, _, _ in c.starts(previous, fresh_first=True)]
+    assert fresh[:2] == ["slip controller", "previous mesh"]
