@@ -33,7 +33,14 @@ controls held, over OpenMP threads; the arrays are structures of arrays
 a local vector for its k steps.  Compiled at ``-O3`` into the kernel cache
 (:func:`~tmeasy_sym.codegen.kernel_cache.load_compiled`), with the loop of
 the wheels in an AVX2 and a baseline clone (``target_clones``), as the
-batch kernels of :mod:`.soa`.
+batch kernels of :mod:`.soa`.  Under GCC the source turns on the first
+instruction scheduling pass (``schedule-insns`` with ``sched-pressure``, a
+``#pragma GCC optimize``), which x86 builds leave off: the tire is one long
+block of straight-line code whose divisions and square roots wait on each
+other, and scheduled before the registers are allocated its independent
+chains interleave (the explicit Euler step about 25 % faster,
+``benchmarks/bench_vehicle.py``; the values are the same, only the order of
+independent instructions changes).
 """
 
 from __future__ import annotations
@@ -217,7 +224,10 @@ _TEMPLATE = """\
 /* tmeasy_lanes: the two-track vehicle's explicit steps, the four tires in SIMD lanes.
    Written by tmeasy-sym (codegen.vehicle_lanes). */
 #if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("no-trapping-math")
+/* No traps observed (the blends if-convert); the first scheduling pass, before the
+   registers are allocated, that GCC leaves off on x86 (with its register-pressure
+   model): it interleaves the tire's independent chains around the divisions. */
+#pragma GCC optimize("no-trapping-math", "schedule-insns", "sched-pressure")
 #endif
 #include <math.h>
 #ifdef _OPENMP
