@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
+from tmeasy_sym.codegen import soa_emit
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.codegen.vehicle import vehicle_ode_function, vehicle_step_function
 from tmeasy_sym.codegen.vehicle_lanes import (
     LANE_SCHEMES,
     WHEEL_INPUTS,
+    lanes_source,
     vehicle_lanes,
     vehicle_parts,
 )
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import tire_vector
+from tmeasy_sym.params.sets import paper_tire
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
 
@@ -142,3 +146,48 @@ def test_wrong_shapes_are_refused(kernel, pair):
         kernel.batch(X, U, q, -1)
     with pytest.raises(ParameterError, match="h"):
         kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), 0.0)
+
+
+@pytest.mark.parametrize("scheme", LANE_SCHEMES)
+def test_the_paper_tire_steps_as_the_casadi_step(pair, scheme):
+    """Another tire structure (isotropic, no load dependence), other divisions deferred."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler found")
+    tire, vehicle = paper_tire(), pair[1]
+    kernel = vehicle_lanes(tire)
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    q = kernel.prepare(ROAD, pt, pv, H)
+    X, U = states(9, seed=13)
+    step = vehicle_step_function(tire, StepOptions(scheme=scheme))
+    want = np.column_stack(
+        [np.array(step(X[:, i], U[:, i], ROAD, pt, pv, H)).ravel() for i in range(9)]
+    )
+    got = np.column_stack([kernel.step(X[:, i], U[:, i], q, scheme) for i in range(9)])
+    assert_close(got, want)
+
+
+def _divisions(lines) -> int:
+    return sum(line.count(" / ") for line in lines)
+
+
+def test_deferred_divisions_leave_one_where_the_value_is_needed():
+    """((a/b)/c + d/e) / f read by a square root and a product: one division, not four."""
+    x = ca.SX.sym("x", 6)
+    y = ((x[0] / x[1]) / x[2] + x[3] / x[4]) / x[5]
+    F = ca.Function("f", [x], [ca.sqrt(y) + y * y])
+    steps = soa_emit._instruction_steps(F, lambda k, j: (f"x[{j}]", False), lambda k, j: (k, j))
+    write = lambda key, value: f"out = {value};"  # noqa: E731
+    (cut,) = soa_emit._division_plan(steps, set())  # y, the last division
+    assert next(step[1] for step in steps if step[0] == cut) == ca.OP_DIV
+    _, plain = soa_emit.straight_lines(F, lambda k, j: (f"x[{j}]", False), write, [(0, 0)])
+    _, deferred = soa_emit.straight_lines(
+        F, lambda k, j: (f"x[{j}]", False), write, [(0, 0)], fractions=8
+    )
+    assert (_divisions(plain), _divisions(deferred)) == (4, 1)
+
+
+def test_the_hmmwv_tire_divides_14_times_not_22(pair):
+    """The wheel's loop of the lane kernel: the divisions left by the plan (soa_emit)."""
+    source = lanes_source(pair[0])[0]
+    wheel = source[source.index("#define LANES_WHEEL_BODY") : source.index("LANES_WHEELS(lanes")]
+    assert _divisions(wheel.split("\\\n")) == 14

@@ -4,7 +4,10 @@
 and calls (that module's docstring has the whole story): one local double
 per instruction of the Function's algorithm, the instructions of the shared
 inputs alone before the loop, branch-free forms of the comparisons and
-selections (``_Blends``), shared reciprocals.  Nothing here compiles.
+selections (``_Blends``), shared reciprocals.  :func:`straight_lines`, the
+same forms for any array layout, can also defer the divisions
+(``fractions``, :class:`_Fractions`: the lane kernel's tire,
+:mod:`tmeasy_sym.codegen.vehicle_lanes`).  Nothing here compiles.
 """
 
 from __future__ import annotations
@@ -309,6 +312,215 @@ class _Blends:
         return expr
 
 
+_FRACTION_OPS = {
+    ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_TWICE, ca.OP_SQ, ca.OP_INV,
+}  # fmt: skip
+
+
+def _division_plan(steps: list[tuple], invariant: set[str]) -> set[str]:
+    """The values :class:`_Fractions` divides out: a minimum vertex cut.
+
+    A division (by a value that varies) starts a fraction; sums, products,
+    quotients and ``if_else_zero``'s value carry it on; any other reader, or
+    an output, needs the value, so some value on each path from a division
+    to such a reader is divided out.  The fewest such values are a minimum
+    cut between the divisions and those readers (unit capacity on each
+    value, Edmonds-Karp: the flow is at most the number of divisions); of
+    the minimum cuts, the one nearest the divisions (the fewest values kept
+    as fractions).
+    """
+    arithmetic: dict[str, list[str]] = {}  # value -> its readers that carry a fraction on
+    sinks: set[str] = set()
+    sources: list[str] = []
+    for name, op, names, _, fixed in steps:
+        if name is None:
+            sinks.update(names)
+            continue
+        if fixed:
+            continue
+        carried = set()
+        if op in _FRACTION_OPS:
+            carried = set(names)
+        elif op == ca.OP_IF_ELSE_ZERO:
+            carried = {names[1]}
+        for n in names:
+            if n in invariant:
+                continue
+            if n in carried:
+                arithmetic.setdefault(n, []).append(name)
+            else:
+                sinks.add(n)
+        if (op == ca.OP_DIV and names[1] not in invariant) or op == ca.OP_INV:
+            sources.append(name)
+    # residual capacities: ("in", v) -> ("out", v) is 1, the rest unbounded
+    graph: dict[tuple, dict[tuple, float]] = {}
+
+    def edge(a: tuple, b: tuple, capacity: float) -> None:
+        graph.setdefault(a, {})[b] = graph.get(a, {}).get(b, 0) + capacity
+        graph.setdefault(b, {}).setdefault(a, 0)
+
+    seen, stack = set(), list(sources)
+    while stack:
+        v = stack.pop()
+        if v in seen:
+            continue
+        seen.add(v)
+        edge(("in", v), ("out", v), 1)
+        if v in sinks:
+            edge(("out", v), ("t",), math.inf)
+        for w in arithmetic.get(v, ()):
+            edge(("out", v), ("in", w), math.inf)
+            stack.append(w)
+    for v in sources:
+        edge(("s",), ("in", v), math.inf)
+    if ("t",) not in graph:
+        return set()
+
+    def reachable() -> dict[tuple, tuple | None]:
+        parent = {("s",): None}
+        queue = [("s",)]
+        for a in queue:
+            for b, capacity in graph[a].items():
+                if capacity > 0 and b not in parent:
+                    parent[b] = a
+                    queue.append(b)
+        return parent
+
+    while ("t",) in (parent := reachable()):
+        b = ("t",)
+        while parent[b] is not None:  # every augmenting path carries 1 (a unit value on it)
+            a = parent[b]
+            graph[a][b] -= 1
+            graph[b][a] += 1
+            b = a
+    return {v for v in seen if ("in", v) in parent and ("out", v) not in parent}
+
+
+class _Fractions:
+    """Divisions deferred: a value kept as numerator / denominator while only
+    sums, products, quotients and blends read it.
+
+    ``a/b + c/d`` is ``(a*d + c*b) / (b*d)``, ``(a/b) / (c/d)`` is ``(a*d) /
+    (b*c)``, a blend of two values blends their numerators and their
+    denominators; the division is written only for the values of
+    :func:`_division_plan` (the fewest that every comparison, square root,
+    other operation and output needs), where they are computed.  The tire
+    divides many times in chains (weights of weights of load-dependent
+    ratios); the divider, whose throughput and latency bound it, then has
+    fewer divisions to make, for a few more multiplications.  Each step adds
+    a rounding or two (relative 1.1e-16 each); a denominator of more than
+    ``cap`` factors (their magnitudes multiply) is divided out where it is
+    made.
+    """
+
+    def __init__(self, steps, blends: _Blends, body: list, invariant: set, cap: int) -> None:
+        self.cut = _division_plan(steps, invariant)
+        self.invariant = invariant
+        self.frac: dict[str, tuple[str, str, int, bool]] = {}  # num, den, factors, + 0.0
+        self.choice: dict[str, tuple[str, str]] = {}  # if_else_zero of a deferred value
+        self.blends, self.body, self.cap = blends, body, cap
+
+    def value(self, name: str) -> None:
+        """Write the value of ``name`` if it is deferred."""
+        if name in self.frac:
+            num, den, _, zero = self.frac.pop(name)
+            self.body.append(f"const double {name} = {num} / {den}{' + 0.0' * zero};")
+        elif name in self.choice:
+            cond, a = self.choice.pop(name)
+            self.value(a)
+            self.body.append(f"const double {name} = {self.blends.test(cond)} ? {a} : 0.0;")
+
+    def _operand(self, name: str) -> tuple[str, str | None, int]:
+        if name in self.frac:
+            return self.frac[name][:3]
+        self.value(name)
+        return name, None, 0
+
+    def _product(self, name: str, a: str | None, b: str | None) -> str | None:
+        if a is None or b is None:
+            return a if b is None else b
+        self.body.append(f"const double {name} = {a} * {b};")
+        return name
+
+    def _keep(self, name: str, num: str, den: str | None, factors: int, zero=False) -> None:
+        if den is None:
+            self.body.append(f"const double {name} = {num}{' + 0.0' * zero};")
+        elif name in self.cut or factors > self.cap:
+            self.body.append(f"const double {name} = {num} / {den}{' + 0.0' * zero};")
+        else:
+            self.frac[name] = (num, den, factors, zero)
+
+    def defer(self, name: str, op: int, names: list[str]) -> bool:
+        """Write ``name``'s step if it is a fraction's (True), else nothing (False)."""
+        if op == ca.OP_IF_ELSE_ZERO and names[1] in self.frac:
+            if name in self.cut:
+                return False  # the value, then the blend, as without fractions
+            self.choice[name] = (names[0], names[1])
+            self.blends.choice[name] = (names[0], names[1])
+            return True
+        if op == ca.OP_ADD and self._select(name, names):
+            return True
+        if op not in _FRACTION_OPS:
+            return False
+        if not any(n in self.frac for n in names):
+            if op == ca.OP_DIV and names[1] in self.invariant:
+                return False  # a multiplication by the reciprocal made before the loop
+            if op not in (ca.OP_DIV, ca.OP_INV) or name in self.cut:
+                return False  # no fraction, or a division of plain values as it is
+        (na, da, fa), *rest = (self._operand(n) for n in names)
+        if op == ca.OP_INV:
+            self._keep(name, da or "1.0", na, max(1, fa))
+            return True
+        if op in (ca.OP_NEG, ca.OP_TWICE, ca.OP_SQ):
+            form = {ca.OP_NEG: "-{0}", ca.OP_TWICE: "{0} + {0}", ca.OP_SQ: "{0} * {0}"}[op]
+            self.body.append(f"const double {name}_n = {form.format(na)};")
+            if op == ca.OP_SQ:
+                self._keep(name, f"{name}_n", self._product(f"{name}_d", da, da), 2 * fa)
+            else:
+                self._keep(name, f"{name}_n", da, fa)
+            return True
+        nb, db, fb = rest[0]
+        if op == ca.OP_MUL:
+            self.body.append(f"const double {name}_n = {na} * {nb};")
+            self._keep(name, f"{name}_n", self._product(f"{name}_d", da, db), fa + fb)
+        elif op == ca.OP_DIV:
+            self.body.append(f"const double {name}_n = {na if db is None else f'{na} * {db}'};")
+            self._keep(name, f"{name}_n", self._product(f"{name}_d", da, nb), fa + max(fb, 1))
+        else:
+            sym = "+" if op == ca.OP_ADD else "-"
+            if da == db:
+                num, den, factors = f"{na} {sym} {nb}", da, fa
+            elif db is None:
+                num, den, factors = f"{na} {sym} {nb} * {da}", da, fa
+            elif da is None:
+                num, den, factors = f"{na} * {db} {sym} {nb}", db, fb
+            else:
+                num = f"{na} * {db} {sym} {nb} * {da}"
+                den, factors = self._product(f"{name}_d", da, db), fa + fb
+            self.body.append(f"const double {name}_n = {num};")
+            self._keep(name, f"{name}_n", den, factors)
+        return True
+
+    def _select(self, name: str, names: list[str]) -> bool:
+        """``if_else(c, a, b)`` (``_Blends``) of a deferred value: blends of both parts."""
+        choice = self.blends.choice
+        if not (names[0] in choice and names[1] in choice):
+            return False
+        (c1, a), (c2, b) = choice[names[0]], choice[names[1]]
+        if self.blends.negation.get(c1) == c2:
+            c1, a, b = c2, b, a
+        elif self.blends.negation.get(c2) != c1:
+            return False
+        if a not in self.frac and b not in self.frac:
+            return False
+        test = self.blends.test(c1)
+        (na, da, fa), (nb, db, fb) = self._operand(a), self._operand(b)
+        self.body.append(f"const double {name}_n = {test} ? {na} : {nb};")
+        self.body.append(f"const double {name}_d = {test} ? {da or '1.0'} : {db or '1.0'};")
+        self._keep(name, f"{name}_n", f"{name}_d", max(fa, fb, 1), zero=True)
+        return True
+
+
 def _body(
     kernel: ca.Function, layout: SoaLayout, reciprocals: bool
 ) -> tuple[list[str], list[str]]:
@@ -336,6 +548,7 @@ def straight_lines(
     reciprocals: bool = True,
     prefix: str = "",
     given: dict | None = None,
+    fractions: int = 0,
 ) -> tuple[list[str], list[str]]:
     """C lines of ``kernel``'s algorithm for any array layout: (invariant lines, the rest).
 
@@ -348,12 +561,14 @@ def straight_lines(
     component)`` of a unary operation on an input entry (``ca.OP_COS`` of
     the yaw angle) to the C expression of a value the caller computes once.
     The forms of :func:`soa_source`: branch-free blends and, with
-    ``reciprocals``, shared reciprocals.
+    ``reciprocals``, shared reciprocals.  ``fractions`` > 0 defers the
+    divisions (:class:`_Fractions`; the number is the most factors a
+    deferred denominator may have).
     """
     steps = _instruction_steps(kernel, read, lambda k, j: (k, j), given)
     if prefix:
         steps = [_renamed(step, prefix) for step in steps]
-    return _lines(steps, write, list(outputs), reciprocals)
+    return _lines(steps, write, list(outputs), reciprocals, fractions)
 
 
 def _renamed(step: tuple, prefix: str) -> tuple:
@@ -366,7 +581,9 @@ def _renamed(step: tuple, prefix: str) -> tuple:
     return (sub(name), op, [sub(n) for n in names], sub(expr), fixed)
 
 
-def _lines(steps: list[tuple], write, outputs, reciprocals: bool) -> tuple[list[str], list[str]]:
+def _lines(
+    steps: list[tuple], write, outputs, reciprocals: bool, fractions: int = 0
+) -> tuple[list[str], list[str]]:
     """Lines of :func:`_body` from the steps; ``write(key, value)`` stores an output."""
     invariant = {s[0] for s in steps if s[0] is not None and s[4]}
     uses: dict[str, int] = {}
@@ -376,12 +593,20 @@ def _lines(steps: list[tuple], write, outputs, reciprocals: bool) -> tuple[list[
     shared = {d for d, count in uses.items() if reciprocals and (count > 1 or d in invariant)}
     before, body, written, inverted = [], [], set(), set()
     blends = _Blends()
+    deferred = _Fractions(steps, blends, body, invariant, fractions) if fractions else None
     for step in steps:
         if step[0] is None:
+            if deferred is not None:
+                deferred.value(step[2][0])
             body.append(write(step[1], step[2][0]))
             written.add(step[1])
             continue
         name, op, names, expr, fixed = step
+        if deferred is not None and not fixed:
+            if deferred.defer(name, op, names):
+                continue
+            for n in names:
+                deferred.value(n)
         if op == ca.OP_DIV and not fixed and names[1] in shared:
             den = names[1]
             if den not in inverted:

@@ -20,7 +20,13 @@ straight-line C by :func:`~tmeasy_sym.codegen.soa_emit.straight_lines`:
 
 Each part is split by :func:`~tmeasy_sym.codegen.hoist.hoist` first: what
 the road, tire and vehicle values and h alone give is computed once, in the
-vector ``q`` (:meth:`VehicleLanes.prepare`).  The schemes are explicit Euler
+vector ``q`` (:meth:`VehicleLanes.prepare`).  The wheel's divisions are
+deferred (``straight_lines(..., fractions=FRACTIONS)``): values are kept as
+numerator and denominator through sums, products and quotients and divided
+out only where a comparison, a square root or an output needs them, at the
+fewest places (a minimum cut): the hmmwv tire divides 14 times instead of
+22, the paper tire 4 instead of 9 (a rounding or two more per step, the
+results still within a few 1e-16 of each state's scale).  The schemes are explicit Euler
 and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes them
 (``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
 :func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
@@ -88,6 +94,9 @@ NX = state_size("filtered")
 NU = len(CONTROLS)
 #: Optimization level of the kernel (``kernel_cache.LEVELS``).
 LEVEL = "O3"
+#: The tire's divisions deferred (``soa_emit.straight_lines``: at most this many
+#: factors in a denominator): the hmmwv tire's 22 divisions become 14.
+FRACTIONS = 8
 
 
 def vehicle_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ...]:
@@ -204,7 +213,10 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
 
     keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
     given = None if kind == "wheel" else _TRIG
-    before, body = straight_lines(F, read, write, keys, prefix=prefix, given=given)
+    fractions = FRACTIONS if kind == "wheel" else 0
+    before, body = straight_lines(
+        F, read, write, keys, prefix=prefix, given=given, fractions=fractions
+    )
     if kind != "wheel":
         return "\n  ".join([*before, *body])
     return "\n  ".join([
