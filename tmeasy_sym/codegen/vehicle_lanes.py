@@ -184,23 +184,28 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     """A part's C lines: ``reads[k]`` names input k's array, ``writes[k]`` output k's.
 
     ``kind`` is ``"wheel"`` (the loop over the L lanes: entry c of lane i at
-    ``[c*L + i]`` of the first input and the output), ``"pre"`` (its output
-    ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``: vehicle wb/4 of a
-    block) or ``"post"`` (its input ``o`` read so).  The last input, q, is
-    invariant.
+    ``[c*L + i]`` of the first input and the output), ``"pre"`` (one
+    vehicle; its output ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``)
+    or ``"post"`` (its input ``o`` read so); ``"pre_soa"`` and
+    ``"post_soa"`` are the loop over the V vehicles of a block in
+    structures of arrays (entry j of vehicle v at ``[j*V + v]``, the wheels'
+    entries at ``[c*L + wheel*V + v]``).  The last input, q, is invariant.
     """
     last = F.n_in() - 1
-    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind)
+    soa = kind.endswith("_soa")
+    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind.removesuffix("_soa"))
 
     def lane(j: int) -> str:
         c, wheel = divmod(j, 4)
-        return f"{c} * L + wb + {wheel}"
+        return f"{c} * L + {wheel} * V + v" if soa else f"{c} * L + wb + {wheel}"
 
     def read(k: int, j: int) -> tuple[str, bool]:
         if kind == "wheel" and k == 0:
             return f"{reads[k]}[{j} * L + i]", False
         if spread == ("in", k):
             return f"{reads[k]}[{lane(j)}]", False
+        if soa and k != last:
+            return f"{reads[k]}[{j} * V + v]", False
         return f"{reads[k]}[{j}]", k == last
 
     def write(key: tuple[int, int], value: str) -> str:
@@ -209,21 +214,26 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
             return f"{writes[k]}[{j} * L + i] = {value};"
         if spread == ("out", k):
             return f"{writes[k]}[{lane(j)}] = {value};"
+        if soa:
+            return f"{writes[k]}[{j} * V + v] = {value};"
         return f"{writes[k]}[{j}] = {value};"
 
     keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
-    given = None if kind == "wheel" else _TRIG
+    given = None
+    if kind != "wheel":
+        given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
     fractions = FRACTIONS if kind == "wheel" else 0
     before, body = straight_lines(
         F, read, write, keys, prefix=prefix, given=given, fractions=fractions
     )
-    if kind != "wheel":
+    if kind in ("pre", "post"):
         return "\n  ".join([*before, *body])
+    index = "i" if kind == "wheel" else "v"
     return "\n  ".join([
         *before,
-        "int i;",
+        f"int {index};",
         "TMEASY_LANES_SIMD",
-        "for (i = 0; i < L; ++i) {",
+        f"for ({index} = 0; {index} < {'L' if kind == 'wheel' else 'V'}; ++{index}) {{",
         *(f"  {line}" for line in body),
         "}",
     ])  # fmt: skip
@@ -291,6 +301,24 @@ lanes_post(const double *restrict x, const double *restrict u, const double *res
   {post}
 }}
 
+/* The V = B vehicles of a block in structures of arrays (entry j of vehicle v at
+   [j*V + v], the wheels' entries at [c*L + wheel*V + v], L = 4*V): loops over the
+   vehicles that the compiler vectorizes as the tires' loop. */
+#define V B
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_pre_soa(const double *restrict x, const double *restrict u, const double *restrict qp,
+              const double *restrict trig, double *restrict w, double *restrict g) {{
+  const int L = 4 * V;
+  {pre_soa}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_post_soa(const double *restrict x, const double *restrict u, const double *restrict g,
+               const double *restrict o, const double *restrict qo, const double *restrict trig,
+               double *restrict f) {{
+  const int L = 4 * V;
+  {post_soa}
+}}
+
 /* The tires, one per lane (L lanes): functions of their own, as GCC does not
    vectorize the loop once it is inlined into the right-hand side. */
 #define LANES_WHEELS(NAME, LANES) \\
@@ -303,45 +331,42 @@ static void NAME(const double *restrict w, const double *restrict qw, double *re
 LANES_WHEELS(lanes_wheels1, 4)
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
-/* The right-hand sides of the b vehicles x[b*NX], u[b*NU] into f[b*NX]; su holds
-   cos and sin of each one's steering angle. */
-static inline __attribute__((always_inline)) void
-lanes_rhs(const int b, const double *restrict x, const double *restrict u,
-          const double *restrict su, const double *restrict q, double *restrict f) {{
-  double w[NW * 4 * B], g[2 * B], o[NO * 4 * B], trig[4 * B];
-  int v;
-  for (v = 0; v < b; ++v) {{
-    trig[4 * v] = cos(x[v * NX + 2]);
-    trig[4 * v + 1] = sin(x[v * NX + 2]);
-    trig[4 * v + 2] = su[2 * v];
-    trig[4 * v + 3] = su[2 * v + 1];
-  }}
-  for (v = 0; v < b; ++v)
-    lanes_pre(x + v * NX, u + v * NU, q + {q_pre}, trig + 4 * v, w, g + 2 * v, 4 * b, 4 * v);
-  if (b == 1)
-    lanes_wheels1(w, q + {q_wheel}, o);
-  else
-    lanes_wheelsB(w, q + {q_wheel}, o);
-  for (v = 0; v < b; ++v)
-    lanes_post(x + v * NX, u + v * NU, g + 2 * v, o, q + {q_post}, trig + 4 * v, f + v * NX,
-               4 * b, 4 * v);
+/* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
+   its steering angle.  A function of its own, so that the step's variants share it. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_rhs1(const double *restrict x, const double *restrict u, const double *restrict su,
+           const double *restrict q, double *restrict f) {{
+  double w[NW * 4], g[2], o[NO * 4];
+  const double trig[4] = {{cos(x[2]), sin(x[2]), su[0], su[1]}};
+  lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
+  lanes_wheels1(w, q + {q_wheel}, o);
+  lanes_post(x, u, g, o, q + {q_post}, trig, f, 4, 0);
 }}
 
-/* lanes_rhs for one vehicle and for B: functions of their own, so that the step's
-   variants share them (the compile takes half the time; one call more per rhs). */
-#define LANES_RHS(NAME, BB) \\
-TMEASY_CLONES __attribute__((noinline)) \\
-static void NAME(const double *restrict x, const double *restrict u, \\
-                 const double *restrict su, const double *restrict q, double *restrict f) {{ \\
-  lanes_rhs(BB, x, u, su, q, f); \\
+/* The right-hand sides of a block (x, u, f structures of arrays, su[v] and su[V + v]
+   cos and sin of vehicle v's steering angle): the same operations as lanes_rhs1 in
+   each lane. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_rhsB(const double *restrict x, const double *restrict u, const double *restrict su,
+           const double *restrict q, double *restrict f) {{
+  double w[NW * 4 * V], g[2 * V], o[NO * 4 * V], trig[4 * V];
+  int v;
+  for (v = 0; v < V; ++v) {{
+    trig[v] = cos(x[2 * V + v]);
+    trig[V + v] = sin(x[2 * V + v]);
+    trig[2 * V + v] = su[v];
+    trig[3 * V + v] = su[V + v];
+  }}
+  lanes_pre_soa(x, u, q + {q_pre}, trig, w, g);
+  lanes_wheelsB(w, q + {q_wheel}, o);
+  lanes_post_soa(x, u, g, o, q + {q_post}, trig, f);
 }}
-LANES_RHS(lanes_rhs1, 1)
-LANES_RHS(lanes_rhsB, B)
 #define LANES_RHS_OF(b, x, u, su, q, f) \\
   ((b) == 1 ? lanes_rhs1(x, u, su, q, f) : lanes_rhsB(x, u, su, q, f))
 
-/* One step of b vehicles (b = 1 or B): x -> xn, u held, q from prepare (h = q[0]);
-   scheme 0 explicit Euler, x + h*k1; 1 Heun, x + h/2*(k1 + k2). */
+/* One step of b vehicles (b = 1, or B in structures of arrays): x -> xn, u held, q
+   from prepare (h = q[0]); scheme 0 explicit Euler, x + h*k1; 1 Heun,
+   x + h/2*(k1 + k2). */
 static inline __attribute__((always_inline)) void
 lanes_step(const int scheme, const int b, const double *restrict x, const double *restrict u,
            const double *restrict su, const double *restrict q, double *restrict xn) {{
@@ -374,18 +399,21 @@ void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
   lanes_step(1, 1, x, u, su, q, xn);
 }}
 
-/* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U. */
+/* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U (b = 1,
+   or B: x, u a block's structures of arrays). */
 static inline __attribute__((always_inline)) void
 lanes_steps(const int scheme, const int b, long i0, long n, long k, double *restrict X,
             const double *restrict U, const double *restrict q) {{
   double x[NX * B], y[NX * B], u[NU * B], su[2 * B];
   long s;
   int j, v;
+  for (j = 0; j < NX; ++j)
+    for (v = 0; v < b; ++v) x[j * b + v] = X[j * n + i0 + v];
+  for (j = 0; j < NU; ++j)
+    for (v = 0; v < b; ++v) u[j * b + v] = U[j * n + i0 + v];
   for (v = 0; v < b; ++v) {{
-    for (j = 0; j < NX; ++j) x[v * NX + j] = X[j * n + i0 + v];
-    for (j = 0; j < NU; ++j) u[v * NU + j] = U[j * n + i0 + v];
-    su[2 * v] = cos(u[v * NU]);
-    su[2 * v + 1] = sin(u[v * NU]);
+    su[v] = cos(u[v]);
+    su[b + v] = sin(u[v]);
   }}
   for (s = 0; s + 1 < k; s += 2) {{
     lanes_step(scheme, b, x, u, su, q, y);
@@ -395,50 +423,52 @@ lanes_steps(const int scheme, const int b, long i0, long n, long k, double *rest
     lanes_step(scheme, b, x, u, su, q, y);
     for (j = 0; j < NX * b; ++j) x[j] = y[j];
   }}
-  for (v = 0; v < b; ++v)
-    for (j = 0; j < NX; ++j) X[j * n + i0 + v] = x[v * NX + j];
+  for (j = 0; j < NX; ++j)
+    for (v = 0; v < b; ++v) X[j * n + i0 + v] = x[j * b + v];
 }}
 
-/* Vehicles [start, stop) of n, k steps each; X (NX x n), U (NU x n) structures of
-   arrays, q of vehicle i at q + i*q_stride.  One q for all (q_stride 0): blocks of
-   B vehicles, their 4*B tires in one loop of lanes; else one vehicle at a time. */
-#define LANES_RANGE(NAME, SCHEME) \\
+/* Unit t of the batch, k steps: with one q for all (q_stride 0), units 0 ... blocks - 1
+   are the blocks of B vehicles (their 4*B tires in one loop of lanes), the rest one
+   vehicle each; q of vehicle i at q + i*q_stride. */
+#define LANES_UNIT(NAME, SCHEME) \\
 TMEASY_CLONES \\
-static void NAME(long start, long stop, long n, long k, double *restrict X, \\
+static void NAME(long t, long blocks, long n, long k, double *restrict X, \\
                  const double *restrict U, const double *restrict q, long q_stride) {{ \\
-  long i = start; \\
-  if (q_stride == 0) \\
-    for (; i + B <= stop; i += B) lanes_steps(SCHEME, B, i, n, k, X, U, q); \\
-  for (; i < stop; ++i) lanes_steps(SCHEME, 1, i, n, k, X, U, q + i * q_stride); \\
+  if (t < blocks) {{ \\
+    lanes_steps(SCHEME, B, t * B, n, k, X, U, q); \\
+  }} else {{ \\
+    long i = blocks * B + (t - blocks); \\
+    lanes_steps(SCHEME, 1, i, n, k, X, U, q + i * q_stride); \\
+  }} \\
 }}
-LANES_RANGE(lanes_range_euler, 0)
-LANES_RANGE(lanes_range_heun, 1)
+LANES_UNIT(lanes_unit_euler, 0)
+LANES_UNIT(lanes_unit_heun, 1)
 
-static void lanes_range(int scheme, long start, long stop, long n, long k, double *X,
-                        const double *U, const double *q, long q_stride) {{
+static void lanes_unit(int scheme, long t, long blocks, long n, long k, double *X,
+                       const double *U, const double *q, long q_stride) {{
   if (scheme == 0)
-    lanes_range_euler(start, stop, n, k, X, U, q, q_stride);
+    lanes_unit_euler(t, blocks, n, k, X, U, q, q_stride);
   else
-    lanes_range_heun(start, stop, n, k, X, U, q, q_stride);
+    lanes_unit_heun(t, blocks, n, k, X, U, q, q_stride);
 }}
 
-/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps. */
+/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps.  The
+   threads take units in turn (dynamic schedule: a thread on a core that other work
+   shares takes fewer); each vehicle's steps are the same whoever takes them. */
 void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
                         const double *q, long q_stride, int threads) {{
+  const long blocks = q_stride == 0 ? n / B : 0;
+  const long units = blocks + (n - blocks * B);
+  long t;
 #ifdef _OPENMP
-  if (threads > 1 && n > 1) {{
-    #pragma omp parallel num_threads(threads)
-    {{
-      long t = omp_get_thread_num(), m = omp_get_num_threads();
-      long chunk = ((n + m - 1) / m + B - 1) / B * B;
-      long start = t * chunk, stop = start + chunk < n ? start + chunk : n;
-      if (start < stop) lanes_range(scheme, start, stop, n, k, X, U, q, q_stride);
-    }}
+  if (threads > 1 && units > 1) {{
+    #pragma omp parallel for num_threads(threads) schedule(dynamic, 4)
+    for (t = 0; t < units; ++t) lanes_unit(scheme, t, blocks, n, k, X, U, q, q_stride);
     return;
   }}
 #endif
   (void)threads;
-  lanes_range(scheme, 0, n, n, k, X, U, q, q_stride);
+  for (t = 0; t < units; ++t) lanes_unit(scheme, t, blocks, n, k, X, U, q, q_stride);
 }}
 """
 
@@ -462,6 +492,10 @@ def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
         post=_part(
             post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post"
+        ),
+        pre_soa=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre_soa"),
+        post_soa=_part(
+            post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post_soa"
         ),
     )
     return source, parts
