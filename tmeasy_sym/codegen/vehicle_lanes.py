@@ -184,13 +184,40 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     """A part's C lines: ``reads[k]`` names input k's array, ``writes[k]`` output k's.
 
     ``kind`` is ``"wheel"`` (the loop over the L lanes: entry c of lane i at
-    ``[c*L + i]`` of the first input and the output), ``"pre"`` (one
-    vehicle; its output ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``)
-    or ``"post"`` (its input ``o`` read so); ``"pre_soa"`` and
-    ``"post_soa"`` are the loop over the V vehicles of a block in
-    structures of arrays (entry j of vehicle v at ``[j*V + v]``, the wheels'
-    entries at ``[c*L + wheel*V + v]``).  The last input, q, is invariant.
+    ``[c*L + i]`` of the first input and the output), ``"wheel2"`` (the same
+    with lanes i and i + L/2 in one iteration: two chains of the tire side
+    by side, which the scheduler interleaves), ``"pre"`` (one vehicle; its
+    output ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``) or
+    ``"post"`` (its input ``o`` read so); ``"pre_soa"`` and ``"post_soa"``
+    are the loop over the V vehicles of a block in structures of arrays
+    (entry j of vehicle v at ``[j*V + v]``, the wheels' entries at
+    ``[c*L + wheel*V + v]``).  The last input, q, is invariant.
     """
+    if kind == "wheel2":
+        one = _lines_of(F, prefix, reads, writes, "wheel", "i")
+        two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
+        return _loop([*one[0], *two[0]], [*one[1], *two[1]], "i", "L / 2")
+    before, body = _lines_of(F, prefix, reads, writes, kind, "i")
+    if kind in ("pre", "post"):
+        return "\n  ".join([*before, *body])
+    if kind == "wheel":
+        return _loop(before, body, "i", "L")
+    return _loop(before, body, "v", "V")
+
+
+def _loop(before: list[str], body: list[str], index: str, stop: str) -> str:
+    return "\n  ".join([
+        *before,
+        f"int {index};",
+        "TMEASY_LANES_SIMD",
+        f"for ({index} = 0; {index} < {stop}; ++{index}) {{",
+        *(f"  {line}" for line in body),
+        "}",
+    ])  # fmt: skip
+
+
+def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str, lane_i: str):
+    """(invariant lines, body lines) of :func:`_part`; ``lane_i`` is the wheel's lane."""
     last = F.n_in() - 1
     soa = kind.endswith("_soa")
     spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind.removesuffix("_soa"))
@@ -201,7 +228,7 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
 
     def read(k: int, j: int) -> tuple[str, bool]:
         if kind == "wheel" and k == 0:
-            return f"{reads[k]}[{j} * L + i]", False
+            return f"{reads[k]}[{j} * L + {lane_i}]", False
         if spread == ("in", k):
             return f"{reads[k]}[{lane(j)}]", False
         if soa and k != last:
@@ -211,7 +238,7 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     def write(key: tuple[int, int], value: str) -> str:
         k, j = key
         if kind == "wheel":
-            return f"{writes[k]}[{j} * L + i] = {value};"
+            return f"{writes[k]}[{j} * L + {lane_i}] = {value};"
         if spread == ("out", k):
             return f"{writes[k]}[{lane(j)}] = {value};"
         if soa:
@@ -223,20 +250,7 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     if kind != "wheel":
         given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
     fractions = FRACTIONS if kind == "wheel" else 0
-    before, body = straight_lines(
-        F, read, write, keys, prefix=prefix, given=given, fractions=fractions
-    )
-    if kind in ("pre", "post"):
-        return "\n  ".join([*before, *body])
-    index = "i" if kind == "wheel" else "v"
-    return "\n  ".join([
-        *before,
-        f"int {index};",
-        "TMEASY_LANES_SIMD",
-        f"for ({index} = 0; {index} < {'L' if kind == 'wheel' else 'V'}; ++{index}) {{",
-        *(f"  {line}" for line in body),
-        "}",
-    ])  # fmt: skip
+    return straight_lines(F, read, write, keys, prefix=prefix, given=given, fractions=fractions)
 
 
 #: Vehicles per block of the batch call: their 4*BLOCK tires share one loop of lanes.
@@ -329,6 +343,9 @@ static void NAME(const double *restrict w, const double *restrict qw, double *re
 }}
 #define LANES_WHEEL_BODY {wheel_macro}
 LANES_WHEELS(lanes_wheels1, 4)
+#undef LANES_WHEEL_BODY
+/* The block's lanes two vectors at a time (lanes i and i + L/2). */
+#define LANES_WHEEL_BODY {wheel2_macro}
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
 /* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
@@ -478,6 +495,7 @@ def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
     pre, wheel, post = parts = _hoisted(tire)
     offsets = [1, 1 + pre.size, 1 + pre.size + wheel.size]
     wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
+    wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
     source = _TEMPLATE.format(
         nx=NX,
         nu=NU,
@@ -490,6 +508,7 @@ def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
         q_post=offsets[2],
         pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
+        wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
         post=_part(
             post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post"
         ),
