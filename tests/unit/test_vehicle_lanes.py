@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ctypes
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -191,3 +193,30 @@ def test_the_hmmwv_tire_divides_14_times_not_22(pair):
     source = lanes_source(pair[0])[0]
     wheel = source[source.index("#define LANES_WHEEL_BODY") : source.index("LANES_WHEELS(lanes")]
     assert _divisions(wheel.split("\\\n")) == 14
+
+
+def test_the_kernels_sine_and_cosine_are_libms_to_an_ulp_of_one(kernel):
+    """lanes_sincos (the yaw and steering angles): a vector of them, and one at a time."""
+    rng = np.random.default_rng(2)
+    a = np.concatenate([
+        rng.uniform(-4.0, 4.0, 4000), rng.uniform(-1e5, 1e5, 4000), np.linspace(-10, 10, 2001),
+        [0.0, np.pi / 4, np.pi / 2, np.pi, 1e5 + 1.0, 1e300, np.nan, np.inf],
+    ])  # fmt: skip
+    pointer = ctypes.POINTER(ctypes.c_double)
+
+    def sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.ascontiguousarray(x)
+        c, s = np.empty_like(x), np.empty_like(x)
+        kernel._library.tmeasy_lanes_sincos(
+            x.size, x.ctypes.data_as(pointer), c.ctypes.data_as(pointer), s.ctypes.data_as(pointer)
+        )
+        return c, s
+
+    c, s = sincos(a)
+    finite = np.isfinite(a)
+    assert np.abs(c[finite] - np.cos(a[finite])).max() <= 2.3e-16
+    assert np.abs(s[finite] - np.sin(a[finite])).max() <= 2.3e-16
+    assert np.isnan(c[~finite]).all() and np.isnan(s[~finite]).all()
+    for i in np.flatnonzero(finite)[::97]:  # the lanes of a vector are the single calls
+        one = sincos(a[i : i + 1])
+        assert (one[0][0], one[1][0]) == (c[i], s[i])

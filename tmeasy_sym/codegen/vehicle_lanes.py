@@ -315,6 +315,49 @@ lanes_post(const double *restrict x, const double *restrict u, const double *res
   {post}
 }}
 
+/* cos and sin of a[0 ... n) into c and s: Cody and Waite's reduction by pi/2 in three
+   parts of 33 bits (k * part exact for |k| < 2^20), fdlibm's polynomials of sin and
+   cos on [-pi/4, pi/4] and the quadrant by blends: within about 2 units in the last
+   place of libm's, the same operations in every lane (one vehicle and a block of them
+   agree bit for bit), a loop the compiler vectorizes.  |a| > 1e5 (and NaN): libm's. */
+static inline __attribute__((always_inline)) void
+lanes_sincos(const int n, const double *restrict a, double *restrict c,
+             double *restrict s) {{
+  int i;
+  TMEASY_LANES_SIMD
+  for (i = 0; i < n; ++i) {{
+    const double x = a[i];
+    const double k = (x * 6.36619772367581382433e-01 + 6755399441055744.0) - 6755399441055744.0;
+    const double r = ((x - k * 1.57079632673412561417e+00) - k * 6.07710050630396597660e-11) -
+                     k * 2.02226624871116645580e-21;
+    const double z = r * r;
+    const double sr = r + z * r * (-1.66666666666666324348e-01 +
+      z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 +
+      z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 +
+      z * 1.58969099521155010221e-10)))));
+    const double cr = 1.0 - (0.5 * z - z * z * (4.16666666666666019037e-02 +
+      z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05 +
+      z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 +
+      z * -1.13596475577881948265e-11))))));
+    /* m = k mod 4 in {{-2, ..., 2}}: sin(r + m pi/2), cos(r + m pi/2) */
+    const double m = k - 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0);
+    const int odd = (m == 1.0) | (m == -1.0);
+    const double s0 = odd ? cr : sr, c0 = odd ? sr : cr;
+    s[i] = ((m < -0.5) | (m > 1.5)) ? -s0 : s0;
+    c[i] = ((m > 0.5) | (m < -1.5)) ? -c0 : c0;
+  }}
+  for (i = 0; i < n; ++i)
+    if (!(fabs(a[i]) <= 1e5)) {{
+      c[i] = cos(a[i]);
+      s[i] = sin(a[i]);
+    }}
+}}
+
+/* lanes_sincos for the tests. */
+void tmeasy_lanes_sincos(int n, const double *a, double *c, double *s) {{
+  lanes_sincos(n, a, c, s);
+}}
+
 /* The V = B vehicles of a block in structures of arrays (entry j of vehicle v at
    [j*V + v], the wheels' entries at [c*L + wheel*V + v], L = 4*V): loops over the
    vehicles that the compiler vectorizes as the tires' loop. */
@@ -354,7 +397,10 @@ TMEASY_CLONES __attribute__((noinline)) static void
 lanes_rhs1(const double *restrict x, const double *restrict u, const double *restrict su,
            const double *restrict q, double *restrict f) {{
   double w[NW * 4], g[2], o[NO * 4];
-  const double trig[4] = {{cos(x[2]), sin(x[2]), su[0], su[1]}};
+  double trig[4];
+  lanes_sincos(1, x + 2, trig, trig + 1);
+  trig[2] = su[0];
+  trig[3] = su[1];
   lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
   lanes_wheels1(w, q + {q_wheel}, o);
   lanes_post(x, u, g, o, q + {q_post}, trig, f, 4, 0);
@@ -368,9 +414,8 @@ lanes_rhsB(const double *restrict x, const double *restrict u, const double *res
            const double *restrict q, double *restrict f) {{
   double w[NW * 4 * V], g[2 * V], o[NO * 4 * V], trig[4 * V];
   int v;
+  lanes_sincos(V, x + 2 * V, trig, trig + V);
   for (v = 0; v < V; ++v) {{
-    trig[v] = cos(x[2 * V + v]);
-    trig[V + v] = sin(x[2 * V + v]);
     trig[2 * V + v] = su[v];
     trig[3 * V + v] = su[V + v];
   }}
@@ -406,13 +451,15 @@ lanes_step(const int scheme, const int b, const double *restrict x, const double
 TMEASY_CLONES
 void tmeasy_lanes_euler(const double *restrict x, const double *restrict u,
                         const double *restrict q, double *restrict xn) {{
-  const double su[2] = {{cos(u[0]), sin(u[0])}};
+  double su[2];
+  lanes_sincos(1, u, su, su + 1);
   lanes_step(0, 1, x, u, su, q, xn);
 }}
 TMEASY_CLONES
 void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
                        const double *restrict q, double *restrict xn) {{
-  const double su[2] = {{cos(u[0]), sin(u[0])}};
+  double su[2];
+  lanes_sincos(1, u, su, su + 1);
   lanes_step(1, 1, x, u, su, q, xn);
 }}
 
@@ -428,10 +475,7 @@ lanes_steps(const int scheme, const int b, long i0, long n, long k, double *rest
     for (v = 0; v < b; ++v) x[j * b + v] = X[j * n + i0 + v];
   for (j = 0; j < NU; ++j)
     for (v = 0; v < b; ++v) u[j * b + v] = U[j * n + i0 + v];
-  for (v = 0; v < b; ++v) {{
-    su[v] = cos(u[v]);
-    su[b + v] = sin(u[v]);
-  }}
+  lanes_sincos(b, u, su, su + b);
   for (s = 0; s + 1 < k; s += 2) {{
     lanes_step(scheme, b, x, u, su, q, y);
     lanes_step(scheme, b, y, u, su, q, x);
@@ -654,6 +698,8 @@ def vehicle_lanes(
         for name in ("tmeasy_lanes_euler", "tmeasy_lanes_heun"):
             getattr(library, name).restype = None
             getattr(library, name).argtypes = [_DOUBLES] * 4
+        library.tmeasy_lanes_sincos.restype = None
+        library.tmeasy_lanes_sincos.argtypes = [ctypes.c_int, *[_DOUBLES] * 3]
         library.tmeasy_lanes_batch.restype = None
         library.tmeasy_lanes_batch.argtypes = [
             *(ctypes.c_int, ctypes.c_long, ctypes.c_long, _DOUBLES, _DOUBLES, _DOUBLES),
