@@ -274,7 +274,12 @@ _TEMPLATE = """\
 #endif
 #if defined(__x86_64__) && defined(__has_attribute)
 #if __has_attribute(target_clones)
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
+/* x86-64-v3: AVX2 and FMA (an "avx2" clone has no FMA) */
+#define TMEASY_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
 #define TMEASY_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
 #endif
 #endif
 #ifndef TMEASY_CLONES
