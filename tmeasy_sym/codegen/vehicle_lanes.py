@@ -725,8 +725,10 @@ def vehicle_lanes(
 
 
 _BENCH = """\
-/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 3 loops of n
-   calls] and its batch call [vehicle-steps per second, best of 3] on 1 and 2 threads.
+/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 15 loops of n/5
+   calls] and its batch call [vehicle-steps per second, best of 7] on 1 and 2 threads:
+   short loops, many of them, so that the best is one no other work on a shared
+   machine interrupted.
    Written by tmeasy-sym.  Prints "NAME VALUE" lines. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -746,16 +748,16 @@ static double now(void) {
 
 static double per_call(lanes_fun f, double *x, const double *u, long n) {
   double base = x[3], best = 1e300, t, out[NX];
-  long i;
+  long i, m = n / 5 > 0 ? n / 5 : 1;
   int run;
-  for (run = 0; run < 3; ++run) {
+  for (run = 0; run < 15; ++run) {
     t = now();
-    for (i = 0; i < n; ++i) {
+    for (i = 0; i < m; ++i) {
       x[3] = base * (1.0 + 1e-9 * (double)(i & 1023));
       f(x, u, q, out);
       sink += out[3];
     }
-    t = (now() - t) / (double)n;
+    t = (now() - t) / (double)m;
     if (t < best) best = t;
   }
   x[3] = base;
@@ -767,7 +769,7 @@ static double rate(int scheme, const double *x, const double *u, long n, long k,
   double best = 1e300, t;
   long i;
   int j, run;
-  for (run = 0; run < 3; ++run) {
+  for (run = 0; run < 7; ++run) {
     for (i = 0; i < n; ++i) {
       for (j = 0; j < NX; ++j) X[j * n + i] = x[j] * (1.0 + 1e-6 * (double)(i & 255));
       for (j = 0; j < NU; ++j) U[j * n + i] = u[j];
@@ -814,11 +816,12 @@ def lanes_bench(
 ) -> dict[str, float]:
     """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
 
-    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step],
-    ``batch_euler_T`` and ``batch_heun_T`` [vehicle-steps per second of the
-    batch call, ``vehicles`` vehicles stepped ``steps`` times, T = 1, 2
-    threads].  Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler
-    has it, as the cached kernel.
+    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step,
+    the best of 15 loops of ``calls``/5 calls], ``batch_euler_T`` and
+    ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
+    vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads].
+    Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has it, as
+    the cached kernel.
 
     Raises
     ------
