@@ -13,12 +13,15 @@ In one run:
   same tire (the quarter car's Heun step, one tire each); the vehicle's step
   on the paper's cheaper tire (isotropic, no load dependence) is given too;
 - the lane kernel (:mod:`tmeasy_sym.codegen.vehicle_lanes`: the four tires
-  in SIMD lanes, ``-O3``): its explicit Euler and Heun steps against the
-  prepared steps above (targets of issue 29: <= 180 ns and <= 367 ns), and
-  its batch call of 4096 vehicles x 25 steps in vehicle-steps per second on
-  one and two threads (target: >= 10 M/s with Heun on two; the ratio
-  column is against one thread).  Wall-clock times, like every C row: on a
-  machine shared with other work the ratios are the figures to read;
+  in SIMD lanes, ``-O3``, AVX2 with FMA where the CPU has them): its
+  explicit Euler and Heun steps against the prepared steps above (targets
+  of issue 29: <= 180 ns and <= 367 ns; the best of 15 loops of calls/5),
+  and its batch call of 4096 vehicles x 25 steps (blocks of four vehicles
+  in structures of arrays) in vehicle-steps per second on one and two
+  threads (target: >= 10 M/s with Heun on two; the ratio column is against
+  one thread; the best of 7 calls).  Wall-clock times, like every C row: on
+  a machine shared with other work the ratios are the figures to read, and
+  the two-thread rows need a second idle core;
 - the linearly implicit trapezoidal step with W solved by its four wheel
   blocks and the Schur complement of the rest (``solver="blocks"``,
   :func:`tmeasy_sym.codegen.fixed_step.schur_solver`) against the dense

@@ -25,28 +25,41 @@ deferred (``straight_lines(..., fractions=FRACTIONS)``): values are kept as
 numerator and denominator through sums, products and quotients and divided
 out only where a comparison, a square root or an output needs them, at the
 fewest places (a minimum cut): the hmmwv tire divides 14 times instead of
-22, the paper tire 4 instead of 9 (a rounding or two more per step, the
-results still within a few 1e-16 of each state's scale).  The schemes are explicit Euler
-and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes them
-(``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
+22, the paper tire 4 instead of 9.  The cosines and sines of the yaw and
+steering angles are the kernel's own (``lanes_sincos``: Cody and Waite's
+reduction, fdlibm's polynomials, within 2.3e-16 of libm's; libm's beyond
+1e5 rad), a loop that vectorizes over vehicles.  The schemes are explicit
+Euler and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes
+them (``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
 :func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
-(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale).
+(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale;
+about 4e-16 at the states it steps).
 
 The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
 its own state, controls and (optionally) q, stepped k times with the
-controls held, over OpenMP threads; the arrays are structures of arrays
-(state j of vehicle i at ``j*N + i``), each vehicle's state is gathered into
-a local vector for its k steps.  Compiled at ``-O3`` into the kernel cache
-(:func:`~tmeasy_sym.codegen.kernel_cache.load_compiled`), with the loop of
-the wheels in an AVX2 and a baseline clone (``target_clones``), as the
-batch kernels of :mod:`.soa`.  Under GCC the source turns on the first
-instruction scheduling pass (``schedule-insns`` with ``sched-pressure``, a
-``#pragma GCC optimize``), which x86 builds leave off: the tire is one long
-block of straight-line code whose divisions and square roots wait on each
-other, and scheduled before the registers are allocated its independent
-chains interleave (the explicit Euler step about 25 % faster,
-``benchmarks/bench_vehicle.py``; the values are the same, only the order of
-independent instructions changes).
+controls held; the arrays are structures of arrays (state j of vehicle i at
+``j*N + i``).  With one q for all, the vehicles go in blocks of
+:data:`BLOCK` = 4, each block's states gathered into local structures of
+arrays for its k steps: ``pre`` and ``post`` are loops over the block's
+vehicles (one vehicle per lane) and the tires a loop over its 16 tire
+lanes, two vectors per iteration (two chains side by side, which the
+scheduler interleaves); with a q per vehicle, one vehicle at a time.  The
+OpenMP threads take the blocks on a dynamic schedule (a thread on a core
+that other work shares takes fewer); each vehicle's steps are the same
+whichever thread takes them, and bit for bit the single steps (the same
+operations in every lane).
+
+Compiled at ``-O3`` into the kernel cache
+(:func:`~tmeasy_sym.codegen.kernel_cache.load_compiled`), each function in
+a vector and a baseline clone (``target_clones``: ``arch=x86-64-v3``, AVX2
+with FMA, under GCC 12 and later, else ``avx2``).  Under GCC the source
+turns on the first instruction scheduling pass (``schedule-insns`` with
+``sched-pressure``, a ``#pragma GCC optimize``), which x86 builds leave
+off: the tire is one long block of straight-line code whose divisions and
+square roots wait on each other, and scheduled before the registers are
+allocated its independent chains interleave (the explicit Euler step about
+25 % faster; the values are the same, only the order of independent
+instructions changes).
 """
 
 from __future__ import annotations
@@ -253,7 +266,8 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
     return straight_lines(F, read, write, keys, prefix=prefix, given=given, fractions=fractions)
 
 
-#: Vehicles per block of the batch call: their 4*BLOCK tires share one loop of lanes.
+#: Vehicles per block of the batch call, in structures of arrays: their 4*BLOCK
+#: tires share one loop of lanes (8 was no faster).
 BLOCK = 4
 
 _TEMPLATE = """\
@@ -646,7 +660,7 @@ class VehicleLanes:
         scheme : str
             ``"heun"`` (default) or ``"explicit_euler"``.
         threads : int
-            OpenMP threads (one slice of the vehicles each).
+            OpenMP threads (taking blocks of vehicles in turn).
 
         Returns
         -------
