@@ -117,6 +117,22 @@ def test_the_batch_is_single_steps(kernel, pair, scheme):
     assert_close(kernel.batch(X, U, q, 0, scheme=scheme), X)
 
 
+def test_the_threads_share_the_blocks_and_agree_bit_for_bit(kernel, pair):
+    """45 vehicles (11 blocks of 4 in structures of arrays and one alone), 4 steps: the
+    same on 1 and 2 threads (the dynamic schedule deals the blocks out), and each
+    vehicle's the same as its single steps."""
+    tire, vehicle = pair
+    q = kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), H)
+    X, U = states(45, seed=9)
+    one = kernel.batch(X, U, q, 4, threads=1)
+    np.testing.assert_array_equal(kernel.batch(X, U, q, 4, threads=2), one)
+    for i in (0, 5, 22, 44):
+        x = X[:, i]
+        for _ in range(4):
+            x = kernel.step(x, U[:, i], q)
+        np.testing.assert_array_equal(one[:, i], x)
+
+
 def test_the_batch_takes_a_q_per_vehicle(kernel, steps, pair):
     """Each vehicle its own road and step size: two steps of the CasADi step each."""
     tire, vehicle = pair
