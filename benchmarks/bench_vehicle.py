@@ -15,7 +15,7 @@ In one run:
 - the lane kernel (:mod:`tmeasy_sym.codegen.vehicle_lanes`: the four tires
   in SIMD lanes, ``-O3``, AVX2 with FMA where the CPU has them): its
   explicit Euler and Heun steps against the prepared steps above (targets
-  of issue 29: <= 180 ns and <= 367 ns; the best of 15 loops of calls/5),
+  of issue 29: <= 180 ns and <= 367 ns; the best of 60 loops of calls/20),
   and its batch call of 4096 vehicles x 25 steps (blocks of four vehicles
   in structures of arrays) in vehicle-steps per second on one and two
   threads (target: >= 10 M/s with Heun on two; the ratio column is against

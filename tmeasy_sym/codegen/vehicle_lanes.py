@@ -739,7 +739,7 @@ def vehicle_lanes(
 
 
 _BENCH = """\
-/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 15 loops of n/5
+/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 60 loops of n/20
    calls] and its batch call [vehicle-steps per second, best of 7] on 1 and 2 threads:
    short loops, many of them, so that the best is one no other work on a shared
    machine interrupted.
@@ -762,9 +762,9 @@ static double now(void) {
 
 static double per_call(lanes_fun f, double *x, const double *u, long n) {
   double base = x[3], best = 1e300, t, out[NX];
-  long i, m = n / 5 > 0 ? n / 5 : 1;
+  long i, m = n / 20 > 0 ? n / 20 : 1;
   int run;
-  for (run = 0; run < 15; ++run) {
+  for (run = 0; run < 60; ++run) {
     t = now();
     for (i = 0; i < m; ++i) {
       x[3] = base * (1.0 + 1e-9 * (double)(i & 1023));
@@ -831,7 +831,7 @@ def lanes_bench(
     """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
 
     Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step,
-    the best of 15 loops of ``calls``/5 calls], ``batch_euler_T`` and
+    the best of 60 loops of ``calls``/20 calls], ``batch_euler_T`` and
     ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
     vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads].
     Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has it, as
