@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
+import ctypes
+
+import casadi as ca
 import numpy as np
 import pytest
 
+from tmeasy_sym.codegen import soa_emit
 from tmeasy_sym.codegen.fixed_step import StepOptions
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.codegen.vehicle import vehicle_ode_function, vehicle_step_function
 from tmeasy_sym.codegen.vehicle_lanes import (
     LANE_SCHEMES,
     WHEEL_INPUTS,
+    lanes_source,
     vehicle_lanes,
     vehicle_parts,
 )
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import tire_vector
+from tmeasy_sym.params.sets import paper_tire
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle, vehicle_vector
 
@@ -111,6 +117,22 @@ def test_the_batch_is_single_steps(kernel, pair, scheme):
     assert_close(kernel.batch(X, U, q, 0, scheme=scheme), X)
 
 
+def test_the_threads_share_the_blocks_and_agree_bit_for_bit(kernel, pair):
+    """45 vehicles (11 blocks of 4 in structures of arrays and one alone), 4 steps: the
+    same on 1 and 2 threads (the dynamic schedule deals the blocks out), and each
+    vehicle's the same as its single steps."""
+    tire, vehicle = pair
+    q = kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), H)
+    X, U = states(45, seed=9)
+    one = kernel.batch(X, U, q, 4, threads=1)
+    np.testing.assert_array_equal(kernel.batch(X, U, q, 4, threads=2), one)
+    for i in (0, 5, 22, 44):
+        x = X[:, i]
+        for _ in range(4):
+            x = kernel.step(x, U[:, i], q)
+        np.testing.assert_array_equal(one[:, i], x)
+
+
 def test_the_batch_takes_a_q_per_vehicle(kernel, steps, pair):
     """Each vehicle its own road and step size: two steps of the CasADi step each."""
     tire, vehicle = pair
@@ -142,3 +164,75 @@ def test_wrong_shapes_are_refused(kernel, pair):
         kernel.batch(X, U, q, -1)
     with pytest.raises(ParameterError, match="h"):
         kernel.prepare(ROAD, tire_vector(tire), vehicle_vector(vehicle), 0.0)
+
+
+@pytest.mark.parametrize("scheme", LANE_SCHEMES)
+def test_the_paper_tire_steps_as_the_casadi_step(pair, scheme):
+    """Another tire structure (isotropic, no load dependence), other divisions deferred."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler found")
+    tire, vehicle = paper_tire(), pair[1]
+    kernel = vehicle_lanes(tire)
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    q = kernel.prepare(ROAD, pt, pv, H)
+    X, U = states(9, seed=13)
+    step = vehicle_step_function(tire, StepOptions(scheme=scheme))
+    want = np.column_stack(
+        [np.array(step(X[:, i], U[:, i], ROAD, pt, pv, H)).ravel() for i in range(9)]
+    )
+    got = np.column_stack([kernel.step(X[:, i], U[:, i], q, scheme) for i in range(9)])
+    assert_close(got, want)
+
+
+def _divisions(lines) -> int:
+    return sum(line.count(" / ") for line in lines)
+
+
+def test_deferred_divisions_leave_one_where_the_value_is_needed():
+    """((a/b)/c + d/e) / f read by a square root and a product: one division, not four."""
+    x = ca.SX.sym("x", 6)
+    y = ((x[0] / x[1]) / x[2] + x[3] / x[4]) / x[5]
+    F = ca.Function("f", [x], [ca.sqrt(y) + y * y])
+    steps = soa_emit._instruction_steps(F, lambda k, j: (f"x[{j}]", False), lambda k, j: (k, j))
+    write = lambda key, value: f"out = {value};"  # noqa: E731
+    (cut,) = soa_emit._division_plan(steps, set())  # y, the last division
+    assert next(step[1] for step in steps if step[0] == cut) == ca.OP_DIV
+    _, plain = soa_emit.straight_lines(F, lambda k, j: (f"x[{j}]", False), write, [(0, 0)])
+    _, deferred = soa_emit.straight_lines(
+        F, lambda k, j: (f"x[{j}]", False), write, [(0, 0)], fractions=8
+    )
+    assert (_divisions(plain), _divisions(deferred)) == (4, 1)
+
+
+def test_the_hmmwv_tire_divides_14_times_not_22(pair):
+    """The wheel's loop of the lane kernel: the divisions left by the plan (soa_emit)."""
+    source = lanes_source(pair[0])[0]
+    wheel = source[source.index("#define LANES_WHEEL_BODY") : source.index("LANES_WHEELS(lanes")]
+    assert _divisions(wheel.split("\\\n")) == 14
+
+
+def test_the_kernels_sine_and_cosine_are_libms_to_an_ulp_of_one(kernel):
+    """lanes_sincos (the yaw and steering angles): a vector of them, and one at a time."""
+    rng = np.random.default_rng(2)
+    a = np.concatenate([
+        rng.uniform(-4.0, 4.0, 4000), rng.uniform(-1e5, 1e5, 4000), np.linspace(-10, 10, 2001),
+        [0.0, np.pi / 4, np.pi / 2, np.pi, 1e5 + 1.0, 1e300, np.nan, np.inf],
+    ])  # fmt: skip
+    pointer = ctypes.POINTER(ctypes.c_double)
+
+    def sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.ascontiguousarray(x)
+        c, s = np.empty_like(x), np.empty_like(x)
+        kernel._library.tmeasy_lanes_sincos(
+            x.size, x.ctypes.data_as(pointer), c.ctypes.data_as(pointer), s.ctypes.data_as(pointer)
+        )
+        return c, s
+
+    c, s = sincos(a)
+    finite = np.isfinite(a)
+    assert np.abs(c[finite] - np.cos(a[finite])).max() <= 2.3e-16
+    assert np.abs(s[finite] - np.sin(a[finite])).max() <= 2.3e-16
+    assert np.isnan(c[~finite]).all() and np.isnan(s[~finite]).all()
+    for i in np.flatnonzero(finite)[::97]:  # the lanes of a vector are the single calls
+        one = sincos(a[i : i + 1])
+        assert (one[0][0], one[1][0]) == (c[i], s[i])

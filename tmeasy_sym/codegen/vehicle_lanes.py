@@ -20,20 +20,46 @@ straight-line C by :func:`~tmeasy_sym.codegen.soa_emit.straight_lines`:
 
 Each part is split by :func:`~tmeasy_sym.codegen.hoist.hoist` first: what
 the road, tire and vehicle values and h alone give is computed once, in the
-vector ``q`` (:meth:`VehicleLanes.prepare`).  The schemes are explicit Euler
-and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes them
-(``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
+vector ``q`` (:meth:`VehicleLanes.prepare`).  The wheel's divisions are
+deferred (``straight_lines(..., fractions=FRACTIONS)``): values are kept as
+numerator and denominator through sums, products and quotients and divided
+out only where a comparison, a square root or an output needs them, at the
+fewest places (a minimum cut): the hmmwv tire divides 14 times instead of
+22, the paper tire 4 instead of 9.  The cosines and sines of the yaw and
+steering angles are the kernel's own (``lanes_sincos``: Cody and Waite's
+reduction, fdlibm's polynomials, within 2.3e-16 of libm's; libm's beyond
+1e5 rad), a loop that vectorizes over vehicles.  The schemes are explicit
+Euler and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes
+them (``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
 :func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
-(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale).
+(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale;
+about 4e-16 at the states it steps).
 
 The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
 its own state, controls and (optionally) q, stepped k times with the
-controls held, over OpenMP threads; the arrays are structures of arrays
-(state j of vehicle i at ``j*N + i``), each vehicle's state is gathered into
-a local vector for its k steps.  Compiled at ``-O3`` into the kernel cache
-(:func:`~tmeasy_sym.codegen.kernel_cache.load_compiled`), with the loop of
-the wheels in an AVX2 and a baseline clone (``target_clones``), as the
-batch kernels of :mod:`.soa`.
+controls held; the arrays are structures of arrays (state j of vehicle i at
+``j*N + i``).  With one q for all, the vehicles go in blocks of
+:data:`BLOCK` = 4, each block's states gathered into local structures of
+arrays for its k steps: ``pre`` and ``post`` are loops over the block's
+vehicles (one vehicle per lane) and the tires a loop over its 16 tire
+lanes, two vectors per iteration (two chains side by side, which the
+scheduler interleaves); with a q per vehicle, one vehicle at a time.  The
+OpenMP threads take the blocks on a dynamic schedule (a thread on a core
+that other work shares takes fewer); each vehicle's steps are the same
+whichever thread takes them, and bit for bit the single steps (the same
+operations in every lane).
+
+Compiled at ``-O3`` into the kernel cache
+(:func:`~tmeasy_sym.codegen.kernel_cache.load_compiled`), each function in
+a vector and a baseline clone (``target_clones``: ``arch=x86-64-v3``, AVX2
+with FMA, under GCC 12 and later, else ``avx2``).  Under GCC the source
+turns on the first instruction scheduling pass (``schedule-insns`` with
+``sched-pressure``, a ``#pragma GCC optimize``), which x86 builds leave
+off: the tire is one long block of straight-line code whose divisions and
+square roots wait on each other, and scheduled before the registers are
+allocated its independent chains interleave (the explicit Euler step about
+25 % faster; the values are the same, only the order of independent
+instructions changes).
 """
 
 from __future__ import annotations
@@ -81,6 +107,9 @@ NX = state_size("filtered")
 NU = len(CONTROLS)
 #: Optimization level of the kernel (``kernel_cache.LEVELS``).
 LEVEL = "O3"
+#: The tire's divisions deferred (``soa_emit.straight_lines``: at most this many
+#: factors in a denominator): the hmmwv tire's 22 divisions become 14.
+FRACTIONS = 8
 
 
 def vehicle_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ...]:
@@ -168,56 +197,87 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     """A part's C lines: ``reads[k]`` names input k's array, ``writes[k]`` output k's.
 
     ``kind`` is ``"wheel"`` (the loop over the L lanes: entry c of lane i at
-    ``[c*L + i]`` of the first input and the output), ``"pre"`` (its output
-    ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``: vehicle wb/4 of a
-    block) or ``"post"`` (its input ``o`` read so).  The last input, q, is
-    invariant.
+    ``[c*L + i]`` of the first input and the output), ``"wheel2"`` (the same
+    with lanes i and i + L/2 in one iteration: two chains of the tire side
+    by side, which the scheduler interleaves), ``"pre"`` (one vehicle; its
+    output ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``) or
+    ``"post"`` (its input ``o`` read so); ``"pre_soa"`` and ``"post_soa"``
+    are the loop over the V vehicles of a block in structures of arrays
+    (entry j of vehicle v at ``[j*V + v]``, the wheels' entries at
+    ``[c*L + wheel*V + v]``).  The last input, q, is invariant.
     """
-    last = F.n_in() - 1
-    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind)
-
-    def lane(j: int) -> str:
-        c, wheel = divmod(j, 4)
-        return f"{c} * L + wb + {wheel}"
-
-    def read(k: int, j: int) -> tuple[str, bool]:
-        if kind == "wheel" and k == 0:
-            return f"{reads[k]}[{j} * L + i]", False
-        if spread == ("in", k):
-            return f"{reads[k]}[{lane(j)}]", False
-        return f"{reads[k]}[{j}]", k == last
-
-    def write(key: tuple[int, int], value: str) -> str:
-        k, j = key
-        if kind == "wheel":
-            return f"{writes[k]}[{j} * L + i] = {value};"
-        if spread == ("out", k):
-            return f"{writes[k]}[{lane(j)}] = {value};"
-        return f"{writes[k]}[{j}] = {value};"
-
-    keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
-    given = None if kind == "wheel" else _TRIG
-    before, body = straight_lines(F, read, write, keys, prefix=prefix, given=given)
-    if kind != "wheel":
+    if kind == "wheel2":
+        one = _lines_of(F, prefix, reads, writes, "wheel", "i")
+        two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
+        return _loop([*one[0], *two[0]], [*one[1], *two[1]], "i", "L / 2")
+    before, body = _lines_of(F, prefix, reads, writes, kind, "i")
+    if kind in ("pre", "post"):
         return "\n  ".join([*before, *body])
+    if kind == "wheel":
+        return _loop(before, body, "i", "L")
+    return _loop(before, body, "v", "V")
+
+
+def _loop(before: list[str], body: list[str], index: str, stop: str) -> str:
     return "\n  ".join([
         *before,
-        "int i;",
+        f"int {index};",
         "TMEASY_LANES_SIMD",
-        "for (i = 0; i < L; ++i) {",
+        f"for ({index} = 0; {index} < {stop}; ++{index}) {{",
         *(f"  {line}" for line in body),
         "}",
     ])  # fmt: skip
 
 
-#: Vehicles per block of the batch call: their 4*BLOCK tires share one loop of lanes.
+def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str, lane_i: str):
+    """(invariant lines, body lines) of :func:`_part`; ``lane_i`` is the wheel's lane."""
+    last = F.n_in() - 1
+    soa = kind.endswith("_soa")
+    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind.removesuffix("_soa"))
+
+    def lane(j: int) -> str:
+        c, wheel = divmod(j, 4)
+        return f"{c} * L + {wheel} * V + v" if soa else f"{c} * L + wb + {wheel}"
+
+    def read(k: int, j: int) -> tuple[str, bool]:
+        if kind == "wheel" and k == 0:
+            return f"{reads[k]}[{j} * L + {lane_i}]", False
+        if spread == ("in", k):
+            return f"{reads[k]}[{lane(j)}]", False
+        if soa and k != last:
+            return f"{reads[k]}[{j} * V + v]", False
+        return f"{reads[k]}[{j}]", k == last
+
+    def write(key: tuple[int, int], value: str) -> str:
+        k, j = key
+        if kind == "wheel":
+            return f"{writes[k]}[{j} * L + {lane_i}] = {value};"
+        if spread == ("out", k):
+            return f"{writes[k]}[{lane(j)}] = {value};"
+        if soa:
+            return f"{writes[k]}[{j} * V + v] = {value};"
+        return f"{writes[k]}[{j}] = {value};"
+
+    keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
+    given = None
+    if kind != "wheel":
+        given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
+    fractions = FRACTIONS if kind == "wheel" else 0
+    return straight_lines(F, read, write, keys, prefix=prefix, given=given, fractions=fractions)
+
+
+#: Vehicles per block of the batch call, in structures of arrays: their 4*BLOCK
+#: tires share one loop of lanes (8 was no faster).
 BLOCK = 4
 
 _TEMPLATE = """\
 /* tmeasy_lanes: the two-track vehicle's explicit steps, the four tires in SIMD lanes.
    Written by tmeasy-sym (codegen.vehicle_lanes). */
 #if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("no-trapping-math")
+/* No traps observed (the blends if-convert); the first scheduling pass, before the
+   registers are allocated, that GCC leaves off on x86 (with its register-pressure
+   model): it interleaves the tire's independent chains around the divisions. */
+#pragma GCC optimize("no-trapping-math", "schedule-insns", "sched-pressure")
 #endif
 #include <math.h>
 #ifdef _OPENMP
@@ -228,7 +288,12 @@ _TEMPLATE = """\
 #endif
 #if defined(__x86_64__) && defined(__has_attribute)
 #if __has_attribute(target_clones)
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
+/* x86-64-v3: AVX2 and FMA (an "avx2" clone has no FMA) */
+#define TMEASY_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
 #define TMEASY_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
 #endif
 #endif
 #ifndef TMEASY_CLONES
@@ -269,6 +334,67 @@ lanes_post(const double *restrict x, const double *restrict u, const double *res
   {post}
 }}
 
+/* cos and sin of a[0 ... n) into c and s: Cody and Waite's reduction by pi/2 in three
+   parts of 33 bits (k * part exact for |k| < 2^20), fdlibm's polynomials of sin and
+   cos on [-pi/4, pi/4] and the quadrant by blends: within about 2 units in the last
+   place of libm's, the same operations in every lane (one vehicle and a block of them
+   agree bit for bit), a loop the compiler vectorizes.  |a| > 1e5 (and NaN): libm's. */
+static inline __attribute__((always_inline)) void
+lanes_sincos(const int n, const double *restrict a, double *restrict c,
+             double *restrict s) {{
+  int i;
+  TMEASY_LANES_SIMD
+  for (i = 0; i < n; ++i) {{
+    const double x = a[i];
+    const double k = (x * 6.36619772367581382433e-01 + 6755399441055744.0) - 6755399441055744.0;
+    const double r = ((x - k * 1.57079632673412561417e+00) - k * 6.07710050630396597660e-11) -
+                     k * 2.02226624871116645580e-21;
+    const double z = r * r;
+    const double sr = r + z * r * (-1.66666666666666324348e-01 +
+      z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 +
+      z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 +
+      z * 1.58969099521155010221e-10)))));
+    const double cr = 1.0 - (0.5 * z - z * z * (4.16666666666666019037e-02 +
+      z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05 +
+      z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 +
+      z * -1.13596475577881948265e-11))))));
+    /* m = k mod 4 in {{-2, ..., 2}}: sin(r + m pi/2), cos(r + m pi/2) */
+    const double m = k - 4.0 * ((k * 0.25 + 6755399441055744.0) - 6755399441055744.0);
+    const int odd = (m == 1.0) | (m == -1.0);
+    const double s0 = odd ? cr : sr, c0 = odd ? sr : cr;
+    s[i] = ((m < -0.5) | (m > 1.5)) ? -s0 : s0;
+    c[i] = ((m > 0.5) | (m < -1.5)) ? -c0 : c0;
+  }}
+  for (i = 0; i < n; ++i)
+    if (!(fabs(a[i]) <= 1e5)) {{
+      c[i] = cos(a[i]);
+      s[i] = sin(a[i]);
+    }}
+}}
+
+/* lanes_sincos for the tests. */
+void tmeasy_lanes_sincos(int n, const double *a, double *c, double *s) {{
+  lanes_sincos(n, a, c, s);
+}}
+
+/* The V = B vehicles of a block in structures of arrays (entry j of vehicle v at
+   [j*V + v], the wheels' entries at [c*L + wheel*V + v], L = 4*V): loops over the
+   vehicles that the compiler vectorizes as the tires' loop. */
+#define V B
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_pre_soa(const double *restrict x, const double *restrict u, const double *restrict qp,
+              const double *restrict trig, double *restrict w, double *restrict g) {{
+  const int L = 4 * V;
+  {pre_soa}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_post_soa(const double *restrict x, const double *restrict u, const double *restrict g,
+               const double *restrict o, const double *restrict qo, const double *restrict trig,
+               double *restrict f) {{
+  const int L = 4 * V;
+  {post_soa}
+}}
+
 /* The tires, one per lane (L lanes): functions of their own, as GCC does not
    vectorize the loop once it is inlined into the right-hand side. */
 #define LANES_WHEELS(NAME, LANES) \\
@@ -279,47 +405,49 @@ static void NAME(const double *restrict w, const double *restrict qw, double *re
 }}
 #define LANES_WHEEL_BODY {wheel_macro}
 LANES_WHEELS(lanes_wheels1, 4)
+#undef LANES_WHEEL_BODY
+/* The block's lanes two vectors at a time (lanes i and i + L/2). */
+#define LANES_WHEEL_BODY {wheel2_macro}
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
-/* The right-hand sides of the b vehicles x[b*NX], u[b*NU] into f[b*NX]; su holds
-   cos and sin of each one's steering angle. */
-static inline __attribute__((always_inline)) void
-lanes_rhs(const int b, const double *restrict x, const double *restrict u,
-          const double *restrict su, const double *restrict q, double *restrict f) {{
-  double w[NW * 4 * B], g[2 * B], o[NO * 4 * B], trig[4 * B];
-  int v;
-  for (v = 0; v < b; ++v) {{
-    trig[4 * v] = cos(x[v * NX + 2]);
-    trig[4 * v + 1] = sin(x[v * NX + 2]);
-    trig[4 * v + 2] = su[2 * v];
-    trig[4 * v + 3] = su[2 * v + 1];
-  }}
-  for (v = 0; v < b; ++v)
-    lanes_pre(x + v * NX, u + v * NU, q + {q_pre}, trig + 4 * v, w, g + 2 * v, 4 * b, 4 * v);
-  if (b == 1)
-    lanes_wheels1(w, q + {q_wheel}, o);
-  else
-    lanes_wheelsB(w, q + {q_wheel}, o);
-  for (v = 0; v < b; ++v)
-    lanes_post(x + v * NX, u + v * NU, g + 2 * v, o, q + {q_post}, trig + 4 * v, f + v * NX,
-               4 * b, 4 * v);
+/* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
+   its steering angle.  A function of its own, so that the step's variants share it. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_rhs1(const double *restrict x, const double *restrict u, const double *restrict su,
+           const double *restrict q, double *restrict f) {{
+  double w[NW * 4], g[2], o[NO * 4];
+  double trig[4];
+  lanes_sincos(1, x + 2, trig, trig + 1);
+  trig[2] = su[0];
+  trig[3] = su[1];
+  lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
+  lanes_wheels1(w, q + {q_wheel}, o);
+  lanes_post(x, u, g, o, q + {q_post}, trig, f, 4, 0);
 }}
 
-/* lanes_rhs for one vehicle and for B: functions of their own, so that the step's
-   variants share them (the compile takes half the time; one call more per rhs). */
-#define LANES_RHS(NAME, BB) \\
-TMEASY_CLONES __attribute__((noinline)) \\
-static void NAME(const double *restrict x, const double *restrict u, \\
-                 const double *restrict su, const double *restrict q, double *restrict f) {{ \\
-  lanes_rhs(BB, x, u, su, q, f); \\
+/* The right-hand sides of a block (x, u, f structures of arrays, su[v] and su[V + v]
+   cos and sin of vehicle v's steering angle): the same operations as lanes_rhs1 in
+   each lane. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_rhsB(const double *restrict x, const double *restrict u, const double *restrict su,
+           const double *restrict q, double *restrict f) {{
+  double w[NW * 4 * V], g[2 * V], o[NO * 4 * V], trig[4 * V];
+  int v;
+  lanes_sincos(V, x + 2 * V, trig, trig + V);
+  for (v = 0; v < V; ++v) {{
+    trig[2 * V + v] = su[v];
+    trig[3 * V + v] = su[V + v];
+  }}
+  lanes_pre_soa(x, u, q + {q_pre}, trig, w, g);
+  lanes_wheelsB(w, q + {q_wheel}, o);
+  lanes_post_soa(x, u, g, o, q + {q_post}, trig, f);
 }}
-LANES_RHS(lanes_rhs1, 1)
-LANES_RHS(lanes_rhsB, B)
 #define LANES_RHS_OF(b, x, u, su, q, f) \\
   ((b) == 1 ? lanes_rhs1(x, u, su, q, f) : lanes_rhsB(x, u, su, q, f))
 
-/* One step of b vehicles (b = 1 or B): x -> xn, u held, q from prepare (h = q[0]);
-   scheme 0 explicit Euler, x + h*k1; 1 Heun, x + h/2*(k1 + k2). */
+/* One step of b vehicles (b = 1, or B in structures of arrays): x -> xn, u held, q
+   from prepare (h = q[0]); scheme 0 explicit Euler, x + h*k1; 1 Heun,
+   x + h/2*(k1 + k2). */
 static inline __attribute__((always_inline)) void
 lanes_step(const int scheme, const int b, const double *restrict x, const double *restrict u,
            const double *restrict su, const double *restrict q, double *restrict xn) {{
@@ -342,29 +470,31 @@ lanes_step(const int scheme, const int b, const double *restrict x, const double
 TMEASY_CLONES
 void tmeasy_lanes_euler(const double *restrict x, const double *restrict u,
                         const double *restrict q, double *restrict xn) {{
-  const double su[2] = {{cos(u[0]), sin(u[0])}};
+  double su[2];
+  lanes_sincos(1, u, su, su + 1);
   lanes_step(0, 1, x, u, su, q, xn);
 }}
 TMEASY_CLONES
 void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
                        const double *restrict q, double *restrict xn) {{
-  const double su[2] = {{cos(u[0]), sin(u[0])}};
+  double su[2];
+  lanes_sincos(1, u, su, su + 1);
   lanes_step(1, 1, x, u, su, q, xn);
 }}
 
-/* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U. */
+/* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U (b = 1,
+   or B: x, u a block's structures of arrays). */
 static inline __attribute__((always_inline)) void
 lanes_steps(const int scheme, const int b, long i0, long n, long k, double *restrict X,
             const double *restrict U, const double *restrict q) {{
   double x[NX * B], y[NX * B], u[NU * B], su[2 * B];
   long s;
   int j, v;
-  for (v = 0; v < b; ++v) {{
-    for (j = 0; j < NX; ++j) x[v * NX + j] = X[j * n + i0 + v];
-    for (j = 0; j < NU; ++j) u[v * NU + j] = U[j * n + i0 + v];
-    su[2 * v] = cos(u[v * NU]);
-    su[2 * v + 1] = sin(u[v * NU]);
-  }}
+  for (j = 0; j < NX; ++j)
+    for (v = 0; v < b; ++v) x[j * b + v] = X[j * n + i0 + v];
+  for (j = 0; j < NU; ++j)
+    for (v = 0; v < b; ++v) u[j * b + v] = U[j * n + i0 + v];
+  lanes_sincos(b, u, su, su + b);
   for (s = 0; s + 1 < k; s += 2) {{
     lanes_step(scheme, b, x, u, su, q, y);
     lanes_step(scheme, b, y, u, su, q, x);
@@ -373,50 +503,52 @@ lanes_steps(const int scheme, const int b, long i0, long n, long k, double *rest
     lanes_step(scheme, b, x, u, su, q, y);
     for (j = 0; j < NX * b; ++j) x[j] = y[j];
   }}
-  for (v = 0; v < b; ++v)
-    for (j = 0; j < NX; ++j) X[j * n + i0 + v] = x[v * NX + j];
+  for (j = 0; j < NX; ++j)
+    for (v = 0; v < b; ++v) X[j * n + i0 + v] = x[j * b + v];
 }}
 
-/* Vehicles [start, stop) of n, k steps each; X (NX x n), U (NU x n) structures of
-   arrays, q of vehicle i at q + i*q_stride.  One q for all (q_stride 0): blocks of
-   B vehicles, their 4*B tires in one loop of lanes; else one vehicle at a time. */
-#define LANES_RANGE(NAME, SCHEME) \\
+/* Unit t of the batch, k steps: with one q for all (q_stride 0), units 0 ... blocks - 1
+   are the blocks of B vehicles (their 4*B tires in one loop of lanes), the rest one
+   vehicle each; q of vehicle i at q + i*q_stride. */
+#define LANES_UNIT(NAME, SCHEME) \\
 TMEASY_CLONES \\
-static void NAME(long start, long stop, long n, long k, double *restrict X, \\
+static void NAME(long t, long blocks, long n, long k, double *restrict X, \\
                  const double *restrict U, const double *restrict q, long q_stride) {{ \\
-  long i = start; \\
-  if (q_stride == 0) \\
-    for (; i + B <= stop; i += B) lanes_steps(SCHEME, B, i, n, k, X, U, q); \\
-  for (; i < stop; ++i) lanes_steps(SCHEME, 1, i, n, k, X, U, q + i * q_stride); \\
+  if (t < blocks) {{ \\
+    lanes_steps(SCHEME, B, t * B, n, k, X, U, q); \\
+  }} else {{ \\
+    long i = blocks * B + (t - blocks); \\
+    lanes_steps(SCHEME, 1, i, n, k, X, U, q + i * q_stride); \\
+  }} \\
 }}
-LANES_RANGE(lanes_range_euler, 0)
-LANES_RANGE(lanes_range_heun, 1)
+LANES_UNIT(lanes_unit_euler, 0)
+LANES_UNIT(lanes_unit_heun, 1)
 
-static void lanes_range(int scheme, long start, long stop, long n, long k, double *X,
-                        const double *U, const double *q, long q_stride) {{
+static void lanes_unit(int scheme, long t, long blocks, long n, long k, double *X,
+                       const double *U, const double *q, long q_stride) {{
   if (scheme == 0)
-    lanes_range_euler(start, stop, n, k, X, U, q, q_stride);
+    lanes_unit_euler(t, blocks, n, k, X, U, q, q_stride);
   else
-    lanes_range_heun(start, stop, n, k, X, U, q, q_stride);
+    lanes_unit_heun(t, blocks, n, k, X, U, q, q_stride);
 }}
 
-/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps. */
+/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps.  The
+   threads take units in turn (dynamic schedule: a thread on a core that other work
+   shares takes fewer); each vehicle's steps are the same whoever takes them. */
 void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
                         const double *q, long q_stride, int threads) {{
+  const long blocks = q_stride == 0 ? n / B : 0;
+  const long units = blocks + (n - blocks * B);
+  long t;
 #ifdef _OPENMP
-  if (threads > 1 && n > 1) {{
-    #pragma omp parallel num_threads(threads)
-    {{
-      long t = omp_get_thread_num(), m = omp_get_num_threads();
-      long chunk = ((n + m - 1) / m + B - 1) / B * B;
-      long start = t * chunk, stop = start + chunk < n ? start + chunk : n;
-      if (start < stop) lanes_range(scheme, start, stop, n, k, X, U, q, q_stride);
-    }}
+  if (threads > 1 && units > 1) {{
+    #pragma omp parallel for num_threads(threads) schedule(dynamic, 4)
+    for (t = 0; t < units; ++t) lanes_unit(scheme, t, blocks, n, k, X, U, q, q_stride);
     return;
   }}
 #endif
   (void)threads;
-  lanes_range(scheme, 0, n, n, k, X, U, q, q_stride);
+  for (t = 0; t < units; ++t) lanes_unit(scheme, t, blocks, n, k, X, U, q, q_stride);
 }}
 """
 
@@ -426,6 +558,7 @@ def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
     pre, wheel, post = parts = _hoisted(tire)
     offsets = [1, 1 + pre.size, 1 + pre.size + wheel.size]
     wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
+    wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
     source = _TEMPLATE.format(
         nx=NX,
         nu=NU,
@@ -438,8 +571,13 @@ def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
         q_post=offsets[2],
         pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
+        wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
         post=_part(
             post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post"
+        ),
+        pre_soa=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre_soa"),
+        post_soa=_part(
+            post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post_soa"
         ),
     )
     return source, parts
@@ -522,7 +660,7 @@ class VehicleLanes:
         scheme : str
             ``"heun"`` (default) or ``"explicit_euler"``.
         threads : int
-            OpenMP threads (one slice of the vehicles each).
+            OpenMP threads (taking blocks of vehicles in turn).
 
         Returns
         -------
@@ -579,6 +717,8 @@ def vehicle_lanes(
         for name in ("tmeasy_lanes_euler", "tmeasy_lanes_heun"):
             getattr(library, name).restype = None
             getattr(library, name).argtypes = [_DOUBLES] * 4
+        library.tmeasy_lanes_sincos.restype = None
+        library.tmeasy_lanes_sincos.argtypes = [ctypes.c_int, *[_DOUBLES] * 3]
         library.tmeasy_lanes_batch.restype = None
         library.tmeasy_lanes_batch.argtypes = [
             *(ctypes.c_int, ctypes.c_long, ctypes.c_long, _DOUBLES, _DOUBLES, _DOUBLES),
@@ -599,8 +739,10 @@ def vehicle_lanes(
 
 
 _BENCH = """\
-/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 3 loops of n
-   calls] and its batch call [vehicle-steps per second, best of 3] on 1 and 2 threads.
+/* bench_lanes.c: the lane kernel's single steps [ns per call, best of 60 loops of n/20
+   calls] and its batch call [vehicle-steps per second, best of 7] on 1 and 2 threads:
+   short loops, many of them, so that the best is one no other work on a shared
+   machine interrupted.
    Written by tmeasy-sym.  Prints "NAME VALUE" lines. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -620,16 +762,16 @@ static double now(void) {
 
 static double per_call(lanes_fun f, double *x, const double *u, long n) {
   double base = x[3], best = 1e300, t, out[NX];
-  long i;
+  long i, m = n / 20 > 0 ? n / 20 : 1;
   int run;
-  for (run = 0; run < 3; ++run) {
+  for (run = 0; run < 60; ++run) {
     t = now();
-    for (i = 0; i < n; ++i) {
+    for (i = 0; i < m; ++i) {
       x[3] = base * (1.0 + 1e-9 * (double)(i & 1023));
       f(x, u, q, out);
       sink += out[3];
     }
-    t = (now() - t) / (double)n;
+    t = (now() - t) / (double)m;
     if (t < best) best = t;
   }
   x[3] = base;
@@ -641,7 +783,7 @@ static double rate(int scheme, const double *x, const double *u, long n, long k,
   double best = 1e300, t;
   long i;
   int j, run;
-  for (run = 0; run < 3; ++run) {
+  for (run = 0; run < 7; ++run) {
     for (i = 0; i < n; ++i) {
       for (j = 0; j < NX; ++j) X[j * n + i] = x[j] * (1.0 + 1e-6 * (double)(i & 255));
       for (j = 0; j < NU; ++j) U[j * n + i] = u[j];
@@ -688,11 +830,12 @@ def lanes_bench(
 ) -> dict[str, float]:
     """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
 
-    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step],
-    ``batch_euler_T`` and ``batch_heun_T`` [vehicle-steps per second of the
-    batch call, ``vehicles`` vehicles stepped ``steps`` times, T = 1, 2
-    threads].  Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler
-    has it, as the cached kernel.
+    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step,
+    the best of 60 loops of ``calls``/20 calls], ``batch_euler_T`` and
+    ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
+    vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads].
+    Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has it, as
+    the cached kernel.
 
     Raises
     ------
