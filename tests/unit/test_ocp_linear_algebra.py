@@ -14,6 +14,7 @@ import pytest
 
 from ocp import blas
 from ocp.options import SolverOptions, TranscriptionOptions
+from ocp.replay import MESH_TOLERANCE
 from ocp.robust import MAX_ONSET_GRADING, ONSET_LAYERS, ONSET_REFINEMENT, refined
 from ocp.transcription import ONSET_WIDTH
 from tmeasy_sym.errors import ParameterError
@@ -79,7 +80,11 @@ def test_the_bundled_openblas_gets_one_thread():
 
 
 def _answer(defect_time_s: float, tf: float = 1.0):
-    return SimpleNamespace(stopping_time_s=tf, stats={"defect_time_s": defect_time_s})
+    """An answer whose replay failed by twice the tolerance (less than the 32 times past
+    which ocp.robust.mesh_factor refines by more than 2)."""
+    return SimpleNamespace(
+        stopping_time_s=tf, stats={"defect_time_s": defect_time_s}, replay_error=2 * MESH_TOLERANCE
+    )
 
 
 def test_a_defect_past_the_onset_doubles_n_only():
