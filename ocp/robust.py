@@ -266,7 +266,7 @@ class _Case(StartSearch):
         if previous is not None:
             out.insert(0, ("previous mesh", _as_run(previous), False))
             own = origin(previous)
-            fresh = [start for start in out if start[0] == _FALLBACK_NAMES.get(own, own)]
+            fresh = [start for start in out if start[0] == self.alias(own)]
             if fresh_first and fresh:
                 out.remove(fresh[0])
                 out.insert(0, fresh[0])
@@ -528,7 +528,7 @@ def _search(case: _Case, transcription, initial, refine) -> BrakingResult:
     def refine(t, previous):
         # a mesh refined by more than 2 starts from its chain's own start made afresh
         own = None if previous is None else origin(previous)
-        fresh = _FALLBACK_NAMES.get(own, own) in fresh_starts
+        fresh = case.alias(own) in fresh_starts
         return refined(t, previous, finest, settled.get(t.nodes, False) or not fresh)
 
     best = search_meshes(

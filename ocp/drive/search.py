@@ -113,6 +113,11 @@ class StartSearch:
         """The start a result came from."""
         return result.stats.get("start", "")
 
+    @classmethod
+    def alias(cls, name: str) -> str:
+        """``name`` as the fallback starts name the same start (:attr:`aliases`)."""
+        return cls.aliases.get(name, name)
+
     # -- the rules ------------------------------------------------------------------------
     def is_adequate(self, result) -> bool:
         return self.good(result) and self.resolved(result)
@@ -203,7 +208,7 @@ def try_starts(
                     break
                 # the last mesh: the kept adequate answer's start, resolved on it
                 kept = search.start_of(search.adequate)
-                only = search.aliases.get(kept, kept)
+                only = search.alias(kept)
             good.append(found)
     return best, shortest
 
@@ -273,7 +278,7 @@ def hopeless(search: StartSearch, attempts: list[dict], nodes: int) -> frozenset
         return frozenset()
     limit = (1 + search.far_worse) * min(a[key] for a in converged)
     far = [a["start"] for a in converged if a[key] > limit]
-    names = {search.aliases.get(name, name) for name in far}
+    names = {search.alias(name) for name in far}
     return frozenset(names - search.always)
 
 
@@ -282,7 +287,7 @@ def ranking(search: StartSearch, attempts: list[dict], nodes: int) -> dict:
     out: dict[str, float] = {}
     for a in attempts:
         if a["nodes"] == nodes and a["status"] in search.converged_statuses:
-            name = search.aliases.get(a["start"], a["start"])
+            name = search.alias(a["start"])
             out[name] = min(out.get(name, float("inf")), a[search.value_key])
     return out
 
