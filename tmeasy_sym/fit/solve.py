@@ -142,15 +142,10 @@ def residual_function(
     args = (data.sx, data.sy, data.Fz, data.gamma)
     value_rows = ca.Function("tmeasy_fit_rows", [*row, zs], [ca.vertcat(*values)]).map(n)
     grad_rows = ca.Function("tmeasy_fit_grads", [*row, zs], grads).map(n)
-    radius, radius_target = radius_residuals(template, names, zs, data)
-    weight_sym = ca.SX.sym("c", radius.numel() if radius is not None else 0)
-    if radius is not None:
-        radius_second = ca.Function(
-            "tmeasy_fit_radius_second",
-            [zs, weight_sym],
-            [ca.hessian(ca.dot(weight_sym, radius), zs)[0]],
-        )
-        radius = ca.Function("tmeasy_fit_radius", [zs], [radius, ca.jacobian(radius, zs)])
+    radius_sx, radius_target = radius_residuals(template, names, zs, data)
+    radius = None
+    if radius_sx is not None:
+        radius = ca.Function("tmeasy_fit_radius", [zs], [radius_sx, ca.jacobian(radius_sx, zs)])
     z = ca.MX.sym("z", nz)
     model = value_rows(*args, ca.repmat(z, 1, n))
     grad = dict(zip(quantities, grad_rows.call([*args, ca.repmat(z, 1, n)]), strict=True))
@@ -190,7 +185,13 @@ def residual_function(
         weights = ca.mtimes(select, r[offset : offset + rows.size] * w).T
         total += summed(*args, ca.repmat(z, 1, n), weights)
         offset += rows.size
-    if radius is not None:
+    if radius_sx is not None:
+        weight_sym = ca.SX.sym("c", radius_sx.numel())
+        radius_second = ca.Function(
+            "tmeasy_fit_radius_second",
+            [zs, weight_sym],
+            [ca.hessian(ca.dot(weight_sym, radius_sx), zs)[0]],
+        )
         total += radius_second(z, r[offset:])
     return only, both, radius_target, ca.Function("fit_second", [z], [total])
 
@@ -313,6 +314,6 @@ def active_rules_at(tire, names, rule_loads) -> tuple[list[str], np.ndarray]:
 
 def jacobian_at(tire, names, data: FitData, res: Residuals, quantities):
     """(residuals, Jacobian) of ``quantities`` with respect to the scaled ``names`` at ``tire``."""
-    _, f, _ = residual_function(tire, names, data, res, quantities)[:3]
+    _, f, _ = residual_function(tire, names, data, res, quantities)
     rv, J = f(np.ones(len(names)))
     return np.asarray(rv).ravel(), np.asarray(J)
