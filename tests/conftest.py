@@ -200,10 +200,25 @@ def shape(request) -> str:
     return request.param
 
 
-def central_difference_jacobian(f, x: np.ndarray, h: np.ndarray) -> np.ndarray:
+def central_difference_jacobian(f, x: np.ndarray, h: np.ndarray, *, batch: bool = False) -> np.ndarray:
     """Central finite differences of a vector function f at x with steps h,
-    Richardson-extrapolated from h and h/2 (truncation error O(h^4))."""
+    Richardson-extrapolated from h and h/2 (truncation error O(h^4)).
+
+    ``batch``: f takes the 4 n points (n = x.size) as the columns of one
+    (n, 4 n) array and returns their values as the columns of an (m, 4 n)
+    array (a mapped CasADi Function: one call instead of 4 n); the same
+    differences, column by column.
+    """
     x = np.asarray(x, dtype=float)
+    if batch:
+        E = np.diag(np.asarray(h, dtype=float))
+        Y = np.asarray(f(np.hstack([x[:, None] + E, x[:, None] - E,
+                                    x[:, None] + E / 2, x[:, None] - E / 2])))  # fmt: skip
+        Y = Y.reshape(-1, 4 * x.size)
+        n = x.size
+        d1 = (Y[:, :n] - Y[:, n : 2 * n]) / (2 * h)
+        d2 = (Y[:, 2 * n : 3 * n] - Y[:, 3 * n :]) / h
+        return (4 * d2 - d1) / 3
     columns = []
     for i in range(x.size):
         e = np.zeros_like(x)

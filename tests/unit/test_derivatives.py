@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -52,14 +53,24 @@ def random_tire_points(tire, rng, n, near_standstill):
         }
 
 
+def _mapped_values(J, columns: int):
+    """J's "y" alone (its Jacobian left out), mapped over ``columns`` points: one
+    call evaluates every point of the differences (:func:`check_jacobian`)."""
+    inputs = J.mx_in()
+    y = ca.Function("y", inputs, [J.call(inputs)[0]], J.name_in(), ["y"])
+    return y.map(columns)
+
+
 def check_jacobian(J, point, wrt_slices, x, steps, rtol):
-    def f(z):
-        args = dict(point)
-        args.update({k: z[s] for k, s in wrt_slices.items()})
-        return np.array(J(**{k: np.atleast_1d(v) for k, v in args.items()})["y"]).ravel()
+    Y = _mapped_values(J, 4 * x.size)
+
+    def f(Z):
+        args = {k: np.atleast_1d(v) for k, v in point.items()}
+        args.update({k: Z[s, :] for k, s in wrt_slices.items()})
+        return np.array(Y(**args)["y"])
 
     exact = np.array(J(**point)["J"])
-    approx = central_difference_jacobian(f, x, steps)
+    approx = central_difference_jacobian(f, x, steps, batch=True)
     scale = np.maximum(np.abs(exact), np.abs(approx)).max(axis=1, keepdims=True)
     err = np.abs(exact - approx)
     assert np.all(err <= rtol * (np.abs(exact) + 1e-3 * scale + 1e-300)), np.max(
