@@ -200,7 +200,9 @@ def shape(request) -> str:
     return request.param
 
 
-def central_difference_jacobian(f, x: np.ndarray, h: np.ndarray, *, batch: bool = False) -> np.ndarray:
+def central_difference_jacobian(
+    f, x: np.ndarray, h: np.ndarray, *, batch: bool = False
+) -> np.ndarray:
     """Central finite differences of a vector function f at x with steps h,
     Richardson-extrapolated from h and h/2 (truncation error O(h^4)).
 
