@@ -241,10 +241,18 @@ class _Case(StartSearch):
     ):
         """(name, run, lifted) of the fallback starts, but ``skip``.
 
-        Best baseline first; on a refined mesh (``ranking``: a start's
-        converged distance on the mesh before, :func:`_ranking`) the starts
-        that converged there go first, shortest first, and the others follow
-        in the baselines' order.  ``previous`` (the answer of the mesh before)
+        Best baseline first, the linear guess last (``run`` None: made by
+        :func:`_linear`); on a refined mesh (``ranking``: a start's converged
+        distance on the mesh before, :func:`_ranking`) the starts that
+        converged there go first, shortest first, the linear guess among
+        them, and the others follow in that order.  Measured on 5 m/s, -20 deg
+        (mu = 1, TBmax = 3000 N m): at N = 40 the slip controller's and the
+        linear guess's 2.7659 m, the locked wheel's 2.7832 and the lifted
+        locked wheel's 2.8911 m; at N = 80, with the linear guess last, the
+        lifted locked wheel ran into the iteration limit (500, 4.7 s) before
+        the linear guess agreed with the slip controller; ranked, the linear
+        guess agrees third and the search takes 2.6 s instead of 7.8, with
+        the same 2.764836 m.  ``previous`` (the answer of the mesh before)
         is the first start; with ``fresh_first`` (a mesh more than twice as
         fine as the one before, :func:`mesh_factor`) the start its chain of
         meshes began from (:func:`origin`), made afresh on this mesh, goes
@@ -261,6 +269,7 @@ class _Case(StartSearch):
                 out.append((run.name, run, False))
         if "locked wheel" in self.runs:
             out.append(("locked wheel, slip bound lifted", self.runs["locked wheel"], True))
+        out.append(("linear", None, False))  # made by _linear, not from a run
         if ranking:
             out.sort(key=lambda start: ranking.get(start[0], np.inf))  # stable: ties keep order
         if previous is not None:
@@ -358,9 +367,10 @@ def _solve_mesh(
     for name, run, lifted in case.starts(previous, skip, ranking, fresh_first=jump):
         if skipped(name):
             continue
-        candidates.append((name, partial(solve, name, run, lifted)))
-    if not skipped("linear"):
-        candidates.append(("linear", lambda: _linear(case, transcription)))
+        if run is None:  # the linear guess
+            candidates.append((name, partial(_linear, case, transcription)))
+        else:
+            candidates.append((name, partial(solve, name, run, lifted)))
     return try_starts(case, candidates, transcription.nodes, previous is not None, last)
 
 

@@ -134,11 +134,12 @@ def test_the_search_refines_from_a_shorter_unresolved_answer(monkeypatch, case):
 
 
 def test_a_refined_mesh_tries_first_the_starts_that_converged_shortest_before(case):
-    """The fallbacks follow the mesh before's distances; the untried keep the baselines' order."""
+    """The fallbacks follow the mesh before's distances, the linear guess's among them; the
+    untried keep the baselines' order, the linear guess last."""
     problem, tire, car, _ = case
     c = robust._Case(problem, tire, car, SolverOptions(), robust.Budget(None))
     plain = [name for name, _, _ in c.starts(None)]
-    assert plain[-1] == "locked wheel, slip bound lifted"
+    assert plain[-2:] == ["locked wheel, slip bound lifted", "linear"]
     attempts = [
         {"start": "locked wheel", "nodes": 80, "status": "Solve_Succeeded", "distance_m": 2.79},
         {"start": "slip_controller", "nodes": 80, "status": "Solve_Succeeded", "distance_m": 2.78},
@@ -148,8 +149,12 @@ def test_a_refined_mesh_tries_first_the_starts_that_converged_shortest_before(ca
     ranking = robust._ranking(attempts, 80)
     assert ranking == {"locked wheel": 2.79, "slip controller": 2.78}
     ordered = [name for name, _, _ in c.starts(None, None, ranking)]
-    assert ordered[:2] == ["slip controller", "locked wheel"]
+    assert ordered[:2] == ["slip controller", "locked wheel"] and ordered[-1] == "linear"
     assert sorted(ordered) == sorted(plain)
+    # the linear guess converged shortest on the mesh before: it goes first
+    attempts[-1] = {**attempts[-1], "status": "Solve_Succeeded", "distance_m": 2.77}
+    ordered = [name for name, _, _ in c.starts(None, None, robust._ranking(attempts, 80))]
+    assert ordered[:3] == ["linear", "slip controller", "locked wheel"]
 
 
 def test_two_agreeing_starts_end_a_refined_meshs_search():
