@@ -124,9 +124,12 @@ def pytest_collection_modifyitems(config, items):
     missing = sorted(name for name in named if not (root / name).is_file())
     if missing:
         raise pytest.UsageError(f"tests/conftest.py: a module list names no module: {missing}")
-    rank = {}
+    rank, relatives, base = {}, {}, root.resolve()
     for item in items:
-        relative = Path(item.fspath).resolve().relative_to(root.resolve()).as_posix()
+        path = str(item.fspath)
+        if path not in relatives:  # one resolve per module, not per test
+            relatives[path] = Path(path).resolve().relative_to(base).as_posix()
+        relative = relatives[path]
         if relative in QUICK_MODULES:
             item.add_marker(pytest.mark.quick)
         if relative in SHARED_FIXTURE_GROUPS:

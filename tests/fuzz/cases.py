@@ -15,6 +15,7 @@ and each command's own options.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 from collections.abc import Iterator
@@ -329,8 +330,14 @@ def make_inputs(folder: Path) -> Path:
     return folder
 
 
+@functools.cache
+def _parser() -> argparse.ArgumentParser:
+    """The command line's parser, built once for every command's cases (0.08 s a build)."""
+    return build_parser()
+
+
 def _options(command: str) -> list[argparse.Action]:
-    parser = build_parser()
+    parser = _parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     return [a for a in sub.choices[command]._actions if a.option_strings and a.dest != "help"]
 
