@@ -67,6 +67,7 @@ from __future__ import annotations
 import ctypes
 import subprocess
 from dataclasses import dataclass, field
+from itertools import accumulate
 from pathlib import Path
 
 import casadi as ca
@@ -82,27 +83,35 @@ from ..params.layout import ParameterValues, TireStructure, TireValues, tire_lay
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_layout, vehicle_vector
 from . import compiler as compilers
+from .fixed_step import GAMMA, schur_solver
 from .hoist import Hoisted, hoist
 from .kernel_cache import OPENMP_FLAG, load_compiled
 from .soa_emit import straight_lines
+from .vehicle import WHEEL_BLOCKS
 
 __all__ = [
     "LANE_SCHEMES",
     "WHEEL_INPUTS",
     "WHEEL_OUTPUTS",
+    "WHEEL_STATE_INPUTS",
     "VehicleLanes",
+    "implicit_parts",
     "lanes_bench",
     "lanes_source",
     "vehicle_lanes",
     "vehicle_parts",
 ]
 
-#: The explicit schemes of the lane kernel.
-LANE_SCHEMES = ("explicit_euler", "heun")
+#: The schemes of the lane kernel: explicit Euler, Heun and the linearly implicit
+#: trapezoidal rule (:mod:`.fixed_step`'s, W solved by the wheel blocks).
+LANE_SCHEMES = ("explicit_euler", "heun", "linear_trapezoidal")
 #: Inputs of one wheel (``pre``'s output ``w``, entry ``c*4 + wheel``).
 WHEEL_INPUTS = ("vxw", "vyw", "Omega", "Fz", "xe", "ye", "psie", "r", "factor", "TD", "TBmax")
 #: Outputs of one wheel (``wheel``'s output, entry ``c*4 + wheel`` in ``post``'s input ``o``).
 WHEEL_OUTPUTS = ("Fx", "Fy", "Mz", "Mb", "TB", "dxe", "dye", "dpsie")
+#: The wheel's inputs that the state gives (the rest, the road's friction factor and
+#: the controls, are held over a step): the tire's Jacobian is taken w.r.t. these.
+WHEEL_STATE_INPUTS = WHEEL_INPUTS[:8]
 NX = state_size("filtered")
 NU = len(CONTROLS)
 #: Optimization level of the kernel (``kernel_cache.LEVELS``).
@@ -174,12 +183,69 @@ def vehicle_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ..
     return pre, wheel, post
 
 
-def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, Hoisted, Hoisted]:
+def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ca.Function]:
+    """``(wheel_jac, implicit)``: the linearly implicit trapezoidal step in two SX Functions.
+
+    - ``wheel_jac(w_i, p_tire, p_vehicle) -> (o_i, j_i)``: ``wheel``'s output
+      (:func:`vehicle_parts`) and the nonzeros of its Jacobian w.r.t. the
+      wheel's inputs that the state gives (:data:`WHEEL_STATE_INPUTS`), in
+      CasADi's order (column by column);
+    - ``implicit(x, u, o, j, road, p_vehicle, h) -> x_next``: ``pre`` and
+      ``post`` again with their Jacobians, the Jacobian of the right-hand
+      side by the chain rule (J = d post/d x + d post/d g d g/d x + the sum
+      over the wheels of d post/d o_i j_i d w_i/d x: written only where its
+      terms are nonzero), W = I - h/2 J and the step x + h W^-1 f(x), W
+      solved by its four wheel blocks and the Schur complement of the rest
+      (:func:`~.fixed_step.schur_solver` of
+      :data:`~.vehicle.WHEEL_BLOCKS`): :mod:`.fixed_step`'s
+      ``linear_trapezoidal``; ``o`` and ``j`` hold the four wheels' entries
+      (entry ``c*4 + wheel``).
+    """
     pre, wheel, post = vehicle_parts(tire)
+    ns = len(WHEEL_STATE_INPUTS)
+    wi = ca.SX.sym("w", len(WHEEL_INPUTS))
+    p_tire, p_vehicle = (
+        ca.SX.sym("p_tire", wheel.nnz_in(1)),
+        ca.SX.sym("p_vehicle", wheel.nnz_in(2)),
+    )
+    o_i = wheel(wi, p_tire, p_vehicle)
+    jac = ca.jacobian(o_i, wi[:ns])
+    wheel_jac = ca.Function(
+        "tmeasy_lanes_wheel_jac", [wi, p_tire, p_vehicle], [o_i, jac.nz[:]],
+        ["w", "p_tire", "p_vehicle"], ["o", "j"], {"cse": True},
+    )  # fmt: skip
+    nj, no = jac.nnz(), len(WHEEL_OUTPUTS)
+    x, u, road, h = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("road", 4), ca.SX.sym("h")
+    o, j, g = ca.SX.sym("o", 4 * no), ca.SX.sym("j", 4 * nj), ca.SX.sym("g", 2)
+    w, g_x = pre(x, u, road, p_vehicle)
+    f = post(x, u, g, o, p_vehicle)
+    f_o = ca.jacobian(f, o)
+    J = ca.jacobian(f, x) + ca.mtimes(ca.jacobian(f, g), ca.jacobian(g_x, x))
+    w_x = ca.jacobian(w, x)
+    for i in range(4):
+        j_i = ca.SX(jac.sparsity(), ca.vertcat(*(j[c * 4 + i] for c in range(nj))))
+        f_oi = f_o[:, [c * 4 + i for c in range(no)]]
+        J += ca.mtimes(ca.mtimes(f_oi, j_i), w_x[[c * 4 + i for c in range(ns)], :])
+    J, f = (ca.substitute(a, g, g_x) for a in (J, f))
+    W = ca.SX.eye(NX) - GAMMA["linear_trapezoidal"] * h * J
+    x_next = x + h * schur_solver(W, WHEEL_BLOCKS)(f)
+    implicit = ca.Function(
+        "tmeasy_lanes_implicit", [x, u, o, j, road, p_vehicle, h], [x_next],
+        ["x", "u", "o", "j", "road", "p_vehicle", "h"], ["x_next"], {"cse": True},
+    )  # fmt: skip
+    return wheel_jac, implicit
+
+
+def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, ...]:
+    """pre, wheel, post, wheel_jac and implicit split by :func:`~.hoist.hoist`."""
+    pre, wheel, post = vehicle_parts(tire)
+    wheel_jac, implicit = implicit_parts(tire)
     return (
         hoist(pre, ("road", "p_vehicle")),
         hoist(wheel, ("p_tire", "p_vehicle")),
         hoist(post, ("p_vehicle",)),
+        hoist(wheel_jac, ("p_tire", "p_vehicle")),
+        hoist(implicit, ("road", "p_vehicle", "h")),
     )
 
 
@@ -211,7 +277,7 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
         two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
         return _loop([*one[0], *two[0]], [*one[1], *two[1]], "i", "L / 2")
     before, body = _lines_of(F, prefix, reads, writes, kind, "i")
-    if kind in ("pre", "post"):
+    if kind in ("pre", "post", "implicit"):
         return "\n  ".join([*before, *body])
     if kind == "wheel":
         return _loop(before, body, "i", "L")
@@ -233,7 +299,9 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
     """(invariant lines, body lines) of :func:`_part`; ``lane_i`` is the wheel's lane."""
     last = F.n_in() - 1
     soa = kind.endswith("_soa")
-    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind.removesuffix("_soa"))
+    spread = {"pre": ("out", (0,)), "post": ("in", (3,)), "implicit": ("in", (2, 3))}.get(
+        kind.removesuffix("_soa")
+    )
 
     def lane(j: int) -> str:
         c, wheel = divmod(j, 4)
@@ -242,7 +310,7 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
     def read(k: int, j: int) -> tuple[str, bool]:
         if kind == "wheel" and k == 0:
             return f"{reads[k]}[{j} * L + {lane_i}]", False
-        if spread == ("in", k):
+        if spread and spread[0] == "in" and k in spread[1]:
             return f"{reads[k]}[{lane(j)}]", False
         if soa and k != last:
             return f"{reads[k]}[{j} * V + v]", False
@@ -252,7 +320,7 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
         k, j = key
         if kind == "wheel":
             return f"{writes[k]}[{j} * L + {lane_i}] = {value};"
-        if spread == ("out", k):
+        if spread and spread[0] == "out" and k in spread[1]:
             return f"{writes[k]}[{lane(j)}] = {value};"
         if soa:
             return f"{writes[k]}[{j} * V + v] = {value};"
@@ -305,6 +373,7 @@ _TEMPLATE = """\
 #define NQ {nq}
 #define NW {nw}
 #define NO {no}
+#define NJ {nj}
 #define B {block}
 
 int tmeasy_lanes_openmp(void) {{
@@ -410,6 +479,40 @@ LANES_WHEELS(lanes_wheels1, 4)
 #define LANES_WHEEL_BODY {wheel2_macro}
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
+/* The four tires with their Jacobians w.r.t. the inputs the state gives (wheel_jac:
+   o and the NJ nonzeros jo of each lane), one per lane. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_wheels_jac(const double *restrict w, const double *restrict qj, double *restrict o,
+                 double *restrict jo) {{
+  const int L = 4;
+  {wheel_jac}
+}}
+
+/* The rest of the linearly implicit trapezoidal step of one vehicle from the four
+   lanes of o and jo: the Jacobian by the chain rule, W = I - h/2 J solved by the wheel
+   blocks and the Schur complement, xn = x + h W^-1 f (scalar, straight-line). */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_implicit(const double *restrict x, const double *restrict u, const double *restrict o,
+               const double *restrict jo, const double *restrict qi, const double *restrict trig,
+               double *restrict xn) {{
+  const int L = 4, wb = 0;
+  {implicit}
+}}
+
+/* The linearly implicit trapezoidal step of one vehicle x -> xn (su = cos and sin of
+   its steering angle). */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_lintrap1(const double *restrict x, const double *restrict u, const double *restrict su,
+               const double *restrict q, double *restrict xn) {{
+  double w[NW * 4], g[2], o[NO * 4], jo[NJ * 4], trig[4];
+  lanes_sincos(1, x + 2, trig, trig + 1);
+  trig[2] = su[0];
+  trig[3] = su[1];
+  lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
+  lanes_wheels_jac(w, q + {q_wheel_jac}, o, jo);
+  lanes_implicit(x, u, o, jo, q + {q_implicit}, trig, xn);
+}}
+
 /* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
    its steering angle.  A function of its own, so that the step's variants share it. */
 TMEASY_CLONES __attribute__((noinline)) static void
@@ -447,13 +550,17 @@ lanes_rhsB(const double *restrict x, const double *restrict u, const double *res
 
 /* One step of b vehicles (b = 1, or B in structures of arrays): x -> xn, u held, q
    from prepare (h = q[0]); scheme 0 explicit Euler, x + h*k1; 1 Heun,
-   x + h/2*(k1 + k2). */
+   x + h/2*(k1 + k2); 2 the linearly implicit trapezoidal rule (b = 1 only). */
 static inline __attribute__((always_inline)) void
 lanes_step(const int scheme, const int b, const double *restrict x, const double *restrict u,
            const double *restrict su, const double *restrict q, double *restrict xn) {{
   const double h = q[0];
   double k1[NX * B];
   int j;
+  if (scheme == 2) {{
+    lanes_lintrap1(x, u, su, q, xn);
+    return;
+  }}
   LANES_RHS_OF(b, x, u, su, q, k1);
   if (scheme == 0) {{
     for (j = 0; j < NX * b; ++j) xn[j] = x[j] + h * k1[j];
@@ -480,6 +587,13 @@ void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
   double su[2];
   lanes_sincos(1, u, su, su + 1);
   lanes_step(1, 1, x, u, su, q, xn);
+}}
+TMEASY_CLONES
+void tmeasy_lanes_linear_trapezoidal(const double *restrict x, const double *restrict u,
+                                     const double *restrict q, double *restrict xn) {{
+  double su[2];
+  lanes_sincos(1, u, su, su + 1);
+  lanes_step(2, 1, x, u, su, q, xn);
 }}
 
 /* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U (b = 1,
@@ -523,21 +637,25 @@ static void NAME(long t, long blocks, long n, long k, double *restrict X, \\
 }}
 LANES_UNIT(lanes_unit_euler, 0)
 LANES_UNIT(lanes_unit_heun, 1)
+LANES_UNIT(lanes_unit_lintrap, 2) /* one vehicle a unit (no blocks, below) */
 
 static void lanes_unit(int scheme, long t, long blocks, long n, long k, double *X,
                        const double *U, const double *q, long q_stride) {{
   if (scheme == 0)
     lanes_unit_euler(t, blocks, n, k, X, U, q, q_stride);
-  else
+  else if (scheme == 1)
     lanes_unit_heun(t, blocks, n, k, X, U, q, q_stride);
+  else
+    lanes_unit_lintrap(t, blocks, n, k, X, U, q, q_stride);
 }}
 
-/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps.  The
-   threads take units in turn (dynamic schedule: a thread on a core that other work
-   shares takes fewer); each vehicle's steps are the same whoever takes them. */
+/* The batch call: scheme 0 (explicit Euler), 1 (Heun) or 2 (the linearly implicit
+   trapezoidal rule, one vehicle at a time), n vehicles, k steps.  The threads take
+   units in turn (dynamic schedule: a thread on a core that other work shares takes
+   fewer); each vehicle's steps are the same whoever takes them. */
 void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
                         const double *q, long q_stride, int threads) {{
-  const long blocks = q_stride == 0 ? n / B : 0;
+  const long blocks = q_stride == 0 && scheme != 2 ? n / B : 0;
   const long units = blocks + (n - blocks * B);
   long t;
 #ifdef _OPENMP
@@ -555,20 +673,31 @@ void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
 
 def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
     """C of the lane kernel (module docstring) and the three hoisted parts."""
-    pre, wheel, post = parts = _hoisted(tire)
-    offsets = [1, 1 + pre.size, 1 + pre.size + wheel.size]
+    pre, wheel, post, wheel_jac, implicit = parts = _hoisted(tire)
+    offsets = list(accumulate((1, *(part.size for part in parts))))
     wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
     wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
     source = _TEMPLATE.format(
         nx=NX,
         nu=NU,
-        nq=offsets[2] + post.size,
+        nq=offsets[5],
         nw=len(WHEEL_INPUTS),
         no=len(WHEEL_OUTPUTS),
+        nj=wheel_jac.prepared.nnz_out(1),
         block=BLOCK,
         q_pre=offsets[0],
         q_wheel=offsets[1],
         q_post=offsets[2],
+        q_wheel_jac=offsets[3],
+        q_implicit=offsets[4],
+        wheel_jac=_part(wheel_jac.prepared, "w", {0: "w", 1: "qj"}, {0: "o", 1: "jo"}, "wheel"),
+        implicit=_part(
+            implicit.prepared,
+            "i",
+            {0: "x", 1: "u", 2: "o", 3: "jo", 4: "qi"},
+            {0: "xn"},
+            "implicit",
+        ),
         pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
         wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
@@ -588,6 +717,10 @@ _DOUBLES = ctypes.POINTER(ctypes.c_double)
 
 def _pointer(a: np.ndarray):
     return a.ctypes.data_as(_DOUBLES)
+
+
+#: The C single step of each scheme of :data:`LANE_SCHEMES`.
+_STEPS = ("tmeasy_lanes_euler", "tmeasy_lanes_heun", "tmeasy_lanes_linear_trapezoidal")
 
 
 def _scheme(scheme: str) -> int:
@@ -623,12 +756,14 @@ class VehicleLanes:
         """q of the road values, the tire and vehicle vectors and the step h [s] (once per run)."""
         if not 0 < float(h) < np.inf:
             raise ParameterError("h", h, "must be a finite number > 0 [s]")
-        pre, wheel, post = self._parts
+        pre, wheel, post, wheel_jac, implicit = self._parts
         q = np.concatenate([
             [float(h)],
             np.asarray(pre.prepare(road, p_vehicle), dtype=float).ravel(),
             np.asarray(wheel.prepare(p_tire, p_vehicle), dtype=float).ravel(),
             np.asarray(post.prepare(p_vehicle), dtype=float).ravel(),
+            np.asarray(wheel_jac.prepare(p_tire, p_vehicle), dtype=float).ravel(),
+            np.asarray(implicit.prepare(road, p_vehicle, float(h)), dtype=float).ravel(),
         ])  # fmt: skip
         if q.size != self.nq:
             raise ParameterError("q", q.size, f"the kernel takes {self.nq} values")
@@ -640,7 +775,7 @@ class VehicleLanes:
         x, u, q = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, u, q))
         _check(x, NX, "x"), _check(u, NU, "u"), _check(q, self.nq, "q")
         out = np.empty(NX)
-        call = self._library.tmeasy_lanes_heun if code else self._library.tmeasy_lanes_euler
+        call = getattr(self._library, _STEPS[code])
         call(_pointer(x), _pointer(u), _pointer(q), _pointer(out))
         return out
 
@@ -714,7 +849,7 @@ def vehicle_lanes(
         library = ctypes.CDLL(str(path))
         for name in ("tmeasy_lanes_openmp", "tmeasy_lanes_nq", "tmeasy_lanes_block"):
             getattr(library, name).restype = ctypes.c_int
-        for name in ("tmeasy_lanes_euler", "tmeasy_lanes_heun"):
+        for name in _STEPS:
             getattr(library, name).restype = None
             getattr(library, name).argtypes = [_DOUBLES] * 4
         library.tmeasy_lanes_sincos.restype = None
@@ -726,7 +861,7 @@ def vehicle_lanes(
         ]
         return library
 
-    what = "the vehicle's lane kernel (explicit Euler and Heun)"
+    what = "the vehicle's lane kernel (explicit Euler, Heun, linearly implicit trapezoidal)"
     library = load_compiled("tmeasy_lanes", source, load, compiler, what=what, level=LEVEL)
     return VehicleLanes(
         path=Path(library._name),
@@ -807,6 +942,8 @@ int main(int argc, char **argv) {
   int threads;
   printf("tmeasy_lanes_euler_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_euler, x, u, n));
   printf("tmeasy_lanes_heun_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_heun, x, u, n));
+  printf("tmeasy_lanes_linear_trapezoidal_ns %%.6g\\n",
+         1e9 * per_call(tmeasy_lanes_linear_trapezoidal, x, u, n));
   for (threads = 1; threads <= 2; ++threads) {
     printf("batch_euler_%%d_per_s %%.6g\\n", threads, rate(0, x, u, vehicles, k, threads));
     printf("batch_heun_%%d_per_s %%.6g\\n", threads, rate(1, x, u, vehicles, k, threads));
