@@ -73,7 +73,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
+from ..errors import ParameterError, SimulationError, TMeasyError
 from ..files import atomic_folder
 from ..laws.vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
 from ..model.functions import tire_vector
@@ -83,7 +83,7 @@ from ..params.layout import ParameterValues, TireStructure, TireValues, tire_lay
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_layout, vehicle_vector
 from . import compiler as compilers
-from .fixed_step import GAMMA, schur_solver
+from .fixed_step import GAMMA, block_solver
 from .hoist import Hoisted, hoist
 from .kernel_cache import OPENMP_FLAG, load_compiled
 from .soa_emit import straight_lines
@@ -183,69 +183,178 @@ def vehicle_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ..
     return pre, wheel, post
 
 
-def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ca.Function]:
-    """``(wheel_jac, implicit)``: the linearly implicit trapezoidal step in two SX Functions.
+#: The states that are not a wheel's (X, Y, psi, vx, vy, r and the filter states):
+#: the Schur complement of the wheel blocks of W is theirs.
+REST = tuple(j for j in range(NX) if all(j not in block for block in WHEEL_BLOCKS))
+
+
+def _union(matrices: list[ca.SX]) -> ca.Sparsity:
+    sparsity = matrices[0].sparsity()
+    for m in matrices[1:]:
+        sparsity = sparsity + m.sparsity()
+    return sparsity
+
+
+def _spread(matrices: list[ca.SX], sparsity: ca.Sparsity) -> ca.SX:
+    """The four wheels' matrices on one pattern, their nonzeros in lanes (entry k*4 + wheel)."""
+    nz = [ca.project(m, sparsity).nz[:] for m in matrices]
+    return ca.vertcat(*(nz[i][k] for k in range(sparsity.nnz()) for i in range(4)))
+
+
+def _lane(v: ca.SX, sparsity: ca.Sparsity, i: int) -> ca.SX:
+    """Wheel i's matrix of pattern ``sparsity`` from the lanes ``v`` (entry k*4 + wheel)."""
+    return ca.SX(sparsity, ca.vertcat(*(v[k * 4 + i] for k in range(sparsity.nnz()))))
+
+
+def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ...]:
+    """``(wheel_jac, mid, elim, final)``: the linearly implicit trapezoidal step.
+
+    The step of :mod:`.fixed_step`'s ``linear_trapezoidal``, x+ = x + h*k with
+    W k = f(x), W = I - h/2*J(x), J = d f/d x, W solved by its four wheel
+    blocks and the Schur complement of the rest (:data:`REST`), as
+    :func:`~.vehicle.vehicle_step_function` with ``solver="blocks"``; the
+    elimination of each wheel's block runs in the wheel's lane:
 
     - ``wheel_jac(w_i, p_tire, p_vehicle) -> (o_i, j_i)``: ``wheel``'s output
-      (:func:`vehicle_parts`) and the nonzeros of its Jacobian w.r.t. the
-      wheel's inputs that the state gives (:data:`WHEEL_STATE_INPUTS`), in
-      CasADi's order (column by column);
-    - ``implicit(x, u, o, j, road, p_vehicle, h) -> x_next``: ``pre`` and
-      ``post`` again with their Jacobians, the Jacobian of the right-hand
-      side by the chain rule (J = d post/d x + d post/d g d g/d x + the sum
-      over the wheels of d post/d o_i j_i d w_i/d x: written only where its
-      terms are nonzero), W = I - h/2 J and the step x + h W^-1 f(x), W
-      solved by its four wheel blocks and the Schur complement of the rest
-      (:func:`~.fixed_step.schur_solver` of
-      :data:`~.vehicle.WHEEL_BLOCKS`): :mod:`.fixed_step`'s
-      ``linear_trapezoidal``; ``o`` and ``j`` hold the four wheels' entries
-      (entry ``c*4 + wheel``).
+      (:func:`vehicle_parts`) and the nonzeros of T_i, its Jacobian w.r.t.
+      the inputs the state gives (:data:`WHEEL_STATE_INPUTS`);
+    - ``mid(x, u, o, road, p_vehicle, h) -> (f, s0, fz, p, fo_z, fo_r)``
+      (one vehicle): f of the rest, S0 = I - h/2*A (A = d f/d x of the rest
+      with the tires' outputs held), and in lanes each wheel's f of its
+      block, P_i = d w_i/d x_rest and d f/d o_i of its block's rows (F_i)
+      and of the rest's (G_i);
+    - ``elim(j, fo_z, fo_r, p, fz, h) -> (sc, rc, d, qz)`` (one wheel, the
+      four in lanes): with c = h/2, M = F_i T_i and E = d w_i/d x_i (a
+      constant: the wheel's own states are inputs of its tire), the block
+      D = I - c M E inverted (:func:`~.fixed_step.block_solver`), d = D^-1 fz,
+      Q = c D^-1 M P_i, the wheel's part of the Schur complement
+      c G_i T_i (P_i + E Q) and of its right-hand side c G_i T_i E d;
+    - ``final(x, f, s0, sc, rc, d, qz, h) -> x_next`` (one vehicle): the Schur
+      complement S = S0 - the four wheels' parts, solved for k_rest by
+      :func:`~.fixed_step.block_solver`, each wheel's k = d + Q k_rest, and
+      x + h*k.
+
+    The chain rule is written where its terms are nonzero (the patterns
+    of T, P, F and G); the four wheels share one pattern (their union), so
+    the lanes run the same operations.
+
+    Raises
+    ------
+    TMeasyError
+        The right-hand side does not have the structure the elimination takes
+        (a wheel's states reach the right-hand side other than through its
+        tire's inputs).
     """
     pre, wheel, post = vehicle_parts(tire)
-    ns = len(WHEEL_STATE_INPUTS)
+    ns, no = len(WHEEL_STATE_INPUTS), len(WHEEL_OUTPUTS)
     wi = ca.SX.sym("w", len(WHEEL_INPUTS))
     p_tire, p_vehicle = (
         ca.SX.sym("p_tire", wheel.nnz_in(1)),
         ca.SX.sym("p_vehicle", wheel.nnz_in(2)),
     )
     o_i = wheel(wi, p_tire, p_vehicle)
-    jac = ca.jacobian(o_i, wi[:ns])
+    T_pattern = ca.jacobian(o_i, wi[:ns]).sparsity()
     wheel_jac = ca.Function(
-        "tmeasy_lanes_wheel_jac", [wi, p_tire, p_vehicle], [o_i, jac.nz[:]],
+        "tmeasy_lanes_wheel_jac", [wi, p_tire, p_vehicle], [o_i, ca.jacobian(o_i, wi[:ns]).nz[:]],
         ["w", "p_tire", "p_vehicle"], ["o", "j"], {"cse": True},
     )  # fmt: skip
-    nj, no = jac.nnz(), len(WHEEL_OUTPUTS)
+    # mid: the vehicle's own derivatives
     x, u, road, h = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("road", 4), ca.SX.sym("h")
-    o, j, g = ca.SX.sym("o", 4 * no), ca.SX.sym("j", 4 * nj), ca.SX.sym("g", 2)
+    o, g = ca.SX.sym("o", 4 * no), ca.SX.sym("g", 2)
+    c = GAMMA["linear_trapezoidal"] * h
+    rest, blocks = list(REST), [list(b) for b in WHEEL_BLOCKS]
     w, g_x = pre(x, u, road, p_vehicle)
-    f = post(x, u, g, o, p_vehicle)
-    f_o = ca.jacobian(f, o)
-    J = ca.jacobian(f, x) + ca.mtimes(ca.jacobian(f, g), ca.jacobian(g_x, x))
-    w_x = ca.jacobian(w, x)
+    f_held = post(x, u, g, o, p_vehicle)  # the tires' outputs and g held
+    f = ca.substitute(f_held, g, g_x)
+    A = ca.jacobian(f_held[rest], x[rest]) + ca.mtimes(
+        ca.jacobian(f_held[rest], g), ca.jacobian(g_x, x[rest])
+    )
+    A = ca.substitute(A, g, g_x)
+    inputs_of = [[k * 4 + i for k in range(ns)] for i in range(4)]
+    outputs_of = [[k * 4 + i for k in range(no)] for i in range(4)]
+    E = ca.jacobian(w[inputs_of[0]], x[blocks[0]])
     for i in range(4):
-        j_i = ca.SX(jac.sparsity(), ca.vertcat(*(j[c * 4 + i] for c in range(nj))))
-        f_oi = f_o[:, [c * 4 + i for c in range(no)]]
-        J += ca.mtimes(ca.mtimes(f_oi, j_i), w_x[[c * 4 + i for c in range(ns)], :])
-    J, f = (ca.substitute(a, g, g_x) for a in (J, f))
-    W = ca.SX.eye(NX) - GAMMA["linear_trapezoidal"] * h * J
-    x_next = x + h * schur_solver(W, WHEEL_BLOCKS)(f)
-    implicit = ca.Function(
-        "tmeasy_lanes_implicit", [x, u, o, j, road, p_vehicle, h], [x_next],
-        ["x", "u", "o", "j", "road", "p_vehicle", "h"], ["x_next"], {"cse": True},
+        E_i = ca.jacobian(w[inputs_of[i]], x[blocks[i]])
+        others = [j for b, block in enumerate(blocks) if b != i for j in block]
+        if (
+            not E_i.is_constant()
+            or ca.DM(E_i).sparsity() != ca.DM(E).sparsity()
+            or float(ca.norm_inf(ca.DM(E_i) - ca.DM(E))) != 0.0
+            or ca.jacobian(w[inputs_of[i]], x[others]).nnz()
+            or ca.jacobian(f_held, x[blocks[i]]).nnz()
+            or ca.jacobian(f_held[blocks[i]], x[rest]).nnz()
+        ):
+            raise TMeasyError(f"wheel {i}: its states reach the right-hand side past its tire")
+    E = ca.DM(E)
+    P = [ca.jacobian(w[inputs_of[i]], x[rest]) for i in range(4)]
+    F = [ca.jacobian(f[blocks[i]], o[outputs_of[i]]) for i in range(4)]
+    G = [ca.jacobian(f[rest], o[outputs_of[i]]) for i in range(4)]
+    P_pattern, F_pattern, G_pattern = _union(P), _union(F), _union(G)
+    S0 = ca.SX.eye(len(rest)) - c * A
+    fz = ca.vertcat(*(f[blocks[i][r]] for r in range(4) for i in range(4)))
+    mid = ca.Function(
+        "tmeasy_lanes_mid", [x, u, o, road, p_vehicle, h],
+        [f[rest], S0.nz[:], fz, _spread(P, P_pattern), _spread(F, F_pattern),
+         _spread(G, G_pattern)],
+        ["x", "u", "o", "road", "p_vehicle", "h"], ["f", "s0", "fz", "p", "fo_z", "fo_r"],
+        {"cse": True},
     )  # fmt: skip
-    return wheel_jac, implicit
+    # elim: one wheel's block
+    j_s, p_s = ca.SX.sym("j", T_pattern.nnz()), ca.SX.sym("p", P_pattern.nnz())
+    fo_z, fo_r = ca.SX.sym("fo_z", F_pattern.nnz()), ca.SX.sym("fo_r", G_pattern.nnz())
+    fz_s = ca.SX.sym("fz", 4)
+    T, P_i = ca.SX(T_pattern, j_s), ca.SX(P_pattern, p_s)
+    F_i, G_i = ca.SX(F_pattern, fo_z), ca.SX(G_pattern, fo_r)
+    M = ca.mtimes(F_i, T)
+    solve = block_solver(ca.SX.eye(4) - c * ca.mtimes(M, E))
+    D_inv = ca.horzcat(*(solve(ca.SX.eye(4)[:, k]) for k in range(4)))
+    d = ca.mtimes(D_inv, fz_s)
+    Q = c * ca.mtimes(D_inv, ca.mtimes(M, P_i))
+    GT = ca.mtimes(G_i, T)
+    sc = c * ca.mtimes(GT, P_i + ca.mtimes(E, Q))
+    rc = c * ca.mtimes(GT, ca.mtimes(E, d))
+    elim = ca.Function(
+        "tmeasy_lanes_elim", [j_s, fo_z, fo_r, p_s, fz_s, h], [sc.nz[:], rc.nz[:], d, Q.nz[:]],
+        ["j", "fo_z", "fo_r", "p", "fz", "h"], ["sc", "rc", "d", "qz"], {"cse": True},
+    )  # fmt: skip
+    # final: the Schur complement and the step
+    f_rest, s0 = ca.SX.sym("f", len(rest)), ca.SX.sym("s0", S0.nnz())
+    sc_s, rc_s = ca.SX.sym("sc", 4 * sc.nnz()), ca.SX.sym("rc", 4 * rc.nnz())
+    d_s, qz_s = ca.SX.sym("d", 16), ca.SX.sym("qz", 4 * Q.nnz())
+    S, b = ca.SX(S0.sparsity(), s0), f_rest
+    for i in range(4):
+        S -= _lane(sc_s, sc.sparsity(), i)
+        b += _lane(rc_s, rc.sparsity(), i)
+    k_rest = block_solver(S)(b)
+    k = [None] * NX
+    for a, j in enumerate(rest):
+        k[j] = k_rest[a]
+    for i in range(4):
+        k_i = _lane(d_s, ca.Sparsity.dense(4, 1), i) + ca.mtimes(
+            _lane(qz_s, Q.sparsity(), i), k_rest
+        )
+        for r, j in enumerate(blocks[i]):
+            k[j] = k_i[r]
+    final = ca.Function(
+        "tmeasy_lanes_final", [x, f_rest, s0, sc_s, rc_s, d_s, qz_s, h], [x + h * ca.vertcat(*k)],
+        ["x", "f", "s0", "sc", "rc", "d", "qz", "h"], ["x_next"], {"cse": True},
+    )  # fmt: skip
+    return wheel_jac, mid, elim, final
 
 
 def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, ...]:
-    """pre, wheel, post, wheel_jac and implicit split by :func:`~.hoist.hoist`."""
+    """pre, wheel, post, wheel_jac, mid, elim and final split by :func:`~.hoist.hoist`
+    (final: its divisions shared only, h read from q[0])."""
     pre, wheel, post = vehicle_parts(tire)
-    wheel_jac, implicit = implicit_parts(tire)
+    wheel_jac, mid, elim, final = implicit_parts(tire)
     return (
         hoist(pre, ("road", "p_vehicle")),
         hoist(wheel, ("p_tire", "p_vehicle")),
         hoist(post, ("p_vehicle",)),
         hoist(wheel_jac, ("p_tire", "p_vehicle")),
-        hoist(implicit, ("road", "p_vehicle", "h")),
+        hoist(mid, ("road", "p_vehicle", "h")),
+        hoist(elim, ("h",)),
+        hoist(final, ()),
     )
 
 
@@ -263,13 +372,15 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     """A part's C lines: ``reads[k]`` names input k's array, ``writes[k]`` output k's.
 
     ``kind`` is ``"wheel"`` (the loop over the L lanes: entry c of lane i at
-    ``[c*L + i]`` of the first input and the output), ``"wheel2"`` (the same
-    with lanes i and i + L/2 in one iteration: two chains of the tire side
-    by side, which the scheduler interleaves), ``"pre"`` (one vehicle; its
-    output ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``) or
-    ``"post"`` (its input ``o`` read so); ``"pre_soa"`` and ``"post_soa"``
-    are the loop over the V vehicles of a block in structures of arrays
-    (entry j of vehicle v at ``[j*V + v]``, the wheels' entries at
+    ``[c*L + i]`` of every input but q and of every output), ``"lanes"``
+    (the same, no division deferred), ``"wheel2"`` (the same with lanes i
+    and i + L/2 in one iteration: two chains of the tire side by side, which
+    the scheduler interleaves), ``"pre"`` (one vehicle; its output ``w``,
+    entry c*4 + wheel, at ``[c*L + wb + wheel]``) or ``"post"`` (its input
+    ``o`` read so); ``"mid"`` and ``"final"`` (one vehicle, the inputs and
+    outputs of :data:`_SPREAD` read and written so); ``"pre_soa"`` and
+    ``"post_soa"`` are the loop over the V vehicles of a block in structures
+    of arrays (entry j of vehicle v at ``[j*V + v]``, the wheels' entries at
     ``[c*L + wheel*V + v]``).  The last input, q, is invariant.
     """
     if kind == "wheel2":
@@ -277,9 +388,9 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
         two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
         return _loop([*one[0], *two[0]], [*one[1], *two[1]], "i", "L / 2")
     before, body = _lines_of(F, prefix, reads, writes, kind, "i")
-    if kind in ("pre", "post", "implicit"):
+    if kind in ("pre", "post", "mid", "final"):
         return "\n  ".join([*before, *body])
-    if kind == "wheel":
+    if kind in ("wheel", "lanes"):
         return _loop(before, body, "i", "L")
     return _loop(before, body, "v", "V")
 
@@ -295,22 +406,31 @@ def _loop(before: list[str], body: list[str], index: str, stop: str) -> str:
     ])  # fmt: skip
 
 
+#: The inputs and outputs of each kind of part that hold the four wheels' entries
+#: (entry c*4 + wheel at [c*L + wb + wheel]): (inputs, outputs).
+_SPREAD = {
+    "pre": ((), (0,)),
+    "post": ((3,), ()),
+    "mid": ((2,), (2, 3, 4, 5)),
+    "final": ((3, 4, 5, 6), ()),
+}
+
+
 def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str, lane_i: str):
     """(invariant lines, body lines) of :func:`_part`; ``lane_i`` is the wheel's lane."""
     last = F.n_in() - 1
     soa = kind.endswith("_soa")
-    spread = {"pre": ("out", (0,)), "post": ("in", (3,)), "implicit": ("in", (2, 3))}.get(
-        kind.removesuffix("_soa")
-    )
+    lanes = kind in ("wheel", "lanes")
+    spread_in, spread_out = _SPREAD.get(kind.removesuffix("_soa"), ((), ()))
 
     def lane(j: int) -> str:
         c, wheel = divmod(j, 4)
         return f"{c} * L + {wheel} * V + v" if soa else f"{c} * L + wb + {wheel}"
 
     def read(k: int, j: int) -> tuple[str, bool]:
-        if kind == "wheel" and k == 0:
+        if lanes and k != last:
             return f"{reads[k]}[{j} * L + {lane_i}]", False
-        if spread and spread[0] == "in" and k in spread[1]:
+        if k in spread_in:
             return f"{reads[k]}[{lane(j)}]", False
         if soa and k != last:
             return f"{reads[k]}[{j} * V + v]", False
@@ -318,17 +438,17 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
 
     def write(key: tuple[int, int], value: str) -> str:
         k, j = key
-        if kind == "wheel":
+        if lanes:
             return f"{writes[k]}[{j} * L + {lane_i}] = {value};"
-        if spread and spread[0] == "out" and k in spread[1]:
+        if k in spread_out:
             return f"{writes[k]}[{lane(j)}] = {value};"
         if soa:
             return f"{writes[k]}[{j} * V + v] = {value};"
         return f"{writes[k]}[{j}] = {value};"
 
     keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
-    given = None
-    if kind != "wheel":
+    given = None  # the parts whose inputs 0 and 1 are x and u
+    if kind.removesuffix("_soa") in ("pre", "post", "mid"):
         given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
     fractions = FRACTIONS if kind == "wheel" else 0
     return straight_lines(F, read, write, keys, prefix=prefix, given=given, fractions=fractions)
@@ -373,7 +493,6 @@ _TEMPLATE = """\
 #define NQ {nq}
 #define NW {nw}
 #define NO {no}
-#define NJ {nj}
 #define B {block}
 
 int tmeasy_lanes_openmp(void) {{
@@ -480,7 +599,7 @@ LANES_WHEELS(lanes_wheels1, 4)
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
 /* The four tires with their Jacobians w.r.t. the inputs the state gives (wheel_jac:
-   o and the NJ nonzeros jo of each lane), one per lane. */
+   o and the nonzeros jo of each lane), one per lane. */
 TMEASY_CLONES __attribute__((noinline)) static void
 lanes_wheels_jac(const double *restrict w, const double *restrict qj, double *restrict o,
                  double *restrict jo) {{
@@ -488,15 +607,30 @@ lanes_wheels_jac(const double *restrict w, const double *restrict qj, double *re
   {wheel_jac}
 }}
 
-/* The rest of the linearly implicit trapezoidal step of one vehicle from the four
-   lanes of o and jo: the Jacobian by the chain rule, W = I - h/2 J solved by the wheel
-   blocks and the Schur complement, xn = x + h W^-1 f (scalar, straight-line). */
+/* The linearly implicit trapezoidal step's parts (implicit_parts): mid, one vehicle's
+   derivatives (the four wheels' in lanes); elim, each wheel's block eliminated (a
+   loop over the four lanes); final, the Schur complement solved and the step. */
 TMEASY_CLONES __attribute__((noinline)) static void
-lanes_implicit(const double *restrict x, const double *restrict u, const double *restrict o,
-               const double *restrict jo, const double *restrict qi, const double *restrict trig,
-               double *restrict xn) {{
+lanes_mid(const double *restrict x, const double *restrict u, const double *restrict o,
+          const double *restrict qm, const double *restrict trig, double *restrict fr,
+          double *restrict s0, double *restrict fz, double *restrict pw, double *restrict foz,
+          double *restrict forr) {{
   const int L = 4, wb = 0;
-  {implicit}
+  {mid}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_elim(const double *restrict jo, const double *restrict foz, const double *restrict forr,
+           const double *restrict pw, const double *restrict fz, const double *restrict qe,
+           double *restrict sc, double *restrict rc, double *restrict d, double *restrict qz) {{
+  const int L = 4;
+  {elim}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_final(const double *restrict x, const double *restrict fr, const double *restrict s0,
+            const double *restrict sc, const double *restrict rc, const double *restrict d,
+            const double *restrict qz, const double *restrict q, double *restrict xn) {{
+  const int L = 4, wb = 0;
+  {final}
 }}
 
 /* The linearly implicit trapezoidal step of one vehicle x -> xn (su = cos and sin of
@@ -504,13 +638,17 @@ lanes_implicit(const double *restrict x, const double *restrict u, const double 
 TMEASY_CLONES __attribute__((noinline)) static void
 lanes_lintrap1(const double *restrict x, const double *restrict u, const double *restrict su,
                const double *restrict q, double *restrict xn) {{
-  double w[NW * 4], g[2], o[NO * 4], jo[NJ * 4], trig[4];
+  double w[NW * 4], g[2], o[NO * 4], jo[{nj} * 4], trig[4];
+  double fr[{n_fr}], s0[{n_s0}], fz[4 * 4], pw[{n_p} * 4], foz[{n_foz} * 4], forr[{n_for} * 4];
+  double sc[{n_sc} * 4], rc[{n_rc} * 4], d[4 * 4], qz[{n_qz} * 4];
   lanes_sincos(1, x + 2, trig, trig + 1);
   trig[2] = su[0];
   trig[3] = su[1];
   lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
   lanes_wheels_jac(w, q + {q_wheel_jac}, o, jo);
-  lanes_implicit(x, u, o, jo, q + {q_implicit}, trig, xn);
+  lanes_mid(x, u, o, q + {q_mid}, trig, fr, s0, fz, pw, foz, forr);
+  lanes_elim(jo, foz, forr, pw, fz, q + {q_elim}, sc, rc, d, qz);
+  lanes_final(x, fr, s0, sc, rc, d, qz, q, xn);
 }}
 
 /* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
@@ -673,34 +811,57 @@ void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
 
 def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
     """C of the lane kernel (module docstring) and the three hoisted parts."""
-    pre, wheel, post, wheel_jac, implicit = parts = _hoisted(tire)
+    pre, wheel, post, wheel_jac, mid, elim, final = parts = _hoisted(tire)
     offsets = list(accumulate((1, *(part.size for part in parts))))
     wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
     wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
+    sizes = {
+        "nj": wheel_jac.prepared.nnz_out(1),
+        **{f"n_{n}": mid.prepared.nnz_out(k) for k, n in enumerate(("fr", "s0"))},
+        **{f"n_{n}": mid.prepared.nnz_out(k) // 4 for k, n in ((3, "p"), (4, "foz"), (5, "for"))},
+        **{f"n_{n}": elim.prepared.nnz_out(k) for k, n in ((0, "sc"), (1, "rc"), (3, "qz"))},
+    }
     source = _TEMPLATE.format(
         nx=NX,
         nu=NU,
-        nq=offsets[5],
+        nq=offsets[6],
         nw=len(WHEEL_INPUTS),
         no=len(WHEEL_OUTPUTS),
-        nj=wheel_jac.prepared.nnz_out(1),
         block=BLOCK,
         q_pre=offsets[0],
         q_wheel=offsets[1],
         q_post=offsets[2],
         q_wheel_jac=offsets[3],
-        q_implicit=offsets[4],
-        wheel_jac=_part(wheel_jac.prepared, "w", {0: "w", 1: "qj"}, {0: "o", 1: "jo"}, "wheel"),
-        implicit=_part(
-            implicit.prepared,
-            "i",
-            {0: "x", 1: "u", 2: "o", 3: "jo", 4: "qi"},
-            {0: "xn"},
-            "implicit",
+        q_mid=offsets[4],
+        q_elim=offsets[5],
+        **sizes,
+        # no division deferred: the Jacobian's products of fractions cost more than
+        # the divisions they save (about 430 ns for the four tires instead of 550)
+        wheel_jac=_part(wheel_jac.prepared, "w", {0: "w", 1: "qj"}, {0: "o", 1: "jo"}, "lanes"),
+        mid=_part(
+            mid.prepared,
+            "m",
+            {0: "x", 1: "u", 2: "o", 3: "qm"},
+            {0: "fr", 1: "s0", 2: "fz", 3: "pw", 4: "foz", 5: "forr"},
+            "mid",
         ),
-        pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
+        elim=_part(
+            elim.prepared,
+            "e",
+            {0: "jo", 1: "foz", 2: "forr", 3: "pw", 4: "fz", 5: "qe"},
+            {0: "sc", 1: "rc", 2: "d", 3: "qz"},
+            "lanes",
+        ),
+        final=_part(
+            final.prepared,
+            "f",
+            {0: "x", 1: "fr", 2: "s0", 3: "sc", 4: "rc", 5: "d", 6: "qz", 7: "q", 8: "q"},
+            {0: "xn"},
+            "final",
+        ),
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
         wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
+        pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
         post=_part(
             post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post"
         ),
@@ -756,14 +917,15 @@ class VehicleLanes:
         """q of the road values, the tire and vehicle vectors and the step h [s] (once per run)."""
         if not 0 < float(h) < np.inf:
             raise ParameterError("h", h, "must be a finite number > 0 [s]")
-        pre, wheel, post, wheel_jac, implicit = self._parts
+        pre, wheel, post, wheel_jac, mid, elim, _ = self._parts
         q = np.concatenate([
             [float(h)],
             np.asarray(pre.prepare(road, p_vehicle), dtype=float).ravel(),
             np.asarray(wheel.prepare(p_tire, p_vehicle), dtype=float).ravel(),
             np.asarray(post.prepare(p_vehicle), dtype=float).ravel(),
             np.asarray(wheel_jac.prepare(p_tire, p_vehicle), dtype=float).ravel(),
-            np.asarray(implicit.prepare(road, p_vehicle, float(h)), dtype=float).ravel(),
+            np.asarray(mid.prepare(road, p_vehicle, float(h)), dtype=float).ravel(),
+            np.asarray(elim.prepare(float(h)), dtype=float).ravel(),
         ])  # fmt: skip
         if q.size != self.nq:
             raise ParameterError("q", q.size, f"the kernel takes {self.nq} values")
