@@ -15,6 +15,7 @@ from tmeasy_sym.codegen.vehicle import vehicle_ode_function, vehicle_step_functi
 from tmeasy_sym.codegen.vehicle_lanes import (
     LANE_SCHEMES,
     WHEEL_INPUTS,
+    implicit_parts,
     lanes_source,
     vehicle_lanes,
     vehicle_parts,
@@ -42,9 +43,14 @@ def kernel(pair):
     return vehicle_lanes(pair[0])
 
 
+def casadi_step(tire, scheme: str, solver: str = "blocks"):
+    """The step the lane kernel's ``scheme`` is: codegen.vehicle's (W by its wheel blocks)."""
+    return vehicle_step_function(tire, StepOptions(scheme=scheme), solver=solver)
+
+
 @pytest.fixture(scope="module")
 def steps(pair):
-    return {s: vehicle_step_function(pair[0], StepOptions(scheme=s)) for s in LANE_SCHEMES}
+    return {s: casadi_step(pair[0], s) for s in LANE_SCHEMES}
 
 
 def states(n: int, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -90,6 +96,36 @@ def test_the_parts_are_the_right_hand_side(pair):
         np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-12)
 
 
+def implicit_step(parts, pre, x, u, road, pt, pv, h) -> np.ndarray:
+    """The linearly implicit step of implicit_parts in CasADi: the lanes one by one."""
+    wheel_jac, mid, elim, final = parts
+    w = np.array(pre(x, u, road, pv)[0]).reshape(len(WHEEL_INPUTS), 4)
+    tires = [wheel_jac(w[:, i], pt, pv) for i in range(4)]
+    o, j = (np.column_stack([np.array(t[k]).ravel() for t in tires]) for k in (0, 1))
+    f, s0, fz, p, fo_z, fo_r = (np.array(a).ravel() for a in mid(x, u, o.ravel(), road, pv, h))
+    lanes = [a.reshape(-1, 4) for a in (fo_z, fo_r, p, fz)]
+    out = [elim(j[:, i], *(a[:, i] for a in lanes), h) for i in range(4)]
+    sc, rc, d, qz = (np.column_stack([np.array(e[k]).ravel() for e in out]) for k in range(4))
+    return np.array(final(x, f, s0, sc.ravel(), rc.ravel(), d.ravel(), qz.ravel(), h)).ravel()
+
+
+@pytest.mark.parametrize("h", [H, 0.05])
+def test_the_implicit_parts_are_the_linearly_implicit_step(pair, steps, h):
+    """wheel_jac, mid, elim and final (CasADi, no C): the step of codegen.vehicle with W
+    by its wheel blocks, at h = 1 ms and at a step 50 times that."""
+    tire, vehicle = pair
+    parts, pre = implicit_parts(tire), vehicle_parts(tire)[0]
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    X, U = states(6, seed=4)
+    want = np.column_stack([
+        np.array(steps["linear_trapezoidal"](X[:, i], U[:, i], ROAD, pt, pv, h)).ravel()
+        for i in range(6)
+    ])  # fmt: skip
+    got = np.column_stack([implicit_step(parts, pre, X[:, i], U[:, i], ROAD, pt, pv, h)
+                           for i in range(6)])  # fmt: skip
+    assert_close(got, want)
+
+
 @pytest.mark.parametrize("scheme", LANE_SCHEMES)
 def test_one_step_is_the_casadi_step(kernel, steps, pair, scheme):
     tire, vehicle = pair
@@ -115,6 +151,31 @@ def test_the_batch_is_single_steps(kernel, pair, scheme):
     got = kernel.batch(X, U, q, 3, scheme=scheme, threads=2)
     assert_close(got, want)
     assert_close(kernel.batch(X, U, q, 0, scheme=scheme), X)
+
+
+@pytest.mark.parametrize("tire_name", ["hmmwv", "paper"])
+def test_a_stiff_step_needs_the_jacobian(kernel, pair, tire_name):
+    """h = 50 ms, where the explicit steps are far off: the linearly implicit step is
+    the CasADi step with W by its blocks and with W dense (another solver of the
+    same W), and far from explicit Euler's (the step W^-1 f with J = 0): a wrong
+    Jacobian would show.  Stand-still (vehicle 0) included."""
+    tire = pair[0] if tire_name == "hmmwv" else paper_tire()
+    lanes = kernel if tire_name == "hmmwv" else vehicle_lanes(tire)
+    h, pt, pv = 0.05, tire_vector(tire), vehicle_vector(pair[1])
+    q = lanes.prepare(ROAD, pt, pv, h)
+    X, U = states(6, seed=21)
+    got = np.column_stack([lanes.step(X[:, i], U[:, i], q, "linear_trapezoidal")
+                           for i in range(6)])  # fmt: skip
+    for solver in ("dense", "blocks"):
+        step = casadi_step(tire, "linear_trapezoidal", solver)
+        want = np.column_stack(
+            [np.array(step(X[:, i], U[:, i], ROAD, pt, pv, h)).ravel() for i in range(6)]
+        )
+        # the dense solver (QR of the 20 x 20 block) is 2e-11 off the blocks' step itself
+        assert_close(got, want, 1e-10 if solver == "dense" else 1e-12)
+    euler = np.column_stack([lanes.step(X[:, i], U[:, i], q, "explicit_euler") for i in range(6)])
+    scale = np.abs(got).max(axis=1)
+    assert (np.abs(euler - got).max(axis=1) > 1e-2 * scale).sum() >= 8
 
 
 def test_the_threads_share_the_blocks_and_agree_bit_for_bit(kernel, pair):
@@ -176,7 +237,7 @@ def test_the_paper_tire_steps_as_the_casadi_step(pair, scheme):
     pt, pv = tire_vector(tire), vehicle_vector(vehicle)
     q = kernel.prepare(ROAD, pt, pv, H)
     X, U = states(9, seed=13)
-    step = vehicle_step_function(tire, StepOptions(scheme=scheme))
+    step = casadi_step(tire, scheme)
     want = np.column_stack(
         [np.array(step(X[:, i], U[:, i], ROAD, pt, pv, H)).ravel() for i in range(9)]
     )
