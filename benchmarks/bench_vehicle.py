@@ -26,7 +26,11 @@ In one run:
   blocks and the Schur complement of the rest (``solver="blocks"``,
   :func:`tmeasy_sym.codegen.fixed_step.schur_solver`) against the dense
   solve above (baseline; ratio = baseline / value; target of issue 29:
-  <= 1 us);
+  <= 1 us), and the same step in the lane kernel (scheme
+  ``linear_trapezoidal``: the tires' Jacobians and each wheel's block
+  eliminated in the SIMD lanes, the 8 x 8 Schur complement scalar; the
+  best of 60 loops of calls/20) against the CasADi step with W by its
+  wheel blocks (baseline);
 - the accuracy of the explicit schemes at 1 ms against IDAS on the hill
   (same filtered ODE, 1 ms output grid): the largest |X - X_IDAS|.
 
@@ -122,7 +126,8 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             step = ns["tmeasy_vehicle_step"]
             name = f"vehicle C step, {scheme}, -O3 (4 tires, 24 states)"
             rows.append(row(name, step, "ns", four, step / four, target, step < LFDM_NS))
-        rows += lanes_rows(Path(tmp) / "lanes", tire, vehicle, calls, prepared)
+        lane_rows, lane_ns = lanes_rows(Path(tmp) / "lanes", tire, vehicle, calls, prepared)
+        rows += lane_rows
         ns = vehicle_bench(Path(tmp) / "blocks", tire=tire, vehicle=vehicle,
                            options=StepOptions(scheme="linear_trapezoidal"), calls=calls // 10,
                            solver="blocks")  # fmt: skip
@@ -133,6 +138,10 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
             name = f"vehicle C step, linear_trapezoidal{label}, W by wheel blocks"
             rows.append(row(name, ns[key], "ns", dense, None, f"<= {BLOCKS_NS:g} ns",
                             ns[key] <= BLOCKS_NS))  # fmt: skip
+        step, blocks = lane_ns["tmeasy_lanes_linear_trapezoidal"], ns["tmeasy_vehicle_step"]
+        name = "vehicle lanes C step, linear_trapezoidal, W by wheel blocks (in lanes)"
+        rows.append(row(name, step, "ns", blocks, None, f"<= {BLOCKS_NS:g} ns",
+                        step <= BLOCKS_NS))  # fmt: skip
         four_rhs = 4 * base["tmeasy_rhs_jac"]
         rows.append(row("vehicle C rhs + Jacobian (24 x 24)", rhs, "ns", four_rhs, rhs / four_rhs))
         paper = vehicle_bench(
@@ -147,10 +156,13 @@ def c_rows(tire, vehicle, calls: int) -> list[dict]:
     return rows
 
 
-def lanes_rows(directory: Path, tire, vehicle, calls: int, prepared: dict) -> list[dict]:
-    """The lane kernel (codegen.vehicle_lanes, the four tires in SIMD lanes): its single
-    steps against the prepared CasADi steps above (baseline; ratio = baseline / value),
-    and its batch call in vehicle-steps per second (4096 vehicles, 25 steps each)."""
+def lanes_rows(
+    directory: Path, tire, vehicle, calls: int, prepared: dict
+) -> tuple[list[dict], dict[str, float]]:
+    """The lane kernel (codegen.vehicle_lanes, the four tires in SIMD lanes): its explicit
+    single steps against the prepared CasADi steps above (baseline; ratio = baseline /
+    value), and its batch call in vehicle-steps per second (4096 vehicles, 25 steps
+    each); and all its figures (:func:`~tmeasy_sym.codegen.vehicle_lanes.lanes_bench`)."""
     x, u = bench_point(vehicle)
     ns = lanes_bench(directory, tire=tire, vehicle=vehicle, x=x, u=u, calls=calls)
     rows = []
@@ -168,7 +180,7 @@ def lanes_rows(directory: Path, tire, vehicle, calls: int, prepared: dict) -> li
             if scheme == "heun" and threads == 2:
                 target, met = f">= {BATCH_RATE / 1e6:g} M/s", rate >= BATCH_RATE
             rows.append(row(name, rate / 1e6, "M/s", one / 1e6, rate / one, target, met))
-    return rows
+    return rows, ns
 
 
 def accuracy_rows(tire, vehicle) -> list[dict]:

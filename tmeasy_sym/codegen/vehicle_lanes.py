@@ -1,4 +1,4 @@
-"""The two-track vehicle's explicit step with its four tires in SIMD lanes.
+"""The two-track vehicle's fixed steps with its four tires in SIMD lanes.
 
 The step of :mod:`.vehicle` is one SX Function: CasADi writes its four
 tires one after the other, in scalar code (364 ns for the explicit Euler
@@ -28,17 +28,43 @@ fewest places (a minimum cut): the hmmwv tire divides 14 times instead of
 22, the paper tire 4 instead of 9.  The cosines and sines of the yaw and
 steering angles are the kernel's own (``lanes_sincos``: Cody and Waite's
 reduction, fdlibm's polynomials, within 2.3e-16 of libm's; libm's beyond
-1e5 rad), a loop that vectorizes over vehicles.  The schemes are explicit
-Euler and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes
-them (``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
+1e5 rad), a loop that vectorizes over vehicles.  The schemes
+(:data:`LANE_SCHEMES`) are explicit Euler and Heun, written as
+:mod:`.fixed_step` writes them (``x + h*k1``, ``x + h/2*(k1 + k2)``), and
+the linearly implicit trapezoidal rule x + h*W^-1 f(x), W = I - h/2*J(x),
+J = d f/d x, in four more parts (:func:`implicit_parts`):
+
+- ``wheel_jac``: the tire with its Jacobian w.r.t. the eight wheel inputs
+  that the state gives (:data:`WHEEL_STATE_INPUTS`; 42 nonzeros for the
+  hmmwv tire), the four tires in lanes as ``wheel`` (no division deferred:
+  the Jacobian's products of fractions cost more than they save);
+- ``mid`` (scalar): f, the rest's Jacobian with the tires' outputs held,
+  and in lanes each wheel's chain-rule factors: d w_i/d x of the rest and
+  d f/d o_i of its block's rows and of the rest's;
+- ``elim`` (the four wheels in lanes): each wheel's 4 x 4 block of W
+  inverted, and its part of the Schur complement of the rest and of its
+  right-hand side;
+- ``final`` (scalar): the 8 x 8 Schur complement (X, Y, psi, vx, vy, r and
+  the filter states) solved by :func:`~.fixed_step.block_solver`, the
+  wheels' states by back substitution, x + h*k.
+
+J is never formed: the chain rule runs through the nonzeros of the tires'
+Jacobians and of the factors, and the elimination of W by its wheel blocks
+is :func:`~.fixed_step.schur_solver`'s, rearranged so that each wheel's part
+is its lane's.  The results are those of
 :func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
-(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale;
-about 4e-16 at the states it steps).
+(``solver="blocks"`` for the implicit step; ``tests/unit/test_vehicle_lanes.py``:
+within 1e-12 of each state's scale; about 4e-16 at the states it steps at
+1 ms, 1e-13 at a stiff 50 ms step).  The implicit step costs about six
+explicit Euler steps (about 950 ns on the benchmark's host where Euler takes
+155 ns): the tires with their Jacobians about 430 ns, the scalar Schur
+solve 250 ns, the wheels' elimination 95 ns, ``mid`` 40 ns.
 
 The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
 its own state, controls and (optionally) q, stepped k times with the
 controls held; the arrays are structures of arrays (state j of vehicle i at
-``j*N + i``).  With one q for all, the vehicles go in blocks of
+``j*N + i``).  The implicit step goes one vehicle at a time.  For the
+explicit steps, with one q for all, the vehicles go in blocks of
 :data:`BLOCK` = 4, each block's states gathered into local structures of
 arrays for its k steps: ``pre`` and ``post`` are loops over the block's
 vehicles (one vehicle per lane) and the tires a loop over its 16 tire
@@ -459,7 +485,7 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
 BLOCK = 4
 
 _TEMPLATE = """\
-/* tmeasy_lanes: the two-track vehicle's explicit steps, the four tires in SIMD lanes.
+/* tmeasy_lanes: the two-track vehicle's fixed steps, the four tires in SIMD lanes.
    Written by tmeasy-sym (codegen.vehicle_lanes). */
 #if defined(__GNUC__) && !defined(__clang__)
 /* No traps observed (the blends if-convert); the first scheduling pass, before the
@@ -892,7 +918,7 @@ def _scheme(scheme: str) -> int:
 
 @dataclass(frozen=True, slots=True)
 class VehicleLanes:
-    """A loaded lane kernel (:func:`vehicle_lanes`): both schemes of :data:`LANE_SCHEMES`.
+    """A loaded lane kernel (:func:`vehicle_lanes`): the schemes of :data:`LANE_SCHEMES`.
 
     Attributes
     ----------
@@ -955,7 +981,8 @@ class VehicleLanes:
         k : int
             Steps (>= 0).
         scheme : str
-            ``"heun"`` (default) or ``"explicit_euler"``.
+            ``"heun"`` (default), ``"explicit_euler"`` or ``"linear_trapezoidal"``
+            (one vehicle at a time).
         threads : int
             OpenMP threads (taking blocks of vehicles in turn).
 
@@ -1129,8 +1156,9 @@ def lanes_bench(
 ) -> dict[str, float]:
     """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
 
-    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step,
-    the best of 60 loops of ``calls``/20 calls], ``batch_euler_T`` and
+    Keys ``tmeasy_lanes_euler``, ``tmeasy_lanes_heun`` and
+    ``tmeasy_lanes_linear_trapezoidal`` [ns per single step, the best of 60
+    loops of ``calls``/20 calls], ``batch_euler_T`` and
     ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
     vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads].
     Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has it, as
