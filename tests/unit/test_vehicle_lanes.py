@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tmeasy_sym.codegen import soa_emit
-from tmeasy_sym.codegen.fixed_step import StepOptions
+from tmeasy_sym.codegen.fixed_step import StepOptions, block_solver
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.codegen.vehicle import vehicle_ode_function, vehicle_step_function
 from tmeasy_sym.codegen.vehicle_lanes import (
@@ -176,6 +176,29 @@ def test_a_stiff_step_needs_the_jacobian(kernel, pair, tire_name):
     euler = np.column_stack([lanes.step(X[:, i], U[:, i], q, "explicit_euler") for i in range(6)])
     scale = np.abs(got).max(axis=1)
     assert (np.abs(euler - got).max(axis=1) > 1e-2 * scale).sum() >= 8
+
+
+def test_the_lu_block_solver_is_the_qr_one():
+    """block_solver(W, "lu") (the implicit step's Schur complement): a 6 x 6 block with
+    structural zeros and fill-in, and a 1 x 1 block coupled to it, solved as by QR."""
+    rng = np.random.default_rng(7)
+    pattern = rng.uniform(size=(7, 7)) < 0.6
+    pattern[6, :6] = False  # the last state alone, read by the others
+    values = np.where(pattern, rng.normal(0, 0.3, (7, 7)), 0.0) + np.eye(7)
+    Wsym = ca.SX.sym("w", ca.Sparsity.dense(7, 7))
+    rows, cols = np.nonzero(pattern | np.eye(7, dtype=bool))
+    W = ca.SX(ca.Sparsity.triplet(7, 7, rows.tolist(), cols.tolist()), 0)
+    for i, j in zip(rows, cols, strict=True):
+        W[i, j] = Wsym[i, j]
+    assert list(W.sparsity().btf()[3]) == [0, 1, 7]  # the 1 x 1 block, then a 6 x 6 with zeros
+    b = ca.SX.sym("b", 7)
+    solve = {f: ca.Function(f, [Wsym, b], [block_solver(W, f)(b)]) for f in ("qr", "lu")}
+    rhs = rng.normal(size=7)
+    want = np.linalg.solve(values, rhs)
+    for f in ("qr", "lu"):
+        np.testing.assert_allclose(np.array(solve[f](values, rhs)).ravel(), want, rtol=1e-12)
+    with pytest.raises(ParameterError, match="factorization"):
+        block_solver(W, "cholesky")
 
 
 def test_the_threads_share_the_blocks_and_agree_bit_for_bit(kernel, pair):

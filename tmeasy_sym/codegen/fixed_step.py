@@ -169,19 +169,24 @@ def rhs_jacobian_function(tire: TireParameters) -> ca.Function:
     return with_jacobian(quarter_car_function(tire, "SX"), "tmeasy_rhs_jac")
 
 
-def block_solver(W: ca.SX):
+def block_solver(W: ca.SX, factorization: str = "qr"):
     """A solver ``b -> W^-1 b`` for the square SX matrix ``W``, written out.
 
     ``W`` is brought into block upper triangular form (Dulmage-Mendelsohn,
     :meth:`casadi.Sparsity.btf`) and solved by block back substitution;
     each diagonal block of size <= 3 is inverted by its adjugate over its
     determinant (Cramer's rule, one division), a larger one by CasADi's
-    symbolic QR factorization.  The block inverses
+    symbolic QR factorization (``factorization="qr"``) or by Gaussian
+    elimination without pivoting (``"lu"``, :func:`lu_solver`: for W = I -
+    gamma*h*J whose pivots stay away from zero; a shorter chain of
+    operations than QR's square roots and divisions).  The block inverses
     are formed once, so further right-hand sides (ROS2's second stage) cost
     only the products.  CasADi's own ``solve`` factors the whole 4 x 4 of
     the quarter car by QR (188 operations); its blocks here are 1 x 1 and
     3 x 3 (the position enters no derivative): 80 operations.
     """
+    if factorization not in ("qr", "lu"):
+        raise ParameterError("factorization", factorization, "must be qr or lu")
     _, rows, cols, rowblock, colblock, _, _ = W.sparsity().btf()
     A = W[rows, cols]
     blocks = []
@@ -191,6 +196,8 @@ def block_solver(W: ca.SX):
         if D.size1() <= 3:
             # adjugate times 1/det: one division instead of one per entry
             blocks.append((r, c, ca.adj(D) * (1 / ca.det(D)), None))
+        elif factorization == "lu":
+            blocks.append((r, c, None, lu_solver(D)))
         else:
             Q, R = ca.qr(D)
             blocks.append((r, c, Q, R))
@@ -208,13 +215,57 @@ def block_solver(W: ca.SX):
             known = range(c.stop, n) if upper else range(c.start)
             if len(known):
                 rhs = rhs - ca.mtimes(A[list(r), list(known)], ca.vertcat(*[x[j] for j in known]))
-            y = ca.mtimes(Q, rhs) if R is None else ca.solve(R, ca.mtimes(Q.T, rhs))
+            if Q is None:
+                y = R(rhs)
+            else:
+                y = ca.mtimes(Q, rhs) if R is None else ca.solve(R, ca.mtimes(Q.T, rhs))
             for i, j in enumerate(c):
                 x[j] = y[i]
         out = [None] * n
         for j, col in enumerate(cols):
             out[col] = x[j]
         return ca.vertcat(*out)
+
+    return solve
+
+
+def lu_solver(D: ca.SX):
+    """A solver ``b -> D^-1 b`` by Gaussian elimination without pivoting, written out.
+
+    D = L U (Doolittle: L unit lower triangular), the structural zeros of D
+    and of its fill-in skipped; one division per pivot (its reciprocal),
+    formed once.  Without pivoting: for matrices whose leading pivots stay
+    away from zero, as W = I - gamma*h*J for moderate h*J (the pivots near 1).
+    """
+    n = D.size1()
+    a = [[D[i, j] for j in range(n)] for i in range(n)]
+    nonzero = [[not D[i, j].is_zero() for j in range(n)] for i in range(n)]
+    lower: dict[tuple[int, int], ca.SX] = {}
+    inverse = []
+    for k in range(n):
+        inverse.append(1 / a[k][k])
+        for i in range(k + 1, n):
+            if not nonzero[i][k]:
+                continue
+            lower[i, k] = a[i][k] * inverse[k]
+            for j in range(k + 1, n):
+                if nonzero[k][j]:
+                    a[i][j] = a[i][j] - lower[i, k] * a[k][j]
+                    nonzero[i][j] = True
+
+    def solve(b: ca.SX) -> ca.SX:
+        y = [b[i] for i in range(n)]
+        for i in range(n):
+            for k in range(i):
+                if (i, k) in lower:
+                    y[i] = y[i] - lower[i, k] * y[k]
+        x = [None] * n
+        for i in reversed(range(n)):
+            for j in range(i + 1, n):
+                if nonzero[i][j]:
+                    y[i] = y[i] - a[i][j] * x[j]
+            x[i] = y[i] * inverse[i]
+        return ca.vertcat(*x)
 
     return solve
 

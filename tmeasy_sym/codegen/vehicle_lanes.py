@@ -45,7 +45,9 @@ J = d f/d x, in four more parts (:func:`implicit_parts`):
   inverted, and its part of the Schur complement of the rest and of its
   right-hand side;
 - ``final`` (scalar): the 8 x 8 Schur complement (X, Y, psi, vx, vy, r and
-  the filter states) solved by :func:`~.fixed_step.block_solver`, the
+  the filter states) solved by :func:`~.fixed_step.block_solver` (its 6 x 6
+  block by Gaussian elimination without pivoting, where
+  :func:`~.fixed_step.schur_solver` takes QR: 110 ns instead of 250), the
   wheels' states by back substitution, x + h*k.
 
 J is never formed: the chain rule runs through the nonzeros of the tires'
@@ -257,8 +259,11 @@ def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, .
       c G_i T_i (P_i + E Q) and of its right-hand side c G_i T_i E d;
     - ``final(x, f, s0, sc, rc, d, qz, h) -> x_next`` (one vehicle): the Schur
       complement S = S0 - the four wheels' parts, solved for k_rest by
-      :func:`~.fixed_step.block_solver`, each wheel's k = d + Q k_rest, and
-      x + h*k.
+      :func:`~.fixed_step.block_solver` (its 6 x 6 block, psi, vx, vy, r and
+      the filter states, by Gaussian elimination without pivoting: S is
+      I - h/2 times the rest's Jacobian with the wheels eliminated, its
+      pivots near 1; schur_solver factors it by QR), each wheel's
+      k = d + Q k_rest, and x + h*k.
 
     The chain rule is written where its terms are nonzero (the patterns
     of T, P, F and G); the four wheels share one pattern (their union), so
@@ -351,7 +356,7 @@ def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, .
     for i in range(4):
         S -= _lane(sc_s, sc.sparsity(), i)
         b += _lane(rc_s, rc.sparsity(), i)
-    k_rest = block_solver(S)(b)
+    k_rest = block_solver(S, "lu")(b)  # LU: its 6 x 6 block in 110 ns, QR's in 250
     k = [None] * NX
     for a, j in enumerate(rest):
         k[j] = k_rest[a]
