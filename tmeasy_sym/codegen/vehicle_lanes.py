@@ -57,10 +57,11 @@ is its lane's.  The results are those of
 :func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
 (``solver="blocks"`` for the implicit step; ``tests/unit/test_vehicle_lanes.py``:
 within 1e-12 of each state's scale; about 4e-16 at the states it steps at
-1 ms, 1e-13 at a stiff 50 ms step).  The implicit step costs about six
-explicit Euler steps (about 950 ns on the benchmark's host where Euler takes
-155 ns): the tires with their Jacobians about 430 ns, the scalar Schur
-solve 250 ns, the wheels' elimination 95 ns, ``mid`` 40 ns.
+1 ms, 1e-13 at a stiff 50 ms step).  The implicit step costs about five
+explicit Euler steps (about 760 ns where Euler takes 147 ns, the
+benchmark's point): the tires with their Jacobians about 400 ns, the
+wheels' elimination 90 ns, the scalar Schur solve 90 ns, ``mid`` 40 ns, the
+rest (``pre``, the sines and cosines, the calls) about 100 ns.
 
 The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
 its own state, controls and (optionally) q, stepped k times with the
