@@ -47,7 +47,7 @@ J = d f/d x, in four more parts (:func:`implicit_parts`):
 - ``final`` (scalar): the 8 x 8 Schur complement (X, Y, psi, vx, vy, r and
   the filter states) solved by :func:`~.fixed_step.block_solver` (its 6 x 6
   block by Gaussian elimination without pivoting, where
-  :func:`~.fixed_step.schur_solver` takes QR: 110 ns instead of 250), the
+  :func:`~.fixed_step.schur_solver` takes QR: the part in 90 ns instead of 250), the
   wheels' states by back substitution, x + h*k.
 
 J is never formed: the chain rule runs through the nonzeros of the tires'
@@ -357,7 +357,7 @@ def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, .
     for i in range(4):
         S -= _lane(sc_s, sc.sparsity(), i)
         b += _lane(rc_s, rc.sparsity(), i)
-    k_rest = block_solver(S, "lu")(b)  # LU: its 6 x 6 block in 110 ns, QR's in 250
+    k_rest = block_solver(S, "lu")(b)  # final in about 90 ns with LU, 250 with QR
     k = [None] * NX
     for a, j in enumerate(rest):
         k[j] = k_rest[a]
