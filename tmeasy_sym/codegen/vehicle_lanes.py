@@ -1,4 +1,4 @@
-"""The two-track vehicle's explicit step with its four tires in SIMD lanes.
+"""The two-track vehicle's fixed steps with its four tires in SIMD lanes.
 
 The step of :mod:`.vehicle` is one SX Function: CasADi writes its four
 tires one after the other, in scalar code (364 ns for the explicit Euler
@@ -28,17 +28,46 @@ fewest places (a minimum cut): the hmmwv tire divides 14 times instead of
 22, the paper tire 4 instead of 9.  The cosines and sines of the yaw and
 steering angles are the kernel's own (``lanes_sincos``: Cody and Waite's
 reduction, fdlibm's polynomials, within 2.3e-16 of libm's; libm's beyond
-1e5 rad), a loop that vectorizes over vehicles.  The schemes are explicit
-Euler and Heun (:data:`LANE_SCHEMES`), written as :mod:`.fixed_step` writes
-them (``x + h*k1``, ``x + h/2*(k1 + k2)``); the results are those of
+1e5 rad), a loop that vectorizes over vehicles.  The schemes
+(:data:`LANE_SCHEMES`) are explicit Euler and Heun, written as
+:mod:`.fixed_step` writes them (``x + h*k1``, ``x + h/2*(k1 + k2)``), and
+the linearly implicit trapezoidal rule x + h*W^-1 f(x), W = I - h/2*J(x),
+J = d f/d x, in four more parts (:func:`implicit_parts`):
+
+- ``wheel_jac``: the tire with its Jacobian w.r.t. the eight wheel inputs
+  that the state gives (:data:`WHEEL_STATE_INPUTS`; 42 nonzeros for the
+  hmmwv tire), the four tires in lanes as ``wheel`` (no division deferred:
+  the Jacobian's products of fractions cost more than they save);
+- ``mid`` (scalar): f, the rest's Jacobian with the tires' outputs held,
+  and in lanes each wheel's chain-rule factors: d w_i/d x of the rest and
+  d f/d o_i of its block's rows and of the rest's;
+- ``elim`` (the four wheels in lanes): each wheel's 4 x 4 block of W
+  inverted, and its part of the Schur complement of the rest and of its
+  right-hand side;
+- ``final`` (scalar): the 8 x 8 Schur complement (X, Y, psi, vx, vy, r and
+  the filter states) solved by :func:`~.fixed_step.block_solver` (its 6 x 6
+  block by Gaussian elimination without pivoting, where
+  :func:`~.fixed_step.schur_solver` takes QR: the part in 90 ns instead of 250), the
+  wheels' states by back substitution, x + h*k.
+
+J is never formed: the chain rule runs through the nonzeros of the tires'
+Jacobians and of the factors, and the elimination of W by its wheel blocks
+is :func:`~.fixed_step.schur_solver`'s, rearranged so that each wheel's part
+is its lane's.  The results are those of
 :func:`~tmeasy_sym.codegen.vehicle.vehicle_step_function` to rounding
-(``tests/unit/test_vehicle_lanes.py``: within 1e-12 of each state's scale;
-about 4e-16 at the states it steps).
+(``solver="blocks"`` for the implicit step; ``tests/unit/test_vehicle_lanes.py``:
+within 1e-12 of each state's scale; about 4e-16 at the states it steps at
+1 ms, 1e-13 at a stiff 50 ms step).  The implicit step costs about five
+explicit Euler steps (about 760 ns where Euler takes 147 ns, the
+benchmark's point): the tires with their Jacobians about 400 ns, the
+wheels' elimination 90 ns, the scalar Schur solve 90 ns, ``mid`` 40 ns, the
+rest (``pre``, the sines and cosines, the calls) about 100 ns.
 
 The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
 its own state, controls and (optionally) q, stepped k times with the
 controls held; the arrays are structures of arrays (state j of vehicle i at
-``j*N + i``).  With one q for all, the vehicles go in blocks of
+``j*N + i``).  The implicit step goes one vehicle at a time.  For the
+explicit steps, with one q for all, the vehicles go in blocks of
 :data:`BLOCK` = 4, each block's states gathered into local structures of
 arrays for its k steps: ``pre`` and ``post`` are loops over the block's
 vehicles (one vehicle per lane) and the tires a loop over its 16 tire
@@ -67,12 +96,13 @@ from __future__ import annotations
 import ctypes
 import subprocess
 from dataclasses import dataclass, field
+from itertools import accumulate
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
+from ..errors import ParameterError, SimulationError, TMeasyError
 from ..files import atomic_folder
 from ..laws.vehicle_loads import LEFT, WHEELS, gravity_in_body, wheel_loads, wheel_positions
 from ..model.functions import tire_vector
@@ -82,27 +112,35 @@ from ..params.layout import ParameterValues, TireStructure, TireValues, tire_lay
 from ..params.parameters import TireParameters
 from ..params.vehicles import TwoTrackParameters, vehicle_layout, vehicle_vector
 from . import compiler as compilers
+from .fixed_step import GAMMA, block_solver
 from .hoist import Hoisted, hoist
 from .kernel_cache import OPENMP_FLAG, load_compiled
 from .soa_emit import straight_lines
+from .vehicle import WHEEL_BLOCKS
 
 __all__ = [
     "LANE_SCHEMES",
     "WHEEL_INPUTS",
     "WHEEL_OUTPUTS",
+    "WHEEL_STATE_INPUTS",
     "VehicleLanes",
+    "implicit_parts",
     "lanes_bench",
     "lanes_source",
     "vehicle_lanes",
     "vehicle_parts",
 ]
 
-#: The explicit schemes of the lane kernel.
-LANE_SCHEMES = ("explicit_euler", "heun")
+#: The schemes of the lane kernel: explicit Euler, Heun and the linearly implicit
+#: trapezoidal rule (:mod:`.fixed_step`'s, W solved by the wheel blocks).
+LANE_SCHEMES = ("explicit_euler", "heun", "linear_trapezoidal")
 #: Inputs of one wheel (``pre``'s output ``w``, entry ``c*4 + wheel``).
 WHEEL_INPUTS = ("vxw", "vyw", "Omega", "Fz", "xe", "ye", "psie", "r", "factor", "TD", "TBmax")
 #: Outputs of one wheel (``wheel``'s output, entry ``c*4 + wheel`` in ``post``'s input ``o``).
 WHEEL_OUTPUTS = ("Fx", "Fy", "Mz", "Mb", "TB", "dxe", "dye", "dpsie")
+#: The wheel's inputs that the state gives (the rest, the road's friction factor and
+#: the controls, are held over a step): the tire's Jacobian is taken w.r.t. these.
+WHEEL_STATE_INPUTS = WHEEL_INPUTS[:8]
 NX = state_size("filtered")
 NU = len(CONTROLS)
 #: Optimization level of the kernel (``kernel_cache.LEVELS``).
@@ -174,12 +212,181 @@ def vehicle_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ..
     return pre, wheel, post
 
 
-def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, Hoisted, Hoisted]:
+#: The states that are not a wheel's (X, Y, psi, vx, vy, r and the filter states):
+#: the Schur complement of the wheel blocks of W is theirs.
+REST = tuple(j for j in range(NX) if all(j not in block for block in WHEEL_BLOCKS))
+
+
+def _union(matrices: list[ca.SX]) -> ca.Sparsity:
+    sparsity = matrices[0].sparsity()
+    for m in matrices[1:]:
+        sparsity = sparsity + m.sparsity()
+    return sparsity
+
+
+def _spread(matrices: list[ca.SX], sparsity: ca.Sparsity) -> ca.SX:
+    """The four wheels' matrices on one pattern, their nonzeros in lanes (entry k*4 + wheel)."""
+    nz = [ca.project(m, sparsity).nz[:] for m in matrices]
+    return ca.vertcat(*(nz[i][k] for k in range(sparsity.nnz()) for i in range(4)))
+
+
+def _lane(v: ca.SX, sparsity: ca.Sparsity, i: int) -> ca.SX:
+    """Wheel i's matrix of pattern ``sparsity`` from the lanes ``v`` (entry k*4 + wheel)."""
+    return ca.SX(sparsity, ca.vertcat(*(v[k * 4 + i] for k in range(sparsity.nnz()))))
+
+
+def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, ...]:
+    """``(wheel_jac, mid, elim, final)``: the linearly implicit trapezoidal step.
+
+    The step of :mod:`.fixed_step`'s ``linear_trapezoidal``, x+ = x + h*k with
+    W k = f(x), W = I - h/2*J(x), J = d f/d x, W solved by its four wheel
+    blocks and the Schur complement of the rest (:data:`REST`), as
+    :func:`~.vehicle.vehicle_step_function` with ``solver="blocks"``; the
+    elimination of each wheel's block runs in the wheel's lane:
+
+    - ``wheel_jac(w_i, p_tire, p_vehicle) -> (o_i, j_i)``: ``wheel``'s output
+      (:func:`vehicle_parts`) and the nonzeros of T_i, its Jacobian w.r.t.
+      the inputs the state gives (:data:`WHEEL_STATE_INPUTS`);
+    - ``mid(x, u, o, road, p_vehicle, h) -> (f, s0, fz, p, fo_z, fo_r)``
+      (one vehicle): f of the rest, S0 = I - h/2*A (A = d f/d x of the rest
+      with the tires' outputs held), and in lanes each wheel's f of its
+      block, P_i = d w_i/d x_rest and d f/d o_i of its block's rows (F_i)
+      and of the rest's (G_i);
+    - ``elim(j, fo_z, fo_r, p, fz, h) -> (sc, rc, d, qz)`` (one wheel, the
+      four in lanes): with c = h/2, M = F_i T_i and E = d w_i/d x_i (a
+      constant: the wheel's own states are inputs of its tire), the block
+      D = I - c M E inverted (:func:`~.fixed_step.block_solver`), d = D^-1 fz,
+      Q = c D^-1 M P_i, the wheel's part of the Schur complement
+      c G_i T_i (P_i + E Q) and of its right-hand side c G_i T_i E d;
+    - ``final(x, f, s0, sc, rc, d, qz, h) -> x_next`` (one vehicle): the Schur
+      complement S = S0 - the four wheels' parts, solved for k_rest by
+      :func:`~.fixed_step.block_solver` (its 6 x 6 block, psi, vx, vy, r and
+      the filter states, by Gaussian elimination without pivoting: S is
+      I - h/2 times the rest's Jacobian with the wheels eliminated, its
+      pivots near 1; schur_solver factors it by QR), each wheel's
+      k = d + Q k_rest, and x + h*k.
+
+    The chain rule is written where its terms are nonzero (the patterns
+    of T, P, F and G); the four wheels share one pattern (their union), so
+    the lanes run the same operations.
+
+    Raises
+    ------
+    TMeasyError
+        The right-hand side does not have the structure the elimination takes
+        (a wheel's states reach the right-hand side other than through its
+        tire's inputs).
+    """
     pre, wheel, post = vehicle_parts(tire)
+    ns, no = len(WHEEL_STATE_INPUTS), len(WHEEL_OUTPUTS)
+    wi = ca.SX.sym("w", len(WHEEL_INPUTS))
+    p_tire, p_vehicle = (
+        ca.SX.sym("p_tire", wheel.nnz_in(1)),
+        ca.SX.sym("p_vehicle", wheel.nnz_in(2)),
+    )
+    o_i = wheel(wi, p_tire, p_vehicle)
+    T_pattern = ca.jacobian(o_i, wi[:ns]).sparsity()
+    wheel_jac = ca.Function(
+        "tmeasy_lanes_wheel_jac", [wi, p_tire, p_vehicle], [o_i, ca.jacobian(o_i, wi[:ns]).nz[:]],
+        ["w", "p_tire", "p_vehicle"], ["o", "j"], {"cse": True},
+    )  # fmt: skip
+    # mid: the vehicle's own derivatives
+    x, u, road, h = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("road", 4), ca.SX.sym("h")
+    o, g = ca.SX.sym("o", 4 * no), ca.SX.sym("g", 2)
+    c = GAMMA["linear_trapezoidal"] * h
+    rest, blocks = list(REST), [list(b) for b in WHEEL_BLOCKS]
+    w, g_x = pre(x, u, road, p_vehicle)
+    f_held = post(x, u, g, o, p_vehicle)  # the tires' outputs and g held
+    f = ca.substitute(f_held, g, g_x)
+    A = ca.jacobian(f_held[rest], x[rest]) + ca.mtimes(
+        ca.jacobian(f_held[rest], g), ca.jacobian(g_x, x[rest])
+    )
+    A = ca.substitute(A, g, g_x)
+    inputs_of = [[k * 4 + i for k in range(ns)] for i in range(4)]
+    outputs_of = [[k * 4 + i for k in range(no)] for i in range(4)]
+    E = ca.jacobian(w[inputs_of[0]], x[blocks[0]])
+    for i in range(4):
+        E_i = ca.jacobian(w[inputs_of[i]], x[blocks[i]])
+        others = [j for b, block in enumerate(blocks) if b != i for j in block]
+        if (
+            not E_i.is_constant()
+            or ca.DM(E_i).sparsity() != ca.DM(E).sparsity()
+            or float(ca.norm_inf(ca.DM(E_i) - ca.DM(E))) != 0.0
+            or ca.jacobian(w[inputs_of[i]], x[others]).nnz()
+            or ca.jacobian(f_held, x[blocks[i]]).nnz()
+            or ca.jacobian(f_held[blocks[i]], x[rest]).nnz()
+        ):
+            raise TMeasyError(f"wheel {i}: its states reach the right-hand side past its tire")
+    E = ca.DM(E)
+    P = [ca.jacobian(w[inputs_of[i]], x[rest]) for i in range(4)]
+    F = [ca.jacobian(f[blocks[i]], o[outputs_of[i]]) for i in range(4)]
+    G = [ca.jacobian(f[rest], o[outputs_of[i]]) for i in range(4)]
+    P_pattern, F_pattern, G_pattern = _union(P), _union(F), _union(G)
+    S0 = ca.SX.eye(len(rest)) - c * A
+    fz = ca.vertcat(*(f[blocks[i][r]] for r in range(4) for i in range(4)))
+    mid = ca.Function(
+        "tmeasy_lanes_mid", [x, u, o, road, p_vehicle, h],
+        [f[rest], S0.nz[:], fz, _spread(P, P_pattern), _spread(F, F_pattern),
+         _spread(G, G_pattern)],
+        ["x", "u", "o", "road", "p_vehicle", "h"], ["f", "s0", "fz", "p", "fo_z", "fo_r"],
+        {"cse": True},
+    )  # fmt: skip
+    # elim: one wheel's block
+    j_s, p_s = ca.SX.sym("j", T_pattern.nnz()), ca.SX.sym("p", P_pattern.nnz())
+    fo_z, fo_r = ca.SX.sym("fo_z", F_pattern.nnz()), ca.SX.sym("fo_r", G_pattern.nnz())
+    fz_s = ca.SX.sym("fz", 4)
+    T, P_i = ca.SX(T_pattern, j_s), ca.SX(P_pattern, p_s)
+    F_i, G_i = ca.SX(F_pattern, fo_z), ca.SX(G_pattern, fo_r)
+    M = ca.mtimes(F_i, T)
+    solve = block_solver(ca.SX.eye(4) - c * ca.mtimes(M, E))
+    D_inv = ca.horzcat(*(solve(ca.SX.eye(4)[:, k]) for k in range(4)))
+    d = ca.mtimes(D_inv, fz_s)
+    Q = c * ca.mtimes(D_inv, ca.mtimes(M, P_i))
+    GT = ca.mtimes(G_i, T)
+    sc = c * ca.mtimes(GT, P_i + ca.mtimes(E, Q))
+    rc = c * ca.mtimes(GT, ca.mtimes(E, d))
+    elim = ca.Function(
+        "tmeasy_lanes_elim", [j_s, fo_z, fo_r, p_s, fz_s, h], [sc.nz[:], rc.nz[:], d, Q.nz[:]],
+        ["j", "fo_z", "fo_r", "p", "fz", "h"], ["sc", "rc", "d", "qz"], {"cse": True},
+    )  # fmt: skip
+    # final: the Schur complement and the step
+    f_rest, s0 = ca.SX.sym("f", len(rest)), ca.SX.sym("s0", S0.nnz())
+    sc_s, rc_s = ca.SX.sym("sc", 4 * sc.nnz()), ca.SX.sym("rc", 4 * rc.nnz())
+    d_s, qz_s = ca.SX.sym("d", 16), ca.SX.sym("qz", 4 * Q.nnz())
+    S, b = ca.SX(S0.sparsity(), s0), f_rest
+    for i in range(4):
+        S -= _lane(sc_s, sc.sparsity(), i)
+        b += _lane(rc_s, rc.sparsity(), i)
+    k_rest = block_solver(S, "lu")(b)  # final in about 90 ns with LU, 250 with QR
+    k = [None] * NX
+    for a, j in enumerate(rest):
+        k[j] = k_rest[a]
+    for i in range(4):
+        k_i = _lane(d_s, ca.Sparsity.dense(4, 1), i) + ca.mtimes(
+            _lane(qz_s, Q.sparsity(), i), k_rest
+        )
+        for r, j in enumerate(blocks[i]):
+            k[j] = k_i[r]
+    final = ca.Function(
+        "tmeasy_lanes_final", [x, f_rest, s0, sc_s, rc_s, d_s, qz_s, h], [x + h * ca.vertcat(*k)],
+        ["x", "f", "s0", "sc", "rc", "d", "qz", "h"], ["x_next"], {"cse": True},
+    )  # fmt: skip
+    return wheel_jac, mid, elim, final
+
+
+def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, ...]:
+    """pre, wheel, post, wheel_jac, mid, elim and final split by :func:`~.hoist.hoist`
+    (final: its divisions shared only, h read from q[0])."""
+    pre, wheel, post = vehicle_parts(tire)
+    wheel_jac, mid, elim, final = implicit_parts(tire)
     return (
         hoist(pre, ("road", "p_vehicle")),
         hoist(wheel, ("p_tire", "p_vehicle")),
         hoist(post, ("p_vehicle",)),
+        hoist(wheel_jac, ("p_tire", "p_vehicle")),
+        hoist(mid, ("road", "p_vehicle", "h")),
+        hoist(elim, ("h",)),
+        hoist(final, ()),
     )
 
 
@@ -197,13 +404,15 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     """A part's C lines: ``reads[k]`` names input k's array, ``writes[k]`` output k's.
 
     ``kind`` is ``"wheel"`` (the loop over the L lanes: entry c of lane i at
-    ``[c*L + i]`` of the first input and the output), ``"wheel2"`` (the same
-    with lanes i and i + L/2 in one iteration: two chains of the tire side
-    by side, which the scheduler interleaves), ``"pre"`` (one vehicle; its
-    output ``w``, entry c*4 + wheel, at ``[c*L + wb + wheel]``) or
-    ``"post"`` (its input ``o`` read so); ``"pre_soa"`` and ``"post_soa"``
-    are the loop over the V vehicles of a block in structures of arrays
-    (entry j of vehicle v at ``[j*V + v]``, the wheels' entries at
+    ``[c*L + i]`` of every input but q and of every output), ``"lanes"``
+    (the same, no division deferred), ``"wheel2"`` (the same with lanes i
+    and i + L/2 in one iteration: two chains of the tire side by side, which
+    the scheduler interleaves), ``"pre"`` (one vehicle; its output ``w``,
+    entry c*4 + wheel, at ``[c*L + wb + wheel]``) or ``"post"`` (its input
+    ``o`` read so); ``"mid"`` and ``"final"`` (one vehicle, the inputs and
+    outputs of :data:`_SPREAD` read and written so); ``"pre_soa"`` and
+    ``"post_soa"`` are the loop over the V vehicles of a block in structures
+    of arrays (entry j of vehicle v at ``[j*V + v]``, the wheels' entries at
     ``[c*L + wheel*V + v]``).  The last input, q, is invariant.
     """
     if kind == "wheel2":
@@ -211,9 +420,9 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
         two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
         return _loop([*one[0], *two[0]], [*one[1], *two[1]], "i", "L / 2")
     before, body = _lines_of(F, prefix, reads, writes, kind, "i")
-    if kind in ("pre", "post"):
+    if kind in ("pre", "post", "mid", "final"):
         return "\n  ".join([*before, *body])
-    if kind == "wheel":
+    if kind in ("wheel", "lanes"):
         return _loop(before, body, "i", "L")
     return _loop(before, body, "v", "V")
 
@@ -229,20 +438,31 @@ def _loop(before: list[str], body: list[str], index: str, stop: str) -> str:
     ])  # fmt: skip
 
 
+#: The inputs and outputs of each kind of part that hold the four wheels' entries
+#: (entry c*4 + wheel at [c*L + wb + wheel]): (inputs, outputs).
+_SPREAD = {
+    "pre": ((), (0,)),
+    "post": ((3,), ()),
+    "mid": ((2,), (2, 3, 4, 5)),
+    "final": ((3, 4, 5, 6), ()),
+}
+
+
 def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str, lane_i: str):
     """(invariant lines, body lines) of :func:`_part`; ``lane_i`` is the wheel's lane."""
     last = F.n_in() - 1
     soa = kind.endswith("_soa")
-    spread = {"pre": ("out", 0), "post": ("in", 3)}.get(kind.removesuffix("_soa"))
+    lanes = kind in ("wheel", "lanes")
+    spread_in, spread_out = _SPREAD.get(kind.removesuffix("_soa"), ((), ()))
 
     def lane(j: int) -> str:
         c, wheel = divmod(j, 4)
         return f"{c} * L + {wheel} * V + v" if soa else f"{c} * L + wb + {wheel}"
 
     def read(k: int, j: int) -> tuple[str, bool]:
-        if kind == "wheel" and k == 0:
+        if lanes and k != last:
             return f"{reads[k]}[{j} * L + {lane_i}]", False
-        if spread == ("in", k):
+        if k in spread_in:
             return f"{reads[k]}[{lane(j)}]", False
         if soa and k != last:
             return f"{reads[k]}[{j} * V + v]", False
@@ -250,17 +470,17 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
 
     def write(key: tuple[int, int], value: str) -> str:
         k, j = key
-        if kind == "wheel":
+        if lanes:
             return f"{writes[k]}[{j} * L + {lane_i}] = {value};"
-        if spread == ("out", k):
+        if k in spread_out:
             return f"{writes[k]}[{lane(j)}] = {value};"
         if soa:
             return f"{writes[k]}[{j} * V + v] = {value};"
         return f"{writes[k]}[{j}] = {value};"
 
     keys = [(k, j) for k in range(F.n_out()) for j in range(F.nnz_out(k))]
-    given = None
-    if kind != "wheel":
+    given = None  # the parts whose inputs 0 and 1 are x and u
+    if kind.removesuffix("_soa") in ("pre", "post", "mid"):
         given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
     fractions = FRACTIONS if kind == "wheel" else 0
     return straight_lines(F, read, write, keys, prefix=prefix, given=given, fractions=fractions)
@@ -271,7 +491,7 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
 BLOCK = 4
 
 _TEMPLATE = """\
-/* tmeasy_lanes: the two-track vehicle's explicit steps, the four tires in SIMD lanes.
+/* tmeasy_lanes: the two-track vehicle's fixed steps, the four tires in SIMD lanes.
    Written by tmeasy-sym (codegen.vehicle_lanes). */
 #if defined(__GNUC__) && !defined(__clang__)
 /* No traps observed (the blends if-convert); the first scheduling pass, before the
@@ -410,6 +630,59 @@ LANES_WHEELS(lanes_wheels1, 4)
 #define LANES_WHEEL_BODY {wheel2_macro}
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
+/* The four tires with their Jacobians w.r.t. the inputs the state gives (wheel_jac:
+   o and the nonzeros jo of each lane), one per lane. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_wheels_jac(const double *restrict w, const double *restrict qj, double *restrict o,
+                 double *restrict jo) {{
+  const int L = 4;
+  {wheel_jac}
+}}
+
+/* The linearly implicit trapezoidal step's parts (implicit_parts): mid, one vehicle's
+   derivatives (the four wheels' in lanes); elim, each wheel's block eliminated (a
+   loop over the four lanes); final, the Schur complement solved and the step. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_mid(const double *restrict x, const double *restrict u, const double *restrict o,
+          const double *restrict qm, const double *restrict trig, double *restrict fr,
+          double *restrict s0, double *restrict fz, double *restrict pw, double *restrict foz,
+          double *restrict forr) {{
+  const int L = 4, wb = 0;
+  {mid}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_elim(const double *restrict jo, const double *restrict foz, const double *restrict forr,
+           const double *restrict pw, const double *restrict fz, const double *restrict qe,
+           double *restrict sc, double *restrict rc, double *restrict d, double *restrict qz) {{
+  const int L = 4;
+  {elim}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_final(const double *restrict x, const double *restrict fr, const double *restrict s0,
+            const double *restrict sc, const double *restrict rc, const double *restrict d,
+            const double *restrict qz, const double *restrict q, double *restrict xn) {{
+  const int L = 4, wb = 0;
+  {final}
+}}
+
+/* The linearly implicit trapezoidal step of one vehicle x -> xn (su = cos and sin of
+   its steering angle). */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_lintrap1(const double *restrict x, const double *restrict u, const double *restrict su,
+               const double *restrict q, double *restrict xn) {{
+  double w[NW * 4], g[2], o[NO * 4], jo[{nj} * 4], trig[4];
+  double fr[{n_fr}], s0[{n_s0}], fz[4 * 4], pw[{n_p} * 4], foz[{n_foz} * 4], forr[{n_for} * 4];
+  double sc[{n_sc} * 4], rc[{n_rc} * 4], d[4 * 4], qz[{n_qz} * 4];
+  lanes_sincos(1, x + 2, trig, trig + 1);
+  trig[2] = su[0];
+  trig[3] = su[1];
+  lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
+  lanes_wheels_jac(w, q + {q_wheel_jac}, o, jo);
+  lanes_mid(x, u, o, q + {q_mid}, trig, fr, s0, fz, pw, foz, forr);
+  lanes_elim(jo, foz, forr, pw, fz, q + {q_elim}, sc, rc, d, qz);
+  lanes_final(x, fr, s0, sc, rc, d, qz, q, xn);
+}}
+
 /* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
    its steering angle.  A function of its own, so that the step's variants share it. */
 TMEASY_CLONES __attribute__((noinline)) static void
@@ -447,13 +720,17 @@ lanes_rhsB(const double *restrict x, const double *restrict u, const double *res
 
 /* One step of b vehicles (b = 1, or B in structures of arrays): x -> xn, u held, q
    from prepare (h = q[0]); scheme 0 explicit Euler, x + h*k1; 1 Heun,
-   x + h/2*(k1 + k2). */
+   x + h/2*(k1 + k2); 2 the linearly implicit trapezoidal rule (b = 1 only). */
 static inline __attribute__((always_inline)) void
 lanes_step(const int scheme, const int b, const double *restrict x, const double *restrict u,
            const double *restrict su, const double *restrict q, double *restrict xn) {{
   const double h = q[0];
   double k1[NX * B];
   int j;
+  if (scheme == 2) {{
+    lanes_lintrap1(x, u, su, q, xn);
+    return;
+  }}
   LANES_RHS_OF(b, x, u, su, q, k1);
   if (scheme == 0) {{
     for (j = 0; j < NX * b; ++j) xn[j] = x[j] + h * k1[j];
@@ -480,6 +757,13 @@ void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
   double su[2];
   lanes_sincos(1, u, su, su + 1);
   lanes_step(1, 1, x, u, su, q, xn);
+}}
+TMEASY_CLONES
+void tmeasy_lanes_linear_trapezoidal(const double *restrict x, const double *restrict u,
+                                     const double *restrict q, double *restrict xn) {{
+  double su[2];
+  lanes_sincos(1, u, su, su + 1);
+  lanes_step(2, 1, x, u, su, q, xn);
 }}
 
 /* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U (b = 1,
@@ -523,21 +807,25 @@ static void NAME(long t, long blocks, long n, long k, double *restrict X, \\
 }}
 LANES_UNIT(lanes_unit_euler, 0)
 LANES_UNIT(lanes_unit_heun, 1)
+LANES_UNIT(lanes_unit_lintrap, 2) /* one vehicle a unit (no blocks, below) */
 
 static void lanes_unit(int scheme, long t, long blocks, long n, long k, double *X,
                        const double *U, const double *q, long q_stride) {{
   if (scheme == 0)
     lanes_unit_euler(t, blocks, n, k, X, U, q, q_stride);
-  else
+  else if (scheme == 1)
     lanes_unit_heun(t, blocks, n, k, X, U, q, q_stride);
+  else
+    lanes_unit_lintrap(t, blocks, n, k, X, U, q, q_stride);
 }}
 
-/* The batch call: scheme 0 (explicit Euler) or 1 (Heun), n vehicles, k steps.  The
-   threads take units in turn (dynamic schedule: a thread on a core that other work
-   shares takes fewer); each vehicle's steps are the same whoever takes them. */
+/* The batch call: scheme 0 (explicit Euler), 1 (Heun) or 2 (the linearly implicit
+   trapezoidal rule, one vehicle at a time), n vehicles, k steps.  The threads take
+   units in turn (dynamic schedule: a thread on a core that other work shares takes
+   fewer); each vehicle's steps are the same whoever takes them. */
 void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
                         const double *q, long q_stride, int threads) {{
-  const long blocks = q_stride == 0 ? n / B : 0;
+  const long blocks = q_stride == 0 && scheme != 2 ? n / B : 0;
   const long units = blocks + (n - blocks * B);
   long t;
 #ifdef _OPENMP
@@ -555,23 +843,57 @@ void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
 
 def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
     """C of the lane kernel (module docstring) and the three hoisted parts."""
-    pre, wheel, post = parts = _hoisted(tire)
-    offsets = [1, 1 + pre.size, 1 + pre.size + wheel.size]
+    pre, wheel, post, wheel_jac, mid, elim, final = parts = _hoisted(tire)
+    offsets = list(accumulate((1, *(part.size for part in parts))))
     wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
     wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
+    sizes = {
+        "nj": wheel_jac.prepared.nnz_out(1),
+        **{f"n_{n}": mid.prepared.nnz_out(k) for k, n in enumerate(("fr", "s0"))},
+        **{f"n_{n}": mid.prepared.nnz_out(k) // 4 for k, n in ((3, "p"), (4, "foz"), (5, "for"))},
+        **{f"n_{n}": elim.prepared.nnz_out(k) for k, n in ((0, "sc"), (1, "rc"), (3, "qz"))},
+    }
     source = _TEMPLATE.format(
         nx=NX,
         nu=NU,
-        nq=offsets[2] + post.size,
+        nq=offsets[6],
         nw=len(WHEEL_INPUTS),
         no=len(WHEEL_OUTPUTS),
         block=BLOCK,
         q_pre=offsets[0],
         q_wheel=offsets[1],
         q_post=offsets[2],
-        pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
+        q_wheel_jac=offsets[3],
+        q_mid=offsets[4],
+        q_elim=offsets[5],
+        **sizes,
+        # no division deferred: the Jacobian's products of fractions cost more than
+        # the divisions they save (about 430 ns for the four tires instead of 550)
+        wheel_jac=_part(wheel_jac.prepared, "w", {0: "w", 1: "qj"}, {0: "o", 1: "jo"}, "lanes"),
+        mid=_part(
+            mid.prepared,
+            "m",
+            {0: "x", 1: "u", 2: "o", 3: "qm"},
+            {0: "fr", 1: "s0", 2: "fz", 3: "pw", 4: "foz", 5: "forr"},
+            "mid",
+        ),
+        elim=_part(
+            elim.prepared,
+            "e",
+            {0: "jo", 1: "foz", 2: "forr", 3: "pw", 4: "fz", 5: "qe"},
+            {0: "sc", 1: "rc", 2: "d", 3: "qz"},
+            "lanes",
+        ),
+        final=_part(
+            final.prepared,
+            "f",
+            {0: "x", 1: "fr", 2: "s0", 3: "sc", 4: "rc", 5: "d", 6: "qz", 7: "q", 8: "q"},
+            {0: "xn"},
+            "final",
+        ),
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
         wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
+        pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
         post=_part(
             post.prepared, "o", {0: "x", 1: "u", 2: "g", 3: "o", 4: "qo"}, {0: "f"}, "post"
         ),
@@ -590,6 +912,10 @@ def _pointer(a: np.ndarray):
     return a.ctypes.data_as(_DOUBLES)
 
 
+#: The C single step of each scheme of :data:`LANE_SCHEMES`.
+_STEPS = ("tmeasy_lanes_euler", "tmeasy_lanes_heun", "tmeasy_lanes_linear_trapezoidal")
+
+
 def _scheme(scheme: str) -> int:
     if scheme not in LANE_SCHEMES:
         raise ParameterError("scheme", scheme, f"must be one of {', '.join(LANE_SCHEMES)}")
@@ -598,7 +924,7 @@ def _scheme(scheme: str) -> int:
 
 @dataclass(frozen=True, slots=True)
 class VehicleLanes:
-    """A loaded lane kernel (:func:`vehicle_lanes`): both schemes of :data:`LANE_SCHEMES`.
+    """A loaded lane kernel (:func:`vehicle_lanes`): the schemes of :data:`LANE_SCHEMES`.
 
     Attributes
     ----------
@@ -623,12 +949,15 @@ class VehicleLanes:
         """q of the road values, the tire and vehicle vectors and the step h [s] (once per run)."""
         if not 0 < float(h) < np.inf:
             raise ParameterError("h", h, "must be a finite number > 0 [s]")
-        pre, wheel, post = self._parts
+        pre, wheel, post, wheel_jac, mid, elim, _ = self._parts
         q = np.concatenate([
             [float(h)],
             np.asarray(pre.prepare(road, p_vehicle), dtype=float).ravel(),
             np.asarray(wheel.prepare(p_tire, p_vehicle), dtype=float).ravel(),
             np.asarray(post.prepare(p_vehicle), dtype=float).ravel(),
+            np.asarray(wheel_jac.prepare(p_tire, p_vehicle), dtype=float).ravel(),
+            np.asarray(mid.prepare(road, p_vehicle, float(h)), dtype=float).ravel(),
+            np.asarray(elim.prepare(float(h)), dtype=float).ravel(),
         ])  # fmt: skip
         if q.size != self.nq:
             raise ParameterError("q", q.size, f"the kernel takes {self.nq} values")
@@ -640,7 +969,7 @@ class VehicleLanes:
         x, u, q = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, u, q))
         _check(x, NX, "x"), _check(u, NU, "u"), _check(q, self.nq, "q")
         out = np.empty(NX)
-        call = self._library.tmeasy_lanes_heun if code else self._library.tmeasy_lanes_euler
+        call = getattr(self._library, _STEPS[code])
         call(_pointer(x), _pointer(u), _pointer(q), _pointer(out))
         return out
 
@@ -658,7 +987,8 @@ class VehicleLanes:
         k : int
             Steps (>= 0).
         scheme : str
-            ``"heun"`` (default) or ``"explicit_euler"``.
+            ``"heun"`` (default), ``"explicit_euler"`` or ``"linear_trapezoidal"``
+            (one vehicle at a time).
         threads : int
             OpenMP threads (taking blocks of vehicles in turn).
 
@@ -714,7 +1044,7 @@ def vehicle_lanes(
         library = ctypes.CDLL(str(path))
         for name in ("tmeasy_lanes_openmp", "tmeasy_lanes_nq", "tmeasy_lanes_block"):
             getattr(library, name).restype = ctypes.c_int
-        for name in ("tmeasy_lanes_euler", "tmeasy_lanes_heun"):
+        for name in _STEPS:
             getattr(library, name).restype = None
             getattr(library, name).argtypes = [_DOUBLES] * 4
         library.tmeasy_lanes_sincos.restype = None
@@ -726,7 +1056,7 @@ def vehicle_lanes(
         ]
         return library
 
-    what = "the vehicle's lane kernel (explicit Euler and Heun)"
+    what = "the vehicle's lane kernel (explicit Euler, Heun, linearly implicit trapezoidal)"
     library = load_compiled("tmeasy_lanes", source, load, compiler, what=what, level=LEVEL)
     return VehicleLanes(
         path=Path(library._name),
@@ -807,6 +1137,8 @@ int main(int argc, char **argv) {
   int threads;
   printf("tmeasy_lanes_euler_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_euler, x, u, n));
   printf("tmeasy_lanes_heun_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_heun, x, u, n));
+  printf("tmeasy_lanes_linear_trapezoidal_ns %%.6g\\n",
+         1e9 * per_call(tmeasy_lanes_linear_trapezoidal, x, u, n));
   for (threads = 1; threads <= 2; ++threads) {
     printf("batch_euler_%%d_per_s %%.6g\\n", threads, rate(0, x, u, vehicles, k, threads));
     printf("batch_heun_%%d_per_s %%.6g\\n", threads, rate(1, x, u, vehicles, k, threads));
@@ -830,8 +1162,9 @@ def lanes_bench(
 ) -> dict[str, float]:
     """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
 
-    Keys ``tmeasy_lanes_euler`` and ``tmeasy_lanes_heun`` [ns per single step,
-    the best of 60 loops of ``calls``/20 calls], ``batch_euler_T`` and
+    Keys ``tmeasy_lanes_euler``, ``tmeasy_lanes_heun`` and
+    ``tmeasy_lanes_linear_trapezoidal`` [ns per single step, the best of 60
+    loops of ``calls``/20 calls], ``batch_euler_T`` and
     ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
     vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads].
     Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has it, as
