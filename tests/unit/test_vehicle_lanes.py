@@ -40,7 +40,7 @@ def pair():
 def kernel(pair):
     if find_compiler() is None:
         pytest.skip("no C compiler found")
-    return vehicle_lanes(pair[0])
+    return vehicle_lanes(pair[0], implicit=True)
 
 
 def casadi_step(tire, scheme: str, solver: str = "blocks"):
@@ -160,7 +160,7 @@ def test_a_stiff_step_needs_the_jacobian(kernel, pair, tire_name):
     same W), and far from explicit Euler's (the step W^-1 f with J = 0): a wrong
     Jacobian would show.  Stand-still (vehicle 0) included."""
     tire = pair[0] if tire_name == "hmmwv" else paper_tire()
-    lanes = kernel if tire_name == "hmmwv" else vehicle_lanes(tire)
+    lanes = kernel if tire_name == "hmmwv" else vehicle_lanes(tire, implicit=True)
     h, pt, pv = 0.05, tire_vector(tire), vehicle_vector(pair[1])
     q = lanes.prepare(ROAD, pt, pv, h)
     X, U = states(6, seed=21)
@@ -256,7 +256,7 @@ def test_the_paper_tire_steps_as_the_casadi_step(pair, scheme):
     if find_compiler() is None:
         pytest.skip("no C compiler found")
     tire, vehicle = paper_tire(), pair[1]
-    kernel = vehicle_lanes(tire)
+    kernel = vehicle_lanes(tire, implicit=scheme == "linear_trapezoidal")
     pt, pv = tire_vector(tire), vehicle_vector(vehicle)
     q = kernel.prepare(ROAD, pt, pv, H)
     X, U = states(9, seed=13)
@@ -266,6 +266,32 @@ def test_the_paper_tire_steps_as_the_casadi_step(pair, scheme):
     )
     got = np.column_stack([kernel.step(X[:, i], U[:, i], q, scheme) for i in range(9)])
     assert_close(got, want)
+
+
+def test_the_explicit_kernel_steps_as_the_implicit_one_and_refuses_its_scheme(kernel, pair):
+    """vehicle_lanes without ``implicit``: no implicit step in its C, Euler and Heun
+    (single and batch) bit for bit the implicit kernel's, linear_trapezoidal refused."""
+    tire, vehicle = pair
+    explicit = vehicle_lanes(tire)
+    assert kernel.implicit and not explicit.implicit and explicit.nq < kernel.nq
+    assert not hasattr(explicit._library, "tmeasy_lanes_linear_trapezoidal")
+    assert len(lanes_source(tire)[0]) < 0.5 * len(lanes_source(tire, implicit=True)[0])
+    pt, pv = tire_vector(tire), vehicle_vector(vehicle)
+    q, qi = explicit.prepare(ROAD, pt, pv, H), kernel.prepare(ROAD, pt, pv, H)
+    np.testing.assert_array_equal(q, qi[: q.size])
+    X, U = states(6, seed=8)
+    for scheme in ("explicit_euler", "heun"):
+        for x, u in zip(X.T, U.T, strict=True):
+            np.testing.assert_array_equal(
+                explicit.step(x, u, q, scheme), kernel.step(x, u, qi, scheme)
+            )
+        np.testing.assert_array_equal(
+            explicit.batch(X, U, q, 2, scheme=scheme), kernel.batch(X, U, qi, 2, scheme=scheme)
+        )
+    for call in (lambda: explicit.step(X[:, 0], U[:, 0], q, "linear_trapezoidal"),
+                 lambda: explicit.batch(X, U, q, 1, scheme="linear_trapezoidal")):  # fmt: skip
+        with pytest.raises(ParameterError, match="implicit=True"):
+            call()
 
 
 def _divisions(lines) -> int:

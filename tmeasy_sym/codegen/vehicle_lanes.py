@@ -66,7 +66,9 @@ rest (``pre``, the sines and cosines, the calls) about 100 ns.
 The same C holds the batch call ``tmeasy_lanes_batch``: N vehicles, each
 its own state, controls and (optionally) q, stepped k times with the
 controls held; the arrays are structures of arrays (state j of vehicle i at
-``j*N + i``).  The implicit step goes one vehicle at a time.  For the
+``j*N + i``).  The implicit step is a kernel of its own (``vehicle_lanes(...,
+implicit=True)``: the explicit kernel's users neither build nor load its
+160 kB of C) and goes one vehicle at a time.  For the
 explicit steps, with one q for all, the vehicles go in blocks of
 :data:`BLOCK` = 4, each block's states gathered into local structures of
 arrays for its k steps: ``pre`` and ``post`` are loops over the block's
@@ -374,15 +376,20 @@ def implicit_parts(tire: TireParameters | TireStructure) -> tuple[ca.Function, .
     return wheel_jac, mid, elim, final
 
 
-def _hoisted(tire: TireParameters | TireStructure) -> tuple[Hoisted, ...]:
-    """pre, wheel, post, wheel_jac, mid, elim and final split by :func:`~.hoist.hoist`
-    (final: its divisions shared only, h read from q[0])."""
+def _hoisted(tire: TireParameters | TireStructure, implicit: bool) -> tuple[Hoisted, ...]:
+    """pre, wheel and post split by :func:`~.hoist.hoist`; with ``implicit`` also
+    wheel_jac, mid, elim and final (final: its divisions shared only, h read from q[0])."""
     pre, wheel, post = vehicle_parts(tire)
-    wheel_jac, mid, elim, final = implicit_parts(tire)
-    return (
+    explicit = (
         hoist(pre, ("road", "p_vehicle")),
         hoist(wheel, ("p_tire", "p_vehicle")),
         hoist(post, ("p_vehicle",)),
+    )
+    if not implicit:
+        return explicit
+    wheel_jac, mid, elim, final = implicit_parts(tire)
+    return (
+        *explicit,
         hoist(wheel_jac, ("p_tire", "p_vehicle")),
         hoist(mid, ("road", "p_vehicle", "h")),
         hoist(elim, ("h",)),
@@ -526,6 +533,8 @@ _TEMPLATE = """\
 #define NW {nw}
 #define NO {no}
 #define B {block}
+/* 1: the linearly implicit trapezoidal step too (vehicle_lanes(..., implicit=True)) */
+#define TMEASY_LANES_IMPLICIT {implicit}
 
 int tmeasy_lanes_openmp(void) {{
 #ifdef _OPENMP
@@ -536,6 +545,7 @@ int tmeasy_lanes_openmp(void) {{
 }}
 int tmeasy_lanes_nq(void) {{ return NQ; }}
 int tmeasy_lanes_block(void) {{ return B; }}
+int tmeasy_lanes_implicit(void) {{ return TMEASY_LANES_IMPLICIT; }}
 
 /* Wheel loads and contact velocities of one vehicle: w (NW entries of each of the L
    lanes, this vehicle's four from lane wb), g = (gx, gy). */
@@ -630,6 +640,7 @@ LANES_WHEELS(lanes_wheels1, 4)
 #define LANES_WHEEL_BODY {wheel2_macro}
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
+#if TMEASY_LANES_IMPLICIT
 /* The four tires with their Jacobians w.r.t. the inputs the state gives (wheel_jac:
    o and the nonzeros jo of each lane), one per lane. */
 TMEASY_CLONES __attribute__((noinline)) static void
@@ -682,6 +693,7 @@ lanes_lintrap1(const double *restrict x, const double *restrict u, const double 
   lanes_elim(jo, foz, forr, pw, fz, q + {q_elim}, sc, rc, d, qz);
   lanes_final(x, fr, s0, sc, rc, d, qz, q, xn);
 }}
+#endif
 
 /* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
    its steering angle.  A function of its own, so that the step's variants share it. */
@@ -727,10 +739,12 @@ lanes_step(const int scheme, const int b, const double *restrict x, const double
   const double h = q[0];
   double k1[NX * B];
   int j;
+#if TMEASY_LANES_IMPLICIT
   if (scheme == 2) {{
     lanes_lintrap1(x, u, su, q, xn);
     return;
   }}
+#endif
   LANES_RHS_OF(b, x, u, su, q, k1);
   if (scheme == 0) {{
     for (j = 0; j < NX * b; ++j) xn[j] = x[j] + h * k1[j];
@@ -758,6 +772,7 @@ void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
   lanes_sincos(1, u, su, su + 1);
   lanes_step(1, 1, x, u, su, q, xn);
 }}
+#if TMEASY_LANES_IMPLICIT
 TMEASY_CLONES
 void tmeasy_lanes_linear_trapezoidal(const double *restrict x, const double *restrict u,
                                      const double *restrict q, double *restrict xn) {{
@@ -765,6 +780,7 @@ void tmeasy_lanes_linear_trapezoidal(const double *restrict x, const double *res
   lanes_sincos(1, u, su, su + 1);
   lanes_step(2, 1, x, u, su, q, xn);
 }}
+#endif
 
 /* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U (b = 1,
    or B: x, u a block's structures of arrays). */
@@ -807,7 +823,9 @@ static void NAME(long t, long blocks, long n, long k, double *restrict X, \\
 }}
 LANES_UNIT(lanes_unit_euler, 0)
 LANES_UNIT(lanes_unit_heun, 1)
+#if TMEASY_LANES_IMPLICIT
 LANES_UNIT(lanes_unit_lintrap, 2) /* one vehicle a unit (no blocks, below) */
+#endif
 
 static void lanes_unit(int scheme, long t, long blocks, long n, long k, double *X,
                        const double *U, const double *q, long q_stride) {{
@@ -815,8 +833,10 @@ static void lanes_unit(int scheme, long t, long blocks, long n, long k, double *
     lanes_unit_euler(t, blocks, n, k, X, U, q, q_stride);
   else if (scheme == 1)
     lanes_unit_heun(t, blocks, n, k, X, U, q, q_stride);
+#if TMEASY_LANES_IMPLICIT
   else
     lanes_unit_lintrap(t, blocks, n, k, X, U, q, q_stride);
+#endif
 }}
 
 /* The batch call: scheme 0 (explicit Euler), 1 (Heun) or 2 (the linearly implicit
@@ -841,56 +861,75 @@ void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
 """
 
 
-def lanes_source(tire: TireParameters | TireStructure) -> tuple[str, tuple]:
-    """C of the lane kernel (module docstring) and the three hoisted parts."""
-    pre, wheel, post, wheel_jac, mid, elim, final = parts = _hoisted(tire)
-    offsets = list(accumulate((1, *(part.size for part in parts))))
-    wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
-    wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
-    sizes = {
+#: The template's fields of the implicit step where the kernel has none (the text
+#: between ``#if TMEASY_LANES_IMPLICIT`` and ``#endif``, left out by the preprocessor).
+_NO_IMPLICIT_C = {
+    **dict.fromkeys(("wheel_jac", "mid", "elim", "final"), ""),
+    **dict.fromkeys(("q_wheel_jac", "q_mid", "q_elim", "nj", "n_fr", "n_s0", "n_p",
+                     "n_foz", "n_for", "n_sc", "n_rc", "n_qz"), 1),
+}  # fmt: skip
+
+
+def _implicit_c(parts: tuple, offsets: list[int]) -> dict:
+    """The template's fields of the implicit step: its parts' C and sizes."""
+    wheel_jac, mid, elim, final = parts[3:]
+    return {
+        "q_wheel_jac": offsets[3],
+        "q_mid": offsets[4],
+        "q_elim": offsets[5],
         "nj": wheel_jac.prepared.nnz_out(1),
         **{f"n_{n}": mid.prepared.nnz_out(k) for k, n in enumerate(("fr", "s0"))},
         **{f"n_{n}": mid.prepared.nnz_out(k) // 4 for k, n in ((3, "p"), (4, "foz"), (5, "for"))},
         **{f"n_{n}": elim.prepared.nnz_out(k) for k, n in ((0, "sc"), (1, "rc"), (3, "qz"))},
-    }
-    source = _TEMPLATE.format(
-        nx=NX,
-        nu=NU,
-        nq=offsets[6],
-        nw=len(WHEEL_INPUTS),
-        no=len(WHEEL_OUTPUTS),
-        block=BLOCK,
-        q_pre=offsets[0],
-        q_wheel=offsets[1],
-        q_post=offsets[2],
-        q_wheel_jac=offsets[3],
-        q_mid=offsets[4],
-        q_elim=offsets[5],
-        **sizes,
         # no division deferred: the Jacobian's products of fractions cost more than
         # the divisions they save (about 430 ns for the four tires instead of 550)
-        wheel_jac=_part(wheel_jac.prepared, "w", {0: "w", 1: "qj"}, {0: "o", 1: "jo"}, "lanes"),
-        mid=_part(
+        "wheel_jac": _part(wheel_jac.prepared, "w", {0: "w", 1: "qj"}, {0: "o", 1: "jo"}, "lanes"),
+        "mid": _part(
             mid.prepared,
             "m",
             {0: "x", 1: "u", 2: "o", 3: "qm"},
             {0: "fr", 1: "s0", 2: "fz", 3: "pw", 4: "foz", 5: "forr"},
             "mid",
         ),
-        elim=_part(
+        "elim": _part(
             elim.prepared,
             "e",
             {0: "jo", 1: "foz", 2: "forr", 3: "pw", 4: "fz", 5: "qe"},
             {0: "sc", 1: "rc", 2: "d", 3: "qz"},
             "lanes",
         ),
-        final=_part(
+        "final": _part(
             final.prepared,
             "f",
             {0: "x", 1: "fr", 2: "s0", 3: "sc", 4: "rc", 5: "d", 6: "qz", 7: "q", 8: "q"},
             {0: "xn"},
             "final",
         ),
+    }
+
+
+def lanes_source(
+    tire: TireParameters | TireStructure, implicit: bool = False
+) -> tuple[str, tuple]:
+    """C of the lane kernel (module docstring) and its hoisted parts: pre, wheel and
+    post; with ``implicit`` the linearly implicit step too (and its four parts)."""
+    parts = _hoisted(tire, implicit)
+    pre, wheel, post = parts[:3]
+    offsets = list(accumulate((1, *(part.size for part in parts))))
+    wheel_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel")
+    wheel2_c = _part(wheel.prepared, "w", {0: "w", 1: "qw"}, {0: "o"}, "wheel2")
+    source = _TEMPLATE.format(
+        nx=NX,
+        nu=NU,
+        nq=offsets[-1],
+        nw=len(WHEEL_INPUTS),
+        no=len(WHEEL_OUTPUTS),
+        block=BLOCK,
+        implicit=int(implicit),
+        q_pre=offsets[0],
+        q_wheel=offsets[1],
+        q_post=offsets[2],
+        **(_implicit_c(parts, offsets) if implicit else _NO_IMPLICIT_C),
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
         wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
         pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
@@ -936,12 +975,17 @@ class VehicleLanes:
         Size of q (:meth:`prepare`).
     block : int
         Vehicles whose tires share one loop of lanes in the batch call.
+    implicit : bool
+        Whether the kernel has the linearly implicit trapezoidal step
+        (``vehicle_lanes(..., implicit=True)``); without it, explicit Euler and
+        Heun only.
     """
 
     path: Path
     openmp: bool
     nq: int
     block: int
+    implicit: bool
     _parts: tuple = field(repr=False)
     _library: object = field(repr=False)
 
@@ -949,23 +993,37 @@ class VehicleLanes:
         """q of the road values, the tire and vehicle vectors and the step h [s] (once per run)."""
         if not 0 < float(h) < np.inf:
             raise ParameterError("h", h, "must be a finite number > 0 [s]")
-        pre, wheel, post, wheel_jac, mid, elim, _ = self._parts
-        q = np.concatenate([
+        pre, wheel, post = self._parts[:3]
+        values = [
             [float(h)],
-            np.asarray(pre.prepare(road, p_vehicle), dtype=float).ravel(),
-            np.asarray(wheel.prepare(p_tire, p_vehicle), dtype=float).ravel(),
-            np.asarray(post.prepare(p_vehicle), dtype=float).ravel(),
-            np.asarray(wheel_jac.prepare(p_tire, p_vehicle), dtype=float).ravel(),
-            np.asarray(mid.prepare(road, p_vehicle, float(h)), dtype=float).ravel(),
-            np.asarray(elim.prepare(float(h)), dtype=float).ravel(),
-        ])  # fmt: skip
+            pre.prepare(road, p_vehicle),
+            wheel.prepare(p_tire, p_vehicle),
+            post.prepare(p_vehicle),
+        ]
+        if self.implicit:
+            wheel_jac, mid, elim, _ = self._parts[3:]
+            values += [
+                wheel_jac.prepare(p_tire, p_vehicle),
+                mid.prepare(road, p_vehicle, float(h)),
+                elim.prepare(float(h)),
+            ]
+        q = np.concatenate([np.asarray(v, dtype=float).ravel() for v in values])
         if q.size != self.nq:
             raise ParameterError("q", q.size, f"the kernel takes {self.nq} values")
         return q
 
+    def _code(self, scheme: str) -> int:
+        code = _scheme(scheme)
+        if code == 2 and not self.implicit:
+            raise ParameterError(
+                "scheme", scheme, "needs the kernel with the implicit step: "
+                "vehicle_lanes(tire, implicit=True)",
+            )  # fmt: skip
+        return code
+
     def step(self, x, u, q, scheme: str = "heun") -> np.ndarray:
         """One step of one vehicle: the 24 states after h (``q`` from :meth:`prepare`)."""
-        code = _scheme(scheme)
+        code = self._code(scheme)
         x, u, q = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (x, u, q))
         _check(x, NX, "x"), _check(u, NU, "u"), _check(q, self.nq, "q")
         out = np.empty(NX)
@@ -996,7 +1054,7 @@ class VehicleLanes:
         -------
         ndarray (24, N): the states after k steps (a new array).
         """
-        code = _scheme(scheme)
+        code = self._code(scheme)
         X = np.array(X, dtype=np.float64, order="C", copy=True)
         if X.ndim != 2 or X.shape[0] != NX:
             raise ParameterError("X", X.shape, f"must be ({NX}, N)")
@@ -1027,9 +1085,14 @@ def _check(a: np.ndarray, size: int, name: str) -> None:
 
 
 def vehicle_lanes(
-    tire: TireParameters | TireStructure, compiler: str | None = None
+    tire: TireParameters | TireStructure, compiler: str | None = None, *, implicit: bool = False
 ) -> VehicleLanes:
     """The lane kernel of ``tire``'s structure (any values of it), from the kernel cache.
+
+    Explicit Euler and Heun; with ``implicit`` the linearly implicit
+    trapezoidal step too, in a kernel of its own (its parts take some 160 kB
+    more C, which the explicit kernel's users neither build nor load: the
+    explicit steps stay as fast as they were).
 
     Raises
     ------
@@ -1038,13 +1101,15 @@ def vehicle_lanes(
     KernelBuildError
         The compiler failed, or the cache folder cannot be written.
     """
-    source, parts = lanes_source(tire)
+    source, parts = lanes_source(tire, implicit)
+    steps = _STEPS if implicit else _STEPS[:2]
 
     def load(path: Path) -> ctypes.CDLL:
         library = ctypes.CDLL(str(path))
-        for name in ("tmeasy_lanes_openmp", "tmeasy_lanes_nq", "tmeasy_lanes_block"):
+        for name in ("tmeasy_lanes_openmp", "tmeasy_lanes_nq", "tmeasy_lanes_block",
+                     "tmeasy_lanes_implicit"):  # fmt: skip
             getattr(library, name).restype = ctypes.c_int
-        for name in _STEPS:
+        for name in steps:
             getattr(library, name).restype = None
             getattr(library, name).argtypes = [_DOUBLES] * 4
         library.tmeasy_lanes_sincos.restype = None
@@ -1056,13 +1121,16 @@ def vehicle_lanes(
         ]
         return library
 
-    what = "the vehicle's lane kernel (explicit Euler, Heun, linearly implicit trapezoidal)"
+    what = "the vehicle's lane kernel (explicit Euler and Heun" + (
+        ", linearly implicit trapezoidal)" if implicit else ")"
+    )
     library = load_compiled("tmeasy_lanes", source, load, compiler, what=what, level=LEVEL)
     return VehicleLanes(
         path=Path(library._name),
         openmp=bool(library.tmeasy_lanes_openmp()),
         nq=int(library.tmeasy_lanes_nq()),
         block=int(library.tmeasy_lanes_block()),
+        implicit=bool(library.tmeasy_lanes_implicit()),
         _parts=parts,
         _library=library,
     )
@@ -1135,14 +1203,18 @@ int main(int argc, char **argv) {
   double x[NX] = {%(x)s};
   const double u[NU] = {%(u)s};
   int threads;
-  printf("tmeasy_lanes_euler_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_euler, x, u, n));
-  printf("tmeasy_lanes_heun_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_heun, x, u, n));
+#if TMEASY_LANES_IMPLICIT /* the implicit kernel: its own step */
   printf("tmeasy_lanes_linear_trapezoidal_ns %%.6g\\n",
          1e9 * per_call(tmeasy_lanes_linear_trapezoidal, x, u, n));
+  (void)threads, (void)vehicles, (void)k, (void)rate;
+#else
+  printf("tmeasy_lanes_euler_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_euler, x, u, n));
+  printf("tmeasy_lanes_heun_ns %%.6g\\n", 1e9 * per_call(tmeasy_lanes_heun, x, u, n));
   for (threads = 1; threads <= 2; ++threads) {
     printf("batch_euler_%%d_per_s %%.6g\\n", threads, rate(0, x, u, vehicles, k, threads));
     printf("batch_heun_%%d_per_s %%.6g\\n", threads, rate(1, x, u, vehicles, k, threads));
   }
+#endif
   return sink == 12345.678;
 }
 """
@@ -1166,9 +1238,11 @@ def lanes_bench(
     ``tmeasy_lanes_linear_trapezoidal`` [ns per single step, the best of 60
     loops of ``calls``/20 calls], ``batch_euler_T`` and
     ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
-    vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads].
-    Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has it, as
-    the cached kernel.
+    vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads]:
+    the explicit steps and the batch from the explicit kernel, the implicit
+    step from the implicit one (:func:`vehicle_lanes`), each as its user gets
+    it.  Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has
+    it, as the cached kernels.
 
     Raises
     ------
@@ -1180,36 +1254,40 @@ def lanes_bench(
         The program failed.
     """
     cc = compilers.required_compiler()
-    kernel = vehicle_lanes(tire)
-    q = kernel.prepare([0.0, 0.0, 1.0, 1.0], tire_vector(tire), vehicle_vector(vehicle), h)
-    source, _ = lanes_source(tire)
-    out = Path(directory)
-
-    def numbers(values) -> str:
-        return ", ".join(repr(float(v)) for v in values)
-
-    with atomic_folder(out) as temp:
-        (temp / "lanes.c").write_text(source)
-        (temp / "bench_lanes.c").write_text(
-            _BENCH % {"q": numbers(q), "x": numbers(x), "u": numbers(u)}
+    values = {}
+    for implicit in (False, True):  # the explicit kernel's steps, the implicit kernel's own
+        kernel = vehicle_lanes(tire, implicit=implicit)
+        q = kernel.prepare([0.0, 0.0, 1.0, 1.0], tire_vector(tire), vehicle_vector(vehicle), h)
+        out = Path(directory) / ("implicit" if implicit else "explicit")
+        program = {"q": _numbers(q), "x": _numbers(x), "u": _numbers(u)}
+        with atomic_folder(out) as temp:
+            (temp / "lanes.c").write_text(lanes_source(tire, implicit)[0])
+            (temp / "bench_lanes.c").write_text(_BENCH % program)
+        _build_bench(cc, out)
+        run = subprocess.run(
+            [str(out / "bench_lanes"), str(calls), str(vehicles), str(steps)],
+            capture_output=True,
+            text=True,
         )
+        if run.returncode != 0:
+            raise SimulationError(f"the lane benchmark failed: {run.stderr.strip()}")
+        for key, value in map(str.split, run.stdout.splitlines()):
+            values[key.removesuffix("_ns").removesuffix("_per_s")] = float(value)
+    return values
+
+
+def _numbers(values) -> str:
+    """C initializers of ``values`` (doubles, exactly)."""
+    return ", ".join(repr(float(v)) for v in values)
+
+
+def _build_bench(cc: str, out: Path) -> None:
+    """Compile ``out``'s bench_lanes.c as the cached kernel is, OpenMP where there is one."""
     flags = compilers.optimization_flags(LEVEL)
     done = None
     for extra in ((OPENMP_FLAG,), ()):
         command = [cc, *flags, *extra, "-o", "bench_lanes", "bench_lanes.c", "-lm"]
         done = subprocess.run(command, cwd=out, capture_output=True, text=True)
         if done.returncode == 0:
-            break
-    if done.returncode != 0:
-        raise compilers.BuildError(f"building the lane benchmark failed: {done.stderr.strip()}")
-    run = subprocess.run(
-        [str(out / "bench_lanes"), str(calls), str(vehicles), str(steps)],
-        capture_output=True,
-        text=True,
-    )
-    if run.returncode != 0:
-        raise SimulationError(f"the lane benchmark failed: {run.stderr.strip()}")
-    values = {}
-    for key, value in map(str.split, run.stdout.splitlines()):
-        values[key.removesuffix("_ns").removesuffix("_per_s")] = float(value)
-    return values
+            return
+    raise compilers.BuildError(f"building the lane benchmark failed: {done.stderr.strip()}")
