@@ -757,29 +757,19 @@ lanes_step(const int scheme, const int b, const double *restrict x, const double
   }}
 }}
 
-/* One step of one vehicle. */
-TMEASY_CLONES
-void tmeasy_lanes_euler(const double *restrict x, const double *restrict u,
-                        const double *restrict q, double *restrict xn) {{
-  double su[2];
-  lanes_sincos(1, u, su, su + 1);
-  lanes_step(0, 1, x, u, su, q, xn);
+/* One step of one vehicle with scheme SCHEME. */
+#define LANES_SINGLE(NAME, SCHEME) \\
+TMEASY_CLONES \\
+void NAME(const double *restrict x, const double *restrict u, const double *restrict q, \\
+          double *restrict xn) {{ \\
+  double su[2]; \\
+  lanes_sincos(1, u, su, su + 1); \\
+  lanes_step(SCHEME, 1, x, u, su, q, xn); \\
 }}
-TMEASY_CLONES
-void tmeasy_lanes_heun(const double *restrict x, const double *restrict u,
-                       const double *restrict q, double *restrict xn) {{
-  double su[2];
-  lanes_sincos(1, u, su, su + 1);
-  lanes_step(1, 1, x, u, su, q, xn);
-}}
+LANES_SINGLE(tmeasy_lanes_euler, 0)
+LANES_SINGLE(tmeasy_lanes_heun, 1)
 #if TMEASY_LANES_IMPLICIT
-TMEASY_CLONES
-void tmeasy_lanes_linear_trapezoidal(const double *restrict x, const double *restrict u,
-                                     const double *restrict q, double *restrict xn) {{
-  double su[2];
-  lanes_sincos(1, u, su, su + 1);
-  lanes_step(2, 1, x, u, su, q, xn);
-}}
+LANES_SINGLE(tmeasy_lanes_linear_trapezoidal, 2)
 #endif
 
 /* k steps of b vehicles i0 ... i0 + b - 1 of the structures of arrays X, U (b = 1,
