@@ -640,61 +640,7 @@ LANES_WHEELS(lanes_wheels1, 4)
 #define LANES_WHEEL_BODY {wheel2_macro}
 LANES_WHEELS(lanes_wheelsB, 4 * B)
 
-#if TMEASY_LANES_IMPLICIT
-/* The four tires with their Jacobians w.r.t. the inputs the state gives (wheel_jac:
-   o and the nonzeros jo of each lane), one per lane. */
-TMEASY_CLONES __attribute__((noinline)) static void
-lanes_wheels_jac(const double *restrict w, const double *restrict qj, double *restrict o,
-                 double *restrict jo) {{
-  const int L = 4;
-  {wheel_jac}
-}}
-
-/* The linearly implicit trapezoidal step's parts (implicit_parts): mid, one vehicle's
-   derivatives (the four wheels' in lanes); elim, each wheel's block eliminated (a
-   loop over the four lanes); final, the Schur complement solved and the step. */
-TMEASY_CLONES __attribute__((noinline)) static void
-lanes_mid(const double *restrict x, const double *restrict u, const double *restrict o,
-          const double *restrict qm, const double *restrict trig, double *restrict fr,
-          double *restrict s0, double *restrict fz, double *restrict pw, double *restrict foz,
-          double *restrict forr) {{
-  const int L = 4, wb = 0;
-  {mid}
-}}
-TMEASY_CLONES __attribute__((noinline)) static void
-lanes_elim(const double *restrict jo, const double *restrict foz, const double *restrict forr,
-           const double *restrict pw, const double *restrict fz, const double *restrict qe,
-           double *restrict sc, double *restrict rc, double *restrict d, double *restrict qz) {{
-  const int L = 4;
-  {elim}
-}}
-TMEASY_CLONES __attribute__((noinline)) static void
-lanes_final(const double *restrict x, const double *restrict fr, const double *restrict s0,
-            const double *restrict sc, const double *restrict rc, const double *restrict d,
-            const double *restrict qz, const double *restrict q, double *restrict xn) {{
-  const int L = 4, wb = 0;
-  {final}
-}}
-
-/* The linearly implicit trapezoidal step of one vehicle x -> xn (su = cos and sin of
-   its steering angle). */
-TMEASY_CLONES __attribute__((noinline)) static void
-lanes_lintrap1(const double *restrict x, const double *restrict u, const double *restrict su,
-               const double *restrict q, double *restrict xn) {{
-  double w[NW * 4], g[2], o[NO * 4], jo[{nj} * 4], trig[4];
-  double fr[{n_fr}], s0[{n_s0}], fz[4 * 4], pw[{n_p} * 4], foz[{n_foz} * 4], forr[{n_for} * 4];
-  double sc[{n_sc} * 4], rc[{n_rc} * 4], d[4 * 4], qz[{n_qz} * 4];
-  lanes_sincos(1, x + 2, trig, trig + 1);
-  trig[2] = su[0];
-  trig[3] = su[1];
-  lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
-  lanes_wheels_jac(w, q + {q_wheel_jac}, o, jo);
-  lanes_mid(x, u, o, q + {q_mid}, trig, fr, s0, fz, pw, foz, forr);
-  lanes_elim(jo, foz, forr, pw, fz, q + {q_elim}, sc, rc, d, qz);
-  lanes_final(x, fr, s0, sc, rc, d, qz, q, xn);
-}}
-#endif
-
+{implicit_parts}
 /* The right-hand side of one vehicle x[NX], u[NU] into f[NX]; su = cos and sin of
    its steering angle.  A function of its own, so that the step's variants share it. */
 TMEASY_CLONES __attribute__((noinline)) static void
@@ -850,20 +796,70 @@ void tmeasy_lanes_batch(int scheme, long n, long k, double *X, const double *U,
 }}
 """
 
+#: The implicit step's parts and the step of one vehicle (:func:`implicit_parts`), in
+#: :data:`_TEMPLATE` where the kernel has them (``vehicle_lanes(..., implicit=True)``).
+_IMPLICIT_TEMPLATE = """\
+/* The four tires with their Jacobians w.r.t. the inputs the state gives (wheel_jac:
+   o and the nonzeros jo of each lane), one per lane. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_wheels_jac(const double *restrict w, const double *restrict qj, double *restrict o,
+                 double *restrict jo) {{
+  const int L = 4;
+  {wheel_jac}
+}}
 
-#: The template's fields of the implicit step where the kernel has none (the text
-#: between ``#if TMEASY_LANES_IMPLICIT`` and ``#endif``, left out by the preprocessor).
-_NO_IMPLICIT_C = {
-    **dict.fromkeys(("wheel_jac", "mid", "elim", "final"), ""),
-    **dict.fromkeys(("q_wheel_jac", "q_mid", "q_elim", "nj", "n_fr", "n_s0", "n_p",
-                     "n_foz", "n_for", "n_sc", "n_rc", "n_qz"), 1),
-}  # fmt: skip
+/* The linearly implicit trapezoidal step's parts (implicit_parts): mid, one vehicle's
+   derivatives (the four wheels' in lanes); elim, each wheel's block eliminated (a
+   loop over the four lanes); final, the Schur complement solved and the step. */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_mid(const double *restrict x, const double *restrict u, const double *restrict o,
+          const double *restrict qm, const double *restrict trig, double *restrict fr,
+          double *restrict s0, double *restrict fz, double *restrict pw, double *restrict foz,
+          double *restrict forr) {{
+  const int L = 4, wb = 0;
+  {mid}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_elim(const double *restrict jo, const double *restrict foz, const double *restrict forr,
+           const double *restrict pw, const double *restrict fz, const double *restrict qe,
+           double *restrict sc, double *restrict rc, double *restrict d, double *restrict qz) {{
+  const int L = 4;
+  {elim}
+}}
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_final(const double *restrict x, const double *restrict fr, const double *restrict s0,
+            const double *restrict sc, const double *restrict rc, const double *restrict d,
+            const double *restrict qz, const double *restrict q, double *restrict xn) {{
+  const int L = 4, wb = 0;
+  {final}
+}}
+
+/* The linearly implicit trapezoidal step of one vehicle x -> xn (su = cos and sin of
+   its steering angle). */
+TMEASY_CLONES __attribute__((noinline)) static void
+lanes_lintrap1(const double *restrict x, const double *restrict u, const double *restrict su,
+               const double *restrict q, double *restrict xn) {{
+  double w[NW * 4], g[2], o[NO * 4], jo[{nj} * 4], trig[4];
+  double fr[{n_fr}], s0[{n_s0}], fz[4 * 4], pw[{n_p} * 4], foz[{n_foz} * 4], forr[{n_for} * 4];
+  double sc[{n_sc} * 4], rc[{n_rc} * 4], d[4 * 4], qz[{n_qz} * 4];
+  lanes_sincos(1, x + 2, trig, trig + 1);
+  trig[2] = su[0];
+  trig[3] = su[1];
+  lanes_pre(x, u, q + {q_pre}, trig, w, g, 4, 0);
+  lanes_wheels_jac(w, q + {q_wheel_jac}, o, jo);
+  lanes_mid(x, u, o, q + {q_mid}, trig, fr, s0, fz, pw, foz, forr);
+  lanes_elim(jo, foz, forr, pw, fz, q + {q_elim}, sc, rc, d, qz);
+  lanes_final(x, fr, s0, sc, rc, d, qz, q, xn);
+}}
+
+"""
 
 
-def _implicit_c(parts: tuple, offsets: list[int]) -> dict:
-    """The template's fields of the implicit step: its parts' C and sizes."""
+def _implicit_c(parts: tuple, offsets: list[int]) -> str:
+    """:data:`_IMPLICIT_TEMPLATE` filled in: the implicit parts' C and sizes."""
     wheel_jac, mid, elim, final = parts[3:]
-    return {
+    return _IMPLICIT_TEMPLATE.format(**{
+        "q_pre": offsets[0],
         "q_wheel_jac": offsets[3],
         "q_mid": offsets[4],
         "q_elim": offsets[5],
@@ -895,7 +891,7 @@ def _implicit_c(parts: tuple, offsets: list[int]) -> dict:
             {0: "xn"},
             "final",
         ),
-    }
+    })  # fmt: skip
 
 
 def lanes_source(
@@ -919,7 +915,7 @@ def lanes_source(
         q_pre=offsets[0],
         q_wheel=offsets[1],
         q_post=offsets[2],
-        **(_implicit_c(parts, offsets) if implicit else _NO_IMPLICIT_C),
+        implicit_parts=_implicit_c(parts, offsets) if implicit else "",
         wheel_macro=" \\\n  ".join(wheel_c.split("\n  ")),
         wheel2_macro=" \\\n  ".join(wheel2_c.split("\n  ")),
         pre=_part(pre.prepared, "p", {0: "x", 1: "u", 2: "qp"}, {0: "w", 1: "g"}, "pre"),
