@@ -102,14 +102,11 @@ def human_summary(s: dict[str, Any]) -> str:
     word = "optimal" if s["success"] else "NOT SOLVED, last iterate's"
     if s.get("best_so_far"):
         word = "NOT SOLVED (time budget), best adequate answer so far:"
+    head = f"two-track stop on {road}, mu {s['mu_split'][0]:g} left / {s['mu_split'][1]:g} right:"
     if d is None or d != d:  # no answer (nan, null in JSON)
-        return (
-            f"two-track stop on {road}, mu {s['mu_split'][0]:g} left / {s['mu_split'][1]:g}"
-            f" right: {s['status']}, no answer\n  {s['message']}"
-        )
+        return f"{head} {s['status']}, no answer\n  {s['message']}"
     lines = [
-        f"two-track stop on {road}, mu {s['mu_split'][0]:g} left / {s['mu_split'][1]:g} right:"
-        f" {s['status']} in {s['iterations']} iterations, {s['solve_time_s']:.3f} s"
+        f"{head} {s['status']} in {s['iterations']} iterations, {s['solve_time_s']:.3f} s"
         f" (N = {s['nodes']}, from the {s['start']} guess)",
         f"  {word} stopping distance {d:.4f} m in {s['stopping_time_s']:.4f} s"
         f" ({100 * (d / lb - 1):+.2f} % against the point-mass bound {lb:.4f} m)",
