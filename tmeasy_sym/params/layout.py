@@ -14,6 +14,7 @@ CasADi expressions by name) live here too, since they are built from it.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -146,9 +147,19 @@ class ParameterLayout:
         for group in by_group:
             self.slice(group)  # unknown group -> ParameterError
         for group, start, stop in self.groups:
-            own = (by_group[group],) if group in by_group else ()
+            chain = ((by_group[group],) if group in by_group else ()) + sources
+            if len(chain) == 1 and not isinstance(chain[0], Mapping):
+                # One object (the usual tire=tire, car=car): attributes read
+                # in one pass; a missing one falls through to the loop below,
+                # which names it.
+                source, names = chain[0], self.names[start:stop]
+                try:
+                    out[start:stop] = [float(getattr(source, name)) for name in names]
+                    continue
+                except AttributeError:
+                    pass
             for i in range(start, stop):
-                out[i] = float(_lookup(self.names[i], own + sources))
+                out[i] = float(_lookup(self.names[i], chain))
         return out
 
     def unpack(self, vector) -> dict[str, Any]:
@@ -225,11 +236,7 @@ class TireStructure:
         if isinstance(tire, TireStructure):
             return tire
         return cls(
-            names=tuple(
-                f.name
-                for f in fields(tire)
-                if f.name not in NON_MODEL_FIELDS and getattr(tire, f.name) is not None
-            ),
+            names=tuple(n for n in _model_fields(type(tire)) if getattr(tire, n) is not None),
             lateral=tire.has_axis("y"),
             load_dependent=tire.load_dependent,
             shape=tire.shape,
@@ -242,7 +249,7 @@ class TireStructure:
     @property
     def layout(self) -> ParameterLayout:
         """The layout of ``p_tire``: one group ``"tire"``."""
-        return ParameterLayout.group("tire", self.names)
+        return _tire_group(self.names)
 
     def has_axis(self, axis: str) -> bool:
         """True for ``"x"``, and for ``"y"`` when lateral data are given."""
@@ -259,11 +266,23 @@ class TireStructure:
         return "parabolic" if self.chrono8 else self.shape
 
 
+@functools.cache
+def _model_fields(cls: type) -> tuple[str, ...]:
+    """The fields of a tire parameters class that may be model values, in order."""
+    return tuple(f.name for f in fields(cls) if f.name not in NON_MODEL_FIELDS)
+
+
 def tire_layout(tire: TireParameters | TireStructure) -> ParameterLayout:
     """Layout of the tire vector ``p_tire`` (group ``"tire"``)."""
     return TireStructure.of(tire).layout
 
 
+@functools.lru_cache(maxsize=64)
+def _tire_group(names: tuple[str, ...]) -> ParameterLayout:
+    return ParameterLayout.group("tire", names)
+
+
+@functools.lru_cache(maxsize=64)
 def car_layout(car_class: type = QuarterCarParameters) -> ParameterLayout:
     """Layout of the car vector ``p_car`` (group ``"car"``) of a car parameters class."""
     return ParameterLayout.of_fields(car_class, "car")
