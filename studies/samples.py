@@ -160,7 +160,7 @@ class RodasChain:
         opts = self.options
         status = self.call(
             _pointer(x), _pointer(p), 1, _pointer(out), opts.reltol, opts.abstol,
-            FIRST_STEP, 1.0, opts.max_num_steps, _pointer(counts),
+            FIRST_STEP, 1.0, opts.max_num_steps, _pointer(counts), x.size, 1,
         )  # fmt: skip
         if status != 0:
             raise SimulationError(

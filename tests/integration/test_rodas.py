@@ -10,7 +10,7 @@ from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario
 from tmeasy_sym.sim.scenario import IntegratorOptions
-from tmeasy_sym.sim.simulation import simulate
+from tmeasy_sym.sim.simulation import intervals, simulate
 
 pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 
@@ -50,6 +50,26 @@ def test_rodas_takes_the_phases_step_limit():
         throw=False,
     )
     assert not result.success and "max_num_steps" in result.message
+
+
+def test_a_later_phase_that_fails_leaves_the_grid_up_to_its_start():
+    """The phases write one grid in place; a failure keeps the phases before it, as IDAS does."""
+    tire, car, scenario = paper_tire(), paper_quarter_car(), hill_scenario()
+    full = simulate(scenario, tire=tire, car=car, options=IntegratorOptions(method="rodas"))
+    steps = [p["nsteps"] + p["netfails"] for p in full.stats["phases"]]
+    limit = steps[1] + 1  # 'roll back' and 'drive' pass, 'brake and hold' does not
+    assert limit <= steps[2] and max(steps[:2]) < limit
+    options = IntegratorOptions(method="rodas", max_num_steps=limit)
+    cut = simulate(scenario, tire=tire, car=car, options=options, throw=False)
+    assert not cut.success and "phase 'brake and hold'" in cut.message
+    n = cut.t.size
+    assert n == 1 + sum(intervals(scenario)[:2])
+    np.testing.assert_array_equal(cut.t, full.t[:n])
+    for name, values in cut.states.items():
+        np.testing.assert_array_equal(values, full.states[name][:n])
+    for name in ("TD [N m]", "TBmax [N m]", "Fx [N]"):
+        np.testing.assert_array_equal(cut.outputs[name], full.outputs[name][:n])
+    assert [p["phase"] for p in cut.stats["phases"]] == ["roll back", "drive", "brake and hold"]
 
 
 def test_the_default_is_rodas_where_it_builds_and_says_so(capsys):

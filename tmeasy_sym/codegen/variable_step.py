@@ -134,11 +134,13 @@ def driver_source(step: ca.Function, nx: int) -> str:
 
 
 DRIVER = """
-/* Integrate tau in [0, 1]; out is (n_out + 1) x {nx}, row k at tau = k/n_out.
+/* Integrate tau in [0, 1]; state i at tau = k/n_out goes to out[k*sk + i*si]
+   (sk = {nx}, si = 1: rows of an (n_out + 1) x {nx} array; sk = 1, si = N: the
+   columns k of an {nx} x N array, so phases write one grid in place).
    Returns 0, -1 (max_steps reached), -2 (step below 1e-14) or -3 (not finite). */
 CASADI_SYMBOL_EXPORT long tmeasy_rodas(const double *x0, const double *p, long n_out,
     double *out, double rtol, double atol, double h, double hmax, long max_steps,
-    long *stats) {{
+    long *stats, long sk, long si) {{
   const double *arg[{arg}];
   double *res[{res}];
   casadi_int iw[{iw}];
@@ -146,7 +148,7 @@ CASADI_SYMBOL_EXPORT long tmeasy_rodas(const double *x0, const double *p, long n
   double y[{ny}], ynew[{ny}], err[{ny}], c3[{ny}], c4[{ny}];
   double tau = 0.0, en, fac, s;
   long i, k = 1, steps = 0, rejected = 0, last;
-  for (i = 0; i < {nx}; ++i) y[i] = out[i] = x0[i];
+  for (i = 0; i < {nx}; ++i) y[i] = out[i * si] = x0[i];
   y[{nx}] = 0.0;
   arg[1] = &h; arg[2] = p;
   res[0] = ynew; res[1] = err; res[2] = c3; res[3] = c4;
@@ -167,10 +169,10 @@ CASADI_SYMBOL_EXPORT long tmeasy_rodas(const double *x0, const double *p, long n
     if (en <= 1.0) {{
       double tnew = last ? 1.0 : tau + h;
       while (k <= n_out && (last || (double)k / n_out <= tnew)) {{
-        double *row = out + k * {nx};
+        double *row = out + k * sk;
         s = k == n_out && last ? 1.0 : ((double)k / n_out - tau) / h;
         for (i = 0; i < {nx}; ++i)
-          row[i] = y[i] * (1 - s) + s * (ynew[i] + (1 - s) * (c3[i] + s * c4[i]));
+          row[i * si] = y[i] * (1 - s) + s * (ynew[i] + (1 - s) * (c3[i] + s * c4[i]));
         ++k;
       }}
       for (i = 0; i < {nx}; ++i) {{
@@ -214,6 +216,7 @@ def rodas_integrator(F: ca.Function):
         call.restype = ctypes.c_long
         call.argtypes = [ctypes.c_void_p] * 2 + [ctypes.c_long, ctypes.c_void_p]
         call.argtypes += [ctypes.c_double] * 4 + [ctypes.c_long, ctypes.c_void_p]
+        call.argtypes += [ctypes.c_long] * 2
         return call
 
     return _STEPS.get(F, build)
@@ -236,19 +239,24 @@ def integrate_phases_rodas(problem: PhaseProblem) -> PhaseRun:
     p_model = problem.p_model
     x = np.ascontiguousarray(problem.x0, dtype=float)
     nx = x.size
-    times, states, inputs, stats = [np.zeros(1)], [x[:, None]], [], []
-    t0, success, message = 0.0, True, "integration finished"
+    ns = intervals(scenario)
+    # One grid for all phases, written in place by the C loop (state i of
+    # point k at X[i, k]: stride 1 between points, N between states); a
+    # phase's first point is the last of the one before, the same numbers.
+    N = 1 + sum(ns)
+    t, X, U = np.zeros(N), np.empty((nx, N)), np.empty((2, N))
+    X[:, 0] = x
+    stats, end, t0, success, message = [], 0, 0.0, True, "integration finished"
     counts = np.zeros(2, dtype=np.int64)
     start = time.perf_counter()
-    for k, n in enumerate(intervals(scenario)):
+    for k, n in enumerate(ns):
         phase, pp = scenario.phases[k], phase_parameters(scenario, k)
         p = np.concatenate([pp, p_model])
-        out = np.empty((n + 1, nx))
         max_tau = problem.max_tau(phase.duration)
         hmax = 1.0 if max_tau is None else max_tau
         status = call(
-            _pointer(x), _pointer(p), n, _pointer(out), options.reltol, options.abstol,
-            min(1e-5, hmax), hmax, options.max_num_steps, _pointer(counts),
+            _pointer(x), _pointer(p), n, X.ctypes.data + 8 * end, options.reltol,
+            options.abstol, min(1e-5, hmax), hmax, options.max_num_steps, _pointer(counts), 1, N,
         )  # fmt: skip
         stats.append({"phase": phase.label, "nsteps": int(counts[0]), "netfails": int(counts[1])})
         if status != 0:
@@ -256,9 +264,16 @@ def integrate_phases_rodas(problem: PhaseProblem) -> PhaseRun:
             message = f"RODAS failed in phase '{phase.label}' at t = {t0:g} s: {MESSAGES[status]}"
             break
         tau = np.linspace(0.0, 1.0, n + 1)
-        times.append(t0 + phase.duration * tau[1:])
-        states.append(out[1:].T)
-        inputs.append(np.vstack(phase_inputs(PHASE_LAYOUT.unpack(pp), tau)))
-        x, t0 = np.ascontiguousarray(out[-1]), t0 + phase.duration
+        TD, TBmax = phase_inputs(PHASE_LAYOUT.unpack(pp), tau)
+        if k == 0:
+            U[:, 0] = TD[0], TBmax[0]
+        t[end + 1 : end + n + 1] = t0 + phase.duration * tau[1:]
+        U[0, end + 1 : end + n + 1], U[1, end + 1 : end + n + 1] = TD[1:], TBmax[1:]
+        end, t0 = end + n, t0 + phase.duration
+        x = np.ascontiguousarray(X[:, end])
     wall = time.perf_counter() - start
-    return PhaseRun.of_phases(times, states, inputs, stats, wall, success, message, build)
+    if end + 1 < N:  # a failed phase: the grid up to its start
+        t, X, U = t[: end + 1], X[:, : end + 1].copy(), U[:, : end + 1].copy()
+        if end == 0:
+            U = np.zeros((2, 1))
+    return PhaseRun(t, X, U, stats, wall, success, message, build)
