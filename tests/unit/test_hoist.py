@@ -54,6 +54,24 @@ def test_unknown_fixed_inputs_are_refused(small):
         hoist(small, ("p", "nope"))
 
 
+@pytest.mark.parametrize(
+    ("expression", "fixed", "size"),
+    [
+        (lambda x, p: x + p, ("p",), 1),  # p read as it is: nothing to extract
+        (lambda x, p: 2 * x, ("p",), 1),  # p not read at all
+        (lambda x, p: x * ca.sin(p), (), 0),  # nothing fixed: q is empty
+    ],
+)
+def test_a_function_with_nothing_to_extract_is_split_all_the_same(expression, fixed, size):
+    x, p = ca.SX.sym("x"), ca.SX.sym("p")
+    F = ca.Function("f", [x, p], [expression(x, p)], ["x", "p"], ["y"])
+    h = hoist(F, fixed)
+    assert h.size == size
+    q = h.prepare.call([0.5] if fixed else [])[0]
+    args = [3.0, q] if fixed else [3.0, 0.5, q]
+    assert float(h.prepared(*args)) == float(F(3.0, 0.5))
+
+
 def values():
     tire, car = paper_tire(), paper_quarter_car()
     return tire, {"alpha": 0.26, "p_tire": tire_vector(tire), "p_car": car_vector(car), "h": 1e-3}

@@ -192,7 +192,12 @@ def hoist(F: ca.Function, fixed: tuple[str, ...], name: str | None = None) -> Ho
     q_values = ca.vertcat(*values, *(e for _, e in reciprocals))
     q = ca.SX.sym("q", raw.numel() + q_symbols.numel())
     head, tail = q[: raw.numel()], q[raw.numel() :]
-    exprs = ca.substitute(ca.substitute(exprs, q_symbols, tail), raw, head)
+    # Nothing extracted, or no fixed value read directly: an empty part of q
+    # (CasADi's substitute wants matching shapes, and 0 x 1 is not 1 x 0).
+    if q_symbols.numel():
+        exprs = ca.substitute(exprs, q_symbols, tail)
+    if raw.numel():
+        exprs = ca.substitute(exprs, raw, head)
     parts = ca.vertsplit(exprs, [0, *accumulate(o.nnz() for o in outputs)])
     outs = [ca.SX(o.sparsity(), p) for o, p in zip(outputs, parts, strict=True)]
     others = [i for i in range(F.n_in()) if i not in index]
