@@ -17,10 +17,17 @@ The layers
   (:class:`ocp.drive.StartSearch`, :func:`ocp.drive.try_starts`,
   :func:`ocp.drive.search_meshes`), so a problem that solves its own NLP runs
   on it too: the braking problems below do.
-- :mod:`ocp.problems`: problems built on these three only, e.g.
-  :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``).  A
-  lap-time problem (the two-track vehicle along a track, time as the cost)
-  would be ``ocp/problems/lap/``.
+- :mod:`ocp.problems`: the problems, one folder each:
+  :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``), built
+  on the three layers only; :mod:`ocp.problems.braking` (the quarter car's
+  minimum-distance stop, ``tmeasy braking``) and
+  :mod:`ocp.problems.two_track_braking` (the two-track vehicle's stop,
+  ``tmeasy braking --vehicle two-track``), whose searches run on
+  :mod:`ocp.drive.search`; :mod:`ocp.problems.lane_change` (the ISO 3888-2
+  double lane change, ``tmeasy lane-change``).  What a problem takes from
+  another is listed in its package's docstring.  A lap-time problem (the
+  two-track vehicle along a track, time as the cost) would be
+  ``ocp/problems/lap/``.
 - :mod:`ocp.control`: closed-loop braking on an unknown road (``tmeasy
   abs``), a real-time NMPC (one Gauss-Newton step per sample as generated C)
   with an online friction estimate, against an IDAS plant; its short fixed
@@ -30,27 +37,25 @@ The layers
 The core's names are exported here (``from ocp import OptimalControlProblem``);
 the replay and the driver are imported from their packages
 (``from ocp.verify import replay``, ``from ocp.drive import drive``: the
-names ``ocp.replay`` and ``ocp.drive`` are modules).
+name ``ocp.drive`` is the package).
 
-The braking problems (to move onto the core later)
---------------------------------------------------
+The braking problems (not yet on the core's transcription)
+----------------------------------------------------------
 Minimum-distance braking to stand-still: entry point
-:func:`ocp.robust.solve_braking` (its search is :mod:`ocp.drive.search`'s;
-the low-level solve of one mesh from one start is :func:`ocp.solve.solve_mesh`); problem data
-:class:`ocp.problem.BrakingProblem`; options
-:class:`ocp.options.TranscriptionOptions` and :class:`ocp.options.SolverOptions`;
-baselines in :mod:`ocp.baselines`; the search's time budget and each
-solve's limits in :mod:`ocp.limits`; the ``tmeasy braking`` command in
-:mod:`ocp.cli`.  :class:`ocp.solve.BrakingSolver` is the built NLP of one
-tire structure; its results carry the NLP solution with its multipliers
-(:class:`ocp.result.NlpSolution`), which the post-optimal sensitivities of
-:mod:`studies.braking` use.
-
-The two-track vehicle's stop (``tmeasy braking --vehicle two-track``):
-:func:`ocp.two_track_solve.solve_vehicle_braking` with
-:class:`ocp.two_track.VehicleBrakingProblem`, on the same transcription
-(:mod:`ocp.two_track_nlp`); its starts and refinement run on
-:mod:`ocp.drive.search` too.
+:func:`ocp.problems.braking.robust.solve_braking`, exported here with the
+problem data :class:`~ocp.problems.braking.problem.BrakingProblem`, the
+options :class:`~ocp.problems.braking.options.TranscriptionOptions` and
+:class:`~ocp.core.options.SolverOptions`, the built NLP
+:class:`~ocp.problems.braking.solve.BrakingSolver` and its results
+(:class:`~ocp.problems.braking.result.BrakingResult`, with the NLP solution
+and its multipliers :class:`~ocp.problems.braking.result.NlpSolution`, which
+the post-optimal sensitivities of :mod:`studies.braking` use).  Both braking
+problems are problem folders, and their searches over starts and meshes run
+on :mod:`ocp.drive.search`, but they still build and solve their own
+structured Radau NLP (:mod:`ocp.problems.braking.transcription`, reused by
+:mod:`ocp.problems.two_track_braking.nlp` and the lane change) rather than
+the core's :class:`Transcription` and :class:`CoreSolver`: moving them onto
+the core is open.
 """
 
 from .core import (
@@ -68,11 +73,12 @@ from .core import (
     model_function,
     solve_ocp,
 )
-from .options import SolverOptions, TranscriptionOptions
-from .problem import BrakingProblem
-from .result import BrakingResult, NlpSolution
-from .robust import solve_braking
-from .solve import BrakingSolver
+from .core.options import SolverOptions
+from .problems.braking.options import TranscriptionOptions
+from .problems.braking.problem import BrakingProblem
+from .problems.braking.result import BrakingResult, NlpSolution
+from .problems.braking.robust import solve_braking
+from .problems.braking.solve import BrakingSolver
 
 __all__ = [
     "BrakingProblem",

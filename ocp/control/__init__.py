@@ -18,8 +18,8 @@ does not know, from the measured state:
   (``tmeasy fmu --model nmpc-abs``, through the entry-point group
   ``tmeasy.fmu_models``), for a HIL loop.
 
-It builds on the braking problem's data and baselines (:mod:`ocp.problem`,
-:mod:`ocp.baselines`) and on tmeasy_sym's model Functions; why its
+It builds on the braking problem's data and baselines (:mod:`ocp.problems.braking.problem`,
+:mod:`ocp.problems.braking.baselines`) and on tmeasy_sym's model Functions; why its
 short-horizon NLP is not ocp.core's Radau transcription is said in
 :mod:`ocp.control.formulation`.
 

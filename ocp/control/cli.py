@@ -23,9 +23,9 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
-from ..options import SolverOptions
-from ..problem import BrakingProblem
-from ..road import JUMP_WIDTH, mu_jump
+from ..core.options import SolverOptions
+from ..problems.braking.problem import BrakingProblem
+from ..problems.braking.road import JUMP_WIDTH, mu_jump
 from .loop import run_abs
 from .options import NmpcOptions
 
@@ -147,7 +147,7 @@ def run(args) -> dict[str, Any]:
         )
     except SimulationError as err:
         raise SolverError(f"{args.controller}: {err}") from None
-    from ..robust import solve_braking
+    from ..problems.braking.robust import solve_braking
 
     optimum = solve_braking(problem, tire=tire, car=car, solver=SolverOptions(throw=False))
     summary = summarize(result, optimum, args)

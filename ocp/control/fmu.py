@@ -55,7 +55,7 @@ from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
-from ..problem import BrakingProblem
+from ..problems.braking.problem import BrakingProblem
 from .formulation import Model, kernel_layout
 from .loop import scenario_values
 from .options import EstimatorOptions, NmpcOptions

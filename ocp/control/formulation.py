@@ -13,7 +13,7 @@ the controls, solved by ``qrqp`` (CasADi's active-set QP, which generates C;
 stage-wise one would need the multiple-shooting layout and its
 sensitivities per stage for no gain at N = 10).  What is taken from the
 project: the model Function (``quarter_car_function``, the plant's own
-model), the tire's peak slip and force at the load (:mod:`ocp.problem`) and
+model), the tire's peak slip and force at the load (:mod:`ocp.problems.braking.problem`) and
 the layouts of the parameter vectors.
 
 The model
@@ -41,7 +41,7 @@ the point mass's remaining distance at a_est = mu_est/mu0*FxM(Fz)/m +
 g*sin(alpha) (at least 0.5 m/s^2): a short horizon then wants what the whole
 stop wants, the largest deceleration.  The slip bound keeps the slip on the
 stable side of the characteristic's kink at sM (as the braking OCP's bound
-does, ocp/transcription.py "The slip bound"), soft so that every linearized
+does, ocp/problems/braking/transcription.py "The slip bound"), soft so that every linearized
 QP is feasible.  The bound widens by a steep power of the ratio of the
 tire's relaxation length L = FxM/(sxM*cx) (0.18 m for the paper tire,
 independent of mu) to the remaining point-mass distance d = v_0^2/(2*a_est)
@@ -82,7 +82,7 @@ from tmeasy_sym.params.layout import (
 )
 from tmeasy_sym.params.parameters import TireParameters
 
-from ..problem import peak_force, peak_slip
+from ..problems.braking.problem import peak_force, peak_slip
 from .options import EstimatorOptions, NmpcOptions
 
 #: Scenario values of the kernel's parameter vector, ahead of p_tire and p_car.

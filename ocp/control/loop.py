@@ -1,7 +1,7 @@
 """The closed loop: the NMPC (or the slip controller) braking the IDAS plant.
 
 :func:`run_abs` is the entry: the same case as ``tmeasy braking`` (a
-:class:`~ocp.problem.BrakingProblem` with its true road), the controller
+:class:`~ocp.problems.braking.problem.BrakingProblem` with its true road), the controller
 sampled at ``NmpcOptions.sample_s``, the plant stepped per sample with the
 held capacity (:class:`~ocp.control.plant.Plant`), the measured state with
 Gaussian noise ``noise`` (a fraction of each state's scale: the point-mass
@@ -23,8 +23,13 @@ from tmeasy_sym.errors import ParameterError, SimulationError
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.results import ResultMixin
 
-from ..baselines import horizon as give_up_time
-from ..problem import BrakingProblem, free_rolling_state, friction_ratio, stop_bound
+from ..problems.braking.baselines import horizon as give_up_time
+from ..problems.braking.problem import (
+    BrakingProblem,
+    free_rolling_state,
+    friction_ratio,
+    stop_bound,
+)
 from .formulation import Model, kernel_layout
 from .kernel import compiled_step
 from .options import EstimatorOptions, NmpcOptions
@@ -143,7 +148,7 @@ def run_abs(
     tire, car : parameters
     controller : str
         "nmpc" (this package) or "slip" (the slip controller of
-        :mod:`ocp.baselines`, sampled and held like the NMPC, with perfect Fx).
+        :mod:`ocp.problems.braking.baselines`, sampled and held like the NMPC, with perfect Fx).
     options, estimator : NmpcOptions, EstimatorOptions
     noise : float
         Standard deviation of the measurement noise, a fraction of each
@@ -230,12 +235,12 @@ def _scales(problem, tire, car) -> np.ndarray:
 
 
 class _SlipLaw:
-    """The slip controller of :mod:`ocp.baselines` as a sampled law (mu not estimated)."""
+    """The slip controller of :mod:`ocp.problems.braking.baselines`, sampled (mu not estimated)."""
 
     def __init__(self, problem, tire, car) -> None:
         from tmeasy_sym.model.functions import car_vector, tire_vector
 
-        from ..baselines import SLIP_BANDWIDTH, slip_control_law
+        from ..problems.braking.baselines import SLIP_BANDWIDTH, slip_control_law
 
         Fz = car.m * car.g * math.cos(problem.alpha)
         s_target = -friction_ratio(tire) * tire.characteristic_at("x", Fz)[2]

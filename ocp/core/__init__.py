@@ -9,8 +9,8 @@ from a :class:`Guess`.  Nothing here knows a problem: the braking, the
 launch (:mod:`ocp.problems.launch`) or a lap are users of it.
 """
 
-from ..options import SolverOptions
 from .model import model_function
+from .options import SolverOptions
 from .problem import Constraint, Control, Cost, EndTime, OptimalControlProblem, State
 from .slip import SlipVariable, slip_rate, slip_variable, wheel_speed
 from .solve import CoreSolver, Guess, OcpSolution, solve_ocp

@@ -1,8 +1,8 @@
 """The NLP of a core problem: objective, constraints and their bounds.
 
 :func:`build` lays out w and g (:mod:`ocp.core.transcription`'s docstring)
-as a :class:`ocp.structured.BlockNlp` (the Radau interval the block, so the
-structured derivatives of :mod:`ocp.structured` apply), and
+as a :class:`ocp.core.structured.BlockNlp` (the Radau interval the block, so the
+structured derivatives of :mod:`ocp.core.structured` apply), and
 :class:`Bounds` gives lbx, ubx, lbg, ubg for numeric parameters P: the slip
 bound, the start and end values of the slip variable move with P.
 """
@@ -16,9 +16,9 @@ import numpy as np
 
 from tmeasy_sym.errors import ParameterError
 
-from ..structured import BlockNlp
 from .problem import OptimalControlProblem
 from .slip import slip_variable
+from .structured import BlockNlp
 from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
 
 

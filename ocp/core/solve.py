@@ -1,11 +1,11 @@
 """Build the NLP of a core problem once, solve it for any parameters and starts.
 
 :class:`CoreSolver` holds the IPOPT solver (MUMPS, the options of
-:class:`ocp.options.SolverOptions`: tolerance, barrier start, pivot order,
+:class:`ocp.core.options.SolverOptions`: tolerance, barrier start, pivot order,
 workspace, BLAS threads, the derivatives "expanded" or "structured"), the
 bounds and the layout.  :meth:`CoreSolver.solve` returns an
 :class:`OcpSolution`; a per-solve wall-time limit and iteration cap come
-from :class:`ocp.limits.StopRule` (status ``Time_Budget``).
+from :class:`ocp.core.limits.StopRule` (status ``Time_Budget``).
 """
 
 from __future__ import annotations
@@ -18,13 +18,13 @@ import numpy as np
 
 from tmeasy_sym.errors import ParameterError, SolverError
 
-from ..blas import limit_threads
-from ..limits import StopRule
-from ..options import SolverOptions
-from ..structured import structured_functions
+from .blas import limit_threads
+from .limits import StopRule
 from .nlp import Bounds, build
+from .options import SolverOptions
 from .problem import OptimalControlProblem
 from .slip import slip_variable
+from .structured import structured_functions
 from .transcription import Transcription
 
 #: IPOPT statuses that count as solved.
@@ -114,7 +114,7 @@ class CoreSolver:
     transcription : Transcription
     options : SolverOptions
         Default ``SolverOptions(jit=False)``: the structured derivatives
-        (:mod:`ocp.structured`: one interval differentiated, mapped over
+        (:mod:`ocp.core.structured`: one interval differentiated, mapped over
         the N intervals) without compiling them.  Measured on the launch
         (2 s, N = 40 / 80, build and solve [s]): paper tire 0.29 and 0.27 /
         0.28 and 3.3 against 0.81 and 0.27 / 1.7 and 1.7 expanded (CasADi's

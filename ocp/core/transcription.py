@@ -1,6 +1,6 @@
 """Radau IIA collocation of a core problem, with per-interval time copies.
 
-The scheme is the one of the braking OCP (:mod:`ocp.transcription`, whose
+The scheme is the one of the braking OCP (:mod:`ocp.problems.braking.transcription`, whose
 docstring gives the reasons): Radau IIA of degree d (3 by default) is
 L-stable, so the stiff wheel-tire mode (~116 rad/s for the paper's car) is
 damped rather than resolved, and stiffly accurate, so the end of each

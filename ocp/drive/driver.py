@@ -16,7 +16,7 @@ feasible strategies the problem supplies (simulated, so they are real), and
 an answer worse than the best of them is not returned as the optimum: the
 result then names the baseline (``answer``) and carries its figure.
 
-The wall-time budget (:class:`ocp.limits.Budget`): every solve gets the
+The wall-time budget (:class:`ocp.core.limits.Budget`): every solve gets the
 time that is left as its limit; when it is spent the result has the status
 ``Time_Budget``, ``success`` False, and the best adequate answer so far
 (``best_so_far`` True) if there is one.  ``attempts`` lists every solve.
@@ -41,11 +41,11 @@ from typing import NamedTuple
 
 from tmeasy_sym.errors import ParameterError
 
+from ..core.limits import TIME_BUDGET, Budget, check_time_budget
+from ..core.options import SolverOptions
 from ..core.problem import OptimalControlProblem
 from ..core.solve import CoreSolver, Guess, OcpSolution
 from ..core.transcription import Transcription
-from ..limits import TIME_BUDGET, Budget, check_time_budget
-from ..options import SolverOptions
 from ..verify.replay import Replay, replay
 from .search import StartSearch, search_meshes, try_starts
 
@@ -81,7 +81,7 @@ class DriveResult:
     success, status, message
         ``success`` when an adequate answer no worse than the baselines was
         found within the budget (status IPOPT's, or :data:`BASELINE` with a
-        baseline as the answer); :data:`ocp.limits.TIME_BUDGET` when the
+        baseline as the answer); :data:`ocp.core.limits.TIME_BUDGET` when the
         budget ran out.
     solution, replay : OcpSolution, Replay or None
         The answer's NLP solution and replay (the best adequate one, or the

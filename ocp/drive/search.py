@@ -2,7 +2,7 @@
 
 :func:`ocp.drive.drive` solves an :class:`ocp.core.OptimalControlProblem`
 itself.  A problem that builds and solves its NLP its own way (the quarter
-car's braking, :func:`ocp.robust.solve_braking`) runs the same kind of search
+car's braking, :func:`ocp.problems.braking.robust.solve_braking`) runs the same kind of search
 through the hooks of a :class:`StartSearch`: what a result's figure is
 (:meth:`StartSearch.value`, smaller is better), whether it converged, is no
 worse than the baselines (:meth:`StartSearch.good`) and passes the replay
@@ -25,7 +25,7 @@ itself is generic:
   starts from the answer before and tries its other starts in the order of
   their figures on the mesh before (:func:`ranking`), leaving out those far
   worse there (:func:`hopeless`).
-- the wall-time budget (:class:`ocp.limits.Budget`):
+- the wall-time budget (:class:`ocp.core.limits.Budget`):
   :meth:`StartSearch.time_left` before each start records a start that did
   not run and raises :class:`BudgetSpent`; the problem's result of an
   out-of-time search is its own (its best adequate answer so far,
@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 
-from ..limits import TIME_BUDGET, Budget
+from ..core.limits import TIME_BUDGET, Budget
 
 #: IPOPT's statuses of a converged solve.
 CONVERGED = frozenset({"Solve_Succeeded", "Solved_To_Acceptable_Level"})

@@ -1,6 +1,13 @@
-"""Problems built on the core (:mod:`ocp.core`, :mod:`ocp.verify`, :mod:`ocp.drive`).
+"""The problems, one folder each, on the layers :mod:`ocp.core`, :mod:`ocp.verify`, :mod:`ocp.drive`.
 
-:mod:`ocp.problems.launch`: the standing start.  A lap-time problem or a
-controller (a receding-horizon loop around :class:`ocp.core.CoreSolver`)
-would be a folder here too.
+- :mod:`ocp.problems.launch`: the standing start, on the three layers only;
+- :mod:`ocp.problems.braking`: the quarter car's minimum-distance stop;
+- :mod:`ocp.problems.two_track_braking`: the two-track vehicle's stop;
+- :mod:`ocp.problems.lane_change`: the ISO 3888-2 double lane change.
+
+The braking problems and the lane change still build their own structured
+Radau NLP (the quarter car's, :mod:`ocp.problems.braking.transcription`)
+rather than the core's transcription; their searches run on
+:mod:`ocp.drive.search`.  What a problem takes from another is listed in its
+package's docstring.  A lap-time problem would be a folder here too.
 """

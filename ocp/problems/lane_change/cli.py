@@ -103,7 +103,7 @@ def build_case(args):
 
 def solver_options(args):
     """IPOPT's options: the vehicle's, with ``--time-budget`` as max_wall_time."""
-    from ocp.limits import check_time_budget
+    from ocp.core.limits import check_time_budget
 
     budget = check_time_budget(args.time_budget, "--time-budget")
     extra = () if budget is None else (("max_wall_time", budget),)

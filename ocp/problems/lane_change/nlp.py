@@ -10,14 +10,14 @@ covers whole intervals, and its rules are path inequalities at their
 collocation points.  dtau_k = (x_{k+1} - x_k)/L (L the CG's whole run), so
 T_k ~ L/(v*t_ref) is O(1).
 
-The interval block is :func:`ocp.transcription.radau_interval` of
-:func:`ocp.two_track.scaled_rhs`, the stop's own (the same parameter
-vector P, :func:`ocp.two_track.nlp_layout`): its compiled derivatives are
+The interval block is :func:`ocp.problems.braking.transcription.radau_interval` of
+:func:`ocp.problems.two_track_braking.problem.scaled_rhs`, the stop's own (the same parameter
+vector P, :func:`ocp.problems.two_track_braking.problem.nlp_layout`): its compiled derivatives are
 the stop's (one kernel-cache entry serves both).  The scales are those of
 the stop at a reference speed v_ref (P's start speed); the entry speed is
 the free value vx0_s*v_ref.
 
-w = (T_0, Y0_s, vx0_s, Z, U, T_1 ... T_{N-1}) (:class:`ocp.transcription.Layout`
+w = (T_0, Y0_s, vx0_s, Z, U, T_1 ... T_{N-1}) (:class:`ocp.problems.braking.transcription.Layout`
 with two free start values): the start is X0 (the front at lane 1's entry),
 Y0 free within lane 1, psi = vy = r = 0, vx = v0, the wheels rolling freely
 (sigma_i = 0), the tires undeflected.  Constraints: the Radau residuals
@@ -44,10 +44,20 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ocp.states import SIGMA_MAX
-from ocp.transcription import Layout, radau_interval
-from ocp.two_track import NALG, NS, NU, NX, corner_speeds, nlp_layout, scaled_rhs, scales, values
-from ocp.two_track_nlp import ROW
+from ocp.problems.braking.states import SIGMA_MAX
+from ocp.problems.braking.transcription import Layout, radau_interval
+from ocp.problems.two_track_braking.nlp import ROW
+from ocp.problems.two_track_braking.problem import (
+    NALG,
+    NS,
+    NU,
+    NX,
+    corner_speeds,
+    nlp_layout,
+    scaled_rhs,
+    scales,
+    values,
+)
 
 from .course import Course, VehicleBody, windows
 
@@ -133,8 +143,8 @@ def start_bounds(course: Course, body: VehicleBody, x0: float, margin: float):
 
 
 def build_parts(tire, course, body, points, degree, objective, control_penalty, margin):
-    """The NLP as a :class:`~ocp.structured.BlockNlp`, its layout and its number of equalities."""
-    from ocp.structured import BlockNlp
+    """The NLP as a :class:`~ocp.core.structured.BlockNlp`, its layout, its count of equalities."""
+    from ocp.core.structured import BlockNlp
 
     nodes = points.size - 1
     layout = Layout(nodes, degree, NS, start=2, controls=NU)
@@ -270,7 +280,7 @@ def answer_guess(layout, points, t, outputs, sc, vp) -> np.ndarray:
     answer's ``t`` and ``outputs``), the controls at the new intervals'
     midpoints, the interval times from the answer's t(X).
     """
-    from ocp.two_track_nlp import scaled_columns
+    from ocp.problems.two_track_braking.nlp import scaled_columns
     from tmeasy_sym.model.vehicle import STATE_UNITS, STATES
     from tmeasy_sym.model.vehicle_loads import WHEELS
 

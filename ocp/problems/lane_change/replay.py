@@ -4,7 +4,7 @@ The optimum's controls (the steering angle and the four brake torques, each
 constant on its mesh interval as in the NLP) are applied open loop, with
 IDAS (rtol 1e-8), to the model the NLP solves, ``two_track_tb`` of
 :func:`tmeasy_sym.model.vehicle_functions.two_track_function` (as
-:mod:`ocp.two_track_replay` replays the stop: one IDAS call per interval,
+:mod:`ocp.problems.two_track_braking.replay` replays the stop: one IDAS call per interval,
 restarted at each jump of the controls), from the NLP's start state (the
 entry speed the answer's) over the answer's interval durations, with
 :data:`SUBSTEPS` output points per interval.  At every output point the
@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ocp.two_track_replay import _integrator as _two_track_integrator
+from ocp.problems.two_track_braking.replay import _integrator as _two_track_integrator
 from tmeasy_sym.cache import call_lock
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
 from tmeasy_sym.sundials import captured
@@ -34,7 +34,8 @@ SUBSTEPS = 8
 def integrator(tire) -> ca.Function:
     """IDAS over one interval of length h with constant controls: ``(x0, z0, p) -> (xf, zf)``,
     p = (h, delta, TB_fl, TB_fr, TB_rl, TB_rr, road, p_tire, p_vehicle), SUBSTEPS outputs
-    (the two-track stop's replay integrator, :func:`ocp.two_track_replay._integrator`)."""
+    (the two-track stop's replay integrator,
+    :func:`ocp.problems.two_track_braking.replay._integrator`)."""
     return _two_track_integrator(tire, SUBSTEPS)
 
 

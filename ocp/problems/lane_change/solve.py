@@ -36,7 +36,7 @@ What was chosen, and why
 - The refined mesh's interval lengths follow half the X and half the time
   of the coarse answer (:func:`~.course.mesh_points`), and the refined solve
   starts from the coarse answer with the polish options of
-  :func:`ocp.two_track_solve.polish` (33 iterations against 48 with the
+  :func:`ocp.problems.two_track_braking.solve.polish` (33 iterations against 48 with the
   stop's defaults).
 
 Measured (HMMWV on its tires, mu 0.8, default nodes 100: about 114
@@ -82,13 +82,14 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from ocp.blas import limit_threads
-from ocp.options import MAX_NODES, SolverOptions
-from ocp.problem import V0_MAX, V0_MIN
-from ocp.solve import SUCCESS, nlpsol_options
-from ocp.two_track import parameter_vector, rolling_start, scales_function
-from ocp.two_track_nlp import numeric_vehicle
-from ocp.two_track_solve import VEHICLE_BARRIER, VEHICLE_PIVOT_ORDER, polish
+from ocp.core.blas import limit_threads
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import MAX_NODES
+from ocp.problems.braking.problem import V0_MAX, V0_MIN
+from ocp.problems.braking.solve import SUCCESS, nlpsol_options
+from ocp.problems.two_track_braking.nlp import numeric_vehicle
+from ocp.problems.two_track_braking.problem import parameter_vector, rolling_start, scales_function
+from ocp.problems.two_track_braking.solve import VEHICLE_BARRIER, VEHICLE_PIVOT_ORDER, polish
 from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite
@@ -100,7 +101,7 @@ from .result import LaneChangeResult, answer, state_names
 
 #: Default number of mesh intervals (about; :func:`~.course.mesh_points`).
 DEFAULT_NODES = 100
-#: Control penalty (the stop's, :data:`ocp.two_track_solve.CONTROL_PENALTY`).
+#: Control penalty (the stop's, :data:`ocp.problems.two_track_braking.solve.CONTROL_PENALTY`).
 CONTROL_PENALTY = 1e-4
 #: Fewest nodes of the coarse mesh of the continuation (:func:`solve_lane_change`).
 COARSE_MIN = 20
@@ -182,7 +183,7 @@ class LaneChangeSolver:
     def solve(self, P, w0, vx0, delta_max, polished=False) -> tuple[np.ndarray, dict]:
         """(w, stats) of one IPOPT run from ``w0``; ``vx0`` the entry speed's (lo, hi) [m/s].
 
-        ``polished``: IPOPT with the options of :func:`ocp.two_track_solve.polish`
+        ``polished``: IPOPT with the options of :func:`ocp.problems.two_track_braking.solve.polish`
         (a start near the optimum: a small barrier, bounds pushed little).
         """
         sc = self.numeric_scales(P)
@@ -211,7 +212,10 @@ def lane_change_solver(tire, course, body, points, objective, margin, solver) ->
 
 
 def lane_change_solver_options(**options) -> SolverOptions:
-    """The stop's solver options (:func:`ocp.two_track_solve.vehicle_solver_options`)."""
+    """The stop's solver options.
+
+    As :func:`ocp.problems.two_track_braking.solve.vehicle_solver_options`.
+    """
     defaults = {"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **VEHICLE_BARRIER}
     return SolverOptions(**{**defaults, **options})
 
@@ -354,7 +358,7 @@ def _mesh_inadequate(result: LaneChangeResult) -> LaneChangeResult:
 
 def _replayed(result, bs, case, w, sc, tire, vehicle) -> LaneChangeResult:
     """``result`` with the IDAS replay of its controls (:mod:`.replay`)."""
-    from ocp.two_track import nlp_layout
+    from ocp.problems.two_track_braking.problem import nlp_layout
     from tmeasy_sym.model.vehicle import STATES
     from tmeasy_sym.model.vehicle_loads import WHEELS
 

@@ -21,7 +21,7 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
-from ...limits import check_time_budget
+from ...core.limits import check_time_budget
 from .problem import LaunchProblem
 from .solve import solve_launch
 

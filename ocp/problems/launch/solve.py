@@ -20,8 +20,8 @@ from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import tire_vector
 from tmeasy_sym.sundials import captured
 
+from ...core.options import SolverOptions
 from ...drive import DriveResult, drive
-from ...options import SolverOptions
 from .formulation import STARTS, guess, launch_ocp, transcription
 from .problem import LaunchBound, LaunchProblem, tire_quantities
 

@@ -12,7 +12,7 @@ import numpy as np
 from tmeasy_sym.sim.results import ResultMixin
 
 #: (trajectory, axis label) of the four panels of a braking result's figure
-#: (:meth:`BrakingResult.plot`, :func:`ocp.plotting.plot_braking`).
+#: (:meth:`BrakingResult.plot`, :func:`.plotting.plot_braking`).
 PANELS = (
     ("v [m/s]", "v, r*Omega [m/s]"),
     ("sxN [-]", "slip sxN [-]"),
@@ -25,8 +25,8 @@ PANELS = (
 class NlpSolution:
     """The braking NLP as IPOPT left it: solution, multipliers, bounds, parameters.
 
-    All in the NLP's scaled units (:mod:`ocp.scaling`); the layout of ``x``
-    is :class:`ocp.transcription.Layout`.
+    All in the NLP's scaled units (:mod:`.scaling`); the layout of ``x``
+    is :class:`.transcription.Layout`.
 
     Attributes
     ----------
@@ -45,10 +45,10 @@ class NlpSolution:
     lbx, ubx, lbg, ubg : ndarray
         The bounds the solve used.
     p : ndarray
-        The parameter vector P (:func:`ocp.problem.parameter_vector`).
+        The parameter vector P (:func:`.problem.parameter_vector`).
     slip_free : ndarray of bool
         Collocation points where the slip bound was lifted
-        (:meth:`ocp.solve.BrakingSolver.slip_free`); re-solves keep it so
+        (:meth:`.solve.BrakingSolver.slip_free`); re-solves keep it so
         that the NLP stays the same.
     """
 
@@ -108,27 +108,27 @@ class BrakingResult(ResultMixin):
     stats : dict
         More solver statistics (build time, guess, IPOPT counters).
     problem : object
-        The :class:`~ocp.problem.BrakingProblem` solved.
+        The :class:`~.problem.BrakingProblem` solved.
     lower_bound_m : float
-        Point-mass bound of the binding limit [m] (:func:`ocp.problem.stop_bound`).
+        Point-mass bound of the binding limit [m] (:func:`.problem.stop_bound`).
     limit : str
         The limit that binds in the bound: "grip" or "brake" ("" if not computed).
     baselines : dict
         Stopping distance [m] of each baseline by name, None where it did not stop.
     replay_distance_m : float
         Distance [m] of the optimum's control re-simulated with IDAS
-        (:mod:`ocp.replay`; nan if not replayed).
+        (:mod:`.replay`; nan if not replayed).
     replay_error : float
         |replay_distance_m - stopping_distance_m| / stopping_distance_m [-].
     replay_defect : float
         Largest multiple-shooting defect of the replay, in units of the state
-        scales [-] (:func:`ocp.replay.defects`; its state and time are
+        scales [-] (:func:`.replay.defects`; its state and time are
         ``stats["defect_state"]`` and ``stats["defect_time_s"]``).
     nlp : NlpSolution or None
         The NLP's solution with its multipliers (None for results that do
         not come from the NLP).
     scales : dict
-        The numeric scales of the solve (:func:`ocp.scaling.scales`), e.g.
+        The numeric scales of the solve (:func:`.scaling.scales`), e.g.
         ``scales["x"]`` the point-mass distance [m] the objective is
         measured in.
     """
@@ -169,7 +169,7 @@ class BrakingResult(ResultMixin):
         return {**extra, "objective": self.objective, "mesh": self.mesh, "stats": self.stats}
 
     def plot(self, names=None, *, title: str | None = None):
-        """A Figure of the optimal trajectories: the panels of :mod:`ocp.plotting` by default.
+        """A Figure of the optimal trajectories: the panels of :mod:`.plotting` by default.
 
         Parameters and return as :meth:`tmeasy_sym.sim.results.ResultMixin.plot`;
         pyplot and the global backend are not touched.

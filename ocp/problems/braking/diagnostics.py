@@ -18,8 +18,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from ...core.options import SolverOptions
 from .guess import initial_guess
-from .options import SolverOptions, TranscriptionOptions
+from .options import TranscriptionOptions
 from .problem import BrakingProblem, parameter_vector
 from .solve import braking_solver, numeric_scales
 

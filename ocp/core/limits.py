@@ -4,15 +4,15 @@ Why not IPOPT's own options
 ---------------------------
 IPOPT's ``max_wall_time`` and ``max_iter`` are fixed when CasADi builds the
 ``nlpsol`` Function (``Function.change_option`` refuses the ``ipopt``
-options), and :func:`ocp.solve.braking_solver` caches one solver per option
+options), and :func:`ocp.problems.braking.solve.braking_solver` caches one solver per option
 set.  A limit that changes at every solve (the time left of a budget, an
 iteration cap from the starts before) would build a new solver each time
 (0.06 to 0.3 s at N = 40 to 640, measured) and push the solvers of other
-meshes out of the bounded cache.  So every :class:`ocp.solve.BrakingSolver`
+meshes out of the bounded cache.  So every :class:`ocp.problems.braking.solve.BrakingSolver`
 carries one :class:`StopRule` as ``nlpsol``'s ``iteration_callback``: IPOPT
 calls it once per iteration (the restoration phase's too), where it checks
 its own ``max_wall_time``, and a nonzero return stops IPOPT
-(``User_Requested_Stop``), which :meth:`ocp.solve.BrakingSolver.solve`
+(``User_Requested_Stop``), which :meth:`ocp.problems.braking.solve.BrakingSolver.solve`
 reports as :data:`TIME_BUDGET` or ``Maximum_Iterations_Exceeded``.  Without
 limits the rule only counts: the iterates, and so every answer, are IPOPT's
 own.
@@ -29,11 +29,6 @@ import casadi as ca
 TIME_BUDGET = "Time_Budget"
 #: Status of a solve stopped by its iteration cap (IPOPT's name for its own limit).
 ITERATION_CAP = "Maximum_Iterations_Exceeded"
-
-
-#: Relative margin over the best baseline within which an answer counts as no worse
-#: (:mod:`ocp.robust`, where its choice is measured; the two-track stop uses it too).
-BASELINE_TOLERANCE = 1e-4
 
 
 class StopRule(ca.Callback):

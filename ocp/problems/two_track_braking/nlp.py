@@ -1,11 +1,11 @@
 """The two-track stop as an NLP: the quarter car's Radau collocation on the vehicle.
 
-The machinery is :mod:`ocp.transcription`'s: the mesh in normalized time
-(:func:`~ocp.transcription.mesh`, graded at the brake onset and the stop),
-Radau IIA of degree d (:func:`~ocp.transcription.radau_interval`, here with
+The machinery is :mod:`ocp.problems.braking.transcription`'s: the mesh in normalized time
+(:func:`~ocp.problems.braking.transcription.mesh`, graded at the brake onset and the stop),
+Radau IIA of degree d (:func:`~ocp.problems.braking.transcription.radau_interval`, here with
 the two algebraic accelerations of the DAE), the per-interval copies T_k of
 the stop time chained by T_{k+1} = T_k, and the decision vector's
-:class:`~ocp.transcription.Layout` (no free start values: the start state is
+:class:`~ocp.problems.braking.transcription.Layout` (no free start values: the start state is
 a parameter, controls (delta, TB_fl, TB_fr, TB_rl, TB_rr) per interval).
 
 Constraints: the Radau residuals and the chain (equalities); the wheels turn
@@ -17,7 +17,7 @@ the stop (the last collocation point is the interval's end): vx = vy = r = 0
 and sigma_i = 0, i.e. Omega_i = 0 (every wheel stands).  Objective: the
 distance along the centre line (X, or R times the arc angle) over x_ref plus
 ``control_penalty`` * sum((u[k+1] - u[k])^2) plus, on a mirror-symmetric stop
-only, ``steer_weight`` * sum(delta_s,k^2) (:func:`ocp.two_track.steer_weight`).
+only, ``steer_weight`` * sum(delta_s,k^2) (:func:`.problem.steer_weight`).
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .states import SIGMA_MAX
-from .transcription import Layout, mesh, radau_interval
-from .two_track import NALG, NS, NU, NX, corner_speeds, scaled_rhs, scaled_start, scales, values
+from ..braking.states import SIGMA_MAX
+from ..braking.transcription import Layout, mesh, radau_interval
+from .problem import NALG, NS, NU, NX, corner_speeds, scaled_rhs, scaled_start, scales, values
 
 #: Rows of the scaled state: positions, velocities, slips, deflections, accelerations.
 ROW = {"X": 0, "Y": 1, "psi": 2, "vx": 3, "vy": 4, "r": 5, "sigma": 6, "xe": 10, "ye": 14,
@@ -53,10 +53,10 @@ def build_nlp(tire, path: str, nodes: int, degree: int, grading, control_penalty
 
 
 def build_parts(tire, path: str, nodes: int, degree: int, grading, control_penalty: float):
-    """The NLP as a :class:`~ocp.structured.BlockNlp` (the Radau interval the block),
+    """The NLP as a :class:`~ocp.core.structured.BlockNlp` (the Radau interval the block),
     its layout and its number of equalities."""
-    from .structured import BlockNlp
-    from .two_track import nlp_layout
+    from ...core.structured import BlockNlp
+    from .problem import nlp_layout
 
     layout = Layout(nodes, degree, NS, start=0, controls=NU)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", nlp_layout(tire).size)

@@ -10,7 +10,7 @@ wall time with 1 thread as with 2, and the process's CPU time 5.75 s user +
 parameter study on every core) loses less to the spinning.
 
 :func:`limit_threads` sets the count once per process, when a solver is
-built (:class:`ocp.options.SolverOptions` ``blas_threads``); it is not
+built (:class:`ocp.core.options.SolverOptions` ``blas_threads``); it is not
 changed around each solve, because setting it while another thread is
 inside OpenBLAS is not safe.
 """

@@ -2,13 +2,13 @@
 
 :class:`BrakingSolver` is the public solver: built for a tire structure,
 the rate limit on/off and the options, it solves any
-:class:`~ocp.problem.BrakingProblem` with any tire and car values of that
+:class:`~.problem.BrakingProblem` with any tire and car values of that
 structure (v0, slope, TBmax, the rate and every tire and car value are NLP
-parameters) and returns a :class:`~ocp.result.BrakingResult` carrying the
+parameters) and returns a :class:`~.result.BrakingResult` carrying the
 NLP's solution with its multipliers (``result.nlp``).
 :func:`braking_solver` caches one per structure and road; :func:`solve_mesh`
 is one solve on one mesh from one start (no fallback starts, no refinement,
-no replay: the public :func:`ocp.robust.solve_braking` does those).
+no replay: the public :func:`.robust.solve_braking` does those).
 """
 
 from __future__ import annotations
@@ -23,15 +23,16 @@ from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
-from .blas import limit_threads
+from ...core.blas import limit_threads
+from ...core.limits import StopRule
+from ...core.options import SolverOptions
+from ...core.structured import BlockNlp, structured_functions
 from .guess import initial_guess
-from .limits import StopRule
 from .model import torque_function
-from .options import SolverOptions, TranscriptionOptions
+from .options import TranscriptionOptions
 from .problem import BrakingProblem, check_can_stop, parameter_vector
 from .result import BrakingResult, NlpSolution
 from .scaling import nlp_parameter_layout, physical_state, scales_function, split_parameters
-from .structured import BlockNlp, structured_functions
 from .transcription import (
     BoundParts,
     bound_parts,
@@ -72,12 +73,12 @@ class BrakingSolver:
     solver : casadi.Function
         The ``nlpsol`` Function (inputs x0, p, lbx, ubx, lbg, ubg, lam_x0,
         lam_g0; outputs x, f, g, lam_x, lam_g, lam_p).
-    layout : ocp.transcription.Layout
+    layout : ocp.problems.braking.transcription.Layout
     n_eq, n_g : int
         Number of equality constraints (the first ``n_eq`` of g) and of all.
     scales : casadi.Function
-        ``P -> scales`` (:func:`ocp.scaling.scales`).
-    stop_rule : ocp.limits.StopRule
+        ``P -> scales`` (:func:`.scaling.scales`).
+    stop_rule : ocp.core.limits.StopRule
         IPOPT's iteration callback, which holds a solve's ``max_wall_time``
         and ``max_iter`` (:meth:`solve`).
     build_time_s : float
@@ -130,7 +131,7 @@ class BrakingSolver:
         )
 
     def numeric_scales(self, P) -> dict[str, float]:
-        """The scales (:func:`ocp.scaling.scales`) at the parameters P."""
+        """The scales (:func:`.scaling.scales`) at the parameters P."""
         return {k: float(v) for k, v in self.scales(P=P).items()}
 
     def slip_free(self, problem: BrakingProblem, w, sc: dict) -> np.ndarray:
@@ -141,7 +142,7 @@ class BrakingSolver:
         point-mass distance v0^2/(2 a_ref) is below RELEASE_LENGTHS
         relaxation lengths FxM/(sxM*cx) of the tire.  There the tire force
         never settles, it lags the slip, and the optimal slip lies beyond
-        sxM, away from the characteristic's kink (:mod:`ocp.transcription`).
+        sxM, away from the characteristic's kink (:mod:`.transcription`).
         """
         tf = float(np.asarray(w, dtype=float)[0]) * sc["time"]
         t = collocation_times(self.layout, self.grading) * tf
@@ -173,7 +174,7 @@ class BrakingSolver:
     def guess(
         self, problem: BrakingProblem, *, tire, car, sc: dict, kind: str | None = None
     ) -> np.ndarray:
-        """The initial guess ``kind`` (:mod:`ocp.guess`; default the solver's options').
+        """The initial guess ``kind`` (:mod:`.guess`; default the solver's options').
 
         The kind of guess is not part of the NLP's structure, so one cached
         solver serves every kind: callers pass the kind they asked for.
@@ -206,15 +207,15 @@ class BrakingSolver:
             the same (use solver options with warm-start settings).
         parameters : ndarray, optional
             The NLP parameter vector P to solve at instead of
-            :func:`ocp.problem.parameter_vector` of problem, tire and car
+            :func:`.problem.parameter_vector` of problem, tire and car
             (e.g. one entry perturbed, for a check by differences); the
             guess, if one is made, still comes from problem, tire and car.
         guess : str, optional
-            The kind of initial guess (:mod:`ocp.guess`) where ``initial`` is
+            The kind of initial guess (:mod:`.guess`) where ``initial`` is
             not given; default the one of the solver's transcription options.
         max_wall_time : float, optional
             Wall-time limit of this solve [s], checked at every IPOPT
-            iteration (:mod:`ocp.limits`); a solve stopped by it has the
+            iteration (:mod:`ocp.core.limits`); a solve stopped by it has the
             status "Time_Budget".
         max_iter : int, optional
             Iteration cap of this solve, below the options' ``max_iter``; a
@@ -288,7 +289,7 @@ def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
 
     "expanded": CasADi's own derivatives of the NLP expanded to one SX graph;
     "structured": the interval blocks' derivatives mapped and scattered
-    (:mod:`ocp.structured`), the NLP's functions kept as MX (with the mapped
+    (:mod:`ocp.core.structured`), the NLP's functions kept as MX (with the mapped
     SX interval Function inside) unless ``options.expand``.
     """
     opts = {"print_time": False, "ipopt": options.ipopt_options()}
@@ -298,7 +299,7 @@ def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
     return {**opts, "expand": options.expand, **functions}
 
 
-_SOLVERS = keyed_cache("ocp.solve._SOLVERS")
+_SOLVERS = keyed_cache("ocp.problems.braking.solve._SOLVERS")
 
 
 def braking_solver(
@@ -329,7 +330,7 @@ def braking_solver(
 
 
 def numeric_scales(bs: BrakingSolver, P: np.ndarray) -> dict[str, float]:
-    """The scales of :func:`ocp.scaling.scales` at the parameters P."""
+    """The scales of :func:`.scaling.scales` at the parameters P."""
     return bs.numeric_scales(P)
 
 
@@ -344,9 +345,9 @@ def solve_mesh(
     max_wall_time: float | None = None,
     max_iter: int | None = None,
 ) -> BrakingResult:
-    """Minimum-distance braking to stand-still: one solve on one mesh (see :mod:`ocp.problem`).
+    """Minimum-distance braking to stand-still: one solve on one mesh (see :mod:`.problem`).
 
-    The search of :func:`ocp.robust.solve_braking` calls this once per start
+    The search of :func:`.robust.solve_braking` calls this once per start
     and mesh.
 
     Parameters

@@ -12,7 +12,7 @@ from tmeasy_sym.model.vehicle_loads import WHEELS
 
 
 def plot_vehicle_braking(result, path) -> None:
-    """Write the figure of ``result`` (:class:`ocp.two_track_solve.VehicleBrakingResult`).
+    """Write the figure of ``result`` (:class:`.solve.VehicleBrakingResult`).
 
     Saved atomically (:func:`tmeasy_sym.files.atomic_path`); the format
     follows the suffix of ``path`` (e.g. ``.png``).

@@ -1,12 +1,12 @@
 """An answer never worse than the baselines, on an adequate mesh.
 
-:func:`solve_braking` orchestrates the low-level solve of :mod:`ocp.solve`:
+:func:`solve_braking` orchestrates the low-level solve of :mod:`.solve`:
 
-1. :func:`ocp.problem.stop_bound` refuses a car that cannot stop (before any
+1. :func:`.problem.stop_bound` refuses a car that cannot stop (before any
    solve) and gives the point-mass bound of the binding limit;
-2. both baselines (:mod:`ocp.baselines`: full brake, slip controller; same
+2. both baselines (:mod:`.baselines`: full brake, slip controller; same
    model, start, brake capacity and rate limit) are simulated;
-3. on the mesh (``transcription.nodes``, or :func:`ocp.replay.default_nodes`),
+3. on the mesh (``transcription.nodes``, or :func:`.replay.default_nodes`),
    the NLP is solved from the guess (or ``initial``), and every converged
    answer is replayed (4.).  Where it fails, lands above the best baseline
    by more than BASELINE_TOLERANCE or fails the replay, it is solved again
@@ -16,10 +16,10 @@
    same OCP) and from the linear guess; the first adequate answer, else the
    best converged one, is kept and ``stats["start"]`` names its start.  On
    a mesh at least twice as fine as the maneuver's own
-   (:func:`ocp.replay.default_nodes`) the first start is that coarse mesh's
+   (:func:`.replay.default_nodes`) the first start is that coarse mesh's
    answer (:func:`_from_coarse`; after ``initial`` where one is given);
 4. the answer's control is re-simulated with the OCP's model
-   (:func:`ocp.replay.replay`: the open loop from the start, and each interval
+   (:func:`.replay.replay`: the open loop from the start, and each interval
    from the discrete state at its start); where the replayed distance
    differs from the discrete one by more than MESH_TOLERANCE, or the answer
    is still worse than a baseline, N is doubled (at most MAX_REFINEMENTS
@@ -65,8 +65,9 @@ import numpy as np
 
 from tmeasy_sym.errors import SimulationError, SolverError
 
-from .baselines import BaselineRun, locked_wheel, slip_controller
-from .drive.search import (
+from ...core.limits import TIME_BUDGET, Budget, check_time_budget
+from ...core.options import SolverOptions
+from ...drive.search import (
     BudgetSpent,
     StartSearch,
     agrees,
@@ -76,15 +77,18 @@ from .drive.search import (
     search_meshes,
     try_starts,
 )
+from .baselines import BaselineRun, locked_wheel, slip_controller
 from .guess import check_initial, guess_from_run, guess_run
-from .limits import BASELINE_TOLERANCE, TIME_BUDGET, Budget, check_time_budget
-from .options import MAX_NODES, SolverOptions, TranscriptionOptions
+from .options import MAX_NODES, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
 from .solve import SUCCESS, braking_solver, numeric_scales, solve_mesh
 from .transcription import ONSET_WIDTH
 
+#: Relative margin over the best baseline within which an answer counts as no worse
+#: (here, where its choice is measured; the two-track stop uses it too).
+BASELINE_TOLERANCE = 1e-4
 #: Mesh doublings at most.
 MAX_REFINEMENTS = 3
 #: Relative margin by which an answer that failed the mesh check must be shorter than the
@@ -454,7 +458,7 @@ def solve_braking(
     problem : BrakingProblem
     tire, car : tmeasy_sym parameters
     transcription : TranscriptionOptions, optional
-        Default: the default options with N from :func:`ocp.replay.default_nodes`.
+        Default: the default options with N from :func:`.replay.default_nodes`.
     solver : SolverOptions, optional
     initial : ndarray, optional
         Scaled decision vector of the first solve (``result.stats["w"]`` of a solve
@@ -465,7 +469,7 @@ def solve_braking(
         Wall time [s] of the whole search (> 0 and finite; default None, no
         budget), counted from this call (the baselines' simulations included).
         Before each start the time left is checked, and each IPOPT solve gets
-        it as its ``max_wall_time`` (:mod:`ocp.limits`).  Past the budget the
+        it as its ``max_wall_time`` (:mod:`ocp.core.limits`).  Past the budget the
         result has the status "Time_Budget" and ``success=False``: the best
         adequate answer so far (``stats["best_so_far"]`` True), or where
         there is none, no answer (``stopping_distance_m`` nan).
@@ -484,7 +488,7 @@ def solve_braking(
     Raises
     ------
     CannotStopError (a ParameterError)
-        If the car cannot stop (:func:`ocp.problem.stop_bound`), before solving.
+        If the car cannot stop (:func:`.problem.stop_bound`), before solving.
     ParameterError
         If ``initial`` has the wrong length or non-finite entries, or
         ``time_budget`` is not a number > 0 and finite.

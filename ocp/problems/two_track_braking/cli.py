@@ -2,7 +2,7 @@
 
 The vehicle is ``--vehicle-set`` (default ``hmmwv``, or a vehicle TOML file)
 on its own tire set unless ``--tire`` is given; ``--set`` takes the tire's
-and the vehicle's fields and the problem's (:class:`ocp.two_track.VehicleBrakingProblem`).
+and the vehicle's fields and the problem's (:class:`.problem.VehicleBrakingProblem`).
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
-from .two_track import VehicleBrakingProblem
-from .two_track_solve import (
+from .problem import VehicleBrakingProblem
+from .solve import (
     DEFAULT_NODES,
     solve_vehicle_braking,
     vehicle_solver_options,
@@ -64,8 +64,9 @@ def build_case(args):
 
 
 def run(args, time_budget: float | None = None) -> dict[str, Any]:
-    """Solve within ``time_budget`` [s] (``--time-budget``, checked by :mod:`ocp.cli`) and
-    print the summary; returns the JSON dict (exit 3 when not solved or past the budget)."""
+    """Solve within ``time_budget`` [s] (``--time-budget``, checked by
+    :mod:`ocp.problems.braking.cli`) and print the summary; returns the JSON dict (exit 3
+    when not solved or past the budget)."""
     problem, tire, vehicle = build_case(args)
     nodes = DEFAULT_NODES if args.nodes is None else args.nodes
     result = solve_vehicle_braking(
@@ -86,7 +87,7 @@ def run(args, time_budget: float | None = None) -> dict[str, Any]:
         **result.summary(),
     }
     if args.plot and result.t.size:
-        from .two_track_plotting import plot_vehicle_braking
+        from .plotting import plot_vehicle_braking
 
         plot_vehicle_braking(result, args.plot)
     return solver_outcome(args, summary, result, human_summary(summary))

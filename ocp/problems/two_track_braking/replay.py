@@ -6,7 +6,7 @@ IDAS (rtol 1e-8), to the model the NLP solves: ``two_track_tb`` of
 :func:`tmeasy_sym.model.vehicle_functions.two_track_function` (brake torques
 as inputs, the load transfer as a DAE whose algebraic accelerations IDAS
 solves), from the NLP's start state, on the same road, tire and vehicle
-values.  This is :mod:`ocp.replay`'s check of the quarter car on the
+values.  This is :mod:`ocp.problems.braking.replay`'s check of the quarter car on the
 vehicle (see there why the OCP's own torque model and not the simulation's
 dry-friction brake).
 
@@ -18,7 +18,7 @@ whole grid with piecewise constant inputs failed at the first jump on
 mu-split, measured), on SUBSTEPS output points per mesh interval up to tf
 and past it, up to END*tf, with the last interval's controls held.  Its
 distance is the distance along the lane's centre line (X on the straight,
-R times the arc angle in a curve; :func:`ocp.two_track_nlp.along`, the
+R times the arc angle in a curve; :func:`.nlp.along`, the
 NLP's objective) at the first output point where vx <= 0, interpolated
 linearly between it and the point before.  The end of the stop is where
 the replay is most sensitive: every wheel locks, and a brake torque that
@@ -63,12 +63,12 @@ from tmeasy_sym.sim.simulation import structure_key
 from tmeasy_sym.sundials import captured
 
 # The quarter car's replay settings: one mesh tolerance and one IDAS setting for both stops.
-from .replay import _OPTS, END, MESH_TOLERANCE, SUBSTEPS
-from .two_track_nlp import along, lane_offset
+from ..braking.replay import _OPTS, END, MESH_TOLERANCE, SUBSTEPS
+from .nlp import along, lane_offset
 
 #: How far [m] the replayed centre of gravity may pass the lane's edge on an adequate mesh.
 LANE_TOLERANCE = 0.05
-_INTEGRATORS = keyed_cache("ocp.two_track_replay._INTEGRATORS")
+_INTEGRATORS = keyed_cache("ocp.problems.two_track_braking.replay._INTEGRATORS")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -141,10 +141,10 @@ def interval_controls(result) -> np.ndarray:
 def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
     """Re-simulate ``result``'s controls from its start (module docstring).
 
-    ``parameters`` is the NLP's P (:func:`ocp.two_track.parameter_vector`): the
+    ``parameters`` is the NLP's P (:func:`.problem.parameter_vector`): the
     start state and the road, tire and vehicle values come from it.
     """
-    from .two_track import PROBLEM
+    from .problem import PROBLEM
 
     problem, tf = result.problem, result.stopping_time_s
     P = np.asarray(parameters, dtype=float)
@@ -180,7 +180,7 @@ def _named(defect: tuple) -> dict:
 
 def defects(result, parameters: np.ndarray, tire) -> tuple[float, str, float]:
     """Largest scaled multiple-shooting defect, its state and interval start [s]."""
-    from .two_track import PROBLEM
+    from .problem import PROBLEM
 
     P, head = np.asarray(parameters, dtype=float), len(PROBLEM)
     d = (result.t.size - 1) // result.nodes
@@ -219,7 +219,7 @@ def _defect_scales(result, P, head) -> np.ndarray:
     from tmeasy_sym.params.vehicles import vehicle_layout
 
     v0 = float(P[head - len(STATES) + STATES.index("vx")])
-    # the vehicle's values are the last part of P (ocp.two_track.nlp_layout)
+    # the vehicle's values are the last part of P (.problem.nlp_layout)
     rD = float(ParameterValues.from_vector(vehicle_layout(), P[-vehicle_layout().size :])["rD"])
     out = result.outputs
     names = ("xe", "ye", "psie")

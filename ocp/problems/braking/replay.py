@@ -1,7 +1,7 @@
 """Mesh adequacy of a braking optimum: re-simulate its control with IDAS.
 
 The optimum's control is applied, with IDAS (rtol 1e-8), to the model the OCP
-solves (:func:`ocp.model.torque_function`: the brake torque TB is the input):
+solves (:func:`.model.torque_function`: the brake torque TB is the input):
 TB constant on each interval (without a rate limit), or TB a state with
 dTB/dt = u_k constant on each interval (with a rate limit).  Two checks:
 
@@ -9,7 +9,7 @@ dTB/dt = u_k constant on each interval (with a rate limit).  Two checks:
   per interval and past tf up to END*tf with the last control held; its
   distance is x at the first v = 0 (linear interpolation) and its relative
   difference to the discrete distance, ``error``, is the criterion of mesh
-  adequacy of :func:`ocp.robust.solve_braking` (at most MESH_TOLERANCE);
+  adequacy of :func:`.robust.solve_braking` (at most MESH_TOLERANCE);
 - the multiple-shooting defects: each interval is integrated from the
   discrete state at its start, and its end is compared with the discrete
   state at its end, in units of the state scales (distance d, v0, v0/r,
@@ -39,7 +39,7 @@ Default mesh
 tau_x = 1/sqrt(cx/m) (the car bouncing on the tire's longitudinal spring,
 47 ms for the paper's tire and car) over the fastest stop, times 1.5, within
 [MIN_NODES, MAX_NODES]: the force build-up and the tire's transients are
-resolved; the graded mesh (:mod:`ocp.transcription`) refines the onset and
+resolved; the graded mesh (:mod:`.transcription`) refines the onset and
 the stop on top.
 """
 
@@ -60,7 +60,7 @@ from .model import torque_function
 from .problem import BrakingProblem, stop_bound
 
 #: Output points per mesh interval, and the replay's end in units of tf (the two-track
-#: replay, :mod:`ocp.two_track_replay`, uses these, MESH_TOLERANCE and _OPTS too).
+#: replay, :mod:`ocp.problems.two_track_braking.replay`, uses these, MESH_TOLERANCE and _OPTS too).
 SUBSTEPS, END = 4, 1.5
 #: Largest relative difference of replayed and discrete distance on an adequate mesh.
 MESH_TOLERANCE = 1e-3
@@ -74,7 +74,7 @@ _OPTS = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
 def default_nodes(problem: BrakingProblem, tire, car) -> int:
     """N from the maneuver: 1.5 intervals per tau_x = 1/sqrt(cx/m) over the stop.
 
-    The stop is :attr:`ocp.problem.StopBound.stop_time_s` (with the torque ramp);
+    The stop is :attr:`.problem.StopBound.stop_time_s` (with the torque ramp);
     the result is rounded up to a multiple of 10 and clipped to [40, 320].
     """
     tau_x = 1.0 / math.sqrt(tire.cx / car.m)
@@ -114,7 +114,7 @@ class Replay:
     v: np.ndarray
 
 
-_INTEGRATORS = keyed_cache("ocp.replay._INTEGRATORS")
+_INTEGRATORS = keyed_cache("ocp.problems.braking.replay._INTEGRATORS")
 
 
 def _dae(tire, rate_limited: bool, friction) -> dict:

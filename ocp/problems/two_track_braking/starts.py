@@ -1,6 +1,6 @@
 """Starts of the two-track NLP: the ABS run, the linear guess, the mirror image, a coarser answer.
 
-:func:`default_starts` gives the order in which :func:`ocp.two_track_solve.solve_vehicle_braking`
+:func:`default_starts` gives the order in which :func:`.solve.solve_vehicle_braking`
 tries them; each maker returns the scaled decision vector of the NLP's layout.
 """
 
@@ -15,12 +15,12 @@ import numpy as np
 from tmeasy_sym.model.vehicle import STATES
 from tmeasy_sym.model.vehicle_loads import WHEELS
 
-from .transcription import mesh
-from .two_track import VehicleBrakingProblem
-from .two_track_nlp import scaled_columns
+from ..braking.transcription import mesh
+from .nlp import scaled_columns
+from .problem import VehicleBrakingProblem
 
 if TYPE_CHECKING:
-    from .two_track_solve import VehicleBrakingSolver
+    from .solve import VehicleBrakingSolver
 
 
 def run_guess(bs: VehicleBrakingSolver, run, t0: float, ts: float, sc: dict, vp) -> np.ndarray:
@@ -90,7 +90,7 @@ def mirror_guess(
 ) -> np.ndarray:
     """Start from the mirror image of the side-swapped problem's optimum.
 
-    ``solve`` is the stop's own solve (:func:`ocp.two_track_solve.solve_vehicle_braking`,
+    ``solve`` is the stop's own solve (:func:`.solve.solve_vehicle_braking`,
     passed in so that this module does not import the one that imports it).
 
     On mu-split the NLP has several local optima, and which one IPOPT
@@ -100,7 +100,7 @@ def mirror_guess(
     with the higher friction on the left is solved from its default starts,
     the other side from the mirror image of that answer
     (:func:`default_starts`), solved with the options of
-    :func:`~ocp.two_track_solve.polish` so that IPOPT stays at that optimum:
+    :func:`~.solve.polish` so that IPOPT stays at that optimum:
     both sides reach mirrored answers.
     """
     swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
@@ -125,7 +125,7 @@ def default_starts(problem: VehicleBrakingProblem) -> tuple[str, ...]:
       (50.1828 m), 42 at N = 60 (50.1507 m), 53 at N = 100 (50.1450 m); from
       the linear guess 335 (50.8617 m, a worse local optimum), 373 (50.1811 m)
       and 72 (50.1450 m).  (Before the linear algebra of
-      :class:`~ocp.options.SolverOptions` and the structured derivatives,
+      :class:`~ocp.core.options.SolverOptions` and the structured derivatives,
       IPOPT came near the optimum from the ABS run in 40 iterations on
       mu-split and then wandered to the iteration limit; no longer.)  On the
       uniform 0.8 road the linear guess ends in a worse local optimum

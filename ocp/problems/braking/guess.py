@@ -1,7 +1,7 @@
 """Initial guesses of the braking NLP.
 
 - ``"slip_controller"`` (default): the closed-loop simulation of the
-  slip-tracking controller of :mod:`ocp.baselines` up to its stop, resampled
+  slip-tracking controller of :mod:`.baselines` up to its stop, resampled
   at the collocation points; tf is its stopping time.
 - ``"linear"``: no simulation: constant deceleration a_ref over
   tf = 1.05 v0/a_ref, r*Omega = 0.9 v, xe = -0.95 FxM/cx, TB = -r*FxM.
@@ -68,9 +68,9 @@ def guess_run(problem: BrakingProblem, tire, car, kind: str) -> BaselineRun:
 def initial_guess(
     problem, tire, car, layout: Layout, grading: tuple[float, float], scales: dict, kind: str
 ) -> np.ndarray:
-    """Scaled decision vector w0 (see :class:`ocp.transcription.Layout`).
+    """Scaled decision vector w0 (see :class:`.transcription.Layout`).
 
-    ``scales`` holds the numeric scales of :func:`ocp.transcription.scales`.
+    ``scales`` holds the numeric scales of :func:`.transcription.scales`.
     """
     return guess_from_run(
         guess_run(problem, tire, car, kind), problem, tire, car, layout, grading, scales

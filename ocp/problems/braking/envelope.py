@@ -9,10 +9,10 @@ friction values, mu in {0.2, 0.5, 1.0}; :func:`with_mu` sets ``mu`` on the tire
 :func:`run_case` gives each case one verdict:
 
 - "solved": success, distance <= every baseline (where a baseline beats the
-  discrete optimum within the mesh's error, :func:`ocp.robust.solve_braking`
+  discrete optimum within the mesh's error, :func:`.robust.solve_braking`
   returns the baseline: ``answer`` names it) and <= BOUND_FACTOR times
   ``lower_bound_m``;
-- "refused": :class:`~ocp.problem.CannotStopError` before solving, its limit
+- "refused": :class:`~.problem.CannotStopError` before solving, its limit
   recorded (the test checks it against the physics);
 - "failed": anything else (solver failure, worse than a baseline, mesh, bound).
 
@@ -123,6 +123,6 @@ def run_case(case: Case, tire, car) -> dict:
 
 
 def _no_throw():
-    from .options import SolverOptions
+    from ...core.options import SolverOptions
 
     return SolverOptions(throw=False)

@@ -8,7 +8,7 @@ N = 800 is one instruction stream of 2.6 M instructions over a work vector
 of 151 k doubles, far beyond the cache, and its cost per call grows faster
 than N (12x from N = 100 to 800, the constraint Jacobian likewise).  Yet
 the NLP is a chain of N copies of one small block (the Radau residuals of
-one interval, :func:`ocp.transcription.radau_interval`) plus a few small
+one interval, :func:`ocp.problems.braking.transcription.radau_interval`) plus a few small
 terms.  Here the block's Jacobian and the Hessian of lam_k' res_k are
 differentiated once, as small SX Functions over the block's own ~20
 variables, evaluated N times by ``map`` (each call's instructions and work
@@ -81,7 +81,7 @@ from tmeasy_sym.files import atomic_write
 from .options import MAP_MODES
 
 #: The block Functions by (block, its variable inputs, jit): an N sweep compiles once.
-_BLOCKS = keyed_cache("ocp.structured._BLOCKS")
+_BLOCKS = keyed_cache("ocp.core.structured._BLOCKS")
 
 #: At most this many instructions per compiled piece of a block's Hessian.
 PIECE_INSTRUCTIONS = 100_000

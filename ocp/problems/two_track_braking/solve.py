@@ -3,10 +3,10 @@
 :func:`solve_vehicle_braking` is the entry: it simulates the slip-controller
 baseline of the same model (``tmeasy_sym.sim``'s ``mu-split-abs`` maneuver,
 or ``curve`` with ABS braking in the turn; per-wheel ABS with the driver
-holding the lane), solves the NLP (:mod:`ocp.two_track_nlp`) from the
-starts of :func:`default_starts` in turn, as :mod:`ocp.robust` does for the
+holding the lane), solves the NLP (:mod:`.nlp`) from the
+starts of :func:`default_starts` in turn, as :mod:`ocp.problems.braking.robust` does for the
 quarter car, and keeps the best converged answer.  It then replays the
-answer's controls with IDAS (:mod:`ocp.two_track_replay`); where the replay
+answer's controls with IDAS (:mod:`.replay`); where the replay
 is inadequate, N is doubled once and the stop solved again from the
 previous answer.  The starts' loop and the meshes are those of
 :mod:`ocp.drive.search` (:func:`~ocp.drive.search.try_starts`,
@@ -18,7 +18,7 @@ replay and the verdict.  Status: IPOPT's, or (``success`` False)
 "Mesh_Inadequate" if the replay of the last answer still fails the check,
 or "Time_Budget" past ``time_budget`` (:func:`solve_vehicle_braking`).
 Distances are along the lane's centre line for the answer and the
-baseline alike (:mod:`ocp.two_track_result`).
+baseline alike (:mod:`.result`).
 """
 
 from __future__ import annotations
@@ -39,13 +39,22 @@ from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
-from .blas import limit_threads
-from .drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
-from .limits import BASELINE_TOLERANCE, TIME_BUDGET, Budget, StopRule, check_time_budget
-from .options import MAX_NODES, SolverOptions, TranscriptionOptions
-from .solve import SUCCESS, nlpsol_options
-from .transcription import collocation_times, mesh
-from .two_track import (
+from ...core.blas import limit_threads
+from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
+from ...core.options import SolverOptions
+from ...drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
+from ..braking.options import MAX_NODES, TranscriptionOptions
+from ..braking.robust import BASELINE_TOLERANCE
+from ..braking.solve import SUCCESS, nlpsol_options
+from ..braking.transcription import collocation_times, mesh
+from .nlp import (
+    along,
+    bounds,
+    build_parts,
+    lane_offset,
+    numeric_vehicle,
+)
+from .problem import (
     NX,
     PROBLEM,
     VehicleBrakingProblem,
@@ -57,16 +66,9 @@ from .two_track import (
     rolling_start,
     scales_function,
 )
-from .two_track_nlp import (
-    along,
-    bounds,
-    build_parts,
-    lane_offset,
-    numeric_vehicle,
-)
-from .two_track_replay import LANE_TOLERANCE, MESH_TOLERANCE, adequate, replay
-from .two_track_result import VehicleBrakingResult, abs_distances, path_length
-from .two_track_starts import (
+from .replay import LANE_TOLERANCE, MESH_TOLERANCE, adequate, replay
+from .result import VehicleBrakingResult, abs_distances, path_length
+from .starts import (
     _unit,
     default_starts,
     linear_guess,
@@ -121,7 +123,7 @@ POLISH_IPOPT = (("bound_push", 1e-9), ("bound_frac", 1e-9), ("least_square_init_
 
 def polish(solver: SolverOptions) -> SolverOptions:
     """``solver`` for a start that is already an optimum: the mirror image of the side-swapped
-    problem's answer (:func:`~ocp.two_track_starts.mirror_guess`).
+    problem's answer (:func:`~.starts.mirror_guess`).
 
     IPOPT's defaults push such a start off its bounds and away (initial barrier
     1e-5): measured at N = 60, HMMWV, 20 m/s, 0.2/0.8 from the mirror of the
@@ -148,7 +150,7 @@ class VehicleBrakingSolver:
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
         limit_threads(solver.blas_threads)
-        # IPOPT's iteration callback: a solve's wall-time limit (ocp.limits; it only counts
+        # IPOPT's iteration callback: a solve's wall-time limit (ocp.core.limits; it only counts
         # without one)
         self.stop_rule = StopRule("two_track_limits")
         opts = {**nlpsol_options(solver, parts), "iteration_callback": self.stop_rule}
@@ -178,7 +180,7 @@ class VehicleBrakingSolver:
         return np.array(sol["x"], dtype=float).ravel(), stats
 
 
-_SOLVERS = keyed_cache("ocp.two_track_solve._SOLVERS")
+_SOLVERS = keyed_cache("ocp.problems.two_track_braking.solve._SOLVERS")
 
 
 def vehicle_solver(tire, path, transcription, solver) -> VehicleBrakingSolver:
@@ -247,7 +249,7 @@ def solve_vehicle_braking(
 
     ``starts`` are the guesses to try in turn ("slip controller", "linear",
     "mirror"), by default :func:`default_starts`.  With ``check_mesh`` the
-    answer's controls are replayed (:mod:`ocp.two_track_replay`); where the
+    answer's controls are replayed (:mod:`.replay`); where the
     replay is not adequate and ``refine`` is set, N is doubled once and the
     stop solved again from the previous answer (then from the default
     starts); an answer whose replay is still inadequate has the status
@@ -257,9 +259,9 @@ def solve_vehicle_braking(
     ``time_budget`` [s] (> 0 and finite; default None, no budget) bounds the
     wall time of the whole stop, counted from this call (the ABS baseline's
     simulation and the solvers' builds included), as
-    :func:`ocp.robust.solve_braking`'s does: before each start the time left
+    :func:`ocp.problems.braking.robust.solve_braking`'s does: before each start the time left
     is checked, and each IPOPT run gets it as its wall-time limit (the
-    solver's :class:`~ocp.limits.StopRule`; the mirror start's side-swapped
+    solver's :class:`~ocp.core.limits.StopRule`; the mirror start's side-swapped
     stop gets what is left).  Past it the result has the status
     "Time_Budget" and ``success`` False: the best adequate answer so far
     (converged, no worse than ABS, its replay passed; ``best_so_far`` True),

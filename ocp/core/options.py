@@ -1,11 +1,11 @@
-"""Options of the braking OCP: transcription and solver, separate frozen objects.
+"""Options of IPOPT and of the NLP's derivatives: :class:`SolverOptions`, a frozen object.
 
-The problem itself (v0, slope, TBmax, rate limit) is
-:class:`ocp.problem.BrakingProblem`; tire and car are tmeasy_sym's parameter
-sets.  Everything that changes the NLP's *structure* lives here (and in the
-tire's structure, the rate limit's presence): a solver is built once per
-(tire structure, rate limit on/off, TranscriptionOptions, SolverOptions) and
-re-solved for any values.
+Everything of the solver that changes the NLP's *structure* lives here: a
+solver is built once per (problem structure, transcription, SolverOptions)
+and re-solved for any values.  The core's :class:`ocp.core.CoreSolver` takes
+these options, and so do the problems that solve their own NLP (the braking
+problems, whose transcription options are
+:class:`ocp.problems.braking.options.TranscriptionOptions`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,6 @@ from dataclasses import dataclass, field
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_nonnegative, require_positive
 
-#: Initial guesses :func:`ocp.guess.initial_guess` can make.
-GUESSES = ("slip_controller", "linear")
 #: How IPOPT gets the NLP's derivatives (:class:`SolverOptions`).
 DERIVATIVES = ("structured", "expanded")
 #: How the structured derivatives are mapped over the intervals.
@@ -31,67 +29,8 @@ def _int_at_least(name: str, value: object, low: int, high: int | None = None) -
         raise ParameterError(name, value, f"must be an integer in [{low}, {high}]")
 
 
-#: Most mesh intervals of a transcription (the NLP grows with N; 100 times the
-#: usual 80, and the refinement doubles N only a few times).
-MAX_NODES = 10_000
-
-
 def _positive(name: str, value: object, *, zero_ok: bool = False) -> None:
     (require_nonnegative if zero_ok else require_positive)(name, value)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class TranscriptionOptions:
-    """How the OCP becomes an NLP (see :mod:`ocp.transcription`).
-
-    Attributes
-    ----------
-    nodes : int
-        Number N of mesh intervals, in [4, :data:`MAX_NODES`].
-    degree : int
-        Collocation points per interval (Radau IIA), 1 to 5.
-    grading : float
-        Mesh refinement g0 >= 0 at the brake onset: intervals up to 1 + g0
-        times smaller there (:func:`ocp.transcription.mesh`); 0 is uniform.
-    end_grading : float
-        Mesh refinement g1 >= 0 at the stop, likewise.
-    control_penalty : float
-        Weight w >= 0 of w * sum((u[k+1] - u[k])^2) in the objective, u the
-        control in units of its bound (TBmax, or the rate): it damps the
-        chattering a singular arc invites.  Measured at N = 60: it lengthens
-        the stop by at most 3e-5 relative; the 15-case grid takes 504
-        iterations with the default 1e-4, 525 with 0.
-    guess : str
-        Initial guess: "slip_controller" (default) or "linear" (see
-        :mod:`ocp.guess`); it does not change the NLP.
-    """
-
-    nodes: int = 60
-    degree: int = 3
-    grading: float = 10.0
-    end_grading: float = 3.0
-    control_penalty: float = 1e-4
-    guess: str = "slip_controller"
-
-    def __post_init__(self) -> None:
-        _int_at_least("nodes", self.nodes, 4, MAX_NODES)
-        _int_at_least("degree", self.degree, 1)
-        if self.degree > 5:
-            raise ParameterError("degree", self.degree, "must be <= 5")
-        _positive("grading", self.grading, zero_ok=True)
-        _positive("end_grading", self.end_grading, zero_ok=True)
-        _positive("control_penalty", self.control_penalty, zero_ok=True)
-        if self.guess not in GUESSES:
-            raise ParameterError("guess", self.guess, f"must be one of {', '.join(GUESSES)}")
-
-    @property
-    def mesh_grading(self) -> tuple[float, float]:
-        """(onset, stop) refinement of the mesh."""
-        return (self.grading, self.end_grading)
-
-    def structure(self) -> tuple:
-        """What the NLP depends on (everything but the guess; the road is the solver's own)."""
-        return (self.nodes, self.degree, self.mesh_grading, self.control_penalty)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -150,13 +89,13 @@ class SolverOptions:
         small IPOPT raises it and factorizes again.
     blas_threads : int or None
         Threads of CasADi's bundled OpenBLAS, which MUMPS calls
-        (:mod:`ocp.blas`): set once per process when a solver is built.
+        (:mod:`ocp.core.blas`): set once per process when a solver is built.
         1 (default) gives the same wall time as 2 at a third less CPU time;
         None leaves the library's own setting.
     derivatives : str
         How IPOPT gets the constraint Jacobian and the Hessian of the
         Lagrangian: "structured" (default) differentiates one collocation
-        interval and maps it over the N intervals (:mod:`ocp.structured`);
+        interval and maps it over the N intervals (:mod:`ocp.core.structured`);
         "expanded" is CasADi's own, on the whole NLP expanded to one SX graph
         (the path before; its cost per call grows faster than N inside IPOPT,
         and its build takes seconds).  Measured at 20 m/s: equal solve times

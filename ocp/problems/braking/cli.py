@@ -1,6 +1,6 @@
 """The ``tmeasy braking`` command: minimum-distance braking to stand-still.
 
-Registered through the entry point ``braking = "ocp.cli:register"`` of the
+Registered through the entry point ``braking = "ocp.problems.braking.cli:register"`` of the
 group ``tmeasy.commands`` (see ``tmeasy_sym/cli/main.py``).
 """
 
@@ -17,8 +17,9 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
-from .limits import check_time_budget
-from .options import SolverOptions, TranscriptionOptions
+from ...core.limits import check_time_budget
+from ...core.options import SolverOptions
+from .options import TranscriptionOptions
 from .problem import BrakingProblem
 from .road import JUMP_WIDTH, mu_jump
 from .robust import solve_braking
@@ -108,7 +109,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         "--nodes",
         type=int,
         default=None,
-        help="mesh intervals N (default: from the stop time, see ocp.replay.default_nodes)",
+        help="mesh intervals N (default: from the stop time, see"
+        " ocp.problems.braking.replay.default_nodes)",
     )
     p.add_argument("--tbmax", type=float, default=2000.0, help="brake capacity [N m]")
     p.add_argument("--rate", type=float, default=None, help="limit of |dTB/dt| [N m/s]")
@@ -117,7 +119,8 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         metavar="X:MU1,MU2[,WIDTH]",
         default=None,
         help="road friction MU1 before the distance X [m] and MU2 after it, a smooth step"
-        f" WIDTH [m] long (default {JUMP_WIDTH:g} m) centred at X (ocp.road.mu_jump)",
+        f" WIDTH [m] long (default {JUMP_WIDTH:g} m) centred at X"
+        " (ocp.problems.braking.road.mu_jump)",
     )
     p.add_argument(
         "--time-budget",
@@ -135,7 +138,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
 
 
 def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``--vehicle two-track`` (:mod:`ocp.two_track_cli`)."""
+    """The options of ``--vehicle two-track`` (:mod:`ocp.problems.two_track_braking.cli`)."""
     p.add_argument(
         "--vehicle",
         choices=VEHICLES,
@@ -199,7 +202,7 @@ def run(args) -> dict[str, Any]:
         the summary (``success`` false) is printed first.
     """
     if getattr(args, "vehicle", "quarter-car") == "two-track":
-        from .two_track_cli import run as run_two_track
+        from ..two_track_braking.cli import run as run_two_track
 
         return run_two_track(args, time_budget(args, TWO_TRACK_TIME_BUDGET))
     budget = time_budget(args)

@@ -3,7 +3,7 @@
 Distances (docs/ocp.md, two-track section): ``stopping_distance_m`` and
 ``abs_distance_m`` are both the distance along the lane's centre line from
 the brake onset to the stop (X on the straight, R times the arc angle about
-the curve's centre; :func:`ocp.two_track_nlp.along`, the NLP's objective);
+the curve's centre; :func:`.nlp.along`, the NLP's objective);
 ``path_length_m`` and ``abs_path_length_m`` are both the length of the
 path of the centre of gravity (the speed sqrt(vx^2 + vy^2) integrated).
 """
@@ -17,8 +17,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .two_track import VehicleBrakingProblem
-from .two_track_nlp import along
+from .nlp import along
+from .problem import VehicleBrakingProblem
 
 #: Keys of :meth:`VehicleBrakingResult.summary` (the JSON of ``tmeasy braking --vehicle``).
 SUMMARY_KEYS = (
@@ -37,7 +37,7 @@ class VehicleBrakingResult:
     ``stopping_distance_m`` and ``abs_distance_m`` are distances along the
     lane's centre line, ``path_length_m`` and ``abs_path_length_m`` path
     lengths (module docstring).  ``replay_*`` are the open-loop IDAS replay's
-    figures (:mod:`ocp.two_track_replay`; nan where not replayed),
+    figures (:mod:`.replay`; nan where not replayed),
     ``mesh_check`` says how the mesh was checked (:meth:`summary`'s
     ``"mesh"``).  ``outputs`` maps names with units to arrays on ``t`` (the
     start and the collocation points); ``mesh`` holds the mesh points [s];
@@ -46,7 +46,7 @@ class VehicleBrakingResult:
     ``iterations`` and ``solve_time_s`` are their sums.  ``time_budget_s`` is
     the search's wall-time budget (None: none), ``best_so_far`` True where the
     budget ran out and the answer is the best adequate one found by then
-    (status "Time_Budget"; :func:`ocp.two_track_solve.solve_vehicle_braking`).
+    (status "Time_Budget"; :func:`.solve.solve_vehicle_braking`).
     """
 
     success: bool

@@ -25,7 +25,7 @@ Omega >= 0 becomes v + sigma*vN >= 0 (the locked wheel is sigma = -v/vN);
 Omega = v = 0 is sigma = v = 0.  Being a variable, sigma can be bounded,
 and an interior-point method keeps bounded variables strictly inside their
 bounds at every iteration (see ``slip_margin`` of
-:class:`ocp.problem.BrakingProblem`).
+:class:`.problem.BrakingProblem`).
 """
 
 from __future__ import annotations

@@ -105,16 +105,16 @@ class BrakingProblem:
         characteristic (docs/model/characteristic.md#cubic) is only C1 at sM, its curvature jumps
         there (30x for the paper's tire) and the optimal slip sits exactly
         there; IPOPT then cycles between the two sides for hundreds of
-        iterations.  As a bound on the slip variable (:mod:`ocp.states`)
+        iterations.  As a bound on the slip variable (:mod:`.states`)
         the interior-point iterates never reach the kink.  Measured on the
         15-case grid at N = 60: without it 2 cases fail (2129 iterations in
         all against 504); where it converges the distance is 0.003 % to
         0.007 % shorter, the cost of the bound.
     friction : FrictionProfile or None
         Road friction along x as a factor on the tire's ``mu``
-        (``tmeasy_sym.road.friction.FrictionProfile``, :mod:`ocp.road`): a
+        (``tmeasy_sym.road.friction.FrictionProfile``, :mod:`.road`): a
         mu-jump; None (default) for uniform ``mu``.  It is structure, not an
-        NLP parameter: :func:`ocp.robust.solve_braking` builds on it.
+        NLP parameter: :func:`.robust.solve_braking` builds on it.
     onset_window : float
         Duration [s] after the brake onset in which the slip bound is lifted
         (default 0.15 s, measured on the initial guess's time scale): there
@@ -213,7 +213,7 @@ class StopBound:
     ----------
     distance_m : float
         v0^2 / (2*min(a_grip, a_brake)) [m]; on a friction profile the point-mass
-        stop over it, int_0^d min(a_grip(x), a_brake) dx = v0^2/2 (:mod:`ocp.road`).
+        stop over it, int_0^d min(a_grip(x), a_brake) dx = v0^2/2 (:mod:`.road`).
     limit : str
         "grip" if a_grip <= a_brake, else "brake".
     a_grip, a_brake, a_slide : float
@@ -345,7 +345,7 @@ def stop_bound(problem: BrakingProblem, tire, car) -> StopBound:
 
 
 def _profile_distance(problem, tire, car, a_brake: float) -> float:
-    """:func:`profile_bound` of a :class:`~ocp.problem.BrakingProblem` with a friction profile.
+    """:func:`profile_bound` of a :class:`~.problem.BrakingProblem` with a friction profile.
 
     a_grip(f) = f*mu/mu0*FxM(Fz)/m + g*sin(alpha) at the factor f on mu.
     """
@@ -391,7 +391,7 @@ def free_rolling_residual(tire: TireParameters, friction=None) -> ca.Function:
     )
 
 
-_ROLLING = keyed_cache("ocp.problem._ROLLING")
+_ROLLING = keyed_cache("ocp.problems.braking.problem._ROLLING")
 
 
 def _rolling_solver(tire: TireParameters, friction) -> ca.Function:

@@ -11,7 +11,7 @@ constraint Jacobian (CasADi's ``fatrop_interface.cpp``); it needs
   touch x_k and u_k only,
 - a Hessian of the Lagrangian block-diagonal in the stages.
 
-The NLP of :mod:`ocp.transcription` does not qualify: its vector is
+The NLP of :mod:`.transcription` does not qualify: its vector is
 (tf_s, start, Z, U, T_1..T_{N-1}), the Radau residuals of interval k take
 their start state from the collocation states of interval k - 1 (a
 "constraint depending on a state of the previous interval"), and the control
@@ -42,6 +42,7 @@ import numpy as np
 
 from tmeasy_sym.params.parameters import TireParameters
 
+from ...core.structured import BlockNlp
 from .problem import free_rolling_residual, parameter_vector
 from .scaling import (
     nlp_parameter_layout,
@@ -51,13 +52,12 @@ from .scaling import (
     split_parameters,
 )
 from .solve import trajectories
-from .structured import BlockNlp
 from .transcription import Layout, interval_function, mesh, start_state
 
 
 @dataclass(frozen=True, slots=True)
 class StageNlp:
-    """The stage-wise NLP and its maps to and from :class:`ocp.transcription.Layout`.
+    """The stage-wise NLP and its maps to and from :class:`.transcription.Layout`.
 
     Attributes
     ----------
@@ -75,7 +75,7 @@ class StageNlp:
     equality : ndarray of bool
         Which stage-wise constraints are equalities (fatrop's ``equality``).
     parts : BlockNlp
-        The same NLP as interval blocks and the rest (:mod:`ocp.structured`),
+        The same NLP as interval blocks and the rest (:mod:`ocp.core.structured`),
         whose g = (residuals, rest) ...
     order : ndarray of int
         ... gives the stage-wise g as ``g[order]``.
@@ -147,11 +147,11 @@ def build_stage_nlp(
     control_penalty: float,
     friction=None,
 ) -> StageNlp:
-    """The braking NLP of :func:`ocp.transcription.build_parts`, stage by stage (module doc).
+    """The braking NLP of :func:`.transcription.build_parts`, stage by stage (module doc).
 
     ``nlp`` is MX, g = the rows of ``parts.nlp()["g"]`` in the order ``order``
     (``parts``: the same NLP as interval blocks and the rest, for
-    :mod:`ocp.structured`'s derivatives).
+    :mod:`ocp.core.structured`'s derivatives).
     """
     ns = 5 if rate_limited else 4
     layout, N, d = Layout(nodes, degree, ns), nodes, degree
@@ -244,14 +244,14 @@ FATROP_SUCCESS = ("0", "Solve_Succeeded")
 
 
 class StageSolver:
-    """fatrop (or IPOPT) on the stage-wise NLP of a :class:`~ocp.solve.BrakingSolver`'s.
+    """fatrop (or IPOPT) on the stage-wise NLP of a :class:`~.solve.BrakingSolver`'s.
 
     Same mesh, bounds, start and guess as ``braking``; CasADi's derivatives
     of the NLP expanded to SX (fatrop's ``nlpsol`` takes no ``jac_g`` /
     ``hess_lag`` of ours: "Unknown option: hess_lag").  For comparisons
     (``benchmarks/bench_ocp.py --fatrop``), not a solver of the public API:
     the measurement in docs/ocp.md ("fatrop") found it slower than
-    :class:`~ocp.solve.BrakingSolver`.
+    :class:`~.solve.BrakingSolver`.
 
     Parameters
     ----------

@@ -31,7 +31,7 @@ at most 2 ms); it gives up only at :func:`horizon`, 1.5 times the stopping
 time at the worst deceleration (grip, sliding at mu/mu0*min(FxS, FxM), and
 brake, whichever of them is positive and smallest) plus the torque build-up
 time TBmax/rate plus 0.5 s.  :func:`lower_bound_distance` is the point-mass
-bound of :mod:`ocp.problem`.
+bound of :mod:`.problem`.
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ def locked_wheel(
     return closed_loop_run(problem, tire=tire, car=car, law="full")
 
 
-_SLIP_LAWS = keyed_cache("ocp.baselines._SLIP_LAWS")
+_SLIP_LAWS = keyed_cache("ocp.problems.braking.baselines._SLIP_LAWS")
 
 
 def slip_control_law(tire: TireParameters, friction=None) -> ca.Function:
@@ -184,7 +184,7 @@ def tire_index(tire: TireParameters, name: str) -> int:
     return tire_layout(tire).index(name)
 
 
-_LOOPS = keyed_cache("ocp.baselines._LOOPS")
+_LOOPS = keyed_cache("ocp.problems.braking.baselines._LOOPS")
 
 #: Closed-loop parameters ahead of p_tire and p_car.
 LOOP_PARAMETERS = ("s_target", "bandwidth", "TBmax", "alpha", "rate", "duration")
@@ -308,5 +308,5 @@ def slip_controller(
 def lower_bound_distance(
     problem: BrakingProblem, *, tire: TireParameters, car: QuarterCarParameters
 ) -> float:
-    """Point-mass lower bound v0^2 / (2*min(a_grip, a_brake)) [m] (:mod:`ocp.problem`)."""
+    """Point-mass lower bound v0^2 / (2*min(a_grip, a_brake)) [m] (:mod:`.problem`)."""
     return lower_bound(problem, tire, car)

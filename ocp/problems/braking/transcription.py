@@ -35,11 +35,11 @@ or dTB/dt with a rate limit) is constant on each interval.
 
 Variables, constraints
 ----------------------
-States and control are scaled (:mod:`ocp.scaling`), the wheel state is the
-slip variable sigma (:mod:`ocp.states`).  w = (tf_s, sigma0_s, xe0_s, Z, U,
+States and control are scaled (:mod:`.scaling`), the wheel state is the
+slip variable sigma (:mod:`.states`).  w = (tf_s, sigma0_s, xe0_s, Z, U,
 T_1..T_{N-1}).  Constraints: the Radau residuals (divided by the interval
 width, so O(1)), the chain of the T_k, the free-rolling start
-(:func:`ocp.problem.free_rolling_residual`) and the forward-turning wheel
+(:func:`.problem.free_rolling_residual`) and the forward-turning wheel
 v + sigma*vN >= 0 (Omega >= 0) at every collocation point but the last,
 where v = sigma = 0 are bounds.  Objective: x(tf)/x_ref plus
 ``control_penalty`` * sum((u[k+1] - u[k])^2).
@@ -51,7 +51,7 @@ stop sits exactly there: IPOPT cycles across the kink.  The slip variable
 is therefore bounded to |sigma| <= (1 - slip_margin)*sxM/hx (on a friction
 profile that exceeds the tire's mu, at its largest factor's peak:
 :func:`slip_peak_factor`) at the collocation points where ``free`` is False
-(:meth:`ocp.solve.BrakingSolver.slip_free`): free are the points of the
+(:meth:`.solve.BrakingSolver.slip_free`): free are the points of the
 onset window (the optimum briefly overshoots the slip, or locks the wheel,
 to build the tire force faster), and every point of a stop shorter than
 one relaxation length FxM/(sxM*cx) of the tire (0.18 m for the paper's
@@ -70,6 +70,7 @@ import numpy as np
 
 from tmeasy_sym.params.parameters import TireParameters
 
+from ...core.structured import BlockNlp
 from .problem import free_rolling_residual
 from .scaling import (
     nlp_parameter_layout,
@@ -80,7 +81,6 @@ from .scaling import (
     split_parameters,
 )
 from .states import SIGMA_MAX
-from .structured import BlockNlp
 
 #: Widths of the mesh refinement at the brake onset and at the stop, in normalized time.
 ONSET_WIDTH, STOP_WIDTH = 0.02, 0.01
@@ -232,7 +232,7 @@ def build_parts(
     control_penalty: float,
     friction=None,
 ) -> tuple[BlockNlp, Layout, int]:
-    """The NLP of :func:`build_nlp` as N interval blocks and the rest (:mod:`ocp.structured`)."""
+    """:func:`build_nlp`'s NLP as N interval blocks and the rest (:mod:`ocp.core.structured`)."""
     ns = 5 if rate_limited else 4
     layout = Layout(nodes, degree, ns)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", parameter_count(tire))
