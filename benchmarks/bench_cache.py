@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_cache.py [--solves 60] [--nodes 60] [--calls 16]``.
 
-1. **Memory.**  ``--solves`` braking OCP solves (:func:`ocp.solve.solve_mesh`),
+1. **Memory.**  ``--solves`` braking OCP solves (:func:`ocp.problems.braking.solve.solve_mesh`),
    each with a tire of its own structure (shape, load dependence, lateral
    data, eps_v and eps_s vary), so every solve builds a new IPOPT solver,
    torque Function, free-rolling rootfinder and slip-controller integrator.
@@ -33,9 +33,9 @@ from dataclasses import replace
 from table import print_table, row
 
 import tmeasy_sym.sim.simulation as simulation
-from ocp.options import TranscriptionOptions
-from ocp.problem import BrakingProblem
-from ocp.solve import solve_mesh
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.solve import solve_mesh
 from tmeasy_sym.cache import _REGISTRY as REGISTRY
 from tmeasy_sym.cache import DEFAULT_SIZE, cache_info, clear_caches
 from tmeasy_sym.params.parameters import TireParameters

@@ -1,6 +1,6 @@
 """Benchmark: the braking OCP over its whole envelope (issue 10, item 8).
 
-Runs every case of :func:`ocp.envelope.grid` (v0, slope, road friction, TBmax,
+Runs every case of :func:`ocp.problems.braking.envelope.grid` (v0, slope, road friction, TBmax,
 rate limit; the paper tire and a Chrono set) and prints per class (tire x
 rate limit x binding limit, grip or brake, or refused) the success rate
 (solved, or rightly refused), the worst ratio of the distance to the
@@ -9,7 +9,7 @@ refused cases by reason, the median, p90 and largest ratio of the search's
 wall time to one solve of the same case (its first start) per tire, and
 every failure with its message.  The baseline of
 "never worse" is measured in the same run: both baselines
-(:mod:`ocp.baselines`) on the same model.
+(:mod:`ocp.problems.braking.baselines`) on the same model.
 
 Run: ``python benchmarks/bench_envelope.py`` (the built-in ``hmmwv`` set as
 the Chrono tire, or ``--chrono FILE.json``).  ``--tires paper`` runs one tire
@@ -29,7 +29,7 @@ from collections import Counter, defaultdict
 
 import numpy as np
 
-from ocp.envelope import grid, run_case
+from ocp.problems.braking.envelope import grid, run_case
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.tires import load_tire
 

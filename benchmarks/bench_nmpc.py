@@ -56,8 +56,8 @@ from ocp.control.fmu import build_abs_fmu
 from ocp.control.loop import HOLD_S, Controller
 from ocp.control.options import EstimatorOptions, NmpcOptions
 from ocp.control.plant import Plant
-from ocp.problem import BrakingProblem, free_rolling_state
-from ocp.road import mu_jump
+from ocp.problems.braking.problem import BrakingProblem, free_rolling_state
+from ocp.problems.braking.road import mu_jump
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 

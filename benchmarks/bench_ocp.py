@@ -8,7 +8,7 @@ Both solve minimum-distance braking of the paper's quarter car from v0 to
 rest with IPOPT in the same process, at the same ``tol`` (1e-8) and
 iteration limit (500), with MUMPS:
 
-- ours: :class:`ocp.solve.BrakingSolver` (Radau IIA degree 3, graded mesh,
+- ours: :class:`ocp.problems.braking.solve.BrakingSolver` (Radau IIA degree 3, graded mesh,
   scaled slip-variable states, per-interval time copies, free-rolling
   start, guess from the slip controller; built once per N);
 - plain: what a competent CasADi user writes with ``casadi.Opti``: Radau
@@ -22,7 +22,7 @@ iteration limit (500), with MUMPS:
 
 Ours is also timed with CasADi's own derivatives of the expanded NLP
 (``SolverOptions(derivatives="expanded")``, the path before the structured
-derivatives of :mod:`ocp.structured`) in the same process: the column
+derivatives of :mod:`ocp.core.structured`) in the same process: the column
 "exp/ours" is that time over ours (skip it with ``--no-expanded``).
 
 Both sides are timed alike: the best of ``--repeat`` solves from the same
@@ -37,7 +37,7 @@ RSS growth over ``--rss`` solves of one built solver (N = 100).
 
 Then the solver comparison of :mod:`ocp_solvers` at N = 100 (skip it with
 ``--no-solvers``): ours against fatrop and IPOPT on our NLP laid out stage
-by stage (:mod:`ocp.stagewise`), and rockit's multiple shooting with IPOPT
+by stage (:mod:`ocp.problems.braking.stagewise`), and rockit's multiple shooting with IPOPT
 and with fatrop (the ``rockit`` extra; without it one line says so; skip
 rockit with ``--no-rockit``).
 """
@@ -54,16 +54,17 @@ import numpy as np
 import ocp_solvers
 from table import print_table, row
 
-from ocp.model import torque_function
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import (
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.model import torque_function
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import (
     BrakingProblem,
     check_can_stop,
     free_rolling_state,
     lower_bound,
     parameter_vector,
 )
-from ocp.solve import BrakingSolver
+from ocp.problems.braking.solve import BrakingSolver
 from tmeasy_sym.model.functions import car_vector, tire_vector
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 

@@ -2,7 +2,7 @@
 
 Draws ``--cases`` cases (seeded): v0 uniform in [0.3, 60] m/s, slope in
 [-25, 25] deg, the road friction ``--set mu=`` in [0.1, 1.2] (the tire's mu,
-as :func:`ocp.envelope.with_mu` sets it), TBmax in [150, 5000] N m, no rate
+as :func:`ocp.problems.braking.envelope.with_mu` sets it), TBmax in [150, 5000] N m, no rate
 limit or one in [2000, 50000] N m/s (even odds), the tire ``paper`` or
 ``hmmwv`` (even odds).  Each case runs as its own command, ``python -m
 tmeasy_sym braking ... --json`` (with its default ``--time-budget`` unless

@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_two_track_compile.py [--v0 20] [--levels O0,O2]``.
 
 For each optimization level of the large kernels (``$TMEASY_LARGE_KERNEL_LEVEL``,
-:mod:`ocp.structured`; O0 is the default, O2 how they were built before) the
+:mod:`ocp.core.structured`; O0 is the default, O2 how they were built before) the
 command ``tmeasy braking --vehicle two-track --v0 V0 --json`` runs twice in a
 fresh process, each level with an empty kernel cache of its own:
 

@@ -1,4 +1,5 @@
-"""Benchmark: the two-track optimal stop (ocp.two_track*) against a plain Opti collocation.
+"""Benchmark: the two-track optimal stop (ocp.problems.two_track_braking) against a plain Opti
+collocation.
 
 Run: ``python benchmarks/bench_vehicle_ocp.py [--nodes 50,100,200] [--split-nodes 50,100]
 [--cases uniform,split] [--v0 20]``: by default N = 50, 100, 200 on the uniform road
@@ -9,12 +10,12 @@ v0 to rest on a straight road in a 3.5 m lane, with the four brake torques
 and the steering angle as controls, with IPOPT and MUMPS in the same process
 at the same ``tol`` (1e-8) and iteration limit (500):
 
-- ours: :func:`ocp.two_track_solve.solve_vehicle_braking` (the quarter
+- ours: :func:`ocp.problems.two_track_braking.solve.solve_vehicle_braking` (the quarter
   car's Radau IIA degree 3 on its graded mesh, scaled slip-variable states,
   per-interval time copies; started from the ABS run on a uniform road, from
   the linear guess first on mu-split; the NLP built once per N, its build
   time reported apart).  Iterations and IPOPT wall time over all its tries;
-  its answer replayed with IDAS (:mod:`ocp.two_track_replay`, the relative
+  its answer replayed with IDAS (:mod:`ocp.problems.two_track_braking.replay`, the relative
   difference of the replayed distance printed) but not refined, so each row
   is one N.
 - plain: what a competent CasADi user writes with ``casadi.Opti``: Radau
@@ -46,8 +47,12 @@ import casadi as ca
 import numpy as np
 from table import print_table, row
 
-from ocp.two_track import VehicleBrakingProblem, lower_bound, rolling_start
-from ocp.two_track_solve import (
+from ocp.problems.two_track_braking.problem import (
+    VehicleBrakingProblem,
+    lower_bound,
+    rolling_start,
+)
+from ocp.problems.two_track_braking.solve import (
     solve_vehicle_braking,
     vehicle_solver,
     vehicle_solver_options,

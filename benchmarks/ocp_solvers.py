@@ -2,8 +2,8 @@
 
 At one N (default 100) and one problem, from the same start:
 
-- ours: :class:`ocp.solve.BrakingSolver` (IPOPT, structured derivatives);
-- fatrop / IPOPT on the stage-wise NLP: :class:`ocp.stagewise.StageSolver`,
+- ours: :class:`ocp.problems.braking.solve.BrakingSolver` (IPOPT, structured derivatives);
+- fatrop / IPOPT on the stage-wise NLP: :class:`ocp.problems.braking.stagewise.StageSolver`,
   our NLP reordered stage by stage (CasADi's expanded derivatives: fatrop's
   ``nlpsol`` takes no custom ones), from our guess;
 - rockit (the ``rockit`` extra): multiple shooting with IPOPT and with
@@ -28,9 +28,10 @@ import time
 import rockit_braking
 from table import row
 
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.solve import BrakingSolver
-from ocp.stagewise import StageSolver, fatrop_available
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.solve import BrakingSolver
+from ocp.problems.braking.stagewise import StageSolver, fatrop_available
 
 #: Same tolerance and iteration limit as bench_ocp.py.
 TOL, MAX_ITER = 1e-8, 500
@@ -103,7 +104,7 @@ def compare(tire, car, problem, nodes: int = 100, repeat: int = 3, *, rockit: bo
 
 
 def _parameters(problem, tire, car):
-    from ocp.problem import parameter_vector
+    from ocp.problems.braking.problem import parameter_vector
 
     return parameter_vector(problem, tire, car)
 

@@ -1,10 +1,11 @@
 """The braking OCP transcribed by rockit (the ``rockit`` extra), for bench_ocp.py.
 
 Minimum stopping distance of the paper's quarter car, as in
-:mod:`ocp.problem`: the model Function of :func:`ocp.model.torque_function`
-with the tire and car numbers fixed, states (x, v, Omega, xe), control TB in
-[-TBmax, 0], free end time, the free-rolling start, v(tf) = Omega(tf) = 0,
-v >= 0 and Omega >= 0 on the way, objective x(tf).  rockit's multiple
+:mod:`ocp.problems.braking.problem`: the model Function of
+:func:`ocp.problems.braking.model.torque_function` with the tire and car numbers
+fixed, states (x, v, Omega, xe), control TB in [-TBmax, 0], free end time, the
+free-rolling start, v(tf) = Omega(tf) = 0, v >= 0 and Omega >= 0 on the way,
+objective x(tf).  rockit's multiple
 shooting (``MultipleShooting(N, M, intg="rk")``: M explicit RK4 steps per
 interval; one step per interval is unstable on the wheel-tire mode near
 116 rad/s, CASADI_NOTES) with IPOPT or fatrop, each from the linear guess of
@@ -26,8 +27,8 @@ import time
 
 import numpy as np
 
-from ocp.model import torque_function
-from ocp.problem import BrakingProblem, check_can_stop, free_rolling_state
+from ocp.problems.braking.model import torque_function
+from ocp.problems.braking.problem import BrakingProblem, check_can_stop, free_rolling_state
 from tmeasy_sym.model.functions import car_vector, tire_vector
 
 #: RK4 steps per shooting interval.
@@ -127,7 +128,7 @@ def _solve(ocp, probe):
     Where that cannot be read either, raises with the solver's return status.
     """
     try:
-        return ocp.solve()
+        return ocp.problems.braking.solve()
     except Exception as error:
         try:
             solution = ocp.non_converged_solution

@@ -33,10 +33,11 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import PROBLEM_PARAMETERS, BrakingProblem
-from ocp.result import BrakingResult, NlpSolution
-from ocp.solve import BrakingSolver
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import PROBLEM_PARAMETERS, BrakingProblem
+from ocp.problems.braking.result import BrakingResult, NlpSolution
+from ocp.problems.braking.solve import BrakingSolver
 from tmeasy_sym.errors import ParameterError, SolverError
 
 from .options import model_names
@@ -55,7 +56,7 @@ WARM = (
 
 
 def braking_problem(**fields) -> BrakingProblem:
-    """A :class:`ocp.problem.BrakingProblem`, default 20 m/s on a flat road."""
+    """A :class:`ocp.problems.braking.problem.BrakingProblem`, default 20 m/s on a flat road."""
     known = {f.name for f in dataclasses.fields(BrakingProblem)}
     for name, value in fields.items():
         if name not in known:
@@ -81,7 +82,7 @@ def solve_nlp(bs: BrakingSolver, problem, tire, car, initial, parameters=None) -
     """One solve of ``bs``; a SolverError when IPOPT does not succeed.
 
     ``initial`` None (the guess), a decision vector or an
-    :class:`~ocp.result.NlpSolution` (warm start, same slip-bound layout);
+    :class:`~ocp.problems.braking.result.NlpSolution` (warm start, same slip-bound layout);
     ``parameters`` a P to use instead of the problem's, tire's and car's.
     """
     result = bs.solve(problem, tire=tire, car=car, initial=initial, parameters=parameters)
@@ -94,7 +95,7 @@ def bound_rates(bs: BrakingSolver, problem, nlp: NlpSolution) -> dict[str, np.nd
     """d(bound)/dP of lbx, ubx, lbg, ubg (n x len(P)) by automatic differentiation.
 
     The bounds are a CasADi Function of P
-    (:meth:`ocp.solve.BrakingSolver.bounds_function`, with the solve's
+    (:meth:`ocp.problems.braking.solve.BrakingSolver.bounds_function`, with the solve's
     slip-bound layout); absent (infinite) bounds do not move.
     """
     F = bs.bounds_function(problem, nlp.slip_free)
@@ -151,7 +152,7 @@ def braking_sensitivities(
     -------
     SensitivityResult with the output ``stopping_distance_m`` [m]; its stats
     hold the ocp's penalized distance, IPOPT's iterations and the solution
-    (``stats["solution"]``, the :class:`~ocp.result.NlpSolution`, for warm
+    (``stats["solution"]``, the :class:`~ocp.problems.braking.result.NlpSolution`, for warm
     starts).
     """
     problem = problem or braking_problem()

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocp.options import SolverOptions, TranscriptionOptions
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
 
 from .braking import (
     braking_problem,

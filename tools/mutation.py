@@ -73,7 +73,7 @@ MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
         ),
     ),
     "transcription": (
-        "ocp/transcription.py",
+        "ocp/problems/braking/transcription.py",
         (
             "tests/unit/test_ocp_problem.py",
             "tests/unit/test_ocp_transcription.py",

@@ -193,7 +193,7 @@ def chosen_values(tire, car, hill: Mapping, braking: Mapping, plugins=()) -> dic
 
 
 def _problem_defaults() -> dict:
-    from ocp.problem import BrakingProblem
+    from ocp.problems.braking.problem import BrakingProblem
 
     return {
         f.name: f.default

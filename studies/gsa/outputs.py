@@ -200,11 +200,12 @@ def _braking_point(problem, tire, car, names, gradient, previous):
     """Warm start, the ocp's own guess, the linear guess, then IPOPT's default mu_init.
 
     The last start keeps the ocp's guess but begins IPOPT's barrier at its
-    default 0.1 instead of the ocp's 1e-5 (:class:`ocp.options.SolverOptions`):
+    default 0.1 instead of the ocp's 1e-5 (:class:`ocp.core.options.SolverOptions`):
     on the samples of the study of all values where the first three stopped
     at the iteration limit, it converged in 120 to 280 iterations.
     """
-    from ocp.options import SolverOptions, TranscriptionOptions
+    from ocp.core.options import SolverOptions
+    from ocp.problems.braking.options import TranscriptionOptions
 
     default = SolverOptions(throw=False)
     barrier = SolverOptions(throw=False, mu_init=LAST_MU_INIT, max_iter=LAST_MAX_ITER)

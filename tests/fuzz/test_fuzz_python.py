@@ -149,7 +149,7 @@ def test_simulate_refuses_bad_integrator_options(option, value):
     ],
 )
 def test_solve_braking_refuses_bad_problems(field, value):
-    from ocp.problem import BrakingProblem
+    from ocp.problems.braking.problem import BrakingProblem
 
     raises_one_line(lambda: BrakingProblem(**{"v0": 10.0, field: value}), ParameterError, field)
 
@@ -159,14 +159,14 @@ def test_solve_braking_refuses_bad_problems(field, value):
     [("nodes", 0), ("nodes", 10**8), ("nodes", 10.5), ("degree", 9), ("grading", -1.0)],
 )
 def test_solve_braking_refuses_bad_transcriptions(field, value):
-    from ocp.options import TranscriptionOptions
+    from ocp.problems.braking.options import TranscriptionOptions
 
     raises_one_line(lambda: TranscriptionOptions(**{field: value}), ParameterError, field)
 
 
 def test_solve_braking_refuses_a_bad_initial_vector():
-    from ocp.problem import BrakingProblem
-    from ocp.robust import solve_braking
+    from ocp.problems.braking.problem import BrakingProblem
+    from ocp.problems.braking.robust import solve_braking
 
     problem = BrakingProblem(v0=10.0)
     tire, car = tm.paper_tire(), tm.paper_quarter_car()

@@ -15,13 +15,13 @@ import pytest
 
 import tmeasy_sym as tm
 import tmeasy_sym.cli.main as cli
-from ocp.baselines import slip_controller
 from ocp.control import NmpcOptions, run_abs
 from ocp.control.formulation import Model, kernel_layout
 from ocp.control.loop import scenario_values
-from ocp.problem import BrakingProblem
-from ocp.road import mu_jump
-from ocp.robust import solve_braking
+from ocp.problems.braking.baselines import slip_controller
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.road import mu_jump
+from ocp.problems.braking.robust import solve_braking
 from tmeasy_sym.errors import SimulationError
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire

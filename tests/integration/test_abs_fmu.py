@@ -26,7 +26,7 @@ import ocp.control.fmu as abs_fmu
 import tmeasy_sym.fmu.plugins as plugins
 from ocp.control import NmpcOptions, run_abs
 from ocp.control.plant import Plant
-from ocp.problem import BrakingProblem, free_rolling_state
+from ocp.problems.braking.problem import BrakingProblem, free_rolling_state
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.params.sets import paper_quarter_car

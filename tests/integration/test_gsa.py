@@ -353,7 +353,7 @@ def test_a_braking_sample_that_always_fails_is_a_row_with_its_message(monkeypatc
         assert row["status"] == rec["status"] == "failed" and rec["value"] is None
         assert rec["attempts"] == 3 and "Maximum_Iterations_Exceeded" in rec["message"]
     # per sample: the ocp's guess, the linear guess, then IPOPT's default barrier start
-    from ocp.options import SolverOptions
+    from ocp.core.options import SolverOptions
 
     default = SolverOptions().mu_init
     assert barriers == [default, default, 0.1] * 2

@@ -10,8 +10,8 @@ import pytest
 
 import tmeasy_sym as tm
 from ocp.core import CoreSolver, Transcription
+from ocp.core.limits import TIME_BUDGET
 from ocp.drive import BASELINE, drive
-from ocp.limits import TIME_BUDGET
 from ocp.problems.launch import (
     ImpossibleLaunchError,
     LaunchProblem,

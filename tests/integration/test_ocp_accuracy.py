@@ -8,12 +8,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.baselines import lower_bound_distance
-from ocp.diagnostics import check_derivatives, parse_derivative_checker
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import BrakingProblem
-from ocp.robust import solve_braking as robust_solve
-from ocp.solve import _SOLVERS, solve_mesh
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.baselines import lower_bound_distance
+from ocp.problems.braking.diagnostics import check_derivatives, parse_derivative_checker
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.robust import solve_braking as robust_solve
+from ocp.problems.braking.solve import _SOLVERS, solve_mesh
 from tmeasy_sym.errors import SolverError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.tires import load_tire

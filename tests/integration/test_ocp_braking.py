@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ocp.baselines import locked_wheel, lower_bound_distance, slip_controller
-from ocp.problem import BrakingProblem
-from ocp.solve import solve_mesh
+from ocp.problems.braking.baselines import locked_wheel, lower_bound_distance, slip_controller
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.solve import solve_mesh
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 SPEEDS = (5.0, 10.0, 20.0, 30.0, 40.0)

@@ -10,11 +10,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import BrakingProblem
-from ocp.replay import MESH_TOLERANCE
-from ocp.robust import BASELINE_TOLERANCE, solve_braking
-from ocp.solve import BrakingSolver
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.replay import MESH_TOLERANCE
+from ocp.problems.braking.robust import BASELINE_TOLERANCE, solve_braking
+from ocp.problems.braking.solve import BrakingSolver
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
@@ -151,7 +152,7 @@ def test_the_two_track_stop_refuses_a_bad_time_budget(value, capsys):
 
 
 def test_a_start_far_worse_on_a_mesh_is_not_tried_on_the_next():
-    from ocp.robust import FAR_WORSE, _hopeless
+    from ocp.problems.braking.robust import FAR_WORSE, _hopeless
 
     ok = "Solve_Succeeded"
     attempts = [
@@ -177,10 +178,10 @@ def test_the_slow_case_keeps_its_answer_without_the_hopeless_start(slow_case):
     assert result.stats["start"] == "locked wheel, slip bound lifted"
     # "locked wheel" took 500 iterations at N = 320 (and ended 10 % longer at N = 160,
     # which the search now leaves out: the replay failed by 5.0e-2 at N = 80, and
-    # ocp.robust.mesh_factor goes to N = 320 at once); on N = 80 two starts agree
-    # (ocp.robust._agrees), on N = 320 the chain's own start (the slip controller's)
-    # made afresh and the previous mesh's agree, and only the kept adequate answer's
-    # start follows them
+    # ocp.problems.braking.robust.mesh_factor goes to N = 320 at once); on N = 80 two
+    # starts agree (ocp.problems.braking.robust._agrees), on N = 320 the chain's own start
+    # (the slip controller's) made afresh and the previous mesh's agree, and only the kept
+    # adequate answer's start follows them
     assert result.stats["skipped_starts"] == [{"start": "locked wheel", "nodes": 320}]
     ran = [(a["start"], a["nodes"]) for a in result.stats["attempts"]]
     assert ("locked wheel", 320) not in ran

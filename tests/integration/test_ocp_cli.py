@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from ocp.cli import register
-from ocp.problem import BrakingProblem
+from ocp.problems.braking.cli import register
+from ocp.problems.braking.problem import BrakingProblem
 from tmeasy_sym.cli.main import _jsonable, common_parser
 from tmeasy_sym.errors import ParameterError
 
@@ -99,7 +99,7 @@ def test_set_changes_tire_car_and_problem_values():
             "TBmax=2500",
         ]
     )
-    from ocp.cli import build_case
+    from ocp.problems.braking.cli import build_case
 
     problem, tire, car = build_case(args)
     assert (tire.FxM, car.m, problem.TBmax) == (3600.0, 380.0, 2500.0)
@@ -148,12 +148,12 @@ def test_speeds_outside_a_braking_maneuver_are_refused_at_once(v0, capsys):
 
 def test_a_solver_failure_raises_and_exits_3_with_the_json_first(capsys):
     argv = ["braking", "--v0", "20", "--json", "--set", "TBmax=2000"]
-    import ocp.robust as robust
+    import ocp.problems.braking.robust as robust
 
     args = parse(argv)
     original = robust.MAX_REFINEMENTS
     # an iteration limit of 1 cannot converge: every start fails
-    from ocp import cli as ocp_cli
+    from ocp.problems.braking import cli as ocp_cli
     from tmeasy_sym.errors import SolverError
 
     real = ocp_cli.SolverOptions
@@ -173,7 +173,7 @@ def test_a_solver_failure_raises_and_exits_3_with_the_json_first(capsys):
 
 
 def test_human_output_never_says_optimal_for_an_unsolved_problem():
-    from ocp.cli import human_summary
+    from ocp.problems.braking.cli import human_summary
 
     summary = {
         "success": False,

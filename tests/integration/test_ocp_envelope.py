@@ -1,9 +1,9 @@
-"""The braking OCP across its envelope: a fixed sample of ocp.envelope's grid.
+"""The braking OCP across its envelope: a fixed sample of ocp.problems.braking.envelope's grid.
 
 Every case is either solved (success, distance <= every baseline, <= 3 times
-the point-mass bound: ocp.envelope.run_case) or refused
+the point-mass bound: ocp.problems.braking.envelope.run_case) or refused
 with the "cannot stop:" reason the physics gives.  The expected reason is
-computed here from the point-mass formulas (ocp/problem.py's rules written
+computed here from the point-mass formulas (ocp/problems/braking/problem.py's rules written
 out again): grip if m*g*|sin| >= mu/mu0*FxM downhill, brake capacity if
 TBmax/r <= m*g*|sin| downhill.  The full grid runs in
 benchmarks/bench_envelope.py.
@@ -16,7 +16,7 @@ import random
 
 import pytest
 
-from ocp.envelope import grid, run_case, with_mu
+from ocp.problems.braking.envelope import grid, run_case, with_mu
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.params.tires import load_tire
 
@@ -57,8 +57,8 @@ def locked_wheel_slides_away(case) -> bool:
     return ratio * min(FxS, FxM) / CAR.m + CAR.g * math.sin(p.alpha) <= 0
 
 
-#: The cases the onset refinement (ocp.robust.refined) made pass: the wheel locks within
-#: milliseconds of the onset, and doubling N alone never resolved it.
+#: The cases the onset refinement (ocp.problems.braking.robust.refined) made pass: the wheel
+#: locks within milliseconds of the onset, and doubling N alone never resolved it.
 ONSET = [
     c
     for c in ALL
@@ -99,8 +99,8 @@ def test_a_weak_brake_at_its_rate_is_never_beaten_by_its_baseline():
     constant control on the mesh matches only up to the mesh's error (measured
     1.3e-5 longer).  The result must still not be longer than any baseline, and when
     the baseline is returned the NLP's own distance is kept and is the longer one."""
-    from ocp.problem import BrakingProblem
-    from ocp.robust import solve_braking
+    from ocp.problems.braking.problem import BrakingProblem
+    from ocp.problems.braking.robust import solve_braking
 
     problem = BrakingProblem(v0=20.0, TBmax=300.0, rate=20000.0)
     result = solve_braking(problem, tire=TIRES["paper"], car=CAR)

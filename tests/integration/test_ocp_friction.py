@@ -1,4 +1,4 @@
-"""The braking OCP on a road of friction mu and across a mu-jump (ocp.road).
+"""The braking OCP on a road of friction mu and across a mu-jump (ocp.problems.braking.road).
 
 Expected values from the point-mass formulas of the paper's car: FxM/m = 3200/400
 = 8 m/s^2 at mu0 = 1, so a = 8*mu on a flat road.
@@ -11,10 +11,10 @@ from dataclasses import replace
 
 import pytest
 
-from ocp.problem import BrakingProblem, stop_bound
-from ocp.road import mu_jump
-from ocp.robust import solve_braking
-from ocp.transcription import slip_peak_factor
+from ocp.problems.braking.problem import BrakingProblem, stop_bound
+from ocp.problems.braking.road import mu_jump
+from ocp.problems.braking.robust import solve_braking
+from ocp.problems.braking.transcription import slip_peak_factor
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
@@ -57,8 +57,8 @@ def test_the_bound_over_a_jump_is_the_piecewise_point_mass_stop():
 
 
 def test_the_road_is_the_solvers_and_a_problem_on_another_road_is_refused():
-    from ocp.options import TranscriptionOptions
-    from ocp.solve import BrakingSolver
+    from ocp.problems.braking.options import TranscriptionOptions
+    from ocp.problems.braking.solve import BrakingSolver
 
     tire, t = paper_tire(), TranscriptionOptions(nodes=8)
     problem = BrakingProblem(v0=20.0, friction=mu_jump("10:1.0,0.3", tire))

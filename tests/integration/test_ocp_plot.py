@@ -1,10 +1,11 @@
-"""ocp.plotting.plot_braking leaves matplotlib's global backend alone and writes atomically."""
+"""ocp.problems.braking.plotting.plot_braking leaves matplotlib's global backend alone and
+writes atomically."""
 
 import matplotlib
 
 import ocp
-from ocp.baselines import locked_wheel
-from ocp.plotting import plot_braking
+from ocp.problems.braking.baselines import locked_wheel
+from ocp.problems.braking.plotting import plot_braking
 
 
 def test_plot_braking_keeps_the_backend_and_leaves_no_temporary(tmp_path, tire, car):

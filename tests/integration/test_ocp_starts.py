@@ -1,14 +1,14 @@
-"""ocp.robust's starts.
+"""ocp.problems.braking.robust's starts.
 
 - A mesh at least twice as fine as the maneuver's starts from the optimum of
   the maneuver's own mesh (N = default_nodes), before the guess; the guess
   follows where that start fails, and a caller's ``initial`` goes first.
 - A mesh that kept an adequate answer goes on to a finer mesh where another
   start converged to an answer shorter by more than PURSUE_MARGIN that the
-  mesh could not resolve (:func:`ocp.robust._pursued`).
+  mesh could not resolve (:func:`ocp.problems.braking.robust._pursued`).
 - A refined mesh tries its fallback starts in the order of their distances
-  on the mesh before (:func:`ocp.robust._ranking`), and ends its starts where
-  two converged answers agree (:func:`ocp.robust._agrees`).
+  on the mesh before (:func:`ocp.problems.braking.robust._ranking`), and ends its starts where
+  two converged answers agree (:func:`ocp.problems.braking.robust._agrees`).
 """
 
 from __future__ import annotations
@@ -18,10 +18,11 @@ from types import SimpleNamespace
 
 import pytest
 
-import ocp.robust as robust
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import BrakingProblem
-from ocp.replay import default_nodes
+import ocp.problems.braking.robust as robust
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.replay import default_nodes
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 

@@ -1,4 +1,5 @@
-"""The two-track vehicle's minimum-distance stop (ocp.two_track*, tmeasy braking --vehicle).
+"""The two-track vehicle's minimum-distance stop (ocp.problems.two_track_braking,
+tmeasy braking --vehicle).
 
 Small mesh (N = 30) at 20 m/s on the HMMWV: one NLP build serves every case.  The
 answers are replayed with IDAS (the mesh check) but not refined (``refine=False``):
@@ -12,9 +13,9 @@ import json
 import numpy as np
 import pytest
 
-from ocp.cli import TWO_TRACK_TIME_BUDGET
-from ocp.two_track import VehicleBrakingProblem, lower_bound
-from ocp.two_track_solve import solve_vehicle_braking, vehicle_transcription
+from ocp.problems.braking.cli import TWO_TRACK_TIME_BUDGET
+from ocp.problems.two_track_braking.problem import VehicleBrakingProblem, lower_bound
+from ocp.problems.two_track_braking.solve import solve_vehicle_braking, vehicle_transcription
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.tires import load_tire
@@ -221,7 +222,7 @@ def test_a_budget_spent_before_the_first_start_gives_no_answer(setup):
 def test_a_run_the_budget_stops_is_the_last_attempt(setup, monkeypatch):
     """A budget with 1 ms left at every start: the first IPOPT run is stopped (its
     StopRule), recorded with the status Time_Budget, and the search ends there."""
-    import ocp.two_track_solve as tts
+    import ocp.problems.two_track_braking.solve as tts
 
     class Tight(tts.Budget):
         def left(self):

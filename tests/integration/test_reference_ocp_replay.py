@@ -1,6 +1,6 @@
 """The braking OCP's optimal torque replayed through an independent simulation.
 
-The optimum's TB(t) is constant on each mesh interval (ocp.transcription).
+The optimum's TB(t) is constant on each mesh interval (ocp.problems.braking.transcription).
 Here it drives an IDAS integration of the quarter car built in the test
 from ``quarter_car_torque_function`` (one integrator call per interval), and
 the replayed stopping distance must match the OCP's to 1e-4 relative.  An
@@ -19,9 +19,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.options import TranscriptionOptions
-from ocp.problem import BrakingProblem
-from ocp.solve import solve_mesh
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.solve import solve_mesh
 from tests.reference import pure_characteristic
 from tmeasy_sym.model.functions import car_vector, quarter_car_torque_function, tire_vector
 
@@ -75,7 +75,8 @@ def test_replayed_distance_matches_the_ocp(which, slope, tire, aniso_tire, car):
     FxM = pure_characteristic(tire, "x", Fz)[1]
     bound = 20.0**2 / (2.0 * (FxM / car.m + car.g * math.sin(alpha)))
     assert bound < distance < 1.05 * bound
-    # the objective is the documented one (ocp.transcription, ocp.scaling):
+    # the objective is the documented one (ocp.problems.braking.transcription,
+    # ocp.problems.braking.scaling):
     # x(tf)/x_ref + control_penalty*sum((u[k+1] - u[k])^2), u = TB/TBmax per
     # interval, x_ref = the bound above; here with the replayed distance
     u = interval_torques(result) / problem.TBmax

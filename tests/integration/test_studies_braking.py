@@ -6,7 +6,7 @@ import dataclasses
 
 import pytest
 
-pytest.importorskip("ocp.solve")
+pytest.importorskip("ocp.problems.braking.solve")
 
 from studies.braking import braking_problem, braking_sensitivities, nlp_parameter_names
 from studies.braking_sweep import braking_sweep, resolve_differences
@@ -32,7 +32,7 @@ def test_post_optimal_derivatives_match_re_solves(paper, optimum):
     # Re-solves warm-started from the optimum; IPOPT's tol 1e-8 on the scaled
     # objective (~1) is 2.5e-7 m, against 2*h*|dD/dp|*p >= 5e-7 m at h = 1e-3
     # for dD/dvN: the check is good to about 1e-3 relative only with tol 1e-10.
-    from ocp.options import SolverOptions
+    from ocp.core.options import SolverOptions
 
     fd = resolve_differences(tire=tire, car=car, parameters=NAMES, solver=SolverOptions(tol=1e-10))
     for name in NAMES:

@@ -92,7 +92,7 @@ def test_small_sweep_end_to_end(capsys, tmp_path):
 
 
 def test_quick_study_writes_its_report(capsys, tmp_path):
-    pytest.importorskip("ocp.solve")
+    pytest.importorskip("ocp.problems.braking.solve")
     summary = run_json(capsys, "study", "--out", str(tmp_path), "--quick")
     for name in ("report.md", "sweep_vN.png", "sweep_cx.csv", "sensitivities_braking.json"):
         assert (tmp_path / name).is_file()

@@ -12,9 +12,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from ocp.options import TranscriptionOptions
-from ocp.problem import BrakingProblem
-from ocp.solve import solve_mesh
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem
+from ocp.problems.braking.solve import solve_mesh
 from tests.conftest import hmmwv_like_tire
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 from tmeasy_sym.sim.hill import hill_scenario

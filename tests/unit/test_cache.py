@@ -59,9 +59,9 @@ def test_default_size_and_registry():
     info = names[build.name]
     assert (info.size, info.maxsize) == (DEFAULT_SIZE, DEFAULT_SIZE)
     # every former module-level cache of the library is registered
-    import ocp.baselines
-    import ocp.replay
-    import ocp.solve  # noqa: F401
+    import ocp.problems.braking.baselines
+    import ocp.problems.braking.replay
+    import ocp.problems.braking.solve  # noqa: F401
     import tmeasy_sym.road.contact
     import tmeasy_sym.sim.simulation  # noqa: F401
 
@@ -69,11 +69,11 @@ def test_default_size_and_registry():
     assert {
         "tmeasy_sym.sim.simulation.car_phase_integrator",
         "tmeasy_sym.road.contact.contact_function",
-        "ocp.solve._SOLVERS",
-        "ocp.baselines._SLIP_LAWS",
-        "ocp.baselines._LOOPS",
-        "ocp.replay._INTEGRATORS",
-        "ocp.problem._ROLLING",
+        "ocp.problems.braking.solve._SOLVERS",
+        "ocp.problems.braking.baselines._SLIP_LAWS",
+        "ocp.problems.braking.baselines._LOOPS",
+        "ocp.problems.braking.replay._INTEGRATORS",
+        "ocp.problems.braking.problem._ROLLING",
     } <= registered
 
 

@@ -21,7 +21,7 @@ from ocp.control.options import EstimatorOptions, NmpcOptions
 from ocp.control.plant import Plant
 from ocp.control.qp import solve_dense_qp
 from ocp.control.step import step_function
-from ocp.problem import BrakingProblem, free_rolling_state
+from ocp.problems.braking.problem import BrakingProblem, free_rolling_state
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire

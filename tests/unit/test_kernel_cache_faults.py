@@ -217,7 +217,7 @@ def test_an_external_function_entry_is_verified_too(cache):
 
 
 def test_an_unwritable_cache_lets_the_braking_blocks_run_uncompiled(monkeypatch, tmp_path):
-    from ocp import structured
+    from ocp.core import structured
 
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

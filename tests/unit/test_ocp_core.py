@@ -229,23 +229,17 @@ def test_end_time_scale_apart_from_its_value():
 
 
 LAYERS = ("core", "verify", "drive")
-#: The generic modules of ocp that the layers may use (they import no problem).
-GENERIC = {"ocp.options", "ocp.limits", "ocp.blas", "ocp.structured"}
-#: The problems not yet on the core, and the older modules they still use: the lane
-#: change is built on the two-track stop's scaled model, transcription and solver
-#: (ocp.two_track*), which are to move onto the core with the braking problems (whose
-#: searches over starts and meshes already run on ocp.drive.search).
-NOT_YET_ON_THE_CORE = {
-    "lane_change": {
-        "ocp.problem",
-        "ocp.solve",
-        "ocp.states",
-        "ocp.transcription",
-        "ocp.two_track",
-        "ocp.two_track_nlp",
-        "ocp.two_track_replay",
-        "ocp.two_track_solve",
-    },
+#: What a problem may take from another problem (each problem package's docstring says
+#: what): the two-track stop and the lane change reuse the quarter car's Radau
+#: transcription, slip variable, options and IPOPT settings, the lane change the
+#: two-track stop's scaled model, NLP, replay and solver settings; ``tmeasy braking
+#: --vehicle two-track`` hands over to the two-track stop's command line.  Every
+#: problem folder has its entry, and every pair listed is used.
+SHARED = {
+    "braking": {"two_track_braking"},
+    "lane_change": {"braking", "two_track_braking"},
+    "launch": set(),
+    "two_track_braking": {"braking"},
 }
 
 
@@ -271,24 +265,27 @@ def test_the_layers_import_no_problem():
     import ocp
 
     root = Path(ocp.__file__).parent
+    # the top level holds only the package's __init__ and the folders
+    assert sorted(p.name for p in root.glob("*.py")) == ["__init__.py"]
     allowed = tuple(f"ocp.{layer}" for layer in LAYERS)
+    problems = {p.name for p in (root / "problems").iterdir() if (p / "__init__.py").exists()}
+    assert problems == set(SHARED)
     seen = set()
     for layer in (*LAYERS, "problems"):
         for path in (root / layer).rglob("*.py"):
-            parts = path.relative_to(root / layer).parts
-            legacy = NOT_YET_ON_THE_CORE.get(parts[0], set()) if layer == "problems" else set()
+            own = path.relative_to(root / layer).parts[0] if layer == "problems" else None
             for name in _ocp_imports(path, root.parent):
                 if name == "ocp" or name.startswith("ocp."):
-                    if name in legacy:
-                        seen.add(name)
+                    parts = name.split(".")
+                    if own and parts[:2] == ["ocp", "problems"] and len(parts) > 2:
+                        if parts[2] != own:
+                            where = path.relative_to(root)
+                            assert parts[2] in SHARED[own], f"{where} imports {name}"
+                            seen.add((own, parts[2]))
                         continue
-                    assert (
-                        name in GENERIC
-                        or name.startswith(allowed)
-                        or (layer == "problems" and name.startswith("ocp.problems"))
-                    ), f"{path.relative_to(root)} imports {name}"
-    # the exceptions are real (a problem moved onto the core leaves the list)
-    assert seen == set().union(*NOT_YET_ON_THE_CORE.values())
+                    assert name.startswith(allowed), f"{path.relative_to(root)} imports {name}"
+    # the exceptions are real (a problem that stops taking from another leaves the list)
+    assert seen == {(a, b) for a, shared in SHARED.items() for b in shared}
 
 
 def test_control_change_penalty_smooths_the_switch():

@@ -15,6 +15,7 @@ from types import SimpleNamespace
 
 import pytest
 
+from ocp.core.limits import Budget
 from ocp.drive.search import (
     BudgetSpent,
     StartSearch,
@@ -24,7 +25,6 @@ from ocp.drive.search import (
     search_meshes,
     try_starts,
 )
-from ocp.limits import Budget
 
 
 class Fake(StartSearch):

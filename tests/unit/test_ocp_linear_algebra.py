@@ -2,7 +2,7 @@
 
 - SolverOptions: MUMPS's ordering and workspace margin reach IPOPT, bad values
   are refused with the field's name; the bundled OpenBLAS gets the thread count.
-- ocp.robust.refined: N doubles; where the largest defect sits in the onset's
+- ocp.problems.braking.robust.refined: N doubles; where the largest defect sits in the onset's
   layer the onset grading is refined too, up to its cap.
 """
 
@@ -12,11 +12,12 @@ from types import SimpleNamespace
 
 import pytest
 
-from ocp import blas
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.replay import MESH_TOLERANCE
-from ocp.robust import MAX_ONSET_GRADING, ONSET_LAYERS, ONSET_REFINEMENT, refined
-from ocp.transcription import ONSET_WIDTH
+from ocp.core import blas
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.replay import MESH_TOLERANCE
+from ocp.problems.braking.robust import MAX_ONSET_GRADING, ONSET_LAYERS, ONSET_REFINEMENT, refined
+from ocp.problems.braking.transcription import ONSET_WIDTH
 from tmeasy_sym.errors import ParameterError
 
 
@@ -34,7 +35,7 @@ def test_the_barrier_defaults_reach_ipopt_and_none_leaves_ipopts_own():
 
 
 def test_the_vehicle_keeps_the_barrier_its_figures_were_measured_with():
-    from ocp.two_track_solve import VEHICLE_PIVOT_ORDER, vehicle_solver_options
+    from ocp.problems.two_track_braking.solve import VEHICLE_PIVOT_ORDER, vehicle_solver_options
 
     opts = vehicle_solver_options().ipopt_options()
     assert opts["mu_init"] == 1e-5 and "perturb_dec_fact" not in opts
@@ -81,7 +82,7 @@ def test_the_bundled_openblas_gets_one_thread():
 
 def _answer(defect_time_s: float, tf: float = 1.0):
     """An answer whose replay failed by twice the tolerance (less than the 32 times past
-    which ocp.robust.mesh_factor refines by more than 2)."""
+    which ocp.problems.braking.robust.mesh_factor refines by more than 2)."""
     return SimpleNamespace(
         stopping_time_s=tf, stats={"defect_time_s": defect_time_s}, replay_error=2 * MESH_TOLERANCE
     )

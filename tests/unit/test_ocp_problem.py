@@ -9,8 +9,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import (
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import (
     BrakingProblem,
     CannotStopError,
     free_rolling_residual,
@@ -20,9 +21,9 @@ from ocp.problem import (
     ramped_stop_time,
     stop_bound,
 )
-from ocp.scaling import physical_state, scaled_rhs, scales_function
-from ocp.states import slip_rate, slip_variable, wheel_speed
-from ocp.transcription import Layout, collocation_times, interval_function, mesh
+from ocp.problems.braking.scaling import physical_state, scaled_rhs, scales_function
+from ocp.problems.braking.states import slip_rate, slip_variable, wheel_speed
+from ocp.problems.braking.transcription import Layout, collocation_times, interval_function, mesh
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import car_vector, tire_vector
 
@@ -204,7 +205,7 @@ def test_sigma_is_the_model_slip_where_r_omega_exceeds_eps_v(tire, car):
 
 
 def test_scaled_rhs_is_the_model_in_scaled_units(tire, car):
-    from ocp.model import torque_function
+    from ocp.problems.braking.model import torque_function
 
     problem = BrakingProblem(v0=20.0, slope_deg=5.0)
     P = parameter_vector(problem, tire, car)

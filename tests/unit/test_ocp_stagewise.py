@@ -1,4 +1,5 @@
-"""The stage-wise braking NLP (ocp.stagewise): the same NLP as ours, and fatrop takes it."""
+"""The stage-wise braking NLP (ocp.problems.braking.stagewise): the same NLP as ours, and
+fatrop takes it."""
 
 from __future__ import annotations
 
@@ -6,11 +7,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import BrakingProblem, parameter_vector
-from ocp.solve import BrakingSolver
-from ocp.stagewise import StageSolver, build_stage_nlp, fatrop_available
-from ocp.transcription import build_nlp
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem, parameter_vector
+from ocp.problems.braking.solve import BrakingSolver
+from ocp.problems.braking.stagewise import StageSolver, build_stage_nlp, fatrop_available
+from ocp.problems.braking.transcription import build_nlp
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 
 

@@ -1,4 +1,4 @@
-"""Structured NLP derivatives (ocp.structured) against CasADi's own on the expanded NLP."""
+"""Structured NLP derivatives (ocp.core.structured) against CasADi's own on the expanded NLP."""
 
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp import structured
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import BrakingProblem, parameter_vector
-from ocp.solve import BrakingSolver
-from ocp.structured import BlockNlp, selection, structured_functions
-from ocp.transcription import build_parts
+from ocp.core import structured
+from ocp.core.options import SolverOptions
+from ocp.core.structured import BlockNlp, selection, structured_functions
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem, parameter_vector
+from ocp.problems.braking.solve import BrakingSolver
+from ocp.problems.braking.transcription import build_parts
 from tmeasy_sym.cache import keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire

@@ -8,12 +8,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.baselines import locked_wheel
-from ocp.options import SolverOptions, TranscriptionOptions
-from ocp.problem import BrakingProblem, parameter_vector
-from ocp.result import NlpSolution
-from ocp.solve import BrakingSolver, braking_solver
-from ocp.transcription import bound_terms, build_nlp
+from ocp.core.options import SolverOptions
+from ocp.problems.braking.baselines import locked_wheel
+from ocp.problems.braking.options import TranscriptionOptions
+from ocp.problems.braking.problem import BrakingProblem, parameter_vector
+from ocp.problems.braking.result import NlpSolution
+from ocp.problems.braking.solve import BrakingSolver, braking_solver
+from ocp.problems.braking.transcription import bound_terms, build_nlp
 from studies.braking import WARM  # the IPOPT settings of warm re-solves from an optimum
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire

@@ -11,8 +11,8 @@ import pytest
 from matplotlib.figure import Figure
 
 import tmeasy_sym as tm
-from ocp.baselines import BaselineRun
-from ocp.result import BrakingResult
+from ocp.problems.braking.baselines import BaselineRun
+from ocp.problems.braking.result import BrakingResult
 from studies.batch import PointResult
 from studies.events import HillEvents
 from studies.results import SensitivityResult, output_sensitivity

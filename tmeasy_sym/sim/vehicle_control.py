@@ -13,7 +13,7 @@ integrator per tire structure, form and path serves every maneuver.
   error e_psi; kappa*l is the kinematic (Ackermann) steering angle.
 - Speed controller (``speed_on``): TD_i = TD_prog + k_v*(v_ref - vx) on each wheel.
 - ABS (``abs_on``): per wheel the slip-tracking law of the quarter car's
-  baseline (``ocp.baselines``), with the wheel's own load and road:
+  baseline (``ocp.problems.braking.baselines``), with the wheel's own load and road:
 
       TB_des = rS*Fx - TD + Theta*(1 + s_t)*ax/rD - K*(sxN - s_t),
       capacity = clip(-TB_des, 0, TBmax),   K = omega_c*Theta*(|vxw| + vN)/rD,
