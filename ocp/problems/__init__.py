@@ -1,4 +1,5 @@
-"""The problems, one folder each, on the layers :mod:`ocp.core`, :mod:`ocp.verify`, :mod:`ocp.drive`.
+"""The problems, one folder each, on the layers :mod:`ocp.core`, :mod:`ocp.verify` and
+:mod:`ocp.drive`.
 
 - :mod:`ocp.problems.launch`: the standing start, on the three layers only;
 - :mod:`ocp.problems.braking`: the quarter car's minimum-distance stop;
