@@ -27,9 +27,18 @@ signed zeros (``fmin``/``fmax`` return the other argument of a NaN, as
 ``std::fmin`` does; ``if_else(c, a, b)``, SX's ``if_else_zero(c, a) +
 if_else_zero(!c, b)``, is one blend plus ``0.0``).  Repeated subexpressions
 are shared by SX itself (CSE); divisions by one denominator share its
-reciprocal, and a loop-invariant denominator is inverted before the loop
-(one more rounding each, relative 1.1e-16; ``reciprocals=False`` keeps every
-division).  The loop also makes the entry checks of the batch API as it
+reciprocal, and a loop-invariant denominator is inverted before the loop.
+The divisions in the loop are deferred (:class:`~.soa_emit._Fractions`:
+values kept as numerator and denominator through sums, products and blends,
+divided out only where a comparison, a square root or an output needs
+them), and the quotients left share reciprocals where that saves a
+division or takes one off the body's longest chain
+(:func:`~.soa_emit._shared_reciprocals`): the hmmwv tire's steady forces
+divide 5 times a point instead of 11, about 15 % faster, its dynamic tire
+7 times instead of 15, 10 % faster (the loop's time is that of its chain of
+divisions and square roots more than their number).  Each costs a rounding
+or two (relative 1.1e-16 each); ``reciprocals=False`` keeps every division
+as it is.  The loop also makes the entry checks of the batch API as it
 reads the inputs (each varying input finite, the ones with a rule >= 0;
 :meth:`SoaBatch.checked`), so they cost no second pass over memory.
 ``tmeasy_soa(n, in, out, threads, lows)`` splits the points into one

@@ -4,9 +4,10 @@
 and calls (that module's docstring has the whole story): one local double
 per instruction of the Function's algorithm, the instructions of the shared
 inputs alone before the loop, branch-free forms of the comparisons and
-selections (``_Blends``), shared reciprocals.  :func:`straight_lines`, the
-same forms for any array layout, can also defer the divisions
-(``fractions``, :class:`_Fractions`: the lane kernel's tire,
+selections (``_Blends``), deferred divisions (:class:`_Fractions`) and
+shared reciprocals (:func:`_shared_reciprocals`).  :func:`straight_lines`,
+the same forms for any array layout, can also defer the divisions
+(``fractions``: the lane kernel's tire,
 :mod:`tmeasy_sym.codegen.vehicle_lanes`).  Nothing here compiles.
 """
 
@@ -157,6 +158,13 @@ int tmeasy_soa(long n, const double *const *in, double *const *out, int threads,
   return ok;
 }}
 """
+
+
+#: The most factors of a deferred denominator in :func:`soa_source`'s loop (:class:`_Fractions`).
+FRACTIONS = 8
+#: Cycles by which a denominator is known before its numerator for its reciprocal
+#: to be made at once (:func:`_shared_reciprocals`).
+EARLY = 6
 
 
 class SoaUnsupported(TMeasyError, ValueError):
@@ -419,6 +427,7 @@ class _Fractions:
         self.frac: dict[str, tuple[str, str, int, bool]] = {}  # num, den, factors, + 0.0
         self.choice: dict[str, tuple[str, str]] = {}  # if_else_zero of a deferred value
         self.blends, self.body, self.cap = blends, body, cap
+        self.products: dict[tuple[str, str], str] = {}
 
     def value(self, name: str) -> None:
         """Write the value of ``name`` if it is deferred."""
@@ -437,10 +446,14 @@ class _Fractions:
         return name, None, 0
 
     def _product(self, name: str, a: str | None, b: str | None) -> str | None:
+        """The name of a * b (one name per pair: equal denominators are seen as equal)."""
         if a is None or b is None:
             return a if b is None else b
-        self.body.append(f"const double {name} = {a} * {b};")
-        return name
+        key = (a, b) if a <= b else (b, a)
+        if key not in self.products:
+            self.body.append(f"const double {name} = {a} * {b};")
+            self.products[key] = name
+        return self.products[key]
 
     def _keep(self, name: str, num: str, den: str | None, factors: int, zero=False) -> None:
         if den is None:
@@ -483,6 +496,8 @@ class _Fractions:
         if op == ca.OP_MUL:
             self.body.append(f"const double {name}_n = {na} * {nb};")
             self._keep(name, f"{name}_n", self._product(f"{name}_d", da, db), fa + fb)
+        elif op == ca.OP_DIV and da is not None and da == db:  # (a/d) / (b/d) = a/b
+            self._keep(name, na, nb, max(fb, 1))
         elif op == ca.OP_DIV:
             self.body.append(f"const double {name}_n = {na if db is None else f'{na} * {db}'};")
             self._keep(name, f"{name}_n", self._product(f"{name}_d", da, nb), fa + max(fb, 1))
@@ -521,6 +536,116 @@ class _Fractions:
         return True
 
 
+_LINE = re.compile(r"^const double (\w+) = (.*);$")
+_QUOTIENT = re.compile(r"^(\w+|1\.0) / ([A-Za-z_]\w*)( \+ 0\.0)?$")
+_PRODUCT = re.compile(r"^([A-Za-z_]\w*) \* ([A-Za-z_]\w*)$")
+_NAME = re.compile(r"\b[A-Za-z_]\w*\b")
+#: Cycles of a division and of a square root (AVX2 on current x86-64: about 13 and
+#: 20), and of any other line (3 for each multiplication and addition level, 2 for a
+#: blend): the estimate of when each value of the loop body is known.
+_LATENCY = {"/": 13, "sqrt(": 20}
+
+
+def _latency(expr: str) -> int:
+    for token, cycles in _LATENCY.items():
+        if token in expr:
+            return cycles
+    if "?" in expr:
+        return 2
+    return 3 * ((" * " in expr) + (" + " in expr or " - " in expr)) or 1
+
+
+def _shared_reciprocals(body: list[str], early: int = EARLY) -> list[str]:
+    """The body's quotients as multiplications by shared reciprocals where that
+    saves a division or takes one off the longest chain.
+
+    Each quotient ``n / d`` (a line of its own) has a denominator that is a
+    product of factors (``a * b`` lines followed through: the denominators of
+    :class:`_Fractions`).  Where each factor is the whole denominator of
+    another quotient, ``n / d`` is ``n`` times the product of their
+    reciprocals, no division of its own (the square roots' arguments of the
+    combined characteristic, over the squared normalizing factors).  A
+    denominator is inverted (``1.0 / d`` right after ``d``) where more than
+    one quotient needs its reciprocal that way, or where it is known at least
+    ``early`` cycles before a numerator it divides (by the estimate of
+    :data:`_LATENCY`): its division then runs beside the numerator's chain
+    instead of after it, the loop being bound by its longest chain as much
+    as by its divisions.  Each rewritten quotient is within a few roundings
+    of the division (relative 1.1e-16 each); the other divisions stay.
+    """
+    defined: dict[str, int] = {}
+    exprs: list[tuple[str | None, str]] = []
+    known: dict[str, int] = {}
+    quotients = []  # (line, numerator, denominator, + 0.0)
+    for k, line in enumerate(body):
+        m = _LINE.match(line)
+        name, expr = m.groups() if m else (None, line)
+        exprs.append((name, expr))
+        if name is None:
+            continue
+        defined[name] = k
+        reads = [known[n] for n in _NAME.findall(expr) if n in known]
+        known[name] = max(reads, default=0) + _latency(expr)
+        q = _QUOTIENT.match(expr)
+        if q:
+            quotients.append((k, q.group(1), q.group(2), bool(q.group(3))))
+
+    def factors(name: str) -> tuple[str, ...]:
+        p = _PRODUCT.match(exprs[defined[name]][1]) if name in defined else None
+        return factors(p.group(1)) + factors(p.group(2)) if p else (name,)
+
+    whole = {d for _, _, d, _ in quotients}
+    monomial = {d: tuple(sorted(factors(d))) for d in whole}
+    through = {d for d in whole if len(monomial[d]) > 1 and set(monomial[d]) <= whole - {d}}
+    users: dict[str, int] = {}
+    for _, num, d, _ in quotients:
+        soon = num != "1.0" and known.get(d, 0) + early <= known.get(num, 0)
+        for f in monomial[d] if d in through else (d,):
+            users[f] = users.get(f, 0) + (2 if soon else 1)
+    after: dict[int, list[str]] = {}  # line -> the lines that follow it
+    inverse: dict[str, str] = {}
+
+    def put(name: str, expr: str, reads: list[str]) -> str:
+        after.setdefault(max((defined.get(n, -1) for n in reads), default=-1), []).append(
+            f"const double {name} = {expr};"
+        )
+        defined[name] = max((defined.get(n, -1) for n in reads), default=-1)
+        return name
+
+    for d in sorted(users, key=lambda d: defined.get(d, -1)):
+        if users[d] > 1:
+            inverse[d] = put(f"r_{d}", f"1.0 / {d}", [d])
+    products: dict[tuple[str, ...], str] = {}
+
+    def product(mono: tuple[str, ...]) -> str:
+        """The name of the product of the reciprocals of ``mono``'s factors."""
+        if len(mono) == 1:
+            return inverse[mono[0]]
+        if mono not in products:
+            half = mono[::2]
+            if len(mono) % 2 == 0 and mono[1::2] == half:  # a square
+                a = b = product(half)
+            else:
+                a, b = product(mono[:-1]), inverse[mono[-1]]
+            products[mono] = put(f"rp{len(products)}_{mono[0]}", f"{a} * {b}", [a, b])
+        return products[mono]
+
+    out = list(body)
+    for k, num, den, zero in quotients:
+        if den in through:
+            r = product(monomial[den])
+        elif den in inverse:
+            r = inverse[den]
+        else:
+            continue  # its division as it is
+        value = r if num == "1.0" else f"{num} * {r}"
+        out[k] = f"const double {exprs[k][0]} = {value}{' + 0.0' * zero};"
+    return [
+        *after.get(-1, []),
+        *(x for k, line in enumerate(out) for x in (line, *after.get(k, []))),
+    ]
+
+
 def _body(
     kernel: ca.Function, layout: SoaLayout, reciprocals: bool
 ) -> tuple[list[str], list[str]]:
@@ -529,14 +654,19 @@ def _body(
     With ``reciprocals``, the divisions in the loop by one denominator share
     its reciprocal (computed once per point), and a loop-invariant
     denominator is inverted once before the loop: a multiplication in
-    place of a division, one more rounding (relative 1.1e-16) each.
+    place of a division, one more rounding (relative 1.1e-16) each; the
+    divisions are deferred (:class:`_Fractions`, at most :data:`FRACTIONS`
+    factors a denominator) and the quotients left share reciprocals
+    (:func:`_shared_reciprocals`).  Without, every division as CasADi makes it.
     """
-    return _lines(
+    before, body = _lines(
         _steps(kernel, layout),
         lambda o, value: f"out{o}[i] = {value};",
         range(len(layout.outputs)),
         reciprocals,
+        FRACTIONS if reciprocals else 0,
     )
+    return before, (_shared_reciprocals(body, EARLY) if reciprocals else body)
 
 
 def straight_lines(
