@@ -69,6 +69,21 @@ _KERNELS = keyed_cache("batch kernels")
 _FUNCTIONS = keyed_cache("batch functions")
 #: Kernels that did not build ("auto" then maps instead of trying again).
 _FAILED = keyed_cache("batch kernel failures")
+#: A tire's structure and vector ``p`` by its values (:func:`_tire_inputs`).
+_TIRES = keyed_cache("batch tire inputs")
+
+
+def _tire_inputs(tire: TireParameters) -> tuple[TireStructure, np.ndarray]:
+    """``TireStructure.of(tire)`` and ``tire_vector(tire)`` (read-only), made once
+    per set of tire values: a call at few points otherwise spends about 0.1 ms on
+    them (a frozen TireParameters is its own key)."""
+
+    def build() -> tuple[TireStructure, np.ndarray]:
+        vector = tire_vector(tire)
+        vector.flags.writeable = False
+        return TireStructure.of(tire), vector
+
+    return _TIRES.get(tire, build)
 
 
 def batch_inputs(
@@ -328,13 +343,13 @@ def steady_forces(
     names = ("sxN", "syN") if normalized else ("sx", "sy")
     values = {names[0]: sx, names[1]: sy, "Fz": Fz}
     n, arrays, scalar = batch_inputs(values, ("Fz",), check=False)
-    structure = TireStructure.of(tire)
+    structure, p = _tire_inputs(tire)
     build = steady_force_function if normalized else physical_steady_force_function
     outs = evaluate(
         ("steady", normalized, structure),
         lambda: build(structure),
         (0, 1, 2),
-        [*arrays, tire_vector(tire)],
+        [*arrays, p],
         n,
         backend=backend,
         threads=threads,
@@ -371,12 +386,12 @@ def tire_forces(
     """
     values = {"vx": vx, "vy": vy, "Omega": Omega, "Fz": Fz, "xe": xe, "ye": ye, "rD": rD}
     n, arrays, scalar = batch_inputs(values, ("Fz", "rD"), check=False)
-    structure = TireStructure.of(tire)
+    structure, p = _tire_inputs(tire)
     outs = evaluate(
         ("tire", structure),
         lambda: tire_function(structure),
         tuple(range(7)),
-        [*arrays, tire_vector(tire)],
+        [*arrays, p],
         n,
         backend=backend,
         threads=threads,
