@@ -36,10 +36,14 @@ division or takes one off the body's longest chain
 (:func:`~.soa_emit._shared_reciprocals`): the hmmwv tire's steady forces
 divide 5 times a point instead of 11, about 15 % faster, its dynamic tire
 7 times instead of 15, 10 % faster (the loop's time is that of its chain of
-divisions and square roots more than their number).  Each costs a rounding
-or two (relative 1.1e-16 each); ``reciprocals=False`` keeps every division
-as it is.  The loop also makes the entry checks of the batch API as it
-reads the inputs (each varying input finite, the ones with a rule >= 0;
+divisions and square roots more than their number).  A chain of sums and
+products of one varying value with loop-invariant ones (the load-dependent
+characteristic values, of the load ratio) is one multiplication and one
+addition, its coefficients made before the loop (:func:`~.soa_emit._affine`;
+about 4 % faster).  Each of these costs a rounding or two (relative 1.1e-16
+each); ``reciprocals=False`` keeps every division and step as it is.  The
+loop also makes the entry checks of the batch API as it reads the inputs
+(each varying input finite, the ones with a rule >= 0;
 :meth:`SoaBatch.checked`), so they cost no second pass over memory.
 ``tmeasy_soa(n, in, out, threads, lows)`` splits the points into one
 contiguous slice per OpenMP thread (without OpenMP, :class:`SoaBatch` runs

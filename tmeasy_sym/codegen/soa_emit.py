@@ -4,8 +4,9 @@
 and calls (that module's docstring has the whole story): one local double
 per instruction of the Function's algorithm, the instructions of the shared
 inputs alone before the loop, branch-free forms of the comparisons and
-selections (``_Blends``), deferred divisions (:class:`_Fractions`) and
-shared reciprocals (:func:`_shared_reciprocals`).  :func:`straight_lines`,
+selections (``_Blends``), deferred divisions (:class:`_Fractions`),
+shared reciprocals (:func:`_shared_reciprocals`) and folded chains of
+loop-invariant coefficients (:func:`_affine`).  :func:`straight_lines`,
 the same forms for any array layout, can also defer the divisions
 (``fractions``: the lane kernel's tire,
 :mod:`tmeasy_sym.codegen.vehicle_lanes`).  Nothing here compiles.
@@ -646,6 +647,100 @@ def _shared_reciprocals(body: list[str], early: int = EARLY) -> list[str]:
     ]
 
 
+_OPERAND = r"([A-Za-z_]\w*|-?\d[\w.+-]*)"
+_BINARY = re.compile(rf"^{_OPERAND} ([*+-]) {_OPERAND}$")
+_UNARY = re.compile(r"^(-?)([A-Za-z_]\w*)$")
+
+
+def _affine(before: list[str], body: list[str]) -> tuple[list[str], list[str]]:
+    """``before`` and ``body`` with each chain of sums and products of one varying
+    value ``x`` and loop-invariant ones written as ``a + b * x``, ``a`` and ``b``
+    computed before the loop.
+
+    The load-dependent characteristic values are such chains of the load ratio
+    (``k * (y1 + (y2 - y1) * (Fz/FzN - 1))``: four operations a value, and two
+    of them on the body's longest chain), and so are their sums; each is one
+    multiplication and one addition.  A value of the chain is written where a
+    line that is no such step reads it (as it was, where it is one step from
+    ``x``).  The values are within a few roundings of the steps' (the same
+    sums, in another order).
+    """
+    invariant = {m.group(1) for m in map(_LINE.match, before) if m}
+    before = list(before)
+    made: dict[str, str] = {}
+
+    def constant(expr: str) -> str:
+        if expr not in made:
+            made[expr] = f"aff{len(made)}"
+            before.append(f"const double {made[expr]} = {expr};")
+        return made[expr]
+
+    def fixed(a: str) -> bool:
+        return a in invariant or a[0].isdigit() or a[0] == "-"
+
+    def plus(a: str | None, b: str | None, sign: str = "+") -> str | None:
+        if b is None:
+            return a
+        if a is None:
+            return b if sign == "+" else constant(f"-({b})")
+        return constant(f"{a} {sign} {b}")
+
+    def times(a: str | None, c: str) -> str | None:
+        return None if a is None else (c if a == "1.0" else constant(f"{a} * {c}"))
+
+    chains: dict[str, tuple] = {}  # name -> (x, a or None, b, steps, expression)
+    out: list[str] = []
+    written: set[str] = set()
+
+    def of(a: str) -> tuple:
+        return chains.get(a, (a, None, "1.0", 0, None))
+
+    def write(name: str) -> None:
+        if name not in chains or name in written:
+            return
+        written.add(name)
+        x, a, b, steps, expr = chains[name]
+        if steps > 1 and not _NAME.fullmatch(expr):  # (a copy stays one)
+            term = x if b == "1.0" else f"{b} * {x}"
+            expr = term if a is None else f"{a} + {term}"
+        for n in _NAME.findall(expr):
+            if n != name:
+                write(n)
+        out.append(f"const double {name} = {expr};")
+
+    for line in body:
+        m = _LINE.match(line)
+        name, expr = m.groups() if m else (None, line)
+        chain = None
+        binary, unary = _BINARY.match(expr), _UNARY.match(expr)
+        if name is not None and binary:
+            u, op, v = binary.groups()
+            if fixed(u) and not fixed(v) and op != "-":
+                u, v = v, u  # c * x, c + x
+            (x, a, b, n, _), (y, c, d, k, _) = of(u), of(v)
+            if op == "*" and fixed(v) and not fixed(u):
+                chain = (x, times(a, v), times(b, v), n + 1)
+            elif op in "+-" and fixed(v) and not fixed(u):
+                chain = (x, plus(a, v, op), b, n + 1)
+            elif op == "-" and fixed(u) and not fixed(v):
+                chain = (y, plus(u, c, "-"), constant(f"-({d})"), k + 1)
+            elif op in "+-" and not fixed(u) and not fixed(v) and x == y and max(n, k) > 0:
+                chain = (x, plus(a, c, op), constant(f"{b} {op} {d}"), max(n, k) + 1)
+        elif name is not None and unary and not fixed(unary.group(2)):
+            x, a, b, n, _ = of(unary.group(2))
+            if unary.group(1):
+                chain = (x, None if a is None else constant(f"-({a})"), constant(f"-({b})"), n + 1)
+            else:
+                chain = (x, a, b, n)
+        if chain is not None:
+            chains[name] = (*chain, expr)
+            continue
+        for n in _NAME.findall(expr):
+            write(n)
+        out.append(line)
+    return before, out
+
+
 def _body(
     kernel: ca.Function, layout: SoaLayout, reciprocals: bool
 ) -> tuple[list[str], list[str]]:
@@ -657,7 +752,9 @@ def _body(
     place of a division, one more rounding (relative 1.1e-16) each; the
     divisions are deferred (:class:`_Fractions`, at most :data:`FRACTIONS`
     factors a denominator) and the quotients left share reciprocals
-    (:func:`_shared_reciprocals`).  Without, every division as CasADi makes it.
+    (:func:`_shared_reciprocals`), and chains of one varying value with
+    loop-invariant ones are ``a + b * x`` (:func:`_affine`).  Without, every
+    division and step as CasADi makes it.
     """
     before, body = _lines(
         _steps(kernel, layout),
@@ -666,7 +763,9 @@ def _body(
         reciprocals,
         FRACTIONS if reciprocals else 0,
     )
-    return before, (_shared_reciprocals(body, EARLY) if reciprocals else body)
+    if not reciprocals:
+        return before, body
+    return _affine(before, _shared_reciprocals(body, EARLY))
 
 
 def straight_lines(
