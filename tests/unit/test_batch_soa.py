@@ -155,6 +155,31 @@ def test_without_shared_reciprocals_the_kernel_is_bit_identical(hmmwv):
     assert np.array_equal(np.column_stack(got), want)
 
 
+def _loop_of(source: str) -> str:
+    return source[source.index("for (i = start") : source.index("return ok")]
+
+
+def test_the_hmmwv_loop_divides_five_times_a_point(hmmwv):
+    F = physical_steady_force_function(hmmwv)
+    shared, _ = soa.soa_source(F, (0, 1, 2))
+    plain, _ = soa.soa_source(F, (0, 1, 2), reciprocals=False)
+    assert _loop_of(shared).count(" / ") == 5  # deferred, shared (25 as CasADi divides)
+    assert _loop_of(plain).count(" / ") == 25
+    assert _loop_of(shared).count("sqrt(") == _loop_of(plain).count("sqrt(") == 6
+
+
+def test_a_chain_of_invariant_coefficients_is_one_product_and_one_sum():
+    x, p = ca.SX.sym("x"), ca.SX.sym("p", 2)
+    F = ca.Function("chain", [x, p], [p[0] * (p[1] + 3.0 * (x / 4.0 - 1.0)) - 2.0, -x - x])
+    source, _ = soa.soa_source(F, (0,))
+    lines = [line.strip() for line in _loop_of(source).splitlines()]
+    assert sum(" * " in line or " + " in line or " - " in line for line in lines) == 2
+    xs, pv = np.array([-3.0, 0.0, 0.7, 1e6]), np.array([1.5, -0.25])
+    got = np.column_stack(soa.soa_batch(F, (0,))([xs, pv], xs.size, 1))
+    want = np.array([[float(v) for v in F(u, pv)] for u in xs])
+    assert np.allclose(got, want, rtol=1e-15, atol=1e-15 * np.abs(want).max())
+
+
 def test_threads_split_the_points_and_agree_exactly(hmmwv, monkeypatch):
     F = tire_function(hmmwv)
     kernel = soa.soa_batch(F, tuple(range(7)))
