@@ -11,11 +11,12 @@ import pytest
 from tmeasy_sym.codegen import soa_emit
 from tmeasy_sym.codegen.fixed_step import StepOptions, block_solver
 from tmeasy_sym.codegen.generate import find_compiler
-from tmeasy_sym.codegen.vehicle import vehicle_ode_function, vehicle_step_function
+from tmeasy_sym.codegen.vehicle import bench_point, vehicle_ode_function, vehicle_step_function
 from tmeasy_sym.codegen.vehicle_lanes import (
     LANE_SCHEMES,
     WHEEL_INPUTS,
     implicit_parts,
+    lanes_bench,
     lanes_source,
     vehicle_lanes,
     vehicle_parts,
@@ -346,3 +347,18 @@ def test_the_kernels_sine_and_cosine_are_libms_to_an_ulp_of_one(kernel):
     for i in np.flatnonzero(finite)[::97]:  # the lanes of a vector are the single calls
         one = sincos(a[i : i + 1])
         assert (one[0][0], one[1][0]) == (c[i], s[i])
+
+
+def test_the_benchmark_builds_its_programs_in_a_folder_it_makes(tmp_path, pair):
+    """lanes_bench (benchmarks/bench_vehicle.py's lane rows) in a folder not yet there."""
+    if find_compiler() is None:
+        pytest.skip("no C compiler found")
+    tire, vehicle = pair
+    x, u = bench_point(vehicle)
+    out = tmp_path / "not" / "yet"
+    ns = lanes_bench(out, tire=tire, vehicle=vehicle, x=x, u=u, calls=40, vehicles=8, steps=2)
+    assert sorted(p.name for p in out.iterdir()) == ["explicit", "implicit"]
+    keys = [f"tmeasy_lanes_{s}" for s in ("euler", "heun", "linear_trapezoidal")]
+    keys += [f"batch_{s}_{t}" for s in ("euler", "heun") for t in (1, 2)]
+    assert sorted(ns) == sorted(keys)
+    assert all(np.isfinite(v) and v > 0 for v in ns.values())

@@ -1220,6 +1220,9 @@ def lanes_bench(
 ) -> dict[str, float]:
     """Compile and time the lane kernel in C at the state ``x`` and controls ``u``.
 
+    The two benchmark programs are built in ``directory``'s folders
+    ``explicit`` and ``implicit`` (``directory`` is made if it is not there).
+
     Keys ``tmeasy_lanes_euler``, ``tmeasy_lanes_heun`` and
     ``tmeasy_lanes_linear_trapezoidal`` [ns per single step, the best of 60
     loops of ``calls``/20 calls], ``batch_euler_T`` and
@@ -1241,6 +1244,7 @@ def lanes_bench(
     """
     cc = compilers.required_compiler()
     values = {}
+    Path(directory).mkdir(parents=True, exist_ok=True)  # the two programs' folders go in it
     for implicit in (False, True):  # the explicit kernel's steps, the implicit kernel's own
         kernel = vehicle_lanes(tire, implicit=implicit)
         q = kernel.prepare([0.0, 0.0, 1.0, 1.0], tire_vector(tire), vehicle_vector(vehicle), h)
