@@ -322,6 +322,37 @@ def test_the_hmmwv_tire_divides_14_times_not_22(pair):
     assert _divisions(wheel.split("\\\n")) == 14
 
 
+def test_powers_of_two_are_carried_as_scales_and_multiplied_out_once():
+    """0.5 * (2 * x) is x, 2 / d then 0.5 * is 1 / d: no multiplication of them is made,
+    and the values are those of the lines as written, bit for bit."""
+    before = ["const double c2 = 2.0;", "const double h = 0.5;", "const double k = 3.0;"]
+    body = [
+        "const double a = x * c2;",
+        "const double b = h * a;",
+        "const double r = c2 / d;",
+        "const double p = y * r;",
+        "const double s = p * k + a - b * c2;",
+        "const double t = (b <= s) ? s : p;",
+        "o[0] = t;",
+    ]
+    out = soa_emit.scaled_lines(before, body)
+    assert not [line for line in out if "c2" in line or "h *" in line]
+
+    def run(lines):
+        env = {"x": 0.3, "y": -1.7, "d": 0.7, "c2": 2.0, "h": 0.5, "k": 3.0, "o": [0.0]}
+        for line in lines:
+            line = line.removeprefix("const double ").rstrip(";")
+            name, expr = line.split(" = ", 1)
+            if "?" in expr:
+                cond, rest = expr.split(" ? ")
+                a, b = rest.split(" : ")
+                expr = f"({a} if {cond} else {b})"
+            exec(f"{name} = {expr}", {}, env)
+        return env["o"][0]
+
+    assert run(out) == run(body)
+
+
 def test_the_kernels_sine_and_cosine_are_libms_to_an_ulp_of_one(kernel):
     """lanes_sincos (the yaw and steering angles): a vector of them, and one at a time."""
     rng = np.random.default_rng(2)

@@ -9,7 +9,9 @@ shared reciprocals (:func:`_shared_reciprocals`) and folded chains of
 loop-invariant coefficients (:func:`_affine`).  :func:`straight_lines`,
 the same forms for any array layout, can also defer the divisions
 (``fractions``: the lane kernel's tire,
-:mod:`tmeasy_sym.codegen.vehicle_lanes`).  Nothing here compiles.
+:mod:`tmeasy_sym.codegen.vehicle_lanes`), and :func:`scaled_lines` carries
+the multiplications by powers of two of such lines as exact scales.
+Nothing here compiles.
 """
 
 from __future__ import annotations
@@ -897,3 +899,110 @@ def soa_source(
         or "1",
     )
     return source, layout
+
+
+_FACTOR = r"(?:[A-Za-z_]\w*|\d[\d.]*(?:e[+-]?\d+)?)"
+_ARITHMETIC = re.compile(rf"^-?{_FACTOR}(?: [*/+-] {_FACTOR})*$")
+
+
+def _power_of_two(text: str) -> float | None:
+    try:
+        x = float(text)
+    except ValueError:
+        return None
+    return x if x > 0 and math.isfinite(x) and math.frexp(x)[0] == 0.5 else None
+
+
+def scaled_lines(before: list[str], body: list[str]) -> list[str]:
+    """``body`` with its multiplications by powers of two carried as exact scales.
+
+    The tire doubles and halves its values (``0.5 * (2 * x)``, ``2 / d`` then
+    ``0.5 * ...``); a value is kept as a base times a power of two through
+    products, quotients and sums of terms, and multiplied out once where
+    another line (a comparison, a blend, a square root, an output) reads it.
+    Scaling by a power of two is exact (away from overflow and underflow), so
+    the values are those of the lines as written, bit for bit; only the
+    multiplications that cancel are not made.
+    """
+    const: dict[str, float] = {}
+    for line in before:
+        m = _LINE.match(line)
+        if m and (c := _power_of_two(m.group(2))) is not None:
+            const[m.group(1)] = c
+    scaled: dict[str, tuple[str, float]] = {}  # name -> (base expression name, scale)
+    made: set[str] = set()
+    out: list[str] = []
+
+    def need(name: str) -> None:
+        """Write ``name``'s value (its base times its scale) if it is scaled."""
+        if name in scaled and name not in made:
+            base, s = scaled[name]
+            made.add(name)
+            value = base if s == 1.0 else f"{base} * {_literal(s)}"
+            out.append(f"const double {name} = {value};")
+
+    def factor(token: str) -> tuple[str | None, float]:
+        if token in const:
+            return None, const[token]
+        if (c := _power_of_two(token)) is not None:
+            return None, c
+        if token in scaled:
+            return scaled[token]
+        return token, 1.0
+
+    for line in body:
+        m = _LINE.match(line)
+        expr = m.group(2) if m else ""
+        if not m or not _ARITHMETIC.match(expr):
+            for n in _NAME.findall(line.split(" = ", 1)[-1] if m else line):
+                need(n)
+            out.append(line)
+            continue
+        name = m.group(1)
+        neg = expr.startswith("-")
+        tokens = (expr[1:] if neg else expr).split(" ")
+        terms: list[tuple[str, list[tuple[str, str]], float]] = []  # sign, [(op, base)], scale
+        for k in range(0, len(tokens), 2):
+            op = tokens[k - 1] if k else "*"
+            if op in "+-" and k:
+                terms.append((op, [], 1.0))
+                op = "*"
+            elif not terms:
+                terms.append(("+", [], 1.0))
+            base, s = factor(tokens[k])
+            tsign, tfactors, ts = terms[-1]
+            if base is not None:
+                tfactors.append((op, base))
+            ts = ts * s if op == "*" else ts / s
+            terms[-1] = (tsign, tfactors, ts)
+        if neg:
+            terms[0] = ("-", *terms[0][1:])
+        counts: dict[float, int] = {}
+        for _, _, ts in terms:
+            counts[ts] = counts.get(ts, 0) + 1
+        scale = max(counts, key=lambda s: (counts[s], s == terms[0][2]))
+        parts = []
+        for k, (tsign, tfactors, ts) in enumerate(terms):
+            text = ""
+            for j, (op, base) in enumerate(tfactors):
+                text = base if j == 0 and op == "*" else f"{text or '1.0'} {op} {base}"
+            ratio = ts / scale
+            if not text:
+                text = _literal(ratio)
+            elif ratio != 1.0:
+                text = f"{text} * {_literal(ratio)}"
+            parts.append(text if k == 0 and tsign == "+" else f"{'-' if k == 0 else tsign} {text}")
+        value = (
+            " ".join(parts).replace("- ", "-", 1) if parts[0].startswith("- ") else " ".join(parts)
+        )
+        plain = _NAME.fullmatch(value) or _power_of_two(value) is not None
+        if scale == 1.0 and not plain:
+            out.append(f"const double {name} = {value};")
+        elif plain and _power_of_two(value) is not None:
+            const[name] = _power_of_two(value) * scale
+        elif plain:
+            scaled[name] = (value, scale)
+        else:
+            out.append(f"const double {name}_b = {value};")
+            scaled[name] = (f"{name}_b", scale)
+    return out
