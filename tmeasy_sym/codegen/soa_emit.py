@@ -407,6 +407,36 @@ def _division_plan(steps: list[tuple], invariant: set[str]) -> set[str]:
     return {v for v in seen if ("in", v) in parent and ("out", v) not in parent}
 
 
+def _through(steps: list[tuple], invariant: set[str], cut: set[str]) -> set[str]:
+    """The values whose every path to a reader that needs a value (a comparison,
+    a square root, any other operation, an output) passes through a value of
+    ``cut`` by sums, products and quotients: those may read a divided-out value
+    as its numerator and denominator (no wait for its division) and add no
+    division (:class:`_Fractions` with ``parts``)."""
+    readers: dict[str, list[str]] = {}
+    bad: set[str] = set()
+    for name, op, names, _, fixed in steps:
+        if name is None:
+            bad.update(names)
+            continue
+        if fixed:
+            continue
+        for n in names:
+            if n in invariant:
+                continue
+            if op in _FRACTION_OPS:
+                readers.setdefault(n, []).append(name)
+            else:
+                bad.add(n)
+    good: dict[str, bool] = {}
+    order = [s[0] for s in steps if s[0] is not None and not s[4]]
+    for name in reversed(order):  # readers come after what they read
+        good[name] = name in cut or (
+            name not in bad and all(good.get(r, False) for r in readers.get(name, ()))
+        )
+    return {n for n, g in good.items() if g}
+
+
 class _Fractions:
     """Divisions deferred: a value kept as numerator / denominator while only
     sums, products, quotients and blends read it.
@@ -421,11 +451,18 @@ class _Fractions:
     fewer divisions to make, for a few more multiplications.  Each step adds
     a rounding or two (relative 1.1e-16 each); a denominator of more than
     ``cap`` factors (their magnitudes multiply) is divided out where it is
-    made.
+    made.  With ``parts``, the values of :func:`_through` read a divided-out
+    value as its numerator and denominator: their divisions (there is one on
+    each of their paths anyway) then do not wait for its division, the longest
+    chain is shorter for a few more multiplications.
     """
 
-    def __init__(self, steps, blends: _Blends, body: list, invariant: set, cap: int) -> None:
+    def __init__(
+        self, steps, blends: _Blends, body: list, invariant: set, cap: int, parts: bool = False
+    ) -> None:
         self.cut = _division_plan(steps, invariant)
+        self.parts = _through(steps, invariant, self.cut) if parts else set()
+        self.divided: dict[str, tuple[str, str, int]] = {}  # a divided-out value's parts
         self.invariant = invariant
         self.frac: dict[str, tuple[str, str, int, bool]] = {}  # num, den, factors, + 0.0
         self.choice: dict[str, tuple[str, str]] = {}  # if_else_zero of a deferred value
@@ -435,17 +472,21 @@ class _Fractions:
     def value(self, name: str) -> None:
         """Write the value of ``name`` if it is deferred."""
         if name in self.frac:
-            num, den, _, zero = self.frac.pop(name)
+            num, den, factors, zero = self.frac.pop(name)
             self.body.append(f"const double {name} = {num} / {den}{' + 0.0' * zero};")
+            if not zero:
+                self.divided[name] = (num, den, factors)
         elif name in self.choice:
             cond, a = self.choice.pop(name)
             self.value(a)
             self.body.append(f"const double {name} = {self.blends.test(cond)} ? {a} : 0.0;")
 
-    def _operand(self, name: str) -> tuple[str, str | None, int]:
+    def _operand(self, name: str, reader: str = "") -> tuple[str, str | None, int]:
         if name in self.frac:
             return self.frac[name][:3]
         self.value(name)
+        if reader in self.parts and name in self.divided and self.divided[name][2] < self.cap:
+            return self.divided[name]
         return name, None, 0
 
     def _product(self, name: str, a: str | None, b: str | None) -> str | None:
@@ -463,6 +504,8 @@ class _Fractions:
             self.body.append(f"const double {name} = {num}{' + 0.0' * zero};")
         elif name in self.cut or factors > self.cap:
             self.body.append(f"const double {name} = {num} / {den}{' + 0.0' * zero};")
+            if not zero:
+                self.divided[name] = (num, den, factors)
         else:
             self.frac[name] = (num, den, factors, zero)
 
@@ -478,12 +521,12 @@ class _Fractions:
             return True
         if op not in _FRACTION_OPS:
             return False
-        if not any(n in self.frac for n in names):
+        if not any(n in self.frac or (name in self.parts and n in self.divided) for n in names):
             if op == ca.OP_DIV and names[1] in self.invariant:
                 return False  # a multiplication by the reciprocal made before the loop
             if op not in (ca.OP_DIV, ca.OP_INV) or name in self.cut:
                 return False  # no fraction, or a division of plain values as it is
-        (na, da, fa), *rest = (self._operand(n) for n in names)
+        (na, da, fa), *rest = (self._operand(n, name) for n in names)
         if op == ca.OP_INV:
             self._keep(name, da or "1.0", na, max(1, fa))
             return True
@@ -780,6 +823,7 @@ def straight_lines(
     prefix: str = "",
     given: dict | None = None,
     fractions: int = 0,
+    parts: bool = False,
 ) -> tuple[list[str], list[str]]:
     """C lines of ``kernel``'s algorithm for any array layout: (invariant lines, the rest).
 
@@ -794,12 +838,13 @@ def straight_lines(
     The forms of :func:`soa_source`: branch-free blends and, with
     ``reciprocals``, shared reciprocals.  ``fractions`` > 0 defers the
     divisions (:class:`_Fractions`; the number is the most factors a
-    deferred denominator may have).
+    deferred denominator may have); ``parts`` lets the divisions after a
+    divided-out value read its numerator and denominator (:class:`_Fractions`).
     """
     steps = _instruction_steps(kernel, read, lambda k, j: (k, j), given)
     if prefix:
         steps = [_renamed(step, prefix) for step in steps]
-    return _lines(steps, write, list(outputs), reciprocals, fractions)
+    return _lines(steps, write, list(outputs), reciprocals, fractions, parts)
 
 
 def _renamed(step: tuple, prefix: str) -> tuple:
@@ -813,7 +858,7 @@ def _renamed(step: tuple, prefix: str) -> tuple:
 
 
 def _lines(
-    steps: list[tuple], write, outputs, reciprocals: bool, fractions: int = 0
+    steps: list[tuple], write, outputs, reciprocals: bool, fractions: int = 0, parts: bool = False
 ) -> tuple[list[str], list[str]]:
     """Lines of :func:`_body` from the steps; ``write(key, value)`` stores an output."""
     invariant = {s[0] for s in steps if s[0] is not None and s[4]}
@@ -824,7 +869,7 @@ def _lines(
     shared = {d for d, count in uses.items() if reciprocals and (count > 1 or d in invariant)}
     before, body, written, inverted = [], [], set(), set()
     blends = _Blends()
-    deferred = _Fractions(steps, blends, body, invariant, fractions) if fractions else None
+    deferred = _Fractions(steps, blends, body, invariant, fractions, parts) if fractions else None
     for step in steps:
         if step[0] is None:
             if deferred is not None:

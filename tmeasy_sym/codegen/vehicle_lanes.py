@@ -496,7 +496,9 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
     if kind.removesuffix("_soa") in ("pre", "post", "mid"):
         given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
     fractions = FRACTIONS if kind == "wheel" else 0
-    return straight_lines(F, read, write, keys, prefix=prefix, given=given, fractions=fractions)
+    return straight_lines(
+        F, read, write, keys, prefix=prefix, given=given, fractions=fractions, parts=True
+    )
 
 
 #: Vehicles per block of the batch call, in structures of arrays: their 4*BLOCK
