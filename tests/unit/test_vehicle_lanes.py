@@ -315,11 +315,12 @@ def test_deferred_divisions_leave_one_where_the_value_is_needed():
     assert (_divisions(plain), _divisions(deferred)) == (4, 1)
 
 
-def test_the_hmmwv_tire_divides_14_times_not_22(pair):
-    """The wheel's loop of the lane kernel: the divisions left by the plan (soa_emit)."""
+def test_the_hmmwv_tire_divides_12_times_not_22(pair):
+    """The wheel's loop of the lane kernel: the divisions left by the plan (soa_emit),
+    two pairs a / b and b / a of them made by one division each."""
     source = lanes_source(pair[0])[0]
     wheel = source[source.index("#define LANES_WHEEL_BODY") : source.index("LANES_WHEELS(lanes")]
-    assert _divisions(wheel.split("\\\n")) == 14
+    assert _divisions(wheel.split("\\\n")) == 12
 
 
 def test_powers_of_two_are_carried_as_scales_and_multiplied_out_once():
@@ -351,6 +352,18 @@ def test_powers_of_two_are_carried_as_scales_and_multiplied_out_once():
         return env["o"][0]
 
     assert run(out) == run(body)
+
+
+def test_a_quotient_and_its_inverse_are_one_division():
+    body = ["const double x = a / b;", "const double z = x + c;", "const double y = b / a;"]
+    out = soa_emit.paired_quotients(body)
+    assert _divisions(out) == 1
+    env = {"a": 0.3, "b": -1.7, "c": 2.5}
+    for line in out:
+        name, expr = line.removeprefix("const double ").rstrip(";").split(" = ")
+        env[name] = eval(expr, {}, env)
+    assert env["x"] == pytest.approx(0.3 / -1.7, rel=4e-16)
+    assert env["y"] == pytest.approx(-1.7 / 0.3, rel=4e-16)
 
 
 def test_the_kernels_sine_and_cosine_are_libms_to_an_ulp_of_one(kernel):

@@ -10,7 +10,8 @@ loop-invariant coefficients (:func:`_affine`).  :func:`straight_lines`,
 the same forms for any array layout, can also defer the divisions
 (``fractions``: the lane kernel's tire,
 :mod:`tmeasy_sym.codegen.vehicle_lanes`), and :func:`scaled_lines` carries
-the multiplications by powers of two of such lines as exact scales.
+the multiplications by powers of two of such lines as exact scales and
+:func:`paired_quotients` makes ``a / b`` and ``b / a`` by one division.
 Nothing here compiles.
 """
 
@@ -1051,3 +1052,32 @@ def scaled_lines(before: list[str], body: list[str]) -> list[str]:
             out.append(f"const double {name}_b = {value};")
             scaled[name] = (f"{name}_b", scale)
     return out
+
+
+def paired_quotients(body: list[str]) -> list[str]:
+    """``body`` with each pair of quotients ``x = a / b`` and ``y = b / a`` made by
+    one division: ``r = 1.0 / (a * b)``, ``x = (a * a) * r``, ``y = (b * b) * r``
+    (a few roundings of relative 1.1e-16 each)."""
+    where: dict[tuple[str, str], int] = {}
+    pairs: dict[int, int] = {}
+    for k, line in enumerate(body):
+        m = _LINE.match(line)
+        q = _QUOTIENT.match(m.group(2)) if m else None
+        if q and not q.group(3) and q.group(1) != "1.0":
+            a, b = q.group(1), q.group(2)
+            if (b, a) in where and where[(b, a)] not in pairs:
+                pairs[where.pop((b, a))] = k
+            else:
+                where[(a, b)] = k
+    out: list[list[str]] = [[line] for line in body]
+    for first, second in pairs.items():
+        x, expr = _LINE.match(body[first]).groups()
+        a, b = expr.split(" / ")
+        y = _LINE.match(body[second]).group(1)
+        out[first] = [
+            f"const double {x}_p = {a} * {b};",
+            f"const double {x}_r = 1.0 / {x}_p;",
+            f"const double {x} = ({a} * {a}) * {x}_r;",
+        ]
+        out[second] = [f"const double {y} = ({b} * {b}) * {x}_r;"]
+    return [line for lines in out for line in lines]

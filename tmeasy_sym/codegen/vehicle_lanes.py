@@ -28,7 +28,9 @@ fewest places (a minimum cut): the hmmwv tire divides 14 times instead of
 22, the paper tire 4 instead of 9; its multiplications by powers of two
 (``0.5 * (2 * x)``) are carried as exact scales and multiplied out only
 where a value is needed (:func:`~.soa_emit.scaled_lines`: the same values
-bit for bit, 27 multiplications fewer per tire).  The cosines and sines of the yaw and
+bit for bit, 27 multiplications fewer per tire), and the two pairs of
+quotients a / b and b / a it makes take one division each
+(:func:`~.soa_emit.paired_quotients`: 12 divisions).  The cosines and sines of the yaw and
 steering angles are the kernel's own (``lanes_sincos``: Cody and Waite's
 reduction, fdlibm's polynomials, within 2.3e-16 of libm's; libm's beyond
 1e5 rad), a loop that vectorizes over vehicles.  The schemes
@@ -120,7 +122,7 @@ from . import compiler as compilers
 from .fixed_step import GAMMA, block_solver
 from .hoist import Hoisted, hoist
 from .kernel_cache import OPENMP_FLAG, load_compiled
-from .soa_emit import scaled_lines, straight_lines
+from .soa_emit import paired_quotients, scaled_lines, straight_lines
 from .vehicle import WHEEL_BLOCKS
 
 __all__ = [
@@ -429,10 +431,11 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
         one = _lines_of(F, prefix, reads, writes, "wheel", "i")
         two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
         before = [*one[0], *two[0]]
-        return _loop(before, scaled_lines(before, [*one[1], *two[1]]), "i", "L / 2")
+        body = paired_quotients(scaled_lines(before, [*one[1], *two[1]]))
+        return _loop(before, body, "i", "L / 2")
     before, body = _lines_of(F, prefix, reads, writes, kind, "i")
     if kind == "wheel":
-        body = scaled_lines(before, body)
+        body = paired_quotients(scaled_lines(before, body))
     if kind in ("pre", "post", "mid", "final"):
         return "\n  ".join([*before, *body])
     if kind in ("wheel", "lanes"):
