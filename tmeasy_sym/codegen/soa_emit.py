@@ -967,8 +967,11 @@ def scaled_lines(before: list[str], body: list[str]) -> list[str]:
     products, quotients and sums of terms, and multiplied out once where
     another line (a comparison, a blend, a square root, an output) reads it.
     Scaling by a power of two is exact (away from overflow and underflow), so
-    the values are those of the lines as written, bit for bit; only the
-    multiplications that cancel are not made.
+    the values are those of the lines as written, bit for bit (where the
+    compiler contracts a product and a sum into one FMA, the contractions
+    may differ: the lane kernel's Heun steps were the same bit for bit at
+    200 perturbed states of the benchmark); only the multiplications that
+    cancel are not made.
     """
     const: dict[str, float] = {}
     for line in before:
