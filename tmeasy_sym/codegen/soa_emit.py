@@ -9,7 +9,10 @@ shared reciprocals (:func:`_shared_reciprocals`) and folded chains of
 loop-invariant coefficients (:func:`_affine`).  :func:`straight_lines`,
 the same forms for any array layout, can also defer the divisions
 (``fractions``: the lane kernel's tire,
-:mod:`tmeasy_sym.codegen.vehicle_lanes`).  Nothing here compiles.
+:mod:`tmeasy_sym.codegen.vehicle_lanes`), and :func:`scaled_lines` carries
+the multiplications by powers of two of such lines as exact scales and
+:func:`paired_quotients` makes ``a / b`` and ``b / a`` by one division.
+Nothing here compiles.
 """
 
 from __future__ import annotations
@@ -405,6 +408,36 @@ def _division_plan(steps: list[tuple], invariant: set[str]) -> set[str]:
     return {v for v in seen if ("in", v) in parent and ("out", v) not in parent}
 
 
+def _through(steps: list[tuple], invariant: set[str], cut: set[str]) -> set[str]:
+    """The values whose every path to a reader that needs a value (a comparison,
+    a square root, any other operation, an output) passes through a value of
+    ``cut`` by sums, products and quotients: those may read a divided-out value
+    as its numerator and denominator (no wait for its division) and add no
+    division (:class:`_Fractions` with ``parts``)."""
+    readers: dict[str, list[str]] = {}
+    bad: set[str] = set()
+    for name, op, names, _, fixed in steps:
+        if name is None:
+            bad.update(names)
+            continue
+        if fixed:
+            continue
+        for n in names:
+            if n in invariant:
+                continue
+            if op in _FRACTION_OPS:
+                readers.setdefault(n, []).append(name)
+            else:
+                bad.add(n)
+    good: dict[str, bool] = {}
+    order = [s[0] for s in steps if s[0] is not None and not s[4]]
+    for name in reversed(order):  # readers come after what they read
+        good[name] = name in cut or (
+            name not in bad and all(good.get(r, False) for r in readers.get(name, ()))
+        )
+    return {n for n, g in good.items() if g}
+
+
 class _Fractions:
     """Divisions deferred: a value kept as numerator / denominator while only
     sums, products, quotients and blends read it.
@@ -419,11 +452,18 @@ class _Fractions:
     fewer divisions to make, for a few more multiplications.  Each step adds
     a rounding or two (relative 1.1e-16 each); a denominator of more than
     ``cap`` factors (their magnitudes multiply) is divided out where it is
-    made.
+    made.  With ``parts``, the values of :func:`_through` read a divided-out
+    value as its numerator and denominator: their divisions (there is one on
+    each of their paths anyway) then do not wait for its division, the longest
+    chain is shorter for a few more multiplications.
     """
 
-    def __init__(self, steps, blends: _Blends, body: list, invariant: set, cap: int) -> None:
+    def __init__(
+        self, steps, blends: _Blends, body: list, invariant: set, cap: int, parts: bool = False
+    ) -> None:
         self.cut = _division_plan(steps, invariant)
+        self.parts = _through(steps, invariant, self.cut) if parts else set()
+        self.divided: dict[str, tuple[str, str, int]] = {}  # a divided-out value's parts
         self.invariant = invariant
         self.frac: dict[str, tuple[str, str, int, bool]] = {}  # num, den, factors, + 0.0
         self.choice: dict[str, tuple[str, str]] = {}  # if_else_zero of a deferred value
@@ -433,17 +473,21 @@ class _Fractions:
     def value(self, name: str) -> None:
         """Write the value of ``name`` if it is deferred."""
         if name in self.frac:
-            num, den, _, zero = self.frac.pop(name)
+            num, den, factors, zero = self.frac.pop(name)
             self.body.append(f"const double {name} = {num} / {den}{' + 0.0' * zero};")
+            if not zero:
+                self.divided[name] = (num, den, factors)
         elif name in self.choice:
             cond, a = self.choice.pop(name)
             self.value(a)
             self.body.append(f"const double {name} = {self.blends.test(cond)} ? {a} : 0.0;")
 
-    def _operand(self, name: str) -> tuple[str, str | None, int]:
+    def _operand(self, name: str, reader: str = "") -> tuple[str, str | None, int]:
         if name in self.frac:
             return self.frac[name][:3]
         self.value(name)
+        if reader in self.parts and name in self.divided and self.divided[name][2] < self.cap:
+            return self.divided[name]
         return name, None, 0
 
     def _product(self, name: str, a: str | None, b: str | None) -> str | None:
@@ -461,6 +505,8 @@ class _Fractions:
             self.body.append(f"const double {name} = {num}{' + 0.0' * zero};")
         elif name in self.cut or factors > self.cap:
             self.body.append(f"const double {name} = {num} / {den}{' + 0.0' * zero};")
+            if not zero:
+                self.divided[name] = (num, den, factors)
         else:
             self.frac[name] = (num, den, factors, zero)
 
@@ -476,12 +522,12 @@ class _Fractions:
             return True
         if op not in _FRACTION_OPS:
             return False
-        if not any(n in self.frac for n in names):
+        if not any(n in self.frac or (name in self.parts and n in self.divided) for n in names):
             if op == ca.OP_DIV and names[1] in self.invariant:
                 return False  # a multiplication by the reciprocal made before the loop
             if op not in (ca.OP_DIV, ca.OP_INV) or name in self.cut:
                 return False  # no fraction, or a division of plain values as it is
-        (na, da, fa), *rest = (self._operand(n) for n in names)
+        (na, da, fa), *rest = (self._operand(n, name) for n in names)
         if op == ca.OP_INV:
             self._keep(name, da or "1.0", na, max(1, fa))
             return True
@@ -778,6 +824,7 @@ def straight_lines(
     prefix: str = "",
     given: dict | None = None,
     fractions: int = 0,
+    parts: bool = False,
 ) -> tuple[list[str], list[str]]:
     """C lines of ``kernel``'s algorithm for any array layout: (invariant lines, the rest).
 
@@ -792,12 +839,13 @@ def straight_lines(
     The forms of :func:`soa_source`: branch-free blends and, with
     ``reciprocals``, shared reciprocals.  ``fractions`` > 0 defers the
     divisions (:class:`_Fractions`; the number is the most factors a
-    deferred denominator may have).
+    deferred denominator may have); ``parts`` lets the divisions after a
+    divided-out value read its numerator and denominator (:class:`_Fractions`).
     """
     steps = _instruction_steps(kernel, read, lambda k, j: (k, j), given)
     if prefix:
         steps = [_renamed(step, prefix) for step in steps]
-    return _lines(steps, write, list(outputs), reciprocals, fractions)
+    return _lines(steps, write, list(outputs), reciprocals, fractions, parts)
 
 
 def _renamed(step: tuple, prefix: str) -> tuple:
@@ -811,7 +859,7 @@ def _renamed(step: tuple, prefix: str) -> tuple:
 
 
 def _lines(
-    steps: list[tuple], write, outputs, reciprocals: bool, fractions: int = 0
+    steps: list[tuple], write, outputs, reciprocals: bool, fractions: int = 0, parts: bool = False
 ) -> tuple[list[str], list[str]]:
     """Lines of :func:`_body` from the steps; ``write(key, value)`` stores an output."""
     invariant = {s[0] for s in steps if s[0] is not None and s[4]}
@@ -822,7 +870,7 @@ def _lines(
     shared = {d for d, count in uses.items() if reciprocals and (count > 1 or d in invariant)}
     before, body, written, inverted = [], [], set(), set()
     blends = _Blends()
-    deferred = _Fractions(steps, blends, body, invariant, fractions) if fractions else None
+    deferred = _Fractions(steps, blends, body, invariant, fractions, parts) if fractions else None
     for step in steps:
         if step[0] is None:
             if deferred is not None:
@@ -897,3 +945,142 @@ def soa_source(
         or "1",
     )
     return source, layout
+
+
+_FACTOR = r"(?:[A-Za-z_]\w*|\d[\d.]*(?:e[+-]?\d+)?)"
+_ARITHMETIC = re.compile(rf"^-?{_FACTOR}(?: [*/+-] {_FACTOR})*$")
+
+
+def _power_of_two(text: str) -> float | None:
+    try:
+        x = float(text)
+    except ValueError:
+        return None
+    return x if x > 0 and math.isfinite(x) and math.frexp(x)[0] == 0.5 else None
+
+
+def scaled_lines(before: list[str], body: list[str]) -> list[str]:
+    """``body`` with its multiplications by powers of two carried as exact scales.
+
+    The tire doubles and halves its values (``0.5 * (2 * x)``, ``2 / d`` then
+    ``0.5 * ...``); a value is kept as a base times a power of two through
+    products, quotients and sums of terms, and multiplied out once where
+    another line (a comparison, a blend, a square root, an output) reads it.
+    Scaling by a power of two is exact (away from overflow and underflow), so
+    the values are those of the lines as written, bit for bit (where the
+    compiler contracts a product and a sum into one FMA, the contractions
+    may differ: the lane kernel's Heun steps were the same bit for bit at
+    200 perturbed states of the benchmark); only the multiplications that
+    cancel are not made.
+    """
+    const: dict[str, float] = {}
+    for line in before:
+        m = _LINE.match(line)
+        if m and (c := _power_of_two(m.group(2))) is not None:
+            const[m.group(1)] = c
+    scaled: dict[str, tuple[str, float]] = {}  # name -> (base expression name, scale)
+    made: set[str] = set()
+    out: list[str] = []
+
+    def need(name: str) -> None:
+        """Write ``name``'s value (its base times its scale) if it is scaled."""
+        if name in scaled and name not in made:
+            base, s = scaled[name]
+            made.add(name)
+            value = base if s == 1.0 else f"{base} * {_literal(s)}"
+            out.append(f"const double {name} = {value};")
+
+    def factor(token: str) -> tuple[str | None, float]:
+        if token in const:
+            return None, const[token]
+        if (c := _power_of_two(token)) is not None:
+            return None, c
+        if token in scaled:
+            return scaled[token]
+        return token, 1.0
+
+    for line in body:
+        m = _LINE.match(line)
+        expr = m.group(2) if m else ""
+        if not m or not _ARITHMETIC.match(expr):
+            for n in _NAME.findall(line.split(" = ", 1)[-1] if m else line):
+                need(n)
+            out.append(line)
+            continue
+        name = m.group(1)
+        neg = expr.startswith("-")
+        tokens = (expr[1:] if neg else expr).split(" ")
+        terms: list[tuple[str, list[tuple[str, str]], float]] = []  # sign, [(op, base)], scale
+        for k in range(0, len(tokens), 2):
+            op = tokens[k - 1] if k else "*"
+            if op in "+-" and k:
+                terms.append((op, [], 1.0))
+                op = "*"
+            elif not terms:
+                terms.append(("+", [], 1.0))
+            base, s = factor(tokens[k])
+            tsign, tfactors, ts = terms[-1]
+            if base is not None:
+                tfactors.append((op, base))
+            ts = ts * s if op == "*" else ts / s
+            terms[-1] = (tsign, tfactors, ts)
+        if neg:
+            terms[0] = ("-", *terms[0][1:])
+        counts: dict[float, int] = {}
+        for _, _, ts in terms:
+            counts[ts] = counts.get(ts, 0) + 1
+        scale = max(counts, key=lambda s: (counts[s], s == terms[0][2]))
+        parts = []
+        for k, (tsign, tfactors, ts) in enumerate(terms):
+            text = ""
+            for j, (op, base) in enumerate(tfactors):
+                text = base if j == 0 and op == "*" else f"{text or '1.0'} {op} {base}"
+            ratio = ts / scale
+            if not text:
+                text = _literal(ratio)
+            elif ratio != 1.0:
+                text = f"{text} * {_literal(ratio)}"
+            parts.append(text if k == 0 and tsign == "+" else f"{'-' if k == 0 else tsign} {text}")
+        value = (
+            " ".join(parts).replace("- ", "-", 1) if parts[0].startswith("- ") else " ".join(parts)
+        )
+        plain = _NAME.fullmatch(value) or _power_of_two(value) is not None
+        if scale == 1.0 and not plain:
+            out.append(f"const double {name} = {value};")
+        elif plain and _power_of_two(value) is not None:
+            const[name] = _power_of_two(value) * scale
+        elif plain:
+            scaled[name] = (value, scale)
+        else:
+            out.append(f"const double {name}_b = {value};")
+            scaled[name] = (f"{name}_b", scale)
+    return out
+
+
+def paired_quotients(body: list[str]) -> list[str]:
+    """``body`` with each pair of quotients ``x = a / b`` and ``y = b / a`` made by
+    one division: ``r = 1.0 / (a * b)``, ``x = (a * a) * r``, ``y = (b * b) * r``
+    (a few roundings of relative 1.1e-16 each)."""
+    where: dict[tuple[str, str], int] = {}
+    pairs: dict[int, int] = {}
+    for k, line in enumerate(body):
+        m = _LINE.match(line)
+        q = _QUOTIENT.match(m.group(2)) if m else None
+        if q and not q.group(3) and q.group(1) != "1.0":
+            a, b = q.group(1), q.group(2)
+            if (b, a) in where and where[(b, a)] not in pairs:
+                pairs[where.pop((b, a))] = k
+            else:
+                where[(a, b)] = k
+    out: list[list[str]] = [[line] for line in body]
+    for first, second in pairs.items():
+        x, expr = _LINE.match(body[first]).groups()
+        a, b = expr.split(" / ")
+        y = _LINE.match(body[second]).group(1)
+        out[first] = [
+            f"const double {x}_p = {a} * {b};",
+            f"const double {x}_r = 1.0 / {x}_p;",
+            f"const double {x} = ({a} * {a}) * {x}_r;",
+        ]
+        out[second] = [f"const double {y} = ({b} * {b}) * {x}_r;"]
+    return [line for lines in out for line in lines]
