@@ -19,7 +19,7 @@ In one run:
   and its batch call of 4096 vehicles x 25 steps (blocks of four vehicles
   in structures of arrays) in vehicle-steps per second on one and two
   threads (target: >= 10 M/s with Heun on two; the ratio column is against
-  one thread; the best of 7 calls).  Wall-clock times, like every C row: on
+  one thread; the best of 25 calls).  Wall-clock times, like every C row: on
   a machine shared with other work the ratios are the figures to read, and
   the two-thread rows need a second idle core;
 - the linearly implicit trapezoidal step with W solved by its four wheel

@@ -1135,9 +1135,9 @@ def vehicle_lanes(
 
 _BENCH = """\
 /* bench_lanes.c: the lane kernel's single steps [ns per call, best of 60 loops of n/20
-   calls] and its batch call [vehicle-steps per second, best of 7] on 1 and 2 threads:
+   calls] and its batch call [vehicle-steps per second, best of 25] on 1 and 2 threads:
    short loops, many of them, so that the best is one no other work on a shared
-   machine interrupted.
+   machine interrupted (on two threads, a call of 10 ms needs both cores).
    Written by tmeasy-sym.  Prints "NAME VALUE" lines. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -1178,7 +1178,7 @@ static double rate(int scheme, const double *x, const double *u, long n, long k,
   double best = 1e300, t;
   long i;
   int j, run;
-  for (run = 0; run < 7; ++run) {
+  for (run = 0; run < 25; ++run) {
     for (i = 0; i < n; ++i) {
       for (j = 0; j < NX; ++j) X[j * n + i] = x[j] * (1.0 + 1e-6 * (double)(i & 255));
       for (j = 0; j < NU; ++j) U[j * n + i] = u[j];
@@ -1238,7 +1238,7 @@ def lanes_bench(
     ``tmeasy_lanes_linear_trapezoidal`` [ns per single step, the best of 60
     loops of ``calls``/20 calls], ``batch_euler_T`` and
     ``batch_heun_T`` [vehicle-steps per second of the batch call, ``vehicles``
-    vehicles stepped ``steps`` times, the best of 7 calls, T = 1, 2 threads]:
+    vehicles stepped ``steps`` times, the best of 25 calls, T = 1, 2 threads]:
     the explicit steps and the batch from the explicit kernel, the implicit
     step from the implicit one (:func:`vehicle_lanes`), each as its user gets
     it.  Built at ``-O3 -fno-math-errno`` with OpenMP where the compiler has
