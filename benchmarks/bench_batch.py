@@ -8,15 +8,18 @@ the public calls (input checks included), one process, one run:
 CasADi's generated function (``backend="c-calls"``, the kernel before issue
 29) and the vectorized straight-line C loop (``backend="c"``,
 :mod:`tmeasy_sym.codegen.soa`), each on 1 and 2 threads.  Each rate is the
-best of k calls (k = 5, 2 with ``--quick``); the ratio is against the loop.
+best of k calls (k = 5, 2 with ``--quick``; three times as many for the
+compiled rows); the ratio is against the loop.
 
 Targets (issue 29): on one thread, the vectorized kernel at >= 150 M/s for
 the paper tire's steady forces (physical slips), >= 80 M/s for the hmmwv
 tire's, >= 50 M/s for the dynamic hmmwv tire; two threads >= 1.7x one; and
 >= 2x a JAX ``jit(vmap)`` float64 transcription of the same Function (the
-steady forces, one thread; a row when jax is installed, a line saying so
-when not).  The transcription walks the Function's instructions
-(:func:`jax_transcription`), so it computes what the kernel computes.
+steady forces, one thread: every thread of the process pinned to one CPU
+while it runs, as XLA's runtime spreads a call over the cores whatever its
+flags say; a row when jax is installed, a line saying so when not).  The
+transcription walks the Function's instructions (:func:`jax_transcription`),
+so it computes what the kernel computes.
 
 Run: ``python benchmarks/bench_batch.py`` (``--quick``: fewer points;
 ``--only-c``: no loop, map or JAX rows; ``--clock cpu``: the one-thread rows
@@ -28,8 +31,10 @@ loaded machine the figures (the thread rows above all) are indicative only.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -50,6 +55,10 @@ THREAD_GAIN = 1.7
 JAX_GAIN = 2.0
 #: Repetitions and points of the loop, the maps and the C loops (full run).
 SIZES = (5, 10_000, 200_000, 1_000_000)
+#: The compiled rows repeat this many times more: their calls take milliseconds, and
+#: on two threads a call needs both cores (the dynamic tire's two-thread row, the best
+#: of 5 calls, was 1.63x to 1.98x one thread in two runs minutes apart on an idle host).
+COMPILED_REPEATS = 3
 
 
 def steady_points(tire, n: int) -> list[np.ndarray]:
@@ -156,6 +165,29 @@ def jax_transcription(F: ca.Function):
     return jax.jit(batched)
 
 
+@contextlib.contextmanager
+def one_cpu():
+    """Every thread of this process on one CPU (Linux), restored after; yields
+    whether it could be done."""
+    tasks = Path("/proc/self/task")
+    if not (hasattr(os, "sched_setaffinity") and tasks.is_dir()):
+        yield False
+        return
+    before = os.sched_getaffinity(0)
+    cpu = {min(before)}
+
+    def pin(mask) -> None:
+        for tid in tasks.iterdir():
+            with contextlib.suppress(OSError):  # a thread that has ended
+                os.sched_setaffinity(int(tid.name), mask)
+
+    pin(cpu)
+    try:
+        yield True
+    finally:
+        pin(before)
+
+
 def jax_row(name, F, points, p, c_rate, k: int) -> dict | None:
     """The JAX jit(vmap) rate of ``F`` on one thread, and the kernel's gain over it."""
     os.environ.setdefault(
@@ -167,9 +199,15 @@ def jax_row(name, F, points, p, c_rate, k: int) -> dict | None:
         return None
     import jax
 
-    args = [jax.device_put(a) for a in points] + [jax.device_put(p)]
-    jax.block_until_ready(f(*args))
-    value = rate(k, points[0].size, lambda: jax.block_until_ready(f(*args)))
+    # XLA's CPU runtime (jax 0.10) runs a call on several threads whatever
+    # XLA_FLAGS say (CPU time 1.95x the wall time here): every thread of the
+    # process on one CPU holds it to one core.
+    with one_cpu() as pinned:
+        args = [jax.device_put(a) for a in points] + [jax.device_put(p)]
+        jax.block_until_ready(f(*args))
+        value = rate(k, points[0].size, lambda: jax.block_until_ready(f(*args)))
+    if not pinned:
+        print("[batch: cannot pin the process to one CPU: the JAX row may use more cores]")
     target = f">= {JAX_GAIN:g}x JAX"
     label = f"{name}: JAX jit(vmap) float64 (ratio: C vectorized/JAX)"
     return row(label, value, "1/s", value, c_rate / value, target, c_rate / value >= JAX_GAIN)
@@ -197,7 +235,7 @@ def case_rows(name, F, call, points_of, tire, quick: bool, only_c: bool) -> list
         points = points_of(tire, n)
         call(*points, tire=tire, backend=backend, threads=threads)  # builds (compiles) and warms
         value = rate(
-            k,
+            COMPILED_REPEATS * k if backend in ("c", "c-calls") else k,
             n,
             lambda p=points, b=backend, t=threads: call(*p, tire=tire, backend=b, threads=t),
             threads,
