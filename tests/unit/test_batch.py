@@ -13,7 +13,7 @@ from tmeasy_sym.codegen import kernel_cache
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.model.functions import steady_force_function, tire_function, tire_vector
 
-BACKENDS = ("c", "map", "thread", "loop", "auto")
+BACKENDS = ("c", "exact", "map", "thread", "loop", "auto")
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 
 
@@ -103,6 +103,19 @@ def test_tire_forces_are_the_single_calls(backend, hmmwv):
         single = F(*(a[i] for a in points), p)
         for name, value in zip(F.name_out(), single, strict=True):
             assert close(out[name][i], float(value)), (name, i)
+
+
+@pytest.mark.parametrize("which", ["paper", "hmmwv"])
+def test_the_exact_backend_is_the_single_calls_bit_for_bit(which, tire, hmmwv):
+    """The backend "exact" (the braking OCP's baselines use it): no reciprocal or folded
+    coefficient, so the values are those of the Function itself, not only within 1e-12."""
+    tire = tire if which == "paper" else hmmwv
+    points = tire_points(tire)
+    F, p = tire_function(tire), tire_vector(tire)
+    out = tm.tire_forces(*points, tire=tire, backend="exact")
+    single = np.array([[float(v) for v in F(*(a[i] for a in points), p)] for i in range(40)])
+    for k, name in enumerate(F.name_out()):
+        np.testing.assert_array_equal(out[name][:40], single[:, k], err_msg=name)
 
 
 def test_numbers_are_broadcast_and_all_numbers_give_floats(tire):

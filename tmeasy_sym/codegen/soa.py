@@ -382,16 +382,17 @@ def soa_batch(
     )
 
 
-def batch_kernel(F: ca.Function, varying: tuple[int, ...]):
-    """The fastest compiled batch kernel of ``F``: :func:`soa_batch`, else (an
-    operation without a straight-line form, or a source the compiler refuses)
-    the per-point loop of :func:`~tmeasy_sym.codegen.batch.compiled_batch`.
+def batch_kernel(F: ca.Function, varying: tuple[int, ...], reciprocals: bool = True):
+    """The fastest compiled batch kernel of ``F``: :func:`soa_batch` (with
+    ``reciprocals`` as there), else (an operation without a straight-line form,
+    or a source the compiler refuses) the per-point loop of
+    :func:`~tmeasy_sym.codegen.batch.compiled_batch`.
 
     A vectorized kernel that fails to build while the per-point one builds is
     noted once (:func:`~tmeasy_sym.codegen.kernel_cache.fallback_note`).
     """
     try:
-        return soa_batch(F, varying)
+        return soa_batch(F, varying, reciprocals=reciprocals)
     except SoaUnsupported:
         return compiled_batch(F, varying)
     except KernelBuildError as err:

@@ -14,6 +14,12 @@ and evaluate them through one of the backends
 - ``"c-calls"``: the C loop that calls CasADi's generated function once
   per point (:mod:`tmeasy_sym.codegen.batch`; the kernel before the
   vectorized one);
+- ``"exact"``: the vectorized loop of ``"c"`` with every division and step
+  as the Function makes them (``reciprocals=False`` of
+  :func:`~tmeasy_sym.codegen.soa.soa_batch`: bit for bit single calls),
+  else ``"map"``, as ``"auto"`` falls back; for numbers that feed a
+  solver whose path must not depend on the kernel's roundings (the braking
+  OCP's baselines);
 - ``"map"`` / ``"thread"``: CasADi's ``Function.map`` over the points,
   serial or with ``threads`` threads;
 - ``"loop"``: one call of the Function per point (the reference);
@@ -42,6 +48,7 @@ import math
 import os
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import casadi as ca
 import numpy as np
@@ -64,7 +71,7 @@ from .functions import (
     tire_vector,
 )
 
-BACKENDS = ("auto", "c", "c-calls", "map", "thread", "loop")
+BACKENDS = ("auto", "c", "c-calls", "exact", "map", "thread", "loop")
 _KERNELS = keyed_cache("batch kernels")
 _FUNCTIONS = keyed_cache("batch functions")
 #: Kernels that did not build ("auto" then maps instead of trying again).
@@ -212,8 +219,10 @@ def evaluate(
         if rules is not None:
             rules.check()  # a number beside empty arrays is still checked
         return [np.empty((0, F.nnz_out(k))) for k in range(F.n_out())]
-    if backend in ("auto", "c", "c-calls"):
-        kernel = _kernel(key, F, varying, strict=backend != "auto", calls=backend == "c-calls")
+    if backend in ("auto", "c", "c-calls", "exact"):
+        strict = backend in ("c", "c-calls")
+        calls, exact = backend == "c-calls", backend == "exact"
+        kernel = _kernel(key, F, varying, strict=strict, calls=calls, exact=exact)
         if kernel is not None:
             return _call_kernel(kernel, inputs, n, threads, rules)
         backend = "map"
@@ -242,18 +251,19 @@ def _call_kernel(kernel, inputs, n: int, threads: int, rules: EntryRules | None)
     return outs
 
 
-def _kernel(key, F, varying, strict: bool, calls: bool = False):
+def _kernel(key, F, varying, strict: bool, calls: bool = False, exact: bool = False):
     """The compiled kernel, or None ("auto" with no compiler or a failed build).
 
     "auto" notes a kernel that does not build (:func:`fallback_note`), once
     per fault, and then maps; "c" and "c-calls" raise (no compiler: a
     ParameterError on CC; else a one-line KernelBuildError).  ``calls``: the
-    per-point loop (:func:`compiled_batch`), else :func:`batch_kernel`.
+    per-point loop (:func:`compiled_batch`), else :func:`batch_kernel`
+    (``exact``: with every division as the Function's, ``reciprocals=False``).
     """
-    full = (key, varying, calls)
+    full = (key, varying, calls, exact)
     if not strict and full in _FAILED:
         return None
-    build = compiled_batch if calls else batch_kernel
+    build = compiled_batch if calls else partial(batch_kernel, reciprocals=not exact)
     try:
         return _KERNELS.get(full, lambda: build(F, varying))
     except TMeasyError as err:  # no compiler, a failed build, an unwritable cache

@@ -260,11 +260,12 @@ def closed_loop_run(
     cap = np.array(capacity.map(X.shape[1])(X, par)).ravel()
     U = np.vstack([0 * cap, cap])
     road = () if problem.friction is None else (problem.friction,)
-    # Bit for bit the CasADi Function (its map), not the vectorized kernel whose
-    # reciprocals and folded coefficients differ by a few ulps: the OCP's starts and
-    # baselines are made from these numbers, and its search can take another path
-    # on a few ulps (issue 24's slow case: another local optimum at N = 320).
-    out = evaluate_outputs(tire, car, problem.alpha, X[:4], U, *road, backend="map")
+    # Bit for bit the CasADi Function ("exact": the vectorized kernel without its
+    # reciprocals and folded coefficients, which differ by a few ulps): the OCP's
+    # starts and baselines are made from these numbers, and its search can take
+    # another path on a few ulps (issue 24's slow case: another local optimum at
+    # N = 320).
+    out = evaluate_outputs(tire, car, problem.alpha, X[:4], U, *road, backend="exact")
     return _cut_at_stop(name, t, {k: out[k] for k in _KEYS})
 
 
