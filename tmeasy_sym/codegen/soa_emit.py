@@ -653,10 +653,9 @@ def _shared_reciprocals(body: list[str], early: int = EARLY) -> list[str]:
     inverse: dict[str, str] = {}
 
     def put(name: str, expr: str, reads: list[str]) -> str:
-        after.setdefault(max((defined.get(n, -1) for n in reads), default=-1), []).append(
-            f"const double {name} = {expr};"
-        )
-        defined[name] = max((defined.get(n, -1) for n in reads), default=-1)
+        at = max((defined.get(n, -1) for n in reads), default=-1)  # after its last input
+        after.setdefault(at, []).append(f"const double {name} = {expr};")
+        defined[name] = at
         return name
 
     for d in sorted(users, key=lambda d: defined.get(d, -1)):

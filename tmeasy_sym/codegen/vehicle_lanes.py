@@ -430,12 +430,8 @@ def _part(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str) -> 
     if kind == "wheel2":
         one = _lines_of(F, prefix, reads, writes, "wheel", "i")
         two = _lines_of(F, chr(ord(prefix) + 1), reads, writes, "wheel", "i + L / 2")
-        before = [*one[0], *two[0]]
-        body = paired_quotients(scaled_lines(before, [*one[1], *two[1]]))
-        return _loop(before, body, "i", "L / 2")
+        return _loop([*one[0], *two[0]], [*one[1], *two[1]], "i", "L / 2")
     before, body = _lines_of(F, prefix, reads, writes, kind, "i")
-    if kind == "wheel":
-        body = paired_quotients(scaled_lines(before, body))
     if kind in ("pre", "post", "mid", "final"):
         return "\n  ".join([*before, *body])
     if kind in ("wheel", "lanes"):
@@ -499,9 +495,12 @@ def _lines_of(F: ca.Function, prefix: str, reads: dict, writes: dict, kind: str,
     if kind.removesuffix("_soa") in ("pre", "post", "mid"):
         given = {key: f"trig[{int(c[5:-1])} * V + v]" if soa else c for key, c in _TRIG.items()}
     fractions = FRACTIONS if kind == "wheel" else 0
-    return straight_lines(
+    before, body = straight_lines(
         F, read, write, keys, prefix=prefix, given=given, fractions=fractions, parts=True
     )
+    if kind == "wheel":  # the tire: its powers of two as scales, a / b and b / a by one division
+        body = paired_quotients(scaled_lines(before, body))
+    return before, body
 
 
 #: Vehicles per block of the batch call, in structures of arrays: their 4*BLOCK

@@ -21,8 +21,9 @@ What it takes from other packages
 ---------------------------------
 - :mod:`ocp.core`: the solver's options (:mod:`ocp.core.options`), the
   per-solve limits and the search's budget (:mod:`ocp.core.limits`), the
-  structured derivatives (:mod:`ocp.core.structured`) and the BLAS threads
-  (:mod:`ocp.core.blas`);
+  structured derivatives (:mod:`ocp.core.structured`), the BLAS threads
+  (:mod:`ocp.core.blas`) and the slip variable's change of variables
+  (:mod:`ocp.core.slip`, which :mod:`.states` bounds);
 - :mod:`ocp.drive`: the search over starts and meshes
   (:mod:`ocp.drive.search`);
 - :mod:`ocp.problems.two_track_braking`: only its command line, which

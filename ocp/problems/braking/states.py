@@ -30,21 +30,11 @@ bounds at every iteration (see ``slip_margin`` of
 
 from __future__ import annotations
 
+# The change of variables itself is the core's (the launch and any problem with
+# a slip variable use it too); this module adds the braking transcription's bound.
+from ...core.slip import slip_rate, slip_variable, wheel_speed
+
+__all__ = ["SIGMA_MAX", "slip_rate", "slip_variable", "wheel_speed"]
+
 #: Largest sigma*hx allowed without a slip bound (the map to Omega needs sigma*hx < 1).
 SIGMA_MAX = 0.9
-
-
-def wheel_speed(v, sigma, r, vN, hx=1.0):
-    """Omega [rad/s] from speed v [m/s] and slip variable sigma [-]."""
-    return (v + sigma * vN) / ((1.0 - sigma * hx) * r)
-
-
-def slip_variable(v, Omega, r, vN, hx=1.0):
-    """sigma [-] of speed v [m/s] and wheel speed Omega >= 0 [rad/s]."""
-    return (r * Omega - v) / (r * Omega * hx + vN)
-
-
-def slip_rate(v, Omega, dv, dOmega, r, vN, hx=1.0):
-    """dsigma/dt [1/s] from the rates dv/dt [m/s^2] and dOmega/dt [rad/s^2]."""
-    den = r * Omega * hx + vN
-    return (r * dOmega * (v * hx + vN) - dv * den) / (den * den)
