@@ -213,12 +213,27 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
     R = ca.diag((sigma * scale) ** 2)
     Hm = ca.horzcat(ca.SX.eye(4), ca.SX.zeros(4, 1))
     S = Hm @ P_pred @ Hm.T + R
+    if est.jump_sigma:
+        # a change of the road: innovations beyond what the noise explains (their
+        # normalized square above jump_nis) open mu's variance by jump_sigma^2 at once
+        nu = y - z_pred[:4]
+        nis = ca.dot(nu, ca.solve(S, nu))
+        P_pred[4, 4] += ca.if_else(nis > est.jump_nis, est.jump_sigma**2, 0.0)
+        S = Hm @ P_pred @ Hm.T + R
     K = ca.solve(S, Hm @ P_pred).T
     z_new = z_pred + K @ (y - z_pred[:4])
     IKH = ca.SX.eye(5) - K @ Hm
     P_new = IKH @ P_pred @ IKH.T + K @ R @ K.T
     P_new = 0.5 * (P_new + P_new.T)
-    z_new = ca.vertcat(z_new[:4], ca.fmin(ca.fmax(z_new[4], est.mu_min), est.mu_max))
+    floor = est.mu_min
+    if est.force_floor:
+        # the road carries at least the force the tire transmits: |Fx| <= FxM(mu), FxM
+        # proportional to mu
+        Fx = m.car_function(
+            z_new[:4], 0.0, cap, m.scenario["alpha"], m.tire_with(z_new[4]), m.p_car
+        )[1]
+        floor = ca.fmax(floor, ca.fabs(Fx) / m.peak(1.0)[1])
+    z_new = ca.vertcat(z_new[:4], ca.fmin(ca.fmax(z_new[4], floor), est.mu_max))
     return ca.Function(
         "nmpc_ekf",
         [y, cap, z, Pv, par],
@@ -227,6 +242,17 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
         ["z_new", "P_new"],
         {"cse": True},
     )
+
+
+def slip_bound_terms(m: Model, x0, mu):
+    """(sxM_est, a_est, widen) of the state x0 on the friction mu (module docstring):
+    the slip bound is -(1 - slip_margin)*sxM_est*(1 + widen)."""
+    sM, FM = m.peak(mu)
+    a_est = ca.fmax(FM / m.car["m"] + m.car["g"] * ca.sin(m.scenario["alpha"]), A_MIN)
+    relax = FM / (sM * m.tire_with(mu)[tire_layout(m.tire).index("cx")])
+    remaining = x0[1] ** 2 / (2 * a_est)
+    widen = ca.fmin((relax / ca.fmax(remaining, 1e-6)) ** WIDEN_POWER, WIDEN_MAX)
+    return sM, a_est, widen
 
 
 def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
@@ -244,7 +270,7 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     z, u = ca.SX.sym("z", 5), ca.SX.sym("ubar", N)
     u_last = ca.SX.sym("u_last")
     x0, mu = z[:4], z[4]
-    TBmax, alpha = m.scenario["TBmax"], m.scenario["alpha"]
+    TBmax = m.scenario["TBmax"]
     h = interval_lengths(nmpc)
     X, slips, speeds = x0, [], []
     for k in range(N):
@@ -252,8 +278,7 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
         slips.append(m.rhs(X, u[k] * TBmax, mu)[1])
         speeds.append(X[1])
     slips, speeds = ca.vertcat(*slips), ca.vertcat(*speeds)
-    sM, FM = m.peak(mu)
-    a_est = ca.fmax(FM / m.car["m"] + m.car["g"] * ca.sin(alpha), A_MIN)
+    sM, a_est, widen = slip_bound_terms(m, x0, mu)
     length = ca.fmax(x0[1], 1.0) * nmpc.horizon_s
     vN = X[1]
     econ = (X[0] - x0[0] + vN**2 / (2 * a_est)) / length
@@ -263,9 +288,6 @@ def qp_data_function(tire: TireParameters, nmpc: NmpcOptions) -> ca.Function:
     D = np.diff(np.eye(N), axis=0)  # (N-1) x N: u_{k+1} - u_k
     DtD = ca.DM(D.T @ D)
     H_u += 2 * nmpc.weight_rate * DtD + 2 * (nmpc.weight_pull + nmpc.weight_prox) * ca.DM.eye(N)
-    relax = FM / (sM * m.tire_with(mu)[tire_layout(tire).index("cx")])
-    remaining = x0[1] ** 2 / (2 * a_est)
-    widen = ca.fmin((relax / ca.fmax(remaining, 1e-6)) ** WIDEN_POWER, WIDEN_MAX)
     J_slip = ca.jacobian(slips, u)
     if nmpc.weight_trust:
         # the step's change of the predicted slips, in units of the (widened) slip bound

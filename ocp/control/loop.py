@@ -6,7 +6,7 @@ sampled at ``NmpcOptions.sample_s``, the plant stepped per sample with the
 held capacity (:class:`~ocp.control.plant.Plant`), the measured state with
 Gaussian noise ``noise`` (a fraction of each state's scale: the point-mass
 distance v0^2/(2*a_ref), v0, v0/r, FxM/cx).  The run goes to the first
-v <= 0 (the stop, interpolated as the baselines do) and then ``hold_s``
+v <= STOP_SPEED (the stop, interpolated there as the baselines do at v = 0) and then ``hold_s``
 longer with the controller still running, to see that the car stays.
 """
 
@@ -38,6 +38,12 @@ from .step import step_function
 
 #: Time [s] the run goes on after the stop, the controller running (the hold).
 HOLD_S = 0.5
+#: Speed [m/s] at or below which the car counts as stopped.  Not 0: a controller that
+#: lands softly brings v down to the creep of the held wheel (the stand-still model's:
+#: vN*m*g*sin(alpha)/dF0, 0.3 mm/s for the paper car on -10 deg) without crossing 0, and
+#: the stop would never be seen.  The distance to v = 0 is v^2/(2a) shorter than to this
+#: speed, 2e-7 m at 3 m/s^2.
+STOP_SPEED = 1e-3
 #: Speed [m/s] above which a slip beyond the sliding slip counts as a locked wheel.
 LOCK_SPEED = 1.0
 #: Largest |x - x(stop)| [m] during the hold of a car that holds (the tire springs back
@@ -54,7 +60,7 @@ class AbsRun(ResultMixin):
     controller : str
         "nmpc" or "slip".
     stopping_distance_m, stopping_time_s : float
-        x and t at the first v = 0 [m], [s].
+        x and t where v first reaches STOP_SPEED [m], [s].
     t : ndarray
         Sample times [s], up to the stop plus the hold.
     outputs : dict
@@ -199,7 +205,7 @@ def run_abs(
         x = plant.step(x, cap)
         states.append(x)
         k += 1
-        if stop_k is None and x[1] <= 0.0:
+        if stop_k is None and x[1] <= STOP_SPEED:
             stop_k = k
         if stop_k is not None and (k - stop_k) * Ts >= hold_s:
             break
@@ -261,7 +267,7 @@ def _result(controller, plant, problem, tire, car, options, states, caps, mus, t
     out = plant.evaluate(X, cap)
     v = X[1]
     i = stop_k
-    w = v[i - 1] / (v[i - 1] - v[i]) if v[i - 1] != v[i] else 1.0
+    w = (v[i - 1] - STOP_SPEED) / (v[i - 1] - v[i]) if v[i - 1] != v[i] else 1.0
     d_stop = float(X[0, i - 1] + w * (X[0, i] - X[0, i - 1]))
     t_stop = float(t[i - 1] + w * (t[i] - t[i - 1]))
     mu_true = float(tire.mu) * (

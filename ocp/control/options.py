@@ -129,7 +129,10 @@ class EstimatorOptions:
         Prior standard deviation of mu [-].
     mu_walk : float
         Standard deviation of mu's random walk per second, sqrt(s) scaled [-/sqrt(s)]:
-        how fast a change of the road is followed.
+        how fast mu drifts between the jumps that ``jump_sigma`` follows.  Small
+        (default 0.01): a fast walk (2.0, the default before the jump test) follows
+        measurement noise, and with ``--noise 0.02`` the estimate on the hmmwv tire
+        scattered by 10 % and the wheel locked for 1 to 2 s.
     state_walk : float
         Process noise of the states per sample, as a fraction of their scales.
     measurement_floor : float
@@ -137,15 +140,34 @@ class EstimatorOptions:
         (the filter's R uses max(noise, floor)).
     mu_min, mu_max : float
         The estimate is kept in [mu_min, mu_max].
+    jump_sigma : float
+        A change of the road: where the innovations' normalized square (the
+        measured state against the prediction, in the units of its covariance S)
+        exceeds ``jump_nis``, mu's variance grows by jump_sigma^2 before that
+        sample's update, so a jump is followed within a few samples while mu
+        stays steady under noise.  0 turns the test off.
+    jump_nis : float
+        Threshold of the test: 23.5 is chi-square with 4 degrees of freedom at
+        1 - 1e-4 (a false alarm every 10,000 samples of pure noise, 20 s at 2 ms).
+    force_floor : bool
+        Keep the estimate at least |Fx|/FxM(mu = 1) of the estimated state (the road
+        carries at least the force the tire transmits; FxM is proportional to mu).
+        Below the peak slip the force does not depend on mu, so an estimate that
+        fell too low (a false alarm, noise) would hold the slip there, where nothing
+        shows it wrong: the paper tire on mu = 0.3 with noise 0.02 then crept at
+        5 m/s with the estimate at mu_min.
     """
 
     mu_guess: float | None = None
     mu_sigma0: float = 0.3
-    mu_walk: float = 2.0
+    mu_walk: float = 0.01
     state_walk: float = 1e-3
     measurement_floor: float = 1e-3
     mu_min: float = 0.05
     mu_max: float = 2.0
+    jump_sigma: float = 1.0
+    jump_nis: float = 23.5
+    force_floor: bool = True
 
     def __post_init__(self) -> None:
         if self.mu_guess is not None:
@@ -153,5 +175,8 @@ class EstimatorOptions:
         for name in ("mu_sigma0", "mu_walk", "state_walk", "measurement_floor"):
             _positive(name, getattr(self, name))
         _positive("mu_min", self.mu_min)
+        if not (math.isfinite(self.jump_sigma) and self.jump_sigma >= 0):
+            raise ParameterError("jump_sigma", self.jump_sigma, "must be finite and >= 0")
+        _positive("jump_nis", self.jump_nis)
         if not self.mu_max > self.mu_min:
             raise ParameterError("mu_max", self.mu_max, f"must exceed mu_min = {self.mu_min}")

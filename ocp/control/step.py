@@ -26,16 +26,48 @@ from tmeasy_sym.params.parameters import TireParameters
 
 from .formulation import (
     U_MIN,
+    Model,
     estimator_function,
     kernel_layout,
     qp_data_function,
     shift_matrix,
+    slip_bound_terms,
 )
 from .options import EstimatorOptions, NmpcOptions
 from .qp import solve_dense_qp
 
+#: Relative margin below the held torque at which a held wheel's plan is linearized.
+HELD_EPS = 1e-3
+
 STEP_INPUTS = ("y", "capacity_prev", "z", "P", "u_prev", "par")
 STEP_OUTPUTS = ("capacity", "z_new", "P_new", "u_new", "slack", "accepted", "gap")
+
+
+def held_linearization(tire, nmpc, z, ubar, par):
+    """ubar with the capacity a locked wheel does not use taken off (the RTI's point).
+
+    While the brake holds the wheel (|TB| < the capacity: stiction), the model does not
+    depend on the capacity above |TB|, so a linearization there sees no way out of a
+    lock.  Where the held wheel's slip breaks the slip bound while the bound is not
+    widened (a wheel locked while the car slides, the remaining stop longer than the
+    tire's relaxation length), the plan is linearized at the capacity the wheel uses
+    instead: each u_k at most |TB|/TBmax (a little below, on the sliding side of the
+    brake's kink).  A wheel held within the bound (the car at rest) or at the end of a
+    stop (the bound widened, where locking may be optimal) keeps its plan.
+    """
+    m = Model(tire, par)
+    TBmax = m.scenario["TBmax"]
+    out = m.car_function(
+        z[:4], 0.0, ubar[0] * TBmax, m.scenario["alpha"], m.tire_with(z[4]), m.p_car
+    )
+    used = ca.fabs(out[2]) / TBmax
+    sM, _, widen = slip_bound_terms(m, z[:4], z[4])
+    bound = -(1 - nmpc.slip_margin) * sM * (1 + widen)
+    # the bound not yet widened (the remaining stop longer than the tire's relaxation
+    # length): where it is, a locked wheel may be the optimum's and keeps its plan
+    sliding = ca.logic_and(out[3] < bound, widen < 1)
+    locked = ca.logic_and(used < ubar[0] * (1 - HELD_EPS), sliding)
+    return ca.if_else(locked, ca.fmax(ca.fmin(ubar, used * (1 - HELD_EPS)), U_MIN), ubar)
 
 
 def step_function(
@@ -52,6 +84,7 @@ def step_function(
     z_new, P_new = ekf(y, cap_prev, z, P, par)
     ubar = ca.mtimes(ca.DM(shift_matrix(nmpc)), u_prev)
     TBmax = kernel_layout(tire).unpack(par)["TBmax"]
+    ubar = held_linearization(tire, nmpc, z_new, ubar, par)
     H, g, A, lba, lbx, ubx = data(z_new, ubar, cap_prev / TBmax, par)
     du, gap = solve_dense_qp(H, g, A, lba, lbx, ubx)
     # The interior-point iterate after a fixed count may violate the rows a little (an

@@ -82,6 +82,20 @@ def test_no_sample_to_sample_cycle_after_a_friction_drop():
     assert np.mean(out["sxN [-]"][after]) == pytest.approx(bound, rel=0.01)
 
 
+def test_noisy_measurements_on_the_hmmwv_tire_do_not_lock_the_wheel():
+    """Noise of 2 % of each state's scale, the hmmwv tire (which keeps 59 % of its force
+    when locked) on mu = 0.3: within 5 % of the optimum and the wheel not locked for long.
+    With the estimator of before (mu_walk = 2, no jump test, no force floor) the estimate
+    followed the noise, and the stop was 1.117 times the optimum, the wheel locked for
+    2.1 s."""
+    tire, car = replace(load_tire("hmmwv"), mu=0.3), paper_quarter_car()
+    problem = BrakingProblem(v0=V0, slope_deg=0.0, TBmax=2000.0)
+    run = run_abs(problem, tire=tire, car=car, options=COARSE, noise=0.02)
+    best = solve_braking(problem, tire=tire, car=car).stopping_distance_m
+    assert run.stopping_distance_m <= 1.05 * best
+    assert run.wheel_lock_time_s < 0.3 and run.held
+
+
 @pytest.fixture
 def tmeasy():
     """``main``, which finds ``abs`` through its entry point (pyproject.toml)."""

@@ -172,3 +172,113 @@ def test_trust_term_is_the_slip_rows_gram_matrix(case):
 def test_options_refuse_bad_values(kwargs, field):
     with pytest.raises(ParameterError, match=field):
         NmpcOptions(**kwargs)
+
+
+def _settled_ekf(problem, tire, car, est, mu_road, samples=100, cap=1500.0):
+    """The EKF and the plant after ``samples`` at a capacity beyond the peak on mu_road."""
+    options = NmpcOptions()
+    plant = Plant(replace(tire, mu=mu_road), car, None, 0.0, options.sample_s)
+    ekf = estimator_function(tire, options, est)
+    par = _par(problem, tire, car)
+    x = free_rolling_state(problem, tire, car)
+    z = np.append(x, mu_road)
+    P = np.diag([1e-6, 1e-6, 1e-6, 1e-10, 1e-4]).ravel()
+    for _ in range(samples):
+        z, P = (np.array(v).ravel() for v in ekf(x, cap, z, P, par))
+        x = plant.step(x, cap)
+    return ekf, par, options, x, z, P
+
+
+def _samples_to_follow_a_drop(case, est):
+    problem, tire, car = case
+    ekf, par, options, x, z, P = _settled_ekf(problem, tire, car, est, 1.0)
+    low = Plant(replace(tire, mu=0.3), car, None, 0.0, options.sample_s)
+    for k in range(200):
+        x = low.step(x, 1500.0)
+        z, P = (np.array(v).ravel() for v in ekf(x, 1500.0, z, P, par))
+        if abs(z[4] - 0.3) < 0.05:
+            return k + 1
+    return None
+
+
+def test_jump_test_follows_a_drop_of_the_road_at_once(case):
+    """Braking beyond the peak on mu = 1, the road drops to 0.3: the innovation test opens
+    mu's variance and the estimate is within 0.05 of 0.3 in a few samples; without the
+    test (jump_sigma = 0) the slow walk takes several times as long."""
+    fast = _samples_to_follow_a_drop(case, EstimatorOptions())
+    slow = _samples_to_follow_a_drop(case, EstimatorOptions(jump_sigma=0.0))
+    assert fast is not None and fast <= 10
+    assert slow is None or slow >= 3 * fast
+
+
+def test_estimate_steady_under_measurement_noise(case):
+    """Noise of 2 % of each state's scale on a constant road (mu = 0.5, the slip beyond
+    the peak): the estimate's scatter over 0.4 s is below 0.01 with the defaults; the
+    fast walk of before (mu_walk = 2, no jump test) scatters it by several times that."""
+    problem, tire, car = case
+    options = NmpcOptions()
+    par = _par(problem, tire, car, noise=0.02)
+    scale = Controller(problem, tire, car, options, EstimatorOptions(), 0.02, False).scale
+    spread = {}
+    for name, est in (
+        ("new", EstimatorOptions()),
+        ("old", EstimatorOptions(mu_walk=2.0, jump_sigma=0.0, force_floor=False)),
+    ):
+        rng = np.random.default_rng(3)
+        plant = Plant(replace(tire, mu=0.5), car, None, 0.0, options.sample_s)
+        ekf = estimator_function(tire, options, est)
+        x = free_rolling_state(problem, tire, car)
+        z, P = np.append(x, 0.5), np.diag([*(0.02 * scale) ** 2, 1e-4]).ravel()
+        mus = []
+        for k in range(300):
+            y = x + 0.02 * scale * rng.standard_normal(4)
+            z, P = (np.array(v).ravel() for v in ekf(y, 800.0, z, P, par))
+            x = plant.step(x, 800.0)
+            if k >= 100:
+                mus.append(z[4])
+        spread[name] = np.std(mus)
+    assert spread["new"] < 0.01
+    assert spread["old"] > 3 * spread["new"]
+
+
+def test_force_floor_lifts_an_estimate_below_what_the_tire_transmits(case):
+    """An estimate fallen to mu_min while the tire carries about 0.27 of FxM(1) (250 N m
+    on mu = 0.3): two samples with the floor bring it within 0.03 of the road's mu;
+    without the floor it is still more than 0.05 below."""
+    problem, tire, car = case
+    lifted = {}
+    for floor in (True, False):
+        est = EstimatorOptions(force_floor=floor)
+        ekf, par, _, x, z, P = _settled_ekf(problem, tire, car, est, 0.3, cap=250.0)
+        z[4] = est.mu_min
+        for _ in range(2):
+            z, P = (np.array(v).ravel() for v in ekf(x, 250.0, z, P, par))
+        lifted[floor] = z[4]
+    assert lifted[True] == pytest.approx(0.3, abs=0.03)
+    assert lifted[False] < 0.25
+
+
+def test_a_locked_wheel_is_linearized_at_the_torque_it_uses(case):
+    """While the brake holds the wheel of a sliding car (the slip beyond the bound), the
+    plan's capacity above the held torque is taken off the linearization point; a rolling
+    wheel (the brake slipping) and the car at rest keep their plans."""
+    from ocp.control.step import HELD_EPS, held_linearization
+
+    problem, tire, car = case
+    options = NmpcOptions(nodes=5, horizon_s=0.04)
+    par = _par(problem, tire, car)
+    z_s, ubar_s = ca.SX.sym("z", 5), ca.SX.sym("ubar", 5)
+    lin = ca.Function("lin", [z_s, ubar_s], [held_linearization(tire, options, z_s, ubar_s, par)])
+    ubar = np.array([0.8, 0.8, 0.6, 0.9, 0.8])
+    xe = 3000.0 / tire.cx  # the tire deflected by a force near its sliding force
+    locked = np.array([10.0, 10.0, 0.0, -xe, 1.0])
+    out = np.array(lin(locked, ubar)).ravel()
+    held = 0.3 * 3000.0 / problem.TBmax  # about rS*Fx/TBmax
+    # every u_k above the held torque is brought to just below it
+    assert np.all(out == out[0]) and out[0] == pytest.approx(held, rel=0.1)
+    used = out[0] / (1 - HELD_EPS)
+    assert np.all(out < used) and np.all(out < ubar)
+    rolling = np.array([10.0, 10.0, 9.5 / car.r, -xe, 1.0])
+    np.testing.assert_array_equal(np.array(lin(rolling, ubar)).ravel(), ubar)
+    rest = np.array([10.0, 0.0, 0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(np.array(lin(rest, ubar)).ravel(), ubar)
