@@ -8,7 +8,7 @@ N = 800 is one instruction stream of 2.6 M instructions over a work vector
 of 151 k doubles, far beyond the cache, and its cost per call grows faster
 than N (12x from N = 100 to 800, the constraint Jacobian likewise).  Yet
 the NLP is a chain of N copies of one small block (the Radau residuals of
-one interval, :func:`ocp.problems.braking.transcription.radau_interval`) plus a few small
+one interval, :func:`ocp.core.transcription.radau_interval`) plus a few small
 terms.  Here the block's Jacobian and the Hessian of lam_k' res_k are
 differentiated once, as small SX Functions over the block's own ~20
 variables, evaluated N times by ``map`` (each call's instructions and work
@@ -142,6 +142,60 @@ class BlockNlp:
         """``{x, p, f, g}`` for ``nlpsol``."""
         g = ca.vertcat(self.residuals(), self.rest)
         return {"x": self.w, "p": self.p, "f": self.f, "g": g}
+
+
+@dataclass(frozen=True, slots=True)
+class Layout:
+    """Where the variables sit in the decision vector w of a structured Radau NLP.
+
+    The layout of the NLPs the braking problems and the lane change build
+    (the core's own transcription has :class:`ocp.core.transcription.Layout`).
+    w = (tf_s, start, Z, U, T_1, ..., T_{N-1}): ``start`` the ``start`` free
+    values of the start state (2 for the quarter car: sigma0_s, xe0_s),
+    ``Z`` the scaled states at the d collocation points of each of the N
+    intervals (ns x d*N, column-major), ``U`` the scaled controls
+    (``controls`` x N, column-major) and T_k the stop time (in units of
+    t_ref) as interval k sees it, T_0 = tf_s; the NLP chains them by
+    T_{k+1} = T_k (no dense column of one tf in the Jacobian).
+    """
+
+    nodes: int
+    degree: int
+    states: int
+    start: int = 2
+    controls: int = 1
+
+    @property
+    def size(self) -> int:
+        """Number of decision variables."""
+        nz = self.states * self.degree * self.nodes
+        return 1 + self.start + nz + (self.controls + 1) * self.nodes - 1
+
+    def state_index(self, state: int, column: int) -> int:
+        """Position in w of ``state`` at collocation column ``column`` (0 ... d*N - 1)."""
+        return 1 + self.start + column * self.states + state
+
+    def split(self, w):
+        """(tf_s, start, Z as ns x (d*N), U as controls x N) of a vector ``w``."""
+        nz, head = self.states * self.degree * self.nodes, 1 + self.start
+        Z = ca.reshape(w[head : head + nz], self.states, self.degree * self.nodes)
+        nu = self.controls * self.nodes
+        U = ca.reshape(w[head + nz : head + nz + nu], self.controls, self.nodes)
+        return w[0], w[1:head], Z, U
+
+    def interval_times(self, w):
+        """(T_0, ..., T_{N-1}) of a vector ``w`` as a 1 x N row."""
+        tail = w[self.size - self.nodes + 1 :]
+        return ca.horzcat(w[0], ca.reshape(tail, 1, self.nodes - 1))
+
+    def join(self, tf_s, start, Z, U) -> np.ndarray:
+        """Inverse of :meth:`split` and :meth:`interval_times` for numbers.
+
+        ``tf_s`` is one stop time (every T_k equal) or the N values T_k.
+        """
+        T = np.broadcast_to(np.ravel(np.asarray(tf_s, dtype=float)), (self.nodes,))
+        parts = [T[:1], np.ravel(start), np.ravel(Z, order="F"), np.ravel(U, order="F"), T[1:]]
+        return np.concatenate(parts)
 
 
 def selection(expr: ca.MX, w: ca.MX) -> tuple[np.ndarray, ca.MX]:

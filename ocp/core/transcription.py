@@ -1,7 +1,11 @@
 """Radau IIA collocation of a core problem, with per-interval time copies.
 
-The scheme is the one of the braking OCP (:mod:`ocp.problems.braking.transcription`, whose
-docstring gives the reasons): Radau IIA of degree d (3 by default) is
+Its pieces serve the structured NLPs of the braking problems and the lane
+change too: the graded :func:`mesh`, the :func:`collocation_times` on it and
+the residuals of one interval, :func:`radau_interval` (their layout is
+:class:`ocp.core.structured.Layout`).  The scheme is the one of the braking
+OCP (:mod:`ocp.problems.braking.transcription`, whose docstring gives the
+reasons): Radau IIA of degree d (3 by default) is
 L-stable, so the stiff wheel-tire mode (~116 rad/s for the paper's car) is
 damped rather than resolved, and stiffly accurate, so the end of each
 interval is its last collocation point and no continuity variable is
@@ -76,22 +80,46 @@ class Transcription:
         require_positive("end_grading_width", self.end_grading_width)
 
     def mesh(self) -> np.ndarray:
-        """Mesh points 0 = tau_0 < ... < tau_N = 1."""
-        u = (np.arange(self.nodes) + 0.5) / self.nodes
-        for _ in range(5):  # widths at the (refined) interval midpoints
-            start = self.grading * np.exp(-u / self.grading_width)
-            end = self.end_grading * np.exp(-(1.0 - u) / self.end_grading_width)
-            w = 1.0 / (1.0 + start + end)
-            tau = np.concatenate([[0.0], np.cumsum(w) / np.sum(w)])
-            u = 0.5 * (tau[1:] + tau[:-1])
+        """Mesh points 0 = tau_0 < ... < tau_N = 1 (:func:`mesh`, its last point exactly 1)."""
+        widths = (self.grading_width, self.end_grading_width)
+        tau = mesh(self.nodes, (self.grading, self.end_grading), widths)
         tau[-1] = 1.0  # exactly (the sum's rounding)
         return tau
 
     def collocation_times(self) -> np.ndarray:
         """tau of the d*N collocation points, interval by interval."""
-        tau = self.mesh()
-        c = np.array(ca.collocation_points(self.degree, "radau"))
-        return (tau[:-1, None] + np.diff(tau)[:, None] * c[None, :]).ravel()
+        return collocation_times(self.mesh(), self.degree)
+
+
+#: Default widths of the mesh refinement at the start (a launch, a brake onset) and at
+#: the end (a stop), in normalized time.
+ONSET_WIDTH, STOP_WIDTH = 0.02, 0.01
+
+
+def mesh(nodes: int, grading: tuple[float, float], widths=(ONSET_WIDTH, STOP_WIDTH)) -> np.ndarray:
+    """Mesh points 0 = tau_0 < ... < tau_N (= 1 up to the sum's rounding) in normalized time.
+
+    Interval widths are proportional to
+    1/(1 + g0*exp(-tau/w0) + g1*exp(-(1 - tau)/w1)) at the interval's
+    midpoint tau, with ``grading = (g0, g1)`` and ``widths = (w0, w1)``
+    (the midpoints refined five times).  The structured NLPs of the braking
+    problems and the lane change take these points as they are;
+    :meth:`Transcription.mesh` sets the last one to exactly 1.
+    """
+    g0, g1 = grading
+    w0, w1 = widths
+    u = (np.arange(nodes) + 0.5) / nodes
+    for _ in range(5):  # widths evaluated at the (refined) interval midpoints
+        w = 1.0 / (1.0 + g0 * np.exp(-u / w0) + g1 * np.exp(-(1 - u) / w1))
+        tau = np.concatenate([[0.0], np.cumsum(w) / np.sum(w)])
+        u = 0.5 * (tau[1:] + tau[:-1])
+    return tau
+
+
+def collocation_times(tau: np.ndarray, degree: int) -> np.ndarray:
+    """Normalized times of the d Radau points of each interval of the mesh ``tau``, in order."""
+    c = np.array(ca.collocation_points(degree, "radau"))
+    return (tau[:-1, None] + np.diff(tau)[:, None] * c[None, :]).ravel()
 
 
 @dataclass(frozen=True, slots=True)
@@ -201,10 +229,16 @@ class Scaled:
         return ca.Function("scaled_rhs", [z, u, p], [dz], ["z", "u", "P"], ["dz"])
 
 
-def radau_interval(rhs: ca.Function, degree: int) -> ca.Function:
-    """Radau residuals of one interval: ``(zs, Z, u, T, dtau, P) -> res`` (ns x d).
+def radau_interval(rhs: ca.Function, degree: int, algebraic: int = 0) -> ca.Function:
+    """Radau residuals of one interval of a scaled model ``rhs``: ``(z, u, P) -> dz``.
 
-    ``res = (Lagrange derivative at the points)/dtau - T*rhs(Z, u, P)``.
+    Returns ``(zs, Z, u, T, dtau, P) -> res`` (ns x d): ``zs`` the scaled
+    state at the interval's start, ``Z`` at its collocation points, ``T``
+    the (scaled) end time; ``res = (Lagrange derivative at the points)/dtau
+    - T*rhs(Z, u, P)``.  The last ``algebraic`` rows of z are algebraic
+    variables (an index-1 DAE): ``rhs`` returns their residuals there, which
+    must vanish at the collocation points (the start's value of them is not
+    used).
     """
     ns, nu = rhs.size1_in(0), rhs.size1_in(1)
     C, _, _ = ca.collocation_coeff(ca.collocation_points(degree, "radau"))
@@ -212,7 +246,9 @@ def radau_interval(rhs: ca.Function, degree: int) -> ca.Function:
     u, T, dtau = ca.SX.sym("u", nu), ca.SX.sym("T"), ca.SX.sym("dtau")
     P = ca.SX.sym("P", rhs.size1_in(2))
     f = rhs.map(degree)(Z, u, P)
-    res = ca.horzcat(zs, Z) @ ca.DM(C) / dtau - T * f
+    nd = ns - algebraic
+    slopes = ca.horzcat(zs[:nd], Z[:nd, :]) @ ca.DM(C)
+    res = ca.vertcat(slopes / dtau - T * f[:nd, :], f[nd:, :])
     return ca.Function(
         "radau_interval",
         [zs, Z, u, T, dtau, P],

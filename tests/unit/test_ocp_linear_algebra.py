@@ -14,10 +14,10 @@ import pytest
 
 from ocp.core import blas
 from ocp.core.options import SolverOptions
+from ocp.core.transcription import ONSET_WIDTH
 from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.replay import MESH_TOLERANCE
 from ocp.problems.braking.robust import MAX_ONSET_GRADING, ONSET_LAYERS, ONSET_REFINEMENT, refined
-from ocp.problems.braking.transcription import ONSET_WIDTH
 from tmeasy_sym.errors import ParameterError
 
 

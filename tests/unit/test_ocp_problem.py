@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from ocp.core.options import SolverOptions
+from ocp.core.structured import Layout
+from ocp.core.transcription import collocation_times, mesh
 from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.problem import (
     BrakingProblem,
@@ -23,7 +25,7 @@ from ocp.problems.braking.problem import (
 )
 from ocp.problems.braking.scaling import physical_state, scaled_rhs, scales_function
 from ocp.problems.braking.states import slip_rate, slip_variable, wheel_speed
-from ocp.problems.braking.transcription import Layout, collocation_times, interval_function, mesh
+from ocp.problems.braking.transcription import interval_function
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import car_vector, tire_vector
 
@@ -264,4 +266,4 @@ def test_layout_split_and_join_are_inverse():
     _, start, Z, U = (np.array(a) for a in layout.split(ca.DM(w)))
     T = np.array(layout.interval_times(ca.DM(w))).ravel()
     np.testing.assert_array_equal(layout.join(T, start, Z, U), w)
-    assert collocation_times(layout, (0.0, 0.0))[-1] == pytest.approx(1.0)
+    assert collocation_times(mesh(5, (0.0, 0.0)), 3)[-1] == pytest.approx(1.0)

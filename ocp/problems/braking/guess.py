@@ -26,10 +26,11 @@ import numpy as np
 
 from tmeasy_sym.errors import ParameterError
 
+from ...core.structured import Layout
+from ...core.transcription import collocation_times, mesh
 from .baselines import BaselineRun, slip_controller
 from .problem import BrakingProblem, check_can_stop, free_rolling_state, friction_ratio
 from .states import SIGMA_MAX, slip_variable
-from .transcription import Layout, collocation_times, mesh
 
 _STATE_KEYS = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "TB [N m]")
 
@@ -68,7 +69,7 @@ def guess_run(problem: BrakingProblem, tire, car, kind: str) -> BaselineRun:
 def initial_guess(
     problem, tire, car, layout: Layout, grading: tuple[float, float], scales: dict, kind: str
 ) -> np.ndarray:
-    """Scaled decision vector w0 (see :class:`.transcription.Layout`).
+    """Scaled decision vector w0 (see :class:`ocp.core.structured.Layout`).
 
     ``scales`` holds the numeric scales of :func:`.transcription.scales`.
     """
@@ -84,7 +85,7 @@ def guess_from_run(
     trajectories on another mesh: any object with ``t``, ``outputs`` with the keys
     x, v, r*Omega, xe, TB, and ``stopping_time_s``)."""
     tf = run.stopping_time_s
-    t = collocation_times(layout, grading) * tf
+    t = collocation_times(mesh(layout.nodes, grading), layout.degree) * tf
     y = {k: np.interp(t, run.t, run.outputs[k]) for k in _STATE_KEYS}
     v = np.maximum(y["v [m/s]"], 0.0)
     Omega = np.maximum(y["r*Omega [m/s]"], 0.0) / car.r

@@ -37,7 +37,7 @@ class TranscriptionOptions:
         Collocation points per interval (Radau IIA), 1 to 5.
     grading : float
         Mesh refinement g0 >= 0 at the brake onset: intervals up to 1 + g0
-        times smaller there (:func:`.transcription.mesh`); 0 is uniform.
+        times smaller there (:func:`ocp.core.transcription.mesh`); 0 is uniform.
     end_grading : float
         Mesh refinement g1 >= 0 at the stop, likewise.
     control_penalty : float

@@ -26,7 +26,7 @@ class NlpSolution:
     """The braking NLP as IPOPT left it: solution, multipliers, bounds, parameters.
 
     All in the NLP's scaled units (:mod:`.scaling`); the layout of ``x``
-    is :class:`.transcription.Layout`.
+    is :class:`ocp.core.structured.Layout`.
 
     Attributes
     ----------

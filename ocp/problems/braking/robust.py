@@ -67,6 +67,7 @@ from tmeasy_sym.errors import SimulationError, SolverError
 
 from ...core.limits import TIME_BUDGET, Budget, check_time_budget
 from ...core.options import SolverOptions
+from ...core.transcription import ONSET_WIDTH
 from ...drive.search import (
     BudgetSpent,
     StartSearch,
@@ -84,7 +85,6 @@ from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
 from .solve import SUCCESS, braking_solver, numeric_scales, solve_mesh
-from .transcription import ONSET_WIDTH
 
 #: Relative margin over the best baseline within which an answer counts as no worse
 #: (here, where its choice is measured; the two-track stop uses it too).

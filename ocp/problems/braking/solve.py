@@ -27,6 +27,7 @@ from ...core.blas import limit_threads
 from ...core.limits import StopRule
 from ...core.options import SolverOptions
 from ...core.structured import BlockNlp, structured_functions
+from ...core.transcription import collocation_times, mesh
 from .guess import initial_guess
 from .model import torque_function
 from .options import TranscriptionOptions
@@ -38,8 +39,6 @@ from .transcription import (
     bound_parts,
     bound_terms,
     build_parts,
-    collocation_times,
-    mesh,
     slip_peak_factor,
 )
 
@@ -73,7 +72,7 @@ class BrakingSolver:
     solver : casadi.Function
         The ``nlpsol`` Function (inputs x0, p, lbx, ubx, lbg, ubg, lam_x0,
         lam_g0; outputs x, f, g, lam_x, lam_g, lam_p).
-    layout : ocp.problems.braking.transcription.Layout
+    layout : ocp.core.structured.Layout
     n_eq, n_g : int
         Number of equality constraints (the first ``n_eq`` of g) and of all.
     scales : casadi.Function
@@ -145,7 +144,7 @@ class BrakingSolver:
         sxM, away from the characteristic's kink (:mod:`.transcription`).
         """
         tf = float(np.asarray(w, dtype=float)[0]) * sc["time"]
-        t = collocation_times(self.layout, self.grading) * tf
+        t = collocation_times(mesh(self.layout.nodes, self.grading), self.layout.degree) * tf
         length = sc["xe"] / (sc["sigma"] * sc["hx"])
         if sc["x"] < RELEASE_LENGTHS * length:
             return np.ones(t.size, dtype=bool)
@@ -455,7 +454,8 @@ def trajectories(bs: BrakingSolver, tire, P, sc, w):
     X = np.array(physical_state(ca.DM(Z[:4]), sc))
     Uk = np.repeat(U.ravel(), layout.degree)
     TB = Z[4] * sc["TB"] if layout.states == 5 else np.concatenate([[Uk[0]], Uk]) * sc["TB"]
-    t = np.concatenate([[0.0], collocation_times(layout, bs.grading)]) * tf
+    tau = collocation_times(mesh(layout.nodes, bs.grading), layout.degree)
+    t = np.concatenate([[0.0], tau]) * tf
     F = torque_function(tire, bs.friction).map(X.shape[1])
     pt, pc = (np.array(v).ravel() for v in split_parameters(tire, ca.DM(P)))
     alpha = float(nlp_parameter_layout(tire).unpack(np.asarray(P, dtype=float))["alpha"])

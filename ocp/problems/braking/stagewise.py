@@ -42,7 +42,8 @@ import numpy as np
 
 from tmeasy_sym.params.parameters import TireParameters
 
-from ...core.structured import BlockNlp
+from ...core.structured import BlockNlp, Layout
+from ...core.transcription import mesh
 from .problem import free_rolling_residual, parameter_vector
 from .scaling import (
     nlp_parameter_layout,
@@ -52,12 +53,12 @@ from .scaling import (
     split_parameters,
 )
 from .solve import trajectories
-from .transcription import Layout, interval_function, mesh, start_state
+from .transcription import interval_function, start_state
 
 
 @dataclass(frozen=True, slots=True)
 class StageNlp:
-    """The stage-wise NLP and its maps to and from :class:`.transcription.Layout`.
+    """The stage-wise NLP and its maps to and from :class:`ocp.core.structured.Layout`.
 
     Attributes
     ----------

@@ -70,7 +70,8 @@ import numpy as np
 
 from tmeasy_sym.params.parameters import TireParameters
 
-from ...core.structured import BlockNlp
+from ...core.structured import BlockNlp, Layout
+from ...core.transcription import mesh, radau_interval
 from .problem import free_rolling_residual
 from .scaling import (
     nlp_parameter_layout,
@@ -82,117 +83,11 @@ from .scaling import (
 )
 from .states import SIGMA_MAX
 
-#: Widths of the mesh refinement at the brake onset and at the stop, in normalized time.
-ONSET_WIDTH, STOP_WIDTH = 0.02, 0.01
-
-
-def mesh(nodes: int, grading: tuple[float, float]) -> np.ndarray:
-    """Mesh points 0 = tau_0 < ... < tau_N = 1 in normalized time.
-
-    Interval widths are proportional to
-    1/(1 + g0*exp(-tau/ONSET_WIDTH) + g1*exp(-(1 - tau)/STOP_WIDTH)) at the
-    interval's midpoint tau, with ``grading = (g0, g1)``.
-    """
-    g0, g1 = grading
-    u = (np.arange(nodes) + 0.5) / nodes
-    for _ in range(5):  # widths evaluated at the (refined) interval midpoints
-        w = 1.0 / (1.0 + g0 * np.exp(-u / ONSET_WIDTH) + g1 * np.exp(-(1 - u) / STOP_WIDTH))
-        tau = np.concatenate([[0.0], np.cumsum(w) / np.sum(w)])
-        u = 0.5 * (tau[1:] + tau[:-1])
-    return tau
-
-
-def collocation_times(layout: Layout, grading: tuple[float, float]) -> np.ndarray:
-    """Normalized times tau of the collocation points, interval by interval."""
-    tau = mesh(layout.nodes, grading)
-    c = np.array(ca.collocation_points(layout.degree, "radau"))
-    return (tau[:-1, None] + np.diff(tau)[:, None] * c[None, :]).ravel()
-
-
-@dataclass(frozen=True, slots=True)
-class Layout:
-    """Where the variables sit in the NLP's decision vector w.
-
-    w = (tf_s, start, Z, U, T_1, ..., T_{N-1}): ``start`` the ``start`` free
-    values of the start state (2 for the quarter car: sigma0_s, xe0_s),
-    ``Z`` the scaled states at the d collocation points of each of the N
-    intervals (ns x d*N, column-major), ``U`` the scaled controls
-    (``controls`` x N, column-major) and T_k the stop time (in units of
-    t_ref) as interval k sees it, T_0 = tf_s; the NLP chains them by
-    T_{k+1} = T_k (module docstring).
-    """
-
-    nodes: int
-    degree: int
-    states: int
-    start: int = 2
-    controls: int = 1
-
-    @property
-    def size(self) -> int:
-        """Number of decision variables."""
-        nz = self.states * self.degree * self.nodes
-        return 1 + self.start + nz + (self.controls + 1) * self.nodes - 1
-
-    def state_index(self, state: int, column: int) -> int:
-        """Position in w of ``state`` at collocation column ``column`` (0 ... d*N - 1)."""
-        return 1 + self.start + column * self.states + state
-
-    def split(self, w):
-        """(tf_s, start, Z as ns x (d*N), U as controls x N) of a vector ``w``."""
-        nz, head = self.states * self.degree * self.nodes, 1 + self.start
-        Z = ca.reshape(w[head : head + nz], self.states, self.degree * self.nodes)
-        nu = self.controls * self.nodes
-        U = ca.reshape(w[head + nz : head + nz + nu], self.controls, self.nodes)
-        return w[0], w[1:head], Z, U
-
-    def interval_times(self, w):
-        """(T_0, ..., T_{N-1}) of a vector ``w`` as a 1 x N row."""
-        tail = w[self.size - self.nodes + 1 :]
-        return ca.horzcat(w[0], ca.reshape(tail, 1, self.nodes - 1))
-
-    def join(self, tf_s, start, Z, U) -> np.ndarray:
-        """Inverse of :meth:`split` and :meth:`interval_times` for numbers.
-
-        ``tf_s`` is one stop time (every T_k equal) or the N values T_k.
-        """
-        T = np.broadcast_to(np.ravel(np.asarray(tf_s, dtype=float)), (self.nodes,))
-        parts = [T[:1], np.ravel(start), np.ravel(Z, order="F"), np.ravel(U, order="F"), T[1:]]
-        return np.concatenate(parts)
-
-
-def radau_interval(rhs: ca.Function, degree: int, algebraic: int = 0) -> ca.Function:
-    """Radau residuals of one interval of any scaled model ``rhs``: ``(z, u, P) -> dz``.
-
-    Returns ``(zs, Z, u, tf_s, dtau, P) -> res`` (ns x d): ``zs`` the scaled
-    state at the interval's start, ``Z`` at its collocation points;
-    ``res = (Lagrange derivative)/dtau - tf_s * f_s(Z, u, P)`` = 0.  The
-    last ``algebraic`` rows of z are algebraic variables (an index-1 DAE):
-    ``rhs`` returns their residuals there, which must vanish at the
-    collocation points (the start's value of them is not used).
-    """
-    ns, nu = rhs.size1_in(0), rhs.size1_in(1)
-    C, _, _ = ca.collocation_coeff(ca.collocation_points(degree, "radau"))
-    zs, Z = ca.SX.sym("zs", ns), ca.SX.sym("Z", ns, degree)
-    u, tf_s, dtau = ca.SX.sym("u", nu), ca.SX.sym("tf_s"), ca.SX.sym("dtau")
-    P = ca.SX.sym("P", rhs.size1_in(2))
-    f = rhs.map(degree)(Z, u, P)
-    nd = ns - algebraic
-    slopes = ca.horzcat(zs[:nd], Z[:nd, :]) @ ca.DM(C)
-    res = ca.vertcat(slopes / dtau - tf_s * f[:nd, :], f[nd:, :])
-    return ca.Function(
-        "radau_interval",
-        [zs, Z, u, tf_s, dtau, P],
-        [res],
-        ["zs", "Z", "u", "tf_s", "dtau", "P"],
-        ["res"],
-    )
-
 
 def interval_function(
     tire: TireParameters, rate_limited: bool, degree: int, friction=None
 ) -> ca.Function:
-    """Radau residuals of one interval of the quarter car (:func:`radau_interval`)."""
+    """Radau residuals of one interval of the quarter car (:func:`.radau_interval`)."""
     return radau_interval(scaled_rhs(tire, rate_limited, friction), degree)
 
 

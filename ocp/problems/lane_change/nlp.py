@@ -10,14 +10,14 @@ covers whole intervals, and its rules are path inequalities at their
 collocation points.  dtau_k = (x_{k+1} - x_k)/L (L the CG's whole run), so
 T_k ~ L/(v*t_ref) is O(1).
 
-The interval block is :func:`ocp.problems.braking.transcription.radau_interval` of
+The interval block is :func:`ocp.core.transcription.radau_interval` of
 :func:`ocp.problems.two_track_braking.problem.scaled_rhs`, the stop's own (the same parameter
 vector P, :func:`ocp.problems.two_track_braking.problem.nlp_layout`): its compiled derivatives are
 the stop's (one kernel-cache entry serves both).  The scales are those of
 the stop at a reference speed v_ref (P's start speed); the entry speed is
 the free value vx0_s*v_ref.
 
-w = (T_0, Y0_s, vx0_s, Z, U, T_1 ... T_{N-1}) (:class:`ocp.problems.braking.transcription.Layout`
+w = (T_0, Y0_s, vx0_s, Z, U, T_1 ... T_{N-1}) (:class:`ocp.core.structured.Layout`
 with two free start values): the start is X0 (the front at lane 1's entry),
 Y0 free within lane 1, psi = vy = r = 0, vx = v0, the wheels rolling freely
 (sigma_i = 0), the tires undeflected.  Constraints: the Radau residuals
@@ -44,8 +44,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ocp.core.structured import Layout
+from ocp.core.transcription import radau_interval
 from ocp.problems.braking.states import SIGMA_MAX
-from ocp.problems.braking.transcription import Layout, radau_interval
 from ocp.problems.two_track_braking.nlp import ROW
 from ocp.problems.two_track_braking.problem import (
     NALG,

@@ -1,11 +1,11 @@
 """The two-track stop as an NLP: the quarter car's Radau collocation on the vehicle.
 
 The machinery is :mod:`ocp.problems.braking.transcription`'s: the mesh in normalized time
-(:func:`~ocp.problems.braking.transcription.mesh`, graded at the brake onset and the stop),
-Radau IIA of degree d (:func:`~ocp.problems.braking.transcription.radau_interval`, here with
+(:func:`~ocp.core.transcription.mesh`, graded at the brake onset and the stop),
+Radau IIA of degree d (:func:`~ocp.core.transcription.radau_interval`, here with
 the two algebraic accelerations of the DAE), the per-interval copies T_k of
 the stop time chained by T_{k+1} = T_k, and the decision vector's
-:class:`~ocp.problems.braking.transcription.Layout` (no free start values: the start state is
+:class:`~ocp.core.structured.Layout` (no free start values: the start state is
 a parameter, controls (delta, TB_fl, TB_fr, TB_rl, TB_rr) per interval).
 
 Constraints: the Radau residuals and the chain (equalities); the wheels turn
@@ -25,8 +25,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...core.structured import Layout
+from ...core.transcription import mesh, radau_interval
 from ..braking.states import SIGMA_MAX
-from ..braking.transcription import Layout, mesh, radau_interval
 from .problem import NALG, NS, NU, NX, corner_speeds, scaled_rhs, scaled_start, scales, values
 
 #: Rows of the scaled state: positions, velocities, slips, deflections, accelerations.

@@ -5,7 +5,7 @@ in its torque-brake form (``brake="torque"``, load transfer as a DAE): the
 controls are the steering angle delta of the front wheels and the four brake
 torques TB_i in [-TBmax, 0] (negative opposes the spin); the drive torques
 are zero.  The NLP (:mod:`.nlp`) is the quarter car's Radau
-collocation (:func:`ocp.problems.braking.transcription.radau_interval`, the same mesh and
+collocation (:func:`ocp.core.transcription.radau_interval`, the same mesh and
 per-interval time copies); this module gives it the scaled right-hand side.
 
 Scaled states z (24): X/x_ref, Y/1 m, psi/0.1 rad, vx/v0, vy/(1 m/s),

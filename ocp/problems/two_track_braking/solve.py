@@ -42,11 +42,11 @@ from tmeasy_sym.sim.simulation import structure_key
 from ...core.blas import limit_threads
 from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
 from ...core.options import SolverOptions
+from ...core.transcription import collocation_times, mesh
 from ...drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
 from ..braking.options import MAX_NODES, TranscriptionOptions
 from ..braking.robust import BASELINE_TOLERANCE
 from ..braking.solve import SUCCESS, nlpsol_options
-from ..braking.transcription import collocation_times, mesh
 from .nlp import (
     along,
     bounds,
@@ -161,7 +161,7 @@ class VehicleBrakingSolver:
 
     def tau(self) -> np.ndarray:
         """Normalized times of the collocation points."""
-        return collocation_times(self.layout, self.grading)
+        return collocation_times(mesh(self.layout.nodes, self.grading), self.layout.degree)
 
     def solve(
         self, P: np.ndarray, w0: np.ndarray, delta_max: float, max_wall_time: float | None = None

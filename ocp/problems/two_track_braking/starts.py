@@ -15,7 +15,7 @@ import numpy as np
 from tmeasy_sym.model.vehicle import STATES
 from tmeasy_sym.model.vehicle_loads import WHEELS
 
-from ..braking.transcription import mesh
+from ...core.transcription import mesh
 from .nlp import scaled_columns
 from .problem import VehicleBrakingProblem
 
