@@ -33,7 +33,7 @@ from dataclasses import replace
 from table import print_table, row
 
 import tmeasy_sym.sim.simulation as simulation
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.solve import solve_mesh
 from tmeasy_sym.cache import _REGISTRY as REGISTRY

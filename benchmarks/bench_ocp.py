@@ -54,9 +54,8 @@ import numpy as np
 import ocp_solvers
 from table import print_table, row
 
-from ocp.core.options import SolverOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.model import torque_function
-from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.problem import (
     BrakingProblem,
     check_can_stop,

@@ -28,8 +28,7 @@ import time
 import rockit_braking
 from table import row
 
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.solve import BrakingSolver
 from ocp.problems.braking.stagewise import StageSolver, fatrop_available
 

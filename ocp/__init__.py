@@ -44,7 +44,7 @@ The braking problems (not yet on the core's transcription)
 Minimum-distance braking to stand-still: entry point
 :func:`ocp.problems.braking.robust.solve_braking`, exported here with the
 problem data :class:`~ocp.problems.braking.problem.BrakingProblem`, the
-options :class:`~ocp.problems.braking.options.TranscriptionOptions` and
+options :class:`~ocp.core.options.TranscriptionOptions` and
 :class:`~ocp.core.options.SolverOptions`, the built NLP
 :class:`~ocp.problems.braking.solve.BrakingSolver` and its results
 (:class:`~ocp.problems.braking.result.BrakingResult`, with the NLP solution
@@ -73,8 +73,7 @@ from .core import (
     model_function,
     solve_ocp,
 )
-from .core.options import SolverOptions
-from .problems.braking.options import TranscriptionOptions
+from .core.options import SolverOptions, TranscriptionOptions
 from .problems.braking.problem import BrakingProblem
 from .problems.braking.result import BrakingResult, NlpSolution
 from .problems.braking.robust import solve_braking

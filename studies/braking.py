@@ -33,8 +33,7 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.problem import PROBLEM_PARAMETERS, BrakingProblem
 from ocp.problems.braking.result import BrakingResult, NlpSolution
 from ocp.problems.braking.solve import BrakingSolver

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 
 from .braking import (
     braking_problem,

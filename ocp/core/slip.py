@@ -21,7 +21,10 @@ needs a slip *velocity*: the patch deflection xe must reach FM/cx
 (1.8 cm for the paper's tire), and at a slip sM from rest the slip
 velocity is only sM*vN/(1 - sM) (5.6 mm/s), so a bound from t = 0 on
 throttles the launch for seconds.  ``wheel_speed`` and ``slip_variable``
-are the two directions of the map.
+are the two directions of the map.  (With (v, Omega) as NLP variables the
+braking OCP's IPOPT cycled at the end of the stop for hundreds of
+iterations: 1 to 8 of its 15 grid cases at the iteration limit at N = 60,
+depending on the barrier and mesh settings.)
 
 The quantities r, vN, hx and sM are parameters of the problem: each is a
 number, the name of an entry of p, or a CasADi Function ``p -> value``
@@ -37,6 +40,9 @@ import casadi as ca
 
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_nonnegative
+
+#: Largest sigma*hx allowed without a slip bound (the map to Omega needs sigma*hx < 1).
+SIGMA_MAX = 0.9
 
 
 def wheel_speed(v, sigma, r, vN, hx=1.0):
@@ -104,7 +110,7 @@ class SlipVariable:
     peak_slip: object = "sxM"
     onset: float = 0.0
     margin: float | None = 0.01
-    sigma_max: float = 0.9
+    sigma_max: float = SIGMA_MAX
     forward: bool = True
     variable: bool = True
 

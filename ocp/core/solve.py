@@ -24,11 +24,26 @@ from .nlp import Bounds, build
 from .options import SolverOptions
 from .problem import OptimalControlProblem
 from .slip import slip_variable
-from .structured import structured_functions
+from .structured import BlockNlp, structured_functions
 from .transcription import Transcription
 
 #: IPOPT statuses that count as solved.
 SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
+    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for.
+
+    "expanded": CasADi's own derivatives of the NLP expanded to one SX graph;
+    "structured": the interval blocks' derivatives mapped and scattered
+    (:mod:`ocp.core.structured`), the NLP's functions kept as MX (with the mapped
+    SX interval Function inside) unless ``options.expand``.
+    """
+    opts = {"print_time": False, "ipopt": options.ipopt_options()}
+    if options.derivatives == "expanded":
+        return {**opts, "expand": True}
+    functions = structured_functions(parts, map_mode=options.map_mode, jit=options.jit)
+    return {**opts, "expand": options.expand, **functions}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -138,18 +153,7 @@ class CoreSolver:
         self.bounds = Bounds(problem, self.transcription, self.layout, self.scaled, rows)
         limit_threads(self.options.blas_threads)
         self.stop_rule = StopRule(f"{problem.name}_limits")
-        opts = {
-            "print_time": False,
-            "ipopt": self.options.ipopt_options(),
-            "iteration_callback": self.stop_rule,
-        }
-        if self.options.derivatives == "expanded":
-            opts["expand"] = True
-        else:
-            opts["expand"] = self.options.expand
-            opts.update(
-                structured_functions(parts, map_mode=self.options.map_mode, jit=self.options.jit)
-            )
+        opts = {**nlpsol_options(self.options, parts), "iteration_callback": self.stop_rule}
         self.nlp = parts.nlp()
         self.solver = ca.nlpsol(f"{problem.name}_nlp", "ipopt", self.nlp, opts)
         z = ca.MX.sym("z", self.layout.states)

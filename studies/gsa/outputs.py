@@ -204,8 +204,7 @@ def _braking_point(problem, tire, car, names, gradient, previous):
     on the samples of the study of all values where the first three stopped
     at the iteration limit, it converged in 120 to 280 iterations.
     """
-    from ocp.core.options import SolverOptions
-    from ocp.problems.braking.options import TranscriptionOptions
+    from ocp.core.options import SolverOptions, TranscriptionOptions
 
     default = SolverOptions(throw=False)
     barrier = SolverOptions(throw=False, mu_init=LAST_MU_INIT, max_iter=LAST_MAX_ITER)

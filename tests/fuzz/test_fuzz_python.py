@@ -159,7 +159,7 @@ def test_solve_braking_refuses_bad_problems(field, value):
     [("nodes", 0), ("nodes", 10**8), ("nodes", 10.5), ("degree", 9), ("grading", -1.0)],
 )
 def test_solve_braking_refuses_bad_transcriptions(field, value):
-    from ocp.problems.braking.options import TranscriptionOptions
+    from ocp.core.options import TranscriptionOptions
 
     raises_one_line(lambda: TranscriptionOptions(**{field: value}), ParameterError, field)
 

@@ -8,10 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.core.options import SolverOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.baselines import lower_bound_distance
 from ocp.problems.braking.diagnostics import check_derivatives, parse_derivative_checker
-from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.robust import solve_braking as robust_solve
 from ocp.problems.braking.solve import _SOLVERS, solve_mesh

@@ -10,8 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.replay import MESH_TOLERANCE
 from ocp.problems.braking.robust import BASELINE_TOLERANCE, solve_braking

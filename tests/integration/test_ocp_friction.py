@@ -57,7 +57,7 @@ def test_the_bound_over_a_jump_is_the_piecewise_point_mass_stop():
 
 
 def test_the_road_is_the_solvers_and_a_problem_on_another_road_is_refused():
-    from ocp.problems.braking.options import TranscriptionOptions
+    from ocp.core.options import TranscriptionOptions
     from ocp.problems.braking.solve import BrakingSolver
 
     tire, t = paper_tire(), TranscriptionOptions(nodes=8)

@@ -6,7 +6,7 @@ start every later default solve from the linear guess too, so the answer
 depended on what had been solved before (1e-6 relative in a full-suite run).
 """
 
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.solve import solve_mesh
 from tmeasy_sym.cache import clear_caches

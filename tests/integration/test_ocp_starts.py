@@ -19,8 +19,7 @@ from types import SimpleNamespace
 import pytest
 
 import ocp.problems.braking.robust as robust
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.replay import default_nodes
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire

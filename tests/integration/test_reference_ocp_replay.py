@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.solve import solve_mesh
 from tests.reference import pure_characteristic

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.solve import solve_mesh
 from tests.conftest import hmmwv_like_tire

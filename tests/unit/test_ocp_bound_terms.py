@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from ocp.core.slip import SIGMA_MAX
 from ocp.problems.braking.scaling import nlp_parameter_layout
-from ocp.problems.braking.states import SIGMA_MAX
 from ocp.problems.braking.transcription import bound_terms, build_nlp
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 

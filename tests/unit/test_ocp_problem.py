@@ -9,10 +9,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.core.options import SolverOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
+from ocp.core.slip import slip_rate, slip_variable, wheel_speed
 from ocp.core.structured import Layout
 from ocp.core.transcription import collocation_times, mesh
-from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.problem import (
     BrakingProblem,
     CannotStopError,
@@ -24,7 +24,6 @@ from ocp.problems.braking.problem import (
     stop_bound,
 )
 from ocp.problems.braking.scaling import physical_state, scaled_rhs, scales_function
-from ocp.problems.braking.states import slip_rate, slip_variable, wheel_speed
 from ocp.problems.braking.transcription import interval_function
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.model.functions import car_vector, tire_vector

@@ -7,8 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import TranscriptionOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem, parameter_vector
 from ocp.problems.braking.solve import BrakingSolver
 from ocp.problems.braking.stagewise import StageSolver, build_stage_nlp, fatrop_available

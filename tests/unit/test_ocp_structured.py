@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 from ocp.core import structured
-from ocp.core.options import SolverOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.core.structured import BlockNlp, selection, structured_functions
-from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem, parameter_vector
 from ocp.problems.braking.solve import BrakingSolver
 from ocp.problems.braking.transcription import build_parts

@@ -8,9 +8,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ocp.core.options import SolverOptions
+from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.problems.braking.baselines import locked_wheel
-from ocp.problems.braking.options import TranscriptionOptions
 from ocp.problems.braking.problem import BrakingProblem, parameter_vector
 from ocp.problems.braking.result import NlpSolution
 from ocp.problems.braking.solve import BrakingSolver, braking_solver

@@ -39,7 +39,6 @@ What other packages take from it: the two-track stop
 problem data, road, baselines and the open-loop optimum (:func:`solve_braking`).
 """
 
-from .options import TranscriptionOptions
 from .problem import BrakingProblem
 from .result import BrakingResult, NlpSolution
 from .robust import solve_braking
@@ -50,6 +49,5 @@ __all__ = [
     "BrakingResult",
     "BrakingSolver",
     "NlpSolution",
-    "TranscriptionOptions",
     "solve_braking",
 ]

@@ -18,8 +18,7 @@ from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
 from ...core.limits import check_time_budget
-from ...core.options import SolverOptions
-from .options import TranscriptionOptions
+from ...core.options import SolverOptions, TranscriptionOptions
 from .problem import BrakingProblem
 from .road import JUMP_WIDTH, mu_jump
 from .robust import solve_braking

@@ -18,9 +18,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ...core.options import SolverOptions
+from ...core.options import SolverOptions, TranscriptionOptions
 from .guess import initial_guess
-from .options import TranscriptionOptions
 from .problem import BrakingProblem, parameter_vector
 from .solve import braking_solver, numeric_scales
 

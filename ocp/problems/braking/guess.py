@@ -26,11 +26,11 @@ import numpy as np
 
 from tmeasy_sym.errors import ParameterError
 
+from ...core.slip import SIGMA_MAX, slip_variable
 from ...core.structured import Layout
 from ...core.transcription import collocation_times, mesh
 from .baselines import BaselineRun, slip_controller
 from .problem import BrakingProblem, check_can_stop, free_rolling_state, friction_ratio
-from .states import SIGMA_MAX, slip_variable
 
 _STATE_KEYS = ("x [m]", "v [m/s]", "r*Omega [m/s]", "xe [m]", "TB [N m]")
 

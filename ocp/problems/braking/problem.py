@@ -105,7 +105,7 @@ class BrakingProblem:
         characteristic (docs/model/characteristic.md#cubic) is only C1 at sM, its curvature jumps
         there (30x for the paper's tire) and the optimal slip sits exactly
         there; IPOPT then cycles between the two sides for hundreds of
-        iterations.  As a bound on the slip variable (:mod:`.states`)
+        iterations.  As a bound on the slip variable (:mod:`ocp.core.slip`)
         the interior-point iterates never reach the kink.  Measured on the
         15-case grid at N = 60: without it 2 cases fail (2129 iterations in
         all against 504); where it converges the distance is 0.003 % to

@@ -66,7 +66,8 @@ import numpy as np
 from tmeasy_sym.errors import SimulationError, SolverError
 
 from ...core.limits import TIME_BUDGET, Budget, check_time_budget
-from ...core.options import SolverOptions
+from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
+from ...core.solve import SOLVED
 from ...core.transcription import ONSET_WIDTH
 from ...drive.search import (
     BudgetSpent,
@@ -80,11 +81,10 @@ from ...drive.search import (
 )
 from .baselines import BaselineRun, locked_wheel, slip_controller
 from .guess import check_initial, guess_from_run, guess_run
-from .options import MAX_NODES, TranscriptionOptions
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
 from .replay import MESH_TOLERANCE, default_nodes, replay
 from .result import BrakingResult
-from .solve import SUCCESS, braking_solver, numeric_scales, solve_mesh
+from .solve import braking_solver, numeric_scales, solve_mesh
 
 #: Relative margin over the best baseline within which an answer counts as no worse
 #: (here, where its choice is measured; the two-track stop uses it too).
@@ -150,7 +150,7 @@ class _Case(StartSearch):
     agree = AGREE
     far_worse = FAR_WORSE
     pursue_margin = PURSUE_MARGIN
-    converged_statuses = SUCCESS
+    converged_statuses = SOLVED
     value_key = "distance_m"
     aliases = _FALLBACK_NAMES
     always = frozenset({"previous mesh"})

@@ -25,12 +25,11 @@ from tmeasy_sym.sim.simulation import structure_key
 
 from ...core.blas import limit_threads
 from ...core.limits import StopRule
-from ...core.options import SolverOptions
-from ...core.structured import BlockNlp, structured_functions
+from ...core.options import SolverOptions, TranscriptionOptions
+from ...core.solve import SOLVED, nlpsol_options
 from ...core.transcription import collocation_times, mesh
 from .guess import initial_guess
 from .model import torque_function
-from .options import TranscriptionOptions
 from .problem import BrakingProblem, check_can_stop, parameter_vector
 from .result import BrakingResult, NlpSolution
 from .scaling import nlp_parameter_layout, physical_state, scales_function, split_parameters
@@ -45,8 +44,6 @@ from .transcription import (
 #: The slip bound is lifted where the remaining stop is shorter than this many
 #: relaxation lengths of the tire (:meth:`BrakingSolver.slip_free`).
 RELEASE_LENGTHS = 1.0
-#: IPOPT return statuses that count as success.
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 class BrakingSolver:
@@ -283,21 +280,6 @@ class BrakingSolver:
         return w0
 
 
-def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
-    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for.
-
-    "expanded": CasADi's own derivatives of the NLP expanded to one SX graph;
-    "structured": the interval blocks' derivatives mapped and scattered
-    (:mod:`ocp.core.structured`), the NLP's functions kept as MX (with the mapped
-    SX interval Function inside) unless ``options.expand``.
-    """
-    opts = {"print_time": False, "ipopt": options.ipopt_options()}
-    if options.derivatives == "expanded":
-        return {**opts, "expand": True}
-    functions = structured_functions(parts, map_mode=options.map_mode, jit=options.jit)
-    return {**opts, "expand": options.expand, **functions}
-
-
 _SOLVERS = keyed_cache("ocp.problems.braking.solve._SOLVERS")
 
 
@@ -421,7 +403,7 @@ def _result(bs: BrakingSolver, problem, tire, sc, nlp: NlpSolution, stats) -> Br
     )
     return BrakingResult(
         status=status,
-        success=status in SUCCESS,
+        success=status in SOLVED,
         message=message,
         stopping_distance_m=float(traj["x [m]"][-1]),
         stopping_time_s=tf,

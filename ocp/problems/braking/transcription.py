@@ -36,7 +36,7 @@ or dTB/dt with a rate limit) is constant on each interval.
 Variables, constraints
 ----------------------
 States and control are scaled (:mod:`.scaling`), the wheel state is the
-slip variable sigma (:mod:`.states`).  w = (tf_s, sigma0_s, xe0_s, Z, U,
+slip variable sigma (:mod:`ocp.core.slip`).  w = (tf_s, sigma0_s, xe0_s, Z, U,
 T_1..T_{N-1}).  Constraints: the Radau residuals (divided by the interval
 width, so O(1)), the chain of the T_k, the free-rolling start
 (:func:`.problem.free_rolling_residual`) and the forward-turning wheel
@@ -70,6 +70,7 @@ import numpy as np
 
 from tmeasy_sym.params.parameters import TireParameters
 
+from ...core.slip import SIGMA_MAX
 from ...core.structured import BlockNlp, Layout
 from ...core.transcription import mesh, radau_interval
 from .problem import free_rolling_residual
@@ -81,7 +82,6 @@ from .scaling import (
     scales,
     split_parameters,
 )
-from .states import SIGMA_MAX
 
 
 def interval_function(

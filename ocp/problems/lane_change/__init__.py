@@ -17,7 +17,7 @@ What it takes from other packages
   the slip variable's bound (:mod:`ocp.problems.braking.states`), the speed
   range (:mod:`ocp.problems.braking.problem`), the IPOPT settings and status
   (:mod:`ocp.problems.braking.solve`) and
-  :data:`~ocp.problems.braking.options.MAX_NODES`;
+  :data:`~ocp.core.options.MAX_NODES`;
 - :mod:`ocp.core`: the solver's options, the budget check, the structured
   derivatives and the BLAS threads.
 """

@@ -44,9 +44,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ocp.core.slip import SIGMA_MAX
 from ocp.core.structured import Layout
 from ocp.core.transcription import radau_interval
-from ocp.problems.braking.states import SIGMA_MAX
 from ocp.problems.two_track_braking.nlp import ROW
 from ocp.problems.two_track_braking.problem import (
     NALG,

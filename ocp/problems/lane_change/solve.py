@@ -83,10 +83,9 @@ import casadi as ca
 import numpy as np
 
 from ocp.core.blas import limit_threads
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import MAX_NODES
+from ocp.core.options import MAX_NODES, SolverOptions
+from ocp.core.solve import SOLVED, nlpsol_options
 from ocp.problems.braking.problem import V0_MAX, V0_MIN
-from ocp.problems.braking.solve import SUCCESS, nlpsol_options
 from ocp.problems.two_track_braking.nlp import numeric_vehicle
 from ocp.problems.two_track_braking.problem import parameter_vector, rolling_start, scales_function
 from ocp.problems.two_track_braking.solve import VEHICLE_BARRIER, VEHICLE_PIVOT_ORDER, polish
@@ -274,7 +273,7 @@ def solve_lane_change(
         first = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes // 2,
                                   solver=solver, body=body, replay_controls=False,
                                   refine=False, coarse=False)  # fmt: skip
-        if first.status in SUCCESS or first.status == INFEASIBLE:
+        if first.status in SOLVED or first.status == INFEASIBLE:
             initial = first
     case = case_of(problem, tire, vehicle, body)
     pace = None
@@ -293,7 +292,7 @@ def solve_lane_change(
         vx0 = (problem.v0, problem.v0)
     w, stats = bs.solve(case.P, w0, vx0, vehicle.delta_max, polished=initial is not None)
     status = str(stats["return_status"])
-    ok = status in SUCCESS
+    ok = status in SOLVED
     result = answer(bs, case, w, stats, ok, status, problem, tire, vehicle, sc, vp)
     if initial is not None:
         result = replace(result, iterations=result.iterations + initial.iterations,
@@ -323,14 +322,14 @@ def _infeasible(result, problem, tire, vehicle, nodes, solver, body) -> LaneChan
                              vehicle=vehicle, nodes=nodes, solver=solver, body=body,
                              replay_controls=False, initial=result)  # fmt: skip
     effort = {"iterations": best.iterations, "solve_time_s": best.solve_time_s}
-    if best.status in SUCCESS and v0 <= best.entry_speed_m_s:  # v0 can pass: fix it, again
+    if best.status in SOLVED and v0 <= best.entry_speed_m_s:  # v0 can pass: fix it, again
         again = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes,
                                   solver=solver, body=body, initial=best,
                                   fixed_entry=True)  # fmt: skip
-        if again.status in SUCCESS:
+        if again.status in SOLVED:
             return again
         effort = {"iterations": again.iterations, "solve_time_s": again.solve_time_s}
-    if best.status not in SUCCESS or v0 <= best.entry_speed_m_s:
+    if best.status not in SOLVED or v0 <= best.entry_speed_m_s:
         why = (
             f"the min-time NLP lowered the entry speed v0 = {v0:g} m/s to"
             f" {result.entry_speed_m_s:.4f} m/s, and max-entry-speed gave"

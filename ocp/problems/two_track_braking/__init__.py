@@ -14,8 +14,8 @@ What it takes from other packages
   (:mod:`ocp.problems.braking.transcription`), the slip variable
   (:mod:`ocp.problems.braking.states`), the speed range and the tire's peak
   (:mod:`ocp.problems.braking.problem`), the transcription's options and
-  :data:`~ocp.problems.braking.options.MAX_NODES`
-  (:mod:`ocp.problems.braking.options`), the IPOPT settings and status
+  :data:`~ocp.core.options.MAX_NODES`
+  (:mod:`ocp.core.options`), the IPOPT settings and status
   (:mod:`ocp.problems.braking.solve`), the replay's integrator settings
   (:mod:`ocp.problems.braking.replay`) and the margin over the baseline
   (:data:`~ocp.problems.braking.robust.BASELINE_TOLERANCE`);

@@ -25,9 +25,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...core.slip import SIGMA_MAX
 from ...core.structured import Layout
 from ...core.transcription import mesh, radau_interval
-from ..braking.states import SIGMA_MAX
 from .problem import NALG, NS, NU, NX, corner_speeds, scaled_rhs, scaled_start, scales, values
 
 #: Rows of the scaled state: positions, velocities, slips, deflections, accelerations.

@@ -12,7 +12,7 @@ Scaled states z (24): X/x_ref, Y/1 m, psi/0.1 rad, vx/v0, vy/(1 m/s),
 r/(0.2 rad/s), the slip variables sigma_i/sxM, xe_i/(FxM/cx),
 ye_i/(FyM/cy), psie_i/(0.01 rad) and the algebraic accelerations
 (ax, ay)/a_ref.  As for the
-quarter car (:mod:`ocp.problems.braking.states`) the wheel state is the slip variable
+quarter car (:mod:`ocp.core.slip`) the wheel state is the slip variable
 
     sigma_i = (rD*Omega_i - vcx_i) / (rD*Omega_i + vN),   vcx_i = vx - r*y_i,
 
@@ -41,8 +41,8 @@ from tmeasy_sym.params.checks import require_finite
 from tmeasy_sym.params.layout import ParameterLayout, ParameterValues, TireValues
 from tmeasy_sym.params.vehicles import vehicle_layout, vehicle_vector
 
+from ...core.slip import slip_rate, slip_variable, wheel_speed
 from ..braking.problem import V0_MAX, V0_MIN, peak_force, peak_slip
-from ..braking.states import slip_rate, slip_variable, wheel_speed
 
 #: Values ahead of (road, p_tire, p_vehicle) in P: half lane width [m], arc radius [m]
 #: (0 on the straight) and the start state (:data:`~tmeasy_sym.model.vehicle.STATES`).

@@ -41,12 +41,11 @@ from tmeasy_sym.sim.simulation import structure_key
 
 from ...core.blas import limit_threads
 from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
-from ...core.options import SolverOptions
+from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
+from ...core.solve import SOLVED, nlpsol_options
 from ...core.transcription import collocation_times, mesh
 from ...drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
-from ..braking.options import MAX_NODES, TranscriptionOptions
 from ..braking.robust import BASELINE_TOLERANCE
-from ..braking.solve import SUCCESS, nlpsol_options
 from .nlp import (
     along,
     bounds,
@@ -510,7 +509,7 @@ def _solve_mesh(
         effort["iterations"] += int(stats["iter_count"])
         effort["time_s"] += float(stats["t_wall_total"])
         t, traj, tf = trajectories(bs, tire, P, sc, vp, w, problem)
-        ok = str(stats["return_status"]) in SUCCESS
+        ok = str(stats["return_status"]) in SOLVED
         tried = _Try(name, ok, float(traj["s [m]"][-1]), stats, t, traj, tf)
         attempts.append(
             {
