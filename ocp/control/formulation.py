@@ -13,7 +13,7 @@ the controls, solved by ``qrqp`` (CasADi's active-set QP, which generates C;
 stage-wise one would need the multiple-shooting layout and its
 sensitivities per stage for no gain at N = 10).  What is taken from the
 project: the model Function (``quarter_car_function``, the plant's own
-model), the tire's peak slip and force at the load (:mod:`ocp.problems.braking.problem`) and
+model), the tire's peak slip and force at the load (:mod:`ocp.core.tire`) and
 the layouts of the parameter vectors.
 
 The model
@@ -82,7 +82,7 @@ from tmeasy_sym.params.layout import (
 )
 from tmeasy_sym.params.parameters import TireParameters
 
-from ..problems.braking.problem import peak_force, peak_slip
+from ..core.tire import peak_force, peak_slip
 from .options import EstimatorOptions, NmpcOptions
 
 #: Scenario values of the kernel's parameter vector, ahead of p_tire and p_car.

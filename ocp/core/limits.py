@@ -25,6 +25,8 @@ import time
 
 import casadi as ca
 
+#: Speed range [m/s] of a maneuver the OCPs pose (a stop's brake onset, a lane change's entry).
+V0_MIN, V0_MAX = 0.1, 100.0
 #: Status of a solve (and of a search) stopped by its wall-time limit.
 TIME_BUDGET = "Time_Budget"
 #: Status of a solve stopped by its iteration cap (IPOPT's name for its own limit).

@@ -7,11 +7,12 @@ One search over starts and meshes (:mod:`ocp.drive.search`:
 NLP and solver (the braking problems) gives its own hooks.
 """
 
-from .driver import BASELINE, NOT_ADEQUATE, Attempt, DriveResult, drive
+from .driver import BASELINE, BASELINE_TOLERANCE, NOT_ADEQUATE, Attempt, DriveResult, drive
 from .search import BudgetSpent, StartSearch, search_meshes, try_starts
 
 __all__ = [
     "BASELINE",
+    "BASELINE_TOLERANCE",
     "NOT_ADEQUATE",
     "Attempt",
     "BudgetSpent",

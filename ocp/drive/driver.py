@@ -46,13 +46,17 @@ from ..core.options import SolverOptions
 from ..core.problem import OptimalControlProblem
 from ..core.solve import CoreSolver, Guess, OcpSolution
 from ..core.transcription import Transcription
-from ..verify.replay import Replay, replay
+from ..verify.replay import MESH_TOLERANCE, Replay, replay
 from .search import StartSearch, search_meshes, try_starts
 
 #: Status when a baseline beat every adequate answer of the NLP.
 BASELINE = "Baseline_Better"
 #: Status when no attempt gave an adequate answer.
 NOT_ADEQUATE = "No_Adequate_Answer"
+#: Relative margin over the best baseline within which the braking problems count an
+#: answer as no worse (:func:`ocp.problems.braking.robust.solve_braking`, where its choice
+#: is measured, and the two-track stop); :func:`drive`'s own margin is its ``tolerance``.
+BASELINE_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -159,7 +163,7 @@ def drive(
     assess: Assess,
     maximize: bool = False,
     baselines: Mapping[str, float] | None = None,
-    tolerance: float = 1e-3,
+    tolerance: float = MESH_TOLERANCE,
     time_budget: float | None = None,
     options: SolverOptions | None = None,
 ) -> DriveResult:

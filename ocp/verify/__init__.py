@@ -3,6 +3,6 @@
 :func:`replay` (one tolerance, any :class:`ocp.core.OptimalControlProblem`).
 """
 
-from .replay import TOLERANCE, Replay, replay
+from .replay import MESH_TOLERANCE, TOLERANCE, Replay, replay
 
-__all__ = ["TOLERANCE", "Replay", "replay"]
+__all__ = ["MESH_TOLERANCE", "TOLERANCE", "Replay", "replay"]

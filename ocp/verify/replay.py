@@ -35,6 +35,14 @@ from ..core.solve import OcpSolution
 TOLERANCE = 1e-8
 #: Output points per mesh interval of the open loop.
 SUBSTEPS = 4
+#: Largest relative difference of a replayed and the discrete figure (a distance) on an
+#: adequate mesh: the drive's default, the launch's, the braking problems'.
+MESH_TOLERANCE = 1e-3
+#: IDAS's settings of the braking problems' replays (their states in physical units:
+#: the reltol is :data:`TOLERANCE`, the abstol their own).
+IDAS_OPTIONS = {"reltol": TOLERANCE, "abstol": 1e-10, "max_num_steps": 200_000}
+#: End of a stop's replay in units of its stop time tf (the last control held past tf).
+END = 1.5
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from ocp.core.options import SolverOptions, TranscriptionOptions
+from ocp.drive.driver import BASELINE_TOLERANCE
 from ocp.problems.braking.problem import BrakingProblem
-from ocp.problems.braking.replay import MESH_TOLERANCE
-from ocp.problems.braking.robust import BASELINE_TOLERANCE, solve_braking
+from ocp.problems.braking.robust import solve_braking
 from ocp.problems.braking.solve import BrakingSolver
+from ocp.verify.replay import MESH_TOLERANCE
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.sets import paper_quarter_car, paper_tire
 

@@ -237,9 +237,9 @@ LAYERS = ("core", "verify", "drive")
 #: problem folder has its entry, and every pair listed is used.
 SHARED = {
     "braking": {"two_track_braking"},
-    "lane_change": {"braking", "two_track_braking"},
+    "lane_change": {"two_track_braking"},
     "launch": set(),
-    "two_track_braking": {"braking"},
+    "two_track_braking": set(),
 }
 
 

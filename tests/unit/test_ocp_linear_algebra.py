@@ -15,8 +15,8 @@ import pytest
 from ocp.core import blas
 from ocp.core.options import SolverOptions, TranscriptionOptions
 from ocp.core.transcription import ONSET_WIDTH
-from ocp.problems.braking.replay import MESH_TOLERANCE
 from ocp.problems.braking.robust import MAX_ONSET_GRADING, ONSET_LAYERS, ONSET_REFINEMENT, refined
+from ocp.verify.replay import MESH_TOLERANCE
 from tmeasy_sym.errors import ParameterError
 
 

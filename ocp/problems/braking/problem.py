@@ -47,7 +47,6 @@ import numpy as np
 
 from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.model.combined import characteristic_per_load, load_ratio
 from tmeasy_sym.model.functions import car_vector, tire_vector
 from tmeasy_sym.params.checks import require_finite as _finite
 from tmeasy_sym.params.layout import (
@@ -60,6 +59,8 @@ from tmeasy_sym.params.layout import (
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
+from ...core.limits import V0_MAX, V0_MIN
+from ...core.tire import peak_force
 from .model import torque_function
 from .road import profile_bound
 
@@ -70,8 +71,6 @@ TBMAX_MAX = 1e5
 #: Largest |dTB/dt| limit [N m/s] (a brake builds its torque in milliseconds at most).
 RATE_MAX = 1e7
 PROBLEM_PARAMETERS = ("v0", "alpha", "TBmax", "rate")
-#: Speed range [m/s] of a braking maneuver (see :class:`BrakingProblem`).
-V0_MIN, V0_MAX = 0.1, 100.0
 #: Longest stop [s] posed as a braking maneuver (see :func:`stop_bound`).
 MAX_STOP_TIME_S = 60.0
 
@@ -175,17 +174,6 @@ class BrakingProblem:
 def parameter_vector(problem: BrakingProblem, tire, car) -> np.ndarray:
     """The NLP parameter vector (v0, alpha, TBmax, rate, p_tire, p_car)."""
     return np.concatenate([problem.vector(), tire_vector(tire), car_vector(car)])
-
-
-def peak_force(tire: TireParameters, tv: TireValues, Fz):
-    """FxM [N] at the load Fz [N] (numbers or CasADi expressions)."""
-    q = load_ratio(tv, Fz)
-    return q * characteristic_per_load(tv, "x", q)[1]
-
-
-def peak_slip(tire: TireParameters, tv: TireValues, Fz):
-    """sxM [-] at the load Fz [N] (numbers or CasADi expressions)."""
-    return characteristic_per_load(tv, "x", load_ratio(tv, Fz))[2]
 
 
 def reference_deceleration(tire, tv, cv, alpha):

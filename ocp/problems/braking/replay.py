@@ -56,19 +56,14 @@ from tmeasy_sym.params.layout import ParameterLayout, car_layout, tire_layout
 from tmeasy_sym.sim.simulation import structure_key
 from tmeasy_sym.sundials import captured
 
+from ...verify.replay import END, IDAS_OPTIONS, SUBSTEPS
 from .model import torque_function
 from .problem import BrakingProblem, stop_bound
 
-#: Output points per mesh interval, and the replay's end in units of tf (the two-track
-#: replay, :mod:`ocp.problems.two_track_braking.replay`, uses these, MESH_TOLERANCE and _OPTS too).
-SUBSTEPS, END = 4, 1.5
-#: Largest relative difference of replayed and discrete distance on an adequate mesh.
-MESH_TOLERANCE = 1e-3
 #: Range of :func:`default_nodes`, and intervals per relaxation time.
 MIN_NODES, MAX_NODES, NODES_PER_RELAXATION = 40, 320, 1.5
 #: State names of the defects, in state order.
 DEFECT_STATES = ("x", "v", "Omega", "xe", "TB")
-_OPTS = {"reltol": 1e-8, "abstol": 1e-10, "max_num_steps": 200_000}
 
 
 def default_nodes(problem: BrakingProblem, tire, car) -> int:
@@ -137,7 +132,7 @@ def _integrator(tire, rate_limited: bool, tau: np.ndarray, friction=None) -> ca.
     key = ("open", structure_key(tire), friction, rate_limited, tau.size, tau[1], tau[-2])
     if key not in _INTEGRATORS:
         dae = _dae(tire, rate_limited, friction)
-        _INTEGRATORS[key] = ca.integrator("replay", "idas", dae, 0.0, tau[1:], _OPTS)
+        _INTEGRATORS[key] = ca.integrator("replay", "idas", dae, 0.0, tau[1:], IDAS_OPTIONS)
     return _INTEGRATORS[key]
 
 
@@ -146,7 +141,7 @@ def _shooting(tire, rate_limited: bool, nodes: int, friction=None) -> ca.Functio
     key = ("shoot", structure_key(tire), friction, rate_limited, nodes)
     if key not in _INTEGRATORS:
         dae = _dae(tire, rate_limited, friction)
-        one = ca.integrator("interval", "idas", dae, 0.0, 1.0, _OPTS)
+        one = ca.integrator("interval", "idas", dae, 0.0, 1.0, IDAS_OPTIONS)
         _INTEGRATORS[key] = one.map(nodes)
     return _INTEGRATORS[key]
 

@@ -69,6 +69,7 @@ from ...core.limits import TIME_BUDGET, Budget, check_time_budget
 from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
 from ...core.solve import SOLVED
 from ...core.transcription import ONSET_WIDTH
+from ...drive.driver import BASELINE_TOLERANCE
 from ...drive.search import (
     BudgetSpent,
     StartSearch,
@@ -79,16 +80,14 @@ from ...drive.search import (
     search_meshes,
     try_starts,
 )
+from ...verify.replay import MESH_TOLERANCE
 from .baselines import BaselineRun, locked_wheel, slip_controller
 from .guess import check_initial, guess_from_run, guess_run
 from .problem import BrakingProblem, free_rolling_state, parameter_vector, stop_bound
-from .replay import MESH_TOLERANCE, default_nodes, replay
+from .replay import default_nodes, replay
 from .result import BrakingResult
 from .solve import braking_solver, numeric_scales, solve_mesh
 
-#: Relative margin over the best baseline within which an answer counts as no worse
-#: (here, where its choice is measured; the two-track stop uses it too).
-BASELINE_TOLERANCE = 1e-4
 #: Mesh doublings at most.
 MAX_REFINEMENTS = 3
 #: Relative margin by which an answer that failed the mesh check must be shorter than the

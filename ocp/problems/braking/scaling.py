@@ -31,8 +31,9 @@ from tmeasy_sym.params.layout import (
 from tmeasy_sym.params.parameters import TireParameters
 
 from ...core.slip import slip_rate, wheel_speed
+from ...core.tire import peak_force, peak_slip
 from .model import torque_function
-from .problem import PROBLEM_PARAMETERS, peak_force, peak_slip
+from .problem import PROBLEM_PARAMETERS
 
 #: Scale names in state order.
 STATE_SCALES = ("x", "v", "sigma", "xe", "TB")

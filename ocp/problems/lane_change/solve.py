@@ -83,9 +83,9 @@ import casadi as ca
 import numpy as np
 
 from ocp.core.blas import limit_threads
+from ocp.core.limits import V0_MAX, V0_MIN
 from ocp.core.options import MAX_NODES, SolverOptions
 from ocp.core.solve import SOLVED, nlpsol_options
-from ocp.problems.braking.problem import V0_MAX, V0_MIN
 from ocp.problems.two_track_braking.nlp import numeric_vehicle
 from ocp.problems.two_track_braking.problem import parameter_vector, rolling_start, scales_function
 from ocp.problems.two_track_braking.solve import VEHICLE_BARRIER, VEHICLE_PIVOT_ORDER, polish

@@ -21,12 +21,13 @@ from dataclasses import dataclass
 import casadi as ca
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.model.combined import characteristic_per_load, load_ratio, normalizing_factors_of
+from tmeasy_sym.model.combined import normalizing_factors_of
 from tmeasy_sym.model.functions import car_vector, quarter_car_torque_function, tire_vector
 from tmeasy_sym.params.checks import require_finite, require_positive, require_range
 from tmeasy_sym.params.layout import ParameterValues, TireValues, car_layout, tire_layout
 
 from ...core import model_function
+from ...core.tire import peak
 
 
 class ImpossibleLaunchError(ParameterError):
@@ -85,9 +86,8 @@ class LaunchProblem:
 def tire_quantities(tire, p_tire, Fz) -> dict:
     """FxM [N], sxM [-], hx [-] at the load Fz [N] (numbers or expressions), mu/mu0 applied."""
     tv = TireValues.from_vector(tire, p_tire)
-    q = load_ratio(tv, Fz)
-    _, FM, sM, _, _ = characteristic_per_load(tv, "x", q)
-    return {"FxM": q * FM, "sxM": sM, "hx": normalizing_factors_of(tv, q)[0]}
+    q, FxM, sxM = peak(tv, Fz)
+    return {"FxM": FxM, "sxM": sxM, "hx": normalizing_factors_of(tv, q)[0]}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

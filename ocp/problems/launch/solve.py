@@ -22,13 +22,12 @@ from tmeasy_sym.sundials import captured
 
 from ...core.options import SolverOptions
 from ...drive import DriveResult, drive
+from ...verify.replay import MESH_TOLERANCE
 from .formulation import STARTS, guess, launch_ocp, transcription
 from .problem import LaunchBound, LaunchProblem, tire_quantities
 
 #: Default mesh intervals per second of the launch (at least MIN_NODES, at most MAX_NODES).
 NODES_PER_SECOND, MIN_NODES, MAX_NODES = 20, 40, 400
-#: Relative replay error of an adequate answer.
-TOLERANCE = 1e-3
 
 
 def default_nodes(problem: LaunchProblem, bound: LaunchBound) -> int:
@@ -188,7 +187,7 @@ def solve_launch(
         assess=assess,
         maximize=problem.maximize_distance,
         baselines=base,
-        tolerance=TOLERANCE,
+        tolerance=MESH_TOLERANCE,
         time_budget=time_budget,
         options=options,
     )

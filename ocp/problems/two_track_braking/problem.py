@@ -41,8 +41,9 @@ from tmeasy_sym.params.checks import require_finite
 from tmeasy_sym.params.layout import ParameterLayout, ParameterValues, TireValues
 from tmeasy_sym.params.vehicles import vehicle_layout, vehicle_vector
 
+from ...core.limits import V0_MAX, V0_MIN
 from ...core.slip import slip_rate, slip_variable, wheel_speed
-from ..braking.problem import V0_MAX, V0_MIN, peak_force, peak_slip
+from ...core.tire import peak_force, peak_slip
 
 #: Values ahead of (road, p_tire, p_vehicle) in P: half lane width [m], arc radius [m]
 #: (0 on the straight) and the start state (:data:`~tmeasy_sym.model.vehicle.STATES`).

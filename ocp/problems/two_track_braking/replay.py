@@ -63,7 +63,7 @@ from tmeasy_sym.sim.simulation import structure_key
 from tmeasy_sym.sundials import captured
 
 # The quarter car's replay settings: one mesh tolerance and one IDAS setting for both stops.
-from ..braking.replay import _OPTS, END, MESH_TOLERANCE, SUBSTEPS
+from ...verify.replay import END, IDAS_OPTIONS, MESH_TOLERANCE, SUBSTEPS
 from .nlp import along, lane_offset
 
 #: How far [m] the replayed centre of gravity may pass the lane's edge on an adequate mesh.
@@ -127,7 +127,7 @@ def _integrator(tire, substeps: int = SUBSTEPS) -> ca.Function:
         ode, alg = F(x, z, inputs, *parts)[:2]
         dae = {"x": x, "z": z, "p": p, "ode": p[0] * ode, "alg": alg}
         grid = np.linspace(0.0, 1.0, substeps + 1)[1:]
-        _INTEGRATORS[key] = ca.integrator("two_track_replay", "idas", dae, 0.0, grid, _OPTS)
+        _INTEGRATORS[key] = ca.integrator("two_track_replay", "idas", dae, 0.0, grid, IDAS_OPTIONS)
     return _INTEGRATORS[key]
 
 

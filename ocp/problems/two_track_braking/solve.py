@@ -44,8 +44,9 @@ from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
 from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
 from ...core.solve import SOLVED, nlpsol_options
 from ...core.transcription import collocation_times, mesh
+from ...drive.driver import BASELINE_TOLERANCE
 from ...drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
-from ..braking.robust import BASELINE_TOLERANCE
+from ...verify.replay import MESH_TOLERANCE
 from .nlp import (
     along,
     bounds,
@@ -65,7 +66,7 @@ from .problem import (
     rolling_start,
     scales_function,
 )
-from .replay import LANE_TOLERANCE, MESH_TOLERANCE, adequate, replay
+from .replay import LANE_TOLERANCE, adequate, replay
 from .result import VehicleBrakingResult, abs_distances, path_length
 from .starts import (
     _unit,
