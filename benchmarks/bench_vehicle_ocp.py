@@ -47,15 +47,11 @@ import casadi as ca
 import numpy as np
 from table import print_table, row
 
-from ocp.problems.two_track_braking.problem import (
-    VehicleBrakingProblem,
-    lower_bound,
-    rolling_start,
-)
+from ocp.core.two_track import rolling_start, vehicle_solver_options
+from ocp.problems.two_track_braking.problem import VehicleBrakingProblem, lower_bound
 from ocp.problems.two_track_braking.solve import (
     solve_vehicle_braking,
     vehicle_solver,
-    vehicle_solver_options,
     vehicle_transcription,
 )
 from tmeasy_sym.model.functions import tire_vector

@@ -237,7 +237,7 @@ LAYERS = ("core", "verify", "drive")
 #: problem folder has its entry, and every pair listed is used.
 SHARED = {
     "braking": {"two_track_braking"},
-    "lane_change": {"two_track_braking"},
+    "lane_change": set(),
     "launch": set(),
     "two_track_braking": set(),
 }

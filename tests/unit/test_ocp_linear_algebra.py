@@ -34,7 +34,7 @@ def test_the_barrier_defaults_reach_ipopt_and_none_leaves_ipopts_own():
 
 
 def test_the_vehicle_keeps_the_barrier_its_figures_were_measured_with():
-    from ocp.problems.two_track_braking.solve import VEHICLE_PIVOT_ORDER, vehicle_solver_options
+    from ocp.core.two_track import VEHICLE_PIVOT_ORDER, vehicle_solver_options
 
     opts = vehicle_solver_options().ipopt_options()
     assert opts["mu_init"] == 1e-5 and "perturb_dec_fact" not in opts

@@ -15,6 +15,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
+from ocp.core.two_track import vehicle_solver_options
 from tmeasy_sym.cli.helptext import command_help
 from tmeasy_sym.cli.main import solver_outcome
 from tmeasy_sym.errors import ParameterError
@@ -23,7 +24,7 @@ from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
 from .nlp import OBJECTIVES
-from .solve import DEFAULT_NODES, LaneChangeProblem, lane_change_solver_options, solve_lane_change
+from .solve import DEFAULT_NODES, LaneChangeProblem, solve_lane_change
 
 #: Problem values ``--set`` may change besides the tire's and the vehicle's.
 PROBLEM_NAMES = ("gate_margin",)
@@ -107,7 +108,7 @@ def solver_options(args):
 
     budget = check_time_budget(args.time_budget, "--time-budget")
     extra = () if budget is None else (("max_wall_time", budget),)
-    return lane_change_solver_options(ipopt=extra)
+    return vehicle_solver_options(ipopt=extra)
 
 
 def run(args) -> dict[str, Any]:

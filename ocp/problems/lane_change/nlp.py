@@ -11,8 +11,8 @@ collocation points.  dtau_k = (x_{k+1} - x_k)/L (L the CG's whole run), so
 T_k ~ L/(v*t_ref) is O(1).
 
 The interval block is :func:`ocp.core.transcription.radau_interval` of
-:func:`ocp.problems.two_track_braking.problem.scaled_rhs`, the stop's own (the same parameter
-vector P, :func:`ocp.problems.two_track_braking.problem.nlp_layout`): its compiled derivatives are
+:func:`ocp.core.two_track.scaled_rhs`, the stop's own (the same parameter
+vector P, :func:`ocp.core.two_track.nlp_layout`): its compiled derivatives are
 the stop's (one kernel-cache entry serves both).  The scales are those of
 the stop at a reference speed v_ref (P's start speed); the entry speed is
 the free value vx0_s*v_ref.
@@ -47,14 +47,15 @@ import numpy as np
 from ocp.core.slip import SIGMA_MAX
 from ocp.core.structured import Layout
 from ocp.core.transcription import radau_interval
-from ocp.problems.two_track_braking.nlp import ROW
-from ocp.problems.two_track_braking.problem import (
+from ocp.core.two_track import (
     NALG,
     NS,
     NU,
     NX,
+    ROW,
     corner_speeds,
     nlp_layout,
+    scaled_columns,
     scaled_rhs,
     scales,
     values,
@@ -281,7 +282,6 @@ def answer_guess(layout, points, t, outputs, sc, vp) -> np.ndarray:
     answer's ``t`` and ``outputs``), the controls at the new intervals'
     midpoints, the interval times from the answer's t(X).
     """
-    from ocp.problems.two_track_braking.nlp import scaled_columns
     from tmeasy_sym.model.vehicle import STATE_UNITS, STATES
     from tmeasy_sym.model.vehicle_loads import WHEELS
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ocp.problems.two_track_braking.replay import _integrator as _two_track_integrator
+from ocp.verify.two_track import interval_integrator
 from tmeasy_sym.cache import call_lock
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
 from tmeasy_sym.sundials import captured
@@ -34,9 +34,8 @@ SUBSTEPS = 8
 def integrator(tire) -> ca.Function:
     """IDAS over one interval of length h with constant controls: ``(x0, z0, p) -> (xf, zf)``,
     p = (h, delta, TB_fl, TB_fr, TB_rl, TB_rr, road, p_tire, p_vehicle), SUBSTEPS outputs
-    (the two-track stop's replay integrator,
-    :func:`ocp.problems.two_track_braking.replay._integrator`)."""
-    return _two_track_integrator(tire, SUBSTEPS)
+    (:func:`ocp.verify.two_track.interval_integrator`)."""
+    return interval_integrator(tire, SUBSTEPS)
 
 
 def replay(tire, x0: np.ndarray, model_parameters: np.ndarray, widths, controls) -> tuple:

@@ -74,7 +74,7 @@ class LaneChangeResult:
 
 def trajectories(bs, case, w, sc, vp, tire) -> tuple[np.ndarray, dict, np.ndarray]:
     """(t [s], named trajectories on the start and the collocation points, widths [s])."""
-    from ocp.problems.two_track_braking.problem import NX, controls, physical
+    from ocp.core.two_track import NX, controls, physical
     from tmeasy_sym.model.vehicle import STATES
     from tmeasy_sym.model.vehicle_loads import WHEELS, wheel_positions
 

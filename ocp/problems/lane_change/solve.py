@@ -36,7 +36,7 @@ What was chosen, and why
 - The refined mesh's interval lengths follow half the X and half the time
   of the coarse answer (:func:`~.course.mesh_points`), and the refined solve
   starts from the coarse answer with the polish options of
-  :func:`ocp.problems.two_track_braking.solve.polish` (33 iterations against 48 with the
+  :func:`ocp.core.two_track.polish` (33 iterations against 48 with the
   stop's defaults).
 
 Measured (HMMWV on its tires, mu 0.8, default nodes 100: about 114
@@ -86,9 +86,15 @@ from ocp.core.blas import limit_threads
 from ocp.core.limits import V0_MAX, V0_MIN
 from ocp.core.options import MAX_NODES, SolverOptions
 from ocp.core.solve import SOLVED, nlpsol_options
-from ocp.problems.two_track_braking.nlp import numeric_vehicle
-from ocp.problems.two_track_braking.problem import parameter_vector, rolling_start, scales_function
-from ocp.problems.two_track_braking.solve import VEHICLE_BARRIER, VEHICLE_PIVOT_ORDER, polish
+from ocp.core.two_track import (
+    nlp_layout,
+    numeric_vehicle,
+    parameter_vector,
+    polish,
+    rolling_start,
+    scales_function,
+    vehicle_solver_options,
+)
 from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite
@@ -182,7 +188,7 @@ class LaneChangeSolver:
     def solve(self, P, w0, vx0, delta_max, polished=False) -> tuple[np.ndarray, dict]:
         """(w, stats) of one IPOPT run from ``w0``; ``vx0`` the entry speed's (lo, hi) [m/s].
 
-        ``polished``: IPOPT with the options of :func:`ocp.problems.two_track_braking.solve.polish`
+        ``polished``: IPOPT with the options of :func:`ocp.core.two_track.polish`
         (a start near the optimum: a small barrier, bounds pushed little).
         """
         sc = self.numeric_scales(P)
@@ -208,15 +214,6 @@ def lane_change_solver(tire, course, body, points, objective, margin, solver) ->
     return _SOLVERS.get(
         key, lambda: LaneChangeSolver(tire, course, body, points, objective, margin, solver)
     )
-
-
-def lane_change_solver_options(**options) -> SolverOptions:
-    """The stop's solver options.
-
-    As :func:`ocp.problems.two_track_braking.solve.vehicle_solver_options`.
-    """
-    defaults = {"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **VEHICLE_BARRIER}
-    return SolverOptions(**{**defaults, **options})
 
 
 def case_of(problem: LaneChangeProblem, tire, vehicle, body: VehicleBody | None = None):
@@ -268,7 +265,7 @@ def solve_lane_change(
     """
     if isinstance(nodes, bool) or not isinstance(nodes, int) or not 8 <= nodes <= MAX_NODES:
         raise ParameterError("nodes", nodes, f"must be an integer in [8, {MAX_NODES}]")
-    solver = solver or lane_change_solver_options()
+    solver = solver or vehicle_solver_options()
     if initial is None and coarse and nodes >= 2 * COARSE_MIN:
         first = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes // 2,
                                   solver=solver, body=body, replay_controls=False,
@@ -357,7 +354,6 @@ def _mesh_inadequate(result: LaneChangeResult) -> LaneChangeResult:
 
 def _replayed(result, bs, case, w, sc, tire, vehicle) -> LaneChangeResult:
     """``result`` with the IDAS replay of its controls (:mod:`.replay`)."""
-    from ocp.problems.two_track_braking.problem import nlp_layout
     from tmeasy_sym.model.vehicle import STATES
     from tmeasy_sym.model.vehicle_loads import WHEELS
 

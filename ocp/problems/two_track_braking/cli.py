@@ -16,13 +16,9 @@ from tmeasy_sym.params.overrides import apply_overrides, parse_sets
 from tmeasy_sym.params.tires import load_tire
 from tmeasy_sym.params.vehicles import load_vehicle
 
+from ...core.two_track import vehicle_solver_options
 from .problem import VehicleBrakingProblem
-from .solve import (
-    DEFAULT_NODES,
-    solve_vehicle_braking,
-    vehicle_solver_options,
-    vehicle_transcription,
-)
+from .solve import DEFAULT_NODES, solve_vehicle_braking, vehicle_transcription
 
 #: Problem values ``--set`` may change (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(VehicleBrakingProblem) if f.name != "curve_radius")

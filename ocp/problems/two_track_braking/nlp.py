@@ -1,6 +1,7 @@
 """The two-track stop as an NLP: the quarter car's Radau collocation on the vehicle.
 
-The machinery is :mod:`ocp.problems.braking.transcription`'s: the mesh in normalized time
+The machinery is the quarter car's (:mod:`ocp.core.transcription`), on the scaled
+vehicle of :mod:`ocp.core.two_track`: the mesh in normalized time
 (:func:`~ocp.core.transcription.mesh`, graded at the brake onset and the stop),
 Radau IIA of degree d (:func:`~ocp.core.transcription.radau_interval`, here with
 the two algebraic accelerations of the DAE), the per-interval copies T_k of
@@ -17,7 +18,7 @@ the stop (the last collocation point is the interval's end): vx = vy = r = 0
 and sigma_i = 0, i.e. Omega_i = 0 (every wheel stands).  Objective: the
 distance along the centre line (X, or R times the arc angle) over x_ref plus
 ``control_penalty`` * sum((u[k+1] - u[k])^2) plus, on a mirror-symmetric stop
-only, ``steer_weight`` * sum(delta_s,k^2) (:func:`.problem.steer_weight`).
+only, ``steer_weight`` * sum(delta_s,k^2) (:func:`ocp.core.two_track.steer_weight`).
 """
 
 from __future__ import annotations
@@ -26,13 +27,21 @@ import casadi as ca
 import numpy as np
 
 from ...core.slip import SIGMA_MAX
-from ...core.structured import Layout
+from ...core.structured import BlockNlp, Layout
 from ...core.transcription import mesh, radau_interval
-from .problem import NALG, NS, NU, NX, corner_speeds, scaled_rhs, scaled_start, scales, values
-
-#: Rows of the scaled state: positions, velocities, slips, deflections, accelerations.
-ROW = {"X": 0, "Y": 1, "psi": 2, "vx": 3, "vy": 4, "r": 5, "sigma": 6, "xe": 10, "ye": 14,
-       "psie": 18}  # fmt: skip
+from ...core.two_track import (
+    NALG,
+    NS,
+    NU,
+    NX,
+    ROW,
+    corner_speeds,
+    nlp_layout,
+    scaled_rhs,
+    scaled_start,
+    scales,
+    values,
+)
 
 
 def lane_offset(X, Y, radius, path: str):
@@ -56,9 +65,6 @@ def build_nlp(tire, path: str, nodes: int, degree: int, grading, control_penalty
 def build_parts(tire, path: str, nodes: int, degree: int, grading, control_penalty: float):
     """The NLP as a :class:`~ocp.core.structured.BlockNlp` (the Radau interval the block),
     its layout and its number of equalities."""
-    from ...core.structured import BlockNlp
-    from .problem import nlp_layout
-
     layout = Layout(nodes, degree, NS, start=0, controls=NU)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", nlp_layout(tire).size)
     _, _, Z, U = layout.split(w)
@@ -121,20 +127,3 @@ def bounds(layout: Layout, n_eq: int, n_g: int, sc: dict, delta_max: float) -> d
         "lbg": np.zeros(n_g),
         "ubg": np.concatenate([np.zeros(n_eq), np.full(n_g - n_eq, np.inf)]),
     }  # fmt: skip
-
-
-def scaled_columns(states: dict, acc, sc: dict, vp) -> np.ndarray:
-    """Scaled state columns (NS x n) of physical trajectories ``states`` (name -> array)."""
-    from tmeasy_sym.model.vehicle import STATES
-
-    X = np.array([np.asarray(states[n], dtype=float) for n in STATES])
-    X[3] = np.maximum(X[3], 0.0)
-    cols = [np.array(scaled_start(ca.DM(X[:, k]), sc, vp)).ravel() for k in range(X.shape[1])]
-    Z = np.array(cols).T
-    Z[NX : NX + 2] = np.asarray(acc, dtype=float) / sc["a"]
-    return Z
-
-
-def numeric_vehicle(vehicle) -> dict:
-    """The vehicle's model values by name (numbers)."""
-    return {n: getattr(vehicle, n) for n in vehicle.model_names()}

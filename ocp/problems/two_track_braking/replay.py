@@ -52,23 +52,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-import casadi as ca
 import numpy as np
 
-from tmeasy_sym.cache import call_lock, keyed_cache
+from tmeasy_sym.cache import call_lock
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
-from tmeasy_sym.model.vehicle_functions import two_track_function, two_track_layout
 from tmeasy_sym.model.vehicle_loads import WHEELS
-from tmeasy_sym.sim.simulation import structure_key
 from tmeasy_sym.sundials import captured
 
 # The quarter car's replay settings: one mesh tolerance and one IDAS setting for both stops.
-from ...verify.replay import END, IDAS_OPTIONS, MESH_TOLERANCE, SUBSTEPS
+from ...core.two_track import PROBLEM
+from ...verify.replay import END, MESH_TOLERANCE, SUBSTEPS
+from ...verify.two_track import interval_integrator
 from .nlp import along, lane_offset
 
 #: How far [m] the replayed centre of gravity may pass the lane's edge on an adequate mesh.
 LANE_TOLERANCE = 0.05
-_INTEGRATORS = keyed_cache("ocp.problems.two_track_braking.replay._INTEGRATORS")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -109,28 +107,6 @@ class VehicleReplay:
     defect_time_s: float = math.nan
 
 
-def _integrator(tire, substeps: int = SUBSTEPS) -> ca.Function:
-    """IDAS over one interval of length h, constant controls u, ``substeps`` output points.
-
-    ``(x0, z0, p) -> (xf, zf)`` with p = (h, u (5), road, p_tire, p_vehicle).  One
-    call per interval, so that IDAS starts afresh (its consistent initial
-    condition) at each jump of the controls.  The lane change's replay uses it too.
-    """
-    key = (structure_key(tire), substeps)
-    if key not in _INTEGRATORS:
-        F = two_track_function(tire, "SX", "dae", "torque")
-        layout = two_track_layout(tire)
-        x, z = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", len(ALGEBRAIC))
-        p = ca.SX.sym("p", 6 + layout.size)
-        parts = [layout.part(p[6:], g) for g in ("road", "tire", "vehicle")]
-        inputs = ca.vertcat(p[1], 0.0, 0.0, 0.0, 0.0, p[2:6])
-        ode, alg = F(x, z, inputs, *parts)[:2]
-        dae = {"x": x, "z": z, "p": p, "ode": p[0] * ode, "alg": alg}
-        grid = np.linspace(0.0, 1.0, substeps + 1)[1:]
-        _INTEGRATORS[key] = ca.integrator("two_track_replay", "idas", dae, 0.0, grid, IDAS_OPTIONS)
-    return _INTEGRATORS[key]
-
-
 def interval_controls(result) -> np.ndarray:
     """(delta [rad], TB_fl, TB_fr, TB_rl, TB_rr [N m]) by rows, one column per interval."""
     d = (result.t.size - 1) // result.nodes
@@ -144,8 +120,6 @@ def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
     ``parameters`` is the NLP's P (:func:`.problem.parameter_vector`): the
     start state and the road, tire and vehicle values come from it.
     """
-    from .problem import PROBLEM
-
     problem, tf = result.problem, result.stopping_time_s
     P = np.asarray(parameters, dtype=float)
     head = len(PROBLEM)
@@ -154,7 +128,7 @@ def replay(result, parameters: np.ndarray, tire) -> VehicleReplay:
     widths = list(np.diff(result.mesh))
     extra = math.ceil((END - 1.0) * tf / widths[-1])
     widths += [widths[-1]] * extra
-    integrator = _integrator(tire)
+    integrator = interval_integrator(tire)
     defect = defects(result, P, tire)
     t, X = [0.0], [x[:, None]]
     for k, h in enumerate(widths):
@@ -180,15 +154,13 @@ def _named(defect: tuple) -> dict:
 
 def defects(result, parameters: np.ndarray, tire) -> tuple[float, str, float]:
     """Largest scaled multiple-shooting defect, its state and interval start [s]."""
-    from .problem import PROBLEM
-
     P, head = np.asarray(parameters, dtype=float), len(PROBLEM)
     d = (result.t.size - 1) // result.nodes
     out = result.outputs
     Xd = np.array([out[_name(n)] for n in STATES])[:, ::d]
     Zd = np.array([out[f"{n} [m/s^2]"] for n in ALGEBRAIC])
     U, widths = interval_controls(result), np.diff(result.mesh)
-    integrator = _integrator(tire)
+    integrator = interval_integrator(tire)
     ends = []
     for k, h in enumerate(widths):
         p = np.concatenate([[h], U[:, k], P[head:]])

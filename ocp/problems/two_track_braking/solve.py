@@ -44,28 +44,24 @@ from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
 from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
 from ...core.solve import SOLVED, nlpsol_options
 from ...core.transcription import collocation_times, mesh
+from ...core.two_track import (
+    NX,
+    PROBLEM,
+    controls,
+    nlp_layout,
+    numeric_vehicle,
+    parameter_vector,
+    physical,
+    polish,
+    rolling_start,
+    scales_function,
+    vehicle_solver_options,
+)
 from ...drive.driver import BASELINE_TOLERANCE
 from ...drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
 from ...verify.replay import MESH_TOLERANCE
-from .nlp import (
-    along,
-    bounds,
-    build_parts,
-    lane_offset,
-    numeric_vehicle,
-)
-from .problem import (
-    NX,
-    PROBLEM,
-    VehicleBrakingProblem,
-    controls,
-    lower_bound,
-    nlp_layout,
-    parameter_vector,
-    physical,
-    rolling_start,
-    scales_function,
-)
+from .nlp import along, bounds, build_parts, lane_offset
+from .problem import VehicleBrakingProblem, lower_bound
 from .replay import LANE_TOLERANCE, adequate, replay
 from .result import VehicleBrakingResult, abs_distances, path_length
 from .starts import (
@@ -94,46 +90,6 @@ CONTROL_PENALTY = 1e-4
 def vehicle_transcription(nodes: int = DEFAULT_NODES, **options) -> TranscriptionOptions:
     """The vehicle's default transcription: N intervals, the control penalty CONTROL_PENALTY."""
     return TranscriptionOptions(nodes=nodes, **{"control_penalty": CONTROL_PENALTY, **options})
-
-
-#: MUMPS's ordering for the vehicle: AMD (0), as the quarter car's.  Measured at 20 m/s on the
-#: HMMWV with the bore and aligning torques (22 states; structured derivatives compiled;
-#: iterations, IPOPT s, one process on an idle machine), AMD against METIS (5): N = 100
-#: mu-split 0.8/0.2 57 it 7.5 s against 69 it 10.8 s, uniform 0.8 49 it 11.1 s against 60 it
-#: 13.1 s.  (Without the torques, 20 states, METIS had been ahead on mu-split: 72 it 5.3 s
-#: against 207 it 14.0 s from the linear guess.)
-VEHICLE_PIVOT_ORDER = 0
-
-
-#: The vehicle's barrier start and regularization decrease: those its figures were measured
-#: with (the quarter car's before its defaults became 1e-6 and 0.1).
-VEHICLE_BARRIER = {"mu_init": 1e-5, "perturb_dec_fact": None}
-
-
-def vehicle_solver_options(**options) -> SolverOptions:
-    """The vehicle's default solver options: no raising, MUMPS ordering VEHICLE_PIVOT_ORDER,
-    the barrier settings VEHICLE_BARRIER."""
-    defaults = {"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **VEHICLE_BARRIER}
-    return SolverOptions(**{**defaults, **options})
-
-
-#: IPOPT options of the mirror start's polish (:func:`polish`).
-POLISH_IPOPT = (("bound_push", 1e-9), ("bound_frac", 1e-9), ("least_square_init_duals", "yes"))
-
-
-def polish(solver: SolverOptions) -> SolverOptions:
-    """``solver`` for a start that is already an optimum: the mirror image of the side-swapped
-    problem's answer (:func:`~.starts.mirror_guess`).
-
-    IPOPT's defaults push such a start off its bounds and away (initial barrier
-    1e-5): measured at N = 60, HMMWV, 20 m/s, 0.2/0.8 from the mirror of the
-    0.8/0.2 answer (50.181141 m), 96 iterations to another local optimum,
-    50.180011 m, so the two sides disagreed.  Started with the barrier at 1e-8,
-    the bounds pushed by 1e-9 only and least-squares multipliers, IPOPT stays:
-    12 iterations to 50.181141 m (the same to 1e-14), and the two sides give
-    mirrored answers.
-    """
-    return replace(solver, mu_init=1e-8, ipopt=(*POLISH_IPOPT, *solver.ipopt))
 
 
 class VehicleBrakingSolver:

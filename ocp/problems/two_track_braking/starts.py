@@ -16,7 +16,7 @@ from tmeasy_sym.model.vehicle import STATES
 from tmeasy_sym.model.vehicle_loads import WHEELS
 
 from ...core.transcription import mesh
-from .nlp import scaled_columns
+from ...core.two_track import scaled_columns
 from .problem import VehicleBrakingProblem
 
 if TYPE_CHECKING:
@@ -100,7 +100,7 @@ def mirror_guess(
     with the higher friction on the left is solved from its default starts,
     the other side from the mirror image of that answer
     (:func:`default_starts`), solved with the options of
-    :func:`~.solve.polish` so that IPOPT stays at that optimum:
+    :func:`~ocp.core.two_track.polish` so that IPOPT stays at that optimum:
     both sides reach mirrored answers.
     """
     swapped = replace(problem, mu_left=problem.mu_right, mu_right=problem.mu_left)
