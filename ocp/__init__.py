@@ -8,7 +8,10 @@ The layers
   :class:`SlipVariable`; the model a CasADi Function of tmeasy_sym made
   ``(x, u, p) -> xdot`` by :func:`model_function`), transcribe it (Radau
   IIA with per-interval time copies, :class:`Transcription`) and solve it
-  with IPOPT (:class:`CoreSolver`, :func:`solve_ocp`).  It imports no problem.
+  with IPOPT (:class:`CoreSolver`, :func:`solve_ocp`).  It also holds what the
+  problems with their own NLP share (the mesh and Radau interval, their
+  layout and options, the tire's peak at a load, the two-track vehicle's
+  scaled model: :mod:`ocp.core.two_track`).  It imports no problem.
 - :mod:`ocp.verify`: :func:`ocp.verify.replay`, the IDAS replay of a solution's
   controls through the model and the multiple-shooting defects.
 - :mod:`ocp.drive`: :func:`ocp.drive.drive`, one driver for any core problem: starts,
@@ -24,8 +27,9 @@ The layers
   :mod:`ocp.problems.two_track_braking` (the two-track vehicle's stop,
   ``tmeasy braking --vehicle two-track``), whose searches run on
   :mod:`ocp.drive.search`; :mod:`ocp.problems.lane_change` (the ISO 3888-2
-  double lane change, ``tmeasy lane-change``).  What a problem takes from
-  another is listed in its package's docstring.  A lap-time problem (the
+  double lane change, ``tmeasy lane-change``).  No problem imports another
+  but for one hand-over: ``tmeasy braking --vehicle two-track`` runs the
+  two-track stop's command line from the quarter car's.  A lap-time problem (the
   two-track vehicle along a track, time as the cost) would be
   ``ocp/problems/lap/``.
 - :mod:`ocp.control`: closed-loop braking on an unknown road (``tmeasy
@@ -52,8 +56,9 @@ and its multipliers :class:`~ocp.problems.braking.result.NlpSolution`, which
 the post-optimal sensitivities of :mod:`studies.braking` use).  Both braking
 problems are problem folders, and their searches over starts and meshes run
 on :mod:`ocp.drive.search`, but they still build and solve their own
-structured Radau NLP (:mod:`ocp.problems.braking.transcription`, reused by
-:mod:`ocp.problems.two_track_braking.nlp` and the lane change) rather than
+structured Radau NLP (:mod:`ocp.problems.braking.transcription`,
+:mod:`ocp.problems.two_track_braking.nlp` and the lane change's, on the
+core's :func:`ocp.core.transcription.radau_interval`) rather than
 the core's :class:`Transcription` and :class:`CoreSolver`: moving them onto
 the core is open.
 """

@@ -7,8 +7,11 @@
 - :mod:`ocp.problems.lane_change`: the ISO 3888-2 double lane change.
 
 The braking problems and the lane change still build their own structured
-Radau NLP (the quarter car's, :mod:`ocp.problems.braking.transcription`)
+Radau NLP (on the core's mesh and Radau interval, :mod:`ocp.core.transcription`,
+and, for the two-track vehicle, its scaled model :mod:`ocp.core.two_track`)
 rather than the core's transcription; their searches run on
-:mod:`ocp.drive.search`.  What a problem takes from another is listed in its
-package's docstring.  A lap-time problem would be a folder here too.
+:mod:`ocp.drive.search`.  No problem imports another, but for one hand-over:
+``tmeasy braking --vehicle two-track`` runs :mod:`ocp.problems.two_track_braking.cli`
+from :mod:`ocp.problems.braking.cli`.  What each takes from the layers is
+listed in its package's docstring.  A lap-time problem would be a folder here too.
 """

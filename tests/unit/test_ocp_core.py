@@ -230,11 +230,13 @@ def test_end_time_scale_apart_from_its_value():
 
 LAYERS = ("core", "verify", "drive")
 #: What a problem may take from another problem (each problem package's docstring says
-#: what): the two-track stop and the lane change reuse the quarter car's Radau
-#: transcription, slip variable, options and IPOPT settings, the lane change the
-#: two-track stop's scaled model, NLP, replay and solver settings; ``tmeasy braking
-#: --vehicle two-track`` hands over to the two-track stop's command line.  Every
-#: problem folder has its entry, and every pair listed is used.
+#: what): nothing but one hand-over, ``tmeasy braking --vehicle two-track``, which runs
+#: the two-track stop's command line from the quarter car's (the ``braking`` entry point
+#: is the quarter car's; a dispatch without the import would need an entry-point group of
+#: its own).  What the problems share (the Radau pieces, options, IPOPT settings, the
+#: tire's peak, the replay's settings, the baselines' margin, the two-track vehicle's
+#: model) is in the layers.  Every problem folder has its entry, and every pair listed
+#: is used.
 SHARED = {
     "braking": {"two_track_braking"},
     "lane_change": set(),

@@ -4,7 +4,7 @@ Entry :func:`solve_braking` (:mod:`.robust`: the baselines, the starts, the
 mesh refinement and the replay; the low-level solve of one mesh from one
 start is :func:`.solve.solve_mesh`); problem data :class:`BrakingProblem`
 (:mod:`.problem`); the transcription's options :class:`TranscriptionOptions`
-(:mod:`.options`); the baselines in :mod:`.baselines`; the ``tmeasy
+(:mod:`ocp.core.options`); the baselines in :mod:`.baselines`; the ``tmeasy
 braking`` command in :mod:`.cli`.  :class:`BrakingSolver` (:mod:`.solve`)
 is the built NLP of one tire structure; its results carry the NLP solution
 with its multipliers (:class:`NlpSolution`, :mod:`.result`), which the
@@ -13,30 +13,35 @@ post-optimal sensitivities of :mod:`studies.braking` use.
 Not yet on the core's transcription
 -----------------------------------
 This problem still builds and solves its own structured Radau NLP
-(:mod:`.transcription`, :mod:`.scaling`, :mod:`.states`, :mod:`.solve`)
+(:mod:`.transcription`, :mod:`.scaling`, :mod:`.solve`)
 rather than :class:`ocp.core.Transcription` and :class:`ocp.core.CoreSolver`;
 moving it onto them is open.
 
 What it takes from other packages
 ---------------------------------
-- :mod:`ocp.core`: the solver's options (:mod:`ocp.core.options`), the
-  per-solve limits and the search's budget (:mod:`ocp.core.limits`), the
-  structured derivatives (:mod:`ocp.core.structured`), the BLAS threads
-  (:mod:`ocp.core.blas`) and the slip variable's change of variables
-  (:mod:`ocp.core.slip`, which :mod:`.states` bounds);
+- :mod:`ocp.core`: the solver's and the transcription's options and
+  :data:`~ocp.core.options.MAX_NODES` (:mod:`ocp.core.options`), the
+  IPOPT settings and statuses (:func:`ocp.core.solve.nlpsol_options`,
+  :data:`~ocp.core.solve.SOLVED`), the mesh and the Radau interval
+  (:mod:`ocp.core.transcription`), the NLP's layout and the structured
+  derivatives (:mod:`ocp.core.structured`), the per-solve limits, the
+  search's budget and the speed range (:mod:`ocp.core.limits`), the BLAS
+  threads (:mod:`ocp.core.blas`), the slip variable's change of variables
+  and its bound :data:`~ocp.core.slip.SIGMA_MAX` (:mod:`ocp.core.slip`) and
+  the tire's peak at a load (:mod:`ocp.core.tire`);
+- :mod:`ocp.verify`: the replay's settings (:mod:`ocp.verify.replay`:
+  ``MESH_TOLERANCE``, ``IDAS_OPTIONS``, ``SUBSTEPS``, ``END``);
 - :mod:`ocp.drive`: the search over starts and meshes
-  (:mod:`ocp.drive.search`);
+  (:mod:`ocp.drive.search`) and the margin over the baselines
+  (:data:`ocp.drive.driver.BASELINE_TOLERANCE`);
 - :mod:`ocp.problems.two_track_braking`: only its command line, which
   ``tmeasy braking --vehicle two-track`` hands over to
-  (:mod:`ocp.problems.two_track_braking.cli`, imported when run).
+  (:mod:`ocp.problems.two_track_braking.cli`, imported when run): the one
+  import of one problem by another.
 
-What other packages take from it: the two-track stop
-(:mod:`ocp.problems.two_track_braking`) and the lane change
-(:mod:`ocp.problems.lane_change`) reuse its Radau transcription
-(:mod:`.transcription`), slip variable (:mod:`.states`), speed range
-(:mod:`.problem`), IPOPT settings (:mod:`.solve`) and
-:data:`~.options.MAX_NODES`; the closed loop (:mod:`ocp.control`) its
-problem data, road, baselines and the open-loop optimum (:func:`solve_braking`).
+What other packages take from it: no other problem; the closed loop
+(:mod:`ocp.control`) its problem data, road, baselines and the open-loop
+optimum (:func:`solve_braking`).
 """
 
 from .problem import BrakingProblem

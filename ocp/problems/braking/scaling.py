@@ -3,7 +3,7 @@
 NLP states z = (x/x_ref, v/v0, sigma/sxM, xe/xe_ref[, TB/TBmax]) with
 
 - x_ref = v0^2/(2*a_ref), the point-mass stopping distance [m],
-- v0 [m/s], sxM(Fz)/hx [-] (sigma is the slip variable of :mod:`.states`;
+- v0 [m/s], sxM(Fz)/hx [-] (sigma is the slip variable of :mod:`ocp.core.slip`;
   the force peak is at sigma = -sxM/hx), xe_ref = FxM(Fz)/cx [m], TBmax [N m],
 - time in units of t_ref = v0/a_ref [s], a_ref the deceleration of the
   binding limit (as in :func:`.problem.stop_bound`): the smaller of the
@@ -106,7 +106,7 @@ def scaled_rhs(tire: TireParameters, rate_limited: bool, friction=None) -> ca.Fu
     On the road ``friction`` (a friction profile, None: uniform ``mu``).
 
     The derivatives are per unit of the time scale t_ref, in units of the
-    state scales; sigma's rate follows from the chain rule (:mod:`.states`).
+    state scales; sigma's rate follows from the chain rule (:mod:`ocp.core.slip`).
     """
     F = torque_function(tire, friction)
     ns = 5 if rate_limited else 4

@@ -7,19 +7,18 @@ lane-change`` (:mod:`.cli`).
 
 What it takes from other packages
 ---------------------------------
-- :mod:`ocp.problems.two_track_braking`, the two-track stop: its scaled
-  model, layout, start and scales (:mod:`ocp.problems.two_track_braking.problem`),
-  its numeric vehicle and row layout (:mod:`ocp.problems.two_track_braking.nlp`),
-  its replay's integrator (:mod:`ocp.problems.two_track_braking.replay`) and
-  its IPOPT settings (:mod:`ocp.problems.two_track_braking.solve`);
-- :mod:`ocp.problems.braking`, the quarter car's stop: the Radau collocation
-  of one interval and its layout (:mod:`ocp.problems.braking.transcription`),
-  the slip variable's bound (:mod:`ocp.problems.braking.states`), the speed
-  range (:mod:`ocp.problems.braking.problem`), the IPOPT settings and status
-  (:mod:`ocp.problems.braking.solve`) and
-  :data:`~ocp.core.options.MAX_NODES`;
-- :mod:`ocp.core`: the solver's options, the budget check, the structured
-  derivatives and the BLAS threads.
+No other problem.
+
+- :mod:`ocp.core`: the two-track vehicle's scaled model, parameter vector,
+  start, row layout and solver settings (:mod:`ocp.core.two_track`, the
+  two-track stop's too), the Radau collocation of one interval
+  (:mod:`ocp.core.transcription`), the NLP's layout and the structured
+  derivatives (:mod:`ocp.core.structured`), the slip bound
+  (:data:`~ocp.core.slip.SIGMA_MAX`), the speed range and the budget check
+  (:mod:`ocp.core.limits`), :data:`~ocp.core.options.MAX_NODES` and the
+  solver's options (:mod:`ocp.core.options`), the IPOPT settings and
+  statuses (:mod:`ocp.core.solve`) and the BLAS threads;
+- :mod:`ocp.verify`: the vehicle's IDAS interval (:mod:`ocp.verify.two_track`).
 """
 
 from .course import Course, Lane, VehicleBody, body_of, gate_violation, iso3888_2

@@ -1,7 +1,8 @@
 """The standing start: maximum distance in a time, or minimum time to a distance.
 
-Built on :mod:`ocp.core` (the problem and its Radau transcription),
-:mod:`ocp.verify` (the IDAS replay) and :mod:`ocp.drive` (starts, meshes,
+Built on :mod:`ocp.core` (the problem and its Radau transcription, the
+tire's peak at a load, :mod:`ocp.core.tire`), :mod:`ocp.verify` (the IDAS
+replay and its :data:`~ocp.verify.replay.MESH_TOLERANCE`) and :mod:`ocp.drive` (starts, meshes,
 baselines, time budget) and tmeasy_sym's ``quarter_car_torque_function``
 only.  Entry :func:`solve_launch`; data :class:`LaunchProblem`; the bound
 :func:`launch_bound`; the ``tmeasy launch`` command in :mod:`.cli`.

@@ -9,23 +9,25 @@ the plot (:mod:`.plotting`) and the command line (:mod:`.cli`, run by
 
 What it takes from other packages
 ---------------------------------
-- :mod:`ocp.problems.braking`, the quarter car's stop: its Radau
-  collocation of one interval, mesh and layout
-  (:mod:`ocp.problems.braking.transcription`), the slip variable
-  (:mod:`ocp.problems.braking.states`), the speed range and the tire's peak
-  (:mod:`ocp.problems.braking.problem`), the transcription's options and
-  :data:`~ocp.core.options.MAX_NODES`
-  (:mod:`ocp.core.options`), the IPOPT settings and status
-  (:mod:`ocp.problems.braking.solve`), the replay's integrator settings
-  (:mod:`ocp.problems.braking.replay`) and the margin over the baseline
-  (:data:`~ocp.problems.braking.robust.BASELINE_TOLERANCE`);
-- :mod:`ocp.core`: the solver's options, the per-solve limits and the
-  budget, the structured derivatives, the BLAS threads;
-- :mod:`ocp.drive`: the search over starts and meshes
-  (:mod:`ocp.drive.search`).
+No other problem (``tmeasy braking --vehicle two-track`` comes to it from
+:mod:`ocp.problems.braking.cli`, which imports :mod:`.cli`).
 
-The lane change (:mod:`ocp.problems.lane_change`) is built on its scaled
-model, NLP, replay and solver settings.
+- :mod:`ocp.core`: the vehicle's parameters, scaled model, start and solver
+  settings (:mod:`ocp.core.two_track`, which the lane change uses too), the
+  Radau collocation of one interval and the mesh
+  (:mod:`ocp.core.transcription`), the NLP's layout and the structured
+  derivatives (:mod:`ocp.core.structured`), the slip bound
+  (:data:`~ocp.core.slip.SIGMA_MAX`), the speed range, the per-solve limits
+  and the budget (:mod:`ocp.core.limits`), the tire's peak at a load
+  (:mod:`ocp.core.tire`), the transcription's and the solver's options and
+  :data:`~ocp.core.options.MAX_NODES` (:mod:`ocp.core.options`), the IPOPT
+  settings and statuses (:mod:`ocp.core.solve`), the BLAS threads;
+- :mod:`ocp.verify`: the vehicle's IDAS interval
+  (:mod:`ocp.verify.two_track`) and the replay's settings
+  (:mod:`ocp.verify.replay`);
+- :mod:`ocp.drive`: the search over starts and meshes
+  (:mod:`ocp.drive.search`) and the margin over the baseline
+  (:data:`~ocp.drive.driver.BASELINE_TOLERANCE`).
 """
 
 from .problem import VehicleBrakingProblem

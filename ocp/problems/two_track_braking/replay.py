@@ -40,7 +40,7 @@ large replay difference mean a sensitive open loop (a wheel at the peak
 slip drifts down the characteristic and locks), large ones a coarse mesh.
 
 Criteria (:func:`adequate`): the relative difference of replayed and
-discrete distance at most MESH_TOLERANCE (the quarter car's, 1e-3), and the
+discrete distance at most MESH_TOLERANCE (:mod:`ocp.verify.replay`, 1e-3), and the
 replayed car within LANE_TOLERANCE of the lane's edge (|e| <= W/2 +
 LANE_TOLERANCE up to its stop).  The open loop has no driver: a lateral
 error grows with the yaw dynamics, so the lane criterion is looser than the
@@ -191,7 +191,7 @@ def _defect_scales(result, P, head) -> np.ndarray:
     from tmeasy_sym.params.vehicles import vehicle_layout
 
     v0 = float(P[head - len(STATES) + STATES.index("vx")])
-    # the vehicle's values are the last part of P (.problem.nlp_layout)
+    # the vehicle's values are the last part of P (ocp.core.two_track.nlp_layout)
     rD = float(ParameterValues.from_vector(vehicle_layout(), P[-vehicle_layout().size :])["rD"])
     out = result.outputs
     names = ("xe", "ye", "psie")
