@@ -25,11 +25,11 @@ from tmeasy_sym.sim.simulation import structure_key
 
 from ...core.blas import limit_threads
 from ...core.limits import StopRule
-from ...core.options import SolverOptions
-from ...core.structured import BlockNlp, structured_functions
+from ...core.options import SolverOptions, TranscriptionOptions
+from ...core.solve import SOLVED, nlpsol_options
+from ...core.transcription import collocation_times, mesh
 from .guess import initial_guess
 from .model import torque_function
-from .options import TranscriptionOptions
 from .problem import BrakingProblem, check_can_stop, parameter_vector
 from .result import BrakingResult, NlpSolution
 from .scaling import nlp_parameter_layout, physical_state, scales_function, split_parameters
@@ -38,16 +38,12 @@ from .transcription import (
     bound_parts,
     bound_terms,
     build_parts,
-    collocation_times,
-    mesh,
     slip_peak_factor,
 )
 
 #: The slip bound is lifted where the remaining stop is shorter than this many
 #: relaxation lengths of the tire (:meth:`BrakingSolver.slip_free`).
 RELEASE_LENGTHS = 1.0
-#: IPOPT return statuses that count as success.
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 class BrakingSolver:
@@ -73,7 +69,7 @@ class BrakingSolver:
     solver : casadi.Function
         The ``nlpsol`` Function (inputs x0, p, lbx, ubx, lbg, ubg, lam_x0,
         lam_g0; outputs x, f, g, lam_x, lam_g, lam_p).
-    layout : ocp.problems.braking.transcription.Layout
+    layout : ocp.core.structured.Layout
     n_eq, n_g : int
         Number of equality constraints (the first ``n_eq`` of g) and of all.
     scales : casadi.Function
@@ -145,7 +141,7 @@ class BrakingSolver:
         sxM, away from the characteristic's kink (:mod:`.transcription`).
         """
         tf = float(np.asarray(w, dtype=float)[0]) * sc["time"]
-        t = collocation_times(self.layout, self.grading) * tf
+        t = collocation_times(mesh(self.layout.nodes, self.grading), self.layout.degree) * tf
         length = sc["xe"] / (sc["sigma"] * sc["hx"])
         if sc["x"] < RELEASE_LENGTHS * length:
             return np.ones(t.size, dtype=bool)
@@ -284,21 +280,6 @@ class BrakingSolver:
         return w0
 
 
-def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
-    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for.
-
-    "expanded": CasADi's own derivatives of the NLP expanded to one SX graph;
-    "structured": the interval blocks' derivatives mapped and scattered
-    (:mod:`ocp.core.structured`), the NLP's functions kept as MX (with the mapped
-    SX interval Function inside) unless ``options.expand``.
-    """
-    opts = {"print_time": False, "ipopt": options.ipopt_options()}
-    if options.derivatives == "expanded":
-        return {**opts, "expand": True}
-    functions = structured_functions(parts, map_mode=options.map_mode, jit=options.jit)
-    return {**opts, "expand": options.expand, **functions}
-
-
 _SOLVERS = keyed_cache("ocp.problems.braking.solve._SOLVERS")
 
 
@@ -422,7 +403,7 @@ def _result(bs: BrakingSolver, problem, tire, sc, nlp: NlpSolution, stats) -> Br
     )
     return BrakingResult(
         status=status,
-        success=status in SUCCESS,
+        success=status in SOLVED,
         message=message,
         stopping_distance_m=float(traj["x [m]"][-1]),
         stopping_time_s=tf,
@@ -455,7 +436,8 @@ def trajectories(bs: BrakingSolver, tire, P, sc, w):
     X = np.array(physical_state(ca.DM(Z[:4]), sc))
     Uk = np.repeat(U.ravel(), layout.degree)
     TB = Z[4] * sc["TB"] if layout.states == 5 else np.concatenate([[Uk[0]], Uk]) * sc["TB"]
-    t = np.concatenate([[0.0], collocation_times(layout, bs.grading)]) * tf
+    tau = collocation_times(mesh(layout.nodes, bs.grading), layout.degree)
+    t = np.concatenate([[0.0], tau]) * tf
     F = torque_function(tire, bs.friction).map(X.shape[1])
     pt, pc = (np.array(v).ravel() for v in split_parameters(tire, ca.DM(P)))
     alpha = float(nlp_parameter_layout(tire).unpack(np.asarray(P, dtype=float))["alpha"])

@@ -36,7 +36,7 @@ What was chosen, and why
 - The refined mesh's interval lengths follow half the X and half the time
   of the coarse answer (:func:`~.course.mesh_points`), and the refined solve
   starts from the coarse answer with the polish options of
-  :func:`ocp.problems.two_track_braking.solve.polish` (33 iterations against 48 with the
+  :func:`ocp.core.two_track.polish` (33 iterations against 48 with the
   stop's defaults).
 
 Measured (HMMWV on its tires, mu 0.8, default nodes 100: about 114
@@ -83,13 +83,18 @@ import casadi as ca
 import numpy as np
 
 from ocp.core.blas import limit_threads
-from ocp.core.options import SolverOptions
-from ocp.problems.braking.options import MAX_NODES
-from ocp.problems.braking.problem import V0_MAX, V0_MIN
-from ocp.problems.braking.solve import SUCCESS, nlpsol_options
-from ocp.problems.two_track_braking.nlp import numeric_vehicle
-from ocp.problems.two_track_braking.problem import parameter_vector, rolling_start, scales_function
-from ocp.problems.two_track_braking.solve import VEHICLE_BARRIER, VEHICLE_PIVOT_ORDER, polish
+from ocp.core.limits import V0_MAX, V0_MIN
+from ocp.core.options import MAX_NODES, SolverOptions
+from ocp.core.solve import SOLVED, nlpsol_options
+from ocp.core.two_track import (
+    nlp_layout,
+    numeric_vehicle,
+    parameter_vector,
+    polish,
+    rolling_start,
+    scales_function,
+    vehicle_solver_options,
+)
 from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite
@@ -183,7 +188,7 @@ class LaneChangeSolver:
     def solve(self, P, w0, vx0, delta_max, polished=False) -> tuple[np.ndarray, dict]:
         """(w, stats) of one IPOPT run from ``w0``; ``vx0`` the entry speed's (lo, hi) [m/s].
 
-        ``polished``: IPOPT with the options of :func:`ocp.problems.two_track_braking.solve.polish`
+        ``polished``: IPOPT with the options of :func:`ocp.core.two_track.polish`
         (a start near the optimum: a small barrier, bounds pushed little).
         """
         sc = self.numeric_scales(P)
@@ -209,15 +214,6 @@ def lane_change_solver(tire, course, body, points, objective, margin, solver) ->
     return _SOLVERS.get(
         key, lambda: LaneChangeSolver(tire, course, body, points, objective, margin, solver)
     )
-
-
-def lane_change_solver_options(**options) -> SolverOptions:
-    """The stop's solver options.
-
-    As :func:`ocp.problems.two_track_braking.solve.vehicle_solver_options`.
-    """
-    defaults = {"throw": False, "mumps_pivot_order": VEHICLE_PIVOT_ORDER, **VEHICLE_BARRIER}
-    return SolverOptions(**{**defaults, **options})
 
 
 def case_of(problem: LaneChangeProblem, tire, vehicle, body: VehicleBody | None = None):
@@ -269,12 +265,12 @@ def solve_lane_change(
     """
     if isinstance(nodes, bool) or not isinstance(nodes, int) or not 8 <= nodes <= MAX_NODES:
         raise ParameterError("nodes", nodes, f"must be an integer in [8, {MAX_NODES}]")
-    solver = solver or lane_change_solver_options()
+    solver = solver or vehicle_solver_options()
     if initial is None and coarse and nodes >= 2 * COARSE_MIN:
         first = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes // 2,
                                   solver=solver, body=body, replay_controls=False,
                                   refine=False, coarse=False)  # fmt: skip
-        if first.status in SUCCESS or first.status == INFEASIBLE:
+        if first.status in SOLVED or first.status == INFEASIBLE:
             initial = first
     case = case_of(problem, tire, vehicle, body)
     pace = None
@@ -293,7 +289,7 @@ def solve_lane_change(
         vx0 = (problem.v0, problem.v0)
     w, stats = bs.solve(case.P, w0, vx0, vehicle.delta_max, polished=initial is not None)
     status = str(stats["return_status"])
-    ok = status in SUCCESS
+    ok = status in SOLVED
     result = answer(bs, case, w, stats, ok, status, problem, tire, vehicle, sc, vp)
     if initial is not None:
         result = replace(result, iterations=result.iterations + initial.iterations,
@@ -323,14 +319,14 @@ def _infeasible(result, problem, tire, vehicle, nodes, solver, body) -> LaneChan
                              vehicle=vehicle, nodes=nodes, solver=solver, body=body,
                              replay_controls=False, initial=result)  # fmt: skip
     effort = {"iterations": best.iterations, "solve_time_s": best.solve_time_s}
-    if best.status in SUCCESS and v0 <= best.entry_speed_m_s:  # v0 can pass: fix it, again
+    if best.status in SOLVED and v0 <= best.entry_speed_m_s:  # v0 can pass: fix it, again
         again = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes,
                                   solver=solver, body=body, initial=best,
                                   fixed_entry=True)  # fmt: skip
-        if again.status in SUCCESS:
+        if again.status in SOLVED:
             return again
         effort = {"iterations": again.iterations, "solve_time_s": again.solve_time_s}
-    if best.status not in SUCCESS or v0 <= best.entry_speed_m_s:
+    if best.status not in SOLVED or v0 <= best.entry_speed_m_s:
         why = (
             f"the min-time NLP lowered the entry speed v0 = {v0:g} m/s to"
             f" {result.entry_speed_m_s:.4f} m/s, and max-entry-speed gave"
@@ -358,7 +354,6 @@ def _mesh_inadequate(result: LaneChangeResult) -> LaneChangeResult:
 
 def _replayed(result, bs, case, w, sc, tire, vehicle) -> LaneChangeResult:
     """``result`` with the IDAS replay of its controls (:mod:`.replay`)."""
-    from ocp.problems.two_track_braking.problem import nlp_layout
     from tmeasy_sym.model.vehicle import STATES
     from tmeasy_sym.model.vehicle_loads import WHEELS
 
