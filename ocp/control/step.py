@@ -36,7 +36,7 @@ from .formulation import (
 from .options import EstimatorOptions, NmpcOptions
 from .qp import solve_dense_qp
 
-#: Relative margin below the held torque at which a held wheel's plan is linearized.
+#: Relative margin of |TB| below the capacity at which the brake counts as holding.
 HELD_EPS = 1e-3
 
 STEP_INPUTS = ("y", "capacity_prev", "z", "P", "u_prev", "par")
@@ -44,16 +44,19 @@ STEP_OUTPUTS = ("capacity", "z_new", "P_new", "u_new", "slack", "accepted", "gap
 
 
 def held_linearization(tire, nmpc, z, ubar, par):
-    """ubar with the capacity a locked wheel does not use taken off (the RTI's point).
+    """ubar, or the released brake where the wheel is locked while the car slides.
 
     While the brake holds the wheel (|TB| < the capacity: stiction), the model does not
     depend on the capacity above |TB|, so a linearization there sees no way out of a
     lock.  Where the held wheel's slip breaks the slip bound while the bound is not
-    widened (a wheel locked while the car slides, the remaining stop longer than the
-    tire's relaxation length), the plan is linearized at the capacity the wheel uses
-    instead: each u_k at most |TB|/TBmax (a little below, on the sliding side of the
-    brake's kink).  A wheel held within the bound (the car at rest) or at the end of a
-    stop (the bound widened, where locking may be optimal) keeps its plan.
+    widened (the remaining stop longer than the tire's relaxation length), the RTI is
+    linearized at the released brake instead, u_k = U_MIN: the plan along which the
+    wheel spins back up, so that the QP sees what a release does.  Linearized just
+    below the held torque (tried first), the predicted wheel came back too slowly
+    within the horizon for the QP to prefer the release: the hmmwv tire with noise 0.02
+    on mu = 0.3 (``--seed 2``) stayed locked for 2.4 s (1.092 times the optimum), and
+    0.11 s (1.019) released.  A wheel held within the bound (the car at rest) or at the
+    end of a stop (the bound widened, where locking may be optimal) keeps its plan.
     """
     m = Model(tire, par)
     TBmax = m.scenario["TBmax"]
@@ -67,7 +70,7 @@ def held_linearization(tire, nmpc, z, ubar, par):
     # length): where it is, a locked wheel may be the optimum's and keeps its plan
     sliding = ca.logic_and(out[3] < bound, widen < 1)
     locked = ca.logic_and(used < ubar[0] * (1 - HELD_EPS), sliding)
-    return ca.if_else(locked, ca.fmax(ca.fmin(ubar, used * (1 - HELD_EPS)), U_MIN), ubar)
+    return ca.if_else(locked, ca.DM.ones(ubar.shape) * U_MIN, ubar)
 
 
 def step_function(

@@ -258,11 +258,12 @@ def test_force_floor_lifts_an_estimate_below_what_the_tire_transmits(case):
     assert lifted[False] < 0.25
 
 
-def test_a_locked_wheel_is_linearized_at_the_torque_it_uses(case):
+def test_a_locked_wheel_is_linearized_at_the_released_brake(case):
     """While the brake holds the wheel of a sliding car (the slip beyond the bound), the
-    plan's capacity above the held torque is taken off the linearization point; a rolling
-    wheel (the brake slipping) and the car at rest keep their plans."""
-    from ocp.control.step import HELD_EPS, held_linearization
+    RTI's point is the released brake (every u_k = U_MIN); a rolling wheel (the brake
+    slipping) and the car at rest keep their plans."""
+    from ocp.control.formulation import U_MIN
+    from ocp.control.step import held_linearization
 
     problem, tire, car = case
     options = NmpcOptions(nodes=5, horizon_s=0.04)
@@ -272,13 +273,11 @@ def test_a_locked_wheel_is_linearized_at_the_torque_it_uses(case):
     ubar = np.array([0.8, 0.8, 0.6, 0.9, 0.8])
     xe = 3000.0 / tire.cx  # the tire deflected by a force near its sliding force
     locked = np.array([10.0, 10.0, 0.0, -xe, 1.0])
-    out = np.array(lin(locked, ubar)).ravel()
-    held = 0.3 * 3000.0 / problem.TBmax  # about rS*Fx/TBmax
-    # every u_k above the held torque is brought to just below it
-    assert np.all(out == out[0]) and out[0] == pytest.approx(held, rel=0.1)
-    used = out[0] / (1 - HELD_EPS)
-    assert np.all(out < used) and np.all(out < ubar)
+    np.testing.assert_array_equal(np.array(lin(locked, ubar)).ravel(), np.full(5, U_MIN))
     rolling = np.array([10.0, 10.0, 9.5 / car.r, -xe, 1.0])
     np.testing.assert_array_equal(np.array(lin(rolling, ubar)).ravel(), ubar)
     rest = np.array([10.0, 0.0, 0.0, 0.0, 1.0])
     np.testing.assert_array_equal(np.array(lin(rest, ubar)).ravel(), ubar)
+    # the same lock at the end of a stop (0.1 m/s: the bound widened) keeps its plan
+    ending = np.array([10.0, 0.1, 0.0, -xe, 1.0])
+    np.testing.assert_array_equal(np.array(lin(ending, ubar)).ravel(), ubar)
