@@ -195,6 +195,10 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
     tire dynamics themselves: mu is seen through the innovations of v,
     Omega and xe wherever the force depends on mu (near and beyond the
     peak), and keeps its value (with a growing variance) where it does not.
+    Where the innovations' normalized square exceeds ``jump_nis`` (a change of
+    the road), mu's predicted variance grows by ``jump_sigma``^2 before the
+    update; with ``force_floor`` the estimate is kept at least |Fx|/FxM(mu = 1)
+    of the updated state (:class:`~ocp.control.options.EstimatorOptions`).
     """
     layout = kernel_layout(tire)
     par = ca.SX.sym("par", layout.size)

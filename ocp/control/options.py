@@ -132,7 +132,7 @@ class EstimatorOptions:
         how fast mu drifts between the jumps that ``jump_sigma`` follows.  Small
         (default 0.01): a fast walk (2.0, the default before the jump test) follows
         measurement noise, and with ``--noise 0.02`` the estimate on the hmmwv tire
-        scattered by 10 % and the wheel locked for 1 to 2 s.
+        scattered by 13 % and the wheel locked for 1 to 2 s.
     state_walk : float
         Process noise of the states per sample, as a fraction of their scales.
     measurement_floor : float

@@ -6,7 +6,9 @@ accepted, gap)``:
 1. the EKF (:func:`ocp.control.formulation.estimator_function`) from the
    last estimate ``z``, ``P`` with the capacity applied over the last
    sample and the measured state ``y``;
-2. the shift ubar = S @ u_prev (:func:`~ocp.control.formulation.shift_matrix`);
+2. the shift ubar = S @ u_prev (:func:`~ocp.control.formulation.shift_matrix`), or
+   the released brake where the wheel is locked while the car slides
+   (:func:`held_linearization`);
 3. the condensed Gauss-Newton QP at (z_new, ubar), solved by the fixed-step
    interior-point method of :mod:`ocp.control.qp` (``gap`` its final mean
    complementarity);
