@@ -27,9 +27,9 @@ The layers
   :mod:`ocp.problems.two_track_braking` (the two-track vehicle's stop,
   ``tmeasy braking --vehicle two-track``), whose searches run on
   :mod:`ocp.drive.search`; :mod:`ocp.problems.lane_change` (the ISO 3888-2
-  double lane change, ``tmeasy lane-change``).  No problem imports another
-  but for one hand-over: ``tmeasy braking --vehicle two-track`` runs the
-  two-track stop's command line from the quarter car's.  A lap-time problem (the
+  double lane change, ``tmeasy lane-change``).  No problem imports another:
+  ``tmeasy braking --vehicle two-track`` finds the two-track stop's command
+  line through an entry point (the group ``tmeasy.braking_vehicles``).  A lap-time problem (the
   two-track vehicle along a track, time as the cost) would be
   ``ocp/problems/lap/``.
 - :mod:`ocp.control`: closed-loop braking on an unknown road (``tmeasy

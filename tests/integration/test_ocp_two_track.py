@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from ocp.problems.braking.cli import TWO_TRACK_TIME_BUDGET
+from ocp.problems.two_track_braking.cli import TIME_BUDGET
 from ocp.problems.two_track_braking.problem import VehicleBrakingProblem, lower_bound
 from ocp.problems.two_track_braking.solve import solve_vehicle_braking, vehicle_transcription
 from tmeasy_sym.cli.main import main
@@ -144,7 +144,7 @@ def test_json_has_the_documented_keys(capsys, monkeypatch):
                 "replay_distance_m", "replay_relative_error", "mesh", "attempts",
                 "time_budget_s", "best_so_far"):  # fmt: skip
         assert key in data, key
-    assert data["time_budget_s"] == TWO_TRACK_TIME_BUDGET and data["best_so_far"] is False
+    assert data["time_budget_s"] == TIME_BUDGET and data["best_so_far"] is False
     assert sum(a["iterations"] for a in data["attempts"]) == data["iterations"]
     assert sum(a["time_s"] for a in data["attempts"]) == pytest.approx(data["solve_time_s"])
     assert data["success"] is True and data["nodes"] == N

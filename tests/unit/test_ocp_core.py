@@ -230,15 +230,14 @@ def test_end_time_scale_apart_from_its_value():
 
 LAYERS = ("core", "verify", "drive")
 #: What a problem may take from another problem (each problem package's docstring says
-#: what): nothing but one hand-over, ``tmeasy braking --vehicle two-track``, which runs
-#: the two-track stop's command line from the quarter car's (the ``braking`` entry point
-#: is the quarter car's; a dispatch without the import would need an entry-point group of
-#: its own).  What the problems share (the Radau pieces, options, IPOPT settings, the
+#: what): nothing (``tmeasy braking --vehicle two-track`` finds the two-track stop's
+#: command line through the entry point group ``tmeasy.braking_vehicles``).  What the
+#: problems share (the Radau pieces, options, IPOPT settings, the
 #: tire's peak, the replay's settings, the baselines' margin, the two-track vehicle's
 #: model) is in the layers.  Every problem folder has its entry, and every pair listed
 #: is used.
 SHARED = {
-    "braking": {"two_track_braking"},
+    "braking": set(),
     "lane_change": set(),
     "launch": set(),
     "two_track_braking": set(),

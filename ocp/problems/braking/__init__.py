@@ -34,10 +34,9 @@ What it takes from other packages
 - :mod:`ocp.drive`: the search over starts and meshes
   (:mod:`ocp.drive.search`) and the margin over the baselines
   (:data:`ocp.drive.driver.BASELINE_TOLERANCE`);
-- :mod:`ocp.problems.two_track_braking`: only its command line, which
-  ``tmeasy braking --vehicle two-track`` hands over to
-  (:mod:`ocp.problems.two_track_braking.cli`, imported when run): the one
-  import of one problem by another.
+- no other problem: ``tmeasy braking --vehicle two-track`` finds the
+  two-track stop's command line (:mod:`ocp.problems.two_track_braking.cli`)
+  through the entry point group ``tmeasy.braking_vehicles``.
 
 What other packages take from it: no other problem; the closed loop
 (:mod:`ocp.control`) its problem data, road, baselines and the open-loop

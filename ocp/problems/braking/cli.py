@@ -23,22 +23,25 @@ from .problem import BrakingProblem
 from .road import JUMP_WIDTH, mu_jump
 from .robust import solve_braking
 
-#: Vehicles of ``--vehicle``.
-VEHICLES = ("quarter-car", "two-track")
-#: Two-track options and their defaults (refused with the quarter car when changed).
-TWO_TRACK_ONLY = {"vehicle_set": "hmmwv", "mu_split": None, "lane": 3.5, "curve_radius": None}
+#: The vehicle of ``--vehicle`` this package stops; the others are the entry points of
+#: the group ``tmeasy.braking_vehicles`` (pyproject.toml): modules with ``ONLY`` (their
+#: options' dests and defaults, refused with the quarter car when changed),
+#: ``TIME_BUDGET`` [s], ``add_arguments(parser)`` and ``run(args, time_budget)``.
+QUARTER_CAR = "quarter-car"
+VEHICLE_GROUP = "tmeasy.braking_vehicles"
 #: Wall time [s] of ``tmeasy braking``'s search unless ``--time-budget`` says otherwise:
 #: the search measured at 31 s (an idle machine) to 74 s (a loaded one) on the slowest known
 #: case, whose adequate answer came after 3 s (issue 24); one solve takes 0.05 to 2 s.
 DEFAULT_TIME_BUDGET = 30.0
-#: The same for ``--vehicle two-track``, twice the quarter car's: one solve of the HMMWV's
-#: stop at 20 m/s took 7.7 s at the default N = 60 and 17 s at N = 100 (a warm kernel
-#: cache, a loaded two-core machine; the first build on an empty cache compiles for about
-#: 16 s more), a stop may take three starts and one refinement (N doubled), and issue 24
-#: measured one mu-split stop at 78.6 s.
-TWO_TRACK_TIME_BUDGET = 60.0
 #: Problem values ``--set`` may change besides tire and car values (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(BrakingProblem) if f.name != "friction")
+
+
+def vehicles() -> dict[str, Any]:
+    """The other vehicles of ``--vehicle``, by name: their modules (loaded)."""
+    from tmeasy_sym.extras import installed_entry_points
+
+    return {entry.name: entry.load() for entry in installed_entry_points(VEHICLE_GROUP)}
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -51,6 +54,7 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
     """
     from tmeasy_sym.cli.main import common_parser
 
+    others = vehicles()
     common = common_parser()
     for action in common._actions:
         if action.dest == "tire":
@@ -127,54 +131,37 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         default=None,
         metavar="S",
         help="wall time [s] of the search, > 0 and finite (default"
-        f" {DEFAULT_TIME_BUDGET:g}, {TWO_TRACK_TIME_BUDGET:g} with --vehicle two-track);"
-        " past it the best adequate answer so far (best_so_far), status Time_Budget, exit 3",
+        f" {DEFAULT_TIME_BUDGET:g}"
+        + "".join(f", {m.TIME_BUDGET:g} with --vehicle {n}" for n, m in others.items())
+        + "); past it the best adequate answer so far (best_so_far), status Time_Budget,"
+        " exit 3",
     )
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
-    add_vehicle_arguments(p)
+    add_vehicle_arguments(p, others)
     p.set_defaults(func=run, tire=None)
     return p
 
 
-def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``--vehicle two-track`` (:mod:`ocp.problems.two_track_braking.cli`)."""
+def add_vehicle_arguments(p: argparse.ArgumentParser, others: dict[str, Any]) -> None:
+    """``--vehicle`` and the options of the other vehicles (:func:`vehicles`)."""
     p.add_argument(
         "--vehicle",
-        choices=VEHICLES,
-        default="quarter-car",
+        choices=(QUARTER_CAR, *others),
+        default=QUARTER_CAR,
         help="the quarter car (default) or the two-track vehicle (four brake torques and"
         " the steering angle as controls)",
     )
-    p.add_argument(
-        "--vehicle-set",
-        default="hmmwv",
-        metavar="NAME_OR_FILE",
-        help="two-track only: built-in vehicle (hmmwv, paper) or vehicle TOML file, on its"
-        " own tire set unless --tire is given (default hmmwv)",
-    )
-    p.add_argument(
-        "--mu-split",
-        metavar="L,R",
-        default=None,
-        help="two-track only: friction factors of the road's left and right side (default 1,1)",
-    )
-    p.add_argument(
-        "--lane", type=float, default=3.5, help="two-track only: lane width [m] (default 3.5)"
-    )
-    p.add_argument(
-        "--curve-radius",
-        type=float,
-        default=None,
-        help="two-track only: stop in a left curve of this radius [m] (default: straight)",
-    )
+    for module in others.values():
+        module.add_arguments(p)
 
 
 def build_case(args) -> tuple[BrakingProblem, Any, Any]:
     """Problem, tire and car from the arguments (``--set`` applied last)."""
-    for name, default in TWO_TRACK_ONLY.items():
-        if getattr(args, name, default) != default:
-            flag = "--" + name.replace("_", "-")
-            raise ParameterError(flag, getattr(args, name), "needs --vehicle two-track")
+    for vehicle, module in vehicles().items():
+        for name, default in module.ONLY.items():
+            if getattr(args, name, default) != default:
+                flag = "--" + name.replace("_", "-")
+                raise ParameterError(flag, getattr(args, name), f"needs --vehicle {vehicle}")
     problem = BrakingProblem(
         v0=args.v0, slope_deg=args.slope_deg, TBmax=args.tbmax, rate=args.rate
     )
@@ -200,10 +187,10 @@ def run(args) -> dict[str, Any]:
         No adequate answer no worse than the baselines (exit 3); with ``--json``
         the summary (``success`` false) is printed first.
     """
-    if getattr(args, "vehicle", "quarter-car") == "two-track":
-        from ..two_track_braking.cli import run as run_two_track
-
-        return run_two_track(args, time_budget(args, TWO_TRACK_TIME_BUDGET))
+    vehicle = getattr(args, "vehicle", QUARTER_CAR)
+    if vehicle != QUARTER_CAR:
+        module = vehicles()[vehicle]
+        return module.run(args, time_budget(args, module.TIME_BUDGET))
     budget = time_budget(args)
     problem, tire, car = build_case(args)
     transcription = None if args.nodes is None else TranscriptionOptions(nodes=args.nodes)
@@ -225,7 +212,7 @@ def run(args) -> dict[str, Any]:
 
 def time_budget(args, default: float = DEFAULT_TIME_BUDGET) -> float:
     """``--time-budget`` [s] (``default`` where not given: DEFAULT_TIME_BUDGET, the quarter
-    car's, or TWO_TRACK_TIME_BUDGET), checked.
+    car's, or the other vehicle's TIME_BUDGET), checked.
 
     Raises
     ------

@@ -10,7 +10,8 @@ the plot (:mod:`.plotting`) and the command line (:mod:`.cli`, run by
 What it takes from other packages
 ---------------------------------
 No other problem (``tmeasy braking --vehicle two-track`` comes to it from
-:mod:`ocp.problems.braking.cli`, which imports :mod:`.cli`).
+:mod:`ocp.problems.braking.cli` through the entry point ``two-track`` of the
+group ``tmeasy.braking_vehicles``, which names :mod:`.cli`).
 
 - :mod:`ocp.core`: the vehicle's parameters, scaled model, start and solver
   settings (:mod:`ocp.core.two_track`, which the lane change uses too), the

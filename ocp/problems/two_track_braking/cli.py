@@ -1,5 +1,10 @@
 """``tmeasy braking --vehicle two-track``: the two-track vehicle's optimal stop.
 
+Found by the quarter car's command line through the entry point ``two-track =
+"ocp.problems.two_track_braking.cli"`` of the group ``tmeasy.braking_vehicles``
+(pyproject.toml): this module's :data:`ONLY`, :data:`TIME_BUDGET`,
+:func:`add_arguments` and :func:`run` are what that command takes.
+
 The vehicle is ``--vehicle-set`` (default ``hmmwv``, or a vehicle TOML file)
 on its own tire set unless ``--tire`` is given; ``--set`` takes the tire's
 and the vehicle's fields and the problem's (:class:`.problem.VehicleBrakingProblem`).
@@ -20,10 +25,48 @@ from ...core.two_track import vehicle_solver_options
 from .problem import VehicleBrakingProblem
 from .solve import DEFAULT_NODES, solve_vehicle_braking, vehicle_transcription
 
+#: Wall time [s] of ``tmeasy braking --vehicle two-track``'s search unless
+#: ``--time-budget`` says otherwise, twice the quarter car's: one solve of the HMMWV's
+#: stop at 20 m/s took 7.7 s at the default N = 60 and 17 s at N = 100 (a warm kernel
+#: cache, a loaded two-core machine; the first build on an empty cache compiles for about
+#: 16 s more), a stop may take three starts and one refinement (N doubled), and issue 24
+#: measured one mu-split stop at 78.6 s.
+TIME_BUDGET = 60.0
+#: This vehicle's options and their defaults (the quarter car refuses them when changed).
+ONLY = {"vehicle_set": "hmmwv", "mu_split": None, "lane": 3.5, "curve_radius": None}
 #: Problem values ``--set`` may change (numbers only).
 PROBLEM_NAMES = tuple(f.name for f in fields(VehicleBrakingProblem) if f.name != "curve_radius")
 #: Quarter-car options that have no meaning for the vehicle, with their defaults.
 QUARTER_CAR_ONLY = {"slope_deg": 0.0, "tbmax": 2000.0, "rate": None, "mu_jump": None}
+
+
+def add_arguments(p) -> None:
+    """This vehicle's options of ``tmeasy braking`` (defaults: :data:`ONLY`)."""
+    p.add_argument(
+        "--vehicle-set",
+        default=ONLY["vehicle_set"],
+        metavar="NAME_OR_FILE",
+        help="two-track only: built-in vehicle (hmmwv, paper) or vehicle TOML file, on its"
+        " own tire set unless --tire is given (default hmmwv)",
+    )
+    p.add_argument(
+        "--mu-split",
+        metavar="L,R",
+        default=ONLY["mu_split"],
+        help="two-track only: friction factors of the road's left and right side (default 1,1)",
+    )
+    p.add_argument(
+        "--lane",
+        type=float,
+        default=ONLY["lane"],
+        help="two-track only: lane width [m] (default 3.5)",
+    )
+    p.add_argument(
+        "--curve-radius",
+        type=float,
+        default=ONLY["curve_radius"],
+        help="two-track only: stop in a left curve of this radius [m] (default: straight)",
+    )
 
 
 def mu_split(text: str | None) -> tuple[float, float]:
