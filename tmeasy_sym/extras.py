@@ -46,11 +46,18 @@ def require_extra(module: str, extra: str, what: str | None = None) -> ModuleTyp
 
 
 @functools.cache
+def _all_entry_points():
+    """Every installed distribution's entry points, read once per process."""
+    return entry_points()
+
+
+@functools.cache
 def installed_entry_points(group: str) -> tuple[EntryPoint, ...]:
     """The entry points of ``group`` in the installed distributions, sorted by name.
 
-    Read once per process: reading every distribution's metadata takes some
-    20 ms, and the command line asks for two groups each time it builds its
-    parser.
+    The distributions' metadata is read once per process for all groups:
+    reading it takes 10 to 20 ms, and the command line asks for three groups
+    each time it builds its parser (``entry_points(group=...)`` read it anew
+    for each).
     """
-    return tuple(sorted(entry_points(group=group), key=lambda e: e.name))
+    return tuple(sorted(_all_entry_points().select(group=group), key=lambda e: e.name))
