@@ -196,9 +196,10 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
     Omega and xe wherever the force depends on mu (near and beyond the
     peak), and keeps its value (with a growing variance) where it does not.
     Where the innovations' normalized square exceeds ``jump_nis`` (a change of
-    the road), mu's predicted variance grows by ``jump_sigma``^2 before the
-    update; with ``force_floor`` the estimate is kept at least |Fx|/FxM(mu = 1)
-    of the updated state (:class:`~ocp.control.options.EstimatorOptions`).
+    the road), mu's variance grows by ``jump_sigma``^2 (it acts from the next
+    sample on: this sample's gain does not read it); with ``force_floor`` the
+    estimate is kept at least |Fx|/FxM(mu = 1) of the updated state
+    (:class:`~ocp.control.options.EstimatorOptions`).
     """
     layout = kernel_layout(tire)
     par = ca.SX.sym("par", layout.size)
@@ -219,11 +220,13 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
     S = Hm @ P_pred @ Hm.T + R
     if est.jump_sigma:
         # a change of the road: innovations beyond what the noise explains (their
-        # normalized square above jump_nis) open mu's variance by jump_sigma^2 at once
+        # normalized square above jump_nis) open mu's variance by jump_sigma^2.  Neither
+        # S nor this sample's gain reads P[4, 4] (only mu's covariance with the measured
+        # states), so the opened variance acts from the next sample on, where the
+        # prediction's Jacobian couples it into the states and their innovations move mu.
         nu = y - z_pred[:4]
         nis = ca.dot(nu, ca.solve(S, nu))
         P_pred[4, 4] += ca.if_else(nis > est.jump_nis, est.jump_sigma**2, 0.0)
-        S = Hm @ P_pred @ Hm.T + R
     K = ca.solve(S, Hm @ P_pred).T
     z_new = z_pred + K @ (y - z_pred[:4])
     IKH = ca.SX.eye(5) - K @ Hm

@@ -143,9 +143,10 @@ class EstimatorOptions:
     jump_sigma : float
         A change of the road: where the innovations' normalized square (the
         measured state against the prediction, in the units of its covariance S)
-        exceeds ``jump_nis``, mu's variance grows by jump_sigma^2 before that
-        sample's update, so a jump is followed within a few samples while mu
-        stays steady under noise.  0 turns the test off.
+        exceeds ``jump_nis``, mu's variance grows by jump_sigma^2 (from the next
+        sample on: that sample's gain reads only mu's covariance with the measured
+        states), so a jump is followed within a few samples while mu stays steady
+        under noise.  0 turns the test off.
     jump_nis : float
         Threshold of the test: 23.5 is chi-square with 4 degrees of freedom at
         1 - 1e-4 (a false alarm every 10,000 samples of pure noise, 20 s at 2 ms).
