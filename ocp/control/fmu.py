@@ -56,7 +56,7 @@ from tmeasy_sym.params.sets import paper_quarter_car
 from tmeasy_sym.params.tires import load_tire
 
 from ..problems.braking.problem import BrakingProblem
-from .formulation import Model, kernel_layout
+from .formulation import Z_SIZE, Model, kernel_layout
 from .loop import scenario_values
 from .options import EstimatorOptions, NmpcOptions
 from .step import step_function
@@ -170,7 +170,13 @@ def abs_fmu_model(
     floor = ca.fmax(model.scenario["noise"], estimator.measurement_floor)
     P0 = ca.diag(ca.vertcat((floor * model.scales()) ** 2, estimator.mu_sigma0**2))
     s0 = ca.vertcat(
-        0.0, u[:4], p[n_par - 1], ca.densify(ca.reshape(P0, 25, 1)), ca.DM.zeros(N), 0.0
+        0.0,
+        u[:4],
+        p[n_par - 1],
+        ca.DM.zeros(Z_SIZE - 5),
+        ca.densify(ca.reshape(P0, 25, 1)),
+        ca.DM.zeros(N),
+        0.0,
     )
     init = ca.Function("nmpc_fmu_init", [u, p], [s0], ["u", "p"], ["s"], {"cse": True})
 
@@ -184,14 +190,15 @@ def abs_fmu_model(
         {"cse": True},
     )
 
-    s = ca.MX.sym("s", 1 + 5 + 25 + N + 1)
+    nz = Z_SIZE
+    s = ca.MX.sym("s", 1 + nz + 25 + N + 1)
     um, pm = ca.MX.sym("u", len(INPUTS)), ca.MX.sym("p", n_par)
-    cap_prev, z_prev, P_prev = s[0], s[1:6], s[6:31]
-    u_prev, refused = s[31 : 31 + N], s[31 + N]
+    cap_prev, z_prev, P_prev = s[0], s[1 : 1 + nz], s[1 + nz : 26 + nz]
+    u_prev, refused = s[26 + nz : 26 + nz + N], s[26 + nz + N]
     parm = ca.vertcat(um[4], pm[: n_par - 1])
     cap, z_new, P_new, u_new, slack, ok, gap = F(um[:4], cap_prev, z_prev, P_prev, u_prev, parm)
     refused = refused + (1 - ok)
-    sx_est, sx_pred = slips(z_new, cap, um, pm)
+    sx_est, sx_pred = slips(z_new[:5], cap, um, pm)
     s_next = ca.vertcat(cap, z_new, P_new, u_new, refused)
     y = ca.vertcat(cap, z_new[4], z_new[:4], sx_est, sx_pred, slack, ok, gap, refused)
     step = ca.Function("nmpc_fmu_step", [s, um, pm], [s_next, y], ["s", "u", "p"], ["s_next", "y"])

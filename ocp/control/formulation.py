@@ -68,6 +68,8 @@ at the end of the stop, where the slip is free and grows fast in u as v falls.
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
@@ -184,11 +186,23 @@ class Model:
         return ca.vertcat(self.scenario["x_ref"], v_ref, v_ref / self.car["r"], xe_ref)
 
 
+#: Entries of the filter's state z: the estimate (x, v, Omega, xe, mu) and the running
+#: mean of the whitened innovations (4) that the drift test reads.
+Z_SIZE = 9
+
+
+def initial_estimate(y, mu: float) -> np.ndarray:
+    """The filter's state z at the first sample: the measured state y, the prior mu and
+    no innovations yet."""
+    return np.concatenate([np.asarray(y, dtype=float).ravel(), [float(mu)], np.zeros(4)])
+
+
 def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOptions):
     """The EKF step ``(y, capacity, z, P, par) -> (z_new, P_new)``.
 
-    z = (x, v, Omega, xe, mu), P its covariance (5x5, column-major in a
-    vector of 25).  Predict over one sample Ts with the capacity [N m]
+    z = (x, v, Omega, xe, mu, and the whitened innovations' running mean, 4)
+    (:data:`Z_SIZE`, :func:`initial_estimate`), P the covariance of the estimate
+    (5x5, column-major in a vector of 25).  Predict over one sample Ts with the capacity [N m]
     applied during it (RK4, mu a random walk of ``mu_walk``*sqrt(Ts)), then
     update with the measured state y (all four states; R =
     (max(noise, floor)*scale)^2).  The measurement model is the wheel and
@@ -197,7 +211,10 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
     peak), and keeps its value (with a growing variance) where it does not.
     Where the innovations' normalized square exceeds ``jump_nis`` (a change of
     the road), mu's variance grows by ``jump_sigma``^2 (it acts from the next
-    sample on: this sample's gain does not read it); with ``force_floor`` the
+    sample on: this sample's gain does not read it), and so it does where the
+    innovations' running mean over ``jump_window`` samples lies beyond what the
+    noise explains (a change no single sample shows); one sample lowers the
+    estimate by at most the factor ``mu_fall_max``; with ``force_floor`` the
     estimate is kept at least |Fx|/FxM(mu = 1) of the updated state
     (:class:`~ocp.control.options.EstimatorOptions`).
     """
@@ -205,12 +222,13 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
     par = ca.SX.sym("par", layout.size)
     m = Model(tire, par)
     y, cap = ca.SX.sym("y", 4), ca.SX.sym("capacity")
-    z, Pv = ca.SX.sym("z", 5), ca.SX.sym("P", 25)
+    z, Pv = ca.SX.sym("z", Z_SIZE), ca.SX.sym("P", 25)
     P = ca.reshape(Pv, 5, 5)
     mu = z[4]
+    mean = z[5:9]
     state_next = m.rk4(z[:4], cap, mu, nmpc.sample_s, 1)
     z_pred = ca.vertcat(state_next, mu)
-    A = ca.jacobian(z_pred, z)
+    A = ca.jacobian(z_pred, z[:5])
     scale = m.scales()
     q = ca.vertcat((est.state_walk * scale) ** 2, est.mu_walk**2 * nmpc.sample_s)
     P_pred = A @ P @ A.T + ca.diag(q)
@@ -226,9 +244,28 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
         # prediction's Jacobian couples it into the states and their innovations move mu.
         nu = y - z_pred[:4]
         nis = ca.dot(nu, ca.solve(S, nu))
-        P_pred[4, 4] += ca.if_else(nis > est.jump_nis, est.jump_sigma**2, 0.0)
+        alarm = nis > est.jump_nis
+        if est.jump_window:
+            # the drift test: the running mean of the whitened innovations (L^-1 nu, S =
+            # L L'), N(0, I*lam/(2 - lam)) under noise alone, normalized to chi-square(4)
+            lam = 2.0 / (est.jump_window + 1)
+            white = ca.solve(ca.chol(S).T, nu)
+            mean = (1 - lam) * mean + lam * white
+            drift = ca.dot(mean, mean) * (2 - lam) / lam
+            # only where the mean says the road is better than the estimate: the
+            # direction of mu's gain, P[4, :4] S^-1 (L mean)
+            rising = ca.dot(P_pred[4, :4].T, ca.solve(S, ca.chol(S).T @ mean)) > 0
+            fired = ca.logic_and(drift > est.jump_nis, rising)
+            alarm = ca.logic_or(alarm, fired)
+            mean = ca.if_else(fired, ca.DM.zeros(4), mean)
+        P_pred[4, 4] += ca.if_else(alarm, est.jump_sigma**2, 0.0)
     K = ca.solve(S, Hm @ P_pred).T
     z_new = z_pred + K @ (y - z_pred[:4])
+    if math.isfinite(est.mu_fall_max):
+        # an estimate too low is not seen below the peak slip (the force does not depend
+        # on mu there), one too high is (the wheel slides): one sample lowers it by at
+        # most a factor mu_fall_max
+        z_new[4] = ca.fmax(z_new[4], z_pred[4] / est.mu_fall_max)
     IKH = ca.SX.eye(5) - K @ Hm
     P_new = IKH @ P_pred @ IKH.T + K @ R @ K.T
     P_new = 0.5 * (P_new + P_new.T)
@@ -240,7 +277,7 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
             z_new[:4], 0.0, cap, m.scenario["alpha"], m.tire_with(z_new[4]), m.p_car
         )[1]
         floor = ca.fmax(floor, ca.fabs(Fx) / m.peak(1.0)[1])
-    z_new = ca.vertcat(z_new[:4], ca.fmin(ca.fmax(z_new[4], floor), est.mu_max))
+    z_new = ca.vertcat(z_new[:4], ca.fmin(ca.fmax(z_new[4], floor), est.mu_max), mean)
     return ca.Function(
         "nmpc_ekf",
         [y, cap, z, Pv, par],

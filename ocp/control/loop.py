@@ -30,7 +30,7 @@ from ..problems.braking.problem import (
     friction_ratio,
     stop_bound,
 )
-from .formulation import Model, kernel_layout
+from .formulation import Model, initial_estimate, kernel_layout
 from .kernel import compiled_step
 from .options import EstimatorOptions, NmpcOptions
 from .plant import Plant, measure
@@ -123,7 +123,7 @@ class Controller:
     def __call__(self, y: np.ndarray) -> tuple[float, float]:
         """(capacity [N m], mu estimate) for the measured state y."""
         if self.z is None:
-            self.z = np.append(y, self.mu0)
+            self.z = initial_estimate(y, self.mu0)
         cap, self.z, self.P, self.u, _, ok, _ = self.step(
             y, self.capacity, self.z, self.P, self.u, self.par
         )

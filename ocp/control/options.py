@@ -119,7 +119,9 @@ class NmpcOptions:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class EstimatorOptions:
-    """The extended Kalman filter on (x, v, Omega, xe, mu) (:mod:`ocp.control.estimator`).
+    """The extended Kalman filter on (x, v, Omega, xe, mu).
+
+    :func:`~ocp.control.formulation.estimator_function` builds it from these options.
 
     Attributes
     ----------
@@ -157,6 +159,22 @@ class EstimatorOptions:
         fell too low (a false alarm, noise) would hold the slip there, where nothing
         shows it wrong: the paper tire on mu = 0.3 with noise 0.02 then crept at
         5 m/s with the estimate at mu_min.
+    mu_fall_max : float
+        The largest factor by which one sample lowers the estimate (default 1.5; inf:
+        no limit); it rises without limit.  An estimate too low is not seen below the
+        peak slip, one too high is (the wheel slides beyond the peak).  Without it a
+        first measurement 2.5 standard deviations off (``--seed 3``) took the estimate
+        to mu_min in one update, and the hmmwv tire on mu = 0.3 stopped at 1.34 times
+        the optimum; a drop 1.0 -> 0.3 takes three samples.
+    jump_window : int
+        Samples W of the drift test (default 25, 50 ms at 2 ms; 0 turns it off): the
+        whitened innovations' running mean (weight 2/(W + 1)), its square normalized
+        by its variance under noise alone, against ``jump_nis``.  It sees a change of
+        the road that no single sample shows: a rise 0.3 -> 1.0 under noise 0.02 moves
+        each sample's innovation by about one standard deviation, and without the test
+        the estimate took 0.5 s and more to follow it (up to 1.5 times the optimum's
+        stop, ``--seed 2, 3, 5``).  Where it fires, mu's variance opens as with a
+        single sample's alarm and the mean starts anew.
     """
 
     mu_guess: float | None = None
@@ -169,6 +187,8 @@ class EstimatorOptions:
     jump_sigma: float = 1.0
     jump_nis: float = 23.5
     force_floor: bool = True
+    mu_fall_max: float = 1.5
+    jump_window: int = 25
 
     def __post_init__(self) -> None:
         if self.mu_guess is not None:
@@ -179,5 +199,11 @@ class EstimatorOptions:
         if not (math.isfinite(self.jump_sigma) and self.jump_sigma >= 0):
             raise ParameterError("jump_sigma", self.jump_sigma, "must be finite and >= 0")
         _positive("jump_nis", self.jump_nis)
+        if not (isinstance(self.mu_fall_max, (int, float)) and self.mu_fall_max > 1):
+            raise ParameterError("mu_fall_max", self.mu_fall_max, "must be > 1 (inf: no limit)")
+        if not (isinstance(self.jump_window, int) and 0 <= self.jump_window <= 10_000):
+            raise ParameterError(
+                "jump_window", self.jump_window, "must be an integer from 0 to 10000"
+            )
         if not self.mu_max > self.mu_min:
             raise ParameterError("mu_max", self.mu_max, f"must exceed mu_min = {self.mu_min}")

@@ -28,6 +28,7 @@ from tmeasy_sym.params.parameters import TireParameters
 
 from .formulation import (
     U_MIN,
+    Z_SIZE,
     Model,
     estimator_function,
     kernel_layout,
@@ -83,14 +84,14 @@ def step_function(
     ekf = estimator_function(tire, nmpc, estimator)
     data = qp_data_function(tire, nmpc)
     y, cap_prev = ca.SX.sym("y", 4), ca.SX.sym("capacity_prev")
-    z, P = ca.SX.sym("z", 5), ca.SX.sym("P", 25)
+    z, P = ca.SX.sym("z", Z_SIZE), ca.SX.sym("P", 25)
     u_prev = ca.SX.sym("u_prev", N)
     par = ca.SX.sym("par", kernel_layout(tire).size)
     z_new, P_new = ekf(y, cap_prev, z, P, par)
     ubar = ca.mtimes(ca.DM(shift_matrix(nmpc)), u_prev)
     TBmax = kernel_layout(tire).unpack(par)["TBmax"]
     ubar = held_linearization(tire, nmpc, z_new, ubar, par)
-    H, g, A, lba, lbx, ubx = data(z_new, ubar, cap_prev / TBmax, par)
+    H, g, A, lba, lbx, ubx = data(z_new[:5], ubar, cap_prev / TBmax, par)
     du, gap = solve_dense_qp(H, g, A, lba, lbx, ubx)
     # The interior-point iterate after a fixed count may violate the rows a little (an
     # unconverged QP): the slack is raised to what the rows need, so the step is always a

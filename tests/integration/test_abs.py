@@ -18,6 +18,7 @@ import tmeasy_sym.cli.main as cli
 from ocp.control import NmpcOptions, run_abs
 from ocp.control.formulation import Model, kernel_layout
 from ocp.control.loop import scenario_values
+from ocp.control.options import EstimatorOptions
 from ocp.problems.braking.baselines import slip_controller
 from ocp.problems.braking.problem import BrakingProblem
 from ocp.problems.braking.road import mu_jump
@@ -94,6 +95,26 @@ def test_noisy_measurements_on_the_hmmwv_tire_do_not_lock_the_wheel():
     best = solve_braking(problem, tire=tire, car=car).stopping_distance_m
     assert run.stopping_distance_m <= 1.05 * best
     assert run.wheel_lock_time_s < 0.3 and run.held
+
+
+def test_a_rise_of_the_road_under_noise_is_followed():
+    """The road rises 0.3 -> 1.0 at 5 m, noise 0.02: each sample's innovation is about one
+    standard deviation off, which the single-sample test does not see; the drift test
+    (``EstimatorOptions.jump_window``) does, and the stop is within 3 % of the optimum.
+    Without it the estimate stayed near 0.3 for most of the stop (1.335 times the optimum
+    here; 1.09 to 1.61 over the seeds 0 to 5 on both tires)."""
+    tire, car = load_tire("paper"), paper_quarter_car()
+    problem = BrakingProblem(
+        v0=V0, slope_deg=0.0, TBmax=2000.0, friction=mu_jump("5:0.3,1.0", tire)
+    )
+    best = solve_braking(problem, tire=tire, car=car).stopping_distance_m
+    ratio = {}
+    for window in (EstimatorOptions().jump_window, 0):
+        est = EstimatorOptions(jump_window=window)
+        run = run_abs(problem, tire=tire, car=car, options=COARSE, estimator=est, noise=0.02)
+        ratio[window] = run.stopping_distance_m / best
+    assert ratio[25] <= 1.03
+    assert ratio[0] > 1.1
 
 
 @pytest.fixture

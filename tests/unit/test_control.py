@@ -11,6 +11,7 @@ import pytest
 
 from ocp.control.formulation import (
     estimator_function,
+    initial_estimate,
     kernel_layout,
     qp_data_function,
     shift_matrix,
@@ -18,7 +19,7 @@ from ocp.control.formulation import (
 from ocp.control.kernel import compiled_step
 from ocp.control.loop import Controller
 from ocp.control.options import EstimatorOptions, NmpcOptions
-from ocp.control.plant import Plant
+from ocp.control.plant import Plant, measure
 from ocp.control.qp import solve_dense_qp
 from ocp.control.step import step_function
 from ocp.problems.braking.problem import BrakingProblem, free_rolling_state
@@ -51,7 +52,7 @@ def test_estimator_converges_to_the_road_friction(case, mu_road):
     ekf = estimator_function(tire, options, est)
     par = _par(problem, tire, car)
     x = free_rolling_state(problem, tire, car)
-    z = np.append(x, 1.0)
+    z = initial_estimate(x, 1.0)
     P = np.diag([1e-6, 1e-6, 1e-6, 1e-10, est.mu_sigma0**2]).ravel()
     cap = 0.0
     for _ in range(100):  # 0.2 s
@@ -70,7 +71,7 @@ def test_estimator_keeps_mu_where_the_force_does_not_depend_on_it(case):
     ekf = estimator_function(tire, options, est)
     par = _par(problem, tire, car)
     x = free_rolling_state(problem, tire, car)
-    z, P = np.append(x, 1.0), np.diag([1e-6, 1e-6, 1e-6, 1e-10, 0.09]).ravel()
+    z, P = initial_estimate(x, 1.0), np.diag([1e-6, 1e-6, 1e-6, 1e-10, 0.09]).ravel()
     for _ in range(50):
         z, P = (np.array(v).ravel() for v in ekf(x, 0.0, z, P, par))
         x = plant.step(x, 0.0)
@@ -117,7 +118,7 @@ def test_generated_step_agrees_with_the_python_step(case):
     x = free_rolling_state(problem, tire, car)
     checked = 0
     for k in range(40):
-        args = (x, law.capacity, np.append(x, law.mu0) if law.z is None else law.z, law.P,
+        args = (x, law.capacity, initial_estimate(x, law.mu0) if law.z is None else law.z, law.P,
                 law.u, law.par)  # fmt: skip
         if k % 8 == 0:
             vm = [np.array(v).ravel() for v in F(*args)]
@@ -174,6 +175,20 @@ def test_options_refuse_bad_values(kwargs, field):
         NmpcOptions(**kwargs)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"mu_fall_max": 1.0}, "mu_fall_max"),
+        ({"mu_fall_max": float("nan")}, "mu_fall_max"),
+        ({"jump_window": -1}, "jump_window"),
+        ({"jump_window": 2.5}, "jump_window"),
+    ],
+)
+def test_estimator_options_refuse_bad_values(kwargs, field):
+    with pytest.raises(ParameterError, match=field):
+        EstimatorOptions(**kwargs)
+
+
 def _settled_ekf(problem, tire, car, est, mu_road, samples=100, cap=1500.0):
     """The EKF and the plant after ``samples`` at a capacity beyond the peak on mu_road."""
     options = NmpcOptions()
@@ -181,7 +196,7 @@ def _settled_ekf(problem, tire, car, est, mu_road, samples=100, cap=1500.0):
     ekf = estimator_function(tire, options, est)
     par = _par(problem, tire, car)
     x = free_rolling_state(problem, tire, car)
-    z = np.append(x, mu_road)
+    z = initial_estimate(x, mu_road)
     P = np.diag([1e-6, 1e-6, 1e-6, 1e-10, 1e-4]).ravel()
     for _ in range(samples):
         z, P = (np.array(v).ravel() for v in ekf(x, cap, z, P, par))
@@ -228,7 +243,7 @@ def test_estimate_steady_under_measurement_noise(case):
         plant = Plant(replace(tire, mu=0.5), car, None, 0.0, options.sample_s)
         ekf = estimator_function(tire, options, est)
         x = free_rolling_state(problem, tire, car)
-        z, P = np.append(x, 0.5), np.diag([*(0.02 * scale) ** 2, 1e-4]).ravel()
+        z, P = initial_estimate(x, 0.5), np.diag([*(0.02 * scale) ** 2, 1e-4]).ravel()
         mus = []
         for k in range(300):
             y = x + 0.02 * scale * rng.standard_normal(4)
@@ -281,3 +296,69 @@ def test_a_locked_wheel_is_linearized_at_the_released_brake(case):
     # the same lock at the end of a stop (0.1 m/s: the bound widened) keeps its plan
     ending = np.array([10.0, 0.1, 0.0, -xe, 1.0])
     np.testing.assert_array_equal(np.array(lin(ending, ubar)).ravel(), ubar)
+
+
+def test_one_sample_lowers_the_estimate_by_at_most_mu_fall_max():
+    """The hmmwv tire rolling free on mu = 0.3 with noise 0.02 (``--seed 3``, a first
+    measurement 2.5 standard deviations off): the filter started from it blames the
+    start's wrong slip on mu.  Limited to a fall of 1.5 per sample the estimate stays
+    above 0.15; without the limit it falls to mu_min at once and stays below 0.1 (free
+    rolling shows nothing of mu): the hmmwv stop on mu = 0.3 was 1.34 times the optimum."""
+    tire, car = replace(load_tire("hmmwv"), mu=0.3), paper_quarter_car()
+    problem = BrakingProblem(v0=20.0, slope_deg=0.0, TBmax=2000.0)
+    options = NmpcOptions()
+    lowest = {}
+    for limit in (EstimatorOptions().mu_fall_max, float("inf")):
+        est = EstimatorOptions(mu_fall_max=limit)
+        law = Controller(problem, tire, car, options, est, 0.02, compiled=False)
+        ekf = estimator_function(tire, options, est)
+        plant = Plant(tire, car, None, 0.0, options.sample_s)
+        x = free_rolling_state(problem, tire, car)
+        rng = np.random.default_rng(3)
+        z, P = initial_estimate(measure(x, law.scale, 0.02, rng), 0.3), law.P
+        mus = []
+        for _ in range(50):
+            y = measure(x, law.scale, 0.02, rng)
+            z, P = (np.array(v).ravel() for v in ekf(y, 0.0, z, P, law.par))
+            x = plant.step(x, 0.0)
+            mus.append(z[4])
+        lowest[limit] = min(mus)
+    assert lowest[1.5] > 0.15
+    assert lowest[float("inf")] < 0.1
+
+
+def test_drift_test_sees_a_change_no_single_sample_shows(case):
+    """Braking below the peak on mu = 0.5 with noise 0.02: pure noise opens mu's variance
+    in none of 200 samples.  A tire deflected by 1.25 standard deviations more than the
+    estimate explains (as after a rise of the road, where each sample's innovation is
+    about one standard deviation off): the drift test (``jump_window``) opens mu's
+    variance within 100 samples (62) and the estimate rises; the single-sample test
+    alone does not in 200."""
+    problem, tire, car = case
+    options = NmpcOptions()
+    cap = 0.4 * tire.characteristic_at("x", car.m * car.g)[1] * car.r  # 0.8 of the peak
+    opened = {}
+    for window in (EstimatorOptions().jump_window, 0):
+        est = EstimatorOptions(jump_window=window)
+        scale = Controller(problem, tire, car, options, est, 0.02, compiled=False).scale
+        par = _par(problem, tire, car, noise=0.02)
+        ekf = estimator_function(tire, options, est)
+        plant = Plant(replace(tire, mu=0.5), car, None, 0.0, options.sample_s)
+        x = free_rolling_state(problem, tire, car)
+        rng = np.random.default_rng(1)
+        z, P = initial_estimate(x, 0.5), np.diag([*(0.02 * scale) ** 2, 1e-4]).ravel()
+        for offset in (0.0, -0.025):  # noise alone, then the deflection's offset
+            first = None
+            for k in range(200):
+                before = P[24]
+                y = measure(x, scale, 0.02, rng) + np.array([0, 0, 0, offset * scale[3]])
+                z, P = (np.array(v).ravel() for v in ekf(y, cap, z, P, par))
+                x = plant.step(x, cap)
+                if first is None and P[24] > 10 * before:
+                    first = k
+            opened[window, offset] = (first, z[4])
+    assert opened[25, 0.0][0] is None and opened[0, 0.0][0] is None
+    first, mu = opened[25, -0.025]
+    assert first is not None and first < 100 and mu > 0.6
+    first, mu = opened[0, -0.025]
+    assert first is None and mu < 0.52
