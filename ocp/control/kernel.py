@@ -68,7 +68,10 @@ class CompiledStep:
     def load(self, *args) -> None:
         """Copy the inputs into the library's input buffers."""
         for buf, a in zip(self.inputs, args, strict=True):
-            buf[:] = np.ravel(np.asarray(a, dtype=float), order="F")
+            if type(a) is np.ndarray and a.shape == buf.shape and a.dtype == buf.dtype:
+                buf[:] = a  # the loop's own vectors: no conversion
+            else:
+                buf[:] = np.ravel(np.asarray(a, dtype=float), order="F")
 
     def run(self) -> None:
         """One call of the C function on the loaded inputs (outputs in ``self.outputs``)."""
