@@ -169,7 +169,10 @@ class EstimatorOptions:
     jump_window : int
         Samples W of the drift test (default 25, 50 ms at 2 ms; 0 turns it off): the
         whitened innovations' running mean (weight 2/(W + 1)), its square normalized
-        by its variance under noise alone, against ``jump_nis``.  It sees a change of
+        by its variance under noise alone, against ``jump_nis``, where the mean would
+        raise mu (the sign of mu's gain on it).  Both ways, it fired at low speed,
+        where the slip's noise biases the prediction, and the estimate fell to mu_min
+        in 25 samples (the paper tire on mu = 0.3, ``--seed 4``).  It sees a change of
         the road that no single sample shows: a rise 0.3 -> 1.0 under noise 0.02 moves
         each sample's innovation by about one standard deviation, and without the test
         the estimate took 0.5 s and more to follow it (up to 1.5 times the optimum's

@@ -338,7 +338,7 @@ def test_drift_test_sees_a_change_no_single_sample_shows(case):
     options = NmpcOptions()
     cap = 0.4 * tire.characteristic_at("x", car.m * car.g)[1] * car.r  # 0.8 of the peak
     opened = {}
-    for window in (EstimatorOptions().jump_window, 0):
+    for window, offset in ((25, -0.025), (0, -0.025)):
         est = EstimatorOptions(jump_window=window)
         scale = Controller(problem, tire, car, options, est, 0.02, compiled=False).scale
         par = _par(problem, tire, car, noise=0.02)
@@ -347,18 +347,18 @@ def test_drift_test_sees_a_change_no_single_sample_shows(case):
         x = free_rolling_state(problem, tire, car)
         rng = np.random.default_rng(1)
         z, P = initial_estimate(x, 0.5), np.diag([*(0.02 * scale) ** 2, 1e-4]).ravel()
-        for offset in (0.0, -0.025):  # noise alone, then the deflection's offset
+        for phase in (0.0, offset):  # noise alone, then the deflection's offset
             first = None
             for k in range(200):
                 before = P[24]
-                y = measure(x, scale, 0.02, rng) + np.array([0, 0, 0, offset * scale[3]])
+                y = measure(x, scale, 0.02, rng) + np.array([0, 0, 0, phase * scale[3]])
                 z, P = (np.array(v).ravel() for v in ekf(y, cap, z, P, par))
                 x = plant.step(x, cap)
                 if first is None and P[24] > 10 * before:
                     first = k
-            opened[window, offset] = (first, z[4])
-    assert opened[25, 0.0][0] is None and opened[0, 0.0][0] is None
-    first, mu = opened[25, -0.025]
+            opened[window, offset, phase] = (first, z[4])
+    assert all(opened[w, o, 0.0][0] is None for w, o, _ in opened)
+    first, mu = opened[25, -0.025, -0.025]
     assert first is not None and first < 100 and mu > 0.6
-    first, mu = opened[0, -0.025]
+    first, mu = opened[0, -0.025, -0.025]
     assert first is None and mu < 0.52
