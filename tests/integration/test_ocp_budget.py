@@ -193,3 +193,20 @@ def test_the_slow_case_keeps_its_answer_without_the_hopeless_start(slow_case):
         ("previous mesh", 320),
         ("locked wheel, slip bound lifted", 320),
     ]
+
+
+def test_a_long_stop_gets_the_mesh_its_rule_asks_for():
+    """20 m/s on -20 deg, mu 0.5, TBmax 3000 N m: a 31 s stop, for which the default mesh's
+    rule (1.5 intervals per relaxation time) asks 987 intervals.  Clipped to 320 (the cap
+    before), the slip controller's and the locked wheel's starts ran to IPOPT's iteration
+    limit and the search ended at its 30 s budget with no adequate answer; at 640 the
+    first start converges."""
+    from ocp.problems.braking.replay import default_nodes
+
+    tire, car = replace(paper_tire(), mu=0.5), paper_quarter_car()
+    problem = BrakingProblem(v0=20.0, slope_deg=-20.0, TBmax=3000.0)
+    assert default_nodes(problem, tire, car) == 640
+    result = solve_braking(problem, tire=tire, car=car, solver=SolverOptions(throw=False))
+    assert result.success and result.nodes == 640
+    assert len(result.stats["attempts"]) == 1
+    assert result.stopping_distance_m == pytest.approx(310.8297, rel=1e-5)

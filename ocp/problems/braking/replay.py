@@ -40,7 +40,13 @@ tau_x = 1/sqrt(cx/m) (the car bouncing on the tire's longitudinal spring,
 47 ms for the paper's tire and car) over the fastest stop, times 1.5, within
 [MIN_NODES, MAX_NODES]: the force build-up and the tire's transients are
 resolved; the graded mesh (:mod:`.transcription`) refines the onset and
-the stop on top.
+the stop on top.  MAX_NODES is 640: the 92 cases of the envelope
+(:mod:`.envelope`) whose rule asks more than 320 intervals (long stops: 40
+and 60 m/s, low friction, downhill) took 224 s at 320 and 110 s at 640 in
+all, the longest 74.6 s and 2.5 s (20 m/s on -20 deg, mu 0.5, TBmax 3000 N
+m, whose rule asks 987: at 320 the slip controller's start ran to IPOPT's
+iteration limit, at 640 it converges); every verdict the same, 29 distances
+shorter, 61 equal within 1e-6 and two longer by 1.2e-6 and 7.1e-6.
 """
 
 from __future__ import annotations
@@ -61,7 +67,7 @@ from .model import torque_function
 from .problem import BrakingProblem, stop_bound
 
 #: Range of :func:`default_nodes`, and intervals per relaxation time.
-MIN_NODES, MAX_NODES, NODES_PER_RELAXATION = 40, 320, 1.5
+MIN_NODES, MAX_NODES, NODES_PER_RELAXATION = 40, 640, 1.5
 #: State names of the defects, in state order.
 DEFECT_STATES = ("x", "v", "Omega", "xe", "TB")
 
@@ -70,7 +76,7 @@ def default_nodes(problem: BrakingProblem, tire, car) -> int:
     """N from the maneuver: 1.5 intervals per tau_x = 1/sqrt(cx/m) over the stop.
 
     The stop is :attr:`.problem.StopBound.stop_time_s` (with the torque ramp);
-    the result is rounded up to a multiple of 10 and clipped to [40, 320].
+    the result is rounded up to a multiple of 10 and clipped to [40, 640].
     """
     tau_x = 1.0 / math.sqrt(tire.cx / car.m)
     n = NODES_PER_RELAXATION * stop_bound(problem, tire, car).stop_time_s / tau_x
