@@ -249,12 +249,12 @@ def estimator_function(tire: TireParameters, nmpc: NmpcOptions, est: EstimatorOp
             # the drift test: the running mean of the whitened innovations (L^-1 nu, S =
             # L L'), N(0, I*lam/(2 - lam)) under noise alone, normalized to chi-square(4)
             lam = 2.0 / (est.jump_window + 1)
-            white = ca.solve(ca.chol(S).T, nu)
-            mean = (1 - lam) * mean + lam * white
+            L = ca.chol(S).T
+            mean = (1 - lam) * mean + lam * ca.solve(L, nu)
             drift = ca.dot(mean, mean) * (2 - lam) / lam
             # only where the mean says the road is better than the estimate: the
             # direction of mu's gain, P[4, :4] S^-1 (L mean)
-            rising = ca.dot(P_pred[4, :4].T, ca.solve(S, ca.chol(S).T @ mean)) > 0
+            rising = ca.dot(P_pred[4, :4].T, ca.solve(S, L @ mean)) > 0
             fired = ca.logic_and(drift > est.jump_nis, rising)
             alarm = ca.logic_or(alarm, fired)
             mean = ca.if_else(fired, ca.DM.zeros(4), mean)
