@@ -307,10 +307,11 @@ def test_one_sample_lowers_the_estimate_by_at_most_mu_fall_max():
     tire, car = replace(load_tire("hmmwv"), mu=0.3), paper_quarter_car()
     problem = BrakingProblem(v0=20.0, slope_deg=0.0, TBmax=2000.0)
     options = NmpcOptions()
+    # the loop's scales, start covariance and parameters (none depends on mu_fall_max)
+    law = Controller(problem, tire, car, options, EstimatorOptions(), 0.02, compiled=False)
     lowest = {}
     for limit in (EstimatorOptions().mu_fall_max, float("inf")):
         est = EstimatorOptions(mu_fall_max=limit)
-        law = Controller(problem, tire, car, options, est, 0.02, compiled=False)
         ekf = estimator_function(tire, options, est)
         plant = Plant(tire, car, None, 0.0, options.sample_s)
         x = free_rolling_state(problem, tire, car)
@@ -337,11 +338,11 @@ def test_drift_test_sees_a_change_no_single_sample_shows(case):
     problem, tire, car = case
     options = NmpcOptions()
     cap = 0.4 * tire.characteristic_at("x", car.m * car.g)[1] * car.r  # 0.8 of the peak
+    scale = Controller(problem, tire, car, options, EstimatorOptions(), 0.02, False).scale
+    par = _par(problem, tire, car, noise=0.02)
     opened = {}
     for window, offset in ((25, -0.025), (0, -0.025)):
         est = EstimatorOptions(jump_window=window)
-        scale = Controller(problem, tire, car, options, est, 0.02, compiled=False).scale
-        par = _par(problem, tire, car, noise=0.02)
         ekf = estimator_function(tire, options, est)
         plant = Plant(replace(tire, mu=0.5), car, None, 0.0, options.sample_s)
         x = free_rolling_state(problem, tire, car)
