@@ -9,7 +9,8 @@ every start is tried until one is adequate and no worse than the
 baselines; a start that solves but whose replay disagrees (the mesh is too
 coarse for it) moves the search to the next mesh at once, which starts
 from the best answer so far, interpolated (and, while none is adequate,
-from the starts after it).
+from the starts after it).  On the last mesh there is none to move to, so
+there an unconfirmed answer is followed by the other starts.
 
 Never worse than the baselines: the baselines are the figures of simple
 feasible strategies the problem supplies (simulated, so they are real), and
@@ -132,9 +133,9 @@ class _Try(NamedTuple):
 class _CoreSearch(StartSearch):
     """The hooks of :func:`drive` on :mod:`ocp.drive.search`: a mesh's starts end at the
     first adequate answer no worse than the baselines, or at a solved one the replay does
-    not confirm (the mesh is too coarse); the meshes end where the best adequate answer
-    is no worse than the baselines.  The answer itself is :func:`drive`'s own (the best
-    adequate one, else the best solved one)."""
+    not confirm (the mesh is too coarse; not on the last mesh); the meshes end where the
+    best adequate answer is no worse than the baselines.  The answer itself is
+    :func:`drive`'s own (the best adequate one, else the best solved one)."""
 
     stop_unresolved = True
 
@@ -235,7 +236,7 @@ def drive(
             found["best"] = (value, error, sol, rep)
         return _Try(sol, value, adequate)
 
-    def solve_mesh(_mesh, level, _previous, _hopeless, _ranking, _last):
+    def solve_mesh(_mesh, level, _previous, _hopeless, _ranking, last):
         if budget.spent():
             return None, None
         tr = meshes[level]
@@ -259,7 +260,7 @@ def drive(
                     return
                 yield start, partial(solve, solver, tr, start, init)
 
-        return try_starts(search, candidates(), tr.nodes, False, True)
+        return try_starts(search, candidates(), tr.nodes, False, last)
 
     search_meshes(
         search,

@@ -18,7 +18,9 @@ itself is generic:
   optimum, and the mesh's starts end there; on the search's last mesh only
   the start of the adequate answer kept so far (:attr:`StartSearch.adequate`,
   of an earlier mesh) is still tried.  With ``stop_unresolved`` a converged
-  answer the mesh cannot resolve ends the mesh's starts at once.
+  answer the mesh cannot resolve ends the mesh's starts at once, but on the
+  search's last mesh (there is no finer one to go to) the other starts
+  follow.
 - :func:`search_meshes`: the meshes, coarse to fine (``refine`` gives the next
   from the one before and its answer), until the kept answer is adequate and
   no shorter answer is worth a finer mesh (:func:`pursued`); a refined mesh
@@ -200,7 +202,7 @@ def try_starts(
             best = found
         if search.is_adequate(found):
             break
-        if search.stop_unresolved and not search.resolved(found):
+        if search.stop_unresolved and not last and not search.resolved(found):
             break
         if refined and only is None and search.good(found):
             if agrees(found, good, value=search.value, tolerance=search.agree):

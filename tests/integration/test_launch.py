@@ -78,6 +78,16 @@ def test_other_tires_and_slopes(tire, slope, ratio):
     assert r.distance_m / r.bound.distance_m > ratio
 
 
+def test_the_last_mesh_tries_the_other_starts_after_an_unconfirmed_answer():
+    """hmmwv, 3000 N m: the grip start's answers at N = 40 and 80 replay 25-33 % off (the
+    spin-up on another branch); the rolling start at N = 80 is confirmed (17.760 m)."""
+    r = solve_launch(LaunchProblem(time=2.0, TDmax=3000.0), tire=tm.load_tire("hmmwv"), car=CAR)
+    assert r.success and r.replay_error < 1e-3
+    last = [a for a in r.drive.attempts if a.nodes == 80]
+    assert len(last) >= 2 and not last[0].adequate and last[-1].adequate
+    assert r.distance_m / r.bound.distance_m > 0.94
+
+
 def test_minimum_time_to_a_distance():
     r = solve_launch(LaunchProblem(distance=16.0), tire=tm.load_tire("paper"), car=CAR)
     assert r.success and r.bound.time_s == pytest.approx(2.0)

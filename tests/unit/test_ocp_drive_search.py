@@ -3,7 +3,7 @@
 - try_starts: the first adequate answer ends a mesh's starts; on a refined
   mesh two agreeing answers end them, and on the last mesh only the kept
   adequate answer's start follows; with ``stop_unresolved`` (ocp.drive.drive's
-  rule) an unresolved converged answer ends them.
+  rule) an unresolved converged answer ends them, but on the last mesh.
 - search_meshes: refines until the kept answer is adequate; a failed mesh
   ends the search where ``refine_failed`` is off; the budget's not-run start
   is recorded.
@@ -121,13 +121,22 @@ def test_a_spent_budget_records_the_start_that_did_not_run():
     ]  # fmt: skip
 
 
-def test_stop_unresolved_ends_a_meshs_starts_at_an_unresolved_answer():
-    class Strict(Fake):
-        stop_unresolved = True
+class Strict(Fake):
+    stop_unresolved = True
 
+
+def test_stop_unresolved_ends_a_meshs_starts_at_an_unresolved_answer():
     s = Strict(Budget(None))
     ran, c = starts(
         s, ("a", answer(2.0, success=False)), ("b", answer(1.5)), ("c", answer(1.0, True))
     )
-    best, _ = try_starts(s, c, 40, refined=False, last=True)
+    best, _ = try_starts(s, c, 40, refined=False, last=False)
     assert ran == ["a", "b"] and best.d == 1.5
+
+
+def test_stop_unresolved_tries_the_other_starts_on_the_last_mesh():
+    # no finer mesh to move to: an unresolved answer is followed by the next start
+    s = Strict(Budget(None))
+    ran, c = starts(s, ("a", answer(1.5)), ("b", answer(1.2, True)), ("c", answer(1.0, True)))
+    best, _ = try_starts(s, c, 80, refined=False, last=True)
+    assert ran == ["a", "b"] and best.d == 1.2 and best.resolved
