@@ -5,7 +5,9 @@ tire's peak at a load, :mod:`ocp.core.tire`), :mod:`ocp.verify` (the IDAS
 replay and its :data:`~ocp.verify.replay.MESH_TOLERANCE`) and :mod:`ocp.drive` (starts, meshes,
 baselines, time budget) and tmeasy_sym's ``quarter_car_torque_function``
 only.  Entry :func:`solve_launch`; data :class:`LaunchProblem`; the bound
-:func:`launch_bound`; the ``tmeasy launch`` command in :mod:`.cli`.
+:func:`launch_bound`, and the tighter one with the tire's force build-up
+:func:`tire_dynamics_bound` (:mod:`.tire_bound`); the ``tmeasy launch``
+command in :mod:`.cli`.
 
 What the optimal launch does
 ----------------------------
@@ -23,10 +25,13 @@ the peak.  Even so the tire gives less than FM early on: by eqs. 15 and 20
 Fx = (f*cx*xe + dx*vTx*F(s))/(f + dx*vTx), a weighted mean of cx*xe and
 F(s) <= FM, and cx*xe approaches F(s) only at the rate
 vTx*(F - cx*xe)/(vTx*dx + f), slow at low speed.  So the optimum lies below
-the point-mass bound by the tire's build-up, 1.3 % for the paper's tire
-(15.789 of 16.0 m, the same 0.9868 at N = 40, 80 and 160) and 6 % for the
-hmmwv tire, whose sliding force is 0.59 of its peak (it cannot spin to
-build the force).
+the point-mass bound, 1.3 % for the paper's tire (15.789 of 16.0 m, the
+same 0.9868 at N = 40, 80 and 160) and 6 % for the hmmwv tire, whose
+sliding force is 0.61 of its peak.  :func:`tire_dynamics_bound` measures
+the tire's share: with the wheel speed free (any torque, no inertia) the
+paper tire reaches at most about 15.91 m and the hmmwv tire 17.80 m (0.946
+of its point mass); at 1500 N m the paper car's spin-up is torque-limited
+(3000 N m: 15.831 m, 5000 N m: 15.870 m).
 
 The slip handling chosen, and why (measured, paper tire, flat, T = 2 s, N = 40;
 iterations from the grip start / the rolling start)
@@ -59,13 +64,17 @@ keeps the others for comparison.
 from .formulation import launch_ocp
 from .problem import ImpossibleLaunchError, LaunchBound, LaunchProblem, launch_bound
 from .solve import LaunchResult, solve_launch
+from .tire_bound import BoundGrid, TireDynamicsBound, tire_dynamics_bound
 
 __all__ = [
+    "BoundGrid",
     "ImpossibleLaunchError",
     "LaunchBound",
     "LaunchProblem",
     "LaunchResult",
+    "TireDynamicsBound",
     "launch_bound",
     "launch_ocp",
     "solve_launch",
+    "tire_dynamics_bound",
 ]

@@ -24,6 +24,7 @@ from tmeasy_sym.params.tires import load_tire
 from ...core.limits import check_time_budget
 from .problem import LaunchProblem
 from .solve import solve_launch
+from .tire_bound import tire_dynamics_bound
 
 #: Wall time [s] of the search unless ``--time-budget`` says otherwise.
 DEFAULT_TIME_BUDGET = 30.0
@@ -34,6 +35,7 @@ OUTPUTS = (
     *("success", "status", "message", "distance_m or time_s", "bound_m or bound_s"),
     *("iterations", "solve_time_s", "nodes", "limit", "answer", "best_so_far", "baselines"),
     *("attempts", "replay_distance_m", "replay_error"),
+    "tire_bound_m or tire_bound_s (with --tire-bound)",
 )
 
 
@@ -81,6 +83,12 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
         metavar="S",
         help=f"wall time [s] of the search, > 0 and finite (default {DEFAULT_TIME_BUDGET:g});"
         " past it the best adequate answer so far, status Time_Budget, exit 3",
+    )
+    p.add_argument(
+        "--tire-bound",
+        action="store_true",
+        help="also the bound with the tire's force build-up (the wheel speed free, by dynamic"
+        " programming, a few seconds): tire_bound_m or tire_bound_s",
     )
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot the trajectories")
     p.set_defaults(func=run)
@@ -132,6 +140,17 @@ def run(args) -> dict[str, Any]:
     problem, tire, car = build_case(args)
     result = solve_launch(problem, tire=tire, car=car, nodes=args.nodes, time_budget=budget)
     summary = result.summary()
+    if getattr(args, "tire_bound", False):
+        tb = tire_dynamics_bound(problem, tire, car)
+        key, value = (
+            ("tire_bound_m", tb.distance_m)
+            if problem.maximize_distance
+            else (
+                "tire_bound_s",
+                tb.time_s,
+            )
+        )
+        summary[key] = value
     if args.plot and result.t.size:
         from .plotting import plot_launch
 
@@ -172,6 +191,12 @@ def human_summary(summary: dict[str, Any], problem: LaunchProblem) -> str:
         f"  replayed with IDAS: x(T) = {summary['replay_distance_m']:.4f} m"
         f" (relative error {summary['replay_error'] or 0:.1e})",
     ]
+    tire_bound = summary.get("tire_bound_m", summary.get("tire_bound_s"))
+    if tire_bound is not None:
+        lines.append(
+            f"  the bound with the tire's build-up: {tire_bound:.4f} {unit}"
+            f" ({value / tire_bound:.4f} of it)"
+        )
     for name, v in summary["baselines"].items():
         lines.append(f"  {name:<18}{'not reached' if v is None else f'{v:.4f} {unit}'}")
     if summary["answer"] != "nlp":
