@@ -85,6 +85,15 @@ def test_minimum_time_bound():
     assert 0.5 * b.a_ref * b.time_s**2 - b.loss_m == pytest.approx(16.0, abs=1e-3)
 
 
+def test_a_short_torque_limited_launch_keeps_the_point_mass_time():
+    """0.5 m at 300 N m: the torque's point mass (0.643 s) is the tighter bound; the
+    programme's window (0.5 s) outlasts the first iterate of T (0.354 s), which counts
+    the loss only up to T (no negative weights, no warning)."""
+    problem = LaunchProblem(distance=0.5, TDmax=300.0)
+    b = tire_dynamics_bound(problem, tm.load_tire("paper"), CAR)
+    assert b.time_s == b.point_mass_s and b.loss_m > 0.0 and b.horizon_s == 0.5
+
+
 @pytest.mark.parametrize(
     ("kw", "field"),
     [({"step": 0.2}, "step"), ({"slips": 2}, "slips"), ({"horizon": -1.0}, "horizon")],

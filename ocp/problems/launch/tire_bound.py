@@ -171,7 +171,6 @@ class _Programme:
         miss = np.abs(value - target)[valid]
         if miss.size and miss.max() > 1e-8:
             raise ParameterError("slips", grid.slips, "the slip grid has no wheel speed")
-        valid = valid.reshape(V.shape)
         Omt = omega.reshape(V.shape)
         # tables over (v, xe, sxN)
         shape = (vg.size, xg.size, sg.size)
@@ -182,10 +181,10 @@ class _Programme:
         xdot = np.array(f.map(m)(np.vstack([np.zeros(m), VV, OO, XX]), 0.0, p)[0])
         a = xdot[1].reshape(shape)
         rate = xdot[3].reshape(shape)
-        ok = np.broadcast_to(valid[:, None, :], shape)
-        self.a_ref = max(bound.a_grip, float(a[ok].max()))
-        # the stage's excess (a_ref - a)*dt, +inf where Omega < 0
-        self.excess = np.where(ok, (self.a_ref - a) * self.dt, np.inf)
+        # where sxN < 0 would need Omega < 0 the entry holds Omega = 0 (the wheel at rest),
+        # a control of the relaxed problem too
+        self.a_ref = max(bound.a_grip, float(a.max()))
+        self.excess = (self.a_ref - a) * self.dt  # the stage's (a_ref - a)*dt
         # the next state's cell and weights (the dynamics are autonomous: once)
         vn = np.clip(VV.reshape(shape) + self.dt * a, vg[0], vg[-1])
         xn = np.clip(XX.reshape(shape) + self.dt * rate, xg[0], xg[-1])
@@ -209,7 +208,7 @@ class _Programme:
         K = round(self.t1 / self.dt)
         value = np.zeros(self.vg.size * self.xg.size)
         for k in range(K - 1, -1, -1):
-            weight = T - (k + 0.5) * self.dt
+            weight = max(T - (k + 0.5) * self.dt, 0.0)  # x(T) has no part after T
             nxt = sum(w * value[idx] for idx, w in self.corners)
             value = (weight * self.excess + nxt).min(axis=2).ravel()
         # the start: v = 0, xe = xe0 (bilinear in xe on the v = 0 row)
