@@ -17,6 +17,17 @@ feasible strategies the problem supplies (simulated, so they are real), and
 an answer worse than the best of them is not returned as the optimum: the
 result then names the baseline (``answer``) and carries its figure.
 
+Where the problem holds a state at a point the open loop cannot keep (the
+launch's driven wheel at the peak of its force), its replay drifts away
+from a good answer on any mesh; with ``tracking`` such an answer of the
+last mesh (where no finer one can confirm it) is replayed again with one
+loop closed around the plan (:class:`ocp.verify.Tracking`); it is adequate
+when that replay confirms the figure with a control that stays within
+``tolerance`` of its scale from the plan (``Attempt.tracked``), but only
+the answer where none of the last mesh's starts is confirmed by the open
+loop.  On the meshes before, the open loop alone decides, so an answer it
+confirms on a finer mesh is the one it was.
+
 The wall-time budget (:class:`ocp.core.limits.Budget`): every solve gets the
 time that is left as its limit; when it is spent the result has the status
 ``Time_Budget``, ``success`` False, and the best adequate answer so far
@@ -47,7 +58,7 @@ from ..core.options import SolverOptions
 from ..core.problem import OptimalControlProblem
 from ..core.solve import CoreSolver, Guess, OcpSolution
 from ..core.transcription import Transcription
-from ..verify.replay import MESH_TOLERANCE, Replay, replay
+from ..verify.replay import MESH_TOLERANCE, Replay, Tracking, replay
 from .search import StartSearch, search_meshes, try_starts
 
 #: Status when a baseline beat every adequate answer of the NLP.
@@ -72,6 +83,7 @@ class Attempt:
     value: float | None
     adequate: bool
     replay_error: float | None
+    tracked: bool = False
 
     def as_dict(self) -> dict:
         return {k: getattr(self, k) for k in self.__slots__}
@@ -167,6 +179,7 @@ def drive(
     tolerance: float = MESH_TOLERANCE,
     time_budget: float | None = None,
     options: SolverOptions | None = None,
+    tracking: Tracking | None = None,
 ) -> DriveResult:
     """Solve ``problem`` robustly (module docstring).
 
@@ -185,6 +198,12 @@ def drive(
         Figures of feasible simple strategies.
     time_budget : float or None
         Wall time [s] of the whole search.
+    tracking : Tracking or None
+        On the last mesh, where the open loop's figure disagrees, the replay
+        with this feedback (:class:`ocp.verify.Tracking`) decides, if the
+        control moves from the plan by at most ``tolerance`` times its scale
+        (an optimum held where the open loop is unstable: the driven wheel at
+        its peak force).
     """
     if not starts:
         raise ParameterError("starts", starts, "must hold at least one initial guess")
@@ -206,17 +225,21 @@ def drive(
         return value >= best_baseline - slack if maximize else value <= best_baseline + slack
 
     search = _CoreSearch(budget, maximize, good_enough)
-    # (value, error, solution, replay) of the best adequate answer and of the best solved one
-    found: dict = {"best": None, "fallback": None}
+    # (value, error, solution, replay) of the best adequate answer, of the best solved one
+    # and of the best one only the tracked replay confirms (the last mesh's lower tier)
+    found: dict = {"best": None, "fallback": None, "tracked": None}
 
-    def solve(solver, tr, start, init) -> _Try:
+    def solve(solver, tr, start, init, last) -> _Try:
         sol = solver.solve(init, max_wall_time=budget.left())
         value = error = None
         rep = None
         if sol.success:
             rep = replay(problem, sol)
             value, error = assess(sol, rep)
+            if tracking is not None and last and error > tolerance:
+                rep, error = _tracked_replay(problem, sol, assess, tracking, tolerance, rep, error)
         adequate = bool(sol.success and error is not None and error <= tolerance)
+        tracked = rep is not None and rep.tracking is not None
         attempts.append(
             Attempt(
                 nodes=tr.nodes,
@@ -227,11 +250,18 @@ def drive(
                 value=value,
                 adequate=adequate,
                 replay_error=error,
+                tracked=tracked,
             )
         )
         fallback, best = found["fallback"], found["best"]
         if sol.success and (fallback is None or _better(value, fallback[0], maximize)):
             found["fallback"] = (value, error, sol, rep)
+        if adequate and tracked:
+            # kept aside: the mesh's other starts may give one the open loop confirms
+            kept = found["tracked"]
+            if kept is None or _better(value, kept[0], maximize):
+                found["tracked"] = (value, error, sol, rep)
+            return _Try(sol, value, False)
         if adequate and (best is None or _better(value, best[0], maximize)):
             found["best"] = (value, error, sol, rep)
         return _Try(sol, value, adequate)
@@ -258,7 +288,7 @@ def drive(
             for start, init in inits:
                 if budget.spent():
                     return
-                yield start, partial(solve, solver, tr, start, init)
+                yield start, partial(solve, solver, tr, start, init, last)
 
         return try_starts(search, candidates(), tr.nodes, False, last)
 
@@ -270,7 +300,7 @@ def drive(
         refine=lambda mesh, previous: mesh,  # the next of ``meshes``: solve_mesh's level
         solve_mesh=solve_mesh,
     )
-    best, fallback = found["best"], found["fallback"]
+    best, fallback = found["best"] or found["tracked"], found["fallback"]
     wall = time.perf_counter() - t0
     return _result(
         best,
@@ -283,6 +313,17 @@ def drive(
         locals().get("baseline_name"),
         good_enough,
     )
+
+
+def _tracked_replay(problem, sol, assess, tracking, tolerance, rep, error):
+    """(replay, error): the tracked replay's where it confirms the figure with a control
+    within ``tolerance`` of its scale from the plan, else the open loop's."""
+    tracked = replay(problem, sol, tracking=tracking)
+    _, tracked_error = assess(sol, tracked)
+    control = next(c for c in problem.controls if c.name == tracking.control)
+    if tracked_error <= tolerance and tracked.max_correction <= tolerance * control.scale:
+        return tracked, tracked_error
+    return rep, error
 
 
 def _result(

@@ -16,6 +16,18 @@ rate), and reports
 The states are integrated in their scaled units (x/scale, as the NLP
 carries them), so that the one absolute tolerance means the same for every
 state; the time of each interval is scaled to [0, 1].
+
+Tracking
+--------
+An optimum that holds a state where the open loop is unstable (a driven
+wheel at the peak of its force, where dF/ds = 0 and beyond it the wheel
+runs away) cannot be confirmed by the open loop: the replay's error grows
+from rounding whatever the mesh, while the defects stay small.  With
+``tracking`` (:class:`Tracking`) the replay closes one loop as a controller
+would: control = plan + gain*(state_ref(t) - state), state_ref the NLP's
+own collocation polynomial of that state, clipped to the control's bounds.
+The replay then says whether the plan can be followed, and
+``max_correction`` how far the control had to move from it.
 """
 
 from __future__ import annotations
@@ -25,7 +37,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.errors import IntegratorError
+from tmeasy_sym.errors import IntegratorError, ParameterError
+from tmeasy_sym.params.checks import require_positive
 from tmeasy_sym.sundials import captured
 
 from ..core.problem import OptimalControlProblem
@@ -43,6 +56,26 @@ MESH_TOLERANCE = 1e-3
 IDAS_OPTIONS = {"reltol": TOLERANCE, "abstol": 1e-10, "max_num_steps": 200_000}
 #: End of a stop's replay in units of its stop time tf (the last control held past tf).
 END = 1.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Tracking:
+    """The replay's feedback (module docstring): ``control`` += ``gain``*(ref - ``state``).
+
+    Attributes
+    ----------
+    state, control : str
+        Names of a state and of a control without a rate limit.
+    gain : float
+        Control units per state unit (e.g. N m per rad/s), > 0.
+    """
+
+    state: str
+    control: str
+    gain: float
+
+    def __post_init__(self) -> None:
+        require_positive("gain", self.gain)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -67,6 +100,11 @@ class Replay:
     defects : ndarray
         Largest scaled defect of each interval.
     tolerance : float
+    tracking : Tracking or None
+        The feedback of the open loop (None: the plan's controls alone).
+    max_correction : float or None
+        With tracking, the largest |control - plan| at the output points
+        (the control's units).
     """
 
     t: np.ndarray
@@ -77,10 +115,28 @@ class Replay:
     defect_time_s: float
     defects: np.ndarray
     tolerance: float
+    tracking: Tracking | None = None
+    max_correction: float | None = None
 
 
-def _dae(problem: OptimalControlProblem, scales: np.ndarray):
-    """The model in scaled states with time scaled by h: p = (h, u_nlp, P)."""
+def _lagrange(nodes: np.ndarray, tau):
+    """The Lagrange basis on ``nodes`` at ``tau`` (symbolic or numeric), one entry per node."""
+    basis = []
+    for j, nj in enumerate(nodes):
+        b = 1.0
+        for m, nm in enumerate(nodes):
+            if m != j:
+                b = b * (tau - nm) / (nj - nm)
+        basis.append(b)
+    return basis
+
+
+def _dae(problem: OptimalControlProblem, scales: np.ndarray, tracking=None, nodes=None):
+    """The model in scaled states with time scaled by h: p = (h, u_nlp, P[, ref]).
+
+    With ``tracking`` the tracked control is u + gain*(ref(tau) - state), clipped to its
+    bounds, ref the Lagrange polynomial through the reference values ``ref`` at ``nodes``.
+    """
     nm, nu = len(problem.states), len(problem.controls)
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
     z = ca.SX.sym("z", nm + len(rated))
@@ -90,14 +146,45 @@ def _dae(problem: OptimalControlProblem, scales: np.ndarray):
     u = [v[i] for i in range(nu)]
     for k, i in enumerate(rated):
         u[i] = x[nm + k]
+    p, dae = [h, v, P], {"x": z}
+    if tracking is not None:
+        tau, ref = ca.SX.sym("tau"), ca.SX.sym("ref", len(nodes))
+        i, c = _tracked(problem, tracking)
+        target = sum(b * ref[j] for j, b in enumerate(_lagrange(nodes, tau)))
+        control = problem.controls[c]
+        moved = u[c] + tracking.gain * (target - x[i])
+        u[c] = ca.fmin(ca.fmax(moved, control.lower), control.upper)
+        p.append(ref)
+        dae["t"] = tau
     xdot = problem.model(x[:nm], ca.vertcat(*u), P)
     xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
     rates = ca.vertcat(xdot, *[v[i] for i in rated])
-    return {"x": z, "p": ca.vertcat(h, v, P), "ode": h * rates / ca.DM(scales)}
+    dae.update(p=ca.vertcat(*p), ode=h * rates / ca.DM(scales))
+    return dae
+
+
+def _tracked(problem: OptimalControlProblem, tracking: Tracking) -> tuple[int, int]:
+    """Indices of the tracked state and control (ParameterError naming the field)."""
+    states = [s.name for s in problem.states]
+    controls = [c.name for c in problem.controls]
+    if tracking.state not in states:
+        raise ParameterError("tracking.state", tracking.state, f"must be one of {states}")
+    if tracking.control not in controls:
+        raise ParameterError("tracking.control", tracking.control, f"must be one of {controls}")
+    c = controls.index(tracking.control)
+    if problem.controls[c].rate is not None:
+        raise ParameterError(
+            "tracking.control", tracking.control, "must be a control without a rate limit"
+        )
+    return states.index(tracking.state), c
 
 
 def replay(
-    problem: OptimalControlProblem, solution: OcpSolution, *, tol: float = TOLERANCE
+    problem: OptimalControlProblem,
+    solution: OcpSolution,
+    *,
+    tol: float = TOLERANCE,
+    tracking: Tracking | None = None,
 ) -> Replay:
     """Replay ``solution``'s controls through ``problem``'s model (module docstring).
 
@@ -105,30 +192,48 @@ def replay(
     ------
     IntegratorError
         IDAS failed (names the interval and SUNDIALS' message).
+    ParameterError
+        ``tracking`` names no state, no control, or one with a rate limit.
     """
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
     scales = np.array(
         [s.scale for s in problem.states] + [problem.controls[i].scale for i in rated]
     )
-    dae = _dae(problem, scales)
+    mesh, d = solution.mesh, (solution.t.size - 1) // (solution.mesh.size - 1)
+    nodes = None
+    if tracking is not None:
+        si, ci = _tracked(problem, tracking)
+        # the collocation points in tau of the first interval (the same in every one)
+        nodes = (solution.t[: d + 1] - mesh[0]) / (mesh[1] - mesh[0])
+    dae = _dae(problem, scales, tracking, nodes)
     opts = {"reltol": tol, "abstol": tol, "max_num_steps": 100_000}
     grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)
     F = ca.integrator("replay", "idas", dae, 0.0, grid, opts)
-    mesh, d = solution.mesh, (solution.t.size - 1) // (solution.mesh.size - 1)
     states = np.vstack([solution.x, solution.u[rated]]) / scales[:, None]
     starts = states[:, ::d][:, :-1]  # column 0 is t = 0, then every d-th point ends an interval
     ends = states[:, d::d]
     z = states[:, 0]
     t_out, x_out, defects, where = [0.0], [z.copy()], [], []
+    correction = 0.0
     for k in range(mesh.size - 1):
         h = mesh[k + 1] - mesh[k]
         p = np.r_[h, solution.rates[:, k], solution.P]
+        if tracking is not None:
+            ref = solution.x[si, k * d : (k + 1) * d + 1]
+            p = np.r_[p, ref]
         try:
             with captured():
                 both = F(x0=ca.horzcat(z, starts[:, k]), p=ca.repmat(ca.DM(p), 1, 2))
         except RuntimeError as error:
             raise IntegratorError(f"replay interval {k} at t = {mesh[k]:.4g} s: {error}") from None
         xf = np.array(both["xf"])
+        if tracking is not None:  # the control's move from the plan along the open loop
+            target = np.array(_lagrange(nodes, grid)).T @ ref
+            plan = solution.rates[ci, k]
+            control = problem.controls[ci]
+            x_tr = xf[si, : SUBSTEPS + 1] * scales[si]
+            u = np.clip(plan + tracking.gain * (target - x_tr), control.lower, control.upper)
+            correction = max(correction, float(np.abs(u - plan).max()))
         z = xf[:, SUBSTEPS]
         local = np.abs(xf[:, -1] - ends[:, k])
         defects.append(local.max())
@@ -148,4 +253,6 @@ def replay(
         defect_time_s=float(mesh[worst]),
         defects=defects,
         tolerance=tol,
+        tracking=tracking,
+        max_correction=correction if tracking is not None else None,
     )

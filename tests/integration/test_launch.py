@@ -59,7 +59,7 @@ def test_paper_flat_two_seconds_near_the_bound_in_few_iterations(paper_flat):
     assert r.success and r.drive.answer == "nlp"
     assert r.distance_m / r.bound.distance_m > 0.985
     assert r.drive.solution.iterations <= 60
-    assert r.replay_error < 1e-3
+    assert r.replay_error < 1e-3 and r.replay_tracking is None  # the open loop confirms it
     assert r.distance_m > max(r.baselines.values())
     # the wheel spins up first, then holds the peak slip
     sxN, t = r.trajectory["sxN"], r.t
@@ -86,6 +86,29 @@ def test_the_last_mesh_tries_the_other_starts_after_an_unconfirmed_answer():
     last = [a for a in r.drive.attempts if a.nodes == 80]
     assert len(last) >= 2 and not last[0].adequate and last[-1].adequate
     assert r.distance_m / r.bound.distance_m > 0.94
+
+
+def test_a_wheel_held_at_its_peak_is_replayed_following_its_planned_speed():
+    """hmmwv, +10 deg, 5000 N m: the answer holds sxN at sxM/hx, where a driven wheel under
+    a constant torque is not stable (beyond the peak it runs away); the open loop leaves
+    the plan on every mesh (N = 80: 8.9 %) while the defects stay below 1e-3.  On the last
+    mesh the replay that follows the plan's wheel speed (gain Theta*20 1/s) confirms it,
+    TD moved from the plan by about 1 N m, and the mesh's other starts (none of which the
+    open loop confirms) are tried before it is the answer."""
+    problem = LaunchProblem(time=2.0, TDmax=5000.0, slope_deg=10.0)
+    tire = tm.load_tire("hmmwv")
+    r = solve_launch(problem, tire=tire, car=CAR)
+    assert r.success and r.replay_error < 1e-3
+    tracked = [a for a in r.drive.attempts if a.tracked]
+    assert len(tracked) == 1 and tracked[0].nodes == 80 and tracked[0].adequate
+    assert r.distance_m == tracked[0].value
+    assert not any(a.adequate for a in r.drive.attempts if not a.tracked)
+    assert r.replay_tracking["gain"] == pytest.approx(CAR.Theta * 20.0)
+    assert 0.0 < r.replay_tracking["max_correction"] < 5.0
+    core, _ = launch_ocp(problem, tire, CAR)
+    open_loop = replay(core, r.drive.solution)
+    assert abs(open_loop.end[0] - r.distance_m) > 0.01 * r.distance_m
+    assert open_loop.defect < 1e-3
 
 
 def test_minimum_time_to_a_distance():

@@ -310,3 +310,57 @@ def test_mesh_grading_refines_the_start_and_the_end():
     assert w[0] == pytest.approx(middle / 9.0, rel=0.15)  # 1 + g0 at tau -> 0
     assert w[-1] == pytest.approx(middle / 5.0, rel=0.15)
     assert np.allclose(np.diff(Transcription(nodes=10).mesh()), 0.1)
+
+
+def unstable_hold(lam: float = 10.0, T: float = 3.0) -> OptimalControlProblem:
+    """x' = lam*x + u from x(0) = 1, min int (x - 1)^2 dt: the optimum u = -lam holds
+    x = 1, an equilibrium the open loop leaves at the rate lam."""
+    x, u, p = ca.SX.sym("x", 1), ca.SX.sym("u"), ca.SX.sym("p", 1)
+    model = ca.Function("hold", [x, u, p], [p[0] * x + u], ["x", "u", "p"], ["xdot"])
+    lagrange = ca.Function("L", [x, u, p], [(x[0] - 1) ** 2])
+    return OptimalControlProblem(
+        model=model,
+        states=(State(name="x", scale=1.0, start=1.0),),
+        controls=(Control(name="u", lower=-2 * lam, upper=2 * lam),),
+        parameters=("lam",),
+        values=(lam,),
+        end_time=EndTime(value=T),
+        cost=Cost(lagrange=lagrange, scale=1.0),
+        name="unstable_hold",
+    )
+
+
+def test_tracking_replays_a_hold_the_open_loop_cannot_keep():
+    from ocp.verify import Tracking
+
+    problem = unstable_hold()
+    t = np.linspace(0.0, 3.0, 11)
+    init = Guess(t=t, x=np.ones((1, 11)), u=np.full((1, 11), -10.0))
+    sol = solve_ocp(problem, init, transcription=Transcription(nodes=30))
+    assert np.allclose(sol.state("x"), 1.0, atol=1e-6)
+    open_loop = replay(problem, sol)
+    assert open_loop.defect < 1e-6 and open_loop.tracking is None
+    assert open_loop.max_correction is None
+    tracked = replay(problem, sol, tracking=Tracking(state="x", control="u", gain=30.0))
+    assert abs(tracked.end[0] - 1.0) < 1e-6 < abs(open_loop.end[0] - 1.0) * 1e-3
+    assert tracked.max_correction < 1e-4
+    assert tracked.defect < 1e-6
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"state": "y", "control": "u", "gain": 1.0}, "tracking.state"),
+        ({"state": "x", "control": "w", "gain": 1.0}, "tracking.control"),
+        ({"state": "x", "control": "u", "gain": 0.0}, "gain"),
+    ],
+)
+def test_tracking_names_a_state_and_a_control(kw, match):
+    from ocp.verify import Tracking
+
+    problem = unstable_hold()
+    t = np.linspace(0.0, 3.0, 11)
+    init = Guess(t=t, x=np.ones((1, 11)), u=np.full((1, 11), -10.0))
+    sol = solve_ocp(problem, init, transcription=Transcription(nodes=10))
+    with pytest.raises(ParameterError, match=match):
+        replay(problem, sol, tracking=Tracking(**kw))

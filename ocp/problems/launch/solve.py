@@ -22,10 +22,14 @@ from tmeasy_sym.sundials import captured
 
 from ...core.options import SolverOptions
 from ...drive import DriveResult, drive
-from ...verify.replay import MESH_TOLERANCE
+from ...verify.replay import MESH_TOLERANCE, Tracking
 from .formulation import STARTS, guess, launch_ocp, transcription
 from .problem import LaunchBound, LaunchProblem, tire_quantities
 
+#: The replay's wheel-speed feedback where the open loop disagrees: gain = Theta*rate
+#: [N m per rad/s] (a 50 ms loop; 5 to 100 1/s give the same figures within 6e-5 on the
+#: hmmwv tire at +10 deg and 5000 N m, the largest move of TD 0.3 to 2.2 N m).
+TRACKING_RATE = 20.0
 #: Default mesh intervals per second of the launch (at least MIN_NODES, at most MAX_NODES).
 NODES_PER_SECOND, MIN_NODES, MAX_NODES = 20, 40, 400
 
@@ -53,6 +57,7 @@ class LaunchResult:
     time_s: float | None
     replay_distance_m: float | None
     replay_error: float | None
+    replay_tracking: dict | None
     nodes: int
     t: np.ndarray
     trajectory: dict
@@ -80,6 +85,7 @@ class LaunchResult:
             "solve_time_s": answer.solve_time_s if answer else None,
             "replay_distance_m": self.replay_distance_m,
             "replay_error": self.replay_error,
+            "replay_tracking": self.replay_tracking,
             "limit": self.bound.limit,
             "baselines": self.baselines,
             "attempts": [a.as_dict() for a in self.drive.attempts],
@@ -180,6 +186,14 @@ def solve_launch(
             return sol.end_time, abs(float(rep.end[0]) - D) / D
 
     base = baselines(core, problem, bound, car)
+    # the driven wheel held at its peak force is not stable in the open loop: the replay
+    # may follow the plan's wheel speed as a traction control would (no rate limit: TD
+    # is then a state of the NLP, not a control the replay can move)
+    tracking = (
+        None
+        if problem.rate is not None
+        else Tracking(state="Omega", control="TD", gain=car.Theta * TRACKING_RATE)
+    )
     result = drive(
         core,
         starts=starts,
@@ -190,10 +204,24 @@ def solve_launch(
         tolerance=MESH_TOLERANCE,
         time_budget=time_budget,
         options=options,
+        tracking=tracking,
     )
     q = tire_quantities(tire, tire_vector(tire), car.m * car.g * math.cos(problem.alpha))
     extra = {"quantities": {k: float(v) for k, v in q.items()}, "radius_m": car.r}
     return replace(_launch_result(problem, bound, core, result, base), **extra)
+
+
+def _tracking(rep) -> dict | None:
+    """The replay's feedback for the summary (None: the open loop confirmed the answer)."""
+    if rep is None or rep.tracking is None:
+        return None
+    tr = rep.tracking
+    return {
+        "state": tr.state,
+        "control": tr.control,
+        "gain": tr.gain,
+        "max_correction": rep.max_correction,
+    }
 
 
 def _launch_result(problem, bound, core, result: DriveResult, base) -> LaunchResult:
@@ -208,6 +236,7 @@ def _launch_result(problem, bound, core, result: DriveResult, base) -> LaunchRes
             time_s=None,
             replay_distance_m=None,
             replay_error=None,
+            replay_tracking=None,
             nodes=0,
             t=empty,
             trajectory={},
@@ -228,6 +257,7 @@ def _launch_result(problem, bound, core, result: DriveResult, base) -> LaunchRes
         time_s=None if problem.maximize_distance else value,
         replay_distance_m=float(rep.end[0]) if rep is not None else None,
         replay_error=None if baseline_answer else result.replay_error,
+        replay_tracking=_tracking(rep),
         nodes=sol.mesh.size - 1,
         t=sol.t,
         trajectory=traj,
