@@ -40,17 +40,8 @@ from ocp.problems.launch.problem import (
     parameter_values,
 )
 from ocp.problems.launch.solve import solve_launch
+from ocp.problems.launch.tire_bound import slip_grid, wheel_speeds
 from tmeasy_sym.params.sets import paper_quarter_car
-
-
-def slip_grid(peak: float, top: float, n: int) -> np.ndarray:
-    """sxN: a few below 0, a quarter up to the peak (one of them), the rest beyond."""
-    q = n // 4
-    below = np.linspace(-peak, 0.0, 5)[:-1]
-    rise = np.linspace(0.0, peak, q + 1)
-    fall = np.linspace(peak, 3.0 * peak, q + 1)[1:]
-    far = np.linspace(3.0 * peak, top, n - 2 * q + 1)[1:]
-    return np.concatenate([below, rise, fall, far])
 
 
 def programme(args) -> dict:
@@ -71,19 +62,10 @@ def programme(args) -> dict:
     sg = slip_grid(sxM / hx, 0.99 / hx, args.slips)
     ug = np.linspace(-args.tdmax, args.tdmax, args.torques)
     # Omega on the (v, sxN) grid by Newton's method on the model's slip
+    V, S = np.meshgrid(vg, sg, indexing="ij")
+    Omt = wheel_speeds(f, p, V, S, car.r, values["vN"], hx).reshape(V.shape)
     Om, v = ca.SX.sym("Om"), ca.SX.sym("v")
     slip = f(ca.vertcat(0, v, Om, 0), 0.0, p)[2]
-    V, S = np.meshgrid(vg, sg, indexing="ij")
-    n = V.size
-    newton = ca.Function("newton", [Om, v], [slip, ca.jacobian(slip, Om)]).map(n)
-    speeds, target = V.ravel(), S.ravel()
-    vN = values["vN"]
-    valid = speeds + target * vN >= 0.0
-    omega = np.where(valid, (speeds + target * vN) / (car.r * (1.0 - target * hx)), 0.0)
-    for _ in range(30):
-        val, der = (np.array(r).ravel() for r in newton(omega, speeds))
-        omega = omega - np.where(valid, (val - target) / der, 0.0)
-    Omt = omega.reshape(V.shape)
     # transitions of every (v, xe, sxN, TD)
     shape = (vg.size, xg.size, sg.size, ug.size)
     VV = np.broadcast_to(vg[:, None, None, None], shape).ravel()

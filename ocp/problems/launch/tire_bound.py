@@ -132,6 +132,43 @@ class TireDynamicsBound:
     horizon_s: float
 
 
+def slip_grid(peak: float, top: float, n: int) -> np.ndarray:
+    """sxN grid of :class:`BoundGrid`: four points below 0, a quarter of ``n`` up to
+    ``peak`` (one of them), a quarter up to 3*``peak``, the rest up to ``top``."""
+    q = n // 4
+    below = np.linspace(-peak, 0.0, 5)[:-1]
+    rise = np.linspace(0.0, peak, q + 1)  # the peak itself a grid point: the hold
+    fall = np.linspace(peak, 3.0 * peak, q + 1)[1:]
+    far = np.linspace(3.0 * peak, top, n - 2 * q + 1)[1:]
+    return np.concatenate([below, rise, fall, far])
+
+
+def wheel_speeds(f: ca.Function, p, speeds, slips, r: float, vN: float, hx: float) -> np.ndarray:
+    """Omega [rad/s] where the model ``f`` (:func:`.problem.launch_model`) has the modified
+    slip ``slips`` at the speeds ``speeds`` (arrays of one shape, flattened): Newton's method
+    on the model's own slip output from the rigid wheel's guess; 0 where that needs
+    Omega < 0 (sxN < -v/vN).
+
+    Raises
+    ------
+    ParameterError
+        A slip the method does not reach within 1e-8.
+    """
+    speeds, target = np.ravel(speeds), np.ravel(slips)
+    Om, v = ca.SX.sym("Om"), ca.SX.sym("v")
+    slip = f(ca.vertcat(0, v, Om, 0), 0.0, p)[2]
+    newton = ca.Function("newton", [Om, v], [slip, ca.jacobian(slip, Om)]).map(speeds.size)
+    valid = speeds + target * vN >= 0.0
+    omega = np.where(valid, (speeds + target * vN) / (r * (1.0 - target * hx)), 0.0)
+    for _ in range(NEWTON_STEPS):
+        value, slope = (np.array(out).ravel() for out in newton(omega, speeds))
+        omega = omega - np.where(valid, (value - target) / slope, 0.0)
+    miss = np.abs(np.array(newton(omega, speeds)[0]).ravel() - target)[valid]
+    if miss.size and miss.max() > 1e-8:
+        raise ParameterError("slips", int(target.size), "the slip grid has no wheel speed")
+    return omega
+
+
 class _Programme:
     """The tables and the interpolation of one (problem, tire, car, grid): L(T) for any T."""
 
@@ -148,30 +185,10 @@ class _Programme:
         v_top = bound.a_grip * self.t1 * 1.05 + 1e-3
         vg = np.linspace(0.0, v_top, grid.speeds)
         xg = np.linspace(min(0.0, xe0), FxM / cx, grid.deflections)
-        peak, q4 = sxM / hx, grid.slips // 4
-        below = np.linspace(-peak, 0.0, 5)[:-1]
-        rise = np.linspace(0.0, peak, q4 + 1)  # the peak itself a grid point: the hold
-        fall = np.linspace(peak, 3.0 * peak, q4 + 1)[1:]
-        far = np.linspace(3.0 * peak, 0.99 / hx, grid.slips - 2 * q4 + 1)[1:]
-        sg = np.concatenate([below, rise, fall, far])
+        sg = slip_grid(sxM / hx, 0.99 / hx, grid.slips)
         self.xe0 = xe0
-        # Omega for each (v, sxN): Newton's method on the model's own slip output
         V, S = np.meshgrid(vg, sg, indexing="ij")
-        n = V.size
-        Om, v = ca.SX.sym("Om"), ca.SX.sym("v")
-        slip = f(ca.vertcat(0, v, Om, 0), 0.0, p)[2]
-        newton = ca.Function("newton", [Om, v], [slip, ca.jacobian(slip, Om)]).map(n)
-        valid = (V + S * vN >= 0.0).ravel()  # Omega >= 0
-        speeds, target = V.ravel(), S.ravel()
-        omega = np.where(valid, (speeds + target * vN) / (car.r * (1.0 - target * hx)), 0.0)
-        for _ in range(NEWTON_STEPS):
-            value, slope = (np.array(r).ravel() for r in newton(omega, speeds))
-            omega = omega - np.where(valid, (value - target) / slope, 0.0)
-        value = np.array(newton(omega, speeds)[0]).ravel()
-        miss = np.abs(value - target)[valid]
-        if miss.size and miss.max() > 1e-8:
-            raise ParameterError("slips", grid.slips, "the slip grid has no wheel speed")
-        Omt = omega.reshape(V.shape)
+        Omt = wheel_speeds(f, p, V, S, car.r, vN, hx).reshape(V.shape)
         # tables over (v, xe, sxN)
         shape = (vg.size, xg.size, sg.size)
         VV = np.broadcast_to(V[:, None, :], shape).ravel()
