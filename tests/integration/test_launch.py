@@ -19,6 +19,7 @@ from ocp.problems.launch import (
     launch_ocp,
     solve_launch,
 )
+from ocp.problems.launch.cli import human_summary
 from ocp.problems.launch.formulation import guess, transcription
 from ocp.verify import replay
 from tests.unit.test_ocp_core import double_integrator, linear_guess
@@ -109,6 +110,9 @@ def test_a_wheel_held_at_its_peak_is_replayed_following_its_planned_speed():
     open_loop = replay(core, r.drive.solution)
     assert abs(open_loop.end[0] - r.distance_m) > 0.01 * r.distance_m
     assert open_loop.defect < 1e-3
+    summary = r.summary()
+    assert summary["replay_tracking"] == r.replay_tracking
+    assert "follows the plan's wheel speed" in human_summary(summary, problem)
 
 
 def test_minimum_time_to_a_distance():

@@ -34,7 +34,7 @@ PROBLEM_NAMES = tuple(f.name for f in fields(LaunchProblem))
 OUTPUTS = (
     *("success", "status", "message", "distance_m or time_s", "bound_m or bound_s"),
     *("iterations", "solve_time_s", "nodes", "limit", "answer", "best_so_far", "baselines"),
-    *("attempts", "replay_distance_m", "replay_error"),
+    *("attempts", "replay_distance_m", "replay_error", "replay_tracking"),
     "tire_bound_m or tire_bound_s (with --tire-bound)",
 )
 
@@ -191,6 +191,12 @@ def human_summary(summary: dict[str, Any], problem: LaunchProblem) -> str:
         f"  replayed with IDAS: x(T) = {summary['replay_distance_m']:.4f} m"
         f" (relative error {summary['replay_error'] or 0:.1e})",
     ]
+    tracking = summary.get("replay_tracking")
+    if tracking:
+        lines.append(
+            f"  (the replay follows the plan's wheel speed, gain {tracking['gain']:g} N m s/rad:"
+            f" TD moved by at most {tracking['max_correction']:.2g} N m)"
+        )
     tire_bound = summary.get("tire_bound_m", summary.get("tire_bound_s"))
     if tire_bound is not None:
         lines.append(
