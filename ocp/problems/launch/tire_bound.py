@@ -46,8 +46,9 @@ not an inequality proven at every grid.  Measured (paper tire, flat, 2 s):
 quarter car itself, with TDmax = 20000 N m, reaches 15.8976 m (the OCP's
 answer replayed by IDAS), so the relaxed optimum lies within about 0.1 %
 of the default's figure (hmmwv tire: 17.80 m, 17.79 to 17.81 over the same
-refinements).  That is enough to tell the tire's share of the gap to the
-point-mass bound from the solver's and the torque's.
+refinements; the car with 20000 N m: 17.805 m).  That is enough to tell
+the tire's share of the gap to the point-mass bound from the solver's and
+the torque's.
 """
 
 from __future__ import annotations
