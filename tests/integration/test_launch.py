@@ -20,7 +20,7 @@ from ocp.problems.launch import (
     solve_launch,
 )
 from ocp.problems.launch.cli import human_summary
-from ocp.problems.launch.formulation import guess, transcription
+from ocp.problems.launch.formulation import guess, roll_back, transcription
 from ocp.verify import replay
 from tests.unit.test_ocp_core import double_integrator, linear_guess
 from tmeasy_sym.errors import ParameterError
@@ -113,6 +113,30 @@ def test_a_wheel_held_at_its_peak_is_replayed_following_its_planned_speed():
     summary = r.summary()
     assert summary["replay_tracking"] == r.replay_tracking
     assert "follows the plan's wheel speed" in human_summary(summary, problem)
+
+
+@pytest.mark.parametrize("goal", [{"time": 2.0}, {"distance": 16.0}])
+def test_a_slow_torque_ramp_uphill_lets_the_wheel_roll_back(goal):
+    """Paper tire, +10 deg, 5000 N m/s: from the released brake the patch spins the free
+    wheel backwards until TD reaches the holding torque (about 3.5 rad/s); with the fixed
+    roll-back allowance of 0.42 rad/s both goals ended Infeasible_Problem_Detected."""
+    problem = LaunchProblem(TDmax=1500.0, rate=5000.0, slope_deg=10.0, **goal)
+    r = solve_launch(problem, tire=tm.load_tire("paper"), car=CAR)
+    assert r.success and r.replay_error < 1e-3
+    assert r.trajectory["Omega"].min() < -0.42  # it did roll back beyond the old allowance
+    assert r.trajectory["TD"][0] == 0.0
+
+
+def test_the_roll_back_allowance_grows_only_uphill_with_a_rate_limit():
+    v_max = 10.0
+    base = roll_back(LaunchProblem(time=2.0), CAR, v_max)
+    assert base == pytest.approx(0.01 * v_max / CAR.r)
+    assert roll_back(LaunchProblem(time=2.0, slope_deg=10.0), CAR, v_max) == base
+    assert roll_back(LaunchProblem(time=2.0, slope_deg=-10.0, rate=5000.0), CAR, v_max) == base
+    hold = CAR.r * CAR.m * CAR.g * math.sin(math.radians(10.0))
+    slow = roll_back(LaunchProblem(time=2.0, slope_deg=10.0, rate=5000.0), CAR, v_max)
+    assert slow == pytest.approx(base + hold**2 / (5000.0 * CAR.Theta))
+    assert roll_back(LaunchProblem(time=2.0, slope_deg=10.0, rate=20_000.0), CAR, v_max) < slow
 
 
 def test_minimum_time_to_a_distance():

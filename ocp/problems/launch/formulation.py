@@ -56,6 +56,23 @@ GRIP_TIME = 1.05
 STARTS = ("grip", "rolling")
 
 
+def roll_back(problem: LaunchProblem, car, v_max: float) -> float:
+    """How far [rad/s] the wheel may turn backwards: ROLL_BACK*v_max/r, and uphill with a
+    rate limit R the spin the patch gives the free wheel while TD ramps up to the torque
+    that holds the car, TH = r*m*g*sin(alpha): Theta*dOmega/dt = R*t - TH until t = TH/R,
+    so TH^2/(2*R*Theta), taken twice.
+
+    Measured (paper tire, +10 deg, R = 5000 N m/s: TH^2/(2*R*Theta) = 3.5 rad/s against
+    the 0.42 rad/s of ROLL_BACK alone): the launch of 2 s and to 16 m ended
+    Infeasible_Problem_Detected (with 1500 and 3000 N m) or at the iteration limit.
+    """
+    base = ROLL_BACK * v_max / car.r
+    if problem.rate is None or problem.alpha <= 0.0:
+        return base
+    hold = car.r * car.m * car.g * math.sin(problem.alpha)
+    return base + 2.0 * hold**2 / (2.0 * problem.rate * car.Theta)
+
+
 def transcription(nodes: int | None = None) -> Transcription:
     """The launch's mesh: N intervals (default NODES) refined at the start."""
     return Transcription(nodes=nodes or NODES, grading=GRADING, grading_width=GRADING_WIDTH)
@@ -101,7 +118,7 @@ def launch_ocp(
     xe_ref = float(q["FxM"]) / tire.cx
     # the wheel may roll back a little (uphill, while a rate-limited TD builds up); the slip
     # variable's map needs Omega >= 0
-    omega_min = 0.0 if slip == "variable" else -ROLL_BACK * v_max / car.r
+    omega_min = 0.0 if slip == "variable" else -roll_back(problem, car, v_max)
     states = (
         State(
             name="x",
