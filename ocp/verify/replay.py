@@ -65,7 +65,9 @@ class Tracking:
     Attributes
     ----------
     state, control : str
-        Names of a state and of a control without a rate limit.
+        Names of a state and of a control.  A rate-limited control (a state of
+        the NLP) keeps its planned rate; the correction is added to its value,
+        so the applied control's own rate is not limited.
     gain : float
         Control units per state unit (e.g. N m per rad/s), > 0.
     """
@@ -171,12 +173,7 @@ def _tracked(problem: OptimalControlProblem, tracking: Tracking) -> tuple[int, i
         raise ParameterError("tracking.state", tracking.state, f"must be one of {states}")
     if tracking.control not in controls:
         raise ParameterError("tracking.control", tracking.control, f"must be one of {controls}")
-    c = controls.index(tracking.control)
-    if problem.controls[c].rate is not None:
-        raise ParameterError(
-            "tracking.control", tracking.control, "must be a control without a rate limit"
-        )
-    return states.index(tracking.state), c
+    return states.index(tracking.state), controls.index(tracking.control)
 
 
 def replay(
@@ -193,7 +190,7 @@ def replay(
     IntegratorError
         IDAS failed (names the interval and SUNDIALS' message).
     ParameterError
-        ``tracking`` names no state, no control, or one with a rate limit.
+        ``tracking`` names no state or no control.
     """
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
     scales = np.array(
@@ -229,8 +226,12 @@ def replay(
         xf = np.array(both["xf"])
         if tracking is not None:  # the control's move from the plan along the open loop
             target = np.array(_lagrange(nodes, grid)).T @ ref
-            plan = solution.rates[ci, k]
             control = problem.controls[ci]
+            if control.rate is None:
+                plan = solution.rates[ci, k]
+            else:  # the planned value: the rate-limited control's state along the replay
+                row = len(problem.states) + rated.index(ci)
+                plan = xf[row, : SUBSTEPS + 1] * scales[row]
             x_tr = xf[si, : SUBSTEPS + 1] * scales[si]
             u = np.clip(plan + tracking.gain * (target - x_tr), control.lower, control.upper)
             correction = max(correction, float(np.abs(u - plan).max()))

@@ -122,9 +122,19 @@ def test_a_slow_torque_ramp_uphill_lets_the_wheel_roll_back(goal):
     roll-back allowance of 0.42 rad/s both goals ended Infeasible_Problem_Detected."""
     problem = LaunchProblem(TDmax=1500.0, rate=5000.0, slope_deg=10.0, **goal)
     r = solve_launch(problem, tire=tm.load_tire("paper"), car=CAR)
-    assert r.success and r.replay_error < 1e-3
+    assert r.success and r.replay_error < 1e-3 and r.replay_tracking is None
     assert r.trajectory["Omega"].min() < -0.42  # it did roll back beyond the old allowance
     assert r.trajectory["TD"][0] == 0.0
+
+
+def test_a_rate_limited_launch_held_at_the_peak_is_replayed_following_its_wheel_speed():
+    """hmmwv, +20 deg, 2000 N m/s: three starts at N = 80 agree (6.1414 m) but the open
+    loop leaves the peak after about 1.2 s (5.6 % short); the tracked replay, its
+    correction added to the rate-limited TD, confirms it with TD moved by about 0.2 N m."""
+    problem = LaunchProblem(time=2.0, TDmax=1500.0, rate=2000.0, slope_deg=20.0)
+    r = solve_launch(problem, tire=tm.load_tire("hmmwv"), car=CAR)
+    assert r.success and r.replay_error < 1e-3
+    assert 0.0 < r.replay_tracking["max_correction"] < 2.0
 
 
 def test_the_roll_back_allowance_grows_only_uphill_with_a_rate_limit():

@@ -312,7 +312,7 @@ def test_mesh_grading_refines_the_start_and_the_end():
     assert np.allclose(np.diff(Transcription(nodes=10).mesh()), 0.1)
 
 
-def unstable_hold(lam: float = 10.0, T: float = 3.0) -> OptimalControlProblem:
+def unstable_hold(lam: float = 10.0, T: float = 3.0, rate=None) -> OptimalControlProblem:
     """x' = lam*x + u from x(0) = 1, min int (x - 1)^2 dt: the optimum u = -lam holds
     x = 1, an equilibrium the open loop leaves at the rate lam."""
     x, u, p = ca.SX.sym("x", 1), ca.SX.sym("u"), ca.SX.sym("p", 1)
@@ -321,7 +321,15 @@ def unstable_hold(lam: float = 10.0, T: float = 3.0) -> OptimalControlProblem:
     return OptimalControlProblem(
         model=model,
         states=(State(name="x", scale=1.0, start=1.0),),
-        controls=(Control(name="u", lower=-2 * lam, upper=2 * lam),),
+        controls=(
+            Control(
+                name="u",
+                lower=-2 * lam,
+                upper=2 * lam,
+                rate=rate,
+                start=-lam if rate is not None else None,
+            ),
+        ),
         parameters=("lam",),
         values=(lam,),
         end_time=EndTime(value=T),
@@ -345,6 +353,23 @@ def test_tracking_replays_a_hold_the_open_loop_cannot_keep():
     assert abs(tracked.end[0] - 1.0) < 1e-6 < abs(open_loop.end[0] - 1.0) * 1e-3
     assert tracked.max_correction < 1e-4
     assert tracked.defect < 1e-6
+
+
+def test_tracking_a_rate_limited_control_moves_its_value_not_its_rate():
+    from ocp.verify import Tracking
+
+    problem = unstable_hold(rate=1000.0)
+    t = np.linspace(0.0, 3.0, 11)
+    init = Guess(t=t, x=np.ones((1, 11)), u=np.full((1, 11), -10.0))
+    sol = solve_ocp(problem, init, transcription=Transcription(nodes=30))
+    assert np.allclose(sol.state("x"), 1.0, atol=1e-6)
+    open_loop = replay(problem, sol)
+    tracked = replay(problem, sol, tracking=Tracking(state="x", control="u", gain=30.0))
+    assert abs(tracked.end[0] - 1.0) < 1e-6 < abs(open_loop.end[0] - 1.0) * 1e-3
+    assert tracked.max_correction < 1e-4
+    # the control's state still follows the planned rates (about 0: u stays near -10)
+    assert tracked.end[1] == pytest.approx(sol.u[0, -1], abs=1e-8)
+    assert tracked.end[1] == pytest.approx(-10.0, abs=1e-4)
 
 
 @pytest.mark.parametrize(

@@ -187,13 +187,8 @@ def solve_launch(
 
     base = baselines(core, problem, bound, car)
     # the driven wheel held at its peak force is not stable in the open loop: the replay
-    # may follow the plan's wheel speed as a traction control would (no rate limit: TD
-    # is then a state of the NLP, not a control the replay can move)
-    tracking = (
-        None
-        if problem.rate is not None
-        else Tracking(state="Omega", control="TD", gain=car.Theta * TRACKING_RATE)
-    )
+    # may follow the plan's wheel speed as a traction control would
+    tracking = Tracking(state="Omega", control="TD", gain=car.Theta * TRACKING_RATE)
     result = drive(
         core,
         starts=starts,
