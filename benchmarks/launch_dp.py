@@ -24,23 +24,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 
-import casadi as ca
 import numpy as np
 
 import tmeasy_sym as tm
-from ocp.problems.launch.problem import (
-    LaunchProblem,
-    launch_bound,
-    launch_model,
-    load_functions,
-    parameter_values,
-)
+from ocp.problems.launch.problem import LaunchProblem, launch_bound
 from ocp.problems.launch.solve import solve_launch
-from ocp.problems.launch.tire_bound import slip_grid, wheel_speeds
+from ocp.problems.launch.tire_bound import BoundGrid, grids
 from tmeasy_sym.params.sets import paper_quarter_car
 
 
@@ -48,24 +40,17 @@ def programme(args) -> dict:
     tire, car = tm.load_tire(args.tire), paper_quarter_car()
     problem = LaunchProblem(time=args.time, TDmax=args.tdmax, slope_deg=args.slope_deg)
     bound = launch_bound(problem, tire, car)
-    f, names = launch_model(tire)
-    p = np.array(parameter_values(problem, tire, car), dtype=float)
-    values = dict(zip(names, p, strict=True))
-    q = {k: float(fn(p)) for k, fn in load_functions(tire).items()}
-    cx, hx, sxM, FxM = values["cx"], q["hx"], q["sxM"], q["FxM"]
-    T, t1 = args.time, min(args.time, args.horizon)
-    K = max(4, math.ceil(t1 / args.step))
-    dt = t1 / K
-    xe0 = car.m * car.g * math.sin(problem.alpha) / cx
-    vg = np.linspace(0.0, bound.a_grip * t1 * 1.05 + 1e-3, args.speeds)
-    xg = np.linspace(min(0.0, xe0), FxM / cx, args.deflections)
-    sg = slip_grid(sxM / hx, 0.99 / hx, args.slips)
+    grid = BoundGrid(
+        speeds=args.speeds,
+        deflections=args.deflections,
+        slips=args.slips,
+        step=args.step,
+        horizon=args.horizon,
+    )
+    g = grids(problem, tire, car, grid, args.time, bound)
+    f, p, vg, xg, sg, Omt = g.model, g.p, g.speeds, g.deflections, g.slips, g.omega
+    T, t1, K, dt, xe0 = args.time, g.t1, g.steps, g.dt, g.xe0
     ug = np.linspace(-args.tdmax, args.tdmax, args.torques)
-    # Omega on the (v, sxN) grid by Newton's method on the model's slip
-    V, S = np.meshgrid(vg, sg, indexing="ij")
-    Omt = wheel_speeds(f, p, V, S, car.r, values["vN"], hx).reshape(V.shape)
-    Om, v = ca.SX.sym("Om"), ca.SX.sym("v")
-    slip = f(ca.vertcat(0, v, Om, 0), 0.0, p)[2]
     # transitions of every (v, xe, sxN, TD)
     shape = (vg.size, xg.size, sg.size, ug.size)
     VV = np.broadcast_to(vg[:, None, None, None], shape).ravel()
@@ -75,7 +60,7 @@ def programme(args) -> dict:
     m = VV.size
     chunk = 1 << 20  # the model evaluated in pieces: memory O(chunk)
     fm = f.map(chunk)
-    sm = ca.Function("s", [Om, v], [slip]).map(chunk)
+    sm = g.slip.map(chunk)
     a, rate_x, rate_om = np.empty(m), np.empty(m), np.empty(m)
     for lo in range(0, m, chunk):
         hi = min(lo + chunk, m)

@@ -136,8 +136,9 @@ def _lagrange(nodes: np.ndarray, tau):
 def _dae(problem: OptimalControlProblem, scales: np.ndarray, tracking=None, nodes=None):
     """The model in scaled states with time scaled by h: p = (h, u_nlp, P[, ref]).
 
-    With ``tracking`` the tracked control is u + gain*(ref(tau) - state), clipped to its
-    bounds, ref the Lagrange polynomial through the reference values ``ref`` at ``nodes``.
+    With ``tracking`` (``(Tracking, state index, control index)``) the tracked control
+    is u + gain*(ref(tau) - state), clipped to its bounds, ref the Lagrange polynomial
+    through the reference values ``ref`` at ``nodes``.
     """
     nm, nu = len(problem.states), len(problem.controls)
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
@@ -150,11 +151,11 @@ def _dae(problem: OptimalControlProblem, scales: np.ndarray, tracking=None, node
         u[i] = x[nm + k]
     p, dae = [h, v, P], {"x": z}
     if tracking is not None:
+        feedback, i, c = tracking
         tau, ref = ca.SX.sym("tau"), ca.SX.sym("ref", len(nodes))
-        i, c = _tracked(problem, tracking)
         target = sum(b * ref[j] for j, b in enumerate(_lagrange(nodes, tau)))
         control = problem.controls[c]
-        moved = u[c] + tracking.gain * (target - x[i])
+        moved = u[c] + feedback.gain * (target - x[i])
         u[c] = ca.fmin(ca.fmax(moved, control.lower), control.upper)
         p.append(ref)
         dae["t"] = tau
@@ -197,14 +198,19 @@ def replay(
         [s.scale for s in problem.states] + [problem.controls[i].scale for i in rated]
     )
     mesh, d = solution.mesh, (solution.t.size - 1) // (solution.mesh.size - 1)
-    nodes = None
+    grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)
+    nodes = loop = None
     if tracking is not None:
         si, ci = _tracked(problem, tracking)
+        loop = (tracking, si, ci)
         # the collocation points in tau of the first interval (the same in every one)
         nodes = (solution.t[: d + 1] - mesh[0]) / (mesh[1] - mesh[0])
-    dae = _dae(problem, scales, tracking, nodes)
+        basis = np.array(_lagrange(nodes, grid)).T  # the reference at the output points
+        control = problem.controls[ci]
+        # the planned value: the control's, or the rate-limited control's state
+        row = None if control.rate is None else len(problem.states) + rated.index(ci)
+    dae = _dae(problem, scales, loop, nodes)
     opts = {"reltol": tol, "abstol": tol, "max_num_steps": 100_000}
-    grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)
     F = ca.integrator("replay", "idas", dae, 0.0, grid, opts)
     states = np.vstack([solution.x, solution.u[rated]]) / scales[:, None]
     starts = states[:, ::d][:, :-1]  # column 0 is t = 0, then every d-th point ends an interval
@@ -225,15 +231,10 @@ def replay(
             raise IntegratorError(f"replay interval {k} at t = {mesh[k]:.4g} s: {error}") from None
         xf = np.array(both["xf"])
         if tracking is not None:  # the control's move from the plan along the open loop
-            target = np.array(_lagrange(nodes, grid)).T @ ref
-            control = problem.controls[ci]
-            if control.rate is None:
-                plan = solution.rates[ci, k]
-            else:  # the planned value: the rate-limited control's state along the replay
-                row = len(problem.states) + rated.index(ci)
-                plan = xf[row, : SUBSTEPS + 1] * scales[row]
+            plan = solution.rates[ci, k] if row is None else xf[row, : SUBSTEPS + 1] * scales[row]
             x_tr = xf[si, : SUBSTEPS + 1] * scales[si]
-            u = np.clip(plan + tracking.gain * (target - x_tr), control.lower, control.upper)
+            moved = plan + tracking.gain * (basis @ ref - x_tr)
+            u = np.clip(moved, control.lower, control.upper)
             correction = max(correction, float(np.abs(u - plan).max()))
         z = xf[:, SUBSTEPS]
         local = np.abs(xf[:, -1] - ends[:, k])

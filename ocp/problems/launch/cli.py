@@ -142,15 +142,10 @@ def run(args) -> dict[str, Any]:
     summary = result.summary()
     if getattr(args, "tire_bound", False):
         tb = tire_dynamics_bound(problem, tire, car)
-        key, value = (
-            ("tire_bound_m", tb.distance_m)
-            if problem.maximize_distance
-            else (
-                "tire_bound_s",
-                tb.time_s,
-            )
-        )
-        summary[key] = value
+        if problem.maximize_distance:
+            summary["tire_bound_m"] = tb.distance_m
+        else:
+            summary["tire_bound_s"] = tb.time_s
     if args.plot and result.t.size:
         from .plotting import plot_launch
 

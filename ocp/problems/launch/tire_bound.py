@@ -144,6 +144,13 @@ def slip_grid(peak: float, top: float, n: int) -> np.ndarray:
     return np.concatenate([below, rise, fall, far])
 
 
+def slip_function(f: ca.Function, p) -> ca.Function:
+    """``(Omega, v) -> sxN``: the modified slip of the model ``f``
+    (:func:`.problem.launch_model`) at the parameters ``p`` (it reads neither x nor xe)."""
+    Om, v = ca.SX.sym("Om"), ca.SX.sym("v")
+    return ca.Function("slip", [Om, v], [f(ca.vertcat(0, v, Om, 0), 0.0, p)[2]])
+
+
 def wheel_speeds(f: ca.Function, p, speeds, slips, r: float, vN: float, hx: float) -> np.ndarray:
     """Omega [rad/s] where the model ``f`` (:func:`.problem.launch_model`) has the modified
     slip ``slips`` at the speeds ``speeds`` (arrays of one shape, flattened): Newton's method
@@ -157,7 +164,7 @@ def wheel_speeds(f: ca.Function, p, speeds, slips, r: float, vN: float, hx: floa
     """
     speeds, target = np.ravel(speeds), np.ravel(slips)
     Om, v = ca.SX.sym("Om"), ca.SX.sym("v")
-    slip = f(ca.vertcat(0, v, Om, 0), 0.0, p)[2]
+    slip = slip_function(f, p)(Om, v)
     newton = ca.Function("newton", [Om, v], [slip, ca.jacobian(slip, Om)]).map(speeds.size)
     valid = speeds + target * vN >= 0.0
     omega = np.where(valid, (speeds + target * vN) / (r * (1.0 - target * hx)), 0.0)
@@ -170,42 +177,88 @@ def wheel_speeds(f: ca.Function, p, speeds, slips, r: float, vN: float, hx: floa
     return omega
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Grids:
+    """The model and the grids of a dynamic programme of the launch (:func:`grids`).
+
+    ``model`` is :func:`.problem.launch_model`'s Function at the parameters ``p``;
+    ``slip`` its ``(Omega, v) -> sxN``; ``t1`` the window [s], ``steps`` Euler steps
+    of ``dt`` [s] over it; ``speeds`` (v [m/s]), ``deflections`` (xe [m]) and
+    ``slips`` (sxN) the grids (:class:`BoundGrid`), ``omega`` [rad/s] the wheel
+    speed of each (speed, slip) (:func:`wheel_speeds`); ``xe0`` [m] the start's
+    deflection; ``a_grip`` [m/s^2] the grip's point-mass acceleration.
+    """
+
+    model: ca.Function
+    p: np.ndarray
+    slip: ca.Function
+    t1: float
+    steps: int
+    dt: float
+    speeds: np.ndarray
+    deflections: np.ndarray
+    slips: np.ndarray
+    omega: np.ndarray
+    xe0: float
+    a_grip: float
+
+
+def grids(problem: LaunchProblem, tire, car, grid: BoundGrid, t_max: float, point) -> Grids:
+    """The :class:`Grids` of ``problem`` over t1 = min(``t_max``, horizon) [s];
+    ``point`` its :class:`~.problem.LaunchBound`."""
+    f, names = launch_model(tire)
+    p = np.array(parameter_values(problem, tire, car), dtype=float)
+    values = dict(zip(names, p, strict=True))
+    q = {k: float(fn(p)) for k, fn in load_functions(tire).items()}
+    cx, vN, hx, sxM, FxM = values["cx"], values["vN"], q["hx"], q["sxM"], q["FxM"]
+    t1 = min(t_max, grid.horizon)
+    steps = max(4, math.ceil(t1 / grid.step))
+    xe0 = car.m * car.g * math.sin(problem.alpha) / cx
+    vg = np.linspace(0.0, point.a_grip * t1 * 1.05 + 1e-3, grid.speeds)
+    sg = slip_grid(sxM / hx, 0.99 / hx, grid.slips)
+    V, S = np.meshgrid(vg, sg, indexing="ij")
+    return Grids(
+        model=f,
+        p=p,
+        slip=slip_function(f, p),
+        t1=t1,
+        steps=steps,
+        dt=t1 / steps,
+        speeds=vg,
+        deflections=np.linspace(min(0.0, xe0), FxM / cx, grid.deflections),
+        slips=sg,
+        omega=wheel_speeds(f, p, V, S, car.r, vN, hx).reshape(V.shape),
+        xe0=xe0,
+        a_grip=point.a_grip,
+    )
+
+
 class _Programme:
     """The tables and the interpolation of one (problem, tire, car, grid): L(T) for any T."""
 
-    def __init__(self, problem: LaunchProblem, tire, car, grid: BoundGrid, t_max: float) -> None:
-        f, names = launch_model(tire)
-        p = np.array(parameter_values(problem, tire, car), dtype=float)
-        values = dict(zip(names, p, strict=True))
-        q = {k: float(fn(p)) for k, fn in load_functions(tire).items()}
-        bound = launch_bound(problem, tire, car)
-        cx, vN, hx, sxM, FxM = values["cx"], values["vN"], q["hx"], q["sxM"], q["FxM"]
-        self.t1 = min(t_max, grid.horizon)
-        self.dt = self.t1 / max(4, math.ceil(self.t1 / grid.step))
-        xe0 = car.m * car.g * math.sin(problem.alpha) / cx
-        v_top = bound.a_grip * self.t1 * 1.05 + 1e-3
-        vg = np.linspace(0.0, v_top, grid.speeds)
-        xg = np.linspace(min(0.0, xe0), FxM / cx, grid.deflections)
-        sg = slip_grid(sxM / hx, 0.99 / hx, grid.slips)
-        self.xe0 = xe0
-        V, S = np.meshgrid(vg, sg, indexing="ij")
-        Omt = wheel_speeds(f, p, V, S, car.r, vN, hx).reshape(V.shape)
+    def __init__(
+        self, problem: LaunchProblem, tire, car, grid: BoundGrid, t_max: float, point
+    ) -> None:
+        g = grids(problem, tire, car, grid, t_max, point)
+        f, p, vg, xg, sg = g.model, g.p, g.speeds, g.deflections, g.slips
+        self.t1, self.dt, self.steps, self.xe0 = g.t1, g.dt, g.steps, g.xe0
         # tables over (v, xe, sxN)
         shape = (vg.size, xg.size, sg.size)
-        VV = np.broadcast_to(V[:, None, :], shape).ravel()
-        OO = np.broadcast_to(Omt[:, None, :], shape).ravel()
-        XX = np.broadcast_to(xg[None, :, None], shape).ravel()
+        VV = np.broadcast_to(vg[:, None, None], shape)
+        XX = np.broadcast_to(xg[None, :, None], shape)
+        OO = np.broadcast_to(g.omega[:, None, :], shape)
         m = VV.size
-        xdot = np.array(f.map(m)(np.vstack([np.zeros(m), VV, OO, XX]), 0.0, p)[0])
+        X = np.vstack([np.zeros(m), VV.ravel(), OO.ravel(), XX.ravel()])
+        xdot = np.array(f.map(m)(X, 0.0, p)[0])
         a = xdot[1].reshape(shape)
         rate = xdot[3].reshape(shape)
         # where sxN < 0 would need Omega < 0 the entry holds Omega = 0 (the wheel at rest),
         # a control of the relaxed problem too
-        self.a_ref = max(bound.a_grip, float(a.max()))
+        self.a_ref = max(g.a_grip, float(a.max()))
         self.excess = (self.a_ref - a) * self.dt  # the stage's (a_ref - a)*dt
         # the next state's cell and weights (the dynamics are autonomous: once)
-        vn = np.clip(VV.reshape(shape) + self.dt * a, vg[0], vg[-1])
-        xn = np.clip(XX.reshape(shape) + self.dt * rate, xg[0], xg[-1])
+        vn = np.clip(VV + self.dt * a, vg[0], vg[-1])
+        xn = np.clip(XX + self.dt * rate, xg[0], xg[-1])
         fi = (vn - vg[0]) / (vg[1] - vg[0])
         i0 = np.minimum(fi.astype(np.int64), vg.size - 2)
         wi = fi - i0
@@ -223,9 +276,8 @@ class _Programme:
 
     def loss(self, T: float) -> float:
         """L(T) [m]: the least of int_0^t1 (T - t)*(a_ref - a) dt from rest."""
-        K = round(self.t1 / self.dt)
         value = np.zeros(self.vg.size * self.xg.size)
-        for k in range(K - 1, -1, -1):
+        for k in range(self.steps - 1, -1, -1):
             weight = max(T - (k + 0.5) * self.dt, 0.0)  # x(T) has no part after T
             nxt = sum(w * value[idx] for idx, w in self.corners)
             value = (weight * self.excess + nxt).min(axis=2).ravel()
@@ -252,7 +304,7 @@ def tire_dynamics_bound(
     point = launch_bound(problem, tire, car)
     if problem.maximize_distance:
         T = problem.time
-        dp = _Programme(problem, tire, car, grid, T)
+        dp = _Programme(problem, tire, car, grid, T, point)
         L = dp.loss(T)
         relaxed = 0.5 * dp.a_ref * T**2 - L
         return TireDynamicsBound(
@@ -265,7 +317,7 @@ def tire_dynamics_bound(
             horizon_s=dp.t1,
         )
     D = problem.distance
-    dp = _Programme(problem, tire, car, grid, point.time_s)
+    dp = _Programme(problem, tire, car, grid, point.time_s, point)
     T = math.sqrt(2.0 * D / dp.a_ref)
     for _ in range(TIME_ITERATIONS):
         L = dp.loss(T)
