@@ -19,7 +19,7 @@ The layers
   budget, the list of attempts.  The search underneath takes hooks
   (:class:`ocp.drive.StartSearch`, :func:`ocp.drive.try_starts`,
   :func:`ocp.drive.search_meshes`), so a problem that solves its own NLP runs
-  on it too: the braking problems below do.
+  on it too: the braking problems below and the lane change do.
 - :mod:`ocp.problems`: the problems, one folder each:
   :mod:`ocp.problems.launch` (the standing start, ``tmeasy launch``), built
   on the three layers only; :mod:`ocp.problems.braking` (the quarter car's
@@ -27,7 +27,7 @@ The layers
   :mod:`ocp.problems.two_track_braking` (the two-track vehicle's stop,
   ``tmeasy braking --vehicle two-track``), whose searches run on
   :mod:`ocp.drive.search`; :mod:`ocp.problems.lane_change` (the ISO 3888-2
-  double lane change, ``tmeasy lane-change``).  No problem imports another:
+  double lane change, ``tmeasy lane-change``), whose search does too.  No problem imports another:
   ``tmeasy braking --vehicle two-track`` finds the two-track stop's command
   line through an entry point (the group ``tmeasy.braking_vehicles``).  A lap-time problem (the
   two-track vehicle along a track, time as the cost) would be

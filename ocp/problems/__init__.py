@@ -9,8 +9,8 @@
 The braking problems and the lane change still build their own structured
 Radau NLP (on the core's mesh and Radau interval, :mod:`ocp.core.transcription`,
 and, for the two-track vehicle, its scaled model :mod:`ocp.core.two_track`)
-rather than the core's transcription; their searches run on
-:mod:`ocp.drive.search`.  No problem imports another:
+rather than the core's transcription; their searches (starts, meshes, the
+wall-time budget, the attempts) run on :mod:`ocp.drive.search`.  No problem imports another:
 ``tmeasy braking --vehicle two-track`` finds :mod:`ocp.problems.two_track_braking.cli`
 through the entry point group ``tmeasy.braking_vehicles`` (pyproject.toml).
 What each takes from the layers is listed in its package's docstring.  A lap-time

@@ -151,5 +151,47 @@ def test_user_errors_exit_2_with_one_line(capsys, argv, words):
 def test_a_time_budget_too_short_exits_3_naming_the_status(capsys):
     code, data, err = run(capsys, "--time-budget", "0.5", "--nodes", "40", "--json")
     assert code == 3, err
-    assert data["status"] == "Maximum_WallTime_Exceeded" and not data["success"]
-    assert err.count("\n") == 1 and "Maximum_WallTime_Exceeded" in err
+    assert data["status"] == "Time_Budget" and not data["success"]
+    assert err.count("\n") == 1 and "Time_Budget" in err and "Traceback" not in err
+    assert data["time_budget_s"] == 0.5 and data["entry_speed_m_s"] is None
+    # the search's attempts: the one the budget stopped (or never began) is the last
+    assert data["attempts"] and data["attempts"][-1]["status"] == "Time_Budget"
+    assert data["iterations"] == sum(a["iterations"] for a in data["attempts"])
+
+
+def test_the_search_lists_its_attempts_and_its_budget(maximum):
+    data = maximum[1]
+    from ocp.problems.lane_change.cli import DEFAULT_TIME_BUDGET
+
+    assert data["time_budget_s"] == DEFAULT_TIME_BUDGET
+    # the mesh continuation: about 50 intervals from the centre path, then about 100 from
+    # that answer (replayed, within 1 cm: no refined mesh)
+    starts = [a["start"] for a in data["attempts"]]
+    assert starts == ["centre path", "coarse mesh"], data["attempts"]
+    assert all(a["status"] == "Solve_Succeeded" for a in data["attempts"])
+    assert data["attempts"][-1]["nodes"] == data["nodes"]
+    assert data["attempts"][-1]["entry_speed_m_s"] == data["entry_speed_m_s"]
+    assert data["iterations"] == sum(a["iterations"] for a in data["attempts"])
+    # the centre path with the default options, the coarse answer (near feasible on the
+    # finer mesh) with the polish options
+    from ocp.problems.lane_change.solve import POLISH_VIOLATION
+
+    assert [a["options"] for a in data["attempts"]] == ["default", "polish"]
+    assert 0.0 < data["attempts"][1]["start_violation"] <= POLISH_VIOLATION
+
+
+def test_a_start_far_from_feasible_gets_the_default_options(setup, monkeypatch):
+    """Where the start from an answer violates the constraints by more than
+    POLISH_VIOLATION, the finer mesh is solved with the default options."""
+    import ocp.problems.lane_change.solve as lane_solve
+
+    tire, vehicle, _ = setup
+    problem = lane_solve.LaneChangeProblem(objective="max-entry-speed")
+    monkeypatch.setattr(lane_solve, "POLISH_VIOLATION", 0.0)
+    # (not replayed: on so coarse a mesh the replay would ask for a finer one)
+    result = lane_solve.solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=40,
+                                          replay_controls=False)  # fmt: skip
+    assert result.status == "Solve_Succeeded", result.message
+    assert [a["start"] for a in result.attempts] == ["centre path", "coarse mesh"]
+    assert [a["options"] for a in result.attempts] == ["default", "default"]
+    assert result.attempts[1]["start_violation"] > 0.0

@@ -14,11 +14,14 @@ No other problem.
   two-track stop's too), the Radau collocation of one interval
   (:mod:`ocp.core.transcription`), the NLP's layout and the structured
   derivatives (:mod:`ocp.core.structured`), the slip bound
-  (:data:`~ocp.core.slip.SIGMA_MAX`), the speed range and the budget check
-  (:mod:`ocp.core.limits`), :data:`~ocp.core.options.MAX_NODES` and the
+  (:data:`~ocp.core.slip.SIGMA_MAX`), the speed range, the budget, its check and the
+  per-solve stop rule (:mod:`ocp.core.limits`), :data:`~ocp.core.options.MAX_NODES` and the
   solver's options (:mod:`ocp.core.options`), the IPOPT settings and
   statuses (:mod:`ocp.core.solve`) and the BLAS threads;
-- :mod:`ocp.verify`: the vehicle's IDAS interval (:mod:`ocp.verify.two_track`).
+- :mod:`ocp.verify`: the vehicle's IDAS interval (:mod:`ocp.verify.two_track`);
+- :mod:`ocp.drive`: the search over meshes with its wall-time budget and its
+  attempts (:mod:`ocp.drive.search`: :func:`~ocp.drive.search.search_meshes`,
+  :func:`~ocp.drive.search.try_starts`, :class:`~ocp.drive.search.StartSearch`).
 """
 
 from .course import Course, Lane, VehicleBody, body_of, gate_violation, iso3888_2

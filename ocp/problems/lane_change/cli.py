@@ -26,14 +26,19 @@ from tmeasy_sym.params.vehicles import load_vehicle
 from .nlp import OBJECTIVES
 from .solve import DEFAULT_NODES, LaneChangeProblem, solve_lane_change
 
+#: Wall time [s] of the search unless ``--time-budget`` says otherwise.  The searches of
+#: the default mesh measured in :mod:`.solve` took 12 to 74 s on a quiet 2-core machine
+#: with a warm kernel cache (max-entry-speed 12 s; the slowest, min-time at 20 m/s, 74 s;
+#: on a loaded machine the times were up to three times as long).
+DEFAULT_TIME_BUDGET = 300.0
 #: Problem values ``--set`` may change besides the tire's and the vehicle's.
 PROBLEM_NAMES = ("gate_margin",)
 #: The keys of ``--json`` (besides ``version`` and ``wall_time_s``), listed in the help.
 OUTPUTS = ("success", "status", "message", "objective", "entry_speed_m_s", "time_s",
            "max_lateral_acceleration_m_s2", "max_slip_angle_deg", "max_tire_slip_angle_deg",
            "max_gate_violation_m", "iterations", "solve_time_s", "nodes",
-           "replay_max_gate_violation_m", "replay_time_s", "vehicle_width_m", "lanes",
-           "vehicle", "tire")  # fmt: skip
+           "replay_max_gate_violation_m", "replay_time_s", "attempts", "time_budget_s",
+           "vehicle_width_m", "lanes", "vehicle", "tire")  # fmt: skip
 
 
 def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -74,8 +79,9 @@ def register(subparsers, common: argparse.ArgumentParser) -> argparse.ArgumentPa
     p.add_argument("--nodes", type=int, default=None,
                    help=f"about this many mesh intervals (default {DEFAULT_NODES})")  # fmt: skip
     p.add_argument("--time-budget", type=float, default=None, metavar="S",
-                   help="wall time [s] of each IPOPT run, > 0 and finite (default: none);"
-                   " past it the status is IPOPT's Maximum_WallTime_Exceeded, exit 3")  # fmt: skip
+                   help="wall time [s] of the whole search, > 0 and finite (default"
+                   f" {DEFAULT_TIME_BUDGET:g}); past it status Time_Budget, exit 3 (the"
+                   " search ends at its first adequate answer: a cut one has none)")  # fmt: skip
     p.add_argument("--plot", metavar="FILE.png", default=None,
                    help="plot the course, the cones, the path and the body's outline")  # fmt: skip
     p.set_defaults(func=run, tire=None)
@@ -102,13 +108,18 @@ def build_case(args):
     return replace(problem, **changes), tire, vehicle
 
 
-def solver_options(args):
-    """IPOPT's options: the vehicle's, with ``--time-budget`` as max_wall_time."""
+def time_budget(args) -> float:
+    """``--time-budget`` [s] (DEFAULT_TIME_BUDGET where not given), checked.
+
+    Raises
+    ------
+    ParameterError
+        Naming --time-budget, the value and the rule (exit 2).
+    """
     from ocp.core.limits import check_time_budget
 
-    budget = check_time_budget(args.time_budget, "--time-budget")
-    extra = () if budget is None else (("max_wall_time", budget),)
-    return vehicle_solver_options(ipopt=extra)
+    value = DEFAULT_TIME_BUDGET if args.time_budget is None else args.time_budget
+    return check_time_budget(value, "--time-budget")
 
 
 def run(args) -> dict[str, Any]:
@@ -117,10 +128,11 @@ def run(args) -> dict[str, Any]:
     nodes = DEFAULT_NODES if args.nodes is None else args.nodes
     if isinstance(nodes, bool) or not 8 <= nodes <= 2000:
         raise ParameterError("--nodes", nodes, "must be an integer in [8, 2000]")
-    solver = solver_options(args)
-    result = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes, solver=solver)
+    budget = time_budget(args)
+    result = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes,
+                               solver=vehicle_solver_options(), time_budget=budget)  # fmt: skip
     summary = {**result.summary(), "vehicle": vehicle.name, "tire": tire.name}
-    if args.plot:
+    if args.plot and result.t.size:
         from .plotting import plot_lane_change
 
         plot_lane_change(result, args.plot)

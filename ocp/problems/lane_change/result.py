@@ -29,7 +29,10 @@ class LaneChangeResult:
     of the four wheels; ``max_gate_violation_m`` the discrete answer's and
     ``replay_max_gate_violation_m`` the IDAS replay's (0 inside every lane).
     ``outputs`` maps names with units to arrays on ``t`` (the start and the
-    collocation points), ``mesh_x`` the mesh points of the CG's X.
+    collocation points; empty where the time budget ran out before any
+    answer), ``mesh_x`` the mesh points of the CG's X.  ``attempts`` lists
+    every IPOPT run of the search (:func:`~.solve.solve_lane_change`) and
+    ``time_budget_s`` is its wall-time budget.
     """
 
     success: bool
@@ -53,6 +56,8 @@ class LaneChangeResult:
     replay_max_gate_violation_m: float = math.nan
     replay_time_s: float = math.nan
     replay: dict = field(default_factory=dict, repr=False)
+    attempts: tuple = field(default=(), repr=False)
+    time_budget_s: float | None = None
 
     def summary(self) -> dict:
         """The JSON keys of ``tmeasy lane-change`` (the speed or the time by objective)."""
@@ -61,12 +66,13 @@ class LaneChangeResult:
         keys += ["max_lateral_acceleration_m_s2", "max_slip_angle_deg",
                  "max_tire_slip_angle_deg", "max_gate_violation_m", "iterations",
                  "solve_time_s", "nodes", "replay_max_gate_violation_m",
-                 "replay_time_s"]  # fmt: skip
+                 "replay_time_s", "time_budget_s"]  # fmt: skip
         out = {k: getattr(self, k) for k in keys}
         if self.objective == "max-entry-speed":
             out["time_s"] = self.time_s
         else:
             out["entry_speed_m_s"] = self.entry_speed_m_s
+        out["attempts"] = [dict(a) for a in self.attempts]
         out["vehicle_width_m"] = self.body.width
         out["lanes"] = [[ln.x_start, ln.x_end, ln.y_right, ln.y_left] for ln in self.course.lanes]
         return out

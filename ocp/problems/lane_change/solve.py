@@ -6,7 +6,11 @@ centre path (:func:`~ocp.problems.lane_change.nlp.path_guess`), then on the
 requested mesh from that answer (mesh continuation, CASADI_NOTES), replays
 the answer's controls with IDAS (:mod:`ocp.problems.lane_change.replay`)
 and, where the replay leaves a lane by more than REPLAY_TOLERANCE, solves
-once more on twice the nodes.
+once more on twice the nodes.  The meshes are the search of
+:mod:`ocp.drive.search` (:func:`~ocp.drive.search.search_meshes`, one start per
+mesh), which lists every solve as an attempt and holds the wall-time budget
+(``time_budget``: each IPOPT run gets the time left, through the solver's
+:class:`~ocp.core.limits.StopRule`).
 
 What was chosen, and why
 ------------------------
@@ -37,20 +41,26 @@ What was chosen, and why
   of the coarse answer (:func:`~.course.mesh_points`), and the refined solve
   starts from the coarse answer with the polish options of
   :func:`ocp.core.two_track.polish` (33 iterations against 48 with the
-  stop's defaults).
+  stop's defaults) where that start is near feasible: its largest
+  constraint violation at most POLISH_VIOLATION; a start farther off (the
+  coarse answer of min-time at 20 m/s, whose brakes past the course's end
+  do not carry over to the finer mesh) gets the default options, with which
+  it converges instead of ending at the iteration limit.
 
 Measured (HMMWV on its tires, mu 0.8, default nodes 100: about 114
-intervals after the continuation from about 57; a 2-core machine shared with
-other jobs, so the times vary by up to 2x; ``tmeasy lane-change [...] --json``):
+intervals after the continuation from 65; a quiet 2-core machine, two
+commands at a time, each on a core of its own, a warm kernel cache;
+``tmeasy lane-change [...] --json``, whose ``attempts`` list the solves):
 
 ===============================  ===============  =====  ======  =====  ======  =====  =====
 case                             result           iter.  IPOPT   wall   replay  ay     beta
                                                          [s]     [s]    [mm]    [m/s2] [deg]
 ===============================  ===============  =====  ======  =====  ======  =====  =====
-(max-entry-speed)                22.2224 m/s      99     14.6    23.2   7.6     6.29   9.28
---objective min-time --v0 20     4.3837 s         382    95.6    109.6  3.9     6.72   10.69
---objective min-time --v0 21.78  4.6279 s         138    15.5    23.0   4.5     6.67   9.80
---objective min-time --v0 22.667 Infeasible_E...  253    49.4    59.6   -       -      -
+(max-entry-speed)                22.2226 m/s      97     10.0    12.4   7.4     6.29   9.28
+--objective min-time --v0 20     4.3837 s         616    72.1    74.3   3.9     6.72   10.69
+--objective min-time --v0 21.78  4.6279 s         133    13.6    16.1   4.5     6.67   9.80
+--objective min-time --v0 22.667 Infeasible_E...  240    30.7    33.7   -       -      -
+--objective min-time --v0 22.1   4.9675 s         395    51.9    56.0   2.4     6.42   9.66
 ===============================  ===============  =====  ======  =====  ======  =====  =====
 
 (result: the entry speed, or the time from X = 0 to 61 m; replay: the IDAS
@@ -61,10 +71,13 @@ message names 22.2218 m/s, max-entry-speed's on that mesh.)  The penalty
 falls short within about 1 % below the largest: the min-time NLP lowers
 such an entry speed (to 21.985 to 21.994 m/s); max-entry-speed then finds
 v0 feasible, and min-time is solved again from that answer with v0 fixed:
-at 22.1 m/s 4.9675 s, replay 2.4 mm, 395 iterations in all, 135.6 s of IPOPT
-(158 s wall).  Should that fail too, the status is "Entry_Speed_Not_Reached"
-(exit 3), not a wrong "infeasible".  The min-time solve at 20 m/s is slow:
-164 iterations on the coarse mesh and 218 on the fine one.
+at 22.1 m/s four solves, 134 + 34 (min-time), 69 (max-entry-speed) and
+158 iterations (v0 fixed).  Should that fail too, the status is
+"Entry_Speed_Not_Reached" (exit 3), not a wrong "infeasible".  The
+min-time search at 20 m/s is the slowest: 471 iterations on the coarse
+mesh from the centre path (4.3896 s), then 145 on the fine one with the
+default options (its start too far from feasible for the polish,
+POLISH_VIOLATION; polished it ended at IPOPT's limit of 500 iterations).
 
 The max-entry-speed answer brakes from 22.2 m/s to about
 8 m/s by X = 33 m (lane 3), using the front brakes unequally to yaw the car,
@@ -75,6 +88,7 @@ limit, whose replays left the lanes by 56, 18 and 4.8 mm.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
@@ -83,7 +97,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.core.blas import limit_threads
-from ocp.core.limits import V0_MAX, V0_MIN
+from ocp.core.limits import TIME_BUDGET, V0_MAX, V0_MIN, Budget, StopRule, check_time_budget
 from ocp.core.options import MAX_NODES, SolverOptions
 from ocp.core.solve import SOLVED, nlpsol_options
 from ocp.core.two_track import (
@@ -95,6 +109,7 @@ from ocp.core.two_track import (
     scales_function,
     vehicle_solver_options,
 )
+from ocp.drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
 from tmeasy_sym.cache import call_lock, keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite
@@ -118,6 +133,16 @@ REPLAY_TOLERANCE = 0.01
 ENTRY_TOLERANCE = 1e-6
 #: Status of a fixed entry speed above the course's largest.
 INFEASIBLE = "Infeasible_Entry_Speed"
+#: Largest constraint violation of a start from an answer (in the NLP's scaled units,
+#: :meth:`LaneChangeSolver.start_violation`) that the polish options are used from; a
+#: start farther off is solved with the default options.  Measured over the searches of
+#: the table below and ``--nodes 30``: the starts from an answer 2.5 to 1.7e3, each
+#: converged polished (the coarse answer on the default mesh: max-entry-speed 1.0e3,
+#: min-time at 21.78 m/s 2.6e2, 31 and 52 iterations); at 20 m/s 4.4e5 (the brakes of
+#: the untimed tail past X = 61 m, up to 1440 N m on one wheel, interpolated onto the
+#: finer mesh), where the polish options ran into IPOPT's restoration phase and its limit
+#: of 500 iterations and the default options converge in 145.
+POLISH_VIOLATION = 1e4
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -163,7 +188,12 @@ class LaneChangeProblem:
 
 
 class LaneChangeSolver:
-    """IPOPT on the lane-change NLP of one tire structure, course, body, mesh and objective."""
+    """IPOPT on the lane-change NLP of one tire structure, course, body, mesh and objective.
+
+    Each of its IPOPT Functions (the default options and, built on first use,
+    the polish options) carries a :class:`~ocp.core.limits.StopRule`, which
+    holds one solve's wall-time limit (:meth:`solve`'s ``max_wall_time``).
+    """
 
     def __init__(self, tire, course, body, points, objective, margin, solver) -> None:
         start = time.perf_counter()
@@ -175,21 +205,46 @@ class LaneChangeSolver:
         nlp = parts.nlp()
         self.n_g = nlp["g"].size1()
         limit_threads(solver.blas_threads)
-        self.solver = ca.nlpsol("lane_change", "ipopt", nlp, nlpsol_options(solver, parts))
-        self._polish = lambda: ca.nlpsol("lane_change_polished", "ipopt", nlp,
-                                         nlpsol_options(polish(solver), parts))  # fmt: skip
+        self.rules = {False: StopRule("lane_change_limits"),
+                      True: StopRule("lane_change_polished_limits")}  # fmt: skip
+
+        def build(polished: bool):
+            options = polish(solver) if polished else solver
+            opts = {**nlpsol_options(options, parts), "iteration_callback": self.rules[polished]}
+            name = "lane_change_polished" if polished else "lane_change"
+            return ca.nlpsol(name, "ipopt", nlp, opts)
+
+        self.solver = build(False)
+        self._polish = lambda: build(True)
         self._polished = None
+        self._nlp, self._violation = nlp, None
         self.scales = scales_function(tire)
         self.build_time_s = time.perf_counter() - start
 
     def numeric_scales(self, P) -> dict:
         return {k: float(v) for k, v in self.scales(P=P).items()}
 
-    def solve(self, P, w0, vx0, delta_max, polished=False) -> tuple[np.ndarray, dict]:
+    def start_violation(self, P, w0) -> float:
+        """The largest violation of the NLP's constraints at ``w0`` (its scaled units).
+
+        The equalities (the collocation and the interval times) by their
+        magnitude, the inequalities (bounded below by 0) by how far below 0.
+        """
+        if self._violation is None:  # built on first use
+            nlp = self._nlp
+            self._violation = ca.Function("lane_change_g", [nlp["x"], nlp["p"]], [nlp["g"]])
+        g = np.array(self._violation(w0, P), dtype=float).ravel()
+        worst = max(np.max(np.abs(g[: self.n_eq]), initial=0.0),
+                    np.max(-g[self.n_eq :], initial=0.0))  # fmt: skip
+        return float(worst)
+
+    def solve(self, P, w0, vx0, delta_max, polished=False, max_wall_time=None):
         """(w, stats) of one IPOPT run from ``w0``; ``vx0`` the entry speed's (lo, hi) [m/s].
 
         ``polished``: IPOPT with the options of :func:`ocp.core.two_track.polish`
         (a start near the optimum: a small barrier, bounds pushed little).
+        ``max_wall_time`` [s]: the run's wall-time limit (None: none); a run
+        it stops has the status :data:`~ocp.core.limits.TIME_BUDGET`.
         """
         sc = self.numeric_scales(P)
         y0 = start_bounds(self.course, self.body, self.points[0], self.margin)
@@ -197,10 +252,14 @@ class LaneChangeSolver:
         if polished and self._polished is None:  # built on first use
             self._polished = self._polish()
         solver = self._polished if polished else self.solver
+        rule = self.rules[bool(polished)]
         with call_lock(solver):
+            rule.arm(max_wall_time=max_wall_time)
             start = time.perf_counter()
             sol = solver(p=P, x0=w0, **b)
             stats = {**solver.stats(), "t_wall_total": time.perf_counter() - start}
+            if rule.reason == TIME_BUDGET:
+                stats["return_status"] = TIME_BUDGET
         return np.array(sol["x"], dtype=float).ravel(), stats
 
 
@@ -242,90 +301,223 @@ def solve_lane_change(
     coarse: bool = True,
     initial: LaneChangeResult | None = None,
     fixed_entry: bool = False,
+    time_budget: float | None = None,
 ) -> LaneChangeResult:
     """The ISO 3888-2 double lane change of ``vehicle`` on ``tire`` (module docstring).
 
     ``nodes`` is the about-number of mesh intervals (:func:`~.course.mesh_points`).
+    The search runs on :mod:`ocp.drive.search`: with ``coarse`` (and no
+    ``initial`` answer to start from) the problem is solved first on half the
+    nodes from the centre path, not replayed (mesh continuation: IPOPT's
+    iterations from the centre path are cheaper on the coarse mesh), then on
+    ``nodes`` from that answer (from the centre path where the coarse solve
+    failed), replayed with IDAS; where the replay leaves a lane by more than
+    REPLAY_TOLERANCE and ``refine`` is set, once more on twice the nodes from
+    the answer; still so, the status is "Mesh_Inadequate".
     min-time: where the NLP's entry speed (free below v0, :mod:`.nlp`) ends
-    more than ENTRY_TOLERANCE below v0, the status is :data:`INFEASIBLE` and
-    the message names both speeds.  Where the replay leaves a lane by more
-    than REPLAY_TOLERANCE and ``refine`` is set, the problem is solved again
-    on twice the nodes from the answer; still so, the status is
-    "Mesh_Inadequate".  With ``coarse`` (and no ``initial`` answer to start
-    from) the problem is solved first on half the nodes from the centre path
-    and then on ``nodes`` from that answer (mesh continuation: IPOPT's
-    iterations from the centre path are cheaper on the coarse mesh).
-    Iterations and times count every solve.  ``fixed_entry`` (min-time) bounds
-    the entry speed to v0 exactly (the second try where the penalty fell short).
+    more than ENTRY_TOLERANCE below v0 on a replayed mesh, max-entry-speed on
+    that mesh says whether v0 is too fast (status :data:`INFEASIBLE`, the
+    message naming both speeds) or not (min-time again with the entry speed
+    fixed, ``fixed_entry``: its bound is v0 exactly).
+    Iterations and times count every solve; ``attempts`` lists them.
+
+    ``time_budget`` [s] (> 0 and finite; None: no budget) bounds the wall
+    time of the whole search, counted from this call (the solvers' builds
+    and the replays included): before each solve the time left is checked,
+    and each IPOPT run gets it as its wall-time limit.  Past it the result has
+    the status "Time_Budget", ``success`` False and no answer (its figures
+    nan): the search ends at its first adequate answer, so one the budget
+    cuts has none.
 
     Raises
     ------
     ParameterError
-        Bad problem values or ``nodes``.
+        Bad problem values, ``nodes``, or ``time_budget`` not a number > 0
+        and finite.
     """
     if isinstance(nodes, bool) or not isinstance(nodes, int) or not 8 <= nodes <= MAX_NODES:
         raise ParameterError("nodes", nodes, f"must be an integer in [8, {MAX_NODES}]")
-    solver = solver or vehicle_solver_options()
-    if initial is None and coarse and nodes >= 2 * COARSE_MIN:
-        first = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes // 2,
-                                  solver=solver, body=body, replay_controls=False,
-                                  refine=False, coarse=False)  # fmt: skip
-        if first.status in SOLVED or first.status == INFEASIBLE:
-            initial = first
+    run = _Run(problem, Budget(check_time_budget(time_budget)))
+    options = {"tire": tire, "vehicle": vehicle, "solver": solver or vehicle_solver_options(),
+               "body": body}  # fmt: skip
+    try:
+        result = _solve(problem, run, options, nodes=nodes, replay_controls=replay_controls,
+                        refine=refine, coarse=coarse, initial=initial,
+                        fixed_entry=fixed_entry)  # fmt: skip
+    except BudgetSpent:
+        return _out_of_time(run, case_of(problem, tire, vehicle, body), nodes)
+    return replace(result, **run.effort())
+
+
+class _Run:
+    """One call of :func:`solve_lane_change`: its problem, budget and attempts.
+
+    The searches of the call (the min-time problem's, max-entry-speed's check,
+    the fixed-entry solve) share the budget and append to ``attempts``.
+    """
+
+    def __init__(self, problem: LaneChangeProblem, budget: Budget) -> None:
+        self.problem, self.budget = problem, budget
+        self.attempts: list[dict] = []
+
+    def effort(self) -> dict:
+        """Iterations and IPOPT's time over every attempt, the attempts, the budget."""
+        return {
+            "iterations": sum(a["iterations"] for a in self.attempts),
+            "solve_time_s": sum(a["time_s"] for a in self.attempts),
+            "attempts": tuple(self.attempts),
+            "time_budget_s": self.budget.seconds,
+        }
+
+
+class _Short(Exception):
+    """min-time: a replayed mesh's answer whose entry speed fell below v0 (:func:`_solve`),
+    and the about-number of intervals asked of its mesh."""
+
+    def __init__(self, result: LaneChangeResult, nodes: int) -> None:
+        super().__init__(result.message)
+        self.result, self.nodes = result, nodes
+
+
+@dataclass(frozen=True, slots=True)
+class _Mesh:
+    """A mesh of the search: the about-number of intervals asked, the CG's X at its points,
+    and whether its answer is replayed."""
+
+    nodes: int
+    points: np.ndarray
+    replayed: bool
+
+
+class _Search(StartSearch):
+    """The hooks of :mod:`ocp.drive.search` for the lane change.
+
+    A result's figure is -entry speed (max-entry-speed) or the time (min-time);
+    it is resolved where its IDAS replay passes every gate within
+    REPLAY_TOLERANCE (a mesh not replayed resolves nothing); among unresolved
+    answers the finer mesh ranks first (its replay is the nearer).
+    """
+
+    value_key = "figure"
+
+    def __init__(self, run: _Run, problem: LaneChangeProblem) -> None:
+        super().__init__(run.budget)
+        self.problem = problem
+        self.attempts = run.attempts  # one list for the call's searches
+
+    def value(self, result) -> float:
+        if self.problem.objective == "max-entry-speed":
+            return -result.entry_speed_m_s
+        return result.time_s
+
+    def converged(self, result) -> bool:
+        return result.status in SOLVED or result.status == "Replay_Failed"
+
+    def resolved(self, result) -> bool:
+        return bool(result.replay_max_gate_violation_m <= REPLAY_TOLERANCE)
+
+    def rank(self, result) -> tuple:
+        return (not self.resolved(result), -result.nodes, self.value(result))
+
+    def short(self, result) -> bool:
+        v0 = self.problem.v0
+        return v0 is not None and result.entry_speed_m_s < v0 * (1 - ENTRY_TOLERANCE)
+
+
+def _solve(problem, run, options, *, nodes, replay_controls, refine, coarse, initial,
+           fixed_entry) -> LaneChangeResult:  # fmt: skip
+    """One search of ``problem`` within ``run`` (:func:`solve_lane_change`'s docstring)."""
+    tire, vehicle, body = options["tire"], options["vehicle"], options["body"]
     case = case_of(problem, tire, vehicle, body)
-    pace = None
-    if initial is not None:  # the refined mesh follows the answer's time (course.mesh_points)
-        pace = (initial.outputs["X [m]"], 1.0 / np.maximum(initial.outputs["vx [m/s]"], 0.1))
-    points = mesh_points(case.course, case.body, nodes, pace)
-    bs = lane_change_solver(tire, case.course, case.body, points, problem.objective,
-                            problem.gate_margin, solver)  # fmt: skip
-    sc, vp = bs.numeric_scales(case.P), numeric_vehicle(vehicle)
-    if initial is None:
-        w0 = path_guess(bs.layout, case.course, points, case.v_ref, sc, vp)
-    else:
-        w0 = answer_guess(bs.layout, points, initial.t, initial.outputs, sc, vp)
+    search = _Search(run, problem)
+    vp = numeric_vehicle(vehicle)
     vx0 = (V0_MIN, V0_MAX if problem.v0 is None else problem.v0)
     if fixed_entry:
         vx0 = (problem.v0, problem.v0)
-    w, stats = bs.solve(case.P, w0, vx0, vehicle.delta_max, polished=initial is not None)
-    status = str(stats["return_status"])
-    ok = status in SOLVED
-    result = answer(bs, case, w, stats, ok, status, problem, tire, vehicle, sc, vp)
-    if initial is not None:
-        result = replace(result, iterations=result.iterations + initial.iterations,
-                         solve_time_s=result.solve_time_s + initial.solve_time_s)  # fmt: skip
-    short = problem.v0 is not None and result.entry_speed_m_s < problem.v0 * (1 - ENTRY_TOLERANCE)
-    if ok and short and replay_controls:  # min-time: the entry speed had to fall below v0
-        return _infeasible(result, problem, tire, vehicle, nodes, solver, body)
-    if ok and short:  # a coarse step of the continuation: the fine mesh decides
-        return replace(result, success=False, status=INFEASIBLE)
-    if ok and replay_controls:
-        result = _replayed(result, bs, case, w, sc, tire, vehicle)
-        coarse = result.replay_max_gate_violation_m > REPLAY_TOLERANCE
-        if coarse and refine and 2 * nodes <= MAX_NODES:
-            return solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=2 * nodes,
-                                     solver=solver, body=body, refine=False,
-                                     initial=result, fixed_entry=fixed_entry)  # fmt: skip
-        if coarse:
-            result = _mesh_inadequate(result)
-    return result
+
+    def mesh(n: int, previous, replayed: bool) -> _Mesh:
+        pace = None
+        if previous is not None:  # the mesh follows the answer's time (course.mesh_points)
+            out = previous.outputs
+            pace = (out["X [m]"], 1.0 / np.maximum(out["vx [m/s]"], 0.1))
+        return _Mesh(n, mesh_points(case.course, case.body, n, pace), replayed)
+
+    def attempt(name: str, m: _Mesh, previous):
+        """The solve of mesh ``m`` from ``previous`` (None: the centre path), recorded."""
+        n = m.points.size - 1  # the mesh's intervals
+        search.time_left(name, n)
+        bs = lane_change_solver(tire, case.course, case.body, m.points, problem.objective,
+                                problem.gate_margin, options["solver"])  # fmt: skip
+        left = search.time_left(name, n)  # after the build: what the run may take
+        sc = bs.numeric_scales(case.P)
+        if previous is None:
+            w0 = path_guess(bs.layout, case.course, m.points, case.v_ref, sc, vp)
+        else:
+            w0 = answer_guess(bs.layout, m.points, previous.t, previous.outputs, sc, vp)
+        # the polish options for an answer's start that is near feasible (POLISH_VIOLATION)
+        violation = bs.start_violation(case.P, w0)
+        polished = previous is not None and violation <= POLISH_VIOLATION
+        w, stats = bs.solve(case.P, w0, vx0, vehicle.delta_max, polished=polished,
+                            max_wall_time=left)  # fmt: skip
+        status = str(stats["return_status"])
+        result = answer(bs, case, w, stats, status in SOLVED, status, problem, tire, vehicle,
+                        sc, vp)  # fmt: skip
+        search.record(name, n, status, result.iterations, result.solve_time_s,
+                      objective=problem.objective, figure=search.value(result),
+                      entry_speed_m_s=result.entry_speed_m_s, start_violation=violation,
+                      options="polish" if polished else "default")  # fmt: skip
+        if status == TIME_BUDGET:
+            raise BudgetSpent
+        if status in SOLVED and m.replayed:
+            if search.short(result):
+                raise _Short(result, m.nodes)
+            result = _replayed(result, bs, case, w, sc, tire, vehicle)
+        return result
+
+    first_start = ("given answer", initial) if initial is not None else ("centre path", None)
+    if initial is None and coarse and nodes >= 2 * COARSE_MIN:  # the continuation's first mesh
+        half = mesh(nodes // 2, None, False)
+        found, _ = try_starts(search, [("centre path", lambda: attempt("centre path", half,
+                                                                     None))],
+                              half.nodes, refined=False, last=False)  # fmt: skip
+        if found is not None and found.status in SOLVED:
+            first_start = ("coarse mesh", found)
+    name, start = first_start
+    first = mesh(nodes, start, replay_controls)
+
+    def solve_mesh(m, level, previous, hopeless, ranking, last):
+        if level == 0:
+            return try_starts(search, [(name, lambda: attempt(name, m, start))], m.nodes,
+                              refined=False, last=last)  # fmt: skip
+        return try_starts(search, [("mesh before", lambda: attempt("mesh before", m, previous))],
+                          m.nodes, refined=True, last=last)  # fmt: skip
+
+    def refined(m: _Mesh, previous) -> _Mesh:
+        return mesh(2 * m.nodes, previous, True)
+
+    levels = 2 if refine and replay_controls else 1
+    try:
+        best = search_meshes(search, first, levels=levels, max_nodes=MAX_NODES, refine=refined,
+                             solve_mesh=solve_mesh, refine_failed=False)  # fmt: skip
+    except _Short as short:
+        return _infeasible(short.result, problem, run, options, short.nodes)
+    if best.status in SOLVED and replay_controls and not search.resolved(best):
+        best = _mesh_inadequate(best)
+    return best
 
 
-def _infeasible(result, problem, tire, vehicle, nodes, solver, body) -> LaneChangeResult:
+def _infeasible(result, problem, run, options, nodes) -> LaneChangeResult:
     """``result`` (min-time, its entry speed lowered below v0) checked by max-entry-speed
     on the same mesh from it: INFEASIBLE where v0 is above that largest entry speed."""
     v0 = problem.v0
-    best = solve_lane_change(replace(problem, objective="max-entry-speed", v0=None), tire=tire,
-                             vehicle=vehicle, nodes=nodes, solver=solver, body=body,
-                             replay_controls=False, initial=result)  # fmt: skip
-    effort = {"iterations": best.iterations, "solve_time_s": best.solve_time_s}
+    check = replace(problem, objective="max-entry-speed", v0=None)
+    best = _solve(check, run, options, nodes=nodes, replay_controls=False, refine=True,
+                  coarse=True, initial=result, fixed_entry=False)  # fmt: skip
     if best.status in SOLVED and v0 <= best.entry_speed_m_s:  # v0 can pass: fix it, again
-        again = solve_lane_change(problem, tire=tire, vehicle=vehicle, nodes=nodes,
-                                  solver=solver, body=body, initial=best,
-                                  fixed_entry=True)  # fmt: skip
+        again = _solve(problem, run, options, nodes=nodes, replay_controls=True, refine=True,
+                       coarse=True, initial=best, fixed_entry=True)  # fmt: skip
         if again.status in SOLVED:
             return again
-        effort = {"iterations": again.iterations, "solve_time_s": again.solve_time_s}
     if best.status not in SOLVED or v0 <= best.entry_speed_m_s:
         why = (
             f"the min-time NLP lowered the entry speed v0 = {v0:g} m/s to"
@@ -333,13 +525,36 @@ def _infeasible(result, problem, tire, vehicle, nodes, solver, body) -> LaneChan
             f" {best.entry_speed_m_s:.4f} m/s ({best.status}); with v0 fixed it did not converge"
         )
         return replace(result, success=False, status="Entry_Speed_Not_Reached",
-                       message=f"{why}; {result.message}", **effort)  # fmt: skip
+                       message=f"{why}; {result.message}")  # fmt: skip
     message = (
         f"entry speed v0 = {v0:g} m/s is above the largest entry speed of this course,"
         f" {best.entry_speed_m_s:.4f} m/s (max-entry-speed, N = {best.nodes}; the min-time"
         f" NLP lowered v0 to {result.entry_speed_m_s:.4f} m/s); {result.message}"
     )
-    return replace(result, success=False, status=INFEASIBLE, message=message, **effort)
+    return replace(result, success=False, status=INFEASIBLE, message=message)
+
+
+def _out_of_time(run: _Run, case, nodes: int) -> LaneChangeResult:
+    """The result of a search the budget cut: no answer (its figures nan).
+
+    The search ends at its first adequate answer (converged, replayed through
+    the gates within REPLAY_TOLERANCE, at the asked entry speed), so a search
+    the budget cuts has none to offer; iterations and times count every
+    attempt that ran, the attempts list them (the one the budget stopped with
+    the status "Time_Budget", a start it stopped before it began ``not_run``).
+    """
+    ran = sum(1 for a in run.attempts if not a.get("not_run"))
+    spent = f"the time budget of {run.budget.seconds:g} s ran out after {ran} solves"
+    nan, empty = math.nan, np.zeros(0)
+    return LaneChangeResult(
+        success=False, status=TIME_BUDGET,
+        message=f"{TIME_BUDGET}: {spent}, before any adequate answer",
+        objective=run.problem.objective,
+        entry_speed_m_s=nan if run.problem.v0 is None else run.problem.v0, time_s=nan,
+        max_lateral_acceleration_m_s2=nan, max_slip_angle_deg=nan,
+        max_tire_slip_angle_deg=nan, max_gate_violation_m=nan, nodes=nodes, t=empty,
+        outputs={}, mesh_x=empty, course=case.course, body=case.body, **run.effort(),
+    )  # fmt: skip
 
 
 def _mesh_inadequate(result: LaneChangeResult) -> LaneChangeResult:
