@@ -231,3 +231,52 @@ def test_the_trail_starts_where_n_crosses_zero_not_at_an_offset():
     data = tir_data(read_tir(tir_path("mf_185_80R14.tir")))
     nL0, sy0, syE = trail_guess(data, 3800.0, 0.1, float(np.max(np.abs(data.sy))))
     assert 0.2 < sy0 < 0.4 and sy0 < syE < 3.0 and nL0 > 0
+
+
+def test_the_transition_margin_tells_the_parabolas_from_the_cubic_fallback():
+    """transition_margin > 0 exactly where the parabolic shape is its two parabolas: there it
+    differs from the cubic between sM and sS; at or below 0 it is the cubic itself."""
+    from tmeasy_sym.fit.model import transition_margin
+    from tmeasy_sym.model.characteristic import global_derivative
+
+    dF0, FM, sM, sS = 40000.0, 2000.0, 0.1, 0.1837  # a*(sS - sM)^2 = 700 N: FS = 1300 N
+    seen = set()
+    for FS in np.linspace(0.3 * FM, 0.99 * FM, 24):
+        margin = transition_margin(dF0, FM, sM, FS, sS)
+        s = np.linspace(sM, sS, 9)[1:-1]
+        parabolic = np.array(
+            [float(global_derivative(x, dF0, FM, sM, FS, sS, "parabolic")) for x in s]
+        )
+        cubic = np.array([float(global_derivative(x, dF0, FM, sM, FS, sS, "cubic")) for x in s])
+        same = np.allclose(parabolic, cubic, rtol=1e-12, atol=0.0)
+        assert same == (margin <= 0), (FS, margin)
+        seen.add(same)
+    assert seen == {True, False}  # both sides of the switch were on the grid
+
+
+def test_a_chrono8_fit_holds_each_transition_on_one_side_of_its_switch():
+    """Under chrono8 (the parabolic transition) the force jumps with the values where the
+    transition switches to its cubic fallback.  On the HMMWV file the x transition at
+    1.5 FNOMIN sits at that switch: IPOPT cycled across it to its iteration limit twice and
+    the fit failed (exit 3).  Held on either side in every direction, from where it
+    stopped, both solves converge; the better one is kept, on the parabolas' side."""
+    import casadi as ca
+
+    from tmeasy_sym.fit.model import DIRECTIONS, fitted_names, transition_margins
+
+    result = fit_tire(HMMWV, convention="chrono8")
+    assert result.solver_status["forces"].startswith("Maximum_Iterations_Exceeded")
+    assert result.solver_status["forces"].endswith(
+        "restarted with the transitions held: Solved_To_Acceptable_Level"
+    )
+    held = [r for r in result.active_rules if "transition" in r]
+    assert held == ["transition: the two parabolas join before sS at Fz = 30497.5 N, phi = 0 deg"]
+    names = fitted_names(True, True)
+    z = ca.SX.sym("z", len(names))
+    for Fz in result.data.loads:
+        f = ca.Function("m", [z], [ca.vertcat(*transition_margins(result.tire, names, z, Fz))])
+        margin = np.asarray(f(np.ones(len(names)))).ravel()
+        assert margin.size == DIRECTIONS
+        assert (margin > 0.9e-4).all() or (margin < -0.9e-4).all(), (Fz, margin)
+    for q in ("Fx", "Fy"):
+        assert max(result.rms_percent_of_peak[q]["pure"].values()) < 7.0

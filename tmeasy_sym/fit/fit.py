@@ -16,9 +16,10 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SolverError
 from ..files import read_text_file
 from ..notes import note
 from ..params.io_tir import TirFile, parse_tir
@@ -26,7 +27,7 @@ from ..params.parameters import TireParameters, check_convention
 from ..params.tires import load_tire
 from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
-from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, with_values
+from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, transition_margins, with_values
 from .output import table_lines
 from .solve import active_rules_at, jacobian_at, residual_layout, solve
 from .stats import identification
@@ -39,6 +40,16 @@ IDENTIFIABLE = 1e-6
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: |correlation| above which a pair of parameters is reported.
 CORRELATED = 0.95
+#: With the parabolic transition (chrono8): a load whose transition is within this relative
+#: margin of its switch to the cubic (:func:`.model.transition_margin`) where the force
+#: stage stopped, or astride it, is also held on the other side, at most FLIPS loads.
+NEAR_SWITCH, FLIPS = 1e-2, 3
+#: Iteration limit of the force stage's first solve with the parabolic transition, before
+#: its transitions are held (IPOPT_OPTIONS' limit without it).
+PARABOLIC_MAX_ITER = 100
+#: Iteration limit of each solve with the transitions held (HMMWV: 93 to 124 where they
+#: converge).
+HELD_MAX_ITER = 250
 
 
 @dataclass(frozen=True, slots=True)
@@ -251,11 +262,25 @@ def fit_tire(
     rule_loads = list(np.linspace(lo, hi, RULE_LOADS))
     forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
     chars = [n for n in names if n in CHARACTERISTIC]
-    first = solve(template, chars, data, res, rule_loads, forces, required=False)
+    parabolic = template.convention == "chrono8" or template.shape == "parabolic"
+    first = solve(
+        template, chars, data, res, rule_loads, forces, required=False,
+        max_iter=PARABOLIC_MAX_ITER if parabolic else None,
+    )  # fmt: skip
     tire = _scaled(template, chars, first.z)
     iterations, solve_time = first.iterations, first.solve_time_s
     status = {"forces": first.status}
-    if first.status not in SUCCESS:  # once more, from the feasible point where IPOPT stopped
+    branches = ()
+    if first.status not in SUCCESS and parabolic:
+        # the force jumps where the transition switches to its cubic fallback: from where
+        # IPOPT stopped, held on one side of the switch at each of the data's loads
+        first, branches, spent, time_spent = _held_transitions(
+            tire, chars, data, res, rule_loads, forces, iterations, solve_time
+        )
+        tire = _scaled(tire, chars, first.z)
+        iterations, solve_time = spent, time_spent
+        status["forces"] += f", restarted with the transitions held: {first.status}"
+    elif first.status not in SUCCESS:  # once more, from the feasible point where IPOPT stopped
         first = solve(tire, chars, data, res, rule_loads, forces)
         tire = _scaled(tire, chars, first.z)
         iterations, solve_time = iterations + first.iterations, solve_time + first.solve_time_s
@@ -292,7 +317,7 @@ def fit_tire(
             f"{', '.join(at_bounds)} held at a bound of the fit (1e-3 or 20 times the starting"
             " value): the data do not determine them, no standard error"
         )
-    _, A = active_rules_at(tire, names, rule_loads)
+    _, A = active_rules_at(tire, names, rule_loads, branches)
     ident = identification(names, r, J, p0, IDENTIFIABLE, CORRELATED, A, at_bounds)
     radius = {}
     if sol.radius_target is not None:
@@ -316,6 +341,50 @@ def fit_tire(
         radius=radius,
         solver_status=status,
     )
+
+
+def _held_transitions(tire, chars, data, res, rule_loads, forces, iterations, solve_time):
+    """The force stage again from ``tire`` (where IPOPT stopped) with the parabolic
+    transition held on one side of its switch in every direction at each load of the data
+    (:func:`.model.branch_rules`): on its side there, the parabolas' where its side
+    changes with the direction; and once more for each load whose side changes, or
+    whose transition lies within NEAR_SWITCH of the switch, with that load held on the
+    other side (at most FLIPS, the nearest first).  The converged solve of the smallest
+    objective is kept.
+
+    Returns (solution, branches, iterations, solve time), the counts including those
+    passed in; raises SolverError where none converges.
+    """
+    z = ca.SX.sym("z", len(chars))
+    loads = [float(Fz) for Fz in data.loads]
+    columns = [ca.vertcat(*transition_margins(tire, chars, z, Fz)) for Fz in loads]
+    margins = ca.Function("transition_margins", [z], [ca.horzcat(*columns)])
+    margin = np.asarray(margins(np.ones(len(chars))))  # directions x loads
+    mixed = (margin > 0).any(axis=0) & (margin <= 0).any(axis=0)
+    sides = np.where(mixed | (margin > 0).all(axis=0), 1, -1)
+    nearest = np.where(mixed, 0.0, np.abs(margin).min(axis=0))
+    flips = [i for i in np.argsort(nearest, kind="stable")[:FLIPS] if nearest[i] < NEAR_SWITCH]
+    candidates = [sides] + [np.where(np.arange(sides.size) == i, -sides, sides) for i in flips]
+    best, last = None, None
+    for held in candidates:
+        branches = tuple((Fz, int(side)) for Fz, side in zip(loads, held, strict=True))
+        try:
+            sol = solve(
+                tire, chars, data, res, rule_loads, forces, branches=branches,
+                max_iter=HELD_MAX_ITER,
+            )  # fmt: skip
+        except SolverError as error:
+            iterations += getattr(error, "iterations", 0)
+            solve_time += getattr(error, "solve_time_s", 0.0)
+            last = error
+            continue
+        iterations, solve_time = iterations + sol.iterations, solve_time + sol.solve_time_s
+        objective = float(sol.residual @ sol.residual)
+        if best is None or objective < best[0]:
+            best = (objective, sol, branches)
+    if best is None:
+        raise SolverError(f"{last} (the force stage, its transitions held on either side)")
+    return best[1], best[2], iterations, solve_time
 
 
 def _scaled(tire: TireParameters, names, z) -> TireParameters:

@@ -15,7 +15,13 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
-from ..model.combined import characteristic_per_load, load_ratio, normalizing_factors_of
+from ..model.combined import (
+    characteristic_per_load,
+    combined_parameters,
+    load_ratio,
+    normalizing_factors,
+    normalizing_factors_of,
+)
 from ..model.moments import steady_moments, trail_values
 from ..params.layout import TireValues, tire_layout
 from ..params.parameters import TireParameters
@@ -70,6 +76,56 @@ def point_function(
         ["Fx", "Fy", "Mz"],
     )
     return f, p0
+
+
+def transition_margin(dF0, FM, sM, FS, sS):
+    """Where the parabolic transition's two parabolas join, relative to sS [-].
+
+    ``(a*(sS - sM)**2 - (FM - FS))/FM`` with a = FM^2/(dF0*sM^3) the first
+    parabola's curvature: positive where they join before sS (the parabolas),
+    negative or zero where the shape falls back to the cubic
+    (:func:`~tmeasy_sym.model.characteristic.global_derivative`).  The same for
+    the normalized values of one axis (hx cancels).  At zero the force jumps
+    with the values, not with the slip: an optimizer that crosses it cycles.
+    """
+    a = FM * FM / (dF0 * sM**3)
+    return (a * (sS - sM) ** 2 - (FM - FS)) / FM
+
+
+#: Directions phi in [0, 90 deg] of the normalized slip at which a held transition is held.
+DIRECTIONS = 31
+
+
+def transition_margins(template: TireParameters, names, z, Fz) -> list:
+    """:func:`transition_margin` of the combined characteristic at the load ``Fz`` [N]
+    in DIRECTIONS directions of the normalized slip, from the x axis (first) to the y
+    axis (last), as expressions of the symbolic ``z``."""
+    tv, _ = scaled_values(template, names, z)
+    q = Fz / template.FzN
+    char_x, char_y = characteristic_per_load(tv, "x", q), characteristic_per_load(tv, "y", q)
+    hx, hy = normalizing_factors(char_x, char_y)
+    phi = np.linspace(0.0, 0.5 * np.pi, DIRECTIONS)
+    return [
+        transition_margin(*combined_parameters(char_x, char_y, hx, hy, c * c, s * s))
+        for c, s in zip(np.cos(phi), np.sin(phi), strict=True)
+    ]
+
+
+def branch_rules(template: TireParameters, names, z, branches) -> tuple[list, list[str]]:
+    """Constraints g >= 0 that hold the transition on one side of its switch in every
+    direction (:func:`transition_margins`) at each load of ``branches``.
+
+    ``branches``: (load [N], side) with side +1 (the two parabolas) or -1 (the cubic
+    fallback); the expressions are side*margin, bounded below by MARGIN as the rules are.
+    """
+    g, labels = [], []
+    for Fz, side in branches:
+        margins = transition_margins(template, names, z, Fz)
+        g += [side * m for m in margins]
+        shape = "the two parabolas join before sS" if side > 0 else "the cubic fallback"
+        phi = np.linspace(0.0, 90.0, DIRECTIONS)
+        labels += [f"transition: {shape} at Fz = {Fz:.6g} N, phi = {a:.3g} deg" for a in phi]
+    return g, labels
 
 
 def rule_expressions(template: TireParameters, names, z, loads) -> tuple[list, list[str]]:

@@ -12,7 +12,7 @@ from ..errors import SolverError
 from ..model.moments import dynamic_radius, static_deflection
 from ..params.parameters import TireParameters
 from .data import QUANTITIES, FitData
-from .model import MARGIN, point_function, rule_expressions, scaled_values
+from .model import MARGIN, branch_rules, point_function, rule_expressions, scaled_values
 
 #: IPOPT's options of a fit.
 IPOPT_OPTIONS = {
@@ -207,11 +207,15 @@ def solve(
     required: bool = True,
     exact: bool = False,
     x0=None,
+    branches=(),
+    max_iter: int | None = None,
 ) -> Solution:
     """Minimize the weighted squared residuals of ``quantities`` over ``names`` with the
     rules as constraints (IPOPT, exact Jacobians; the Hessian of the Lagrangian is the
     Gauss-Newton J^T J of the residuals plus the exact curvature of the rules), from the
-    scaled start ``x0`` (default: the template, all ones).
+    scaled start ``x0`` (default: the template, all ones).  ``branches`` holds the
+    parabolic transition on one side of its switch, in every direction, at each listed
+    load (:func:`.model.branch_rules`); ``max_iter`` replaces IPOPT_OPTIONS' limit.
 
     With ``required=False`` a solve that stops at a feasible point without
     IPOPT's success (a kink of the model at the optimum) is returned with its
@@ -228,7 +232,8 @@ def solve(
     )
     zs = ca.SX.sym("z", nz)
     gs, labels = rule_expressions(template, names, zs, rule_loads)
-    gs = ca.vertcat(*gs)
+    held, held_labels = branch_rules(template, names, zs, branches)
+    gs, labels = ca.vertcat(*gs, *held), labels + held_labels
     lam_g = ca.SX.sym("lam_g", gs.numel())
     rules = ca.Function("fit_rules", [zs], [gs])
     curvature = ca.Function(
@@ -254,6 +259,8 @@ def solve(
     r_only = residuals(z)[0]
     nlp = {"x": z, "f": 0.5 * ca.dot(r_only, r_only), "g": rules(z)}
     options = {**IPOPT_OPTIONS, "hess_lag": gauss_newton, "grad_f": gradient}
+    if max_iter is not None:
+        options["ipopt.max_iter"] = max_iter
     if not exact:
         # the force stage: with the monotone barrier update IPOPT ends the mf_185 file in a
         # local optimum (objective 240.75) from every start tried, the adaptive one reaches
@@ -276,9 +283,11 @@ def solve(
     # IPOPT relaxes the bounds by its bound_relax_factor (1e-8): the rules hold to that
     feasible = bool(np.all(gv >= MARGIN - FEASIBLE_TOL))
     if not stats["success"] and (required or not feasible):
-        raise SolverError(
+        error = SolverError(
             f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations"
         )
+        error.iterations, error.solve_time_s = int(stats["iter_count"]), elapsed
+        raise error
     active = [lab for lab, val in zip(labels, gv, strict=True) if val < 10 * MARGIN]
     return Solution(
         z=zo,
@@ -298,12 +307,13 @@ def solve(
     )
 
 
-def active_rules_at(tire, names, rule_loads) -> tuple[list[str], np.ndarray]:
-    """The rules that bind at ``tire`` (g < 10*MARGIN) and their gradients in the scaled
-    ``names`` (rows)."""
+def active_rules_at(tire, names, rule_loads, branches=()) -> tuple[list[str], np.ndarray]:
+    """The rules (and the held ``branches``) that bind at ``tire`` (g < 10*MARGIN) and
+    their gradients in the scaled ``names`` (rows)."""
     zs = ca.SX.sym("z", len(names))
     g, labels = rule_expressions(tire, names, zs, rule_loads)
-    g = ca.vertcat(*g)
+    held, held_labels = branch_rules(tire, names, zs, branches)
+    g, labels = ca.vertcat(*g, *held), labels + held_labels
     gv, A = (
         np.asarray(v)
         for v in ca.Function("fit_rules_at", [zs], [g, ca.jacobian(g, zs)])(np.ones(len(names)))
