@@ -28,8 +28,9 @@ from .solve import DEFAULT_NODES, LaneChangeProblem, solve_lane_change
 
 #: Wall time [s] of the search unless ``--time-budget`` says otherwise.  The searches of
 #: the default mesh measured in :mod:`.solve` took 12 to 74 s on a quiet 2-core machine
-#: with a warm kernel cache (max-entry-speed 12 s; the slowest, min-time at 20 m/s, 74 s;
-#: on a loaded machine the times were up to three times as long).
+#: with a warm kernel cache (max-entry-speed 12 s; the slowest, then min-time at 20 m/s,
+#: 74 s), and 33 to 166 s on one about three times slower (the slowest min-time at
+#: 22.1 m/s, four solves); on a loaded machine the times were up to three times as long.
 DEFAULT_TIME_BUDGET = 300.0
 #: Problem values ``--set`` may change besides the tire's and the vehicle's.
 PROBLEM_NAMES = ("gate_margin",)

@@ -42,42 +42,48 @@ What was chosen, and why
   starts from the coarse answer with the polish options of
   :func:`ocp.core.two_track.polish` (33 iterations against 48 with the
   stop's defaults) where that start is near feasible: its largest
-  constraint violation at most POLISH_VIOLATION; a start farther off (the
-  coarse answer of min-time at 20 m/s, whose brakes past the course's end
-  do not carry over to the finer mesh) gets the default options, with which
-  it converges instead of ending at the iteration limit.
+  constraint violation at most POLISH_VIOLATION; a start farther off (such
+  as the coarse answer of min-time at 20 m/s from a guess at the full speed,
+  whose brakes past the course's end did not carry over to the finer mesh)
+  gets the default options, with which it converged instead of ending at the
+  iteration limit.
+- The centre-path guess runs at GUESS_SPEED (three quarters) of the
+  reference speed: at the full speed its turns ask five times the tire's
+  grip, and the searches took more iterations, on one machine none at
+  20 m/s (the table below).
 
 Measured (HMMWV on its tires, mu 0.8, default nodes 100: about 114
-intervals after the continuation from 65; a quiet 2-core machine, two
-commands at a time, each on a core of its own, a warm kernel cache;
-``tmeasy lane-change [...] --json``, whose ``attempts`` list the solves):
+intervals after the continuation from 65; a 2-core machine about three
+times slower than the one of earlier figures, two commands at a time, each
+on a core of its own, a warm kernel cache; ``tmeasy lane-change [...]
+--json``, whose ``attempts`` list the solves):
 
 ===============================  ===============  =====  ======  =====  ======  =====  =====
 case                             result           iter.  IPOPT   wall   replay  ay     beta
                                                          [s]     [s]    [mm]    [m/s2] [deg]
 ===============================  ===============  =====  ======  =====  ======  =====  =====
-(max-entry-speed)                22.2226 m/s      97     10.0    12.4   7.4     6.29   9.28
---objective min-time --v0 20     4.3837 s         616    72.1    74.3   3.9     6.72   10.69
---objective min-time --v0 21.78  4.6279 s         133    13.6    16.1   4.5     6.67   9.80
---objective min-time --v0 22.667 Infeasible_E...  240    30.7    33.7   -       -      -
---objective min-time --v0 22.1   4.9675 s         395    51.9    56.0   2.4     6.42   9.66
+(max-entry-speed)                22.2226 m/s      95     25.7    32.7   7.4     6.29   9.28
+--objective min-time --v0 20     4.3817 s         217    78.8    85.2   3.5     6.70   10.67
+--objective min-time --v0 21.78  4.6279 s         134    40.4    47.2   4.5     6.67   9.80
+--objective min-time --v0 22.667 Infeasible_E...  149    49.0    57.4   -       -      -
+--objective min-time --v0 22.1   4.9675 s         334    150.7   165.5  2.4     6.42   9.66
 ===============================  ===============  =====  ======  =====  ======  =====  =====
 
 (result: the entry speed, or the time from X = 0 to 61 m; replay: the IDAS
 replay's largest gate violation; ay: the largest lateral acceleration;
-beta: the largest vehicle side-slip angle; the largest tire slip angle is
-19 to 21 degrees.  22.667 m/s is 1.02 times the largest: exit 3, the
-message names 22.2218 m/s, max-entry-speed's on that mesh.)  The penalty
-falls short within about 1 % below the largest: the min-time NLP lowers
-such an entry speed (to 21.985 to 21.994 m/s); max-entry-speed then finds
-v0 feasible, and min-time is solved again from that answer with v0 fixed:
-at 22.1 m/s four solves, 134 + 34 (min-time), 69 (max-entry-speed) and
-158 iterations (v0 fixed).  Should that fail too, the status is
-"Entry_Speed_Not_Reached" (exit 3), not a wrong "infeasible".  The
-min-time search at 20 m/s is the slowest: 471 iterations on the coarse
-mesh from the centre path (4.3896 s), then 145 on the fine one with the
-default options (its start too far from feasible for the polish,
-POLISH_VIOLATION; polished it ended at IPOPT's limit of 500 iterations).
+beta: the largest vehicle side-slip angle.  22.667 m/s is 1.02 times the
+largest: exit 3, the message names 22.2218 m/s, max-entry-speed's on that
+mesh.)  The penalty falls short within about 1 % below the largest: the
+min-time NLP lowers such an entry speed (to 21.985 to 21.994 m/s);
+max-entry-speed then finds v0 feasible, and min-time is solved again from
+that answer with v0 fixed: at 22.1 m/s four solves, 76 + 34 (min-time), 66
+(max-entry-speed) and 158 iterations (v0 fixed).  Should that fail too,
+the status is "Entry_Speed_Not_Reached" (exit 3), not a wrong
+"infeasible".  The coarse mesh starts from the centre path at GUESS_SPEED
+times the reference speed; at the full speed the same cases took 99, 664
+(min-time at 20 m/s: 164 on the coarse mesh, then IPOPT's limit of 500 on
+the fine one, no answer), 138, 253 and 395 iterations on this machine, to
+the same answers or worse ones (the largest entry speed 22.2223648 m/s).
 
 The max-entry-speed answer brakes from 22.2 m/s to about
 8 m/s by X = 33 m (lane 3), using the front brakes unequally to yaw the car,
@@ -127,6 +133,13 @@ CONTROL_PENALTY = 1e-4
 COARSE_MIN = 20
 #: Reference speed [m/s] of the scales and of the guess for max-entry-speed.
 V_REF = 15.0
+#: Speed of the centre-path guess as a fraction of the reference speed (v0 for min-time).
+#: The centre path's turns (curvature up to about 0.1 1/m) ask 39 m/s^2 at 20 m/s, five
+#: times the tire's grip; at three quarters of it IPOPT converged on each case of the table
+#: below in as many or fewer iterations, to the same answers or better (at the full speed
+#: on another machine min-time at 20 m/s ended at the iteration limit on the fine mesh:
+#: the coarse answer differs with the machine's rounding).
+GUESS_SPEED = 0.75
 #: Largest gate violation [m] of the replay on an adequate mesh.
 REPLAY_TOLERANCE = 0.01
 #: Relative shortfall of the answer's entry speed below a fixed v0 that means infeasible.
@@ -136,12 +149,14 @@ INFEASIBLE = "Infeasible_Entry_Speed"
 #: Largest constraint violation of a start from an answer (in the NLP's scaled units,
 #: :meth:`LaneChangeSolver.start_violation`) that the polish options are used from; a
 #: start farther off is solved with the default options.  Measured over the searches of
-#: the table below and ``--nodes 30``: the starts from an answer 2.5 to 1.7e3, each
-#: converged polished (the coarse answer on the default mesh: max-entry-speed 1.0e3,
-#: min-time at 21.78 m/s 2.6e2, 31 and 52 iterations); at 20 m/s 4.4e5 (the brakes of
-#: the untimed tail past X = 61 m, up to 1440 N m on one wheel, interpolated onto the
-#: finer mesh), where the polish options ran into IPOPT's restoration phase and its limit
-#: of 500 iterations and the default options converge in 145.
+#: the table below and ``--nodes 30`` (with the guess at the full speed, before
+#: GUESS_SPEED): the starts from an answer 2.5 to 1.7e3, each converged polished (the
+#: coarse answer on the default mesh: max-entry-speed 1.0e3, min-time at 21.78 m/s 2.6e2,
+#: 31 and 52 iterations); at 20 m/s 4.4e5 (the brakes of the untimed tail past X = 61 m,
+#: up to 1440 N m on one wheel, interpolated onto the finer mesh), where the polish
+#: options ran into IPOPT's restoration phase and its limit of 500 iterations and the
+#: default options converged in 145.  With GUESS_SPEED the table's starts from an answer
+#: lie at 2.5 to 9.9e2.
 POLISH_VIOLATION = 1e4
 
 
@@ -451,7 +466,7 @@ def _solve(problem, run, options, *, nodes, replay_controls, refine, coarse, ini
         left = search.time_left(name, n)  # after the build: what the run may take
         sc = bs.numeric_scales(case.P)
         if previous is None:
-            w0 = path_guess(bs.layout, case.course, m.points, case.v_ref, sc, vp)
+            w0 = path_guess(bs.layout, case.course, m.points, GUESS_SPEED * case.v_ref, sc, vp)
         else:
             w0 = answer_guess(bs.layout, m.points, previous.t, previous.outputs, sc, vp)
         # the polish options for an answer's start that is near feasible (POLISH_VIOLATION)
