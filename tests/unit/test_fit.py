@@ -236,8 +236,7 @@ def test_the_trail_starts_where_n_crosses_zero_not_at_an_offset():
 def test_the_transition_margin_tells_the_parabolas_from_the_cubic_fallback():
     """transition_margin > 0 exactly where the parabolic shape is its two parabolas: there it
     differs from the cubic between sM and sS; at or below 0 it is the cubic itself."""
-    from tmeasy_sym.fit.model import transition_margin
-    from tmeasy_sym.model.characteristic import global_derivative
+    from tmeasy_sym.model.characteristic import global_derivative, transition_margin
 
     dF0, FM, sM, sS = 40000.0, 2000.0, 0.1, 0.1837  # a*(sS - sM)^2 = 700 N: FS = 1300 N
     seen = set()

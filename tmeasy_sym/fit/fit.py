@@ -23,6 +23,7 @@ from ..errors import ParameterError, SolverError
 from ..files import read_text_file
 from ..notes import note
 from ..params.io_tir import TirFile, parse_tir
+from ..params.layout import TireStructure
 from ..params.parameters import TireParameters, check_convention
 from ..params.tires import load_tire
 from .data import FitData, csv_data, tir_data
@@ -41,8 +42,9 @@ SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: |correlation| above which a pair of parameters is reported.
 CORRELATED = 0.95
 #: With the parabolic transition (chrono8): a load whose transition is within this relative
-#: margin of its switch to the cubic (:func:`.model.transition_margin`) where the force
-#: stage stopped, or astride it, is also held on the other side, at most FLIPS loads.
+#: margin of its switch to the cubic where the force stage stopped, or astride it, is also
+#: held on the other side, at most FLIPS loads
+#: (:func:`~tmeasy_sym.model.characteristic.transition_margin`).
 NEAR_SWITCH, FLIPS = 1e-2, 3
 #: Iteration limit of the force stage's first solve with the parabolic transition, before
 #: its transitions are held (IPOPT_OPTIONS' limit without it).
@@ -262,7 +264,7 @@ def fit_tire(
     rule_loads = list(np.linspace(lo, hi, RULE_LOADS))
     forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
     chars = [n for n in names if n in CHARACTERISTIC]
-    parabolic = template.convention == "chrono8" or template.shape == "parabolic"
+    parabolic = TireStructure.of(template).transition == "parabolic"
     first = solve(
         template, chars, data, res, rule_loads, forces, required=False,
         max_iter=PARABOLIC_MAX_ITER if parabolic else None,
@@ -275,10 +277,10 @@ def fit_tire(
         # the force jumps where the transition switches to its cubic fallback: from where
         # IPOPT stopped, held on one side of the switch at each of the data's loads
         first, branches, spent, time_spent = _held_transitions(
-            tire, chars, data, res, rule_loads, forces, iterations, solve_time
+            tire, chars, data, res, rule_loads, forces
         )
         tire = _scaled(tire, chars, first.z)
-        iterations, solve_time = spent, time_spent
+        iterations, solve_time = iterations + spent, solve_time + time_spent
         status["forces"] += f", restarted with the transitions held: {first.status}"
     elif first.status not in SUCCESS:  # once more, from the feasible point where IPOPT stopped
         first = solve(tire, chars, data, res, rule_loads, forces)
@@ -343,7 +345,7 @@ def fit_tire(
     )
 
 
-def _held_transitions(tire, chars, data, res, rule_loads, forces, iterations, solve_time):
+def _held_transitions(tire, chars, data, res, rule_loads, forces):
     """The force stage again from ``tire`` (where IPOPT stopped) with the parabolic
     transition held on one side of its switch in every direction at each load of the data
     (:func:`.model.branch_rules`): on its side there, the parabolas' where its side
@@ -352,8 +354,8 @@ def _held_transitions(tire, chars, data, res, rule_loads, forces, iterations, so
     other side (at most FLIPS, the nearest first).  The converged solve of the smallest
     objective is kept.
 
-    Returns (solution, branches, iterations, solve time), the counts including those
-    passed in; raises SolverError where none converges.
+    Returns (solution, branches, iterations, solve time) of these solves; raises
+    SolverError where none converges.
     """
     z = ca.SX.sym("z", len(chars))
     loads = [float(Fz) for Fz in data.loads]
@@ -365,7 +367,7 @@ def _held_transitions(tire, chars, data, res, rule_loads, forces, iterations, so
     nearest = np.where(mixed, 0.0, np.abs(margin).min(axis=0))
     flips = [i for i in np.argsort(nearest, kind="stable")[:FLIPS] if nearest[i] < NEAR_SWITCH]
     candidates = [sides] + [np.where(np.arange(sides.size) == i, -sides, sides) for i in flips]
-    best, last = None, None
+    best, last, iterations, solve_time = None, None, 0, 0.0
     for held in candidates:
         branches = tuple((Fz, int(side)) for Fz, side in zip(loads, held, strict=True))
         try:

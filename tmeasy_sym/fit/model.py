@@ -15,6 +15,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 
+from ..model.characteristic import transition_margin
 from ..model.combined import (
     characteristic_per_load,
     combined_parameters,
@@ -78,36 +79,23 @@ def point_function(
     return f, p0
 
 
-def transition_margin(dF0, FM, sM, FS, sS):
-    """Where the parabolic transition's two parabolas join, relative to sS [-].
-
-    ``(a*(sS - sM)**2 - (FM - FS))/FM`` with a = FM^2/(dF0*sM^3) the first
-    parabola's curvature: positive where they join before sS (the parabolas),
-    negative or zero where the shape falls back to the cubic
-    (:func:`~tmeasy_sym.model.characteristic.global_derivative`).  The same for
-    the normalized values of one axis (hx cancels).  At zero the force jumps
-    with the values, not with the slip: an optimizer that crosses it cycles.
-    """
-    a = FM * FM / (dF0 * sM**3)
-    return (a * (sS - sM) ** 2 - (FM - FS)) / FM
-
-
 #: Directions phi in [0, 90 deg] of the normalized slip at which a held transition is held.
 DIRECTIONS = 31
+_PHI = np.linspace(0.0, 0.5 * np.pi, DIRECTIONS)
 
 
 def transition_margins(template: TireParameters, names, z, Fz) -> list:
-    """:func:`transition_margin` of the combined characteristic at the load ``Fz`` [N]
-    in DIRECTIONS directions of the normalized slip, from the x axis (first) to the y
-    axis (last), as expressions of the symbolic ``z``."""
+    """:func:`~tmeasy_sym.model.characteristic.transition_margin` of the combined
+    characteristic at the load ``Fz`` [N] in DIRECTIONS directions of the normalized
+    slip, from the x axis (first) to the y axis (last), as expressions of the symbolic
+    ``z``."""
     tv, _ = scaled_values(template, names, z)
     q = Fz / template.FzN
     char_x, char_y = characteristic_per_load(tv, "x", q), characteristic_per_load(tv, "y", q)
     hx, hy = normalizing_factors(char_x, char_y)
-    phi = np.linspace(0.0, 0.5 * np.pi, DIRECTIONS)
     return [
         transition_margin(*combined_parameters(char_x, char_y, hx, hy, c * c, s * s))
-        for c, s in zip(np.cos(phi), np.sin(phi), strict=True)
+        for c, s in zip(np.cos(_PHI), np.sin(_PHI), strict=True)
     ]
 
 
@@ -123,8 +111,9 @@ def branch_rules(template: TireParameters, names, z, branches) -> tuple[list, li
         margins = transition_margins(template, names, z, Fz)
         g += [side * m for m in margins]
         shape = "the two parabolas join before sS" if side > 0 else "the cubic fallback"
-        phi = np.linspace(0.0, 90.0, DIRECTIONS)
-        labels += [f"transition: {shape} at Fz = {Fz:.6g} N, phi = {a:.3g} deg" for a in phi]
+        labels += [
+            f"transition: {shape} at Fz = {Fz:.6g} N, phi = {a:.3g} deg" for a in np.degrees(_PHI)
+        ]
     return g, labels
 
 

@@ -15,7 +15,7 @@ import casadi as ca
 
 from ..laws.shapes import SHAPES, check_shape
 
-__all__ = ["SHAPES", "check_shape", "force", "global_derivative"]
+__all__ = ["SHAPES", "check_shape", "force", "global_derivative", "transition_margin"]
 
 
 def _segment1(s, dF0, FM, sM):
@@ -30,12 +30,32 @@ def _cubic_middle(s, FM, sM, FS, sS):
     return FM - (FM - FS) * tau * tau * (3.0 - 2.0 * tau)
 
 
+def _first_parabola(dF0, FM, sM):
+    """Curvature a of the parabolic transition's first parabola, F = FM - a*(s - sM)^2."""
+    return FM * FM / (dF0 * sM**3)
+
+
+def transition_margin(dF0, FM, sM, FS, sS):
+    """Where the parabolic transition's two parabolas join, relative to sS [-].
+
+    ``(a*(sS - sM)**2 - (FM - FS))/FM`` with ``a`` the first parabola's
+    curvature: positive exactly where they join before sS (the joining slip
+    s* of :func:`_parabolic_middle` below sS), negative or zero where the
+    shape falls back to the cubic.  The same for the normalized values of
+    one axis (hx cancels).  At zero the force jumps with the values, not
+    with the slip: an optimizer that crosses it cycles (the fit holds it on
+    one side, docs/model/fit.md).
+    """
+    return (_first_parabola(dF0, FM, sM) * (sS - sM) ** 2 - (FM - FS)) / FM
+
+
 def _parabolic_middle(s, dF0, FM, sM, FS, sS):
     """F on sM < s <= sS for the two parabolas of Rill's book and Chrono.
 
-    Falls back to the cubic where the joining slip s* lies beyond sS.
+    Falls back to the cubic where the joining slip s* lies beyond sS
+    (:func:`transition_margin` <= 0).
     """
-    a = FM * FM / (dF0 * sM**3)
+    a = _first_parabola(dF0, FM, sM)
     s_star = sM + (FM - FS) / (a * (sS - sM))
     # Both parabolas are evaluated with a guarded denominator; if_else picks one.
     b = a * (s_star - sM) / ca.fmax(sS - s_star, 1e-12 * sS)
