@@ -25,6 +25,7 @@ SUITES = {
     "cache": "bench_cache",
     "vehicle": "bench_vehicle",
     "batch": "bench_batch",
+    "fit": "bench_fit",
 }
 
 

@@ -45,7 +45,21 @@ class IntegratorError(SimulationError):
 
 
 class SolverError(TMeasyError, RuntimeError):
-    """An optimization solver did not converge; the message holds its status."""
+    """An optimization solver did not converge; the message holds its status.
+
+    Parameters
+    ----------
+    message : str
+    iterations : int
+        The iterations the solver ran before it stopped (0 where not known).
+    solve_time_s : float
+        Its time [s] (0 where not known).
+    """
+
+    def __init__(self, message: str, *, iterations: int = 0, solve_time_s: float = 0.0) -> None:
+        super().__init__(message)
+        self.iterations = int(iterations)
+        self.solve_time_s = float(solve_time_s)
 
 
 class MissingExtraError(TMeasyError, ImportError):

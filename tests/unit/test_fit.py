@@ -279,3 +279,55 @@ def test_a_chrono8_fit_holds_each_transition_on_one_side_of_its_switch():
         assert (margin > 0.9e-4).all() or (margin < -0.9e-4).all(), (Fz, margin)
     for q in ("Fx", "Fy"):
         assert max(result.rms_percent_of_peak[q]["pure"].values()) < 7.0
+
+
+def test_compiled_rows_give_the_fit_of_the_virtual_machine(tmp_path):
+    """The row Functions compiled to C (tmeasy_sym.fit.kernels) do the VM's operations in
+    its order: the same fit, value for value, stage for stage."""
+    from tmeasy_sym.codegen.compiler import find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler")
+    csv = _tmeasy_csv(tm.load_tire("hmmwv"), tmp_path / "hmmwv.csv")
+    vm = fit_tire(csv, base="hmmwv", jit=False)
+    compiled = fit_tire(csv, base="hmmwv", jit=True)
+    assert compiled.parameters == vm.parameters
+    assert compiled.iterations == vm.iterations
+    assert compiled.rms_percent_of_peak == vm.rms_percent_of_peak
+
+
+def test_a_failed_row_compile_falls_back_to_the_virtual_machine(tmp_path, monkeypatch):
+    """A compile that fails is noted once (KernelFallbackWarning) and the fit runs in
+    CasADi's VM, with the same result."""
+    from tmeasy_sym.codegen.kernel_cache import KernelBuildError, KernelFallbackWarning
+    from tmeasy_sym.fit import kernels
+
+    def broken(*args, **kwargs):
+        raise KernelBuildError("the compiler failed (a test)", "fit rows test fault")
+
+    csv = _tmeasy_csv(tm.load_tire("hmmwv"), tmp_path / "hmmwv.csv")
+    vm = fit_tire(csv, base="hmmwv", jit=False)
+    monkeypatch.setattr(kernels, "load_compiled", broken)
+    monkeypatch.setattr(kernels, "find_compiler", lambda: "cc")
+    kernels._KERNELS.clear()
+    with pytest.warns(KernelFallbackWarning, match="the fit's rows run uncompiled"):
+        fallen = fit_tire(csv, base="hmmwv", jit="auto")
+    kernels._KERNELS.clear()
+    assert fallen.parameters == vm.parameters
+
+
+@pytest.mark.parametrize("jit", ["yes", 1.0, None])
+def test_jit_must_be_true_false_or_auto(jit):
+    from tmeasy_sym.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="jit"):
+        fit_tire(HMMWV, jit=jit)
+
+
+def test_the_fit_plot_names_the_convention(tmp_path):
+    from tmeasy_sym.fit.plot import fit_figure
+
+    csv = _tmeasy_csv(tm.load_tire("hmmwv"), tmp_path / "hmmwv.csv")
+    figure = fit_figure(fit_tire(csv, base="hmmwv", convention="chrono8"))
+    assert "chrono8 convention" in figure.get_suptitle()
+    assert "hmmwv.csv" in figure.get_suptitle()

@@ -28,6 +28,7 @@ from ..params.parameters import TireParameters, check_convention
 from ..params.tires import load_tire
 from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
+from .kernels import check_jit
 from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, transition_margins, with_values
 from .output import table_lines
 from .solve import active_rules_at, jacobian_at, residual_layout, solve
@@ -227,6 +228,7 @@ def fit_tire(
     camber_deg: float = 0.0,
     convention: str = "paper",
     base="paper",
+    jit="auto",
 ) -> FitResult:
     """Fit the TMeasy parameters to a Magic Formula file or to measured points.
 
@@ -244,6 +246,10 @@ def fit_tire(
     base : str or TireParameters
         The tire whose values the data cannot give (cx, cy, dx, dy, vN; and for
         measured points r0, width, cz1, cz2) are taken from.
+    jit : bool or "auto"
+        Compile the tire's row Functions to C (:mod:`tmeasy_sym.fit.kernels`): True,
+        False, or "auto" (default: where a C compiler is found).  The same numbers;
+        a fit about N times faster after the first compile on a machine.
 
     Returns
     -------
@@ -255,19 +261,22 @@ def fit_tire(
         Bad input (the message names the key); ``SolverError`` if IPOPT fails.
     """
     check_convention(convention)
+    check_jit(jit)
     base = _base_tire(base)
     data = _data(source, loads, camber_deg)
     template = template_tire(data, base, convention)
     names = fitted_names(template.nL0 is not None, template.rD_weight_2 is not None)
     res = residual_layout(data)
     lo, hi = template.load_range
-    rule_loads = list(np.linspace(lo, hi, RULE_LOADS))
+    # Python floats: SX arithmetic with numpy scalars goes through numpy's conversions,
+    # which made the rules' expressions several times slower to write out
+    rule_loads = [float(Fz) for Fz in np.linspace(lo, hi, RULE_LOADS)]
     forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
     chars = [n for n in names if n in CHARACTERISTIC]
     parabolic = TireStructure.of(template).transition == "parabolic"
     first = solve(
         template, chars, data, res, rule_loads, forces, required=False,
-        max_iter=PARABOLIC_MAX_ITER if parabolic else None,
+        max_iter=PARABOLIC_MAX_ITER if parabolic else None, jit=jit,
     )  # fmt: skip
     tire = _scaled(template, chars, first.z)
     iterations, solve_time = first.iterations, first.solve_time_s
@@ -277,13 +286,13 @@ def fit_tire(
         # the force jumps where the transition switches to its cubic fallback: from where
         # IPOPT stopped, held on one side of the switch at each of the data's loads
         first, branches, spent, time_spent = _held_transitions(
-            tire, chars, data, res, rule_loads, forces
+            tire, chars, data, res, rule_loads, forces, jit
         )
         tire = _scaled(tire, chars, first.z)
         iterations, solve_time = iterations + spent, solve_time + time_spent
         status["forces"] += f", restarted with the transitions held: {first.status}"
     elif first.status not in SUCCESS:  # once more, from the feasible point where IPOPT stopped
-        first = solve(tire, chars, data, res, rule_loads, forces)
+        first = solve(tire, chars, data, res, rule_loads, forces, jit=jit)
         tire = _scaled(tire, chars, first.z)
         iterations, solve_time = iterations + first.iterations, solve_time + first.solve_time_s
         status["forces"] += f", restarted: {first.status}"
@@ -299,6 +308,7 @@ def fit_tire(
             ["Mz"] if "Mz" in data.quantities() else [],
             exact=True,
             required=False,
+            jit=jit,
         )
         tire = _scaled(tire, rest, sol.z)
         iterations, solve_time = iterations + sol.iterations, solve_time + sol.solve_time_s
@@ -345,7 +355,7 @@ def fit_tire(
     )
 
 
-def _held_transitions(tire, chars, data, res, rule_loads, forces):
+def _held_transitions(tire, chars, data, res, rule_loads, forces, jit):
     """The force stage again from ``tire`` (where IPOPT stopped) with the parabolic
     transition held on one side of its switch in every direction at each load of the data
     (:func:`.model.branch_rules`): on its side there, the parabolas' where its side
@@ -373,11 +383,10 @@ def _held_transitions(tire, chars, data, res, rule_loads, forces):
         try:
             sol = solve(
                 tire, chars, data, res, rule_loads, forces, branches=branches,
-                max_iter=HELD_MAX_ITER,
+                max_iter=HELD_MAX_ITER, jit=jit,
             )  # fmt: skip
         except SolverError as error:
-            iterations += getattr(error, "iterations", 0)
-            solve_time += getattr(error, "solve_time_s", 0.0)
+            iterations, solve_time = iterations + error.iterations, solve_time + error.solve_time_s
             last = error
             continue
         iterations, solve_time = iterations + sol.iterations, solve_time + sol.solve_time_s

@@ -42,6 +42,8 @@ def fit_figure(result):
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"tmeasy fit: {result.tire.source}", fontsize=9)
+    fig.suptitle(
+        f"tmeasy fit, {result.tire.convention} convention: {result.tire.source}", fontsize=9
+    )
     fig.tight_layout()
     return fig

@@ -12,6 +12,7 @@ from ..errors import SolverError
 from ..model.moments import dynamic_radius, static_deflection
 from ..params.parameters import TireParameters
 from .data import QUANTITIES, FitData
+from .kernels import row_kernel
 from .model import MARGIN, branch_rules, point_function, rule_expressions, scaled_values
 
 #: IPOPT's options of a fit.
@@ -19,14 +20,24 @@ IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
     "ipopt.tol": 1e-8,
     # a stop short of tol counts where the objective has stopped changing: 10 iterations
-    # with NLP error < 1e-3 and relative change < 1e-10 (the residuals' kinks, at sM, sS,
-    # sy0, syE, leave a gradient that cannot be resolved much finer in the rows' units)
+    # with NLP error < 1e-3 and relative change < 1e-9 (the residuals' kinks, at sM, sS,
+    # sy0, syE, leave a gradient that cannot be resolved much finer in the rows' units;
+    # with 1e-10 the HMMWV file's chrono8 fit at --loads 1,2 went on at 97.3090688 +- 2e-8
+    # to its iteration limit, changes of 1e-10 to 2e-10 from one iteration to the next)
     "ipopt.acceptable_tol": 1e-3,
     "ipopt.acceptable_iter": 10,
-    "ipopt.acceptable_obj_change_tol": 1e-10,
+    "ipopt.acceptable_obj_change_tol": 1e-9,
     "ipopt.max_iter": 500,
     "ipopt.sb": "yes",
     "print_time": False,
+    # CasADi's own recomputation of f, g and the multipliers after IPOPT differentiates
+    # the objective, through the compiled row Functions (which have no derivatives);
+    # a fit takes x from IPOPT and computes the rest itself
+    "no_nlp_grad": True,
+    "calc_f": False,
+    "calc_g": False,
+    "calc_lam_x": False,
+    "calc_lam_p": False,
 }
 
 
@@ -120,7 +131,14 @@ class Solution:
 
 
 def residual_function(
-    template, names, data: FitData, res: Residuals, quantities, *, second: bool = False
+    template,
+    names,
+    data: FitData,
+    res: Residuals,
+    quantities,
+    *,
+    second: bool = False,
+    jit=False,
 ):
     """``z -> (r, model)`` and ``z -> (r, J)``: the weighted residuals [% of peak] of
     ``quantities`` (and of the radius when fitted) at the scaled values ``z``, with the
@@ -128,27 +146,38 @@ def residual_function(
     (None without it).  With ``second``, a third Function ``z -> sum_i r_i H_i`` (H_i
     the Hessian of residual i), the part of the exact Hessian of r.r/2 beyond J^T J.
 
-    The tire is one SX Function of a row and ``z``, with its gradients in ``z``, mapped
-    over the rows (MX): building it costs a few ms however many rows there are, where
-    the rows' expressions written out in SX and differentiated took seconds.
+    The tire is one SX Function of a row, ``z`` and the template's vector, with its
+    gradients in ``z``, mapped over the rows (MX): building it costs a few ms however
+    many rows there are, where the rows' expressions written out in SX and
+    differentiated took seconds.  ``jit``: compile the row Functions
+    (:mod:`.kernels`; the same numbers, faster).
     """
-    point, _ = point_function(template, names)
+    point, p0 = point_function(template, names)
     nz = len(names)
-    zs = ca.SX.sym("z", nz)
+    zs, P = ca.SX.sym("z", nz), ca.SX.sym("p0", p0.size)
     row = [ca.SX.sym(n) for n in ("sx", "sy", "Fz", "gamma")]
-    values = point(*row, zs)
+    values = point(*row, zs, P)
     grads = [ca.gradient(values[QUANTITIES.index(q)], zs) for q in quantities]
     n = data.sx.size
     args = (data.sx, data.sy, data.Fz, data.gamma)
-    value_rows = ca.Function("tmeasy_fit_rows", [*row, zs], [ca.vertcat(*values)]).map(n)
-    grad_rows = ca.Function("tmeasy_fit_grads", [*row, zs], grads).map(n)
+    shared = [False] * 4 + [True, True]  # z and p0: the same at every row
+    value_rows = row_kernel(
+        ca.Function("tmeasy_fit_rows", [*row, zs, P], [ca.vertcat(*values)]),
+        jit,
+        "the fit's tire at a row",
+    ).map(n, shared, [False])
+    grad_rows = row_kernel(
+        ca.Function("tmeasy_fit_grads", [*row, zs, P], grads),
+        jit,
+        f"the fit's gradients of {', '.join(quantities)} at a row",
+    ).map(n, shared, [False] * len(grads))
     radius_sx, radius_target = radius_residuals(template, names, zs, data)
     radius = None
     if radius_sx is not None:
         radius = ca.Function("tmeasy_fit_radius", [zs], [radius_sx, ca.jacobian(radius_sx, zs)])
     z = ca.MX.sym("z", nz)
-    model = value_rows(*args, ca.repmat(z, 1, n))
-    grad = dict(zip(quantities, grad_rows.call([*args, ca.repmat(z, 1, n)]), strict=True))
+    model = value_rows(*args, z, p0)
+    grad = dict(zip(quantities, grad_rows.call([*args, z, p0]), strict=True))
     r_parts, J_parts = [], []
     for q in quantities:
         pick = res.quantity == q
@@ -177,13 +206,16 @@ def residual_function(
         rows = res.row[pick]
         w = res.weight[pick] / res.scale[pick] * 100.0
         hess = ca.hessian(values[QUANTITIES.index(q)], zs)[0]
-        summed = ca.Function("tmeasy_fit_second", [*row, zs, c], [c * hess])
-        summed = summed.map(n, [False] * 6, [True])
+        summed = row_kernel(
+            ca.Function("tmeasy_fit_second", [*row, zs, P, c], [c * hess]),
+            jit,
+            f"the fit's Hessian of {q} at a row",
+        ).map(n, [*shared, False], [True])
         select = ca.DM(
             ca.Sparsity.triplet(n, rows.size, list(map(int, rows)), list(range(rows.size))), 1.0
         )
         weights = ca.mtimes(select, r[offset : offset + rows.size] * w).T
-        total += summed(*args, ca.repmat(z, 1, n), weights)
+        total += summed(*args, z, p0, weights)
         offset += rows.size
     if radius_sx is not None:
         weight_sym = ca.SX.sym("c", radius_sx.numel())
@@ -209,13 +241,15 @@ def solve(
     x0=None,
     branches=(),
     max_iter: int | None = None,
+    jit=False,
 ) -> Solution:
     """Minimize the weighted squared residuals of ``quantities`` over ``names`` with the
     rules as constraints (IPOPT, exact Jacobians; the Hessian of the Lagrangian is the
     Gauss-Newton J^T J of the residuals plus the exact curvature of the rules), from the
     scaled start ``x0`` (default: the template, all ones).  ``branches`` holds the
     parabolic transition on one side of its switch, in every direction, at each listed
-    load (:func:`.model.branch_rules`); ``max_iter`` replaces IPOPT_OPTIONS' limit.
+    load (:func:`.model.branch_rules`); ``max_iter`` replaces IPOPT_OPTIONS' limit;
+    ``jit`` compiles the row Functions (:mod:`.kernels`).
 
     With ``required=False`` a solve that stops at a feasible point without
     IPOPT's success (a kink of the model at the optimum) is returned with its
@@ -228,7 +262,7 @@ def solve(
     """
     nz = len(names)
     residuals, jacobian, radius_target, *more = residual_function(
-        template, names, data, res, quantities, second=exact
+        template, names, data, res, quantities, second=exact, jit=jit
     )
     zs = ca.SX.sym("z", nz)
     gs, labels = rule_expressions(template, names, zs, rule_loads)
@@ -283,11 +317,11 @@ def solve(
     # IPOPT relaxes the bounds by its bound_relax_factor (1e-8): the rules hold to that
     feasible = bool(np.all(gv >= MARGIN - FEASIBLE_TOL))
     if not stats["success"] and (required or not feasible):
-        error = SolverError(
-            f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations"
+        raise SolverError(
+            f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations",
+            iterations=int(stats["iter_count"]),
+            solve_time_s=elapsed,
         )
-        error.iterations, error.solve_time_s = int(stats["iter_count"]), elapsed
-        raise error
     active = [lab for lab, val in zip(labels, gv, strict=True) if val < 10 * MARGIN]
     return Solution(
         z=zo,
