@@ -11,8 +11,10 @@ cz1 = cz2, dz, fR) and else from the ``base`` tire, listed in ``assumed``.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,10 +30,10 @@ from ..params.parameters import TireParameters, check_convention
 from ..params.tires import load_tire
 from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
-from .kernels import check_jit
+from .kernels import check_jit, compiles
 from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, transition_margins, with_values
 from .output import table_lines
-from .solve import active_rules_at, jacobian_at, residual_layout, solve
+from .solve import active_rules_at, jacobian_at, residual_layout, row_functions, solve
 from .stats import identification
 
 #: Fields a fit takes from the base tire when the source does not give them.
@@ -274,6 +276,40 @@ def fit_tire(
     forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
     chars = [n for n in names if n in CHARACTERISTIC]
     parabolic = TireStructure.of(template).transition == "parabolic"
+    rest = [n for n in names if n not in CHARACTERISTIC]
+    trail_quantities = ["Mz"] if "Mz" in data.quantities() else []
+    ahead = _compile_ahead(template, rest, trail_quantities, jit)
+    try:
+        return _fit(
+            data, template, names, res, rule_loads, forces, chars, parabolic, rest,
+            trail_quantities, jit,
+        )  # fmt: skip
+    finally:
+        if ahead is not None:
+            ahead.join()
+
+
+def _compile_ahead(template, names, quantities, jit):
+    """The trail stage's row kernels (:func:`.solve.row_functions`) compiled in a thread
+    of their own while the force stage runs, or None (nothing to compile).  A compile
+    is a process of its own, so it runs on another core; the trail stage then finds the
+    kernels loaded (its own call waits for one still being built).  An error here is
+    left to that call, which meets it again."""
+    if not (names and quantities and compiles(jit)):
+        return None
+
+    def build():
+        with contextlib.suppress(Exception):
+            row_functions(template, names, quantities, second=True, jit=jit)
+
+    thread = threading.Thread(target=build, name="tmeasy-fit-kernels", daemon=True)
+    thread.start()
+    return thread
+
+
+def _fit(
+    data, template, names, res, rule_loads, forces, chars, parabolic, rest, trail_quantities, jit
+) -> FitResult:
     first = solve(
         template, chars, data, res, rule_loads, forces, required=False,
         max_iter=PARABOLIC_MAX_ITER if parabolic else None, jit=jit,
@@ -297,7 +333,6 @@ def fit_tire(
         iterations, solve_time = iterations + first.iterations, solve_time + first.solve_time_s
         status["forces"] += f", restarted: {first.status}"
     active, sol = first.active, first
-    rest = [n for n in names if n not in CHARACTERISTIC]
     if rest:  # the trail and the radius, the forces held
         sol = solve(
             tire,
@@ -305,7 +340,7 @@ def fit_tire(
             data,
             res,
             rule_loads,
-            ["Mz"] if "Mz" in data.quantities() else [],
+            trail_quantities,
             exact=True,
             required=False,
             jit=jit,

@@ -130,6 +130,41 @@ class Solution:
     at_bounds: list[str]
 
 
+def row_functions(template, names, quantities, *, second: bool = False, jit=False):
+    """The SX Functions of one row, compiled per ``jit`` (:mod:`.kernels`).
+
+    Returns ``(values, gradients, seconds, p0)``: ``values(sx, sy, Fz, gamma, z,
+    p0) -> (Fx; Fy; Mz)``, ``gradients(...)`` the gradient in ``z`` of each of
+    ``quantities``, ``seconds`` with ``second`` {quantity: ``(..., c) -> c`` times its
+    Hessian in ``z``} (else empty), and the template's vector ``p0``.
+    """
+    point, p0 = point_function(template, names)
+    zs, P = ca.SX.sym("z", len(names)), ca.SX.sym("p0", p0.size)
+    row = [ca.SX.sym(n) for n in ("sx", "sy", "Fz", "gamma")]
+    values = point(*row, zs, P)
+    grads = [ca.gradient(values[QUANTITIES.index(q)], zs) for q in quantities]
+    value_fn = row_kernel(
+        ca.Function("tmeasy_fit_rows", [*row, zs, P], [ca.vertcat(*values)]),
+        jit,
+        "the fit's tire at a row",
+    )
+    grad_fn = row_kernel(
+        ca.Function("tmeasy_fit_grads", [*row, zs, P], grads),
+        jit,
+        f"the fit's gradients of {', '.join(quantities)} at a row",
+    )
+    seconds = {}
+    c = ca.SX.sym("c")
+    for q in quantities if second else ():
+        hess = ca.hessian(values[QUANTITIES.index(q)], zs)[0]
+        seconds[q] = row_kernel(
+            ca.Function("tmeasy_fit_second", [*row, zs, P, c], [c * hess]),
+            jit,
+            f"the fit's Hessian of {q} at a row",
+        )
+    return value_fn, grad_fn, seconds, p0
+
+
 def residual_function(
     template,
     names,
@@ -147,30 +182,21 @@ def residual_function(
     the Hessian of residual i), the part of the exact Hessian of r.r/2 beyond J^T J.
 
     The tire is one SX Function of a row, ``z`` and the template's vector, with its
-    gradients in ``z``, mapped over the rows (MX): building it costs a few ms however
-    many rows there are, where the rows' expressions written out in SX and
-    differentiated took seconds.  ``jit``: compile the row Functions
+    gradients in ``z`` (:func:`row_functions`), mapped over the rows (MX): building it
+    costs a few ms however many rows there are, where the rows' expressions written
+    out in SX and differentiated took seconds.  ``jit``: compile the row Functions
     (:mod:`.kernels`; the same numbers, faster).
     """
-    point, p0 = point_function(template, names)
+    value_fn, grad_fn, seconds, p0 = row_functions(
+        template, names, quantities, second=second, jit=jit
+    )
     nz = len(names)
-    zs, P = ca.SX.sym("z", nz), ca.SX.sym("p0", p0.size)
-    row = [ca.SX.sym(n) for n in ("sx", "sy", "Fz", "gamma")]
-    values = point(*row, zs, P)
-    grads = [ca.gradient(values[QUANTITIES.index(q)], zs) for q in quantities]
+    zs = ca.SX.sym("z", nz)
     n = data.sx.size
     args = (data.sx, data.sy, data.Fz, data.gamma)
     shared = [False] * 4 + [True, True]  # z and p0: the same at every row
-    value_rows = row_kernel(
-        ca.Function("tmeasy_fit_rows", [*row, zs, P], [ca.vertcat(*values)]),
-        jit,
-        "the fit's tire at a row",
-    ).map(n, shared, [False])
-    grad_rows = row_kernel(
-        ca.Function("tmeasy_fit_grads", [*row, zs, P], grads),
-        jit,
-        f"the fit's gradients of {', '.join(quantities)} at a row",
-    ).map(n, shared, [False] * len(grads))
+    value_rows = value_fn.map(n, shared, [False])
+    grad_rows = grad_fn.map(n, shared, [False] * len(quantities))
     radius_sx, radius_target = radius_residuals(template, names, zs, data)
     radius = None
     if radius_sx is not None:
@@ -196,7 +222,6 @@ def residual_function(
     both = ca.Function("fit_residual_jacobian", [z], [r, J], ["z"], ["r", "J"])
     if not second:
         return only, both, radius_target
-    c = ca.SX.sym("c")
     total = ca.MX.zeros(nz, nz)
     offset = 0
     for q in quantities:
@@ -205,12 +230,7 @@ def residual_function(
             continue
         rows = res.row[pick]
         w = res.weight[pick] / res.scale[pick] * 100.0
-        hess = ca.hessian(values[QUANTITIES.index(q)], zs)[0]
-        summed = row_kernel(
-            ca.Function("tmeasy_fit_second", [*row, zs, P, c], [c * hess]),
-            jit,
-            f"the fit's Hessian of {q} at a row",
-        ).map(n, [*shared, False], [True])
+        summed = seconds[q].map(n, [*shared, False], [True])
         select = ca.DM(
             ca.Sparsity.triplet(n, rows.size, list(map(int, rows)), list(range(rows.size))), 1.0
         )
