@@ -250,8 +250,8 @@ def fit_tire(
         measured points r0, width, cz1, cz2) are taken from.
     jit : bool or "auto"
         Compile the tire's row Functions to C (:mod:`tmeasy_sym.fit.kernels`): True,
-        False, or "auto" (default: where a C compiler is found).  The same numbers;
-        a fit about N times faster after the first compile on a machine.
+        False, or "auto" (default: where a C compiler is found).  The same numbers,
+        2 to 6 times faster once the kernels are compiled (docs/model/fit.md#speed).
 
     Returns
     -------
@@ -268,22 +268,11 @@ def fit_tire(
     data = _data(source, loads, camber_deg)
     template = template_tire(data, base, convention)
     names = fitted_names(template.nL0 is not None, template.rD_weight_2 is not None)
-    res = residual_layout(data)
-    lo, hi = template.load_range
-    # Python floats: SX arithmetic with numpy scalars goes through numpy's conversions,
-    # which made the rules' expressions several times slower to write out
-    rule_loads = [float(Fz) for Fz in np.linspace(lo, hi, RULE_LOADS)]
-    forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
-    chars = [n for n in names if n in CHARACTERISTIC]
-    parabolic = TireStructure.of(template).transition == "parabolic"
-    rest = [n for n in names if n not in CHARACTERISTIC]
+    rest = [n for n in names if n not in CHARACTERISTIC]  # the trail stage's
     trail_quantities = ["Mz"] if "Mz" in data.quantities() else []
     ahead = _compile_ahead(template, rest, trail_quantities, jit)
     try:
-        return _fit(
-            data, template, names, res, rule_loads, forces, chars, parabolic, rest,
-            trail_quantities, jit,
-        )  # fmt: skip
+        return _fit(data, template, names, rest, trail_quantities, jit)
     finally:
         if ahead is not None:
             ahead.join()
@@ -307,9 +296,16 @@ def _compile_ahead(template, names, quantities, jit):
     return thread
 
 
-def _fit(
-    data, template, names, res, rule_loads, forces, chars, parabolic, rest, trail_quantities, jit
-) -> FitResult:
+def _fit(data, template, names, rest, trail_quantities, jit) -> FitResult:
+    """:func:`fit_tire` after its checks: the force stage, the trail stage, the errors."""
+    res = residual_layout(data)
+    lo, hi = template.load_range
+    # Python floats: SX arithmetic with numpy scalars goes through numpy's conversions,
+    # which made the rules' expressions several times slower to write out
+    rule_loads = [float(Fz) for Fz in np.linspace(lo, hi, RULE_LOADS)]
+    forces = [q for q in ("Fx", "Fy") if q in data.quantities()]
+    chars = [n for n in names if n in CHARACTERISTIC]
+    parabolic = TireStructure.of(template).transition == "parabolic"
     first = solve(
         template, chars, data, res, rule_loads, forces, required=False,
         max_iter=PARABOLIC_MAX_ITER if parabolic else None, jit=jit,

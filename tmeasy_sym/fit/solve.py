@@ -22,8 +22,9 @@ IPOPT_OPTIONS = {
     # a stop short of tol counts where the objective has stopped changing: 10 iterations
     # with NLP error < 1e-3 and relative change < 1e-9 (the residuals' kinks, at sM, sS,
     # sy0, syE, leave a gradient that cannot be resolved much finer in the rows' units;
-    # with 1e-10 the HMMWV file's chrono8 fit at --loads 1,2 went on at 97.3090688 +- 2e-8
-    # to its iteration limit, changes of 1e-10 to 2e-10 from one iteration to the next)
+    # with 1e-10 the HMMWV file's chrono8 fit at --loads 1,2 went on at 97.3090688 +- 2e-8,
+    # changing by 1e-10 to 2e-10 per iteration, to its first solve's limit, and its held
+    # solves failed: exit 3)
     "ipopt.acceptable_tol": 1e-3,
     "ipopt.acceptable_iter": 10,
     "ipopt.acceptable_obj_change_tol": 1e-9,
