@@ -6,7 +6,9 @@ refits for ``--seeds`` seeds and compares, per characteristic value, the
 spread of the refitted values (sample standard deviation) with the median of
 the predicted standard errors (Gauss-Newton covariance at each optimum, over
 the seeds that give one: a value held at a bound gets none, counted in the
-last column).
+"no stderr" column); and for the values whose error is conditional on one
+held at a bound (``conditional_stderr``), the median of their error with it
+free over the observed spread, and in how many seeds.
 
     python benchmarks/bench_fit_stderr.py --seeds 50
 
@@ -50,24 +52,36 @@ def main() -> None:
     started = time.perf_counter()
     base = fit_tire(tir_path("HMMWV_Pac02Tire.tir"))
     truth = {"Fx": base.model["Fx"], "Fy": base.model["Fy"]}
-    values, predicted = [], []
+    values, predicted, free = [], [], []
     for seed in range(args.seeds):
         result = fit_tire(noisy(base.data, truth, seed, args.noise), base=base.tire)
         values.append([result.parameters[n]["value"] for n in CHARACTERISTIC])
         predicted.append([result.parameters[n]["stderr"] or np.nan for n in CHARACTERISTIC])
+        free.append([result.conditional_stderr.get(n, np.nan) for n in CHARACTERISTIC])
     observed = np.std(np.array(values), axis=0, ddof=1)
     predicted = np.array(predicted)
     held = np.sum(np.isnan(predicted), axis=0)  # at a bound (or unidentified): no stderr
     median = [
         np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan for c in predicted.T
     ]
+    free = np.array(free)  # the conditional ones' errors with the bounds free
+    conditional = [
+        np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan for c in free.T
+    ]
     worst = 1.0
-    print(f"{'name':8s} {'predicted':>12s} {'observed':>12s} {'ratio':>7s} {'no stderr':>9s}")
-    for name, p, o, h in zip(CHARACTERISTIC, median, observed, held, strict=True):
+    print(
+        f"{'name':8s} {'predicted':>12s} {'observed':>12s} {'ratio':>7s} {'no stderr':>9s}"
+        f" {'free ratio':>10s} {'seeds':>5s}"
+    )
+    for name, p, o, h, c, k in zip(
+        CHARACTERISTIC, median, observed, held, conditional, np.isfinite(free).sum(axis=0),
+        strict=True,
+    ):  # fmt: skip
         ratio = p / o if o > 0 else np.nan
         if np.isfinite(ratio):
             worst = max(worst, ratio, 1.0 / ratio)
-        print(f"{name:8s} {p:12.5g} {o:12.5g} {ratio:7.3f} {h:9d}")
+        extra = f" {c / o:10.3f} {k:5d}" if k else ""
+        print(f"{name:8s} {p:12.5g} {o:12.5g} {ratio:7.3f} {h:9d}{extra}")
     print(f"seeds {args.seeds}, noise {args.noise:g} of the peak: largest factor {worst:.3f}")
     print(f"wall time {time.perf_counter() - started:.1f} s")
 

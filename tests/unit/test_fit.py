@@ -331,3 +331,31 @@ def test_the_fit_plot_names_the_convention(tmp_path):
     figure = fit_figure(fit_tire(csv, base="hmmwv", convention="chrono8"))
     assert "chrono8 convention" in figure.get_suptitle()
     assert "hmmwv.csv" in figure.get_suptitle()
+
+
+def test_errors_tied_to_a_value_at_its_bound_are_reported_with_it_free():
+    """y = a + b x with b held at a bound: a's error is that of the one-parameter fit,
+    and, being more than 1.5 times smaller than with b free, is reported conditional."""
+    from tmeasy_sym.fit.stats import identification
+
+    x = np.linspace(0.0, 1.0, 21)
+    J = np.column_stack([np.ones_like(x), x])
+    r = np.where(np.arange(x.size) % 2, 0.1, -0.1)
+    held = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, at_bounds=["b"])
+    free = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95)
+    assert held.conditional == {"a": pytest.approx(free.stderr["a"])}
+    assert free.stderr["a"] > 1.5 * held.stderr["a"]
+    assert free.conditional == {}
+
+
+def test_the_hmmwv_fit_names_its_conditional_standard_errors(hmmwv_fit):
+    """FyS_2 sits at its bound: the lateral sliding values tied to it are reported with
+    their errors both ways (docs/model/fit.md#standard-errors)."""
+    summary, _ = hmmwv_fit
+    assert summary["at_bounds"] == ["FyS_2"]
+    (note,) = [n for n in summary["notes"] if n.startswith("standard errors conditional")]
+    assert "FyS_2 held at a bound (with it free)" in note and "syS_2" in note
+    conditional = summary["conditional_stderr"]
+    assert "syS_2" in conditional and "FyS_2" not in conditional
+    for name, free in conditional.items():
+        assert free > 1.5 * summary["parameters"][name]["stderr"]

@@ -81,6 +81,10 @@ class FitResult:
         the data do not determine them; they get no standard error.
     notes : list of str
         Exclusions and extrapolations of the data.
+    conditional_stderr : dict
+        Field -> its standard error with the values of ``at_bounds`` free, where that
+        exceeds its ``stderr`` (which holds them) by more than 1.5 times: the two
+        bracket the spread of refits (docs/model/fit.md#standard-errors).
     iterations : int
     solve_time_s : float
         IPOPT's iterations and its wall time [s].
@@ -104,6 +108,7 @@ class FitResult:
     radius: dict = field(default_factory=dict)
     solver_status: dict = field(default_factory=dict)
     at_bounds: list = field(default_factory=list)
+    conditional_stderr: dict = field(default_factory=dict)
 
     def table_lines(self) -> list[str]:
         """The text table of ``tmeasy fit``."""
@@ -121,6 +126,7 @@ class FitResult:
             "unidentifiable": self.unidentifiable,
             "active_rules": self.active_rules,
             "at_bounds": self.at_bounds,
+            "conditional_stderr": self.conditional_stderr,
             "radius": self.radius,
             "notes": self.notes,
             "iterations": self.iterations,
@@ -362,6 +368,14 @@ def _fit(data, template, names, rest, trail_quantities, jit) -> FitResult:
         )
     _, A = active_rules_at(tire, names, rule_loads, branches)
     ident = identification(names, r, J, p0, IDENTIFIABLE, CORRELATED, A, at_bounds)
+    if ident.conditional:  # errors that would be over 1.5 times larger, the bounds free
+        held, them = ", ".join(at_bounds), "it" if len(at_bounds) == 1 else "them"
+        errors = ", ".join(
+            f"{n} {ident.stderr[n]:.3g} ({e:.3g})" for n, e in ident.conditional.items()
+        )
+        data.notes.append(
+            f"standard errors conditional on {held} held at a bound (with {them} free): {errors}"
+        )
     radius = {}
     if sol.radius_target is not None:
         radius = {"Re_file_m": sol.radius_target.tolist()}
@@ -383,6 +397,7 @@ def _fit(data, template, names, rest, trail_quantities, jit) -> FitResult:
         model=model,
         radius=radius,
         solver_status=status,
+        conditional_stderr=ident.conditional,
     )
 
 

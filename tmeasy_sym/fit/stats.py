@@ -16,6 +16,15 @@ A, s^2 N (N^T J^T J N)^-1 N^T with s^2 = r.r/(m - n + rank A).  A value held
 at a bound gets no standard error (its spread is not that of a normal
 distribution); the values in a binding rule get the smaller errors of the
 problem with that rule as an equality.
+
+Holding a value at its bound makes the errors of the values tied to it
+conditional on it: where one of them is more than :data:`CONDITIONAL` times
+larger with the held values free (their bounds not equalities),
+``conditional`` gives that larger error.  On the HMMWV file, whose fit holds
+FyS_2 at its bound, refits on noisy curves (benchmarks/bench_fit_stderr.py)
+spread FyS, syS and syS_2 between the two: the errors with the value held
+are 0.71, 0.75 and 0.56 of the spread, those with it free 1.53, 1.51 and
+2.02 (50 seeds).
 """
 
 from __future__ import annotations
@@ -24,6 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Factor by which an error with the held values free must exceed the conditional one
+#: to be reported (``Identification.conditional``).
+CONDITIONAL = 1.5
+
 
 @dataclass(frozen=True, slots=True)
 class Identification:
@@ -31,6 +44,7 @@ class Identification:
     correlated: list
     unidentifiable: list
     singular_values: list
+    conditional: dict  # name -> stderr with the values held at a bound free
 
 
 def identification(
@@ -76,4 +90,14 @@ def identification(
                 rho = cov[i, j] / (sd[i] * sd[j])
                 if abs(rho) > threshold:
                     correlated.append([names[i], names[j], float(rho)])
-    return Identification(stderr, correlated, sorted(bad_names), [float(v) for v in S])
+    conditional = {}
+    if at_bounds:
+        free = identification(names, r, J, p0, tol, threshold, active).stderr
+        conditional = {
+            name: free[name]
+            for name, value in stderr.items()
+            if value and free[name] and free[name] > CONDITIONAL * value
+        }
+    return Identification(
+        stderr, correlated, sorted(bad_names), [float(v) for v in S], conditional
+    )
