@@ -2,7 +2,8 @@
 
 Every compiled kernel of the package (the batch loops of
 :mod:`tmeasy_sym.codegen.batch`, the RODAS integrator of
-:mod:`tmeasy_sym.codegen.variable_step`, the OCP's interval blocks) is one
+:mod:`tmeasy_sym.codegen.variable_step`, the OCP's interval blocks, the fit's
+row Functions of :mod:`tmeasy_sym.fit.kernels`) is one
 entry of the cache folder (:func:`kernel_cache_dir`), named by the kernel and
 the SHA-256 of its C source and the compiler command:
 
