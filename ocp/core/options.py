@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from tmeasy_sym.codegen.compiler import check_jit
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_nonnegative, require_positive
 
@@ -174,8 +175,7 @@ class SolverOptions:
             raise ParameterError("map_mode", self.map_mode, rule)
         if not isinstance(self.expand, bool):
             raise ParameterError("expand", self.expand, "must be True or False")
-        if not (isinstance(self.jit, bool) or self.jit == "auto"):
-            raise ParameterError("jit", self.jit, 'must be True, False or "auto"')
+        check_jit(self.jit)
         for item in self.ipopt:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ParameterError("ipopt", item, "entries must be (name, value) pairs")

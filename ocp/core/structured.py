@@ -64,6 +64,7 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.cache import keyed_cache
+from tmeasy_sym.codegen.compiler import compiles
 from tmeasy_sym.codegen.generate import find_compiler
 from tmeasy_sym.codegen.kernel_cache import (
     LEVELS,
@@ -403,14 +404,6 @@ def _joined(parts: list[ca.Function], name: str, out: str) -> ca.Function:
     args = parts[0].mx_in()
     joined = ca.vertcat(*[piece(*args) for piece in parts])
     return ca.Function(name, args, [joined], parts[0].name_in(), [out])
-
-
-def compiles(jit: bool | str) -> bool:
-    """Whether the block Functions are compiled: ``jit``, or for "auto" whether
-    a C compiler is found."""
-    if jit == "auto":
-        return find_compiler() is not None
-    return bool(jit)
 
 
 def _compiled(jac: ca.Function, hess: ca.Function, what: str):

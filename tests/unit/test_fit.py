@@ -308,7 +308,7 @@ def test_a_failed_row_compile_falls_back_to_the_virtual_machine(tmp_path, monkey
     csv = _tmeasy_csv(tm.load_tire("hmmwv"), tmp_path / "hmmwv.csv")
     vm = fit_tire(csv, base="hmmwv", jit=False)
     monkeypatch.setattr(kernels, "load_compiled", broken)
-    monkeypatch.setattr(kernels, "find_compiler", lambda: "cc")
+    monkeypatch.setattr(kernels, "compiles", lambda jit: True)  # as if a compiler were found
     kernels._KERNELS.clear()
     with pytest.warns(KernelFallbackWarning, match="the fit's rows run uncompiled"):
         fallen = fit_tire(csv, base="hmmwv", jit="auto")

@@ -35,6 +35,19 @@ def find_compiler() -> str | None:
     return next((path for path in map(shutil.which, names) if path), None)
 
 
+def check_jit(jit) -> None:
+    """A ``jit`` option must be True, False or "auto" (ParameterError naming ``jit``)."""
+    if not (isinstance(jit, bool) or jit == "auto"):
+        raise ParameterError("jit", jit, 'must be True, False or "auto"')
+
+
+def compiles(jit) -> bool:
+    """Whether a ``jit`` option (:func:`check_jit`) compiles: True, False, or for "auto"
+    whether a C compiler is found (:func:`find_compiler`)."""
+    check_jit(jit)
+    return find_compiler() is not None if jit == "auto" else jit
+
+
 def required_compiler(compiler: str | None = None) -> str:
     """``compiler``, else :func:`find_compiler`'s.
 

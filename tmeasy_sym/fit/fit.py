@@ -21,6 +21,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..codegen.compiler import check_jit, compiles
 from ..errors import ParameterError, SolverError
 from ..files import read_text_file
 from ..notes import note
@@ -30,7 +31,6 @@ from ..params.parameters import TireParameters, check_convention
 from ..params.tires import load_tire
 from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
-from .kernels import check_jit, compiles
 from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, transition_margins, with_values
 from .output import table_lines
 from .solve import active_rules_at, jacobian_at, residual_layout, row_functions, solve

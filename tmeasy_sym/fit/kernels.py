@@ -19,8 +19,9 @@ the VM's operations in the VM's order, so a fit gives the same numbers
 either way (tests/unit/test_fit.py).
 
 ``jit``: True (a C compiler is needed), False (the VM), or "auto" (default:
-compiled where a C compiler is found).  A compile that fails, or a cache
-folder that cannot be written, falls back to the VM with one
+compiled where a C compiler is found; :func:`tmeasy_sym.codegen.compiler.compiles`).
+A compile that fails, or a cache folder that cannot be written, falls back
+to the VM with one
 :class:`~tmeasy_sym.codegen.kernel_cache.KernelFallbackWarning`.
 """
 
@@ -31,9 +32,8 @@ import hashlib
 import casadi as ca
 
 from ..cache import keyed_cache
-from ..codegen.compiler import find_compiler
+from ..codegen.compiler import compiles, find_compiler
 from ..codegen.kernel_cache import KernelBuildError, fallback_note, load_compiled
-from ..errors import ParameterError
 
 #: Their optimization level: on the HMMWV file under chrono8 -O1 compiles the five
 #: kernels in 3.4 s against -O2's 4.6 s, and the fit runs as fast (8.7 s against 8.6 s;
@@ -42,19 +42,6 @@ LEVEL = "O1"
 
 #: The loaded row kernels of this process, by the SHA-256 of the SX Function.
 _KERNELS = keyed_cache("fit row kernels", maxsize=32)
-
-
-def check_jit(jit) -> None:
-    """``jit`` must be True, False or "auto"."""
-    if not (isinstance(jit, bool) or jit == "auto"):
-        raise ParameterError("jit", jit, 'must be True, False or "auto"')
-
-
-def compiles(jit) -> bool:
-    """Whether row Functions are compiled: ``jit``, or for "auto" whether a C compiler
-    is found."""
-    check_jit(jit)
-    return find_compiler() is not None if jit == "auto" else jit
 
 
 def row_kernel(F: ca.Function, jit, what: str) -> ca.Function:
