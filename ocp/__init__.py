@@ -8,7 +8,9 @@ The layers
   :class:`SlipVariable`; the model a CasADi Function of tmeasy_sym made
   ``(x, u, p) -> xdot`` by :func:`model_function`), transcribe it (Radau
   IIA with per-interval time copies, :class:`Transcription`) and solve it
-  with IPOPT (:class:`CoreSolver`, :func:`solve_ocp`).  It also holds what the
+  with IPOPT (:class:`CoreSolver`, :func:`solve_ocp`).  Scales, bounds, start and
+  end values and the end time may follow the parameters (:mod:`ocp.core.quantity`),
+  so one built solver serves a sweep.  It also holds what the
   problems with their own NLP share (the mesh and Radau interval, their
   layout and options, the tire's peak at a load, the two-track vehicle's
   scaled model: :mod:`ocp.core.two_track`).  It imports no problem.
@@ -60,7 +62,9 @@ structured Radau NLP (:mod:`ocp.problems.braking.transcription`,
 :mod:`ocp.problems.two_track_braking.nlp` and the lane change's, on the
 core's :func:`ocp.core.transcription.radau_interval`) rather than
 the core's :class:`Transcription` and :class:`CoreSolver`: moving them onto
-the core is open.
+the core is open.  One piece of the braking NLP the core has too: scales that
+follow the parameters (the braking's follow the start speed and the stopping
+time; a core problem's may: :mod:`ocp.core.quantity`).
 """
 
 from .core import (

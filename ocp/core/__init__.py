@@ -5,7 +5,9 @@ Describe a problem with :class:`OptimalControlProblem` (:class:`State`,
 stand-still :class:`SlipVariable`), make its model from any named CasADi
 Function with :func:`model_function`, transcribe it (Radau IIA,
 :class:`Transcription`) and solve it with :class:`CoreSolver` (IPOPT, MUMPS)
-from a :class:`Guess`.  Nothing here knows a problem: the braking, the
+from a :class:`Guess`.  A scale, a bound, a start or end value and the end
+time may be a number, a parameter's name or a Function of p
+(:mod:`ocp.core.quantity`).  Nothing here knows a problem: the braking, the
 launch (:mod:`ocp.problems.launch`) or a lap are users of it.
 """
 

@@ -17,6 +17,7 @@ import numpy as np
 from tmeasy_sym.errors import ParameterError
 
 from .problem import OptimalControlProblem
+from .quantity import is_number, quantity
 from .slip import slip_variable
 from .structured import BlockNlp
 from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
@@ -58,8 +59,13 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     layout = Layout(N, d, ns, nu, problem.end_time.free)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", len(problem.parameters))
     z0, Z, U, T = layout.split(w)
-    if T is None:
-        T = ca.DM.ones(1, N) * (problem.end_time.value / sc.time_scale)  # T in time_scale units
+    if T is None:  # T in time_scale units
+        value = problem.end_time.value
+        if is_number(value) and is_number(problem.end_time.time_scale):
+            T = ca.DM.ones(1, N) * (value / sc.time_scale)
+        else:
+            fixed = quantity(value, problem.parameters, P) / sc.time_scale_at(P)
+            T = ca.repmat(fixed, 1, N)
     ends = Z[:, d - 1 :: d]
     zs = ca.horzcat(z0, ends[:, : N - 1])
     dtau = np.diff(transcription.mesh())
@@ -83,12 +89,13 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
         s, wh = problem.index(slip.speed), problem.index(slip.wheel)
         sb = (1.0 - slip.margin) * sv["sM"] / sv["hx"]
         rows = X[wh, cols] * sv["r"] * (1 - sb * sv["hx"]) - X[s, cols] - sb * sv["vN"]
-        rest.append(rows.T / problem.states[s].scale)
+        rest.append(rows.T / sc.state_scale(s, P))
         blocks.append(("slip bound", np.full(cols.size, -np.inf), np.zeros(cols.size)))
     if slip is not None and slip.variable and slip.forward:
         sv = problem.slip.values(problem.parameters, P)
         s, wh = sc.speed, sc.wheel
-        rest.append((Z[s, cols] * sc.scales[s] + Z[wh, cols] * sc.scales[wh] * sv["vN"]).T)
+        speed = Z[s, cols] * sc.state_scale(s, P)
+        rest.append((speed + Z[wh, cols] * sc.scales[wh] * sv["vN"]).T)
         blocks.append(("wheel turns forward", np.zeros(cols.size), np.full(cols.size, np.inf)))
     for c in problem.path:
         rest.append(ca.vec(c.function.map(cols.size)(X[:, cols], Uphys[:, cols], P)))
@@ -102,7 +109,8 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
         rest.append(c.function(xT, P))
         blocks.append(_rows(c, 1))
     cost = problem.cost
-    Tphys = T[0, -1] * sc.time_scale
+    time_scale = sc.time_scale_at(P)
+    Tphys = T[0, -1] * time_scale
     f = 0
     if cost.mayer is not None:
         f += cost.mayer(xT, Tphys, P)
@@ -110,7 +118,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
         L = cost.lagrange.map(d * N)(X, Uphys, P)
         weights = (dtau[:, None] * quadrature_weights(d)[None, :]).ravel()
         Tcol = ca.reshape(ca.repmat(T, d, 1), 1, d * N)
-        f += sc.time_scale * ca.sum2(L * Tcol * ca.DM(weights).T)
+        f += time_scale * ca.sum2(L * Tcol * ca.DM(weights).T)
     f = f / cost.scale
     if cost.control_change:
         f += cost.control_change * ca.sumsqr(ca.diff(U, 1, 1))
@@ -137,31 +145,38 @@ class Bounds:
         self.lbg = np.concatenate([np.zeros(n_res), rows.lower()])
         self.ubg = np.concatenate([np.zeros(n_res), rows.upper()])
 
-    def columns_in_onset(self) -> np.ndarray:
-        """Collocation columns at t <= onset (times from the fixed T or the guess)."""
+    def columns_in_onset(self, P=None) -> np.ndarray:
+        """Collocation columns at t <= onset (times from the fixed T at ``P``, default the
+        problem's values, or the guess)."""
         onset = self.problem.slip.onset
         et = self.problem.end_time
-        t = self.transcription.collocation_times() * (et.guess if et.free else et.value)
-        return t <= onset
+        P = self.problem.values if P is None else P
+        T = et.guess if et.free else self.problem.value(et.value, P)
+        return self.transcription.collocation_times() * T <= onset
 
     def at(self, P) -> dict:
         pr, sc, lay = self.problem, self.sc, self.layout
         nm, ncol = len(pr.states), lay.columns
-        lo = np.array([s.lower for s in pr.states] + [pr.controls[i].lower for i in sc.rated])
-        hi = np.array([s.upper for s in pr.states] + [pr.controls[i].upper for i in sc.rated])
-        lo, hi = lo / sc.scales, hi / sc.scales
+        scales, time_scale = sc.numeric(P)
+        lo = np.array(
+            [pr.value(s.lower, P) for s in pr.states] + [pr.controls[i].lower for i in sc.rated]
+        )
+        hi = np.array(
+            [pr.value(s.upper, P) for s in pr.states] + [pr.controls[i].upper for i in sc.rated]
+        )
+        lo, hi = lo / scales, hi / scales
         z0_lo, z0_hi = lo.copy(), hi.copy()
         for i, s in enumerate(pr.states):
             if s.start is not None:
-                z0_lo[i] = z0_hi[i] = s.start / sc.scales[i]
+                z0_lo[i] = z0_hi[i] = pr.value(s.start, P) / scales[i]
         for k, i in enumerate(sc.rated):
             c = pr.controls[i]
             if c.start is not None:
-                z0_lo[nm + k] = z0_hi[nm + k] = c.start / sc.scales[nm + k]
+                z0_lo[nm + k] = z0_hi[nm + k] = c.start / scales[nm + k]
         Zlo, Zhi = np.repeat(lo[:, None], ncol, 1), np.repeat(hi[:, None], ncol, 1)
         for i, s in enumerate(pr.states):
             if s.end is not None:
-                Zlo[i, -1] = Zhi[i, -1] = s.end / sc.scales[i]
+                Zlo[i, -1] = Zhi[i, -1] = pr.value(s.end, P) / scales[i]
         if sc.wheel is not None:
             self._slip(P, z0_lo, z0_hi, Zlo, Zhi)
         ulo = np.array([-1.0 if c.rate else c.lower / c.scale for c in pr.controls])
@@ -170,14 +185,14 @@ class Bounds:
         et = pr.end_time
         T_lo = T_hi = None
         if et.free:
-            T_lo = np.r_[et.lower / sc.time_scale, np.full(lay.nodes - 1, -np.inf)]
-            T_hi = np.r_[et.upper / sc.time_scale, np.full(lay.nodes - 1, np.inf)]
+            T_lo = np.r_[pr.value(et.lower, P) / time_scale, np.full(lay.nodes - 1, -np.inf)]
+            T_hi = np.r_[pr.value(et.upper, P) / time_scale, np.full(lay.nodes - 1, np.inf)]
         ubg = self.ubg.copy()
         if pr.slip is not None and not pr.slip.variable and pr.slip.margin is not None:
             at = self.lbg.size - self.rows.lower().size
             for name, lo, _ in self.rows.blocks:
                 if name == "slip bound":
-                    onset = self.columns_in_onset()[path_columns(pr, lay)]
+                    onset = self.columns_in_onset(P)[path_columns(pr, lay)]
                     ubg[at : at + lo.size][onset] = np.inf
                 at += lo.size
         return {
@@ -196,7 +211,7 @@ class Bounds:
         Zlo[w, :], Zhi[w, :] = lo_free, wide
         if slip.margin is not None:
             tight = (1.0 - slip.margin) * sv["sM"] / sv["hx"] / scale
-            after = ~self.columns_in_onset()
+            after = ~self.columns_in_onset(P)
             Zlo[w, after], Zhi[w, after] = -tight, tight
         z0_lo[w], z0_hi[w] = lo_free, wide
         for which, lo, hi, col in (("start", z0_lo, z0_hi, None), ("end", Zlo, Zhi, -1)):
@@ -207,6 +222,7 @@ class Bounds:
             if speed_value is None:
                 rule = f"a fixed wheel {which} needs a fixed speed {which} with a slip variable"
                 raise ParameterError(f"{pr.states[s].name}.{which}", None, rule)
+            wheel_value, speed_value = pr.value(wheel_value, P), pr.value(speed_value, P)
             sigma = slip_variable(speed_value, wheel_value, sv["r"], sv["vN"], sv["hx"]) / scale
             if col is None:
                 lo[w] = hi[w] = sigma

@@ -21,6 +21,11 @@ import casadi as ca
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite, require_positive
 
+from .quantity import check_names, check_quantity, is_number, number
+
+#: A value that may follow the parameters (:mod:`ocp.core.quantity`).
+Quantity = float | str | ca.Function
+
 
 def _bound(name: str, value: float) -> float:
     """A bound: a real number, inf allowed (nan and non-numbers refused)."""
@@ -38,14 +43,20 @@ def _bounds(name: str, lower: float, upper: float) -> None:
 class State:
     """One state of the model, in the model's own unit.
 
+    Every value but the name and the unit is a quantity
+    (:mod:`ocp.core.quantity`): a number, the name of a parameter, or a
+    casadi.Function ``p -> value``; then it follows the parameters a solve is
+    given, without a rebuild (a scale inside the NLP, a bound, a start or end
+    value per solve).
+
     Attributes
     ----------
     name : str
-    scale : float
+    scale : quantity
         The NLP carries x/scale (> 0): choose the state's typical magnitude.
-    lower, upper : float
+    lower, upper : quantity
         Bounds on the way (inf for none).
-    start, end : float or None
+    start, end : quantity or None
         Fixed value at t = 0 and at the end time; None leaves it free
         (within the bounds and the start and end constraints).
     unit : str
@@ -53,22 +64,27 @@ class State:
     """
 
     name: str
-    scale: float = 1.0
-    lower: float = -math.inf
-    upper: float = math.inf
-    start: float | None = None
-    end: float | None = None
+    scale: Quantity = 1.0
+    lower: Quantity = -math.inf
+    upper: Quantity = math.inf
+    start: Quantity | None = None
+    end: Quantity | None = None
     unit: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
             raise ParameterError("State.name", self.name, "must be an identifier")
-        require_positive(f"{self.name}.scale", self.scale)
-        _bounds(self.name, self.lower, self.upper)
+        if is_number(self.scale):
+            require_positive(f"{self.name}.scale", self.scale)
+        check_quantity(f"{self.name}.scale", self.scale)
+        check_quantity(f"{self.name}.lower", self.lower, infinite=True)
+        check_quantity(f"{self.name}.upper", self.upper, infinite=True)
+        if is_number(self.lower) and is_number(self.upper):
+            _bounds(self.name, self.lower, self.upper)
         for which in ("start", "end"):
             value = getattr(self, which)
             if value is not None:
-                require_finite(f"{self.name}.{which}", value)
+                check_quantity(f"{self.name}.{which}", value)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -137,32 +153,49 @@ class EndTime:
     """The end time T [s]: fixed (``value``) or free in [lower, upper] from ``guess``.
 
     ``scale`` [s] is the NLP's unit of time (default: ``value`` or ``guess``).
+    ``value``, ``lower``, ``upper`` and ``scale`` are quantities
+    (:mod:`ocp.core.quantity`: a number, a parameter's name or a Function of p);
+    ``guess`` is a number.
     """
 
-    value: float | None = None
-    lower: float = 0.0
-    upper: float = math.inf
+    value: Quantity | None = None
+    lower: Quantity = 0.0
+    upper: Quantity = math.inf
     guess: float | None = None
-    scale: float | None = None
+    scale: Quantity | None = None
 
     def __post_init__(self) -> None:
+        if self.scale is not None:
+            check_quantity("end_time.scale", self.scale)
+            if is_number(self.scale):
+                require_positive("end_time.scale", self.scale)
         if self.value is not None:
-            require_positive("end_time.value", self.value)
+            check_quantity("end_time.value", self.value)
+            if is_number(self.value):
+                require_positive("end_time.value", self.value)
             return
         if self.guess is None:
             raise ParameterError("end_time.guess", None, "a free end time needs a guess [s]")
         require_positive("end_time.guess", self.guess)
-        _bounds("end_time", self.lower, self.upper)
-        if not self.lower <= self.guess <= self.upper:
-            raise ParameterError("end_time.guess", self.guess, "must lie within the bounds")
+        check_quantity("end_time.lower", self.lower, infinite=True)
+        check_quantity("end_time.upper", self.upper, infinite=True)
+        if is_number(self.lower) and is_number(self.upper):
+            _bounds("end_time", self.lower, self.upper)
+            if not self.lower <= self.guess <= self.upper:
+                raise ParameterError("end_time.guess", self.guess, "must lie within the bounds")
 
     @property
     def free(self) -> bool:
         return self.value is None
 
     @property
-    def time_scale(self) -> float:
-        return float(self.scale or self.value or self.guess)
+    def time_scale(self) -> Quantity:
+        """The NLP's unit of time: ``scale``, else ``value``, else ``guess`` (a float
+        where it is a number)."""
+        for q in (self.scale, self.value, self.guess):
+            if q is not None:
+                return float(q) if is_number(q) else q
+        raise AssertionError("unreachable: a fixed or a guessed end time")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -248,6 +281,61 @@ class OptimalControlProblem:
             raise ParameterError("states", names, "state and control names must be distinct")
         outputs = tuple(self.model.name_out(i) for i in range(1, self.model.n_out()))
         object.__setattr__(self, "outputs", outputs)
+        for field_name, value in self.quantities():
+            check_names(field_name, value, self.parameters)
+        self.check_values(self.values, "the default values")
+
+    def quantities(self):
+        """(field, quantity) of every state and end-time value that may follow p."""
+        for s in self.states:
+            for which in ("scale", "lower", "upper", "start", "end"):
+                value = getattr(s, which)
+                if value is not None:
+                    yield f"{s.name}.{which}", value
+        et = self.end_time
+        for which in ("value", "lower", "upper", "scale"):
+            value = getattr(et, which)
+            if value is not None:
+                yield f"end_time.{which}", value
+
+    def value(self, q, P) -> float:
+        """The quantity ``q`` at the numeric parameters ``P``."""
+        return number(q, self.parameters, P)
+
+    def check_values(self, P, where: str = "p") -> None:
+        """The rules the quantities must keep at the numeric ``P``: scales and a fixed end
+        time > 0, finite scales, starts and ends, lower <= upper (a ParameterError naming
+        the field, its value and ``where``)."""
+        for s in self.states:
+            scale = self.value(s.scale, P)
+            if not (math.isfinite(scale) and scale > 0):
+                raise ParameterError(
+                    f"{s.name}.scale", scale, f"must be finite and > 0 at {where}"
+                )
+            lo, hi = self.value(s.lower, P), self.value(s.upper, P)
+            if math.isnan(lo) or math.isnan(hi) or lo > hi:
+                raise ParameterError(
+                    f"{s.name}.lower", lo, f"must be <= upper = {hi!r} at {where}"
+                )
+            for which in ("start", "end"):
+                q = getattr(s, which)
+                if q is not None and not math.isfinite(self.value(q, P)):
+                    raise ParameterError(
+                        f"{s.name}.{which}", self.value(q, P), f"must be finite at {where}"
+                    )
+        et = self.end_time
+        for which in ("scale",) + (("value",) if not et.free else ()):
+            q = getattr(et, which)
+            if q is not None:
+                v = self.value(q, P)
+                if not (math.isfinite(v) and v > 0):
+                    raise ParameterError(
+                        f"end_time.{which}", v, f"must be finite and > 0 at {where}"
+                    )
+        if et.free:
+            lo, hi = self.value(et.lower, P), self.value(et.upper, P)
+            if math.isnan(lo) or math.isnan(hi) or lo > hi:
+                raise ParameterError("end_time.lower", lo, f"must be <= upper = {hi!r} at {where}")
 
     def index(self, name: str) -> int:
         """Position of state ``name`` in x."""

@@ -36,10 +36,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
-
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_nonnegative
+
+from .quantity import quantity
 
 #: Largest sigma*hx allowed without a slip bound (the map to Omega needs sigma*hx < 1).
 SIGMA_MAX = 0.9
@@ -59,17 +59,6 @@ def slip_rate(v, Omega, dv, dOmega, r, vN, hx=1.0):
     """dsigma/dt [1/s] from dv/dt [m/s^2] and dOmega/dt [rad/s^2]."""
     den = r * Omega * hx + vN
     return (r * dOmega * (v * hx + vN) - dv * den) / (den * den)
-
-
-def quantity(value, parameters: tuple[str, ...], p):
-    """The value of a quantity (number, parameter name or Function of p) at p."""
-    if isinstance(value, str):
-        if value not in parameters:
-            raise ParameterError("slip quantity", value, "must name a parameter of the problem")
-        return p[parameters.index(value)]
-    if isinstance(value, ca.Function):
-        return value(p)
-    return float(value)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

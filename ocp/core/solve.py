@@ -166,6 +166,7 @@ class CoreSolver:
         if P.size != len(self.problem.parameters) or not np.all(np.isfinite(P)):
             rule = f"must be {len(self.problem.parameters)} finite numbers"
             raise ParameterError("parameters", P.size, rule)
+        self.problem.check_values(P, "the solve's parameters")
         return P
 
     def times(self, end_time: float) -> np.ndarray:
@@ -176,7 +177,9 @@ class CoreSolver:
         """The scaled decision vector of a :class:`Guess` (interpolated)."""
         pr, sc, lay = self.problem, self.scaled, self.layout
         P = self.parameters(P)
-        T = guess.end_time or pr.end_time.value or pr.end_time.guess
+        fixed = None if pr.end_time.free else pr.value(pr.end_time.value, P)
+        T = guess.end_time or fixed or pr.end_time.guess
+        scales, time_scale = sc.numeric(P)
         t = self.times(T)
         x = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.x)])
         u = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.u)])
@@ -188,13 +191,13 @@ class CoreSolver:
             x[sc.wheel] = np.clip(
                 sigma, -pr.slip.sigma_max / sv["hx"], pr.slip.sigma_max / sv["hx"]
             )
-        z = np.vstack([x, u[list(sc.rated)]]) / sc.scales[:, None]
+        z = np.vstack([x, u[list(sc.rated)]]) / scales[:, None]
         mid = self.transcription.mesh()[:-1] * T
         U = np.array([np.interp(mid, guess.t, row) for row in np.atleast_2d(guess.u)])
         for i in sc.rated:
             U[i] = np.gradient(U[i], mid) if mid.size > 1 else 0.0
         U = U / sc.control_scales[:, None]
-        return lay.join(z[:, 0], z[:, 1:], U, T / sc.time_scale)
+        return lay.join(z[:, 0], z[:, 1:], U, T / time_scale)
 
     def solve(self, initial, *, P=None, max_wall_time=None, max_iter=None, lam=None):
         """Solve from ``initial`` (a Guess, a scaled vector or an OcpSolution).
@@ -230,7 +233,11 @@ class CoreSolver:
         pr, sc, lay = self.problem, self.scaled, self.layout
         w = np.array(out["x"]).ravel()
         z0, Z, U, T = lay.split(ca.DM(w))
-        T_end = float(T[0, -1]) * sc.time_scale if T is not None else pr.end_time.value
+        _, time_scale = sc.numeric(P)
+        if T is not None:
+            T_end = float(T[0, -1]) * time_scale
+        else:
+            T_end = pr.value(pr.end_time.value, P)
         Ucol = np.repeat(np.array(U), lay.degree, axis=1)
         zall = np.hstack([np.array(z0), np.array(Z)])
         uall = np.hstack([Ucol[:, :1], Ucol])

@@ -42,6 +42,7 @@ from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_count, require_nonnegative, require_positive
 
 from .problem import OptimalControlProblem
+from .quantity import is_number, quantity
 from .slip import slip_rate, wheel_speed
 
 
@@ -161,10 +162,16 @@ class Layout:
 
 @dataclass(frozen=True, slots=True)
 class Scaled:
-    """The transcribed states: scales, names, and the map back to the model's x."""
+    """The transcribed states: scales, names, and the map back to the model's x.
+
+    ``scales`` and ``time_scale`` are the numbers at the problem's default values;
+    a scale given as a name or a Function of p (:mod:`ocp.core.quantity`) enters
+    the NLP as an expression of p (:meth:`state_scales`, :meth:`time_scale_at`).
+    The slip variable's scale and the rate-limited controls' are numbers.
+    """
 
     problem: OptimalControlProblem
-    scales: np.ndarray  # of the transcribed states
+    scales: np.ndarray  # of the transcribed states, at the default values
     names: tuple[str, ...]
     wheel: int | None  # index of the wheel state (sigma in the NLP)
     speed: int | None
@@ -174,7 +181,8 @@ class Scaled:
 
     @classmethod
     def of(cls, problem: OptimalControlProblem) -> Scaled:
-        scales = [s.scale for s in problem.states]
+        P0 = problem.values
+        scales = [problem.value(s.scale, P0) for s in problem.states]
         names = [s.name for s in problem.states]
         wheel = speed = None
         if problem.slip is not None and problem.slip.variable:
@@ -195,12 +203,42 @@ class Scaled:
             speed,
             rated,
             np.array(cs),
-            problem.end_time.time_scale,
+            problem.value(problem.end_time.time_scale, P0),
         )
+
+    def _follows(self, i: int) -> bool:
+        """Whether the scale of transcribed state ``i`` follows p."""
+        states = self.problem.states
+        return i < len(states) and i != self.wheel and not is_number(states[i].scale)
+
+    def state_scale(self, i: int, p):
+        """The scale of transcribed state ``i`` at p: the number where it does not follow
+        p, else an expression of ``p``."""
+        if not self._follows(i):
+            return self.scales[i]
+        return quantity(self.problem.states[i].scale, self.problem.parameters, p)
+
+    def state_scales(self, p):
+        """All the transcribed states' scales at p (a DM where none follows p)."""
+        if not any(self._follows(i) for i in range(len(self.scales))):
+            return ca.DM(self.scales)
+        return ca.vertcat(*[self.state_scale(i, p) for i in range(len(self.scales))])
+
+    def time_scale_at(self, p):
+        """The NLP's unit of time at p (the number where it does not follow p)."""
+        q = self.problem.end_time.time_scale
+        return self.time_scale if is_number(q) else quantity(q, self.problem.parameters, p)
+
+    def numeric(self, P) -> tuple[np.ndarray, float]:
+        """(state scales, time scale) at the numeric parameters ``P``."""
+        P = ca.DM(np.asarray(P, dtype=float))
+        return np.array(ca.DM(self.state_scales(P))).ravel(), float(self.time_scale_at(P))
 
     def physical(self, z, u, p):
         """(x, u) in the model's units from scaled columns z and NLP controls u."""
-        x = z[: len(self.problem.states)] * ca.DM(self.scales[: len(self.problem.states)])
+        nm = len(self.problem.states)
+        scales = self.state_scales(p)
+        x = z[:nm] * (ca.DM(self.scales[:nm]) if isinstance(scales, ca.DM) else scales[:nm])
         if self.wheel is not None:
             sv = self.problem.slip.values(self.problem.parameters, p)
             v, sigma = x[self.speed], x[self.wheel]
@@ -208,7 +246,7 @@ class Scaled:
             x = ca.vertcat(x[: self.wheel], Omega, x[self.wheel + 1 :])
         uu = [u[i] * self.control_scales[i] for i in range(len(self.problem.controls))]
         for k, i in enumerate(self.rated):
-            uu[i] = z[len(self.problem.states) + k] * self.scales[len(self.problem.states) + k]
+            uu[i] = z[nm + k] * self.scales[nm + k]
         return x, ca.vertcat(*uu)
 
     def rhs(self) -> ca.Function:
@@ -225,7 +263,7 @@ class Scaled:
             w, s = self.wheel, self.speed
             rates[w] = slip_rate(x[s], x[w], xdot[s], xdot[w], sv["r"], sv["vN"], sv["hx"])
         rates += [u[i] * self.control_scales[i] for i in self.rated]
-        dz = self.time_scale * ca.vertcat(*rates) / ca.DM(self.scales)
+        dz = self.time_scale_at(p) * ca.vertcat(*rates) / self.state_scales(p)
         return ca.Function("scaled_rhs", [z, u, p], [dz], ["z", "u", "P"], ["dz"])
 
 

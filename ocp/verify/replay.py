@@ -194,8 +194,9 @@ def replay(
         ``tracking`` names no state or no control.
     """
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
-    scales = np.array(
-        [s.scale for s in problem.states] + [problem.controls[i].scale for i in rated]
+    scales = np.array(  # at the solution's parameters (a scale may follow them)
+        [problem.value(s.scale, solution.P) for s in problem.states]
+        + [problem.controls[i].scale for i in rated]
     )
     mesh, d = solution.mesh, (solution.t.size - 1) // (solution.mesh.size - 1)
     grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)
