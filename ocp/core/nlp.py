@@ -158,12 +158,9 @@ class Bounds:
         pr, sc, lay = self.problem, self.sc, self.layout
         nm, ncol = len(pr.states), lay.columns
         scales, time_scale = sc.numeric(P)
-        lo = np.array(
-            [pr.value(s.lower, P) for s in pr.states] + [pr.controls[i].lower for i in sc.rated]
-        )
-        hi = np.array(
-            [pr.value(s.upper, P) for s in pr.states] + [pr.controls[i].upper for i in sc.rated]
-        )
+        rated = [pr.controls[i] for i in sc.rated]
+        lo = np.array([pr.value(q.lower, P) for q in (*pr.states, *rated)])
+        hi = np.array([pr.value(q.upper, P) for q in (*pr.states, *rated)])
         lo, hi = lo / scales, hi / scales
         z0_lo, z0_hi = lo.copy(), hi.copy()
         for i, s in enumerate(pr.states):
@@ -172,15 +169,20 @@ class Bounds:
         for k, i in enumerate(sc.rated):
             c = pr.controls[i]
             if c.start is not None:
-                z0_lo[nm + k] = z0_hi[nm + k] = c.start / scales[nm + k]
+                z0_lo[nm + k] = z0_hi[nm + k] = pr.value(c.start, P) / scales[nm + k]
         Zlo, Zhi = np.repeat(lo[:, None], ncol, 1), np.repeat(hi[:, None], ncol, 1)
         for i, s in enumerate(pr.states):
             if s.end is not None:
                 Zlo[i, -1] = Zhi[i, -1] = pr.value(s.end, P) / scales[i]
         if sc.wheel is not None:
             self._slip(P, z0_lo, z0_hi, Zlo, Zhi)
-        ulo = np.array([-1.0 if c.rate else c.lower / c.scale for c in pr.controls])
-        uhi = np.array([1.0 if c.rate else c.upper / c.scale for c in pr.controls])
+        cs = sc.numeric_controls(P)
+        ulo = np.array(
+            [-1.0 if c.rate else pr.value(c.lower, P) / cs[i] for i, c in enumerate(pr.controls)]
+        )
+        uhi = np.array(
+            [1.0 if c.rate else pr.value(c.upper, P) / cs[i] for i, c in enumerate(pr.controls)]
+        )
         Ulo, Uhi = np.repeat(ulo[:, None], lay.nodes, 1), np.repeat(uhi[:, None], lay.nodes, 1)
         et = pr.end_time
         T_lo = T_hi = None

@@ -21,7 +21,7 @@ import casadi as ca
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite, require_positive
 
-from .quantity import check_names, check_quantity, is_number, number
+from .quantity import check_names, check_quantity, is_number, number, quantity
 
 #: A value that may follow the parameters (:mod:`ocp.core.quantity`).
 Quantity = float | str | ca.Function
@@ -91,46 +91,70 @@ class State:
 class Control:
     """One control, piecewise constant on the mesh (or, with a rate limit, a state).
 
+    ``lower``, ``upper``, ``rate`` and ``start`` are quantities
+    (:mod:`ocp.core.quantity`: a number, a parameter's name or a Function of p).
+
     Attributes
     ----------
     name : str
-    lower, upper : float
+    lower, upper : quantity
         Bounds (finite: the control is scaled by the larger magnitude).
-    rate : float or None
+    rate : quantity or None
         A limit of |du/dt| [unit/s]: the control becomes a state whose rate
         is the NLP's control, bounded by +-rate.
-    start : float or None
+    start : quantity or None
         With a rate limit: u(0) (None: free within the bounds).
     unit : str
     """
 
     name: str
-    lower: float
-    upper: float
-    rate: float | None = None
-    start: float | None = None
+    lower: Quantity
+    upper: Quantity
+    rate: Quantity | None = None
+    start: Quantity | None = None
     unit: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
             raise ParameterError("Control.name", self.name, "must be an identifier")
-        require_finite(f"{self.name}.lower", self.lower)
-        require_finite(f"{self.name}.upper", self.upper)
-        _bounds(self.name, self.lower, self.upper)
-        if self.lower == self.upper:
-            raise ParameterError(f"{self.name}.upper", self.upper, "must be > lower")
+        check_quantity(f"{self.name}.lower", self.lower)
+        check_quantity(f"{self.name}.upper", self.upper)
+        numbers = is_number(self.lower) and is_number(self.upper)
+        if numbers:
+            _bounds(self.name, self.lower, self.upper)
+            if self.lower == self.upper:
+                raise ParameterError(f"{self.name}.upper", self.upper, "must be > lower")
         if self.rate is not None:
-            require_positive(f"{self.name}.rate", self.rate)
+            check_quantity(f"{self.name}.rate", self.rate)
+            if is_number(self.rate):
+                require_positive(f"{self.name}.rate", self.rate)
         if self.start is not None:
-            require_finite(f"{self.name}.start", self.start)
-            if not self.lower <= self.start <= self.upper:
+            check_quantity(f"{self.name}.start", self.start)
+            if numbers and is_number(self.start) and not self.lower <= self.start <= self.upper:
                 rule = f"must lie in [{self.lower:g}, {self.upper:g}]"
                 raise ParameterError(f"{self.name}.start", self.start, rule)
 
     @property
+    def follows(self) -> bool:
+        """Whether a bound follows the parameters (then so does the scale)."""
+        return not (is_number(self.lower) and is_number(self.upper))
+
+    @property
     def scale(self) -> float:
-        """max(|lower|, |upper|): the NLP carries u/scale."""
+        """max(|lower|, |upper|): the NLP carries u/scale (:meth:`scale_at` where a
+        bound follows the parameters)."""
+        if self.follows:
+            rule = "follows the parameters: Control.scale_at(parameters, p)"
+            raise ParameterError(f"{self.name}.scale", None, rule)
         return max(abs(self.lower), abs(self.upper))
+
+    def scale_at(self, parameters: tuple[str, ...], p):
+        """max(|lower|, |upper|) at p (a float where both bounds are numbers, else an
+        expression of ``p``, numbers or symbols alike)."""
+        if not self.follows:
+            return self.scale
+        lo, hi = (quantity(q, parameters, p) for q in (self.lower, self.upper))
+        return ca.fmax(ca.fabs(lo), ca.fabs(hi))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -286,12 +310,17 @@ class OptimalControlProblem:
         self.check_values(self.values, "the default values")
 
     def quantities(self):
-        """(field, quantity) of every state and end-time value that may follow p."""
+        """(field, quantity) of every state, control and end-time value that may follow p."""
         for s in self.states:
             for which in ("scale", "lower", "upper", "start", "end"):
                 value = getattr(s, which)
                 if value is not None:
                     yield f"{s.name}.{which}", value
+        for c in self.controls:
+            for which in ("lower", "upper", "rate", "start"):
+                value = getattr(c, which)
+                if value is not None:
+                    yield f"{c.name}.{which}", value
         et = self.end_time
         for which in ("value", "lower", "upper", "scale"):
             value = getattr(et, which)
@@ -323,6 +352,21 @@ class OptimalControlProblem:
                     raise ParameterError(
                         f"{s.name}.{which}", self.value(q, P), f"must be finite at {where}"
                     )
+        for c in self.controls:
+            lo, hi = self.value(c.lower, P), self.value(c.upper, P)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ParameterError(
+                    f"{c.name}.lower", lo, f"must be finite and < upper = {hi!r} at {where}"
+                )
+            if c.rate is not None:
+                rate = self.value(c.rate, P)
+                if not (math.isfinite(rate) and rate > 0):
+                    raise ParameterError(
+                        f"{c.name}.rate", rate, f"must be finite and > 0 at {where}"
+                    )
+            if c.start is not None and not lo <= self.value(c.start, P) <= hi:
+                rule = f"must lie in [{lo:g}, {hi:g}] at {where}"
+                raise ParameterError(f"{c.name}.start", self.value(c.start, P), rule)
         et = self.end_time
         for which in ("scale",) + (("value",) if not et.free else ()):
             q = getattr(et, which)

@@ -1,14 +1,16 @@
 """Values of a problem that may follow its parameters: a number, a name, or a Function.
 
-A state's scale, bounds, start and end value, the end time's value, bounds
-and scale, and the slip handling's r, vN, hx and sM are *quantities*: a
+A state's scale, bounds, start and end value, a control's bounds, rate and
+start, the end time's value, bounds and scale, and the slip handling's r,
+vN, hx and sM are *quantities*: a
 number, the name of an entry of the parameter vector p, or a CasADi
 Function ``p -> value`` (one input of p's size, one scalar output).  So one
 built :class:`~ocp.core.solve.CoreSolver` serves a sweep of p (a start
 speed, a slope, a horizon), its NLP unchanged:
 
-- a scale (a state's, the end time's) enters the NLP as an expression of p:
-  the NLP's variables are x/scale(p), O(1) at every p;
+- a scale (a state's, the end time's, a control's: the larger magnitude of
+  its bounds, or its rate) enters the NLP as an expression of p: the NLP's
+  variables are x/scale(p), O(1) at every p;
 - a bound, a start or an end value is a number of each solve, evaluated at
   that solve's p.
 

@@ -196,7 +196,7 @@ class CoreSolver:
         U = np.array([np.interp(mid, guess.t, row) for row in np.atleast_2d(guess.u)])
         for i in sc.rated:
             U[i] = np.gradient(U[i], mid) if mid.size > 1 else 0.0
-        U = U / sc.control_scales[:, None]
+        U = U / sc.numeric_controls(P)[:, None]
         return lay.join(z[:, 0], z[:, 1:], U, T / time_scale)
 
     def solve(self, initial, *, P=None, max_wall_time=None, max_iter=None, lam=None):
@@ -242,7 +242,7 @@ class CoreSolver:
         zall = np.hstack([np.array(z0), np.array(Z)])
         uall = np.hstack([Ucol[:, :1], Ucol])
         x, u = self._physical.map(zall.shape[1])(zall, uall, P)
-        rates = np.array(U) * sc.control_scales[:, None]
+        rates = np.array(U) * sc.numeric_controls(P)[:, None]
         success = status in SOLVED
         message = f"IPOPT: {status} after {iterations} iterations"
         return OcpSolution(

@@ -191,10 +191,14 @@ class Scaled:
             scales[wheel] = float(sv["sM"] / sv["hx"])
             names[wheel] = "sigma"
         rated = tuple(i for i, c in enumerate(problem.controls) if c.rate is not None)
+        pars, p0 = problem.parameters, ca.DM(problem.values)
         for i in rated:
-            scales.append(problem.controls[i].scale)
+            scales.append(float(problem.controls[i].scale_at(pars, p0)))
             names.append(problem.controls[i].name)
-        cs = [c.rate if c.rate is not None else c.scale for c in problem.controls]
+        cs = [
+            problem.value(c.rate, P0) if c.rate is not None else float(c.scale_at(pars, p0))
+            for c in problem.controls
+        ]
         return cls(
             problem,
             np.array(scales),
@@ -209,14 +213,33 @@ class Scaled:
     def _follows(self, i: int) -> bool:
         """Whether the scale of transcribed state ``i`` follows p."""
         states = self.problem.states
-        return i < len(states) and i != self.wheel and not is_number(states[i].scale)
+        if i >= len(states):  # a rate-limited control's value
+            return self.problem.controls[self.rated[i - len(states)]].follows
+        return i != self.wheel and not is_number(states[i].scale)
 
     def state_scale(self, i: int, p):
         """The scale of transcribed state ``i`` at p: the number where it does not follow
         p, else an expression of ``p``."""
+        pr = self.problem
         if not self._follows(i):
             return self.scales[i]
-        return quantity(self.problem.states[i].scale, self.problem.parameters, p)
+        if i >= len(pr.states):
+            return pr.controls[self.rated[i - len(pr.states)]].scale_at(pr.parameters, p)
+        return quantity(pr.states[i].scale, pr.parameters, p)
+
+    def control_scale(self, i: int, p):
+        """The scale of the NLP's control ``i`` at p (a rate-limited control's: its rate):
+        the number where it does not follow p, else an expression of ``p``."""
+        c, pars = self.problem.controls[i], self.problem.parameters
+        if c.rate is not None:
+            return self.control_scales[i] if is_number(c.rate) else quantity(c.rate, pars, p)
+        return c.scale_at(pars, p) if c.follows else self.control_scales[i]
+
+    def numeric_controls(self, P) -> np.ndarray:
+        """The NLP's control scales at the numeric parameters ``P``."""
+        P = ca.DM(np.asarray(P, dtype=float))
+        n = len(self.problem.controls)
+        return np.array([float(self.control_scale(i, P)) for i in range(n)])
 
     def state_scales(self, p):
         """All the transcribed states' scales at p (a DM where none follows p)."""
@@ -244,9 +267,9 @@ class Scaled:
             v, sigma = x[self.speed], x[self.wheel]
             Omega = wheel_speed(v, sigma, sv["r"], sv["vN"], sv["hx"])
             x = ca.vertcat(x[: self.wheel], Omega, x[self.wheel + 1 :])
-        uu = [u[i] * self.control_scales[i] for i in range(len(self.problem.controls))]
+        uu = [u[i] * self.control_scale(i, p) for i in range(len(self.problem.controls))]
         for k, i in enumerate(self.rated):
-            uu[i] = z[nm + k] * self.scales[nm + k]
+            uu[i] = z[nm + k] * self.state_scale(nm + k, p)
         return x, ca.vertcat(*uu)
 
     def rhs(self) -> ca.Function:
@@ -262,7 +285,7 @@ class Scaled:
             sv = pr.slip.values(pr.parameters, p)
             w, s = self.wheel, self.speed
             rates[w] = slip_rate(x[s], x[w], xdot[s], xdot[w], sv["r"], sv["vN"], sv["hx"])
-        rates += [u[i] * self.control_scales[i] for i in self.rated]
+        rates += [u[i] * self.control_scale(i, p) for i in self.rated]
         dz = self.time_scale_at(p) * ca.vertcat(*rates) / self.state_scales(p)
         return ca.Function("scaled_rhs", [z, u, p], [dz], ["z", "u", "P"], ["dz"])
 

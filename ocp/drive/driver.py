@@ -51,6 +51,8 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import NamedTuple
 
+import casadi as ca
+
 from tmeasy_sym.errors import ParameterError
 
 from ..core.limits import TIME_BUDGET, Budget, check_time_budget
@@ -321,7 +323,8 @@ def _tracked_replay(problem, sol, assess, tracking, tolerance, rep, error):
     tracked = replay(problem, sol, tracking=tracking)
     _, tracked_error = assess(sol, tracked)
     control = next(c for c in problem.controls if c.name == tracking.control)
-    if tracked_error <= tolerance and tracked.max_correction <= tolerance * control.scale:
+    scale = float(control.scale_at(problem.parameters, ca.DM(sol.P)))
+    if tracked_error <= tolerance and tracked.max_correction <= tolerance * scale:
         return tracked, tracked_error
     return rep, error
 

@@ -42,6 +42,7 @@ from tmeasy_sym.params.checks import require_positive
 from tmeasy_sym.sundials import captured
 
 from ..core.problem import OptimalControlProblem
+from ..core.quantity import quantity
 from ..core.solve import OcpSolution
 
 #: Default tolerance (IDAS reltol, and abstol in units of the state scales).
@@ -156,7 +157,8 @@ def _dae(problem: OptimalControlProblem, scales: np.ndarray, tracking=None, node
         target = sum(b * ref[j] for j, b in enumerate(_lagrange(nodes, tau)))
         control = problem.controls[c]
         moved = u[c] + feedback.gain * (target - x[i])
-        u[c] = ca.fmin(ca.fmax(moved, control.lower), control.upper)
+        lo, hi = (quantity(q, problem.parameters, P) for q in (control.lower, control.upper))
+        u[c] = ca.fmin(ca.fmax(moved, lo), hi)
         p.append(ref)
         dae["t"] = tau
     xdot = problem.model(x[:nm], ca.vertcat(*u), P)
@@ -196,7 +198,10 @@ def replay(
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
     scales = np.array(  # at the solution's parameters (a scale may follow them)
         [problem.value(s.scale, solution.P) for s in problem.states]
-        + [problem.controls[i].scale for i in rated]
+        + [
+            float(problem.controls[i].scale_at(problem.parameters, ca.DM(solution.P)))
+            for i in rated
+        ]
     )
     mesh, d = solution.mesh, (solution.t.size - 1) // (solution.mesh.size - 1)
     grid = np.linspace(0.0, 1.0, SUBSTEPS + 1)
@@ -208,6 +213,7 @@ def replay(
         nodes = (solution.t[: d + 1] - mesh[0]) / (mesh[1] - mesh[0])
         basis = np.array(_lagrange(nodes, grid)).T  # the reference at the output points
         control = problem.controls[ci]
+        bounds = [problem.value(q, solution.P) for q in (control.lower, control.upper)]
         # the planned value: the control's, or the rate-limited control's state
         row = None if control.rate is None else len(problem.states) + rated.index(ci)
     dae = _dae(problem, scales, loop, nodes)
@@ -235,7 +241,7 @@ def replay(
             plan = solution.rates[ci, k] if row is None else xf[row, : SUBSTEPS + 1] * scales[row]
             x_tr = xf[si, : SUBSTEPS + 1] * scales[si]
             moved = plan + tracking.gain * (basis @ ref - x_tr)
-            u = np.clip(moved, control.lower, control.upper)
+            u = np.clip(moved, *bounds)
             correction = max(correction, float(np.abs(u - plan).max()))
         z = xf[:, SUBSTEPS]
         local = np.abs(xf[:, -1] - ends[:, k])

@@ -27,7 +27,7 @@ def _model():
     return ca.Function("di", [x, u, p], [ca.vertcat(x[1], u)], ["x", "u", "p"], ["xdot"])
 
 
-def min_time(D: float = 4.0, **state_changes) -> OptimalControlProblem:
+def min_time(D: float = 4.0, control=None, **state_changes) -> OptimalControlProblem:
     """x'' = u, |u| <= 1, from rest to rest at the distance p[0] = D: T* = 2*sqrt(D)."""
     X, Tm, p = ca.SX.sym("X", 2), ca.SX.sym("T"), ca.SX.sym("p", 1)
     root = ca.Function("root_D", [p], [ca.sqrt(p[0])])
@@ -35,7 +35,7 @@ def min_time(D: float = 4.0, **state_changes) -> OptimalControlProblem:
     return OptimalControlProblem(
         model=_model(),
         states=(State(**s), State(name="v", scale=root, start=0.0, end=0.0)),
-        controls=(Control(name="u", lower=-1.0, upper=1.0),),
+        controls=(control or Control(name="u", lower=-1.0, upper=1.0),),
         parameters=("D",),
         values=(D,),
         end_time=EndTime(guess=5.0, lower=0.01, upper=100.0, scale=root),
@@ -137,3 +137,76 @@ def test_a_solve_checks_its_parameters_against_the_rules():
     solver = CoreSolver(min_time(), Transcription(nodes=10))
     with pytest.raises(ParameterError, match=r"s\.scale.*> 0 at the solve's parameters"):
         solver.solve(guess(5.0, 4.0), P=[0.0])
+
+
+def _amax_problem(rate=None, start=None) -> OptimalControlProblem:
+    """x'' = u, |u| <= a = p[0], 4 m from rest to rest: T* = 2*sqrt(4/a)."""
+    X, Tm, p = ca.SX.sym("X", 2), ca.SX.sym("T"), ca.SX.sym("p", 1)
+    minus = ca.Function("minus_a", [p], [-p[0]])
+    return OptimalControlProblem(
+        model=_model(),
+        states=(
+            State(name="s", scale=4.0, start=0.0, end=4.0),
+            State(
+                name="v", scale=ca.Function("v", [p], [ca.sqrt(4.0 * p[0])]), start=0.0, end=0.0
+            ),
+        ),
+        controls=(Control(name="u", lower=minus, upper="a", rate=rate, start=start),),
+        parameters=("a",),
+        values=(1.0,),
+        end_time=EndTime(
+            guess=5.0, lower=0.01, upper=100.0, scale=ca.Function("t", [p], [ca.sqrt(4.0 / p[0])])
+        ),
+        cost=Cost(mayer=ca.Function("T", [X, Tm, p], [Tm]), scale=4.0),
+        name="min_time_a",
+    )
+
+
+def test_control_bounds_follow_the_parameters():
+    """|u| <= a from the parameters: T* = 4/sqrt(a) at a = 1 and 4, one solver; the scaled
+    control (u/a) is the same bang-bang at both."""
+    solver = CoreSolver(_amax_problem(), Transcription(nodes=20))
+    scaled = []
+    for a in (1.0, 4.0):
+        T = 4.0 / math.sqrt(a)
+        sol = solver.solve(guess(1.25 * T, 4.0), P=[a])
+        assert sol.success, sol.message
+        assert sol.end_time == pytest.approx(T, rel=1e-6)
+        assert np.abs(sol.rates).max() == pytest.approx(a, rel=1e-6)
+        scaled.append(sol.w)
+    assert np.allclose(scaled[1], scaled[0], atol=1e-6)
+
+
+def test_a_rate_limit_from_the_parameters():
+    """A rate-limited u with its rate and its bounds from p: |du/dt| <= 10*a."""
+    rate = ca.Function("rate", [p := ca.SX.sym("p", 1)], [10.0 * p[0]])
+    solver = CoreSolver(_amax_problem(rate=rate, start=0.0), Transcription(nodes=30))
+    for a in (1.0, 4.0):
+        sol = solver.solve(guess(5.0 / math.sqrt(a), 4.0), P=[a])
+        assert sol.success, sol.message
+        assert np.abs(sol.rates).max() <= 10.0 * a * (1 + 1e-6)
+        assert np.abs(sol.control("u")).max() <= a * (1 + 1e-6)
+        assert sol.end_time > 4.0 / math.sqrt(a)  # the ramps cost time
+
+
+def test_control_quantities_are_checked_at_each_solve():
+    """u >= D - 5 from the parameters: fine at D = 4, above the upper bound 1 at D = 9."""
+    lower = ca.Function("lower", [p := ca.SX.sym("p", 1)], [p[0] - 5.0])
+    solver = CoreSolver(min_time(control=Control(name="u", lower=lower, upper=1.0)))
+    assert solver.solve(guess(5.0, 4.0)).success
+    with pytest.raises(ParameterError, match=r"u\.lower = 4.*finite and < upper.*solve's"):
+        solver.solve(guess(5.0, 4.0), P=[9.0])
+
+
+def test_a_start_outside_the_bounds_at_p_is_refused():
+    problem = _amax_problem(rate=5.0, start=0.5)
+    solver = CoreSolver(problem, Transcription(nodes=10))
+    with pytest.raises(ParameterError, match=r"u\.start.*must lie in \[-0\.25, 0\.25\]"):
+        solver.solve(guess(5.0, 4.0), P=[0.25])
+
+
+def test_the_scale_of_a_control_that_follows_p_needs_p():
+    control = _amax_problem().controls[0]
+    with pytest.raises(ParameterError, match=r"u\.scale.*scale_at"):
+        _ = control.scale
+    assert float(control.scale_at(("a",), ca.DM([3.0]))) == 3.0
