@@ -95,7 +95,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
         sv = problem.slip.values(problem.parameters, P)
         s, wh = sc.speed, sc.wheel
         speed = Z[s, cols] * sc.state_scale(s, P)
-        rest.append((speed + Z[wh, cols] * sc.scales[wh] * sv["vN"]).T)
+        rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
         blocks.append(("wheel turns forward", np.zeros(cols.size), np.full(cols.size, np.inf)))
     for c in problem.path:
         rest.append(ca.vec(c.function.map(cols.size)(X[:, cols], Uphys[:, cols], P)))
@@ -145,16 +145,22 @@ class Bounds:
         self.lbg = np.concatenate([np.zeros(n_res), rows.lower()])
         self.ubg = np.concatenate([np.zeros(n_res), rows.upper()])
 
-    def columns_in_onset(self, P=None) -> np.ndarray:
-        """Collocation columns at t <= onset (times from the fixed T at ``P``, default the
-        problem's values, or the guess)."""
-        onset = self.problem.slip.onset
-        et = self.problem.end_time
-        P = self.problem.values if P is None else P
-        T = et.guess if et.free else self.problem.value(et.value, P)
+    def columns_in_onset(self, P=None, start_time: float | None = None) -> np.ndarray:
+        """Collocation columns at t <= onset (at ``P``, default the problem's values) on
+        the start's time scale: the fixed T, else ``start_time`` (the start's end time;
+        default the end time's guess)."""
+        pr, et = self.problem, self.problem.end_time
+        P = pr.values if P is None else P
+        onset = pr.value(pr.slip.onset, P)
+        if not et.free:
+            T = pr.value(et.value, P)
+        else:
+            T = et.guess if start_time is None else start_time
         return self.transcription.collocation_times() * T <= onset
 
-    def at(self, P) -> dict:
+    def at(self, P, start_time: float | None = None) -> dict:
+        """The bounds at the numeric ``P``; the onset window on ``start_time`` (the
+        start's end time, :meth:`columns_in_onset`)."""
         pr, sc, lay = self.problem, self.sc, self.layout
         nm, ncol = len(pr.states), lay.columns
         scales, time_scale = sc.numeric(P)
@@ -175,7 +181,7 @@ class Bounds:
             if s.end is not None:
                 Zlo[i, -1] = Zhi[i, -1] = pr.value(s.end, P) / scales[i]
         if sc.wheel is not None:
-            self._slip(P, z0_lo, z0_hi, Zlo, Zhi)
+            self._slip(P, scales, start_time, z0_lo, z0_hi, Zlo, Zhi)
         cs = sc.numeric_controls(P)
         ulo = np.array(
             [-1.0 if c.rate else pr.value(c.lower, P) / cs[i] for i, c in enumerate(pr.controls)]
@@ -194,7 +200,7 @@ class Bounds:
             at = self.lbg.size - self.rows.lower().size
             for name, lo, _ in self.rows.blocks:
                 if name == "slip bound":
-                    onset = self.columns_in_onset(P)[path_columns(pr, lay)]
+                    onset = self.columns_in_onset(P, start_time)[path_columns(pr, lay)]
                     ubg[at : at + lo.size][onset] = np.inf
                 at += lo.size
         return {
@@ -204,16 +210,16 @@ class Bounds:
             "ubg": ubg,
         }
 
-    def _slip(self, P, z0_lo, z0_hi, Zlo, Zhi) -> None:
+    def _slip(self, P, scales, start_time, z0_lo, z0_hi, Zlo, Zhi) -> None:
         pr, sc, slip = self.problem, self.sc, self.problem.slip
         sv = {k: float(v) for k, v in slip.values(pr.parameters, ca.DM(P)).items()}
-        w, s, scale = sc.wheel, sc.speed, sc.scales[sc.wheel]
+        w, s, scale = sc.wheel, sc.speed, scales[sc.wheel]
         wide = slip.sigma_max / sv["hx"] / scale
         lo_free = -np.inf if slip.forward else -wide
         Zlo[w, :], Zhi[w, :] = lo_free, wide
         if slip.margin is not None:
             tight = (1.0 - slip.margin) * sv["sM"] / sv["hx"] / scale
-            after = ~self.columns_in_onset(P)
+            after = ~self.columns_in_onset(P, start_time)
             Zlo[w, after], Zhi[w, after] = -tight, tight
         z0_lo[w], z0_hi[w] = lo_free, wide
         for which, lo, hi, col in (("start", z0_lo, z0_hi, None), ("end", Zlo, Zhi, -1)):

@@ -310,7 +310,8 @@ class OptimalControlProblem:
         self.check_values(self.values, "the default values")
 
     def quantities(self):
-        """(field, quantity) of every state, control and end-time value that may follow p."""
+        """(field, quantity) of every state, control, end-time and slip value that may
+        follow p."""
         for s in self.states:
             for which in ("scale", "lower", "upper", "start", "end"):
                 value = getattr(s, which)
@@ -326,6 +327,9 @@ class OptimalControlProblem:
             value = getattr(et, which)
             if value is not None:
                 yield f"end_time.{which}", value
+        if self.slip is not None:
+            for which in ("radius", "vN", "hx", "peak_slip", "onset"):
+                yield f"slip.{which}", getattr(self.slip, which)
 
     def value(self, q, P) -> float:
         """The quantity ``q`` at the numeric parameters ``P``."""
@@ -376,6 +380,10 @@ class OptimalControlProblem:
                     raise ParameterError(
                         f"end_time.{which}", v, f"must be finite and > 0 at {where}"
                     )
+        if self.slip is not None:
+            onset = self.value(self.slip.onset, P)
+            if not (math.isfinite(onset) and onset >= 0):
+                raise ParameterError("slip.onset", onset, f"must be finite and >= 0 at {where}")
         if et.free:
             lo, hi = self.value(et.lower, P), self.value(et.upper, P)
             if math.isnan(lo) or math.isnan(hi) or lo > hi:

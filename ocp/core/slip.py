@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_nonnegative
 
-from .quantity import quantity
+from .quantity import check_quantity, is_number, quantity
 
 #: Largest sigma*hx allowed without a slip bound (the map to Omega needs sigma*hx < 1).
 SIGMA_MAX = 0.9
@@ -73,9 +73,11 @@ class SlipVariable:
         r [m], the fictitious velocity vN [m/s], the normalizing factor hx
         [-] and the peak slip sM [-] of the characteristic at the wheel's
         load: numbers, names of parameters, or Functions ``p -> value``.
-    onset : float
+    onset : float, str or casadi.Function
         The time [s] from 0 to which the slip is only held to
-        |sigma*hx| <= sigma_max (0: bounded from the start).
+        |sigma*hx| <= sigma_max (0: bounded from the start), on the time
+        scale of the solve's start (its end time); a quantity
+        (:mod:`ocp.core.quantity`), evaluated at each solve's p.
     margin : float or None
         After the window |sigma| <= (1 - margin)*sM/hx; None: no slip bound
         (only |sigma*hx| <= sigma_max).
@@ -97,18 +99,27 @@ class SlipVariable:
     vN: object = "vN"
     hx: object = 1.0
     peak_slip: object = "sxM"
-    onset: float = 0.0
+    onset: object = 0.0
     margin: float | None = 0.01
     sigma_max: float = SIGMA_MAX
     forward: bool = True
     variable: bool = True
 
     def __post_init__(self) -> None:
-        require_nonnegative("slip.onset", self.onset)
+        check_quantity("slip.onset", self.onset)
+        if is_number(self.onset):
+            require_nonnegative("slip.onset", self.onset)
+        for name in ("radius", "vN", "hx", "peak_slip"):
+            check_quantity(f"slip.{name}", getattr(self, name))
         if self.margin is not None and not 0 <= self.margin < 1:
             raise ParameterError("slip.margin", self.margin, "must be in [0, 1) or None")
         if not 0 < self.sigma_max < 1:
             raise ParameterError("slip.sigma_max", self.sigma_max, "must be in (0, 1)")
+
+    @property
+    def follows(self) -> bool:
+        """Whether the slip variable's scale sM/hx follows the parameters."""
+        return not (is_number(self.hx) and is_number(self.peak_slip))
 
     def values(self, parameters: tuple[str, ...], p) -> dict:
         """r, vN, hx, sM at p (numbers or expressions alike)."""

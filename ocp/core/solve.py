@@ -214,7 +214,7 @@ class CoreSolver:
             w0 = np.asarray(initial, dtype=float).ravel()
         if w0.size != self.layout.size or not np.all(np.isfinite(w0)):
             raise ParameterError("initial", w0.size, f"must be {self.layout.size} finite numbers")
-        b = self.bounds.at(P)
+        b = self.bounds.at(P, start_time=self._end_time(w0, P))
         w0 = np.clip(w0, b["lbx"], b["ubx"])
         args = {"x0": w0, "p": P, **b}
         if lam is not None:
@@ -228,6 +228,13 @@ class CoreSolver:
         if self.stop_rule.reason and status == "User_Requested_Stop":
             status = self.stop_rule.reason
         return self._solution(out, P, status, int(stats["iter_count"]), elapsed)
+
+    def _end_time(self, w, P) -> float | None:
+        """The end time [s] of the scaled vector ``w`` (None with a fixed one)."""
+        if not self.problem.end_time.free:
+            return None
+        _, _, _, T = self.layout.split(ca.DM(w))
+        return float(T[0, -1]) * self.scaled.numeric(P)[1]
 
     def _solution(self, out, P, status, iterations, elapsed) -> OcpSolution:
         pr, sc, lay = self.problem, self.scaled, self.layout

@@ -166,8 +166,8 @@ class Scaled:
 
     ``scales`` and ``time_scale`` are the numbers at the problem's default values;
     a scale given as a name or a Function of p (:mod:`ocp.core.quantity`) enters
-    the NLP as an expression of p (:meth:`state_scales`, :meth:`time_scale_at`).
-    The slip variable's scale and the rate-limited controls' are numbers.
+    the NLP as an expression of p (:meth:`state_scales`, :meth:`time_scale_at`):
+    so does the slip variable's, sM/hx, where hx or sM is one.
     """
 
     problem: OptimalControlProblem
@@ -215,7 +215,9 @@ class Scaled:
         states = self.problem.states
         if i >= len(states):  # a rate-limited control's value
             return self.problem.controls[self.rated[i - len(states)]].follows
-        return i != self.wheel and not is_number(states[i].scale)
+        if i == self.wheel:  # the slip variable's, sM/hx
+            return self.problem.slip.follows
+        return not is_number(states[i].scale)
 
     def state_scale(self, i: int, p):
         """The scale of transcribed state ``i`` at p: the number where it does not follow
@@ -225,6 +227,9 @@ class Scaled:
             return self.scales[i]
         if i >= len(pr.states):
             return pr.controls[self.rated[i - len(pr.states)]].scale_at(pr.parameters, p)
+        if i == self.wheel:
+            sv = pr.slip.values(pr.parameters, p)
+            return sv["sM"] / sv["hx"]
         return quantity(pr.states[i].scale, pr.parameters, p)
 
     def control_scale(self, i: int, p):
