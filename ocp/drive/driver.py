@@ -182,6 +182,8 @@ def drive(
     time_budget: float | None = None,
     options: SolverOptions | None = None,
     tracking: Tracking | None = None,
+    P=None,
+    solvers: dict | None = None,
 ) -> DriveResult:
     """Solve ``problem`` robustly (module docstring).
 
@@ -206,6 +208,13 @@ def drive(
         control moves from the plan by at most ``tolerance`` times its scale
         (an optimum held where the open loop is unstable: the driven wheel at
         its peak force).
+    P : sequence of float or None
+        The parameters to solve at (default the problem's values).
+    solvers : dict or None
+        Built solvers by mesh (Transcription -> CoreSolver), filled as the
+        meshes are built and reused where given again: a sweep over P (the
+        problem's values that follow p, :mod:`ocp.core.quantity`) builds each
+        mesh's NLP once.  They must be solvers of ``problem`` with ``options``.
     """
     if not starts:
         raise ParameterError("starts", starts, "must hold at least one initial guess")
@@ -213,6 +222,7 @@ def drive(
         raise ParameterError("meshes", meshes, "must hold at least one Transcription")
     budget = Budget(check_time_budget(time_budget))
     baselines = dict(baselines or {})
+    built = {} if solvers is None else solvers
     t0 = time.perf_counter()
     attempts: list[Attempt] = []
     best_baseline = None
@@ -232,7 +242,7 @@ def drive(
     found: dict = {"best": None, "fallback": None, "tracked": None}
 
     def solve(solver, tr, start, init, last) -> _Try:
-        sol = solver.solve(init, max_wall_time=budget.left())
+        sol = solver.solve(init, P=P, max_wall_time=budget.left())
         value = error = None
         rep = None
         if sol.success:
@@ -272,7 +282,12 @@ def drive(
         if budget.spent():
             return None, None
         tr = meshes[level]
-        solver = CoreSolver(problem, tr, options)
+        solver = built.get(tr)
+        if solver is None:
+            solver = built[tr] = CoreSolver(problem, tr, options)
+        elif solver.problem is not problem:
+            rule = "must hold solvers of this problem (CoreSolver.problem)"
+            raise ParameterError("solvers", tr, rule)
         best, fallback = found["best"], found["fallback"]
         if best is None and fallback is None:
             inits = list(starts.items())

@@ -18,6 +18,7 @@ from ocp.core import (
     State,
     Transcription,
 )
+from ocp.drive import drive
 from ocp.verify import replay
 from tmeasy_sym.errors import ParameterError
 
@@ -210,3 +211,35 @@ def test_the_scale_of_a_control_that_follows_p_needs_p():
     with pytest.raises(ParameterError, match=r"u\.scale.*scale_at"):
         _ = control.scale
     assert float(control.scale_at(("a",), ca.DM([3.0]))) == 3.0
+
+
+def test_drive_sweeps_the_parameters_on_the_solvers_it_built():
+    """drive(P=..., solvers=...): each mesh's NLP built once for the whole sweep."""
+    problem, solvers = min_time(), {}
+    meshes = [Transcription(nodes=10), Transcription(nodes=20)]
+    built = None
+    for D in (4.0, 9.0):
+
+        def assess(sol, rep, D=D):
+            return sol.end_time, abs(float(rep.end[0]) - D) / D
+
+        T = 2.0 * math.sqrt(D)
+        result = drive(
+            problem,
+            starts={"linear": guess(1.25 * T, D)},
+            meshes=meshes,
+            assess=assess,
+            tolerance=1e-3,
+            P=[D],
+            solvers=solvers,
+        )
+        assert result.success, result.message
+        assert result.value == pytest.approx(T, rel=1e-6)
+        assert result.solution.P.tolist() == [D]
+        if built is None:
+            built = {tr: id(s) for tr, s in solvers.items()}
+        assert {tr: id(s) for tr, s in solvers.items()} == built
+    other = {meshes[0]: CoreSolver(min_time(scale=4.0), meshes[0])}
+    with pytest.raises(ParameterError, match=r"solvers.*this problem"):
+        drive(problem, starts={"linear": guess(5.0, 4.0)}, meshes=meshes[:1],
+              assess=lambda sol, rep: (sol.end_time, 0.0), solvers=other)  # fmt: skip
