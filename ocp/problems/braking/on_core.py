@@ -28,8 +28,12 @@ start, one solver of each per tire and rate limit.  Measured (paper tire /
 hmmwv; 212 / 220 cases, the 58 / 50 others refused by the physics):
 
 - both solved: 202 / 216; their distances equal within 1e-6 in 176 / 191,
-  the core's shorter by more in 15 / 17, longer in 11 / 8 (all but three at
-  1 m/s or 40 to 60 m/s: local optima of a single solve, at most 1.7 %);
+  the core's shorter by more in 15 / 17, longer in 11 / 8 (all but four /
+  two of these 26 / 25 at 1, 40 or 60 m/s; at most 1.7 %).  They are local
+  optima of one solve: from the braking NLP's optimum as its start the core
+  stays at it or goes shorter (four of the longer cases: 40 m/s on mu 0.5
+  to the same 200.315928 m, 1 m/s on -20 deg, mu 0.5 to 0.892621 against
+  0.894985 m);
 - only the braking's NLP solved 2 / 0, only the core 3 / 0;
 - iterations, median 32 and 32 / 22 and 20.5 (p90 68 and 62 / 72 and 64);
   IPOPT time, median 0.198 and 0.186 s / 0.174 and 0.139 s.
