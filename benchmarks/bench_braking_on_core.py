@@ -38,7 +38,6 @@ from table import print_table, row
 
 from ocp.core import CoreSolver, SolverOptions
 from ocp.problems.braking.envelope import grid, with_mu
-from ocp.problems.braking.guess import guess_run
 from ocp.problems.braking.on_core import braking_ocp, core_guess, core_transcription
 from ocp.problems.braking.problem import CannotStopError, check_can_stop, parameter_vector
 from ocp.problems.braking.solve import BrakingSolver
@@ -69,10 +68,10 @@ def compare(case, tire, car, solvers: dict) -> dict:
     own, core, *_ = solvers[key]
     kind = "slip_controller"
     try:
-        guess_run(problem, tire, car, kind)
+        r = own.solve(problem, tire=tire, car=car, guess=kind)
     except SimulationError:  # the controller's car did not stop: the linear start, as the search
         kind = "linear"
-    r = own.solve(problem, tire=tire, car=car, guess=kind)
+        r = own.solve(problem, tire=tire, car=car, guess=kind)
     P = parameter_vector(problem, tire, car)
     sol = core.solve(core_guess(problem, tire, car, kind), P=P)
     return {

@@ -17,7 +17,7 @@ import numpy as np
 from tmeasy_sym.errors import ParameterError
 
 from .problem import OptimalControlProblem
-from .quantity import is_number, quantity
+from .quantity import quantity
 from .slip import slip_variable
 from .structured import BlockNlp
 from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
@@ -59,13 +59,9 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     layout = Layout(N, d, ns, nu, problem.end_time.free)
     w, P = ca.MX.sym("w", layout.size), ca.MX.sym("P", len(problem.parameters))
     z0, Z, U, T = layout.split(w)
-    if T is None:  # T in time_scale units
-        value = problem.end_time.value
-        if is_number(value) and is_number(problem.end_time.time_scale):
-            T = ca.DM.ones(1, N) * (value / sc.time_scale)
-        else:
-            fixed = quantity(value, problem.parameters, P) / sc.time_scale_at(P)
-            T = ca.repmat(fixed, 1, N)
+    if T is None:  # T in time_scale units (numbers, or an expression of P)
+        fixed = quantity(problem.end_time.value, problem.parameters, P)
+        T = ca.DM.ones(1, N) * (fixed / sc.time_scale_at(P))
     ends = Z[:, d - 1 :: d]
     zs = ca.horzcat(z0, ends[:, : N - 1])
     dtau = np.diff(transcription.mesh())
@@ -145,12 +141,11 @@ class Bounds:
         self.lbg = np.concatenate([np.zeros(n_res), rows.lower()])
         self.ubg = np.concatenate([np.zeros(n_res), rows.upper()])
 
-    def columns_in_onset(self, P=None, start_time: float | None = None) -> np.ndarray:
-        """Collocation columns at t <= onset (at ``P``, default the problem's values) on
-        the start's time scale: the fixed T, else ``start_time`` (the start's end time;
-        default the end time's guess)."""
+    def columns_in_onset(self, P, start_time: float | None = None) -> np.ndarray:
+        """Collocation columns at t <= onset (at the numeric ``P``) on the start's time
+        scale: the fixed T, else ``start_time`` (the start's end time; default the end
+        time's guess)."""
         pr, et = self.problem, self.problem.end_time
-        P = pr.values if P is None else P
         onset = pr.value(pr.slip.onset, P)
         if not et.free:
             T = pr.value(et.value, P)

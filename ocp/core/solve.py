@@ -175,8 +175,11 @@ class CoreSolver:
 
     def initial(self, guess: Guess, P=None) -> np.ndarray:
         """The scaled decision vector of a :class:`Guess` (interpolated)."""
+        return self._initial(guess, self.parameters(P))
+
+    def _initial(self, guess: Guess, P: np.ndarray) -> np.ndarray:
+        """:meth:`initial` at the checked parameters ``P``."""
         pr, sc, lay = self.problem, self.scaled, self.layout
-        P = self.parameters(P)
         fixed = None if pr.end_time.free else pr.value(pr.end_time.value, P)
         T = guess.end_time or fixed or pr.end_time.guess
         scales, time_scale = sc.numeric(P)
@@ -207,7 +210,7 @@ class CoreSolver:
         """
         P = self.parameters(P)
         if isinstance(initial, Guess):
-            w0 = self.initial(initial, P)
+            w0 = self._initial(initial, P)
         elif isinstance(initial, OcpSolution):
             w0 = np.asarray(initial.w)
         else:

@@ -210,27 +210,20 @@ class Scaled:
             problem.value(problem.end_time.time_scale, P0),
         )
 
-    def _follows(self, i: int) -> bool:
-        """Whether the scale of transcribed state ``i`` follows p."""
-        states = self.problem.states
-        if i >= len(states):  # a rate-limited control's value
-            return self.problem.controls[self.rated[i - len(states)]].follows
-        if i == self.wheel:  # the slip variable's, sM/hx
-            return self.problem.slip.follows
-        return not is_number(states[i].scale)
-
     def state_scale(self, i: int, p):
-        """The scale of transcribed state ``i`` at p: the number where it does not follow
-        p, else an expression of ``p``."""
+        """The scale of transcribed state ``i`` at p: the number (of :attr:`scales`) where
+        it does not follow p, else an expression of ``p``."""
         pr = self.problem
-        if not self._follows(i):
-            return self.scales[i]
-        if i >= len(pr.states):
-            return pr.controls[self.rated[i - len(pr.states)]].scale_at(pr.parameters, p)
-        if i == self.wheel:
+        if i >= len(pr.states):  # a rate-limited control's value
+            c = pr.controls[self.rated[i - len(pr.states)]]
+            return c.scale_at(pr.parameters, p) if c.follows else self.scales[i]
+        if i == self.wheel:  # the slip variable's, sM/hx
+            if not pr.slip.follows:
+                return self.scales[i]
             sv = pr.slip.values(pr.parameters, p)
             return sv["sM"] / sv["hx"]
-        return quantity(pr.states[i].scale, pr.parameters, p)
+        q = pr.states[i].scale
+        return self.scales[i] if is_number(q) else quantity(q, pr.parameters, p)
 
     def control_scale(self, i: int, p):
         """The scale of the NLP's control ``i`` at p (a rate-limited control's: its rate):
@@ -248,9 +241,8 @@ class Scaled:
 
     def state_scales(self, p):
         """All the transcribed states' scales at p (a DM where none follows p)."""
-        if not any(self._follows(i) for i in range(len(self.scales))):
-            return ca.DM(self.scales)
-        return ca.vertcat(*[self.state_scale(i, p) for i in range(len(self.scales))])
+        scales = [self.state_scale(i, p) for i in range(len(self.scales))]
+        return ca.DM(self.scales) if all(map(is_number, scales)) else ca.vertcat(*scales)
 
     def time_scale_at(self, p):
         """The NLP's unit of time at p (the number where it does not follow p)."""
@@ -265,8 +257,7 @@ class Scaled:
     def physical(self, z, u, p):
         """(x, u) in the model's units from scaled columns z and NLP controls u."""
         nm = len(self.problem.states)
-        scales = self.state_scales(p)
-        x = z[:nm] * (ca.DM(self.scales[:nm]) if isinstance(scales, ca.DM) else scales[:nm])
+        x = z[:nm] * self.state_scales(p)[:nm]
         if self.wheel is not None:
             sv = self.problem.slip.values(self.problem.parameters, p)
             v, sigma = x[self.speed], x[self.wheel]
