@@ -4,11 +4,13 @@ Fits the HMMWV .tir file, takes the fitted model's own forces Fx, Fy at the
 fit's rows, adds Gaussian noise of 1 % of each (quantity, load) group's peak,
 refits for ``--seeds`` seeds and compares, per characteristic value, the
 spread of the refitted values (sample standard deviation) with the median of
-the predicted standard errors (Gauss-Newton covariance at each optimum, over
-the seeds that give one: a value held at a bound gets none, counted in the
-"no stderr" column); and for the values whose error is conditional on one
-held at a bound (``conditional_stderr``), the median of their error with it
-free over the observed spread, and in how many seeds.
+the predicted standard errors (the Gauss-Newton covariance at each optimum,
+and where a value lies near the fit's box, the spread of the linearized
+estimate cut off at it: :mod:`tmeasy_sym.fit.stats`; over the seeds that give
+one: an unidentified value gets none, counted in the "no stderr" column); and
+for the values whose error is more than 1.5 times that with the values at a
+bound held there (``conditional_stderr``), the median of that held error over
+the observed spread ("held ratio"), and in how many seeds.
 
     python benchmarks/bench_fit_stderr.py --seeds 50
 
@@ -64,14 +66,14 @@ def main() -> None:
     median = [
         np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan for c in predicted.T
     ]
-    free = np.array(free)  # the conditional ones' errors with the bounds free
+    free = np.array(free)  # the errors with the values at a bound held there
     conditional = [
         np.median(c[np.isfinite(c)]) if np.isfinite(c).any() else np.nan for c in free.T
     ]
     worst = 1.0
     print(
         f"{'name':8s} {'predicted':>12s} {'observed':>12s} {'ratio':>7s} {'no stderr':>9s}"
-        f" {'free ratio':>10s} {'seeds':>5s}"
+        f" {'held ratio':>10s} {'seeds':>5s}"
     )
     for name, p, o, h, c, k in zip(
         CHARACTERISTIC, median, observed, held, conditional, np.isfinite(free).sum(axis=0),

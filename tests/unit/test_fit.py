@@ -202,23 +202,73 @@ def test_a_file_without_rby1_gives_combined_fx_but_not_fy():
     assert any("RBY1" in n and "Fy, Mz" in n for n in data.notes)
 
 
-def test_binding_rules_and_bounds_enter_the_standard_errors():
-    """A linear problem y = a + b x: with b held at a bound b has no stderr and a's is that
-    of the one-parameter fit; with the rule a = b binding, both get the error of their sum."""
-    from tmeasy_sym.fit.stats import identification
-
-    x = np.linspace(0.0, 1.0, 21)
+def _line(x0: float = 0.0):
+    """y = a + b x on 21 points of [x0, x0 + 1]: J, residuals, and the free and held
+    (b fixed) variances of a and b."""
+    x = np.linspace(x0, x0 + 1.0, 21)
     J = np.column_stack([np.ones_like(x), x])
     r = np.where(np.arange(x.size) % 2, 0.1, -0.1)
+    s2 = r @ r / (x.size - 2)
+    free = s2 * np.linalg.inv(J.T @ J)
+    return x, J, r, s2, free
+
+
+#: The variance a value keeps of its free one above the held one, with the truth on a
+#: bound: half the draws are cut off there (E[max(0, Z)^2] - E[max(0, Z)]^2).
+CUT = 0.5 - 1.0 / (2.0 * np.pi)
+
+
+def test_a_binding_rule_is_an_equality_of_the_standard_errors():
+    """With the rule a = b binding, both get the error of their sum."""
+    from tmeasy_sym.fit.stats import identification
+
+    x, J, r, _, _ = _line()
     s2 = r @ r / (x.size - 1)
-    held = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, at_bounds=["b"])
-    assert held.stderr["b"] is None
-    assert held.stderr["a"] == pytest.approx(np.sqrt(s2 / x.size))
     tied = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, active=[[1.0, -1.0]])
     expected = np.sqrt(s2 / np.sum((1 + x) ** 2))
     assert tied.stderr["a"] == pytest.approx(expected) and tied.stderr["b"] == pytest.approx(
         expected
     )
+
+
+def test_a_value_on_its_bound_has_the_spread_of_an_estimate_cut_off_there():
+    """b at its lower bound: half the free estimates of b fall below it and are set on
+    it, with a at its one-parameter optimum; the closed form of that spread."""
+    from tmeasy_sym.fit.stats import identification
+
+    x, J, r, s2, free = _line()
+    at = identification(
+        ["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, lower=[-0.5, 0.0], upper=[19.0, 19.0]
+    )
+    held_a = s2 / x.size
+    assert at.stderr["b"] == pytest.approx(np.sqrt(CUT * free[1, 1]), rel=0.02)
+    assert at.stderr["a"] == pytest.approx(np.sqrt(held_a + CUT * (free[0, 0] - held_a)), rel=0.02)
+    far = identification(  # b ten errors from its bound: the normal errors, exactly
+        ["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, lower=[-0.5, -10 * np.sqrt(free[1, 1])]
+    )
+    assert far.stderr == pytest.approx({"a": np.sqrt(free[0, 0]), "b": np.sqrt(free[1, 1])})
+
+
+def test_the_cut_off_spread_is_that_of_bounded_least_squares_refits():
+    """An independent check: fit y = a + b x with b >= 0 to 4000 noisy copies of the
+    line a = 1, b = 0 (the bound binding), in closed form; the spread of a and b is the
+    one identification gives at the bound, within 5 %."""
+    from tmeasy_sym.fit.stats import identification
+
+    x, J, _, _, _ = _line()
+    rng = np.random.default_rng(3)
+    sigma = 0.1
+    y = 1.0 + sigma * rng.standard_normal((4000, x.size))
+    b = np.maximum(
+        ((x - x.mean()) @ (y - y.mean(axis=1, keepdims=True)).T) / np.sum((x - x.mean()) ** 2), 0.0
+    )
+    a = y.mean(axis=1) - b * x.mean()
+    r = sigma * np.sqrt((x.size - 2) / x.size) * np.where(np.arange(x.size) % 2, 1.0, -1.0)
+    at = identification(
+        ["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, lower=[-0.9, 0.0], upper=[19.0, 19.0]
+    )
+    assert at.stderr["a"] == pytest.approx(np.std(a, ddof=1), rel=0.05)
+    assert at.stderr["b"] == pytest.approx(np.std(b, ddof=1), rel=0.05)
 
 
 def test_the_trail_starts_where_n_crosses_zero_not_at_an_offset():
@@ -333,29 +383,38 @@ def test_the_fit_plot_names_the_convention(tmp_path):
     assert "hmmwv.csv" in figure.get_suptitle()
 
 
-def test_errors_tied_to_a_value_at_its_bound_are_reported_with_it_free():
-    """y = a + b x with b held at a bound: a's error is that of the one-parameter fit,
-    and, being more than 1.5 times smaller than with b free, is reported conditional."""
+def test_errors_the_bound_widens_are_also_reported_with_it_held():
+    """y = a + b x on [1, 2] with b on its bound: a's error, cut-off spread of b and all,
+    is over 1.5 times that of the fit with b held, which ``conditional`` gives."""
     from tmeasy_sym.fit.stats import identification
 
-    x = np.linspace(0.0, 1.0, 21)
-    J = np.column_stack([np.ones_like(x), x])
-    r = np.where(np.arange(x.size) % 2, 0.1, -0.1)
-    held = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, at_bounds=["b"])
-    free = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95)
-    assert held.conditional == {"a": pytest.approx(free.stderr["a"])}
-    assert free.stderr["a"] > 1.5 * held.stderr["a"]
-    assert free.conditional == {}
+    x, J, r, _, free = _line(1.0)
+    at = identification(
+        ["a", "b"],
+        r,
+        J,
+        [1.0, 1.0],
+        1e-6,
+        0.95,
+        at_bounds=["b"],
+        lower=[-19.0, 0.0],
+        upper=[19.0, 19.0],
+    )
+    held = r @ r / (x.size - 1) / x.size  # the one-parameter fit's variance of a
+    assert at.conditional == {"a": pytest.approx(np.sqrt(held))}
+    assert at.stderr["a"] > 1.5 * at.conditional["a"]
+    far = identification(["a", "b"], r, J, [1.0, 1.0], 1e-6, 0.95, at_bounds=["b"])
+    assert far.conditional == {} and far.stderr["a"] == pytest.approx(np.sqrt(free[0, 0]))
 
 
-def test_the_hmmwv_fit_names_its_conditional_standard_errors(hmmwv_fit):
-    """FyS_2 sits at its bound: the lateral sliding values tied to it are reported with
-    their errors both ways (docs/model/fit.md#standard-errors)."""
+def test_the_hmmwv_fit_gives_its_value_at_a_bound_an_error(hmmwv_fit):
+    """FyS_2 sits at its lower bound: it gets the spread of an estimate cut off there
+    (docs/model/fit.md#standard-errors), and the note says so."""
     summary, _ = hmmwv_fit
     assert summary["at_bounds"] == ["FyS_2"]
-    (note,) = [n for n in summary["notes"] if n.startswith("standard errors conditional")]
-    assert "FyS_2 held at a bound (with it free)" in note and "syS_2" in note
+    (note,) = [n for n in summary["notes"] if n.startswith("FyS_2 at a bound of the fit")]
+    assert "cut off at the bound" in note
+    assert summary["parameters"]["FyS_2"]["stderr"] > 0
     conditional = summary["conditional_stderr"]
-    assert "syS_2" in conditional and "FyS_2" not in conditional
-    for name, free in conditional.items():
-        assert free > 1.5 * summary["parameters"][name]["stderr"]
+    for name, held in conditional.items():
+        assert summary["parameters"][name]["stderr"] > 1.5 * held

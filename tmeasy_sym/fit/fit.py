@@ -33,7 +33,15 @@ from .data import FitData, csv_data, tir_data
 from .guess import axis_guess, trail_guess
 from .model import CHARACTERISTIC, RULE_LOADS, fitted_names, transition_margins, with_values
 from .output import table_lines
-from .solve import active_rules_at, jacobian_at, residual_layout, row_functions, solve
+from .solve import (
+    Z_MAX,
+    Z_MIN,
+    active_rules_at,
+    jacobian_at,
+    residual_layout,
+    row_functions,
+    solve,
+)
 from .stats import identification
 
 #: Fields a fit takes from the base tire when the source does not give them.
@@ -77,14 +85,15 @@ class FitResult:
     active_rules : list of str
         The rules that hold with equality at the optimum (the constraints that bind).
     at_bounds : list of str
-        The fields held at a bound of the fit (1e-3 or 20 times their starting value):
-        the data do not determine them; they get no standard error.
+        The fields at a bound of the fit (within a factor 2 of 1e-3 or 20 times their
+        starting value; the data alone would take them further).  Their standard
+        error is the spread of an estimate cut off at the bound.
     notes : list of str
         Exclusions and extrapolations of the data.
     conditional_stderr : dict
-        Field -> its standard error with the values of ``at_bounds`` free, where that
-        exceeds its ``stderr`` (which holds them) by more than 1.5 times: the two
-        bracket the spread of refits (docs/model/fit.md#standard-errors).
+        Field -> its smaller standard error with the values of ``at_bounds`` held at
+        their bounds (as equalities), where its ``stderr`` (the spread with the bounds
+        as inequalities) is more than 1.5 times larger (docs/model/fit.md#standard-errors).
     iterations : int
     solve_time_s : float
         IPOPT's iterations and its wall time [s].
@@ -363,18 +372,24 @@ def _fit(data, template, names, rest, trail_quantities, jit) -> FitResult:
     at_bounds = first.at_bounds + (sol.at_bounds if sol is not first else [])
     if at_bounds:
         data.notes.append(
-            f"{', '.join(at_bounds)} held at a bound of the fit (1e-3 or 20 times the starting"
-            " value): the data do not determine them, no standard error"
+            f"{', '.join(at_bounds)} at a bound of the fit (1e-3 or 20 times the starting"
+            " value; the data alone would take them further): the standard error is the spread"
+            " of an estimate cut off at the bound (docs/model/fit.md#standard-errors)"
         )
     _, A = active_rules_at(tire, names, rule_loads, branches)
-    ident = identification(names, r, J, p0, IDENTIFIABLE, CORRELATED, A, at_bounds)
-    if ident.conditional:  # errors that would be over 1.5 times larger, the bounds free
-        held, them = ", ".join(at_bounds), "it" if len(at_bounds) == 1 else "them"
+    start = {**first.start, **sol.start}
+    z = p0 / np.array([start[n] for n in names])  # the ratio the fit's box bounds
+    ident = identification(
+        names, r, J, p0, IDENTIFIABLE, CORRELATED, A,
+        at_bounds=at_bounds, lower=Z_MIN / z - 1, upper=Z_MAX / z - 1,
+    )  # fmt: skip
+    if ident.conditional:  # errors over 1.5 times larger than with the bounds equalities
+        held = ", ".join(at_bounds)
         errors = ", ".join(
             f"{n} {ident.stderr[n]:.3g} ({e:.3g})" for n, e in ident.conditional.items()
         )
         data.notes.append(
-            f"standard errors conditional on {held} held at a bound (with {them} free): {errors}"
+            f"standard errors with {held} free to leave the bound (held at it): {errors}"
         )
     radius = {}
     if sol.radius_target is not None:

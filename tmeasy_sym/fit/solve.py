@@ -117,7 +117,8 @@ def radius_residuals(template: TireParameters, names, z, data: FitData):
 
 @dataclass(frozen=True, slots=True)
 class Solution:
-    """The optimum: scaled values ``z``, residual Jacobian, solver statistics."""
+    """The optimum: scaled values ``z``, residual Jacobian, solver statistics; ``start``
+    the values at z = 1 (the fit's box is Z_MIN to Z_MAX times them)."""
 
     z: np.ndarray
     residual: np.ndarray
@@ -129,6 +130,7 @@ class Solution:
     active: list[str]
     radius_target: np.ndarray | None
     at_bounds: list[str]
+    start: dict[str, float]
 
 
 def row_functions(template, names, quantities, *, second: bool = False, jit=False):
@@ -359,6 +361,7 @@ def solve(
             for n, v in zip(names, zo, strict=True)
             if not Z_MIN * AT_BOUND < v < Z_MAX / AT_BOUND
         ],
+        start={n: float(getattr(template, n)) for n in names},
     )
 
 
