@@ -26,6 +26,7 @@ SUITES = {
     "vehicle": "bench_vehicle",
     "batch": "bench_batch",
     "fit": "bench_fit",
+    "constraints": "bench_constraints",
 }
 
 

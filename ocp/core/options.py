@@ -117,6 +117,13 @@ class SolverOptions:
         where later processes find it; then the Hessian costs 6 to 8 times
         and the Jacobian 2 to 3.5 times less per call, and the solve at
         N = 100 about 0.8 times as long.
+    jit_constraints : bool
+        Where ``jit`` compiles the interval Functions and the NLP is not
+        expanded, evaluate the constraints g (IPOPT's callback at every trial
+        point) through the compiled interval residual too (default True; the
+        same values bit for bit; :func:`ocp.core.solve.nlp_and_options`).  At
+        N = 100, 20 m/s, g took 34 of the 48 ms of callbacks in CasADi's VM, 6 ms
+        compiled (``python benchmarks/bench_constraints.py``).
     expand : bool
         With "structured": expand the NLP's own functions (f, g) to SX too.
     ipopt : tuple of (name, value)
@@ -137,6 +144,7 @@ class SolverOptions:
     derivatives: str = "structured"
     map_mode: str = "serial"
     jit: bool | str = "auto"
+    jit_constraints: bool = True
     expand: bool = False
     ipopt: tuple[tuple[str, object], ...] = field(default=())
 
@@ -173,8 +181,9 @@ class SolverOptions:
         if self.map_mode not in MAP_MODES:
             rule = f"must be one of {', '.join(MAP_MODES)}"
             raise ParameterError("map_mode", self.map_mode, rule)
-        if not isinstance(self.expand, bool):
-            raise ParameterError("expand", self.expand, "must be True or False")
+        for name in ("expand", "jit_constraints"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(name, getattr(self, name), "must be True or False")
         check_jit(self.jit)
         for item in self.ipopt:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
@@ -216,6 +225,7 @@ class SolverOptions:
             self.derivatives,
             self.map_mode,
             self.jit,
+            self.jit_constraints,
             self.expand,
             self.ipopt,
         )

@@ -24,7 +24,7 @@ from .nlp import Bounds, build
 from .options import SolverOptions
 from .problem import OptimalControlProblem
 from .slip import slip_variable
-from .structured import BlockNlp, structured_functions
+from .structured import BlockNlp, structured_nlp
 from .transcription import Transcription
 
 #: IPOPT statuses that count as solved.
@@ -32,18 +32,31 @@ SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
 def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
-    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for.
+    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for
+    (:func:`nlp_and_options` without the NLP)."""
+    return nlp_and_options(options, parts)[1]
+
+
+def nlp_and_options(options: SolverOptions, parts: BlockNlp) -> tuple[dict, dict]:
+    """The NLP ``{x, p, f, g}`` and ``nlpsol``'s options for ``parts``.
 
     "expanded": CasADi's own derivatives of the NLP expanded to one SX graph;
     "structured": the interval blocks' derivatives mapped and scattered
     (:mod:`ocp.core.structured`), the NLP's functions kept as MX (with the mapped
-    SX interval Function inside) unless ``options.expand``.
+    SX interval Function inside) unless ``options.expand``.  Where the blocks'
+    derivatives are compiled (``options.jit``) and the NLP is not expanded, its
+    constraints go through the compiled block too (``options.jit_constraints``,
+    default True): IPOPT evaluates them at every
+    trial point, and in CasADi's virtual machine they were the largest callback
+    of the braking NLP (33 of 48 ms at N = 100); the values are the same.
     """
     opts = {"print_time": False, "ipopt": options.ipopt_options()}
     if options.derivatives == "expanded":
-        return {**opts, "expand": True}
-    functions = structured_functions(parts, map_mode=options.map_mode, jit=options.jit)
-    return {**opts, "expand": options.expand, **functions}
+        return parts.nlp(), {**opts, "expand": True}
+    functions, residual = structured_nlp(parts, map_mode=options.map_mode, jit=options.jit)
+    compiled = options.jit_constraints and not options.expand
+    nlp = parts.nlp(residual) if compiled else parts.nlp()
+    return nlp, {**opts, "expand": options.expand, **functions}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -153,8 +166,8 @@ class CoreSolver:
         self.bounds = Bounds(problem, self.transcription, self.layout, self.scaled, rows)
         limit_threads(self.options.blas_threads)
         self.stop_rule = StopRule(f"{problem.name}_limits")
-        opts = {**nlpsol_options(self.options, parts), "iteration_callback": self.stop_rule}
-        self.nlp = parts.nlp()
+        self.nlp, opts = nlp_and_options(self.options, parts)
+        opts["iteration_callback"] = self.stop_rule
         self.solver = ca.nlpsol(f"{problem.name}_nlp", "ipopt", self.nlp, opts)
         z = ca.MX.sym("z", self.layout.states)
         v, P = ca.MX.sym("u", self.layout.controls), ca.MX.sym("P", len(problem.parameters))

@@ -59,6 +59,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -88,6 +89,11 @@ _BLOCKS = keyed_cache("ocp.core.structured._BLOCKS")
 PIECE_INSTRUCTIONS = 100_000
 #: C sources of this size or more compile at :func:`large_kernel_level` [bytes].
 LARGE_SOURCE_BYTES = 1_000_000
+#: The block's residual with its reverse derivative is compiled where they have at most
+#: this many instructions: the quarter car's 616 + 1,900; the two-track's 6,165 + 19,075
+#: (600 kB of C, with its forward derivative 24 s at -O2 on a cold cache, beside 20 s of
+#: its derivatives' pieces at -O0) stays in CasADi's virtual machine.
+RESIDUAL_INSTRUCTIONS = 10_000
 #: Environment variable naming the optimization level of large sources.
 LARGE_LEVEL_ENV = "TMEASY_LARGE_KERNEL_LEVEL"
 
@@ -135,13 +141,14 @@ class BlockNlp:
     nodes: int
     label: str = "the OCP's interval block"
 
-    def residuals(self) -> ca.MX:
-        """The blocks' residuals vec(block.map(N)(*args))."""
-        return ca.vec(self.block.map(self.nodes)(*self.args))
+    def residuals(self, block: ca.Function | None = None) -> ca.MX:
+        """The blocks' residuals vec(block.map(N)(*args)), through ``block`` where given
+        (a Function of the block's signature, e.g. its compiled residual)."""
+        return ca.vec((block or self.block).map(self.nodes)(*self.args))
 
-    def nlp(self) -> dict:
-        """``{x, p, f, g}`` for ``nlpsol``."""
-        g = ca.vertcat(self.residuals(), self.rest)
+    def nlp(self, block: ca.Function | None = None) -> dict:
+        """``{x, p, f, g}`` for ``nlpsol`` (the residuals through ``block`` where given)."""
+        g = ca.vertcat(self.residuals(block), self.rest)
         return {"x": self.w, "p": self.p, "f": self.f, "g": g}
 
 
@@ -269,17 +276,35 @@ def gather(parts: BlockNlp) -> tuple[list[int], np.ndarray, ca.MX, list]:
     return variables, np.vstack(pieces), wext, others
 
 
+class BlockFunctions(NamedTuple):
+    """What :func:`block_functions` gives: ``jac``, ``hess``, their local sparsities and
+    ``residual``, the block itself (compiled, with its first derivatives, where ``jit``
+    compiles; else the block as given)."""
+
+    jac: ca.Function
+    hess: ca.Function
+    jac_sparsity: ca.Sparsity
+    hess_sparsity: ca.Sparsity
+    residual: ca.Function
+
+
 def block_functions(
     block: ca.Function,
     variables: list[int],
     jit: bool | str = False,
     label: str = "the OCP's interval block",
-):
+) -> BlockFunctions:
     """The block's ``(jac, hess)`` over its local variables x, as small SX Functions.
 
     ``jac: (x, others...) -> (res, nonzeros of d res/dx)``;
     ``hess: (x, others..., lam) -> nonzeros of triu(d^2 (lam' res)/dx^2)``;
-    also returned: the two local sparsities.  Cached by the block's
+    also returned: the two local sparsities and the block's residual Function
+    (:class:`BlockFunctions`).  Compiled, the residual's library also holds its
+    reverse derivative (``adj1_`` + its name, which ``casadi.external`` finds),
+    so the NLP's constraints can go through it and still give nlpsol the
+    multipliers of the parameters (lam_p); other derivatives are not there, nor
+    needed, since ``jac`` and ``hess`` give nlpsol the NLP's.  A residual of
+    more than :data:`RESIDUAL_INSTRUCTIONS` stays the block as given.  Cached by the block's
     serialization (:data:`_BLOCKS`), so that solvers for several N share one
     compilation.  ``label`` names the block in the notes of its compile.
     """
@@ -294,7 +319,7 @@ def _stored_or_built(block, variables, jit: bool, label: str, digest: str):
     (:func:`manifest_path`), else built by :func:`_block_functions` (which
     writes the manifest)."""
     if jit:
-        stored = _from_manifest(manifest_path(digest, variables))
+        stored = _from_manifest(manifest_path(digest, variables), block)
         if stored is not None:
             return stored
     return _block_functions(block, variables, jit, label, digest)
@@ -314,15 +339,24 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool, label:
                       names, ["res", "jac"], cse)  # fmt: skip
     hess = ca.Function(f"{block.name()}_hess", [x, *others, lam], [_nonzeros(H)],
                        [*names, "lam"], ["hess"], cse)  # fmt: skip
+    residual = block
     if jit:
         try:
-            jac, hess, entries = _compiled(jac, hess, f"the derivatives of {label}")
+            jac, hess, residual, entries = _compiled(
+                jac, hess, _residual(block), f"the derivatives of {label}"
+            )
         except KernelBuildError as err:  # a failed build, an unwritable cache folder
             fallback_note(err, "the OCP's interval derivatives run uncompiled (CasADi's VM)")
+            residual = block
         else:
             _write_manifest(manifest_path(digest, variables), entries, hess,
                             J.sparsity(), H.sparsity())  # fmt: skip
-    return jac, hess, J.sparsity(), H.sparsity()
+    return BlockFunctions(jac, hess, J.sparsity(), H.sparsity(), residual)
+
+
+def _residual(block: ca.Function) -> ca.Function:
+    """The block as an SX Function of its own name and signature."""
+    return block.expand() if block.is_a("MXFunction") else block
 
 
 # The manifest of a block's compiled derivatives
@@ -343,7 +377,7 @@ def _block_functions(block: ca.Function, variables: list[int], jit: bool, label:
 # written again.
 
 #: The manifest's format (its ``format`` entry).
-MANIFEST_FORMAT = 1
+MANIFEST_FORMAT = 2
 
 
 def manifest_path(digest: str, variables) -> Path:
@@ -356,13 +390,13 @@ def manifest_path(digest: str, variables) -> Path:
     return kernel_cache_dir() / f"ocp-block-manifest-{key[:24]}.json"
 
 
-def _write_manifest(path: Path, entries, hess: ca.Function, J_sp, H_sp) -> None:
-    """Record ``entries`` ([(library, Function name)], the Jacobian first) and the
+def _write_manifest(path: Path, entries: dict, hess: ca.Function, J_sp, H_sp) -> None:
+    """Record ``entries`` ({"res", "jac", "hess"}: [library, Function name] of the
+    residual or None, of the Jacobian, and a list of the Hessian's pieces) and the
     sparsities; a cache that cannot be written only costs the next process the build."""
     data = {
         "format": MANIFEST_FORMAT,
-        "jac": list(entries[0]),
-        "hess": [list(e) for e in entries[1:]],
+        **entries,
         "hess_name": hess.name(),
         "hess_out": hess.name_out(0),
         "jac_sparsity": J_sp.serialize(),
@@ -375,26 +409,29 @@ def _write_manifest(path: Path, entries, hess: ca.Function, J_sp, H_sp) -> None:
         pass
 
 
-def _from_manifest(path: Path):
-    """``(jac, hess, J_sparsity, H_sparsity)`` from the manifest ``path``, or None."""
+def _from_manifest(path: Path, block: ca.Function) -> BlockFunctions | None:
+    """The block's Functions from the manifest ``path`` (``block`` the residual where the
+    manifest names none), or None."""
     try:
         data = json.loads(path.read_text())
         if data.get("format") != MANIFEST_FORMAT:
             return None
         folder = path.parent
         loaded = []
-        for library, name in [data["jac"], *data["hess"]]:
+        named = [data["jac"], *data["hess"], *([data["res"]] if data["res"] else [])]
+        for library, name in named:
             entry = folder / library
             if Path(library).name != library or not verified(entry):
                 return None
             loaded.append(ca.external(name, str(entry)))
         J_sp = ca.Sparsity.deserialize(data["jac_sparsity"])
         H_sp = ca.Sparsity.deserialize(data["hess_sparsity"])
-        jac, parts = loaded[0], loaded[1:]
+        jac, parts = loaded[0], loaded[1 : 1 + len(data["hess"])]
+        residual = loaded[-1] if data["res"] else block
         hess = _joined(parts, data["hess_name"], data["hess_out"])
     except (OSError, ValueError, KeyError, TypeError, RuntimeError):
         return None
-    return jac, hess, J_sp, H_sp
+    return BlockFunctions(jac, hess, J_sp, H_sp, residual)
 
 
 def _joined(parts: list[ca.Function], name: str, out: str) -> ca.Function:
@@ -406,8 +443,9 @@ def _joined(parts: list[ca.Function], name: str, out: str) -> ca.Function:
     return ca.Function(name, args, [joined], parts[0].name_in(), [out])
 
 
-def _compiled(jac: ca.Function, hess: ca.Function, what: str):
-    """``jac`` and ``hess`` as C, compiled once per source into the kernel cache
+def _compiled(jac: ca.Function, hess: ca.Function, residual: ca.Function, what: str):
+    """``jac``, ``hess`` and ``residual`` (with its reverse derivative in its library) as
+    C, compiled once per source into the kernel cache
     (:func:`tmeasy_sym.codegen.kernel_cache.load_compiled`: verified before it is
     loaded, rebuilt once when it is damaged) and loaded with ``casadi.external``:
     a later process finds the libraries there.
@@ -417,25 +455,38 @@ def _compiled(jac: ca.Function, hess: ca.Function, what: str):
     signature.  Sources of :data:`LARGE_SOURCE_BYTES` or more compile at
     :func:`large_kernel_level` (module docstring), the others at -O2.
 
-    Also returned: the libraries' entries, ``[(file name, Function name)]``,
-    the Jacobian's first (for the manifest).
+    The residual is compiled with its reverse derivative (lam_p's) where they
+    have at most :data:`RESIDUAL_INSTRUCTIONS`; a larger one stays the SX
+    Function it is.
+
+    Also returned: the libraries' entries for the manifest, ``{"res": [file
+    name, Function name] or None, "jac": [...], "hess": [[...], ...]}``.
     """
     level = large_kernel_level()
     parts = pieces(hess, PIECE_INSTRUCTIONS)
+    res_entries = [None]
+    if residual.n_instructions() + residual.reverse(1).n_instructions() <= RESIDUAL_INSTRUCTIONS:
+        (residual,), res_entries = _libraries(
+            [residual], f"{what}: residual", level, [[residual.reverse(1)]]
+        )
     (jac,), jac_entries = _libraries([jac], f"{what}: Jacobian", level)
     loaded, hess_entries = _libraries(parts, f"{what}: Hessian", level)
     hess = _joined(loaded, hess.name(), hess.name_out(0))
-    return jac, hess, jac_entries + hess_entries
+    entries = {"res": res_entries[0], "jac": jac_entries[0], "hess": hess_entries}
+    return jac, hess, residual, entries
 
 
-def _libraries(functions: list[ca.Function], what: str, level: str):
-    """Each Function compiled into a library of its own (numbered in the notes),
-    and the libraries' entries ``[(file name, Function name)]``."""
+def _libraries(functions: list[ca.Function], what: str, level: str, more=None):
+    """Each Function compiled into a library of its own (numbered in the notes), with
+    the Functions of ``more[k]`` beside the k-th, and the libraries' entries
+    ``[(file name, Function name)]``."""
     out, entries = [], []
     compiler = find_compiler()
     for k, F in enumerate(functions):
         gen = ca.CodeGenerator(f"{F.name()}.c")
         gen.add(F)
+        for G in more[k] if more else ():
+            gen.add(G)
         source = gen.dump()
         label = what if len(functions) == 1 else f"{what}, part {k + 1} of {len(functions)}"
         # (load_compiled and entry_path put $TMEASY_KERNEL_LEVEL in place of it)
@@ -444,7 +495,7 @@ def _libraries(functions: list[ca.Function], what: str, level: str):
         out.append(load_compiled("ocp-block", source, loader, compiler, what=label,
                                  level=lib_level))  # fmt: skip
         if compiler is not None:
-            entries.append((entry_path("ocp-block", source, compiler, lib_level).name, F.name()))
+            entries.append([entry_path("ocp-block", source, compiler, lib_level).name, F.name()])
     return out, entries
 
 
@@ -502,7 +553,15 @@ def scatter(shape, rows, cols, sources, weights, n_sources: int):
 
 
 def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool | str = False):
-    """``{"jac_g": ..., "hess_lag": ...}`` for ``nlpsol``'s options, from ``parts``.
+    """``{"jac_g": ..., "hess_lag": ...}`` for ``nlpsol``'s options, from ``parts``
+    (:func:`structured_nlp` without the residual)."""
+    return structured_nlp(parts, map_mode=map_mode, jit=jit)[0]
+
+
+def structured_nlp(parts: BlockNlp, *, map_mode: str = "serial", jit: bool | str = False):
+    """``({"jac_g": ..., "hess_lag": ...}, residual)``: nlpsol's options from ``parts``,
+    and the block's residual Function (compiled where ``jit`` compiles:
+    :func:`block_functions`) for the NLP's constraints, ``parts.nlp(residual)``.
 
     ``jac_g: (x, p) -> (g, jac_g_x)`` and ``hess_lag: (x, p, lam_f, lam_g)
     -> triu_hess_gamma_x_x`` (the upper triangle), the signatures nlpsol's
@@ -513,7 +572,7 @@ def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool
     if map_mode not in MAP_MODES:
         raise ValueError(f"map_mode {map_mode!r}: must be one of {', '.join(MAP_MODES)}")
     variables, index, wext, others = gather(parts)
-    jac, hess, J_sp, H_sp = block_functions(parts.block, variables, jit, parts.label)
+    jac, hess, J_sp, H_sp, residual = block_functions(parts.block, variables, jit, parts.label)
     w, P, N = parts.w, parts.p, parts.nodes
     X = wext[ca.DM(index)]
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", parts.residuals().numel()
@@ -534,7 +593,7 @@ def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool
     H = ca.MX(sp, ca.mtimes(A, ca.vertcat(ca.vec(hess_vals), rest_hnz)))
     hess_lag = ca.Function("nlp_hess_l", [w, P, lam_f, lam_g], [H],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])  # fmt: skip
-    return {"jac_g": jac_g, "hess_lag": hess_lag}
+    return {"jac_g": jac_g, "hess_lag": hess_lag}, residual
 
 
 def _rest_functions(parts: BlockNlp):

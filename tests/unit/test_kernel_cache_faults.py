@@ -227,7 +227,7 @@ def test_an_unwritable_cache_lets_the_braking_blocks_run_uncompiled(monkeypatch,
     block = ca.Function("block", [x, p], [ca.vertcat(x[0] * x[1] - p, ca.sin(x[0]))])
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        jac, _hess, J_sp, _H_sp = structured.block_functions(block, [0], jit=True)
+        jac, _hess, J_sp, _H_sp, _res = structured.block_functions(block, [0], jit=True)
     notes = [w for w in caught if issubclass(w.category, kc.KernelFallbackWarning)]
     assert len(notes) == 1 and "cannot be written" in str(notes[0].message)
     assert "TMEASY_KERNEL_CACHE" in str(notes[0].message)

@@ -118,6 +118,45 @@ def test_compiled_blocks_equal_casadis_own():
     _compare(*_small_case(5), jit=True)
 
 
+@pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                    reason="needs a C compiler")  # fmt: skip
+def test_the_nlp_through_the_compiled_residual_gives_the_same_values_and_lam_p():
+    """Compiled, the NLP's constraints go through the block's compiled residual
+    (ocp.core.solve.nlp_and_options): the same g bit for bit, its reverse derivative
+    (lam_p's) to rounding; and a whole solve the same stop and multipliers of P."""
+    from ocp.core.solve import nlp_and_options
+
+    parts, x, P, _, lam_g = _small_case(7)
+    nlp_vm, _ = nlp_and_options(SolverOptions(jit=False), parts)
+    nlp_c, _ = nlp_and_options(SolverOptions(jit=True), parts)
+    assert not ca.Function("g", [nlp_c["x"], nlp_c["p"]], [nlp_c["g"]]).has_free()
+    values = []
+    for nlp in (nlp_vm, nlp_c):
+        g = nlp["g"]
+        f = ca.Function(
+            "g_adj", [nlp["x"], nlp["p"]], [g, ca.jtimes(g, nlp["p"], ca.DM(lam_g), True)]
+        )
+        values.append([np.asarray(v) for v in f(x, P)])
+    assert np.array_equal(values[0][0], values[1][0])
+    assert np.allclose(values[0][1], values[1][1], rtol=1e-12, atol=1e-12)
+    tire, car = paper_tire(), paper_quarter_car()
+    problem = BrakingProblem(v0=20.0, slope_deg=-5.0)
+    t = TranscriptionOptions(nodes=30)
+    results = [
+        BrakingSolver(tire, transcription=t, solver=SolverOptions(jit=jit)).solve(
+            problem, tire=tire, car=car
+        )
+        for jit in (False, True)
+    ]
+    assert results[0].success and results[1].success
+    assert results[1].iterations == results[0].iterations
+    assert results[1].stopping_distance_m == pytest.approx(
+        results[0].stopping_distance_m, rel=1e-12
+    )
+    lam_p = [r.nlp.lam_p for r in results]
+    assert np.any(lam_p[0] != 0) and np.allclose(lam_p[1], lam_p[0], rtol=1e-8, atol=1e-12)
+
+
 def _small_case(seed: int):
     """(parts, x, P, lam_f, lam_g) of a 3-interval braking NLP at random x and lam_g."""
     tire, car = paper_tire(), paper_quarter_car()
@@ -135,6 +174,29 @@ def test_an_entry_of_w_shifted_by_a_parameter_is_refused():
         selection(ca.vertcat(w[0] + p, w[1]), w)
     index, _ = selection(ca.vertcat(p, w[1]), w)  # an entry of p alone is an offset
     assert index.tolist() == [-1, 1]
+
+
+@pytest.mark.parametrize("value", ["yes", 1, None])
+def test_jit_constraints_takes_true_or_false(value):
+    with pytest.raises(ParameterError, match=r"jit_constraints = .*must be True or False"):
+        SolverOptions(jit_constraints=value)
+
+
+def test_the_constraints_stay_in_the_vm_where_asked_or_expanded(monkeypatch):
+    """jit_constraints=False and expand=True keep g on the block as given; the default
+    takes the compiled residual (an External of the block's name)."""
+    from ocp.core.solve import nlp_and_options
+    from ocp.core.structured import BlockNlp
+
+    parts, *_ = _small_case(3)
+    seen, original = [], BlockNlp.nlp
+    monkeypatch.setattr(BlockNlp, "nlp", lambda self, block=None: seen.append(block)
+                        or original(self, block))  # fmt: skip
+    for options in (SolverOptions(jit_constraints=False), SolverOptions(expand=True),
+                    SolverOptions(jit=False), SolverOptions(jit=True)):  # fmt: skip
+        nlp_and_options(options, parts)
+    assert all(block is None or not block.is_a("External") for block in seen[:3])
+    assert seen[3].is_a("External") and seen[3].name() == parts.block.name()
 
 
 @pytest.mark.parametrize("value", ["yes", 1, None])
@@ -174,12 +236,14 @@ def test_a_later_process_loads_the_compiled_derivatives_from_the_manifest(monkey
     monkeypatch.setattr(structured, "PIECE_INSTRUCTIONS", hess_vm.n_instructions() // 2 + 1)
     rng = np.random.default_rng(1)
     inputs = [rng.uniform(0.2, 1.0, hess_vm.sparsity_in(i).shape) for i in range(hess_vm.n_in())]
+    block_inputs = [rng.uniform(0.2, 1.0, block.sparsity_in(i).shape) for i in range(block.n_in())]
 
     def values(functions):
-        jac, hess, J_sp, H_sp = functions
+        jac, hess, J_sp, H_sp, residual = functions
         res, nz = jac(*inputs[:-1])
         return [np.asarray(res), np.asarray(nz), np.asarray(hess(*inputs)),
-                J_sp.serialize(), H_sp.serialize()]  # fmt: skip
+                J_sp.serialize(), H_sp.serialize(),
+                np.asarray(residual.call(block_inputs)[0])]  # fmt: skip
 
     def fresh():
         monkeypatch.setattr(structured, "_BLOCKS", keyed_cache("test_manifest"))
@@ -197,7 +261,9 @@ def test_a_later_process_loads_the_compiled_derivatives_from_the_manifest(monkey
     # a garbled manifest: built again, and the manifest written again
     manifest.write_text("{not json")
     assert all(np.array_equal(a, b) for a, b in zip(values(fresh()), built, strict=True))
-    assert len(builds) == 1 and json.loads(manifest.read_text())["format"] == 1
+    assert built[-1].tolist() == np.asarray(block.call(block_inputs)[0]).tolist()
+    assert len(builds) == 1
+    assert json.loads(manifest.read_text())["format"] == structured.MANIFEST_FORMAT
     # a library it names fails its digest: built again (and the library rebuilt)
     library = cache / json.loads(manifest.read_text())["hess"][0][0]
     damaged = library.with_name("damaged")

@@ -21,7 +21,7 @@ What it takes from other packages
 ---------------------------------
 - :mod:`ocp.core`: the solver's and the transcription's options and
   :data:`~ocp.core.options.MAX_NODES` (:mod:`ocp.core.options`), the
-  IPOPT settings and statuses (:func:`ocp.core.solve.nlpsol_options`,
+  IPOPT settings and statuses (:func:`ocp.core.solve.nlp_and_options`,
   :data:`~ocp.core.solve.SOLVED`), the mesh and the Radau interval
   (:mod:`ocp.core.transcription`), the NLP's layout and the structured
   derivatives (:mod:`ocp.core.structured`), the per-solve limits, the

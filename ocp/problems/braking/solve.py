@@ -26,7 +26,7 @@ from tmeasy_sym.sim.simulation import structure_key
 from ...core.blas import limit_threads
 from ...core.limits import StopRule
 from ...core.options import SolverOptions, TranscriptionOptions
-from ...core.solve import SOLVED, nlpsol_options
+from ...core.solve import SOLVED, nlp_and_options
 from ...core.transcription import collocation_times, mesh
 from .guess import initial_guess
 from .model import torque_function
@@ -98,11 +98,11 @@ class BrakingSolver:
         parts, self.layout, self.n_eq = build_parts(
             tire, self.rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty, friction
         )
-        nlp = parts.nlp()
+        nlp, opts = nlp_and_options(self.options, parts)
         self.n_g = nlp["g"].size1()
         limit_threads(self.options.blas_threads)
         self.stop_rule = StopRule("braking_limits")
-        opts = {**nlpsol_options(self.options, parts), "iteration_callback": self.stop_rule}
+        opts["iteration_callback"] = self.stop_rule
         self.solver = ca.nlpsol("braking", "ipopt", nlp, opts)
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading

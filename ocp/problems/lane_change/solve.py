@@ -105,7 +105,7 @@ import numpy as np
 from ocp.core.blas import limit_threads
 from ocp.core.limits import TIME_BUDGET, V0_MAX, V0_MIN, Budget, StopRule, check_time_budget
 from ocp.core.options import MAX_NODES, SolverOptions
-from ocp.core.solve import SOLVED, nlpsol_options
+from ocp.core.solve import SOLVED, nlp_and_options
 from ocp.core.two_track import (
     nlp_layout,
     numeric_vehicle,
@@ -225,9 +225,10 @@ class LaneChangeSolver:
 
         def build(polished: bool):
             options = polish(solver) if polished else solver
-            opts = {**nlpsol_options(options, parts), "iteration_callback": self.rules[polished]}
+            solver_nlp, opts = nlp_and_options(options, parts)
+            opts["iteration_callback"] = self.rules[polished]
             name = "lane_change_polished" if polished else "lane_change"
-            return ca.nlpsol(name, "ipopt", nlp, opts)
+            return ca.nlpsol(name, "ipopt", solver_nlp, opts)
 
         self.solver = build(False)
         self._polish = lambda: build(True)

@@ -42,7 +42,7 @@ from tmeasy_sym.sim.simulation import structure_key
 from ...core.blas import limit_threads
 from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
 from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
-from ...core.solve import SOLVED, nlpsol_options
+from ...core.solve import SOLVED, nlp_and_options
 from ...core.transcription import collocation_times, mesh
 from ...core.two_track import (
     NX,
@@ -103,13 +103,13 @@ class VehicleBrakingSolver:
         parts, self.layout, self.n_eq = build_parts(
             tire, path, t.nodes, t.degree, t.mesh_grading, t.control_penalty
         )
-        nlp = parts.nlp()
+        nlp, opts = nlp_and_options(solver, parts)
         self.n_g = nlp["g"].size1()
         limit_threads(solver.blas_threads)
         # IPOPT's iteration callback: a solve's wall-time limit (ocp.core.limits; it only counts
         # without one)
         self.stop_rule = StopRule("two_track_limits")
-        opts = {**nlpsol_options(solver, parts), "iteration_callback": self.stop_rule}
+        opts["iteration_callback"] = self.stop_rule
         self.solver = ca.nlpsol("two_track_braking", "ipopt", nlp, opts)
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
