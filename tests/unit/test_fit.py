@@ -331,6 +331,28 @@ def test_a_chrono8_fit_holds_each_transition_on_one_side_of_its_switch():
         assert max(result.rms_percent_of_peak[q]["pure"].values()) < 7.0
 
 
+def test_one_nlp_holds_a_load_on_either_side_as_two_solves_do():
+    """FitNlp's sides are its parameters: run with +1 and -1 at a load of the Sedan
+    file's data, it gives what a solve built for each side gives, bit for bit (the held
+    restart builds one NLP for all its candidates)."""
+    from tmeasy_sym.fit.fit import _base_tire, _data, template_tire
+    from tmeasy_sym.fit.model import CHARACTERISTIC, RULE_LOADS
+    from tmeasy_sym.fit.solve import FitNlp, residual_layout, solve
+
+    data = _data(SEDAN, None, 0.0)
+    template = template_tire(data, _base_tire("paper"), "chrono8")
+    res, lo_hi = residual_layout(data), template.load_range
+    rule_loads = [float(Fz) for Fz in np.linspace(*lo_hi, RULE_LOADS)]
+    chars, forces, load = list(CHARACTERISTIC), ["Fx", "Fy"], float(data.loads[1])
+    nlp = FitNlp(template, chars, data, res, rule_loads, forces, held_loads=[load])
+    for side in (1, -1):
+        shared = nlp.run(sides=[side], required=False)
+        alone = solve(template, chars, data, res, rule_loads, forces, required=False,
+                      branches=((load, side),))  # fmt: skip
+        assert np.array_equal(shared.z, alone.z) and shared.iterations == alone.iterations
+        assert shared.active == alone.active
+
+
 def test_compiled_rows_give_the_fit_of_the_virtual_machine(tmp_path):
     """The row Functions compiled to C (tmeasy_sym.fit.kernels) do the VM's operations in
     its order: the same fit, value for value, stage for stage."""

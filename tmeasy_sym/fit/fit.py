@@ -36,6 +36,7 @@ from .output import table_lines
 from .solve import (
     Z_MAX,
     Z_MIN,
+    FitNlp,
     active_rules_at,
     jacobian_at,
     residual_layout,
@@ -439,13 +440,21 @@ def _held_transitions(tire, chars, data, res, rule_loads, forces, jit):
     flips = [i for i in np.argsort(nearest, kind="stable")[:FLIPS] if nearest[i] < NEAR_SWITCH]
     candidates = [sides] + [np.where(np.arange(sides.size) == i, -sides, sides) for i in flips]
     best, last, iterations, solve_time = None, None, 0, 0.0
+    nlp = FitNlp(
+        tire,
+        chars,
+        data,
+        res,
+        rule_loads,
+        forces,
+        held_loads=loads,
+        max_iter=HELD_MAX_ITER,
+        jit=jit,
+    )  # fmt: skip  (one NLP, the sides its p)
     for held in candidates:
         branches = tuple((Fz, int(side)) for Fz, side in zip(loads, held, strict=True))
         try:
-            sol = solve(
-                tire, chars, data, res, rule_loads, forces, branches=branches,
-                max_iter=HELD_MAX_ITER, jit=jit,
-            )  # fmt: skip
+            sol = nlp.run(sides=[side for _, side in branches])
         except SolverError as error:
             iterations, solve_time = iterations + error.iterations, solve_time + error.solve_time_s
             last = error

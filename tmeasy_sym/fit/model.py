@@ -127,22 +127,30 @@ def _margins(template: TireParameters, names, z, Fz) -> list:
     ]
 
 
-def branch_rules(template: TireParameters, names, z, branches) -> tuple[list, list[str]]:
+def branch_rules(template: TireParameters, names, z, loads, sides) -> list:
     """Constraints g >= 0 that hold the transition on one side of its switch in every
-    direction (:func:`transition_margins`) at each load of ``branches``.
+    direction (:func:`transition_margins`) at each of ``loads``.
 
-    ``branches``: (load [N], side) with side +1 (the two parabolas) or -1 (the cubic
-    fallback); the expressions are side*margin, bounded below by MARGIN as the rules are.
+    ``sides``: per load +1 (the two parabolas) or -1 (the cubic fallback), numbers or
+    a symbol (the NLP's parameters: one NLP for either side); the expressions are
+    side*margin, bounded below by MARGIN as the rules are.  Their labels:
+    :func:`branch_labels`.
     """
-    g, labels = [], []
-    for Fz, side in branches:
-        margins = transition_margins(template, names, z, Fz)
-        g += [side * m for m in margins]
+    g = []
+    for k, Fz in enumerate(loads):
+        g += [sides[k] * m for m in transition_margins(template, names, z, Fz)]
+    return g
+
+
+def branch_labels(loads, sides) -> list[str]:
+    """The labels of :func:`branch_rules` at the numeric ``sides``."""
+    labels = []
+    for Fz, side in zip(loads, sides, strict=True):
         shape = "the two parabolas join before sS" if side > 0 else "the cubic fallback"
         labels += [
             f"transition: {shape} at Fz = {Fz:.6g} N, phi = {a:.3g} deg" for a in np.degrees(_PHI)
         ]
-    return g, labels
+    return labels
 
 
 def rule_expressions(template: TireParameters, names, z, loads) -> tuple[list, list[str]]:

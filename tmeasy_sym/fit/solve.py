@@ -13,7 +13,14 @@ from ..model.moments import dynamic_radius, static_deflection
 from ..params.parameters import TireParameters
 from .data import QUANTITIES, FitData
 from .kernels import row_kernel
-from .model import MARGIN, branch_rules, point_function, rule_expressions, scaled_values
+from .model import (
+    MARGIN,
+    branch_labels,
+    branch_rules,
+    point_function,
+    rule_expressions,
+    scaled_values,
+)
 
 #: IPOPT's options of a fit.
 IPOPT_OPTIONS = {
@@ -278,91 +285,134 @@ def solve(
     IPOPT's success (a kink of the model at the optimum) is returned with its
     status; else, and at an infeasible point, it raises.
 
+    One :class:`FitNlp` built and run once; :class:`FitNlp` runs one NLP for several
+    sides of the same held loads.
+
     Raises
     ------
     SolverError
         IPOPT did not converge; the message holds its status.
     """
-    nz = len(names)
-    residuals, jacobian, radius_target, *more = residual_function(
-        template, names, data, res, quantities, second=exact, jit=jit
-    )
-    zs = ca.SX.sym("z", nz)
-    gs, labels = rule_expressions(template, names, zs, rule_loads)
-    held, held_labels = branch_rules(template, names, zs, branches)
-    gs, labels = ca.vertcat(*gs, *held), labels + held_labels
-    lam_g = ca.SX.sym("lam_g", gs.numel())
-    rules = ca.Function("fit_rules", [zs], [gs])
-    curvature = ca.Function(
-        "fit_rule_curvature", [zs, lam_g], [ca.triu(ca.hessian(ca.dot(lam_g, gs), zs)[0])]
-    )
-    z = ca.MX.sym("z", nz)
-    r, J = jacobian(z)
-    lam_f, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", gs.numel())
-    gauss_newton = ca.Function(  # J^T J of the residuals and the exact curvature of the rules
-        "gauss_newton",
-        [z, ca.MX.sym("p", 0), lam_f, lam],
-        [ca.triu(lam_f * (ca.mtimes(J.T, J) + (more[0](z) if exact else 0))) + curvature(z, lam)],
-        ["x", "p", "lam_f", "lam_g"],
-        ["hess_gamma_x_x"],
-    )
-    gradient = ca.Function(  # J^T r, from the rows' gradients rather than reverse AD
-        "fit_gradient",
-        [z, ca.MX.sym("p", 0)],
-        [0.5 * ca.dot(r, r), ca.mtimes(J.T, r)],
-        ["x", "p"],
-        ["f", "grad_f_x"],
-    )
-    r_only = residuals(z)[0]
-    nlp = {"x": z, "f": 0.5 * ca.dot(r_only, r_only), "g": rules(z)}
-    options = {**IPOPT_OPTIONS, "hess_lag": gauss_newton, "grad_f": gradient}
-    if max_iter is not None:
-        options["ipopt.max_iter"] = max_iter
-    if not exact:
-        # the force stage: with the monotone barrier update IPOPT ends the mf_185 file in a
-        # local optimum (objective 240.75) from every start tried, the adaptive one reaches
-        # 239.16, and in fewer iterations on the other files (docs/model/fit.md#problem)
-        options["ipopt.mu_strategy"] = "adaptive"
-    solver = ca.nlpsol("tmeasy_fit", "ipopt", nlp, options)
-    started = time.perf_counter()
-    sol = solver(
-        x0=np.ones(nz) if x0 is None else x0,
-        lbx=np.full(nz, Z_MIN),
-        ubx=np.full(nz, Z_MAX),
-        lbg=np.full(gs.numel(), MARGIN),
-        ubg=np.full(gs.numel(), np.inf),
-    )
-    elapsed = time.perf_counter() - started
-    stats = solver.stats()
-    zo = np.asarray(sol["x"]).ravel()
-    rv, M = (np.asarray(v) for v in residuals(zo))
-    gv = np.asarray(rules(zo)).ravel()
-    # IPOPT relaxes the bounds by its bound_relax_factor (1e-8): the rules hold to that
-    feasible = bool(np.all(gv >= MARGIN - FEASIBLE_TOL))
-    if not stats["success"] and (required or not feasible):
-        raise SolverError(
-            f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations",
+    loads = [Fz for Fz, _ in branches]
+    nlp = FitNlp(template, names, data, res, rule_loads, quantities, exact=exact,
+                 held_loads=loads, max_iter=max_iter, jit=jit)  # fmt: skip
+    return nlp.run(x0=x0, sides=[side for _, side in branches], required=required)
+
+
+class FitNlp:
+    """The NLP of :func:`solve`, built once: the held transitions' sides (+1 or -1 per
+    load of ``held_loads``) are its parameters, so the solves of a fit that hold the
+    same loads on other sides (:func:`tmeasy_sym.fit.fit._held_transitions`) share its
+    rows, rules, their curvature and IPOPT's set-up."""
+
+    def __init__(
+        self,
+        template,
+        names,
+        data: FitData,
+        res: Residuals,
+        rule_loads,
+        quantities,
+        *,
+        exact: bool = False,
+        held_loads=(),
+        max_iter: int | None = None,
+        jit=False,
+    ) -> None:
+        nz = len(names)
+        self.names, self.template = names, template
+        residuals, jacobian, self.radius_target, *more = residual_function(
+            template, names, data, res, quantities, second=exact, jit=jit
+        )
+        zs, sides = ca.SX.sym("z", nz), ca.SX.sym("sides", len(held_loads))
+        gs, labels = rule_expressions(template, names, zs, rule_loads)
+        held = branch_rules(template, names, zs, held_loads, sides)
+        gs, self.rule_labels = ca.vertcat(*gs, *held), labels
+        self.held_loads = list(held_loads)
+        lam_g = ca.SX.sym("lam_g", gs.numel())
+        self.rules = ca.Function("fit_rules", [zs, sides], [gs])
+        curvature = ca.Function(
+            "fit_rule_curvature",
+            [zs, sides, lam_g],
+            [ca.triu(ca.hessian(ca.dot(lam_g, gs), zs)[0])],
+        )
+        z, p = ca.MX.sym("z", nz), ca.MX.sym("p", len(held_loads))
+        r, J = jacobian(z)
+        lam_f, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", gs.numel())
+        gauss_newton = ca.Function(  # J^T J of the residuals and the exact curvature of the rules
+            "gauss_newton",
+            [z, p, lam_f, lam],
+            [ca.triu(lam_f * (ca.mtimes(J.T, J) + (more[0](z) if exact else 0)))
+             + curvature(z, p, lam)],
+            ["x", "p", "lam_f", "lam_g"],
+            ["hess_gamma_x_x"],
+        )  # fmt: skip
+        gradient = ca.Function(  # J^T r, from the rows' gradients rather than reverse AD
+            "fit_gradient",
+            [z, p],
+            [0.5 * ca.dot(r, r), ca.mtimes(J.T, r)],
+            ["x", "p"],
+            ["f", "grad_f_x"],
+        )
+        r_only = residuals(z)[0]
+        nlp = {"x": z, "p": p, "f": 0.5 * ca.dot(r_only, r_only), "g": self.rules(z, p)}
+        options = {**IPOPT_OPTIONS, "hess_lag": gauss_newton, "grad_f": gradient}
+        if max_iter is not None:
+            options["ipopt.max_iter"] = max_iter
+        if not exact:
+            # the force stage: with the monotone barrier update IPOPT ends the mf_185 file in
+            # a local optimum (objective 240.75) from every start tried, the adaptive one
+            # reaches 239.16, and in fewer iterations on the other files
+            # (docs/model/fit.md#problem)
+            options["ipopt.mu_strategy"] = "adaptive"
+        self.solver = ca.nlpsol("tmeasy_fit", "ipopt", nlp, options)
+        self.residuals = residuals
+
+    def run(self, *, x0=None, sides=(), required: bool = True) -> Solution:
+        """One solve from ``x0`` with the held loads on ``sides`` (see :func:`solve`)."""
+        nz, n_g = len(self.names), self.rules.size1_out(0)
+        started = time.perf_counter()
+        sol = self.solver(
+            x0=np.ones(nz) if x0 is None else x0,
+            p=np.asarray(sides, dtype=float),
+            lbx=np.full(nz, Z_MIN),
+            ubx=np.full(nz, Z_MAX),
+            lbg=np.full(n_g, MARGIN),
+            ubg=np.full(n_g, np.inf),
+        )
+        elapsed = time.perf_counter() - started
+        stats = self.solver.stats()
+        zo = np.asarray(sol["x"]).ravel()
+        rv, M = (np.asarray(v) for v in self.residuals(zo))
+        gv = np.asarray(self.rules(zo, np.asarray(sides, dtype=float))).ravel()
+        # IPOPT relaxes the bounds by its bound_relax_factor (1e-8): the rules hold to that
+        feasible = bool(np.all(gv >= MARGIN - FEASIBLE_TOL))
+        if not stats["success"] and (required or not feasible):
+            raise SolverError(
+                f"IPOPT: {stats['return_status']} after {stats['iter_count']} iterations",
+                iterations=int(stats["iter_count"]),
+                solve_time_s=elapsed,
+            )
+        labels = self.rule_labels + branch_labels(self.held_loads, sides)
+        active = [lab for lab, val in zip(labels, gv, strict=True) if val < 10 * MARGIN]
+        names = self.names
+        return Solution(
+            z=zo,
+            residual=rv.ravel(),
+            jacobian=None,
+            model={"Fx": M[0], "Fy": M[1], "Mz": M[2]},
             iterations=int(stats["iter_count"]),
             solve_time_s=elapsed,
+            status=stats["return_status"],
+            active=active,
+            radius_target=self.radius_target,
+            at_bounds=[
+                n
+                for n, v in zip(names, zo, strict=True)
+                if not Z_MIN * AT_BOUND < v < Z_MAX / AT_BOUND
+            ],
+            start={n: float(getattr(self.template, n)) for n in names},
         )
-    active = [lab for lab, val in zip(labels, gv, strict=True) if val < 10 * MARGIN]
-    return Solution(
-        z=zo,
-        residual=rv.ravel(),
-        jacobian=None,
-        model={"Fx": M[0], "Fy": M[1], "Mz": M[2]},
-        iterations=int(stats["iter_count"]),
-        solve_time_s=elapsed,
-        status=stats["return_status"],
-        active=active,
-        radius_target=radius_target,
-        at_bounds=[
-            n
-            for n, v in zip(names, zo, strict=True)
-            if not Z_MIN * AT_BOUND < v < Z_MAX / AT_BOUND
-        ],
-        start={n: float(getattr(template, n)) for n in names},
-    )
 
 
 def active_rules_at(tire, names, rule_loads, branches=()) -> tuple[list[str], np.ndarray]:
@@ -370,8 +420,9 @@ def active_rules_at(tire, names, rule_loads, branches=()) -> tuple[list[str], np
     their gradients in the scaled ``names`` (rows)."""
     zs = ca.SX.sym("z", len(names))
     g, labels = rule_expressions(tire, names, zs, rule_loads)
-    held, held_labels = branch_rules(tire, names, zs, branches)
-    g, labels = ca.vertcat(*g, *held), labels + held_labels
+    loads, sides = [Fz for Fz, _ in branches], [side for _, side in branches]
+    held = branch_rules(tire, names, zs, loads, sides)
+    g, labels = ca.vertcat(*g, *held), labels + branch_labels(loads, sides)
     gv, A = (
         np.asarray(v)
         for v in ca.Function("fit_rules_at", [zs], [g, ca.jacobian(g, zs)])(np.ones(len(names)))
