@@ -91,8 +91,8 @@ PIECE_INSTRUCTIONS = 100_000
 LARGE_SOURCE_BYTES = 1_000_000
 #: The block's residual with its reverse derivative is compiled where they have at most
 #: this many instructions: the quarter car's 616 + 1,900; the two-track's 6,165 + 19,075
-#: (600 kB of C, with its forward derivative 24 s at -O2 on a cold cache, beside 20 s of
-#: its derivatives' pieces at -O0) stays in CasADi's virtual machine.
+#: (600 kB of C; with its forward derivative too, 983 kB, it took 24 s at -O2 on a cold
+#: cache, beside 20 s for its derivatives' pieces at -O0) stays in CasADi's VM.
 RESIDUAL_INSTRUCTIONS = 10_000
 #: Environment variable naming the optimization level of large sources.
 LARGE_LEVEL_ENV = "TMEASY_LARGE_KERNEL_LEVEL"
@@ -278,8 +278,8 @@ def gather(parts: BlockNlp) -> tuple[list[int], np.ndarray, ca.MX, list]:
 
 class BlockFunctions(NamedTuple):
     """What :func:`block_functions` gives: ``jac``, ``hess``, their local sparsities and
-    ``residual``, the block itself (compiled, with its first derivatives, where ``jit``
-    compiles; else the block as given)."""
+    ``residual``, the block itself (compiled, with its reverse derivative, where ``jit``
+    compiles and it is small enough; else the block as given)."""
 
     jac: ca.Function
     hess: ca.Function
@@ -464,11 +464,9 @@ def _compiled(jac: ca.Function, hess: ca.Function, residual: ca.Function, what: 
     """
     level = large_kernel_level()
     parts = pieces(hess, PIECE_INSTRUCTIONS)
-    res_entries = [None]
-    if residual.n_instructions() + residual.reverse(1).n_instructions() <= RESIDUAL_INSTRUCTIONS:
-        (residual,), res_entries = _libraries(
-            [residual], f"{what}: residual", level, [[residual.reverse(1)]]
-        )
+    res_entries, reverse = [None], residual.reverse(1)
+    if residual.n_instructions() + reverse.n_instructions() <= RESIDUAL_INSTRUCTIONS:
+        (residual,), res_entries = _libraries([residual], f"{what}: residual", level, [[reverse]])
     (jac,), jac_entries = _libraries([jac], f"{what}: Jacobian", level)
     loaded, hess_entries = _libraries(parts, f"{what}: Hessian", level)
     hess = _joined(loaded, hess.name(), hess.name_out(0))
