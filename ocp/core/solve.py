@@ -31,12 +31,6 @@ from .transcription import Transcription
 SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
-def nlpsol_options(options: SolverOptions, parts: BlockNlp) -> dict:
-    """``nlpsol``'s options: IPOPT's, and the derivatives ``options.derivatives`` asks for
-    (:func:`nlp_and_options` without the NLP)."""
-    return nlp_and_options(options, parts)[1]
-
-
 def nlp_and_options(options: SolverOptions, parts: BlockNlp) -> tuple[dict, dict]:
     """The NLP ``{x, p, f, g}`` and ``nlpsol``'s options for ``parts``.
 
