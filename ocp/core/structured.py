@@ -550,12 +550,6 @@ def scatter(shape, rows, cols, sources, weights, n_sources: int):
     return sp, ca.DM(A_sp, summed)
 
 
-def structured_functions(parts: BlockNlp, *, map_mode: str = "serial", jit: bool | str = False):
-    """``{"jac_g": ..., "hess_lag": ...}`` for ``nlpsol``'s options, from ``parts``
-    (:func:`structured_nlp` without the residual)."""
-    return structured_nlp(parts, map_mode=map_mode, jit=jit)[0]
-
-
 def structured_nlp(parts: BlockNlp, *, map_mode: str = "serial", jit: bool | str = False):
     """``({"jac_g": ..., "hess_lag": ...}, residual)``: nlpsol's options from ``parts``,
     and the block's residual Function (compiled where ``jit`` compiles:

@@ -11,7 +11,7 @@ import pytest
 
 from ocp.core import structured
 from ocp.core.options import SolverOptions, TranscriptionOptions
-from ocp.core.structured import BlockNlp, selection, structured_functions
+from ocp.core.structured import BlockNlp, selection, structured_nlp
 from ocp.problems.braking.problem import BrakingProblem, parameter_vector
 from ocp.problems.braking.solve import BrakingSolver
 from ocp.problems.braking.transcription import build_parts
@@ -33,7 +33,7 @@ def _relative(a, b) -> float:
 
 def _compare(parts: BlockNlp, x, P, lam_f, lam_g, **options) -> None:
     jac_ref, hess_ref = _reference(parts.nlp())
-    ours = structured_functions(parts, **options)
+    ours, _ = structured_nlp(parts, **options)
     g, J = ours["jac_g"](x, P)
     g_ref, J_ref = jac_ref(x, P)
     assert _relative(g, g_ref) <= 1e-10

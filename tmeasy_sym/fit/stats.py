@@ -87,9 +87,10 @@ def identification(
     J = np.asarray(J, dtype=float)
     r = np.asarray(r, dtype=float)
     n = J.shape[1]
-    bad = _unidentifiable(J, tol)
-    bad_names = {names[j] for j in bad}
-    W = _steps(J, r, _null_space(active, n), tol)  # free estimate: delta = W xi
+    _, S, Vt = np.linalg.svd(J, full_matrices=False)
+    bad_names = {names[j] for j in _unidentifiable(S, Vt, tol)}
+    floor = tol * S[0]  # the smallest singular value a determined direction has
+    W = _steps(J, r, _null_space(active, n), floor)  # free estimate: delta = W xi
     cov = W @ W.T
     box = _near_box(W, lower, upper)
     if box is not None:  # the draws' change of the covariance, with the free draws as the
@@ -113,7 +114,7 @@ def identification(
     if at_bounds and box is not None:
         held = np.eye(n)[[names.index(name) for name in at_bounds]]
         rules = np.zeros((0, n)) if active is None else np.asarray(active, float).reshape(-1, n)
-        Wh = _steps(J, r, _null_space(np.vstack([rules, held]), n), tol)
+        Wh = _steps(J, r, _null_space(np.vstack([rules, held]), n), floor)
         sdh = np.sqrt(np.maximum(np.einsum("ij,ij->i", Wh, Wh), 0.0))
         conditional = {
             name: float(sdh[j] * abs(p0[j]))
@@ -121,14 +122,14 @@ def identification(
             if name not in at_bounds and stderr[name]
             and stderr[name] > CONDITIONAL * sdh[j] * abs(p0[j])
         }  # fmt: skip
-    S = [float(v) for v in np.linalg.svd(J, compute_uv=False)]
-    return Identification(stderr, correlated, sorted(bad_names), S, conditional)
+    singular = [float(v) for v in S]
+    return Identification(stderr, correlated, sorted(bad_names), singular, conditional)
 
 
-def _unidentifiable(J: np.ndarray, tol: float) -> list[int]:
-    """The columns whose unit vector lies more than half in the directions J leaves
-    undetermined (a norm: it does not depend on the basis SVD picks among equal values)."""
-    _, S, Vt = np.linalg.svd(J, full_matrices=False)
+def _unidentifiable(S: np.ndarray, Vt: np.ndarray, tol: float) -> list[int]:
+    """The columns whose unit vector lies more than half in the directions J = U S Vt
+    leaves undetermined (a norm: it does not depend on the basis SVD picks among equal
+    values)."""
     weak = Vt[S <= tol * S[0]]
     return list(np.flatnonzero(np.linalg.norm(weak.T, axis=1) > 0.5)) if weak.size else []
 
@@ -143,16 +144,15 @@ def _null_space(A, n: int) -> np.ndarray:
     return VAt[rank:].T
 
 
-def _steps(J: np.ndarray, r: np.ndarray, N: np.ndarray, tol: float) -> np.ndarray:
+def _steps(J: np.ndarray, r: np.ndarray, N: np.ndarray, floor: float) -> np.ndarray:
     """W with the free estimate's step delta = W xi, xi standard normal: in the null space
-    N, the determined directions only, scaled by s / singular value."""
-    m = J.shape[0]
-    s2 = float(r @ r) / max(m - N.shape[1], 1)
+    N, the directions with a singular value above ``floor`` only, scaled by s / singular
+    value."""
+    s2 = float(r @ r) / max(J.shape[0] - N.shape[1], 1)
     if not N.shape[1]:
         return np.zeros((J.shape[1], 0))
-    S1 = np.linalg.svd(J, compute_uv=False)[0]
     _, SN, VNt = np.linalg.svd(J @ N, full_matrices=False)
-    keep = SN > tol * S1
+    keep = SN > floor
     return (N @ VNt[keep].T) * (np.sqrt(s2) / SN[keep])
 
 
