@@ -163,11 +163,13 @@ def parameter_names(parameters) -> tuple[str, ...]:
 
     Parameters
     ----------
-    parameters : TireParameters, or a car (QuarterCarParameters or its class)
+    parameters : TireParameters, a car (QuarterCarParameters or its class) or a vehicle
         A tire: its structure decides which values are entries (``None``
         fields are not), the order of :func:`tire_vector`.  A car (an
         instance or the class): the order of :func:`car_vector` (for the
-        quarter car ``("m", "Theta", "r", "g", "dN")``).
+        quarter car ``("m", "Theta", "r", "g", "dN")``).  A two-track
+        vehicle (:func:`load_vehicle`, or its class): the order of
+        :func:`vehicle_vector`, the two-track Functions' ``p_vehicle``.
 
     Returns
     -------
@@ -178,10 +180,13 @@ def parameter_names(parameters) -> tuple[str, ...]:
 
     from .params.layout import TireStructure, car_layout, tire_layout
     from .params.parameters import TireParameters
+    from .params.vehicles import TwoTrackParameters, vehicle_layout
 
     if isinstance(parameters, (TireParameters, TireStructure)):
         return tire_layout(parameters).names
     car_class = parameters if isinstance(parameters, type) else type(parameters)
+    if car_class is TwoTrackParameters:  # its vector leaves out the name, source and tire
+        return vehicle_layout().names
     if not is_dataclass(car_class):
         from .errors import ParameterError
 

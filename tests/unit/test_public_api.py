@@ -78,6 +78,17 @@ def test_parameter_names_give_the_order_of_the_car_vector():
         tm.parameter_names("paper")
 
 
+def test_parameter_names_give_the_order_of_the_vehicle_vector():
+    """A two-track vehicle's names are those of p_vehicle (not its name, source, tire)."""
+    vehicle = tm.load_vehicle("hmmwv")
+    names = tm.parameter_names(vehicle)
+    assert names == tm.parameter_names(type(vehicle))
+    assert not {"name", "source", "tire"} & set(names)
+    np.testing.assert_array_equal(tm.vehicle_vector(vehicle), [getattr(vehicle, n) for n in names])
+    f = tm.two_track_function(tm.load_tire("hmmwv"), brake="torque")
+    assert f.numel_in("p_vehicle") == len(names)
+
+
 def test_the_readme_workflow_through_the_face_only():
     tire, car = tm.paper_tire(), tm.paper_quarter_car()
     F = tm.quarter_car_function(tire)
