@@ -2,8 +2,9 @@
 
 Describe a problem with :class:`OptimalControlProblem` (:class:`State`,
 :class:`Control`, :class:`Constraint`, :class:`EndTime`, :class:`Cost`, the
-stand-still :class:`SlipVariable`), make its model from any named CasADi
-Function with :func:`model_function`, transcribe it (Radau IIA,
+stand-still :class:`SlipVariable`; algebraic states for a DAE model), make
+its model from any named CasADi Function with :func:`model_function`,
+transcribe it (Radau IIA,
 :class:`Transcription`) and solve it with :class:`CoreSolver` (IPOPT, MUMPS)
 from a :class:`Guess`.  A scale, a bound, a start or end value and the end
 time may be a number, a parameter's name or a Function of p

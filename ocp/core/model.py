@@ -27,8 +27,15 @@ def model_function(
     parameters: Mapping[str, Sequence[str]],
     fixed: Mapping[str, float] | None = None,
     outputs: Sequence[str] = (),
+    algebraic: str | None = None,
+    residual: str | None = None,
 ) -> tuple[ca.Function, tuple[str, ...]]:
     """``(model, parameter_names)``: ``function`` as ``(x, u, p) -> (xdot, outputs...)``.
+
+    With ``algebraic`` and ``residual`` (a DAE, such as
+    :func:`tmeasy_sym.two_track_function`'s ``z`` and ``alg``) the model is
+    ``(x, z, u, p) -> (xdot, alg, outputs...)``, for a problem with
+    algebraic states (:class:`ocp.core.problem.OptimalControlProblem`).
 
     Parameters
     ----------
@@ -47,6 +54,9 @@ def model_function(
         Inputs held at a number (``{"TB": 0.0}``: no brake torque).
     outputs : sequence of str
         Further outputs to keep (``"Fx"``, ``"sxN"``).
+    algebraic, residual : str, optional
+        The input that is the vector of algebraic states z and the output
+        that is their residual (both or neither).
 
     Notes
     -----
@@ -63,7 +73,10 @@ def model_function(
     """
     fixed = dict(fixed or {})
     names_in = function.name_in()
-    mapped = [state, *controls, *parameters, *fixed]
+    if (algebraic is None) != (residual is None):
+        rule = "algebraic and residual go together (a DAE's z input and alg output)"
+        raise ParameterError("algebraic", algebraic, rule)
+    mapped = [state, *([algebraic] if algebraic else []), *controls, *parameters, *fixed]
     for name in mapped:
         if name not in names_in:
             raise ParameterError("model input", name, f"must be one of {names_in}")
@@ -72,7 +85,7 @@ def model_function(
     missing = [n for n in names_in if n not in mapped]
     if missing:
         raise ParameterError("model inputs", missing, "must be mapped (state, controls, ...)")
-    for name in (derivative, *outputs):
+    for name in (derivative, *([residual] if residual else []), *outputs):
         if name not in function.name_out():
             raise ParameterError("model output", name, f"must be one of {function.name_out()}")
     x = ca.SX.sym("x", function.numel_in(state))
@@ -96,12 +109,27 @@ def model_function(
         n = function.numel_in(name)
         args[name], at = p[at : at + n], at + n
     args.update({name: float(value) for name, value in fixed.items()})
+    if algebraic is None:
+        out = function.call(args)
+        model = ca.Function(
+            f"{function.name()}_xup",
+            [x, u, p],
+            [out[derivative], *(out[n] for n in outputs)],
+            ["x", "u", "p"],
+            ["xdot", *outputs],
+        )
+        return model, tuple(names)
+    z = ca.SX.sym("z", function.numel_in(algebraic))
+    args[algebraic] = z
     out = function.call(args)
+    if out[residual].numel() != z.numel():
+        rule = f"must have one entry per algebraic state ({z.numel()})"
+        raise ParameterError("model output", residual, rule)
     model = ca.Function(
-        f"{function.name()}_xup",
-        [x, u, p],
-        [out[derivative], *(out[n] for n in outputs)],
-        ["x", "u", "p"],
-        ["xdot", *outputs],
+        f"{function.name()}_xzup",
+        [x, z, u, p],
+        [out[derivative], out[residual], *(out[n] for n in outputs)],
+        ["x", "z", "u", "p"],
+        ["xdot", "alg", *outputs],
     )
     return model, tuple(names)

@@ -65,7 +65,8 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     ends = Z[:, d - 1 :: d]
     zs = ca.horzcat(z0, ends[:, : N - 1])
     dtau = np.diff(transcription.mesh())
-    block = radau_interval(sc.rhs(), d)
+    rhs = sc.rhs()
+    block = radau_interval(rhs, d, sc.algebraic)
     cols = path_columns(problem, layout)
     Ucol = ca.repmat(U, d, 1)
     Ucol = ca.reshape(Ucol, nu, d * N)  # the interval's control at each of its points
@@ -76,6 +77,9 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     )
     X, Uphys = phys.map(d * N)(Z, Ucol, P)
     rest, blocks = [], []
+    if sc.algebraic:  # the algebraic states at t = 0 are consistent with the start
+        rest.append(rhs(z0, U[:, 0], P)[len(sc.scales) - sc.algebraic :])
+        blocks.append(("algebraic start", np.zeros(sc.algebraic), np.zeros(sc.algebraic)))
     if problem.end_time.free:
         rest.append((T[0, 1:] - T[0, :-1]).T)
         blocks.append(("time copies", np.zeros(N - 1), np.zeros(N - 1)))
@@ -160,8 +164,8 @@ class Bounds:
         nm, ncol = len(pr.states), lay.columns
         scales, time_scale = sc.numeric(P)
         rated = [pr.controls[i] for i in sc.rated]
-        lo = np.array([pr.value(q.lower, P) for q in (*pr.states, *rated)])
-        hi = np.array([pr.value(q.upper, P) for q in (*pr.states, *rated)])
+        lo = np.array([pr.value(q.lower, P) for q in (*pr.states, *rated, *pr.algebraic)])
+        hi = np.array([pr.value(q.upper, P) for q in (*pr.states, *rated, *pr.algebraic)])
         lo, hi = lo / scales, hi / scales
         z0_lo, z0_hi = lo.copy(), hi.copy()
         for i, s in enumerate(pr.states):

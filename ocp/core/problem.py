@@ -5,7 +5,10 @@ start and end values), its controls (bounds, optional rate limits), its
 parameters (the NLP parameter vector P, changed without a rebuild), the
 model ``(x, u, p) -> xdot`` (:func:`ocp.core.model.model_function` makes it
 from any named tmeasy_sym Function), path, start and end constraints, the
-cost and the end time.  :mod:`ocp.core.transcription` turns it into an NLP.
+cost and the end time.  A model with algebraic states z (an index-1 DAE,
+such as the two-track vehicle's load transfer) is ``(x, z, u, p) -> (ode,
+alg)`` with the algebraic states in ``algebraic``.
+:mod:`ocp.core.transcription` turns it into an NLP.
 
 Units are the model's own (SI for tmeasy_sym): every number given here is
 in the unit of the state, control or parameter it belongs to.
@@ -254,8 +257,18 @@ class OptimalControlProblem:
     model : casadi.Function
         ``(x, u, p) -> (xdot, outputs...)``: the first output the state
         derivative, the further ones named outputs (kept in the solution).
+        With ``algebraic`` states: ``(x, z, u, p) -> (ode, alg, outputs...)``,
+        ``ode`` = dx/dt and ``alg`` the residuals that vanish on the solution
+        (an index-1 DAE: d alg/dz regular), one per algebraic state and in its
+        unit (the NLP divides residual i by the scale of algebraic state i).
     states, controls : tuple of State, Control
         In the model's order (x and u of ``model``).
+    algebraic : tuple of State
+        The algebraic states z, in the model's order (default none).  Their
+        scale and bounds count; they have no start or end value of their
+        own (their values follow from the states and controls), and the
+        path and end constraints and the cost see x and u only (bound an
+        algebraic state where it needs a limit).
     parameters : tuple of str
         Names of the entries of p (the model's third input), in order.
     values : tuple of float
@@ -280,13 +293,17 @@ class OptimalControlProblem:
     end: tuple[Constraint, ...] = ()
     slip: object | None = None
     name: str = "ocp"
+    algebraic: tuple[State, ...] = ()
     outputs: tuple[str, ...] = field(default=(), init=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.model, ca.Function) or self.model.n_in() != 3:
-            raise ParameterError("model", self.model, "must be a casadi.Function (x, u, p)")
+        dae = bool(self.algebraic)
+        signature = "(x, z, u, p)" if dae else "(x, u, p)"
+        if not isinstance(self.model, ca.Function) or self.model.n_in() != 3 + dae:
+            raise ParameterError("model", self.model, f"must be a casadi.Function {signature}")
         inputs = (
             ("states", len(self.states)),
+            *((("algebraic", len(self.algebraic)),) if dae else ()),
             ("controls", len(self.controls)),
             ("parameters", len(self.parameters)),
         )
@@ -296,14 +313,30 @@ class OptimalControlProblem:
                 raise ParameterError(what, n, rule)
         if self.model.numel_out(0) != len(self.states):
             raise ParameterError("model", self.model.name(), "its first output must be xdot")
+        if dae and (self.model.n_out() < 2 or self.model.numel_out(1) != len(self.algebraic)):
+            rule = f"its second output must be the {len(self.algebraic)} algebraic residuals"
+            raise ParameterError("model", self.model.name(), rule)
+        for z in self.algebraic:
+            if not isinstance(z, State):
+                raise ParameterError("algebraic", z, "must be State objects")
+            for which in ("start", "end"):
+                if getattr(z, which) is not None:
+                    rule = "an algebraic state has none (its value follows from the others)"
+                    raise ParameterError(f"{z.name}.{which}", getattr(z, which), rule)
+        if self.slip is not None and dae:
+            rule = "the slip variable is for an ODE model (no algebraic states)"
+            raise ParameterError("slip", self.slip, rule)
         if len(self.values) != len(self.parameters):
             raise ParameterError("values", len(self.values), "must give one per parameter")
         for name, value in zip(self.parameters, self.values, strict=True):
             require_finite(name, value)
-        names = [s.name for s in self.states] + [c.name for c in self.controls]
+        names = [s.name for s in (*self.states, *self.algebraic)]
+        names += [c.name for c in self.controls]
         if len(set(names)) != len(names):
-            raise ParameterError("states", names, "state and control names must be distinct")
-        outputs = tuple(self.model.name_out(i) for i in range(1, self.model.n_out()))
+            rule = "state, algebraic state and control names must be distinct"
+            raise ParameterError("states", names, rule)
+        first = 2 if dae else 1
+        outputs = tuple(self.model.name_out(i) for i in range(first, self.model.n_out()))
         object.__setattr__(self, "outputs", outputs)
         for field_name, value in self.quantities():
             check_names(field_name, value, self.parameters)
@@ -312,7 +345,7 @@ class OptimalControlProblem:
     def quantities(self):
         """(field, quantity) of every state, control, end-time and slip value that may
         follow p."""
-        for s in self.states:
+        for s in (*self.states, *self.algebraic):
             for which in ("scale", "lower", "upper", "start", "end"):
                 value = getattr(s, which)
                 if value is not None:
@@ -339,7 +372,7 @@ class OptimalControlProblem:
         """The rules the quantities must keep at the numeric ``P``: scales and a fixed end
         time > 0, finite scales, starts and ends, lower <= upper (a ParameterError naming
         the field, its value and ``where``)."""
-        for s in self.states:
+        for s in (*self.states, *self.algebraic):
             scale = self.value(s.scale, P)
             if not (math.isfinite(scale) and scale > 0):
                 raise ParameterError(

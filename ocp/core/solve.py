@@ -58,13 +58,16 @@ class Guess:
     """An initial guess in the model's units: states and controls along times ``t`` [s].
 
     ``x`` is (states x len(t)), ``u`` (controls x len(t)); ``end_time`` [s]
-    the guessed T (the problem's fixed one where None).
+    the guessed T (the problem's fixed one where None); ``z`` (algebraic
+    states x len(t)) the algebraic states' guess where the problem has some
+    (None: zero).
     """
 
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
     end_time: float | None = None
+    z: np.ndarray | None = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -92,6 +95,8 @@ class OcpSolution:
         IPOPT's outcome.
     w, lam_x, lam_g, P : ndarray
         The scaled decision vector, its multipliers, the parameters.
+    z : ndarray
+        The algebraic states along t (model units; 0 rows for an ODE model).
     """
 
     t: np.ndarray
@@ -113,11 +118,16 @@ class OcpSolution:
     state_names: tuple[str, ...] = ()
     control_names: tuple[str, ...] = ()
     stats: dict = field(default_factory=dict)
+    z: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    algebraic_names: tuple[str, ...] = ()
 
     def state(self, name: str) -> np.ndarray:
-        """The state ``name`` along :attr:`t`."""
+        """The state or algebraic state ``name`` along :attr:`t`."""
+        if name in self.algebraic_names:
+            return self.z[self.algebraic_names.index(name)]
         if name not in self.state_names:
-            raise ParameterError("state", name, f"must be one of {self.state_names}")
+            names = self.state_names + self.algebraic_names
+            raise ParameterError("state", name, f"must be one of {names}")
         return self.x[self.state_names.index(name)]
 
     def control(self, name: str) -> np.ndarray:
@@ -166,6 +176,7 @@ class CoreSolver:
         z = ca.MX.sym("z", self.layout.states)
         v, P = ca.MX.sym("u", self.layout.controls), ca.MX.sym("P", len(problem.parameters))
         self._physical = ca.Function("physical", [z, v, P], list(self.scaled.physical(z, v, P)))
+        self._algebraic = ca.Function("algebraic", [z, P], [self.scaled.algebraic_values(z, P)])
 
     def parameters(self, P=None) -> np.ndarray:
         """P as a checked vector (the problem's defaults where None)."""
@@ -201,7 +212,17 @@ class CoreSolver:
             x[sc.wheel] = np.clip(
                 sigma, -pr.slip.sigma_max / sv["hx"], pr.slip.sigma_max / sv["hx"]
             )
-        z = np.vstack([x, u[list(sc.rated)]]) / scales[:, None]
+        rows = [x, u[list(sc.rated)]]
+        if sc.algebraic:
+            if guess.z is None:
+                rows.append(np.zeros((sc.algebraic, t.size)))
+            else:
+                zg = np.atleast_2d(np.asarray(guess.z, dtype=float))
+                if zg.shape[0] != sc.algebraic:
+                    rule = f"must have one row per algebraic state ({sc.algebraic})"
+                    raise ParameterError("guess.z", zg.shape[0], rule)
+                rows.append(np.array([np.interp(t, guess.t, row) for row in zg]))
+        z = np.vstack(rows) / scales[:, None]
         mid = self.transcription.mesh()[:-1] * T
         U = np.array([np.interp(mid, guess.t, row) for row in np.atleast_2d(guess.u)])
         for i in sc.rated:
@@ -259,6 +280,7 @@ class CoreSolver:
         zall = np.hstack([np.array(z0), np.array(Z)])
         uall = np.hstack([Ucol[:, :1], Ucol])
         x, u = self._physical.map(zall.shape[1])(zall, uall, P)
+        alg = self._algebraic.map(zall.shape[1])(zall, P)
         rates = np.array(U) * sc.numeric_controls(P)[:, None]
         success = status in SOLVED
         message = f"IPOPT: {status} after {iterations} iterations"
@@ -281,6 +303,8 @@ class CoreSolver:
             P=P,
             state_names=tuple(s.name for s in pr.states),
             control_names=tuple(c.name for c in pr.controls),
+            z=np.array(alg).reshape(sc.algebraic, zall.shape[1]),
+            algebraic_names=tuple(z.name for z in pr.algebraic),
         )
 
 

@@ -164,6 +164,11 @@ class Layout:
 class Scaled:
     """The transcribed states: scales, names, and the map back to the model's x.
 
+    The transcribed state is (the model's states, the slip variable sigma in
+    place of the wheel's speed; the values of rate-limited controls; the
+    algebraic states), in this order: the algebraic rows last, as
+    :func:`radau_interval` wants them.
+
     ``scales`` and ``time_scale`` are the numbers at the problem's default values;
     a scale given as a name or a Function of p (:mod:`ocp.core.quantity`) enters
     the NLP as an expression of p (:meth:`state_scales`, :meth:`time_scale_at`):
@@ -178,6 +183,7 @@ class Scaled:
     rated: tuple[int, ...]  # controls that are states
     control_scales: np.ndarray  # of the NLP's controls (rates for rated ones)
     time_scale: float
+    algebraic: int = 0  # the number of algebraic states (the last rows)
 
     @classmethod
     def of(cls, problem: OptimalControlProblem) -> Scaled:
@@ -195,6 +201,9 @@ class Scaled:
         for i in rated:
             scales.append(float(problem.controls[i].scale_at(pars, p0)))
             names.append(problem.controls[i].name)
+        for z in problem.algebraic:
+            scales.append(problem.value(z.scale, P0))
+            names.append(z.name)
         cs = [
             problem.value(c.rate, P0) if c.rate is not None else float(c.scale_at(pars, p0))
             for c in problem.controls
@@ -208,12 +217,16 @@ class Scaled:
             rated,
             np.array(cs),
             problem.value(problem.end_time.time_scale, P0),
+            len(problem.algebraic),
         )
 
     def state_scale(self, i: int, p):
         """The scale of transcribed state ``i`` at p: the number (of :attr:`scales`) where
         it does not follow p, else an expression of ``p``."""
         pr = self.problem
+        if i >= len(pr.states) + len(self.rated):  # an algebraic state
+            q = pr.algebraic[i - len(pr.states) - len(self.rated)].scale
+            return self.scales[i] if is_number(q) else quantity(q, pr.parameters, p)
         if i >= len(pr.states):  # a rate-limited control's value
             c = pr.controls[self.rated[i - len(pr.states)]]
             return c.scale_at(pr.parameters, p) if c.follows else self.scales[i]
@@ -268,21 +281,38 @@ class Scaled:
             uu[i] = z[nm + k] * self.state_scale(nm + k, p)
         return x, ca.vertcat(*uu)
 
+    def algebraic_values(self, z, p):
+        """The algebraic states in the model's units from scaled columns z (empty if none)."""
+        first = len(self.scales) - self.algebraic
+        if not self.algebraic:
+            return z[first:]
+        scales = ca.vertcat(*[self.state_scale(i, p) for i in range(first, len(self.scales))])
+        return z[first:] * scales
+
     def rhs(self) -> ca.Function:
-        """``(z, u, P) -> dz/dt_s`` (per time_scale, in state scales), SX."""
+        """``(z, u, P) -> dz/dt_s`` (per time_scale, in state scales), SX; the algebraic
+        rows (the last) are the model's residuals over the algebraic states' scales."""
         pr = self.problem
         ns, nu, npar = len(self.scales), len(pr.controls), len(pr.parameters)
         z, u, p = ca.SX.sym("z", ns), ca.SX.sym("u", nu), ca.SX.sym("p", npar)
         x, uu = self.physical(z, u, p)
-        xdot = pr.model(x, uu, p)
-        xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
+        if self.algebraic:
+            out = pr.model(x, self.algebraic_values(z, p), uu, p)
+            xdot, alg = out[0], out[1]
+        else:
+            xdot = pr.model(x, uu, p)
+            xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
         rates = [xdot[i] for i in range(len(pr.states))]
         if self.wheel is not None:
             sv = pr.slip.values(pr.parameters, p)
             w, s = self.wheel, self.speed
             rates[w] = slip_rate(x[s], x[w], xdot[s], xdot[w], sv["r"], sv["vN"], sv["hx"])
         rates += [u[i] * self.control_scale(i, p) for i in self.rated]
-        dz = self.time_scale_at(p) * ca.vertcat(*rates) / self.state_scales(p)
+        scales = self.state_scales(p)
+        nd = ns - self.algebraic
+        dz = self.time_scale_at(p) * ca.vertcat(*rates) / scales[:nd]
+        if self.algebraic:
+            dz = ca.vertcat(dz, alg / scales[nd:])
         return ca.Function("scaled_rhs", [z, u, p], [dz], ["z", "u", "P"], ["dz"])
 
 

@@ -296,7 +296,13 @@ def drive(
             inits = [
                 (
                     f"refined from N={src.mesh.size - 1}",
-                    Guess(t=src.t, x=src.x, u=src.u, end_time=src.end_time),
+                    Guess(
+                        t=src.t,
+                        x=src.x,
+                        u=src.u,
+                        end_time=src.end_time,
+                        z=src.z if src.z.size else None,
+                    ),
                 )
             ]
             inits += list(starts.items()) if best is None else []

@@ -134,12 +134,19 @@ def _lagrange(nodes: np.ndarray, tau):
     return basis
 
 
-def _dae(problem: OptimalControlProblem, scales: np.ndarray, tracking=None, nodes=None):
+def _dae(
+    problem: OptimalControlProblem,
+    scales: np.ndarray,
+    tracking=None,
+    nodes=None,
+    algebraic_scales=None,
+):
     """The model in scaled states with time scaled by h: p = (h, u_nlp, P[, ref]).
 
     With ``tracking`` (``(Tracking, state index, control index)``) the tracked control
     is u + gain*(ref(tau) - state), clipped to its bounds, ref the Lagrange polynomial
-    through the reference values ``ref`` at ``nodes``.
+    through the reference values ``ref`` at ``nodes``.  A model with algebraic states
+    gets them as IDAS's z (scaled by ``algebraic_scales``), its residuals as ``alg``.
     """
     nm, nu = len(problem.states), len(problem.controls)
     rated = [i for i, c in enumerate(problem.controls) if c.rate is not None]
@@ -161,8 +168,14 @@ def _dae(problem: OptimalControlProblem, scales: np.ndarray, tracking=None, node
         u[c] = ca.fmin(ca.fmax(moved, lo), hi)
         p.append(ref)
         dae["t"] = tau
-    xdot = problem.model(x[:nm], ca.vertcat(*u), P)
-    xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
+    if problem.algebraic:
+        za = ca.SX.sym("za", len(problem.algebraic))
+        out = problem.model(x[:nm], za * ca.DM(algebraic_scales), ca.vertcat(*u), P)
+        xdot = out[0]
+        dae.update(z=za, alg=out[1] / ca.DM(algebraic_scales))
+    else:
+        xdot = problem.model(x[:nm], ca.vertcat(*u), P)
+        xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
     rates = ca.vertcat(xdot, *[v[i] for i in rated])
     dae.update(p=ca.vertcat(*p), ode=h * rates / ca.DM(scales))
     return dae
@@ -216,13 +229,17 @@ def replay(
         bounds = [problem.value(q, solution.P) for q in (control.lower, control.upper)]
         # the planned value: the control's, or the rate-limited control's state
         row = None if control.rate is None else len(problem.states) + rated.index(ci)
-    dae = _dae(problem, scales, loop, nodes)
+    alg_scales = np.array([problem.value(a.scale, solution.P) for a in problem.algebraic])
+    dae = _dae(problem, scales, loop, nodes, alg_scales)
     opts = {"reltol": tol, "abstol": tol, "max_num_steps": 100_000}
     F = ca.integrator("replay", "idas", dae, 0.0, grid, opts)
     states = np.vstack([solution.x, solution.u[rated]]) / scales[:, None]
     starts = states[:, ::d][:, :-1]  # column 0 is t = 0, then every d-th point ends an interval
     ends = states[:, d::d]
     z = states[:, 0]
+    # the algebraic states' guesses (IDAS makes them consistent): the NLP's at each start
+    za_starts = solution.z[:, ::d][:, :-1] / alg_scales[:, None] if problem.algebraic else None
+    za = None if za_starts is None else za_starts[:, 0]
     t_out, x_out, defects, where = [0.0], [z.copy()], [], []
     correction = 0.0
     for k in range(mesh.size - 1):
@@ -232,8 +249,11 @@ def replay(
             ref = solution.x[si, k * d : (k + 1) * d + 1]
             p = np.r_[p, ref]
         try:
+            args = {"x0": ca.horzcat(z, starts[:, k]), "p": ca.repmat(ca.DM(p), 1, 2)}
+            if za is not None:
+                args["z0"] = ca.horzcat(za, za_starts[:, k])
             with captured():
-                both = F(x0=ca.horzcat(z, starts[:, k]), p=ca.repmat(ca.DM(p), 1, 2))
+                both = F(**args)
         except RuntimeError as error:
             raise IntegratorError(f"replay interval {k} at t = {mesh[k]:.4g} s: {error}") from None
         xf = np.array(both["xf"])
@@ -244,6 +264,8 @@ def replay(
             u = np.clip(moved, *bounds)
             correction = max(correction, float(np.abs(u - plan).max()))
         z = xf[:, SUBSTEPS]
+        if za is not None:
+            za = np.array(both["zf"])[:, SUBSTEPS]
         local = np.abs(xf[:, -1] - ends[:, k])
         defects.append(local.max())
         where.append(int(local.argmax()))
