@@ -19,6 +19,7 @@ from ocp.core import (
     Guess,
     OptimalControlProblem,
     SlipVariable,
+    SolverOptions,
     State,
     Transcription,
     model_function,
@@ -101,6 +102,25 @@ def test_dae_and_ode_forms_give_one_optimum():
     assert np.allclose(sols[True].x, sols[False].x, atol=1e-8)
     # the ODE's solution has no algebraic rows
     assert sols[False].z.shape == (0, sols[False].t.size)
+
+
+@pytest.mark.parametrize("derivatives", ["structured", "expanded"])
+def test_a_rate_limited_control_beside_an_algebraic_state(derivatives):
+    """The rated control's value is a transcribed state too, before the algebraic rows:
+    with |dF/dt| <= 4 N/s from F(0) = 0 both forms give one optimum again."""
+    options = SolverOptions(jit=False, derivatives=derivatives)
+    rated = (Control(name="F", lower=-F_MAX, upper=F_MAX, rate=4.0, start=0.0),)
+    sols = [
+        CoreSolver(drag_problem(dae, controls=rated), Transcription(nodes=16), options).solve(
+            rest_guess(2.0, dae)
+        )
+        for dae in (False, True)
+    ]
+    assert all(s.success for s in sols)
+    assert sols[1].state("s")[-1] == pytest.approx(sols[0].state("s")[-1], rel=1e-9)
+    assert sols[1].state("s")[-1] < closed_form(np.array([2.0]))[0][0]  # the ramp costs
+    F = sols[1].control("F")
+    assert np.allclose(sols[1].state("a"), (F - C * sols[1].state("v") ** 2) / M, atol=1e-7)
 
 
 def test_dae_replay_integrates_the_algebraic_state_with_idas():
