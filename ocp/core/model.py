@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 import casadi as ca
 
 from tmeasy_sym.errors import ParameterError
+from tmeasy_sym.params.checks import require_finite
 
 
 def model_function(
@@ -23,7 +24,7 @@ def model_function(
     *,
     state: str,
     derivative: str,
-    controls: Sequence[str],
+    controls: Sequence[str] | Mapping[str, Sequence[str | float]],
     parameters: Mapping[str, Sequence[str]],
     fixed: Mapping[str, float] | None = None,
     outputs: Sequence[str] = (),
@@ -45,8 +46,12 @@ def model_function(
         The input that is the state vector x.
     derivative : str
         The output that is dx/dt.
-    controls : sequence of str
-        Scalar inputs that are the controls u, in order.
+    controls : sequence of str, or mapping of input name -> entries
+        Scalar inputs that are the controls u, in order; or inputs of any
+        size with each entry a control's name or a number it is held at
+        (``{"u": ["delta", 0.0, 0.0, 0.0, 0.0, "TB_fl", "TB_fr", "TB_rl",
+        "TB_rr"]}``: the two-track vehicle steered and braked, no drive
+        torque); u holds the named entries in order.
     parameters : mapping of input name -> entry names
         Inputs that make up p, in order, with a name for each entry
         (``{"alpha": ["alpha"], "p_tire": tm.parameter_names(tire), ...}``).
@@ -76,7 +81,8 @@ def model_function(
     if (algebraic is None) != (residual is None):
         rule = "algebraic and residual go together (a DAE's z input and alg output)"
         raise ParameterError("algebraic", algebraic, rule)
-    mapped = [state, *([algebraic] if algebraic else []), *controls, *parameters, *fixed]
+    entries_of = _control_entries(function, controls)
+    mapped = [state, *([algebraic] if algebraic else []), *entries_of, *parameters, *fixed]
     for name in mapped:
         if name not in names_in:
             raise ParameterError("model input", name, f"must be one of {names_in}")
@@ -89,7 +95,10 @@ def model_function(
         if name not in function.name_out():
             raise ParameterError("model output", name, f"must be one of {function.name_out()}")
     x = ca.SX.sym("x", function.numel_in(state))
-    u = ca.SX.sym("u", len(controls))
+    control_names = [e for entries in entries_of.values() for e in entries if isinstance(e, str)]
+    if len(set(control_names)) != len(control_names):
+        raise ParameterError("controls", control_names, "control names must be distinct")
+    u = ca.SX.sym("u", len(control_names))
     names: list[str] = []
     for name, entries in parameters.items():
         entries = tuple(entries)
@@ -101,10 +110,16 @@ def model_function(
         raise ParameterError("parameters", names, "entry names must be distinct")
     p = ca.SX.sym("p", len(names))
     args, at = {state: x}, 0
-    for i, name in enumerate(controls):
-        if function.numel_in(name) != 1:
-            raise ParameterError("control", name, "must be a scalar input")
-        args[name] = u[i]
+    i = 0
+    for name, entries in entries_of.items():
+        column = []
+        for entry in entries:
+            if isinstance(entry, str):
+                column.append(u[i])
+                i += 1
+            else:
+                column.append(float(entry))
+        args[name] = ca.vertcat(*column)
     for name in parameters:
         n = function.numel_in(name)
         args[name], at = p[at : at + n], at + n
@@ -133,3 +148,28 @@ def model_function(
         ["xdot", "alg", *outputs],
     )
     return model, tuple(names)
+
+
+def _control_entries(function: ca.Function, controls) -> dict[str, tuple]:
+    """Control input name -> its entries (a control's name, or a number it is held at)."""
+    if isinstance(controls, Mapping):
+        out = {}
+        for name, entries in controls.items():
+            entries = tuple(entries)
+            if name in function.name_in() and len(entries) != function.numel_in(name):
+                rule = f"must give its {function.numel_in(name)} entries (a name or a number)"
+                raise ParameterError(f"controls[{name!r}]", len(entries), rule)
+            for entry in entries:
+                if isinstance(entry, str):
+                    continue
+                if isinstance(entry, bool) or not isinstance(entry, (int, float)):
+                    rule = "each entry is a control's name or a number"
+                    raise ParameterError(f"controls[{name!r}]", entry, rule)
+                require_finite(f"controls[{name!r}]", entry)
+            out[name] = entries
+        return out
+    for name in controls:
+        if name in function.name_in() and function.numel_in(name) != 1:
+            rule = "must be a scalar input (name a vector input's entries in a mapping)"
+            raise ParameterError("control", name, rule)
+    return {name: (name,) for name in controls}

@@ -180,6 +180,31 @@ def test_model_function_maps_a_dae():
                        parameters={"pm": ["m", "c"]})  # fmt: skip
 
 
+def test_model_function_maps_the_entries_of_a_vector_control_input():
+    """controls={"u": [...]}: a name makes an entry a control, a number holds it there."""
+    x, u, pm = ca.SX.sym("state", 2), ca.SX.sym("u", 3), ca.SX.sym("pm")
+    f = ca.Function("vec", [x, u, pm], [ca.vertcat(x[1], u[0] + 10 * u[1] + 100 * u[2])],
+                    ["state", "u", "pm"], ["ode"])  # fmt: skip
+    model, names = model_function(
+        f, state="state", derivative="ode", controls={"u": ["F", 0.25, "G"]},
+        parameters={"pm": ["m"]},
+    )  # fmt: skip
+    assert names == ("m",) and model.numel_in(1) == 2
+    xdot = np.array(model([0.0, 1.0], [2.0, 3.0], [1.0])).ravel()
+    np.testing.assert_allclose(xdot, [1.0, 2.0 + 2.5 + 300.0])
+    args = dict(state="state", derivative="ode", parameters={"pm": ["m"]})
+    with pytest.raises(ParameterError, match=r"controls\['u'\].*3 entries"):
+        model_function(f, controls={"u": ["F", 0.0]}, **args)
+    with pytest.raises(ParameterError, match="a control's name or a number"):
+        model_function(f, controls={"u": ["F", None, "G"]}, **args)
+    with pytest.raises(ParameterError, match="must be finite"):
+        model_function(f, controls={"u": ["F", math.inf, "G"]}, **args)
+    with pytest.raises(ParameterError, match="control names must be distinct"):
+        model_function(f, controls={"u": ["F", 0.0, "F"]}, **args)
+    with pytest.raises(ParameterError, match="name a vector input's entries"):
+        model_function(f, controls=["u"], **args)
+
+
 def test_bad_dae_descriptions_name_the_field():
     with pytest.raises(ParameterError, match=r"model.*\(x, z, u, p\)"):
         drag_problem(dae=False, algebraic=(State(name="a"),))  # an ODE model given z
@@ -220,11 +245,13 @@ def test_the_two_track_dae_on_the_core_is_the_simulated_vehicle():
     only (|delta| <= 0.05 rad, no torques).  The optimum steers fully throughout, and its
     Y(T) is that of IDAS simulating the same DAE with the steer held; the replay agrees."""
     ns = docs_example()
-    sol, problem, out = ns["solution"], ns["problem"], ns["out"]
+    sol, problem, model = ns["solution"], ns["problem"], ns["model"]
     assert sol.success, sol.message
     assert np.allclose(sol.control("delta"), 0.05, atol=1e-6)
-    x, z, delta, p = ns["x"], ns["z"], ns["delta"], ns["p"]
-    dae = {"x": x, "z": z, "p": ca.vertcat(delta, p), "ode": out["ode"], "alg": out["alg"]}
+    x, z = ca.SX.sym("x", model.numel_in(0)), ca.SX.sym("z", 2)
+    delta, p = ca.SX.sym("delta"), ca.SX.sym("p", model.numel_in(3))
+    ode, alg = model(x, z, delta, p)
+    dae = {"x": x, "z": z, "p": ca.vertcat(delta, p), "ode": ode, "alg": alg}
     held = ca.integrator("held", "idas", dae, 0.0, ns["T"], {"reltol": 1e-10, "abstol": 1e-10})
     P = np.r_[0.05, problem.values]
     Y_held = float(held(x0=ns["start"], z0=[0.0, 0.0], p=P)["xf"][1])

@@ -62,11 +62,14 @@ def two_track_function(
     filter states with ``load_transfer="filtered"``), ``z`` the accelerations
     (ax, ay) [m/s^2] (empty when filtered), ``u`` the inputs
     (:data:`~tmeasy_sym.model.vehicle.CONTROLS`: delta [rad], TD_i, TBmax_i
-    [N m]; with ``brake="torque"`` the last four are brake torques).
-    Outputs: ``ode``, ``alg`` (zero on the solution), per wheel ``Fz``,
-    ``Fx``, ``Fy`` [N] (wheel frame), ``sxN``, ``syN`` [-], ``TB`` [N m], and
-    ``acc`` = (ax, ay) the forces give [m/s^2], per wheel the aligning torque
-    ``Mz`` and the bore torque ``Mb`` [N m].
+    [N m]; with ``brake="torque"`` the last four are brake torques), ``road``
+    (:data:`~tmeasy_sym.model.vehicle.ROAD`: the slope alpha and the bank
+    angle beta [rad], the friction factors of the left and the right side [-]),
+    ``p_tire`` and ``p_vehicle`` (the orders of :func:`tmeasy_sym.parameter_names`
+    of the tire and of the vehicle).  Outputs: ``ode``, ``alg`` (zero on the
+    solution), per wheel ``Fz``, ``Fx``, ``Fy`` [N] (wheel frame), ``sxN``,
+    ``syN`` [-], ``TB`` [N m], and ``acc`` = (ax, ay) the forces give [m/s^2],
+    per wheel the aligning torque ``Mz`` and the bore torque ``Mb`` [N m].
     """
     return _two_track(TireStructure.of(tire), kind, load_transfer, brake)
 
