@@ -213,6 +213,8 @@ class CoreSolver:
                 sigma, -pr.slip.sigma_max / sv["hx"], pr.slip.sigma_max / sv["hx"]
             )
         rows = [x, u[list(sc.rated)]]
+        if guess.z is not None and not sc.algebraic:
+            raise ParameterError("guess.z", "given", "the problem has no algebraic states")
         if sc.algebraic:
             if guess.z is None:
                 rows.append(np.zeros((sc.algebraic, t.size)))

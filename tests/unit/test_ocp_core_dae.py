@@ -226,6 +226,9 @@ def test_bad_dae_descriptions_name_the_field():
                 z=np.zeros((2, 2)))  # fmt: skip
     with pytest.raises(ParameterError, match=r"guess\.z"):
         solver.solve(bad)
+    ode = CoreSolver(drag_problem(dae=False), Transcription(nodes=4))
+    with pytest.raises(ParameterError, match="has no algebraic states"):
+        ode.solve(rest_guess(2.0, dae=True))  # a z for a model without one
 
 
 def docs_example() -> dict:
