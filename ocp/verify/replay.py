@@ -32,7 +32,7 @@ The replay then says whether the plan can be followed, and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -108,6 +108,9 @@ class Replay:
     max_correction : float or None
         With tracking, the largest |control - plan| at the output points
         (the control's units).
+    z : ndarray
+        The algebraic states along ``t`` (model units), as IDAS solves them on
+        the open loop (0 rows for an ODE model).
     """
 
     t: np.ndarray
@@ -120,6 +123,7 @@ class Replay:
     tolerance: float
     tracking: Tracking | None = None
     max_correction: float | None = None
+    z: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
 
 def _lagrange(nodes: np.ndarray, tau):
@@ -241,6 +245,7 @@ def replay(
     za_starts = solution.z[:, ::d][:, :-1] / alg_scales[:, None] if problem.algebraic else None
     za = None if za_starts is None else za_starts[:, 0]
     t_out, x_out, defects, where = [0.0], [z.copy()], [], []
+    z_out: list = []  # the open loop's algebraic states (t = 0: IDAS's consistent ones)
     correction = 0.0
     for k in range(mesh.size - 1):
         h = mesh[k + 1] - mesh[k]
@@ -265,7 +270,11 @@ def replay(
             correction = max(correction, float(np.abs(u - plan).max()))
         z = xf[:, SUBSTEPS]
         if za is not None:
-            za = np.array(both["zf"])[:, SUBSTEPS]
+            zf = np.array(both["zf"])
+            if k == 0:
+                z_out.append(zf[:, 0])
+            z_out.extend(zf[:, 1 : SUBSTEPS + 1].T)
+            za = zf[:, SUBSTEPS]
         local = np.abs(xf[:, -1] - ends[:, k])
         defects.append(local.max())
         where.append(int(local.argmax()))
@@ -275,6 +284,10 @@ def replay(
     worst = int(defects.argmax())
     names = [s.name for s in problem.states] + [problem.controls[i].name for i in rated]
     x = np.array(x_out).T * scales[:, None]
+    if problem.algebraic:
+        z_all = np.array(z_out).T * alg_scales[:, None]
+    else:
+        z_all = np.zeros((0, len(t_out)))
     return Replay(
         t=np.array(t_out),
         x=x,
@@ -286,4 +299,5 @@ def replay(
         tolerance=tol,
         tracking=tracking,
         max_correction=correction if tracking is not None else None,
+        z=z_all,
     )

@@ -130,6 +130,13 @@ def test_dae_replay_integrates_the_algebraic_state_with_idas():
     s, _ = closed_form(np.array([2.0]))
     assert rep.end[0] == pytest.approx(s[0], rel=1e-7)
     assert rep.defect < 1e-6
+    # the open loop's algebraic state, t = 0 included: a = (F - c v^2)/m on the closed form
+    _, v = closed_form(rep.t)
+    assert rep.z.shape == (1, rep.t.size)
+    assert np.allclose(rep.z[0], (F_MAX - C * v**2) / M, atol=1e-6)
+    ode = drag_problem(dae=False)
+    rep_ode = replay(ode, CoreSolver(ode, Transcription(nodes=4)).solve(rest_guess(2.0, False)))
+    assert rep_ode.z.shape == (0, rep_ode.t.size)
 
 
 def test_an_algebraic_bound_binds():
