@@ -477,7 +477,7 @@ def _compiled(jac: ca.Function, hess: ca.Function, residual: ca.Function, what: 
 def _libraries(functions: list[ca.Function], what: str, level: str, more=None):
     """Each Function compiled into a library of its own (numbered in the notes), with
     the Functions of ``more[k]`` beside the k-th, and the libraries' entries
-    ``[(file name, Function name)]``."""
+    ``[[file name, Function name], ...]``."""
     out, entries = [], []
     compiler = find_compiler()
     for k, F in enumerate(functions):

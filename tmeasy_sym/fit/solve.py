@@ -371,10 +371,11 @@ class FitNlp:
     def run(self, *, x0=None, sides=(), required: bool = True) -> Solution:
         """One solve from ``x0`` with the held loads on ``sides`` (see :func:`solve`)."""
         nz, n_g = len(self.names), self.rules.size1_out(0)
+        p = np.asarray(sides, dtype=float)
         started = time.perf_counter()
         sol = self.solver(
             x0=np.ones(nz) if x0 is None else x0,
-            p=np.asarray(sides, dtype=float),
+            p=p,
             lbx=np.full(nz, Z_MIN),
             ubx=np.full(nz, Z_MAX),
             lbg=np.full(n_g, MARGIN),
@@ -384,7 +385,7 @@ class FitNlp:
         stats = self.solver.stats()
         zo = np.asarray(sol["x"]).ravel()
         rv, M = (np.asarray(v) for v in self.residuals(zo))
-        gv = np.asarray(self.rules(zo, np.asarray(sides, dtype=float))).ravel()
+        gv = np.asarray(self.rules(zo, p)).ravel()
         # IPOPT relaxes the bounds by its bound_relax_factor (1e-8): the rules hold to that
         feasible = bool(np.all(gv >= MARGIN - FEASIBLE_TOL))
         if not stats["success"] and (required or not feasible):
