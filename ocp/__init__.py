@@ -5,8 +5,8 @@ The layers
 - :mod:`ocp.core`: describe any optimal control problem
   (:class:`OptimalControlProblem` from :class:`State`, :class:`Control`,
   :class:`Constraint`, :class:`EndTime`, :class:`Cost`, the stand-still
-  :class:`SlipVariable`; the model a CasADi Function of tmeasy_sym made
-  ``(x, u, p) -> xdot`` by :func:`model_function`), transcribe it (Radau
+  :class:`SlipVariable` on each wheel; the model a CasADi Function of tmeasy_sym
+  made ``(x, u, p) -> xdot``, or a DAE, by :func:`model_function`), transcribe it (Radau
   IIA with per-interval time copies, :class:`Transcription`) and solve it
   with IPOPT (:class:`CoreSolver`, :func:`solve_ocp`).  Scales, bounds, start and
   end values and the end time may follow the parameters (:mod:`ocp.core.quantity`),

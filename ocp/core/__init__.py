@@ -2,7 +2,8 @@
 
 Describe a problem with :class:`OptimalControlProblem` (:class:`State`,
 :class:`Control`, :class:`Constraint`, :class:`EndTime`, :class:`Cost`, the
-stand-still :class:`SlipVariable`; algebraic states for a DAE model), make
+stand-still :class:`SlipVariable`, one per wheel, its speed a state or a
+Function of x and p; algebraic states for a DAE model), make
 its model from any named CasADi Function with :func:`model_function`,
 transcribe it (Radau IIA,
 :class:`Transcription`) and solve it with :class:`CoreSolver` (IPOPT, MUMPS)

@@ -18,7 +18,7 @@ from tmeasy_sym.errors import ParameterError
 
 from .problem import OptimalControlProblem
 from .quantity import quantity
-from .slip import slip_variable
+from .slip import slip_variable, speed_dependencies, speed_value
 from .structured import BlockNlp
 from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
 
@@ -43,6 +43,18 @@ def _rows(constraint, n_cols: int) -> tuple[str, np.ndarray, np.ndarray]:
     if np.any(lo > hi):
         raise ParameterError(f"{constraint.name}.lower", constraint.lower, "must be <= upper")
     return constraint.name, np.tile(lo, n_cols), np.tile(hi, n_cols)
+
+
+def _named(rows: str, label: str) -> str:
+    """A block's name: ``rows``, with the slip's label where there are several."""
+    return rows if label == "slip" else f"{rows} ({label})"
+
+
+def _one_sided(n: int, upper: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) of n rows <= 0 (``upper``) or >= 0."""
+    if upper:
+        return np.full(n, -np.inf), np.zeros(n)
+    return np.zeros(n), np.full(n, np.inf)
 
 
 def path_columns(problem: OptimalControlProblem, layout: Layout) -> np.ndarray:
@@ -83,20 +95,23 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     if problem.end_time.free:
         rest.append((T[0, 1:] - T[0, :-1]).T)
         blocks.append(("time copies", np.zeros(N - 1), np.zeros(N - 1)))
-    slip = problem.slip
-    if slip is not None and not slip.variable and slip.margin is not None:
+    for label, slip in problem.slip_labels():
         sv = slip.values(problem.parameters, P)
-        s, wh = problem.index(slip.speed), problem.index(slip.wheel)
-        sb = (1.0 - slip.margin) * sv["sM"] / sv["hx"]
-        rows = X[wh, cols] * sv["r"] * (1 - sb * sv["hx"]) - X[s, cols] - sb * sv["vN"]
-        rest.append(rows.T / sc.state_scale(s, P))
-        blocks.append(("slip bound", np.full(cols.size, -np.inf), np.zeros(cols.size)))
-    if slip is not None and slip.variable and slip.forward:
-        sv = problem.slip.values(problem.parameters, P)
-        s, wh = sc.speed, sc.wheel
-        speed = Z[s, cols] * sc.state_scale(s, P)
-        rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
-        blocks.append(("wheel turns forward", np.zeros(cols.size), np.full(cols.size, np.inf)))
+        wh = problem.index(slip.wheel)
+        if not slip.variable and slip.margin is not None:
+            s = problem.index(slip.speed)
+            sb = (1.0 - slip.margin) * sv["sM"] / sv["hx"]
+            rows = X[wh, cols] * sv["r"] * (1 - sb * sv["hx"]) - X[s, cols] - sb * sv["vN"]
+            rest.append(rows.T / sc.state_scale(s, P))
+            blocks.append((_named("slip bound", label), *_one_sided(cols.size, upper=True)))
+        if slip.variable and slip.forward:
+            if slip.speed_state:
+                s = problem.index(slip.speed)
+                speed = Z[s, cols] * sc.state_scale(s, P)
+            else:
+                speed = slip.speed.map(cols.size)(X[:, cols], P)
+            rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
+            blocks.append((_named("wheel turns forward", label), *_one_sided(cols.size)))
     for c in problem.path:
         rest.append(ca.vec(c.function.map(cols.size)(X[:, cols], Uphys[:, cols], P)))
         blocks.append(_rows(c, cols.size))
@@ -145,12 +160,12 @@ class Bounds:
         self.lbg = np.concatenate([np.zeros(n_res), rows.lower()])
         self.ubg = np.concatenate([np.zeros(n_res), rows.upper()])
 
-    def columns_in_onset(self, P, start_time: float | None = None) -> np.ndarray:
-        """Collocation columns at t <= onset (at the numeric ``P``) on the start's time
-        scale: the fixed T, else ``start_time`` (the start's end time; default the end
-        time's guess)."""
+    def columns_in_onset(self, P, start_time: float | None = None, slip=None) -> np.ndarray:
+        """Collocation columns at t <= onset of ``slip`` (default: the first) at the
+        numeric ``P``, on the start's time scale: the fixed T, else ``start_time`` (the
+        start's end time; default the end time's guess)."""
         pr, et = self.problem, self.problem.end_time
-        onset = pr.value(pr.slip.onset, P)
+        onset = pr.value((slip or pr.slips[0]).onset, P)
         if not et.free:
             T = pr.value(et.value, P)
         else:
@@ -179,8 +194,8 @@ class Bounds:
         for i, s in enumerate(pr.states):
             if s.end is not None:
                 Zlo[i, -1] = Zhi[i, -1] = pr.value(s.end, P) / scales[i]
-        if sc.wheel is not None:
-            self._slip(P, scales, start_time, z0_lo, z0_hi, Zlo, Zhi)
+        for slip, w in zip(sc.slips, sc.wheels, strict=True):
+            self._slip(slip, w, P, scales, start_time, z0_lo, z0_hi, Zlo, Zhi)
         cs = sc.numeric_controls(P)
         ulo = np.array(
             [-1.0 if c.rate else pr.value(c.lower, P) / cs[i] for i, c in enumerate(pr.controls)]
@@ -195,13 +210,17 @@ class Bounds:
             T_lo = np.r_[pr.value(et.lower, P) / time_scale, np.full(lay.nodes - 1, -np.inf)]
             T_hi = np.r_[pr.value(et.upper, P) / time_scale, np.full(lay.nodes - 1, np.inf)]
         ubg = self.ubg.copy()
-        if pr.slip is not None and not pr.slip.variable and pr.slip.margin is not None:
-            at = self.lbg.size - self.rows.lower().size
-            for name, lo, _ in self.rows.blocks:
-                if name == "slip bound":
-                    onset = self.columns_in_onset(P, start_time)[path_columns(pr, lay)]
-                    ubg[at : at + lo.size][onset] = np.inf
-                at += lo.size
+        bounded = {
+            _named("slip bound", label): slip
+            for label, slip in pr.slip_labels()
+            if not slip.variable and slip.margin is not None
+        }
+        at = self.lbg.size - self.rows.lower().size
+        for name, lo, _ in self.rows.blocks:
+            if name in bounded:
+                onset = self.columns_in_onset(P, start_time, bounded[name])
+                ubg[at : at + lo.size][onset[path_columns(pr, lay)]] = np.inf
+            at += lo.size
         return {
             "lbx": lay.join(z0_lo, Zlo, Ulo, T_lo),
             "ubx": lay.join(z0_hi, Zhi, Uhi, T_hi),
@@ -209,29 +228,42 @@ class Bounds:
             "ubg": ubg,
         }
 
-    def _slip(self, P, scales, start_time, z0_lo, z0_hi, Zlo, Zhi) -> None:
-        pr, sc, slip = self.problem, self.sc, self.problem.slip
+    def _slip(self, slip, w, P, scales, start_time, z0_lo, z0_hi, Zlo, Zhi) -> None:
+        """The bounds of the slip variable in row ``w``: wide in the onset window, then
+        the slip bound; its start and end values from the wheel's and the speed's."""
+        pr = self.problem
         sv = {k: float(v) for k, v in slip.values(pr.parameters, ca.DM(P)).items()}
-        w, s, scale = sc.wheel, sc.speed, scales[sc.wheel]
+        scale = scales[w]
         wide = slip.sigma_max / sv["hx"] / scale
         lo_free = -np.inf if slip.forward else -wide
         Zlo[w, :], Zhi[w, :] = lo_free, wide
         if slip.margin is not None:
             tight = (1.0 - slip.margin) * sv["sM"] / sv["hx"] / scale
-            after = ~self.columns_in_onset(P, start_time)
+            after = ~self.columns_in_onset(P, start_time, slip)
             Zlo[w, after], Zhi[w, after] = -tight, tight
         z0_lo[w], z0_hi[w] = lo_free, wide
         for which, lo, hi, col in (("start", z0_lo, z0_hi, None), ("end", Zlo, Zhi, -1)):
             wheel_value = getattr(pr.states[w], which)
             if wheel_value is None:
                 continue
-            speed_value = getattr(pr.states[s], which)
-            if speed_value is None:
-                rule = f"a fixed wheel {which} needs a fixed speed {which} with a slip variable"
-                raise ParameterError(f"{pr.states[s].name}.{which}", None, rule)
-            wheel_value, speed_value = pr.value(wheel_value, P), pr.value(speed_value, P)
-            sigma = slip_variable(speed_value, wheel_value, sv["r"], sv["vN"], sv["hx"]) / scale
+            speed = self._fixed_speed(slip, which, P)
+            wheel_value = pr.value(wheel_value, P)
+            sigma = slip_variable(speed, wheel_value, sv["r"], sv["vN"], sv["hx"]) / scale
             if col is None:
                 lo[w] = hi[w] = sigma
             else:
                 lo[w, col] = hi[w, col] = sigma
+
+    def _fixed_speed(self, slip, which: str, P) -> float:
+        """v of ``slip`` at the start or the end (``which``), from the fixed values of
+        the states it depends on (the problem checked that they are fixed)."""
+        pr = self.problem
+        if slip.speed_state:
+            needed = [pr.index(slip.speed)]
+        else:
+            needed = speed_dependencies(slip, len(pr.states), len(pr.parameters))
+        x = np.zeros(len(pr.states))
+        for i in needed:
+            x[i] = pr.value(getattr(pr.states[i], which), P)
+        names = tuple(s.name for s in pr.states)
+        return float(speed_value(slip, names, ca.DM(x), ca.DM(np.asarray(P, dtype=float))))

@@ -25,6 +25,7 @@ from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite, require_positive
 
 from .quantity import check_names, check_quantity, is_number, number, quantity
+from .slip import SlipVariable, speed_dependencies
 
 #: A value that may follow the parameters (:mod:`ocp.core.quantity`).
 Quantity = float | str | ca.Function
@@ -276,8 +277,9 @@ class OptimalControlProblem:
     end_time : EndTime
     cost : Cost
     path, start, end : tuple of Constraint
-    slip : SlipVariable or None
-        The stand-still slip handling (:mod:`ocp.core.slip`).
+    slip : SlipVariable, tuple of SlipVariable, or None
+        The stand-still slip handling (:mod:`ocp.core.slip`), one per wheel;
+        a vehicle's wheels with their corner speeds as Functions of x and p.
     name : str
     """
 
@@ -323,9 +325,7 @@ class OptimalControlProblem:
                 if getattr(z, which) is not None:
                     rule = "an algebraic state has none (its value follows from the others)"
                     raise ParameterError(f"{z.name}.{which}", getattr(z, which), rule)
-        if self.slip is not None and dae:
-            rule = "the slip variable is for an ODE model (no algebraic states)"
-            raise ParameterError("slip", self.slip, rule)
+        self._check_slips()
         if len(self.values) != len(self.parameters):
             raise ParameterError("values", len(self.values), "must give one per parameter")
         for name, value in zip(self.parameters, self.values, strict=True):
@@ -360,9 +360,79 @@ class OptimalControlProblem:
             value = getattr(et, which)
             if value is not None:
                 yield f"end_time.{which}", value
-        if self.slip is not None:
+        for label, slip in self.slip_labels():
             for which in ("radius", "vN", "hx", "peak_slip", "onset"):
-                yield f"slip.{which}", getattr(self.slip, which)
+                yield f"{label}.{which}", getattr(slip, which)
+
+    @property
+    def slips(self) -> tuple:
+        """The slip variables: ``slip`` as a tuple (empty for None)."""
+        if self.slip is None:
+            return ()
+        return tuple(self.slip) if isinstance(self.slip, (tuple, list)) else (self.slip,)
+
+    def slip_labels(self):
+        """(field name, SlipVariable): ``slip`` for one, ``slip[i]`` for several."""
+        slips = self.slips
+        if len(slips) == 1 and not isinstance(self.slip, (tuple, list)):
+            return [("slip", slips[0])]
+        return [(f"slip[{i}]", s) for i, s in enumerate(slips)]
+
+    def _check_slips(self) -> None:
+        """Each slip variable's wheel a state, distinct; its speed a state that is no
+        wheel, or a Function (x, p) -> v of the right sizes that no wheel enters."""
+        if isinstance(self.slip, (tuple, list)) and not self.slip:
+            raise ParameterError("slip", "()", "must name at least one SlipVariable (or be None)")
+        states = [s.name for s in self.states]
+        labels = self.slip_labels()
+        for label, slip in labels:
+            if not isinstance(slip, SlipVariable):
+                raise ParameterError(label, slip, "must be a SlipVariable")
+        wheels = [slip.wheel for _, slip in labels]
+        for k, (label, slip) in enumerate(labels):
+            if slip.wheel not in states:
+                raise ParameterError(f"{label}.wheel", slip.wheel, f"must be one of {states}")
+            if slip.wheel in wheels[:k]:
+                raise ParameterError(f"{label}.wheel", slip.wheel, "must be one slip's only")
+            if slip.speed_state:
+                if slip.speed not in states or slip.speed in wheels:
+                    rule = f"must be a state that is no slip's wheel ({states}, wheels {wheels})"
+                    raise ParameterError(f"{label}.speed", slip.speed, rule)
+                if slip.variable:
+                    self._check_fixed_speed(slip, [self.states[states.index(slip.speed)]])
+                continue
+            f = slip.speed
+            if not slip.variable:
+                rule = "must be a state's name where variable=False (the slip bound's rows)"
+                raise ParameterError(f"{label}.speed", f.name(), rule)
+            if f.numel_in(0) != len(states) or f.numel_in(1) != len(self.parameters):
+                rule = (
+                    f"must take (x, p) with {len(states)} states and"
+                    f" {len(self.parameters)} parameters"
+                )
+                raise ParameterError(f"{label}.speed", f.name(), rule)
+            used = speed_dependencies(slip, len(states), len(self.parameters))
+            on_wheels = [states[i] for i in used if states[i] in wheels]
+            if on_wheels:
+                rule = f"must not depend on a wheel state (it does on {on_wheels})"
+                raise ParameterError(f"{label}.speed", f.name(), rule)
+            self._check_fixed_speed(slip, [self.states[i] for i in used])
+
+    def _check_fixed_speed(self, slip, needed) -> None:
+        """A slip variable's fixed start or end (the wheel's) needs v there: every state
+        its speed depends on fixed at the same end."""
+        wheel = self.states[self.index(slip.wheel)]
+        for which in ("start", "end"):
+            if getattr(wheel, which) is None:
+                continue
+            for s in needed:
+                if getattr(s, which) is None:
+                    rule = (
+                        f"a fixed wheel {which} needs a fixed speed {which} with a slip variable"
+                    )
+                    if not slip.speed_state:
+                        rule += f" (the speed of wheel {slip.wheel} depends on it)"
+                    raise ParameterError(f"{s.name}.{which}", None, rule)
 
     def value(self, q, P) -> float:
         """The quantity ``q`` at the numeric parameters ``P``."""
@@ -413,10 +483,11 @@ class OptimalControlProblem:
                     raise ParameterError(
                         f"end_time.{which}", v, f"must be finite and > 0 at {where}"
                     )
-        if self.slip is not None:
-            onset = self.value(self.slip.onset, P)
+        for label, slip in self.slip_labels():
+            onset = self.value(slip.onset, P)
             if not (math.isfinite(onset) and onset >= 0):
-                raise ParameterError("slip.onset", onset, f"must be finite and >= 0 at {where}")
+                rule = f"must be finite and >= 0 at {where}"
+                raise ParameterError(f"{label}.onset", onset, rule)
         if et.free:
             lo, hi = self.value(et.lower, P), self.value(et.upper, P)
             if math.isnan(lo) or math.isnan(hi) or lo > hi:

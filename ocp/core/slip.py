@@ -30,11 +30,21 @@ The quantities r, vN, hx and sM are parameters of the problem: each is a
 number, the name of an entry of p, or a CasADi Function ``p -> value``
 (e.g. sM at the load the car puts on the wheel), so the bound follows a
 new parameter value without a rebuild.
+
+A vehicle has one slip variable per wheel (a tuple of them as the
+problem's ``slip``), and a wheel's v need not be a state: on a two-track
+vehicle it is the longitudinal speed of the wheel's corner, vx - r*y_i in
+the vehicle frame, given as a CasADi Function ``(x, p) -> v`` of the
+model's states and parameters (:func:`speed_value`; its rate follows by
+the chain rule, :func:`speed_rate`).  It must not depend on any wheel
+state: the map from sigma to Omega needs v first.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import casadi as ca
 
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_nonnegative
@@ -67,8 +77,13 @@ class SlipVariable:
 
     Attributes
     ----------
-    wheel, speed : str
-        The states Omega [rad/s] and v [m/s] (v the contact point's speed).
+    wheel : str
+        The state Omega [rad/s].
+    speed : str or casadi.Function
+        v [m/s], the contact point's longitudinal speed: the name of a state,
+        or a Function ``(x, p) -> v`` (scalar) of the model's states and
+        parameters that does not depend on any wheel state (module
+        docstring).
     radius, vN, hx, peak_slip : float, str or casadi.Function
         r [m], the fictitious velocity vN [m/s], the normalizing factor hx
         [-] and the peak slip sM [-] of the characteristic at the wheel's
@@ -94,7 +109,7 @@ class SlipVariable:
     """
 
     wheel: str = "Omega"
-    speed: str = "v"
+    speed: str | ca.Function = "v"
     radius: object = "r"
     vN: object = "vN"
     hx: object = 1.0
@@ -106,6 +121,15 @@ class SlipVariable:
     variable: bool = True
 
     def __post_init__(self) -> None:
+        if isinstance(self.speed, ca.Function):
+            if self.speed.n_in() != 2 or self.speed.n_out() < 1 or self.speed.numel_out(0) != 1:
+                rule = "must be a state's name or a casadi.Function (x, p) -> v (scalar)"
+                raise ParameterError("slip.speed", self.speed.name(), rule)
+        elif not isinstance(self.speed, str):
+            rule = "must be a state's name or a casadi.Function (x, p) -> v (scalar)"
+            raise ParameterError("slip.speed", self.speed, rule)
+        if not isinstance(self.wheel, str):
+            raise ParameterError("slip.wheel", self.wheel, "must be a state's name")
         check_quantity("slip.onset", self.onset)
         if is_number(self.onset):
             require_nonnegative("slip.onset", self.onset)
@@ -126,3 +150,35 @@ class SlipVariable:
         names = ("r", "vN", "hx", "sM")
         items = (self.radius, self.vN, self.hx, self.peak_slip)
         return {n: quantity(q, parameters, p) for n, q in zip(names, items, strict=True)}
+
+    @property
+    def speed_state(self) -> bool:
+        """Whether v is a state (``speed`` a name) rather than a Function of x and p."""
+        return isinstance(self.speed, str)
+
+
+def speed_value(slip: SlipVariable, names: tuple[str, ...], x, p):
+    """v of ``slip`` from the model's states x (any wheel rows: v does not depend on
+    them) and the parameters p, numbers or expressions alike."""
+    if slip.speed_state:
+        return x[names.index(slip.speed)]
+    return slip.speed(x, p)
+
+
+def speed_rate(slip: SlipVariable, names: tuple[str, ...], x, xdot, p):
+    """dv/dt of ``slip`` from x, dx/dt and p (the chain rule on a Function's v)."""
+    if slip.speed_state:
+        return xdot[names.index(slip.speed)]
+    xs = ca.SX.sym("x", slip.speed.numel_in(0))
+    xd = ca.SX.sym("xdot", xs.numel())
+    ps = ca.SX.sym("p", slip.speed.numel_in(1))
+    rate = ca.jtimes(slip.speed(xs, ps), xs, xd)
+    return ca.Function("speed_rate", [xs, xd, ps], [rate])(x, xdot, p)
+
+
+def speed_dependencies(slip: SlipVariable, n_states: int, n_parameters: int) -> list[int]:
+    """Indices of the states v depends on (v's own state for a name: resolved by the
+    caller)."""
+    xs, ps = ca.SX.sym("x", n_states), ca.SX.sym("p", n_parameters)
+    v = slip.speed(xs, ps)
+    return [i for i in range(n_states) if ca.depends_on(v, xs[i])]

@@ -204,14 +204,15 @@ class CoreSolver:
         t = self.times(T)
         x = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.x)])
         u = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.u)])
-        if sc.wheel is not None:
-            sv = {k: float(v) for k, v in pr.slip.values(pr.parameters, ca.DM(P)).items()}
-            sigma = slip_variable(
-                x[sc.speed], np.maximum(x[sc.wheel], 0.0), sv["r"], sv["vN"], sv["hx"]
-            )
-            x[sc.wheel] = np.clip(
-                sigma, -pr.slip.sigma_max / sv["hx"], pr.slip.sigma_max / sv["hx"]
-            )
+        names = tuple(st.name for st in pr.states)
+        for slip, w in zip(sc.slips, sc.wheels, strict=True):
+            sv = {k: float(v) for k, v in slip.values(pr.parameters, ca.DM(P)).items()}
+            if slip.speed_state:
+                v = x[names.index(slip.speed)]
+            else:
+                v = np.array(slip.speed.map(t.size)(x, ca.DM(P))).ravel()
+            sigma = slip_variable(v, np.maximum(x[w], 0.0), sv["r"], sv["vN"], sv["hx"])
+            x[w] = np.clip(sigma, -slip.sigma_max / sv["hx"], slip.sigma_max / sv["hx"])
         rows = [x, u[list(sc.rated)]]
         if guess.z is not None and not sc.algebraic:
             raise ParameterError("guess.z", "given", "the problem has no algebraic states")

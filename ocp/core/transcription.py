@@ -43,7 +43,7 @@ from tmeasy_sym.params.checks import require_count, require_nonnegative, require
 
 from .problem import OptimalControlProblem
 from .quantity import is_number, quantity
-from .slip import slip_rate, wheel_speed
+from .slip import slip_rate, speed_rate, speed_value, wheel_speed
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -178,8 +178,8 @@ class Scaled:
     problem: OptimalControlProblem
     scales: np.ndarray  # of the transcribed states, at the default values
     names: tuple[str, ...]
-    wheel: int | None  # index of the wheel state (sigma in the NLP)
-    speed: int | None
+    wheels: tuple[int, ...]  # the wheel states that are slip variables sigma in the NLP
+    slips: tuple  # their SlipVariables, in the same order
     rated: tuple[int, ...]  # controls that are states
     control_scales: np.ndarray  # of the NLP's controls (rates for rated ones)
     time_scale: float
@@ -190,12 +190,12 @@ class Scaled:
         P0 = problem.values
         scales = [problem.value(s.scale, P0) for s in problem.states]
         names = [s.name for s in problem.states]
-        wheel = speed = None
-        if problem.slip is not None and problem.slip.variable:
-            wheel, speed = problem.index(problem.slip.wheel), problem.index(problem.slip.speed)
-            sv = problem.slip.values(problem.parameters, ca.DM(problem.values))
+        slips = tuple(s for s in problem.slips if s.variable)
+        wheels = tuple(problem.index(s.wheel) for s in slips)
+        for slip, wheel in zip(slips, wheels, strict=True):
+            sv = slip.values(problem.parameters, ca.DM(problem.values))
             scales[wheel] = float(sv["sM"] / sv["hx"])
-            names[wheel] = "sigma"
+            names[wheel] = "sigma" if len(slips) == 1 else f"sigma_{slip.wheel}"
         rated = tuple(i for i, c in enumerate(problem.controls) if c.rate is not None)
         pars, p0 = problem.parameters, ca.DM(problem.values)
         for i in rated:
@@ -212,8 +212,8 @@ class Scaled:
             problem,
             np.array(scales),
             tuple(names),
-            wheel,
-            speed,
+            wheels,
+            slips,
             rated,
             np.array(cs),
             problem.value(problem.end_time.time_scale, P0),
@@ -230,10 +230,11 @@ class Scaled:
         if i >= len(pr.states):  # a rate-limited control's value
             c = pr.controls[self.rated[i - len(pr.states)]]
             return c.scale_at(pr.parameters, p) if c.follows else self.scales[i]
-        if i == self.wheel:  # the slip variable's, sM/hx
-            if not pr.slip.follows:
+        if i in self.wheels:  # the slip variable's, sM/hx
+            slip = self.slips[self.wheels.index(i)]
+            if not slip.follows:
                 return self.scales[i]
-            sv = pr.slip.values(pr.parameters, p)
+            sv = slip.values(pr.parameters, p)
             return sv["sM"] / sv["hx"]
         q = pr.states[i].scale
         return self.scales[i] if is_number(q) else quantity(q, pr.parameters, p)
@@ -271,11 +272,14 @@ class Scaled:
         """(x, u) in the model's units from scaled columns z and NLP controls u."""
         nm = len(self.problem.states)
         x = z[:nm] * self.state_scales(p)[:nm]
-        if self.wheel is not None:
-            sv = self.problem.slip.values(self.problem.parameters, p)
-            v, sigma = x[self.speed], x[self.wheel]
-            Omega = wheel_speed(v, sigma, sv["r"], sv["vN"], sv["hx"])
-            x = ca.vertcat(x[: self.wheel], Omega, x[self.wheel + 1 :])
+        if self.wheels:  # every v first (no v depends on a wheel row), then the Omegas
+            names = tuple(s.name for s in self.problem.states)
+            rows = [x[i] for i in range(nm)]
+            for slip, w in zip(self.slips, self.wheels, strict=True):
+                sv = slip.values(self.problem.parameters, p)
+                v = speed_value(slip, names, x, p)
+                rows[w] = wheel_speed(v, x[w], sv["r"], sv["vN"], sv["hx"])
+            x = ca.vertcat(*rows)
         uu = [u[i] * self.control_scale(i, p) for i in range(len(self.problem.controls))]
         for k, i in enumerate(self.rated):
             uu[i] = z[nm + k] * self.state_scale(nm + k, p)
@@ -303,10 +307,11 @@ class Scaled:
             xdot = pr.model(x, uu, p)
             xdot = xdot[0] if isinstance(xdot, (list, tuple)) else xdot
         rates = [xdot[i] for i in range(len(pr.states))]
-        if self.wheel is not None:
-            sv = pr.slip.values(pr.parameters, p)
-            w, s = self.wheel, self.speed
-            rates[w] = slip_rate(x[s], x[w], xdot[s], xdot[w], sv["r"], sv["vN"], sv["hx"])
+        names = tuple(s.name for s in pr.states)
+        for slip, w in zip(self.slips, self.wheels, strict=True):
+            sv = slip.values(pr.parameters, p)
+            v, dv = speed_value(slip, names, x, p), speed_rate(slip, names, x, xdot, p)
+            rates[w] = slip_rate(v, x[w], dv, xdot[w], sv["r"], sv["vN"], sv["hx"])
         rates += [u[i] * self.control_scale(i, p) for i in self.rated]
         scales = self.state_scales(p)
         nd = ns - self.algebraic

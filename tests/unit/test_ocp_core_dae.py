@@ -225,8 +225,8 @@ def test_bad_dae_descriptions_name_the_field():
         drag_problem(dae=True, algebraic=(State(name="v"),))
     with pytest.raises(ParameterError, match=r"a\.scale"):
         drag_problem(dae=True, algebraic=(State(name="a", scale="m"),), values=(-1.0, C))
-    slip = SlipVariable(wheel="v", speed="s", radius=0.3, vN=0.1, hx=1.0, peak_slip=0.1)
-    with pytest.raises(ParameterError, match="slip"):
+    slip = SlipVariable(wheel="v", speed="v", radius=0.3, vN=0.1, hx=1.0, peak_slip=0.1)
+    with pytest.raises(ParameterError, match=r"slip\.speed.*no slip's wheel"):
         drag_problem(dae=True, slip=slip)
     solver = CoreSolver(drag_problem(dae=True), Transcription(nodes=4))
     bad = Guess(t=np.array([0.0, 2.0]), x=np.zeros((2, 2)), u=np.zeros((1, 2)),
