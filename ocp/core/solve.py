@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from tmeasy_sym.cache import call_lock
 from tmeasy_sym.errors import ParameterError, SolverError
 
 from .blas import limit_threads
@@ -51,6 +52,48 @@ def nlp_and_options(options: SolverOptions, parts: BlockNlp) -> tuple[dict, dict
     compiled = options.jit_constraints and not options.expand
     nlp = parts.nlp(residual) if compiled else parts.nlp()
     return nlp, {**opts, "expand": options.expand, **functions}
+
+
+class IpoptRun:
+    """IPOPT on a structured NLP, with the per-solve limits of :mod:`ocp.core.limits`.
+
+    What every solver of the package builds the same way: the BLAS threads
+    limited (``options.blas_threads``), the NLP and ``nlpsol``'s options from
+    :func:`nlp_and_options`, and a :class:`~ocp.core.limits.StopRule` as
+    IPOPT's iteration callback.  A call is one solve: the rule armed with its
+    limits, one thread at a time on the instance (IPOPT's is not safe in two
+    at once); it returns ``(out, stats)``, ``stats`` with ``t_wall_total``
+    [s] and, where the rule stopped the run, the rule's reason (e.g.
+    ``Time_Budget``) as its ``return_status``.
+
+    Attributes
+    ----------
+    nlp : dict
+        ``{x, p, f, g}`` as given to ``nlpsol``.
+    solver : casadi.Function
+        The ``nlpsol`` instance.
+    stop_rule : StopRule
+    """
+
+    def __init__(
+        self, name: str, options: SolverOptions, parts: BlockNlp, limits: str | None = None
+    ) -> None:
+        limit_threads(options.blas_threads)
+        self.nlp, opts = nlp_and_options(options, parts)
+        self.stop_rule = StopRule(limits or f"{name}_limits")
+        opts["iteration_callback"] = self.stop_rule
+        self.solver = ca.nlpsol(name, "ipopt", self.nlp, opts)
+
+    def __call__(self, *, max_wall_time=None, max_iter=None, **args) -> tuple[dict, dict]:
+        """One solve with ``nlpsol``'s arguments ``args`` (x0, p, lbx, ...)."""
+        with call_lock(self.solver):
+            self.stop_rule.arm(max_wall_time, max_iter)
+            start = time.perf_counter()
+            out = self.solver(**args)
+            stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
+        if self.stop_rule.reason and stats["return_status"] == "User_Requested_Stop":
+            stats["return_status"] = self.stop_rule.reason
+        return out, stats
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -168,11 +211,12 @@ class CoreSolver:
         self.options = options or SolverOptions(jit=False)
         parts, self.layout, self.scaled, rows = build(problem, self.transcription)
         self.bounds = Bounds(problem, self.transcription, self.layout, self.scaled, rows)
-        limit_threads(self.options.blas_threads)
-        self.stop_rule = StopRule(f"{problem.name}_limits")
-        self.nlp, opts = nlp_and_options(self.options, parts)
-        opts["iteration_callback"] = self.stop_rule
-        self.solver = ca.nlpsol(f"{problem.name}_nlp", "ipopt", self.nlp, opts)
+        self.ipopt = IpoptRun(f"{problem.name}_nlp", self.options, parts, f"{problem.name}_limits")
+        self.nlp, self.solver, self.stop_rule = (
+            self.ipopt.nlp,
+            self.ipopt.solver,
+            self.ipopt.stop_rule,
+        )
         z = ca.MX.sym("z", self.layout.states)
         v, P = ca.MX.sym("u", self.layout.controls), ca.MX.sym("P", len(problem.parameters))
         self._physical = ca.Function("physical", [z, v, P], list(self.scaled.physical(z, v, P)))
@@ -253,14 +297,8 @@ class CoreSolver:
         args = {"x0": w0, "p": P, **b}
         if lam is not None:
             args.update(lam_x0=lam[0], lam_g0=lam[1])
-        self.stop_rule.arm(max_wall_time, max_iter)
-        start = time.perf_counter()
-        out = self.solver(**args)
-        elapsed = time.perf_counter() - start
-        stats = self.solver.stats()
-        status = str(stats["return_status"])
-        if self.stop_rule.reason and status == "User_Requested_Stop":
-            status = self.stop_rule.reason
+        out, stats = self.ipopt(max_wall_time=max_wall_time, max_iter=max_iter, **args)
+        status, elapsed = str(stats["return_status"]), stats["t_wall_total"]
         return self._solution(out, P, status, int(stats["iter_count"]), elapsed)
 
     def _end_time(self, w, P) -> float | None:

@@ -238,10 +238,11 @@ def test_bad_dae_descriptions_name_the_field():
         ode.solve(rest_guess(2.0, dae=True))  # a z for a model without one
 
 
-def docs_example() -> dict:
-    """Run the two-track example of docs/own_ocp.md ("A model with algebraic states")."""
+def docs_example(heading: str = "A model with algebraic states") -> dict:
+    """Run the first code block of the section ``heading`` of docs/own_ocp.md (default the
+    two-track example, "A model with algebraic states")."""
     page = (Path(__file__).resolve().parents[2] / "docs" / "own_ocp.md").read_text()
-    section = page.split("### A model with algebraic states", 1)[1]
+    section = page.split(f"### {heading}\n", 1)[1]
     code = section.split("```python\n", 1)[1].split("```", 1)[0]
     namespace: dict = {}
     with contextlib.redirect_stdout(io.StringIO()):

@@ -7,10 +7,7 @@ against the same speed as a state's name, and the refusals.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import io
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -23,25 +20,15 @@ from ocp.problems.launch.formulation import guess, launch_ocp, transcription
 from ocp.problems.two_track_braking import VehicleBrakingProblem, solve_vehicle_braking
 from ocp.problems.two_track_braking.solve import vehicle_transcription
 from ocp.verify import replay
+from tests.unit.test_ocp_core_dae import docs_example
 from tmeasy_sym.errors import ParameterError
 
 CAR = tm.paper_quarter_car()
 
 
-def docs_example() -> dict:
-    """Run the two-track stop of docs/own_ocp.md ("A vehicle's wheels at stand-still")."""
-    page = (Path(__file__).resolve().parents[2] / "docs" / "own_ocp.md").read_text()
-    section = page.split("### A vehicle's wheels at stand-still", 1)[1]
-    code = section.split("```python\n", 1)[1].split("```", 1)[0]
-    namespace: dict = {}
-    with contextlib.redirect_stdout(io.StringIO()):
-        exec(compile(code, "docs/own_ocp.md", "exec"), namespace)
-    return namespace
-
-
 @pytest.fixture(scope="module")
 def stop() -> dict:
-    return docs_example()
+    return docs_example("A vehicle's wheels at stand-still")
 
 
 def test_the_two_track_stop_on_the_core_is_the_projects_own(stop):

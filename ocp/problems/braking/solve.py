@@ -18,15 +18,13 @@ import time
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.cache import call_lock, keyed_cache
+from tmeasy_sym.cache import keyed_cache
 from tmeasy_sym.errors import ParameterError, SolverError
 from tmeasy_sym.params.parameters import QuarterCarParameters, TireParameters
 from tmeasy_sym.sim.simulation import structure_key
 
-from ...core.blas import limit_threads
-from ...core.limits import StopRule
 from ...core.options import SolverOptions, TranscriptionOptions
-from ...core.solve import SOLVED, nlp_and_options
+from ...core.solve import SOLVED, IpoptRun
 from ...core.transcription import collocation_times, mesh
 from .guess import initial_guess
 from .model import torque_function
@@ -98,12 +96,9 @@ class BrakingSolver:
         parts, self.layout, self.n_eq = build_parts(
             tire, self.rate_limited, t.nodes, t.degree, t.mesh_grading, t.control_penalty, friction
         )
-        nlp, opts = nlp_and_options(self.options, parts)
-        self.n_g = nlp["g"].size1()
-        limit_threads(self.options.blas_threads)
-        self.stop_rule = StopRule("braking_limits")
-        opts["iteration_callback"] = self.stop_rule
-        self.solver = ca.nlpsol("braking", "ipopt", nlp, opts)
+        self.ipopt = IpoptRun("braking", self.options, parts)
+        self.n_g = self.ipopt.nlp["g"].size1()
+        self.solver, self.stop_rule = self.ipopt.solver, self.ipopt.stop_rule
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
         self.build_time_s = time.perf_counter() - start
@@ -243,13 +238,7 @@ class BrakingSolver:
             args["x0"] = self._checked_initial(w0)
             free = self.slip_free(problem, args["x0"], sc)
         args.update(self.bounds(sc, problem, free))
-        with call_lock(self.solver):  # one IPOPT solver is not safe in two threads at once
-            start = time.perf_counter()
-            self.stop_rule.arm(max_wall_time, max_iter)
-            sol = self.solver(**args)
-            stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
-            if self.stop_rule.reason and stats["return_status"] == "User_Requested_Stop":
-                stats["return_status"] = self.stop_rule.reason
+        sol, stats = self.ipopt(max_wall_time=max_wall_time, max_iter=max_iter, **args)
         nlp = _nlp_solution(sol, args, free)
         stats["guess"] = guess or self.transcription.guess
         return _result(self, problem, tire, sc, nlp, stats)

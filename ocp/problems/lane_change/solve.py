@@ -102,10 +102,9 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from ocp.core.blas import limit_threads
-from ocp.core.limits import TIME_BUDGET, V0_MAX, V0_MIN, Budget, StopRule, check_time_budget
+from ocp.core.limits import TIME_BUDGET, V0_MAX, V0_MIN, Budget, check_time_budget
 from ocp.core.options import MAX_NODES, SolverOptions
-from ocp.core.solve import SOLVED, nlp_and_options
+from ocp.core.solve import SOLVED, IpoptRun
 from ocp.core.two_track import (
     nlp_layout,
     numeric_vehicle,
@@ -116,7 +115,7 @@ from ocp.core.two_track import (
     vehicle_solver_options,
 )
 from ocp.drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
-from tmeasy_sym.cache import call_lock, keyed_cache
+from tmeasy_sym.cache import keyed_cache
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite
 from tmeasy_sym.sim.simulation import structure_key
@@ -217,23 +216,12 @@ class LaneChangeSolver:
         parts, self.layout, self.n_eq = build_parts(
             tire, course, body, self.points, self.degree, objective, CONTROL_PENALTY, margin
         )
-        nlp = parts.nlp()
-        self.n_g = nlp["g"].size1()
-        limit_threads(solver.blas_threads)
-        self.rules = {False: StopRule("lane_change_limits"),
-                      True: StopRule("lane_change_polished_limits")}  # fmt: skip
-
-        def build(polished: bool):
-            options = polish(solver) if polished else solver
-            solver_nlp, opts = nlp_and_options(options, parts)
-            opts["iteration_callback"] = self.rules[polished]
-            name = "lane_change_polished" if polished else "lane_change"
-            return ca.nlpsol(name, "ipopt", solver_nlp, opts)
-
-        self.solver = build(False)
-        self._polish = lambda: build(True)
+        self.ipopt = IpoptRun("lane_change", solver, parts)
+        self.n_g = self.ipopt.nlp["g"].size1()
+        self.solver = self.ipopt.solver
+        self._polish = lambda: IpoptRun("lane_change_polished", polish(solver), parts)
         self._polished = None
-        self._nlp, self._violation = nlp, None
+        self._nlp, self._violation = parts.nlp(), None
         self.scales = scales_function(tire)
         self.build_time_s = time.perf_counter() - start
 
@@ -267,15 +255,8 @@ class LaneChangeSolver:
         b = bounds(self.layout, self.n_eq, self.n_g, sc, self.points, y0, vx0, delta_max)
         if polished and self._polished is None:  # built on first use
             self._polished = self._polish()
-        solver = self._polished if polished else self.solver
-        rule = self.rules[bool(polished)]
-        with call_lock(solver):
-            rule.arm(max_wall_time=max_wall_time)
-            start = time.perf_counter()
-            sol = solver(p=P, x0=w0, **b)
-            stats = {**solver.stats(), "t_wall_total": time.perf_counter() - start}
-            if rule.reason == TIME_BUDGET:
-                stats["return_status"] = TIME_BUDGET
+        run = self._polished if polished else self.ipopt
+        sol, stats = run(max_wall_time=max_wall_time, p=P, x0=w0, **b)
         return np.array(sol["x"], dtype=float).ravel(), stats
 
 

@@ -32,17 +32,16 @@ from typing import Any, NamedTuple
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.cache import call_lock, keyed_cache
+from tmeasy_sym.cache import keyed_cache
 from tmeasy_sym.errors import ParameterError, SimulationError
 from tmeasy_sym.model.vehicle import STATES
 from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.model.vehicle_loads import WHEELS
 from tmeasy_sym.sim.simulation import structure_key
 
-from ...core.blas import limit_threads
-from ...core.limits import TIME_BUDGET, Budget, StopRule, check_time_budget
+from ...core.limits import TIME_BUDGET, Budget, check_time_budget
 from ...core.options import MAX_NODES, SolverOptions, TranscriptionOptions
-from ...core.solve import SOLVED, nlp_and_options
+from ...core.solve import SOLVED, IpoptRun
 from ...core.transcription import collocation_times, mesh
 from ...core.two_track import (
     NX,
@@ -103,14 +102,9 @@ class VehicleBrakingSolver:
         parts, self.layout, self.n_eq = build_parts(
             tire, path, t.nodes, t.degree, t.mesh_grading, t.control_penalty
         )
-        nlp, opts = nlp_and_options(solver, parts)
-        self.n_g = nlp["g"].size1()
-        limit_threads(solver.blas_threads)
-        # IPOPT's iteration callback: a solve's wall-time limit (ocp.core.limits; it only counts
-        # without one)
-        self.stop_rule = StopRule("two_track_limits")
-        opts["iteration_callback"] = self.stop_rule
-        self.solver = ca.nlpsol("two_track_braking", "ipopt", nlp, opts)
+        self.ipopt = IpoptRun("two_track_braking", solver, parts, "two_track_limits")
+        self.n_g = self.ipopt.nlp["g"].size1()
+        self.solver, self.stop_rule = self.ipopt.solver, self.ipopt.stop_rule
         self.scales = scales_function(tire)
         self.grading = t.mesh_grading
         self.build_time_s = time.perf_counter() - start
@@ -126,13 +120,7 @@ class VehicleBrakingSolver:
         by ``max_wall_time`` [s] has the status "Time_Budget"."""
         sc = {k: float(v) for k, v in self.scales(P=P).items()}
         args = {"p": P, "x0": w0, **bounds(self.layout, self.n_eq, self.n_g, sc, delta_max)}
-        with call_lock(self.solver):
-            start = time.perf_counter()
-            self.stop_rule.arm(max_wall_time)
-            sol = self.solver(**args)
-            stats = {**self.solver.stats(), "t_wall_total": time.perf_counter() - start}
-            if self.stop_rule.reason and stats["return_status"] == "User_Requested_Stop":
-                stats["return_status"] = self.stop_rule.reason
+        sol, stats = self.ipopt(max_wall_time=max_wall_time, **args)
         return np.array(sol["x"], dtype=float).ravel(), stats
 
 
