@@ -111,6 +111,7 @@ SHARED_FIXTURE_GROUPS = {
     "integration/test_fmu.py": "integration/test_fmu.py",
     "integration/test_ocp_braking.py": "integration/test_ocp_braking.py",
     "unit/test_fit.py": "unit/test_fit.py",
+    "unit/test_ocp_core_slips.py": "unit/test_ocp_core_slips.py",
 }
 
 
