@@ -102,7 +102,13 @@ class Control:
     ----------
     name : str
     lower, upper : quantity
-        Bounds (finite: the control is scaled by the larger magnitude).
+        Bounds (finite).
+    scale : quantity or None
+        The NLP carries u/scale (> 0); None (default): the larger magnitude
+        of the bounds, max(|lower|, |upper|).  Give the control's typical
+        magnitude where a bound is far from it (a steering angle bounded at
+        0.5 rad that stays below 0.05): the control penalty
+        (``Cost.control_change``) weighs the changes of u/scale.
     rate : quantity or None
         A limit of |du/dt| [unit/s]: the control becomes a state whose rate
         is the NLP's control, bounded by +-rate.
@@ -117,12 +123,17 @@ class Control:
     rate: Quantity | None = None
     start: Quantity | None = None
     unit: str = ""
+    scale: Quantity | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
             raise ParameterError("Control.name", self.name, "must be an identifier")
         check_quantity(f"{self.name}.lower", self.lower)
         check_quantity(f"{self.name}.upper", self.upper)
+        if self.scale is not None:
+            check_quantity(f"{self.name}.scale", self.scale)
+            if is_number(self.scale):
+                require_positive(f"{self.name}.scale", self.scale)
         numbers = is_number(self.lower) and is_number(self.upper)
         if numbers:
             _bounds(self.name, self.lower, self.upper)
@@ -140,23 +151,20 @@ class Control:
 
     @property
     def follows(self) -> bool:
-        """Whether a bound follows the parameters (then so does the scale)."""
+        """Whether the scale follows the parameters: the given one, or (None) a bound."""
+        if self.scale is not None:
+            return not is_number(self.scale)
         return not (is_number(self.lower) and is_number(self.upper))
 
-    @property
-    def scale(self) -> float:
-        """max(|lower|, |upper|): the NLP carries u/scale (:meth:`scale_at` where a
-        bound follows the parameters)."""
-        if self.follows:
-            rule = "follows the parameters: Control.scale_at(parameters, p)"
-            raise ParameterError(f"{self.name}.scale", None, rule)
-        return max(abs(self.lower), abs(self.upper))
-
     def scale_at(self, parameters: tuple[str, ...], p):
-        """max(|lower|, |upper|) at p (a float where both bounds are numbers, else an
-        expression of ``p``, numbers or symbols alike)."""
-        if not self.follows:
-            return self.scale
+        """The scale at p: ``scale``, else max(|lower|, |upper|) (a float where it does
+        not follow p, else an expression of ``p``, numbers or symbols alike)."""
+        if self.scale is not None:
+            if is_number(self.scale):
+                return float(self.scale)
+            return quantity(self.scale, parameters, p)
+        if is_number(self.lower) and is_number(self.upper):
+            return float(max(abs(self.lower), abs(self.upper)))
         lo, hi = (quantity(q, parameters, p) for q in (self.lower, self.upper))
         return ca.fmax(ca.fabs(lo), ca.fabs(hi))
 
@@ -351,7 +359,7 @@ class OptimalControlProblem:
                 if value is not None:
                     yield f"{s.name}.{which}", value
         for c in self.controls:
-            for which in ("lower", "upper", "rate", "start"):
+            for which in ("lower", "upper", "rate", "start", "scale"):
                 value = getattr(c, which)
                 if value is not None:
                     yield f"{c.name}.{which}", value
@@ -460,6 +468,11 @@ class OptimalControlProblem:
                         f"{s.name}.{which}", self.value(q, P), f"must be finite at {where}"
                     )
         for c in self.controls:
+            if c.scale is not None:
+                scale = self.value(c.scale, P)
+                if not (math.isfinite(scale) and scale > 0):
+                    rule = f"must be finite and > 0 at {where}"
+                    raise ParameterError(f"{c.name}.scale", scale, rule)
             lo, hi = self.value(c.lower, P), self.value(c.upper, P)
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise ParameterError(

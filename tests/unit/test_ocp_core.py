@@ -300,6 +300,30 @@ def test_control_change_penalty_smooths_the_switch():
     assert 4.0 < b.end_time < 4.2
 
 
+def test_a_control_scale_weighs_the_penalty_as_its_square():
+    """Control(scale=s): the NLP carries u/s, so the penalty w*sum((du/s)^2) with s = 2 is
+    the default scale's (max|bound| = 1) with w/4; without a penalty the optimum is the
+    same; a scale that is no positive number is refused, naming it."""
+    plain = double_integrator("time", D=4.0)
+
+    def scaled(scale, weight):
+        control = dataclasses.replace(plain.controls[0], scale=scale)
+        cost = dataclasses.replace(plain.cost, control_change=weight)
+        problem = dataclasses.replace(plain, controls=(control,), cost=cost)
+        return solve_ocp(problem, linear_guess(5.0, 4.0), transcription=Transcription(nodes=20))
+
+    a, b = scaled(2.0, 0.05), scaled(None, 0.05 / 4)
+    assert a.end_time == pytest.approx(b.end_time, rel=1e-7)
+    np.testing.assert_allclose(a.rates, b.rates, atol=1e-5)
+    assert a.end_time < scaled(None, 0.05).end_time  # a weaker penalty: closer to 4
+    assert scaled(0.25, 0.0).end_time == pytest.approx(4.0, rel=1e-6)
+    with pytest.raises(ParameterError, match=r"u\.scale"):
+        Control(name="u", lower=-1.0, upper=1.0, scale=0.0)
+    named = dataclasses.replace(plain.controls[0], scale="unused")
+    with pytest.raises(ParameterError, match=r"u\.scale.*> 0 at the default values"):
+        dataclasses.replace(plain, controls=(named,))
+
+
 def test_mesh_grading_refines_the_start_and_the_end():
     tau = Transcription(
         nodes=50, grading=8.0, grading_width=0.03, end_grading=4.0, end_grading_width=0.02
