@@ -17,7 +17,7 @@ import numpy as np
 from tmeasy_sym.errors import ParameterError
 
 from .problem import OptimalControlProblem
-from .quantity import quantity
+from .quantity import is_number, quantity
 from .slip import slip_variable, speed_dependencies, speed_value
 from .structured import BlockNlp
 from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
@@ -137,6 +137,10 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     f = f / cost.scale
     if cost.control_change:
         f += cost.control_change * ca.sumsqr(ca.diff(U, 1, 1))
+    for i, c in enumerate(problem.controls):
+        if not (is_number(c.regularization) and c.regularization == 0):
+            weight = quantity(c.regularization, problem.parameters, P)
+            f += weight * ca.sumsqr(U[i, :])
     parts = BlockNlp(
         w=w,
         p=P,

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.params.checks import require_finite, require_positive
+from tmeasy_sym.params.checks import require_finite, require_nonnegative, require_positive
 
 from .quantity import check_names, check_quantity, is_number, number, quantity
 from .slip import SlipVariable, speed_dependencies
@@ -112,6 +112,12 @@ class Control:
     rate : quantity or None
         A limit of |du/dt| [unit/s]: the control becomes a state whose rate
         is the NLP's control, bounded by +-rate.
+    regularization : quantity
+        Weight w >= 0 of w*sum over the intervals of (u_k/scale)^2 in the
+        cost (default 0): a Tikhonov term, zero with zero gradient where u
+        = 0, that gives IPOPT curvature in a direction the problem leaves
+        flat (a mirror-symmetric stop's steering).  For a rate-limited
+        control it weighs the rate.
     start : quantity or None
         With a rate limit: u(0) (None: free within the bounds).
     unit : str
@@ -124,6 +130,7 @@ class Control:
     start: Quantity | None = None
     unit: str = ""
     scale: Quantity | None = None
+    regularization: Quantity = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
@@ -134,6 +141,9 @@ class Control:
             check_quantity(f"{self.name}.scale", self.scale)
             if is_number(self.scale):
                 require_positive(f"{self.name}.scale", self.scale)
+        check_quantity(f"{self.name}.regularization", self.regularization)
+        if is_number(self.regularization):
+            require_nonnegative(f"{self.name}.regularization", self.regularization)
         numbers = is_number(self.lower) and is_number(self.upper)
         if numbers:
             _bounds(self.name, self.lower, self.upper)
@@ -359,7 +369,7 @@ class OptimalControlProblem:
                 if value is not None:
                     yield f"{s.name}.{which}", value
         for c in self.controls:
-            for which in ("lower", "upper", "rate", "start", "scale"):
+            for which in ("lower", "upper", "rate", "start", "scale", "regularization"):
                 value = getattr(c, which)
                 if value is not None:
                     yield f"{c.name}.{which}", value
@@ -468,6 +478,10 @@ class OptimalControlProblem:
                         f"{s.name}.{which}", self.value(q, P), f"must be finite at {where}"
                     )
         for c in self.controls:
+            weight = self.value(c.regularization, P)
+            if not (math.isfinite(weight) and weight >= 0):
+                rule = f"must be finite and >= 0 at {where}"
+                raise ParameterError(f"{c.name}.regularization", weight, rule)
             if c.scale is not None:
                 scale = self.value(c.scale, P)
                 if not (math.isfinite(scale) and scale > 0):

@@ -324,6 +324,28 @@ def test_a_control_scale_weighs_the_penalty_as_its_square():
         dataclasses.replace(plain, controls=(named,))
 
 
+def test_a_control_regularization_pulls_the_control_where_it_buys_little():
+    """Control(regularization=w): w*sum(u_k^2) in the cost.  The most distance in T,
+    cost -s(T)/(T^2/2), has u = 1 throughout; s(T) = sum u_k*h*(T - m_k) (m_k the
+    interval's midpoint), so with w (a parameter, changed without a rebuild) the
+    optimum is u_k = min(1, h*(T - m_k)/(w*T^2)): the last intervals ease off."""
+    T, N, w = 2.0, 20, 0.02
+    plain = double_integrator("distance", T=T)
+    control = dataclasses.replace(plain.controls[0], regularization="unused")
+    problem = dataclasses.replace(plain, controls=(control,))
+    solver = CoreSolver(problem, Transcription(nodes=N))
+    free = solver.solve(linear_guess(T, 2.0), P=[0.0])
+    held = solver.solve(linear_guess(T, 2.0), P=[w])
+    assert free.success and held.success
+    np.testing.assert_allclose(free.rates[0], 1.0, atol=1e-6)
+    h = T / N
+    m = (np.arange(N) + 0.5) * h
+    np.testing.assert_allclose(held.rates[0], np.minimum(1.0, h * (T - m) / (w * T**2)),
+                               atol=1e-6)  # fmt: skip
+    with pytest.raises(ParameterError, match=r"u\.regularization"):
+        Control(name="u", lower=-1.0, upper=1.0, regularization=-1.0)
+
+
 def test_mesh_grading_refines_the_start_and_the_end():
     tau = Transcription(
         nodes=50, grading=8.0, grading_width=0.03, end_grading=4.0, end_grading_width=0.02

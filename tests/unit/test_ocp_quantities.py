@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import casadi as ca
@@ -207,10 +208,15 @@ def test_a_start_outside_the_bounds_at_p_is_refused():
 
 
 def test_the_scale_of_a_control_that_follows_p_needs_p():
+    """Without a scale of its own, a control whose bound follows p has the bound's
+    magnitude at p as its scale; a given scale (a number or a name) is used instead."""
     control = _amax_problem().controls[0]
-    with pytest.raises(ParameterError, match=r"u\.scale.*scale_at"):
-        _ = control.scale
+    assert control.scale is None and control.follows
     assert float(control.scale_at(("a",), ca.DM([3.0]))) == 3.0
+    fixed = dataclasses.replace(control, scale=0.5)
+    assert not fixed.follows and fixed.scale_at(("a",), ca.DM([3.0])) == 0.5
+    named = dataclasses.replace(control, scale="a")
+    assert named.follows and float(named.scale_at(("a",), ca.DM([2.0]))) == 2.0
 
 
 def test_drive_sweeps_the_parameters_on_the_solvers_it_built():
