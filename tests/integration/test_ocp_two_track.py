@@ -259,3 +259,37 @@ def test_the_human_summary_of_a_stop_without_an_answer(capsys):
                  "--nodes", str(N), "--time-budget", "0.001"])  # fmt: skip
     out = capsys.readouterr()
     assert code == 3 and "Time_Budget, no answer" in out.out
+
+
+def test_the_stop_on_the_core_is_the_same_nlp(setup, stops):
+    """ocp.problems.two_track_braking.on_core: the mu-split stop (20 m/s, 0.8/0.2, N = 30)
+    written as a core problem (four slip variables on the corner speeds, the lane a path
+    constraint, the steering scaled by 0.1 rad) stays at the stop's own optimum when
+    started there, and its IDAS replay agrees with it."""
+    from types import SimpleNamespace
+
+    from ocp.core import CoreSolver
+    from ocp.problems.two_track_braking.on_core import (
+        abs_guess,
+        core_transcription,
+        vehicle_braking_ocp,
+    )
+    from ocp.problems.two_track_braking.solve import _case
+    from ocp.verify import replay
+
+    tire, vehicle = setup
+    own = stops["split"]
+    problem = VehicleBrakingProblem(v0=V0, mu_left=0.8, mu_right=0.2)
+    core = CoreSolver(
+        vehicle_braking_ocp(problem, tire, vehicle), core_transcription(vehicle_transcription(N))
+    )
+    P = _case(problem, tire, vehicle).P
+    start = abs_guess(SimpleNamespace(t=own.t, outputs=own.outputs), 0.0, own.stopping_time_s)
+    sol = core.solve(start, P=P)
+    assert sol.success, sol.message
+    assert sol.state("X")[-1] - P[3] == pytest.approx(own.stopping_distance_m, rel=1e-8)
+    assert sol.end_time == pytest.approx(own.stopping_time_s, rel=1e-6)
+    np.testing.assert_allclose(sol.control("delta"), own.outputs["delta [rad]"], atol=1e-5)
+    assert np.abs(sol.state("Y")).max() <= 0.5 * 3.5 + 1e-9  # the lane, at every point
+    rep = replay(core.problem, sol)
+    assert rep.end[0] == pytest.approx(own.replay_distance_m, rel=1e-4)

@@ -5,7 +5,8 @@ Entry :func:`solve_vehicle_braking` (:mod:`.solve`) with
 NLP (:mod:`.nlp`), its starts (:mod:`.starts`), the IDAS replay
 (:mod:`.replay`), the result :class:`VehicleBrakingResult` (:mod:`.result`),
 the plot (:mod:`.plotting`) and the command line (:mod:`.cli`, run by
-``tmeasy braking --vehicle two-track``).
+``tmeasy braking --vehicle two-track``).  The same stop written as a core
+problem, a step of its move onto the core: :mod:`.on_core`.
 
 What it takes from other packages
 ---------------------------------

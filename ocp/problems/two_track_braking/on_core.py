@@ -1,0 +1,205 @@
+"""The two-track stop described on the core: a step of its move.
+
+:func:`vehicle_braking_ocp` writes the stop of this folder as an
+:class:`ocp.core.OptimalControlProblem`: the vehicle's DAE
+(:func:`tmeasy_sym.model.vehicle_functions.two_track_function`, torque
+brakes, its accelerations (ax, ay) the algebraic states), the parameters P
+of :func:`ocp.core.two_track.parameter_vector` (the lane, the arc, the
+steering weight, the start state, the road, the tire, the vehicle) as the
+core problem's, the scales of :func:`ocp.core.two_track.scales` as
+quantities of P, a slip variable on each wheel against its corner's
+speed vx - r*y_i (:class:`ocp.core.SlipVariable` with a Function speed),
+the stop's bounds, the lane as a path constraint (and an end constraint:
+the core leaves the last collocation point to the end values), every
+wheel and the body at rest at the end, and the objective: the distance
+along the centre line over x_ref plus the control penalty and, on a
+mirror-symmetric stop, the steering's regularization (``steer_weight``,
+:func:`ocp.core.two_track.steer_weight`).  A new
+constraint, a cost term or a bound goes on top of it as on any core
+problem.
+
+What differs from :mod:`.nlp`'s own NLP: the layout of w (the core's: the
+start state a fixed z0, the end time's copies last); the slip variables'
+lower bound (the forward-turning wheel only; the stop's NLP also bounds a
+wheel locked at 2 v0); and the starts, the core's
+:class:`~ocp.core.Guess` of the same ABS run (:func:`abs_guess`).
+``python benchmarks/bench_two_track_on_core.py`` compares the two.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
+from tmeasy_sym.model.vehicle_functions import two_track_function
+from tmeasy_sym.model.vehicle_loads import WHEELS, wheel_positions
+
+from ...core import (
+    Constraint,
+    Control,
+    Cost,
+    EndTime,
+    Guess,
+    OptimalControlProblem,
+    SlipVariable,
+    State,
+    Transcription,
+)
+from ...core.options import TranscriptionOptions
+from ...core.slip import SIGMA_MAX
+from ...core.two_track import FIXED, nlp_layout, scales, values
+from .nlp import along, lane_offset
+from .problem import VehicleBrakingProblem
+from .solve import CONTROL_PENALTY
+
+#: Bounds of the stop's NLP (:func:`.nlp.bounds`): vx in [0, 2 v0], |vy| [m/s], |r| [rad/s],
+#: |xe|, |ye| in their scales, |psie| [rad], |ax|, |ay| in a_ref, tf in t_ref.
+VX_UPPER, VY_MAX, R_MAX, DEFLECTION, PSIE_MAX, ACC_MAX = 2.0, 5.0, 2.0, 5.0, 0.5, 3.0
+TIME_BOUNDS = (0.5, 20.0)
+#: The model's controls (delta, TB_i); the drive torques are zero.
+CONTROLS = ("delta", *(f"TB_{w}" for w in WHEELS))
+
+
+def vehicle_braking_ocp(
+    problem: VehicleBrakingProblem, tire, vehicle, control_penalty: float = CONTROL_PENALTY
+) -> OptimalControlProblem:
+    """The core problem of ``problem``'s path for ``tire`` (its structure) and ``vehicle``.
+
+    ``control_penalty`` is the weight of the changes of the controls in
+    their scales (:data:`.solve.CONTROL_PENALTY`, the stop's own).
+    Its parameters are :func:`ocp.core.two_track.parameter_vector`'s, its
+    values those of ``problem``, ``tire``, ``vehicle`` and the rolling start
+    (pass another P to the solve for another speed, road or start: one
+    build serves them, as the stop's own solver does).  The path (straight
+    or an arc) fixes the structure.
+    """
+    from ...core.two_track import parameter_vector, rolling_start
+
+    layout = nlp_layout(tire)
+    names = layout.names
+    P = ca.SX.sym("P", layout.size)
+    sc = scales(tire, P)
+    pr, _, _, vp = values(tire, P)
+
+    def of_p(name: str, expr) -> ca.Function:
+        return ca.Function(name, [P], [expr])
+
+    x, z, u = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", 2), ca.SX.sym("u", len(CONTROLS))
+    F = two_track_function(tire, "SX", "dae", "torque")
+    road, p_tire, p_vehicle = (layout.part(P, g) for g in ("road", "tire", "vehicle"))
+    inputs = ca.vertcat(u[0], 0.0, 0.0, 0.0, 0.0, u[1:])
+    ode, alg = F(x, z, inputs, road, p_tire, p_vehicle)[:2]
+    model = ca.Function("two_track", [x, z, u, P], [ode, alg], ["x", "z", "u", "p"],
+                        ["ode", "alg"])  # fmt: skip
+    states = tuple(_state(n, sc, pr, of_p) for n in STATES)
+    a_ref = of_p("a_ref", sc["a"])
+    algebraic = tuple(
+        State(name=n, scale=a_ref, lower=of_p(f"{n}_lo", -ACC_MAX * sc["a"]),
+              upper=of_p(f"{n}_hi", ACC_MAX * sc["a"]), unit="m/s^2")
+        for n in ALGEBRAIC
+    )  # fmt: skip
+    tb = of_p("TBmax", vp["TBmax"])
+    controls = (
+        Control(name="delta", lower=-vehicle.delta_max, upper=vehicle.delta_max,
+                scale=FIXED["delta"], regularization="steer_weight", unit="rad"),
+        *(Control(name=c, lower=of_p("TB_lo", -vp["TBmax"]), upper=0.0, scale=tb, unit="N m")
+          for c in CONTROLS[1:]),
+    )  # fmt: skip
+    path = problem.path
+    radius, half = pr["radius"], pr["half_lane"]
+    e = lane_offset(x[0], x[1], radius, path)
+    lane = ca.Function("lane", [x, u, P], [ca.vertcat(half - e, half + e)])
+    lane_end = ca.Function("lane_end", [x, P], [ca.vertcat(half - e, half + e)])
+    T = ca.SX.sym("T")
+    distance = along(x[0], x[1], radius, path) - along(pr["start_X"], pr["start_Y"], radius, path)
+    mayer = ca.Function("distance", [x, T, P], [distance / sc["x"]])
+    start = rolling_start(vehicle, problem.v0, 0.0 if path == "straight" else
+                          problem.v0 / problem.curve_radius)  # fmt: skip
+    P0 = parameter_vector(problem, tire, vehicle, start)
+    t_ref = float(ca.Function("t", [P], [sc["time"]])(P0))
+    time_scale = of_p("t_ref", sc["time"])
+    return OptimalControlProblem(
+        model=model,
+        states=states,
+        algebraic=algebraic,
+        controls=controls,
+        parameters=names,
+        values=tuple(float(v) for v in P0),
+        end_time=EndTime(guess=t_ref, lower=of_p("tf_lo", TIME_BOUNDS[0] * sc["time"]),
+                         upper=of_p("tf_hi", TIME_BOUNDS[1] * sc["time"]), scale=time_scale),
+        cost=Cost(mayer=mayer, control_change=control_penalty),
+        path=(Constraint(function=lane, lower=0.0, upper=math.inf, name="lane"),),
+        end=(Constraint(function=lane_end, lower=0.0, upper=math.inf, name="lane at the stop"),),
+        slip=tuple(_slip(i, w, x, P, sc, vp, layout) for i, w in enumerate(WHEELS)),
+        name=f"two_track_stop_{path}",
+    )  # fmt: skip
+
+
+def _state(name: str, sc: dict, pr: dict, of_p) -> State:
+    """A model state with the stop's scale, bounds, start (a parameter) and end."""
+    v0 = pr["start_vx"]
+    scale = {"X": sc["x"], "Y": sc["Y"], "psi": sc["psi"], "vx": sc["v"], "vy": sc["vy"],
+             "r": sc["r"]}  # fmt: skip
+    lower, upper = -math.inf, math.inf
+    stem = name.split("_")[0]
+    if name in scale:
+        q = scale[name]
+    elif stem == "Omega":
+        q = sc["v"] / sc["rD"]  # replaced by the slip variable's sxM in the NLP
+    elif stem in ("xe", "ye"):
+        q = sc[stem]
+        lower, upper = of_p(f"{name}_lo", -DEFLECTION * q), of_p(f"{name}_hi", DEFLECTION * q)
+    else:  # psie
+        q = sc["psie"]
+        lower, upper = -PSIE_MAX, PSIE_MAX
+    if name == "vx":
+        lower, upper = 0.0, of_p("vx_hi", VX_UPPER * v0)
+    elif name == "vy":
+        lower, upper = -VY_MAX, VY_MAX
+    elif name == "r":
+        lower, upper = -R_MAX, R_MAX
+    at_rest = name in ("vx", "vy", "r") or stem == "Omega"
+    scale_q = float(q) if isinstance(q, (int, float)) else of_p(f"{name}_scale", q)
+    return State(name=name, scale=scale_q, lower=lower, upper=upper, start=f"start_{name}",
+                 end=0.0 if at_rest else None)  # fmt: skip
+
+
+def _slip(i: int, wheel: str, x, P, sc: dict, vp, layout) -> SlipVariable:
+    """Wheel i's slip variable against its corner's speed vx - r*y_i."""
+    _, y = wheel_positions(vp)[i]
+    vx, r = x[STATES.index("vx")], x[STATES.index("r")]
+    return SlipVariable(
+        wheel=f"Omega_{wheel}",
+        speed=ca.Function(f"corner_{wheel}", [x, P], [vx - r * y]),
+        radius="rD",
+        vN=ca.Function("vN", [P], [sc["vN"]]),
+        peak_slip=ca.Function("sxM", [P], [sc["sigma"]]),
+        margin=None,
+        sigma_max=SIGMA_MAX,
+    )
+
+
+def core_transcription(options: TranscriptionOptions) -> Transcription:
+    """The core's transcription on the stop's mesh (:func:`ocp.core.transcription.mesh`)."""
+    g0, g1 = options.mesh_grading
+    return Transcription(nodes=options.nodes, degree=options.degree, grading=g0, end_grading=g1)
+
+
+def abs_guess(run, t0: float, stop_time: float) -> Guess:
+    """The core's start from the ABS run (the stop's "slip controller" start): its states,
+    accelerations, steering and brake torques from the brake onset ``t0`` for
+    ``stop_time`` [s]."""
+    from tmeasy_sym.model.vehicle import STATE_UNITS
+
+    keep = (run.t >= t0) & (run.t <= t0 + stop_time)
+    t = run.t[keep] - t0
+    out = run.outputs
+    x = np.array([out[f"{n} [{u}]"][keep] for n, u in zip(STATES, STATE_UNITS, strict=True)])
+    x[STATES.index("vx")] = np.maximum(x[STATES.index("vx")], 0.0)
+    z = np.array([out[f"{n} [m/s^2]"][keep] for n in ALGEBRAIC])
+    u = np.array([out["delta [rad]"][keep], *(np.minimum(out[f"TB_{w} [N m]"][keep], 0.0)
+                                              for w in WHEELS)])  # fmt: skip
+    return Guess(t=t, x=x, u=u, z=z, end_time=stop_time)
