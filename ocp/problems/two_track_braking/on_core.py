@@ -50,7 +50,14 @@ from ...core import (
 )
 from ...core.options import TranscriptionOptions
 from ...core.slip import SIGMA_MAX
-from ...core.two_track import FIXED, nlp_layout, scales, values
+from ...core.two_track import (
+    FIXED,
+    nlp_layout,
+    parameter_vector,
+    rolling_start,
+    scales,
+    values,
+)
 from .nlp import along, lane_offset
 from .problem import VehicleBrakingProblem
 from .solve import CONTROL_PENALTY
@@ -68,16 +75,15 @@ def vehicle_braking_ocp(
 ) -> OptimalControlProblem:
     """The core problem of ``problem``'s path for ``tire`` (its structure) and ``vehicle``.
 
-    ``control_penalty`` is the weight of the changes of the controls in
-    their scales (:data:`.solve.CONTROL_PENALTY`, the stop's own).
     Its parameters are :func:`ocp.core.two_track.parameter_vector`'s, its
     values those of ``problem``, ``tire``, ``vehicle`` and the rolling start
-    (pass another P to the solve for another speed, road or start: one
-    build serves them, as the stop's own solver does).  The path (straight
-    or an arc) fixes the structure.
+    (pass another P to the solve for another speed, road, vehicle or start:
+    one build serves them, as the stop's own solver does; in a curve the
+    stop starts from the ABS run's state at the brake onset, the P of
+    :func:`.solve._case`).  The path (straight or an arc) fixes the
+    structure.  ``control_penalty`` weighs the changes of the controls in
+    their scales (:data:`.solve.CONTROL_PENALTY`, the stop's own).
     """
-    from ...core.two_track import parameter_vector, rolling_start
-
     layout = nlp_layout(tire)
     names = layout.names
     P = ca.SX.sym("P", layout.size)
@@ -103,7 +109,7 @@ def vehicle_braking_ocp(
     )  # fmt: skip
     tb = of_p("TBmax", vp["TBmax"])
     controls = (
-        Control(name="delta", lower=-vehicle.delta_max, upper=vehicle.delta_max,
+        Control(name="delta", lower=of_p("delta_lo", -vp["delta_max"]), upper="delta_max",
                 scale=FIXED["delta"], regularization="steer_weight", unit="rad"),
         *(Control(name=c, lower=of_p("TB_lo", -vp["TBmax"]), upper=0.0, scale=tb, unit="N m")
           for c in CONTROLS[1:]),
@@ -133,7 +139,7 @@ def vehicle_braking_ocp(
         cost=Cost(mayer=mayer, control_change=control_penalty),
         path=(Constraint(function=lane, lower=0.0, upper=math.inf, name="lane"),),
         end=(Constraint(function=lane_end, lower=0.0, upper=math.inf, name="lane at the stop"),),
-        slip=tuple(_slip(i, w, x, P, sc, vp, layout) for i, w in enumerate(WHEELS)),
+        slip=tuple(_slip(i, w, x, P, sc, vp) for i, w in enumerate(WHEELS)),
         name=f"two_track_stop_{path}",
     )  # fmt: skip
 
@@ -167,7 +173,7 @@ def _state(name: str, sc: dict, pr: dict, of_p) -> State:
                  end=0.0 if at_rest else None)  # fmt: skip
 
 
-def _slip(i: int, wheel: str, x, P, sc: dict, vp, layout) -> SlipVariable:
+def _slip(i: int, wheel: str, x, P, sc: dict, vp) -> SlipVariable:
     """Wheel i's slip variable against its corner's speed vx - r*y_i."""
     _, y = wheel_positions(vp)[i]
     vx, r = x[STATES.index("vx")], x[STATES.index("r")]
