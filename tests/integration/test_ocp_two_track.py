@@ -14,8 +14,17 @@ import numpy as np
 import pytest
 
 from ocp.problems.two_track_braking.cli import TIME_BUDGET
-from ocp.problems.two_track_braking.problem import VehicleBrakingProblem, lower_bound
-from ocp.problems.two_track_braking.solve import solve_vehicle_braking, vehicle_transcription
+from ocp.problems.two_track_braking.problem import (
+    OffLaneStartError,
+    VehicleBrakingProblem,
+    lower_bound,
+)
+from ocp.problems.two_track_braking.solve import (
+    _case,
+    check_start_in_lane,
+    solve_vehicle_braking,
+    vehicle_transcription,
+)
 from tmeasy_sym.cli.main import main
 from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.tires import load_tire
@@ -274,7 +283,6 @@ def test_the_stop_on_the_core_is_the_same_nlp(setup, stops):
         core_transcription,
         vehicle_braking_ocp,
     )
-    from ocp.problems.two_track_braking.solve import _case
     from ocp.verify import replay
 
     tire, vehicle = setup
@@ -293,3 +301,20 @@ def test_the_stop_on_the_core_is_the_same_nlp(setup, stops):
     assert np.abs(sol.state("Y")).max() <= 0.5 * 3.5 + 1e-9  # the lane, at every point
     rep = replay(core.problem, sol)
     assert rep.end[0] == pytest.approx(own.replay_distance_m, rel=1e-4)
+
+
+def test_a_curve_whose_start_left_the_lane_is_refused_before_solving(setup, capsys):
+    """HMMWV, 20 m/s on a 60 m curve: the slip-controller run the stop starts from is
+    4.4 m off the centre line at the brake onset, outside the 3.5 m lane, so no control
+    keeps the lane: refused (exit 2, one line), where the search spent its 60 s budget."""
+    tire, vehicle = setup
+    problem = VehicleBrakingProblem(v0=20.0, curve_radius=60.0)
+    with pytest.raises(OffLaneStartError, match=r"curve_radius = 60\.0.*4\.39 m off"):
+        solve_vehicle_braking(problem, tire=tire, vehicle=vehicle)
+    argv = ["braking", "--vehicle", "two-track", "--v0", "20", "--curve-radius", "60"]
+    assert main([*argv, "--json"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "outside the lane (|e| <= W/2 = 1.75 m)" in err
+    # a wider lane holds that start: the check passes it on to the search
+    wide = VehicleBrakingProblem(v0=20.0, curve_radius=60.0, lane_width=10.0)
+    check_start_in_lane(_case(wide, tire, vehicle))

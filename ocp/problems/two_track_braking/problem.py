@@ -67,6 +67,11 @@ class VehicleBrakingProblem:
         return replace(self, mu_left=self.mu_right, mu_right=self.mu_left)
 
 
+class OffLaneStartError(ParameterError):
+    """The stop would start outside its lane: in a curve, the slip-controller run the stop
+    starts from has left the lane by the brake onset (a curve too tight for the speed)."""
+
+
 def lower_bound(problem: VehicleBrakingProblem, tire, vehicle) -> float:
     """v0^2/(2*a) [m] with a = sum_i k_i*FxM(Fz_i)/m at the static loads (docs/ocp.md)."""
     total = 0.0

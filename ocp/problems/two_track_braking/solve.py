@@ -60,7 +60,7 @@ from ...drive.driver import BASELINE_TOLERANCE
 from ...drive.search import BudgetSpent, StartSearch, search_meshes, try_starts
 from ...verify.replay import MESH_TOLERANCE
 from .nlp import along, bounds, build_parts, lane_offset
-from .problem import VehicleBrakingProblem, lower_bound
+from .problem import OffLaneStartError, VehicleBrakingProblem, lower_bound
 from .replay import LANE_TOLERANCE, adequate, replay
 from .result import VehicleBrakingResult, abs_distances, path_length
 from .starts import (
@@ -219,11 +219,16 @@ def solve_vehicle_braking(
     ------
     ParameterError
         Bad problem values, or ``time_budget`` not a number > 0 and finite.
+    OffLaneStartError
+        A curve whose start (the slip-controller run's state at the brake
+        onset) lies outside the lane (:func:`check_start_in_lane`), before
+        any solve.
     """
     budget = Budget(check_time_budget(time_budget))
     transcription = transcription or vehicle_transcription()
     solver = solver or vehicle_solver_options()
     case = _case(problem, tire, vehicle)
+    check_start_in_lane(case)
     order = default_starts(problem) if starts is None else starts
     meshes: list[VehicleBrakingResult] = []  # each mesh's answer, before its check
     nodes: list[int] = []
@@ -382,6 +387,31 @@ def _case(problem, tire, vehicle) -> SimpleNamespace:
         problem=problem, tire=tire, vehicle=vehicle, run=run, base=base, t0=t0, x0=x0,
         P=parameter_vector(problem, tire, vehicle, x0), abs_d=abs_d, abs_path=abs_path,
     )  # fmt: skip
+
+
+def check_start_in_lane(case) -> None:
+    """Refuse a stop whose start lies outside its lane (:class:`.problem.OffLaneStartError`).
+
+    In a curve the stop starts from the slip-controller run's state at the
+    brake onset (the driver model holding the lane while it corners up to
+    it); where that run has already left the lane, no control keeps the
+    lane from the first collocation point on, and IPOPT would spend the
+    budget on an infeasible NLP (measured: HMMWV, 20 m/s, R = 60 m, 4.39 m
+    off the centre line: Infeasible_Problem_Detected in 139 iterations from
+    the run, then the budget of 60 s used up from the linear guess).
+    """
+    problem, x0 = case.problem, case.x0
+    e = float(lane_offset(x0[0], x0[1], problem.curve_radius or 0.0, problem.path))
+    half = 0.5 * problem.lane_width
+    if abs(e) <= half:
+        return
+    rule = (
+        f"at v0 = {problem.v0:g} m/s the stop starts {abs(e):.3g} m off the lane's centre"
+        f" line, outside the lane (|e| <= W/2 = {half:g} m): the slip-controller run it"
+        f" starts from, the driver holding the lane, has drifted there by the brake onset"
+        f" at t = {case.t0:g} s; a larger curve radius, a wider lane or a lower speed"
+    )
+    raise OffLaneStartError("curve_radius", problem.curve_radius, rule)
 
 
 def _solve_mesh(
