@@ -40,6 +40,7 @@ from ocp.problems.two_track_braking.on_core import (
     core_transcription,
     vehicle_braking_ocp,
 )
+from ocp.problems.two_track_braking.problem import OffLaneStartError
 from ocp.problems.two_track_braking.solve import _case, vehicle_transcription
 from tmeasy_sym.files import atomic_write
 from tmeasy_sym.params.tires import load_tire
@@ -66,10 +67,13 @@ def distance(sol, problem: VehicleBrakingProblem, P) -> float:
 
 
 def compare(problem, tire, vehicle, nodes: int, solvers: dict, options) -> dict:
-    """One case by both (a dict of figures)."""
-    own = solve_vehicle_braking(problem, tire=tire, vehicle=vehicle,
-                                transcription=vehicle_transcription(nodes), check_mesh=False,
-                                refine=False)  # fmt: skip
+    """One case by both (a dict of figures; ``refused`` where the stop is refused)."""
+    try:
+        own = solve_vehicle_braking(problem, tire=tire, vehicle=vehicle,
+                                    transcription=vehicle_transcription(nodes),
+                                    check_mesh=False, refine=False)  # fmt: skip
+    except OffLaneStartError as err:
+        return {"refused": str(err)}
     if problem.path not in solvers:
         started = time.perf_counter()
         ocp = vehicle_braking_ocp(problem, tire, vehicle)
@@ -113,6 +117,9 @@ def main() -> None:
             both = compare(problem, tire, vehicle, args.nodes, solvers, options)
             figures = {"case": f"{label}, {v0:g} m/s", **both}
             rows.append(figures)
+            if "refused" in figures:
+                print(f"{figures['case']:24s} refused: {figures['refused']}", flush=True)
+                continue
             own, core = figures["own"], figures.get("core")
             again = figures.get("core from own")
             print(
@@ -125,6 +132,7 @@ def main() -> None:
                    f" in {again['iterations']} it" if again else ""),
                 flush=True,
             )  # fmt: skip
+    everything, rows = rows, [r for r in rows if "refused" not in r]
     both = [r for r in rows if r["own"]["success"] and r.get("core", {}).get("success")]
     rel = [r["core"]["distance_m"] / r["own"]["distance_m"] - 1 for r in both]
     same = [r["core from own"]["distance_m"] / r["own"]["distance_m"] - 1
@@ -142,7 +150,7 @@ def main() -> None:
     print_table(table, title="two-track stop: the core against its own NLP")
     if args.out:
         with atomic_write(args.out) as f:
-            json.dump(rows, f, indent=1)
+            json.dump(everything, f, indent=1)
 
 
 if __name__ == "__main__":
