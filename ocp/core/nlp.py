@@ -18,7 +18,7 @@ from tmeasy_sym.errors import ParameterError
 
 from .problem import OptimalControlProblem
 from .quantity import is_number, quantity
-from .slip import slip_variable, speed_dependencies, speed_value
+from .slip import slip_variable, speed_states, speed_value
 from .structured import BlockNlp
 from .transcription import Layout, Scaled, Transcription, quadrature_weights, radau_interval
 
@@ -95,6 +95,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     if problem.end_time.free:
         rest.append((T[0, 1:] - T[0, :-1]).T)
         blocks.append(("time copies", np.zeros(N - 1), np.zeros(N - 1)))
+    names = tuple(st.name for st in problem.states)
     for label, slip in problem.slip_labels():
         sv = slip.values(problem.parameters, P)
         wh = problem.index(slip.wheel)
@@ -109,7 +110,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
                 s = problem.index(slip.speed)
                 speed = Z[s, cols] * sc.state_scale(s, P)
             else:
-                speed = slip.speed.map(cols.size)(X[:, cols], P)
+                speed = speed_value(slip, names, X[:, cols], P)
             rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
             blocks.append((_named("wheel turns forward", label), *_one_sided(cols.size)))
     for c in problem.path:
@@ -262,12 +263,8 @@ class Bounds:
         """v of ``slip`` at the start or the end (``which``), from the fixed values of
         the states it depends on (the problem checked that they are fixed)."""
         pr = self.problem
-        if slip.speed_state:
-            needed = [pr.index(slip.speed)]
-        else:
-            needed = speed_dependencies(slip, len(pr.states), len(pr.parameters))
-        x = np.zeros(len(pr.states))
-        for i in needed:
-            x[i] = pr.value(getattr(pr.states[i], which), P)
         names = tuple(s.name for s in pr.states)
+        x = np.zeros(len(pr.states))
+        for i in speed_states(slip, names, len(pr.parameters)):
+            x[i] = pr.value(getattr(pr.states[i], which), P)
         return float(speed_value(slip, names, ca.DM(x), ca.DM(np.asarray(P, dtype=float))))

@@ -25,7 +25,7 @@ from tmeasy_sym.errors import ParameterError
 from tmeasy_sym.params.checks import require_finite, require_nonnegative, require_positive
 
 from .quantity import check_names, check_quantity, is_number, number, quantity
-from .slip import SlipVariable, speed_dependencies
+from .slip import SlipVariable, speed_states
 
 #: A value that may follow the parameters (:mod:`ocp.core.quantity`).
 Quantity = float | str | ca.Function
@@ -417,7 +417,7 @@ class OptimalControlProblem:
                     rule = f"must be a state that is no slip's wheel ({states}, wheels {wheels})"
                     raise ParameterError(f"{label}.speed", slip.speed, rule)
                 if slip.variable:
-                    self._check_fixed_speed(slip, [self.states[states.index(slip.speed)]])
+                    self._check_fixed_speed(slip)
                 continue
             f = slip.speed
             if not slip.variable:
@@ -429,16 +429,18 @@ class OptimalControlProblem:
                     f" {len(self.parameters)} parameters"
                 )
                 raise ParameterError(f"{label}.speed", f.name(), rule)
-            used = speed_dependencies(slip, len(states), len(self.parameters))
+            used = speed_states(slip, tuple(states), len(self.parameters))
             on_wheels = [states[i] for i in used if states[i] in wheels]
             if on_wheels:
                 rule = f"must not depend on a wheel state (it does on {on_wheels})"
                 raise ParameterError(f"{label}.speed", f.name(), rule)
-            self._check_fixed_speed(slip, [self.states[i] for i in used])
+            self._check_fixed_speed(slip)
 
-    def _check_fixed_speed(self, slip, needed) -> None:
+    def _check_fixed_speed(self, slip) -> None:
         """A slip variable's fixed start or end (the wheel's) needs v there: every state
         its speed depends on fixed at the same end."""
+        names = tuple(s.name for s in self.states)
+        needed = [self.states[i] for i in speed_states(slip, names, len(self.parameters))]
         wheel = self.states[self.index(slip.wheel)]
         for which in ("start", "end"):
             if getattr(wheel, which) is None:

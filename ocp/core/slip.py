@@ -158,11 +158,12 @@ class SlipVariable:
 
 
 def speed_value(slip: SlipVariable, names: tuple[str, ...], x, p):
-    """v of ``slip`` from the model's states x (any wheel rows: v does not depend on
-    them) and the parameters p, numbers or expressions alike."""
+    """v of ``slip`` from the model's states x (a column, or one column per point; any
+    wheel rows: v does not depend on them) and the parameters p, numbers or expressions
+    alike."""
     if slip.speed_state:
         return x[names.index(slip.speed)]
-    return slip.speed(x, p)
+    return slip.speed.map(x.shape[1])(x, p)
 
 
 def speed_rate(slip: SlipVariable, names: tuple[str, ...], x, xdot, p):
@@ -176,9 +177,11 @@ def speed_rate(slip: SlipVariable, names: tuple[str, ...], x, xdot, p):
     return ca.Function("speed_rate", [xs, xd, ps], [rate])(x, xdot, p)
 
 
-def speed_dependencies(slip: SlipVariable, n_states: int, n_parameters: int) -> list[int]:
-    """Indices of the states v depends on (v's own state for a name: resolved by the
-    caller)."""
-    xs, ps = ca.SX.sym("x", n_states), ca.SX.sym("p", n_parameters)
+def speed_states(slip: SlipVariable, names: tuple[str, ...], n_parameters: int) -> list[int]:
+    """Indices of the states v depends on: the speed's own state where it is a name, else
+    those the Function's value depends on."""
+    if slip.speed_state:
+        return [names.index(slip.speed)]
+    xs, ps = ca.SX.sym("x", len(names)), ca.SX.sym("p", n_parameters)
     v = slip.speed(xs, ps)
-    return [i for i in range(n_states) if ca.depends_on(v, xs[i])]
+    return [i for i in range(len(names)) if ca.depends_on(v, xs[i])]

@@ -24,7 +24,7 @@ from .limits import StopRule
 from .nlp import Bounds, build
 from .options import SolverOptions
 from .problem import OptimalControlProblem
-from .slip import slip_variable
+from .slip import slip_variable, speed_value
 from .structured import BlockNlp, structured_nlp
 from .transcription import Transcription
 
@@ -251,10 +251,7 @@ class CoreSolver:
         names = tuple(st.name for st in pr.states)
         for slip, w in zip(sc.slips, sc.wheels, strict=True):
             sv = {k: float(v) for k, v in slip.values(pr.parameters, ca.DM(P)).items()}
-            if slip.speed_state:
-                v = x[names.index(slip.speed)]
-            else:
-                v = np.array(slip.speed.map(t.size)(x, ca.DM(P))).ravel()
+            v = np.array(speed_value(slip, names, x, ca.DM(P)), dtype=float).ravel()
             sigma = slip_variable(v, np.maximum(x[w], 0.0), sv["r"], sv["vN"], sv["hx"])
             x[w] = np.clip(sigma, -slip.sigma_max / sv["hx"], slip.sigma_max / sv["hx"])
         rows = [x, u[list(sc.rated)]]
