@@ -64,8 +64,80 @@ def path_columns(problem: OptimalControlProblem, layout: Layout) -> np.ndarray:
     return np.arange(layout.columns - (1 if ends else 0))
 
 
+def placed_state(problem: OptimalControlProblem, transcription: Transcription) -> int | None:
+    """The index of the state the mesh is placed in (None: a mesh in time), checked
+    against the problem.
+
+    Raises
+    ------
+    ParameterError
+        A fixed end time, a state that is none of the problem's (or a slip's
+        wheel), a start or end value of it other than the first or last mesh
+        point, bounds that exclude a mesh point, or a slip bound's onset window
+        (a time, which a placed mesh does not know beforehand).
+    """
+    if not transcription.is_placed:
+        for c in problem.path:
+            if c.window is not None:
+                rule = "a window needs a mesh placed in a state (Transcription.placed)"
+                raise ParameterError(f"{c.name}.window", c.window, rule)
+        return None
+    name, pts = transcription.mesh_state, transcription.mesh_points
+    if not problem.end_time.free:
+        rule = "must be free with a placed mesh (each interval's duration is free)"
+        raise ParameterError("end_time.value", problem.end_time.value, rule)
+    names = [s.name for s in problem.states]
+    wheels = [slip.wheel for slip in problem.slips]
+    if name not in names or name in wheels:
+        rule = f"must be a state that is no slip's wheel ({names})"
+        raise ParameterError("mesh_state", name, rule)
+    state = problem.states[names.index(name)]
+    for which, point in (("start", pts[0]), ("end", pts[-1])):
+        value = getattr(state, which)
+        if value is not None and not (is_number(value) and float(value) == point):
+            rule = f"must be None or the {which}'s mesh point {point!r} (the mesh fixes it)"
+            raise ParameterError(f"{name}.{which}", value, rule)
+    lo, hi = state.lower, state.upper
+    if (is_number(lo) and lo > pts[0]) or (is_number(hi) and hi < pts[-1]):
+        rule = f"must contain the mesh points [{pts[0]!r}, {pts[-1]!r}]"
+        raise ParameterError(f"{name}.lower/upper", (lo, hi), rule)
+    for label, slip in problem.slip_labels():
+        if slip.margin is not None:
+            rule = "must be None with a placed mesh (the onset window is a time)"
+            raise ParameterError(f"{label}.margin", slip.margin, rule)
+    for c in problem.path:
+        if c.window is not None:
+            window_columns(c, transcription)
+    return names.index(name)
+
+
+def window_columns(constraint, transcription: Transcription) -> np.ndarray:
+    """Collocation columns where a windowed path constraint holds on a placed mesh:
+    those of the intervals between its mesh points a and b, and the node of a
+    (the end column of the interval before; none where a is the first point).
+
+    Raises
+    ------
+    ParameterError
+        An end of the window that is no mesh point.
+    """
+    pts, d = np.asarray(transcription.mesh_points), transcription.degree
+    span = pts[-1] - pts[0]
+    ends = []
+    for end in constraint.window:
+        k = int(np.argmin(np.abs(pts - end)))
+        if abs(pts[k] - end) > 1e-9 * span:
+            rule = f"its ends must be mesh points (the nearest to {end!r} is {pts[k]!r})"
+            raise ParameterError(f"{constraint.name}.window", constraint.window, rule)
+        ends.append(k)
+    first, last = ends
+    cols = np.arange(first * d, last * d)
+    return np.r_[first * d - 1, cols] if first > 0 else cols
+
+
 def build(problem: OptimalControlProblem, transcription: Transcription):
     """``(parts, layout, scaled, rows)``: the NLP of ``problem``."""
+    placed = placed_state(problem, transcription) is not None
     sc = Scaled.of(problem)
     ns, nu, N, d = len(sc.scales), len(problem.controls), transcription.nodes, transcription.degree
     layout = Layout(N, d, ns, nu, problem.end_time.free)
@@ -92,7 +164,10 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     if sc.algebraic:  # the algebraic states at t = 0 are consistent with the start
         rest.append(rhs(z0, U[:, 0], P)[len(sc.scales) - sc.algebraic :])
         blocks.append(("algebraic start", np.zeros(sc.algebraic), np.zeros(sc.algebraic)))
-    if problem.end_time.free:
+    if placed:  # the end time, the sum of the free durations, within its bounds
+        rest.append(T @ ca.DM(dtau))
+        blocks.append(("end time", np.zeros(1), np.full(1, np.inf)))
+    elif problem.end_time.free:
         rest.append((T[0, 1:] - T[0, :-1]).T)
         blocks.append(("time copies", np.zeros(N - 1), np.zeros(N - 1)))
     names = tuple(st.name for st in problem.states)
@@ -114,8 +189,9 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
             rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
             blocks.append((_named("wheel turns forward", label), *_one_sided(cols.size)))
     for c in problem.path:
-        rest.append(ca.vec(c.function.map(cols.size)(X[:, cols], Uphys[:, cols], P)))
-        blocks.append(_rows(c, cols.size))
+        at = cols if c.window is None else np.intersect1d(window_columns(c, transcription), cols)
+        rest.append(ca.vec(c.function.map(at.size)(X[:, at], Uphys[:, at], P)))
+        blocks.append(_rows(c, at.size))
     x0, _ = sc.physical(z0, U[:, 0], P)
     xT, _ = sc.physical(ends[:, -1], U[:, -1], P)
     for c in problem.start:
@@ -126,7 +202,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
         blocks.append(_rows(c, 1))
     cost = problem.cost
     time_scale = sc.time_scale_at(P)
-    Tphys = T[0, -1] * time_scale
+    Tphys = (T @ ca.DM(dtau) if placed else T[0, -1]) * time_scale
     f = 0
     if cost.mayer is not None:
         f += cost.mayer(xT, Tphys, P)
@@ -211,7 +287,14 @@ class Bounds:
         Ulo, Uhi = np.repeat(ulo[:, None], lay.nodes, 1), np.repeat(uhi[:, None], lay.nodes, 1)
         et = pr.end_time
         T_lo = T_hi = None
-        if et.free:
+        placed = self.transcription.is_placed
+        if placed:  # free durations; the mesh state at its points; the end time a row
+            m, pts = pr.index(self.transcription.mesh_state), self.transcription.mesh_points
+            z0_lo[m] = z0_hi[m] = pts[0] / scales[m]
+            ends = np.arange(lay.degree - 1, ncol, lay.degree)
+            Zlo[m, ends] = Zhi[m, ends] = np.asarray(pts[1:]) / scales[m]
+            T_lo, T_hi = np.zeros(lay.nodes), np.full(lay.nodes, np.inf)
+        elif et.free:
             T_lo = np.r_[pr.value(et.lower, P) / time_scale, np.full(lay.nodes - 1, -np.inf)]
             T_hi = np.r_[pr.value(et.upper, P) / time_scale, np.full(lay.nodes - 1, np.inf)]
         ubg = self.ubg.copy()
@@ -221,7 +304,11 @@ class Bounds:
             if not slip.variable and slip.margin is not None
         }
         at = self.lbg.size - self.rows.lower().size
+        lbg = self.lbg.copy()
         for name, lo, _ in self.rows.blocks:
+            if name == "end time" and placed:
+                lbg[at] = pr.value(et.lower, P) / time_scale
+                ubg[at] = pr.value(et.upper, P) / time_scale
             if name in bounded:
                 onset = self.columns_in_onset(P, start_time, bounded[name])
                 ubg[at : at + lo.size][onset[path_columns(pr, lay)]] = np.inf
@@ -229,7 +316,7 @@ class Bounds:
         return {
             "lbx": lay.join(z0_lo, Zlo, Ulo, T_lo),
             "ubx": lay.join(z0_hi, Zhi, Uhi, T_hi),
-            "lbg": self.lbg,
+            "lbg": lbg,
             "ubg": ubg,
         }
 

@@ -186,12 +186,33 @@ class Constraint:
     Path constraints take ``(x, u, p)``, start and end constraints
     ``(x, p)``; x, u, p in the model's units.  ``lower``/``upper`` are
     numbers (one per output entry, or one for all).
+
+    ``window = (a, b)`` (a path constraint on a mesh placed in a state,
+    :meth:`ocp.core.transcription.Transcription.placed`): the constraint
+    holds only where that state lies in [a, b], that is at the collocation
+    points of the intervals between the mesh points a and b and at the
+    node of a itself (not at t = 0, as no path constraint does).  a and b
+    must be mesh points, so that no interval lies partly inside (a gate of
+    a course, a speed limit on a stretch of road).
     """
 
     function: ca.Function
     lower: float | tuple[float, ...] = 0.0
     upper: float | tuple[float, ...] = 0.0
     name: str = "constraint"
+    window: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.window is None:
+            return
+        try:
+            a, b = (float(v) for v in self.window)
+        except (TypeError, ValueError):
+            a = b = math.nan
+        if not (math.isfinite(a) and math.isfinite(b) and a < b):
+            rule = "must be two finite numbers a < b (the mesh state's range)"
+            raise ParameterError(f"{self.name}.window", self.window, rule)
+        object.__setattr__(self, "window", (a, b))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -358,6 +379,11 @@ class OptimalControlProblem:
         object.__setattr__(self, "outputs", outputs)
         for field_name, value in self.quantities():
             check_names(field_name, value, self.parameters)
+        for where in ("start", "end"):
+            for c in getattr(self, where):
+                if c.window is not None:
+                    rule = "only a path constraint has a window"
+                    raise ParameterError(f"{c.name}.window", c.window, rule)
         self.check_values(self.values, "the default values")
 
     def quantities(self):

@@ -232,8 +232,31 @@ class CoreSolver:
         return P
 
     def times(self, end_time: float) -> np.ndarray:
-        """0 and the collocation times [s] at the end time T."""
+        """0 and the collocation times [s] at the end time T (a mesh in time)."""
         return np.r_[0.0, self.transcription.collocation_times()] * end_time
+
+    def placed_times(self, durations) -> tuple[np.ndarray, np.ndarray]:
+        """(0 and the collocation times, the mesh times) [s] of the N interval
+        ``durations`` [s] (a placed mesh, where each interval has its own)."""
+        h = np.asarray(durations, dtype=float).ravel()
+        nodes = np.r_[0.0, np.cumsum(h)]
+        c = np.array(ca.collocation_points(self.transcription.degree, "radau"))
+        return np.r_[0.0, (nodes[:-1, None] + h[:, None] * c[None, :]).ravel()], nodes
+
+    def _guess_durations(self, guess: Guess) -> np.ndarray:
+        """The interval durations [s] of a guess on a placed mesh: the times where the
+        guessed mesh state passes the mesh points."""
+        name, pts = self.transcription.mesh_state, np.asarray(self.transcription.mesh_points)
+        row = np.atleast_2d(np.asarray(guess.x, dtype=float))[self.problem.index(name)]
+        t = np.asarray(guess.t, dtype=float).ravel()
+        if row.size < 2 or not np.all(np.diff(row) > 0):
+            rule = "must increase strictly along guess.t (the mesh is placed in it)"
+            raise ParameterError(f"guess.x[{name}]", "not increasing", rule)
+        tol = 1e-9 * (pts[-1] - pts[0])
+        if row[0] > pts[0] + tol or row[-1] < pts[-1] - tol:
+            rule = f"must span the mesh points [{pts[0]!r}, {pts[-1]!r}]"
+            raise ParameterError(f"guess.x[{name}]", (float(row[0]), float(row[-1])), rule)
+        return np.diff(np.interp(pts, row, t))
 
     def initial(self, guess: Guess, P=None) -> np.ndarray:
         """The scaled decision vector of a :class:`Guess` (interpolated)."""
@@ -245,7 +268,12 @@ class CoreSolver:
         fixed = None if pr.end_time.free else pr.value(pr.end_time.value, P)
         T = guess.end_time or fixed or pr.end_time.guess
         scales, time_scale = sc.numeric(P)
-        t = self.times(T)
+        if self.transcription.is_placed:  # each interval's T_k from the guess's times
+            h = self._guess_durations(guess)
+            t, nodes = self.placed_times(h)
+            T, mid = h / (np.diff(self.transcription.mesh()) * time_scale), nodes[:-1]
+        else:
+            t, mid = self.times(T), self.transcription.mesh()[:-1] * T
         x = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.x)])
         u = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.u)])
         names = tuple(st.name for st in pr.states)
@@ -267,12 +295,12 @@ class CoreSolver:
                     raise ParameterError("guess.z", zg.shape[0], rule)
                 rows.append(np.array([np.interp(t, guess.t, row) for row in zg]))
         z = np.vstack(rows) / scales[:, None]
-        mid = self.transcription.mesh()[:-1] * T
         U = np.array([np.interp(mid, guess.t, row) for row in np.atleast_2d(guess.u)])
         for i in sc.rated:
             U[i] = np.gradient(U[i], mid) if mid.size > 1 else 0.0
         U = U / sc.numeric_controls(P)[:, None]
-        return lay.join(z[:, 0], z[:, 1:], U, T / time_scale)
+        T = T if self.transcription.is_placed else T / time_scale
+        return lay.join(z[:, 0], z[:, 1:], U, T)
 
     def solve(self, initial, *, P=None, max_wall_time=None, max_iter=None, lam=None):
         """Solve from ``initial`` (a Guess, a scaled vector or an OcpSolution).
@@ -303,6 +331,9 @@ class CoreSolver:
         if not self.problem.end_time.free:
             return None
         _, _, _, T = self.layout.split(ca.DM(w))
+        if self.transcription.is_placed:
+            T = np.array(T).ravel() @ np.diff(self.transcription.mesh())
+            return float(T) * self.scaled.numeric(P)[1]
         return float(T[0, -1]) * self.scaled.numeric(P)[1]
 
     def _solution(self, out, P, status, iterations, elapsed) -> OcpSolution:
@@ -310,10 +341,16 @@ class CoreSolver:
         w = np.array(out["x"]).ravel()
         z0, Z, U, T = lay.split(ca.DM(w))
         _, time_scale = sc.numeric(P)
-        if T is not None:
-            T_end = float(T[0, -1]) * time_scale
+        if self.transcription.is_placed:
+            h = np.array(T).ravel() * np.diff(self.transcription.mesh()) * time_scale
+            t, mesh = self.placed_times(h)
+            T_end = float(mesh[-1])
         else:
-            T_end = pr.value(pr.end_time.value, P)
+            if T is not None:
+                T_end = float(T[0, -1]) * time_scale
+            else:
+                T_end = pr.value(pr.end_time.value, P)
+            t, mesh = self.times(T_end), self.transcription.mesh() * T_end
         Ucol = np.repeat(np.array(U), lay.degree, axis=1)
         zall = np.hstack([np.array(z0), np.array(Z)])
         uall = np.hstack([Ucol[:, :1], Ucol])
@@ -323,11 +360,11 @@ class CoreSolver:
         success = status in SOLVED
         message = f"IPOPT: {status} after {iterations} iterations"
         return OcpSolution(
-            t=self.times(T_end),
+            t=t,
             x=np.array(x),
             u=np.array(u),
             rates=rates,
-            mesh=self.transcription.mesh() * T_end,
+            mesh=mesh,
             end_time=T_end,
             cost=float(out["f"]),
             success=success,

@@ -12,7 +12,12 @@ interval is its last collocation point and no continuity variable is
 needed.  Time is t = T*tau, tau in [0, 1]; with a free end time each
 interval k carries its own copy T_k, chained by T_{k+1} = T_k, so that no
 column of the constraint Jacobian is dense and the KKT matrix stays banded
-(with a fixed end time T is a number).  Controls are constant on each
+(with a fixed end time T is a number).  A mesh placed in a state
+(:meth:`Transcription.placed`, X along a course) drops the chain: each
+T_k is free, interval k lasts T_k*dtau_k (dtau_k its share of the state's
+run), the end time is their sum (one constraint row within the end time's
+bounds), and the state is fixed at each interval's end by a bound, so the
+nodes sit at known values of it.  Controls are constant on each
 interval; a rate-limited control is a state whose rate is the NLP's
 control.
 
@@ -23,9 +28,10 @@ Variables (all scaled: x/scale, u/scale, T/time_scale)::
 where the states are the model's (the wheel speed replaced by the slip
 variable sigma with :class:`ocp.core.slip.SlipVariable`) followed by the
 rate-limited controls.  Constraints g = (Radau residuals (divided by the
-interval width, O(1)), the chain of the T_k, Omega >= 0 with a slip
-variable, path constraints at the collocation points, start and end
-constraints).  The mesh in tau has widths proportional to
+interval width, O(1)), the chain of the T_k (a placed mesh: the end
+time), Omega >= 0 with a slip variable, path constraints at the
+collocation points (a windowed one on its window's points), start and
+end constraints).  The mesh in tau has widths proportional to
 1/(1 + g0*exp(-tau/w0) + g1*exp(-(1 - tau)/w1)) (g0 = g1 = 0: uniform): a
 launch or a brake onset, where the tire force builds up, gets intervals
 1 + g0 times smaller, a stop (the wheel locking as v falls to 0) 1 + g1.
@@ -63,6 +69,10 @@ class Transcription:
     end_grading, end_grading_width : float
         ``end = end_grading*exp(-(1 - tau)/end_grading_width)``: refinement
         at the end (a stop, where the wheel locks as the car comes to rest).
+    mesh_state, mesh_points : str, tuple of float
+        A mesh placed in a state (:meth:`placed`): the state's values at the
+        N + 1 mesh points; each interval's duration is then free.  None: the
+        mesh is in time.
     """
 
     nodes: int = 50
@@ -71,6 +81,8 @@ class Transcription:
     grading_width: float = 0.02
     end_grading: float = 0.0
     end_grading_width: float = 0.01
+    mesh_state: str | None = None
+    mesh_points: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         require_count("nodes", self.nodes, 2, 5000)
@@ -79,9 +91,57 @@ class Transcription:
         require_positive("grading_width", self.grading_width)
         require_nonnegative("end_grading", self.end_grading)
         require_positive("end_grading_width", self.end_grading_width)
+        if (self.mesh_state is None) != (self.mesh_points is None):
+            given = "mesh_state" if self.mesh_points is None else "mesh_points"
+            missing = "mesh_points" if self.mesh_points is None else "mesh_state"
+            raise ParameterError(missing, None, f"a placed mesh needs it beside {given}")
+        if self.mesh_state is None:
+            return
+        if not isinstance(self.mesh_state, str) or not self.mesh_state:
+            raise ParameterError("mesh_state", self.mesh_state, "must be a state's name")
+        points = np.asarray(self.mesh_points, dtype=float).ravel()
+        if points.size < 3 or not np.all(np.isfinite(points)):
+            raise ParameterError("mesh_points", self.mesh_points, "must be 3 or more numbers")
+        if not np.all(np.diff(points) > 0):
+            raise ParameterError("mesh_points", self.mesh_points, "must increase strictly")
+        if self.nodes != points.size - 1:
+            rule = f"must be len(mesh_points) - 1 = {points.size - 1} (Transcription.placed)"
+            raise ParameterError("nodes", self.nodes, rule)
+        if self.grading or self.end_grading:
+            rule = "must be 0 with a placed mesh (its points are the mesh)"
+            raise ParameterError("grading" if self.grading else "end_grading", 1, rule)
+        object.__setattr__(self, "mesh_points", tuple(float(x) for x in points))
+
+    @classmethod
+    def placed(cls, state: str, points, degree: int = 3) -> Transcription:
+        """A mesh placed in ``state``: the state's value at the mesh point k is
+        ``points[k]`` (N + 1 strictly increasing numbers, in its unit).
+
+        The state must be monotone along the answer (a distance along a
+        course, X of a car driving forward): the nodes sit at known values
+        of it, each interval has a free duration of its own (no chain), and
+        a path constraint may hold on a window of it
+        (:class:`ocp.core.problem.Constraint`'s ``window``).  The end time is
+        free.
+        """
+        pts = tuple(np.asarray(points, dtype=float).ravel())
+        return cls(nodes=max(len(pts) - 1, 2), degree=degree, mesh_state=state, mesh_points=pts)
+
+    @property
+    def is_placed(self) -> bool:
+        """Whether the mesh is placed in a state (:meth:`placed`)."""
+        return self.mesh_state is not None
 
     def mesh(self) -> np.ndarray:
-        """Mesh points 0 = tau_0 < ... < tau_N = 1 (:func:`mesh`, its last point exactly 1)."""
+        """Mesh points 0 = tau_0 < ... < tau_N = 1 (:func:`mesh`, its last point exactly 1).
+
+        With a placed mesh, the mesh points' fractions of the state's range: interval k's
+        share dtau_k of tau is its share of the state's run (its duration is its own)."""
+        if self.is_placed:
+            pts = np.asarray(self.mesh_points)
+            tau = (pts - pts[0]) / (pts[-1] - pts[0])
+            tau[-1] = 1.0
+            return tau
         widths = (self.grading_width, self.end_grading_width)
         tau = mesh(self.nodes, (self.grading, self.end_grading), widths)
         tau[-1] = 1.0  # exactly (the sum's rounding)
