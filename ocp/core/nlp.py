@@ -76,11 +76,13 @@ def placed_state(problem: OptimalControlProblem, transcription: Transcription) -
         point, bounds that exclude a mesh point, or a slip bound's onset window
         (a time, which a placed mesh does not know beforehand).
     """
+    windows = [(f"{c.name}.window", c.window) for c in problem.path if c.window is not None]
+    if problem.cost.window is not None:
+        windows.append(("cost.window", problem.cost.window))
     if not transcription.is_placed:
-        for c in problem.path:
-            if c.window is not None:
-                rule = "a window needs a mesh placed in a state (Transcription.placed)"
-                raise ParameterError(f"{c.name}.window", c.window, rule)
+        for name, window in windows:
+            rule = "a window needs a mesh placed in a state (Transcription.placed)"
+            raise ParameterError(name, window, rule)
         return None
     name, pts = transcription.mesh_state, transcription.mesh_points
     if not problem.end_time.free:
@@ -105,32 +107,37 @@ def placed_state(problem: OptimalControlProblem, transcription: Transcription) -
         if slip.margin is not None:
             rule = "must be None with a placed mesh (the onset window is a time)"
             raise ParameterError(f"{label}.margin", slip.margin, rule)
-    for c in problem.path:
-        if c.window is not None:
-            window_columns(c, transcription)
+    for field_name, window in windows:
+        window_intervals(field_name, window, transcription)
     return names.index(name)
+
+
+def window_intervals(name: str, window, transcription: Transcription) -> tuple[int, int]:
+    """(first, end) of the intervals first ... end - 1 between a window's mesh points.
+
+    Raises
+    ------
+    ParameterError
+        An end of the window that is no mesh point (naming ``name``).
+    """
+    pts = np.asarray(transcription.mesh_points)
+    span = pts[-1] - pts[0]
+    ends = []
+    for end in window:
+        k = int(np.argmin(np.abs(pts - end)))
+        if abs(pts[k] - end) > 1e-9 * span:
+            rule = f"its ends must be mesh points (the nearest to {end!r} is {pts[k]!r})"
+            raise ParameterError(name, window, rule)
+        ends.append(k)
+    return ends[0], ends[1]
 
 
 def window_columns(constraint, transcription: Transcription) -> np.ndarray:
     """Collocation columns where a windowed path constraint holds on a placed mesh:
     those of the intervals between its mesh points a and b, and the node of a
-    (the end column of the interval before; none where a is the first point).
-
-    Raises
-    ------
-    ParameterError
-        An end of the window that is no mesh point.
-    """
-    pts, d = np.asarray(transcription.mesh_points), transcription.degree
-    span = pts[-1] - pts[0]
-    ends = []
-    for end in constraint.window:
-        k = int(np.argmin(np.abs(pts - end)))
-        if abs(pts[k] - end) > 1e-9 * span:
-            rule = f"its ends must be mesh points (the nearest to {end!r} is {pts[k]!r})"
-            raise ParameterError(f"{constraint.name}.window", constraint.window, rule)
-        ends.append(k)
-    first, last = ends
+    (the end column of the interval before; none where a is the first point)."""
+    d = transcription.degree
+    first, last = window_intervals(f"{constraint.name}.window", constraint.window, transcription)
     cols = np.arange(first * d, last * d)
     return np.r_[first * d - 1, cols] if first > 0 else cols
 
@@ -206,9 +213,15 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     f = 0
     if cost.mayer is not None:
         f += cost.mayer(xT, Tphys, P)
+    if cost.initial is not None:
+        f += cost.initial(x0, P)
     if cost.lagrange is not None:
         L = cost.lagrange.map(d * N)(X, Uphys, P)
         weights = (dtau[:, None] * quadrature_weights(d)[None, :]).ravel()
+        if cost.window is not None:  # only the intervals between the window's points
+            first, end = window_intervals("cost.window", cost.window, transcription)
+            inside = (np.arange(N) >= first) & (np.arange(N) < end)
+            weights = weights * np.repeat(inside, d)
         Tcol = ca.reshape(ca.repmat(T, d, 1), 1, d * N)
         f += time_scale * ca.sum2(L * Tcol * ca.DM(weights).T)
     f = f / cost.scale

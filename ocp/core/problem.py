@@ -203,16 +203,26 @@ class Constraint:
     window: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        if self.window is None:
-            return
-        try:
-            a, b = (float(v) for v in self.window)
-        except (TypeError, ValueError):
-            a = b = math.nan
-        if not (math.isfinite(a) and math.isfinite(b) and a < b):
-            rule = "must be two finite numbers a < b (the mesh state's range)"
-            raise ParameterError(f"{self.name}.window", self.window, rule)
-        object.__setattr__(self, "window", (a, b))
+        if self.window is not None:
+            object.__setattr__(self, "window", check_window(f"{self.name}.window", self.window))
+
+
+def check_window(name: str, window) -> tuple[float, float]:
+    """``window`` as (a, b), two finite numbers a < b.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, the value and the rule.
+    """
+    try:
+        a, b = (float(v) for v in window)
+    except (TypeError, ValueError):
+        a = b = math.nan
+    if not (math.isfinite(a) and math.isfinite(b) and a < b):
+        rule = "must be two finite numbers a < b (the mesh state's range)"
+        raise ParameterError(name, window, rule)
+    return a, b
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -273,19 +283,31 @@ class Cost:
     ``mayer`` is a Function ``(x, T, p) -> scalar``, ``lagrange`` one of
     ``(x, u, p) -> scalar`` (None for none); ``scale`` > 0 makes J O(1).
     A maximization is the minimization of the negated quantity.
+    ``initial`` ``(x(0), p) -> scalar`` adds a term of the start state (the
+    entry speed where it is free), also over ``scale``.  ``window = (a, b)``
+    (a mesh placed in a state) integrates ``lagrange`` only over the
+    intervals between the mesh points a and b (the time on a timed
+    stretch of a course).
     """
 
     mayer: ca.Function | None = None
     lagrange: ca.Function | None = None
     control_change: float = 0.0
     scale: float = 1.0
+    initial: ca.Function | None = None
+    window: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         require_positive("cost.scale", self.scale)
         if self.control_change < 0:
             raise ParameterError("cost.control_change", self.control_change, "must be >= 0")
-        if self.mayer is None and self.lagrange is None and self.control_change == 0:
-            raise ParameterError("cost", None, "needs a mayer or a lagrange term")
+        terms = (self.mayer, self.lagrange, self.initial)
+        if all(t is None for t in terms) and self.control_change == 0:
+            raise ParameterError("cost", None, "needs a mayer, lagrange or initial term")
+        if self.window is not None:
+            if self.lagrange is None:
+                raise ParameterError("cost.window", self.window, "needs a lagrange term")
+            object.__setattr__(self, "window", check_window("cost.window", self.window))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

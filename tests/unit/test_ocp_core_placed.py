@@ -134,6 +134,34 @@ def test_a_lagrange_time_cost_is_the_mayer_one():
     assert sol.end_time == pytest.approx(closed_form(4.0), rel=1e-7)
 
 
+def test_a_windowed_lagrange_cost_times_its_stretch_only():
+    """The time to 20 m alone (lagrange 1 on the window (0, 20)): full throttle, then full
+    brake to the limit at 20 m, as in the closed form; what follows is free."""
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 1), ca.SX.sym("p", 1)
+    one = ca.Function("L", [x, u, p], [1.0 + 0 * x[0]])
+    cost = Cost(lagrange=one, window=(0.0, S1))
+    sol = CoreSolver(zone_problem(cost=cost), MESH).solve(guess())
+    vp, vs = math.sqrt((2 * A * S1 + 16.0) / 2), 4.0
+    assert sol.success and sol.cost == pytest.approx(vp / A + (vp - vs) / A, rel=1e-7)
+    assert sol.mesh[40] == pytest.approx(sol.cost, rel=1e-9)  # the node at 20 m
+
+
+def test_an_initial_cost_term_frees_the_entry_speed():
+    """The largest entry speed that still meets the limit at 20 m: v0^2 = vs^2 + 2*A*S1."""
+    x, p, T = ca.SX.sym("x", 2), ca.SX.sym("p", 1), ca.SX.sym("T")
+    pr = zone_problem()
+    free = dataclasses.replace(pr.states[1], start=None, upper=20.0)
+    cost = Cost(
+        initial=ca.Function("v0", [x, p], [-x[1]]), mayer=ca.Function("t", [x, T, p], [1e-3 * T])
+    )
+    sol = CoreSolver(dataclasses.replace(pr, states=(pr.states[0], free), cost=cost), MESH).solve(
+        guess()
+    )
+    assert sol.success and sol.state("v")[0] == pytest.approx(
+        math.sqrt(16.0 + 2 * A * S1), rel=1e-7
+    )
+
+
 def test_placed_transcription_refusals():
     with pytest.raises(ParameterError, match="mesh_points"):
         Transcription.placed("s", [0.0, 2.0, 1.0])
@@ -165,6 +193,16 @@ def test_placed_problem_refusals():
         CoreSolver(zone_problem(), Transcription(nodes=30))
     with pytest.raises(ParameterError, match=r"limit.window"):
         zone_problem(window=(S2, S1))
+    one = ca.Function("L", [ca.SX.sym("x", 2), ca.SX.sym("u"), ca.SX.sym("p")], [1.0])
+    with pytest.raises(ParameterError, match=r"cost.window.*placed"):
+        CoreSolver(
+            zone_problem(window=None, cost=Cost(lagrange=one, window=(0.0, 1.0))), Transcription()
+        )
+    with pytest.raises(ParameterError, match=r"cost.window.*mesh points"):
+        CoreSolver(zone_problem(cost=Cost(lagrange=one, window=(0.0, 1.2))), MESH)
+    with pytest.raises(ParameterError, match=r"cost.window.*lagrange"):
+        Cost(mayer=ca.Function("m", [ca.SX.sym("x", 2), ca.SX.sym("T"), ca.SX.sym("p")], [0]),
+             window=(0.0, 1.0))  # fmt: skip
     end = Constraint(function=ca.Function("e", [ca.SX.sym("x", 2), ca.SX.sym("p")], [0]))
     with pytest.raises(ParameterError, match="only a path constraint"):
         zone_problem(end=(dataclasses.replace(end, window=(0.0, 1.0)),))
