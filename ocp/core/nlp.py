@@ -195,6 +195,24 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
                 speed = speed_value(slip, names, X[:, cols], P)
             rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
             blocks.append((_named("wheel turns forward", label), *_one_sided(cols.size)))
+    for i, c in enumerate(problem.controls):  # slew limits: steps within slew*h
+        if c.slew is None:
+            continue
+        h = T * ca.DM(dtau).T * sc.time_scale_at(P)  # the durations [s]
+        cs = sc.control_scale(i, P)
+        reach = (
+            ca.horzcat(h[0, :1], 0.5 * (h[0, :-1] + h[0, 1:]))
+            * quantity(c.slew, problem.parameters, P)
+            / cs
+        )
+        steps = ca.diff(U[i, :], 1, 1)
+        if c.start is not None:
+            first = U[i, :1] - quantity(c.start, problem.parameters, P) / cs
+            steps = ca.horzcat(first, steps)
+        else:
+            reach = reach[0, 1:]
+        rest.append(ca.vertcat((reach - steps).T, (reach + steps).T))
+        blocks.append((f"slew ({c.name})", *_one_sided(2 * steps.numel())))
     for c in problem.path:
         at = cols if c.window is None else np.intersect1d(window_columns(c, transcription), cols)
         rest.append(ca.vec(c.function.map(at.size)(X[:, at], Uphys[:, at], P)))

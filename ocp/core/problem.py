@@ -118,8 +118,16 @@ class Control:
         = 0, that gives IPOPT curvature in a direction the problem leaves
         flat (a mirror-symmetric stop's steering).  For a rate-limited
         control it weighs the rate.
+    slew : quantity or None
+        A limit of the steps of the piecewise-constant control [unit/s]:
+        |u_k - u_(k-1)| <= slew*(h_(k-1) + h_k)/2 (h_k interval k's
+        duration), and |u_0 - start| <= slew*h_0 where ``start`` is given.
+        The control stays piecewise constant (a zero-order hold with a slew
+        limit, a brake torque that takes 0.1 s to build up); the rows follow
+        the durations, also those of a placed mesh.  Not with ``rate``.
     start : quantity or None
-        With a rate limit: u(0) (None: free within the bounds).
+        With a rate limit: u(0) (None: free within the bounds); with a slew
+        limit: the value before the first interval.
     unit : str
     """
 
@@ -131,6 +139,7 @@ class Control:
     unit: str = ""
     scale: Quantity | None = None
     regularization: Quantity = 0.0
+    slew: Quantity | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
@@ -153,6 +162,13 @@ class Control:
             check_quantity(f"{self.name}.rate", self.rate)
             if is_number(self.rate):
                 require_positive(f"{self.name}.rate", self.rate)
+        if self.slew is not None:
+            if self.rate is not None:
+                rule = "must be None with a rate limit (a control has one or the other)"
+                raise ParameterError(f"{self.name}.slew", self.slew, rule)
+            check_quantity(f"{self.name}.slew", self.slew)
+            if is_number(self.slew):
+                require_positive(f"{self.name}.slew", self.slew)
         if self.start is not None:
             check_quantity(f"{self.name}.start", self.start)
             if numbers and is_number(self.start) and not self.lower <= self.start <= self.upper:
@@ -417,7 +433,7 @@ class OptimalControlProblem:
                 if value is not None:
                     yield f"{s.name}.{which}", value
         for c in self.controls:
-            for which in ("lower", "upper", "rate", "start", "scale", "regularization"):
+            for which in ("lower", "upper", "rate", "start", "scale", "regularization", "slew"):
                 value = getattr(c, which)
                 if value is not None:
                     yield f"{c.name}.{which}", value
