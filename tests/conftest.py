@@ -106,6 +106,7 @@ COSTLIEST_FIRST = (
 #: instead of 9 s).
 SHARED_FIXTURE_GROUPS = {
     "integration/test_lane_change.py": "vehicle-interval-blocks",
+    "integration/test_lane_change_on_core.py": "vehicle-interval-blocks",
     "integration/test_ocp_two_track.py": "vehicle-interval-blocks",
     "integration/test_abs_fmu.py": "integration/test_abs_fmu.py",
     "integration/test_fmu.py": "integration/test_fmu.py",

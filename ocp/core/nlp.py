@@ -324,7 +324,9 @@ class Bounds:
             z0_lo[m] = z0_hi[m] = pts[0] / scales[m]
             ends = np.arange(lay.degree - 1, ncol, lay.degree)
             Zlo[m, ends] = Zhi[m, ends] = np.asarray(pts[1:]) / scales[m]
-            T_lo, T_hi = np.zeros(lay.nodes), np.full(lay.nodes, np.inf)
+            pace = self.transcription.pace or (0.0, np.inf)
+            T_lo = np.full(lay.nodes, pace[0] / time_scale)
+            T_hi = np.full(lay.nodes, pace[1] / time_scale)
         elif et.free:
             T_lo = np.r_[pr.value(et.lower, P) / time_scale, np.full(lay.nodes - 1, -np.inf)]
             T_hi = np.r_[pr.value(et.upper, P) / time_scale, np.full(lay.nodes - 1, np.inf)]
@@ -359,12 +361,16 @@ class Bounds:
         scale = scales[w]
         wide = slip.sigma_max / sv["hx"] / scale
         lo_free = -np.inf if slip.forward else -wide
+        if slip.locked_speed is not None:  # within the slip of a wheel locked at that speed
+            lo_free = max(lo_free, -pr.value(slip.locked_speed, P) / sv["vN"] / scale)
         Zlo[w, :], Zhi[w, :] = lo_free, wide
         if slip.margin is not None:
             tight = (1.0 - slip.margin) * sv["sM"] / sv["hx"] / scale
             after = ~self.columns_in_onset(P, start_time, slip)
             Zlo[w, after], Zhi[w, after] = -tight, tight
-        z0_lo[w], z0_hi[w] = lo_free, wide
+            if slip.locked_speed is not None:
+                Zlo[w, after] = np.maximum(Zlo[w, after], lo_free)
+        z0_lo[w], z0_hi[w] = (0.0, 0.0) if slip.rolling_start else (lo_free, wide)
         for which, lo, hi, col in (("start", z0_lo, z0_hi, None), ("end", Zlo, Zhi, -1)):
             wheel_value = getattr(pr.states[w], which)
             if wheel_value is None:

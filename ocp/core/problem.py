@@ -445,6 +445,8 @@ class OptimalControlProblem:
         for label, slip in self.slip_labels():
             for which in ("radius", "vN", "hx", "peak_slip", "onset"):
                 yield f"{label}.{which}", getattr(slip, which)
+            if slip.locked_speed is not None:
+                yield f"{label}.locked_speed", slip.locked_speed
 
     @property
     def slips(self) -> tuple:
@@ -476,6 +478,9 @@ class OptimalControlProblem:
                 raise ParameterError(f"{label}.wheel", slip.wheel, f"must be one of {states}")
             if slip.wheel in wheels[:k]:
                 raise ParameterError(f"{label}.wheel", slip.wheel, "must be one slip's only")
+            if slip.rolling_start and self.states[states.index(slip.wheel)].start is not None:
+                rule = "must be False where the wheel's start is fixed (it fixes sigma(0))"
+                raise ParameterError(f"{label}.rolling_start", True, rule)
             if slip.speed_state:
                 if slip.speed not in states or slip.speed in wheels:
                     rule = f"must be a state that is no slip's wheel ({states}, wheels {wheels})"
@@ -558,12 +563,12 @@ class OptimalControlProblem:
                 raise ParameterError(
                     f"{c.name}.lower", lo, f"must be finite and < upper = {hi!r} at {where}"
                 )
-            if c.rate is not None:
-                rate = self.value(c.rate, P)
-                if not (math.isfinite(rate) and rate > 0):
-                    raise ParameterError(
-                        f"{c.name}.rate", rate, f"must be finite and > 0 at {where}"
-                    )
+            for which in ("rate", "slew"):
+                q = getattr(c, which)
+                v = None if q is None else self.value(q, P)
+                if v is not None and not (math.isfinite(v) and v > 0):
+                    rule = f"must be finite and > 0 at {where}"
+                    raise ParameterError(f"{c.name}.{which}", v, rule)
             if c.start is not None and not lo <= self.value(c.start, P) <= hi:
                 rule = f"must lie in [{lo:g}, {hi:g}] at {where}"
                 raise ParameterError(f"{c.name}.start", self.value(c.start, P), rule)
@@ -581,6 +586,11 @@ class OptimalControlProblem:
             if not (math.isfinite(onset) and onset >= 0):
                 rule = f"must be finite and >= 0 at {where}"
                 raise ParameterError(f"{label}.onset", onset, rule)
+            if slip.locked_speed is not None:
+                locked = self.value(slip.locked_speed, P)
+                if not (math.isfinite(locked) and locked > 0):
+                    rule = f"must be finite and > 0 at {where}"
+                    raise ParameterError(f"{label}.locked_speed", locked, rule)
         if et.free:
             lo, hi = self.value(et.lower, P), self.value(et.upper, P)
             if math.isnan(lo) or math.isnan(hi) or lo > hi:

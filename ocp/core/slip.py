@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from tmeasy_sym.errors import ParameterError
-from tmeasy_sym.params.checks import require_nonnegative
+from tmeasy_sym.params.checks import require_nonnegative, require_positive
 
 from .quantity import check_quantity, is_number, quantity
 
@@ -106,6 +106,15 @@ class SlipVariable:
         linear inequality r*Omega*(1 - sb*hx) - v - sb*vN <= 0,
         sb = (1 - margin)*sM/hx (sxN <= sb for Omega >= 0), with no bound
         at all in the window (the wheel may spin up freely there).
+    rolling_start : bool
+        The wheel starts rolling freely, sigma(0) = 0 (r*Omega = v at t = 0)
+        whatever the start speed, which may be free (an entry speed).  Only
+        with ``variable``, and not with a fixed start of the wheel.
+    locked_speed : float, str, casadi.Function or None
+        A lower bound of sigma: the slip of a wheel locked at this speed
+        [m/s], sigma >= -locked_speed/vN (None: none but ``forward``'s
+        rows).  A bound that keeps IPOPT's steps within the slips a locked
+        wheel reaches (the lane change: 2 v_ref).  Only with ``variable``.
     """
 
     wheel: str = "Omega"
@@ -119,6 +128,8 @@ class SlipVariable:
     sigma_max: float = SIGMA_MAX
     forward: bool = True
     variable: bool = True
+    rolling_start: bool = False
+    locked_speed: object = None
 
     def __post_init__(self) -> None:
         if isinstance(self.speed, ca.Function):
@@ -139,6 +150,16 @@ class SlipVariable:
             raise ParameterError("slip.margin", self.margin, "must be in [0, 1) or None")
         if not 0 < self.sigma_max < 1:
             raise ParameterError("slip.sigma_max", self.sigma_max, "must be in (0, 1)")
+        if self.locked_speed is not None:
+            check_quantity("slip.locked_speed", self.locked_speed)
+            if is_number(self.locked_speed):
+                require_positive("slip.locked_speed", self.locked_speed)
+            if not self.variable:
+                rule = "needs variable=True (it bounds the slip variable sigma)"
+                raise ParameterError("slip.locked_speed", self.locked_speed, rule)
+        if self.rolling_start and not self.variable:
+            rule = "needs variable=True (the start's sigma is the NLP's wheel state)"
+            raise ParameterError("slip.rolling_start", True, rule)
 
     @property
     def follows(self) -> bool:

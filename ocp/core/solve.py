@@ -271,7 +271,9 @@ class CoreSolver:
         if self.transcription.is_placed:  # each interval's T_k from the guess's times
             h = self._guess_durations(guess)
             t, nodes = self.placed_times(h)
-            T, mid = h / (np.diff(self.transcription.mesh()) * time_scale), nodes[:-1]
+            # the controls at the intervals' midpoints: an answer's u along t holds interval
+            # k's value from its first collocation point to its last, at t_(k+1)
+            T, mid = h / (np.diff(self.transcription.mesh()) * time_scale), nodes[:-1] + h / 2
         else:
             t, mid = self.times(T), self.transcription.mesh()[:-1] * T
         x = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.x)])

@@ -73,6 +73,8 @@ class Transcription:
         A mesh placed in a state (:meth:`placed`): the state's values at the
         N + 1 mesh points; each interval's duration is then free.  None: the
         mesh is in time.
+    pace : (float, float) or None
+        With a placed mesh: bounds [s] of each interval's pace (:meth:`placed`).
     """
 
     nodes: int = 50
@@ -83,6 +85,7 @@ class Transcription:
     end_grading_width: float = 0.01
     mesh_state: str | None = None
     mesh_points: tuple[float, ...] | None = None
+    pace: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         require_count("nodes", self.nodes, 2, 5000)
@@ -96,7 +99,18 @@ class Transcription:
             missing = "mesh_points" if self.mesh_points is None else "mesh_state"
             raise ParameterError(missing, None, f"a placed mesh needs it beside {given}")
         if self.mesh_state is None:
+            if self.pace is not None:
+                raise ParameterError("pace", self.pace, "needs a placed mesh (mesh_state)")
             return
+        if self.pace is not None:
+            try:
+                lo, hi = (float(v) for v in self.pace)
+            except (TypeError, ValueError):
+                lo = hi = float("nan")
+            if not 0 <= lo < hi:
+                rule = "must be (lower, upper) [s] with 0 <= lower < upper"
+                raise ParameterError("pace", self.pace, rule)
+            object.__setattr__(self, "pace", (lo, hi))
         if not isinstance(self.mesh_state, str) or not self.mesh_state:
             raise ParameterError("mesh_state", self.mesh_state, "must be a state's name")
         points = np.asarray(self.mesh_points, dtype=float).ravel()
@@ -113,7 +127,7 @@ class Transcription:
         object.__setattr__(self, "mesh_points", tuple(float(x) for x in points))
 
     @classmethod
-    def placed(cls, state: str, points, degree: int = 3) -> Transcription:
+    def placed(cls, state: str, points, degree: int = 3, pace=None) -> Transcription:
         """A mesh placed in ``state``: the state's value at the mesh point k is
         ``points[k]`` (N + 1 strictly increasing numbers, in its unit).
 
@@ -122,10 +136,13 @@ class Transcription:
         of it, each interval has a free duration of its own (no chain), and
         a path constraint may hold on a window of it
         (:class:`ocp.core.problem.Constraint`'s ``window``).  The end time is
-        free.
+        free.  ``pace = (lower, upper)`` [s] bounds each interval's pace, the end
+        time the whole run would take at that interval's pace (its duration over its
+        share of the run; default none but >= 0).
         """
         pts = tuple(np.asarray(points, dtype=float).ravel())
-        return cls(nodes=max(len(pts) - 1, 2), degree=degree, mesh_state=state, mesh_points=pts)
+        return cls(nodes=max(len(pts) - 1, 2), degree=degree, mesh_state=state, mesh_points=pts,
+                   pace=pace)  # fmt: skip
 
     @property
     def is_placed(self) -> bool:

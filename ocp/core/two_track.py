@@ -44,7 +44,7 @@ from tmeasy_sym.params.layout import ParameterLayout, ParameterValues, TireValue
 from tmeasy_sym.params.vehicles import vehicle_layout, vehicle_vector
 
 from .options import SolverOptions
-from .slip import slip_rate, slip_variable, wheel_speed
+from .slip import SIGMA_MAX, SlipVariable, slip_rate, slip_variable, wheel_speed
 from .tire import peak_force, peak_slip
 
 #: Values ahead of (road, p_tire, p_vehicle) in P: half lane width [m], arc radius [m]
@@ -288,3 +288,32 @@ def polish(solver: SolverOptions) -> SolverOptions:
     mirrored answers.
     """
     return replace(solver, mu_init=1e-8, ipopt=(*POLISH_IPOPT, *solver.ipopt))
+
+
+def slip_variables(x, P, sc: dict, vp, rolling_start: bool = False, locked_speed=None) -> tuple:
+    """The four wheels' slip variables, each against its corner's speed vx - r*y_i
+    (``x`` the model's states, ``P`` the parameters, ``sc`` and ``vp`` the scales and
+    the vehicle's values as expressions of P; ``rolling_start``: every wheel rolls
+    freely at t = 0, sigma_i(0) = 0; ``locked_speed``: SlipVariable's lower bound of
+    sigma, the slip of a wheel locked at that speed): the
+    :class:`~ocp.core.slip.SlipVariable` of the core problems of the vehicle (its stop,
+    its lane change)."""
+    return tuple(_slip(i, w, x, P, sc, vp, rolling_start, locked_speed)
+                 for i, w in enumerate(WHEELS))  # fmt: skip
+
+
+def _slip(i: int, wheel: str, x, P, sc: dict, vp, rolling_start: bool, locked_speed):
+    """Wheel i's slip variable against its corner's speed vx - r*y_i."""
+    _, y = wheel_positions(vp)[i]
+    vx, r = x[STATES.index("vx")], x[STATES.index("r")]
+    return SlipVariable(
+        wheel=f"Omega_{wheel}",
+        speed=ca.Function(f"corner_{wheel}", [x, P], [vx - r * y]),
+        radius="rD",
+        vN=ca.Function("vN", [P], [sc["vN"]]),
+        peak_slip=ca.Function("sxM", [P], [sc["sigma"]]),
+        margin=None,
+        sigma_max=SIGMA_MAX,
+        rolling_start=rolling_start,
+        locked_speed=locked_speed,
+    )

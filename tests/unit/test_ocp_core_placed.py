@@ -162,6 +162,17 @@ def test_an_initial_cost_term_frees_the_entry_speed():
     )
 
 
+def test_pace_bounds_hold_on_every_interval():
+    """pace = (12 s, inf): no interval faster than the whole run in 12 s (3.75 m/s on
+    average over each), so the limited stretch no longer binds."""
+    mesh = Transcription.placed("s", MESH.mesh_points, pace=(12.0, math.inf))
+    sol = CoreSolver(zone_problem(), mesh).solve(guess())
+    assert sol.success, sol.message
+    paces = np.diff(sol.mesh) / np.diff(mesh.mesh())
+    assert paces.min() >= 12.0 - 1e-6 and sol.end_time > 12.0
+    assert sol.state("v")[1:].max() < 4.0  # below the limit everywhere
+
+
 def test_placed_transcription_refusals():
     with pytest.raises(ParameterError, match="mesh_points"):
         Transcription.placed("s", [0.0, 2.0, 1.0])
@@ -173,6 +184,10 @@ def test_placed_transcription_refusals():
         Transcription(mesh_state="s")
     with pytest.raises(ParameterError, match="grading"):
         dataclasses.replace(MESH, grading=5.0)
+    with pytest.raises(ParameterError, match="pace"):
+        Transcription.placed("s", [0.0, 1.0, 2.0], pace=(2.0, 1.0))
+    with pytest.raises(ParameterError, match=r"pace.*placed"):
+        Transcription(pace=(0.0, 1.0))
 
 
 def test_placed_problem_refusals():
@@ -206,6 +221,23 @@ def test_placed_problem_refusals():
     end = Constraint(function=ca.Function("e", [ca.SX.sym("x", 2), ca.SX.sym("p")], [0]))
     with pytest.raises(ParameterError, match="only a path constraint"):
         zone_problem(end=(dataclasses.replace(end, window=(0.0, 1.0)),))
+    with pytest.raises(ParameterError, match=r"slip.rolling_start.*variable"):
+        SlipVariable(rolling_start=True, variable=False)
+    with pytest.raises(ParameterError, match=r"slip.locked_speed"):
+        SlipVariable(locked_speed=-1.0)
+    with pytest.raises(ParameterError, match=r"slip.locked_speed.*variable"):
+        SlipVariable(locked_speed=1.0, variable=False)
+    with pytest.raises(ParameterError, match=r"slip.rolling_start.*fixed"):
+        zone_problem(
+            states=(*pr.states, State(name="w", scale=10.0, start=0.0)),
+            model=ca.Function(
+                "pw",
+                [x := ca.SX.sym("x", 3), u := ca.SX.sym("u"), _p := ca.SX.sym("p")],
+                [ca.vertcat(x[1], u, u)],
+            ),
+            slip=SlipVariable(wheel="w", speed="v", radius=0.3, vN=0.1, hx=1.0, peak_slip=0.1,
+                              margin=None, rolling_start=True),
+        )  # fmt: skip
     with pytest.raises(ParameterError, match=r"slip.margin"):
         wheel = zone_problem(
             states=(*pr.states, State(name="w", scale=10.0)),

@@ -35,7 +35,7 @@ import numpy as np
 
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
 from tmeasy_sym.model.vehicle_functions import two_track_function
-from tmeasy_sym.model.vehicle_loads import WHEELS, wheel_positions
+from tmeasy_sym.model.vehicle_loads import WHEELS
 
 from ...core import (
     Constraint,
@@ -44,18 +44,17 @@ from ...core import (
     EndTime,
     Guess,
     OptimalControlProblem,
-    SlipVariable,
     State,
     Transcription,
 )
 from ...core.options import TranscriptionOptions
-from ...core.slip import SIGMA_MAX
 from ...core.two_track import (
     FIXED,
     nlp_layout,
     parameter_vector,
     rolling_start,
     scales,
+    slip_variables,
     values,
 )
 from .nlp import along, lane_offset
@@ -139,7 +138,7 @@ def vehicle_braking_ocp(
         cost=Cost(mayer=mayer, control_change=control_penalty),
         path=(Constraint(function=lane, lower=0.0, upper=math.inf, name="lane"),),
         end=(Constraint(function=lane_end, lower=0.0, upper=math.inf, name="lane at the stop"),),
-        slip=tuple(_slip(i, w, x, P, sc, vp) for i, w in enumerate(WHEELS)),
+        slip=slip_variables(x, P, sc, vp),
         name=f"two_track_stop_{path}",
     )  # fmt: skip
 
@@ -171,21 +170,6 @@ def _state(name: str, sc: dict, pr: dict, of_p) -> State:
     scale_q = float(q) if isinstance(q, (int, float)) else of_p(f"{name}_scale", q)
     return State(name=name, scale=scale_q, lower=lower, upper=upper, start=f"start_{name}",
                  end=0.0 if at_rest else None)  # fmt: skip
-
-
-def _slip(i: int, wheel: str, x, P, sc: dict, vp) -> SlipVariable:
-    """Wheel i's slip variable against its corner's speed vx - r*y_i."""
-    _, y = wheel_positions(vp)[i]
-    vx, r = x[STATES.index("vx")], x[STATES.index("r")]
-    return SlipVariable(
-        wheel=f"Omega_{wheel}",
-        speed=ca.Function(f"corner_{wheel}", [x, P], [vx - r * y]),
-        radius="rD",
-        vN=ca.Function("vN", [P], [sc["vN"]]),
-        peak_slip=ca.Function("sxM", [P], [sc["sigma"]]),
-        margin=None,
-        sigma_max=SIGMA_MAX,
-    )
 
 
 def core_transcription(options: TranscriptionOptions) -> Transcription:
