@@ -23,8 +23,27 @@ pace=...)``, in seconds at the case's P) and the slip variables above a
 wheel locked at 2 v_ref (``SlipVariable(locked_speed=...)``): without them
 IPOPT took 163 iterations from the centre path to a 7.7e-5 lower entry
 speed, with them 117 to the NLP's own optimum (HMMWV, about 65
-intervals).  ``python benchmarks/bench_lane_change_on_core.py`` compares
-the two.
+intervals, before the guess took the controls at the intervals'
+midpoints).
+
+Measured (``python benchmarks/bench_lane_change_on_core.py --jit``: HMMWV,
+65 intervals, both kernels compiled, one solve from the centre path and one
+from the own NLP's answer; 2026-12-25):
+
+================  ==================  =====================  ===========  ============
+case              own NLP             core                   core from    IPOPT s
+                                                             own answer   own / core
+================  ==================  =====================  ===========  ============
+max-entry-speed   22.2820495 m/s, 64  the same (6e-12), 128  same, 37     7.6 / 19.1
+min-time 20       4.3817137 s, 106    7.5e-5 shorter, 148    same, 41     15.9 / 23.2
+min-time 21.78    4.6132651 s, 78     1.6e-3 shorter, 163    3.3e-5, 29   8.8 / 22.8
+================  ==================  =====================  ===========  ============
+
+(the figure and the iterations; the entry speeds of min-time are v0 in
+every solve.)  So the core's NLP is the lane change's, and from the same
+start it ended nowhere worse here, but it takes 1.4 to 2.1 times the
+iterations and 1.5 to 2.6 times the IPOPT time: the search stays on the
+own NLP.
 """
 
 from __future__ import annotations
