@@ -32,18 +32,20 @@ solver serves any speed, road and vehicle values.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
-from tmeasy_sym.model.vehicle import STATES
+from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
 from tmeasy_sym.model.vehicle_functions import two_track_function, two_track_layout
 from tmeasy_sym.model.vehicle_loads import LEFT, WHEELS, wheel_loads, wheel_positions
 from tmeasy_sym.params.layout import ParameterLayout, ParameterValues, TireValues
 from tmeasy_sym.params.vehicles import vehicle_layout, vehicle_vector
 
 from .options import SolverOptions
+from .problem import State
 from .slip import SIGMA_MAX, SlipVariable, slip_rate, slip_variable, wheel_speed
 from .tire import peak_force, peak_slip
 
@@ -317,3 +319,73 @@ def _slip(i: int, wheel: str, x, P, sc: dict, vp, rolling_start: bool, locked_sp
         rolling_start=rolling_start,
         locked_speed=locked_speed,
     )
+
+
+#: The controls of the vehicle's core problems (delta, TB_i); the drive torques are zero.
+CORE_CONTROLS = ("delta", *(f"TB_{w}" for w in WHEELS))
+#: Bounds of the vehicle's NLPs (the stop's and the lane change's): |vy| [m/s], |r|
+#: [rad/s], |xe|, |ye| in their scales, |psie| [rad], |ax|, |ay| in a_ref.
+VY_MAX, R_MAX, DEFLECTION, PSIE_MAX, ACC_MAX = 5.0, 2.0, 5.0, 0.5, 3.0
+
+
+def core_vehicle(tire):
+    """What the vehicle's core problems share (its stop, its lane change), as a namespace:
+    ``P`` (the symbols of :func:`nlp_layout`'s parameters), ``sc``, ``pr`` and ``vp`` (the
+    scales, the problem's and the vehicle's values, expressions of P), ``of_p(name, expr)``
+    (a Function of P), ``x`` and ``u`` (the model's states and controls, CORE_CONTROLS),
+    ``model`` (``(x, z, u, p) -> (ode, alg)``: the DAE with torque brakes, no drive
+    torque), ``algebraic`` (the states ax, ay within ACC_MAX a_ref) and ``tb`` (TBmax as a
+    Function of P)."""
+    from types import SimpleNamespace
+
+    layout = nlp_layout(tire)
+    P = ca.SX.sym("P", layout.size)
+    sc = scales(tire, P)
+    pr, _, _, vp = values(tire, P)
+
+    def of_p(name: str, expr) -> ca.Function:
+        return ca.Function(name, [P], [expr])
+
+    x, z = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", len(ALGEBRAIC))
+    u = ca.SX.sym("u", len(CORE_CONTROLS))
+    F = two_track_function(tire, "SX", "dae", "torque")
+    road, p_tire, p_vehicle = (layout.part(P, g) for g in ("road", "tire", "vehicle"))
+    ode, alg = F(x, z, ca.vertcat(u[0], 0.0, 0.0, 0.0, 0.0, u[1:]), road, p_tire, p_vehicle)[:2]
+    model = ca.Function("two_track", [x, z, u, P], [ode, alg], ["x", "z", "u", "p"],
+                        ["ode", "alg"])  # fmt: skip
+    algebraic = tuple(
+        State(name=n, scale=of_p("a_ref", sc["a"]), lower=of_p(f"{n}_lo", -ACC_MAX * sc["a"]),
+              upper=of_p(f"{n}_hi", ACC_MAX * sc["a"]), unit="m/s^2")
+        for n in ALGEBRAIC
+    )  # fmt: skip
+    tb = of_p("TBmax", vp["TBmax"])
+    return SimpleNamespace(layout=layout, P=P, sc=sc, pr=pr, vp=vp, of_p=of_p, x=x, u=u,
+                           model=model, algebraic=algebraic, tb=tb)  # fmt: skip
+
+
+def vehicle_state(name: str, sc: dict, of_p, vx: tuple, start=None, end=None) -> State:
+    """The model state ``name`` of a vehicle core problem: its scale (the slip variable's
+    in place of Omega's in the NLP), the NLPs' bounds (``vx`` = (lower, upper) of vx,
+    quantities), its ``start`` and ``end`` values."""
+    scale = {"X": sc["x"], "Y": sc["Y"], "psi": sc["psi"], "vx": sc["v"], "vy": sc["vy"],
+             "r": sc["r"]}  # fmt: skip
+    lower, upper = -math.inf, math.inf
+    stem = name.split("_")[0]
+    if name in scale:
+        q = scale[name]
+    elif stem == "Omega":
+        q = sc["v"] / sc["rD"]  # replaced by the slip variable's sxM in the NLP
+    elif stem in ("xe", "ye"):
+        q = sc[stem]
+        lower, upper = of_p(f"{name}_lo", -DEFLECTION * q), of_p(f"{name}_hi", DEFLECTION * q)
+    else:  # psie
+        q = sc["psie"]
+        lower, upper = -PSIE_MAX, PSIE_MAX
+    if name == "vx":
+        lower, upper = vx
+    elif name == "vy":
+        lower, upper = -VY_MAX, VY_MAX
+    elif name == "r":
+        lower, upper = -R_MAX, R_MAX
+    scale_q = float(q) if isinstance(q, (int, float)) else of_p(f"{name}_scale", q)
+    return State(name=name, scale=scale_q, lower=lower, upper=upper, start=start, end=end)

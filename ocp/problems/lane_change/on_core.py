@@ -54,7 +54,6 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATE_UNITS, STATES
-from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.model.vehicle_loads import WHEELS
 
 from ...core import (
@@ -64,11 +63,10 @@ from ...core import (
     EndTime,
     Guess,
     OptimalControlProblem,
-    State,
     Transcription,
 )
 from ...core.limits import V0_MAX, V0_MIN
-from ...core.two_track import FIXED, nlp_layout, scales, slip_variables, values
+from ...core.two_track import CORE_CONTROLS, FIXED, core_vehicle, slip_variables, vehicle_state
 from .course import windows
 from .nlp import (
     BRAKE_RISE_TIME,
@@ -79,12 +77,10 @@ from .nlp import (
     start_bounds,
     window_terms,
 )
+from .solve import GUESS_SPEED
 
 #: The model's controls (delta, TB_i); the drive torques are zero.
-CONTROLS = ("delta", *(f"TB_{w}" for w in WHEELS))
-#: Bounds of the NLP's own (:func:`.nlp.bounds`): |vy| [m/s], |r| [rad/s], |xe|, |ye| in
-#: their scales, |psie| [rad], |ax|, |ay| in a_ref.
-VY_MAX, R_MAX, DEFLECTION, PSIE_MAX, ACC_MAX = 5.0, 2.0, 5.0, 0.5, 3.0
+CONTROLS = CORE_CONTROLS
 #: The slip variables' lower bound: a wheel locked at this many v_ref (the NLP's own).
 LOCKED_SPEED = 2.0
 
@@ -110,31 +106,15 @@ def lane_change_ocp(
     """
     points = np.asarray(points, dtype=float)
     course, body = case.course, case.body
-    layout = nlp_layout(tire)
-    P = ca.SX.sym("P", layout.size)
-    sc = scales(tire, P)
-    _, _, _, vp = values(tire, P)
-
-    def of_p(name: str, expr) -> ca.Function:
-        return ca.Function(name, [P], [expr])
-
-    x, z, u = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", 2), ca.SX.sym("u", len(CONTROLS))
-    F = two_track_function(tire, "SX", "dae", "torque")
-    road, p_tire, p_vehicle = (layout.part(P, g) for g in ("road", "tire", "vehicle"))
-    ode, alg = F(x, z, ca.vertcat(u[0], 0.0, 0.0, 0.0, 0.0, u[1:]), road, p_tire, p_vehicle)[:2]
-    model = ca.Function("two_track", [x, z, u, P], [ode, alg], ["x", "z", "u", "p"],
-                        ["ode", "alg"])  # fmt: skip
-    states = tuple(_state(n, sc, of_p, float(points[0])) for n in STATES)
-    algebraic = tuple(
-        State(name=n, scale=of_p("a_ref", sc["a"]), lower=of_p(f"{n}_lo", -ACC_MAX * sc["a"]),
-              upper=of_p(f"{n}_hi", ACC_MAX * sc["a"]), unit="m/s^2")
-        for n in ALGEBRAIC
-    )  # fmt: skip
-    tb = of_p("TBmax", vp["TBmax"])
+    veh = core_vehicle(tire)
+    P, sc, vp, of_p, x, u = veh.P, veh.sc, veh.vp, veh.of_p, veh.x, veh.u
+    vx = (of_p("vx_lo", VX_BOUNDS[0] * sc["v"]), of_p("vx_hi", VX_BOUNDS[1] * sc["v"]))
+    states = tuple(vehicle_state(n, sc, of_p, vx, start=_start(n, float(points[0])))
+                   for n in STATES)  # fmt: skip
     controls = (
         Control(name="delta", lower=of_p("delta_lo", -vp["delta_max"]), upper="delta_max",
                 scale=FIXED["delta"], unit="rad"),
-        *(Control(name=c, lower=of_p("TB_lo", -vp["TBmax"]), upper=0.0, scale=tb,
+        *(Control(name=c, lower=of_p("TB_lo", -vp["TBmax"]), upper=0.0, scale=veh.tb,
                   slew=of_p("TB_slew", vp["TBmax"] / BRAKE_RISE_TIME), start=0.0, unit="N m")
           for c in CONTROLS[1:]),
     )  # fmt: skip
@@ -172,13 +152,13 @@ def lane_change_ocp(
     locked = of_p("locked", LOCKED_SPEED * sc["v"])
     slips = slip_variables(x, P, sc, vp, rolling_start=True, locked_speed=locked)
     length = float(points[-1] - points[0])
-    guess_time = length / (0.75 * float(case.v_ref))
+    guess_time = length / (GUESS_SPEED * float(case.v_ref))
     problem = OptimalControlProblem(
-        model=model,
+        model=veh.model,
         states=states,
-        algebraic=algebraic,
+        algebraic=veh.algebraic,
         controls=controls,
-        parameters=layout.names,
+        parameters=veh.layout.names,
         values=tuple(float(v) for v in case.P),
         end_time=EndTime(guess=guess_time, scale=of_p("t_ref", sc["time"])),
         cost=cost,
@@ -192,35 +172,12 @@ def lane_change_ocp(
     return problem, Transcription.placed("X", points, pace=pace)
 
 
-def _state(name: str, sc: dict, of_p, x0: float) -> State:
-    """A model state with the lane change's scale, bounds and start (module docstring)."""
-    scale = {"X": sc["x"], "Y": sc["Y"], "psi": sc["psi"], "vx": sc["v"], "vy": sc["vy"],
-             "r": sc["r"]}  # fmt: skip
-    lower, upper, start = -math.inf, math.inf, 0.0
-    stem = name.split("_")[0]
-    if name in scale:
-        q = scale[name]
-    elif stem == "Omega":
-        q = sc["v"] / sc["rD"]  # replaced by the slip variable's sxM in the NLP
-        start = None  # rolling freely: sigma(0) = 0 (SlipVariable.rolling_start)
-    elif stem in ("xe", "ye"):
-        q = sc[stem]
-        lower, upper = of_p(f"{name}_lo", -DEFLECTION * q), of_p(f"{name}_hi", DEFLECTION * q)
-    else:  # psie
-        q = sc["psie"]
-        lower, upper = -PSIE_MAX, PSIE_MAX
+def _start(name: str, x0: float) -> float | None:
+    """The start value of state ``name``: X at the first mesh point, the entry speed, Y
+    and the wheels free (start constraints, the slip variables' rolling start), 0 else."""
     if name == "X":
-        start = x0
-    elif name in ("Y", "vx"):
-        start = None  # free: Y0 and the entry speed, bounded by start constraints
-    if name == "vx":
-        lower, upper = of_p("vx_lo", VX_BOUNDS[0] * sc["v"]), of_p("vx_hi", VX_BOUNDS[1] * sc["v"])
-    elif name == "vy":
-        lower, upper = -VY_MAX, VY_MAX
-    elif name == "r":
-        lower, upper = -R_MAX, R_MAX
-    scale_q = float(q) if isinstance(q, (int, float)) else of_p(f"{name}_scale", q)
-    return State(name=name, scale=scale_q, lower=lower, upper=upper, start=start)
+        return x0
+    return None if name in ("Y", "vx") or name.startswith("Omega") else 0.0
 
 
 def answer_guess_of(t, outputs) -> Guess:

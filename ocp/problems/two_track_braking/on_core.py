@@ -34,7 +34,6 @@ import casadi as ca
 import numpy as np
 
 from tmeasy_sym.model.vehicle import ALGEBRAIC, STATES
-from tmeasy_sym.model.vehicle_functions import two_track_function
 from tmeasy_sym.model.vehicle_loads import WHEELS
 
 from ...core import (
@@ -44,29 +43,28 @@ from ...core import (
     EndTime,
     Guess,
     OptimalControlProblem,
-    State,
     Transcription,
 )
 from ...core.options import TranscriptionOptions
 from ...core.two_track import (
+    CORE_CONTROLS,
     FIXED,
-    nlp_layout,
+    core_vehicle,
     parameter_vector,
     rolling_start,
-    scales,
     slip_variables,
-    values,
+    vehicle_state,
 )
 from .nlp import along, lane_offset
 from .problem import VehicleBrakingProblem
 from .solve import CONTROL_PENALTY
 
-#: Bounds of the stop's NLP (:func:`.nlp.bounds`): vx in [0, 2 v0], |vy| [m/s], |r| [rad/s],
-#: |xe|, |ye| in their scales, |psie| [rad], |ax|, |ay| in a_ref, tf in t_ref.
-VX_UPPER, VY_MAX, R_MAX, DEFLECTION, PSIE_MAX, ACC_MAX = 2.0, 5.0, 2.0, 5.0, 0.5, 3.0
+#: Bounds of the stop's NLP (:func:`.nlp.bounds`) beside the vehicle's
+#: (:func:`ocp.core.two_track.vehicle_state`): vx in [0, 2 v0], tf in t_ref.
+VX_UPPER = 2.0
 TIME_BOUNDS = (0.5, 20.0)
 #: The model's controls (delta, TB_i); the drive torques are zero.
-CONTROLS = ("delta", *(f"TB_{w}" for w in WHEELS))
+CONTROLS = CORE_CONTROLS
 
 
 def vehicle_braking_ocp(
@@ -83,34 +81,18 @@ def vehicle_braking_ocp(
     structure.  ``control_penalty`` weighs the changes of the controls in
     their scales (:data:`.solve.CONTROL_PENALTY`, the stop's own).
     """
-    layout = nlp_layout(tire)
-    names = layout.names
-    P = ca.SX.sym("P", layout.size)
-    sc = scales(tire, P)
-    pr, _, _, vp = values(tire, P)
-
-    def of_p(name: str, expr) -> ca.Function:
-        return ca.Function(name, [P], [expr])
-
-    x, z, u = ca.SX.sym("x", len(STATES)), ca.SX.sym("z", 2), ca.SX.sym("u", len(CONTROLS))
-    F = two_track_function(tire, "SX", "dae", "torque")
-    road, p_tire, p_vehicle = (layout.part(P, g) for g in ("road", "tire", "vehicle"))
-    inputs = ca.vertcat(u[0], 0.0, 0.0, 0.0, 0.0, u[1:])
-    ode, alg = F(x, z, inputs, road, p_tire, p_vehicle)[:2]
-    model = ca.Function("two_track", [x, z, u, P], [ode, alg], ["x", "z", "u", "p"],
-                        ["ode", "alg"])  # fmt: skip
-    states = tuple(_state(n, sc, pr, of_p) for n in STATES)
-    a_ref = of_p("a_ref", sc["a"])
-    algebraic = tuple(
-        State(name=n, scale=a_ref, lower=of_p(f"{n}_lo", -ACC_MAX * sc["a"]),
-              upper=of_p(f"{n}_hi", ACC_MAX * sc["a"]), unit="m/s^2")
-        for n in ALGEBRAIC
+    veh = core_vehicle(tire)
+    names, P, sc, pr, vp, of_p = veh.layout.names, veh.P, veh.sc, veh.pr, veh.vp, veh.of_p
+    x, u = veh.x, veh.u
+    states = tuple(
+        vehicle_state(n, sc, of_p, (0.0, of_p("vx_hi", VX_UPPER * pr["start_vx"])),
+                      start=f"start_{n}", end=0.0 if _at_rest(n) else None)
+        for n in STATES
     )  # fmt: skip
-    tb = of_p("TBmax", vp["TBmax"])
     controls = (
         Control(name="delta", lower=of_p("delta_lo", -vp["delta_max"]), upper="delta_max",
                 scale=FIXED["delta"], regularization="steer_weight", unit="rad"),
-        *(Control(name=c, lower=of_p("TB_lo", -vp["TBmax"]), upper=0.0, scale=tb, unit="N m")
+        *(Control(name=c, lower=of_p("TB_lo", -vp["TBmax"]), upper=0.0, scale=veh.tb, unit="N m")
           for c in CONTROLS[1:]),
     )  # fmt: skip
     path = problem.path
@@ -127,9 +109,9 @@ def vehicle_braking_ocp(
     t_ref = float(ca.Function("t", [P], [sc["time"]])(P0))
     time_scale = of_p("t_ref", sc["time"])
     return OptimalControlProblem(
-        model=model,
+        model=veh.model,
         states=states,
-        algebraic=algebraic,
+        algebraic=veh.algebraic,
         controls=controls,
         parameters=names,
         values=tuple(float(v) for v in P0),
@@ -143,33 +125,9 @@ def vehicle_braking_ocp(
     )  # fmt: skip
 
 
-def _state(name: str, sc: dict, pr: dict, of_p) -> State:
-    """A model state with the stop's scale, bounds, start (a parameter) and end."""
-    v0 = pr["start_vx"]
-    scale = {"X": sc["x"], "Y": sc["Y"], "psi": sc["psi"], "vx": sc["v"], "vy": sc["vy"],
-             "r": sc["r"]}  # fmt: skip
-    lower, upper = -math.inf, math.inf
-    stem = name.split("_")[0]
-    if name in scale:
-        q = scale[name]
-    elif stem == "Omega":
-        q = sc["v"] / sc["rD"]  # replaced by the slip variable's sxM in the NLP
-    elif stem in ("xe", "ye"):
-        q = sc[stem]
-        lower, upper = of_p(f"{name}_lo", -DEFLECTION * q), of_p(f"{name}_hi", DEFLECTION * q)
-    else:  # psie
-        q = sc["psie"]
-        lower, upper = -PSIE_MAX, PSIE_MAX
-    if name == "vx":
-        lower, upper = 0.0, of_p("vx_hi", VX_UPPER * v0)
-    elif name == "vy":
-        lower, upper = -VY_MAX, VY_MAX
-    elif name == "r":
-        lower, upper = -R_MAX, R_MAX
-    at_rest = name in ("vx", "vy", "r") or stem == "Omega"
-    scale_q = float(q) if isinstance(q, (int, float)) else of_p(f"{name}_scale", q)
-    return State(name=name, scale=scale_q, lower=lower, upper=upper, start=f"start_{name}",
-                 end=0.0 if at_rest else None)  # fmt: skip
+def _at_rest(name: str) -> bool:
+    """Whether the stop ends state ``name`` at 0: the body's speeds and the wheels."""
+    return name in ("vx", "vy", "r") or name.startswith("Omega")
 
 
 def core_transcription(options: TranscriptionOptions) -> Transcription:
