@@ -142,6 +142,19 @@ def window_columns(constraint, transcription: Transcription) -> np.ndarray:
     return np.r_[first * d - 1, cols] if first > 0 else cols
 
 
+def physical_function(sc: Scaled, ns: int, nu: int, npar: int) -> ca.Function:
+    """``(z, u, P) -> (x, u)`` in the model's units (:meth:`Scaled.physical`), in SX.
+
+    It was an MX Function, which its map ran column by column through CasADi's virtual
+    machine: on the lane change's 195 columns (``bench_lane_change_on_core.py``) f took
+    3.5 ms a call, grad f 3.6 ms and g 9.5 ms, in SX 0.9, 1.0 and 6.7 ms, with the same
+    iterations and answers.  (A Function of the scales or speeds that is MX, even a
+    Callback, enters SX as a call node.)
+    """
+    z, v, P = ca.SX.sym("z", ns), ca.SX.sym("u", nu), ca.SX.sym("P", npar)
+    return ca.Function("physical", [z, v, P], list(sc.physical(z, v, P)))
+
+
 def build(problem: OptimalControlProblem, transcription: Transcription):
     """``(parts, layout, scaled, rows)``: the NLP of ``problem``."""
     placed = placed_state(problem, transcription) is not None
@@ -161,11 +174,7 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
     cols = path_columns(problem, layout)
     Ucol = ca.repmat(U, d, 1)
     Ucol = ca.reshape(Ucol, nu, d * N)  # the interval's control at each of its points
-    phys = ca.Function(
-        "physical",
-        [z := ca.MX.sym("z", ns), v := ca.MX.sym("u", nu), P],
-        list(sc.physical(z, v, P)),
-    )
+    phys = physical_function(sc, ns, nu, P.numel())
     X, Uphys = phys.map(d * N)(Z, Ucol, P)
     rest, blocks = [], []
     if sc.algebraic:  # the algebraic states at t = 0 are consistent with the start

@@ -34,16 +34,18 @@ from the own NLP's answer; 2026-12-25):
 case              own NLP             core                   core from    IPOPT s
                                                              own answer   own / core
 ================  ==================  =====================  ===========  ============
-max-entry-speed   22.2820495 m/s, 64  the same (6e-12), 128  same, 37     7.6 / 19.1
-min-time 20       4.3817137 s, 106    7.5e-5 shorter, 148    same, 41     15.9 / 23.2
-min-time 21.78    4.6132651 s, 78     1.6e-3 shorter, 163    3.3e-5, 29   8.8 / 22.8
+max-entry-speed   22.2820495 m/s, 64  the same (6e-12), 128  same, 37     7.8 / 18.1
+min-time 20       4.3817137 s, 106    7.5e-5 shorter, 148    same, 41     15.7 / 22.2
+min-time 21.78    4.6132651 s, 78     1.6e-3 shorter, 163    3.3e-5, 29   9.5 / 22.9
 ================  ==================  =====================  ===========  ============
 
 (the figure and the iterations; the entry speeds of min-time are v0 in
 every solve.)  So the core's NLP is the lane change's, and from the same
 start it ended nowhere worse here, but it takes 1.4 to 2.1 times the
-iterations and 1.5 to 2.6 times the IPOPT time: the search stays on the
-own NLP.
+iterations and 1.4 to 2.4 times the IPOPT time: the search stays on the
+own NLP.  The path is fragile: without the end time's row (redundant
+here, the paces being >= 0) the three took 123 (a 3.4e-6 lower entry
+speed), 500 (the iteration limit) and 77 iterations.
 """
 
 from __future__ import annotations
