@@ -3,13 +3,17 @@
 The course and the body's outline (:mod:`.course`), the NLP (:mod:`.nlp`),
 the solve (:mod:`.solve`), the result (:mod:`.result`), the IDAS replay
 (:mod:`.replay`), the plot (:mod:`.plotting`) and the command ``tmeasy
-lane-change`` (:mod:`.cli`).
+lane-change`` (:mod:`.cli`).  The same lane change written as a core
+problem on a mesh placed in X, a step of its move onto the core:
+:mod:`.on_core` (the search stays on :mod:`.nlp`, which its docstring
+says why).
 
 What it takes from other packages
 ---------------------------------
 No other problem.
 
-- :mod:`ocp.core`: the two-track vehicle's scaled model, parameter vector,
+- :mod:`ocp.core`: the problem description, the placed mesh and the solver
+  (:mod:`.on_core`); the two-track vehicle's scaled model, parameter vector,
   start, row layout and solver settings (:mod:`ocp.core.two_track`, the
   two-track stop's too), the Radau collocation of one interval
   (:mod:`ocp.core.transcription`), the NLP's layout and the structured
