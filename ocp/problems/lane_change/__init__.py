@@ -5,8 +5,8 @@ the solve (:mod:`.solve`), the result (:mod:`.result`), the IDAS replay
 (:mod:`.replay`), the plot (:mod:`.plotting`) and the command ``tmeasy
 lane-change`` (:mod:`.cli`).  The same lane change written as a core
 problem on a mesh placed in X, a step of its move onto the core:
-:mod:`.on_core` (the search stays on :mod:`.nlp`, which its docstring
-says why).
+:mod:`.on_core` (the search stays on :mod:`.nlp`; its docstring says
+why).
 
 What it takes from other packages
 ---------------------------------
