@@ -142,6 +142,23 @@ def window_columns(constraint, transcription: Transcription) -> np.ndarray:
     return np.r_[first * d - 1, cols] if first > 0 else cols
 
 
+def speed_scale(slip, sc: Scaled, P):
+    """The scale [m/s] of a slip variable's speed Function v(x, p): the largest
+    |dv/dx_i|*scale_i at x = the states' scales (for a corner's vx - r*y_i: vx's scale).
+    The rows "wheel turns forward" are divided by it, as by the speed state's scale where
+    the speed is a state: in m/s they were some 15 times larger than the NLP's other rows
+    on the lane change, whose iterations from the centre path fell from 128 to 68 (its
+    own NLP, dividing by v_ref: 64)."""
+    pr = sc.problem
+    nm = len(pr.states)
+    scales = sc.state_scales(P)[:nm]
+    xs = ca.SX.sym("x", nm)
+    ps = ca.SX.sym("p", len(pr.parameters))
+    jac = ca.Function("dv_dx", [xs, ps], [ca.jacobian(slip.speed(xs, ps), xs)])
+    largest = ca.mmax(ca.fabs(jac(scales, P)).T * scales)
+    return ca.if_else(largest > 0, largest, 1.0)  # a speed no state moves: m/s
+
+
 def physical_function(sc: Scaled, ns: int, nu: int, npar: int) -> ca.Function:
     """``(z, u, P) -> (x, u)`` in the model's units (:meth:`Scaled.physical`), in SX.
 
@@ -196,13 +213,15 @@ def build(problem: OptimalControlProblem, transcription: Transcription):
             rows = X[wh, cols] * sv["r"] * (1 - sb * sv["hx"]) - X[s, cols] - sb * sv["vN"]
             rest.append(rows.T / sc.state_scale(s, P))
             blocks.append((_named("slip bound", label), *_one_sided(cols.size, upper=True)))
-        if slip.variable and slip.forward:
+        if slip.variable and slip.forward:  # v + sigma*vN >= 0, over the speed's scale
             if slip.speed_state:
                 s = problem.index(slip.speed)
-                speed = Z[s, cols] * sc.state_scale(s, P)
+                speed, unit = Z[s, cols] * sc.state_scale(s, P), sc.state_scale(s, P)
             else:
                 speed = speed_value(slip, names, X[:, cols], P)
-            rest.append((speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]).T)
+                unit = speed_scale(slip, sc, P)
+            rows = speed + Z[wh, cols] * sc.state_scale(wh, P) * sv["vN"]
+            rest.append((rows / unit).T)
             blocks.append((_named("wheel turns forward", label), *_one_sided(cols.size)))
     for i, c in enumerate(problem.controls):  # slew limits: steps within slew*h
         if c.slew is None:

@@ -34,18 +34,20 @@ from the own NLP's answer; 2026-12-25):
 case              own NLP             core                   core from    IPOPT s
                                                              own answer   own / core
 ================  ==================  =====================  ===========  ============
-max-entry-speed   22.2820495 m/s, 64  the same (6e-12), 128  same, 37     7.8 / 18.1
-min-time 20       4.3817137 s, 106    7.5e-5 shorter, 148    same, 41     15.7 / 22.2
-min-time 21.78    4.6132651 s, 78     1.6e-3 shorter, 163    3.3e-5, 29   9.5 / 22.9
+max-entry-speed   22.2820495 m/s, 64  the same (6e-12), 68   same, 32     7.7 / 8.8
+min-time 20       4.3817137 s, 106    1.4e-7 longer, 162     same, 84     16.2 / 23.4
+min-time 21.78    4.6132651 s, 78     the same (7e-14), 50   same, 28     9.2 / 5.0
 ================  ==================  =====================  ===========  ============
 
 (the figure and the iterations; the entry speeds of min-time are v0 in
-every solve.)  So the core's NLP is the lane change's, and from the same
-start it ended nowhere worse here, but it takes 1.4 to 2.1 times the
-iterations and 1.4 to 2.4 times the IPOPT time: the search stays on the
-own NLP.  The path is fragile: without the end time's row (redundant
-here, the paces being >= 0) the three took 123 (a 3.4e-6 lower entry
-speed), 500 (the iteration limit) and 77 iterations.
+every solve.)  The core's NLP is the lane change's, and from the same
+start it ends at the same answers, within 1e-6.  Before the core divided
+the rows "wheel turns forward" by the speed's scale (as this NLP does)
+it took 128, 148 and 163 iterations to the same entry speed and to times
+7.5e-5 and 1.6e-3 shorter: another path, other optima.  Taken together
+the core now needs 280 iterations and 37 s against 248 and 33 s.  The
+path is fragile: without the end time's row (redundant here, the paces
+being >= 0) the three had taken 123, 500 (the iteration limit) and 77.
 """
 
 from __future__ import annotations
