@@ -223,6 +223,19 @@ class Constraint:
             object.__setattr__(self, "window", check_window(f"{self.name}.window", self.window))
 
 
+def _finite_above_zero(name: str, value: float, where: str, strict: bool = True) -> None:
+    """``value`` (a quantity at a solve's p) finite and > 0 (``strict``) or >= 0.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, the value and ``where``.
+    """
+    if not (math.isfinite(value) and (value > 0 if strict else value >= 0)):
+        rule = f"must be finite and {'>' if strict else '>='} 0 at {where}"
+        raise ParameterError(name, value, rule)
+
+
 def check_window(name: str, window) -> tuple[float, float]:
     """``window`` as (a, b), two finite numbers a < b.
 
@@ -532,11 +545,7 @@ class OptimalControlProblem:
         time > 0, finite scales, starts and ends, lower <= upper (a ParameterError naming
         the field, its value and ``where``)."""
         for s in (*self.states, *self.algebraic):
-            scale = self.value(s.scale, P)
-            if not (math.isfinite(scale) and scale > 0):
-                raise ParameterError(
-                    f"{s.name}.scale", scale, f"must be finite and > 0 at {where}"
-                )
+            _finite_above_zero(f"{s.name}.scale", self.value(s.scale, P), where)
             lo, hi = self.value(s.lower, P), self.value(s.upper, P)
             if math.isnan(lo) or math.isnan(hi) or lo > hi:
                 raise ParameterError(
@@ -550,25 +559,16 @@ class OptimalControlProblem:
                     )
         for c in self.controls:
             weight = self.value(c.regularization, P)
-            if not (math.isfinite(weight) and weight >= 0):
-                rule = f"must be finite and >= 0 at {where}"
-                raise ParameterError(f"{c.name}.regularization", weight, rule)
-            if c.scale is not None:
-                scale = self.value(c.scale, P)
-                if not (math.isfinite(scale) and scale > 0):
-                    rule = f"must be finite and > 0 at {where}"
-                    raise ParameterError(f"{c.name}.scale", scale, rule)
+            _finite_above_zero(f"{c.name}.regularization", weight, where, strict=False)
+            for which in ("scale", "rate", "slew"):
+                q = getattr(c, which)
+                if q is not None:
+                    _finite_above_zero(f"{c.name}.{which}", self.value(q, P), where)
             lo, hi = self.value(c.lower, P), self.value(c.upper, P)
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise ParameterError(
                     f"{c.name}.lower", lo, f"must be finite and < upper = {hi!r} at {where}"
                 )
-            for which in ("rate", "slew"):
-                q = getattr(c, which)
-                v = None if q is None else self.value(q, P)
-                if v is not None and not (math.isfinite(v) and v > 0):
-                    rule = f"must be finite and > 0 at {where}"
-                    raise ParameterError(f"{c.name}.{which}", v, rule)
             if c.start is not None and not lo <= self.value(c.start, P) <= hi:
                 rule = f"must lie in [{lo:g}, {hi:g}] at {where}"
                 raise ParameterError(f"{c.name}.start", self.value(c.start, P), rule)
@@ -576,21 +576,12 @@ class OptimalControlProblem:
         for which in ("scale",) + (("value",) if not et.free else ()):
             q = getattr(et, which)
             if q is not None:
-                v = self.value(q, P)
-                if not (math.isfinite(v) and v > 0):
-                    raise ParameterError(
-                        f"end_time.{which}", v, f"must be finite and > 0 at {where}"
-                    )
+                _finite_above_zero(f"end_time.{which}", self.value(q, P), where)
         for label, slip in self.slip_labels():
-            onset = self.value(slip.onset, P)
-            if not (math.isfinite(onset) and onset >= 0):
-                rule = f"must be finite and >= 0 at {where}"
-                raise ParameterError(f"{label}.onset", onset, rule)
+            _finite_above_zero(f"{label}.onset", self.value(slip.onset, P), where, strict=False)
             if slip.locked_speed is not None:
                 locked = self.value(slip.locked_speed, P)
-                if not (math.isfinite(locked) and locked > 0):
-                    rule = f"must be finite and > 0 at {where}"
-                    raise ParameterError(f"{label}.locked_speed", locked, rule)
+                _finite_above_zero(f"{label}.locked_speed", locked, where)
         if et.free:
             lo, hi = self.value(et.lower, P), self.value(et.upper, P)
             if math.isnan(lo) or math.isnan(hi) or lo > hi:

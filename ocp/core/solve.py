@@ -21,7 +21,7 @@ from tmeasy_sym.errors import ParameterError, SolverError
 
 from .blas import limit_threads
 from .limits import StopRule
-from .nlp import Bounds, build
+from .nlp import Bounds, build, physical_function
 from .options import SolverOptions
 from .problem import OptimalControlProblem
 from .slip import slip_variable, speed_value
@@ -217,9 +217,9 @@ class CoreSolver:
             self.ipopt.solver,
             self.ipopt.stop_rule,
         )
-        z = ca.MX.sym("z", self.layout.states)
-        v, P = ca.MX.sym("u", self.layout.controls), ca.MX.sym("P", len(problem.parameters))
-        self._physical = ca.Function("physical", [z, v, P], list(self.scaled.physical(z, v, P)))
+        lay, npar = self.layout, len(problem.parameters)
+        self._physical = physical_function(self.scaled, lay.states, lay.controls, npar)
+        z, P = ca.MX.sym("z", lay.states), ca.MX.sym("P", npar)
         self._algebraic = ca.Function("algebraic", [z, P], [self.scaled.algebraic_values(z, P)])
 
     def parameters(self, P=None) -> np.ndarray:
@@ -273,9 +273,10 @@ class CoreSolver:
             t, nodes = self.placed_times(h)
             # the controls at the intervals' midpoints: an answer's u along t holds interval
             # k's value from its first collocation point to its last, at t_(k+1)
-            T, mid = h / (np.diff(self.transcription.mesh()) * time_scale), nodes[:-1] + h / 2
+            T_s, mid = h / (np.diff(self.transcription.mesh()) * time_scale), nodes[:-1] + h / 2
         else:
             t, mid = self.times(T), self.transcription.mesh()[:-1] * T
+            T_s = T / time_scale
         x = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.x)])
         u = np.array([np.interp(t, guess.t, row) for row in np.atleast_2d(guess.u)])
         names = tuple(st.name for st in pr.states)
@@ -301,8 +302,7 @@ class CoreSolver:
         for i in sc.rated:
             U[i] = np.gradient(U[i], mid) if mid.size > 1 else 0.0
         U = U / sc.numeric_controls(P)[:, None]
-        T = T if self.transcription.is_placed else T / time_scale
-        return lay.join(z[:, 0], z[:, 1:], U, T)
+        return lay.join(z[:, 0], z[:, 1:], U, T_s)
 
     def solve(self, initial, *, P=None, max_wall_time=None, max_iter=None, lam=None):
         """Solve from ``initial`` (a Guess, a scaled vector or an OcpSolution).
@@ -334,9 +334,12 @@ class CoreSolver:
             return None
         _, _, _, T = self.layout.split(ca.DM(w))
         if self.transcription.is_placed:
-            T = np.array(T).ravel() @ np.diff(self.transcription.mesh())
-            return float(T) * self.scaled.numeric(P)[1]
+            return float(self._durations(T, self.scaled.numeric(P)[1]).sum())
         return float(T[0, -1]) * self.scaled.numeric(P)[1]
+
+    def _durations(self, T, time_scale: float) -> np.ndarray:
+        """The interval durations [s] of a placed mesh's scaled times T_k: T_k*dtau_k."""
+        return np.array(T).ravel() * np.diff(self.transcription.mesh()) * time_scale
 
     def _solution(self, out, P, status, iterations, elapsed) -> OcpSolution:
         pr, sc, lay = self.problem, self.scaled, self.layout
@@ -344,8 +347,7 @@ class CoreSolver:
         z0, Z, U, T = lay.split(ca.DM(w))
         _, time_scale = sc.numeric(P)
         if self.transcription.is_placed:
-            h = np.array(T).ravel() * np.diff(self.transcription.mesh()) * time_scale
-            t, mesh = self.placed_times(h)
+            t, mesh = self.placed_times(self._durations(T, time_scale))
             T_end = float(mesh[-1])
         else:
             if T is not None:
